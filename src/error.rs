@@ -1,0 +1,67 @@
+//! Errors of the library. Every error that comes from user input names the
+//! field (or file) and the offending value.
+
+use std::path::PathBuf;
+
+/// The error type of perinet's library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A scene file is not valid TOML or does not match the schema
+    /// (the message carries line and column).
+    #[error("{path}: {message}")]
+    SceneParse {
+        /// The scene file.
+        path: String,
+        /// What the parser said, with line and column.
+        message: String,
+    },
+    /// A scene value is out of range or inconsistent.
+    #[error("invalid value for `{field}` = {value}: {reason}")]
+    Invalid {
+        /// Dotted path of the field, for example `families[0].sigma`.
+        field: String,
+        /// The value as given.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// A `--set key.path=value` override cannot be applied.
+    #[error("override `{0}`: {1}")]
+    Override(String, String),
+    /// Generation failed for a reason that depends on the drawn geometry.
+    #[error("generation: {0}")]
+    Generation(String),
+    /// Output could not be produced.
+    #[error("output: {0}")]
+    Output(String),
+}
+
+/// Result alias of the library.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Error::Invalid {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for [`Error::Io`].
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! # perinet
+//!
+//! A peridynamic solver for 3-D nanofiber networks and carbon-nanotube
+//! reinforced polymer composites, after Bobaru & Silling, "Peridynamic 3D
+//! models of nanofiber networks and carbon nanotube-reinforced composites".
+//!
+//! The data flow is one way: a [`scene::Scene`] (TOML) is validated, a
+//! [`network::Network`] of nodes is generated from its regions
+//! ([`geometry`]), and [`output`] writes it.
+//!
+//! ```
+//! use perinet::{scene::Scene, network};
+//! let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/membrane.toml")).unwrap();
+//! let scene = Scene::from_toml_str(&text, "membrane.toml", &["families.0.count=3".into(), "families.1.count=3".into()]).unwrap();
+//! let net = network::generate(&scene).unwrap();
+//! assert_eq!(net.stats.fibers, 6);
+//! ```
+//!
+//! Units are those of LAMMPS `units nano` (nm, ns, ag, GPa): see [`units`].
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod geometry;
+pub mod network;
+pub mod output;
+pub mod scene;
+pub mod units;
+
+pub use error::{Error, Result};

@@ -1,0 +1,304 @@
+//! The node set of a scene: fibers grown by the paper's algorithm, CNT
+//! tubes, and the structure-of-arrays layout the solver runs on.
+//!
+//! Nodes of one body (a fiber or a CNT) are contiguous, in growth order,
+//! so that bonds along a fiber are near in memory. Ids in output files are
+//! the node index + 1 (as LAMMPS numbers atoms from 1).
+
+mod cnt;
+mod fiber;
+mod stats;
+
+pub use cnt::cnt_nodes;
+pub use fiber::{grow_fiber, FiberGrowth, FiberParams};
+pub use stats::{FamilyStats, Stats};
+
+use crate::error::{Error, Result};
+use crate::geometry::{Region, Vec3};
+use crate::scene::{DirectionMode, FamilySpec, Scene, SeedDistribution};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// What a body is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BodyKind {
+    /// A fiber (1-D string of nodes) of a family.
+    Fiber,
+    /// A carbon nanotube (rings of nodes).
+    Cnt,
+}
+
+/// One body: a contiguous range of nodes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Fiber or CNT.
+    pub kind: BodyKind,
+    /// Index into [`Network::groups`].
+    pub group: u32,
+    /// First node index.
+    pub start: usize,
+    /// Number of nodes.
+    pub len: usize,
+    /// Whether the fiber stopped before `nodes_per_fiber` (domain edge).
+    pub cut_short: bool,
+}
+
+impl Body {
+    /// The node indices of the body.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.start..self.start + self.len
+    }
+}
+
+/// A group of bodies: a fiber family or one CNT.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group {
+    /// Name, from the scene.
+    pub name: String,
+    /// Fiber family or CNT.
+    pub kind: BodyKind,
+    /// Material index.
+    pub material: u32,
+    /// Node spacing along a fiber (ring spacing for a CNT), nm.
+    pub spacing_nm: f64,
+    /// Fiber (or tube) diameter, nm.
+    pub diameter_nm: f64,
+    /// Fixed preferred direction of the family, if any.
+    pub direction: Option<Vec3>,
+    /// Direction mode (fibers).
+    pub direction_mode: Option<DirectionMode>,
+    /// Waviness σ of the family (fibers).
+    pub sigma: Option<f64>,
+    /// Nodes on each ring (CNTs).
+    pub nodes_per_ring: Option<usize>,
+}
+
+/// Nodes as a structure of arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Nodes {
+    /// Reference positions, nm.
+    pub position: Vec<Vec3>,
+    /// Body index (the `fiber` column of `nodes.csv`).
+    pub body: Vec<u32>,
+    /// Group index (the `family` column).
+    pub group: Vec<u32>,
+    /// Material index.
+    pub material: Vec<u32>,
+    /// Node volume, nm³.
+    pub volume: Vec<f64>,
+}
+
+impl Nodes {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+    /// Whether there are no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+    fn push(&mut self, p: Vec3, body: u32, group: u32, material: u32, volume: f64) {
+        self.position.push(p);
+        self.body.push(body);
+        self.group.push(group);
+        self.material.push(material);
+        self.volume.push(volume);
+    }
+}
+
+/// A generated network: nodes, bodies and groups, and the generation
+/// statistics.
+#[derive(Debug)]
+pub struct Network {
+    /// All nodes.
+    pub nodes: Nodes,
+    /// Fibers then CNTs, in scene order.
+    pub bodies: Vec<Body>,
+    /// Fiber families then CNTs, in scene order.
+    pub groups: Vec<Group>,
+    /// Statistics of the generation.
+    pub stats: Stats,
+}
+
+/// Seed of the random stream of fiber `fiber` of family `family`: every
+/// fiber has its own ChaCha8 stream, so results do not depend on threads.
+pub fn fiber_rng(seed: u64, family: usize, fiber: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(((family as u64) << 32) | fiber as u64);
+    rng
+}
+
+/// Regions of one family, built and checked.
+struct FamilyRegions {
+    domain: Box<dyn Region>,
+    seed: Box<dyn Region>,
+}
+
+fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyRegions> {
+    let (domain_spec, domain_field) = match &fam.domain {
+        Some(d) => (d, format!("families[{i}].domain")),
+        None => (scene.domain.as_ref().expect("validated: a domain exists"), "domain".to_string()),
+    };
+    let domain = domain_spec.build_nonempty(&domain_field)?;
+    let seed_field = format!("families[{i}].seed_region");
+    let seed = fam.seed_region.build_nonempty(&seed_field)?;
+    // The seed region must overlap the domain: probe it with a fixed stream.
+    let mut rng = fiber_rng(scene.seed, i, u32::MAX as usize);
+    let overlaps = (0..4096).any(|_| seed.sample_uniform(&mut rng).is_some_and(|p| domain.contains(&p)));
+    if !overlaps {
+        return Err(Error::invalid(
+            seed_field,
+            format!("{:?}", fam.seed_region),
+            format!("lies outside the family's domain (`{domain_field}`): no seed point can be placed"),
+        ));
+    }
+    // More fibers than fit: their volume would exceed the domain's.
+    let area = std::f64::consts::PI * fam.diameter_nm * fam.diameter_nm / 4.0;
+    let fiber_volume = fam.count as f64 * fam.nodes_per_fiber as f64 * area * fam.spacing_nm;
+    let dv = domain.volume();
+    if fiber_volume > dv {
+        return Err(Error::invalid(
+            format!("families[{i}].count"),
+            fam.count,
+            format!(
+                "{} fibers of {} nodes ({fiber_volume:.4e} nm³ of fiber) do not fit in the domain ({dv:.4e} nm³)",
+                fam.count, fam.nodes_per_fiber
+            ),
+        ));
+    }
+    Ok(FamilyRegions { domain, seed })
+}
+
+/// Generates the network of a scene (fibers in parallel, one random stream
+/// per fiber: the result is the same on any number of threads).
+pub fn generate(scene: &Scene) -> Result<Network> {
+    let mut nodes = Nodes::default();
+    let mut bodies = Vec::new();
+    let mut groups = Vec::new();
+    let mut domain_volumes = Vec::new();
+    for (fi, fam) in scene.families.iter().enumerate() {
+        let regions = family_regions(scene, fi, fam)?;
+        let material = scene.material_index(&fam.material).expect("validated") as u32;
+        let direction = fam.direction.map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
+        let params = FiberParams {
+            nodes: fam.nodes_per_fiber,
+            spacing: fam.spacing_nm,
+            sigma: fam.sigma,
+            beta: fam.beta,
+            max_attempts: fam.max_attempts,
+            mode: fam.direction_mode,
+            when_blocked: fam.when_blocked,
+            direction,
+        };
+        let seed_mean = fam
+            .seed_mean_nm
+            .map(|m| Vec3::new(m[0], m[1], m[2]))
+            .unwrap_or_else(|| regions.seed.bounding_box().center());
+        let seed_std = fam.seed_std_nm.map(|s| Vec3::new(s[0], s[1], s[2])).unwrap_or_else(Vec3::zeros);
+        let grown: Vec<Result<FiberGrowth>> = (0..fam.count)
+            .into_par_iter()
+            .map(|k| {
+                let mut rng = fiber_rng(scene.seed, fi, k);
+                let seed_point = draw_seed(&regions, fam.seed_distribution, &seed_mean, &seed_std, &mut rng)
+                    .ok_or_else(|| {
+                        Error::Generation(format!(
+                            "family `{}` fiber {k}: no seed point inside both `families[{fi}].seed_region` and the domain after {} draws",
+                            fam.name,
+                            crate::geometry::MAX_SAMPLE_TRIES
+                        ))
+                    })?;
+                Ok(grow_fiber(&params, seed_point, regions.domain.as_ref(), &mut rng))
+            })
+            .collect();
+        let area = std::f64::consts::PI * fam.diameter_nm * fam.diameter_nm / 4.0;
+        // Node volume: cross-section times the node's share of fiber length,
+        // A·δ (each node stands for one segment length).
+        let node_volume = area * fam.spacing_nm;
+        let group = groups.len() as u32;
+        for g in grown {
+            let g = g?;
+            let body = bodies.len() as u32;
+            bodies.push(Body {
+                kind: BodyKind::Fiber,
+                group,
+                start: nodes.len(),
+                len: g.points.len(),
+                cut_short: g.cut_short,
+            });
+            for p in g.points {
+                nodes.push(p, body, group, material, node_volume);
+            }
+        }
+        groups.push(Group {
+            name: fam.name.clone(),
+            kind: BodyKind::Fiber,
+            material,
+            spacing_nm: fam.spacing_nm,
+            diameter_nm: fam.diameter_nm,
+            direction,
+            direction_mode: Some(fam.direction_mode),
+            sigma: Some(fam.sigma),
+            nodes_per_ring: None,
+        });
+        domain_volumes.push(regions.domain.volume());
+    }
+    for c in &scene.cnts {
+        let material = scene.material_index(&c.material).expect("validated") as u32;
+        let group = groups.len() as u32;
+        let body = bodies.len() as u32;
+        let (pts, vol) = cnt_nodes(c);
+        bodies.push(Body {
+            kind: BodyKind::Cnt,
+            group,
+            start: nodes.len(),
+            len: pts.len(),
+            cut_short: false,
+        });
+        for p in pts {
+            nodes.push(p, body, group, material, vol);
+        }
+        groups.push(Group {
+            name: c.name.clone(),
+            kind: BodyKind::Cnt,
+            material,
+            spacing_nm: c.ring_spacing_nm,
+            diameter_nm: c.diameter_nm,
+            direction: Some(Vec3::new(c.axis[0], c.axis[1], c.axis[2]).normalize()),
+            direction_mode: None,
+            sigma: None,
+            nodes_per_ring: Some(c.nodes_per_ring),
+        });
+    }
+    let scene_domain_volume = match &scene.domain {
+        Some(d) => Some(d.build_nonempty("domain")?.volume()),
+        None => None,
+    };
+    let stats = Stats::compute(&nodes, &bodies, &groups, &domain_volumes, scene_domain_volume);
+    Ok(Network {
+        nodes,
+        bodies,
+        groups,
+        stats,
+    })
+}
+
+fn draw_seed(
+    regions: &FamilyRegions,
+    dist: SeedDistribution,
+    mean: &Vec3,
+    std: &Vec3,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec3> {
+    for _ in 0..crate::geometry::MAX_SAMPLE_TRIES {
+        let p = match dist {
+            SeedDistribution::Uniform => regions.seed.sample_uniform(rng)?,
+            SeedDistribution::Normal => regions.seed.sample_normal(mean, std, rng)?,
+        };
+        if regions.domain.contains(&p) {
+            return Some(p);
+        }
+    }
+    None
+}

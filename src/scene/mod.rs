@@ -1,0 +1,246 @@
+//! Scene files: the TOML schema, its validation, and `--set` overrides.
+//!
+//! A scene is read in three steps: the text is parsed into a TOML table,
+//! `--set key.path=value` overrides are applied to that table
+//! ([`overrides`]), and the table is deserialised into [`Scene`] with
+//! `deny_unknown_fields` everywhere (so a misspelt key is an error with line
+//! and column). [`Scene::validate`] then checks values and names the field
+//! and the value of anything out of range. The shipped scenes under
+//! `scenes/` are the reference for the format; `README.md` documents it.
+
+pub mod overrides;
+mod region;
+mod validate;
+
+pub use region::RegionSpec;
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Default seed of a scene that names none.
+pub const DEFAULT_SEED: u64 = 2007;
+
+/// A whole scene: geometry now, physics and run control in later sections.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, used in outputs.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random draw (overridden by `--seed`).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The default domain of fiber families (a family may give its own).
+    #[serde(default)]
+    pub domain: Option<RegionSpec>,
+    /// Materials, referred to by name.
+    #[serde(default)]
+    pub materials: Vec<MaterialSpec>,
+    /// Fiber families.
+    #[serde(default)]
+    pub families: Vec<FamilySpec>,
+    /// Carbon nanotubes.
+    #[serde(default)]
+    pub cnts: Vec<CntSpec>,
+}
+
+fn default_seed() -> u64 {
+    DEFAULT_SEED
+}
+
+/// A material.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Name, referred to by families and CNTs.
+    pub name: String,
+    /// Young's modulus E, GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Mass density ρ, ag/nm³ (1200 kg/m³ = 1.2e-6 ag/nm³).
+    pub density_ag_per_nm3: f64,
+    /// Critical bond stretch s0 (the paper: 0.3).
+    #[serde(default = "default_s0")]
+    pub critical_stretch: f64,
+}
+
+fn default_s0() -> f64 {
+    0.3
+}
+
+/// How a fiber chooses its preferred direction d of Eq. (1).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum DirectionMode {
+    /// d is the family's fixed `direction` (membrane families).
+    Fixed,
+    /// d is the fiber's previous segment (polymer chains of random
+    /// orientation); the first segment follows `direction` if given, else a
+    /// uniformly random direction.
+    Previous,
+}
+
+/// What a fiber does when every draw of step 5 (σ, σ − β, ..., 0) falls
+/// outside its domain.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WhenBlocked {
+    /// The fiber ends there (paper's algorithm; a membrane fiber that
+    /// reaches the far side of its box stops).
+    Stop,
+    /// Up to `max_attempts` more draws of a uniformly random direction; the
+    /// first inside is taken (a chain turns away from the wall and crawls
+    /// along it, as the paper observes for its polymer chains). The fiber
+    /// ends only if all of them fail.
+    RandomDirection,
+}
+
+/// The distribution of seed nodes in the seed region.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SeedDistribution {
+    /// Uniform over the seed region.
+    Uniform,
+    /// Normal with `seed_mean_nm` and per-axis `seed_std_nm`, restricted to
+    /// the seed region.
+    Normal,
+}
+
+/// A family of fibers grown by the paper's 5-step algorithm.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FamilySpec {
+    /// Name of the family.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Number of fibers.
+    pub count: usize,
+    /// Nodes per fiber (a fiber cut short at the domain's edge has fewer).
+    pub nodes_per_fiber: usize,
+    /// Distance between consecutive nodes δ, nm.
+    pub spacing_nm: f64,
+    /// Fiber diameter, nm (cross-section A = π d²/4).
+    pub diameter_nm: f64,
+    /// Waviness σ of Eq. (1) (standard deviation of the random kick).
+    pub sigma: f64,
+    /// Step β by which σ is reduced at each rejected draw (step 5).
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Draws of one node before the fiber stops (a bound when β = 0).
+    #[serde(default = "default_max_attempts")]
+    pub max_attempts: usize,
+    /// What a fiber does when no draw of the σ schedule lands inside.
+    #[serde(default = "default_blocked")]
+    pub when_blocked: WhenBlocked,
+    /// Direction mode.
+    #[serde(default = "default_mode")]
+    pub direction_mode: DirectionMode,
+    /// Preferred direction d (required for `fixed`; optional first segment
+    /// for `previous`). Need not be normalised.
+    #[serde(default)]
+    pub direction: Option<[f64; 3]>,
+    /// Region the seed nodes are drawn in.
+    pub seed_region: RegionSpec,
+    /// Distribution of the seed nodes.
+    #[serde(default = "default_dist")]
+    pub seed_distribution: SeedDistribution,
+    /// Mean of a normal seed distribution, nm (default: centre of the seed
+    /// region's bounding box).
+    #[serde(default)]
+    pub seed_mean_nm: Option<[f64; 3]>,
+    /// Per-axis standard deviation of a normal seed distribution, nm.
+    #[serde(default)]
+    pub seed_std_nm: Option<[f64; 3]>,
+    /// The region fibers must stay in (default: the scene's `domain`).
+    #[serde(default)]
+    pub domain: Option<RegionSpec>,
+}
+
+fn default_beta() -> f64 {
+    0.01
+}
+fn default_max_attempts() -> usize {
+    1000
+}
+fn default_blocked() -> WhenBlocked {
+    WhenBlocked::Stop
+}
+fn default_mode() -> DirectionMode {
+    DirectionMode::Fixed
+}
+fn default_dist() -> SeedDistribution {
+    SeedDistribution::Uniform
+}
+
+/// A carbon nanotube: rings of nodes along an axis.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CntSpec {
+    /// Name of the tube.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Centre of the bottom ring, nm.
+    pub base_nm: [f64; 3],
+    /// Axis direction (normalised here).
+    #[serde(default = "default_axis")]
+    pub axis: [f64; 3],
+    /// Length along the axis, nm.
+    pub length_nm: f64,
+    /// Tube diameter, nm.
+    pub diameter_nm: f64,
+    /// Distance between rings, nm.
+    pub ring_spacing_nm: f64,
+    /// Nodes on each ring.
+    pub nodes_per_ring: usize,
+    /// Wall thickness that gives the node volumes, nm (graphene: 0.34).
+    #[serde(default = "default_wall")]
+    pub wall_thickness_nm: f64,
+}
+
+fn default_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn default_wall() -> f64 {
+    0.34
+}
+
+impl Scene {
+    /// Parses scene text; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &str, sets: &[String]) -> Result<Scene> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| Error::SceneParse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        for s in sets {
+            overrides::apply(&mut table, s)?;
+        }
+        let scene: Scene = if sets.is_empty() {
+            // Deserialise from the text so that errors carry line and column.
+            toml::from_str(text)
+        } else {
+            // Overrides change the text: errors name the key path instead.
+            Scene::deserialize(toml::Value::Table(table))
+        }
+        .map_err(|e| Error::SceneParse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads and validates a scene file, applying `--set` overrides.
+    pub fn from_file(path: &Path, sets: &[String]) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::from_toml_str(&text, &path.display().to_string(), sets)
+    }
+
+    /// Index of a material by name.
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+}

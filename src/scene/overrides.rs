@@ -1,0 +1,118 @@
+//! `--set key.path=value` overrides on a parsed scene table.
+//!
+//! The path is dotted; array elements are addressed by index
+//! (`families.0.sigma=0.3`). The value is parsed as a TOML value (so
+//! `0.3`, `[1, 0, 0]`, `"text"`, `true` and inline tables work); a bare word
+//! that is not valid TOML is taken as a string. The parent of the last key
+//! must exist; the last key may be new (an optional field), and a misspelt
+//! one is then rejected by the schema.
+
+use crate::error::{Error, Result};
+use toml::{Table, Value};
+
+/// Applies one `key.path=value` override to `table`.
+pub fn apply(table: &mut Table, spec: &str) -> Result<()> {
+    let mut root = Value::Table(std::mem::take(table));
+    let r = apply_value(&mut root, spec);
+    if let Value::Table(t) = root {
+        *table = t;
+    }
+    r
+}
+
+fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
+    let (path, raw) = spec
+        .split_once('=')
+        .ok_or_else(|| Error::Override(spec.into(), "expected key.path=value".into()))?;
+    let path = path.trim();
+    if path.is_empty() || path.split('.').any(str::is_empty) {
+        return Err(Error::Override(spec.into(), format!("bad key path `{path}`")));
+    }
+    let value = parse_value(raw.trim());
+    let keys: Vec<&str> = path.split('.').collect();
+    let mut cur = root;
+    for (depth, key) in keys.iter().enumerate() {
+        let last = depth + 1 == keys.len();
+        let here = display_path(&keys[..depth].join("."));
+        cur = match cur {
+            Value::Table(t) => {
+                if last {
+                    t.insert((*key).to_string(), value);
+                    return Ok(());
+                }
+                t.get_mut(*key)
+                    .ok_or_else(|| Error::Override(spec.into(), format!("no key `{key}` under `{here}`")))?
+            }
+            Value::Array(a) => {
+                let len = a.len();
+                let i: usize = key.parse().map_err(|_| {
+                    Error::Override(spec.into(), format!("`{here}` is an array: `{key}` is not an index"))
+                })?;
+                let slot = a.get_mut(i).ok_or_else(|| {
+                    Error::Override(spec.into(), format!("index {i} out of range for `{here}` (length {len})"))
+                })?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => {
+                return Err(Error::Override(
+                    spec.into(),
+                    format!("`{here}` is a value, not a table or array"),
+                ))
+            }
+        };
+    }
+    Ok(())
+}
+
+fn display_path(p: &str) -> String {
+    if p.is_empty() {
+        "<top level>".into()
+    } else {
+        p.into()
+    }
+}
+
+fn parse_value(raw: &str) -> Value {
+    let doc = format!("v = {raw}");
+    match doc.parse::<Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or(Value::String(raw.to_string())),
+        Err(_) => Value::String(raw.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> Table {
+        "a = 1\n[b]\nc = 2.0\n[[f]]\ns = 0.1\n[[f]]\ns = 0.2\n".parse().unwrap()
+    }
+
+    #[test]
+    fn sets_nested_and_indexed_values() {
+        let mut t = table();
+        apply(&mut t, "b.c=3.5").unwrap();
+        apply(&mut t, "f.1.s=0.3").unwrap();
+        apply(&mut t, "b.new=[1, 0, 0]").unwrap();
+        apply(&mut t, "name=membrane").unwrap();
+        assert_eq!(t["b"]["c"].as_float(), Some(3.5));
+        assert_eq!(t["f"][1]["s"].as_float(), Some(0.3));
+        assert_eq!(t["b"]["new"].as_array().map(|a| a.len()), Some(3));
+        assert_eq!(t["name"].as_str(), Some("membrane"));
+    }
+
+    #[test]
+    fn rejects_bad_paths() {
+        let mut t = table();
+        for bad in ["nokey", "x.y=1", "f.7.s=1", "f.s=1", "a.b=1", "=1", "b..c=1"] {
+            let e = apply(&mut t, bad).unwrap_err().to_string();
+            assert!(e.contains(bad), "{e}");
+        }
+        // A failed override leaves the table as it was.
+        assert_eq!(t, table());
+    }
+}
