@@ -133,6 +133,7 @@ pub fn fiber_rng(seed: u64, family: usize, fiber: usize) -> ChaCha8Rng {
 /// Regions of one family, built and checked.
 struct FamilyRegions {
     domain: Box<dyn Region>,
+    domain_volume: f64,
     seed: Box<dyn Region>,
 }
 
@@ -141,9 +142,9 @@ fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyReg
         Some(d) => (d, format!("families[{i}].domain")),
         None => (scene.domain.as_ref().expect("validated: a domain exists"), "domain".to_string()),
     };
-    let domain = domain_spec.build_nonempty(&domain_field)?;
+    let (domain, dv) = domain_spec.build_nonempty(&domain_field)?;
     let seed_field = format!("families[{i}].seed_region");
-    let seed = fam.seed_region.build_nonempty(&seed_field)?;
+    let (seed, _) = fam.seed_region.build_nonempty(&seed_field)?;
     // The seed region must overlap the domain: probe it with a fixed stream.
     let mut rng = fiber_rng(scene.seed, i, u32::MAX as usize);
     let overlaps = (0..4096).any(|_| seed.sample_uniform(&mut rng).is_some_and(|p| domain.contains(&p)));
@@ -157,7 +158,6 @@ fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyReg
     // More fibers than fit: their volume would exceed the domain's.
     let area = std::f64::consts::PI * fam.diameter_nm * fam.diameter_nm / 4.0;
     let fiber_volume = fam.count as f64 * fam.nodes_per_fiber as f64 * area * fam.spacing_nm;
-    let dv = domain.volume();
     if fiber_volume > dv {
         return Err(Error::invalid(
             format!("families[{i}].count"),
@@ -168,7 +168,11 @@ fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyReg
             ),
         ));
     }
-    Ok(FamilyRegions { domain, seed })
+    Ok(FamilyRegions {
+        domain,
+        domain_volume: dv,
+        seed,
+    })
 }
 
 /// Generates the network of a scene (fibers in parallel, one random stream
@@ -242,7 +246,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             sigma: Some(fam.sigma),
             nodes_per_ring: None,
         });
-        domain_volumes.push(regions.domain.volume());
+        domain_volumes.push(regions.domain_volume);
     }
     for c in &scene.cnts {
         let material = scene.material_index(&c.material).expect("validated") as u32;
@@ -271,8 +275,12 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             nodes_per_ring: Some(c.nodes_per_ring),
         });
     }
+    // The scene domain is usually every family's: reuse its volume then.
     let scene_domain_volume = match &scene.domain {
-        Some(d) => Some(d.build_nonempty("domain")?.volume()),
+        Some(d) => match scene.families.iter().position(|f| f.domain.is_none()) {
+            Some(i) => Some(domain_volumes[i]),
+            None => Some(d.build_nonempty("domain")?.1),
+        },
         None => None,
     };
     let stats = Stats::compute(&nodes, &bodies, &groups, &domain_volumes, scene_domain_volume);

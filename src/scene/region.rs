@@ -129,13 +129,14 @@ impl RegionSpec {
         })
     }
 
-    /// Builds the region and checks it is not empty (volume > 0).
-    pub fn build_nonempty(&self, field: &str) -> Result<Box<dyn Region>> {
+    /// Builds the region and checks it is not empty; returns it with its
+    /// volume (nm³).
+    pub fn build_nonempty(&self, field: &str) -> Result<(Box<dyn Region>, f64)> {
         let r = self.build(field)?;
         let v = r.volume();
         if v <= 0.0 {
             return Err(Error::invalid(field, format!("{self:?}"), "the region is empty (volume 0)"));
         }
-        Ok(r)
+        Ok((r, v))
     }
 }
