@@ -39,6 +39,28 @@ pub enum Error {
     /// Generation failed for a reason that depends on the drawn geometry.
     #[error("generation: {0}")]
     Generation(String),
+    /// The run went unstable.
+    #[error("unstable at step {step} (t = {time_ns:.6e} ns): {detail}; dt = {dt_ns:.6e} ns, stable dt = {stable_dt_ns:.6e} ns")]
+    Unstable {
+        /// Step at which it was detected.
+        step: u64,
+        /// Simulated time, ns.
+        time_ns: f64,
+        /// What was seen, and where (node id, position).
+        detail: String,
+        /// The run's time step, ns.
+        dt_ns: f64,
+        /// The stable time step, ns.
+        stable_dt_ns: f64,
+    },
+    /// A checkpoint cannot be read or does not fit the scene.
+    #[error("checkpoint {path}: {message}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// Output could not be produced.
     #[error("output: {0}")]
     Output(String),
@@ -49,7 +71,11 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// Shorthand for [`Error::Invalid`].
-    pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::Invalid {
             field: field.into(),
             value: value.to_string(),

@@ -19,11 +19,19 @@
 //! Units are those of LAMMPS `units nano` (nm, ns, ag, GPa): see [`units`].
 #![warn(missing_docs)]
 
+pub mod bc;
+pub mod checkpoint;
 pub mod error;
+pub mod forces;
 pub mod geometry;
+pub mod lammps;
+pub mod model;
+pub mod neighbors;
 pub mod network;
 pub mod output;
+pub mod run;
 pub mod scene;
+pub mod sim;
 pub mod units;
 
 pub use error::{Error, Result};

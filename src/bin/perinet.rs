@@ -2,11 +2,15 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use perinet::{network, output, scene::Scene};
+use perinet::{network, output, run, scene::Scene};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "perinet", version, about = "Peridynamic 3-D nanofiber networks and CNT composites")]
+#[command(
+    name = "perinet",
+    version,
+    about = "Peridynamic 3-D nanofiber networks and CNT composites"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,6 +33,83 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<String>,
     },
+    /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scene file (TOML); omit with --resume.
+    scene: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Number of steps (overrides the scene's duration).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed (overrides the scene's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Override a scene value by dotted path (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    set: Vec<String>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+    /// Continue the run in DIR from its last checkpoint.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "seed", "set"])]
+    resume: Option<PathBuf>,
+}
+
+fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
+    if let Some(t) = a.threads {
+        if t == 0 {
+            anyhow::bail!("invalid value for `--threads` = 0: must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()?;
+    }
+    let summary = if let Some(dir) = a.resume {
+        let opts = run::RunOptions {
+            out: dir.clone(),
+            steps: a.steps,
+            quiet: a.quiet,
+            stop_after: None,
+        };
+        run::resume(&dir, &opts).with_context(|| format!("resuming {}", dir.display()))?
+    } else {
+        let scene_path = a
+            .scene
+            .ok_or_else(|| anyhow::anyhow!("a scene file is needed (or --resume DIR)"))?;
+        let out = a
+            .out
+            .ok_or_else(|| anyhow::anyhow!("--out DIR is needed"))?;
+        let sc = load_scene(&scene_path, a.seed, &a.set)?;
+        let opts = run::RunOptions {
+            out: out.clone(),
+            steps: a.steps,
+            quiet: a.quiet,
+            stop_after: None,
+        };
+        run::run(&sc, &opts).with_context(|| format!("running {} (outputs in {} are valid up to the last row; resume from the last checkpoint)", scene_path.display(), out.display()))?
+    };
+    println!(
+        "{}: {} nodes, {} bonds, {} steps of {:.4e} ns ({:.4} ns) in {:.2} s; {:.3e} bond updates/s; {} bonds broken",
+        summary.scene,
+        summary.nodes,
+        summary.bonds,
+        summary.steps,
+        summary.dt,
+        summary.time_ns,
+        summary.wall_seconds,
+        summary.bond_updates_per_second,
+        summary.broken_bonds
+    );
+    Ok(())
 }
 
 fn load_scene(path: &PathBuf, seed: Option<u64>, set: &[String]) -> anyhow::Result<Scene> {
@@ -42,9 +123,16 @@ fn load_scene(path: &PathBuf, seed: Option<u64>, set: &[String]) -> anyhow::Resu
 fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Generate { scene, out, seed, set } => {
+        Command::Run(a) => run_cmd(a)?,
+        Command::Generate {
+            scene,
+            out,
+            seed,
+            set,
+        } => {
             let sc = load_scene(&scene, seed, &set)?;
-            let net = network::generate(&sc).with_context(|| format!("generating {}", scene.display()))?;
+            let net = network::generate(&sc)
+                .with_context(|| format!("generating {}", scene.display()))?;
             output::write_network(&out, &net)?;
             let s = &net.stats;
             println!(

@@ -12,7 +12,11 @@ pub fn cnt_nodes(c: &CntSpec) -> (Vec<Vec3>, f64) {
     let axis = Vec3::new(c.axis[0], c.axis[1], c.axis[2]).normalize();
     let base = Vec3::new(c.base_nm[0], c.base_nm[1], c.base_nm[2]);
     // Two unit vectors normal to the axis.
-    let helper = if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let helper = if axis.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
     let e1 = axis.cross(&helper).normalize();
     let e2 = axis.cross(&e1);
     let rings = (c.length_nm / c.ring_spacing_nm + 1e-9).floor() as usize + 1;
@@ -26,6 +30,7 @@ pub fn cnt_nodes(c: &CntSpec) -> (Vec<Vec3>, f64) {
             pts.push(center + (e1 * a.cos() + e2 * a.sin()) * r);
         }
     }
-    let vol = std::f64::consts::PI * c.diameter_nm * c.wall_thickness_nm * c.ring_spacing_nm / n as f64;
+    let vol =
+        std::f64::consts::PI * c.diameter_nm * c.wall_thickness_nm * c.ring_spacing_nm / n as f64;
     (pts, vol)
 }

@@ -62,7 +62,12 @@ pub struct FiberGrowth {
 }
 
 /// Grows one fiber from `seed` inside `domain` (the seed must be inside).
-pub fn grow_fiber(p: &FiberParams, seed: Vec3, domain: &dyn Region, rng: &mut ChaCha8Rng) -> FiberGrowth {
+pub fn grow_fiber(
+    p: &FiberParams,
+    seed: Vec3,
+    domain: &dyn Region,
+    rng: &mut ChaCha8Rng,
+) -> FiberGrowth {
     let mut points = Vec::with_capacity(p.nodes);
     points.push(seed);
     let mut rejected = 0;

@@ -28,6 +28,8 @@ pub enum BodyKind {
     Fiber,
     /// A carbon nanotube (rings of nodes).
     Cnt,
+    /// A 3-D solid (lattice block or LAMMPS data).
+    Solid,
 }
 
 /// One body: a contiguous range of nodes.
@@ -88,6 +90,8 @@ pub struct Nodes {
     pub material: Vec<u32>,
     /// Node volume, nm³.
     pub volume: Vec<f64>,
+    /// Mass density, ag/nm³.
+    pub density: Vec<f64>,
 }
 
 impl Nodes {
@@ -99,12 +103,13 @@ impl Nodes {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
-    fn push(&mut self, p: Vec3, body: u32, group: u32, material: u32, volume: f64) {
+    fn push(&mut self, p: Vec3, body: u32, group: u32, material: u32, volume: f64, density: f64) {
         self.position.push(p);
         self.body.push(body);
         self.group.push(group);
         self.material.push(material);
         self.volume.push(volume);
+        self.density.push(density);
     }
 }
 
@@ -140,19 +145,27 @@ struct FamilyRegions {
 fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyRegions> {
     let (domain_spec, domain_field) = match &fam.domain {
         Some(d) => (d, format!("families[{i}].domain")),
-        None => (scene.domain.as_ref().expect("validated: a domain exists"), "domain".to_string()),
+        None => (
+            scene.domain.as_ref().expect("validated: a domain exists"),
+            "domain".to_string(),
+        ),
     };
     let (domain, dv) = domain_spec.build_nonempty(&domain_field)?;
     let seed_field = format!("families[{i}].seed_region");
     let (seed, _) = fam.seed_region.build_nonempty(&seed_field)?;
     // The seed region must overlap the domain: probe it with a fixed stream.
     let mut rng = fiber_rng(scene.seed, i, u32::MAX as usize);
-    let overlaps = (0..4096).any(|_| seed.sample_uniform(&mut rng).is_some_and(|p| domain.contains(&p)));
+    let overlaps = (0..4096).any(|_| {
+        seed.sample_uniform(&mut rng)
+            .is_some_and(|p| domain.contains(&p))
+    });
     if !overlaps {
         return Err(Error::invalid(
             seed_field,
             format!("{:?}", fam.seed_region),
-            format!("lies outside the family's domain (`{domain_field}`): no seed point can be placed"),
+            format!(
+                "lies outside the family's domain (`{domain_field}`): no seed point can be placed"
+            ),
         ));
     }
     // More fibers than fit: their volume would exceed the domain's.
@@ -185,7 +198,10 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     for (fi, fam) in scene.families.iter().enumerate() {
         let regions = family_regions(scene, fi, fam)?;
         let material = scene.material_index(&fam.material).expect("validated") as u32;
-        let direction = fam.direction.map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
+        let rho = scene.materials[material as usize].density_ag_per_nm3;
+        let direction = fam
+            .direction
+            .map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
         let params = FiberParams {
             nodes: fam.nodes_per_fiber,
             spacing: fam.spacing_nm,
@@ -200,7 +216,10 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             .seed_mean_nm
             .map(|m| Vec3::new(m[0], m[1], m[2]))
             .unwrap_or_else(|| regions.seed.bounding_box().center());
-        let seed_std = fam.seed_std_nm.map(|s| Vec3::new(s[0], s[1], s[2])).unwrap_or_else(Vec3::zeros);
+        let seed_std = fam
+            .seed_std_nm
+            .map(|s| Vec3::new(s[0], s[1], s[2]))
+            .unwrap_or_else(Vec3::zeros);
         let grown: Vec<Result<FiberGrowth>> = (0..fam.count)
             .into_par_iter()
             .map(|k| {
@@ -232,7 +251,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
                 cut_short: g.cut_short,
             });
             for p in g.points {
-                nodes.push(p, body, group, material, node_volume);
+                nodes.push(p, body, group, material, node_volume, rho);
             }
         }
         groups.push(Group {
@@ -250,6 +269,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     }
     for c in &scene.cnts {
         let material = scene.material_index(&c.material).expect("validated") as u32;
+        let rho = scene.materials[material as usize].density_ag_per_nm3;
         let group = groups.len() as u32;
         let body = bodies.len() as u32;
         let (pts, vol) = cnt_nodes(c);
@@ -261,7 +281,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             cut_short: false,
         });
         for p in pts {
-            nodes.push(p, body, group, material, vol);
+            nodes.push(p, body, group, material, vol, rho);
         }
         groups.push(Group {
             name: c.name.clone(),
@@ -275,6 +295,63 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             nodes_per_ring: Some(c.nodes_per_ring),
         });
     }
+    for b in &scene.blocks {
+        let material = scene.material_index(&b.material).expect("validated") as u32;
+        let rho = scene.materials[material as usize].density_ag_per_nm3;
+        let group = groups.len() as u32;
+        let body = bodies.len() as u32;
+        let start = nodes.len();
+        let o = Vec3::new(b.origin_nm[0], b.origin_nm[1], b.origin_nm[2]);
+        let h = b.spacing_nm;
+        // x fastest, as LAMMPS create_atoms orders a lattice.
+        for k in 0..b.counts[2] {
+            for j in 0..b.counts[1] {
+                for i in 0..b.counts[0] {
+                    let p = o + Vec3::new(i as f64, j as f64, k as f64) * h;
+                    nodes.push(p, body, group, material, h * h * h, rho);
+                }
+            }
+        }
+        bodies.push(Body {
+            kind: BodyKind::Solid,
+            group,
+            start,
+            len: nodes.len() - start,
+            cut_short: false,
+        });
+        groups.push(solid_group(&b.name, material, h));
+    }
+    for (di, d) in scene.lammps_data.iter().enumerate() {
+        let path = scene.base_dir.join(&d.path);
+        let atoms = crate::lammps::read_peri_data(&path)?;
+        let group = groups.len() as u32;
+        let body = bodies.len() as u32;
+        let start = nodes.len();
+        for a in &atoms {
+            let m = d.materials.get(a.atom_type - 1).ok_or_else(|| {
+                Error::invalid(
+                    format!("lammps_data[{di}].materials"),
+                    format!("{:?}", d.materials),
+                    format!(
+                        "{} has atom type {} but only {} materials are listed",
+                        path.display(),
+                        a.atom_type,
+                        d.materials.len()
+                    ),
+                )
+            })?;
+            let material = scene.material_index(m).expect("validated") as u32;
+            nodes.push(a.position, body, group, material, a.volume, a.density);
+        }
+        bodies.push(Body {
+            kind: BodyKind::Solid,
+            group,
+            start,
+            len: nodes.len() - start,
+            cut_short: false,
+        });
+        groups.push(solid_group(&d.name, 0, d.spacing_nm));
+    }
     // The scene domain is usually every family's: reuse its volume then.
     let scene_domain_volume = match &scene.domain {
         Some(d) => match scene.families.iter().position(|f| f.domain.is_none()) {
@@ -283,13 +360,33 @@ pub fn generate(scene: &Scene) -> Result<Network> {
         },
         None => None,
     };
-    let stats = Stats::compute(&nodes, &bodies, &groups, &domain_volumes, scene_domain_volume);
+    let stats = Stats::compute(
+        &nodes,
+        &bodies,
+        &groups,
+        &domain_volumes,
+        scene_domain_volume,
+    );
     Ok(Network {
         nodes,
         bodies,
         groups,
         stats,
     })
+}
+
+fn solid_group(name: &str, material: u32, spacing: f64) -> Group {
+    Group {
+        name: name.to_string(),
+        kind: BodyKind::Solid,
+        material,
+        spacing_nm: spacing,
+        diameter_nm: 0.0,
+        direction: None,
+        direction_mode: None,
+        sigma: None,
+        nodes_per_ring: None,
+    }
 }
 
 fn draw_seed(

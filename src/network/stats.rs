@@ -70,7 +70,11 @@ impl Stats {
         for (gi, g) in groups.iter().enumerate() {
             let members: Vec<&Body> = bodies.iter().filter(|b| b.group as usize == gi).collect();
             let n_nodes: usize = members.iter().map(|b| b.len).sum();
-            let vol: f64 = members.iter().flat_map(|b| b.range()).map(|i| nodes.volume[i]).sum();
+            let vol: f64 = members
+                .iter()
+                .flat_map(|b| b.range())
+                .map(|i| nodes.volume[i])
+                .sum();
             let (mut cos_sum, mut cos_n) = (0.0, 0usize);
             if g.kind == BodyKind::Fiber {
                 fiber_volume += vol;
@@ -146,7 +150,13 @@ pub fn expected_mean_cosine(sigma: f64) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
     for i in 0..=n {
         let rho = i as f64 * h;
-        let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        let w = if i == 0 || i == n {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
         let a = rho / s2;
         let g = rho * rho * (-(rho - 1.0) * (rho - 1.0) / (2.0 * s2)).exp();
         // e^{−a} sinh a / a and e^{−a}(a cosh a − sinh a)/a², with series

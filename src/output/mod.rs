@@ -4,8 +4,9 @@
 
 mod network_files;
 mod preview;
+pub mod run_files;
 
-pub use network_files::{write_nodes_csv, write_fibers_vtk, write_stats_json};
+pub use network_files::{write_fibers_vtk, write_nodes_csv, write_stats_json};
 pub use preview::write_preview_png;
 
 use crate::error::{Error, Result};
@@ -15,7 +16,10 @@ use std::path::Path;
 
 /// Writes `path` atomically: `fill` writes into a buffered temporary file
 /// beside it, which is then renamed to `path`.
-pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     let tmp = tmp_path(path);
     let res = (|| {
         let f = std::fs::File::create(&tmp)?;
@@ -34,7 +38,10 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::R
 
 /// The temporary name used while `path` is written.
 pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(".tmp");
     path.with_file_name(name)
 }

@@ -42,9 +42,13 @@ pub fn write_fibers_vtk(path: &Path, net: &Network) -> Result<()> {
                     lines.push(b.range().collect());
                 }
             }
+            BodyKind::Solid => {} // points only
             BodyKind::Cnt => {
                 // Rings are stored consecutively.
-                let ring = net.groups[b.group as usize].nodes_per_ring.unwrap_or(b.len).max(1);
+                let ring = net.groups[b.group as usize]
+                    .nodes_per_ring
+                    .unwrap_or(b.len)
+                    .max(1);
                 let rings = b.len / ring;
                 for k in 0..rings {
                     let s = b.start + k * ring;
@@ -80,7 +84,11 @@ pub fn write_fibers_vtk(path: &Path, net: &Network) -> Result<()> {
             writeln!(w)?;
         }
         writeln!(w, "POINT_DATA {}", n.len())?;
-        for (name, data) in [("fiber", &n.body), ("family", &n.group), ("material", &n.material)] {
+        for (name, data) in [
+            ("fiber", &n.body),
+            ("family", &n.group),
+            ("material", &n.material),
+        ] {
             writeln!(w, "SCALARS {name} int 1")?;
             writeln!(w, "LOOKUP_TABLE default")?;
             for v in data.iter() {

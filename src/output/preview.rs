@@ -82,7 +82,10 @@ fn draw_view(
             (ph as f64 / 2.0 - (y - cy) * scale).round() as i32,
         )
     };
-    area.draw(&Rectangle::new([(1, 1), (pw as i32 - 2, ph as i32 - 2)], RGBColor(200, 200, 200)))?;
+    area.draw(&Rectangle::new(
+        [(1, 1), (pw as i32 - 2, ph as i32 - 2)],
+        RGBColor(200, 200, 200),
+    ))?;
     // Fibers first, then CNTs on top (rings and axial lines, thicker).
     for b in net.bodies.iter().filter(|b| b.kind == BodyKind::Fiber) {
         let pixels: Vec<(i32, i32)> = b.range().map(|i| px(pts[i])).collect();
@@ -95,7 +98,10 @@ fn draw_view(
     }
     let cnt_color = RGBColor(0, 110, 200);
     for b in net.bodies.iter().filter(|b| b.kind == BodyKind::Cnt) {
-        let ring = net.groups[b.group as usize].nodes_per_ring.unwrap_or(b.len).max(1);
+        let ring = net.groups[b.group as usize]
+            .nodes_per_ring
+            .unwrap_or(b.len)
+            .max(1);
         let rings = b.len / ring;
         for k in 0..rings {
             let s = b.start + k * ring;
@@ -104,7 +110,9 @@ fn draw_view(
             area.draw(&PathElement::new(l, cnt_color.stroke_width(2)))?;
         }
         for j in 0..ring {
-            let l: Vec<(i32, i32)> = (0..rings).map(|k| px(pts[b.start + k * ring + j])).collect();
+            let l: Vec<(i32, i32)> = (0..rings)
+                .map(|k| px(pts[b.start + k * ring + j]))
+                .collect();
             area.draw(&PathElement::new(l, cnt_color.stroke_width(1)))?;
         }
     }

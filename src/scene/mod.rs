@@ -9,9 +9,14 @@
 //! `scenes/` are the reference for the format; `README.md` documents it.
 
 pub mod overrides;
+mod physics;
 mod region;
 mod validate;
 
+pub use physics::{
+    BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, Crossover, InitialVelocitySpec,
+    LammpsDataSpec, RunSpec,
+};
 pub use region::RegionSpec;
 
 use crate::error::{Error, Result};
@@ -45,6 +50,30 @@ pub struct Scene {
     /// Carbon nanotubes.
     #[serde(default)]
     pub cnts: Vec<CntSpec>,
+    /// 3-D solid blocks on a simple-cubic lattice.
+    #[serde(default)]
+    pub blocks: Vec<BlockSpec>,
+    /// Nodes read from LAMMPS data files.
+    #[serde(default)]
+    pub lammps_data: Vec<LammpsDataSpec>,
+    /// How bonds form.
+    #[serde(default)]
+    pub bonds: BondsSpec,
+    /// Run control.
+    #[serde(default)]
+    pub run: RunSpec,
+    /// Boundary conditions.
+    #[serde(default)]
+    pub boundary: Vec<BoundarySpec>,
+    /// Initial velocity field.
+    #[serde(default)]
+    pub initial_velocity: Option<InitialVelocitySpec>,
+    /// A base scene file this one extends (resolved when the file is read).
+    #[serde(default, skip_serializing)]
+    pub extends: Option<String>,
+    /// Directory of the scene file (relative paths resolve against it).
+    #[serde(skip)]
+    pub base_dir: std::path::PathBuf,
 }
 
 fn default_seed() -> u64 {
@@ -208,6 +237,49 @@ fn default_wall() -> f64 {
     0.34
 }
 
+fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::Table> {
+    let Some(base) = table.remove("extends") else {
+        return Ok(table);
+    };
+    let origin = path.display().to_string();
+    let base = base
+        .as_str()
+        .ok_or_else(|| Error::invalid("extends", &base, "must be a file name (string)"))?;
+    if depth > 8 {
+        return Err(Error::invalid(
+            "extends",
+            base,
+            "more than 8 levels of `extends` (a cycle?)",
+        ));
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    let text = std::fs::read_to_string(&base_path).map_err(|e| {
+        Error::invalid(
+            "extends",
+            base,
+            format!("{origin}: cannot read {}: {e}", base_path.display()),
+        )
+    })?;
+    let base_table: toml::Table = toml::from_str(&text).map_err(|e| Error::SceneParse {
+        path: base_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut merged = resolve_extends(&base_path, base_table, depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 impl Scene {
     /// Parses scene text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str, sets: &[String]) -> Result<Scene> {
@@ -233,10 +305,29 @@ impl Scene {
         Ok(scene)
     }
 
-    /// Reads and validates a scene file, applying `--set` overrides.
+    /// Reads and validates a scene file, applying `--set` overrides. A
+    /// top-level `extends = "base.toml"` (relative to the file) reads the
+    /// base first and merges this file over it: tables merge key by key,
+    /// any other value (arrays included) replaces the base's.
     pub fn from_file(path: &Path, sets: &[String]) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Scene::from_toml_str(&text, &path.display().to_string(), sets)
+        let origin = path.display().to_string();
+        let table: toml::Table = toml::from_str(&text).map_err(|e| Error::SceneParse {
+            path: origin.clone(),
+            message: e.to_string(),
+        })?;
+        let text = if table.contains_key("extends") {
+            let merged = resolve_extends(path, table, 0)?;
+            toml::to_string(&merged).map_err(|e| Error::SceneParse {
+                path: origin.clone(),
+                message: e.to_string(),
+            })?
+        } else {
+            text
+        };
+        let mut s = Scene::from_toml_str(&text, &origin, sets)?;
+        s.base_dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+        Ok(s)
     }
 
     /// Index of a material by name.

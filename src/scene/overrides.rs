@@ -26,7 +26,10 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
         .ok_or_else(|| Error::Override(spec.into(), "expected key.path=value".into()))?;
     let path = path.trim();
     if path.is_empty() || path.split('.').any(str::is_empty) {
-        return Err(Error::Override(spec.into(), format!("bad key path `{path}`")));
+        return Err(Error::Override(
+            spec.into(),
+            format!("bad key path `{path}`"),
+        ));
     }
     let value = parse_value(raw.trim());
     let keys: Vec<&str> = path.split('.').collect();
@@ -40,16 +43,23 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
                     t.insert((*key).to_string(), value);
                     return Ok(());
                 }
-                t.get_mut(*key)
-                    .ok_or_else(|| Error::Override(spec.into(), format!("no key `{key}` under `{here}`")))?
+                t.get_mut(*key).ok_or_else(|| {
+                    Error::Override(spec.into(), format!("no key `{key}` under `{here}`"))
+                })?
             }
             Value::Array(a) => {
                 let len = a.len();
                 let i: usize = key.parse().map_err(|_| {
-                    Error::Override(spec.into(), format!("`{here}` is an array: `{key}` is not an index"))
+                    Error::Override(
+                        spec.into(),
+                        format!("`{here}` is an array: `{key}` is not an index"),
+                    )
                 })?;
                 let slot = a.get_mut(i).ok_or_else(|| {
-                    Error::Override(spec.into(), format!("index {i} out of range for `{here}` (length {len})"))
+                    Error::Override(
+                        spec.into(),
+                        format!("index {i} out of range for `{here}` (length {len})"),
+                    )
                 })?;
                 if last {
                     *slot = value;
@@ -89,7 +99,9 @@ mod tests {
     use super::*;
 
     fn table() -> Table {
-        "a = 1\n[b]\nc = 2.0\n[[f]]\ns = 0.1\n[[f]]\ns = 0.2\n".parse().unwrap()
+        "a = 1\n[b]\nc = 2.0\n[[f]]\ns = 0.1\n[[f]]\ns = 0.2\n"
+            .parse()
+            .unwrap()
     }
 
     #[test]
@@ -108,7 +120,9 @@ mod tests {
     #[test]
     fn rejects_bad_paths() {
         let mut t = table();
-        for bad in ["nokey", "x.y=1", "f.7.s=1", "f.s=1", "a.b=1", "=1", "b..c=1"] {
+        for bad in [
+            "nokey", "x.y=1", "f.7.s=1", "f.s=1", "a.b=1", "=1", "b..c=1",
+        ] {
             let e = apply(&mut t, bad).unwrap_err().to_string();
             assert!(e.contains(bad), "{e}");
         }

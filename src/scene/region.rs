@@ -77,7 +77,9 @@ impl RegionSpec {
                         return Err(Error::invalid(
                             format!("{field}.max_nm"),
                             format!("{max_nm:?}"),
-                            format!("must exceed min_nm = {min_nm:?} on every axis (the box is empty)"),
+                            format!(
+                                "must exceed min_nm = {min_nm:?} on every axis (the box is empty)"
+                            ),
                         ));
                     }
                 }
@@ -92,13 +94,25 @@ impl RegionSpec {
                 let base = finite3(&format!("{field}.base_nm"), base_nm)?;
                 let a = finite3(&format!("{field}.axis"), axis)?;
                 if a.norm() < 1e-12 {
-                    return Err(Error::invalid(format!("{field}.axis"), format!("{axis:?}"), "must not be zero"));
+                    return Err(Error::invalid(
+                        format!("{field}.axis"),
+                        format!("{axis:?}"),
+                        "must not be zero",
+                    ));
                 }
                 if !(*radius_nm > 0.0 && radius_nm.is_finite()) {
-                    return Err(Error::invalid(format!("{field}.radius_nm"), radius_nm, "must be positive and finite"));
+                    return Err(Error::invalid(
+                        format!("{field}.radius_nm"),
+                        radius_nm,
+                        "must be positive and finite",
+                    ));
                 }
                 if !(*height_nm > 0.0 && height_nm.is_finite()) {
-                    return Err(Error::invalid(format!("{field}.height_nm"), height_nm, "must be positive and finite"));
+                    return Err(Error::invalid(
+                        format!("{field}.height_nm"),
+                        height_nm,
+                        "must be positive and finite",
+                    ));
                 }
                 Box::new(Cylinder::new(base, a, *radius_nm, *height_nm))
             }
@@ -113,7 +127,11 @@ impl RegionSpec {
             }
             RegionSpec::Union { of } | RegionSpec::Intersection { of } => {
                 if of.is_empty() {
-                    return Err(Error::invalid(format!("{field}.of"), "[]", "needs at least one region"));
+                    return Err(Error::invalid(
+                        format!("{field}.of"),
+                        "[]",
+                        "needs at least one region",
+                    ));
                 }
                 let members = of
                     .iter()
@@ -135,7 +153,11 @@ impl RegionSpec {
         let r = self.build(field)?;
         let v = r.volume();
         if v <= 0.0 {
-            return Err(Error::invalid(field, format!("{self:?}"), "the region is empty (volume 0)"));
+            return Err(Error::invalid(
+                field,
+                format!("{self:?}"),
+                "the region is empty (volume 0)",
+            ));
         }
         Ok((r, v))
     }

@@ -16,7 +16,11 @@ fn nonneg(field: String, v: f64) -> Result<()> {
     if v >= 0.0 && v.is_finite() {
         Ok(())
     } else {
-        Err(Error::invalid(field, v, "must be zero or positive and finite"))
+        Err(Error::invalid(
+            field,
+            v,
+            "must be zero or positive and finite",
+        ))
     }
 }
 
@@ -25,7 +29,11 @@ fn nonzero_dir(field: String, v: &[f64; 3]) -> Result<()> {
     if v.iter().all(|x| x.is_finite()) && n2 > 1e-24 {
         Ok(())
     } else {
-        Err(Error::invalid(field, format!("{v:?}"), "must be a finite, non-zero vector"))
+        Err(Error::invalid(
+            field,
+            format!("{v:?}"),
+            "must be a finite, non-zero vector",
+        ))
     }
 }
 
@@ -41,25 +49,45 @@ impl Scene {
         for (i, m) in self.materials.iter().enumerate() {
             let f = |k: &str| format!("materials[{i}].{k}");
             if self.materials[..i].iter().any(|o| o.name == m.name) {
-                return Err(Error::invalid(f("name"), &m.name, "is used by an earlier material"));
+                return Err(Error::invalid(
+                    f("name"),
+                    &m.name,
+                    "is used by an earlier material",
+                ));
             }
             positive(f("youngs_modulus_gpa"), m.youngs_modulus_gpa)?;
             positive(f("density_ag_per_nm3"), m.density_ag_per_nm3)?;
             // s0 = +inf is allowed (bonds never break); NaN and negative are not.
             if m.critical_stretch.is_nan() || m.critical_stretch < 0.0 {
-                return Err(Error::invalid(f("critical_stretch"), m.critical_stretch, "must be zero or positive (inf: never breaks)"));
+                return Err(Error::invalid(
+                    f("critical_stretch"),
+                    m.critical_stretch,
+                    "must be zero or positive (inf: never breaks)",
+                ));
             }
         }
         for (i, fam) in self.families.iter().enumerate() {
             let f = |k: &str| format!("families[{i}].{k}");
             if self.families[..i].iter().any(|o| o.name == fam.name) {
-                return Err(Error::invalid(f("name"), &fam.name, "is used by an earlier family"));
+                return Err(Error::invalid(
+                    f("name"),
+                    &fam.name,
+                    "is used by an earlier family",
+                ));
             }
             if self.material_index(&fam.material).is_none() {
-                return Err(Error::invalid(f("material"), &fam.material, self.known_materials()));
+                return Err(Error::invalid(
+                    f("material"),
+                    &fam.material,
+                    self.known_materials(),
+                ));
             }
             if fam.nodes_per_fiber == 0 {
-                return Err(Error::invalid(f("nodes_per_fiber"), 0, "must be at least 1"));
+                return Err(Error::invalid(
+                    f("nodes_per_fiber"),
+                    0,
+                    "must be at least 1",
+                ));
             }
             positive(f("spacing_nm"), fam.spacing_nm)?;
             positive(f("diameter_nm"), fam.diameter_nm)?;
@@ -70,7 +98,11 @@ impl Scene {
             }
             match (fam.direction_mode, &fam.direction) {
                 (DirectionMode::Fixed, None) => {
-                    return Err(Error::invalid(f("direction"), "(missing)", "direction_mode = \"fixed\" needs a direction vector"));
+                    return Err(Error::invalid(
+                        f("direction"),
+                        "(missing)",
+                        "direction_mode = \"fixed\" needs a direction vector",
+                    ));
                 }
                 (_, Some(d)) => nonzero_dir(f("direction"), d)?,
                 _ => {}
@@ -78,14 +110,22 @@ impl Scene {
             match fam.seed_distribution {
                 SeedDistribution::Normal => {
                     let std = fam.seed_std_nm.ok_or_else(|| {
-                        Error::invalid(f("seed_std_nm"), "(missing)", "seed_distribution = \"normal\" needs seed_std_nm")
+                        Error::invalid(
+                            f("seed_std_nm"),
+                            "(missing)",
+                            "seed_distribution = \"normal\" needs seed_std_nm",
+                        )
                     })?;
                     for (k, s) in std.iter().enumerate() {
                         nonneg(format!("families[{i}].seed_std_nm[{k}]"), *s)?;
                     }
                     if let Some(m) = fam.seed_mean_nm {
                         if !m.iter().all(|x| x.is_finite()) {
-                            return Err(Error::invalid(f("seed_mean_nm"), format!("{m:?}"), "must be finite"));
+                            return Err(Error::invalid(
+                                f("seed_mean_nm"),
+                                format!("{m:?}"),
+                                "must be finite",
+                            ));
                         }
                     }
                 }
@@ -100,19 +140,35 @@ impl Scene {
                 }
             }
             if fam.domain.is_none() && self.domain.is_none() {
-                return Err(Error::invalid(f("domain"), "(missing)", "the family has no domain and the scene gives no default `domain`"));
+                return Err(Error::invalid(
+                    f("domain"),
+                    "(missing)",
+                    "the family has no domain and the scene gives no default `domain`",
+                ));
             }
         }
         for (i, c) in self.cnts.iter().enumerate() {
             let f = |k: &str| format!("cnts[{i}].{k}");
             if self.cnts[..i].iter().any(|o| o.name == c.name) {
-                return Err(Error::invalid(f("name"), &c.name, "is used by an earlier CNT"));
+                return Err(Error::invalid(
+                    f("name"),
+                    &c.name,
+                    "is used by an earlier CNT",
+                ));
             }
             if self.material_index(&c.material).is_none() {
-                return Err(Error::invalid(f("material"), &c.material, self.known_materials()));
+                return Err(Error::invalid(
+                    f("material"),
+                    &c.material,
+                    self.known_materials(),
+                ));
             }
             if !c.base_nm.iter().all(|x| x.is_finite()) {
-                return Err(Error::invalid(f("base_nm"), format!("{:?}", c.base_nm), "must be finite"));
+                return Err(Error::invalid(
+                    f("base_nm"),
+                    format!("{:?}", c.base_nm),
+                    "must be finite",
+                ));
             }
             nonzero_dir(f("axis"), &c.axis)?;
             positive(f("length_nm"), c.length_nm)?;
@@ -120,14 +176,232 @@ impl Scene {
             positive(f("ring_spacing_nm"), c.ring_spacing_nm)?;
             positive(f("wall_thickness_nm"), c.wall_thickness_nm)?;
             if c.nodes_per_ring < 3 {
-                return Err(Error::invalid(f("nodes_per_ring"), c.nodes_per_ring, "must be at least 3"));
+                return Err(Error::invalid(
+                    f("nodes_per_ring"),
+                    c.nodes_per_ring,
+                    "must be at least 3",
+                ));
             }
             if c.ring_spacing_nm > c.length_nm {
-                return Err(Error::invalid(f("ring_spacing_nm"), c.ring_spacing_nm, format!("exceeds length_nm = {}", c.length_nm)));
+                return Err(Error::invalid(
+                    f("ring_spacing_nm"),
+                    c.ring_spacing_nm,
+                    format!("exceeds length_nm = {}", c.length_nm),
+                ));
             }
         }
-        if self.families.is_empty() && self.cnts.is_empty() {
-            return Err(Error::invalid("families", "[]", "the scene has no families and no CNTs: nothing to generate"));
+        if self.families.is_empty()
+            && self.cnts.is_empty()
+            && self.blocks.is_empty()
+            && self.lammps_data.is_empty()
+        {
+            return Err(Error::invalid(
+                "families",
+                "[]",
+                "the scene has no families, CNTs, blocks or lammps_data: nothing to generate",
+            ));
+        }
+        self.validate_physics()
+    }
+
+    fn validate_physics(&self) -> Result<()> {
+        for (i, b) in self.blocks.iter().enumerate() {
+            let f = |k: &str| format!("blocks[{i}].{k}");
+            if self.material_index(&b.material).is_none() {
+                return Err(Error::invalid(
+                    f("material"),
+                    &b.material,
+                    self.known_materials(),
+                ));
+            }
+            if !b.origin_nm.iter().all(|x| x.is_finite()) {
+                return Err(Error::invalid(
+                    f("origin_nm"),
+                    format!("{:?}", b.origin_nm),
+                    "must be finite",
+                ));
+            }
+            if b.counts.contains(&0) {
+                return Err(Error::invalid(
+                    f("counts"),
+                    format!("{:?}", b.counts),
+                    "every count must be at least 1",
+                ));
+            }
+            positive(f("spacing_nm"), b.spacing_nm)?;
+        }
+        for (i, d) in self.lammps_data.iter().enumerate() {
+            let f = |k: &str| format!("lammps_data[{i}].{k}");
+            for (k, m) in d.materials.iter().enumerate() {
+                if self.material_index(m).is_none() {
+                    return Err(Error::invalid(
+                        format!("lammps_data[{i}].materials[{k}]"),
+                        m,
+                        self.known_materials(),
+                    ));
+                }
+            }
+            positive(f("spacing_nm"), d.spacing_nm)?;
+        }
+        let b = &self.bonds;
+        positive("bonds.horizon_factor".into(), b.horizon_factor)?;
+        if let Some(d) = b.crossover_distance_nm {
+            nonneg("bonds.crossover_distance_nm".into(), d)?;
+        }
+        nonneg(
+            "bonds.crossover_stiffness_factor".into(),
+            b.crossover_stiffness_factor,
+        )?;
+        if b.crossover_stretch_factor.is_nan() || b.crossover_stretch_factor < 0.0 {
+            return Err(Error::invalid(
+                "bonds.crossover_stretch_factor",
+                b.crossover_stretch_factor,
+                "must be zero or positive",
+            ));
+        }
+        nonneg(
+            "bonds.interface_distance_nm".into(),
+            b.interface_distance_nm,
+        )?;
+        nonneg(
+            "bonds.interface_stiffness_factor".into(),
+            b.interface_stiffness_factor,
+        )?;
+        if b.interface_stretch_factor.is_nan() || b.interface_stretch_factor < 0.0 {
+            return Err(Error::invalid(
+                "bonds.interface_stretch_factor",
+                b.interface_stretch_factor,
+                "must be zero or positive",
+            ));
+        }
+        let r = &self.run;
+        if let Some(d) = r.duration_ns {
+            nonneg("run.duration_ns".into(), d)?;
+        }
+        if let Some(dt) = r.dt_ns {
+            positive("run.dt_ns".into(), dt)?;
+        }
+        if !(r.safety_factor > 0.0 && r.safety_factor <= 1.0) {
+            return Err(Error::invalid(
+                "run.safety_factor",
+                r.safety_factor,
+                "must be in (0, 1]",
+            ));
+        }
+        if r.energy_every == 0 {
+            return Err(Error::invalid("run.energy_every", 0, "must be at least 1"));
+        }
+        for (k, t) in r.frames_ns.iter().enumerate() {
+            nonneg(format!("run.frames_ns[{k}]"), *t)?;
+        }
+        for (i, bc) in self.boundary.iter().enumerate() {
+            let f = |k: &str| format!("boundary[{i}].{k}");
+            if self.boundary[..i].iter().any(|o| o.name == bc.name) {
+                return Err(Error::invalid(
+                    f("name"),
+                    &bc.name,
+                    "is used by an earlier boundary condition",
+                ));
+            }
+            if bc.name.is_empty() || bc.name.contains([',', ' ', '"']) {
+                return Err(Error::invalid(
+                    f("name"),
+                    format!("{:?}", bc.name),
+                    "must be non-empty, without spaces, commas or quotes (it names CSV columns)",
+                ));
+            }
+            bc.region.build(&f("region"))?;
+            for g in &bc.groups {
+                let known = self.families.iter().any(|x| &x.name == g)
+                    || self.cnts.iter().any(|x| &x.name == g)
+                    || self.blocks.iter().any(|x| &x.name == g)
+                    || self.lammps_data.iter().any(|x| &x.name == g);
+                if !known {
+                    return Err(Error::invalid(
+                        f("groups"),
+                        g,
+                        "no family, CNT, block or lammps_data of that name",
+                    ));
+                }
+            }
+            use super::BoundaryKind as K;
+            match bc.kind {
+                K::Velocity => {
+                    let v = bc.velocity_nm_per_ns.ok_or_else(|| {
+                        Error::invalid(
+                            f("velocity_nm_per_ns"),
+                            "(missing)",
+                            "kind = \"velocity\" needs velocity_nm_per_ns",
+                        )
+                    })?;
+                    if !v.iter().all(|x| x.is_finite()) {
+                        return Err(Error::invalid(
+                            f("velocity_nm_per_ns"),
+                            format!("{v:?}"),
+                            "must be finite",
+                        ));
+                    }
+                }
+                K::BodyForce => {
+                    let v = bc.body_force.ok_or_else(|| {
+                        Error::invalid(
+                            f("body_force"),
+                            "(missing)",
+                            "kind = \"body_force\" needs body_force",
+                        )
+                    })?;
+                    if !v.iter().all(|x| x.is_finite()) {
+                        return Err(Error::invalid(
+                            f("body_force"),
+                            format!("{v:?}"),
+                            "must be finite",
+                        ));
+                    }
+                }
+                K::Fixed => {}
+            }
+            if bc.kind != K::Velocity && bc.velocity_nm_per_ns.is_some() {
+                return Err(Error::invalid(
+                    f("velocity_nm_per_ns"),
+                    format!("{:?}", bc.velocity_nm_per_ns),
+                    "only for kind = \"velocity\"",
+                ));
+            }
+            if bc.kind != K::BodyForce && bc.body_force.is_some() {
+                return Err(Error::invalid(
+                    f("body_force"),
+                    format!("{:?}", bc.body_force),
+                    "only for kind = \"body_force\"",
+                ));
+            }
+        }
+        if let Some(iv) = &self.initial_velocity {
+            if iv.axis > 2 {
+                return Err(Error::invalid(
+                    "initial_velocity.axis",
+                    iv.axis,
+                    "must be 0 (x), 1 (y) or 2 (z)",
+                ));
+            }
+            if !(iv.from_nm.is_finite() && iv.to_nm.is_finite()) || iv.from_nm == iv.to_nm {
+                return Err(Error::invalid(
+                    "initial_velocity.to_nm",
+                    iv.to_nm,
+                    format!("must be finite and differ from from_nm = {}", iv.from_nm),
+                ));
+            }
+            for (k, v) in [
+                ("velocity_from", iv.velocity_from),
+                ("velocity_to", iv.velocity_to),
+            ] {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(Error::invalid(
+                        format!("initial_velocity.{k}"),
+                        format!("{v:?}"),
+                        "must be finite",
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -1,0 +1,178 @@
+//! Checkpoints: the whole dynamic state in one file, written atomically
+//! (temporary file, fsync, rename), so a kill at any moment leaves the last
+//! good checkpoint.
+//!
+//! Layout (little endian): magic `PERINETCKPT\0`, u32 format version, u64
+//! length of a JSON header ([`CheckpointMeta`]), the header, then f64
+//! arrays pos, vel, force (3n each), reactions (3k), and one byte per bond
+//! entry per family (broken flags).
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::output::write_atomic;
+use crate::sim::Simulation;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
+/// Format version.
+pub const VERSION: u32 = 1;
+
+/// The header of a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CheckpointMeta {
+    /// Step of the state.
+    pub step: u64,
+    /// Total steps of the run.
+    pub total_steps: u64,
+    /// Time step, ns (must match on resume).
+    pub dt: f64,
+    /// External work, aJ.
+    pub external_work: f64,
+    /// External power of the last step, aJ/ns.
+    pub power: f64,
+    /// Nodes.
+    pub nodes: usize,
+    /// Bond entries per family.
+    pub family_entries: Vec<usize>,
+    /// Number of constraints.
+    pub constraints: usize,
+    /// Bytes of `energy.csv` at this step.
+    pub energy_csv_len: u64,
+    /// Bytes of `dump.lammpstrj` at this step.
+    pub dump_len: u64,
+    /// Frames written so far.
+    pub frames_written: usize,
+    /// perinet version that wrote it.
+    pub perinet_version: String,
+}
+
+fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
+    for p in v {
+        for c in p.iter() {
+            buf.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+}
+
+/// Writes a checkpoint of `sim` to `path` atomically.
+pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
+    let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
+    let st = &sim.state;
+    let mut buf = Vec::with_capacity(64 + header.len() + st.pos.len() * 72);
+    buf.extend_from_slice(MAGIC);
+    buf.extend_from_slice(&VERSION.to_le_bytes());
+    buf.extend_from_slice(&(header.len() as u64).to_le_bytes());
+    buf.extend_from_slice(&header);
+    put_vecs(&mut buf, &st.pos);
+    put_vecs(&mut buf, &st.vel);
+    put_vecs(&mut buf, &st.force);
+    put_vecs(&mut buf, sim.reactions());
+    for f in &sim.model.bonds {
+        buf.extend_from_slice(&f.broken_bytes());
+    }
+    write_atomic(path, |w| w.write_all(&buf))
+}
+
+struct Reader<'a> {
+    data: &'a [u8],
+    at: usize,
+    path: &'a Path,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        if self.at + n > self.data.len() {
+            return Err(Error::Checkpoint {
+                path: self.path.into(),
+                message: format!(
+                    "truncated: needs {} bytes, has {}",
+                    self.at + n,
+                    self.data.len()
+                ),
+            });
+        }
+        let s = &self.data[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    fn u64(&mut self) -> Result<u64> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn vecs(&mut self, n: usize) -> Result<Vec<Vec3>> {
+        let raw = self.take(n * 24)?;
+        Ok(raw
+            .chunks_exact(24)
+            .map(|c| {
+                let f =
+                    |k: usize| f64::from_le_bytes(c[k * 8..k * 8 + 8].try_into().expect("8 bytes"));
+                Vec3::new(f(0), f(1), f(2))
+            })
+            .collect())
+    }
+}
+
+/// Reads a checkpoint into `sim` (whose model must be the same scene's) and
+/// returns its header.
+pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bad = |m: String| Error::Checkpoint {
+        path: path.into(),
+        message: m,
+    };
+    let mut r = Reader {
+        data: &data,
+        at: 0,
+        path,
+    };
+    if r.take(12)? != MAGIC {
+        return Err(bad("not a perinet checkpoint (bad magic)".into()));
+    }
+    let ver = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes"));
+    if ver != VERSION {
+        return Err(bad(format!(
+            "format version {ver}, this perinet reads {VERSION}"
+        )));
+    }
+    let hl = r.u64()? as usize;
+    let meta: CheckpointMeta =
+        serde_json::from_slice(r.take(hl)?).map_err(|e| bad(format!("header: {e}")))?;
+    let n = sim.model.len();
+    let fam: Vec<usize> = sim.model.bonds.iter().map(|f| f.partner.len()).collect();
+    if meta.nodes != n
+        || meta.family_entries != fam
+        || meta.constraints != sim.bcs.constraints.len()
+    {
+        return Err(bad(format!(
+            "does not fit the scene: {} nodes, bonds {:?}, {} constraints in the checkpoint; the scene gives {n}, {fam:?}, {}",
+            meta.nodes,
+            meta.family_entries,
+            meta.constraints,
+            sim.bcs.constraints.len()
+        )));
+    }
+    if meta.dt.to_bits() != sim.dt.to_bits() {
+        return Err(bad(format!(
+            "dt {} differs from the scene's {}",
+            meta.dt, sim.dt
+        )));
+    }
+    sim.state.pos = r.vecs(n)?;
+    sim.state.vel = r.vecs(n)?;
+    sim.state.force = r.vecs(n)?;
+    let reactions = r.vecs(meta.constraints)?;
+    sim.set_reactions(reactions);
+    for f in &sim.model.bonds {
+        let bytes = r.take(f.partner.len())?;
+        f.set_broken_bytes(bytes);
+    }
+    if r.at != data.len() {
+        return Err(bad(format!("{} trailing bytes", data.len() - r.at)));
+    }
+    sim.state.step = meta.step;
+    sim.state.external_work = meta.external_work;
+    sim.state.power = meta.power;
+    Ok(meta)
+}

@@ -1,0 +1,46 @@
+//! Force terms. Each term is a type implementing [`ForceTerm`], in a file
+//! of its own: adding physics adds a module, not an edit of the step loop.
+//!
+//! A term reads positions and adds force densities (ag/(nm²·ns²), force
+//! per unit volume) into each node's own slot: gather, not scatter, so it
+//! runs in parallel without locks and gives the same bits on any number of
+//! threads.
+
+mod bond;
+
+pub use bond::BondForce;
+
+use crate::geometry::Vec3;
+use crate::model::Model;
+use crate::scene::BreakRule;
+
+/// Nodes per parallel work item (fixed, so results never depend on threads).
+pub const CHUNK: usize = 1024;
+
+/// What the step asks of a force evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct EvalCtx {
+    /// Whether bonds may break in this evaluation (not in the set-up one).
+    pub allow_breaking: bool,
+    /// Breaking rule.
+    pub rule: BreakRule,
+    /// Whether energies are wanted (output steps only).
+    pub want_energy: bool,
+}
+
+/// A force term.
+pub trait ForceTerm: Send + Sync {
+    /// Short name (energy column).
+    fn name(&self) -> &'static str;
+    /// Adds this term's force densities into `force` for positions `pos`.
+    /// When `ctx.want_energy`, adds each node's share of the term's energy
+    /// (aJ, already multiplied by the node volume) into `node_energy`.
+    fn add_forces(
+        &mut self,
+        model: &Model,
+        pos: &[Vec3],
+        force: &mut [Vec3],
+        node_energy: &mut [f64],
+        ctx: &EvalCtx,
+    );
+}

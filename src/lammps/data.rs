@@ -1,0 +1,190 @@
+//! Reader of LAMMPS data files with an `Atoms # peri` section
+//! (columns `id type volume density x y z`, optional image flags).
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use std::path::Path;
+
+/// One atom of a peri data file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeriAtom {
+    /// Atom id (from 1).
+    pub id: u64,
+    /// Atom type (from 1).
+    pub atom_type: usize,
+    /// Volume, nm³.
+    pub volume: f64,
+    /// Density, ag/nm³.
+    pub density: f64,
+    /// Position, nm.
+    pub position: Vec3,
+}
+
+/// Reads the `Atoms` section of a LAMMPS peri data file; atoms are returned
+/// sorted by id. Errors name the file, the line and the field.
+pub fn read_peri_data(path: &Path) -> Result<Vec<PeriAtom>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_peri_data(&text, &path.display().to_string())
+}
+
+fn bad(origin: &str, line: usize, what: String) -> Error {
+    Error::SceneParse {
+        path: origin.to_string(),
+        message: format!("line {line}: {what}"),
+    }
+}
+
+/// Parses the text of a peri data file (see [`read_peri_data`]).
+pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
+    let mut natoms: Option<usize> = None;
+    let mut lines = text.lines().enumerate().peekable();
+    // Header: the first line is a comment; then counts until a section.
+    let mut atoms = Vec::new();
+    let mut in_atoms = false;
+    let _ = lines.next();
+    while let Some((ln, raw)) = lines.next() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let lineno = ln + 1;
+        if line.is_empty() {
+            if in_atoms && natoms.is_some_and(|n| atoms.len() >= n) {
+                in_atoms = false;
+            }
+            continue;
+        }
+        if !in_atoms {
+            if let Some(n) = line.strip_suffix("atoms") {
+                natoms = Some(
+                    n.trim()
+                        .parse()
+                        .map_err(|_| bad(origin, lineno, format!("bad atom count `{line}`")))?,
+                );
+                continue;
+            }
+            if line == "Atoms" {
+                if !raw.contains("peri") && raw.contains('#') {
+                    return Err(bad(
+                        origin,
+                        lineno,
+                        format!("Atoms section style is not peri: `{raw}`"),
+                    ));
+                }
+                in_atoms = true;
+                continue;
+            }
+            continue;
+        }
+        let cols: Vec<&str> = line.split_whitespace().collect();
+        if cols.len() != 7 && cols.len() != 10 {
+            // Another section header ends the Atoms section.
+            if cols.len() == 1
+                && cols[0]
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_uppercase())
+            {
+                in_atoms = false;
+                continue;
+            }
+            return Err(bad(
+                origin,
+                lineno,
+                format!(
+                    "expected 7 columns `id type volume density x y z`, got {}",
+                    cols.len()
+                ),
+            ));
+        }
+        let num = |k: usize, name: &str| -> Result<f64> {
+            let v: f64 = cols[k].parse().map_err(|_| {
+                bad(
+                    origin,
+                    lineno,
+                    format!("{name} = `{}` is not a number", cols[k]),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(bad(
+                    origin,
+                    lineno,
+                    format!("{name} = `{}` is not finite", cols[k]),
+                ));
+            }
+            Ok(v)
+        };
+        let id: u64 = cols[0].parse().map_err(|_| {
+            bad(
+                origin,
+                lineno,
+                format!("id = `{}` is not a positive integer", cols[0]),
+            )
+        })?;
+        let atom_type: usize = cols[1].parse().map_err(|_| {
+            bad(
+                origin,
+                lineno,
+                format!("type = `{}` is not a positive integer", cols[1]),
+            )
+        })?;
+        if id == 0 || atom_type == 0 {
+            return Err(bad(origin, lineno, "id and type must be at least 1".into()));
+        }
+        let volume = num(2, "volume")?;
+        let density = num(3, "density")?;
+        if volume <= 0.0 || density <= 0.0 {
+            return Err(bad(
+                origin,
+                lineno,
+                format!("volume = {volume} and density = {density} must be positive"),
+            ));
+        }
+        atoms.push(PeriAtom {
+            id,
+            atom_type,
+            volume,
+            density,
+            position: Vec3::new(num(4, "x")?, num(5, "y")?, num(6, "z")?),
+        });
+    }
+    let n = natoms.ok_or_else(|| bad(origin, 1, "no `N atoms` line in the header".into()))?;
+    if atoms.len() != n {
+        return Err(bad(
+            origin,
+            1,
+            format!(
+                "header says {n} atoms, the Atoms section has {}",
+                atoms.len()
+            ),
+        ));
+    }
+    atoms.sort_by_key(|a| a.id);
+    if atoms.windows(2).any(|w| w[0].id == w[1].id) {
+        return Err(bad(origin, 1, "duplicate atom ids".into()));
+    }
+    Ok(atoms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_a_small_file() {
+        let t = "LAMMPS data\n\n2 atoms\n1 atom types\n\n0 2 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # peri\n\n2 1 1.0 2.0 1 0 0\n1 1 1.0 2.0 0 0 0\n";
+        let a = parse_peri_data(t, "t").unwrap();
+        assert_eq!(a.len(), 2);
+        assert_eq!(a[0].id, 1);
+        assert_eq!(a[1].position, Vec3::new(1.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn names_the_bad_field() {
+        let t = "LAMMPS data\n\n1 atoms\n\nAtoms # peri\n\n1 1 x 2.0 1 0 0\n";
+        let e = parse_peri_data(t, "t").unwrap_err().to_string();
+        assert!(e.contains("volume") && e.contains("line 7"), "{e}");
+        let t = "LAMMPS data\n\n2 atoms\n\nAtoms # peri\n\n1 1 1 2.0 1 0 0\n";
+        assert!(parse_peri_data(t, "t")
+            .unwrap_err()
+            .to_string()
+            .contains("header says 2"));
+    }
+}

@@ -1,0 +1,370 @@
+//! Bond families and their formation from the reference configuration.
+
+use super::calibrate::{micromodulus_1d, micromodulus_3d, micromodulus_chain};
+use crate::geometry::Vec3;
+use crate::neighbors;
+use crate::network::{BodyKind, Network};
+use crate::scene::{BondsSpec, Crossover, MaterialSpec};
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// What a family of bonds joins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BondKind {
+    /// Along a fiber, up to m nodes apart.
+    Fiber,
+    /// Within a CNT, within its horizon.
+    Cnt,
+    /// Within a 3-D solid, within its horizon.
+    Solid,
+    /// Between fibers (or distant parts of one fiber) at crossovers.
+    Crossover,
+    /// Fiber–CNT and CNT–CNT.
+    Interface,
+}
+
+/// One family of bonds as CSR: the entries of node i are
+/// `offsets[i]..offsets[i + 1]`, sorted by partner.
+#[derive(Debug)]
+pub struct BondFamily {
+    /// Kind of the family.
+    pub kind: BondKind,
+    /// Row starts, length n + 1.
+    pub offsets: Vec<usize>,
+    /// Partner node of each entry.
+    pub partner: Vec<u32>,
+    /// Reference length |ξ|, nm.
+    pub r0: Vec<f64>,
+    /// c·ν·V_j: force density per unit stretch, ag/(nm²·ns²).
+    pub coef: Vec<f64>,
+    /// Critical stretch.
+    pub s0: Vec<f64>,
+    /// Broken flag (0 intact, 1 broken); written only by the row's owner.
+    pub broken: Vec<AtomicU8>,
+}
+
+impl Clone for BondFamily {
+    fn clone(&self) -> Self {
+        BondFamily {
+            kind: self.kind,
+            offsets: self.offsets.clone(),
+            partner: self.partner.clone(),
+            r0: self.r0.clone(),
+            coef: self.coef.clone(),
+            s0: self.s0.clone(),
+            broken: self
+                .broken
+                .iter()
+                .map(|b| AtomicU8::new(b.load(Ordering::Relaxed)))
+                .collect(),
+        }
+    }
+}
+
+impl BondFamily {
+    /// Entries of node i.
+    #[inline]
+    pub fn row_range(&self, i: usize) -> std::ops::Range<usize> {
+        self.offsets[i]..self.offsets[i + 1]
+    }
+    /// Whether entry b is broken.
+    #[inline]
+    pub fn is_broken(&self, b: usize) -> bool {
+        self.broken[b].load(Ordering::Relaxed) != 0
+    }
+    /// Marks entry b broken (only the owner of its row may call this).
+    #[inline]
+    pub fn mark_broken(&self, b: usize) {
+        self.broken[b].store(1, Ordering::Relaxed)
+    }
+    /// Broken entries.
+    pub fn broken_entries(&self) -> usize {
+        self.broken
+            .iter()
+            .filter(|b| b.load(Ordering::Relaxed) != 0)
+            .count()
+    }
+    /// The broken flags as bytes (checkpoints).
+    pub fn broken_bytes(&self) -> Vec<u8> {
+        self.broken
+            .iter()
+            .map(|b| b.load(Ordering::Relaxed))
+            .collect()
+    }
+    /// Restores broken flags from bytes.
+    pub fn set_broken_bytes(&self, bytes: &[u8]) {
+        for (b, &v) in self.broken.iter().zip(bytes) {
+            b.store(v, Ordering::Relaxed);
+        }
+    }
+    fn from_rows(kind: BondKind, rows: Vec<Vec<Entry>>) -> BondFamily {
+        let mut f = BondFamily {
+            kind,
+            offsets: vec![0],
+            partner: Vec::new(),
+            r0: Vec::new(),
+            coef: Vec::new(),
+            s0: Vec::new(),
+            broken: Vec::new(),
+        };
+        for mut row in rows {
+            row.sort_by_key(|e| e.partner);
+            for e in row {
+                f.partner.push(e.partner);
+                f.r0.push(e.r0);
+                f.coef.push(e.coef);
+                f.s0.push(e.s0);
+                f.broken.push(AtomicU8::new(0));
+            }
+            f.offsets.push(f.partner.len());
+        }
+        f
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    partner: u32,
+    r0: f64,
+    coef: f64,
+    s0: f64,
+}
+
+/// The result of bond formation.
+pub struct Formed {
+    /// Non-empty families.
+    pub families: Vec<BondFamily>,
+    /// Micromodulus of each body's own bonds.
+    pub body_micromodulus: Vec<f64>,
+    /// Horizon of each body, nm.
+    pub body_horizon: Vec<f64>,
+}
+
+/// Partners of an index-distance chain: m = floor(horizon_factor) nodes on
+/// each side (1e-9 tolerance so that m = 3.0 gives 3).
+pub fn chain_reach(horizon_factor: f64) -> usize {
+    (horizon_factor + 1e-9).floor() as usize
+}
+
+/// Forms every bond of the network.
+///
+/// - Fibers: node a bonds to nodes a ± 1..m of the same fiber (m =
+///   floor(horizon_factor)); c from [`micromodulus_chain`] at the family's
+///   spacing and cross-section, so a straight chain has modulus E.
+/// - CNTs: all pairs of the tube within δ = m × ring spacing; c from
+///   [`micromodulus_1d`] on a node of the middle ring, along the axis.
+/// - Solids: all pairs within δ = m × spacing (≤ δ, as LAMMPS forms
+///   partners); c = 12E/(πδ⁴), with the LAMMPS partial-volume factor if
+///   asked. Within a solid the pair's E is the mean of both materials'.
+/// - Crossovers: fiber nodes of different fibers, or of one fiber more than
+///   m nodes apart, closer than the crossover distance; c and s0 are the
+///   smaller of the two bodies' times the crossover factors.
+/// - Interfaces: fiber–CNT and CNT–CNT pairs closer than the interface
+///   distance; c and s0 likewise with the interface factors.
+///
+/// A horizon below the spacing gives no bonds of that kind (a defined
+/// result, not an error).
+pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Formed {
+    let n = net.nodes.len();
+    let pos = &net.nodes.position;
+    let vol = &net.nodes.volume;
+    let m = chain_reach(spec.horizon_factor);
+    let mut own: Vec<Vec<Entry>> = vec![Vec::new(); n];
+    let mut kind_rows: [Vec<Vec<Entry>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    let mut body_c = vec![0.0; net.bodies.len()];
+    let mut body_h = vec![0.0; net.bodies.len()];
+    let s0_of = |i: usize| materials[net.nodes.material[i] as usize].critical_stretch;
+    let e_of = |i: usize| materials[net.nodes.material[i] as usize].youngs_modulus_gpa;
+    for (bi, b) in net.bodies.iter().enumerate() {
+        let g = &net.groups[b.group as usize];
+        let delta = spec.horizon_factor * g.spacing_nm;
+        body_h[bi] = delta;
+        match b.kind {
+            BodyKind::Fiber => {
+                if m == 0 || b.len < 2 {
+                    continue;
+                }
+                let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
+                let e = e_of(b.start);
+                let c = micromodulus_chain(e, area, g.spacing_nm, m);
+                body_c[bi] = c;
+                for a in 0..b.len {
+                    let i = b.start + a;
+                    let lo = a.saturating_sub(m);
+                    let hi = (a + m).min(b.len - 1);
+                    for bb in lo..=hi {
+                        if bb == a {
+                            continue;
+                        }
+                        let j = b.start + bb;
+                        own[i].push(Entry {
+                            partner: j as u32,
+                            r0: (pos[j] - pos[i]).norm(),
+                            coef: c * vol[j],
+                            s0: s0_of(i).min(s0_of(j)),
+                        });
+                    }
+                }
+            }
+            BodyKind::Cnt | BodyKind::Solid => {
+                let range = b.range();
+                let sub: Vec<Vec3> = pos[range.clone()].to_vec();
+                let csr = neighbors::within(&sub, delta, |_, _| true);
+                if csr.partner.is_empty() {
+                    continue;
+                }
+                let c_body = if b.kind == BodyKind::Cnt {
+                    let ring = g.nodes_per_ring.unwrap_or(1).max(1);
+                    let mid = (b.len / ring / 2) * ring; // first node of the middle ring
+                    let partners: Vec<(Vec3, f64)> = csr
+                        .row(mid)
+                        .iter()
+                        .map(|&j| (sub[j as usize] - sub[mid], vol[b.start + j as usize]))
+                        .collect();
+                    micromodulus_1d(e_of(b.start), &partners, &g.direction.unwrap_or(Vec3::z()))
+                } else {
+                    micromodulus_3d(e_of(b.start), delta)
+                };
+                body_c[bi] = c_body;
+                let lc = g.spacing_nm;
+                for a in 0..b.len {
+                    let i = b.start + a;
+                    for &jj in csr.row(a) {
+                        let j = b.start + jj as usize;
+                        let r0 = (pos[j] - pos[i]).norm();
+                        let c = if b.kind == BodyKind::Solid {
+                            micromodulus_3d(0.5 * (e_of(i) + e_of(j)), delta)
+                        } else {
+                            c_body
+                        };
+                        // LAMMPS pair_peri_pmb: ν = (δ + lc/2 − r0)/lc within lc/2 of δ.
+                        let nu = if spec.partial_volume
+                            && b.kind == BodyKind::Solid
+                            && (r0 - delta).abs() <= 0.5 * lc
+                        {
+                            (-1.0 / (2.0 * (0.5 * lc))) * r0
+                                + (1.0 + (delta - 0.5 * lc) / (2.0 * (0.5 * lc)))
+                        } else {
+                            1.0
+                        };
+                        own[i].push(Entry {
+                            partner: j as u32,
+                            r0,
+                            coef: c * vol[j] * nu,
+                            s0: s0_of(i).min(s0_of(j)),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    // Crossovers and interfaces: one search over fiber and CNT nodes.
+    let cross_on = spec.crossover == Crossover::Bonded;
+    let max_diam = net
+        .groups
+        .iter()
+        .filter(|g| g.kind == BodyKind::Fiber)
+        .map(|g| g.diameter_nm)
+        .fold(0.0, f64::max);
+    let cross_cut = if cross_on {
+        spec.crossover_distance_nm.unwrap_or(max_diam)
+    } else {
+        0.0
+    };
+    let has_cnt = net.bodies.iter().any(|b| b.kind == BodyKind::Cnt);
+    let iface_cut = if has_cnt {
+        spec.interface_distance_nm
+    } else {
+        0.0
+    };
+    let cut = cross_cut.max(iface_cut);
+    let mut cross_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
+    let mut iface_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
+    let mut n_cross = 0;
+    let mut n_iface = 0;
+    if cut > 0.0 {
+        let idx: Vec<usize> = (0..n)
+            .filter(|&i| net.bodies[net.nodes.body[i] as usize].kind != BodyKind::Solid)
+            .collect();
+        let sub: Vec<Vec3> = idx.iter().map(|&i| pos[i]).collect();
+        let kind_of = |i: usize| net.bodies[net.nodes.body[i] as usize].kind;
+        let csr = neighbors::within(&sub, cut, |a, b| {
+            let (i, j) = (idx[a], idx[b]);
+            let (bi, bj) = (net.nodes.body[i], net.nodes.body[j]);
+            let (ki, kj) = (kind_of(i), kind_of(j));
+            if bi == bj {
+                // Only a fiber far along its own length can cross itself.
+                ki == BodyKind::Fiber && i.abs_diff(j) > m
+            } else {
+                !(ki == BodyKind::Fiber && kj == BodyKind::Fiber) || cross_on
+            }
+        });
+        for (a, &i) in idx.iter().enumerate() {
+            for &bj in csr.row(a) {
+                let j = idx[bj as usize];
+                let r0 = (pos[j] - pos[i]).norm();
+                let (bi_, bj_) = (net.nodes.body[i] as usize, net.nodes.body[j] as usize);
+                let both_fiber = kind_of(i) == BodyKind::Fiber && kind_of(j) == BodyKind::Fiber;
+                let cmin = body_c[bi_].min(body_c[bj_]);
+                let s0 = s0_of(i).min(s0_of(j));
+                if both_fiber {
+                    let d = spec.crossover_distance_nm.unwrap_or_else(|| {
+                        0.5 * (net.groups[net.bodies[bi_].group as usize].diameter_nm
+                            + net.groups[net.bodies[bj_].group as usize].diameter_nm)
+                    });
+                    if r0 < d {
+                        cross_rows[i].push(Entry {
+                            partner: j as u32,
+                            r0,
+                            coef: spec.crossover_stiffness_factor * cmin * vol[j],
+                            s0: spec.crossover_stretch_factor * s0,
+                        });
+                        n_cross += 1;
+                    }
+                } else if r0 < iface_cut {
+                    iface_rows[i].push(Entry {
+                        partner: j as u32,
+                        r0,
+                        coef: spec.interface_stiffness_factor * cmin * vol[j],
+                        s0: spec.interface_stretch_factor * s0,
+                    });
+                    n_iface += 1;
+                }
+            }
+        }
+    }
+    // Split `own` by body kind into families.
+    for k in kind_rows.iter_mut() {
+        *k = vec![Vec::new(); n];
+    }
+    for (i, row) in own.into_iter().enumerate() {
+        let slot = match net.bodies[net.nodes.body[i] as usize].kind {
+            BodyKind::Fiber => 0,
+            BodyKind::Cnt => 1,
+            BodyKind::Solid => 2,
+        };
+        kind_rows[slot][i] = row;
+    }
+    let mut families = Vec::new();
+    let [fib, cnt, sol] = kind_rows;
+    for (kind, rows) in [
+        (BondKind::Fiber, fib),
+        (BondKind::Cnt, cnt),
+        (BondKind::Solid, sol),
+    ] {
+        if rows.iter().any(|r| !r.is_empty()) {
+            families.push(BondFamily::from_rows(kind, rows));
+        }
+    }
+    if n_cross > 0 {
+        families.push(BondFamily::from_rows(BondKind::Crossover, cross_rows));
+    }
+    if n_iface > 0 {
+        families.push(BondFamily::from_rows(BondKind::Interface, iface_rows));
+    }
+    Formed {
+        families,
+        body_micromodulus: body_c,
+        body_horizon: body_h,
+    }
+}

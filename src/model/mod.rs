@@ -1,0 +1,161 @@
+//! The model the solver runs on: nodes (structure of arrays, from the
+//! network), materials, and bond families as flat CSR arrays.
+//!
+//! Bonds are formed once, from the reference configuration
+//! ([`bonds::form_bonds`]), and stored twice (i→j in row i and j→i in row
+//! j), so that each node gathers its own force without scatter or atomics.
+
+pub mod bonds;
+pub mod calibrate;
+
+pub use bonds::{BondFamily, BondKind};
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::network::{self, Body, Group, Network, Nodes};
+use crate::scene::{BondsSpec, MaterialSpec, Scene};
+
+/// A model: nodes, bodies, materials and bonds.
+#[derive(Debug)]
+pub struct Model {
+    /// Nodes in their reference configuration.
+    pub nodes: Nodes,
+    /// Bodies (fibers, CNTs, solids): contiguous node ranges.
+    pub bodies: Vec<Body>,
+    /// Groups (families, CNTs, blocks).
+    pub groups: Vec<Group>,
+    /// Materials, indexed by `nodes.material`.
+    pub materials: Vec<MaterialSpec>,
+    /// Bond families.
+    pub bonds: Vec<BondFamily>,
+    /// Micromodulus of each body's own bonds, GPa/nm² (0 if it has none).
+    pub body_micromodulus: Vec<f64>,
+    /// Horizon of each body, nm.
+    pub body_horizon: Vec<f64>,
+}
+
+impl Model {
+    /// Generates the scene's network and forms its bonds.
+    pub fn from_scene(scene: &Scene) -> Result<Model> {
+        let net = network::generate(scene)?;
+        Model::from_network(net, scene.materials.clone(), &scene.bonds)
+    }
+
+    /// Forms the bonds of a network.
+    pub fn from_network(
+        net: Network,
+        materials: Vec<MaterialSpec>,
+        spec: &BondsSpec,
+    ) -> Result<Model> {
+        if let Some(&m) = net
+            .nodes
+            .material
+            .iter()
+            .find(|&&m| m as usize >= materials.len())
+        {
+            return Err(Error::invalid(
+                "materials",
+                m,
+                "a node refers to a material index that does not exist",
+            ));
+        }
+        let formed = bonds::form_bonds(&net, &materials, spec);
+        Ok(Model {
+            nodes: net.nodes,
+            bodies: net.bodies,
+            groups: net.groups,
+            materials,
+            bonds: formed.families,
+            body_micromodulus: formed.body_micromodulus,
+            body_horizon: formed.body_horizon,
+        })
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the model has no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Number of bonds (each counted once, not per direction).
+    pub fn bond_count(&self) -> usize {
+        self.bonds.iter().map(|f| f.partner.len()).sum::<usize>() / 2
+    }
+
+    /// Directed bond entries (each bond appears twice).
+    pub fn bond_entries(&self) -> usize {
+        self.bonds.iter().map(|f| f.partner.len()).sum()
+    }
+
+    /// Memory per bond entry of the CSR arrays, bytes (partner u32, r0,
+    /// coefficient and s0 as f64, broken flag u8, plus the row offsets
+    /// spread over the entries).
+    pub fn bytes_per_bond_entry(&self) -> f64 {
+        let entries = self.bond_entries().max(1) as f64;
+        let offsets: usize = self.bonds.iter().map(|f| f.offsets.len() * 8).sum();
+        (4 + 8 + 8 + 8 + 1) as f64 + offsets as f64 / entries
+    }
+
+    /// Number of broken bonds (counted once).
+    pub fn broken_count(&self) -> usize {
+        self.bonds.iter().map(|f| f.broken_entries()).sum::<usize>() / 2
+    }
+
+    /// Stable time step of Silling & Askari (2005, eq. 6.4):
+    /// Δt_i = sqrt(2ρ_i / Σ_j V_j c_ij/|ξ_ij|), minimised over nodes; returns
+    /// (Δt in ns, the node that sets it). Nodes with no bonds impose no
+    /// limit; a model without bonds returns (∞, None).
+    pub fn stable_dt(&self) -> (f64, Option<usize>) {
+        let mut best = (f64::INFINITY, None);
+        for i in 0..self.len() {
+            let mut sum = 0.0;
+            for f in &self.bonds {
+                for b in f.row_range(i) {
+                    // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
+                    sum += f.coef[b] / f.r0[b];
+                }
+            }
+            if sum > 0.0 {
+                let dt = (2.0 * self.nodes.density[i] / sum).sqrt();
+                if dt < best.0 {
+                    best = (dt, Some(i));
+                }
+            }
+        }
+        best
+    }
+
+    /// Damage of every node: φ_i = 1 − Σ_intact V_j / Σ_all V_j over its
+    /// bonds (LAMMPS compute damage/atom; no partial-volume factor); 0 for
+    /// a node without bonds.
+    pub fn damage(&self) -> Vec<f64> {
+        (0..self.len())
+            .map(|i| {
+                let (mut all, mut intact) = (0.0, 0.0);
+                for f in &self.bonds {
+                    for b in f.row_range(i) {
+                        let v = self.nodes.volume[f.partner[b] as usize];
+                        all += v;
+                        if !f.is_broken(b) {
+                            intact += v;
+                        }
+                    }
+                }
+                if all > 0.0 {
+                    1.0 - intact / all
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// Node reference positions.
+    pub fn reference(&self) -> &[Vec3] {
+        &self.nodes.position
+    }
+}

@@ -1,0 +1,196 @@
+//! Neighbor search: all pairs of points closer than a cutoff, on a uniform
+//! cell grid (cells at least one cutoff wide). Output is a CSR list per
+//! point, sorted by partner index, identical on any number of threads.
+//! [`brute_force_within`] is the O(N²) oracle for tests.
+
+use crate::geometry::Vec3;
+use rayon::prelude::*;
+
+/// Neighbors of every point as CSR: the partners of point i are
+/// `partner[offsets[i]..offsets[i + 1]]`, in increasing order.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Csr {
+    /// Row starts, length n + 1.
+    pub offsets: Vec<usize>,
+    /// Partner indices.
+    pub partner: Vec<u32>,
+}
+
+impl Csr {
+    /// Partners of point `i`.
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.partner[self.offsets[i]..self.offsets[i + 1]]
+    }
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+    /// Builds a CSR from per-row lists.
+    pub fn from_rows(rows: Vec<Vec<u32>>) -> Csr {
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        offsets.push(0);
+        let total: usize = rows.iter().map(Vec::len).sum();
+        let mut partner = Vec::with_capacity(total);
+        for r in rows {
+            partner.extend_from_slice(&r);
+            offsets.push(partner.len());
+        }
+        Csr { offsets, partner }
+    }
+}
+
+/// A uniform grid of cells over a set of points.
+pub struct CellGrid {
+    origin: Vec3,
+    cell: f64,
+    dims: [usize; 3],
+    /// Points sorted by cell; `start[c]..start[c + 1]` index into `order`.
+    start: Vec<usize>,
+    order: Vec<u32>,
+}
+
+/// Largest number of cells a grid uses (cells grow beyond the cutoff
+/// rather than exceed it).
+const MAX_CELLS: usize = 1 << 24;
+
+impl CellGrid {
+    /// Bins `pos` into cells at least `cutoff` wide.
+    pub fn new(pos: &[Vec3], cutoff: f64) -> CellGrid {
+        let mut min = Vec3::repeat(f64::INFINITY);
+        let mut max = Vec3::repeat(f64::NEG_INFINITY);
+        for p in pos {
+            min = min.inf(p);
+            max = max.sup(p);
+        }
+        if pos.is_empty() {
+            min = Vec3::zeros();
+            max = Vec3::zeros();
+        }
+        let ext = max - min;
+        let mut cell = cutoff.max(1e-12);
+        let dims = loop {
+            let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).max(1));
+            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= MAX_CELLS {
+                break d;
+            }
+            cell *= 1.5;
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_of: Vec<usize> = pos
+            .iter()
+            .map(|p| {
+                let c = [0, 1, 2].map(|k| (((p[k] - min[k]) / cell) as usize).min(dims[k] - 1));
+                (c[2] * dims[1] + c[1]) * dims[0] + c[0]
+            })
+            .collect();
+        let mut start = vec![0usize; ncell + 1];
+        for &c in &cell_of {
+            start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; pos.len()];
+        for (i, &c) in cell_of.iter().enumerate() {
+            order[fill[c]] = i as u32;
+            fill[c] += 1;
+        }
+        CellGrid {
+            origin: min,
+            cell,
+            dims,
+            start,
+            order,
+        }
+    }
+
+    /// Calls `f(j)` for every point j in the 27 cells around `p`.
+    pub fn for_each_near(&self, p: &Vec3, mut f: impl FnMut(u32)) {
+        let c = [0, 1, 2].map(|k| {
+            let v = ((p[k] - self.origin[k]) / self.cell).floor();
+            v.clamp(-1.0, self.dims[k] as f64) as i64
+        });
+        for dz in -1..=1i64 {
+            let z = c[2] + dz;
+            if z < 0 || z >= self.dims[2] as i64 {
+                continue;
+            }
+            for dy in -1..=1i64 {
+                let y = c[1] + dy;
+                if y < 0 || y >= self.dims[1] as i64 {
+                    continue;
+                }
+                for dx in -1..=1i64 {
+                    let x = c[0] + dx;
+                    if x < 0 || x >= self.dims[0] as i64 {
+                        continue;
+                    }
+                    let cell = (z as usize * self.dims[1] + y as usize) * self.dims[0] + x as usize;
+                    for &j in &self.order[self.start[cell]..self.start[cell + 1]] {
+                        f(j);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// For every point, the other points with |p_i − p_j| ≤ cutoff that pass
+/// `keep(i, j)`, sorted by index (parallel over points, deterministic).
+pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + Sync) -> Csr {
+    let grid = CellGrid::new(pos, cutoff);
+    let c2 = cutoff * cutoff;
+    let rows: Vec<Vec<u32>> = (0..pos.len())
+        .into_par_iter()
+        .map(|i| {
+            let mut row = Vec::new();
+            grid.for_each_near(&pos[i], |j| {
+                let j = j as usize;
+                if j != i && (pos[j] - pos[i]).norm_squared() <= c2 && keep(i, j) {
+                    row.push(j as u32);
+                }
+            });
+            row.sort_unstable();
+            row
+        })
+        .collect();
+    Csr::from_rows(rows)
+}
+
+/// The O(N²) reference of [`within`], for tests.
+pub fn brute_force_within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool) -> Csr {
+    let c2 = cutoff * cutoff;
+    let rows = (0..pos.len())
+        .map(|i| {
+            (0..pos.len())
+                .filter(|&j| j != i && (pos[j] - pos[i]).norm_squared() <= c2 && keep(i, j))
+                .map(|j| j as u32)
+                .collect()
+        })
+        .collect();
+    Csr::from_rows(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_matches_brute_force_on_a_lattice() {
+        let mut pos = Vec::new();
+        for i in 0..6 {
+            for j in 0..5 {
+                for k in 0..4 {
+                    pos.push(Vec3::new(i as f64, j as f64 * 1.1, k as f64 * 0.9));
+                }
+            }
+        }
+        for cut in [0.5, 1.0, 1.5, 2.2, 10.0] {
+            assert_eq!(
+                within(&pos, cut, |_, _| true),
+                brute_force_within(&pos, cut, |_, _| true)
+            );
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! Files of a run: `energy.csv` rows, VTK frames, the LAMMPS-style dump.
+
+use super::write_atomic;
+use crate::error::{Error, Result};
+use crate::sim::{Energies, Simulation};
+use std::fs::{File, OpenOptions};
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// Column names of `energy.csv` for a simulation.
+pub fn energy_header(sim: &Simulation) -> String {
+    let mut h = String::from("step,time,kinetic,strain");
+    for t in sim.terms.iter().filter(|t| t.name() != "strain") {
+        h.push(',');
+        h.push_str(t.name());
+    }
+    h.push_str(",total,external_work,broken_bonds,damage_max,damage_mean");
+    for c in &sim.bcs.constraints {
+        for ax in ["x", "y", "z"] {
+            h.push_str(&format!(",{}_f{ax}", c.name));
+        }
+    }
+    h.push('\n');
+    h
+}
+
+/// One row of `energy.csv` (shortest round-trip floats).
+pub fn energy_row(e: &Energies) -> String {
+    let mut r = format!("{},{},{},{}", e.step, e.time, e.kinetic, e.strain);
+    for (_, v) in &e.terms {
+        r.push_str(&format!(",{v}"));
+    }
+    r.push_str(&format!(
+        ",{},{},{},{},{}",
+        e.total, e.external_work, e.broken_bonds, e.damage_max, e.damage_mean
+    ));
+    for f in &e.reactions {
+        r.push_str(&format!(",{},{},{}", f.x, f.y, f.z));
+    }
+    r.push('\n');
+    r
+}
+
+/// An append-only text file written in whole records: each record is one
+/// `write_all` followed by a flush, so the file is complete to its last
+/// record at any moment but a kill inside a write. Resuming truncates it to
+/// the length a checkpoint recorded.
+pub struct AppendFile {
+    path: PathBuf,
+    file: File,
+    len: u64,
+}
+
+impl AppendFile {
+    /// Creates (truncating) the file.
+    pub fn create(path: &Path) -> Result<AppendFile> {
+        let file = File::create(path).map_err(|e| Error::io(path, e))?;
+        Ok(AppendFile {
+            path: path.into(),
+            file,
+            len: 0,
+        })
+    }
+    /// Opens the file and truncates it to `len` bytes.
+    pub fn reopen_at(path: &Path, len: u64) -> Result<AppendFile> {
+        let mut file = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        let have = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        if have < len {
+            return Err(Error::Checkpoint {
+                path: path.into(),
+                message: format!(
+                    "is {have} bytes, shorter than the {len} bytes the checkpoint recorded"
+                ),
+            });
+        }
+        file.set_len(len).map_err(|e| Error::io(path, e))?;
+        file.seek(SeekFrom::Start(len))
+            .map_err(|e| Error::io(path, e))?;
+        Ok(AppendFile {
+            path: path.into(),
+            file,
+            len,
+        })
+    }
+    /// Appends one record.
+    pub fn append(&mut self, record: &[u8]) -> Result<()> {
+        self.file
+            .write_all(record)
+            .and_then(|_| self.file.flush())
+            .map_err(|e| Error::io(&self.path, e))?;
+        self.len += record.len() as u64;
+        Ok(())
+    }
+    /// Bytes written.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+    /// Whether nothing was written.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Flushes to disk.
+    pub fn sync(&self) -> Result<()> {
+        self.file.sync_data().map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// One frame of a LAMMPS `dump custom` text file with columns
+/// `id type x y z vx vy vz fx fy fz c_damage` (type = material + 1; f is the
+/// force density, as LAMMPS's peri dumps it).
+pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
+    let st = &sim.state;
+    let n = st.pos.len();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &st.pos {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if n == 0 {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+    let mut s = String::with_capacity(64 + n * 160);
+    s.push_str(&format!(
+        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
+        st.step
+    ));
+    for k in 0..3 {
+        s.push_str(&format!("{} {}\n", lo[k], hi[k]));
+    }
+    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage\n");
+    for i in 0..n {
+        let (p, v, f) = (st.pos[i], st.vel[i], st.force[i]);
+        s.push_str(&format!(
+            "{} {} {} {} {} {} {} {} {} {} {} {}\n",
+            i + 1,
+            sim.model.nodes.material[i] + 1,
+            p.x,
+            p.y,
+            p.z,
+            v.x,
+            v.y,
+            v.z,
+            f.x,
+            f.y,
+            f.z,
+            damage[i]
+        ));
+    }
+    s
+}
+
+/// Writes a VTK frame: current positions, intact bonds as lines, and point
+/// data displacement, velocity, damage, strain-energy density (aJ/nm³ =
+/// GPa), its log10 (floored at 1e-30), fiber (body) and material.
+pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<()> {
+    let st = &sim.state;
+    let m = &sim.model;
+    let n = st.pos.len();
+    let strain = sim.terms.iter().position(|t| t.name() == "strain");
+    let sed: Vec<f64> = (0..n)
+        .map(|i| {
+            strain
+                .map(|k| sim.node_energy[k][i] / m.nodes.volume[i])
+                .unwrap_or(0.0)
+        })
+        .collect();
+    let mut lines: Vec<(u32, u32)> = Vec::new();
+    for f in &m.bonds {
+        for i in 0..n {
+            for b in f.row_range(i) {
+                let j = f.partner[b];
+                if (i as u32) < j && !f.is_broken(b) {
+                    lines.push((i as u32, j));
+                }
+            }
+        }
+    }
+    write_atomic(path, |w| {
+        writeln!(w, "# vtk DataFile Version 3.0")?;
+        writeln!(w, "perinet frame step {} t = {} ns", st.step, sim.time())?;
+        writeln!(w, "ASCII\nDATASET POLYDATA")?;
+        writeln!(w, "POINTS {n} double")?;
+        for p in &st.pos {
+            writeln!(w, "{} {} {}", p.x, p.y, p.z)?;
+        }
+        writeln!(w, "LINES {} {}", lines.len(), lines.len() * 3)?;
+        for (a, b) in &lines {
+            writeln!(w, "2 {a} {b}")?;
+        }
+        writeln!(w, "POINT_DATA {n}")?;
+        writeln!(w, "VECTORS displacement double")?;
+        for i in 0..n {
+            let u = st.pos[i] - m.nodes.position[i];
+            writeln!(w, "{} {} {}", u.x, u.y, u.z)?;
+        }
+        writeln!(w, "VECTORS velocity double")?;
+        for v in &st.vel {
+            writeln!(w, "{} {} {}", v.x, v.y, v.z)?;
+        }
+        for (name, data) in [("damage", damage), ("strain_energy_density", &sed[..])] {
+            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
+            for v in data {
+                writeln!(w, "{v}")?;
+            }
+        }
+        writeln!(
+            w,
+            "SCALARS log10_strain_energy_density double 1\nLOOKUP_TABLE default"
+        )?;
+        for v in &sed {
+            writeln!(w, "{}", v.max(1e-30).log10())?;
+        }
+        for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
+            writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
+            for v in data.iter() {
+                writeln!(w, "{v}")?;
+            }
+        }
+        Ok(())
+    })
+}

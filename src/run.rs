@@ -1,0 +1,297 @@
+//! Running a scene to files: the driver behind `perinet run`, with
+//! periodic checkpoints and `--resume`.
+//!
+//! `DIR/` receives `scene.toml` (the scene as run, overrides applied),
+//! `energy.csv`, `frame_NNNN.vtk` and `dump.lammpstrj` at the scene's frame
+//! times and at the end, `checkpoint.bin`, and `summary.json`.
+
+use crate::checkpoint::{self, CheckpointMeta};
+use crate::error::{Error, Result};
+use crate::output::run_files::{
+    dump_frame, energy_header, energy_row, write_frame_vtk, AppendFile,
+};
+use crate::output::{create_out_dir, write_atomic};
+use crate::scene::Scene;
+use crate::sim::Simulation;
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of a run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Steps (overrides the scene).
+    pub steps: Option<u64>,
+    /// No progress output.
+    pub quiet: bool,
+    /// Stop after this many steps of this invocation (tests of resume).
+    pub stop_after: Option<u64>,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// `completed`, `stopped` (by `stop_after`) or `unstable`.
+    pub status: String,
+    /// Error message of an unstable run.
+    pub error: Option<String>,
+    /// Nodes.
+    pub nodes: usize,
+    /// Bonds (each counted once).
+    pub bonds: usize,
+    /// Memory per bond entry, bytes.
+    pub bytes_per_bond_entry: f64,
+    /// Steps reached.
+    pub steps: u64,
+    /// Time step, ns.
+    pub dt: f64,
+    /// Stable time step, ns.
+    pub stable_dt: f64,
+    /// Simulated time, ns.
+    pub time_ns: f64,
+    /// Wall time of this invocation, s.
+    pub wall_seconds: f64,
+    /// Node updates per second.
+    pub node_steps_per_second: f64,
+    /// Bond entries evaluated per second (each bond twice).
+    pub bond_updates_per_second: f64,
+    /// Broken bonds.
+    pub broken_bonds: usize,
+    /// Rayon threads.
+    pub threads: usize,
+    /// perinet version.
+    pub perinet_version: String,
+}
+
+/// Total steps of a run: `--steps`, else `run.steps`, else
+/// round(duration / dt).
+pub fn total_steps(scene: &Scene, dt: f64, over: Option<u64>) -> Result<u64> {
+    if let Some(s) = over.or(scene.run.steps) {
+        return Ok(s);
+    }
+    match scene.run.duration_ns {
+        Some(d) => Ok((d / dt).round() as u64),
+        None => Err(Error::invalid(
+            "run.duration_ns",
+            "(missing)",
+            "give run.duration_ns, run.steps or --steps",
+        )),
+    }
+}
+
+struct Outputs {
+    energy: AppendFile,
+    dump: AppendFile,
+    frames_written: usize,
+}
+
+/// Runs a scene from the start, writing into `opts.out`.
+pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
+    let mut sim = Simulation::from_scene(scene)?;
+    let total = total_steps(scene, sim.dt, opts.steps)?;
+    // Everything that can fail on input has been checked: create the files.
+    create_out_dir(&opts.out)?;
+    let mut stored = scene.clone();
+    for d in &mut stored.lammps_data {
+        let p = scene.base_dir.join(&d.path);
+        d.path = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+    }
+    stored.run.steps = Some(total);
+    let text = toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))?;
+    write_atomic(&opts.out.join("scene.toml"), |w| {
+        w.write_all(text.as_bytes())
+    })?;
+    let mut outs = Outputs {
+        energy: AppendFile::create(&opts.out.join("energy.csv"))?,
+        dump: AppendFile::create(&opts.out.join("dump.lammpstrj"))?,
+        frames_written: 0,
+    };
+    outs.energy.append(energy_header(&sim).as_bytes())?;
+    let e0 = sim.refresh_energies();
+    outs.energy.append(energy_row(&e0).as_bytes())?;
+    drive(scene, &mut sim, &mut outs, total, opts)
+}
+
+/// Resumes the run in `dir` from its last checkpoint; the result is bit
+/// for bit the one an uninterrupted run gives.
+pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+    let mut sim = Simulation::from_scene(&scene)?;
+    let meta = checkpoint::read(&dir.join("checkpoint.bin"), &mut sim)?;
+    let total = opts.steps.unwrap_or(meta.total_steps);
+    let mut outs = Outputs {
+        energy: AppendFile::reopen_at(&dir.join("energy.csv"), meta.energy_csv_len)?,
+        dump: AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len)?,
+        frames_written: meta.frames_written,
+    };
+    let opts = RunOptions {
+        out: dir.to_path_buf(),
+        ..opts.clone()
+    };
+    drive(&scene, &mut sim, &mut outs, total, &opts)
+}
+
+fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
+    let mut v: Vec<u64> = scene
+        .run
+        .frames_ns
+        .iter()
+        .map(|t| ((t / dt).round() as u64).min(total))
+        .collect();
+    v.push(total);
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, total: u64) -> Result<()> {
+    outs.energy.sync()?;
+    outs.dump.sync()?;
+    let meta = CheckpointMeta {
+        step: sim.state.step,
+        total_steps: total,
+        dt: sim.dt,
+        external_work: sim.state.external_work,
+        power: sim.state.power,
+        nodes: sim.model.len(),
+        family_entries: sim.model.bonds.iter().map(|f| f.partner.len()).collect(),
+        constraints: sim.bcs.constraints.len(),
+        energy_csv_len: outs.energy.len(),
+        dump_len: outs.dump.len(),
+        frames_written: outs.frames_written,
+        perinet_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    checkpoint::write(&dir.join("checkpoint.bin"), sim, &meta)
+}
+
+fn drive(
+    scene: &Scene,
+    sim: &mut Simulation,
+    outs: &mut Outputs,
+    total: u64,
+    opts: &RunOptions,
+) -> Result<Summary> {
+    let frames = frame_steps(scene, sim.dt, total);
+    let every = scene.run.energy_every;
+    let ck_every = scene.run.checkpoint_every;
+    let start = Instant::now();
+    let first = sim.state.step;
+    let bar = progress(opts.quiet, total, first);
+    let mut last_line = Instant::now();
+    let mut status = "completed";
+    let mut failure: Option<Error> = None;
+    if first == 0 && frames.first() == Some(&0) {
+        sim.refresh_energies();
+        write_frame(sim, outs, &opts.out)?;
+    }
+    while sim.state.step < total {
+        if opts.stop_after.is_some_and(|k| sim.state.step - first >= k) {
+            status = "stopped";
+            break;
+        }
+        let next = sim.state.step + 1;
+        let is_frame = frames.binary_search(&next).is_ok();
+        let want = next % every == 0 || next == total || is_frame;
+        match sim.step(want) {
+            Ok(Some(e)) => {
+                if next % every == 0 || next == total {
+                    outs.energy.append(energy_row(&e).as_bytes())?;
+                }
+                if is_frame {
+                    write_frame(sim, outs, &opts.out)?;
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                status = "unstable";
+                failure = Some(e);
+                break;
+            }
+        }
+        if ck_every > 0 && sim.state.step % ck_every == 0 {
+            write_checkpoint(&opts.out, sim, outs, total)?;
+        }
+        if let Some(b) = &bar {
+            if sim.state.step % 16 == 0 || sim.state.step == total {
+                b.set_position(sim.state.step);
+                b.set_message(format!(
+                    "t = {:.4} ns, broken {}",
+                    sim.time(),
+                    sim.model.broken_count()
+                ));
+            }
+        } else if !opts.quiet && last_line.elapsed().as_secs_f64() > 5.0 {
+            last_line = Instant::now();
+            eprintln!(
+                "step {}/{} t = {:.4} ns broken bonds {} elapsed {:.1} s",
+                sim.state.step,
+                total,
+                sim.time(),
+                sim.model.broken_count(),
+                start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if status != "unstable" {
+        write_checkpoint(&opts.out, sim, outs, total)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let done = (sim.state.step - first) as f64;
+    let summary = Summary {
+        scene: scene.name.clone(),
+        status: status.into(),
+        error: failure.as_ref().map(|e| e.to_string()),
+        nodes: sim.model.len(),
+        bonds: sim.model.bond_count(),
+        bytes_per_bond_entry: sim.model.bytes_per_bond_entry(),
+        steps: sim.state.step,
+        dt: sim.dt,
+        stable_dt: sim.stable_dt,
+        time_ns: sim.time(),
+        wall_seconds: wall,
+        node_steps_per_second: done * sim.model.len() as f64 / wall.max(1e-12),
+        bond_updates_per_second: done * sim.model.bond_entries() as f64 / wall.max(1e-12),
+        broken_bonds: sim.model.broken_count(),
+        threads: rayon::current_num_threads(),
+        perinet_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
+    write_atomic(&opts.out.join("summary.json"), |w| writeln!(w, "{json}"))?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(summary),
+    }
+}
+
+fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
+    let damage = sim.model.damage();
+    write_frame_vtk(
+        &dir.join(format!("frame_{:04}.vtk", outs.frames_written)),
+        sim,
+        &damage,
+    )?;
+    outs.dump.append(dump_frame(sim, &damage).as_bytes())?;
+    outs.frames_written += 1;
+    Ok(())
+}
+
+fn progress(quiet: bool, total: u64, at: u64) -> Option<indicatif::ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(total);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} step {pos}/{len} {msg} ETA {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b.set_position(at);
+    Some(b)
+}
