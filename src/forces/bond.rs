@@ -2,9 +2,10 @@
 //!
 //! Force density on node i from partner j (Silling 2000; LAMMPS
 //! pair_peri_pmb): f_ij = c ν V_j s (y_j − y_i)/|y_j − y_i|, with stretch
-//! s = (|y_j − y_i| − |ξ|)/|ξ| (|dr| < 2.22e-16 nm is taken as 0, as LAMMPS
-//! does). Energy of node i: V_i Σ_j ¼ c ν V_j s² |ξ| (half of each pair's
-//! micropotential ½ c s² |ξ| V_i V_j).
+//! s = (|y_j − y_i| − |ξ|)/|ξ| (|dr| < 2.2204e-16 nm is taken as 0, as
+//! LAMMPS does; s is computed as dr·(1/|ξ|) with 1/|ξ| stored, within one
+//! rounding of LAMMPS's dr/|ξ|). Energy of node i: V_i Σ_j ¼ c ν V_j s² |ξ| (half of each
+//! pair's micropotential ½ c s² |ξ| V_i V_j).
 //!
 //! Breaking: a bond breaks irreversibly when s > s0. With
 //! [`BreakRule::Perinet`] it exerts no force in the evaluation in which it
@@ -12,12 +13,19 @@
 //! gone from the next (LAMMPS's order). Both directions of a bond see the
 //! same stretch bit for bit (fl(a − b) = −fl(b − a)), so both break in the
 //! same evaluation.
+//!
+//! The loop takes a node's bonds four at a time so that the square roots
+//! and divisions vectorise, and sums them in four lanes combined in a fixed
+//! order, so the result is the same bits on any CPU and any number of
+//! threads. On x86-64 with AVX2 the same code is
+//! compiled a second time for AVX2 and chosen at run time.
 
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
-use crate::model::Model;
+use crate::model::{BondFamily, Model};
 use crate::scene::BreakRule;
 use rayon::prelude::*;
+use std::sync::atomic::Ordering::Relaxed;
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h).
 const NEAR_ZERO: f64 = 2.2204e-16;
@@ -25,6 +33,188 @@ const NEAR_ZERO: f64 = 2.2204e-16;
 /// The PMB bond term over every bond family of the model.
 #[derive(Debug, Default)]
 pub struct BondForce;
+
+#[derive(Clone, Copy)]
+struct Flags {
+    allow_breaking: bool,
+    lammps: bool,
+    want_energy: bool,
+}
+
+/// Per-node accumulators in four lanes (x, y, z, energy × lane): bond k of
+/// a row goes to lane k mod 4, so the four add chains run in parallel; the
+/// lanes are combined in a fixed order at the end of the node. The sum
+/// order depends only on the bond lists, never on threads or the CPU.
+type Lanes = [[f64; 4]; 4];
+
+/// One bond entry, plain: its force factor and energy, after marking it
+/// broken if it breaks. Returns (fac, energy) with fac applied to d.
+#[inline(always)]
+fn one(fam: &BondFamily, b: usize, d: [f64; 3], fl: Flags) -> (f64, f64) {
+    if fam.broken[b].load(Relaxed) != 0 {
+        return (0.0, 0.0);
+    }
+    let p = fam.table[fam.param[b] as usize];
+    let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let x = r - p.r0;
+    let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
+    let s = dr * p.inv_r0;
+    if fl.allow_breaking && s > p.s0 {
+        fam.broken[b].store(1, Relaxed);
+        if !fl.lammps {
+            return (0.0, 0.0);
+        }
+    }
+    let rk = p.coef * s;
+    let fac = if r > 0.0 { rk / r } else { 0.0 };
+    (fac, 0.25 * rk * dr)
+}
+
+#[inline(always)]
+fn add_lane(lanes: &mut Lanes, l: usize, d: [f64; 3], fac: f64, w: f64) {
+    lanes[0][l] += d[0] * fac;
+    lanes[1][l] += d[1] * fac;
+    lanes[2][l] += d[2] * fac;
+    lanes[3][l] += w;
+}
+
+/// The bonds of one row (node i in one family).
+#[inline(always)]
+fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, lanes: &mut Lanes) {
+    let start = fam.offsets[i];
+    let end = fam.offsets[i + 1];
+    let part = &fam.partner[start..end];
+    let par = &fam.param[start..end];
+    let brk = &fam.broken[start..end];
+    let n = part.len();
+    let delta = |j: u32| {
+        let pj = pos[j as usize];
+        [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z]
+    };
+    let mut k = 0;
+    while k + 4 <= n {
+        let (mut dx, mut dy, mut dz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut r0, mut inv, mut coef, mut s0, mut alive) =
+            ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            let d = delta(part[k + l]);
+            dx[l] = d[0];
+            dy[l] = d[1];
+            dz[l] = d[2];
+            let p = &fam.table[par[k + l] as usize];
+            r0[l] = p.r0;
+            inv[l] = p.inv_r0;
+            coef[l] = p.coef;
+            s0[l] = p.s0;
+            alive[l] = if brk[k + l].load(Relaxed) == 0 {
+                1.0
+            } else {
+                0.0
+            };
+        }
+        let mut r = [0.0; 4];
+        let mut dr = [0.0; 4];
+        let mut s = [0.0; 4];
+        let mut over = [false; 4];
+        for l in 0..4 {
+            r[l] = (dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l]).sqrt();
+            let x = r[l] - r0[l];
+            dr[l] = if x.abs() < NEAR_ZERO { 0.0 } else { x };
+            s[l] = dr[l] * inv[l];
+            over[l] = (s[l] > s0[l]) & (alive[l] != 0.0);
+        }
+        if fl.allow_breaking && (over[0] | over[1] | over[2] | over[3]) {
+            // Rare: these four one by one (same arithmetic, same lanes).
+            for l in 0..4 {
+                let d = [dx[l], dy[l], dz[l]];
+                let (fac, w) = one(fam, start + k + l, d, fl);
+                add_lane(lanes, l, d, fac, w);
+            }
+            k += 4;
+            continue;
+        }
+        for l in 0..4 {
+            let rk = coef[l] * s[l];
+            // alive is 1.0 or 0.0: a broken bond adds exact zeros.
+            let fac = if r[l] > 0.0 {
+                alive[l] * (rk / r[l])
+            } else {
+                0.0
+            };
+            lanes[0][l] += dx[l] * fac;
+            lanes[1][l] += dy[l] * fac;
+            lanes[2][l] += dz[l] * fac;
+            lanes[3][l] += alive[l] * (0.25 * rk * dr[l]);
+        }
+        k += 4;
+    }
+    while k < n {
+        let d = delta(part[k]);
+        let (fac, w) = one(fam, start + k, d, fl);
+        add_lane(lanes, k % 4, d, fac, w);
+        k += 1;
+    }
+}
+
+#[inline(always)]
+fn chunk_generic(
+    fams: &[BondFamily],
+    vol: &[f64],
+    pos: &[Vec3],
+    first: usize,
+    f: &mut [Vec3],
+    e: &mut [f64],
+    fl: Flags,
+) {
+    for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
+        let i = first + k;
+        let xi = pos[i];
+        let mut lanes: Lanes = [[0.0; 4]; 4];
+        for fam in fams {
+            row(fam, i, xi, pos, fl, &mut lanes);
+        }
+        let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+        *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
+        if fl.want_energy {
+            *ei += sum(lanes[3]) * vol[i];
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn chunk_avx2(
+    fams: &[BondFamily],
+    vol: &[f64],
+    pos: &[Vec3],
+    first: usize,
+    f: &mut [Vec3],
+    e: &mut [f64],
+    fl: Flags,
+) {
+    chunk_generic(fams, vol, pos, first, f, e, fl)
+}
+
+fn chunk(
+    fams: &[BondFamily],
+    vol: &[f64],
+    pos: &[Vec3],
+    first: usize,
+    f: &mut [Vec3],
+    e: &mut [f64],
+    fl: Flags,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above), the only
+            // requirement of calling a `target_feature(enable = "avx2")` fn.
+            unsafe { chunk_avx2(fams, vol, pos, first, f, e, fl) };
+            return;
+        }
+    }
+    chunk_generic(fams, vol, pos, first, f, e, fl)
+}
 
 impl ForceTerm for BondForce {
     fn name(&self) -> &'static str {
@@ -39,54 +229,17 @@ impl ForceTerm for BondForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) {
-        let lammps = ctx.rule == BreakRule::Lammps;
-        let fams = &model.bonds;
-        let vol = &model.nodes.volume;
+        let fl = Flags {
+            allow_breaking: ctx.allow_breaking,
+            lammps: ctx.rule == BreakRule::Lammps,
+            want_energy: ctx.want_energy,
+        };
+        let fams = &model.bonds[..];
+        let vol = &model.nodes.volume[..];
         force
             .par_chunks_mut(CHUNK)
             .zip(node_energy.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, (fch, ech))| {
-                for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
-                    let i = ci * CHUNK + k;
-                    let xi = pos[i];
-                    let mut acc = Vec3::zeros();
-                    let mut w = 0.0;
-                    for fam in fams {
-                        for b in fam.row_range(i) {
-                            if fam.is_broken(b) {
-                                continue;
-                            }
-                            let j = fam.partner[b] as usize;
-                            let d = pos[j] - xi;
-                            let r = d.norm();
-                            let r0 = fam.r0[b];
-                            let mut dr = r - r0;
-                            if dr.abs() < NEAR_ZERO {
-                                dr = 0.0;
-                            }
-                            let s = dr / r0;
-                            let breaks = ctx.allow_breaking && s > fam.s0[b];
-                            if breaks {
-                                fam.mark_broken(b);
-                                if !lammps {
-                                    continue;
-                                }
-                            }
-                            let rk = fam.coef[b] * s;
-                            if r > 0.0 {
-                                acc += d * (rk / r);
-                            }
-                            if ctx.want_energy {
-                                w += 0.25 * rk * dr;
-                            }
-                        }
-                    }
-                    *f += acc;
-                    if ctx.want_energy {
-                        *e += w * vol[i];
-                    }
-                }
-            });
+            .for_each(|(ci, (fch, ech))| chunk(fams, vol, pos, ci * CHUNK, fch, ech, fl));
     }
 }

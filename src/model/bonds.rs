@@ -23,8 +23,24 @@ pub enum BondKind {
     Interface,
 }
 
+/// The parameters of a bond entry, shared by all entries with the same
+/// bits (a lattice block has a handful; a wavy fiber about one per bond).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondParams {
+    /// Reference length |ξ|, nm.
+    pub r0: f64,
+    /// 1/|ξ|, 1/nm.
+    pub inv_r0: f64,
+    /// c·ν·V_j: force density per unit stretch, ag/(nm²·ns²).
+    pub coef: f64,
+    /// Critical stretch.
+    pub s0: f64,
+}
+
 /// One family of bonds as CSR: the entries of node i are
-/// `offsets[i]..offsets[i + 1]`, sorted by partner.
+/// `offsets[i]..offsets[i + 1]`, sorted by partner. Per entry: partner
+/// (u32), parameter index (u32) into `table`, broken flag (u8): 9 bytes
+/// streamed per entry in the force loop.
 #[derive(Debug)]
 pub struct BondFamily {
     /// Kind of the family.
@@ -33,12 +49,10 @@ pub struct BondFamily {
     pub offsets: Vec<usize>,
     /// Partner node of each entry.
     pub partner: Vec<u32>,
-    /// Reference length |ξ|, nm.
-    pub r0: Vec<f64>,
-    /// c·ν·V_j: force density per unit stretch, ag/(nm²·ns²).
-    pub coef: Vec<f64>,
-    /// Critical stretch.
-    pub s0: Vec<f64>,
+    /// Index of each entry's parameters in `table`.
+    pub param: Vec<u32>,
+    /// Distinct parameter sets.
+    pub table: Vec<BondParams>,
     /// Broken flag (0 intact, 1 broken); written only by the row's owner.
     pub broken: Vec<AtomicU8>,
 }
@@ -49,9 +63,8 @@ impl Clone for BondFamily {
             kind: self.kind,
             offsets: self.offsets.clone(),
             partner: self.partner.clone(),
-            r0: self.r0.clone(),
-            coef: self.coef.clone(),
-            s0: self.s0.clone(),
+            param: self.param.clone(),
+            table: self.table.clone(),
             broken: self
                 .broken
                 .iter()
@@ -62,6 +75,26 @@ impl Clone for BondFamily {
 }
 
 impl BondFamily {
+    /// Parameters of entry b.
+    #[inline]
+    pub fn params(&self, b: usize) -> &BondParams {
+        &self.table[self.param[b] as usize]
+    }
+    /// Reference length of entry b, nm.
+    #[inline]
+    pub fn r0(&self, b: usize) -> f64 {
+        self.params(b).r0
+    }
+    /// c·ν·V_j of entry b.
+    #[inline]
+    pub fn coef(&self, b: usize) -> f64 {
+        self.params(b).coef
+    }
+    /// Critical stretch of entry b.
+    #[inline]
+    pub fn s0(&self, b: usize) -> f64 {
+        self.params(b).s0
+    }
     /// Entries of node i.
     #[inline]
     pub fn row_range(&self, i: usize) -> std::ops::Range<usize> {
@@ -102,18 +135,27 @@ impl BondFamily {
             kind,
             offsets: vec![0],
             partner: Vec::new(),
-            r0: Vec::new(),
-            coef: Vec::new(),
-            s0: Vec::new(),
+            param: Vec::new(),
+            table: Vec::new(),
             broken: Vec::new(),
         };
+        let mut seen: std::collections::HashMap<[u64; 3], u32> = std::collections::HashMap::new();
         for mut row in rows {
             row.sort_by_key(|e| e.partner);
             for e in row {
+                let key = [e.r0.to_bits(), e.coef.to_bits(), e.s0.to_bits()];
+                let next = f.table.len() as u32;
+                let idx = *seen.entry(key).or_insert(next);
+                if idx == next {
+                    f.table.push(BondParams {
+                        r0: e.r0,
+                        inv_r0: 1.0 / e.r0,
+                        coef: e.coef,
+                        s0: e.s0,
+                    });
+                }
                 f.partner.push(e.partner);
-                f.r0.push(e.r0);
-                f.coef.push(e.coef);
-                f.s0.push(e.s0);
+                f.param.push(idx);
                 f.broken.push(AtomicU8::new(0));
             }
             f.offsets.push(f.partner.len());

@@ -8,7 +8,7 @@
 pub mod bonds;
 pub mod calibrate;
 
-pub use bonds::{BondFamily, BondKind};
+pub use bonds::{BondFamily, BondKind, BondParams};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -91,13 +91,17 @@ impl Model {
         self.bonds.iter().map(|f| f.partner.len()).sum()
     }
 
-    /// Memory per bond entry of the CSR arrays, bytes (partner u32, r0,
-    /// coefficient and s0 as f64, broken flag u8, plus the row offsets
-    /// spread over the entries).
+    /// Memory per bond entry, bytes: partner u32, parameter index u32,
+    /// broken flag u8, plus the parameter tables and row offsets spread
+    /// over the entries.
     pub fn bytes_per_bond_entry(&self) -> f64 {
         let entries = self.bond_entries().max(1) as f64;
-        let offsets: usize = self.bonds.iter().map(|f| f.offsets.len() * 8).sum();
-        (4 + 8 + 8 + 8 + 1) as f64 + offsets as f64 / entries
+        let extra: usize = self
+            .bonds
+            .iter()
+            .map(|f| f.offsets.len() * 8 + f.table.len() * std::mem::size_of::<bonds::BondParams>())
+            .sum();
+        (4 + 4 + 1) as f64 + extra as f64 / entries
     }
 
     /// Number of broken bonds (counted once).
@@ -116,7 +120,8 @@ impl Model {
             for f in &self.bonds {
                 for b in f.row_range(i) {
                     // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
-                    sum += f.coef[b] / f.r0[b];
+                    let p = f.params(b);
+                    sum += p.coef / p.r0;
                 }
             }
             if sum > 0.0 {
