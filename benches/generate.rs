@@ -4,7 +4,9 @@ use perinet::{network, scene::Scene};
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
     Scene::from_file(&p, &[]).expect("shipped scene")
 }
 
@@ -14,7 +16,9 @@ fn bench(c: &mut Criterion) {
         let s = scene(name);
         let n = network::generate(&s).expect("generates").nodes.len();
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_function(name, |b| b.iter(|| network::generate(&s).expect("generates")));
+        g.bench_function(name, |b| {
+            b.iter(|| network::generate(&s).expect("generates"))
+        });
     }
     g.finish();
 }

@@ -24,9 +24,9 @@ pub fn micromodulus_3d(youngs_gpa: f64, horizon_nm: f64) -> f64 {
 /// c = 2E / Σ_j cos⁴θ_j |ξ_j| V_j.
 ///
 /// For a straight chain of spacing Δx and cross-section A with partners
-/// at k = ±1..±m (V_j = AΔx), Σ = 2AΔx²·m(m+1)/2·... = A Δx² m(m+1), so
+/// at k = ±1..±m (V_j = AΔx), Σ = 2 Σ_k kΔx·AΔx = A Δx² m(m+1), so
 /// c = 2E / (A Δx² m(m+1)); the continuum value 2E/(Aδ²) with δ = mΔx is
-/// m/(m+1) of it (off by (m+1)/m on the discrete chain).
+/// (m+1)/m times larger, so a chain using it is (m+1)/m too stiff.
 pub fn micromodulus_1d(youngs_gpa: f64, partners: &[(Vec3, f64)], axis: &Vec3) -> f64 {
     let a = axis.normalize();
     let sum: f64 = partners
