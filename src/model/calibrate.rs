@@ -59,8 +59,8 @@ mod tests {
         let c1 = micromodulus_1d(e, &partners, &Vec3::x());
         let c2 = micromodulus_chain(e, a, dx, m);
         assert!((c1 - c2).abs() < 1e-14 * c2);
-        // Continuum value is m/(m+1) of the discrete one.
+        // The continuum value is (m+1)/m times the discrete one.
         let cont = 2.0 * e / (a * (m as f64 * dx).powi(2));
-        assert!((cont / c2 - m as f64 / (m + 1) as f64).abs() < 1e-14);
+        assert!((cont / c2 - (m + 1) as f64 / m as f64).abs() < 1e-14);
     }
 }
