@@ -194,3 +194,53 @@ mod tests {
         }
     }
 }
+
+/// A Verlet list: the pairs within `cutoff + skin` at the last build,
+/// rebuilt when some node has moved more than half the skin since then
+/// (so no pair within `cutoff` can be missing). Rows are sorted; the build
+/// is parallel and gives the same list on any number of threads.
+#[derive(Clone, Debug)]
+pub struct VerletList {
+    /// Interaction cutoff, nm.
+    pub cutoff: f64,
+    /// Skin, nm.
+    pub skin: f64,
+    /// The pairs (both directions).
+    pub list: Csr,
+    built_at: Vec<Vec3>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl VerletList {
+    /// An empty list (built on first use).
+    pub fn new(cutoff: f64, skin: f64) -> VerletList {
+        VerletList {
+            cutoff,
+            skin,
+            list: Csr::default(),
+            built_at: Vec::new(),
+            builds: 0,
+        }
+    }
+
+    /// Whether some node moved more than skin/2 since the last build.
+    pub fn needs_rebuild(&self, pos: &[Vec3]) -> bool {
+        if self.built_at.len() != pos.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        pos.par_iter()
+            .zip(self.built_at.par_iter())
+            .any(|(p, q)| (p - q).norm_squared() > lim)
+    }
+
+    /// Rebuilds if needed; `keep(i, j)` filters pairs (static exclusions).
+    pub fn update(&mut self, pos: &[Vec3], keep: impl Fn(usize, usize) -> bool + Sync) {
+        if self.needs_rebuild(pos) {
+            self.list = within(pos, self.cutoff + self.skin, keep);
+            self.built_at = pos.to_vec();
+            self.builds += 1;
+        }
+    }
+}

@@ -62,6 +62,8 @@ pub struct Summary {
     pub bond_updates_per_second: f64,
     /// Broken bonds.
     pub broken_bonds: usize,
+    /// Neighbor-list builds per force term (terms without lists: 0).
+    pub neighbor_builds: Vec<(String, u64)>,
     /// Rayon threads.
     pub threads: usize,
     /// perinet version.
@@ -260,6 +262,11 @@ fn drive(
         node_steps_per_second: done * sim.model.len() as f64 / wall.max(1e-12),
         bond_updates_per_second: done * sim.model.bond_entries() as f64 / wall.max(1e-12),
         broken_bonds: sim.model.broken_count(),
+        neighbor_builds: sim
+            .terms
+            .iter()
+            .map(|t| (t.name().to_string(), t.list_builds()))
+            .collect(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
     };

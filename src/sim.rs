@@ -4,7 +4,7 @@
 
 use crate::bc::{initial_velocity, Boundaries};
 use crate::error::{Error, Result};
-use crate::forces::{BondForce, EvalCtx, ForceTerm};
+use crate::forces::{BondForce, ContactForce, EvalCtx, ForceTerm, VdwForce};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::scene::{BreakRule, Scene};
@@ -127,7 +127,15 @@ impl Simulation {
             .fold(0.0, f64::max);
         let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let inv_mass_density = model.nodes.density.iter().map(|r| 1.0 / r).collect();
-        let terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
+        // Only the terms the scene asks for are built: a term that is off
+        // costs nothing (no list, no pass over the nodes).
+        let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
+        if let Some(c) = scene.contact.as_ref().filter(|c| c.enabled) {
+            terms.push(Box::new(ContactForce::new(c, &model)));
+        }
+        if let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) {
+            terms.push(Box::new(VdwForce::new(v, &model)));
+        }
         let mut sim = Simulation {
             state: State {
                 pos: model.nodes.position.clone(),

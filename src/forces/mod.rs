@@ -7,8 +7,12 @@
 //! threads.
 
 mod bond;
+mod contact;
+pub mod vdw;
 
 pub use bond::BondForce;
+pub use contact::ContactForce;
+pub use vdw::VdwForce;
 
 use crate::geometry::Vec3;
 use crate::model::Model;
@@ -43,4 +47,29 @@ pub trait ForceTerm: Send + Sync {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     );
+    /// Neighbor-list builds so far (0 for terms without a list).
+    fn list_builds(&self) -> u64 {
+        0
+    }
+}
+
+/// Unit vector from node i towards node j for a pair term: d/r, or, when
+/// the nodes (nearly) coincide (r < 1e-9 × `scale`), the direction of their
+/// reference positions, or, if those coincide too, ±x by node index (+x
+/// for i < j). Antisymmetric in (i, j), so momentum is conserved.
+#[inline]
+pub fn separation_direction(i: usize, j: usize, d: &Vec3, r: f64, scale: f64, x0: &[Vec3]) -> Vec3 {
+    if r > 1e-9 * scale {
+        return d / r;
+    }
+    let d0 = x0[j] - x0[i];
+    let r0 = d0.norm();
+    if r0 > 1e-9 * scale {
+        return d0 / r0;
+    }
+    if i < j {
+        Vec3::x()
+    } else {
+        -Vec3::x()
+    }
 }

@@ -29,7 +29,11 @@ pub enum BondKind {
 pub struct BondParams {
     /// Reference length |ξ|, nm.
     pub r0: f64,
-    /// 1/|ξ|, 1/nm.
+    /// 1/L with L the length the stretch is measured against: |ξ|, except
+    /// for crossover bonds shorter than the crossover distance d, where
+    /// L = d (two fibers generated within hundredths of a nm of each other
+    /// would otherwise be joined by a bond that breaks, and limits the time
+    /// step, on a hundredth of a nm), 1/nm.
     pub inv_r0: f64,
     /// c·ν·V_j: force density per unit stretch, ag/(nm²·ns²).
     pub coef: f64,
@@ -139,17 +143,22 @@ impl BondFamily {
             table: Vec::new(),
             broken: Vec::new(),
         };
-        let mut seen: std::collections::HashMap<[u64; 3], u32> = std::collections::HashMap::new();
+        let mut seen: std::collections::HashMap<[u64; 4], u32> = std::collections::HashMap::new();
         for mut row in rows {
             row.sort_by_key(|e| e.partner);
             for e in row {
-                let key = [e.r0.to_bits(), e.coef.to_bits(), e.s0.to_bits()];
+                let key = [
+                    e.r0.to_bits(),
+                    e.len.to_bits(),
+                    e.coef.to_bits(),
+                    e.s0.to_bits(),
+                ];
                 let next = f.table.len() as u32;
                 let idx = *seen.entry(key).or_insert(next);
                 if idx == next {
                     f.table.push(BondParams {
                         r0: e.r0,
-                        inv_r0: 1.0 / e.r0,
+                        inv_r0: 1.0 / e.len,
                         coef: e.coef,
                         s0: e.s0,
                     });
@@ -168,6 +177,9 @@ impl BondFamily {
 struct Entry {
     partner: u32,
     r0: f64,
+    /// Length the stretch is measured against (r0, or the crossover
+    /// distance for a shorter crossover bond).
+    len: f64,
     coef: f64,
     s0: f64,
 }
@@ -199,8 +211,10 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///   partners); c = 12E/(πδ⁴), with the LAMMPS partial-volume factor if
 ///   asked. Within a solid the pair's E is the mean of both materials'.
 /// - Crossovers: fiber nodes of different fibers, or of one fiber more than
-///   m nodes apart, closer than the crossover distance; c and s0 are the
-///   smaller of the two bodies' times the crossover factors.
+///   m nodes apart, closer than the crossover distance d; c and s0 are the
+///   smaller of the two bodies' times the crossover factors, and the
+///   stretch is (r − r0)/max(r0, d) (a perinet choice; see
+///   [`BondParams::inv_r0`]).
 /// - Interfaces: fiber–CNT and CNT–CNT pairs closer than the interface
 ///   distance; c and s0 likewise with the interface factors.
 ///
@@ -239,9 +253,11 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                             continue;
                         }
                         let j = b.start + bb;
+                        let r0 = (pos[j] - pos[i]).norm();
                         own[i].push(Entry {
                             partner: j as u32,
-                            r0: (pos[j] - pos[i]).norm(),
+                            r0,
+                            len: r0,
                             coef: c * vol[j],
                             s0: s0_of(i).min(s0_of(j)),
                         });
@@ -292,6 +308,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         own[i].push(Entry {
                             partner: j as u32,
                             r0,
+                            len: r0,
                             coef: c * vol[j] * nu,
                             s0: s0_of(i).min(s0_of(j)),
                         });
@@ -358,6 +375,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         cross_rows[i].push(Entry {
                             partner: j as u32,
                             r0,
+                            len: r0.max(d),
                             coef: spec.crossover_stiffness_factor * cmin * vol[j],
                             s0: spec.crossover_stretch_factor * s0,
                         });
@@ -367,6 +385,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                     iface_rows[i].push(Entry {
                         partner: j as u32,
                         r0,
+                        len: r0,
                         coef: spec.interface_stiffness_factor * cmin * vol[j],
                         s0: spec.interface_stretch_factor * s0,
                     });

@@ -120,8 +120,9 @@ impl Model {
             for f in &self.bonds {
                 for b in f.row_range(i) {
                     // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
+                    // bond stiffness c V_j / L (L = |ξ| but for short crossovers)
                     let p = f.params(b);
-                    sum += p.coef / p.r0;
+                    sum += p.coef * p.inv_r0;
                 }
             }
             if sum > 0.0 {
@@ -157,6 +158,25 @@ impl Model {
                 }
             })
             .collect()
+    }
+
+    /// Whether nodes i and j are joined by an intact bond (binary search in
+    /// each family's sorted row of i).
+    pub fn intact_bond(&self, i: usize, j: usize) -> bool {
+        self.bond_entry(i, j)
+            .is_some_and(|(f, b)| !self.bonds[f].is_broken(b))
+    }
+
+    /// The (family, entry) of the bond i→j, if there is one (broken or not).
+    pub fn bond_entry(&self, i: usize, j: usize) -> Option<(usize, usize)> {
+        let j = j as u32;
+        self.bonds.iter().enumerate().find_map(|(fi, f)| {
+            let r = f.row_range(i);
+            f.partner[r.clone()]
+                .binary_search(&j)
+                .ok()
+                .map(|k| (fi, r.start + k))
+        })
     }
 
     /// Node reference positions.

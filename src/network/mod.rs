@@ -75,6 +75,9 @@ pub struct Group {
     pub sigma: Option<f64>,
     /// Nodes on each ring (CNTs).
     pub nodes_per_ring: Option<usize>,
+    /// Wall thickness (CNTs), diameter (fibers) or spacing (solids), nm:
+    /// the size a node stands for across its surface.
+    pub thickness_nm: f64,
 }
 
 /// Nodes as a structure of arrays.
@@ -264,6 +267,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             direction_mode: Some(fam.direction_mode),
             sigma: Some(fam.sigma),
             nodes_per_ring: None,
+            thickness_nm: fam.diameter_nm,
         });
         domain_volumes.push(regions.domain_volume);
     }
@@ -293,6 +297,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             direction_mode: None,
             sigma: None,
             nodes_per_ring: Some(c.nodes_per_ring),
+            thickness_nm: c.wall_thickness_nm,
         });
     }
     for b in &scene.blocks {
@@ -386,6 +391,7 @@ fn solid_group(name: &str, material: u32, spacing: f64) -> Group {
         direction_mode: None,
         sigma: None,
         nodes_per_ring: None,
+        thickness_nm: spacing,
     }
 }
 

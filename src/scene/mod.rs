@@ -14,8 +14,8 @@ mod region;
 mod validate;
 
 pub use physics::{
-    BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, Crossover, InitialVelocitySpec,
-    LammpsDataSpec, RunSpec,
+    BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
+    Crossover, InitialVelocitySpec, LammpsDataSpec, RunSpec, SameBody, VdwPairSpec, VdwSpec,
 };
 pub use region::RegionSpec;
 
@@ -65,6 +65,12 @@ pub struct Scene {
     /// Boundary conditions.
     #[serde(default)]
     pub boundary: Vec<BoundarySpec>,
+    /// Short-range contact forces (absent: off).
+    #[serde(default)]
+    pub contact: Option<ContactSpec>,
+    /// Van der Waals forces (absent: off).
+    #[serde(default)]
+    pub vdw: Option<VdwSpec>,
     /// Initial velocity field.
     #[serde(default)]
     pub initial_velocity: Option<InitialVelocitySpec>,

@@ -238,3 +238,127 @@ pub struct LammpsDataSpec {
     /// Lattice spacing of the data, nm (horizon and partial volume).
     pub spacing_nm: f64,
 }
+
+/// Form of the short-range contact force.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactForm {
+    /// LAMMPS peri/pmb's built-in force on every pair, bonded or not:
+    /// d_ij = min(0.9|ξ_ij|, 1.35 lc), magnitude 15 c V_j (d_ij − r)/δ.
+    Lammps,
+    /// Between nodes not joined by an intact bond, closer than `range_nm`:
+    /// magnitude 15 c V_j (range − r)/δ.
+    Fiber,
+}
+
+/// Short-range repulsive contact (the `[contact]` table; present = on).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Turns the term off while keeping the table (same bits as no table).
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Form.
+    #[serde(default = "default_form")]
+    pub form: ContactForm,
+    /// Range of the fiber form, nm (the paper: about 1 nm).
+    #[serde(default = "default_range")]
+    pub range_nm: f64,
+    /// Lattice constant lc of the LAMMPS form, nm (default: each body's
+    /// node spacing; LAMMPS: the `lattice` x spacing).
+    #[serde(default)]
+    pub lattice_constant_nm: Option<f64>,
+    /// Verlet skin, nm.
+    #[serde(default = "default_skin")]
+    pub skin_nm: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_form() -> ContactForm {
+    ContactForm::Fiber
+}
+fn default_range() -> f64 {
+    1.0
+}
+fn default_skin() -> f64 {
+    0.3
+}
+
+/// Same-body pairs in van der Waals.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SameBody {
+    /// No van der Waals within a fiber or CNT (the paper: between fibers).
+    Exclude,
+    /// Also within a body, between nodes not joined by a bond.
+    IncludeUnbonded,
+}
+
+/// Lennard-Jones parameters of one material pair.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VdwPairSpec {
+    /// The two material names (order does not matter).
+    pub materials: [String; 2],
+    /// Hamaker constant, aJ (gives ε from the node volumes if `epsilon_aj`
+    /// is not set).
+    #[serde(default)]
+    pub hamaker_aj: Option<f64>,
+    /// Well depth ε, aJ (overrides the Hamaker value).
+    #[serde(default)]
+    pub epsilon_aj: Option<f64>,
+    /// σ, nm.
+    #[serde(default)]
+    pub sigma_nm: Option<f64>,
+    /// Cutoff, nm (default `cutoff_factor` × σ).
+    #[serde(default)]
+    pub cutoff_nm: Option<f64>,
+}
+
+/// Van der Waals forces, Lennard-Jones 12-6 between nodes of different
+/// bodies (the `[vdw]` table; present = on).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VdwSpec {
+    /// Turns the term off while keeping the table.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Hamaker constant of pairs not listed in `pairs`, aJ (polymers: 0.065).
+    #[serde(default = "default_hamaker")]
+    pub hamaker_aj: f64,
+    /// Cutoff over σ.
+    #[serde(default = "default_cutoff_factor")]
+    pub cutoff_factor: f64,
+    /// Shift the energy to zero at the cutoff.
+    #[serde(default)]
+    pub shift: bool,
+    /// Below cap_factor × σ the force stays at its value there (the
+    /// repulsive core is capped; contact handles overlaps). Default 2^(1/6):
+    /// no repulsion from van der Waals at all.
+    #[serde(default = "default_cap")]
+    pub cap_factor: f64,
+    /// Pairs within one body.
+    #[serde(default = "default_same_body")]
+    pub same_body: SameBody,
+    /// Verlet skin, nm.
+    #[serde(default = "default_skin")]
+    pub skin_nm: f64,
+    /// Per material pair parameters.
+    #[serde(default)]
+    pub pairs: Vec<VdwPairSpec>,
+}
+
+fn default_hamaker() -> f64 {
+    0.065
+}
+fn default_cutoff_factor() -> f64 {
+    2.5
+}
+fn default_cap() -> f64 {
+    crate::forces::vdw::TWO_POW_SIXTH
+}
+fn default_same_body() -> SameBody {
+    SameBody::Exclude
+}

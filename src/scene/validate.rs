@@ -375,6 +375,61 @@ impl Scene {
                 ));
             }
         }
+        if let Some(c) = &self.contact {
+            positive("contact.range_nm".into(), c.range_nm)?;
+            nonneg("contact.skin_nm".into(), c.skin_nm)?;
+            if let Some(l) = c.lattice_constant_nm {
+                positive("contact.lattice_constant_nm".into(), l)?;
+            }
+        }
+        if let Some(v) = &self.vdw {
+            nonneg("vdw.hamaker_aj".into(), v.hamaker_aj)?;
+            positive("vdw.cutoff_factor".into(), v.cutoff_factor)?;
+            positive("vdw.cap_factor".into(), v.cap_factor)?;
+            if v.cap_factor >= v.cutoff_factor {
+                return Err(Error::invalid(
+                    "vdw.cap_factor",
+                    v.cap_factor,
+                    format!("must be below cutoff_factor = {}", v.cutoff_factor),
+                ));
+            }
+            nonneg("vdw.skin_nm".into(), v.skin_nm)?;
+            for (k, p) in v.pairs.iter().enumerate() {
+                let f = |x: &str| format!("vdw.pairs[{k}].{x}");
+                for (q, m) in p.materials.iter().enumerate() {
+                    if self.material_index(m).is_none() {
+                        return Err(Error::invalid(
+                            format!("vdw.pairs[{k}].materials[{q}]"),
+                            m,
+                            self.known_materials(),
+                        ));
+                    }
+                }
+                if let Some(h) = p.hamaker_aj {
+                    nonneg(f("hamaker_aj"), h)?;
+                }
+                if let Some(e) = p.epsilon_aj {
+                    nonneg(f("epsilon_aj"), e)?;
+                }
+                if let Some(s) = p.sigma_nm {
+                    positive(f("sigma_nm"), s)?;
+                }
+                if let Some(c) = p.cutoff_nm {
+                    positive(f("cutoff_nm"), c)?;
+                    let sigma = p.sigma_nm.unwrap_or(0.0);
+                    if c <= v.cap_factor * sigma {
+                        return Err(Error::invalid(
+                            f("cutoff_nm"),
+                            c,
+                            format!(
+                                "must exceed cap_factor × sigma_nm = {}",
+                                v.cap_factor * sigma
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         if let Some(iv) = &self.initial_velocity {
             if iv.axis > 2 {
                 return Err(Error::invalid(

@@ -1,0 +1,135 @@
+//! Short-range repulsive contact forces (Silling & Askari 2005; LAMMPS
+//! pair_peri_pmb's built-in term), on a Verlet list.
+//!
+//! For a pair closer than d_ij the force density on i is
+//! f_i = −15 c V_j (d_ij − r)/δ · ê_ij (ê_ij from i towards j): repulsive
+//! only, along the line between the nodes. Pair energy
+//! 7.5 c V_i V_j (d_ij − r)²/δ, half to each node. c and δ of a pair are the
+//! means of the two bodies' micromoduli and horizons (exactly the body's
+//! own within one body).
+//!
+//! - LAMMPS form: d_ij = min(0.9 |x0_i − x0_j|, 1.35 lc) on every pair,
+//!   bonded or not. LAMMPS evaluates a half list with V_j of the second
+//!   atom for both; the two agree when the volumes are equal.
+//! - Fiber form: d_ij = `range_nm`, only between nodes not joined by an
+//!   intact bond.
+//!
+//! Nodes at (nearly) the same position: for r < 1e-9 d_ij the direction is
+//! taken from the reference positions, or, if those coincide too, +x for
+//! the higher node index ([`separation_direction`]); never a NaN.
+
+use super::{separation_direction, EvalCtx, ForceTerm, CHUNK};
+use crate::geometry::Vec3;
+use crate::model::Model;
+use crate::neighbors::VerletList;
+use crate::scene::{ContactForm, ContactSpec};
+use rayon::prelude::*;
+
+/// The contact term.
+#[derive(Debug)]
+pub struct ContactForce {
+    form: ContactForm,
+    range: f64,
+    list: VerletList,
+    /// Per node: body micromodulus, horizon and lattice constant.
+    c: Vec<f64>,
+    delta: Vec<f64>,
+    lc: Vec<f64>,
+}
+
+impl ContactForce {
+    /// The term for a model.
+    pub fn new(spec: &ContactSpec, model: &Model) -> ContactForce {
+        let n = model.len();
+        let body = |i: usize| model.nodes.body[i] as usize;
+        let c: Vec<f64> = (0..n).map(|i| model.body_micromodulus[body(i)]).collect();
+        let delta: Vec<f64> = (0..n).map(|i| model.body_horizon[body(i)]).collect();
+        let lc: Vec<f64> = (0..n)
+            .map(|i| {
+                spec.lattice_constant_nm
+                    .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm)
+            })
+            .collect();
+        let cutoff = match spec.form {
+            ContactForm::Lammps => 1.35 * lc.iter().copied().fold(0.0, f64::max),
+            ContactForm::Fiber => spec.range_nm,
+        };
+        ContactForce {
+            form: spec.form,
+            range: spec.range_nm,
+            list: VerletList::new(cutoff, spec.skin_nm),
+            c,
+            delta,
+            lc,
+        }
+    }
+}
+
+impl ForceTerm for ContactForce {
+    fn list_builds(&self) -> u64 {
+        self.list.builds
+    }
+
+    fn name(&self) -> &'static str {
+        "contact"
+    }
+
+    fn add_forces(
+        &mut self,
+        model: &Model,
+        pos: &[Vec3],
+        force: &mut [Vec3],
+        node_energy: &mut [f64],
+        ctx: &EvalCtx,
+    ) {
+        self.list.update(pos, |_, _| true);
+        let x0 = &model.nodes.position;
+        let vol = &model.nodes.volume;
+        let list = &self.list.list;
+        let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
+        force
+            .par_chunks_mut(CHUNK)
+            .zip(node_energy.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, (fch, ech))| {
+                for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
+                    let i = ci * CHUNK + k;
+                    let mut acc = Vec3::zeros();
+                    let mut w = 0.0;
+                    for &j in list.row(i) {
+                        let j = j as usize;
+                        let d_ij = match form {
+                            // LAMMPS pair_peri_pmb: d_ij = min(0.9|x0_i − x0_j|, 1.35 lc)
+                            ContactForm::Lammps => {
+                                (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
+                            }
+                            ContactForm::Fiber => range,
+                        };
+                        let d = pos[j] - pos[i];
+                        let r = d.norm();
+                        if r >= d_ij {
+                            continue;
+                        }
+                        if form == ContactForm::Fiber && model.intact_bond(i, j) {
+                            continue;
+                        }
+                        let cij = 0.5 * (c[i] + c[j]);
+                        let dlt = 0.5 * (delta[i] + delta[j]);
+                        if cij == 0.0 || dlt == 0.0 {
+                            continue;
+                        }
+                        let gap = d_ij - r;
+                        let mag = 15.0 * cij * vol[j] * gap / dlt;
+                        acc -= separation_direction(i, j, &d, r, d_ij, x0) * mag;
+                        if ctx.want_energy {
+                            w += 0.5 * 7.5 * cij * vol[j] * gap * gap / dlt;
+                        }
+                    }
+                    *f += acc;
+                    if ctx.want_energy {
+                        *e += w * vol[i];
+                    }
+                }
+            });
+    }
+}

@@ -1,0 +1,303 @@
+//! Van der Waals forces: Lennard-Jones 12-6 between nodes of different
+//! bodies (fibers, CNTs), on a Verlet list. Unlike bonds they are never
+//! broken: they act whenever two nodes are within the cutoff.
+//!
+//! Pair energy U(r) = 4ε[(σ/r)¹² − (σ/r)⁶] (aJ), optionally shifted by
+//! −U(r_c); force F(r) = −dU/dr = (24ε/r)[2(σ/r)¹² − (σ/r)⁶] along the line
+//! (positive: repulsive). Below r_cap = cap_factor·σ the force is held at
+//! F(r_cap) and the energy continues linearly (C¹), so overlapping nodes
+//! get a bounded push. The default cap_factor is 2^(1/6): the force is zero
+//! below the minimum, so van der Waals only attracts and the contact term
+//! alone handles the repulsive range (generated fibers cross within
+//! hundredths of a nm, where an uncapped or 0.9σ-capped core exceeds a
+//! fiber's breaking force by an order of magnitude). Pairs joined by an
+//! intact bond (crossovers, interfaces) interact through the bond only. Force density on i:
+//! f_i = −F(r) ê_ij / V_i (LAMMPS lj/cut under peri adds F as a force
+//! density, so an export uses ε/V for equal node volumes).
+//!
+//! Defaults (derivation): a node stands for a segment of volume V; for two
+//! bodies of Hamaker constant A, the r⁻⁶ coefficient between two nodes is
+//! C = A V_i V_j / π² (Hamaker: A = π² C ρ² with ρ = 1/V nodes per volume).
+//! With C = 4εσ⁶, ε = A V_i V_j / (4π²σ⁶). σ puts the minimum
+//! 2^(1/6)σ at the distance of touching surfaces, (a_i + a_j)/2 with a the
+//! fiber diameter, the CNT wall thickness, or a solid's spacing. Hamaker
+//! constants: polymers about 0.065 aJ (6.5e-20 J); graphitic CNTs about
+//! 0.47 aJ, so CNT–polymer ≈ sqrt(0.47 · 0.065) ≈ 0.175 aJ (combining rule).
+//! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
+//! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
+
+use super::{separation_direction, EvalCtx, ForceTerm, CHUNK};
+use crate::geometry::Vec3;
+use crate::model::Model;
+use crate::neighbors::VerletList;
+use crate::network::BodyKind;
+use crate::scene::{SameBody, VdwSpec};
+use rayon::prelude::*;
+
+/// 2^(1/6): the Lennard-Jones minimum sits at 2^(1/6) σ.
+pub const TWO_POW_SIXTH: f64 = 1.122_462_048_309_373;
+
+/// Hamaker constant of graphitic CNTs, aJ (about 4.7e-19 J).
+pub const HAMAKER_CNT_AJ: f64 = 0.47;
+
+/// Lennard-Jones parameters of a material pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LjPair {
+    /// Fixed ε (aJ), or None to derive it from the Hamaker constant.
+    pub epsilon: Option<f64>,
+    /// Hamaker constant, aJ.
+    pub hamaker: f64,
+    /// σ, nm (None: from the node sizes).
+    pub sigma: Option<f64>,
+    /// Cutoff, nm (None: cutoff_factor·σ).
+    pub cutoff: Option<f64>,
+}
+
+/// Energy and force (−dU/dr, positive repulsive) of the capped, optionally
+/// shifted LJ 12-6 at distance r.
+#[inline]
+pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f64, f64) {
+    let raw = |r: f64| {
+        let sr6 = (sigma / r).powi(6);
+        let sr12 = sr6 * sr6;
+        (
+            4.0 * eps * (sr12 - sr6),
+            24.0 * eps / r * (2.0 * sr12 - sr6),
+        )
+    };
+    let u_shift = if shift { raw(rc).0 } else { 0.0 };
+    if r >= rc {
+        return (0.0, 0.0);
+    }
+    if r < r_cap {
+        let (uc, fc) = raw(r_cap);
+        return (uc + fc * (r_cap - r) - u_shift, fc);
+    }
+    let (u, f) = raw(r);
+    (u - u_shift, f)
+}
+
+/// The van der Waals term.
+#[derive(Debug)]
+pub struct VdwForce {
+    list: VerletList,
+    shift: bool,
+    cap_factor: f64,
+    cutoff_factor: f64,
+    same_body: SameBody,
+    nmat: usize,
+    pairs: Vec<LjPair>,
+    size: Vec<f64>,
+    /// Per list entry: (ε, σ, r_c) and the bond joining the pair, if any,
+    /// as (family, entry); recomputed at every list build.
+    entry: Vec<([f64; 3], Option<(u32, u32)>)>,
+    entry_build: u64,
+}
+
+impl VdwForce {
+    /// The term for a model: per material pair parameters from the scene,
+    /// defaults for the rest (Hamaker: the scene's, CNT–CNT 0.47 aJ,
+    /// CNT–other the geometric mean).
+    pub fn new(spec: &VdwSpec, model: &Model) -> VdwForce {
+        let nmat = model.materials.len();
+        let is_cnt: Vec<bool> = (0..nmat)
+            .map(|m| {
+                model
+                    .bodies
+                    .iter()
+                    .any(|b| b.kind == BodyKind::Cnt && model.nodes.material[b.start] as usize == m)
+            })
+            .collect();
+        let mut pairs = vec![
+            LjPair {
+                epsilon: None,
+                hamaker: spec.hamaker_aj,
+                sigma: None,
+                cutoff: None
+            };
+            nmat * nmat
+        ];
+        for a in 0..nmat {
+            for b in 0..nmat {
+                let h = |c: bool| if c { HAMAKER_CNT_AJ } else { spec.hamaker_aj };
+                pairs[a * nmat + b].hamaker = (h(is_cnt[a]) * h(is_cnt[b])).sqrt();
+            }
+        }
+        for p in &spec.pairs {
+            let ia = model
+                .materials
+                .iter()
+                .position(|m| m.name == p.materials[0]);
+            let ib = model
+                .materials
+                .iter()
+                .position(|m| m.name == p.materials[1]);
+            if let (Some(a), Some(b)) = (ia, ib) {
+                for (x, y) in [(a, b), (b, a)] {
+                    let e = &mut pairs[x * nmat + y];
+                    if let Some(h) = p.hamaker_aj {
+                        e.hamaker = h;
+                    }
+                    e.epsilon = p.epsilon_aj.or(e.epsilon);
+                    e.sigma = p.sigma_nm.or(e.sigma);
+                    e.cutoff = p.cutoff_nm.or(e.cutoff);
+                }
+            }
+        }
+        let size: Vec<f64> = (0..model.len())
+            .map(|i| {
+                let g = &model.groups[model.nodes.group[i] as usize];
+                match g.kind {
+                    BodyKind::Fiber => g.diameter_nm,
+                    BodyKind::Cnt => g.thickness_nm,
+                    BodyKind::Solid => g.spacing_nm,
+                }
+            })
+            .collect();
+        let mut v = VdwForce {
+            list: VerletList::new(0.0, spec.skin_nm),
+            shift: spec.shift,
+            cap_factor: spec.cap_factor,
+            cutoff_factor: spec.cutoff_factor,
+            same_body: spec.same_body,
+            nmat,
+            pairs,
+            size,
+            entry: Vec::new(),
+            entry_build: 0,
+        };
+        // The list cutoff: the largest pair cutoff over node sizes present.
+        let mut cut: f64 = 0.0;
+        let sizes: Vec<(usize, f64)> = {
+            let mut s: Vec<(usize, f64)> = (0..model.len())
+                .map(|i| (model.nodes.material[i] as usize, v.size[i]))
+                .collect();
+            s.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            s.dedup();
+            s
+        };
+        for &(ma, sa) in &sizes {
+            for &(mb, sb) in &sizes {
+                cut = cut.max(v.params(ma, mb, sa, sb, 1.0, 1.0).2);
+            }
+        }
+        v.list.cutoff = cut;
+        v
+    }
+
+    /// (ε, σ, r_c) of a node pair: materials, sizes (nm) and volumes (nm³).
+    pub fn params(
+        &self,
+        ma: usize,
+        mb: usize,
+        size_a: f64,
+        size_b: f64,
+        va: f64,
+        vb: f64,
+    ) -> (f64, f64, f64) {
+        let p = &self.pairs[ma * self.nmat + mb];
+        // σ: minimum 2^(1/6)σ at the touching distance (a_i + a_j)/2.
+        let sigma = p.sigma.unwrap_or(0.5 * (size_a + size_b) / TWO_POW_SIXTH);
+        // ε = A V_i V_j / (4 π² σ⁶)
+        let eps = p
+            .epsilon
+            .unwrap_or(p.hamaker * va * vb / (4.0 * std::f64::consts::PI.powi(2) * sigma.powi(6)));
+        let rc = p.cutoff.unwrap_or(self.cutoff_factor * sigma);
+        (eps, sigma, rc)
+    }
+}
+
+impl ForceTerm for VdwForce {
+    fn list_builds(&self) -> u64 {
+        self.list.builds
+    }
+
+    fn name(&self) -> &'static str {
+        "vdw"
+    }
+
+    fn add_forces(
+        &mut self,
+        model: &Model,
+        pos: &[Vec3],
+        force: &mut [Vec3],
+        node_energy: &mut [f64],
+        ctx: &EvalCtx,
+    ) {
+        let body = &model.nodes.body;
+        let exclude_same = self.same_body == SameBody::Exclude;
+        self.list
+            .update(pos, |i, j| !(exclude_same && body[i] == body[j]));
+        if self.entry_build != self.list.builds {
+            let this = &*self;
+            let list = &this.list.list;
+            let rows: Vec<Vec<([f64; 3], Option<(u32, u32)>)>> = (0..model.len())
+                .into_par_iter()
+                .map(|i| {
+                    list.row(i)
+                        .iter()
+                        .map(|&j| {
+                            let j = j as usize;
+                            let (m, v) = (&model.nodes.material, &model.nodes.volume);
+                            let (e, s, rc) = this.params(
+                                m[i] as usize,
+                                m[j] as usize,
+                                this.size[i],
+                                this.size[j],
+                                v[i],
+                                v[j],
+                            );
+                            let bond = model.bond_entry(i, j).map(|(f, b)| (f as u32, b as u32));
+                            ([e, s, rc], bond)
+                        })
+                        .collect()
+                })
+                .collect();
+            self.entry = rows.into_iter().flatten().collect();
+            self.entry_build = self.list.builds;
+        }
+        let this = &*self;
+        let x0 = &model.nodes.position;
+        let vol = &model.nodes.volume;
+        force
+            .par_chunks_mut(CHUNK)
+            .zip(node_energy.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, (fch, ech))| {
+                for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
+                    let i = ci * CHUNK + k;
+                    let mut acc = Vec3::zeros();
+                    let mut w = 0.0;
+                    let list = &this.list.list;
+                    let base = list.offsets[i];
+                    for (k, &j) in list.row(i).iter().enumerate() {
+                        let j = j as usize;
+                        let d = pos[j] - pos[i];
+                        let ([eps, sigma, rc], bond) = this.entry[base + k];
+                        let r2 = d.norm_squared();
+                        if r2 >= rc * rc {
+                            continue;
+                        }
+                        // A pair joined by an intact bond (a crossover or
+                        // interface bond) interacts through the bond only.
+                        if let Some((f, b)) = bond {
+                            if !model.bonds[f as usize].is_broken(b as usize) {
+                                continue;
+                            }
+                        }
+                        let r = r2.sqrt();
+                        let (u, fr) = lj(eps, sigma, rc, this.cap_factor * sigma, this.shift, r);
+                        // F_i = −F(r) ê_ij; force density F_i / V_i.
+                        acc -= separation_direction(i, j, &d, r, sigma, x0) * (fr / vol[i]);
+                        if ctx.want_energy {
+                            w += 0.5 * u;
+                        }
+                    }
+                    *f += acc;
+                    if ctx.want_energy {
+                        *e += w;
+                    }
+                }
+            });
+    }
+}
