@@ -8,7 +8,9 @@ use std::path::Path;
 use std::time::Duration;
 
 fn sim(name: &str) -> Simulation {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
     let scene = Scene::from_file(&p, &[]).expect("shipped scene");
     Simulation::from_scene(&scene).expect("builds")
 }

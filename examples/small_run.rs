@@ -38,7 +38,12 @@ fn main() -> perinet::Result<()> {
         &[],
     )?;
     let mut sim = Simulation::from_scene(&scene)?;
-    println!("{} nodes, {} bonds, dt = {:.3e} ns", sim.model.len(), sim.model.bond_count(), sim.dt);
+    println!(
+        "{} nodes, {} bonds, dt = {:.3e} ns",
+        sim.model.len(),
+        sim.model.bond_count(),
+        sim.dt
+    );
     for _ in 0..500 {
         sim.step(false)?;
     }
