@@ -49,9 +49,12 @@ pub struct CellGrid {
     order: Vec<u32>,
 }
 
-/// Largest number of cells a grid uses (cells grow beyond the cutoff
-/// rather than exceed it).
-const MAX_CELLS: usize = 1 << 24;
+/// Largest number of cells a grid of n points uses: 4n + 1024 (cells grow
+/// beyond the cutoff rather than exceed it, so that a few nodes flying far
+/// from the rest cannot make a build allocate and clear millions of cells).
+fn max_cells(n: usize) -> usize {
+    4 * n + 1024
+}
 
 impl CellGrid {
     /// Bins `pos` into cells at least `cutoff` wide.
@@ -70,7 +73,7 @@ impl CellGrid {
         let mut cell = cutoff.max(1e-12);
         let dims = loop {
             let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).max(1));
-            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= MAX_CELLS {
+            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= max_cells(pos.len()) {
                 break d;
             }
             cell *= 1.5;
@@ -144,7 +147,7 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
     let rows: Vec<Vec<u32>> = (0..pos.len())
         .into_par_iter()
         .map(|i| {
-            let mut row = Vec::new();
+            let mut row = Vec::with_capacity(32);
             grid.for_each_near(&pos[i], |j| {
                 let j = j as usize;
                 if j != i && (pos[j] - pos[i]).norm_squared() <= c2 && keep(i, j) {

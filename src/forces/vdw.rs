@@ -88,10 +88,6 @@ pub struct VdwForce {
     nmat: usize,
     pairs: Vec<LjPair>,
     size: Vec<f64>,
-    /// Per list entry: (ε, σ, r_c) and the bond joining the pair, if any,
-    /// as (family, entry); recomputed at every list build.
-    entry: Vec<([f64; 3], Option<(u32, u32)>)>,
-    entry_build: u64,
 }
 
 impl VdwForce {
@@ -163,8 +159,6 @@ impl VdwForce {
             nmat,
             pairs,
             size,
-            entry: Vec::new(),
-            entry_build: 0,
         };
         // The list cutoff: the largest pair cutoff over node sizes present.
         let mut cut: f64 = 0.0;
@@ -228,37 +222,10 @@ impl ForceTerm for VdwForce {
         let exclude_same = self.same_body == SameBody::Exclude;
         self.list
             .update(pos, |i, j| !(exclude_same && body[i] == body[j]));
-        if self.entry_build != self.list.builds {
-            let this = &*self;
-            let list = &this.list.list;
-            let rows: Vec<Vec<([f64; 3], Option<(u32, u32)>)>> = (0..model.len())
-                .into_par_iter()
-                .map(|i| {
-                    list.row(i)
-                        .iter()
-                        .map(|&j| {
-                            let j = j as usize;
-                            let (m, v) = (&model.nodes.material, &model.nodes.volume);
-                            let (e, s, rc) = this.params(
-                                m[i] as usize,
-                                m[j] as usize,
-                                this.size[i],
-                                this.size[j],
-                                v[i],
-                                v[j],
-                            );
-                            let bond = model.bond_entry(i, j).map(|(f, b)| (f as u32, b as u32));
-                            ([e, s, rc], bond)
-                        })
-                        .collect()
-                })
-                .collect();
-            self.entry = rows.into_iter().flatten().collect();
-            self.entry_build = self.list.builds;
-        }
         let this = &*self;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
+        let mat = &model.nodes.material;
         force
             .par_chunks_mut(CHUNK)
             .zip(node_energy.par_chunks_mut(CHUNK))
@@ -268,22 +235,18 @@ impl ForceTerm for VdwForce {
                     let i = ci * CHUNK + k;
                     let mut acc = Vec3::zeros();
                     let mut w = 0.0;
-                    let list = &this.list.list;
-                    let base = list.offsets[i];
-                    for (k, &j) in list.row(i).iter().enumerate() {
+                    for &j in this.list.list.row(i) {
                         let j = j as usize;
                         let d = pos[j] - pos[i];
-                        let ([eps, sigma, rc], bond) = this.entry[base + k];
+                        let (eps, sigma, rc) = this.params(mat[i] as usize, mat[j] as usize, this.size[i], this.size[j], vol[i], vol[j]);
                         let r2 = d.norm_squared();
                         if r2 >= rc * rc {
                             continue;
                         }
                         // A pair joined by an intact bond (a crossover or
                         // interface bond) interacts through the bond only.
-                        if let Some((f, b)) = bond {
-                            if !model.bonds[f as usize].is_broken(b as usize) {
-                                continue;
-                            }
+                        if model.intact_bond(i, j) {
+                            continue;
                         }
                         let r = r2.sqrt();
                         let (u, fr) = lj(eps, sigma, rc, this.cap_factor * sigma, this.shift, r);
