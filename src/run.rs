@@ -198,10 +198,10 @@ fn drive(
         }
         let next = sim.state.step + 1;
         let is_frame = frames.binary_search(&next).is_ok();
-        let want = next % every == 0 || next == total || is_frame;
+        let want = next.is_multiple_of(every) || next == total || is_frame;
         match sim.step(want) {
             Ok(Some(e)) => {
-                if next % every == 0 || next == total {
+                if next.is_multiple_of(every) || next == total {
                     outs.energy.append(energy_row(&e).as_bytes())?;
                 }
                 if is_frame {
@@ -215,11 +215,11 @@ fn drive(
                 break;
             }
         }
-        if ck_every > 0 && sim.state.step % ck_every == 0 {
+        if ck_every > 0 && sim.state.step.is_multiple_of(ck_every) {
             write_checkpoint(&opts.out, sim, outs, total)?;
         }
         if let Some(b) = &bar {
-            if sim.state.step % 16 == 0 || sim.state.step == total {
+            if sim.state.step.is_multiple_of(16) || sim.state.step == total {
                 b.set_position(sim.state.step);
                 b.set_message(format!(
                     "t = {:.4} ns, broken {}",

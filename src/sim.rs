@@ -244,7 +244,7 @@ impl Simulation {
         self.state.external_work += 0.5 * dt * (self.state.power + p);
         self.state.power = p;
         self.state.step += 1;
-        if want_energy || self.state.step % CHECK_EVERY == 0 {
+        if want_energy || self.state.step.is_multiple_of(CHECK_EVERY) {
             self.check_stability()?;
         }
         Ok(if want_energy {

@@ -271,7 +271,6 @@ fn stop_and_resume_is_bit_identical_to_an_uninterrupted_run() {
 }
 
 #[test]
-#[ignore = "BUG: src/checkpoint.rs header floats (dt, external_work, power) go through serde_json without float_roundtrip and come back 1 ulp off"]
 fn checkpoint_header_keeps_floats_bit_for_bit() {
     // Write a checkpoint and read it back into a simulation of the same
     // scene: the state must come back bit for bit. The header's floats are

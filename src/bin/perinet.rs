@@ -112,7 +112,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn load_scene(path: &PathBuf, seed: Option<u64>, set: &[String]) -> anyhow::Result<Scene> {
+fn load_scene(path: &std::path::Path, seed: Option<u64>, set: &[String]) -> anyhow::Result<Scene> {
     let mut sets = set.to_vec();
     if let Some(s) = seed {
         sets.push(format!("seed={s}"));

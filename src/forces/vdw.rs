@@ -238,7 +238,14 @@ impl ForceTerm for VdwForce {
                     for &j in this.list.list.row(i) {
                         let j = j as usize;
                         let d = pos[j] - pos[i];
-                        let (eps, sigma, rc) = this.params(mat[i] as usize, mat[j] as usize, this.size[i], this.size[j], vol[i], vol[j]);
+                        let (eps, sigma, rc) = this.params(
+                            mat[i] as usize,
+                            mat[j] as usize,
+                            this.size[i],
+                            this.size[j],
+                            vol[i],
+                            vol[j],
+                        );
                         let r2 = d.norm_squared();
                         if r2 >= rc * rc {
                             continue;

@@ -37,12 +37,12 @@ fn bad(origin: &str, line: usize, what: String) -> Error {
 /// Parses the text of a peri data file (see [`read_peri_data`]).
 pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
     let mut natoms: Option<usize> = None;
-    let mut lines = text.lines().enumerate().peekable();
+    let mut lines = text.lines().enumerate();
     // Header: the first line is a comment; then counts until a section.
     let mut atoms = Vec::new();
     let mut in_atoms = false;
     let _ = lines.next();
-    while let Some((ln, raw)) = lines.next() {
+    for (ln, raw) in lines {
         let line = raw.split('#').next().unwrap_or("").trim();
         let lineno = ln + 1;
         if line.is_empty() {

@@ -135,7 +135,7 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
         s.push_str(&format!("{} {}\n", lo[k], hi[k]));
     }
     s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage\n");
-    for i in 0..n {
+    for (i, dmg) in damage.iter().enumerate().take(n) {
         let (p, v, f) = (st.pos[i], st.vel[i], st.force[i]);
         s.push_str(&format!(
             "{} {} {} {} {} {} {} {} {} {} {} {}\n",
@@ -150,7 +150,7 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
             f.x,
             f.y,
             f.z,
-            damage[i]
+            dmg
         ));
     }
     s
