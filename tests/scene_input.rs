@@ -1,0 +1,352 @@
+//! Scene input tests, in the style of lumol's input tests.
+//!
+//! - `tests/scenes/good/*.toml` must load and generate.
+//! - `tests/scenes/bad/NAME.toml` must be rejected (by loading or by
+//!   generation), and the error message must contain every non-empty line
+//!   of `tests/scenes/bad/NAME.expected` (the field path or key, and the
+//!   value; `line L, column C` for schema errors).
+//!
+//! Adding a case is adding two files; the tests iterate over the
+//! directories. `--set` overrides are tested at the end.
+
+use perinet::network::{self, BodyKind, Network};
+use perinet::scene::Scene;
+use std::path::{Path, PathBuf};
+
+fn scenes_dir(sub: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("scenes")
+        .join(sub)
+}
+
+/// Files of `dir` with extension `ext`, sorted.
+fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == ext))
+        .collect();
+    v.sort();
+    v
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .expect("a file name")
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Loads a scene file and generates its network; the error as displayed.
+fn load_and_generate(path: &Path, sets: &[String]) -> Result<(Scene, Network), String> {
+    let scene = Scene::from_file(path, sets).map_err(|e| e.to_string())?;
+    let net = network::generate(&scene).map_err(|e| e.to_string())?;
+    Ok((scene, net))
+}
+
+/// Checks a generated network against its scene: bodies and node counts,
+/// and every fiber node inside its family's domain.
+fn check_network(name: &str, scene: &Scene, net: &Network) {
+    assert!(!net.nodes.is_empty(), "{name}: no nodes");
+    assert_eq!(net.stats.nodes, net.nodes.len(), "{name}: stats.nodes");
+    let fibers: usize = scene.families.iter().map(|f| f.count).sum();
+    assert_eq!(net.stats.fibers, fibers, "{name}: fibers");
+    assert_eq!(net.stats.cnts, scene.cnts.len(), "{name}: CNTs");
+    let domains: Vec<_> = scene
+        .families
+        .iter()
+        .map(|f| {
+            f.domain
+                .as_ref()
+                .or(scene.domain.as_ref())
+                .expect("a valid scene gives every family a domain")
+                .build("test")
+                .expect("a valid domain builds")
+        })
+        .collect();
+    for b in &net.bodies {
+        match b.kind {
+            BodyKind::Fiber => {
+                let fam = &scene.families[b.group as usize];
+                assert!(
+                    b.len >= 1 && b.len <= fam.nodes_per_fiber,
+                    "{name}: fiber of {} nodes",
+                    b.len
+                );
+                for i in b.range() {
+                    let p = net.nodes.position[i];
+                    assert!(
+                        domains[b.group as usize].contains(&p),
+                        "{name}: node {i} of family `{}` at {p:?} is outside its domain",
+                        fam.name
+                    );
+                }
+            }
+            BodyKind::Cnt => {
+                let c = &scene.cnts[b.group as usize - scene.families.len()];
+                let rings = (c.length_nm / c.ring_spacing_nm + 1e-9).floor() as usize + 1;
+                assert_eq!(
+                    b.len,
+                    rings * c.nodes_per_ring,
+                    "{name}: CNT `{}` nodes",
+                    c.name
+                );
+            }
+            BodyKind::Solid => {} // lattice blocks and LAMMPS data: not this file's subject
+        }
+    }
+}
+
+#[test]
+fn good_scenes_load_and_generate() {
+    let cases = files(&scenes_dir("good"), "toml");
+    assert!(cases.len() >= 5, "too few good scenes: {cases:?}");
+    for path in &cases {
+        let name = stem(path);
+        let (scene, net) = load_and_generate(path, &[])
+            .unwrap_or_else(|e| panic!("good scene {name} rejected: {e}"));
+        check_network(&name, &scene, &net);
+    }
+}
+
+#[test]
+fn shipped_scenes_load_and_generate() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let cases = files(&dir, "toml");
+    for want in ["membrane", "composite"] {
+        assert!(
+            cases.iter().any(|p| stem(p) == want),
+            "scenes/{want}.toml is missing"
+        );
+    }
+    for path in &cases {
+        let name = stem(path);
+        let (scene, net) = load_and_generate(path, &[])
+            .unwrap_or_else(|e| panic!("shipped scene {name} rejected: {e}"));
+        check_network(&name, &scene, &net);
+    }
+}
+
+/// The cases the bad directory must hold (more may be there).
+const REQUIRED_BAD: &[&str] = &[
+    "misspelt_top_level_key",
+    "misspelt_family_key",
+    "misspelt_region_key",
+    "unknown_region_shape",
+    "negative_sigma",
+    "zero_spacing",
+    "negative_diameter",
+    "empty_box",
+    "cylinder_radius_zero",
+    "seed_region_outside_domain",
+    "too_many_fibers",
+    "unknown_material",
+    "fixed_without_direction",
+    "zero_direction",
+    "normal_without_std",
+    "cnt_nodes_per_ring_2",
+    "duplicate_family_name",
+    "nan_sigma",
+    "inf_spacing",
+    "inf_box_corner",
+];
+
+/// Runs every `NAME.toml` of `dir` and checks its message against
+/// `NAME.expected`; returns the problems found.
+fn check_bad_dir(dir: &Path) -> Vec<String> {
+    let cases = files(dir, "toml");
+    // Every NAME.expected has its NAME.toml (a renamed scene is not lost).
+    for e in files(dir, "expected") {
+        assert!(
+            e.with_extension("toml").is_file(),
+            "{} has no scene",
+            e.display()
+        );
+    }
+    let mut failures = Vec::new();
+    for path in &cases {
+        let name = stem(path);
+        let expected_path = path.with_extension("expected");
+        let expected = std::fs::read_to_string(&expected_path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (every bad scene needs NAME.expected)",
+                expected_path.display()
+            )
+        });
+        let needles: Vec<&str> = expected
+            .lines()
+            .map(str::trim_end)
+            .filter(|l| !l.is_empty())
+            .collect();
+        assert!(!needles.is_empty(), "{} is empty", expected_path.display());
+        match load_and_generate(path, &[]) {
+            Ok(_) => failures.push(format!("{name}: accepted, but it is a bad scene")),
+            Err(msg) => {
+                for n in &needles {
+                    if !msg.contains(n) {
+                        failures.push(format!(
+                            "{name}: the message does not contain {n:?}:\n{msg}\n"
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    failures
+}
+
+#[test]
+fn bad_scenes_fail_with_expected_messages() {
+    let dir = scenes_dir("bad");
+    let cases = files(&dir, "toml");
+    for want in REQUIRED_BAD {
+        assert!(
+            cases.iter().any(|p| stem(p) == *want),
+            "tests/scenes/bad/{want}.toml is missing"
+        );
+    }
+    let failures = check_bad_dir(&dir);
+    assert!(
+        failures.is_empty(),
+        "{} problem(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Bad scenes whose message is wrong because of a known bug in src/ (each
+/// file says which). Once the bug is fixed, move the files to `bad/` and
+/// this test has nothing left to check.
+#[test]
+#[ignore = "BUG in src/scene/mod.rs Scene::from_file: with `extends`, line/column refer to the re-serialised merged text, not to the file"]
+fn known_bug_scenes_fail_with_expected_messages() {
+    let failures = check_bad_dir(&scenes_dir("known_bugs"));
+    assert!(
+        failures.is_empty(),
+        "{} problem(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn extends_merges_over_the_base() {
+    let s = Scene::from_file(&scenes_dir("good").join("extends_box_fixed.toml"), &[])
+        .expect("a good scene");
+    let base =
+        Scene::from_file(&scenes_dir("good").join("box_fixed.toml"), &[]).expect("a good scene");
+    assert_eq!(s.name, "extends_box_fixed");
+    assert_eq!(s.seed, 2);
+    // Arrays replace: only the extending file's family is there.
+    assert_eq!(s.families.len(), 1);
+    assert_eq!(s.families[0].name, "y");
+    // What the file does not give comes from the base.
+    assert_eq!(s.domain, base.domain);
+    assert_eq!(s.materials, base.materials);
+}
+
+/// A misspelt key in a file names the line and the column (checked on its
+/// own, so that the requirement does not hide in an .expected file).
+#[test]
+fn misspelt_family_key_reports_line_and_column() {
+    let path = scenes_dir("bad").join("misspelt_family_key.toml");
+    let text = std::fs::read_to_string(&path).expect("the scene");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("sigmaa"))
+        .expect("the misspelt key")
+        + 1;
+    let msg = load_and_generate(&path, &[]).expect_err("rejected");
+    assert!(msg.contains("sigmaa"), "{msg}");
+    assert!(msg.contains(&format!("line {line}, column 1")), "{msg}");
+}
+
+// --------------------------------------------------------------- --set
+
+fn membrane() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join("membrane.toml")
+}
+
+fn set_error(sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    match Scene::from_file(&membrane(), &sets) {
+        Ok(_) => panic!("{sets:?} accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn set_with_a_bad_path_names_it() {
+    for (spec, needle) in [
+        ("famlies.0.sigma=0.3", "no key `famlies`"),
+        ("families.7.sigma=0.3", "index 7 out of range"),
+        ("families.x.sigma=0.3", "`x` is not an index"),
+        ("families.0.sigma.x=1", "is a value"),
+        ("domain.min_nm.9=1", "index 9 out of range"),
+        ("families.0.sigma", "expected key.path=value"),
+        ("families..sigma=1", "bad key path"),
+    ] {
+        let e = set_error(&[spec]);
+        assert!(
+            e.contains(spec),
+            "the error for {spec:?} does not name it: {e}"
+        );
+        assert!(
+            e.contains(needle),
+            "the error for {spec:?} does not say {needle:?}: {e}"
+        );
+    }
+}
+
+#[test]
+fn set_with_a_misspelt_last_key_is_rejected_by_the_schema() {
+    let e = set_error(&["families.0.sigmaa=0.3"]);
+    assert!(e.contains("unknown field `sigmaa`"), "{e}");
+}
+
+#[test]
+fn set_negative_sigma_gives_the_sigma_error() {
+    let e = set_error(&["families.0.sigma=-1"]);
+    assert!(e.contains("`families[0].sigma` = -1"), "{e}");
+    let e = set_error(&["families.1.sigma=nan"]);
+    assert!(e.contains("`families[1].sigma` = NaN"), "{e}");
+    let e = set_error(&["families.0.spacing_nm=0"]);
+    assert!(e.contains("`families[0].spacing_nm` = 0"), "{e}");
+    // A later --set of the same key wins.
+    let e = set_error(&["families.0.sigma=0.3", "families.0.sigma=-2.5"]);
+    assert!(e.contains("`families[0].sigma` = -2.5"), "{e}");
+}
+
+#[test]
+fn set_overrides_values() {
+    let sets: Vec<String> = [
+        "families.0.sigma=0.3",
+        "families.1.direction=[0, 1, 1]",
+        "families.1.count=3",
+        "domain.max_nm.2=4",
+        "name=renamed",
+        "seed=42",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let s = Scene::from_file(&membrane(), &sets).expect("valid overrides");
+    assert_eq!(s.families[0].sigma, 0.3);
+    assert_eq!(s.families[1].direction, Some([0.0, 1.0, 1.0]));
+    assert_eq!(s.families[1].count, 3);
+    assert_eq!(s.name, "renamed");
+    assert_eq!(s.seed, 42);
+    match &s.domain {
+        Some(perinet::scene::RegionSpec::Box { max_nm, .. }) => assert_eq!(max_nm[2], 4.0),
+        other => panic!("domain {other:?}"),
+    }
+    // Untouched values stay.
+    assert_eq!(s.families[1].sigma, 0.15);
+    // A bad scene file and an override both reach generation as expected.
+    let e = load_and_generate(&membrane(), &["families.0.count=1000000".to_string()])
+        .expect_err("too many fibers");
+    assert!(e.contains("`families[0].count` = 1000000"), "{e}");
+}
