@@ -69,8 +69,31 @@ impl CellGrid {
             min = Vec3::zeros();
             max = Vec3::zeros();
         }
-        let ext = max - min;
         let mut cell = cutoff.max(1e-12);
+        let count = |lo: &Vec3, hi: &Vec3, cell: f64| {
+            [0, 1, 2]
+                .map(|k| (((hi[k] - lo[k]) / cell).floor() as usize).saturating_add(1))
+                .iter()
+                .fold(1usize, |a, &b| a.saturating_mul(b))
+        };
+        if count(&min, &max, cell) > max_cells(pos.len()) {
+            // A few nodes far from the rest (fragments flying off) must not
+            // coarsen the grid of the bulk: grid the 1st..99th percentile
+            // box (plus one cutoff) and clamp outliers into its edge cells.
+            // Clamping moves two points within a cutoff of each other at most
+            // into adjacent cells, so no pair is lost.
+            for k in 0..3 {
+                let mut v: Vec<f64> = pos.iter().map(|p| p[k]).collect();
+                let n = v.len();
+                let lo_i = n / 100;
+                let hi_i = n - 1 - n / 100;
+                let lo = *v.select_nth_unstable_by(lo_i, f64::total_cmp).1;
+                let hi = *v.select_nth_unstable_by(hi_i, f64::total_cmp).1;
+                min[k] = (lo - cutoff).max(min[k]);
+                max[k] = (hi + cutoff).min(max[k]);
+            }
+        }
+        let ext = max - min;
         let dims = loop {
             let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).max(1));
             if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= max_cells(pos.len()) {

@@ -292,7 +292,6 @@ fn composite_volume_fraction_is_about_sixty_percent() {
 /// expected u64 in `seed``. Reproduce with
 /// `perinet generate scenes/membrane.toml --out /tmp/x --seed 9223372036854775808`.
 #[test]
-#[ignore = "BUG in src/bin/perinet.rs load_scene: --seed >= 2^63 is rejected (the seed goes through a TOML i64 override)"]
 fn seed_above_i64_max_is_accepted_by_the_cli() {
     let t = TempDir::new("bigseed");
     let out = t.join("out");

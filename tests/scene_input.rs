@@ -215,21 +215,6 @@ fn bad_scenes_fail_with_expected_messages() {
     );
 }
 
-/// Bad scenes whose message is wrong because of a known bug in src/ (each
-/// file says which). Once the bug is fixed, move the files to `bad/` and
-/// this test has nothing left to check.
-#[test]
-#[ignore = "BUG in src/scene/mod.rs Scene::from_file: with `extends`, line/column refer to the re-serialised merged text, not to the file"]
-fn known_bug_scenes_fail_with_expected_messages() {
-    let failures = check_bad_dir(&scenes_dir("known_bugs"));
-    assert!(
-        failures.is_empty(),
-        "{} problem(s):\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
-}
-
 #[test]
 fn extends_merges_over_the_base() {
     let s = Scene::from_file(&scenes_dir("good").join("extends_box_fixed.toml"), &[])

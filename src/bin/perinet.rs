@@ -113,11 +113,13 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
 }
 
 fn load_scene(path: &std::path::Path, seed: Option<u64>, set: &[String]) -> anyhow::Result<Scene> {
-    let mut sets = set.to_vec();
+    let mut scene = Scene::from_file(path, set)?;
+    // Applied after parsing (not as a --set): any u64 is a valid seed, and
+    // schema errors keep their line and column.
     if let Some(s) = seed {
-        sets.push(format!("seed={s}"));
+        scene.seed = s;
     }
-    Ok(Scene::from_file(path, &sets)?)
+    Ok(scene)
 }
 
 fn run() -> anyhow::Result<()> {

@@ -11,7 +11,7 @@ mod stats;
 
 pub use cnt::cnt_nodes;
 pub use fiber::{grow_fiber, FiberGrowth, FiberParams};
-pub use stats::{FamilyStats, Stats};
+pub use stats::{expected_mean_cosine, FamilyStats, Stats};
 
 use crate::error::{Error, Result};
 use crate::geometry::{Region, Vec3};

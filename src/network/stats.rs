@@ -21,8 +21,9 @@ pub struct FamilyStats {
     /// direction. Previous mode: mean cosine between consecutive segments.
     pub mean_cosine: Option<f64>,
     /// The value Eq. (1) gives far from any boundary
-    /// ([`expected_mean_cosine`]); the measured one is lower where the
-    /// domain rejects draws.
+    /// ([`expected_mean_cosine`]); the measured one differs where the
+    /// domain rejects draws (higher in a thin slab, where rejected draws
+    /// shrink σ' and straighten the fiber; lower where fibers turn at walls).
     pub expected_mean_cosine_unbounded: Option<f64>,
     /// Fiber volume of the group over the volume of its domain.
     pub volume_fraction: Option<f64>,

@@ -275,6 +275,31 @@ fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<
     Ok(merged)
 }
 
+/// For an `unknown field` error of a merged scene, adds the line of the
+/// key in the file's own text (the merged text has no lines of its own).
+fn locate_unknown_key(e: Error, text: &str) -> Error {
+    let Error::SceneParse { path, message } = e else {
+        return e;
+    };
+    let key = message
+        .split("unknown field `")
+        .nth(1)
+        .and_then(|r| r.split('`').next())
+        .map(str::to_string);
+    let line = key.as_ref().and_then(|k| {
+        text.lines().position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(k.as_str())
+                .is_some_and(|rest| rest.trim_start().starts_with('=') || rest.starts_with('.'))
+        })
+    });
+    let message = match (key, line) {
+        (Some(k), Some(n)) => format!("line {}, column 1: `{k}`: {message}", n + 1),
+        _ => message,
+    };
+    Error::SceneParse { path, message }
+}
+
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
         match (base.get_mut(&k), v) {
@@ -289,19 +314,28 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 impl Scene {
     /// Parses scene text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str, sets: &[String]) -> Result<Scene> {
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| Error::SceneParse {
+        let table: toml::Table = toml::from_str(text).map_err(|e| Error::SceneParse {
             path: origin.to_string(),
             message: e.to_string(),
         })?;
+        Scene::from_table(table, Some(text), origin, sets)
+    }
+
+    /// Builds a scene from a parsed table. Schema errors carry line and
+    /// column when `text` is the table's own text and no override changed
+    /// it; otherwise they name the key path (`in families`).
+    fn from_table(
+        mut table: toml::Table,
+        text: Option<&str>,
+        origin: &str,
+        sets: &[String],
+    ) -> Result<Scene> {
         for s in sets {
             overrides::apply(&mut table, s)?;
         }
-        let scene: Scene = if sets.is_empty() {
-            // Deserialise from the text so that errors carry line and column.
-            toml::from_str(text)
-        } else {
-            // Overrides change the text: errors name the key path instead.
-            Scene::deserialize(toml::Value::Table(table))
+        let scene: Scene = match text {
+            Some(t) if sets.is_empty() => toml::from_str(t),
+            _ => Scene::deserialize(toml::Value::Table(table)),
         }
         .map_err(|e| Error::SceneParse {
             path: origin.to_string(),
@@ -314,7 +348,9 @@ impl Scene {
     /// Reads and validates a scene file, applying `--set` overrides. A
     /// top-level `extends = "base.toml"` (relative to the file) reads the
     /// base first and merges this file over it: tables merge key by key,
-    /// any other value (arrays included) replaces the base's.
+    /// any other value (arrays included) replaces the base's. Schema errors
+    /// of a merged scene name the key path (the merged text has no lines of
+    /// its own).
     pub fn from_file(path: &Path, sets: &[String]) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let origin = path.display().to_string();
@@ -322,16 +358,18 @@ impl Scene {
             path: origin.clone(),
             message: e.to_string(),
         })?;
-        let text = if table.contains_key("extends") {
-            let merged = resolve_extends(path, table, 0)?;
-            toml::to_string(&merged).map_err(|e| Error::SceneParse {
-                path: origin.clone(),
-                message: e.to_string(),
-            })?
-        } else {
-            text
+        let mut s = match table
+            .get("extends")
+            .and_then(|v| v.as_str())
+            .map(str::to_string)
+        {
+            Some(base) => {
+                let merged = resolve_extends(path, table, 0)?;
+                Scene::from_table(merged, None, &format!("{origin} (extends {base})"), sets)
+                    .map_err(|e| locate_unknown_key(e, &text))?
+            }
+            None => Scene::from_table(table, Some(&text), &origin, sets)?,
         };
-        let mut s = Scene::from_toml_str(&text, &origin, sets)?;
         s.base_dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
         Ok(s)
     }

@@ -282,8 +282,12 @@ fn default_form() -> ContactForm {
 fn default_range() -> f64 {
     1.0
 }
+/// Default Verlet skin, nm: measured on Test 1 (contact on, 3,234 steps),
+/// skins of 0.3 / 0.6 / 1.0 / 2.0 nm took 14.2 / 15.0 / 11.1 / 8.6 s, since
+/// fragments of broken fibers move fast enough to force a rebuild nearly
+/// every step with a thin skin.
 fn default_skin() -> f64 {
-    0.3
+    1.0
 }
 
 /// Same-body pairs in van der Waals.
