@@ -28,39 +28,38 @@ use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h).
-const NEAR_ZERO: f64 = 2.2204e-16;
+pub(super) const NEAR_ZERO: f64 = 2.2204e-16;
 
 /// The PMB bond term over every bond family of the model.
 #[derive(Debug, Default)]
 pub struct BondForce;
 
 #[derive(Clone, Copy)]
-struct Flags {
-    allow_breaking: bool,
-    lammps: bool,
-    want_energy: bool,
+pub(super) struct Flags {
+    pub(super) allow_breaking: bool,
+    pub(super) lammps: bool,
+    pub(super) want_energy: bool,
 }
 
 /// Per-node accumulators in four lanes (x, y, z, energy × lane): bond k of
 /// a row goes to lane k mod 4, so the four add chains run in parallel; the
 /// lanes are combined in a fixed order at the end of the node. The sum
 /// order depends only on the bond lists, never on threads or the CPU.
-type Lanes = [[f64; 4]; 4];
+pub(super) type Lanes = [[f64; 4]; 4];
 
 /// One bond entry, plain: its force factor and energy, after marking it
-/// broken if it breaks. Returns (fac, energy) with fac applied to d.
+/// broken if it breaks. Returns (fac, energy) with fac applied to d. A
+/// broken entry has the [`crate::model::BROKEN`] parameters: zero force,
+/// zero energy, never breaks again.
 #[inline(always)]
-fn one(fam: &BondFamily, b: usize, d: [f64; 3], fl: Flags) -> (f64, f64) {
-    if fam.broken[b].load(Relaxed) != 0 {
-        return (0.0, 0.0);
-    }
-    let p = fam.table[fam.param[b] as usize];
+pub(super) fn one(fam: &BondFamily, b: usize, d: [f64; 3], fl: Flags) -> (f64, f64) {
+    let p = fam.table[fam.param[b].load(Relaxed) as usize];
     let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let x = r - p.r0;
     let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
     let s = dr * p.inv_r0;
     if fl.allow_breaking && s > p.s0 {
-        fam.broken[b].store(1, Relaxed);
+        fam.mark_broken(b);
         if !fl.lammps {
             return (0.0, 0.0);
         }
@@ -70,22 +69,13 @@ fn one(fam: &BondFamily, b: usize, d: [f64; 3], fl: Flags) -> (f64, f64) {
     (fac, 0.25 * rk * dr)
 }
 
+/// The bonds of one row (node i in one family), added into `lanes`.
 #[inline(always)]
-fn add_lane(lanes: &mut Lanes, l: usize, d: [f64; 3], fac: f64, w: f64) {
-    lanes[0][l] += d[0] * fac;
-    lanes[1][l] += d[1] * fac;
-    lanes[2][l] += d[2] * fac;
-    lanes[3][l] += w;
-}
-
-/// The bonds of one row (node i in one family).
-#[inline(always)]
-fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, lanes: &mut Lanes) {
+fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes: Lanes) -> Lanes {
     let start = fam.offsets[i];
     let end = fam.offsets[i + 1];
     let part = &fam.partner[start..end];
     let par = &fam.param[start..end];
-    let brk = &fam.broken[start..end];
     let n = part.len();
     let delta = |j: u32| {
         let pj = pos[j as usize];
@@ -94,23 +84,17 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, lanes: &mu
     let mut k = 0;
     while k + 4 <= n {
         let (mut dx, mut dy, mut dz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-        let (mut r0, mut inv, mut coef, mut s0, mut alive) =
-            ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut r0, mut inv, mut coef, mut s0) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         for l in 0..4 {
             let d = delta(part[k + l]);
             dx[l] = d[0];
             dy[l] = d[1];
             dz[l] = d[2];
-            let p = &fam.table[par[k + l] as usize];
+            let p = &fam.table[par[k + l].load(Relaxed) as usize];
             r0[l] = p.r0;
             inv[l] = p.inv_r0;
             coef[l] = p.coef;
             s0[l] = p.s0;
-            alive[l] = if brk[k + l].load(Relaxed) == 0 {
-                1.0
-            } else {
-                0.0
-            };
         }
         let mut r = [0.0; 4];
         let mut dr = [0.0; 4];
@@ -121,39 +105,42 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, lanes: &mu
             let x = r[l] - r0[l];
             dr[l] = if x.abs() < NEAR_ZERO { 0.0 } else { x };
             s[l] = dr[l] * inv[l];
-            over[l] = (s[l] > s0[l]) & (alive[l] != 0.0);
+            over[l] = s[l] > s0[l];
         }
         if fl.allow_breaking && (over[0] | over[1] | over[2] | over[3]) {
             // Rare: these four one by one (same arithmetic, same lanes).
             for l in 0..4 {
                 let d = [dx[l], dy[l], dz[l]];
                 let (fac, w) = one(fam, start + k + l, d, fl);
-                add_lane(lanes, l, d, fac, w);
+                lanes[0][l] += d[0] * fac;
+                lanes[1][l] += d[1] * fac;
+                lanes[2][l] += d[2] * fac;
+                lanes[3][l] += w;
             }
             k += 4;
             continue;
         }
         for l in 0..4 {
             let rk = coef[l] * s[l];
-            // alive is 1.0 or 0.0: a broken bond adds exact zeros.
-            let fac = if r[l] > 0.0 {
-                alive[l] * (rk / r[l])
-            } else {
-                0.0
-            };
+            let fac = if r[l] > 0.0 { rk / r[l] } else { 0.0 };
             lanes[0][l] += dx[l] * fac;
             lanes[1][l] += dy[l] * fac;
             lanes[2][l] += dz[l] * fac;
-            lanes[3][l] += alive[l] * (0.25 * rk * dr[l]);
+            lanes[3][l] += 0.25 * rk * dr[l];
         }
         k += 4;
     }
     while k < n {
         let d = delta(part[k]);
         let (fac, w) = one(fam, start + k, d, fl);
-        add_lane(lanes, k % 4, d, fac, w);
+        let l = k % 4;
+        lanes[0][l] += d[0] * fac;
+        lanes[1][l] += d[1] * fac;
+        lanes[2][l] += d[2] * fac;
+        lanes[3][l] += w;
         k += 1;
     }
+    lanes
 }
 
 #[inline(always)]
@@ -171,7 +158,7 @@ fn chunk_generic(
         let xi = pos[i];
         let mut lanes: Lanes = [[0.0; 4]; 4];
         for fam in fams {
-            row(fam, i, xi, pos, fl, &mut lanes);
+            lanes = row(fam, i, xi, pos, fl, lanes);
         }
         let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
         *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
@@ -181,18 +168,21 @@ fn chunk_generic(
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn chunk_avx2(
-    fams: &[BondFamily],
-    vol: &[f64],
-    pos: &[Vec3],
-    first: usize,
-    f: &mut [Vec3],
-    e: &mut [f64],
-    fl: Flags,
-) {
-    chunk_generic(fams, vol, pos, first, f, e, fl)
+/// Whether the AVX2 loop is used: the CPU has AVX2 and the environment
+/// variable `PERINET_PORTABLE` is not set (set it to compare the two loops,
+/// which give the same bits).
+pub fn simd_enabled() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::is_x86_feature_detected!("avx2") && std::env::var_os("PERINET_PORTABLE").is_none()
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
 }
 
 fn chunk(
@@ -206,10 +196,11 @@ fn chunk(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above), the only
-            // requirement of calling a `target_feature(enable = "avx2")` fn.
-            unsafe { chunk_avx2(fams, vol, pos, first, f, e, fl) };
+        if simd_enabled() {
+            // SAFETY: the CPU supports AVX2 (simd_enabled checked it), and
+            // every partner and parameter index is in bounds
+            // (Model::from_network checks it with check_bonds).
+            unsafe { super::bond_avx2::chunk(fams, vol, pos, first, f, e, fl) };
             return;
         }
     }

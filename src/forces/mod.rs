@@ -7,10 +7,12 @@
 //! threads.
 
 mod bond;
+#[cfg(target_arch = "x86_64")]
+mod bond_avx2;
 mod contact;
 pub mod vdw;
 
-pub use bond::BondForce;
+pub use bond::{simd_enabled, BondForce};
 pub use contact::ContactForce;
 pub use vdw::VdwForce;
 

@@ -5,7 +5,7 @@ use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
 use crate::scene::{BondsSpec, Crossover, MaterialSpec};
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// What a family of bonds joins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -26,6 +26,7 @@ pub enum BondKind {
 /// The parameters of a bond entry, shared by all entries with the same
 /// bits (a lattice block has a handful; a wavy fiber about one per bond).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct BondParams {
     /// Reference length |ξ|, nm.
     pub r0: f64,
@@ -42,9 +43,11 @@ pub struct BondParams {
 }
 
 /// One family of bonds as CSR: the entries of node i are
-/// `offsets[i]..offsets[i + 1]`, sorted by partner. Per entry: partner
-/// (u32), parameter index (u32) into `table`, broken flag (u8): 9 bytes
-/// streamed per entry in the force loop.
+/// `offsets[i]..offsets[i + 1]`, sorted by partner. Per entry: the partner
+/// (u32) and the index of its current parameters in `table` (u32) — the
+/// 8 bytes the force loop streams — plus the bond's own parameter index.
+/// A broken bond's current index is [`BROKEN`], a parameter set that exerts
+/// no force and never breaks, so the force loop needs no broken flag.
 #[derive(Debug)]
 pub struct BondFamily {
     /// Kind of the family.
@@ -53,13 +56,25 @@ pub struct BondFamily {
     pub offsets: Vec<usize>,
     /// Partner node of each entry.
     pub partner: Vec<u32>,
-    /// Index of each entry's parameters in `table`.
-    pub param: Vec<u32>,
-    /// Distinct parameter sets.
+    /// Current parameter index of each entry ([`BROKEN`] once broken);
+    /// written only by the row's owner.
+    pub param: Vec<AtomicU32>,
+    /// The entry's own parameter index (never changes).
+    pub own: Vec<u32>,
+    /// Distinct parameter sets; `table[BROKEN]` is the broken bond's.
     pub table: Vec<BondParams>,
-    /// Broken flag (0 intact, 1 broken); written only by the row's owner.
-    pub broken: Vec<AtomicU8>,
 }
+
+/// Index of the broken bond's parameters in every family's table: zero
+/// coefficient, 1/L = 0 (so zero stretch) and infinite critical stretch.
+pub const BROKEN: u32 = 0;
+
+const BROKEN_PARAMS: BondParams = BondParams {
+    r0: 1.0,
+    inv_r0: 0.0,
+    coef: 0.0,
+    s0: f64::INFINITY,
+};
 
 impl Clone for BondFamily {
     fn clone(&self) -> Self {
@@ -67,22 +82,22 @@ impl Clone for BondFamily {
             kind: self.kind,
             offsets: self.offsets.clone(),
             partner: self.partner.clone(),
-            param: self.param.clone(),
-            table: self.table.clone(),
-            broken: self
-                .broken
+            param: self
+                .param
                 .iter()
-                .map(|b| AtomicU8::new(b.load(Ordering::Relaxed)))
+                .map(|p| AtomicU32::new(p.load(Ordering::Relaxed)))
                 .collect(),
+            own: self.own.clone(),
+            table: self.table.clone(),
         }
     }
 }
 
 impl BondFamily {
-    /// Parameters of entry b.
+    /// The bond's own parameters (also once it is broken).
     #[inline]
     pub fn params(&self, b: usize) -> &BondParams {
-        &self.table[self.param[b] as usize]
+        &self.table[self.own[b] as usize]
     }
     /// Reference length of entry b, nm.
     #[inline]
@@ -107,31 +122,28 @@ impl BondFamily {
     /// Whether entry b is broken.
     #[inline]
     pub fn is_broken(&self, b: usize) -> bool {
-        self.broken[b].load(Ordering::Relaxed) != 0
+        self.param[b].load(Ordering::Relaxed) == BROKEN
     }
     /// Marks entry b broken (only the owner of its row may call this).
     #[inline]
     pub fn mark_broken(&self, b: usize) {
-        self.broken[b].store(1, Ordering::Relaxed)
+        self.param[b].store(BROKEN, Ordering::Relaxed)
     }
     /// Broken entries.
     pub fn broken_entries(&self) -> usize {
-        self.broken
-            .iter()
-            .filter(|b| b.load(Ordering::Relaxed) != 0)
-            .count()
+        (0..self.param.len()).filter(|&b| self.is_broken(b)).count()
     }
     /// The broken flags as bytes (checkpoints).
     pub fn broken_bytes(&self) -> Vec<u8> {
-        self.broken
-            .iter()
-            .map(|b| b.load(Ordering::Relaxed))
+        (0..self.param.len())
+            .map(|b| self.is_broken(b) as u8)
             .collect()
     }
     /// Restores broken flags from bytes.
     pub fn set_broken_bytes(&self, bytes: &[u8]) {
-        for (b, &v) in self.broken.iter().zip(bytes) {
-            b.store(v, Ordering::Relaxed);
+        for (b, &v) in bytes.iter().enumerate().take(self.param.len()) {
+            let p = if v != 0 { BROKEN } else { self.own[b] };
+            self.param[b].store(p, Ordering::Relaxed);
         }
     }
     fn from_rows(kind: BondKind, rows: Vec<Vec<Entry>>) -> BondFamily {
@@ -140,8 +152,8 @@ impl BondFamily {
             offsets: vec![0],
             partner: Vec::new(),
             param: Vec::new(),
-            table: Vec::new(),
-            broken: Vec::new(),
+            own: Vec::new(),
+            table: vec![BROKEN_PARAMS],
         };
         let mut seen: std::collections::HashMap<[u64; 4], u32> = std::collections::HashMap::new();
         for mut row in rows {
@@ -164,8 +176,8 @@ impl BondFamily {
                     });
                 }
                 f.partner.push(e.partner);
-                f.param.push(idx);
-                f.broken.push(AtomicU8::new(0));
+                f.param.push(AtomicU32::new(idx));
+                f.own.push(idx);
             }
             f.offsets.push(f.partner.len());
         }

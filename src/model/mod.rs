@@ -8,7 +8,7 @@
 pub mod bonds;
 pub mod calibrate;
 
-pub use bonds::{BondFamily, BondKind, BondParams};
+pub use bonds::{BondFamily, BondKind, BondParams, BROKEN};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -32,6 +32,31 @@ pub struct Model {
     pub body_micromodulus: Vec<f64>,
     /// Horizon of each body, nm.
     pub body_horizon: Vec<f64>,
+}
+
+/// Checks what the vectorised bond loop relies on: every partner index is
+/// below the node count, every parameter index inside its table, and node
+/// indices fit the loop's 32-bit gathers (n × 3 < 2³¹).
+fn check_bonds(families: &[BondFamily], n: usize) -> Result<()> {
+    if n.saturating_mul(3) >= i32::MAX as usize {
+        return Err(Error::invalid(
+            "nodes",
+            n,
+            "more than 715 million nodes are not supported",
+        ));
+    }
+    for f in families {
+        let ok_p = f.partner.iter().all(|&j| (j as usize) < n);
+        let ok_t = f.table.len() < (i32::MAX / 4) as usize
+            && f.own.iter().all(|&q| (q as usize) < f.table.len());
+        if !(ok_p && ok_t && f.offsets.len() == n + 1) {
+            return Err(Error::Generation(format!(
+                "internal: bond family {:?} is inconsistent",
+                f.kind
+            )));
+        }
+    }
+    Ok(())
 }
 
 impl Model {
@@ -60,6 +85,7 @@ impl Model {
             ));
         }
         let formed = bonds::form_bonds(&net, &materials, spec);
+        check_bonds(&formed.families, net.nodes.len())?;
         Ok(Model {
             nodes: net.nodes,
             bodies: net.bodies,
@@ -91,9 +117,9 @@ impl Model {
         self.bonds.iter().map(|f| f.partner.len()).sum()
     }
 
-    /// Memory per bond entry, bytes: partner u32, parameter index u32,
-    /// broken flag u8, plus the parameter tables and row offsets spread
-    /// over the entries.
+    /// Memory per bond entry, bytes: partner u32, current and own
+    /// parameter index u32, plus the parameter tables and row offsets
+    /// spread over the entries.
     pub fn bytes_per_bond_entry(&self) -> f64 {
         let entries = self.bond_entries().max(1) as f64;
         let extra: usize = self
@@ -101,7 +127,7 @@ impl Model {
             .iter()
             .map(|f| f.offsets.len() * 8 + f.table.len() * std::mem::size_of::<bonds::BondParams>())
             .sum();
-        (4 + 4 + 1) as f64 + extra as f64 / entries
+        (4 + 4 + 4) as f64 + extra as f64 / entries
     }
 
     /// Number of broken bonds (counted once).

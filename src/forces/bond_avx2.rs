@@ -1,0 +1,163 @@
+//! The PMB bond loop of [`super::bond`] written with AVX2 intrinsics: four
+//! bonds at a time, gathers of partner positions and bond parameters, the
+//! same IEEE operations in the same order as the portable loop (no fused
+//! multiply-add), so both give the same bits.
+
+use super::bond::{one, Flags, Lanes, NEAR_ZERO};
+use crate::geometry::Vec3;
+use crate::model::BondFamily;
+use std::arch::x86_64::*;
+
+/// The bonds of node i in one family, added into the lanes.
+///
+/// # Safety
+/// The CPU must support AVX2; every partner index of the family must be
+/// below `pos.len()` and every parameter index below `fam.table.len()`
+/// (both hold for a family built by `form_bonds` on a model of `pos.len()`
+/// nodes: checked by `Model::check_bonds` when the model is built).
+#[target_feature(enable = "avx2")]
+unsafe fn row(
+    fam: &BondFamily,
+    i: usize,
+    xi: Vec3,
+    pos: &[Vec3],
+    fl: Flags,
+    lanes: &mut [__m256d; 4],
+) {
+    let start = fam.offsets[i];
+    let end = fam.offsets[i + 1];
+    let n = end - start;
+    let part = fam.partner[start..end].as_ptr() as *const i32;
+    let par = fam.param[start..end].as_ptr() as *const i32;
+    let pbase = pos.as_ptr() as *const f64;
+    let tbase = fam.table.as_ptr() as *const f64;
+    let (xx, xy, xz) = (
+        _mm256_set1_pd(xi.x),
+        _mm256_set1_pd(xi.y),
+        _mm256_set1_pd(xi.z),
+    );
+    let three = _mm_set1_epi32(3);
+    let four = _mm_set1_epi32(4);
+    let near = _mm256_set1_pd(NEAR_ZERO);
+    let zero = _mm256_setzero_pd();
+    let quarter = _mm256_set1_pd(0.25);
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    let mut k = 0;
+    while k + 4 <= n {
+        // SAFETY: k + 4 <= n entries exist; indices are in bounds (see above).
+        unsafe {
+            let j = _mm_loadu_si128(part.add(k) as *const __m128i);
+            let j3 = _mm_mullo_epi32(j, three);
+            let px = _mm256_i32gather_pd::<8>(pbase, j3);
+            let py = _mm256_i32gather_pd::<8>(pbase.add(1), j3);
+            let pz = _mm256_i32gather_pd::<8>(pbase.add(2), j3);
+            let q = _mm_mullo_epi32(_mm_loadu_si128(par.add(k) as *const __m128i), four);
+            let r0 = _mm256_i32gather_pd::<8>(tbase, q);
+            let inv = _mm256_i32gather_pd::<8>(tbase.add(1), q);
+            let coef = _mm256_i32gather_pd::<8>(tbase.add(2), q);
+            let s0 = _mm256_i32gather_pd::<8>(tbase.add(3), q);
+            let dx = _mm256_sub_pd(px, xx);
+            let dy = _mm256_sub_pd(py, xy);
+            let dz = _mm256_sub_pd(pz, xz);
+            let r2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let r = _mm256_sqrt_pd(r2);
+            let x = _mm256_sub_pd(r, r0);
+            let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), near);
+            let dr = _mm256_blendv_pd(x, zero, tiny);
+            let s = _mm256_mul_pd(dr, inv);
+            let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s, s0));
+            if fl.allow_breaking && over != 0 {
+                // Rare: these four one by one (same arithmetic, same lanes).
+                let mut l4: Lanes = [[0.0; 4]; 4];
+                for (c, lane) in l4.iter_mut().enumerate() {
+                    _mm256_storeu_pd(lane.as_mut_ptr(), lanes[c]);
+                }
+                let (mut ax, mut ay, mut az) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+                _mm256_storeu_pd(ax.as_mut_ptr(), dx);
+                _mm256_storeu_pd(ay.as_mut_ptr(), dy);
+                _mm256_storeu_pd(az.as_mut_ptr(), dz);
+                for l in 0..4 {
+                    let d = [ax[l], ay[l], az[l]];
+                    let (fac, w) = one(fam, start + k + l, d, fl);
+                    l4[0][l] += d[0] * fac;
+                    l4[1][l] += d[1] * fac;
+                    l4[2][l] += d[2] * fac;
+                    l4[3][l] += w;
+                }
+                for (c, lane) in l4.iter().enumerate() {
+                    lanes[c] = _mm256_loadu_pd(lane.as_ptr());
+                }
+                k += 4;
+                continue;
+            }
+            let rk = _mm256_mul_pd(coef, s);
+            let pos_r = _mm256_cmp_pd::<_CMP_GT_OQ>(r, zero);
+            let fac = _mm256_and_pd(_mm256_div_pd(rk, r), pos_r);
+            lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
+            lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
+            lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
+            lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(quarter, rk), dr));
+        }
+        k += 4;
+    }
+    if k < n {
+        let mut l4: Lanes = [[0.0; 4]; 4];
+        for (c, lane) in l4.iter_mut().enumerate() {
+            // SAFETY: storing a register into a local array of 4 f64.
+            unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), lanes[c]) };
+        }
+        while k < n {
+            let pj = pos[fam.partner[start + k] as usize];
+            let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
+            let (fac, w) = one(fam, start + k, d, fl);
+            let l = k % 4;
+            l4[0][l] += d[0] * fac;
+            l4[1][l] += d[1] * fac;
+            l4[2][l] += d[2] * fac;
+            l4[3][l] += w;
+            k += 1;
+        }
+        for (c, lane) in l4.iter().enumerate() {
+            // SAFETY: loading a local array of 4 f64.
+            lanes[c] = unsafe { _mm256_loadu_pd(lane.as_ptr()) };
+        }
+    }
+}
+
+/// The bond forces of the nodes `first..first + f.len()`.
+///
+/// # Safety
+/// As for [`row`]: AVX2 present, indices in bounds.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn chunk(
+    fams: &[BondFamily],
+    vol: &[f64],
+    pos: &[Vec3],
+    first: usize,
+    f: &mut [Vec3],
+    e: &mut [f64],
+    fl: Flags,
+) {
+    for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
+        let i = first + k;
+        let xi = pos[i];
+        let mut lanes = [_mm256_setzero_pd(); 4];
+        for fam in fams {
+            // SAFETY: forwarded from the caller.
+            unsafe { row(fam, i, xi, pos, fl, &mut lanes) };
+        }
+        let mut l4: Lanes = [[0.0; 4]; 4];
+        for (c, lane) in l4.iter_mut().enumerate() {
+            // SAFETY: storing a register into a local array of 4 f64.
+            unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), lanes[c]) };
+        }
+        let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+        *fi += Vec3::new(sum(l4[0]), sum(l4[1]), sum(l4[2]));
+        if fl.want_energy {
+            *ei += sum(l4[3]) * vol[i];
+        }
+    }
+}
