@@ -69,7 +69,9 @@ impl CellGrid {
             min = Vec3::zeros();
             max = Vec3::zeros();
         }
-        let mut cell = cutoff.max(1e-12);
+        // Cells a little wider than the cutoff: two points whose computed
+        // distance rounds to the cutoff must never fall two cells apart.
+        let mut cell = cutoff.max(1e-12) * (1.0 + 1e-9);
         let count = |lo: &Vec3, hi: &Vec3, cell: f64| {
             [0, 1, 2]
                 .map(|k| (((hi[k] - lo[k]) / cell).floor() as usize).saturating_add(1))
@@ -95,7 +97,7 @@ impl CellGrid {
         }
         let ext = max - min;
         let dims = loop {
-            let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).max(1));
+            let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize).saturating_add(1));
             if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= max_cells(pos.len()) {
                 break d;
             }

@@ -348,6 +348,14 @@ impl Simulation {
         self.energies()
     }
 
+    /// Re-evaluates forces, reactions and energies at the current positions
+    /// (no bond breaks), e.g. after positions were set by hand; the next step
+    /// then starts from these forces.
+    pub fn recompute_forces(&mut self) -> Energies {
+        self.evaluate_forces(false, true);
+        self.energies()
+    }
+
     /// Restores the reaction forces (checkpoints).
     pub fn set_reactions(&mut self, r: Vec<Vec3>) {
         self.reactions = r;

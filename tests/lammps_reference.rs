@@ -16,10 +16,22 @@ fn read_dump(path: &Path) -> Frames {
         let lines: Vec<&str> = frame.lines().collect();
         let step: u64 = lines[0].trim().parse().expect("step");
         let n: usize = lines[2].trim().parse().expect("atom count");
-        let cols: Vec<String> = lines[7].split_whitespace().skip(2).map(String::from).collect();
+        let cols: Vec<String> = lines[7]
+            .split_whitespace()
+            .skip(2)
+            .map(String::from)
+            .collect();
         let mut atoms: Vec<BTreeMap<String, f64>> = lines[8..8 + n]
             .iter()
-            .map(|l| cols.iter().cloned().zip(l.split_whitespace().map(|v| v.parse::<f64>().expect("number"))).collect())
+            .map(|l| {
+                cols.iter()
+                    .cloned()
+                    .zip(
+                        l.split_whitespace()
+                            .map(|v| v.parse::<f64>().expect("number")),
+                    )
+                    .collect()
+            })
             .collect();
         atoms.sort_by(|a, b| a["id"].total_cmp(&b["id"]));
         out.insert(step, atoms);
@@ -28,12 +40,15 @@ fn read_dump(path: &Path) -> Frames {
 }
 
 fn case_dir(case: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("lammps_inputs").join(case)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("lammps_inputs")
+        .join(case)
 }
 
 #[test]
 fn two_nodes_break_in_the_same_step_as_lammps() {
-    let scene = Scene::from_file(&case_dir("two_nodes_break").join("scene.toml"), &[]).expect("scene");
+    let scene =
+        Scene::from_file(&case_dir("two_nodes_break").join("scene.toml"), &[]).expect("scene");
     let out = std::env::temp_dir().join(format!("perinet_lammps_ref_{}", std::process::id()));
     let opts = run::RunOptions {
         out: out.clone(),
@@ -43,7 +58,8 @@ fn two_nodes_break_in_the_same_step_as_lammps() {
     run::run(&scene, &opts).expect("runs");
     let ours = read_dump(&out.join("dump.lammpstrj"));
     let theirs = read_dump(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/reference/two_nodes_break/dump.lammpstrj"),
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("validation/reference/two_nodes_break/dump.lammpstrj"),
     );
     let mut compared = 0;
     let mut worst: f64 = 0.0;
@@ -51,7 +67,9 @@ fn two_nodes_break_in_the_same_step_as_lammps() {
         if *step == 0 {
             continue; // perinet writes no frame at step 0 for this scene
         }
-        let mine = ours.get(step).unwrap_or_else(|| panic!("perinet has no frame at step {step}"));
+        let mine = ours
+            .get(step)
+            .unwrap_or_else(|| panic!("perinet has no frame at step {step}"));
         for (a, b) in atoms.iter().zip(mine) {
             for (lc, pc) in [("x", "x"), ("vx", "vx"), ("fx", "fx")] {
                 let (l, p) = (a[lc], b[pc]);

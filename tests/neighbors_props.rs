@@ -7,8 +7,7 @@
 //!   or degenerate (all on a line, all in a plane, all at one point), or a
 //!   bulk with far outliers, with random cutoffs and a random (asymmetric)
 //!   `keep` filter; and the same inside rayon pools of 1 and 4 threads.
-//! - Known bug (tests marked `#[ignore = "BUG: ..."]`): cells are exactly
-//!   one cutoff wide, so a pair whose *computed* distance equals the cutoff
+//! - Known bug (tests marked `//!   one cutoff wide, so a pair whose *computed* distance equals the cutoff
 //!   can fall in cells two apart and `within` drops it while the oracle
 //!   keeps it; on lattices of non-dyadic step this changes the bonds of a
 //!   block with its position.
@@ -253,7 +252,6 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 5000, ..ProptestConfig::default() })]
 
     #[test]
-    #[ignore = "BUG: within() drops pairs that brute_force_within() keeps when a pair sits at the cutoff up to rounding (cells exactly one cutoff wide, indices two apart); see cell_grid_misses_a_pair_at_the_cutoff"]
     fn within_equals_brute_force_on_a_rounded_lattice((pos, cutoff) in rounded_lattice()) {
         check_within(&pos, cutoff)?;
     }
@@ -514,7 +512,6 @@ fn cell_grid_visits_only_the_cells_around_a_point() {
 /// (`within_equals_brute_force_on_a_rounded_lattice` finds such sets):
 /// cells exactly one cutoff wide leave no margin for rounding.
 #[test]
-#[ignore = "BUG: src/neighbors.rs CellGrid cells are exactly one cutoff wide; a pair whose computed distance equals the cutoff can lie two cells apart and is dropped by within()"]
 fn cell_grid_misses_a_pair_at_the_cutoff() {
     let a = 1.0 - f64::EPSILON / 2.0;
     let pos = vec![
@@ -536,7 +533,6 @@ fn cell_grid_misses_a_pair_at_the_cutoff() {
 /// but (y − y_min)/c is just below 2 for the first (cell 1) and 3 for the
 /// second (cell 3).
 #[test]
-#[ignore = "BUG: src/neighbors.rs within() drops a lattice pair at the cutoff (cells two apart by rounding)"]
 fn cell_grid_misses_a_lattice_pair_at_the_cutoff() {
     let c = 1.3948777437528914;
     let pos = vec![
@@ -562,7 +558,6 @@ fn cell_grid_misses_a_lattice_pair_at_the_cutoff() {
 /// of the pairs at δ (64 bonds of 19 492 when this was written; the
 /// brute-force search over the moved block finds the full count).
 #[test]
-#[ignore = "BUG: block bond count changes when the block is translated, because within() drops pairs at the horizon by rounding"]
 fn block_bonds_do_not_depend_on_where_the_block_sits() {
     let bonds = |origin: &str| {
         let text = format!(
@@ -625,10 +620,6 @@ fn huge_extents_with_tiny_cutoffs() {
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "BUG: src/neighbors.rs CellGrid::new computes `(ext/cell).floor() as usize + 1`, which overflows (panics in debug builds) when ext/cell ≥ 2^64"
-)]
 fn extent_beyond_usize_cells_per_axis() {
     // ext/cell = 1e300: the per-axis cell count floor(ext/cell) + 1 does
     // not fit a usize (`as usize` saturates to usize::MAX, + 1 overflows:

@@ -1252,23 +1252,17 @@ fn coincident_fibers_from_a_cubic_seed_box_separate_without_nan() {
 #[test]
 fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
     // Seed box of side 1e-100 nm: the two fibers' nodes coincide to within
-    // 1e-100 nm (x = k exactly for k ≥ 1; |Δ| ~1e-100 at k = 0), and so do
-    // their reference positions, so `separation_direction` falls back to
-    // ±x by index (+x from the lower index): fiber a (nodes 0..8) is pushed
-    // along −x, fiber b along +x, with the full force (5/3)·R per node.
-    // The fibers lie on one line, so they cannot separate sideways: they
-    // slide along x. Per interior node pair the energy is
-    // W0/8·[(1 − s)² + s²] for a relative shift s ∈ [0, 1]: starting at the
-    // top (s = 0) the fibers have exactly the energy to reach the next top
-    // (s = 1, nodes coincident again), so they keep sliding past each
-    // other; the end nodes, short of one partner, are flung and strain the
-    // fibers.
-    // Checked: finite throughout, no node pair left at distance 0 after the
-    // first step, the motion stays on the line, and the energy is kept to
-    // first order: each time two nodes pass through each other on the line
-    // the contact force flips sign (a jump of 2·(5/3) per node), where
-    // velocity Verlet is only first order: |ΔE|/E0 ≤ ω_c h = 2582·1e-5 =
-    // 0.026 (ω_c of the bounce test).
+    // 1e-100 nm, and so do their reference positions, so
+    // `separation_direction` falls back to ±e with e = (1, 2, 3)/√14 by
+    // index (+e from the lower index): fiber a (nodes 0..8) is pushed along
+    // −e, fiber b along +e, with the force (5/3)·R per node from its
+    // coincident partner (the k ± 1 pairs sit at exactly the range, gap 0).
+    // e is along no axis, so the fibers (along x) separate sideways: once
+    // the lateral distance exceeds the 1 nm range the contact stops.
+    // Checked: finite throughout, initial forces by hand, the fibers out of
+    // range after the run, strain small against the contact energy, and
+    // the energy kept within the second-order velocity-Verlet bound
+    // ½(ω_c h)² of the bounce test (no sign flips of the force now).
     let text = scene_text_box(
         &[
             fib("a", [0.0, 0.0, 0.0], 8, 1.0, 1.0),
@@ -1283,57 +1277,28 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
         assert!((sim.state.pos[k] - sim.state.pos[n + k]).norm() < 1e-99);
     }
     let e0 = sim.refresh_energies();
-    // Initial force: a node pair at r ≈ 0 (gap R = 1) plus the k ± 1 pairs
-    // at distance exactly 1 (gap 0): (5/3) along −x on a, +x on b.
+    let e = Vec3::new(1.0, 2.0, 3.0) / 14f64.sqrt();
     for k in 0..n {
         let f = sim.state.force[k];
         assert!(f.iter().all(|c| c.is_finite()));
-        assert!(
-            close(f.x, -5.0 / 3.0, 1e-9) && f.y.abs() < 1e-12 && f.z.abs() < 1e-12,
-            "node {k}: {f:?}"
-        );
-        assert!(close(sim.state.force[n + k].x, 5.0 / 3.0, 1e-9));
+        let want = -e * (5.0 / 3.0);
+        assert!((f - want).norm() < 1e-9, "node {k}: {f:?} vs {want:?}");
+        assert!((sim.state.force[n + k] + want).norm() < 1e-9);
     }
-    sim.step(false).unwrap();
-    let min_d = (0..n)
-        .map(|k| (sim.state.pos[k] - sim.state.pos[n + k]).norm())
-        .fold(f64::INFINITY, f64::min);
-    assert!(min_d > 0.0, "after one step the nodes are apart: {min_d:e}");
-    assert!(
-        sim.state.pos[n].x > sim.state.pos[0].x,
-        "b moved along +x relative to a"
-    );
     let mut last = e0.clone();
     let mut max_strain: f64 = 0.0;
-    let mut max_stretch: f64 = 0.0;
-    let mut passed = false;
     for _ in 0..400 {
         let en = sim.step(true).expect("no instability").unwrap();
         max_strain = max_strain.max(en.strain);
-        for f in [0, n] {
-            for k in 0..n - 1 {
-                let l = (sim.state.pos[f + k + 1] - sim.state.pos[f + k]).norm();
-                max_stretch = max_stretch.max(l - 1.0);
-            }
-        }
-        // b_k started at a_k and moves +x: past a_(k+1) means passing
-        // through it on the line.
-        passed |= (0..n - 1).any(|k| sim.state.pos[n + k].x > sim.state.pos[k + 1].x);
         last = en;
     }
-    let shift = (0..n)
-        .map(|k| sim.state.pos[n + k].x - sim.state.pos[k].x)
-        .sum::<f64>()
-        / n as f64;
-    let lateral = sim
-        .state
-        .pos
-        .iter()
-        .map(|p| p.y.abs().max(p.z.abs()))
-        .fold(0.0, f64::max);
+    let min_sep = (0..n)
+        .flat_map(|k| (0..n).map(move |l| (k, l)))
+        .map(|(k, l)| (sim.state.pos[k] - sim.state.pos[n + l]).norm())
+        .fold(f64::INFINITY, f64::min);
     let err = (last.total - e0.total).abs() / e0.total;
     println!(
-        "exactly coincident fibers: after {} steps mean axial shift {shift:.4} nm, nodes passed through each other on the line: {passed}, lateral {lateral:.1e} nm, strain max {max_strain:.3e} aJ (initial contact {:.4} aJ), max stretch {max_stretch:.3}, total {:.6} → {:.6} (|ΔE|/E0 = {err:.2e})",
+        "exactly coincident fibers: after {} steps closest nodes {min_sep:.4} nm apart, strain max {max_strain:.3e} aJ (initial contact {:.4} aJ), total {:.6} → {:.6} (|ΔE|/E0 = {err:.2e})",
         sim.state.step, e0.terms[0].1, e0.total, last.total
     );
     assert!(sim
@@ -1342,16 +1307,13 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
         .iter()
         .chain(&sim.state.vel)
         .all(|p| p.iter().all(|c| c.is_finite())));
-    // Lateral forces arise only in proportion to the ~1e-100 nm lateral
-    // offsets (F·Δy/r), so the motion stays on the line: asserted below
-    // 1e-6 nm (the offsets grow, being amplified when two nodes pass at
-    // small r, but from 1e-100 they stay invisible).
-    assert!(lateral < 1e-6, "no lateral motion: {lateral:e}");
+    assert!(min_sep > 1.0, "out of contact range: {min_sep}");
     assert!(
-        max_strain < e0.terms[0].1,
-        "strain stays below the contact energy released"
+        max_strain < 0.01 * e0.terms[0].1,
+        "sideways separation strains the fibers little: {max_strain:e}"
     );
-    assert!(err <= 2582.0 * 1e-5, "|ΔE|/E0 = {err:e}");
+    let bound = 0.5 * (2582.0f64 * 1e-5).powi(2);
+    assert!(err <= bound, "|ΔE|/E0 = {err:e} > {bound:e}");
 }
 
 /// Two parallel fibers of 10 nodes (d = 1, Δx = 1) at y = 0 and y = 1.5,

@@ -57,8 +57,10 @@ pub trait ForceTerm: Send + Sync {
 
 /// Unit vector from node i towards node j for a pair term: d/r, or, when
 /// the nodes (nearly) coincide (r < 1e-9 × `scale`), the direction of their
-/// reference positions, or, if those coincide too, ±x by node index (+x
-/// for i < j). Antisymmetric in (i, j), so momentum is conserved.
+/// reference positions, or, if those coincide too, ±(1, 2, 3)/√14 by node
+/// index (+ for i < j): a direction along no coordinate axis, so fibers
+/// generated along x, y or z on top of each other separate sideways.
+/// Antisymmetric in (i, j), so momentum is conserved.
 #[inline]
 pub fn separation_direction(i: usize, j: usize, d: &Vec3, r: f64, scale: f64, x0: &[Vec3]) -> Vec3 {
     if r > 1e-9 * scale {
@@ -69,9 +71,10 @@ pub fn separation_direction(i: usize, j: usize, d: &Vec3, r: f64, scale: f64, x0
     if r0 > 1e-9 * scale {
         return d0 / r0;
     }
+    let e = Vec3::new(1.0, 2.0, 3.0) / 14f64.sqrt();
     if i < j {
-        Vec3::x()
+        e
     } else {
-        -Vec3::x()
+        -e
     }
 }
