@@ -90,3 +90,60 @@ fn two_nodes_break_in_the_same_step_as_lammps() {
     assert!(ours[&31][1]["fx"] != 0.0 && ours[&32][1]["fx"] == 0.0);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A LAMMPS `Atoms # peri` data file read through `[[lammps_data]]` gives
+/// the same model as the equivalent `[[blocks]]` lattice: same nodes,
+/// volumes, densities and bonds, and the same forces after a step.
+#[test]
+fn lammps_data_file_reads_like_the_equivalent_block() {
+    let dir = std::env::temp_dir().join(format!("perinet_data_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut data = String::from("LAMMPS data file (perinet test)\n\n64 atoms\n1 atom types\n\n-1 5 xlo xhi\n-1 5 ylo yhi\n-1 5 zlo zhi\n\nAtoms # peri\n\n");
+    let mut id = 1;
+    for k in 0..4 {
+        for j in 0..4 {
+            for i in 0..4 {
+                data.push_str(&format!("{id} 1 1.0 1.2e-6 {i} {j} {k}\n"));
+                id += 1;
+            }
+        }
+    }
+    std::fs::write(dir.join("block.data"), data).unwrap();
+    let common = "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_ag_per_nm3 = 1.2e-6\n[bonds]\nhorizon_factor = 2.0\n[initial_velocity]\naxis = 0\nfrom_nm = 0\nto_nm = 3\nvelocity_from = [1, 0, 0]\nvelocity_to = [0, 0, 0]\n";
+    std::fs::write(
+        dir.join("from_data.toml"),
+        format!("name = \"d\"\n{common}[[lammps_data]]\nname = \"b\"\npath = \"block.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n"),
+    )
+    .unwrap();
+    let block = format!(
+        "name = \"b\"\n{common}[[blocks]]\nname = \"b\"\nmaterial = \"m\"\norigin_nm = [0, 0, 0]\ncounts = [4, 4, 4]\nspacing_nm = 1.0\n"
+    );
+    let a = Scene::from_file(&dir.join("from_data.toml"), &[]).expect("data scene");
+    let b = Scene::from_toml_str(&block, "block", &[]).expect("block scene");
+    let mut sa = perinet::sim::Simulation::from_scene(&a).expect("builds");
+    let mut sb = perinet::sim::Simulation::from_scene(&b).expect("builds");
+    assert_eq!(sa.model.nodes.position, sb.model.nodes.position);
+    assert_eq!(sa.model.nodes.volume, sb.model.nodes.volume);
+    assert_eq!(sa.model.nodes.density, sb.model.nodes.density);
+    assert_eq!(sa.model.bond_count(), sb.model.bond_count());
+    assert!(sa.model.bond_count() > 0);
+    for _ in 0..10 {
+        sa.step(false).unwrap();
+        sb.step(false).unwrap();
+    }
+    assert_eq!(sa.state.pos, sb.state.pos);
+    // A bad data file names the line and the field.
+    std::fs::write(
+        dir.join("block.data"),
+        "x\n\n1 atoms\n\nAtoms # peri\n\n1 1 -1.0 1.2e-6 0 0 0\n",
+    )
+    .unwrap();
+    let e = perinet::sim::Simulation::from_scene(
+        &Scene::from_file(&dir.join("from_data.toml"), &[]).unwrap(),
+    )
+    .err()
+    .expect("a negative volume is an error")
+    .to_string();
+    assert!(e.contains("line 7") && e.contains("volume"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
