@@ -9,7 +9,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 fn scene(name: &str, sets: &[&str]) -> Scene {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     Scene::from_file(&p, &sets).expect("shipped scene")
 }
@@ -28,7 +30,10 @@ fn bench(c: &mut Criterion) {
     }
     g.throughput(Throughput::Elements(1));
     for (label, sets) in [
-        ("step_bonds_only", &["contact.enabled=false", "vdw.enabled=false"][..]),
+        (
+            "step_bonds_only",
+            &["contact.enabled=false", "vdw.enabled=false"][..],
+        ),
         ("step_contact", &["vdw.enabled=false"][..]),
         ("step_contact_vdw", &[][..]),
     ] {

@@ -11,7 +11,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 fn sim(name: &str) -> Simulation {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
     let scene = Scene::from_file(&p, &[]).expect("shipped scene");
     Simulation::from_scene(&scene).expect("builds")
 }
@@ -38,7 +40,9 @@ fn bench(c: &mut Criterion) {
         let entries = sim(name).model.bond_entries();
         g.throughput(Throughput::Elements(entries as u64));
         let make = || sim(name);
-        g.bench_function(name, |b| b.iter_custom(|iters| timed_steps(&make, iters, 500)));
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| timed_steps(&make, iters, 500))
+        });
     }
     g.finish();
 }

@@ -18,12 +18,11 @@
 //! taken from the reference positions, or, if those coincide too, +x for
 //! the higher node index ([`separation_direction`]); never a NaN.
 
-use super::{separation_direction, EvalCtx, ForceTerm, CHUNK};
+use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::VerletList;
 use crate::scene::{ContactForm, ContactSpec};
-use rayon::prelude::*;
 
 /// The contact term.
 #[derive(Debug)]
@@ -87,49 +86,39 @@ impl ForceTerm for ContactForce {
         let vol = &model.nodes.volume;
         let list = &self.list.list;
         let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(node_energy.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(ci, (fch, ech))| {
-                for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
-                    let i = ci * CHUNK + k;
-                    let mut acc = Vec3::zeros();
-                    let mut w = 0.0;
-                    for &j in list.row(i) {
-                        let j = j as usize;
-                        let d_ij = match form {
-                            // LAMMPS pair_peri_pmb: d_ij = min(0.9|x0_i − x0_j|, 1.35 lc)
-                            ContactForm::Lammps => {
-                                (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
-                            }
-                            ContactForm::Fiber => range,
-                        };
-                        let d = pos[j] - pos[i];
-                        let r = d.norm();
-                        if r >= d_ij {
-                            continue;
-                        }
-                        if form == ContactForm::Fiber && model.intact_bond(i, j) {
-                            continue;
-                        }
-                        let cij = 0.5 * (c[i] + c[j]);
-                        let dlt = 0.5 * (delta[i] + delta[j]);
-                        if cij == 0.0 || dlt == 0.0 {
-                            continue;
-                        }
-                        let gap = d_ij - r;
-                        let mag = 15.0 * cij * vol[j] * gap / dlt;
-                        acc -= separation_direction(i, j, &d, r, d_ij, x0) * mag;
-                        if ctx.want_energy {
-                            w += 0.5 * 7.5 * cij * vol[j] * gap * gap / dlt;
-                        }
+        gather_nodes(force, node_energy, ctx.want_energy, |i| {
+            let mut acc = Vec3::zeros();
+            let mut w = 0.0;
+            for &j in list.row(i) {
+                let j = j as usize;
+                let d_ij = match form {
+                    // LAMMPS pair_peri_pmb: d_ij = min(0.9|x0_i − x0_j|, 1.35 lc)
+                    ContactForm::Lammps => {
+                        (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
                     }
-                    *f += acc;
-                    if ctx.want_energy {
-                        *e += w * vol[i];
-                    }
+                    ContactForm::Fiber => range,
+                };
+                let d = pos[j] - pos[i];
+                let r = d.norm();
+                if r >= d_ij {
+                    continue;
                 }
-            });
+                if form == ContactForm::Fiber && model.intact_bond(i, j) {
+                    continue;
+                }
+                let cij = 0.5 * (c[i] + c[j]);
+                let dlt = 0.5 * (delta[i] + delta[j]);
+                if cij == 0.0 || dlt == 0.0 {
+                    continue;
+                }
+                let gap = d_ij - r;
+                let mag = 15.0 * cij * vol[j] * gap / dlt;
+                acc -= separation_direction(i, j, &d, r, d_ij, x0) * mag;
+                if ctx.want_energy {
+                    w += 0.5 * 7.5 * cij * vol[j] * gap * gap / dlt;
+                }
+            }
+            (acc, w * vol[i])
+        });
     }
 }

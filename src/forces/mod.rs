@@ -78,3 +78,30 @@ pub fn separation_direction(i: usize, j: usize, d: &Vec3, r: f64, scale: f64, x0
         -e
     }
 }
+
+/// Runs `per_node(i)`, which returns node i's force density and energy
+/// share, for every node in fixed chunks of [`CHUNK`] nodes in parallel,
+/// adding them into `force` and (when `want_energy`) `node_energy`. Each
+/// node writes only its own slots, so the result is the same on any number
+/// of threads.
+pub fn gather_nodes(
+    force: &mut [Vec3],
+    node_energy: &mut [f64],
+    want_energy: bool,
+    per_node: impl Fn(usize) -> (Vec3, f64) + Sync,
+) {
+    use rayon::prelude::*;
+    force
+        .par_chunks_mut(CHUNK)
+        .zip(node_energy.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ci, (fch, ech))| {
+            for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
+                let (df, de) = per_node(ci * CHUNK + k);
+                *f += df;
+                if want_energy {
+                    *e += de;
+                }
+            }
+        });
+}

@@ -26,13 +26,12 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
-use super::{separation_direction, EvalCtx, ForceTerm, CHUNK};
+use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::VerletList;
 use crate::network::BodyKind;
 use crate::scene::{SameBody, VdwSpec};
-use rayon::prelude::*;
 
 /// 2^(1/6): the Lennard-Jones minimum sits at 2^(1/6) σ.
 pub const TWO_POW_SIXTH: f64 = 1.122_462_048_309_373;
@@ -226,48 +225,38 @@ impl ForceTerm for VdwForce {
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
         let mat = &model.nodes.material;
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(node_energy.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(ci, (fch, ech))| {
-                for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
-                    let i = ci * CHUNK + k;
-                    let mut acc = Vec3::zeros();
-                    let mut w = 0.0;
-                    for &j in this.list.list.row(i) {
-                        let j = j as usize;
-                        let d = pos[j] - pos[i];
-                        let (eps, sigma, rc) = this.params(
-                            mat[i] as usize,
-                            mat[j] as usize,
-                            this.size[i],
-                            this.size[j],
-                            vol[i],
-                            vol[j],
-                        );
-                        let r2 = d.norm_squared();
-                        if r2 >= rc * rc {
-                            continue;
-                        }
-                        // A pair joined by an intact bond (a crossover or
-                        // interface bond) interacts through the bond only.
-                        if model.intact_bond(i, j) {
-                            continue;
-                        }
-                        let r = r2.sqrt();
-                        let (u, fr) = lj(eps, sigma, rc, this.cap_factor * sigma, this.shift, r);
-                        // F_i = −F(r) ê_ij; force density F_i / V_i.
-                        acc -= separation_direction(i, j, &d, r, sigma, x0) * (fr / vol[i]);
-                        if ctx.want_energy {
-                            w += 0.5 * u;
-                        }
-                    }
-                    *f += acc;
-                    if ctx.want_energy {
-                        *e += w;
-                    }
+        gather_nodes(force, node_energy, ctx.want_energy, |i| {
+            let mut acc = Vec3::zeros();
+            let mut w = 0.0;
+            for &j in this.list.list.row(i) {
+                let j = j as usize;
+                let d = pos[j] - pos[i];
+                let (eps, sigma, rc) = this.params(
+                    mat[i] as usize,
+                    mat[j] as usize,
+                    this.size[i],
+                    this.size[j],
+                    vol[i],
+                    vol[j],
+                );
+                let r2 = d.norm_squared();
+                if r2 >= rc * rc {
+                    continue;
                 }
-            });
+                // A pair joined by an intact bond (a crossover or
+                // interface bond) interacts through the bond only.
+                if model.intact_bond(i, j) {
+                    continue;
+                }
+                let r = r2.sqrt();
+                let (u, fr) = lj(eps, sigma, rc, this.cap_factor * sigma, this.shift, r);
+                // F_i = −F(r) ê_ij; force density F_i / V_i.
+                acc -= separation_direction(i, j, &d, r, sigma, x0) * (fr / vol[i]);
+                if ctx.want_energy {
+                    w += 0.5 * u;
+                }
+            }
+            (acc, w)
+        });
     }
 }
