@@ -87,7 +87,15 @@ pub struct VdwForce {
     nmat: usize,
     pairs: Vec<LjPair>,
     size: Vec<f64>,
+    /// Per node: its class (material, size, volume), and (ε, σ, r_c) of
+    /// every class pair, when there are few classes (fiber networks have
+    /// one per family); otherwise the parameters are computed per pair.
+    class: Vec<u32>,
+    class_table: Option<(usize, Vec<(f64, f64, f64)>)>,
 }
+
+/// Largest number of node classes for which the pair table is built.
+const MAX_CLASSES: usize = 64;
 
 impl VdwForce {
     /// The term for a model: per material pair parameters from the scene,
@@ -158,7 +166,40 @@ impl VdwForce {
             nmat,
             pairs,
             size,
+            class: Vec::new(),
+            class_table: None,
         };
+        // Node classes by (material, size, volume), numbered in node order.
+        let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
+            std::collections::HashMap::new();
+        let mut classes: Vec<(usize, f64, f64)> = Vec::new();
+        v.class = (0..model.len())
+            .map(|i| {
+                let key = (
+                    model.nodes.material[i],
+                    v.size[i].to_bits(),
+                    model.nodes.volume[i].to_bits(),
+                );
+                *seen.entry(key).or_insert_with(|| {
+                    classes.push((
+                        model.nodes.material[i] as usize,
+                        v.size[i],
+                        model.nodes.volume[i],
+                    ));
+                    (classes.len() - 1) as u32
+                })
+            })
+            .collect();
+        if classes.len() <= MAX_CLASSES {
+            let nc = classes.len();
+            let mut t = Vec::with_capacity(nc * nc);
+            for a in &classes {
+                for b in &classes {
+                    t.push(v.params(a.0, b.0, a.1, b.1, a.2, b.2));
+                }
+            }
+            v.class_table = Some((nc, t));
+        }
         // The list cutoff: the largest pair cutoff over node sizes present.
         let mut cut: f64 = 0.0;
         let sizes: Vec<(usize, f64)> = {
@@ -231,14 +272,17 @@ impl ForceTerm for VdwForce {
             for &j in this.list.list.row(i) {
                 let j = j as usize;
                 let d = pos[j] - pos[i];
-                let (eps, sigma, rc) = this.params(
-                    mat[i] as usize,
-                    mat[j] as usize,
-                    this.size[i],
-                    this.size[j],
-                    vol[i],
-                    vol[j],
-                );
+                let (eps, sigma, rc) = match &this.class_table {
+                    Some((nc, t)) => t[this.class[i] as usize * nc + this.class[j] as usize],
+                    None => this.params(
+                        mat[i] as usize,
+                        mat[j] as usize,
+                        this.size[i],
+                        this.size[j],
+                        vol[i],
+                        vol[j],
+                    ),
+                };
                 let r2 = d.norm_squared();
                 if r2 >= rc * rc {
                     continue;
