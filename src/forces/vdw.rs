@@ -91,8 +91,11 @@ pub struct VdwForce {
     /// every class pair, when there are few classes (fiber networks have
     /// one per family); otherwise the parameters are computed per pair.
     class: Vec<u32>,
-    class_table: Option<(usize, Vec<(f64, f64, f64)>)>,
+    class_table: Option<ClassTable>,
 }
+
+/// (number of classes, (ε, σ, r_c) per class pair in row-major order).
+type ClassTable = (usize, Vec<(f64, f64, f64)>);
 
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
