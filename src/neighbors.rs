@@ -272,3 +272,26 @@ impl VerletList {
         }
     }
 }
+
+/// A Verlet list several pair terms can share (contact and van der Waals
+/// when both are on): one build serves both; each term filters the pairs by
+/// its own cutoff, so the forces are those of separate lists, bit for bit.
+pub type SharedList = std::sync::Arc<std::sync::Mutex<VerletList>>;
+
+/// A new shared list.
+pub fn shared(cutoff: f64, skin: f64) -> SharedList {
+    std::sync::Arc::new(std::sync::Mutex::new(VerletList::new(cutoff, skin)))
+}
+
+/// One shared list covering both: the larger cutoff and the larger skin.
+pub fn merge_shared(a: &SharedList, b: &SharedList) -> SharedList {
+    let (ca, sa) = lock(a).map(|l| (l.cutoff, l.skin)).unwrap_or((0.0, 0.0));
+    let (cb, sb) = lock(b).map(|l| (l.cutoff, l.skin)).unwrap_or((0.0, 0.0));
+    shared(ca.max(cb), sa.max(sb))
+}
+
+/// Locks a shared list (a poisoned lock, left by a panic in another
+/// thread, is taken over: the list is rebuilt from positions anyway).
+pub fn lock(l: &SharedList) -> Option<std::sync::MutexGuard<'_, VerletList>> {
+    Some(l.lock().unwrap_or_else(|p| p.into_inner()))
+}

@@ -130,11 +130,27 @@ impl Simulation {
         // Only the terms the scene asks for are built: a term that is off
         // costs nothing (no list, no pass over the nodes).
         let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
-        if let Some(c) = scene.contact.as_ref().filter(|c| c.enabled) {
-            terms.push(Box::new(ContactForce::new(c, &model)));
+        let mut contact = scene
+            .contact
+            .as_ref()
+            .filter(|c| c.enabled)
+            .map(|c| ContactForce::new(c, &model));
+        let mut vdw = scene
+            .vdw
+            .as_ref()
+            .filter(|v| v.enabled)
+            .map(|v| VdwForce::new(v, &model));
+        if let (Some(c), Some(v)) = (contact.as_mut(), vdw.as_mut()) {
+            // One list build serves both pair terms.
+            let shared = crate::neighbors::merge_shared(&c.list_handle(), &v.list_handle());
+            c.use_list(shared.clone());
+            v.use_list(shared);
         }
-        if let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) {
-            terms.push(Box::new(VdwForce::new(v, &model)));
+        if let Some(c) = contact {
+            terms.push(Box::new(c));
+        }
+        if let Some(v) = vdw {
+            terms.push(Box::new(v));
         }
         let mut sim = Simulation {
             state: State {

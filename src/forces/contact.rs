@@ -21,7 +21,7 @@
 use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::VerletList;
+use crate::neighbors::{self, SharedList};
 use crate::scene::{ContactForm, ContactSpec};
 
 /// The contact term.
@@ -29,7 +29,7 @@ use crate::scene::{ContactForm, ContactSpec};
 pub struct ContactForce {
     form: ContactForm,
     range: f64,
-    list: VerletList,
+    list: SharedList,
     /// Per node: body micromodulus, horizon and lattice constant.
     c: Vec<f64>,
     delta: Vec<f64>,
@@ -56,7 +56,7 @@ impl ContactForce {
         ContactForce {
             form: spec.form,
             range: spec.range_nm,
-            list: VerletList::new(cutoff, spec.skin_nm),
+            list: neighbors::shared(cutoff, spec.skin_nm),
             c,
             delta,
             lc,
@@ -64,9 +64,20 @@ impl ContactForce {
     }
 }
 
+impl ContactForce {
+    /// The list this term uses.
+    pub fn list_handle(&self) -> SharedList {
+        self.list.clone()
+    }
+    /// Uses `list` (shared with another term) instead of its own.
+    pub fn use_list(&mut self, list: SharedList) {
+        self.list = list;
+    }
+}
+
 impl ForceTerm for ContactForce {
     fn list_builds(&self) -> u64 {
-        self.list.builds
+        neighbors::lock(&self.list).map_or(0, |l| l.builds)
     }
 
     fn name(&self) -> &'static str {
@@ -81,10 +92,11 @@ impl ForceTerm for ContactForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) {
-        self.list.update(pos, |_, _| true);
+        let mut guard = neighbors::lock(&self.list).expect("lock");
+        guard.update(pos, |_, _| true);
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
-        let list = &self.list.list;
+        let list = &guard.list;
         let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();

@@ -29,7 +29,7 @@
 use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::VerletList;
+use crate::neighbors::{self, SharedList};
 use crate::network::BodyKind;
 use crate::scene::{SameBody, VdwSpec};
 
@@ -79,7 +79,7 @@ pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f6
 /// The van der Waals term.
 #[derive(Debug)]
 pub struct VdwForce {
-    list: VerletList,
+    list: SharedList,
     shift: bool,
     cap_factor: f64,
     cutoff_factor: f64,
@@ -161,7 +161,7 @@ impl VdwForce {
             })
             .collect();
         let mut v = VdwForce {
-            list: VerletList::new(0.0, spec.skin_nm),
+            list: neighbors::shared(0.0, spec.skin_nm),
             shift: spec.shift,
             cap_factor: spec.cap_factor,
             cutoff_factor: spec.cutoff_factor,
@@ -218,7 +218,9 @@ impl VdwForce {
                 cut = cut.max(v.params(ma, mb, sa, sb, 1.0, 1.0).2);
             }
         }
-        v.list.cutoff = cut;
+        if let Some(mut l) = neighbors::lock(&v.list) {
+            l.cutoff = cut;
+        }
         v
     }
 
@@ -244,9 +246,20 @@ impl VdwForce {
     }
 }
 
+impl VdwForce {
+    /// The list this term uses.
+    pub fn list_handle(&self) -> SharedList {
+        self.list.clone()
+    }
+    /// Uses `list` (shared with another term) instead of its own.
+    pub fn use_list(&mut self, list: SharedList) {
+        self.list = list;
+    }
+}
+
 impl ForceTerm for VdwForce {
     fn list_builds(&self) -> u64 {
-        self.list.builds
+        neighbors::lock(&self.list).map_or(0, |l| l.builds)
     }
 
     fn name(&self) -> &'static str {
@@ -263,8 +276,9 @@ impl ForceTerm for VdwForce {
     ) {
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
-        self.list
-            .update(pos, |i, j| !(exclude_same && body[i] == body[j]));
+        let mut guard = neighbors::lock(&self.list).expect("lock");
+        guard.update(pos, |_, _| true);
+        let list = &guard.list;
         let this = &*self;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
@@ -272,8 +286,11 @@ impl ForceTerm for VdwForce {
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
-            for &j in this.list.list.row(i) {
+            for &j in list.row(i) {
                 let j = j as usize;
+                if exclude_same && body[i] == body[j] {
+                    continue;
+                }
                 let d = pos[j] - pos[i];
                 let (eps, sigma, rc) = match &this.class_table {
                     Some((nc, t)) => t[this.class[i] as usize * nc + this.class[j] as usize],
