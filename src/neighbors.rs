@@ -167,23 +167,44 @@ impl CellGrid {
 /// For every point, the other points with |p_i − p_j| ≤ cutoff that pass
 /// `keep(i, j)`, sorted by index (parallel over points, deterministic).
 pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + Sync) -> Csr {
+    /// Points per parallel work item (fixed: the result never depends on
+    /// the thread count); one allocation per block, not per point.
+    const BLOCK: usize = 1024;
     let grid = CellGrid::new(pos, cutoff);
     let c2 = cutoff * cutoff;
-    let rows: Vec<Vec<u32>> = (0..pos.len())
+    let n = pos.len();
+    let blocks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|i| {
-            let mut row = Vec::with_capacity(32);
-            grid.for_each_near(&pos[i], |j| {
-                let j = j as usize;
-                if j != i && (pos[j] - pos[i]).norm_squared() <= c2 && keep(i, j) {
-                    row.push(j as u32);
-                }
-            });
-            row.sort_unstable();
-            row
+        .map(|b| {
+            let range = b * BLOCK..((b + 1) * BLOCK).min(n);
+            let mut lens = Vec::with_capacity(range.len());
+            let mut partners = Vec::with_capacity(range.len() * 16);
+            for i in range {
+                let start = partners.len();
+                let pi = pos[i];
+                grid.for_each_near(&pi, |j| {
+                    let j = j as usize;
+                    if j != i && (pos[j] - pi).norm_squared() <= c2 && keep(i, j) {
+                        partners.push(j as u32);
+                    }
+                });
+                partners[start..].sort_unstable();
+                lens.push(partners.len() - start);
+            }
+            (lens, partners)
         })
         .collect();
-    Csr::from_rows(rows)
+    let total: usize = blocks.iter().map(|b| b.1.len()).sum();
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0);
+    let mut partner = Vec::with_capacity(total);
+    for (lens, parts) in blocks {
+        for l in lens {
+            offsets.push(offsets.last().copied().unwrap_or(0) + l);
+        }
+        partner.extend_from_slice(&parts);
+    }
+    Csr { offsets, partner }
 }
 
 /// The O(N²) reference of [`within`], for tests.

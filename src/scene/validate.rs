@@ -250,20 +250,32 @@ impl Scene {
         for (i, f) in self.families.iter().enumerate() {
             total += f.count as u128 * f.nodes_per_fiber as u128;
             if total > MAX_NODES {
-                return Err(Error::invalid(format!("families[{i}].count"), f.count, format!("the scene would exceed {MAX_NODES} nodes")));
+                return Err(Error::invalid(
+                    format!("families[{i}].count"),
+                    f.count,
+                    format!("the scene would exceed {MAX_NODES} nodes"),
+                ));
             }
         }
         for (i, c) in self.cnts.iter().enumerate() {
             let rings = (c.length_nm / c.ring_spacing_nm).min(1e18) as u128 + 1;
             total += rings * c.nodes_per_ring as u128;
             if total > MAX_NODES {
-                return Err(Error::invalid(format!("cnts[{i}].nodes_per_ring"), c.nodes_per_ring, format!("the scene would exceed {MAX_NODES} nodes")));
+                return Err(Error::invalid(
+                    format!("cnts[{i}].nodes_per_ring"),
+                    c.nodes_per_ring,
+                    format!("the scene would exceed {MAX_NODES} nodes"),
+                ));
             }
         }
         for (i, b) in self.blocks.iter().enumerate() {
             total += b.counts.iter().map(|&c| c as u128).product::<u128>();
             if total > MAX_NODES {
-                return Err(Error::invalid(format!("blocks[{i}].counts"), format!("{:?}", b.counts), format!("the scene would exceed {MAX_NODES} nodes")));
+                return Err(Error::invalid(
+                    format!("blocks[{i}].counts"),
+                    format!("{:?}", b.counts),
+                    format!("the scene would exceed {MAX_NODES} nodes"),
+                ));
             }
         }
         let b = &self.bonds;
