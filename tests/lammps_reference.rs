@@ -198,3 +198,69 @@ fn block_wave_matches_lammps_over_500_steps() {
     println!("block_wave: largest max-norm relative difference {worst:e}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The library's dump reader and comparison (what `perinet compare` runs)
+/// agree with this file's independent parser, and the CLI exits 1 beyond
+/// its tolerance and names the line of a malformed dump.
+#[test]
+fn compare_command_reports_the_block_wave_differences() {
+    let scene = Scene::from_file(&case_dir("block_wave").join("scene.toml"), &[]).expect("scene");
+    let out = std::env::temp_dir().join(format!("perinet_compare_{}", std::process::id()));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    run::run(&scene, &opts).expect("runs");
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("validation/reference/block_wave/dump.lammpstrj");
+    let lib = perinet::lammps::compare(
+        &perinet::lammps::read_dump(&reference).unwrap(),
+        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+    );
+    assert_eq!(lib.steps, vec![100, 200, 300, 400, 500]);
+    assert!(lib.errors.is_empty() && lib.damage_mismatch.is_empty());
+    let (theirs, ours) = (
+        read_dump(&reference),
+        read_dump(&out.join("dump.lammpstrj")),
+    );
+    for f in &lib.fields {
+        let own = max_norm_rel(&theirs[&f.step], &ours[&f.step], &f.field);
+        assert_eq!(own, f.max_rel, "step {} field {}", f.step, f.field);
+    }
+    let exe = env!("CARGO_BIN_EXE_perinet");
+    let ok = std::process::Command::new(exe)
+        .args(["compare"])
+        .arg(&out)
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    let strict = std::process::Command::new(exe)
+        .args(["compare", "--tolerance", "1e-15"])
+        .arg(&out)
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert_eq!(strict.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&strict.stdout).contains("FAIL"));
+    let bad = out.join("bad.dump");
+    std::fs::write(&bad, "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\nITEM: ATOMS id x\n1 zz\n").unwrap();
+    let e = std::process::Command::new(exe)
+        .arg("compare")
+        .arg(&out)
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(e.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&e.stderr);
+    assert!(
+        msg.contains("line 10") && msg.contains("not a number"),
+        "{msg}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

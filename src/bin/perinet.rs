@@ -35,6 +35,21 @@ enum Command {
     },
     /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
     Run(RunArgs),
+    /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
+    /// by node: max and RMS differences per field and step, nodes damaged in
+    /// one and not the other. Exits with 1 beyond the tolerance.
+    Compare {
+        /// perinet output directory (its dump.lammpstrj) or a dump file.
+        perinet: PathBuf,
+        /// LAMMPS `dump custom` file (id x y z vx vy vz fx fy fz, optionally damage).
+        lammps: PathBuf,
+        /// Largest allowed max-norm relative difference (max_i |a_i − b_i| / max_i |a_i|).
+        #[arg(long, default_value_t = 1e-9)]
+        tolerance: f64,
+        /// Also write the comparison as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -126,6 +141,62 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
+        Command::Compare {
+            perinet,
+            lammps,
+            tolerance,
+            json,
+        } => {
+            if !(tolerance >= 0.0) {
+                anyhow::bail!(
+                    "invalid value for `--tolerance` = {tolerance}: must be zero or positive"
+                );
+            }
+            let ours = if perinet.is_dir() {
+                perinet.join("dump.lammpstrj")
+            } else {
+                perinet
+            };
+            let a = perinet::lammps::read_dump(&ours)?;
+            let b = perinet::lammps::read_dump(&lammps)?;
+            let c = perinet::lammps::compare(&b, &a);
+            println!(
+                "{:>8} {:>6} {:>12} {:>12} {:>12}",
+                "step", "field", "max_abs", "rms", "max_rel"
+            );
+            for f in &c.fields {
+                println!(
+                    "{:>8} {:>6} {:>12.4e} {:>12.4e} {:>12.4e}",
+                    f.step, f.field, f.max_abs, f.rms, f.max_rel
+                );
+            }
+            for (step, ids) in &c.damage_mismatch {
+                println!(
+                    "step {step}: {} nodes damaged in one dump only (ids {:?}{})",
+                    ids.len(),
+                    &ids[..ids.len().min(10)],
+                    if ids.len() > 10 { ", ..." } else { "" }
+                );
+            }
+            for e in &c.errors {
+                println!("error: {e}");
+            }
+            if let Some(j) = json {
+                let text = serde_json::to_string_pretty(&c)?;
+                output::write_atomic(&j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+            }
+            let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
+            println!(
+                "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
+                c.steps.len(),
+                c.worst,
+                tolerance,
+                if ok { "PASS" } else { "FAIL" }
+            );
+            if !ok {
+                std::process::exit(1);
+            }
+        }
         Command::Generate {
             scene,
             out,

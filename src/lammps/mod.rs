@@ -1,5 +1,10 @@
-//! LAMMPS interoperability: reading `atom_style peri` data files.
+//! LAMMPS interoperability: reading `atom_style peri` data files and
+//! `dump custom` files, and comparing dumps node by node.
 
+pub mod compare;
 mod data;
+pub mod dump;
 
+pub use compare::{compare, Comparison};
 pub use data::{read_peri_data, PeriAtom};
+pub use dump::{read_dump, DumpFrame};

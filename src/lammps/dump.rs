@@ -1,0 +1,117 @@
+//! Reader of LAMMPS `dump custom` text files (and perinet's
+//! `dump.lammpstrj`, which has the same form).
+
+use crate::error::{Error, Result};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One frame: the step, the column names, and one row of values per atom,
+/// sorted by the `id` column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DumpFrame {
+    /// Timestep.
+    pub step: u64,
+    /// Column names (`id type x y z ...`).
+    pub columns: Vec<String>,
+    /// Rows sorted by id.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl DumpFrame {
+    /// Index of a column.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+}
+
+fn bad(origin: &str, line: usize, what: impl Into<String>) -> Error {
+    Error::SceneParse {
+        path: origin.to_string(),
+        message: format!("line {line}: {}", what.into()),
+    }
+}
+
+/// Reads every frame of a dump file, keyed by step.
+pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_dump(&text, &path.display().to_string())
+}
+
+/// Parses the text of a dump file (see [`read_dump`]).
+pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = BTreeMap::new();
+    let mut k = 0;
+    while k < lines.len() {
+        if lines[k].trim().is_empty() {
+            k += 1;
+            continue;
+        }
+        if lines[k].trim() != "ITEM: TIMESTEP" {
+            return Err(bad(
+                origin,
+                k + 1,
+                format!("expected `ITEM: TIMESTEP`, found `{}`", lines[k]),
+            ));
+        }
+        let get = |i: usize| {
+            lines
+                .get(i)
+                .copied()
+                .ok_or_else(|| bad(origin, i + 1, "file ends inside a frame"))
+        };
+        let step: u64 = get(k + 1)?
+            .trim()
+            .parse()
+            .map_err(|_| bad(origin, k + 2, "timestep is not an integer"))?;
+        if !get(k + 2)?.starts_with("ITEM: NUMBER OF ATOMS") {
+            return Err(bad(origin, k + 3, "expected `ITEM: NUMBER OF ATOMS`"));
+        }
+        let n: usize = get(k + 3)?
+            .trim()
+            .parse()
+            .map_err(|_| bad(origin, k + 4, "atom count is not an integer"))?;
+        if !get(k + 4)?.starts_with("ITEM: BOX BOUNDS") {
+            return Err(bad(origin, k + 5, "expected `ITEM: BOX BOUNDS`"));
+        }
+        let atoms_line = get(k + 8)?;
+        let columns: Vec<String> = atoms_line
+            .strip_prefix("ITEM: ATOMS")
+            .ok_or_else(|| bad(origin, k + 9, "expected `ITEM: ATOMS ...`"))?
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        let id_col = columns
+            .iter()
+            .position(|c| c == "id")
+            .ok_or_else(|| bad(origin, k + 9, "no `id` column"))?;
+        let mut rows = Vec::with_capacity(n);
+        for a in 0..n {
+            let ln = k + 9 + a;
+            let vals: Vec<f64> = get(ln)?
+                .split_whitespace()
+                .map(|v| v.parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| bad(origin, ln + 1, "a value is not a number"))?;
+            if vals.len() != columns.len() {
+                return Err(bad(
+                    origin,
+                    ln + 1,
+                    format!("{} values for {} columns", vals.len(), columns.len()),
+                ));
+            }
+            rows.push(vals);
+        }
+        rows.sort_by(|a, b| a[id_col].total_cmp(&b[id_col]));
+        out.insert(
+            step,
+            DumpFrame {
+                step,
+                columns,
+                rows,
+            },
+        );
+        k += 9 + n;
+    }
+    Ok(out)
+}
