@@ -148,10 +148,19 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Largest difference over nodes divided by the largest magnitude over
-/// nodes, per field and frame (the max-norm relative difference).
+/// Largest difference over nodes divided by the largest norm over nodes of
+/// the field's vector (x,y,z / vx,vy,vz / fx,fy,fz) in the first dump: the
+/// max-norm relative difference `perinet compare` reports.
 fn max_norm_rel(l: &[BTreeMap<String, f64>], p: &[BTreeMap<String, f64>], k: &str) -> f64 {
-    let scale = l.iter().map(|a| a[k].abs()).fold(0.0, f64::max);
+    let vec: [&str; 3] = match k.chars().next() {
+        Some('v') => ["vx", "vy", "vz"],
+        Some('f') => ["fx", "fy", "fz"],
+        _ => ["x", "y", "z"],
+    };
+    let scale = l
+        .iter()
+        .map(|a| vec.iter().map(|c| a[*c] * a[*c]).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
     let diff = l
         .iter()
         .zip(p)
@@ -263,4 +272,68 @@ fn compare_command_reports_the_block_wave_differences() {
         "{msg}"
     );
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn fibers_with_van_der_waals_match_lammps_and_the_export_is_current() {
+    // Four straight fibers, bonds within fibers only, Lennard-Jones between
+    // them: perinet against LAMMPS running perinet's own export of the
+    // scene; and the committed deck is what export-lammps writes today.
+    let dir = case_dir("fibers_vdw");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
+    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
+    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
+    assert_eq!(
+        ex.deck,
+        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
+        "in.lammps is stale: re-export"
+    );
+    assert_eq!(
+        ex.data,
+        std::fs::read_to_string(dir.join("data.peri")).unwrap(),
+        "data.peri is stale: re-export"
+    );
+    assert!(ex.deck.contains("lj/cut") && ex.deck.contains("exclude molecule/intra"));
+    let out = std::env::temp_dir().join(format!("perinet_fibers_vdw_{}", std::process::id()));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    run::run(&scene, &opts).expect("runs");
+    let c = perinet::lammps::compare(
+        &perinet::lammps::read_dump(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("validation/reference/fibers_vdw/dump.lammpstrj"),
+        )
+        .unwrap(),
+        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+    );
+    assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
+    assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
+    // Measured 5.4e-11.
+    assert!(
+        c.worst <= 1e-9,
+        "largest max-norm relative difference {:e}",
+        c.worst
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn export_refuses_what_lammps_cannot_express() {
+    // The shipped Test 1 scene: crossover bonds, the fiber contact form and
+    // the perinet breaking rule; each is named, and --force turns them into
+    // warnings.
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/test1_stretch.toml");
+    let scene = Scene::from_file(&p, &[]).expect("scene");
+    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
+    let e = perinet::lammps::export(&scene, &sim, false)
+        .unwrap_err()
+        .to_string();
+    for what in ["break_rule", "crossover", "contact form \"fiber\""] {
+        assert!(e.contains(what), "{what} missing from: {e}");
+    }
+    let forced = perinet::lammps::export(&scene, &sim, true).expect("forced");
+    assert!(forced.warnings.len() >= 3 && forced.deck.contains("read_data data.peri"));
 }

@@ -35,6 +35,22 @@ enum Command {
     },
     /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
     Run(RunArgs),
+    /// Write a LAMMPS data file and input deck (units nano, peri/pmb) that
+    /// run the scene's physics: DIR/data.peri and DIR/in.lammps.
+    ExportLammps {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a scene value by dotted path (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<String>,
+        /// Export even if the scene uses features LAMMPS cannot express
+        /// (they are listed as warnings).
+        #[arg(long)]
+        force: bool,
+    },
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
     /// one and not the other. Exits with 1 beyond the tolerance.
@@ -141,13 +157,39 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
+        Command::ExportLammps {
+            scene,
+            out,
+            set,
+            force,
+        } => {
+            let sc = load_scene(&scene, None, &set)?;
+            let sim = perinet::sim::Simulation::from_scene(&sc)?;
+            let ex = perinet::lammps::export(&sc, &sim, force)?;
+            output::create_out_dir(&out)?;
+            output::write_atomic(&out.join("data.peri"), |w| {
+                std::io::Write::write_all(w, ex.data.as_bytes())
+            })?;
+            output::write_atomic(&out.join("in.lammps"), |w| {
+                std::io::Write::write_all(w, ex.deck.as_bytes())
+            })?;
+            for w in &ex.warnings {
+                eprintln!("warning: not expressed in LAMMPS: {w}");
+            }
+            println!(
+                "{}: {} nodes -> {}/in.lammps, data.peri",
+                sc.name,
+                sim.model.len(),
+                out.display()
+            );
+        }
         Command::Compare {
             perinet,
             lammps,
             tolerance,
             json,
         } => {
-            if !(tolerance >= 0.0) {
+            if tolerance.is_nan() || tolerance < 0.0 {
                 anyhow::bail!(
                     "invalid value for `--tolerance` = {tolerance}: must be zero or positive"
                 );

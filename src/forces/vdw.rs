@@ -247,6 +247,18 @@ impl VdwForce {
 }
 
 impl VdwForce {
+    /// (ε, σ, r_c) of the pair of nodes i and j.
+    pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
+        let (m, v) = (&model.nodes.material, &model.nodes.volume);
+        self.params(
+            m[i] as usize,
+            m[j] as usize,
+            self.size[i],
+            self.size[j],
+            v[i],
+            v[j],
+        )
+    }
     /// The list this term uses.
     pub fn list_handle(&self) -> SharedList {
         self.list.clone()

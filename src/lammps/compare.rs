@@ -16,8 +16,11 @@ pub struct FieldDiff {
     pub max_abs: f64,
     /// sqrt(mean_i (a_i − b_i)²).
     pub rms: f64,
-    /// max_i |a_i − b_i| / max_i |a_i| (the max-norm relative difference;
-    /// equal to max_abs when the field is zero everywhere).
+    /// max_i |a_i − b_i| / max_i ‖A_i‖, with A the field's vector
+    /// (position, velocity or force) in the first dump: the max-norm
+    /// relative difference, scaled by the vector so that a component that
+    /// is zero everywhere (z in a planar case) is not divided by nothing.
+    /// Equal to max_abs when the vector is zero everywhere.
     pub max_rel: f64,
 }
 
@@ -49,6 +52,15 @@ pub const FIELDS: [(&str, &str); 9] = [
     ("fy", "fy"),
     ("fz", "fz"),
 ];
+
+/// max_i of the norm of the vector made of the given columns of frame f.
+fn vector_scale(f: &DumpFrame, cols: &[(&str, &str)]) -> f64 {
+    let ks: Vec<usize> = cols.iter().filter_map(|(a, _)| f.column(a)).collect();
+    f.rows
+        .iter()
+        .map(|r| ks.iter().map(|&k| r[k] * r[k]).sum::<f64>().sqrt())
+        .fold(0.0, f64::max)
+}
 
 fn damage_col(f: &DumpFrame) -> Option<usize> {
     f.columns
@@ -88,19 +100,18 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
             }
         }
         c.steps.push(*step);
-        for (na, nb) in FIELDS {
+        for (fi, (na, nb)) in FIELDS.iter().enumerate() {
             let (Some(ka), Some(kb)) = (fa.column(na), fb.column(nb)) else {
                 continue;
             };
+            let scale = vector_scale(fa, &FIELDS[fi / 3 * 3..fi / 3 * 3 + 3]);
             let n = fa.rows.len().max(1) as f64;
             let mut max_abs: f64 = 0.0;
             let mut sq = 0.0;
-            let mut scale: f64 = 0.0;
             for (ra, rb) in fa.rows.iter().zip(&fb.rows) {
                 let d = (ra[ka] - rb[kb]).abs();
                 max_abs = max_abs.max(d);
                 sq += d * d;
-                scale = scale.max(ra[ka].abs());
             }
             let max_rel = if scale > 0.0 {
                 max_abs / scale

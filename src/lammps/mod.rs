@@ -4,7 +4,9 @@
 pub mod compare;
 mod data;
 pub mod dump;
+pub mod export;
 
 pub use compare::{compare, Comparison};
 pub use data::{read_peri_data, PeriAtom};
 pub use dump::{read_dump, DumpFrame};
+pub use export::{export, Export};

@@ -1,0 +1,362 @@
+//! `perinet export-lammps`: a LAMMPS data file (`atom_style peri`, molecule
+//! ids per body) and an input deck (`units nano`) that run the physics of a
+//! scene, for the features LAMMPS's PERI package can express. Anything it
+//! cannot express is listed in an error, unless the caller forces the
+//! export (the list then comes back as warnings).
+//!
+//! Mapping (checked against LAMMPS 22 Jul 2025 by `lammps_inputs/`):
+//! - one atom type per material (type = material index + 1, as perinet's
+//!   dump writes it); `pair_coeff I J c δ s0 0` with the bodies' c and δ;
+//! - bonds: LAMMPS forms them once, between atoms within δ; with fibers the
+//!   first `run 0` excludes pairs of different molecules, so bonds stay
+//!   within a fiber; then `neigh_modify exclude molecule/intra all` keeps
+//!   contact and Lennard-Jones between fibers only;
+//! - partial volumes and LAMMPS's contact force both follow `lattice`: on
+//!   with `lattice none <spacing>`, both off with `lattice none 1e-12`;
+//! - initial velocities: the `Velocities` section of the data file; fixed
+//!   and velocity boundaries: `velocity G set` + `fix setforce 0 0 0`;
+//!   body forces: `fix addforce` (a force density, as LAMMPS's peri
+//!   forces are);
+//! - van der Waals: `pair_style hybrid/overlay peri/pmb lj/cut`, ε divided
+//!   by the node volume (LAMMPS adds the LJ force as a force density).
+
+use crate::error::{Error, Result};
+use crate::model::BondKind;
+use crate::network::BodyKind;
+use crate::scene::{BreakRule, ContactForm, SameBody, Scene};
+use crate::sim::Simulation;
+use std::fmt::Write as _;
+
+/// An exported case.
+#[derive(Clone, Debug)]
+pub struct Export {
+    /// The data file (`data.peri`).
+    pub data: String,
+    /// The input deck (`in.lammps`), reading `data.peri`.
+    pub deck: String,
+    /// Features not expressed (empty unless forced).
+    pub warnings: Vec<String>,
+}
+
+/// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
+/// feature LAMMPS cannot express is an error listing all of them.
+pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
+    let m = &sim.model;
+    let mut unsupported: Vec<String> = Vec::new();
+    let nmat = m.materials.len();
+    if scene.run.break_rule != BreakRule::Lammps {
+        unsupported.push("run.break_rule = \"perinet\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")".into());
+    }
+    // LAMMPS reads no `inf`: an unbreakable bond gets 1e300.
+    let s0: Vec<f64> = m
+        .materials
+        .iter()
+        .map(|x| x.critical_stretch.min(1e300))
+        .collect();
+    if s0.iter().any(|v| *v != s0[0]) {
+        unsupported.push(format!("per-material critical stretch {s0:?}: LAMMPS ignores per-type-pair s00 (LAMMPS issue #984)"));
+    }
+    for f in &m.bonds {
+        match f.kind {
+            BondKind::Crossover => unsupported.push("crossover bonds between fibers (LAMMPS forms bonds within a molecule only here; use bonds.crossover = \"decoupled\")".into()),
+            BondKind::Interface => unsupported.push("fiber–CNT / CNT–CNT interface bonds".into()),
+            BondKind::Cnt => unsupported.push("CNT bonds (tube calibration)".into()),
+            _ => {}
+        }
+    }
+    // Per material: one c and one δ (pair_coeff is per type pair).
+    // A fiber's bonds reach m nodes; LAMMPS bonds by distance, so its δ is
+    // put half a spacing beyond the m-th node (ties at exactly mΔx would
+    // otherwise be decided by rounding). Without partial volumes δ enters
+    // nothing else in LAMMPS's PMB force.
+    let horizon = |bi: usize| {
+        let b = &m.bodies[bi];
+        if b.kind == BodyKind::Fiber {
+            let g = &m.groups[b.group as usize];
+            (crate::model::bonds::chain_reach(scene.bonds.horizon_factor) as f64 + 0.5)
+                * g.spacing_nm
+        } else {
+            m.body_horizon[bi]
+        }
+    };
+    let mut c_mat = vec![None::<(f64, f64)>; nmat];
+    for (bi, b) in m.bodies.iter().enumerate() {
+        let mat = m.nodes.material[b.start] as usize;
+        let cd = (m.body_micromodulus[bi], horizon(bi));
+        if cd.0 == 0.0 {
+            continue;
+        }
+        match c_mat[mat] {
+            None => c_mat[mat] = Some(cd),
+            Some(prev) if prev != cd => unsupported.push(format!(
+                "material `{}` has bodies with different micromodulus or horizon ({prev:?} and {cd:?})",
+                m.materials[mat].name
+            )),
+            _ => {}
+        }
+    }
+    // Fibers: LAMMPS bonds all pairs within δ of a molecule; perinet bonds
+    // index neighbours. They agree when no other pair of a fiber is within δ.
+    for (bi, b) in m.bodies.iter().enumerate() {
+        if b.kind != BodyKind::Fiber {
+            continue;
+        }
+        let d = horizon(bi);
+        let p = &m.nodes.position[b.range()];
+        let own: usize = m
+            .bonds
+            .iter()
+            .filter(|f| f.kind == BondKind::Fiber)
+            .map(|f| b.range().map(|i| f.row_range(i).len()).sum::<usize>())
+            .sum();
+        let mut euclid = 0;
+        for a in 0..p.len() {
+            for c in 0..p.len() {
+                if a != c && (p[a] - p[c]).norm() <= d {
+                    euclid += 1;
+                }
+            }
+        }
+        if euclid != own {
+            unsupported.push(format!("fiber {bi}: {euclid} node pairs within the horizon but {own} bond entries along it (a wavy fiber comes back within δ)"));
+            break;
+        }
+    }
+    let contact = scene.contact.as_ref().filter(|c| c.enabled);
+    let pv = scene.bonds.partial_volume;
+    let lc = match (pv, contact.map(|c| c.form)) {
+        (true, Some(ContactForm::Lammps)) => {
+            let sp: Vec<f64> = m
+                .groups
+                .iter()
+                .map(|g| {
+                    contact
+                        .and_then(|c| c.lattice_constant_nm)
+                        .unwrap_or(g.spacing_nm)
+                })
+                .collect();
+            if sp.iter().any(|v| *v != sp[0]) {
+                unsupported
+                    .push("groups of different lattice constants (LAMMPS has one lattice)".into());
+            }
+            sp[0]
+        }
+        (false, None) => 1e-12,
+        (true, None) => {
+            unsupported.push("partial volumes without the LAMMPS contact force (LAMMPS ties both to the lattice constant)".into());
+            m.groups[0].spacing_nm
+        }
+        (false, Some(ContactForm::Lammps)) => {
+            unsupported.push(
+                "the LAMMPS contact form without partial volumes (set bonds.partial_volume = true)"
+                    .into(),
+            );
+            1e-12
+        }
+        (_, Some(ContactForm::Fiber)) => {
+            unsupported.push(
+                "contact form \"fiber\" (LAMMPS's built-in contact is the \"lammps\" form)".into(),
+            );
+            1e-12
+        }
+    };
+    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
+    if let Some(v) = vdw {
+        let v0 = m.nodes.volume[0];
+        if m.nodes.volume.iter().any(|x| *x != v0) {
+            unsupported.push(
+                "van der Waals with unequal node volumes (LAMMPS's ε/V needs one volume)".into(),
+            );
+        }
+        // lj/cut has no cap; below 0.5σ the uncapped force is ~4e5 ε/σ, a
+        // range no pair of a stable run reaches, so caps up to 0.5 export.
+        if v.cap_factor > 0.5 {
+            unsupported.push(format!(
+                "the capped Lennard-Jones core (cap_factor = {} > 0.5; lj/cut has no cap)",
+                v.cap_factor
+            ));
+        }
+        if v.same_body == SameBody::IncludeUnbonded {
+            unsupported.push("vdw.same_body = \"include_unbonded\"".into());
+        }
+        if m.bonds.iter().any(|f| f.kind == BondKind::Crossover) {
+            unsupported.push("van der Waals exclusion of bonded pairs".into());
+        }
+    }
+    if !unsupported.is_empty() && !force {
+        return Err(Error::Output(format!(
+            "the scene uses features LAMMPS cannot express:\n  - {}\n(pass --force to export anyway)",
+            unsupported.join("\n  - ")
+        )));
+    }
+    // Data file.
+    let n = m.len();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &m.nodes.position {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let pad = m.body_horizon.iter().copied().fold(1.0, f64::max) * 4.0;
+    let mut data = String::new();
+    let _ = writeln!(
+        data,
+        "LAMMPS data file written by perinet {} for scene {}\n",
+        env!("CARGO_PKG_VERSION"),
+        scene.name
+    );
+    let _ = writeln!(data, "{n} atoms\n{nmat} atom types\n");
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(data, "{} {} {ax}lo {ax}hi", lo[k] - pad, hi[k] + pad);
+    }
+    let _ = writeln!(data, "\nAtoms # peri\n");
+    for i in 0..n {
+        let p = m.nodes.position[i];
+        let _ = writeln!(
+            data,
+            "{} {} {:e} {:e} {:e} {:e} {:e}",
+            i + 1,
+            m.nodes.material[i] + 1,
+            m.nodes.volume[i],
+            m.nodes.density[i],
+            p.x,
+            p.y,
+            p.z
+        );
+    }
+    let _ = writeln!(data, "\nVelocities\n");
+    for (i, v) in sim.state.vel.iter().enumerate() {
+        let _ = writeln!(data, "{} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z);
+    }
+    let fibers = m.bodies.iter().any(|b| b.kind == BodyKind::Fiber);
+    if fibers {
+        let _ = writeln!(data, "\nMolecules\n");
+        for i in 0..n {
+            let _ = writeln!(data, "{} {}", i + 1, m.nodes.body[i] + 1);
+        }
+    }
+    // Deck.
+    let mut d = String::new();
+    let _ = writeln!(
+        d,
+        "# perinet export of scene `{}` ({} nodes); run: lmp -in in.lammps",
+        scene.name, n
+    );
+    let _ = writeln!(
+        d,
+        "units nano\ndimension 3\nboundary f f f\natom_style peri\natom_modify map array"
+    );
+    let _ = writeln!(d, "lattice none {lc:e}");
+    if fibers {
+        let _ = writeln!(d, "fix mol all property/atom mol ghost yes");
+        let _ = writeln!(d, "read_data data.peri fix mol NULL Molecules");
+    } else {
+        let _ = writeln!(d, "read_data data.peri");
+    }
+    let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
+    match vdw {
+        Some(v) => {
+            let mut lj_cut: f64 = 0.0;
+            let mut lines = String::new();
+            let vol = m.nodes.volume[0];
+            for a in 0..nmat {
+                for b in a..nmat {
+                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+                    let _ = writeln!(
+                        lines,
+                        "pair_coeff {} {} peri/pmb {c:e} {dl:e} {:e} 0.0",
+                        a + 1,
+                        b + 1,
+                        s0[0]
+                    );
+                    let term = crate::forces::VdwForce::new(v, m);
+                    let ia = m.nodes.material.iter().position(|x| *x as usize == a);
+                    let ib = m.nodes.material.iter().position(|x| *x as usize == b);
+                    if let (Some(ia), Some(ib)) = (ia, ib) {
+                        let (eps, sigma, rc) = term.pair_params(ia, ib, m);
+                        lj_cut = lj_cut.max(rc);
+                        let _ = writeln!(
+                            lines,
+                            "pair_coeff {} {} lj/cut {:e} {sigma:e} {rc:e}",
+                            a + 1,
+                            b + 1,
+                            eps / vol
+                        );
+                    }
+                }
+            }
+            let _ = writeln!(d, "pair_style hybrid/overlay peri/pmb lj/cut {lj_cut:e}");
+            d.push_str(&lines);
+            if v.shift {
+                let _ = writeln!(d, "pair_modify shift yes");
+            }
+        }
+        None => {
+            let _ = writeln!(d, "pair_style peri/pmb");
+            for a in 0..nmat {
+                for b in a..nmat {
+                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+                    let _ = writeln!(
+                        d,
+                        "pair_coeff {} {} {c:e} {dl:e} {:e} 0.0",
+                        a + 1,
+                        b + 1,
+                        s0[0]
+                    );
+                }
+            }
+        }
+    }
+    let _ = writeln!(d, "neighbor 0.3 bin");
+    for (k, c) in sim.bcs.constraints.iter().enumerate() {
+        for ch in c.nodes.chunks(500) {
+            let ids: Vec<String> = ch.iter().map(|i| (i + 1).to_string()).collect();
+            let _ = writeln!(d, "group bc{k} id {}", ids.join(" "));
+        }
+        let v = c.velocity;
+        let _ = writeln!(d, "velocity bc{k} set {:e} {:e} {:e}", v.x, v.y, v.z);
+        let _ = writeln!(d, "fix hold{k} bc{k} setforce 0.0 0.0 0.0");
+    }
+    for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
+        for ch in bf.nodes.chunks(500) {
+            let ids: Vec<String> = ch.iter().map(|i| (i + 1).to_string()).collect();
+            let _ = writeln!(d, "group bf{k} id {}", ids.join(" "));
+        }
+        let b = bf.density;
+        let _ = writeln!(
+            d,
+            "fix push{k} bf{k} addforce {:e} {:e} {:e}",
+            b.x, b.y, b.z
+        );
+    }
+    let _ = writeln!(d, "compute dmg all damage/atom");
+    let _ = writeln!(d, "timestep {:e}", sim.dt);
+    let _ = writeln!(d, "fix nve all nve");
+    let _ = writeln!(
+        d,
+        "thermo {}\nthermo_style custom step pe ke\nthermo_modify format float %.17g",
+        scene.run.energy_every
+    );
+    let _ = writeln!(
+        d,
+        "dump out all custom {} dump.lammpstrj id type x y z vx vy vz fx fy fz c_dmg",
+        scene.run.energy_every
+    );
+    let _ = writeln!(d, "dump_modify out format float %.17g sort id");
+    let steps = crate::run::total_steps(scene, sim.dt, None).unwrap_or(0);
+    if fibers {
+        let _ = writeln!(d, "neigh_modify exclude molecule/inter all");
+        let _ = writeln!(d, "run 0");
+        let _ = writeln!(d, "neigh_modify exclude none");
+        let _ = writeln!(d, "neigh_modify exclude molecule/intra all");
+    }
+    let _ = writeln!(d, "run {steps}");
+    let warnings = unsupported;
+    Ok(Export {
+        data,
+        deck: d,
+        warnings,
+    })
+}
