@@ -337,3 +337,55 @@ fn export_refuses_what_lammps_cannot_express() {
     let forced = perinet::lammps::export(&scene, &sim, true).expect("forced");
     assert!(forced.warnings.len() >= 3 && forced.deck.contains("read_data data.peri"));
 }
+
+#[test]
+fn bar_fracture_breaks_the_same_bonds_as_lammps() {
+    // A 20×3×3 bar pulled at 20 nm/ns from both ends with s0 = 0.02, the
+    // LAMMPS break rule: every 50 steps the damage of every node is the
+    // same as LAMMPS's (so the same bonds broke by then: damage sums the
+    // volumes of broken partners), and positions and velocities agree.
+    let dir = case_dir("bar_fracture");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
+    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
+    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
+    assert_eq!(
+        ex.deck,
+        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
+        "in.lammps is stale: re-export"
+    );
+    let out = std::env::temp_dir().join(format!("perinet_bar_{}", std::process::id()));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    let summary = run::run(&scene, &opts).expect("runs");
+    assert!(
+        summary.broken_bonds > 100,
+        "the bar fractures: {} bonds broken",
+        summary.broken_bonds
+    );
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("validation/reference/bar_fracture/dump.lammpstrj");
+    let (theirs, ours) = (
+        read_dump(&reference),
+        read_dump(&out.join("dump.lammpstrj")),
+    );
+    let mut compared = 0;
+    let mut damaged_frames = 0;
+    for (step, l) in &theirs {
+        let Some(p) = ours.get(step) else { continue };
+        for (a, b) in l.iter().zip(p) {
+            assert_eq!(a["c_dmg"], b["c_damage"], "step {step} node {}", a["id"]);
+        }
+        damaged_frames += l.iter().any(|a| a["c_dmg"] > 0.0) as usize;
+        for k in ["x", "y", "z", "vx", "vy", "vz"] {
+            let d = max_norm_rel(l, p, k);
+            assert!(d <= 1e-9, "step {step} field {k}: {d:e}");
+        }
+        compared += 1;
+    }
+    assert_eq!(compared, 12);
+    assert!(damaged_frames >= 3, "fracture is seen in several frames");
+    let _ = std::fs::remove_dir_all(&out);
+}
