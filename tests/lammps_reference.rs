@@ -389,3 +389,51 @@ fn bar_fracture_breaks_the_same_bonds_as_lammps() {
     assert!(damaged_frames >= 3, "fracture is seen in several frames");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn impact_of_two_blocks_matches_lammps() {
+    // Two blocks fired at each other: they interact only through LAMMPS's
+    // contact force between bodies (d = 1.35 lc), collide around step 200
+    // and bounce; the committed deck is the exporter's.
+    let dir = case_dir("impact");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
+    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
+    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
+    assert_eq!(
+        ex.deck,
+        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
+        "in.lammps is stale: re-export"
+    );
+    let out = std::env::temp_dir().join(format!("perinet_impact_{}", std::process::id()));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    run::run(&scene, &opts).expect("runs");
+    let c = perinet::lammps::compare(
+        &perinet::lammps::read_dump(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("validation/reference/impact/dump.lammpstrj"),
+        )
+        .unwrap(),
+        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+    );
+    assert_eq!(c.steps.len(), 8);
+    assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
+    // Measured 8.8e-13.
+    assert!(
+        c.worst <= 1e-9,
+        "largest max-norm relative difference {:e}",
+        c.worst
+    );
+    // The contact acted: some row of energy.csv has contact energy.
+    let csv = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let contact: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    assert!(contact.iter().any(|&e| e > 0.0), "the blocks touched");
+    let _ = std::fs::remove_dir_all(&out);
+}
