@@ -437,3 +437,82 @@ fn impact_of_two_blocks_matches_lammps() {
     assert!(contact.iter().any(|&e| e > 0.0), "the blocks touched");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Thermo rows (step, pe, ke) of a LAMMPS log with `thermo_style custom
+/// step pe ke`, from the last run.
+fn thermo(path: &Path) -> BTreeMap<u64, (f64, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut rows = BTreeMap::new();
+    let mut on = false;
+    for l in text.lines() {
+        let t = l.trim();
+        if t.starts_with("Step") && t.contains("PotEng") {
+            on = true;
+            rows.clear();
+            continue;
+        }
+        if on {
+            let p: Vec<&str> = t.split_whitespace().collect();
+            match (p.len(), p.first().and_then(|s| s.parse::<u64>().ok())) {
+                (3, Some(step)) => {
+                    rows.insert(step, (p[1].parse().unwrap(), p[2].parse().unwrap()));
+                }
+                _ => on = false,
+            }
+        }
+    }
+    rows
+}
+
+#[test]
+fn chain_energies_match_lammps_at_every_step() {
+    // A straight 10-node fiber set vibrating: LAMMPS's pe and ke are sums
+    // of energy densities (pe = Σ_i Σ_j ¼ c V_j s² r0, ke = Σ_i ½ ρ_i v_i²:
+    // rmass holds the density), perinet's are energies (× V_i). With one
+    // node volume V = π/4 nm³: strain = pe·V and kinetic = ke·V, at all 500
+    // steps.
+    let dir = case_dir("chain_energy");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
+    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
+    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
+    assert_eq!(
+        ex.deck,
+        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
+        "in.lammps is stale: re-export"
+    );
+    let v = sim.model.nodes.volume[0];
+    assert!(sim.model.nodes.volume.iter().all(|&x| x == v));
+    let out = std::env::temp_dir().join(format!("perinet_chain_{}", std::process::id()));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    run::run(&scene, &opts).expect("runs");
+    let lmp = thermo(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/reference/chain_energy/log.lammps"),
+    );
+    assert_eq!(lmp.len(), 501);
+    let csv = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    let mut n = 0;
+    for l in csv.lines().skip(1) {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let (step, kinetic, strain) = (f[0] as u64, f[2], f[3]);
+        let (pe, ke) = lmp[&step];
+        scale = scale.max(kinetic + strain);
+        worst = worst
+            .max((pe * v - strain).abs())
+            .max((ke * v - kinetic).abs());
+        n += 1;
+    }
+    assert_eq!(n, 501);
+    // Measured 3.3e-13 of the largest total energy.
+    assert!(
+        worst <= 1e-9 * scale,
+        "largest energy difference {:e} of {scale:e}",
+        worst
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
