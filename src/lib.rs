@@ -33,5 +33,6 @@ pub mod run;
 pub mod scene;
 pub mod sim;
 pub mod units;
+pub mod validate;
 
 pub use error::{Error, Result};

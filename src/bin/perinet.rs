@@ -51,6 +51,20 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Run every validation case (lammps_inputs/<case> against the committed
+    /// or, with --lmp, live LAMMPS) and write DIR/report.json and DIR/REPORT.md
+    /// with plots. Exits with 1 if a case fails.
+    Validate {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// LAMMPS executable to run the cases live (default: $PERINET_LMP if set).
+        #[arg(long)]
+        lmp: Option<PathBuf>,
+        /// Repository root holding lammps_inputs/ and validation/.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+    },
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
     /// one and not the other. Exits with 1 beyond the tolerance.
@@ -157,6 +171,34 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
+        Command::Validate { out, lmp, root } => {
+            let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
+            let r = perinet::validate::validate(&root, &out, lmp.as_deref())?;
+            let failed: Vec<&str> = r
+                .cases
+                .iter()
+                .filter(|c| !c.passed)
+                .map(|c| c.name.as_str())
+                .collect();
+            for c in &r.cases {
+                println!(
+                    "{:<48} {:>11.3e} (tolerance {:.1e}) {}",
+                    c.name,
+                    c.value,
+                    c.tolerance,
+                    if c.passed { "ok" } else { "FAIL" }
+                );
+            }
+            println!(
+                "{} cases, {} failed; report in {}",
+                r.cases.len(),
+                failed.len(),
+                out.join("REPORT.md").display()
+            );
+            if !failed.is_empty() {
+                std::process::exit(1);
+            }
+        }
         Command::ExportLammps {
             scene,
             out,

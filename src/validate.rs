@@ -1,0 +1,282 @@
+//! `perinet validate`: runs every validation case and writes
+//! `report.json` and `REPORT.md` with a PNG plot per case.
+//!
+//! A LAMMPS case is a folder `lammps_inputs/<case>/` with `scene.toml` and
+//! `in.lammps` (and `data.peri` when the deck reads one) whose LAMMPS dump
+//! is committed as `validation/reference/<case>/dump.lammpstrj`. perinet
+//! runs the scene; the comparison is against LAMMPS run live when an `lmp`
+//! is given (and the live dump is also checked against the committed one,
+//! so references cannot go stale), else against the committed dump.
+
+use crate::error::{Error, Result};
+use crate::lammps::{compare, read_dump};
+use crate::output::write_atomic;
+use crate::run::{self, RunOptions};
+use crate::scene::Scene;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Tolerance of the LAMMPS comparisons: max-norm relative difference of
+/// positions, velocities and force densities.
+pub const TOLERANCE: f64 = 1e-9;
+
+/// One line of the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct CaseResult {
+    /// Case name.
+    pub name: String,
+    /// `lammps` or `analytic`.
+    pub kind: String,
+    /// What is measured.
+    pub metric: String,
+    /// The measured value.
+    pub value: f64,
+    /// The largest value that passes.
+    pub tolerance: f64,
+    /// value ≤ tolerance.
+    pub passed: bool,
+    /// (step, value) over the run, for the plot.
+    #[serde(skip)]
+    pub series: Vec<(u64, f64)>,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Every case.
+    pub cases: Vec<CaseResult>,
+    /// LAMMPS version of the dumps compared against.
+    pub lammps_version: String,
+}
+
+fn lammps_version(log: &Path) -> String {
+    std::fs::read_to_string(log)
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("LAMMPS ("))
+                .map(|l| l.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Runs LAMMPS on a case folder inside `work`; returns the dump path.
+fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path) -> Result<PathBuf> {
+    std::fs::create_dir_all(work).map_err(|e| Error::io(work, e))?;
+    for f in ["in.lammps", "data.peri"] {
+        let src = case_dir.join(f);
+        if src.exists() {
+            std::fs::copy(&src, work.join(f)).map_err(|e| Error::io(&src, e))?;
+        }
+    }
+    // A relative path must survive the change of directory below; a bare
+    // name is looked up on PATH.
+    let lmp = if lmp.components().count() > 1 {
+        std::fs::canonicalize(lmp).map_err(|e| Error::io(lmp, e))?
+    } else {
+        lmp.to_path_buf()
+    };
+    let status = std::process::Command::new(&lmp)
+        .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
+        .current_dir(work)
+        .status()
+        .map_err(|e| Error::Output(format!("cannot start LAMMPS `{}`: {e}", lmp.display())))?;
+    if !status.success() {
+        return Err(Error::Output(format!(
+            "LAMMPS failed on {} ({status}); see {}",
+            case_dir.display(),
+            work.join("log.lammps").display()
+        )));
+    }
+    Ok(work.join("dump.lammpstrj"))
+}
+
+/// Runs every case under `root` (the repository) into `out`.
+pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
+    let inputs = root.join("lammps_inputs");
+    let mut names: Vec<String> = std::fs::read_dir(&inputs)
+        .map_err(|e| Error::io(&inputs, e))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("scene.toml").exists())
+        .filter(|e| {
+            root.join("validation/reference")
+                .join(e.file_name())
+                .join("dump.lammpstrj")
+                .exists()
+        })
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut cases = Vec::new();
+    let mut version = String::from("unknown");
+    for name in &names {
+        let dir = inputs.join(name);
+        let committed = root
+            .join("validation/reference")
+            .join(name)
+            .join("dump.lammpstrj");
+        let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+        let pout = out.join(name).join("perinet");
+        run::run(
+            &scene,
+            &RunOptions {
+                out: pout.clone(),
+                quiet: true,
+                ..Default::default()
+            },
+        )?;
+        let reference = match lmp {
+            Some(l) => {
+                let live = run_lammps(l, &dir, &out.join(name).join("lammps"))?;
+                version = lammps_version(&out.join(name).join("lammps/log.lammps"));
+                // The live run must reproduce the committed reference.
+                let drift = compare(&read_dump(&committed)?, &read_dump(&live)?);
+                cases.push(CaseResult {
+                    name: format!("{name}: live LAMMPS vs committed reference"),
+                    kind: "lammps".into(),
+                    metric: "max-norm relative difference, live vs committed LAMMPS dump".into(),
+                    value: if drift.errors.is_empty() && drift.damage_mismatch.is_empty() {
+                        drift.worst
+                    } else {
+                        f64::INFINITY
+                    },
+                    tolerance: 1e-12,
+                    passed: drift.errors.is_empty()
+                        && drift.damage_mismatch.is_empty()
+                        && drift.worst <= 1e-12,
+                    series: Vec::new(),
+                });
+                live
+            }
+            None => {
+                version = lammps_version(
+                    &root
+                        .join("validation/reference")
+                        .join(name)
+                        .join("log.lammps"),
+                );
+                committed
+            }
+        };
+        let c = compare(
+            &read_dump(&reference)?,
+            &read_dump(&pout.join("dump.lammpstrj"))?,
+        );
+        let ok = c.errors.is_empty() && !c.steps.is_empty();
+        let mut series: Vec<(u64, f64)> = Vec::new();
+        for f in &c.fields {
+            match series.last_mut() {
+                Some(last) if last.0 == f.step => last.1 = last.1.max(f.max_rel),
+                _ => series.push((f.step, f.max_rel)),
+            }
+        }
+        cases.push(CaseResult {
+            name: name.clone(),
+            kind: "lammps".into(),
+            metric: format!(
+                "max-norm relative difference of x, v, f over {} frames",
+                c.steps.len()
+            ),
+            value: if ok { c.worst } else { f64::INFINITY },
+            tolerance: TOLERANCE,
+            passed: ok && c.worst <= TOLERANCE,
+            series,
+        });
+        let mismatched: usize = c.damage_mismatch.iter().map(|(_, ids)| ids.len()).sum();
+        cases.push(CaseResult {
+            name: format!("{name}: damage"),
+            kind: "lammps".into(),
+            metric: "nodes damaged in one code and not the other, summed over frames".into(),
+            value: mismatched as f64,
+            tolerance: 0.0,
+            passed: ok && mismatched == 0,
+            series: Vec::new(),
+        });
+    }
+    let report = Report {
+        cases,
+        lammps_version: version,
+    };
+    write_report(out, &report)?;
+    Ok(report)
+}
+
+fn write_report(out: &Path, r: &Report) -> Result<()> {
+    let json = serde_json::to_string_pretty(r).map_err(|e| Error::Output(e.to_string()))?;
+    write_atomic(&out.join("report.json"), |w| {
+        std::io::Write::write_all(w, format!("{json}\n").as_bytes())
+    })?;
+    let mut md = String::from("# perinet validation report\n\n");
+    md.push_str(&format!(
+        "Generated by `perinet validate` (perinet {}); LAMMPS: {}.\n\n",
+        env!("CARGO_PKG_VERSION"),
+        r.lammps_version
+    ));
+    md.push_str("The metric of the LAMMPS cases: for each field component, the largest difference over nodes divided by the largest norm over nodes of the field's vector (position, velocity, force density) in the LAMMPS dump; the worst over fields and frames is reported.\n\n");
+    md.push_str(
+        "| case | kind | metric | value | tolerance | passed |\n|---|---|---|---|---|---|\n",
+    );
+    for c in &r.cases {
+        md.push_str(&format!(
+            "| {} | {} | {} | {:.3e} | {:.1e} | {} |\n",
+            c.name,
+            c.kind,
+            c.metric,
+            c.value,
+            c.tolerance,
+            if c.passed { "yes" } else { "**no**" }
+        ));
+    }
+    md.push_str("\nPlots: log10 of the worst relative difference (vertical, 1e-16 at the bottom, 1 at the top; the red line is the tolerance) against the step (horizontal), per case.\n\n");
+    for c in r.cases.iter().filter(|c| !c.series.is_empty()) {
+        let file = format!("plot_{}.png", c.name);
+        plot(&out.join(&file), &c.series, c.tolerance)?;
+        md.push_str(&format!("### {}\n\n![{}]({file})\n\n", c.name, c.name));
+    }
+    write_atomic(&out.join("REPORT.md"), |w| {
+        std::io::Write::write_all(w, md.as_bytes())
+    })
+}
+
+/// A text-free log plot (labels are in REPORT.md: plotters is built without
+/// fonts): log10(value) from −16 (bottom) to 0 (top) against the step.
+fn plot(path: &Path, series: &[(u64, f64)], tol: f64) -> Result<()> {
+    use plotters::prelude::*;
+    let tmp = path.with_extension("tmp.png");
+    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
+        let (w, h) = (640i32, 320i32);
+        let root = BitMapBackend::new(&tmp, (w as u32, h as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let smax = series.iter().map(|s| s.0).max().unwrap_or(1).max(1) as f64;
+        let px = |s: f64| 20 + ((w - 40) as f64 * s / smax) as i32;
+        let py = |v: f64| {
+            let l = v.max(1e-16).log10().clamp(-16.0, 0.0);
+            20 + ((h - 40) as f64 * (-l / 16.0)) as i32
+        };
+        root.draw(&Rectangle::new(
+            [(20, 20), (w - 20, h - 20)],
+            BLACK.stroke_width(1),
+        ))?;
+        for d in 1..16 {
+            let y = 20 + (h - 40) * d / 16;
+            root.draw(&PathElement::new(
+                vec![(20, y), (w - 20, y)],
+                RGBColor(225, 225, 225),
+            ))?;
+        }
+        root.draw(&PathElement::new(
+            vec![(20, py(tol)), (w - 20, py(tol))],
+            RED.stroke_width(2),
+        ))?;
+        let pts: Vec<(i32, i32)> = series.iter().map(|&(s, v)| (px(s as f64), py(v))).collect();
+        root.draw(&PathElement::new(pts.clone(), BLUE.stroke_width(2)))?;
+        for p in pts {
+            root.draw(&Circle::new(p, 3, BLUE.filled()))?;
+        }
+        root.present()?;
+        Ok(())
+    })();
+    r.map_err(|e| Error::Output(format!("{}: {e}", path.display())))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
