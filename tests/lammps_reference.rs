@@ -516,3 +516,41 @@ fn chain_energies_match_lammps_at_every_step() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn every_committed_case_passes_validation() {
+    // `perinet validate` without live LAMMPS: every case of lammps_inputs/
+    // with a committed reference (fibers_novdw included) within tolerance,
+    // and the report files written.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("perinet_validate_{}", std::process::id()));
+    let r = perinet::validate::validate(root, &out, None).expect("validates");
+    let names: Vec<&str> = r.cases.iter().map(|c| c.name.as_str()).collect();
+    for case in [
+        "two_nodes_break",
+        "block_wave",
+        "bar_fracture",
+        "impact",
+        "chain_energy",
+        "fibers_vdw",
+        "fibers_novdw",
+    ] {
+        assert!(names.contains(&case), "{case} missing from {names:?}");
+    }
+    for c in &r.cases {
+        assert!(
+            c.passed,
+            "{}: {} = {:e} > {:e}",
+            c.name, c.metric, c.value, c.tolerance
+        );
+    }
+    assert!(
+        r.lammps_version.starts_with("LAMMPS ("),
+        "{}",
+        r.lammps_version
+    );
+    for f in ["report.json", "REPORT.md", "plot_block_wave.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -13,6 +13,8 @@
 //!   contact and Lennard-Jones between fibers only;
 //! - partial volumes and LAMMPS's contact force both follow `lattice`: on
 //!   with `lattice none <spacing>`, both off with `lattice none 1e-12`;
+//! - shrink-wrapped boundaries with the data file's box as minimum
+//!   (`boundary m m m`), so fragments that fly off are not lost;
 //! - initial velocities: the `Velocities` section of the data file; fixed
 //!   and velocity boundaries: `velocity G set` + `fix setforce 0 0 0`;
 //!   body forces: `fix addforce` (a force density, as LAMMPS's peri
@@ -246,7 +248,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     );
     let _ = writeln!(
         d,
-        "units nano\ndimension 3\nboundary f f f\natom_style peri\natom_modify map array"
+        "units nano\ndimension 3\nboundary m m m\natom_style peri\natom_modify map array"
     );
     let _ = writeln!(d, "lattice none {lc:e}");
     if fibers {
