@@ -336,6 +336,16 @@ fn export_refuses_what_lammps_cannot_express() {
     }
     let forced = perinet::lammps::export(&scene, &sim, true).expect("forced");
     assert!(forced.warnings.len() >= 3 && forced.deck.contains("read_data data.peri"));
+    // Grip velocities are in box units: LAMMPS's default (lattice units)
+    // would scale them by the 1e-12 lattice constant the export uses to
+    // switch off partial volumes, and the grips would stand still.
+    let grips: Vec<&str> = forced
+        .deck
+        .lines()
+        .filter(|l| l.starts_with("velocity bc"))
+        .collect();
+    assert_eq!(grips.len(), 2);
+    assert!(grips.iter().all(|l| l.ends_with("units box")), "{grips:?}");
 }
 
 #[test]
