@@ -318,7 +318,11 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             let _ = writeln!(d, "group bc{k} id {}", ids.join(" "));
         }
         let v = c.velocity;
-        let _ = writeln!(d, "velocity bc{k} set {:e} {:e} {:e} units box", v.x, v.y, v.z);
+        let _ = writeln!(
+            d,
+            "velocity bc{k} set {:e} {:e} {:e} units box",
+            v.x, v.y, v.z
+        );
         let _ = writeln!(d, "fix hold{k} bc{k} setforce 0.0 0.0 0.0");
     }
     for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
