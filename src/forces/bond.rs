@@ -47,6 +47,32 @@ pub(super) struct Flags {
 /// order depends only on the bond lists, never on threads or the CPU.
 pub(super) type Lanes = [[f64; 4]; 4];
 
+/// Adds one bond's force factor (applied to d) and energy into lane l.
+#[inline(always)]
+pub(super) fn add_lane(lanes: &mut Lanes, l: usize, d: [f64; 3], fac: f64, w: f64) {
+    lanes[0][l] += d[0] * fac;
+    lanes[1][l] += d[1] * fac;
+    lanes[2][l] += d[2] * fac;
+    lanes[3][l] += w;
+}
+
+/// Combines a node's lanes in the fixed order (l0 + l1) + (l2 + l3) and
+/// adds them into its force density and (when wanted) energy.
+#[inline(always)]
+pub(super) fn finish_node(
+    lanes: &Lanes,
+    fi: &mut Vec3,
+    ei: &mut f64,
+    vol_i: f64,
+    want_energy: bool,
+) {
+    let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+    *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
+    if want_energy {
+        *ei += sum(lanes[3]) * vol_i;
+    }
+}
+
 /// One bond entry, plain: its force factor and energy, after marking it
 /// broken if it breaks. Returns (fac, energy) with fac applied to d. A
 /// broken entry has the [`crate::model::BROKEN`] parameters: zero force,
@@ -112,10 +138,7 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes:
             for l in 0..4 {
                 let d = [dx[l], dy[l], dz[l]];
                 let (fac, w) = one(fam, start + k + l, d, fl);
-                lanes[0][l] += d[0] * fac;
-                lanes[1][l] += d[1] * fac;
-                lanes[2][l] += d[2] * fac;
-                lanes[3][l] += w;
+                add_lane(&mut lanes, l, d, fac, w);
             }
             k += 4;
             continue;
@@ -133,11 +156,7 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes:
     while k < n {
         let d = delta(part[k]);
         let (fac, w) = one(fam, start + k, d, fl);
-        let l = k % 4;
-        lanes[0][l] += d[0] * fac;
-        lanes[1][l] += d[1] * fac;
-        lanes[2][l] += d[2] * fac;
-        lanes[3][l] += w;
+        add_lane(&mut lanes, k % 4, d, fac, w);
         k += 1;
     }
     lanes
@@ -160,11 +179,7 @@ fn chunk_generic(
         for fam in fams {
             lanes = row(fam, i, xi, pos, fl, lanes);
         }
-        let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-        *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
-        if fl.want_energy {
-            *ei += sum(lanes[3]) * vol[i];
-        }
+        finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
     }
 }
 

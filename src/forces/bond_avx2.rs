@@ -3,7 +3,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond::{one, Flags, Lanes, NEAR_ZERO};
+use super::bond::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use crate::geometry::Vec3;
 use crate::model::BondFamily;
 use std::arch::x86_64::*;
@@ -82,10 +82,7 @@ unsafe fn row(
                 for l in 0..4 {
                     let d = [ax[l], ay[l], az[l]];
                     let (fac, w) = one(fam, start + k + l, d, fl);
-                    l4[0][l] += d[0] * fac;
-                    l4[1][l] += d[1] * fac;
-                    l4[2][l] += d[2] * fac;
-                    l4[3][l] += w;
+                    add_lane(&mut l4, l, d, fac, w);
                 }
                 for (c, lane) in l4.iter().enumerate() {
                     lanes[c] = _mm256_loadu_pd(lane.as_ptr());
@@ -113,11 +110,7 @@ unsafe fn row(
             let pj = pos[fam.partner[start + k] as usize];
             let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
             let (fac, w) = one(fam, start + k, d, fl);
-            let l = k % 4;
-            l4[0][l] += d[0] * fac;
-            l4[1][l] += d[1] * fac;
-            l4[2][l] += d[2] * fac;
-            l4[3][l] += w;
+            add_lane(&mut l4, k % 4, d, fac, w);
             k += 1;
         }
         for (c, lane) in l4.iter().enumerate() {
@@ -154,10 +147,6 @@ pub(super) unsafe fn chunk(
             // SAFETY: storing a register into a local array of 4 f64.
             unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), lanes[c]) };
         }
-        let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-        *fi += Vec3::new(sum(l4[0]), sum(l4[1]), sum(l4[2]));
-        if fl.want_energy {
-            *ei += sum(l4[3]) * vol[i];
-        }
+        finish_node(&l4, fi, ei, vol[i], fl.want_energy);
     }
 }
