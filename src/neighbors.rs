@@ -306,13 +306,19 @@ pub fn shared(cutoff: f64, skin: f64) -> SharedList {
 
 /// One shared list covering both: the larger cutoff and the larger skin.
 pub fn merge_shared(a: &SharedList, b: &SharedList) -> SharedList {
-    let (ca, sa) = lock(a).map(|l| (l.cutoff, l.skin)).unwrap_or((0.0, 0.0));
-    let (cb, sb) = lock(b).map(|l| (l.cutoff, l.skin)).unwrap_or((0.0, 0.0));
+    let (ca, sa) = {
+        let l = lock(a);
+        (l.cutoff, l.skin)
+    };
+    let (cb, sb) = {
+        let l = lock(b);
+        (l.cutoff, l.skin)
+    };
     shared(ca.max(cb), sa.max(sb))
 }
 
 /// Locks a shared list (a poisoned lock, left by a panic in another
 /// thread, is taken over: the list is rebuilt from positions anyway).
-pub fn lock(l: &SharedList) -> Option<std::sync::MutexGuard<'_, VerletList>> {
-    Some(l.lock().unwrap_or_else(|p| p.into_inner()))
+pub fn lock(l: &SharedList) -> std::sync::MutexGuard<'_, VerletList> {
+    l.lock().unwrap_or_else(|p| p.into_inner())
 }

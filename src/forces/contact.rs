@@ -77,7 +77,7 @@ impl ContactForce {
 
 impl ForceTerm for ContactForce {
     fn list_builds(&self) -> u64 {
-        neighbors::lock(&self.list).map_or(0, |l| l.builds)
+        neighbors::lock(&self.list).builds
     }
 
     fn name(&self) -> &'static str {
@@ -92,7 +92,7 @@ impl ForceTerm for ContactForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) {
-        let mut guard = neighbors::lock(&self.list).expect("lock");
+        let mut guard = neighbors::lock(&self.list);
         guard.update(pos, |_, _| true);
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;

@@ -218,9 +218,7 @@ impl VdwForce {
                 cut = cut.max(v.params(ma, mb, sa, sb, 1.0, 1.0).2);
             }
         }
-        if let Some(mut l) = neighbors::lock(&v.list) {
-            l.cutoff = cut;
-        }
+        neighbors::lock(&v.list).cutoff = cut;
         v
     }
 
@@ -271,7 +269,7 @@ impl VdwForce {
 
 impl ForceTerm for VdwForce {
     fn list_builds(&self) -> u64 {
-        neighbors::lock(&self.list).map_or(0, |l| l.builds)
+        neighbors::lock(&self.list).builds
     }
 
     fn name(&self) -> &'static str {
@@ -288,7 +286,7 @@ impl ForceTerm for VdwForce {
     ) {
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
-        let mut guard = neighbors::lock(&self.list).expect("lock");
+        let mut guard = neighbors::lock(&self.list);
         guard.update(pos, |_, _| true);
         let list = &guard.list;
         let this = &*self;
