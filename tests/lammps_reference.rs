@@ -39,6 +39,41 @@ fn read_dump(path: &Path) -> Frames {
     out
 }
 
+/// Runs `scene` with perinet into a fresh temporary directory (unique per
+/// call, as tests run in parallel); returns it and the run's summary.
+fn run_in_temp(scene: &Scene) -> (PathBuf, run::Summary) {
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let out = std::env::temp_dir().join(format!(
+        "perinet_ref_{}_{}_{k}",
+        scene.name,
+        std::process::id()
+    ));
+    let opts = run::RunOptions {
+        out: out.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    let summary = run::run(scene, &opts).expect("runs");
+    (out, summary)
+}
+
+/// Exports `scene` and checks the committed `dir/in.lammps` is what
+/// `export-lammps` writes today; returns the simulation and the export.
+fn export_is_current(
+    dir: &Path,
+    scene: &Scene,
+) -> (perinet::sim::Simulation, perinet::lammps::Export) {
+    let sim = perinet::sim::Simulation::from_scene(scene).expect("builds");
+    let ex = perinet::lammps::export(scene, &sim, false).expect("expressible");
+    assert_eq!(
+        ex.deck,
+        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
+        "in.lammps is stale: re-export"
+    );
+    (sim, ex)
+}
+
 fn case_dir(case: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("lammps_inputs")
@@ -49,13 +84,7 @@ fn case_dir(case: &str) -> PathBuf {
 fn two_nodes_break_in_the_same_step_as_lammps() {
     let scene =
         Scene::from_file(&case_dir("two_nodes_break").join("scene.toml"), &[]).expect("scene");
-    let out = std::env::temp_dir().join(format!("perinet_lammps_ref_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    let (out, _) = run_in_temp(&scene);
     let ours = read_dump(&out.join("dump.lammpstrj"));
     let theirs = read_dump(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -179,13 +208,7 @@ fn block_wave_matches_lammps_over_500_steps() {
     // velocity pulse on its first two layers: positions, velocities and
     // force densities against LAMMPS every 100 steps to step 500.
     let scene = Scene::from_file(&case_dir("block_wave").join("scene.toml"), &[]).expect("scene");
-    let out = std::env::temp_dir().join(format!("perinet_block_wave_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    let (out, _) = run_in_temp(&scene);
     let ours = read_dump(&out.join("dump.lammpstrj"));
     let theirs = read_dump(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -214,13 +237,7 @@ fn block_wave_matches_lammps_over_500_steps() {
 #[test]
 fn compare_command_reports_the_block_wave_differences() {
     let scene = Scene::from_file(&case_dir("block_wave").join("scene.toml"), &[]).expect("scene");
-    let out = std::env::temp_dir().join(format!("perinet_compare_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    let (out, _) = run_in_temp(&scene);
     let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("validation/reference/block_wave/dump.lammpstrj");
     let lib = perinet::lammps::compare(
@@ -281,26 +298,14 @@ fn fibers_with_van_der_waals_match_lammps_and_the_export_is_current() {
     // scene; and the committed deck is what export-lammps writes today.
     let dir = case_dir("fibers_vdw");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
-    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
-    assert_eq!(
-        ex.deck,
-        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
-        "in.lammps is stale: re-export"
-    );
+    let (_, ex) = export_is_current(&dir, &scene);
     assert_eq!(
         ex.data,
         std::fs::read_to_string(dir.join("data.peri")).unwrap(),
         "data.peri is stale: re-export"
     );
     assert!(ex.deck.contains("lj/cut") && ex.deck.contains("exclude molecule/intra"));
-    let out = std::env::temp_dir().join(format!("perinet_fibers_vdw_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    let (out, _) = run_in_temp(&scene);
     let c = perinet::lammps::compare(
         &perinet::lammps::read_dump(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -356,20 +361,8 @@ fn bar_fracture_breaks_the_same_bonds_as_lammps() {
     // volumes of broken partners), and positions and velocities agree.
     let dir = case_dir("bar_fracture");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
-    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
-    assert_eq!(
-        ex.deck,
-        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
-        "in.lammps is stale: re-export"
-    );
-    let out = std::env::temp_dir().join(format!("perinet_bar_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    let summary = run::run(&scene, &opts).expect("runs");
+    export_is_current(&dir, &scene);
+    let (out, summary) = run_in_temp(&scene);
     assert!(
         summary.broken_bonds > 100,
         "the bar fractures: {} bonds broken",
@@ -407,20 +400,8 @@ fn impact_of_two_blocks_matches_lammps() {
     // and bounce; the committed deck is the exporter's.
     let dir = case_dir("impact");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
-    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
-    assert_eq!(
-        ex.deck,
-        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
-        "in.lammps is stale: re-export"
-    );
-    let out = std::env::temp_dir().join(format!("perinet_impact_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    export_is_current(&dir, &scene);
+    let (out, _) = run_in_temp(&scene);
     let c = perinet::lammps::compare(
         &perinet::lammps::read_dump(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -483,22 +464,10 @@ fn chain_energies_match_lammps_at_every_step() {
     // steps.
     let dir = case_dir("chain_energy");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
-    let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
-    assert_eq!(
-        ex.deck,
-        std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
-        "in.lammps is stale: re-export"
-    );
+    let (sim, _) = export_is_current(&dir, &scene);
     let v = sim.model.nodes.volume[0];
     assert!(sim.model.nodes.volume.iter().all(|&x| x == v));
-    let out = std::env::temp_dir().join(format!("perinet_chain_{}", std::process::id()));
-    let opts = run::RunOptions {
-        out: out.clone(),
-        quiet: true,
-        ..Default::default()
-    };
-    run::run(&scene, &opts).expect("runs");
+    let (out, _) = run_in_temp(&scene);
     let lmp = thermo(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/reference/chain_energy/log.lammps"),
     );
