@@ -138,7 +138,9 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
     drive(&scene, &mut sim, &mut outs, total, &opts)
 }
 
-fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
+/// The steps at which frames are written: each of `run.frames_ns` rounded
+/// to a step, and the last step.
+pub fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
     let mut v: Vec<u64> = scene
         .run
         .frames_ns
@@ -198,7 +200,9 @@ fn drive(
         }
         let next = sim.state.step + 1;
         let is_frame = frames.binary_search(&next).is_ok();
-        let want = next.is_multiple_of(every) || next == total || is_frame;
+        let dump_every = scene.run.dump_every;
+        let is_dump = !is_frame && dump_every > 0 && next.is_multiple_of(dump_every);
+        let want = next.is_multiple_of(every) || next == total || is_frame || is_dump;
         match sim.step(want) {
             Ok(Some(e)) => {
                 if next.is_multiple_of(every) || next == total {
@@ -206,6 +210,9 @@ fn drive(
                 }
                 if is_frame {
                     write_frame(sim, outs, &opts.out)?;
+                } else if is_dump {
+                    let damage = sim.model.damage();
+                    outs.dump.append(dump_frame(sim, &damage).as_bytes())?;
                 }
             }
             Ok(None) => {}

@@ -50,6 +50,8 @@ pub struct Energies {
     pub damage_max: f64,
     /// Mean node damage.
     pub damage_mean: f64,
+    /// Nodes with damage above zero.
+    pub damaged_nodes: usize,
     /// Reaction force on each constraint (the force that holds it), nN.
     pub reactions: Vec<Vec3>,
 }
@@ -349,6 +351,7 @@ impl Simulation {
             broken_bonds: m.broken_count(),
             damage_max: dmax,
             damage_mean: dmean,
+            damaged_nodes: damage.iter().filter(|d| **d > 0.0).count(),
             reactions: self.reactions.clone(),
         }
     }

@@ -60,13 +60,116 @@ fn lammps_version(log: &Path) -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Runs LAMMPS on a case folder inside `work`; returns the dump path.
-fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path) -> Result<PathBuf> {
+/// The tolerance of a case: a `# Tolerance: X (why)` line in its scene
+/// file, else [`TOLERANCE`].
+fn case_tolerance(scene_text: &str) -> f64 {
+    scene_text
+        .lines()
+        .filter_map(|l| l.strip_prefix("# Tolerance:"))
+        .filter_map(|t| t.split_whitespace().next()?.parse::<f64>().ok())
+        .next()
+        .unwrap_or(TOLERANCE)
+}
+
+/// The rows of the last thermo table of a LAMMPS log (`thermo_style
+/// custom step ...`): step → the other columns, by name.
+pub fn read_thermo(log: &Path) -> Result<std::collections::BTreeMap<u64, Vec<(String, f64)>>> {
+    let text = std::fs::read_to_string(log).map_err(|e| Error::io(log, e))?;
+    let mut rows = std::collections::BTreeMap::new();
+    let mut names: Option<Vec<String>> = None;
+    for l in text.lines() {
+        let p: Vec<&str> = l.split_whitespace().collect();
+        if p.first() == Some(&"Step") {
+            names = Some(p[1..].iter().map(|s| s.to_string()).collect());
+            rows.clear();
+            continue;
+        }
+        let Some(n) = &names else { continue };
+        let vals: Option<Vec<f64>> = p.iter().map(|v| v.parse::<f64>().ok()).collect();
+        match (p.first().and_then(|s| s.parse::<u64>().ok()), vals) {
+            (Some(step), Some(v)) if v.len() == n.len() + 1 => {
+                rows.insert(
+                    step,
+                    n.iter().cloned().zip(v[1..].iter().copied()).collect(),
+                );
+            }
+            _ => names = None,
+        }
+    }
+    Ok(rows)
+}
+
+/// Steps where LAMMPS's summed damage (`c_dsum`, relative 1e-12) or count
+/// of damaged nodes (`c_dcount`) differs from perinet's `energy.csv`
+/// (damage_mean × nodes, damaged_nodes); (steps compared, steps differing,
+/// last broken-bond count of perinet). None when the log has no such
+/// columns or nothing is damaged.
+fn damage_per_step(
+    log: &Path,
+    energy_csv: &Path,
+    nodes: usize,
+) -> Result<Option<(usize, usize, u64)>> {
+    let lmp = read_thermo(log)?;
+    let mut rd = csv::Reader::from_path(energy_csv)
+        .map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
+    let hdr = rd
+        .headers()
+        .map_err(|e| Error::Output(e.to_string()))?
+        .clone();
+    let col = |n: &str| hdr.iter().position(|h| h == n);
+    let (Some(cs), Some(cm), Some(cn), Some(cb)) = (
+        col("step"),
+        col("damage_mean"),
+        col("damaged_nodes"),
+        col("broken_bonds"),
+    ) else {
+        return Ok(None);
+    };
+    let (mut compared, mut differ, mut broken, mut any) = (0, 0, 0u64, false);
+    for r in rd.records() {
+        let r = r.map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
+        let num = |c: usize| {
+            r.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let step = num(cs) as u64;
+        let Some(l) = lmp.get(&step) else { continue };
+        let get = |n: &str| l.iter().find(|x| x.0 == n).map(|x| x.1);
+        let (Some(ds), Some(dc)) = (get("c_dsum"), get("c_dcount")) else {
+            return Ok(None);
+        };
+        let ours = num(cm) * nodes as f64;
+        any |= ds > 0.0 || ours > 0.0;
+        compared += 1;
+        broken = num(cb) as u64;
+        if (ours - ds).abs() > 1e-12 * ds.abs().max(1.0) || num(cn) != dc {
+            differ += 1;
+        }
+    }
+    Ok(any.then_some((compared, differ, broken)))
+}
+
+/// Runs LAMMPS on a case folder inside `work`; returns the dump path. A
+/// deck that reads `vdw.table` gets it written by the exporter (tables are
+/// large and not committed).
+fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result<PathBuf> {
     std::fs::create_dir_all(work).map_err(|e| Error::io(work, e))?;
     for f in ["in.lammps", "data.peri"] {
         let src = case_dir.join(f);
         if src.exists() {
             std::fs::copy(&src, work.join(f)).map_err(|e| Error::io(&src, e))?;
+        }
+    }
+    let deck = std::fs::read_to_string(work.join("in.lammps"))
+        .map_err(|e| Error::io(work.join("in.lammps"), e))?;
+    if deck.contains("vdw.table") {
+        let sim = crate::sim::Simulation::from_scene(scene)?;
+        let ex = crate::lammps::export(scene, &sim, false)?;
+        if let Some(t) = ex.table {
+            write_atomic(&work.join("vdw.table"), |w| {
+                std::io::Write::write_all(w, t.as_bytes())
+            })?;
         }
     }
     // A relative path must survive the change of directory below; a bare
@@ -117,6 +220,9 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             .join(name)
             .join("dump.lammpstrj");
         let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+        let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
+            .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
+        let tolerance = case_tolerance(&scene_text);
         let pout = out.join(name).join("perinet");
         run::run(
             &scene,
@@ -126,9 +232,16 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                 ..Default::default()
             },
         )?;
+        let log = match lmp {
+            Some(_) => out.join(name).join("lammps/log.lammps"),
+            None => root
+                .join("validation/reference")
+                .join(name)
+                .join("log.lammps"),
+        };
         let reference = match lmp {
             Some(l) => {
-                let live = run_lammps(l, &dir, &out.join(name).join("lammps"))?;
+                let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
                 version = lammps_version(&out.join(name).join("lammps/log.lammps"));
                 // The live run must reproduce the committed reference.
                 let drift = compare(&read_dump(&committed)?, &read_dump(&live)?);
@@ -179,10 +292,28 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                 c.steps.len()
             ),
             value: if ok { c.worst } else { f64::INFINITY },
-            tolerance: TOLERANCE,
-            passed: ok && c.worst <= TOLERANCE,
+            tolerance,
+            passed: ok && c.worst <= tolerance,
             series,
         });
+        let nodes = read_dump(&reference)?
+            .values()
+            .next()
+            .map(|f| f.rows.len())
+            .unwrap_or(0);
+        if let Some((compared, differ, broken)) =
+            damage_per_step(&log, &pout.join("energy.csv"), nodes)?
+        {
+            cases.push(CaseResult {
+                name: format!("{name}: damage per step"),
+                kind: "lammps".into(),
+                metric: format!("steps (of {compared}) where the summed damage (relative 1e-12) or the number of damaged nodes differs; {broken} bonds broken at the end"),
+                value: differ as f64,
+                tolerance: 0.0,
+                passed: compared > 0 && differ == 0,
+                series: Vec::new(),
+            });
+        }
         let mismatched: usize = c.damage_mismatch.iter().map(|(_, ids)| ids.len()).sum();
         cases.push(CaseResult {
             name: format!("{name}: damage"),

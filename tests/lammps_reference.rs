@@ -326,6 +326,69 @@ fn fibers_with_van_der_waals_match_lammps_and_the_export_is_current() {
 }
 
 #[test]
+fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
+    // The default core cap (force zero below the minimum) has no LAMMPS
+    // pair style: the export tabulates perinet's own lj() for
+    // `pair_style table`. The cap lies on a grid point (the force's slope
+    // jumps there), the last point is the limit from inside the cutoff,
+    // and LAMMPS running the table agrees with perinet to the table's
+    // interpolation error.
+    let dir = case_dir("fibers_vdw_table");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
+    let (sim, ex) = export_is_current(&dir, &scene);
+    assert!(ex
+        .deck
+        .contains("pair_style hybrid/overlay peri/pmb table linear 100000"));
+    let table = ex.table.expect("a table");
+    let v = scene.vdw.as_ref().unwrap();
+    let term = perinet::forces::VdwForce::new(v, &sim.model);
+    let (eps, sigma, rc) = term.pair_params(0, 20, &sim.model);
+    let r_cap = v.cap_factor * sigma;
+    let (inner, cut2) = perinet::lammps::export::table_grid(r_cap, rc);
+    let delta = (cut2 - inner) / (perinet::lammps::export::TABLE_POINTS - 1) as f64;
+    let k = (r_cap * r_cap - inner) / delta;
+    assert!((k - k.round()).abs() < 1e-6, "cap at grid index {k}");
+    assert!(
+        inner > 0.0 && inner.sqrt() < 0.01,
+        "inner cutoff {} nm",
+        inner.sqrt()
+    );
+    let vol = sim.model.nodes.volume[0];
+    let rows: Vec<Vec<f64>> = table
+        .lines()
+        .filter(|l| l.split_whitespace().count() == 4)
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), perinet::lammps::export::TABLE_POINTS);
+    for row in rows.iter().step_by(997) {
+        let (u, f) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, row[1]);
+        assert!((row[2] - u / vol).abs() <= 1e-12 * (eps / vol), "{row:?}");
+        assert!((row[3] - f / vol).abs() <= 1e-12 * (eps / vol), "{row:?}");
+    }
+    let last = rows.last().unwrap();
+    let (_, f_in) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, rc * (1.0 - 1e-12));
+    assert!(f_in != 0.0 && (last[3] - f_in / vol).abs() <= 1e-9 * f_in.abs() / vol);
+    let (out, _) = run_in_temp(&scene);
+    let c = perinet::lammps::compare(
+        &perinet::lammps::read_dump(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("validation/reference/fibers_vdw_table/dump.lammpstrj"),
+        )
+        .unwrap(),
+        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+    );
+    assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
+    assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
+    // Measured 2.4e-8: linear interpolation in r² over 100,000 points.
+    assert!(
+        c.worst <= 1e-6,
+        "largest max-norm relative difference {:e}",
+        c.worst
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
 fn export_refuses_what_lammps_cannot_express() {
     // The shipped Test 1 scene: crossover bonds, the fiber contact form and
     // the perinet breaking rule; each is named, and --force turns them into
@@ -445,7 +508,7 @@ fn thermo(path: &Path) -> BTreeMap<u64, (f64, f64)> {
         if on {
             let p: Vec<&str> = t.split_whitespace().collect();
             match (p.len(), p.first().and_then(|s| s.parse::<u64>().ok())) {
-                (3, Some(step)) => {
+                (5, Some(step)) => {
                     rows.insert(step, (p[1].parse().unwrap(), p[2].parse().unwrap()));
                 }
                 _ => on = false,
@@ -513,6 +576,8 @@ fn every_committed_case_passes_validation() {
         "chain_energy",
         "fibers_vdw",
         "fibers_novdw",
+        "fibers_vdw_table",
+        "bar_fracture: damage per step",
     ] {
         assert!(names.contains(&case), "{case} missing from {names:?}");
     }

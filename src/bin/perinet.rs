@@ -215,6 +215,11 @@ fn run() -> anyhow::Result<()> {
             output::write_atomic(&out.join("in.lammps"), |w| {
                 std::io::Write::write_all(w, ex.deck.as_bytes())
             })?;
+            if let Some(t) = &ex.table {
+                output::write_atomic(&out.join("vdw.table"), |w| {
+                    std::io::Write::write_all(w, t.as_bytes())
+                })?;
+            }
             for w in &ex.warnings {
                 eprintln!("warning: not expressed in LAMMPS: {w}");
             }

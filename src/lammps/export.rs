@@ -20,7 +20,9 @@
 //!   body forces: `fix addforce` (a force density, as LAMMPS's peri
 //!   forces are);
 //! - van der Waals: `pair_style hybrid/overlay peri/pmb lj/cut`, ε divided
-//!   by the node volume (LAMMPS adds the LJ force as a force density).
+//!   by the node volume (LAMMPS adds the LJ force as a force density); a
+//!   capped core (cap above [`LJ_CUT_MAX_CAP`]·σ, the default) as
+//!   `pair_style table` written from perinet's own `lj()` into `vdw.table`.
 
 use crate::error::{Error, Result};
 use crate::model::BondKind;
@@ -36,9 +38,50 @@ pub struct Export {
     pub data: String,
     /// The input deck (`in.lammps`), reading `data.peri`.
     pub deck: String,
+    /// The tabulated van der Waals potential (`vdw.table`), when the scene's
+    /// Lennard-Jones core is capped (see [`TABLE_POINTS`]).
+    pub table: Option<String>,
     /// Features not expressed (empty unless forced).
     pub warnings: Vec<String>,
 }
+
+/// Points of the exported `pair_style table`, uniform in r² (LAMMPS
+/// `RSQ`) up to the cutoff; LAMMPS's `linear` style interpolates linearly
+/// in r² between them, and its internal grid (pair_table.cpp
+/// compute_table: innersq + i·delta) is this one. See [`table_grid`].
+pub const TABLE_POINTS: usize = 100_000;
+
+/// The (r²_inner, r²_cut) of the exported table, nm². The force's slope
+/// jumps at the cap, so r_cap² is put exactly on a grid point (linear
+/// interpolation across the kink erred by 1e-3 of the force on the
+/// membrane). r²_inner is then below one spacing, about 5e-5 nm² for
+/// σ = 0.89 nm: LAMMPS stops with "Pair distance < table inner cutoff"
+/// below √r²_inner ≈ 0.007 nm, far closer than generated fibers start
+/// (0.11 nm in the shipped membrane).
+pub fn table_grid(r_cap_nm: f64, cutoff_nm: f64) -> (f64, f64) {
+    let (c2, rc2) = (r_cap_nm * r_cap_nm, cutoff_nm * cutoff_nm);
+    let n1 = (TABLE_POINTS - 1) as f64;
+    if !(c2 > 0.0 && c2 < rc2) {
+        return (rc2 / n1, rc2);
+    }
+    // k grid steps below the cap: delta = (rc² − c²)/(n1 − k) and
+    // inner = c² − k·delta; the largest k that keeps inner > 0.
+    let mut k = (n1 * c2 / rc2).floor();
+    loop {
+        let delta = (rc2 - c2) / (n1 - k);
+        let inner = c2 - k * delta;
+        if inner > 0.0 || k == 0.0 {
+            return (inner.max(delta * 1e-3), rc2);
+        }
+        k -= 1.0;
+    }
+}
+
+/// Caps up to this factor of σ export as plain `lj/cut`: below 0.5σ the
+/// uncapped force is ~4e5 ε/σ, a range no pair of a stable run reaches.
+/// Larger caps (the default 2^(1/6)) export as a table made by
+/// [`crate::forces::vdw::lj`] itself.
+pub const LJ_CUT_MAX_CAP: f64 = 0.5;
 
 /// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
 /// feature LAMMPS cannot express is an error listing all of them.
@@ -170,14 +213,6 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                 "van der Waals with unequal node volumes (LAMMPS's ε/V needs one volume)".into(),
             );
         }
-        // lj/cut has no cap; below 0.5σ the uncapped force is ~4e5 ε/σ, a
-        // range no pair of a stable run reaches, so caps up to 0.5 export.
-        if v.cap_factor > 0.5 {
-            unsupported.push(format!(
-                "the capped Lennard-Jones core (cap_factor = {} > 0.5; lj/cut has no cap)",
-                v.cap_factor
-            ));
-        }
         if v.same_body == SameBody::IncludeUnbonded {
             unsupported.push("vdw.same_body = \"include_unbonded\"".into());
         }
@@ -258,7 +293,79 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
         let _ = writeln!(d, "read_data data.peri");
     }
     let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
+    let mut table = None;
     match vdw {
+        Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => {
+            // The capped core as `pair_style table`: energies and forces
+            // from perinet's own lj(), divided by the node volume like ε.
+            let mut lines = String::new();
+            let mut file = format!(
+                "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, divided by the node volume; units nano (aJ/nm^3, nN/nm^3)\n",
+                env!("CARGO_PKG_VERSION"),
+                v.cap_factor
+            );
+            let vol = m.nodes.volume[0];
+            let term = crate::forces::VdwForce::new(v, m);
+            for a in 0..nmat {
+                for b in a..nmat {
+                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+                    let _ = writeln!(
+                        lines,
+                        "pair_coeff {} {} peri/pmb {c:e} {dl:e} {:e} 0.0",
+                        a + 1,
+                        b + 1,
+                        s0[0]
+                    );
+                    let ia = m.nodes.material.iter().position(|x| *x as usize == a);
+                    let ib = m.nodes.material.iter().position(|x| *x as usize == b);
+                    if let (Some(ia), Some(ib)) = (ia, ib) {
+                        let (eps, sigma, rc) = term.pair_params(ia, ib, m);
+                        let key = format!("VDW_{}_{}", a + 1, b + 1);
+                        let (r2lo, r2hi) = table_grid(v.cap_factor * sigma, rc);
+                        let _ = writeln!(
+                            file,
+                            "\n{key}\nN {TABLE_POINTS} RSQ {:.17e} {rc:.17e}\n",
+                            r2lo.sqrt()
+                        );
+                        for k in 0..TABLE_POINTS {
+                            // RSQ spacing, as LAMMPS pair_table.cpp computes it.
+                            let r2 = r2lo + (r2hi - r2lo) * k as f64 / (TABLE_POINTS - 1) as f64;
+                            let r = r2.sqrt();
+                            // lj() is zero at r ≥ rc; the last point takes
+                            // the limit from inside (LAMMPS interpolates up
+                            // to it and cuts at rsq < rc² itself).
+                            let (u, f) = crate::forces::vdw::lj(
+                                eps,
+                                sigma,
+                                rc,
+                                v.cap_factor * sigma,
+                                v.shift,
+                                r.min(rc * (1.0 - 1e-15)),
+                            );
+                            let _ = writeln!(
+                                file,
+                                "{} {r:.17e} {:.17e} {:.17e}",
+                                k + 1,
+                                u / vol,
+                                f / vol
+                            );
+                        }
+                        let _ = writeln!(
+                            lines,
+                            "pair_coeff {} {} table vdw.table {key} {rc:e}",
+                            a + 1,
+                            b + 1
+                        );
+                    }
+                }
+            }
+            let _ = writeln!(
+                d,
+                "pair_style hybrid/overlay peri/pmb table linear {TABLE_POINTS}"
+            );
+            d.push_str(&lines);
+            table = Some(file);
+        }
         Some(v) => {
             let mut lj_cut: f64 = 0.0;
             let mut lines = String::new();
@@ -337,21 +444,40 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             b.x, b.y, b.z
         );
     }
+    // Damage summed and damaged nodes counted in every thermo row, so that
+    // breaking can be compared step by step without a dump per step.
     let _ = writeln!(d, "compute dmg all damage/atom");
+    let _ = writeln!(d, "compute dsum all reduce sum c_dmg");
+    let _ = writeln!(d, "variable hit atom c_dmg>0");
+    let _ = writeln!(d, "compute dcount all reduce sum v_hit");
     let _ = writeln!(d, "timestep {:e}", sim.dt);
     let _ = writeln!(d, "fix nve all nve");
     let _ = writeln!(
         d,
-        "thermo {}\nthermo_style custom step pe ke\nthermo_modify format float %.17g",
+        "thermo {}\nthermo_style custom step pe ke c_dsum c_dcount\nthermo_modify format float %.17g",
         scene.run.energy_every
     );
+    let steps = crate::run::total_steps(scene, sim.dt, None).unwrap_or(0);
+    // perinet dumps at its frames (and the last step) and every
+    // `run.dump_every` steps: LAMMPS dumps at their greatest common
+    // divisor, or with the thermo when neither is set.
+    let dump_every = if scene.run.dump_every > 0 {
+        crate::run::frame_steps(scene, sim.dt, steps)
+            .into_iter()
+            .fold(scene.run.dump_every, gcd)
+    } else if scene.run.frames_ns.is_empty() {
+        scene.run.energy_every
+    } else {
+        crate::run::frame_steps(scene, sim.dt, steps)
+            .into_iter()
+            .fold(0, gcd)
+            .max(1)
+    };
     let _ = writeln!(
         d,
-        "dump out all custom {} dump.lammpstrj id type x y z vx vy vz fx fy fz c_dmg",
-        scene.run.energy_every
+        "dump out all custom {dump_every} dump.lammpstrj id type x y z vx vy vz fx fy fz c_dmg"
     );
     let _ = writeln!(d, "dump_modify out format float %.17g sort id");
-    let steps = crate::run::total_steps(scene, sim.dt, None).unwrap_or(0);
     if fibers {
         let _ = writeln!(d, "neigh_modify exclude molecule/inter all");
         let _ = writeln!(d, "run 0");
@@ -363,6 +489,15 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     Ok(Export {
         data,
         deck: d,
+        table,
         warnings,
     })
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
 }

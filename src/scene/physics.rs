@@ -136,6 +136,11 @@ pub struct RunSpec {
     /// Times of output frames, ns (the final state is always written).
     #[serde(default)]
     pub frames_ns: Vec<f64>,
+    /// Steps between extra frames of `dump.lammpstrj` alone, without VTK
+    /// (0: the dump holds the frames only). For step-by-step comparison
+    /// with a LAMMPS dump of the same interval.
+    #[serde(default)]
+    pub dump_every: u64,
     /// Steps between checkpoints (0: only at the end).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
@@ -167,6 +172,7 @@ impl Default for RunSpec {
             safety_factor: default_safety(),
             energy_every: default_energy_every(),
             frames_ns: Vec::new(),
+            dump_every: 0,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
         }
