@@ -82,6 +82,15 @@ impl Scene {
                     self.known_materials(),
                 ));
             }
+            // An empty family is a mistake (remove the family to have none):
+            // rejected as nodes_per_fiber = 0 and block counts of 0 are.
+            if fam.count == 0 {
+                return Err(Error::invalid(
+                    f("count"),
+                    0,
+                    "must be at least 1 (remove the family to have no fibers of it)",
+                ));
+            }
             if fam.nodes_per_fiber == 0 {
                 return Err(Error::invalid(
                     f("nodes_per_fiber"),
@@ -280,6 +289,17 @@ impl Scene {
         }
         let b = &self.bonds;
         positive("bonds.horizon_factor".into(), b.horizon_factor)?;
+        // δ = horizon_factor × spacing: below 1 no fiber, tube or block node
+        // reaches its nearest neighbour, so no body has bonds of its own (and
+        // crossover and interface bonds, which take the smaller of the two
+        // bodies' micromoduli, would have zero stiffness).
+        if b.horizon_factor < 1.0 {
+            return Err(Error::invalid(
+                "bonds.horizon_factor",
+                b.horizon_factor,
+                "must be at least 1: the horizon (horizon_factor × node spacing) must reach the nearest neighbour, or no body forms bonds",
+            ));
+        }
         if let Some(d) = b.crossover_distance_nm {
             nonneg("bonds.crossover_distance_nm".into(), d)?;
         }
