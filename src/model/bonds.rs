@@ -231,7 +231,8 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///   distance; c and s0 likewise with the interface factors.
 ///
 /// A horizon below the spacing gives no bonds of that kind (a defined
-/// result, not an error).
+/// result, not an error; a scene's `bonds.horizon_factor` below 1 is
+/// rejected by [`crate::scene::Scene::validate`]).
 pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Formed {
     let n = net.nodes.len();
     let pos = &net.nodes.position;

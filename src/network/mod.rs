@@ -348,6 +348,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             let material = scene.material_index(m).expect("validated") as u32;
             nodes.push(a.position, body, group, material, a.volume, a.density);
         }
+        check_distinct_atoms(&nodes.position[start..], &atoms, di, &path)?;
         bodies.push(Body {
             kind: BodyKind::Solid,
             group,
@@ -378,6 +379,43 @@ pub fn generate(scene: &Scene) -> Result<Network> {
         groups,
         stats,
     })
+}
+
+/// Two atoms of one data body at the same position would be joined by a
+/// bond of zero length: infinite stiffness, a stable time step of 0 and a
+/// 0/0 stretch. Rejected, naming the file and the two atom ids.
+fn check_distinct_atoms(
+    pos: &[Vec3],
+    atoms: &[crate::lammps::PeriAtom],
+    di: usize,
+    path: &std::path::Path,
+) -> Result<()> {
+    let key = |i: usize| [pos[i].x, pos[i].y, pos[i].z];
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ka, kb) = (key(a), key(b));
+        ka[0]
+            .total_cmp(&kb[0])
+            .then(ka[1].total_cmp(&kb[1]))
+            .then(ka[2].total_cmp(&kb[2]))
+    });
+    for w in order.windows(2) {
+        if pos[w[0]] == pos[w[1]] {
+            let (a, b) = (
+                atoms[w[0]].id.min(atoms[w[1]].id),
+                atoms[w[0]].id.max(atoms[w[1]].id),
+            );
+            return Err(Error::invalid(
+                format!("lammps_data[{di}].path"),
+                path.display(),
+                format!(
+                    "atoms {a} and {b} are both at {:?} nm (a bond between them would have zero length)",
+                    pos[w[0]].as_slice()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn solid_group(name: &str, material: u32, spacing: f64) -> Group {
