@@ -19,6 +19,7 @@
 //! Units are those of LAMMPS `units nano` (nm, ns, ag, GPa): see [`units`].
 #![warn(missing_docs)]
 
+pub mod analytic;
 pub mod bc;
 pub mod checkpoint;
 pub mod error;
