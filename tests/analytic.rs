@@ -101,7 +101,7 @@ fn chain_dispersion_matches_direct_force_evaluation_and_hand_value() {
 fn lattice_dispersion_matches_direct_force_evaluation() {
     // The static sum of tests/solver_physics.rs (block_under_uniaxial_strain):
     // M = 1.2677 E for m = 3 without partial volumes.
-    assert!((lattice_modulus(1.0, 3) - 1.267_694_554).abs() < 1e-8);
+    assert!((lattice_modulus(1.0, 3.0) - 1.267_694_554).abs() < 1e-8);
     let text = format!(
         r#"
 name = "b"
@@ -136,7 +136,7 @@ horizon_factor = 3.0
             .map(|p| p + Vec3::new(a * (kdx * (p.x - 4.0)).cos(), 0.0, 0.0))
             .collect();
         let f = forces(&model, &pos);
-        let om = lattice_omega(kdx, E_GPA, RHO, 1.0, 3);
+        let om = lattice_omega(kdx, E_GPA, RHO, 1.0, 3.0);
         let want = -RHO * om * om * a;
         let fc = f[centre];
         // Linearisation error O(a): 1e-5 relative is far above it.
@@ -316,6 +316,14 @@ fn energy_drift_is_second_order_in_dt() {
             runs.iter().map(|r| (r.dt, r.drift)).collect::<Vec<_>>()
         );
         assert!((slope - 2.0).abs() < 0.25, "{which:?}: slope {slope}");
+        if which == energy::EnergyScene::PulledFiber {
+            // The grip does work (≈ 1.35 aJ), which H = total − work balances.
+            assert!(
+                runs.iter().all(|r| r.work > 1.0),
+                "external work {:?}",
+                runs[0].work
+            );
+        }
         if which == energy::EnergyScene::ContactVdw {
             assert!(
                 runs.iter()
@@ -331,7 +339,7 @@ fn every_report_case_passes() {
     let t = std::time::Instant::now();
     let cases = perinet::analytic::cases().unwrap();
     eprintln!("cases() took {:?}", t.elapsed());
-    assert!(cases.len() >= 10);
+    assert!(cases.len() >= 12);
     for c in &cases {
         eprintln!(
             "{}: {:.3e} (tol {:.3e}) {}",

@@ -1,6 +1,6 @@
 //! Energy drift of long runs and its order in dt (velocity Verlet: 2), for
-//! an elastic wavy fiber and for two fibers fired at each other with
-//! contact and van der Waals on.
+//! an elastic wavy fiber, a fiber pulled by a grip (external work), and
+//! two fibers fired at each other with contact and van der Waals on.
 
 use super::wave::toml_f;
 use super::{fit_slope, E_GPA, RHO};
@@ -22,6 +22,11 @@ pub enum EnergyScene {
     /// 0.065 aJ, σ from the diameters, cutoff 2.5σ, energy shifted to zero
     /// at the cutoff); they approach, touch and bounce.
     ContactVdw,
+    /// A straight fiber of 40 nodes (m = 3) whose first 3 nodes are fixed
+    /// and last 3 pulled at (30, 0, 0) nm/ns, with an initial velocity
+    /// rising linearly along it to (30, 40, 0) nm/ns: stretching and
+    /// transverse waves, and external work done by the grips. Bonds only.
+    PulledFiber,
 }
 
 fn scene_text(which: EnergyScene, dt: f64) -> String {
@@ -41,6 +46,10 @@ fn scene_text(which: EnergyScene, dt: f64) -> String {
             "{head}{material}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 0\nfrom_nm = 0.0\nto_nm = 40.0\nvelocity_from = [-20.0, 30.0, 0.0]\nvelocity_to = [20.0, -30.0, 10.0]\n",
             fiber("f", 40, 0.3, [0.0, 0.0, 0.0])
         ),
+        EnergyScene::PulledFiber => format!(
+            "{head}{material}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 0\nfrom_nm = 0.0\nto_nm = 39.0\nvelocity_from = [0.0, 0.0, 0.0]\nvelocity_to = [30.0, 40.0, 0.0]\n\n[[boundary]]\nname = \"left\"\nkind = \"fixed\"\nregion = {{ shape = \"box\", min_nm = [-0.5, -0.5, -0.5], max_nm = [2.5, 0.5, 0.5] }}\n\n[[boundary]]\nname = \"right\"\nkind = \"velocity\"\nvelocity_nm_per_ns = [30.0, 0.0, 0.0]\nregion = {{ shape = \"box\", min_nm = [36.5, -0.5, -0.5], max_nm = [39.5, 0.5, 0.5] }}\n",
+            fiber("f", 40, 0.0, [0.0, 0.0, 0.0])
+        ),
         EnergyScene::ContactVdw => format!(
             "{head}{material}{}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 1\nfrom_nm = -0.5\nto_nm = 0.5\nvelocity_from = [0.0, 100.0, 0.0]\nvelocity_to = [0.0, -100.0, 0.0]\n\n[contact]\nform = \"fiber\"\nrange_nm = 1.0\nskin_nm = 0.3\n\n[vdw]\nshift = true\nskin_nm = 0.3\n",
             fiber("lo", 12, 0.0, [0.0, -1.5, 0.0]),
@@ -54,6 +63,7 @@ pub fn duration_ns(which: EnergyScene) -> f64 {
     match which {
         EnergyScene::ElasticFiber => 0.5,
         EnergyScene::ContactVdw => 0.04,
+        EnergyScene::PulledFiber => 0.3,
     }
 }
 
@@ -70,7 +80,8 @@ pub struct Drift {
     pub dt: f64,
     /// max_t |H(t) − H(0)| / max_t KE(t), with H = total energy − external
     /// work (kinetic + strain + contact + vdW; no boundaries here, so the
-    /// work is 0), sampled at the same 1000 physical times for every dt.
+    /// work is 0 without boundaries), sampled at the same physical times
+    /// for every dt.
     pub drift: f64,
     /// Largest pair-term energy (contact + vdW) seen, aJ (0 for bonds only).
     pub max_pair: f64,
@@ -80,6 +91,8 @@ pub struct Drift {
     pub max_contact: f64,
     /// Steps.
     pub steps: u64,
+    /// External work at the end of the run, aJ.
+    pub work: f64,
 }
 
 /// Runs `which` for `samples`·`every` steps of dt = [`duration_ns`] /
@@ -116,6 +129,7 @@ pub fn drift(which: EnergyScene, samples: u64, every: u64) -> Result<Drift> {
         max_vdw: vmax,
         max_contact: cmax,
         steps: sim.state.step,
+        work: sim.state.external_work,
     })
 }
 

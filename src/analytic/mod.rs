@@ -275,7 +275,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         format!(
             "simple-cubic PMB bar (ghost-periodic), m = 3, pulse std {} nm: relative error of the centroid speed against the lattice's long-wave speed sqrt(M/ρ), M = cΔx⁴Σ a cos³θ = {:.4} E (not the continuum 1.2 E: at fixed m the lattice sum is scale-free); Δx = 1 nm: {:.3e}, Δx = 0.5 nm: {:.3e} (ratio {:.2}; dispersion predicts ≈ 4); passes if the finest is within 0.5 % and the ratio ≥ 3. Against the continuum sqrt(1.2E/ρ) the errors are {:.3e} and {:.3e}: they tend to the lattice bias {:.3e}",
             wave::PULSE_3D_NM,
-            wave::lattice_modulus(1.0, 3),
+            wave::lattice_modulus(1.0, 3.0),
             e1,
             e2,
             e1 / e2,
@@ -290,6 +290,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
     ));
     let mut txt = Vec::new();
     let mut last = (0.0, 0.0);
+    let mut worst_pred = 0.0f64;
     for (m, dx) in [(2.0, 1.5), (3.0, 1.0), (4.0, 0.75)] {
         let w = if m == 3.0 {
             w1.clone()
@@ -301,10 +302,13 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             })?
         };
         let bias = w.lattice / w.continuum - 1.0;
+        let pred = (w.measured - w.spectral).abs() / w.spectral;
+        worst_pred = worst_pred.max(pred);
         txt.push(format!(
-            "m = {m} (Δx = {dx} nm): {:+.3e} (lattice sum {:+.3e})",
+            "m = {m} (Δx = {dx} nm): {:+.3e} (lattice sum {:+.3e}; measured vs this pulse's lattice prediction {:.1e})",
             w.measured / w.continuum - 1.0,
-            bias
+            bias,
+            pred
         ));
         last = (w.run.cost.error, bias.abs());
     }
@@ -313,20 +317,20 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         .map(|m| {
             (
                 m,
-                ((wave::lattice_modulus(1.0, m as usize) / 1.2).sqrt() - 1.0).abs(),
+                ((wave::lattice_modulus(1.0, m as f64) / 1.2).sqrt() - 1.0).abs(),
             )
         })
         .collect();
     out.push(case(
         "wave_3d_m_convergence",
         format!(
-            "simple-cubic PMB bar (ghost-periodic), δ = 3 nm fixed, pulse std {} nm: relative error of the centroid speed against the continuum sqrt((λ+2μ)/ρ) = sqrt(1.2E/ρ); {}. The lattice sum (no partial volumes) converges to 1.2E only as m → ∞ and not monotonically (series: |sqrt(M_m/1.2E) − 1| for m = 1..12); value = m = 4, tolerance = its lattice-sum bias + 0.5 % (dispersion of this pulse)",
+            "simple-cubic PMB bar (ghost-periodic), δ = 3 nm fixed, pulse std {} nm: relative error of the centroid speed against the continuum sqrt((λ+2μ)/ρ) = sqrt(1.2E/ρ); {}. It does not fall over m = 2..4: the lattice sum (no partial volumes) converges to 1.2E only as m → ∞ and not monotonically (series: |sqrt(M_m/1.2E) − 1| for m = 1..12). Value = m = 4; tolerance = its lattice-sum bias + 0.5 % (this pulse's dispersion), and each m must match its lattice prediction within 1e-3",
             wave::PULSE_3D_NM,
             txt.join(", ")
         ),
         last.0,
         last.1 + 0.005,
-        true,
+        worst_pred < 1e-3,
         curve,
     ));
 
@@ -409,6 +413,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             0.4,
             "energy_order_elastic",
         ),
+        (energy::EnergyScene::PulledFiber, 0.4, "energy_order_pulled"),
         (
             energy::EnergyScene::ContactVdw,
             0.1,
@@ -418,6 +423,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         let (runs, slope) = energy::energy_drift_order(which, q, 3)?;
         let desc = match which {
             energy::EnergyScene::ElasticFiber => "wavy fiber (40 nodes, σ = 0.3), bonds only, stretching, bending and rotating for 0.5 ns",
+            energy::EnergyScene::PulledFiber => "straight fiber (40 nodes) fixed at one end and pulled at 30 nm/ns at the other, with transverse waves, for 0.3 ns (external work by the grips)",
             energy::EnergyScene::ContactVdw => "two fibers fired at each other at ±100 nm/ns with [contact] (fiber form, 1 nm) and [vdw] (shifted), approach, contact and bounce in 0.04 ns",
         };
         out.push(case(

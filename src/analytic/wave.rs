@@ -113,22 +113,24 @@ pub fn chain_spectral_velocity(k0: f64, width_nm: f64, dt: f64, spacing_nm: f64,
 }
 
 /// Angular frequency Ω(k) (rad/ns) of the longitudinal plane wave along x
-/// of the simple-cubic PMB lattice (spacing Δx, δ = mΔx, V = Δx³,
+/// of the simple-cubic PMB lattice (spacing Δx, δ = `horizon_factor`·Δx,
+/// V = Δx³,
 /// c = 12E/(πδ⁴), no partial volumes), continuous time. For u = u_x(x) the
 /// linearised stretch of bond ξ is (u_j − u_i)ξ_x/|ξ|² and its x-force
 /// cV s ξ_x/|ξ|, so ρü_i = Σ_j cV (ξ_x²/|ξ|³)(u_j − u_i) and
 /// ρΩ² = Σ_j cV (ξ_x²/|ξ|³)(1 − cos kξ_x) (lateral parts cancel by the
 /// ±y, ±z symmetry of the partners).
-pub fn lattice_omega(k: f64, e_gpa: f64, rho: f64, spacing_nm: f64, m: usize) -> f64 {
-    let delta = m as f64 * spacing_nm;
+pub fn lattice_omega(k: f64, e_gpa: f64, rho: f64, spacing_nm: f64, horizon_factor: f64) -> f64 {
+    let delta = horizon_factor * spacing_nm;
     let cv = micromodulus_3d(e_gpa, delta) * spacing_nm.powi(3);
-    let r = m as i64;
+    let r = horizon_factor.floor() as i64;
     let mut s = 0.0;
     for a in -r..=r {
         for b in -r..=r {
             for cc in -r..=r {
                 let l2 = (a * a + b * b + cc * cc) as f64;
-                if l2 == 0.0 || l2 > (m * m) as f64 * (1.0 + 1e-12) {
+                // Bonds form for |ξ| ≤ δ (src/model/bonds.rs, neighbors::within).
+                if l2 == 0.0 || l2 > horizon_factor * horizon_factor * (1.0 + 1e-12) {
                     continue;
                 }
                 let xi = l2.sqrt() * spacing_nm;
@@ -143,13 +145,14 @@ pub fn lattice_omega(k: f64, e_gpa: f64, rho: f64, spacing_nm: f64, m: usize) ->
 /// Long-wave modulus M (GPa) of the simple-cubic PMB lattice under
 /// uniaxial strain along x, no partial volumes: ρΩ² = Σ_j cV(ξ_x²/|ξ|³)(1 −
 /// cos kξ_x) → k²·½Σ_j cV ξ_x⁴/|ξ|³, i.e. M = cΔx⁴ Σ_{a>0,|ξ|≤δ} a cos³θ
-/// with c = 12E/(πδ⁴) (tests/solver_physics.rs derives the same sum from
-/// the static force across a plane). The continuum value is λ + 2μ = 1.2E.
-pub fn lattice_modulus(e_gpa: f64, m: usize) -> f64 {
+/// with c = 12E/(πδ⁴), δ = `horizon_factor`·Δx (tests/solver_physics.rs
+/// derives the same sum from the static force across a plane); M does not
+/// depend on Δx. The continuum value is λ + 2μ = 1.2E.
+pub fn lattice_modulus(e_gpa: f64, horizon_factor: f64) -> f64 {
     let spacing = 1.0;
-    let delta = m as f64 * spacing;
+    let delta = horizon_factor * spacing;
     let c = micromodulus_3d(e_gpa, delta);
-    let r = m as i64;
+    let r = horizon_factor.floor() as i64;
     let mut sum = 0.0;
     for a in 1..=r {
         for b in -r..=r {
@@ -466,10 +469,10 @@ safety_factor = {:?}
         }
     };
     let continuum = (1.2 * E_GPA / RHO).sqrt();
-    let lattice = (lattice_modulus(E_GPA, m) / RHO).sqrt();
+    let lattice = (lattice_modulus(E_GPA, k.horizon_factor) / RHO).sqrt();
     let (speed, series) = pulse_run(&mut sim, &centre, 6.0 * w, w, 0.0, &slave, lattice)?;
     let err = (speed - continuum).abs() / continuum;
-    let om = |kk: f64| lattice_omega(kk, E_GPA, RHO, dx, m);
+    let om = |kk: f64| lattice_omega(kk, E_GPA, RHO, dx, k.horizon_factor);
     let spectral = spectral_velocity(&om, 0.0, w, sim.dt, dx);
     Ok(Wave3d {
         measured: speed,
