@@ -839,8 +839,8 @@ fn critical_stretch_near_zero_breaks_everything_at_once() {
     }
     assert_finite_state(&sim, "s0 = 1e-12");
     let t = sim.time();
-    for i in 0..10 {
-        let want = sim.model.nodes.position[i] + v0[i] * t;
+    for (i, v) in v0.iter().enumerate() {
+        let want = sim.model.nodes.position[i] + v * t;
         assert!(
             (sim.state.pos[i] - want).norm() < 1e-12,
             "node {i} flies freely"
