@@ -118,6 +118,19 @@ impl Simulation {
                 run.safety_factor * stable
             }
         };
+        // A zero step (from a zero-length bond, say) would never reach a
+        // run's duration.
+        if !(dt > 0.0 && dt.is_finite()) {
+            let (_, node) = model.stable_dt();
+            return Err(Error::invalid(
+                "run.dt_ns",
+                dt,
+                format!(
+                    "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
+                    node.map_or("none".into(), |n| n.to_string())
+                ),
+            ));
+        }
         let bcs = Boundaries::from_scene(scene, &model)?;
         let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);

@@ -1,4 +1,5 @@
-//! `perinet validate`: runs every validation case and writes
+//! `perinet validate`: runs every validation case (the LAMMPS cases
+//! below, then the analytical ones of [`crate::analytic`]) and writes
 //! `report.json` and `REPORT.md` with a PNG plot per case.
 //!
 //! A LAMMPS case is a folder `lammps_inputs/<case>/` with `scene.toml` and
@@ -325,6 +326,8 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             series: Vec::new(),
         });
     }
+    // The analytical cases (wave speeds, fracture stretch, energy drift).
+    cases.extend(crate::analytic::cases()?);
     let report = Report {
         cases,
         lammps_version: version,
@@ -360,9 +363,10 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
         ));
     }
     md.push_str("\nPlots: log10 of the worst relative difference (vertical, 1e-16 at the bottom, 1 at the top; the red line is the tolerance) against the step (horizontal), per case.\n\n");
+    md.push_str("Plots of the analytic cases: the case's series (said in its metric: distance travelled, bonds broken, ...) on a linear scale from its least (bottom) to its largest value (top), against the step or index.\n\n");
     for c in r.cases.iter().filter(|c| !c.series.is_empty()) {
-        let file = format!("plot_{}.png", c.name);
-        plot(&out.join(&file), &c.series, c.tolerance)?;
+        let file = format!("plot_{}.png", file_name(&c.name));
+        plot(&out.join(&file), &c.series, c.tolerance, c.kind == "lammps")?;
         md.push_str(&format!("### {}\n\n![{}]({file})\n\n", c.name, c.name));
     }
     write_atomic(&out.join("REPORT.md"), |w| {
@@ -370,9 +374,25 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
     })
 }
 
-/// A text-free log plot (labels are in REPORT.md: plotters is built without
-/// fonts): log10(value) from −16 (bottom) to 0 (top) against the step.
-fn plot(path: &Path, series: &[(u64, f64)], tol: f64) -> Result<()> {
+/// A file name from a case name: letters, digits, `_` and `-` kept, the
+/// rest `_`.
+fn file_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// A text-free plot (labels are in REPORT.md: plotters is built without
+/// fonts) against the step: with `log`, log10(value) from −16 (bottom) to
+/// 0 (top) and the tolerance as a red line; otherwise linear from the
+/// series' least to its largest value.
+fn plot(path: &Path, series: &[(u64, f64)], tol: f64, log: bool) -> Result<()> {
     use plotters::prelude::*;
     let tmp = path.with_extension("tmp.png");
     let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
@@ -381,25 +401,38 @@ fn plot(path: &Path, series: &[(u64, f64)], tol: f64) -> Result<()> {
         root.fill(&WHITE)?;
         let smax = series.iter().map(|s| s.0).max().unwrap_or(1).max(1) as f64;
         let px = |s: f64| 20 + ((w - 40) as f64 * s / smax) as i32;
+        let (lo, hi) = series
+            .iter()
+            .filter(|s| s.1.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s.1), b.max(s.1))
+            });
+        let span = if hi > lo { hi - lo } else { 1.0 };
         let py = |v: f64| {
-            let l = v.max(1e-16).log10().clamp(-16.0, 0.0);
-            20 + ((h - 40) as f64 * (-l / 16.0)) as i32
+            let frac = if log {
+                -v.max(1e-16).log10().clamp(-16.0, 0.0) / 16.0
+            } else {
+                ((hi - v) / span).clamp(0.0, 1.0)
+            };
+            20 + ((h - 40) as f64 * frac) as i32
         };
         root.draw(&Rectangle::new(
             [(20, 20), (w - 20, h - 20)],
             BLACK.stroke_width(1),
         ))?;
-        for d in 1..16 {
+        for d in (1..16).filter(|_| log) {
             let y = 20 + (h - 40) * d / 16;
             root.draw(&PathElement::new(
                 vec![(20, y), (w - 20, y)],
                 RGBColor(225, 225, 225),
             ))?;
         }
-        root.draw(&PathElement::new(
-            vec![(20, py(tol)), (w - 20, py(tol))],
-            RED.stroke_width(2),
-        ))?;
+        if log {
+            root.draw(&PathElement::new(
+                vec![(20, py(tol)), (w - 20, py(tol))],
+                RED.stroke_width(2),
+            ))?;
+        }
         let pts: Vec<(i32, i32)> = series.iter().map(|&(s, v)| (px(s as f64), py(v))).collect();
         root.draw(&PathElement::new(pts.clone(), BLUE.stroke_width(2)))?;
         for p in pts {
