@@ -10,6 +10,7 @@
 
 pub mod overrides;
 mod physics;
+pub mod preset;
 mod region;
 mod validate;
 
@@ -74,6 +75,11 @@ pub struct Scene {
     /// Initial velocity field.
     #[serde(default)]
     pub initial_velocity: Option<InitialVelocitySpec>,
+    /// Named speed–accuracy preset (`fast`, `balanced`, `accurate`): the
+    /// lowest layer, filling only the knobs the scene leaves out (see
+    /// [`preset`]; applied when the scene is read).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
     /// A base scene file this one extends (resolved when the file is read).
     #[serde(default, skip_serializing)]
     pub extends: Option<String>,
@@ -333,14 +339,18 @@ impl Scene {
         for s in sets {
             overrides::apply(&mut table, s)?;
         }
-        let scene: Scene = match text {
-            Some(t) if sets.is_empty() => toml::from_str(t),
-            _ => Scene::deserialize(toml::Value::Table(table)),
-        }
-        .map_err(|e| Error::SceneParse {
+        let parse_err = |e: toml::de::Error| Error::SceneParse {
             path: origin.to_string(),
             message: e.to_string(),
-        })?;
+        };
+        let text = text.filter(|_| sets.is_empty());
+        // Schema errors of the file's own text first (they carry lines).
+        let from_text: Option<Scene> = text.map(toml::from_str).transpose().map_err(parse_err)?;
+        // The preset is the lowest layer: it fills only keys still absent.
+        let scene = match (preset::apply(&mut table)?, from_text) {
+            (false, Some(s)) => s,
+            _ => Scene::deserialize(toml::Value::Table(table)).map_err(parse_err)?,
+        };
         scene.validate()?;
         Ok(scene)
     }
