@@ -549,6 +549,10 @@ fn test1_vdw() -> perinet::Result<Vec<Point>> {
         &default,
         Metric::Vdw,
     )?);
+    if let Some(dir) = Path::new(&free).parent() {
+        // The temporary copy is not needed any more (a failure is harmless).
+        let _ = std::fs::remove_dir_all(dir);
+    }
     Ok(pts)
 }
 
