@@ -536,49 +536,16 @@ fn test1_vdw() -> perinet::Result<Vec<Point>> {
         &default,
         Metric::Vdw,
     )?);
-    // The shipped scene sets `cutoff_factor = 2.5` (the default) itself,
-    // which a preset does not override: the presets run on a copy without
-    // that line, so that they act as in a scene that leaves it out.
-    let free = scene_without_cutoff(path)?;
     pts.extend(membrane_case(
         "test1_vdw",
-        &free,
+        path,
         VDW_NS,
         &preset_settings(),
         &reference,
         &default,
         Metric::Vdw,
     )?);
-    if let Some(dir) = Path::new(&free).parent() {
-        // The temporary copy is not needed any more (a failure is harmless).
-        let _ = std::fs::remove_dir_all(dir);
-    }
     Ok(pts)
-}
-
-/// A copy of a scene file without its `cutoff_factor` line, written to a
-/// temporary directory (its `extends` made absolute); returns its path.
-fn scene_without_cutoff(path: &str) -> perinet::Result<String> {
-    let src = Path::new(path);
-    let text = std::fs::read_to_string(src).map_err(|e| perinet::Error::io(src, e))?;
-    let dir = std::env::temp_dir().join(format!("perinet_tradeoff_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| perinet::Error::io(&dir, e))?;
-    let base = std::fs::canonicalize(src.parent().unwrap_or(Path::new(".")))
-        .map_err(|e| perinet::Error::io(src, e))?;
-    let out: Vec<String> = text
-        .lines()
-        .filter(|l| !l.trim_start().starts_with("cutoff_factor"))
-        .map(|l| match l.strip_prefix("extends = \"") {
-            Some(rest) => format!(
-                "extends = {:?}",
-                base.join(rest.trim_end_matches('"')).display().to_string()
-            ),
-            None => l.to_string(),
-        })
-        .collect();
-    let file = dir.join("test1_stretch_vdw_no_cutoff.toml");
-    std::fs::write(&file, out.join("\n") + "\n").map_err(|e| perinet::Error::io(&file, e))?;
-    Ok(file.display().to_string())
 }
 
 /// The analytic cases over horizon factor, spacing and safety factor.
@@ -825,7 +792,7 @@ fn case_doc(case: &str) -> String {
             "Test 1 (`scenes/test1_stretch.toml`, contact on), the first {TEST1_NS} ns: elastic until about 1.6 ns, then the first bonds break and the grip force falls. Reference: the same scene at `run.safety_factor = {TEST1_REF_SAFETY}`. Sampled every {SAMPLE_NS} ns (linear interpolation between the two steps around each sample time): the grip reactions R_x of `right` and `left` (nN) and the bond strain energy U (aJ). Parts, each a relative L2 difference ‖x − x_ref‖₂/‖x_ref‖₂ over the samples of the elastic window t ≤ {TEST1_ELASTIC_NS} ns: *strain* (U); *reactions* (R_x of either grip, averaged over bins of {BIN_NS} ns first; the larger of the two); *onset*: |t₁₀ − t₁₀,ref|/t₁₀,ref with t₁₀ the time of the first step with ≥ {ONSET_BONDS} broken bonds. **Error = strain**: the *noise floor* row (the default run against one whose time step is 1.4 % smaller, a change too small to matter for an integrator of order 2) shows that the reactions and the onset time of this network move by about that much under any perturbation (the wavy fibers' contacts and the first breaks are sensitive), so no setting can be told apart by them; they are listed, not used. *Whole run*: the raw series over all {TEST1_NS} ns, fracture included (largest of the three), likewise dominated by that sensitivity."
         ),
         "test1_vdw" => format!(
-            "Test 1 with van der Waals (`scenes/test1_stretch_vdw.toml`), the first {VDW_NS} ns; the van der Waals pull breaks bonds from about 0.02 ns on, so there is no elastic window. Reference: `vdw.cutoff_factor = {VDW_REF_CUTOFF}`, `run.safety_factor = {VDW_REF_SAFETY}`. Parts: *force0*: relative L2 difference over all nodes of the force-density field of the set-up evaluation (t = 0, before any step: the truncation of the Lennard-Jones tail alone); *strain* and *reactions* as for `test1` but over the whole {VDW_NS} ns. **Error = max(force0, strain)**; the reactions are listed (noise floor). The shipped scene sets `cutoff_factor = 2.5` itself, which a preset leaves alone; the preset rows run a copy of it without that line (`scene_without_cutoff` in the example)."
+            "Test 1 with van der Waals (`scenes/test1_stretch_vdw.toml`), the first {VDW_NS} ns; the van der Waals pull breaks bonds from about 0.02 ns on, so there is no elastic window. Reference: `vdw.cutoff_factor = {VDW_REF_CUTOFF}`, `run.safety_factor = {VDW_REF_SAFETY}`. Parts: *force0*: relative L2 difference over all nodes of the force-density field of the set-up evaluation (t = 0, before any step: the truncation of the Lennard-Jones tail alone); *strain* and *reactions* as for `test1` but over the whole {VDW_NS} ns. **Error = max(force0, strain)**; the reactions are listed (noise floor)."
         ),
         "test1_m" => format!(
             "`bonds.horizon_factor` m on Test 1 (safety 0.7), {TEST1_NS} ns, metric as for `test1` (error = strain in the elastic window), against the default m = 3 model's reference. A change of the model (m neighbours per side, the micromodulus recalibrated so that E is kept: c = 2E/(AΔx²m(m+1)), src/model/calibrate.rs), so the \"error\" measures how much the result depends on m, not accuracy: the network has no finer model to converge to at a fixed node spacing. Not on any front, not in the presets. NaN onset: fewer than {ONSET_BONDS} bonds broke in {TEST1_NS} ns."
