@@ -338,14 +338,16 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
     let (sim, ex) = export_is_current(&dir, &scene);
     assert!(ex
         .deck
-        .contains("pair_style hybrid/overlay peri/pmb table linear 100000"));
+        .contains("pair_style hybrid/overlay peri/pmb table linear "));
     let table = ex.table.expect("a table");
     let v = scene.vdw.as_ref().unwrap();
     let term = perinet::forces::VdwForce::new(v, &sim.model);
     let (eps, sigma, rc) = term.pair_params(0, 20, &sim.model);
     let r_cap = v.cap_factor * sigma;
-    let (inner, cut2) = perinet::lammps::export::table_grid(r_cap, rc);
-    let delta = (cut2 - inner) / (perinet::lammps::export::TABLE_POINTS - 1) as f64;
+    let (points, inner) = perinet::lammps::export::table_grid(&[(r_cap, rc)]);
+    let (inner, cut2) = (inner[0], rc * rc);
+    assert!(ex.deck.contains(&format!("table linear {points}")));
+    let delta = (cut2 - inner) / (points - 1) as f64;
     let k = (r_cap * r_cap - inner) / delta;
     assert!((k - k.round()).abs() < 1e-6, "cap at grid index {k}");
     assert!(
@@ -359,7 +361,7 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         .filter(|l| l.split_whitespace().count() == 4)
         .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
         .collect();
-    assert_eq!(rows.len(), perinet::lammps::export::TABLE_POINTS);
+    assert_eq!(rows.len(), points);
     for row in rows.iter().step_by(997) {
         let (u, f) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, row[1]);
         assert!((row[2] - u / vol).abs() <= 1e-12 * (eps / vol), "{row:?}");
@@ -379,7 +381,7 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
     );
     assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
-    // Measured 2.4e-8: linear interpolation in r² over 100,000 points.
+    // Measured 2.0e-8: linear interpolation in r² over 119,696 points.
     assert!(
         c.worst <= 1e-6,
         "largest max-norm relative difference {:e}",

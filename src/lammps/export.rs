@@ -39,41 +39,65 @@ pub struct Export {
     /// The input deck (`in.lammps`), reading `data.peri`.
     pub deck: String,
     /// The tabulated van der Waals potential (`vdw.table`), when the scene's
-    /// Lennard-Jones core is capped (see [`TABLE_POINTS`]).
+    /// Lennard-Jones core is capped (see [`table_grid`]).
     pub table: Option<String>,
     /// Features not expressed (empty unless forced).
     pub warnings: Vec<String>,
 }
 
-/// Points of the exported `pair_style table`, uniform in r² (LAMMPS
-/// `RSQ`) up to the cutoff; LAMMPS's `linear` style interpolates linearly
-/// in r² between them, and its internal grid (pair_table.cpp
+/// Fewest points of the exported `pair_style table`, uniform in r²
+/// (LAMMPS `RSQ`) up to the cutoff; LAMMPS's `linear` style interpolates
+/// linearly in r² between them, and its internal grid (pair_table.cpp
 /// compute_table: innersq + i·delta) is this one. See [`table_grid`].
-pub const TABLE_POINTS: usize = 100_000;
+pub const TABLE_POINTS_MIN: usize = 100_000;
 
-/// The (r²_inner, r²_cut) of the exported table, nm². The force's slope
-/// jumps at the cap, so r_cap² is put exactly on a grid point (linear
-/// interpolation across the kink erred by 1e-3 of the force on the
-/// membrane). r²_inner is then below one spacing, about 5e-5 nm² for
-/// σ = 0.89 nm: LAMMPS stops with "Pair distance < table inner cutoff"
-/// below √r²_inner ≈ 0.007 nm, far closer than generated fibers start
-/// (0.11 nm in the shipped membrane).
-pub fn table_grid(r_cap_nm: f64, cutoff_nm: f64) -> (f64, f64) {
+/// Most points of the exported table.
+pub const TABLE_POINTS_MAX: usize = 131_072;
+
+/// r²_inner (nm²) of a table of `points` points up to `cutoff_nm` with
+/// r_cap² exactly on a grid point: with n1 = points − 1 and k the grid
+/// index of the cap, innersq + k(rc² − innersq)/n1 = r_cap² gives
+/// innersq = (r_cap² n1 − k rc²)/(n1 − k), k = floor(n1 r_cap²/rc²).
+/// None when that is not positive.
+fn table_inner(points: usize, r_cap_nm: f64, cutoff_nm: f64) -> Option<f64> {
     let (c2, rc2) = (r_cap_nm * r_cap_nm, cutoff_nm * cutoff_nm);
-    let n1 = (TABLE_POINTS - 1) as f64;
-    if !(c2 > 0.0 && c2 < rc2) {
-        return (rc2 / n1, rc2);
-    }
-    // k grid steps below the cap: delta = (rc² − c²)/(n1 − k) and
-    // inner = c² − k·delta; the largest k that keeps inner > 0.
-    let mut k = (n1 * c2 / rc2).floor();
-    loop {
-        let delta = (rc2 - c2) / (n1 - k);
-        let inner = c2 - k * delta;
-        if inner > 0.0 || k == 0.0 {
-            return (inner.max(delta * 1e-3), rc2);
-        }
-        k -= 1.0;
+    let n1 = (points - 1) as f64;
+    let k = (n1 * c2 / rc2).floor();
+    let inner = (c2 * n1 - k * rc2) / (n1 - k);
+    (inner > 0.0 && c2 < rc2).then_some(inner)
+}
+
+/// The grid of the exported table for (r_cap, cutoff) pairs, nm: the
+/// number of points (one for all tables: LAMMPS's `table linear N` is
+/// global) and each table's r²_inner. The force's slope jumps at the cap,
+/// so r_cap² is put exactly on a grid point (linear interpolation across
+/// the kink erred by 1e-3 of the force on the membrane); of the point
+/// counts in [TABLE_POINTS_MIN, TABLE_POINTS_MAX] the one with the
+/// smallest largest r²_inner is taken, because LAMMPS stops with "Pair
+/// distance < table inner cutoff" below √r²_inner: 2.4e-5 nm for the
+/// membrane's σ = 0.891 nm (without contact in the deck, crossing fibers
+/// pass within 0.0014 nm of each other in Test 1 with van der Waals).
+pub fn table_grid(caps: &[(f64, f64)]) -> (usize, Vec<f64>) {
+    let worst = |n: usize| -> Option<f64> {
+        caps.iter()
+            .map(|&(c, rc)| table_inner(n, c, rc))
+            .try_fold(0.0f64, |w, x| Some(w.max(x?)))
+    };
+    let best = (TABLE_POINTS_MIN..=TABLE_POINTS_MAX)
+        .filter_map(|n| Some((worst(n)?, n)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((_, n)) => (
+            n,
+            caps.iter()
+                .map(|&(c, rc)| table_inner(n, c, rc).unwrap_or(0.0))
+                .collect(),
+        ),
+        // Caps outside (0, cutoff): no kink inside the table.
+        None => (
+            TABLE_POINTS_MIN,
+            caps.iter().map(|&(_, rc)| rc * rc * 1e-12).collect(),
+        ),
     }
 }
 
@@ -306,6 +330,8 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             );
             let vol = m.nodes.volume[0];
             let term = crate::forces::VdwForce::new(v, m);
+            // (a, b, ε, σ, rc) of each material pair present.
+            let mut pairs = Vec::new();
             for a in 0..nmat {
                 for b in a..nmat {
                     let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
@@ -320,48 +346,50 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                     let ib = m.nodes.material.iter().position(|x| *x as usize == b);
                     if let (Some(ia), Some(ib)) = (ia, ib) {
                         let (eps, sigma, rc) = term.pair_params(ia, ib, m);
-                        let key = format!("VDW_{}_{}", a + 1, b + 1);
-                        let (r2lo, r2hi) = table_grid(v.cap_factor * sigma, rc);
-                        let _ = writeln!(
-                            file,
-                            "\n{key}\nN {TABLE_POINTS} RSQ {:.17e} {rc:.17e}\n",
-                            r2lo.sqrt()
-                        );
-                        for k in 0..TABLE_POINTS {
-                            // RSQ spacing, as LAMMPS pair_table.cpp computes it.
-                            let r2 = r2lo + (r2hi - r2lo) * k as f64 / (TABLE_POINTS - 1) as f64;
-                            let r = r2.sqrt();
-                            // lj() is zero at r ≥ rc; the last point takes
-                            // the limit from inside (LAMMPS interpolates up
-                            // to it and cuts at rsq < rc² itself).
-                            let (u, f) = crate::forces::vdw::lj(
-                                eps,
-                                sigma,
-                                rc,
-                                v.cap_factor * sigma,
-                                v.shift,
-                                r.min(rc * (1.0 - 1e-15)),
-                            );
-                            let _ = writeln!(
-                                file,
-                                "{} {r:.17e} {:.17e} {:.17e}",
-                                k + 1,
-                                u / vol,
-                                f / vol
-                            );
-                        }
+                        pairs.push((a, b, eps, sigma, rc));
                         let _ = writeln!(
                             lines,
-                            "pair_coeff {} {} table vdw.table {key} {rc:e}",
+                            "pair_coeff {} {} table vdw.table VDW_{}_{} {rc:e}",
+                            a + 1,
+                            b + 1,
                             a + 1,
                             b + 1
                         );
                     }
                 }
             }
+            let caps: Vec<(f64, f64)> = pairs.iter().map(|p| (v.cap_factor * p.3, p.4)).collect();
+            let (points, inner) = table_grid(&caps);
+            for (&(a, b, eps, sigma, rc), r2lo) in pairs.iter().zip(inner) {
+                let r2hi = rc * rc;
+                let _ = writeln!(
+                    file,
+                    "\nVDW_{}_{}\nN {points} RSQ {:.17e} {rc:.17e}\n",
+                    a + 1,
+                    b + 1,
+                    r2lo.sqrt()
+                );
+                for k in 0..points {
+                    // RSQ spacing, as LAMMPS pair_table.cpp computes it.
+                    let r2 = r2lo + (r2hi - r2lo) * k as f64 / (points - 1) as f64;
+                    let r = r2.sqrt();
+                    // lj() is zero at r ≥ rc; the last point takes the
+                    // limit from inside (LAMMPS interpolates up to it and
+                    // cuts at rsq < rc² itself).
+                    let (u, f) = crate::forces::vdw::lj(
+                        eps,
+                        sigma,
+                        rc,
+                        v.cap_factor * sigma,
+                        v.shift,
+                        r.min(rc * (1.0 - 1e-15)),
+                    );
+                    let _ = writeln!(file, "{} {r:.17e} {:.17e} {:.17e}", k + 1, u / vol, f / vol);
+                }
+            }
             let _ = writeln!(
                 d,
-                "pair_style hybrid/overlay peri/pmb table linear {TABLE_POINTS}"
+                "pair_style hybrid/overlay peri/pmb table linear {points}"
             );
             d.push_str(&lines);
             table = Some(file);
