@@ -317,56 +317,61 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
         let _ = writeln!(d, "read_data data.peri");
     }
     let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
+    // Per material pair present: the peri/pmb coefficients and, with van
+    // der Waals, the pair's (ε, σ, rc).
+    let lj_term = vdw.map(|v| crate::forces::VdwForce::new(v, m));
+    let mut pairs = Vec::new();
+    for a in 0..nmat {
+        for b in a..nmat {
+            let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+            let peri = format!("{c:e} {dl:e} {:e} 0.0", s0[0]);
+            let ia = m.nodes.material.iter().position(|x| *x as usize == a);
+            let ib = m.nodes.material.iter().position(|x| *x as usize == b);
+            let lj = match (&lj_term, ia, ib) {
+                (Some(t), Some(ia), Some(ib)) => Some(t.pair_params(ia, ib, m)),
+                _ => None,
+            };
+            pairs.push((a + 1, b + 1, peri, lj));
+        }
+    }
+    let vol = m.nodes.volume[0];
     let mut table = None;
     match vdw {
+        None => {
+            let _ = writeln!(d, "pair_style peri/pmb");
+            for (a, b, peri, _) in &pairs {
+                let _ = writeln!(d, "pair_coeff {a} {b} {peri}");
+            }
+        }
         Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => {
             // The capped core as `pair_style table`: energies and forces
             // from perinet's own lj(), divided by the node volume like ε.
-            let mut lines = String::new();
+            let lj: Vec<(usize, usize, f64, f64, f64)> = pairs
+                .iter()
+                .filter_map(|(a, b, _, lj)| lj.map(|(e, s, rc)| (*a, *b, e, s, rc)))
+                .collect();
+            let caps: Vec<(f64, f64)> = lj.iter().map(|p| (v.cap_factor * p.3, p.4)).collect();
+            let (points, inner) = table_grid(&caps);
+            let _ = writeln!(
+                d,
+                "pair_style hybrid/overlay peri/pmb table linear {points}"
+            );
+            for (a, b, peri, lj) in &pairs {
+                let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
+                if let Some((_, _, rc)) = lj {
+                    let _ = writeln!(d, "pair_coeff {a} {b} table vdw.table VDW_{a}_{b} {rc:e}");
+                }
+            }
             let mut file = format!(
                 "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, divided by the node volume; units nano (aJ/nm^3, nN/nm^3)\n",
                 env!("CARGO_PKG_VERSION"),
                 v.cap_factor
             );
-            let vol = m.nodes.volume[0];
-            let term = crate::forces::VdwForce::new(v, m);
-            // (a, b, ε, σ, rc) of each material pair present.
-            let mut pairs = Vec::new();
-            for a in 0..nmat {
-                for b in a..nmat {
-                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
-                    let _ = writeln!(
-                        lines,
-                        "pair_coeff {} {} peri/pmb {c:e} {dl:e} {:e} 0.0",
-                        a + 1,
-                        b + 1,
-                        s0[0]
-                    );
-                    let ia = m.nodes.material.iter().position(|x| *x as usize == a);
-                    let ib = m.nodes.material.iter().position(|x| *x as usize == b);
-                    if let (Some(ia), Some(ib)) = (ia, ib) {
-                        let (eps, sigma, rc) = term.pair_params(ia, ib, m);
-                        pairs.push((a, b, eps, sigma, rc));
-                        let _ = writeln!(
-                            lines,
-                            "pair_coeff {} {} table vdw.table VDW_{}_{} {rc:e}",
-                            a + 1,
-                            b + 1,
-                            a + 1,
-                            b + 1
-                        );
-                    }
-                }
-            }
-            let caps: Vec<(f64, f64)> = pairs.iter().map(|p| (v.cap_factor * p.3, p.4)).collect();
-            let (points, inner) = table_grid(&caps);
-            for (&(a, b, eps, sigma, rc), r2lo) in pairs.iter().zip(inner) {
+            for (&(a, b, eps, sigma, rc), r2lo) in lj.iter().zip(inner) {
                 let r2hi = rc * rc;
                 let _ = writeln!(
                     file,
-                    "\nVDW_{}_{}\nN {points} RSQ {:.17e} {rc:.17e}\n",
-                    a + 1,
-                    b + 1,
+                    "\nVDW_{a}_{b}\nN {points} RSQ {:.17e} {rc:.17e}\n",
                     r2lo.sqrt()
                 );
                 for k in 0..points {
@@ -387,62 +392,26 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                     let _ = writeln!(file, "{} {r:.17e} {:.17e} {:.17e}", k + 1, u / vol, f / vol);
                 }
             }
-            let _ = writeln!(
-                d,
-                "pair_style hybrid/overlay peri/pmb table linear {points}"
-            );
-            d.push_str(&lines);
             table = Some(file);
         }
         Some(v) => {
-            let mut lj_cut: f64 = 0.0;
-            let mut lines = String::new();
-            let vol = m.nodes.volume[0];
-            for a in 0..nmat {
-                for b in a..nmat {
-                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
-                    let _ = writeln!(
-                        lines,
-                        "pair_coeff {} {} peri/pmb {c:e} {dl:e} {:e} 0.0",
-                        a + 1,
-                        b + 1,
-                        s0[0]
-                    );
-                    let term = crate::forces::VdwForce::new(v, m);
-                    let ia = m.nodes.material.iter().position(|x| *x as usize == a);
-                    let ib = m.nodes.material.iter().position(|x| *x as usize == b);
-                    if let (Some(ia), Some(ib)) = (ia, ib) {
-                        let (eps, sigma, rc) = term.pair_params(ia, ib, m);
-                        lj_cut = lj_cut.max(rc);
-                        let _ = writeln!(
-                            lines,
-                            "pair_coeff {} {} lj/cut {:e} {sigma:e} {rc:e}",
-                            a + 1,
-                            b + 1,
-                            eps / vol
-                        );
-                    }
-                }
-            }
+            let lj_cut = pairs
+                .iter()
+                .filter_map(|p| p.3.map(|x| x.2))
+                .fold(0.0, f64::max);
             let _ = writeln!(d, "pair_style hybrid/overlay peri/pmb lj/cut {lj_cut:e}");
-            d.push_str(&lines);
-            if v.shift {
-                let _ = writeln!(d, "pair_modify shift yes");
-            }
-        }
-        None => {
-            let _ = writeln!(d, "pair_style peri/pmb");
-            for a in 0..nmat {
-                for b in a..nmat {
-                    let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+            for (a, b, peri, lj) in &pairs {
+                let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
+                if let Some((eps, sigma, rc)) = lj {
                     let _ = writeln!(
                         d,
-                        "pair_coeff {} {} {c:e} {dl:e} {:e} 0.0",
-                        a + 1,
-                        b + 1,
-                        s0[0]
+                        "pair_coeff {a} {b} lj/cut {:e} {sigma:e} {rc:e}",
+                        eps / vol
                     );
                 }
+            }
+            if v.shift {
+                let _ = writeln!(d, "pair_modify shift yes");
             }
         }
     }
