@@ -11,6 +11,8 @@ use perinet::geometry::Vec3;
 use perinet::model::Model;
 use perinet::scene::{BreakRule, Scene};
 
+mod common;
+
 fn forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
     let mut f = vec![Vec3::zeros(); pos.len()];
     let mut e = vec![0.0; pos.len()];
@@ -24,31 +26,7 @@ fn forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
 }
 
 fn chain_model(n: usize, m: usize) -> Model {
-    let text = format!(
-        r#"
-name = "c"
-domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{}.0, 1.0, 1.0] }}
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
-critical_stretch = inf
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-9, 1.0e-9, 1.0e-9] }}
-[bonds]
-horizon_factor = {m}.0
-crossover = "decoupled"
-"#,
-        n + 1
-    );
+    let text = common::chain_text_with(n, E_GPA, RHO, m as f64);
     Model::from_scene(&Scene::from_toml_str(&text, "chain", &[]).unwrap()).unwrap()
 }
 

@@ -28,54 +28,13 @@ use perinet::Error;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Young's modulus of the chain, GPa.
-const E_GPA: f64 = 2.0;
-/// Density of the chain, ag/nm³.
-const RHO: f64 = 1.0e-6;
-
-fn sets(s: &[&str]) -> Vec<String> {
-    s.iter().map(|x| x.to_string()).collect()
-}
+mod common;
+use common::{chain_text, sets, E_GPA, RHO};
 
 fn tmp_dir(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("extremes_{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-/// A straight fiber of `n` nodes along +x from within 1e-6 nm of the
-/// origin, spacing 1 nm, diameter 1 nm, s0 = inf, m = 3, no crossovers.
-fn chain_text(n: usize) -> String {
-    format!(
-        r#"
-name = "chain"
-domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [400.0, 1.0, 1.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
-critical_stretch = inf
-
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-6, 1.0e-6, 1.0e-6] }}
-
-[bonds]
-horizon_factor = 3.0
-crossover = "decoupled"
-
-[run]
-steps = 10
-"#
-    )
 }
 
 /// An initial velocity growing linearly along x from −v/2 at x = 0 to

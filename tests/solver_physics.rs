@@ -22,8 +22,8 @@ use perinet::Error;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-const E: f64 = 2.0;
-const RHO: f64 = 1.0e-6;
+mod common;
+use common::{chain_text, sets, E_GPA as E, RHO};
 
 fn manifest(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
@@ -33,46 +33,6 @@ fn tmp_dir(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("solver_physics_{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-fn sets(s: &[&str]) -> Vec<String> {
-    s.iter().map(|x| x.to_string()).collect()
-}
-
-/// A straight fiber of `n` nodes along +x, spacing 1 nm, diameter 1 nm,
-/// starting within 1e-6 nm of the origin (sigma = 0: every segment is
-/// exactly (1, 0, 0)).
-fn chain_text(n: usize) -> String {
-    format!(
-        r#"
-name = "chain"
-domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [400.0, 1.0, 1.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E:?}
-density_ag_per_nm3 = {RHO:?}
-critical_stretch = inf
-
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-6, 1.0e-6, 1.0e-6] }}
-
-[bonds]
-horizon_factor = 3.0
-crossover = "decoupled"
-
-[run]
-steps = 10
-"#
-    )
 }
 
 fn chain_scene(n: usize, extra: &[&str]) -> Scene {

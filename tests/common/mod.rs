@@ -1,0 +1,57 @@
+//! Scene text and small helpers shared by the integration tests (each test
+//! file that needs them declares `mod common;`).
+#![allow(dead_code)]
+
+/// Young's modulus of the test chains, GPa.
+pub const E_GPA: f64 = 2.0;
+/// Density of the test chains, ag/nm³.
+pub const RHO: f64 = 1.0e-6;
+
+/// `--set` style overrides from string slices.
+pub fn sets(s: &[&str]) -> Vec<String> {
+    s.iter().map(|x| x.to_string()).collect()
+}
+
+/// A straight fiber of `n` nodes along +x from within 1e-6 nm of the
+/// origin (σ = 0: every segment is exactly (1, 0, 0)), spacing 1 nm,
+/// diameter 1 nm, s0 = inf, [`E_GPA`], [`RHO`], m = 3, no crossovers,
+/// 10 steps.
+pub fn chain_text(n: usize) -> String {
+    chain_text_with(n, E_GPA, RHO, 3.0)
+}
+
+/// [`chain_text`] with another modulus (GPa), density (ag/nm³) and
+/// horizon factor.
+pub fn chain_text_with(n: usize, e_gpa: f64, rho: f64, horizon_factor: f64) -> String {
+    format!(
+        r#"
+name = "chain"
+domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{len:?}, 1.0, 1.0] }}
+
+[[materials]]
+name = "m"
+youngs_modulus_gpa = {e_gpa:?}
+density_ag_per_nm3 = {rho:?}
+critical_stretch = inf
+
+[[families]]
+name = "f"
+material = "m"
+count = 1
+nodes_per_fiber = {n}
+spacing_nm = 1.0
+diameter_nm = 1.0
+sigma = 0.0
+direction = [1.0, 0.0, 0.0]
+seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-6, 1.0e-6, 1.0e-6] }}
+
+[bonds]
+horizon_factor = {horizon_factor:?}
+crossover = "decoupled"
+
+[run]
+steps = 10
+"#,
+        len = (n as f64 + 1.0).max(400.0)
+    )
+}
