@@ -149,15 +149,18 @@ impl CellGrid {
                 if y < 0 || y >= self.dims[1] as i64 {
                     continue;
                 }
-                for dx in -1..=1i64 {
-                    let x = c[0] + dx;
-                    if x < 0 || x >= self.dims[0] as i64 {
-                        continue;
-                    }
-                    let cell = (z as usize * self.dims[1] + y as usize) * self.dims[0] + x as usize;
-                    for &j in &self.order[self.start[cell]..self.start[cell + 1]] {
-                        f(j);
-                    }
+                // The three cells along x are consecutive in the cell
+                // order, so their points are one contiguous run.
+                let x0 = (c[0] - 1).max(0);
+                let x1 = (c[0] + 1).min(self.dims[0] as i64 - 1);
+                if x0 > x1 {
+                    continue;
+                }
+                let row = (z as usize * self.dims[1] + y as usize) * self.dims[0];
+                for &j in
+                    &self.order[self.start[row + x0 as usize]..self.start[row + x1 as usize + 1]]
+                {
+                    f(j);
                 }
             }
         }
