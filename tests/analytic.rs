@@ -80,24 +80,7 @@ fn lattice_dispersion_matches_direct_force_evaluation() {
     // The static sum of tests/solver_physics.rs (block_under_uniaxial_strain):
     // M = 1.2677 E for m = 3 without partial volumes.
     assert!((lattice_modulus(1.0, 3.0) - 1.267_694_554).abs() < 1e-8);
-    let text = format!(
-        r#"
-name = "b"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
-critical_stretch = inf
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [9, 9, 9]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 3.0
-"#
-    );
+    let text = common::block_text_with([9, 9, 9], E_GPA, RHO);
     let model = Model::from_scene(&Scene::from_toml_str(&text, "b", &[]).unwrap()).unwrap();
     let centre = model
         .nodes

@@ -864,24 +864,8 @@ fn empty_family_is_an_error_naming_the_count() {
 /// horizon_factor = 1 is the smallest accepted (nearest neighbours only).
 #[test]
 fn horizon_below_the_spacing_is_an_error_naming_the_field() {
-    let block = r#"
-name = "block"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 2.0
-density_ag_per_nm3 = 1.0e-6
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [3, 3, 3]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 3.0
-[run]
-steps = 10
-"#;
-    for text in [chain_text(5), block.to_string()] {
+    let block = common::block_text([3, 3, 3]);
+    for text in [chain_text(5), block.clone()] {
         for hf in ["0.5", "0.999"] {
             match Scene::from_toml_str(&text, "t", &[format!("bonds.horizon_factor={hf}")]) {
                 Err(Error::Invalid { field, value, .. }) => {
@@ -894,7 +878,7 @@ steps = 10
     }
     let m = Model::from_scene(&chain(5, &sets(&["bonds.horizon_factor=1.0"]))).unwrap();
     assert_eq!(m.bond_count(), 4, "fiber: nearest neighbours");
-    let sc = Scene::from_toml_str(block, "t", &sets(&["bonds.horizon_factor=1.0"])).unwrap();
+    let sc = Scene::from_toml_str(&block, "t", &sets(&["bonds.horizon_factor=1.0"])).unwrap();
     let m = Model::from_scene(&sc).unwrap();
     assert_eq!(
         m.bond_count(),

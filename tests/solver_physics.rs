@@ -23,7 +23,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{chain_text, sets, E_GPA as E, RHO};
+use common::{block_text, chain_text, sets, E_GPA as E, RHO};
 
 fn manifest(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
@@ -40,35 +40,6 @@ fn chain_scene(n: usize, extra: &[&str]) -> Scene {
     let model = Model::from_scene(&sc).unwrap();
     assert_eq!(model.len(), n, "the chain has all its nodes");
     sc
-}
-
-/// A simple-cubic block of counts³ nodes, spacing 1 nm, E = 2 GPa.
-fn block_text(counts: [usize; 3]) -> String {
-    format!(
-        r#"
-name = "block"
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E:?}
-density_ag_per_nm3 = {RHO:?}
-critical_stretch = inf
-
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [{}, {}, {}]
-spacing_nm = 1.0
-
-[bonds]
-horizon_factor = 3.0
-
-[run]
-steps = 10
-"#,
-        counts[0], counts[1], counts[2]
-    )
 }
 
 /// Evaluates the bond term directly: (force densities, node energies).

@@ -55,3 +55,38 @@ steps = 10
         len = (n as f64 + 1.0).max(400.0)
     )
 }
+
+/// A simple-cubic block of `counts` nodes at 1 nm spacing from the origin,
+/// s0 = inf, [`E_GPA`], [`RHO`], horizon factor 3, 10 steps.
+pub fn block_text(counts: [usize; 3]) -> String {
+    block_text_with(counts, E_GPA, RHO)
+}
+
+/// [`block_text`] with another modulus (GPa) and density (ag/nm³).
+pub fn block_text_with(counts: [usize; 3], e_gpa: f64, rho: f64) -> String {
+    format!(
+        r#"
+name = "block"
+
+[[materials]]
+name = "m"
+youngs_modulus_gpa = {e_gpa:?}
+density_ag_per_nm3 = {rho:?}
+critical_stretch = inf
+
+[[blocks]]
+name = "b"
+material = "m"
+origin_nm = [0.0, 0.0, 0.0]
+counts = [{}, {}, {}]
+spacing_nm = 1.0
+
+[bonds]
+horizon_factor = 3.0
+
+[run]
+steps = 10
+"#,
+        counts[0], counts[1], counts[2]
+    )
+}
