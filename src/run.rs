@@ -182,6 +182,7 @@ fn drive(
 ) -> Result<Summary> {
     let frames = frame_steps(scene, sim.dt, total);
     let every = scene.run.energy_every;
+    let dump_every = scene.run.dump_every;
     let ck_every = scene.run.checkpoint_every;
     let start = Instant::now();
     let first = sim.state.step;
@@ -200,7 +201,6 @@ fn drive(
         }
         let next = sim.state.step + 1;
         let is_frame = frames.binary_search(&next).is_ok();
-        let dump_every = scene.run.dump_every;
         let is_dump = !is_frame && dump_every > 0 && next.is_multiple_of(dump_every);
         let want = next.is_multiple_of(every) || next == total || is_frame || is_dump;
         match sim.step(want) {
@@ -211,8 +211,7 @@ fn drive(
                 if is_frame {
                     write_frame(sim, outs, &opts.out)?;
                 } else if is_dump {
-                    let damage = sim.model.damage();
-                    outs.dump.append(dump_frame(sim, &damage).as_bytes())?;
+                    append_dump(sim, outs, &sim.model.damage())?;
                 }
             }
             Ok(None) => {}
@@ -292,9 +291,14 @@ fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
         sim,
         &damage,
     )?;
-    outs.dump.append(dump_frame(sim, &damage).as_bytes())?;
+    append_dump(sim, outs, &damage)?;
     outs.frames_written += 1;
     Ok(())
+}
+
+/// Appends the current state to `dump.lammpstrj`.
+fn append_dump(sim: &Simulation, outs: &mut Outputs, damage: &[f64]) -> Result<()> {
+    outs.dump.append(dump_frame(sim, damage).as_bytes())
 }
 
 fn progress(quiet: bool, total: u64, at: u64) -> Option<indicatif::ProgressBar> {

@@ -273,10 +273,8 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                 committed
             }
         };
-        let c = compare(
-            &read_dump(&reference)?,
-            &read_dump(&pout.join("dump.lammpstrj"))?,
-        );
+        let theirs = read_dump(&reference)?;
+        let c = compare(&theirs, &read_dump(&pout.join("dump.lammpstrj"))?);
         let ok = c.errors.is_empty() && !c.steps.is_empty();
         let mut series: Vec<(u64, f64)> = Vec::new();
         for f in &c.fields {
@@ -297,11 +295,7 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             passed: ok && c.worst <= tolerance,
             series,
         });
-        let nodes = read_dump(&reference)?
-            .values()
-            .next()
-            .map(|f| f.rows.len())
-            .unwrap_or(0);
+        let nodes = theirs.values().next().map(|f| f.rows.len()).unwrap_or(0);
         if let Some((compared, differ, broken)) =
             damage_per_step(&log, &pout.join("energy.csv"), nodes)?
         {

@@ -494,30 +494,17 @@ fn impact_of_two_blocks_matches_lammps() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Thermo rows (step, pe, ke) of a LAMMPS log with `thermo_style custom
-/// step pe ke`, from the last run.
+/// Thermo rows (step, pe, ke) of a LAMMPS log, from the last run (read by
+/// the same parser as `perinet validate`).
 fn thermo(path: &Path) -> BTreeMap<u64, (f64, f64)> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut rows = BTreeMap::new();
-    let mut on = false;
-    for l in text.lines() {
-        let t = l.trim();
-        if t.starts_with("Step") && t.contains("PotEng") {
-            on = true;
-            rows.clear();
-            continue;
-        }
-        if on {
-            let p: Vec<&str> = t.split_whitespace().collect();
-            match (p.len(), p.first().and_then(|s| s.parse::<u64>().ok())) {
-                (5, Some(step)) => {
-                    rows.insert(step, (p[1].parse().unwrap(), p[2].parse().unwrap()));
-                }
-                _ => on = false,
-            }
-        }
-    }
-    rows
+    perinet::validate::read_thermo(path)
+        .unwrap()
+        .into_iter()
+        .map(|(step, cols)| {
+            let col = |n: &str| cols.iter().find(|c| c.0 == n).map(|c| c.1).unwrap();
+            (step, (col("PotEng"), col("KinEng")))
+        })
+        .collect()
 }
 
 #[test]

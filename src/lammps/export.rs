@@ -458,16 +458,12 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     // perinet dumps at its frames (and the last step) and every
     // `run.dump_every` steps: LAMMPS dumps at their greatest common
     // divisor, or with the thermo when neither is set.
-    let dump_every = if scene.run.dump_every > 0 {
-        crate::run::frame_steps(scene, sim.dt, steps)
-            .into_iter()
-            .fold(scene.run.dump_every, gcd)
-    } else if scene.run.frames_ns.is_empty() {
+    let dump_every = if scene.run.dump_every == 0 && scene.run.frames_ns.is_empty() {
         scene.run.energy_every
     } else {
         crate::run::frame_steps(scene, sim.dt, steps)
             .into_iter()
-            .fold(0, gcd)
+            .fold(scene.run.dump_every, gcd)
             .max(1)
     };
     let _ = writeln!(
