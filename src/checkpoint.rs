@@ -4,8 +4,9 @@
 //!
 //! Layout (little endian): magic `PERINETCKPT\0`, u32 format version, u64
 //! length of a JSON header ([`CheckpointMeta`]), the header, then f64
-//! arrays pos, vel, force (3n each), reactions (3k), and one byte per bond
-//! entry per family (broken flags).
+//! arrays pos, vel, force (3n each), reactions (3k), one byte per bond
+//! entry per family (broken flags), then per family the separation history
+//! (u64 bits of an f64 per entry, for families that track it).
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -16,7 +17,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
 /// Format version.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// The header of a checkpoint.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -31,6 +32,18 @@ pub struct CheckpointMeta {
     pub external_work: f64,
     /// External power of the last step, aJ/ns.
     pub power: f64,
+    /// Energy carried off by broken bonds, aJ.
+    pub broken_energy: f64,
+    /// Broken-bond energy not yet booked (LAMMPS rule), aJ.
+    pub pending_broken_energy: f64,
+    /// Energy pair terms gained switching on, aJ.
+    pub switched_energy: f64,
+    /// Energy the broken bonds would carry at s0, aJ.
+    pub critical_energy: f64,
+    /// Largest |ledger residual| of the rows written so far, aJ.
+    pub max_abs_residual: f64,
+    /// Largest kinetic energy of the rows written so far, aJ.
+    pub max_kinetic: f64,
     /// Nodes.
     pub nodes: usize,
     /// Bond entries per family.
@@ -70,6 +83,11 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
     put_vecs(&mut buf, sim.reactions());
     for f in &sim.model.bonds {
         buf.extend_from_slice(&f.broken_bytes());
+    }
+    for f in &sim.model.bonds {
+        for s in &f.separation {
+            buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
+        }
     }
     write_atomic(path, |w| w.write_all(&buf))
 }
@@ -168,11 +186,20 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         let bytes = r.take(f.partner.len())?;
         f.set_broken_bytes(bytes);
     }
+    for f in &sim.model.bonds {
+        for s in &f.separation {
+            s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
     if r.at != data.len() {
         return Err(bad(format!("{} trailing bytes", data.len() - r.at)));
     }
     sim.state.step = meta.step;
     sim.state.external_work = meta.external_work;
     sim.state.power = meta.power;
+    sim.state.broken_energy = meta.broken_energy;
+    sim.state.pending_broken_energy = meta.pending_broken_energy;
+    sim.state.switched_energy = meta.switched_energy;
+    sim.state.critical_energy = meta.critical_energy;
     Ok(meta)
 }

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::output::run_files::{
     dump_frame, energy_header, energy_row, write_frame_vtk, AppendFile,
 };
+
 use crate::output::{create_out_dir, write_atomic};
 use crate::scene::Scene;
 use crate::sim::Simulation;
@@ -62,6 +63,17 @@ pub struct Summary {
     pub bond_updates_per_second: f64,
     /// Broken bonds.
     pub broken_bonds: usize,
+    /// Energy carried off by broken bonds, aJ.
+    pub broken_energy: f64,
+    /// Largest |ledger residual| over the rows of `energy.csv`, aJ.
+    pub max_abs_residual: f64,
+    /// Largest kinetic energy over the rows of `energy.csv`, aJ.
+    pub max_kinetic: f64,
+    /// `max_abs_residual / max_kinetic`: the energy ledger's verdict on
+    /// the run (see [`LEDGER_WARN`]).
+    pub residual_ratio: f64,
+    /// Whether `residual_ratio` stayed within [`LEDGER_WARN`].
+    pub energy_conserved: bool,
     /// Neighbor-list builds per force term (terms without lists: 0).
     pub neighbor_builds: Vec<(String, u64)>,
     /// Rayon threads.
@@ -86,10 +98,28 @@ pub fn total_steps(scene: &Scene, dt: f64, over: Option<u64>) -> Result<u64> {
     }
 }
 
+/// Largest ledger residual, relative to the largest kinetic energy, of a
+/// run the summary calls energy-conserving: 1 %. Velocity Verlet's error
+/// at the safety factors the presets use is orders of magnitude below it
+/// (`validation/TRADEOFF.md`); a run above it has lost or gained energy
+/// that no term accounts for, and is not to be trusted.
+pub const LEDGER_WARN: f64 = 0.01;
+
 struct Outputs {
     energy: AppendFile,
     dump: AppendFile,
     frames_written: usize,
+    max_abs_residual: f64,
+    max_kinetic: f64,
+}
+
+impl Outputs {
+    /// Appends a row of `energy.csv` and follows the ledger's extremes.
+    fn energy_row(&mut self, e: &crate::sim::Energies) -> Result<()> {
+        self.max_abs_residual = self.max_abs_residual.max(e.residual.abs());
+        self.max_kinetic = self.max_kinetic.max(e.kinetic);
+        self.energy.append(energy_row(e).as_bytes())
+    }
 }
 
 /// Runs a scene from the start, writing into `opts.out`.
@@ -112,10 +142,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         energy: AppendFile::create(&opts.out.join("energy.csv"))?,
         dump: AppendFile::create(&opts.out.join("dump.lammpstrj"))?,
         frames_written: 0,
+        max_abs_residual: 0.0,
+        max_kinetic: 0.0,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
     let e0 = sim.refresh_energies();
-    outs.energy.append(energy_row(&e0).as_bytes())?;
+    outs.energy_row(&e0)?;
     drive(scene, &mut sim, &mut outs, total, opts)
 }
 
@@ -130,6 +162,8 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         energy: AppendFile::reopen_at(&dir.join("energy.csv"), meta.energy_csv_len)?,
         dump: AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len)?,
         frames_written: meta.frames_written,
+        max_abs_residual: meta.max_abs_residual,
+        max_kinetic: meta.max_kinetic,
     };
     let opts = RunOptions {
         out: dir.to_path_buf(),
@@ -162,6 +196,12 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, total: u64) ->
         dt: sim.dt,
         external_work: sim.state.external_work,
         power: sim.state.power,
+        broken_energy: sim.state.broken_energy,
+        pending_broken_energy: sim.state.pending_broken_energy,
+        switched_energy: sim.state.switched_energy,
+        critical_energy: sim.state.critical_energy,
+        max_abs_residual: outs.max_abs_residual,
+        max_kinetic: outs.max_kinetic,
         nodes: sim.model.len(),
         family_entries: sim.model.bonds.iter().map(|f| f.partner.len()).collect(),
         constraints: sim.bcs.constraints.len(),
@@ -206,7 +246,7 @@ fn drive(
         match sim.step(want) {
             Ok(Some(e)) => {
                 if next.is_multiple_of(every) || next == total {
-                    outs.energy.append(energy_row(&e).as_bytes())?;
+                    outs.energy_row(&e)?;
                 }
                 if is_frame {
                     write_frame(sim, outs, &opts.out)?;
@@ -253,6 +293,17 @@ fn drive(
     }
     let wall = start.elapsed().as_secs_f64();
     let done = (sim.state.step - first) as f64;
+    let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
+    let conserved = ratio <= LEDGER_WARN;
+    if !conserved && !opts.quiet {
+        eprintln!(
+            "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
+            outs.max_abs_residual,
+            100.0 * ratio,
+            outs.max_kinetic,
+            100.0 * LEDGER_WARN
+        );
+    }
     let summary = Summary {
         scene: scene.name.clone(),
         status: status.into(),
@@ -268,6 +319,11 @@ fn drive(
         node_steps_per_second: done * sim.model.len() as f64 / wall.max(1e-12),
         bond_updates_per_second: done * sim.model.bond_entries() as f64 / wall.max(1e-12),
         broken_bonds: sim.model.broken_count(),
+        broken_energy: sim.state.broken_energy,
+        max_abs_residual: outs.max_abs_residual,
+        max_kinetic: outs.max_kinetic,
+        residual_ratio: ratio,
+        energy_conserved: conserved,
         neighbor_builds: sim
             .terms
             .iter()

@@ -25,6 +25,19 @@ pub struct State {
     pub external_work: f64,
     /// External power at the last step, aJ/ns (trapezoidal work).
     pub power: f64,
+    /// Energy carried off by broken bonds so far, aJ (each bond's strain
+    /// energy at the evaluation in which it broke).
+    pub broken_energy: f64,
+    /// Energy carried off by bonds that broke in the last evaluation under
+    /// the LAMMPS rule: they still acted in it, so their energy leaves the
+    /// strain sum, and enters `broken_energy`, with the next evaluation.
+    pub pending_broken_energy: f64,
+    /// Energy pair potentials gained when they switched on for pairs whose
+    /// bond broke, aJ.
+    pub switched_energy: f64,
+    /// Energy the broken bonds would have carried off breaking exactly at
+    /// their critical stretch, ½ c ν s0² L V_i V_j each, aJ.
+    pub critical_energy: f64,
 }
 
 /// Energies and counters at one step (a row of `energy.csv`).
@@ -34,6 +47,8 @@ pub struct Energies {
     pub step: u64,
     /// Time, ns.
     pub time: f64,
+    /// Time step in force, ns.
+    pub dt: f64,
     /// Kinetic energy Σ ½ ρ V |v|², aJ.
     pub kinetic: f64,
     /// Bond strain energy, aJ.
@@ -42,8 +57,19 @@ pub struct Energies {
     pub terms: Vec<(&'static str, f64)>,
     /// kinetic + strain + other terms, aJ.
     pub total: f64,
-    /// External work, aJ (total − external_work is conserved).
+    /// External work, aJ.
     pub external_work: f64,
+    /// Energy carried off by broken bonds, aJ (cumulative).
+    pub broken_energy: f64,
+    /// Energy pair terms gained when they switched on, aJ (cumulative).
+    pub switched_energy: f64,
+    /// Energy the broken bonds would carry off breaking exactly at s0, aJ
+    /// (cumulative); `broken_energy − critical_energy` is the energy the
+    /// discrete breaks added, an error of first order in Δt.
+    pub critical_energy: f64,
+    /// The ledger's drift: H − H(step 0) with H = total − external_work +
+    /// broken_energy − switched_energy, aJ; zero up to integration error.
+    pub residual: f64,
     /// Broken bonds (each counted once).
     pub broken_bonds: usize,
     /// Largest node damage.
@@ -77,6 +103,8 @@ pub struct Simulation {
     reactions: Vec<Vec3>,
     speed_limit: f64,
     inv_mass_density: Vec<f64>,
+    /// The ledger H at step 0, aJ.
+    ledger0: f64,
 }
 
 /// Steps between two scans for non-finite or runaway velocities.
@@ -93,7 +121,7 @@ impl Simulation {
     /// conditions and initial velocities. Refuses a `dt_ns` above the
     /// stable one unless `force_dt` is set. Evaluates the initial forces
     /// (no bond breaks in that evaluation).
-    pub fn new(scene: &Scene, model: Model) -> Result<Simulation> {
+    pub fn new(scene: &Scene, mut model: Model) -> Result<Simulation> {
         let (stable, _) = model.stable_dt();
         let run = &scene.run;
         let dt = match run.dt_ns {
@@ -145,6 +173,15 @@ impl Simulation {
         // Only the terms the scene asks for are built: a term that is off
         // costs nothing (no list, no pass over the nodes).
         let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
+        // Pair terms that see broken bonds keep each broken pair's
+        // separation history (contact.rs, vdw.rs).
+        let fiber_contact = scene
+            .contact
+            .as_ref()
+            .is_some_and(|c| c.enabled && c.form == crate::scene::ContactForm::Fiber);
+        if fiber_contact || scene.vdw.as_ref().is_some_and(|v| v.enabled) {
+            model.track_separation();
+        }
         let mut contact = scene
             .contact
             .as_ref()
@@ -175,6 +212,10 @@ impl Simulation {
                 step: 0,
                 external_work: 0.0,
                 power: 0.0,
+                broken_energy: 0.0,
+                pending_broken_energy: 0.0,
+                switched_energy: 0.0,
+                critical_energy: 0.0,
             },
             node_energy: vec![vec![0.0; n]; terms.len()],
             terms,
@@ -185,10 +226,14 @@ impl Simulation {
             stable_dt: stable,
             rule: run.break_rule,
             inv_mass_density,
+            ledger0: 0.0,
             model,
         };
-        sim.evaluate_forces(false, false);
+        // The set-up evaluation, with energies: the ledger's origin (the
+        // same bits on resume, which repeats it).
+        sim.evaluate_forces(false, true);
         sim.state.power = sim.external_power();
+        sim.ledger0 = sim.energies().residual;
         Ok(sim)
     }
 
@@ -206,11 +251,19 @@ impl Simulation {
         for f in self.state.force.iter_mut() {
             *f = Vec3::zeros();
         }
-        for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
+        let mut carried = 0.0;
+        let mut switched = 0.0;
+        for (k, (t, e)) in self.terms.iter_mut().zip(self.node_energy.iter_mut()).enumerate() {
             if want_energy {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
-            t.add_forces(&self.model, &self.state.pos, &mut self.state.force, e, &ctx);
+            let jump = t.add_forces(&self.model, &self.state.pos, &mut self.state.force, e, &ctx);
+            // Term 0 is the bond term: its jumps are bonds breaking.
+            if k == 0 {
+                carried -= jump;
+            } else {
+                switched += jump;
+            }
         }
         for bf in &self.bcs.body_forces {
             for &i in &bf.nodes {
@@ -228,6 +281,63 @@ impl Simulation {
                 self.state.force[i as usize] = Vec3::zeros();
             }
             *r = sum;
+        }
+        if allow_breaking {
+            self.book_breaks(carried, switched);
+        }
+    }
+
+    /// Books the energy the bonds that broke in the last evaluation carried
+    /// off, and the energy pair terms switched on. In velocity Verlet a
+    /// bond that is gone from the kick closing a step carries off
+    ///
+    /// U_b + ½Δt Σ F_b,i·v_i + ⅛Δt² Σ V_i (|f_i + g_i|² − |f_i|²)/ρ_i,
+    ///
+    /// its energy at the break, the trapezoidal work of the half kick it no
+    /// longer gives, and that half kick's own kinetic term (g_i its force
+    /// density on node i, f_i the node's force density without it; free
+    /// nodes only: a constrained node's share is in the external work).
+    /// This is the kinetic energy the step gives with the bond minus the
+    /// one it gives without, so the ledger is flat through a break
+    /// (derivation in the PR note; checked on two nodes in
+    /// tests/energy_ledger.rs). Under the LAMMPS rule the bond acts in the
+    /// evaluation in which it breaks and is gone from the next: the same
+    /// energy, approximated with this step's velocities and forces, is
+    /// booked one evaluation later (first order in Δt per break).
+    fn book_breaks(&mut self, carried: f64, switched: f64) {
+        let dt = self.dt;
+        let (mut kick, mut critical) = (0.0, 0.0);
+        let mut g: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
+        for f in &self.model.bonds {
+            for e in f.take_breaks_copy() {
+                let v = self.state.vel[e.i as usize];
+                let fb = Vec3::new(e.force[0], e.force[1], e.force[2]);
+                kick += 0.5 * dt * fb.dot(&v);
+                critical += e.critical;
+                *g.entry(e.i).or_insert_with(Vec3::zeros) += fb;
+            }
+        }
+        let mut shadow = 0.0;
+        for (&i, fb) in &g {
+            let i = i as usize;
+            if self.bcs.constrained[i] != 0 {
+                continue;
+            }
+            let vol = self.model.nodes.volume[i];
+            let fi = self.state.force[i];
+            let gi = fb / vol;
+            shadow += 0.125 * dt * dt * vol * ((fi + gi).norm_squared() - fi.norm_squared())
+                * self.inv_mass_density[i];
+        }
+        let st = &mut self.state;
+        st.switched_energy += switched;
+        st.critical_energy += critical;
+        match self.rule {
+            BreakRule::Perinet => st.broken_energy += carried + kick + shadow,
+            BreakRule::Lammps => {
+                st.broken_energy += st.pending_broken_energy;
+                st.pending_broken_energy = carried - kick - shadow;
+            }
         }
     }
 
@@ -353,12 +463,19 @@ impl Simulation {
         } else {
             damage.iter().sum::<f64>() / damage.len() as f64
         };
+        let total = kinetic + strain + other;
+        let ledger = total - st.external_work + st.broken_energy - st.switched_energy;
         Energies {
             step: st.step,
             time: self.time(),
+            dt: self.dt,
             kinetic,
             strain,
-            total: kinetic + strain + other,
+            total,
+            broken_energy: st.broken_energy,
+            switched_energy: st.switched_energy,
+            critical_energy: st.critical_energy,
+            residual: ledger - self.ledger0,
             terms: terms.into_iter().filter(|t| t.0 != "strain").collect(),
             external_work: st.external_work,
             broken_bonds: m.broken_count(),
@@ -381,10 +498,13 @@ impl Simulation {
     }
 
     /// Re-evaluates forces, reactions and energies at the current positions
-    /// (no bond breaks), e.g. after positions were set by hand; the next step
-    /// then starts from these forces.
+    /// (no bond breaks), e.g. after positions were set or terms replaced
+    /// by hand; the next step then starts from these forces, and the
+    /// energy ledger counts from this state (its residual is zero here).
     pub fn recompute_forces(&mut self) -> Energies {
         self.evaluate_forces(false, true);
+        self.ledger0 = 0.0;
+        self.ledger0 = self.energies().residual;
         self.energies()
     }
 

@@ -73,31 +73,48 @@ pub(super) fn finish_node(
     }
 }
 
-/// One bond entry, plain: its force factor and energy, after marking it
-/// broken if it breaks. Returns (fac, energy) with fac applied to d. A
-/// broken entry has the [`crate::model::BROKEN`] parameters: zero force,
-/// zero energy, never breaks again.
+/// One bond entry, plain: its force factor and energy, after breaking it
+/// if it breaks (logging the energy it carries off, its half of the pair
+/// energy at the break, `vol_i` · ¼ c ν V_j s L s). Returns (fac, energy)
+/// with fac applied to d. A broken entry has the [`crate::model::BROKEN`]
+/// parameters: zero force, zero energy, never breaks again.
 #[inline(always)]
-pub(super) fn one(fam: &BondFamily, b: usize, d: [f64; 3], fl: Flags) -> (f64, f64) {
+pub(super) fn one(
+    fam: &BondFamily,
+    i: usize,
+    b: usize,
+    d: [f64; 3],
+    fl: Flags,
+    vol_i: f64,
+) -> (f64, f64) {
     let p = fam.table[fam.param[b].load(Relaxed) as usize];
     let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let x = r - p.r0;
     let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
     let s = dr * p.inv_r0;
+    let rk = p.coef * s;
+    let fac = if r > 0.0 { rk / r } else { 0.0 };
     if fl.allow_breaking && s > p.s0 {
-        fam.mark_broken(b);
+        let fv = fac * vol_i;
+        fam.break_entry(i, b, r, 0.25 * rk * dr * vol_i, [d[0] * fv, d[1] * fv, d[2] * fv], vol_i);
         if !fl.lammps {
             return (0.0, 0.0);
         }
     }
-    let rk = p.coef * s;
-    let fac = if r > 0.0 { rk / r } else { 0.0 };
     (fac, 0.25 * rk * dr)
 }
 
 /// The bonds of one row (node i in one family), added into `lanes`.
 #[inline(always)]
-fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes: Lanes) -> Lanes {
+fn row(
+    fam: &BondFamily,
+    i: usize,
+    xi: Vec3,
+    pos: &[Vec3],
+    fl: Flags,
+    vol_i: f64,
+    mut lanes: Lanes,
+) -> Lanes {
     let start = fam.offsets[i];
     let end = fam.offsets[i + 1];
     let part = &fam.partner[start..end];
@@ -137,7 +154,7 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes:
             // Rare: these four one by one (same arithmetic, same lanes).
             for l in 0..4 {
                 let d = [dx[l], dy[l], dz[l]];
-                let (fac, w) = one(fam, start + k + l, d, fl);
+                let (fac, w) = one(fam, i, start + k + l, d, fl, vol_i);
                 add_lane(&mut lanes, l, d, fac, w);
             }
             k += 4;
@@ -155,7 +172,7 @@ fn row(fam: &BondFamily, i: usize, xi: Vec3, pos: &[Vec3], fl: Flags, mut lanes:
     }
     while k < n {
         let d = delta(part[k]);
-        let (fac, w) = one(fam, start + k, d, fl);
+        let (fac, w) = one(fam, i, start + k, d, fl, vol_i);
         add_lane(&mut lanes, k % 4, d, fac, w);
         k += 1;
     }
@@ -177,7 +194,7 @@ fn chunk_generic(
         let xi = pos[i];
         let mut lanes: Lanes = [[0.0; 4]; 4];
         for fam in fams {
-            lanes = row(fam, i, xi, pos, fl, lanes);
+            lanes = row(fam, i, xi, pos, fl, vol[i], lanes);
         }
         finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
     }
@@ -234,7 +251,7 @@ impl ForceTerm for BondForce {
         force: &mut [Vec3],
         node_energy: &mut [f64],
         ctx: &EvalCtx,
-    ) {
+    ) -> f64 {
         let fl = Flags {
             allow_breaking: ctx.allow_breaking,
             lammps: ctx.rule == BreakRule::Lammps,
@@ -242,10 +259,21 @@ impl ForceTerm for BondForce {
         };
         let fams = &model.bonds[..];
         let vol = &model.nodes.volume[..];
+        for f in fams {
+            f.clear_breaks();
+        }
         force
             .par_chunks_mut(CHUNK)
             .zip(node_energy.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(|(ci, (fch, ech))| chunk(fams, vol, pos, ci * CHUNK, fch, ech, fl));
+        // The energy the bonds that broke carried off: both halves of each
+        // pair, summed in (family, i, j) order whatever the threads did.
+        let mut carried = 0.0;
+        for f in fams {
+            f.sort_breaks();
+            carried += f.take_breaks_copy().iter().map(|e| e.energy).sum::<f64>();
+        }
+        -carried
     }
 }

@@ -22,6 +22,7 @@ unsafe fn row(
     xi: Vec3,
     pos: &[Vec3],
     fl: Flags,
+    vol_i: f64,
     lanes: &mut [__m256d; 4],
 ) {
     let start = fam.offsets[i];
@@ -81,7 +82,7 @@ unsafe fn row(
                 _mm256_storeu_pd(az.as_mut_ptr(), dz);
                 for l in 0..4 {
                     let d = [ax[l], ay[l], az[l]];
-                    let (fac, w) = one(fam, start + k + l, d, fl);
+                    let (fac, w) = one(fam, i, start + k + l, d, fl, vol_i);
                     add_lane(&mut l4, l, d, fac, w);
                 }
                 for (c, lane) in l4.iter().enumerate() {
@@ -109,7 +110,7 @@ unsafe fn row(
         while k < n {
             let pj = pos[fam.partner[start + k] as usize];
             let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
-            let (fac, w) = one(fam, start + k, d, fl);
+            let (fac, w) = one(fam, i, start + k, d, fl, vol_i);
             add_lane(&mut l4, k % 4, d, fac, w);
             k += 1;
         }
@@ -140,7 +141,7 @@ pub(super) unsafe fn chunk(
         let mut lanes = [_mm256_setzero_pd(); 4];
         for fam in fams {
             // SAFETY: forwarded from the caller.
-            unsafe { row(fam, i, xi, pos, fl, &mut lanes) };
+            unsafe { row(fam, i, xi, pos, fl, vol[i], &mut lanes) };
         }
         let mut l4: Lanes = [[0.0; 4]; 4];
         for (c, lane) in l4.iter_mut().enumerate() {

@@ -12,7 +12,16 @@
 //!   bonded or not. LAMMPS evaluates a half list with V_j of the second
 //!   atom for both; the two agree when the volumes are equal.
 //! - Fiber form: d_ij = `range_nm`, only between nodes not joined by an
-//!   intact bond.
+//!   intact bond. For a pair whose bond has broken, d_ij = min(range,
+//!   h_ij), with h_ij the largest distance the pair has had since the break
+//!   (it starts at the distance at the break, [`crate::model::BondFamily`]
+//!   `separation`). So the contact energy is zero at the break (a bond that
+//!   breaks at r < range does not fire its nodes apart with
+//!   7.5 c V_i V_j (range − r)²/δ of energy from nothing), and d_ij only
+//!   grows while the gap is zero: the potential never jumps, and the
+//!   energy ledger stays flat through a break. h_ij is raised in every
+//!   evaluation in which the pair is closer than the range, so it ends
+//!   within one step's motion of the range once the pair has left it.
 //!
 //! Nodes at (nearly) the same position: for r < 1e-9 d_ij the direction is
 //! taken from the reference positions, or, if those coincide too, +x for
@@ -91,7 +100,7 @@ impl ForceTerm for ContactForce {
         force: &mut [Vec3],
         node_energy: &mut [f64],
         ctx: &EvalCtx,
-    ) {
+    ) -> f64 {
         let mut guard = neighbors::lock(&self.list);
         guard.update(pos, |_, _| true);
         let x0 = &model.nodes.position;
@@ -103,7 +112,7 @@ impl ForceTerm for ContactForce {
             let mut w = 0.0;
             for &j in list.row(i) {
                 let j = j as usize;
-                let d_ij = match form {
+                let mut d_ij = match form {
                     // LAMMPS pair_peri_pmb: d_ij = min(0.9|x0_i − x0_j|, 1.35 lc)
                     ContactForm::Lammps => {
                         (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
@@ -115,8 +124,22 @@ impl ForceTerm for ContactForce {
                 if r >= d_ij {
                     continue;
                 }
-                if form == ContactForm::Fiber && model.intact_bond(i, j) {
-                    continue;
+                if form == ContactForm::Fiber {
+                    if let Some((f, b)) = model.bond_entry(i, j) {
+                        let fam = &model.bonds[f];
+                        if !fam.is_broken(b) {
+                            continue;
+                        }
+                        // History-aware distance: min(range, largest
+                        // distance since the break), raised to r first.
+                        fam.raise_separation(b, r);
+                        if let Some(h) = fam.separation(b) {
+                            d_ij = d_ij.min(h);
+                        }
+                        if r >= d_ij {
+                            continue;
+                        }
+                    }
                 }
                 let cij = 0.5 * (c[i] + c[j]);
                 let dlt = 0.5 * (delta[i] + delta[j]);
@@ -132,5 +155,8 @@ impl ForceTerm for ContactForce {
             }
             (acc, w * vol[i])
         });
+        // The history-aware distance makes a broken pair's contact energy
+        // zero at the break: nothing switches on.
+        0.0
     }
 }

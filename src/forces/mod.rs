@@ -41,6 +41,13 @@ pub trait ForceTerm: Send + Sync {
     /// Adds this term's force densities into `force` for positions `pos`.
     /// When `ctx.want_energy`, adds each node's share of the term's energy
     /// (aJ, already multiplied by the node volume) into `node_energy`.
+    ///
+    /// Returns the jump of the term's energy in this evaluation that no
+    /// force did work for (aJ), computed in every evaluation: minus the
+    /// energy of the bonds that broke in it, plus the energy a pair
+    /// potential had when it switched on for a pair whose bond broke.
+    /// The energy ledger H = kinetic + Σ potentials − external work −
+    /// Σ jumps is then conserved up to integration error.
     fn add_forces(
         &mut self,
         model: &Model,
@@ -48,7 +55,7 @@ pub trait ForceTerm: Send + Sync {
         force: &mut [Vec3],
         node_energy: &mut [f64],
         ctx: &EvalCtx,
-    );
+    ) -> f64;
     /// Neighbor-list builds so far (0 for terms without a list).
     fn list_builds(&self) -> u64 {
         0

@@ -11,7 +11,14 @@
 //! alone handles the repulsive range (generated fibers cross within
 //! hundredths of a nm, where an uncapped or 0.9σ-capped core exceeds a
 //! fiber's breaking force by an order of magnitude). Pairs joined by an
-//! intact bond (crossovers, interfaces) interact through the bond only. Force density on i:
+//! intact bond (crossovers, interfaces) interact through the bond only.
+//! A pair whose bond has broken feels U(max(r, h)) while h < r_cap, with h
+//! the largest distance since the break (starting at the break distance),
+//! and the plain capped potential once h ≥ r_cap: no force appears below
+//! the break distance, and the potential is continuous in time. What
+//! switches on is the energy U(r_break), recorded in the energy ledger as
+//! the term's jump (with the default cap, r_break < r_cap gives −ε and no
+//! force). Force density on i:
 //! f_i = −F(r) ê_ij / V_i (LAMMPS lj/cut under peri adds F as a force
 //! density, so an export uses ε/V for equal node volumes).
 //!
@@ -267,6 +274,29 @@ impl VdwForce {
     }
 }
 
+impl VdwForce {
+    /// The energy (aJ) this term switched on in the last evaluation: for
+    /// each bond that broke in it (each pair once, in the break log's
+    /// order), the pair's potential at the break, U(r_break) — zero for
+    /// pairs this term does not couple or beyond the cutoff.
+    fn switched_on(&self, model: &Model, pos: &[Vec3]) -> f64 {
+        let exclude_same = self.same_body == SameBody::Exclude;
+        let mut sum = 0.0;
+        for fam in &model.bonds {
+            for e in fam.take_breaks_copy() {
+                let (i, j) = (e.i as usize, e.j as usize);
+                if i > j || (exclude_same && model.nodes.body[i] == model.nodes.body[j]) {
+                    continue;
+                }
+                let (eps, sigma, rc) = self.pair_params(i, j, model);
+                let r = (pos[j] - pos[i]).norm();
+                sum += lj(eps, sigma, rc, self.cap_factor * sigma, self.shift, r).0;
+            }
+        }
+        sum
+    }
+}
+
 impl ForceTerm for VdwForce {
     fn list_builds(&self) -> u64 {
         neighbors::lock(&self.list).builds
@@ -283,7 +313,7 @@ impl ForceTerm for VdwForce {
         force: &mut [Vec3],
         node_energy: &mut [f64],
         ctx: &EvalCtx,
-    ) {
+    ) -> f64 {
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
         let mut guard = neighbors::lock(&self.list);
@@ -317,13 +347,29 @@ impl ForceTerm for VdwForce {
                 if r2 >= rc * rc {
                     continue;
                 }
-                // A pair joined by an intact bond (a crossover or
-                // interface bond) interacts through the bond only.
-                if model.intact_bond(i, j) {
-                    continue;
-                }
                 let r = r2.sqrt();
-                let (u, fr) = lj(eps, sigma, rc, this.cap_factor * sigma, this.shift, r);
+                let r_cap = this.cap_factor * sigma;
+                let mut r_eff = r;
+                // A pair joined by an intact bond (a crossover or
+                // interface bond) interacts through the bond only; one
+                // whose bond broke feels U(max(r, h)) while h < r_cap.
+                if let Some((f, b)) = model.bond_entry(i, j) {
+                    let fam = &model.bonds[f];
+                    if !fam.is_broken(b) {
+                        continue;
+                    }
+                    if r < r_cap {
+                        fam.raise_separation(b, r);
+                    }
+                    if let Some(h) = fam.separation(b) {
+                        if h < r_cap && r < h {
+                            r_eff = h;
+                        }
+                    }
+                }
+                let (u, fr) = lj(eps, sigma, rc, r_cap, this.shift, r_eff);
+                // Below the history distance the energy is flat: no force.
+                let fr = if r_eff > r { 0.0 } else { fr };
                 // F_i = −F(r) ê_ij; force density F_i / V_i.
                 acc -= separation_direction(i, j, &d, r, sigma, x0) * (fr / vol[i]);
                 if ctx.want_energy {
@@ -332,5 +378,7 @@ impl ForceTerm for VdwForce {
             }
             (acc, w)
         });
+        drop(guard);
+        self.switched_on(model, pos)
     }
 }

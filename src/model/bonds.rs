@@ -5,7 +5,8 @@ use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
 use crate::scene::{BondsSpec, Crossover, MaterialSpec};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::Mutex;
 
 /// What a family of bonds joins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -63,6 +64,35 @@ pub struct BondFamily {
     pub own: Vec<u32>,
     /// Distinct parameter sets; `table[BROKEN]` is the broken bond's.
     pub table: Vec<BondParams>,
+    /// Per entry, once the bond is broken: the largest distance (nm, f64
+    /// bits) its two nodes have had since it broke, starting with the
+    /// distance at the break. Empty unless a pair term asked for it
+    /// ([`BondFamily::track_separation`]); contact and van der Waals use it
+    /// so that a pair that was bonded feels no potential that appears at
+    /// finite energy when the bond breaks.
+    pub separation: Vec<AtomicU64>,
+    /// The bonds that broke in the last bond evaluation, sorted.
+    pub breaks: Mutex<Vec<BreakEvent>>,
+}
+
+/// A bond entry that broke: its row's node, its partner, the distance at
+/// the break (nm) and the entry's half of the pair energy it carried off,
+/// V_i · ¼ c ν V_j s² L (aJ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakEvent {
+    /// Row node (0-based).
+    pub i: u32,
+    /// Partner node (0-based).
+    pub j: u32,
+    /// Distance at the break, nm.
+    pub r: f64,
+    /// This entry's half of the bond energy at the break, aJ.
+    pub energy: f64,
+    /// The bond's force on node i at the break, nN (V_i c ν V_j s ê_ij).
+    pub force: [f64; 3],
+    /// This entry's half of the bond energy at the critical stretch,
+    /// V_i · ¼ c ν V_j s0² L, aJ.
+    pub critical: f64,
 }
 
 /// Index of the broken bond's parameters in every family's table: zero
@@ -89,6 +119,12 @@ impl Clone for BondFamily {
                 .collect(),
             own: self.own.clone(),
             table: self.table.clone(),
+            separation: self
+                .separation
+                .iter()
+                .map(|p| AtomicU64::new(p.load(Ordering::Relaxed)))
+                .collect(),
+            breaks: Mutex::new(self.take_breaks_copy()),
         }
     }
 }
@@ -129,6 +165,71 @@ impl BondFamily {
     pub fn mark_broken(&self, b: usize) {
         self.param[b].store(BROKEN, Ordering::Relaxed)
     }
+    /// Breaks entry b of row i at distance `r` (nm), carrying off `energy`
+    /// (aJ, the entry's half): marks it broken, starts its separation
+    /// history at `r` and logs the event (only the row's owner calls this).
+    #[cold]
+    pub fn break_entry(&self, i: usize, b: usize, r: f64, energy: f64, force: [f64; 3], vol_i: f64) {
+        let p = self.params(b);
+        let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_r0 * vol_i;
+        self.mark_broken(b);
+        if let Some(s) = self.separation.get(b) {
+            s.store(r.to_bits(), Ordering::Relaxed);
+        }
+        let ev = BreakEvent {
+            i: i as u32,
+            j: self.partner[b],
+            r,
+            energy,
+            force,
+            critical,
+        };
+        self.breaks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(ev);
+    }
+    /// Empties the break log (the start of a bond evaluation).
+    pub fn clear_breaks(&self) {
+        self.breaks.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    }
+    /// Sorts the break log by (i, j), so that whatever order the threads
+    /// logged in, what is read from it is the same (the end of a bond
+    /// evaluation).
+    pub fn sort_breaks(&self) {
+        self.breaks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .sort_by_key(|e| (e.i, e.j));
+    }
+    /// A copy of the break log of the last evaluation (sorted).
+    pub fn take_breaks_copy(&self) -> Vec<BreakEvent> {
+        self.breaks.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+    /// Allocates the separation history (idempotent); entries already
+    /// broken start at 0 until a pair term sees them.
+    pub fn track_separation(&mut self) {
+        if self.separation.len() != self.param.len() {
+            self.separation = (0..self.param.len()).map(|_| AtomicU64::new(0)).collect();
+        }
+    }
+    /// The separation history of entry b (nm), if tracked.
+    #[inline]
+    pub fn separation(&self, b: usize) -> Option<f64> {
+        self.separation
+            .get(b)
+            .map(|s| f64::from_bits(s.load(Ordering::Relaxed)))
+    }
+    /// Raises the separation history of entry b to at least `r` (only the
+    /// row's owner calls this).
+    #[inline]
+    pub fn raise_separation(&self, b: usize, r: f64) {
+        if let Some(s) = self.separation.get(b) {
+            if r > f64::from_bits(s.load(Ordering::Relaxed)) {
+                s.store(r.to_bits(), Ordering::Relaxed);
+            }
+        }
+    }
     /// Broken entries.
     pub fn broken_entries(&self) -> usize {
         (0..self.param.len()).filter(|&b| self.is_broken(b)).count()
@@ -154,6 +255,8 @@ impl BondFamily {
             param: Vec::new(),
             own: Vec::new(),
             table: vec![BROKEN_PARAMS],
+            separation: Vec::new(),
+            breaks: Mutex::new(Vec::new()),
         };
         let mut seen: std::collections::HashMap<[u64; 4], u32> = std::collections::HashMap::new();
         for mut row in rows {

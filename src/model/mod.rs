@@ -8,7 +8,7 @@
 pub mod bonds;
 pub mod calibrate;
 
-pub use bonds::{BondFamily, BondKind, BondParams, BROKEN};
+pub use bonds::{BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -203,6 +203,15 @@ impl Model {
                 .ok()
                 .map(|k| (fi, r.start + k))
         })
+    }
+
+    /// Keeps, per bond entry, the largest distance since the bond broke
+    /// ([`BondFamily::separation`]), for pair terms that act on broken
+    /// pairs (fiber contact, van der Waals).
+    pub fn track_separation(&mut self) {
+        for f in &mut self.bonds {
+            f.track_separation();
+        }
     }
 
     /// Node reference positions.

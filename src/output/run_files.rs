@@ -14,7 +14,8 @@ pub fn energy_header(sim: &Simulation) -> String {
         h.push(',');
         h.push_str(t.name());
     }
-    h.push_str(",total,external_work,broken_bonds,damage_max,damage_mean,damaged_nodes");
+    h.push_str(",total,external_work,broken_energy,critical_energy,switched_energy,residual,dt");
+    h.push_str(",broken_bonds,damage_max,damage_mean,damaged_nodes");
     for c in &sim.bcs.constraints {
         for ax in ["x", "y", "z"] {
             h.push_str(&format!(",{}_f{ax}", c.name));
@@ -31,8 +32,18 @@ pub fn energy_row(e: &Energies) -> String {
         r.push_str(&format!(",{v}"));
     }
     r.push_str(&format!(
-        ",{},{},{},{},{},{}",
-        e.total, e.external_work, e.broken_bonds, e.damage_max, e.damage_mean, e.damaged_nodes
+        ",{},{},{},{},{},{},{}",
+        e.total,
+        e.external_work,
+        e.broken_energy,
+        e.critical_energy,
+        e.switched_energy,
+        e.residual,
+        e.dt
+    ));
+    r.push_str(&format!(
+        ",{},{},{},{}",
+        e.broken_bonds, e.damage_max, e.damage_mean, e.damaged_nodes
     ));
     for f in &e.reactions {
         r.push_str(&format!(",{},{},{}", f.x, f.y, f.z));
