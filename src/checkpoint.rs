@@ -26,8 +26,19 @@ pub struct CheckpointMeta {
     pub step: u64,
     /// Total steps of the run.
     pub total_steps: u64,
-    /// Time step, ns (must match on resume).
+    /// Time step at step 0, ns (must match the scene's on resume).
     pub dt: f64,
+    /// Time step in force at this step, ns (the adaptive step changes).
+    pub dt_now: f64,
+    /// Time and step of the last change of the time step.
+    pub time_anchor: (f64, u64),
+    /// Times the adaptive step changed, and its smallest and largest value.
+    pub dt_updates: u64,
+    /// Smallest and largest time step so far, ns.
+    pub dt_range: (f64, f64),
+    /// Simulated time to run to, ns, when the run is bounded by time (an
+    /// adaptive step), not by `total_steps`.
+    pub duration_ns: Option<f64>,
     /// External work, aJ.
     pub external_work: f64,
     /// External power of the last step, aJ/ns.
@@ -68,6 +79,19 @@ fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
     }
 }
 
+/// The distinct neighbour lists of the simulation's terms, in term order.
+fn lists(sim: &Simulation) -> Vec<crate::neighbors::SharedList> {
+    let mut out: Vec<crate::neighbors::SharedList> = Vec::new();
+    for t in &sim.terms {
+        if let Some(l) = t.shared_list() {
+            if !out.iter().any(|o| std::sync::Arc::ptr_eq(o, &l)) {
+                out.push(l);
+            }
+        }
+    }
+    out
+}
+
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
@@ -88,6 +112,12 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
         for s in &f.separation {
             buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
         }
+    }
+    for l in lists(sim) {
+        let l = crate::neighbors::lock(&l);
+        buf.extend_from_slice(&l.builds.to_le_bytes());
+        buf.extend_from_slice(&(l.built_at().len() as u64).to_le_bytes());
+        put_vecs(&mut buf, l.built_at());
     }
     write_atomic(path, |w| w.write_all(&buf))
 }
@@ -191,10 +221,29 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
         }
     }
+    // The lists as they were last built, so that the resumed run rebuilds
+    // them (and changes an adaptive step) at the same steps.
+    for l in lists(sim) {
+        let builds = r.u64()?;
+        let len = r.u64()? as usize;
+        if len != 0 && len != n {
+            return Err(bad(format!(
+                "a neighbour list was built for {len} nodes, the scene has {n}"
+            )));
+        }
+        let at = r.vecs(len)?;
+        crate::neighbors::lock(&l).restore(at, builds, |_, _| true);
+    }
     if r.at != data.len() {
         return Err(bad(format!("{} trailing bytes", data.len() - r.at)));
     }
     sim.state.step = meta.step;
+    if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {
+        return Err(bad(format!("time step {} is not positive and finite", meta.dt_now)));
+    }
+    sim.set_time_step(meta.dt_now, meta.time_anchor.0, meta.time_anchor.1);
+    sim.dt_updates = meta.dt_updates;
+    sim.dt_range = meta.dt_range;
     sim.state.external_work = meta.external_work;
     sim.state.power = meta.power;
     sim.state.broken_energy = meta.broken_energy;

@@ -287,6 +287,24 @@ impl VerletList {
             .any(|(p, q)| (p - q).norm_squared() > lim)
     }
 
+    /// The positions of the last build (empty before the first).
+    pub fn built_at(&self) -> &[Vec3] {
+        &self.built_at
+    }
+
+    /// Rebuilds the list as it was built at positions `at`, with the build
+    /// count `builds` (checkpoints: the resumed run then rebuilds at the
+    /// same steps as an uninterrupted one).
+    pub fn restore(&mut self, at: Vec<Vec3>, builds: u64, keep: impl Fn(usize, usize) -> bool + Sync) {
+        self.list = if at.is_empty() {
+            Csr::default()
+        } else {
+            within(&at, self.cutoff + self.skin, keep)
+        };
+        self.built_at = at;
+        self.builds = builds;
+    }
+
     /// Rebuilds if needed; `keep(i, j)` filters pairs (static exclusions).
     pub fn update(&mut self, pos: &[Vec3], keep: impl Fn(usize, usize) -> bool + Sync) {
         if self.needs_rebuild(pos) {

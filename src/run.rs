@@ -49,9 +49,19 @@ pub struct Summary {
     pub bytes_per_bond_entry: f64,
     /// Steps reached.
     pub steps: u64,
-    /// Time step, ns.
+    /// Time step at step 0, ns.
     pub dt: f64,
-    /// Stable time step, ns.
+    /// Whether the time step followed the pairs (`run.adaptive_dt`).
+    pub adaptive_dt: bool,
+    /// Smallest and largest time step of the run, ns.
+    pub dt_min: f64,
+    /// Largest time step of the run, ns.
+    pub dt_max: f64,
+    /// Times the adaptive time step changed.
+    pub dt_updates: u64,
+    /// What set the time step at its last update.
+    pub dt_limit: crate::sim::StepLimit,
+    /// Stable time step of the bonds, ns.
     pub stable_dt: f64,
     /// Simulated time, ns.
     pub time_ns: f64,
@@ -122,10 +132,56 @@ impl Outputs {
     }
 }
 
+/// Where a run stops: after a number of steps, or (an adaptive time step
+/// with a duration) once the simulated time reaches the duration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    /// Last step (u64::MAX when the run is bounded by time).
+    pub steps: u64,
+    /// Duration, ns, when the run is bounded by time.
+    pub duration_ns: Option<f64>,
+}
+
+impl Stop {
+    /// The stop of a scene's run: `--steps` or `run.steps` as steps; with
+    /// an adaptive step, `run.duration_ns` as time; otherwise
+    /// round(duration / dt) steps.
+    pub fn of(scene: &Scene, sim: &Simulation, over: Option<u64>) -> Result<Stop> {
+        if sim.adaptive && over.or(scene.run.steps).is_none() {
+            if let Some(d) = scene.run.duration_ns {
+                return Ok(Stop {
+                    steps: u64::MAX,
+                    duration_ns: Some(d),
+                });
+            }
+        }
+        Ok(Stop {
+            steps: total_steps(scene, sim.dt, over)?,
+            duration_ns: None,
+        })
+    }
+    /// Whether the step after the current one is the last: its step is
+    /// `steps`, or its time is within half a step of the duration.
+    fn next_is_last(&self, sim: &Simulation) -> bool {
+        let next = sim.state.step + 1;
+        next >= self.steps
+            || self
+                .duration_ns
+                .is_some_and(|d| sim.time() + 1.5 * sim.dt >= d)
+    }
+    /// Whether the run has reached its end.
+    fn reached(&self, sim: &Simulation) -> bool {
+        sim.state.step >= self.steps
+            || self
+                .duration_ns
+                .is_some_and(|d| sim.time() + 0.5 * sim.dt >= d)
+    }
+}
+
 /// Runs a scene from the start, writing into `opts.out`.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     let mut sim = Simulation::from_scene(scene)?;
-    let total = total_steps(scene, sim.dt, opts.steps)?;
+    let stop = Stop::of(scene, &sim, opts.steps)?;
     // Everything that can fail on input has been checked: create the files.
     create_out_dir(&opts.out)?;
     let mut stored = scene.clone();
@@ -133,7 +189,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         let p = scene.base_dir.join(&d.path);
         d.path = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
     }
-    stored.run.steps = Some(total);
+    if stop.duration_ns.is_none() {
+        stored.run.steps = Some(stop.steps);
+    }
     let text = toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))?;
     write_atomic(&opts.out.join("scene.toml"), |w| {
         w.write_all(text.as_bytes())
@@ -148,7 +206,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     outs.energy.append(energy_header(&sim).as_bytes())?;
     let e0 = sim.refresh_energies();
     outs.energy_row(&e0)?;
-    drive(scene, &mut sim, &mut outs, total, opts)
+    drive(scene, &mut sim, &mut outs, stop, opts)
 }
 
 /// Resumes the run in `dir` from its last checkpoint; the result is bit
@@ -157,7 +215,16 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
     let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
     let mut sim = Simulation::from_scene(&scene)?;
     let meta = checkpoint::read(&dir.join("checkpoint.bin"), &mut sim)?;
-    let total = opts.steps.unwrap_or(meta.total_steps);
+    let stop = match opts.steps {
+        Some(s) => Stop {
+            steps: s,
+            duration_ns: None,
+        },
+        None => Stop {
+            steps: meta.total_steps,
+            duration_ns: meta.duration_ns,
+        },
+    };
     let mut outs = Outputs {
         energy: AppendFile::reopen_at(&dir.join("energy.csv"), meta.energy_csv_len)?,
         dump: AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len)?,
@@ -169,7 +236,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         out: dir.to_path_buf(),
         ..opts.clone()
     };
-    drive(&scene, &mut sim, &mut outs, total, &opts)
+    drive(&scene, &mut sim, &mut outs, stop, &opts)
 }
 
 /// The steps at which frames are written: each of `run.frames_ns` rounded
@@ -187,13 +254,18 @@ pub fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
     v
 }
 
-fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, total: u64) -> Result<()> {
+fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) -> Result<()> {
     outs.energy.sync()?;
     outs.dump.sync()?;
     let meta = CheckpointMeta {
         step: sim.state.step,
-        total_steps: total,
-        dt: sim.dt,
+        total_steps: stop.steps,
+        duration_ns: stop.duration_ns,
+        dt: sim.dt0,
+        dt_now: sim.dt,
+        time_anchor: sim.time_anchor(),
+        dt_updates: sim.dt_updates,
+        dt_range: sim.dt_range,
         external_work: sim.state.external_work,
         power: sim.state.power,
         broken_energy: sim.state.broken_energy,
@@ -217,35 +289,61 @@ fn drive(
     scene: &Scene,
     sim: &mut Simulation,
     outs: &mut Outputs,
-    total: u64,
+    stop: Stop,
     opts: &RunOptions,
 ) -> Result<Summary> {
-    let frames = frame_steps(scene, sim.dt, total);
+    // Frames: at steps for a fixed time step (each of run.frames_ns
+    // rounded to a step, and the last step); with a time-bounded run at
+    // the first step within half a step of each frame time, and at the end.
+    let frames = if stop.duration_ns.is_none() {
+        frame_steps(scene, sim.dt, stop.steps)
+    } else {
+        Vec::new()
+    };
+    let mut frame_times: Vec<f64> = scene
+        .run
+        .frames_ns
+        .iter()
+        .copied()
+        .filter(|t| stop.duration_ns.is_some_and(|d| *t < d))
+        .collect();
+    frame_times.sort_by(f64::total_cmp);
     let every = scene.run.energy_every;
     let dump_every = scene.run.dump_every;
     let ck_every = scene.run.checkpoint_every;
     let start = Instant::now();
     let first = sim.state.step;
-    let bar = progress(opts.quiet, total, first);
+    let bar = progress(opts.quiet, stop, sim);
     let mut last_line = Instant::now();
     let mut status = "completed";
     let mut failure: Option<Error> = None;
-    if first == 0 && frames.first() == Some(&0) {
+    let at_zero = frames.first() == Some(&0) || frame_times.first().is_some_and(|t| *t <= 0.5 * sim.dt);
+    if first == 0 && at_zero {
         sim.refresh_energies();
         write_frame(sim, outs, &opts.out)?;
     }
-    while sim.state.step < total {
+    while !stop.reached(sim) {
         if opts.stop_after.is_some_and(|k| sim.state.step - first >= k) {
             status = "stopped";
             break;
         }
         let next = sim.state.step + 1;
-        let is_frame = frames.binary_search(&next).is_ok();
+        let last = stop.next_is_last(sim);
+        let is_frame = if stop.duration_ns.is_none() {
+            frames.binary_search(&next).is_ok()
+        } else {
+            // The frame due next (frames already written, the one at t = 0
+            // included, are behind), or the end.
+            let due = frame_times
+                .get(outs.frames_written)
+                .is_some_and(|t| sim.time() + 1.5 * sim.dt >= *t);
+            due || last
+        };
         let is_dump = !is_frame && dump_every > 0 && next.is_multiple_of(dump_every);
-        let want = next.is_multiple_of(every) || next == total || is_frame || is_dump;
+        let want = next.is_multiple_of(every) || last || is_frame || is_dump;
         match sim.step(want) {
             Ok(Some(e)) => {
-                if next.is_multiple_of(every) || next == total {
+                if next.is_multiple_of(every) || last {
                     outs.energy_row(&e)?;
                 }
                 if is_frame {
@@ -262,11 +360,11 @@ fn drive(
             }
         }
         if ck_every > 0 && sim.state.step.is_multiple_of(ck_every) {
-            write_checkpoint(&opts.out, sim, outs, total)?;
+            write_checkpoint(&opts.out, sim, outs, stop)?;
         }
         if let Some(b) = &bar {
-            if sim.state.step.is_multiple_of(16) || sim.state.step == total {
-                b.set_position(sim.state.step);
+            if sim.state.step.is_multiple_of(16) || stop.reached(sim) {
+                b.set_position(bar_position(stop, sim));
                 b.set_message(format!(
                     "t = {:.4} ns, broken {}",
                     sim.time(),
@@ -276,10 +374,10 @@ fn drive(
         } else if !opts.quiet && last_line.elapsed().as_secs_f64() > 5.0 {
             last_line = Instant::now();
             eprintln!(
-                "step {}/{} t = {:.4} ns broken bonds {} elapsed {:.1} s",
+                "step {} t = {:.4} ns dt = {:.3e} ns broken bonds {} elapsed {:.1} s",
                 sim.state.step,
-                total,
                 sim.time(),
+                sim.dt,
                 sim.model.broken_count(),
                 start.elapsed().as_secs_f64()
             );
@@ -289,7 +387,7 @@ fn drive(
         b.finish_and_clear();
     }
     if status != "unstable" {
-        write_checkpoint(&opts.out, sim, outs, total)?;
+        write_checkpoint(&opts.out, sim, outs, stop)?;
     }
     let wall = start.elapsed().as_secs_f64();
     let done = (sim.state.step - first) as f64;
@@ -312,7 +410,12 @@ fn drive(
         bonds: sim.model.bond_count(),
         bytes_per_bond_entry: sim.model.bytes_per_bond_entry(),
         steps: sim.state.step,
-        dt: sim.dt,
+        dt: sim.dt0,
+        adaptive_dt: sim.adaptive,
+        dt_min: sim.dt_range.0,
+        dt_max: sim.dt_range.1,
+        dt_updates: sim.dt_updates,
+        dt_limit: sim.dt_limit,
         stable_dt: sim.stable_dt,
         time_ns: sim.time(),
         wall_seconds: wall,
@@ -357,15 +460,27 @@ fn append_dump(sim: &Simulation, outs: &mut Outputs, damage: &[f64]) -> Result<(
     outs.dump.append(dump_frame(sim, damage).as_bytes())
 }
 
-fn progress(quiet: bool, total: u64, at: u64) -> Option<indicatif::ProgressBar> {
+/// Position of the progress bar: the step, or per mille of the duration.
+fn bar_position(stop: Stop, sim: &Simulation) -> u64 {
+    match stop.duration_ns {
+        Some(d) => ((sim.time() / d) * 1000.0).clamp(0.0, 1000.0) as u64,
+        None => sim.state.step,
+    }
+}
+
+fn progress(quiet: bool, stop: Stop, sim: &Simulation) -> Option<indicatif::ProgressBar> {
     if quiet || !std::io::stderr().is_terminal() {
         return None;
     }
-    let b = indicatif::ProgressBar::new(total);
+    let (len, template) = match stop.duration_ns {
+        Some(_) => (1000, "{bar:40} {pos}/{len} of the duration, {msg} ETA {eta}"),
+        None => (stop.steps, "{bar:40} step {pos}/{len} {msg} ETA {eta}"),
+    };
+    let b = indicatif::ProgressBar::new(len);
     b.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} step {pos}/{len} {msg} ETA {eta}")
+        indicatif::ProgressStyle::with_template(template)
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    b.set_position(at);
+    b.set_position(bar_position(stop, sim));
     Some(b)
 }

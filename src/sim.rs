@@ -96,6 +96,25 @@ pub struct Simulation {
     pub dt: f64,
     /// Stable time step of the model, ns.
     pub stable_dt: f64,
+    /// What set the time step at its last update.
+    pub dt_limit: StepLimit,
+    /// Whether the time step follows the pairs (`run.adaptive_dt`).
+    pub adaptive: bool,
+    safety: f64,
+    bond_k: Vec<f64>,
+    length_scale: f64,
+    builds_seen: u64,
+    /// Time and step at which the time step last changed (time =
+    /// t_anchor + (step − step_anchor) dt; a fixed step keeps (0, 0), so
+    /// its time is step × dt).
+    t_anchor: f64,
+    step_anchor: u64,
+    /// Times the adaptive time step changed.
+    pub dt_updates: u64,
+    /// The time step at step 0, ns.
+    pub dt0: f64,
+    /// Smallest and largest time step of the run so far, ns.
+    pub dt_range: (f64, f64),
     /// Bond-breaking rule.
     pub rule: BreakRule,
     /// Per-node energy of the last energy evaluation (aJ), per term.
@@ -105,6 +124,27 @@ pub struct Simulation {
     inv_mass_density: Vec<f64>,
     /// The ledger H at step 0, aJ.
     ledger0: f64,
+}
+
+/// The adaptive time step lets the fastest node cover at most
+/// `safety_factor × MOVE_FRACTION` of the shortest pair length scale
+/// (contact distance, σ) per step: 0.1 of it at the default safety factor
+/// 0.7, and half that when the safety factor halves, so that halving the
+/// safety factor halves every limit of the step.
+pub const MOVE_FRACTION: f64 = 1.0 / 7.0;
+
+/// What set the time step at its last update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepLimit {
+    /// `run.dt_ns`.
+    Given,
+    /// The bonds' stiffness (Silling & Askari).
+    Bonds,
+    /// Bonds plus the stiffness of the listed pairs.
+    Pairs,
+    /// The displacement limit ([`MOVE_FRACTION`]).
+    Displacement,
 }
 
 /// Steps between two scans for non-finite or runaway velocities.
@@ -122,43 +162,6 @@ impl Simulation {
     /// stable one unless `force_dt` is set. Evaluates the initial forces
     /// (no bond breaks in that evaluation).
     pub fn new(scene: &Scene, mut model: Model) -> Result<Simulation> {
-        let (stable, _) = model.stable_dt();
-        let run = &scene.run;
-        let dt = match run.dt_ns {
-            Some(dt) => {
-                if dt > stable && !run.force_dt {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        dt,
-                        format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
-                    ));
-                }
-                dt
-            }
-            None => {
-                if !stable.is_finite() {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        "(missing)",
-                        "the model has no bonds, so no stable time step exists: give run.dt_ns",
-                    ));
-                }
-                run.safety_factor * stable
-            }
-        };
-        // A zero step (from a zero-length bond, say) would never reach a
-        // run's duration.
-        if !(dt > 0.0 && dt.is_finite()) {
-            let (_, node) = model.stable_dt();
-            return Err(Error::invalid(
-                "run.dt_ns",
-                dt,
-                format!(
-                    "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
-                    node.map_or("none".into(), |n| n.to_string())
-                ),
-            ));
-        }
         let bcs = Boundaries::from_scene(scene, &model)?;
         let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);
@@ -204,6 +207,52 @@ impl Simulation {
         if let Some(v) = vdw {
             terms.push(Box::new(v));
         }
+        let (stable, stable_node) = model.stable_dt();
+        let run = &scene.run;
+        let dt = match run.dt_ns {
+            Some(dt) => {
+                if dt > stable && !run.force_dt {
+                    return Err(Error::invalid(
+                        "run.dt_ns",
+                        dt,
+                        format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
+                    ));
+                }
+                dt
+            }
+            None => {
+                if !stable.is_finite() {
+                    return Err(Error::invalid(
+                        "run.dt_ns",
+                        "(missing)",
+                        "the model has no bonds, so no stable time step exists: give run.dt_ns",
+                    ));
+                }
+                run.safety_factor * stable
+            }
+        };
+        // A zero step (from a zero-length bond, say) would never reach a
+        // run's duration.
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(Error::invalid(
+                "run.dt_ns",
+                dt,
+                format!(
+                    "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
+                    stable_node.map_or("none".into(), |n| n.to_string())
+                ),
+            ));
+        }
+        let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
+        let bond_k: Vec<f64> = if adaptive {
+            (0..n).map(|i| model.bond_stiffness(i)).collect()
+        } else {
+            Vec::new()
+        };
+        let length_scale = terms
+            .iter()
+            .map(|t| t.length_scale())
+            .fold(f64::INFINITY, f64::min);
         let mut sim = Simulation {
             state: State {
                 pos: model.nodes.position.clone(),
@@ -224,6 +273,21 @@ impl Simulation {
             bcs,
             dt,
             stable_dt: stable,
+            dt_limit: if run.dt_ns.is_some() {
+                StepLimit::Given
+            } else {
+                StepLimit::Bonds
+            },
+            adaptive,
+            safety: run.safety_factor,
+            bond_k,
+            length_scale,
+            builds_seen: 0,
+            t_anchor: 0.0,
+            step_anchor: 0,
+            dt_updates: 0,
+            dt0: dt,
+            dt_range: (dt, dt),
             rule: run.break_rule,
             inv_mass_density,
             ledger0: 0.0,
@@ -234,12 +298,86 @@ impl Simulation {
         sim.evaluate_forces(false, true);
         sim.state.power = sim.external_power();
         sim.ledger0 = sim.energies().residual;
+        if sim.adaptive {
+            sim.builds_seen = sim.total_builds();
+            sim.update_dt();
+            sim.dt_range = (sim.dt, sim.dt);
+            sim.dt_updates = 0;
+            sim.dt0 = sim.dt;
+        }
         Ok(sim)
     }
 
     /// Simulated time, ns.
     pub fn time(&self) -> f64 {
-        self.state.step as f64 * self.dt
+        self.t_anchor + (self.state.step - self.step_anchor) as f64 * self.dt
+    }
+
+    /// The anchor of the time axis: (time, step) of the last change of the
+    /// time step (checkpoints).
+    pub fn time_anchor(&self) -> (f64, u64) {
+        (self.t_anchor, self.step_anchor)
+    }
+
+    /// Restores the time step and its anchor (checkpoints).
+    pub fn set_time_step(&mut self, dt: f64, t_anchor: f64, step_anchor: u64) {
+        self.dt = dt;
+        self.t_anchor = t_anchor;
+        self.step_anchor = step_anchor;
+        self.builds_seen = self.total_builds();
+    }
+
+    fn total_builds(&self) -> u64 {
+        self.terms.iter().map(|t| t.list_builds()).sum()
+    }
+
+    /// The adaptive time step at the current state: safety × min_i
+    /// sqrt(2ρ_i / K_i) with K_i the bonds' stiffness plus that of every
+    /// listed pair that can reach its stiff range before the next rebuild
+    /// (Silling & Askari 2005, eq. 6.4, with the pairs added), and at most
+    /// [`MOVE_FRACTION`] × the shortest pair length scale / the largest
+    /// node speed. Called at every rebuild of the pair lists, so the step
+    /// changes only there (deterministically: the same state gives the same
+    /// step on any number of threads and after a resume).
+    pub fn update_dt(&mut self) {
+        let n = self.model.len();
+        let mut k = self.bond_k.clone();
+        for t in &self.terms {
+            t.add_pair_stiffness(&self.model, &self.state.pos, &mut k);
+        }
+        let mut best = (f64::INFINITY, StepLimit::Bonds);
+        for i in 0..n {
+            if k[i] > 0.0 {
+                let dt = self.safety * (2.0 * self.model.nodes.density[i] / k[i]).sqrt();
+                if dt < best.0 {
+                    let why = if k[i] > self.bond_k[i] {
+                        StepLimit::Pairs
+                    } else {
+                        StepLimit::Bonds
+                    };
+                    best = (dt, why);
+                }
+            }
+        }
+        let vmax = self.state.vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        if vmax > 0.0 && self.length_scale.is_finite() {
+            let dm = self.safety * MOVE_FRACTION * self.length_scale / vmax;
+            if dm < best.0 {
+                best = (dm, StepLimit::Displacement);
+            }
+        }
+        let (dt, why) = best;
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        self.dt_limit = why;
+        if dt != self.dt {
+            self.t_anchor = self.time();
+            self.step_anchor = self.state.step;
+            self.dt = dt;
+            self.dt_updates += 1;
+            self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+        }
     }
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {
@@ -385,6 +523,13 @@ impl Simulation {
         self.state.external_work += 0.5 * dt * (self.state.power + p);
         self.state.power = p;
         self.state.step += 1;
+        if self.adaptive {
+            let builds = self.total_builds();
+            if builds != self.builds_seen {
+                self.builds_seen = builds;
+                self.update_dt();
+            }
+        }
         if want_energy || self.state.step.is_multiple_of(CHECK_EVERY) {
             self.check_stability()?;
         }

@@ -89,6 +89,53 @@ impl ForceTerm for ContactForce {
         neighbors::lock(&self.list).builds
     }
 
+    fn shared_list(&self) -> Option<SharedList> {
+        Some(self.list.clone())
+    }
+
+    /// 15 c_ij V_j/δ_ij (the slope of the force density in the gap) for
+    /// every listed pair that can come within its contact distance before
+    /// the next rebuild (r < d_ij + skin).
+    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], k: &mut [f64]) {
+        let guard = neighbors::lock(&self.list);
+        let list = &guard.list;
+        if list.rows() != pos.len() {
+            return;
+        }
+        let skin = guard.skin;
+        let x0 = &model.nodes.position;
+        let vol = &model.nodes.volume;
+        let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
+        super::gather_scalar(k, |i| {
+            let mut sum = 0.0;
+            for &j in list.row(i) {
+                let j = j as usize;
+                let d_ij = match form {
+                    ContactForm::Lammps => {
+                        (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
+                    }
+                    ContactForm::Fiber => range,
+                };
+                if (pos[j] - pos[i]).norm() >= d_ij + skin {
+                    continue;
+                }
+                let cij = 0.5 * (c[i] + c[j]);
+                let dlt = 0.5 * (delta[i] + delta[j]);
+                if dlt > 0.0 {
+                    sum += 15.0 * cij * vol[j] / dlt;
+                }
+            }
+            sum
+        });
+    }
+
+    fn length_scale(&self) -> f64 {
+        match self.form {
+            ContactForm::Fiber => self.range,
+            ContactForm::Lammps => 1.35 * self.lc.iter().copied().fold(f64::INFINITY, f64::min),
+        }
+    }
+
     fn name(&self) -> &'static str {
         "contact"
     }

@@ -60,6 +60,34 @@ pub trait ForceTerm: Send + Sync {
     fn list_builds(&self) -> u64 {
         0
     }
+    /// The term's neighbour list, if it has one (shared between terms
+    /// when they share it).
+    fn shared_list(&self) -> Option<crate::neighbors::SharedList> {
+        None
+    }
+    /// Adds into `k[i]`, for every node, the stiffness its pairs in this
+    /// term's current neighbour list can reach before the list is next
+    /// rebuilt (each node moves less than half the skin until then, so a
+    /// pair's distance changes by less than the skin): the force density
+    /// on i per nm of relative displacement, in the units of c·V/L. Terms
+    /// without pairs add nothing. The adaptive time step uses it.
+    fn add_pair_stiffness(&self, _model: &Model, _pos: &[Vec3], _k: &mut [f64]) {}
+    /// The shortest length over which this term's force changes (nm): the
+    /// contact distance, the Lennard-Jones σ; infinite for bonds.
+    fn length_scale(&self) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// Runs `per_node(i)` for every node in fixed chunks in parallel, adding
+/// its value into `out[i]` (same bits on any number of threads).
+pub fn gather_scalar(out: &mut [f64], per_node: impl Fn(usize) -> f64 + Sync) {
+    use rayon::prelude::*;
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, ch)| {
+        for (k, o) in ch.iter_mut().enumerate() {
+            *o += per_node(ci * CHUNK + k);
+        }
+    });
 }
 
 /// Unit vector from node i towards node j for a pair term: d/r, or, when

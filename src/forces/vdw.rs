@@ -99,13 +99,24 @@ pub struct VdwForce {
     /// one per family); otherwise the parameters are computed per pair.
     class: Vec<u32>,
     class_table: Option<ClassTable>,
+    /// The smallest σ of any class pair, nm.
+    sigma_min: f64,
 }
+
+/// U''(r) of the plain LJ 12-6, nN/nm: 4ε(156 σ¹²/r¹⁴ − 42 σ⁶/r⁸)
+/// (second derivative of 4ε[(σ/r)¹² − (σ/r)⁶]).
+pub fn lj_curvature(eps: f64, sigma: f64, r: f64) -> f64 {
+    let sr6 = (sigma / r).powi(6);
+    4.0 * eps * (156.0 * sr6 * sr6 - 42.0 * sr6) / (r * r)
+}
+
 
 /// (number of classes, (ε, σ, r_c) per class pair in row-major order).
 type ClassTable = (usize, Vec<(f64, f64, f64)>);
 
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
+
 
 impl VdwForce {
     /// The term for a model: per material pair parameters from the scene,
@@ -178,6 +189,7 @@ impl VdwForce {
             size,
             class: Vec::new(),
             class_table: None,
+            sigma_min: f64::INFINITY,
         };
         // Node classes by (material, size, volume), numbered in node order.
         let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
@@ -222,7 +234,9 @@ impl VdwForce {
         };
         for &(ma, sa) in &sizes {
             for &(mb, sb) in &sizes {
-                cut = cut.max(v.params(ma, mb, sa, sb, 1.0, 1.0).2);
+                let (_, sigma, rc) = v.params(ma, mb, sa, sb, 1.0, 1.0);
+                cut = cut.max(rc);
+                v.sigma_min = v.sigma_min.min(sigma);
             }
         }
         neighbors::lock(&v.list).cutoff = cut;
@@ -300,6 +314,51 @@ impl VdwForce {
 impl ForceTerm for VdwForce {
     fn list_builds(&self) -> u64 {
         neighbors::lock(&self.list).builds
+    }
+
+    fn shared_list(&self) -> Option<SharedList> {
+        Some(self.list.clone())
+    }
+
+    /// For every listed pair that can come within the cutoff before the
+    /// next rebuild, the largest curvature it can reach, U''(max(r − skin,
+    /// r_cap)) clamped at 0 (U'' falls with r up to the inflection point
+    /// and is zero below the cap), over V_i.
+    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], k: &mut [f64]) {
+        let guard = neighbors::lock(&self.list);
+        let list = &guard.list;
+        if list.rows() != pos.len() {
+            return;
+        }
+        let skin = guard.skin;
+        let body = &model.nodes.body;
+        let exclude_same = self.same_body == SameBody::Exclude;
+        let this = self;
+        let vol = &model.nodes.volume;
+        super::gather_scalar(k, |i| {
+            let mut sum = 0.0;
+            for &j in list.row(i) {
+                let j = j as usize;
+                if exclude_same && body[i] == body[j] {
+                    continue;
+                }
+                let (eps, sigma, rc) = this.pair_params(i, j, model);
+                let r_near = (pos[j] - pos[i]).norm() - skin;
+                if r_near >= rc {
+                    continue;
+                }
+                let r_cap = this.cap_factor * sigma;
+                if r_cap >= rc {
+                    continue;
+                }
+                sum += lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0) / vol[i];
+            }
+            sum
+        });
+    }
+
+    fn length_scale(&self) -> f64 {
+        self.sigma_min
     }
 
     fn name(&self) -> &'static str {

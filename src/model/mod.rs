@@ -142,15 +142,7 @@ impl Model {
     pub fn stable_dt(&self) -> (f64, Option<usize>) {
         let mut best = (f64::INFINITY, None);
         for i in 0..self.len() {
-            let mut sum = 0.0;
-            for f in &self.bonds {
-                for b in f.row_range(i) {
-                    // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
-                    // bond stiffness c V_j / L (L = |ξ| but for short crossovers)
-                    let p = f.params(b);
-                    sum += p.coef * p.inv_r0;
-                }
-            }
+            let sum = self.bond_stiffness(i);
             if sum > 0.0 {
                 let dt = (2.0 * self.nodes.density[i] / sum).sqrt();
                 if dt < best.0 {
@@ -159,6 +151,21 @@ impl Model {
             }
         }
         best
+    }
+
+    /// Σ_j c ν V_j / L over node i's bonds (broken or not): the force
+    /// density on i per nm of displacement its bonds give (Silling &
+    /// Askari 2005, eq. 6.4; L = |ξ| but for short crossovers).
+    pub fn bond_stiffness(&self, i: usize) -> f64 {
+        let mut sum = 0.0;
+        for f in &self.bonds {
+            for b in f.row_range(i) {
+                // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
+                let p = f.params(b);
+                sum += p.coef * p.inv_r0;
+            }
+        }
+        sum
     }
 
     /// Damage of every node: φ_i = 1 − Σ_intact V_j / Σ_all V_j over its

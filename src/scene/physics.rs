@@ -147,6 +147,15 @@ pub struct RunSpec {
     /// Bond-breaking rule.
     #[serde(default = "default_rule")]
     pub break_rule: BreakRule,
+    /// With contact or van der Waals on and no `dt_ns`: the time step
+    /// follows the pairs (default true). At every rebuild of the pair
+    /// list it becomes safety × Silling & Askari's step with the stiffness
+    /// of every listed pair that can reach its stiff range before the next
+    /// rebuild added to the bonds', and at most [`crate::sim::MOVE_FRACTION`]
+    /// of the shortest pair length scale over the fastest node's speed.
+    /// `false`: the bonds' step for the whole run.
+    #[serde(default = "yes")]
+    pub adaptive_dt: bool,
 }
 
 fn default_safety() -> f64 {
@@ -175,6 +184,7 @@ impl Default for RunSpec {
             dump_every: 0,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
+            adaptive_dt: true,
         }
     }
 }
@@ -341,8 +351,14 @@ pub struct VdwSpec {
     /// Cutoff over σ.
     #[serde(default = "default_cutoff_factor")]
     pub cutoff_factor: f64,
-    /// Shift the energy to zero at the cutoff.
-    #[serde(default)]
+    /// Shift the energy to zero at the cutoff (default true). Unshifted,
+    /// every pair that crosses the cutoff changes the energy by
+    /// U(r_c) ≈ −0.016 ε with no force doing work: in a bundling membrane
+    /// that is tens of thousands of crossings, a drift of the energy
+    /// ledger that no time step removes (measured on Test 1 with van der
+    /// Waals: 6.5 aJ in 2 ns unshifted, 0.3 aJ in 0.3 ns shifted at half
+    /// the default step). The shift changes no force.
+    #[serde(default = "yes")]
     pub shift: bool,
     /// Below cap_factor × σ the force stays at its value there (the
     /// repulsive core is capped; contact handles overlaps). Default 2^(1/6):
