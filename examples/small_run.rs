@@ -13,7 +13,7 @@ fn main() -> perinet::Result<()> {
         [[materials]]
         name = "polymer"
         youngs_modulus_gpa = 1.5
-        density_ag_per_nm3 = 1.2e-6
+        density_kg_per_m3 = 1200
         [[families]]
         name = "f"
         material = "polymer"

@@ -105,7 +105,7 @@ struct Series {
     strain: Vec<f64>,
     /// Time of the first step with at least [`ONSET_BONDS`] broken bonds, ns.
     onset_ns: Option<f64>,
-    /// Force densities of the initial evaluation, ag/(nm²·ns²), flattened.
+    /// Force densities of the initial evaluation, nN/nm³, flattened.
     force0: Vec<f64>,
 }
 

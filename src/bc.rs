@@ -24,7 +24,7 @@ pub struct Constraint {
 pub struct BodyForce {
     /// Name.
     pub name: String,
-    /// Force density, ag/(nm²·ns²).
+    /// Force density, nN/nm³ = fg/(nm²·ns²).
     pub density: Vec3,
     /// Node indices, ascending.
     pub nodes: Vec<u32>,

@@ -16,7 +16,9 @@
 //! assert_eq!(net.stats.fibers, 6);
 //! ```
 //!
-//! Units are those of LAMMPS `units nano` (nm, ns, ag, GPa): see [`units`].
+//! Units: nm, ns, fg (1e-18 kg), so forces in nN, energies in aJ and
+//! moduli in GPa; LAMMPS `units nano` (mass in ag = 1e-21 kg) only at the
+//! export and the dump: see [`units`].
 #![warn(missing_docs)]
 
 pub mod analytic;

@@ -138,7 +138,7 @@ impl Simulation {
         let wave = model
             .materials
             .iter()
-            .map(|m| (m.youngs_modulus_gpa / m.density_ag_per_nm3).sqrt())
+            .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3()).sqrt())
             .fold(0.0, f64::max);
         let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let inv_mass_density = model.nodes.density.iter().map(|r| 1.0 / r).collect();

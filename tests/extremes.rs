@@ -3,7 +3,7 @@
 //! error, never in NaN output or a panic.
 //!
 //! Most tests use the straight chain of `tests/solver_physics.rs`: spacing
-//! Δx = 1 nm, diameter 1 nm (V = π/4 nm³), E = 2 GPa, ρ = 1e-6 ag/nm³,
+//! Δx = 1 nm, diameter 1 nm (V = π/4 nm³), E = 2 GPa, ρ = 1000 kg/m³ (1e-6 fg/nm³),
 //! m = 3 partners each side, so c·V = 2E/(Δx·m(m+1)) = 1/3 GPa/nm
 //! (src/model/calibrate.rs) and the wave speed is sqrt(E/ρ) ≈ 1414 nm/ns.
 //!
@@ -342,13 +342,13 @@ domain = {{ shape = "box", min_nm = [-20.0, -20.0, -1.0], max_nm = [20.0, 20.0, 
 [[materials]]
 name = "polymer"
 youngs_modulus_gpa = 1.5
-density_ag_per_nm3 = 1.2e-6
+density_kg_per_m3 = 1200
 critical_stretch = inf
 
 [[materials]]
 name = "cnt"
 youngs_modulus_gpa = 40.5
-density_ag_per_nm3 = 1.3e-6
+density_kg_per_m3 = 1300
 critical_stretch = inf
 
 [[families]]
@@ -437,7 +437,7 @@ domain = {{ shape = "box", min_nm = [0.0, -15.0, -15.0], max_nm = [30.0, 15.0, 1
 [[materials]]
 name = "m"
 youngs_modulus_gpa = 1.5
-density_ag_per_nm3 = 1.2e-6
+density_kg_per_m3 = 1200
 critical_stretch = 0.3
 
 [[families]]
@@ -623,7 +623,7 @@ domain = {{ shape = "box", min_nm = [-2.0, -2.0, -2.0], max_nm = [12.0, 12.0, 2.
 [[materials]]
 name = "m"
 youngs_modulus_gpa = 1.5
-density_ag_per_nm3 = 1.2e-6
+density_kg_per_m3 = 1200
 critical_stretch = 0.3
 {}{}
 [contact]
@@ -692,7 +692,7 @@ fn duplicate_atoms_in_lammps_data_are_an_error() {
     std::fs::write(dir.join("dup.data"), data).unwrap();
     std::fs::write(
         dir.join("dup.toml"),
-        "name = \"dup\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_ag_per_nm3 = 1.2e-6\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"b\"\npath = \"dup.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
+        "name = \"dup\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"b\"\npath = \"dup.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
     )
     .unwrap();
     let sc = Scene::from_file(&dir.join("dup.toml"), &[]).unwrap();

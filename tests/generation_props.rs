@@ -102,7 +102,7 @@ domain = {domain}
 [[materials]]
 name = "m"
 youngs_modulus_gpa = 1.0
-density_ag_per_nm3 = 1.0e-6
+density_kg_per_m3 = 1000
 
 [[families]]
 name = "f"

@@ -138,7 +138,7 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
         }
     }
     std::fs::write(dir.join("block.data"), data).unwrap();
-    let common = "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_ag_per_nm3 = 1.2e-6\n[bonds]\nhorizon_factor = 2.0\n[initial_velocity]\naxis = 0\nfrom_nm = 0\nto_nm = 3\nvelocity_from = [1, 0, 0]\nvelocity_to = [0, 0, 0]\n";
+    let common = "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[bonds]\nhorizon_factor = 2.0\n[initial_velocity]\naxis = 0\nfrom_nm = 0\nto_nm = 3\nvelocity_from = [1, 0, 0]\nvelocity_to = [0, 0, 0]\n";
     std::fs::write(
         dir.join("from_data.toml"),
         format!("name = \"d\"\n{common}[[lammps_data]]\nname = \"b\"\npath = \"block.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n"),

@@ -180,7 +180,7 @@ domain = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [400.0, 1.0, 1.0
 [[materials]]
 name = "m"
 youngs_modulus_gpa = 2.0
-density_ag_per_nm3 = 1.0e-6
+density_kg_per_m3 = 1000
 critical_stretch = inf
 
 [[families]]

@@ -23,7 +23,7 @@ domain = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [24.0, 24.0, 3.0] 
 [[materials]]
 name = "polymer"
 youngs_modulus_gpa = 1.5
-density_ag_per_nm3 = 1.2e-6
+density_kg_per_m3 = 1200
 
 [[families]]
 name = "x"

@@ -150,6 +150,7 @@ const REQUIRED_BAD: &[&str] = &[
     "nan_sigma",
     "inf_spacing",
     "inf_box_corner",
+    "removed_density_ag_per_nm3",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against

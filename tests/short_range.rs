@@ -12,7 +12,7 @@
 //!
 //! Fibers here are straight (σ = 0), along +x unless a test says otherwise,
 //! seeded in a 1e-6 nm box (unless stated), of
-//! a material with E = 2 GPa, ρ = 1e-6 ag/nm³, critical stretch ∞, with
+//! a material with E = 2 GPa, ρ = 1000 kg/m³ (1e-6 fg/nm³), critical stretch ∞, with
 //! m = 3 partners each side and no crossover bonds. A chain of diameter d,
 //! spacing Δx has A = πd²/4, V = AΔx, c = 2E/(AΔx² m(m+1)) = E/(6AΔx²) and
 //! δ = 3Δx. The two fibers used for pair values:
@@ -37,7 +37,8 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 const E: f64 = 2.0;
-const RHO: f64 = 1.0e-6;
+const RHO_KG_PER_M3: f64 = 1000.0;
+const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 // ---------------------------------------------------------------- helpers
 
@@ -84,7 +85,7 @@ domain = {{ shape = "box", min_nm = [-100.0, -100.0, -100.0], max_nm = [100.0, 1
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {E:?}
-density_ag_per_nm3 = {RHO:?}
+density_kg_per_m3 = {RHO_KG_PER_M3:?}
 critical_stretch = inf
 "#
     );

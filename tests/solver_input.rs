@@ -16,7 +16,7 @@ name = "input"
 [[materials]]
 name = "m"
 youngs_modulus_gpa = 2.0
-density_ag_per_nm3 = 1.0e-6
+density_kg_per_m3 = 1000
 
 [[blocks]]
 name = "b"

@@ -3,7 +3,7 @@
 //! two fibers fired at each other with contact and van der Waals on.
 
 use super::wave::toml_f;
-use super::{fit_slope, E_GPA, RHO};
+use super::{fit_slope, E_GPA, RHO_KG_PER_M3};
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::sim::Simulation;
@@ -31,7 +31,7 @@ pub enum EnergyScene {
 
 fn scene_text(which: EnergyScene, dt: f64) -> String {
     let material = format!(
-        "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = {E_GPA:?}\ndensity_ag_per_nm3 = {RHO:?}\ncritical_stretch = inf\n"
+        "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = {E_GPA:?}\ndensity_kg_per_m3 = {RHO_KG_PER_M3:?}\ncritical_stretch = inf\n"
     );
     let fiber = |name: &str, n: usize, sigma: f64, at: [f64; 3]| {
         format!(

@@ -3,7 +3,7 @@
 //! module doc of [`crate::analytic`].
 
 use super::wave::{chain_text, toml_f};
-use super::{check_knobs, Knobs, Measurement, E_GPA, RHO};
+use super::{check_knobs, Knobs, Measurement, E_GPA, RHO, RHO_KG_PER_M3};
 use crate::error::Result;
 use crate::geometry::Vec3;
 use crate::model::BondKind;
@@ -279,7 +279,7 @@ domain = {{ shape = "box", min_nm = [{a:?}, {a:?}, -2.0], max_nm = [{b:?}, {b:?}
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
+density_kg_per_m3 = {RHO_KG_PER_M3:?}
 critical_stretch = {s0}
 "#,
         a = -0.5 * l - 1.0,
@@ -438,7 +438,7 @@ name = "analytic_bar"
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
+density_kg_per_m3 = {RHO_KG_PER_M3:?}
 critical_stretch = {s0}
 [[blocks]]
 name = "bar"

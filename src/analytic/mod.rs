@@ -110,8 +110,10 @@ use crate::validate::CaseResult;
 
 /// Young's modulus of every analytic case, GPa (a polymer).
 pub const E_GPA: f64 = 1.5;
-/// Density of every analytic case, ag/nm³ (1200 kg/m³).
-pub const RHO: f64 = 1.2e-6;
+/// Density of every analytic case, kg/m³ (a polymer), as the scenes give it.
+pub const RHO_KG_PER_M3: f64 = 1200.0;
+/// Density of every analytic case, fg/nm³ (1.2e-6).
+pub const RHO: f64 = crate::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 /// Knobs a user turns, shared by the measurements (used by the
 /// speed–accuracy sweep too).

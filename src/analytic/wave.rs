@@ -3,7 +3,7 @@
 //! simple-cubic PMB lattice (3-D). The derivations are in the module doc of
 //! [`crate::analytic`].
 
-use super::{check_knobs, fit_slope, Knobs, Measurement, E_GPA, RHO};
+use super::{check_knobs, fit_slope, Knobs, Measurement, E_GPA, RHO, RHO_KG_PER_M3};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::calibrate::micromodulus_3d;
@@ -19,7 +19,7 @@ pub const PULSE_3D_NM: f64 = 12.0;
 /// Envelope width of the 1-D wave packet, in spacings.
 pub const PACKET_SPACINGS: f64 = 40.0;
 
-/// c·V_j of a straight chain, GPa/nm = ag/(nm²·ns²) per unit stretch:
+/// c·V_j of a straight chain, GPa/nm = fg/(nm²·ns²) = nN/nm³ per unit stretch:
 /// c = 2E/(AΔx²m(m+1)) (src/model/calibrate.rs) times V = AΔx, so
 /// cV = 2E/(Δx m(m+1)), independent of the cross-section.
 pub fn chain_cv(e_gpa: f64, spacing_nm: f64, m: usize) -> f64 {
@@ -183,7 +183,7 @@ domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{:?}, 1.0, 1.0
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
+density_kg_per_m3 = {RHO_KG_PER_M3:?}
 critical_stretch = {}
 
 [[families]]
@@ -422,7 +422,7 @@ name = "analytic_wave_3d"
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {E_GPA:?}
-density_ag_per_nm3 = {RHO:?}
+density_kg_per_m3 = {RHO_KG_PER_M3:?}
 critical_stretch = inf
 [[blocks]]
 name = "bar"

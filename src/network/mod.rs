@@ -93,7 +93,7 @@ pub struct Nodes {
     pub material: Vec<u32>,
     /// Node volume, nm³.
     pub volume: Vec<f64>,
-    /// Mass density, ag/nm³.
+    /// Mass density, fg/nm³.
     pub density: Vec<f64>,
 }
 
@@ -201,7 +201,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     for (fi, fam) in scene.families.iter().enumerate() {
         let regions = family_regions(scene, fi, fam)?;
         let material = scene.material_index(&fam.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_ag_per_nm3;
+        let rho = scene.materials[material as usize].density_fg_per_nm3();
         let direction = fam
             .direction
             .map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
@@ -273,7 +273,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     }
     for c in &scene.cnts {
         let material = scene.material_index(&c.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_ag_per_nm3;
+        let rho = scene.materials[material as usize].density_fg_per_nm3();
         let group = groups.len() as u32;
         let body = bodies.len() as u32;
         let (pts, vol) = cnt_nodes(c);
@@ -302,7 +302,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     }
     for b in &scene.blocks {
         let material = scene.material_index(&b.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_ag_per_nm3;
+        let rho = scene.materials[material as usize].density_fg_per_nm3();
         let group = groups.len() as u32;
         let body = bodies.len() as u32;
         let start = nodes.len();

@@ -100,8 +100,9 @@ pub struct MaterialSpec {
     pub name: String,
     /// Young's modulus E, GPa.
     pub youngs_modulus_gpa: f64,
-    /// Mass density ρ, ag/nm³ (1200 kg/m³ = 1.2e-6 ag/nm³).
-    pub density_ag_per_nm3: f64,
+    /// Mass density ρ, kg/m³ (a polymer: 1200). perinet computes with
+    /// [`MaterialSpec::density_fg_per_nm3`].
+    pub density_kg_per_m3: f64,
     /// Critical bond stretch s0 (the paper: 0.3).
     #[serde(default = "default_s0")]
     pub critical_stretch: f64,
@@ -109,6 +110,14 @@ pub struct MaterialSpec {
 
 fn default_s0() -> f64 {
     0.3
+}
+
+impl MaterialSpec {
+    /// Mass density ρ in perinet's unit, fg/nm³ (1200 kg/m³ = 1.2e-6
+    /// fg/nm³; see [`crate::units`]).
+    pub fn density_fg_per_nm3(&self) -> f64 {
+        crate::units::density_from_kg_per_m3(self.density_kg_per_m3)
+    }
 }
 
 /// How a fiber chooses its preferred direction d of Eq. (1).
@@ -306,6 +315,51 @@ fn locate_unknown_key(e: Error, text: &str) -> Error {
     Error::SceneParse { path, message }
 }
 
+/// Keys removed from the scene format: (array of tables, old key, new
+/// key, the new key's unit, new value per old value).
+const REMOVED_KEYS: &[(&str, &str, &str, &str, f64)] = &[(
+    "materials",
+    "density_ag_per_nm3",
+    "density_kg_per_m3",
+    "kg/m³",
+    // The old key's "ag/nm³" held fg/nm³ numbers: 1 fg/nm³ = 1e9 kg/m³.
+    crate::units::KG_PER_M3_PER_FG_PER_NM3,
+)];
+
+/// A removed key is an error naming its field path, its value and the key
+/// that replaces it (with the value converted), before the schema would
+/// call it only an unknown field.
+fn reject_removed_keys(table: &toml::Table) -> Result<()> {
+    for &(array, old, new, unit, factor) in REMOVED_KEYS {
+        let Some(items) = table.get(array).and_then(|v| v.as_array()) else {
+            continue;
+        };
+        for (i, item) in items.iter().enumerate() {
+            let Some(v) = item.get(old) else { continue };
+            let num = v.as_float().or_else(|| v.as_integer().map(|n| n as f64));
+            let (shown, converted) = match num {
+                // 12 significant digits: 1.2e-6 · 1e9 reads as 1200.
+                Some(x) => (
+                    format!("{x:?}"),
+                    format!(
+                        "; this value is {} {unit}",
+                        format!("{:.11e}", x * factor)
+                            .parse::<f64>()
+                            .unwrap_or(x * factor)
+                    ),
+                ),
+                None => (v.to_string(), String::new()),
+            };
+            return Err(Error::invalid(
+                format!("{array}[{i}].{old}"),
+                shown,
+                format!("removed; give {new} ({unit}{converted})"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
         match (base.get_mut(&k), v) {
@@ -339,6 +393,7 @@ impl Scene {
         for s in sets {
             overrides::apply(&mut table, s)?;
         }
+        reject_removed_keys(&table)?;
         let parse_err = |e: toml::de::Error| Error::SceneParse {
             path: origin.to_string(),
             message: e.to_string(),

@@ -207,8 +207,8 @@ pub struct BoundarySpec {
     /// Velocity of a `velocity` condition, nm/ns.
     #[serde(default)]
     pub velocity_nm_per_ns: Option<[f64; 3]>,
-    /// Body force density of a `body_force` condition, ag/(nm²·ns²)
-    /// (= nN/nm³).
+    /// Body force density of a `body_force` condition, nN/nm³ =
+    /// fg/(nm²·ns²).
     #[serde(default)]
     pub body_force: Option<[f64; 3]>,
 }
@@ -312,11 +312,11 @@ pub enum SameBody {
 pub struct VdwPairSpec {
     /// The two material names (order does not matter).
     pub materials: [String; 2],
-    /// Hamaker constant, aJ (gives ε from the node volumes if `epsilon_aj`
-    /// is not set).
+    /// Hamaker constant, aJ = 1e-18 J (gives ε from the node volumes if
+    /// `epsilon_aj` is not set).
     #[serde(default)]
     pub hamaker_aj: Option<f64>,
-    /// Well depth ε, aJ (overrides the Hamaker value).
+    /// Well depth ε, aJ = 1e-18 J (overrides the Hamaker value).
     #[serde(default)]
     pub epsilon_aj: Option<f64>,
     /// σ, nm.
@@ -335,7 +335,8 @@ pub struct VdwSpec {
     /// Turns the term off while keeping the table.
     #[serde(default = "yes")]
     pub enabled: bool,
-    /// Hamaker constant of pairs not listed in `pairs`, aJ (polymers: 0.065).
+    /// Hamaker constant of pairs not listed in `pairs`, aJ = 1e-18 J
+    /// (polymers: 0.065 aJ = 6.5e-20 J).
     #[serde(default = "default_hamaker")]
     pub hamaker_aj: f64,
     /// Cutoff over σ.

@@ -56,7 +56,7 @@ impl Scene {
                 ));
             }
             positive(f("youngs_modulus_gpa"), m.youngs_modulus_gpa)?;
-            positive(f("density_ag_per_nm3"), m.density_ag_per_nm3)?;
+            positive(f("density_kg_per_m3"), m.density_kg_per_m3)?;
             // s0 = +inf is allowed (bonds never break); NaN and negative are not.
             if m.critical_stretch.is_nan() || m.critical_stretch < 0.0 {
                 return Err(Error::invalid(

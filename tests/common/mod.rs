@@ -4,8 +4,10 @@
 
 /// Young's modulus of the test chains, GPa.
 pub const E_GPA: f64 = 2.0;
-/// Density of the test chains, ag/nm³.
-pub const RHO: f64 = 1.0e-6;
+/// Density of the test chains, kg/m³, as the scenes give it.
+pub const RHO_KG_PER_M3: f64 = 1000.0;
+/// Density of the test chains, fg/nm³ (1e-6).
+pub const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 /// `--set` style overrides from string slices.
 pub fn sets(s: &[&str]) -> Vec<String> {
@@ -17,12 +19,12 @@ pub fn sets(s: &[&str]) -> Vec<String> {
 /// diameter 1 nm, s0 = inf, [`E_GPA`], [`RHO`], m = 3, no crossovers,
 /// 10 steps.
 pub fn chain_text(n: usize) -> String {
-    chain_text_with(n, E_GPA, RHO, 3.0)
+    chain_text_with(n, E_GPA, RHO_KG_PER_M3, 3.0)
 }
 
-/// [`chain_text`] with another modulus (GPa), density (ag/nm³) and
+/// [`chain_text`] with another modulus (GPa), density (kg/m³) and
 /// horizon factor.
-pub fn chain_text_with(n: usize, e_gpa: f64, rho: f64, horizon_factor: f64) -> String {
+pub fn chain_text_with(n: usize, e_gpa: f64, rho_kg_per_m3: f64, horizon_factor: f64) -> String {
     format!(
         r#"
 name = "chain"
@@ -31,7 +33,7 @@ domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{len:?}, 1.0, 
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {e_gpa:?}
-density_ag_per_nm3 = {rho:?}
+density_kg_per_m3 = {rho_kg_per_m3:?}
 critical_stretch = inf
 
 [[families]]
@@ -59,11 +61,11 @@ steps = 10
 /// A simple-cubic block of `counts` nodes at 1 nm spacing from the origin,
 /// s0 = inf, [`E_GPA`], [`RHO`], horizon factor 3, 10 steps.
 pub fn block_text(counts: [usize; 3]) -> String {
-    block_text_with(counts, E_GPA, RHO)
+    block_text_with(counts, E_GPA, RHO_KG_PER_M3)
 }
 
-/// [`block_text`] with another modulus (GPa) and density (ag/nm³).
-pub fn block_text_with(counts: [usize; 3], e_gpa: f64, rho: f64) -> String {
+/// [`block_text`] with another modulus (GPa) and density (kg/m³).
+pub fn block_text_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> String {
     format!(
         r#"
 name = "block"
@@ -71,7 +73,7 @@ name = "block"
 [[materials]]
 name = "m"
 youngs_modulus_gpa = {e_gpa:?}
-density_ag_per_nm3 = {rho:?}
+density_kg_per_m3 = {rho_kg_per_m3:?}
 critical_stretch = inf
 
 [[blocks]]
