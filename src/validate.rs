@@ -8,6 +8,12 @@
 //! runs the scene; the comparison is against LAMMPS run live when an `lmp`
 //! is given (and the live dump is also checked against the committed one,
 //! so references cannot go stale), else against the committed dump.
+//! [`update_references`] regenerates the committed decks and references.
+//!
+//! Units: LAMMPS dumps and perinet's own dump are both LAMMPS `units nano`
+//! (perinet writes its force densities ×1000, [`crate::units`]), and every
+//! comparison here is relative or of dimensionless damage, so no tolerance
+//! depends on the unit of a field.
 
 use crate::error::{Error, Result};
 use crate::lammps::{compare, read_dump};
@@ -195,8 +201,10 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
     Ok(work.join("dump.lammpstrj"))
 }
 
-/// Runs every case under `root` (the repository) into `out`.
-pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
+/// The LAMMPS cases under `root`: folders of `lammps_inputs/` with a
+/// `scene.toml` and a committed `validation/reference/<case>/dump.lammpstrj`,
+/// sorted.
+fn case_names(root: &Path) -> Result<Vec<String>> {
     let inputs = root.join("lammps_inputs");
     let mut names: Vec<String> = std::fs::read_dir(&inputs)
         .map_err(|e| Error::io(&inputs, e))?
@@ -211,6 +219,49 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
+    Ok(names)
+}
+
+/// Regenerates what is committed for every LAMMPS case under `root`: the
+/// decks written by the exporter (`in.lammps` whose first line is the
+/// exporter's, and its `data.peri`) are exported again from `scene.toml`,
+/// then LAMMPS (`lmp`) runs each deck in `work/<case>/` and its
+/// `dump.lammpstrj` and `log.lammps` replace
+/// `validation/reference/<case>/`. Hand-written decks are run as they are.
+/// Returns the names of the cases regenerated.
+pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<String>> {
+    let names = case_names(root)?;
+    for name in &names {
+        let dir = root.join("lammps_inputs").join(name);
+        let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+        let deck_path = dir.join("in.lammps");
+        let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
+        if deck.starts_with(crate::lammps::export::EXPORT_MARK) {
+            let sim = crate::sim::Simulation::from_scene(&scene)?;
+            let ex = crate::lammps::export(&scene, &sim, false)?;
+            for (file, text) in [("in.lammps", &ex.deck), ("data.peri", &ex.data)] {
+                write_atomic(&dir.join(file), |w| {
+                    std::io::Write::write_all(w, text.as_bytes())
+                })?;
+            }
+        }
+        let case_work = work.join(name);
+        let dump = run_lammps(lmp, &dir, &case_work, &scene)?;
+        let reference = root.join("validation/reference").join(name);
+        for (from, to) in [
+            (dump, reference.join("dump.lammpstrj")),
+            (case_work.join("log.lammps"), reference.join("log.lammps")),
+        ] {
+            std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
+        }
+    }
+    Ok(names)
+}
+
+/// Runs every case under `root` (the repository) into `out`.
+pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
+    let inputs = root.join("lammps_inputs");
+    let names = case_names(root)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut cases = Vec::new();
     let mut version = String::from("unknown");

@@ -688,7 +688,7 @@ energy_every = 100
 fn duplicate_atoms_in_lammps_data_are_an_error() {
     let dir = tmp_dir("duplicate_atoms");
     std::fs::create_dir_all(&dir).unwrap();
-    let data = "LAMMPS data (perinet test)\n\n3 atoms\n1 atom types\n\n-1 5 xlo xhi\n-1 5 ylo yhi\n-1 5 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-6 0 0 0\n2 1 1.0 1.2e-6 1 0 0\n3 1 1.0 1.2e-6 1 0 0\n";
+    let data = "LAMMPS data (perinet test)\n\n3 atoms\n1 atom types\n\n-1 5 xlo xhi\n-1 5 ylo yhi\n-1 5 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-3 0 0 0\n2 1 1.0 1.2e-3 1 0 0\n3 1 1.0 1.2e-3 1 0 0\n";
     std::fs::write(dir.join("dup.data"), data).unwrap();
     std::fs::write(
         dir.join("dup.toml"),

@@ -122,7 +122,8 @@ fn two_nodes_break_in_the_same_step_as_lammps() {
 
 /// A LAMMPS `Atoms # peri` data file read through `[[lammps_data]]` gives
 /// the same model as the equivalent `[[blocks]]` lattice: same nodes,
-/// volumes, densities and bonds, and the same forces after a step.
+/// volumes, densities and bonds, and the same forces after a step. The
+/// file is LAMMPS units nano: 1.2e-3 ag/nm³ is the block's 1200 kg/m³.
 #[test]
 fn lammps_data_file_reads_like_the_equivalent_block() {
     let dir = std::env::temp_dir().join(format!("perinet_data_{}", std::process::id()));
@@ -132,7 +133,7 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
     for k in 0..4 {
         for j in 0..4 {
             for i in 0..4 {
-                data.push_str(&format!("{id} 1 1.0 1.2e-6 {i} {j} {k}\n"));
+                data.push_str(&format!("{id} 1 1.0 1.2e-3 {i} {j} {k}\n"));
                 id += 1;
             }
         }
@@ -154,6 +155,7 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
     assert_eq!(sa.model.nodes.position, sb.model.nodes.position);
     assert_eq!(sa.model.nodes.volume, sb.model.nodes.volume);
     assert_eq!(sa.model.nodes.density, sb.model.nodes.density);
+    assert_eq!(sb.model.nodes.density[0], 1.2e-6);
     assert_eq!(sa.model.bond_count(), sb.model.bond_count());
     assert!(sa.model.bond_count() > 0);
     for _ in 0..10 {
@@ -164,7 +166,7 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
     // A bad data file names the line and the field.
     std::fs::write(
         dir.join("block.data"),
-        "x\n\n1 atoms\n\nAtoms # peri\n\n1 1 -1.0 1.2e-6 0 0 0\n",
+        "x\n\n1 atoms\n\nAtoms # peri\n\n1 1 -1.0 1.2e-3 0 0 0\n",
     )
     .unwrap();
     let e = perinet::sim::Simulation::from_scene(
@@ -356,6 +358,11 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         inner.sqrt()
     );
     let vol = sim.model.nodes.volume[0];
+    // The table is units nano: energy and force densities in zJ/nm³ and
+    // pN/nm³, perinet's aJ/nm³ and nN/nm³ times 1000.
+    use perinet::units::{to_nano, Quantity};
+    let energy = |x: f64| to_nano(Quantity::EnergyDensity, x);
+    let force = |x: f64| to_nano(Quantity::ForceDensity, x);
     let rows: Vec<Vec<f64>> = table
         .lines()
         .filter(|l| l.split_whitespace().count() == 4)
@@ -364,12 +371,18 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
     assert_eq!(rows.len(), points);
     for row in rows.iter().step_by(997) {
         let (u, f) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, row[1]);
-        assert!((row[2] - u / vol).abs() <= 1e-12 * (eps / vol), "{row:?}");
-        assert!((row[3] - f / vol).abs() <= 1e-12 * (eps / vol), "{row:?}");
+        assert!(
+            (row[2] - energy(u / vol)).abs() <= 1e-12 * energy(eps / vol),
+            "{row:?}"
+        );
+        assert!(
+            (row[3] - force(f / vol)).abs() <= 1e-12 * energy(eps / vol),
+            "{row:?}"
+        );
     }
     let last = rows.last().unwrap();
     let (_, f_in) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, rc * (1.0 - 1e-12));
-    assert!(f_in != 0.0 && (last[3] - f_in / vol).abs() <= 1e-9 * f_in.abs() / vol);
+    assert!(f_in != 0.0 && (last[3] - force(f_in / vol)).abs() <= 1e-9 * force(f_in.abs() / vol));
     let (out, _) = run_in_temp(&scene);
     let c = perinet::lammps::compare(
         &perinet::lammps::read_dump(
@@ -511,9 +524,9 @@ fn thermo(path: &Path) -> BTreeMap<u64, (f64, f64)> {
 fn chain_energies_match_lammps_at_every_step() {
     // A straight 10-node fiber set vibrating: LAMMPS's pe and ke are sums
     // of energy densities (pe = Σ_i Σ_j ¼ c V_j s² r0, ke = Σ_i ½ ρ_i v_i²:
-    // rmass holds the density), perinet's are energies (× V_i). With one
-    // node volume V = π/4 nm³: strain = pe·V and kinetic = ke·V, at all 500
-    // steps.
+    // rmass holds the density) in zJ/nm³ (units nano), perinet's are
+    // energies (× V_i) in aJ. With one node volume V = π/4 nm³:
+    // strain = pe·V/1000 and kinetic = ke·V/1000, at all 500 steps.
     let dir = case_dir("chain_energy");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
     let (sim, _) = export_is_current(&dir, &scene);
@@ -532,6 +545,8 @@ fn chain_energies_match_lammps_at_every_step() {
         let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
         let (step, kinetic, strain) = (f[0] as u64, f[2], f[3]);
         let (pe, ke) = lmp[&step];
+        let aj = |x: f64| perinet::units::from_nano(perinet::units::Quantity::EnergyDensity, x);
+        let (pe, ke) = (aj(pe), aj(ke));
         scale = scale.max(kinetic + strain);
         worst = worst
             .max((pe * v - strain).abs())

@@ -64,6 +64,12 @@ enum Command {
         /// Repository root holding lammps_inputs/ and validation/.
         #[arg(long, default_value = ".")]
         root: PathBuf,
+        /// First regenerate the committed references with LAMMPS (needs
+        /// --lmp or $PERINET_LMP): re-export the exporter's decks
+        /// (lammps_inputs/<case>/in.lammps, data.peri), run every deck and
+        /// copy its dump and log into validation/reference/<case>/.
+        #[arg(long)]
+        update_references: bool,
     },
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
@@ -171,8 +177,24 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
-        Command::Validate { out, lmp, root } => {
+        Command::Validate {
+            out,
+            lmp,
+            root,
+            update_references,
+        } => {
             let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
+            if update_references {
+                let l = lmp.as_deref().ok_or_else(|| {
+                    anyhow::anyhow!("--update-references needs LAMMPS: --lmp PATH or $PERINET_LMP")
+                })?;
+                let cases =
+                    perinet::validate::update_references(&root, &out.join("references"), l)?;
+                println!(
+                    "references regenerated: {} (review with git diff)",
+                    cases.join(", ")
+                );
+            }
             let r = perinet::validate::validate(&root, &out, lmp.as_deref())?;
             let failed: Vec<&str> = r
                 .cases

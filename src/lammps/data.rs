@@ -1,5 +1,6 @@
 //! Reader of LAMMPS data files with an `Atoms # peri` section
-//! (columns `id type volume density x y z`, optional image flags).
+//! (columns `id type volume density x y z`, optional image flags), in
+//! LAMMPS `units nano`: volumes in nm³, densities in ag/nm³.
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -14,7 +15,8 @@ pub struct PeriAtom {
     pub atom_type: usize,
     /// Volume, nm³.
     pub volume: f64,
-    /// Density, ag/nm³.
+    /// Density as the file gives it: LAMMPS `units nano`, ag/nm³ (1000
+    /// times perinet's fg/nm³; see [`crate::units`]).
     pub density: f64,
     /// Position, nm.
     pub position: Vec3,

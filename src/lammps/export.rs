@@ -4,6 +4,14 @@
 //! cannot express is listed in an error, unless the caller forces the
 //! export (the list then comes back as warnings).
 //!
+//! Units: the files are true LAMMPS `units nano` (nm, ns, ag = 1e-21 kg):
+//! every number that carries mass — densities, the micromodulus c, ε/V,
+//! the table's energy and force densities, `fix addforce` force densities
+//! — is perinet's times 1000 ([`crate::units::to_nano`]); lengths, times
+//! and velocities are the same. LAMMPS's thermo pe and ke are then in zJ
+//! (sums of energy densities, zJ/nm³, as `rmass` holds the density) and
+//! its temp in K.
+//!
 //! Mapping (checked against LAMMPS 22 Jul 2025 by `lammps_inputs/`):
 //! - one atom type per material (type = material index + 1, as perinet's
 //!   dump writes it); `pair_coeff I J c δ s0 0` with the bodies' c and δ;
@@ -29,6 +37,7 @@ use crate::model::BondKind;
 use crate::network::BodyKind;
 use crate::scene::{BreakRule, ContactForm, SameBody, Scene};
 use crate::sim::Simulation;
+use crate::units::{to_nano, Quantity};
 use std::fmt::Write as _;
 
 /// An exported case.
@@ -106,6 +115,14 @@ pub fn table_grid(caps: &[(f64, f64)]) -> (usize, Vec<f64>) {
 /// Larger caps (the default 2^(1/6)) export as a table made by
 /// [`crate::forces::vdw::lj`] itself.
 pub const LJ_CUT_MAX_CAP: f64 = 0.5;
+
+/// The start of the first line of every exported deck (how `perinet
+/// validate --update-references` tells exported decks from hand-written
+/// ones).
+pub const EXPORT_MARK: &str = "# perinet export of scene";
+
+/// The comment line of every exported deck that states its units.
+pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag/nm^3, c pN/nm^6, force density pN/nm^3, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs)";
 
 /// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
 /// feature LAMMPS cannot express is an error listing all of them.
@@ -281,7 +298,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             i + 1,
             m.nodes.material[i] + 1,
             m.nodes.volume[i],
-            m.nodes.density[i],
+            to_nano(Quantity::Density, m.nodes.density[i]),
             p.x,
             p.y,
             p.z
@@ -302,9 +319,10 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     let mut d = String::new();
     let _ = writeln!(
         d,
-        "# perinet export of scene `{}` ({} nodes); run: lmp -in in.lammps",
+        "{EXPORT_MARK} `{}` ({} nodes); run: lmp -in in.lammps",
         scene.name, n
     );
+    let _ = writeln!(d, "{UNITS_COMMENT}");
     let _ = writeln!(
         d,
         "units nano\ndimension 3\nboundary m m m\natom_style peri\natom_modify map array"
@@ -324,6 +342,8 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     for a in 0..nmat {
         for b in a..nmat {
             let (c, dl) = c_mat[a].or(c_mat[b]).unwrap_or((0.0, cut_max));
+            // c carries mass (force density per volume²); δ, s0 and α do not.
+            let c = to_nano(Quantity::Micromodulus, c);
             let peri = format!("{c:e} {dl:e} {:e} 0.0", s0[0]);
             let ia = m.nodes.material.iter().position(|x| *x as usize == a);
             let ib = m.nodes.material.iter().position(|x| *x as usize == b);
@@ -363,7 +383,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                 }
             }
             let mut file = format!(
-                "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, divided by the node volume; units nano (aJ/nm^3, nN/nm^3)\n",
+                "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, divided by the node volume; units nano (zJ/nm^3, pN/nm^3)\n",
                 env!("CARGO_PKG_VERSION"),
                 v.cap_factor
             );
@@ -389,7 +409,13 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                         v.shift,
                         r.min(rc * (1.0 - 1e-15)),
                     );
-                    let _ = writeln!(file, "{} {r:.17e} {:.17e} {:.17e}", k + 1, u / vol, f / vol);
+                    let _ = writeln!(
+                        file,
+                        "{} {r:.17e} {:.17e} {:.17e}",
+                        k + 1,
+                        to_nano(Quantity::EnergyDensity, u / vol),
+                        to_nano(Quantity::ForceDensity, f / vol)
+                    );
                 }
             }
             table = Some(file);
@@ -406,7 +432,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
                     let _ = writeln!(
                         d,
                         "pair_coeff {a} {b} lj/cut {:e} {sigma:e} {rc:e}",
-                        eps / vol
+                        to_nano(Quantity::EnergyDensity, eps / vol)
                     );
                 }
             }
@@ -434,7 +460,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             let ids: Vec<String> = ch.iter().map(|i| (i + 1).to_string()).collect();
             let _ = writeln!(d, "group bf{k} id {}", ids.join(" "));
         }
-        let b = bf.density;
+        let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
         let _ = writeln!(
             d,
             "fix push{k} bf{k} addforce {:e} {:e} {:e}",
@@ -451,7 +477,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     let _ = writeln!(d, "fix nve all nve");
     let _ = writeln!(
         d,
-        "thermo {}\nthermo_style custom step pe ke c_dsum c_dcount\nthermo_modify format float %.17g",
+        "thermo {}\nthermo_style custom step temp pe ke c_dsum c_dcount\nthermo_modify format float %.17g",
         scene.run.energy_every
     );
     let steps = crate::run::total_steps(scene, sim.dt, None).unwrap_or(0);

@@ -346,7 +346,9 @@ pub fn generate(scene: &Scene) -> Result<Network> {
                 )
             })?;
             let material = scene.material_index(m).expect("validated") as u32;
-            nodes.push(a.position, body, group, material, a.volume, a.density);
+            // The file is LAMMPS units nano (ag/nm³); perinet's unit is fg/nm³.
+            let rho = crate::units::from_nano(crate::units::Quantity::Density, a.density);
+            nodes.push(a.position, body, group, material, a.volume, rho);
         }
         check_distinct_atoms(&nodes.position[start..], &atoms, di, &path)?;
         bodies.push(Body {

@@ -1,8 +1,10 @@
-//! Files of a run: `energy.csv` rows, VTK frames, the LAMMPS-style dump.
+//! Files of a run: `energy.csv` rows, VTK frames, the LAMMPS-style dump
+//! (LAMMPS `units nano`: its force densities are perinet's times 1000).
 
 use super::write_atomic;
 use crate::error::{Error, Result};
 use crate::sim::{Energies, Simulation};
+use crate::units::{to_nano, Quantity};
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -110,7 +112,10 @@ impl AppendFile {
 
 /// One frame of a LAMMPS `dump custom` text file with columns
 /// `id type x y z vx vy vz fx fy fz c_damage` (type = material + 1; f is the
-/// force density, as LAMMPS's peri dumps it).
+/// force density, as LAMMPS's peri dumps it). Values are LAMMPS `units
+/// nano`, so that the dump compares directly with LAMMPS's: x in nm, v in
+/// nm/ns (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³
+/// times 1000, [`crate::units::to_nano`]).
 pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     let st = &sim.state;
     let n = st.pos.len();
@@ -136,7 +141,8 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     }
     s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage\n");
     for (i, dmg) in damage.iter().enumerate().take(n) {
-        let (p, v, f) = (st.pos[i], st.vel[i], st.force[i]);
+        let (p, v) = (st.pos[i], st.vel[i]);
+        let f = st.force[i].map(|x| to_nano(Quantity::ForceDensity, x));
         s.push_str(&format!(
             "{} {} {} {} {} {} {} {} {} {} {} {}\n",
             i + 1,
