@@ -239,7 +239,10 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     }
     sim.state.step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {
-        return Err(bad(format!("time step {} is not positive and finite", meta.dt_now)));
+        return Err(bad(format!(
+            "time step {} is not positive and finite",
+            meta.dt_now
+        )));
     }
     sim.set_time_step(meta.dt_now, meta.time_anchor.0, meta.time_anchor.1);
     sim.dt_updates = meta.dt_updates;

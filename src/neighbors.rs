@@ -295,7 +295,12 @@ impl VerletList {
     /// Rebuilds the list as it was built at positions `at`, with the build
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
-    pub fn restore(&mut self, at: Vec<Vec3>, builds: u64, keep: impl Fn(usize, usize) -> bool + Sync) {
+    pub fn restore(
+        &mut self,
+        at: Vec<Vec3>,
+        builds: u64,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+    ) {
         self.list = if at.is_empty() {
             Csr::default()
         } else {

@@ -317,7 +317,8 @@ fn drive(
     let mut last_line = Instant::now();
     let mut status = "completed";
     let mut failure: Option<Error> = None;
-    let at_zero = frames.first() == Some(&0) || frame_times.first().is_some_and(|t| *t <= 0.5 * sim.dt);
+    let at_zero =
+        frames.first() == Some(&0) || frame_times.first().is_some_and(|t| *t <= 0.5 * sim.dt);
     if first == 0 && at_zero {
         sim.refresh_energies();
         write_frame(sim, outs, &opts.out)?;
@@ -473,7 +474,10 @@ fn progress(quiet: bool, stop: Stop, sim: &Simulation) -> Option<indicatif::Prog
         return None;
     }
     let (len, template) = match stop.duration_ns {
-        Some(_) => (1000, "{bar:40} {pos}/{len} of the duration, {msg} ETA {eta}"),
+        Some(_) => (
+            1000,
+            "{bar:40} {pos}/{len} of the duration, {msg} ETA {eta}",
+        ),
         None => (stop.steps, "{bar:40} step {pos}/{len} {msg} ETA {eta}"),
     };
     let b = indicatif::ProgressBar::new(len);

@@ -391,7 +391,12 @@ impl Simulation {
         }
         let mut carried = 0.0;
         let mut switched = 0.0;
-        for (k, (t, e)) in self.terms.iter_mut().zip(self.node_energy.iter_mut()).enumerate() {
+        for (k, (t, e)) in self
+            .terms
+            .iter_mut()
+            .zip(self.node_energy.iter_mut())
+            .enumerate()
+        {
             if want_energy {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
@@ -464,7 +469,11 @@ impl Simulation {
             let vol = self.model.nodes.volume[i];
             let fi = self.state.force[i];
             let gi = fb / vol;
-            shadow += 0.125 * dt * dt * vol * ((fi + gi).norm_squared() - fi.norm_squared())
+            shadow += 0.125
+                * dt
+                * dt
+                * vol
+                * ((fi + gi).norm_squared() - fi.norm_squared())
                 * self.inv_mass_density[i];
         }
         let st = &mut self.state;

@@ -153,7 +153,14 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     assert_same_bits(&a, &c, "bare BondForce");
     assert_eq!(ea, ec);
 
-    let on = membrane(&[MEMBRANE_MOTION, "contact={}", "vdw={}"]);
+    // The bonds' time step (the adaptive one would follow the pairs that
+    // are then removed).
+    let on = membrane(&[
+        MEMBRANE_MOTION,
+        "contact={}",
+        "vdw={}",
+        "run={adaptive_dt=false}",
+    ]);
     let mut d = Simulation::from_scene(&on).unwrap();
     let mut kept = Simulation::from_scene(&on).unwrap();
     assert_eq!(term_names(&d), ["strain", "contact", "vdw"]);

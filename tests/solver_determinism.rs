@@ -294,7 +294,12 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     let meta = CheckpointMeta {
         step: sim.state.step,
         total_steps: 100,
+        duration_ns: None,
         dt: sim.dt,
+        dt_now: sim.dt,
+        time_anchor: sim.time_anchor(),
+        dt_updates: sim.dt_updates,
+        dt_range: sim.dt_range,
         external_work: sim.state.external_work,
         power: sim.state.power,
         broken_energy: sim.state.broken_energy,

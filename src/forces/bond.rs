@@ -96,7 +96,14 @@ pub(super) fn one(
     let fac = if r > 0.0 { rk / r } else { 0.0 };
     if fl.allow_breaking && s > p.s0 {
         let fv = fac * vol_i;
-        fam.break_entry(i, b, r, 0.25 * rk * dr * vol_i, [d[0] * fv, d[1] * fv, d[2] * fv], vol_i);
+        fam.break_entry(
+            i,
+            b,
+            r,
+            0.25 * rk * dr * vol_i,
+            [d[0] * fv, d[1] * fv, d[2] * fv],
+            vol_i,
+        );
         if !fl.lammps {
             return (0.0, 0.0);
         }

@@ -110,13 +110,11 @@ pub fn lj_curvature(eps: f64, sigma: f64, r: f64) -> f64 {
     4.0 * eps * (156.0 * sr6 * sr6 - 42.0 * sr6) / (r * r)
 }
 
-
 /// (number of classes, (ε, σ, r_c) per class pair in row-major order).
 type ClassTable = (usize, Vec<(f64, f64, f64)>);
 
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
-
 
 impl VdwForce {
     /// The term for a model: per material pair parameters from the scene,

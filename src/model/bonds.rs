@@ -169,7 +169,15 @@ impl BondFamily {
     /// (aJ, the entry's half): marks it broken, starts its separation
     /// history at `r` and logs the event (only the row's owner calls this).
     #[cold]
-    pub fn break_entry(&self, i: usize, b: usize, r: f64, energy: f64, force: [f64; 3], vol_i: f64) {
+    pub fn break_entry(
+        &self,
+        i: usize,
+        b: usize,
+        r: f64,
+        energy: f64,
+        force: [f64; 3],
+        vol_i: f64,
+    ) {
         let p = self.params(b);
         let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_r0 * vol_i;
         self.mark_broken(b);
@@ -191,7 +199,10 @@ impl BondFamily {
     }
     /// Empties the break log (the start of a bond evaluation).
     pub fn clear_breaks(&self) {
-        self.breaks.lock().unwrap_or_else(|e| e.into_inner()).clear();
+        self.breaks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
     }
     /// Sorts the break log by (i, j), so that whatever order the threads
     /// logged in, what is read from it is the same (the end of a bond
@@ -204,7 +215,10 @@ impl BondFamily {
     }
     /// A copy of the break log of the last evaluation (sorted).
     pub fn take_breaks_copy(&self) -> Vec<BreakEvent> {
-        self.breaks.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        self.breaks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
     /// Allocates the separation history (idempotent); entries already
     /// broken start at 0 until a pair term sees them.

@@ -1,0 +1,322 @@
+//! The energy ledger (src/sim.rs): H = kinetic + strain + contact + vdW −
+//! external work + energy carried off by broken bonds − energy pair terms
+//! switched on, conserved up to integration error, through bond breaks.
+//!
+//! - Two nodes flying apart: the bond's carried-off energy is exactly the
+//!   kinetic energy the pair lost (a hand balance: nothing else holds
+//!   energy after the break), under both break rules, and converges to the
+//!   critical energy ½ c s0² L V² as Δt → 0.
+//! - Two crossing fibers joined by a crossover bond, pulled apart through
+//!   the break with contact and van der Waals on: the ledger stays flat
+//!   through the break step, and the contact energy stays zero (before the
+//!   separation history, contact switched on at the break with
+//!   7.5 c V_i V_j (range − r)²/δ, which the test computes and compares).
+//! - A run at 1.3 × the stable step with `force_dt`: the ledger reports the
+//!   violation in `summary.json` (the check can fail).
+
+mod common;
+
+use perinet::run::{run, RunOptions};
+use perinet::scene::Scene;
+use perinet::sim::{Energies, Simulation};
+
+fn scene(text: &str, sets: &[&str]) -> Scene {
+    Scene::from_toml_str(text, "ledger", &common::sets(sets)).expect("scene")
+}
+
+/// Two nodes 1 nm apart, c = 12E/(πδ⁴) with δ = 1.5 nm, flying apart at
+/// ±1.5 nm/ns; the bond (s0 = 0.3) breaks after about 0.1 ns.
+const TWO: &str = r#"
+name = "two"
+[[materials]]
+name = "m"
+youngs_modulus_gpa = 1.325359400733194
+density_kg_per_m3 = 1e9
+critical_stretch = 0.3
+[[blocks]]
+name = "b"
+material = "m"
+origin_nm = [0, 0, 0]
+counts = [2, 1, 1]
+spacing_nm = 1.0
+[bonds]
+horizon_factor = 1.5
+[run]
+steps = 400
+dt_ns = 0.01
+energy_every = 1
+[initial_velocity]
+axis = 0
+from_nm = 0.0
+to_nm = 1.0
+velocity_from = [-1.5, 0, 0]
+velocity_to = [1.5, 0, 0]
+"#;
+
+fn run_rows(sim: &mut Simulation, steps: u64) -> Vec<Energies> {
+    let mut rows = vec![sim.refresh_energies()];
+    for _ in 0..steps {
+        rows.push(sim.step(true).expect("stable").expect("energies"));
+    }
+    rows
+}
+
+#[test]
+fn two_nodes_carry_off_exactly_the_kinetic_energy_they_lose() {
+    for rule in ["perinet", "lammps"] {
+        let mut errors = Vec::new();
+        let mut misses = Vec::new();
+        for dt in [0.02, 0.01, 0.005] {
+            let sc = scene(
+                TWO,
+                &[
+                    &format!("run.break_rule=\"{rule}\""),
+                    &format!("run.dt_ns={dt}"),
+                ],
+            );
+            let mut sim = Simulation::from_scene(&sc).unwrap();
+            let steps = (2.0 / dt) as u64;
+            let rows = run_rows(&mut sim, steps);
+            let (first, last) = (&rows[0], rows.last().unwrap());
+            assert_eq!(last.broken_bonds, 1, "{rule} dt {dt}: the bond broke");
+            assert_eq!(last.strain, 0.0);
+            // Hand balance: after the break only kinetic energy is left.
+            let lost = first.kinetic - last.kinetic;
+            let worst = rows.iter().map(|r| r.residual.abs()).fold(0.0, f64::max);
+            println!(
+                "{rule} dt {dt}: K lost {lost:.6e} aJ, carried {:.6e}, critical {:.6e}, largest |residual| {worst:.3e}",
+                last.broken_energy, last.critical_energy
+            );
+            // The ledger's carried-off energy is the kinetic energy lost,
+            // up to velocity Verlet's own error (which the largest residual
+            // measures).
+            let miss = (last.broken_energy - lost).abs();
+            assert!(
+                miss < 3e-3 * lost,
+                "{rule} dt {dt}: carried {} vs K lost {lost}",
+                last.broken_energy
+            );
+            misses.push(miss);
+            // Critical energy ½ c s0² L V_i V_j, c = 12E/(πδ⁴) = 1, L = 1,
+            // V = 1 (by hand): 0.045 aJ.
+            assert!((last.critical_energy - 0.045).abs() < 1e-12);
+            errors.push((last.broken_energy - last.critical_energy).abs());
+        }
+        // That error is of second order for the perinet rule (its half
+        // kicks are booked exactly) and at least first for LAMMPS's.
+        let order = if rule == "perinet" { 0.3 } else { 0.6 };
+        assert!(
+            misses[2] < order * misses[1] && misses[1] < order * misses[0],
+            "{rule}: carried − K lost {misses:?} shrinks with dt"
+        );
+        // The discrete break converges to the exact one, first order.
+        assert!(
+            errors[2] < 0.7 * errors[1] && errors[1] < 0.7 * errors[0],
+            "{rule}: carried − critical {errors:?} shrinks with dt"
+        );
+    }
+}
+
+/// An x fiber at z = 0 and a y fiber at z = 0.2 nm crossing at the origin
+/// (one crossover bond of 0.2 nm, stretch measured against the 1 nm
+/// crossover distance, so it breaks at 0.5 nm); the x fiber's end nodes
+/// are held, the y fiber's are pulled up in z at 60 nm/ns.
+const CROSS: &str = r#"
+name = "cross"
+domain = { shape = "box", min_nm = [-20.0, -20.0, -10.0], max_nm = [20.0, 20.0, 10.0] }
+[[materials]]
+name = "p"
+youngs_modulus_gpa = 1.5
+density_kg_per_m3 = 1200
+critical_stretch = 0.3
+[[families]]
+name = "x"
+material = "p"
+count = 1
+nodes_per_fiber = 11
+spacing_nm = 2.0
+diameter_nm = 1.0
+sigma = 0.0
+direction_mode = "fixed"
+direction = [1.0, 0.0, 0.0]
+seed_region = { shape = "box", min_nm = [-10.0, 0.0, 0.0], max_nm = [-9.999999, 0.000001, 0.000001] }
+[[families]]
+name = "y"
+material = "p"
+count = 1
+nodes_per_fiber = 11
+spacing_nm = 2.0
+diameter_nm = 1.0
+sigma = 0.0
+direction_mode = "fixed"
+direction = [0.0, 1.0, 0.0]
+seed_region = { shape = "box", min_nm = [0.0, -10.0, 0.2], max_nm = [0.000001, -9.999999, 0.200001] }
+[bonds]
+crossover = "bonded"
+[contact]
+form = "fiber"
+range_nm = 1.0
+[vdw]
+[run]
+duration_ns = 0.4
+energy_every = 1
+[[boundary]]
+name = "x_ends"
+kind = "fixed"
+region = { shape = "union", of = [
+  { shape = "box", min_nm = [-10.5, -0.5, -0.5], max_nm = [-9.5, 0.5, 0.5] },
+  { shape = "box", min_nm = [9.5, -0.5, -0.5], max_nm = [10.5, 0.5, 0.5] },
+] }
+[[boundary]]
+name = "y_ends"
+kind = "velocity"
+velocity_nm_per_ns = [0.0, 0.0, 60.0]
+region = { shape = "union", of = [
+  { shape = "box", min_nm = [-0.5, -10.5, -0.3], max_nm = [0.5, -9.5, 0.7] },
+  { shape = "box", min_nm = [-0.5, 9.5, -0.3], max_nm = [0.5, 10.5, 0.7] },
+] }
+"#;
+
+#[test]
+fn crossing_fibers_pulled_apart_keep_the_ledger_flat_through_the_break() {
+    let a = crossing_break(0.7);
+    let b = crossing_break(0.35);
+    for (sf, c) in [(0.7, &a), (0.35, &b)] {
+        println!(
+            "safety {sf}: first break at t = {:.4} ns, ledger jump there {:.3e} aJ, largest |residual| {:.3e} aJ, peak kinetic {:.3e} aJ, crossover critical energy {:.3e} aJ, a fixed 1 nm range would inject {:.3e} aJ",
+            c.t_break, c.jump, c.worst, c.k_max, c.crit, c.injected
+        );
+        assert!(c.injected > c.crit, "the old rule's injection is not small");
+        assert!(
+            c.jump < 1e-3 * c.crit,
+            "ledger jump {} at the break vs {}",
+            c.jump,
+            c.crit
+        );
+        assert!(
+            c.worst < 0.01 * c.k_max,
+            "largest residual {} vs peak kinetic {}",
+            c.worst,
+            c.k_max
+        );
+        assert!(
+            c.worst < 0.05 * c.injected,
+            "largest residual {} vs the injection {}",
+            c.worst,
+            c.injected
+        );
+    }
+    // Integration error: halving the step shrinks it (second order: 4×).
+    assert!(
+        b.worst < 0.4 * a.worst,
+        "residual {} at half the step vs {}",
+        b.worst,
+        a.worst
+    );
+}
+
+struct Crossing {
+    t_break: f64,
+    jump: f64,
+    worst: f64,
+    k_max: f64,
+    crit: f64,
+    injected: f64,
+}
+
+fn crossing_break(safety: f64) -> Crossing {
+    let sc = scene(CROSS, &[&format!("run.safety_factor={safety}")]);
+    let mut sim = Simulation::from_scene(&sc).unwrap();
+    assert!(
+        sim.adaptive,
+        "contact and vdW on, no dt_ns: the step follows the pairs"
+    );
+    let m = &sim.model;
+    let (i, j) = (0..m.len())
+        .flat_map(|i| (0..m.len()).map(move |j| (i, j)))
+        .find(|&(i, j)| m.nodes.body[i] != m.nodes.body[j] && m.bond_entry(i, j).is_some())
+        .expect("one crossover bond");
+    let mut rows = vec![sim.refresh_energies()];
+    while sim.time() < 0.4 {
+        rows.push(sim.step(true).unwrap().unwrap());
+    }
+    let m = &sim.model;
+    let k = rows
+        .iter()
+        .position(|r| !m.intact_bond(i, j) && r.broken_bonds > 0)
+        .expect("a bond breaks");
+    assert!(!m.intact_bond(i, j), "the crossover bond breaks");
+    let term = |r: &Energies, name: &str| r.terms.iter().find(|t| t.0 == name).unwrap().1;
+    // Nothing switches on: the contact energy stays zero from the break on
+    // (the pair only separates).
+    let contact_after: f64 = rows[k..]
+        .iter()
+        .map(|r| term(r, "contact").abs())
+        .fold(0.0, f64::max);
+    assert_eq!(contact_after, 0.0, "no contact energy appears at the break");
+    // The energy a fixed 1 nm contact range would inject at the break:
+    // 7.5 c V_i V_j (1 − r)²/δ, r = r0 + s0 L = 0.2 + 0.3 × 1 nm.
+    let c = m.body_micromodulus[m.nodes.body[i] as usize];
+    let delta = m.body_horizon[m.nodes.body[i] as usize];
+    let r_break: f64 = 0.5;
+    let injected =
+        7.5 * c * m.nodes.volume[i] * m.nodes.volume[j] * (1.0 - r_break).powi(2) / delta;
+    // The crossover bond's critical energy ½ c_x s0² L V_i V_j (its own
+    // micromodulus; the first break is the crossover's or a fiber bond's).
+    let (f, b) = m.bond_entry(i, j).unwrap();
+    let p = m.bonds[f].params(b);
+    let crit = 0.5 * p.coef * p.s0 * p.s0 / p.inv_r0 * m.nodes.volume[i];
+    Crossing {
+        t_break: rows[k].time,
+        jump: (rows[k].residual - rows[k - 1].residual).abs(),
+        worst: rows.iter().map(|r| r.residual.abs()).fold(0.0, f64::max),
+        k_max: rows.iter().map(|r| r.kinetic).fold(0.0, f64::max),
+        crit,
+        injected,
+    }
+}
+
+/// The crossing fibers at the adaptive step, and at 3 and 10 × the
+/// bonds' stable step forced: all three complete (nothing blows up), and
+/// only the ledger tells the forced runs from the right one.
+#[test]
+fn the_ledger_reports_a_run_whose_step_is_too_large() {
+    let dir = std::env::temp_dir().join(format!("perinet_ledger_{}", std::process::id()));
+    let stable = Simulation::from_scene(&scene(CROSS, &[]))
+        .unwrap()
+        .stable_dt;
+    let mut got = Vec::new();
+    for factor in [None, Some(3.0), Some(10.0)] {
+        let mut sets = vec!["run.duration_ns=0.3".to_string()];
+        if let Some(f) = factor {
+            sets.push(format!("run.dt_ns={}", f * stable));
+            sets.push("run.force_dt=true".into());
+        }
+        let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+        let out = dir.join(format!("{factor:?}"));
+        let s = run(
+            &scene(CROSS, &sets),
+            &RunOptions {
+                out,
+                quiet: true,
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{factor:?}: {e}"));
+        println!(
+            "dt {factor:?} × stable: residual ratio {:.3e}, energy_conserved {}, broken {}",
+            s.residual_ratio, s.energy_conserved, s.broken_bonds
+        );
+        got.push((s.residual_ratio, s.energy_conserved));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        got[0].1 && got[0].0 < perinet::run::LEDGER_WARN,
+        "adaptive: {got:?}"
+    );
+    assert!(!got[1].1 && !got[2].1, "forced steps are flagged: {got:?}");
+    assert!(
+        got[2].0 > got[1].0,
+        "and the larger the step, the larger the residual: {got:?}"
+    );
+}
