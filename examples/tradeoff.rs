@@ -25,7 +25,7 @@
 use perinet::analytic::{self, Knobs, Measurement};
 use perinet::scene::{preset, Scene};
 use perinet::sim::Simulation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
@@ -48,16 +48,29 @@ const TEST1_REF_SAFETY: f64 = 0.05;
 /// Cutoff factor (× σ) of the van der Waals reference run.
 const VDW_REF_CUTOFF: f64 = 5.0;
 /// Safety factor of the van der Waals reference run.
-const VDW_REF_SAFETY: f64 = 0.1;
+const VDW_REF_SAFETY: f64 = 0.175;
 /// Safety factor of the perturbed run that measures how far two runs that
 /// differ by a negligible change (dt 1.4 % smaller than the default) drift
 /// apart: the noise floor of a metric.
 const PERTURBED_SAFETY: f64 = 0.69;
-/// Timed repeats of each membrane setting (the wall time is the smallest).
-const REPEATS: usize = 3;
+/// Timed repeats of each membrane setting (the wall time is the smallest;
+/// one since the adaptive time step made the van der Waals runs 5-10×
+/// longer: the timing-noise line then compares distinct runs).
+const REPEATS: usize = 1;
 
 /// One measured setting.
-#[derive(Clone, Debug, Serialize)]
+/// JSON writes NaN as null: read null back as NaN.
+fn nan_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// As [`nan_f64`] for the parts of an error.
+fn nan_parts<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<(String, f64)>, D::Error> {
+    let v = Vec::<(String, Option<f64>)>::deserialize(d)?;
+    Ok(v.into_iter().map(|(n, x)| (n, x.unwrap_or(f64::NAN))).collect())
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Point {
     /// Case (`test1`, `test1_vdw`, `test1_m`, `wave_1d`, ...).
     case: String,
@@ -68,13 +81,17 @@ struct Point {
     /// The `--set` overrides of a membrane run (empty for analytic cases).
     sets: Vec<String>,
     /// Relative error (dimensionless; see the case's metric).
+    #[serde(deserialize_with = "nan_f64")]
     error: f64,
     /// Parts of the error (name, relative error); `error` is their largest.
+    #[serde(deserialize_with = "nan_parts")]
     parts: Vec<(String, f64)>,
     /// Relative L2 difference of the raw series over the whole run,
     /// fracture included (membrane cases; not part of `error`).
+    #[serde(deserialize_with = "nan_f64")]
     whole_run: f64,
     /// Wall time, s (the smallest of the repeats).
+    #[serde(deserialize_with = "nan_f64")]
     wall_s: f64,
     /// Steps.
     steps: u64,
@@ -86,6 +103,7 @@ struct Point {
     list_builds: u64,
     /// Largest |difference| of the sampled series from the run with default
     /// settings (0: identical; skin runs show the lists are exact), or NaN.
+    #[serde(deserialize_with = "nan_f64")]
     vs_default: f64,
     /// On the Pareto front of its case (no other point is both cheaper and
     /// more accurate).
@@ -449,10 +467,10 @@ fn test1() -> perinet::Result<Vec<Point>> {
     let (reference, rc) = timed(path, &ref_sets, TEST1_NS, 1)?;
     let (default, _) = timed(path, &[], TEST1_NS, 1)?;
     let mut settings: Vec<Setting> = Vec::new();
-    for s in [1.0, 0.9, 0.8, 0.7, 0.5, 0.35, 0.25, 0.15] {
+    for s in [1.0, 0.8, 0.7, 0.5, 0.35, 0.25] {
         settings.push(one("run.safety_factor", s, &["run.safety_factor"]));
     }
-    for k in [0.25, 0.5, 1.0, 2.0, 3.0, 4.0] {
+    for k in [0.5, 1.0, 2.0] {
         settings.push(one("contact.skin_nm", k, &["contact.skin_nm"]));
     }
     settings.extend(preset_settings());
@@ -480,7 +498,7 @@ fn test1() -> perinet::Result<Vec<Point>> {
     )?);
     // The horizon factor changes the model: compared with the m = 3
     // reference (the default model), not with a finer one.
-    let msets: Vec<Setting> = [1.0, 2.0, 3.0, 4.0, 5.0]
+    let msets: Vec<Setting> = [1.0, 2.0, 3.0, 4.0]
         .iter()
         .map(|&m| one("bonds.horizon_factor", m, &["bonds.horizon_factor"]))
         .collect();
@@ -505,13 +523,13 @@ fn test1_vdw() -> perinet::Result<Vec<Point>> {
     let (reference, rc) = timed(path, &ref_sets, VDW_NS, 1)?;
     let (default, _) = timed(path, &[], VDW_NS, 1)?;
     let mut settings: Vec<Setting> = Vec::new();
-    for c in [1.5, 2.0, 2.5, 3.0, 3.5, 4.0] {
+    for c in [2.0, 2.5, 3.0, 3.5] {
         settings.push(one("vdw.cutoff_factor", c, &["vdw.cutoff_factor"]));
     }
-    for k in [0.25, 0.5, 1.0, 2.0, 4.0] {
+    for k in [0.5, 1.0, 2.0] {
         settings.push(one("skin_nm", k, &["contact.skin_nm", "vdw.skin_nm"]));
     }
-    for s in [1.0, 0.9, 0.8, 0.5, 0.35] {
+    for s in [1.0, 0.8, 0.5, 0.35] {
         settings.push(one("run.safety_factor", s, &["run.safety_factor"]));
     }
     let mut pts = vec![reference_point(
@@ -956,7 +974,7 @@ Model choices (horizon factor, spacing) are not preset: they change the model (s
 
 /// What each knob does (static text; the figures are in the tables).
 const KNOBS_DOC: &str = "## The knobs\n\n\
-- `run.safety_factor` (default 0.7, at most 1): the time step over the stable one of the bond model (Silling–Askari bound, `Model::stable_dt`). Cost ∝ 1/safety; velocity Verlet's error ∝ dt² before fracture; once bonds break, the order in which they break depends on dt.\n\
+- `run.safety_factor` (default 0.7, at most 1): the time step over the stable one. With contact or van der Waals on (both membrane cases) the step is adaptive (`run.adaptive_dt`, src/sim.rs): at every rebuild of the pair list it is safety × the Silling–Askari step with the stiffness of every listed pair that can reach its stiff range before the next rebuild added to the bonds', and the fastest node may cover at most safety/7 of the shortest pair length scale per step; so the safety factor scales every limit of the step. Without pair terms (the analytic cases) it is safety × the bonds' Silling–Askari step. Cost ∝ 1/safety; velocity Verlet's error ∝ dt² before fracture; once bonds break, the order in which they break depends on dt.\n\
 - `contact.skin_nm` / `vdw.skin_nm` (default 1 nm): the Verlet skin of the pair list that contact and van der Waals share (built with the larger skin, rebuilt when a node has moved half of it). The list is exact at every skin, so the skin changes only the cost (a thin skin rebuilds often; a thick one carries more pairs); the Δ default column shows it.\n\
 - `vdw.cutoff_factor` (default 2.5): the Lennard-Jones cutoff over σ; the pairs and cost grow with its cube, the truncated tail falls with it.\n\
 - `bonds.horizon_factor` m (default 3): fibers bond to m = floor(m) neighbours on each side, the micromodulus recalibrated so E is kept (c = 2E/(AΔx²m(m+1))). Cost ∝ m; it changes dispersion and breaking, i.e. the model.\n\
@@ -966,6 +984,21 @@ const KNOBS_DOC: &str = "## The knobs\n\n\
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     std::env::set_current_dir(root)?;
+    let out = root.join("validation");
+    // `--from-json`: redraw TRADEOFF.md and tradeoff.png from the points of
+    // the last sweep (tradeoff.json) without running it again (after an
+    // edit of the prose).
+    if std::env::args().any(|a| a == "--from-json") {
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("tradeoff.json"))?)?;
+        let pts: Vec<Point> = serde_json::from_value(doc["points"].clone())?;
+        let threads = doc["threads"].as_u64().unwrap_or(0) as usize;
+        let total_s = doc["total_s"].as_f64().unwrap_or(f64::NAN);
+        let axes = plot(&out.join("tradeoff.png"), &pts)?;
+        std::fs::write(out.join("TRADEOFF.md"), markdown(&pts, &axes, threads, total_s))?;
+        eprintln!("redrew validation/TRADEOFF.md and tradeoff.png from tradeoff.json");
+        return Ok(());
+    }
     let t0 = Instant::now();
     let threads = rayon::current_num_threads();
     let mut pts = Vec::new();
@@ -973,7 +1006,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     pts.extend(test1_vdw()?);
     pts.extend(analytic_cases()?);
     mark_pareto(&mut pts);
-    let out = root.join("validation");
     let axes = plot(&out.join("tradeoff.png"), &pts)?;
     let total_s = t0.elapsed().as_secs_f64();
     let md = markdown(&pts, &axes, threads, total_s);
