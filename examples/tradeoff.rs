@@ -67,7 +67,9 @@ fn nan_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 /// As [`nan_f64`] for the parts of an error.
 fn nan_parts<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<(String, f64)>, D::Error> {
     let v = Vec::<(String, Option<f64>)>::deserialize(d)?;
-    Ok(v.into_iter().map(|(n, x)| (n, x.unwrap_or(f64::NAN))).collect())
+    Ok(v.into_iter()
+        .map(|(n, x)| (n, x.unwrap_or(f64::NAN)))
+        .collect())
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -623,10 +625,7 @@ fn analytic_cases() -> perinet::Result<Vec<Point>> {
             ));
         }
         for (knob, setting, k) in knobs {
-            let mut m = f(&k)?;
-            for _ in 1..REPEATS {
-                m.wall_s = m.wall_s.min(f(&k)?.wall_s);
-            }
+            let m = f(&k)?;
             eprintln!(
                 "{case:10} {knob:18} {setting:9} error {:.3e}  wall {:.3} s  steps {}",
                 m.error, m.wall_s, m.steps
@@ -869,7 +868,7 @@ fn markdown(pts: &[Point], axes: &[Axes], threads: usize, total_s: f64) -> Strin
     }
     md.push_str("\n## Tables\n\nColumns: the knob and its setting (every other knob at the scene's value); error (see the case); its parts; whole run (membrane cases: raw series over the whole run, fracture included; not part of the error); wall s: building the network, model and initial forces plus the steps, without file output, the smallest of the repeats (membrane cases: ");
     md.push_str(&format!(
-        "{REPEATS} repeats of each; analytic cases: as the analytic module times its run, smallest of {REPEATS}); steps; nodes; bond entries (directed); pair-list builds; Δ default: the largest absolute difference of the sampled series from the run at the scene's own settings (0: identical series); front: on the Pareto front of the case.\n\n"
+        "{REPEATS} repeats of each; analytic cases: as the analytic module times its run, one run); steps; nodes; bond entries (directed); pair-list builds; Δ default: the largest absolute difference of the sampled series from the run at the scene's own settings (0: identical series); front: on the Pareto front of the case.\n\n"
     ));
     for case in CASES {
         let mine: Vec<&Point> = pts.iter().filter(|p| p.case == case).collect();
@@ -995,7 +994,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let threads = doc["threads"].as_u64().unwrap_or(0) as usize;
         let total_s = doc["total_s"].as_f64().unwrap_or(f64::NAN);
         let axes = plot(&out.join("tradeoff.png"), &pts)?;
-        std::fs::write(out.join("TRADEOFF.md"), markdown(&pts, &axes, threads, total_s))?;
+        std::fs::write(
+            out.join("TRADEOFF.md"),
+            markdown(&pts, &axes, threads, total_s),
+        )?;
         eprintln!("redrew validation/TRADEOFF.md and tradeoff.png from tradeoff.json");
         return Ok(());
     }

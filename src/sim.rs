@@ -340,17 +340,16 @@ impl Simulation {
     /// changes only there (deterministically: the same state gives the same
     /// step on any number of threads and after a resume).
     pub fn update_dt(&mut self) {
-        let n = self.model.len();
         let mut k = self.bond_k.clone();
         for t in &self.terms {
             t.add_pair_stiffness(&self.model, &self.state.pos, &mut k);
         }
         let mut best = (f64::INFINITY, StepLimit::Bonds);
-        for i in 0..n {
-            if k[i] > 0.0 {
-                let dt = self.safety * (2.0 * self.model.nodes.density[i] / k[i]).sqrt();
+        for (i, &ki) in k.iter().enumerate() {
+            if ki > 0.0 {
+                let dt = self.safety * (2.0 * self.model.nodes.density[i] / ki).sqrt();
                 if dt < best.0 {
-                    let why = if k[i] > self.bond_k[i] {
+                    let why = if ki > self.bond_k[i] {
                         StepLimit::Pairs
                     } else {
                         StepLimit::Bonds
