@@ -270,6 +270,66 @@ fn stop_and_resume_is_bit_identical_to_an_uninterrupted_run() {
     stop_and_resume("resume", &[]);
 }
 
+/// The adaptive time step with van der Waals on, a run bounded by time
+/// (frames by time): the step changes at list rebuilds, and the files are
+/// the same bits on 1 and 2 threads and after a stop (at a step that is not
+/// a checkpoint) and a resume, whose lists are rebuilt from the
+/// checkpoint's build positions.
+#[test]
+fn adaptive_step_is_bit_identical_across_threads_and_resume() {
+    let sc = stretch_scene(
+        12,
+        &[
+            "vdw={}",
+            "run.duration_ns=0.12",
+            "run.checkpoint_every=40",
+            "run.energy_every=10",
+            "run.frames_ns=[0.04, 0.08]",
+        ],
+    );
+    let opts = |dir: &Path, stop: Option<u64>| RunOptions {
+        out: dir.to_path_buf(),
+        steps: None,
+        quiet: true,
+        stop_after: stop,
+    };
+    let in_pool = |threads: usize, dir: &Path| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run::run(&sc, &opts(dir, None)).unwrap())
+    };
+    let a = tmp_dir("adaptive_a");
+    let sa = in_pool(2, &a);
+    assert_eq!(sa.status, "completed");
+    assert!(sa.adaptive_dt, "contact and vdW on: adaptive");
+    assert!(
+        sa.dt_updates > 3,
+        "the step changed: {} updates",
+        sa.dt_updates
+    );
+    assert!(sa.dt_min < sa.dt_max);
+    assert!(
+        (sa.time_ns - 0.12).abs() <= 0.5 * sa.dt_max,
+        "ends at the duration: {}",
+        sa.time_ns
+    );
+    for k in 0..3 {
+        assert!(a.join(format!("frame_{k:04}.vtk")).exists(), "frame {k}");
+    }
+    let one = tmp_dir("adaptive_one");
+    in_pool(1, &one);
+    assert_same_files(&a, &one, "adaptive step, 1 vs 2 threads");
+    let b = tmp_dir("adaptive_b");
+    let stopped = run::run(&sc, &opts(&b, Some(97))).unwrap();
+    assert_eq!(stopped.status, "stopped");
+    let rb = run::resume(&b, &opts(&b, None)).unwrap();
+    assert_eq!(rb.status, "completed");
+    assert_eq!(rb.steps, sa.steps);
+    assert_same_files(&a, &b, "adaptive step, stop at 97 + resume");
+}
+
 #[test]
 fn checkpoint_header_keeps_floats_bit_for_bit() {
     // Write a checkpoint and read it back into a simulation of the same
