@@ -133,6 +133,12 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
     if scene.run.break_rule != BreakRule::Lammps {
         unsupported.push("run.break_rule = \"perinet\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")".into());
     }
+    if sim.adaptive {
+        unsupported.push(format!(
+            "the adaptive time step (run.adaptive_dt with pair terms): the deck runs the step-0 step {:e} ns fixed (give run.dt_ns)",
+            sim.dt
+        ));
+    }
     // LAMMPS reads no `inf`: an unbreakable bond gets 1e300.
     let s0: Vec<f64> = m
         .materials
