@@ -691,7 +691,11 @@ fn vdw_term_on_a_pair_is_the_lj_of_the_hamaker_defaults() {
     // at the touching distance 1.5 nm), ε = A V_A V_B/(4π²σ⁶) with
     // σ⁶ = 1.5⁶/2 and V_A V_B = π²/2: ε = A/(4·1.5⁶) = 0.1/45.5625 aJ for
     // A = 0.1 aJ; r_c = 2.5σ. cap_factor 0.5: no cap for r > 0.67 nm.
-    let text = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\ncap_factor = 0.5\n");
+    // Unshifted (the default shift is checked in vdw_default_is_shifted).
+    let text = pair_text(
+        10.0,
+        "\n[vdw]\nhamaker_aj = 0.1\ncap_factor = 0.5\nshift = false\n",
+    );
     let model = model_of(&text);
     let spec = vdw_spec(&text);
     let mut term = VdwForce::new(&spec, &model);
@@ -730,13 +734,47 @@ fn vdw_term_on_a_pair_is_the_lj_of_the_hamaker_defaults() {
     }
 }
 
+/// The default shifts the energy to zero at the cutoff (an unshifted
+/// cutoff changes the energy whenever a pair crosses it, with no work
+/// done): U(r) = U_LJ(r) − U_LJ(r_c), the forces unchanged.
+#[test]
+fn vdw_default_is_shifted() {
+    let shifted = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\n");
+    let plain = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\nshift = false\n");
+    assert!(vdw_spec(&shifted).shift, "shift is the default");
+    let model = model_of(&shifted);
+    let sigma = 1.5 / TWO_POW_SIXTH;
+    let eps = 0.1 / 45.5625;
+    let rc = 2.5 * sigma;
+    let e = Vec3::new(0.0, 1.0, 0.0);
+    let u_rc = 4.0 * eps * ((sigma / rc).powi(12) - (sigma / rc).powi(6));
+    for r in [1.2, 1.7, 2.5, rc - 1e-6] {
+        let mut a = VdwForce::new(&vdw_spec(&shifted), &model);
+        let mut b = VdwForce::new(&vdw_spec(&plain), &model);
+        let (fa, wa) = eval(&mut a, &model, &pair_pos(r, &e));
+        let (fb, wb) = eval(&mut b, &model, &pair_pos(r, &e));
+        assert_eq!(fa, fb, "r = {r}: the shift changes no force");
+        let (ua, ub): (f64, f64) = (wa.iter().sum(), wb.iter().sum());
+        assert!(
+            close(ua, ub - u_rc, 1e-12),
+            "r = {r}: shifted {ua} = unshifted {ub} − U(r_c) {u_rc}"
+        );
+    }
+    let mut a = VdwForce::new(&vdw_spec(&shifted), &model);
+    let (_, w) = eval(&mut a, &model, &pair_pos(rc - 1e-9, &e));
+    assert!(
+        w.iter().sum::<f64>().abs() < 1e-9 * eps,
+        "continuous at the cutoff"
+    );
+}
+
 #[test]
 fn vdw_default_cap_gives_no_repulsion() {
     // Default cap_factor 2^(1/6): below the minimum the force is
     // F(2^(1/6)σ) = (24ε/r)(2(σ/r)¹² − (σ/r)⁶) = 0 up to the rounding of
     // 2·¼ − ½ (~1e-16 of 24ε/r, i.e. ~2e-15 ε/σ; bound 1e-13 ε/σ) and the
-    // energy stays at −ε.
-    let text = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\n");
+    // energy stays at −ε (unshifted).
+    let text = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\nshift = false\n");
     let model = model_of(&text);
     let mut term = VdwForce::new(&vdw_spec(&text), &model);
     let eps = 0.1 / 45.5625;
@@ -878,7 +916,7 @@ fn vdw_within_one_fiber_only_between_unbonded_nodes_when_asked() {
     for (mode, on) in [("exclude", false), ("include_unbonded", true)] {
         let text = scene_text(
             &[fib("a", [0.0, 0.0, 0.0], 6, 1.0, 1.0)],
-            &format!("\n[vdw]\ncap_factor = 0.5\nsame_body = \"{mode}\"\n[[vdw.pairs]]\nmaterials = [\"m\", \"m\"]\nepsilon_aj = 0.05\nsigma_nm = 0.8\ncutoff_nm = 2.0\n"),
+            &format!("\n[vdw]\ncap_factor = 0.5\nshift = false\nsame_body = \"{mode}\"\n[[vdw.pairs]]\nmaterials = [\"m\", \"m\"]\nepsilon_aj = 0.05\nsigma_nm = 0.8\ncutoff_nm = 2.0\n"),
         );
         let model = model_of(&text);
         let mut pos = model.nodes.position.clone();
