@@ -962,19 +962,23 @@ fn parts_text(p: &Point) -> String {
 /// Why the presets have their values (static text: the measured figures
 /// are in the tables, regenerated with them).
 const PRESETS_DOC: &str = "\nHow the values were chosen from this sweep (see the rows below and the tables): \
-the time step is the knob that costs most; without van der Waals its error stays within a few times the noise floor up to 1.0, \
-but with van der Waals it grows fast above 0.7 (the stable time step bounds the bonds only, not the Lennard-Jones stiffness), \
-so `fast` takes one step up, 0.8, and `accurate` 0.5, below which no case improves beyond its noise floor. \
-The van der Waals cutoff is the second knob: its error is that of the initial force field (`force0`), which falls steeply with the cutoff while the pairs grow with its cube; \
-`fast` takes 2σ, `accurate` 3.5σ. \
-The skin changes only the cost (Δ default = 0), and no skin was faster than today's 1 nm beyond the timing noise of these runs, so every preset keeps 1 nm. \
+the membrane cases now run the adaptive step, which adds the pairs' stiffness and a displacement limit to the bonds' bound, \
+so the safety factor no longer decides the van der Waals error: from 1.0 to 0.35 the strain error of `test1_vdw` stays at 3.0–4.1e-2, \
+within 3–4 times its noise floor (1.1e-2 between two runs whose steps differ by 1.4 %), and `test1` stays at its noise floor (3.3–4.1e-5) at every safety factor. \
+The safety factor still sets velocity Verlet's own error, which the energy ledger measures (`residual` in energy.csv), \
+so the presets keep 0.8, 0.7 and 0.5: `fast` one step up, `accurate` one down. \
+The van der Waals cutoff is the knob that decides the van der Waals error: its error is that of the initial force field (`force0`), which falls steeply with the cutoff while the pairs grow with its cube; \
+`fast` takes 2σ (error 1.0e-1), `balanced` 2.5σ (4.1e-2), `accurate` 3.5σ (1.2e-2, at the noise floor of the series). \
+The skin now changes the step as well as the cost (the adaptive bound counts every pair that can come within its stiff range before the next rebuild, i.e. within r − skin): \
+a thinner skin gives fewer steps and more rebuilds (0.5 nm: 2,139 steps and 1,094 builds against 2,630 and 576 at 1 nm on `test1_vdw`). \
+This sweep ran beside other runs on the same two cores (the timing-noise line above shows identical runs taking 7.5–16.2 s), so its wall times cannot tell the skins apart, and every preset keeps 1 nm. \
 `balanced` is today's defaults (0.7, 1 nm, 2.5σ), bit for bit (tests/presets.rs). \
 Model choices (horizon factor, spacing) are not preset: they change the model (see `test1_m` and the analytic cases).\n";
 
 /// What each knob does (static text; the figures are in the tables).
 const KNOBS_DOC: &str = "## The knobs\n\n\
 - `run.safety_factor` (default 0.7, at most 1): the time step over the stable one. With contact or van der Waals on (both membrane cases) the step is adaptive (`run.adaptive_dt`, src/sim.rs): at every rebuild of the pair list it is safety × the Silling–Askari step with the stiffness of every listed pair that can reach its stiff range before the next rebuild added to the bonds', and the fastest node may cover at most safety/7 of the shortest pair length scale per step; so the safety factor scales every limit of the step. Without pair terms (the analytic cases) it is safety × the bonds' Silling–Askari step. Cost ∝ 1/safety; velocity Verlet's error ∝ dt² before fracture; once bonds break, the order in which they break depends on dt.\n\
-- `contact.skin_nm` / `vdw.skin_nm` (default 1 nm): the Verlet skin of the pair list that contact and van der Waals share (built with the larger skin, rebuilt when a node has moved half of it). The list is exact at every skin, so the skin changes only the cost (a thin skin rebuilds often; a thick one carries more pairs); the Δ default column shows it.\n\
+- `contact.skin_nm` / `vdw.skin_nm` (default 1 nm): the Verlet skin of the pair list that contact and van der Waals share (built with the larger skin, rebuilt when a node has moved half of it). The list is exact at every skin; with the adaptive step (membrane cases) the skin also bounds how close a listed pair can come before the next rebuild, so a thicker skin gives a more cautious step (a thin skin rebuilds often; a thick one carries more pairs and takes more steps); the Δ default column shows the runs differ.\n\
 - `vdw.cutoff_factor` (default 2.5): the Lennard-Jones cutoff over σ; the pairs and cost grow with its cube, the truncated tail falls with it.\n\
 - `bonds.horizon_factor` m (default 3): fibers bond to m = floor(m) neighbours on each side, the micromodulus recalibrated so E is kept (c = 2E/(AΔx²m(m+1))). Cost ∝ m; it changes dispersion and breaking, i.e. the model.\n\
 - node spacing (`families[].spacing_nm`, `blocks[].spacing_nm`): the discretisation; on a random fiber network it also changes the random walk of the fibers, so it is swept only on the analytic cases, where an exact answer exists.\n\
