@@ -295,17 +295,20 @@ fn drive(
     // Frames: at steps for a fixed time step (each of run.frames_ns
     // rounded to a step, and the last step); with a time-bounded run at
     // the first step within half a step of each frame time, and at the end.
-    let frames = if stop.duration_ns.is_none() {
-        frame_steps(scene, sim.dt, stop.steps)
-    } else {
+    // With an adaptive step, frames go by time (a step count from the
+    // step-0 dt would not be the frame's time, nor the same after a resume).
+    let by_time = sim.adaptive;
+    let frames = if by_time {
         Vec::new()
+    } else {
+        frame_steps(scene, sim.dt, stop.steps)
     };
     let mut frame_times: Vec<f64> = scene
         .run
         .frames_ns
         .iter()
         .copied()
-        .filter(|t| stop.duration_ns.is_some_and(|d| *t < d))
+        .filter(|t| by_time && stop.duration_ns.is_none_or(|d| *t < d))
         .collect();
     frame_times.sort_by(f64::total_cmp);
     let every = scene.run.energy_every;
@@ -330,7 +333,7 @@ fn drive(
         }
         let next = sim.state.step + 1;
         let last = stop.next_is_last(sim);
-        let is_frame = if stop.duration_ns.is_none() {
+        let is_frame = if !by_time {
             frames.binary_search(&next).is_ok()
         } else {
             // The frame due next (frames already written, the one at t = 0

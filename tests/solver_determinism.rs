@@ -98,7 +98,9 @@ fn run_in_pool(threads: usize, steps: u64) -> Final {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    let steps = 300;
+    // The adaptive step (contact on) is shorter than the bonds' step: 700
+    // steps reach the first breaks.
+    let steps = 700;
     let one = run_in_pool(1, steps);
     assert!(
         one.broken_count > 0,
