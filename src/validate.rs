@@ -16,7 +16,7 @@
 //! depends on the unit of a field.
 
 use crate::error::{Error, Result};
-use crate::lammps::{compare, read_dump};
+use crate::lammps::{compare_fields, read_dump};
 use crate::output::write_atomic;
 use crate::run::{self, RunOptions};
 use crate::scene::Scene;
@@ -69,6 +69,24 @@ fn lammps_version(log: &Path) -> String {
 
 /// The tolerance of a case: a `# Tolerance: X (why)` line in its scene
 /// file, else [`TOLERANCE`].
+/// The compared fields ([`crate::lammps::compare::FIELDS`]) that a deck's
+/// `dump ID group custom N file columns...` line asks LAMMPS to write: what
+/// the case compares (a 1-D deck dumps `id x vx fx` only). Empty when the
+/// deck has no such line, which makes the comparison fail.
+fn deck_fields(deck: &str) -> Vec<&'static str> {
+    let Some(cols) = deck.lines().find_map(|l| {
+        let t: Vec<&str> = l.split_whitespace().collect();
+        (t.len() > 5 && t[0] == "dump" && t[3] == "custom").then(|| t[6..].to_vec())
+    }) else {
+        return Vec::new();
+    };
+    crate::lammps::compare::FIELDS
+        .iter()
+        .map(|(f, _)| *f)
+        .filter(|f| cols.contains(f))
+        .collect()
+}
+
 fn case_tolerance(scene_text: &str) -> f64 {
     scene_text
         .lines()
@@ -275,6 +293,9 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
         let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
             .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
         let tolerance = case_tolerance(&scene_text);
+        let deck_path = dir.join("in.lammps");
+        let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
+        let fields = deck_fields(&deck);
         let pout = out.join(name).join("perinet");
         run::run(
             &scene,
@@ -296,7 +317,12 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                 let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
                 version = lammps_version(&out.join(name).join("lammps/log.lammps"));
                 // The live run must reproduce the committed reference.
-                let drift = compare(&read_dump(&committed)?, &read_dump(&live)?);
+                let drift = compare_fields(
+                    &read_dump(&committed)?,
+                    &read_dump(&live)?,
+                    Some(&fields),
+                    ["committed LAMMPS dump", "live LAMMPS dump"],
+                );
                 cases.push(CaseResult {
                     name: format!("{name}: live LAMMPS vs committed reference"),
                     kind: "lammps".into(),
@@ -325,7 +351,12 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             }
         };
         let theirs = read_dump(&reference)?;
-        let c = compare(&theirs, &read_dump(&pout.join("dump.lammpstrj"))?);
+        let c = compare_fields(
+            &theirs,
+            &read_dump(&pout.join("dump.lammpstrj"))?,
+            Some(&fields),
+            ["LAMMPS dump", "perinet dump"],
+        );
         let ok = c.errors.is_empty() && !c.steps.is_empty();
         let mut series: Vec<(u64, f64)> = Vec::new();
         for f in &c.fields {

@@ -73,7 +73,9 @@ enum Command {
     },
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
-    /// one and not the other. Exits with 1 beyond the tolerance.
+    /// one and not the other. Exits with 1 when the comparison fails (beyond
+    /// the tolerance, a NaN or infinite value, a field one dump lacks,
+    /// nothing compared) and 2 when a dump is unreadable or empty.
     Compare {
         /// perinet output directory (its dump.lammpstrj) or a dump file.
         perinet: PathBuf,
@@ -85,6 +87,10 @@ enum Command {
         /// Also write the comparison as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Compare only these fields (comma-separated, of x,y,z,vx,vy,vz,fx,fy,fz);
+        /// default: all of them, each of which both dumps must have.
+        #[arg(long, value_name = "LIST")]
+        fields: Option<String>,
     },
 }
 
@@ -257,12 +263,19 @@ fn run() -> anyhow::Result<()> {
             lammps,
             tolerance,
             json,
+            fields,
         } => {
             if tolerance.is_nan() || tolerance < 0.0 {
                 anyhow::bail!(
                     "invalid value for `--tolerance` = {tolerance}: must be zero or positive"
                 );
             }
+            let fields = match &fields {
+                None => None,
+                Some(list) => Some(perinet::lammps::parse_fields(list).map_err(|e| {
+                    anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}")
+                })?),
+            };
             let ours = if perinet.is_dir() {
                 perinet.join("dump.lammpstrj")
             } else {
@@ -270,7 +283,15 @@ fn run() -> anyhow::Result<()> {
             };
             let a = perinet::lammps::read_dump(&ours)?;
             let b = perinet::lammps::read_dump(&lammps)?;
-            let c = perinet::lammps::compare(&b, &a);
+            let c = perinet::lammps::compare_fields(
+                &b,
+                &a,
+                fields.as_deref(),
+                [
+                    &format!("LAMMPS dump {}", lammps.display()),
+                    &format!("perinet dump {}", ours.display()),
+                ],
+            );
             println!(
                 "{:>8} {:>6} {:>12} {:>12} {:>12}",
                 "step", "field", "max_abs", "rms", "max_rel"

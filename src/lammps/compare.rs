@@ -68,8 +68,44 @@ fn damage_col(f: &DumpFrame) -> Option<usize> {
         .position(|c| c == "c_damage" || c.starts_with("c_d"))
 }
 
-/// Compares the frames the two dumps share, field by field.
+/// Compares the frames the two dumps share, field by field: every field of
+/// [`FIELDS`] must be in both dumps (see [`compare_fields`]).
 pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Comparison {
+    compare_fields(a, b, None, ["first dump", "second dump"])
+}
+
+/// The fields of [`FIELDS`] (their names in the first dump) in the order
+/// given, or an error naming a name that is not one of them.
+pub fn parse_fields(list: &str) -> Result<Vec<&'static str>, String> {
+    let mut out = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        let Some((f, _)) = FIELDS.iter().find(|(f, _)| *f == name) else {
+            return Err(format!(
+                "`{name}` is not a compared field (one of {})",
+                FIELDS.map(|(f, _)| f).join(",")
+            ));
+        };
+        if !out.contains(f) {
+            out.push(*f);
+        }
+    }
+    Ok(out)
+}
+
+/// Compares the frames the two dumps share, field by field.
+///
+/// `fields` names the fields compared (names of [`FIELDS`]); `None` means
+/// all of [`FIELDS`]. A compared field that either dump lacks, a value of
+/// a compared field (or of the damage) that is NaN or infinite, a step
+/// whose atom counts or ids differ, and comparing nothing (no shared step,
+/// no field, no atom) are each an entry of [`Comparison::errors`], which
+/// name the dump (by `names`), the field, the step and the atom id.
+pub fn compare_fields(
+    a: &BTreeMap<u64, DumpFrame>,
+    b: &BTreeMap<u64, DumpFrame>,
+    fields: Option<&[&str]>,
+    names: [&str; 2],
+) -> Comparison {
     let mut c = Comparison {
         steps: Vec::new(),
         fields: Vec::new(),
@@ -77,14 +113,34 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
         worst: 0.0,
         errors: Vec::new(),
     };
+    let wanted: Vec<usize> = match fields {
+        None => (0..FIELDS.len()).collect(),
+        Some(list) => list
+            .iter()
+            .filter_map(|n| FIELDS.iter().position(|(f, _)| f == n))
+            .collect(),
+    };
+    if wanted.is_empty() {
+        c.errors.push("no field to compare".into());
+        return c;
+    }
+    // A missing column is reported once per dump and field, at the first
+    // step that lacks it.
+    let mut missing: Vec<(usize, usize)> = Vec::new();
     for (step, fa) in a {
         let Some(fb) = b.get(step) else { continue };
         if fa.rows.len() != fb.rows.len() {
             c.errors.push(format!(
-                "step {step}: {} atoms against {}",
+                "step {step}: {} atoms in the {} against {} in the {}",
                 fa.rows.len(),
-                fb.rows.len()
+                names[0],
+                fb.rows.len(),
+                names[1]
             ));
+            continue;
+        }
+        if fa.rows.is_empty() {
+            c.errors.push(format!("step {step}: no atoms to compare"));
             continue;
         }
         let (ia, ib) = (fa.column("id"), fb.column("id"));
@@ -99,11 +155,39 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
                 continue;
             }
         }
+        let id_of = |r: &[f64]| ia.map_or(f64::NAN, |k| r[k]);
         c.steps.push(*step);
-        for (fi, (na, nb)) in FIELDS.iter().enumerate() {
-            let (Some(ka), Some(kb)) = (fa.column(na), fb.column(nb)) else {
+        for &fi in &wanted {
+            let (na, nb) = FIELDS[fi];
+            let (ka, kb) = (fa.column(na), fb.column(nb));
+            for (side, (k, name)) in [(ka, na), (kb, nb)].into_iter().enumerate() {
+                if k.is_none() && !missing.contains(&(side, fi)) {
+                    missing.push((side, fi));
+                    c.errors.push(format!(
+                        "step {step}: the {} has no field `{name}`",
+                        names[side]
+                    ));
+                }
+            }
+            let (Some(ka), Some(kb)) = (ka, kb) else {
                 continue;
             };
+            let mut finite = true;
+            for (side, (rows, k)) in [(&fa.rows, ka), (&fb.rows, kb)].into_iter().enumerate() {
+                if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
+                    finite = false;
+                    c.errors.push(format!(
+                        "step {step}: field `{}` of atom id {} is {} in the {}",
+                        FIELDS[fi].0,
+                        id_of(r),
+                        r[k],
+                        names[side]
+                    ));
+                }
+            }
+            if !finite {
+                continue;
+            }
             let scale = vector_scale(fa, &FIELDS[fi / 3 * 3..fi / 3 * 3 + 3]);
             let n = fa.rows.len().max(1) as f64;
             let mut max_abs: f64 = 0.0;
@@ -113,7 +197,7 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
                 max_abs = max_abs.max(d);
                 sq += d * d;
             }
-            let max_rel = if scale > 0.0 {
+            let max_rel = if scale.is_finite() && scale > 0.0 {
                 max_abs / scale
             } else {
                 max_abs
@@ -128,6 +212,17 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
             });
         }
         if let (Some(da), Some(db), Some(ia)) = (damage_col(fa), damage_col(fb), ia) {
+            for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
+                if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
+                    c.errors.push(format!(
+                        "step {step}: the damage `{}` of atom id {} is {} in the {}",
+                        [fa, fb][side].columns[k],
+                        r[ia],
+                        r[k],
+                        names[side]
+                    ));
+                }
+            }
             let ids: Vec<u64> = fa
                 .rows
                 .iter()
@@ -142,6 +237,9 @@ pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Co
     }
     if c.steps.is_empty() && c.errors.is_empty() {
         c.errors.push("the dumps share no timestep".into());
+    }
+    if c.fields.is_empty() && c.errors.is_empty() {
+        c.errors.push("no field was compared".into());
     }
     c
 }

@@ -37,7 +37,8 @@ pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
     parse_dump(&text, &path.display().to_string())
 }
 
-/// Parses the text of a dump file (see [`read_dump`]).
+/// Parses the text of a dump file (see [`read_dump`]). A text without any
+/// frame (empty, or blank lines only) is an error naming `origin`.
 pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> {
     let lines: Vec<&str> = text.lines().collect();
     let mut out = BTreeMap::new();
@@ -112,6 +113,12 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
             },
         );
         k += 9 + n;
+    }
+    if out.is_empty() {
+        return Err(Error::SceneParse {
+            path: origin.to_string(),
+            message: "no frame: the dump is empty (no `ITEM: TIMESTEP`)".into(),
+        });
     }
     Ok(out)
 }
