@@ -86,6 +86,18 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
             .iter()
             .position(|c| c == "id")
             .ok_or_else(|| bad(origin, k + 9, "no `id` column"))?;
+        // One line per atom: a count beyond the lines left is refused
+        // before anything is allocated for it.
+        let left = lines.len().saturating_sub(k + 9);
+        if n > left {
+            return Err(bad(
+                origin,
+                k + 4,
+                format!(
+                    "NUMBER OF ATOMS = {n}, but the file has only {left} lines left in this frame"
+                ),
+            ));
+        }
         let mut rows = Vec::with_capacity(n);
         for a in 0..n {
             let ln = k + 9 + a;

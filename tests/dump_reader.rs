@@ -1,0 +1,57 @@
+//! The dump reader refuses an atom count the file cannot hold before it
+//! allocates for it (a count of 1e12 or 2^64 − 1 used to abort with
+//! "capacity overflow" or an allocation failure).
+
+use perinet::lammps::dump::parse_dump;
+use std::process::Command;
+
+fn header(n: &str) -> String {
+    format!(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\nITEM: ATOMS id x\n1 0.5\n"
+    )
+}
+
+#[test]
+fn huge_atom_counts_are_refused_not_allocated() {
+    for n in ["1000000000000", "18446744073709551615", "2"] {
+        let e = parse_dump(&header(n), "huge.dump").expect_err(n);
+        let msg = e.to_string();
+        assert!(
+            msg.contains("huge.dump")
+                && msg.contains("line 4")
+                && msg.contains(&format!("NUMBER OF ATOMS = {n}"))
+                && msg.contains("only 1 lines left"),
+            "{msg}"
+        );
+    }
+    // The count that fits still reads.
+    let ok = parse_dump(&header("1"), "ok.dump").unwrap();
+    assert_eq!(ok[&0].rows, vec![vec![1.0, 0.5]]);
+    // Beyond u64: not an integer.
+    let e = parse_dump(&header("18446744073709551616"), "big.dump").unwrap_err();
+    assert!(
+        e.to_string().contains("atom count is not an integer"),
+        "{e}"
+    );
+}
+
+#[test]
+fn compare_exits_2_on_a_huge_atom_count() {
+    let d = std::env::temp_dir().join(format!("perinet_dump_reader_{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join("huge.dump");
+    std::fs::write(&p, header("18446744073709551615")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .arg("compare")
+        .arg(&p)
+        .arg(&p)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("huge.dump") && err.contains("NUMBER OF ATOMS"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
