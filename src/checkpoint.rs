@@ -6,7 +6,12 @@
 //! length of a JSON header ([`CheckpointMeta`]), the header, then f64
 //! arrays pos, vel, force (3n each), reactions (3k), one byte per bond
 //! entry per family (broken flags), then per family the separation history
-//! (u64 bits of an f64 per entry, for families that track it).
+//! (u64 bits of an f64 per entry, for families that track it), per
+//! neighbour list its build count, length and build positions, and last a
+//! u64 FNV-1a 64 checksum of every byte before it. The reader checks the
+//! checksum before it reads anything else, and every length against the
+//! bytes left before it uses it, so that a damaged file is refused with a
+//! message, never read half or in a panic.
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -16,8 +21,18 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
-/// Format version.
-pub const VERSION: u32 = 2;
+/// Format version (3: the trailing checksum).
+pub const VERSION: u32 = 3;
+
+/// FNV-1a 64 of `data`: the checksum closing a checkpoint.
+pub fn fnv1a64(data: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in data {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
 
 /// The header of a checkpoint.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -119,6 +134,8 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
         buf.extend_from_slice(&(l.built_at().len() as u64).to_le_bytes());
         put_vecs(&mut buf, l.built_at());
     }
+    let sum = fnv1a64(&buf);
+    buf.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, |w| w.write_all(&buf))
 }
 
@@ -130,13 +147,13 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8]> {
-        if self.at + n > self.data.len() {
+        let left = self.data.len() - self.at;
+        if n > left {
             return Err(Error::Checkpoint {
                 path: self.path.into(),
                 message: format!(
-                    "truncated: needs {} bytes, has {}",
-                    self.at + n,
-                    self.data.len()
+                    "truncated: a field of {n} bytes at offset {}, {left} bytes left",
+                    self.at
                 ),
             });
         }
@@ -149,8 +166,21 @@ impl<'a> Reader<'a> {
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
+    /// A length read from the file, as usize.
+    fn len(&mut self, what: &str) -> Result<usize> {
+        let at = self.at;
+        let v = self.u64()?;
+        usize::try_from(v).map_err(|_| Error::Checkpoint {
+            path: self.path.into(),
+            message: format!("{what} at offset {at}: length {v} does not fit in memory"),
+        })
+    }
     fn vecs(&mut self, n: usize) -> Result<Vec<Vec3>> {
-        let raw = self.take(n * 24)?;
+        let bytes = n.checked_mul(24).ok_or_else(|| Error::Checkpoint {
+            path: self.path.into(),
+            message: format!("{n} vectors do not fit in memory"),
+        })?;
+        let raw = self.take(bytes)?;
         Ok(raw
             .chunks_exact(24)
             .map(|c| {
@@ -184,7 +214,23 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             "format version {ver}, this perinet reads {VERSION}"
         )));
     }
-    let hl = r.u64()? as usize;
+    if data.len() < 12 + 4 + 8 + 8 {
+        return Err(bad(format!(
+            "truncated: {} bytes, shorter than any checkpoint",
+            data.len()
+        )));
+    }
+    let (body, sum) = data.split_at(data.len() - 8);
+    let stored = u64::from_le_bytes(sum.try_into().expect("8 bytes"));
+    if fnv1a64(body) != stored {
+        return Err(bad(
+            "checksum mismatch: the file is damaged or truncated (refusing to resume from it)"
+                .into(),
+        ));
+    }
+    // The checksum is not part of the fields.
+    r.data = body;
+    let hl = r.len("header")?;
     let meta: CheckpointMeta =
         serde_json::from_slice(r.take(hl)?).map_err(|e| bad(format!("header: {e}")))?;
     let n = sim.model.len();
@@ -225,7 +271,7 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     // them (and changes an adaptive step) at the same steps.
     for l in lists(sim) {
         let builds = r.u64()?;
-        let len = r.u64()? as usize;
+        let len = r.len("neighbour list")?;
         if len != 0 && len != n {
             return Err(bad(format!(
                 "a neighbour list was built for {len} nodes, the scene has {n}"
@@ -234,8 +280,8 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         let at = r.vecs(len)?;
         crate::neighbors::lock(&l).restore(at, builds, |_, _| true);
     }
-    if r.at != data.len() {
-        return Err(bad(format!("{} trailing bytes", data.len() - r.at)));
+    if r.at != body.len() {
+        return Err(bad(format!("{} trailing bytes", body.len() - r.at)));
     }
     sim.state.step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {

@@ -92,3 +92,46 @@ steps = 10
         counts[0], counts[1], counts[2]
     )
 }
+
+/// A valid scene: a 4×3×3 block held at x = 0, pulled at x = 3, with an
+/// initial velocity ramp.
+pub const PULLED_BLOCK: &str = r#"
+name = "input"
+
+[[materials]]
+name = "m"
+youngs_modulus_gpa = 2.0
+density_kg_per_m3 = 1000
+
+[[blocks]]
+name = "b"
+material = "m"
+origin_nm = [0.0, 0.0, 0.0]
+counts = [4, 3, 3]
+spacing_nm = 1.0
+
+[bonds]
+horizon_factor = 2.0
+
+[run]
+steps = 5
+energy_every = 1
+
+[[boundary]]
+name = "left"
+kind = "fixed"
+region = { shape = "box", min_nm = [-0.5, -0.5, -0.5], max_nm = [0.5, 2.5, 2.5] }
+
+[[boundary]]
+name = "right"
+kind = "velocity"
+velocity_nm_per_ns = [1.0, 0.0, 0.0]
+region = { shape = "box", min_nm = [2.5, -0.5, -0.5], max_nm = [3.5, 2.5, 2.5] }
+
+[initial_velocity]
+axis = 0
+from_nm = 0.0
+to_nm = 3.0
+velocity_from = [0.0, 0.0, 0.0]
+velocity_to = [1.0, 0.0, 0.0]
+"#;
