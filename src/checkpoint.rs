@@ -82,6 +82,10 @@ pub struct CheckpointMeta {
     pub dump_len: u64,
     /// Frames written so far.
     pub frames_written: usize,
+    /// FNV-1a 64 ([`fnv1a64`]) of the run's `scene.toml` text (the scene as
+    /// run: overrides and seed applied): `--resume` refuses a scene.toml
+    /// edited since, or a checkpoint of another run.
+    pub scene_fingerprint: u64,
     /// perinet version that wrote it.
     pub perinet_version: String,
 }
@@ -192,19 +196,14 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Reads a checkpoint into `sim` (whose model must be the same scene's) and
-/// returns its header.
-pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
-    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+/// Checks magic, version and checksum of a checkpoint's bytes and reads its
+/// header; returns it and a reader at the first array.
+fn open<'a>(data: &'a [u8], path: &'a Path) -> Result<(CheckpointMeta, Reader<'a>)> {
     let bad = |m: String| Error::Checkpoint {
         path: path.into(),
         message: m,
     };
-    let mut r = Reader {
-        data: &data,
-        at: 0,
-        path,
-    };
+    let mut r = Reader { data, at: 0, path };
     if r.take(12)? != MAGIC {
         return Err(bad("not a perinet checkpoint (bad magic)".into()));
     }
@@ -233,6 +232,25 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     let hl = r.len("header")?;
     let meta: CheckpointMeta =
         serde_json::from_slice(r.take(hl)?).map_err(|e| bad(format!("header: {e}")))?;
+    Ok((meta, r))
+}
+
+/// Reads only the header of a checkpoint (after checking its magic,
+/// version and checksum).
+pub fn read_meta(path: &Path) -> Result<CheckpointMeta> {
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    Ok(open(&data, path)?.0)
+}
+
+/// Reads a checkpoint into `sim` (whose model must be the same scene's) and
+/// returns its header.
+pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bad = |m: String| Error::Checkpoint {
+        path: path.into(),
+        message: m,
+    };
+    let (meta, mut r) = open(&data, path)?;
     let n = sim.model.len();
     let fam: Vec<usize> = sim.model.bonds.iter().map(|f| f.partner.len()).collect();
     if meta.nodes != n
@@ -280,8 +298,8 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         let at = r.vecs(len)?;
         crate::neighbors::lock(&l).restore(at, builds, |_, _| true);
     }
-    if r.at != body.len() {
-        return Err(bad(format!("{} trailing bytes", body.len() - r.at)));
+    if r.at != r.data.len() {
+        return Err(bad(format!("{} trailing bytes", r.data.len() - r.at)));
     }
     sim.state.step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {

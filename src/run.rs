@@ -30,6 +30,93 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Stop after this many steps of this invocation (tests of resume).
     pub stop_after: Option<u64>,
+    /// A fresh run into a directory holding a run's outputs
+    /// ([`RUN_FILES`]) removes those files first instead of refusing
+    /// (`--force`); no other file is touched.
+    pub force: bool,
+    /// The user's scene file: a run refuses `out` equal to its directory,
+    /// so that the file is never overwritten.
+    pub scene_file: Option<PathBuf>,
+}
+
+/// The files a run writes into its directory (besides `frame_NNNN.vtk`):
+/// a fresh run refuses a directory holding any of them (or a frame) unless
+/// [`RunOptions::force`], which removes these and the frames only.
+pub const RUN_FILES: [&str; 5] = [
+    "scene.toml",
+    "energy.csv",
+    "dump.lammpstrj",
+    "checkpoint.bin",
+    "summary.json",
+];
+
+/// Whether `name` is one of the frames a run writes (`frame_NNNN.vtk`).
+fn is_frame_file(name: &str) -> bool {
+    name.strip_prefix("frame_")
+        .and_then(|r| r.strip_suffix(".vtk"))
+        .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The run outputs present in `dir` (names, sorted).
+fn run_outputs(dir: &Path) -> Result<Vec<String>> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(dir, e)),
+    };
+    let mut out = Vec::new();
+    for e in entries {
+        let e = e.map_err(|e| Error::io(dir, e))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if RUN_FILES.contains(&name.as_str()) || is_frame_file(&name) {
+            out.push(name);
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Checks `opts.out` for a fresh run before anything is written: not the
+/// directory of the user's scene file, and no earlier run's outputs unless
+/// `force` (which removes them, and only them).
+fn prepare_out_dir(opts: &RunOptions) -> Result<()> {
+    let out = &opts.out;
+    if let Some(file) = &opts.scene_file {
+        let dir = file.parent().filter(|p| !p.as_os_str().is_empty());
+        let dir = dir.unwrap_or(Path::new("."));
+        if let (Ok(a), Ok(b)) = (std::fs::canonicalize(out), std::fs::canonicalize(dir)) {
+            if a == b {
+                return Err(Error::invalid(
+                    "--out",
+                    out.display(),
+                    format!(
+                        "is the directory of the scene file {}, which a run's scene.toml and outputs would overwrite or mix with: give another directory",
+                        file.display()
+                    ),
+                ));
+            }
+        }
+    }
+    let found = run_outputs(out)?;
+    if found.is_empty() {
+        return Ok(());
+    }
+    if !opts.force {
+        return Err(Error::invalid(
+            "--out",
+            out.display(),
+            format!(
+                "holds the outputs of another run ({}): `--resume {}` continues it, `--force` replaces them (removing only these files)",
+                found.join(", "),
+                out.display()
+            ),
+        ));
+    }
+    for name in found {
+        let p = out.join(name);
+        std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+    }
+    Ok(())
 }
 
 /// `summary.json`.
@@ -121,6 +208,8 @@ struct Outputs {
     frames_written: usize,
     max_abs_residual: f64,
     max_kinetic: f64,
+    /// FNV-1a 64 of the run's `scene.toml` text.
+    fingerprint: u64,
 }
 
 impl Outputs {
@@ -182,6 +271,7 @@ impl Stop {
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     let mut sim = Simulation::from_scene(scene)?;
     let stop = Stop::of(scene, &sim, opts.steps)?;
+    prepare_out_dir(opts)?;
     // Everything that can fail on input has been checked: create the files.
     create_out_dir(&opts.out)?;
     let mut stored = scene.clone();
@@ -193,6 +283,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         stored.run.steps = Some(stop.steps);
     }
     let text = toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))?;
+    let fingerprint = checkpoint::fnv1a64(text.as_bytes());
     write_atomic(&opts.out.join("scene.toml"), |w| {
         w.write_all(text.as_bytes())
     })?;
@@ -202,6 +293,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         frames_written: 0,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
+        fingerprint,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
     let e0 = sim.refresh_energies();
@@ -210,11 +302,27 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
 }
 
 /// Resumes the run in `dir` from its last checkpoint; the result is bit
-/// for bit the one an uninterrupted run gives.
+/// for bit the one an uninterrupted run gives. Refuses a `dir/scene.toml`
+/// edited since the run wrote it, and a checkpoint of another run (their
+/// scene fingerprints differ).
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
-    let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+    let scene_path = dir.join("scene.toml");
+    let ck_path = dir.join("checkpoint.bin");
+    let text = crate::scene::read_scene_text(&scene_path)?;
+    let fingerprint = checkpoint::fnv1a64(text.as_bytes());
+    let recorded = checkpoint::read_meta(&ck_path)?.scene_fingerprint;
+    if recorded != fingerprint {
+        return Err(Error::Checkpoint {
+            path: ck_path,
+            message: format!(
+                "the scene changed: {} (fingerprint {fingerprint:016x}) is not the scene this checkpoint was written for ({recorded:016x}); it was edited since the run, or the checkpoint comes from another run",
+                scene_path.display()
+            ),
+        });
+    }
+    let scene = Scene::from_file(&scene_path, &[])?;
     let mut sim = Simulation::from_scene(&scene)?;
-    let meta = checkpoint::read(&dir.join("checkpoint.bin"), &mut sim)?;
+    let meta = checkpoint::read(&ck_path, &mut sim)?;
     let stop = match opts.steps {
         Some(s) => Stop {
             steps: s,
@@ -231,6 +339,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
         max_kinetic: meta.max_kinetic,
+        fingerprint,
     };
     let opts = RunOptions {
         out: dir.to_path_buf(),
@@ -280,6 +389,7 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
         energy_csv_len: outs.energy.len(),
         dump_len: outs.dump.len(),
         frames_written: outs.frames_written,
+        scene_fingerprint: outs.fingerprint,
         perinet_version: env!("CARGO_PKG_VERSION").into(),
     };
     checkpoint::write(&dir.join("checkpoint.bin"), sim, &meta)

@@ -302,6 +302,9 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             &RunOptions {
                 out: pout.clone(),
                 quiet: true,
+                // The case's own directory under `out`: a new validation
+                // replaces the last one's run.
+                force: true,
                 ..Default::default()
             },
         )?;

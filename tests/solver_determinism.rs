@@ -213,6 +213,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
         steps: Some(total),
         quiet: true,
         stop_after: stop,
+        ..Default::default()
     };
 
     // A: uninterrupted.
@@ -294,6 +295,7 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
         steps: None,
         quiet: true,
         stop_after: stop,
+        ..Default::default()
     };
     let in_pool = |threads: usize, dir: &Path| {
         rayon::ThreadPoolBuilder::new()
@@ -376,6 +378,7 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
         energy_csv_len: 0,
         dump_len: 0,
         frames_written: 0,
+        scene_fingerprint: 0,
         perinet_version: env!("CARGO_PKG_VERSION").into(),
     };
     perinet::checkpoint::write(&path, &sim, &meta).unwrap();

@@ -117,8 +117,13 @@ struct RunArgs {
     #[arg(long)]
     quiet: bool,
     /// Continue the run in DIR from its last checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "seed", "set"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "seed", "set", "force"])]
     resume: Option<PathBuf>,
+    /// Run into a directory holding another run's outputs, removing those
+    /// files first (scene.toml, energy.csv, dump.lammpstrj, checkpoint.bin,
+    /// summary.json, frame_NNNN.vtk; no other file).
+    #[arg(long)]
+    force: bool,
 }
 
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
@@ -135,7 +140,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             out: dir.clone(),
             steps: a.steps,
             quiet: a.quiet,
-            stop_after: None,
+            ..Default::default()
         };
         run::resume(&dir, &opts).with_context(|| format!("resuming {}", dir.display()))?
     } else {
@@ -150,7 +155,9 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             out: out.clone(),
             steps: a.steps,
             quiet: a.quiet,
-            stop_after: None,
+            force: a.force,
+            scene_file: Some(scene_path.clone()),
+            ..Default::default()
         };
         run::run(&sc, &opts).with_context(|| format!("running {} (outputs in {} are valid up to the last row; resume from the last checkpoint)", scene_path.display(), out.display()))?
     };

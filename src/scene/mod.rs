@@ -258,6 +258,11 @@ fn default_wall() -> f64 {
     0.34
 }
 
+/// Reads the text of a scene file.
+pub fn read_scene_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
+
 fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::Table> {
     let Some(base) = table.remove("extends") else {
         return Ok(table);

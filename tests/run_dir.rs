@@ -1,0 +1,160 @@
+//! A run directory is one run: a fresh run refuses a directory holding
+//! another run's outputs unless `--force` (which removes those files and
+//! no other), never overwrites the user's scene file, and `--resume`
+//! refuses a scene.toml edited since the run or a checkpoint of another run.
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("run_dir_{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn perinet(args: Vec<OsString>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .args(args)
+        .arg("--quiet")
+        .output()
+        .unwrap()
+}
+
+fn os(s: &[&str]) -> Vec<OsString> {
+    s.iter().map(OsString::from).collect()
+}
+
+fn run(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut a = vec!["run".into(), scene.into(), "--out".into(), out.into()];
+    a.extend(os(extra));
+    perinet(a)
+}
+
+fn resume(dir: &Path, extra: &[&str]) -> Output {
+    let mut a = vec!["run".into(), "--resume".into(), dir.into()];
+    a.extend(os(extra));
+    perinet(a)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scene_file(d: &Path, name: &str) -> PathBuf {
+    let p = d.join(name);
+    std::fs::write(&p, common::PULLED_BLOCK).unwrap();
+    p
+}
+
+#[test]
+fn a_second_fresh_run_refuses_unless_forced_and_force_removes_only_run_files() {
+    let d = tmp_dir("fresh");
+    let scene = scene_file(&d, "block.toml");
+    let out = d.join("out");
+    let o = run(&scene, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let energy = std::fs::read(out.join("energy.csv")).unwrap();
+    let o = run(&scene, &out, &["--steps", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("`--out`") && e.contains("energy.csv") && e.contains("--force"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(out.join("energy.csv")).unwrap(), energy);
+    // --force: the run's files (a stale frame included) go, others stay.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(out.join("frame_0099.vtk"), "stale").unwrap();
+    std::fs::write(out.join("frame_notes.vtk"), "mine too").unwrap();
+    let o = run(&scene, &out, &["--steps", "3", "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("frame_0099.vtk").exists());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(out.join("frame_notes.vtk").exists());
+    assert_ne!(std::fs::read(out.join("energy.csv")).unwrap(), energy);
+    // A directory with other files only is no run: it runs.
+    let other = d.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let o = run(&scene, &other, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(other.join("notes.txt").exists());
+}
+
+#[test]
+fn the_scene_directory_is_refused_as_out() {
+    let d = tmp_dir("scene_dir");
+    for name in ["scene.toml", "block.toml"] {
+        let scene = scene_file(&d, name);
+        for extra in [&[][..], &["--force"][..]] {
+            let o = run(&scene, &d, extra);
+            assert_eq!(o.status.code(), Some(2), "{name} {extra:?}");
+            let e = stderr(&o);
+            assert!(
+                e.contains("`--out`") && e.contains(&scene.display().to_string()),
+                "{e}"
+            );
+            assert_eq!(
+                std::fs::read_to_string(&scene).unwrap(),
+                common::PULLED_BLOCK
+            );
+            assert!(!d.join("energy.csv").exists());
+        }
+        std::fs::remove_file(&scene).unwrap();
+    }
+    // Given as `.` from inside the directory, too.
+    let scene = scene_file(&d, "scene.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .current_dir(&d)
+        .args(["run", "scene.toml", "--out", ".", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(&scene).unwrap(),
+        common::PULLED_BLOCK
+    );
+}
+
+#[test]
+fn resume_refuses_an_edited_scene_and_a_checkpoint_of_another_run() {
+    let d = tmp_dir("resume");
+    let scene = scene_file(&d, "block.toml");
+    let (a, b) = (d.join("a"), d.join("b"));
+    for (out, seed) in [(&a, "1"), (&b, "2")] {
+        let o = run(&scene, out, &["--seed", seed]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let text = std::fs::read_to_string(a.join("scene.toml")).unwrap();
+    assert!(text.contains("seed = 1"), "{text}");
+    // Edited: another seed.
+    std::fs::write(a.join("scene.toml"), text.replace("seed = 1", "seed = 3")).unwrap();
+    let o = resume(&a, &["--steps", "8"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("the scene changed") && e.contains("scene.toml"),
+        "{e}"
+    );
+    // Restored: it resumes.
+    std::fs::write(a.join("scene.toml"), &text).unwrap();
+    let ck = std::fs::read(a.join("checkpoint.bin")).unwrap();
+    let o = resume(&a, &["--steps", "8"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // b's checkpoint (seed 2, same node count) in a: another run.
+    std::fs::copy(b.join("checkpoint.bin"), a.join("checkpoint.bin")).unwrap();
+    let o = resume(&a, &["--steps", "12"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("another run"), "{}", stderr(&o));
+    // And a's own (older) checkpoint resumes again.
+    std::fs::write(a.join("checkpoint.bin"), ck).unwrap();
+    let o = resume(&a, &["--steps", "8"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
