@@ -94,6 +94,10 @@ enum Command {
     },
 }
 
+/// `--threads` may be at most this many times the machine's cores
+/// (`std::thread::available_parallelism`).
+const MAX_THREADS_PER_CORE: usize = 4;
+
 #[derive(clap::Args)]
 struct RunArgs {
     /// Scene file (TOML); omit with --resume.
@@ -104,7 +108,8 @@ struct RunArgs {
     /// Number of steps (overrides the scene's duration).
     #[arg(long)]
     steps: Option<u64>,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores; at most 4 × the cores). Results
+    /// do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Seed (overrides the scene's `seed`).
@@ -130,6 +135,13 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     if let Some(t) = a.threads {
         if t == 0 {
             anyhow::bail!("invalid value for `--threads` = 0: must be at least 1");
+        }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let most = MAX_THREADS_PER_CORE * cores;
+        if t > most {
+            anyhow::bail!(
+                "invalid value for `--threads` = {t}: at most {most} ({MAX_THREADS_PER_CORE} × the {cores} cores of this machine)"
+            );
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(t)
