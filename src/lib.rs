@@ -27,6 +27,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod forces;
 pub mod geometry;
+pub mod input;
 pub mod lammps;
 pub mod model;
 pub mod neighbors;

@@ -25,7 +25,7 @@ pub struct PeriAtom {
 /// Reads the `Atoms` section of a LAMMPS peri data file; atoms are returned
 /// sorted by id. Errors name the file, the line and the field.
 pub fn read_peri_data(path: &Path) -> Result<Vec<PeriAtom>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, "a LAMMPS data file", crate::input::MAX_LAMMPS_BYTES)?;
     parse_peri_data(&text, &path.display().to_string())
 }
 

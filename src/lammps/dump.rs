@@ -33,7 +33,7 @@ fn bad(origin: &str, line: usize, what: impl Into<String>) -> Error {
 
 /// Reads every frame of a dump file, keyed by step.
 pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, "a dump", crate::input::MAX_LAMMPS_BYTES)?;
     parse_dump(&text, &path.display().to_string())
 }
 

@@ -258,9 +258,10 @@ fn default_wall() -> f64 {
     0.34
 }
 
-/// Reads the text of a scene file.
+/// Reads the text of a scene file: a regular file of at most
+/// [`crate::input::MAX_SCENE_BYTES`].
 pub fn read_scene_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    crate::input::read_text(path, "a scene file", crate::input::MAX_SCENE_BYTES)
 }
 
 fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::Table> {
@@ -279,7 +280,7 @@ fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<
         ));
     }
     let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
-    let text = std::fs::read_to_string(&base_path).map_err(|e| {
+    let text = read_scene_text(&base_path).map_err(|e| {
         Error::invalid(
             "extends",
             base,
@@ -420,9 +421,10 @@ impl Scene {
     /// base first and merges this file over it: tables merge key by key,
     /// any other value (arrays included) replaces the base's. Schema errors
     /// of a merged scene name the key path (the merged text has no lines of
-    /// its own).
+    /// its own). The file and its bases must be regular files of at most
+    /// [`crate::input::MAX_SCENE_BYTES`] ([`read_scene_text`]).
     pub fn from_file(path: &Path, sets: &[String]) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = read_scene_text(path)?;
         let origin = path.display().to_string();
         let table: toml::Table = toml::from_str(&text).map_err(|e| Error::SceneParse {
             path: origin.clone(),
