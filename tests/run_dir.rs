@@ -65,6 +65,8 @@ fn a_second_fresh_run_refuses_unless_forced_and_force_removes_only_run_files() {
         e.contains("`--out`") && e.contains("energy.csv") && e.contains("--force"),
         "{e}"
     );
+    // Refused before anything is written: no word of outputs to resume.
+    assert!(!e.contains("valid up to the last row"), "{e}");
     assert_eq!(std::fs::read(out.join("energy.csv")).unwrap(), energy);
     // --force: the run's files (a stale frame included) go, others stay.
     std::fs::write(out.join("notes.txt"), "mine").unwrap();

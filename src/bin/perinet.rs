@@ -171,7 +171,14 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             scene_file: Some(scene_path.clone()),
             ..Default::default()
         };
-        run::run(&sc, &opts).with_context(|| format!("running {} (outputs in {} are valid up to the last row; resume from the last checkpoint)", scene_path.display(), out.display()))?
+        match run::run(&sc, &opts) {
+            Ok(s) => s,
+            // Refused before anything is written: no outputs to speak of.
+            Err(e @ perinet::Error::Invalid { .. }) => {
+                return Err(anyhow::Error::from(e).context(format!("running {}", scene_path.display())))
+            }
+            Err(e) => return Err(anyhow::Error::from(e).context(format!("running {} (outputs in {} are valid up to the last row; resume from the last checkpoint)", scene_path.display(), out.display()))),
+        }
     };
     println!(
         "{}: {} nodes, {} bonds, {} steps of {:.4e} ns ({:.4} ns) in {:.2} s; {:.3e} bond updates/s; {} bonds broken",
