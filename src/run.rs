@@ -112,11 +112,36 @@ fn prepare_out_dir(opts: &RunOptions) -> Result<()> {
             ),
         ));
     }
+    // A scene.toml there may be the user's (an `extends` base, say): only
+    // one that is perinet's own serialization of a scene is removed.
+    let scene = out.join("scene.toml");
+    if found.iter().any(|n| n == "scene.toml") && !is_run_scene(&scene) {
+        return Err(Error::invalid(
+            "--force",
+            "true",
+            format!(
+                "{} is not a scene.toml a run wrote (perinet's serialization of a scene): not removing it; move it away or give another --out",
+                scene.display()
+            ),
+        ));
+    }
     for name in found {
         let p = out.join(name);
         std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
     }
     Ok(())
+}
+
+/// Whether the file is a `scene.toml` a run wrote: a valid scene whose text
+/// is exactly what perinet serializes it to.
+fn is_run_scene(path: &Path) -> bool {
+    let Ok(text) = crate::scene::read_scene_text(path) else {
+        return false;
+    };
+    Scene::from_toml_str(&text, &path.display().to_string(), &[])
+        .ok()
+        .and_then(|s| toml::to_string(&s).ok())
+        .is_some_and(|t| t == text)
 }
 
 /// `summary.json`.

@@ -81,6 +81,18 @@ fn a_second_fresh_run_refuses_unless_forced_and_force_removes_only_run_files() {
     );
     assert!(out.join("frame_notes.vtk").exists());
     assert_ne!(std::fs::read(out.join("energy.csv")).unwrap(), energy);
+    // A scene.toml of the user's (not perinet's serialization) is never
+    // removed: --force refuses, naming it, and removes nothing.
+    std::fs::write(out.join("scene.toml"), common::PULLED_BLOCK).unwrap();
+    let o = run(&scene, &out, &["--force"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("--force") && e.contains("scene.toml"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("scene.toml")).unwrap(),
+        common::PULLED_BLOCK
+    );
+    assert!(out.join("energy.csv").exists());
     // A directory with other files only is no run: it runs.
     let other = d.join("other");
     std::fs::create_dir_all(&other).unwrap();
@@ -159,4 +171,40 @@ fn resume_refuses_an_edited_scene_and_a_checkpoint_of_another_run() {
     std::fs::write(a.join("checkpoint.bin"), ck).unwrap();
     let o = resume(&a, &["--steps", "8"]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// `--force` recognises a run's scene.toml as perinet's serialization of a
+/// scene (text = serialization of its own parse): that holds for every
+/// shipped scene, so --force never refuses a run directory of theirs.
+#[test]
+fn shipped_scenes_serialize_to_a_fixed_point() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    // The validation cases (validate reruns into its own directories with
+    // force), some with LAMMPS data files.
+    for e in std::fs::read_dir(root.join("lammps_inputs")).unwrap() {
+        let p = e.unwrap().path().join("scene.toml");
+        if p.exists() {
+            files.push(p);
+        }
+    }
+    let mut n = 0;
+    for p in files {
+        let mut s = perinet::scene::Scene::from_file(&p, &[]).unwrap();
+        // As a run stores it: data files by absolute path.
+        for d in &mut s.lammps_data {
+            let abs = s.base_dir.join(&d.path);
+            d.path = std::fs::canonicalize(&abs).unwrap().display().to_string();
+        }
+        let text = toml::to_string(&s).unwrap();
+        let back = perinet::scene::Scene::from_toml_str(&text, "scene.toml", &[])
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert_eq!(toml::to_string(&back).unwrap(), text, "{}", p.display());
+        n += 1;
+    }
+    assert!(n > 10, "{n} scenes");
 }
