@@ -55,3 +55,40 @@ fn compare_exits_2_on_a_huge_atom_count() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+fn frame(step: u64, rows: &[&str]) -> String {
+    let mut s = format!(
+        "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\nITEM: ATOMS id x\n",
+        rows.len()
+    );
+    for r in rows {
+        s.push_str(r);
+        s.push('\n');
+    }
+    s
+}
+
+#[test]
+fn duplicate_ids_and_conflicting_steps_are_refused() {
+    // Two rows of atom 1 (used to read; a dump with the same rows compared
+    // equal).
+    let e = parse_dump(&frame(5, &["1 0.5", "1 0.7"]), "dup.dump").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("timestep 5: atom id 1 appears twice"),
+        "{e}"
+    );
+    // The same step twice: the same frame is fine, another is refused.
+    let same = frame(5, &["1 0.5", "2 0.7"]);
+    let twice = parse_dump(&format!("{same}{same}"), "twice.dump").unwrap();
+    assert_eq!(twice.len(), 1);
+    let other = frame(5, &["1 0.5", "2 0.8"]);
+    let e = parse_dump(&format!("{same}{other}"), "twice.dump").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("twice.dump")
+            && msg.contains("line 12")
+            && msg.contains("timestep 5 appears twice"),
+        "{msg}"
+    );
+}

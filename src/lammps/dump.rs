@@ -116,14 +116,28 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
             rows.push(vals);
         }
         rows.sort_by(|a, b| a[id_col].total_cmp(&b[id_col]));
-        out.insert(
+        if let Some(w) = rows.windows(2).find(|w| w[0][id_col] == w[1][id_col]) {
+            return Err(bad(
+                origin,
+                k + 1,
+                format!("timestep {step}: atom id {} appears twice", w[0][id_col]),
+            ));
+        }
+        let frame = DumpFrame {
             step,
-            DumpFrame {
-                step,
-                columns,
-                rows,
-            },
-        );
+            columns,
+            rows,
+        };
+        // A step written twice (LAMMPS at the end of one `run` and the start
+        // of the next) must be the same frame: else which one is compared?
+        if out.get(&step).is_some_and(|f| *f != frame) {
+            return Err(bad(
+                origin,
+                k + 1,
+                format!("timestep {step} appears twice with different values"),
+            ));
+        }
+        out.insert(step, frame);
         k += 9 + n;
     }
     if out.is_empty() {
