@@ -17,7 +17,7 @@ pub struct State {
     /// Velocities, nm/ns.
     pub vel: Vec<Vec3>,
     /// Force densities of the last evaluation (after constraints),
-    /// ag/(nm²·ns²).
+    /// fg/(nm²·ns²) = nN/nm³.
     pub force: Vec<Vec3>,
     /// Steps taken.
     pub step: u64,

@@ -1,7 +1,7 @@
 //! Force terms. Each term is a type implementing [`ForceTerm`], in a file
 //! of its own: adding physics adds a module, not an edit of the step loop.
 //!
-//! A term reads positions and adds force densities (ag/(nm²·ns²), force
+//! A term reads positions and adds force densities (fg/(nm²·ns²) = nN/nm³, force
 //! per unit volume) into each node's own slot: gather, not scatter, so it
 //! runs in parallel without locks and gives the same bits on any number of
 //! threads.

@@ -37,7 +37,7 @@ pub struct BondParams {
     /// would otherwise be joined by a bond that breaks, and limits the time
     /// step, on a hundredth of a nm), 1/nm.
     pub inv_r0: f64,
-    /// c·ν·V_j: force density per unit stretch, ag/(nm²·ns²).
+    /// c·ν·V_j: force density per unit stretch, fg/(nm²·ns²) = nN/nm³.
     pub coef: f64,
     /// Critical stretch.
     pub s0: f64,

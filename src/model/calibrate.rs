@@ -1,8 +1,8 @@
 //! Micromodulus calibration.
 //!
 //! Units: c is a force density per unit stretch per unit volume,
-//! ag/(nm⁴·ns²) = GPa/nm², so that the pair force density c·s·V_j is in
-//! ag/(nm²·ns²) (force per volume).
+//! fg/(nm⁴·ns²) = GPa/nm², so that the pair force density c·s·V_j is in
+//! fg/(nm²·ns²) = nN/nm³ (force per volume).
 
 use crate::geometry::Vec3;
 
