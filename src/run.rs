@@ -196,6 +196,12 @@ pub struct Summary {
     pub residual_ratio: f64,
     /// Whether `residual_ratio` stayed within [`LEDGER_WARN`].
     pub energy_conserved: bool,
+    /// Step of the first `energy.csv` row whose |residual| exceeded
+    /// [`LEDGER_WARN`] × the largest kinetic energy up to that row, or
+    /// `None` (`null`) when `energy_conserved` (an early excursion while
+    /// the kinetic energy is still small does not mark a run the ledger
+    /// passes). Named by the run's warning.
+    pub energy_violation_step: Option<u64>,
     /// Neighbor-list builds per force term (terms without lists: 0).
     pub neighbor_builds: Vec<(String, u64)>,
     /// Rayon threads.
@@ -233,6 +239,9 @@ struct Outputs {
     frames_written: usize,
     max_abs_residual: f64,
     max_kinetic: f64,
+    /// Step of the first row over the ledger's bound (see
+    /// [`Summary::energy_violation_step`]).
+    violation_step: Option<u64>,
     /// FNV-1a 64 of the run's `scene.toml` text.
     fingerprint: u64,
 }
@@ -242,6 +251,9 @@ impl Outputs {
     fn energy_row(&mut self, e: &crate::sim::Energies) -> Result<()> {
         self.max_abs_residual = self.max_abs_residual.max(e.residual.abs());
         self.max_kinetic = self.max_kinetic.max(e.kinetic);
+        if self.violation_step.is_none() && e.residual.abs() > LEDGER_WARN * self.max_kinetic {
+            self.violation_step = Some(e.step);
+        }
         self.energy.append(energy_row(e).as_bytes())
     }
 }
@@ -318,6 +330,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         frames_written: 0,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
+        violation_step: None,
         fingerprint,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
@@ -364,6 +377,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
         max_kinetic: meta.max_kinetic,
+        violation_step: violation_in_csv(&dir.join("energy.csv"))?,
         fingerprint,
     };
     let opts = RunOptions {
@@ -371,6 +385,36 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         ..opts.clone()
     };
     drive(&scene, &mut sim, &mut outs, stop, &opts)
+}
+
+/// The step of the first row of an `energy.csv` (as truncated to the
+/// checkpoint) whose |residual| exceeds [`LEDGER_WARN`] × the largest
+/// kinetic energy up to it: what [`Outputs`] tracked before a resume.
+fn violation_in_csv(path: &Path) -> Result<Option<u64>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(ks), Some(kk), Some(kr)) = (col("step"), col("kinetic"), col("residual")) else {
+        return Ok(None);
+    };
+    let mut max_kinetic = 0.0f64;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
+        let (Some(step), Some(kin), Some(res)) = (
+            f.get(ks).and_then(|v| v.parse::<u64>().ok()),
+            num(kk),
+            num(kr),
+        ) else {
+            continue;
+        };
+        max_kinetic = max_kinetic.max(kin);
+        if res.abs() > LEDGER_WARN * max_kinetic {
+            return Ok(Some(step));
+        }
+    }
+    Ok(None)
 }
 
 /// The steps at which frames are written: each of `run.frames_ns` rounded
@@ -533,8 +577,11 @@ fn drive(
     let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
     let conserved = ratio <= LEDGER_WARN;
     if !conserved && !opts.quiet {
+        let at = outs
+            .violation_step
+            .map_or(String::new(), |s| format!(", first exceeded at step {s}"));
         eprintln!(
-            "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
+            "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps{at}: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
             outs.max_abs_residual,
             100.0 * ratio,
             outs.max_kinetic,
@@ -566,6 +613,7 @@ fn drive(
         max_kinetic: outs.max_kinetic,
         residual_ratio: ratio,
         energy_conserved: conserved,
+        energy_violation_step: outs.violation_step.filter(|_| !conserved),
         neighbor_builds: sim
             .terms
             .iter()

@@ -320,3 +320,82 @@ fn the_ledger_reports_a_run_whose_step_is_too_large() {
         "and the larger the step, the larger the residual: {got:?}"
     );
 }
+
+/// A run at 10 × the stable step (forced) names, in `summary.json` and in
+/// its warning, the step of the first `energy.csv` row whose |residual|
+/// exceeded `LEDGER_WARN` × the largest kinetic energy so far; the
+/// adaptive run has none.
+#[test]
+fn a_failed_ledger_names_the_first_step_over_the_bound() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ledger_violation");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("cross.toml"), CROSS).unwrap();
+    let stable = Simulation::from_scene(&scene(CROSS, &[]))
+        .unwrap()
+        .stable_dt;
+    let summary = |out: &str| -> serde_json::Value {
+        let t = std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap();
+        serde_json::from_str(&t).unwrap()
+    };
+    let first_over = |out: &str| -> Option<u64> {
+        let t = std::fs::read_to_string(dir.join(out).join("energy.csv")).unwrap();
+        let mut lines = t.lines();
+        let h: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |n: &str| h.iter().position(|c| *c == n).unwrap();
+        let (ks, kk, kr) = (col("step"), col("kinetic"), col("residual"));
+        let mut max_k = 0.0f64;
+        for l in lines {
+            let f: Vec<&str> = l.split(',').collect();
+            max_k = max_k.max(f[kk].parse().unwrap());
+            let r: f64 = f[kr].parse().unwrap();
+            if r.abs() > perinet::run::LEDGER_WARN * max_k {
+                return Some(f[ks].parse().unwrap());
+            }
+        }
+        None
+    };
+    let perinet = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_perinet"))
+            .current_dir(&dir)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let dt = format!("run.dt_ns={}", 10.0 * stable);
+    let o = perinet(&[
+        "run",
+        "cross.toml",
+        "--out",
+        "forced",
+        "--set",
+        "run.duration_ns=0.3",
+        "--set",
+        &dt,
+        "--set",
+        "run.force_dt=true",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let s = summary("forced");
+    assert_eq!(s["energy_conserved"], false, "{s}");
+    let step = s["energy_violation_step"].as_u64().expect("a step");
+    assert_eq!(Some(step), first_over("forced"));
+    assert!(
+        stderr.contains(&format!("first exceeded at step {step}")),
+        "{stderr}"
+    );
+    let o = perinet(&[
+        "run",
+        "cross.toml",
+        "--out",
+        "adaptive",
+        "--quiet",
+        "--set",
+        "run.duration_ns=0.3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary("adaptive");
+    assert_eq!(s["energy_conserved"], true, "{s}");
+    assert!(s["energy_violation_step"].is_null(), "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
