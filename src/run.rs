@@ -317,7 +317,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         d.path = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
     }
     if stop.duration_ns.is_none() {
+        // The steps replace the duration (a scene may not give both).
         stored.run.steps = Some(stop.steps);
+        stored.run.duration_ns = None;
     }
     let text = toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))?;
     let fingerprint = checkpoint::fnv1a64(text.as_bytes());

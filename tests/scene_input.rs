@@ -151,6 +151,7 @@ const REQUIRED_BAD: &[&str] = &[
     "inf_spacing",
     "inf_box_corner",
     "removed_density_ag_per_nm3",
+    "steps_and_duration",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against

@@ -118,7 +118,8 @@ pub struct RunSpec {
     /// Simulated time, ns (or give `steps`).
     #[serde(default)]
     pub duration_ns: Option<f64>,
-    /// Number of steps (overrides `duration_ns`).
+    /// Number of steps (instead of `duration_ns`: a scene giving both is
+    /// refused).
     #[serde(default)]
     pub steps: Option<u64>,
     /// Time step, ns (default: safety × stable time step).

@@ -330,6 +330,15 @@ impl Scene {
             ));
         }
         let r = &self.run;
+        if let (Some(steps), Some(d)) = (r.steps, r.duration_ns) {
+            return Err(Error::invalid(
+                "run.steps",
+                steps,
+                format!(
+                    "and run.duration_ns = {d} are both set: give one (or --steps on the command line)"
+                ),
+            ));
+        }
         if let Some(d) = r.duration_ns {
             nonneg("run.duration_ns".into(), d)?;
         }
