@@ -289,6 +289,37 @@ fn set_with_a_bad_path_names_it() {
 }
 
 #[test]
+fn set_of_extends_is_refused_naming_it() {
+    for spec in ["extends=membrane.toml", "extends=x"] {
+        let e = set_error(&[spec]);
+        assert!(
+            e.contains(spec) && e.contains("`extends` cannot be overridden"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn set_into_an_absent_optional_table_creates_it_with_defaults() {
+    let set = |specs: &[&str]| {
+        let sets: Vec<String> = specs.iter().map(|s| s.to_string()).collect();
+        Scene::from_file(&membrane(), &sets).unwrap_or_else(|e| panic!("{specs:?}: {e}"))
+    };
+    let plain = set(&[]);
+    assert!(plain.contact.is_none() && plain.vdw.is_none());
+    let s = set(&["contact.enabled=true"]);
+    let c = s.contact.as_ref().expect("contact created");
+    assert!(c.enabled);
+    let s = set(&["run.steps=7", "bonds.horizon_factor=2.0"]);
+    assert_eq!(s.run.steps, Some(7));
+    assert_eq!(s.bonds.horizon_factor, 2.0);
+    // A table with required keys is created, and the schema names what is
+    // still missing.
+    let e = set_error(&["initial_velocity.axis=0"]);
+    assert!(e.contains("missing field"), "{e}");
+}
+
+#[test]
 fn set_with_a_misspelt_last_key_is_rejected_by_the_schema() {
     let e = set_error(&["families.0.sigmaa=0.3"]);
     assert!(e.contains("unknown field `sigmaa`"), "{e}");

@@ -4,18 +4,28 @@
 //! (`families.0.sigma=0.3`). The value is parsed as a TOML value (so
 //! `0.3`, `[1, 0, 0]`, `"text"`, `true` and inline tables work); a bare word
 //! that is not valid TOML is taken as a string. The parent of the last key
-//! must exist; the last key may be new (an optional field), and a misspelt
-//! one is then rejected by the schema.
+//! must exist, except for the optional tables [`OPTIONAL_TABLES`], which a
+//! path into them creates (empty: the schema fills their defaults); the
+//! last key may be new (an optional field), and a misspelt one is then
+//! rejected by the schema. `extends` cannot be overridden (the base is read
+//! before any override applies).
 
 use crate::error::{Error, Result};
 use toml::{Table, Value};
 
-/// Applies one `key.path=value` override to `table`.
+/// Top-level tables a scene may leave out, which `--set TABLE.key=value`
+/// creates when absent.
+pub const OPTIONAL_TABLES: [&str; 5] = ["contact", "vdw", "initial_velocity", "run", "bonds"];
+
+/// Applies one `key.path=value` override to `table`; a failed override
+/// leaves the table as it was.
 pub fn apply(table: &mut Table, spec: &str) -> Result<()> {
+    let before = table.clone();
     let mut root = Value::Table(std::mem::take(table));
     let r = apply_value(&mut root, spec);
-    if let Value::Table(t) = root {
-        *table = t;
+    match (r.is_ok(), root) {
+        (true, Value::Table(t)) => *table = t,
+        _ => *table = before,
     }
     r
 }
@@ -33,6 +43,18 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
     }
     let value = parse_value(raw.trim());
     let keys: Vec<&str> = path.split('.').collect();
+    if keys[0] == "extends" {
+        return Err(Error::Override(
+            spec.into(),
+            "`extends` cannot be overridden (the base scene is read before any --set applies): edit the scene file".into(),
+        ));
+    }
+    if keys.len() > 1 && OPTIONAL_TABLES.contains(&keys[0]) {
+        if let Value::Table(t) = &mut *root {
+            t.entry(keys[0])
+                .or_insert_with(|| Value::Table(Table::new()));
+        }
+    }
     let mut cur = root;
     for (depth, key) in keys.iter().enumerate() {
         let last = depth + 1 == keys.len();
@@ -128,5 +150,25 @@ mod tests {
         }
         // A failed override leaves the table as it was.
         assert_eq!(t, table());
+    }
+
+    #[test]
+    fn creates_optional_tables_and_refuses_extends() {
+        let mut t = table();
+        apply(&mut t, "contact.enabled=true").unwrap();
+        assert_eq!(t["contact"]["enabled"].as_bool(), Some(true));
+        // A failed path into an absent optional table creates nothing.
+        let e = apply(&mut t, "vdw.x.y=1").unwrap_err().to_string();
+        assert!(e.contains("no key `x` under `vdw`"), "{e}");
+        assert!(!t.contains_key("vdw"));
+        for bad in ["extends=other.toml", "extends.x=1"] {
+            let e = apply(&mut t, bad).unwrap_err().to_string();
+            assert!(
+                e.contains(bad) && e.contains("`extends` cannot be overridden"),
+                "{e}"
+            );
+        }
+        // Other tables still need to exist.
+        assert!(apply(&mut t, "nothere.x=1").is_err());
     }
 }
