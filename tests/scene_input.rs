@@ -368,3 +368,50 @@ fn set_overrides_values() {
         .expect_err("too many fibers");
     assert!(e.contains("`families[0].count` = 1000000"), "{e}");
 }
+
+/// A base scene's `lammps_data` path names the file next to the base, not
+/// a file of the same name next to the scene that extends it.
+#[test]
+fn lammps_data_of_a_base_resolves_against_the_base_directory() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("extends_lammps_data");
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("a"), root.join("b"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    let data = |n: usize| {
+        let mut t = format!(
+            "LAMMPS data (perinet test)\n\n{n} atoms\n1 atom types\n\n-1 9 xlo xhi\n-1 9 ylo yhi\n-1 9 zlo zhi\n\nAtoms # peri\n\n"
+        );
+        for i in 0..n {
+            t.push_str(&format!("{} 1 1.0 1.2e-3 {i} 0 0\n", i + 1));
+        }
+        t
+    };
+    std::fs::write(a.join("nodes.data"), data(2)).unwrap();
+    std::fs::write(b.join("nodes.data"), data(3)).unwrap();
+    std::fs::write(
+        a.join("base.toml"),
+        "name = \"base\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        b.join("child.toml"),
+        "extends = \"../a/base.toml\"\nname = \"child\"\n",
+    )
+    .unwrap();
+    let (_, net) = load_and_generate(&b.join("child.toml"), &[]).expect("child");
+    assert_eq!(
+        net.nodes.len(),
+        2,
+        "the base's nodes.data (2 atoms), not the child's (3)"
+    );
+    // The child's own lammps_data still resolves against the child.
+    std::fs::write(
+        b.join("own.toml"),
+        "extends = \"../a/base.toml\"\nname = \"own\"\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
+    )
+    .unwrap();
+    let (_, net) = load_and_generate(&b.join("own.toml"), &[]).expect("own");
+    assert_eq!(net.nodes.len(), 3);
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -291,9 +291,30 @@ fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<
         path: base_path.display().to_string(),
         message: e.to_string(),
     })?;
+    let mut base_table = base_table;
+    anchor_data_paths(&mut base_table, &base_path);
     let mut merged = resolve_extends(&base_path, base_table, depth + 1)?;
     merge(&mut merged, table);
     Ok(merged)
+}
+
+/// Makes the relative `lammps_data[*].path` of a base scene's own table
+/// absolute against the base's directory, so that they name the base's
+/// files after the merge (the merged scene resolves paths against the
+/// child's directory).
+fn anchor_data_paths(table: &mut toml::Table, base_path: &Path) {
+    let dir = base_path.parent().unwrap_or(Path::new("."));
+    let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+    let Some(items) = table.get_mut("lammps_data").and_then(|v| v.as_array_mut()) else {
+        return;
+    };
+    for item in items {
+        if let Some(p) = item.get_mut("path") {
+            if let Some(rel) = p.as_str().filter(|s| Path::new(s).is_relative()) {
+                *p = toml::Value::String(dir.join(rel).display().to_string());
+            }
+        }
+    }
 }
 
 /// For an `unknown field` error of a merged scene, adds the line of the
@@ -419,7 +440,8 @@ impl Scene {
     /// Reads and validates a scene file, applying `--set` overrides. A
     /// top-level `extends = "base.toml"` (relative to the file) reads the
     /// base first and merges this file over it: tables merge key by key,
-    /// any other value (arrays included) replaces the base's. Schema errors
+    /// any other value (arrays included) replaces the base's; a base's
+    /// `lammps_data` paths resolve against the base's directory. Schema errors
     /// of a merged scene name the key path (the merged text has no lines of
     /// its own). The file and its bases must be regular files of at most
     /// [`crate::input::MAX_SCENE_BYTES`] ([`read_scene_text`]).
