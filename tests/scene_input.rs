@@ -415,3 +415,34 @@ fn lammps_data_of_a_base_resolves_against_the_base_directory() {
     assert_eq!(net.nodes.len(), 3);
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// A LAMMPS data file whose per-atom density is not its material's is an
+/// error naming the file, the atom and both densities.
+#[test]
+fn lammps_data_density_other_than_the_material_is_an_error() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lammps_data_density");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let data = "LAMMPS data (perinet test)\n\n2 atoms\n1 atom types\n\n-1 9 xlo xhi\n-1 9 ylo yhi\n-1 9 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-3 0 0 0\n2 1 1.0 1.3e-3 1 0 0\n";
+    std::fs::write(root.join("nodes.data"), data).unwrap();
+    let scene = |rho: &str| {
+        format!("name = \"d\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = {rho}\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n")
+    };
+    std::fs::write(root.join("s.toml"), scene("1200")).unwrap();
+    let e = load_and_generate(&root.join("s.toml"), &[]).expect_err("atom 2 is 1300 kg/m³");
+    for needle in [
+        "lammps_data[0].path",
+        "nodes.data",
+        "atom 2",
+        "0.0013",
+        "1300",
+        "1200",
+    ] {
+        assert!(e.contains(needle), "{needle:?} missing: {e}");
+    }
+    // Both atoms at the material's density: accepted.
+    let fixed = data.replace("1.3e-3", "1.2e-3");
+    std::fs::write(root.join("nodes.data"), fixed).unwrap();
+    load_and_generate(&root.join("s.toml"), &[]).expect("matching densities");
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -20,6 +20,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+/// Largest relative difference between a LAMMPS data file's per-atom
+/// density (after the unit conversion) and its material's
+/// `density_kg_per_m3`: beyond it the file is refused, naming the atom.
+pub const DATA_DENSITY_TOL: f64 = 1e-9;
+
 /// What a body is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -348,6 +353,25 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             let material = scene.material_index(m).expect("validated") as u32;
             // The file is LAMMPS units nano (ag/nm³); perinet's unit is fg/nm³.
             let rho = crate::units::from_nano(crate::units::Quantity::Density, a.density);
+            let mat = &scene.materials[material as usize];
+            let want = mat.density_fg_per_nm3();
+            if rho.is_nan() || (rho - want).abs() > DATA_DENSITY_TOL * want.abs() {
+                return Err(Error::invalid(
+                    format!("lammps_data[{di}].path"),
+                    path.display(),
+                    format!(
+                        "atom {} has density {} ag/nm³ (= {} kg/m³), but its material `{}` has density_kg_per_m3 = {}: they differ by more than {DATA_DENSITY_TOL:e} relative",
+                        a.id,
+                        a.density,
+                        // 12 significant digits: 1.3e-3 ag/nm³ reads as 1300.
+                        format!("{:.11e}", rho * crate::units::KG_PER_M3_PER_FG_PER_NM3)
+                            .parse::<f64>()
+                            .unwrap_or(rho),
+                        mat.name,
+                        mat.density_kg_per_m3
+                    ),
+                ));
+            }
             nodes.push(a.position, body, group, material, a.volume, rho);
         }
         check_distinct_atoms(&nodes.position[start..], &atoms, di, &path)?;
