@@ -534,8 +534,9 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
     assert_eq!(model.bond_count(), 1);
     let f = &model.bonds[0];
     let p = f.params(0);
-    // c V = 2E/(Δx m(m+1)) with m = 3 (src/model/calibrate.rs)
-    let cv_hand = 2.0 * E_GPA / (1.0 * 12.0);
+    // c V = 2E/(Δx m(m+1)) with m = min(3, nodes − 1) = 1, the partners
+    // that exist (src/model/calibrate.rs): the bond has modulus E.
+    let cv_hand = 2.0 * E_GPA / (1.0 * 2.0);
     assert!(
         (p.coef - cv_hand).abs() < 1e-12 * cv_hand,
         "coef {}",
@@ -900,4 +901,32 @@ fn million_steps_on_a_small_chain_keep_energy_bounded() {
         wall * 1e9 / 1e6
     );
     assert_eq!(sim.state.step, 1_000_000);
+}
+
+/// A horizon beyond a fiber's length adds no partners: horizons 19 and 20
+/// on a 20-node fiber give the same bonds and the same time step (the
+/// chain is calibrated on min(m, nodes − 1) partners).
+#[test]
+fn horizon_beyond_the_fiber_changes_neither_bonds_nor_dt() {
+    let scene = |h: f64| {
+        Scene::from_toml_str(
+            &common::chain_text_with(20, common::E_GPA, common::RHO_KG_PER_M3, h),
+            "chain",
+            &[],
+        )
+        .unwrap()
+    };
+    let (a, b) = (scene(19.0), scene(20.0));
+    let (ma, mb) = (
+        Model::from_scene(&a).unwrap(),
+        Model::from_scene(&b).unwrap(),
+    );
+    assert_eq!(ma.bond_count(), 20 * 19 / 2);
+    assert_eq!(ma.bond_count(), mb.bond_count());
+    assert_eq!(ma.stable_dt().0, mb.stable_dt().0, "stable dt at 19 and 20");
+    let (sa, sb) = (
+        Simulation::from_scene(&a).unwrap(),
+        Simulation::from_scene(&b).unwrap(),
+    );
+    assert_eq!(sa.dt, sb.dt, "run dt at 19 and 20");
 }

@@ -14,15 +14,16 @@
 //! seeded in a 1e-6 nm box (unless stated), of
 //! a material with E = 2 GPa, ρ = 1000 kg/m³ (1e-6 fg/nm³), critical stretch ∞, with
 //! m = 3 partners each side and no crossover bonds. A chain of diameter d,
-//! spacing Δx has A = πd²/4, V = AΔx, c = 2E/(AΔx² m(m+1)) = E/(6AΔx²) and
-//! δ = 3Δx. The two fibers used for pair values:
-//!   A: d = 1, Δx = 1: V_A = π/4, c_A = 2/(6·π/4) = 4/(3π), δ_A = 3, lc_A = 1;
-//!   B: d = 2, Δx = 2: V_B = 2π, c_B = 2/(6·π·4) = 1/(12π), δ_B = 6, lc_B = 2.
-//! Means: c̄ = (16 + 1)/(24π) = 17/(24π), δ̄ = 4.5, so
-//!   15 c̄ V_B/δ̄ = 15·17·2π/(24π·4.5) = 85/18   (on A from B, per nm of gap),
-//!   15 c̄ V_A/δ̄ = 15·17·(π/4)/(24π·4.5) = 85/144 (on B from A),
-//!   7.5 c̄ V_A V_B/δ̄ = 7.5·17·(π/4)(2π)/(24π·4.5) = 85π/144 (energy / gap²).
-//! Check: V_A·85/18 = 85π/72 = V_B·85/144: equal and opposite forces.
+//! spacing Δx has A = πd²/4, V = AΔx, c = 2E/(AΔx² m(m+1)) with m =
+//! min(3, nodes − 1) (the partners that exist) and δ = 3Δx. The two
+//! 2-node fibers used for pair values (m = 1: c = E/(AΔx²)):
+//!   A: d = 1, Δx = 1: V_A = π/4, c_A = 2/(π/4) = 8/π, δ_A = 3, lc_A = 1;
+//!   B: d = 2, Δx = 2: V_B = 2π, c_B = 2/(π·4) = 1/(2π), δ_B = 6, lc_B = 2.
+//! Means: c̄ = (16 + 1)/(4π) = 17/(4π), δ̄ = 4.5, so
+//!   15 c̄ V_B/δ̄ = 15·17·2π/(4π·4.5) = 85/3   (on A from B, per nm of gap),
+//!   15 c̄ V_A/δ̄ = 15·17·(π/4)/(4π·4.5) = 85/24 (on B from A),
+//!   7.5 c̄ V_A V_B/δ̄ = 7.5·17·(π/4)(2π)/(4π·4.5) = 85π/24 (energy / gap²).
+//! Check: V_A·85/3 = 85π/12 = V_B·85/24: equal and opposite forces.
 
 use perinet::forces::vdw::{lj, TWO_POW_SIXTH};
 use perinet::forces::{ContactForce, EvalCtx, ForceTerm, VdwForce};
@@ -224,9 +225,9 @@ fn pair_pos(r: f64, e: &Vec3) -> Vec<Vec3> {
 const V_A: f64 = PI / 4.0;
 const V_B: f64 = 2.0 * PI;
 /// 15 c̄ V_B/δ̄ and 15 c̄ V_A/δ̄ and 7.5 c̄ V_A V_B/δ̄ (module comment).
-const K_ON_A: f64 = 85.0 / 18.0;
-const K_ON_B: f64 = 85.0 / 144.0;
-const W_PAIR: f64 = 85.0 * PI / 144.0;
+const K_ON_A: f64 = 85.0 / 3.0;
+const K_ON_B: f64 = 85.0 / 24.0;
+const W_PAIR: f64 = 85.0 * PI / 24.0;
 
 // ------------------------------------------------------ contact: pair values
 
@@ -236,16 +237,16 @@ fn pair_model_has_the_hand_parameters() {
     assert_eq!(m.len(), 4);
     assert_eq!(m.nodes.body, vec![0, 0, 1, 1]);
     assert!(close(m.nodes.volume[0], V_A, 1e-15) && close(m.nodes.volume[2], V_B, 1e-15));
-    assert!(close(m.body_micromodulus[0], 4.0 / (3.0 * PI), 1e-13));
-    assert!(close(m.body_micromodulus[1], 1.0 / (12.0 * PI), 1e-13));
+    assert!(close(m.body_micromodulus[0], 8.0 / PI, 1e-13));
+    assert!(close(m.body_micromodulus[1], 1.0 / (2.0 * PI), 1e-13));
     assert!(close(m.body_horizon[0], 3.0, 1e-15) && close(m.body_horizon[1], 6.0, 1e-15));
 }
 
 #[test]
 fn contact_fiber_form_pair_force_and_energy_match_hand_values() {
     // Fiber form, range R = 1.25 nm: d_ij = R for every non-bonded pair.
-    // On A0: −(85/18)(R − r) ê; on B0: +(85/144)(R − r) ê; energy
-    // (85π/144)(R − r)². Nothing at r ≥ R.
+    // On A0: −(85/3)(R − r) ê; on B0: +(85/24)(R − r) ê; energy
+    // (85π/24)(R − r)². Nothing at r ≥ R.
     let range = 1.25;
     let model = model_of(&pair_text(10.0, ""));
     let mut term = ContactForce::new(&contact_spec(ContactForm::Fiber, range, None), &model);
@@ -362,8 +363,8 @@ fn contact_lammps_form_pair_force_uses_the_reference_distance() {
 fn lammps_form_acts_on_bonded_pairs_fiber_form_does_not() {
     // A0 and A1 are bonded, 1 nm apart in the reference. Pushed to 0.5 nm:
     // LAMMPS form d = min(0.9·1, 1.35·1) = 0.9, force on A0
-    // −15 c_A V_A (0.9 − 0.5)/δ_A ê = −15·(1/3)·0.4/3 ê = −(2/3) ê
-    // (c_A V_A = 4/(3π)·π/4 = 1/3). Fiber form: bonded pairs are skipped.
+    // −15 c_A V_A (0.9 − 0.5)/δ_A ê = −15·2·0.4/3 ê = −4 ê
+    // (c_A V_A = 8/π·π/4 = 2). Fiber form: bonded pairs are skipped.
     let model = model_of(&pair_text(10.0, ""));
     let x0 = &model.nodes.position;
     let xi = (x0[1] - x0[0]).norm();
@@ -378,9 +379,9 @@ fn lammps_form_acts_on_bonded_pairs_fiber_form_does_not() {
     let mut lmp = ContactForce::new(&contact_spec(ContactForm::Lammps, 1.0, None), &model);
     let (f, _) = eval(&mut lmp, &model, &pos);
     let d = 0.9 * xi;
-    let want = -e * (15.0 * (1.0 / 3.0) * (d - 0.5) / 3.0);
+    let want = -e * (15.0 * 2.0 * (d - 0.5) / 3.0);
     assert_vec_close(&f[0], &want, 1e-12, "LAMMPS form on a bonded pair");
-    assert!(close(want.norm(), 2.0 / 3.0, 1e-10));
+    assert!(close(want.norm(), 4.0, 1e-10));
     let mut fib_form = ContactForce::new(&contact_spec(ContactForm::Fiber, 1.0, None), &model);
     let (f, w) = eval(&mut fib_form, &model, &pos);
     assert!(

@@ -143,25 +143,27 @@ fn two_node_force_and_energy_match_hand_values() {
     let x = model.nodes.position.clone();
     let v = PI / 4.0;
     assert!(rel(model.nodes.volume[0], v) < 1e-15);
+    // One partner exists (m = min(3, nodes − 1) = 1): c = 2E/(A·1·2) = 8/π,
+    // c·V = 2.
     let c = model.body_micromodulus[0];
-    assert!(rel(c, 4.0 / (3.0 * PI)) < 1e-12);
+    assert!(rel(c, 8.0 / PI) < 1e-12);
 
     // (a) Axial stretch of node 1 by 0.01 nm: s = 0.01, e_01 = +x.
-    // f_0 = c·s·V_1·e = (1/3)(0.01) x̂ = 3.3333…e-3 x̂, f_1 = −f_0.
-    // Energy of each node: V·¼·c·V·s²·r0 = (π/4)(1/4)(1/3)(1e-4)(1)
-    // = π/48·1e-4; total π/24·1e-4 = 1.30899…e-5 aJ.
+    // f_0 = c·s·V_1·e = 2(0.01) x̂ = 0.02 x̂, f_1 = −f_0.
+    // Energy of each node: V·¼·c·V·s²·r0 = (π/4)(1/4)(2)(1e-4)(1)
+    // = π/8·1e-4; total π/4·1e-4 = 7.85398…e-5 aJ.
     let mut pos = x.clone();
     pos[1].x += 0.01;
     let s = ((pos[1] - pos[0]).norm() - (x[1] - x[0]).norm()) / (x[1] - x[0]).norm();
     assert!(rel(s, 0.01) < 1e-9);
     let (f, e) = eval(model, &pos);
-    assert!(rel(f[0].x, s / 3.0) < 1e-12, "f0 = {:?}", f[0]);
-    assert!(rel(f[0].x, 0.01 / 3.0) < 1e-9);
+    assert!(rel(f[0].x, 2.0 * s) < 1e-12, "f0 = {:?}", f[0]);
+    assert!(rel(f[0].x, 0.02) < 1e-9);
     assert!(f[0].y.abs() < 1e-12 * f[0].x && f[0].z.abs() < 1e-12 * f[0].x);
     assert_vec_close(&f[1], &(-f[0]), 1e-15, "f1 = -f0");
     let e_hand = v * 0.25 * (c * v) * s * s * 1.0;
     assert!(rel(e[0], e_hand) < 1e-12 && rel(e[1], e_hand) < 1e-12);
-    assert!(rel(e[0] + e[1], PI / 24.0 * 1e-4) < 1e-9);
+    assert!(rel(e[0] + e[1], PI / 4.0 * 1e-4) < 1e-9);
     // The same through the simulation's energy evaluation.
     sim.state.pos = pos.clone();
     let en = sim.refresh_energies();
@@ -173,7 +175,7 @@ fn two_node_force_and_energy_match_hand_values() {
     pos[0] += Vec3::new(-0.01, 0.005, 0.0);
     pos[1] += Vec3::new(0.02, -0.03, 0.015);
     let (f, e) = eval(&sim.model, &pos);
-    let cv = 1.0 / 3.0;
+    let cv = 2.0;
     let (f0, e0) = pair(pos[0], pos[1], x[0], x[1], cv, v);
     let (f1, e1) = pair(pos[1], pos[0], x[1], x[0], cv, v);
     assert_vec_close(&f[0], &f0, 1e-12, "f0");
@@ -183,15 +185,16 @@ fn two_node_force_and_energy_match_hand_values() {
     let mut pos = x.clone();
     pos[1].x -= 0.02;
     let (f, _) = eval(&sim.model, &pos);
-    assert!(rel(f[0].x, -0.02 / 3.0) < 1e-9, "{:?}", f[0]);
+    assert!(rel(f[0].x, -0.04) < 1e-9, "{:?}", f[0]);
 }
 
 #[test]
 fn three_node_force_and_energy_match_hand_values() {
     let sc = chain_scene(3, &[]);
     let model = Model::from_scene(&sc).unwrap();
-    // m = 3 ≥ 2: all three pairs are bonded (r0 = 1, 2, 1), every entry
-    // with c·V_j = 1/3.
+    // m = 3 ≥ 2: all three pairs are bonded (r0 = 1, 2, 1), calibrated on
+    // the two partners that exist (min(m, nodes − 1) = 2): every entry
+    // with c·V_j = 2E/(Δx·2·3) = 2/3.
     assert_eq!(model.bond_count(), 3);
     let x = model.nodes.position.clone();
     let v = PI / 4.0;
@@ -207,7 +210,7 @@ fn three_node_force_and_energy_match_hand_values() {
         let mut eh = 0.0;
         for j in 0..3 {
             if j != i {
-                let (fp, ep) = pair(pos[i], pos[j], x[i], x[j], 1.0 / 3.0, v);
+                let (fp, ep) = pair(pos[i], pos[j], x[i], x[j], 2.0 / 3.0, v);
                 fh += fp;
                 eh += ep;
             }
@@ -217,14 +220,14 @@ fn three_node_force_and_energy_match_hand_values() {
     }
     // A concrete hand number: pure axial strain ε = 1e-3 on the 3-node
     // chain. Node 0: bonds to 1 (s = ε) and 2 (s = ε), both along +x:
-    // f_0 = 2·(1/3)·ε = 6.667e-4; node 1: partners on both sides cancel;
-    // energy: node 0: V·¼·(1/3)·ε²·(1 + 2) = (π/4)·¼·ε² = π/16·1e-6.
+    // f_0 = 2·(2/3)·ε = 1.333e-3; node 1: partners on both sides cancel;
+    // energy: node 0: V·¼·(2/3)·ε²·(1 + 2) = (π/4)·½·ε² = π/8·1e-6.
     let pos: Vec<Vec3> = x.iter().map(|p| p * 1.001).collect();
     let (f, e) = eval(&model, &pos);
-    assert!(rel(f[0].x, 2.0e-3 / 3.0) < 1e-9, "{:?}", f[0]);
+    assert!(rel(f[0].x, 4.0e-3 / 3.0) < 1e-9, "{:?}", f[0]);
     assert!(f[1].norm() < 1e-12 * f[0].norm(), "{:?}", f[1]);
-    assert!(rel(e[0], PI / 16.0 * 1e-6) < 1e-9, "{}", e[0]);
-    assert!(rel(e[1], 0.25 * v * (1.0 / 3.0) * 1e-6 * 2.0) < 1e-9);
+    assert!(rel(e[0], PI / 8.0 * 1e-6) < 1e-9, "{}", e[0]);
+    assert!(rel(e[1], 0.25 * v * (2.0 / 3.0) * 1e-6 * 2.0) < 1e-9);
 }
 
 #[test]

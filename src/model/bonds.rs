@@ -333,7 +333,8 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///
 /// - Fibers: node a bonds to nodes a ± 1..m of the same fiber (m =
 ///   floor(horizon_factor)); c from [`micromodulus_chain`] at the family's
-///   spacing and cross-section, so a straight chain has modulus E.
+///   spacing and cross-section with min(m, nodes − 1) partners (those that
+///   exist), so a straight chain has modulus E.
 /// - CNTs: all pairs of the tube within δ = m × ring spacing; c from
 ///   [`micromodulus_1d`] on a node of the middle ring, along the axis.
 /// - Solids: all pairs within δ = m × spacing (≤ δ, as LAMMPS forms
@@ -372,7 +373,9 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                 }
                 let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
                 let e = e_of(b.start);
-                let c = micromodulus_chain(e, area, g.spacing_nm, m);
+                // Calibrated on the partners that exist: a horizon beyond
+                // the fiber's length adds none.
+                let c = micromodulus_chain(e, area, g.spacing_nm, m.min(b.len - 1));
                 body_c[bi] = c;
                 for a in 0..b.len {
                     let i = b.start + a;
