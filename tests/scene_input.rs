@@ -151,6 +151,7 @@ const REQUIRED_BAD: &[&str] = &[
     "inf_spacing",
     "inf_box_corner",
     "removed_density_ag_per_nm3",
+    "steps_and_duration",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against
@@ -288,6 +289,37 @@ fn set_with_a_bad_path_names_it() {
 }
 
 #[test]
+fn set_of_extends_is_refused_naming_it() {
+    for spec in ["extends=membrane.toml", "extends=x"] {
+        let e = set_error(&[spec]);
+        assert!(
+            e.contains(spec) && e.contains("`extends` cannot be overridden"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn set_into_an_absent_optional_table_creates_it_with_defaults() {
+    let set = |specs: &[&str]| {
+        let sets: Vec<String> = specs.iter().map(|s| s.to_string()).collect();
+        Scene::from_file(&membrane(), &sets).unwrap_or_else(|e| panic!("{specs:?}: {e}"))
+    };
+    let plain = set(&[]);
+    assert!(plain.contact.is_none() && plain.vdw.is_none());
+    let s = set(&["contact.enabled=true"]);
+    let c = s.contact.as_ref().expect("contact created");
+    assert!(c.enabled);
+    let s = set(&["run.steps=7", "bonds.horizon_factor=2.0"]);
+    assert_eq!(s.run.steps, Some(7));
+    assert_eq!(s.bonds.horizon_factor, 2.0);
+    // A table with required keys is created, and the schema names what is
+    // still missing.
+    let e = set_error(&["initial_velocity.axis=0"]);
+    assert!(e.contains("missing field"), "{e}");
+}
+
+#[test]
 fn set_with_a_misspelt_last_key_is_rejected_by_the_schema() {
     let e = set_error(&["families.0.sigmaa=0.3"]);
     assert!(e.contains("unknown field `sigmaa`"), "{e}");
@@ -335,4 +367,82 @@ fn set_overrides_values() {
     let e = load_and_generate(&membrane(), &["families.0.count=1000000".to_string()])
         .expect_err("too many fibers");
     assert!(e.contains("`families[0].count` = 1000000"), "{e}");
+}
+
+/// A base scene's `lammps_data` path names the file next to the base, not
+/// a file of the same name next to the scene that extends it.
+#[test]
+fn lammps_data_of_a_base_resolves_against_the_base_directory() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("extends_lammps_data");
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("a"), root.join("b"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    let data = |n: usize| {
+        let mut t = format!(
+            "LAMMPS data (perinet test)\n\n{n} atoms\n1 atom types\n\n-1 9 xlo xhi\n-1 9 ylo yhi\n-1 9 zlo zhi\n\nAtoms # peri\n\n"
+        );
+        for i in 0..n {
+            t.push_str(&format!("{} 1 1.0 1.2e-3 {i} 0 0\n", i + 1));
+        }
+        t
+    };
+    std::fs::write(a.join("nodes.data"), data(2)).unwrap();
+    std::fs::write(b.join("nodes.data"), data(3)).unwrap();
+    std::fs::write(
+        a.join("base.toml"),
+        "name = \"base\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        b.join("child.toml"),
+        "extends = \"../a/base.toml\"\nname = \"child\"\n",
+    )
+    .unwrap();
+    let (_, net) = load_and_generate(&b.join("child.toml"), &[]).expect("child");
+    assert_eq!(
+        net.nodes.len(),
+        2,
+        "the base's nodes.data (2 atoms), not the child's (3)"
+    );
+    // The child's own lammps_data still resolves against the child.
+    std::fs::write(
+        b.join("own.toml"),
+        "extends = \"../a/base.toml\"\nname = \"own\"\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
+    )
+    .unwrap();
+    let (_, net) = load_and_generate(&b.join("own.toml"), &[]).expect("own");
+    assert_eq!(net.nodes.len(), 3);
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A LAMMPS data file whose per-atom density is not its material's is an
+/// error naming the file, the atom and both densities.
+#[test]
+fn lammps_data_density_other_than_the_material_is_an_error() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lammps_data_density");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let data = "LAMMPS data (perinet test)\n\n2 atoms\n1 atom types\n\n-1 9 xlo xhi\n-1 9 ylo yhi\n-1 9 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-3 0 0 0\n2 1 1.0 1.3e-3 1 0 0\n";
+    std::fs::write(root.join("nodes.data"), data).unwrap();
+    let scene = |rho: &str| {
+        format!("name = \"d\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = {rho}\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"d\"\npath = \"nodes.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n")
+    };
+    std::fs::write(root.join("s.toml"), scene("1200")).unwrap();
+    let e = load_and_generate(&root.join("s.toml"), &[]).expect_err("atom 2 is 1300 kg/m³");
+    for needle in [
+        "lammps_data[0].path",
+        "nodes.data",
+        "atom 2",
+        "0.0013",
+        "1300",
+        "1200",
+    ] {
+        assert!(e.contains(needle), "{needle:?} missing: {e}");
+    }
+    // Both atoms at the material's density: accepted.
+    let fixed = data.replace("1.3e-3", "1.2e-3");
+    std::fs::write(root.join("nodes.data"), fixed).unwrap();
+    load_and_generate(&root.join("s.toml"), &[]).expect("matching densities");
+    let _ = std::fs::remove_dir_all(&root);
 }
