@@ -74,6 +74,19 @@ impl ContactForce {
 }
 
 impl ContactForce {
+    /// The contact distance d_ij of a pair (before the broken-pair
+    /// history): LAMMPS pair_peri_pmb's min(0.9|x0_i − x0_j|, 1.35 lc), or
+    /// the fiber form's range.
+    #[inline]
+    fn distance(&self, x0: &[Vec3], i: usize, j: usize) -> f64 {
+        match self.form {
+            ContactForm::Lammps => {
+                (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (self.lc[i] + self.lc[j]))
+            }
+            ContactForm::Fiber => self.range,
+        }
+    }
+
     /// The list this term uses.
     pub fn list_handle(&self) -> SharedList {
         self.list.clone()
@@ -85,10 +98,6 @@ impl ContactForce {
 }
 
 impl ForceTerm for ContactForce {
-    fn list_builds(&self) -> u64 {
-        neighbors::lock(&self.list).builds
-    }
-
     fn shared_list(&self) -> Option<SharedList> {
         Some(self.list.clone())
     }
@@ -105,17 +114,12 @@ impl ForceTerm for ContactForce {
         let skin = guard.skin;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
-        let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
+        let (c, delta, this) = (&self.c, &self.delta, self);
         super::gather_scalar(k, |i| {
             let mut sum = 0.0;
             for &j in list.row(i) {
                 let j = j as usize;
-                let d_ij = match form {
-                    ContactForm::Lammps => {
-                        (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
-                    }
-                    ContactForm::Fiber => range,
-                };
+                let d_ij = this.distance(x0, i, j);
                 if (pos[j] - pos[i]).norm() >= d_ij + skin {
                     continue;
                 }
@@ -153,19 +157,14 @@ impl ForceTerm for ContactForce {
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
         let list = &guard.list;
-        let (c, delta, lc, form, range) = (&self.c, &self.delta, &self.lc, self.form, self.range);
+        let this = &*self;
+        let (c, delta, form) = (&this.c, &this.delta, this.form);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
             for &j in list.row(i) {
                 let j = j as usize;
-                let mut d_ij = match form {
-                    // LAMMPS pair_peri_pmb: d_ij = min(0.9|x0_i − x0_j|, 1.35 lc)
-                    ContactForm::Lammps => {
-                        (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc[i] + lc[j]))
-                    }
-                    ContactForm::Fiber => range,
-                };
+                let mut d_ij = this.distance(x0, i, j);
                 let d = pos[j] - pos[i];
                 let r = d.norm();
                 if r >= d_ij {

@@ -58,7 +58,8 @@ pub trait ForceTerm: Send + Sync {
     ) -> f64;
     /// Neighbor-list builds so far (0 for terms without a list).
     fn list_builds(&self) -> u64 {
-        0
+        self.shared_list()
+            .map_or(0, |l| crate::neighbors::lock(&l).builds)
     }
     /// The term's neighbour list, if it has one (shared between terms
     /// when they share it).

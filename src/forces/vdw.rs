@@ -264,8 +264,13 @@ impl VdwForce {
 }
 
 impl VdwForce {
-    /// (ε, σ, r_c) of the pair of nodes i and j.
+    /// (ε, σ, r_c) of the pair of nodes i and j: from the class-pair table
+    /// when there is one (the same bits as [`VdwForce::params`]).
+    #[inline]
     pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
+        if let Some((nc, t)) = &self.class_table {
+            return t[self.class[i] as usize * nc + self.class[j] as usize];
+        }
         let (m, v) = (&model.nodes.material, &model.nodes.volume);
         self.params(
             m[i] as usize,
@@ -310,10 +315,6 @@ impl VdwForce {
 }
 
 impl ForceTerm for VdwForce {
-    fn list_builds(&self) -> u64 {
-        neighbors::lock(&self.list).builds
-    }
-
     fn shared_list(&self) -> Option<SharedList> {
         Some(self.list.clone())
     }
@@ -379,7 +380,6 @@ impl ForceTerm for VdwForce {
         let this = &*self;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
-        let mat = &model.nodes.material;
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
@@ -389,17 +389,7 @@ impl ForceTerm for VdwForce {
                     continue;
                 }
                 let d = pos[j] - pos[i];
-                let (eps, sigma, rc) = match &this.class_table {
-                    Some((nc, t)) => t[this.class[i] as usize * nc + this.class[j] as usize],
-                    None => this.params(
-                        mat[i] as usize,
-                        mat[j] as usize,
-                        this.size[i],
-                        this.size[j],
-                        vol[i],
-                        vol[j],
-                    ),
-                };
+                let (eps, sigma, rc) = this.pair_params(i, j, model);
                 let r2 = d.norm_squared();
                 if r2 >= rc * rc {
                     continue;
