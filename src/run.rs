@@ -336,7 +336,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         fingerprint,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
-    let e0 = sim.refresh_energies();
+    // The set-up evaluation computed the energies of step 0.
+    let e0 = sim.energies();
     outs.energy_row(&e0)?;
     drive(scene, &mut sim, &mut outs, stop, opts)
 }
@@ -504,7 +505,6 @@ fn drive(
     let at_zero =
         frames.first() == Some(&0) || frame_times.first().is_some_and(|t| *t <= 0.5 * sim.dt);
     if first == 0 && at_zero {
-        sim.refresh_energies();
         write_frame(sim, outs, &opts.out)?;
     }
     while !stop.reached(sim) {

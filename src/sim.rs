@@ -589,8 +589,9 @@ impl Simulation {
     }
 
     /// Energies of the current state. Term energies are those of the last
-    /// force evaluation made with energies on (the set-up evaluation has
-    /// none: call [`Simulation::refresh_energies`] first when needed).
+    /// force evaluation made with energies on (the set-up evaluation is
+    /// one; after steps without energies call
+    /// [`Simulation::refresh_energies`] first).
     pub fn energies(&self) -> Energies {
         let m = &self.model;
         let st = &self.state;
