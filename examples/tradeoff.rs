@@ -710,85 +710,74 @@ fn decades(v: impl Iterator<Item = f64>, floor: f64) -> (i32, i32) {
 /// Panel axes: (case, x decades of wall time, y decades of error).
 type Axes = (String, (i32, i32), (i32, i32));
 
-/// The log-log plot, one panel per case in a 2-column grid (text-free:
-/// plotters is built without fonts; the axes are given in TRADEOFF.md).
+/// The log-log plot, one panel per case in a 2-column grid: error against
+/// wall time, settings, Pareto front and presets, each panel titled and
+/// its axes labelled (`perinet::viz::chart`).
 fn plot(path: &Path, pts: &[Point]) -> Result<Vec<Axes>, Box<dyn std::error::Error>> {
-    use plotters::prelude::*;
+    use perinet::viz::chart::{write_png, Chart, Mark, Series};
+    use plotters::style::RGBColor;
     let cases: Vec<&str> = CASES
         .iter()
         .copied()
         .filter(|c| pts.iter().any(|p| p.case == *c))
         .collect();
-    let (pw, ph) = (480i32, 320i32);
-    let rows = cases.len().div_ceil(2) as i32;
-    let tmp = path.with_extension("tmp.png");
     let mut axes = Vec::new();
-    {
-        let root =
-            BitMapBackend::new(&tmp, ((2 * pw) as u32, (rows * ph) as u32)).into_drawing_area();
-        root.fill(&WHITE)?;
-        for (n, case) in cases.iter().enumerate() {
-            let (ox, oy) = ((n as i32 % 2) * pw, (n as i32 / 2) * ph);
-            let mine: Vec<&Point> = pts
-                .iter()
-                .filter(|p| p.case == *case && p.knob != "reference" && p.knob != "noise floor")
-                .collect();
-            let xd = decades(mine.iter().map(|p| p.wall_s), WALL_FLOOR_S);
-            let yd = decades(mine.iter().map(|p| p.error), ERROR_FLOOR);
-            axes.push((case.to_string(), xd, yd));
-            let (x0, y0, x1, y1) = (ox + 30, oy + 20, ox + pw - 20, oy + ph - 30);
-            let px = |v: f64| {
-                let l = v.max(WALL_FLOOR_S).log10();
-                x0 + ((x1 - x0) as f64 * (l - xd.0 as f64) / (xd.1 - xd.0) as f64) as i32
-            };
-            let py = |v: f64| {
-                let l = v.max(ERROR_FLOOR).log10();
-                y1 - ((y1 - y0) as f64 * (l - yd.0 as f64) / (yd.1 - yd.0) as f64) as i32
-            };
-            for d in xd.0..=xd.1 {
-                let x = px(10f64.powi(d));
-                root.draw(&PathElement::new(
-                    vec![(x, y0), (x, y1)],
-                    RGBColor(225, 225, 225),
-                ))?;
-            }
-            for d in yd.0..=yd.1 {
-                let y = py(10f64.powi(d));
-                root.draw(&PathElement::new(
-                    vec![(x0, y), (x1, y)],
-                    RGBColor(225, 225, 225),
-                ))?;
-            }
-            root.draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(1)))?;
-            for p in &mine {
-                let c = (px(p.wall_s), py(p.error));
-                if p.error <= 0.0 {
-                    // An exact zero: hollow, on the bottom edge.
-                    root.draw(&Circle::new(c, 4, BLUE.stroke_width(1)))?;
-                } else {
-                    root.draw(&Circle::new(c, 3, RGBColor(90, 90, 230).filled()))?;
-                }
-            }
-            let mut front: Vec<&&Point> = mine.iter().filter(|p| p.pareto).collect();
-            front.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
-            let line: Vec<(i32, i32)> = front.iter().map(|p| (px(p.wall_s), py(p.error))).collect();
-            if line.len() > 1 {
-                root.draw(&PathElement::new(line.clone(), RED.stroke_width(2)))?;
-            }
-            for c in line {
-                root.draw(&Circle::new(c, 4, RED.filled()))?;
-            }
-            for p in mine.iter().filter(|p| p.knob == "preset") {
-                let (x, y) = (px(p.wall_s), py(p.error));
-                root.draw(&Rectangle::new(
-                    [(x - 6, y - 6), (x + 6, y + 6)],
-                    RGBColor(0, 150, 0).stroke_width(2),
-                ))?;
-            }
+    let mut charts = Vec::new();
+    for case in &cases {
+        let mine: Vec<&Point> = pts
+            .iter()
+            .filter(|p| p.case == *case && p.knob != "reference" && p.knob != "noise floor")
+            .collect();
+        let xd = decades(mine.iter().map(|p| p.wall_s), WALL_FLOOR_S);
+        let yd = decades(mine.iter().map(|p| p.error), ERROR_FLOOR);
+        axes.push((case.to_string(), xd, yd));
+        let at = |p: &&Point| (p.wall_s.max(WALL_FLOOR_S), p.error.max(ERROR_FLOOR));
+        let mut front: Vec<&&Point> = mine.iter().filter(|p| p.pareto).collect();
+        front.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+        let mut ch = Chart::new(
+            format!("{case}: error against wall time"),
+            "wall time (s)",
+            "relative error",
+        )
+        .log_x()
+        .log_y()
+        .y_range(yd.0 as f64, yd.1 as f64)
+        .with(
+            Series::line(
+                "settings",
+                mine.iter().filter(|p| p.error > 0.0).map(at).collect(),
+            )
+            .mark(Mark::Points)
+            .color(RGBColor(90, 90, 230)),
+        );
+        let zeros: Vec<(f64, f64)> = mine.iter().filter(|p| p.error <= 0.0).map(at).collect();
+        if !zeros.is_empty() {
+            ch = ch.with(
+                Series::line(
+                    format!("error exactly 0 (drawn at {ERROR_FLOOR:.0e})"),
+                    zeros,
+                )
+                .mark(Mark::Hollow)
+                .color(RGBColor(30, 30, 200)),
+            );
         }
-        root.present()?;
+        ch = ch
+            .with(
+                Series::line("Pareto front", front.iter().map(|p| at(p)).collect())
+                    .mark(Mark::LinePoints)
+                    .color(RGBColor(214, 39, 40)),
+            )
+            .with(
+                Series::line(
+                    "presets",
+                    mine.iter().filter(|p| p.knob == "preset").map(at).collect(),
+                )
+                .mark(Mark::Squares)
+                .color(RGBColor(0, 150, 0)),
+            );
+        charts.push(ch);
     }
-    std::fs::rename(&tmp, path)?;
+    write_png(path, &charts, 2, (640, 420))?;
     Ok(axes)
 }
 
@@ -855,7 +844,7 @@ fn markdown(pts: &[Point], axes: &[Axes], threads: usize, total_s: f64) -> Strin
         ));
     }
     md.push_str("\n## Plot\n\n![error against wall time](tradeoff.png)\n\n");
-    md.push_str("One panel per case, left to right then top to bottom, in the order of the list below. Each panel is log-log: wall time (s) horizontal, error vertical, grey lines at the powers of ten. Blue dots: the settings; red dots joined by a red line: the Pareto front; green squares: the presets; a hollow blue circle on the bottom edge: an error of exactly zero. References and noise-floor rows are not drawn.\n\n");
+    md.push_str("One panel per case, left to right then top to bottom, in the order of the list below. Each panel is log-log: wall time (s) horizontal, relative error vertical. Blue dots: the settings; red dots joined by a red line: the Pareto front; green squares: the presets; a hollow blue circle on the bottom edge: an error of exactly zero. References and noise-floor rows are not drawn.\n\n");
     for (k, (case, xd, yd)) in axes.iter().enumerate() {
         md.push_str(&format!(
             "{}. `{case}`: wall time 1e{} to 1e{} s, error 1e{} to 1e{}.\n",

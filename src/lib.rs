@@ -38,5 +38,6 @@ pub mod scene;
 pub mod sim;
 pub mod units;
 pub mod validate;
+pub mod viz;
 
 pub use error::{Error, Result};

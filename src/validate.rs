@@ -42,9 +42,45 @@ pub struct CaseResult {
     pub tolerance: f64,
     /// value ≤ tolerance.
     pub passed: bool,
-    /// (step, value) over the run, for the plot.
+    /// (x, y) over the run, for the plot (x is usually the step).
     #[serde(skip)]
-    pub series: Vec<(u64, f64)>,
+    pub series: Vec<(f64, f64)>,
+    /// The plot's axes.
+    #[serde(skip)]
+    pub axes: SeriesAxes,
+}
+
+/// The axes of a case's plot: labels with units, and which are in decades.
+#[derive(Clone, Debug, Default)]
+pub struct SeriesAxes {
+    /// Horizontal label.
+    pub x: String,
+    /// Vertical label.
+    pub y: String,
+    /// Horizontal axis in decades.
+    pub x_log: bool,
+    /// Vertical axis in decades.
+    pub y_log: bool,
+}
+
+impl SeriesAxes {
+    /// Linear axes with these labels.
+    pub fn new(x: &str, y: &str) -> SeriesAxes {
+        SeriesAxes {
+            x: x.into(),
+            y: y.into(),
+            ..SeriesAxes::default()
+        }
+    }
+
+    /// The axes of the LAMMPS cases: the worst relative difference, in
+    /// decades, against the step.
+    pub fn lammps() -> SeriesAxes {
+        SeriesAxes {
+            y_log: true,
+            ..SeriesAxes::new("step", "worst relative difference (max over fields)")
+        }
+    }
 }
 
 /// The whole report.
@@ -340,6 +376,7 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                         && drift.damage_mismatch.is_empty()
                         && drift.worst <= 1e-12,
                     series: Vec::new(),
+                    axes: SeriesAxes::default(),
                 });
                 live
             }
@@ -378,7 +415,8 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             value: if ok { c.worst } else { f64::INFINITY },
             tolerance,
             passed: ok && c.worst <= tolerance,
-            series,
+            series: series.into_iter().map(|(s, v)| (s as f64, v)).collect(),
+            axes: SeriesAxes::lammps(),
         });
         let nodes = theirs.values().next().map(|f| f.rows.len()).unwrap_or(0);
         if let Some((compared, differ, broken)) =
@@ -392,6 +430,7 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
                 tolerance: 0.0,
                 passed: compared > 0 && differ == 0,
                 series: Vec::new(),
+                    axes: SeriesAxes::default(),
             });
         }
         let mismatched: usize = c.damage_mismatch.iter().map(|(_, ids)| ids.len()).sum();
@@ -403,6 +442,7 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
             tolerance: 0.0,
             passed: ok && mismatched == 0,
             series: Vec::new(),
+            axes: SeriesAxes::default(),
         });
     }
     // The analytical cases (wave speeds, fracture stretch, energy drift).
@@ -441,11 +481,10 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
             if c.passed { "yes" } else { "**no**" }
         ));
     }
-    md.push_str("\nPlots: log10 of the worst relative difference (vertical, 1e-16 at the bottom, 1 at the top; the red line is the tolerance) against the step (horizontal), per case.\n\n");
-    md.push_str("Plots of the analytic cases: the case's series (said in its metric: distance travelled, bonds broken, ...) on a linear scale from its least (bottom) to its largest value (top), against the step or index.\n\n");
+    md.push_str("\nPlots: for a LAMMPS case, the worst relative difference over fields against the step, with the tolerance dashed; for an analytic case, its series (the axes say what it is).\n\n");
     for c in r.cases.iter().filter(|c| !c.series.is_empty()) {
         let file = format!("plot_{}.png", file_name(&c.name));
-        plot(&out.join(&file), &c.series, c.tolerance, c.kind == "lammps")?;
+        plot(&out.join(&file), c)?;
         md.push_str(&format!("### {}\n\n![{}]({file})\n\n", c.name, c.name));
     }
     write_atomic(&out.join("REPORT.md"), |w| {
@@ -467,59 +506,29 @@ fn file_name(name: &str) -> String {
         .collect()
 }
 
-/// A text-free plot (labels are in REPORT.md: plotters is built without
-/// fonts) against the step: with `log`, log10(value) from −16 (bottom) to
-/// 0 (top) and the tolerance as a red line; otherwise linear from the
-/// series' least to its largest value.
-fn plot(path: &Path, series: &[(u64, f64)], tol: f64, log: bool) -> Result<()> {
-    use plotters::prelude::*;
-    let tmp = path.with_extension("tmp.png");
-    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let (w, h) = (640i32, 320i32);
-        let root = BitMapBackend::new(&tmp, (w as u32, h as u32)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let smax = series.iter().map(|s| s.0).max().unwrap_or(1).max(1) as f64;
-        let px = |s: f64| 20 + ((w - 40) as f64 * s / smax) as i32;
-        let (lo, hi) = series
-            .iter()
-            .filter(|s| s.1.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-                (a.min(s.1), b.max(s.1))
-            });
-        let span = if hi > lo { hi - lo } else { 1.0 };
-        let py = |v: f64| {
-            let frac = if log {
-                -v.max(1e-16).log10().clamp(-16.0, 0.0) / 16.0
+/// The case's plot: its series against its axes, titled by the case;
+/// a LAMMPS case's tolerance is a dashed red line.
+fn plot(path: &Path, c: &CaseResult) -> Result<()> {
+    use crate::viz::chart::{Chart, Mark, Series};
+    let mut ch = Chart::new(&c.name, &c.axes.x, &c.axes.y).with(
+        Series::line(
+            if c.kind == "lammps" {
+                "perinet vs LAMMPS"
             } else {
-                ((hi - v) / span).clamp(0.0, 1.0)
-            };
-            20 + ((h - 40) as f64 * frac) as i32
-        };
-        root.draw(&Rectangle::new(
-            [(20, 20), (w - 20, h - 20)],
-            BLACK.stroke_width(1),
-        ))?;
-        for d in (1..16).filter(|_| log) {
-            let y = 20 + (h - 40) * d / 16;
-            root.draw(&PathElement::new(
-                vec![(20, y), (w - 20, y)],
-                RGBColor(225, 225, 225),
-            ))?;
-        }
-        if log {
-            root.draw(&PathElement::new(
-                vec![(20, py(tol)), (w - 20, py(tol))],
-                RED.stroke_width(2),
-            ))?;
-        }
-        let pts: Vec<(i32, i32)> = series.iter().map(|&(s, v)| (px(s as f64), py(v))).collect();
-        root.draw(&PathElement::new(pts.clone(), BLUE.stroke_width(2)))?;
-        for p in pts {
-            root.draw(&Circle::new(p, 3, BLUE.filled()))?;
-        }
-        root.present()?;
-        Ok(())
-    })();
-    r.map_err(|e| Error::Output(format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+                "perinet"
+            },
+            c.series.clone(),
+        )
+        .mark(Mark::LinePoints),
+    );
+    ch.x_log = c.axes.x_log;
+    ch.y_log = c.axes.y_log;
+    if c.kind == "lammps" {
+        ch = ch.y_range(-16.0, 0.0).hline(
+            format!("tolerance {:.0e}", c.tolerance),
+            c.tolerance,
+            plotters::style::RED,
+        );
+    }
+    crate::viz::chart::write_png(path, &[ch], 1, (760, 420))
 }

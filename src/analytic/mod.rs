@@ -106,7 +106,7 @@ pub use fracture::measure_fracture;
 pub use wave::{measure_wave_1d, measure_wave_1d_dispersion, measure_wave_3d};
 
 use crate::error::{Error, Result};
-use crate::validate::CaseResult;
+use crate::validate::{CaseResult, SeriesAxes};
 
 /// Young's modulus of every analytic case, GPa (a polymer).
 pub const E_GPA: f64 = 1.5;
@@ -193,7 +193,8 @@ fn case(
     value: f64,
     tolerance: f64,
     extra_ok: bool,
-    series: Vec<(u64, f64)>,
+    series: Vec<(f64, f64)>,
+    axes: SeriesAxes,
 ) -> CaseResult {
     CaseResult {
         name: name.into(),
@@ -203,7 +204,23 @@ fn case(
         tolerance,
         passed: value <= tolerance && extra_ok,
         series,
+        axes,
     }
+}
+
+/// A (step, value) series as plot points.
+fn steps(v: Vec<(u64, f64)>) -> Vec<(f64, f64)> {
+    v.into_iter().map(|(s, y)| (s as f64, y)).collect()
+}
+
+/// Axes of a wave case: distance travelled against the step.
+fn travel() -> SeriesAxes {
+    SeriesAxes::new("step", "energy-centroid distance travelled (nm)")
+}
+
+/// Axes of a fracture case: bonds broken against the step.
+fn breaks() -> SeriesAxes {
+    SeriesAxes::new("step", "bonds broken")
 }
 
 /// Every analytic case for the validation report (kind `analytic`), about
@@ -224,7 +241,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         (r.speed - c0).abs() / c0,
         0.005,
         true,
-        r.series,
+        steps(r.series),
+        travel(),
     ));
 
     // 2. Group velocity of wave packets, two m values.
@@ -248,7 +266,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             d.error,
             0.01,
             true,
-            d.run.series,
+            steps(d.run.series),
+            travel(),
         ));
     }
 
@@ -264,7 +283,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         (w1.measured - w1.spectral).abs() / w1.spectral,
         1e-3,
         true,
-        w1.run.series.clone(),
+        steps(w1.run.series.clone()),
+        travel(),
     ));
     let w2 = wave::wave_3d(&Knobs {
         spacing_nm: 0.5,
@@ -288,7 +308,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         e2,
         0.005,
         e1 / e2 >= 3.0,
-        w2.run.series.clone(),
+        steps(w2.run.series.clone()),
+        travel(),
     ));
     let mut txt = Vec::new();
     let mut last = (0.0, 0.0);
@@ -333,7 +354,11 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         last.0,
         last.1 + 0.005,
         worst_pred < 1e-3,
-        curve,
+        steps(curve),
+        SeriesAxes {
+            y_log: true,
+            ..SeriesAxes::new("m = δ/Δx", "lattice-sum speed error |sqrt(M_m/1.2E) − 1|")
+        },
     ));
 
     // 4. Fracture.
@@ -360,7 +385,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         f.cost.error,
         f.dt / f.t_star,
         f.t_first > f.t_star && stress_err < 1e-6,
-        f.series,
+        steps(f.series),
+        breaks(),
     ));
     let c = fracture::crossing_stretch(&k, 0.5, 1e-4)?;
     let worst = c
@@ -385,7 +411,8 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         worst,
         1.0,
         early && n_weak > 0,
-        c.series,
+        steps(c.series),
+        breaks(),
     ));
     let b = fracture::bar_stretch(&k)?;
     out.push(case(
@@ -406,6 +433,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         1.0,
         b.t_axial.0 > b.t_star && b.t_axial.1 == b.axial_clear && b.before_axial.1 == 0,
         Vec::new(),
+        SeriesAxes::default(),
     ));
 
     // 5. Energy drift order.
@@ -438,7 +466,12 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             (slope - 2.0).abs(),
             0.25,
             true,
-            runs.iter().enumerate().map(|(i, r)| (i as u64, r.drift)).collect(),
+            runs.iter().map(|r| (r.dt, r.drift)).collect(),
+            SeriesAxes {
+                x_log: true,
+                y_log: true,
+                ..SeriesAxes::new("time step dt (ns)", "drift D = max|H(t) − H(0)| / max KE")
+            },
         ));
     }
     Ok(out)

@@ -1,0 +1,735 @@
+//! Pictures of a run's frames in the style of the paper's figures 3–5:
+//! the intact bonds as lines at the nodes' current positions, coloured by
+//! log10 of the strain-energy density (or damage, or body), with a colour
+//! bar, a length scale and a time stamp. Broken bonds are not drawn, so
+//! cracks and fragments show as gaps.
+//!
+//! The input is the run's own `frame_NNNN.vtk` files
+//! ([`crate::output::run_files::write_frame_vtk`]): points, intact bonds
+//! as lines, and point data `damage`, `log10_strain_energy_density`,
+//! `fiber` and `material`.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// One frame as `write_frame_vtk` writes it.
+#[derive(Clone, Debug, Default)]
+pub struct Frame {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// Step of the frame.
+    pub step: u64,
+    /// Simulated time, ns.
+    pub time_ns: f64,
+    /// Current positions, nm.
+    pub pos: Vec<[f64; 3]>,
+    /// Intact bonds (0-based node indices, i < j).
+    pub lines: Vec<(u32, u32)>,
+    /// Damage per node (broken fraction of its bonds).
+    pub damage: Vec<f64>,
+    /// log10 of the strain-energy density per node, aJ/nm³ = GPa
+    /// (floored at 1e-30).
+    pub log_sed: Vec<f64>,
+    /// Body (fiber or CNT) index per node.
+    pub body: Vec<i64>,
+    /// Material index per node.
+    pub material: Vec<i64>,
+}
+
+fn bad(path: &Path, line: usize, reason: impl Into<String>) -> Error {
+    Error::invalid(format!("{}: line {line}", path.display()), "frame", reason)
+}
+
+impl Frame {
+    /// Reads a frame file, with an error naming the file and line on
+    /// anything it does not expect.
+    pub fn read(path: &Path) -> Result<Frame> {
+        let text = crate::input::read_text(path, "frame", crate::input::MAX_LAMMPS_BYTES)?;
+        Frame::parse(path, &text)
+    }
+
+    /// Parses the text of a frame file (`path` is for messages).
+    pub fn parse(path: &Path, text: &str) -> Result<Frame> {
+        let mut f = Frame {
+            path: path.to_path_buf(),
+            ..Frame::default()
+        };
+        let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l));
+        let mut next = |what: &str| -> Result<(usize, &str)> {
+            lines
+                .next()
+                .ok_or_else(|| bad(path, 0, format!("file ends before {what}")))
+        };
+        let (_, magic) = next("the header")?;
+        if !magic.starts_with("# vtk DataFile") {
+            return Err(bad(path, 1, "not a VTK file"));
+        }
+        let (ln, title) = next("the title")?;
+        // "perinet frame step N t = T ns"
+        let w: Vec<&str> = title.split_whitespace().collect();
+        match w.as_slice() {
+            ["perinet", "frame", "step", s, "t", "=", t, "ns"] => {
+                f.step = s
+                    .parse()
+                    .map_err(|_| bad(path, ln, format!("step `{s}` is not a count")))?;
+                f.time_ns = t
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|t| t.is_finite())
+                    .ok_or_else(|| bad(path, ln, format!("time `{t}` is not a number")))?;
+            }
+            _ => {
+                return Err(bad(
+                    path,
+                    ln,
+                    format!("`{title}` is not a perinet frame title"),
+                ))
+            }
+        }
+        let mut n: Option<usize> = None;
+        let mut field: Option<String> = None;
+        let mut want = 0usize;
+        let mut vec3: Vec<[f64; 3]> = Vec::new();
+        let mut scal: Vec<f64> = Vec::new();
+        // The section being read: points, lines, or a named scalar.
+        #[derive(PartialEq)]
+        enum Sec {
+            None,
+            Points,
+            Lines,
+            Vectors,
+            Scalars,
+        }
+        let mut sec = Sec::None;
+        let finish = |f: &mut Frame, name: &str, v: &mut Vec<f64>| {
+            let v = std::mem::take(v);
+            match name {
+                "damage" => f.damage = v,
+                "log10_strain_energy_density" => f.log_sed = v,
+                "fiber" => f.body = v.iter().map(|x| *x as i64).collect(),
+                "material" => f.material = v.iter().map(|x| *x as i64).collect(),
+                _ => {}
+            }
+        };
+        for (ln, l) in lines {
+            let l = l.trim();
+            if l.is_empty() {
+                continue;
+            }
+            if want == 0 {
+                if sec == Sec::Scalars {
+                    if let Some(name) = field.take() {
+                        finish(&mut f, &name, &mut scal);
+                    }
+                }
+                sec = Sec::None;
+                let w: Vec<&str> = l.split_whitespace().collect();
+                let count = |k: usize| -> Result<usize> {
+                    let v = w
+                        .get(k)
+                        .and_then(|s| s.parse::<usize>().ok())
+                        .ok_or_else(|| bad(path, ln, format!("`{l}`: no count")))?;
+                    // A count beyond the file's own length is corrupt.
+                    if v > text.len() {
+                        return Err(bad(path, ln, format!("count {v} exceeds the file")));
+                    }
+                    Ok(v)
+                };
+                match w[0] {
+                    "ASCII" | "DATASET" => {}
+                    "POINTS" => {
+                        let c = count(1)?;
+                        n = Some(c);
+                        want = c;
+                        sec = Sec::Points;
+                        f.pos.reserve(c);
+                    }
+                    "LINES" => {
+                        want = count(1)?;
+                        sec = Sec::Lines;
+                        f.lines.reserve(want);
+                    }
+                    "POINT_DATA" => {
+                        if Some(count(1)?) != n {
+                            return Err(bad(path, ln, "POINT_DATA count differs from POINTS"));
+                        }
+                    }
+                    "VECTORS" => {
+                        want = n.ok_or_else(|| bad(path, ln, "VECTORS before POINTS"))?;
+                        sec = Sec::Vectors;
+                        vec3.clear();
+                    }
+                    "SCALARS" => {
+                        want = n.ok_or_else(|| bad(path, ln, "SCALARS before POINTS"))?;
+                        field = w.get(1).map(|s| s.to_string());
+                        sec = Sec::Scalars;
+                        scal.clear();
+                    }
+                    "LOOKUP_TABLE" => {}
+                    _ => return Err(bad(path, ln, format!("unexpected `{l}`"))),
+                }
+                continue;
+            }
+            if sec == Sec::Scalars && l.starts_with("LOOKUP_TABLE") {
+                continue;
+            }
+            let nums = || -> Result<Vec<f64>> {
+                l.split_whitespace()
+                    .map(|s| {
+                        s.parse::<f64>()
+                            .map_err(|_| bad(path, ln, format!("`{s}` is not a number")))
+                    })
+                    .collect()
+            };
+            match sec {
+                Sec::Points | Sec::Vectors => {
+                    let v = nums()?;
+                    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                        return Err(bad(path, ln, "expected three finite numbers"));
+                    }
+                    if sec == Sec::Points {
+                        f.pos.push([v[0], v[1], v[2]]);
+                    } else {
+                        vec3.push([v[0], v[1], v[2]]);
+                    }
+                }
+                Sec::Lines => {
+                    let v = nums()?;
+                    let np = f.pos.len() as f64;
+                    if v.len() != 3
+                        || v[0] != 2.0
+                        || !(0.0..np).contains(&v[1])
+                        || !(0.0..np).contains(&v[2])
+                    {
+                        return Err(bad(path, ln, "expected `2 i j` with node indices in range"));
+                    }
+                    f.lines.push((v[1] as u32, v[2] as u32));
+                }
+                Sec::Scalars => {
+                    let v = nums()?;
+                    if v.len() != 1 || v[0].is_nan() {
+                        return Err(bad(path, ln, "expected one number"));
+                    }
+                    scal.push(v[0]);
+                }
+                Sec::None => return Err(bad(path, ln, format!("unexpected `{l}`"))),
+            }
+            want -= 1;
+        }
+        if want != 0 {
+            return Err(bad(path, 0, format!("file ends {want} rows short")));
+        }
+        if let Some(name) = field.take() {
+            finish(&mut f, &name, &mut scal);
+        }
+        let np = f.pos.len();
+        for (name, len) in [
+            ("damage", f.damage.len()),
+            ("log10_strain_energy_density", f.log_sed.len()),
+            ("fiber", f.body.len()),
+            ("material", f.material.len()),
+        ] {
+            if len != np {
+                return Err(bad(
+                    path,
+                    0,
+                    format!("point data `{name}` missing or of length {len}, not {np}"),
+                ));
+            }
+        }
+        Ok(f)
+    }
+}
+
+/// The direction a picture looks from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// Looking down −z: (x, y).
+    Top,
+    /// Looking along +y: (x, z).
+    Side,
+    /// Oblique: rotated 35° about z, tilted 60° from the z axis (as the
+    /// network preview).
+    Iso,
+}
+
+impl std::str::FromStr for View {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<View> {
+        match s {
+            "top" => Ok(View::Top),
+            "side" => Ok(View::Side),
+            "iso" => Ok(View::Iso),
+            _ => Err(Error::invalid("--view", s, "expected top, side or iso")),
+        }
+    }
+}
+
+impl View {
+    /// Projects a point to (right, up), nm.
+    pub fn project(self, p: &[f64; 3]) -> (f64, f64) {
+        match self {
+            View::Top => (p[0], p[1]),
+            View::Side => (p[0], p[2]),
+            View::Iso => {
+                let (s, c) = 35f64.to_radians().sin_cos();
+                let (x, y) = (c * p[0] - s * p[1], s * p[0] + c * p[1]);
+                let (ts, tc) = 60f64.to_radians().sin_cos();
+                (x, y * tc + p[2] * ts)
+            }
+        }
+    }
+
+    /// The depth coordinate (larger is nearer the viewer), for draw order
+    /// and the half cut.
+    fn depth(self, p: &[f64; 3]) -> f64 {
+        match self {
+            View::Top => p[2],
+            View::Side => -p[1],
+            View::Iso => {
+                let (s, c) = 35f64.to_radians().sin_cos();
+                let y = s * p[0] + c * p[1];
+                let (ts, tc) = 60f64.to_radians().sin_cos();
+                -y * ts + p[2] * tc
+            }
+        }
+    }
+}
+
+/// What colours the lines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorBy {
+    /// log10 of the strain-energy density (GPa), the paper's colouring.
+    LogStrainEnergy,
+    /// Damage, 0 to 1.
+    Damage,
+    /// Body (fiber or CNT), a cycle of colours.
+    Body,
+}
+
+impl std::str::FromStr for ColorBy {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<ColorBy> {
+        match s {
+            "log-strain-energy" => Ok(ColorBy::LogStrainEnergy),
+            "damage" => Ok(ColorBy::Damage),
+            "body" => Ok(ColorBy::Body),
+            _ => Err(Error::invalid(
+                "--color",
+                s,
+                "expected log-strain-energy, damage or body",
+            )),
+        }
+    }
+}
+
+/// How to draw.
+#[derive(Clone, Debug)]
+pub struct Style {
+    /// View direction.
+    pub view: View,
+    /// Colouring.
+    pub color: ColorBy,
+    /// Keep only the far half (depth below the middle of the frame's
+    /// extent), except nodes whose material is in `whole`: the paper's
+    /// half-system cut of Test 3.
+    pub cut: bool,
+    /// Materials never cut (the CNTs).
+    pub whole: Vec<i64>,
+    /// Picture size, pixels.
+    pub size: (u32, u32),
+    /// Colour range (log10 GPa for the strain energy); `None`: from the
+    /// frames drawn together (2nd to 99.5th percentile).
+    pub range: Option<(f64, f64)>,
+    /// Drawn extent in projected coordinates, nm ((x0, x1), (y0, y1));
+    /// `None`: the frames' own.
+    pub extent: Option<((f64, f64), (f64, f64))>,
+    /// Title (the time stamp is added).
+    pub title: String,
+}
+
+impl Default for Style {
+    fn default() -> Style {
+        Style {
+            view: View::Iso,
+            color: ColorBy::LogStrainEnergy,
+            cut: false,
+            whole: Vec::new(),
+            size: (1000, 760),
+            range: None,
+            extent: None,
+            title: String::new(),
+        }
+    }
+}
+
+/// Viridis, sampled at nine stops (matplotlib's table), interpolated.
+fn viridis(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 44, 122),
+        (59, 81, 139),
+        (44, 113, 142),
+        (33, 144, 141),
+        (39, 173, 129),
+        (92, 200, 99),
+        (170, 220, 50),
+        (253, 231, 37),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f64;
+    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let u = x - k as f64;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let mix = |p: u8, q: u8| (p as f64 + u * (q as f64 - p as f64)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// The value a node is coloured by.
+fn value(f: &Frame, by: ColorBy, i: usize) -> f64 {
+    match by {
+        ColorBy::LogStrainEnergy => f.log_sed[i],
+        ColorBy::Damage => f.damage[i],
+        ColorBy::Body => f.body[i] as f64,
+    }
+}
+
+/// The nodes kept by the style's cut (all when it has none).
+fn kept(f: &Frame, s: &Style) -> Vec<bool> {
+    if !s.cut || f.pos.is_empty() {
+        return vec![true; f.pos.len()];
+    }
+    let d: Vec<f64> = f.pos.iter().map(|p| s.view.depth(p)).collect();
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let mid = 0.5 * (lo + hi);
+    (0..f.pos.len())
+        .map(|i| d[i] <= mid || s.whole.contains(&f.material[i]))
+        .collect()
+}
+
+/// The colour range for `frames` drawn together: the style's, or the 2nd
+/// to 99.5th percentile of the drawn nodes' values (log strain energy
+/// above the 1e-30 floor only); damage is always 0 to 1.
+pub fn color_range(frames: &[&Frame], s: &Style) -> (f64, f64) {
+    if let Some(r) = s.range {
+        return r;
+    }
+    match s.color {
+        ColorBy::Damage => (0.0, 1.0),
+        ColorBy::Body => (0.0, 1.0),
+        ColorBy::LogStrainEnergy => {
+            let mut v: Vec<f64> = frames
+                .iter()
+                .flat_map(|f| f.log_sed.iter().copied())
+                .filter(|x| x.is_finite() && *x > -29.0)
+                .collect();
+            if v.is_empty() {
+                return (-6.0, 0.0);
+            }
+            v.sort_by(f64::total_cmp);
+            let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+            let (a, b) = (q(0.02).floor(), q(0.995).ceil());
+            (a, if b > a { b } else { a + 1.0 })
+        }
+    }
+}
+
+/// The projected extent of `frames` drawn together (nm), padded 4 %.
+pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
+    if let Some(e) = s.extent {
+        return e;
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for f in frames {
+        let keep = kept(f, s);
+        for (p, k) in f.pos.iter().zip(keep) {
+            if k {
+                let (x, y) = s.view.project(p);
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if !x0.is_finite() {
+        return ((0.0, 1.0), (0.0, 1.0));
+    }
+    let pad = 0.04 * (x1 - x0).max(y1 - y0).max(1e-9);
+    ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
+}
+
+/// A round length for the scale bar: 1, 2 or 5 × 10^k nm, about a fifth of
+/// `span`.
+fn scale_length(span: f64) -> f64 {
+    let target = span / 5.0;
+    let p = 10f64.powf(target.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|l| *l <= target)
+        .unwrap_or(p)
+}
+
+/// Draws one frame to `path` (atomically), with colour range `range` and
+/// projected extent `ext` (shared by frames that are to be compared).
+pub fn draw_frame(
+    path: &Path,
+    f: &Frame,
+    s: &Style,
+    range: (f64, f64),
+    ext: ((f64, f64), (f64, f64)),
+) -> Result<()> {
+    super::font::register();
+    let tmp = path.with_extension("tmp.png");
+    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
+        let (w, h) = s.size;
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let font = super::font::FAMILY;
+        // Layout: title band on top, colour bar on the right.
+        let (top, right, margin) = (56i32, 130i32, 20i32);
+        let (pw, ph) = (w as i32 - right - 2 * margin, h as i32 - top - 2 * margin);
+        let ((x0, x1), (y0, y1)) = ext;
+        let scale = (pw as f64 / (x1 - x0)).min(ph as f64 / (y1 - y0));
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let (ox, oy) = (margin + pw / 2, top + margin + ph / 2);
+        let px = |(x, y): (f64, f64)| {
+            (
+                ox + ((x - cx) * scale).round() as i32,
+                oy - ((y - cy) * scale).round() as i32,
+            )
+        };
+        let keep = kept(f, s);
+        let (lo, hi) = range;
+        let norm = |v: f64| (v - lo) / (hi - lo);
+        let body_palette = super::chart::PALETTE;
+        // Intact bonds, far first, then by value so the hot ones show.
+        let mut segs: Vec<(f64, f64, u32, u32)> = f
+            .lines
+            .iter()
+            .filter(|(i, j)| keep[*i as usize] && keep[*j as usize])
+            .map(|&(i, j)| {
+                let (a, b) = (i as usize, j as usize);
+                let v = 0.5 * (value(f, s.color, a) + value(f, s.color, b));
+                let d = 0.5 * (s.view.depth(&f.pos[a]) + s.view.depth(&f.pos[b]));
+                (v, d, i, j)
+            })
+            .collect();
+        segs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        for (v, _, i, j) in &segs {
+            let col = match s.color {
+                ColorBy::Body => body_palette[(f.body[*i as usize].rem_euclid(8)) as usize],
+                _ => viridis(norm(*v)),
+            };
+            let (a, b) = (
+                px(s.view.project(&f.pos[*i as usize])),
+                px(s.view.project(&f.pos[*j as usize])),
+            );
+            root.draw(&PathElement::new(vec![a, b], col.stroke_width(1)))?;
+        }
+        // Nodes left with no intact bond (free fragments of one node).
+        let mut has = vec![false; f.pos.len()];
+        for (i, j) in &f.lines {
+            has[*i as usize] = true;
+            has[*j as usize] = true;
+        }
+        for i in (0..f.pos.len()).filter(|&i| keep[i] && !has[i]) {
+            let col = match s.color {
+                ColorBy::Body => body_palette[(f.body[i].rem_euclid(8)) as usize],
+                _ => viridis(norm(value(f, s.color, i))),
+            };
+            root.draw(&Circle::new(px(s.view.project(&f.pos[i])), 1, col.filled()))?;
+        }
+        // Title and time stamp.
+        let broken: usize = f.damage.iter().filter(|d| **d > 0.0).count();
+        root.draw(&Text::new(
+            s.title.clone(),
+            (margin, 10),
+            (font, 22).into_font().color(&BLACK),
+        ))?;
+        root.draw(&Text::new(
+            format!(
+                "t = {:.3} ns   step {}   {} nodes, {} intact bonds, {} damaged nodes",
+                f.time_ns,
+                f.step,
+                f.pos.len(),
+                f.lines.len(),
+                broken
+            ),
+            (margin, 36),
+            (font, 15).into_font().color(&RGBColor(60, 60, 60)),
+        ))?;
+        // Length scale, bottom left.
+        let len = scale_length(x1 - x0);
+        let lp = (len * scale).round() as i32;
+        let (bx, by) = (margin + 10, h as i32 - margin - 6);
+        root.draw(&PathElement::new(
+            vec![(bx, by), (bx + lp, by)],
+            BLACK.stroke_width(3),
+        ))?;
+        root.draw(&Text::new(
+            format!("{} nm", super::chart::short(len)),
+            (bx, by - 22),
+            (font, 15).into_font().color(&BLACK),
+        ))?;
+        let view = match s.view {
+            View::Top => "view: top (x right, y up)",
+            View::Side => "view: side (x right, z up)",
+            View::Iso => "view: oblique",
+        };
+        root.draw(&Text::new(
+            format!("{view}{}", if s.cut { ", half cut" } else { "" }),
+            (bx + lp + 16, by - 8),
+            (font, 13).into_font().color(&RGBColor(90, 90, 90)),
+        ))?;
+        // Colour bar (or the body legend).
+        let (bx0, bx1) = (w as i32 - right + 10, w as i32 - right + 34);
+        let (bt, bb) = (top + margin + 20, h as i32 - margin - 40);
+        if s.color == ColorBy::Body {
+            root.draw(&Text::new(
+                "colour: body".to_string(),
+                (bx0, top + margin),
+                (font, 14).into_font().color(&BLACK),
+            ))?;
+        } else {
+            for y in bt..=bb {
+                let t = (bb - y) as f64 / (bb - bt) as f64;
+                root.draw(&PathElement::new(vec![(bx0, y), (bx1, y)], viridis(t)))?;
+            }
+            root.draw(&Rectangle::new(
+                [(bx0, bt), (bx1, bb)],
+                BLACK.stroke_width(1),
+            ))?;
+            let ticks = 5;
+            for k in 0..=ticks {
+                let v = lo + (hi - lo) * k as f64 / ticks as f64;
+                let y = bb - (bb - bt) * k / ticks;
+                root.draw(&PathElement::new(vec![(bx1, y), (bx1 + 5, y)], BLACK))?;
+                let label = match s.color {
+                    ColorBy::LogStrainEnergy => format!("{v:.1}"),
+                    _ => format!("{v:.2}"),
+                };
+                root.draw(&Text::new(
+                    label,
+                    (bx1 + 8, y - 7),
+                    (font, 13).into_font().color(&BLACK),
+                ))?;
+            }
+            let name = match s.color {
+                ColorBy::LogStrainEnergy => "log10 strain energy\ndensity (GPa)",
+                _ => "damage",
+            };
+            for (k, l) in name.lines().enumerate() {
+                root.draw(&Text::new(
+                    l.to_string(),
+                    (bx0 - 12, top + margin - 22 + 16 * k as i32),
+                    (font, 13).into_font().color(&BLACK),
+                ))?;
+            }
+        }
+        root.present()?;
+        Ok(())
+    })();
+    if let Err(e) = r {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::Output(format!("{}: {e}", path.display())));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// The frames of a run directory (`frame_NNNN.vtk`), in order.
+pub fn frame_files(run_dir: &Path) -> Result<Vec<PathBuf>> {
+    let rd = std::fs::read_dir(run_dir).map_err(|e| Error::io(run_dir, e))?;
+    let mut v: Vec<PathBuf> = Vec::new();
+    for e in rd {
+        let e = e.map_err(|e| Error::io(run_dir, e))?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with("frame_") && name.ends_with(".vtk") {
+            v.push(e.path());
+        }
+    }
+    v.sort();
+    Ok(v)
+}
+
+/// Renders `frames` of a run with one colour range and extent (so that
+/// they compare), each to `out/<frame stem>.png`; returns the files.
+pub fn render_frames(frames: &[Frame], s: &Style, out: &Path) -> Result<Vec<PathBuf>> {
+    let refs: Vec<&Frame> = frames.iter().collect();
+    let range = color_range(&refs, s);
+    let ext = extent(&refs, s);
+    let mut written = Vec::new();
+    for f in frames {
+        let stem = f
+            .path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| format!("frame_step{}", f.step));
+        let p = out.join(format!("{stem}.png"));
+        draw_frame(&p, f, s, range, ext)?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TINY: &str = "# vtk DataFile Version 3.0\nperinet frame step 5 t = 0.25 ns\nASCII\nDATASET POLYDATA\nPOINTS 3 double\n0 0 0\n1 0 0\n2 0 0\nLINES 1 3\n2 0 1\nPOINT_DATA 3\nVECTORS displacement double\n0 0 0\n0 0 0\n0 0 0\nSCALARS damage double 1\nLOOKUP_TABLE default\n0\n0.5\n1\nSCALARS log10_strain_energy_density double 1\nLOOKUP_TABLE default\n-3\n-2\n-30\nSCALARS fiber int 1\nLOOKUP_TABLE default\n0\n0\n0\nSCALARS material int 1\nLOOKUP_TABLE default\n0\n0\n0\n";
+
+    #[test]
+    fn parses_a_frame() {
+        let f = Frame::parse(Path::new("t.vtk"), TINY).unwrap();
+        assert_eq!((f.step, f.time_ns), (5, 0.25));
+        assert_eq!(f.pos.len(), 3);
+        assert_eq!(f.lines, vec![(0, 1)]);
+        assert_eq!(f.damage, vec![0.0, 0.5, 1.0]);
+        assert_eq!(f.log_sed, vec![-3.0, -2.0, -30.0]);
+    }
+
+    #[test]
+    fn refuses_broken_frames() {
+        for (from, to, needle) in [
+            ("2 0 1", "2 0 7", "node indices"),
+            ("POINTS 3", "POINTS 4", "rows short"),
+            ("step 5", "step x", "not a count"),
+            ("-2\n", "abc\n", "not a number"),
+            ("SCALARS damage", "SCALARS other", "`damage` missing"),
+        ] {
+            let t = TINY.replacen(from, to, 1);
+            let e = Frame::parse(Path::new("t.vtk"), &t)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{from} -> {to}: {e}");
+        }
+        let cut = &TINY[..TINY.len() / 2];
+        assert!(Frame::parse(Path::new("t.vtk"), cut).is_err());
+    }
+
+    #[test]
+    fn colour_range_and_scale() {
+        let f = Frame::parse(Path::new("t.vtk"), TINY).unwrap();
+        let s = Style::default();
+        assert_eq!(color_range(&[&f], &s), (-3.0, -2.0));
+        assert_eq!(scale_length(100.0), 20.0);
+        assert_eq!(scale_length(9.0), 1.0);
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+    }
+}
