@@ -71,6 +71,11 @@ enum Command {
         #[arg(long)]
         update_references: bool,
     },
+    /// Draw a run's frames (frame_NNNN.vtk) as PNGs in the style of the
+    /// paper's figures (intact bonds coloured by log10 strain-energy
+    /// density, colour bar, length scale, time stamp), and its time series
+    /// (energies.png, damage.png, forces.png).
+    Render(RenderArgs),
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
     /// one and not the other. Exits with 1 when the comparison fails (beyond
@@ -92,6 +97,74 @@ enum Command {
         #[arg(long, value_name = "LIST")]
         fields: Option<String>,
     },
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Run directory (holds scene.toml, energy.csv and frame_NNNN.vtk).
+    run_dir: PathBuf,
+    /// Output directory (default: RUN_DIR/render).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Frames: all, last, or frame numbers such as 0,2.
+    #[arg(long, default_value = "all")]
+    frames: String,
+    /// View: top, side or iso (default: side for scenes with CNTs, else iso).
+    #[arg(long)]
+    view: Option<String>,
+    /// Colour: log-strain-energy, damage or body.
+    #[arg(long, default_value = "log-strain-energy")]
+    color: String,
+    /// Half-system cut: half or none (default: half for scenes with CNTs,
+    /// which stay whole).
+    #[arg(long)]
+    cut: Option<String>,
+    /// Only the frames, not the time-series plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// Picture size in pixels, WxH.
+    #[arg(long, default_value = "1000x760")]
+    size: String,
+}
+
+fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::viz::RenderRequest> {
+    let size = a
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .filter(|(w, h)| (320..=8000).contains(w) && (240..=8000).contains(h))
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "invalid value for `--size` = {}: expected WxH with 320 ≤ W ≤ 8000 and 240 ≤ H ≤ 8000",
+                a.size
+            )
+        })?;
+    let cut = match a.cut.as_deref() {
+        None => None,
+        Some("half") => Some(true),
+        Some("none") => Some(false),
+        Some(o) => anyhow::bail!("invalid value for `--cut` = {o}: expected half or none"),
+    };
+    Ok(perinet::viz::RenderRequest {
+        out,
+        frames: a.frames.parse()?,
+        view: a.view.as_deref().map(str::parse).transpose()?,
+        color: a.color.parse()?,
+        cut,
+        plots: !a.no_plots,
+        size,
+    })
+}
+
+fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
+    let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("render"));
+    let req = render_request(&a, out)?;
+    let files = perinet::viz::render_run(&a.run_dir, &req)
+        .with_context(|| format!("rendering {}", a.run_dir.display()))?;
+    for f in &files {
+        println!("{}", f.display());
+    }
+    Ok(())
 }
 
 /// `--threads` may be at most this many times the machine's cores
@@ -129,6 +202,10 @@ struct RunArgs {
     /// summary.json, frame_NNNN.vtk; no other file).
     #[arg(long)]
     force: bool,
+    /// After the run, render its frames and plots into DIR/render (as
+    /// `perinet render DIR`).
+    #[arg(long)]
+    render: bool,
 }
 
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
@@ -147,6 +224,8 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             .num_threads(t)
             .build_global()?;
     }
+    let dir_out = a.resume.clone().or_else(|| a.out.clone());
+    let render = a.render;
     let summary = if let Some(dir) = a.resume {
         let opts = run::RunOptions {
             out: dir.clone(),
@@ -192,6 +271,18 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
         summary.bond_updates_per_second,
         summary.broken_bonds
     );
+    if let (true, Some(dir)) = (render, dir_out) {
+        render_cmd(RenderArgs {
+            run_dir: dir,
+            out: None,
+            frames: "all".into(),
+            view: None,
+            color: "log-strain-energy".into(),
+            cut: None,
+            no_plots: false,
+            size: "1000x760".into(),
+        })?;
+    }
     Ok(())
 }
 
@@ -209,6 +300,7 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
+        Command::Render(a) => render_cmd(a)?,
         Command::Validate {
             out,
             lmp,

@@ -256,8 +256,10 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let (xl, yl) = (c.x_log, c.y_log);
-    let xf = move |v: &f64| tick(*v, xl);
-    let yf = move |v: &f64| tick(*v, yl);
+    // Ticks within 1e-9 of the span from zero are zero (not 3.5e-18).
+    let (xs, ys) = (1e-9 * (x1 - x0), 1e-9 * (y1 - y0));
+    let xf = move |v: &f64| tick(if v.abs() < xs { 0.0 } else { *v }, xl);
+    let yf = move |v: &f64| tick(if v.abs() < ys { 0.0 } else { *v }, yl);
     let mut mesh = ch.configure_mesh();
     mesh.x_desc(c.x_label.as_str())
         .y_desc(c.y_label.as_str())

@@ -1,7 +1,147 @@
 //! Pictures: charts with labelled axes ([`chart`]), time-series plots of a
 //! run ([`series`]) and renders of its frames ([`render`]), all in the
-//! bundled font ([`font`]).
+//! bundled font ([`font`]). [`render_run`] is `perinet render`.
 
 pub mod chart;
 pub mod font;
 pub mod render;
+pub mod series;
+
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+use std::path::{Path, PathBuf};
+
+/// Which frames of a run to draw.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FrameSelection {
+    /// Every frame.
+    All,
+    /// The last frame.
+    Last,
+    /// These frame numbers (the NNNN of `frame_NNNN.vtk`).
+    Numbers(Vec<usize>),
+}
+
+impl std::str::FromStr for FrameSelection {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<FrameSelection> {
+        match s {
+            "all" => Ok(FrameSelection::All),
+            "last" => Ok(FrameSelection::Last),
+            _ => s
+                .split(',')
+                .map(|x| x.trim().parse::<usize>())
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map(FrameSelection::Numbers)
+                .map_err(|_| {
+                    Error::invalid(
+                        "--frames",
+                        s,
+                        "expected all, last or frame numbers such as 0,2",
+                    )
+                }),
+        }
+    }
+}
+
+/// What `perinet render` draws.
+#[derive(Clone, Debug)]
+pub struct RenderRequest {
+    /// Output directory (created).
+    pub out: PathBuf,
+    /// Frames to draw.
+    pub frames: FrameSelection,
+    /// View (`None`: side for scenes with CNTs, oblique otherwise).
+    pub view: Option<render::View>,
+    /// Colouring.
+    pub color: render::ColorBy,
+    /// Half cut (`None`: on for scenes with CNTs, keeping the CNTs whole).
+    pub cut: Option<bool>,
+    /// Also the time-series plots of `energy.csv`.
+    pub plots: bool,
+    /// Picture size, pixels.
+    pub size: (u32, u32),
+}
+
+/// Renders a run directory: its frames (`frame_NNNN.png`) and, with
+/// `plots`, `energies.png`, `damage.png` and `forces.png`. The scene is
+/// the run's own `scene.toml`. Returns the files written.
+pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
+    let scene = Scene::from_file(&run_dir.join("scene.toml"), &[])?;
+    let files = render::frame_files(run_dir)?;
+    let chosen: Vec<PathBuf> = match &req.frames {
+        FrameSelection::All => files.clone(),
+        FrameSelection::Last => files.last().cloned().into_iter().collect(),
+        FrameSelection::Numbers(v) => {
+            let mut out = Vec::new();
+            for n in v {
+                let p = run_dir.join(format!("frame_{n:04}.vtk"));
+                if !files.contains(&p) {
+                    return Err(Error::invalid(
+                        "--frames",
+                        n,
+                        format!(
+                            "{} has no frame_{n:04}.vtk ({} frames)",
+                            run_dir.display(),
+                            files.len()
+                        ),
+                    ));
+                }
+                out.push(p);
+            }
+            out
+        }
+    };
+    if chosen.is_empty() && !req.plots {
+        return Err(Error::invalid(
+            "RUN_DIR",
+            run_dir.display(),
+            "holds no frame_NNNN.vtk to render",
+        ));
+    }
+    let frames: Vec<render::Frame> = chosen
+        .iter()
+        .map(|p| render::Frame::read(p))
+        .collect::<Result<_>>()?;
+    let has_cnt = !scene.cnts.is_empty();
+    let whole: Vec<i64> = scene
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| scene.cnts.iter().any(|c| c.material == m.name))
+        .map(|(k, _)| k as i64)
+        .collect();
+    let style = render::Style {
+        view: req.view.unwrap_or(if has_cnt {
+            render::View::Side
+        } else {
+            render::View::Iso
+        }),
+        color: req.color,
+        cut: req.cut.unwrap_or(has_cnt),
+        whole,
+        size: req.size,
+        title: if scene.description.is_empty() {
+            scene.name.clone()
+        } else {
+            scene.description.clone()
+        },
+        ..render::Style::default()
+    };
+    std::fs::create_dir_all(&req.out).map_err(|e| Error::io(&req.out, e))?;
+    let mut written = render::render_frames(&frames, &style, &req.out)?;
+    if req.plots {
+        let velocities: Vec<(String, [f64; 3])> = scene
+            .boundary
+            .iter()
+            .filter_map(|b| Some((b.name.clone(), b.velocity_nm_per_ns?)))
+            .collect();
+        written.extend(series::plot_run(
+            run_dir,
+            &req.out,
+            &scene.name,
+            &velocities,
+        )?);
+    }
+    Ok(written)
+}

@@ -416,6 +416,9 @@ fn kept(f: &Frame, s: &Style) -> Vec<bool> {
         .collect()
 }
 
+/// Decades of strain-energy density the default colour bar spans at most.
+pub const SED_DECADES: f64 = 6.0;
+
 /// The colour range for `frames` drawn together: the style's, or the 2nd
 /// to 99.5th percentile of the drawn nodes' values (log strain energy
 /// above the 1e-30 floor only); damage is always 0 to 1.
@@ -437,13 +440,19 @@ pub fn color_range(frames: &[&Frame], s: &Style) -> (f64, f64) {
             }
             v.sort_by(f64::total_cmp);
             let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-            let (a, b) = (q(0.02).floor(), q(0.995).ceil());
+            // At most SED_DECADES decades below the top: unloaded nodes
+            // (held grips, free fragments) would otherwise stretch the bar.
+            let b = q(0.995).ceil();
+            let a = q(0.02).floor().max(b - SED_DECADES);
             (a, if b > a { b } else { a + 1.0 })
         }
     }
 }
 
-/// The projected extent of `frames` drawn together (nm), padded 4 %.
+/// The projected extent of `frames` drawn together (nm): the first
+/// frame's, widened to hold the 1st to 99th percentile of every frame's
+/// nodes (so a few fragments flying off do not shrink the picture; what
+/// falls outside is clipped), padded 5 %.
 pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
     if let Some(e) = s.extent {
         return e;
@@ -454,22 +463,31 @@ pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for f in frames {
+    for (k, f) in frames.iter().enumerate() {
         let keep = kept(f, s);
-        for (p, k) in f.pos.iter().zip(keep) {
-            if k {
-                let (x, y) = s.view.project(p);
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
-            }
+        let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = f
+            .pos
+            .iter()
+            .zip(keep)
+            .filter(|(_, k)| *k)
+            .map(|(p, _)| s.view.project(p))
+            .unzip();
+        if xs.is_empty() {
+            continue;
         }
+        xs.sort_by(f64::total_cmp);
+        ys.sort_by(f64::total_cmp);
+        let q = |v: &[f64], p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+        let (lo, hi) = if k == 0 { (0.0, 1.0) } else { (0.01, 0.99) };
+        x0 = x0.min(q(&xs, lo));
+        x1 = x1.max(q(&xs, hi));
+        y0 = y0.min(q(&ys, lo));
+        y1 = y1.max(q(&ys, hi));
     }
     if !x0.is_finite() {
         return ((0.0, 1.0), (0.0, 1.0));
     }
-    let pad = 0.04 * (x1 - x0).max(y1 - y0).max(1e-9);
+    let pad = 0.05 * (x1 - x0).max(y1 - y0).max(1e-9);
     ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
 }
 
@@ -514,6 +532,9 @@ pub fn draw_frame(
                 oy - ((y - cy) * scale).round() as i32,
             )
         };
+        let inside = |(x, y): (i32, i32)| {
+            (margin..=margin + pw).contains(&x) && (top + margin..=top + margin + ph).contains(&y)
+        };
         let keep = kept(f, s);
         let (lo, hi) = range;
         let norm = |v: f64| (v - lo) / (hi - lo);
@@ -540,7 +561,9 @@ pub fn draw_frame(
                 px(s.view.project(&f.pos[*i as usize])),
                 px(s.view.project(&f.pos[*j as usize])),
             );
-            root.draw(&PathElement::new(vec![a, b], col.stroke_width(1)))?;
+            if inside(a) && inside(b) {
+                root.draw(&PathElement::new(vec![a, b], col.stroke_width(1)))?;
+            }
         }
         // Nodes left with no intact bond (free fragments of one node).
         let mut has = vec![false; f.pos.len()];
@@ -553,7 +576,10 @@ pub fn draw_frame(
                 ColorBy::Body => body_palette[(f.body[i].rem_euclid(8)) as usize],
                 _ => viridis(norm(value(f, s.color, i))),
             };
-            root.draw(&Circle::new(px(s.view.project(&f.pos[i])), 1, col.filled()))?;
+            let c = px(s.view.project(&f.pos[i]));
+            if inside(c) {
+                root.draw(&Circle::new(c, 1, col.filled()))?;
+            }
         }
         // Title and time stamp.
         let broken: usize = f.damage.iter().filter(|d| **d > 0.0).count();
@@ -615,12 +641,19 @@ pub fn draw_frame(
                 [(bx0, bt), (bx1, bb)],
                 BLACK.stroke_width(1),
             ))?;
-            let ticks = 5;
+            // One tick a decade when the range is whole decades, else 5.
+            let span = hi - lo;
+            let ticks = if (span - span.round()).abs() < 1e-9 && (2.0..=10.0).contains(&span) {
+                span.round() as i32
+            } else {
+                5
+            };
             for k in 0..=ticks {
                 let v = lo + (hi - lo) * k as f64 / ticks as f64;
                 let y = bb - (bb - bt) * k / ticks;
                 root.draw(&PathElement::new(vec![(bx1, y), (bx1 + 5, y)], BLACK))?;
                 let label = match s.color {
+                    ColorBy::LogStrainEnergy if ticks as f64 == span => format!("{v:.0}"),
                     ColorBy::LogStrainEnergy => format!("{v:.1}"),
                     _ => format!("{v:.2}"),
                 };
@@ -707,7 +740,7 @@ mod tests {
     fn refuses_broken_frames() {
         for (from, to, needle) in [
             ("2 0 1", "2 0 7", "node indices"),
-            ("POINTS 3", "POINTS 4", "rows short"),
+            ("POINTS 3", "POINTS 4", "`LINES` is not a number"),
             ("step 5", "step x", "not a count"),
             ("-2\n", "abc\n", "not a number"),
             ("SCALARS damage", "SCALARS other", "`damage` missing"),
@@ -718,6 +751,11 @@ mod tests {
                 .to_string();
             assert!(e.contains(needle), "{from} -> {to}: {e}");
         }
+        let short = &TINY[..TINY.len() - 2];
+        let e = Frame::parse(Path::new("t.vtk"), short)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1 rows short"), "{e}");
         let cut = &TINY[..TINY.len() / 2];
         assert!(Frame::parse(Path::new("t.vtk"), cut).is_err());
     }

@@ -1,0 +1,136 @@
+//! `perinet render` and `perinet run --render`: PNGs of every frame and
+//! the time-series plots, and clear refusals of bad flags and run
+//! directories.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_render_{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn perinet(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A small membrane pulled apart, with frames at t = 0, mid-run and the end.
+fn small_run(d: &Path) {
+    let scene = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/good/box_fixed.toml"),
+    )
+    .unwrap()
+        + r#"
+[run]
+steps = 300
+energy_every = 20
+frames_ns = [0.0, 0.05]
+
+[[boundary]]
+name = "left"
+kind = "fixed"
+region = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [4.0, 21.0, 6.0] }
+
+[[boundary]]
+name = "right"
+kind = "velocity"
+velocity_nm_per_ns = [200.0, 0.0, 0.0]
+region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [45.0, 21.0, 6.0] }
+"#;
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = perinet(&["run", "s.toml", "--out", "out", "--quiet", "--render"], d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn is_png(p: &Path) -> bool {
+    std::fs::read(p)
+        .map(|b| b.starts_with(b"\x89PNG"))
+        .unwrap_or(false)
+}
+
+#[test]
+fn run_render_writes_frames_and_plots() {
+    let d = tmp_dir("ok");
+    small_run(&d);
+    let r = d.join("out/render");
+    let frames: Vec<_> = std::fs::read_dir(d.join("out"))
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().to_string_lossy().to_string();
+            n.strip_suffix(".vtk").map(str::to_string)
+        })
+        .collect();
+    assert!(frames.len() >= 2, "{frames:?}");
+    for f in &frames {
+        assert!(is_png(&r.join(format!("{f}.png"))), "{f}");
+    }
+    for p in ["energies.png", "damage.png", "forces.png"] {
+        assert!(is_png(&r.join(p)), "{p}");
+    }
+    // Again, one frame, another view and colour, into another directory.
+    let o = perinet(
+        &[
+            "render",
+            "out",
+            "--out",
+            "pics",
+            "--frames",
+            "1",
+            "--view",
+            "side",
+            "--color",
+            "damage",
+            "--no-plots",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(is_png(&d.join("pics/frame_0001.png")));
+    assert!(!d.join("pics/frame_0000.png").exists());
+    assert!(!d.join("pics/energies.png").exists());
+}
+
+#[test]
+fn bad_flags_and_directories_are_refused() {
+    let d = tmp_dir("bad");
+    small_run(&d);
+    for (args, needle) in [
+        (vec!["--view", "front"], "`--view` = front"),
+        (vec!["--color", "heat"], "`--color` = heat"),
+        (vec!["--size", "10x10"], "`--size` = 10x10"),
+        (vec!["--size", "big"], "`--size` = big"),
+        (vec!["--cut", "third"], "`--cut` = third"),
+        (vec!["--frames", "x"], "`--frames` = x"),
+        (vec!["--frames", "9"], "no frame_0009.vtk"),
+    ] {
+        let mut a = vec!["render", "out", "--out", "bad"];
+        a.extend(args.iter().copied());
+        let o = perinet(&a, &d);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: {e}");
+        assert!(!d.join("bad").exists() || std::fs::read_dir(d.join("bad")).unwrap().count() == 0);
+    }
+    // Not a run directory.
+    std::fs::create_dir_all(d.join("empty")).unwrap();
+    let o = perinet(&["render", "empty"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("scene.toml"));
+    // A corrupt frame names the file and the line.
+    let f = d.join("out/frame_0001.vtk");
+    let t = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(&f, t.replacen("POINT_DATA", "POINT_DATUM", 1)).unwrap();
+    let o = perinet(&["render", "out", "--frames", "1", "--out", "bad2"], &d);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("frame_0001.vtk: line") && e.contains("POINT_DATUM"),
+        "{e}"
+    );
+}
