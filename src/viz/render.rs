@@ -539,7 +539,9 @@ pub fn draw_frame(
         let (lo, hi) = range;
         let norm = |v: f64| (v - lo) / (hi - lo);
         let body_palette = super::chart::PALETTE;
-        // Intact bonds, far first, then by value so the hot ones show.
+        // Intact bonds: with a cut (a volume seen through its cut face),
+        // far to near (painter's order), so that what lies in the cut
+        // plane is on top; otherwise by value, so the hot ones show.
         let mut segs: Vec<(f64, f64, u32, u32)> = f
             .lines
             .iter()
@@ -551,7 +553,11 @@ pub fn draw_frame(
                 (v, d, i, j)
             })
             .collect();
-        segs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        if s.cut {
+            segs.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0)));
+        } else {
+            segs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        }
         for (v, _, i, j) in &segs {
             let col = match s.color {
                 ColorBy::Body => body_palette[(f.body[*i as usize].rem_euclid(8)) as usize],
