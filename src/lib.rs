@@ -33,6 +33,7 @@ pub mod model;
 pub mod neighbors;
 pub mod network;
 pub mod output;
+pub mod reproduce;
 pub mod run;
 pub mod scene;
 pub mod sim;

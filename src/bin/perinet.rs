@@ -109,7 +109,7 @@ struct RenderArgs {
     /// Frames: all, last, or frame numbers such as 0,2.
     #[arg(long, default_value = "all")]
     frames: String,
-    /// View: top, side or iso (default: side for scenes with CNTs, else iso).
+    /// View: top, side or iso (default: side for scenes with CNTs, else top).
     #[arg(long)]
     view: Option<String>,
     /// Colour: log-strain-energy, damage or body.

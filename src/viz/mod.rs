@@ -51,7 +51,7 @@ pub struct RenderRequest {
     pub out: PathBuf,
     /// Frames to draw.
     pub frames: FrameSelection,
-    /// View (`None`: side for scenes with CNTs, oblique otherwise).
+    /// View (`None`: side for scenes with CNTs, top otherwise).
     pub view: Option<render::View>,
     /// Colouring.
     pub color: render::ColorBy,
@@ -115,7 +115,7 @@ pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
         view: req.view.unwrap_or(if has_cnt {
             render::View::Side
         } else {
-            render::View::Iso
+            render::View::Top
         }),
         color: req.color,
         cut: req.cut.unwrap_or(has_cnt),

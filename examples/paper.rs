@@ -1,0 +1,703 @@
+//! The paper's three tests, reproduced: `cargo run --release --example paper`
+//! runs Tests 1–3 (scenes/test{1,2,3}_*.toml) with and without van der
+//! Waals over a seed ensemble, at half (and a quarter of) the time step and
+//! at a larger horizon, measures each run (`perinet::reproduce`), renders
+//! the pictures at the paper's times and writes `validation/PAPER.md`,
+//! `validation/paper/*.png` and `validation/paper/runs.json`.
+//!
+//! Runs already in `runs.json` are not run again (delete an entry, or the
+//! file, to redo it), so an interrupted sweep continues where it stopped.
+//! Flags:
+//! - `--from-json`: run nothing; redraw the report from `runs.json` (the
+//!   pictures need the first seed's run directories under target/paper/);
+//! - `--only SCENE[,SCENE]`: run only these scenes (file stems);
+//! - `--budget-minutes M`: start no new run after M minutes.
+
+use perinet::reproduce::{measure, Measures};
+use perinet::scene::Scene;
+use perinet::viz::chart::{write_png, Chart, Series, PALETTE};
+use perinet::viz::render::{self, ColorBy, Frame, Style, View};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Seeds of the ensemble: the scene's own seed and the next four.
+const SEEDS: u64 = 5;
+
+/// A variant of a scene's discretisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Variant {
+    /// The scene as shipped.
+    Base,
+    /// `run.safety_factor` divided by this (dt/2, dt/4).
+    Dt(u32),
+    /// `bonds.horizon_factor` set to this.
+    Horizon(f64),
+}
+
+impl Variant {
+    fn name(self) -> String {
+        match self {
+            Variant::Base => "base".into(),
+            Variant::Dt(k) => format!("dt/{k}"),
+            Variant::Horizon(m) => format!("m={m}"),
+        }
+    }
+}
+
+/// One of the paper's tests: a scene without and one with van der Waals.
+struct Test {
+    id: &'static str,
+    title: &'static str,
+    scenes: [&'static str; 2],
+    /// The paper's times, ns.
+    times: &'static [f64],
+    /// Frames to write (besides the scene's), ns.
+    frames: &'static [f64],
+    view: View,
+    /// What the paper states and shows.
+    paper: &'static str,
+    /// What the scene had to assume.
+    assumed: &'static str,
+    /// (scene index, variant, seeds) to run.
+    plan: &'static [(usize, Variant, u64)],
+}
+
+const TESTS: [Test; 3] = [
+    Test {
+        id: "test1",
+        title: "Test 1: membrane stretching",
+        scenes: ["test1_stretch", "test1_stretch_vdw"],
+        times: &[4.5],
+        frames: &[],
+        view: View::Top,
+        paper: "Two orthogonal families of fibers (σ = 0.15) in a 200 × 200 × 5 nm box, fibers of 100 nodes and 200 nm, 1 nm diameter; the right end (x ∈ [85, 100] nm) held, the left end pulled at 20 nm/ns in −x, initial velocities linear in x. Figure 3b shows the network at 4.5 ns with van der Waals forces, figure 3c without; \"the importance of including the molecular forces is demonstrated\". Darker is higher strain energy (log scale).",
+        assumed: "The paper gives no number of fibers, no density, no crossover strength and no van der Waals parameters. The scenes (scenes/membrane.toml and test1_*.toml) assume 2 × 40 fibers, 1200 kg/m³, crossovers bonded with stiffness and stretch factors from the scene, contact of the fiber form within 1 nm, and Lennard-Jones van der Waals with ε and σ of scenes/test1_stretch_vdw.toml, shifted and capped. So the comparison is qualitative: the paper's figures against ours, and the size of the van der Waals effect on numbers the paper does not give.",
+        plan: &[
+            (0, Variant::Base, SEEDS),
+            (1, Variant::Base, SEEDS),
+            (0, Variant::Dt(2), SEEDS),
+            (0, Variant::Dt(4), 2),
+            (0, Variant::Horizon(4.0), 3),
+            (1, Variant::Dt(2), 2),
+        ],
+    },
+    Test {
+        id: "test2",
+        title: "Test 2: membrane shearing",
+        scenes: ["test2_shear", "test2_shear_vdw"],
+        times: &[2.35, 3.1],
+        frames: &[],
+        view: View::Top,
+        paper: "The membrane of Test 1; only the left end moves, at 50 nm/ns in +y, initial velocities linear in x (zero at the right end). Figures 4a, 4b: with van der Waals forces at 2.35 and 3.1 ns; 4c, 4d: without, at the same times. \"The dynamics, fracture patterns, and damage are drastically influenced by the inclusion of the nanoscale effects via van der Waals forces.\"",
+        assumed: "As Test 1 (scenes/test2_*.toml): the same assumed fiber count, density, crossover and van der Waals parameters.",
+        plan: &[
+            (0, Variant::Base, SEEDS),
+            (1, Variant::Base, SEEDS),
+            (0, Variant::Dt(2), SEEDS),
+            (0, Variant::Dt(4), 2),
+            (0, Variant::Horizon(4.0), 3),
+            (1, Variant::Dt(2), 3),
+            (1, Variant::Dt(4), 1),
+        ],
+    },
+    Test {
+        id: "test3",
+        title: "Test 3: CNT pull-out",
+        scenes: ["test3_pullout", "test3_pullout_vdw"],
+        times: &[0.35, 0.67],
+        frames: &[0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65],
+        view: View::Side,
+        paper: "About 150 polymer chains (σ = 0.4, 1 nm diameter, 60 % volume fraction) in a cylinder of radius 24 nm around two CNTs (E = 40.5 GPa); chains held beyond a radius of 20 nm; the top of the left CNT pulled at 25 nm/ns; chains at rest initially; van der Waals forces included. Figure 5b and 5c: log strain energy at 0.35 and 0.67 ns, half of the system shown. The paper notes out-of-plane motion of the tubes and a shielding effect of the CNT at rest. It gives no pull-out force.",
+        assumed: "The paper gives no chain length, CNT wall geometry or density, interface bond strength or van der Waals parameters; scenes/composite.toml and test3_*.toml assume 150 chains of 175 nodes, tubes of 19 nodes a ring at 1 nm, wall 0.34 nm, chain–CNT bonds within 1.5 nm. The paper's Test 3 has van der Waals forces; the run without them is ours, to size their effect.",
+        plan: &[
+            (0, Variant::Base, SEEDS),
+            (1, Variant::Base, 2),
+            (0, Variant::Dt(2), 2),
+        ],
+    },
+];
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Entry {
+    scene: String,
+    seed: u64,
+    variant: String,
+    sets: Vec<String>,
+    measures: Measures,
+}
+
+type Cache = BTreeMap<String, Entry>;
+
+fn key(scene: &str, seed: u64, variant: &str) -> String {
+    format!("{scene}|{seed}|{variant}")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load_cache(p: &Path) -> Cache {
+    std::fs::read_to_string(p)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Vec<Entry>>(&t).ok())
+        .map(|v| {
+            v.into_iter()
+                .map(|e| (key(&e.scene, e.seed, &e.variant), e))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn save_cache(p: &Path, c: &Cache) -> Result<(), Box<dyn std::error::Error>> {
+    let v: Vec<&Entry> = c.values().collect();
+    let json = serde_json::to_string_pretty(&v)?;
+    perinet::output::write_atomic(p, |w| {
+        std::io::Write::write_all(w, format!("{json}\n").as_bytes())
+    })?;
+    Ok(())
+}
+
+fn run_dir(scene: &str, seed: u64, variant: &str) -> PathBuf {
+    root().join("target/paper").join(format!(
+        "{scene}_{seed}_{}",
+        variant.replace('/', "_").replace('=', "")
+    ))
+}
+
+/// Loads a scene of a test with its variant's overrides and the extra
+/// frames.
+fn scene_for(
+    t: &Test,
+    scene: &str,
+    seed: u64,
+    v: Variant,
+) -> Result<(Scene, Vec<String>), Box<dyn std::error::Error>> {
+    let path = root().join("scenes").join(format!("{scene}.toml"));
+    let base = Scene::from_file(&path, &[])?;
+    let mut sets = Vec::new();
+    match v {
+        Variant::Base => {}
+        Variant::Dt(k) => sets.push(format!(
+            "run.safety_factor={}",
+            base.run.safety_factor / k as f64
+        )),
+        Variant::Horizon(m) => sets.push(format!("bonds.horizon_factor={m}")),
+    }
+    let mut frames: Vec<f64> = base.run.frames_ns.clone();
+    frames.extend(t.frames.iter().copied());
+    frames.extend(
+        t.times
+            .iter()
+            .copied()
+            .filter(|x| *x < base.run.duration_ns.unwrap_or(f64::INFINITY) - 1e-9),
+    );
+    frames.sort_by(f64::total_cmp);
+    frames.dedup();
+    sets.push(format!(
+        "run.frames_ns=[{}]",
+        frames
+            .iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    ));
+    let mut sc = Scene::from_file(&path, &sets)?;
+    sc.seed = base.seed + seed;
+    Ok((sc, sets))
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        f64::NAN
+    };
+    (m, var.sqrt())
+}
+
+fn fmt(x: f64) -> String {
+    if !x.is_finite() {
+        "–".into()
+    } else if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e4 || x.abs() < 1e-3 {
+        format!("{x:.3e}")
+    } else if x.abs() >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+/// The quantities of the tables: (label, value of a run).
+type Quantity = (String, Box<dyn Fn(&Measures) -> f64>);
+
+fn quantities(t: &Test) -> Vec<Quantity> {
+    let mut q: Vec<Quantity> = vec![(
+        "broken-bond fraction (end)".into(),
+        Box::new(|m: &Measures| m.broken_fraction),
+    )];
+    for (k, &time) in t.times.iter().enumerate() {
+        q.push((
+            format!("mean damage at {time} ns"),
+            Box::new(move |m: &Measures| m.at[k].damage_mean),
+        ));
+        q.push((
+            format!("largest intact cluster at {time} ns (fraction of nodes)"),
+            Box::new(move |m: &Measures| m.at[k].largest_cluster_fraction),
+        ));
+        q.push((
+            format!("fragments of ≥ 10 nodes at {time} ns"),
+            Box::new(move |m: &Measures| m.at[k].fragments as f64),
+        ));
+        q.push((
+            format!("strain energy at {time} ns (aJ)"),
+            Box::new(move |m: &Measures| m.at[k].strain_aj),
+        ));
+        q.push((
+            format!("van der Waals energy at {time} ns (aJ)"),
+            Box::new(move |m: &Measures| m.at[k].vdw_aj),
+        ));
+        q.push((
+            format!("kinetic energy at {time} ns (aJ)"),
+            Box::new(move |m: &Measures| m.at[k].kinetic_aj),
+        ));
+    }
+    q.push((
+        "peak force along the pulled boundary's velocity (nN)".into(),
+        Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_nn)),
+    ));
+    q.push((
+        "peak of the filtered force (nN)".into(),
+        Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_filtered_nn)),
+    ));
+    q.push((
+        "ledger residual / peak kinetic energy".into(),
+        Box::new(|m: &Measures| m.residual_ratio),
+    ));
+    q.push(("wall time (s)".into(), Box::new(|m: &Measures| m.wall_s)));
+    q
+}
+
+fn entries<'a>(c: &'a Cache, scene: &str, variant: &str) -> Vec<&'a Entry> {
+    c.values()
+        .filter(|e| e.scene == scene && e.variant == variant)
+        .collect()
+}
+
+/// Renders the paper-time frames of the first seed's base runs, with and
+/// without van der Waals, with one colour range and extent; returns the
+/// markdown table (or a note when the run directories are missing).
+fn pictures(t: &Test, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let mut frames: Vec<(usize, usize, Frame)> = Vec::new();
+    for (si, scene) in t.scenes.iter().enumerate() {
+        let dir = run_dir(scene, 0, "base");
+        if !dir.join("summary.json").exists() {
+            return Ok(format!(
+                "(pictures not redrawn: {} is missing; run the example without --from-json)\n\n",
+                dir.display()
+            ));
+        }
+        let files = render::frame_files(&dir)?;
+        let all: Vec<Frame> = files
+            .iter()
+            .map(|p| Frame::read(p))
+            .collect::<Result<_, _>>()?;
+        for (k, &time) in t.times.iter().enumerate() {
+            let f = all
+                .iter()
+                .min_by(|a, b| {
+                    (a.time_ns - time)
+                        .abs()
+                        .total_cmp(&(b.time_ns - time).abs())
+                })
+                .ok_or("no frames")?;
+            frames.push((si, k, f.clone()));
+        }
+    }
+    let sc = Scene::from_file(
+        &root().join("scenes").join(format!("{}.toml", t.scenes[0])),
+        &[],
+    )?;
+    let whole: Vec<i64> = sc
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| sc.cnts.iter().any(|c| c.material == m.name))
+        .map(|(k, _)| k as i64)
+        .collect();
+    let mut style = Style {
+        view: t.view,
+        color: ColorBy::LogStrainEnergy,
+        cut: !whole.is_empty(),
+        whole,
+        size: (900, 700),
+        ..Style::default()
+    };
+    let refs: Vec<&Frame> = frames.iter().map(|f| &f.2).collect();
+    let range = render::color_range(&refs, &style);
+    let ext = render::extent(&refs, &style);
+    let mut md =
+        String::from("| t (ns) | without van der Waals | with van der Waals |\n|---|---|---|\n");
+    for (k, &time) in t.times.iter().enumerate() {
+        let mut cells = Vec::new();
+        for si in 0..2 {
+            let f = &frames
+                .iter()
+                .find(|f| f.0 == si && f.1 == k)
+                .ok_or("frame")?
+                .2;
+            style.title = format!(
+                "{}, {}, seed 0",
+                t.title,
+                if si == 0 {
+                    "no van der Waals"
+                } else {
+                    "van der Waals"
+                }
+            );
+            let name = format!(
+                "{}_{}_t{}.png",
+                t.id,
+                if si == 0 { "novdw" } else { "vdw" },
+                time
+            );
+            render::draw_frame(&out.join(&name), f, &style, range, ext)?;
+            cells.push(format!("![{name}](paper/{name})"));
+        }
+        md.push_str(&format!("| {time} | {} | {} |\n", cells[0], cells[1]));
+    }
+    md.push('\n');
+    Ok(md)
+}
+
+/// Plots over seeds: broken bonds against time and the pulled boundary's
+/// force against displacement, both scenes.
+fn series_plots(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let mut b = Chart::new(
+        format!("{}: bonds broken, every seed", t.title),
+        "time (ns)",
+        "bonds broken",
+    );
+    let mut f = Chart::new(
+        format!("{}: force along the pulled boundary's velocity", t.title),
+        "pulled boundary displacement (nm)",
+        "force (nN), moving average ±2.5 %",
+    );
+    let mut i_chart = Chart::new(
+        format!("{}: intact CNT–polymer bonds", t.title),
+        "time (ns)",
+        "intact interface bonds",
+    );
+    let mut any_interface = false;
+    for (si, scene) in t.scenes.iter().enumerate() {
+        let col = PALETTE[si];
+        for (k, e) in entries(c, scene, "base").iter().enumerate() {
+            let label = if k == 0 {
+                format!(
+                    "{} ({} seeds)",
+                    if si == 0 {
+                        "no van der Waals"
+                    } else {
+                        "van der Waals"
+                    },
+                    entries(c, scene, "base").len()
+                )
+            } else {
+                String::new()
+            };
+            b = b.with(Series::line(label.clone(), e.measures.broken_series.clone()).color(col));
+            let fs = &e.measures.force_series;
+            f = f.with(
+                Series::line(
+                    label.clone(),
+                    perinet::viz::series::moving_average(fs, (fs.len() / 40).max(1)),
+                )
+                .color(col),
+            );
+            if !e.measures.interface_series.is_empty() {
+                any_interface = true;
+                i_chart = i_chart
+                    .with(Series::line(label, e.measures.interface_series.clone()).color(col));
+            }
+        }
+    }
+    let mut charts = vec![b, f];
+    if any_interface {
+        charts.push(i_chart);
+    }
+    let name = format!("{}_series.png", t.id);
+    write_png(&out.join(&name), &charts, 1, (1000, 420))?;
+    Ok(format!("![{name}](paper/{name})\n\n"))
+}
+
+fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let mut md = format!(
+        "## {}\n\n**The paper.** {}\n\n**Assumed here.** {}\n\n",
+        t.title, t.paper, t.assumed
+    );
+    md.push_str(&format!(
+        "### Pictures at the paper's times\n\nThe first seed (`{}`, `{}`), intact bonds coloured by log10 of the strain-energy density with one colour range for all the pictures of this test; broken bonds are not drawn.\n\n",
+        t.scenes[0], t.scenes[1]
+    ));
+    md.push_str(&pictures(t, out)?);
+    md.push_str(&series_plots(t, c, out)?);
+    // Seed ensemble.
+    let q = quantities(t);
+    let (a, b) = (
+        entries(c, t.scenes[0], "base"),
+        entries(c, t.scenes[1], "base"),
+    );
+    md.push_str(&format!(
+        "### Over seeds\n\nMean ± sample standard deviation over the seeds run ({} without, {} with van der Waals; seeds are the scene's seed + 0…4). Effect: the difference of the means (with − without) and its standard error sqrt(s₁²/n₁ + s₂²/n₂); |effect|/SE above about 3 is a difference the seeds cannot explain.\n\n",
+        a.len(),
+        b.len()
+    ));
+    md.push_str(
+        "| quantity | without vdW | with vdW | effect ± SE | effect/SE |\n|---|---|---|---|---|\n",
+    );
+    for (label, f) in &q {
+        let va: Vec<f64> = a.iter().map(|e| f(&e.measures)).collect();
+        let vb: Vec<f64> = b.iter().map(|e| f(&e.measures)).collect();
+        if va.is_empty() || vb.is_empty() {
+            continue;
+        }
+        let ((ma, sa), (mb, sb)) = (mean_sd(&va), mean_sd(&vb));
+        let se = (sa * sa / va.len() as f64 + sb * sb / vb.len() as f64).sqrt();
+        md.push_str(&format!(
+            "| {label} | {} ± {} | {} ± {} | {} ± {} | {} |\n",
+            fmt(ma),
+            fmt(sa),
+            fmt(mb),
+            fmt(sb),
+            fmt(mb - ma),
+            fmt(se),
+            if se > 0.0 {
+                format!("{:.1}", (mb - ma) / se)
+            } else {
+                "–".into()
+            }
+        ));
+    }
+    md.push('\n');
+    // Convergence.
+    md.push_str("### Convergence in the time step and the horizon\n\nEach variant against the base run of the same seeds: mean over the seeds both have, and the mean relative change |variant − base| / |base| (in the base's seed spread units in brackets: |Δ mean| / sd over seeds of the base). dt/2 and dt/4 halve `run.safety_factor` (the adaptive step scales with it); m = 4 sets `bonds.horizon_factor` = 4 (3 in the scenes). A quantity is a property of the model when its change under dt/2 is well inside the seed spread.\n\n");
+    for scene in t.scenes {
+        let variants: Vec<String> = {
+            let mut v: Vec<String> = c
+                .values()
+                .filter(|e| e.scene == scene && e.variant != "base")
+                .map(|e| e.variant.clone())
+                .collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        if variants.is_empty() {
+            continue;
+        }
+        md.push_str(&format!(
+            "`{scene}`:\n\n| quantity | base | {} |\n|---|---|{}\n",
+            variants.join(" | "),
+            "---|".repeat(variants.len())
+        ));
+        let base = entries(c, scene, "base");
+        for (label, f) in &q {
+            let mut row = format!("| {label} |");
+            let all_base: Vec<f64> = base.iter().map(|e| f(&e.measures)).collect();
+            let (_, sd_base) = mean_sd(&all_base);
+            let mut first = true;
+            for v in &variants {
+                let pairs: Vec<(f64, f64)> = entries(c, scene, v)
+                    .iter()
+                    .filter_map(|e| {
+                        let b = base.iter().find(|b| b.seed == e.seed)?;
+                        Some((f(&b.measures), f(&e.measures)))
+                    })
+                    .collect();
+                if first {
+                    let (mb, _) = mean_sd(&all_base);
+                    row.push_str(&format!(" {} (n = {}) |", fmt(mb), all_base.len()));
+                    first = false;
+                }
+                if pairs.is_empty() {
+                    row.push_str(" – |");
+                    continue;
+                }
+                let mv = pairs.iter().map(|p| p.1).sum::<f64>() / pairs.len() as f64;
+                let mb = pairs.iter().map(|p| p.0).sum::<f64>() / pairs.len() as f64;
+                let rel = pairs
+                    .iter()
+                    .map(|p| {
+                        if p.0 != 0.0 {
+                            ((p.1 - p.0) / p.0).abs()
+                        } else {
+                            (p.1 - p.0).abs()
+                        }
+                    })
+                    .sum::<f64>()
+                    / pairs.len() as f64;
+                row.push_str(&format!(
+                    " {} (n = {}; {:.1} %; {:.2} sd) |",
+                    fmt(mv),
+                    pairs.len(),
+                    100.0 * rel,
+                    if sd_base > 0.0 {
+                        (mv - mb).abs() / sd_base
+                    } else {
+                        f64::NAN
+                    }
+                ));
+            }
+            md.push_str(&row);
+            md.push('\n');
+        }
+        md.push('\n');
+    }
+    Ok(md)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let from_json = args.iter().any(|a| a == "--from-json");
+    let only: Option<Vec<String>> = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|k| args.get(k + 1))
+        .map(|s| s.split(',').map(str::to_string).collect());
+    let budget_s: f64 = args
+        .iter()
+        .position(|a| a == "--budget-minutes")
+        .and_then(|k| args.get(k + 1))
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(f64::INFINITY, |m| 60.0 * m);
+    let out = root().join("validation/paper");
+    std::fs::create_dir_all(&out)?;
+    let cache_path = out.join("runs.json");
+    let mut cache = load_cache(&cache_path);
+    let start = Instant::now();
+    if !from_json {
+        // Cheap runs first: the plan in order, seeds in order.
+        for t in &TESTS {
+            for &(si, v, n) in t.plan {
+                let scene = t.scenes[si];
+                if only.as_ref().is_some_and(|o| !o.iter().any(|s| s == scene)) {
+                    continue;
+                }
+                for seed in 0..n {
+                    let k = key(scene, seed, &v.name());
+                    if cache.contains_key(&k) {
+                        continue;
+                    }
+                    if start.elapsed().as_secs_f64() > budget_s {
+                        eprintln!("budget reached; not running {k}");
+                        continue;
+                    }
+                    let (sc, sets) = scene_for(t, scene, seed, v)?;
+                    let dir = run_dir(scene, seed, &v.name());
+                    let opts = perinet::run::RunOptions {
+                        out: dir.clone(),
+                        quiet: true,
+                        force: true,
+                        ..Default::default()
+                    };
+                    let t0 = Instant::now();
+                    perinet::run::run(&sc, &opts)?;
+                    let m = measure(&dir, &sc, t.times)?;
+                    eprintln!(
+                        "{k}: {} of {} bonds broken, residual/KE {:.2e}, {:.1} s",
+                        m.broken_bonds,
+                        m.bonds,
+                        m.residual_ratio,
+                        t0.elapsed().as_secs_f64()
+                    );
+                    cache.insert(
+                        k,
+                        Entry {
+                            scene: scene.into(),
+                            seed,
+                            variant: v.name(),
+                            sets,
+                            measures: m,
+                        },
+                    );
+                    save_cache(&cache_path, &cache)?;
+                    // Keep only the first seed's base runs (the pictures).
+                    if !(seed == 0 && v == Variant::Base) {
+                        let _ = std::fs::remove_dir_all(&dir);
+                    }
+                }
+            }
+        }
+    }
+    let mut md = String::from("# The paper's three tests, reproduced\n\n");
+    md.push_str("Generated by `cargo run --release --example paper` (which writes this file, `validation/paper/*.png` and `validation/paper/runs.json`; `--from-json` redraws from the committed runs). Every number below is measured by that command from the runs' own outputs (`perinet::reproduce`). Runs already in `runs.json` are reused; a full sweep from nothing costs the sum of the wall times in `runs.json`");
+    let total: f64 = cache.values().map(|e| e.measures.wall_s).sum();
+    md.push_str(&format!(
+        " ({:.0} s of runs for the {} runs below, on this 2-core machine, beside other work).\n\n",
+        total,
+        cache.len()
+    ));
+    md.push_str("Paper: Bobaru & Silling, *Peridynamic 3D models of nanofiber networks and carbon nanotube-reinforced composites* (`../shared/seed/`). Its evidence is figures 3–5: deformed networks coloured by the logarithm of the strain energy at stated times. It gives no numbers to compare with, so the tables below give the numbers that carry its claims, with their spread over seeds and their change under a smaller time step and a larger horizon.\n\n");
+    md.push_str(
+        &std::fs::read_to_string(root().join("validation/paper/READING.md")).unwrap_or_default(),
+    );
+    for t in &TESTS {
+        md.push_str(&section(t, &cache, &out)?);
+    }
+    md.push_str(&test3_extra(&cache));
+    perinet::output::write_atomic(&root().join("validation/PAPER.md"), |w| {
+        std::io::Write::write_all(w, md.as_bytes())
+    })?;
+    eprintln!("wrote validation/PAPER.md ({} runs)", cache.len());
+    Ok(())
+}
+
+/// Test 3's pull-out force and interfacial shear stress.
+fn test3_extra(c: &Cache) -> String {
+    // The pulled tube: diameter 6 nm, embedded over the matrix height
+    // z ∈ [0, 20] nm at the start (scenes/composite.toml).
+    const D_NM: f64 = 6.0;
+    const EMBEDDED_NM: f64 = 20.0;
+    let mut md = String::from("### Test 3: pull-out force and interfacial shear stress\n\nτ = F_peak / (π D L), D = 6 nm, L = 20 nm (the tube's length inside the matrix at the start): the mean interfacial shear stress at the peak force, 1 nN/nm² = 1 GPa. For a single-walled tube in polystyrene, molecular mechanics gives an interfacial shear stress of about 160 MPa (Liao & Li, Appl. Phys. Lett. 79, 4225 (2001)), i.e. of order 10² MPa.\n\n| scene | seeds | peak force (nN) | filtered peak (nN) | τ from the filtered peak (MPa) | displacement at the peak (nm) |\n|---|---|---|---|---|---|\n");
+    for scene in ["test3_pullout", "test3_pullout_vdw"] {
+        let e = entries(c, scene, "base");
+        if e.is_empty() {
+            continue;
+        }
+        let p: Vec<f64> = e
+            .iter()
+            .filter_map(|e| e.measures.peaks.first().map(|p| p.peak_nn))
+            .collect();
+        let pf: Vec<f64> = e
+            .iter()
+            .filter_map(|e| e.measures.peaks.first().map(|p| p.peak_filtered_nn))
+            .collect();
+        let dp: Vec<f64> = e
+            .iter()
+            .filter_map(|e| e.measures.peaks.first().map(|p| p.displacement_at_peak_nm))
+            .collect();
+        let tau: Vec<f64> = pf
+            .iter()
+            .map(|f| 1000.0 * f / (std::f64::consts::PI * D_NM * EMBEDDED_NM))
+            .collect();
+        let ms = |v: &[f64]| {
+            let (m, s) = mean_sd(v);
+            format!("{} ± {}", fmt(m), fmt(s))
+        };
+        md.push_str(&format!(
+            "| `{scene}` | {} | {} | {} | {} | {} |\n",
+            e.len(),
+            ms(&p),
+            ms(&pf),
+            ms(&tau),
+            ms(&dp)
+        ));
+    }
+    md.push('\n');
+    md
+}
