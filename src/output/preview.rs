@@ -48,8 +48,11 @@ fn render(tmp: &Path, net: &Network) -> std::result::Result<(), Box<dyn std::err
     let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(w / 2);
-    for (area, view) in [(left, top as View), (right, oblique as View)] {
-        draw_view(&area, net, view)?;
+    for (area, view, name) in [
+        (left, top as View, "top view (x right, y up)"),
+        (right, oblique as View, "oblique view"),
+    ] {
+        draw_view(&area, net, view, name)?;
     }
     root.present()?;
     Ok(())
@@ -59,7 +62,10 @@ fn draw_view(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     net: &Network,
     view: View,
+    name: &str,
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    crate::viz::font::register();
+    let font = crate::viz::font::FAMILY;
     let pts: Vec<(f64, f64)> = net.nodes.position.iter().map(view).collect();
     if pts.is_empty() {
         return Ok(());
@@ -72,7 +78,7 @@ fn draw_view(
         y1 = y1.max(y);
     }
     let (pw, ph) = area.dim_in_pixel();
-    let margin = 30.0;
+    let margin = 60.0;
     let span = (x1 - x0).max(y1 - y0).max(1e-9);
     let scale = ((pw as f64 - 2.0 * margin).min(ph as f64 - 2.0 * margin)) / span;
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
@@ -116,5 +122,54 @@ fn draw_view(
             area.draw(&PathElement::new(l, cnt_color.stroke_width(1)))?;
         }
     }
+    // Title, legend of the groups, and a length scale.
+    area.draw(&Text::new(
+        format!("{name}: {} nodes, {} bodies", pts.len(), net.bodies.len()),
+        (12, 10),
+        (font, 18).into_font().color(&BLACK),
+    ))?;
+    for (g, grp) in net.groups.iter().enumerate() {
+        let color = if grp.kind == BodyKind::Cnt {
+            cnt_color
+        } else {
+            PALETTE[g % PALETTE.len()]
+        };
+        let y = 36 + 18 * g as i32;
+        area.draw(&PathElement::new(
+            vec![(14, y + 7), (34, y + 7)],
+            color.stroke_width(3),
+        ))?;
+        area.draw(&Text::new(
+            format!(
+                "{} ({})",
+                grp.name,
+                if grp.kind == BodyKind::Cnt {
+                    "CNT"
+                } else {
+                    "fibers"
+                }
+            ),
+            (40, y),
+            (font, 14).into_font().color(&BLACK),
+        ))?;
+    }
+    let target = span / 5.0;
+    let p10 = 10f64.powf(target.log10().floor());
+    let len = [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p10)
+        .find(|l| *l <= target)
+        .unwrap_or(p10);
+    let (bx, by) = (14, ph as i32 - 16);
+    let lp = (len * scale).round() as i32;
+    area.draw(&PathElement::new(
+        vec![(bx, by), (bx + lp, by)],
+        BLACK.stroke_width(3),
+    ))?;
+    area.draw(&Text::new(
+        format!("{} nm", crate::viz::chart::short(len)),
+        (bx, by - 22),
+        (font, 14).into_font().color(&BLACK),
+    ))?;
     Ok(())
 }
