@@ -6,23 +6,14 @@
 use perinet::analytic::fracture::{self, Grips};
 use perinet::analytic::wave::{self, chain_omega, lattice_modulus, lattice_omega};
 use perinet::analytic::{energy, Knobs, E_GPA, RHO, RHO_KG_PER_M3};
-use perinet::forces::{BondForce, EvalCtx, ForceTerm};
 use perinet::geometry::Vec3;
 use perinet::model::Model;
-use perinet::scene::{BreakRule, Scene};
+use perinet::scene::Scene;
 
 mod common;
 
 fn forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
-    let mut f = vec![Vec3::zeros(); pos.len()];
-    let mut e = vec![0.0; pos.len()];
-    let ctx = EvalCtx {
-        allow_breaking: false,
-        rule: BreakRule::Perinet,
-        want_energy: false,
-    };
-    BondForce.add_forces(model, pos, &mut f, &mut e, &ctx);
-    f
+    common::bond_forces(model, pos)
 }
 
 fn chain_model(n: usize, m: usize) -> Model {

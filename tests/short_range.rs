@@ -26,16 +26,18 @@
 //! Check: V_A·85/3 = 85π/12 = V_B·85/24: equal and opposite forces.
 
 use perinet::forces::vdw::{lj, TWO_POW_SIXTH};
-use perinet::forces::{ContactForce, EvalCtx, ForceTerm, VdwForce};
+use perinet::forces::{ContactForce, ForceTerm, VdwForce};
 use perinet::geometry::Vec3;
 use perinet::model::Model;
-use perinet::scene::{BreakRule, ContactForm, ContactSpec, Scene, VdwSpec};
+use perinet::scene::{ContactForm, ContactSpec, Scene, VdwSpec};
 use perinet::sim::Simulation;
 use perinet::Error;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use std::path::PathBuf;
+
+mod common;
 
 const E: f64 = 2.0;
 const RHO_KG_PER_M3: f64 = 1000.0;
@@ -144,15 +146,7 @@ fn sim_of(text: &str) -> Simulation {
 
 /// Evaluates one term at `pos`: (force densities, node energies).
 fn eval(term: &mut dyn ForceTerm, model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
-    let mut f = vec![Vec3::zeros(); pos.len()];
-    let mut e = vec![0.0; pos.len()];
-    let ctx = EvalCtx {
-        allow_breaking: false,
-        rule: BreakRule::Perinet,
-        want_energy: true,
-    };
-    term.add_forces(model, pos, &mut f, &mut e, &ctx);
-    (f, e)
+    common::eval_term(term, model, pos)
 }
 
 fn contact_spec(form: ContactForm, range: f64, lc: Option<f64>) -> ContactSpec {

@@ -11,12 +11,12 @@
 //! and m = 3. Then c = 2·2/((π/4)·1·12) = 4/(3π) GPa/nm² and c·V = 1/3
 //! GPa/nm exactly, which keeps the hand values short.
 
-use perinet::forces::{BondForce, EvalCtx, ForceTerm};
+use perinet::forces::BondForce;
 use perinet::geometry::Vec3;
 use perinet::model::calibrate::{micromodulus_1d, micromodulus_3d};
 use perinet::model::{BondKind, Model};
 use perinet::run::{self, RunOptions};
-use perinet::scene::{BreakRule, Scene};
+use perinet::scene::Scene;
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::f64::consts::PI;
@@ -44,15 +44,7 @@ fn chain_scene(n: usize, extra: &[&str]) -> Scene {
 
 /// Evaluates the bond term directly: (force densities, node energies).
 fn eval(model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
-    let mut f = vec![Vec3::zeros(); pos.len()];
-    let mut e = vec![0.0; pos.len()];
-    let ctx = EvalCtx {
-        allow_breaking: false,
-        rule: BreakRule::Perinet,
-        want_energy: true,
-    };
-    BondForce.add_forces(model, pos, &mut f, &mut e, &ctx);
-    (f, e)
+    common::eval_term(&mut BondForce, model, pos)
 }
 
 fn rel(a: f64, b: f64) -> f64 {

@@ -9,6 +9,32 @@ pub const RHO_KG_PER_M3: f64 = 1000.0;
 /// Density of the test chains, fg/nm³ (1e-6).
 pub const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
+/// Evaluates one force term at `pos` without breaking bonds: (force
+/// densities nN/nm³, node energies aJ).
+pub fn eval_term(
+    term: &mut dyn perinet::forces::ForceTerm,
+    model: &perinet::model::Model,
+    pos: &[perinet::geometry::Vec3],
+) -> (Vec<perinet::geometry::Vec3>, Vec<f64>) {
+    let mut f = vec![perinet::geometry::Vec3::zeros(); pos.len()];
+    let mut e = vec![0.0; pos.len()];
+    let ctx = perinet::forces::EvalCtx {
+        allow_breaking: false,
+        rule: perinet::scene::BreakRule::Perinet,
+        want_energy: true,
+    };
+    term.add_forces(model, pos, &mut f, &mut e, &ctx);
+    (f, e)
+}
+
+/// The bond term's force densities at `pos` (nN/nm³), no bond breaking.
+pub fn bond_forces(
+    model: &perinet::model::Model,
+    pos: &[perinet::geometry::Vec3],
+) -> Vec<perinet::geometry::Vec3> {
+    eval_term(&mut perinet::forces::BondForce, model, pos).0
+}
+
 /// `--set` style overrides from string slices.
 pub fn sets(s: &[&str]) -> Vec<String> {
     s.iter().map(|x| x.to_string()).collect()
