@@ -1,6 +1,6 @@
 //! Bond families and their formation from the reference configuration.
 
-use super::calibrate::{micromodulus_1d, micromodulus_3d, micromodulus_chain};
+use super::calibrate::{micromodulus_3d, micromodulus_chain, micromodulus_tube};
 use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
@@ -336,7 +336,9 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///   spacing and cross-section with min(m, nodes − 1) partners (those that
 ///   exist), so a straight chain has modulus E.
 /// - CNTs: all pairs of the tube within δ = m × ring spacing; c from
-///   [`micromodulus_1d`] on a node of the middle ring, along the axis.
+///   [`micromodulus_tube`] on a node of the middle ring (the partners that
+///   exist), so that the tube's Young's modulus under axial stress, its
+///   radius free to contract, is E (axial stiffness E·πDt).
 /// - Solids: all pairs within δ = m × spacing (≤ δ, as LAMMPS forms
 ///   partners); c = 12E/(πδ⁴), with the LAMMPS partial-volume factor if
 ///   asked. Within a solid the pair's E is the mean of both materials'.
@@ -412,7 +414,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         .iter()
                         .map(|&j| (sub[j as usize] - sub[mid], vol[b.start + j as usize]))
                         .collect();
-                    micromodulus_1d(e_of(b.start), &partners, &g.direction.unwrap_or(Vec3::z()))
+                    micromodulus_tube(e_of(b.start), &partners, &g.direction.unwrap_or(Vec3::z()))
                 } else {
                     micromodulus_3d(e_of(b.start), delta)
                 };
