@@ -11,7 +11,9 @@
 //! - `--from-json`: run nothing; redraw the report from `runs.json` (the
 //!   pictures need the first seed's run directories under target/paper/);
 //! - `--only SCENE[,SCENE]`: run only these scenes (file stems);
-//! - `--budget-minutes M`: start no new run after M minutes.
+//! - `--budget-minutes M`: start no new run after M minutes;
+//! - `--cache FILE`: record runs in FILE (default validation/paper/runs.json);
+//!   every `validation/paper/runs*.json` is read.
 
 use perinet::reproduce::{measure, Measures};
 use perinet::scene::Scene;
@@ -577,8 +579,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map_or(f64::INFINITY, |m| 60.0 * m);
     let out = root().join("validation/paper");
     std::fs::create_dir_all(&out)?;
-    let cache_path = out.join("runs.json");
+    // `--cache FILE`: another cache (for a second sweep beside a first);
+    // entries of every `runs*.json` in validation/paper/ are read.
+    let cache_path = args
+        .iter()
+        .position(|a| a == "--cache")
+        .and_then(|k| args.get(k + 1))
+        .map_or_else(|| out.join("runs.json"), PathBuf::from);
     let mut cache = load_cache(&cache_path);
+    for e in std::fs::read_dir(&out)? {
+        let p = e?.path();
+        let n = p
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        if n.starts_with("runs") && n.ends_with(".json") && p != cache_path {
+            for (k, v) in load_cache(&p) {
+                cache.entry(k).or_insert(v);
+            }
+        }
+    }
     let start = Instant::now();
     if !from_json {
         // Cheap runs first: the plan in order, seeds in order.
@@ -625,7 +645,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             measures: m,
                         },
                     );
-                    save_cache(&cache_path, &cache)?;
+                    // Merge with what is on disk (another sweep may share it).
+                    let mut disk = load_cache(&cache_path);
+                    let k = key(scene, seed, &v.name());
+                    disk.insert(k.clone(), cache[&k].clone());
+                    save_cache(&cache_path, &disk)?;
                     // Keep only the first seed's base runs (the pictures).
                     if !(seed == 0 && v == Variant::Base) {
                         let _ = std::fs::remove_dir_all(&dir);
