@@ -48,6 +48,27 @@ impl Variant {
     }
 }
 
+/// What is run, in this order (cheap first, so an interrupted sweep has
+/// the most complete tables): (test index, scene index, variant, seeds).
+const PLAN: [(usize, usize, Variant, u64); 16] = [
+    (0, 0, Variant::Base, SEEDS),
+    (1, 0, Variant::Base, SEEDS),
+    (1, 0, Variant::Dt(2), SEEDS),
+    (0, 0, Variant::Dt(2), SEEDS),
+    (1, 0, Variant::Dt(4), 2),
+    (0, 0, Variant::Dt(4), 2),
+    (0, 0, Variant::Horizon(4.0), 3),
+    (1, 0, Variant::Horizon(4.0), 3),
+    (0, 1, Variant::Base, SEEDS),
+    (1, 1, Variant::Base, SEEDS),
+    (1, 1, Variant::Dt(2), 3),
+    (2, 0, Variant::Base, SEEDS),
+    (2, 0, Variant::Dt(2), 2),
+    (2, 1, Variant::Base, 1),
+    (0, 1, Variant::Dt(2), 1),
+    (1, 1, Variant::Dt(4), 1),
+];
+
 /// One of the paper's tests: a scene without and one with van der Waals.
 struct Test {
     id: &'static str,
@@ -62,8 +83,6 @@ struct Test {
     paper: &'static str,
     /// What the scene had to assume.
     assumed: &'static str,
-    /// (scene index, variant, seeds) to run.
-    plan: &'static [(usize, Variant, u64)],
 }
 
 const TESTS: [Test; 3] = [
@@ -76,14 +95,6 @@ const TESTS: [Test; 3] = [
         view: View::Top,
         paper: "Two orthogonal families of fibers (σ = 0.15) in a 200 × 200 × 5 nm box, fibers of 100 nodes and 200 nm, 1 nm diameter; the right end (x ∈ [85, 100] nm) held, the left end pulled at 20 nm/ns in −x, initial velocities linear in x. Figure 3b shows the network at 4.5 ns with van der Waals forces, figure 3c without; \"the importance of including the molecular forces is demonstrated\". Darker is higher strain energy (log scale).",
         assumed: "The paper gives no number of fibers, no density, no crossover strength and no van der Waals parameters. The scenes (scenes/membrane.toml and test1_*.toml) assume 2 × 40 fibers, 1200 kg/m³, crossovers bonded with stiffness and stretch factors from the scene, contact of the fiber form within 1 nm, and Lennard-Jones van der Waals with ε and σ of scenes/test1_stretch_vdw.toml, shifted and capped. So the comparison is qualitative: the paper's figures against ours, and the size of the van der Waals effect on numbers the paper does not give.",
-        plan: &[
-            (0, Variant::Base, SEEDS),
-            (1, Variant::Base, SEEDS),
-            (0, Variant::Dt(2), SEEDS),
-            (0, Variant::Dt(4), 2),
-            (0, Variant::Horizon(4.0), 3),
-            (1, Variant::Dt(2), 2),
-        ],
     },
     Test {
         id: "test2",
@@ -94,15 +105,6 @@ const TESTS: [Test; 3] = [
         view: View::Top,
         paper: "The membrane of Test 1; only the left end moves, at 50 nm/ns in +y, initial velocities linear in x (zero at the right end). Figures 4a, 4b: with van der Waals forces at 2.35 and 3.1 ns; 4c, 4d: without, at the same times. \"The dynamics, fracture patterns, and damage are drastically influenced by the inclusion of the nanoscale effects via van der Waals forces.\"",
         assumed: "As Test 1 (scenes/test2_*.toml): the same assumed fiber count, density, crossover and van der Waals parameters.",
-        plan: &[
-            (0, Variant::Base, SEEDS),
-            (1, Variant::Base, SEEDS),
-            (0, Variant::Dt(2), SEEDS),
-            (0, Variant::Dt(4), 2),
-            (0, Variant::Horizon(4.0), 3),
-            (1, Variant::Dt(2), 3),
-            (1, Variant::Dt(4), 1),
-        ],
     },
     Test {
         id: "test3",
@@ -113,11 +115,6 @@ const TESTS: [Test; 3] = [
         view: View::Side,
         paper: "About 150 polymer chains (σ = 0.4, 1 nm diameter, 60 % volume fraction) in a cylinder of radius 24 nm around two CNTs (E = 40.5 GPa); chains held beyond a radius of 20 nm; the top of the left CNT pulled at 25 nm/ns; chains at rest initially; van der Waals forces included. Figure 5b and 5c: log strain energy at 0.35 and 0.67 ns, half of the system shown. The paper notes out-of-plane motion of the tubes and a shielding effect of the CNT at rest. It gives no pull-out force.",
         assumed: "The paper gives no chain length, CNT wall geometry or density, interface bond strength or van der Waals parameters; scenes/composite.toml and test3_*.toml assume 150 chains of 175 nodes, tubes of 19 nodes a ring at 1 nm, wall 0.34 nm, chain–CNT bonds within 1.5 nm. The paper's Test 3 has van der Waals forces; the run without them is ours, to size their effect.",
-        plan: &[
-            (0, Variant::Base, SEEDS),
-            (1, Variant::Base, 2),
-            (0, Variant::Dt(2), 2),
-        ],
     },
 ];
 
@@ -602,8 +599,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     if !from_json {
         // Cheap runs first: the plan in order, seeds in order.
-        for t in &TESTS {
-            for &(si, v, n) in t.plan {
+        for &(ti, si, v, n) in &PLAN {
+            let t = &TESTS[ti];
+            {
                 let scene = t.scenes[si];
                 if only.as_ref().is_some_and(|o| !o.iter().any(|s| s == scene)) {
                     continue;
