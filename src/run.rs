@@ -308,6 +308,12 @@ impl Stop {
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     let mut sim = Simulation::from_scene(scene)?;
     let stop = Stop::of(scene, &sim, opts.steps)?;
+    // The set-up evaluation computed the energies of step 0: a state whose
+    // energy is not finite is refused before anything is written.
+    let e0 = sim.energies();
+    if let Some((col, v)) = e0.non_finite() {
+        return Err(initial_state_error(scene, &col, v));
+    }
     prepare_out_dir(opts)?;
     // Everything that can fail on input has been checked: create the files.
     create_out_dir(&opts.out)?;
@@ -336,10 +342,41 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         fingerprint,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
-    // The set-up evaluation computed the energies of step 0.
-    let e0 = sim.energies();
     outs.energy_row(&e0)?;
     drive(scene, &mut sim, &mut outs, stop, opts)
+}
+
+/// The refusal of an initial state whose energy (column `col` of
+/// `energy.csv`, value `v`) is not finite: when it is the kinetic energy,
+/// it names the largest velocity the scene gives (an initial velocity or a
+/// velocity boundary), which overflowed it.
+fn initial_state_error(scene: &Scene, col: &str, v: f64) -> Error {
+    let big = |a: &[f64; 3]| a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut given: Vec<(String, [f64; 3])> = Vec::new();
+    if let Some(iv) = &scene.initial_velocity {
+        given.push(("initial_velocity.velocity_from".into(), iv.velocity_from));
+        given.push(("initial_velocity.velocity_to".into(), iv.velocity_to));
+    }
+    for (k, b) in scene.boundary.iter().enumerate() {
+        if let Some(u) = b.velocity_nm_per_ns {
+            given.push((format!("boundary[{k}].velocity_nm_per_ns"), u));
+        }
+    }
+    let fastest = given
+        .into_iter()
+        .max_by(|a, b| big(&a.1).total_cmp(&big(&b.1)));
+    match fastest {
+        Some((field, u)) if matches!(col, "kinetic" | "total" | "residual") => Error::invalid(
+            field,
+            format!("{u:?}"),
+            format!("the {col} energy at step 0 is {v}: the velocity is too large for the energy to be a finite number (no energy.csv row may hold it)"),
+        ),
+        _ => Error::invalid(
+            format!("energy.csv column `{col}` at step 0"),
+            v,
+            "the initial state's energy is not finite (an input overflowed it): refused before writing anything",
+        ),
+    }
 }
 
 /// Resumes the run in `dir` from its last checkpoint; the result is bit
@@ -528,6 +565,16 @@ fn drive(
         let want = next.is_multiple_of(every) || last || is_frame || is_dump;
         match sim.step(want) {
             Ok(Some(e)) => {
+                // A row with a value that is not finite is not written:
+                // the run stops as unstable, naming the column.
+                if let Some((col, v)) = e.non_finite() {
+                    status = "unstable";
+                    failure = Some(sim.unstable(format!(
+                        "the energy.csv row of step {} would hold {col} = {v} (not written)",
+                        e.step
+                    )));
+                    break;
+                }
                 if next.is_multiple_of(every) || last {
                     outs.energy_row(&e)?;
                 }

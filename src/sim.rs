@@ -82,6 +82,36 @@ pub struct Energies {
     pub reactions: Vec<Vec3>,
 }
 
+impl Energies {
+    /// The first value of the row that is not finite, as (its
+    /// `energy.csv` column, the value): such a row is never written.
+    pub fn non_finite(&self) -> Option<(String, f64)> {
+        let mut cols: Vec<(String, f64)> = vec![
+            ("time".into(), self.time),
+            ("kinetic".into(), self.kinetic),
+            ("strain".into(), self.strain),
+        ];
+        cols.extend(self.terms.iter().map(|(n, v)| (n.to_string(), *v)));
+        cols.extend([
+            ("total".into(), self.total),
+            ("external_work".into(), self.external_work),
+            ("broken_energy".into(), self.broken_energy),
+            ("critical_energy".into(), self.critical_energy),
+            ("switched_energy".into(), self.switched_energy),
+            ("residual".into(), self.residual),
+            ("dt".into(), self.dt),
+            ("damage_max".into(), self.damage_max),
+            ("damage_mean".into(), self.damage_mean),
+        ]);
+        for (k, f) in self.reactions.iter().enumerate() {
+            for (ax, v) in ["x", "y", "z"].iter().zip(f.iter()) {
+                cols.push((format!("reaction {k} f{ax}"), *v));
+            }
+        }
+        cols.into_iter().find(|(_, v)| !v.is_finite())
+    }
+}
+
 /// A running simulation.
 pub struct Simulation {
     /// The model (bonds carry their broken flags).
@@ -147,6 +177,81 @@ pub enum StepLimit {
     Displacement,
 }
 
+/// The error for a node whose bonds have no usable stiffness (not finite,
+/// or a stable time step of 0): it names the input of the node's body
+/// farthest from an ordinary value (log scale, against 1 nm, 1 GPa,
+/// 1000 kg/m³ and a horizon factor of 3), which is the one that overflowed,
+/// and lists the others.
+fn stiffness_error(scene: &Scene, model: &Model, node: usize, what: &str) -> Error {
+    let g = model.nodes.group[node] as usize;
+    let (nf, nc, nb) = (scene.families.len(), scene.cnts.len(), scene.blocks.len());
+    let m = model.nodes.material[node] as usize;
+    let mut cands: Vec<(String, f64, f64)> = Vec::new();
+    let (body, name) = if g < nf {
+        let f = &scene.families[g];
+        cands.push((format!("families[{g}].spacing_nm"), f.spacing_nm, 1.0));
+        cands.push((format!("families[{g}].diameter_nm"), f.diameter_nm, 1.0));
+        ("family", f.name.as_str())
+    } else if g < nf + nc {
+        let k = g - nf;
+        let c = &scene.cnts[k];
+        cands.push((format!("cnts[{k}].ring_spacing_nm"), c.ring_spacing_nm, 1.0));
+        cands.push((format!("cnts[{k}].diameter_nm"), c.diameter_nm, 1.0));
+        cands.push((
+            format!("cnts[{k}].wall_thickness_nm"),
+            c.wall_thickness_nm,
+            1.0,
+        ));
+        ("CNT", c.name.as_str())
+    } else if g < nf + nc + nb {
+        let k = g - nf - nc;
+        let b = &scene.blocks[k];
+        cands.push((format!("blocks[{k}].spacing_nm"), b.spacing_nm, 1.0));
+        ("block", b.name.as_str())
+    } else {
+        let k = g - nf - nc - nb;
+        let d = &scene.lammps_data[k];
+        cands.push((format!("lammps_data[{k}].spacing_nm"), d.spacing_nm, 1.0));
+        ("lammps_data", d.name.as_str())
+    };
+    if let Some(mat) = scene.materials.get(m) {
+        cands.push((
+            format!("materials[{m}].youngs_modulus_gpa"),
+            mat.youngs_modulus_gpa,
+            1.0,
+        ));
+        cands.push((
+            format!("materials[{m}].density_kg_per_m3"),
+            mat.density_kg_per_m3,
+            1000.0,
+        ));
+    }
+    cands.push((
+        "bonds.horizon_factor".into(),
+        scene.bonds.horizon_factor,
+        3.0,
+    ));
+    let far = |v: f64, r: f64| (v.abs() / r).log10().abs();
+    let (field, value, _) = cands
+        .iter()
+        .max_by(|a, b| far(a.1, a.2).total_cmp(&far(b.1, b.2)))
+        .cloned()
+        .unwrap_or_default();
+    let inputs: Vec<String> = cands
+        .iter()
+        .map(|(f, v, _)| format!("{f} = {v:?}"))
+        .collect();
+    Error::invalid(
+        field,
+        format!("{value:?}"),
+        format!(
+            "the bond stiffness of node {} ({body} `{name}`) {what}: an input of the body is out of the range floats can carry ({})",
+            node + 1,
+            inputs.join(", ")
+        ),
+    )
+}
+
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
 
@@ -207,7 +312,20 @@ impl Simulation {
         if let Some(v) = vdw {
             terms.push(Box::new(v));
         }
+        // A bond whose stiffness overflows (or is 0 × ∞) gives no time step:
+        // refused naming the input that caused it, not run.dt_ns.
+        if let Some(i) = (0..n).find(|&i| !model.bond_stiffness(i).is_finite()) {
+            return Err(stiffness_error(scene, &model, i, "is not finite"));
+        }
         let (stable, stable_node) = model.stable_dt();
+        if let (Some(i), false) = (stable_node, stable > 0.0) {
+            return Err(stiffness_error(
+                scene,
+                &model,
+                i,
+                "gives a stable time step of 0 ns",
+            ));
+        }
         let run = &scene.run;
         let dt = match run.dt_ns {
             Some(dt) => {
@@ -578,7 +696,8 @@ impl Simulation {
         Ok(())
     }
 
-    fn unstable(&self, detail: String) -> Error {
+    /// An [`Error::Unstable`] at the current step, with `detail`.
+    pub fn unstable(&self, detail: String) -> Error {
         Error::Unstable {
             step: self.state.step,
             time_ns: self.time(),
@@ -670,5 +789,49 @@ impl Simulation {
     /// Reaction forces of the last evaluation, nN, per constraint.
     pub fn reactions(&self) -> &[Vec3] {
         &self.reactions
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row() -> Energies {
+        Energies {
+            step: 3,
+            time: 0.1,
+            dt: 0.01,
+            kinetic: 1.0,
+            strain: 2.0,
+            terms: vec![("contact", 0.5)],
+            total: 3.5,
+            external_work: 0.0,
+            broken_energy: 0.0,
+            switched_energy: 0.0,
+            critical_energy: 0.0,
+            residual: 0.0,
+            broken_bonds: 0,
+            damage_max: 0.0,
+            damage_mean: 0.0,
+            damaged_nodes: 0,
+            reactions: vec![Vec3::zeros()],
+        }
+    }
+
+    /// The guard that keeps non-finite values out of energy.csv names the
+    /// first such column.
+    #[test]
+    fn non_finite_names_the_first_column() {
+        assert_eq!(row().non_finite(), None);
+        let mut e = row();
+        e.terms[0].1 = f64::NAN;
+        e.total = f64::INFINITY;
+        assert_eq!(e.non_finite().map(|c| c.0), Some("contact".to_string()));
+        let mut e = row();
+        e.reactions[0].y = f64::NEG_INFINITY;
+        assert_eq!(
+            e.non_finite(),
+            Some(("reaction 0 fy".to_string(), f64::NEG_INFINITY))
+        );
     }
 }

@@ -208,3 +208,33 @@ fn shipped_scenes_serialize_to_a_fixed_point() {
     }
     assert!(n > 10, "{n} scenes");
 }
+
+/// An initial velocity (or a velocity boundary) so large that the step-0
+/// kinetic energy is not a finite number is refused before anything is
+/// written, naming the velocity and its value: no `inf` in energy.csv.
+#[test]
+fn a_non_finite_step_zero_energy_is_refused_before_writing() {
+    let d = tmp_dir("inf_energy");
+    let scene = scene_file(&d, "block.toml");
+    let out = d.join("out");
+    for (set, field) in [
+        (
+            "initial_velocity.velocity_to=[1e300, 0, 0]",
+            "`initial_velocity.velocity_to` = [1e300, 0.0, 0.0]",
+        ),
+        (
+            "boundary.1.velocity_nm_per_ns=[0, 1e300, 0]",
+            "`boundary[1].velocity_nm_per_ns` = [0.0, 1e300, 0.0]",
+        ),
+    ] {
+        let o = run(&scene, &out, &["--set", set]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(
+            e.contains(field) && e.contains("kinetic energy at step 0 is inf"),
+            "{e}"
+        );
+        assert!(!e.contains("valid up to the last row"), "{e}");
+        assert!(!out.exists(), "{set}: wrote {}", out.display());
+    }
+}

@@ -1,8 +1,9 @@
 //! Scene input tests, in the style of lumol's input tests.
 //!
 //! - `tests/scenes/good/*.toml` must load and generate.
-//! - `tests/scenes/bad/NAME.toml` must be rejected (by loading or by
-//!   generation), and the error message must contain every non-empty line
+//! - `tests/scenes/bad/NAME.toml` must be rejected (by loading, by
+//!   generation or by building the simulation: bonds, time step, initial
+//!   state), and the error message must contain every non-empty line
 //!   of `tests/scenes/bad/NAME.expected` (the field path or key, and the
 //!   value; `line L, column C` for schema errors).
 //!
@@ -43,6 +44,15 @@ fn load_and_generate(path: &Path, sets: &[String]) -> Result<(Scene, Network), S
     let scene = Scene::from_file(path, sets).map_err(|e| e.to_string())?;
     let net = network::generate(&scene).map_err(|e| e.to_string())?;
     Ok((scene, net))
+}
+
+/// Loads a scene file and builds its simulation (network, bonds, time
+/// step, initial state), as `perinet run` does before writing anything;
+/// the error as displayed.
+fn load_and_build(path: &Path) -> Result<(), String> {
+    let scene = Scene::from_file(path, &[]).map_err(|e| e.to_string())?;
+    perinet::sim::Simulation::from_scene(&scene).map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Checks a generated network against its scene: bodies and node counts,
@@ -152,6 +162,10 @@ const REQUIRED_BAD: &[&str] = &[
     "inf_box_corner",
     "removed_density_ag_per_nm3",
     "steps_and_duration",
+    "tiny_spacing",
+    "family_nodes_per_fiber_too_many",
+    "nan_initial_velocity_from",
+    "zero_atoms_lammps_data",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against
@@ -182,8 +196,8 @@ fn check_bad_dir(dir: &Path) -> Vec<String> {
             .filter(|l| !l.is_empty())
             .collect();
         assert!(!needles.is_empty(), "{} is empty", expected_path.display());
-        match load_and_generate(path, &[]) {
-            Ok(_) => failures.push(format!("{name}: accepted, but it is a bad scene")),
+        match load_and_build(path) {
+            Ok(()) => failures.push(format!("{name}: accepted, but it is a bad scene")),
             Err(msg) => {
                 for n in &needles {
                     if !msg.contains(n) {

@@ -334,6 +334,13 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     for (di, d) in scene.lammps_data.iter().enumerate() {
         let path = scene.base_dir.join(&d.path);
         let atoms = crate::lammps::read_peri_data(&path)?;
+        if atoms.is_empty() {
+            return Err(Error::invalid(
+                format!("lammps_data[{di}].path"),
+                path.display(),
+                "the data file has no atoms (`0 atoms`): a lammps_data body needs at least one",
+            ));
+        }
         let group = groups.len() as u32;
         let body = bodies.len() as u32;
         let start = nodes.len();

@@ -257,12 +257,23 @@ impl Scene {
         const MAX_NODES: u128 = (i32::MAX as u128) / 3;
         let mut total: u128 = 0;
         for (i, f) in self.families.iter().enumerate() {
-            total += f.count as u128 * f.nodes_per_fiber as u128;
+            let nodes = f.count as u128 * f.nodes_per_fiber as u128;
+            total += nodes;
             if total > MAX_NODES {
+                // Blame the factor that makes the family too big: the
+                // larger one (count on a tie), naming both.
+                let (key, value) = if f.nodes_per_fiber > f.count {
+                    ("nodes_per_fiber", f.nodes_per_fiber)
+                } else {
+                    ("count", f.count)
+                };
                 return Err(Error::invalid(
-                    format!("families[{i}].count"),
-                    f.count,
-                    format!("the scene would exceed {MAX_NODES} nodes"),
+                    format!("families[{i}].{key}"),
+                    value,
+                    format!(
+                        "count × nodes_per_fiber = {} × {} = {nodes} nodes: the scene would exceed {MAX_NODES} nodes",
+                        f.count, f.nodes_per_fiber
+                    ),
                 ));
             }
         }
@@ -502,7 +513,14 @@ impl Scene {
                     "must be 0 (x), 1 (y) or 2 (z)",
                 ));
             }
-            if !(iv.from_nm.is_finite() && iv.to_nm.is_finite()) || iv.from_nm == iv.to_nm {
+            if !iv.from_nm.is_finite() {
+                return Err(Error::invalid(
+                    "initial_velocity.from_nm",
+                    iv.from_nm,
+                    "must be finite",
+                ));
+            }
+            if !iv.to_nm.is_finite() || iv.from_nm == iv.to_nm {
                 return Err(Error::invalid(
                     "initial_velocity.to_nm",
                     iv.to_nm,
