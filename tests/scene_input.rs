@@ -166,6 +166,7 @@ const REQUIRED_BAD: &[&str] = &[
     "family_nodes_per_fiber_too_many",
     "nan_initial_velocity_from",
     "zero_atoms_lammps_data",
+    "steps_out_of_range",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against
@@ -459,4 +460,46 @@ fn lammps_data_density_other_than_the_material_is_an_error() {
     std::fs::write(root.join("nodes.data"), fixed).unwrap();
     load_and_generate(&root.join("s.toml"), &[]).expect("matching densities");
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A `--set` type error names the element's path with its index, whether
+/// the override wrote `families.1.count` or `families[1].count`; both
+/// forms address the same value.
+#[test]
+fn set_type_errors_name_the_indexed_path() {
+    for spec in ["families[1].count=abc", "families.1.count=abc"] {
+        let e = set_error(&[spec]);
+        assert!(e.contains("in `families[1].count`"), "{spec}: {e}");
+        assert!(e.contains("\"abc\""), "{spec}: {e}");
+    }
+    let e = set_error(&["families[0].direction[1]=x"]);
+    assert!(e.contains("in `families[0].direction[1]`"), "{e}");
+    let sets = vec!["families[1].count=3".to_string()];
+    let s = Scene::from_file(&membrane(), &sets).expect("a bracket index is an index");
+    assert_eq!(s.families[1].count, 3);
+    for bad in ["families[x].count=1", "families[0]].count=1", "[0].count=1"] {
+        let e = set_error(&[bad]);
+        assert!(e.contains("bad key path"), "{bad}: {e}");
+    }
+}
+
+/// An integer beyond TOML's 64 bits, given by `--set` or in a file, is
+/// out of range for its field (not "invalid type: string"), naming it.
+#[test]
+fn integers_beyond_64_bits_are_out_of_range_naming_the_field() {
+    for v in [
+        "18446744073709551615",
+        "9223372036854775808",
+        "-9223372036854775809",
+    ] {
+        let e = set_error(&[&format!("run.steps={v}")]);
+        assert!(
+            e.contains(&format!("`run.steps` = {v}")) && e.contains("out of range"),
+            "{v}: {e}"
+        );
+        assert!(!e.contains("invalid type"), "{e}");
+    }
+    // A word of digits that is no TOML integer stays a string.
+    let s = Scene::from_file(&membrane(), &["name=007".to_string()]).expect("a name");
+    assert_eq!(s.name, "007");
 }

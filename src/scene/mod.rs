@@ -287,10 +287,8 @@ fn resolve_extends(path: &Path, mut table: toml::Table, depth: usize) -> Result<
             format!("{origin}: cannot read {}: {e}", base_path.display()),
         )
     })?;
-    let base_table: toml::Table = toml::from_str(&text).map_err(|e| Error::SceneParse {
-        path: base_path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let base_table: toml::Table = toml::from_str(&text)
+        .map_err(|e| text_error(&base_path.display().to_string(), &text, e))?;
     let mut base_table = base_table;
     anchor_data_paths(&mut base_table, &base_path);
     let mut merged = resolve_extends(&base_path, base_table, depth + 1)?;
@@ -315,6 +313,64 @@ fn anchor_data_paths(table: &mut toml::Table, base_path: &Path) {
             }
         }
     }
+}
+
+/// What an integer beyond TOML's range is told: scene integers are 64-bit
+/// signed.
+pub const INTEGER_RANGE: &str = "out of range: scene integers are 64-bit signed (TOML), from -9223372036854775808 to 9223372036854775807";
+
+/// The error of a scene text that is not valid TOML (or does not match
+/// the schema): the parser's message (with line and column), plus the
+/// dotted key path of the line it points at (`in run.steps`), and for an
+/// integer beyond 64 bits the range a scene integer has.
+pub(crate) fn text_error(origin: &str, text: &str, e: toml::de::Error) -> Error {
+    let mut message = e.to_string();
+    if e.message().contains("value was too large") || e.message().contains("value was too small") {
+        message = format!("{}: {INTEGER_RANGE}", message.trim_end());
+    }
+    if let Some(path) = e.span().and_then(|sp| key_path_at(text, sp.start)) {
+        if !message.contains(&format!("in `{path}`")) {
+            message = format!("{}\nin `{path}`", message.trim_end());
+        }
+    }
+    Error::SceneParse {
+        path: origin.to_string(),
+        message,
+    }
+}
+
+/// The dotted key path (`families[1].count`) of the `key = value` line of
+/// `text` holding byte `offset`, from the table headers above it; `None`
+/// where the line is no such line.
+fn key_path_at(text: &str, offset: usize) -> Option<String> {
+    let upto = text.get(..offset.min(text.len()))?;
+    let line_no = upto.matches('\n').count();
+    let mut prefix = String::new();
+    let mut arrays: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    for (k, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if k == line_no {
+            let (key, _) = t.split_once('=')?;
+            let key = key.trim().trim_matches('"');
+            if key.is_empty() || key.starts_with('#') || key.starts_with('[') {
+                return None;
+            }
+            return Some(if prefix.is_empty() {
+                key.to_string()
+            } else {
+                format!("{prefix}.{key}")
+            });
+        }
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let name = name.trim().to_string();
+            let n = arrays.entry(name.clone()).or_insert(0);
+            prefix = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            prefix = name.trim().to_string();
+        }
+    }
+    None
 }
 
 /// For an `unknown field` error of a merged scene, adds the line of the
@@ -401,10 +457,7 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 impl Scene {
     /// Parses scene text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str, sets: &[String]) -> Result<Scene> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| Error::SceneParse {
-            path: origin.to_string(),
-            message: e.to_string(),
-        })?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| text_error(origin, text, e))?;
         Scene::from_table(table, Some(text), origin, sets)
     }
 
@@ -421,17 +474,24 @@ impl Scene {
             overrides::apply(&mut table, s)?;
         }
         reject_removed_keys(&table)?;
-        let parse_err = |e: toml::de::Error| Error::SceneParse {
-            path: origin.to_string(),
-            message: e.to_string(),
-        };
         let text = text.filter(|_| sets.is_empty());
         // Schema errors of the file's own text first (they carry lines).
-        let from_text: Option<Scene> = text.map(toml::from_str).transpose().map_err(parse_err)?;
+        let from_text: Option<Scene> = match text {
+            Some(t) => Some(toml::from_str(t).map_err(|e| text_error(origin, t, e))?),
+            None => None,
+        };
         // The preset is the lowest layer: it fills only keys still absent.
         let scene = match (preset::apply(&mut table)?, from_text) {
             (false, Some(s)) => s,
-            _ => Scene::deserialize(toml::Value::Table(table)).map_err(parse_err)?,
+            // The path of a schema error with its array indices
+            // (`families[1].count`: the table's own errors drop them).
+            _ => serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                let path = e.path().to_string();
+                Error::SceneParse {
+                    path: origin.to_string(),
+                    message: format!("{}\nin `{path}`", e.into_inner().message().trim_end()),
+                }
+            })?,
         };
         scene.validate()?;
         Ok(scene)
@@ -448,10 +508,8 @@ impl Scene {
     pub fn from_file(path: &Path, sets: &[String]) -> Result<Scene> {
         let text = read_scene_text(path)?;
         let origin = path.display().to_string();
-        let table: toml::Table = toml::from_str(&text).map_err(|e| Error::SceneParse {
-            path: origin.clone(),
-            message: e.to_string(),
-        })?;
+        let table: toml::Table =
+            toml::from_str(&text).map_err(|e| text_error(&origin, &text, e))?;
         let mut s = match table
             .get("extends")
             .and_then(|v| v.as_str())

@@ -34,7 +34,10 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
     let (path, raw) = spec
         .split_once('=')
         .ok_or_else(|| Error::Override(spec.into(), "expected key.path=value".into()))?;
-    let path = path.trim();
+    // `families[1].count` is `families.1.count`.
+    let path = dotted(path.trim())
+        .ok_or_else(|| Error::Override(spec.into(), format!("bad key path `{}`", path.trim())))?;
+    let path = path.as_str();
     if path.is_empty() || path.split('.').any(str::is_empty) {
         return Err(Error::Override(
             spec.into(),
@@ -42,6 +45,15 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
         ));
     }
     let value = parse_value(raw.trim());
+    if let Value::String(v) = &value {
+        if is_integer_literal(v) {
+            return Err(Error::invalid(
+                spec.split_once('=').map_or(path, |p| p.0.trim()),
+                v,
+                super::INTEGER_RANGE,
+            ));
+        }
+    }
     let keys: Vec<&str> = path.split('.').collect();
     if keys[0] == "extends" {
         return Err(Error::Override(
@@ -106,6 +118,50 @@ fn display_path(p: &str) -> String {
     } else {
         p.into()
     }
+}
+
+/// A key path with `[N]` indices written as `.N` (`families[1].count` →
+/// `families.1.count`); `None` for a bracket that is not `[digits]` after
+/// a key.
+fn dotted(path: &str) -> Option<String> {
+    let mut out = String::with_capacity(path.len());
+    let mut rest = path;
+    while let Some(open) = rest.find(['[', ']']) {
+        let (head, tail) = rest.split_at(open);
+        let inner = tail.strip_prefix('[')?;
+        let close = inner.find(']')?;
+        let index = &inner[..close];
+        let ok = !index.is_empty()
+            && index.bytes().all(|b| b.is_ascii_digit())
+            && !(head.is_empty() && out.is_empty());
+        if !ok {
+            return None;
+        }
+        out.push_str(head);
+        out.push('.');
+        out.push_str(index);
+        rest = &inner[close + 1..];
+    }
+    out.push_str(rest);
+    Some(out)
+}
+
+/// Whether `s` is a decimal integer beyond TOML's 64-bit signed range
+/// (which [`parse_value`] would otherwise take as a string).
+fn is_integer_literal(s: &str) -> bool {
+    let (neg, d) = match s.strip_prefix('-') {
+        Some(d) => (true, d),
+        None => (false, s.strip_prefix('+').unwrap_or(s)),
+    };
+    let digits: String = d.chars().filter(|&c| c != '_').collect();
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return false;
+    }
+    if digits.len() > 1 && digits.starts_with('0') {
+        return false; // not a TOML integer at all (`007` is a word)
+    }
+    let limit = if neg { 1u128 << 63 } else { (1u128 << 63) - 1 };
+    digits.len() > 38 || digits.parse::<u128>().is_ok_and(|v| v > limit)
 }
 
 fn parse_value(raw: &str) -> Value {
