@@ -167,6 +167,8 @@ const REQUIRED_BAD: &[&str] = &[
     "nan_initial_velocity_from",
     "zero_atoms_lammps_data",
     "steps_out_of_range",
+    "block_named_like_family",
+    "two_blocks_one_name",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against

@@ -213,7 +213,49 @@ impl Scene {
         self.validate_physics()
     }
 
+    /// Families, CNTs, blocks and lammps_data bodies share one namespace:
+    /// a boundary's `groups` select by name, so a second body of a name
+    /// would be silently left out of it.
+    fn validate_group_names(&self) -> Result<()> {
+        let names: Vec<(String, &str)> = [
+            (
+                "families",
+                self.families
+                    .iter()
+                    .map(|x| x.name.as_str())
+                    .collect::<Vec<_>>(),
+            ),
+            ("cnts", self.cnts.iter().map(|x| x.name.as_str()).collect()),
+            (
+                "blocks",
+                self.blocks.iter().map(|x| x.name.as_str()).collect(),
+            ),
+            (
+                "lammps_data",
+                self.lammps_data.iter().map(|x| x.name.as_str()).collect(),
+            ),
+        ]
+        .into_iter()
+        .flat_map(|(kind, v)| {
+            v.into_iter()
+                .enumerate()
+                .map(move |(i, n)| (format!("{kind}[{i}]"), n))
+        })
+        .collect();
+        for (k, (field, name)) in names.iter().enumerate() {
+            if let Some((first, _)) = names[..k].iter().find(|(_, n)| n == name) {
+                return Err(Error::invalid(
+                    format!("{field}.name"),
+                    name,
+                    format!("is the name of {first}: families, CNTs, blocks and lammps_data need distinct names (a boundary's groups select them by name)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn validate_physics(&self) -> Result<()> {
+        self.validate_group_names()?;
         for (i, b) in self.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{i}].{k}");
             if self.material_index(&b.material).is_none() {
