@@ -420,11 +420,32 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         violation_step: violation_in_csv(&dir.join("energy.csv"))?,
         fingerprint,
     };
+    clear_after_checkpoint(dir, meta.frames_written)?;
     let opts = RunOptions {
         out: dir.to_path_buf(),
         ..opts.clone()
     };
     drive(&scene, &mut sim, &mut outs, stop, &opts)
+}
+
+/// Before a resumed run goes on, removes what belongs to a later state than
+/// the checkpoint's: `summary.json` (of an earlier invocation; a resumed run
+/// killed before its end must not leave a "completed" beside it) and the
+/// frames numbered from `frames_written` on (of a killed invocation past
+/// the checkpoint), as `energy.csv` and the dump are truncated to it.
+fn clear_after_checkpoint(dir: &Path, frames_written: usize) -> Result<()> {
+    for name in run_outputs(dir)? {
+        let stale = name == "summary.json"
+            || (is_frame_file(&name)
+                && name[6..name.len() - 4]
+                    .parse::<usize>()
+                    .map_or(true, |k| k >= frames_written));
+        if stale {
+            let p = dir.join(&name);
+            std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+        }
+    }
+    Ok(())
 }
 
 /// The step of the first row of an `energy.csv` (as truncated to the

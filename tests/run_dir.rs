@@ -238,3 +238,39 @@ fn a_non_finite_step_zero_energy_is_refused_before_writing() {
         assert!(!out.exists(), "{set}: wrote {}", out.display());
     }
 }
+
+/// A resumed run removes what is newer than its checkpoint before it goes
+/// on: the earlier invocation's summary.json (killed, the resumed run must
+/// not leave a "completed" behind) and frames numbered past the
+/// checkpoint's count.
+#[test]
+fn a_killed_resume_leaves_no_stale_summary_or_frames() {
+    let d = tmp_dir("stale_summary");
+    let scene = scene_file(&d, "block.toml");
+    let out = d.join("out");
+    let o = run(&scene, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("summary.json").exists());
+    let done = std::fs::metadata(out.join("energy.csv")).unwrap().len();
+    // frame_0000 is the run's own (at the end); frame_0007 is stale.
+    assert!(out.join("frame_0000.vtk").exists());
+    std::fs::write(out.join("frame_0007.vtk"), "stale").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .args(["run", "--quiet", "--steps", "100000000", "--resume"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while std::fs::metadata(out.join("energy.csv")).unwrap().len() <= done {
+        assert!(t.elapsed().as_secs() < 60, "the resumed run wrote no row");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!out.join("summary.json").exists(), "a stale summary.json");
+    assert!(!out.join("frame_0007.vtk").exists(), "a stale frame");
+    assert!(out.join("frame_0000.vtk").exists());
+}
