@@ -274,3 +274,44 @@ fn a_killed_resume_leaves_no_stale_summary_or_frames() {
     assert!(!out.join("frame_0007.vtk").exists(), "a stale frame");
     assert!(out.join("frame_0000.vtk").exists());
 }
+
+/// A write that fails part-way (here the file-size limit, `EFBIG`, as a
+/// full disk gives `ENOSPC`) leaves energy.csv whole up to its last row:
+/// the partial row is cut off again, and the run exits non-zero naming the
+/// file.
+#[cfg(unix)]
+#[test]
+fn a_failed_write_leaves_energy_csv_whole_to_its_last_row() {
+    let d = tmp_dir("efbig");
+    let scene = d.join("block.toml");
+    std::fs::write(
+        &scene,
+        common::PULLED_BLOCK.replace("steps = 5", "steps = 400"),
+    )
+    .unwrap();
+    let out = d.join("out");
+    // 32 blocks of 512 bytes: the rows (about 300 bytes each) cross it
+    // mid-row; SIGXFSZ ignored, so the write fails with EFBIG instead.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 32; exec \"$0\" run \"$1\" --out \"$2\" --quiet")
+        .arg(env!("CARGO_BIN_EXE_perinet"))
+        .arg(&scene)
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("energy.csv"), "{e}");
+    let text = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    assert!(
+        text.len() > 1000 && text.len() < 16384,
+        "{} bytes",
+        text.len()
+    );
+    assert!(text.ends_with('\n'), "energy.csv ends mid-row");
+    let cols = text.lines().next().unwrap().split(',').count();
+    for (k, line) in text.lines().enumerate() {
+        assert_eq!(line.split(',').count(), cols, "row {k} is not whole");
+    }
+}

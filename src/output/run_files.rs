@@ -54,25 +54,42 @@ pub fn energy_row(e: &Energies) -> String {
     r
 }
 
+/// What an [`AppendFile`] writes to: a file, or in tests a writer that
+/// fails as a full disk does.
+pub trait RecordSink: Write {
+    /// Cuts the sink back to its first `len` bytes, the next write going
+    /// there.
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()>;
+    /// Flushes it to disk.
+    fn sync(&self) -> std::io::Result<()>;
+}
+
+impl RecordSink for File {
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()> {
+        self.set_len(len)?;
+        self.seek(SeekFrom::Start(len)).map(|_| ())
+    }
+    fn sync(&self) -> std::io::Result<()> {
+        self.sync_data()
+    }
+}
+
 /// An append-only text file written in whole records: each record is one
-/// `write_all` followed by a flush, so the file is complete to its last
-/// record at any moment but a kill inside a write. Resuming truncates it to
-/// the length a checkpoint recorded.
-pub struct AppendFile {
+/// `write_all` followed by a flush, and a record that fails part-way (a
+/// full disk: `ENOSPC`) is cut off again before the error is returned, so
+/// the file is complete to its last record at any moment but a kill inside
+/// a write. Resuming truncates it to the length a checkpoint recorded.
+pub struct AppendFile<W: RecordSink = File> {
     path: PathBuf,
-    file: File,
+    file: W,
     len: u64,
 }
 
-impl AppendFile {
+impl AppendFile<File> {
     /// Creates (truncating) the file.
     pub fn create(path: &Path) -> Result<AppendFile> {
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        Ok(AppendFile {
-            path: path.into(),
-            file,
-            len: 0,
-        })
+        Ok(AppendFile::with_sink(path, file, 0))
     }
     /// Opens the file and truncates it to `len` bytes.
     pub fn reopen_at(path: &Path, len: u64) -> Result<AppendFile> {
@@ -89,21 +106,36 @@ impl AppendFile {
                 ),
             });
         }
-        file.set_len(len).map_err(|e| Error::io(path, e))?;
-        file.seek(SeekFrom::Start(len))
-            .map_err(|e| Error::io(path, e))?;
-        Ok(AppendFile {
-            path: path.into(),
-            file,
-            len,
-        })
+        file.truncate_to(len).map_err(|e| Error::io(path, e))?;
+        Ok(AppendFile::with_sink(path, file, len))
     }
-    /// Appends one record.
+}
+
+impl<W: RecordSink> AppendFile<W> {
+    /// Appends to `sink`, which holds `len` bytes (named `path` in errors).
+    pub fn with_sink(path: &Path, sink: W, len: u64) -> AppendFile<W> {
+        AppendFile {
+            path: path.into(),
+            file: sink,
+            len,
+        }
+    }
+    /// Appends one record whole, or returns the error with the sink cut
+    /// back to its last whole record.
     pub fn append(&mut self, record: &[u8]) -> Result<()> {
-        self.file
-            .write_all(record)
-            .and_then(|_| self.file.flush())
-            .map_err(|e| Error::io(&self.path, e))?;
+        if let Err(e) = self.file.write_all(record).and_then(|_| self.file.flush()) {
+            let e = match self.file.truncate_to(self.len) {
+                Ok(()) => e,
+                Err(cut) => std::io::Error::new(
+                    e.kind(),
+                    format!(
+                        "{e}; cutting the partial record off (back to {} bytes) failed too: {cut}",
+                        self.len
+                    ),
+                ),
+            };
+            return Err(Error::io(&self.path, e));
+        }
         self.len += record.len() as u64;
         Ok(())
     }
@@ -117,7 +149,11 @@ impl AppendFile {
     }
     /// Flushes to disk.
     pub fn sync(&self) -> Result<()> {
-        self.file.sync_data().map_err(|e| Error::io(&self.path, e))
+        self.file.sync().map_err(|e| Error::io(&self.path, e))
+    }
+    /// The sink (tests).
+    pub fn sink(&self) -> &W {
+        &self.file
     }
 }
 
@@ -242,4 +278,79 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A disk with `room` bytes left: writes fill it, then fail with
+    /// `ENOSPC` (a write that does not fit writes what fits first).
+    struct FullDisk {
+        data: Vec<u8>,
+        room: usize,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.data.len() >= self.room {
+                return Err(std::io::Error::from_raw_os_error(28));
+            }
+            let n = buf.len().min(self.room - self.data.len());
+            self.data.extend_from_slice(&buf[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl RecordSink for FullDisk {
+        fn truncate_to(&mut self, len: u64) -> std::io::Result<()> {
+            self.data.truncate(len as usize);
+            Ok(())
+        }
+        fn sync(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// After a full disk, the file ends with its last whole row (or frame),
+    /// never mid-line, whatever the byte the disk filled at; the error names
+    /// the file.
+    #[test]
+    fn a_full_disk_leaves_the_file_whole_up_to_its_last_record() {
+        let rows: Vec<String> = (0..20)
+            .map(|k| format!("{k},{},{}\n", k as f64 * 0.1, 1e-3 / (k + 1) as f64))
+            .collect();
+        let all: String = rows.concat();
+        for room in 0..=all.len() + 1 {
+            let disk = FullDisk {
+                data: Vec::new(),
+                room,
+            };
+            let mut f = AppendFile::with_sink(Path::new("out/energy.csv"), disk, 0);
+            let mut written = 0;
+            let mut failed = None;
+            for r in &rows {
+                match f.append(r.as_bytes()) {
+                    Ok(()) => written += 1,
+                    Err(e) => {
+                        failed = Some(e.to_string());
+                        break;
+                    }
+                }
+            }
+            let whole: String = rows[..written].concat();
+            assert_eq!(f.len(), whole.len() as u64, "room {room}");
+            assert_eq!(f.sink().data, whole.as_bytes(), "room {room}");
+            if room < all.len() {
+                let e = failed.expect("the disk filled");
+                assert!(e.contains("out/energy.csv"), "{e}");
+                assert!(e.contains("No space left"), "{e}");
+            } else {
+                assert!(failed.is_none(), "room {room}");
+            }
+        }
+    }
 }
