@@ -210,6 +210,50 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
     Csr { offsets, partner }
 }
 
+/// How many partners [`within`] would list, counted without storing them:
+/// `Ok(total)`, or once the running total exceeds `limit`, `Err((counted,
+/// scanned))`, the partners of the first `scanned` points (rounds of a
+/// fixed size, so the answer does not depend on the thread count). Lets a
+/// caller refuse a search too large to allocate before allocating it.
+pub fn count_within(
+    pos: &[Vec3],
+    cutoff: f64,
+    keep: impl Fn(usize, usize) -> bool + Sync,
+    limit: u64,
+) -> std::result::Result<u64, (u64, usize)> {
+    const BLOCK: usize = 256;
+    const ROUND: usize = 8 * BLOCK;
+    let grid = CellGrid::new(pos, cutoff);
+    let c2 = cutoff * cutoff;
+    let n = pos.len();
+    let mut total = 0u64;
+    for round in (0..n).step_by(ROUND) {
+        let end = (round + ROUND).min(n);
+        total += (round..end)
+            .step_by(BLOCK)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|b| {
+                let mut count = 0u64;
+                for i in b..(b + BLOCK).min(end) {
+                    let pi = pos[i];
+                    grid.for_each_near(&pi, |j| {
+                        let j = j as usize;
+                        if j != i && (pos[j] - pi).norm_squared() <= c2 && keep(i, j) {
+                            count += 1;
+                        }
+                    });
+                }
+                count
+            })
+            .sum::<u64>();
+        if total > limit {
+            return Err((total, end));
+        }
+    }
+    Ok(total)
+}
+
 /// The O(N²) reference of [`within`], for tests.
 pub fn brute_force_within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool) -> Csr {
     let c2 = cutoff * cutoff;
@@ -227,6 +271,22 @@ pub fn brute_force_within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn count_within_counts_what_within_lists_and_stops_at_the_limit() {
+        let pos: Vec<Vec3> = (0..3000)
+            .map(|k| Vec3::new((k % 20) as f64, ((k / 20) % 15) as f64, (k / 300) as f64))
+            .collect();
+        for cut in [0.5, 1.0, 1.8, 3.0, 100.0] {
+            let keep = |i: usize, j: usize| !(i + j).is_multiple_of(3);
+            let n = within(&pos, cut, keep).partner.len() as u64;
+            assert_eq!(count_within(&pos, cut, keep, n), Ok(n), "cut {cut}");
+            if n > 0 {
+                let (counted, scanned) = count_within(&pos, cut, keep, n - 1).unwrap_err();
+                assert!(counted > n - 1 && counted <= n && scanned <= pos.len());
+            }
+        }
+    }
 
     #[test]
     fn grid_matches_brute_force_on_a_lattice() {

@@ -169,6 +169,7 @@ const REQUIRED_BAD: &[&str] = &[
     "steps_out_of_range",
     "block_named_like_family",
     "two_blocks_one_name",
+    "huge_horizon_block",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against

@@ -1,6 +1,7 @@
 //! Bond families and their formation from the reference configuration.
 
 use super::calibrate::{micromodulus_1d, micromodulus_3d, micromodulus_chain};
+use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
@@ -323,6 +324,166 @@ pub struct Formed {
     pub body_horizon: Vec<f64>,
 }
 
+/// Bytes a bond entry takes while the bonds are formed (an estimate of the
+/// peak: the row entry, 40, the neighbour search's partner, 4, the
+/// family's partner and two parameter indices, 12, and for a wavy fiber a
+/// parameter set of its own with its hash entry, about 44).
+pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
+
+/// Most bond entries a model may have whatever the memory: i32::MAX / 4
+/// (the AVX2 loop gathers a family's parameter table at 4 × an i32 index,
+/// and a wavy fiber has about one parameter set per entry).
+pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4) as u64;
+
+/// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
+fn total_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("MemTotal:"))?
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    kb.checked_mul(1024)
+}
+
+/// The bond entries (two per bond) bond formation may allocate here: the
+/// smaller of [`MAX_BOND_ENTRIES`] and half the machine's memory at
+/// [`BUILD_BYTES_PER_ENTRY`] each; and why that bound.
+pub fn max_bond_entries() -> (u64, String) {
+    let by_mem = total_memory().map(|m| (m / 2 / BUILD_BYTES_PER_ENTRY, m));
+    match by_mem {
+        Some((e, m)) if e < MAX_BOND_ENTRIES => (
+            e,
+            format!(
+                "half of this machine's {:.1} GiB of memory at {BUILD_BYTES_PER_ENTRY} bytes per entry",
+                m as f64 / (1u64 << 30) as f64
+            ),
+        ),
+        _ => (
+            MAX_BOND_ENTRIES,
+            "the bond loop's 32-bit parameter indices".into(),
+        ),
+    }
+}
+
+/// Bond entries of a chain of `len` nodes bonded to `m` nodes on each side:
+/// 2 Σ_{k=1..m'} (len − k) with m' = min(m, len − 1).
+fn chain_entries(len: usize, m: usize) -> u128 {
+    let (l, k) = (len as u128, m.min(len.saturating_sub(1)) as u128);
+    2 * (k * l - k * (k + 1) / 2)
+}
+
+/// The search for crossover and interface bonds: the fiber and CNT
+/// positions, the cutoff, the pair filter, and the field (and value) that
+/// sets the cutoff.
+type CrossSearch<'a> = (
+    &'a [Vec3],
+    f64,
+    &'a (dyn Fn(usize, usize) -> bool + Sync),
+    (&'a str, String),
+);
+
+/// Refuses, before anything is allocated, a bond formation whose entries
+/// would exceed [`max_bond_entries`]: a cheap bound first (n_b(n_b − 1) per
+/// body and for the crossover search), and only when it is above the limit
+/// an exact count (the fibers' in closed form, the rest with
+/// [`neighbors::count_within`], stopping at the limit). The error names
+/// `bonds.horizon_factor` (a body's own bonds) or the crossover or
+/// interface distance (the search between bodies), with the estimated
+/// entries and memory.
+fn check_bond_count(
+    net: &Network,
+    spec: &BondsSpec,
+    m: usize,
+    cross: Option<CrossSearch<'_>>,
+) -> Result<()> {
+    let (limit, why) = max_bond_entries();
+    let pairs = |n: usize| (n as u128) * (n as u128).saturating_sub(1);
+    let own = |b: &crate::network::Body| match b.kind {
+        BodyKind::Fiber => chain_entries(b.len, m),
+        _ => pairs(b.len),
+    };
+    let bound: u128 =
+        net.bodies.iter().map(own).sum::<u128>() + cross.as_ref().map_or(0, |c| pairs(c.0.len()));
+    if bound <= limit as u128 {
+        return Ok(());
+    }
+    // `how`: "at least" (an exact count stopped at the limit) or "about"
+    // (extrapolated), and what was counted.
+    let refuse = |field: &str, value: String, entries: u128, how: (&str, String)| {
+        let gib = entries as f64 * BUILD_BYTES_PER_ENTRY as f64 / (1u64 << 30) as f64;
+        Error::invalid(
+            field,
+            value,
+            format!(
+                "the bonds would need {} {entries} entries (two per bond{}), about {gib:.1} GiB while they are formed, above the {limit} entries allowed ({why}): lower it",
+                how.0, how.1
+            ),
+        )
+    };
+    let horizon = || format!("{:?}", spec.horizon_factor);
+    let mut total: u128 = 0;
+    for b in &net.bodies {
+        total += match b.kind {
+            BodyKind::Fiber => chain_entries(b.len, m),
+            _ => {
+                let g = &net.groups[b.group as usize];
+                let left = (limit as u128).saturating_sub(total) as u64;
+                let pos = &net.nodes.position[b.range()];
+                let delta = spec.horizon_factor * g.spacing_nm;
+                match neighbors::count_within(pos, delta, |_, _| true, left) {
+                    Ok(c) => c as u128,
+                    Err((counted, scanned)) => {
+                        let est = total + counted as u128 * b.len as u128 / scanned as u128;
+                        return Err(refuse(
+                            "bonds.horizon_factor",
+                            horizon(),
+                            est,
+                            (
+                                "about",
+                                format!(
+                                    "; counted on {scanned} of the {} nodes of `{}`",
+                                    b.len, g.name
+                                ),
+                            ),
+                        ));
+                    }
+                }
+            }
+        };
+        if total > limit as u128 {
+            return Err(refuse(
+                "bonds.horizon_factor",
+                horizon(),
+                total,
+                ("at least", String::new()),
+            ));
+        }
+    }
+    if let Some((sub, cut, keep, (field, value))) = cross {
+        let left = (limit as u128).saturating_sub(total) as u64;
+        if let Err((counted, scanned)) = neighbors::count_within(sub, cut, keep, left) {
+            let est = total + counted as u128 * sub.len() as u128 / scanned as u128;
+            return Err(refuse(
+                field,
+                value,
+                est,
+                (
+                    "about",
+                    format!(
+                        "; counted on {scanned} of the {} fiber and CNT nodes searched",
+                        sub.len()
+                    ),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Partners of an index-distance chain: m = floor(horizon_factor) nodes on
 /// each side (1e-9 tolerance so that m = 3.0 gives 3).
 pub fn chain_reach(horizon_factor: f64) -> usize {
@@ -350,12 +511,74 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///
 /// A horizon below the spacing gives no bonds of that kind (a defined
 /// result, not an error; a scene's `bonds.horizon_factor` below 1 is
-/// rejected by [`crate::scene::Scene::validate`]).
-pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Formed {
+/// rejected by [`crate::scene::Scene::validate`]). Bonds beyond
+/// [`max_bond_entries`] are refused before they are allocated, naming the
+/// horizon factor or the crossover or interface distance (an error).
+pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Result<Formed> {
     let n = net.nodes.len();
     let pos = &net.nodes.position;
     let vol = &net.nodes.volume;
     let m = chain_reach(spec.horizon_factor);
+    // Crossovers and interfaces: one search over fiber and CNT nodes.
+    let cross_on = spec.crossover == Crossover::Bonded;
+    let max_diam = net
+        .groups
+        .iter()
+        .filter(|g| g.kind == BodyKind::Fiber)
+        .map(|g| g.diameter_nm)
+        .fold(0.0, f64::max);
+    let cross_cut = if cross_on {
+        spec.crossover_distance_nm.unwrap_or(max_diam)
+    } else {
+        0.0
+    };
+    let has_cnt = net.bodies.iter().any(|b| b.kind == BodyKind::Cnt);
+    let iface_cut = if has_cnt {
+        spec.interface_distance_nm
+    } else {
+        0.0
+    };
+    let cut = cross_cut.max(iface_cut);
+    let idx: Vec<usize> = if cut > 0.0 {
+        (0..n)
+            .filter(|&i| net.bodies[net.nodes.body[i] as usize].kind != BodyKind::Solid)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let sub: Vec<Vec3> = idx.iter().map(|&i| pos[i]).collect();
+    let kind_of = |i: usize| net.bodies[net.nodes.body[i] as usize].kind;
+    let keep_cross = |a: usize, b: usize| {
+        let (i, j) = (idx[a], idx[b]);
+        let (bi, bj) = (net.nodes.body[i], net.nodes.body[j]);
+        let (ki, kj) = (kind_of(i), kind_of(j));
+        if bi == bj {
+            // Only a fiber far along its own length can cross itself.
+            ki == BodyKind::Fiber && i.abs_diff(j) > m
+        } else {
+            !(ki == BodyKind::Fiber && kj == BodyKind::Fiber) || cross_on
+        }
+    };
+    let cross_field = if cross_cut >= iface_cut {
+        (
+            "bonds.crossover_distance_nm",
+            match spec.crossover_distance_nm {
+                Some(d) => format!("{d:?}"),
+                None => format!("(default: the largest fiber diameter, {max_diam:?} nm)"),
+            },
+        )
+    } else {
+        (
+            "bonds.interface_distance_nm",
+            format!("{:?}", spec.interface_distance_nm),
+        )
+    };
+    check_bond_count(
+        net,
+        spec,
+        m,
+        (cut > 0.0).then_some((&sub[..], cut, &keep_cross as _, cross_field)),
+    )?;
     let mut own: Vec<Vec<Entry>> = vec![Vec::new(); n];
     let mut kind_rows: [Vec<Vec<Entry>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     let mut body_c = vec![0.0; net.bodies.len()];
@@ -450,47 +673,12 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
             }
         }
     }
-    // Crossovers and interfaces: one search over fiber and CNT nodes.
-    let cross_on = spec.crossover == Crossover::Bonded;
-    let max_diam = net
-        .groups
-        .iter()
-        .filter(|g| g.kind == BodyKind::Fiber)
-        .map(|g| g.diameter_nm)
-        .fold(0.0, f64::max);
-    let cross_cut = if cross_on {
-        spec.crossover_distance_nm.unwrap_or(max_diam)
-    } else {
-        0.0
-    };
-    let has_cnt = net.bodies.iter().any(|b| b.kind == BodyKind::Cnt);
-    let iface_cut = if has_cnt {
-        spec.interface_distance_nm
-    } else {
-        0.0
-    };
-    let cut = cross_cut.max(iface_cut);
     let mut cross_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
     let mut iface_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
     let mut n_cross = 0;
     let mut n_iface = 0;
     if cut > 0.0 {
-        let idx: Vec<usize> = (0..n)
-            .filter(|&i| net.bodies[net.nodes.body[i] as usize].kind != BodyKind::Solid)
-            .collect();
-        let sub: Vec<Vec3> = idx.iter().map(|&i| pos[i]).collect();
-        let kind_of = |i: usize| net.bodies[net.nodes.body[i] as usize].kind;
-        let csr = neighbors::within(&sub, cut, |a, b| {
-            let (i, j) = (idx[a], idx[b]);
-            let (bi, bj) = (net.nodes.body[i], net.nodes.body[j]);
-            let (ki, kj) = (kind_of(i), kind_of(j));
-            if bi == bj {
-                // Only a fiber far along its own length can cross itself.
-                ki == BodyKind::Fiber && i.abs_diff(j) > m
-            } else {
-                !(ki == BodyKind::Fiber && kj == BodyKind::Fiber) || cross_on
-            }
-        });
+        let csr = neighbors::within(&sub, cut, keep_cross);
         for (a, &i) in idx.iter().enumerate() {
             for &bj in csr.row(a) {
                 let j = idx[bj as usize];
@@ -556,9 +744,30 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
     if n_iface > 0 {
         families.push(BondFamily::from_rows(BondKind::Interface, iface_rows));
     }
-    Formed {
+    Ok(Formed {
         families,
         body_micromodulus: body_c,
         body_horizon: body_h,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed form the bond-count guard uses is the count of the
+    /// chain's partner loop.
+    #[test]
+    fn chain_entries_is_the_partner_loop_count() {
+        for len in 0..40usize {
+            for m in 0..45usize {
+                let mut n = 0u128;
+                for a in 0..len {
+                    let (lo, hi) = (a.saturating_sub(m), (a + m).min(len - 1));
+                    n += (hi - lo) as u128;
+                }
+                assert_eq!(chain_entries(len, m), n, "len {len}, m {m}");
+            }
+        }
     }
 }

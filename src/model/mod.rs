@@ -84,7 +84,7 @@ impl Model {
                 "a node refers to a material index that does not exist",
             ));
         }
-        let formed = bonds::form_bonds(&net, &materials, spec);
+        let formed = bonds::form_bonds(&net, &materials, spec)?;
         check_bonds(&formed.families, net.nodes.len())?;
         Ok(Model {
             nodes: net.nodes,
