@@ -7,6 +7,6 @@ pub mod dump;
 pub mod export;
 
 pub use compare::{compare, compare_fields, parse_fields, Comparison};
-pub use data::{read_peri_data, PeriAtom};
-pub use dump::{read_dump, DumpFrame};
+pub use data::{parse_peri_data, read_peri_data, PeriAtom};
+pub use dump::{parse_dump, read_dump, DumpFrame};
 pub use export::{export, Export};
