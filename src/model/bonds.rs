@@ -330,10 +330,11 @@ pub struct Formed {
 /// parameter set of its own with its hash entry, about 44).
 pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
 
-/// Most bond entries a model may have whatever the memory: i32::MAX / 4
+/// Most bond entries a model may have whatever the memory: i32::MAX / 4 − 2
 /// (the AVX2 loop gathers a family's parameter table at 4 × an i32 index,
-/// and a wavy fiber has about one parameter set per entry).
-pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4) as u64;
+/// a wavy fiber has about one parameter set per entry plus the broken
+/// bond's, and the model's check wants the table below i32::MAX / 4).
+pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4 - 2) as u64;
 
 /// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
 fn total_memory() -> Option<u64> {
