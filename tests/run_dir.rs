@@ -208,3 +208,110 @@ fn shipped_scenes_serialize_to_a_fixed_point() {
     }
     assert!(n > 10, "{n} scenes");
 }
+
+/// An initial velocity (or a velocity boundary) so large that the step-0
+/// kinetic energy is not a finite number is refused before anything is
+/// written, naming the velocity and its value: no `inf` in energy.csv.
+#[test]
+fn a_non_finite_step_zero_energy_is_refused_before_writing() {
+    let d = tmp_dir("inf_energy");
+    let scene = scene_file(&d, "block.toml");
+    let out = d.join("out");
+    for (set, field) in [
+        (
+            "initial_velocity.velocity_to=[1e300, 0, 0]",
+            "`initial_velocity.velocity_to` = [1e300, 0.0, 0.0]",
+        ),
+        (
+            "boundary.1.velocity_nm_per_ns=[0, 1e300, 0]",
+            "`boundary[1].velocity_nm_per_ns` = [0.0, 1e300, 0.0]",
+        ),
+    ] {
+        let o = run(&scene, &out, &["--set", set]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(
+            e.contains(field) && e.contains("kinetic energy at step 0 is inf"),
+            "{e}"
+        );
+        assert!(!e.contains("valid up to the last row"), "{e}");
+        assert!(!out.exists(), "{set}: wrote {}", out.display());
+    }
+}
+
+/// A resumed run removes what is newer than its checkpoint before it goes
+/// on: the earlier invocation's summary.json (killed, the resumed run must
+/// not leave a "completed" behind) and frames numbered past the
+/// checkpoint's count.
+#[test]
+fn a_killed_resume_leaves_no_stale_summary_or_frames() {
+    let d = tmp_dir("stale_summary");
+    let scene = scene_file(&d, "block.toml");
+    let out = d.join("out");
+    let o = run(&scene, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("summary.json").exists());
+    let done = std::fs::metadata(out.join("energy.csv")).unwrap().len();
+    // frame_0000 is the run's own (at the end); frame_0007 is stale.
+    assert!(out.join("frame_0000.vtk").exists());
+    std::fs::write(out.join("frame_0007.vtk"), "stale").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .args(["run", "--quiet", "--steps", "100000000", "--resume"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while std::fs::metadata(out.join("energy.csv")).unwrap().len() <= done {
+        assert!(t.elapsed().as_secs() < 60, "the resumed run wrote no row");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!out.join("summary.json").exists(), "a stale summary.json");
+    assert!(!out.join("frame_0007.vtk").exists(), "a stale frame");
+    assert!(out.join("frame_0000.vtk").exists());
+}
+
+/// A write that fails part-way (here the file-size limit, `EFBIG`, as a
+/// full disk gives `ENOSPC`) leaves energy.csv whole up to its last row:
+/// the partial row is cut off again, and the run exits non-zero naming the
+/// file.
+#[cfg(unix)]
+#[test]
+fn a_failed_write_leaves_energy_csv_whole_to_its_last_row() {
+    let d = tmp_dir("efbig");
+    let scene = d.join("block.toml");
+    std::fs::write(
+        &scene,
+        common::PULLED_BLOCK.replace("steps = 5", "steps = 400"),
+    )
+    .unwrap();
+    let out = d.join("out");
+    // 32 blocks of 512 bytes: the rows (about 300 bytes each) cross it
+    // mid-row; SIGXFSZ ignored, so the write fails with EFBIG instead.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 32; exec \"$0\" run \"$1\" --out \"$2\" --quiet")
+        .arg(env!("CARGO_BIN_EXE_perinet"))
+        .arg(&scene)
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("energy.csv"), "{e}");
+    let text = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    assert!(
+        text.len() > 1000 && text.len() < 16384,
+        "{} bytes",
+        text.len()
+    );
+    assert!(text.ends_with('\n'), "energy.csv ends mid-row");
+    let cols = text.lines().next().unwrap().split(',').count();
+    for (k, line) in text.lines().enumerate() {
+        assert_eq!(line.split(',').count(), cols, "row {k} is not whole");
+    }
+}

@@ -1,8 +1,9 @@
 //! Scene input tests, in the style of lumol's input tests.
 //!
 //! - `tests/scenes/good/*.toml` must load and generate.
-//! - `tests/scenes/bad/NAME.toml` must be rejected (by loading or by
-//!   generation), and the error message must contain every non-empty line
+//! - `tests/scenes/bad/NAME.toml` must be rejected (by loading, by
+//!   generation or by building the simulation: bonds, time step, initial
+//!   state), and the error message must contain every non-empty line
 //!   of `tests/scenes/bad/NAME.expected` (the field path or key, and the
 //!   value; `line L, column C` for schema errors).
 //!
@@ -43,6 +44,15 @@ fn load_and_generate(path: &Path, sets: &[String]) -> Result<(Scene, Network), S
     let scene = Scene::from_file(path, sets).map_err(|e| e.to_string())?;
     let net = network::generate(&scene).map_err(|e| e.to_string())?;
     Ok((scene, net))
+}
+
+/// Loads a scene file and builds its simulation (network, bonds, time
+/// step, initial state), as `perinet run` does before writing anything;
+/// the error as displayed.
+fn load_and_build(path: &Path) -> Result<(), String> {
+    let scene = Scene::from_file(path, &[]).map_err(|e| e.to_string())?;
+    perinet::sim::Simulation::from_scene(&scene).map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Checks a generated network against its scene: bodies and node counts,
@@ -152,6 +162,14 @@ const REQUIRED_BAD: &[&str] = &[
     "inf_box_corner",
     "removed_density_ag_per_nm3",
     "steps_and_duration",
+    "tiny_spacing",
+    "family_nodes_per_fiber_too_many",
+    "nan_initial_velocity_from",
+    "zero_atoms_lammps_data",
+    "steps_out_of_range",
+    "block_named_like_family",
+    "two_blocks_one_name",
+    "huge_horizon_block",
 ];
 
 /// Runs every `NAME.toml` of `dir` and checks its message against
@@ -182,8 +200,8 @@ fn check_bad_dir(dir: &Path) -> Vec<String> {
             .filter(|l| !l.is_empty())
             .collect();
         assert!(!needles.is_empty(), "{} is empty", expected_path.display());
-        match load_and_generate(path, &[]) {
-            Ok(_) => failures.push(format!("{name}: accepted, but it is a bad scene")),
+        match load_and_build(path) {
+            Ok(()) => failures.push(format!("{name}: accepted, but it is a bad scene")),
             Err(msg) => {
                 for n in &needles {
                     if !msg.contains(n) {
@@ -445,4 +463,46 @@ fn lammps_data_density_other_than_the_material_is_an_error() {
     std::fs::write(root.join("nodes.data"), fixed).unwrap();
     load_and_generate(&root.join("s.toml"), &[]).expect("matching densities");
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A `--set` type error names the element's path with its index, whether
+/// the override wrote `families.1.count` or `families[1].count`; both
+/// forms address the same value.
+#[test]
+fn set_type_errors_name_the_indexed_path() {
+    for spec in ["families[1].count=abc", "families.1.count=abc"] {
+        let e = set_error(&[spec]);
+        assert!(e.contains("in `families[1].count`"), "{spec}: {e}");
+        assert!(e.contains("\"abc\""), "{spec}: {e}");
+    }
+    let e = set_error(&["families[0].direction[1]=x"]);
+    assert!(e.contains("in `families[0].direction[1]`"), "{e}");
+    let sets = vec!["families[1].count=3".to_string()];
+    let s = Scene::from_file(&membrane(), &sets).expect("a bracket index is an index");
+    assert_eq!(s.families[1].count, 3);
+    for bad in ["families[x].count=1", "families[0]].count=1", "[0].count=1"] {
+        let e = set_error(&[bad]);
+        assert!(e.contains("bad key path"), "{bad}: {e}");
+    }
+}
+
+/// An integer beyond TOML's 64 bits, given by `--set` or in a file, is
+/// out of range for its field (not "invalid type: string"), naming it.
+#[test]
+fn integers_beyond_64_bits_are_out_of_range_naming_the_field() {
+    for v in [
+        "18446744073709551615",
+        "9223372036854775808",
+        "-9223372036854775809",
+    ] {
+        let e = set_error(&[&format!("run.steps={v}")]);
+        assert!(
+            e.contains(&format!("`run.steps` = {v}")) && e.contains("out of range"),
+            "{v}: {e}"
+        );
+        assert!(!e.contains("invalid type"), "{e}");
+    }
+    // A word of digits that is no TOML integer stays a string.
+    let s = Scene::from_file(&membrane(), &["name=007".to_string()]).expect("a name");
+    assert_eq!(s.name, "007");
 }

@@ -213,7 +213,49 @@ impl Scene {
         self.validate_physics()
     }
 
+    /// Families, CNTs, blocks and lammps_data bodies share one namespace:
+    /// a boundary's `groups` select by name, so a second body of a name
+    /// would be silently left out of it.
+    fn validate_group_names(&self) -> Result<()> {
+        let names: Vec<(String, &str)> = [
+            (
+                "families",
+                self.families
+                    .iter()
+                    .map(|x| x.name.as_str())
+                    .collect::<Vec<_>>(),
+            ),
+            ("cnts", self.cnts.iter().map(|x| x.name.as_str()).collect()),
+            (
+                "blocks",
+                self.blocks.iter().map(|x| x.name.as_str()).collect(),
+            ),
+            (
+                "lammps_data",
+                self.lammps_data.iter().map(|x| x.name.as_str()).collect(),
+            ),
+        ]
+        .into_iter()
+        .flat_map(|(kind, v)| {
+            v.into_iter()
+                .enumerate()
+                .map(move |(i, n)| (format!("{kind}[{i}]"), n))
+        })
+        .collect();
+        for (k, (field, name)) in names.iter().enumerate() {
+            if let Some((first, _)) = names[..k].iter().find(|(_, n)| n == name) {
+                return Err(Error::invalid(
+                    format!("{field}.name"),
+                    name,
+                    format!("is the name of {first}: families, CNTs, blocks and lammps_data need distinct names (a boundary's groups select them by name)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn validate_physics(&self) -> Result<()> {
+        self.validate_group_names()?;
         for (i, b) in self.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{i}].{k}");
             if self.material_index(&b.material).is_none() {
@@ -257,12 +299,23 @@ impl Scene {
         const MAX_NODES: u128 = (i32::MAX as u128) / 3;
         let mut total: u128 = 0;
         for (i, f) in self.families.iter().enumerate() {
-            total += f.count as u128 * f.nodes_per_fiber as u128;
+            let nodes = f.count as u128 * f.nodes_per_fiber as u128;
+            total += nodes;
             if total > MAX_NODES {
+                // Blame the factor that makes the family too big: the
+                // larger one (count on a tie), naming both.
+                let (key, value) = if f.nodes_per_fiber > f.count {
+                    ("nodes_per_fiber", f.nodes_per_fiber)
+                } else {
+                    ("count", f.count)
+                };
                 return Err(Error::invalid(
-                    format!("families[{i}].count"),
-                    f.count,
-                    format!("the scene would exceed {MAX_NODES} nodes"),
+                    format!("families[{i}].{key}"),
+                    value,
+                    format!(
+                        "count × nodes_per_fiber = {} × {} = {nodes} nodes: the scene would exceed {MAX_NODES} nodes",
+                        f.count, f.nodes_per_fiber
+                    ),
                 ));
             }
         }
@@ -502,7 +555,14 @@ impl Scene {
                     "must be 0 (x), 1 (y) or 2 (z)",
                 ));
             }
-            if !(iv.from_nm.is_finite() && iv.to_nm.is_finite()) || iv.from_nm == iv.to_nm {
+            if !iv.from_nm.is_finite() {
+                return Err(Error::invalid(
+                    "initial_velocity.from_nm",
+                    iv.from_nm,
+                    "must be finite",
+                ));
+            }
+            if !iv.to_nm.is_finite() || iv.from_nm == iv.to_nm {
                 return Err(Error::invalid(
                     "initial_velocity.to_nm",
                     iv.to_nm,
