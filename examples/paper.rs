@@ -227,6 +227,8 @@ fn fmt(x: f64) -> String {
         format!("{x:.3e}")
     } else if x.abs() >= 100.0 {
         format!("{x:.1}")
+    } else if x.abs() >= 10.0 {
+        format!("{x:.2}")
     } else {
         format!("{x:.4}")
     }
@@ -508,6 +510,9 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
         for (label, f) in &q {
             let mut row = format!("| {label} |");
             let all_base: Vec<f64> = base.iter().map(|e| f(&e.measures)).collect();
+            if all_base.iter().all(|x| *x == 0.0) {
+                continue; // a term the scene does not have
+            }
             let (_, sd_base) = mean_sd(&all_base);
             let mut first = true;
             for v in &variants {

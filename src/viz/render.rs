@@ -449,10 +449,10 @@ pub fn color_range(frames: &[&Frame], s: &Style) -> (f64, f64) {
     }
 }
 
-/// The projected extent of `frames` drawn together (nm): the first
-/// frame's, widened to hold the 1st to 99th percentile of every frame's
-/// nodes (so a few fragments flying off do not shrink the picture; what
-/// falls outside is clipped), padded 5 %.
+/// The projected extent of `frames` drawn together (nm): the 0.5th to
+/// 99.5th percentile of every frame's nodes in each direction (so a few
+/// fragments flying off do not shrink the picture; what falls outside is
+/// clipped), padded 5 %.
 pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
     if let Some(e) = s.extent {
         return e;
@@ -463,7 +463,7 @@ pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for (k, f) in frames.iter().enumerate() {
+    for f in frames {
         let keep = kept(f, s);
         let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = f
             .pos
@@ -478,7 +478,7 @@ pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
         xs.sort_by(f64::total_cmp);
         ys.sort_by(f64::total_cmp);
         let q = |v: &[f64], p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-        let (lo, hi) = if k == 0 { (0.0, 1.0) } else { (0.01, 0.99) };
+        let (lo, hi) = (0.005, 0.995);
         x0 = x0.min(q(&xs, lo));
         x1 = x1.max(q(&xs, hi));
         y0 = y0.min(q(&ys, lo));
