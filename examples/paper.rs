@@ -295,13 +295,15 @@ fn entries<'a>(c: &'a Cache, scene: &str, variant: &str) -> Vec<&'a Entry> {
 /// markdown table (or a note when the run directories are missing).
 fn pictures(t: &Test, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
     let mut frames: Vec<(usize, usize, Frame)> = Vec::new();
+    let mut missing = String::new();
     for (si, scene) in t.scenes.iter().enumerate() {
         let dir = run_dir(scene, 0, "base");
         if !dir.join("summary.json").exists() {
-            return Ok(format!(
-                "(pictures not redrawn: {} is missing; run the example without --from-json)\n\n",
+            missing.push_str(&format!(
+                "(no picture of `{scene}`: its run directory {} is missing; run the example without --from-json)\n\n",
                 dir.display()
             ));
+            continue;
         }
         let files = render::frame_files(&dir)?;
         let all: Vec<Frame> = files
@@ -347,11 +349,10 @@ fn pictures(t: &Test, out: &Path) -> Result<String, Box<dyn std::error::Error>> 
     for (k, &time) in t.times.iter().enumerate() {
         let mut cells = Vec::new();
         for si in 0..2 {
-            let f = &frames
-                .iter()
-                .find(|f| f.0 == si && f.1 == k)
-                .ok_or("frame")?
-                .2;
+            let Some((_, _, f)) = frames.iter().find(|f| f.0 == si && f.1 == k) else {
+                cells.push("–".to_string());
+                continue;
+            };
             style.title = format!(
                 "{}, {}, seed 0",
                 t.title,
@@ -373,6 +374,7 @@ fn pictures(t: &Test, out: &Path) -> Result<String, Box<dyn std::error::Error>> 
         md.push_str(&format!("| {time} | {} | {} |\n", cells[0], cells[1]));
     }
     md.push('\n');
+    md.push_str(&missing);
     Ok(md)
 }
 
@@ -420,10 +422,38 @@ fn series_plots(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::
                 )
                 .color(col),
             );
-            if !e.measures.interface_series.is_empty() {
+            if !e.measures.interface_by_tube.is_empty() {
+                // Per tube (runs measured with the split): the pulled tube
+                // is the one that lost the most interface bonds.
                 any_interface = true;
-                i_chart = i_chart
-                    .with(Series::line(label, e.measures.interface_series.clone()).color(col));
+                let tubes = &e.measures.interface_by_tube;
+                let drop = |s: &Vec<(f64, f64)>| {
+                    s.first().map_or(0.0, |a| a.1) - s.last().map_or(0.0, |a| a.1)
+                };
+                let pulled = (0..tubes.len())
+                    .max_by(|&a, &b| drop(&tubes[a].1).total_cmp(&drop(&tubes[b].1)))
+                    .unwrap_or(0);
+                for (j, (_, ser)) in tubes.iter().enumerate() {
+                    let what = if j == pulled {
+                        "pulled tube"
+                    } else {
+                        "tube at rest"
+                    };
+                    let sc = if si == 0 { "no vdW" } else { "vdW" };
+                    i_chart = i_chart.with(
+                        Series::line(format!("{what}, {sc}, seed {}", e.seed), ser.clone())
+                            .color(PALETTE[2 + 2 * si + usize::from(j != pulled)]),
+                    );
+                }
+            } else if !e.measures.interface_series.is_empty() {
+                any_interface = true;
+                let l = if label.is_empty() {
+                    label
+                } else {
+                    format!("{label}, both tubes")
+                };
+                i_chart =
+                    i_chart.with(Series::line(l, e.measures.interface_series.clone()).color(col));
             }
         }
     }
@@ -464,10 +494,17 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
     for (label, f) in &q {
         let va: Vec<f64> = a.iter().map(|e| f(&e.measures)).collect();
         let vb: Vec<f64> = b.iter().map(|e| f(&e.measures)).collect();
-        if va.is_empty() || vb.is_empty() {
+        if va.is_empty() && vb.is_empty() {
             continue;
         }
-        let ((ma, sa), (mb, sb)) = (mean_sd(&va), mean_sd(&vb));
+        let ms = |v: &[f64]| {
+            if v.is_empty() {
+                (f64::NAN, f64::NAN)
+            } else {
+                mean_sd(v)
+            }
+        };
+        let ((ma, sa), (mb, sb)) = (ms(&va), ms(&vb));
         let se = (sa * sa / va.len() as f64 + sb * sb / vb.len() as f64).sqrt();
         md.push_str(&format!(
             "| {label} | {} ± {} | {} ± {} | {} ± {} | {} |\n",
@@ -477,7 +514,7 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
             fmt(sb),
             fmt(mb - ma),
             fmt(se),
-            if se > 0.0 {
+            if se > 0.0 && se.is_finite() {
                 format!("{:.1}", (mb - ma) / se)
             } else {
                 "–".into()
@@ -602,6 +639,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let start = Instant::now();
+    // `--remeasure`: measure again every entry whose run directory is kept
+    // (the first seed's base runs), e.g. after `measure` learnt more.
+    if args.iter().any(|a| a == "--remeasure") {
+        for (k, e) in cache.iter_mut() {
+            let dir = run_dir(&e.scene, e.seed, &e.variant);
+            let Some(t) = TESTS.iter().find(|t| t.scenes.contains(&e.scene.as_str())) else {
+                continue;
+            };
+            if dir.join("summary.json").exists() {
+                let sc = Scene::from_file(&dir.join("scene.toml"), &[])?;
+                e.measures = measure(&dir, &sc, t.times)?;
+                eprintln!("remeasured {k}");
+            }
+        }
+        let mut disk = load_cache(&cache_path);
+        for (k, e) in &cache {
+            if disk.contains_key(k) {
+                disk.insert(k.clone(), e.clone());
+            }
+        }
+        save_cache(&cache_path, &disk)?;
+    }
     if !from_json {
         // Cheap runs first: the plan in order, seeds in order.
         for &(ti, si, v, n) in &PLAN {

@@ -84,6 +84,11 @@ pub struct Measures {
     /// Intact CNT–polymer (interface) bonds against time (ns), one point a
     /// frame; empty without CNTs.
     pub interface_series: Vec<(f64, f64)>,
+    /// The same per tube: (body index in the frames, series), tubes in
+    /// body order (empty without CNTs, and in runs measured before it was
+    /// added).
+    #[serde(default)]
+    pub interface_by_tube: Vec<(i64, Vec<(f64, f64)>)>,
 }
 
 /// Longest series kept in [`Measures`].
@@ -278,6 +283,27 @@ pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures>
             })
             .collect()
     };
+    // Per tube: the CNT end of each intact interface bond.
+    let mut by_tube: std::collections::BTreeMap<i64, Vec<(f64, f64)>> = Default::default();
+    for f in frames.iter().filter(|_| !cnt_mat.is_empty()) {
+        let mut count: std::collections::BTreeMap<i64, usize> = Default::default();
+        for &(a, b) in &f.lines {
+            let (a, b) = (a as usize, b as usize);
+            let (ca, cb) = (
+                cnt_mat.contains(&f.material[a]),
+                cnt_mat.contains(&f.material[b]),
+            );
+            if ca != cb {
+                *count.entry(f.body[if ca { a } else { b }]).or_default() += 1;
+            }
+        }
+        for k in count.keys() {
+            by_tube.entry(*k).or_default();
+        }
+        for (k, series) in by_tube.iter_mut() {
+            series.push((f.time_ns, *count.get(k).unwrap_or(&0) as f64));
+        }
+    }
     Ok(Measures {
         nodes: num(&s, "nodes", &sp)? as usize,
         bonds,
@@ -302,6 +328,7 @@ pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures>
         ),
         force_series,
         interface_series,
+        interface_by_tube: by_tube.into_iter().collect(),
     })
 }
 
