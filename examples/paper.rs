@@ -397,6 +397,7 @@ fn series_plots(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::
         "intact interface bonds",
     );
     let mut any_interface = false;
+    let mut sum_labelled = [false; 2];
     for (si, scene) in t.scenes.iter().enumerate() {
         let col = PALETTE[si];
         for (k, e) in entries(c, scene, "base").iter().enumerate() {
@@ -447,10 +448,14 @@ fn series_plots(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::
                 }
             } else if !e.measures.interface_series.is_empty() {
                 any_interface = true;
-                let l = if label.is_empty() {
-                    label
+                let l = if sum_labelled[si] {
+                    String::new()
                 } else {
-                    format!("{label}, both tubes")
+                    sum_labelled[si] = true;
+                    format!(
+                        "both tubes, {}, other seeds",
+                        if si == 0 { "no vdW" } else { "vdW" }
+                    )
                 };
                 i_chart =
                     i_chart.with(Series::line(l, e.measures.interface_series.clone()).color(col));
