@@ -50,7 +50,7 @@ impl Variant {
 
 /// What is run, in this order (cheap first, so an interrupted sweep has
 /// the most complete tables): (test index, scene index, variant, seeds).
-const PLAN: [(usize, usize, Variant, u64); 16] = [
+const PLAN: [(usize, usize, Variant, u64); 17] = [
     (0, 0, Variant::Base, SEEDS),
     (1, 0, Variant::Base, SEEDS),
     (1, 0, Variant::Dt(2), SEEDS),
@@ -64,9 +64,10 @@ const PLAN: [(usize, usize, Variant, u64); 16] = [
     (1, 1, Variant::Dt(2), 3),
     (2, 0, Variant::Base, SEEDS),
     (2, 0, Variant::Dt(2), 2),
-    (2, 1, Variant::Base, 1),
+    (2, 1, Variant::Base, 2),
     (0, 1, Variant::Dt(2), 1),
     (1, 1, Variant::Dt(4), 1),
+    (2, 1, Variant::Dt(2), 1),
 ];
 
 /// One of the paper's tests: a scene without and one with van der Waals.
