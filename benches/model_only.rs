@@ -31,7 +31,7 @@ fn timed_steps(make: &dyn Fn() -> Simulation, iters: u64, reset: u64) -> Duratio
     let mut s = make();
     let mut total = Duration::ZERO;
     for _ in 0..iters {
-        if s.state.step >= reset {
+        if s.state().step >= reset {
             s = make();
         }
         let t = Instant::now();
@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
             let mut s = Simulation::from_scene(&scene).expect("builds");
             if bare {
                 s.terms = vec![Box::new(BondForce)];
-                s.node_energy = vec![vec![0.0; s.model.len()]];
+                s.node_energy = vec![vec![0.0; s.model().len()]];
             }
             s
         };

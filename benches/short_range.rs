@@ -20,7 +20,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("short_range");
     g.sample_size(20).measurement_time(Duration::from_secs(4));
     let sim = Simulation::from_scene(&scene("test1_stretch_vdw.toml", &[])).expect("builds");
-    let pos = sim.state.pos.clone();
+    let pos = sim.state().pos.clone();
     for cut in [2.0, 3.2] {
         let pairs = neighbors::within(&pos, cut, |_, _| true).partner.len();
         g.throughput(Throughput::Elements(pairs as u64));
@@ -44,7 +44,7 @@ fn bench(c: &mut Criterion) {
                 let mut s = make();
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    if s.state.step >= 500 {
+                    if s.state().step >= 500 {
                         s = make();
                     }
                     let t = Instant::now();

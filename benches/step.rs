@@ -23,7 +23,7 @@ pub fn timed_steps(make: &dyn Fn() -> Simulation, iters: u64, reset: u64) -> Dur
     let mut s = make();
     let mut total = Duration::ZERO;
     for _ in 0..iters {
-        if s.state.step >= reset {
+        if s.state().step >= reset {
             s = make();
         }
         let t = Instant::now();
@@ -37,7 +37,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
     for name in ["test1_stretch.toml", "block41.toml"] {
-        let entries = sim(name).model.bond_entries();
+        let entries = sim(name).model().bond_entries();
         g.throughput(Throughput::Elements(entries as u64));
         let make = || sim(name);
         g.bench_function(name, |b| {

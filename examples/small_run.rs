@@ -40,8 +40,8 @@ fn main() -> perinet::Result<()> {
     let mut sim = Simulation::from_scene(&scene)?;
     println!(
         "{} nodes, {} bonds, dt = {:.3e} ns",
-        sim.model.len(),
-        sim.model.bond_count(),
+        sim.model().len(),
+        sim.model().bond_count(),
         sim.dt
     );
     for _ in 0..500 {
@@ -52,7 +52,7 @@ fn main() -> perinet::Result<()> {
         "t = {:.4} ns: kinetic {:.4e} aJ, strain {:.4e} aJ, external work {:.4e} aJ, pull force {:.4e} nN",
         e.time, e.kinetic, e.strain, e.external_work, e.reactions[1].x
     );
-    let tip = sim.state.pos[sim.model.len() - 1];
+    let tip = sim.state().pos[sim.model().len() - 1];
     println!("free-end node at x = {:.4} nm", tip.x);
     Ok(())
 }

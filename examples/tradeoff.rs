@@ -158,7 +158,7 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
     let (ir, il) = (find("right"), find("left"));
     let pick = |e: &perinet::sim::Energies| [e.reactions[ir].x, e.reactions[il].x, e.strain];
     let force0: Vec<f64> = sim
-        .state
+        .state()
         .force
         .iter()
         .flat_map(|f| [f.x, f.y, f.z])
@@ -174,11 +174,11 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
     let mut k = 1;
     while k <= samples {
         let tk = k as f64 * SAMPLE_NS;
-        let t_next = (sim.state.step + 1) as f64 * dt;
+        let t_next = (sim.state().step + 1) as f64 * dt;
         let e = sim.step(t_next >= tk - dt)?;
         if onset_ns.is_none() {
             let c0 = Instant::now();
-            if sim.model.broken_count() >= ONSET_BONDS {
+            if sim.model().broken_count() >= ONSET_BONDS {
                 onset_ns = Some(sim.time());
             }
             excluded += c0.elapsed();
@@ -201,9 +201,9 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
     let wall_s = (t0.elapsed() - excluded).as_secs_f64();
     let cost = Cost {
         wall_s,
-        steps: sim.state.step,
-        nodes: sim.model.len(),
-        bond_entries: sim.model.bond_entries(),
+        steps: sim.state().step,
+        nodes: sim.model().len(),
+        bond_entries: sim.model().bond_entries(),
         list_builds: sim.terms.iter().map(|t| t.list_builds()).sum(),
     };
     let [right, left, strain] = v;

@@ -114,7 +114,7 @@ fn lists(sim: &Simulation) -> Vec<crate::neighbors::SharedList> {
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
-    let st = &sim.state;
+    let st = sim.state();
     let mut buf = Vec::with_capacity(64 + header.len() + st.pos.len() * 72);
     buf.extend_from_slice(MAGIC);
     buf.extend_from_slice(&VERSION.to_le_bytes());
@@ -124,11 +124,11 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
     put_vecs(&mut buf, &st.vel);
     put_vecs(&mut buf, &st.force);
     put_vecs(&mut buf, sim.reactions());
-    for f in &sim.model.bonds {
+    for f in &sim.model().bonds {
         buf.extend_from_slice(&f.broken_bytes());
     }
-    for f in &sim.model.bonds {
-        for s in &f.separation {
+    for f in &sim.model().bonds {
+        for s in f.separation_bits() {
             buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
         }
     }
@@ -251,8 +251,8 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         message: m,
     };
     let (meta, mut r) = open(&data, path)?;
-    let n = sim.model.len();
-    let fam: Vec<usize> = sim.model.bonds.iter().map(|f| f.partner.len()).collect();
+    let n = sim.model().len();
+    let fam: Vec<usize> = sim.model().bonds.iter().map(|f| f.entries()).collect();
     if meta.nodes != n
         || meta.family_entries != fam
         || meta.constraints != sim.bcs.constraints.len()
@@ -271,17 +271,17 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             meta.dt, sim.dt
         )));
     }
-    sim.state.pos = r.vecs(n)?;
-    sim.state.vel = r.vecs(n)?;
-    sim.state.force = r.vecs(n)?;
+    sim.state_mut().pos = r.vecs(n)?;
+    sim.state_mut().vel = r.vecs(n)?;
+    sim.state_mut().force = r.vecs(n)?;
     let reactions = r.vecs(meta.constraints)?;
     sim.set_reactions(reactions);
-    for f in &sim.model.bonds {
-        let bytes = r.take(f.partner.len())?;
+    for f in &sim.model().bonds {
+        let bytes = r.take(f.entries())?;
         f.set_broken_bytes(bytes);
     }
-    for f in &sim.model.bonds {
-        for s in &f.separation {
+    for f in &sim.model().bonds {
+        for s in f.separation_bits() {
             s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
         }
     }
@@ -301,7 +301,7 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     if r.at != r.data.len() {
         return Err(bad(format!("{} trailing bytes", r.data.len() - r.at)));
     }
-    sim.state.step = meta.step;
+    sim.state_mut().step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {
         return Err(bad(format!(
             "time step {} is not positive and finite",
@@ -311,11 +311,11 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     sim.set_time_step(meta.dt_now, meta.time_anchor.0, meta.time_anchor.1);
     sim.dt_updates = meta.dt_updates;
     sim.dt_range = meta.dt_range;
-    sim.state.external_work = meta.external_work;
-    sim.state.power = meta.power;
-    sim.state.broken_energy = meta.broken_energy;
-    sim.state.pending_broken_energy = meta.pending_broken_energy;
-    sim.state.switched_energy = meta.switched_energy;
-    sim.state.critical_energy = meta.critical_energy;
+    sim.state_mut().external_work = meta.external_work;
+    sim.state_mut().power = meta.power;
+    sim.state_mut().broken_energy = meta.broken_energy;
+    sim.state_mut().pending_broken_energy = meta.pending_broken_energy;
+    sim.state_mut().switched_energy = meta.switched_energy;
+    sim.state_mut().critical_energy = meta.critical_energy;
     Ok(meta)
 }

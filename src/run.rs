@@ -289,7 +289,7 @@ impl Stop {
     /// Whether the step after the current one is the last: its step is
     /// `steps`, or its time is within half a step of the duration.
     fn next_is_last(&self, sim: &Simulation) -> bool {
-        let next = sim.state.step + 1;
+        let next = sim.state().step + 1;
         next >= self.steps
             || self
                 .duration_ns
@@ -297,7 +297,7 @@ impl Stop {
     }
     /// Whether the run has reached its end.
     fn reached(&self, sim: &Simulation) -> bool {
-        sim.state.step >= self.steps
+        sim.state().step >= self.steps
             || self
                 .duration_ns
                 .is_some_and(|d| sim.time() + 0.5 * sim.dt >= d)
@@ -497,7 +497,7 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
     outs.energy.sync()?;
     outs.dump.sync()?;
     let meta = CheckpointMeta {
-        step: sim.state.step,
+        step: sim.state().step,
         total_steps: stop.steps,
         duration_ns: stop.duration_ns,
         dt: sim.dt0,
@@ -505,16 +505,16 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
         time_anchor: sim.time_anchor(),
         dt_updates: sim.dt_updates,
         dt_range: sim.dt_range,
-        external_work: sim.state.external_work,
-        power: sim.state.power,
-        broken_energy: sim.state.broken_energy,
-        pending_broken_energy: sim.state.pending_broken_energy,
-        switched_energy: sim.state.switched_energy,
-        critical_energy: sim.state.critical_energy,
+        external_work: sim.state().external_work,
+        power: sim.state().power,
+        broken_energy: sim.state().broken_energy,
+        pending_broken_energy: sim.state().pending_broken_energy,
+        switched_energy: sim.state().switched_energy,
+        critical_energy: sim.state().critical_energy,
         max_abs_residual: outs.max_abs_residual,
         max_kinetic: outs.max_kinetic,
-        nodes: sim.model.len(),
-        family_entries: sim.model.bonds.iter().map(|f| f.partner.len()).collect(),
+        nodes: sim.model().len(),
+        family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
         constraints: sim.bcs.constraints.len(),
         energy_csv_len: outs.energy.len(),
         dump_len: outs.dump.len(),
@@ -555,7 +555,7 @@ fn drive(
     let dump_every = scene.run.dump_every;
     let ck_every = scene.run.checkpoint_every;
     let start = Instant::now();
-    let first = sim.state.step;
+    let first = sim.state().step;
     let bar = progress(opts.quiet, stop, sim);
     let mut last_line = Instant::now();
     let mut status = "completed";
@@ -566,11 +566,14 @@ fn drive(
         write_frame(sim, outs, &opts.out)?;
     }
     while !stop.reached(sim) {
-        if opts.stop_after.is_some_and(|k| sim.state.step - first >= k) {
+        if opts
+            .stop_after
+            .is_some_and(|k| sim.state().step - first >= k)
+        {
             status = "stopped";
             break;
         }
-        let next = sim.state.step + 1;
+        let next = sim.state().step + 1;
         let last = stop.next_is_last(sim);
         let is_frame = if !by_time {
             frames.binary_search(&next).is_ok()
@@ -602,7 +605,7 @@ fn drive(
                 if is_frame {
                     write_frame(sim, outs, &opts.out)?;
                 } else if is_dump {
-                    append_dump(sim, outs, &sim.model.damage())?;
+                    append_dump(sim, outs, &sim.model().damage())?;
                 }
             }
             Ok(None) => {}
@@ -612,26 +615,26 @@ fn drive(
                 break;
             }
         }
-        if ck_every > 0 && sim.state.step.is_multiple_of(ck_every) {
+        if ck_every > 0 && sim.state().step.is_multiple_of(ck_every) {
             write_checkpoint(&opts.out, sim, outs, stop)?;
         }
         if let Some(b) = &bar {
-            if sim.state.step.is_multiple_of(16) || stop.reached(sim) {
+            if sim.state().step.is_multiple_of(16) || stop.reached(sim) {
                 b.set_position(bar_position(stop, sim));
                 b.set_message(format!(
                     "t = {:.4} ns, broken {}",
                     sim.time(),
-                    sim.model.broken_count()
+                    sim.model().broken_count()
                 ));
             }
         } else if !opts.quiet && last_line.elapsed().as_secs_f64() > 5.0 {
             last_line = Instant::now();
             eprintln!(
                 "step {} t = {:.4} ns dt = {:.3e} ns broken bonds {} elapsed {:.1} s",
-                sim.state.step,
+                sim.state().step,
                 sim.time(),
                 sim.dt,
-                sim.model.broken_count(),
+                sim.model().broken_count(),
                 start.elapsed().as_secs_f64()
             );
         }
@@ -643,7 +646,7 @@ fn drive(
         write_checkpoint(&opts.out, sim, outs, stop)?;
     }
     let wall = start.elapsed().as_secs_f64();
-    let done = (sim.state.step - first) as f64;
+    let done = (sim.state().step - first) as f64;
     let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
     let conserved = ratio <= LEDGER_WARN;
     if !conserved && !opts.quiet {
@@ -662,10 +665,10 @@ fn drive(
         scene: scene.name.clone(),
         status: status.into(),
         error: failure.as_ref().map(|e| e.to_string()),
-        nodes: sim.model.len(),
-        bonds: sim.model.bond_count(),
-        bytes_per_bond_entry: sim.model.bytes_per_bond_entry(),
-        steps: sim.state.step,
+        nodes: sim.model().len(),
+        bonds: sim.model().bond_count(),
+        bytes_per_bond_entry: sim.model().bytes_per_bond_entry(),
+        steps: sim.state().step,
         dt: sim.dt0,
         adaptive_dt: sim.adaptive,
         dt_min: sim.dt_range.0,
@@ -675,10 +678,10 @@ fn drive(
         stable_dt: sim.stable_dt,
         time_ns: sim.time(),
         wall_seconds: wall,
-        node_steps_per_second: done * sim.model.len() as f64 / wall.max(1e-12),
-        bond_updates_per_second: done * sim.model.bond_entries() as f64 / wall.max(1e-12),
-        broken_bonds: sim.model.broken_count(),
-        broken_energy: sim.state.broken_energy,
+        node_steps_per_second: done * sim.model().len() as f64 / wall.max(1e-12),
+        bond_updates_per_second: done * sim.model().bond_entries() as f64 / wall.max(1e-12),
+        broken_bonds: sim.model().broken_count(),
+        broken_energy: sim.state().broken_energy,
         max_abs_residual: outs.max_abs_residual,
         max_kinetic: outs.max_kinetic,
         residual_ratio: ratio,
@@ -701,7 +704,7 @@ fn drive(
 }
 
 fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
-    let damage = sim.model.damage();
+    let damage = sim.model().damage();
     write_frame_vtk(
         &dir.join(format!("frame_{:04}.vtk", outs.frames_written)),
         sim,
@@ -721,7 +724,7 @@ fn append_dump(sim: &Simulation, outs: &mut Outputs, damage: &[f64]) -> Result<(
 fn bar_position(stop: Stop, sim: &Simulation) -> u64 {
     match stop.duration_ns {
         Some(d) => ((sim.time() / d) * 1000.0).clamp(0.0, 1000.0) as u64,
-        None => sim.state.step,
+        None => sim.state().step,
     }
 }
 

@@ -114,10 +114,13 @@ impl Energies {
 
 /// A running simulation.
 pub struct Simulation {
-    /// The model (bonds carry their broken flags).
-    pub model: Model,
-    /// The state.
-    pub state: State,
+    /// The model (bonds carry their broken flags); read through
+    /// [`Simulation::model`].
+    model: Model,
+    /// The state; read through [`Simulation::state`], its vectors changed
+    /// in place through [`Simulation::positions_mut`] and its siblings, so
+    /// that they keep the model's node count (the bond loop relies on it).
+    state: State,
     /// Boundary conditions.
     pub bcs: Boundaries,
     /// Force terms, evaluated in order.
@@ -424,6 +427,53 @@ impl Simulation {
             sim.dt0 = sim.dt;
         }
         Ok(sim)
+    }
+
+    /// The model (bonds carry their broken flags).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The dynamic state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The current positions, nm, to change in place (their number is the
+    /// model's node count, and stays so). After changing positions by
+    /// hand, [`Simulation::recompute_forces`] makes the forces theirs.
+    pub fn positions_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.pos
+    }
+
+    /// The velocities, nm/ns, to change in place.
+    pub fn velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.vel
+    }
+
+    /// The force densities of the last evaluation, nN/nm³, to change in
+    /// place (the next half kick uses them).
+    pub fn forces_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.force
+    }
+
+    /// Sets the external work (aJ) and the external power of the last step
+    /// (aJ/ns), the two counters the trapezoidal work rule carries.
+    pub fn set_external_work(&mut self, work: f64, power: f64) {
+        self.state.external_work = work;
+        self.state.power = power;
+    }
+
+    /// The model and the state, read-only, beside the force terms, mutable:
+    /// to evaluate terms by hand (tests, benchmarks).
+    pub fn terms_mut_with_state(&mut self) -> (&Model, &State, &mut [Box<dyn ForceTerm>]) {
+        (&self.model, &self.state, &mut self.terms)
+    }
+
+    /// The whole state, for the checkpoint reader (which keeps every
+    /// vector at the model's node count).
+    pub(crate) fn state_mut(&mut self) -> &mut State {
+        &mut self.state
     }
 
     /// Simulated time, ns.

@@ -33,15 +33,15 @@ struct Fixture {
 
 /// Every bit of the state a checkpoint restores.
 fn state_bits(sim: &Simulation) -> Vec<u64> {
-    let st = &sim.state;
+    let st = sim.state();
     let mut v: Vec<u64> = [&st.pos, &st.vel, &st.force]
         .iter()
         .flat_map(|a| a.iter().flat_map(|p| p.iter().map(|c| c.to_bits())))
         .collect();
-    v.push(sim.state.step);
+    v.push(sim.state().step);
     v.push(sim.dt.to_bits());
     v.extend(
-        sim.model
+        sim.model()
             .bonds
             .iter()
             .flat_map(|f| f.broken_bytes())

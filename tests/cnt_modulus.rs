@@ -242,7 +242,7 @@ fn lone_tube_interior_has_the_papers_modulus_and_the_lattice_sums_hoop_and_shear
         let partners: Vec<(Vec3, f64)> = fam
             .row_range(i)
             .map(|b| {
-                let j = fam.partner[b] as usize;
+                let j = fam.partner(b) as usize;
                 (x[j] - x[i], m.nodes.volume[j])
             })
             .collect();
@@ -288,7 +288,7 @@ fn k_apply(model: &Model, u: &[Vec3], out: &mut [Vec3]) {
         let mut s = Vec3::zeros();
         for fam in &model.bonds {
             for b in fam.row_range(i) {
-                let j = fam.partner[b] as usize;
+                let j = fam.partner(b) as usize;
                 let p = fam.params(b);
                 let n = (x[j] - x[i]) / p.r0;
                 s += n * (p.coef * p.inv_r0 * n.dot(&(u[j] - u[i])));
@@ -327,7 +327,7 @@ fn static_pull(model: &Model, u_top_nm: f64) -> Vec<Vec3> {
             let fam = &model.bonds[0];
             fam.row_range(i).fold(Vec3::zeros(), |d, b| {
                 let p = fam.params(b);
-                let nn = (x[fam.partner[b] as usize] - x[i]) / p.r0;
+                let nn = (x[fam.partner(b) as usize] - x[i]) / p.r0;
                 d + nn.component_mul(&nn) * (p.coef * p.inv_r0 * model.nodes.volume[i])
             })
         })

@@ -231,7 +231,7 @@ fn crossing_break(safety: f64) -> Crossing {
         sim.adaptive,
         "contact and vdW on, no dt_ns: the step follows the pairs"
     );
-    let m = &sim.model;
+    let m = sim.model();
     let (i, j) = (0..m.len())
         .flat_map(|i| (0..m.len()).map(move |j| (i, j)))
         .find(|&(i, j)| m.nodes.body[i] != m.nodes.body[j] && m.bond_entry(i, j).is_some())
@@ -240,7 +240,7 @@ fn crossing_break(safety: f64) -> Crossing {
     while sim.time() < 0.4 {
         rows.push(sim.step(true).unwrap().unwrap());
     }
-    let m = &sim.model;
+    let m = sim.model();
     let k = rows
         .iter()
         .position(|r| !m.intact_bond(i, j) && r.broken_bonds > 0)

@@ -60,7 +60,7 @@ fn chain_stable_dt(n: usize) -> f64 {
 
 /// Every position, velocity and force density of the state is finite.
 fn assert_finite_state(sim: &Simulation, what: &str) {
-    let st = &sim.state;
+    let st = sim.state();
     for (i, ((x, v), f)) in st.pos.iter().zip(&st.vel).zip(&st.force).enumerate() {
         assert!(
             x.iter()
@@ -137,7 +137,7 @@ fn omega_max(model: &Model) -> f64 {
     for f in &model.bonds {
         for i in 0..n {
             for b in f.row_range(i) {
-                let j = f.partner[b] as usize;
+                let j = f.partner(b) as usize;
                 let p = f.params(b);
                 let e = (x0[j] - x0[i]).normalize();
                 let kij = model.nodes.volume[i] * p.coef * p.inv_r0;
@@ -173,9 +173,9 @@ fn omega_max(model: &Model) -> f64 {
 /// step, H̃ = E − (Δt²/8) Σ V_i |f_i|²/ρ_i (the Verlet invariant, see the
 /// module docs).
 fn energy_and_shadow(sim: &Simulation, e: &perinet::sim::Energies) -> (f64, f64) {
-    let m = &sim.model;
+    let m = sim.model();
     let corr: f64 = (0..m.len())
-        .map(|i| m.nodes.volume[i] * sim.state.force[i].norm_squared() / m.nodes.density[i])
+        .map(|i| m.nodes.volume[i] * sim.state().force[i].norm_squared() / m.nodes.density[i])
         .sum();
     let total = e.total - e.external_work;
     (total, total - sim.dt * sim.dt / 8.0 * corr)
@@ -185,7 +185,7 @@ fn energy_and_shadow(sim: &Simulation, e: &perinet::sim::Energies) -> (f64, f64)
 /// the derived bounds: H̃ constant to `shadow_tol` (relative) and
 /// E(t)/E(0) in [1 − a, 1/(1 − a)]. Returns the largest |E/E(0) − 1|.
 fn check_verlet_bounds(sim: &mut Simulation, steps: u64, every: u64, shadow_tol: f64) -> f64 {
-    let a = (omega_max(&sim.model) * sim.dt / 2.0).powi(2);
+    let a = (omega_max(sim.model()) * sim.dt / 2.0).powi(2);
     assert!(a < 1.0, "ω_max Δt < 2 for a stable run (a = {a})");
     let e0 = sim.refresh_energies();
     let (t0, h0) = energy_and_shadow(sim, &e0);
@@ -252,7 +252,7 @@ fn dt_just_below_the_stable_limit_runs_100k_steps_with_bounded_energy() {
             "dt = {ratio} × stable: {steps} steps in {:.3} s, max |E/E0 − 1| = {worst:.4e}",
             t.elapsed().as_secs_f64()
         );
-        assert_eq!(sim.state.external_work, 0.0, "a free chain gets no work");
+        assert_eq!(sim.state().external_work, 0.0, "a free chain gets no work");
     }
 }
 
@@ -552,14 +552,14 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
         let mut sim = Simulation::from_scene(&chain(2, &extra)).unwrap();
         assert!((sim.dt / stable - ratio).abs() < 1e-12);
         let dt = sim.dt;
-        let v_rel = (sim.state.vel[1] - sim.state.vel[0]).x;
+        let v_rel = (sim.state().vel[1] - sim.state().vel[0]).x;
         assert!(v_rel > 0.4);
         let omega_num = 2.0 / dt * (omega * dt / 2.0).asin();
         let period = 2.0 * std::f64::consts::PI / omega_num;
         let steps = (2000.0 * period / dt) as u64;
         let a = (omega * dt / 2.0).powi(2);
         let u_bound = v_rel / (omega * (1.0 - a).sqrt());
-        let ext = |s: &Simulation| (s.state.pos[1] - s.state.pos[0]).norm() - p.r0;
+        let ext = |s: &Simulation| (s.state().pos[1] - s.state().pos[0]).norm() - p.r0;
         let mut prev = ext(&sim);
         let mut crossings = Vec::new();
         let mut umax = 0.0f64;
@@ -646,17 +646,18 @@ energy_every = 100
         )
         .unwrap();
         let mut sim = Simulation::from_scene(&sc).unwrap();
-        let (a, b) = (sim.model.bodies[0].start, sim.model.bodies[1].start);
+        let (a, b) = (sim.model().bodies[0].start, sim.model().bodies[1].start);
         assert_eq!(
-            sim.model.nodes.position[a], sim.model.nodes.position[b],
+            sim.model().nodes.position[a],
+            sim.model().nodes.position[b],
             "the seeds coincide exactly"
         );
-        assert_eq!(sim.model.intact_bond(a, b), crossover == "bonded");
+        assert_eq!(sim.model().intact_bond(a, b), crossover == "bonded");
         for _ in 0..2000 {
             sim.step(false).unwrap();
         }
         assert_finite_state(&sim, crossover);
-        let gap = (sim.state.pos[b] - sim.state.pos[a]).norm();
+        let gap = (sim.state().pos[b] - sim.state().pos[a]).norm();
         eprintln!("crossover = {crossover}: seed nodes {gap:e} nm apart after 2000 steps");
         if crossover == "decoupled" {
             assert!(gap > 0.1, "contact separates them: gap {gap}");
@@ -748,7 +749,7 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
         sim.step(false).unwrap();
     }
     assert_finite_state(&sim, "fast grip");
-    let m = &sim.model;
+    let m = sim.model();
     let mut crossing = 0;
     for i in 0..n {
         for j in i + 1..n {
@@ -763,7 +764,7 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
     assert_eq!(m.broken_count(), crossing);
     for i in 0..18 {
         assert_eq!(
-            sim.state.vel[i],
+            sim.state().vel[i],
             Vec3::zeros(),
             "node {i} never felt the grip"
         );
@@ -788,21 +789,21 @@ fn critical_stretch_near_zero_breaks_everything_at_once() {
         ],
     );
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    let bonds = sim.model.bond_count();
+    let bonds = sim.model().bond_count();
     assert_eq!(bonds, 9 + 8 + 7);
-    let v0 = sim.state.vel.clone();
+    let v0 = sim.state().vel.clone();
     sim.step(false).unwrap();
-    assert_eq!(sim.model.broken_count(), bonds, "all break in step 1");
-    assert!(sim.model.damage().iter().all(|&d| d == 1.0));
+    assert_eq!(sim.model().broken_count(), bonds, "all break in step 1");
+    assert!(sim.model().damage().iter().all(|&d| d == 1.0));
     for _ in 1..100 {
         sim.step(false).unwrap();
     }
     assert_finite_state(&sim, "s0 = 1e-12");
     let t = sim.time();
     for (i, v) in v0.iter().enumerate() {
-        let want = sim.model.nodes.position[i] + v * t;
+        let want = sim.model().nodes.position[i] + v * t;
         assert!(
-            (sim.state.pos[i] - want).norm() < 1e-12,
+            (sim.state().pos[i] - want).norm() < 1e-12,
             "node {i} flies freely"
         );
     }
@@ -837,8 +838,8 @@ fn critical_stretch_inf_never_breaks_under_a_large_stretch() {
         sim.step(false).unwrap();
     }
     assert_finite_state(&sim, "s0 = inf");
-    assert_eq!(sim.model.broken_count(), 0);
-    let stretch = (sim.state.pos[9] - sim.state.pos[0]).norm() / 9.0 - 1.0;
+    assert_eq!(sim.model().broken_count(), 0);
+    let stretch = (sim.state().pos[9] - sim.state().pos[0]).norm() / 9.0 - 1.0;
     assert!(stretch > 0.9, "overall stretch {stretch}");
     let (res, _, _, _) = run_checked(&sc, "s0_inf");
     assert_eq!(res.unwrap().broken_bonds, 0);
@@ -900,7 +901,7 @@ fn million_steps_on_a_small_chain_keep_energy_bounded() {
         "3-node chain: 1e6 steps in {wall:.3} s ({:.0} ns/step), max |E/E0 − 1| = {worst:.4e}",
         wall * 1e9 / 1e6
     );
-    assert_eq!(sim.state.step, 1_000_000);
+    assert_eq!(sim.state().step, 1_000_000);
 }
 
 /// A horizon beyond a fiber's length adds no partners: horizons 19 and 20

@@ -97,9 +97,9 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
     std::fs::create_dir_all(&dir).unwrap();
     let scene = Scene::from_toml_str(SCENE, "temp_check", &[]).expect("scene");
     let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let n = sim.model.len();
-    let vol = sim.model.nodes.volume[0];
-    assert!(sim.model.nodes.volume.iter().all(|&v| v == vol) && vol == 1.0);
+    let n = sim.model().len();
+    let vol = sim.model().nodes.volume[0];
+    assert!(sim.model().nodes.volume.iter().all(|&v| v == vol) && vol == 1.0);
     let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
     std::fs::write(dir.join("in.lammps"), &ex.deck).unwrap();
     std::fs::write(dir.join("data.peri"), &ex.data).unwrap();

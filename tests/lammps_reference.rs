@@ -152,17 +152,17 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
     let b = Scene::from_toml_str(&block, "block", &[]).expect("block scene");
     let mut sa = perinet::sim::Simulation::from_scene(&a).expect("builds");
     let mut sb = perinet::sim::Simulation::from_scene(&b).expect("builds");
-    assert_eq!(sa.model.nodes.position, sb.model.nodes.position);
-    assert_eq!(sa.model.nodes.volume, sb.model.nodes.volume);
-    assert_eq!(sa.model.nodes.density, sb.model.nodes.density);
-    assert_eq!(sb.model.nodes.density[0], 1.2e-6);
-    assert_eq!(sa.model.bond_count(), sb.model.bond_count());
-    assert!(sa.model.bond_count() > 0);
+    assert_eq!(sa.model().nodes.position, sb.model().nodes.position);
+    assert_eq!(sa.model().nodes.volume, sb.model().nodes.volume);
+    assert_eq!(sa.model().nodes.density, sb.model().nodes.density);
+    assert_eq!(sb.model().nodes.density[0], 1.2e-6);
+    assert_eq!(sa.model().bond_count(), sb.model().bond_count());
+    assert!(sa.model().bond_count() > 0);
     for _ in 0..10 {
         sa.step(false).unwrap();
         sb.step(false).unwrap();
     }
-    assert_eq!(sa.state.pos, sb.state.pos);
+    assert_eq!(sa.state().pos, sb.state().pos);
     // A bad data file names the line and the field.
     std::fs::write(
         dir.join("block.data"),
@@ -343,8 +343,8 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         .contains("pair_style hybrid/overlay peri/pmb table linear "));
     let table = ex.table.expect("a table");
     let v = scene.vdw.as_ref().unwrap();
-    let term = perinet::forces::VdwForce::new(v, &sim.model);
-    let (eps, sigma, rc) = term.pair_params(0, 20, &sim.model);
+    let term = perinet::forces::VdwForce::new(v, sim.model());
+    let (eps, sigma, rc) = term.pair_params(0, 20, sim.model());
     let r_cap = v.cap_factor * sigma;
     let (points, inner) = perinet::lammps::export::table_grid(&[(r_cap, rc)]);
     let (inner, cut2) = (inner[0], rc * rc);
@@ -357,7 +357,7 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         "inner cutoff {} nm",
         inner.sqrt()
     );
-    let vol = sim.model.nodes.volume[0];
+    let vol = sim.model().nodes.volume[0];
     // The table is units nano: energy and force densities in zJ/nm³ and
     // pN/nm³, perinet's aJ/nm³ and nN/nm³ times 1000.
     use perinet::units::{to_nano, Quantity};
@@ -530,8 +530,8 @@ fn chain_energies_match_lammps_at_every_step() {
     let dir = case_dir("chain_energy");
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
     let (sim, _) = export_is_current(&dir, &scene);
-    let v = sim.model.nodes.volume[0];
-    assert!(sim.model.nodes.volume.iter().all(|&x| x == v));
+    let v = sim.model().nodes.volume[0];
+    assert!(sim.model().nodes.volume.iter().all(|&x| x == v));
     let (out, _) = run_in_temp(&scene);
     let lmp = thermo(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/reference/chain_energy/log.lammps"),

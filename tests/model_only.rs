@@ -98,15 +98,27 @@ fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
             .flat_map(|p| p.iter().map(|c| c.to_bits()))
             .collect()
     };
-    assert_eq!(bits(&a.state.pos), bits(&b.state.pos), "{what}: positions");
-    assert_eq!(bits(&a.state.vel), bits(&b.state.vel), "{what}: velocities");
-    assert_eq!(bits(&a.state.force), bits(&b.state.force), "{what}: forces");
-    assert_eq!(a.state.step, b.state.step);
     assert_eq!(
-        a.state.external_work.to_bits(),
-        b.state.external_work.to_bits()
+        bits(&a.state().pos),
+        bits(&b.state().pos),
+        "{what}: positions"
     );
-    for (fa, fb) in a.model.bonds.iter().zip(&b.model.bonds) {
+    assert_eq!(
+        bits(&a.state().vel),
+        bits(&b.state().vel),
+        "{what}: velocities"
+    );
+    assert_eq!(
+        bits(&a.state().force),
+        bits(&b.state().force),
+        "{what}: forces"
+    );
+    assert_eq!(a.state().step, b.state().step);
+    assert_eq!(
+        a.state().external_work.to_bits(),
+        b.state().external_work.to_bits()
+    );
+    for (fa, fb) in a.model().bonds.iter().zip(&b.model().bonds) {
         assert_eq!(fa.broken_bytes(), fb.broken_bytes(), "{what}: broken flags");
     }
 }
@@ -132,7 +144,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     let mut a = Simulation::from_scene(&shipped).unwrap();
     let ea = run_steps(&mut a, steps);
     assert!(
-        a.state.vel.iter().any(|v| v.norm() > 0.0) && ea.last().unwrap().strain > 0.0,
+        a.state().vel.iter().any(|v| v.norm() > 0.0) && ea.last().unwrap().strain > 0.0,
         "the membrane moves and its bonds are loaded"
     );
 
@@ -148,7 +160,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
 
     let mut c = Simulation::from_scene(&shipped).unwrap();
     c.terms = vec![Box::new(BondForce)];
-    c.node_energy = vec![vec![0.0; c.model.len()]];
+    c.node_energy = vec![vec![0.0; c.model().len()]];
     let ec = run_steps(&mut c, steps);
     assert_same_bits(&a, &c, "bare BondForce");
     assert_eq!(ea, ec);
@@ -165,7 +177,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     let mut kept = Simulation::from_scene(&on).unwrap();
     assert_eq!(term_names(&d), ["strain", "contact", "vdw"]);
     d.terms = vec![Box::new(BondForce)];
-    d.node_energy = vec![vec![0.0; d.model.len()]];
+    d.node_energy = vec![vec![0.0; d.model().len()]];
     d.recompute_forces();
     let ed = run_steps(&mut d, steps);
     assert_same_bits(&a, &d, "contact+vdW scene reduced to a bare BondForce");
@@ -173,7 +185,8 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
 
     run_steps(&mut kept, steps);
     assert_ne!(
-        a.state.pos, kept.state.pos,
+        a.state().pos,
+        kept.state().pos,
         "with contact and vdW on the membrane moves differently"
     );
 }

@@ -231,10 +231,10 @@ fn run_bits(s: &Scene) -> Vec<u64> {
     for _ in 0..s.run.steps.unwrap() {
         sim.step(false).expect("a stable step");
     }
-    sim.state
+    sim.state()
         .pos
         .iter()
-        .chain(&sim.state.vel)
+        .chain(&sim.state().vel)
         .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
         .collect()
 }

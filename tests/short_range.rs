@@ -855,7 +855,7 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
         .collect();
     assert_eq!(cross.len(), 1);
     assert_eq!(
-        model.bonds[cross[0]].partner.len(),
+        model.bonds[cross[0]].entries(),
         2,
         "one crossover bond, two entries"
     );
@@ -871,7 +871,7 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
     let (fv_on, _) = eval(&mut vdw, &model, &pos);
     // Break the crossover bond (both entries, as the bond term does).
     let fam = &model.bonds[cross[0]];
-    (0..fam.partner.len()).for_each(|e| fam.mark_broken(e));
+    (0..fam.entries()).for_each(|e| fam.mark_broken(e));
     assert!(!model.intact_bond(a2, b2));
     let (fc_off, _) = eval(&mut contact, &model, &pos);
     let e = (pos[b2] - pos[a2]).normalize();
@@ -1034,9 +1034,9 @@ struct Bounce {
 /// lower one it faces (|Δx| < 1).
 fn run_bounce(v: f64, dt: f64) -> Bounce {
     let mut sim = sim_of(&bounce_text(v, dt, CONTACT_ON));
-    assert_eq!(sim.model.len(), 24);
+    assert_eq!(sim.model().len(), 24);
     assert_eq!(
-        sim.model.bonds.len(),
+        sim.model().bonds.len(),
         1,
         "fiber bonds only (crossovers decoupled)"
     );
@@ -1045,7 +1045,7 @@ fn run_bounce(v: f64, dt: f64) -> Bounce {
     assert!(e0.strain.abs() < 1e-20);
     let (lo, hi): (Vec<usize>, Vec<usize>) = (0..24).partition(|&i| i < 12);
     let mean_y = |s: &Simulation, idx: &[usize]| {
-        idx.iter().map(|&i| s.state.pos[i].y).sum::<f64>() / idx.len() as f64
+        idx.iter().map(|&i| s.state().pos[i].y).sum::<f64>() / idx.len() as f64
     };
     let mut min_gap_y = f64::INFINITY;
     let mut max_contact: f64 = 0.0;
@@ -1055,13 +1055,13 @@ fn run_bounce(v: f64, dt: f64) -> Bounce {
         max_contact = max_contact.max(en.terms[0].1);
         for &a in &lo {
             for &b in &hi {
-                let (pa, pb) = (sim.state.pos[a], sim.state.pos[b]);
+                let (pa, pb) = (sim.state().pos[a], sim.state().pos[b]);
                 if (pa.x - pb.x).abs() < 1.0 {
                     min_gap_y = min_gap_y.min(pb.y - pa.y);
                     assert!(
                         pb.y > pa.y,
                         "step {}: node {b} (y = {}) passed node {a} (y = {})",
-                        sim.state.step,
+                        sim.state().step,
                         pb.y,
                         pa.y
                     );
@@ -1069,7 +1069,7 @@ fn run_bounce(v: f64, dt: f64) -> Bounce {
             }
         }
         let sep = mean_y(&sim, &hi) - mean_y(&sim, &lo);
-        let mean_vy = |idx: &[usize]| idx.iter().map(|&i| sim.state.vel[i].y).sum::<f64>();
+        let mean_vy = |idx: &[usize]| idx.iter().map(|&i| sim.state().vel[i].y).sum::<f64>();
         let receding = mean_vy(&hi) > 0.0 && mean_vy(&lo) < 0.0;
         if sep >= 3.0 && receding {
             last = Some(en);
@@ -1078,12 +1078,12 @@ fn run_bounce(v: f64, dt: f64) -> Bounce {
     }
     let en = last.expect("the fibers came apart again");
     let v_of =
-        |idx: &[usize]| idx.iter().map(|&i| sim.state.vel[i].y).sum::<f64>() / idx.len() as f64;
+        |idx: &[usize]| idx.iter().map(|&i| sim.state().vel[i].y).sum::<f64>() / idx.len() as f64;
     Bounce {
         e0: e0.total,
         e_end: en.total,
         min_gap_y,
-        steps: sim.state.step,
+        steps: sim.state().step,
         v_lo: v_of(&lo),
         v_hi: v_of(&hi),
         max_contact,
@@ -1167,7 +1167,7 @@ fn run_coincident(seed_box: [f64; 3], steps: usize) -> Coincident {
     let mut sim = sim_of(&text);
     let n = 8;
     let gap0 = (0..n)
-        .map(|k| (sim.state.pos[k] - sim.state.pos[n + k]).norm())
+        .map(|k| (sim.state().pos[k] - sim.state().pos[n + k]).norm())
         .fold(0.0, f64::max);
     let e0 = sim.refresh_energies();
     let w0 = e0.terms[0].1;
@@ -1180,21 +1180,21 @@ fn run_coincident(seed_box: [f64; 3], steps: usize) -> Coincident {
         max_strain = max_strain.max(en.strain);
         for f in [0, n] {
             for k in 0..n - 1 {
-                let l = (sim.state.pos[f + k + 1] - sim.state.pos[f + k]).norm();
+                let l = (sim.state().pos[f + k + 1] - sim.state().pos[f + k]).norm();
                 max_stretch = max_stretch.max((l - 1.0).abs());
             }
         }
         last = en;
     }
     assert!(sim
-        .state
+        .state()
         .pos
         .iter()
-        .chain(&sim.state.vel)
+        .chain(&sim.state().vel)
         .all(|p| p.iter().all(|c| c.is_finite())));
     let min_sep = (0..n)
         .flat_map(|a| (n..2 * n).map(move |b| (a, b)))
-        .map(|(a, b)| (sim.state.pos[a] - sim.state.pos[b]).norm())
+        .map(|(a, b)| (sim.state().pos[a] - sim.state().pos[b]).norm())
         .fold(f64::INFINITY, f64::min);
     Coincident {
         gap0,
@@ -1308,16 +1308,16 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
     let mut sim = sim_of(&text);
     let n = 8;
     for k in 0..n {
-        assert!((sim.state.pos[k] - sim.state.pos[n + k]).norm() < 1e-99);
+        assert!((sim.state().pos[k] - sim.state().pos[n + k]).norm() < 1e-99);
     }
     let e0 = sim.refresh_energies();
     let e = Vec3::new(1.0, 2.0, 3.0) / 14f64.sqrt();
     for k in 0..n {
-        let f = sim.state.force[k];
+        let f = sim.state().force[k];
         assert!(f.iter().all(|c| c.is_finite()));
         let want = -e * (5.0 / 3.0);
         assert!((f - want).norm() < 1e-9, "node {k}: {f:?} vs {want:?}");
-        assert!((sim.state.force[n + k] + want).norm() < 1e-9);
+        assert!((sim.state().force[n + k] + want).norm() < 1e-9);
     }
     let mut last = e0.clone();
     let mut max_strain: f64 = 0.0;
@@ -1328,18 +1328,18 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
     }
     let min_sep = (0..n)
         .flat_map(|k| (0..n).map(move |l| (k, l)))
-        .map(|(k, l)| (sim.state.pos[k] - sim.state.pos[n + l]).norm())
+        .map(|(k, l)| (sim.state().pos[k] - sim.state().pos[n + l]).norm())
         .fold(f64::INFINITY, f64::min);
     let err = (last.total - e0.total).abs() / e0.total;
     println!(
         "exactly coincident fibers: after {} steps closest nodes {min_sep:.4} nm apart, strain max {max_strain:.3e} aJ (initial contact {:.4} aJ), total {:.6} → {:.6} (|ΔE|/E0 = {err:.2e})",
-        sim.state.step, e0.terms[0].1, e0.total, last.total
+        sim.state().step, e0.terms[0].1, e0.total, last.total
     );
     assert!(sim
-        .state
+        .state()
         .pos
         .iter()
-        .chain(&sim.state.vel)
+        .chain(&sim.state().vel)
         .all(|p| p.iter().all(|c| c.is_finite())));
     assert!(min_sep > 1.0, "out of contact range: {min_sep}");
     assert!(
@@ -1368,8 +1368,8 @@ const VDW_ON: &str =
     "\n[vdw]\nhamaker_aj = 0.065\ncutoff_factor = 2.5\ncap_factor = 0.9\nskin_nm = 0.3\n";
 
 fn separation(sim: &Simulation) -> f64 {
-    (10..20).map(|i| sim.state.pos[i].y).sum::<f64>() / 10.0
-        - (0..10).map(|i| sim.state.pos[i].y).sum::<f64>() / 10.0
+    (10..20).map(|i| sim.state().pos[i].y).sum::<f64>() / 10.0
+        - (0..10).map(|i| sim.state().pos[i].y).sum::<f64>() / 10.0
 }
 
 /// Recomputes `state.force` at the current positions (after positions are
@@ -1378,26 +1378,25 @@ fn separation(sim: &Simulation) -> f64 {
 /// the old forces). These scenes have no boundary conditions, so the
 /// forces are the sum of the terms'.
 fn reevaluate_forces(sim: &mut Simulation) {
-    let n = sim.model.len();
+    let n = sim.model().len();
     let mut total = vec![Vec3::zeros(); n];
-    let model = &sim.model;
-    for term in sim.terms.iter_mut() {
-        let (f, _) = eval(term.as_mut(), model, &sim.state.pos);
+    let (model, state, terms) = sim.terms_mut_with_state();
+    for term in terms.iter_mut() {
+        let (f, _) = eval(term.as_mut(), model, &state.pos);
         for (t, x) in total.iter_mut().zip(f) {
             *t += x;
         }
     }
-    sim.state.force = total;
+    sim.forces_mut().copy_from_slice(&total);
 }
 
 fn vdw_forces(sim: &mut Simulation) -> (Vec<Vec3>, Vec<f64>) {
-    let model = &sim.model;
-    let term = sim
-        .terms
+    let (model, state, terms) = sim.terms_mut_with_state();
+    let term = terms
         .iter_mut()
         .find(|t| t.name() == "vdw")
         .expect("a vdw term");
-    eval(term.as_mut(), model, &sim.state.pos)
+    eval(term.as_mut(), model, &state.pos)
 }
 
 #[test]
@@ -1423,7 +1422,7 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
             "node {i}: attracted towards the other fiber"
         );
     }
-    let fy = (f[15] * sim.model.nodes.volume[15]).y;
+    let fy = (f[15] * sim.model().nodes.volume[15]).y;
     assert!(
         (fy + 1.93e-3).abs() < 0.01e-3,
         "force on an interior node {fy} nN, hand −1.93e-3"
@@ -1455,9 +1454,12 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
         .list_builds();
     for gap in [rc + 0.05, rc + 1.0] {
         for i in 0..10 {
-            sim.state.pos[10 + i] = sim.state.pos[i] + Vec3::new(0.0, gap, 0.0);
+            let p = sim.state().pos[i] + Vec3::new(0.0, gap, 0.0);
+            sim.positions_mut()[10 + i] = p;
         }
-        sim.state.vel.iter_mut().for_each(|v| *v = Vec3::zeros());
+        sim.velocities_mut()
+            .iter_mut()
+            .for_each(|v| *v = Vec3::zeros());
         reevaluate_forces(&mut sim);
         let (f, w) = vdw_forces(&mut sim);
         assert!(
@@ -1494,9 +1496,12 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
 
     // Brought back to 1.5 nm: attraction again.
     for i in 0..10 {
-        sim.state.pos[10 + i] = sim.state.pos[i] + Vec3::new(0.0, 1.5, 0.0);
+        let p = sim.state().pos[i] + Vec3::new(0.0, 1.5, 0.0);
+        sim.positions_mut()[10 + i] = p;
     }
-    sim.state.vel.iter_mut().for_each(|v| *v = Vec3::zeros());
+    sim.velocities_mut()
+        .iter_mut()
+        .for_each(|v| *v = Vec3::zeros());
     reevaluate_forces(&mut sim);
     let (f, _) = vdw_forces(&mut sim);
     for i in 0..10 {
@@ -1512,10 +1517,10 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
 // ----------------------------------------------------------- on / off
 
 fn positions_bits(sim: &Simulation) -> Vec<[u64; 6]> {
-    sim.state
+    sim.state()
         .pos
         .iter()
-        .zip(&sim.state.vel)
+        .zip(&sim.state().vel)
         .map(|(p, v)| [p.x, p.y, p.z, v.x, v.y, v.z].map(f64::to_bits))
         .collect()
 }

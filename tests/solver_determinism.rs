@@ -86,12 +86,12 @@ fn run_in_pool(threads: usize, steps: u64) -> Final {
             }
         }
         Final {
-            pos: bits3(&sim.state.pos),
-            vel: bits3(&sim.state.vel),
-            force: bits3(&sim.state.force),
-            broken: sim.model.bonds.iter().map(|f| f.broken_bytes()).collect(),
+            pos: bits3(&sim.state().pos),
+            vel: bits3(&sim.state().vel),
+            force: bits3(&sim.state().force),
+            broken: sim.model().bonds.iter().map(|f| f.broken_bytes()).collect(),
             energies,
-            broken_count: sim.model.broken_count(),
+            broken_count: sim.model().broken_count(),
         }
     })
 }
@@ -350,13 +350,12 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     for _ in 0..20 {
         sim.step(false).unwrap();
     }
-    sim.state.external_work = bad;
-    sim.state.power = bad;
+    sim.set_external_work(bad, bad);
     let dir = tmp_dir("ck_roundtrip");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("checkpoint.bin");
     let meta = CheckpointMeta {
-        step: sim.state.step,
+        step: sim.state().step,
         total_steps: 100,
         duration_ns: None,
         dt: sim.dt,
@@ -364,16 +363,16 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
         time_anchor: sim.time_anchor(),
         dt_updates: sim.dt_updates,
         dt_range: sim.dt_range,
-        external_work: sim.state.external_work,
-        power: sim.state.power,
-        broken_energy: sim.state.broken_energy,
-        pending_broken_energy: sim.state.pending_broken_energy,
-        switched_energy: sim.state.switched_energy,
-        critical_energy: sim.state.critical_energy,
+        external_work: sim.state().external_work,
+        power: sim.state().power,
+        broken_energy: sim.state().broken_energy,
+        pending_broken_energy: sim.state().pending_broken_energy,
+        switched_energy: sim.state().switched_energy,
+        critical_energy: sim.state().critical_energy,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
-        nodes: sim.model.len(),
-        family_entries: sim.model.bonds.iter().map(|f| f.partner.len()).collect(),
+        nodes: sim.model().len(),
+        family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
         constraints: sim.bcs.constraints.len(),
         energy_csv_len: 0,
         dump_len: 0,
@@ -385,29 +384,32 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     let mut back = Simulation::from_scene(&sc).unwrap();
     let got = perinet::checkpoint::read(&path, &mut back).expect("checkpoint reads back");
     assert_eq!(got.dt.to_bits(), sim.dt.to_bits(), "dt");
-    assert_eq!(back.state.step, sim.state.step);
-    assert!(bits3(&back.state.pos) == bits3(&sim.state.pos), "positions");
+    assert_eq!(back.state().step, sim.state().step);
     assert!(
-        bits3(&back.state.vel) == bits3(&sim.state.vel),
+        bits3(&back.state().pos) == bits3(&sim.state().pos),
+        "positions"
+    );
+    assert!(
+        bits3(&back.state().vel) == bits3(&sim.state().vel),
         "velocities"
     );
     assert!(
-        bits3(&back.state.force) == bits3(&sim.state.force),
+        bits3(&back.state().force) == bits3(&sim.state().force),
         "forces"
     );
     assert_eq!(
-        back.state.external_work.to_bits(),
-        sim.state.external_work.to_bits(),
+        back.state().external_work.to_bits(),
+        sim.state().external_work.to_bits(),
         "external work {:e} read back as {:e}",
-        sim.state.external_work,
-        back.state.external_work
+        sim.state().external_work,
+        back.state().external_work
     );
     assert_eq!(
-        back.state.power.to_bits(),
-        sim.state.power.to_bits(),
+        back.state().power.to_bits(),
+        sim.state().power.to_bits(),
         "power {:e} read back as {:e}",
-        sim.state.power,
-        back.state.power
+        sim.state().power,
+        back.state().power
     );
 }
 

@@ -55,7 +55,7 @@ fn assert_invalid(sets: &[&str], field: &str, value: &str) {
 fn the_base_scene_is_valid_and_runs() {
     let sc = Scene::from_toml_str(BASE, "input.toml", &[]).unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.model.len(), 36);
+    assert_eq!(sim.model().len(), 36);
     assert_eq!(sim.bcs.constraints.len(), 2);
     assert_eq!(sim.bcs.constraints[0].nodes.len(), 9);
     assert_eq!(sim.bcs.constraints[1].nodes.len(), 9);

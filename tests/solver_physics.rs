@@ -93,7 +93,7 @@ fn chain_micromodulus_is_the_hand_formula_and_calibrates_energy_density() {
         let fam = &model.bonds[0];
         assert_eq!(fam.kind, BondKind::Fiber);
         let cv = 2.0 * E / (m * (m + 1)) as f64;
-        for coef in (0..fam.partner.len()).map(|b| fam.coef(b)) {
+        for coef in (0..fam.entries()).map(|b| fam.coef(b)) {
             assert!(rel(coef, cv) < 1e-12, "coef {coef} vs {cv}");
         }
         // An interior node has 2m partners.
@@ -104,7 +104,7 @@ fn chain_micromodulus_is_the_hand_formula_and_calibrates_energy_density() {
         let partners: Vec<(Vec3, f64)> = fam
             .row_range(6)
             .map(|b| {
-                let j = fam.partner[b] as usize;
+                let j = fam.partner(b) as usize;
                 (x[j] - x[6], model.nodes.volume[j])
             })
             .collect();
@@ -129,7 +129,7 @@ fn chain_micromodulus_is_the_hand_formula_and_calibrates_energy_density() {
 fn two_node_force_and_energy_match_hand_values() {
     let sc = chain_scene(2, &[]);
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    let model = &sim.model;
+    let model = sim.model();
     assert_eq!(model.bonds.len(), 1);
     assert_eq!(model.bond_count(), 1);
     let x = model.nodes.position.clone();
@@ -157,7 +157,7 @@ fn two_node_force_and_energy_match_hand_values() {
     assert!(rel(e[0], e_hand) < 1e-12 && rel(e[1], e_hand) < 1e-12);
     assert!(rel(e[0] + e[1], PI / 4.0 * 1e-4) < 1e-9);
     // The same through the simulation's energy evaluation.
-    sim.state.pos = pos.clone();
+    sim.positions_mut().copy_from_slice(&pos);
     let en = sim.refresh_energies();
     assert!(rel(en.strain, e[0] + e[1]) < 1e-14, "{}", en.strain);
     assert_eq!(en.kinetic, 0.0);
@@ -166,7 +166,7 @@ fn two_node_force_and_energy_match_hand_values() {
     let mut pos = x.clone();
     pos[0] += Vec3::new(-0.01, 0.005, 0.0);
     pos[1] += Vec3::new(0.02, -0.03, 0.015);
-    let (f, e) = eval(&sim.model, &pos);
+    let (f, e) = eval(sim.model(), &pos);
     let cv = 2.0;
     let (f0, e0) = pair(pos[0], pos[1], x[0], x[1], cv, v);
     let (f1, e1) = pair(pos[1], pos[0], x[1], x[0], cv, v);
@@ -176,7 +176,7 @@ fn two_node_force_and_energy_match_hand_values() {
     // Compression: the force pushes apart.
     let mut pos = x.clone();
     pos[1].x -= 0.02;
-    let (f, _) = eval(&sim.model, &pos);
+    let (f, _) = eval(sim.model(), &pos);
     assert!(rel(f[0].x, -0.04) < 1e-9, "{:?}", f[0]);
 }
 
@@ -241,10 +241,10 @@ fn momentum_is_conserved_without_boundaries() {
     .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert!(sim.bcs.constraints.is_empty());
-    let n = sim.model.len();
+    let n = sim.model().len();
     assert!(n > 400);
     assert!(sim
-        .model
+        .model()
         .bonds
         .iter()
         .any(|f| f.kind == BondKind::Crossover));
@@ -255,17 +255,17 @@ fn momentum_is_conserved_without_boundaries() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    for p in sim.state.pos.iter_mut() {
+    for p in sim.positions_mut().iter_mut() {
         *p += Vec3::new(rnd(), rnd(), rnd()) * 0.1;
     }
     let momentum = |sim: &Simulation| {
-        let m = &sim.model.nodes;
+        let m = &sim.model().nodes;
         let mut p = Vec3::zeros();
         let mut scale = 0.0;
         for i in 0..m.len() {
             let w = m.density[i] * m.volume[i];
-            p += sim.state.vel[i] * w;
-            scale += w * sim.state.vel[i].norm();
+            p += sim.state().vel[i] * w;
+            scale += w * sim.state().vel[i].norm();
         }
         (p, scale)
     };
@@ -280,7 +280,7 @@ fn momentum_is_conserved_without_boundaries() {
     }
     // The motion is real (velocities changed), so the check is not empty.
     let moved: f64 = (0..n)
-        .map(|i| (sim.state.pos[i] - sim.model.nodes.position[i]).norm())
+        .map(|i| (sim.state().pos[i] - sim.model().nodes.position[i]).norm())
         .fold(0.0, f64::max);
     assert!(moved > 0.1, "nodes moved {moved}");
     eprintln!("momentum: max |P(t) - P(0)| / Σ ρV|v| = {worst:e} over 300 steps");
@@ -318,7 +318,7 @@ fn rigid_motions_give_no_bond_force() {
         let r0min = model
             .bonds
             .iter()
-            .flat_map(|f| (0..f.partner.len()).map(move |b| f.r0(b)))
+            .flat_map(|f| (0..f.entries()).map(move |b| f.r0(b)))
             .fold(f64::INFINITY, f64::min);
         let fref: Vec<f64> = (0..model.len())
             .map(|i| {
@@ -594,7 +594,7 @@ fn two_node_pull(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
     )
     .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.model.bond_count(), 1);
+    assert_eq!(sim.model().bond_count(), 1);
     assert!(sim.dt < sim.stable_dt);
     let mut rows = Vec::new();
     for step in 1..=120u64 {
@@ -605,10 +605,10 @@ fn two_node_pull(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
             // (The drift of a step uses the velocity set at the end of the
             // previous one, so the node's velocity is reversed too.)
             sim.bcs.constraints[1].velocity = Vec3::new(-10.0, 0.0, 0.0);
-            sim.state.vel[1] = Vec3::new(-10.0, 0.0, 0.0);
+            sim.velocities_mut()[1] = Vec3::new(-10.0, 0.0, 0.0);
         }
         let e = sim.step(true).unwrap().unwrap();
-        let s = ((sim.state.pos[1] - sim.state.pos[0]).norm() - 1.0) / 1.0;
+        let s = ((sim.state().pos[1] - sim.state().pos[0]).norm() - 1.0) / 1.0;
         rows.push((step, e.broken_bonds, e.reactions[1], e.strain, s));
     }
     rows
@@ -692,7 +692,7 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     let sum: f64 = fam
         .row_range(5)
         .map(|b| {
-            let j = fam.partner[b] as usize;
+            let j = fam.partner(b) as usize;
             model.nodes.volume[j] * model.body_micromodulus[0] / fam.r0(b)
         })
         .sum();

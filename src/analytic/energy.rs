@@ -128,8 +128,8 @@ pub fn drift(which: EnergyScene, samples: u64, every: u64) -> Result<Drift> {
         max_pair: pmax,
         max_vdw: vmax,
         max_contact: cmax,
-        steps: sim.state.step,
-        work: sim.state.external_work,
+        steps: sim.state().step,
+        work: sim.state().external_work,
     })
 }
 

@@ -154,18 +154,18 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
         .collect();
     let area = std::f64::consts::PI / 4.0; // diameter 1 nm
     let t_star = S0 / rate;
-    let bonds = sim.model.bond_count();
+    let bonds = sim.model().bond_count();
     let limit = (3.0 * t_star / sim.dt).ceil() as u64 + 2;
     let mut series = Vec::new();
     let (mut t_first, mut t_last, mut first_count) = (None, None, 0);
     let (mut stress_before, mut stress_expected) = (f64::NAN, f64::NAN);
     let mut first_x = (f64::NAN, f64::NAN);
-    while sim.state.step < limit {
+    while sim.state().step < limit {
         let before_stress = right_idx.iter().map(|&c| sim.reactions()[c].x).sum::<f64>() / area;
         let before_t = sim.time();
         sim.step(false)?;
-        let broken = sim.model.broken_count();
-        series.push((sim.state.step, broken as f64));
+        let broken = sim.model().broken_count();
+        series.push((sim.state().step, broken as f64));
         if broken > 0 && t_first.is_none() {
             t_first = Some(sim.time());
             first_count = broken;
@@ -186,9 +186,9 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
     let cost = Measurement {
         error: err,
         wall_s: t0.elapsed().as_secs_f64(),
-        steps: sim.state.step,
-        nodes: sim.model.len(),
-        bond_entries: sim.model.bond_entries(),
+        steps: sim.state().step,
+        nodes: sim.model().len(),
+        bond_entries: sim.model().bond_entries(),
     };
     Ok(FiberStretch {
         t_star,
@@ -207,13 +207,13 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
 
 /// Reference x-range (nm) spanned by the broken bonds.
 fn broken_range(sim: &Simulation) -> (f64, f64) {
-    let x = &sim.model.nodes.position;
+    let x = &sim.model().nodes.position;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for fam in &sim.model.bonds {
-        for i in 0..sim.model.len() {
+    for fam in &sim.model().bonds {
+        for i in 0..sim.model().len() {
             for b in fam.row_range(i) {
                 if fam.is_broken(b) {
-                    let j = fam.partner[b] as usize;
+                    let j = fam.partner(b) as usize;
                     lo = lo.min(x[i].x.min(x[j].x));
                     hi = hi.max(x[i].x.max(x[j].x));
                 }
@@ -334,19 +334,20 @@ seed_region = {{ shape = "box", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?
     }
     let scene = Scene::from_toml_str(&s, "analytic crossing", &[])?;
     let mut sim = Simulation::from_scene(&scene)?;
-    for (v, x) in sim.state.vel.iter_mut().zip(&sim.model.nodes.position) {
+    let x_ref = sim.model().nodes.position.clone();
+    for (v, x) in sim.velocities_mut().iter_mut().zip(&x_ref) {
         *v = x * rate;
     }
     let t_star_fiber = S0 / rate;
     // Crossover bonds, each once (i < j).
     let mut cross = Vec::new();
-    for (fi, fam) in sim.model.bonds.iter().enumerate() {
+    for (fi, fam) in sim.model().bonds.iter().enumerate() {
         if fam.kind != BondKind::Crossover {
             continue;
         }
-        for i in 0..sim.model.len() {
+        for i in 0..sim.model().len() {
             for b in fam.row_range(i) {
-                if (fam.partner[b] as usize) > i {
+                if (fam.partner(b) as usize) > i {
                     let p = fam.params(b);
                     // s = ε̇t·r0·(1/L) reaches s0_c at t = s0_c/(ε̇ r0/L).
                     cross.push((fi, b, p.r0, p.s0 / (rate * p.r0 * p.inv_r0), f64::INFINITY));
@@ -357,21 +358,21 @@ seed_region = {{ shape = "box", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?
     let limit = (1.5 * t_star_fiber / sim.dt).ceil() as u64;
     let mut t_first_fiber = f64::INFINITY;
     let mut series = Vec::new();
-    while sim.state.step < limit {
+    while sim.state().step < limit {
         sim.step(false)?;
         let t = sim.time();
         let mut nb = 0;
         for c in cross.iter_mut() {
-            if sim.model.bonds[c.0].is_broken(c.1) {
+            if sim.model().bonds[c.0].is_broken(c.1) {
                 nb += 1;
                 if c.4.is_infinite() {
                     c.4 = t;
                 }
             }
         }
-        series.push((sim.state.step, nb as f64));
+        series.push((sim.state().step, nb as f64));
         let fiber_broken = sim
-            .model
+            .model()
             .bonds
             .iter()
             .filter(|f| f.kind == BondKind::Fiber)
@@ -486,13 +487,13 @@ velocity_to = [{b:?}, 0.0, 0.0]
     let clear = c_lat * t_star + m as f64 * dx;
     let grip_lo = (m - 1) as f64 * dx;
     let grip_hi = (nx - m) as f64 * dx;
-    let x = sim.model.nodes.position.clone();
+    let x = sim.model().nodes.position.clone();
     // Every bond once: (family, entry, axial and clear, x-range).
     let mut all = Vec::new();
-    for (fi, fam) in sim.model.bonds.iter().enumerate() {
-        for i in 0..sim.model.len() {
+    for (fi, fam) in sim.model().bonds.iter().enumerate() {
+        for i in 0..sim.model().len() {
             for b in fam.row_range(i) {
-                let j = fam.partner[b] as usize;
+                let j = fam.partner(b) as usize;
                 if j <= i {
                     continue;
                 }
@@ -511,11 +512,11 @@ velocity_to = [{b:?}, 0.0, 0.0]
     let mut first_x = (f64::NAN, f64::NAN);
     let mut t_axial = (f64::INFINITY, 0);
     let mut before_axial = (0, 0);
-    while sim.state.step < limit {
+    while sim.state().step < limit {
         sim.step(false)?;
         let broken: Vec<_> = all
             .iter()
-            .filter(|e| sim.model.bonds[e.0].is_broken(e.1))
+            .filter(|e| sim.model().bonds[e.0].is_broken(e.1))
             .collect();
         if broken.is_empty() {
             continue;

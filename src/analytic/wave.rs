@@ -245,8 +245,8 @@ fn pulse_run(
     speed_guess: f64,
 ) -> Result<(f64, Vec<(u64, f64)>)> {
     let amp = 1e-5 * width.min(if k0 > 0.0 { 1.0 / k0 } else { f64::INFINITY });
-    let x_ref: Vec<f64> = sim.model.nodes.position.iter().map(|p| p.x).collect();
-    for (p, &x) in sim.state.pos.iter_mut().zip(&x_ref) {
+    let x_ref: Vec<f64> = sim.model().nodes.position.iter().map(|p| p.x).collect();
+    for (p, &x) in sim.positions_mut().iter_mut().zip(&x_ref) {
         let d = x - x0;
         p.x = x + amp * (-(d * d) / (2.0 * width * width)).exp() * (k0 * d).cos();
     }
@@ -257,10 +257,10 @@ fn pulse_run(
     let limit = 4 * expected_steps + 100;
     let (mut ts, mut xs, mut series) = (Vec::new(), Vec::new(), Vec::new());
     loop {
-        let want = (sim.state.step + 1).is_multiple_of(every);
+        let want = (sim.state().step + 1).is_multiple_of(every);
         sim.step(want)?;
         after_step(sim);
-        if sim.state.step > limit {
+        if sim.state().step > limit {
             return Err(Error::Generation(format!(
                 "analytic pulse: the centroid did not travel 7 widths in {limit} steps"
             )));
@@ -268,13 +268,13 @@ fn pulse_run(
         if !want {
             continue;
         }
-        let m = &sim.model.nodes;
+        let m = &sim.model().nodes;
         let (mut ew, mut e) = (0.0, 0.0);
         for &i in col {
             if x_ref[i] <= x0 {
                 continue;
             }
-            let ei = 0.5 * m.density[i] * m.volume[i] * sim.state.vel[i].norm_squared()
+            let ei = 0.5 * m.density[i] * m.volume[i] * sim.state().vel[i].norm_squared()
                 + sim.node_energy[0][i];
             ew += ei * x_ref[i];
             e += ei;
@@ -283,7 +283,7 @@ fn pulse_run(
         if travel >= 3.0 * width {
             ts.push(sim.time());
             xs.push(travel);
-            series.push((sim.state.step, travel));
+            series.push((sim.state().step, travel));
         }
         if travel >= 7.0 * width {
             break;
@@ -308,7 +308,7 @@ pub fn pulse_1d(k: &Knobs, width_nm: f64, k0: f64) -> Result<PulseRun> {
     );
     let scene = Scene::from_toml_str(&text, "analytic wave_1d", &[])?;
     let mut sim = Simulation::from_scene(&scene)?;
-    let col: Vec<usize> = (0..sim.model.len()).collect();
+    let col: Vec<usize> = (0..sim.model().len()).collect();
     let guess = (E_GPA / RHO).sqrt();
     let (speed, series) = pulse_run(&mut sim, &col, 6.0 * width_nm, width_nm, k0, &|_| {}, guess)?;
     Ok(PulseRun {
@@ -323,9 +323,9 @@ fn cost(sim: &Simulation, t0: Instant, error: f64) -> Measurement {
     Measurement {
         error,
         wall_s: t0.elapsed().as_secs_f64(),
-        steps: sim.state.step,
-        nodes: sim.model.len(),
-        bond_entries: sim.model.bond_entries(),
+        steps: sim.state().step,
+        nodes: sim.model().len(),
+        bond_entries: sim.model().bond_entries(),
     }
 }
 
@@ -439,7 +439,7 @@ safety_factor = {:?}
     );
     let scene = Scene::from_toml_str(&text, "analytic wave_3d", &[])?;
     let mut sim = Simulation::from_scene(&scene)?;
-    let x = sim.model.nodes.position.clone();
+    let x = sim.model().nodes.position.clone();
     let idx = |p: f64| (p / dx).round() as usize;
     let mut centre = vec![usize::MAX; nx];
     for (i, p) in x.iter().enumerate() {
@@ -463,9 +463,12 @@ safety_factor = {:?}
         .collect();
     let slave = move |s: &mut Simulation| {
         for &(g, c, off) in &ghosts {
-            s.state.pos[g] = s.state.pos[c] + off;
-            s.state.vel[g] = s.state.vel[c];
-            s.state.force[g] = s.state.force[c];
+            let p = s.state().pos[c] + off;
+            s.positions_mut()[g] = p;
+            let v = s.state().vel[c];
+            s.velocities_mut()[g] = v;
+            let f = s.state().force[c];
+            s.forces_mut()[g] = f;
         }
     };
     let continuum = (1.2 * E_GPA / RHO).sqrt();

@@ -372,7 +372,7 @@ fn run() -> anyhow::Result<()> {
             println!(
                 "{}: {} nodes -> {}/in.lammps, data.peri",
                 sc.name,
-                sim.model.len(),
+                sim.model().len(),
                 out.display()
             );
         }

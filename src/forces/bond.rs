@@ -87,7 +87,7 @@ pub(super) fn one(
     fl: Flags,
     vol_i: f64,
 ) -> (f64, f64) {
-    let p = fam.table[fam.param[b].load(Relaxed) as usize];
+    let p = fam.table()[fam.current_params()[b].load(Relaxed) as usize];
     let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let x = r - p.r0;
     let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
@@ -122,10 +122,10 @@ fn row(
     vol_i: f64,
     mut lanes: Lanes,
 ) -> Lanes {
-    let start = fam.offsets[i];
-    let end = fam.offsets[i + 1];
-    let part = &fam.partner[start..end];
-    let par = &fam.param[start..end];
+    let start = fam.offsets()[i];
+    let end = fam.offsets()[i + 1];
+    let part = &fam.partners()[start..end];
+    let par = &fam.current_params()[start..end];
     let n = part.len();
     let delta = |j: u32| {
         let pj = pos[j as usize];
@@ -140,7 +140,7 @@ fn row(
             dx[l] = d[0];
             dy[l] = d[1];
             dz[l] = d[2];
-            let p = &fam.table[par[k + l].load(Relaxed) as usize];
+            let p = &fam.table()[par[k + l].load(Relaxed) as usize];
             r0[l] = p.r0;
             inv[l] = p.inv_r0;
             coef[l] = p.coef;
@@ -233,12 +233,29 @@ fn chunk(
     e: &mut [f64],
     fl: Flags,
 ) {
+    // The contract of the unchecked gathers: every family's partners are
+    // below its node count (BondFamily::new refuses others, and its fields
+    // are private), so below pos.len(); pos.len() × 3 fits the gathers'
+    // i32 offsets. Asserted for the portable loop too, so that both refuse
+    // the same calls.
+    assert!(
+        fams.iter().all(|fam| fam.node_count() == pos.len()),
+        "bond families cover {:?} nodes, positions {}",
+        fams.iter().map(|fam| fam.node_count()).collect::<Vec<_>>(),
+        pos.len()
+    );
+    assert!(pos.len() * 3 < i32::MAX as usize);
+    assert!(first + f.len() <= pos.len() && f.len() == e.len());
     #[cfg(target_arch = "x86_64")]
     {
         if simd_enabled() {
-            // SAFETY: the CPU supports AVX2 (simd_enabled checked it), and
-            // every partner and parameter index is in bounds
-            // (Model::from_network checks it with check_bonds).
+            // SAFETY: the CPU supports AVX2 (simd_enabled checked it);
+            // partner indices are below pos.len() (asserted just above
+            // from the families' node counts, with BondFamily::new's
+            // guarantee); parameter indices are inside each family's
+            // table (BondFamily::new built them so and only ever stores
+            // an entry's own index or BROKEN = 0, and the table is
+            // private and below 2^29 entries).
             unsafe { super::bond_avx2::chunk(fams, vol, pos, first, f, e, fl) };
             return;
         }

@@ -12,9 +12,10 @@ use std::arch::x86_64::*;
 ///
 /// # Safety
 /// The CPU must support AVX2; every partner index of the family must be
-/// below `pos.len()` and every parameter index below `fam.table.len()`
-/// (both hold for a family built by `form_bonds` on a model of `pos.len()`
-/// nodes: checked by `Model::check_bonds` when the model is built).
+/// below `pos.len()`, with `pos.len() × 3 < 2³¹`, and every parameter index
+/// below `fam.table().len()` (a [`BondFamily`] guarantees its partners are
+/// below its node count and its parameter indices inside its table; the
+/// caller asserts the node count equals `pos.len()`).
 #[target_feature(enable = "avx2")]
 unsafe fn row(
     fam: &BondFamily,
@@ -25,13 +26,15 @@ unsafe fn row(
     vol_i: f64,
     lanes: &mut [__m256d; 4],
 ) {
-    let start = fam.offsets[i];
-    let end = fam.offsets[i + 1];
+    let start = fam.offsets()[i];
+    let end = fam.offsets()[i + 1];
     let n = end - start;
-    let part = fam.partner[start..end].as_ptr() as *const i32;
-    let par = fam.param[start..end].as_ptr() as *const i32;
+    // Checked slices: the row's entries exist; the raw pointers below read
+    // at most n of them (u32 and AtomicU32 have the layout of i32).
+    let part = fam.partners()[start..end].as_ptr() as *const i32;
+    let par = fam.current_params()[start..end].as_ptr() as *const i32;
     let pbase = pos.as_ptr() as *const f64;
-    let tbase = fam.table.as_ptr() as *const f64;
+    let tbase = fam.table().as_ptr() as *const f64;
     let (xx, xy, xz) = (
         _mm256_set1_pd(xi.x),
         _mm256_set1_pd(xi.y),
@@ -45,7 +48,12 @@ unsafe fn row(
     let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
     let mut k = 0;
     while k + 4 <= n {
-        // SAFETY: k + 4 <= n entries exist; indices are in bounds (see above).
+        // SAFETY: k + 4 <= n, so the four loads of partners and parameter
+        // indices read entries of this row; each partner j < pos.len(), so
+        // the gathers at 3j (+1, +2) read inside `pos` (Vec3 is three
+        // packed f64, 3j < 2³¹); each parameter index q < table.len(), so
+        // the gathers at 4q (+1..+3) read inside the table (BondParams is
+        // repr(C), four f64) — the caller's contract, see `# Safety`.
         unsafe {
             let j = _mm_loadu_si128(part.add(k) as *const __m128i);
             let j3 = _mm_mullo_epi32(j, three);
@@ -108,7 +116,7 @@ unsafe fn row(
             unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), lanes[c]) };
         }
         while k < n {
-            let pj = pos[fam.partner[start + k] as usize];
+            let pj = pos[fam.partner(start + k) as usize];
             let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
             let (fac, w) = one(fam, i, start + k, d, fl, vol_i);
             add_lane(&mut l4, k % 4, d, fac, w);
@@ -124,7 +132,8 @@ unsafe fn row(
 /// The bond forces of the nodes `first..first + f.len()`.
 ///
 /// # Safety
-/// As for [`row`]: AVX2 present, indices in bounds.
+/// As for [`row`]: AVX2 present; every family's partners below
+/// `pos.len()` (its node count equals `pos.len()`), `pos.len() × 3 < 2³¹`.
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn chunk(
     fams: &[BondFamily],
@@ -140,7 +149,8 @@ pub(super) unsafe fn chunk(
         let xi = pos[i];
         let mut lanes = [_mm256_setzero_pd(); 4];
         for fam in fams {
-            // SAFETY: forwarded from the caller.
+            // SAFETY: the caller's contract (AVX2, the family's indices
+            // in bounds for `pos`) is row's.
             unsafe { row(fam, i, xi, pos, fl, vol[i], &mut lanes) };
         }
         let mut l4: Lanes = [[0.0; 4]; 4];

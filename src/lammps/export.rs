@@ -127,7 +127,7 @@ pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag
 /// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
 /// feature LAMMPS cannot express is an error listing all of them.
 pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
-    let m = &sim.model;
+    let m = sim.model();
     let mut unsupported: Vec<String> = Vec::new();
     let nmat = m.materials.len();
     if scene.run.break_rule != BreakRule::Lammps {
@@ -311,7 +311,7 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
         );
     }
     let _ = writeln!(data, "\nVelocities\n");
-    for (i, v) in sim.state.vel.iter().enumerate() {
+    for (i, v) in sim.state().vel.iter().enumerate() {
         let _ = writeln!(data, "{} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z);
     }
     let fibers = m.bodies.iter().any(|b| b.kind == BodyKind::Fiber);

@@ -55,25 +55,26 @@ pub struct BondFamily {
     /// Kind of the family.
     pub kind: BondKind,
     /// Row starts, length n + 1.
-    pub offsets: Vec<usize>,
-    /// Partner node of each entry.
-    pub partner: Vec<u32>,
+    offsets: Vec<usize>,
+    /// Partner node of each entry, each below n (checked by
+    /// [`BondFamily::new`]; the vectorised loop gathers with them).
+    partner: Vec<u32>,
     /// Current parameter index of each entry ([`BROKEN`] once broken);
-    /// written only by the row's owner.
-    pub param: Vec<AtomicU32>,
-    /// The entry's own parameter index (never changes).
-    pub own: Vec<u32>,
+    /// written only by the row's owner, only ever `own[b]` or [`BROKEN`].
+    param: Vec<AtomicU32>,
+    /// The entry's own parameter index (never changes), inside `table`.
+    own: Vec<u32>,
     /// Distinct parameter sets; `table[BROKEN]` is the broken bond's.
-    pub table: Vec<BondParams>,
+    table: Vec<BondParams>,
     /// Per entry, once the bond is broken: the largest distance (nm, f64
     /// bits) its two nodes have had since it broke, starting with the
     /// distance at the break. Empty unless a pair term asked for it
     /// ([`BondFamily::track_separation`]); contact and van der Waals use it
     /// so that a pair that was bonded feels no potential that appears at
     /// finite energy when the bond breaks.
-    pub separation: Vec<AtomicU64>,
+    separation: Vec<AtomicU64>,
     /// The bonds that broke in the last bond evaluation, sorted.
-    pub breaks: Mutex<Vec<BreakEvent>>,
+    breaks: Mutex<Vec<BreakEvent>>,
 }
 
 /// A bond entry that broke: its row's node, its partner, the distance at
@@ -131,6 +132,50 @@ impl Clone for BondFamily {
 }
 
 impl BondFamily {
+    /// Number of nodes the family's rows cover (every partner is below it).
+    #[inline]
+    pub fn node_count(&self) -> usize {
+        self.offsets.len() - 1
+    }
+    /// Number of directed entries (each bond appears in both rows).
+    #[inline]
+    pub fn entries(&self) -> usize {
+        self.partner.len()
+    }
+    /// Row starts, length [`BondFamily::node_count`] + 1.
+    #[inline]
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+    /// Partner node of every entry, row by row.
+    #[inline]
+    pub fn partners(&self) -> &[u32] {
+        &self.partner
+    }
+    /// Partner node of entry b.
+    #[inline]
+    pub fn partner(&self, b: usize) -> u32 {
+        self.partner[b]
+    }
+    /// Current parameter index of every entry ([`BROKEN`] once broken),
+    /// read by the force loop (crate-internal: a store of another index
+    /// would break the family's invariant).
+    #[inline]
+    pub(crate) fn current_params(&self) -> &[AtomicU32] {
+        &self.param
+    }
+    /// The distinct parameter sets; index [`BROKEN`] is the broken bond's.
+    #[inline]
+    pub fn table(&self) -> &[BondParams] {
+        &self.table
+    }
+    /// The separation history, one f64 bit pattern per entry (empty unless
+    /// tracked), for checkpoints (any value is safe: it is a distance, no
+    /// index).
+    #[inline]
+    pub fn separation_bits(&self) -> &[AtomicU64] {
+        &self.separation
+    }
     /// The bond's own parameters (also once it is broken).
     #[inline]
     pub fn params(&self, b: usize) -> &BondParams {
@@ -262,7 +307,32 @@ impl BondFamily {
             self.param[b].store(p, Ordering::Relaxed);
         }
     }
-    fn from_rows(kind: BondKind, rows: Vec<Vec<Entry>>) -> BondFamily {
+    /// A family from its rows: `rows[i]` holds node i's entries (in any
+    /// order; they are sorted by partner). Refuses, naming the value,
+    /// what the vectorised force loop could not index safely: a partner
+    /// not below `rows.len()`, more nodes than its 32-bit gathers reach
+    /// (n × 3 ≥ 2³¹), more distinct parameter sets than they reach
+    /// (≥ 2²⁹).
+    pub fn new(kind: BondKind, rows: Vec<Vec<BondEntry>>) -> Result<BondFamily> {
+        let n = rows.len();
+        if n.saturating_mul(3) >= i32::MAX as usize {
+            return Err(Error::invalid(
+                "nodes",
+                n,
+                "more than 715 million nodes are not supported",
+            ));
+        }
+        if let Some((i, e)) = rows
+            .iter()
+            .enumerate()
+            .find_map(|(i, r)| r.iter().find(|e| e.partner as usize >= n).map(|e| (i, e)))
+        {
+            return Err(Error::invalid(
+                format!("bonds of node {i}: partner"),
+                e.partner,
+                format!("a partner must be a node of the family's {n} nodes"),
+            ));
+        }
         let mut f = BondFamily {
             kind,
             offsets: vec![0],
@@ -286,6 +356,13 @@ impl BondFamily {
                 let next = f.table.len() as u32;
                 let idx = *seen.entry(key).or_insert(next);
                 if idx == next {
+                    if f.table.len() >= MAX_TABLE {
+                        return Err(Error::invalid(
+                            "bonds",
+                            f.table.len(),
+                            "more distinct bond parameter sets than the force loop indexes (2^29)",
+                        ));
+                    }
                     f.table.push(BondParams {
                         r0: e.r0,
                         inv_r0: 1.0 / e.len,
@@ -299,19 +376,28 @@ impl BondFamily {
             }
             f.offsets.push(f.partner.len());
         }
-        f
+        Ok(f)
     }
 }
 
+/// Largest parameter table the force loop indexes: its 32-bit gathers
+/// address `table` as f64 at 4 × index.
+const MAX_TABLE: usize = (i32::MAX / 4) as usize;
+
+/// One bond entry of a row, as given to [`BondFamily::new`].
 #[derive(Clone, Copy, Debug)]
-struct Entry {
-    partner: u32,
-    r0: f64,
+pub struct BondEntry {
+    /// Partner node (below the family's node count).
+    pub partner: u32,
+    /// Reference length |ξ|, nm.
+    pub r0: f64,
     /// Length the stretch is measured against (r0, or the crossover
-    /// distance for a shorter crossover bond).
-    len: f64,
-    coef: f64,
-    s0: f64,
+    /// distance for a shorter crossover bond), nm.
+    pub len: f64,
+    /// c·ν·V_j, nN/nm³ per unit stretch.
+    pub coef: f64,
+    /// Critical stretch.
+    pub s0: f64,
 }
 
 /// The result of bond formation.
@@ -582,8 +668,8 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
         m,
         (cut > 0.0).then_some((&sub[..], cut, &keep_cross as _, cross_field)),
     )?;
-    let mut own: Vec<Vec<Entry>> = vec![Vec::new(); n];
-    let mut kind_rows: [Vec<Vec<Entry>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    let mut own: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
+    let mut kind_rows: [Vec<Vec<BondEntry>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     let mut body_c = vec![0.0; net.bodies.len()];
     let mut body_h = vec![0.0; net.bodies.len()];
     let s0_of = |i: usize| materials[net.nodes.material[i] as usize].critical_stretch;
@@ -613,7 +699,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         }
                         let j = b.start + bb;
                         let r0 = (pos[j] - pos[i]).norm();
-                        own[i].push(Entry {
+                        own[i].push(BondEntry {
                             partner: j as u32,
                             r0,
                             len: r0,
@@ -664,7 +750,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         } else {
                             1.0
                         };
-                        own[i].push(Entry {
+                        own[i].push(BondEntry {
                             partner: j as u32,
                             r0,
                             len: r0,
@@ -676,8 +762,8 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
             }
         }
     }
-    let mut cross_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
-    let mut iface_rows: Vec<Vec<Entry>> = vec![Vec::new(); n];
+    let mut cross_rows: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
+    let mut iface_rows: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
     let mut n_cross = 0;
     let mut n_iface = 0;
     if cut > 0.0 {
@@ -696,7 +782,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                             + net.groups[net.bodies[bj_].group as usize].diameter_nm)
                     });
                     if r0 < d {
-                        cross_rows[i].push(Entry {
+                        cross_rows[i].push(BondEntry {
                             partner: j as u32,
                             r0,
                             len: r0.max(d),
@@ -706,7 +792,7 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
                         n_cross += 1;
                     }
                 } else if r0 < iface_cut {
-                    iface_rows[i].push(Entry {
+                    iface_rows[i].push(BondEntry {
                         partner: j as u32,
                         r0,
                         len: r0,
@@ -738,14 +824,14 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
         (BondKind::Solid, sol),
     ] {
         if rows.iter().any(|r| !r.is_empty()) {
-            families.push(BondFamily::from_rows(kind, rows));
+            families.push(BondFamily::new(kind, rows)?);
         }
     }
     if n_cross > 0 {
-        families.push(BondFamily::from_rows(BondKind::Crossover, cross_rows));
+        families.push(BondFamily::new(BondKind::Crossover, cross_rows)?);
     }
     if n_iface > 0 {
-        families.push(BondFamily::from_rows(BondKind::Interface, iface_rows));
+        families.push(BondFamily::new(BondKind::Interface, iface_rows)?);
     }
     Ok(Formed {
         families,

@@ -8,7 +8,7 @@
 pub mod bonds;
 pub mod calibrate;
 
-pub use bonds::{BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
+pub use bonds::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -34,9 +34,11 @@ pub struct Model {
     pub body_horizon: Vec<f64>,
 }
 
-/// Checks what the vectorised bond loop relies on: every partner index is
-/// below the node count, every parameter index inside its table, and node
-/// indices fit the loop's 32-bit gathers (n × 3 < 2³¹).
+/// Checks that every family covers the model's `n` nodes. What the
+/// vectorised bond loop relies on within a family (partners below its node
+/// count, parameter indices inside its table, 32-bit gathers) holds by
+/// construction ([`BondFamily::new`]); the loop asserts the node count
+/// against the positions it is given.
 fn check_bonds(families: &[BondFamily], n: usize) -> Result<()> {
     if n.saturating_mul(3) >= i32::MAX as usize {
         return Err(Error::invalid(
@@ -46,10 +48,7 @@ fn check_bonds(families: &[BondFamily], n: usize) -> Result<()> {
         ));
     }
     for f in families {
-        let ok_p = f.partner.iter().all(|&j| (j as usize) < n);
-        let ok_t = f.table.len() < (i32::MAX / 4) as usize
-            && f.own.iter().all(|&q| (q as usize) < f.table.len());
-        if !(ok_p && ok_t && f.offsets.len() == n + 1) {
+        if f.node_count() != n {
             return Err(Error::Generation(format!(
                 "internal: bond family {:?} is inconsistent",
                 f.kind
@@ -109,12 +108,12 @@ impl Model {
 
     /// Number of bonds (each counted once, not per direction).
     pub fn bond_count(&self) -> usize {
-        self.bonds.iter().map(|f| f.partner.len()).sum::<usize>() / 2
+        self.bonds.iter().map(|f| f.entries()).sum::<usize>() / 2
     }
 
     /// Directed bond entries (each bond appears twice).
     pub fn bond_entries(&self) -> usize {
-        self.bonds.iter().map(|f| f.partner.len()).sum()
+        self.bonds.iter().map(|f| f.entries()).sum()
     }
 
     /// Memory per bond entry, bytes: partner u32, current and own
@@ -125,7 +124,7 @@ impl Model {
         let extra: usize = self
             .bonds
             .iter()
-            .map(|f| f.offsets.len() * 8 + f.table.len() * std::mem::size_of::<bonds::BondParams>())
+            .map(|f| f.offsets().len() * 8 + std::mem::size_of_val(f.table()))
             .sum();
         (4 + 4 + 4) as f64 + extra as f64 / entries
     }
@@ -177,7 +176,7 @@ impl Model {
                 let (mut all, mut intact) = (0.0, 0.0);
                 for f in &self.bonds {
                     for b in f.row_range(i) {
-                        let v = self.nodes.volume[f.partner[b] as usize];
+                        let v = self.nodes.volume[f.partner(b) as usize];
                         all += v;
                         if !f.is_broken(b) {
                             intact += v;
@@ -205,7 +204,7 @@ impl Model {
         let j = j as u32;
         self.bonds.iter().enumerate().find_map(|(fi, f)| {
             let r = f.row_range(i);
-            f.partner[r.clone()]
+            f.partners()[r.clone()]
                 .binary_search(&j)
                 .ok()
                 .map(|k| (fi, r.start + k))

@@ -164,7 +164,7 @@ impl<W: RecordSink> AppendFile<W> {
 /// nm/ns (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³
 /// times 1000, [`crate::units::to_nano`]).
 pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
-    let st = &sim.state;
+    let st = sim.state();
     let n = st.pos.len();
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -193,7 +193,7 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
         s.push_str(&format!(
             "{} {} {} {} {} {} {} {} {} {} {} {}\n",
             i + 1,
-            sim.model.nodes.material[i] + 1,
+            sim.model().nodes.material[i] + 1,
             p.x,
             p.y,
             p.z,
@@ -213,8 +213,8 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
 /// data displacement, velocity, damage, strain-energy density (aJ/nm³ =
 /// GPa), its log10 (floored at 1e-30), fiber (body) and material.
 pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<()> {
-    let st = &sim.state;
-    let m = &sim.model;
+    let st = sim.state();
+    let m = sim.model();
     let n = st.pos.len();
     let strain = sim.terms.iter().position(|t| t.name() == "strain");
     let sed: Vec<f64> = (0..n)
@@ -228,7 +228,7 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
     for f in &m.bonds {
         for i in 0..n {
             for b in f.row_range(i) {
-                let j = f.partner[b];
+                let j = f.partner(b);
                 if (i as u32) < j && !f.is_broken(b) {
                     lines.push((i as u32, j));
                 }
