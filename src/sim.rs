@@ -4,7 +4,7 @@
 
 use crate::bc::{initial_velocity, Boundaries};
 use crate::error::{Error, Result};
-use crate::forces::{BondForce, ContactForce, EvalCtx, ForceTerm, VdwForce};
+use crate::forces::{BondForce, ContactForce, EnergySlot, EvalCtx, ForceTerm, VdwForce};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::scene::{BreakRule, Scene};
@@ -558,21 +558,15 @@ impl Simulation {
         }
         let mut carried = 0.0;
         let mut switched = 0.0;
-        for (k, (t, e)) in self
-            .terms
-            .iter_mut()
-            .zip(self.node_energy.iter_mut())
-            .enumerate()
-        {
+        for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
             if want_energy {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
             let jump = t.add_forces(&self.model, &self.state.pos, &mut self.state.force, e, &ctx);
-            // Term 0 is the bond term: its jumps are bonds breaking.
-            if k == 0 {
-                carried -= jump;
-            } else {
-                switched += jump;
+            match t.slot() {
+                // The bond term's jumps are bonds breaking.
+                EnergySlot::Strain => carried -= jump,
+                EnergySlot::Pair => switched += jump,
             }
         }
         for bf in &self.bcs.body_forces {
@@ -767,18 +761,19 @@ impl Simulation {
         let kinetic: f64 = (0..m.len())
             .map(|i| 0.5 * m.nodes.density[i] * m.nodes.volume[i] * st.vel[i].norm_squared())
             .sum();
-        let terms: Vec<(&'static str, f64)> = self
+        let sums: Vec<(EnergySlot, &'static str, f64)> = self
             .terms
             .iter()
             .zip(&self.node_energy)
-            .map(|(t, e)| (t.name(), e.iter().sum()))
+            .map(|(t, e)| (t.slot(), t.name(), e.iter().sum()))
             .collect();
-        let strain = terms
+        let strain = self.strain_term().map(|k| sums[k].2).unwrap_or(0.0);
+        let terms: Vec<(&'static str, f64)> = sums
             .iter()
-            .find(|t| t.0 == "strain")
-            .map(|t| t.1)
-            .unwrap_or(0.0);
-        let other: f64 = terms.iter().filter(|t| t.0 != "strain").map(|t| t.1).sum();
+            .filter(|t| t.0 == EnergySlot::Pair)
+            .map(|t| (t.1, t.2))
+            .collect();
+        let other: f64 = terms.iter().map(|t| t.1).sum();
         let damage = m.damage();
         let dmax = damage.iter().copied().fold(0.0, f64::max);
         let dmean = if damage.is_empty() {
@@ -799,7 +794,7 @@ impl Simulation {
             switched_energy: st.switched_energy,
             critical_energy: st.critical_energy,
             residual: ledger - self.ledger0,
-            terms: terms.into_iter().filter(|t| t.0 != "strain").collect(),
+            terms,
             external_work: st.external_work,
             broken_bonds: m.broken_count(),
             damage_max: dmax,
@@ -829,6 +824,23 @@ impl Simulation {
         self.ledger0 = 0.0;
         self.ledger0 = self.energies().residual;
         self.energies()
+    }
+
+    /// The index (in [`Simulation::terms`] and [`Simulation::node_energy`])
+    /// of the term whose energy is the strain energy, if there is one.
+    pub fn strain_term(&self) -> Option<usize> {
+        self.terms
+            .iter()
+            .position(|t| t.slot() == EnergySlot::Strain)
+    }
+
+    /// The pair terms, in term order (their energies are the columns after
+    /// `strain` in `energy.csv`).
+    pub fn pair_terms(&self) -> impl Iterator<Item = &dyn ForceTerm> {
+        self.terms
+            .iter()
+            .filter(|t| t.slot() == EnergySlot::Pair)
+            .map(|t| t.as_ref())
     }
 
     /// Restores the reaction forces (checkpoints).

@@ -363,3 +363,49 @@ fn no_checkpoint_is_written_mid_run_when_checkpoint_every_is_zero() {
         "the last checkpoint before step {failed_at}"
     );
 }
+
+/// A force term that adds no force and 1 aJ per node of energy, under the
+/// bond term's name.
+struct NamedStrain;
+
+impl perinet::forces::ForceTerm for NamedStrain {
+    fn name(&self) -> &'static str {
+        "strain"
+    }
+    fn add_forces(
+        &mut self,
+        _model: &perinet::model::Model,
+        _pos: &[perinet::geometry::Vec3],
+        _force: &mut [perinet::geometry::Vec3],
+        node_energy: &mut [f64],
+        ctx: &perinet::forces::EvalCtx,
+    ) -> f64 {
+        if ctx.want_energy {
+            node_energy.iter_mut().for_each(|e| *e += 1.0);
+        }
+        0.0
+    }
+}
+
+/// Energies are booked by the term's slot, not its name: a new term named
+/// "strain" is a pair term (a column of its own), and the strain energy,
+/// the frames' strain-energy density and the jumps stay the bond term's.
+#[test]
+fn a_term_named_strain_is_not_the_strain_energy() {
+    let mut a = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
+    let mut b = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
+    let n = b.model().len();
+    b.terms.push(Box::new(NamedStrain));
+    b.node_energy.push(vec![0.0; n]);
+    assert_eq!(b.strain_term(), Some(0));
+    assert_eq!(
+        b.pair_terms().map(|t| t.name()).collect::<Vec<_>>(),
+        ["strain"]
+    );
+    let (ea, eb) = (run_steps(&mut a, 50), run_steps(&mut b, 50));
+    let (la, lb) = (ea.last().unwrap(), eb.last().unwrap());
+    assert_eq!(la.strain.to_bits(), lb.strain.to_bits());
+    assert!(la.strain > 0.0);
+    assert_eq!(lb.terms, vec![("strain", n as f64)]);
+    assert!(energy_header(&b).starts_with("step,time,kinetic,strain,strain,total"));
+}

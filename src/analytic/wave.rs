@@ -269,13 +269,14 @@ fn pulse_run(
             continue;
         }
         let m = &sim.model().nodes;
+        let strain = &sim.node_energy[sim.strain_term().expect("a bond term")];
         let (mut ew, mut e) = (0.0, 0.0);
         for &i in col {
             if x_ref[i] <= x0 {
                 continue;
             }
-            let ei = 0.5 * m.density[i] * m.volume[i] * sim.state().vel[i].norm_squared()
-                + sim.node_energy[0][i];
+            let ei =
+                0.5 * m.density[i] * m.volume[i] * sim.state().vel[i].norm_squared() + strain[i];
             ew += ei * x_ref[i];
             e += ei;
         }

@@ -268,6 +268,10 @@ impl ForceTerm for BondForce {
         "strain"
     }
 
+    fn slot(&self) -> super::EnergySlot {
+        super::EnergySlot::Strain
+    }
+
     fn add_forces(
         &mut self,
         model: &Model,

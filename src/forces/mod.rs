@@ -34,10 +34,27 @@ pub struct EvalCtx {
     pub want_energy: bool,
 }
 
+/// The slot of the energy ledger a term's energy and jumps go to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnergySlot {
+    /// The bond strain energy ([`crate::sim::Energies::strain`], the
+    /// `strain` column, the frames' strain-energy density); its jumps are
+    /// the energy broken bonds carry off.
+    Strain,
+    /// A pair potential: a column of its own, named by the term, in
+    /// [`crate::sim::Energies::terms`]; its jumps are energy switched on.
+    Pair,
+}
+
 /// A force term.
 pub trait ForceTerm: Send + Sync {
     /// Short name (energy column).
     fn name(&self) -> &'static str;
+    /// Where the term's energy is booked. A term is a pair potential
+    /// unless it says otherwise: only the bond term fills the strain slot.
+    fn slot(&self) -> EnergySlot {
+        EnergySlot::Pair
+    }
     /// Adds this term's force densities into `force` for positions `pos`.
     /// When `ctx.want_energy`, adds each node's share of the term's energy
     /// (aJ, already multiplied by the node volume) into `node_energy`.

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// Column names of `energy.csv` for a simulation.
 pub fn energy_header(sim: &Simulation) -> String {
     let mut h = String::from("step,time,kinetic,strain");
-    for t in sim.terms.iter().filter(|t| t.name() != "strain") {
+    for t in sim.pair_terms() {
         h.push(',');
         h.push_str(t.name());
     }
@@ -216,7 +216,7 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
     let st = sim.state();
     let m = sim.model();
     let n = st.pos.len();
-    let strain = sim.terms.iter().position(|t| t.name() == "strain");
+    let strain = sim.strain_term();
     let sed: Vec<f64> = (0..n)
         .map(|i| {
             strain
