@@ -204,7 +204,7 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
         steps: sim.state().step,
         nodes: sim.model().len(),
         bond_entries: sim.model().bond_entries(),
-        list_builds: sim.terms.iter().map(|t| t.list_builds()).sum(),
+        list_builds: sim.list_builds_per_term().iter().sum(),
     };
     let [right, left, strain] = v;
     Ok((

@@ -98,19 +98,6 @@ fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
     }
 }
 
-/// The distinct neighbour lists of the simulation's terms, in term order.
-fn lists(sim: &Simulation) -> Vec<crate::neighbors::SharedList> {
-    let mut out: Vec<crate::neighbors::SharedList> = Vec::new();
-    for t in &sim.terms {
-        if let Some(l) = t.shared_list() {
-            if !out.iter().any(|o| std::sync::Arc::ptr_eq(o, &l)) {
-                out.push(l);
-            }
-        }
-    }
-    out
-}
-
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
@@ -132,8 +119,7 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
             buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
         }
     }
-    for l in lists(sim) {
-        let l = crate::neighbors::lock(&l);
+    for l in sim.pair_lists() {
         buf.extend_from_slice(&l.builds.to_le_bytes());
         buf.extend_from_slice(&(l.built_at().len() as u64).to_le_bytes());
         put_vecs(&mut buf, l.built_at());
@@ -287,7 +273,8 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     }
     // The lists as they were last built, so that the resumed run rebuilds
     // them (and changes an adaptive step) at the same steps.
-    for l in lists(sim) {
+    let mut restored = Vec::new();
+    for _ in sim.pair_lists() {
         let builds = r.u64()?;
         let len = r.len("neighbour list")?;
         if len != 0 && len != n {
@@ -296,8 +283,9 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             )));
         }
         let at = r.vecs(len)?;
-        crate::neighbors::lock(&l).restore(at, builds, |_, _| true);
+        restored.push((at, builds));
     }
+    sim.restore_pair_lists(restored);
     if r.at != r.data.len() {
         return Err(bad(format!("{} trailing bytes", r.data.len() - r.at)));
     }

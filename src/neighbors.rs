@@ -307,6 +307,26 @@ mod tests {
     }
 }
 
+/// What a pair term asks of its neighbour list: its interaction cutoff
+/// and the skin beyond it, nm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ListSpec {
+    /// Interaction cutoff, nm.
+    pub cutoff: f64,
+    /// Skin, nm.
+    pub skin: f64,
+}
+
+impl ListSpec {
+    /// One list serving both: the larger cutoff and the larger skin.
+    pub fn cover(self, other: ListSpec) -> ListSpec {
+        ListSpec {
+            cutoff: self.cutoff.max(other.cutoff),
+            skin: self.skin.max(other.skin),
+        }
+    }
+}
+
 /// A Verlet list: the pairs within `cutoff + skin` at the last build,
 /// rebuilt when some node has moved more than half the skin since then
 /// (so no pair within `cutoff` can be missing). Rows are sorted; the build
@@ -336,6 +356,11 @@ impl VerletList {
         }
     }
 
+    /// An empty list for `spec`.
+    pub fn of(spec: ListSpec) -> VerletList {
+        VerletList::new(spec.cutoff, spec.skin)
+    }
+
     /// Whether some node moved more than skin/2 since the last build.
     pub fn needs_rebuild(&self, pos: &[Vec3]) -> bool {
         if self.built_at.len() != pos.len() {
@@ -355,56 +380,22 @@ impl VerletList {
     /// Rebuilds the list as it was built at positions `at`, with the build
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
-    pub fn restore(
-        &mut self,
-        at: Vec<Vec3>,
-        builds: u64,
-        keep: impl Fn(usize, usize) -> bool + Sync,
-    ) {
+    pub fn restore(&mut self, at: Vec<Vec3>, builds: u64) {
         self.list = if at.is_empty() {
             Csr::default()
         } else {
-            within(&at, self.cutoff + self.skin, keep)
+            within(&at, self.cutoff + self.skin, |_, _| true)
         };
         self.built_at = at;
         self.builds = builds;
     }
 
-    /// Rebuilds if needed; `keep(i, j)` filters pairs (static exclusions).
-    pub fn update(&mut self, pos: &[Vec3], keep: impl Fn(usize, usize) -> bool + Sync) {
+    /// Rebuilds if needed.
+    pub fn update(&mut self, pos: &[Vec3]) {
         if self.needs_rebuild(pos) {
-            self.list = within(pos, self.cutoff + self.skin, keep);
+            self.list = within(pos, self.cutoff + self.skin, |_, _| true);
             self.built_at = pos.to_vec();
             self.builds += 1;
         }
     }
-}
-
-/// A Verlet list several pair terms can share (contact and van der Waals
-/// when both are on): one build serves both; each term filters the pairs by
-/// its own cutoff, so the forces are those of separate lists, bit for bit.
-pub type SharedList = std::sync::Arc<std::sync::Mutex<VerletList>>;
-
-/// A new shared list.
-pub fn shared(cutoff: f64, skin: f64) -> SharedList {
-    std::sync::Arc::new(std::sync::Mutex::new(VerletList::new(cutoff, skin)))
-}
-
-/// One shared list covering both: the larger cutoff and the larger skin.
-pub fn merge_shared(a: &SharedList, b: &SharedList) -> SharedList {
-    let (ca, sa) = {
-        let l = lock(a);
-        (l.cutoff, l.skin)
-    };
-    let (cb, sb) = {
-        let l = lock(b);
-        (l.cutoff, l.skin)
-    };
-    shared(ca.max(cb), sa.max(sb))
-}
-
-/// Locks a shared list (a poisoned lock, left by a panic in another
-/// thread, is taken over: the list is rebuilt from positions anyway).
-pub fn lock(l: &SharedList) -> std::sync::MutexGuard<'_, VerletList> {
-    l.lock().unwrap_or_else(|p| p.into_inner())
 }

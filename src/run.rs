@@ -690,7 +690,8 @@ fn drive(
         neighbor_builds: sim
             .terms
             .iter()
-            .map(|t| (t.name().to_string(), t.list_builds()))
+            .zip(sim.list_builds_per_term())
+            .map(|(t, b)| (t.name().to_string(), b))
             .collect(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),

@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::forces::{BondForce, ContactForce, EnergySlot, EvalCtx, ForceTerm, VdwForce};
 use crate::geometry::Vec3;
 use crate::model::Model;
+use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{BreakRule, Scene};
 
 /// The dynamic state.
@@ -135,6 +136,8 @@ pub struct Simulation {
     pub adaptive: bool,
     safety: f64,
     bond_k: Vec<f64>,
+    /// The pair terms' neighbour list.
+    pairs: PairLists,
     length_scale: f64,
     builds_seen: u64,
     /// Time and step at which the time step last changed (time =
@@ -255,6 +258,59 @@ fn stiffness_error(scene: &Scene, model: &Model, node: usize, what: &str) -> Err
     )
 }
 
+/// The neighbour list of a simulation's pair terms: one list, covering
+/// the largest cutoff and skin any pair term asks for
+/// ([`ForceTerm::pair_list`]), shared by every pair term (contact and van
+/// der Waals filter its pairs by their own cutoffs, so their forces are
+/// those of separate lists), and updated once per force evaluation, before
+/// the terms run. Follows the terms: if they are replaced by hand, the
+/// next evaluation makes the list theirs.
+#[derive(Clone, Debug, Default)]
+struct PairLists {
+    list: Option<VerletList>,
+}
+
+impl PairLists {
+    /// The list the terms need, if any.
+    fn spec(terms: &[Box<dyn ForceTerm>]) -> Option<ListSpec> {
+        terms
+            .iter()
+            .filter_map(|t| t.pair_list())
+            .reduce(ListSpec::cover)
+    }
+
+    fn for_terms(terms: &[Box<dyn ForceTerm>]) -> PairLists {
+        PairLists {
+            list: PairLists::spec(terms).map(VerletList::of),
+        }
+    }
+
+    /// Makes the list the one `terms` need (a fresh one if they changed)
+    /// and brings it up to date for `pos`.
+    fn update(&mut self, terms: &[Box<dyn ForceTerm>], pos: &[Vec3]) {
+        let spec = PairLists::spec(terms);
+        let have = self.list.as_ref().map(|l| ListSpec {
+            cutoff: l.cutoff,
+            skin: l.skin,
+        });
+        if spec != have {
+            *self = PairLists::for_terms(terms);
+        }
+        if let Some(l) = &mut self.list {
+            l.update(pos);
+        }
+    }
+
+    /// The list of `term`, if it is a pair term.
+    fn of(&self, term: &dyn ForceTerm) -> Option<&VerletList> {
+        term.pair_list().and(self.list.as_ref())
+    }
+
+    fn builds(&self) -> u64 {
+        self.list.as_ref().map_or(0, |l| l.builds)
+    }
+}
+
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
 
@@ -293,22 +349,16 @@ impl Simulation {
         if fiber_contact || scene.vdw.as_ref().is_some_and(|v| v.enabled) {
             model.track_separation();
         }
-        let mut contact = scene
+        let contact = scene
             .contact
             .as_ref()
             .filter(|c| c.enabled)
             .map(|c| ContactForce::new(c, &model));
-        let mut vdw = scene
+        let vdw = scene
             .vdw
             .as_ref()
             .filter(|v| v.enabled)
             .map(|v| VdwForce::new(v, &model));
-        if let (Some(c), Some(v)) = (contact.as_mut(), vdw.as_mut()) {
-            // One list build serves both pair terms.
-            let shared = crate::neighbors::merge_shared(&c.list_handle(), &v.list_handle());
-            c.use_list(shared.clone());
-            v.use_list(shared);
-        }
         if let Some(c) = contact {
             terms.push(Box::new(c));
         }
@@ -370,6 +420,7 @@ impl Simulation {
         } else {
             Vec::new()
         };
+        let pairs = PairLists::for_terms(&terms);
         let length_scale = terms
             .iter()
             .map(|t| t.length_scale())
@@ -388,6 +439,7 @@ impl Simulation {
                 critical_energy: 0.0,
             },
             node_energy: vec![vec![0.0; n]; terms.len()],
+            pairs,
             terms,
             reactions: vec![Vec3::zeros(); bcs.constraints.len()],
             speed_limit: 100.0 * (wave + bcs.max_speed() + v0max),
@@ -496,7 +548,30 @@ impl Simulation {
     }
 
     fn total_builds(&self) -> u64 {
-        self.terms.iter().map(|t| t.list_builds()).sum()
+        self.pairs.builds()
+    }
+
+    /// Neighbour-list builds of each term's list so far, in term order (0
+    /// for a term without a list; terms sharing a list report its builds
+    /// each).
+    pub fn list_builds_per_term(&self) -> Vec<u64> {
+        self.terms
+            .iter()
+            .map(|t| self.pairs.of(t.as_ref()).map_or(0, |l| l.builds))
+            .collect()
+    }
+
+    /// The neighbour lists, in the order the checkpoint stores them.
+    pub fn pair_lists(&self) -> &[VerletList] {
+        self.pairs.list.as_slice()
+    }
+
+    /// Restores the neighbour lists as built at `at` with their build counts
+    /// (checkpoints), one (positions, builds) per [`Simulation::pair_lists`].
+    pub(crate) fn restore_pair_lists(&mut self, lists: Vec<(Vec<Vec3>, u64)>) {
+        for (l, (at, builds)) in self.pairs.list.iter_mut().zip(lists) {
+            l.restore(at, builds);
+        }
     }
 
     /// The adaptive time step at the current state: safety × min_i
@@ -510,7 +585,9 @@ impl Simulation {
     pub fn update_dt(&mut self) {
         let mut k = self.bond_k.clone();
         for t in &self.terms {
-            t.add_pair_stiffness(&self.model, &self.state.pos, &mut k);
+            if let Some(l) = self.pairs.of(t.as_ref()) {
+                t.add_pair_stiffness(&self.model, &self.state.pos, l, &mut k);
+            }
         }
         let mut best = (f64::INFINITY, StepLimit::Bonds);
         for (i, &ki) in k.iter().enumerate() {
@@ -548,17 +625,19 @@ impl Simulation {
     }
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {
-        let ctx = EvalCtx {
-            allow_breaking,
-            rule: self.rule,
-            want_energy,
-        };
+        self.pairs.update(&self.terms, &self.state.pos);
         for f in self.state.force.iter_mut() {
             *f = Vec3::zeros();
         }
         let mut carried = 0.0;
         let mut switched = 0.0;
         for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
+            let ctx = EvalCtx {
+                allow_breaking,
+                rule: self.rule,
+                want_energy,
+                pairs: self.pairs.of(t.as_ref()),
+            };
             if want_energy {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }

@@ -56,6 +56,7 @@ fn eval_with(model: &Model, pos: &[Vec3]) {
         allow_breaking: true,
         rule: BreakRule::Perinet,
         want_energy: true,
+        pairs: None,
     };
     BondForce.add_forces(model, pos, &mut f, &mut e, &ctx);
 }

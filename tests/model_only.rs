@@ -80,7 +80,7 @@ fn force_terms_that_are_off_are_not_built() {
         for _ in 0..20 {
             sim.step(false).unwrap();
         }
-        let builds: Vec<u64> = sim.terms.iter().map(|t| t.list_builds()).collect();
+        let builds: Vec<u64> = sim.list_builds_per_term();
         assert_eq!(builds[0], 0, "the bond term has no list");
         for (name, b) in want.iter().zip(&builds).skip(1) {
             assert!(*b >= 1, "{sets:?}: `{name}` built its list");

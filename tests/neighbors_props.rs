@@ -302,13 +302,13 @@ proptest! {
             let got = pool(n).install(|| within(&pos, cutoff, keep_some));
             prop_assert_eq!(&got, &reference, "within in a pool of {} threads", n);
             let mut list = VerletList::new(cutoff, 0.1 * cutoff);
-            pool(n).install(|| list.update(&pos, keep_some));
+            pool(n).install(|| list.update(&pos));
             // Compared as pairs: over zero points the list is never built
             // and keeps its empty default (no row offsets at all).
             prop_assert_eq!(list.list.rows(), pos.len());
             prop_assert_eq!(
                 pairs(&list.list),
-                pairs(&brute_force_within(&pos, 1.1 * cutoff, keep_some)),
+                pairs(&brute_force_within(&pos, 1.1 * cutoff, |_, _| true)),
                 "Verlet list built in a pool of {} threads", n
             );
         }
@@ -349,7 +349,7 @@ proptest! {
         over in 1.001f64..4.0,
     ) {
         let mut list = VerletList::new(cutoff, skin);
-        list.update(&pos0, |_, _| true);
+        list.update(&pos0);
         prop_assert_eq!(list.builds, 1);
         prop_assert_eq!(&list.list, &brute_force_within(&pos0, cutoff + skin, |_, _| true));
 
@@ -357,7 +357,7 @@ proptest! {
         let step = frac * skin / (2.0 * 3f64.sqrt());
         let pos1: Vec<Vec3> = pos0.iter().zip(&dirs).map(|(p, u)| p + u * step).collect();
         prop_assert!(!list.needs_rebuild(&pos1));
-        list.update(&pos1, |_, _| true);
+        list.update(&pos1);
         prop_assert_eq!(list.builds, 1, "moves below skin/2 must not rebuild");
         let now = brute_force_within(&pos1, cutoff, |_, _| true);
         for (i, j) in pairs(&now) {
@@ -375,7 +375,7 @@ proptest! {
         let mut pos2 = pos1.clone();
         pos2[k] = pos0[k] + Vec3::new(1.0, 2.0, -2.0) / 3.0 * dist;
         prop_assert!(list.needs_rebuild(&pos2));
-        list.update(&pos2, |_, _| true);
+        list.update(&pos2);
         prop_assert_eq!(list.builds, 2, "a move over skin/2 must rebuild");
         prop_assert_eq!(&list.list, &within(&pos2, cutoff + skin, |_, _| true));
     }
@@ -389,7 +389,7 @@ proptest! {
         steps in prop::collection::vec((0.0f64..0.6, any::<prop::sample::Index>()), 1..12),
     ) {
         let mut list = VerletList::new(cutoff, skin);
-        list.update(&pos0, keep_some);
+        list.update(&pos0);
         let mut built = pos0.clone();
         let mut pos = pos0.clone();
         let mut builds = 1;
@@ -409,13 +409,13 @@ proptest! {
             }
             let lim = 0.25 * skin * skin;
             let expect = pos.iter().zip(&built).any(|(p, q)| (p - q).norm_squared() > lim);
-            list.update(&pos, keep_some);
+            list.update(&pos);
             if expect {
                 builds += 1;
                 built = pos.clone();
             }
             prop_assert_eq!(list.builds, builds, "step {}: rebuild expected: {}", s, expect);
-            let now = brute_force_within(&pos, cutoff, keep_some);
+            let now = brute_force_within(&pos, cutoff, |_, _| true);
             for (i, j) in pairs(&now) {
                 prop_assert!(
                     list.list.row(i).binary_search(&(j as u32)).is_ok(),
@@ -465,15 +465,15 @@ fn pairs_at_exactly_the_cutoff_are_included() {
 fn verlet_list_with_zero_skin_rebuilds_on_any_move_only() {
     let pos = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.9, 0.0, 0.0)];
     let mut l = VerletList::new(1.0, 0.0);
-    l.update(&pos, |_, _| true);
-    l.update(&pos, |_, _| true);
+    l.update(&pos);
+    l.update(&pos);
     assert_eq!(l.builds, 1, "no move, no rebuild");
     let moved = vec![pos[0], Vec3::new(0.9 + 1e-12, 0.0, 0.0)];
-    l.update(&moved, |_, _| true);
+    l.update(&moved);
     assert_eq!(l.builds, 2, "any move rebuilds with a zero skin");
     // A list built for a different number of nodes is rebuilt.
     let three = vec![pos[0], pos[1], Vec3::new(5.0, 0.0, 0.0)];
-    l.update(&three, |_, _| true);
+    l.update(&three);
     assert_eq!(l.builds, 3);
     assert_eq!(l.list.rows(), 3);
 }
@@ -485,7 +485,7 @@ fn verlet_list_over_no_points_is_never_built() {
     // (there are no rows to read), but `builds` stays 0 and the CSR keeps
     // its default with no row offsets.
     let mut l = VerletList::new(1.0, 0.3);
-    l.update(&[], |_, _| true);
+    l.update(&[]);
     assert_eq!(l.builds, 0);
     assert_eq!(l.list.rows(), 0);
 }

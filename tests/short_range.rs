@@ -1446,12 +1446,8 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
     // Pulled apart, at rest, just beyond the cutoff (r_c + 0.05: still in
     // the Verlet list, whose reach is r_c + skin = r_c + 0.3) and far
     // beyond it: the vdW force and energy are exactly zero.
-    let builds_before = sim
-        .terms
-        .iter()
-        .find(|t| t.name() == "vdw")
-        .unwrap()
-        .list_builds();
+    let builds_before =
+        sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()];
     for gap in [rc + 0.05, rc + 1.0] {
         for i in 0..10 {
             let p = sim.state().pos[i] + Vec3::new(0.0, gap, 0.0);
@@ -1483,12 +1479,8 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
             separation(&sim)
         );
     }
-    let builds_after = sim
-        .terms
-        .iter()
-        .find(|t| t.name() == "vdw")
-        .unwrap()
-        .list_builds();
+    let builds_after =
+        sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()];
     assert!(
         builds_after >= builds_before + 2,
         "moving the fiber rebuilt the list"
@@ -1561,9 +1553,9 @@ fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
         "a term that is off is not built"
     );
     assert_eq!(names(&s_on), vec!["strain", "contact"]);
-    assert_eq!(s_off.terms[0].list_builds(), 0, "bonds build no list");
+    assert_eq!(s_off.list_builds_per_term()[0], 0, "bonds build no list");
     assert!(
-        s_on.terms[1].list_builds() >= 2,
+        s_on.list_builds_per_term()[1] >= 2,
         "contact rebuilt its list as the fibers moved"
     );
 
@@ -1581,7 +1573,7 @@ fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
     assert_eq!(names(&s_none), vec!["strain"]);
     assert_eq!(names(&s_off), vec!["strain"]);
     assert_eq!(names(&s_on), vec!["strain", "vdw"]);
-    assert!(s_on.terms[1].list_builds() >= 1);
+    assert!(s_on.list_builds_per_term()[1] >= 1);
     // Energies report no column for a term that is off.
     assert!(s_off.energies().terms.is_empty());
 }

@@ -30,7 +30,7 @@
 use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::{self, SharedList};
+use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{ContactForm, ContactSpec};
 
 /// The contact term.
@@ -38,7 +38,7 @@ use crate::scene::{ContactForm, ContactSpec};
 pub struct ContactForce {
     form: ContactForm,
     range: f64,
-    list: SharedList,
+    list: ListSpec,
     /// Per node: body micromodulus, horizon and lattice constant.
     c: Vec<f64>,
     delta: Vec<f64>,
@@ -65,7 +65,10 @@ impl ContactForce {
         ContactForce {
             form: spec.form,
             range: spec.range_nm,
-            list: neighbors::shared(cutoff, spec.skin_nm),
+            list: ListSpec {
+                cutoff,
+                skin: spec.skin_nm,
+            },
             c,
             delta,
             lc,
@@ -86,32 +89,22 @@ impl ContactForce {
             ContactForm::Fiber => self.range,
         }
     }
-
-    /// The list this term uses.
-    pub fn list_handle(&self) -> SharedList {
-        self.list.clone()
-    }
-    /// Uses `list` (shared with another term) instead of its own.
-    pub fn use_list(&mut self, list: SharedList) {
-        self.list = list;
-    }
 }
 
 impl ForceTerm for ContactForce {
-    fn shared_list(&self) -> Option<SharedList> {
-        Some(self.list.clone())
+    fn pair_list(&self) -> Option<ListSpec> {
+        Some(self.list)
     }
 
     /// 15 c_ij V_j/δ_ij (the slope of the force density in the gap) for
     /// every listed pair that can come within its contact distance before
     /// the next rebuild (r < d_ij + skin).
-    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], k: &mut [f64]) {
-        let guard = neighbors::lock(&self.list);
-        let list = &guard.list;
+    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
+        let list = &pairs.list;
         if list.rows() != pos.len() {
             return;
         }
-        let skin = guard.skin;
+        let skin = pairs.skin;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
         let (c, delta, this) = (&self.c, &self.delta, self);
@@ -152,11 +145,9 @@ impl ForceTerm for ContactForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        let mut guard = neighbors::lock(&self.list);
-        guard.update(pos, |_, _| true);
+        let list = &ctx.pairs.expect("the contact term's pair list").list;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
-        let list = &guard.list;
         let this = &*self;
         let (c, delta, form) = (&this.c, &this.delta, this.form);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {

@@ -18,6 +18,7 @@ pub use vdw::VdwForce;
 
 use crate::geometry::Vec3;
 use crate::model::Model;
+use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::BreakRule;
 
 /// Nodes per parallel work item (fixed, so results never depend on threads).
@@ -25,13 +26,17 @@ pub const CHUNK: usize = 1024;
 
 /// What the step asks of a force evaluation.
 #[derive(Clone, Copy, Debug)]
-pub struct EvalCtx {
+pub struct EvalCtx<'a> {
     /// Whether bonds may break in this evaluation (not in the set-up one).
     pub allow_breaking: bool,
     /// Breaking rule.
     pub rule: BreakRule,
     /// Whether energies are wanted (output steps only).
     pub want_energy: bool,
+    /// The neighbour list of a pair term, up to date for the positions
+    /// (owned by the simulation, covering [`ForceTerm::pair_list`]); `None`
+    /// for terms without one.
+    pub pairs: Option<&'a VerletList>,
 }
 
 /// The slot of the energy ledger a term's energy and jumps go to.
@@ -73,23 +78,27 @@ pub trait ForceTerm: Send + Sync {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64;
-    /// Neighbor-list builds so far (0 for terms without a list).
-    fn list_builds(&self) -> u64 {
-        self.shared_list()
-            .map_or(0, |l| crate::neighbors::lock(&l).builds)
-    }
-    /// The term's neighbour list, if it has one (shared between terms
-    /// when they share it).
-    fn shared_list(&self) -> Option<crate::neighbors::SharedList> {
+    /// The neighbour list the term needs (cutoff and skin), if it is a
+    /// pair term: the simulation builds and updates it (one list covering
+    /// every pair term's request) and passes it in [`EvalCtx::pairs`].
+    fn pair_list(&self) -> Option<ListSpec> {
         None
     }
-    /// Adds into `k[i]`, for every node, the stiffness its pairs in this
-    /// term's current neighbour list can reach before the list is next
-    /// rebuilt (each node moves less than half the skin until then, so a
-    /// pair's distance changes by less than the skin): the force density
-    /// on i per nm of relative displacement, in the units of c·V/L. Terms
-    /// without pairs add nothing. The adaptive time step uses it.
-    fn add_pair_stiffness(&self, _model: &Model, _pos: &[Vec3], _k: &mut [f64]) {}
+    /// Adds into `k[i]`, for every node, the stiffness its pairs in
+    /// `pairs` (the term's current neighbour list) can reach before the
+    /// list is next rebuilt (each node moves less than half the skin until
+    /// then, so a pair's distance changes by less than the skin): the force
+    /// density on i per nm of relative displacement, in the units of
+    /// c·V/L. Terms without pairs add nothing. The adaptive time step uses
+    /// it.
+    fn add_pair_stiffness(
+        &self,
+        _model: &Model,
+        _pos: &[Vec3],
+        _pairs: &VerletList,
+        _k: &mut [f64],
+    ) {
+    }
     /// The shortest length over which this term's force changes (nm): the
     /// contact distance, the Lennard-Jones σ; infinite for bonds.
     fn length_scale(&self) -> f64 {

@@ -36,7 +36,7 @@
 use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::{self, SharedList};
+use crate::neighbors::{ListSpec, VerletList};
 use crate::network::BodyKind;
 use crate::scene::{SameBody, VdwSpec};
 
@@ -86,7 +86,7 @@ pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f6
 /// The van der Waals term.
 #[derive(Debug)]
 pub struct VdwForce {
-    list: SharedList,
+    list: ListSpec,
     shift: bool,
     cap_factor: f64,
     cutoff_factor: f64,
@@ -177,7 +177,10 @@ impl VdwForce {
             })
             .collect();
         let mut v = VdwForce {
-            list: neighbors::shared(0.0, spec.skin_nm),
+            list: ListSpec {
+                cutoff: 0.0,
+                skin: spec.skin_nm,
+            },
             shift: spec.shift,
             cap_factor: spec.cap_factor,
             cutoff_factor: spec.cutoff_factor,
@@ -237,7 +240,7 @@ impl VdwForce {
                 v.sigma_min = v.sigma_min.min(sigma);
             }
         }
-        neighbors::lock(&v.list).cutoff = cut;
+        v.list.cutoff = cut;
         v
     }
 
@@ -281,14 +284,6 @@ impl VdwForce {
             v[j],
         )
     }
-    /// The list this term uses.
-    pub fn list_handle(&self) -> SharedList {
-        self.list.clone()
-    }
-    /// Uses `list` (shared with another term) instead of its own.
-    pub fn use_list(&mut self, list: SharedList) {
-        self.list = list;
-    }
 }
 
 impl VdwForce {
@@ -315,21 +310,20 @@ impl VdwForce {
 }
 
 impl ForceTerm for VdwForce {
-    fn shared_list(&self) -> Option<SharedList> {
-        Some(self.list.clone())
+    fn pair_list(&self) -> Option<ListSpec> {
+        Some(self.list)
     }
 
     /// For every listed pair that can come within the cutoff before the
     /// next rebuild, the largest curvature it can reach, U''(max(r − skin,
     /// r_cap)) clamped at 0 (U'' falls with r up to the inflection point
     /// and is zero below the cap), over V_i.
-    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], k: &mut [f64]) {
-        let guard = neighbors::lock(&self.list);
-        let list = &guard.list;
+    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
+        let list = &pairs.list;
         if list.rows() != pos.len() {
             return;
         }
-        let skin = guard.skin;
+        let skin = pairs.skin;
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
         let this = self;
@@ -374,9 +368,7 @@ impl ForceTerm for VdwForce {
     ) -> f64 {
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
-        let mut guard = neighbors::lock(&self.list);
-        guard.update(pos, |_, _| true);
-        let list = &guard.list;
+        let list = &ctx.pairs.expect("the van der Waals term's pair list").list;
         let this = &*self;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
@@ -425,7 +417,6 @@ impl ForceTerm for VdwForce {
             }
             (acc, w)
         });
-        drop(guard);
         self.switched_on(model, pos)
     }
 }

@@ -18,10 +18,18 @@ pub fn eval_term(
 ) -> (Vec<perinet::geometry::Vec3>, Vec<f64>) {
     let mut f = vec![perinet::geometry::Vec3::zeros(); pos.len()];
     let mut e = vec![0.0; pos.len()];
+    // A pair term gets a list built for it at `pos`, as the simulation
+    // would pass it.
+    let pairs = term.pair_list().map(|spec| {
+        let mut l = perinet::neighbors::VerletList::of(spec);
+        l.update(pos);
+        l
+    });
     let ctx = perinet::forces::EvalCtx {
         allow_breaking: false,
         rule: perinet::scene::BreakRule::Perinet,
         want_energy: true,
+        pairs: pairs.as_ref(),
     };
     term.add_forces(model, pos, &mut f, &mut e, &ctx);
     (f, e)
