@@ -23,6 +23,7 @@
 
 pub mod analytic;
 pub mod bc;
+pub mod case;
 pub mod checkpoint;
 pub mod error;
 pub mod forces;
@@ -33,6 +34,7 @@ pub mod model;
 pub mod neighbors;
 pub mod network;
 pub mod output;
+pub mod peri_data;
 pub mod reproduce;
 pub mod run;
 pub mod scene;

@@ -137,6 +137,9 @@ pub fn lammps_temperature_k(kinetic_zj: f64, dof: f64) -> f64 {
     2.0 * kinetic_zj / (dof * BOLTZMANN_NANO_ZJ_PER_K)
 }
 
+/// 2^(1/6): the Lennard-Jones minimum sits at 2^(1/6) σ.
+pub const TWO_POW_SIXTH: f64 = 1.122_462_048_309_373;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,61 +27,7 @@ use std::path::{Path, PathBuf};
 /// positions, velocities and force densities.
 pub const TOLERANCE: f64 = 1e-9;
 
-/// One line of the report.
-#[derive(Clone, Debug, Serialize)]
-pub struct CaseResult {
-    /// Case name.
-    pub name: String,
-    /// `lammps` or `analytic`.
-    pub kind: String,
-    /// What is measured.
-    pub metric: String,
-    /// The measured value.
-    pub value: f64,
-    /// The largest value that passes.
-    pub tolerance: f64,
-    /// value ≤ tolerance.
-    pub passed: bool,
-    /// (x, y) over the run, for the plot (x is usually the step).
-    #[serde(skip)]
-    pub series: Vec<(f64, f64)>,
-    /// The plot's axes.
-    #[serde(skip)]
-    pub axes: SeriesAxes,
-}
-
-/// The axes of a case's plot: labels with units, and which are in decades.
-#[derive(Clone, Debug, Default)]
-pub struct SeriesAxes {
-    /// Horizontal label.
-    pub x: String,
-    /// Vertical label.
-    pub y: String,
-    /// Horizontal axis in decades.
-    pub x_log: bool,
-    /// Vertical axis in decades.
-    pub y_log: bool,
-}
-
-impl SeriesAxes {
-    /// Linear axes with these labels.
-    pub fn new(x: &str, y: &str) -> SeriesAxes {
-        SeriesAxes {
-            x: x.into(),
-            y: y.into(),
-            ..SeriesAxes::default()
-        }
-    }
-
-    /// The axes of the LAMMPS cases: the worst relative difference, in
-    /// decades, against the step.
-    pub fn lammps() -> SeriesAxes {
-        SeriesAxes {
-            y_log: true,
-            ..SeriesAxes::new("step", "worst relative difference (max over fields)")
-        }
-    }
-}
+pub use crate::case::{CaseResult, SeriesAxes};
 
 /// The whole report.
 #[derive(Clone, Debug, Serialize)]
@@ -226,12 +172,7 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         .map_err(|e| Error::io(work.join("in.lammps"), e))?;
     if deck.contains("vdw.table") {
         let sim = crate::sim::Simulation::from_scene(scene)?;
-        let ex = crate::lammps::export(scene, &sim, false)?;
-        if let Some(t) = ex.table {
-            write_atomic(&work.join("vdw.table"), |w| {
-                std::io::Write::write_all(w, t.as_bytes())
-            })?;
-        }
+        crate::lammps::export(scene, &sim, false)?.write_table(work)?;
     }
     // A relative path must survive the change of directory below; a bare
     // name is looked up on PATH.

@@ -105,8 +105,8 @@ pub mod wave;
 pub use fracture::measure_fracture;
 pub use wave::{measure_wave_1d, measure_wave_1d_dispersion, measure_wave_3d};
 
+use crate::case::{CaseResult, SeriesAxes};
 use crate::error::{Error, Result};
-use crate::validate::{CaseResult, SeriesAxes};
 
 /// Young's modulus of every analytic case, GPa (a polymer).
 pub const E_GPA: f64 = 1.5;

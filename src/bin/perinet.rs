@@ -355,17 +355,7 @@ fn run() -> anyhow::Result<()> {
             let sim = perinet::sim::Simulation::from_scene(&sc)?;
             let ex = perinet::lammps::export(&sc, &sim, force)?;
             output::create_out_dir(&out)?;
-            output::write_atomic(&out.join("data.peri"), |w| {
-                std::io::Write::write_all(w, ex.data.as_bytes())
-            })?;
-            output::write_atomic(&out.join("in.lammps"), |w| {
-                std::io::Write::write_all(w, ex.deck.as_bytes())
-            })?;
-            if let Some(t) = &ex.table {
-                output::write_atomic(&out.join("vdw.table"), |w| {
-                    std::io::Write::write_all(w, t.as_bytes())
-                })?;
-            }
+            ex.write(&out)?;
             for w in &ex.warnings {
                 eprintln!("warning: not expressed in LAMMPS: {w}");
             }

@@ -20,6 +20,7 @@
 //! threads. On x86-64 with AVX2 the same code is
 //! compiled a second time for AVX2 and chosen at run time.
 
+use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
@@ -27,89 +28,9 @@ use crate::scene::BreakRule;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
-/// LAMMPS's NEAR_ZERO (pair_peri.h).
-pub(super) const NEAR_ZERO: f64 = 2.2204e-16;
-
 /// The PMB bond term over every bond family of the model.
 #[derive(Debug, Default)]
 pub struct BondForce;
-
-#[derive(Clone, Copy)]
-pub(super) struct Flags {
-    pub(super) allow_breaking: bool,
-    pub(super) lammps: bool,
-    pub(super) want_energy: bool,
-}
-
-/// Per-node accumulators in four lanes (x, y, z, energy × lane): bond k of
-/// a row goes to lane k mod 4, so the four add chains run in parallel; the
-/// lanes are combined in a fixed order at the end of the node. The sum
-/// order depends only on the bond lists, never on threads or the CPU.
-pub(super) type Lanes = [[f64; 4]; 4];
-
-/// Adds one bond's force factor (applied to d) and energy into lane l.
-#[inline(always)]
-pub(super) fn add_lane(lanes: &mut Lanes, l: usize, d: [f64; 3], fac: f64, w: f64) {
-    lanes[0][l] += d[0] * fac;
-    lanes[1][l] += d[1] * fac;
-    lanes[2][l] += d[2] * fac;
-    lanes[3][l] += w;
-}
-
-/// Combines a node's lanes in the fixed order (l0 + l1) + (l2 + l3) and
-/// adds them into its force density and (when wanted) energy.
-#[inline(always)]
-pub(super) fn finish_node(
-    lanes: &Lanes,
-    fi: &mut Vec3,
-    ei: &mut f64,
-    vol_i: f64,
-    want_energy: bool,
-) {
-    let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-    *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
-    if want_energy {
-        *ei += sum(lanes[3]) * vol_i;
-    }
-}
-
-/// One bond entry, plain: its force factor and energy, after breaking it
-/// if it breaks (logging the energy it carries off, its half of the pair
-/// energy at the break, `vol_i` · ¼ c ν V_j s L s). Returns (fac, energy)
-/// with fac applied to d. A broken entry has the [`crate::model::BROKEN`]
-/// parameters: zero force, zero energy, never breaks again.
-#[inline(always)]
-pub(super) fn one(
-    fam: &BondFamily,
-    i: usize,
-    b: usize,
-    d: [f64; 3],
-    fl: Flags,
-    vol_i: f64,
-) -> (f64, f64) {
-    let p = fam.table()[fam.current_params()[b].load(Relaxed) as usize];
-    let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let x = r - p.r0;
-    let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-    let s = dr * p.inv_r0;
-    let rk = p.coef * s;
-    let fac = if r > 0.0 { rk / r } else { 0.0 };
-    if fl.allow_breaking && s > p.s0 {
-        let fv = fac * vol_i;
-        fam.break_entry(
-            i,
-            b,
-            r,
-            0.25 * rk * dr * vol_i,
-            [d[0] * fv, d[1] * fv, d[2] * fv],
-            vol_i,
-        );
-        if !fl.lammps {
-            return (0.0, 0.0);
-        }
-    }
-    (fac, 0.25 * rk * dr)
-}
 
 /// The bonds of one row (node i in one family), added into `lanes`.
 #[inline(always)]

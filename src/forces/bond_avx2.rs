@@ -3,7 +3,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
+use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use crate::geometry::Vec3;
 use crate::model::BondFamily;
 use std::arch::x86_64::*;

@@ -9,6 +9,7 @@
 mod bond;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
+mod bond_kernel;
 mod contact;
 pub mod vdw;
 

@@ -40,8 +40,7 @@ use crate::neighbors::{ListSpec, VerletList};
 use crate::network::BodyKind;
 use crate::scene::{SameBody, VdwSpec};
 
-/// 2^(1/6): the Lennard-Jones minimum sits at 2^(1/6) σ.
-pub const TWO_POW_SIXTH: f64 = 1.122_462_048_309_373;
+pub use crate::units::TWO_POW_SIXTH;
 
 /// Hamaker constant of graphitic CNTs, aJ (about 4.7e-19 J).
 pub const HAMAKER_CNT_AJ: f64 = 0.47;

@@ -35,10 +35,12 @@
 use crate::error::{Error, Result};
 use crate::model::BondKind;
 use crate::network::BodyKind;
+use crate::output::write_atomic;
 use crate::scene::{BreakRule, ContactForm, SameBody, Scene};
 use crate::sim::Simulation;
 use crate::units::{to_nano, Quantity};
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// An exported case.
 #[derive(Clone, Debug)]
@@ -52,6 +54,28 @@ pub struct Export {
     pub table: Option<String>,
     /// Features not expressed (empty unless forced).
     pub warnings: Vec<String>,
+}
+
+impl Export {
+    /// Writes `data.peri`, `in.lammps` and (when there is one) `vdw.table`
+    /// into `dir` (which must exist), each whole or not at all.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        write_atomic(&dir.join("data.peri"), |w| {
+            w.write_all(self.data.as_bytes())
+        })?;
+        write_atomic(&dir.join("in.lammps"), |w| {
+            w.write_all(self.deck.as_bytes())
+        })?;
+        self.write_table(dir)
+    }
+
+    /// Writes `vdw.table` into `dir` when the export has one.
+    pub fn write_table(&self, dir: &Path) -> Result<()> {
+        match &self.table {
+            Some(t) => write_atomic(&dir.join("vdw.table"), |w| w.write_all(t.as_bytes())),
+            None => Ok(()),
+        }
+    }
 }
 
 /// Fewest points of the exported `pair_style table`, uniform in r²

@@ -2,11 +2,10 @@
 //! `dump custom` files, and comparing dumps node by node.
 
 pub mod compare;
-mod data;
 pub mod dump;
 pub mod export;
 
+pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{compare, compare_fields, parse_fields, Comparison};
-pub use data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use dump::{parse_dump, read_dump, DumpFrame};
 pub use export::{export, Export};

@@ -333,7 +333,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
     }
     for (di, d) in scene.lammps_data.iter().enumerate() {
         let path = scene.base_dir.join(&d.path);
-        let atoms = crate::lammps::read_peri_data(&path)?;
+        let atoms = crate::peri_data::read_peri_data(&path)?;
         if atoms.is_empty() {
             return Err(Error::invalid(
                 format!("lammps_data[{di}].path"),
@@ -419,7 +419,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
 /// 0/0 stretch. Rejected, naming the file and the two atom ids.
 fn check_distinct_atoms(
     pos: &[Vec3],
-    atoms: &[crate::lammps::PeriAtom],
+    atoms: &[crate::peri_data::PeriAtom],
     di: usize,
     path: &std::path::Path,
 ) -> Result<()> {

@@ -385,7 +385,7 @@ fn default_cutoff_factor() -> f64 {
     2.5
 }
 fn default_cap() -> f64 {
-    crate::forces::vdw::TWO_POW_SIXTH
+    crate::units::TWO_POW_SIXTH
 }
 fn default_same_body() -> SameBody {
     SameBody::Exclude
