@@ -13,8 +13,6 @@ pub struct Constraint {
     pub name: String,
     /// Prescribed velocity, nm/ns (zero for fixed).
     pub velocity: Vec3,
-    /// Whether this is a `fixed` condition.
-    pub fixed: bool,
     /// Node indices, ascending.
     pub nodes: Vec<u32>,
 }
@@ -104,7 +102,6 @@ impl Boundaries {
                     b.constraints.push(Constraint {
                         name: spec.name.clone(),
                         velocity: v,
-                        fixed: spec.kind == BoundaryKind::Fixed,
                         nodes,
                     });
                 }

@@ -33,6 +33,26 @@ pub enum Error {
         /// Why it is rejected.
         reason: String,
     },
+    /// A LAMMPS data or dump file is malformed (the message carries the
+    /// line).
+    #[error("{path}: {message}")]
+    DataParse {
+        /// The file (or the origin of the text).
+        path: String,
+        /// What is wrong, with the line.
+        message: String,
+    },
+    /// A table perinet reads back (an `energy.csv`) is malformed.
+    #[error("{path}: {message}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// What the reader said.
+        message: String,
+    },
+    /// An internal invariant does not hold (a bug, not an input error).
+    #[error("internal: {0}")]
+    Internal(String),
     /// A `--set key.path=value` override cannot be applied.
     #[error("override `{0}`: {1}")]
     Override(String, String),

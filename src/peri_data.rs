@@ -30,7 +30,7 @@ pub fn read_peri_data(path: &Path) -> Result<Vec<PeriAtom>> {
 }
 
 fn bad(origin: &str, line: usize, what: String) -> Error {
-    Error::SceneParse {
+    Error::DataParse {
         path: origin.to_string(),
         message: format!("line {line}: {what}"),
     }

@@ -50,9 +50,6 @@ pub const KG_PER_MASS_UNIT: f64 = 1e-18;
 /// kg per LAMMPS `units nano` mass unit (ag; LAMMPS manual, `units`).
 pub const KG_PER_NANO_MASS_UNIT: f64 = 1e-21;
 
-/// Pa per perinet pressure unit (fg/(nm·ns²) = 1 GPa).
-pub const PA_PER_PRESSURE_UNIT: f64 = 1e9;
-
 /// Joule per perinet energy unit (fg·nm²/ns² = 1 aJ = 1e-18 J).
 pub const J_PER_ENERGY_UNIT: f64 = 1e-18;
 

@@ -106,6 +106,14 @@ pub fn read_thermo(log: &Path) -> Result<std::collections::BTreeMap<u64, Vec<(St
     Ok(rows)
 }
 
+/// A malformed `energy.csv`, naming it.
+fn csv_error(path: &Path, e: csv::Error) -> Error {
+    Error::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
 /// Steps where LAMMPS's summed damage (`c_dsum`, relative 1e-12) or count
 /// of damaged nodes (`c_dcount`) differs from perinet's `energy.csv`
 /// (damage_mean × nodes, damaged_nodes); (steps compared, steps differing,
@@ -117,12 +125,8 @@ fn damage_per_step(
     nodes: usize,
 ) -> Result<Option<(usize, usize, u64)>> {
     let lmp = read_thermo(log)?;
-    let mut rd = csv::Reader::from_path(energy_csv)
-        .map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
-    let hdr = rd
-        .headers()
-        .map_err(|e| Error::Output(e.to_string()))?
-        .clone();
+    let mut rd = csv::Reader::from_path(energy_csv).map_err(|e| csv_error(energy_csv, e))?;
+    let hdr = rd.headers().map_err(|e| csv_error(energy_csv, e))?.clone();
     let col = |n: &str| hdr.iter().position(|h| h == n);
     let (Some(cs), Some(cm), Some(cn), Some(cb)) = (
         col("step"),
@@ -134,7 +138,7 @@ fn damage_per_step(
     };
     let (mut compared, mut differ, mut broken, mut any) = (0, 0, 0u64, false);
     for r in rd.records() {
-        let r = r.map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
+        let r = r.map_err(|e| csv_error(energy_csv, e))?;
         let num = |c: usize| {
             r.get(c)
                 .and_then(|v| v.parse::<f64>().ok())

@@ -147,7 +147,8 @@ fn mid_plane_nm(m: &Model) -> f64 {
 /// node at height z turns by γz/R about the axis).
 fn homogeneous(model: &Model, ez: f64, eth: f64, gamma: f64) -> Vec<Vec3> {
     model
-        .reference()
+        .nodes
+        .position
         .iter()
         .map(|x| {
             let (s, c) = (gamma * x.z / R_NM).sin_cos();
@@ -165,7 +166,7 @@ fn homogeneous(model: &Model, ez: f64, eth: f64, gamma: f64) -> Vec<Vec3> {
 /// them cancel in pairs).
 fn section(model: &Model, f: &[Vec3], zc: f64) -> (f64, f64) {
     let (mut tension, mut torque) = (0.0, 0.0);
-    for (i, x) in model.reference().iter().enumerate() {
+    for (i, x) in model.nodes.position.iter().enumerate() {
         if x.z > zc {
             let fi = f[i] * model.nodes.volume[i];
             tension -= fi.z;
@@ -190,7 +191,7 @@ fn linear_root(g: impl Fn(f64) -> f64, probe: f64) -> f64 {
 /// fields, GPa: (E under axial stress, ν_zθ, C_zz with the radius held,
 /// E_θ under hoop stress, G in torsion).
 fn interior_moduli(m: &Model) -> (f64, f64, f64, f64, f64) {
-    let x = m.reference();
+    let x = &m.nodes.position;
     let (i, zc, area) = (mid_node(m), mid_plane_nm(m), wall_area_nm2());
     let eval = |ez: f64, eth: f64, g: f64| bond_forces(m, &homogeneous(m, ez, eth, g));
     // Axial pull, radius free: ε_θ zeroes the middle ring's radial force.
@@ -236,7 +237,7 @@ fn lone_tube_interior_has_the_papers_modulus_and_the_lattice_sums_hoop_and_shear
         );
         assert!(rel(e, E_GPA) < 1e-3, "E = {e} GPa, want {E_GPA}");
         // The lattice sums of the middle-ring node's family (its own bonds).
-        let x = m.reference();
+        let x = &m.nodes.position;
         let i = mid_node(&m);
         let fam = &m.bonds[0];
         let partners: Vec<(Vec3, f64)> = fam
@@ -283,7 +284,7 @@ fn lone_tube_interior_has_the_papers_modulus_and_the_lattice_sums_hoop_and_shear
 /// over node i's entries (n = ξ/|ξ|; the first-order PMB stretch
 /// s = n·(u_j − u_i)/L, src/forces/bond.rs), from the model's own table.
 fn k_apply(model: &Model, u: &[Vec3], out: &mut [Vec3]) {
-    let x = model.reference();
+    let x = &model.nodes.position;
     for (i, o) in out.iter_mut().enumerate() {
         let mut s = Vec3::zeros();
         for fam in &model.bonds {
@@ -291,7 +292,7 @@ fn k_apply(model: &Model, u: &[Vec3], out: &mut [Vec3]) {
                 let j = fam.partner(b) as usize;
                 let p = fam.params(b);
                 let n = (x[j] - x[i]) / p.r0;
-                s += n * (p.coef * p.inv_r0 * n.dot(&(u[j] - u[i])));
+                s += n * (p.coef * p.inv_len * n.dot(&(u[j] - u[i])));
             }
         }
         *o = -s * model.nodes.volume[i];
@@ -321,14 +322,14 @@ fn static_pull(model: &Model, u_top_nm: f64) -> Vec<Vec3> {
     k_apply(model, &u, &mut r);
     r.iter_mut().for_each(|ri| *ri = -*ri);
     mask(&mut r);
-    let x = model.reference();
+    let x = &model.nodes.position;
     let diag: Vec<Vec3> = (0..n)
         .map(|i| {
             let fam = &model.bonds[0];
             fam.row_range(i).fold(Vec3::zeros(), |d, b| {
                 let p = fam.params(b);
                 let nn = (x[fam.partner(b) as usize] - x[i]) / p.r0;
-                d + nn.component_mul(&nn) * (p.coef * p.inv_r0 * model.nodes.volume[i])
+                d + nn.component_mul(&nn) * (p.coef * p.inv_len * model.nodes.volume[i])
             })
         })
         .collect();
@@ -377,7 +378,7 @@ fn gripped_lone_tube_recovers_the_modulus_away_from_its_ends() {
         let nr = rings(&m);
         let length = (nr - 1) as f64 * DZ_NM;
         let u = static_pull(&m, EPS * length);
-        let x = m.reference();
+        let x = &m.nodes.position;
         let pos: Vec<Vec3> = x.iter().zip(&u).map(|(a, b)| a + b).collect();
         let f = bond_forces(&m, &pos);
         let vol = &m.nodes.volume;

@@ -265,7 +265,7 @@ fn crossing_break(safety: f64) -> Crossing {
     // micromodulus; the first break is the crossover's or a fiber bond's).
     let (f, b) = m.bond_entry(i, j).unwrap();
     let p = m.bonds[f].params(b);
-    let crit = 0.5 * p.coef * p.s0 * p.s0 / p.inv_r0 * m.nodes.volume[i];
+    let crit = 0.5 * p.coef * p.s0 * p.s0 / p.inv_len * m.nodes.volume[i];
     Crossing {
         t_break: rows[k].time,
         jump: (rows[k].residual - rows[k - 1].residual).abs(),

@@ -140,7 +140,7 @@ fn omega_max(model: &Model) -> f64 {
                 let j = f.partner(b) as usize;
                 let p = f.params(b);
                 let e = (x0[j] - x0[i]).normalize();
-                let kij = model.nodes.volume[i] * p.coef * p.inv_r0;
+                let kij = model.nodes.volume[i] * p.coef * p.inv_len;
                 for a in 0..3 {
                     for c in 0..3 {
                         let v = kij * e[a] * e[c];
@@ -542,7 +542,7 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
         "coef {}",
         p.coef
     );
-    let omega = (2.0 * p.coef * p.inv_r0 / RHO).sqrt();
+    let omega = (2.0 * p.coef * p.inv_len / RHO).sqrt();
     let stable = model.stable_dt().0;
     for ratio in [0.7, 0.1] {
         let mut extra = vec![stretch_velocity(0.5, 1.0)];

@@ -350,7 +350,7 @@ seed_region = {{ shape = "box", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?
                 if (fam.partner(b) as usize) > i {
                     let p = fam.params(b);
                     // s = ε̇t·r0·(1/L) reaches s0_c at t = s0_c/(ε̇ r0/L).
-                    cross.push((fi, b, p.r0, p.s0 / (rate * p.r0 * p.inv_r0), f64::INFINITY));
+                    cross.push((fi, b, p.r0, p.s0 / (rate * p.r0 * p.inv_len), f64::INFINITY));
                 }
             }
         }

@@ -261,7 +261,7 @@ fn pulse_run(
         sim.step(want)?;
         after_step(sim);
         if sim.state().step > limit {
-            return Err(Error::Generation(format!(
+            return Err(Error::Internal(format!(
                 "analytic pulse: the centroid did not travel 7 widths in {limit} steps"
             )));
         }
@@ -449,7 +449,7 @@ safety_factor = {:?}
         }
     }
     if centre.contains(&usize::MAX) {
-        return Err(Error::Generation(
+        return Err(Error::Internal(
             "analytic wave_3d: central column incomplete".into(),
         ));
     }

@@ -45,9 +45,9 @@ fn row(
 ) -> Lanes {
     let start = fam.offsets()[i];
     let end = fam.offsets()[i + 1];
-    let part = &fam.partners()[start..end];
-    let par = &fam.current_params()[start..end];
-    let n = part.len();
+    let partners = &fam.partners()[start..end];
+    let param_idx = &fam.current_params()[start..end];
+    let n = partners.len();
     let delta = |j: u32| {
         let pj = pos[j as usize];
         [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z]
@@ -57,13 +57,13 @@ fn row(
         let (mut dx, mut dy, mut dz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         let (mut r0, mut inv, mut coef, mut s0) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         for l in 0..4 {
-            let d = delta(part[k + l]);
+            let d = delta(partners[k + l]);
             dx[l] = d[0];
             dy[l] = d[1];
             dz[l] = d[2];
-            let p = &fam.table()[par[k + l].load(Relaxed) as usize];
+            let p = &fam.table()[param_idx[k + l].load(Relaxed) as usize];
             r0[l] = p.r0;
-            inv[l] = p.inv_r0;
+            inv[l] = p.inv_len;
             coef[l] = p.coef;
             s0[l] = p.s0;
         }
@@ -99,7 +99,7 @@ fn row(
         k += 4;
     }
     while k < n {
-        let d = delta(part[k]);
+        let d = delta(partners[k]);
         let (fac, w) = one(fam, i, start + k, d, fl, vol_i);
         add_lane(&mut lanes, k % 4, d, fac, w);
         k += 1;

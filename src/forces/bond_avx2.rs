@@ -31,8 +31,8 @@ unsafe fn row(
     let n = end - start;
     // Checked slices: the row's entries exist; the raw pointers below read
     // at most n of them (u32 and AtomicU32 have the layout of i32).
-    let part = fam.partners()[start..end].as_ptr() as *const i32;
-    let par = fam.current_params()[start..end].as_ptr() as *const i32;
+    let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
+    let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
     let pbase = pos.as_ptr() as *const f64;
     let tbase = fam.table().as_ptr() as *const f64;
     let (xx, xy, xz) = (
@@ -55,12 +55,12 @@ unsafe fn row(
         // the gathers at 4q (+1..+3) read inside the table (BondParams is
         // repr(C), four f64) — the caller's contract, see `# Safety`.
         unsafe {
-            let j = _mm_loadu_si128(part.add(k) as *const __m128i);
+            let j = _mm_loadu_si128(partner_ptr.add(k) as *const __m128i);
             let j3 = _mm_mullo_epi32(j, three);
             let px = _mm256_i32gather_pd::<8>(pbase, j3);
             let py = _mm256_i32gather_pd::<8>(pbase.add(1), j3);
             let pz = _mm256_i32gather_pd::<8>(pbase.add(2), j3);
-            let q = _mm_mullo_epi32(_mm_loadu_si128(par.add(k) as *const __m128i), four);
+            let q = _mm_mullo_epi32(_mm_loadu_si128(param_ptr.add(k) as *const __m128i), four);
             let r0 = _mm256_i32gather_pd::<8>(tbase, q);
             let inv = _mm256_i32gather_pd::<8>(tbase.add(1), q);
             let coef = _mm256_i32gather_pd::<8>(tbase.add(2), q);

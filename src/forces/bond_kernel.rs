@@ -68,7 +68,7 @@ pub(super) fn one(
     let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let x = r - p.r0;
     let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-    let s = dr * p.inv_r0;
+    let s = dr * p.inv_len;
     let rk = p.coef * s;
     let fac = if r > 0.0 { rk / r } else { 0.0 };
     if fl.allow_breaking && s > p.s0 {

@@ -25,7 +25,7 @@ impl DumpFrame {
 }
 
 fn bad(origin: &str, line: usize, what: impl Into<String>) -> Error {
-    Error::SceneParse {
+    Error::DataParse {
         path: origin.to_string(),
         message: format!("line {line}: {}", what.into()),
     }
@@ -141,7 +141,7 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
         k += 9 + n;
     }
     if out.is_empty() {
-        return Err(Error::SceneParse {
+        return Err(Error::DataParse {
             path: origin.to_string(),
             message: "no frame: the dump is empty (no `ITEM: TIMESTEP`)".into(),
         });

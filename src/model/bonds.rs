@@ -37,7 +37,7 @@ pub struct BondParams {
     /// L = d (two fibers generated within hundredths of a nm of each other
     /// would otherwise be joined by a bond that breaks, and limits the time
     /// step, on a hundredth of a nm), 1/nm.
-    pub inv_r0: f64,
+    pub inv_len: f64,
     /// c·ν·V_j: force density per unit stretch, fg/(nm²·ns²) = nN/nm³.
     pub coef: f64,
     /// Critical stretch.
@@ -103,7 +103,7 @@ pub const BROKEN: u32 = 0;
 
 const BROKEN_PARAMS: BondParams = BondParams {
     r0: 1.0,
-    inv_r0: 0.0,
+    inv_len: 0.0,
     coef: 0.0,
     s0: f64::INFINITY,
 };
@@ -191,11 +191,6 @@ impl BondFamily {
     pub fn coef(&self, b: usize) -> f64 {
         self.params(b).coef
     }
-    /// Critical stretch of entry b.
-    #[inline]
-    pub fn s0(&self, b: usize) -> f64 {
-        self.params(b).s0
-    }
     /// Entries of node i.
     #[inline]
     pub fn row_range(&self, i: usize) -> std::ops::Range<usize> {
@@ -225,7 +220,7 @@ impl BondFamily {
         vol_i: f64,
     ) {
         let p = self.params(b);
-        let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_r0 * vol_i;
+        let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_len * vol_i;
         self.mark_broken(b);
         if let Some(s) = self.separation.get(b) {
             s.store(r.to_bits(), Ordering::Relaxed);
@@ -365,7 +360,7 @@ impl BondFamily {
                     }
                     f.table.push(BondParams {
                         r0: e.r0,
-                        inv_r0: 1.0 / e.len,
+                        inv_len: 1.0 / e.len,
                         coef: e.coef,
                         s0: e.s0,
                     });
@@ -594,7 +589,7 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 ///   m nodes apart, closer than the crossover distance d; c and s0 are the
 ///   smaller of the two bodies' times the crossover factors, and the
 ///   stretch is (r − r0)/max(r0, d) (a perinet choice; see
-///   [`BondParams::inv_r0`]).
+///   [`BondParams::inv_len`]).
 /// - Interfaces: fiber–CNT and CNT–CNT pairs closer than the interface
 ///   distance; c and s0 likewise with the interface factors.
 ///

@@ -11,7 +11,6 @@ pub mod calibrate;
 pub use bonds::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 
 use crate::error::{Error, Result};
-use crate::geometry::Vec3;
 use crate::network::{self, Body, Group, Network, Nodes};
 use crate::scene::{BondsSpec, MaterialSpec, Scene};
 
@@ -49,8 +48,8 @@ fn check_bonds(families: &[BondFamily], n: usize) -> Result<()> {
     }
     for f in families {
         if f.node_count() != n {
-            return Err(Error::Generation(format!(
-                "internal: bond family {:?} is inconsistent",
+            return Err(Error::Internal(format!(
+                "bond family {:?} is inconsistent",
                 f.kind
             )));
         }
@@ -161,7 +160,7 @@ impl Model {
             for b in f.row_range(i) {
                 // coef = c ν V_j: V_j c/|ξ| with the partial-volume factor.
                 let p = f.params(b);
-                sum += p.coef * p.inv_r0;
+                sum += p.coef * p.inv_len;
             }
         }
         sum
@@ -218,10 +217,5 @@ impl Model {
         for f in &mut self.bonds {
             f.track_separation();
         }
-    }
-
-    /// Node reference positions.
-    pub fn reference(&self) -> &[Vec3] {
-        &self.nodes.position
     }
 }

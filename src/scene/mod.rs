@@ -8,17 +8,17 @@
 //! and the value of anything out of range. The shipped scenes under
 //! `scenes/` are the reference for the format; `README.md` documents it.
 
+mod check;
 pub mod overrides;
-mod physics;
 pub mod preset;
 mod region;
-mod validate;
+mod sections;
 
-pub use physics::{
+pub use region::RegionSpec;
+pub use sections::{
     BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
     Crossover, InitialVelocitySpec, LammpsDataSpec, RunSpec, SameBody, VdwPairSpec, VdwSpec,
 };
-pub use region::RegionSpec;
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
