@@ -311,6 +311,47 @@ impl PairLists {
     }
 }
 
+/// The time step at step 0: `run.dt_ns` (refused above the stable step
+/// unless `run.force_dt`), else the safety factor times the stable step
+/// (refused when the model has no bonds); positive and finite.
+fn initial_dt(run: &crate::scene::RunSpec, stable: f64, stable_node: Option<usize>) -> Result<f64> {
+    let dt = match run.dt_ns {
+        Some(dt) => {
+            if dt > stable && !run.force_dt {
+                return Err(Error::invalid(
+                    "run.dt_ns",
+                    dt,
+                    format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
+                ));
+            }
+            dt
+        }
+        None => {
+            if !stable.is_finite() {
+                return Err(Error::invalid(
+                    "run.dt_ns",
+                    "(missing)",
+                    "the model has no bonds, so no stable time step exists: give run.dt_ns",
+                ));
+            }
+            run.safety_factor * stable
+        }
+    };
+    // A zero step (from a zero-length bond, say) would never reach a
+    // run's duration.
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(Error::invalid(
+            "run.dt_ns",
+            dt,
+            format!(
+                "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
+                stable_node.map_or("none".into(), |n| n.to_string())
+            ),
+        ));
+    }
+    Ok(dt)
+}
+
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
 
@@ -380,40 +421,7 @@ impl Simulation {
             ));
         }
         let run = &scene.run;
-        let dt = match run.dt_ns {
-            Some(dt) => {
-                if dt > stable && !run.force_dt {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        dt,
-                        format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
-                    ));
-                }
-                dt
-            }
-            None => {
-                if !stable.is_finite() {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        "(missing)",
-                        "the model has no bonds, so no stable time step exists: give run.dt_ns",
-                    ));
-                }
-                run.safety_factor * stable
-            }
-        };
-        // A zero step (from a zero-length bond, say) would never reach a
-        // run's duration.
-        if !(dt > 0.0 && dt.is_finite()) {
-            return Err(Error::invalid(
-                "run.dt_ns",
-                dt,
-                format!(
-                    "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
-                    stable_node.map_or("none".into(), |n| n.to_string())
-                ),
-            ));
-        }
+        let dt = initial_dt(run, stable, stable_node)?;
         let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
         let bond_k: Vec<f64> = if adaptive {
             (0..n).map(|i| model.bond_stiffness(i)).collect()

@@ -296,6 +296,170 @@ fn load_scene(path: &std::path::Path, seed: Option<u64>, set: &[String]) -> anyh
     Ok(scene)
 }
 
+/// `perinet validate`: the LAMMPS and analytic cases, the report, the exit status.
+fn validate_cmd(
+    out: PathBuf,
+    lmp: Option<PathBuf>,
+    root: PathBuf,
+    update_references: bool,
+) -> anyhow::Result<()> {
+    let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
+    if update_references {
+        let l = lmp.as_deref().ok_or_else(|| {
+            anyhow::anyhow!("--update-references needs LAMMPS: --lmp PATH or $PERINET_LMP")
+        })?;
+        let cases = perinet::validate::update_references(&root, &out.join("references"), l)?;
+        println!(
+            "references regenerated: {} (review with git diff)",
+            cases.join(", ")
+        );
+    }
+    let r = perinet::validate::validate(&root, &out, lmp.as_deref())?;
+    let failed: Vec<&str> = r
+        .cases
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.name.as_str())
+        .collect();
+    for c in &r.cases {
+        println!(
+            "{:<48} {:>11.3e} (tolerance {:.1e}) {}",
+            c.name,
+            c.value,
+            c.tolerance,
+            if c.passed { "ok" } else { "FAIL" }
+        );
+    }
+    println!(
+        "{} cases, {} failed; report in {}",
+        r.cases.len(),
+        failed.len(),
+        out.join("REPORT.md").display()
+    );
+    if !failed.is_empty() {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+/// `perinet export-lammps`: the deck, data file and table of a scene.
+fn export_cmd(scene: PathBuf, out: PathBuf, set: Vec<String>, force: bool) -> anyhow::Result<()> {
+    let sc = load_scene(&scene, None, &set)?;
+    let sim = perinet::sim::Simulation::from_scene(&sc)?;
+    let ex = perinet::lammps::export(&sc, &sim, force)?;
+    output::create_out_dir(&out)?;
+    ex.write(&out)?;
+    for w in &ex.warnings {
+        eprintln!("warning: not expressed in LAMMPS: {w}");
+    }
+    println!(
+        "{}: {} nodes -> {}/in.lammps, data.peri",
+        sc.name,
+        sim.model().len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `perinet compare`: two dumps node by node, the table, the exit status.
+fn compare_cmd(
+    perinet: PathBuf,
+    lammps: PathBuf,
+    tolerance: f64,
+    json: Option<PathBuf>,
+    fields: Option<String>,
+) -> anyhow::Result<()> {
+    if tolerance.is_nan() || tolerance < 0.0 {
+        anyhow::bail!("invalid value for `--tolerance` = {tolerance}: must be zero or positive");
+    }
+    let fields = match &fields {
+        None => None,
+        Some(list) => Some(
+            perinet::lammps::parse_fields(list)
+                .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
+        ),
+    };
+    let ours = if perinet.is_dir() {
+        perinet.join("dump.lammpstrj")
+    } else {
+        perinet
+    };
+    let a = perinet::lammps::read_dump(&ours)?;
+    let b = perinet::lammps::read_dump(&lammps)?;
+    let c = perinet::lammps::compare_fields(
+        &b,
+        &a,
+        fields.as_deref(),
+        [
+            &format!("LAMMPS dump {}", lammps.display()),
+            &format!("perinet dump {}", ours.display()),
+        ],
+    );
+    println!(
+        "{:>8} {:>6} {:>12} {:>12} {:>12}",
+        "step", "field", "max_abs", "rms", "max_rel"
+    );
+    for f in &c.fields {
+        println!(
+            "{:>8} {:>6} {:>12.4e} {:>12.4e} {:>12.4e}",
+            f.step, f.field, f.max_abs, f.rms, f.max_rel
+        );
+    }
+    for (step, ids) in &c.damage_mismatch {
+        println!(
+            "step {step}: {} nodes damaged in one dump only (ids {:?}{})",
+            ids.len(),
+            &ids[..ids.len().min(10)],
+            if ids.len() > 10 { ", ..." } else { "" }
+        );
+    }
+    for e in &c.errors {
+        println!("error: {e}");
+    }
+    if let Some(j) = json {
+        let text = serde_json::to_string_pretty(&c)?;
+        output::write_atomic(&j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+    }
+    let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
+    println!(
+        "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
+        c.steps.len(),
+        c.worst,
+        tolerance,
+        if ok { "PASS" } else { "FAIL" }
+    );
+    if !ok {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+/// `perinet generate`: the network files of a scene.
+fn generate_cmd(
+    scene: PathBuf,
+    out: PathBuf,
+    seed: Option<u64>,
+    set: Vec<String>,
+) -> anyhow::Result<()> {
+    let sc = load_scene(&scene, seed, &set)?;
+    let net = network::generate(&sc).with_context(|| format!("generating {}", scene.display()))?;
+    output::write_network(&out, &net)?;
+    let s = &net.stats;
+    println!(
+        "{}: {} nodes, {} fibers ({} cut short), {} CNTs -> {}",
+        sc.name,
+        s.nodes,
+        s.fibers,
+        s.fibers_cut_short,
+        s.cnts,
+        out.display()
+    );
+    if let Some(v) = s.volume_fraction {
+        println!("fiber volume fraction {:.3}", v);
+    }
+    Ok(())
+}
+
 fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
@@ -306,161 +470,26 @@ fn run() -> anyhow::Result<()> {
             lmp,
             root,
             update_references,
-        } => {
-            let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
-            if update_references {
-                let l = lmp.as_deref().ok_or_else(|| {
-                    anyhow::anyhow!("--update-references needs LAMMPS: --lmp PATH or $PERINET_LMP")
-                })?;
-                let cases =
-                    perinet::validate::update_references(&root, &out.join("references"), l)?;
-                println!(
-                    "references regenerated: {} (review with git diff)",
-                    cases.join(", ")
-                );
-            }
-            let r = perinet::validate::validate(&root, &out, lmp.as_deref())?;
-            let failed: Vec<&str> = r
-                .cases
-                .iter()
-                .filter(|c| !c.passed)
-                .map(|c| c.name.as_str())
-                .collect();
-            for c in &r.cases {
-                println!(
-                    "{:<48} {:>11.3e} (tolerance {:.1e}) {}",
-                    c.name,
-                    c.value,
-                    c.tolerance,
-                    if c.passed { "ok" } else { "FAIL" }
-                );
-            }
-            println!(
-                "{} cases, {} failed; report in {}",
-                r.cases.len(),
-                failed.len(),
-                out.join("REPORT.md").display()
-            );
-            if !failed.is_empty() {
-                std::process::exit(1);
-            }
-        }
+        } => validate_cmd(out, lmp, root, update_references)?,
         Command::ExportLammps {
             scene,
             out,
             set,
             force,
-        } => {
-            let sc = load_scene(&scene, None, &set)?;
-            let sim = perinet::sim::Simulation::from_scene(&sc)?;
-            let ex = perinet::lammps::export(&sc, &sim, force)?;
-            output::create_out_dir(&out)?;
-            ex.write(&out)?;
-            for w in &ex.warnings {
-                eprintln!("warning: not expressed in LAMMPS: {w}");
-            }
-            println!(
-                "{}: {} nodes -> {}/in.lammps, data.peri",
-                sc.name,
-                sim.model().len(),
-                out.display()
-            );
-        }
+        } => export_cmd(scene, out, set, force)?,
         Command::Compare {
             perinet,
             lammps,
             tolerance,
             json,
             fields,
-        } => {
-            if tolerance.is_nan() || tolerance < 0.0 {
-                anyhow::bail!(
-                    "invalid value for `--tolerance` = {tolerance}: must be zero or positive"
-                );
-            }
-            let fields = match &fields {
-                None => None,
-                Some(list) => Some(perinet::lammps::parse_fields(list).map_err(|e| {
-                    anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}")
-                })?),
-            };
-            let ours = if perinet.is_dir() {
-                perinet.join("dump.lammpstrj")
-            } else {
-                perinet
-            };
-            let a = perinet::lammps::read_dump(&ours)?;
-            let b = perinet::lammps::read_dump(&lammps)?;
-            let c = perinet::lammps::compare_fields(
-                &b,
-                &a,
-                fields.as_deref(),
-                [
-                    &format!("LAMMPS dump {}", lammps.display()),
-                    &format!("perinet dump {}", ours.display()),
-                ],
-            );
-            println!(
-                "{:>8} {:>6} {:>12} {:>12} {:>12}",
-                "step", "field", "max_abs", "rms", "max_rel"
-            );
-            for f in &c.fields {
-                println!(
-                    "{:>8} {:>6} {:>12.4e} {:>12.4e} {:>12.4e}",
-                    f.step, f.field, f.max_abs, f.rms, f.max_rel
-                );
-            }
-            for (step, ids) in &c.damage_mismatch {
-                println!(
-                    "step {step}: {} nodes damaged in one dump only (ids {:?}{})",
-                    ids.len(),
-                    &ids[..ids.len().min(10)],
-                    if ids.len() > 10 { ", ..." } else { "" }
-                );
-            }
-            for e in &c.errors {
-                println!("error: {e}");
-            }
-            if let Some(j) = json {
-                let text = serde_json::to_string_pretty(&c)?;
-                output::write_atomic(&j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
-            }
-            let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
-            println!(
-                "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
-                c.steps.len(),
-                c.worst,
-                tolerance,
-                if ok { "PASS" } else { "FAIL" }
-            );
-            if !ok {
-                std::process::exit(1);
-            }
-        }
+        } => compare_cmd(perinet, lammps, tolerance, json, fields)?,
         Command::Generate {
             scene,
             out,
             seed,
             set,
-        } => {
-            let sc = load_scene(&scene, seed, &set)?;
-            let net = network::generate(&sc)
-                .with_context(|| format!("generating {}", scene.display()))?;
-            output::write_network(&out, &net)?;
-            let s = &net.stats;
-            println!(
-                "{}: {} nodes, {} fibers ({} cut short), {} CNTs -> {}",
-                sc.name,
-                s.nodes,
-                s.fibers,
-                s.fibers_cut_short,
-                s.cnts,
-                out.display()
-            );
-            if let Some(v) = s.volume_fraction {
-                println!("fiber volume fraction {:.3}", v);
-            }
-        }
+        } => generate_cmd(scene, out, seed, set)?,
     }
     Ok(())
 }

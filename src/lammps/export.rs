@@ -148,6 +148,62 @@ pub const EXPORT_MARK: &str = "# perinet export of scene";
 /// The comment line of every exported deck that states its units.
 pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag/nm^3, c pN/nm^6, force density pN/nm^3, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs)";
 
+/// The data file (`data.peri`): box, `Atoms # peri` (id, type, volume,
+/// density in `units nano`, position), `Velocities` and, with fibers,
+/// `Molecules` (one molecule per body, for the fibers' bond exclusions).
+fn data_file(scene: &Scene, sim: &Simulation) -> String {
+    let m = sim.model();
+    let nmat = m.materials.len();
+    let n = m.len();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &m.nodes.position {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let pad = m.body_horizon.iter().copied().fold(1.0, f64::max) * 4.0;
+    let mut data = String::new();
+    let _ = writeln!(
+        data,
+        "LAMMPS data file written by perinet {} for scene {}\n",
+        env!("CARGO_PKG_VERSION"),
+        scene.name
+    );
+    let _ = writeln!(data, "{n} atoms\n{nmat} atom types\n");
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(data, "{} {} {ax}lo {ax}hi", lo[k] - pad, hi[k] + pad);
+    }
+    let _ = writeln!(data, "\nAtoms # peri\n");
+    for i in 0..n {
+        let p = m.nodes.position[i];
+        let _ = writeln!(
+            data,
+            "{} {} {:e} {:e} {:e} {:e} {:e}",
+            i + 1,
+            m.nodes.material[i] + 1,
+            m.nodes.volume[i],
+            to_nano(Quantity::Density, m.nodes.density[i]),
+            p.x,
+            p.y,
+            p.z
+        );
+    }
+    let _ = writeln!(data, "\nVelocities\n");
+    for (i, v) in sim.state().vel.iter().enumerate() {
+        let _ = writeln!(data, "{} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z);
+    }
+    let fibers = m.bodies.iter().any(|b| b.kind == BodyKind::Fiber);
+    if fibers {
+        let _ = writeln!(data, "\nMolecules\n");
+        for i in 0..n {
+            let _ = writeln!(data, "{} {}", i + 1, m.nodes.body[i] + 1);
+        }
+    }
+    data
+}
+
 /// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
 /// feature LAMMPS cannot express is an error listing all of them.
 pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
@@ -297,54 +353,9 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
             unsupported.join("\n  - ")
         )));
     }
-    // Data file.
+    let data = data_file(scene, sim);
     let n = m.len();
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &m.nodes.position {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let pad = m.body_horizon.iter().copied().fold(1.0, f64::max) * 4.0;
-    let mut data = String::new();
-    let _ = writeln!(
-        data,
-        "LAMMPS data file written by perinet {} for scene {}\n",
-        env!("CARGO_PKG_VERSION"),
-        scene.name
-    );
-    let _ = writeln!(data, "{n} atoms\n{nmat} atom types\n");
-    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
-        let _ = writeln!(data, "{} {} {ax}lo {ax}hi", lo[k] - pad, hi[k] + pad);
-    }
-    let _ = writeln!(data, "\nAtoms # peri\n");
-    for i in 0..n {
-        let p = m.nodes.position[i];
-        let _ = writeln!(
-            data,
-            "{} {} {:e} {:e} {:e} {:e} {:e}",
-            i + 1,
-            m.nodes.material[i] + 1,
-            m.nodes.volume[i],
-            to_nano(Quantity::Density, m.nodes.density[i]),
-            p.x,
-            p.y,
-            p.z
-        );
-    }
-    let _ = writeln!(data, "\nVelocities\n");
-    for (i, v) in sim.state().vel.iter().enumerate() {
-        let _ = writeln!(data, "{} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z);
-    }
     let fibers = m.bodies.iter().any(|b| b.kind == BodyKind::Fiber);
-    if fibers {
-        let _ = writeln!(data, "\nMolecules\n");
-        for i in 0..n {
-            let _ = writeln!(data, "{} {}", i + 1, m.nodes.body[i] + 1);
-        }
-    }
     // Deck.
     let mut d = String::new();
     let _ = writeln!(
