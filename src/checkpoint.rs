@@ -90,6 +90,42 @@ pub struct CheckpointMeta {
     pub perinet_version: String,
 }
 
+impl CheckpointMeta {
+    /// The header of `sim`'s current state: step, time step and its
+    /// history, energy counters, model sizes. What belongs to the run's
+    /// files is left empty (no steps planned, no duration, no rows, frames,
+    /// residual or fingerprint); the run driver fills it in.
+    pub fn of(sim: &Simulation) -> CheckpointMeta {
+        let st = sim.state();
+        CheckpointMeta {
+            step: st.step,
+            total_steps: 0,
+            duration_ns: None,
+            dt: sim.dt0,
+            dt_now: sim.dt,
+            time_anchor: sim.time_anchor(),
+            dt_updates: sim.dt_updates,
+            dt_range: sim.dt_range,
+            external_work: st.external_work,
+            power: st.power,
+            broken_energy: st.broken_energy,
+            pending_broken_energy: st.pending_broken_energy,
+            switched_energy: st.switched_energy,
+            critical_energy: st.critical_energy,
+            max_abs_residual: 0.0,
+            max_kinetic: 0.0,
+            nodes: sim.model().len(),
+            family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
+            constraints: sim.bcs.constraints.len(),
+            energy_csv_len: 0,
+            dump_len: 0,
+            frames_written: 0,
+            scene_fingerprint: 0,
+            perinet_version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+}
+
 fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
     for p in v {
         for c in p.iter() {

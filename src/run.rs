@@ -497,30 +497,15 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
     outs.energy.sync()?;
     outs.dump.sync()?;
     let meta = CheckpointMeta {
-        step: sim.state().step,
         total_steps: stop.steps,
         duration_ns: stop.duration_ns,
-        dt: sim.dt0,
-        dt_now: sim.dt,
-        time_anchor: sim.time_anchor(),
-        dt_updates: sim.dt_updates,
-        dt_range: sim.dt_range,
-        external_work: sim.state().external_work,
-        power: sim.state().power,
-        broken_energy: sim.state().broken_energy,
-        pending_broken_energy: sim.state().pending_broken_energy,
-        switched_energy: sim.state().switched_energy,
-        critical_energy: sim.state().critical_energy,
         max_abs_residual: outs.max_abs_residual,
         max_kinetic: outs.max_kinetic,
-        nodes: sim.model().len(),
-        family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
-        constraints: sim.bcs.constraints.len(),
         energy_csv_len: outs.energy.len(),
         dump_len: outs.dump.len(),
         frames_written: outs.frames_written,
         scene_fingerprint: outs.fingerprint,
-        perinet_version: env!("CARGO_PKG_VERSION").into(),
+        ..CheckpointMeta::of(sim)
     };
     checkpoint::write(&dir.join("checkpoint.bin"), sim, &meta)
 }

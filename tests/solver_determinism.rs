@@ -355,30 +355,9 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("checkpoint.bin");
     let meta = CheckpointMeta {
-        step: sim.state().step,
         total_steps: 100,
-        duration_ns: None,
         dt: sim.dt,
-        dt_now: sim.dt,
-        time_anchor: sim.time_anchor(),
-        dt_updates: sim.dt_updates,
-        dt_range: sim.dt_range,
-        external_work: sim.state().external_work,
-        power: sim.state().power,
-        broken_energy: sim.state().broken_energy,
-        pending_broken_energy: sim.state().pending_broken_energy,
-        switched_energy: sim.state().switched_energy,
-        critical_energy: sim.state().critical_energy,
-        max_abs_residual: 0.0,
-        max_kinetic: 0.0,
-        nodes: sim.model().len(),
-        family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
-        constraints: sim.bcs.constraints.len(),
-        energy_csv_len: 0,
-        dump_len: 0,
-        frames_written: 0,
-        scene_fingerprint: 0,
-        perinet_version: env!("CARGO_PKG_VERSION").into(),
+        ..CheckpointMeta::of(&sim)
     };
     perinet::checkpoint::write(&path, &sim, &meta).unwrap();
     let mut back = Simulation::from_scene(&sc).unwrap();
