@@ -196,12 +196,18 @@ fn family_regions(scene: &Scene, i: usize, fam: &FamilySpec) -> Result<FamilyReg
     })
 }
 
-/// Generates the network of a scene (fibers in parallel, one random stream
-/// per fiber: the result is the same on any number of threads).
-pub fn generate(scene: &Scene) -> Result<Network> {
-    let mut nodes = Nodes::default();
-    let mut bodies = Vec::new();
-    let mut groups = Vec::new();
+/// The nodes, bodies and groups of a network as they are placed, body
+/// after body (families, then CNTs, blocks and data bodies).
+#[derive(Default)]
+struct Parts {
+    nodes: Nodes,
+    bodies: Vec<Body>,
+    groups: Vec<Group>,
+}
+
+/// Grows every fiber family (one group each); returns each family's domain
+/// volume.
+fn place_families(scene: &Scene, parts: &mut Parts) -> Result<Vec<f64>> {
     let mut domain_volumes = Vec::new();
     for (fi, fam) in scene.families.iter().enumerate() {
         let regions = family_regions(scene, fi, fam)?;
@@ -247,22 +253,22 @@ pub fn generate(scene: &Scene) -> Result<Network> {
         // Node volume: cross-section times the node's share of fiber length,
         // A·δ (each node stands for one segment length).
         let node_volume = area * fam.spacing_nm;
-        let group = groups.len() as u32;
+        let group = parts.groups.len() as u32;
         for g in grown {
             let g = g?;
-            let body = bodies.len() as u32;
-            bodies.push(Body {
+            let body = parts.bodies.len() as u32;
+            parts.bodies.push(Body {
                 kind: BodyKind::Fiber,
                 group,
-                start: nodes.len(),
+                start: parts.nodes.len(),
                 len: g.points.len(),
                 cut_short: g.cut_short,
             });
             for p in g.points {
-                nodes.push(p, body, group, material, node_volume, rho);
+                parts.nodes.push(p, body, group, material, node_volume, rho);
             }
         }
-        groups.push(Group {
+        parts.groups.push(Group {
             name: fam.name.clone(),
             kind: BodyKind::Fiber,
             material,
@@ -276,23 +282,28 @@ pub fn generate(scene: &Scene) -> Result<Network> {
         });
         domain_volumes.push(regions.domain_volume);
     }
+    Ok(domain_volumes)
+}
+
+/// Places every CNT (one body and one group each).
+fn place_cnts(scene: &Scene, parts: &mut Parts) {
     for c in &scene.cnts {
         let material = scene.material_index(&c.material).expect("validated") as u32;
         let rho = scene.materials[material as usize].density_fg_per_nm3();
-        let group = groups.len() as u32;
-        let body = bodies.len() as u32;
+        let group = parts.groups.len() as u32;
+        let body = parts.bodies.len() as u32;
         let (pts, vol) = cnt_nodes(c);
-        bodies.push(Body {
+        parts.bodies.push(Body {
             kind: BodyKind::Cnt,
             group,
-            start: nodes.len(),
+            start: parts.nodes.len(),
             len: pts.len(),
             cut_short: false,
         });
         for p in pts {
-            nodes.push(p, body, group, material, vol, rho);
+            parts.nodes.push(p, body, group, material, vol, rho);
         }
-        groups.push(Group {
+        parts.groups.push(Group {
             name: c.name.clone(),
             kind: BodyKind::Cnt,
             material,
@@ -305,12 +316,16 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             thickness_nm: c.wall_thickness_nm,
         });
     }
+}
+
+/// Places every lattice block (one body and one group each).
+fn place_blocks(scene: &Scene, parts: &mut Parts) {
     for b in &scene.blocks {
         let material = scene.material_index(&b.material).expect("validated") as u32;
         let rho = scene.materials[material as usize].density_fg_per_nm3();
-        let group = groups.len() as u32;
-        let body = bodies.len() as u32;
-        let start = nodes.len();
+        let group = parts.groups.len() as u32;
+        let body = parts.bodies.len() as u32;
+        let start = parts.nodes.len();
         let o = Vec3::new(b.origin_nm[0], b.origin_nm[1], b.origin_nm[2]);
         let h = b.spacing_nm;
         // x fastest, as LAMMPS create_atoms orders a lattice.
@@ -318,19 +333,24 @@ pub fn generate(scene: &Scene) -> Result<Network> {
             for j in 0..b.counts[1] {
                 for i in 0..b.counts[0] {
                     let p = o + Vec3::new(i as f64, j as f64, k as f64) * h;
-                    nodes.push(p, body, group, material, h * h * h, rho);
+                    parts.nodes.push(p, body, group, material, h * h * h, rho);
                 }
             }
         }
-        bodies.push(Body {
+        parts.bodies.push(Body {
             kind: BodyKind::Solid,
             group,
             start,
-            len: nodes.len() - start,
+            len: parts.nodes.len() - start,
             cut_short: false,
         });
-        groups.push(solid_group(&b.name, material, h));
+        parts.groups.push(solid_group(&b.name, material, h));
     }
+}
+
+/// Places the bodies of every LAMMPS data file (one body and one group
+/// each).
+fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
     for (di, d) in scene.lammps_data.iter().enumerate() {
         let path = scene.base_dir.join(&d.path);
         let atoms = crate::peri_data::read_peri_data(&path)?;
@@ -341,9 +361,9 @@ pub fn generate(scene: &Scene) -> Result<Network> {
                 "the data file has no atoms (`0 atoms`): a lammps_data body needs at least one",
             ));
         }
-        let group = groups.len() as u32;
-        let body = bodies.len() as u32;
-        let start = nodes.len();
+        let group = parts.groups.len() as u32;
+        let body = parts.bodies.len() as u32;
+        let start = parts.nodes.len();
         for a in &atoms {
             let m = d.materials.get(a.atom_type - 1).ok_or_else(|| {
                 Error::invalid(
@@ -379,18 +399,36 @@ pub fn generate(scene: &Scene) -> Result<Network> {
                     ),
                 ));
             }
-            nodes.push(a.position, body, group, material, a.volume, rho);
+            parts
+                .nodes
+                .push(a.position, body, group, material, a.volume, rho);
         }
-        check_distinct_atoms(&nodes.position[start..], &atoms, di, &path)?;
-        bodies.push(Body {
+        check_distinct_atoms(&parts.nodes.position[start..], &atoms, di, &path)?;
+        parts.bodies.push(Body {
             kind: BodyKind::Solid,
             group,
             start,
-            len: nodes.len() - start,
+            len: parts.nodes.len() - start,
             cut_short: false,
         });
-        groups.push(solid_group(&d.name, 0, d.spacing_nm));
+        parts.groups.push(solid_group(&d.name, 0, d.spacing_nm));
     }
+    Ok(())
+}
+
+/// Generates the network of a scene (fibers in parallel, one random stream
+/// per fiber: the result is the same on any number of threads).
+pub fn generate(scene: &Scene) -> Result<Network> {
+    let mut parts = Parts::default();
+    let domain_volumes = place_families(scene, &mut parts)?;
+    place_cnts(scene, &mut parts);
+    place_blocks(scene, &mut parts);
+    place_lammps_data(scene, &mut parts)?;
+    let Parts {
+        nodes,
+        bodies,
+        groups,
+    } = parts;
     // The scene domain is usually every family's: reuse its volume then.
     let scene_domain_volume = match &scene.domain {
         Some(d) => match scene.families.iter().position(|f| f.domain.is_none()) {
