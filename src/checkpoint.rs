@@ -90,6 +90,42 @@ pub struct CheckpointMeta {
     pub perinet_version: String,
 }
 
+impl CheckpointMeta {
+    /// The header of `sim`'s current state: step, time step and its
+    /// history, energy counters, model sizes. What belongs to the run's
+    /// files is left empty (no steps planned, no duration, no rows, frames,
+    /// residual or fingerprint); the run driver fills it in.
+    pub fn of(sim: &Simulation) -> CheckpointMeta {
+        let st = sim.state();
+        CheckpointMeta {
+            step: st.step,
+            total_steps: 0,
+            duration_ns: None,
+            dt: sim.dt0,
+            dt_now: sim.dt,
+            time_anchor: sim.time_anchor(),
+            dt_updates: sim.dt_updates,
+            dt_range: sim.dt_range,
+            external_work: st.external_work,
+            power: st.power,
+            broken_energy: st.broken_energy,
+            pending_broken_energy: st.pending_broken_energy,
+            switched_energy: st.switched_energy,
+            critical_energy: st.critical_energy,
+            max_abs_residual: 0.0,
+            max_kinetic: 0.0,
+            nodes: sim.model().len(),
+            family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
+            constraints: sim.bcs.constraints.len(),
+            energy_csv_len: 0,
+            dump_len: 0,
+            frames_written: 0,
+            scene_fingerprint: 0,
+            perinet_version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+}
+
 fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
     for p in v {
         for c in p.iter() {
@@ -98,23 +134,10 @@ fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
     }
 }
 
-/// The distinct neighbour lists of the simulation's terms, in term order.
-fn lists(sim: &Simulation) -> Vec<crate::neighbors::SharedList> {
-    let mut out: Vec<crate::neighbors::SharedList> = Vec::new();
-    for t in &sim.terms {
-        if let Some(l) = t.shared_list() {
-            if !out.iter().any(|o| std::sync::Arc::ptr_eq(o, &l)) {
-                out.push(l);
-            }
-        }
-    }
-    out
-}
-
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
-    let st = &sim.state;
+    let st = sim.state();
     let mut buf = Vec::with_capacity(64 + header.len() + st.pos.len() * 72);
     buf.extend_from_slice(MAGIC);
     buf.extend_from_slice(&VERSION.to_le_bytes());
@@ -124,16 +147,15 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
     put_vecs(&mut buf, &st.vel);
     put_vecs(&mut buf, &st.force);
     put_vecs(&mut buf, sim.reactions());
-    for f in &sim.model.bonds {
+    for f in &sim.model().bonds {
         buf.extend_from_slice(&f.broken_bytes());
     }
-    for f in &sim.model.bonds {
-        for s in &f.separation {
+    for f in &sim.model().bonds {
+        for s in f.separation_bits() {
             buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
         }
     }
-    for l in lists(sim) {
-        let l = crate::neighbors::lock(&l);
+    for l in sim.pair_lists() {
         buf.extend_from_slice(&l.builds.to_le_bytes());
         buf.extend_from_slice(&(l.built_at().len() as u64).to_le_bytes());
         put_vecs(&mut buf, l.built_at());
@@ -251,8 +273,8 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         message: m,
     };
     let (meta, mut r) = open(&data, path)?;
-    let n = sim.model.len();
-    let fam: Vec<usize> = sim.model.bonds.iter().map(|f| f.partner.len()).collect();
+    let n = sim.model().len();
+    let fam: Vec<usize> = sim.model().bonds.iter().map(|f| f.entries()).collect();
     if meta.nodes != n
         || meta.family_entries != fam
         || meta.constraints != sim.bcs.constraints.len()
@@ -271,23 +293,24 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             meta.dt, sim.dt
         )));
     }
-    sim.state.pos = r.vecs(n)?;
-    sim.state.vel = r.vecs(n)?;
-    sim.state.force = r.vecs(n)?;
+    sim.state_mut().pos = r.vecs(n)?;
+    sim.state_mut().vel = r.vecs(n)?;
+    sim.state_mut().force = r.vecs(n)?;
     let reactions = r.vecs(meta.constraints)?;
     sim.set_reactions(reactions);
-    for f in &sim.model.bonds {
-        let bytes = r.take(f.partner.len())?;
+    for f in &sim.model().bonds {
+        let bytes = r.take(f.entries())?;
         f.set_broken_bytes(bytes);
     }
-    for f in &sim.model.bonds {
-        for s in &f.separation {
+    for f in &sim.model().bonds {
+        for s in f.separation_bits() {
             s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
         }
     }
     // The lists as they were last built, so that the resumed run rebuilds
     // them (and changes an adaptive step) at the same steps.
-    for l in lists(sim) {
+    let mut restored = Vec::new();
+    for _ in sim.pair_lists() {
         let builds = r.u64()?;
         let len = r.len("neighbour list")?;
         if len != 0 && len != n {
@@ -296,12 +319,13 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             )));
         }
         let at = r.vecs(len)?;
-        crate::neighbors::lock(&l).restore(at, builds, |_, _| true);
+        restored.push((at, builds));
     }
+    sim.restore_pair_lists(restored);
     if r.at != r.data.len() {
         return Err(bad(format!("{} trailing bytes", r.data.len() - r.at)));
     }
-    sim.state.step = meta.step;
+    sim.state_mut().step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {
         return Err(bad(format!(
             "time step {} is not positive and finite",
@@ -311,11 +335,11 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     sim.set_time_step(meta.dt_now, meta.time_anchor.0, meta.time_anchor.1);
     sim.dt_updates = meta.dt_updates;
     sim.dt_range = meta.dt_range;
-    sim.state.external_work = meta.external_work;
-    sim.state.power = meta.power;
-    sim.state.broken_energy = meta.broken_energy;
-    sim.state.pending_broken_energy = meta.pending_broken_energy;
-    sim.state.switched_energy = meta.switched_energy;
-    sim.state.critical_energy = meta.critical_energy;
+    sim.state_mut().external_work = meta.external_work;
+    sim.state_mut().power = meta.power;
+    sim.state_mut().broken_energy = meta.broken_energy;
+    sim.state_mut().pending_broken_energy = meta.pending_broken_energy;
+    sim.state_mut().switched_energy = meta.switched_energy;
+    sim.state_mut().critical_energy = meta.critical_energy;
     Ok(meta)
 }

@@ -4,9 +4,10 @@
 
 use crate::bc::{initial_velocity, Boundaries};
 use crate::error::{Error, Result};
-use crate::forces::{BondForce, ContactForce, EvalCtx, ForceTerm, VdwForce};
+use crate::forces::{BondForce, ContactForce, EnergySlot, EvalCtx, ForceTerm, VdwForce};
 use crate::geometry::Vec3;
 use crate::model::Model;
+use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{BreakRule, Scene};
 
 /// The dynamic state.
@@ -114,10 +115,13 @@ impl Energies {
 
 /// A running simulation.
 pub struct Simulation {
-    /// The model (bonds carry their broken flags).
-    pub model: Model,
-    /// The state.
-    pub state: State,
+    /// The model (bonds carry their broken flags); read through
+    /// [`Simulation::model`].
+    model: Model,
+    /// The state; read through [`Simulation::state`], its vectors changed
+    /// in place through [`Simulation::positions_mut`] and its siblings, so
+    /// that they keep the model's node count (the bond loop relies on it).
+    state: State,
     /// Boundary conditions.
     pub bcs: Boundaries,
     /// Force terms, evaluated in order.
@@ -132,6 +136,8 @@ pub struct Simulation {
     pub adaptive: bool,
     safety: f64,
     bond_k: Vec<f64>,
+    /// The pair terms' neighbour list.
+    pairs: PairLists,
     length_scale: f64,
     builds_seen: u64,
     /// Time and step at which the time step last changed (time =
@@ -252,6 +258,100 @@ fn stiffness_error(scene: &Scene, model: &Model, node: usize, what: &str) -> Err
     )
 }
 
+/// The neighbour list of a simulation's pair terms: one list, covering
+/// the largest cutoff and skin any pair term asks for
+/// ([`ForceTerm::pair_list`]), shared by every pair term (contact and van
+/// der Waals filter its pairs by their own cutoffs, so their forces are
+/// those of separate lists), and updated once per force evaluation, before
+/// the terms run. Follows the terms: if they are replaced by hand, the
+/// next evaluation makes the list theirs.
+#[derive(Clone, Debug, Default)]
+struct PairLists {
+    list: Option<VerletList>,
+}
+
+impl PairLists {
+    /// The list the terms need, if any.
+    fn spec(terms: &[Box<dyn ForceTerm>]) -> Option<ListSpec> {
+        terms
+            .iter()
+            .filter_map(|t| t.pair_list())
+            .reduce(ListSpec::cover)
+    }
+
+    fn for_terms(terms: &[Box<dyn ForceTerm>]) -> PairLists {
+        PairLists {
+            list: PairLists::spec(terms).map(VerletList::of),
+        }
+    }
+
+    /// Makes the list the one `terms` need (a fresh one if they changed)
+    /// and brings it up to date for `pos`.
+    fn update(&mut self, terms: &[Box<dyn ForceTerm>], pos: &[Vec3]) {
+        let spec = PairLists::spec(terms);
+        let have = self.list.as_ref().map(|l| ListSpec {
+            cutoff: l.cutoff,
+            skin: l.skin,
+        });
+        if spec != have {
+            *self = PairLists::for_terms(terms);
+        }
+        if let Some(l) = &mut self.list {
+            l.update(pos);
+        }
+    }
+
+    /// The list of `term`, if it is a pair term.
+    fn of(&self, term: &dyn ForceTerm) -> Option<&VerletList> {
+        term.pair_list().and(self.list.as_ref())
+    }
+
+    fn builds(&self) -> u64 {
+        self.list.as_ref().map_or(0, |l| l.builds)
+    }
+}
+
+/// The time step at step 0: `run.dt_ns` (refused above the stable step
+/// unless `run.force_dt`), else the safety factor times the stable step
+/// (refused when the model has no bonds); positive and finite.
+fn initial_dt(run: &crate::scene::RunSpec, stable: f64, stable_node: Option<usize>) -> Result<f64> {
+    let dt = match run.dt_ns {
+        Some(dt) => {
+            if dt > stable && !run.force_dt {
+                return Err(Error::invalid(
+                    "run.dt_ns",
+                    dt,
+                    format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
+                ));
+            }
+            dt
+        }
+        None => {
+            if !stable.is_finite() {
+                return Err(Error::invalid(
+                    "run.dt_ns",
+                    "(missing)",
+                    "the model has no bonds, so no stable time step exists: give run.dt_ns",
+                ));
+            }
+            run.safety_factor * stable
+        }
+    };
+    // A zero step (from a zero-length bond, say) would never reach a
+    // run's duration.
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(Error::invalid(
+            "run.dt_ns",
+            dt,
+            format!(
+                "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
+                stable_node.map_or("none".into(), |n| n.to_string())
+            ),
+        ));
+    }
+    Ok(dt)
+}
+
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
 
@@ -290,22 +390,16 @@ impl Simulation {
         if fiber_contact || scene.vdw.as_ref().is_some_and(|v| v.enabled) {
             model.track_separation();
         }
-        let mut contact = scene
+        let contact = scene
             .contact
             .as_ref()
             .filter(|c| c.enabled)
             .map(|c| ContactForce::new(c, &model));
-        let mut vdw = scene
+        let vdw = scene
             .vdw
             .as_ref()
             .filter(|v| v.enabled)
             .map(|v| VdwForce::new(v, &model));
-        if let (Some(c), Some(v)) = (contact.as_mut(), vdw.as_mut()) {
-            // One list build serves both pair terms.
-            let shared = crate::neighbors::merge_shared(&c.list_handle(), &v.list_handle());
-            c.use_list(shared.clone());
-            v.use_list(shared);
-        }
         if let Some(c) = contact {
             terms.push(Box::new(c));
         }
@@ -327,46 +421,14 @@ impl Simulation {
             ));
         }
         let run = &scene.run;
-        let dt = match run.dt_ns {
-            Some(dt) => {
-                if dt > stable && !run.force_dt {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        dt,
-                        format!("exceeds the stable time step {stable:.6e} ns (set run.force_dt = true to run anyway)"),
-                    ));
-                }
-                dt
-            }
-            None => {
-                if !stable.is_finite() {
-                    return Err(Error::invalid(
-                        "run.dt_ns",
-                        "(missing)",
-                        "the model has no bonds, so no stable time step exists: give run.dt_ns",
-                    ));
-                }
-                run.safety_factor * stable
-            }
-        };
-        // A zero step (from a zero-length bond, say) would never reach a
-        // run's duration.
-        if !(dt > 0.0 && dt.is_finite()) {
-            return Err(Error::invalid(
-                "run.dt_ns",
-                dt,
-                format!(
-                    "the time step must be positive and finite; the stable time step is {stable:e} ns (set by node {})",
-                    stable_node.map_or("none".into(), |n| n.to_string())
-                ),
-            ));
-        }
+        let dt = initial_dt(run, stable, stable_node)?;
         let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
         let bond_k: Vec<f64> = if adaptive {
             (0..n).map(|i| model.bond_stiffness(i)).collect()
         } else {
             Vec::new()
         };
+        let pairs = PairLists::for_terms(&terms);
         let length_scale = terms
             .iter()
             .map(|t| t.length_scale())
@@ -385,6 +447,7 @@ impl Simulation {
                 critical_energy: 0.0,
             },
             node_energy: vec![vec![0.0; n]; terms.len()],
+            pairs,
             terms,
             reactions: vec![Vec3::zeros(); bcs.constraints.len()],
             speed_limit: 100.0 * (wave + bcs.max_speed() + v0max),
@@ -426,6 +489,53 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// The model (bonds carry their broken flags).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The dynamic state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The current positions, nm, to change in place (their number is the
+    /// model's node count, and stays so). After changing positions by
+    /// hand, [`Simulation::recompute_forces`] makes the forces theirs.
+    pub fn positions_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.pos
+    }
+
+    /// The velocities, nm/ns, to change in place.
+    pub fn velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.vel
+    }
+
+    /// The force densities of the last evaluation, nN/nm³, to change in
+    /// place (the next half kick uses them).
+    pub fn forces_mut(&mut self) -> &mut [Vec3] {
+        &mut self.state.force
+    }
+
+    /// Sets the external work (aJ) and the external power of the last step
+    /// (aJ/ns), the two counters the trapezoidal work rule carries.
+    pub fn set_external_work(&mut self, work: f64, power: f64) {
+        self.state.external_work = work;
+        self.state.power = power;
+    }
+
+    /// The model and the state, read-only, beside the force terms, mutable:
+    /// to evaluate terms by hand (tests, benchmarks).
+    pub fn terms_mut_with_state(&mut self) -> (&Model, &State, &mut [Box<dyn ForceTerm>]) {
+        (&self.model, &self.state, &mut self.terms)
+    }
+
+    /// The whole state, for the checkpoint reader (which keeps every
+    /// vector at the model's node count).
+    pub(crate) fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
     /// Simulated time, ns.
     pub fn time(&self) -> f64 {
         self.t_anchor + (self.state.step - self.step_anchor) as f64 * self.dt
@@ -446,7 +556,30 @@ impl Simulation {
     }
 
     fn total_builds(&self) -> u64 {
-        self.terms.iter().map(|t| t.list_builds()).sum()
+        self.pairs.builds()
+    }
+
+    /// Neighbour-list builds of each term's list so far, in term order (0
+    /// for a term without a list; terms sharing a list report its builds
+    /// each).
+    pub fn list_builds_per_term(&self) -> Vec<u64> {
+        self.terms
+            .iter()
+            .map(|t| self.pairs.of(t.as_ref()).map_or(0, |l| l.builds))
+            .collect()
+    }
+
+    /// The neighbour lists, in the order the checkpoint stores them.
+    pub fn pair_lists(&self) -> &[VerletList] {
+        self.pairs.list.as_slice()
+    }
+
+    /// Restores the neighbour lists as built at `at` with their build counts
+    /// (checkpoints), one (positions, builds) per [`Simulation::pair_lists`].
+    pub(crate) fn restore_pair_lists(&mut self, lists: Vec<(Vec<Vec3>, u64)>) {
+        for (l, (at, builds)) in self.pairs.list.iter_mut().zip(lists) {
+            l.restore(at, builds);
+        }
     }
 
     /// The adaptive time step at the current state: safety × min_i
@@ -460,7 +593,9 @@ impl Simulation {
     pub fn update_dt(&mut self) {
         let mut k = self.bond_k.clone();
         for t in &self.terms {
-            t.add_pair_stiffness(&self.model, &self.state.pos, &mut k);
+            if let Some(l) = self.pairs.of(t.as_ref()) {
+                t.add_pair_stiffness(&self.model, &self.state.pos, l, &mut k);
+            }
         }
         let mut best = (f64::INFINITY, StepLimit::Bonds);
         for (i, &ki) in k.iter().enumerate() {
@@ -498,31 +633,27 @@ impl Simulation {
     }
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {
-        let ctx = EvalCtx {
-            allow_breaking,
-            rule: self.rule,
-            want_energy,
-        };
+        self.pairs.update(&self.terms, &self.state.pos);
         for f in self.state.force.iter_mut() {
             *f = Vec3::zeros();
         }
         let mut carried = 0.0;
         let mut switched = 0.0;
-        for (k, (t, e)) in self
-            .terms
-            .iter_mut()
-            .zip(self.node_energy.iter_mut())
-            .enumerate()
-        {
+        for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
+            let ctx = EvalCtx {
+                allow_breaking,
+                rule: self.rule,
+                want_energy,
+                pairs: self.pairs.of(t.as_ref()),
+            };
             if want_energy {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
             let jump = t.add_forces(&self.model, &self.state.pos, &mut self.state.force, e, &ctx);
-            // Term 0 is the bond term: its jumps are bonds breaking.
-            if k == 0 {
-                carried -= jump;
-            } else {
-                switched += jump;
+            match t.slot() {
+                // The bond term's jumps are bonds breaking.
+                EnergySlot::Strain => carried -= jump,
+                EnergySlot::Pair => switched += jump,
             }
         }
         for bf in &self.bcs.body_forces {
@@ -717,18 +848,19 @@ impl Simulation {
         let kinetic: f64 = (0..m.len())
             .map(|i| 0.5 * m.nodes.density[i] * m.nodes.volume[i] * st.vel[i].norm_squared())
             .sum();
-        let terms: Vec<(&'static str, f64)> = self
+        let sums: Vec<(EnergySlot, &'static str, f64)> = self
             .terms
             .iter()
             .zip(&self.node_energy)
-            .map(|(t, e)| (t.name(), e.iter().sum()))
+            .map(|(t, e)| (t.slot(), t.name(), e.iter().sum()))
             .collect();
-        let strain = terms
+        let strain = self.strain_term().map(|k| sums[k].2).unwrap_or(0.0);
+        let terms: Vec<(&'static str, f64)> = sums
             .iter()
-            .find(|t| t.0 == "strain")
-            .map(|t| t.1)
-            .unwrap_or(0.0);
-        let other: f64 = terms.iter().filter(|t| t.0 != "strain").map(|t| t.1).sum();
+            .filter(|t| t.0 == EnergySlot::Pair)
+            .map(|t| (t.1, t.2))
+            .collect();
+        let other: f64 = terms.iter().map(|t| t.1).sum();
         let damage = m.damage();
         let dmax = damage.iter().copied().fold(0.0, f64::max);
         let dmean = if damage.is_empty() {
@@ -749,7 +881,7 @@ impl Simulation {
             switched_energy: st.switched_energy,
             critical_energy: st.critical_energy,
             residual: ledger - self.ledger0,
-            terms: terms.into_iter().filter(|t| t.0 != "strain").collect(),
+            terms,
             external_work: st.external_work,
             broken_bonds: m.broken_count(),
             damage_max: dmax,
@@ -779,6 +911,23 @@ impl Simulation {
         self.ledger0 = 0.0;
         self.ledger0 = self.energies().residual;
         self.energies()
+    }
+
+    /// The index (in [`Simulation::terms`] and [`Simulation::node_energy`])
+    /// of the term whose energy is the strain energy, if there is one.
+    pub fn strain_term(&self) -> Option<usize> {
+        self.terms
+            .iter()
+            .position(|t| t.slot() == EnergySlot::Strain)
+    }
+
+    /// The pair terms, in term order (their energies are the columns after
+    /// `strain` in `energy.csv`).
+    pub fn pair_terms(&self) -> impl Iterator<Item = &dyn ForceTerm> {
+        self.terms
+            .iter()
+            .filter(|t| t.slot() == EnergySlot::Pair)
+            .map(|t| t.as_ref())
     }
 
     /// Restores the reaction forces (checkpoints).

@@ -50,9 +50,6 @@ pub const KG_PER_MASS_UNIT: f64 = 1e-18;
 /// kg per LAMMPS `units nano` mass unit (ag; LAMMPS manual, `units`).
 pub const KG_PER_NANO_MASS_UNIT: f64 = 1e-21;
 
-/// Pa per perinet pressure unit (fg/(nm·ns²) = 1 GPa).
-pub const PA_PER_PRESSURE_UNIT: f64 = 1e9;
-
 /// Joule per perinet energy unit (fg·nm²/ns² = 1 aJ = 1e-18 J).
 pub const J_PER_ENERGY_UNIT: f64 = 1e-18;
 
@@ -136,6 +133,9 @@ pub fn from_nano(q: Quantity, x: f64) -> f64 {
 pub fn lammps_temperature_k(kinetic_zj: f64, dof: f64) -> f64 {
     2.0 * kinetic_zj / (dof * BOLTZMANN_NANO_ZJ_PER_K)
 }
+
+/// 2^(1/6): the Lennard-Jones minimum sits at 2^(1/6) σ.
+pub const TWO_POW_SIXTH: f64 = 1.122_462_048_309_373;
 
 #[cfg(test)]
 mod tests {

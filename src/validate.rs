@@ -27,61 +27,7 @@ use std::path::{Path, PathBuf};
 /// positions, velocities and force densities.
 pub const TOLERANCE: f64 = 1e-9;
 
-/// One line of the report.
-#[derive(Clone, Debug, Serialize)]
-pub struct CaseResult {
-    /// Case name.
-    pub name: String,
-    /// `lammps` or `analytic`.
-    pub kind: String,
-    /// What is measured.
-    pub metric: String,
-    /// The measured value.
-    pub value: f64,
-    /// The largest value that passes.
-    pub tolerance: f64,
-    /// value ≤ tolerance.
-    pub passed: bool,
-    /// (x, y) over the run, for the plot (x is usually the step).
-    #[serde(skip)]
-    pub series: Vec<(f64, f64)>,
-    /// The plot's axes.
-    #[serde(skip)]
-    pub axes: SeriesAxes,
-}
-
-/// The axes of a case's plot: labels with units, and which are in decades.
-#[derive(Clone, Debug, Default)]
-pub struct SeriesAxes {
-    /// Horizontal label.
-    pub x: String,
-    /// Vertical label.
-    pub y: String,
-    /// Horizontal axis in decades.
-    pub x_log: bool,
-    /// Vertical axis in decades.
-    pub y_log: bool,
-}
-
-impl SeriesAxes {
-    /// Linear axes with these labels.
-    pub fn new(x: &str, y: &str) -> SeriesAxes {
-        SeriesAxes {
-            x: x.into(),
-            y: y.into(),
-            ..SeriesAxes::default()
-        }
-    }
-
-    /// The axes of the LAMMPS cases: the worst relative difference, in
-    /// decades, against the step.
-    pub fn lammps() -> SeriesAxes {
-        SeriesAxes {
-            y_log: true,
-            ..SeriesAxes::new("step", "worst relative difference (max over fields)")
-        }
-    }
-}
+pub use crate::case::{CaseResult, SeriesAxes};
 
 /// The whole report.
 #[derive(Clone, Debug, Serialize)]
@@ -160,6 +106,14 @@ pub fn read_thermo(log: &Path) -> Result<std::collections::BTreeMap<u64, Vec<(St
     Ok(rows)
 }
 
+/// A malformed `energy.csv`, naming it.
+fn csv_error(path: &Path, e: csv::Error) -> Error {
+    Error::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
 /// Steps where LAMMPS's summed damage (`c_dsum`, relative 1e-12) or count
 /// of damaged nodes (`c_dcount`) differs from perinet's `energy.csv`
 /// (damage_mean × nodes, damaged_nodes); (steps compared, steps differing,
@@ -171,12 +125,8 @@ fn damage_per_step(
     nodes: usize,
 ) -> Result<Option<(usize, usize, u64)>> {
     let lmp = read_thermo(log)?;
-    let mut rd = csv::Reader::from_path(energy_csv)
-        .map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
-    let hdr = rd
-        .headers()
-        .map_err(|e| Error::Output(e.to_string()))?
-        .clone();
+    let mut rd = csv::Reader::from_path(energy_csv).map_err(|e| csv_error(energy_csv, e))?;
+    let hdr = rd.headers().map_err(|e| csv_error(energy_csv, e))?.clone();
     let col = |n: &str| hdr.iter().position(|h| h == n);
     let (Some(cs), Some(cm), Some(cn), Some(cb)) = (
         col("step"),
@@ -188,7 +138,7 @@ fn damage_per_step(
     };
     let (mut compared, mut differ, mut broken, mut any) = (0, 0, 0u64, false);
     for r in rd.records() {
-        let r = r.map_err(|e| Error::Output(format!("{}: {e}", energy_csv.display())))?;
+        let r = r.map_err(|e| csv_error(energy_csv, e))?;
         let num = |c: usize| {
             r.get(c)
                 .and_then(|v| v.parse::<f64>().ok())
@@ -226,12 +176,7 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         .map_err(|e| Error::io(work.join("in.lammps"), e))?;
     if deck.contains("vdw.table") {
         let sim = crate::sim::Simulation::from_scene(scene)?;
-        let ex = crate::lammps::export(scene, &sim, false)?;
-        if let Some(t) = ex.table {
-            write_atomic(&work.join("vdw.table"), |w| {
-                std::io::Write::write_all(w, t.as_bytes())
-            })?;
-        }
+        crate::lammps::export(scene, &sim, false)?.write_table(work)?;
     }
     // A relative path must survive the change of directory below; a bare
     // name is looked up on PATH.

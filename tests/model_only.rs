@@ -80,7 +80,7 @@ fn force_terms_that_are_off_are_not_built() {
         for _ in 0..20 {
             sim.step(false).unwrap();
         }
-        let builds: Vec<u64> = sim.terms.iter().map(|t| t.list_builds()).collect();
+        let builds: Vec<u64> = sim.list_builds_per_term();
         assert_eq!(builds[0], 0, "the bond term has no list");
         for (name, b) in want.iter().zip(&builds).skip(1) {
             assert!(*b >= 1, "{sets:?}: `{name}` built its list");
@@ -98,15 +98,27 @@ fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
             .flat_map(|p| p.iter().map(|c| c.to_bits()))
             .collect()
     };
-    assert_eq!(bits(&a.state.pos), bits(&b.state.pos), "{what}: positions");
-    assert_eq!(bits(&a.state.vel), bits(&b.state.vel), "{what}: velocities");
-    assert_eq!(bits(&a.state.force), bits(&b.state.force), "{what}: forces");
-    assert_eq!(a.state.step, b.state.step);
     assert_eq!(
-        a.state.external_work.to_bits(),
-        b.state.external_work.to_bits()
+        bits(&a.state().pos),
+        bits(&b.state().pos),
+        "{what}: positions"
     );
-    for (fa, fb) in a.model.bonds.iter().zip(&b.model.bonds) {
+    assert_eq!(
+        bits(&a.state().vel),
+        bits(&b.state().vel),
+        "{what}: velocities"
+    );
+    assert_eq!(
+        bits(&a.state().force),
+        bits(&b.state().force),
+        "{what}: forces"
+    );
+    assert_eq!(a.state().step, b.state().step);
+    assert_eq!(
+        a.state().external_work.to_bits(),
+        b.state().external_work.to_bits()
+    );
+    for (fa, fb) in a.model().bonds.iter().zip(&b.model().bonds) {
         assert_eq!(fa.broken_bytes(), fb.broken_bytes(), "{what}: broken flags");
     }
 }
@@ -132,7 +144,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     let mut a = Simulation::from_scene(&shipped).unwrap();
     let ea = run_steps(&mut a, steps);
     assert!(
-        a.state.vel.iter().any(|v| v.norm() > 0.0) && ea.last().unwrap().strain > 0.0,
+        a.state().vel.iter().any(|v| v.norm() > 0.0) && ea.last().unwrap().strain > 0.0,
         "the membrane moves and its bonds are loaded"
     );
 
@@ -148,7 +160,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
 
     let mut c = Simulation::from_scene(&shipped).unwrap();
     c.terms = vec![Box::new(BondForce)];
-    c.node_energy = vec![vec![0.0; c.model.len()]];
+    c.node_energy = vec![vec![0.0; c.model().len()]];
     let ec = run_steps(&mut c, steps);
     assert_same_bits(&a, &c, "bare BondForce");
     assert_eq!(ea, ec);
@@ -165,7 +177,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     let mut kept = Simulation::from_scene(&on).unwrap();
     assert_eq!(term_names(&d), ["strain", "contact", "vdw"]);
     d.terms = vec![Box::new(BondForce)];
-    d.node_energy = vec![vec![0.0; d.model.len()]];
+    d.node_energy = vec![vec![0.0; d.model().len()]];
     d.recompute_forces();
     let ed = run_steps(&mut d, steps);
     assert_same_bits(&a, &d, "contact+vdW scene reduced to a bare BondForce");
@@ -173,7 +185,8 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
 
     run_steps(&mut kept, steps);
     assert_ne!(
-        a.state.pos, kept.state.pos,
+        a.state().pos,
+        kept.state().pos,
         "with contact and vdW on the membrane moves differently"
     );
 }
@@ -349,4 +362,50 @@ fn no_checkpoint_is_written_mid_run_when_checkpoint_every_is_zero() {
         (failed_at - 1) / 5 * 5,
         "the last checkpoint before step {failed_at}"
     );
+}
+
+/// A force term that adds no force and 1 aJ per node of energy, under the
+/// bond term's name.
+struct NamedStrain;
+
+impl perinet::forces::ForceTerm for NamedStrain {
+    fn name(&self) -> &'static str {
+        "strain"
+    }
+    fn add_forces(
+        &mut self,
+        _model: &perinet::model::Model,
+        _pos: &[perinet::geometry::Vec3],
+        _force: &mut [perinet::geometry::Vec3],
+        node_energy: &mut [f64],
+        ctx: &perinet::forces::EvalCtx,
+    ) -> f64 {
+        if ctx.want_energy {
+            node_energy.iter_mut().for_each(|e| *e += 1.0);
+        }
+        0.0
+    }
+}
+
+/// Energies are booked by the term's slot, not its name: a new term named
+/// "strain" is a pair term (a column of its own), and the strain energy,
+/// the frames' strain-energy density and the jumps stay the bond term's.
+#[test]
+fn a_term_named_strain_is_not_the_strain_energy() {
+    let mut a = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
+    let mut b = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
+    let n = b.model().len();
+    b.terms.push(Box::new(NamedStrain));
+    b.node_energy.push(vec![0.0; n]);
+    assert_eq!(b.strain_term(), Some(0));
+    assert_eq!(
+        b.pair_terms().map(|t| t.name()).collect::<Vec<_>>(),
+        ["strain"]
+    );
+    let (ea, eb) = (run_steps(&mut a, 50), run_steps(&mut b, 50));
+    let (la, lb) = (ea.last().unwrap(), eb.last().unwrap());
+    assert_eq!(la.strain.to_bits(), lb.strain.to_bits());
+    assert!(la.strain > 0.0);
+    assert_eq!(lb.terms, vec![("strain", n as f64)]);
+    assert!(energy_header(&b).starts_with("step,time,kinetic,strain,strain,total"));
 }

@@ -20,6 +20,7 @@
 //! threads. On x86-64 with AVX2 the same code is
 //! compiled a second time for AVX2 and chosen at run time.
 
+use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
@@ -27,89 +28,9 @@ use crate::scene::BreakRule;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
-/// LAMMPS's NEAR_ZERO (pair_peri.h).
-pub(super) const NEAR_ZERO: f64 = 2.2204e-16;
-
 /// The PMB bond term over every bond family of the model.
 #[derive(Debug, Default)]
 pub struct BondForce;
-
-#[derive(Clone, Copy)]
-pub(super) struct Flags {
-    pub(super) allow_breaking: bool,
-    pub(super) lammps: bool,
-    pub(super) want_energy: bool,
-}
-
-/// Per-node accumulators in four lanes (x, y, z, energy × lane): bond k of
-/// a row goes to lane k mod 4, so the four add chains run in parallel; the
-/// lanes are combined in a fixed order at the end of the node. The sum
-/// order depends only on the bond lists, never on threads or the CPU.
-pub(super) type Lanes = [[f64; 4]; 4];
-
-/// Adds one bond's force factor (applied to d) and energy into lane l.
-#[inline(always)]
-pub(super) fn add_lane(lanes: &mut Lanes, l: usize, d: [f64; 3], fac: f64, w: f64) {
-    lanes[0][l] += d[0] * fac;
-    lanes[1][l] += d[1] * fac;
-    lanes[2][l] += d[2] * fac;
-    lanes[3][l] += w;
-}
-
-/// Combines a node's lanes in the fixed order (l0 + l1) + (l2 + l3) and
-/// adds them into its force density and (when wanted) energy.
-#[inline(always)]
-pub(super) fn finish_node(
-    lanes: &Lanes,
-    fi: &mut Vec3,
-    ei: &mut f64,
-    vol_i: f64,
-    want_energy: bool,
-) {
-    let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-    *fi += Vec3::new(sum(lanes[0]), sum(lanes[1]), sum(lanes[2]));
-    if want_energy {
-        *ei += sum(lanes[3]) * vol_i;
-    }
-}
-
-/// One bond entry, plain: its force factor and energy, after breaking it
-/// if it breaks (logging the energy it carries off, its half of the pair
-/// energy at the break, `vol_i` · ¼ c ν V_j s L s). Returns (fac, energy)
-/// with fac applied to d. A broken entry has the [`crate::model::BROKEN`]
-/// parameters: zero force, zero energy, never breaks again.
-#[inline(always)]
-pub(super) fn one(
-    fam: &BondFamily,
-    i: usize,
-    b: usize,
-    d: [f64; 3],
-    fl: Flags,
-    vol_i: f64,
-) -> (f64, f64) {
-    let p = fam.table[fam.param[b].load(Relaxed) as usize];
-    let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let x = r - p.r0;
-    let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-    let s = dr * p.inv_r0;
-    let rk = p.coef * s;
-    let fac = if r > 0.0 { rk / r } else { 0.0 };
-    if fl.allow_breaking && s > p.s0 {
-        let fv = fac * vol_i;
-        fam.break_entry(
-            i,
-            b,
-            r,
-            0.25 * rk * dr * vol_i,
-            [d[0] * fv, d[1] * fv, d[2] * fv],
-            vol_i,
-        );
-        if !fl.lammps {
-            return (0.0, 0.0);
-        }
-    }
-    (fac, 0.25 * rk * dr)
-}
 
 /// The bonds of one row (node i in one family), added into `lanes`.
 #[inline(always)]
@@ -122,11 +43,11 @@ fn row(
     vol_i: f64,
     mut lanes: Lanes,
 ) -> Lanes {
-    let start = fam.offsets[i];
-    let end = fam.offsets[i + 1];
-    let part = &fam.partner[start..end];
-    let par = &fam.param[start..end];
-    let n = part.len();
+    let start = fam.offsets()[i];
+    let end = fam.offsets()[i + 1];
+    let partners = &fam.partners()[start..end];
+    let param_idx = &fam.current_params()[start..end];
+    let n = partners.len();
     let delta = |j: u32| {
         let pj = pos[j as usize];
         [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z]
@@ -136,13 +57,13 @@ fn row(
         let (mut dx, mut dy, mut dz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         let (mut r0, mut inv, mut coef, mut s0) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         for l in 0..4 {
-            let d = delta(part[k + l]);
+            let d = delta(partners[k + l]);
             dx[l] = d[0];
             dy[l] = d[1];
             dz[l] = d[2];
-            let p = &fam.table[par[k + l].load(Relaxed) as usize];
+            let p = &fam.table()[param_idx[k + l].load(Relaxed) as usize];
             r0[l] = p.r0;
-            inv[l] = p.inv_r0;
+            inv[l] = p.inv_len;
             coef[l] = p.coef;
             s0[l] = p.s0;
         }
@@ -178,7 +99,7 @@ fn row(
         k += 4;
     }
     while k < n {
-        let d = delta(part[k]);
+        let d = delta(partners[k]);
         let (fac, w) = one(fam, i, start + k, d, fl, vol_i);
         add_lane(&mut lanes, k % 4, d, fac, w);
         k += 1;
@@ -233,12 +154,29 @@ fn chunk(
     e: &mut [f64],
     fl: Flags,
 ) {
+    // The contract of the unchecked gathers: every family's partners are
+    // below its node count (BondFamily::new refuses others, and its fields
+    // are private), so below pos.len(); pos.len() × 3 fits the gathers'
+    // i32 offsets. Asserted for the portable loop too, so that both refuse
+    // the same calls.
+    assert!(
+        fams.iter().all(|fam| fam.node_count() == pos.len()),
+        "bond families cover {:?} nodes, positions {}",
+        fams.iter().map(|fam| fam.node_count()).collect::<Vec<_>>(),
+        pos.len()
+    );
+    assert!(pos.len() * 3 < i32::MAX as usize);
+    assert!(first + f.len() <= pos.len() && f.len() == e.len());
     #[cfg(target_arch = "x86_64")]
     {
         if simd_enabled() {
-            // SAFETY: the CPU supports AVX2 (simd_enabled checked it), and
-            // every partner and parameter index is in bounds
-            // (Model::from_network checks it with check_bonds).
+            // SAFETY: the CPU supports AVX2 (simd_enabled checked it);
+            // partner indices are below pos.len() (asserted just above
+            // from the families' node counts, with BondFamily::new's
+            // guarantee); parameter indices are inside each family's
+            // table (BondFamily::new built them so and only ever stores
+            // an entry's own index or BROKEN = 0, and the table is
+            // private and below 2^29 entries).
             unsafe { super::bond_avx2::chunk(fams, vol, pos, first, f, e, fl) };
             return;
         }
@@ -249,6 +187,10 @@ fn chunk(
 impl ForceTerm for BondForce {
     fn name(&self) -> &'static str {
         "strain"
+    }
+
+    fn slot(&self) -> super::EnergySlot {
+        super::EnergySlot::Strain
     }
 
     fn add_forces(
