@@ -468,6 +468,21 @@ fn plot(path: &Path, c: &CaseResult) -> Result<()> {
     );
     ch.x_log = c.axes.x_log;
     ch.y_log = c.axes.y_log;
+    // On a log axis an exact zero (the codes agree to the last bit) has
+    // no place: draw those points hollow on the bottom edge, 1e-16.
+    let zeros: Vec<(f64, f64)> = c
+        .series
+        .iter()
+        .filter(|p| ch.y_log && p.1 == 0.0)
+        .map(|p| (p.0, 1e-16))
+        .collect();
+    if !zeros.is_empty() {
+        ch = ch.with(
+            Series::line("exactly 0 (drawn at 1e-16)", zeros)
+                .mark(Mark::Hollow)
+                .color(plotters::style::RGBColor(31, 119, 180)),
+        );
+    }
     if c.kind == "lammps" {
         ch = ch.y_range(-16.0, 0.0).hline(
             format!("tolerance {:.0e}", c.tolerance),
