@@ -327,13 +327,7 @@ fn pictures(t: &Test, out: &Path) -> Result<String, Box<dyn std::error::Error>> 
         &root().join("scenes").join(format!("{}.toml", t.scenes[0])),
         &[],
     )?;
-    let whole: Vec<i64> = sc
-        .materials
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| sc.cnts.iter().any(|c| c.material == m.name))
-        .map(|(k, _)| k as i64)
-        .collect();
+    let whole = sc.cnt_materials();
     let mut style = Style {
         view: t.view,
         color: ColorBy::LogStrainEnergy,

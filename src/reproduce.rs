@@ -176,13 +176,7 @@ pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures>
         .iter()
         .map(|p| Frame::read(p))
         .collect::<Result<_>>()?;
-    let cnt_mat: Vec<i64> = scene
-        .materials
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| scene.cnts.iter().any(|c| c.material == m.name))
-        .map(|(k, _)| k as i64)
-        .collect();
+    let cnt_mat = scene.cnt_materials();
     let mut at = Vec::new();
     for &t in times {
         let f = frames

@@ -2,7 +2,7 @@
 //! fibers as lines, in two orthographic views (top, looking down z, and an
 //! oblique view), coloured by family; CNTs in dark grey.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::Vec3;
 use crate::network::{BodyKind, Network};
 use plotters::prelude::*;
@@ -34,13 +34,7 @@ fn oblique(p: &Vec3) -> (f64, f64) {
 
 /// Writes the preview to `path` (rendered to `*.tmp.png`, then renamed).
 pub fn write_preview_png(path: &Path, net: &Network) -> Result<()> {
-    let tmp = path.with_extension("tmp.png");
-    let r = render(&tmp, net);
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::Output(format!("{}: {e}", path.display())));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::viz::write_png_atomic(path, |tmp| render(tmp, net))
 }
 
 fn render(tmp: &Path, net: &Network) -> std::result::Result<(), Box<dyn std::error::Error>> {
@@ -153,13 +147,7 @@ fn draw_view(
             (font, 14).into_font().color(&BLACK),
         ))?;
     }
-    let target = span / 5.0;
-    let p10 = 10f64.powf(target.log10().floor());
-    let len = [5.0, 2.0, 1.0]
-        .into_iter()
-        .map(|m| m * p10)
-        .find(|l| *l <= target)
-        .unwrap_or(p10);
+    let len = crate::viz::render::scale_length(span);
     let (bx, by) = (14, ph as i32 - 16);
     let lp = (len * scale).round() as i32;
     area.draw(&PathElement::new(

@@ -455,6 +455,16 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 }
 
 impl Scene {
+    /// Indices (into `materials`) of the materials some CNT is made of.
+    pub fn cnt_materials(&self) -> Vec<i64> {
+        self.materials
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| self.cnts.iter().any(|c| c.material == m.name))
+            .map(|(k, _)| k as i64)
+            .collect()
+    }
+
     /// Parses scene text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str, sets: &[String]) -> Result<Scene> {
         let table: toml::Table = toml::from_str(text).map_err(|e| text_error(origin, text, e))?;

@@ -7,7 +7,7 @@
 //! labelled `1e{k}`; values ≤ 0 and non-finite values are left out of a
 //! log axis (and non-finite values out of a linear one).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -342,9 +342,8 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
 pub fn write_png(path: &Path, charts: &[Chart], cols: usize, panel: (u32, u32)) -> Result<()> {
     let cols = cols.max(1);
     let rows = charts.len().div_ceil(cols).max(1);
-    let tmp = path.with_extension("tmp.png");
-    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let root = BitMapBackend::new(&tmp, (panel.0 * cols as u32, panel.1 * rows as u32))
+    super::write_png_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (panel.0 * cols as u32, panel.1 * rows as u32))
             .into_drawing_area();
         root.fill(&WHITE)?;
         let areas = root.split_evenly((rows, cols));
@@ -353,12 +352,7 @@ pub fn write_png(path: &Path, charts: &[Chart], cols: usize, panel: (u32, u32)) 
         }
         root.present()?;
         Ok(())
-    })();
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::Output(format!("{}: {e}", path.display())));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    })
 }
 
 #[cfg(test)]

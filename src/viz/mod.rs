@@ -11,6 +11,21 @@ use crate::error::{Error, Result};
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
 
+/// What a drawing closure returns (plotters' errors are boxed).
+pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+/// Writes a PNG atomically: `draw` renders into `*.tmp.png`, which is
+/// renamed to `path` on success and removed on failure (an
+/// [`Error::Output`] naming `path`).
+pub fn write_png_atomic(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> Result<()> {
+    let tmp = path.with_extension("tmp.png");
+    if let Err(e) = draw(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::Output(format!("{}: {e}", path.display())));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
 /// Which frames of a run to draw.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum FrameSelection {
@@ -104,13 +119,7 @@ pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
         .map(|p| render::Frame::read(p))
         .collect::<Result<_>>()?;
     let has_cnt = !scene.cnts.is_empty();
-    let whole: Vec<i64> = scene
-        .materials
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| scene.cnts.iter().any(|c| c.material == m.name))
-        .map(|(k, _)| k as i64)
-        .collect();
+    let whole = scene.cnt_materials();
     let style = render::Style {
         view: req.view.unwrap_or(if has_cnt {
             render::View::Side

@@ -493,7 +493,7 @@ pub fn extent(frames: &[&Frame], s: &Style) -> ((f64, f64), (f64, f64)) {
 
 /// A round length for the scale bar: 1, 2 or 5 × 10^k nm, about a fifth of
 /// `span`.
-fn scale_length(span: f64) -> f64 {
+pub(crate) fn scale_length(span: f64) -> f64 {
     let target = span / 5.0;
     let p = 10f64.powf(target.log10().floor());
     [5.0, 2.0, 1.0]
@@ -513,10 +513,9 @@ pub fn draw_frame(
     ext: ((f64, f64), (f64, f64)),
 ) -> Result<()> {
     super::font::register();
-    let tmp = path.with_extension("tmp.png");
-    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
+    super::write_png_atomic(path, |tmp| {
         let (w, h) = s.size;
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         let font = super::font::FAMILY;
         // Layout: title band on top, colour bar on the right.
@@ -683,12 +682,7 @@ pub fn draw_frame(
         }
         root.present()?;
         Ok(())
-    })();
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::Output(format!("{}: {e}", path.display())));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    })
 }
 
 /// The frames of a run directory (`frame_NNNN.vtk`), in order.
