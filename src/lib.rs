@@ -38,6 +38,7 @@ pub mod peri_data;
 pub mod reproduce;
 pub mod run;
 pub mod scene;
+pub mod schedule;
 pub mod sim;
 pub mod units;
 pub mod validate;

@@ -13,6 +13,7 @@ use crate::output::run_files::{
 
 use crate::output::{create_out_dir, write_atomic};
 use crate::scene::Scene;
+use crate::schedule::{frame_steps, total_steps};
 use crate::sim::Simulation;
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -208,22 +209,6 @@ pub struct Summary {
     pub threads: usize,
     /// perinet version.
     pub perinet_version: String,
-}
-
-/// Total steps of a run: `--steps`, else `run.steps`, else
-/// round(duration / dt).
-pub fn total_steps(scene: &Scene, dt: f64, over: Option<u64>) -> Result<u64> {
-    if let Some(s) = over.or(scene.run.steps) {
-        return Ok(s);
-    }
-    match scene.run.duration_ns {
-        Some(d) => Ok((d / dt).round() as u64),
-        None => Err(Error::invalid(
-            "run.duration_ns",
-            "(missing)",
-            "give run.duration_ns, run.steps or --steps",
-        )),
-    }
 }
 
 /// Largest ledger residual, relative to the largest kinetic energy, of a
@@ -476,21 +461,6 @@ fn violation_in_csv(path: &Path) -> Result<Option<u64>> {
         }
     }
     Ok(None)
-}
-
-/// The steps at which frames are written: each of `run.frames_ns` rounded
-/// to a step, and the last step.
-pub fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
-    let mut v: Vec<u64> = scene
-        .run
-        .frames_ns
-        .iter()
-        .map(|t| ((t / dt).round() as u64).min(total))
-        .collect();
-    v.push(total);
-    v.sort_unstable();
-    v.dedup();
-    v
 }
 
 fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) -> Result<()> {

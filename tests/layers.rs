@@ -24,7 +24,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("input", &["scene"]),
     ("setup", &["network", "model"]),
     ("physics", &["forces", "bc"]),
-    ("sim", &["sim"]),
+    ("sim", &["sim", "schedule"]),
     ("io", &["output", "checkpoint", "run", "viz", "reproduce"]),
     ("lammps", &["lammps"]),
     ("verify", &["case", "analytic", "validate"]),

@@ -521,14 +521,14 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
         "thermo {}\nthermo_style custom step temp pe ke c_dsum c_dcount\nthermo_modify format float %.17g",
         scene.run.energy_every
     );
-    let steps = crate::run::total_steps(scene, sim.dt, None).unwrap_or(0);
+    let steps = crate::schedule::total_steps(scene, sim.dt, None).unwrap_or(0);
     // perinet dumps at its frames (and the last step) and every
     // `run.dump_every` steps: LAMMPS dumps at their greatest common
     // divisor, or with the thermo when neither is set.
     let dump_every = if scene.run.dump_every == 0 && scene.run.frames_ns.is_empty() {
         scene.run.energy_every
     } else {
-        crate::run::frame_steps(scene, sim.dt, steps)
+        crate::schedule::frame_steps(scene, sim.dt, steps)
             .into_iter()
             .fold(scene.run.dump_every, gcd)
             .max(1)
