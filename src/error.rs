@@ -84,6 +84,18 @@ pub enum Error {
     /// Output could not be produced.
     #[error("output: {0}")]
     Output(String),
+    /// The scene uses features the target cannot express (a LAMMPS
+    /// export); the message lists them.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    /// An external program (LAMMPS) could not be started or failed.
+    #[error("{program}: {message}")]
+    External {
+        /// The program, for example `LAMMPS`.
+        program: String,
+        /// What went wrong, naming the executable or the log.
+        message: String,
+    },
 }
 
 /// Result alias of the library.

@@ -1,6 +1,6 @@
 //! The step schedule of a run: how many steps a scene runs at a time step,
 //! and at which steps its frames fall. The run driver ([`crate::run`])
-//! follows it and the LAMMPS export ([`crate::lammps::export`]) writes it
+//! follows it and the LAMMPS export ([`crate::lammps::export()`]) writes it
 //! into the deck, so both see the same steps.
 
 use crate::error::{Error, Result};
