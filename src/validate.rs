@@ -16,7 +16,7 @@
 //! depends on the unit of a field.
 
 use crate::error::{Error, Result};
-use crate::lammps::{compare_fields, read_dump};
+use crate::lammps::{compare_fields, read_dump, Comparison};
 use crate::output::write_atomic;
 use crate::run::{self, RunOptions};
 use crate::scene::Scene;
@@ -49,8 +49,6 @@ fn lammps_version(log: &Path) -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// The tolerance of a case: a `# Tolerance: X (why)` line in its scene
-/// file, else [`TOLERANCE`].
 /// The compared fields ([`crate::lammps::compare::FIELDS`]) that a deck's
 /// `dump ID group custom N file columns...` line asks LAMMPS to write: what
 /// the case compares (a 1-D deck dumps `id x vx fx` only). Empty when the
@@ -69,6 +67,8 @@ fn deck_fields(deck: &str) -> Vec<&'static str> {
         .collect()
 }
 
+/// The tolerance of a case: a `# Tolerance: X (why)` line in its scene
+/// file, else [`TOLERANCE`].
 fn case_tolerance(scene_text: &str) -> f64 {
     scene_text
         .lines()
@@ -189,13 +189,19 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
         .current_dir(work)
         .status()
-        .map_err(|e| Error::Output(format!("cannot start LAMMPS `{}`: {e}", lmp.display())))?;
+        .map_err(|e| Error::External {
+            program: "LAMMPS".into(),
+            message: format!("cannot start `{}`: {e}", lmp.display()),
+        })?;
     if !status.success() {
-        return Err(Error::Output(format!(
-            "LAMMPS failed on {} ({status}); see {}",
-            case_dir.display(),
-            work.join("log.lammps").display()
-        )));
+        return Err(Error::External {
+            program: "LAMMPS".into(),
+            message: format!(
+                "failed on {} ({status}); see {}",
+                case_dir.display(),
+                work.join("log.lammps").display()
+            ),
+        });
     }
     Ok(work.join("dump.lammpstrj"))
 }
@@ -259,136 +265,12 @@ pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<Str
 
 /// Runs every case under `root` (the repository) into `out`.
 pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
-    let inputs = root.join("lammps_inputs");
     let names = case_names(root)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut cases = Vec::new();
     let mut version = String::from("unknown");
     for name in &names {
-        let dir = inputs.join(name);
-        let committed = root
-            .join("validation/reference")
-            .join(name)
-            .join("dump.lammpstrj");
-        let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
-        let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
-            .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
-        let tolerance = case_tolerance(&scene_text);
-        let deck_path = dir.join("in.lammps");
-        let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
-        let fields = deck_fields(&deck);
-        let pout = out.join(name).join("perinet");
-        run::run(
-            &scene,
-            &RunOptions {
-                out: pout.clone(),
-                quiet: true,
-                // The case's own directory under `out`: a new validation
-                // replaces the last one's run.
-                force: true,
-                ..Default::default()
-            },
-        )?;
-        let log = match lmp {
-            Some(_) => out.join(name).join("lammps/log.lammps"),
-            None => root
-                .join("validation/reference")
-                .join(name)
-                .join("log.lammps"),
-        };
-        let reference = match lmp {
-            Some(l) => {
-                let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
-                version = lammps_version(&out.join(name).join("lammps/log.lammps"));
-                // The live run must reproduce the committed reference.
-                let drift = compare_fields(
-                    &read_dump(&committed)?,
-                    &read_dump(&live)?,
-                    Some(&fields),
-                    ["committed LAMMPS dump", "live LAMMPS dump"],
-                );
-                cases.push(CaseResult {
-                    name: format!("{name}: live LAMMPS vs committed reference"),
-                    kind: "lammps".into(),
-                    metric: "max-norm relative difference, live vs committed LAMMPS dump".into(),
-                    value: if drift.errors.is_empty() && drift.damage_mismatch.is_empty() {
-                        drift.worst
-                    } else {
-                        f64::INFINITY
-                    },
-                    tolerance: 1e-12,
-                    passed: drift.errors.is_empty()
-                        && drift.damage_mismatch.is_empty()
-                        && drift.worst <= 1e-12,
-                    series: Vec::new(),
-                    axes: SeriesAxes::default(),
-                });
-                live
-            }
-            None => {
-                version = lammps_version(
-                    &root
-                        .join("validation/reference")
-                        .join(name)
-                        .join("log.lammps"),
-                );
-                committed
-            }
-        };
-        let theirs = read_dump(&reference)?;
-        let c = compare_fields(
-            &theirs,
-            &read_dump(&pout.join("dump.lammpstrj"))?,
-            Some(&fields),
-            ["LAMMPS dump", "perinet dump"],
-        );
-        let ok = c.errors.is_empty() && !c.steps.is_empty();
-        let mut series: Vec<(u64, f64)> = Vec::new();
-        for f in &c.fields {
-            match series.last_mut() {
-                Some(last) if last.0 == f.step => last.1 = last.1.max(f.max_rel),
-                _ => series.push((f.step, f.max_rel)),
-            }
-        }
-        cases.push(CaseResult {
-            name: name.clone(),
-            kind: "lammps".into(),
-            metric: format!(
-                "max-norm relative difference of x, v, f over {} frames",
-                c.steps.len()
-            ),
-            value: if ok { c.worst } else { f64::INFINITY },
-            tolerance,
-            passed: ok && c.worst <= tolerance,
-            series: series.into_iter().map(|(s, v)| (s as f64, v)).collect(),
-            axes: SeriesAxes::lammps(),
-        });
-        let nodes = theirs.values().next().map(|f| f.rows.len()).unwrap_or(0);
-        if let Some((compared, differ, broken)) =
-            damage_per_step(&log, &pout.join("energy.csv"), nodes)?
-        {
-            cases.push(CaseResult {
-                name: format!("{name}: damage per step"),
-                kind: "lammps".into(),
-                metric: format!("steps (of {compared}) where the summed damage (relative 1e-12) or the number of damaged nodes differs; {broken} bonds broken at the end"),
-                value: differ as f64,
-                tolerance: 0.0,
-                passed: compared > 0 && differ == 0,
-                series: Vec::new(),
-                    axes: SeriesAxes::default(),
-            });
-        }
-        let mismatched: usize = c.damage_mismatch.iter().map(|(_, ids)| ids.len()).sum();
-        cases.push(CaseResult {
-            name: format!("{name}: damage"),
-            kind: "lammps".into(),
-            metric: "nodes damaged in one code and not the other, summed over frames".into(),
-            value: mismatched as f64,
-            tolerance: 0.0,
-            passed: ok && mismatched == 0,
-            series: Vec::new(),
-            axes: SeriesAxes::default(),
-        });
+        version = lammps_case(root, out, name, lmp, &mut cases)?;
     }
     // The analytical cases (wave speeds, fracture stretch, energy drift).
     cases.extend(crate::analytic::cases()?);
@@ -398,6 +280,149 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
     };
     write_report(out, &report)?;
     Ok(report)
+}
+
+/// Runs the LAMMPS case `name` (perinet into `out/<name>/perinet`, LAMMPS
+/// live into `out/<name>/lammps` when `lmp` is given) and adds its
+/// results to `cases`: live against committed (live only), the dumps,
+/// the damage per step (when the log has it), the damaged nodes. Returns
+/// the LAMMPS version of the log compared against.
+fn lammps_case(
+    root: &Path,
+    out: &Path,
+    name: &str,
+    lmp: Option<&Path>,
+    cases: &mut Vec<CaseResult>,
+) -> Result<String> {
+    let dir = root.join("lammps_inputs").join(name);
+    let committed_dir = root.join("validation/reference").join(name);
+    let committed = committed_dir.join("dump.lammpstrj");
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+    let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
+        .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
+    let tolerance = case_tolerance(&scene_text);
+    let deck_path = dir.join("in.lammps");
+    let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
+    let fields = deck_fields(&deck);
+    let pout = out.join(name).join("perinet");
+    run::run(
+        &scene,
+        &RunOptions {
+            out: pout.clone(),
+            quiet: true,
+            // The case's own directory under `out`: a new validation
+            // replaces the last one's run.
+            force: true,
+            ..Default::default()
+        },
+    )?;
+    let (reference, log) = match lmp {
+        Some(l) => {
+            let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
+            cases.push(live_case(name, &committed, &live, &fields)?);
+            (live, out.join(name).join("lammps/log.lammps"))
+        }
+        None => (committed, committed_dir.join("log.lammps")),
+    };
+    let version = lammps_version(&log);
+    let theirs = read_dump(&reference)?;
+    let c = compare_fields(
+        &theirs,
+        &read_dump(&pout.join("dump.lammpstrj"))?,
+        Some(&fields),
+        ["LAMMPS dump", "perinet dump"],
+    );
+    cases.push(dump_case(name, &c, tolerance));
+    let nodes = theirs.values().next().map(|f| f.rows.len()).unwrap_or(0);
+    if let Some((compared, differ, broken)) =
+        damage_per_step(&log, &pout.join("energy.csv"), nodes)?
+    {
+        cases.push(lammps_result(
+            format!("{name}: damage per step"),
+            format!("steps (of {compared}) where the summed damage (relative 1e-12) or the number of damaged nodes differs; {broken} bonds broken at the end"),
+            differ as f64,
+            0.0,
+            compared > 0 && differ == 0,
+        ));
+    }
+    let mismatched: usize = c.damage_mismatch.iter().map(|(_, ids)| ids.len()).sum();
+    cases.push(lammps_result(
+        format!("{name}: damage"),
+        "nodes damaged in one code and not the other, summed over frames".into(),
+        mismatched as f64,
+        0.0,
+        dumps_compared(&c) && mismatched == 0,
+    ));
+    Ok(version)
+}
+
+/// A LAMMPS case without a series.
+fn lammps_result(
+    name: String,
+    metric: String,
+    value: f64,
+    tolerance: f64,
+    passed: bool,
+) -> CaseResult {
+    CaseResult {
+        name,
+        kind: "lammps".into(),
+        metric,
+        value,
+        tolerance,
+        passed,
+        series: Vec::new(),
+        axes: SeriesAxes::default(),
+    }
+}
+
+/// Whether a comparison of two dumps compared anything without error.
+fn dumps_compared(c: &Comparison) -> bool {
+    c.errors.is_empty() && !c.steps.is_empty()
+}
+
+/// The live LAMMPS dump must reproduce the committed reference (1e-12).
+fn live_case(name: &str, committed: &Path, live: &Path, fields: &[&str]) -> Result<CaseResult> {
+    let drift = compare_fields(
+        &read_dump(committed)?,
+        &read_dump(live)?,
+        Some(fields),
+        ["committed LAMMPS dump", "live LAMMPS dump"],
+    );
+    let agree = drift.errors.is_empty() && drift.damage_mismatch.is_empty();
+    Ok(lammps_result(
+        format!("{name}: live LAMMPS vs committed reference"),
+        "max-norm relative difference, live vs committed LAMMPS dump".into(),
+        if agree { drift.worst } else { f64::INFINITY },
+        1e-12,
+        agree && drift.worst <= 1e-12,
+    ))
+}
+
+/// perinet's dump against LAMMPS's: the worst max-norm relative
+/// difference, and per step the worst over fields as the series.
+fn dump_case(name: &str, c: &Comparison, tolerance: f64) -> CaseResult {
+    let ok = dumps_compared(c);
+    let mut series: Vec<(u64, f64)> = Vec::new();
+    for f in &c.fields {
+        match series.last_mut() {
+            Some(last) if last.0 == f.step => last.1 = last.1.max(f.max_rel),
+            _ => series.push((f.step, f.max_rel)),
+        }
+    }
+    CaseResult {
+        name: name.to_string(),
+        kind: "lammps".into(),
+        metric: format!(
+            "max-norm relative difference of x, v, f over {} frames",
+            c.steps.len()
+        ),
+        value: if ok { c.worst } else { f64::INFINITY },
+        tolerance,
+        passed: ok && c.worst <= tolerance,
+        series: series.into_iter().map(|(s, v)| (s as f64, v)).collect(),
+        axes: SeriesAxes::lammps(),
+    }
 }
 
 fn write_report(out: &Path, r: &Report) -> Result<()> {
