@@ -71,7 +71,6 @@ pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
                     ));
                 }
                 in_atoms = true;
-                continue;
             }
             continue;
         }
@@ -96,57 +95,79 @@ pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
                 ),
             ));
         }
-        let num = |k: usize, name: &str| -> Result<f64> {
-            let v: f64 = cols[k].parse().map_err(|_| {
-                bad(
-                    origin,
-                    lineno,
-                    format!("{name} = `{}` is not a number", cols[k]),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(bad(
-                    origin,
-                    lineno,
-                    format!("{name} = `{}` is not finite", cols[k]),
-                ));
-            }
-            Ok(v)
-        };
-        let id: u64 = cols[0].parse().map_err(|_| {
+        atoms.push(atom(&cols, origin, lineno)?);
+    }
+    checked_atoms(atoms, natoms, origin)
+}
+
+/// One line of the `Atoms` section, split into its 7 (or 10, with image
+/// flags) columns; errors name the line and the field.
+fn atom(cols: &[&str], origin: &str, lineno: usize) -> Result<PeriAtom> {
+    let num = |k: usize, name: &str| -> Result<f64> {
+        let v: f64 = cols[k].parse().map_err(|_| {
             bad(
                 origin,
                 lineno,
-                format!("id = `{}` is not a positive integer", cols[0]),
+                format!("{name} = `{}` is not a number", cols[k]),
             )
         })?;
-        let atom_type: usize = cols[1].parse().map_err(|_| {
-            bad(
-                origin,
-                lineno,
-                format!("type = `{}` is not a positive integer", cols[1]),
-            )
-        })?;
-        if id == 0 || atom_type == 0 {
-            return Err(bad(origin, lineno, "id and type must be at least 1".into()));
-        }
-        let volume = num(2, "volume")?;
-        let density = num(3, "density")?;
-        if volume <= 0.0 || density <= 0.0 {
+        if !v.is_finite() {
             return Err(bad(
                 origin,
                 lineno,
-                format!("volume = {volume} and density = {density} must be positive"),
+                format!("{name} = `{}` is not finite", cols[k]),
             ));
         }
-        atoms.push(PeriAtom {
-            id,
-            atom_type,
-            volume,
-            density,
-            position: Vec3::new(num(4, "x")?, num(5, "y")?, num(6, "z")?),
-        });
+        Ok(v)
+    };
+    let id: u64 = integer(cols, 0, "id", origin, lineno)?;
+    let atom_type: usize = integer(cols, 1, "type", origin, lineno)?;
+    if id == 0 || atom_type == 0 {
+        return Err(bad(origin, lineno, "id and type must be at least 1".into()));
     }
+    let volume = num(2, "volume")?;
+    let density = num(3, "density")?;
+    if volume <= 0.0 || density <= 0.0 {
+        return Err(bad(
+            origin,
+            lineno,
+            format!("volume = {volume} and density = {density} must be positive"),
+        ));
+    }
+    Ok(PeriAtom {
+        id,
+        atom_type,
+        volume,
+        density,
+        position: Vec3::new(num(4, "x")?, num(5, "y")?, num(6, "z")?),
+    })
+}
+
+/// Column `k` as an integer, or an error naming the field `name`, its
+/// value and the line.
+fn integer<T: std::str::FromStr>(
+    cols: &[&str],
+    k: usize,
+    name: &str,
+    origin: &str,
+    lineno: usize,
+) -> Result<T> {
+    cols[k].parse().map_err(|_| {
+        bad(
+            origin,
+            lineno,
+            format!("{name} = `{}` is not a positive integer", cols[k]),
+        )
+    })
+}
+
+/// The atoms read, sorted by id, if they are as many as the header's `N
+/// atoms` and no id repeats.
+fn checked_atoms(
+    mut atoms: Vec<PeriAtom>,
+    natoms: Option<usize>,
+    origin: &str,
+) -> Result<Vec<PeriAtom>> {
     let n = natoms.ok_or_else(|| bad(origin, 1, "no `N atoms` line in the header".into()))?;
     if atoms.len() != n {
         return Err(bad(

@@ -129,111 +129,15 @@ pub fn compare_fields(
     let mut missing: Vec<(usize, usize)> = Vec::new();
     for (step, fa) in a {
         let Some(fb) = b.get(step) else { continue };
-        if fa.rows.len() != fb.rows.len() {
-            c.errors.push(format!(
-                "step {step}: {} atoms in the {} against {} in the {}",
-                fa.rows.len(),
-                names[0],
-                fb.rows.len(),
-                names[1]
-            ));
+        if let Err(e) = same_atoms(*step, fa, fb, names) {
+            c.errors.push(e);
             continue;
         }
-        if fa.rows.is_empty() {
-            c.errors.push(format!("step {step}: no atoms to compare"));
-            continue;
-        }
-        let (ia, ib) = (fa.column("id"), fb.column("id"));
-        if let (Some(ia), Some(ib)) = (ia, ib) {
-            if fa
-                .rows
-                .iter()
-                .zip(&fb.rows)
-                .any(|(ra, rb)| ra[ia] != rb[ib])
-            {
-                c.errors.push(format!("step {step}: the atom ids differ"));
-                continue;
-            }
-        }
-        let id_of = |r: &[f64]| ia.map_or(f64::NAN, |k| r[k]);
         c.steps.push(*step);
         for &fi in &wanted {
-            let (na, nb) = FIELDS[fi];
-            let (ka, kb) = (fa.column(na), fb.column(nb));
-            for (side, (k, name)) in [(ka, na), (kb, nb)].into_iter().enumerate() {
-                if k.is_none() && !missing.contains(&(side, fi)) {
-                    missing.push((side, fi));
-                    c.errors.push(format!(
-                        "step {step}: the {} has no field `{name}`",
-                        names[side]
-                    ));
-                }
-            }
-            let (Some(ka), Some(kb)) = (ka, kb) else {
-                continue;
-            };
-            let mut finite = true;
-            for (side, (rows, k)) in [(&fa.rows, ka), (&fb.rows, kb)].into_iter().enumerate() {
-                if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
-                    finite = false;
-                    c.errors.push(format!(
-                        "step {step}: field `{}` of atom id {} is {} in the {}",
-                        FIELDS[fi].0,
-                        id_of(r),
-                        r[k],
-                        names[side]
-                    ));
-                }
-            }
-            if !finite {
-                continue;
-            }
-            let scale = vector_scale(fa, &FIELDS[fi / 3 * 3..fi / 3 * 3 + 3]);
-            let n = fa.rows.len().max(1) as f64;
-            let mut max_abs: f64 = 0.0;
-            let mut sq = 0.0;
-            for (ra, rb) in fa.rows.iter().zip(&fb.rows) {
-                let d = (ra[ka] - rb[kb]).abs();
-                max_abs = max_abs.max(d);
-                sq += d * d;
-            }
-            let max_rel = if scale.is_finite() && scale > 0.0 {
-                max_abs / scale
-            } else {
-                max_abs
-            };
-            c.worst = c.worst.max(max_rel);
-            c.fields.push(FieldDiff {
-                step: *step,
-                field: na.to_string(),
-                max_abs,
-                rms: (sq / n).sqrt(),
-                max_rel,
-            });
+            compare_field(&mut c, *step, [fa, fb], fi, names, &mut missing);
         }
-        if let (Some(da), Some(db), Some(ia)) = (damage_col(fa), damage_col(fb), ia) {
-            for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
-                if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
-                    c.errors.push(format!(
-                        "step {step}: the damage `{}` of atom id {} is {} in the {}",
-                        [fa, fb][side].columns[k],
-                        r[ia],
-                        r[k],
-                        names[side]
-                    ));
-                }
-            }
-            let ids: Vec<u64> = fa
-                .rows
-                .iter()
-                .zip(&fb.rows)
-                .filter(|(ra, rb)| (ra[da] > 0.0) != (rb[db] > 0.0))
-                .map(|(ra, _)| ra[ia] as u64)
-                .collect();
-            if !ids.is_empty() {
-                c.damage_mismatch.push((*step, ids));
-            }
-        }
+        compare_damage(&mut c, *step, fa, fb, names);
     }
     if c.steps.is_empty() && c.errors.is_empty() {
         c.errors.push("the dumps share no timestep".into());
@@ -242,4 +146,145 @@ pub fn compare_fields(
         c.errors.push("no field was compared".into());
     }
     c
+}
+
+/// Whether the frames of one step hold the same atoms: as many, at least
+/// one, and the same ids row by row (when both have an `id` column); else
+/// the error naming the step.
+fn same_atoms(step: u64, fa: &DumpFrame, fb: &DumpFrame, names: [&str; 2]) -> Result<(), String> {
+    if fa.rows.len() != fb.rows.len() {
+        return Err(format!(
+            "step {step}: {} atoms in the {} against {} in the {}",
+            fa.rows.len(),
+            names[0],
+            fb.rows.len(),
+            names[1]
+        ));
+    }
+    if fa.rows.is_empty() {
+        return Err(format!("step {step}: no atoms to compare"));
+    }
+    if let (Some(ia), Some(ib)) = (fa.column("id"), fb.column("id")) {
+        if fa
+            .rows
+            .iter()
+            .zip(&fb.rows)
+            .any(|(ra, rb)| ra[ia] != rb[ib])
+        {
+            return Err(format!("step {step}: the atom ids differ"));
+        }
+    }
+    Ok(())
+}
+
+/// Field `FIELDS[fi]` of one step: a column either dump lacks is an error
+/// once per dump and field (`missing` remembers which were reported), a
+/// NaN or infinite value an error naming the atom; else its differences
+/// join `c.fields` and `c.worst`.
+fn compare_field(
+    c: &mut Comparison,
+    step: u64,
+    frames: [&DumpFrame; 2],
+    fi: usize,
+    names: [&str; 2],
+    missing: &mut Vec<(usize, usize)>,
+) {
+    let [fa, fb] = frames;
+    let (na, nb) = FIELDS[fi];
+    let (ka, kb) = (fa.column(na), fb.column(nb));
+    for (side, (k, name)) in [(ka, na), (kb, nb)].into_iter().enumerate() {
+        if k.is_none() && !missing.contains(&(side, fi)) {
+            missing.push((side, fi));
+            c.errors.push(format!(
+                "step {step}: the {} has no field `{name}`",
+                names[side]
+            ));
+        }
+    }
+    let (Some(ka), Some(kb)) = (ka, kb) else {
+        return;
+    };
+    // Atoms are named by the first dump's id column (the ids agree).
+    let id_col = fa.column("id");
+    let mut finite = true;
+    for (side, (rows, k)) in [(&fa.rows, ka), (&fb.rows, kb)].into_iter().enumerate() {
+        if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
+            finite = false;
+            c.errors.push(format!(
+                "step {step}: field `{}` of atom id {} is {} in the {}",
+                FIELDS[fi].0,
+                id_col.map_or(f64::NAN, |i| r[i]),
+                r[k],
+                names[side]
+            ));
+        }
+    }
+    if !finite {
+        return;
+    }
+    let d = field_diff(step, fa, fb, (ka, kb), fi);
+    c.worst = c.worst.max(d.max_rel);
+    c.fields.push(d);
+}
+
+/// The differences of field `FIELDS[fi]` (columns `ka` of `fa`, `kb` of
+/// `fb`), relative to the largest norm of its vector in `fa`.
+fn field_diff(
+    step: u64,
+    fa: &DumpFrame,
+    fb: &DumpFrame,
+    (ka, kb): (usize, usize),
+    fi: usize,
+) -> FieldDiff {
+    let scale = vector_scale(fa, &FIELDS[fi / 3 * 3..fi / 3 * 3 + 3]);
+    let n = fa.rows.len().max(1) as f64;
+    let mut max_abs: f64 = 0.0;
+    let mut sq = 0.0;
+    for (ra, rb) in fa.rows.iter().zip(&fb.rows) {
+        let d = (ra[ka] - rb[kb]).abs();
+        max_abs = max_abs.max(d);
+        sq += d * d;
+    }
+    let max_rel = if scale.is_finite() && scale > 0.0 {
+        max_abs / scale
+    } else {
+        max_abs
+    };
+    FieldDiff {
+        step,
+        field: FIELDS[fi].0.to_string(),
+        max_abs,
+        rms: (sq / n).sqrt(),
+        max_rel,
+    }
+}
+
+/// The damage of one step, when both dumps have a damage column and the
+/// first an id: a NaN or infinite damage is an error naming the atom;
+/// the ids damaged in one dump only join `c.damage_mismatch`.
+fn compare_damage(c: &mut Comparison, step: u64, fa: &DumpFrame, fb: &DumpFrame, names: [&str; 2]) {
+    let (Some(da), Some(db), Some(ia)) = (damage_col(fa), damage_col(fb), fa.column("id")) else {
+        return;
+    };
+    for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
+        if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
+            c.errors.push(format!(
+                "step {step}: the damage `{}` of atom id {} is {} in the {}",
+                [fa, fb][side].columns[k],
+                r[ia],
+                r[k],
+                names[side]
+            ));
+        }
+    }
+    let ids: Vec<u64> = fa
+        .rows
+        .iter()
+        .zip(&fb.rows)
+        .filter(|(ra, rb)| (ra[da] > 0.0) != (rb[db] > 0.0))
+        .map(|(ra, _)| ra[ia] as u64)
+        .collect();
+    if !ids.is_empty() {
+        c.damage_mismatch.push((step, ids));
+    }
 }
