@@ -92,3 +92,18 @@ fn duplicate_ids_and_conflicting_steps_are_refused() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_non_finite_field_names_the_atom_by_its_own_dumps_id_column() {
+    // The second dump puts `x` before `id`: the atom with the NaN is id 2,
+    // which the first dump's id column index (0) would misread as 0.7.
+    let a = frame(5, &["1 0.5", "2 0.7"]);
+    let b = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\nITEM: ATOMS x id\n0.5 1\nnan 2\n";
+    let (a, b) = (
+        parse_dump(&a, "a.dump").unwrap(),
+        parse_dump(b, "b.dump").unwrap(),
+    );
+    let c = perinet::lammps::compare::compare(&a, &b);
+    let msg = c.errors.join("\n");
+    assert!(msg.contains("of atom id 2 is NaN"), "{msg}");
+}

@@ -204,12 +204,13 @@ fn compare_field(
     let (Some(ka), Some(kb)) = (ka, kb) else {
         return;
     };
-    // Atoms are named by the first dump's id column (the ids agree).
-    let id_col = fa.column("id");
+    // Atoms are named by each dump's own id column (the ids agree row by
+    // row, but the columns may stand in another order).
     let mut finite = true;
     for (side, (rows, k)) in [(&fa.rows, ka), (&fb.rows, kb)].into_iter().enumerate() {
         if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
             finite = false;
+            let id_col = [fa, fb][side].column("id");
             c.errors.push(format!(
                 "step {step}: field `{}` of atom id {} is {} in the {}",
                 FIELDS[fi].0,
@@ -268,10 +269,11 @@ fn compare_damage(c: &mut Comparison, step: u64, fa: &DumpFrame, fb: &DumpFrame,
     };
     for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
         if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
+            let id = [fa, fb][side].column("id").map_or(f64::NAN, |i| r[i]);
             c.errors.push(format!(
                 "step {step}: the damage `{}` of atom id {} is {} in the {}",
                 [fa, fb][side].columns[k],
-                r[ia],
+                id,
                 r[k],
                 names[side]
             ));
