@@ -25,6 +25,7 @@ pub mod analytic;
 pub mod bc;
 pub mod case;
 pub mod checkpoint;
+pub mod choices;
 pub mod error;
 pub mod forces;
 pub mod geometry;

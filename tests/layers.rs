@@ -19,6 +19,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "input",
             "neighbors",
             "peri_data",
+            "choices",
         ],
     ),
     ("input", &["scene"]),

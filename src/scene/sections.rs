@@ -2,6 +2,7 @@
 //! conditions and the initial velocity field.
 
 use super::RegionSpec;
+pub use crate::choices::{BreakRule, ContactForm, SameBody};
 use serde::{Deserialize, Serialize};
 
 /// How bonds form (the `[bonds]` table).
@@ -96,19 +97,6 @@ pub struct BlockSpec {
     pub counts: [usize; 3],
     /// Lattice spacing, nm.
     pub spacing_nm: f64,
-}
-
-/// Which bond-breaking rule the run follows.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum BreakRule {
-    /// perinet: a bond whose stretch exceeds s0 breaks and exerts no force
-    /// in that force evaluation.
-    Perinet,
-    /// LAMMPS peri/pmb: the bond still acts in the evaluation in which its
-    /// stretch first exceeds s0 and is gone from the next; no bond breaks in
-    /// the set-up evaluation before the first step.
-    Lammps,
 }
 
 /// Run control (the `[run]` table).
@@ -256,18 +244,6 @@ pub struct LammpsDataSpec {
     pub spacing_nm: f64,
 }
 
-/// Form of the short-range contact force.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ContactForm {
-    /// LAMMPS peri/pmb's built-in force on every pair, bonded or not:
-    /// d_ij = min(0.9|ξ_ij|, 1.35 lc), magnitude 15 c V_j (d_ij − r)/δ.
-    Lammps,
-    /// Between nodes not joined by an intact bond, closer than `range_nm`:
-    /// magnitude 15 c V_j (range − r)/δ.
-    Fiber,
-}
-
 /// Short-range repulsive contact (the `[contact]` table; present = on).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -305,16 +281,6 @@ fn default_range() -> f64 {
 /// every step with a thin skin.
 fn default_skin() -> f64 {
     1.0
-}
-
-/// Same-body pairs in van der Waals.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SameBody {
-    /// No van der Waals within a fiber or CNT (the paper: between fibers).
-    Exclude,
-    /// Also within a body, between nodes not joined by a bond.
-    IncludeUnbonded,
 }
 
 /// Lennard-Jones parameters of one material pair.
