@@ -22,9 +22,9 @@
 
 use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use super::{EvalCtx, ForceTerm, CHUNK};
+use crate::choices::BreakRule;
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
-use crate::scene::BreakRule;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
@@ -107,27 +107,6 @@ fn row(
     lanes
 }
 
-#[inline(always)]
-fn chunk_generic(
-    fams: &[BondFamily],
-    vol: &[f64],
-    pos: &[Vec3],
-    first: usize,
-    f: &mut [Vec3],
-    e: &mut [f64],
-    fl: Flags,
-) {
-    for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
-        let i = first + k;
-        let xi = pos[i];
-        let mut lanes: Lanes = [[0.0; 4]; 4];
-        for fam in fams {
-            lanes = row(fam, i, xi, pos, fl, vol[i], lanes);
-        }
-        finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
-    }
-}
-
 /// Whether the AVX2 loop is used: the CPU has AVX2 and the environment
 /// variable `PERINET_PORTABLE` is not set (set it to compare the two loops,
 /// which give the same bits).
@@ -145,6 +124,8 @@ pub fn simd_enabled() -> bool {
     })
 }
 
+/// The bond forces of the nodes `first..first + f.len()`: the AVX2 loop
+/// when [`simd_enabled`], else the portable one (the same bits).
 fn chunk(
     fams: &[BondFamily],
     vol: &[f64],
@@ -181,7 +162,16 @@ fn chunk(
             return;
         }
     }
-    chunk_generic(fams, vol, pos, first, f, e, fl)
+    // The portable loop.
+    for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
+        let i = first + k;
+        let xi = pos[i];
+        let mut lanes: Lanes = [[0.0; 4]; 4];
+        for fam in fams {
+            lanes = row(fam, i, xi, pos, fl, vol[i], lanes);
+        }
+        finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
+    }
 }
 
 impl ForceTerm for BondForce {
