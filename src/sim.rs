@@ -4,11 +4,13 @@
 
 use crate::bc::{initial_velocity, Boundaries};
 use crate::error::{Error, Result};
-use crate::forces::{BondForce, ContactForce, EnergySlot, EvalCtx, ForceTerm, VdwForce};
+use crate::forces::{EnergySlot, EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{BreakRule, Scene};
+
+mod terms;
 
 /// The dynamic state.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,6 +41,25 @@ pub struct State {
     /// Energy the broken bonds would have carried off breaking exactly at
     /// their critical stretch, ½ c ν s0² L V_i V_j each, aJ.
     pub critical_energy: f64,
+}
+
+impl State {
+    /// The state at step 0: at `pos` with velocities `vel`, no force yet,
+    /// no work done, no bond broken.
+    fn initial(pos: Vec<Vec3>, vel: Vec<Vec3>) -> State {
+        State {
+            force: vec![Vec3::zeros(); pos.len()],
+            pos,
+            vel,
+            step: 0,
+            external_work: 0.0,
+            power: 0.0,
+            broken_energy: 0.0,
+            pending_broken_energy: 0.0,
+            switched_energy: 0.0,
+            critical_energy: 0.0,
+        }
+    }
 }
 
 /// Energies and counters at one step (a row of `energy.csv`).
@@ -352,6 +373,38 @@ fn initial_dt(run: &crate::scene::RunSpec, stable: f64, stable_node: Option<usiz
     Ok(dt)
 }
 
+/// The model's stable time step and the node that sets it. A bond whose
+/// stiffness overflows (or is 0 × ∞), or that gives a stable step of 0, is
+/// refused naming the input that caused it, not run.dt_ns.
+fn checked_stable_dt(scene: &Scene, model: &Model) -> Result<(f64, Option<usize>)> {
+    if let Some(i) = (0..model.len()).find(|&i| !model.bond_stiffness(i).is_finite()) {
+        return Err(stiffness_error(scene, model, i, "is not finite"));
+    }
+    let (stable, stable_node) = model.stable_dt();
+    if let (Some(i), false) = (stable_node, stable > 0.0) {
+        return Err(stiffness_error(
+            scene,
+            model,
+            i,
+            "gives a stable time step of 0 ns",
+        ));
+    }
+    Ok((stable, stable_node))
+}
+
+/// The speed above which a node counts as running away: 100 × (the
+/// fastest material wave speed sqrt(E/ρ) + the fastest boundary speed +
+/// the fastest initial speed), nm/ns.
+fn speed_limit(model: &Model, bcs: &Boundaries, vel: &[Vec3]) -> f64 {
+    let wave = model
+        .materials
+        .iter()
+        .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3()).sqrt())
+        .fold(0.0, f64::max);
+    let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    100.0 * (wave + bcs.max_speed() + v0max)
+}
+
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
 
@@ -371,55 +424,9 @@ impl Simulation {
         let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);
         let n = model.len();
-        let wave = model
-            .materials
-            .iter()
-            .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3()).sqrt())
-            .fold(0.0, f64::max);
-        let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        let inv_mass_density = model.nodes.density.iter().map(|r| 1.0 / r).collect();
-        // Only the terms the scene asks for are built: a term that is off
-        // costs nothing (no list, no pass over the nodes).
-        let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
-        // Pair terms that see broken bonds keep each broken pair's
-        // separation history (contact.rs, vdw.rs).
-        let fiber_contact = scene
-            .contact
-            .as_ref()
-            .is_some_and(|c| c.enabled && c.form == crate::scene::ContactForm::Fiber);
-        if fiber_contact || scene.vdw.as_ref().is_some_and(|v| v.enabled) {
-            model.track_separation();
-        }
-        let contact = scene
-            .contact
-            .as_ref()
-            .filter(|c| c.enabled)
-            .map(|c| ContactForce::new(c, &model));
-        let vdw = scene
-            .vdw
-            .as_ref()
-            .filter(|v| v.enabled)
-            .map(|v| VdwForce::new(v, &model));
-        if let Some(c) = contact {
-            terms.push(Box::new(c));
-        }
-        if let Some(v) = vdw {
-            terms.push(Box::new(v));
-        }
-        // A bond whose stiffness overflows (or is 0 × ∞) gives no time step:
-        // refused naming the input that caused it, not run.dt_ns.
-        if let Some(i) = (0..n).find(|&i| !model.bond_stiffness(i).is_finite()) {
-            return Err(stiffness_error(scene, &model, i, "is not finite"));
-        }
-        let (stable, stable_node) = model.stable_dt();
-        if let (Some(i), false) = (stable_node, stable > 0.0) {
-            return Err(stiffness_error(
-                scene,
-                &model,
-                i,
-                "gives a stable time step of 0 ns",
-            ));
-        }
+        let speed_limit = speed_limit(&model, &bcs, &vel);
+        let terms = terms::build_terms(scene, &mut model);
+        let (stable, stable_node) = checked_stable_dt(scene, &model)?;
         let run = &scene.run;
         let dt = initial_dt(run, stable, stable_node)?;
         let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
@@ -434,23 +441,12 @@ impl Simulation {
             .map(|t| t.length_scale())
             .fold(f64::INFINITY, f64::min);
         let mut sim = Simulation {
-            state: State {
-                pos: model.nodes.position.clone(),
-                vel,
-                force: vec![Vec3::zeros(); n],
-                step: 0,
-                external_work: 0.0,
-                power: 0.0,
-                broken_energy: 0.0,
-                pending_broken_energy: 0.0,
-                switched_energy: 0.0,
-                critical_energy: 0.0,
-            },
+            state: State::initial(model.nodes.position.clone(), vel),
             node_energy: vec![vec![0.0; n]; terms.len()],
             pairs,
             terms,
             reactions: vec![Vec3::zeros(); bcs.constraints.len()],
-            speed_limit: 100.0 * (wave + bcs.max_speed() + v0max),
+            speed_limit,
             bcs,
             dt,
             stable_dt: stable,
@@ -470,23 +466,28 @@ impl Simulation {
             dt0: dt,
             dt_range: (dt, dt),
             rule: run.break_rule,
-            inv_mass_density,
+            inv_mass_density: model.nodes.density.iter().map(|r| 1.0 / r).collect(),
             ledger0: 0.0,
             model,
         };
-        // The set-up evaluation, with energies: the ledger's origin (the
-        // same bits on resume, which repeats it).
-        sim.evaluate_forces(false, true);
-        sim.state.power = sim.external_power();
-        sim.ledger0 = sim.energies().residual;
-        if sim.adaptive {
-            sim.builds_seen = sim.total_builds();
-            sim.update_dt();
-            sim.dt_range = (sim.dt, sim.dt);
-            sim.dt_updates = 0;
-            sim.dt0 = sim.dt;
-        }
+        sim.set_up();
         Ok(sim)
+    }
+
+    /// The set-up evaluation, with energies: the ledger's origin (the same
+    /// bits on resume, which repeats it); then, with an adaptive step, the
+    /// step of the initial pairs, which becomes the step at step 0.
+    fn set_up(&mut self) {
+        self.evaluate_forces(false, true);
+        self.state.power = self.external_power();
+        self.ledger0 = self.energies().residual;
+        if self.adaptive {
+            self.builds_seen = self.total_builds();
+            self.update_dt();
+            self.dt_range = (self.dt, self.dt);
+            self.dt_updates = 0;
+            self.dt0 = self.dt;
+        }
     }
 
     /// The model (bonds carry their broken flags).

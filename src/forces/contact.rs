@@ -27,11 +27,27 @@
 //! taken from the reference positions, or, if those coincide too, +x for
 //! the higher node index ([`separation_direction`]); never a NaN.
 
-use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use crate::choices::ContactForm;
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
-use crate::scene::{ContactForm, ContactSpec};
+
+/// The contact term's parameters, in the crate's units (the scene's
+/// `[contact]` table converts into them: `From<&ContactSpec>` in
+/// [`crate::sim`], where the terms are built).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactParams {
+    /// Form of the force.
+    pub form: ContactForm,
+    /// Contact distance of the fiber form, nm.
+    pub range_nm: f64,
+    /// Lattice constant lc of the LAMMPS form, nm (`None`: each node's
+    /// group spacing).
+    pub lattice_constant_nm: Option<f64>,
+    /// Verlet skin of the term's pair list, nm.
+    pub skin_nm: f64,
+}
 
 /// The contact term.
 #[derive(Debug)]
@@ -46,28 +62,31 @@ pub struct ContactForce {
 }
 
 impl ContactForce {
-    /// The term for a model.
-    pub fn new(spec: &ContactSpec, model: &Model) -> ContactForce {
+    /// The term for a model: `params` are [`ContactParams`] or anything that
+    /// converts into them (the scene's `&ContactSpec`).
+    pub fn new(params: impl Into<ContactParams>, model: &Model) -> ContactForce {
+        let params: ContactParams = params.into();
         let n = model.len();
         let body = |i: usize| model.nodes.body[i] as usize;
         let c: Vec<f64> = (0..n).map(|i| model.body_micromodulus[body(i)]).collect();
         let delta: Vec<f64> = (0..n).map(|i| model.body_horizon[body(i)]).collect();
         let lc: Vec<f64> = (0..n)
             .map(|i| {
-                spec.lattice_constant_nm
+                params
+                    .lattice_constant_nm
                     .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm)
             })
             .collect();
-        let cutoff = match spec.form {
+        let cutoff = match params.form {
             ContactForm::Lammps => 1.35 * lc.iter().copied().fold(0.0, f64::max),
-            ContactForm::Fiber => spec.range_nm,
+            ContactForm::Fiber => params.range_nm,
         };
         ContactForce {
-            form: spec.form,
-            range: spec.range_nm,
+            form: params.form,
+            range: params.range_nm,
             list: ListSpec {
                 cutoff,
-                skin: spec.skin_nm,
+                skin: params.skin_nm,
             },
             c,
             delta,
@@ -100,29 +119,22 @@ impl ForceTerm for ContactForce {
     /// every listed pair that can come within its contact distance before
     /// the next rebuild (r < d_ij + skin).
     fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
-        let list = &pairs.list;
-        if list.rows() != pos.len() {
-            return;
-        }
         let skin = pairs.skin;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
         let (c, delta, this) = (&self.c, &self.delta, self);
-        super::gather_scalar(k, |i| {
-            let mut sum = 0.0;
-            for &j in list.row(i) {
-                let j = j as usize;
-                let d_ij = this.distance(x0, i, j);
-                if (pos[j] - pos[i]).norm() >= d_ij + skin {
-                    continue;
-                }
-                let cij = 0.5 * (c[i] + c[j]);
-                let dlt = 0.5 * (delta[i] + delta[j]);
-                if dlt > 0.0 {
-                    sum += 15.0 * cij * vol[j] / dlt;
-                }
+        add_over_pairs(pairs, pos, k, |i, j| {
+            let d_ij = this.distance(x0, i, j);
+            if (pos[j] - pos[i]).norm() >= d_ij + skin {
+                return 0.0;
             }
-            sum
+            let cij = 0.5 * (c[i] + c[j]);
+            let dlt = 0.5 * (delta[i] + delta[j]);
+            if dlt > 0.0 {
+                15.0 * cij * vol[j] / dlt
+            } else {
+                0.0
+            }
         });
     }
 

@@ -14,13 +14,13 @@ mod contact;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
-pub use contact::ContactForce;
-pub use vdw::VdwForce;
+pub use contact::{ContactForce, ContactParams};
+pub use vdw::{VdwForce, VdwPairParams, VdwParams};
 
+use crate::choices::BreakRule;
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
-use crate::scene::BreakRule;
 
 /// Nodes per parallel work item (fixed, so results never depend on threads).
 pub const CHUNK: usize = 1024;
@@ -115,6 +115,31 @@ pub fn gather_scalar(out: &mut [f64], per_node: impl Fn(usize) -> f64 + Sync) {
         for (k, o) in ch.iter_mut().enumerate() {
             *o += per_node(ci * CHUNK + k);
         }
+    });
+}
+
+/// Adds into `k[i]`, for every node i, the sum of `per_pair(i, j)` over
+/// its pairs j in `pairs`, in list order and in fixed chunks (the same
+/// bits on any number of threads); a pair that contributes nothing
+/// returns 0. Adds nothing when the list is not one of `pos` (another
+/// node count). The body of the pair terms'
+/// [`ForceTerm::add_pair_stiffness`].
+pub fn add_over_pairs(
+    pairs: &VerletList,
+    pos: &[Vec3],
+    k: &mut [f64],
+    per_pair: impl Fn(usize, usize) -> f64 + Sync,
+) {
+    let list = &pairs.list;
+    if list.rows() != pos.len() {
+        return;
+    }
+    gather_scalar(k, |i| {
+        let mut sum = 0.0;
+        for &j in list.row(i) {
+            sum += per_pair(i, j as usize);
+        }
+        sum
     });
 }
 

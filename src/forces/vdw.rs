@@ -33,17 +33,56 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
-use super::{gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use crate::choices::SameBody;
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
 use crate::network::BodyKind;
-use crate::scene::{SameBody, VdwSpec};
 
 pub use crate::units::TWO_POW_SIXTH;
 
 /// Hamaker constant of graphitic CNTs, aJ (about 4.7e-19 J).
 pub const HAMAKER_CNT_AJ: f64 = 0.47;
+
+/// The van der Waals term's parameters, in the crate's units (the scene's
+/// `[vdw]` table converts into them: `From<&VdwSpec>` in [`crate::sim`],
+/// where the terms are built).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VdwParams {
+    /// Hamaker constant of the material pairs without a CNT and without
+    /// an entry in `pairs`, aJ.
+    pub hamaker_aj: f64,
+    /// Cutoff over σ, for pairs without a cutoff of their own.
+    pub cutoff_factor: f64,
+    /// Shift the energy to zero at the cutoff (changes no force).
+    pub shift: bool,
+    /// r_cap over σ: below r_cap the force stays at F(r_cap).
+    pub cap_factor: f64,
+    /// Which pairs within one body interact.
+    pub same_body: SameBody,
+    /// Verlet skin of the term's pair list, nm.
+    pub skin_nm: f64,
+    /// Parameters given for particular material pairs.
+    pub pairs: Vec<VdwPairParams>,
+}
+
+/// Lennard-Jones parameters given for one material pair; each `None`
+/// keeps the default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VdwPairParams {
+    /// The two material names (order does not matter; a name that is not
+    /// a material of the model leaves the entry unused).
+    pub materials: [String; 2],
+    /// Hamaker constant, aJ (gives ε from the node volumes).
+    pub hamaker_aj: Option<f64>,
+    /// Well depth ε, aJ (overrides the Hamaker value).
+    pub epsilon_aj: Option<f64>,
+    /// σ, nm.
+    pub sigma_nm: Option<f64>,
+    /// Cutoff, nm.
+    pub cutoff_nm: Option<f64>,
+}
 
 /// Lennard-Jones parameters of a material pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,118 +154,144 @@ type ClassTable = (usize, Vec<(f64, f64, f64)>);
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
 
-impl VdwForce {
-    /// The term for a model: per material pair parameters from the scene,
-    /// defaults for the rest (Hamaker: the scene's, CNT–CNT 0.47 aJ,
-    /// CNT–other the geometric mean).
-    pub fn new(spec: &VdwSpec, model: &Model) -> VdwForce {
-        let nmat = model.materials.len();
-        let is_cnt: Vec<bool> = (0..nmat)
-            .map(|m| {
-                model
-                    .bodies
-                    .iter()
-                    .any(|b| b.kind == BodyKind::Cnt && model.nodes.material[b.start] as usize == m)
-            })
-            .collect();
-        let mut pairs = vec![
-            LjPair {
+/// The Lennard-Jones parameters of every material pair, row-major
+/// (materials × materials): the Hamaker constant by the combining rule
+/// sqrt(A_a A_b), A = 0.47 aJ for a CNT material and `params.hamaker_aj`
+/// for the others, then the entries of `params.pairs` (both orders).
+fn material_pairs(params: &VdwParams, model: &Model) -> Vec<LjPair> {
+    let nmat = model.materials.len();
+    let is_cnt: Vec<bool> = (0..nmat)
+        .map(|m| {
+            model
+                .bodies
+                .iter()
+                .any(|b| b.kind == BodyKind::Cnt && model.nodes.material[b.start] as usize == m)
+        })
+        .collect();
+    let h = |c: bool| if c { HAMAKER_CNT_AJ } else { params.hamaker_aj };
+    let mut pairs = Vec::with_capacity(nmat * nmat);
+    for a in 0..nmat {
+        for b in 0..nmat {
+            pairs.push(LjPair {
                 epsilon: None,
-                hamaker: spec.hamaker_aj,
+                hamaker: (h(is_cnt[a]) * h(is_cnt[b])).sqrt(),
                 sigma: None,
-                cutoff: None
-            };
-            nmat * nmat
-        ];
-        for a in 0..nmat {
-            for b in 0..nmat {
-                let h = |c: bool| if c { HAMAKER_CNT_AJ } else { spec.hamaker_aj };
-                pairs[a * nmat + b].hamaker = (h(is_cnt[a]) * h(is_cnt[b])).sqrt();
+                cutoff: None,
+            });
+        }
+    }
+    let index = |name: &str| model.materials.iter().position(|m| m.name == name);
+    for p in &params.pairs {
+        if let (Some(a), Some(b)) = (index(&p.materials[0]), index(&p.materials[1])) {
+            for (x, y) in [(a, b), (b, a)] {
+                let e = &mut pairs[x * nmat + y];
+                if let Some(h) = p.hamaker_aj {
+                    e.hamaker = h;
+                }
+                e.epsilon = p.epsilon_aj.or(e.epsilon);
+                e.sigma = p.sigma_nm.or(e.sigma);
+                e.cutoff = p.cutoff_nm.or(e.cutoff);
             }
         }
-        for p in &spec.pairs {
-            let ia = model
-                .materials
-                .iter()
-                .position(|m| m.name == p.materials[0]);
-            let ib = model
-                .materials
-                .iter()
-                .position(|m| m.name == p.materials[1]);
-            if let (Some(a), Some(b)) = (ia, ib) {
-                for (x, y) in [(a, b), (b, a)] {
-                    let e = &mut pairs[x * nmat + y];
-                    if let Some(h) = p.hamaker_aj {
-                        e.hamaker = h;
-                    }
-                    e.epsilon = p.epsilon_aj.or(e.epsilon);
-                    e.sigma = p.sigma_nm.or(e.sigma);
-                    e.cutoff = p.cutoff_nm.or(e.cutoff);
-                }
+    }
+    pairs
+}
+
+/// Per node, the size σ is derived from (nm): a fiber's diameter, a CNT's
+/// wall thickness, a solid's spacing.
+fn node_sizes(model: &Model) -> Vec<f64> {
+    (0..model.len())
+        .map(|i| {
+            let g = &model.groups[model.nodes.group[i] as usize];
+            match g.kind {
+                BodyKind::Fiber => g.diameter_nm,
+                BodyKind::Cnt => g.thickness_nm,
+                BodyKind::Solid => g.spacing_nm,
             }
-        }
-        let size: Vec<f64> = (0..model.len())
-            .map(|i| {
-                let g = &model.groups[model.nodes.group[i] as usize];
-                match g.kind {
-                    BodyKind::Fiber => g.diameter_nm,
-                    BodyKind::Cnt => g.thickness_nm,
-                    BodyKind::Solid => g.spacing_nm,
-                }
+        })
+        .collect()
+}
+
+/// Node classes by (material, size, volume), numbered in node order: the
+/// class of each node, and each class's (material, size, volume).
+fn node_classes(model: &Model, size: &[f64]) -> (Vec<u32>, Vec<(usize, f64, f64)>) {
+    let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
+        std::collections::HashMap::new();
+    let mut classes: Vec<(usize, f64, f64)> = Vec::new();
+    let class = (0..model.len())
+        .map(|i| {
+            let key = (
+                model.nodes.material[i],
+                size[i].to_bits(),
+                model.nodes.volume[i].to_bits(),
+            );
+            *seen.entry(key).or_insert_with(|| {
+                classes.push((
+                    model.nodes.material[i] as usize,
+                    size[i],
+                    model.nodes.volume[i],
+                ));
+                (classes.len() - 1) as u32
             })
-            .collect();
+        })
+        .collect();
+    (class, classes)
+}
+
+impl VdwForce {
+    /// The term for a model: per material pair parameters from `params`
+    /// ([`VdwParams`] or anything that converts into them: the scene's
+    /// `&VdwSpec`), defaults for the rest (Hamaker: the given one, CNT–CNT
+    /// 0.47 aJ, CNT–other the geometric mean).
+    pub fn new(params: impl Into<VdwParams>, model: &Model) -> VdwForce {
+        let params: VdwParams = params.into();
         let mut v = VdwForce {
             list: ListSpec {
                 cutoff: 0.0,
-                skin: spec.skin_nm,
+                skin: params.skin_nm,
             },
-            shift: spec.shift,
-            cap_factor: spec.cap_factor,
-            cutoff_factor: spec.cutoff_factor,
-            same_body: spec.same_body,
-            nmat,
-            pairs,
-            size,
+            shift: params.shift,
+            cap_factor: params.cap_factor,
+            cutoff_factor: params.cutoff_factor,
+            same_body: params.same_body,
+            nmat: model.materials.len(),
+            pairs: material_pairs(&params, model),
+            size: node_sizes(model),
             class: Vec::new(),
             class_table: None,
             sigma_min: f64::INFINITY,
         };
-        // Node classes by (material, size, volume), numbered in node order.
-        let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
-            std::collections::HashMap::new();
-        let mut classes: Vec<(usize, f64, f64)> = Vec::new();
-        v.class = (0..model.len())
-            .map(|i| {
-                let key = (
-                    model.nodes.material[i],
-                    v.size[i].to_bits(),
-                    model.nodes.volume[i].to_bits(),
-                );
-                *seen.entry(key).or_insert_with(|| {
-                    classes.push((
-                        model.nodes.material[i] as usize,
-                        v.size[i],
-                        model.nodes.volume[i],
-                    ));
-                    (classes.len() - 1) as u32
-                })
-            })
-            .collect();
-        if classes.len() <= MAX_CLASSES {
-            let nc = classes.len();
-            let mut t = Vec::with_capacity(nc * nc);
-            for a in &classes {
-                for b in &classes {
-                    t.push(v.params(a.0, b.0, a.1, b.1, a.2, b.2));
-                }
-            }
-            v.class_table = Some((nc, t));
+        let (class, classes) = node_classes(model, &v.size);
+        v.class = class;
+        v.class_table = v.class_pair_table(&classes);
+        (v.list.cutoff, v.sigma_min) = v.reach(model);
+        v
+    }
+
+    /// The (ε, σ, r_c) table of every pair of node classes, when there
+    /// are at most [`MAX_CLASSES`] classes.
+    fn class_pair_table(&self, classes: &[(usize, f64, f64)]) -> Option<ClassTable> {
+        if classes.len() > MAX_CLASSES {
+            return None;
         }
-        // The list cutoff: the largest pair cutoff over node sizes present.
+        let nc = classes.len();
+        let mut t = Vec::with_capacity(nc * nc);
+        for a in classes {
+            for b in classes {
+                t.push(self.params(a.0, b.0, a.1, b.1, a.2, b.2));
+            }
+        }
+        Some((nc, t))
+    }
+
+    /// (the list cutoff, the smallest σ): the largest pair cutoff and the
+    /// smallest σ over the (material, node size) pairs present.
+    fn reach(&self, model: &Model) -> (f64, f64) {
         let mut cut: f64 = 0.0;
+        let mut sigma_min = f64::INFINITY;
         let sizes: Vec<(usize, f64)> = {
             let mut s: Vec<(usize, f64)> = (0..model.len())
-                .map(|i| (model.nodes.material[i] as usize, v.size[i]))
+                .map(|i| (model.nodes.material[i] as usize, self.size[i]))
                 .collect();
             s.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
             s.dedup();
@@ -234,13 +299,12 @@ impl VdwForce {
         };
         for &(ma, sa) in &sizes {
             for &(mb, sb) in &sizes {
-                let (_, sigma, rc) = v.params(ma, mb, sa, sb, 1.0, 1.0);
+                let (_, sigma, rc) = self.params(ma, mb, sa, sb, 1.0, 1.0);
                 cut = cut.max(rc);
-                v.sigma_min = v.sigma_min.min(sigma);
+                sigma_min = sigma_min.min(sigma);
             }
         }
-        v.list.cutoff = cut;
-        v
+        (cut, sigma_min)
     }
 
     /// (ε, σ, r_c) of a node pair: materials, sizes (nm) and volumes (nm³).
@@ -318,34 +382,25 @@ impl ForceTerm for VdwForce {
     /// r_cap)) clamped at 0 (U'' falls with r up to the inflection point
     /// and is zero below the cap), over V_i.
     fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
-        let list = &pairs.list;
-        if list.rows() != pos.len() {
-            return;
-        }
         let skin = pairs.skin;
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
         let this = self;
         let vol = &model.nodes.volume;
-        super::gather_scalar(k, |i| {
-            let mut sum = 0.0;
-            for &j in list.row(i) {
-                let j = j as usize;
-                if exclude_same && body[i] == body[j] {
-                    continue;
-                }
-                let (eps, sigma, rc) = this.pair_params(i, j, model);
-                let r_near = (pos[j] - pos[i]).norm() - skin;
-                if r_near >= rc {
-                    continue;
-                }
-                let r_cap = this.cap_factor * sigma;
-                if r_cap >= rc {
-                    continue;
-                }
-                sum += lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0) / vol[i];
+        add_over_pairs(pairs, pos, k, |i, j| {
+            if exclude_same && body[i] == body[j] {
+                return 0.0;
             }
-            sum
+            let (eps, sigma, rc) = this.pair_params(i, j, model);
+            let r_near = (pos[j] - pos[i]).norm() - skin;
+            if r_near >= rc {
+                return 0.0;
+            }
+            let r_cap = this.cap_factor * sigma;
+            if r_cap >= rc {
+                return 0.0;
+            }
+            lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0) / vol[i]
         });
     }
 

@@ -1,0 +1,67 @@
+//! The force terms a scene asks for, and the one place where the scene's
+//! `[contact]` and `[vdw]` tables become the physics layer's parameters
+//! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
+
+use crate::forces::{
+    BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams, VdwParams,
+};
+use crate::model::Model;
+use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
+
+impl From<&ContactSpec> for ContactParams {
+    fn from(spec: &ContactSpec) -> ContactParams {
+        ContactParams {
+            form: spec.form,
+            range_nm: spec.range_nm,
+            lattice_constant_nm: spec.lattice_constant_nm,
+            skin_nm: spec.skin_nm,
+        }
+    }
+}
+
+impl From<&VdwPairSpec> for VdwPairParams {
+    fn from(spec: &VdwPairSpec) -> VdwPairParams {
+        VdwPairParams {
+            materials: spec.materials.clone(),
+            hamaker_aj: spec.hamaker_aj,
+            epsilon_aj: spec.epsilon_aj,
+            sigma_nm: spec.sigma_nm,
+            cutoff_nm: spec.cutoff_nm,
+        }
+    }
+}
+
+impl From<&VdwSpec> for VdwParams {
+    fn from(spec: &VdwSpec) -> VdwParams {
+        VdwParams {
+            hamaker_aj: spec.hamaker_aj,
+            cutoff_factor: spec.cutoff_factor,
+            shift: spec.shift,
+            cap_factor: spec.cap_factor,
+            same_body: spec.same_body,
+            skin_nm: spec.skin_nm,
+            pairs: spec.pairs.iter().map(VdwPairParams::from).collect(),
+        }
+    }
+}
+
+/// The terms of `scene` on `model`, in evaluation order: bonds, then
+/// contact and van der Waals when the scene turns them on. Only these are
+/// built: a term that is off costs nothing (no list, no pass over the
+/// nodes). Turns on the model's broken-pair separation history when a
+/// term reads it (the fiber form of contact, van der Waals).
+pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn ForceTerm>> {
+    let contact = scene.contact.as_ref().filter(|c| c.enabled);
+    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
+    if contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some() {
+        model.track_separation();
+    }
+    let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
+    if let Some(c) = contact {
+        terms.push(Box::new(ContactForce::new(c, model)));
+    }
+    if let Some(v) = vdw {
+        terms.push(Box::new(VdwForce::new(v, model)));
+    }
+    terms
+}
