@@ -31,13 +31,26 @@ pub fn apply(table: &mut Table, spec: &str) -> Result<()> {
 }
 
 fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
+    let (path, value) = parse_override(spec)?;
+    let keys: Vec<&str> = path.split('.').collect();
+    if keys.len() > 1 && OPTIONAL_TABLES.contains(&keys[0]) {
+        if let Value::Table(t) = &mut *root {
+            t.entry(keys[0])
+                .or_insert_with(|| Value::Table(Table::new()));
+        }
+    }
+    set_path(root, &keys, value, spec)
+}
+
+/// The dotted key path and the value of `key.path=value`, refusing a
+/// malformed path, an integer literal beyond 64 bits and `extends`.
+fn parse_override(spec: &str) -> Result<(String, Value)> {
     let (path, raw) = spec
         .split_once('=')
         .ok_or_else(|| Error::Override(spec.into(), "expected key.path=value".into()))?;
     // `families[1].count` is `families.1.count`.
     let path = dotted(path.trim())
         .ok_or_else(|| Error::Override(spec.into(), format!("bad key path `{}`", path.trim())))?;
-    let path = path.as_str();
     if path.is_empty() || path.split('.').any(str::is_empty) {
         return Err(Error::Override(
             spec.into(),
@@ -48,25 +61,24 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
     if let Value::String(v) = &value {
         if is_integer_literal(v) {
             return Err(Error::invalid(
-                spec.split_once('=').map_or(path, |p| p.0.trim()),
+                spec.split_once('=').map_or(path.as_str(), |p| p.0.trim()),
                 v,
                 super::INTEGER_RANGE,
             ));
         }
     }
-    let keys: Vec<&str> = path.split('.').collect();
-    if keys[0] == "extends" {
+    if path.split('.').next() == Some("extends") {
         return Err(Error::Override(
             spec.into(),
             "`extends` cannot be overridden (the base scene is read before any --set applies): edit the scene file".into(),
         ));
     }
-    if keys.len() > 1 && OPTIONAL_TABLES.contains(&keys[0]) {
-        if let Value::Table(t) = &mut *root {
-            t.entry(keys[0])
-                .or_insert_with(|| Value::Table(Table::new()));
-        }
-    }
+    Ok((path, value))
+}
+
+/// Walks `keys` from `root` through tables and array indices and sets the
+/// last one to `value` (a table key may be new; an index must exist).
+fn set_path(root: &mut Value, keys: &[&str], value: Value, spec: &str) -> Result<()> {
     let mut cur = root;
     for (depth, key) in keys.iter().enumerate() {
         let last = depth + 1 == keys.len();
@@ -82,19 +94,7 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
                 })?
             }
             Value::Array(a) => {
-                let len = a.len();
-                let i: usize = key.parse().map_err(|_| {
-                    Error::Override(
-                        spec.into(),
-                        format!("`{here}` is an array: `{key}` is not an index"),
-                    )
-                })?;
-                let slot = a.get_mut(i).ok_or_else(|| {
-                    Error::Override(
-                        spec.into(),
-                        format!("index {i} out of range for `{here}` (length {len})"),
-                    )
-                })?;
+                let slot = element(a, key, &here, spec)?;
                 if last {
                     *slot = value;
                     return Ok(());
@@ -110,6 +110,23 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
         };
     }
     Ok(())
+}
+
+/// The element of array `a` (at path `here`) that `key` indexes.
+fn element<'a>(a: &'a mut [Value], key: &str, here: &str, spec: &str) -> Result<&'a mut Value> {
+    let len = a.len();
+    let i: usize = key.parse().map_err(|_| {
+        Error::Override(
+            spec.into(),
+            format!("`{here}` is an array: `{key}` is not an index"),
+        )
+    })?;
+    a.get_mut(i).ok_or_else(|| {
+        Error::Override(
+            spec.into(),
+            format!("index {i} out of range for `{here}` (length {len})"),
+        )
+    })
 }
 
 fn display_path(p: &str) -> String {
