@@ -14,6 +14,10 @@ use std::path::{Path, PathBuf};
 /// What a drawing closure returns (plotters' errors are boxed).
 pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
+/// A drawing area of a PNG being drawn (the whole picture or a panel).
+pub(crate) type Area<'a> =
+    plotters::prelude::DrawingArea<plotters::prelude::BitMapBackend<'a>, plotters::coord::Shift>;
+
 /// Writes a PNG atomically: `draw` renders into `*.tmp.png`, which is
 /// renamed to `path` on success and removed on failure (an
 /// [`Error::Output`] naming `path`).

@@ -51,10 +51,6 @@ impl Frame {
 
     /// Parses the text of a frame file (`path` is for messages).
     pub fn parse(path: &Path, text: &str) -> Result<Frame> {
-        let mut f = Frame {
-            path: path.to_path_buf(),
-            ..Frame::default()
-        };
         let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l));
         let mut next = |what: &str| -> Result<(usize, &str)> {
             lines
@@ -66,163 +62,228 @@ impl Frame {
             return Err(bad(path, 1, "not a VTK file"));
         }
         let (ln, title) = next("the title")?;
-        // "perinet frame step N t = T ns"
-        let w: Vec<&str> = title.split_whitespace().collect();
-        match w.as_slice() {
-            ["perinet", "frame", "step", s, "t", "=", t, "ns"] => {
-                f.step = s
-                    .parse()
-                    .map_err(|_| bad(path, ln, format!("step `{s}` is not a count")))?;
-                f.time_ns = t
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|t| t.is_finite())
-                    .ok_or_else(|| bad(path, ln, format!("time `{t}` is not a number")))?;
-            }
-            _ => {
-                return Err(bad(
-                    path,
-                    ln,
-                    format!("`{title}` is not a perinet frame title"),
-                ))
-            }
-        }
-        let mut n: Option<usize> = None;
-        let mut field: Option<String> = None;
-        let mut want = 0usize;
-        let mut vec3: Vec<[f64; 3]> = Vec::new();
-        let mut scal: Vec<f64> = Vec::new();
-        // The section being read: points, lines, or a named scalar.
-        #[derive(PartialEq)]
-        enum Sec {
-            None,
-            Points,
-            Lines,
-            Vectors,
-            Scalars,
-        }
-        let mut sec = Sec::None;
-        let finish = |f: &mut Frame, name: &str, v: &mut Vec<f64>| {
-            let v = std::mem::take(v);
-            match name {
-                "damage" => f.damage = v,
-                "log10_strain_energy_density" => f.log_sed = v,
-                "fiber" => f.body = v.iter().map(|x| *x as i64).collect(),
-                "material" => f.material = v.iter().map(|x| *x as i64).collect(),
-                _ => {}
-            }
+        let (step, time_ns) = parse_title(path, ln, title)?;
+        let mut r = FrameReader {
+            path,
+            text_len: text.len(),
+            f: Frame {
+                path: path.to_path_buf(),
+                step,
+                time_ns,
+                ..Frame::default()
+            },
+            n: None,
+            field: None,
+            want: 0,
+            scal: Vec::new(),
+            sec: Sec::None,
         };
         for (ln, l) in lines {
             let l = l.trim();
             if l.is_empty() {
                 continue;
             }
-            if want == 0 {
-                if sec == Sec::Scalars {
-                    if let Some(name) = field.take() {
-                        finish(&mut f, &name, &mut scal);
-                    }
-                }
-                sec = Sec::None;
-                let w: Vec<&str> = l.split_whitespace().collect();
-                let count = |k: usize| -> Result<usize> {
-                    let v = w
-                        .get(k)
-                        .and_then(|s| s.parse::<usize>().ok())
-                        .ok_or_else(|| bad(path, ln, format!("`{l}`: no count")))?;
-                    // A count beyond the file's own length is corrupt.
-                    if v > text.len() {
-                        return Err(bad(path, ln, format!("count {v} exceeds the file")));
-                    }
-                    Ok(v)
-                };
-                match w[0] {
-                    "ASCII" | "DATASET" => {}
-                    "POINTS" => {
-                        let c = count(1)?;
-                        n = Some(c);
-                        want = c;
-                        sec = Sec::Points;
-                        f.pos.reserve(c);
-                    }
-                    "LINES" => {
-                        want = count(1)?;
-                        sec = Sec::Lines;
-                        f.lines.reserve(want);
-                    }
-                    "POINT_DATA" => {
-                        if Some(count(1)?) != n {
-                            return Err(bad(path, ln, "POINT_DATA count differs from POINTS"));
-                        }
-                    }
-                    "VECTORS" => {
-                        want = n.ok_or_else(|| bad(path, ln, "VECTORS before POINTS"))?;
-                        sec = Sec::Vectors;
-                        vec3.clear();
-                    }
-                    "SCALARS" => {
-                        want = n.ok_or_else(|| bad(path, ln, "SCALARS before POINTS"))?;
-                        field = w.get(1).map(|s| s.to_string());
-                        sec = Sec::Scalars;
-                        scal.clear();
-                    }
-                    "LOOKUP_TABLE" => {}
-                    _ => return Err(bad(path, ln, format!("unexpected `{l}`"))),
-                }
-                continue;
+            if r.want == 0 {
+                r.header(ln, l)?;
+            } else {
+                r.row(ln, l)?;
             }
-            if sec == Sec::Scalars && l.starts_with("LOOKUP_TABLE") {
-                continue;
+        }
+        r.finish()
+    }
+}
+
+/// The step and time of a frame's title line, "perinet frame step N t = T ns".
+fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f64)> {
+    let w: Vec<&str> = title.split_whitespace().collect();
+    match w.as_slice() {
+        ["perinet", "frame", "step", s, "t", "=", t, "ns"] => {
+            let step = s
+                .parse()
+                .map_err(|_| bad(path, ln, format!("step `{s}` is not a count")))?;
+            let time_ns = t
+                .parse::<f64>()
+                .ok()
+                .filter(|t| t.is_finite())
+                .ok_or_else(|| bad(path, ln, format!("time `{t}` is not a number")))?;
+            Ok((step, time_ns))
+        }
+        _ => Err(bad(
+            path,
+            ln,
+            format!("`{title}` is not a perinet frame title"),
+        )),
+    }
+}
+
+/// The section of a frame file being read: points, lines, or a named
+/// scalar.
+#[derive(PartialEq)]
+enum Sec {
+    None,
+    Points,
+    Lines,
+    Vectors,
+    Scalars,
+}
+
+/// [`Frame::parse`] between lines: the frame so far, the section being
+/// read and how many of its rows are still to come.
+struct FrameReader<'a> {
+    /// The file, for messages.
+    path: &'a Path,
+    /// The text's length: no count may exceed it.
+    text_len: usize,
+    /// The frame read so far.
+    f: Frame,
+    /// The POINTS count, once read.
+    n: Option<usize>,
+    /// The name of the scalar being read.
+    field: Option<String>,
+    /// Rows of the current section still to come.
+    want: usize,
+    /// The values of the scalar being read.
+    scal: Vec<f64>,
+    /// The section being read.
+    sec: Sec,
+}
+
+impl FrameReader<'_> {
+    /// Stores the scalar just read under its name (unknown names are
+    /// dropped).
+    fn finish_scalar(&mut self, name: &str) {
+        let v = std::mem::take(&mut self.scal);
+        let f = &mut self.f;
+        match name {
+            "damage" => f.damage = v,
+            "log10_strain_energy_density" => f.log_sed = v,
+            "fiber" => f.body = v.iter().map(|x| *x as i64).collect(),
+            "material" => f.material = v.iter().map(|x| *x as i64).collect(),
+            _ => {}
+        }
+    }
+
+    /// A line where no section wants rows: ends a scalar being read and
+    /// starts the section the line names.
+    fn header(&mut self, ln: usize, l: &str) -> Result<()> {
+        if self.sec == Sec::Scalars {
+            if let Some(name) = self.field.take() {
+                self.finish_scalar(&name);
             }
-            let nums = || -> Result<Vec<f64>> {
-                l.split_whitespace()
-                    .map(|s| {
-                        s.parse::<f64>()
-                            .map_err(|_| bad(path, ln, format!("`{s}` is not a number")))
-                    })
-                    .collect()
-            };
-            match sec {
-                Sec::Points | Sec::Vectors => {
-                    let v = nums()?;
-                    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-                        return Err(bad(path, ln, "expected three finite numbers"));
-                    }
-                    if sec == Sec::Points {
-                        f.pos.push([v[0], v[1], v[2]]);
-                    } else {
-                        vec3.push([v[0], v[1], v[2]]);
-                    }
-                }
-                Sec::Lines => {
-                    let v = nums()?;
-                    let np = f.pos.len() as f64;
-                    if v.len() != 3
-                        || v[0] != 2.0
-                        || !(0.0..np).contains(&v[1])
-                        || !(0.0..np).contains(&v[2])
-                    {
-                        return Err(bad(path, ln, "expected `2 i j` with node indices in range"));
-                    }
-                    f.lines.push((v[1] as u32, v[2] as u32));
-                }
-                Sec::Scalars => {
-                    let v = nums()?;
-                    if v.len() != 1 || v[0].is_nan() {
-                        return Err(bad(path, ln, "expected one number"));
-                    }
-                    scal.push(v[0]);
-                }
-                Sec::None => return Err(bad(path, ln, format!("unexpected `{l}`"))),
+        }
+        self.sec = Sec::None;
+        let (path, text_len) = (self.path, self.text_len);
+        let w: Vec<&str> = l.split_whitespace().collect();
+        let count = |k: usize| -> Result<usize> {
+            let v = w
+                .get(k)
+                .and_then(|s| s.parse::<usize>().ok())
+                .ok_or_else(|| bad(path, ln, format!("`{l}`: no count")))?;
+            // A count beyond the file's own length is corrupt.
+            if v > text_len {
+                return Err(bad(path, ln, format!("count {v} exceeds the file")));
             }
-            want -= 1;
+            Ok(v)
+        };
+        match w[0] {
+            "ASCII" | "DATASET" => {}
+            "POINTS" => {
+                let c = count(1)?;
+                self.n = Some(c);
+                self.want = c;
+                self.sec = Sec::Points;
+                self.f.pos.reserve(c);
+            }
+            "LINES" => {
+                self.want = count(1)?;
+                self.sec = Sec::Lines;
+                self.f.lines.reserve(self.want);
+            }
+            "POINT_DATA" => {
+                if Some(count(1)?) != self.n {
+                    return Err(bad(path, ln, "POINT_DATA count differs from POINTS"));
+                }
+            }
+            "VECTORS" => {
+                self.want = self
+                    .n
+                    .ok_or_else(|| bad(path, ln, "VECTORS before POINTS"))?;
+                self.sec = Sec::Vectors;
+            }
+            "SCALARS" => {
+                self.want = self
+                    .n
+                    .ok_or_else(|| bad(path, ln, "SCALARS before POINTS"))?;
+                self.field = w.get(1).map(|s| s.to_string());
+                self.sec = Sec::Scalars;
+                self.scal.clear();
+            }
+            "LOOKUP_TABLE" => {}
+            _ => return Err(bad(path, ln, format!("unexpected `{l}`"))),
         }
-        if want != 0 {
-            return Err(bad(path, 0, format!("file ends {want} rows short")));
+        Ok(())
+    }
+
+    /// A row of the current section (vectors are checked, not kept).
+    fn row(&mut self, ln: usize, l: &str) -> Result<()> {
+        if self.sec == Sec::Scalars && l.starts_with("LOOKUP_TABLE") {
+            return Ok(());
         }
-        if let Some(name) = field.take() {
-            finish(&mut f, &name, &mut scal);
+        let path = self.path;
+        let nums = || -> Result<Vec<f64>> {
+            l.split_whitespace()
+                .map(|s| {
+                    s.parse::<f64>()
+                        .map_err(|_| bad(path, ln, format!("`{s}` is not a number")))
+                })
+                .collect()
+        };
+        match self.sec {
+            Sec::Points | Sec::Vectors => {
+                let v = nums()?;
+                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                    return Err(bad(path, ln, "expected three finite numbers"));
+                }
+                if self.sec == Sec::Points {
+                    self.f.pos.push([v[0], v[1], v[2]]);
+                }
+            }
+            Sec::Lines => {
+                let v = nums()?;
+                let np = self.f.pos.len() as f64;
+                if v.len() != 3
+                    || v[0] != 2.0
+                    || !(0.0..np).contains(&v[1])
+                    || !(0.0..np).contains(&v[2])
+                {
+                    return Err(bad(path, ln, "expected `2 i j` with node indices in range"));
+                }
+                self.f.lines.push((v[1] as u32, v[2] as u32));
+            }
+            Sec::Scalars => {
+                let v = nums()?;
+                if v.len() != 1 || v[0].is_nan() {
+                    return Err(bad(path, ln, "expected one number"));
+                }
+                self.scal.push(v[0]);
+            }
+            Sec::None => return Err(bad(path, ln, format!("unexpected `{l}`"))),
         }
+        self.want -= 1;
+        Ok(())
+    }
+
+    /// The frame, once the text has ended: every section complete and
+    /// every point-data field there, one value a node.
+    fn finish(mut self) -> Result<Frame> {
+        let path = self.path;
+        if self.want != 0 {
+            return Err(bad(path, 0, format!("file ends {} rows short", self.want)));
+        }
+        if let Some(name) = self.field.take() {
+            self.finish_scalar(&name);
+        }
+        let f = self.f;
         let np = f.pos.len();
         for (name, len) in [
             ("damage", f.damage.len()),
@@ -503,44 +564,113 @@ pub(crate) fn scale_length(span: f64) -> f64 {
         .unwrap_or(p)
 }
 
-/// Draws one frame to `path` (atomically), with colour range `range` and
-/// projected extent `ext` (shared by frames that are to be compared).
-pub fn draw_frame(
-    path: &Path,
-    f: &Frame,
-    s: &Style,
-    range: (f64, f64),
-    ext: ((f64, f64), (f64, f64)),
-) -> Result<()> {
-    super::font::register();
-    super::write_png_atomic(path, |tmp| {
-        let (w, h) = s.size;
-        let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let font = super::font::FAMILY;
-        // Layout: title band on top, colour bar on the right.
+/// Draws a length scale: a bar of `len` nm (`scale` pixels a nm) from
+/// `(bx, by)` rightwards, labelled above in `font_size`; returns the bar's
+/// length in pixels.
+pub(crate) fn draw_scale_bar(
+    area: &super::Area,
+    len: f64,
+    scale: f64,
+    (bx, by): (i32, i32),
+    font_size: u32,
+) -> std::result::Result<i32, Box<dyn std::error::Error>> {
+    let lp = (len * scale).round() as i32;
+    area.draw(&PathElement::new(
+        vec![(bx, by), (bx + lp, by)],
+        BLACK.stroke_width(3),
+    ))?;
+    area.draw(&Text::new(
+        format!("{} nm", super::chart::short(len)),
+        (bx, by - 22),
+        (super::font::FAMILY, font_size).into_font().color(&BLACK),
+    ))?;
+    Ok(lp)
+}
+
+/// The layout of a frame picture (title band on top, colour bar on the
+/// right) and the map from projected nm to its pixels.
+struct Canvas {
+    /// Picture size, pixels.
+    w: i32,
+    h: i32,
+    /// Title band height, colour-bar band width, margin, pixels.
+    top: i32,
+    right: i32,
+    margin: i32,
+    /// Plot box size, pixels.
+    pw: i32,
+    ph: i32,
+    /// Pixels a nm.
+    scale: f64,
+    /// Centre of the extent, nm, and its pixel.
+    cx: f64,
+    cy: f64,
+    ox: i32,
+    oy: i32,
+}
+
+impl Canvas {
+    fn new((w, h): (u32, u32), ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) -> Canvas {
         let (top, right, margin) = (56i32, 130i32, 20i32);
         let (pw, ph) = (w as i32 - right - 2 * margin, h as i32 - top - 2 * margin);
-        let ((x0, x1), (y0, y1)) = ext;
-        let scale = (pw as f64 / (x1 - x0)).min(ph as f64 / (y1 - y0));
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let (ox, oy) = (margin + pw / 2, top + margin + ph / 2);
-        let px = |(x, y): (f64, f64)| {
-            (
-                ox + ((x - cx) * scale).round() as i32,
-                oy - ((y - cy) * scale).round() as i32,
-            )
-        };
-        let inside = |(x, y): (i32, i32)| {
-            (margin..=margin + pw).contains(&x) && (top + margin..=top + margin + ph).contains(&y)
-        };
-        let keep = kept(f, s);
-        let (lo, hi) = range;
-        let norm = |v: f64| (v - lo) / (hi - lo);
-        let body_palette = super::chart::PALETTE;
-        // Intact bonds: with a cut (a volume seen through its cut face),
-        // far to near (painter's order), so that what lies in the cut
-        // plane is on top; otherwise by value, so the hot ones show.
+        Canvas {
+            w: w as i32,
+            h: h as i32,
+            top,
+            right,
+            margin,
+            pw,
+            ph,
+            scale: (pw as f64 / (x1 - x0)).min(ph as f64 / (y1 - y0)),
+            cx: 0.5 * (x0 + x1),
+            cy: 0.5 * (y0 + y1),
+            ox: margin + pw / 2,
+            oy: top + margin + ph / 2,
+        }
+    }
+
+    /// The pixel of a projected point.
+    fn px(&self, (x, y): (f64, f64)) -> (i32, i32) {
+        (
+            self.ox + ((x - self.cx) * self.scale).round() as i32,
+            self.oy - ((y - self.cy) * self.scale).round() as i32,
+        )
+    }
+
+    /// Whether a pixel lies in the plot box.
+    fn inside(&self, (x, y): (i32, i32)) -> bool {
+        let (m, t) = (self.margin, self.top);
+        (m..=m + self.pw).contains(&x) && (t + m..=t + m + self.ph).contains(&y)
+    }
+}
+
+/// One frame being drawn: the picture, its layout, the frame and style,
+/// the nodes the cut keeps and the colour range.
+struct Painter<'a, 'b> {
+    root: &'a super::Area<'b>,
+    c: Canvas,
+    f: &'a Frame,
+    s: &'a Style,
+    keep: Vec<bool>,
+    range: (f64, f64),
+}
+
+impl Painter<'_, '_> {
+    /// The colour of value `v` (or, coloured by body, of body `body`).
+    fn colour(&self, v: f64, body: i64) -> RGBColor {
+        let (lo, hi) = self.range;
+        match self.s.color {
+            ColorBy::Body => super::chart::PALETTE[(body.rem_euclid(8)) as usize],
+            _ => viridis((v - lo) / (hi - lo)),
+        }
+    }
+
+    /// Draws the intact bonds between kept nodes: with a cut (a volume
+    /// seen through its cut face), far to near (painter's order), so that
+    /// what lies in the cut plane is on top; otherwise by value, so the hot
+    /// ones show.
+    fn bonds(&self) -> super::DrawResult {
+        let (f, s, c, keep) = (self.f, self.s, &self.c, &self.keep);
         let mut segs: Vec<(f64, f64, u32, u32)> = f
             .lines
             .iter()
@@ -558,39 +688,47 @@ pub fn draw_frame(
             segs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
         }
         for (v, _, i, j) in &segs {
-            let col = match s.color {
-                ColorBy::Body => body_palette[(f.body[*i as usize].rem_euclid(8)) as usize],
-                _ => viridis(norm(*v)),
-            };
+            let col = self.colour(*v, f.body[*i as usize]);
             let (a, b) = (
-                px(s.view.project(&f.pos[*i as usize])),
-                px(s.view.project(&f.pos[*j as usize])),
+                c.px(s.view.project(&f.pos[*i as usize])),
+                c.px(s.view.project(&f.pos[*j as usize])),
             );
-            if inside(a) && inside(b) {
-                root.draw(&PathElement::new(vec![a, b], col.stroke_width(1)))?;
+            if c.inside(a) && c.inside(b) {
+                self.root
+                    .draw(&PathElement::new(vec![a, b], col.stroke_width(1)))?;
             }
         }
-        // Nodes left with no intact bond (free fragments of one node).
+        Ok(())
+    }
+
+    /// Draws the kept nodes left with no intact bond (free fragments of
+    /// one node) as dots.
+    fn lone_nodes(&self) -> super::DrawResult {
+        let f = self.f;
         let mut has = vec![false; f.pos.len()];
         for (i, j) in &f.lines {
             has[*i as usize] = true;
             has[*j as usize] = true;
         }
-        for i in (0..f.pos.len()).filter(|&i| keep[i] && !has[i]) {
-            let col = match s.color {
-                ColorBy::Body => body_palette[(f.body[i].rem_euclid(8)) as usize],
-                _ => viridis(norm(value(f, s.color, i))),
-            };
-            let c = px(s.view.project(&f.pos[i]));
-            if inside(c) {
-                root.draw(&Circle::new(c, 1, col.filled()))?;
+        for i in (0..f.pos.len()).filter(|&i| self.keep[i] && !has[i]) {
+            let col = self.colour(value(f, self.s.color, i), f.body[i]);
+            let p = self.c.px(self.s.view.project(&f.pos[i]));
+            if self.c.inside(p) {
+                self.root.draw(&Circle::new(p, 1, col.filled()))?;
             }
         }
-        // Title and time stamp.
+        Ok(())
+    }
+
+    /// Draws the title, the time stamp line, the length scale (bottom
+    /// left, about a fifth of `x_span` nm) and the view's name.
+    fn captions(&self, x_span: f64) -> super::DrawResult {
+        let (root, c, f, s) = (self.root, &self.c, self.f, self.s);
+        let font = super::font::FAMILY;
         let broken: usize = f.damage.iter().filter(|d| **d > 0.0).count();
         root.draw(&Text::new(
             s.title.clone(),
-            (margin, 10),
+            (c.margin, 10),
             (font, 22).into_font().color(&BLACK),
         ))?;
         root.draw(&Text::new(
@@ -602,22 +740,11 @@ pub fn draw_frame(
                 f.lines.len(),
                 broken
             ),
-            (margin, 36),
+            (c.margin, 36),
             (font, 15).into_font().color(&RGBColor(60, 60, 60)),
         ))?;
-        // Length scale, bottom left.
-        let len = scale_length(x1 - x0);
-        let lp = (len * scale).round() as i32;
-        let (bx, by) = (margin + 10, h as i32 - margin - 6);
-        root.draw(&PathElement::new(
-            vec![(bx, by), (bx + lp, by)],
-            BLACK.stroke_width(3),
-        ))?;
-        root.draw(&Text::new(
-            format!("{} nm", super::chart::short(len)),
-            (bx, by - 22),
-            (font, 15).into_font().color(&BLACK),
-        ))?;
+        let (bx, by) = (c.margin + 10, c.h - c.margin - 6);
+        let lp = draw_scale_bar(root, scale_length(x_span), c.scale, (bx, by), 15)?;
         let view = match s.view {
             View::Top => "view: top (x right, y up)",
             View::Side => "view: side (x right, z up)",
@@ -628,58 +755,95 @@ pub fn draw_frame(
             (bx + lp + 16, by - 8),
             (font, 13).into_font().color(&RGBColor(90, 90, 90)),
         ))?;
-        // Colour bar (or the body legend).
-        let (bx0, bx1) = (w as i32 - right + 10, w as i32 - right + 34);
-        let (bt, bb) = (top + margin + 20, h as i32 - margin - 40);
+        Ok(())
+    }
+
+    /// Draws the colour bar on the right, with its ticks and name (or,
+    /// coloured by body, the legend's heading).
+    fn colour_bar(&self) -> super::DrawResult {
+        let (root, c, s, (lo, hi)) = (self.root, &self.c, self.s, self.range);
+        let font = super::font::FAMILY;
+        let (bx0, bx1) = (c.w - c.right + 10, c.w - c.right + 34);
+        let (bt, bb) = (c.top + c.margin + 20, c.h - c.margin - 40);
         if s.color == ColorBy::Body {
             root.draw(&Text::new(
                 "colour: body".to_string(),
-                (bx0, top + margin),
+                (bx0, c.top + c.margin),
                 (font, 14).into_font().color(&BLACK),
             ))?;
-        } else {
-            for y in bt..=bb {
-                let t = (bb - y) as f64 / (bb - bt) as f64;
-                root.draw(&PathElement::new(vec![(bx0, y), (bx1, y)], viridis(t)))?;
-            }
-            root.draw(&Rectangle::new(
-                [(bx0, bt), (bx1, bb)],
-                BLACK.stroke_width(1),
-            ))?;
-            // One tick a decade when the range is whole decades, else 5.
-            let span = hi - lo;
-            let ticks = if (span - span.round()).abs() < 1e-9 && (2.0..=10.0).contains(&span) {
-                span.round() as i32
-            } else {
-                5
-            };
-            for k in 0..=ticks {
-                let v = lo + (hi - lo) * k as f64 / ticks as f64;
-                let y = bb - (bb - bt) * k / ticks;
-                root.draw(&PathElement::new(vec![(bx1, y), (bx1 + 5, y)], BLACK))?;
-                let label = match s.color {
-                    ColorBy::LogStrainEnergy if ticks as f64 == span => format!("{v:.0}"),
-                    ColorBy::LogStrainEnergy => format!("{v:.1}"),
-                    _ => format!("{v:.2}"),
-                };
-                root.draw(&Text::new(
-                    label,
-                    (bx1 + 8, y - 7),
-                    (font, 13).into_font().color(&BLACK),
-                ))?;
-            }
-            let name = match s.color {
-                ColorBy::LogStrainEnergy => "log10 strain energy\ndensity (GPa)",
-                _ => "damage",
-            };
-            for (k, l) in name.lines().enumerate() {
-                root.draw(&Text::new(
-                    l.to_string(),
-                    (bx0 - 12, top + margin - 22 + 16 * k as i32),
-                    (font, 13).into_font().color(&BLACK),
-                ))?;
-            }
+            return Ok(());
         }
+        for y in bt..=bb {
+            let t = (bb - y) as f64 / (bb - bt) as f64;
+            root.draw(&PathElement::new(vec![(bx0, y), (bx1, y)], viridis(t)))?;
+        }
+        root.draw(&Rectangle::new(
+            [(bx0, bt), (bx1, bb)],
+            BLACK.stroke_width(1),
+        ))?;
+        // One tick a decade when the range is whole decades, else 5.
+        let span = hi - lo;
+        let ticks = if (span - span.round()).abs() < 1e-9 && (2.0..=10.0).contains(&span) {
+            span.round() as i32
+        } else {
+            5
+        };
+        for k in 0..=ticks {
+            let v = lo + (hi - lo) * k as f64 / ticks as f64;
+            let y = bb - (bb - bt) * k / ticks;
+            root.draw(&PathElement::new(vec![(bx1, y), (bx1 + 5, y)], BLACK))?;
+            let label = match s.color {
+                ColorBy::LogStrainEnergy if ticks as f64 == span => format!("{v:.0}"),
+                ColorBy::LogStrainEnergy => format!("{v:.1}"),
+                _ => format!("{v:.2}"),
+            };
+            root.draw(&Text::new(
+                label,
+                (bx1 + 8, y - 7),
+                (font, 13).into_font().color(&BLACK),
+            ))?;
+        }
+        let name = match s.color {
+            ColorBy::LogStrainEnergy => "log10 strain energy\ndensity (GPa)",
+            _ => "damage",
+        };
+        for (k, l) in name.lines().enumerate() {
+            root.draw(&Text::new(
+                l.to_string(),
+                (bx0 - 12, c.top + c.margin - 22 + 16 * k as i32),
+                (font, 13).into_font().color(&BLACK),
+            ))?;
+        }
+        Ok(())
+    }
+}
+
+/// Draws one frame to `path` (atomically), with colour range `range` and
+/// projected extent `ext` (shared by frames that are to be compared).
+pub fn draw_frame(
+    path: &Path,
+    f: &Frame,
+    s: &Style,
+    range: (f64, f64),
+    ext: ((f64, f64), (f64, f64)),
+) -> Result<()> {
+    super::font::register();
+    super::write_png_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, s.size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let p = Painter {
+            root: &root,
+            c: Canvas::new(s.size, ext),
+            f,
+            s,
+            keep: kept(f, s),
+            range,
+        };
+        p.bonds()?;
+        p.lone_nodes()?;
+        let ((x0, x1), _) = ext;
+        p.captions(x1 - x0)?;
+        p.colour_bar()?;
         root.present()?;
         Ok(())
     })
