@@ -2,7 +2,7 @@
 
 use super::write_atomic;
 use crate::error::Result;
-use crate::network::{BodyKind, Network};
+use crate::network::{Body, BodyKind, Network};
 use std::path::Path;
 
 /// Writes `nodes.csv`: `id,fiber,family,material,x,y,z,volume` (id from 1;
@@ -30,6 +30,35 @@ pub fn write_nodes_csv(path: &Path, net: &Network) -> Result<()> {
     })
 }
 
+/// The polylines of CNT body `b` (node indices): each ring closed (its
+/// first node again at the end), then, with two rings or more, one line
+/// along the axis per position on the ring. Rings are stored
+/// consecutively, `nodes_per_ring` nodes each (a body without it is one
+/// ring).
+pub(crate) fn cnt_polylines(net: &Network, b: &Body) -> (Vec<Vec<usize>>, Vec<Vec<usize>>) {
+    let ring = net.groups[b.group as usize]
+        .nodes_per_ring
+        .unwrap_or(b.len)
+        .max(1);
+    let rings = b.len / ring;
+    let closed = (0..rings)
+        .map(|k| {
+            let s = b.start + k * ring;
+            let mut l: Vec<usize> = (s..s + ring).collect();
+            l.push(s);
+            l
+        })
+        .collect();
+    let axes = if rings >= 2 {
+        (0..ring)
+            .map(|j| (0..rings).map(|k| b.start + k * ring + j).collect())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (closed, axes)
+}
+
 /// Writes `fibers.vtk`: legacy ASCII VTK polydata, one polyline per fiber,
 /// a closed polyline per CNT ring and one along the axis per ring position,
 /// with point data `fiber`, `family`, `material`. ParaView reads it.
@@ -44,23 +73,9 @@ pub fn write_fibers_vtk(path: &Path, net: &Network) -> Result<()> {
             }
             BodyKind::Solid => {} // points only
             BodyKind::Cnt => {
-                // Rings are stored consecutively.
-                let ring = net.groups[b.group as usize]
-                    .nodes_per_ring
-                    .unwrap_or(b.len)
-                    .max(1);
-                let rings = b.len / ring;
-                for k in 0..rings {
-                    let s = b.start + k * ring;
-                    let mut l: Vec<usize> = (s..s + ring).collect();
-                    l.push(s);
-                    lines.push(l);
-                }
-                if rings >= 2 {
-                    for j in 0..ring {
-                        lines.push((0..rings).map(|k| b.start + k * ring + j).collect());
-                    }
-                }
+                let (rings, axes) = cnt_polylines(net, b);
+                lines.extend(rings);
+                lines.extend(axes);
             }
         }
     }

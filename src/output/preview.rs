@@ -1,13 +1,16 @@
 //! A PNG preview of a network in the style of the paper's figures 1 and 2:
 //! fibers as lines, in two orthographic views (top, looking down z, and an
-//! oblique view), coloured by family; CNTs in dark grey.
+//! oblique view), coloured by family; CNTs in blue.
 
+use super::network_files::cnt_polylines;
 use crate::error::Result;
-use crate::geometry::Vec3;
 use crate::network::{BodyKind, Network};
+use crate::viz::render::{draw_scale_bar, scale_length, View};
+use crate::viz::{Area, DrawResult};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The colours of the fiber families, in family order (cycled).
 const PALETTE: [RGBColor; 6] = [
     RGBColor(20, 20, 20),
     RGBColor(200, 40, 40),
@@ -17,34 +20,22 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(120, 40, 160),
 ];
 
-/// A view: projects a point to 2-D (right, up).
-type View = fn(&Vec3) -> (f64, f64);
-
-fn top(p: &Vec3) -> (f64, f64) {
-    (p.x, p.y)
-}
-
-fn oblique(p: &Vec3) -> (f64, f64) {
-    // Rotate 35° about z, then tilt the view 60° from the z axis.
-    let (s, c) = 35f64.to_radians().sin_cos();
-    let (x, y) = (c * p.x - s * p.y, s * p.x + c * p.y);
-    let (ts, tc) = 60f64.to_radians().sin_cos();
-    (x, y * tc + p.z * ts)
-}
+/// The colour of the CNTs.
+const CNT_COLOR: RGBColor = RGBColor(0, 110, 200);
 
 /// Writes the preview to `path` (rendered to `*.tmp.png`, then renamed).
 pub fn write_preview_png(path: &Path, net: &Network) -> Result<()> {
     crate::viz::write_png_atomic(path, |tmp| render(tmp, net))
 }
 
-fn render(tmp: &Path, net: &Network) -> std::result::Result<(), Box<dyn std::error::Error>> {
+fn render(tmp: &Path, net: &Network) -> DrawResult {
     let (w, h) = (1600u32, 800u32);
     let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(w / 2);
     for (area, view, name) in [
-        (left, top as View, "top view (x right, y up)"),
-        (right, oblique as View, "oblique view"),
+        (left, View::Top, "top view (x right, y up)"),
+        (right, View::Iso, "oblique view"),
     ] {
         draw_view(&area, net, view, name)?;
     }
@@ -52,43 +43,82 @@ fn render(tmp: &Path, net: &Network) -> std::result::Result<(), Box<dyn std::err
     Ok(())
 }
 
-fn draw_view(
-    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
-    net: &Network,
-    view: View,
-    name: &str,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
+/// The map from projected nm to a panel's pixels: the points centred, their
+/// larger span filling the panel less a margin.
+struct Fit {
+    /// Panel size, pixels.
+    pw: u32,
+    ph: u32,
+    /// The larger of the points' two spans, nm.
+    span: f64,
+    /// Pixels a nm.
+    scale: f64,
+    /// Centre of the points' extent, nm.
+    cx: f64,
+    cy: f64,
+}
+
+impl Fit {
+    fn new(pts: &[(f64, f64)], (pw, ph): (u32, u32)) -> Fit {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for &(x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        let margin = 60.0;
+        let span = (x1 - x0).max(y1 - y0).max(1e-9);
+        Fit {
+            pw,
+            ph,
+            span,
+            scale: ((pw as f64 - 2.0 * margin).min(ph as f64 - 2.0 * margin)) / span,
+            cx: (x0 + x1) / 2.0,
+            cy: (y0 + y1) / 2.0,
+        }
+    }
+
+    /// The pixel of a projected point.
+    fn px(&self, (x, y): (f64, f64)) -> (i32, i32) {
+        (
+            (self.pw as f64 / 2.0 + (x - self.cx) * self.scale).round() as i32,
+            (self.ph as f64 / 2.0 - (y - self.cy) * self.scale).round() as i32,
+        )
+    }
+}
+
+/// Draws one view of the network into `area`: a frame, the fibers, the
+/// CNTs on top, the title with the legend of the families, and a length
+/// scale.
+fn draw_view(area: &Area, net: &Network, view: View, name: &str) -> DrawResult {
     crate::viz::font::register();
-    let font = crate::viz::font::FAMILY;
-    let pts: Vec<(f64, f64)> = net.nodes.position.iter().map(view).collect();
+    let pts: Vec<(f64, f64)> = net
+        .nodes
+        .position
+        .iter()
+        .map(|p| view.project(&[p.x, p.y, p.z]))
+        .collect();
     if pts.is_empty() {
         return Ok(());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in &pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    let (pw, ph) = area.dim_in_pixel();
-    let margin = 60.0;
-    let span = (x1 - x0).max(y1 - y0).max(1e-9);
-    let scale = ((pw as f64 - 2.0 * margin).min(ph as f64 - 2.0 * margin)) / span;
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let px = |(x, y): (f64, f64)| -> (i32, i32) {
-        (
-            (pw as f64 / 2.0 + (x - cx) * scale).round() as i32,
-            (ph as f64 / 2.0 - (y - cy) * scale).round() as i32,
-        )
-    };
+    let fit = Fit::new(&pts, area.dim_in_pixel());
     area.draw(&Rectangle::new(
-        [(1, 1), (pw as i32 - 2, ph as i32 - 2)],
+        [(1, 1), (fit.pw as i32 - 2, fit.ph as i32 - 2)],
         RGBColor(200, 200, 200),
     ))?;
-    // Fibers first, then CNTs on top (rings and axial lines, thicker).
+    draw_bodies(area, net, &pts, &fit)?;
+    draw_legend(area, net, name, pts.len())?;
+    let len = scale_length(fit.span);
+    draw_scale_bar(area, len, fit.scale, (14, fit.ph as i32 - 16), 14)?;
+    Ok(())
+}
+
+/// Draws the fibers (one polyline each, a dot for a one-node fiber), then
+/// the CNTs on top: their rings, thicker, and the lines along their axes.
+fn draw_bodies(area: &Area, net: &Network, pts: &[(f64, f64)], fit: &Fit) -> DrawResult {
     for b in net.bodies.iter().filter(|b| b.kind == BodyKind::Fiber) {
-        let pixels: Vec<(i32, i32)> = b.range().map(|i| px(pts[i])).collect();
+        let pixels: Vec<(i32, i32)> = b.range().map(|i| fit.px(pts[i])).collect();
         let color = PALETTE[b.group as usize % PALETTE.len()];
         if pixels.len() >= 2 {
             area.draw(&PathElement::new(pixels, color.stroke_width(1)))?;
@@ -96,37 +126,33 @@ fn draw_view(
             area.draw(&Circle::new(p, 1, color.filled()))?;
         }
     }
-    let cnt_color = RGBColor(0, 110, 200);
+    let pixels = |l: &[usize]| -> Vec<(i32, i32)> { l.iter().map(|&i| fit.px(pts[i])).collect() };
     for b in net.bodies.iter().filter(|b| b.kind == BodyKind::Cnt) {
-        let ring = net.groups[b.group as usize]
-            .nodes_per_ring
-            .unwrap_or(b.len)
-            .max(1);
-        let rings = b.len / ring;
-        for k in 0..rings {
-            let s = b.start + k * ring;
-            let mut l: Vec<(i32, i32)> = (s..s + ring).map(|i| px(pts[i])).collect();
-            l.push(px(pts[s]));
-            area.draw(&PathElement::new(l, cnt_color.stroke_width(2)))?;
+        let (rings, axes) = cnt_polylines(net, b);
+        for l in &rings {
+            area.draw(&PathElement::new(pixels(l), CNT_COLOR.stroke_width(2)))?;
         }
-        for j in 0..ring {
-            let l: Vec<(i32, i32)> = (0..rings)
-                .map(|k| px(pts[b.start + k * ring + j]))
-                .collect();
-            area.draw(&PathElement::new(l, cnt_color.stroke_width(1)))?;
+        for l in &axes {
+            area.draw(&PathElement::new(pixels(l), CNT_COLOR.stroke_width(1)))?;
         }
     }
-    // Title, legend of the groups, and a length scale.
+    Ok(())
+}
+
+/// Draws the view's title (with the counts of `nodes` and bodies) and the
+/// legend of the families.
+fn draw_legend(area: &Area, net: &Network, name: &str, nodes: usize) -> DrawResult {
+    let font = crate::viz::font::FAMILY;
     area.draw(&Text::new(
-        format!("{name}: {} nodes, {} bodies", pts.len(), net.bodies.len()),
+        format!("{name}: {nodes} nodes, {} bodies", net.bodies.len()),
         (12, 10),
         (font, 18).into_font().color(&BLACK),
     ))?;
     for (g, grp) in net.groups.iter().enumerate() {
-        let color = if grp.kind == BodyKind::Cnt {
-            cnt_color
+        let (color, kind) = if grp.kind == BodyKind::Cnt {
+            (CNT_COLOR, "CNT")
         } else {
-            PALETTE[g % PALETTE.len()]
+            (PALETTE[g % PALETTE.len()], "fibers")
         };
         let y = 36 + 18 * g as i32;
         area.draw(&PathElement::new(
@@ -134,30 +160,10 @@ fn draw_view(
             color.stroke_width(3),
         ))?;
         area.draw(&Text::new(
-            format!(
-                "{} ({})",
-                grp.name,
-                if grp.kind == BodyKind::Cnt {
-                    "CNT"
-                } else {
-                    "fibers"
-                }
-            ),
+            format!("{} ({kind})", grp.name),
             (40, y),
             (font, 14).into_font().color(&BLACK),
         ))?;
     }
-    let len = crate::viz::render::scale_length(span);
-    let (bx, by) = (14, ph as i32 - 16);
-    let lp = (len * scale).round() as i32;
-    area.draw(&PathElement::new(
-        vec![(bx, by), (bx + lp, by)],
-        BLACK.stroke_width(3),
-    ))?;
-    area.draw(&Text::new(
-        format!("{} nm", crate::viz::chart::short(len)),
-        (bx, by - 22),
-        (font, 14).into_font().color(&BLACK),
-    ))?;
     Ok(())
 }
