@@ -7,7 +7,9 @@
 //! labelled `1e{k}`; values ≤ 0 and non-finite values are left out of a
 //! log axis (and non-finite values out of a linear one).
 
+use super::{Area, DrawResult};
 use crate::error::Result;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -243,10 +245,12 @@ pub fn short(v: f64) -> String {
     }
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+/// A panel's plotting context (axis coordinates: decades on a log axis).
+type Plot<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Draws one chart into `area`.
-fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::Error>> {
+fn draw(area: &Area, c: &Chart) -> DrawResult {
     super::font::register();
     let ((x0, x1), (y0, y1)) = c.extent();
     let mut ch = ChartBuilder::on(area)
@@ -255,6 +259,23 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
         .x_label_area_size(44)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)?;
+    draw_mesh(&mut ch, c, (x0, x1), (y0, y1))?;
+    let mut legend = draw_series(&mut ch, c)?;
+    legend |= draw_hlines(&mut ch, c, (x0, x1))?;
+    if legend {
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((super::font::FAMILY, 13))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Draws the grid, the axes with their labels and the tick values (one a
+/// decade on a log axis) over the extent `(x0, x1)`, `(y0, y1)`.
+fn draw_mesh(ch: &mut Plot, c: &Chart, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> DrawResult {
     let (xl, yl) = (c.x_log, c.y_log);
     // Ticks within 1e-9 of the span from zero are zero (not 3.5e-18).
     let (xs, ys) = (1e-9 * (x1 - x0), 1e-9 * (y1 - y0));
@@ -275,6 +296,15 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
         mesh.y_labels(((y1 - y0).round() as usize + 1).min(12));
     }
     mesh.draw()?;
+    Ok(())
+}
+
+/// Draws the chart's series, each with its legend entry when it is named;
+/// returns whether any is.
+fn draw_series<'a, 'b: 'a>(
+    ch: &mut Plot<'a, 'b>,
+    c: &Chart,
+) -> std::result::Result<bool, Box<dyn std::error::Error>> {
     let mut legend = false;
     for (k, s) in c.series.iter().enumerate() {
         let col = s.color.unwrap_or(PALETTE[k % PALETTE.len()]);
@@ -310,6 +340,17 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
             });
         }
     }
+    Ok(legend)
+}
+
+/// Draws the chart's horizontal reference lines dashed across `(x0, x1)`,
+/// each with its legend entry when it is named; returns whether any is.
+fn draw_hlines<'a, 'b: 'a>(
+    ch: &mut Plot<'a, 'b>,
+    c: &Chart,
+    (x0, x1): (f64, f64),
+) -> std::result::Result<bool, Box<dyn std::error::Error>> {
+    let mut legend = false;
     for (name, y, col) in &c.hlines {
         if let Some(y) = axis(*y, c.y_log) {
             let col = *col;
@@ -326,15 +367,7 @@ fn draw(area: &Area, c: &Chart) -> std::result::Result<(), Box<dyn std::error::E
             }
         }
     }
-    if legend {
-        ch.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((super::font::FAMILY, 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
-    }
-    Ok(())
+    Ok(legend)
 }
 
 /// Writes `charts` as one PNG, `cols` panels a row, each `panel` pixels

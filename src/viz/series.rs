@@ -107,58 +107,48 @@ pub fn plot_run(
     let t = EnergyTable::read(&run_dir.join("energy.csv"))?;
     let mut written = Vec::new();
     // Energies, and the ledger.
-    let mut e = Chart::new(format!("{title}: energies"), "time (ns)", "energy (aJ)");
-    for (col, label) in [
-        ("kinetic", "kinetic"),
-        ("strain", "strain"),
-        ("contact", "contact"),
-        ("vdw", "van der Waals"),
-        ("external_work", "external work"),
-        ("broken_energy", "carried off by broken bonds"),
-        ("total", "total (kinetic + potentials)"),
-    ] {
-        if let Some(p) = t.against_time(col) {
-            e = e.with(Series::line(label, p));
-        }
-    }
-    let mut l = Chart::new(
-        format!("{title}: energy ledger"),
-        "time (ns)",
+    let e = time_chart(
+        &t,
+        format!("{title}: energies"),
         "energy (aJ)",
+        &[
+            ("kinetic", "kinetic"),
+            ("strain", "strain"),
+            ("contact", "contact"),
+            ("vdw", "van der Waals"),
+            ("external_work", "external work"),
+            ("broken_energy", "carried off by broken bonds"),
+            ("total", "total (kinetic + potentials)"),
+        ],
     );
-    for (col, label) in [
-        ("residual", "residual H − H(0)"),
-        ("switched_energy", "pair terms switched on at breaks"),
-    ] {
-        if let Some(p) = t.against_time(col) {
-            l = l.with(Series::line(label, p));
-        }
-    }
+    let l = time_chart(
+        &t,
+        format!("{title}: energy ledger"),
+        "energy (aJ)",
+        &[
+            ("residual", "residual H − H(0)"),
+            ("switched_energy", "pair terms switched on at breaks"),
+        ],
+    );
     let p = out.join("energies.png");
     write_png(&p, &[e, l], 1, (1000, 440))?;
     written.push(p);
     // Broken bonds and damage.
-    let mut b = Chart::new(
+    let b = time_chart(
+        &t,
         format!("{title}: broken bonds"),
-        "time (ns)",
         "bonds broken",
+        &[("broken_bonds", "broken bonds")],
     );
-    if let Some(p) = t.against_time("broken_bonds") {
-        b = b.with(Series::line("broken bonds", p));
-    }
-    let mut d = Chart::new(
+    let d = time_chart(
+        &t,
         format!("{title}: damage"),
-        "time (ns)",
         "damage (broken fraction)",
+        &[
+            ("damage_mean", "mean over nodes"),
+            ("damage_max", "largest"),
+        ],
     );
-    for (col, label) in [
-        ("damage_mean", "mean over nodes"),
-        ("damage_max", "largest"),
-    ] {
-        if let Some(p) = t.against_time(col) {
-            d = d.with(Series::line(label, p));
-        }
-    }
     let p = out.join("damage.png");
     write_png(&p, &[b, d], 1, (1000, 400))?;
     written.push(p);
@@ -166,57 +156,83 @@ pub fn plot_run(
     let bounds = t.boundaries();
     if !bounds.is_empty() {
         let mut charts = Vec::new();
-        let time = t.column("time").unwrap_or_default();
         for name in &bounds {
-            let mut c = Chart::new(
-                format!("{title}: force on boundary `{name}`"),
-                "time (ns)",
-                "force to hold the group (nN)",
-            );
-            let mut comps = Vec::new();
-            for k in ["fx", "fy", "fz"] {
-                let v = t.column(&format!("{name}_{k}")).unwrap_or_default();
-                c = c.with(Series::line(
-                    k,
-                    time.iter().copied().zip(v.iter().copied()).collect(),
-                ));
-                comps.push(v);
-            }
-            charts.push(c);
-            if let Some((_, vel)) = velocities.iter().find(|(n, _)| n == name) {
-                let speed = (vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2]).sqrt();
-                if speed > 0.0 {
-                    // Force along the pull direction against the grip's
-                    // displacement |v| t (constant velocity).
-                    let u = [vel[0] / speed, vel[1] / speed, vel[2] / speed];
-                    let along: Vec<(f64, f64)> = (0..time.len())
-                        .map(|i| {
-                            (
-                                speed * time[i],
-                                u[0] * comps[0][i] + u[1] * comps[1][i] + u[2] * comps[2][i],
-                            )
-                        })
-                        .collect();
-                    charts.push(
-                        Chart::new(
-                            format!("{title}: `{name}` force along its velocity"),
-                            "grip displacement (nm)",
-                            "force (nN)",
-                        )
-                        .with(Series::line("raw", along.clone()))
-                        .with(Series::line(
-                            "moving average (±5 % of the rows)",
-                            moving_average(&along, (along.len() / 20).max(1)),
-                        )),
-                    );
-                }
-            }
+            charts.extend(force_charts(&t, title, name, velocities));
         }
         let p = out.join("forces.png");
         write_png(&p, &charts, 1, (1000, 400))?;
         written.push(p);
     }
     Ok(written)
+}
+
+/// A chart against time of the columns of `t` that it has, each
+/// `(column, legend label)` a line.
+fn time_chart(t: &EnergyTable, title: String, y_label: &str, cols: &[(&str, &str)]) -> Chart {
+    let mut c = Chart::new(title, "time (ns)", y_label);
+    for (col, label) in cols {
+        if let Some(p) = t.against_time(col) {
+            c = c.with(Series::line(*label, p));
+        }
+    }
+    c
+}
+
+/// The charts of boundary `name`: its force components against time and,
+/// for a velocity boundary (velocity in `velocities`, nm/ns), the force
+/// along its velocity against the grip's displacement.
+fn force_charts(
+    t: &EnergyTable,
+    title: &str,
+    name: &str,
+    velocities: &[(String, [f64; 3])],
+) -> Vec<Chart> {
+    let time = t.column("time").unwrap_or_default();
+    let mut c = Chart::new(
+        format!("{title}: force on boundary `{name}`"),
+        "time (ns)",
+        "force to hold the group (nN)",
+    );
+    let mut comps = Vec::new();
+    for k in ["fx", "fy", "fz"] {
+        let v = t.column(&format!("{name}_{k}")).unwrap_or_default();
+        c = c.with(Series::line(
+            k,
+            time.iter().copied().zip(v.iter().copied()).collect(),
+        ));
+        comps.push(v);
+    }
+    let mut charts = vec![c];
+    let Some((_, vel)) = velocities.iter().find(|(n, _)| n == name) else {
+        return charts;
+    };
+    let speed = (vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2]).sqrt();
+    if speed > 0.0 {
+        // Force along the pull direction against the grip's
+        // displacement |v| t (constant velocity).
+        let u = [vel[0] / speed, vel[1] / speed, vel[2] / speed];
+        let along: Vec<(f64, f64)> = (0..time.len())
+            .map(|i| {
+                (
+                    speed * time[i],
+                    u[0] * comps[0][i] + u[1] * comps[1][i] + u[2] * comps[2][i],
+                )
+            })
+            .collect();
+        charts.push(
+            Chart::new(
+                format!("{title}: `{name}` force along its velocity"),
+                "grip displacement (nm)",
+                "force (nN)",
+            )
+            .with(Series::line("raw", along.clone()))
+            .with(Series::line(
+                "moving average (±5 % of the rows)",
+                moving_average(&along, (along.len() / 20).max(1)),
+            )),
+        );
+    }
+    charts
 }
 
 /// A centred moving average of the y values over `w` points each side.
