@@ -59,14 +59,10 @@ struct Fit {
 }
 
 impl Fit {
+    /// The fit of `pts` (at least one, finite) into a panel of `pw` × `ph`
+    /// pixels.
     fn new(pts: &[(f64, f64)], (pw, ph): (u32, u32)) -> Fit {
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in pts {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
+        let ((x0, x1), (y0, y1)) = crate::viz::bounds(pts.iter().copied());
         let margin = 60.0;
         let span = (x1 - x0).max(y1 - y0).max(1e-9);
         Fit {

@@ -161,20 +161,8 @@ impl Chart {
     /// The data's extent in axis coordinates, padded; a degenerate span
     /// is widened by one unit.
     fn extent(&self) -> ((f64, f64), (f64, f64)) {
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for s in &self.series {
-            for (x, y) in self.mapped(s) {
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
-            }
-        }
+        let ((x0, x1), (mut y0, mut y1)) =
+            super::bounds(self.series.iter().flat_map(|s| self.mapped(s)));
         for (_, y, _) in &self.hlines {
             if let Some(y) = axis(*y, self.y_log) {
                 y0 = y0.min(y);

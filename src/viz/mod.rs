@@ -18,6 +18,24 @@ pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 pub(crate) type Area<'a> =
     plotters::prelude::DrawingArea<plotters::prelude::BitMapBackend<'a>, plotters::coord::Shift>;
 
+/// The bounding box of points, `((x0, x1), (y0, y1))`; with no points
+/// (or only NaN coordinates) x0 and y0 are +∞, x1 and y1 −∞.
+pub(crate) fn bounds(pts: impl IntoIterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    ((x0, x1), (y0, y1))
+}
+
 /// Writes a PNG atomically: `draw` renders into `*.tmp.png`, which is
 /// renamed to `path` on success and removed on failure (an
 /// [`Error::Output`] naming `path`).
