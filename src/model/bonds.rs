@@ -469,13 +469,12 @@ type CrossSearch<'a> = (
 );
 
 /// Refuses, before anything is allocated, a bond formation whose entries
-/// would exceed [`max_bond_entries`]: a cheap bound first (n_b(n_b − 1) per
-/// body and for the crossover search), and only when it is above the limit
-/// an exact count (the fibers' in closed form, the rest with
-/// [`neighbors::count_within`], stopping at the limit). The error names
-/// `bonds.horizon_factor` (a body's own bonds) or the crossover or
-/// interface distance (the search between bodies), with the estimated
-/// entries and memory.
+/// would exceed [`max_bond_entries`]: a cheap bound first
+/// ([`entry_bound`]), and only when it is above the limit an exact count
+/// (the fibers' in closed form, the rest with [`neighbors::count_within`],
+/// stopping at the limit). The error names `bonds.horizon_factor` (a
+/// body's own bonds) or the crossover or interface distance (the search
+/// between bodies), with the estimated entries and memory.
 fn check_bond_count(
     net: &Network,
     spec: &BondsSpec,
@@ -483,19 +482,40 @@ fn check_bond_count(
     cross: Option<CrossSearch<'_>>,
 ) -> Result<()> {
     let (limit, why) = max_bond_entries();
+    if entry_bound(net, m, cross.as_ref()) <= limit as u128 {
+        return Ok(());
+    }
+    let refusal = Refusal { limit, why: &why };
+    let total = count_own_entries(net, spec, m, &refusal)?;
+    match cross {
+        Some(search) => count_cross_entries(total, search, &refusal),
+        None => Ok(()),
+    }
+}
+
+/// The cheap bound on the entries: n_b(n_b − 1) per body (a fiber's in
+/// closed form) and for the crossover search.
+fn entry_bound(net: &Network, m: usize, cross: Option<&CrossSearch<'_>>) -> u128 {
     let pairs = |n: usize| (n as u128) * (n as u128).saturating_sub(1);
     let own = |b: &crate::network::Body| match b.kind {
         BodyKind::Fiber => chain_entries(b.len, m),
         _ => pairs(b.len),
     };
-    let bound: u128 =
-        net.bodies.iter().map(own).sum::<u128>() + cross.as_ref().map_or(0, |c| pairs(c.0.len()));
-    if bound <= limit as u128 {
-        return Ok(());
-    }
-    // `how`: "at least" (an exact count stopped at the limit) or "about"
-    // (extrapolated), and what was counted.
-    let refuse = |field: &str, value: String, entries: u128, how: (&str, String)| {
+    net.bodies.iter().map(own).sum::<u128>() + cross.map_or(0, |c| pairs(c.0.len()))
+}
+
+/// The limit of [`check_bond_count`] and why it is that, for its refusals.
+struct Refusal<'a> {
+    limit: u64,
+    why: &'a str,
+}
+
+impl Refusal<'_> {
+    /// The error naming `field` = `value`: the bonds would need `entries`
+    /// entries, `how.0` "at least" (an exact count stopped at the limit) or
+    /// "about" (extrapolated), `how.1` what was counted.
+    fn error(&self, field: &str, value: String, entries: u128, how: (&str, String)) -> Error {
+        let (limit, why) = (self.limit, self.why);
         let gib = entries as f64 * BUILD_BYTES_PER_ENTRY as f64 / (1u64 << 30) as f64;
         Error::invalid(
             field,
@@ -505,7 +525,19 @@ fn check_bond_count(
                 how.0, how.1
             ),
         )
-    };
+    }
+}
+
+/// Counts the bodies' own entries exactly (a lattice body's with
+/// [`neighbors::count_within`], stopping at what the limit leaves),
+/// refusing once they pass the limit; returns their total.
+fn count_own_entries(
+    net: &Network,
+    spec: &BondsSpec,
+    m: usize,
+    refusal: &Refusal<'_>,
+) -> Result<u128> {
+    let limit = refusal.limit;
     let horizon = || format!("{:?}", spec.horizon_factor);
     let mut total: u128 = 0;
     for b in &net.bodies {
@@ -520,7 +552,7 @@ fn check_bond_count(
                     Ok(c) => c as u128,
                     Err((counted, scanned)) => {
                         let est = total + counted as u128 * b.len as u128 / scanned as u128;
-                        return Err(refuse(
+                        return Err(refusal.error(
                             "bonds.horizon_factor",
                             horizon(),
                             est,
@@ -537,7 +569,7 @@ fn check_bond_count(
             }
         };
         if total > limit as u128 {
-            return Err(refuse(
+            return Err(refusal.error(
                 "bonds.horizon_factor",
                 horizon(),
                 total,
@@ -545,23 +577,32 @@ fn check_bond_count(
             ));
         }
     }
-    if let Some((sub, cut, keep, (field, value))) = cross {
-        let left = (limit as u128).saturating_sub(total) as u64;
-        if let Err((counted, scanned)) = neighbors::count_within(sub, cut, keep, left) {
-            let est = total + counted as u128 * sub.len() as u128 / scanned as u128;
-            return Err(refuse(
-                field,
-                value,
-                est,
-                (
-                    "about",
-                    format!(
-                        "; counted on {scanned} of the {} fiber and CNT nodes searched",
-                        sub.len()
-                    ),
+    Ok(total)
+}
+
+/// Counts the entries of the search between bodies on top of the bodies'
+/// own `total`, refusing them (naming the search's field) when they would
+/// pass the limit.
+fn count_cross_entries(
+    total: u128,
+    (sub, cut, keep, (field, value)): CrossSearch<'_>,
+    refusal: &Refusal<'_>,
+) -> Result<()> {
+    let left = (refusal.limit as u128).saturating_sub(total) as u64;
+    if let Err((counted, scanned)) = neighbors::count_within(sub, cut, keep, left) {
+        let est = total + counted as u128 * sub.len() as u128 / scanned as u128;
+        return Err(refusal.error(
+            field,
+            value,
+            est,
+            (
+                "about",
+                format!(
+                    "; counted on {scanned} of the {} fiber and CNT nodes searched",
+                    sub.len()
                 ),
-            ));
-        }
+            ),
+        ));
     }
     Ok(())
 }
@@ -599,240 +640,404 @@ pub fn chain_reach(horizon_factor: f64) -> usize {
 /// [`max_bond_entries`] are refused before they are allocated, naming the
 /// horizon factor or the crossover or interface distance (an error).
 pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Result<Formed> {
-    let n = net.nodes.len();
-    let pos = &net.nodes.position;
-    let vol = &net.nodes.volume;
     let m = chain_reach(spec.horizon_factor);
-    // Crossovers and interfaces: one search over fiber and CNT nodes.
-    let cross_on = spec.crossover == Crossover::Bonded;
-    let max_diam = net
-        .groups
-        .iter()
-        .filter(|g| g.kind == BodyKind::Fiber)
-        .map(|g| g.diameter_nm)
-        .fold(0.0, f64::max);
-    let cross_cut = if cross_on {
-        spec.crossover_distance_nm.unwrap_or(max_diam)
-    } else {
-        0.0
-    };
-    let has_cnt = net.bodies.iter().any(|b| b.kind == BodyKind::Cnt);
-    let iface_cut = if has_cnt {
-        spec.interface_distance_nm
-    } else {
-        0.0
-    };
-    let cut = cross_cut.max(iface_cut);
-    let idx: Vec<usize> = if cut > 0.0 {
-        (0..n)
-            .filter(|&i| net.bodies[net.nodes.body[i] as usize].kind != BodyKind::Solid)
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let sub: Vec<Vec3> = idx.iter().map(|&i| pos[i]).collect();
-    let kind_of = |i: usize| net.bodies[net.nodes.body[i] as usize].kind;
-    let keep_cross = |a: usize, b: usize| {
-        let (i, j) = (idx[a], idx[b]);
-        let (bi, bj) = (net.nodes.body[i], net.nodes.body[j]);
-        let (ki, kj) = (kind_of(i), kind_of(j));
-        if bi == bj {
-            // Only a fiber far along its own length can cross itself.
-            ki == BodyKind::Fiber && i.abs_diff(j) > m
-        } else {
-            !(ki == BodyKind::Fiber && kj == BodyKind::Fiber) || cross_on
-        }
-    };
-    let cross_field = if cross_cut >= iface_cut {
-        (
-            "bonds.crossover_distance_nm",
-            match spec.crossover_distance_nm {
-                Some(d) => format!("{d:?}"),
-                None => format!("(default: the largest fiber diameter, {max_diam:?} nm)"),
-            },
-        )
-    } else {
-        (
-            "bonds.interface_distance_nm",
-            format!("{:?}", spec.interface_distance_nm),
-        )
-    };
+    let between = Between::plan(net, spec);
+    let keep = |a: usize, b: usize| between.keep(net, m, a, b);
     check_bond_count(
         net,
         spec,
         m,
-        (cut > 0.0).then_some((&sub[..], cut, &keep_cross as _, cross_field)),
+        (between.cut > 0.0).then(|| {
+            (
+                &between.sub[..],
+                between.cut,
+                &keep as _,
+                between.field(spec),
+            )
+        }),
     )?;
-    let mut own: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
-    let mut kind_rows: [Vec<Vec<BondEntry>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-    let mut body_c = vec![0.0; net.bodies.len()];
-    let mut body_h = vec![0.0; net.bodies.len()];
-    let s0_of = |i: usize| materials[net.nodes.material[i] as usize].critical_stretch;
-    let e_of = |i: usize| materials[net.nodes.material[i] as usize].youngs_modulus_gpa;
+    let mats = NodeMaterials { net, materials };
+    let own = own_bonds(net, &mats, spec, m);
+    let [cross, iface] = between.form(net, &mats, spec, &own.micromodulus, keep);
+    Ok(Formed {
+        families: families(net, own.rows, cross, iface)?,
+        body_micromodulus: own.micromodulus,
+        body_horizon: own.horizon,
+    })
+}
+
+/// The body kind of node i.
+fn kind_of(net: &Network, i: usize) -> BodyKind {
+    net.bodies[net.nodes.body[i] as usize].kind
+}
+
+/// The material constants of the nodes, by node.
+struct NodeMaterials<'a> {
+    net: &'a Network,
+    materials: &'a [MaterialSpec],
+}
+
+impl NodeMaterials<'_> {
+    fn of(&self, i: usize) -> &MaterialSpec {
+        &self.materials[self.net.nodes.material[i] as usize]
+    }
+    /// Young's modulus of node i's material, GPa.
+    fn youngs(&self, i: usize) -> f64 {
+        self.of(i).youngs_modulus_gpa
+    }
+    /// Critical stretch of a bond i–j: the smaller of both materials'.
+    fn pair_s0(&self, i: usize, j: usize) -> f64 {
+        self.of(i).critical_stretch.min(self.of(j).critical_stretch)
+    }
+}
+
+/// Every body's own bonds, by row, with each body's micromodulus (0 if it
+/// has no bonds) and horizon.
+struct OwnBonds {
+    rows: Vec<Vec<BondEntry>>,
+    micromodulus: Vec<f64>,
+    horizon: Vec<f64>,
+}
+
+/// The bonds within each body: along a fiber ([`fiber_bonds`]), within the
+/// horizon of a CNT or a solid ([`horizon_bonds`]).
+fn own_bonds(net: &Network, mats: &NodeMaterials<'_>, spec: &BondsSpec, m: usize) -> OwnBonds {
+    let mut own = OwnBonds {
+        rows: vec![Vec::new(); net.nodes.len()],
+        micromodulus: vec![0.0; net.bodies.len()],
+        horizon: vec![0.0; net.bodies.len()],
+    };
     for (bi, b) in net.bodies.iter().enumerate() {
         let g = &net.groups[b.group as usize];
         let delta = spec.horizon_factor * g.spacing_nm;
-        body_h[bi] = delta;
-        match b.kind {
-            BodyKind::Fiber => {
-                if m == 0 || b.len < 2 {
-                    continue;
-                }
-                let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
-                let e = e_of(b.start);
-                // Calibrated on the partners that exist: a horizon beyond
-                // the fiber's length adds none.
-                let c = micromodulus_chain(e, area, g.spacing_nm, m.min(b.len - 1));
-                body_c[bi] = c;
-                for a in 0..b.len {
-                    let i = b.start + a;
-                    let lo = a.saturating_sub(m);
-                    let hi = (a + m).min(b.len - 1);
-                    for bb in lo..=hi {
-                        if bb == a {
-                            continue;
-                        }
-                        let j = b.start + bb;
-                        let r0 = (pos[j] - pos[i]).norm();
-                        own[i].push(BondEntry {
-                            partner: j as u32,
-                            r0,
-                            len: r0,
-                            coef: c * vol[j],
-                            s0: s0_of(i).min(s0_of(j)),
-                        });
-                    }
-                }
-            }
+        own.horizon[bi] = delta;
+        own.micromodulus[bi] = match b.kind {
+            BodyKind::Fiber => fiber_bonds(net, mats, b, g, m, &mut own.rows),
             BodyKind::Cnt | BodyKind::Solid => {
-                let range = b.range();
-                let sub: Vec<Vec3> = pos[range.clone()].to_vec();
-                let csr = neighbors::within(&sub, delta, |_, _| true);
-                if csr.partner.is_empty() {
-                    continue;
+                horizon_bonds(net, mats, spec, b, g, delta, &mut own.rows)
+            }
+        };
+    }
+    own
+}
+
+/// A fiber's bonds: node a to nodes a ± 1..m, into `rows`; returns their
+/// micromodulus (0 without bonds).
+fn fiber_bonds(
+    net: &Network,
+    mats: &NodeMaterials<'_>,
+    b: &crate::network::Body,
+    g: &crate::network::Group,
+    m: usize,
+    rows: &mut [Vec<BondEntry>],
+) -> f64 {
+    if m == 0 || b.len < 2 {
+        return 0.0;
+    }
+    let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
+    let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
+    let e = mats.youngs(b.start);
+    // Calibrated on the partners that exist: a horizon beyond
+    // the fiber's length adds none.
+    let c = micromodulus_chain(e, area, g.spacing_nm, m.min(b.len - 1));
+    for a in 0..b.len {
+        let i = b.start + a;
+        let lo = a.saturating_sub(m);
+        let hi = (a + m).min(b.len - 1);
+        for bb in lo..=hi {
+            if bb == a {
+                continue;
+            }
+            let j = b.start + bb;
+            let r0 = (pos[j] - pos[i]).norm();
+            rows[i].push(BondEntry {
+                partner: j as u32,
+                r0,
+                len: r0,
+                coef: c * vol[j],
+                s0: mats.pair_s0(i, j),
+            });
+        }
+    }
+    c
+}
+
+/// A CNT's or a solid's bonds: every pair within the horizon `delta`, into
+/// `rows`; returns the body's micromodulus (0 without bonds).
+fn horizon_bonds(
+    net: &Network,
+    mats: &NodeMaterials<'_>,
+    spec: &BondsSpec,
+    b: &crate::network::Body,
+    g: &crate::network::Group,
+    delta: f64,
+    rows: &mut [Vec<BondEntry>],
+) -> f64 {
+    let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
+    let sub: Vec<Vec3> = pos[b.range()].to_vec();
+    let csr = neighbors::within(&sub, delta, |_, _| true);
+    if csr.partner.is_empty() {
+        return 0.0;
+    }
+    let c_body = if b.kind == BodyKind::Cnt {
+        let ring = g.nodes_per_ring.unwrap_or(1).max(1);
+        let mid = (b.len / ring / 2) * ring; // first node of the middle ring
+        let partners: Vec<(Vec3, f64)> = csr
+            .row(mid)
+            .iter()
+            .map(|&j| (sub[j as usize] - sub[mid], vol[b.start + j as usize]))
+            .collect();
+        micromodulus_tube(
+            mats.youngs(b.start),
+            &partners,
+            &g.direction.unwrap_or(Vec3::z()),
+        )
+    } else {
+        micromodulus_3d(mats.youngs(b.start), delta)
+    };
+    let lc = g.spacing_nm;
+    for a in 0..b.len {
+        let i = b.start + a;
+        for &jj in csr.row(a) {
+            let j = b.start + jj as usize;
+            let r0 = (pos[j] - pos[i]).norm();
+            let c = if b.kind == BodyKind::Solid {
+                micromodulus_3d(0.5 * (mats.youngs(i) + mats.youngs(j)), delta)
+            } else {
+                c_body
+            };
+            let nu = if spec.partial_volume && b.kind == BodyKind::Solid {
+                partial_volume(r0, delta, lc)
+            } else {
+                1.0
+            };
+            rows[i].push(BondEntry {
+                partner: j as u32,
+                r0,
+                len: r0,
+                coef: c * vol[j] * nu,
+                s0: mats.pair_s0(i, j),
+            });
+        }
+    }
+    c_body
+}
+
+/// The partial-volume factor ν of a solid's bond of length r0, horizon
+/// `delta` and lattice spacing `lc`. LAMMPS pair_peri_pmb: ν = (δ + lc/2 −
+/// r0)/lc within lc/2 of δ, 1 inside.
+fn partial_volume(r0: f64, delta: f64, lc: f64) -> f64 {
+    if (r0 - delta).abs() <= 0.5 * lc {
+        (-1.0 / (2.0 * (0.5 * lc))) * r0 + (1.0 + (delta - 0.5 * lc) / (2.0 * (0.5 * lc)))
+    } else {
+        1.0
+    }
+}
+
+/// The one neighbour search for crossover and interface bonds, over the
+/// fiber and CNT nodes (solids bond only within themselves).
+struct Between {
+    /// Whether crossovers are bonded.
+    cross_on: bool,
+    /// Crossover cutoff, nm (0 when crossovers are not bonded).
+    cross_cut: f64,
+    /// Interface cutoff, nm (0 without CNTs).
+    iface_cut: f64,
+    /// The search's cutoff, the larger of the two (no search at 0).
+    cut: f64,
+    /// Largest fiber diameter, nm (the default crossover distance).
+    max_diam: f64,
+    /// Node index of each searched node.
+    idx: Vec<usize>,
+    /// Position of each searched node, nm.
+    sub: Vec<Vec3>,
+}
+
+impl Between {
+    /// The cutoffs and the searched nodes of a network's bonds.
+    fn plan(net: &Network, spec: &BondsSpec) -> Between {
+        let cross_on = spec.crossover == Crossover::Bonded;
+        let max_diam = net
+            .groups
+            .iter()
+            .filter(|g| g.kind == BodyKind::Fiber)
+            .map(|g| g.diameter_nm)
+            .fold(0.0, f64::max);
+        let cross_cut = if cross_on {
+            spec.crossover_distance_nm.unwrap_or(max_diam)
+        } else {
+            0.0
+        };
+        let has_cnt = net.bodies.iter().any(|b| b.kind == BodyKind::Cnt);
+        let iface_cut = if has_cnt {
+            spec.interface_distance_nm
+        } else {
+            0.0
+        };
+        let cut = cross_cut.max(iface_cut);
+        let idx: Vec<usize> = if cut > 0.0 {
+            (0..net.nodes.len())
+                .filter(|&i| kind_of(net, i) != BodyKind::Solid)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let sub = idx.iter().map(|&i| net.nodes.position[i]).collect();
+        Between {
+            cross_on,
+            cross_cut,
+            iface_cut,
+            cut,
+            max_diam,
+            idx,
+            sub,
+        }
+    }
+
+    /// Whether searched nodes a and b may bond: of two bodies (two fibers
+    /// only if crossovers are bonded), or of one fiber more than m nodes
+    /// apart.
+    fn keep(&self, net: &Network, m: usize, a: usize, b: usize) -> bool {
+        let (i, j) = (self.idx[a], self.idx[b]);
+        let (bi, bj) = (net.nodes.body[i], net.nodes.body[j]);
+        let (ki, kj) = (kind_of(net, i), kind_of(net, j));
+        if bi == bj {
+            // Only a fiber far along its own length can cross itself.
+            ki == BodyKind::Fiber && i.abs_diff(j) > m
+        } else {
+            !(ki == BodyKind::Fiber && kj == BodyKind::Fiber) || self.cross_on
+        }
+    }
+
+    /// The field (and its value) that sets the search's cutoff.
+    fn field(&self, spec: &BondsSpec) -> (&'static str, String) {
+        if self.cross_cut >= self.iface_cut {
+            (
+                "bonds.crossover_distance_nm",
+                match spec.crossover_distance_nm {
+                    Some(d) => format!("{d:?}"),
+                    None => format!(
+                        "(default: the largest fiber diameter, {:?} nm)",
+                        self.max_diam
+                    ),
+                },
+            )
+        } else {
+            (
+                "bonds.interface_distance_nm",
+                format!("{:?}", spec.interface_distance_nm),
+            )
+        }
+    }
+
+    /// The crossover and the interface bonds, by row (empty rows without a
+    /// search); `body_c` is each body's own micromodulus.
+    fn form(
+        &self,
+        net: &Network,
+        mats: &NodeMaterials<'_>,
+        spec: &BondsSpec,
+        body_c: &[f64],
+        keep: impl Fn(usize, usize) -> bool + Sync,
+    ) -> [Vec<Vec<BondEntry>>; 2] {
+        let n = net.nodes.len();
+        let mut rows: [Vec<Vec<BondEntry>>; 2] = [vec![Vec::new(); n], vec![Vec::new(); n]];
+        if self.cut > 0.0 {
+            let csr = neighbors::within(&self.sub, self.cut, keep);
+            for (a, &i) in self.idx.iter().enumerate() {
+                for &bj in csr.row(a) {
+                    let j = self.idx[bj as usize];
+                    if let Some((slot, e)) = self.entry(net, mats, spec, body_c, i, j) {
+                        rows[slot][i].push(e);
+                    }
                 }
-                let c_body = if b.kind == BodyKind::Cnt {
-                    let ring = g.nodes_per_ring.unwrap_or(1).max(1);
-                    let mid = (b.len / ring / 2) * ring; // first node of the middle ring
-                    let partners: Vec<(Vec3, f64)> = csr
-                        .row(mid)
-                        .iter()
-                        .map(|&j| (sub[j as usize] - sub[mid], vol[b.start + j as usize]))
-                        .collect();
-                    micromodulus_tube(e_of(b.start), &partners, &g.direction.unwrap_or(Vec3::z()))
-                } else {
-                    micromodulus_3d(e_of(b.start), delta)
+            }
+        }
+        rows
+    }
+
+    /// The bond i–j of a found pair: a crossover (slot 0) between two
+    /// fiber nodes closer than the crossover distance d, an interface
+    /// (slot 1) otherwise when closer than the interface distance; c and s0
+    /// the smaller of both bodies' times the kind's factors.
+    fn entry(
+        &self,
+        net: &Network,
+        mats: &NodeMaterials<'_>,
+        spec: &BondsSpec,
+        body_c: &[f64],
+        i: usize,
+        j: usize,
+    ) -> Option<(usize, BondEntry)> {
+        let pos = &net.nodes.position;
+        let vol = &net.nodes.volume;
+        let r0 = (pos[j] - pos[i]).norm();
+        let (bi, bj) = (net.nodes.body[i] as usize, net.nodes.body[j] as usize);
+        let both_fiber = kind_of(net, i) == BodyKind::Fiber && kind_of(net, j) == BodyKind::Fiber;
+        let cmin = body_c[bi].min(body_c[bj]);
+        let s0 = mats.pair_s0(i, j);
+        if both_fiber {
+            let d = spec.crossover_distance_nm.unwrap_or_else(|| {
+                0.5 * (net.groups[net.bodies[bi].group as usize].diameter_nm
+                    + net.groups[net.bodies[bj].group as usize].diameter_nm)
+            });
+            (r0 < d).then(|| {
+                let e = BondEntry {
+                    partner: j as u32,
+                    r0,
+                    len: r0.max(d),
+                    coef: spec.crossover_stiffness_factor * cmin * vol[j],
+                    s0: spec.crossover_stretch_factor * s0,
                 };
-                body_c[bi] = c_body;
-                let lc = g.spacing_nm;
-                for a in 0..b.len {
-                    let i = b.start + a;
-                    for &jj in csr.row(a) {
-                        let j = b.start + jj as usize;
-                        let r0 = (pos[j] - pos[i]).norm();
-                        let c = if b.kind == BodyKind::Solid {
-                            micromodulus_3d(0.5 * (e_of(i) + e_of(j)), delta)
-                        } else {
-                            c_body
-                        };
-                        // LAMMPS pair_peri_pmb: ν = (δ + lc/2 − r0)/lc within lc/2 of δ.
-                        let nu = if spec.partial_volume
-                            && b.kind == BodyKind::Solid
-                            && (r0 - delta).abs() <= 0.5 * lc
-                        {
-                            (-1.0 / (2.0 * (0.5 * lc))) * r0
-                                + (1.0 + (delta - 0.5 * lc) / (2.0 * (0.5 * lc)))
-                        } else {
-                            1.0
-                        };
-                        own[i].push(BondEntry {
-                            partner: j as u32,
-                            r0,
-                            len: r0,
-                            coef: c * vol[j] * nu,
-                            s0: s0_of(i).min(s0_of(j)),
-                        });
-                    }
-                }
-            }
+                (0, e)
+            })
+        } else {
+            (r0 < self.iface_cut).then(|| {
+                let e = BondEntry {
+                    partner: j as u32,
+                    r0,
+                    len: r0,
+                    coef: spec.interface_stiffness_factor * cmin * vol[j],
+                    s0: spec.interface_stretch_factor * s0,
+                };
+                (1, e)
+            })
         }
     }
-    let mut cross_rows: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
-    let mut iface_rows: Vec<Vec<BondEntry>> = vec![Vec::new(); n];
-    let mut n_cross = 0;
-    let mut n_iface = 0;
-    if cut > 0.0 {
-        let csr = neighbors::within(&sub, cut, keep_cross);
-        for (a, &i) in idx.iter().enumerate() {
-            for &bj in csr.row(a) {
-                let j = idx[bj as usize];
-                let r0 = (pos[j] - pos[i]).norm();
-                let (bi_, bj_) = (net.nodes.body[i] as usize, net.nodes.body[j] as usize);
-                let both_fiber = kind_of(i) == BodyKind::Fiber && kind_of(j) == BodyKind::Fiber;
-                let cmin = body_c[bi_].min(body_c[bj_]);
-                let s0 = s0_of(i).min(s0_of(j));
-                if both_fiber {
-                    let d = spec.crossover_distance_nm.unwrap_or_else(|| {
-                        0.5 * (net.groups[net.bodies[bi_].group as usize].diameter_nm
-                            + net.groups[net.bodies[bj_].group as usize].diameter_nm)
-                    });
-                    if r0 < d {
-                        cross_rows[i].push(BondEntry {
-                            partner: j as u32,
-                            r0,
-                            len: r0.max(d),
-                            coef: spec.crossover_stiffness_factor * cmin * vol[j],
-                            s0: spec.crossover_stretch_factor * s0,
-                        });
-                        n_cross += 1;
-                    }
-                } else if r0 < iface_cut {
-                    iface_rows[i].push(BondEntry {
-                        partner: j as u32,
-                        r0,
-                        len: r0,
-                        coef: spec.interface_stiffness_factor * cmin * vol[j],
-                        s0: spec.interface_stretch_factor * s0,
-                    });
-                    n_iface += 1;
-                }
-            }
-        }
-    }
-    // Split `own` by body kind into families.
-    for k in kind_rows.iter_mut() {
-        *k = vec![Vec::new(); n];
-    }
+}
+
+/// The non-empty families: the bodies' own bonds split by body kind (fiber,
+/// CNT, solid), then the crossovers and the interfaces.
+fn families(
+    net: &Network,
+    own: Vec<Vec<BondEntry>>,
+    cross: Vec<Vec<BondEntry>>,
+    iface: Vec<Vec<BondEntry>>,
+) -> Result<Vec<BondFamily>> {
+    let n = net.nodes.len();
+    let mut kind_rows: [Vec<Vec<BondEntry>>; 3] = std::array::from_fn(|_| vec![Vec::new(); n]);
     for (i, row) in own.into_iter().enumerate() {
-        let slot = match net.bodies[net.nodes.body[i] as usize].kind {
+        let slot = match kind_of(net, i) {
             BodyKind::Fiber => 0,
             BodyKind::Cnt => 1,
             BodyKind::Solid => 2,
         };
         kind_rows[slot][i] = row;
     }
-    let mut families = Vec::new();
     let [fib, cnt, sol] = kind_rows;
+    let mut families = Vec::new();
     for (kind, rows) in [
         (BondKind::Fiber, fib),
         (BondKind::Cnt, cnt),
         (BondKind::Solid, sol),
+        (BondKind::Crossover, cross),
+        (BondKind::Interface, iface),
     ] {
         if rows.iter().any(|r| !r.is_empty()) {
             families.push(BondFamily::new(kind, rows)?);
         }
     }
-    if n_cross > 0 {
-        families.push(BondFamily::new(BondKind::Crossover, cross_rows)?);
-    }
-    if n_iface > 0 {
-        families.push(BondFamily::new(BondKind::Interface, iface_rows)?);
-    }
-    Ok(Formed {
-        families,
-        body_micromodulus: body_c,
-        body_horizon: body_h,
-    })
+    Ok(families)
 }
 
 #[cfg(test)]
