@@ -205,14 +205,71 @@ struct Parts {
     groups: Vec<Group>,
 }
 
+/// What the nodes of a uniform body share: material index, volume (nm³)
+/// and density (fg/nm³).
+#[derive(Clone, Copy)]
+struct NodeProps {
+    material: u32,
+    volume: f64,
+    density: f64,
+}
+
+impl Parts {
+    /// The index the next group gets.
+    fn next_group(&self) -> u32 {
+        self.groups.len() as u32
+    }
+    /// The index the next body gets.
+    fn next_body(&self) -> u32 {
+        self.bodies.len() as u32
+    }
+    /// Adds a body of `kind` in group `group` whose nodes, at `points`, all
+    /// have the properties `props`.
+    fn push_body(
+        &mut self,
+        kind: BodyKind,
+        group: u32,
+        props: NodeProps,
+        points: impl IntoIterator<Item = Vec3>,
+        cut_short: bool,
+    ) {
+        let (body, start) = (self.next_body(), self.nodes.len());
+        for p in points {
+            self.nodes
+                .push(p, body, group, props.material, props.volume, props.density);
+        }
+        self.close_body(kind, group, start, cut_short);
+    }
+    /// Adds the body of `kind` in group `group` whose nodes are those
+    /// pushed from `start` on.
+    fn close_body(&mut self, kind: BodyKind, group: u32, start: usize, cut_short: bool) {
+        self.bodies.push(Body {
+            kind,
+            group,
+            start,
+            len: self.nodes.len() - start,
+            cut_short,
+        });
+    }
+}
+
+/// The index and density (fg/nm³) of the scene's material `name` (the
+/// scene checked that it exists).
+fn material_of(scene: &Scene, name: &str) -> (u32, f64) {
+    let material = scene.material_index(name).expect("validated") as u32;
+    (
+        material,
+        scene.materials[material as usize].density_fg_per_nm3(),
+    )
+}
+
 /// Grows every fiber family (one group each); returns each family's domain
 /// volume.
 fn place_families(scene: &Scene, parts: &mut Parts) -> Result<Vec<f64>> {
     let mut domain_volumes = Vec::new();
     for (fi, fam) in scene.families.iter().enumerate() {
         let regions = family_regions(scene, fi, fam)?;
-        let material = scene.material_index(&fam.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_fg_per_nm3();
+        let (material, rho) = material_of(scene, &fam.material);
         let direction = fam
             .direction
             .map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
@@ -252,21 +309,15 @@ fn place_families(scene: &Scene, parts: &mut Parts) -> Result<Vec<f64>> {
         let area = std::f64::consts::PI * fam.diameter_nm * fam.diameter_nm / 4.0;
         // Node volume: cross-section times the node's share of fiber length,
         // A·δ (each node stands for one segment length).
-        let node_volume = area * fam.spacing_nm;
-        let group = parts.groups.len() as u32;
+        let props = NodeProps {
+            material,
+            volume: area * fam.spacing_nm,
+            density: rho,
+        };
+        let group = parts.next_group();
         for g in grown {
             let g = g?;
-            let body = parts.bodies.len() as u32;
-            parts.bodies.push(Body {
-                kind: BodyKind::Fiber,
-                group,
-                start: parts.nodes.len(),
-                len: g.points.len(),
-                cut_short: g.cut_short,
-            });
-            for p in g.points {
-                parts.nodes.push(p, body, group, material, node_volume, rho);
-            }
+            parts.push_body(BodyKind::Fiber, group, props, g.points, g.cut_short);
         }
         parts.groups.push(Group {
             name: fam.name.clone(),
@@ -288,21 +339,15 @@ fn place_families(scene: &Scene, parts: &mut Parts) -> Result<Vec<f64>> {
 /// Places every CNT (one body and one group each).
 fn place_cnts(scene: &Scene, parts: &mut Parts) {
     for c in &scene.cnts {
-        let material = scene.material_index(&c.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_fg_per_nm3();
-        let group = parts.groups.len() as u32;
-        let body = parts.bodies.len() as u32;
-        let (pts, vol) = cnt_nodes(c);
-        parts.bodies.push(Body {
-            kind: BodyKind::Cnt,
-            group,
-            start: parts.nodes.len(),
-            len: pts.len(),
-            cut_short: false,
-        });
-        for p in pts {
-            parts.nodes.push(p, body, group, material, vol, rho);
-        }
+        let (material, density) = material_of(scene, &c.material);
+        let group = parts.next_group();
+        let (pts, volume) = cnt_nodes(c);
+        let props = NodeProps {
+            material,
+            volume,
+            density,
+        };
+        parts.push_body(BodyKind::Cnt, group, props, pts, false);
         parts.groups.push(Group {
             name: c.name.clone(),
             kind: BodyKind::Cnt,
@@ -321,29 +366,23 @@ fn place_cnts(scene: &Scene, parts: &mut Parts) {
 /// Places every lattice block (one body and one group each).
 fn place_blocks(scene: &Scene, parts: &mut Parts) {
     for b in &scene.blocks {
-        let material = scene.material_index(&b.material).expect("validated") as u32;
-        let rho = scene.materials[material as usize].density_fg_per_nm3();
-        let group = parts.groups.len() as u32;
-        let body = parts.bodies.len() as u32;
-        let start = parts.nodes.len();
+        let (material, density) = material_of(scene, &b.material);
+        let group = parts.next_group();
         let o = Vec3::new(b.origin_nm[0], b.origin_nm[1], b.origin_nm[2]);
         let h = b.spacing_nm;
+        let [nx, ny, nz] = b.counts;
         // x fastest, as LAMMPS create_atoms orders a lattice.
-        for k in 0..b.counts[2] {
-            for j in 0..b.counts[1] {
-                for i in 0..b.counts[0] {
-                    let p = o + Vec3::new(i as f64, j as f64, k as f64) * h;
-                    parts.nodes.push(p, body, group, material, h * h * h, rho);
-                }
-            }
-        }
-        parts.bodies.push(Body {
-            kind: BodyKind::Solid,
-            group,
-            start,
-            len: parts.nodes.len() - start,
-            cut_short: false,
+        let points = (0..nz).flat_map(|k| {
+            (0..ny).flat_map(move |j| {
+                (0..nx).map(move |i| o + Vec3::new(i as f64, j as f64, k as f64) * h)
+            })
         });
+        let props = NodeProps {
+            material,
+            volume: h * h * h,
+            density,
+        };
+        parts.push_body(BodyKind::Solid, group, props, points, false);
         parts.groups.push(solid_group(&b.name, material, h));
     }
 }
@@ -361,8 +400,7 @@ fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
                 "the data file has no atoms (`0 atoms`): a lammps_data body needs at least one",
             ));
         }
-        let group = parts.groups.len() as u32;
-        let body = parts.bodies.len() as u32;
+        let (group, body) = (parts.next_group(), parts.next_body());
         let start = parts.nodes.len();
         for a in &atoms {
             let m = d.materials.get(a.atom_type - 1).ok_or_else(|| {
@@ -404,13 +442,7 @@ fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
                 .push(a.position, body, group, material, a.volume, rho);
         }
         check_distinct_atoms(&parts.nodes.position[start..], &atoms, di, &path)?;
-        parts.bodies.push(Body {
-            kind: BodyKind::Solid,
-            group,
-            start,
-            len: parts.nodes.len() - start,
-            cut_short: false,
-        });
+        parts.close_body(BodyKind::Solid, group, start, false);
         parts.groups.push(solid_group(&d.name, 0, d.spacing_nm));
     }
     Ok(())
