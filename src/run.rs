@@ -510,6 +510,10 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
     checkpoint::write(&dir.join("checkpoint.bin"), sim, &meta)
 }
 
+/// The steps of a run from the current state to `stop`, with its outputs
+/// (energy rows, frames, dump frames, checkpoints, progress) and, at the
+/// end, the last checkpoint and `summary.json`. An unstable run writes no
+/// checkpoint and returns its error after the summary.
 fn drive(
     scene: &Scene,
     sim: &mut Simulation,
@@ -517,93 +521,213 @@ fn drive(
     stop: Stop,
     opts: &RunOptions,
 ) -> Result<Summary> {
-    // Frames: at steps for a fixed time step (each of run.frames_ns
-    // rounded to a step, and the last step); with a time-bounded run at
-    // the first step within half a step of each frame time, and at the end.
-    // With an adaptive step, frames go by time (a step count from the
-    // step-0 dt would not be the frame's time, nor the same after a resume).
-    let by_time = sim.adaptive;
-    let frames = if by_time {
-        Vec::new()
-    } else {
-        frame_steps(scene, sim.dt, stop.steps)
+    let steps = Steps {
+        scene,
+        opts,
+        stop,
+        frames: FramePlan::of(scene, sim, stop),
     };
-    let mut frame_times: Vec<f64> = scene
-        .run
-        .frames_ns
-        .iter()
-        .copied()
-        .filter(|t| by_time && stop.duration_ns.is_none_or(|d| *t < d))
-        .collect();
-    frame_times.sort_by(f64::total_cmp);
-    let every = scene.run.energy_every;
-    let dump_every = scene.run.dump_every;
-    let ck_every = scene.run.checkpoint_every;
     let start = Instant::now();
     let first = sim.state().step;
-    let bar = progress(opts.quiet, stop, sim);
-    let mut last_line = Instant::now();
-    let mut status = "completed";
-    let mut failure: Option<Error> = None;
-    let at_zero =
-        frames.first() == Some(&0) || frame_times.first().is_some_and(|t| *t <= 0.5 * sim.dt);
-    if first == 0 && at_zero {
+    let mut progress = Progress::new(opts.quiet, stop, sim, start);
+    if first == 0 && steps.frames.at_zero(sim) {
         write_frame(sim, outs, &opts.out)?;
     }
-    while !stop.reached(sim) {
-        if opts
-            .stop_after
-            .is_some_and(|k| sim.state().step - first >= k)
-        {
-            status = "stopped";
-            break;
+    let ending = steps.run(sim, outs, &mut progress)?;
+    progress.finish();
+    if !matches!(ending, Ending::Unstable(_)) {
+        write_checkpoint(&opts.out, sim, outs, stop)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let done = (sim.state().step - first) as f64;
+    let summary = summarize(scene, sim, outs, &ending, wall, done);
+    if !summary.energy_conserved && !opts.quiet {
+        warn_ledger(outs, summary.residual_ratio);
+    }
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
+    write_atomic(&opts.out.join("summary.json"), |w| writeln!(w, "{json}"))?;
+    match ending {
+        Ending::Unstable(e) => Err(e),
+        _ => Ok(summary),
+    }
+}
+
+/// When a run writes its frames. For a fixed time step at steps (each of
+/// `run.frames_ns` rounded to a step, and the last step); with an adaptive
+/// step by time: at the first step within half a step of each frame time,
+/// and at the end (a step count from the step-0 dt would not be the
+/// frame's time, nor the same after a resume).
+struct FramePlan {
+    /// Frames go by time (an adaptive step).
+    by_time: bool,
+    /// Frame steps, sorted (a fixed step).
+    steps: Vec<u64>,
+    /// Frame times before the duration, ns, sorted (an adaptive step).
+    times: Vec<f64>,
+}
+
+impl FramePlan {
+    fn of(scene: &Scene, sim: &Simulation, stop: Stop) -> FramePlan {
+        let by_time = sim.adaptive;
+        let steps = if by_time {
+            Vec::new()
+        } else {
+            frame_steps(scene, sim.dt, stop.steps)
+        };
+        let mut times: Vec<f64> = scene
+            .run
+            .frames_ns
+            .iter()
+            .copied()
+            .filter(|t| by_time && stop.duration_ns.is_none_or(|d| *t < d))
+            .collect();
+        times.sort_by(f64::total_cmp);
+        FramePlan {
+            by_time,
+            steps,
+            times,
         }
-        let next = sim.state().step + 1;
-        let last = stop.next_is_last(sim);
-        let is_frame = if !by_time {
-            frames.binary_search(&next).is_ok()
+    }
+    /// Whether a frame is due at step 0.
+    fn at_zero(&self, sim: &Simulation) -> bool {
+        self.steps.first() == Some(&0) || self.times.first().is_some_and(|t| *t <= 0.5 * sim.dt)
+    }
+    /// Whether step `next` (the `last` of the run or not) writes a frame,
+    /// `written` frames having been written.
+    fn due(&self, next: u64, last: bool, sim: &Simulation, written: usize) -> bool {
+        if !self.by_time {
+            self.steps.binary_search(&next).is_ok()
         } else {
             // The frame due next (frames already written, the one at t = 0
             // included, are behind), or the end.
-            let due = frame_times
-                .get(outs.frames_written)
+            let due = self
+                .times
+                .get(written)
                 .is_some_and(|t| sim.time() + 1.5 * sim.dt >= *t);
             due || last
-        };
+        }
+    }
+}
+
+/// How the step loop ended.
+enum Ending {
+    /// At the run's stop.
+    Completed,
+    /// After [`RunOptions::stop_after`] steps of this invocation.
+    Stopped,
+    /// Unstable, with the failure.
+    Unstable(Error),
+}
+
+impl Ending {
+    /// The summary's `status`.
+    fn status(&self) -> &'static str {
+        match self {
+            Ending::Completed => "completed",
+            Ending::Stopped => "stopped",
+            Ending::Unstable(_) => "unstable",
+        }
+    }
+}
+
+/// What a run's steps follow: the scene's output settings, the options,
+/// where it stops and when it writes frames.
+struct Steps<'a> {
+    scene: &'a Scene,
+    opts: &'a RunOptions,
+    stop: Stop,
+    frames: FramePlan,
+}
+
+impl Steps<'_> {
+    /// Steps until the stop (or `opts.stop_after` steps of this
+    /// invocation, or an instability), each with its outputs, a checkpoint
+    /// every `run.checkpoint_every` steps and the progress.
+    fn run(
+        &self,
+        sim: &mut Simulation,
+        outs: &mut Outputs,
+        progress: &mut Progress,
+    ) -> Result<Ending> {
+        let first = sim.state().step;
+        let ck_every = self.scene.run.checkpoint_every;
+        while !self.stop.reached(sim) {
+            if self
+                .opts
+                .stop_after
+                .is_some_and(|k| sim.state().step - first >= k)
+            {
+                return Ok(Ending::Stopped);
+            }
+            if let Some(e) = self.advance(sim, outs)? {
+                return Ok(Ending::Unstable(e));
+            }
+            if ck_every > 0 && sim.state().step.is_multiple_of(ck_every) {
+                write_checkpoint(&self.opts.out, sim, outs, self.stop)?;
+            }
+            progress.update(self.stop, sim);
+        }
+        Ok(Ending::Completed)
+    }
+
+    /// One step and what it writes (its `energy.csv` row every
+    /// `run.energy_every` steps and at the last, a frame, or a dump frame
+    /// every `run.dump_every` steps); returns the error that makes the run
+    /// unstable: the step's own, or a row with a value that is not finite
+    /// (not written, naming the column).
+    fn advance(&self, sim: &mut Simulation, outs: &mut Outputs) -> Result<Option<Error>> {
+        let every = self.scene.run.energy_every;
+        let dump_every = self.scene.run.dump_every;
+        let next = sim.state().step + 1;
+        let last = self.stop.next_is_last(sim);
+        let is_frame = self.frames.due(next, last, sim, outs.frames_written);
         let is_dump = !is_frame && dump_every > 0 && next.is_multiple_of(dump_every);
-        let want = next.is_multiple_of(every) || last || is_frame || is_dump;
-        match sim.step(want) {
-            Ok(Some(e)) => {
-                // A row with a value that is not finite is not written:
-                // the run stops as unstable, naming the column.
-                if let Some((col, v)) = e.non_finite() {
-                    status = "unstable";
-                    failure = Some(sim.unstable(format!(
-                        "the energy.csv row of step {} would hold {col} = {v} (not written)",
-                        e.step
-                    )));
-                    break;
-                }
-                if next.is_multiple_of(every) || last {
-                    outs.energy_row(&e)?;
-                }
-                if is_frame {
-                    write_frame(sim, outs, &opts.out)?;
-                } else if is_dump {
-                    append_dump(sim, outs, &sim.model().damage())?;
-                }
-            }
-            Ok(None) => {}
-            Err(e) => {
-                status = "unstable";
-                failure = Some(e);
-                break;
-            }
+        let is_row = next.is_multiple_of(every) || last;
+        let e = match sim.step(is_row || is_frame || is_dump) {
+            Ok(Some(e)) => e,
+            Ok(None) => return Ok(None),
+            Err(e) => return Ok(Some(e)),
+        };
+        if let Some((col, v)) = e.non_finite() {
+            return Ok(Some(sim.unstable(format!(
+                "the energy.csv row of step {} would hold {col} = {v} (not written)",
+                e.step
+            ))));
         }
-        if ck_every > 0 && sim.state().step.is_multiple_of(ck_every) {
-            write_checkpoint(&opts.out, sim, outs, stop)?;
+        if is_row {
+            outs.energy_row(&e)?;
         }
-        if let Some(b) = &bar {
+        if is_frame {
+            write_frame(sim, outs, &self.opts.out)?;
+        } else if is_dump {
+            append_dump(sim, outs, &sim.model().damage())?;
+        }
+        Ok(None)
+    }
+}
+
+/// The progress a run shows: a bar on a terminal, else (unless quiet) a
+/// line every 5 s.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    quiet: bool,
+    start: Instant,
+    last_line: Instant,
+}
+
+impl Progress {
+    fn new(quiet: bool, stop: Stop, sim: &Simulation, start: Instant) -> Progress {
+        Progress {
+            bar: progress_bar(quiet, stop, sim),
+            quiet,
+            start,
+            last_line: Instant::now(),
+        }
+    }
+    /// Shows the state after a step: the bar every 16 steps and at the end,
+    /// or a line when 5 s have passed since the last.
+    fn update(&mut self, stop: Stop, sim: &Simulation) {
+        if let Some(b) = &self.bar {
             if sim.state().step.is_multiple_of(16) || stop.reached(sim) {
                 b.set_position(bar_position(stop, sim));
                 b.set_message(format!(
@@ -612,44 +736,59 @@ fn drive(
                     sim.model().broken_count()
                 ));
             }
-        } else if !opts.quiet && last_line.elapsed().as_secs_f64() > 5.0 {
-            last_line = Instant::now();
+        } else if !self.quiet && self.last_line.elapsed().as_secs_f64() > 5.0 {
+            self.last_line = Instant::now();
             eprintln!(
                 "step {} t = {:.4} ns dt = {:.3e} ns broken bonds {} elapsed {:.1} s",
                 sim.state().step,
                 sim.time(),
                 sim.dt,
                 sim.model().broken_count(),
-                start.elapsed().as_secs_f64()
+                self.start.elapsed().as_secs_f64()
             );
         }
     }
-    if let Some(b) = bar {
-        b.finish_and_clear();
+    fn finish(self) {
+        if let Some(b) = self.bar {
+            b.finish_and_clear();
+        }
     }
-    if status != "unstable" {
-        write_checkpoint(&opts.out, sim, outs, stop)?;
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let done = (sim.state().step - first) as f64;
+}
+
+/// The warning of a run whose ledger residual is `ratio` of its largest
+/// kinetic energy, above [`LEDGER_WARN`].
+fn warn_ledger(outs: &Outputs, ratio: f64) {
+    let at = outs
+        .violation_step
+        .map_or(String::new(), |s| format!(", first exceeded at step {s}"));
+    eprintln!(
+        "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps{at}: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
+        outs.max_abs_residual,
+        100.0 * ratio,
+        outs.max_kinetic,
+        100.0 * LEDGER_WARN
+    );
+}
+
+/// The summary of a run that ended as `ending` after `done` steps of this
+/// invocation in `wall` seconds.
+fn summarize(
+    scene: &Scene,
+    sim: &Simulation,
+    outs: &Outputs,
+    ending: &Ending,
+    wall: f64,
+    done: f64,
+) -> Summary {
     let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
     let conserved = ratio <= LEDGER_WARN;
-    if !conserved && !opts.quiet {
-        let at = outs
-            .violation_step
-            .map_or(String::new(), |s| format!(", first exceeded at step {s}"));
-        eprintln!(
-            "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps{at}: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
-            outs.max_abs_residual,
-            100.0 * ratio,
-            outs.max_kinetic,
-            100.0 * LEDGER_WARN
-        );
-    }
-    let summary = Summary {
+    Summary {
         scene: scene.name.clone(),
-        status: status.into(),
-        error: failure.as_ref().map(|e| e.to_string()),
+        status: ending.status().into(),
+        error: match ending {
+            Ending::Unstable(e) => Some(e.to_string()),
+            _ => None,
+        },
         nodes: sim.model().len(),
         bonds: sim.model().bond_count(),
         bytes_per_bond_entry: sim.model().bytes_per_bond_entry(),
@@ -680,12 +819,6 @@ fn drive(
             .collect(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
-    };
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
-    write_atomic(&opts.out.join("summary.json"), |w| writeln!(w, "{json}"))?;
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(summary),
     }
 }
 
@@ -714,7 +847,7 @@ fn bar_position(stop: Stop, sim: &Simulation) -> u64 {
     }
 }
 
-fn progress(quiet: bool, stop: Stop, sim: &Simulation) -> Option<indicatif::ProgressBar> {
+fn progress_bar(quiet: bool, stop: Stop, sim: &Simulation) -> Option<indicatif::ProgressBar> {
     if quiet || !std::io::stderr().is_terminal() {
         return None;
     }
