@@ -8,11 +8,11 @@
 //! committed numbers.
 
 use crate::error::{Error, Result};
-use crate::scene::Scene;
+use crate::scene::{BoundarySpec, Scene};
 use crate::viz::render::{frame_files, Frame};
 use crate::viz::series::{moving_average, EnergyTable};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Quantities at one of the paper's times, from the frame nearest it and
 /// the `energy.csv` row nearest it.
@@ -139,145 +139,250 @@ fn thin(v: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     out
 }
 
-/// Reads a number from `summary.json`.
-fn num(v: &serde_json::Value, key: &str, path: &Path) -> Result<f64> {
-    v.get(key).and_then(|x| x.as_f64()).ok_or_else(|| {
-        Error::invalid(
-            format!("{}: {key}", path.display()),
-            "missing",
-            "not a number",
-        )
-    })
+/// A run's `summary.json`, read as JSON (the numbers the measures take).
+struct SummaryJson {
+    value: serde_json::Value,
+    path: PathBuf,
+}
+
+impl SummaryJson {
+    fn read(run_dir: &Path) -> Result<SummaryJson> {
+        let path = run_dir.join("summary.json");
+        let text = crate::input::read_text(&path, "summary", crate::input::MAX_SCENE_BYTES)?;
+        let value = serde_json::from_str(&text)
+            .map_err(|e| Error::invalid(path.display().to_string(), "summary", e.to_string()))?;
+        Ok(SummaryJson { value, path })
+    }
+    /// The number `key`.
+    fn num(&self, key: &str) -> Result<f64> {
+        self.value.get(key).and_then(|x| x.as_f64()).ok_or_else(|| {
+            Error::invalid(
+                format!("{}: {key}", self.path.display()),
+                "missing",
+                "not a number",
+            )
+        })
+    }
+    /// The time step `key` (`dt_min` or `dt_max`), else the step-0 `dt`.
+    fn dt(&self, key: &str) -> Result<f64> {
+        self.num(key).or_else(|_| self.num("dt"))
+    }
+}
+
+/// The `energy.csv` columns the measures read (zeros where a column is
+/// missing, as `vdw` without the term).
+struct EnergyColumns {
+    time: Vec<f64>,
+    strain: Vec<f64>,
+    vdw: Vec<f64>,
+    kinetic: Vec<f64>,
+    broken: Vec<f64>,
+}
+
+impl EnergyColumns {
+    fn of(e: &EnergyTable) -> EnergyColumns {
+        let time = e.column("time").unwrap_or_default();
+        let col = |name: &str| e.column(name).unwrap_or_else(|| vec![0.0; time.len()]);
+        EnergyColumns {
+            strain: col("strain"),
+            vdw: col("vdw"),
+            kinetic: col("kinetic"),
+            broken: col("broken_bonds"),
+            time,
+        }
+    }
+    /// The row nearest in time to `t` (ns).
+    fn nearest(&self, t: f64) -> usize {
+        let time = &self.time;
+        (0..time.len())
+            .min_by(|&a, &b| (time[a] - t).abs().total_cmp(&(time[b] - t).abs()))
+            .unwrap_or(0)
+    }
 }
 
 /// Measures the run in `run_dir` of `scene` at the paper's `times` (ns).
 pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures> {
-    let sp = run_dir.join("summary.json");
-    let text = crate::input::read_text(&sp, "summary", crate::input::MAX_SCENE_BYTES)?;
-    let s: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::invalid(sp.display().to_string(), "summary", e.to_string()))?;
-    let bonds = num(&s, "bonds", &sp)? as usize;
-    let broken = num(&s, "broken_bonds", &sp)? as usize;
+    let s = SummaryJson::read(run_dir)?;
+    let bonds = s.num("bonds")? as usize;
+    let broken = s.num("broken_bonds")? as usize;
     let e = EnergyTable::read(&run_dir.join("energy.csv"))?;
-    let time = e.column("time").unwrap_or_default();
-    let col = |name: &str| e.column(name).unwrap_or_else(|| vec![0.0; time.len()]);
-    let (strain, vdw, kin, nb) = (
-        col("strain"),
-        col("vdw"),
-        col("kinetic"),
-        col("broken_bonds"),
-    );
-    let nearest = |t: f64| -> usize {
-        (0..time.len())
-            .min_by(|&a, &b| (time[a] - t).abs().total_cmp(&(time[b] - t).abs()))
-            .unwrap_or(0)
-    };
+    let cols = EnergyColumns::of(&e);
     let frames: Vec<Frame> = frame_files(run_dir)?
         .iter()
         .map(|p| Frame::read(p))
         .collect::<Result<_>>()?;
     let cnt_mat = scene.cnt_materials();
-    let mut at = Vec::new();
-    for &t in times {
-        let f = frames
-            .iter()
-            .min_by(|a, b| (a.time_ns - t).abs().total_cmp(&(b.time_ns - t).abs()))
-            .ok_or_else(|| {
-                Error::invalid(
-                    run_dir.display().to_string(),
-                    "no frames",
-                    "a frame at each paper time is needed",
-                )
-            })?;
-        let dt = num(&s, "dt_max", &sp).or_else(|_| num(&s, "dt", &sp))?;
-        if (f.time_ns - t).abs() > dt.max(1e-12) * 1.01 {
-            return Err(Error::invalid(
-                format!("{}: frames", run_dir.display()),
-                f.time_ns,
-                format!("no frame within a step of the paper's t = {t} ns"),
-            ));
-        }
-        let (largest, fragments) = clusters(f);
-        let r = nearest(t);
-        at.push(AtTime {
-            time_ns: t,
-            frame_time_ns: f.time_ns,
-            damage_mean: f.damage.iter().sum::<f64>() / f.damage.len().max(1) as f64,
-            largest_cluster_fraction: largest as f64 / f.pos.len().max(1) as f64,
-            fragments,
-            strain_aj: strain[r],
-            vdw_aj: vdw[r],
-            kinetic_aj: kin[r],
-            broken_bonds: nb[r],
-        });
+    let at = times
+        .iter()
+        .map(|&t| at_time(run_dir, &s, &cols, &frames, t))
+        .collect::<Result<Vec<_>>>()?;
+    let (peaks, force_series) = boundary_peaks(scene, &e, &cols.time);
+    Ok(Measures {
+        nodes: s.num("nodes")? as usize,
+        bonds,
+        broken_bonds: broken,
+        broken_fraction: broken as f64 / bonds.max(1) as f64,
+        steps: s.num("steps")? as u64,
+        dt_ns: (s.dt("dt_min")?, s.dt("dt_max")?),
+        wall_s: s.num("wall_seconds")?,
+        residual_ratio: s.num("residual_ratio")?,
+        energy_conserved: s
+            .value
+            .get("energy_conserved")
+            .and_then(|x| x.as_bool())
+            .unwrap_or(false),
+        at,
+        peaks,
+        broken_series: thin(
+            cols.time
+                .iter()
+                .copied()
+                .zip(cols.broken.iter().copied())
+                .collect(),
+            SERIES_POINTS,
+        ),
+        force_series,
+        interface_series: interface_series(&frames, &cnt_mat),
+        interface_by_tube: interface_by_tube(&frames, &cnt_mat),
+    })
+}
+
+/// The measures at the paper's time `t` (ns): of the frame nearest it,
+/// which must be within a step of it, and of the `energy.csv` row nearest
+/// it.
+fn at_time(
+    run_dir: &Path,
+    s: &SummaryJson,
+    cols: &EnergyColumns,
+    frames: &[Frame],
+    t: f64,
+) -> Result<AtTime> {
+    let f = frames
+        .iter()
+        .min_by(|a, b| (a.time_ns - t).abs().total_cmp(&(b.time_ns - t).abs()))
+        .ok_or_else(|| {
+            Error::invalid(
+                run_dir.display().to_string(),
+                "no frames",
+                "a frame at each paper time is needed",
+            )
+        })?;
+    let dt = s.dt("dt_max")?;
+    if (f.time_ns - t).abs() > dt.max(1e-12) * 1.01 {
+        return Err(Error::invalid(
+            format!("{}: frames", run_dir.display()),
+            f.time_ns,
+            format!("no frame within a step of the paper's t = {t} ns"),
+        ));
     }
+    let (largest, fragments) = clusters(f);
+    let r = cols.nearest(t);
+    Ok(AtTime {
+        time_ns: t,
+        frame_time_ns: f.time_ns,
+        damage_mean: f.damage.iter().sum::<f64>() / f.damage.len().max(1) as f64,
+        largest_cluster_fraction: largest as f64 / f.pos.len().max(1) as f64,
+        fragments,
+        strain_aj: cols.strain[r],
+        vdw_aj: cols.vdw[r],
+        kinetic_aj: cols.kinetic[r],
+        broken_bonds: cols.broken[r],
+    })
+}
+
+/// The peak force of each velocity boundary with force columns, and the
+/// first one's force against displacement (thinned to [`SERIES_POINTS`]).
+fn boundary_peaks(
+    scene: &Scene,
+    e: &EnergyTable,
+    time: &[f64],
+) -> (Vec<PeakForce>, Vec<(f64, f64)>) {
     let mut peaks = Vec::new();
     let mut force_series = Vec::new();
     for b in &scene.boundary {
-        let Some(v) = b.velocity_nm_per_ns else {
+        let Some(along) = force_along(b, e, time) else {
             continue;
         };
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let (Some(fx), Some(fy), Some(fz)) = (
-            e.column(&format!("{}_fx", b.name)),
-            e.column(&format!("{}_fy", b.name)),
-            e.column(&format!("{}_fz", b.name)),
-        ) else {
-            continue;
-        };
-        if speed <= 0.0 {
-            continue;
+        peaks.push(peak_of(&b.name, &along));
+        if force_series.is_empty() {
+            force_series = thin(along, SERIES_POINTS);
         }
-        // Force along the velocity against the displacement |v| t.
-        let along: Vec<(f64, f64)> = (0..time.len())
+    }
+    (peaks, force_series)
+}
+
+/// A velocity boundary's force along its velocity (nN) against its
+/// displacement |v| t (nm), row by row; `None` for a boundary without a
+/// velocity, a zero one, or no force columns.
+fn force_along(b: &BoundarySpec, e: &EnergyTable, time: &[f64]) -> Option<Vec<(f64, f64)>> {
+    let v = b.velocity_nm_per_ns?;
+    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let fx = e.column(&format!("{}_fx", b.name))?;
+    let fy = e.column(&format!("{}_fy", b.name))?;
+    let fz = e.column(&format!("{}_fz", b.name))?;
+    if speed <= 0.0 {
+        return None;
+    }
+    Some(
+        (0..time.len())
             .map(|i| {
                 (
                     speed * time[i],
                     (v[0] * fx[i] + v[1] * fy[i] + v[2] * fz[i]) / speed,
                 )
             })
-            .collect();
-        let filt = moving_average(&along, (along.len() / 40).max(1));
-        let (k, peak) =
-            along
-                .iter()
-                .enumerate()
-                .fold((0, f64::NEG_INFINITY), |(bk, bv), (i, p)| {
-                    if p.1 > bv {
-                        (i, p.1)
-                    } else {
-                        (bk, bv)
-                    }
-                });
-        peaks.push(PeakForce {
-            boundary: b.name.clone(),
-            peak_nn: peak,
-            peak_filtered_nn: filt.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max),
-            displacement_at_peak_nm: along.get(k).map_or(0.0, |p| p.0),
+            .collect(),
+    )
+}
+
+/// The peak of a boundary's force series: raw, of its moving average over
+/// ±2.5 % of the rows, and the displacement at the raw peak.
+fn peak_of(boundary: &str, along: &[(f64, f64)]) -> PeakForce {
+    let filt = moving_average(along, (along.len() / 40).max(1));
+    let (k, peak) = along
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(bk, bv), (i, p)| {
+            if p.1 > bv {
+                (i, p.1)
+            } else {
+                (bk, bv)
+            }
         });
-        if force_series.is_empty() {
-            force_series = thin(along, SERIES_POINTS);
-        }
+    PeakForce {
+        boundary: boundary.to_string(),
+        peak_nn: peak,
+        peak_filtered_nn: filt.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max),
+        displacement_at_peak_nm: along.get(k).map_or(0.0, |p| p.0),
     }
-    let interface_series = if cnt_mat.is_empty() {
-        Vec::new()
-    } else {
-        frames
-            .iter()
-            .map(|f| {
-                let n = f
-                    .lines
-                    .iter()
-                    .filter(|(a, b)| {
-                        let (ma, mb) = (f.material[*a as usize], f.material[*b as usize]);
-                        ma != mb && (cnt_mat.contains(&ma) != cnt_mat.contains(&mb))
-                    })
-                    .count();
-                (f.time_ns, n as f64)
-            })
-            .collect()
-    };
-    // Per tube: the CNT end of each intact interface bond.
+}
+
+/// Intact interface bonds (between a CNT material and another) of each
+/// frame, against its time; empty without CNT materials.
+fn interface_series(frames: &[Frame], cnt_mat: &[i64]) -> Vec<(f64, f64)> {
+    if cnt_mat.is_empty() {
+        return Vec::new();
+    }
+    frames
+        .iter()
+        .map(|f| {
+            let n = f
+                .lines
+                .iter()
+                .filter(|(a, b)| {
+                    let (ma, mb) = (f.material[*a as usize], f.material[*b as usize]);
+                    ma != mb && (cnt_mat.contains(&ma) != cnt_mat.contains(&mb))
+                })
+                .count();
+            (f.time_ns, n as f64)
+        })
+        .collect()
+}
+
+/// The same per tube: each intact interface bond counted on its CNT end's
+/// body, a series per body in body order (a tube appears from the first
+/// frame in which it has one).
+fn interface_by_tube(frames: &[Frame], cnt_mat: &[i64]) -> Vec<(i64, Vec<(f64, f64)>)> {
     let mut by_tube: std::collections::BTreeMap<i64, Vec<(f64, f64)>> = Default::default();
     for f in frames.iter().filter(|_| !cnt_mat.is_empty()) {
         let mut count: std::collections::BTreeMap<i64, usize> = Default::default();
@@ -298,32 +403,7 @@ pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures>
             series.push((f.time_ns, *count.get(k).unwrap_or(&0) as f64));
         }
     }
-    Ok(Measures {
-        nodes: num(&s, "nodes", &sp)? as usize,
-        bonds,
-        broken_bonds: broken,
-        broken_fraction: broken as f64 / bonds.max(1) as f64,
-        steps: num(&s, "steps", &sp)? as u64,
-        dt_ns: (
-            num(&s, "dt_min", &sp).or_else(|_| num(&s, "dt", &sp))?,
-            num(&s, "dt_max", &sp).or_else(|_| num(&s, "dt", &sp))?,
-        ),
-        wall_s: num(&s, "wall_seconds", &sp)?,
-        residual_ratio: num(&s, "residual_ratio", &sp)?,
-        energy_conserved: s
-            .get("energy_conserved")
-            .and_then(|x| x.as_bool())
-            .unwrap_or(false),
-        at,
-        peaks,
-        broken_series: thin(
-            time.iter().copied().zip(nb.iter().copied()).collect(),
-            SERIES_POINTS,
-        ),
-        force_series,
-        interface_series,
-        interface_by_tube: by_tube.into_iter().collect(),
-    })
+    by_tube.into_iter().collect()
 }
 
 #[cfg(test)]
