@@ -161,3 +161,20 @@ fn the_scan_sees_imports_and_skips_comments() {
     let g = imports();
     assert!(g["sim"].contains("forces") && g["forces"].contains("model"));
 }
+
+/// Pairs the layers allow but the design forbids: the force terms take
+/// their own parameter structs (`forces::ContactParams`, `VdwParams`, built
+/// in `sim/terms.rs`), never a scene type, so that a term can be built in
+/// code without a scene.
+const FORBIDDEN: &[(&str, &str)] = &[("forces", "scene")];
+
+#[test]
+fn the_force_terms_import_no_scene_type() {
+    let g = imports();
+    let wrong: Vec<String> = FORBIDDEN
+        .iter()
+        .filter(|(m, d)| g.get(*m).is_some_and(|deps| deps.contains(*d)))
+        .map(|(m, d)| format!("`{m}` imports `{d}`"))
+        .collect();
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
