@@ -5,15 +5,19 @@
 //! ([`overrides`]), and the table is deserialised into [`Scene`] with
 //! `deny_unknown_fields` everywhere (so a misspelt key is an error with line
 //! and column). [`Scene::validate`] then checks values and names the field
-//! and the value of anything out of range. The shipped scenes under
+//! and the value of anything out of range. [`Scene::builder`] builds the
+//! same scene in code ([`builder`]), with the same defaults and checks.
+//! The shipped scenes under
 //! `scenes/` are the reference for the format; `README.md` documents it.
 
+pub mod builder;
 mod check;
 pub mod overrides;
 pub mod preset;
 mod region;
 mod sections;
 
+pub use builder::SceneBuilder;
 pub use region::RegionSpec;
 pub use sections::{
     BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,

@@ -290,6 +290,19 @@ pub struct ContactSpec {
     pub skin_nm: f64,
 }
 
+/// The table `[contact]` with no keys: the fiber form, range 1 nm.
+impl Default for ContactSpec {
+    fn default() -> Self {
+        ContactSpec {
+            enabled: yes(),
+            form: default_form(),
+            range_nm: default_range(),
+            lattice_constant_nm: None,
+            skin_nm: default_skin(),
+        }
+    }
+}
+
 fn yes() -> bool {
     true
 }
@@ -389,4 +402,21 @@ fn default_cap() -> f64 {
 }
 fn default_same_body() -> SameBody {
     SameBody::Exclude
+}
+
+/// The table `[vdw]` with no keys: default Hamaker constant, cutoff 2.5σ,
+/// shifted, capped at 2^(1/6)σ, between bodies only.
+impl Default for VdwSpec {
+    fn default() -> Self {
+        VdwSpec {
+            enabled: yes(),
+            hamaker_aj: default_hamaker(),
+            cutoff_factor: default_cutoff_factor(),
+            shift: yes(),
+            cap_factor: default_cap(),
+            same_body: default_same_body(),
+            skin_nm: default_skin(),
+            pairs: Vec::new(),
+        }
+    }
 }
