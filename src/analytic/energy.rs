@@ -2,10 +2,12 @@
 //! an elastic wavy fiber, a fiber pulled by a grip (external work), and
 //! two fibers fired at each other with contact and van der Waals on.
 
-use super::wave::toml_f;
-use super::{fit_slope, E_GPA, RHO_KG_PER_M3};
+use super::{fit_slope, material};
 use crate::error::Result;
-use crate::scene::Scene;
+use crate::scene::{
+    BondsSpec, BoundarySpec, ContactForm, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec,
+    RegionSpec, RunSpec, Scene, VdwSpec,
+};
 use crate::sim::Simulation;
 
 /// Which scene a drift run uses.
@@ -29,33 +31,69 @@ pub enum EnergyScene {
     PulledFiber,
 }
 
-fn scene_text(which: EnergyScene, dt: f64) -> String {
-    let material = format!(
-        "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = {E_GPA:?}\ndensity_kg_per_m3 = {RHO_KG_PER_M3:?}\ncritical_stretch = inf\n"
-    );
-    let fiber = |name: &str, n: usize, sigma: f64, at: [f64; 3]| {
-        format!(
-            "\n[[families]]\nname = \"{name}\"\nmaterial = \"m\"\ncount = 1\nnodes_per_fiber = {n}\nspacing_nm = 1.0\ndiameter_nm = 1.0\nsigma = {sigma:?}\ndirection = [1.0, 0.0, 0.0]\nseed_region = {{ shape = \"box\", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?}, {:?}] }}\n",
-            at[0], at[1], at[2], at[0] + 1e-6, at[1] + 1e-6, at[2] + 1e-6
+/// The scene of `which` at time step `dt` (ns): straight or wavy fibers
+/// of 1 nm spacing and diameter seeded at points (1e-6 nm seed boxes) in
+/// a 200 nm box, m = 3, no crossover bonds, seed 7.
+fn scene(which: EnergyScene, dt: f64) -> Result<Scene> {
+    let fiber = |name: &str, n: usize, sigma: f64, at: [f64; 3]| FamilySpec {
+        sigma,
+        ..FamilySpec::straight(
+            name,
+            "m",
+            n,
+            1.0,
+            1.0,
+            [1.0, 0.0, 0.0],
+            RegionSpec::box_nm(at, at.map(|x| x + 1e-6)),
         )
     };
-    let head = "name = \"analytic_energy\"\nseed = 7\ndomain = { shape = \"box\", min_nm = [-100.0, -100.0, -100.0], max_nm = [100.0, 100.0, 100.0] }\n";
-    let run = format!("\n[run]\ndt_ns = {}\n", toml_f(dt));
+    let scene = Scene::builder("analytic_energy")
+        .seed(7)
+        .domain(RegionSpec::box_nm([-100.0; 3], [100.0; 3]))
+        .material(material(f64::INFINITY))
+        .bonds(BondsSpec {
+            horizon_factor: 3.0,
+            crossover: Crossover::Decoupled,
+            ..BondsSpec::default()
+        })
+        .run(RunSpec {
+            dt_ns: Some(dt),
+            ..RunSpec::default()
+        });
+    let ramp = InitialVelocitySpec::ramp;
     match which {
-        EnergyScene::ElasticFiber => format!(
-            "{head}{material}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 0\nfrom_nm = 0.0\nto_nm = 40.0\nvelocity_from = [-20.0, 30.0, 0.0]\nvelocity_to = [20.0, -30.0, 10.0]\n",
-            fiber("f", 40, 0.3, [0.0, 0.0, 0.0])
-        ),
-        EnergyScene::PulledFiber => format!(
-            "{head}{material}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 0\nfrom_nm = 0.0\nto_nm = 39.0\nvelocity_from = [0.0, 0.0, 0.0]\nvelocity_to = [30.0, 40.0, 0.0]\n\n[[boundary]]\nname = \"left\"\nkind = \"fixed\"\nregion = {{ shape = \"box\", min_nm = [-0.5, -0.5, -0.5], max_nm = [2.5, 0.5, 0.5] }}\n\n[[boundary]]\nname = \"right\"\nkind = \"velocity\"\nvelocity_nm_per_ns = [30.0, 0.0, 0.0]\nregion = {{ shape = \"box\", min_nm = [36.5, -0.5, -0.5], max_nm = [39.5, 0.5, 0.5] }}\n",
-            fiber("f", 40, 0.0, [0.0, 0.0, 0.0])
-        ),
-        EnergyScene::ContactVdw => format!(
-            "{head}{material}{}{}\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n{run}\n[initial_velocity]\naxis = 1\nfrom_nm = -0.5\nto_nm = 0.5\nvelocity_from = [0.0, 100.0, 0.0]\nvelocity_to = [0.0, -100.0, 0.0]\n\n[contact]\nform = \"fiber\"\nrange_nm = 1.0\nskin_nm = 0.3\n\n[vdw]\nshift = true\nskin_nm = 0.3\n",
-            fiber("lo", 12, 0.0, [0.0, -1.5, 0.0]),
-            fiber("hi", 12, 0.0, [0.5, 1.5, 0.0])
-        ),
+        EnergyScene::ElasticFiber => scene
+            .family(fiber("f", 40, 0.3, [0.0; 3]))
+            .initial_velocity(ramp(0, 0.0, 40.0, [-20.0, 30.0, 0.0], [20.0, -30.0, 10.0])),
+        EnergyScene::PulledFiber => scene
+            .family(fiber("f", 40, 0.0, [0.0; 3]))
+            .initial_velocity(ramp(0, 0.0, 39.0, [0.0; 3], [30.0, 40.0, 0.0]))
+            .boundary(BoundarySpec::fixed(
+                "left",
+                RegionSpec::box_nm([-0.5; 3], [2.5, 0.5, 0.5]),
+            ))
+            .boundary(BoundarySpec::velocity(
+                "right",
+                RegionSpec::box_nm([36.5, -0.5, -0.5], [39.5, 0.5, 0.5]),
+                [30.0, 0.0, 0.0],
+            )),
+        EnergyScene::ContactVdw => scene
+            .family(fiber("lo", 12, 0.0, [0.0, -1.5, 0.0]))
+            .family(fiber("hi", 12, 0.0, [0.5, 1.5, 0.0]))
+            .initial_velocity(ramp(1, -0.5, 0.5, [0.0, 100.0, 0.0], [0.0, -100.0, 0.0]))
+            .contact(ContactSpec {
+                form: ContactForm::Fiber,
+                range_nm: 1.0,
+                skin_nm: 0.3,
+                ..ContactSpec::default()
+            })
+            .vdw(VdwSpec {
+                shift: true,
+                skin_nm: 0.3,
+                ..VdwSpec::default()
+            }),
     }
+    .build()
 }
 
 /// Physical duration of the drift runs, ns.
@@ -69,7 +107,7 @@ pub fn duration_ns(which: EnergyScene) -> f64 {
 
 /// The stable time step of a scene, ns.
 pub fn stable_dt(which: EnergyScene) -> Result<f64> {
-    let sc = Scene::from_toml_str(&scene_text(which, 1e-9), "analytic energy", &[])?;
+    let sc = scene(which, 1e-9)?;
     Ok(crate::model::Model::from_scene(&sc)?.stable_dt().0)
 }
 
@@ -100,7 +138,7 @@ pub struct Drift {
 /// with the same `samples` sample the same physical times).
 pub fn drift(which: EnergyScene, samples: u64, every: u64) -> Result<Drift> {
     let dt = duration_ns(which) / (samples * every) as f64;
-    let sc = Scene::from_toml_str(&scene_text(which, dt), "analytic energy", &[])?;
+    let sc = scene(which, dt)?;
     let mut sim = Simulation::from_scene(&sc)?;
     let e0 = sim.refresh_energies();
     let h0 = e0.total - e0.external_work;

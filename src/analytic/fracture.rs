@@ -2,14 +2,16 @@
 //! with weaker crossover bonds, and a thin 3-D bar. Derivations in the
 //! module doc of [`crate::analytic`].
 
-use super::wave::{chain_text, toml_f};
-use super::{check_knobs, Knobs, Measurement, E_GPA, RHO, RHO_KG_PER_M3};
+use super::wave::chain;
+use super::{check_knobs, cost, material, run_at, Knobs, Measurement, E_GPA, RHO};
 use crate::error::Result;
 use crate::geometry::Vec3;
 use crate::model::BondKind;
-use crate::scene::Scene;
+use crate::scene::{
+    BlockSpec, BondsSpec, BoundarySpec, Crossover, FamilySpec, InitialVelocitySpec, RegionSpec,
+    Scene,
+};
 use crate::sim::Simulation;
-use std::fmt::Write;
 use std::time::Instant;
 
 /// Critical stretch of the fracture cases.
@@ -63,32 +65,18 @@ pub struct FiberStretch {
     pub cost: Measurement,
 }
 
-/// A box region around one point, half-size h, as TOML.
-fn point_box(p: Vec3, h: f64) -> String {
-    format!(
-        "{{ shape = \"box\", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?}, {:?}] }}",
-        p.x - h,
-        p.y - h,
-        p.z - h,
-        p.x + h,
-        p.y + h,
-        p.z + h
-    )
+/// The scene of a fiber stretch, the names of its right-end conditions
+/// and its stretch rate ε̇ = v_rel/(xb − xa), 1/ns.
+struct FiberSetup {
+    scene: Scene,
+    right: Vec<String>,
+    rate: f64,
 }
 
-fn velocity_bc(name: &str, region: &str, v: Vec3) -> String {
-    format!(
-        "\n[[boundary]]\nname = \"{name}\"\nkind = \"velocity\"\nregion = {region}\nvelocity_nm_per_ns = [{:?}, {:?}, {:?}]\n",
-        v.x, v.y, v.z
-    )
-}
-
-/// Stretches a straight fiber of length [`FIBER_LENGTH_NM`] at
-/// v_rel = [`V_REL_FIBER`] (break rule perinet, s0 = [`S0`]) until every
-/// bond is broken or 3 t* have passed.
-pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
-    check_knobs(k)?;
-    let t0 = Instant::now();
+/// The chain of a fiber stretch held by `grips`: the initial velocity runs
+/// from −v_rel/2 at xa to +v_rel/2 at xb (the end nodes for ideal grips,
+/// the innermost grip nodes for rigid ones).
+fn fiber_setup(k: &Knobs, grips: Grips) -> Result<FiberSetup> {
     let dx = k.spacing_nm;
     let m = crate::model::bonds::chain_reach(k.horizon_factor);
     let n = (FIBER_LENGTH_NM / dx).round() as usize + 1;
@@ -102,106 +90,137 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
     let v = V_REL_FIBER;
     let rate = v / (xb - xa);
     let mid = 0.5 * (xa + xb);
-    let mut extra = format!(
-        "[run]\nsafety_factor = {:?}\nbreak_rule = \"perinet\"\n\n[initial_velocity]\naxis = 0\nfrom_nm = {xa:?}\nto_nm = {xb:?}\nvelocity_from = [{:?}, 0.0, 0.0]\nvelocity_to = [{:?}, 0.0, 0.0]\n",
-        k.safety_factor,
-        -0.5 * v,
-        0.5 * v
-    );
+    let mut scene = chain(n, dx, k.horizon_factor, S0)
+        .run(run_at(k))
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            xa,
+            xb,
+            [-0.5 * v, 0.0, 0.0],
+            [0.5 * v, 0.0, 0.0],
+        ));
     let h = 0.25 * dx;
     let mut right = Vec::new();
     match grips {
         Grips::Ideal => {
             for i in (0..g).chain(n - g..n) {
-                let p = Vec3::new(xs[i], 0.0, 0.0);
                 let name = format!("grip{i}");
-                extra += &velocity_bc(
+                scene = scene.boundary(BoundarySpec::velocity(
                     &name,
-                    &point_box(p, h),
-                    Vec3::new(rate * (xs[i] - mid), 0.0, 0.0),
-                );
+                    RegionSpec::around([xs[i], 0.0, 0.0], h),
+                    [rate * (xs[i] - mid), 0.0, 0.0],
+                ));
                 if i >= n - g {
                     right.push(name);
                 }
             }
         }
         Grips::Rigid => {
-            let lo = format!(
-                "{{ shape = \"box\", min_nm = [{:?}, -1.0, -1.0], max_nm = [{:?}, 1.0, 1.0] }}",
-                -h,
-                xs[g - 1] + h
-            );
-            let hi = format!(
-                "{{ shape = \"box\", min_nm = [{:?}, -1.0, -1.0], max_nm = [{:?}, 1.0, 1.0] }}",
-                xs[n - g] - h,
-                xs[n - 1] + h
-            );
-            extra += &velocity_bc("left", &lo, Vec3::new(-0.5 * v, 0.0, 0.0));
-            extra += &velocity_bc("right", &hi, Vec3::new(0.5 * v, 0.0, 0.0));
+            let lo = RegionSpec::box_nm([-h, -1.0, -1.0], [xs[g - 1] + h, 1.0, 1.0]);
+            let hi = RegionSpec::box_nm([xs[n - g] - h, -1.0, -1.0], [xs[n - 1] + h, 1.0, 1.0]);
+            scene = scene
+                .boundary(BoundarySpec::velocity("left", lo, [-0.5 * v, 0.0, 0.0]))
+                .boundary(BoundarySpec::velocity("right", hi, [0.5 * v, 0.0, 0.0]));
             right.push("right".into());
         }
     }
-    let text = chain_text(n, dx, k.horizon_factor, S0, &extra);
-    let scene = Scene::from_toml_str(&text, "analytic fiber stretch", &[])?;
-    let mut sim = Simulation::from_scene(&scene)?;
+    Ok(FiberSetup {
+        scene: scene.build()?,
+        right,
+        rate,
+    })
+}
+
+/// The breaks of a fiber stretch, step by step.
+struct FiberBreaks {
+    t_first: Option<f64>,
+    t_last: Option<f64>,
+    first_count: usize,
+    first_x: (f64, f64),
+    stress_before: f64,
+    stress_expected: f64,
+    series: Vec<(u64, f64)>,
+}
+
+/// Steps `sim` until every one of its `bonds` is broken or `limit` steps
+/// have passed; at the first breaking step, the stress of the conditions
+/// `right` (Σ R_x over the cross-section `area`) just before it and the
+/// homogeneous stress E ε̇ t at that time.
+fn step_to_fracture(
+    sim: &mut Simulation,
+    right: &[usize],
+    area: f64,
+    rate: f64,
+    limit: u64,
+) -> Result<FiberBreaks> {
+    let bonds = sim.model().bond_count();
+    let mut r = FiberBreaks {
+        t_first: None,
+        t_last: None,
+        first_count: 0,
+        first_x: (f64::NAN, f64::NAN),
+        stress_before: f64::NAN,
+        stress_expected: f64::NAN,
+        series: Vec::new(),
+    };
+    while sim.state().step < limit {
+        let before_stress = right.iter().map(|&c| sim.reactions()[c].x).sum::<f64>() / area;
+        let before_t = sim.time();
+        sim.step(false)?;
+        let broken = sim.model().broken_count();
+        r.series.push((sim.state().step, broken as f64));
+        if broken > 0 && r.t_first.is_none() {
+            r.t_first = Some(sim.time());
+            r.first_count = broken;
+            r.first_x = broken_range(sim);
+            r.stress_before = before_stress;
+            r.stress_expected = E_GPA * rate * before_t;
+        }
+        if broken == bonds {
+            r.t_last = Some(sim.time());
+            break;
+        }
+    }
+    Ok(r)
+}
+
+/// Stretches a straight fiber of length [`FIBER_LENGTH_NM`] at
+/// v_rel = [`V_REL_FIBER`] (break rule perinet, s0 = [`S0`]) until every
+/// bond is broken or 3 t* have passed.
+pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
+    check_knobs(k)?;
+    let t0 = Instant::now();
+    let setup = fiber_setup(k, grips)?;
+    let mut sim = Simulation::from_scene(&setup.scene)?;
     let right_idx: Vec<usize> = sim
         .bcs
         .constraints
         .iter()
         .enumerate()
-        .filter(|(_, c)| right.contains(&c.name))
+        .filter(|(_, c)| setup.right.contains(&c.name))
         .map(|(i, _)| i)
         .collect();
     let area = std::f64::consts::PI / 4.0; // diameter 1 nm
-    let t_star = S0 / rate;
-    let bonds = sim.model().bond_count();
+    let t_star = S0 / setup.rate;
     let limit = (3.0 * t_star / sim.dt).ceil() as u64 + 2;
-    let mut series = Vec::new();
-    let (mut t_first, mut t_last, mut first_count) = (None, None, 0);
-    let (mut stress_before, mut stress_expected) = (f64::NAN, f64::NAN);
-    let mut first_x = (f64::NAN, f64::NAN);
-    while sim.state().step < limit {
-        let before_stress = right_idx.iter().map(|&c| sim.reactions()[c].x).sum::<f64>() / area;
-        let before_t = sim.time();
-        sim.step(false)?;
-        let broken = sim.model().broken_count();
-        series.push((sim.state().step, broken as f64));
-        if broken > 0 && t_first.is_none() {
-            t_first = Some(sim.time());
-            first_count = broken;
-            first_x = broken_range(&sim);
-            stress_before = before_stress;
-            stress_expected = E_GPA * rate * before_t;
-        }
-        if broken == bonds {
-            t_last = Some(sim.time());
-            break;
-        }
-    }
-    let t_first = t_first.unwrap_or(f64::INFINITY);
+    let r = step_to_fracture(&mut sim, &right_idx, area, setup.rate, limit)?;
+    let t_first = r.t_first.unwrap_or(f64::INFINITY);
     let err = (t_first - t_star)
         .abs()
-        .max((t_last.unwrap_or(f64::INFINITY) - t_star).abs())
+        .max((r.t_last.unwrap_or(f64::INFINITY) - t_star).abs())
         / t_star;
-    let cost = Measurement {
-        error: err,
-        wall_s: t0.elapsed().as_secs_f64(),
-        steps: sim.state().step,
-        nodes: sim.model().len(),
-        bond_entries: sim.model().bond_entries(),
-    };
     Ok(FiberStretch {
         t_star,
         dt: sim.dt,
         t_first,
-        t_last,
-        first_count,
-        bonds,
-        first_x,
-        stress_before,
-        stress_expected,
-        series,
-        cost,
+        t_last: r.t_last,
+        first_count: r.first_count,
+        bonds: sim.model().bond_count(),
+        first_x: r.first_x,
+        stress_before: r.stress_before,
+        stress_expected: r.stress_expected,
+        series: r.series,
+        cost: cost(&sim, t0, err),
     })
 }
 
@@ -264,97 +283,14 @@ pub fn crossing_stretch(
     stiffness_factor: f64,
 ) -> Result<CrossStretch> {
     check_knobs(k)?;
-    let dx = k.spacing_nm;
-    let m = crate::model::bonds::chain_reach(k.horizon_factor).max(1);
-    let half = (FIBER_LENGTH_NM / (2.0 * dx)).round() as usize;
-    let n = 2 * half + 1;
-    let l = (n - 1) as f64 * dx;
-    let hz = 0.25;
-    let rate = V_REL_FIBER / l;
-    let mut s = format!(
-        r#"
-name = "analytic_crossing"
-domain = {{ shape = "box", min_nm = [{a:?}, {a:?}, -2.0], max_nm = [{b:?}, {b:?}, 2.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_kg_per_m3 = {RHO_KG_PER_M3:?}
-critical_stretch = {s0}
-"#,
-        a = -0.5 * l - 1.0,
-        b = 0.5 * l + 1.0,
-        s0 = toml_f(S0)
-    );
-    for (name, dir, at) in [
-        ("a", [1.0, 0.0, 0.0], Vec3::new(-0.5 * l, 0.0, -hz)),
-        ("b", [0.0, 1.0, 0.0], Vec3::new(0.0, -0.5 * l, hz)),
-    ] {
-        let _ = write!(
-            s,
-            r#"
-[[families]]
-name = "{name}"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = {dx:?}
-diameter_nm = 1.0
-sigma = 0.0
-direction = [{:?}, {:?}, {:?}]
-seed_region = {{ shape = "box", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?}, {:?}] }}
-"#,
-            dir[0],
-            dir[1],
-            dir[2],
-            at.x,
-            at.y,
-            at.z,
-            at.x + 1e-9,
-            at.y + 1e-9,
-            at.z + 1e-9
-        );
-    }
-    let _ = write!(
-        s,
-        "\n[bonds]\nhorizon_factor = {:?}\ncrossover = \"bonded\"\ncrossover_distance_nm = 2.0\ncrossover_stretch_factor = {stretch_factor:?}\ncrossover_stiffness_factor = {stiffness_factor:?}\n\n[run]\nsafety_factor = {:?}\nbreak_rule = \"perinet\"\n",
-        k.horizon_factor, k.safety_factor
-    );
-    // Grips: the m end nodes of each end of each fiber, at v = ε̇X.
-    for f in 0..2 {
-        for i in (0..m).chain(n - m..n) {
-            let t = -0.5 * l + i as f64 * dx;
-            let p = if f == 0 {
-                Vec3::new(t, 0.0, -hz)
-            } else {
-                Vec3::new(0.0, t, hz)
-            };
-            s += &velocity_bc(&format!("g{f}_{i}"), &point_box(p, 0.25 * dx), p * rate);
-        }
-    }
-    let scene = Scene::from_toml_str(&s, "analytic crossing", &[])?;
+    let (scene, rate) = crossing_scene(k, stretch_factor, stiffness_factor)?;
     let mut sim = Simulation::from_scene(&scene)?;
     let x_ref = sim.model().nodes.position.clone();
     for (v, x) in sim.velocities_mut().iter_mut().zip(&x_ref) {
         *v = x * rate;
     }
     let t_star_fiber = S0 / rate;
-    // Crossover bonds, each once (i < j).
-    let mut cross = Vec::new();
-    for (fi, fam) in sim.model().bonds.iter().enumerate() {
-        if fam.kind != BondKind::Crossover {
-            continue;
-        }
-        for i in 0..sim.model().len() {
-            for b in fam.row_range(i) {
-                if (fam.partner(b) as usize) > i {
-                    let p = fam.params(b);
-                    // s = ε̇t·r0·(1/L) reaches s0_c at t = s0_c/(ε̇ r0/L).
-                    cross.push((fi, b, p.r0, p.s0 / (rate * p.r0 * p.inv_len), f64::INFINITY));
-                }
-            }
-        }
-    }
+    let mut cross = crossover_bonds(&sim, rate);
     let limit = (1.5 * t_star_fiber / sim.dt).ceil() as u64;
     let mut t_first_fiber = f64::INFINITY;
     let mut series = Vec::new();
@@ -388,6 +324,80 @@ seed_region = {{ shape = "box", min_nm = [{:?}, {:?}, {:?}], max_nm = [{:?}, {:?
         t_first_fiber,
         series,
     })
+}
+
+/// The scene of [`crossing_stretch`] and its expansion rate ε̇, 1/ns:
+/// fiber a along x at z = −h/2, b along y at z = +h/2, each with the m
+/// end nodes of both ends held at v = ε̇X.
+fn crossing_scene(k: &Knobs, stretch_factor: f64, stiffness_factor: f64) -> Result<(Scene, f64)> {
+    let dx = k.spacing_nm;
+    let m = crate::model::bonds::chain_reach(k.horizon_factor).max(1);
+    let half = (FIBER_LENGTH_NM / (2.0 * dx)).round() as usize;
+    let n = 2 * half + 1;
+    let l = (n - 1) as f64 * dx;
+    let hz = 0.25;
+    let rate = V_REL_FIBER / l;
+    let (a, b) = (-0.5 * l - 1.0, 0.5 * l + 1.0);
+    let mut scene = Scene::builder("analytic_crossing")
+        .domain(RegionSpec::box_nm([a, a, -2.0], [b, b, 2.0]))
+        .material(material(S0));
+    for (name, dir, at) in [
+        ("a", [1.0, 0.0, 0.0], Vec3::new(-0.5 * l, 0.0, -hz)),
+        ("b", [0.0, 1.0, 0.0], Vec3::new(0.0, -0.5 * l, hz)),
+    ] {
+        let seed = RegionSpec::box_nm(at.into(), (at.add_scalar(1e-9)).into());
+        scene = scene.family(FamilySpec::straight(name, "m", n, dx, 1.0, dir, seed));
+    }
+    scene = scene
+        .bonds(BondsSpec {
+            horizon_factor: k.horizon_factor,
+            crossover: Crossover::Bonded,
+            crossover_distance_nm: Some(2.0),
+            crossover_stretch_factor: stretch_factor,
+            crossover_stiffness_factor: stiffness_factor,
+            ..BondsSpec::default()
+        })
+        .run(run_at(k));
+    // Grips: the m end nodes of each end of each fiber, at v = ε̇X.
+    for f in 0..2 {
+        for i in (0..m).chain(n - m..n) {
+            let t = -0.5 * l + i as f64 * dx;
+            let p = if f == 0 {
+                Vec3::new(t, 0.0, -hz)
+            } else {
+                Vec3::new(0.0, t, hz)
+            };
+            let region = RegionSpec::around(p.into(), 0.25 * dx);
+            let name = format!("g{f}_{i}");
+            scene = scene.boundary(BoundarySpec::velocity(&name, region, (p * rate).into()));
+        }
+    }
+    Ok((scene.build()?, rate))
+}
+
+/// A crossover bond of the crossing run: (family, entry, r0 nm, own t* ns,
+/// break time ns or ∞).
+type CrossoverBond = (usize, usize, f64, f64, f64);
+
+/// The crossover bonds of `sim`, each once (i < j), with the time
+/// t = s0_c/(ε̇ r0/L) at which s = ε̇t·r0·(1/L) reaches their s0_c.
+fn crossover_bonds(sim: &Simulation, rate: f64) -> Vec<CrossoverBond> {
+    let mut cross = Vec::new();
+    for (fi, fam) in sim.model().bonds.iter().enumerate() {
+        if fam.kind != BondKind::Crossover {
+            continue;
+        }
+        for i in 0..sim.model().len() {
+            for b in fam.row_range(i) {
+                if (fam.partner(b) as usize) > i {
+                    let p = fam.params(b);
+                    // s = ε̇t·r0·(1/L) reaches s0_c at t = s0_c/(ε̇ r0/L).
+                    cross.push((fi, b, p.r0, p.s0 / (rate * p.r0 * p.inv_len), f64::INFINITY));
+                }
+            }
+        }
+    }
+    cross
 }
 
 /// What the 3-D bar run gives.
@@ -428,85 +438,14 @@ pub fn bar_stretch(k: &Knobs) -> Result<BarStretch> {
     check_knobs(k)?;
     let dx = k.spacing_nm;
     let m = crate::model::bonds::chain_reach(k.horizon_factor).max(1);
-    let nx = 60usize;
-    let l = (nx - 1) as f64 * dx;
-    let v = 100.0;
-    let rate = v / l;
-    let mid = 0.5 * l;
-    let mut s = format!(
-        r#"
-name = "analytic_bar"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_kg_per_m3 = {RHO_KG_PER_M3:?}
-critical_stretch = {s0}
-[[blocks]]
-name = "bar"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [{nx}, 3, 3]
-spacing_nm = {dx:?}
-[bonds]
-horizon_factor = {hf:?}
-[run]
-safety_factor = {sf:?}
-break_rule = "perinet"
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = {l:?}
-velocity_from = [{a:?}, 0.0, 0.0]
-velocity_to = [{b:?}, 0.0, 0.0]
-"#,
-        s0 = toml_f(S0),
-        hf = k.horizon_factor,
-        sf = k.safety_factor,
-        a = -0.5 * v,
-        b = 0.5 * v
-    );
-    for i in (0..m).chain(nx - m..nx) {
-        let x = i as f64 * dx;
-        let region = format!(
-            "{{ shape = \"box\", min_nm = [{:?}, -1.0, -1.0], max_nm = [{:?}, {:?}, {:?}] }}",
-            x - 0.25 * dx,
-            x + 0.25 * dx,
-            2.0 * dx + 1.0,
-            2.0 * dx + 1.0
-        );
-        s += &velocity_bc(
-            &format!("layer{i}"),
-            &region,
-            Vec3::new(rate * (x - mid), 0.0, 0.0),
-        );
-    }
-    let scene = Scene::from_toml_str(&s, "analytic bar", &[])?;
+    let (scene, rate) = bar_scene(k, m)?;
     let mut sim = Simulation::from_scene(&scene)?;
     let t_star = S0 / rate;
     let c_lat = (super::wave::lattice_modulus(E_GPA, k.horizon_factor) / RHO).sqrt();
     let clear = c_lat * t_star + m as f64 * dx;
-    let grip_lo = (m - 1) as f64 * dx;
-    let grip_hi = (nx - m) as f64 * dx;
-    let x = sim.model().nodes.position.clone();
-    // Every bond once: (family, entry, axial and clear, x-range).
-    let mut all = Vec::new();
-    for (fi, fam) in sim.model().bonds.iter().enumerate() {
-        for i in 0..sim.model().len() {
-            for b in fam.row_range(i) {
-                let j = fam.partner(b) as usize;
-                if j <= i {
-                    continue;
-                }
-                let d = x[j] - x[i];
-                let lo = x[i].x.min(x[j].x);
-                let hi = x[i].x.max(x[j].x);
-                let in_clear = lo - grip_lo > clear && grip_hi - hi > clear;
-                let axial = d.y.abs() < 1e-9 && d.z.abs() < 1e-9;
-                all.push((fi, b, axial && in_clear, in_clear, lo, hi));
-            }
-        }
-    }
-    let axial_clear = all.iter().filter(|e| e.2).count();
+    let grips = ((m - 1) as f64 * dx, (BAR_NX - m) as f64 * dx);
+    let all = bar_bonds(&sim, grips, clear);
+    let axial_clear = all.iter().filter(|e| e.axial_clear).count();
     let limit = (3.0 * t_star / sim.dt).ceil() as u64;
     let mut t_first = f64::INFINITY;
     let mut first_x = (f64::NAN, f64::NAN);
@@ -516,7 +455,7 @@ velocity_to = [{b:?}, 0.0, 0.0]
         sim.step(false)?;
         let broken: Vec<_> = all
             .iter()
-            .filter(|e| sim.model().bonds[e.0].is_broken(e.1))
+            .filter(|e| sim.model().bonds[e.family].is_broken(e.entry))
             .collect();
         if broken.is_empty() {
             continue;
@@ -524,16 +463,19 @@ velocity_to = [{b:?}, 0.0, 0.0]
         if t_first.is_infinite() {
             t_first = sim.time();
             first_x = (
-                broken.iter().map(|e| e.4).fold(f64::INFINITY, f64::min),
-                broken.iter().map(|e| e.5).fold(f64::NEG_INFINITY, f64::max),
+                broken.iter().map(|e| e.x.0).fold(f64::INFINITY, f64::min),
+                broken
+                    .iter()
+                    .map(|e| e.x.1)
+                    .fold(f64::NEG_INFINITY, f64::max),
             );
         }
-        let nax = broken.iter().filter(|e| e.2).count();
+        let nax = broken.iter().filter(|e| e.axial_clear).count();
         if nax > 0 {
             t_axial = (sim.time(), nax);
             break;
         }
-        before_axial = (broken.len(), broken.iter().filter(|e| e.3).count());
+        before_axial = (broken.len(), broken.iter().filter(|e| e.clear).count());
     }
     Ok(BarStretch {
         t_star,
@@ -545,4 +487,88 @@ velocity_to = [{b:?}, 0.0, 0.0]
         t_axial,
         before_axial,
     })
+}
+
+/// Nodes of the bar along x.
+const BAR_NX: usize = 60;
+
+/// The scene of [`bar_stretch`] (m end layers held at each end) and its
+/// stretch rate ε̇ = v_rel/L, 1/ns.
+fn bar_scene(k: &Knobs, m: usize) -> Result<(Scene, f64)> {
+    let dx = k.spacing_nm;
+    let nx = BAR_NX;
+    let l = (nx - 1) as f64 * dx;
+    let v = 100.0;
+    let rate = v / l;
+    let mid = 0.5 * l;
+    let mut scene = Scene::builder("analytic_bar")
+        .material(material(S0))
+        .block(BlockSpec::new("bar", "m", [0.0; 3], [nx, 3, 3], dx))
+        .bonds(BondsSpec {
+            horizon_factor: k.horizon_factor,
+            ..BondsSpec::default()
+        })
+        .run(run_at(k))
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            l,
+            [-0.5 * v, 0.0, 0.0],
+            [0.5 * v, 0.0, 0.0],
+        ));
+    for i in (0..m).chain(nx - m..nx) {
+        let x = i as f64 * dx;
+        let region = RegionSpec::box_nm(
+            [x - 0.25 * dx, -1.0, -1.0],
+            [x + 0.25 * dx, 2.0 * dx + 1.0, 2.0 * dx + 1.0],
+        );
+        scene = scene.boundary(BoundarySpec::velocity(
+            &format!("layer{i}"),
+            region,
+            [rate * (x - mid), 0.0, 0.0],
+        ));
+    }
+    Ok((scene.build()?, rate))
+}
+
+/// A bond of the bar, once (i < j).
+struct BarBond {
+    family: usize,
+    entry: usize,
+    /// Axial (ξ ∥ x) and in the clear region.
+    axial_clear: bool,
+    /// Both nodes more than the clear distance inside the grips.
+    clear: bool,
+    /// Reference x-range, nm.
+    x: (f64, f64),
+}
+
+/// Every bond of `sim` once, classified against the grip planes
+/// `grips` (x of the innermost held layers, nm) and the distance `clear`.
+fn bar_bonds(sim: &Simulation, grips: (f64, f64), clear: f64) -> Vec<BarBond> {
+    let x = &sim.model().nodes.position;
+    let mut all = Vec::new();
+    for (fi, fam) in sim.model().bonds.iter().enumerate() {
+        for i in 0..sim.model().len() {
+            for b in fam.row_range(i) {
+                let j = fam.partner(b) as usize;
+                if j <= i {
+                    continue;
+                }
+                let d = x[j] - x[i];
+                let lo = x[i].x.min(x[j].x);
+                let hi = x[i].x.max(x[j].x);
+                let in_clear = lo - grips.0 > clear && grips.1 - hi > clear;
+                let axial = d.y.abs() < 1e-9 && d.z.abs() < 1e-9;
+                all.push(BarBond {
+                    family: fi,
+                    entry: b,
+                    axial_clear: axial && in_clear,
+                    clear: in_clear,
+                    x: (lo, hi),
+                });
+            }
+        }
+    }
+    all
 }

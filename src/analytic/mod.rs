@@ -1,9 +1,10 @@
 //! Analytical verification cases: wave speeds (1-D and 3-D), homogeneous
 //! stretch to fracture, and the order of the energy drift. Each case runs
-//! the solver ([`crate::sim::Simulation`] on a scene built from text) and
-//! compares with a value derived here; [`cases`] gathers them for
-//! `perinet validate` and `tests/analytic.rs` asserts them. Material of
-//! every case: E = [`E_GPA`], ρ = [`RHO`] (sqrt(E/ρ) = 1118.03 nm/ns).
+//! the solver ([`crate::sim::Simulation`] on a scene built in code with
+//! [`crate::scene::Scene::builder`]) and compares with a value derived
+//! here; [`cases`] gathers them for `perinet validate` and
+//! `tests/analytic.rs` asserts them. Material of every case:
+//! E = [`E_GPA`], ρ = [`RHO`] (sqrt(E/ρ) = 1118.03 nm/ns).
 //!
 //! # 1-D chain: dispersion relation
 //!
@@ -107,6 +108,7 @@ pub use wave::{measure_wave_1d, measure_wave_1d_dispersion, measure_wave_3d};
 
 use crate::case::{CaseResult, SeriesAxes};
 use crate::error::{Error, Result};
+use crate::scene::{BreakRule, MaterialSpec, RunSpec};
 
 /// Young's modulus of every analytic case, GPa (a polymer).
 pub const E_GPA: f64 = 1.5;
@@ -152,6 +154,25 @@ pub struct Measurement {
     pub bond_entries: usize,
 }
 
+/// The material `m` of every case: E = [`E_GPA`], ρ = [`RHO_KG_PER_M3`],
+/// critical stretch `s0`.
+fn material(s0: f64) -> MaterialSpec {
+    MaterialSpec {
+        critical_stretch: s0,
+        ..MaterialSpec::new("m", E_GPA, RHO_KG_PER_M3)
+    }
+}
+
+/// Run control at the knobs' safety factor, break rule perinet, every
+/// other key at its default.
+fn run_at(k: &Knobs) -> RunSpec {
+    RunSpec {
+        safety_factor: k.safety_factor,
+        break_rule: BreakRule::Perinet,
+        ..RunSpec::default()
+    }
+}
+
 pub(crate) fn check_knobs(k: &Knobs) -> Result<()> {
     if !(k.horizon_factor >= 1.0 && k.horizon_factor.is_finite()) {
         return Err(Error::invalid(
@@ -175,6 +196,17 @@ pub(crate) fn check_knobs(k: &Knobs) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// The cost of a run of `sim` started at `t0`, with its relative `error`.
+fn cost(sim: &crate::sim::Simulation, t0: std::time::Instant, error: f64) -> Measurement {
+    Measurement {
+        error,
+        wall_s: t0.elapsed().as_secs_f64(),
+        steps: sim.state().step,
+        nodes: sim.model().len(),
+        bond_entries: sim.model().bond_entries(),
+    }
 }
 
 /// Least-squares slope of y against x.
@@ -226,12 +258,23 @@ fn breaks() -> SeriesAxes {
 /// Every analytic case for the validation report (kind `analytic`), about
 /// 10 s in release on 2 cores.
 pub fn cases() -> Result<Vec<CaseResult>> {
-    let mut out = Vec::new();
     let k = Knobs::default();
-    let c0 = (E_GPA / RHO).sqrt();
+    let mut out = wave_1d_cases(&k)?;
+    out.extend(wave_3d_cases(&k)?);
+    out.push(fracture_fiber_case(&k)?);
+    out.push(fracture_crossover_case(&k)?);
+    out.push(fracture_bar_case(&k)?);
+    out.extend(energy_cases()?);
+    Ok(out)
+}
 
+/// The chain's long-wave speed, and the group velocity of wave packets at
+/// two m values.
+fn wave_1d_cases(k: &Knobs) -> Result<Vec<CaseResult>> {
+    let mut out = Vec::new();
+    let c0 = (E_GPA / RHO).sqrt();
     // 1. Long-wave speed of the chain.
-    let r = wave::pulse_1d(&k, wave::PULSE_1D_NM, 0.0)?;
+    let r = wave::pulse_1d(k, wave::PULSE_1D_NM, 0.0)?;
     out.push(case(
         "wave_1d_long",
         format!(
@@ -249,7 +292,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
     for m in [3.0, 5.0] {
         let km = Knobs {
             horizon_factor: m,
-            ..k
+            ..*k
         };
         let d = wave::measure_wave_1d_dispersion(&km, 0.6)?;
         out.push(case(
@@ -270,10 +313,14 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             travel(),
         ));
     }
+    Ok(out)
+}
 
-    // 3. 3-D plane wave: against the lattice's own prediction, δ-convergence,
-    // and against the continuum with m-convergence.
-    let w1 = wave::wave_3d(&k)?;
+/// The 3-D plane wave: against the lattice's own prediction, δ-convergence,
+/// and against the continuum with m-convergence.
+fn wave_3d_cases(k: &Knobs) -> Result<Vec<CaseResult>> {
+    let mut out = Vec::new();
+    let w1 = wave::wave_3d(k)?;
     out.push(case(
         "wave_3d_lattice_prediction",
         format!(
@@ -288,7 +335,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
     ));
     let w2 = wave::wave_3d(&Knobs {
         spacing_nm: 0.5,
-        ..k
+        ..*k
     })?;
     let e1 = (w1.measured - w1.lattice).abs() / w1.lattice;
     let e2 = (w2.measured - w2.lattice).abs() / w2.lattice;
@@ -311,6 +358,13 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         steps(w2.run.series.clone()),
         travel(),
     ));
+    out.push(wave_3d_m_convergence_case(k, &w1)?);
+    Ok(out)
+}
+
+/// The 3-D plane wave at δ = 3 nm and m = 2, 3 (the run `w1` at the
+/// knobs `k`) and 4, against the continuum speed.
+fn wave_3d_m_convergence_case(k: &Knobs, w1: &wave::Wave3d) -> Result<CaseResult> {
     let mut txt = Vec::new();
     let mut last = (0.0, 0.0);
     let mut worst_pred = 0.0f64;
@@ -321,7 +375,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             wave::wave_3d(&Knobs {
                 horizon_factor: m,
                 spacing_nm: dx,
-                ..k
+                ..*k
             })?
         };
         let bias = w.lattice / w.continuum - 1.0;
@@ -344,7 +398,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             )
         })
         .collect();
-    out.push(case(
+    Ok(case(
         "wave_3d_m_convergence",
         format!(
             "simple-cubic PMB bar (ghost-periodic), δ = 3 nm fixed, pulse std {} nm: relative error of the centroid speed against the continuum sqrt((λ+2μ)/ρ) = sqrt(1.2E/ρ); {}. It does not fall over m = 2..4: the lattice sum (no partial volumes) converges to 1.2E only as m → ∞ and not monotonically (series: |sqrt(M_m/1.2E) − 1| for m = 1..12). Value = m = 4; tolerance = its lattice-sum bias + 0.5 % (this pulse's dispersion), and each m must match its lattice prediction within 1e-3",
@@ -359,13 +413,15 @@ pub fn cases() -> Result<Vec<CaseResult>> {
             y_log: true,
             ..SeriesAxes::new("m = δ/Δx", "lattice-sum speed error |sqrt(M_m/1.2E) − 1|")
         },
-    ));
+    ))
+}
 
-    // 4. Fracture.
-    let f = fracture::fiber_stretch(&k, fracture::Grips::Ideal)?;
+/// A straight fiber in homogeneous stretch breaks everywhere at t*.
+fn fracture_fiber_case(k: &Knobs) -> Result<CaseResult> {
+    let f = fracture::fiber_stretch(k, fracture::Grips::Ideal)?;
     let stress_err = (f.stress_before - f.stress_expected).abs() / f.stress_expected;
     let t_last = f.t_last.unwrap_or(f64::INFINITY);
-    out.push(case(
+    Ok(case(
         "fracture_fiber",
         format!(
             "straight fiber, L = {} nm, m = 3, s0 = {}, v_rel = {} nm/ns, every end node held at the linear profile (homogeneous stretch), break rule perinet: max(|t_first − t*|, |t_last − t*|)/t*, t* = s0 L/v_rel = {:.5} ns, tolerance one step dt/t*; first break at t* + {:.3} dt ({} of {} bonds), last at t* + {:.3} dt; reaction stress Σ R_x/A just before = {:.6e} GPa vs E ε̇ t = {:.6e} (rel. {:.1e}; E s0 = {:.4e})",
@@ -387,8 +443,12 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         f.t_first > f.t_star && stress_err < 1e-6,
         steps(f.series),
         breaks(),
-    ));
-    let c = fracture::crossing_stretch(&k, 0.5, 1e-4)?;
+    ))
+}
+
+/// Weak crossover bonds of two crossing fibers break at their own t*.
+fn fracture_crossover_case(k: &Knobs) -> Result<CaseResult> {
+    let c = fracture::crossing_stretch(k, 0.5, 1e-4)?;
     let worst = c
         .crossover
         .iter()
@@ -401,7 +461,7 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         .filter(|x| x.1 < c.t_star_fiber)
         .all(|x| x.2 > x.1 && x.2 < c.t_first_fiber);
     let n_weak = c.crossover.iter().filter(|x| x.1 < c.t_star_fiber).count();
-    out.push(case(
+    Ok(case(
         "fracture_crossover",
         format!(
             "two crossing fibers (x at z = −0.25, y at z = +0.25 nm), crossover distance 2 nm, stretch factor 0.5, stiffness factor 1e-4, isotropic expansion at ε̇ = {:.4} /ns: max over the {n_weak} crossover bonds with t*_b = 0.5 s0 d/(r0 ε̇) < t*_fiber of |t_break − t*_b|/dt (tolerance 1 step); all of them must break after their t*_b and before the first fiber bond (t* + {:.3} dt). With stiffness factor 1e-2 they break up to 12 steps late (their pull moves the crossing nodes)",
@@ -413,9 +473,13 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         early && n_weak > 0,
         steps(c.series),
         breaks(),
-    ));
-    let b = fracture::bar_stretch(&k)?;
-    out.push(case(
+    ))
+}
+
+/// The axial bonds of a 3-D bar away from its grips break at t*.
+fn fracture_bar_case(k: &Knobs) -> Result<CaseResult> {
+    let b = fracture::bar_stretch(k)?;
+    Ok(case(
         "fracture_bar",
         format!(
             "60×3×3 PMB bar, m = 3, s0 = {}, v_rel = 100 nm/ns, every end layer held at the linear profile: |t − t*|/dt for the first break of the {} axial bonds farther than c·t* + δ = {:.1} nm from the grips (all must break in that step: {} did), t* = {:.5} ns; no bond in that region may break before (0 did of {} earlier breaks, which lie at x ∈ [{:.0}, {:.0}] nm near the grips, at t* {:+.3} dt)",
@@ -434,9 +498,12 @@ pub fn cases() -> Result<Vec<CaseResult>> {
         b.t_axial.0 > b.t_star && b.t_axial.1 == b.axial_clear && b.before_axial.1 == 0,
         Vec::new(),
         SeriesAxes::default(),
-    ));
+    ))
+}
 
-    // 5. Energy drift order.
+/// The order of the energy drift in dt, on three scenes.
+fn energy_cases() -> Result<Vec<CaseResult>> {
+    let mut out = Vec::new();
     for (which, q, name) in [
         (
             energy::EnergyScene::ElasticFiber,

@@ -3,11 +3,11 @@
 //! simple-cubic PMB lattice (3-D). The derivations are in the module doc of
 //! [`crate::analytic`].
 
-use super::{check_knobs, fit_slope, Knobs, Measurement, E_GPA, RHO, RHO_KG_PER_M3};
+use super::{check_knobs, cost, fit_slope, material, run_at, Knobs, Measurement, E_GPA, RHO};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::calibrate::micromodulus_3d;
-use crate::scene::Scene;
+use crate::scene::{BlockSpec, BondsSpec, Crossover, FamilySpec, RegionSpec, Scene, SceneBuilder};
 use crate::sim::Simulation;
 use std::time::Instant;
 
@@ -170,50 +170,28 @@ pub fn lattice_modulus(e_gpa: f64, horizon_factor: f64) -> f64 {
     c * spacing.powi(4) * sum
 }
 
-/// The scene text of a straight chain along +x: `n` nodes, spacing and
-/// diameter `spacing_nm`/`diameter_nm`, m partners each side, critical
-/// stretch `s0`, then `extra` TOML.
-pub(super) fn chain_text(n: usize, spacing_nm: f64, m: f64, s0: f64, extra: &str) -> String {
+/// A straight chain along +x: `n` nodes at `spacing_nm` of diameter 1 nm
+/// from the origin, m partners each side, critical stretch `s0`, no
+/// crossover bonds; the caller adds run control and the rest.
+pub(super) fn chain(n: usize, spacing_nm: f64, m: f64, s0: f64) -> SceneBuilder {
     let len = n as f64 * spacing_nm;
-    format!(
-        r#"
-name = "analytic_chain"
-domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{:?}, 1.0, 1.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_kg_per_m3 = {RHO_KG_PER_M3:?}
-critical_stretch = {}
-
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = {spacing_nm:?}
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-9, 1.0e-9, 1.0e-9] }}
-
-[bonds]
-horizon_factor = {m:?}
-crossover = "decoupled"
-{extra}
-"#,
-        len + 1.0,
-        toml_f(s0),
-    )
-}
-
-/// A float as TOML reads it (inf as `inf`).
-pub(super) fn toml_f(x: f64) -> String {
-    if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x:?}")
-    }
+    Scene::builder("analytic_chain")
+        .domain(RegionSpec::box_nm([-1.0; 3], [len + 1.0, 1.0, 1.0]))
+        .material(material(s0))
+        .family(FamilySpec::straight(
+            "f",
+            "m",
+            n,
+            spacing_nm,
+            1.0,
+            [1.0, 0.0, 0.0],
+            RegionSpec::box_nm([0.0; 3], [1.0e-9; 3]),
+        ))
+        .bonds(BondsSpec {
+            horizon_factor: m,
+            crossover: Crossover::Decoupled,
+            ..BondsSpec::default()
+        })
 }
 
 /// What one pulse run gives.
@@ -300,14 +278,9 @@ pub fn pulse_1d(k: &Knobs, width_nm: f64, k0: f64) -> Result<PulseRun> {
     check_knobs(k)?;
     let t0 = Instant::now();
     let n = (16.0 * width_nm / k.spacing_nm).round() as usize + 1;
-    let text = chain_text(
-        n,
-        k.spacing_nm,
-        k.horizon_factor,
-        f64::INFINITY,
-        &format!("[run]\nsafety_factor = {:?}\n", k.safety_factor),
-    );
-    let scene = Scene::from_toml_str(&text, "analytic wave_1d", &[])?;
+    let scene = chain(n, k.spacing_nm, k.horizon_factor, f64::INFINITY)
+        .run(run_at(k))
+        .build()?;
     let mut sim = Simulation::from_scene(&scene)?;
     let col: Vec<usize> = (0..sim.model().len()).collect();
     let guess = (E_GPA / RHO).sqrt();
@@ -318,16 +291,6 @@ pub fn pulse_1d(k: &Knobs, width_nm: f64, k0: f64) -> Result<PulseRun> {
         series,
         cost: cost(&sim, t0, 0.0),
     })
-}
-
-fn cost(sim: &Simulation, t0: Instant, error: f64) -> Measurement {
-    Measurement {
-        error,
-        wall_s: t0.elapsed().as_secs_f64(),
-        steps: sim.state().step,
-        nodes: sim.model().len(),
-        bond_entries: sim.model().bond_entries(),
-    }
 }
 
 /// Long-wave speed error of the chain: a Gaussian displacement pulse of
@@ -416,52 +379,23 @@ pub fn wave_3d(k: &Knobs) -> Result<Wave3d> {
     let dx = k.spacing_nm;
     let w = PULSE_3D_NM;
     let nx = (16.0 * w / dx).round() as usize + 1;
-    let nl = 2 * m + 1;
-    let text = format!(
-        r#"
-name = "analytic_wave_3d"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E_GPA:?}
-density_kg_per_m3 = {RHO_KG_PER_M3:?}
-critical_stretch = inf
-[[blocks]]
-name = "bar"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [{nx}, {nl}, {nl}]
-spacing_nm = {dx:?}
-[bonds]
-horizon_factor = {:?}
-[run]
-safety_factor = {:?}
-"#,
-        k.horizon_factor, k.safety_factor
-    );
-    let scene = Scene::from_toml_str(&text, "analytic wave_3d", &[])?;
-    let mut sim = Simulation::from_scene(&scene)?;
-    let x = sim.model().nodes.position.clone();
-    let idx = |p: f64| (p / dx).round() as usize;
-    let mut centre = vec![usize::MAX; nx];
-    for (i, p) in x.iter().enumerate() {
-        if idx(p.y) == m && idx(p.z) == m {
-            centre[idx(p.x)] = i;
-        }
-    }
-    if centre.contains(&usize::MAX) {
-        return Err(Error::Internal(
-            "analytic wave_3d: central column incomplete".into(),
-        ));
-    }
-    let ghosts: Vec<(usize, usize, Vec3)> = x
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| !(idx(p.y) == m && idx(p.z) == m))
-        .map(|(g, p)| {
-            let c = centre[idx(p.x)];
-            (g, c, p - x[c])
+    let scene = Scene::builder("analytic_wave_3d")
+        .material(material(f64::INFINITY))
+        .block(BlockSpec::new(
+            "bar",
+            "m",
+            [0.0; 3],
+            [nx, 2 * m + 1, 2 * m + 1],
+            dx,
+        ))
+        .bonds(BondsSpec {
+            horizon_factor: k.horizon_factor,
+            ..BondsSpec::default()
         })
-        .collect();
+        .run(run_at(k))
+        .build()?;
+    let mut sim = Simulation::from_scene(&scene)?;
+    let (centre, ghosts) = ghost_columns(&sim.model().nodes.position, dx, m, nx)?;
     let slave = move |s: &mut Simulation| {
         for &(g, c, off) in &ghosts {
             let p = s.state().pos[c] + off;
@@ -490,6 +424,38 @@ safety_factor = {:?}
             cost: cost(&sim, t0, err),
         },
     })
+}
+
+/// A ghost node of the 3-D bar: (its node, the central node of its
+/// x-layer, its position offset from that node).
+type Ghost = (usize, usize, Vec3);
+
+/// Central column and ghosts of a bar of `nx` layers of (2m+1)² nodes at
+/// spacing `dx` with reference positions `x`: the central node of each
+/// x-layer (iy = iz = m), and every other node as a [`Ghost`].
+fn ghost_columns(x: &[Vec3], dx: f64, m: usize, nx: usize) -> Result<(Vec<usize>, Vec<Ghost>)> {
+    let idx = |p: f64| (p / dx).round() as usize;
+    let mut centre = vec![usize::MAX; nx];
+    for (i, p) in x.iter().enumerate() {
+        if idx(p.y) == m && idx(p.z) == m {
+            centre[idx(p.x)] = i;
+        }
+    }
+    if centre.contains(&usize::MAX) {
+        return Err(Error::Internal(
+            "analytic wave_3d: central column incomplete".into(),
+        ));
+    }
+    let ghosts = x
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| !(idx(p.y) == m && idx(p.z) == m))
+        .map(|(g, p)| {
+            let c = centre[idx(p.x)];
+            (g, c, p - x[c])
+        })
+        .collect();
+    Ok((centre, ghosts))
 }
 
 /// Longitudinal speed error of the 3-D lattice against the continuum PMB
