@@ -5,9 +5,9 @@
 //! the error the same value in a file gives.
 
 use perinet::scene::{
-    BlockSpec, BondsSpec, BoundarySpec, CntSpec, ContactForm, ContactSpec, Crossover,
-    DirectionMode, FamilySpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RegionSpec,
-    RunSpec, Scene, SceneBuilder, VdwSpec, WhenBlocked,
+    BlockSpec, BondsSpec, BoundarySpec, CntSpec, ContactSpec, Crossover, DirectionMode, FamilySpec,
+    InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder,
+    VdwSpec, WhenBlocked,
 };
 use serde::de::DeserializeOwned;
 use std::path::Path;
@@ -148,11 +148,7 @@ fn the_composite_and_its_pullout_tests_built_in_code_are_the_shipped_files() {
             interface_distance_nm: 1.5,
             ..BondsSpec::default()
         })
-        .contact(ContactSpec {
-            form: ContactForm::Fiber,
-            range_nm: 1.0,
-            ..ContactSpec::default()
-        })
+        .contact(ContactSpec::default())
         .run(RunSpec {
             duration_ns: Some(0.67),
             energy_every: 50,
@@ -247,6 +243,23 @@ fn a_pulled_block_and_its_changes_are_their_text() {
     ]);
     let read = Scene::from_toml_str(common::PULLED_BLOCK, "pulled", &sets).unwrap();
     assert_eq!(built, read);
+}
+
+/// A built scene as TOML (what a run writes to `scene.toml`) reads back
+/// to the same scene.
+#[test]
+fn a_built_scene_as_toml_reads_back_to_itself() {
+    for scene in [
+        composite().build().unwrap(),
+        pulled_block()
+            .with(|s| s.materials[0].critical_stretch = f64::INFINITY)
+            .vdw(VdwSpec::default())
+            .build()
+            .unwrap(),
+    ] {
+        let text = scene.to_toml().unwrap();
+        assert_eq!(parsed(&text), scene, "{text}");
+    }
 }
 
 #[test]

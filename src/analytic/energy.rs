@@ -5,8 +5,8 @@
 use super::{fit_slope, material};
 use crate::error::Result;
 use crate::scene::{
-    BondsSpec, BoundarySpec, ContactForm, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec,
-    RegionSpec, RunSpec, Scene, VdwSpec,
+    BondsSpec, BoundarySpec, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec, RegionSpec,
+    RunSpec, Scene, VdwSpec,
 };
 use crate::sim::Simulation;
 
@@ -82,8 +82,6 @@ fn scene(which: EnergyScene, dt: f64) -> Result<Scene> {
             .family(fiber("hi", 12, 0.0, [0.5, 1.5, 0.0]))
             .initial_velocity(ramp(1, -0.5, 0.5, [0.0, 100.0, 0.0], [0.0, -100.0, 0.0]))
             .contact(ContactSpec {
-                form: ContactForm::Fiber,
-                range_nm: 1.0,
                 skin_nm: 0.3,
                 ..ContactSpec::default()
             })

@@ -73,7 +73,7 @@ use super::{
     CntSpec, ContactSpec, FamilySpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec,
     RegionSpec, RunSpec, Scene, VdwSpec,
 };
-use crate::error::Result;
+use crate::error::{Error, Result};
 use std::path::PathBuf;
 
 /// Builds a [`Scene`] in code, section by section (see the [module
@@ -111,6 +111,17 @@ impl Scene {
                 base_dir: PathBuf::new(),
             },
         }
+    }
+}
+
+impl Scene {
+    /// The scene as TOML text, as a run writes it to `scene.toml`: the
+    /// text a scene file would hold (every key, defaults included), which
+    /// [`Scene::from_toml_str`] reads back to this scene (`base_dir` is
+    /// not part of it). For a built scene that a command line reads.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self)
+            .map_err(|e| Error::Internal(format!("scene `{}` as TOML: {e}", self.name)))
     }
 }
 
