@@ -8,7 +8,6 @@ use perinet::analytic::wave::{self, chain_omega, lattice_modulus, lattice_omega}
 use perinet::analytic::{energy, Knobs, E_GPA, RHO, RHO_KG_PER_M3};
 use perinet::geometry::Vec3;
 use perinet::model::Model;
-use perinet::scene::Scene;
 
 mod common;
 
@@ -17,8 +16,7 @@ fn forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
 }
 
 fn chain_model(n: usize, m: usize) -> Model {
-    let text = common::chain_text_with(n, E_GPA, RHO_KG_PER_M3, m as f64);
-    Model::from_scene(&Scene::from_toml_str(&text, "chain", &[]).unwrap()).unwrap()
+    common::model(common::chain_with(n, E_GPA, RHO_KG_PER_M3, m as f64))
 }
 
 #[test]
@@ -71,8 +69,7 @@ fn lattice_dispersion_matches_direct_force_evaluation() {
     // The static sum of tests/solver_physics.rs (block_under_uniaxial_strain):
     // M = 1.2677 E for m = 3 without partial volumes.
     assert!((lattice_modulus(1.0, 3.0) - 1.267_694_554).abs() < 1e-8);
-    let text = common::block_text_with([9, 9, 9], E_GPA, RHO_KG_PER_M3);
-    let model = Model::from_scene(&Scene::from_toml_str(&text, "b", &[]).unwrap()).unwrap();
+    let model = common::model(common::block_with([9, 9, 9], E_GPA, RHO_KG_PER_M3));
     let centre = model
         .nodes
         .position

@@ -10,7 +10,7 @@ mod common;
 use perinet::forces::{BondForce, EvalCtx, ForceTerm};
 use perinet::geometry::Vec3;
 use perinet::model::{BondEntry, BondFamily, BondKind, Model};
-use perinet::scene::{BreakRule, Scene};
+use perinet::scene::BreakRule;
 
 fn entry(partner: u32) -> BondEntry {
     BondEntry {
@@ -45,8 +45,7 @@ fn a_family_with_a_partner_outside_its_nodes_is_refused() {
 }
 
 fn chain_model(n: usize) -> Model {
-    let scene = Scene::from_toml_str(&common::chain_text(n), "chain", &[]).unwrap();
-    Model::from_scene(&scene).unwrap()
+    common::model(common::chain(n))
 }
 
 fn eval_with(model: &Model, pos: &[Vec3]) {

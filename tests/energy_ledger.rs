@@ -17,41 +17,36 @@
 mod common;
 
 use perinet::run::{run, RunOptions};
-use perinet::scene::Scene;
+use perinet::scene::{
+    BlockSpec, BondsSpec, BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec,
+    MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
+};
 use perinet::sim::{Energies, Simulation};
-
-fn scene(text: &str, sets: &[&str]) -> Scene {
-    Scene::from_toml_str(text, "ledger", &common::sets(sets)).expect("scene")
-}
 
 /// Two nodes 1 nm apart, c = 12E/(πδ⁴) with δ = 1.5 nm, flying apart at
 /// ±1.5 nm/ns; the bond (s0 = 0.3) breaks after about 0.1 ns.
-const TWO: &str = r#"
-name = "two"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.325359400733194
-density_kg_per_m3 = 1e9
-critical_stretch = 0.3
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0, 0, 0]
-counts = [2, 1, 1]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 1.5
-[run]
-steps = 400
-dt_ns = 0.01
-energy_every = 1
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 1.0
-velocity_from = [-1.5, 0, 0]
-velocity_to = [1.5, 0, 0]
-"#;
+fn two() -> SceneBuilder {
+    Scene::builder("two")
+        .material(MaterialSpec::new("m", 1.325359400733194, 1e9))
+        .block(BlockSpec::new("b", "m", [0.0; 3], [2, 1, 1], 1.0))
+        .bonds(BondsSpec {
+            horizon_factor: 1.5,
+            ..BondsSpec::default()
+        })
+        .run(RunSpec {
+            steps: Some(400),
+            dt_ns: Some(0.01),
+            energy_every: 1,
+            ..RunSpec::default()
+        })
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            1.0,
+            [-1.5, 0.0, 0.0],
+            [1.5, 0.0, 0.0],
+        ))
+}
 
 fn run_rows(sim: &mut Simulation, steps: u64) -> Vec<Energies> {
     let mut rows = vec![sim.refresh_energies()];
@@ -63,17 +58,20 @@ fn run_rows(sim: &mut Simulation, steps: u64) -> Vec<Energies> {
 
 #[test]
 fn two_nodes_carry_off_exactly_the_kinetic_energy_they_lose() {
-    for rule in ["perinet", "lammps"] {
+    for (kind, rule) in [
+        (BreakRule::Perinet, "perinet"),
+        (BreakRule::Lammps, "lammps"),
+    ] {
         let mut errors = Vec::new();
         let mut misses = Vec::new();
         for dt in [0.02, 0.01, 0.005] {
-            let sc = scene(
-                TWO,
-                &[
-                    &format!("run.break_rule=\"{rule}\""),
-                    &format!("run.dt_ns={dt}"),
-                ],
-            );
+            let sc = two()
+                .with(|s| {
+                    s.run.break_rule = kind;
+                    s.run.dt_ns = Some(dt);
+                })
+                .build()
+                .unwrap();
             let mut sim = Simulation::from_scene(&sc).unwrap();
             let steps = (2.0 / dt) as u64;
             let rows = run_rows(&mut sim, steps);
@@ -121,61 +119,62 @@ fn two_nodes_carry_off_exactly_the_kinetic_energy_they_lose() {
 /// (one crossover bond of 0.2 nm, stretch measured against the 1 nm
 /// crossover distance, so it breaks at 0.5 nm); the x fiber's end nodes
 /// are held, the y fiber's are pulled up in z at 60 nm/ns.
-const CROSS: &str = r#"
-name = "cross"
-domain = { shape = "box", min_nm = [-20.0, -20.0, -10.0], max_nm = [20.0, 20.0, 10.0] }
-[[materials]]
-name = "p"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 0.3
-[[families]]
-name = "x"
-material = "p"
-count = 1
-nodes_per_fiber = 11
-spacing_nm = 2.0
-diameter_nm = 1.0
-sigma = 0.0
-direction_mode = "fixed"
-direction = [1.0, 0.0, 0.0]
-seed_region = { shape = "box", min_nm = [-10.0, 0.0, 0.0], max_nm = [-9.999999, 0.000001, 0.000001] }
-[[families]]
-name = "y"
-material = "p"
-count = 1
-nodes_per_fiber = 11
-spacing_nm = 2.0
-diameter_nm = 1.0
-sigma = 0.0
-direction_mode = "fixed"
-direction = [0.0, 1.0, 0.0]
-seed_region = { shape = "box", min_nm = [0.0, -10.0, 0.2], max_nm = [0.000001, -9.999999, 0.200001] }
-[bonds]
-crossover = "bonded"
-[contact]
-form = "fiber"
-range_nm = 1.0
-[vdw]
-[run]
-duration_ns = 0.4
-energy_every = 1
-[[boundary]]
-name = "x_ends"
-kind = "fixed"
-region = { shape = "union", of = [
-  { shape = "box", min_nm = [-10.5, -0.5, -0.5], max_nm = [-9.5, 0.5, 0.5] },
-  { shape = "box", min_nm = [9.5, -0.5, -0.5], max_nm = [10.5, 0.5, 0.5] },
-] }
-[[boundary]]
-name = "y_ends"
-kind = "velocity"
-velocity_nm_per_ns = [0.0, 0.0, 60.0]
-region = { shape = "union", of = [
-  { shape = "box", min_nm = [-0.5, -10.5, -0.3], max_nm = [0.5, -9.5, 0.7] },
-  { shape = "box", min_nm = [-0.5, 9.5, -0.3], max_nm = [0.5, 10.5, 0.7] },
-] }
-"#;
+fn cross() -> Scene {
+    let union = |a: RegionSpec, b: RegionSpec| RegionSpec::Union { of: vec![a, b] };
+    let fiber = |name: &str, direction: [f64; 3], min: [f64; 3], max: [f64; 3]| {
+        FamilySpec::straight(
+            name,
+            "p",
+            11,
+            2.0,
+            1.0,
+            direction,
+            RegionSpec::box_nm(min, max),
+        )
+    };
+    Scene::builder("cross")
+        .domain(RegionSpec::box_nm(
+            [-20.0, -20.0, -10.0],
+            [20.0, 20.0, 10.0],
+        ))
+        .material(MaterialSpec::new("p", 1.5, 1200.0))
+        .family(fiber(
+            "x",
+            [1.0, 0.0, 0.0],
+            [-10.0, 0.0, 0.0],
+            [-9.999999, 0.000001, 0.000001],
+        ))
+        .family(fiber(
+            "y",
+            [0.0, 1.0, 0.0],
+            [0.0, -10.0, 0.2],
+            [0.000001, -9.999999, 0.200001],
+        ))
+        .contact(ContactSpec::default())
+        .vdw(VdwSpec::default())
+        .run(RunSpec {
+            duration_ns: Some(0.4),
+            energy_every: 1,
+            ..RunSpec::default()
+        })
+        .boundary(BoundarySpec::fixed(
+            "x_ends",
+            union(
+                RegionSpec::box_nm([-10.5, -0.5, -0.5], [-9.5, 0.5, 0.5]),
+                RegionSpec::box_nm([9.5, -0.5, -0.5], [10.5, 0.5, 0.5]),
+            ),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "y_ends",
+            union(
+                RegionSpec::box_nm([-0.5, -10.5, -0.3], [0.5, -9.5, 0.7]),
+                RegionSpec::box_nm([-0.5, 9.5, -0.3], [0.5, 10.5, 0.7]),
+            ),
+            [0.0, 0.0, 60.0],
+        ))
+        .build()
+        .unwrap()
+}
 
 #[test]
 fn crossing_fibers_pulled_apart_keep_the_ledger_flat_through_the_break() {
@@ -225,7 +224,10 @@ struct Crossing {
 }
 
 fn crossing_break(safety: f64) -> Crossing {
-    let sc = scene(CROSS, &[&format!("run.safety_factor={safety}")]);
+    let sc = SceneBuilder::from(cross())
+        .with(|s| s.run.safety_factor = safety)
+        .build()
+        .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert!(
         sim.adaptive,
@@ -282,20 +284,18 @@ fn crossing_break(safety: f64) -> Crossing {
 #[test]
 fn the_ledger_reports_a_run_whose_step_is_too_large() {
     let dir = std::env::temp_dir().join(format!("perinet_ledger_{}", std::process::id()));
-    let stable = Simulation::from_scene(&scene(CROSS, &[]))
-        .unwrap()
-        .stable_dt;
+    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt;
     let mut got = Vec::new();
     for factor in [None, Some(3.0), Some(10.0)] {
-        let mut sets = vec!["run.duration_ns=0.3".to_string()];
+        let mut scene = cross();
+        scene.run.duration_ns = Some(0.3);
         if let Some(f) = factor {
-            sets.push(format!("run.dt_ns={}", f * stable));
-            sets.push("run.force_dt=true".into());
+            scene.run.dt_ns = Some(f * stable);
+            scene.run.force_dt = true;
         }
-        let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
         let out = dir.join(format!("{factor:?}"));
         let s = run(
-            &scene(CROSS, &sets),
+            &SceneBuilder::from(scene).build().unwrap(),
             &RunOptions {
                 out,
                 quiet: true,
@@ -330,10 +330,8 @@ fn a_failed_ledger_names_the_first_step_over_the_bound() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ledger_violation");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("cross.toml"), CROSS).unwrap();
-    let stable = Simulation::from_scene(&scene(CROSS, &[]))
-        .unwrap()
-        .stable_dt;
+    std::fs::write(dir.join("cross.toml"), cross().to_toml().unwrap()).unwrap();
+    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt;
     let summary = |out: &str| -> serde_json::Value {
         let t = std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap();
         serde_json::from_str(&t).unwrap()

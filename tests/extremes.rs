@@ -22,14 +22,17 @@ use nalgebra::DMatrix;
 use perinet::geometry::Vec3;
 use perinet::model::Model;
 use perinet::run::{self, RunOptions, Summary};
-use perinet::scene::Scene;
+use perinet::scene::{
+    BondsSpec, BoundarySpec, CntSpec, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec,
+    LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder, SeedDistribution,
+};
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::path::PathBuf;
 use std::time::Instant;
 
 mod common;
-use common::{chain_text, sets, E_GPA, RHO};
+use common::{block, chain, E_GPA, RHO};
 
 fn tmp_dir(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("extremes_{name}"));
@@ -41,21 +44,29 @@ fn tmp_dir(name: &str) -> PathBuf {
 /// +v/2 at x = `to` nm (nm/ns): for a chain from 0 to `to`, a pure
 /// stretching motion with zero momentum (no drift, so positions stay near
 /// the origin and round-off stays small over 10⁶ steps).
-fn stretch_velocity(v: f64, to: f64) -> String {
+fn stretch_velocity(v: f64, to: f64) -> InitialVelocitySpec {
     let h = 0.5 * v;
-    format!(
-        "initial_velocity={{axis=0, from_nm=0.0, to_nm={to:?}, velocity_from=[{:?},0.0,0.0], velocity_to=[{h:?},0.0,0.0]}}",
-        -h
-    )
+    InitialVelocitySpec::ramp(0, 0.0, to, [-h, 0.0, 0.0], [h, 0.0, 0.0])
 }
 
-fn chain(n: usize, extra: &[String]) -> Scene {
-    Scene::from_toml_str(&chain_text(n), "chain", extra).expect("chain scene")
+/// The chain of `n` nodes stretching (1 nm/ns over its first 4 nm) at the
+/// time step `dt`, forced (`run.force_dt`).
+fn forced_chain(n: usize, dt: f64) -> SceneBuilder {
+    chain(n)
+        .initial_velocity(stretch_velocity(1.0, 4.0))
+        .with(|s| {
+            s.run.dt_ns = Some(dt);
+            s.run.force_dt = true;
+        })
+}
+
+fn built(scene: SceneBuilder) -> Scene {
+    scene.build().expect("a valid scene")
 }
 
 /// The Silling–Askari stable time step of the chain (ns).
 fn chain_stable_dt(n: usize) -> f64 {
-    Model::from_scene(&chain(n, &[])).unwrap().stable_dt().0
+    common::model(chain(n)).stable_dt().0
 }
 
 /// Every position, velocity and force density of the state is finite.
@@ -226,7 +237,7 @@ fn check_verlet_bounds(sim: &mut Simulation, steps: u64, every: u64, shadow_tol:
 fn dt_just_below_the_stable_limit_runs_100k_steps_with_bounded_energy() {
     let n = 5;
     let stable = chain_stable_dt(n);
-    let w = omega_max(&Model::from_scene(&chain(n, &[])).unwrap());
+    let w = omega_max(&common::model(chain(n)));
     let crit_ratio = 2.0 / (w * stable);
     eprintln!(
         "5-node chain: stable dt {stable:e} ns, Verlet limit 2/ω_max = {crit_ratio} × stable"
@@ -236,14 +247,7 @@ fn dt_just_below_the_stable_limit_runs_100k_steps_with_bounded_energy() {
     for (ratio, steps) in [(0.99, 100_000u64), (1.15, 20_000)] {
         assert!(ratio < crit_ratio);
         let dt = ratio * stable;
-        let sc = chain(
-            n,
-            &[
-                stretch_velocity(1.0, 4.0),
-                format!("run.dt_ns={dt:e}"),
-                "run.force_dt=true".into(),
-            ],
-        );
+        let sc = built(forced_chain(n, dt));
         let mut sim = Simulation::from_scene(&sc).unwrap();
         assert_eq!(sim.dt, dt);
         let t = Instant::now();
@@ -264,13 +268,14 @@ fn dt_just_below_the_stable_limit_runs_100k_steps_with_bounded_energy() {
 fn dt_above_the_verlet_limit_is_reported_unstable() {
     let n = 5;
     let stable = chain_stable_dt(n);
-    let w = omega_max(&Model::from_scene(&chain(n, &[])).unwrap());
+    let w = omega_max(&common::model(chain(n)));
     for ratio in [1.5, 2.0] {
         let dt = ratio * stable;
         assert!(w * dt > 2.0, "the case is above the Verlet limit");
-        let refused = Simulation::from_scene(&chain(
-            n,
-            &[stretch_velocity(1.0, 4.0), format!("run.dt_ns={dt:e}")],
+        let refused = Simulation::from_scene(&built(
+            chain(n)
+                .initial_velocity(stretch_velocity(1.0, 4.0))
+                .with(|s| s.run.dt_ns = Some(dt)),
         ));
         match refused {
             Err(Error::Invalid {
@@ -284,15 +289,7 @@ fn dt_above_the_verlet_limit_is_reported_unstable() {
             }
             other => panic!("expected run.dt_ns to be refused, got {:?}", other.err()),
         }
-        let sc = chain(
-            n,
-            &[
-                stretch_velocity(1.0, 4.0),
-                format!("run.dt_ns={dt:e}"),
-                "run.force_dt=true".into(),
-                "run.steps=100000".into(),
-            ],
-        );
+        let sc = built(forced_chain(n, dt).with(|s| s.run.steps = Some(100_000)));
         let mut sim = Simulation::from_scene(&sc).unwrap();
         let err = (0..100_000)
             .find_map(|_| sim.step(false).err())
@@ -333,63 +330,37 @@ fn dt_above_the_verlet_limit_is_reported_unstable() {
 /// default dt with E(t)/E(0) inside the Verlet bound.
 #[test]
 fn cnt_27x_stiffer_than_the_polymer_sets_the_stable_dt() {
-    let text = |fiber_x: f64| {
-        format!(
-            r#"
-name = "cnt_and_chain"
-domain = {{ shape = "box", min_nm = [-20.0, -20.0, -1.0], max_nm = [20.0, 20.0, 20.0] }}
-
-[[materials]]
-name = "polymer"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = inf
-
-[[materials]]
-name = "cnt"
-youngs_modulus_gpa = 40.5
-density_kg_per_m3 = 1300
-critical_stretch = inf
-
-[[families]]
-name = "chain"
-material = "polymer"
-count = 1
-nodes_per_fiber = 8
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [0.0, 0.0, 1.0]
-seed_region = {{ shape = "box", min_nm = [{fiber_x:?}, 0.0, 0.0], max_nm = [{:?}, 1.0e-6, 1.0e-6] }}
-
-[[cnts]]
-name = "tube"
-material = "cnt"
-base_nm = [0.0, 0.0, 0.0]
-axis = [0.0, 0.0, 1.0]
-length_nm = 6.0
-diameter_nm = 2.0
-ring_spacing_nm = 1.0
-nodes_per_ring = 8
-
-[bonds]
-horizon_factor = 3.0
-interface_distance_nm = 1.5
-
-[run]
-steps = 10
-"#,
-            fiber_x + 1e-6
-        )
+    // A chain along z beside a tube, or 1 nm from its wall (radius 1 nm).
+    let scene = |fiber_x: f64| {
+        let seed = common::seed_box([fiber_x, 0.0, 0.0], [1e-6; 3]);
+        Scene::builder("cnt_and_chain")
+            .domain(RegionSpec::box_nm([-20.0, -20.0, -1.0], [20.0, 20.0, 20.0]))
+            .material(common::unbreakable("polymer", 1.5, 1200.0))
+            .material(common::unbreakable("cnt", 40.5, 1300.0))
+            .family(FamilySpec::straight(
+                "chain",
+                "polymer",
+                8,
+                1.0,
+                1.0,
+                [0.0, 0.0, 1.0],
+                seed,
+            ))
+            .cnt(CntSpec::new("tube", "cnt", [0.0; 3], 6.0, 2.0, 1.0, 8))
+            .bonds(BondsSpec {
+                horizon_factor: 3.0,
+                interface_distance_nm: 1.5,
+                ..BondsSpec::default()
+            })
+            .run(common::steps(10))
     };
-    let dt_of = |t: &str, extra: &[&str]| {
-        let m = Model::from_scene(&Scene::from_toml_str(t, "cnt", &sets(extra)).unwrap()).unwrap();
+    let dt_of = |scene: SceneBuilder| {
+        let m = common::model(scene);
         (m.stable_dt(), m)
     };
-    let apart = text(10.0);
-    let ((dt_cnt, _), _) = dt_of(&apart, &["families=[]"]);
-    let ((dt_poly, _), _) = dt_of(&apart, &["cnts=[]"]);
-    let ((dt_both, node), m) = dt_of(&apart, &[]);
+    let ((dt_cnt, _), _) = dt_of(scene(10.0).with(|s| s.families.clear()));
+    let ((dt_poly, _), _) = dt_of(scene(10.0).with(|s| s.cnts.clear()));
+    let ((dt_both, node), m) = dt_of(scene(10.0));
     eprintln!("stable dt: CNT alone {dt_cnt:e}, polymer alone {dt_poly:e}, both {dt_both:e} ns");
     assert!(dt_cnt < dt_poly, "the stiffer CNT has the smaller dt");
     assert_eq!(dt_both, dt_cnt, "apart, the CNT's dt is the model's");
@@ -407,62 +378,51 @@ steps = 10
         "no interface bonds 10 nm away"
     );
     // The chain 1 nm from the tube wall (radius 1 nm): interface bonds.
-    let touching = text(2.0);
-    let ((dt_joined, _), mj) = dt_of(&touching, &[]);
+    let ((dt_joined, _), mj) = dt_of(scene(2.0));
     assert!(mj
         .bonds
         .iter()
         .any(|f| f.kind == perinet::model::BondKind::Interface));
     assert!(dt_joined <= dt_cnt && dt_joined <= dt_poly);
-    let sc = Scene::from_toml_str(
-        &touching,
-        "cnt",
-        &sets(&["initial_velocity={axis=2, from_nm=0.0, to_nm=6.0, velocity_from=[0.0,0.0,0.0], velocity_to=[0.5,0.2,1.0]}"]),
-    )
-    .unwrap();
+    let sc = built(scene(2.0).initial_velocity(InitialVelocitySpec::ramp(
+        2,
+        0.0,
+        6.0,
+        [0.0; 3],
+        [0.5, 0.2, 1.0],
+    )));
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert_eq!(sim.dt, 0.7 * dt_joined);
     let worst = check_verlet_bounds(&mut sim, 20_000, 500, 1e-3);
     eprintln!("CNT + chain, 20,000 steps at 0.7 × stable: max |E/E0 − 1| = {worst:.4e}");
 }
 
-/// A family text with waviness `sigma`: 5 fibers of 40 nodes along +x in
-/// a 30 × 30 × 30 nm box, spacing 1 nm.
-fn wavy_text(sigma: f64) -> String {
-    format!(
-        r#"
-name = "wavy"
-domain = {{ shape = "box", min_nm = [0.0, -15.0, -15.0], max_nm = [30.0, 15.0, 15.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 0.3
-
-[[families]]
-name = "f"
-material = "m"
-count = 5
-nodes_per_fiber = 40
-spacing_nm = 1.0
-diameter_nm = 0.5
-sigma = {sigma:?}
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [1.0, -3.0, -3.0], max_nm = [2.0, 3.0, 3.0] }}
-
-[run]
-steps = 300
-energy_every = 50
-
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 30.0
-velocity_from = [0.0, 0.0, 0.0]
-velocity_to = [20.0, 0.0, 0.0]
-"#
-    )
+/// A family with waviness `sigma`: 5 fibers of 40 nodes along +x in a
+/// 30 × 30 × 30 nm box, spacing 1 nm.
+fn wavy(sigma: f64) -> Scene {
+    let seed = RegionSpec::box_nm([1.0, -3.0, -3.0], [2.0, 3.0, 3.0]);
+    Scene::builder("wavy")
+        .domain(RegionSpec::box_nm([0.0, -15.0, -15.0], [30.0, 15.0, 15.0]))
+        .material(MaterialSpec::new("m", 1.5, 1200.0))
+        .family(FamilySpec {
+            count: 5,
+            sigma,
+            ..FamilySpec::straight("f", "m", 40, 1.0, 0.5, [1.0, 0.0, 0.0], seed)
+        })
+        .run(RunSpec {
+            steps: Some(300),
+            energy_every: 50,
+            ..RunSpec::default()
+        })
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            30.0,
+            [0.0; 3],
+            [20.0, 0.0, 0.0],
+        ))
+        .build()
+        .unwrap()
 }
 
 /// σ = 0 gives straight fibers along d; σ = 2 and 5 (far beyond the
@@ -472,7 +432,7 @@ velocity_to = [20.0, 0.0, 0.0]
 #[test]
 fn sigma_zero_and_large_sigma_generate_valid_fibers_that_run() {
     for sigma in [0.0, 2.0, 5.0] {
-        let sc = Scene::from_toml_str(&wavy_text(sigma), "wavy", &[]).unwrap();
+        let sc = wavy(sigma);
         let t = Instant::now();
         let net = perinet::network::generate(&sc).unwrap();
         let gen_s = t.elapsed().as_secs_f64();
@@ -529,8 +489,7 @@ fn sigma_zero_and_large_sigma_generate_valid_fibers_that_run() {
 /// extension stays within the invariant's bound u_max = v/(ω sqrt(1 − a)).
 #[test]
 fn two_node_fiber_oscillates_at_the_derived_frequency() {
-    let base = chain(2, &[]);
-    let model = Model::from_scene(&base).unwrap();
+    let model = common::model(chain(2));
     assert_eq!(model.bond_count(), 1);
     let f = &model.bonds[0];
     let p = f.params(0);
@@ -545,11 +504,11 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
     let omega = (2.0 * p.coef * p.inv_len / RHO).sqrt();
     let stable = model.stable_dt().0;
     for ratio in [0.7, 0.1] {
-        let mut extra = vec![stretch_velocity(0.5, 1.0)];
+        let mut scene = chain(2).initial_velocity(stretch_velocity(0.5, 1.0));
         if ratio != 0.7 {
-            extra.push(format!("run.dt_ns={:e}", ratio * stable));
+            scene = scene.with(|s| s.run.dt_ns = Some(ratio * stable));
         }
-        let mut sim = Simulation::from_scene(&chain(2, &extra)).unwrap();
+        let mut sim = Simulation::from_scene(&built(scene)).unwrap();
         assert!((sim.dt / stable - ratio).abs() < 1e-12);
         let dt = sim.dt;
         let v_rel = (sim.state().vel[1] - sim.state().vel[0]).x;
@@ -597,54 +556,41 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
 /// again with no NaN.
 #[test]
 fn coincident_nodes_separate_under_contact_without_nan() {
-    let fam = |name: &str, dir: &str| {
-        format!(
-            r#"
-[[families]]
-name = "{name}"
-material = "m"
-count = 1
-nodes_per_fiber = 10
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = {dir}
-seed_region = {{ shape = "box", min_nm = [-0.5, -0.5, -0.5], max_nm = [0.5, 0.5, 0.5] }}
-seed_distribution = "normal"
-seed_mean_nm = [0.0, 0.0, 0.0]
-seed_std_nm = [0.0, 0.0, 0.0]
-"#
+    let fam = |name: &str, dir: [f64; 3]| FamilySpec {
+        seed_distribution: SeedDistribution::Normal,
+        seed_mean_nm: Some([0.0; 3]),
+        seed_std_nm: Some([0.0; 3]),
+        ..FamilySpec::straight(
+            name,
+            "m",
+            10,
+            1.0,
+            1.0,
+            dir,
+            RegionSpec::box_nm([-0.5; 3], [0.5; 3]),
         )
     };
-    let text = format!(
-        r#"
-name = "coincident"
-domain = {{ shape = "box", min_nm = [-2.0, -2.0, -2.0], max_nm = [12.0, 12.0, 2.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 0.3
-{}{}
-[contact]
-form = "fiber"
-range_nm = 1.0
-
-[run]
-steps = 2000
-energy_every = 100
-"#,
-        fam("x", "[1.0, 0.0, 0.0]"),
-        fam("y", "[0.0, 1.0, 0.0]")
-    );
-    for crossover in ["decoupled", "bonded"] {
-        let sc = Scene::from_toml_str(
-            &text,
-            "coincident",
-            &[format!("bonds={{crossover=\"{crossover}\"}}")],
-        )
-        .unwrap();
+    for (kind, crossover) in [
+        (Crossover::Decoupled, "decoupled"),
+        (Crossover::Bonded, "bonded"),
+    ] {
+        let sc = Scene::builder("coincident")
+            .domain(RegionSpec::box_nm([-2.0, -2.0, -2.0], [12.0, 12.0, 2.0]))
+            .material(MaterialSpec::new("m", 1.5, 1200.0))
+            .family(fam("x", [1.0, 0.0, 0.0]))
+            .family(fam("y", [0.0, 1.0, 0.0]))
+            .bonds(BondsSpec {
+                crossover: kind,
+                ..BondsSpec::default()
+            })
+            .contact(ContactSpec::default())
+            .run(RunSpec {
+                steps: Some(2000),
+                energy_every: 100,
+                ..RunSpec::default()
+            })
+            .build()
+            .unwrap();
         let mut sim = Simulation::from_scene(&sc).unwrap();
         let (a, b) = (sim.model().bodies[0].start, sim.model().bodies[1].start);
         assert_eq!(
@@ -692,12 +638,16 @@ fn duplicate_atoms_in_lammps_data_are_an_error() {
     std::fs::create_dir_all(&dir).unwrap();
     let data = "LAMMPS data (perinet test)\n\n3 atoms\n1 atom types\n\n-1 5 xlo xhi\n-1 5 ylo yhi\n-1 5 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-3 0 0 0\n2 1 1.0 1.2e-3 1 0 0\n3 1 1.0 1.2e-3 1 0 0\n";
     std::fs::write(dir.join("dup.data"), data).unwrap();
-    std::fs::write(
-        dir.join("dup.toml"),
-        "name = \"dup\"\n[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[run]\nduration_ns = 0.01\n[[lammps_data]]\nname = \"b\"\npath = \"dup.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n",
-    )
-    .unwrap();
-    let sc = Scene::from_file(&dir.join("dup.toml"), &[]).unwrap();
+    let sc = Scene::builder("dup")
+        .material(MaterialSpec::new("m", 1.5, 1200.0))
+        .run(RunSpec {
+            duration_ns: Some(0.01),
+            ..RunSpec::default()
+        })
+        .lammps_data(LammpsDataSpec::new("b", "dup.data", &["m"], 1.0))
+        .base_dir(&dir)
+        .build()
+        .unwrap();
     match Simulation::from_scene(&sc) {
         Err(Error::Invalid {
             field,
@@ -722,16 +672,22 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
     let wave = (E_GPA / RHO).sqrt(); // nm/ns
     let v = 3.0 * wave;
     let n = 20;
-    let sc = chain(
-        n,
-        &[
-            "materials.0.critical_stretch=0.3".into(),
-            format!(
-                "boundary=[{{name=\"left\", kind=\"fixed\", region={{shape=\"box\", min_nm=[-0.5,-0.5,-0.5], max_nm=[1.5,0.5,0.5]}}}}, {{name=\"grip\", kind=\"velocity\", velocity_nm_per_ns=[{v:?},0.0,0.0], region={{shape=\"box\", min_nm=[17.5,-0.5,-0.5], max_nm=[19.5,0.5,0.5]}}}}]"
-            ),
-            "run.steps=200".into(),
-            "run.energy_every=20".into(),
-        ],
+    let sc = built(
+        chain(n)
+            .with(|s| {
+                s.materials[0].critical_stretch = 0.3;
+                s.run.steps = Some(200);
+                s.run.energy_every = 20;
+            })
+            .boundary(BoundarySpec::fixed(
+                "left",
+                RegionSpec::box_nm([-0.5; 3], [1.5, 0.5, 0.5]),
+            ))
+            .boundary(BoundarySpec::velocity(
+                "grip",
+                RegionSpec::box_nm([17.5, -0.5, -0.5], [19.5, 0.5, 0.5]),
+                [v, 0.0, 0.0],
+            )),
     );
     let mut sim = Simulation::from_scene(&sc).unwrap();
     let grip: Vec<usize> = sim.bcs.constraints[1]
@@ -780,13 +736,13 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
 /// (x = x0 + v t), and energy.csv stays finite.
 #[test]
 fn critical_stretch_near_zero_breaks_everything_at_once() {
-    let sc = chain(
-        10,
-        &[
-            "materials.0.critical_stretch=1e-12".into(),
-            stretch_velocity(10.0, 9.0),
-            "run.steps=100".into(),
-        ],
+    let sc = built(
+        chain(10)
+            .initial_velocity(stretch_velocity(10.0, 9.0))
+            .with(|s| {
+                s.materials[0].critical_stretch = 1e-12;
+                s.run.steps = Some(100);
+            }),
     );
     let mut sim = Simulation::from_scene(&sc).unwrap();
     let bonds = sim.model().bond_count();
@@ -822,15 +778,21 @@ fn critical_stretch_inf_never_breaks_under_a_large_stretch() {
     let steps = 5000u64;
     let dt = 0.7 * stable;
     let v = 9.0 / (steps as f64 * dt); // the grip moves one chain length
-    let sc = chain(
-        n,
-        &[
-            format!(
-                "boundary=[{{name=\"left\", kind=\"fixed\", region={{shape=\"box\", min_nm=[-0.5,-0.5,-0.5], max_nm=[0.5,0.5,0.5]}}}}, {{name=\"grip\", kind=\"velocity\", velocity_nm_per_ns=[{v:?},0.0,0.0], region={{shape=\"box\", min_nm=[8.5,-0.5,-0.5], max_nm=[9.5,0.5,0.5]}}}}]"
-            ),
-            format!("run.steps={steps}"),
-            "run.energy_every=500".into(),
-        ],
+    let sc = built(
+        chain(n)
+            .with(|s| {
+                s.run.steps = Some(steps);
+                s.run.energy_every = 500;
+            })
+            .boundary(BoundarySpec::fixed(
+                "left",
+                RegionSpec::box_nm([-0.5; 3], [0.5; 3]),
+            ))
+            .boundary(BoundarySpec::velocity(
+                "grip",
+                RegionSpec::box_nm([8.5, -0.5, -0.5], [9.5, 0.5, 0.5]),
+                [v, 0.0, 0.0],
+            )),
     );
     assert_eq!(sc.materials[0].critical_stretch, f64::INFINITY);
     let mut sim = Simulation::from_scene(&sc).unwrap();
@@ -851,7 +813,7 @@ fn critical_stretch_inf_never_breaks_under_a_large_stretch() {
 /// empty scene would otherwise run "completed" on zero nodes.
 #[test]
 fn empty_family_is_an_error_naming_the_count() {
-    match Scene::from_toml_str(&chain_text(5), "chain", &sets(&["families.0.count=0"])) {
+    match chain(5).with(|s| s.families[0].count = 0).build() {
         Err(Error::Invalid { field, value, .. }) => {
             assert_eq!(field, "families[0].count");
             assert_eq!(value, "0");
@@ -866,10 +828,10 @@ fn empty_family_is_an_error_naming_the_count() {
 /// horizon_factor = 1 is the smallest accepted (nearest neighbours only).
 #[test]
 fn horizon_below_the_spacing_is_an_error_naming_the_field() {
-    let block = common::block_text([3, 3, 3]);
-    for text in [chain_text(5), block.clone()] {
+    for scene in [chain(5), block([3, 3, 3])] {
         for hf in ["0.5", "0.999"] {
-            match Scene::from_toml_str(&text, "t", &[format!("bonds.horizon_factor={hf}")]) {
+            let h: f64 = hf.parse().unwrap();
+            match scene.clone().with(|s| s.bonds.horizon_factor = h).build() {
                 Err(Error::Invalid { field, value, .. }) => {
                     assert_eq!(field, "bonds.horizon_factor");
                     assert_eq!(value, hf);
@@ -878,10 +840,9 @@ fn horizon_below_the_spacing_is_an_error_naming_the_field() {
             }
         }
     }
-    let m = Model::from_scene(&chain(5, &sets(&["bonds.horizon_factor=1.0"]))).unwrap();
+    let m = common::model(chain(5).with(|s| s.bonds.horizon_factor = 1.0));
     assert_eq!(m.bond_count(), 4, "fiber: nearest neighbours");
-    let sc = Scene::from_toml_str(&block, "t", &sets(&["bonds.horizon_factor=1.0"])).unwrap();
-    let m = Model::from_scene(&sc).unwrap();
+    let m = common::model(block([3, 3, 3]).with(|s| s.bonds.horizon_factor = 1.0));
     assert_eq!(
         m.bond_count(),
         3 * 2 * 3 * 3,
@@ -893,7 +854,10 @@ fn horizon_below_the_spacing_is_an_error_naming_the_field() {
 /// the Verlet bound and the invariant kept to 1e-9 (wall time printed).
 #[test]
 fn million_steps_on_a_small_chain_keep_energy_bounded() {
-    let mut sim = Simulation::from_scene(&chain(3, &[stretch_velocity(1.0, 2.0)])).unwrap();
+    let mut sim = Simulation::from_scene(&built(
+        chain(3).initial_velocity(stretch_velocity(1.0, 2.0)),
+    ))
+    .unwrap();
     let t = Instant::now();
     let worst = check_verlet_bounds(&mut sim, 1_000_000, 10_000, 1e-9);
     let wall = t.elapsed().as_secs_f64();
@@ -909,14 +873,7 @@ fn million_steps_on_a_small_chain_keep_energy_bounded() {
 /// chain is calibrated on min(m, nodes − 1) partners).
 #[test]
 fn horizon_beyond_the_fiber_changes_neither_bonds_nor_dt() {
-    let scene = |h: f64| {
-        Scene::from_toml_str(
-            &common::chain_text_with(20, common::E_GPA, common::RHO_KG_PER_M3, h),
-            "chain",
-            &[],
-        )
-        .unwrap()
-    };
+    let scene = |h: f64| built(common::chain_with(20, E_GPA, common::RHO_KG_PER_M3, h));
     let (a, b) = (scene(19.0), scene(20.0));
     let (ma, mb) = (
         Model::from_scene(&a).unwrap(),

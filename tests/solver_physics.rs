@@ -16,14 +16,16 @@ use perinet::geometry::Vec3;
 use perinet::model::calibrate::{micromodulus_1d, micromodulus_3d};
 use perinet::model::{BondKind, Model};
 use perinet::run::{self, RunOptions};
-use perinet::scene::Scene;
+use perinet::scene::{
+    BoundarySpec, BreakRule, InitialVelocitySpec, RegionSpec, Scene, SceneBuilder,
+};
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{block_text, chain_text, sets, E_GPA as E, RHO};
+use common::{block, chain, sets, E_GPA as E, RHO};
 
 fn manifest(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
@@ -35,10 +37,16 @@ fn tmp_dir(name: &str) -> PathBuf {
     d
 }
 
-fn chain_scene(n: usize, extra: &[&str]) -> Scene {
-    let sc = Scene::from_toml_str(&chain_text(n), "chain", &sets(extra)).unwrap();
+/// A chain scene ([`chain`], changed by the caller), checked to hold all
+/// its nodes.
+fn chain_scene(chain: SceneBuilder) -> Scene {
+    let sc = chain.build().unwrap();
     let model = Model::from_scene(&sc).unwrap();
-    assert_eq!(model.len(), n, "the chain has all its nodes");
+    assert_eq!(
+        model.len(),
+        sc.families[0].nodes_per_fiber,
+        "the chain has all its nodes"
+    );
     sc
 }
 
@@ -82,7 +90,7 @@ fn chain_micromodulus_is_the_hand_formula_and_calibrates_energy_density() {
     ];
     for (k, &c_hand) in hand.iter().enumerate() {
         let m = k + 1;
-        let sc = chain_scene(12, &[&format!("bonds.horizon_factor={m}.0")]);
+        let sc = chain_scene(chain(12).with(|s| s.bonds.horizon_factor = m as f64));
         let model = Model::from_scene(&sc).unwrap();
         let area = PI / 4.0;
         let formula = 2.0 * E / (area * 1.0 * (m * (m + 1)) as f64);
@@ -127,7 +135,7 @@ fn chain_micromodulus_is_the_hand_formula_and_calibrates_energy_density() {
 
 #[test]
 fn two_node_force_and_energy_match_hand_values() {
-    let sc = chain_scene(2, &[]);
+    let sc = chain_scene(chain(2));
     let mut sim = Simulation::from_scene(&sc).unwrap();
     let model = sim.model();
     assert_eq!(model.bonds.len(), 1);
@@ -182,7 +190,7 @@ fn two_node_force_and_energy_match_hand_values() {
 
 #[test]
 fn three_node_force_and_energy_match_hand_values() {
-    let sc = chain_scene(3, &[]);
+    let sc = chain_scene(chain(3));
     let model = Model::from_scene(&sc).unwrap();
     // m = 3 ≥ 2: all three pairs are bonded (r0 = 1, 2, 1), calibrated on
     // the two partners that exist (min(m, nodes − 1) = 2): every entry
@@ -304,10 +312,7 @@ fn rigid_motions_give_no_bond_force() {
             .unwrap(),
             "membrane",
         ),
-        (
-            Scene::from_toml_str(&block_text([5, 5, 5]), "block", &[]).unwrap(),
-            "block",
-        ),
+        (block([5, 5, 5]).build().unwrap(), "block"),
     ];
     let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(0.3, -0.5, 0.8));
     let rot = nalgebra::Rotation3::from_axis_angle(&axis, 0.7);
@@ -369,15 +374,17 @@ fn rigid_motions_give_no_bond_force() {
 /// sampled at the same physical times (every `steps0/1000` steps of dt0).
 fn energy_drift(dt: f64, dt0: f64, steps0: u64, stable: f64) -> (f64, f64, f64, f64) {
     let k = (dt0 / dt).round() as u64;
-    let sc = Scene::from_toml_str(
-        &block_text([6, 6, 6]),
-        "block",
-        &sets(&[
-            &format!("run.dt_ns={dt:e}"),
-            "initial_velocity={ axis = 0, from_nm = 0.0, to_nm = 5.0, velocity_from = [-1.0, 0.3, 0.0], velocity_to = [1.0, 0.0, -0.2] }",
-        ]),
-    )
-    .unwrap();
+    let sc = block([6, 6, 6])
+        .with(|s| s.run.dt_ns = Some(dt))
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            5.0,
+            [-1.0, 0.3, 0.0],
+            [1.0, 0.0, -0.2],
+        ))
+        .build()
+        .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert_eq!(sim.dt, dt);
     let e0 = sim.refresh_energies();
@@ -419,8 +426,7 @@ fn energy_is_conserved_and_drift_scales_as_dt_squared() {
     // q_max ≤ dt/dt_s: at dt = dt_s/2 the energy error is at most ¼ of the
     // strain energy at that instant (¼·max strain over the run), and it is
     // O(dt²): halving dt divides it by 4 (log2 ratio 2).
-    let probe = Model::from_scene(&Scene::from_toml_str(&block_text([6, 6, 6]), "b", &[]).unwrap())
-        .unwrap();
+    let probe = common::model(block([6, 6, 6]));
     let (stable, _) = probe.stable_dt();
     let dt0 = 0.5 * stable;
     let steps0 = 10_000;
@@ -457,7 +463,7 @@ fn static_tension_of_a_straight_fiber_gives_youngs_modulus() {
     let n = 30;
     let area = PI / 4.0;
     for m in [1usize, 2, 3, 4] {
-        let sc = chain_scene(n, &[&format!("bonds.horizon_factor={m}.0")]);
+        let sc = chain_scene(chain(n).with(|s| s.bonds.horizon_factor = m as f64));
         let model = Model::from_scene(&sc).unwrap();
         let x0 = model.nodes.position[0];
         let pos: Vec<Vec3> = model
@@ -501,7 +507,7 @@ fn block_under_uniaxial_strain_effective_modulus() {
     // (N − |b|)(N − |c|)/N² per bond direction.
     let n = 12usize;
     let eps = 1e-4;
-    let sc = Scene::from_toml_str(&block_text([n, n, n]), "block", &[]).unwrap();
+    let sc = block([n, n, n]).build().unwrap();
     let model = Model::from_scene(&sc).unwrap();
     assert_eq!(model.len(), n * n * n);
     let c = model.body_micromodulus[0];
@@ -575,24 +581,30 @@ fn block_under_uniaxial_strain_effective_modulus() {
     assert!(m_measured < m_bulk && m_measured > 0.5 * m_bulk);
 }
 
-fn two_node_pull(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
+fn two_node_pull(rule: BreakRule) -> Vec<(u64, usize, Vec3, f64, f64)> {
     // Two nodes of a 2×1×1 block (Δx = 1 nm, one bond, r0 = 1): node 0
     // fixed, node 1 pulled at v = 10 nm/ns along +x with dt = 1e-4 ns.
     // Both nodes are prescribed, so after n steps the gap is
     // r0 + n·v·dt = 1 + n·1e-3 exactly up to round-off: s_n = n·1e-3.
     // With s0 = 0.0505 the stretch first exceeds s0 at
     // n* = floor(0.0505/1e-3) + 1 = 51 (s = 0.051).
-    let text = block_text([2, 1, 1]).replace("critical_stretch = inf", "critical_stretch = 0.0505");
-    let sc = Scene::from_toml_str(
-        &text,
-        "pull",
-        &sets(&[
-            "run.dt_ns=1e-4",
-            &format!("run.break_rule=\"{rule}\""),
-            "boundary=[{ name = \"fixed\", kind = \"fixed\", region = { shape = \"box\", min_nm = [-0.5, -0.5, -0.5], max_nm = [0.5, 0.5, 0.5] } }, { name = \"pull\", kind = \"velocity\", velocity_nm_per_ns = [10.0, 0.0, 0.0], region = { shape = \"box\", min_nm = [0.5, -0.5, -0.5], max_nm = [1.5, 0.5, 0.5] } }]",
-        ]),
-    )
-    .unwrap();
+    let sc = block([2, 1, 1])
+        .with(|s| {
+            s.materials[0].critical_stretch = 0.0505;
+            s.run.dt_ns = Some(1e-4);
+            s.run.break_rule = rule;
+        })
+        .boundary(BoundarySpec::fixed(
+            "fixed",
+            RegionSpec::box_nm([-0.5; 3], [0.5; 3]),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "pull",
+            RegionSpec::box_nm([0.5, -0.5, -0.5], [1.5, 0.5, 0.5]),
+            [10.0, 0.0, 0.0],
+        ))
+        .build()
+        .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert_eq!(sim.model().bond_count(), 1);
     assert!(sim.dt < sim.stable_dt);
@@ -614,7 +626,7 @@ fn two_node_pull(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
     rows
 }
 
-fn check_break(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
+fn check_break(rule: BreakRule) -> Vec<(u64, usize, Vec3, f64, f64)> {
     let rows = two_node_pull(rule);
     let n_star = (0.0505f64 / 1e-3).floor() as u64 + 1;
     assert_eq!(n_star, 51);
@@ -622,15 +634,15 @@ fn check_break(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
     let c = 12.0 * E / (PI * 81.0);
     for &(step, broken, reaction, strain, s) in &rows {
         let want = usize::from(step >= n_star);
-        assert_eq!(broken, want, "{rule}: step {step}, stretch {s}");
+        assert_eq!(broken, want, "{rule:?}: step {step}, stretch {s}");
         if step < n_star {
             // Intact: the pulled node is held back by c·s·V² (nN); the
             // reaction (the force that holds it) is +x. Energy ½ c V² s² r0.
             assert!(s <= 0.0505);
-            assert!(rel(reaction.x, c * s * v * v) < 1e-9, "{rule} {step}");
+            assert!(rel(reaction.x, c * s * v * v) < 1e-9, "{rule:?} {step}");
             assert!(rel(strain, 0.5 * c * v * v * s * s) < 1e-9);
         } else if step > n_star {
-            assert_eq!(reaction, Vec3::zeros(), "{rule}: force after breaking");
+            assert_eq!(reaction, Vec3::zeros(), "{rule:?}: force after breaking");
             assert_eq!(strain, 0.0);
         }
     }
@@ -644,7 +656,7 @@ fn check_break(rule: &str) -> Vec<(u64, usize, Vec3, f64, f64)> {
 
 #[test]
 fn bond_breaks_in_the_step_its_stretch_passes_s0_perinet_rule() {
-    let rows = check_break("perinet");
+    let rows = check_break(BreakRule::Perinet);
     // Perinet rule: the breaking bond exerts no force in that evaluation.
     let (_, _, r, strain, s) = rows[50];
     assert!(s > 0.0505);
@@ -654,7 +666,7 @@ fn bond_breaks_in_the_step_its_stretch_passes_s0_perinet_rule() {
 
 #[test]
 fn bond_breaks_in_the_step_its_stretch_passes_s0_lammps_rule() {
-    let rows = check_break("lammps");
+    let rows = check_break(BreakRule::Lammps);
     // LAMMPS rule: it still acts in the step it breaks (c·s·V² with
     // s = 0.051), and the perinet rule's force at that step is zero: the
     // difference of the two runs at step 51 is exactly that force.
@@ -663,7 +675,7 @@ fn bond_breaks_in_the_step_its_stretch_passes_s0_lammps_rule() {
     assert!(rel(s, 0.051) < 1e-9);
     assert!(rel(r.x, c * s) < 1e-9, "{r:?}");
     assert!(rel(strain, 0.5 * c * s * s) < 1e-9);
-    let p = two_node_pull("perinet");
+    let p = two_node_pull(BreakRule::Perinet);
     let diff = r - p[50].2;
     assert!(rel(diff.x, c * 0.051) < 1e-9, "{diff:?}");
     // Every other step is identical in both rules.
@@ -681,7 +693,7 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     // 1, 2, 3 nm on both sides: Σ V_j c/|ξ| = 2·(1/3)(1 + 1/2 + 1/3)
     // = 11/9; an end node has half. dt = sqrt(2ρ/(11/9)) = sqrt(18ρ/11)
     // = 1.27920…e-3 ns at ρ = 1e-6, set by an interior node.
-    let sc = chain_scene(10, &[]);
+    let sc = chain_scene(chain(10));
     let model = Model::from_scene(&sc).unwrap();
     let (dt, node) = model.stable_dt();
     let hand = (18.0 * RHO / 11.0).sqrt();
@@ -702,8 +714,8 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     assert!(rel(sim.dt, 0.7 * hand) < 1e-12);
     assert!(rel(sim.stable_dt, hand) < 1e-12);
     // Above it: refused, naming the field and the stable value.
-    let over = format!("run.dt_ns={:e}", 1.01 * hand);
-    let sc = chain_scene(10, &[&over]);
+    let over = 1.01 * hand;
+    let sc = chain_scene(chain(10).with(|s| s.run.dt_ns = Some(over)));
     let err = Simulation::from_scene(&sc)
         .err()
         .expect("refused")
@@ -711,10 +723,13 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     assert!(err.contains("run.dt_ns"), "{err}");
     assert!(err.contains(&format!("{hand:.6e}")), "{err}");
     // Exactly at it: accepted.
-    let sc = chain_scene(10, &[&format!("run.dt_ns={dt:e}")]);
+    let sc = chain_scene(chain(10).with(|s| s.run.dt_ns = Some(dt)));
     assert!(Simulation::from_scene(&sc).is_ok());
     // force_dt = true accepts the larger one.
-    let sc = chain_scene(10, &[&over, "run.force_dt=true"]);
+    let sc = chain_scene(chain(10).with(|s| {
+        s.run.dt_ns = Some(over);
+        s.run.force_dt = true;
+    }));
     let sim = Simulation::from_scene(&sc).unwrap();
     assert!(rel(sim.dt, 1.01 * hand) < 1e-12);
 }
@@ -726,18 +741,24 @@ fn instability_stops_with_an_error_and_clean_files() {
     // λ solves λ² − (2 − ω²dt²)λ + 1 = 0, |λ| ≈ ω²dt² − 2 ≈ 24 per step,
     // seeded by the initial velocity profile. The run must stop at the
     // blow-up check (within a few steps) with Error::Unstable.
-    let probe = Model::from_scene(&chain_scene(20, &[])).unwrap();
+    let probe = Model::from_scene(&chain_scene(chain(20))).unwrap();
     let (stable, _) = probe.stable_dt();
-    for every in ["1", "7"] {
+    for every in [1u64, 7] {
         let sc = chain_scene(
-            20,
-            &[
-                &format!("run.dt_ns={:e}", 3.0 * stable),
-                "run.force_dt=true",
-                "run.steps=2000",
-                &format!("run.energy_every={every}"),
-                "initial_velocity={ axis = 0, from_nm = 0.0, to_nm = 19.0, velocity_from = [-1.0, 0.0, 0.0], velocity_to = [1.0, 0.5, 0.0] }",
-            ],
+            chain(20)
+                .with(|s| {
+                    s.run.dt_ns = Some(3.0 * stable);
+                    s.run.force_dt = true;
+                    s.run.steps = Some(2000);
+                    s.run.energy_every = every;
+                })
+                .initial_velocity(InitialVelocitySpec::ramp(
+                    0,
+                    0.0,
+                    19.0,
+                    [-1.0, 0.0, 0.0],
+                    [1.0, 0.5, 0.0],
+                )),
         );
         let dir = tmp_dir(&format!("unstable_{every}"));
         let opts = RunOptions {
@@ -779,7 +800,6 @@ fn instability_stops_with_an_error_and_clean_files() {
         }
         assert!(csv.ends_with('\n'));
         // Rows at step 0 and every `every` steps before the failing one.
-        let every: u64 = every.parse().unwrap();
         assert_eq!(rows, 1 + (fail_step - 1) / every, "rows of energy.csv");
         assert!(!csv.to_lowercase().contains("nan") && !csv.contains("inf"));
         let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();

@@ -1,6 +1,11 @@
-//! Scene text and small helpers shared by the integration tests (each test
+//! Scenes (built in code) and small helpers shared by the integration tests (each test
 //! file that needs them declares `mod common;`).
 #![allow(dead_code)]
+
+use perinet::scene::{
+    BlockSpec, BondsSpec, Crossover, FamilySpec, MaterialSpec, RegionSpec, RunSpec, Scene,
+    SceneBuilder,
+};
 
 /// Young's modulus of the test chains, GPa.
 pub const E_GPA: f64 = 2.0;
@@ -48,83 +53,88 @@ pub fn sets(s: &[&str]) -> Vec<String> {
     s.iter().map(|x| x.to_string()).collect()
 }
 
+/// A material named `name` that never breaks (s0 = inf), of modulus
+/// `e_gpa` (GPa) and density `rho_kg_per_m3` (kg/m³).
+pub fn unbreakable(name: &str, e_gpa: f64, rho_kg_per_m3: f64) -> MaterialSpec {
+    MaterialSpec {
+        critical_stretch: f64::INFINITY,
+        ..MaterialSpec::new(name, e_gpa, rho_kg_per_m3)
+    }
+}
+
+/// The box of edges `edges_nm` from the corner `min_nm` (a seed box).
+pub fn seed_box(min_nm: [f64; 3], edges_nm: [f64; 3]) -> RegionSpec {
+    RegionSpec::box_nm(
+        min_nm,
+        [
+            min_nm[0] + edges_nm[0],
+            min_nm[1] + edges_nm[1],
+            min_nm[2] + edges_nm[2],
+        ],
+    )
+}
+
 /// A straight fiber of `n` nodes along +x from within 1e-6 nm of the
 /// origin (σ = 0: every segment is exactly (1, 0, 0)), spacing 1 nm,
 /// diameter 1 nm, s0 = inf, [`E_GPA`], [`RHO`], m = 3, no crossovers,
 /// 10 steps.
-pub fn chain_text(n: usize) -> String {
-    chain_text_with(n, E_GPA, RHO_KG_PER_M3, 3.0)
+pub fn chain(n: usize) -> SceneBuilder {
+    chain_with(n, E_GPA, RHO_KG_PER_M3, 3.0)
 }
 
-/// [`chain_text`] with another modulus (GPa), density (kg/m³) and
-/// horizon factor.
-pub fn chain_text_with(n: usize, e_gpa: f64, rho_kg_per_m3: f64, horizon_factor: f64) -> String {
-    format!(
-        r#"
-name = "chain"
-domain = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [{len:?}, 1.0, 1.0] }}
+/// [`chain`] with another modulus (GPa), density (kg/m³) and horizon
+/// factor.
+pub fn chain_with(n: usize, e_gpa: f64, rho_kg_per_m3: f64, horizon_factor: f64) -> SceneBuilder {
+    let len = (n as f64 + 1.0).max(400.0);
+    Scene::builder("chain")
+        .domain(RegionSpec::box_nm([-1.0; 3], [len, 1.0, 1.0]))
+        .material(unbreakable("m", e_gpa, rho_kg_per_m3))
+        .family(FamilySpec::straight(
+            "f",
+            "m",
+            n,
+            1.0,
+            1.0,
+            [1.0, 0.0, 0.0],
+            RegionSpec::box_nm([0.0; 3], [1.0e-6; 3]),
+        ))
+        .bonds(BondsSpec {
+            horizon_factor,
+            crossover: Crossover::Decoupled,
+            ..BondsSpec::default()
+        })
+        .run(steps(10))
+}
 
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {e_gpa:?}
-density_kg_per_m3 = {rho_kg_per_m3:?}
-critical_stretch = inf
+/// The model of a built scene (panics if the scene or the model is
+/// refused).
+pub fn model(scene: SceneBuilder) -> perinet::model::Model {
+    let scene = scene
+        .build()
+        .unwrap_or_else(|e| panic!("scene refused: {e}"));
+    perinet::model::Model::from_scene(&scene).unwrap_or_else(|e| panic!("no model: {e}"))
+}
 
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = {n}
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-6, 1.0e-6, 1.0e-6] }}
-
-[bonds]
-horizon_factor = {horizon_factor:?}
-crossover = "decoupled"
-
-[run]
-steps = 10
-"#,
-        len = (n as f64 + 1.0).max(400.0)
-    )
+/// Run control of `n` steps, every other key at its default.
+pub fn steps(n: u64) -> RunSpec {
+    RunSpec {
+        steps: Some(n),
+        ..RunSpec::default()
+    }
 }
 
 /// A simple-cubic block of `counts` nodes at 1 nm spacing from the origin,
 /// s0 = inf, [`E_GPA`], [`RHO`], horizon factor 3, 10 steps.
-pub fn block_text(counts: [usize; 3]) -> String {
-    block_text_with(counts, E_GPA, RHO_KG_PER_M3)
+pub fn block(counts: [usize; 3]) -> SceneBuilder {
+    block_with(counts, E_GPA, RHO_KG_PER_M3)
 }
 
-/// [`block_text`] with another modulus (GPa) and density (kg/m³).
-pub fn block_text_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> String {
-    format!(
-        r#"
-name = "block"
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {e_gpa:?}
-density_kg_per_m3 = {rho_kg_per_m3:?}
-critical_stretch = inf
-
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [{}, {}, {}]
-spacing_nm = 1.0
-
-[bonds]
-horizon_factor = 3.0
-
-[run]
-steps = 10
-"#,
-        counts[0], counts[1], counts[2]
-    )
+/// [`block`] with another modulus (GPa) and density (kg/m³).
+pub fn block_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> SceneBuilder {
+    Scene::builder("block")
+        .material(unbreakable("m", e_gpa, rho_kg_per_m3))
+        .block(BlockSpec::new("b", "m", [0.0; 3], counts, 1.0))
+        .run(steps(10))
 }
 
 /// A valid scene: a 4×3×3 block held at x = 0, pulled at x = 3, with an
