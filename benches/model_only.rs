@@ -14,7 +14,10 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use perinet::{forces::BondForce, scene::Scene, sim::Simulation};
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod common;
+use common::timed_steps;
 
 /// An initial stretch along x (±40 nm/ns at the ends) and a shear along y.
 const MOTION: &str = "initial_velocity={axis=0, from_nm=-100.0, to_nm=100.0, velocity_from=[-40.0,5.0,0.0], velocity_to=[40.0,-5.0,0.0]}";
@@ -24,21 +27,6 @@ fn membrane(sets: &[&str]) -> Scene {
     let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     all.push(MOTION.to_string());
     Scene::from_file(&p, &all).expect("shipped scene")
-}
-
-/// Times `iters` steps, rebuilding the simulation (untimed) every `reset`.
-fn timed_steps(make: &dyn Fn() -> Simulation, iters: u64, reset: u64) -> Duration {
-    let mut s = make();
-    let mut total = Duration::ZERO;
-    for _ in 0..iters {
-        if s.state().step >= reset {
-            s = make();
-        }
-        let t = Instant::now();
-        s.step(false).expect("stable");
-        total += t.elapsed();
-    }
-    total
 }
 
 fn bench(c: &mut Criterion) {

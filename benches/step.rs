@@ -8,7 +8,10 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use perinet::{scene::Scene, sim::Simulation};
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod common;
+use common::timed_steps;
 
 fn sim(name: &str) -> Simulation {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -16,21 +19,6 @@ fn sim(name: &str) -> Simulation {
         .join(name);
     let scene = Scene::from_file(&p, &[]).expect("shipped scene");
     Simulation::from_scene(&scene).expect("builds")
-}
-
-/// Times `iters` steps, rebuilding the simulation (untimed) every `reset`.
-pub fn timed_steps(make: &dyn Fn() -> Simulation, iters: u64, reset: u64) -> Duration {
-    let mut s = make();
-    let mut total = Duration::ZERO;
-    for _ in 0..iters {
-        if s.state().step >= reset {
-            s = make();
-        }
-        let t = Instant::now();
-        s.step(false).expect("stable");
-        total += t.elapsed();
-    }
-    total
 }
 
 fn bench(c: &mut Criterion) {
