@@ -10,10 +10,7 @@ use perinet::geometry::Vec3;
 use perinet::model::Model;
 
 mod common;
-
-fn forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
-    common::bond_forces(model, pos)
-}
+use common::bond_forces as forces;
 
 fn chain_model(n: usize, m: usize) -> Model {
     common::model(common::chain_with(n, E_GPA, RHO_KG_PER_M3, m as f64))

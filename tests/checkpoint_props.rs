@@ -132,9 +132,7 @@ fn a_length_of_all_ones_is_refused() {
     let e = read(&fixture().scene, &p).unwrap_err().to_string();
     assert!(e.contains("checksum mismatch"), "{e}");
     // With the checksum made right again, the length itself is refused.
-    let n = b.len() - 8;
-    let sum = checkpoint::fnv1a64(&b[..n]);
-    b[n..].copy_from_slice(&sum.to_le_bytes());
+    common::resum_checkpoint(&mut b);
     std::fs::write(&p, &b).unwrap();
     let e = read(&fixture().scene, &p).unwrap_err().to_string();
     assert!(e.contains("header") || e.contains("truncated"), "{e}");
@@ -190,8 +188,7 @@ proptest! {
             let k = i.index(n);
             b[k] = *v;
         }
-        let sum = checkpoint::fnv1a64(&b[..n]);
-        b[n..].copy_from_slice(&sum.to_le_bytes());
+        common::resum_checkpoint(&mut b);
         let f = fixture();
         let p = dir().join(format!("resummed_{:?}.bin", std::thread::current().id()));
         std::fs::write(&p, &b).unwrap();

@@ -3,34 +3,17 @@
 //! regular files only. Each refusal names the flag or file and exits 2
 //! before anything is written.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
 mod common;
-
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_limits_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn perinet(args: &[&str], dir: &std::path::Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_perinet"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::perinet;
 
 #[test]
 fn threads_beyond_four_per_core_are_refused() {
-    let d = tmp_dir("threads");
+    let d = common::tmp_dir("threads");
     std::fs::write(d.join("block.toml"), common::PULLED_BLOCK).unwrap();
     let cores = std::thread::available_parallelism().unwrap().get();
     let most = (4 * cores).to_string();
-    for t in ["100000", &(4 * cores + 1).to_string()] {
-        let o = perinet(
+    let run = |threads: &str| {
+        perinet(
             &[
                 "run",
                 "block.toml",
@@ -38,10 +21,13 @@ fn threads_beyond_four_per_core_are_refused() {
                 "out",
                 "--quiet",
                 "--threads",
-                t,
+                threads,
             ],
             &d,
-        );
+        )
+    };
+    for t in ["100000", &(4 * cores + 1).to_string()] {
+        let o = run(t);
         let e = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{e}");
         assert!(
@@ -50,18 +36,7 @@ fn threads_beyond_four_per_core_are_refused() {
         );
         assert!(!d.join("out").exists());
     }
-    let o = perinet(
-        &[
-            "run",
-            "block.toml",
-            "--out",
-            "out",
-            "--quiet",
-            "--threads",
-            &most,
-        ],
-        &d,
-    );
+    let o = run(&most);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -82,7 +57,7 @@ fn refused(args: &[&str], dir: &std::path::Path, needles: &[&str]) {
 
 #[test]
 fn scenes_must_be_bounded_regular_files() {
-    let d = tmp_dir("scenes");
+    let d = common::tmp_dir("scenes");
     refused(
         &["run", "/dev/zero", "--out", "out", "--quiet"],
         &d,
@@ -136,7 +111,7 @@ fn scenes_must_be_bounded_regular_files() {
 
 #[test]
 fn lammps_files_must_be_bounded_regular_files() {
-    let d = tmp_dir("lammps");
+    let d = common::tmp_dir("lammps");
     let e = perinet::lammps::read_peri_data(std::path::Path::new("/dev/zero"))
         .unwrap_err()
         .to_string();

@@ -34,12 +34,6 @@ use std::time::Instant;
 mod common;
 use common::{block, chain, E_GPA, RHO};
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("extremes_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// An initial velocity growing linearly along x from −v/2 at x = 0 to
 /// +v/2 at x = `to` nm (nm/ns): for a chain from 0 to `to`, a pure
 /// stretching motion with zero momentum (no drift, so positions stay near
@@ -95,7 +89,7 @@ fn run_checked(
     Vec<String>,
     PathBuf,
 ) {
-    let out = tmp_dir(name);
+    let out = common::tmp_path(name);
     let res = run::run(
         scene,
         &RunOptions {
@@ -634,7 +628,7 @@ fn coincident_nodes_separate_under_contact_without_nan() {
 /// the data file and the atoms.
 #[test]
 fn duplicate_atoms_in_lammps_data_are_an_error() {
-    let dir = tmp_dir("duplicate_atoms");
+    let dir = common::tmp_path("duplicate_atoms");
     std::fs::create_dir_all(&dir).unwrap();
     let data = "LAMMPS data (perinet test)\n\n3 atoms\n1 atom types\n\n-1 5 xlo xhi\n-1 5 ylo yhi\n-1 5 zlo zhi\n\nAtoms # peri\n\n1 1 1.0 1.2e-3 0 0 0\n2 1 1.0 1.2e-3 1 0 0\n3 1 1.0 1.2e-3 1 0 0\n";
     std::fs::write(dir.join("dup.data"), data).unwrap();

@@ -29,6 +29,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 mod common;
+use common::manifest;
 
 /// Cases per target unless `PERINET_FUZZ_CASES` says otherwise.
 const DEFAULT_CASES: u32 = 30_000;
@@ -48,10 +49,6 @@ fn config(share: f64) -> ProptestConfig {
         max_shrink_iters: 4096,
         ..ProptestConfig::default()
     }
-}
-
-fn manifest(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
 
 fn tmp() -> PathBuf {
@@ -503,9 +500,7 @@ fn check_checkpoint(bytes: &[u8], resummed: bool) -> Result<(), TestCaseError> {
     let run = small_run();
     let mut b = bytes.to_vec();
     if resummed && b.len() >= 8 {
-        let n = b.len() - 8;
-        let sum = checkpoint::fnv1a64(&b[..n]);
-        b[n..].copy_from_slice(&sum.to_le_bytes());
+        common::resum_checkpoint(&mut b);
     }
     let p = tmp().join(format!("ck_{:?}.bin", std::thread::current().id()));
     std::fs::write(&p, &b).unwrap();

@@ -7,12 +7,31 @@
 use perinet::scene::preset::{self, PRESETS};
 use perinet::scene::{RunSpec, Scene};
 use perinet::sim::Simulation;
-use std::path::PathBuf;
+
+mod common;
 
 /// A small network of two crossing families with `[contact]` and `[vdw]`
 /// tables that set none of the preset's knobs; `head` goes at the top
 /// level, `run` into `[run]`, `vdw` into `[vdw]`.
 fn text(head: &str, run: &str, vdw: &str) -> String {
+    let family = |name: &str, direction: &str, seed_max: &str| {
+        format!(
+            r#"
+[[families]]
+name = "{name}"
+material = "polymer"
+count = 3
+nodes_per_fiber = 12
+spacing_nm = 2.0
+diameter_nm = 1.0
+sigma = 0.15
+direction = {direction}
+seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = {seed_max} }}
+"#
+        )
+    };
+    let x = family("x", "[1.0, 0.0, 0.0]", "[2.0, 24.0, 3.0]");
+    let y = family("y", "[0.0, 1.0, 0.0]", "[24.0, 2.0, 3.0]");
     format!(
         r#"
 name = "presets"
@@ -25,28 +44,8 @@ name = "polymer"
 youngs_modulus_gpa = 1.5
 density_kg_per_m3 = 1200
 
-[[families]]
-name = "x"
-material = "polymer"
-count = 3
-nodes_per_fiber = 12
-spacing_nm = 2.0
-diameter_nm = 1.0
-sigma = 0.15
-direction = [1.0, 0.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [2.0, 24.0, 3.0] }}
-
-[[families]]
-name = "y"
-material = "polymer"
-count = 3
-nodes_per_fiber = 12
-spacing_nm = 2.0
-diameter_nm = 1.0
-sigma = 0.15
-direction = [0.0, 1.0, 0.0]
-seed_region = {{ shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [24.0, 2.0, 3.0] }}
-
+{x}
+{y}
 [contact]
 range_nm = 1.0
 
@@ -68,8 +67,7 @@ region = {{ shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [3.0, 25.0, 4.0
 }
 
 fn parse(t: &str, sets: &[&str]) -> Result<Scene, String> {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scene::from_toml_str(t, "presets", &sets).map_err(|e| e.to_string())
+    Scene::from_toml_str(t, "presets", &common::sets(sets)).map_err(|e| e.to_string())
 }
 
 fn scene(t: &str, sets: &[&str]) -> Scene {
@@ -165,16 +163,9 @@ fn a_preset_never_turns_a_term_on() {
     );
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("presets_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("a temporary directory");
-    d
-}
-
 #[test]
 fn presets_are_the_lowest_layer_under_extends() {
-    let d = tmp("extends");
+    let d = common::tmp_dir("extends");
     let fast = preset::find("fast").unwrap();
     // The base selects the preset; the extending file sets one knob.
     std::fs::write(

@@ -9,13 +9,6 @@ use std::process::{Command, Output};
 
 mod common;
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("run_dir_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn perinet(args: Vec<OsString>) -> Output {
     Command::new(env!("CARGO_BIN_EXE_perinet"))
         .args(args)
@@ -52,7 +45,7 @@ fn scene_file(d: &Path, name: &str) -> PathBuf {
 
 #[test]
 fn a_second_fresh_run_refuses_unless_forced_and_force_removes_only_run_files() {
-    let d = tmp_dir("fresh");
+    let d = common::tmp_dir("fresh");
     let scene = scene_file(&d, "block.toml");
     let out = d.join("out");
     let o = run(&scene, &out, &[]);
@@ -104,7 +97,7 @@ fn a_second_fresh_run_refuses_unless_forced_and_force_removes_only_run_files() {
 
 #[test]
 fn the_scene_directory_is_refused_as_out() {
-    let d = tmp_dir("scene_dir");
+    let d = common::tmp_dir("scene_dir");
     for name in ["scene.toml", "block.toml"] {
         let scene = scene_file(&d, name);
         for extra in [&[][..], &["--force"][..]] {
@@ -139,7 +132,7 @@ fn the_scene_directory_is_refused_as_out() {
 
 #[test]
 fn resume_refuses_an_edited_scene_and_a_checkpoint_of_another_run() {
-    let d = tmp_dir("resume");
+    let d = common::tmp_dir("resume");
     let scene = scene_file(&d, "block.toml");
     let (a, b) = (d.join("a"), d.join("b"));
     for (out, seed) in [(&a, "1"), (&b, "2")] {
@@ -214,7 +207,7 @@ fn shipped_scenes_serialize_to_a_fixed_point() {
 /// written, naming the velocity and its value: no `inf` in energy.csv.
 #[test]
 fn a_non_finite_step_zero_energy_is_refused_before_writing() {
-    let d = tmp_dir("inf_energy");
+    let d = common::tmp_dir("inf_energy");
     let scene = scene_file(&d, "block.toml");
     let out = d.join("out");
     for (set, field) in [
@@ -245,7 +238,7 @@ fn a_non_finite_step_zero_energy_is_refused_before_writing() {
 /// checkpoint's count.
 #[test]
 fn a_killed_resume_leaves_no_stale_summary_or_frames() {
-    let d = tmp_dir("stale_summary");
+    let d = common::tmp_dir("stale_summary");
     let scene = scene_file(&d, "block.toml");
     let out = d.join("out");
     let o = run(&scene, &out, &[]);
@@ -282,7 +275,7 @@ fn a_killed_resume_leaves_no_stale_summary_or_frames() {
 #[cfg(unix)]
 #[test]
 fn a_failed_write_leaves_energy_csv_whole_to_its_last_row() {
-    let d = tmp_dir("efbig");
+    let d = common::tmp_dir("efbig");
     let scene = d.join("block.toml");
     std::fs::write(
         &scene,

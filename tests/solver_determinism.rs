@@ -2,27 +2,16 @@
 //! resume, and across a real kill of the `perinet` process and
 //! `perinet run --resume`.
 
-use perinet::checkpoint::CheckpointMeta;
+use perinet::checkpoint::{self, CheckpointMeta};
 use perinet::run::{self, RunOptions};
 use perinet::scene::Scene;
 use perinet::sim::Simulation;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn manifest(p: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("solver_determinism_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn sets(s: &[&str]) -> Vec<String> {
-    s.iter().map(|x| x.to_string()).collect()
-}
+mod common;
+use common::{manifest, sets};
 
 /// Test 1 (membrane stretching, contact on) with `count` + `count` fibers
 /// of 100 nodes and the critical stretch lowered to 0.05, so that bonds
@@ -181,15 +170,21 @@ fn summary_status(dir: &Path) -> (String, u64) {
     )
 }
 
-/// The header of a checkpoint file: magic (12 bytes), u32 version, u64
-/// header length, JSON header (src/checkpoint.rs).
+/// The header of a checkpoint file (None if there is none yet, or it is
+/// not a whole checkpoint).
 fn checkpoint_meta(path: &Path) -> Option<CheckpointMeta> {
-    let data = std::fs::read(path).ok()?;
-    if data.len() < 24 || &data[..12] != b"PERINETCKPT\0" {
-        return None;
-    }
-    let hl = u64::from_le_bytes(data[16..24].try_into().unwrap()) as usize;
-    serde_json::from_slice(data.get(24..24 + hl)?).ok()
+    checkpoint::read_meta(path).ok()
+}
+
+/// `perinet run --resume DIR --quiet`.
+fn resume_cli(dir: &Path) -> std::process::Output {
+    perinet()
+        .arg("run")
+        .arg("--resume")
+        .arg(dir)
+        .arg("--quiet")
+        .output()
+        .unwrap()
 }
 
 /// Runs the stop/resume comparison on the stretch scene with `extra`
@@ -217,7 +212,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
     };
 
     // A: uninterrupted.
-    let a = tmp_dir(&format!("{tag}_a"));
+    let a = common::tmp_path(&format!("{tag}_a"));
     let sa = run::run(&sc, &opts(&a, None)).unwrap();
     assert_eq!(sa.status, "completed");
     assert_eq!(sa.steps, total);
@@ -227,7 +222,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
     }
 
     // B: stopped after 130 steps (not a multiple of 50), then resumed.
-    let b = tmp_dir(&format!("{tag}_b"));
+    let b = common::tmp_path(&format!("{tag}_b"));
     let sb = run::run(&sc, &opts(&b, Some(130))).unwrap();
     assert_eq!(sb.status, "stopped");
     assert_eq!(sb.steps, 130);
@@ -247,7 +242,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
     // checkpoint back: the directory is then as a kill between steps 100
     // and 150 leaves it, with files longer than the checkpoint records.
     // Resuming must truncate them and redo the steps.
-    let c = tmp_dir(&format!("{tag}_c"));
+    let c = common::tmp_path(&format!("{tag}_c"));
     run::run(&sc, &opts(&c, Some(100))).unwrap();
     let saved = std::fs::read(c.join("checkpoint.bin")).unwrap();
     assert_eq!(
@@ -304,7 +299,7 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
             .unwrap()
             .install(|| run::run(&sc, &opts(dir, None)).unwrap())
     };
-    let a = tmp_dir("adaptive_a");
+    let a = common::tmp_path("adaptive_a");
     let sa = in_pool(2, &a);
     assert_eq!(sa.status, "completed");
     assert!(sa.adaptive_dt, "contact and vdW on: adaptive");
@@ -322,10 +317,10 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
     for k in 0..3 {
         assert!(a.join(format!("frame_{k:04}.vtk")).exists(), "frame {k}");
     }
-    let one = tmp_dir("adaptive_one");
+    let one = common::tmp_path("adaptive_one");
     in_pool(1, &one);
     assert_same_files(&a, &one, "adaptive step, 1 vs 2 threads");
-    let b = tmp_dir("adaptive_b");
+    let b = common::tmp_path("adaptive_b");
     let stopped = run::run(&sc, &opts(&b, Some(97))).unwrap();
     assert_eq!(stopped.status, "stopped");
     let rb = run::resume(&b, &opts(&b, None)).unwrap();
@@ -351,7 +346,7 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
         sim.step(false).unwrap();
     }
     sim.set_external_work(bad, bad);
-    let dir = tmp_dir("ck_roundtrip");
+    let dir = common::tmp_path("ck_roundtrip");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("checkpoint.bin");
     let meta = CheckpointMeta {
@@ -441,7 +436,7 @@ fn kill_and_resume(tag: &str, more: &[&str]) {
         "run.frames_ns=[0.5, 1.0, 2.0, 3.0, 4.0]",
     ];
     extra.extend_from_slice(more);
-    let reference = tmp_dir(&format!("{tag}_ref"));
+    let reference = common::tmp_path(&format!("{tag}_ref"));
     let out = spawn_run(&reference, steps, &extra)
         .wait_with_output()
         .unwrap();
@@ -452,7 +447,7 @@ fn kill_and_resume(tag: &str, more: &[&str]) {
     );
     assert_eq!(summary_status(&reference), ("completed".to_string(), steps));
 
-    let dir = tmp_dir(&format!("{tag}_run"));
+    let dir = common::tmp_path(&format!("{tag}_run"));
     let mut child = spawn_run(&dir, steps, &extra);
     // Kill it in the middle: after a checkpoint past step 1000 exists, and
     // while the process is still running.
@@ -477,13 +472,7 @@ fn kill_and_resume(tag: &str, more: &[&str]) {
         "a killed run writes no summary"
     );
 
-    let out = perinet()
-        .arg("run")
-        .arg("--resume")
-        .arg(&dir)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let out = resume_cli(&dir);
     assert!(
         out.status.success(),
         "{}",
@@ -507,7 +496,7 @@ fn killed_process_resumes_to_the_same_bytes() {
 fn resume_without_a_checkpoint_fails_clearly() {
     // Killed before its first checkpoint (checkpoint_every = 0: only at
     // the end): there is nothing to resume from.
-    let dir = tmp_dir("kill_early");
+    let dir = common::tmp_path("kill_early");
     let mut child = spawn_run(&dir, 20_000, &["run.checkpoint_every=0"]);
     let started = wait_until(Duration::from_secs(60), || dir.join("energy.csv").exists());
     assert!(started);
@@ -515,13 +504,7 @@ fn resume_without_a_checkpoint_fails_clearly() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!dir.join("checkpoint.bin").exists());
-    let out = perinet()
-        .arg("run")
-        .arg("--resume")
-        .arg(&dir)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let out = resume_cli(&dir);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     eprintln!("{err}");

@@ -12,12 +12,6 @@ mod common;
 
 use common::PULLED_BLOCK as BASE;
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("solver_input_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// The error of the scene `text` with overrides `sets`: from reading the
 /// scene, or else from building the simulation (boundary selections).
 fn error_of(text: &str, sets: &[&str]) -> Error {
@@ -218,7 +212,7 @@ fn block_values() {
 }
 
 fn perinet_run(scene_text: &str, name: &str, extra: &[&str]) -> (std::process::Output, PathBuf) {
-    let dir = tmp_dir(name);
+    let dir = common::tmp_path(name);
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, scene_text).unwrap();

@@ -11,7 +11,6 @@
 //! and m = 3. Then c = 2·2/((π/4)·1·12) = 4/(3π) GPa/nm² and c·V = 1/3
 //! GPa/nm exactly, which keeps the hand values short.
 
-use perinet::forces::BondForce;
 use perinet::geometry::Vec3;
 use perinet::model::calibrate::{micromodulus_1d, micromodulus_3d};
 use perinet::model::{BondKind, Model};
@@ -22,20 +21,11 @@ use perinet::scene::{
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
 mod common;
-use common::{block, chain, sets, E_GPA as E, RHO};
-
-fn manifest(p: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("solver_physics_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{
+    assert_vec_close, block, bond_eval as eval, chain, manifest, sets, tmp_path, E_GPA as E, RHO,
+};
 
 /// A chain scene ([`chain`], changed by the caller), checked to hold all
 /// its nodes.
@@ -50,22 +40,8 @@ fn chain_scene(chain: SceneBuilder) -> Scene {
     sc
 }
 
-/// Evaluates the bond term directly: (force densities, node energies).
-fn eval(model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
-    common::eval_term(&mut BondForce, model, pos)
-}
-
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
-}
-
-fn assert_vec_close(got: &Vec3, want: &Vec3, tol: f64, what: &str) {
-    let err = (got - want).norm();
-    assert!(
-        err <= tol * want.norm(),
-        "{what}: got {got:?}, want {want:?} (relative error {:e})",
-        err / want.norm()
-    );
 }
 
 /// Hand formula of one pair: (force density on i from j, energy of i
@@ -760,7 +736,7 @@ fn instability_stops_with_an_error_and_clean_files() {
                     [1.0, 0.5, 0.0],
                 )),
         );
-        let dir = tmp_dir(&format!("unstable_{every}"));
+        let dir = tmp_path(&format!("unstable_{every}"));
         let opts = RunOptions {
             out: dir.clone(),
             quiet: true,

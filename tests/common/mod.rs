@@ -2,10 +2,14 @@
 //! file that needs them declares `mod common;`).
 #![allow(dead_code)]
 
+use perinet::geometry::Vec3;
+use perinet::model::Model;
 use perinet::scene::{
     BlockSpec, BondsSpec, Crossover, FamilySpec, MaterialSpec, RegionSpec, RunSpec, Scene,
     SceneBuilder,
 };
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 /// Young's modulus of the test chains, GPa.
 pub const E_GPA: f64 = 2.0;
@@ -18,10 +22,10 @@ pub const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 /// densities nN/nm³, node energies aJ).
 pub fn eval_term(
     term: &mut dyn perinet::forces::ForceTerm,
-    model: &perinet::model::Model,
-    pos: &[perinet::geometry::Vec3],
-) -> (Vec<perinet::geometry::Vec3>, Vec<f64>) {
-    let mut f = vec![perinet::geometry::Vec3::zeros(); pos.len()];
+    model: &Model,
+    pos: &[Vec3],
+) -> (Vec<Vec3>, Vec<f64>) {
+    let mut f = vec![Vec3::zeros(); pos.len()];
     let mut e = vec![0.0; pos.len()];
     // A pair term gets a list built for it at `pos`, as the simulation
     // would pass it.
@@ -40,12 +44,69 @@ pub fn eval_term(
     (f, e)
 }
 
+/// The bond term at `pos`, no bond breaking: (force densities nN/nm³,
+/// node energies aJ).
+pub fn bond_eval(model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
+    eval_term(&mut perinet::forces::BondForce, model, pos)
+}
+
 /// The bond term's force densities at `pos` (nN/nm³), no bond breaking.
-pub fn bond_forces(
-    model: &perinet::model::Model,
-    pos: &[perinet::geometry::Vec3],
-) -> Vec<perinet::geometry::Vec3> {
-    eval_term(&mut perinet::forces::BondForce, model, pos).0
+pub fn bond_forces(model: &Model, pos: &[Vec3]) -> Vec<Vec3> {
+    bond_eval(model, pos).0
+}
+
+/// `got` is `want` within `tol` of |want| plus `abs` (panics naming
+/// `what`, both vectors and the relative error).
+pub fn assert_vec_close_abs(got: &Vec3, want: &Vec3, tol: f64, abs: f64, what: &str) {
+    let err = (got - want).norm();
+    assert!(
+        err <= tol * want.norm() + abs,
+        "{what}: got {got:?}, want {want:?} (relative error {:e})",
+        err / want.norm()
+    );
+}
+
+/// `got` is `want` within `tol` of |want|.
+pub fn assert_vec_close(got: &Vec3, want: &Vec3, tol: f64, what: &str) {
+    assert_vec_close_abs(got, want, tol, 0.0, what)
+}
+
+/// A file of the crate, by its path from the crate's root.
+pub fn manifest(p: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+/// A place for a test's outputs, `CARGO_TARGET_TMPDIR/<test>_<name>`
+/// (`<test>` the test file's name), removed if it exists and not created.
+pub fn tmp_path(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("{}_{name}", env!("CARGO_CRATE_NAME")));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// [`tmp_path`], created empty.
+pub fn tmp_dir(name: &str) -> PathBuf {
+    let d = tmp_path(name);
+    std::fs::create_dir_all(&d).expect("a temporary directory");
+    d
+}
+
+/// Runs the `perinet` binary with `args` in the directory `dir`.
+pub fn perinet(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("the perinet binary runs")
+}
+
+/// Makes the checksum of checkpoint bytes right again after an edit: the
+/// last 8 bytes are the FNV-1a 64 of all before them (src/checkpoint.rs).
+pub fn resum_checkpoint(bytes: &mut [u8]) {
+    let n = bytes.len() - 8;
+    let sum = perinet::checkpoint::fnv1a64(&bytes[..n]);
+    bytes[n..].copy_from_slice(&sum.to_le_bytes());
 }
 
 /// `--set` style overrides from string slices.
@@ -108,11 +169,11 @@ pub fn chain_with(n: usize, e_gpa: f64, rho_kg_per_m3: f64, horizon_factor: f64)
 
 /// The model of a built scene (panics if the scene or the model is
 /// refused).
-pub fn model(scene: SceneBuilder) -> perinet::model::Model {
+pub fn model(scene: SceneBuilder) -> Model {
     let scene = scene
         .build()
         .unwrap_or_else(|e| panic!("scene refused: {e}"));
-    perinet::model::Model::from_scene(&scene).unwrap_or_else(|e| panic!("no model: {e}"))
+    Model::from_scene(&scene).unwrap_or_else(|e| panic!("no model: {e}"))
 }
 
 /// Run control of `n` steps, every other key at its default.
