@@ -1,42 +1,35 @@
-//! A small run through the library: a scene from text, a few hundred steps,
-//! and the fields read back.
+//! A small run through the library: a scene built in code
+//! ([`Scene::builder`], the same scene a TOML file gives), a few hundred
+//! steps, and the fields read back.
 //!
 //! `cargo run --release --example small_run`
-use perinet::{scene::Scene, sim::Simulation};
+use perinet::scene::{BoundarySpec, FamilySpec, MaterialSpec, RegionSpec, Scene};
+use perinet::sim::Simulation;
 
 fn main() -> perinet::Result<()> {
     // A straight 50-node fiber (σ = 0) pulled at one end, the other held.
-    let scene = Scene::from_toml_str(
-        r#"
-        name = "pulled fiber"
-        domain = { shape = "box", min_nm = [-1, -1, -1], max_nm = [60, 1, 1] }
-        [[materials]]
-        name = "polymer"
-        youngs_modulus_gpa = 1.5
-        density_kg_per_m3 = 1200
-        [[families]]
-        name = "f"
-        material = "polymer"
-        count = 1
-        nodes_per_fiber = 50
-        spacing_nm = 1.0
-        diameter_nm = 1.0
-        sigma = 0.0
-        direction = [1, 0, 0]
-        seed_region = { shape = "box", min_nm = [0, 0, 0], max_nm = [0.001, 0.001, 0.001] }
-        [[boundary]]
-        name = "held"
-        kind = "fixed"
-        region = { shape = "box", min_nm = [-1, -1, -1], max_nm = [2.5, 1, 1] }
-        [[boundary]]
-        name = "pulled"
-        kind = "velocity"
-        velocity_nm_per_ns = [10, 0, 0]
-        region = { shape = "box", min_nm = [46.5, -1, -1], max_nm = [60, 1, 1] }
-        "#,
-        "example",
-        &[],
-    )?;
+    let scene = Scene::builder("pulled fiber")
+        .domain(RegionSpec::box_nm([-1.0; 3], [60.0, 1.0, 1.0]))
+        .material(MaterialSpec::new("polymer", 1.5, 1200.0))
+        .family(FamilySpec::straight(
+            "f",
+            "polymer",
+            50,
+            1.0,
+            1.0,
+            [1.0, 0.0, 0.0],
+            RegionSpec::box_nm([0.0; 3], [0.001; 3]),
+        ))
+        .boundary(BoundarySpec::fixed(
+            "held",
+            RegionSpec::box_nm([-1.0; 3], [2.5, 1.0, 1.0]),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "pulled",
+            RegionSpec::box_nm([46.5, -1.0, -1.0], [60.0, 1.0, 1.0]),
+            [10.0, 0.0, 0.0],
+        ))
+        .build()?;
     let mut sim = Simulation::from_scene(&scene)?;
     println!(
         "{} nodes, {} bonds, dt = {:.3e} ns",

@@ -2,48 +2,35 @@
 //! the time-series plots, and clear refusals of bad flags and run
 //! directories.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use perinet::scene::{BoundarySpec, RegionSpec, RunSpec, Scene, SceneBuilder};
+use std::path::Path;
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_render_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn perinet(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_perinet"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::perinet;
 
 /// A small membrane pulled apart, with frames at t = 0, mid-run and the end.
 fn small_run(d: &Path) {
-    let scene = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/good/box_fixed.toml"),
-    )
-    .unwrap()
-        + r#"
-[run]
-steps = 300
-energy_every = 20
-frames_ns = [0.0, 0.05]
-
-[[boundary]]
-name = "left"
-kind = "fixed"
-region = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [4.0, 21.0, 6.0] }
-
-[[boundary]]
-name = "right"
-kind = "velocity"
-velocity_nm_per_ns = [200.0, 0.0, 0.0]
-region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [45.0, 21.0, 6.0] }
-"#;
-    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let base =
+        Scene::from_file(&common::manifest("tests/scenes/good/box_fixed.toml"), &[]).unwrap();
+    let scene = SceneBuilder::from(base)
+        .run(RunSpec {
+            steps: Some(300),
+            energy_every: 20,
+            frames_ns: vec![0.0, 0.05],
+            ..RunSpec::default()
+        })
+        .boundary(BoundarySpec::fixed(
+            "left",
+            RegionSpec::box_nm([-1.0; 3], [4.0, 21.0, 6.0]),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "right",
+            RegionSpec::box_nm([30.0, -1.0, -1.0], [45.0, 21.0, 6.0]),
+            [200.0, 0.0, 0.0],
+        ))
+        .build()
+        .unwrap();
+    std::fs::write(d.join("s.toml"), scene.to_toml().unwrap()).unwrap();
     let o = perinet(&["run", "s.toml", "--out", "out", "--quiet", "--render"], d);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
@@ -56,7 +43,7 @@ fn is_png(p: &Path) -> bool {
 
 #[test]
 fn run_render_writes_frames_and_plots() {
-    let d = tmp_dir("ok");
+    let d = common::tmp_dir("ok");
     small_run(&d);
     let r = d.join("out/render");
     let frames: Vec<_> = std::fs::read_dir(d.join("out"))
@@ -98,7 +85,7 @@ fn run_render_writes_frames_and_plots() {
 
 #[test]
 fn bad_flags_and_directories_are_refused() {
-    let d = tmp_dir("bad");
+    let d = common::tmp_dir("bad");
     small_run(&d);
     for (args, needle) in [
         (vec!["--view", "front"], "`--view` = front"),

@@ -72,7 +72,7 @@
 use perinet::geometry::Vec3;
 use perinet::model::calibrate::{micromodulus_tube, tube_sums};
 use perinet::model::Model;
-use perinet::scene::Scene;
+use perinet::scene::{CntSpec, Scene};
 use std::f64::consts::PI;
 
 mod common;
@@ -100,29 +100,15 @@ fn wall_area_nm2() -> f64 {
 
 /// The composite's tube alone, `length_nm` long, axis z through the origin.
 fn tube(length_nm: f64) -> Model {
-    let text = format!(
-        r#"
-name = "lone_tube"
-[[materials]]
-name = "cnt"
-youngs_modulus_gpa = {E_GPA:?}
-density_kg_per_m3 = 1300
-critical_stretch = inf
-[[cnts]]
-name = "tube"
-material = "cnt"
-base_nm = [0.0, 0.0, 0.0]
-axis = [0.0, 0.0, 1.0]
-length_nm = {length_nm:?}
-diameter_nm = {D_NM:?}
-ring_spacing_nm = {DZ_NM:?}
-nodes_per_ring = {RING}
-wall_thickness_nm = {T_NM:?}
-[bonds]
-horizon_factor = 3.0
-"#
+    let tube = CntSpec {
+        wall_thickness_nm: T_NM,
+        ..CntSpec::new("tube", "cnt", [0.0; 3], length_nm, D_NM, DZ_NM, RING)
+    };
+    let m = common::model(
+        Scene::builder("lone_tube")
+            .material(common::unbreakable("cnt", E_GPA, 1300.0))
+            .cnt(tube),
     );
-    let m = Model::from_scene(&Scene::from_toml_str(&text, "lone_tube", &[]).unwrap()).unwrap();
     assert_eq!(m.len() % RING, 0);
     m
 }

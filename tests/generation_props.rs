@@ -16,7 +16,10 @@
 
 use perinet::geometry::{BoxRegion, Cylinder, Difference, Region, Vec3};
 use perinet::network::{self, fiber_rng, grow_fiber, BodyKind, FiberParams, Network};
-use perinet::scene::{DirectionMode, Scene, WhenBlocked};
+use perinet::scene::{
+    DirectionMode, FamilySpec, MaterialSpec, RegionSpec, Scene, SceneBuilder, SeedDistribution,
+    WhenBlocked,
+};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,24 +30,6 @@ use rand_distr::StandardNormal;
 const COMPOSITE: &str = include_str!("../scenes/composite.toml");
 const MEMBRANE: &str = include_str!("../scenes/membrane.toml");
 
-/// A float as TOML accepts it (Rust's `Debug` form: `1.0`, `-2.5`, `1e-5`).
-fn t(x: f64) -> String {
-    assert!(x.is_finite(), "only finite values go into test scenes");
-    format!("{x:?}")
-}
-
-fn arr(v: [f64; 3]) -> String {
-    format!("[{}, {}, {}]", t(v[0]), t(v[1]), t(v[2]))
-}
-
-fn box_spec(min: [f64; 3], max: [f64; 3]) -> String {
-    format!(
-        "{{ shape = \"box\", min_nm = {}, max_nm = {} }}",
-        arr(min),
-        arr(max)
-    )
-}
-
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
@@ -52,6 +37,12 @@ fn v3(a: [f64; 3]) -> Vec3 {
 fn parse(text: &str, sets: &[String]) -> Scene {
     Scene::from_toml_str(text, "test scene", sets)
         .unwrap_or_else(|e| panic!("scene rejected: {e}\n{text}"))
+}
+
+fn build(scene: SceneBuilder) -> Scene {
+    scene
+        .build()
+        .unwrap_or_else(|e| panic!("scene rejected: {e}"))
 }
 
 fn gen(scene: &Scene) -> Network {
@@ -73,63 +64,53 @@ struct Fam {
     direction: Option<[f64; 3]>,
 }
 
-fn mode_str(m: DirectionMode) -> &'static str {
-    match m {
-        DirectionMode::Fixed => "fixed",
-        DirectionMode::Previous => "previous",
-    }
-}
-
-fn blocked_str(b: WhenBlocked) -> &'static str {
-    match b {
-        WhenBlocked::Stop => "stop",
-        WhenBlocked::RandomDirection => "random_direction",
-    }
-}
-
-/// A scene with one family in a box domain; `seed_lines` gives
-/// `seed_region` and the seed distribution keys.
-fn box_scene(seed: u64, domain: ([f64; 3], [f64; 3]), f: &Fam, seed_lines: &str) -> String {
-    let direction = match f.direction {
-        Some(d) => format!("direction = {}", arr(d)),
-        None => String::new(),
+/// A scene with one family `f` in a box domain, seeded uniformly in
+/// `seed_region` (other seed keys: change the family with `.with`).
+fn box_scene(
+    seed: u64,
+    domain: ([f64; 3], [f64; 3]),
+    f: &Fam,
+    seed_region: RegionSpec,
+) -> SceneBuilder {
+    let family = FamilySpec {
+        count: f.count,
+        sigma: f.sigma,
+        beta: f.beta,
+        max_attempts: f.max_attempts,
+        direction_mode: f.mode,
+        when_blocked: f.blocked,
+        direction: f.direction,
+        ..FamilySpec::straight(
+            "f",
+            "m",
+            f.nodes,
+            f.spacing,
+            f.diameter,
+            [0.0; 3],
+            seed_region,
+        )
     };
-    format!(
-        r#"name = "props"
-seed = {seed}
-domain = {domain}
+    Scene::builder("props")
+        .seed(seed)
+        .domain(RegionSpec::box_nm(domain.0, domain.1))
+        .material(MaterialSpec::new("m", 1.0, 1000.0))
+        .family(family)
+}
 
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.0
-density_kg_per_m3 = 1000
-
-[[families]]
-name = "f"
-material = "m"
-count = {count}
-nodes_per_fiber = {nodes}
-spacing_nm = {spacing}
-diameter_nm = {diameter}
-sigma = {sigma}
-beta = {beta}
-max_attempts = {max_attempts}
-direction_mode = "{mode}"
-when_blocked = "{blocked}"
-{direction}
-{seed_lines}
-"#,
-        domain = box_spec(domain.0, domain.1),
-        count = f.count,
-        nodes = f.nodes,
-        spacing = t(f.spacing),
-        diameter = t(f.diameter),
-        sigma = t(f.sigma),
-        beta = t(f.beta),
-        max_attempts = f.max_attempts,
-        mode = mode_str(f.mode),
-        blocked = blocked_str(f.blocked),
-    )
+/// A family of `count` one-node fibers: its seeds alone.
+fn seeds_only(count: usize, direction: [f64; 3]) -> Fam {
+    Fam {
+        count,
+        nodes: 1,
+        spacing: 1.0,
+        diameter: 0.01,
+        sigma: 0.0,
+        beta: 0.01,
+        max_attempts: 10,
+        mode: DirectionMode::Fixed,
+        blocked: WhenBlocked::Stop,
+        direction: Some(direction),
+    }
 }
 
 /// Closed-box membership, written independently of `BoxRegion`.
@@ -276,7 +257,7 @@ fn library_expected_mean_cosine(sigma: f64) -> f64 {
         "families.1.count=1".to_string(),
         "families.0.nodes_per_fiber=1".to_string(),
         "families.1.nodes_per_fiber=1".to_string(),
-        format!("families.0.sigma={}", t(sigma)),
+        format!("families.0.sigma={sigma:?}"),
     ];
     let net = gen(&parse(MEMBRANE, &sets));
     net.stats.families[0]
@@ -464,8 +445,7 @@ proptest! {
         seed in arb_seed(),
     ) {
         let (slo, shi) = seed_box_for(min, max, fa, ga);
-        let text = box_scene(seed, (min, max), &f, &format!("seed_region = {}", box_spec(slo, shi)));
-        let net = gen(&parse(&text, &[]));
+        let net = gen(&build(box_scene(seed, (min, max), &f, RegionSpec::box_nm(slo, shi))));
         prop_assert_eq!(net.bodies.len(), f.count);
         prop_assert_eq!(net.stats.nodes, net.nodes.len());
         let mut next = 0;
@@ -493,15 +473,16 @@ proptest! {
         dir in arb_dir(),
         seed in arb_seed(),
     ) {
-        let extra = vec![
-            "families.0.nodes_per_fiber=80".to_string(),
-            format!("families.0.sigma={}", t(sigma)),
-            format!("families.0.beta={}", t(beta)),
-            format!("families.0.direction_mode=\"{}\"", if fixed { "fixed" } else { "previous" }),
-            format!("families.0.when_blocked=\"{}\"", blocked_str(blocked)),
-            format!("families.0.direction={}", arr(dir)),
-        ];
-        let net = gen(&parse(COMPOSITE, &composite_sets(seed, 12, &extra)));
+        let chains = SceneBuilder::from(parse(COMPOSITE, &composite_sets(seed, 12, &[]))).with(|s| {
+            let fam = &mut s.families[0];
+            fam.nodes_per_fiber = 80;
+            fam.sigma = sigma;
+            fam.beta = beta;
+            fam.direction_mode = if fixed { DirectionMode::Fixed } else { DirectionMode::Previous };
+            fam.when_blocked = blocked;
+            fam.direction = Some(dir);
+        });
+        let net = gen(&build(chains));
         for (bi, p) in fiber_points(&net) {
             for (k, q) in p.iter().enumerate() {
                 prop_assert!(in_composite_outer(q), "fiber {} node {} at {:?} outside the cylinder", bi, k, q);
@@ -514,8 +495,7 @@ proptest! {
     /// Stats' min/max segment lengths say so.
     #[test]
     fn segments_have_the_node_spacing((min, max) in arb_box(5.0, 100.0), f in arb_fam(), seed in arb_seed()) {
-        let text = box_scene(seed, (min, max), &f, &format!("seed_region = {}", box_spec(min, max)));
-        let net = gen(&parse(&text, &[]));
+        let net = gen(&build(box_scene(seed, (min, max), &f, RegionSpec::box_nm(min, max))));
         for (bi, p) in fiber_points(&net) {
             check_segments(p, f.spacing, &format!("fiber {bi}"));
         }
@@ -544,8 +524,7 @@ proptest! {
             direction: Some(dir.map(|x| x * scale)),
             ..f
         };
-        let text = box_scene(seed, (min, max), &f, &format!("seed_region = {}", box_spec(min, max)));
-        let net = gen(&parse(&text, &[]));
+        let net = gen(&build(box_scene(seed, (min, max), &f, RegionSpec::box_nm(min, max))));
         // d as generate() and grow_fiber() compute it, so `next` is
         // bit-identical to the point the algorithm tried.
         let d = v3(dir.map(|x| x * scale)).normalize();
@@ -604,8 +583,7 @@ proptest! {
             diameter: 0.01, // thin slabs: keep the volume check out of the way
             ..f
         };
-        let text = box_scene(seed, (min, max), &f, &format!("seed_region = {}", box_spec(min, max)));
-        let net = gen(&parse(&text, &[]));
+        let net = gen(&build(box_scene(seed, (min, max), &f, RegionSpec::box_nm(min, max))));
         let d = v3(dir).normalize();
         let step = d / d.norm();
         for (bi, p) in fiber_points(&net) {
@@ -644,8 +622,7 @@ proptest! {
             blocked: WhenBlocked::Stop,
             direction: Some(dir),
         };
-        let text = box_scene(seed, ([-half; 3], [half; 3]), &f, &format!("seed_region = {}", box_spec([-1.0; 3], [1.0; 3])));
-        let net = gen(&parse(&text, &[]));
+        let net = gen(&build(box_scene(seed, ([-half; 3], [half; 3]), &f, RegionSpec::box_nm([-1.0; 3], [1.0; 3]))));
         prop_assert_eq!(net.stats.fibers_cut_short, 0);
         prop_assert_eq!(net.nodes.len(), FIBERS * NODES);
         let d = v3(dir).normalize();
@@ -692,8 +669,7 @@ proptest! {
                 blocked: WhenBlocked::Stop,
                 direction: Some(dir),
             };
-            let text = box_scene(seed, ([-half; 3], [half; 3]), &f, &format!("seed_region = {}", box_spec([-1.0; 3], [1.0; 3])));
-            let net = gen(&parse(&text, &[]));
+            let net = gen(&build(box_scene(seed, ([-half; 3], [half; 3]), &f, RegionSpec::box_nm([-1.0; 3], [1.0; 3]))));
             assert_eq!(net.stats.fibers_cut_short, 0);
             let c = cosines(&net, Some(d));
             assert_eq!(c.len(), FIBERS * (NODES - 1));
@@ -735,28 +711,18 @@ proptest! {
         } else {
             [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0]
         };
-        let mut lines = format!(
-            "seed_region = {}\nseed_distribution = \"normal\"\nseed_std_nm = {}\n",
-            box_spec(lo, hi),
-            arr(stdev)
-        );
-        if give_mean {
-            lines += &format!("seed_mean_nm = {}\n", arr(mean));
-        }
-        let f = Fam {
-            count: N,
-            nodes: 1,
-            spacing: 1.0,
-            diameter: 0.01,
-            sigma: 0.0,
-            beta: 0.01,
-            max_attempts: 10,
-            mode: DirectionMode::Fixed,
-            blocked: WhenBlocked::Stop,
-            direction: Some([1.0, 0.0, 0.0]),
-        };
+        let f = seeds_only(N, [1.0, 0.0, 0.0]);
         // The domain: the seed box grown by 1 nm.
-        let net = gen(&parse(&box_scene(seed, (lo.map(|x| x - 1.0), hi.map(|x| x + 1.0)), &f, &lines), &[]));
+        let scene = box_scene(seed, (lo.map(|x| x - 1.0), hi.map(|x| x + 1.0)), &f, RegionSpec::box_nm(lo, hi))
+            .with(|s| {
+                let fam = &mut s.families[0];
+                fam.seed_distribution = SeedDistribution::Normal;
+                fam.seed_std_nm = Some(stdev);
+                if give_mean {
+                    fam.seed_mean_nm = Some(mean);
+                }
+            });
+        let net = gen(&build(scene));
         prop_assert_eq!(net.nodes.len(), N);
         for i in 0..3 {
             let x: Vec<f64> = net.nodes.position.iter().map(|p| p[i]).collect();
@@ -783,20 +749,8 @@ proptest! {
     #[test]
     fn uniform_seeds_match_distribution((min, max) in arb_box(0.5, 100.0), seed in arb_seed()) {
         const N: usize = 4000;
-        let f = Fam {
-            count: N,
-            nodes: 1,
-            spacing: 1.0,
-            diameter: 0.01,
-            sigma: 0.0,
-            beta: 0.01,
-            max_attempts: 10,
-            mode: DirectionMode::Fixed,
-            blocked: WhenBlocked::Stop,
-            direction: Some([0.0, 0.0, 1.0]),
-        };
-        let lines = format!("seed_region = {}\nseed_distribution = \"uniform\"\n", box_spec(min, max));
-        let net = gen(&parse(&box_scene(seed, (min.map(|x| x - 3.0), max.map(|x| x + 3.0)), &f, &lines), &[]));
+        let f = seeds_only(N, [0.0, 0.0, 1.0]);
+        let net = gen(&build(box_scene(seed, (min.map(|x| x - 3.0), max.map(|x| x + 3.0)), &f, RegionSpec::box_nm(min, max))));
         prop_assert_eq!(net.nodes.len(), N);
         let n = N as f64;
         for i in 0..3 {

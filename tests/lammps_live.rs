@@ -7,7 +7,10 @@
 //! test says so and passes, except under CI (`CI=true`), where a missing
 //! LAMMPS fails it.
 
-use perinet::scene::Scene;
+use perinet::scene::{
+    BlockSpec, BondsSpec, BoundarySpec, BreakRule, InitialVelocitySpec, MaterialSpec, RegionSpec,
+    RunSpec, Scene,
+};
 use perinet::units::{from_nano, lammps_temperature_k, to_nano, Quantity};
 use std::path::{Path, PathBuf};
 
@@ -37,39 +40,39 @@ fn lmp() -> Option<PathBuf> {
 /// kinetic energy changes), a net momentum, and a body force density on
 /// its last layer (`fix addforce`: its work is part of the kinetic energy,
 /// so its conversion is checked too).
-const SCENE: &str = r#"
-name = "temp_check"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = inf
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0, 0, 0]
-counts = [5, 4, 3]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 3.015
-[run]
-steps = 200
-dt_ns = 2.0e-4
-energy_every = 10
-frames_ns = []
-break_rule = "lammps"
-[initial_velocity]
-axis = 0
-from_nm = 0
-to_nm = 4
-velocity_from = [20.0, 5.0, -3.0]
-velocity_to = [-10.0, 0.0, 8.0]
-[[boundary]]
-name = "push"
-kind = "body_force"
-body_force = [0.0, 1.0e-4, 0.0]
-region = { shape = "box", min_nm = [3.5, -0.5, -0.5], max_nm = [4.5, 3.5, 2.5] }
-"#;
+fn scene() -> Scene {
+    Scene::builder("temp_check")
+        .material(MaterialSpec {
+            critical_stretch: f64::INFINITY,
+            ..MaterialSpec::new("m", 1.5, 1200.0)
+        })
+        .block(BlockSpec::new("b", "m", [0.0; 3], [5, 4, 3], 1.0))
+        .bonds(BondsSpec {
+            horizon_factor: 3.015,
+            ..BondsSpec::default()
+        })
+        .run(RunSpec {
+            steps: Some(200),
+            dt_ns: Some(2.0e-4),
+            energy_every: 10,
+            break_rule: BreakRule::Lammps,
+            ..RunSpec::default()
+        })
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            4.0,
+            [20.0, 5.0, -3.0],
+            [-10.0, 0.0, 8.0],
+        ))
+        .boundary(BoundarySpec::body_force(
+            "push",
+            RegionSpec::box_nm([3.5, -0.5, -0.5], [4.5, 3.5, 2.5]),
+            [0.0, 1.0e-4, 0.0],
+        ))
+        .build()
+        .expect("scene")
+}
 
 /// Attojoule in joule (the SI prefix atto = 1e-18): perinet's energy unit.
 const J_PER_AJ: f64 = 1e-18;
@@ -95,7 +98,7 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
     let dir = std::env::temp_dir().join(format!("perinet_temp_check_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let scene = Scene::from_toml_str(SCENE, "temp_check", &[]).expect("scene");
+    let scene = scene();
     let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
     let n = sim.model().len();
     let vol = sim.model().nodes.volume[0];

@@ -1,7 +1,10 @@
 //! perinet against committed LAMMPS outputs (validation/reference/), so
 //! that the comparison runs without LAMMPS installed. Each case's deck and
 //! scene are in lammps_inputs/<case>/.
-use perinet::{run, scene::Scene};
+use perinet::run;
+use perinet::scene::{
+    BlockSpec, BondsSpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, Scene,
+};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -139,17 +142,30 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
         }
     }
     std::fs::write(dir.join("block.data"), data).unwrap();
-    let common = "[[materials]]\nname = \"m\"\nyoungs_modulus_gpa = 1.5\ndensity_kg_per_m3 = 1200\n[bonds]\nhorizon_factor = 2.0\n[initial_velocity]\naxis = 0\nfrom_nm = 0\nto_nm = 3\nvelocity_from = [1, 0, 0]\nvelocity_to = [0, 0, 0]\n";
-    std::fs::write(
-        dir.join("from_data.toml"),
-        format!("name = \"d\"\n{common}[[lammps_data]]\nname = \"b\"\npath = \"block.data\"\nmaterials = [\"m\"]\nspacing_nm = 1.0\n"),
-    )
-    .unwrap();
-    let block = format!(
-        "name = \"b\"\n{common}[[blocks]]\nname = \"b\"\nmaterial = \"m\"\norigin_nm = [0, 0, 0]\ncounts = [4, 4, 4]\nspacing_nm = 1.0\n"
-    );
-    let a = Scene::from_file(&dir.join("from_data.toml"), &[]).expect("data scene");
-    let b = Scene::from_toml_str(&block, "block", &[]).expect("block scene");
+    let scene = |name: &str| {
+        Scene::builder(name)
+            .material(MaterialSpec::new("m", 1.5, 1200.0))
+            .bonds(BondsSpec {
+                horizon_factor: 2.0,
+                ..BondsSpec::default()
+            })
+            .initial_velocity(InitialVelocitySpec::ramp(
+                0,
+                0.0,
+                3.0,
+                [1.0, 0.0, 0.0],
+                [0.0; 3],
+            ))
+    };
+    let a = scene("d")
+        .lammps_data(LammpsDataSpec::new("b", "block.data", &["m"], 1.0))
+        .base_dir(&dir)
+        .build()
+        .expect("data scene");
+    let b = scene("b")
+        .block(BlockSpec::new("b", "m", [0.0; 3], [4, 4, 4], 1.0))
+        .build()
+        .expect("block scene");
     let mut sa = perinet::sim::Simulation::from_scene(&a).expect("builds");
     let mut sb = perinet::sim::Simulation::from_scene(&b).expect("builds");
     assert_eq!(sa.model().nodes.position, sb.model().nodes.position);
@@ -169,12 +185,10 @@ fn lammps_data_file_reads_like_the_equivalent_block() {
         "x\n\n1 atoms\n\nAtoms # peri\n\n1 1 -1.0 1.2e-3 0 0 0\n",
     )
     .unwrap();
-    let e = perinet::sim::Simulation::from_scene(
-        &Scene::from_file(&dir.join("from_data.toml"), &[]).unwrap(),
-    )
-    .err()
-    .expect("a negative volume is an error")
-    .to_string();
+    let e = perinet::sim::Simulation::from_scene(&a)
+        .err()
+        .expect("a negative volume is an error")
+        .to_string();
     assert!(e.contains("line 7") && e.contains("volume"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

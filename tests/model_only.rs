@@ -16,21 +16,14 @@ use perinet::checkpoint;
 use perinet::forces::BondForce;
 use perinet::output::run_files::energy_header;
 use perinet::run::{self, RunOptions};
-use perinet::scene::Scene;
+use perinet::scene::{InitialVelocitySpec, RunSpec, Scene};
 use perinet::sim::{Energies, Simulation};
 use perinet::Error;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("model_only_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn strs(s: &[&str]) -> Vec<String> {
-    s.iter().map(|x| x.to_string()).collect()
-}
+mod common;
+use common::sets as strs;
 
 /// Stretches the membrane along x (±40 nm/ns at the ends, 0.4 /ns) and
 /// shears it along y, so that bonds are loaded and nodes move.
@@ -191,54 +184,31 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     );
 }
 
-/// A 5-node chain, s0 = inf, moving (so that energies change).
-fn chain_text() -> &'static str {
-    r#"
-name = "chain"
-domain = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [400.0, 1.0, 1.0] }
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 2.0
-density_kg_per_m3 = 1000
-critical_stretch = inf
-
-[[families]]
-name = "f"
-material = "m"
-count = 1
-nodes_per_fiber = 5
-spacing_nm = 1.0
-diameter_nm = 1.0
-sigma = 0.0
-direction = [1.0, 0.0, 0.0]
-seed_region = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [1.0e-6, 1.0e-6, 1.0e-6] }
-
-[bonds]
-horizon_factor = 3.0
-crossover = "decoupled"
-
-[run]
-steps = 30
-energy_every = 7
-frames_ns = []
-checkpoint_every = 0
-
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 4.0
-velocity_from = [-0.5, 0.0, 0.0]
-velocity_to = [0.5, 0.0, 0.0]
-"#
-}
-
-fn chain(sets: &[&str]) -> Scene {
-    Scene::from_toml_str(chain_text(), "chain", &strs(sets)).unwrap()
+/// A 5-node chain (tests/common), s0 = inf, moving (so that energies
+/// change), 30 steps; `edit` changes its run control.
+fn chain(edit: impl FnOnce(&mut RunSpec)) -> Scene {
+    let mut run = RunSpec {
+        steps: Some(30),
+        energy_every: 7,
+        checkpoint_every: 0,
+        ..RunSpec::default()
+    };
+    edit(&mut run);
+    common::chain(5)
+        .run(run)
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            4.0,
+            [-0.5, 0.0, 0.0],
+            [0.5, 0.0, 0.0],
+        ))
+        .build()
+        .unwrap()
 }
 
 fn run_into(scene: &Scene, name: &str) -> (perinet::Result<run::Summary>, PathBuf) {
-    let out = tmp_dir(name);
+    let out = common::tmp_path(name);
     let r = run::run(
         scene,
         &RunOptions {
@@ -283,7 +253,7 @@ fn dump_steps(dir: &Path) -> Vec<u64> {
 /// Asking for a frame at step 10 adds exactly that frame.
 #[test]
 fn outputs_not_asked_for_are_not_written() {
-    let sc = chain(&[]);
+    let sc = chain(|_| {});
     let (r, out) = run_into(&sc, "minimal");
     let s = r.unwrap();
     assert_eq!(s.steps, 30);
@@ -308,7 +278,7 @@ fn outputs_not_asked_for_are_not_written() {
 
     let dt = Simulation::from_scene(&sc).unwrap().dt;
     let t10 = 10.0 * dt;
-    let (r, out) = run_into(&chain(&[&format!("run.frames_ns=[{t10:e}]")]), "one_frame");
+    let (r, out) = run_into(&chain(|r| r.frames_ns = vec![t10]), "one_frame");
     r.unwrap();
     assert_eq!(dump_steps(&out), vec![10, 30]);
     let frames: Vec<String> = files(&out)
@@ -328,15 +298,16 @@ fn outputs_not_asked_for_are_not_written() {
 /// `checkpoint_every = 5` the last multiple of 5 before the failure.
 #[test]
 fn no_checkpoint_is_written_mid_run_when_checkpoint_every_is_zero() {
-    let stable = perinet::model::Model::from_scene(&chain(&[]))
+    let stable = perinet::model::Model::from_scene(&chain(|_| {}))
         .unwrap()
         .stable_dt()
         .0;
-    let fast = format!("run.dt_ns={:e}", 2.0 * stable);
-    let (r, out) = run_into(
-        &chain(&[&fast, "run.force_dt=true", "run.steps=1000"]),
-        "unstable_no_ck",
-    );
+    let fast = |r: &mut RunSpec| {
+        r.dt_ns = Some(2.0 * stable);
+        r.force_dt = true;
+        r.steps = Some(1000);
+    };
+    let (r, out) = run_into(&chain(fast), "unstable_no_ck");
     let failed_at = match r {
         Err(Error::Unstable { step, .. }) => step,
         other => panic!("expected an unstable run, got {other:?}"),
@@ -347,12 +318,10 @@ fn no_checkpoint_is_written_mid_run_when_checkpoint_every_is_zero() {
         "no checkpoint written"
     );
 
-    let sc = chain(&[
-        &fast,
-        "run.force_dt=true",
-        "run.steps=1000",
-        "run.checkpoint_every=5",
-    ]);
+    let sc = chain(|r| {
+        fast(r);
+        r.checkpoint_every = 5;
+    });
     let (r, out) = run_into(&sc, "unstable_ck5");
     assert!(matches!(r, Err(Error::Unstable { step, .. }) if step == failed_at));
     let mut sim = Simulation::from_scene(&sc).unwrap();

@@ -23,7 +23,7 @@
 use perinet::geometry::Vec3;
 use perinet::model::Model;
 use perinet::neighbors::{self, brute_force_within, within, Csr, VerletList};
-use perinet::scene::Scene;
+use perinet::scene::{BlockSpec, MaterialSpec, Scene};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
@@ -559,35 +559,22 @@ fn cell_grid_misses_a_lattice_pair_at_the_cutoff() {
 /// brute-force search over the moved block finds the full count).
 #[test]
 fn block_bonds_do_not_depend_on_where_the_block_sits() {
-    let bonds = |origin: &str| {
-        let text = format!(
-            r#"
-name = "block"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.0
-density_kg_per_m3 = 1000
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = {origin}
-counts = [8, 8, 8]
-spacing_nm = 0.5
-[bonds]
-horizon_factor = 3.0
-"#
-        );
-        let scene = Scene::from_toml_str(&text, "block", &[]).expect("a valid scene");
+    let bonds = |origin: [f64; 3]| {
+        let scene = Scene::builder("block")
+            .material(MaterialSpec::new("m", 1.0, 1000.0))
+            .block(BlockSpec::new("b", "m", origin, [8, 8, 8], 0.5))
+            .build()
+            .expect("a valid scene");
         let model = Model::from_scene(&scene).expect("a model");
         let oracle = brute_force_within(&model.nodes.position, 1.5, |_, _| true);
         (model.bond_count(), oracle.partner.len() / 2)
     };
-    let (at_origin, oracle_origin) = bonds("[0.0, 0.0, 0.0]");
+    let (at_origin, oracle_origin) = bonds([0.0, 0.0, 0.0]);
     assert_eq!(
         at_origin, oracle_origin,
         "exact coordinates: every pair within δ is bonded"
     );
-    let (moved, oracle_moved) = bonds("[1.3, -2.7, 0.1]");
+    let (moved, oracle_moved) = bonds([1.3, -2.7, 0.1]);
     assert_eq!(
         oracle_moved, oracle_origin,
         "the oracle finds the same pairs after the move"

@@ -26,10 +26,13 @@
 //! Check: V_A·85/3 = 85π/12 = V_B·85/24: equal and opposite forces.
 
 use perinet::forces::vdw::{lj, TWO_POW_SIXTH};
-use perinet::forces::{ContactForce, ForceTerm, VdwForce};
+use perinet::forces::{ContactForce, VdwForce};
 use perinet::geometry::Vec3;
 use perinet::model::Model;
-use perinet::scene::{ContactForm, ContactSpec, Scene, VdwSpec};
+use perinet::scene::{
+    BondsSpec, ContactForm, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec, RegionSpec,
+    RunSpec, SameBody, Scene, SceneBuilder, VdwPairSpec, VdwSpec,
+};
 use perinet::sim::Simulation;
 use perinet::Error;
 use rand::{RngExt, SeedableRng};
@@ -38,17 +41,13 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
+use common::{assert_vec_close, assert_vec_close_abs, eval_term as eval};
 
 const E: f64 = 2.0;
 const RHO_KG_PER_M3: f64 = 1000.0;
 const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 // ---------------------------------------------------------------- helpers
-
-/// A float as TOML reads it.
-fn t(x: f64) -> String {
-    format!("{x:?}")
-}
 
 /// One straight fiber along `dir` (default +x) from (within the seed box
 /// of) `at`.
@@ -72,81 +71,42 @@ fn fib(name: &'static str, at: [f64; 3], nodes: usize, spacing: f64, diameter: f
     }
 }
 
-/// A scene of straight fibers (seed box of side `seed_box`), no
-/// crossover bonds, then `extra` (more tables).
-fn scene_text_box(fibers: &[Fib], seed_box: f64, extra: &str) -> String {
-    scene_text_seeds(fibers, [seed_box; 3], extra)
-}
-
-/// As [`scene_text_box`] with a seed box of edges `seed_box` (x, y, z).
-fn scene_text_seeds(fibers: &[Fib], seed_box: [f64; 3], extra: &str) -> String {
-    let mut s = format!(
-        r#"
-name = "short_range"
-domain = {{ shape = "box", min_nm = [-100.0, -100.0, -100.0], max_nm = [100.0, 100.0, 100.0] }}
-
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {E:?}
-density_kg_per_m3 = {RHO_KG_PER_M3:?}
-critical_stretch = inf
-"#
-    );
+/// A scene of straight fibers, each seeded in the box of edges `seed_box`
+/// from its `at`, no crossover bonds; the caller adds the rest.
+fn scene_seeded(fibers: &[Fib], seed_box: [f64; 3]) -> SceneBuilder {
+    let mut s = Scene::builder("short_range")
+        .domain(RegionSpec::box_nm([-100.0; 3], [100.0; 3]))
+        .material(common::unbreakable("m", E, RHO_KG_PER_M3));
     for f in fibers {
-        let [x, y, z] = f.at;
-        s += &format!(
-            r#"
-[[families]]
-name = "{}"
-material = "m"
-count = 1
-nodes_per_fiber = {}
-spacing_nm = {}
-diameter_nm = {}
-sigma = 0.0
-direction = [{}, {}, {}]
-seed_region = {{ shape = "box", min_nm = [{}, {}, {}], max_nm = [{}, {}, {}] }}
-"#,
-            f.name,
-            f.nodes,
-            t(f.spacing),
-            t(f.diameter),
-            t(f.dir[0]),
-            t(f.dir[1]),
-            t(f.dir[2]),
-            t(x),
-            t(y),
-            t(z),
-            t(x + seed_box[0]),
-            t(y + seed_box[1]),
-            t(z + seed_box[2])
-        );
+        let seed = common::seed_box(f.at, seed_box);
+        s = s.family(FamilySpec::straight(
+            f.name, "m", f.nodes, f.spacing, f.diameter, f.dir, seed,
+        ));
     }
-    s += "\n[bonds]\nhorizon_factor = 3.0\ncrossover = \"decoupled\"\n";
-    s += extra;
-    s
+    s.bonds(BondsSpec {
+        horizon_factor: 3.0,
+        crossover: Crossover::Decoupled,
+        ..BondsSpec::default()
+    })
 }
 
-fn scene_text(fibers: &[Fib], extra: &str) -> String {
-    scene_text_box(fibers, 1e-6, extra)
+/// [`scene_seeded`] with seed boxes of 1e-6 nm.
+fn scene_of(fibers: &[Fib]) -> SceneBuilder {
+    scene_seeded(fibers, [1e-6; 3])
 }
 
-fn parse(text: &str) -> Scene {
-    Scene::from_toml_str(text, "short_range test scene", &[])
-        .unwrap_or_else(|e| panic!("scene rejected: {e}\n{text}"))
+fn build(scene: SceneBuilder) -> Scene {
+    scene
+        .build()
+        .unwrap_or_else(|e| panic!("scene rejected: {e}"))
 }
 
-fn model_of(text: &str) -> Model {
-    Model::from_scene(&parse(text)).expect("a model")
+fn model_of(scene: SceneBuilder) -> Model {
+    Model::from_scene(&build(scene)).expect("a model")
 }
 
-fn sim_of(text: &str) -> Simulation {
-    Simulation::from_scene(&parse(text)).unwrap_or_else(|e| panic!("no simulation: {e}"))
-}
-
-/// Evaluates one term at `pos`: (force densities, node energies).
-fn eval(term: &mut dyn ForceTerm, model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
-    common::eval_term(term, model, pos)
+fn sim_of(scene: SceneBuilder) -> Simulation {
+    Simulation::from_scene(&build(scene)).unwrap_or_else(|e| panic!("no simulation: {e}"))
 }
 
 fn contact_spec(form: ContactForm, range: f64, lc: Option<f64>) -> ContactSpec {
@@ -159,28 +119,26 @@ fn contact_spec(form: ContactForm, range: f64, lc: Option<f64>) -> ContactSpec {
     }
 }
 
-/// The vdW spec of a scene text's `[vdw]` table (parsed, so defaults and
-/// pairs come from the scene format).
-fn vdw_spec(model_text: &str) -> VdwSpec {
-    parse(model_text).vdw.expect("the scene has a [vdw] table")
+/// Explicit Lennard-Jones parameters of the m–m pair (ε aJ, σ nm, cutoff
+/// nm).
+fn mm_pair(epsilon_aj: f64, sigma_nm: f64, cutoff_nm: Option<f64>) -> VdwPairSpec {
+    VdwPairSpec {
+        materials: ["m".into(), "m".into()],
+        hamaker_aj: None,
+        epsilon_aj: Some(epsilon_aj),
+        sigma_nm: Some(sigma_nm),
+        cutoff_nm,
+    }
 }
 
 fn close(got: f64, want: f64, tol: f64) -> bool {
     (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE)
 }
 
-fn assert_vec_close(got: &Vec3, want: &Vec3, tol: f64, what: &str) {
-    assert_vec_close_abs(got, want, tol, 0.0, what)
-}
-
-/// As [`assert_vec_close`] with an absolute floor `abs` on the error.
-fn assert_vec_close_abs(got: &Vec3, want: &Vec3, tol: f64, abs: f64, what: &str) {
-    let err = (got - want).norm();
-    assert!(
-        err <= tol * want.norm() + abs,
-        "{what}: got {got:?}, want {want:?} (relative error {:e})",
-        err / want.norm()
-    );
+/// No force density on any node and no energy (`what` names the case).
+fn assert_nothing(f: &[Vec3], w: &[f64], what: &str) {
+    assert!(f.iter().all(|x| *x == Vec3::zeros()), "{what}: a force");
+    assert!(w.iter().all(|x| *x == 0.0), "{what}: an energy");
 }
 
 /// Unit directions used for pair placements (exact or nearly).
@@ -195,14 +153,11 @@ fn directions() -> Vec<Vec3> {
 
 /// The two-fiber pair model (see the module comment): A (nodes 0, 1) at the
 /// origin, B (nodes 2, 3) seeded at (0, y_b, 0).
-fn pair_text(y_b: f64, extra: &str) -> String {
-    scene_text(
-        &[
-            fib("a", [0.0, 0.0, 0.0], 2, 1.0, 1.0),
-            fib("b", [0.0, y_b, 0.0], 2, 2.0, 2.0),
-        ],
-        extra,
-    )
+fn pair(y_b: f64) -> SceneBuilder {
+    scene_of(&[
+        fib("a", [0.0, 0.0, 0.0], 2, 1.0, 1.0),
+        fib("b", [0.0, y_b, 0.0], 2, 2.0, 2.0),
+    ])
 }
 
 /// Positions of the pair model with B0 at r·e from A0 and the other two
@@ -227,7 +182,7 @@ const W_PAIR: f64 = 85.0 * PI / 24.0;
 
 #[test]
 fn pair_model_has_the_hand_parameters() {
-    let m = model_of(&pair_text(10.0, ""));
+    let m = model_of(pair(10.0));
     assert_eq!(m.len(), 4);
     assert_eq!(m.nodes.body, vec![0, 0, 1, 1]);
     assert!(close(m.nodes.volume[0], V_A, 1e-15) && close(m.nodes.volume[2], V_B, 1e-15));
@@ -242,7 +197,7 @@ fn contact_fiber_form_pair_force_and_energy_match_hand_values() {
     // On A0: −(85/3)(R − r) ê; on B0: +(85/24)(R − r) ê; energy
     // (85π/24)(R − r)². Nothing at r ≥ R.
     let range = 1.25;
-    let model = model_of(&pair_text(10.0, ""));
+    let model = model_of(pair(10.0));
     let mut term = ContactForce::new(&contact_spec(ContactForm::Fiber, range, None), &model);
     for e in directions() {
         for r in [0.05, 0.3, 0.75, 1.0, 1.2, 1.2499] {
@@ -291,11 +246,7 @@ fn contact_fiber_form_pair_force_and_energy_match_hand_values() {
             }
             assert!(r - r0 < 1e-14);
             let (f, w) = eval(&mut term, &model, &pair_pos(r, &e));
-            assert!(
-                f.iter().all(|x| *x == Vec3::zeros()),
-                "no contact at r = {r} ≥ R"
-            );
-            assert!(w.iter().all(|x| *x == 0.0));
+            assert_nothing(&f, &w, &format!("no contact at r = {r} ≥ R"));
         }
     }
 }
@@ -315,7 +266,7 @@ fn contact_lammps_form_pair_force_uses_the_reference_distance() {
         (3.0, None, 2.025),
         (1.2, Some(0.5), 0.675),
     ] {
-        let model = model_of(&pair_text(y_b, ""));
+        let model = model_of(pair(y_b));
         let x0 = &model.nodes.position;
         let xi = (x0[2] - x0[0]).norm();
         let lc_mean = lc.map_or(1.5, |l| l);
@@ -359,7 +310,7 @@ fn lammps_form_acts_on_bonded_pairs_fiber_form_does_not() {
     // LAMMPS form d = min(0.9·1, 1.35·1) = 0.9, force on A0
     // −15 c_A V_A (0.9 − 0.5)/δ_A ê = −15·2·0.4/3 ê = −4 ê
     // (c_A V_A = 8/π·π/4 = 2). Fiber form: bonded pairs are skipped.
-    let model = model_of(&pair_text(10.0, ""));
+    let model = model_of(pair(10.0));
     let x0 = &model.nodes.position;
     let xi = (x0[1] - x0[0]).norm();
     assert!((xi - 1.0).abs() < 1e-12);
@@ -378,11 +329,7 @@ fn lammps_form_acts_on_bonded_pairs_fiber_form_does_not() {
     assert!(close(want.norm(), 4.0, 1e-10));
     let mut fib_form = ContactForce::new(&contact_spec(ContactForm::Fiber, 1.0, None), &model);
     let (f, w) = eval(&mut fib_form, &model, &pos);
-    assert!(
-        f.iter().all(|x| *x == Vec3::zeros()),
-        "the fiber form skips bonded pairs"
-    );
-    assert!(w.iter().all(|x| *x == 0.0));
+    assert_nothing(&f, &w, "the fiber form skips bonded pairs");
 }
 
 #[test]
@@ -393,7 +340,7 @@ fn contact_force_is_minus_the_energy_derivative_across_its_range() {
     // 1: a relative tolerance of 1e-7 (plus 1e-9 absolute near the edge,
     // where the force goes to 0). Points within 10h of d_ij are skipped
     // (the force has a kink there, the energy is C¹).
-    let model = model_of(&pair_text(1.2, ""));
+    let model = model_of(pair(1.2));
     let h = 1e-6;
     for (form, d) in [
         (ContactForm::Fiber, 1.0),
@@ -448,7 +395,7 @@ fn contact_acts_only_in_range_is_repulsive_and_conserves_momentum() {
         let (n, s) = if k < 8 { (3, 1.0) } else { (2, 2.0) };
         fibers.push(fib(name, [0.0, 3.0 * k as f64, 0.0], n, s, s));
     }
-    let model = model_of(&scene_text(&fibers, ""));
+    let model = model_of(scene_of(&fibers));
     let n = model.len();
     assert_eq!(n, 8 * 3 + 8 * 2);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -687,12 +634,13 @@ fn vdw_term_on_a_pair_is_the_lj_of_the_hamaker_defaults() {
     // σ⁶ = 1.5⁶/2 and V_A V_B = π²/2: ε = A/(4·1.5⁶) = 0.1/45.5625 aJ for
     // A = 0.1 aJ; r_c = 2.5σ. cap_factor 0.5: no cap for r > 0.67 nm.
     // Unshifted (the default shift is checked in vdw_default_is_shifted).
-    let text = pair_text(
-        10.0,
-        "\n[vdw]\nhamaker_aj = 0.1\ncap_factor = 0.5\nshift = false\n",
-    );
-    let model = model_of(&text);
-    let spec = vdw_spec(&text);
+    let spec = VdwSpec {
+        hamaker_aj: 0.1,
+        cap_factor: 0.5,
+        shift: false,
+        ..VdwSpec::default()
+    };
+    let model = model_of(pair(10.0).vdw(spec.clone()));
     let mut term = VdwForce::new(&spec, &model);
     let sigma = 1.5 / TWO_POW_SIXTH;
     let eps = 0.1 / 45.5625;
@@ -725,7 +673,7 @@ fn vdw_term_on_a_pair_is_the_lj_of_the_hamaker_defaults() {
         }
         // Beyond r_c (3.34 nm): nothing.
         let (f, w) = eval(&mut term, &model, &pair_pos(rc + 1e-9, &e));
-        assert!(f.iter().all(|x| *x == Vec3::zeros()) && w.iter().all(|x| *x == 0.0));
+        assert_nothing(&f, &w, "beyond r_c");
     }
 }
 
@@ -734,18 +682,24 @@ fn vdw_term_on_a_pair_is_the_lj_of_the_hamaker_defaults() {
 /// done): U(r) = U_LJ(r) − U_LJ(r_c), the forces unchanged.
 #[test]
 fn vdw_default_is_shifted() {
-    let shifted = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\n");
-    let plain = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\nshift = false\n");
-    assert!(vdw_spec(&shifted).shift, "shift is the default");
-    let model = model_of(&shifted);
+    let shifted = VdwSpec {
+        hamaker_aj: 0.1,
+        ..VdwSpec::default()
+    };
+    let plain = VdwSpec {
+        shift: false,
+        ..shifted.clone()
+    };
+    assert!(shifted.shift, "shift is the default");
+    let model = model_of(pair(10.0).vdw(shifted.clone()));
     let sigma = 1.5 / TWO_POW_SIXTH;
     let eps = 0.1 / 45.5625;
     let rc = 2.5 * sigma;
     let e = Vec3::new(0.0, 1.0, 0.0);
     let u_rc = 4.0 * eps * ((sigma / rc).powi(12) - (sigma / rc).powi(6));
     for r in [1.2, 1.7, 2.5, rc - 1e-6] {
-        let mut a = VdwForce::new(&vdw_spec(&shifted), &model);
-        let mut b = VdwForce::new(&vdw_spec(&plain), &model);
+        let mut a = VdwForce::new(&shifted, &model);
+        let mut b = VdwForce::new(&plain, &model);
         let (fa, wa) = eval(&mut a, &model, &pair_pos(r, &e));
         let (fb, wb) = eval(&mut b, &model, &pair_pos(r, &e));
         assert_eq!(fa, fb, "r = {r}: the shift changes no force");
@@ -755,7 +709,7 @@ fn vdw_default_is_shifted() {
             "r = {r}: shifted {ua} = unshifted {ub} − U(r_c) {u_rc}"
         );
     }
-    let mut a = VdwForce::new(&vdw_spec(&shifted), &model);
+    let mut a = VdwForce::new(&shifted, &model);
     let (_, w) = eval(&mut a, &model, &pair_pos(rc - 1e-9, &e));
     assert!(
         w.iter().sum::<f64>().abs() < 1e-9 * eps,
@@ -769,9 +723,13 @@ fn vdw_default_cap_gives_no_repulsion() {
     // F(2^(1/6)σ) = (24ε/r)(2(σ/r)¹² − (σ/r)⁶) = 0 up to the rounding of
     // 2·¼ − ½ (~1e-16 of 24ε/r, i.e. ~2e-15 ε/σ; bound 1e-13 ε/σ) and the
     // energy stays at −ε (unshifted).
-    let text = pair_text(10.0, "\n[vdw]\nhamaker_aj = 0.1\nshift = false\n");
-    let model = model_of(&text);
-    let mut term = VdwForce::new(&vdw_spec(&text), &model);
+    let spec = VdwSpec {
+        hamaker_aj: 0.1,
+        shift: false,
+        ..VdwSpec::default()
+    };
+    let model = model_of(pair(10.0).vdw(spec.clone()));
+    let mut term = VdwForce::new(&spec, &model);
     let eps = 0.1 / 45.5625;
     let sigma = 1.5 / TWO_POW_SIXTH;
     for r in [0.0, 1e-12, 0.3, 1.0, 1.49] {
@@ -797,14 +755,14 @@ fn vdw_term_force_is_minus_the_energy_derivative_with_explicit_pair_parameters()
     // [[vdw.pairs]] m–m: ε = 0.05 aJ, σ = 0.8 nm, r_c = 2σ (cutoff_nm =
     // 1.6); cap_factor 0.9 (r_cap = 0.72). Tolerance as in the `lj` test.
     for shift in [false, true] {
-        let text = pair_text(
-            10.0,
-            &format!(
-                "\n[vdw]\ncap_factor = 0.9\nshift = {shift}\n[[vdw.pairs]]\nmaterials = [\"m\", \"m\"]\nepsilon_aj = 0.05\nsigma_nm = 0.8\ncutoff_nm = 1.6\n"
-            ),
-        );
-        let model = model_of(&text);
-        let mut term = VdwForce::new(&vdw_spec(&text), &model);
+        let spec = VdwSpec {
+            cap_factor: 0.9,
+            shift,
+            pairs: vec![mm_pair(0.05, 0.8, Some(1.6))],
+            ..VdwSpec::default()
+        };
+        let model = model_of(pair(10.0).vdw(spec.clone()));
+        let mut term = VdwForce::new(&spec, &model);
         let e = Vec3::new(-0.48, 0.6, 0.64);
         let h = 1e-6;
         let energy = |term: &mut VdwForce, r: f64| -> f64 {
@@ -841,9 +799,16 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
     //   vdW on a2: −F(0.5) ŷ / V (σ = 0.8, ε = 0.05, cap 0.5σ = 0.4 < 0.5).
     let mut b = fib("b", [2.0, 0.5, -2.0], 5, 1.0, 1.0);
     b.dir = [0.0, 0.0, 1.0];
-    let text = scene_text(&[fib("a", [0.0, 0.0, 0.0], 5, 1.0, 1.0), b], "\n[vdw]\ncap_factor = 0.5\n[[vdw.pairs]]\nmaterials = [\"m\", \"m\"]\nepsilon_aj = 0.05\nsigma_nm = 0.8\n")
-        .replace("crossover = \"decoupled\"", "crossover = \"bonded\"");
-    let model = model_of(&text);
+    let spec = VdwSpec {
+        cap_factor: 0.5,
+        pairs: vec![mm_pair(0.05, 0.8, None)],
+        ..VdwSpec::default()
+    };
+    let model = model_of(
+        scene_of(&[fib("a", [0.0, 0.0, 0.0], 5, 1.0, 1.0), b])
+            .vdw(spec.clone())
+            .with(|s| s.bonds.crossover = Crossover::Bonded),
+    );
     let (a2, b2) = (2usize, 7usize);
     assert!(((model.nodes.position[b2] - model.nodes.position[a2]).norm() - 0.5).abs() < 1e-5);
     let cross: Vec<usize> = model
@@ -862,7 +827,7 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
     assert!(model.intact_bond(a2, b2));
     let pos = model.nodes.position.clone();
     let mut contact = ContactForce::new(&contact_spec(ContactForm::Fiber, 1.0, None), &model);
-    let mut vdw = VdwForce::new(&vdw_spec(&text), &model);
+    let mut vdw = VdwForce::new(&spec, &model);
     let (fc_on, _) = eval(&mut contact, &model, &pos);
     assert!(
         fc_on.iter().all(|f| *f == Vec3::zeros()),
@@ -908,21 +873,24 @@ fn vdw_within_one_fiber_only_between_unbonded_nodes_when_asked() {
     // (0,2), ... at 1 and 2 nm (bonded: excluded), and (0,5) at 1.2 nm and
     // (1,5) at √(1 + 1.44) = 1.562 nm (unbonded). same_body = "exclude":
     // no vdW at all; "include_unbonded": on node 0 exactly −F(1.2) ŷ / V.
-    for (mode, on) in [("exclude", false), ("include_unbonded", true)] {
-        let text = scene_text(
-            &[fib("a", [0.0, 0.0, 0.0], 6, 1.0, 1.0)],
-            &format!("\n[vdw]\ncap_factor = 0.5\nshift = false\nsame_body = \"{mode}\"\n[[vdw.pairs]]\nmaterials = [\"m\", \"m\"]\nepsilon_aj = 0.05\nsigma_nm = 0.8\ncutoff_nm = 2.0\n"),
-        );
-        let model = model_of(&text);
+    for (same_body, on) in [
+        (SameBody::Exclude, false),
+        (SameBody::IncludeUnbonded, true),
+    ] {
+        let spec = VdwSpec {
+            cap_factor: 0.5,
+            shift: false,
+            same_body,
+            pairs: vec![mm_pair(0.05, 0.8, Some(2.0))],
+            ..VdwSpec::default()
+        };
+        let model = model_of(scene_of(&[fib("a", [0.0, 0.0, 0.0], 6, 1.0, 1.0)]).vdw(spec.clone()));
         let mut pos = model.nodes.position.clone();
         pos[5] = pos[0] + Vec3::new(0.0, 1.2, 0.0);
-        let mut term = VdwForce::new(&vdw_spec(&text), &model);
+        let mut term = VdwForce::new(&spec, &model);
         let (f, w) = eval(&mut term, &model, &pos);
         if !on {
-            assert!(
-                f.iter().all(|x| *x == Vec3::zeros()) && w.iter().all(|x| *x == 0.0),
-                "exclude: nothing"
-            );
+            assert_nothing(&f, &w, "exclude");
             continue;
         }
         let (u05, f05) = lj_hand(0.05, 0.8, 1.2);
@@ -959,9 +927,13 @@ fn vdw_conserves_momentum_in_a_random_cluster() {
             fib(name, [0.0, 4.0 * k as f64, 0.0], n, s, s)
         })
         .collect();
-    let text = scene_text(&fibers, "\n[vdw]\ncap_factor = 0.5\nshift = true\n");
-    let model = model_of(&text);
-    let mut term = VdwForce::new(&vdw_spec(&text), &model);
+    let spec = VdwSpec {
+        cap_factor: 0.5,
+        shift: true,
+        ..VdwSpec::default()
+    };
+    let model = model_of(scene_of(&fibers).vdw(spec.clone()));
+    let mut term = VdwForce::new(&spec, &model);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let vol = &model.nodes.volume;
     for _ in 0..5 {
@@ -991,33 +963,36 @@ fn vdw_conserves_momentum_in_a_random_cluster() {
 /// the upper one shifted by half a spacing in x, fired at each other at
 /// ±v along y (the initial velocity field is −v above y = 0.5, +v below
 /// y = −0.5); contact fiber form, range 1 nm.
-fn bounce_text(v: f64, dt: f64, contact: &str) -> String {
-    scene_text(
-        &[
-            fib("lo", [0.0, -1.5, 0.0], 12, 1.0, 1.0),
-            fib("hi", [0.5, 1.5, 0.0], 12, 1.0, 1.0),
-        ],
-        &format!(
-            r#"
-[run]
-dt_ns = {}
-
-[initial_velocity]
-axis = 1
-from_nm = -0.5
-to_nm = 0.5
-velocity_from = [0.0, {}, 0.0]
-velocity_to = [0.0, {}, 0.0]
-{contact}
-"#,
-            t(dt),
-            t(v),
-            t(-v)
-        ),
-    )
+fn bounce(v: f64, dt: f64) -> SceneBuilder {
+    scene_of(&[
+        fib("lo", [0.0, -1.5, 0.0], 12, 1.0, 1.0),
+        fib("hi", [0.5, 1.5, 0.0], 12, 1.0, 1.0),
+    ])
+    .run(dt_run(dt))
+    .initial_velocity(InitialVelocitySpec::ramp(
+        1,
+        -0.5,
+        0.5,
+        [0.0, v, 0.0],
+        [0.0, -v, 0.0],
+    ))
 }
 
-const CONTACT_ON: &str = "\n[contact]\nform = \"fiber\"\nrange_nm = 1.0\nskin_nm = 0.3\n";
+/// Run control at the time step `dt`.
+fn dt_run(dt: f64) -> RunSpec {
+    RunSpec {
+        dt_ns: Some(dt),
+        ..RunSpec::default()
+    }
+}
+
+/// Contact on: the fiber form of range 1 nm, skin 0.3 nm.
+fn contact_on() -> ContactSpec {
+    ContactSpec {
+        skin_nm: 0.3,
+        ..ContactSpec::default()
+    }
+}
 
 struct Bounce {
     e0: f64,
@@ -1033,7 +1008,7 @@ struct Bounce {
 /// every step that no node of the upper fiber is below a node of the
 /// lower one it faces (|Δx| < 1).
 fn run_bounce(v: f64, dt: f64) -> Bounce {
-    let mut sim = sim_of(&bounce_text(v, dt, CONTACT_ON));
+    let mut sim = sim_of(bounce(v, dt).contact(contact_on()));
     assert_eq!(sim.model().len(), 24);
     assert_eq!(
         sim.model().bonds.len(),
@@ -1154,17 +1129,22 @@ struct Coincident {
 }
 
 /// Two fibers of 8 nodes (d = 1, Δx = 1) grown from one seed box of edges
-/// `seed_box`, contact fiber form R = 1, dt = 1e-5 ns, `steps` steps.
-fn run_coincident(seed_box: [f64; 3], steps: usize) -> Coincident {
-    let text = scene_text_seeds(
+/// `seed_box`, contact fiber form R = 1, dt = 1e-5 ns.
+fn coincident(seed_box: [f64; 3]) -> SceneBuilder {
+    scene_seeded(
         &[
             fib("a", [0.0, 0.0, 0.0], 8, 1.0, 1.0),
             fib("b", [0.0, 0.0, 0.0], 8, 1.0, 1.0),
         ],
         seed_box,
-        &format!("\n[run]\ndt_ns = 1e-5\n{CONTACT_ON}"),
-    );
-    let mut sim = sim_of(&text);
+    )
+    .run(dt_run(1e-5))
+    .contact(contact_on())
+}
+
+/// [`coincident`] run for `steps` steps.
+fn run_coincident(seed_box: [f64; 3], steps: usize) -> Coincident {
+    let mut sim = sim_of(coincident(seed_box));
     let n = 8;
     let gap0 = (0..n)
         .map(|k| (sim.state().pos[k] - sim.state().pos[n + k]).norm())
@@ -1297,15 +1277,7 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
     // range after the run, strain small against the contact energy, and
     // the energy kept within the second-order velocity-Verlet bound
     // ½(ω_c h)² of the bounce test (no sign flips of the force now).
-    let text = scene_text_box(
-        &[
-            fib("a", [0.0, 0.0, 0.0], 8, 1.0, 1.0),
-            fib("b", [0.0, 0.0, 0.0], 8, 1.0, 1.0),
-        ],
-        1e-100,
-        &format!("\n[run]\ndt_ns = 1e-5\n{CONTACT_ON}"),
-    );
-    let mut sim = sim_of(&text);
+    let mut sim = sim_of(coincident([1e-100; 3]));
     let n = 8;
     for k in 0..n {
         assert!((sim.state().pos[k] - sim.state().pos[n + k]).norm() < 1e-99);
@@ -1354,18 +1326,24 @@ fn exactly_coincident_fibers_separate_along_the_fallback_direction() {
 /// van der Waals on with the polymer Hamaker constant and cap_factor = 0.9
 /// (r_cap = 0.80 nm: inactive, all pair distances stay above 1.4 nm), no
 /// contact. σ = 1/2^(1/6) = 0.891 nm, minimum at 1 nm, r_c = 2.5σ = 2.227 nm.
-fn vdw_pair_text(extra: &str) -> String {
-    scene_text(
-        &[
-            fib("a", [0.0, 0.0, 0.0], 10, 1.0, 1.0),
-            fib("b", [0.0, 1.5, 0.0], 10, 1.0, 1.0),
-        ],
-        extra,
-    )
+fn vdw_pair() -> SceneBuilder {
+    scene_of(&[
+        fib("a", [0.0, 0.0, 0.0], 10, 1.0, 1.0),
+        fib("b", [0.0, 1.5, 0.0], 10, 1.0, 1.0),
+    ])
 }
 
-const VDW_ON: &str =
-    "\n[vdw]\nhamaker_aj = 0.065\ncutoff_factor = 2.5\ncap_factor = 0.9\nskin_nm = 0.3\n";
+/// Van der Waals on: the polymer Hamaker constant, cutoff 2.5σ, cap 0.9,
+/// skin 0.3 nm.
+fn vdw_on() -> VdwSpec {
+    VdwSpec {
+        hamaker_aj: 0.065,
+        cutoff_factor: 2.5,
+        cap_factor: 0.9,
+        skin_nm: 0.3,
+        ..VdwSpec::default()
+    }
+}
 
 fn separation(sim: &Simulation) -> f64 {
     (10..20).map(|i| sim.state().pos[i].y).sum::<f64>() / 10.0
@@ -1412,7 +1390,7 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
     // the shrink is checked within a factor 2 of that.
     let sigma = 1.0 / TWO_POW_SIXTH;
     let rc = 2.5 * sigma;
-    let mut sim = sim_of(&vdw_pair_text(VDW_ON));
+    let mut sim = sim_of(vdw_pair().vdw(vdw_on()));
     let s0 = separation(&sim);
     assert!((s0 - 1.5).abs() < 1e-5);
     let (f, _) = vdw_forces(&mut sim);
@@ -1458,11 +1436,7 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
             .for_each(|v| *v = Vec3::zeros());
         reevaluate_forces(&mut sim);
         let (f, w) = vdw_forces(&mut sim);
-        assert!(
-            f.iter().all(|x| *x == Vec3::zeros()),
-            "vdW force beyond the cutoff (gap {gap})"
-        );
-        assert!(w.iter().all(|x| *x == 0.0));
+        assert_nothing(&f, &w, &format!("vdW beyond the cutoff (gap {gap})"));
         let s = separation(&sim);
         for _ in 0..5 {
             sim.step(false).unwrap();
@@ -1530,13 +1504,12 @@ fn run_steps(scene: &Scene, n: usize) -> (Simulation, Vec<[u64; 6]>) {
 fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
     // Contact: the bounce (the fibers do touch within 400 steps at
     // dt = 2e-5: contact at ~2.7 ps = 135 steps).
-    let none = parse(&bounce_text(400.0, 2e-5, ""));
-    let off = parse(&bounce_text(
-        400.0,
-        2e-5,
-        "\n[contact]\nenabled = false\nform = \"fiber\"\nrange_nm = 1.0\n",
-    ));
-    let on = parse(&bounce_text(400.0, 2e-5, CONTACT_ON));
+    let none = build(bounce(400.0, 2e-5));
+    let off = build(bounce(400.0, 2e-5).contact(ContactSpec {
+        enabled: false,
+        ..ContactSpec::default()
+    }));
+    let on = build(bounce(400.0, 2e-5).contact(contact_on()));
     let (s_none, b_none) = run_steps(&none, 400);
     let (s_off, b_off) = run_steps(&off, 400);
     let (s_on, b_on) = run_steps(&on, 400);
@@ -1560,11 +1533,13 @@ fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
     );
 
     // Van der Waals.
-    let none = parse(&vdw_pair_text(""));
-    let off = parse(&vdw_pair_text(
-        "\n[vdw]\nenabled = false\nhamaker_aj = 0.065\n",
-    ));
-    let on = parse(&vdw_pair_text(VDW_ON));
+    let none = build(vdw_pair());
+    let off = build(vdw_pair().vdw(VdwSpec {
+        enabled: false,
+        hamaker_aj: 0.065,
+        ..VdwSpec::default()
+    }));
+    let on = build(vdw_pair().vdw(vdw_on()));
     let (s_none, b_none) = run_steps(&none, 50);
     let (s_off, b_off) = run_steps(&off, 50);
     let (s_on, b_on) = run_steps(&on, 50);
@@ -1629,9 +1604,10 @@ fn shipped_scenes_with_a_term_off_match_the_scene_without_it() {
 
 // ------------------------------------------------------------ validation
 
-/// A valid one-fiber scene plus `extra`.
+/// A valid one-fiber scene as text, plus the tables `extra`.
 fn base_with(extra: &str) -> String {
-    scene_text(&[fib("a", [0.0, 0.0, 0.0], 4, 1.0, 1.0)], extra)
+    let base = build(scene_of(&[fib("a", [0.0, 0.0, 0.0], 4, 1.0, 1.0)]));
+    format!("{}\n{extra}", base.to_toml().unwrap())
 }
 
 fn rejected(extra: &str) -> String {
