@@ -17,6 +17,13 @@ pub enum BreakRule {
     /// stretch first exceeds s0 and is gone from the next; no bond breaks in
     /// the set-up evaluation before the first step.
     Lammps,
+    /// For validation against LAMMPS `bond_style bpm/spring` only (the
+    /// `export-lammps --bonds bpm` deck): a bond breaks when |s| > s0, in
+    /// compression too, and exerts no force in that evaluation; the pair
+    /// terms run before the bonds (LAMMPS's order: a pair whose bond breaks
+    /// feels contact and van der Waals from the next evaluation) and keep
+    /// no separation history (a broken pair feels the plain potentials).
+    Bpm,
 }
 
 /// Form of the short-range contact force.

@@ -729,7 +729,7 @@ impl Simulation {
         st.switched_energy += switched;
         st.critical_energy += critical;
         match self.rule {
-            BreakRule::Perinet => st.broken_energy += carried + kick + shadow,
+            BreakRule::Perinet | BreakRule::Bpm => st.broken_energy += carried + kick + shadow,
             BreakRule::Lammps => {
                 st.broken_energy += st.pending_broken_energy;
                 st.pending_broken_energy = carried - kick - shadow;

@@ -50,6 +50,11 @@ enum Command {
         /// (they are listed as warnings).
         #[arg(long)]
         force: bool,
+        /// How bonds are written: `peri` (atom_style peri, pair_style
+        /// peri/pmb: LAMMPS forms the bonds) or `bpm` (atom_style bond,
+        /// every perinet bond an explicit bpm/spring bond; runs on MPI).
+        #[arg(long, value_enum, default_value = "peri")]
+        bonds: BondsStyle,
     },
     /// Run every validation case (lammps_inputs/<case> against the committed
     /// or, with --lmp, live LAMMPS) and write DIR/report.json and DIR/REPORT.md
@@ -342,10 +347,43 @@ fn validate_cmd(
     Ok(())
 }
 
+/// The bond styles of `export-lammps --bonds`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BondsStyle {
+    /// atom_style peri, pair_style peri/pmb.
+    Peri,
+    /// atom_style bond, bond_style bpm/spring.
+    Bpm,
+}
+
 /// `perinet export-lammps`: the deck, data file and table of a scene.
-fn export_cmd(scene: PathBuf, out: PathBuf, set: Vec<String>, force: bool) -> anyhow::Result<()> {
+fn export_cmd(
+    scene: PathBuf,
+    out: PathBuf,
+    set: Vec<String>,
+    force: bool,
+    bonds: BondsStyle,
+) -> anyhow::Result<()> {
     let sc = load_scene(&scene, None, &set)?;
     let sim = perinet::sim::Simulation::from_scene(&sc)?;
+    if bonds == BondsStyle::Bpm {
+        let ex = perinet::lammps::export_bpm(&sc, &sim, force)?;
+        output::create_out_dir(&out)?;
+        ex.write(&out)?;
+        for w in &ex.warnings {
+            eprintln!("warning: not expressed in LAMMPS: {w}");
+        }
+        println!(
+            "{}: {} nodes, {} bonds of {} types -> {}/in.lammps, {}",
+            sc.name,
+            sim.model().len(),
+            ex.bonds.len(),
+            ex.bond_types.len(),
+            out.display(),
+            perinet::lammps::bpm::BPM_DATA
+        );
+        return Ok(());
+    }
     let ex = perinet::lammps::export(&sc, &sim, force)?;
     output::create_out_dir(&out)?;
     ex.write(&out)?;
@@ -476,7 +514,8 @@ fn run() -> anyhow::Result<()> {
             out,
             set,
             force,
-        } => export_cmd(scene, out, set, force)?,
+            bonds,
+        } => export_cmd(scene, out, set, force, bonds)?,
         Command::Compare {
             perinet,
             lammps,

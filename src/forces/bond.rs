@@ -10,7 +10,9 @@
 //! Breaking: a bond breaks irreversibly when s > s0. With
 //! [`BreakRule::Perinet`] it exerts no force in the evaluation in which it
 //! breaks; with [`BreakRule::Lammps`] it still acts in that evaluation and is
-//! gone from the next (LAMMPS's order). Both directions of a bond see the
+//! gone from the next (LAMMPS's order); with [`BreakRule::Bpm`]
+//! (validation against LAMMPS bpm/spring only) it breaks when |s| > s0,
+//! in compression too, and exerts no force in that evaluation. Both directions of a bond see the
 //! same stretch bit for bit (fl(a − b) = −fl(b − a)), so both break in the
 //! same evaluation.
 //!
@@ -20,7 +22,7 @@
 //! threads. On x86-64 with AVX2 the same code is
 //! compiled a second time for AVX2 and chosen at run time.
 
-use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
+use super::bond_kernel::{add_lane, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO};
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::choices::BreakRule;
 use crate::geometry::Vec3;
@@ -76,7 +78,7 @@ fn row(
             let x = r[l] - r0[l];
             dr[l] = if x.abs() < NEAR_ZERO { 0.0 } else { x };
             s[l] = dr[l] * inv[l];
-            over[l] = s[l] > s0[l];
+            over[l] = breaks(s[l], s0[l], fl.bpm);
         }
         if fl.allow_breaking && (over[0] | over[1] | over[2] | over[3]) {
             // Rare: these four one by one (same arithmetic, same lanes).
@@ -194,6 +196,7 @@ impl ForceTerm for BondForce {
         let fl = Flags {
             allow_breaking: ctx.allow_breaking,
             lammps: ctx.rule == BreakRule::Lammps,
+            bpm: ctx.rule == BreakRule::Bpm,
             want_energy: ctx.want_energy,
         };
         let fams = &model.bonds[..];

@@ -62,7 +62,13 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
         let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), near);
         let dr = _mm256_blendv_pd(x, zero, tiny);
         let s = _mm256_mul_pd(dr, inv);
-        let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s, s0));
+        // The bpm rule tests |s| (bond_kernel::over); the force uses s.
+        let s_test = if ctx.fl.bpm {
+            _mm256_and_pd(s, abs_mask)
+        } else {
+            s
+        };
+        let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0));
         if ctx.fl.allow_breaking && over != 0 {
             // Rare: these four one by one (same arithmetic, same lanes).
             let [ax, ay, az] = spill(&[dx, dy, dz]);

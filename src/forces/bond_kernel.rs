@@ -15,7 +15,18 @@ pub(super) const NEAR_ZERO: f64 = 2.2204e-16;
 pub(super) struct Flags {
     pub(super) allow_breaking: bool,
     pub(super) lammps: bool,
+    /// LAMMPS bpm/spring's test (`run.break_rule = "bpm"`, validation
+    /// only): |s| > s0 breaks, in compression too.
+    pub(super) bpm: bool,
     pub(super) want_energy: bool,
+}
+
+/// Whether stretch `s` breaks a bond of critical stretch `s0`: s > s0, or
+/// with the bpm rule |s| > s0 (LAMMPS bond_bpm_spring.cpp compute():
+/// `fabs(e) > ecrit`). The force arithmetic does not depend on it.
+#[inline(always)]
+pub(super) fn over(s: f64, s0: f64, bpm: bool) -> bool {
+    (if bpm { s.abs() } else { s }) > s0
 }
 
 /// Per-node accumulators in four lanes (x, y, z, energy × lane): bond k of
@@ -71,7 +82,7 @@ pub(super) fn one(
     let s = dr * p.inv_len;
     let rk = p.coef * s;
     let fac = if r > 0.0 { rk / r } else { 0.0 };
-    if fl.allow_breaking && s > p.s0 {
+    if fl.allow_breaking && over(s, p.s0, fl.bpm) {
         let fv = fac * vol_i;
         fam.break_entry(
             i,

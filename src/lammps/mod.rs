@@ -8,4 +8,6 @@ pub mod export;
 pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{compare, compare_fields, parse_fields, Comparison};
 pub use dump::{parse_dump, read_dump, DumpFrame};
+pub use export::bpm;
+pub use export::bpm::{export_bpm, BpmExport};
 pub use export::{export, Export};

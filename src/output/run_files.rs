@@ -186,7 +186,11 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     for k in 0..3 {
         s.push_str(&format!("{} {}\n", lo[k], hi[k]));
     }
-    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage\n");
+    // With the bpm rule (validation against LAMMPS bpm/spring) a last
+    // column holds each node's intact bonds, as LAMMPS compute nbond/atom.
+    let nbond = (sim.rule == crate::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
+    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage");
+    s.push_str(if nbond.is_some() { " c_nbond\n" } else { "\n" });
     for (i, dmg) in damage.iter().enumerate().take(n) {
         let (p, v) = (st.pos[i], st.vel[i]);
         let f = st.force[i].map(|x| to_nano(Quantity::ForceDensity, x));
@@ -205,8 +209,25 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
             f.z,
             dmg
         ));
+        if let Some(nb) = &nbond {
+            s.pop();
+            s.push_str(&format!(" {}\n", nb[i]));
+        }
     }
     s
+}
+
+/// Intact bonds of every node, over all families (LAMMPS compute
+/// nbond/atom of the bpm export: each bond counted at both its nodes).
+pub fn intact_bonds(m: &crate::model::Model) -> Vec<u32> {
+    (0..m.len())
+        .map(|i| {
+            m.bonds
+                .iter()
+                .map(|f| f.row_range(i).filter(|&b| !f.is_broken(b)).count() as u32)
+                .sum()
+        })
+        .collect()
 }
 
 /// Writes a VTK frame: current positions, intact bonds as lines, and point

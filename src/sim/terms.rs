@@ -49,11 +49,16 @@ impl From<&VdwSpec> for VdwParams {
 /// contact and van der Waals when the scene turns them on. Only these are
 /// built: a term that is off costs nothing (no list, no pass over the
 /// nodes). Turns on the model's broken-pair separation history when a
-/// term reads it (the fiber form of contact, van der Waals).
+/// term reads it (the fiber form of contact, van der Waals). Under
+/// `run.break_rule = "bpm"` (validation against LAMMPS bpm/spring) the
+/// pair terms come first, as LAMMPS computes pair styles before bonds, and
+/// no history is kept: a broken pair feels the plain potentials from the
+/// next evaluation on.
 pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn ForceTerm>> {
     let contact = scene.contact.as_ref().filter(|c| c.enabled);
     let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
-    if contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some() {
+    let bpm = scene.run.break_rule == crate::scene::BreakRule::Bpm;
+    if (contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some()) && !bpm {
         model.track_separation();
     }
     let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
@@ -62,6 +67,9 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn Force
     }
     if let Some(v) = vdw {
         terms.push(Box::new(VdwForce::new(v, model)));
+    }
+    if bpm {
+        terms.rotate_left(1);
     }
     terms
 }

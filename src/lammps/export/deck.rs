@@ -26,7 +26,7 @@ pub(super) fn preamble(d: &mut String, scene: &Scene, nodes: usize, atom_style: 
 }
 
 /// `group NAME id ...` lines of the given nodes (ids from 1), 500 a line.
-fn group_ids(d: &mut String, name: &str, nodes: &[u32]) {
+pub(super) fn group_ids(d: &mut String, name: &str, nodes: &[u32]) {
     for ch in nodes.chunks(500) {
         let ids: Vec<String> = ch.iter().map(|i| (i + 1).to_string()).collect();
         let _ = writeln!(d, "group {name} id {}", ids.join(" "));
@@ -36,6 +36,22 @@ fn group_ids(d: &mut String, name: &str, nodes: &[u32]) {
 /// Fixed and velocity boundaries (`velocity set` and `fix setforce 0 0
 /// 0`) and body forces (`fix addforce`, a force density in `units nano`).
 pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
+    constraints(d, sim);
+    for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
+        group_ids(d, &format!("bf{k}"), &bf.nodes);
+        let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
+        let _ = writeln!(
+            d,
+            "fix push{k} bf{k} addforce {:e} {:e} {:e}",
+            b.x, b.y, b.z
+        );
+    }
+}
+
+/// Fixed and velocity boundaries: per constraint a group `bcK`, its
+/// velocity set and its forces zeroed (`fix holdK bcK setforce 0 0 0`),
+/// as perinet zeroes a constrained node's force after the terms.
+pub(super) fn constraints(d: &mut String, sim: &Simulation) {
     for (k, c) in sim.bcs.constraints.iter().enumerate() {
         group_ids(d, &format!("bc{k}"), &c.nodes);
         let v = c.velocity;
@@ -45,15 +61,6 @@ pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
             v.x, v.y, v.z
         );
         let _ = writeln!(d, "fix hold{k} bc{k} setforce 0.0 0.0 0.0");
-    }
-    for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
-        group_ids(d, &format!("bf{k}"), &bf.nodes);
-        let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
-        let _ = writeln!(
-            d,
-            "fix push{k} bf{k} addforce {:e} {:e} {:e}",
-            b.x, b.y, b.z
-        );
     }
 }
 
@@ -74,7 +81,7 @@ pub(super) fn integration(d: &mut String, scene: &Scene, sim: &Simulation, colum
 /// frames (and the last step) and every `run.dump_every` steps, so LAMMPS
 /// dumps at their greatest common divisor, or with the thermo when
 /// neither is set.
-fn dump_interval(scene: &Scene, dt: f64, steps: u64) -> u64 {
+pub(super) fn dump_interval(scene: &Scene, dt: f64, steps: u64) -> u64 {
     if scene.run.dump_every == 0 && scene.run.frames_ns.is_empty() {
         scene.run.energy_every
     } else {

@@ -40,6 +40,7 @@
 //! deck of another style (a bond style) is a writer beside `peri.rs` that
 //! reuses `deck.rs`.
 
+pub mod bpm;
 mod data;
 mod deck;
 mod features;

@@ -87,10 +87,22 @@ pub fn table_grid(caps: &[(f64, f64)]) -> (usize, Vec<f64>) {
 /// volume `vol` like ε; and its number of points (the deck's `table
 /// linear N`).
 pub(super) fn vdw_table(v: &VdwSpec, lj: &[LjPair], vol: f64) -> (usize, String) {
+    vdw_table_per(
+        v,
+        lj,
+        vol,
+        "divided by the node volume; units nano (zJ/nm^3, pN/nm^3)",
+    )
+}
+
+/// [`vdw_table`] with the divisor `per` (1 for the bpm export, whose
+/// forces are forces) and the header's note on it. Energies and energy
+/// densities, forces and force densities are all ×1000 in `units nano`.
+pub(super) fn vdw_table_per(v: &VdwSpec, lj: &[LjPair], vol: f64, note: &str) -> (usize, String) {
     let caps: Vec<(f64, f64)> = lj.iter().map(|p| (v.cap_factor * p.sigma, p.rc)).collect();
     let (points, inner) = table_grid(&caps);
     let mut file = format!(
-        "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, divided by the node volume; units nano (zJ/nm^3, pN/nm^3)\n",
+        "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, {note}\n",
         env!("CARGO_PKG_VERSION"),
         v.cap_factor
     );

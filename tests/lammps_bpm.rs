@@ -1,0 +1,190 @@
+//! The bpm export (`perinet export-lammps --bonds bpm`): its bond types, k
+//! and ecrit on hand-derived two- and three-node cases and on the paper's
+//! membrane (crossovers with the short-crossover rule), and the deck's
+//! fixed parts. The node-by-node runs against LAMMPS are the `bpm_*` cases
+//! of `perinet validate`.
+
+use perinet::lammps::bpm::{atom_types, bond_types, BondType};
+use perinet::lammps::export_bpm;
+use perinet::model::BondKind;
+use perinet::scene::Scene;
+use perinet::sim::Simulation;
+
+/// A block of `n` nodes along x at 1 nm spacing (node volume 1 nm³),
+/// c = 12E/(πδ⁴) = 1 nN/nm⁶ at δ = `horizon` (E = π δ⁴/12 GPa), density
+/// 1 fg/nm³, s0 = 0.3, the bpm rule.
+fn block(n: usize, horizon: f64, partial_volume: bool) -> Scene {
+    let e = std::f64::consts::PI * horizon.powi(4) / 12.0;
+    let text = format!(
+        r#"
+name = "bpm_block"
+[[materials]]
+name = "m"
+youngs_modulus_gpa = {e:?}
+density_kg_per_m3 = 1e9
+critical_stretch = 0.3
+[[blocks]]
+name = "b"
+material = "m"
+origin_nm = [0, 0, 0]
+counts = [{n}, 1, 1]
+spacing_nm = 1.0
+[bonds]
+horizon_factor = {horizon:?}
+partial_volume = {partial_volume}
+[run]
+steps = 10
+dt_ns = 0.01
+energy_every = 1
+frames_ns = []
+break_rule = "bpm"
+[initial_velocity]
+axis = 0
+from_nm = 0.0
+to_nm = 1.0
+velocity_from = [-0.5, 0, 0]
+velocity_to = [0.5, 0, 0]
+"#
+    );
+    Scene::from_toml_str(&text, "bpm_block", &[]).expect("scene")
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Two nodes 1 nm apart, δ = 1.5 with partial volumes (ν = 1 at r0 = δ −
+/// lc/2): one bond, F = V_i c ν V_j s = 1 nN per unit strain, so k = 1 nN
+/// (1000 pN in the coefficients) and ecrit = s0.
+#[test]
+fn two_nodes_one_bond_k_is_c_v_v() {
+    let sc = block(2, 1.5, true);
+    let sim = Simulation::from_scene(&sc).unwrap();
+    let ex = export_bpm(&sc, &sim, false).unwrap();
+    assert_eq!(ex.bonds, vec![(0, 1, 0)]);
+    assert_eq!(ex.bond_types.len(), 1);
+    let t = ex.bond_types[0];
+    assert!(rel(t.k, 1.0) < 1e-15, "k = {}", t.k);
+    assert_eq!(t.ecrit, 0.3);
+    let line = format!("bond_coeff 1 {:e} 3e-1 0.0", 1000.0 * t.k);
+    assert!(ex.coeffs.lines().any(|l| l == line), "{}", ex.coeffs);
+    // rmass = ρV = 1 fg = 1000 ag, V = 1 nm³.
+    assert!(
+        ex.data.contains("\nVolumes\n\n1 1e3 1e0\n2 1e3 1e0\n"),
+        "{}",
+        ex.data
+    );
+    assert!(ex.data.contains("\nBonds\n\n1 1 1 2\n"));
+    for line in [
+        "atom_style bond",
+        "newton on off",
+        "special_bonds lj 0 1 1 coul 1 1 1",
+        "bond_style bpm/spring normalize yes smooth no",
+        "include bonds.lammps",
+        "read_data data.bpm fix prop NULL Volumes",
+        "pair_style zero 3e-1",
+        "run 10",
+    ] {
+        assert!(
+            ex.deck.lines().any(|l| l == line),
+            "no `{line}` in\n{}",
+            ex.deck
+        );
+    }
+}
+
+/// Three nodes at 1 nm, δ = 2.2 with partial volumes: bonds 1–2 and 2–3
+/// (r0 = 1, ν = 1) share k = c V V = 1 nN; bond 1–3 (r0 = 2, within lc/2
+/// of δ) has LAMMPS's ν = (δ + lc/2 − r0)/lc = 0.7, so k = 0.7 nN — two
+/// types, each with ecrit = s0 (L = r0: the force is k (r − r0)/r0 for
+/// any r0).
+#[test]
+fn three_nodes_partial_volume_gives_two_types() {
+    let sc = block(3, 2.2, true);
+    let sim = Simulation::from_scene(&sc).unwrap();
+    let (types, bonds) = bond_types(sim.model());
+    assert_eq!(bonds.len(), 3);
+    assert_eq!(types.len(), 2, "{types:?}");
+    let k_of = |i: u32, j: u32| types[bonds.iter().find(|b| b.0 == i && b.1 == j).unwrap().2];
+    for (i, j, k) in [(0, 1, 1.0), (1, 2, 1.0), (0, 2, 0.7)] {
+        let t: BondType = k_of(i, j);
+        assert!(rel(t.k, k) < 1e-14, "bond {i}-{j}: k = {} (want {k})", t.k);
+        assert_eq!(t.ecrit, 0.3);
+    }
+    // One class of node: one atom type.
+    assert_eq!(atom_types(sim.model()).1.len(), 1);
+}
+
+/// A scene with the perinet rule is refused, naming the rule; --force
+/// exports it with the reason as a warning.
+#[test]
+fn other_break_rules_are_listed() {
+    let mut sc = block(2, 1.5, true);
+    sc.run.break_rule = perinet::scene::BreakRule::Perinet;
+    let sim = Simulation::from_scene(&sc).unwrap();
+    let e = export_bpm(&sc, &sim, false).unwrap_err().to_string();
+    assert!(e.contains("run.break_rule = \"perinet\""), "{e}");
+    let ex = export_bpm(&sc, &sim, true).unwrap();
+    assert_eq!(ex.warnings.len(), 1);
+}
+
+/// The paper's membrane (Test 1): every fiber bond has k = V_i c V_j and
+/// ecrit = s0; every crossover (L = d > r0, the short-crossover rule) has
+/// k (r − r0)/r0 = V_i coef (r − r0)/L and ecrit r0 = s0 L; the contact
+/// is one harmonic/cut per atom-type pair with k = 7.5 c V V/δ.
+#[test]
+fn membrane_crossovers_follow_the_short_crossover_rule() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sets: Vec<String> = [
+        "run.break_rule=\"bpm\"",
+        "run.adaptive_dt=false",
+        "families.0.count=8",
+        "families.1.count=8",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let sc = Scene::from_file(&root.join("scenes/test1_stretch.toml"), &sets).unwrap();
+    let sim = Simulation::from_scene(&sc).unwrap();
+    let m = sim.model();
+    let ex = export_bpm(&sc, &sim, false).unwrap();
+    let (mut fiber, mut cross) = (0, 0);
+    for &(i, j, t) in &ex.bonds {
+        let (f, b) = m.bond_entry(i as usize, j as usize).unwrap();
+        let fam = &m.bonds[f];
+        let p = fam.params(b);
+        let ty = ex.bond_types[t];
+        let vi = m.nodes.volume[i as usize];
+        match fam.kind {
+            BondKind::Fiber => {
+                fiber += 1;
+                assert_eq!(ty.k, vi * p.coef);
+                assert_eq!(ty.ecrit, p.s0);
+            }
+            BondKind::Crossover => {
+                cross += 1;
+                let l = 1.0 / p.inv_len;
+                assert!(l > p.r0, "a crossover shorter than d: L = d");
+                assert!(rel(ty.k / p.r0, vi * p.coef / l) < 1e-14);
+                assert!(rel(ty.ecrit * p.r0, p.s0 * l) < 1e-14);
+            }
+            k => panic!("unexpected bond kind {k:?}"),
+        }
+    }
+    assert!(
+        fiber > 0 && cross > 0,
+        "{fiber} fiber bonds, {cross} crossovers"
+    );
+    assert_eq!(ex.bonds.len(), m.bond_count());
+    // Contact: 7.5 c V V/δ of the fibers (one body class per family).
+    let c = m.body_micromodulus[0];
+    let (v, d) = (m.nodes.volume[0], m.body_horizon[0]);
+    let k = format!("{:e}", 1000.0 * (7.5 * c * v * v / d));
+    assert!(
+        ex.deck
+            .lines()
+            .any(|l| l == format!("pair_coeff 1 1 {k} 1e0")),
+        "{}",
+        ex.deck
+    );
+}
