@@ -15,6 +15,8 @@
 //! comparison here is relative or of dimensionless damage, so no tolerance
 //! depends on the unit of a field.
 
+pub mod bpm;
+
 use crate::error::{Error, Result};
 use crate::lammps::{compare_fields, read_dump, Comparison};
 use crate::output::write_atomic;
@@ -178,13 +180,7 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         let sim = crate::sim::Simulation::from_scene(scene)?;
         crate::lammps::export(scene, &sim, false)?.write_table(work)?;
     }
-    // A relative path must survive the change of directory below; a bare
-    // name is looked up on PATH.
-    let lmp = if lmp.components().count() > 1 {
-        std::fs::canonicalize(lmp).map_err(|e| Error::io(lmp, e))?
-    } else {
-        lmp.to_path_buf()
-    };
+    let lmp = lmp_path(lmp)?;
     let status = std::process::Command::new(&lmp)
         .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
         .current_dir(work)
@@ -204,6 +200,17 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         });
     }
     Ok(work.join("dump.lammpstrj"))
+}
+
+/// The LAMMPS executable to run in another directory: a relative path
+/// made absolute (it must survive the change of directory); a bare name
+/// is looked up on PATH.
+fn lmp_path(lmp: &Path) -> Result<PathBuf> {
+    if lmp.components().count() > 1 {
+        std::fs::canonicalize(lmp).map_err(|e| Error::io(lmp, e))
+    } else {
+        Ok(lmp.to_path_buf())
+    }
 }
 
 /// The LAMMPS cases under `root`: folders of `lammps_inputs/` with a
@@ -260,6 +267,8 @@ pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<Str
             std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
         }
     }
+    let mut names = names;
+    names.extend(bpm::update_references(root, work, lmp)?);
     Ok(names)
 }
 
@@ -272,7 +281,9 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
     for name in &names {
         version = lammps_case(root, out, name, lmp, &mut cases)?;
     }
-    // The analytical cases (wave speeds, fracture stretch, energy drift).
+    // The bpm cases (the paper's scenes, and MPI), then the analytical
+    // ones (wave speeds, fracture stretch, energy drift).
+    cases.extend(bpm::cases(root, out, lmp)?);
     cases.extend(crate::analytic::cases()?);
     let report = Report {
         cases,

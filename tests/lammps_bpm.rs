@@ -4,6 +4,8 @@
 //! fixed parts. The node-by-node runs against LAMMPS are the `bpm_*` cases
 //! of `perinet validate`.
 
+mod common;
+
 use perinet::lammps::bpm::{atom_types, bond_types, BondType};
 use perinet::lammps::export_bpm;
 use perinet::model::BondKind;
@@ -47,6 +49,20 @@ velocity_to = [0.5, 0, 0]
 "#
     );
     Scene::from_toml_str(&text, "bpm_block", &[]).expect("scene")
+}
+
+/// Test 1's membrane with 8 + 8 fibers, the bpm rule and the bonds'
+/// fixed step, with `extra` overrides.
+fn small_membrane(extra: &[&str]) -> Scene {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let base = [
+        "run.break_rule=\"bpm\"",
+        "run.adaptive_dt=false",
+        "families.0.count=8",
+        "families.1.count=8",
+    ];
+    let sets: Vec<String> = base.iter().chain(extra).map(|s| s.to_string()).collect();
+    Scene::from_file(&root.join("scenes/test1_stretch.toml"), &sets).unwrap()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -134,17 +150,7 @@ fn other_break_rules_are_listed() {
 /// is one harmonic/cut per atom-type pair with k = 7.5 c V V/δ.
 #[test]
 fn membrane_crossovers_follow_the_short_crossover_rule() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sets: Vec<String> = [
-        "run.break_rule=\"bpm\"",
-        "run.adaptive_dt=false",
-        "families.0.count=8",
-        "families.1.count=8",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let sc = Scene::from_file(&root.join("scenes/test1_stretch.toml"), &sets).unwrap();
+    let sc = small_membrane(&[]);
     let sim = Simulation::from_scene(&sc).unwrap();
     let m = sim.model();
     let ex = export_bpm(&sc, &sim, false).unwrap();
@@ -187,4 +193,112 @@ fn membrane_crossovers_follow_the_short_crossover_rule() {
         "{}",
         ex.deck
     );
+}
+
+/// Every committed bpm deck (`lammps_inputs/bpm_*/in.lammps`) is what the
+/// exporter writes from its scene today.
+#[test]
+fn committed_bpm_decks_are_current() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let names = perinet::validate::bpm::case_names(root).unwrap();
+    assert!(names.len() >= 4, "{names:?}");
+    for name in names {
+        let dir = root.join("lammps_inputs").join(&name);
+        let sc = Scene::from_file(&dir.join("scene.toml"), &[]).unwrap();
+        let sim = Simulation::from_scene(&sc).unwrap();
+        let deck = export_bpm(&sc, &sim, false).unwrap().deck;
+        let committed = std::fs::read_to_string(dir.join("in.lammps")).unwrap();
+        assert!(
+            deck == committed,
+            "{name}: the committed deck is stale (bash validation/run.sh --update-references)"
+        );
+    }
+}
+
+/// Runs `sc` in perinet and its bpm deck in LAMMPS (after `edit` changes
+/// the bond coefficients) under `dir`, and compares the dumps.
+fn live(
+    lmp: &std::path::Path,
+    sc: &Scene,
+    dir: &std::path::Path,
+    edit: impl Fn(&str) -> String,
+) -> perinet::validate::bpm::BpmComparison {
+    use perinet::validate::bpm::{compare_dumps, run_lammps};
+    let sim = Simulation::from_scene(sc).unwrap();
+    let ex = export_bpm(sc, &sim, false).unwrap();
+    run_lammps(lmp, &ex.deck, sc, &dir.join("lmp"), 1).unwrap();
+    let coeffs = dir.join("lmp").join(perinet::lammps::bpm::BPM_COEFFS);
+    let text = std::fs::read_to_string(&coeffs).unwrap();
+    if edit(&text) != text {
+        std::fs::write(&coeffs, edit(&text)).unwrap();
+        let status = std::process::Command::new(std::fs::canonicalize(lmp).unwrap())
+            .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
+            .current_dir(dir.join("lmp"))
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+    let opts = perinet::run::RunOptions {
+        out: dir.join("p"),
+        quiet: true,
+        force: true,
+        ..Default::default()
+    };
+    perinet::run::run(sc, &opts).unwrap();
+    let theirs = perinet::lammps::read_dump(&dir.join("lmp/dump.lammpstrj")).unwrap();
+    let ours = perinet::lammps::read_dump(&dir.join("p/dump.lammpstrj")).unwrap();
+    compare_dumps(&theirs, &ours, ["LAMMPS", "perinet"])
+}
+
+/// Scales the first number after `bond_coeff T ` (k) or the second
+/// (ecrit) of type `ty` by `f`.
+fn scale_coeff(text: &str, ty: usize, which: usize, f: f64) -> String {
+    let head = format!("bond_coeff {ty} ");
+    text.lines()
+        .map(|l| match l.strip_prefix(&head) {
+            Some(rest) => {
+                let mut v: Vec<String> = rest.split(' ').map(String::from).collect();
+                v[which] = format!("{:e}", v[which].parse::<f64>().unwrap() * f);
+                format!("{head}{}", v.join(" "))
+            }
+            None => l.to_string(),
+        })
+        .map(|l| l + "\n")
+        .collect()
+}
+
+/// The comparison of the bpm cases can fail: on a small membrane (8 + 8
+/// fibers, 60 steps) perinet and LAMMPS agree to 1e-9, but not once the
+/// fibers' bond type has k off by 1e-6; two nodes that break at step ~30
+/// agree on every node's intact bonds, but not once ecrit is off by 1e-2.
+#[test]
+fn a_perturbed_lammps_run_fails_the_comparison() {
+    let Some(lmp) = common::lmp() else { return };
+    let tmp = std::env::temp_dir().join(format!("perinet_bpm_live_{}", std::process::id()));
+    let sc = small_membrane(&[
+        "run.dt_ns=1.39e-3",
+        "run.duration_ns=0.0834",
+        "run.dump_every=10",
+        "run.frames_ns=[]",
+    ]);
+    let same = live(&lmp, &sc, &tmp.join("a"), |t| t.to_string());
+    assert!(same.passed(1e-9), "unperturbed: {same:?}");
+    let off = live(&lmp, &sc, &tmp.join("b"), |t| {
+        scale_coeff(t, 1, 0, 1.0 + 1e-6)
+    });
+    assert!(
+        !off.passed(1e-9) && off.value() > 1e-9,
+        "k off by 1e-6: {off:?}"
+    );
+    let mut two = block(2, 1.5, true);
+    two.run.steps = Some(40);
+    two.run.dump_every = 1;
+    let same = live(&lmp, &two, &tmp.join("c"), |t| t.to_string());
+    assert!(same.passed(1e-9), "two nodes: {same:?}");
+    let late = live(&lmp, &two, &tmp.join("d"), |t| scale_coeff(t, 1, 1, 1.01));
+    assert!(
+        late.nbond_mismatch > 0 && !late.passed(1e-9),
+        "ecrit off: {late:?}"
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
 }

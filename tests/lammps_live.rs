@@ -7,30 +7,11 @@
 //! test says so and passes, except under CI (`CI=true`), where a missing
 //! LAMMPS fails it.
 
+mod common;
+
+use common::lmp;
 use perinet::scene::Scene;
 use perinet::units::{from_nano, lammps_temperature_k, to_nano, Quantity};
-use std::path::{Path, PathBuf};
-
-/// The LAMMPS executable, or None (then the caller skips) outside CI.
-fn lmp() -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let found = match std::env::var_os("PERINET_LMP") {
-        Some(p) => {
-            let p = PathBuf::from(p);
-            assert!(p.is_file(), "PERINET_LMP = {} is not a file", p.display());
-            Some(p)
-        }
-        None => Some(root.join(".venv-lammps/bin/lmp")).filter(|p| p.is_file()),
-    };
-    if found.is_none() {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "CI=true but no LAMMPS: set PERINET_LMP (.ci/run does, from validation/lammps.sh)"
-        );
-        eprintln!("LAMMPS not found (PERINET_LMP unset, no .venv-lammps/bin/lmp): skipped");
-    }
-    found
-}
 
 /// A free 5×4×3 PMB block at 1 nm spacing (node volume 1 nm³), 1200 kg/m³,
 /// with a velocity field that varies along x (so it vibrates and its

@@ -2,6 +2,8 @@
 //! file that needs them declares `mod common;`).
 #![allow(dead_code)]
 
+use std::path::{Path, PathBuf};
+
 /// Young's modulus of the test chains, GPa.
 pub const E_GPA: f64 = 2.0;
 /// Density of the test chains, kg/m³, as the scenes give it.
@@ -169,3 +171,24 @@ to_nm = 3.0
 velocity_from = [0.0, 0.0, 0.0]
 velocity_to = [1.0, 0.0, 0.0]
 "#;
+
+/// The LAMMPS executable, or None (then the caller skips) outside CI.
+pub fn lmp() -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let found = match std::env::var_os("PERINET_LMP") {
+        Some(p) => {
+            let p = PathBuf::from(p);
+            assert!(p.is_file(), "PERINET_LMP = {} is not a file", p.display());
+            Some(p)
+        }
+        None => Some(root.join(".venv-lammps/bin/lmp")).filter(|p| p.is_file()),
+    };
+    if found.is_none() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but no LAMMPS: set PERINET_LMP (.ci/run does, from validation/lammps.sh)"
+        );
+        eprintln!("LAMMPS not found (PERINET_LMP unset, no .venv-lammps/bin/lmp): skipped");
+    }
+    found
+}

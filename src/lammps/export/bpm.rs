@@ -341,18 +341,10 @@ fn data_file(
         let _ = writeln!(d, "{t} 1.0");
     }
     let _ = writeln!(d, "\nAtoms # bond\n");
-    for i in 0..n {
+    for (i, ty) in atom_types.iter().enumerate() {
         let p = m.nodes.position[i];
         let mol = m.nodes.body[i] + 1;
-        let _ = writeln!(
-            d,
-            "{} {mol} {} {:e} {:e} {:e}",
-            i + 1,
-            atom_types[i],
-            p.x,
-            p.y,
-            p.z
-        );
+        let _ = writeln!(d, "{} {mol} {ty} {:e} {:e} {:e}", i + 1, p.x, p.y, p.z);
     }
     let _ = writeln!(d, "\nVelocities\n");
     for (i, v) in sim.state().vel.iter().enumerate() {
@@ -383,25 +375,22 @@ struct Pairs {
     cutoff: f64,
 }
 
-/// Contact (`harmonic/cut`) and van der Waals (`table`) per atom-type
-/// pair, `hybrid/overlay` when both are on, `zero` when neither is.
-fn pair_section(scene: &Scene, m: &Model, first: &[usize]) -> Pairs {
-    let contact = scene.contact.as_ref().filter(|c| c.enabled);
-    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
-    let nt = first.len();
-    let type_pairs: Vec<(usize, usize)> = (1..=nt)
-        .flat_map(|a| (a..=nt).map(move |b| (a, b)))
-        .collect();
-    let mut contact_lines = Vec::new();
-    let mut cutoff: f64 = 0.0;
-    if let Some(c) = contact {
-        for &(a, b) in &type_pairs {
+/// harmonic/cut's `pair_coeff` arguments (type a, type b, "k rc") for the
+/// fiber contact of every atom-type pair: src/forces/contact.rs takes
+/// c_ij and δ_ij as the bodies' means, and its energy 7.5 c_ij V_i V_j
+/// (d − r)²/δ_ij is harmonic/cut's k (rc − r)² with rc = d.
+fn contact_coeffs(
+    range: f64,
+    m: &Model,
+    first: &[usize],
+    type_pairs: &[(usize, usize)],
+) -> Vec<(usize, usize, String)> {
+    let cb = |n: usize| m.body_micromodulus[m.nodes.body[n] as usize];
+    let hb = |n: usize| m.body_horizon[m.nodes.body[n] as usize];
+    type_pairs
+        .iter()
+        .map(|&(a, b)| {
             let (i, j) = (first[a - 1], first[b - 1]);
-            let cb = |n: usize| m.body_micromodulus[m.nodes.body[n] as usize];
-            let hb = |n: usize| m.body_horizon[m.nodes.body[n] as usize];
-            // src/forces/contact.rs: c_ij and δ_ij are the bodies' means;
-            // energy 7.5 c_ij V_i V_j (d − r)²/δ_ij is harmonic/cut's
-            // k (rc − r)².
             let (cij, dlt) = (0.5 * (cb(i) + cb(j)), 0.5 * (hb(i) + hb(j)));
             let k = if cij == 0.0 || dlt == 0.0 {
                 0.0
@@ -410,62 +399,89 @@ fn pair_section(scene: &Scene, m: &Model, first: &[usize]) -> Pairs {
             };
             // k is a force per length: mass to the first power (×1000).
             let k = to_nano(Quantity::Force, k);
-            contact_lines.push((a, b, format!("{k:e} {:e}", c.range_nm)));
+            (a, b, format!("{k:e} {range:e}"))
+        })
+        .collect()
+}
+
+/// The capped van der Waals of every atom-type pair as `pair_style
+/// table`: (points, the table file, `pair_coeff` arguments, the largest
+/// cutoff).
+fn lj_coeffs(
+    v: &crate::scene::VdwSpec,
+    m: &Model,
+    first: &[usize],
+    type_pairs: &[(usize, usize)],
+) -> (usize, String, Vec<(usize, usize, String)>, f64) {
+    let term = crate::forces::VdwForce::new(v, m);
+    let lj: Vec<LjPair> = type_pairs
+        .iter()
+        .map(|&(a, b)| {
+            let (eps, sigma, rc) = term.pair_params(first[a - 1], first[b - 1], m);
+            LjPair {
+                a,
+                b,
+                eps,
+                sigma,
+                rc,
+            }
+        })
+        .collect();
+    let (points, file) = vdw_table_per(v, &lj, 1.0, "per node pair; units nano (zJ, pN)");
+    let coeffs = lj
+        .iter()
+        .map(|p| {
+            (
+                p.a,
+                p.b,
+                format!("vdw.table VDW_{}_{} {:e}", p.a, p.b, p.rc),
+            )
+        })
+        .collect();
+    let cut = lj.iter().map(|p| p.rc).fold(0.0, f64::max);
+    (points, file, coeffs, cut)
+}
+
+/// Contact (`harmonic/cut`) and van der Waals (`table`) per atom-type
+/// pair, `hybrid/overlay` when both are on, `zero` when neither is.
+fn pair_section(scene: &Scene, m: &Model, first: &[usize]) -> Pairs {
+    let nt = first.len();
+    let type_pairs: Vec<(usize, usize)> = (1..=nt)
+        .flat_map(|a| (a..=nt).map(move |b| (a, b)))
+        .collect();
+    let mut cutoff: f64 = 0.0;
+    let contact = match scene.contact.as_ref().filter(|c| c.enabled) {
+        Some(c) => {
+            cutoff = c.range_nm;
+            contact_coeffs(c.range_nm, m, first, &type_pairs)
         }
-        cutoff = cutoff.max(c.range_nm);
-    }
-    let mut table = None;
-    let mut lj_lines = Vec::new();
-    let mut points = 0;
-    if let Some(v) = vdw {
-        let term = crate::forces::VdwForce::new(v, m);
-        let lj: Vec<LjPair> = type_pairs
-            .iter()
-            .map(|&(a, b)| {
-                let (eps, sigma, rc) = term.pair_params(first[a - 1], first[b - 1], m);
-                LjPair {
-                    a,
-                    b,
-                    eps,
-                    sigma,
-                    rc,
-                }
-            })
-            .collect();
-        let (n, file) = vdw_table_per(v, &lj, 1.0, "per node pair; units nano (zJ, pN)");
-        points = n;
-        for &LjPair { a, b, rc, .. } in &lj {
-            lj_lines.push((a, b, format!("vdw.table VDW_{a}_{b} {rc:e}")));
-            cutoff = cutoff.max(rc);
-        }
-        table = Some(file);
+        None => Vec::new(),
+    };
+    let (mut table, mut lj, mut points) = (None, Vec::new(), 0);
+    if let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) {
+        let (n, file, coeffs, cut) = lj_coeffs(v, m, first, &type_pairs);
+        (points, table, lj) = (n, Some(file), coeffs);
+        cutoff = cutoff.max(cut);
     }
     let mut lines = String::new();
-    match (contact_lines.is_empty(), lj_lines.is_empty()) {
-        (true, true) => {
-            let _ = writeln!(lines, "pair_style zero {:e}\npair_coeff * *", SKIN_NM);
+    let style = match (contact.is_empty(), lj.is_empty()) {
+        (true, true) => format!("zero {SKIN_NM:e}\npair_coeff * *"),
+        (false, true) => "harmonic/cut".to_string(),
+        (true, false) => format!("table linear {points}"),
+        (false, false) => format!("hybrid/overlay harmonic/cut table linear {points}"),
+    };
+    let _ = writeln!(lines, "pair_style {style}");
+    let hybrid = !contact.is_empty() && !lj.is_empty();
+    for (k, (a, b, args)) in contact.iter().enumerate() {
+        let sub = if hybrid { "harmonic/cut " } else { "" };
+        let _ = writeln!(lines, "pair_coeff {a} {b} {sub}{args}");
+        if let Some((a, b, args)) = lj.get(k).filter(|_| hybrid) {
+            let _ = writeln!(lines, "pair_coeff {a} {b} table {args}");
         }
-        (false, true) => {
-            let _ = writeln!(lines, "pair_style harmonic/cut");
-            for (a, b, l) in &contact_lines {
-                let _ = writeln!(lines, "pair_coeff {a} {b} {l}");
-            }
-        }
-        (true, false) => {
-            let _ = writeln!(lines, "pair_style table linear {points}");
-            for (a, b, l) in &lj_lines {
-                let _ = writeln!(lines, "pair_coeff {a} {b} {l}");
-            }
-        }
-        (false, false) => {
-            let _ = writeln!(
-                lines,
-                "pair_style hybrid/overlay harmonic/cut table linear {points}"
-            );
-            for (c, l) in contact_lines.iter().zip(&lj_lines) {
-                let _ = writeln!(lines, "pair_coeff {} {} harmonic/cut {}", c.0, c.1, c.2);
-                let _ = writeln!(lines, "pair_coeff {} {} table {}", l.0, l.1, l.2);
-            }
+    }
+    if contact.is_empty() {
+        for (a, b, args) in &lj {
+            let _ = writeln!(lines, "pair_coeff {a} {b} {args}");
         }
     }
     Pairs {
@@ -522,7 +538,8 @@ fn deck(
     let _ = writeln!(d, "fix prop all property/atom rmass d_vol");
     let _ = writeln!(d, "read_data {BPM_DATA} fix prop NULL Volumes");
     let _ = writeln!(d, "bond_style bpm/spring normalize yes smooth no");
-    let _ = writeln!(d, "include {BPM_COEFFS}");
+    // Not echoed into the log: one line per bond type.
+    let _ = writeln!(d, "echo none\ninclude {BPM_COEFFS}\necho log");
     d.push_str(&pairs.lines);
     let _ = writeln!(
         d,
