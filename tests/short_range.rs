@@ -376,6 +376,62 @@ fn contact_force_is_minus_the_energy_derivative_across_its_range() {
     }
 }
 
+/// `n` points drawn uniformly in the cube [0, edge)³ (x, y, z in turn).
+fn random_points(rng: &mut ChaCha8Rng, n: usize, edge: f64) -> Vec<Vec3> {
+    (0..n)
+        .map(|_| {
+            Vec3::new(
+                rng.random_range(0.0..edge),
+                rng.random_range(0.0..edge),
+                rng.random_range(0.0..edge),
+            )
+        })
+        .collect()
+}
+
+/// The hand sum of the contact force density on node `i` of the cluster
+/// of [`contact_acts_only_in_range_is_repulsive_and_conserves_momentum`]
+/// at `pos`: (force density, the sum of the pair magnitudes, the pairs in
+/// range).
+fn cluster_contact_hand(
+    form: ContactForm,
+    model: &Model,
+    pos: &[Vec3],
+    i: usize,
+) -> (Vec3, f64, usize) {
+    let x0 = &model.nodes.position;
+    let vol = &model.nodes.volume;
+    let body = &model.nodes.body;
+    let c = |i: usize| model.body_micromodulus[body[i] as usize];
+    let dl = |i: usize| model.body_horizon[body[i] as usize];
+    let lc = |i: usize| if i < 24 { 1.0 } else { 2.0 };
+    let (mut want, mut scale, mut active) = (Vec3::zeros(), 0.0, 0);
+    for j in 0..pos.len() {
+        if j == i {
+            continue;
+        }
+        let d_ij = match form {
+            ContactForm::Fiber => {
+                if body[i] == body[j] {
+                    continue;
+                }
+                1.0
+            }
+            ContactForm::Lammps => (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc(i) + lc(j))),
+        };
+        let d = pos[j] - pos[i];
+        let r = d.norm();
+        if r >= d_ij {
+            continue;
+        }
+        let mag = 15.0 * 0.5 * (c(i) + c(j)) * vol[j] * (d_ij - r) / (0.5 * (dl(i) + dl(j)));
+        want -= d / r * mag;
+        scale += mag;
+        active += 1;
+    }
+    (want, scale, active)
+}
+
 #[test]
 fn contact_acts_only_in_range_is_repulsive_and_conserves_momentum() {
     // A random cluster: 8 fibers of 3 nodes (d = 1, Δx = 1) and 8 of 2
@@ -399,59 +455,19 @@ fn contact_acts_only_in_range_is_repulsive_and_conserves_momentum() {
     let n = model.len();
     assert_eq!(n, 8 * 3 + 8 * 2);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let x0 = &model.nodes.position;
     let vol = &model.nodes.volume;
-    let body = &model.nodes.body;
-    let c = |i: usize| model.body_micromodulus[body[i] as usize];
-    let dl = |i: usize| model.body_horizon[body[i] as usize];
-    let lc = |i: usize| if i < 24 { 1.0 } else { 2.0 };
     for form in [ContactForm::Fiber, ContactForm::Lammps] {
         let mut term = ContactForce::new(&contact_spec(form, 1.0, None), &model);
         for trial in 0..5 {
-            let pos: Vec<Vec3> = (0..n)
-                .map(|_| {
-                    Vec3::new(
-                        rng.random_range(0.0..2.5),
-                        rng.random_range(0.0..2.5),
-                        rng.random_range(0.0..2.5),
-                    )
-                })
-                .collect();
+            let pos = random_points(&mut rng, n, 2.5);
             let (f, _) = eval(&mut term, &model, &pos);
             let mut active = 0;
-            for i in 0..n {
-                let mut want = Vec3::zeros();
-                let mut scale = 0.0;
-                for j in 0..n {
-                    if j == i {
-                        continue;
-                    }
-                    let d_ij = match form {
-                        ContactForm::Fiber => {
-                            if body[i] == body[j] {
-                                continue;
-                            }
-                            1.0
-                        }
-                        ContactForm::Lammps => {
-                            (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (lc(i) + lc(j)))
-                        }
-                    };
-                    let d = pos[j] - pos[i];
-                    let r = d.norm();
-                    if r >= d_ij {
-                        continue;
-                    }
-                    let mag =
-                        15.0 * 0.5 * (c(i) + c(j)) * vol[j] * (d_ij - r) / (0.5 * (dl(i) + dl(j)));
-                    want -= d / r * mag;
-                    scale += mag;
-                    active += 1;
-                }
+            for (i, fi) in f.iter().enumerate() {
+                let (want, scale, pairs) = cluster_contact_hand(form, &model, &pos, i);
+                active += pairs;
                 assert!(
-                    (f[i] - want).norm() <= 1e-12 * scale + 1e-300,
-                    "{form:?} trial {trial} node {i}: {:?} vs hand {want:?}",
-                    f[i]
+                    (fi - want).norm() <= 1e-12 * scale + 1e-300,
+                    "{form:?} trial {trial} node {i}: {fi:?} vs hand {want:?}"
                 );
             }
             assert!(
@@ -937,15 +953,7 @@ fn vdw_conserves_momentum_in_a_random_cluster() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let vol = &model.nodes.volume;
     for _ in 0..5 {
-        let pos: Vec<Vec3> = (0..model.len())
-            .map(|_| {
-                Vec3::new(
-                    rng.random_range(0.0..3.0),
-                    rng.random_range(0.0..3.0),
-                    rng.random_range(0.0..3.0),
-                )
-            })
-            .collect();
+        let pos = random_points(&mut rng, model.len(), 3.0);
         let (f, _) = eval(&mut term, &model, &pos);
         let mom: Vec3 = (0..model.len()).map(|i| f[i] * vol[i]).sum();
         let abs: f64 = (0..model.len()).map(|i| (f[i] * vol[i]).norm()).sum();
@@ -1377,6 +1385,60 @@ fn vdw_forces(sim: &mut Simulation) -> (Vec<Vec3>, Vec<f64>) {
     eval(term.as_mut(), model, &state.pos)
 }
 
+/// Puts fiber B (nodes 10..20) at A + gap·ŷ, every node at rest, and
+/// re-evaluates the forces.
+fn place_b_at(sim: &mut Simulation, gap: f64) {
+    for i in 0..10 {
+        let p = sim.state().pos[i] + Vec3::new(0.0, gap, 0.0);
+        sim.positions_mut()[10 + i] = p;
+    }
+    sim.velocities_mut()
+        .iter_mut()
+        .for_each(|v| *v = Vec3::zeros());
+    reevaluate_forces(sim);
+}
+
+/// Pair-list builds of the vdW term so far.
+fn vdw_list_builds(sim: &Simulation) -> u64 {
+    sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()]
+}
+
+/// The vdW pair of [`vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond`]
+/// pulled apart, at rest, just beyond the cutoff `rc` and far beyond it:
+/// the vdW force and energy are exactly zero, and moving the fiber rebuilt
+/// the list.
+fn nothing_beyond_the_cutoff(sim: &mut Simulation, rc: f64) {
+    // Pulled apart, at rest, just beyond the cutoff (r_c + 0.05: still in
+    // the Verlet list, whose reach is r_c + skin = r_c + 0.3) and far
+    // beyond it: the vdW force and energy are exactly zero.
+    let builds_before = vdw_list_builds(sim);
+    for gap in [rc + 0.05, rc + 1.0] {
+        place_b_at(sim, gap);
+        let (f, w) = vdw_forces(sim);
+        assert_nothing(&f, &w, &format!("vdW beyond the cutoff (gap {gap})"));
+        let s = separation(sim);
+        for _ in 0..5 {
+            sim.step(false).unwrap();
+            let (f, _) = vdw_forces(sim);
+            assert!(f.iter().all(|x| *x == Vec3::zeros()));
+        }
+        // Both fibers have the same shape (B is A moved by gap·ŷ), so the
+        // bond forces are the same on both and the separation of their
+        // means stays put up to rounding.
+        assert!(
+            (separation(sim) - s).abs() < 1e-12,
+            "no attraction beyond the cutoff: {} → {}",
+            s,
+            separation(sim)
+        );
+    }
+    let builds_after = vdw_list_builds(sim);
+    assert!(
+        builds_after >= builds_before + 2,
+        "moving the fiber rebuilt the list"
+    );
+}
+
 #[test]
 fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
     // Force on an interior node of B from A (σ = 0.8909 nm, ε = A V²/(4π²σ⁶)
@@ -1421,54 +1483,11 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
         s0 - prev
     );
 
-    // Pulled apart, at rest, just beyond the cutoff (r_c + 0.05: still in
-    // the Verlet list, whose reach is r_c + skin = r_c + 0.3) and far
-    // beyond it: the vdW force and energy are exactly zero.
-    let builds_before =
-        sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()];
-    for gap in [rc + 0.05, rc + 1.0] {
-        for i in 0..10 {
-            let p = sim.state().pos[i] + Vec3::new(0.0, gap, 0.0);
-            sim.positions_mut()[10 + i] = p;
-        }
-        sim.velocities_mut()
-            .iter_mut()
-            .for_each(|v| *v = Vec3::zeros());
-        reevaluate_forces(&mut sim);
-        let (f, w) = vdw_forces(&mut sim);
-        assert_nothing(&f, &w, &format!("vdW beyond the cutoff (gap {gap})"));
-        let s = separation(&sim);
-        for _ in 0..5 {
-            sim.step(false).unwrap();
-            let (f, _) = vdw_forces(&mut sim);
-            assert!(f.iter().all(|x| *x == Vec3::zeros()));
-        }
-        // Both fibers have the same shape (B is A moved by gap·ŷ), so the
-        // bond forces are the same on both and the separation of their
-        // means stays put up to rounding.
-        assert!(
-            (separation(&sim) - s).abs() < 1e-12,
-            "no attraction beyond the cutoff: {} → {}",
-            s,
-            separation(&sim)
-        );
-    }
-    let builds_after =
-        sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()];
-    assert!(
-        builds_after >= builds_before + 2,
-        "moving the fiber rebuilt the list"
-    );
+    // Pulled apart, at rest, just beyond the cutoff and far beyond it.
+    nothing_beyond_the_cutoff(&mut sim, rc);
 
     // Brought back to 1.5 nm: attraction again.
-    for i in 0..10 {
-        let p = sim.state().pos[i] + Vec3::new(0.0, 1.5, 0.0);
-        sim.positions_mut()[10 + i] = p;
-    }
-    sim.velocities_mut()
-        .iter_mut()
-        .for_each(|v| *v = Vec3::zeros());
-    reevaluate_forces(&mut sim);
+    place_b_at(&mut sim, 1.5);
     let (f, _) = vdw_forces(&mut sim);
     for i in 0..10 {
         assert!(f[i].y > 0.0 && f[10 + i].y < 0.0, "attracted again");

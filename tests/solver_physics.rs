@@ -464,6 +464,37 @@ fn static_tension_of_a_straight_fiber_gives_youngs_modulus() {
     }
 }
 
+/// The bond sums of [`block_under_uniaxial_strain_effective_modulus`] over
+/// the bonds ξ = Δx(a, b, c), a > 0, |ξ| ≤ 3Δx of an n³ block strained by
+/// ε along x: (Σ a cos³θ, the exact weights a·s·(a(1+ε)/r)/ε times the
+/// block's share (n − |b|)(n − |c|)/n², the exact weights alone).
+fn uniaxial_strain_sums(n: usize, eps: f64) -> (f64, f64, f64) {
+    let (mut bulk, mut block, mut bulk_exact) = (0.0, 0.0, 0.0);
+    for a in 1i64..=3 {
+        for b in -3i64..=3 {
+            for cc in -3i64..=3 {
+                let r2 = a * a + b * b + cc * cc;
+                if r2 > 9 {
+                    continue;
+                }
+                let l0 = (r2 as f64).sqrt();
+                let cos = a as f64 / l0;
+                // Linearised weight a·cos³θ (bulk, reported) and the exact
+                // one of the strained bond, a·s·(a(1+ε)/r)/ε (checked to
+                // 1e-9; the two differ by O(ε)).
+                bulk += a as f64 * cos.powi(3);
+                let ax = a as f64 * (1.0 + eps);
+                let r = (ax * ax + (b * b + cc * cc) as f64).sqrt();
+                let s = (r - l0) / l0;
+                let w = a as f64 * s * (ax / r) / eps;
+                block += w * ((n as i64 - b.abs()) * (n as i64 - cc.abs())) as f64 / (n * n) as f64;
+                bulk_exact += w;
+            }
+        }
+    }
+    (bulk, block, bulk_exact)
+}
+
 #[test]
 fn block_under_uniaxial_strain_effective_modulus() {
     // A simple-cubic block N³ (Δx = 1, δ = 3Δx, c = 12E/(πδ⁴)) under
@@ -489,29 +520,7 @@ fn block_under_uniaxial_strain_effective_modulus() {
     let c = model.body_micromodulus[0];
     assert!(rel(c, micromodulus_3d(E, 3.0)) < 1e-15);
     assert!(rel(c, 12.0 * E / (PI * 81.0)) < 1e-12);
-    let (mut bulk, mut block, mut bulk_exact) = (0.0, 0.0, 0.0);
-    for a in 1i64..=3 {
-        for b in -3i64..=3 {
-            for cc in -3i64..=3 {
-                let r2 = a * a + b * b + cc * cc;
-                if r2 > 9 {
-                    continue;
-                }
-                let l0 = (r2 as f64).sqrt();
-                let cos = a as f64 / l0;
-                // Linearised weight a·cos³θ (bulk, reported) and the exact
-                // one of the strained bond, a·s·(a(1+ε)/r)/ε (checked to
-                // 1e-9; the two differ by O(ε)).
-                bulk += a as f64 * cos.powi(3);
-                let ax = a as f64 * (1.0 + eps);
-                let r = (ax * ax + (b * b + cc * cc) as f64).sqrt();
-                let s = (r - l0) / l0;
-                let w = a as f64 * s * (ax / r) / eps;
-                block += w * ((n as i64 - b.abs()) * (n as i64 - cc.abs())) as f64 / (n * n) as f64;
-                bulk_exact += w;
-            }
-        }
-    }
+    let (bulk, block, bulk_exact) = uniaxial_strain_sums(n, eps);
     let m_bulk = c * bulk;
     let m_block = c * block;
     let x = &model.nodes.position;
