@@ -1136,6 +1136,20 @@ struct Coincident {
     contact_end: f64,
 }
 
+impl Coincident {
+    /// The total energy kept within velocity Verlet's bound for the
+    /// stiffest mode ω (/ns) at dt = 1e-5 ns: |E_end − E0| ≤ ½(ω dt)² E0.
+    fn assert_energy_within_verlet_bound(&self, omega: f64) {
+        let bound = 0.5 * (omega * 1e-5).powi(2);
+        assert!(
+            (self.e_end - self.e0).abs() <= bound * self.e0,
+            "{} → {}",
+            self.e0,
+            self.e_end
+        );
+    }
+}
+
 /// Two fibers of 8 nodes (d = 1, Δx = 1) grown from one seed box of edges
 /// `seed_box`, contact fiber form R = 1, dt = 1e-5 ns.
 fn coincident(seed_box: [f64; 3]) -> SceneBuilder {
@@ -1234,13 +1248,7 @@ fn coincident_fibers_separate_without_nan_and_with_small_strain() {
         c.w0
     );
     // Energy: the bound of the bounce test, (ωh)²/2 with ω = 1826 /ns.
-    let bound = 0.5 * (1826.0f64 * 1e-5).powi(2);
-    assert!(
-        (c.e_end - c.e0).abs() <= bound * c.e0,
-        "{} → {}",
-        c.e0,
-        c.e_end
-    );
+    c.assert_energy_within_verlet_bound(1826.0);
 }
 
 #[test]
@@ -1262,13 +1270,7 @@ fn coincident_fibers_from_a_cubic_seed_box_separate_without_nan() {
     assert!(c.gap0 < 2e-6);
     assert!(c.min_sep > 1.0, "every node is out of contact range");
     assert!(c.max_strain < c.w0);
-    let bound = 0.5 * (2582.0f64 * 1e-5).powi(2);
-    assert!(
-        (c.e_end - c.e0).abs() <= bound * c.e0,
-        "{} → {}",
-        c.e0,
-        c.e_end
-    );
+    c.assert_energy_within_verlet_bound(2582.0);
 }
 
 #[test]
