@@ -6,7 +6,9 @@
 //! length of a JSON header ([`CheckpointMeta`]), the header, then f64
 //! arrays pos, vel, force (3n each), reactions (3k), one byte per bond
 //! entry per family (broken flags), then per family the separation history
-//! (u64 bits of an f64 per entry, for families that track it), per
+//! (u64 bits of an f64 per entry, for families that track it), the α
+//! rule's per-node critical stretch (u64 bits of an f64 per node, when
+//! `bonds.critical_stretch_alpha` ≠ 0), per
 //! neighbour list its build count, length and build positions, and last a
 //! u64 FNV-1a 64 checksum of every byte before it. The reader checks the
 //! checksum before it reads anything else, and every length against the
@@ -154,6 +156,9 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
         for s in f.separation_bits() {
             buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
         }
+    }
+    for s in sim.model().stretch_limits.bits() {
+        buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
     }
     for l in sim.pair_lists() {
         buf.extend_from_slice(&l.builds.to_le_bytes());
@@ -306,6 +311,9 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         for s in f.separation_bits() {
             s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
         }
+    }
+    for s in sim.model().stretch_limits.bits() {
+        s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
     }
     // The lists as they were last built, so that the resumed run rebuilds
     // them (and changes an adaptive step) at the same steps.

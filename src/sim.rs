@@ -897,9 +897,12 @@ impl Simulation {
     pub fn refresh_energies(&mut self) -> Energies {
         let force = self.state.force.clone();
         let reactions = self.reactions.clone();
+        // The α rule's limits are those of the last step, not this look.
+        let limits = self.model.stretch_limits.values();
         self.evaluate_forces(false, true);
         self.state.force = force;
         self.reactions = reactions;
+        self.model.stretch_limits.store(&limits);
         self.energies()
     }
 

@@ -7,6 +7,7 @@
 //! threads.
 
 mod bond;
+mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
 mod bond_kernel;
@@ -14,6 +15,7 @@ mod contact;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
+pub use bond_alpha::AlphaBondForce;
 pub use contact::{ContactForce, ContactParams};
 pub use vdw::{VdwForce, VdwPairParams, VdwParams};
 

@@ -7,8 +7,10 @@
 
 pub mod bonds;
 pub mod calibrate;
+pub mod stretch;
 
 pub use bonds::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
+pub use stretch::StretchLimits;
 
 use crate::error::{Error, Result};
 use crate::network::{self, Body, Group, Network, Nodes};
@@ -31,6 +33,9 @@ pub struct Model {
     pub body_micromodulus: Vec<f64>,
     /// Horizon of each body, nm.
     pub body_horizon: Vec<f64>,
+    /// Per-node critical stretch of LAMMPS's α rule (empty unless
+    /// [`Model::use_stretch_limits`] turned it on).
+    pub stretch_limits: StretchLimits,
 }
 
 /// Checks that every family covers the model's `n` nodes. What the
@@ -92,6 +97,7 @@ impl Model {
             bonds: formed.families,
             body_micromodulus: formed.body_micromodulus,
             body_horizon: formed.body_horizon,
+            stretch_limits: StretchLimits::default(),
         })
     }
 
@@ -208,6 +214,14 @@ impl Model {
                 .ok()
                 .map(|k| (fi, r.start + k))
         })
+    }
+
+    /// Keeps a per-node critical stretch for LAMMPS's α rule, every node
+    /// starting at [`StretchLimits::UNSET`] (idempotent).
+    pub fn use_stretch_limits(&mut self) {
+        if self.stretch_limits.len() != self.len() {
+            self.stretch_limits = StretchLimits::unset(self.len());
+        }
     }
 
     /// Keeps, per bond entry, the largest distance since the bond broke

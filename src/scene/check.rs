@@ -511,7 +511,15 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
         "bonds.interface_stretch_factor".into(),
         b.interface_stretch_factor,
         why,
-    )
+    )?;
+    if !b.critical_stretch_alpha.is_finite() {
+        return Err(Error::invalid(
+            "bonds.critical_stretch_alpha",
+            b.critical_stretch_alpha,
+            "must be finite",
+        ));
+    }
+    Ok(())
 }
 
 fn check_run(r: &RunSpec) -> Result<()> {

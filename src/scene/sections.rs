@@ -40,6 +40,19 @@ pub struct BondsSpec {
     /// (ν = (δ + lc/2 − r0)/lc for |r0 − δ| ≤ lc/2; blocks only).
     #[serde(default)]
     pub partial_volume: bool,
+    /// α of LAMMPS's critical-stretch rule (pair_style peri/pmb,
+    /// `pair_coeff I J c δ s00 α`; pair_peri_pmb.cpp): with α ≠ 0 each node
+    /// carries s0_i = max over its intact bonds of (s00 − α s) from the
+    /// previous force evaluation (∞ before the first and for a node
+    /// without intact bonds), and a bond breaks when its stretch exceeds
+    /// min(s0_i, s0_j); s00 is the bond's critical stretch. 0 (the
+    /// default) is the fixed threshold s00 ([`crate::forces::AlphaBondForce`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub critical_stretch_alpha: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn default_m() -> f64 {
@@ -67,6 +80,7 @@ impl Default for BondsSpec {
             interface_stiffness_factor: 1.0,
             interface_stretch_factor: 1.0,
             partial_volume: false,
+            critical_stretch_alpha: 0.0,
         }
     }
 }

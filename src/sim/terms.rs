@@ -3,7 +3,8 @@
 //! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
 
 use crate::forces::{
-    BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams, VdwParams,
+    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
+    VdwParams,
 };
 use crate::model::Model;
 use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
@@ -61,7 +62,7 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn Force
     if (contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some()) && !bpm {
         model.track_separation();
     }
-    let mut terms: Vec<Box<dyn ForceTerm>> = vec![Box::new(BondForce)];
+    let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene, model)];
     if let Some(c) = contact {
         terms.push(Box::new(ContactForce::new(c, model)));
     }
@@ -72,4 +73,17 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn Force
         terms.rotate_left(1);
     }
     terms
+}
+
+/// The bond term: [`BondForce`] with the fixed threshold when
+/// `bonds.critical_stretch_alpha` is 0 (its vectorised loop, its bits),
+/// else [`AlphaBondForce`], LAMMPS's α rule, which turns on the model's
+/// per-node stretch limits.
+fn bond_term(scene: &Scene, model: &mut Model) -> Box<dyn ForceTerm> {
+    let alpha = scene.bonds.critical_stretch_alpha;
+    if alpha == 0.0 {
+        return Box::new(BondForce);
+    }
+    model.use_stretch_limits();
+    Box::new(AlphaBondForce::new(alpha))
 }
