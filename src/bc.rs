@@ -1,10 +1,10 @@
 //! Boundary conditions on regions of nodes: fixed, prescribed velocity,
-//! body force; the initial velocity field; reaction forces.
+//! body force, indenter; the initial velocity field; reaction forces.
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::scene::{BoundaryKind, InitialVelocitySpec, Scene};
+use crate::scene::{BoundaryKind, IndenterShape, IndenterSide, InitialVelocitySpec, Scene};
 
 /// A group of nodes whose velocity is prescribed (fixed: zero).
 #[derive(Clone, Debug)]
@@ -28,6 +28,108 @@ pub struct BodyForce {
     pub nodes: Vec<u32>,
 }
 
+/// An indenter on a group of nodes (LAMMPS `fix indent`,
+/// src/fix_indent.cpp; the scene's [`crate::scene::IndenterSpec`]).
+#[derive(Clone, Debug)]
+pub struct Indenter {
+    /// Name.
+    pub name: String,
+    /// Sphere, cylinder or plane.
+    pub shape: IndenterShape,
+    /// K, nN/nm⁵.
+    pub k: f64,
+    /// Radius, nm (0 for a plane).
+    pub radius: f64,
+    /// Centre (sphere, cylinder) at time 0, nm; a plane's position is
+    /// its `axis` coordinate.
+    pub centre: Vec3,
+    /// Velocity of the centre, nm/ns.
+    pub velocity: Vec3,
+    /// Axis of a cylinder or plane (0, 1, 2).
+    pub axis: usize,
+    /// Side it pushes to.
+    pub side: IndenterSide,
+    /// Node indices, ascending.
+    pub nodes: Vec<u32>,
+}
+
+impl Indenter {
+    /// The force density (nN/nm³) on a node at `x` at time `t` (ns), and
+    /// the indenter's potential energy density K/3 |r − R|³ there (aJ/nm³),
+    /// if the node is inside the indenter. The arithmetic is fix_indent.cpp
+    /// `post_force`'s, in its order.
+    #[inline]
+    pub fn force_at(&self, x: Vec3, t: f64) -> Option<(Vec3, f64)> {
+        let ctr = self.centre + self.velocity * t;
+        let k3 = self.k / 3.0;
+        let (f, dr) = match self.shape {
+            IndenterShape::Plane => {
+                let a = self.axis;
+                // fix_indent.cpp: dr = planeside·(plane − x); f = −planeside·k·dr².
+                let planeside = if self.side == IndenterSide::Lo {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let dr = planeside * (ctr[a] - x[a]);
+                if dr >= 0.0 {
+                    return None;
+                }
+                let mut f = Vec3::zeros();
+                f[a] = -planeside * self.k * dr * dr;
+                (f, dr)
+            }
+            IndenterShape::Sphere | IndenterShape::Cylinder => {
+                let mut del = x - ctr;
+                if self.shape == IndenterShape::Cylinder {
+                    del[self.axis] = 0.0;
+                }
+                let r = (del.x * del.x + del.y * del.y + del.z * del.z).sqrt();
+                // fix_indent.cpp: out: dr = r − R, fmag = k dr²; in: dr = R − r,
+                // fmag = −k dr²; the force is del·fmag/r.
+                let (dr, fmag) = if self.side == IndenterSide::In {
+                    let dr = self.radius - r;
+                    (dr, -self.k * dr * dr)
+                } else {
+                    let dr = r - self.radius;
+                    (dr, self.k * dr * dr)
+                };
+                if dr >= 0.0 {
+                    return None;
+                }
+                let f = Vec3::new(del.x * fmag / r, del.y * fmag / r, del.z * fmag / r);
+                (f, dr)
+            }
+        };
+        // fix_indent.cpp: indenter energy −= k3·dr³ (dr < 0).
+        Some((f, -(k3 * dr * dr * dr)))
+    }
+
+    /// Adds the indenter's force densities at time `t` into `force` and
+    /// keeps each of its nodes' share in `last` (zero where it does not
+    /// touch), for the external power. Returns the indenter's potential
+    /// energy, Σ V_i K/3 |r − R|³ (aJ).
+    pub fn apply(
+        &self,
+        t: f64,
+        pos: &[Vec3],
+        vol: &[f64],
+        force: &mut [Vec3],
+        last: &mut Vec<Vec3>,
+    ) -> f64 {
+        last.clear();
+        let mut energy = 0.0;
+        for &i in &self.nodes {
+            let i = i as usize;
+            let (f, e) = self.force_at(pos[i], t).unwrap_or_default();
+            force[i] += f;
+            last.push(f);
+            energy += vol[i] * e;
+        }
+        energy
+    }
+}
+
 /// All boundary conditions of a run.
 #[derive(Clone, Debug, Default)]
 pub struct Boundaries {
@@ -35,6 +137,9 @@ pub struct Boundaries {
     pub constraints: Vec<Constraint>,
     /// Body forces.
     pub body_forces: Vec<BodyForce>,
+    /// Indenters (applied after body forces, before the constraints zero
+    /// their nodes' forces).
+    pub indenters: Vec<Indenter>,
     /// Per node: 0 free, k + 1 constrained by `constraints[k]`.
     pub constrained: Vec<u32>,
 }
@@ -105,6 +210,9 @@ impl Boundaries {
                         nodes,
                     });
                 }
+                BoundaryKind::Indenter => {
+                    b.indenters.push(indenter(spec, nodes));
+                }
                 BoundaryKind::BodyForce => {
                     let f = spec.body_force.unwrap_or([0.0; 3]);
                     b.body_forces.push(BodyForce {
@@ -118,11 +226,12 @@ impl Boundaries {
         Ok(b)
     }
 
-    /// Largest prescribed speed, nm/ns.
+    /// Largest prescribed speed (constraints and indenters), nm/ns.
     pub fn max_speed(&self) -> f64 {
         self.constraints
             .iter()
             .map(|c| c.velocity.norm())
+            .chain(self.indenters.iter().map(|d| d.velocity.norm()))
             .fold(0.0, f64::max)
     }
 
@@ -133,6 +242,30 @@ impl Boundaries {
                 vel[i as usize] = c.velocity;
             }
         }
+    }
+}
+
+/// The indenter of a validated `indenter` boundary on `nodes`.
+fn indenter(spec: &crate::scene::BoundarySpec, nodes: Vec<u32>) -> Indenter {
+    let d = spec
+        .indenter
+        .as_ref()
+        .expect("validated: kind indenter has one");
+    let axis = d.axis.map_or(0, |a| a.index());
+    let mut centre = Vec3::from(d.centre_nm.unwrap_or_default());
+    if let Some(p) = d.position_nm {
+        centre[axis] = p;
+    }
+    Indenter {
+        name: spec.name.clone(),
+        shape: d.shape,
+        k: d.k_nn_per_nm5,
+        radius: d.radius_nm.unwrap_or(0.0),
+        centre,
+        velocity: Vec3::from(d.velocity_nm_per_ns),
+        axis,
+        side: d.side.unwrap_or(IndenterSide::Out),
+        nodes,
     }
 }
 

@@ -181,6 +181,9 @@ pub struct Simulation {
     inv_mass_density: Vec<f64>,
     /// The ledger H at step 0, aJ.
     ledger0: f64,
+    /// Per indenter, the force density on each of its nodes in the last
+    /// evaluation (nN/nm³), for the external power.
+    indenter_forces: Vec<Vec<Vec3>>,
 }
 
 /// The adaptive time step lets the fastest node cover at most
@@ -440,6 +443,7 @@ impl Simulation {
             .iter()
             .map(|t| t.length_scale())
             .fold(f64::INFINITY, f64::min);
+        let indenter_forces = vec![Vec::new(); bcs.indenters.len()];
         let mut sim = Simulation {
             state: State::initial(model.nodes.position.clone(), vel),
             node_energy: vec![vec![0.0; n]; terms.len()],
@@ -468,6 +472,7 @@ impl Simulation {
             rule: run.break_rule,
             inv_mass_density: model.nodes.density.iter().map(|r| 1.0 / r).collect(),
             ledger0: 0.0,
+            indenter_forces,
             model,
         };
         sim.set_up();
@@ -662,6 +667,16 @@ impl Simulation {
                 self.state.force[i as usize] += bf.density;
             }
         }
+        // Indenters at the time of these positions: the step's end in a
+        // step (the one that breaks bonds), else the current time.
+        if !self.bcs.indenters.is_empty() {
+            let steps = self.state.step + u64::from(allow_breaking) - self.step_anchor;
+            let t = self.t_anchor + steps as f64 * self.dt;
+            for (d, last) in self.bcs.indenters.iter().zip(&mut self.indenter_forces) {
+                let vol = &self.model.nodes.volume;
+                d.apply(t, &self.state.pos, vol, &mut self.state.force, last);
+            }
+        }
         // Reactions: the force that holds each constrained group,
         // R = −Σ V_i f_i (nN); then the constrained nodes' forces are zeroed
         // (LAMMPS fix setforce 0 0 0).
@@ -738,7 +753,9 @@ impl Simulation {
     }
 
     /// External power: reactions times prescribed velocities plus body
-    /// forces times node velocities, aJ/ns.
+    /// forces and indenter forces times node velocities, aJ/ns (an
+    /// indenter's work on the nodes is external: its potential and the work
+    /// that moves it are outside the model).
     fn external_power(&self) -> f64 {
         let mut p = 0.0;
         for (c, r) in self.bcs.constraints.iter().zip(&self.reactions) {
@@ -748,6 +765,12 @@ impl Simulation {
             for &i in &bf.nodes {
                 p += self.model.nodes.volume[i as usize]
                     * bf.density.dot(&self.state.vel[i as usize]);
+            }
+        }
+        for (d, last) in self.bcs.indenters.iter().zip(&self.indenter_forces) {
+            for (&i, f) in d.nodes.iter().zip(last) {
+                let i = i as usize;
+                p += self.model.nodes.volume[i] * f.dot(&self.state.vel[i]);
             }
         }
         p

@@ -376,6 +376,7 @@ impl BoundarySpec {
             groups: Vec::new(),
             velocity_nm_per_ns: None,
             body_force: None,
+            indenter: None,
         }
     }
 

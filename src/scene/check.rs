@@ -572,8 +572,9 @@ fn check_boundary_values(i: usize, bc: &BoundarySpec) -> Result<()> {
             let v = given(f("body_force"), bc.body_force, why)?;
             finite_vec(f("body_force"), &v)?;
         }
-        K::Fixed => {}
+        K::Fixed | K::Indenter => {}
     }
+    bc.validate_indenter(&f("indenter"))?;
     if bc.kind != K::Velocity && bc.velocity_nm_per_ns.is_some() {
         return Err(Error::invalid(
             f("velocity_nm_per_ns"),

@@ -20,8 +20,9 @@ mod sections;
 pub use builder::SceneBuilder;
 pub use region::RegionSpec;
 pub use sections::{
-    BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
-    Crossover, InitialVelocitySpec, LammpsDataSpec, RunSpec, SameBody, VdwPairSpec, VdwSpec,
+    Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
+    Crossover, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec, LammpsDataSpec,
+    RunSpec, SameBody, VdwPairSpec, VdwSpec,
 };
 
 use crate::error::{Error, Result};

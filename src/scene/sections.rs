@@ -3,6 +3,7 @@
 
 use super::RegionSpec;
 pub use crate::choices::{BreakRule, ContactForm, SameBody};
+use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// How bonds form (the `[bonds]` table).
@@ -202,6 +203,213 @@ pub enum BoundaryKind {
     Velocity,
     /// Body force density `body_force` added to the nodes' equations.
     BodyForce,
+    /// LAMMPS `fix indent`: the force density K (r − R)² on the nodes the
+    /// `indenter` overlaps ([`IndenterSpec`]).
+    Indenter,
+}
+
+/// The shape of an indenter (LAMMPS `fix indent` sphere, cylinder, plane).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum IndenterShape {
+    /// A sphere of `radius_nm` about `centre_nm`.
+    Sphere,
+    /// An infinite cylinder of `radius_nm` along `axis` through
+    /// `centre_nm` (its coordinate along the axis is not used).
+    Cylinder,
+    /// The plane `axis` = `position_nm`.
+    Plane,
+}
+
+/// Where an indenter pushes nodes (LAMMPS `fix indent ... side`, and a
+/// plane's `lo`/`hi`).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum IndenterSide {
+    /// Sphere or cylinder: nodes inside are pushed out (LAMMPS's default).
+    Out,
+    /// Sphere or cylinder: nodes outside are pushed in.
+    In,
+    /// Plane: the indenter fills the side below the plane; nodes there are
+    /// pushed up.
+    Lo,
+    /// Plane: the indenter fills the side above; nodes there are pushed
+    /// down.
+    Hi,
+}
+
+impl IndenterSpec {
+    /// Checks the indenter's values; `field` is its path
+    /// (`boundary[0].indenter`). Names the field and value of anything
+    /// missing, out of range or not of its shape.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        let f = |k: &str| format!("{field}.{k}");
+        let need = |k: &str, present: bool| {
+            if present {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    f(k),
+                    "(missing)",
+                    format!("a {:?} indenter needs {k}", self.shape).to_lowercase(),
+                ))
+            }
+        };
+        let refuse = |k: &str, v: String| {
+            Err(Error::invalid(
+                f(k),
+                v,
+                format!("not used by a {:?} indenter", self.shape).to_lowercase(),
+            ))
+        };
+        if !(self.k_nn_per_nm5 >= 0.0 && self.k_nn_per_nm5.is_finite()) {
+            return Err(Error::invalid(
+                f("k_nn_per_nm5"),
+                self.k_nn_per_nm5,
+                "must be zero or positive and finite",
+            ));
+        }
+        if !self.velocity_nm_per_ns.iter().all(|x| x.is_finite()) {
+            return Err(Error::invalid(
+                f("velocity_nm_per_ns"),
+                format!("{:?}", self.velocity_nm_per_ns),
+                "must be finite",
+            ));
+        }
+        let side = self.side.unwrap_or(IndenterSide::Out);
+        match self.shape {
+            IndenterShape::Sphere | IndenterShape::Cylinder => {
+                need("radius_nm", self.radius_nm.is_some())?;
+                need("centre_nm", self.centre_nm.is_some())?;
+                need(
+                    "axis",
+                    self.shape == IndenterShape::Sphere || self.axis.is_some(),
+                )?;
+                if let (IndenterShape::Sphere, Some(a)) = (self.shape, self.axis) {
+                    return refuse("axis", format!("{a:?}").to_lowercase());
+                }
+                if let Some(p) = self.position_nm {
+                    return refuse("position_nm", format!("{p:?}"));
+                }
+                let r = self.radius_nm.unwrap_or_default();
+                if !(r >= 0.0 && r.is_finite()) {
+                    return Err(Error::invalid(
+                        f("radius_nm"),
+                        r,
+                        "must be zero or positive and finite",
+                    ));
+                }
+                let c = self.centre_nm.unwrap_or_default();
+                if !c.iter().all(|x| x.is_finite()) {
+                    return Err(Error::invalid(
+                        f("centre_nm"),
+                        format!("{c:?}"),
+                        "must be finite",
+                    ));
+                }
+                if matches!(side, IndenterSide::Lo | IndenterSide::Hi) {
+                    return Err(Error::invalid(
+                        f("side"),
+                        format!("{side:?}").to_lowercase(),
+                        "a sphere or cylinder indenter pushes `out` or `in`",
+                    ));
+                }
+            }
+            IndenterShape::Plane => {
+                need("axis", self.axis.is_some())?;
+                need("position_nm", self.position_nm.is_some())?;
+                need("side", self.side.is_some())?;
+                if let Some(r) = self.radius_nm {
+                    return refuse("radius_nm", format!("{r:?}"));
+                }
+                if let Some(c) = self.centre_nm {
+                    return refuse("centre_nm", format!("{c:?}"));
+                }
+                let p = self.position_nm.unwrap_or_default();
+                if !p.is_finite() {
+                    return Err(Error::invalid(f("position_nm"), p, "must be finite"));
+                }
+                if matches!(side, IndenterSide::Out | IndenterSide::In) {
+                    return Err(Error::invalid(
+                        f("side"),
+                        format!("{side:?}").to_lowercase(),
+                        "a plane indenter is on the `lo` or the `hi` side of its plane",
+                    ));
+                }
+                let a = self.axis.map_or(0, Axis::index);
+                let v = self.velocity_nm_per_ns;
+                if (0..3).any(|k| k != a && v[k] != 0.0) {
+                    return Err(Error::invalid(
+                        f("velocity_nm_per_ns"),
+                        format!("{v:?}"),
+                        "a plane moves along its axis only",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Coordinate axis of a cylinder indenter or of a plane.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+impl Axis {
+    /// 0, 1 or 2.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
+/// An indenter (LAMMPS `fix indent`, src/fix_indent.cpp): on a node at
+/// distance r from the centre (or axis) of a sphere (cylinder) of radius R
+/// and inside it, the force density K (r − R)² pushing it out (side
+/// `out`), or, side `in`, on a node outside, K (r − R)² pushing it in; a
+/// plane pushes the nodes on its indenter side by K d² along its axis, d
+/// their depth. The indenter's potential per node is V K/3 |r − R|³; the
+/// work it does on the nodes is external work. The centre (or plane)
+/// moves at `velocity_nm_per_ns` from where it is at time 0.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IndenterSpec {
+    /// Sphere, cylinder or plane.
+    pub shape: IndenterShape,
+    /// K, nN/nm⁵ (force density per nm² of depth; LAMMPS `units nano`:
+    /// pN/nm⁵, 1000 times this).
+    pub k_nn_per_nm5: f64,
+    /// Radius of a sphere or cylinder, nm.
+    #[serde(default)]
+    pub radius_nm: Option<f64>,
+    /// Centre of a sphere, a point on a cylinder's axis, at time 0, nm.
+    #[serde(default)]
+    pub centre_nm: Option<[f64; 3]>,
+    /// Axis of a cylinder, normal of a plane.
+    #[serde(default)]
+    pub axis: Option<Axis>,
+    /// Coordinate of a plane along its axis at time 0, nm.
+    #[serde(default)]
+    pub position_nm: Option<f64>,
+    /// Side: `out` (default) or `in` for a sphere or cylinder, `lo` or
+    /// `hi` for a plane.
+    #[serde(default)]
+    pub side: Option<IndenterSide>,
+    /// Velocity of the centre (a plane: its component along the axis),
+    /// nm/ns.
+    #[serde(default)]
+    pub velocity_nm_per_ns: [f64; 3],
 }
 
 /// A boundary condition on the nodes inside a region.
@@ -224,6 +432,30 @@ pub struct BoundarySpec {
     /// fg/(nm²·ns²).
     #[serde(default)]
     pub body_force: Option<[f64; 3]>,
+    /// The indenter of an `indenter` condition.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indenter: Option<IndenterSpec>,
+}
+
+impl BoundarySpec {
+    /// Checks the `indenter` table (`field` is its path): there and valid
+    /// for kind `indenter`, absent for the other kinds.
+    pub fn validate_indenter(&self, field: &str) -> Result<()> {
+        match (&self.indenter, self.kind == BoundaryKind::Indenter) {
+            (Some(d), true) => d.validate(field),
+            (None, true) => Err(Error::invalid(
+                field,
+                "(missing)",
+                "kind = \"indenter\" needs an indenter table",
+            )),
+            (Some(d), false) => Err(Error::invalid(
+                field,
+                format!("{d:?}"),
+                "only for kind = \"indenter\"",
+            )),
+            (None, false) => Ok(()),
+        }
+    }
 }
 
 /// An initial velocity that varies linearly along an axis: `velocity_from`
