@@ -1,6 +1,9 @@
 //! Reader of LAMMPS data files with an `Atoms # peri` section
 //! (columns `id type volume density x y z`, optional image flags), in
-//! LAMMPS `units nano`: volumes in nm³, densities in ag/nm³.
+//! LAMMPS `units nano`: volumes in nm³, densities in ag/nm³; and of a
+//! `Molecules` section (`id molecule`), the molecule ids that LAMMPS reads
+//! with `fix property/atom mol` and `read_data ... fix ID NULL Molecules`
+//! (`atom_style peri` has no molecule column). Other sections are skipped.
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -20,6 +23,8 @@ pub struct PeriAtom {
     pub density: f64,
     /// Position, nm.
     pub position: Vec3,
+    /// Molecule id, when the file has a `Molecules` section.
+    pub molecule: Option<u64>,
 }
 
 /// Reads the `Atoms` section of a LAMMPS peri data file; atoms are returned
@@ -36,68 +41,133 @@ fn bad(origin: &str, line: usize, what: String) -> Error {
     }
 }
 
-/// Parses the text of a peri data file (see [`read_peri_data`]).
+/// The section of a data file a line is in.
+#[derive(Clone, Copy, PartialEq)]
+enum Section {
+    /// The header, or a section this reader skips.
+    Other,
+    Atoms,
+    Molecules,
+}
+
+/// Parses the text of a peri data file (see [`read_peri_data`]); a
+/// `Molecules` section (`id molecule`, as `read_data ... fix ID NULL
+/// Molecules` reads it) gives the atoms their molecule ids, and must then
+/// list every atom once.
 pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
     let mut natoms: Option<usize> = None;
-    let mut lines = text.lines().enumerate();
-    // Header: the first line is a comment; then counts until a section.
     let mut atoms = Vec::new();
-    let mut in_atoms = false;
-    let _ = lines.next();
-    for (ln, raw) in lines {
+    let mut molecules: Vec<(u64, u64, usize)> = Vec::new();
+    let mut section = Section::Other;
+    // Header: the first line is a comment; then counts until a section.
+    for (ln, raw) in text.lines().enumerate().skip(1) {
         let line = raw.split('#').next().unwrap_or("").trim();
         let lineno = ln + 1;
         if line.is_empty() {
-            if in_atoms && natoms.is_some_and(|n| atoms.len() >= n) {
-                in_atoms = false;
-            }
-            continue;
-        }
-        if !in_atoms {
-            if let Some(n) = line.strip_suffix("atoms") {
-                natoms = Some(
-                    n.trim()
-                        .parse()
-                        .map_err(|_| bad(origin, lineno, format!("bad atom count `{line}`")))?,
-                );
-                continue;
-            }
-            if line == "Atoms" {
-                if !raw.contains("peri") && raw.contains('#') {
-                    return Err(bad(
-                        origin,
-                        lineno,
-                        format!("Atoms section style is not peri: `{raw}`"),
-                    ));
-                }
-                in_atoms = true;
-            }
             continue;
         }
         let cols: Vec<&str> = line.split_whitespace().collect();
-        if cols.len() != 7 && cols.len() != 10 {
-            // Another section header ends the Atoms section.
-            if cols.len() == 1
-                && cols[0]
-                    .chars()
-                    .next()
-                    .is_some_and(|c| c.is_ascii_uppercase())
-            {
-                in_atoms = false;
-                continue;
+        match line {
+            "Atoms" if !raw.contains("peri") && raw.contains('#') => {
+                return Err(bad(
+                    origin,
+                    lineno,
+                    format!("Atoms section style is not peri: `{raw}`"),
+                ));
             }
-            return Err(bad(
-                origin,
-                lineno,
-                format!(
-                    "expected 7 columns `id type volume density x y z`, got {}",
-                    cols.len()
-                ),
-            ));
+            "Atoms" => section = Section::Atoms,
+            "Molecules" => section = Section::Molecules,
+            // Another section header ends the one before.
+            _ if section != Section::Other && other_header(&cols) => section = Section::Other,
+            _ => match section {
+                Section::Atoms => atoms.push(atom(&cols, origin, lineno)?),
+                Section::Molecules => molecules.push(molecule(&cols, origin, lineno)?),
+                Section::Other => {
+                    if let Some(n) = line.strip_suffix("atoms") {
+                        natoms = Some(n.trim().parse().map_err(|_| {
+                            bad(origin, lineno, format!("bad atom count `{line}`"))
+                        })?);
+                    }
+                }
+            },
         }
-        atoms.push(atom(&cols, origin, lineno)?);
     }
-    checked_atoms(atoms, natoms, origin)
+    let mut atoms = checked_atoms(atoms, natoms, origin)?;
+    assign_molecules(&mut atoms, molecules, origin)?;
+    Ok(atoms)
+}
+
+/// Whether a line is a section header (one capitalised word, as
+/// `Velocities`).
+fn other_header(cols: &[&str]) -> bool {
+    cols.len() == 1
+        && cols[0]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_uppercase())
+}
+
+/// One line of the `Molecules` section: (id, molecule, line).
+fn molecule(cols: &[&str], origin: &str, lineno: usize) -> Result<(u64, u64, usize)> {
+    if cols.len() != 2 {
+        return Err(bad(
+            origin,
+            lineno,
+            format!("expected 2 columns `id molecule`, got {}", cols.len()),
+        ));
+    }
+    let id: u64 = integer(cols, 0, "id", origin, lineno)?;
+    let mol: u64 = integer(cols, 1, "molecule", origin, lineno)?;
+    if id == 0 || mol == 0 {
+        return Err(bad(
+            origin,
+            lineno,
+            "id and molecule must be at least 1".into(),
+        ));
+    }
+    Ok((id, mol, lineno))
+}
+
+/// Gives each atom (sorted by id) its molecule from the `Molecules` rows
+/// (id, molecule, line); none if there are no rows. Every atom must be
+/// listed exactly once.
+fn assign_molecules(
+    atoms: &mut [PeriAtom],
+    mut rows: Vec<(u64, u64, usize)>,
+    origin: &str,
+) -> Result<()> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    rows.sort_by_key(|r| r.0);
+    if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(bad(
+            origin,
+            w[1].2,
+            format!("atom {} is listed twice in Molecules", w[1].0),
+        ));
+    }
+    for a in atoms.iter_mut() {
+        let k = rows.binary_search_by_key(&a.id, |r| r.0).map_err(|_| {
+            bad(
+                origin,
+                1,
+                format!("atom {} has no row in the Molecules section", a.id),
+            )
+        })?;
+        a.molecule = Some(rows[k].1);
+    }
+    if let Some(r) = rows
+        .iter()
+        .find(|r| atoms.binary_search_by_key(&r.0, |a| a.id).is_err())
+    {
+        return Err(bad(
+            origin,
+            r.2,
+            format!("Molecules lists atom {}, which is not in Atoms", r.0),
+        ));
+    }
+    Ok(())
 }
 
 /// One line of the `Atoms` section, split into its 7 (or 10, with image
@@ -120,6 +190,16 @@ fn atom(cols: &[&str], origin: &str, lineno: usize) -> Result<PeriAtom> {
         }
         Ok(v)
     };
+    if cols.len() != 7 && cols.len() != 10 {
+        return Err(bad(
+            origin,
+            lineno,
+            format!(
+                "expected 7 columns `id type volume density x y z`, got {}",
+                cols.len()
+            ),
+        ));
+    }
     let id: u64 = integer(cols, 0, "id", origin, lineno)?;
     let atom_type: usize = integer(cols, 1, "type", origin, lineno)?;
     if id == 0 || atom_type == 0 {
@@ -140,6 +220,7 @@ fn atom(cols: &[&str], origin: &str, lineno: usize) -> Result<PeriAtom> {
         volume,
         density,
         position: Vec3::new(num(4, "x")?, num(5, "y")?, num(6, "z")?),
+        molecule: None,
     })
 }
 

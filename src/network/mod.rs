@@ -387,8 +387,45 @@ fn place_blocks(scene: &Scene, parts: &mut Parts) {
     }
 }
 
-/// Places the bodies of every LAMMPS data file (one body and one group
-/// each).
+/// The bodies of a data file's atoms (sorted by id), as (first atom, atom
+/// count): one per molecule when the file has molecule ids, else one. A
+/// body's nodes are contiguous, so a molecule's atoms must be contiguous in
+/// id order (as `perinet export-lammps` writes them); refused otherwise,
+/// naming the file, the molecule and two of its atoms apart.
+fn molecule_runs(
+    atoms: &[crate::peri_data::PeriAtom],
+    di: usize,
+    path: &std::path::Path,
+) -> Result<Vec<(usize, usize)>> {
+    if atoms.iter().all(|a| a.molecule.is_none()) {
+        return Ok(vec![(0, atoms.len())]);
+    }
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut seen: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
+    for (k, a) in atoms.iter().enumerate() {
+        if k > 0 && atoms[k - 1].molecule == a.molecule {
+            runs.last_mut().expect("a run").1 += 1;
+            continue;
+        }
+        let mol = a.molecule.expect("the reader gives every atom a molecule");
+        if let Some(&first) = seen.get(&mol) {
+            return Err(Error::invalid(
+                format!("lammps_data[{di}].path"),
+                path.display(),
+                format!(
+                    "molecule {mol} is split: atoms {} and {} are in it with other molecules' atoms between them (a body's atoms must be contiguous in atom-id order)",
+                    atoms[first].id, a.id
+                ),
+            ));
+        }
+        seen.insert(mol, k);
+        runs.push((k, 1));
+    }
+    Ok(runs)
+}
+
+/// Places the bodies of every LAMMPS data file (one group each; one body
+/// per molecule, or one body when the file has no molecule ids).
 fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
     for (di, d) in scene.lammps_data.iter().enumerate() {
         let path = scene.base_dir.join(&d.path);
@@ -400,9 +437,16 @@ fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
                 "the data file has no atoms (`0 atoms`): a lammps_data body needs at least one",
             ));
         }
-        let (group, body) = (parts.next_group(), parts.next_body());
+        let (group, first_body) = (parts.next_group(), parts.next_body());
         let start = parts.nodes.len();
-        for a in &atoms {
+        // One body per molecule (run of atoms): each node in its own.
+        let runs = molecule_runs(&atoms, di, &path)?;
+        let body_of: Vec<u32> = runs
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &(_, len))| std::iter::repeat_n(first_body + k as u32, len))
+            .collect();
+        for (a, &body) in atoms.iter().zip(&body_of) {
             let m = d.materials.get(a.atom_type - 1).ok_or_else(|| {
                 Error::invalid(
                     format!("lammps_data[{di}].materials"),
@@ -442,7 +486,15 @@ fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
                 .push(a.position, body, group, material, a.volume, rho);
         }
         check_distinct_atoms(&parts.nodes.position[start..], &atoms, di, &path)?;
-        parts.close_body(BodyKind::Solid, group, start, false);
+        for (from, len) in runs {
+            parts.bodies.push(Body {
+                kind: BodyKind::Solid,
+                group,
+                start: start + from,
+                len,
+                cut_short: false,
+            });
+        }
         parts.groups.push(solid_group(&d.name, 0, d.spacing_nm));
     }
     Ok(())

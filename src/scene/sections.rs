@@ -243,109 +243,123 @@ impl IndenterSpec {
     /// (`boundary[0].indenter`). Names the field and value of anything
     /// missing, out of range or not of its shape.
     pub fn validate(&self, field: &str) -> Result<()> {
-        let f = |k: &str| format!("{field}.{k}");
-        let need = |k: &str, present: bool| {
-            if present {
-                Ok(())
-            } else {
-                Err(Error::invalid(
-                    f(k),
-                    "(missing)",
-                    format!("a {:?} indenter needs {k}", self.shape).to_lowercase(),
-                ))
-            }
-        };
-        let refuse = |k: &str, v: String| {
-            Err(Error::invalid(
-                f(k),
-                v,
-                format!("not used by a {:?} indenter", self.shape).to_lowercase(),
-            ))
-        };
         if !(self.k_nn_per_nm5 >= 0.0 && self.k_nn_per_nm5.is_finite()) {
             return Err(Error::invalid(
-                f("k_nn_per_nm5"),
+                format!("{field}.k_nn_per_nm5"),
                 self.k_nn_per_nm5,
                 "must be zero or positive and finite",
             ));
         }
         if !self.velocity_nm_per_ns.iter().all(|x| x.is_finite()) {
             return Err(Error::invalid(
-                f("velocity_nm_per_ns"),
+                format!("{field}.velocity_nm_per_ns"),
                 format!("{:?}", self.velocity_nm_per_ns),
                 "must be finite",
             ));
         }
-        let side = self.side.unwrap_or(IndenterSide::Out);
         match self.shape {
-            IndenterShape::Sphere | IndenterShape::Cylinder => {
-                need("radius_nm", self.radius_nm.is_some())?;
-                need("centre_nm", self.centre_nm.is_some())?;
-                need(
-                    "axis",
-                    self.shape == IndenterShape::Sphere || self.axis.is_some(),
-                )?;
-                if let (IndenterShape::Sphere, Some(a)) = (self.shape, self.axis) {
-                    return refuse("axis", format!("{a:?}").to_lowercase());
-                }
-                if let Some(p) = self.position_nm {
-                    return refuse("position_nm", format!("{p:?}"));
-                }
-                let r = self.radius_nm.unwrap_or_default();
-                if !(r >= 0.0 && r.is_finite()) {
-                    return Err(Error::invalid(
-                        f("radius_nm"),
-                        r,
-                        "must be zero or positive and finite",
-                    ));
-                }
-                let c = self.centre_nm.unwrap_or_default();
-                if !c.iter().all(|x| x.is_finite()) {
-                    return Err(Error::invalid(
-                        f("centre_nm"),
-                        format!("{c:?}"),
-                        "must be finite",
-                    ));
-                }
-                if matches!(side, IndenterSide::Lo | IndenterSide::Hi) {
-                    return Err(Error::invalid(
-                        f("side"),
-                        format!("{side:?}").to_lowercase(),
-                        "a sphere or cylinder indenter pushes `out` or `in`",
-                    ));
-                }
-            }
-            IndenterShape::Plane => {
-                need("axis", self.axis.is_some())?;
-                need("position_nm", self.position_nm.is_some())?;
-                need("side", self.side.is_some())?;
-                if let Some(r) = self.radius_nm {
-                    return refuse("radius_nm", format!("{r:?}"));
-                }
-                if let Some(c) = self.centre_nm {
-                    return refuse("centre_nm", format!("{c:?}"));
-                }
-                let p = self.position_nm.unwrap_or_default();
-                if !p.is_finite() {
-                    return Err(Error::invalid(f("position_nm"), p, "must be finite"));
-                }
-                if matches!(side, IndenterSide::Out | IndenterSide::In) {
-                    return Err(Error::invalid(
-                        f("side"),
-                        format!("{side:?}").to_lowercase(),
-                        "a plane indenter is on the `lo` or the `hi` side of its plane",
-                    ));
-                }
-                let a = self.axis.map_or(0, Axis::index);
-                let v = self.velocity_nm_per_ns;
-                if (0..3).any(|k| k != a && v[k] != 0.0) {
-                    return Err(Error::invalid(
-                        f("velocity_nm_per_ns"),
-                        format!("{v:?}"),
-                        "a plane moves along its axis only",
-                    ));
-                }
-            }
+            IndenterShape::Sphere | IndenterShape::Cylinder => self.validate_round(field),
+            IndenterShape::Plane => self.validate_plane(field),
+        }
+    }
+
+    /// The error of a field this shape needs and the scene left out.
+    fn need(&self, field: &str, key: &str, present: bool) -> Result<()> {
+        if present {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            format!("{field}.{key}"),
+            "(missing)",
+            format!("a {} indenter needs {key}", self.shape_name()),
+        ))
+    }
+
+    /// The error of a field this shape does not use.
+    fn unused(&self, field: &str, key: &str, value: String) -> Result<()> {
+        Err(Error::invalid(
+            format!("{field}.{key}"),
+            value,
+            format!("not used by a {} indenter", self.shape_name()),
+        ))
+    }
+
+    fn shape_name(&self) -> String {
+        format!("{:?}", self.shape).to_lowercase()
+    }
+
+    /// A sphere's or a cylinder's fields.
+    fn validate_round(&self, field: &str) -> Result<()> {
+        let sphere = self.shape == IndenterShape::Sphere;
+        self.need(field, "radius_nm", self.radius_nm.is_some())?;
+        self.need(field, "centre_nm", self.centre_nm.is_some())?;
+        self.need(field, "axis", sphere || self.axis.is_some())?;
+        if let (true, Some(a)) = (sphere, self.axis) {
+            return self.unused(field, "axis", format!("{a:?}").to_lowercase());
+        }
+        if let Some(p) = self.position_nm {
+            return self.unused(field, "position_nm", format!("{p:?}"));
+        }
+        let r = self.radius_nm.unwrap_or_default();
+        if !(r >= 0.0 && r.is_finite()) {
+            return Err(Error::invalid(
+                format!("{field}.radius_nm"),
+                r,
+                "must be zero or positive and finite",
+            ));
+        }
+        let c = self.centre_nm.unwrap_or_default();
+        if !c.iter().all(|x| x.is_finite()) {
+            return Err(Error::invalid(
+                format!("{field}.centre_nm"),
+                format!("{c:?}"),
+                "must be finite",
+            ));
+        }
+        if let Some(side @ (IndenterSide::Lo | IndenterSide::Hi)) = self.side {
+            return Err(Error::invalid(
+                format!("{field}.side"),
+                format!("{side:?}").to_lowercase(),
+                "a sphere or cylinder indenter pushes `out` or `in`",
+            ));
+        }
+        Ok(())
+    }
+
+    /// A plane's fields.
+    fn validate_plane(&self, field: &str) -> Result<()> {
+        self.need(field, "axis", self.axis.is_some())?;
+        self.need(field, "position_nm", self.position_nm.is_some())?;
+        self.need(field, "side", self.side.is_some())?;
+        if let Some(r) = self.radius_nm {
+            return self.unused(field, "radius_nm", format!("{r:?}"));
+        }
+        if let Some(c) = self.centre_nm {
+            return self.unused(field, "centre_nm", format!("{c:?}"));
+        }
+        let p = self.position_nm.unwrap_or_default();
+        if !p.is_finite() {
+            return Err(Error::invalid(
+                format!("{field}.position_nm"),
+                p,
+                "must be finite",
+            ));
+        }
+        if let Some(side @ (IndenterSide::Out | IndenterSide::In)) = self.side {
+            return Err(Error::invalid(
+                format!("{field}.side"),
+                format!("{side:?}").to_lowercase(),
+                "a plane indenter is on the `lo` or the `hi` side of its plane",
+            ));
+        }
+        let a = self.axis.map_or(0, Axis::index);
+        let v = self.velocity_nm_per_ns;
+        if (0..3).any(|k| k != a && v[k] != 0.0) {
+            return Err(Error::invalid(
+                format!("{field}.velocity_nm_per_ns"),
+                format!("{v:?}"),
+                "a plane moves along its axis only",
+            ));
         }
         Ok(())
     }
@@ -476,7 +490,11 @@ pub struct InitialVelocitySpec {
 }
 
 /// Nodes read from a LAMMPS data file (`Atoms # peri`): atom type t gets
-/// `materials[t − 1]`.
+/// `materials[t − 1]`. The file is one body, or, when it has a `Molecules`
+/// section, one body per molecule (bonds form within a body only, as
+/// LAMMPS's `neigh_modify exclude molecule/inter all` before a first
+/// `run 0` forms them); a molecule's atoms must then be contiguous in id
+/// order.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LammpsDataSpec {
