@@ -56,6 +56,21 @@ enum Command {
         #[arg(long, value_enum, default_value = "peri")]
         bonds: BondsStyle,
     },
+    /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
+    /// README's "Importing LAMMPS decks" lists) as a scene: writes OUT and
+    /// its data file (OUT with extension .data). Commands outside the
+    /// subset are listed by line, and the import fails (exit 1) unless
+    /// --force.
+    ImportLammps {
+        /// The LAMMPS input deck.
+        deck: PathBuf,
+        /// The scene file to write (TOML).
+        #[arg(long)]
+        out: PathBuf,
+        /// Import what can be imported, listing the rest as skipped.
+        #[arg(long)]
+        force: bool,
+    },
     /// Run every validation case (lammps_inputs/<case> against the committed
     /// or, with --lmp, live LAMMPS) and write DIR/report.json and DIR/REPORT.md
     /// with plots. Exits with 1 if a case fails.
@@ -516,6 +531,7 @@ fn run() -> anyhow::Result<()> {
             force,
             bonds,
         } => export_cmd(scene, out, set, force, bonds)?,
+        Command::ImportLammps { deck, out, force } => import_cmd(deck, out, force)?,
         Command::Compare {
             perinet,
             lammps,
@@ -531,6 +547,22 @@ fn run() -> anyhow::Result<()> {
         } => generate_cmd(scene, out, seed, set)?,
     }
     Ok(())
+}
+
+fn import_cmd(deck: PathBuf, out: PathBuf, force: bool) -> anyhow::Result<()> {
+    match perinet::lammps::import::import_file(&deck, &out, force) {
+        Ok(notes) => {
+            for n in notes {
+                eprintln!("note: {n}");
+            }
+            println!("{}", out.display());
+            Ok(())
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
 }
 
 fn main() {

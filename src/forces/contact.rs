@@ -5,8 +5,9 @@
 //! f_i = −15 c V_j (d_ij − r)/δ · ê_ij (ê_ij from i towards j): repulsive
 //! only, along the line between the nodes. Pair energy
 //! 7.5 c V_i V_j (d_ij − r)²/δ, half to each node. c and δ of a pair are the
-//! means of the two bodies' micromoduli and horizons (exactly the body's
-//! own within one body).
+//! means of the two nodes' micromoduli and horizons (a node's are its
+//! body's, a bonded solid's c from the node's own material: exactly the
+//! body's own within a body of one material).
 //!
 //! - LAMMPS form: d_ij = min(0.9 |x0_i − x0_j|, 1.35 lc) on every pair,
 //!   bonded or not. LAMMPS evaluates a half list with V_j of the second
@@ -68,7 +69,23 @@ impl ContactForce {
         let params: ContactParams = params.into();
         let n = model.len();
         let body = |i: usize| model.nodes.body[i] as usize;
-        let c: Vec<f64> = (0..n).map(|i| model.body_micromodulus[body(i)]).collect();
+        // A solid's c per node from its own material (a data body may mix
+        // materials: LAMMPS's contact takes the type pair's c); the same
+        // bits as the body's c when the body has one material.
+        let c: Vec<f64> = (0..n)
+            .map(|i| {
+                let b = body(i);
+                if model.bodies[b].kind != crate::network::BodyKind::Solid
+                    || model.body_micromodulus[b] == 0.0
+                {
+                    return model.body_micromodulus[b];
+                }
+                crate::model::calibrate::micromodulus_3d(
+                    model.materials[model.nodes.material[i] as usize].youngs_modulus_gpa,
+                    model.body_horizon[b],
+                )
+            })
+            .collect();
         let delta: Vec<f64> = (0..n).map(|i| model.body_horizon[body(i)]).collect();
         let lc: Vec<f64> = (0..n)
             .map(|i| {

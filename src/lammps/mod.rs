@@ -1,9 +1,11 @@
 //! LAMMPS interoperability: reading `atom_style peri` data files and
-//! `dump custom` files, and comparing dumps node by node.
+//! `dump custom` files, comparing dumps node by node, exporting scenes as
+//! decks and importing peri/pmb decks as scenes.
 
 pub mod compare;
 pub mod dump;
 pub mod export;
+pub mod import;
 
 pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{compare, compare_fields, parse_fields, Comparison};

@@ -1,0 +1,655 @@
+//! A [`Deck`] as a perinet scene and its data file.
+//!
+//! - Atoms: all of them in one `[[lammps_data]]` body (one per molecule
+//!   with molecule ids), written to the data file the scene reads, in id
+//!   order (ids must be 1..N: perinet's dump numbers nodes so).
+//! - Types: material `typeT` per atom type, from `pair_coeff T T c δ s00 α`:
+//!   E = c π δ⁴/12 (the inverse of perinet's 12E/(πδ⁴),
+//!   [`crate::model::calibrate::micromodulus_3d`], c converted from
+//!   pN/nm⁶ to nN/nm⁶), the type's density (uniform over its atoms), its
+//!   critical stretch s00. Mixed pairs must be what perinet forms between
+//!   two materials: c_IJ the mean of c_II and c_JJ (relative 1e-12), s00_IJ
+//!   the smaller of s00_II and s00_JJ; one δ and one α for every pair
+//!   (α ≠ 0 is `bonds.critical_stretch_alpha`).
+//! - Lattice spacing lc: the data's spacing, with LAMMPS's partial volumes
+//!   and its contact force (`[contact] form = "lammps"`), as peri/pmb ties
+//!   both to the lattice; a spacing below 1e-6 δ (`lattice none 1e-12`)
+//!   turns both off.
+//! - `fix setforce 0 0 0` on a group: a `velocity` boundary (`fixed` at
+//!   rest) at the group's velocity; `fix indent`: an `indenter` boundary;
+//!   both on a region that selects exactly the group's atoms.
+//! - Velocities of the other atoms: perinet's `[initial_velocity]`, a ramp
+//!   along one axis, when it gives every atom's velocity (to 1e-14).
+//! - `timestep` (default 0.00045 ns, LAMMPS's for units nano), `run`,
+//!   `thermo` (energy rows), the first dump's interval (dump frames), the
+//!   LAMMPS break rule.
+
+use super::deck::{other_axes, Atom, Deck, FixKind, IndentFix, PairCoeff};
+use super::expr;
+use crate::units::{from_nano, Quantity};
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+/// A deck mapped: the scene text, its data file's text, and notes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mapped {
+    /// The scene (TOML).
+    pub scene: String,
+    /// The data file the scene reads (`Atoms # peri`).
+    pub data: String,
+    /// What was read but not mapped, and why.
+    pub notes: Vec<String>,
+}
+
+/// LAMMPS's default time step for units nano, ns.
+pub const NANO_DEFAULT_DT: f64 = 0.00045;
+
+/// Below this fraction of δ the lattice spacing turns partial volumes and
+/// the contact force off (LAMMPS's d = min(0.9 r0, 1.35 lc) never engages).
+const TINY_LATTICE: f64 = 1e-6;
+
+type Why = std::result::Result<(), String>;
+
+/// The scene of `deck` (named `name`, reading the data file `data_file`),
+/// or everything that stands in its way.
+pub fn map(deck: &Deck, name: &str, data_file: &str) -> (Option<Mapped>, Vec<String>) {
+    let mut m = Mapper {
+        deck,
+        problems: deck.unsupported.clone(),
+        notes: deck.notes.clone(),
+        toml: String::new(),
+    };
+    if let Err(e) = m.preconditions() {
+        m.problems.push(e);
+        return (None, m.problems);
+    }
+    let pairs = match m.pair_coeffs() {
+        Ok(p) => p,
+        Err(e) => {
+            m.problems.push(e);
+            return (None, m.problems);
+        }
+    };
+    let dt = deck.dt.unwrap_or_else(|| {
+        m.notes.push(format!(
+            "no timestep: LAMMPS's default for units nano, {NANO_DEFAULT_DT} ns"
+        ));
+        NANO_DEFAULT_DT
+    });
+    let _ = writeln!(m.toml, "{IMPORT_MARK}\nname = {name:?}");
+    let result = m
+        .materials(&pairs)
+        .and_then(|_| m.body_and_bonds(&pairs, data_file))
+        .and_then(|_| m.run_table(dt))
+        .and_then(|_| m.boundaries(dt))
+        .and_then(|_| m.initial_velocity());
+    if let Err(e) = result {
+        m.problems.push(e);
+    }
+    if !m.problems.is_empty() {
+        return (None, m.problems);
+    }
+    let mapped = Mapped {
+        scene: m.toml,
+        data: data_text(deck, name),
+        notes: m.notes,
+    };
+    (Some(mapped), Vec::new())
+}
+
+/// The first line of an imported scene.
+pub const IMPORT_MARK: &str = "# perinet import-lammps of";
+
+struct Mapper<'a> {
+    deck: &'a Deck,
+    problems: Vec<String>,
+    notes: Vec<String>,
+    toml: String,
+}
+
+/// `[a, b, c]` with round-trip floats.
+fn arr(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// The pair coefficients perinet needs: (types present, one δ, one α).
+struct Pairs {
+    types: BTreeSet<usize>,
+    delta: f64,
+    alpha: f64,
+}
+
+impl Mapper<'_> {
+    /// What every import needs: units nano, atom_style peri, peri/pmb,
+    /// atoms with ids 1..N, fix nve, a run.
+    fn preconditions(&self) -> Why {
+        let d = self.deck;
+        match d.units.as_deref() {
+            Some("nano") => {}
+            None => {
+                return Err(
+                    "no `units` command: LAMMPS's default is lj; perinet imports units nano only"
+                        .into(),
+                )
+            }
+            Some(u) => {
+                return Err(format!(
+                    "units {u}: perinet imports units nano only (nm, ns, ag); convert the deck"
+                ))
+            }
+        }
+        if !d.atom_style_peri {
+            return Err("no `atom_style peri`".into());
+        }
+        if !d.pair_pmb {
+            return Err("no `pair_style peri/pmb`".into());
+        }
+        if d.atoms.is_empty() {
+            return Err("the deck creates no atoms".into());
+        }
+        let mut ids: Vec<u64> = d.atoms.iter().map(|a| a.id).collect();
+        ids.sort_unstable();
+        if ids.iter().enumerate().any(|(k, &id)| id != k as u64 + 1) {
+            return Err("atom ids must be 1..N (perinet numbers its nodes so)".into());
+        }
+        if !d.fixes.iter().any(|f| f.kind == FixKind::Nve) {
+            return Err("no `fix ID all nve`: nothing integrates the atoms".into());
+        }
+        if d.run.is_none() {
+            return Err("no `run N` with N > 0".into());
+        }
+        Ok(())
+    }
+
+    /// One δ and α over the present types' pairs; mixed pairs as perinet
+    /// mixes them.
+    fn pair_coeffs(&self) -> std::result::Result<Pairs, String> {
+        let types: BTreeSet<usize> = self.deck.atoms.iter().map(|a| a.atom_type).collect();
+        let get = |i: usize, j: usize| {
+            self.deck
+                .coeffs
+                .get(&(i.min(j), i.max(j)))
+                .copied()
+                .ok_or(format!("no pair_coeff for types {i} {j}"))
+        };
+        let first = get(
+            *types.first().expect("atoms"),
+            *types.first().expect("atoms"),
+        )?;
+        for &i in &types {
+            for &j in types.range(i..) {
+                let p = get(i, j)?;
+                same(p, first, |x| x.delta, "delta")?;
+                same(p, first, |x| x.alpha, "alpha")?;
+                if i != j {
+                    mixed(p, get(i, i)?, get(j, j)?, (i, j))?;
+                }
+            }
+        }
+        Ok(Pairs {
+            types,
+            delta: first.delta,
+            alpha: first.alpha,
+        })
+    }
+
+    /// `[[materials]]`, one per atom type.
+    fn materials(&mut self, pairs: &Pairs) -> Why {
+        for t in 1..=self.deck.ntypes {
+            let rho: Vec<f64> = self
+                .deck
+                .atoms
+                .iter()
+                .filter(|a| a.atom_type == t)
+                .map(|a| a.density)
+                .collect();
+            if rho.iter().any(|r| *r != rho[0]) {
+                return Err(format!(
+                    "atoms of type {t} have different densities: perinet's materials have one"
+                ));
+            }
+            let Some(pc) = self
+                .deck
+                .coeffs
+                .get(&(t, t))
+                .copied()
+                .filter(|_| pairs.types.contains(&t))
+            else {
+                // A type without atoms still names a material (the data
+                // body's list is by type).
+                let _ = writeln!(self.toml, "\n# type {t} has no atoms\n[[materials]]\nname = \"type{t}\"\nyoungs_modulus_gpa = 1.0\ndensity_kg_per_m3 = 1000.0");
+                continue;
+            };
+            let c = from_nano(Quantity::Micromodulus, pc.c);
+            let e = c * std::f64::consts::PI * pc.delta.powi(4) / 12.0;
+            let kg = from_nano(Quantity::Density, rho[0]) * crate::units::KG_PER_M3_PER_FG_PER_NM3;
+            let _ = writeln!(
+                self.toml,
+                "\n# type {t}: pair_coeff {t} {t} (line {}): c = {:?} pN/nm^6, s00 = {:?}; density {:?} ag/nm^3\n[[materials]]\nname = \"type{t}\"\nyoungs_modulus_gpa = {e:?}\ndensity_kg_per_m3 = {kg:?}\ncritical_stretch = {:?}",
+                pc.line, pc.c, pc.s00, rho[0], pc.s00
+            );
+        }
+        Ok(())
+    }
+
+    /// `[[lammps_data]]`, `[bonds]` and `[contact]`.
+    fn body_and_bonds(&mut self, pairs: &Pairs, data_file: &str) -> Why {
+        let d = self.deck;
+        let lc = d.lattice;
+        let on = lc > TINY_LATTICE * pairs.delta;
+        let spacing = if on { lc } else { pairs.delta };
+        if pairs.delta < spacing {
+            return Err(format!(
+                "delta {} is below the lattice spacing {lc}: no bonds",
+                pairs.delta
+            ));
+        }
+        self.molecules(on)?;
+        let mats: Vec<String> = (1..=d.ntypes).map(|t| format!("\"type{t}\"")).collect();
+        let _ = writeln!(
+            self.toml,
+            "\n[[lammps_data]]\nname = \"atoms\"\npath = {data_file:?}\nmaterials = [{}]\nspacing_nm = {spacing:?}",
+            mats.join(", ")
+        );
+        let _ = writeln!(
+            self.toml,
+            "\n# delta = {:?} nm\n[bonds]\nhorizon_factor = {:?}\npartial_volume = {on}",
+            pairs.delta,
+            pairs.delta / spacing
+        );
+        if pairs.alpha != 0.0 {
+            let _ = writeln!(self.toml, "critical_stretch_alpha = {:?}", pairs.alpha);
+        }
+        if on {
+            let _ = writeln!(self.toml, "\n# peri/pmb's short-range force, d = min(0.9 r0, 1.35 lc)\n[contact]\nform = \"lammps\"");
+        } else {
+            self.notes.push(format!(
+                "lattice spacing {lc} nm: LAMMPS's contact force and partial volumes are off"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Molecule ids as bodies: LAMMPS formed bonds within molecules only
+    /// when pairs of different molecules were excluded at the first run;
+    /// an exclusion during the run changes LAMMPS's contact force (when it
+    /// is on), which perinet's acts on every pair.
+    fn molecules(&mut self, contact: bool) -> Why {
+        let d = self.deck;
+        let mols: BTreeSet<Option<u64>> = d.atoms.iter().map(|a| a.molecule).collect();
+        if mols.len() <= 1 {
+            return Ok(());
+        }
+        if d.bonds_within_molecules != Some(true) {
+            return Err("the data file has several molecules but LAMMPS bonds across them (no `neigh_modify exclude molecule/inter all` at the first run); perinet bonds within a molecule".into());
+        }
+        if contact && d.exclude_inter {
+            return Err("`neigh_modify exclude molecule/inter all` during the run: LAMMPS then has no contact between molecules, perinet's contact acts on every pair".into());
+        }
+        if contact && d.exclude_intra {
+            return Err("`neigh_modify exclude molecule/intra all`: LAMMPS's contact acts only between molecules, perinet's LAMMPS-form contact on every pair".into());
+        }
+        Ok(())
+    }
+
+    fn run_table(&mut self, dt: f64) -> Why {
+        let d = self.deck;
+        let (steps, line) = d.run.expect("checked");
+        let every = d.thermo.filter(|&n| n > 0).unwrap_or(steps);
+        let _ = writeln!(
+            self.toml,
+            "\n# run {steps} (line {line}); LAMMPS runs the deck's step whatever its stability\n[run]\nsteps = {steps}\ndt_ns = {dt:?}\nforce_dt = true\nenergy_every = {every}\nbreak_rule = \"lammps\""
+        );
+        if let Some(n) = d.dump_every.filter(|&n| n > 0) {
+            let _ = writeln!(self.toml, "dump_every = {n}");
+        }
+        Ok(())
+    }
+
+    /// Held groups (setforce 0 0 0) and indenters.
+    fn boundaries(&mut self, dt: f64) -> Why {
+        let d = self.deck;
+        for (k, f) in d.fixes.iter().enumerate() {
+            let atoms = d.group_atoms(&f.group)?;
+            if atoms.is_empty() {
+                return Err(format!(
+                    "fix {} (line {}): group `{}` has no atoms",
+                    f.id, f.line, f.group
+                ));
+            }
+            match &f.kind {
+                FixKind::SetForce => {
+                    let v = d.atoms[atoms[0]].vel;
+                    if atoms.iter().any(|&i| d.atoms[i].vel != v) {
+                        return Err(format!(
+                            "fix {} (line {}): the held group `{}` has different velocities",
+                            f.id, f.line, f.group
+                        ));
+                    }
+                    let kind = if v == [0.0; 3] { "fixed" } else { "velocity" };
+                    let region = exact_region(d, &atoms)?;
+                    let _ = writeln!(self.toml, "\n# fix {} {} setforce 0 0 0 (line {})\n[[boundary]]\nname = {:?}\nkind = \"{kind}\"\nregion = {region}", f.id, f.group, f.line, f.id);
+                    if kind == "velocity" {
+                        let _ = writeln!(self.toml, "velocity_nm_per_ns = {}", arr(&v));
+                    }
+                }
+                FixKind::Indent(ind) => {
+                    let held_before = d.fixes[..k].iter().any(|g| {
+                        g.kind == FixKind::SetForce
+                            && d.group_atoms(&g.group)
+                                .is_ok_and(|h| h.iter().any(|i| atoms.contains(i)))
+                    });
+                    if held_before {
+                        return Err(format!("fix {} (line {}): a setforce before it holds some of its atoms (LAMMPS then adds the indenter's force after zeroing; perinet zeroes last)", f.id, f.line));
+                    }
+                    let table = indenter_table(ind, dt, &d.equal_vars)
+                        .map_err(|e| format!("fix {} (line {}): {e}", f.id, f.line))?;
+                    let region = exact_region(d, &atoms)?;
+                    let _ = writeln!(self.toml, "\n# fix {} {} indent (line {})\n[[boundary]]\nname = {:?}\nkind = \"indenter\"\nregion = {region}\nindenter = {table}", f.id, f.group, f.line, f.id);
+                }
+                FixKind::Nve | FixKind::MoleculeIds => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// `[initial_velocity]` for the atoms no setforce holds.
+    fn initial_velocity(&mut self) -> Why {
+        let d = self.deck;
+        let mut held = vec![false; d.atoms.len()];
+        for f in d.fixes.iter().filter(|f| f.kind == FixKind::SetForce) {
+            for i in d.group_atoms(&f.group)? {
+                held[i] = true;
+            }
+        }
+        let free: Vec<&Atom> = d
+            .atoms
+            .iter()
+            .zip(&held)
+            .filter(|(_, h)| !**h)
+            .map(|(a, _)| a)
+            .collect();
+        if free.iter().all(|a| a.vel == [0.0; 3]) {
+            return Ok(());
+        }
+        let spec = ramp_of(&free).ok_or(
+            "the initial velocities are not a ramp along one axis (perinet's [initial_velocity])",
+        )?;
+        let _ = writeln!(
+            self.toml,
+            "\n[initial_velocity]\naxis = {}\nfrom_nm = {:?}\nto_nm = {:?}\nvelocity_from = {}\nvelocity_to = {}",
+            spec.0, spec.1, spec.2, arr(&spec.3), arr(&spec.4)
+        );
+        Ok(())
+    }
+}
+
+fn same(p: PairCoeff, first: PairCoeff, f: impl Fn(&PairCoeff) -> f64, what: &str) -> Why {
+    if f(&p) != f(&first) {
+        return Err(format!(
+            "pair_coeff (line {}) has {what} = {:?}, line {} {:?}: perinet has one {what} per body",
+            p.line,
+            f(&p),
+            first.line,
+            f(&first)
+        ));
+    }
+    Ok(())
+}
+
+/// A mixed pair's coefficients must be perinet's mix of its types'.
+fn mixed(p: PairCoeff, a: PairCoeff, b: PairCoeff, (i, j): (usize, usize)) -> Why {
+    let mean = 0.5 * (a.c + b.c);
+    if (p.c - mean).abs() > 1e-12 * mean.abs() {
+        return Err(format!(
+            "pair_coeff {i} {j} (line {}): c = {:?}, but perinet bonds two materials with the mean of theirs, {mean:?}",
+            p.line, p.c
+        ));
+    }
+    if p.s00 != a.s00.min(b.s00) {
+        return Err(format!(
+            "pair_coeff {i} {j} (line {}): s00 = {:?}, but perinet gives a bond between two materials the smaller of theirs, {:?}",
+            p.line,
+            p.s00,
+            a.s00.min(b.s00)
+        ));
+    }
+    Ok(())
+}
+
+/// A coordinate of an indenter: a number (× scale) or `v_name` linear in
+/// time; (value at t = 0, velocity).
+fn coordinate(
+    s: &str,
+    scale: f64,
+    dt: f64,
+    vars: &std::collections::BTreeMap<String, String>,
+) -> std::result::Result<(f64, f64), String> {
+    if let Some(v) = s.strip_prefix("v_") {
+        let f = vars
+            .get(v)
+            .ok_or(format!("no equal-style variable `{v}`"))?;
+        return expr::linear_in_time(f, dt, vars);
+    }
+    let x: f64 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number or v_name"))?;
+    Ok((x * scale, 0.0))
+}
+
+/// The `indenter = { ... }` table of a fix indent.
+fn indenter_table(
+    ind: &IndentFix,
+    dt: f64,
+    vars: &std::collections::BTreeMap<String, String>,
+) -> std::result::Result<String, String> {
+    let k = from_nano(Quantity::ForceDensity, ind.k);
+    let c = |s: &str| coordinate(s, ind.scale, dt, vars);
+    let radius = |s: &str| -> std::result::Result<f64, String> {
+        match c(s)? {
+            (r, 0.0) => Ok(r),
+            _ => Err("a radius that changes in time is not imported".into()),
+        }
+    };
+    let side = if ind.inside { "in" } else { "out" };
+    let a = &ind.args;
+    Ok(match ind.style.as_str() {
+        "sphere" => {
+            let (x, y, z) = (c(&a[0])?, c(&a[1])?, c(&a[2])?);
+            format!(
+                "{{ shape = \"sphere\", k_nn_per_nm5 = {k:?}, radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
+                radius(&a[3])?,
+                arr(&[x.0, y.0, z.0]),
+                arr(&[x.1, y.1, z.1])
+            )
+        }
+        "cylinder" => {
+            let axis = super::deck::axis_of(&a[0])?;
+            let (p, q) = other_axes(axis);
+            let (c1, c2) = (c(&a[1])?, c(&a[2])?);
+            let (mut at, mut v) = ([0.0; 3], [0.0; 3]);
+            (at[p], at[q], v[p], v[q]) = (c1.0, c2.0, c1.1, c2.1);
+            format!(
+                "{{ shape = \"cylinder\", k_nn_per_nm5 = {k:?}, axis = \"{}\", radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
+                a[0],
+                radius(&a[3])?,
+                arr(&at),
+                arr(&v)
+            )
+        }
+        _ => {
+            let axis = super::deck::axis_of(&a[0])?;
+            let (pos, vel) = c(&a[1])?;
+            let mut v = [0.0; 3];
+            v[axis] = vel;
+            if a[2] != "lo" && a[2] != "hi" {
+                return Err(format!("plane side `{}` is not lo or hi", a[2]));
+            }
+            format!(
+                "{{ shape = \"plane\", k_nn_per_nm5 = {k:?}, axis = \"{}\", position_nm = {pos:?}, velocity_nm_per_ns = {}, side = \"{}\" }}",
+                a[0],
+                arr(&v),
+                a[2]
+            )
+        }
+    })
+}
+
+/// A region (TOML inline table) whose reference positions are exactly the
+/// atoms `sel`: their bounding box padded by 1e-3 of the smallest gap to
+/// another atom's coordinate, or, if that box holds other atoms, a union
+/// of a small box per atom.
+fn exact_region(d: &Deck, sel: &[usize]) -> std::result::Result<String, String> {
+    let inside: BTreeSet<usize> = sel.iter().copied().collect();
+    if inside.is_empty() {
+        return Err("a group without atoms".into());
+    }
+    let pad = 1e-3 * d.lattice.min(1.0);
+    let boxed = |lo: [f64; 3], hi: [f64; 3]| {
+        let l = [lo[0] - pad, lo[1] - pad, lo[2] - pad];
+        let h = [hi[0] + pad, hi[1] + pad, hi[2] + pad];
+        (
+            l,
+            h,
+            format!(
+                "{{ shape = \"box\", min_nm = {}, max_nm = {} }}",
+                arr(&l),
+                arr(&h)
+            ),
+        )
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for &i in sel {
+        for k in 0..3 {
+            lo[k] = lo[k].min(d.atoms[i].pos[k]);
+            hi[k] = hi[k].max(d.atoms[i].pos[k]);
+        }
+    }
+    let (l, h, text) = boxed(lo, hi);
+    let within =
+        |p: &[f64; 3], l: &[f64; 3], h: &[f64; 3]| (0..3).all(|k| p[k] >= l[k] && p[k] <= h[k]);
+    let exact = (0..d.atoms.len()).all(|i| within(&d.atoms[i].pos, &l, &h) == inside.contains(&i));
+    if exact {
+        return Ok(text);
+    }
+    let boxes: Vec<String> = sel
+        .iter()
+        .map(|&i| boxed(d.atoms[i].pos, d.atoms[i].pos).2)
+        .collect();
+    Ok(format!(
+        "{{ shape = \"union\", of = [{}] }}",
+        boxes.join(", ")
+    ))
+}
+
+/// perinet's ramp (axis, from, to, velocity from, velocity to) that gives
+/// every atom its velocity (to 1e-14 relative): a uniform velocity, or two
+/// velocities on two sides of a plane, or a LAMMPS `velocity ramp` along
+/// one axis.
+type Ramp = (usize, f64, f64, [f64; 3], [f64; 3]);
+
+fn ramp_of(atoms: &[&Atom]) -> Option<Ramp> {
+    let fits = |r: &Ramp| {
+        atoms.iter().all(|a| {
+            let t = ((a.pos[r.0] - r.1) / (r.2 - r.1)).clamp(0.0, 1.0);
+            (0..3).all(|k| {
+                let v = r.3[k] + (r.4[k] - r.3[k]) * t;
+                (v - a.vel[k]).abs() <= 1e-14 * a.vel[k].abs().max(1.0)
+            })
+        })
+    };
+    let v0 = atoms[0].vel;
+    if atoms.iter().all(|a| a.vel == v0) {
+        return Some((0, 0.0, 1.0, v0, v0));
+    }
+    let mut cands: Vec<Ramp> = Vec::new();
+    for axis in 0..3 {
+        let lo = atoms
+            .iter()
+            .copied()
+            .min_by(|a, b| a.pos[axis].total_cmp(&b.pos[axis]))?;
+        let hi = atoms
+            .iter()
+            .copied()
+            .max_by(|a, b| a.pos[axis].total_cmp(&b.pos[axis]))?;
+        // A linear ramp between the extreme atoms.
+        cands.push((axis, lo.pos[axis], hi.pos[axis], lo.vel, hi.vel));
+        // Two velocities split by a gap along the axis.
+        let va = lo.vel;
+        let last_a = atoms
+            .iter()
+            .filter(|a| a.vel == va)
+            .map(|a| a.pos[axis])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let first_b = atoms
+            .iter()
+            .filter(|a| a.vel != va)
+            .map(|a| a.pos[axis])
+            .fold(f64::INFINITY, f64::min);
+        if last_a < first_b {
+            let gap = first_b - last_a;
+            cands.push((axis, last_a + 0.25 * gap, first_b - 0.25 * gap, va, hi.vel));
+        }
+        cands.extend(ramp_through_interior(atoms, axis, lo.vel, hi.vel));
+    }
+    cands.into_iter().filter(|r| r.2 > r.1).find(fits)
+}
+
+/// A ramp along `axis` from `va` to `vb` whose ends lie between atoms
+/// (atoms beyond them clamped, as perinet's and LAMMPS's ramps clamp):
+/// its ends from the two atoms farthest apart whose velocity is strictly
+/// between va and vb, t = (v − va)/(vb − va) on the component that
+/// changes most.
+fn ramp_through_interior(atoms: &[&Atom], axis: usize, va: [f64; 3], vb: [f64; 3]) -> Option<Ramp> {
+    let c = (0..3).max_by(|&i, &j| (vb[i] - va[i]).abs().total_cmp(&(vb[j] - va[j]).abs()))?;
+    let span = vb[c] - va[c];
+    if span == 0.0 {
+        return None;
+    }
+    let t = |a: &Atom| (a.vel[c] - va[c]) / span;
+    let inner: Vec<&&Atom> = atoms.iter().filter(|a| t(a) > 0.0 && t(a) < 1.0).collect();
+    let p = inner
+        .iter()
+        .min_by(|a, b| a.pos[axis].total_cmp(&b.pos[axis]))?;
+    let q = inner
+        .iter()
+        .max_by(|a, b| a.pos[axis].total_cmp(&b.pos[axis]))?;
+    let (t1, t2) = (t(p), t(q));
+    if t2 == t1 {
+        return None;
+    }
+    let len = (q.pos[axis] - p.pos[axis]) / (t2 - t1);
+    let from = p.pos[axis] - t1 * len;
+    Some((axis, from, from + len, va, vb))
+}
+
+/// The data file of the deck's atoms (id order), units nano.
+fn data_text(d: &Deck, name: &str) -> String {
+    let mut atoms: Vec<&Atom> = d.atoms.iter().collect();
+    atoms.sort_by_key(|a| a.id);
+    let (lo, hi) = d.sim_box.unwrap_or(([-1.0; 3], [1.0; 3]));
+    let mut t = format!(
+        "LAMMPS data file written by perinet import-lammps for {name}\n\n{} atoms\n{} atom types\n\n",
+        atoms.len(),
+        d.ntypes
+    );
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(t, "{:?} {:?} {ax}lo {ax}hi", lo[k], hi[k]);
+    }
+    t.push_str("\nAtoms # peri\n\n");
+    for a in &atoms {
+        let _ = writeln!(
+            t,
+            "{} {} {:?} {:?} {:?} {:?} {:?}",
+            a.id, a.atom_type, a.volume, a.density, a.pos[0], a.pos[1], a.pos[2]
+        );
+    }
+    if atoms.iter().any(|a| a.molecule.is_some()) {
+        t.push_str("\nMolecules\n\n");
+        for a in &atoms {
+            let _ = writeln!(t, "{} {}", a.id, a.molecule.unwrap_or(0));
+        }
+    }
+    t
+}
