@@ -5,7 +5,8 @@
 //! A LAMMPS case is a folder `lammps_inputs/<case>/` with `scene.toml` and
 //! `in.lammps` (and `data.peri` when the deck reads one) whose LAMMPS dump
 //! is committed as `validation/reference/<case>/dump.lammpstrj`. perinet
-//! runs the scene; the comparison is against LAMMPS run live when an `lmp`
+//! runs the scene (for a case whose `scene.toml` is `perinet
+//! import-lammps` of its deck, the deck imported afresh); the comparison is against LAMMPS run live when an `lmp`
 //! is given (and the live dump is also checked against the committed one,
 //! so references cannot go stale), else against the committed dump.
 //! [`update_references`] regenerates the committed decks and references.
@@ -245,6 +246,9 @@ pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<Str
     let names = case_names(root)?;
     for name in &names {
         let dir = root.join("lammps_inputs").join(name);
+        if crate::lammps::import::is_import_case(&dir) {
+            crate::lammps::import::reimport_case(&dir)?;
+        }
         let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
         let deck_path = dir.join("in.lammps");
         let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
@@ -308,7 +312,8 @@ fn lammps_case(
     let dir = root.join("lammps_inputs").join(name);
     let committed_dir = root.join("validation/reference").join(name);
     let committed = committed_dir.join("dump.lammpstrj");
-    let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
+    // An imported case runs the import of its deck made now.
+    let scene = crate::lammps::import::case_scene(&dir, &out.join(name).join("import"))?;
     let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
         .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
     let tolerance = case_tolerance(&scene_text);

@@ -596,6 +596,11 @@ fn every_committed_case_passes_validation() {
         "fibers_novdw",
         "fibers_vdw_table",
         "bar_fracture: damage per step",
+        "import_alpha",
+        "import_alpha: damage per step",
+        "import_indent_sphere",
+        "import_cylinder_types",
+        "import_cylinder_types: damage per step",
     ] {
         assert!(names.contains(&case), "{case} missing from {names:?}");
     }

@@ -1,0 +1,257 @@
+//! `perinet import-lammps` (src/lammps/import/): golden bad decks
+//! (tests/decks/bad/NAME.lammps must be refused with every line of
+//! NAME.expected in the message), the committed import cases are what the
+//! importer writes today, every committed deck of lammps_inputs/ that the
+//! import covers agrees with its committed LAMMPS reference once imported,
+//! and the mapping of the parts the three import cases do not use.
+use perinet::lammps::import::{import_file, import_text, IMPORT_MARK};
+use perinet::lammps::{compare_fields, read_dump};
+use perinet::scene::Scene;
+use std::path::{Path, PathBuf};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn temp(tag: &str) -> PathBuf {
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("perinet_import_{tag}_{}_{k}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The scene text of a deck's import (unforced), or the list of problems.
+fn import(text: &str) -> Result<String, String> {
+    let imp = import_text(
+        text,
+        &root().join("tests/decks/bad"),
+        "t",
+        "scene.data",
+        false,
+    );
+    match imp.mapped {
+        Some(m) if imp.unsupported.is_empty() => Ok(m.scene),
+        _ => Err(imp.unsupported.join("\n")),
+    }
+}
+
+#[test]
+fn bad_decks_are_refused_with_their_expected_messages() {
+    let dir = root().join("tests/decks/bad");
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "lammps"))
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 10, "{cases:?}");
+    let mut failures = Vec::new();
+    for deck in &cases {
+        let expected =
+            std::fs::read_to_string(deck.with_extension("expected")).unwrap_or_else(|e| {
+                panic!(
+                    "{}: {e} (every bad deck needs NAME.expected)",
+                    deck.display()
+                )
+            });
+        match import(&std::fs::read_to_string(deck).unwrap()) {
+            Ok(_) => failures.push(format!(
+                "{}: imported, but it is a bad deck",
+                deck.display()
+            )),
+            Err(msg) => {
+                for want in expected.lines().filter(|l| !l.trim().is_empty()) {
+                    if !msg.contains(want) {
+                        failures.push(format!(
+                            "{}: the message does not contain {want:?}:\n{msg}\n",
+                            deck.display()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+const CASES: [&str; 3] = [
+    "import_alpha",
+    "import_indent_sphere",
+    "import_cylinder_types",
+];
+
+/// The committed scene.toml and scene.data of the import cases are the
+/// importer's output today (`perinet validate --update-references`
+/// rewrites them).
+#[test]
+fn committed_import_cases_are_current() {
+    for case in CASES {
+        let dir = root().join("lammps_inputs").join(case);
+        let out = temp(case);
+        import_file(&dir.join("in.lammps"), &out.join("scene.toml"), false).expect("imports");
+        for f in ["scene.toml", "scene.data"] {
+            assert_eq!(
+                std::fs::read_to_string(out.join(f)).unwrap(),
+                std::fs::read_to_string(dir.join(f)).unwrap(),
+                "{case}/{f} is stale: run the import again"
+            );
+        }
+        let _ = std::fs::remove_dir_all(out);
+    }
+}
+
+/// Every committed deck the import covers (the hand-written ones and the
+/// exporter's without van der Waals) runs in perinet once imported and
+/// agrees with its committed LAMMPS dump at the validation tolerance.
+#[test]
+fn committed_decks_agree_with_lammps_once_imported() {
+    let decks = [
+        ("two_nodes_break", &["x", "vx", "fx"][..]),
+        ("bar_fracture", &[][..]),
+        ("impact", &[][..]),
+        ("chain_energy", &[][..]),
+        ("fibers_novdw", &[][..]),
+        ("block_wave", &[][..]),
+    ];
+    for (case, fields) in decks
+        .iter()
+        .copied()
+        .chain(CASES.iter().map(|c| (*c, &[][..])))
+    {
+        let out = temp(case);
+        import_file(
+            &root().join("lammps_inputs").join(case).join("in.lammps"),
+            &out.join("scene.toml"),
+            false,
+        )
+        .unwrap_or_else(|e| panic!("{case}: {e}"));
+        let scene = Scene::from_file(&out.join("scene.toml"), &[]).expect("the import loads");
+        let opts = perinet::run::RunOptions {
+            out: out.join("run"),
+            quiet: true,
+            ..Default::default()
+        };
+        perinet::run::run(&scene, &opts).expect("runs");
+        let theirs = read_dump(
+            &root()
+                .join("validation/reference")
+                .join(case)
+                .join("dump.lammpstrj"),
+        )
+        .unwrap();
+        let ours = read_dump(&out.join("run/dump.lammpstrj")).unwrap();
+        let f = (!fields.is_empty()).then_some(fields);
+        let c = compare_fields(&theirs, &ours, f, ["LAMMPS", "perinet"]);
+        assert!(
+            c.errors.is_empty() && c.steps.len() > 3,
+            "{case}: {:?} ({} steps)",
+            c.errors,
+            c.steps.len()
+        );
+        assert!(
+            c.worst <= perinet::validate::TOLERANCE,
+            "{case}: {:e}",
+            c.worst
+        );
+        assert!(
+            c.damage_mismatch.iter().all(|(_, ids)| ids.is_empty()),
+            "{case}: damage differs"
+        );
+        let _ = std::fs::remove_dir_all(out);
+    }
+}
+
+/// A deck around `body` (a box, type 1 of two, fix nve, a run).
+fn deck(body: &str) -> String {
+    format!(
+        "units nano\natom_style peri\nlattice sc 1.0\nregion box block -4 8 -4 8 -4 8 units box\ncreate_box 2 box\nregion cube block 0 3 0 3 0 3 units box\ncreate_atoms 1 region cube\nset group all density 1.2e-3\npair_style peri/pmb\npair_coeff * * 69.33832823659661 3.015 0.02 0.0\ntimestep 4e-4\nfix nve all nve\n{body}\nrun 10\n"
+    )
+}
+
+/// `velocity ramp` becomes perinet's initial velocity ramp; a cylinder
+/// and a plane indenter their tables, a moving plane from its variable.
+#[test]
+fn ramps_cylinders_and_planes_map_to_their_tables() {
+    let s = import(&deck("velocity all ramp vx -2 2 z 0 3 units box\nvariable p equal 3.5-2*elapsed*dt\nfix a all indent 500.0 cylinder y 1.5 v_p 1.0 units box\nfix b all indent 500.0 plane x -0.5 lo units box")).unwrap();
+    assert!(s.contains("[initial_velocity]\naxis = 2\nfrom_nm = 0.0\nto_nm = 3.0\nvelocity_from = [-2.0, 0.0, 0.0]\nvelocity_to = [2.0, 0.0, 0.0]"), "{s}");
+    assert!(s.contains("shape = \"cylinder\", k_nn_per_nm5 = 0.5, axis = \"y\", radius_nm = 1.0, centre_nm = [1.5, 0.0, 3.5], velocity_nm_per_ns = [0.0, 0.0, -2.0], side = \"out\""), "{s}");
+    assert!(s.contains("shape = \"plane\", k_nn_per_nm5 = 0.5, axis = \"x\", position_nm = -0.5, velocity_nm_per_ns = [0.0, 0.0, 0.0], side = \"lo\""), "{s}");
+    Scene::from_toml_str(&s, "t", &[]).expect("the scene is valid");
+}
+
+/// `units lattice` (the default) scales regions, atoms and indenters by
+/// the lattice spacing; a group no box can hold alone becomes a union of
+/// one small box per atom.
+#[test]
+fn lattice_units_scale_and_odd_groups_become_unions() {
+    let s = import(
+        &deck("group odd id 1 3 5\nfix hold odd setforce 0.0 0.0 0.0")
+            .replace("lattice sc 1.0", "lattice sc 0.5")
+            .replace(" units box", ""),
+    )
+    .unwrap();
+    assert!(s.contains("spacing_nm = 0.5"), "{s}");
+    assert!(s.contains("horizon_factor = 6.03"), "{s}");
+    assert!(s.contains("kind = \"fixed\"\nregion = { shape = \"union\", of = [{ shape = \"box\", min_nm = [-0.0005"), "{s}");
+    let scene = Scene::from_toml_str(&s.replace("scene.data", "/nonexistent.data"), "t", &[])
+        .expect("valid");
+    assert_eq!(scene.boundary.len(), 1);
+}
+
+/// `--force` maps what it can and lists the rest as skipped; the scene
+/// opens with the mark and the deck's opening comment.
+#[test]
+fn force_imports_the_rest() {
+    let text = format!(
+        "# Checks: nothing\n{}",
+        deck("fix t all langevin 300 300 1 48279")
+    );
+    let unforced = import_text(&text, Path::new("."), "t", "scene.data", false);
+    assert!(unforced.mapped.is_none() && unforced.unsupported.len() == 1);
+    let forced = import_text(&text, Path::new("."), "t", "scene.data", true);
+    let m = forced.mapped.expect("mapped");
+    assert!(
+        m.scene
+            .starts_with(&format!("{IMPORT_MARK}\n# Checks: nothing\n")),
+        "{}",
+        m.scene
+    );
+    assert!(
+        forced.unsupported[0].contains("line 14: `fix t all langevin"),
+        "{:?}",
+        forced.unsupported
+    );
+}
+
+/// The command line: an unsupported deck exits with 1 and lists it; a
+/// good one writes the scene and its data file.
+#[test]
+fn the_command_exits_nonzero_on_an_unsupported_deck() {
+    let dir = temp("cli");
+    std::fs::write(dir.join("in.bad"), deck("kspace_style ewald 1e-4")).unwrap();
+    std::fs::write(dir.join("in.good"), deck("")).unwrap();
+    let bin = env!("CARGO_BIN_EXE_perinet");
+    let bad = std::process::Command::new(bin)
+        .args(["import-lammps", "in.bad", "--out", "bad.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("line 13: `kspace_style ewald 1e-4`"));
+    assert!(!dir.join("bad.toml").exists());
+    let good = std::process::Command::new(bin)
+        .args(["import-lammps", "in.good", "--out", "out/good.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        good.status.success(),
+        "{}",
+        String::from_utf8_lossy(&good.stderr)
+    );
+    let scene = Scene::from_file(&dir.join("out/good.toml"), &[]).expect("loads");
+    assert_eq!(scene.name, "good");
+    assert!(dir.join("out/good.data").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}
