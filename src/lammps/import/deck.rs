@@ -725,7 +725,7 @@ impl Deck {
     }
 
     fn set(&mut self, w: &[String]) -> Step {
-        if w.len() < 5 || (w.len() - 3) % 2 != 0 {
+        if w.len() < 5 || !(w.len() - 3).is_multiple_of(2) {
             return Err("expected `set STYLE ID keyword value ...`".into());
         }
         let sel = self.select(&w[1], &w[2])?;
