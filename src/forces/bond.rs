@@ -22,9 +22,10 @@
 //! threads. On x86-64 with AVX2 the same code is
 //! compiled a second time for AVX2 and chosen at run time.
 
-use super::bond_kernel::{add_lane, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO};
+use super::bond_kernel::{
+    add_lane, carried_energy, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO,
+};
 use super::{EvalCtx, ForceTerm, CHUNK};
-use crate::choices::BreakRule;
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
 use rayon::prelude::*;
@@ -193,12 +194,7 @@ impl ForceTerm for BondForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        let fl = Flags {
-            allow_breaking: ctx.allow_breaking,
-            lammps: ctx.rule == BreakRule::Lammps,
-            bpm: ctx.rule == BreakRule::Bpm,
-            want_energy: ctx.want_energy,
-        };
+        let fl = Flags::of(ctx);
         let fams = &model.bonds[..];
         let vol = &model.nodes.volume[..];
         for f in fams {
@@ -209,13 +205,6 @@ impl ForceTerm for BondForce {
             .zip(node_energy.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(|(ci, (fch, ech))| chunk(fams, vol, pos, ci * CHUNK, fch, ech, fl));
-        // The energy the bonds that broke carried off: both halves of each
-        // pair, summed in (family, i, j) order whatever the threads did.
-        let mut carried = 0.0;
-        for f in fams {
-            f.sort_breaks();
-            carried += f.take_breaks_copy().iter().map(|e| e.energy).sum::<f64>();
-        }
-        -carried
+        carried_energy(fams)
     }
 }

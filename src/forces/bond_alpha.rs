@@ -19,9 +19,10 @@
 //! CPU. A break's `critical` energy (the energy at the critical stretch) is
 //! logged with the bond's s00, not the moving limit.
 
-use super::bond_kernel::{add_lane, finish_node, over, Flags, Lanes, NEAR_ZERO};
+use super::bond_kernel::{
+    add_lane, break_at, carried_energy, finish_node, over, Flags, Lanes, NEAR_ZERO,
+};
 use super::{EvalCtx, ForceTerm, CHUNK};
-use crate::choices::BreakRule;
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model, StretchLimits, BROKEN};
 use rayon::prelude::*;
@@ -78,15 +79,7 @@ fn row(
             // pair_peri_pmb: break if stretch > MIN(s0[i], s0[j]) (|s| with
             // the bpm rule, as the plain loop).
             if fl.allow_breaking && over(s, limits.get(i).min(limits.get(j)), fl.bpm) {
-                let fv = fac * vol_i;
-                fam.break_entry(
-                    i,
-                    b,
-                    r,
-                    0.25 * rk * dr * vol_i,
-                    [d[0] * fv, d[1] * fv, d[2] * fv],
-                    vol_i,
-                );
+                break_at(fam, (i, b), r, rk, dr, fac, d, vol_i);
                 if !fl.lammps {
                     (fac, w) = (0.0, 0.0);
                 }
@@ -113,12 +106,7 @@ impl ForceTerm for AlphaBondForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        let fl = Flags {
-            allow_breaking: ctx.allow_breaking,
-            lammps: ctx.rule == BreakRule::Lammps,
-            bpm: ctx.rule == BreakRule::Bpm,
-            want_energy: ctx.want_energy,
-        };
+        let fl = Flags::of(ctx);
         let limits = &model.stretch_limits;
         assert_eq!(
             limits.len(),
@@ -160,12 +148,6 @@ impl ForceTerm for AlphaBondForce {
             });
         // pair_peri_pmb: "store new s0" once every bond has been tested.
         limits.store(&s_new);
-        // The energy the broken bonds carried off, in (family, i, j) order.
-        let mut carried = 0.0;
-        for f in fams {
-            f.sort_breaks();
-            carried += f.take_breaks_copy().iter().map(|e| e.energy).sum::<f64>();
-        }
-        -carried
+        carried_energy(fams)
     }
 }

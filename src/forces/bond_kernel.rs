@@ -21,6 +21,57 @@ pub(super) struct Flags {
     pub(super) want_energy: bool,
 }
 
+impl Flags {
+    /// The flags of an evaluation.
+    pub(super) fn of(ctx: &super::EvalCtx) -> Flags {
+        use crate::choices::BreakRule;
+        Flags {
+            allow_breaking: ctx.allow_breaking,
+            lammps: ctx.rule == BreakRule::Lammps,
+            bpm: ctx.rule == BreakRule::Bpm,
+            want_energy: ctx.want_energy,
+        }
+    }
+}
+
+/// Breaks entry b of row i (stretch reached at distance r, rk = c ν V_j s,
+/// fac = rk/r, d the bond vector): logs the energy it carries off, its
+/// half of the pair energy, vol_i · ¼ rk dr, and its force on node i.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn break_at(
+    fam: &BondFamily,
+    (i, b): (usize, usize),
+    r: f64,
+    rk: f64,
+    dr: f64,
+    fac: f64,
+    d: [f64; 3],
+    vol_i: f64,
+) {
+    let fv = fac * vol_i;
+    fam.break_entry(
+        i,
+        b,
+        r,
+        0.25 * rk * dr * vol_i,
+        [d[0] * fv, d[1] * fv, d[2] * fv],
+        vol_i,
+    );
+}
+
+/// The energy the bonds that broke in the evaluation carried off, as the
+/// term's jump (negative): both halves of each pair, summed in (family, i,
+/// j) order whatever the threads did.
+pub(super) fn carried_energy(fams: &[BondFamily]) -> f64 {
+    let mut carried = 0.0;
+    for f in fams {
+        f.sort_breaks();
+        carried += f.take_breaks_copy().iter().map(|e| e.energy).sum::<f64>();
+    }
+    -carried
+}
+
 /// Whether stretch `s` breaks a bond of critical stretch `s0`: s > s0, or
 /// with the bpm rule |s| > s0 (LAMMPS bond_bpm_spring.cpp compute():
 /// `fabs(e) > ecrit`). The force arithmetic does not depend on it.
@@ -83,15 +134,7 @@ pub(super) fn one(
     let rk = p.coef * s;
     let fac = if r > 0.0 { rk / r } else { 0.0 };
     if fl.allow_breaking && over(s, p.s0, fl.bpm) {
-        let fv = fac * vol_i;
-        fam.break_entry(
-            i,
-            b,
-            r,
-            0.25 * rk * dr * vol_i,
-            [d[0] * fv, d[1] * fv, d[2] * fv],
-            vol_i,
-        );
+        break_at(fam, (i, b), r, rk, dr, fac, d, vol_i);
         if !fl.lammps {
             return (0.0, 0.0);
         }
