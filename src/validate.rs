@@ -87,7 +87,9 @@ pub fn read_thermo(log: &Path) -> Result<std::collections::BTreeMap<u64, Vec<(St
     let text = std::fs::read_to_string(log).map_err(|e| Error::io(log, e))?;
     let mut rows = std::collections::BTreeMap::new();
     let mut names: Option<Vec<String>> = None;
-    for l in text.lines() {
+    // LAMMPS prints warnings between thermo rows (the bpm decks' ghost
+    // cutoff warning at every neighbour-list build): they end no table.
+    for l in text.lines().filter(|l| !l.starts_with("WARNING")) {
         let p: Vec<&str> = l.split_whitespace().collect();
         if p.first() == Some(&"Step") {
             names = Some(p[1..].iter().map(|s| s.to_string()).collect());

@@ -120,10 +120,7 @@ impl BpmExport {
 
     /// Writes `vdw.table` into `dir` when the export has one.
     pub fn write_table(&self, dir: &Path) -> Result<()> {
-        match &self.table {
-            Some(t) => write_atomic(&dir.join("vdw.table"), |w| w.write_all(t.as_bytes())),
-            None => Ok(()),
-        }
+        super::write_table_file(dir, self.table.as_deref())
     }
 }
 

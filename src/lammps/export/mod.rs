@@ -86,10 +86,7 @@ impl Export {
 
     /// Writes `vdw.table` into `dir` when the export has one.
     pub fn write_table(&self, dir: &Path) -> Result<()> {
-        match &self.table {
-            Some(t) => write_atomic(&dir.join("vdw.table"), |w| w.write_all(t.as_bytes())),
-            None => Ok(()),
-        }
+        write_table_file(dir, self.table.as_deref())
     }
 }
 
@@ -119,6 +116,14 @@ pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
         table,
         warnings: unsupported,
     })
+}
+
+/// Writes `table` (if any) as `dir/vdw.table`, whole or not at all.
+fn write_table_file(dir: &Path, table: Option<&str>) -> Result<()> {
+    match table {
+        Some(t) => write_atomic(&dir.join("vdw.table"), |w| w.write_all(t.as_bytes())),
+        None => Ok(()),
+    }
 }
 
 /// Whether the model has fibers (their bodies are LAMMPS molecules).
