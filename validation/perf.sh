@@ -1,0 +1,327 @@
+#!/usr/bin/env bash
+# The side-by-side of perinet and LAMMPS peri/pmb (issue 15, item 5): the
+# same scenes exported to LAMMPS, run by LAMMPS on 1 MPI rank, 2 MPI ranks
+# and 1 rank with 2 OpenMP threads, and by perinet on 1 and 2 threads, all
+# in one sitting; then writes validation/PERF.md with the machine, the
+# versions, the loop times, the ratios, the agreement of the answers and
+# the exact commands.
+#
+#   bash validation/perf.sh                # full runs -> validation/PERF.md
+#   bash validation/perf.sh --quick        # a smoke version of a few steps
+#                                          # -> target/perf-quick/PERF.md
+#   options: --report FILE (where PERF.md goes), --work DIR (run dirs)
+#
+# LAMMPS is $PERINET_LMP, else the pinned wheel (validation/lammps.sh);
+# mpirun is the one next to it (the wheel's venv), else the one on PATH.
+# perinet is $PERINET_BIN, else target/release/perinet after `cargo build
+# --release`. Times: LAMMPS's `Loop time` of its last `run` (the steps,
+# without set-up) against perinet's `wall_seconds` of summary.json (the
+# step loop from the first step to the final checkpoint, without reading
+# the scene and building the model), so loop against loop; both include
+# their dump and thermo output. The part of an existing report below the
+# line `<!-- end of perf.sh output -->` (the hand-written profile) is kept.
+#
+# Agreement: every LAMMPS dump is compared with perinet's one-thread dump
+# by `perinet compare` at the case's check steps and tolerance, and the
+# one- and two-thread perinet dumps must be byte-identical; a row that
+# fails either is marked failed (and the script exits with 1).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+quick=0
+report=
+work=
+while [[ $# -gt 0 ]]; do
+  case $1 in
+  --quick) quick=1 ;;
+  --report) report=${2:?--report needs a file}; shift ;;
+  --work) work=${2:?--work needs a directory}; shift ;;
+  *) echo "usage: $0 [--quick] [--report FILE] [--work DIR]" >&2; exit 2 ;;
+  esac
+  shift
+done
+if [[ $quick == 1 ]]; then
+  report=${report:-target/perf-quick/PERF.md}
+  work=${work:-target/perf-quick}
+else
+  report=${report:-validation/PERF.md}
+  work=${work:-target/perf}
+fi
+
+LMP="$(bash validation/lammps.sh)"
+MPIRUN="$(dirname "$LMP")/mpirun"
+[[ -x $MPIRUN ]] || MPIRUN=mpirun
+if [[ -n ${PERINET_BIN:-} ]]; then
+  BIN=$PERINET_BIN
+else
+  cargo build --release --quiet
+  BIN=target/release/perinet
+fi
+
+# The Test 1 membrane as LAMMPS expresses it (validation/README.md, "The
+# shipped membrane in LAMMPS"): decoupled crossovers, no contact, LAMMPS's
+# break rule, the bonds' fixed time step.
+T1="--set bonds.crossover=decoupled --set contact.enabled=false --set run.break_rule=lammps --set run.energy_every=670 --set run.adaptive_dt=false"
+
+# The 41³ block as the hand-written deck runs it: its pulse (10 nm/ns on
+# the layers x = 0, 1, 2 nm; the scene ramps from 10 at x = 0 to 0 at x = 3)
+# and its time step 5.7839e-4 ns (the scene's own is 5.783907601922705e-4).
+B41="--set run.dt_ns=5.7839e-4 --set initial_velocity.from_nm=2.5 --set initial_velocity.to_nm=2.6"
+
+# name | scene | deck (a folder of lammps_inputs, or `export` with the sets)
+# | perinet --set arguments | steps full/quick | check steps full/quick
+# (`N`: the last step) | tolerance | what the check steps mean
+cases=(
+  "block41|scenes/block41.toml|lammps_inputs/block41_speed|$B41|200|10|N|N|1e-9|the last step"
+  "test1|scenes/test1_stretch.toml|export|$T1|2010|40|670|N|1e-9|step 670, before fracture (the first break is at step 758; after it the runs part in round-off: 4.7e-4 at step 1340 with the same damaged nodes, validation/README.md)"
+  "test1_vdw|scenes/test1_stretch_vdw.toml|export|$T1|2010|10|10|N|1e-6|step 10 (the tabulated van der Waals run is chaotic: 2e-7 at step 10, order one by step 80, validation/README.md; tolerance that of fibers_vdw_table)"
+)
+
+rm -rf "$work"
+mkdir -p "$work" "$(dirname "$report")"
+cmds="$work/commands.txt"
+results="$work/results.tsv"
+: >"$cmds"
+: >"$results"
+# Logs a command (as run, from the repository root) and runs it.
+run() {
+  echo "$*" >>"$cmds"
+  "$@"
+}
+# Runs a command in a directory, logging it as `(cd DIR && ...)`.
+run_in() {
+  local dir=$1
+  shift
+  echo "(cd $dir && $*)" >>"$cmds"
+  (cd "$dir" && "$@")
+}
+
+load_before=$(cut -d' ' -f1-3 /proc/loadavg)
+started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+
+# Writes DIR/in.lammps (and its data files) for a case: the deck with the
+# last `run` of `steps` steps and its dump at exactly the check steps.
+make_deck() {
+  local name=$1 scene=$2 deck=$3 sets=$4 steps=$5 checks=$6 dir=$7
+  mkdir -p "$dir"
+  if [[ $deck == export ]]; then
+    # shellcheck disable=SC2086
+    run "$BIN" export-lammps "$scene" --out "$dir" $sets >/dev/null
+  else
+    cp "$deck"/* "$dir"/
+  fi
+  # The next check step after `step` (equal-style, LAMMPS's `dump_modify
+  # every v_name` form): s1 before s1, s2 from s1 to s2, ..., then never.
+  local expr="" prev=-1 s
+  for s in $checks; do
+    expr+="(step>=$prev)*(step<$s)*$s+"
+    prev=$s
+  done
+  expr+="(step>=$prev)*1000000000"
+  python3 - "$dir/in.lammps" "$steps" "$expr" <<'EOF'
+import re, sys
+path, steps, expr = sys.argv[1], sys.argv[2], sys.argv[3]
+lines = open(path).read().splitlines()
+runs = [i for i, l in enumerate(lines) if re.match(r"run\s+\d+", l) and l.split()[1] != "0"]
+lines[runs[-1]] = f"run {steps}"
+dump = [i for i, l in enumerate(lines) if l.startswith("dump ")]
+tail = [f'variable perf_next equal "{expr}"', "dump_modify out every v_perf_next"]
+if dump:
+    # after the dump and its dump_modify lines
+    k = dump[0] + 1
+    while k < len(lines) and lines[k].startswith("dump_modify"):
+        k += 1
+    lines[k:k] = tail
+else:
+    at = runs[-1]
+    lines[at:at] = [
+        "compute dmg all damage/atom",
+        "dump out all custom 1000000000 dump.lammpstrj id type x y z vx vy vz fx fy fz c_dmg",
+        "dump_modify out format float %.17g sort id",
+    ] + tail
+open(path, "w").write("\n".join(lines) + "\n")
+EOF
+}
+
+# Runs one LAMMPS variant of a case in DIR/VARIANT (data files linked).
+lammps_variant() {
+  local deckdir=$1 variant=$2
+  local dir="$deckdir/../lmp_$variant"
+  mkdir -p "$dir"
+  cp "$deckdir/in.lammps" "$dir/"
+  local f
+  for f in "$deckdir"/*; do
+    [[ $(basename "$f") == in.lammps ]] || ln -sf "$(realpath "$f")" "$dir/"
+  done
+  case $variant in
+  1) run_in "$dir" env OMP_NUM_THREADS=1 "$LMP" -in in.lammps -log log.lammps >"$dir/stdout" ;;
+  mpi2) run_in "$dir" env OMP_NUM_THREADS=1 "$MPIRUN" -np 2 "$LMP" -in in.lammps -log log.lammps >"$dir/stdout" ;;
+  omp2) run_in "$dir" env OMP_NUM_THREADS=2 "$LMP" -sf omp -pk omp 2 -in in.lammps -log log.lammps >"$dir/stdout" ;;
+  esac
+}
+
+# The last `Loop time` of a LAMMPS log, s.
+loop_time() {
+  grep '^Loop time of' "$1" | tail -1 | awk '{print $4}'
+}
+
+status=0
+for line in "${cases[@]}"; do
+  IFS='|' read -r name scene deck sets nfull nquick cfull cquick tol what <<<"$line"
+  if [[ $quick == 1 ]]; then steps=$nquick checks=$cquick; else steps=$nfull checks=$cfull; fi
+  checks=${checks//N/$steps}
+  base="$work/$name"
+  make_deck "$name" "$scene" "$deck" "$sets" "$steps" "$checks" "$base/deck"
+  dt=$(awk '$1 == "timestep" {print $2}' "$base/deck/in.lammps")
+  # perinet's frames at the check steps before the last (it always writes
+  # the last step), as times of the deck's step.
+  frames=$(python3 -c "import sys;dt=float(sys.argv[1]);n=int(sys.argv[2]);print(','.join(repr(s*dt) for s in map(int,sys.argv[3:]) if s<n))" "$dt" "$steps" $checks)
+  echo "== $name: $steps steps, checked at steps $checks" >&2
+  for v in 1 mpi2 omp2; do
+    lammps_variant "$base/deck" "$v"
+  done
+  for t in 1 2; do
+    # shellcheck disable=SC2086
+    run "$BIN" run "$scene" --out "$base/per_t$t" --steps "$steps" --threads "$t" --quiet \
+      $sets --set "run.frames_ns=[$frames]"
+  done
+  # Agreement: each LAMMPS dump against perinet's, perinet's threads alike.
+  verdict=ok
+  worst=()
+  for v in 1 mpi2 omp2; do
+    if run "$BIN" compare "$base/per_t1" "$base/lmp_$v/dump.lammpstrj" --tolerance "$tol" \
+      --json "$base/compare_$v.json" >"$base/compare_$v.txt"; then :; else verdict=failed; fi
+    worst+=("$(tail -1 "$base/compare_$v.txt")")
+  done
+  if run cmp -s "$base/per_t1/dump.lammpstrj" "$base/per_t2/dump.lammpstrj"; then
+    same=identical
+  else
+    same=different
+    verdict=failed
+  fi
+  [[ $verdict == ok ]] || status=1
+  printf '%s\t' "$name" "$scene" "$steps" "$checks" "$tol" "$what" "$verdict" "$same" \
+    "$(loop_time "$base/lmp_1/log.lammps")" "$(loop_time "$base/lmp_mpi2/log.lammps")" \
+    "$(loop_time "$base/lmp_omp2/log.lammps")" >>"$results"
+  printf '%s\n' "$base" >>"$results"
+done
+
+load_after=$(cut -d' ' -f1-3 /proc/loadavg)
+python3 - "$report" "$results" "$cmds" "$quick" "$started" "$load_before" "$load_after" \
+  "$LMP" "$(git rev-parse --short HEAD 2>/dev/null || echo unknown)" \
+  "$(git status --porcelain --untracked-files=no 2>/dev/null | wc -l)" \
+  "$(rustc --version 2>/dev/null || echo unknown)" <<'EOF'
+import json, os, platform, re, sys
+
+(report, results, cmds, quick, started, load_before, load_after, lmp, commit, dirty,
+ rustc) = sys.argv[1:12]
+quick = quick == "1"
+
+def cpu_model():
+    for line in open("/proc/cpuinfo"):
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown"
+
+def lammps_version(log):
+    first = open(log).readline().strip()
+    return first[first.find("(") + 1:first.rfind(")")] if "(" in first else first
+
+def fmt_s(x):
+    return f"{x:.3g} s" if x < 10 else f"{x:.1f} s"
+
+rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
+assert all(len(r) == 12 for r in rows), "a results row without its 12 fields"
+lines = []
+w = lines.append
+w("# Performance: perinet against LAMMPS peri/pmb")
+w("")
+w(f"Written by `bash validation/perf.sh{' --quick' if quick else ''}` (started {started}); "
+  "do not edit above the end marker: the next run rewrites it.")
+if quick:
+    w("")
+    w("**Quick smoke version (`--quick`): a few steps per case, set-up dominated; "
+      "not a measurement.**")
+w("")
+w("## Machine and versions")
+w("")
+w(f"- CPU: {cpu_model()}, {os.cpu_count()} cores (`nproc`)")
+w(f"- load average (1, 5, 15 min): {load_before} before, {load_after} after")
+w(f"- kernel: {platform.release()}")
+w(f"- LAMMPS: {lammps_version(os.path.join(rows[0][11], 'lmp_1', 'log.lammps'))} (`{lmp}`)")
+per = json.load(open(os.path.join(rows[0][11], "per_t1", "summary.json")))
+w(f"- perinet: {per['perinet_version']}, commit {commit}"
+  f"{' with uncommitted changes' if dirty != '0' else ''}, {rustc}")
+w("")
+w("## Loop times")
+w("")
+w("LAMMPS: `Loop time` of the last `run`. perinet: `wall_seconds` of `summary.json` "
+  "(the step loop, output included, set-up excluded): loop against loop. "
+  "Ratio: LAMMPS time / perinet time; on 2 cores against the faster of LAMMPS's "
+  "2 MPI ranks and 2 OpenMP threads.")
+w("")
+w("| case | nodes | steps | LAMMPS 1 rank | LAMMPS 2 ranks | LAMMPS 2 OpenMP threads "
+  "| perinet 1 thread | perinet 2 threads | ratio 1 core | ratio 2 cores | answers |")
+w("|---|---|---|---|---|---|---|---|---|---|---|")
+table = []
+for (name, scene, steps, checks, tol, what, verdict, same, l1, l2, lo, base) in rows:
+    s1 = json.load(open(os.path.join(base, "per_t1", "summary.json")))
+    s2 = json.load(open(os.path.join(base, "per_t2", "summary.json")))
+    l1, l2, lo = float(l1), float(l2), float(lo)
+    p1, p2 = s1["wall_seconds"], s2["wall_seconds"]
+    r1, r2 = l1 / p1, min(l2, lo) / p2
+    table.append(dict(name=name, scene=scene, nodes=s1["nodes"], steps=int(steps),
+                      lammps_1=l1, lammps_mpi2=l2, lammps_omp2=lo, perinet_1=p1,
+                      perinet_2=p2, ratio_1=r1, ratio_2=r2, answers=verdict))
+    w(f"| {name} (`{scene}`) | {s1['nodes']:,} | {steps} | {fmt_s(l1)} | {fmt_s(l2)} | "
+      f"{fmt_s(lo)} | {fmt_s(p1)} | {fmt_s(p2)} | {r1:.1f}× | {r2:.1f}× | "
+      f"{'agree' if verdict == 'ok' else '**failed**'} |")
+w("")
+w("## Answers")
+w("")
+w("Each LAMMPS dump against perinet's one-thread dump (`perinet compare`: "
+  "max over nodes of the difference over max over nodes of the field's vector; "
+  "damaged nodes must match), and perinet's one- and two-thread dumps byte for byte.")
+w("")
+w("| case | compared | tolerance | LAMMPS 1 rank | LAMMPS 2 ranks | LAMMPS 2 OpenMP threads "
+  "| perinet 1 = 2 threads |")
+w("|---|---|---|---|---|---|---|")
+for (name, scene, steps, checks, tol, what, verdict, same, l1, l2, lo, base) in rows:
+    cells = []
+    for v in ("1", "mpi2", "omp2"):
+        c = json.load(open(os.path.join(base, f"compare_{v}.json")))
+        ok = not c["errors"] and not c["damage_mismatch"] and c["worst"] <= float(tol)
+        extra = "" if ok else " **FAIL**" + "".join(
+            f"; {e}" for e in c["errors"][:2]) + "".join(
+            f"; step {s}: {len(ids)} nodes damaged in one only" for s, ids in c["damage_mismatch"][:2])
+        cells.append(f"{c['worst']:.2e} (steps {', '.join(map(str, c['steps']))}){extra}")
+    w(f"| {name} | {what if not quick else 'the last step'} | {tol} | " + " | ".join(cells)
+      + f" | {same} |")
+w("")
+w("## Commands")
+w("")
+w("As run by the script, from the repository root (`$PERINET_BIN` or "
+  "`target/release/perinet`; each LAMMPS run in its own directory holding the deck and "
+  "links to its data files). Each deck is the exported or hand-written one with its last "
+  "`run` set to the case's steps and its dump made to write the check steps alone "
+  "(`variable perf_next` with `dump_modify out every v_perf_next`; "
+  "`" + os.path.join(rows[0][11], "deck", "in.lammps") + "` and its siblings).")
+w("")
+w("```sh")
+for c in open(cmds):
+    w(c.rstrip("\n"))
+w("```")
+w("")
+w("<!-- end of perf.sh output -->")
+kept = ""
+if os.path.exists(report):
+    old = open(report).read()
+    mark = "<!-- end of perf.sh output -->\n"
+    if mark in old:
+        kept = old.split(mark, 1)[1]
+open(report + ".tmp", "w").write("\n".join(lines) + "\n" + kept)
+os.replace(report + ".tmp", report)
+json.dump(table, open(os.path.join(os.path.dirname(results), "perf.json"), "w"), indent=1)
+print(f"== report: {report}")
+EOF
+exit $status
