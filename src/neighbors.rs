@@ -39,14 +39,21 @@ impl Csr {
     }
 }
 
-/// A uniform grid of cells over a set of points.
+/// A uniform grid of cells over a set of points, with one layer of empty
+/// cells around it (so that the 27 cells around any point's cell exist).
 pub struct CellGrid {
     origin: Vec3,
     cell: f64,
+    /// Cells per axis, the padding included.
     dims: [usize; 3],
-    /// Points sorted by cell; `start[c]..start[c + 1]` index into `order`.
-    start: Vec<usize>,
-    order: Vec<u32>,
+    /// Points sorted by cell (a counting sort, stable: a cell's points in
+    /// increasing index); `start[c]..start[c + 1]` index into `sorted`.
+    start: Vec<u32>,
+    /// The points in that order with their positions, `(pos[j], j)`: a
+    /// scan of consecutive cells streams positions with no indirection.
+    sorted: Vec<(Vec3, u32)>,
+    /// Each point's cell (index into `start`), by point index.
+    cell_of: Vec<u32>,
 }
 
 /// Largest number of cells a grid of n points uses: 4n + 1024 (cells grow
@@ -56,111 +63,164 @@ fn max_cells(n: usize) -> usize {
     4 * n + 1024
 }
 
+/// The grid's corner, cell width and cells per axis for `pos` and `cutoff`.
+fn layout(pos: &[Vec3], cutoff: f64) -> (Vec3, f64, [usize; 3]) {
+    let mut min = Vec3::repeat(f64::INFINITY);
+    let mut max = Vec3::repeat(f64::NEG_INFINITY);
+    for p in pos {
+        min = min.inf(p);
+        max = max.sup(p);
+    }
+    if pos.is_empty() {
+        min = Vec3::zeros();
+        max = Vec3::zeros();
+    }
+    // Cells a little wider than the cutoff: two points whose computed
+    // distance rounds to the cutoff must never fall two cells apart.
+    let mut cell = cutoff.max(1e-12) * (1.0 + 1e-9);
+    let count = |lo: &Vec3, hi: &Vec3, cell: f64| {
+        [0, 1, 2]
+            .map(|k| (((hi[k] - lo[k]) / cell).floor() as usize).saturating_add(1))
+            .iter()
+            .fold(1usize, |a, &b| a.saturating_mul(b))
+    };
+    if count(&min, &max, cell) > max_cells(pos.len()) {
+        // A few nodes far from the rest (fragments flying off) must not
+        // coarsen the grid of the bulk: grid the 1st..99th percentile
+        // box (plus one cutoff) and clamp outliers into its edge cells.
+        // Clamping moves two points within a cutoff of each other at most
+        // into adjacent cells, so no pair is lost.
+        for k in 0..3 {
+            let mut v: Vec<f64> = pos.iter().map(|p| p[k]).collect();
+            let n = v.len();
+            let lo_i = n / 100;
+            let hi_i = n - 1 - n / 100;
+            let lo = *v.select_nth_unstable_by(lo_i, f64::total_cmp).1;
+            let hi = *v.select_nth_unstable_by(hi_i, f64::total_cmp).1;
+            min[k] = (lo - cutoff).max(min[k]);
+            max[k] = (hi + cutoff).min(max[k]);
+        }
+    }
+    let ext = max - min;
+    let dims = loop {
+        let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize).saturating_add(1));
+        if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= max_cells(pos.len()) {
+            break d;
+        }
+        cell *= 1.5;
+    };
+    // An axis two cells deep becomes one: every point's 27 cells cover
+    // both layers anyway, so no pair changes and a scan visits a third of
+    // the runs (a membrane thinner than two cells is one layer; binning
+    // clamps to the last cell, so the layer holds every point).
+    let dims = dims.map(|d| if d == 2 { 1 } else { d });
+    (min, cell, dims)
+}
+
 impl CellGrid {
     /// Bins `pos` into cells at least `cutoff` wide.
+    ///
+    /// Panics if the points or the cells do not fit 32-bit indices (more
+    /// than about 2²⁵ points).
     pub fn new(pos: &[Vec3], cutoff: f64) -> CellGrid {
-        let mut min = Vec3::repeat(f64::INFINITY);
-        let mut max = Vec3::repeat(f64::NEG_INFINITY);
-        for p in pos {
-            min = min.inf(p);
-            max = max.sup(p);
-        }
-        if pos.is_empty() {
-            min = Vec3::zeros();
-            max = Vec3::zeros();
-        }
-        // Cells a little wider than the cutoff: two points whose computed
-        // distance rounds to the cutoff must never fall two cells apart.
-        let mut cell = cutoff.max(1e-12) * (1.0 + 1e-9);
-        let count = |lo: &Vec3, hi: &Vec3, cell: f64| {
-            [0, 1, 2]
-                .map(|k| (((hi[k] - lo[k]) / cell).floor() as usize).saturating_add(1))
-                .iter()
-                .fold(1usize, |a, &b| a.saturating_mul(b))
-        };
-        if count(&min, &max, cell) > max_cells(pos.len()) {
-            // A few nodes far from the rest (fragments flying off) must not
-            // coarsen the grid of the bulk: grid the 1st..99th percentile
-            // box (plus one cutoff) and clamp outliers into its edge cells.
-            // Clamping moves two points within a cutoff of each other at most
-            // into adjacent cells, so no pair is lost.
-            for k in 0..3 {
-                let mut v: Vec<f64> = pos.iter().map(|p| p[k]).collect();
-                let n = v.len();
-                let lo_i = n / 100;
-                let hi_i = n - 1 - n / 100;
-                let lo = *v.select_nth_unstable_by(lo_i, f64::total_cmp).1;
-                let hi = *v.select_nth_unstable_by(hi_i, f64::total_cmp).1;
-                min[k] = (lo - cutoff).max(min[k]);
-                max[k] = (hi + cutoff).min(max[k]);
-            }
-        }
-        let ext = max - min;
-        let dims = loop {
-            let d = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize).saturating_add(1));
-            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= max_cells(pos.len()) {
-                break d;
-            }
-            cell *= 1.5;
-        };
+        let (min, cell, inner) = layout(pos, cutoff);
+        let dims = inner.map(|d| d + 2);
         let ncell = dims[0] * dims[1] * dims[2];
-        let cell_of: Vec<usize> = pos
-            .iter()
-            .map(|p| {
-                let c = [0, 1, 2].map(|k| (((p[k] - min[k]) / cell) as usize).min(dims[k] - 1));
-                (c[2] * dims[1] + c[1]) * dims[0] + c[0]
-            })
-            .collect();
-        let mut start = vec![0usize; ncell + 1];
+        assert!(
+            pos.len() < u32::MAX as usize && ncell < u32::MAX as usize,
+            "a cell grid of {} points in {ncell} cells does not fit 32-bit indices",
+            pos.len()
+        );
+        // The cell of each point, one past the padding: coordinate
+        // min(floor((p − min)/cell), d − 1) + 1 along each axis (outliers
+        // below the box, and NaN, saturate to 0 before the shift).
+        let mut cell_of = vec![0u32; pos.len()];
+        cell_of
+            .par_chunks_mut(4096)
+            .zip(pos.par_chunks(4096))
+            .for_each(|(cells, ps)| {
+                for (c, p) in cells.iter_mut().zip(ps) {
+                    let bin = |k: usize| {
+                        (((p[k] - min[k]) / cell) as i64).clamp(0, inner[k] as i64 - 1) as usize + 1
+                    };
+                    *c = ((bin(2) * dims[1] + bin(1)) * dims[0] + bin(0)) as u32;
+                }
+            });
+        let mut start = vec![0u32; ncell + 1];
         for &c in &cell_of {
-            start[c + 1] += 1;
+            start[c as usize + 1] += 1;
         }
         for c in 0..ncell {
             start[c + 1] += start[c];
         }
-        let mut fill = start.clone();
-        let mut order = vec![0u32; pos.len()];
-        for (i, &c) in cell_of.iter().enumerate() {
-            order[fill[c]] = i as u32;
-            fill[c] += 1;
+        let mut fill = start[..ncell].to_vec();
+        let mut sorted = vec![(Vec3::zeros(), 0u32); pos.len()];
+        for (i, (&c, p)) in cell_of.iter().zip(pos).enumerate() {
+            let f = &mut fill[c as usize];
+            sorted[*f as usize] = (*p, i as u32);
+            *f += 1;
         }
         CellGrid {
             origin: min,
             cell,
             dims,
             start,
-            order,
+            sorted,
+            cell_of,
         }
+    }
+
+    /// The points of the cells x0..x1 (exclusive) of row (y, z), padded
+    /// coordinates: consecutive in the cell order, so one contiguous run of
+    /// `order` and `sorted`.
+    fn run(&self, z: usize, y: usize, x0: usize, x1: usize) -> std::ops::Range<usize> {
+        let row = (z * self.dims[1] + y) * self.dims[0];
+        self.start[row + x0] as usize..self.start[row + x1] as usize
     }
 
     /// Calls `f(j)` for every point j in the 27 cells around `p`.
     pub fn for_each_near(&self, p: &Vec3, mut f: impl FnMut(u32)) {
+        // Padded coordinates: 0 and d − 1 are the empty layer.
         let c = [0, 1, 2].map(|k| {
             let v = ((p[k] - self.origin[k]) / self.cell).floor();
-            v.clamp(-1.0, self.dims[k] as f64) as i64
+            (v.clamp(-1.0, (self.dims[k] - 2) as f64) + 1.0) as usize
         });
-        for dz in -1..=1i64 {
-            let z = c[2] + dz;
-            if z < 0 || z >= self.dims[2] as i64 {
-                continue;
-            }
-            for dy in -1..=1i64 {
-                let y = c[1] + dy;
-                if y < 0 || y >= self.dims[1] as i64 {
-                    continue;
-                }
-                // The three cells along x are consecutive in the cell
-                // order, so their points are one contiguous run.
-                let x0 = (c[0] - 1).max(0);
-                let x1 = (c[0] + 1).min(self.dims[0] as i64 - 1);
-                if x0 > x1 {
-                    continue;
-                }
-                let row = (z as usize * self.dims[1] + y as usize) * self.dims[0];
-                for &j in
-                    &self.order[self.start[row + x0 as usize]..self.start[row + x1 as usize + 1]]
-                {
+        let lo = |k: usize| c[k].saturating_sub(1);
+        let hi = |k: usize| (c[k] + 2).min(self.dims[k]);
+        for z in lo(2)..hi(2) {
+            for y in lo(1)..hi(1) {
+                for &(_, j) in &self.sorted[self.run(z, y, lo(0), hi(0))] {
                     f(j);
+                }
+            }
+        }
+    }
+
+    /// Calls `f(j)` for every point j ≠ i with |p_j − p_i|² ≤ `c2` (the
+    /// oracle's test, `(p_j − p_i).norm_squared()`, on the same values),
+    /// where `pi` is point i's position: the points of the 27 cells around
+    /// i's own cell, nine runs of three cells along x. Two points within
+    /// the cutoff are at most one cell apart along each axis (cells are
+    /// wider than the cutoff, and the clamping of outliers into edge cells
+    /// keeps neighbours adjacent), so none is missed.
+    #[inline]
+    fn for_each_within(&self, i: usize, pi: Vec3, c2: f64, mut f: impl FnMut(u32)) {
+        let [d0, d1, d2] = self.dims;
+        let plane = d0 * d1;
+        // The cell at (−1, −1, −1) from i's: inside the padded grid. Along
+        // an axis one cell deep (padded: three) only the middle layer
+        // holds points.
+        let corner = self.cell_of[i] as usize - 1 - d0 - plane;
+        let (z0, z1) = if d2 == 3 { (1, 2) } else { (0, 3) };
+        let (y0, y1) = if d1 == 3 { (1, 2) } else { (0, 3) };
+        for dz in z0..z1 {
+            for dy in y0..y1 {
+                let row = corner + dz * plane + dy * d0;
+                let r = self.start[row] as usize..self.start[row + 3] as usize;
+                for &(q, j) in &self.sorted[r] {
+                    if (q - pi).norm_squared() <= c2 && j as usize != i {
+                        f(j);
+                    }
                 }
             }
         }
@@ -176,7 +236,7 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
     let grid = CellGrid::new(pos, cutoff);
     let c2 = cutoff * cutoff;
     let n = pos.len();
-    let blocks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+    let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let range = b * BLOCK..((b + 1) * BLOCK).min(n);
@@ -184,15 +244,13 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
             let mut partners = Vec::with_capacity(range.len() * 16);
             for i in range {
                 let start = partners.len();
-                let pi = pos[i];
-                grid.for_each_near(&pi, |j| {
-                    let j = j as usize;
-                    if j != i && (pos[j] - pi).norm_squared() <= c2 && keep(i, j) {
-                        partners.push(j as u32);
+                grid.for_each_within(i, pos[i], c2, |j| {
+                    if keep(i, j as usize) {
+                        partners.push(j);
                     }
                 });
-                partners[start..].sort_unstable();
-                lens.push(partners.len() - start);
+                insertion_sort(&mut partners[start..]);
+                lens.push((partners.len() - start) as u32);
             }
             (lens, partners)
         })
@@ -201,13 +259,28 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
     let mut offsets = Vec::with_capacity(n + 1);
     offsets.push(0);
     let mut partner = Vec::with_capacity(total);
+    let mut end = 0;
     for (lens, parts) in blocks {
-        for l in lens {
-            offsets.push(offsets.last().copied().unwrap_or(0) + l);
-        }
+        offsets.extend(lens.iter().map(|&l| {
+            end += l as usize;
+            end
+        }));
         partner.extend_from_slice(&parts);
     }
     Csr { offsets, partner }
+}
+
+/// Sorts a short slice (a row of partners, mostly in order already).
+fn insertion_sort(v: &mut [u32]) {
+    for k in 1..v.len() {
+        let x = v[k];
+        let mut m = k;
+        while m > 0 && v[m - 1] > x {
+            v[m] = v[m - 1];
+            m -= 1;
+        }
+        v[m] = x;
+    }
 }
 
 /// How many partners [`within`] would list, counted without storing them:
@@ -235,13 +308,9 @@ pub fn count_within(
             .into_par_iter()
             .map(|b| {
                 let mut count = 0u64;
-                for i in b..(b + BLOCK).min(end) {
-                    let pi = pos[i];
-                    grid.for_each_near(&pi, |j| {
-                        let j = j as usize;
-                        if j != i && (pos[j] - pi).norm_squared() <= c2 && keep(i, j) {
-                            count += 1;
-                        }
+                for (i, &pi) in pos.iter().enumerate().take((b + BLOCK).min(end)).skip(b) {
+                    grid.for_each_within(i, pi, c2, |j| {
+                        count += u64::from(keep(i, j as usize));
                     });
                 }
                 count
