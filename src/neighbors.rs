@@ -172,7 +172,7 @@ impl CellGrid {
 
     /// The points of the cells x0..x1 (exclusive) of row (y, z), padded
     /// coordinates: consecutive in the cell order, so one contiguous run of
-    /// `order` and `sorted`.
+    /// `sorted`.
     fn run(&self, z: usize, y: usize, x0: usize, x1: usize) -> std::ops::Range<usize> {
         let row = (z * self.dims[1] + y) * self.dims[0];
         self.start[row + x0] as usize..self.start[row + x1] as usize
