@@ -55,6 +55,11 @@ enum Command {
         /// every perinet bond an explicit bpm/spring bond; runs on MPI).
         #[arg(long, value_enum, default_value = "peri")]
         bonds: BondsStyle,
+        /// With `--bonds bpm`: the deck also dumps the intact bonds
+        /// (bonds.local) with every atom frame, so that `perinet render`
+        /// can draw the LAMMPS run.
+        #[arg(long)]
+        dump_bonds: bool,
     },
     /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
     /// README's "Importing LAMMPS decks" lists) as a scene: writes OUT and
@@ -121,8 +126,14 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Run directory (holds scene.toml, energy.csv and frame_NNNN.vtk).
+    /// Run directory (holds scene.toml, energy.csv and frame_NNNN.vtk), or
+    /// the directory of a `--bonds bpm --dump-bonds` export after LAMMPS
+    /// ran in it (data.bpm, dump.lammpstrj, bonds.local).
     run_dir: PathBuf,
+    /// For a LAMMPS run: the exported scene, for bodies, materials and the
+    /// CNT defaults (default: RUN_DIR/scene.toml if present).
+    #[arg(long)]
+    scene: Option<PathBuf>,
     /// Output directory (default: RUN_DIR/render).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -179,8 +190,22 @@ fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::viz::
 fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("render"));
     let req = render_request(&a, out)?;
-    let files = perinet::viz::render_run(&a.run_dir, &req)
-        .with_context(|| format!("rendering {}", a.run_dir.display()))?;
+    let files = if perinet::lammps::frames::is_lammps_run(&a.run_dir) {
+        let path = a.scene.clone().or_else(|| {
+            let p = a.run_dir.join("scene.toml");
+            p.is_file().then_some(p)
+        });
+        let scene = path.map(|p| load_scene(&p, None, &[])).transpose()?;
+        perinet::lammps::frames::render_run(&a.run_dir, scene.as_ref(), &req)
+    } else if a.scene.is_some() {
+        anyhow::bail!(
+            "invalid value for `--scene`: {} is not a LAMMPS run (data.bpm and dump.lammpstrj, no frame_*.vtk); a perinet run uses its own scene.toml",
+            a.run_dir.display()
+        )
+    } else {
+        perinet::viz::render_run(&a.run_dir, &req)
+    }
+    .with_context(|| format!("rendering {}", a.run_dir.display()))?;
     for f in &files {
         println!("{}", f.display());
     }
@@ -294,6 +319,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     if let (true, Some(dir)) = (render, dir_out) {
         render_cmd(RenderArgs {
             run_dir: dir,
+            scene: None,
             out: None,
             frames: "all".into(),
             view: None,
@@ -378,11 +404,16 @@ fn export_cmd(
     set: Vec<String>,
     force: bool,
     bonds: BondsStyle,
+    dump_bonds: bool,
 ) -> anyhow::Result<()> {
+    if dump_bonds && bonds != BondsStyle::Bpm {
+        anyhow::bail!("invalid value for `--dump-bonds`: needs `--bonds bpm` (peri/pmb keeps no bond list to dump)");
+    }
     let sc = load_scene(&scene, None, &set)?;
     let sim = perinet::sim::Simulation::from_scene(&sc)?;
     if bonds == BondsStyle::Bpm {
-        let ex = perinet::lammps::export_bpm(&sc, &sim, force)?;
+        let opt = perinet::lammps::BpmOptions { force, dump_bonds };
+        let ex = perinet::lammps::export_bpm_with(&sc, &sim, opt)?;
         output::create_out_dir(&out)?;
         ex.write(&out)?;
         for w in &ex.warnings {
@@ -530,7 +561,8 @@ fn run() -> anyhow::Result<()> {
             set,
             force,
             bonds,
-        } => export_cmd(scene, out, set, force, bonds)?,
+            dump_bonds,
+        } => export_cmd(scene, out, set, force, bonds, dump_bonds)?,
         Command::ImportLammps { deck, out, force } => import_cmd(deck, out, force)?,
         Command::Compare {
             perinet,

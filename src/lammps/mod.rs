@@ -5,11 +5,12 @@
 pub mod compare;
 pub mod dump;
 pub mod export;
+pub mod frames;
 pub mod import;
 
 pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{compare, compare_fields, parse_fields, Comparison};
 pub use dump::{parse_dump, read_dump, DumpFrame};
 pub use export::bpm;
-pub use export::bpm::{export_bpm, BpmExport};
+pub use export::bpm::{export_bpm, export_bpm_with, BpmExport, BpmOptions};
 pub use export::{export, Export};

@@ -100,6 +100,26 @@ pub struct RenderRequest {
     pub size: (u32, u32),
 }
 
+/// The style of a render: `req`'s choices, with the defaults that depend
+/// on the scene (side view and the half cut, keeping the CNTs whole, for
+/// scenes with CNTs; top view and no cut otherwise or without a scene).
+pub fn style_for(scene: Option<&Scene>, req: &RenderRequest, title: String) -> render::Style {
+    let has_cnt = scene.is_some_and(|s| !s.cnts.is_empty());
+    render::Style {
+        view: req.view.unwrap_or(if has_cnt {
+            render::View::Side
+        } else {
+            render::View::Top
+        }),
+        color: req.color,
+        cut: req.cut.unwrap_or(has_cnt),
+        whole: scene.map(|s| s.cnt_materials()).unwrap_or_default(),
+        size: req.size,
+        title,
+        ..render::Style::default()
+    }
+}
+
 /// Renders a run directory: its frames (`frame_NNNN.png`) and, with
 /// `plots`, `energies.png`, `damage.png` and `forces.png`. The scene is
 /// the run's own `scene.toml`. Returns the files written.
@@ -140,25 +160,12 @@ pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|p| render::Frame::read(p))
         .collect::<Result<_>>()?;
-    let has_cnt = !scene.cnts.is_empty();
-    let whole = scene.cnt_materials();
-    let style = render::Style {
-        view: req.view.unwrap_or(if has_cnt {
-            render::View::Side
-        } else {
-            render::View::Top
-        }),
-        color: req.color,
-        cut: req.cut.unwrap_or(has_cnt),
-        whole,
-        size: req.size,
-        title: if scene.description.is_empty() {
-            scene.name.clone()
-        } else {
-            scene.description.clone()
-        },
-        ..render::Style::default()
+    let title = if scene.description.is_empty() {
+        scene.name.clone()
+    } else {
+        scene.description.clone()
     };
+    let style = style_for(Some(&scene), req, title);
     std::fs::create_dir_all(&req.out).map_err(|e| Error::io(&req.out, e))?;
     let mut written = render::render_frames(&frames, &style, &req.out)?;
     if req.plots {

@@ -256,11 +256,38 @@ fn same_body_unbonded_within(m: &Model, cut: f64) -> usize {
         .sum()
 }
 
+/// The intact bonds' dump a deck writes with [`BpmOptions::dump_bonds`]:
+/// a `dump local` of `compute property/local batom1 batom2` (LAMMPS lists
+/// only the bonds of type > 0, so a broken bond drops out of it), at the
+/// atom dump's interval; `perinet render` draws a LAMMPS run from it.
+pub const BOND_DUMP: &str = "bonds.local";
+
+/// The choices of a bpm export.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BpmOptions {
+    /// Export even what the deck cannot express (listed as warnings).
+    pub force: bool,
+    /// Also dump the intact bonds ([`BOND_DUMP`]) with every atom frame.
+    pub dump_bonds: bool,
+}
+
 /// Exports `sim` (built from `scene`) as a bpm deck. With `force = false`
 /// any feature the deck cannot express is an error listing all of them.
 pub fn export_bpm(scene: &Scene, sim: &Simulation, force: bool) -> Result<BpmExport> {
+    export_bpm_with(
+        scene,
+        sim,
+        BpmOptions {
+            force,
+            ..BpmOptions::default()
+        },
+    )
+}
+
+/// [`export_bpm`] with every option.
+pub fn export_bpm_with(scene: &Scene, sim: &Simulation, opt: BpmOptions) -> Result<BpmExport> {
     let unsupported = unsupported(scene, sim);
-    if !unsupported.is_empty() && !force {
+    if !unsupported.is_empty() && !opt.force {
         return Err(Error::Unsupported(format!(
             "the scene uses features the LAMMPS bpm deck cannot express:\n  - {}\n(pass --force to export anyway)",
             unsupported.join("\n  - ")
@@ -271,7 +298,7 @@ pub fn export_bpm(scene: &Scene, sim: &Simulation, force: bool) -> Result<BpmExp
     let (atom_types, first) = atom_types(m);
     let data = data_file(scene, sim, &bond_types, &bonds, &atom_types, first.len());
     let pairs = pair_section(scene, m, &first);
-    let deck = deck(scene, sim, &bond_types, &bonds, &pairs);
+    let deck = deck(scene, sim, &bond_types, &bonds, &pairs, opt.dump_bonds);
     Ok(BpmExport {
         data,
         coeffs: coeff_file(&bond_types),
@@ -511,6 +538,7 @@ fn deck(
     types: &[BondType],
     bonds: &[(u32, u32, usize)],
     pairs: &Pairs,
+    dump_bonds: bool,
 ) -> String {
     let m = sim.model();
     let mut d = String::new();
@@ -552,13 +580,14 @@ fn deck(
         }
         let _ = writeln!(d, "fix push{k} bf{k} addforce v_bf{k}x v_bf{k}y v_bf{k}z");
     }
-    output_section(&mut d, scene, sim);
+    output_section(&mut d, scene, sim, dump_bonds);
     d
 }
 
 /// Time step, integrator, thermo (with the intact bonds summed over atoms,
-/// twice the intact bond count) and the dump in perinet's columns.
-fn output_section(d: &mut String, scene: &Scene, sim: &Simulation) {
+/// twice the intact bond count), the dump in perinet's columns and, with
+/// `dump_bonds`, the intact bonds ([`BOND_DUMP`]) at the same interval.
+fn output_section(d: &mut String, scene: &Scene, sim: &Simulation, dump_bonds: bool) {
     let _ = writeln!(d, "compute nbond all nbond/atom");
     let _ = writeln!(d, "compute nbsum all reduce sum c_nbond");
     for ax in ["x", "y", "z"] {
@@ -581,5 +610,11 @@ fn output_section(d: &mut String, scene: &Scene, sim: &Simulation) {
         d,
         "dump_modify out format float %.17g sort id colname v_fdx fx colname v_fdy fy colname v_fdz fz"
     );
+    if dump_bonds {
+        let _ = writeln!(
+            d,
+            "compute bonds all property/local batom1 batom2\ndump bonds all local {dump_every} {BOND_DUMP} index c_bonds[1] c_bonds[2]"
+        );
+    }
     let _ = writeln!(d, "run {steps}");
 }
