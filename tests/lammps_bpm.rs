@@ -142,6 +142,11 @@ fn other_break_rules_are_listed() {
     assert!(e.contains("run.break_rule = \"perinet\""), "{e}");
     let ex = export_bpm(&sc, &sim, true).unwrap();
     assert_eq!(ex.warnings.len(), 1);
+    // The peri/pmb export names the rule the scene has, bpm included.
+    sc.run.break_rule = perinet::scene::BreakRule::Bpm;
+    let sim = Simulation::from_scene(&sc).unwrap();
+    let e = perinet::lammps::export(&sc, &sim, false).unwrap_err().to_string();
+    assert!(e.contains("run.break_rule = \"bpm\""), "{e}");
 }
 
 /// The paper's membrane (Test 1): every fiber bond has k = V_i c V_j and

@@ -41,6 +41,7 @@
 
 use super::data::box_lines;
 use super::deck::{constraints, dump_interval, group_ids};
+use super::features::rule_name;
 use super::table::{vdw_table_per, LjPair};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -218,14 +219,6 @@ fn unsupported(scene: &Scene, sim: &Simulation) -> Vec<String> {
         }
     }
     out
-}
-
-fn rule_name(r: BreakRule) -> &'static str {
-    match r {
-        BreakRule::Perinet => "perinet",
-        BreakRule::Lammps => "lammps",
-        BreakRule::Bpm => "bpm",
-    }
 }
 
 /// The largest van der Waals cutoff of any node pair, nm.

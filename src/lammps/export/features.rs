@@ -42,7 +42,7 @@ pub(super) fn unsupported_features(scene: &Scene, sim: &Simulation) -> (PeriPara
 /// The break rule and the adaptive time step.
 fn run_control(scene: &Scene, sim: &Simulation, out: &mut Vec<String>) {
     if scene.run.break_rule != BreakRule::Lammps {
-        out.push("run.break_rule = \"perinet\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")".into());
+        out.push(format!("run.break_rule = \"{}\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")", rule_name(scene.run.break_rule)));
     }
     if sim.adaptive {
         out.push(format!(
@@ -203,5 +203,14 @@ fn vdw_features(scene: &Scene, m: &Model, out: &mut Vec<String>) {
     }
     if m.bonds.iter().any(|f| f.kind == BondKind::Crossover) {
         out.push("van der Waals exclusion of bonded pairs".into());
+    }
+}
+
+/// A break rule as the scene file spells it.
+pub(super) fn rule_name(r: BreakRule) -> &'static str {
+    match r {
+        BreakRule::Perinet => "perinet",
+        BreakRule::Lammps => "lammps",
+        BreakRule::Bpm => "bpm",
     }
 }
