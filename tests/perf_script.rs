@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The cases the script runs, in the order of its tables.
-const CASES: [&str; 3] = ["block41", "test1", "test1_vdw"];
+const CASES: [&str; 4] = ["block41", "test1", "test1_vdw", "test1_bpm"];
 
 fn lmp() -> Option<PathBuf> {
     let Some(p) = std::env::var_os("PERINET_LMP") else {

@@ -7,6 +7,8 @@
 # the exact commands.
 #
 #   bash validation/perf.sh                # full runs -> validation/PERF.md
+#   (cases: the 41³ block, Test 1 and Test 1 with tabulated vdW as peri/pmb
+#   expresses them, and the full Test 1 model as a --bonds bpm deck)
 #   bash validation/perf.sh --quick        # a smoke version of a few steps
 #                                          # -> target/perf-quick/PERF.md
 #   options: --report FILE (where PERF.md goes), --work DIR (run dirs)
@@ -68,13 +70,15 @@ T1="--set bonds.crossover=decoupled --set contact.enabled=false --set run.break_
 # and its time step 5.7839e-4 ns (the scene's own is 5.783907601922705e-4).
 B41="--set run.dt_ns=5.7839e-4 --set initial_velocity.from_nm=2.5 --set initial_velocity.to_nm=2.6"
 
-# name | scene | deck (a folder of lammps_inputs, or `export` with the sets)
+# name | scene | deck (a folder of lammps_inputs, or `export` / `export-bpm`:
+# the scene exported with the sets, peri/pmb or `--bonds bpm`)
 # | perinet --set arguments | steps full/quick | check steps full/quick
 # (`N`: the last step) | tolerance | what the check steps mean
 cases=(
   "block41|scenes/block41.toml|lammps_inputs/block41_speed|$B41|200|10|N|N|1e-9|the last step"
   "test1|scenes/test1_stretch.toml|export|$T1|2010|40|670|N|1e-9|step 670, before fracture (the first break is at step 758; after it the runs part in round-off: 4.7e-4 at step 1340 with the same damaged nodes, validation/README.md)"
   "test1_vdw|scenes/test1_stretch_vdw.toml|export|$T1|2010|10|10|N|1e-6|step 10 (the tabulated van der Waals run is chaotic: 2e-7 at step 10, order one by step 80, validation/README.md; tolerance that of fibers_vdw_table)"
+  "test1_bpm|lammps_inputs/bpm_test1/scene.toml|export-bpm||2010|10|100|N|1e-9|step 100 (the full Test 1 model, crossovers and contact, as explicit bpm/spring bonds: the range the bpm_test1 validation case checks at 1e-9)"
 )
 
 rm -rf "$work"
@@ -104,9 +108,11 @@ started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
 make_deck() {
   local name=$1 scene=$2 deck=$3 sets=$4 steps=$5 checks=$6 dir=$7
   mkdir -p "$dir"
-  if [[ $deck == export ]]; then
+  if [[ $deck == export || $deck == export-bpm ]]; then
+    local style=peri
+    [[ $deck == export-bpm ]] && style=bpm
     # shellcheck disable=SC2086
-    run "$BIN" export-lammps "$scene" --out "$dir" $sets >/dev/null
+    run "$BIN" export-lammps "$scene" --out "$dir" --bonds "$style" $sets >/dev/null
   else
     cp "$deck"/* "$dir"/
   fi
