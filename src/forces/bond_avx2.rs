@@ -1,5 +1,6 @@
 //! The PMB bond loop of [`super::bond`] written with AVX2 intrinsics: four
-//! bonds at a time, gathers of partner positions and bond parameters, the
+//! bonds at a time, partner positions and bond parameters loaded as rows of
+//! four doubles and transposed (no gathers, which are slow on AMD Zen), the
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
@@ -9,7 +10,9 @@ use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;
 
 /// The bonds of a row (node i in one family), added into the lanes: four
-/// entries at a time, gathered ([`gather_positions`], [`gather_params`])
+/// entries at a time, loaded and transposed ([`load_positions`],
+/// [`load_params`]; a partner that is the last node is gathered:
+/// [`gather_positions`])
 /// and computed with the operations of the portable loop in its order;
 /// four of which one breaks, and the row's last n mod 4, one by one
 /// ([`plain`]).
@@ -38,17 +41,25 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     let zero = _mm256_setzero_pd();
     let quarter = _mm256_set1_pd(0.25);
     let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    // Partners up to `below` can be loaded as four doubles (x, y, z and
+    // the next node's x): every node but the last.
+    let below = pos.len().saturating_sub(1);
     let mut k = 0;
     while k + 4 <= n {
         // SAFETY: k + 4 <= n, so the four partners and parameter indices
         // at k read entries of this row; the partners are below pos.len()
         // (3 × pos.len() < 2³¹) and the parameter indices inside the table
-        // — the caller's contract, see `# Safety`.
+        // — the caller's contract, see `# Safety`. load_positions gets
+        // only partners below pos.len() − 1, as it requires.
         let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
-            (
-                gather_positions(pos, partner_ptr.add(k)),
-                gather_params(fam.table(), param_ptr.add(k)),
-            )
+            let js = partner_ptr.add(k) as *const u32;
+            let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
+            let p = if js.iter().all(|&j| (j as usize) < below) {
+                load_positions(pos, js)
+            } else {
+                gather_positions(pos, partner_ptr.add(k))
+            };
+            (p, load_params(fam.table(), param_ptr.add(k)))
         };
         let dx = _mm256_sub_pd(px, xx);
         let dy = _mm256_sub_pd(py, xy);
@@ -119,28 +130,56 @@ unsafe fn gather_positions(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
     }
 }
 
+/// The positions (x, y, z) of the partners `js`, each loaded as four
+/// doubles (its x, y, z and the next node's x) and transposed: the same
+/// values as [`gather_positions`] with plain loads.
+///
+/// # Safety
+/// AVX2 present; every j in `js` below `pos.len() − 1`, so that the
+/// double after its z (the next node's x) is inside `pos`.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load_positions(pos: &[Vec3], js: [u32; 4]) -> [__m256d; 3] {
+    let pbase = pos.as_ptr() as *const f64;
+    // SAFETY: j + 1 < pos.len(), so the doubles 3j..3j + 4 lie inside
+    // `pos` (Vec3 is three packed f64).
+    let row = |j: u32| unsafe { _mm256_loadu_pd(pbase.add(3 * j as usize)) };
+    let (a, b, c, d) = (row(js[0]), row(js[1]), row(js[2]), row(js[3]));
+    // [x0 x1 z0 z1], [y0 y1 _ _], [x2 x3 z2 z3], [y2 y3 _ _]
+    let (ab_lo, ab_hi) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+    let (cd_lo, cd_hi) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+    [
+        _mm256_permute2f128_pd::<0x20>(ab_lo, cd_lo),
+        _mm256_permute2f128_pd::<0x20>(ab_hi, cd_hi),
+        _mm256_permute2f128_pd::<0x31>(ab_lo, cd_lo),
+    ]
+}
+
 /// The parameters (r0, 1/L, c·ν·V_j, s0) of the four entries whose
-/// parameter indices are at `params`.
+/// parameter indices are at `params`: each table row (32 bytes) loaded
+/// whole and the four transposed (what four gathers would give).
 ///
 /// # Safety
 /// AVX2 present; `params` points at four readable i32, each below
-/// `table.len()`, and `table.len() × 4 < 2³¹`.
+/// `table.len()`.
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn gather_params(table: &[BondParams], params: *const i32) -> [__m256d; 4] {
+unsafe fn load_params(table: &[BondParams], params: *const i32) -> [__m256d; 4] {
     let tbase = table.as_ptr() as *const f64;
-    // SAFETY: the four indices are readable (the caller's contract); each
-    // q < table.len(), so the gathers at 4q (+1..+3) read inside the table
-    // (BondParams is repr(C), four f64; 4q < 2³¹).
-    unsafe {
-        let q = _mm_mullo_epi32(_mm_loadu_si128(params as *const __m128i), _mm_set1_epi32(4));
-        [
-            _mm256_i32gather_pd::<8>(tbase, q),
-            _mm256_i32gather_pd::<8>(tbase.add(1), q),
-            _mm256_i32gather_pd::<8>(tbase.add(2), q),
-            _mm256_i32gather_pd::<8>(tbase.add(3), q),
-        ]
-    }
+    // SAFETY: the four indices are readable and each q < table.len() (the
+    // caller's contract), so the four doubles at 4q are row q of the table
+    // (BondParams is repr(C), four f64).
+    let row = |l: usize| unsafe { _mm256_loadu_pd(tbase.add(4 * *params.add(l) as usize)) };
+    let (a, b, c, d) = (row(0), row(1), row(2), row(3));
+    // [r0 r0 coef coef] and [inv inv s0 s0] of entries 0, 1 and of 2, 3.
+    let (ab_lo, ab_hi) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+    let (cd_lo, cd_hi) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+    [
+        _mm256_permute2f128_pd::<0x20>(ab_lo, cd_lo),
+        _mm256_permute2f128_pd::<0x20>(ab_hi, cd_hi),
+        _mm256_permute2f128_pd::<0x31>(ab_lo, cd_lo),
+        _mm256_permute2f128_pd::<0x31>(ab_hi, cd_hi),
+    ]
 }
 
 /// The row being summed: node i (at `xi`, of volume `vol_i`) in one
