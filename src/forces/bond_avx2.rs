@@ -106,6 +106,74 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     }
 }
 
+/// Pass 2 of `bond_once.rs` for a row of a paired family: each entry's
+/// d · fac of its bond (`fw`: per-bond factors and energies, the energies
+/// empty when not wanted) into lane k mod 4, four entries at a time, the
+/// last n mod 4 one by one: the portable `gathered_row`'s operations.
+///
+/// # Safety
+/// As for [`row`]: AVX2 present, the family's partners below `pos.len()`,
+/// `pos.len() × 3 < 2³¹`.
+#[target_feature(enable = "avx2")]
+unsafe fn gathered_row(
+    ctx: &RowCtx<'_>,
+    pos: &[Vec3],
+    (fac, w): (&[f64], &[f64]),
+    lanes: &mut [__m256d; 4],
+) {
+    let r = ctx.fam.row_range(ctx.i);
+    let (partners, bonds) = (&ctx.fam.partners()[r.clone()], &ctx.fam.bond_of()[r]);
+    let xi = ctx.xi;
+    let (xx, xy, xz) = (
+        _mm256_set1_pd(xi.x),
+        _mm256_set1_pd(xi.y),
+        _mm256_set1_pd(xi.z),
+    );
+    let below = pos.len().saturating_sub(1);
+    let n = partners.len();
+    let mut k = 0;
+    while k + 4 <= n {
+        let js = [
+            partners[k],
+            partners[k + 1],
+            partners[k + 2],
+            partners[k + 3],
+        ];
+        let q = [bonds[k], bonds[k + 1], bonds[k + 2], bonds[k + 3]].map(|q| q as usize);
+        // SAFETY: the partners are below pos.len() (the caller's
+        // contract); load_positions gets only those below pos.len() − 1.
+        let [px, py, pz] = unsafe {
+            if js.iter().all(|&j| (j as usize) < below) {
+                load_positions(pos, js)
+            } else {
+                gather_positions(pos, partners[k..k + 4].as_ptr() as *const i32)
+            }
+        };
+        let f = _mm256_set_pd(fac[q[3]], fac[q[2]], fac[q[1]], fac[q[0]]);
+        lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(_mm256_sub_pd(px, xx), f));
+        lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(_mm256_sub_pd(py, xy), f));
+        lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(_mm256_sub_pd(pz, xz), f));
+        if !w.is_empty() {
+            let e = _mm256_set_pd(w[q[3]], w[q[2]], w[q[1]], w[q[0]]);
+            lanes[3] = _mm256_add_pd(lanes[3], e);
+        }
+        k += 4;
+    }
+    if k < n {
+        let mut l4: Lanes = spill(lanes);
+        for k in k..n {
+            let pj = pos[partners[k] as usize];
+            let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
+            let e = w.get(bonds[k] as usize).copied().unwrap_or(0.0);
+            add_lane(&mut l4, k % 4, d, fac[bonds[k] as usize], e);
+        }
+        for (c, lane) in l4.iter().enumerate() {
+            // SAFETY: loading a local array of 4 f64.
+            lanes[c] = unsafe { _mm256_loadu_pd(lane.as_ptr()) };
+        }
+    }
+}
+
 /// The positions (x, y, z) of the four partners whose indices are at
 /// `partners`.
 ///
@@ -234,8 +302,10 @@ fn spill<const N: usize>(regs: &[__m256d; N]) -> [[f64; 4]; N] {
 /// As for [`row`]: AVX2 present; every family's partners below
 /// `pos.len()` (its node count equals `pos.len()`), `pos.len() × 3 < 2³¹`.
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn chunk(
     fams: &[BondFamily],
+    once: &super::bond::Once<'_>,
     vol: &[f64],
     pos: &[Vec3],
     first: usize,
@@ -247,7 +317,7 @@ pub(super) unsafe fn chunk(
         let i = first + k;
         let xi = pos[i];
         let mut lanes = [_mm256_setzero_pd(); 4];
-        for fam in fams {
+        for (fam, o) in fams.iter().zip(once) {
             let ctx = RowCtx {
                 fam,
                 i,
@@ -257,8 +327,13 @@ pub(super) unsafe fn chunk(
                 vol_i: vol[i],
             };
             // SAFETY: the caller's contract (AVX2, the family's indices
-            // in bounds for `pos`) is row's.
-            unsafe { row(&ctx, pos, &mut lanes) };
+            // in bounds for `pos`) is row's and gathered_row's.
+            unsafe {
+                match *o {
+                    Some(fw) => gathered_row(&ctx, pos, fw, &mut lanes),
+                    None => row(&ctx, pos, &mut lanes),
+                }
+            };
         }
         let l4: Lanes = spill(&lanes);
         finish_node(&l4, fi, ei, vol[i], fl.want_energy);
