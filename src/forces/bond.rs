@@ -22,7 +22,9 @@
 //! threads. On x86-64 with AVX2 the same code is
 //! compiled a second time for AVX2 and chosen at run time.
 
-use super::bond_kernel::{add_lane, carried_energy, finish_node, four, load4, one, Flags, Lanes};
+use super::bond_kernel::{
+    add_lane, carried_energy, finish_node, four, load4, one, Flags, Lanes, Once,
+};
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
@@ -99,10 +101,6 @@ pub fn simd_enabled() -> bool {
         }
     })
 }
-
-/// Per family, its per-bond factors and energies when it is evaluated
-/// once per bond (pass 1 of `bond_once.rs` done), else `None`.
-pub(super) type Once<'a> = [Option<(&'a [f64], &'a [f64])>];
 
 /// The bond forces of the nodes `first..first + f.len()`: the AVX2 loop
 /// when [`simd_enabled`], else the portable one (the same bits).

@@ -223,3 +223,73 @@ pub(super) fn load4(fam: &BondFamily, bs: usize, xi: Vec3, pos: &[Vec3]) -> Four
     }
     v
 }
+
+/// Per family, its per-entry factors and energies when it is evaluated
+/// once per bond (pass 1 of `bond_once.rs` done), else `None`.
+pub(super) type Once<'a> = [Option<(&'a [f64], &'a [f64])>];
+
+/// Pass 1's per-entry outputs, written from several threads: each entry
+/// by exactly one, the owner of the row of its bond's upper entry (an
+/// entry is the upper entry of its bond or its mate's mate, never both),
+/// and read only after the pass.
+#[derive(Clone, Copy)]
+pub(super) struct Out {
+    fac: *mut f64,
+    w: *mut f64,
+    len: usize,
+    energy: bool,
+}
+
+// SAFETY: the pointers are to two slices the pass holds borrowed
+// mutably (bond_once::bond_factors); the writes are to disjoint entries (see
+// `Out`), so sharing them between threads is no data race.
+unsafe impl Send for Out {}
+unsafe impl Sync for Out {}
+
+impl Out {
+    /// The outputs into `fac` and `w` (energies; empty when not wanted).
+    pub(super) fn new(fac: &mut [f64], w: &mut [f64]) -> Out {
+        Out {
+            fac: fac.as_mut_ptr(),
+            w: w.as_mut_ptr(),
+            len: fac.len(),
+            energy: !w.is_empty() && w.len() == fac.len(),
+        }
+    }
+    /// Stores bond value (f, e) into entries b and m (its mate).
+    #[inline(always)]
+    pub(super) fn put(&self, b: usize, m: usize, f: f64, e: f64) {
+        assert!(b < self.len && m < self.len);
+        // SAFETY: b, m < len, the vectors' length; only this thread writes
+        // these entries in this pass (see `Out`); `w` has len entries
+        // when `energy`.
+        unsafe {
+            *self.fac.add(b) = f;
+            *self.fac.add(m) = f;
+            if self.energy {
+                *self.w.add(b) = e;
+                *self.w.add(m) = e;
+            }
+        }
+    }
+}
+
+/// Pass 1 of `bond_once.rs`, one by one: the bonds of upper entries `bs`
+/// of row i (node at `xi`) with [`one_bond`], into both entries (`out`).
+#[inline(always)]
+pub(super) fn bond_tail(
+    fam: &BondFamily,
+    (i, xi): (usize, Vec3),
+    bs: std::ops::Range<usize>,
+    pos: &[Vec3],
+    vol: &[f64],
+    out: &Out,
+    fl: Flags,
+) {
+    for b in bs {
+        let pj = pos[fam.partner(b) as usize];
+        let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
+        let (f, e) = one_bond(fam, i, b, d, fl, vol);
+        out.put(b, fam.mate(b), f, e);
+    }
+}

@@ -80,14 +80,12 @@ pub struct BondFamily {
 }
 
 /// How the two entries of each bond are paired, for the bond loop that
-/// evaluates each bond once: the bond of an entry (bonds numbered in the
-/// order of their upper entries, partner above the row's node) and its
+/// evaluates each bond once: each row's count of upper entries (partner
+/// above the row's node; they are its last entries) and each entry's
 /// other entry. Empty when the family is not paired (an entry without a
 /// mirrored entry, or whose mirror has other parameter bits).
 #[derive(Debug, Default)]
 struct Pairs {
-    /// Per entry, its bond.
-    bond_of: Vec<u32>,
     /// Per node, the bonds of the rows before it (length n + 1).
     bond_start: Vec<usize>,
     /// Per entry, the other entry of its bond.
@@ -103,7 +101,6 @@ struct Pairs {
 impl Clone for Pairs {
     fn clone(&self) -> Self {
         Pairs {
-            bond_of: self.bond_of.clone(),
             bond_start: self.bond_start.clone(),
             mate: self.mate.clone(),
             on: AtomicBool::new(self.on.load(Ordering::Relaxed)),
@@ -362,12 +359,6 @@ impl BondFamily {
     pub fn once(&self) -> bool {
         self.pairs.on.load(Ordering::Relaxed)
     }
-    /// Per entry, the index of its bond (only when paired; see
-    /// [`BondFamily::once`]).
-    #[inline]
-    pub(crate) fn bond_of(&self) -> &[u32] {
-        &self.pairs.bond_of
-    }
     /// Per node, the number of bonds in the rows before it, length n + 1
     /// (only when paired); a row's bonds are its last entries.
     #[inline]
@@ -379,7 +370,7 @@ impl BondFamily {
     pub(crate) fn mate(&self, b: usize) -> usize {
         self.pairs.mate[b] as usize
     }
-    /// The per-bond scratch of the once-per-bond loop (force factors,
+    /// The per-entry scratch of the once-per-bond loop (force factors,
     /// energies), taken out for an evaluation and given back after it.
     pub(crate) fn take_scratch(&self) -> (Vec<f64>, Vec<f64>) {
         std::mem::take(&mut *self.pairs.scratch.lock().unwrap_or_else(|e| e.into_inner()))
@@ -391,7 +382,8 @@ impl BondFamily {
     /// Pairs each entry with its mirrored entry (the partner's entry back
     /// to the row's node) and numbers the bonds by their upper entries;
     /// leaves the family unpaired when an entry has no mirror, a duplicate
-    /// partner or self bond, or a mirror with other parameters.
+    /// partner or self bond, or a mirror with other parameters. Rows are
+    /// sorted by partner, so a row's upper entries are its last.
     fn pair_up(&mut self) {
         let n = self.node_count();
         let mut mate = vec![0u32; self.partner.len()];
@@ -412,28 +404,17 @@ impl BondFamily {
         if (0..mate.len()).any(|b| mate[mate[b] as usize] as usize != b) {
             return; // a duplicate partner
         }
-        let mut bond_of = vec![0u32; mate.len()];
         let mut bond_start = Vec::with_capacity(n + 1);
-        let mut bonds = 0u32;
+        let mut bonds = 0;
         for i in 0..n {
-            bond_start.push(bonds as usize);
-            for b in self.row_range(i) {
-                if self.partner[b] as usize > i {
-                    bond_of[b] = bonds;
-                    bonds += 1;
-                }
-            }
+            bond_start.push(bonds);
+            bonds += self
+                .row_range(i)
+                .filter(|&b| self.partner[b] as usize > i)
+                .count();
         }
-        bond_start.push(bonds as usize);
-        for i in 0..n {
-            for b in self.row_range(i) {
-                if (self.partner[b] as usize) < i {
-                    bond_of[b] = bond_of[mate[b] as usize];
-                }
-            }
-        }
+        bond_start.push(bonds);
         self.pairs = Pairs {
-            bond_of,
             bond_start,
             mate,
             on: AtomicBool::new(true),
