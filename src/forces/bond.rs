@@ -23,12 +23,13 @@
 //! compiled a second time for AVX2 and chosen at run time.
 
 use super::bond_kernel::{
-    add_lane, carried_energy, finish_node, four, load4, one, Flags, Lanes, Once,
+    add_lane, carried_energy, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO,
 };
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
 use rayon::prelude::*;
+use std::sync::atomic::Ordering::Relaxed;
 
 /// The PMB bond term over every bond family of the model.
 #[derive(Debug, Default)]
@@ -48,6 +49,7 @@ fn row(
     let start = fam.offsets()[i];
     let end = fam.offsets()[i + 1];
     let partners = &fam.partners()[start..end];
+    let param_idx = &fam.current_params()[start..end];
     let n = partners.len();
     let delta = |j: u32| {
         let pj = pos[j as usize];
@@ -55,9 +57,30 @@ fn row(
     };
     let mut k = 0;
     while k + 4 <= n {
-        let v = load4(fam, start + k, xi, pos);
-        let ([_, dr, _, rk, fac], over) = four(&v, fl.bpm);
-        let [dx, dy, dz] = v.d;
+        let (mut dx, mut dy, mut dz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut r0, mut inv, mut coef, mut s0) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            let d = delta(partners[k + l]);
+            dx[l] = d[0];
+            dy[l] = d[1];
+            dz[l] = d[2];
+            let p = &fam.table()[param_idx[k + l].load(Relaxed) as usize];
+            r0[l] = p.r0;
+            inv[l] = p.inv_len;
+            coef[l] = p.coef;
+            s0[l] = p.s0;
+        }
+        let mut r = [0.0; 4];
+        let mut dr = [0.0; 4];
+        let mut s = [0.0; 4];
+        let mut over = [false; 4];
+        for l in 0..4 {
+            r[l] = (dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l]).sqrt();
+            let x = r[l] - r0[l];
+            dr[l] = if x.abs() < NEAR_ZERO { 0.0 } else { x };
+            s[l] = dr[l] * inv[l];
+            over[l] = breaks(s[l], s0[l], fl.bpm);
+        }
         if fl.allow_breaking && (over[0] | over[1] | over[2] | over[3]) {
             // Rare: these four one by one (same arithmetic, same lanes).
             for l in 0..4 {
@@ -69,10 +92,12 @@ fn row(
             continue;
         }
         for l in 0..4 {
-            lanes[0][l] += dx[l] * fac[l];
-            lanes[1][l] += dy[l] * fac[l];
-            lanes[2][l] += dz[l] * fac[l];
-            lanes[3][l] += 0.25 * rk[l] * dr[l];
+            let rk = coef[l] * s[l];
+            let fac = if r[l] > 0.0 { rk / r[l] } else { 0.0 };
+            lanes[0][l] += dx[l] * fac;
+            lanes[1][l] += dy[l] * fac;
+            lanes[2][l] += dz[l] * fac;
+            lanes[3][l] += 0.25 * rk * dr[l];
         }
         k += 4;
     }
@@ -104,10 +129,8 @@ pub fn simd_enabled() -> bool {
 
 /// The bond forces of the nodes `first..first + f.len()`: the AVX2 loop
 /// when [`simd_enabled`], else the portable one (the same bits).
-#[allow(clippy::too_many_arguments)]
 fn chunk(
     fams: &[BondFamily],
-    once: &Once<'_>,
     vol: &[f64],
     pos: &[Vec3],
     first: usize,
@@ -138,7 +161,7 @@ fn chunk(
             // table (BondFamily::new built them so and only ever stores
             // an entry's own index or BROKEN = 0, and the table is
             // private and below 2^29 entries).
-            unsafe { super::bond_avx2::chunk(fams, once, vol, pos, first, f, e, fl) };
+            unsafe { super::bond_avx2::chunk(fams, vol, pos, first, f, e, fl) };
             return;
         }
     }
@@ -147,11 +170,8 @@ fn chunk(
         let i = first + k;
         let xi = pos[i];
         let mut lanes: Lanes = [[0.0; 4]; 4];
-        for (fam, o) in fams.iter().zip(once) {
-            lanes = match *o {
-                Some(fw) => super::bond_once::gathered_row(fam, (i, xi), pos, fw, lanes),
-                None => row(fam, i, xi, pos, fl, vol[i], lanes),
-            };
+        for fam in fams {
+            lanes = row(fam, i, xi, pos, fl, vol[i], lanes);
         }
         finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
     }
@@ -180,31 +200,11 @@ impl ForceTerm for BondForce {
         for f in fams {
             f.clear_breaks();
         }
-        // Pass 1 of the families evaluated once per bond (bond_once.rs).
-        let on = super::bond_once::once_enabled();
-        let mut scratch: Vec<_> = fams
-            .iter()
-            .map(|f| (on && f.once() && f.node_count() == pos.len()).then(|| f.take_scratch()))
-            .collect();
-        for (fam, s) in fams.iter().zip(&mut scratch) {
-            if let Some(s) = s {
-                super::bond_once::bond_factors(fam, vol, pos, s, fl);
-            }
-        }
-        let once: Vec<_> = scratch
-            .iter()
-            .map(|s| s.as_ref().map(|(f, w)| (&f[..], &w[..])))
-            .collect();
         force
             .par_chunks_mut(CHUNK)
             .zip(node_energy.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, (fch, ech))| chunk(fams, &once, vol, pos, ci * CHUNK, fch, ech, fl));
-        for (fam, s) in fams.iter().zip(scratch) {
-            if let Some(s) = s {
-                fam.give_scratch(s);
-            }
-        }
+            .for_each(|(ci, (fch, ech))| chunk(fams, vol, pos, ci * CHUNK, fch, ech, fl));
         carried_energy(fams)
     }
 }

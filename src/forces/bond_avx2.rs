@@ -4,7 +4,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond_kernel::{add_lane, bond_tail, finish_node, one, Flags, Lanes, Out, NEAR_ZERO};
+use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;
@@ -28,31 +28,73 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     let (fam, xi, start) = (ctx.fam, ctx.xi, ctx.start);
     let end = fam.offsets()[ctx.i + 1];
     let n = end - start;
-    let x3 = [
+    // Checked slices: the row's entries exist; the raw pointers below read
+    // at most n of them (u32 and AtomicU32 have the layout of i32).
+    let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
+    let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
+    let (xx, xy, xz) = (
         _mm256_set1_pd(xi.x),
         _mm256_set1_pd(xi.y),
         _mm256_set1_pd(xi.z),
-    ];
+    );
+    let near = _mm256_set1_pd(NEAR_ZERO);
+    let zero = _mm256_setzero_pd();
     let quarter = _mm256_set1_pd(0.25);
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    // Partners up to `below` can be loaded as four doubles (x, y, z and
+    // the next node's x): every node but the last.
+    let below = pos.len().saturating_sub(1);
     let mut k = 0;
     while k + 4 <= n {
-        // SAFETY: k + 4 <= n, entries of this row; the caller's contract
-        // (see `# Safety`) is quad's.
-        let q = unsafe { quad(fam, start + k, x3, pos, ctx.fl.bpm) };
-        if ctx.fl.allow_breaking && q.over != 0 {
+        // SAFETY: k + 4 <= n, so the four partners and parameter indices
+        // at k read entries of this row; the partners are below pos.len()
+        // (3 × pos.len() < 2³¹) and the parameter indices inside the table
+        // — the caller's contract, see `# Safety`. load_positions gets
+        // only partners below pos.len() − 1, as it requires.
+        let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
+            let js = partner_ptr.add(k) as *const u32;
+            let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
+            let p = if js.iter().all(|&j| (j as usize) < below) {
+                load_positions(pos, js)
+            } else {
+                gather_positions(pos, partner_ptr.add(k))
+            };
+            (p, load_params(fam.table(), param_ptr.add(k)))
+        };
+        let dx = _mm256_sub_pd(px, xx);
+        let dy = _mm256_sub_pd(py, xy);
+        let dz = _mm256_sub_pd(pz, xz);
+        let r2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+            _mm256_mul_pd(dz, dz),
+        );
+        let r = _mm256_sqrt_pd(r2);
+        let x = _mm256_sub_pd(r, r0);
+        let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), near);
+        let dr = _mm256_blendv_pd(x, zero, tiny);
+        let s = _mm256_mul_pd(dr, inv);
+        // The bpm rule tests |s| (bond_kernel::over); the force uses s.
+        let s_test = if ctx.fl.bpm {
+            _mm256_and_pd(s, abs_mask)
+        } else {
+            s
+        };
+        let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0));
+        if ctx.fl.allow_breaking && over != 0 {
             // Rare: these four one by one (same arithmetic, same lanes).
-            let [ax, ay, az] = spill(&q.d);
+            let [ax, ay, az] = spill(&[dx, dy, dz]);
             let d = |k: usize| [ax[k % 4], ay[k % 4], az[k % 4]];
             plain(ctx, k..k + 4, d, lanes);
             k += 4;
             continue;
         }
-        let [dx, dy, dz] = q.d;
-        lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, q.fac));
-        lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, q.fac));
-        lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, q.fac));
-        let w = _mm256_mul_pd(_mm256_mul_pd(quarter, q.rk), q.dr);
-        lanes[3] = _mm256_add_pd(lanes[3], w);
+        let rk = _mm256_mul_pd(coef, s);
+        let pos_r = _mm256_cmp_pd::<_CMP_GT_OQ>(r, zero);
+        let fac = _mm256_and_pd(_mm256_div_pd(rk, r), pos_r);
+        lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
+        lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
+        lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
+        lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(quarter, rk), dr));
         k += 4;
     }
     if k < n {
@@ -61,194 +103,6 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
             [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z]
         };
         plain(ctx, k..n, d, lanes);
-    }
-}
-
-/// Four entries' bond vectors d = y_j − y_i, dr (|dr| below NEAR_ZERO is
-/// 0), rk = c ν V_j s, fac = rk/r (0 at r = 0), and the mask of those that
-/// break (s > s0, |s| > s0 with the bpm rule): the portable loop's
-/// operations (bond_kernel::four), in its order.
-struct Quad {
-    d: [__m256d; 3],
-    dr: __m256d,
-    rk: __m256d,
-    fac: __m256d,
-    over: i32,
-}
-
-/// [`Quad`] of the entries b..b + 4 of a family, whose rows' node is at
-/// `x3` (x, y, z broadcast).
-///
-/// # Safety
-/// AVX2 present; the family's partners below `pos.len()`, with
-/// `pos.len() × 3 < 2³¹` (as for [`row`]); its parameter indices inside
-/// its table (a [`BondFamily`] guarantees it).
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn quad(fam: &BondFamily, b: usize, x3: [__m256d; 3], pos: &[Vec3], bpm: bool) -> Quad {
-    // Checked slices: the four entries exist (u32 and AtomicU32 have the
-    // layout of i32).
-    let partner_ptr = fam.partners()[b..b + 4].as_ptr() as *const i32;
-    let param_ptr = fam.current_params()[b..b + 4].as_ptr() as *const i32;
-    // Partners up to `below` can be loaded as four doubles (x, y, z and
-    // the next node's x): every node but the last.
-    let below = pos.len().saturating_sub(1);
-    // SAFETY: the four partners are below pos.len() (3 × pos.len() < 2³¹)
-    // and the parameter indices inside the table (the caller's contract);
-    // load_positions gets only partners below pos.len() − 1, as it requires.
-    let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
-        let js = partner_ptr as *const u32;
-        let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
-        let p = if js.iter().all(|&j| (j as usize) < below) {
-            load_positions(pos, js)
-        } else {
-            gather_positions(pos, partner_ptr)
-        };
-        (p, load_params(fam.table(), param_ptr))
-    };
-    let zero = _mm256_setzero_pd();
-    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
-    let dx = _mm256_sub_pd(px, x3[0]);
-    let dy = _mm256_sub_pd(py, x3[1]);
-    let dz = _mm256_sub_pd(pz, x3[2]);
-    let r2 = _mm256_add_pd(
-        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-        _mm256_mul_pd(dz, dz),
-    );
-    let r = _mm256_sqrt_pd(r2);
-    let x = _mm256_sub_pd(r, r0);
-    let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), _mm256_set1_pd(NEAR_ZERO));
-    let dr = _mm256_blendv_pd(x, zero, tiny);
-    let s = _mm256_mul_pd(dr, inv);
-    // The bpm rule tests |s| (bond_kernel::over); the force uses s.
-    let s_test = if bpm { _mm256_and_pd(s, abs_mask) } else { s };
-    let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0));
-    let rk = _mm256_mul_pd(coef, s);
-    let pos_r = _mm256_cmp_pd::<_CMP_GT_OQ>(r, zero);
-    let fac = _mm256_and_pd(_mm256_div_pd(rk, r), pos_r);
-    Quad {
-        d: [dx, dy, dz],
-        dr,
-        rk,
-        fac,
-        over,
-    }
-}
-
-/// Pass 1 of `bond_once.rs` over the rows `nodes` of a paired family: each
-/// bond's factor and energy from its upper entries, four at a time with
-/// [`quad`], into both entries (`out`); four of which one breaks, and a
-/// row's last bonds, one by one (`bond_kernel::bond_tail`).
-///
-/// # Safety
-/// As for [`row`]: AVX2 present, the family's partners below `pos.len()`,
-/// `pos.len() × 3 < 2³¹`.
-#[target_feature(enable = "avx2")]
-pub(super) unsafe fn factors(
-    fam: &BondFamily,
-    vol: &[f64],
-    pos: &[Vec3],
-    nodes: std::ops::Range<usize>,
-    out: &Out,
-    fl: Flags,
-) {
-    let bs = fam.bond_start();
-    let quarter = _mm256_set1_pd(0.25);
-    for i in nodes {
-        let xi = pos[i];
-        let x3 = [
-            _mm256_set1_pd(xi.x),
-            _mm256_set1_pd(xi.y),
-            _mm256_set1_pd(xi.z),
-        ];
-        let nb = bs[i + 1] - bs[i];
-        let up = fam.offsets()[i + 1] - nb;
-        let mut k = 0;
-        while k + 4 <= nb {
-            let b = up + k;
-            // SAFETY: b + 4 <= the row's end; the caller's contract is quad's.
-            let q = unsafe { quad(fam, b, x3, pos, fl.bpm) };
-            if fl.allow_breaking && q.over != 0 {
-                bond_tail(fam, (i, xi), b..b + 4, pos, vol, out, fl);
-            } else {
-                let w = _mm256_mul_pd(_mm256_mul_pd(quarter, q.rk), q.dr);
-                let [f, e] = spill(&[q.fac, w]);
-                for l in 0..4 {
-                    out.put(b + l, fam.mate(b + l), f[l], e[l]);
-                }
-            }
-            k += 4;
-        }
-        bond_tail(fam, (i, xi), up + k..up + nb, pos, vol, out, fl);
-    }
-}
-
-/// Pass 2 of `bond_once.rs` for a row of a paired family: each entry's
-/// d · fac (`fw`: per-entry factors and energies, the energies empty when
-/// not wanted) into lane k mod 4, four entries at a time, the
-/// last n mod 4 one by one: the portable `gathered_row`'s operations.
-///
-/// # Safety
-/// As for [`row`]: AVX2 present, the family's partners below `pos.len()`,
-/// `pos.len() × 3 < 2³¹`.
-#[target_feature(enable = "avx2")]
-unsafe fn gathered_row(
-    ctx: &RowCtx<'_>,
-    pos: &[Vec3],
-    (fac, w): (&[f64], &[f64]),
-    lanes: &mut [__m256d; 4],
-) {
-    let r = ctx.fam.row_range(ctx.i);
-    let w = w.get(r.clone()).unwrap_or(&[]);
-    let (partners, fac) = (&ctx.fam.partners()[r.clone()], &fac[r]);
-    let xi = ctx.xi;
-    let (xx, xy, xz) = (
-        _mm256_set1_pd(xi.x),
-        _mm256_set1_pd(xi.y),
-        _mm256_set1_pd(xi.z),
-    );
-    let below = pos.len().saturating_sub(1);
-    let n = partners.len();
-    let mut k = 0;
-    while k + 4 <= n {
-        let js = [
-            partners[k],
-            partners[k + 1],
-            partners[k + 2],
-            partners[k + 3],
-        ];
-        // SAFETY: the partners are below pos.len() (the caller's
-        // contract); load_positions gets only those below pos.len() − 1.
-        let [px, py, pz] = unsafe {
-            if js.iter().all(|&j| (j as usize) < below) {
-                load_positions(pos, js)
-            } else {
-                gather_positions(pos, partners[k..k + 4].as_ptr() as *const i32)
-            }
-        };
-        // SAFETY: k + 4 <= n = fac.len() (a checked slice of the row).
-        let f = unsafe { _mm256_loadu_pd(fac[k..k + 4].as_ptr()) };
-        lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(_mm256_sub_pd(px, xx), f));
-        lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(_mm256_sub_pd(py, xy), f));
-        lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(_mm256_sub_pd(pz, xz), f));
-        if let Some(e) = w.get(k..k + 4) {
-            // SAFETY: a checked slice of four f64.
-            lanes[3] = _mm256_add_pd(lanes[3], unsafe { _mm256_loadu_pd(e.as_ptr()) });
-        }
-        k += 4;
-    }
-    if k < n {
-        let mut l4: Lanes = spill(lanes);
-        for k in k..n {
-            let pj = pos[partners[k] as usize];
-            let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
-            let e = w.get(k).copied().unwrap_or(0.0);
-            add_lane(&mut l4, k % 4, d, fac[k], e);
-        }
-        for (c, lane) in l4.iter().enumerate() {
-            // SAFETY: loading a local array of 4 f64.
-            lanes[c] = unsafe { _mm256_loadu_pd(lane.as_ptr()) };
-        }
     }
 }
 
@@ -380,10 +234,8 @@ fn spill<const N: usize>(regs: &[__m256d; N]) -> [[f64; 4]; N] {
 /// As for [`row`]: AVX2 present; every family's partners below
 /// `pos.len()` (its node count equals `pos.len()`), `pos.len() × 3 < 2³¹`.
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn chunk(
     fams: &[BondFamily],
-    once: &super::bond_kernel::Once<'_>,
     vol: &[f64],
     pos: &[Vec3],
     first: usize,
@@ -395,7 +247,7 @@ pub(super) unsafe fn chunk(
         let i = first + k;
         let xi = pos[i];
         let mut lanes = [_mm256_setzero_pd(); 4];
-        for (fam, o) in fams.iter().zip(once) {
+        for fam in fams {
             let ctx = RowCtx {
                 fam,
                 i,
@@ -405,13 +257,8 @@ pub(super) unsafe fn chunk(
                 vol_i: vol[i],
             };
             // SAFETY: the caller's contract (AVX2, the family's indices
-            // in bounds for `pos`) is row's and gathered_row's.
-            unsafe {
-                match *o {
-                    Some(fw) => gathered_row(&ctx, pos, fw, &mut lanes),
-                    None => row(&ctx, pos, &mut lanes),
-                }
-            };
+            // in bounds for `pos`) is row's.
+            unsafe { row(&ctx, pos, &mut lanes) };
         }
         let l4: Lanes = spill(&lanes);
         finish_node(&l4, fi, ei, vol[i], fl.want_energy);

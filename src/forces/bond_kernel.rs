@@ -5,7 +5,7 @@
 //! neither uses the other's internals.
 
 use crate::geometry::Vec3;
-use crate::model::{BondFamily, BondParams};
+use crate::model::BondFamily;
 use std::sync::atomic::Ordering::Relaxed;
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h).
@@ -112,20 +112,6 @@ pub(super) fn finish_node(
     }
 }
 
-/// One entry's distance r, dr (|dr| below NEAR_ZERO is 0), stretch s,
-/// rk = c ν V_j s and force factor fac = rk/r (Silling 2000; LAMMPS
-/// pair_peri_pmb), from its parameters and d = y_j − y_i.
-#[inline(always)]
-fn terms(p: &BondParams, d: [f64; 3]) -> [f64; 5] {
-    let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let x = r - p.r0;
-    let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-    let s = dr * p.inv_len;
-    let rk = p.coef * s;
-    let fac = if r > 0.0 { rk / r } else { 0.0 };
-    [r, dr, s, rk, fac]
-}
-
 /// One bond entry, plain: its force factor and energy, after breaking it
 /// if it breaks (logging the energy it carries off, its half of the pair
 /// energy at the break, `vol_i` · ¼ c ν V_j s L s). Returns (fac, energy)
@@ -141,7 +127,12 @@ pub(super) fn one(
     vol_i: f64,
 ) -> (f64, f64) {
     let p = fam.table()[fam.current_params()[b].load(Relaxed) as usize];
-    let [r, dr, s, rk, fac] = terms(&p, d);
+    let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let x = r - p.r0;
+    let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
+    let s = dr * p.inv_len;
+    let rk = p.coef * s;
+    let fac = if r > 0.0 { rk / r } else { 0.0 };
     if fl.allow_breaking && over(s, p.s0, fl.bpm) {
         break_at(fam, (i, b), r, rk, dr, fac, d, vol_i);
         if !fl.lammps {
@@ -149,147 +140,4 @@ pub(super) fn one(
         }
     }
     (fac, 0.25 * rk * dr)
-}
-
-/// One bond of a paired family ([`BondFamily::once`]) from its upper entry
-/// b of row i, plain: [`one`]'s factor and energy, which its other entry
-/// shares bit for bit; when it breaks, both entries are broken and logged
-/// (the other with d_ji = −d_ij and node j's volume, as row j would).
-#[inline(always)]
-pub(super) fn one_bond(
-    fam: &BondFamily,
-    i: usize,
-    b: usize,
-    d: [f64; 3],
-    fl: Flags,
-    vol: &[f64],
-) -> (f64, f64) {
-    let p = fam.table()[fam.current_params()[b].load(Relaxed) as usize];
-    let [r, dr, s, rk, fac] = terms(&p, d);
-    if fl.allow_breaking && over(s, p.s0, fl.bpm) {
-        let j = fam.partner(b) as usize;
-        break_at(fam, (i, b), r, rk, dr, fac, d, vol[i]);
-        let back = [-d[0], -d[1], -d[2]];
-        break_at(fam, (j, fam.mate(b)), r, rk, dr, fac, back, vol[j]);
-        if !fl.lammps {
-            return (0.0, 0.0);
-        }
-    }
-    (fac, 0.25 * rk * dr)
-}
-
-/// Four entries' bond vectors (x, y, z rows) and parameters (r0, 1/L,
-/// c·ν·V_j, s0 rows), as the four-wide loops hold them.
-pub(super) struct Four {
-    pub(super) d: [[f64; 4]; 3],
-    pub(super) p: [[f64; 4]; 4],
-}
-
-/// The arithmetic of [`terms`] on four entries, lane by lane (so that it
-/// vectorises): r, dr, s, rk, fac and whether each breaks ([`over`]).
-#[inline(always)]
-pub(super) fn four(v: &Four, bpm: bool) -> ([[f64; 4]; 5], [bool; 4]) {
-    let (d, [r0, inv, coef, s0]) = (&v.d, &v.p);
-    let mut t = [[0.0; 4]; 5];
-    let mut brk = [false; 4];
-    for l in 0..4 {
-        let r = (d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]).sqrt();
-        let x = r - r0[l];
-        let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-        let s = dr * inv[l];
-        brk[l] = over(s, s0[l], bpm);
-        let rk = coef[l] * s;
-        let fac = if r > 0.0 { rk / r } else { 0.0 };
-        (t[0][l], t[1][l], t[2][l], t[3][l], t[4][l]) = (r, dr, s, rk, fac);
-    }
-    (t, brk)
-}
-
-/// Entries `bs` of a family (all of one row, node i at `xi`): their bond
-/// vectors and current parameters.
-#[inline(always)]
-pub(super) fn load4(fam: &BondFamily, bs: usize, xi: Vec3, pos: &[Vec3]) -> Four {
-    let mut v = Four {
-        d: [[0.0; 4]; 3],
-        p: [[0.0; 4]; 4],
-    };
-    for l in 0..4 {
-        let pj = pos[fam.partners()[bs + l] as usize];
-        v.d[0][l] = pj.x - xi.x;
-        v.d[1][l] = pj.y - xi.y;
-        v.d[2][l] = pj.z - xi.z;
-        let p = &fam.table()[fam.current_params()[bs + l].load(Relaxed) as usize];
-        (v.p[0][l], v.p[1][l], v.p[2][l], v.p[3][l]) = (p.r0, p.inv_len, p.coef, p.s0);
-    }
-    v
-}
-
-/// Per family, its per-entry factors and energies when it is evaluated
-/// once per bond (pass 1 of `bond_once.rs` done), else `None`.
-pub(super) type Once<'a> = [Option<(&'a [f64], &'a [f64])>];
-
-/// Pass 1's per-entry outputs, written from several threads: each entry
-/// by exactly one, the owner of the row of its bond's upper entry (an
-/// entry is the upper entry of its bond or its mate's mate, never both),
-/// and read only after the pass.
-#[derive(Clone, Copy)]
-pub(super) struct Out {
-    fac: *mut f64,
-    w: *mut f64,
-    len: usize,
-    energy: bool,
-}
-
-// SAFETY: the pointers are to two slices the pass holds borrowed
-// mutably (bond_once::bond_factors); the writes are to disjoint entries (see
-// `Out`), so sharing them between threads is no data race.
-unsafe impl Send for Out {}
-unsafe impl Sync for Out {}
-
-impl Out {
-    /// The outputs into `fac` and `w` (energies; empty when not wanted).
-    pub(super) fn new(fac: &mut [f64], w: &mut [f64]) -> Out {
-        Out {
-            fac: fac.as_mut_ptr(),
-            w: w.as_mut_ptr(),
-            len: fac.len(),
-            energy: !w.is_empty() && w.len() == fac.len(),
-        }
-    }
-    /// Stores bond value (f, e) into entries b and m (its mate).
-    #[inline(always)]
-    pub(super) fn put(&self, b: usize, m: usize, f: f64, e: f64) {
-        assert!(b < self.len && m < self.len);
-        // SAFETY: b, m < len, the vectors' length; only this thread writes
-        // these entries in this pass (see `Out`); `w` has len entries
-        // when `energy`.
-        unsafe {
-            *self.fac.add(b) = f;
-            *self.fac.add(m) = f;
-            if self.energy {
-                *self.w.add(b) = e;
-                *self.w.add(m) = e;
-            }
-        }
-    }
-}
-
-/// Pass 1 of `bond_once.rs`, one by one: the bonds of upper entries `bs`
-/// of row i (node at `xi`) with [`one_bond`], into both entries (`out`).
-#[inline(always)]
-pub(super) fn bond_tail(
-    fam: &BondFamily,
-    (i, xi): (usize, Vec3),
-    bs: std::ops::Range<usize>,
-    pos: &[Vec3],
-    vol: &[f64],
-    out: &Out,
-    fl: Flags,
-) {
-    for b in bs {
-        let pj = pos[fam.partner(b) as usize];
-        let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
-        let (f, e) = one_bond(fam, i, b, d, fl, vol);
-        out.put(b, fam.mate(b), f, e);
-    }
 }

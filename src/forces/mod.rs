@@ -11,13 +11,11 @@ mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
 mod bond_kernel;
-mod bond_once;
 mod contact;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
 pub use bond_alpha::AlphaBondForce;
-pub use bond_once::once_enabled;
 pub use contact::{ContactForce, ContactParams};
 pub use vdw::{VdwForce, VdwPairParams, VdwParams};
 

@@ -6,7 +6,7 @@ use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
 use crate::scene::{BondsSpec, Crossover, MaterialSpec};
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// What a family of bonds joins.
@@ -75,38 +75,6 @@ pub struct BondFamily {
     separation: Vec<AtomicU64>,
     /// The bonds that broke in the last bond evaluation, sorted.
     breaks: Mutex<Vec<BreakEvent>>,
-    /// The pairing of a family evaluated once per bond ([`BondFamily::once`]).
-    pairs: Pairs,
-}
-
-/// How the two entries of each bond are paired, for the bond loop that
-/// evaluates each bond once: each row's count of upper entries (partner
-/// above the row's node; they are its last entries) and each entry's
-/// other entry. Empty when the family is not paired (an entry without a
-/// mirrored entry, or whose mirror has other parameter bits).
-#[derive(Debug, Default)]
-struct Pairs {
-    /// Per node, the bonds of the rows before it (length n + 1).
-    bond_start: Vec<usize>,
-    /// Per entry, the other entry of its bond.
-    mate: Vec<u32>,
-    /// Whether the once-per-bond loop is used: paired, and both entries of
-    /// every bond have the same current parameters.
-    on: AtomicBool,
-    /// The per-bond force factors and energies of the last evaluation
-    /// (the loop's scratch, kept to spare an allocation per step).
-    scratch: Mutex<(Vec<f64>, Vec<f64>)>,
-}
-
-impl Clone for Pairs {
-    fn clone(&self) -> Self {
-        Pairs {
-            bond_start: self.bond_start.clone(),
-            mate: self.mate.clone(),
-            on: AtomicBool::new(self.on.load(Ordering::Relaxed)),
-            scratch: Mutex::new((Vec::new(), Vec::new())),
-        }
-    }
 }
 
 /// A bond entry that broke: its row's node, its partner, the distance at
@@ -159,7 +127,6 @@ impl Clone for BondFamily {
                 .map(|p| AtomicU64::new(p.load(Ordering::Relaxed)))
                 .collect(),
             breaks: Mutex::new(self.take_breaks_copy()),
-            pairs: self.pairs.clone(),
         }
     }
 }
@@ -234,18 +201,9 @@ impl BondFamily {
     pub fn is_broken(&self, b: usize) -> bool {
         self.param[b].load(Ordering::Relaxed) == BROKEN
     }
-    /// Marks entry b broken (only the owner of its row may call this). An
-    /// entry broken alone, outside the bond loop, turns the family's
-    /// once-per-bond evaluation off ([`BondFamily::once`]): its two entries
-    /// no longer have the same parameters.
+    /// Marks entry b broken (only the owner of its row may call this).
     #[inline]
     pub fn mark_broken(&self, b: usize) {
-        self.set_broken(b);
-        self.pairs.on.store(false, Ordering::Relaxed);
-    }
-    /// Stores [`BROKEN`] as entry b's current parameters.
-    #[inline]
-    fn set_broken(&self, b: usize) {
         self.param[b].store(BROKEN, Ordering::Relaxed)
     }
     /// Breaks entry b of row i at distance `r` (nm), carrying off `energy`
@@ -263,7 +221,7 @@ impl BondFamily {
     ) {
         let p = self.params(b);
         let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_len * vol_i;
-        self.set_broken(b);
+        self.mark_broken(b);
         if let Some(s) = self.separation.get(b) {
             s.store(r.to_bits(), Ordering::Relaxed);
         }
@@ -343,83 +301,6 @@ impl BondFamily {
             let p = if v != 0 { BROKEN } else { self.own[b] };
             self.param[b].store(p, Ordering::Relaxed);
         }
-        let mate = &self.pairs.mate;
-        let alike = (0..mate.len()).all(|b| self.is_broken(b) == self.is_broken(mate[b] as usize));
-        self.pairs
-            .on
-            .store(!mate.is_empty() && alike, Ordering::Relaxed);
-    }
-    /// Whether the bond loop evaluates each bond of the family once, from
-    /// its upper entry (partner above the row's node), and gives its
-    /// factor to both entries: true when every entry has a mirrored entry
-    /// with the same parameter bits (so the same stretch and force factor,
-    /// and d_ji = −d_ij exactly), as long as both entries of every bond
-    /// break together.
-    #[inline]
-    pub fn once(&self) -> bool {
-        self.pairs.on.load(Ordering::Relaxed)
-    }
-    /// Per node, the number of bonds in the rows before it, length n + 1
-    /// (only when paired); a row's bonds are its last entries.
-    #[inline]
-    pub(crate) fn bond_start(&self) -> &[usize] {
-        &self.pairs.bond_start
-    }
-    /// The other entry of entry b's bond (only when paired).
-    #[inline]
-    pub(crate) fn mate(&self, b: usize) -> usize {
-        self.pairs.mate[b] as usize
-    }
-    /// The per-entry scratch of the once-per-bond loop (force factors,
-    /// energies), taken out for an evaluation and given back after it.
-    pub(crate) fn take_scratch(&self) -> (Vec<f64>, Vec<f64>) {
-        std::mem::take(&mut *self.pairs.scratch.lock().unwrap_or_else(|e| e.into_inner()))
-    }
-    /// Gives the scratch back ([`BondFamily::take_scratch`]).
-    pub(crate) fn give_scratch(&self, s: (Vec<f64>, Vec<f64>)) {
-        *self.pairs.scratch.lock().unwrap_or_else(|e| e.into_inner()) = s;
-    }
-    /// Pairs each entry with its mirrored entry (the partner's entry back
-    /// to the row's node) and numbers the bonds by their upper entries;
-    /// leaves the family unpaired when an entry has no mirror, a duplicate
-    /// partner or self bond, or a mirror with other parameters. Rows are
-    /// sorted by partner, so a row's upper entries are its last.
-    fn pair_up(&mut self) {
-        let n = self.node_count();
-        let mut mate = vec![0u32; self.partner.len()];
-        for i in 0..n {
-            for b in self.row_range(i) {
-                let j = self.partner[b] as usize;
-                let row_j = self.row_range(j);
-                let Ok(k) = self.partner[row_j.clone()].binary_search(&(i as u32)) else {
-                    return;
-                };
-                let m = row_j.start + k;
-                if j == i || self.own[m] != self.own[b] {
-                    return;
-                }
-                mate[b] = m as u32;
-            }
-        }
-        if (0..mate.len()).any(|b| mate[mate[b] as usize] as usize != b) {
-            return; // a duplicate partner
-        }
-        let mut bond_start = Vec::with_capacity(n + 1);
-        let mut bonds = 0;
-        for i in 0..n {
-            bond_start.push(bonds);
-            bonds += self
-                .row_range(i)
-                .filter(|&b| self.partner[b] as usize > i)
-                .count();
-        }
-        bond_start.push(bonds);
-        self.pairs = Pairs {
-            bond_start,
-            mate,
-            on: AtomicBool::new(true),
-            scratch: Mutex::new((Vec::new(), Vec::new())),
-        };
     }
     /// A family from its rows: `rows[i]` holds node i's entries (in any
     /// order; they are sorted by partner). Refuses, naming the value,
@@ -456,7 +337,6 @@ impl BondFamily {
             table: vec![BROKEN_PARAMS],
             separation: Vec::new(),
             breaks: Mutex::new(Vec::new()),
-            pairs: Pairs::default(),
         };
         let mut seen: std::collections::HashMap<[u64; 4], u32> = std::collections::HashMap::new();
         for mut row in rows {
@@ -491,7 +371,6 @@ impl BondFamily {
             }
             f.offsets.push(f.partner.len());
         }
-        f.pair_up();
         Ok(f)
     }
 }
