@@ -10,12 +10,10 @@ use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;
 
 /// The bonds of a row (node i in one family), added into the lanes: four
-/// entries at a time, loaded and transposed ([`load_positions`],
-/// [`load_params`]; a partner that is the last node is gathered:
-/// [`gather_positions`])
-/// and computed with the operations of the portable loop in its order;
-/// four of which one breaks, and the row's last n mod 4, one by one
-/// ([`plain`]).
+/// entries at a time, loaded and transposed ([`load_four`]) and computed
+/// with the operations of the portable loop in its order; four of which
+/// one breaks, and the row's last n mod 4, one by one ([`plain`]). The
+/// energy lane is summed only when energies are wanted.
 ///
 /// # Safety
 /// The CPU must support AVX2; every partner index of the family must be
@@ -41,26 +39,14 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     let zero = _mm256_setzero_pd();
     let quarter = _mm256_set1_pd(0.25);
     let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
-    // Partners up to `below` can be loaded as four doubles (x, y, z and
-    // the next node's x): every node but the last.
-    let below = pos.len().saturating_sub(1);
     let mut k = 0;
     while k + 4 <= n {
         // SAFETY: k + 4 <= n, so the four partners and parameter indices
         // at k read entries of this row; the partners are below pos.len()
         // (3 × pos.len() < 2³¹) and the parameter indices inside the table
-        // — the caller's contract, see `# Safety`. load_positions gets
-        // only partners below pos.len() − 1, as it requires.
-        let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
-            let js = partner_ptr.add(k) as *const u32;
-            let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
-            let p = if js.iter().all(|&j| (j as usize) < below) {
-                load_positions(pos, js)
-            } else {
-                gather_positions(pos, partner_ptr.add(k))
-            };
-            (p, load_params(fam.table(), param_ptr.add(k)))
-        };
+        // — the caller's contract, see `# Safety`.
+        let ([px, py, pz], [r0, inv, coef, s0]) =
+            unsafe { load_four(pos, fam.table(), partner_ptr.add(k), param_ptr.add(k)) };
         let dx = _mm256_sub_pd(px, xx);
         let dy = _mm256_sub_pd(py, xy);
         let dz = _mm256_sub_pd(pz, xz);
@@ -94,7 +80,11 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
         lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
         lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
         lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
-        lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(quarter, rk), dr));
+        if ctx.fl.want_energy {
+            // The energy lane is read only when energies are wanted
+            // (finish_node), so it is summed only then.
+            lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(quarter, rk), dr));
+        }
         k += 4;
     }
     if k < n {
@@ -127,6 +117,40 @@ unsafe fn gather_positions(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
             _mm256_i32gather_pd::<8>(pbase.add(1), j3),
             _mm256_i32gather_pd::<8>(pbase.add(2), j3),
         ]
+    }
+}
+
+/// The positions (x, y, z) and parameters (r0, 1/L, c·ν·V_j, s0) of the
+/// four entries whose partners are at `partners` and parameter indices at
+/// `params`: loaded and transposed ([`load_positions`], [`load_params`]),
+/// the positions gathered instead when a partner is the last node.
+///
+/// # Safety
+/// AVX2 present; `partners` and `params` point at four readable i32 each,
+/// the partners below `pos.len()` with `pos.len() × 3 < 2³¹`, the
+/// parameter indices below `table.len()`.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load_four(
+    pos: &[Vec3],
+    table: &[BondParams],
+    partners: *const i32,
+    params: *const i32,
+) -> ([__m256d; 3], [__m256d; 4]) {
+    // Partners below `below` can be loaded as four doubles (x, y, z and
+    // the next node's x): every node but the last.
+    let below = pos.len().saturating_sub(1);
+    // SAFETY: the caller's contract; load_positions gets only partners
+    // below pos.len() − 1, as it requires.
+    unsafe {
+        let js = partners as *const u32;
+        let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
+        let p = if js.iter().all(|&j| (j as usize) < below) {
+            load_positions(pos, js)
+        } else {
+            gather_positions(pos, partners)
+        };
+        (p, load_params(table, params))
     }
 }
 
