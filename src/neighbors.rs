@@ -411,6 +411,18 @@ pub struct VerletList {
     built_at: Vec<Vec3>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Identifies this build of the list (unique in the process, new at
+    /// every build and restore): a pair term keeps views derived from the
+    /// list and refreshes them when the id changes.
+    id: u64,
+}
+
+/// The next [`VerletList`] build id (0: never built).
+static NEXT_LIST_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// A fresh build id.
+fn next_list_id() -> u64 {
+    NEXT_LIST_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl VerletList {
@@ -422,6 +434,7 @@ impl VerletList {
             list: Csr::default(),
             built_at: Vec::new(),
             builds: 0,
+            id: 0,
         }
     }
 
@@ -446,6 +459,12 @@ impl VerletList {
         &self.built_at
     }
 
+    /// The id of the current build: different after every build or
+    /// restore (0 before the first).
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
     /// Rebuilds the list as it was built at positions `at`, with the build
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
@@ -457,6 +476,7 @@ impl VerletList {
         };
         self.built_at = at;
         self.builds = builds;
+        self.id = next_list_id();
     }
 
     /// Rebuilds if needed.
@@ -465,6 +485,7 @@ impl VerletList {
             self.list = within(pos, self.cutoff + self.skin, |_, _| true);
             self.built_at = pos.to_vec();
             self.builds += 1;
+            self.id = next_list_id();
         }
     }
 }

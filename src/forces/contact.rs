@@ -28,6 +28,7 @@
 //! taken from the reference positions, or, if those coincide too, +x for
 //! the higher node index ([`separation_direction`]); never a NaN.
 
+use super::pair_view::{can_reach, surely_beyond, PairView};
 use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::choices::ContactForm;
 use crate::geometry::Vec3;
@@ -60,6 +61,9 @@ pub struct ContactForce {
     c: Vec<f64>,
     delta: Vec<f64>,
     lc: Vec<f64>,
+    /// The listed pairs that can come within their contact distance
+    /// before the next rebuild, with their bonds.
+    view: PairView,
 }
 
 impl ContactForce {
@@ -108,6 +112,7 @@ impl ContactForce {
             c,
             delta,
             lc,
+            view: PairView::default(),
         }
     }
 }
@@ -174,24 +179,32 @@ impl ForceTerm for ContactForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        let list = &ctx.pairs.expect("the contact term's pair list").list;
+        let pairs = ctx.pairs.expect("the contact term's pair list");
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
+        let mut view = std::mem::take(&mut self.view);
         let this = &*self;
-        let (c, delta, form) = (&this.c, &this.delta, this.form);
+        view.refresh(pairs, model, |i, j, r2| {
+            can_reach(r2, this.distance(x0, i, j), pairs.skin)
+        });
+        let (c, delta, form, view_ref) = (&this.c, &this.delta, this.form, &view);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
-            for &j in list.row(i) {
-                let j = j as usize;
+            for e in view_ref.row(i) {
+                let j = e.j as usize;
                 let mut d_ij = this.distance(x0, i, j);
                 let d = pos[j] - pos[i];
-                let r = d.norm();
+                let r2 = d.norm_squared();
+                if surely_beyond(r2, d_ij) {
+                    continue;
+                }
+                let r = r2.sqrt();
                 if r >= d_ij {
                     continue;
                 }
                 if form == ContactForm::Fiber {
-                    if let Some((f, b)) = model.bond_entry(i, j) {
+                    if let Some((f, b)) = view_ref.bond(model, i, e) {
                         let fam = &model.bonds[f];
                         if !fam.is_broken(b) {
                             continue;
@@ -221,6 +234,7 @@ impl ForceTerm for ContactForce {
             }
             (acc, w * vol[i])
         });
+        self.view = view;
         // The history-aware distance makes a broken pair's contact energy
         // zero at the break: nothing switches on.
         0.0

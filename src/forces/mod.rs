@@ -12,6 +12,7 @@ mod bond_alpha;
 mod bond_avx2;
 mod bond_kernel;
 mod contact;
+mod pair_view;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};

@@ -33,6 +33,7 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
+use super::pair_view::{can_reach, PairView};
 use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::choices::SameBody;
 use crate::geometry::Vec3;
@@ -101,24 +102,69 @@ pub struct LjPair {
 /// shifted LJ 12-6 at distance r.
 #[inline]
 pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f64, f64) {
-    let raw = |r: f64| {
-        let sr6 = (sigma / r).powi(6);
-        let sr12 = sr6 * sr6;
-        (
-            4.0 * eps * (sr12 - sr6),
-            24.0 * eps / r * (2.0 * sr12 - sr6),
-        )
-    };
-    let u_shift = if shift { raw(rc).0 } else { 0.0 };
-    if r >= rc {
-        return (0.0, 0.0);
+    LjCoef::new(eps, sigma, rc, r_cap, shift).eval(r)
+}
+
+/// Energy and force of the plain LJ 12-6 at r: 4ε[(σ/r)¹² − (σ/r)⁶] and
+/// (24ε/r)[2(σ/r)¹² − (σ/r)⁶].
+#[inline]
+fn lj_raw(eps: f64, sigma: f64, r: f64) -> (f64, f64) {
+    let sr6 = (sigma / r).powi(6);
+    let sr12 = sr6 * sr6;
+    (
+        4.0 * eps * (sr12 - sr6),
+        24.0 * eps / r * (2.0 * sr12 - sr6),
+    )
+}
+
+/// The capped, optionally shifted LJ 12-6 of one pair with the constants
+/// of [`lj`] evaluated once: the shift U(r_c), the cap's U(r_cap) and
+/// F(r_cap) (aJ, nN) and r_c² (nm²). [`LjCoef::eval`] gives the bits of
+/// [`lj`].
+#[derive(Clone, Copy, Debug)]
+struct LjCoef {
+    eps: f64,
+    sigma: f64,
+    rc: f64,
+    rc2: f64,
+    r_cap: f64,
+    u_shift: f64,
+    u_cap: f64,
+    f_cap: f64,
+}
+
+impl LjCoef {
+    /// The constants for ε (aJ), σ, r_c and r_cap (nm) and the shift.
+    fn new(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool) -> LjCoef {
+        let (u_cap, f_cap) = lj_raw(eps, sigma, r_cap);
+        LjCoef {
+            eps,
+            sigma,
+            rc,
+            rc2: rc * rc,
+            r_cap,
+            u_shift: if shift { lj_raw(eps, sigma, rc).0 } else { 0.0 },
+            u_cap,
+            f_cap,
+        }
     }
-    if r < r_cap {
-        let (uc, fc) = raw(r_cap);
-        return (uc + fc * (r_cap - r) - u_shift, fc);
+
+    /// Energy and force at r: zero from r_c on, the force held at
+    /// F(r_cap) below r_cap with the energy linear (C¹).
+    #[inline]
+    fn eval(&self, r: f64) -> (f64, f64) {
+        if r >= self.rc {
+            return (0.0, 0.0);
+        }
+        if r < self.r_cap {
+            return (
+                self.u_cap + self.f_cap * (self.r_cap - r) - self.u_shift,
+                self.f_cap,
+            );
+        }
+        let (u, f) = lj_raw(self.eps, self.sigma, r);
+        (u - self.u_shift, f)
     }
-    let (u, f) = raw(r);
-    (u - u_shift, f)
 }
 
 /// The van der Waals term.
@@ -137,8 +183,14 @@ pub struct VdwForce {
     /// one per family); otherwise the parameters are computed per pair.
     class: Vec<u32>,
     class_table: Option<ClassTable>,
+    /// The [`LjCoef`] of every class pair, in the order of `class_table`.
+    class_coef: Vec<LjCoef>,
     /// The smallest σ of any class pair, nm.
     sigma_min: f64,
+    /// The listed pairs that can come within their cutoff before the next
+    /// rebuild (of other bodies, unless same-body pairs interact), with
+    /// their bonds.
+    view: PairView,
 }
 
 /// U''(r) of the plain LJ 12-6, nN/nm: 4ε(156 σ¹²/r¹⁴ − 42 σ⁶/r⁸)
@@ -259,11 +311,19 @@ impl VdwForce {
             size: node_sizes(model),
             class: Vec::new(),
             class_table: None,
+            class_coef: Vec::new(),
             sigma_min: f64::INFINITY,
+            view: PairView::default(),
         };
         let (class, classes) = node_classes(model, &v.size);
         v.class = class;
         v.class_table = v.class_pair_table(&classes);
+        if let Some((_, t)) = &v.class_table {
+            v.class_coef = t
+                .iter()
+                .map(|&(eps, sigma, rc)| LjCoef::new(eps, sigma, rc, v.cap_factor * sigma, v.shift))
+                .collect();
+        }
         (v.list.cutoff, v.sigma_min) = v.reach(model);
         v
     }
@@ -350,6 +410,17 @@ impl VdwForce {
 }
 
 impl VdwForce {
+    /// The [`LjCoef`] of the pair of nodes i and j (from the class-pair
+    /// table when there is one).
+    #[inline]
+    fn pair_coef(&self, i: usize, j: usize, model: &Model) -> LjCoef {
+        if let Some((nc, _)) = &self.class_table {
+            return self.class_coef[self.class[i] as usize * nc + self.class[j] as usize];
+        }
+        let (eps, sigma, rc) = self.pair_params(i, j, model);
+        LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
+    }
+
     /// The energy (aJ) this term switched on in the last evaluation: for
     /// each bond that broke in it (each pair once, in the break log's
     /// order), the pair's potential at the break, U(r_break) — zero for
@@ -422,31 +493,34 @@ impl ForceTerm for VdwForce {
     ) -> f64 {
         let body = &model.nodes.body;
         let exclude_same = self.same_body == SameBody::Exclude;
-        let list = &ctx.pairs.expect("the van der Waals term's pair list").list;
+        let pairs = ctx.pairs.expect("the van der Waals term's pair list");
+        let mut view = std::mem::take(&mut self.view);
         let this = &*self;
+        view.refresh(pairs, model, |i, j, r2| {
+            !(exclude_same && body[i] == body[j])
+                && can_reach(r2, this.pair_params(i, j, model).2, pairs.skin)
+        });
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
+        let view_ref = &view;
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
-            for &j in list.row(i) {
-                let j = j as usize;
-                if exclude_same && body[i] == body[j] {
-                    continue;
-                }
+            for e in view_ref.row(i) {
+                let j = e.j as usize;
                 let d = pos[j] - pos[i];
-                let (eps, sigma, rc) = this.pair_params(i, j, model);
+                let p = this.pair_coef(i, j, model);
                 let r2 = d.norm_squared();
-                if r2 >= rc * rc {
+                if r2 >= p.rc2 {
                     continue;
                 }
                 let r = r2.sqrt();
-                let r_cap = this.cap_factor * sigma;
+                let r_cap = p.r_cap;
                 let mut r_eff = r;
                 // A pair joined by an intact bond (a crossover or
                 // interface bond) interacts through the bond only; one
                 // whose bond broke feels U(max(r, h)) while h < r_cap.
-                if let Some((f, b)) = model.bond_entry(i, j) {
+                if let Some((f, b)) = view_ref.bond(model, i, e) {
                     let fam = &model.bonds[f];
                     if !fam.is_broken(b) {
                         continue;
@@ -460,17 +534,18 @@ impl ForceTerm for VdwForce {
                         }
                     }
                 }
-                let (u, fr) = lj(eps, sigma, rc, r_cap, this.shift, r_eff);
+                let (u, fr) = p.eval(r_eff);
                 // Below the history distance the energy is flat: no force.
                 let fr = if r_eff > r { 0.0 } else { fr };
                 // F_i = −F(r) ê_ij; force density F_i / V_i.
-                acc -= separation_direction(i, j, &d, r, sigma, x0) * (fr / vol[i]);
+                acc -= separation_direction(i, j, &d, r, p.sigma, x0) * (fr / vol[i]);
                 if ctx.want_energy {
                     w += 0.5 * u;
                 }
             }
             (acc, w)
         });
+        self.view = view;
         self.switched_on(model, pos)
     }
 }

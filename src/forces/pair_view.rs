@@ -1,0 +1,185 @@
+//! A pair term's own view of the shared Verlet list: the listed pairs the
+//! term can act on before the next rebuild, each with its bond (if the
+//! pair is bonded, broken or not), resolved once per list build instead of
+//! a search of the bond rows per pair per evaluation.
+//!
+//! A pair is left out of the view only when the term would skip it in
+//! every evaluation until the next rebuild, with no side effect: the sums
+//! over the remaining pairs, taken in the list's order, have the same bits
+//! as the sums over the whole list.
+
+use super::CHUNK;
+use crate::model::Model;
+use crate::neighbors::VerletList;
+use rayon::prelude::*;
+
+/// A listed pair's bond: none.
+const NO_BOND: u32 = u32::MAX;
+/// A listed pair's bond: to be searched for (the model's bond entries do
+/// not fit 32-bit indices).
+const LOOK_UP: u32 = u32::MAX - 1;
+
+/// One pair of a [`PairView`] row.
+#[derive(Clone, Copy, Debug)]
+pub struct Listed {
+    /// The partner node.
+    pub j: u32,
+    /// The bond entry i→j, numbered across the model's families in order.
+    bond: u32,
+}
+
+/// The pairs of a Verlet list a term keeps, row by row in the list's order.
+#[derive(Debug, Default)]
+pub struct PairView {
+    /// The [`VerletList::id`] the view was made from (0: none).
+    id: u64,
+    offsets: Vec<usize>,
+    entries: Vec<Listed>,
+    /// The first global entry number of each family.
+    fam_base: Vec<usize>,
+}
+
+impl PairView {
+    /// Makes the view of `list` anew if the list was rebuilt since: the
+    /// pairs (i, j) for which `keep(i, j, r2)` holds, with r2 the squared
+    /// distance at the list's build (each node has moved less than half the
+    /// skin since). Parallel in fixed blocks: the same view on any number
+    /// of threads.
+    pub fn refresh(
+        &mut self,
+        list: &VerletList,
+        model: &Model,
+        keep: impl Fn(usize, usize, f64) -> bool + Sync,
+    ) {
+        if self.id != 0 && self.id == list.id() {
+            return;
+        }
+        let at = list.built_at();
+        let csr = &list.list;
+        let mut base = 0;
+        self.fam_base = model
+            .bonds
+            .iter()
+            .map(|f| {
+                let b = base;
+                base += f.entries();
+                b
+            })
+            .collect();
+        let fits = base < LOOK_UP as usize;
+        let fam_base = &self.fam_base;
+        let n = csr.rows().min(at.len());
+        let blocks: Vec<(Vec<usize>, Vec<Listed>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|blk| {
+                let mut lens = Vec::with_capacity(CHUNK);
+                let mut out = Vec::new();
+                for i in blk * CHUNK..((blk + 1) * CHUNK).min(n) {
+                    let start = out.len();
+                    row_pairs(model, i, csr.row(i), fam_base, fits, |j, bond| {
+                        if keep(i, j as usize, (at[j as usize] - at[i]).norm_squared()) {
+                            out.push(Listed { j, bond });
+                        }
+                    });
+                    lens.push(out.len() - start);
+                }
+                (lens, out)
+            })
+            .collect();
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.entries.clear();
+        let mut end = 0;
+        for (lens, out) in blocks {
+            self.offsets.extend(lens.iter().map(|&l| {
+                end += l;
+                end
+            }));
+            self.entries.extend_from_slice(&out);
+        }
+        // A list of other positions (never built): no pairs.
+        self.offsets.resize(at.len().max(csr.rows()) + 1, end);
+        self.id = list.id();
+    }
+
+    /// The kept pairs of node i.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[Listed] {
+        &self.entries[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// The (family, entry) of the bond i→j of a pair of row i, if there is
+    /// one: the same as [`Model::bond_entry`].
+    #[inline]
+    pub fn bond(&self, model: &Model, i: usize, e: &Listed) -> Option<(usize, usize)> {
+        match e.bond {
+            NO_BOND => None,
+            LOOK_UP => model.bond_entry(i, e.j as usize),
+            g => {
+                let g = g as usize;
+                let f = self.fam_base.partition_point(|&b| b <= g) - 1;
+                Some((f, g - self.fam_base[f]))
+            }
+        }
+    }
+}
+
+/// Calls `f(j, bond)` for every partner j of the sorted list row of node i,
+/// with the global number of the bond entry i→j (the first family holding
+/// one, as [`Model::bond_entry`]), [`NO_BOND`], or [`LOOK_UP`] when the
+/// numbers do not fit. Walks each family's sorted row along the list row.
+fn row_pairs(
+    model: &Model,
+    i: usize,
+    row: &[u32],
+    fam_base: &[usize],
+    fits: bool,
+    mut f: impl FnMut(u32, u32),
+) {
+    let mut cursor: [usize; 8] = [0; 8];
+    let walk = fits && model.bonds.len() <= cursor.len();
+    for &j in row {
+        if !walk {
+            let bond = if model.bond_entry(i, j as usize).is_some() {
+                LOOK_UP
+            } else {
+                NO_BOND
+            };
+            f(j, bond);
+            continue;
+        }
+        let mut bond = NO_BOND;
+        for (fi, fam) in model.bonds.iter().enumerate() {
+            let r = fam.row_range(i);
+            let p = &fam.partners()[r.clone()];
+            let c = &mut cursor[fi];
+            while *c < p.len() && p[*c] < j {
+                *c += 1;
+            }
+            if bond == NO_BOND && *c < p.len() && p[*c] == j {
+                bond = (fam_base[fi] + r.start + *c) as u32;
+            }
+        }
+        f(j, bond);
+    }
+}
+
+/// Whether a pair `r2_build` (nm², squared distance at the list's build)
+/// apart can come closer than `reach` (nm) before the next rebuild, with
+/// each node moving at most half of `skin` (nm) until then: r_build <
+/// reach + skin, with a margin for rounding.
+#[inline]
+pub fn can_reach(r2_build: f64, reach: f64, skin: f64) -> bool {
+    let r = reach + skin * (1.0 + 1e-9) + 1e-9 * reach;
+    // Written so that a NaN keeps the pair.
+    !(r2_build >= r * r * (1.0 + 1e-12))
+}
+
+/// Whether a pair at squared distance `r2` (nm²) is certainly at least
+/// `d` (nm) apart, i.e. `r2.sqrt() >= d` holds: r2 ≥ d²(1 + 10⁻¹²) (the
+/// margin covers the rounding of d² and of the root, so the exact test
+/// is left only for pairs within a hair of d). False for a NaN.
+#[inline]
+pub fn surely_beyond(r2: f64, d: f64) -> bool {
+    r2 >= d * d * (1.0 + 1e-12)
+}
