@@ -184,8 +184,8 @@ impl ForceTerm for ContactForce {
         let vol = &model.nodes.volume;
         let mut view = std::mem::take(&mut self.view);
         let this = &*self;
-        view.refresh(pairs, model, |i, j, r2| {
-            can_reach(r2, this.distance(x0, i, j), pairs.skin)
+        view.refresh(pairs, model, pos, |i, j, r2, skin| {
+            can_reach(r2, this.distance(x0, i, j), skin)
         });
         let (c, delta, form, view_ref) = (&this.c, &this.delta, this.form, &view);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {

@@ -9,6 +9,7 @@
 //! as the sums over the whole list.
 
 use super::CHUNK;
+use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::VerletList;
 use rayon::prelude::*;
@@ -28,7 +29,19 @@ pub struct Listed {
     bond: u32,
 }
 
-/// The pairs of a Verlet list a term keeps, row by row in the list's order.
+/// Force evaluations a view aims to last between refreshes: its skin
+/// follows the nodes' measured speed so that the fastest node crosses half
+/// of it in about this many evaluations.
+const TARGET_EVALS: f64 = 20.0;
+
+/// The smallest view skin, as a fraction of the list's skin.
+const MIN_SKIN_FRACTION: f64 = 1.0 / 16.0;
+
+/// The pairs of a Verlet list a term keeps, row by row in the list's
+/// order, with a skin of its own (at most the list's): refreshed from the
+/// list when the list is rebuilt or a node has moved more than half the
+/// view's skin since the view was made, or when the nodes move slowly
+/// enough for a view of less than half its skin.
 #[derive(Debug, Default)]
 pub struct PairView {
     /// The [`VerletList::id`] the view was made from (0: none).
@@ -37,24 +50,93 @@ pub struct PairView {
     entries: Vec<Listed>,
     /// The first global entry number of each family.
     fam_base: Vec<usize>,
+    /// The positions the view was made at (nm).
+    at: Vec<Vec3>,
+    /// The view's skin (nm; 0: not chosen yet).
+    skin: f64,
+    /// Evaluations since the view was made.
+    evals: u32,
 }
 
 impl PairView {
-    /// Makes the view of `list` anew if the list was rebuilt since: the
-    /// pairs (i, j) for which `keep(i, j, r2)` holds, with r2 the squared
-    /// distance at the list's build (each node has moved less than half the
-    /// skin since). Parallel in fixed blocks: the same view on any number
-    /// of threads.
+    /// Brings the view up to date for `list` and positions `pos`: made
+    /// anew, when the list was rebuilt or a node moved more than half the
+    /// view's skin s since, with the pairs (i, j) of the list for which
+    /// `keep(i, j, r2, s)` holds, r2 the squared distance (nm²) at `pos`.
+    /// Parallel in fixed blocks: the same view on any number of threads.
     pub fn refresh(
         &mut self,
         list: &VerletList,
         model: &Model,
-        keep: impl Fn(usize, usize, f64) -> bool + Sync,
+        pos: &[Vec3],
+        keep: impl Fn(usize, usize, f64, f64) -> bool + Sync,
     ) {
-        if self.id != 0 && self.id == list.id() {
+        self.evals = self.evals.saturating_add(1);
+        let moved = self.max_moved(pos);
+        let next = self.next_skin(list.skin, moved);
+        // Made anew when it no longer holds every pair that can interact,
+        // or, after TARGET_EVALS evaluations, when the measured speeds ask
+        // for less than half its skin (fewer pairs to scan).
+        let shrink = f64::from(self.evals) >= TARGET_EVALS && next < 0.5 * self.skin;
+        if self.id != 0 && self.id == list.id() && moved <= 0.5 * self.skin && !shrink {
             return;
         }
-        let at = list.built_at();
+        self.skin = next;
+        self.evals = 0;
+        self.at.clear();
+        self.at.extend_from_slice(pos);
+        self.make(list, model, pos, &keep);
+        self.id = list.id();
+    }
+
+    /// The largest distance a node has moved since the view was made (nm;
+    /// infinite when there is no view of these positions).
+    fn max_moved(&self, pos: &[Vec3]) -> f64 {
+        if self.at.len() != pos.len() || self.id == 0 {
+            return f64::INFINITY;
+        }
+        let m2 = pos
+            .par_chunks(CHUNK)
+            .zip(self.at.par_chunks(CHUNK))
+            .map(|(p, q)| {
+                p.iter()
+                    .zip(q)
+                    .map(|(p, q)| (p - q).norm_squared())
+                    .fold(0.0, f64::max)
+            })
+            .reduce(|| 0.0, f64::max);
+        // A NaN position makes the view anew.
+        if m2.is_nan() {
+            f64::INFINITY
+        } else {
+            m2.sqrt()
+        }
+    }
+
+    /// The skin of the next view (nm): the list's at first; then
+    /// 2 × (the fastest node's distance per evaluation) × TARGET_EVALS,
+    /// between 1/16 of the list's skin and the list's skin.
+    fn next_skin(&self, list_skin: f64, moved: f64) -> f64 {
+        if self.skin <= 0.0 || !moved.is_finite() || self.evals == 0 {
+            return list_skin;
+        }
+        let rate = moved / f64::from(self.evals);
+        let s = 2.0 * rate * TARGET_EVALS;
+        if s.is_finite() {
+            s.clamp(MIN_SKIN_FRACTION * list_skin, list_skin)
+        } else {
+            list_skin
+        }
+    }
+
+    /// Fills the rows from `list` at positions `pos` with the view's skin.
+    fn make(
+        &mut self,
+        list: &VerletList,
+        model: &Model,
+        pos: &[Vec3],
+        keep: &(impl Fn(usize, usize, f64, f64) -> bool + Sync),
+    ) {
         let csr = &list.list;
         let mut base = 0;
         self.fam_base = model
@@ -67,8 +149,8 @@ impl PairView {
             })
             .collect();
         let fits = base < LOOK_UP as usize;
-        let fam_base = &self.fam_base;
-        let n = csr.rows().min(at.len());
+        let (fam_base, skin) = (&self.fam_base, self.skin);
+        let n = csr.rows().min(pos.len());
         let blocks: Vec<(Vec<usize>, Vec<Listed>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|blk| {
@@ -76,10 +158,16 @@ impl PairView {
                 let mut out = Vec::new();
                 for i in blk * CHUNK..((blk + 1) * CHUNK).min(n) {
                     let start = out.len();
-                    row_pairs(model, i, csr.row(i), fam_base, fits, |j, bond| {
-                        if keep(i, j as usize, (at[j as usize] - at[i]).norm_squared()) {
-                            out.push(Listed { j, bond });
-                        }
+                    let kept = |j: u32| {
+                        keep(
+                            i,
+                            j as usize,
+                            (pos[j as usize] - pos[i]).norm_squared(),
+                            skin,
+                        )
+                    };
+                    row_pairs(model, i, csr.row(i), fam_base, fits, kept, |j, bond| {
+                        out.push(Listed { j, bond });
                     });
                     lens.push(out.len() - start);
                 }
@@ -98,8 +186,7 @@ impl PairView {
             self.entries.extend_from_slice(&out);
         }
         // A list of other positions (never built): no pairs.
-        self.offsets.resize(at.len().max(csr.rows()) + 1, end);
-        self.id = list.id();
+        self.offsets.resize(pos.len().max(csr.rows()) + 1, end);
     }
 
     /// The kept pairs of node i.
@@ -124,21 +211,26 @@ impl PairView {
     }
 }
 
-/// Calls `f(j, bond)` for every partner j of the sorted list row of node i,
-/// with the global number of the bond entry i→j (the first family holding
-/// one, as [`Model::bond_entry`]), [`NO_BOND`], or [`LOOK_UP`] when the
-/// numbers do not fit. Walks each family's sorted row along the list row.
+/// Calls `f(j, bond)` for every partner j of the sorted list row of node i
+/// that passes `kept(j)`, with the global number of the bond entry i→j
+/// (the first family holding one, as [`Model::bond_entry`]), [`NO_BOND`],
+/// or [`LOOK_UP`] when the numbers do not fit. Walks each family's sorted
+/// row along the list row.
 fn row_pairs(
     model: &Model,
     i: usize,
     row: &[u32],
     fam_base: &[usize],
     fits: bool,
+    kept: impl Fn(u32) -> bool,
     mut f: impl FnMut(u32, u32),
 ) {
     let mut cursor: [usize; 8] = [0; 8];
     let walk = fits && model.bonds.len() <= cursor.len();
     for &j in row {
+        if !kept(j) {
+            continue;
+        }
         if !walk {
             let bond = if model.bond_entry(i, j as usize).is_some() {
                 LOOK_UP
@@ -164,10 +256,9 @@ fn row_pairs(
     }
 }
 
-/// Whether a pair `r2_build` (nm², squared distance at the list's build)
-/// apart can come closer than `reach` (nm) before the next rebuild, with
-/// each node moving at most half of `skin` (nm) until then: r_build <
-/// reach + skin, with a margin for rounding.
+/// Whether a pair `r2_build` (nm², squared distance when a view is made)
+/// apart can come closer than `reach` (nm) while each node moves at most
+/// half of `skin` (nm): r_build < reach + skin, with a margin for rounding.
 #[inline]
 pub fn can_reach(r2_build: f64, reach: f64, skin: f64) -> bool {
     let r = reach + skin * (1.0 + 1e-9) + 1e-9 * reach;

@@ -496,9 +496,9 @@ impl ForceTerm for VdwForce {
         let pairs = ctx.pairs.expect("the van der Waals term's pair list");
         let mut view = std::mem::take(&mut self.view);
         let this = &*self;
-        view.refresh(pairs, model, |i, j, r2| {
+        view.refresh(pairs, model, pos, |i, j, r2, skin| {
             !(exclude_same && body[i] == body[j])
-                && can_reach(r2, this.pair_params(i, j, model).2, pairs.skin)
+                && can_reach(r2, this.pair_coef(i, j, model).rc, skin)
         });
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
