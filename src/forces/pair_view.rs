@@ -262,8 +262,12 @@ fn row_pairs(
 #[inline]
 pub fn can_reach(r2_build: f64, reach: f64, skin: f64) -> bool {
     let r = reach + skin * (1.0 + 1e-9) + 1e-9 * reach;
-    // Written so that a NaN keeps the pair.
-    !(r2_build >= r * r * (1.0 + 1e-12))
+    let lim = r * r * (1.0 + 1e-12);
+    // A NaN keeps the pair.
+    !matches!(
+        r2_build.partial_cmp(&lim),
+        Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
+    )
 }
 
 /// Whether a pair at squared distance `r2` (nm²) is certainly at least
@@ -273,4 +277,29 @@ pub fn can_reach(r2_build: f64, reach: f64, skin: f64) -> bool {
 #[inline]
 pub fn surely_beyond(r2: f64, d: f64) -> bool {
     r2 >= d * d * (1.0 + 1e-12)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn surely_beyond_implies_the_root_test_and_nan_keeps_pairs() {
+        let mut x = 0.123_456_789_f64;
+        for _ in 0..100_000 {
+            // A deterministic spread of distances and squared distances
+            // around them, within a few ulps and beyond.
+            x = (x * 3.987_654_321 + 0.311).fract();
+            let d = 0.1 + 3.0 * x;
+            for k in [-3.0, -1.0, 0.0, 1e-16, 1e-13, 1e-12, 2e-12, 1e-9] {
+                let r2 = d * d * (1.0 + k);
+                if surely_beyond(r2, d) {
+                    assert!(r2.sqrt() >= d, "r2 {r2} d {d}");
+                }
+            }
+        }
+        assert!(!surely_beyond(f64::NAN, 1.0) && !surely_beyond(1.0, f64::NAN));
+        assert!(can_reach(f64::NAN, 1.0, 0.5) && can_reach(4.0, f64::NAN, 0.5));
+        assert!(can_reach(2.24, 1.0, 0.5) && !can_reach(2.26, 1.0, 0.5));
+    }
 }
