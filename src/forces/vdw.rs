@@ -421,6 +421,15 @@ impl VdwForce {
         LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
     }
 
+    /// The [`LjCoef`] of node i's class with every class, by the other
+    /// node's class (None without a class-pair table).
+    #[inline]
+    fn coef_row(&self, i: usize) -> Option<&[LjCoef]> {
+        let (nc, _) = self.class_table.as_ref()?;
+        let c = self.class[i] as usize * nc;
+        self.class_coef.get(c..c + nc)
+    }
+
     /// The energy (aJ) this term switched on in the last evaluation: for
     /// each bond that broke in it (each pair once, in the break log's
     /// order), the pair's potential at the break, U(r_break) — zero for
@@ -506,10 +515,19 @@ impl ForceTerm for VdwForce {
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
+            let coef_row = this.coef_row(i);
+            let pi = pos[i];
             for e in view_ref.row(i) {
                 let j = e.j as usize;
-                let d = pos[j] - pos[i];
-                let p = this.pair_coef(i, j, model);
+                let d = pos[j] - pi;
+                let fallback;
+                let p = match coef_row {
+                    Some(row) => &row[this.class[j] as usize],
+                    None => {
+                        fallback = this.pair_coef(i, j, model);
+                        &fallback
+                    }
+                };
                 let r2 = d.norm_squared();
                 if r2 >= p.rc2 {
                     continue;
