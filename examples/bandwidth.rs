@@ -48,7 +48,7 @@ fn main() {
     let all = triad(&mut a, &b, &c, true);
     println!(
         "triad, 3 x {} MiB: {one:.1} GB/s on 1 thread, {all:.1} GB/s on {} threads",
-        N * 8 >> 20,
+        (N * 8) >> 20,
         rayon::current_num_threads()
     );
 }

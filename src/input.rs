@@ -21,11 +21,11 @@ fn refused(path: &Path, message: String) -> Error {
     }
 }
 
-/// Reads the text of `path` (what it is: `what`, e.g. "a scene file"),
+/// Reads the bytes of `path` (what it is: `what`, e.g. "a scene file"),
 /// refusing anything but a regular file (after symbolic links) and files
 /// of more than `max` bytes, before reading and while reading (a file that
 /// grows).
-pub fn read_text(path: &Path, what: &str, max: u64) -> Result<String> {
+pub fn read_bytes(path: &Path, what: &str, max: u64) -> Result<Vec<u8>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if !meta.is_file() {
         let kind = if meta.is_dir() {
@@ -51,12 +51,26 @@ pub fn read_text(path: &Path, what: &str, max: u64) -> Result<String> {
         return Err(too_big(meta.len()));
     }
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut text = String::new();
+    let mut text = Vec::new();
     f.take(max + 1)
-        .read_to_string(&mut text)
+        .read_to_end(&mut text)
         .map_err(|e| Error::io(path, e))?;
     if text.len() as u64 > max {
         return Err(too_big(text.len() as u64));
     }
     Ok(text)
+}
+
+/// Reads the text of `path` as [`read_bytes`] does (the same refusals),
+/// refusing text that is not UTF-8.
+pub fn read_text(path: &Path, what: &str, max: u64) -> Result<String> {
+    String::from_utf8(read_bytes(path, what, max)?).map_err(|_| {
+        Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "stream did not contain valid UTF-8",
+            ),
+        )
+    })
 }

@@ -160,6 +160,15 @@ pub struct Summary {
     pub bonds: usize,
     /// Memory per bond entry, bytes.
     pub bytes_per_bond_entry: f64,
+    /// Peak resident memory of this invocation's process up to the
+    /// summary (`VmHWM` of /proc/self/status), bytes; `None` (`null`)
+    /// where the system does not report it.
+    pub peak_rss_bytes: Option<u64>,
+    /// `peak_rss_bytes` per node, bytes.
+    pub peak_rss_bytes_per_node: Option<f64>,
+    /// `peak_rss_bytes` per directed bond entry (a bond is two entries,
+    /// one in each node's row), bytes.
+    pub peak_rss_bytes_per_bond_entry: Option<f64>,
     /// Steps reached.
     pub steps: u64,
     /// Time step at step 0, ns.
@@ -220,7 +229,10 @@ pub const LEDGER_WARN: f64 = 0.01;
 
 struct Outputs {
     energy: AppendFile,
-    dump: AppendFile,
+    /// `dump.lammpstrj`, unless the scene sets `run.dump = false`.
+    dump: Option<AppendFile>,
+    /// Encoding of the VTK frames (`run.frame_format`).
+    frame_format: crate::scene::FrameFormat,
     frames_written: usize,
     max_abs_residual: f64,
     max_kinetic: f64,
@@ -319,7 +331,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     })?;
     let mut outs = Outputs {
         energy: AppendFile::create(&opts.out.join("energy.csv"))?,
-        dump: AppendFile::create(&opts.out.join("dump.lammpstrj"))?,
+        dump: scene
+            .run
+            .dump
+            .then(|| AppendFile::create(&opts.out.join("dump.lammpstrj")))
+            .transpose()?,
+        frame_format: scene.run.frame_format,
         frames_written: 0,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
@@ -398,7 +415,12 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
     };
     let mut outs = Outputs {
         energy: AppendFile::reopen_at(&dir.join("energy.csv"), meta.energy_csv_len)?,
-        dump: AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len)?,
+        dump: scene
+            .run
+            .dump
+            .then(|| AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len))
+            .transpose()?,
+        frame_format: scene.run.frame_format,
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
         max_kinetic: meta.max_kinetic,
@@ -465,14 +487,16 @@ fn violation_in_csv(path: &Path) -> Result<Option<u64>> {
 
 fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) -> Result<()> {
     outs.energy.sync()?;
-    outs.dump.sync()?;
+    if let Some(d) = &outs.dump {
+        d.sync()?;
+    }
     let meta = CheckpointMeta {
         total_steps: stop.steps,
         duration_ns: stop.duration_ns,
         max_abs_residual: outs.max_abs_residual,
         max_kinetic: outs.max_kinetic,
         energy_csv_len: outs.energy.len(),
-        dump_len: outs.dump.len(),
+        dump_len: outs.dump.as_ref().map_or(0, AppendFile::len),
         frames_written: outs.frames_written,
         scene_fingerprint: outs.fingerprint,
         ..CheckpointMeta::of(sim)
@@ -752,6 +776,8 @@ fn summarize(
 ) -> Summary {
     let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
     let conserved = ratio <= LEDGER_WARN;
+    let peak = peak_resident_bytes();
+    let per = |count: usize| peak.map(|b| b as f64 / count.max(1) as f64);
     Summary {
         scene: scene.name.clone(),
         status: ending.status().into(),
@@ -762,6 +788,9 @@ fn summarize(
         nodes: sim.model().len(),
         bonds: sim.model().bond_count(),
         bytes_per_bond_entry: sim.model().bytes_per_bond_entry(),
+        peak_rss_bytes: peak,
+        peak_rss_bytes_per_node: per(sim.model().len()),
+        peak_rss_bytes_per_bond_entry: per(sim.model().bond_entries()),
         steps: sim.state().step,
         dt: sim.dt0,
         adaptive_dt: sim.adaptive,
@@ -792,21 +821,36 @@ fn summarize(
     }
 }
 
+/// Peak resident memory of this process, bytes: `VmHWM` of
+/// /proc/self/status (kB there, 1024 bytes each), `None` where that file
+/// or line is missing (not Linux) or unreadable.
+pub fn peak_resident_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
+    let kb = line.trim().strip_suffix("kB")?.trim().parse::<u64>().ok()?;
+    kb.checked_mul(1024)
+}
+
 fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
     let damage = sim.model().damage();
     write_frame_vtk(
         &dir.join(format!("frame_{:04}.vtk", outs.frames_written)),
         sim,
         &damage,
+        outs.frame_format,
     )?;
     append_dump(sim, outs, &damage)?;
     outs.frames_written += 1;
     Ok(())
 }
 
-/// Appends the current state to `dump.lammpstrj`.
+/// Appends the current state to `dump.lammpstrj` (when the run writes
+/// one).
 fn append_dump(sim: &Simulation, outs: &mut Outputs, damage: &[f64]) -> Result<()> {
-    outs.dump.append(dump_frame(sim, damage).as_bytes())
+    match &mut outs.dump {
+        Some(d) => d.append(dump_frame(sim, damage).as_bytes()),
+        None => Ok(()),
+    }
 }
 
 /// Position of the progress bar: the step, or per mille of the duration.

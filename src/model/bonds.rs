@@ -310,6 +310,53 @@ impl BondFamily {
     /// (≥ 2²⁹).
     pub fn new(kind: BondKind, rows: Vec<Vec<BondEntry>>) -> Result<BondFamily> {
         let n = rows.len();
+        let mut b = FamilyBuilder::new(kind, n)?;
+        if let Some((i, e)) = rows
+            .iter()
+            .enumerate()
+            .find_map(|(i, r)| r.iter().find(|e| e.partner as usize >= n).map(|e| (i, e)))
+        {
+            return Err(partner_outside(i, e.partner, n));
+        }
+        b.reserve(rows.iter().map(Vec::len).sum());
+        for (i, mut row) in rows.into_iter().enumerate() {
+            b.push_row(i, &mut row)?;
+        }
+        Ok(b.finish())
+    }
+}
+
+/// The refusal of entry partner `p` in node i's row of a family of `n`
+/// nodes.
+fn partner_outside(i: usize, p: u32, n: usize) -> Error {
+    Error::invalid(
+        format!("bonds of node {i}: partner"),
+        p,
+        format!("a partner must be a node of the family's {n} nodes"),
+    )
+}
+
+/// A [`BondFamily`] built a row at a time, node after node, so that bond
+/// formation never holds every row's [`BondEntry`]s (40 bytes an entry)
+/// at once: each row is sorted by partner and appended as partners and
+/// parameter indices (8 bytes an entry), its parameter sets looked up in
+/// an index of the table (4 bytes a slot, [`ParamIndex`]). The result is
+/// the family [`BondFamily::new`] gives for the same rows.
+pub struct FamilyBuilder {
+    kind: BondKind,
+    /// The family's node count (every partner is below it).
+    n: usize,
+    offsets: Vec<usize>,
+    partner: Vec<u32>,
+    own: Vec<u32>,
+    table: Vec<BondParams>,
+    index: ParamIndex,
+}
+
+impl FamilyBuilder {
+    /// An empty family of `n` nodes; refuses more nodes than the
+    /// vectorised loop's 32-bit gathers reach (n × 3 ≥ 2³¹).
+    pub fn new(kind: BondKind, n: usize) -> Result<FamilyBuilder> {
         if n.saturating_mul(3) >= i32::MAX as usize {
             return Err(Error::invalid(
                 "nodes",
@@ -317,61 +364,176 @@ impl BondFamily {
                 "more than 715 million nodes are not supported",
             ));
         }
-        if let Some((i, e)) = rows
-            .iter()
-            .enumerate()
-            .find_map(|(i, r)| r.iter().find(|e| e.partner as usize >= n).map(|e| (i, e)))
-        {
-            return Err(Error::invalid(
-                format!("bonds of node {i}: partner"),
-                e.partner,
-                format!("a partner must be a node of the family's {n} nodes"),
-            ));
-        }
-        let mut f = BondFamily {
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0);
+        Ok(FamilyBuilder {
             kind,
-            offsets: vec![0],
+            n,
+            offsets,
             partner: Vec::new(),
-            param: Vec::new(),
             own: Vec::new(),
             table: vec![BROKEN_PARAMS],
+            index: ParamIndex::new(),
+        })
+    }
+
+    /// Room for `entries` more entries.
+    pub fn reserve(&mut self, entries: usize) {
+        self.partner.reserve_exact(entries);
+        self.own.reserve_exact(entries);
+    }
+
+    /// Entries so far.
+    pub fn entries(&self) -> usize {
+        self.partner.len()
+    }
+
+    /// Appends node i's entries (in any order; sorted here, and `row` left
+    /// empty), after empty rows for the nodes since the last row. Refuses
+    /// a node not after the last row's, a partner not below the node
+    /// count, and more distinct parameter sets than the loop indexes.
+    pub fn push_row(&mut self, i: usize, row: &mut Vec<BondEntry>) -> Result<()> {
+        self.pad_to(i)?;
+        if i >= self.n {
+            return Err(Error::Internal(format!(
+                "bond row of node {i} in a family of {} nodes",
+                self.n
+            )));
+        }
+        if let Some(e) = row.iter().find(|e| e.partner as usize >= self.n) {
+            return Err(partner_outside(i, e.partner, self.n));
+        }
+        row.sort_by_key(|e| e.partner);
+        for e in row.drain(..) {
+            let p = BondParams {
+                r0: e.r0,
+                inv_len: 1.0 / e.len,
+                coef: e.coef,
+                s0: e.s0,
+            };
+            let idx = self.index.find_or_insert(&mut self.table, p)?;
+            self.partner.push(e.partner);
+            self.own.push(idx);
+        }
+        self.offsets.push(self.partner.len());
+        Ok(())
+    }
+
+    /// Empty rows up to (not including) node i.
+    fn pad_to(&mut self, i: usize) -> Result<()> {
+        let have = self.offsets.len() - 1;
+        if i < have {
+            return Err(Error::Internal(format!(
+                "bond row of node {i} after the row of node {}",
+                have - 1
+            )));
+        }
+        let end = self.partner.len();
+        self.offsets.resize(i + 1, end);
+        Ok(())
+    }
+
+    /// The family, its remaining rows empty, its storage cut to its length.
+    pub fn finish(mut self) -> BondFamily {
+        let end = self.partner.len();
+        self.offsets.resize(self.n + 1, end);
+        self.partner.shrink_to_fit();
+        self.table.shrink_to_fit();
+        let param = self.own.iter().map(|&p| AtomicU32::new(p)).collect();
+        self.own.shrink_to_fit();
+        BondFamily {
+            kind: self.kind,
+            offsets: self.offsets,
+            partner: self.partner,
+            param,
+            own: self.own,
+            table: self.table,
             separation: Vec::new(),
             breaks: Mutex::new(Vec::new()),
-        };
-        let mut seen: std::collections::HashMap<[u64; 4], u32> = std::collections::HashMap::new();
-        for mut row in rows {
-            row.sort_by_key(|e| e.partner);
-            for e in row {
-                let key = [
-                    e.r0.to_bits(),
-                    e.len.to_bits(),
-                    e.coef.to_bits(),
-                    e.s0.to_bits(),
-                ];
-                let next = f.table.len() as u32;
-                let idx = *seen.entry(key).or_insert(next);
-                if idx == next {
-                    if f.table.len() >= MAX_TABLE {
-                        return Err(Error::invalid(
-                            "bonds",
-                            f.table.len(),
-                            "more distinct bond parameter sets than the force loop indexes (2^29)",
-                        ));
-                    }
-                    f.table.push(BondParams {
-                        r0: e.r0,
-                        inv_len: 1.0 / e.len,
-                        coef: e.coef,
-                        s0: e.s0,
-                    });
-                }
-                f.partner.push(e.partner);
-                f.param.push(AtomicU32::new(idx));
-                f.own.push(idx);
-            }
-            f.offsets.push(f.partner.len());
         }
-        Ok(f)
+    }
+}
+
+/// An open-addressing index of a parameter table: slots hold table indices
+/// (`EMPTY` when free), found by the hash of a set's bits, at most half
+/// full. Sets are equal when their four f64 are equal bit for bit, as the
+/// keys of a hash map of the bits would be; a set is added to the table at
+/// its first sight, so the table's order is the order of first use.
+struct ParamIndex {
+    slots: Vec<u32>,
+}
+
+const EMPTY: u32 = u32::MAX;
+
+impl ParamIndex {
+    fn new() -> ParamIndex {
+        ParamIndex {
+            slots: vec![EMPTY; 16],
+        }
+    }
+
+    /// The four f64 of a set, as bits.
+    fn bits(p: &BondParams) -> [u64; 4] {
+        [
+            p.r0.to_bits(),
+            p.inv_len.to_bits(),
+            p.coef.to_bits(),
+            p.s0.to_bits(),
+        ]
+    }
+
+    /// The first slot of a set: a multiply-rotate mix of its bits (as
+    /// FxHash), the high bits taken.
+    fn home(&self, key: &[u64; 4]) -> usize {
+        let mut h: u64 = 0;
+        for w in key {
+            h = (h.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95);
+        }
+        let bits = self.slots.len().trailing_zeros();
+        (h >> (64 - bits)) as usize
+    }
+
+    /// The index of `p` in `table`, appending it first if new; refuses a
+    /// table beyond the loop's 32-bit gathers ([`MAX_TABLE`]).
+    fn find_or_insert(&mut self, table: &mut Vec<BondParams>, p: BondParams) -> Result<u32> {
+        let key = Self::bits(&p);
+        let mask = self.slots.len() - 1;
+        let mut s = self.home(&key);
+        loop {
+            match self.slots[s] {
+                EMPTY => break,
+                t if Self::bits(&table[t as usize]) == key => return Ok(t),
+                _ => s = (s + 1) & mask,
+            }
+        }
+        if table.len() >= MAX_TABLE {
+            return Err(Error::invalid(
+                "bonds",
+                table.len(),
+                "more distinct bond parameter sets than the force loop indexes (2^29)",
+            ));
+        }
+        let t = table.len() as u32;
+        table.push(p);
+        self.slots[s] = t;
+        if 2 * table.len() > self.slots.len() {
+            self.grow(table);
+        }
+        Ok(t)
+    }
+
+    /// Twice the slots, every set of the table (but the broken one, which
+    /// no entry names) placed again.
+    fn grow(&mut self, table: &[BondParams]) {
+        self.slots = vec![EMPTY; 2 * self.slots.len()];
+        let mask = self.slots.len() - 1;
+        for (t, p) in table.iter().enumerate().skip(1) {
+            let mut s = self.home(&Self::bits(p));
+            while self.slots[s] != EMPTY {
+                s = (s + 1) & mask;
+            }
+            self.slots[s] = t as u32;
+        }
     }
 }
 
@@ -657,10 +819,18 @@ pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -
         }),
     )?;
     let mats = NodeMaterials { net, materials };
-    let own = own_bonds(net, &mats, spec, m);
-    let [cross, iface] = between.form(net, &mats, spec, &own.micromodulus, keep);
+    let own = own_bonds(net, &mats, spec, m)?;
+    let between_families = between.form(net, &mats, spec, &own.micromodulus, keep)?;
+    // The non-empty families: the bodies' own bonds by body kind (fiber,
+    // CNT, solid), then the crossovers and the interfaces.
+    let families = own
+        .families
+        .into_iter()
+        .chain(between_families)
+        .filter(|f| f.entries() > 0)
+        .collect();
     Ok(Formed {
-        families: families(net, own.rows, cross, iface)?,
+        families,
         body_micromodulus: own.micromodulus,
         body_horizon: own.horizon,
     })
@@ -691,37 +861,69 @@ impl NodeMaterials<'_> {
     }
 }
 
-/// Every body's own bonds, by row, with each body's micromodulus (0 if it
-/// has no bonds) and horizon.
+/// Every body's own bonds as one family per body kind (fiber, CNT,
+/// solid; empty where no body is of the kind), with each body's
+/// micromodulus (0 if it has no bonds) and horizon.
 struct OwnBonds {
-    rows: Vec<Vec<BondEntry>>,
+    families: Vec<BondFamily>,
     micromodulus: Vec<f64>,
     horizon: Vec<f64>,
 }
 
-/// The bonds within each body: along a fiber ([`fiber_bonds`]), within the
-/// horizon of a CNT or a solid ([`horizon_bonds`]).
-fn own_bonds(net: &Network, mats: &NodeMaterials<'_>, spec: &BondsSpec, m: usize) -> OwnBonds {
-    let mut own = OwnBonds {
-        rows: vec![Vec::new(); net.nodes.len()],
-        micromodulus: vec![0.0; net.bodies.len()],
-        horizon: vec![0.0; net.bodies.len()],
-    };
-    for (bi, b) in net.bodies.iter().enumerate() {
-        let g = &net.groups[b.group as usize];
-        let delta = spec.horizon_factor * g.spacing_nm;
-        own.horizon[bi] = delta;
-        own.micromodulus[bi] = match b.kind {
-            BodyKind::Fiber => fiber_bonds(net, mats, b, g, m, &mut own.rows),
-            BodyKind::Cnt | BodyKind::Solid => {
-                horizon_bonds(net, mats, spec, b, g, delta, &mut own.rows)
-            }
-        };
+/// The slot of a body kind among the own families.
+fn kind_slot(k: BodyKind) -> usize {
+    match k {
+        BodyKind::Fiber => 0,
+        BodyKind::Cnt => 1,
+        BodyKind::Solid => 2,
     }
-    own
 }
 
-/// A fiber's bonds: node a to nodes a ± 1..m, into `rows`; returns their
+/// The bonds within each body: along a fiber ([`fiber_bonds`]), within the
+/// horizon of a CNT or a solid ([`horizon_bonds`]), formed body by body in
+/// node order (a body's nodes are contiguous) straight into its kind's
+/// family.
+fn own_bonds(
+    net: &Network,
+    mats: &NodeMaterials<'_>,
+    spec: &BondsSpec,
+    m: usize,
+) -> Result<OwnBonds> {
+    let n = net.nodes.len();
+    let mut fams = [BondKind::Fiber, BondKind::Cnt, BondKind::Solid]
+        .map(|k| FamilyBuilder::new(k, n))
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
+    let fiber_entries: u128 = net
+        .bodies
+        .iter()
+        .filter(|b| b.kind == BodyKind::Fiber)
+        .map(|b| chain_entries(b.len, m))
+        .sum();
+    fams[0].reserve(fiber_entries as usize);
+    let mut micromodulus = vec![0.0; net.bodies.len()];
+    let mut horizon = vec![0.0; net.bodies.len()];
+    let mut order: Vec<usize> = (0..net.bodies.len()).collect();
+    order.sort_by_key(|&bi| net.bodies[bi].start);
+    for bi in order {
+        let b = &net.bodies[bi];
+        let g = &net.groups[b.group as usize];
+        let delta = spec.horizon_factor * g.spacing_nm;
+        horizon[bi] = delta;
+        let fam = &mut fams[kind_slot(b.kind)];
+        micromodulus[bi] = match b.kind {
+            BodyKind::Fiber => fiber_bonds(net, mats, b, g, m, fam)?,
+            BodyKind::Cnt | BodyKind::Solid => horizon_bonds(net, mats, spec, b, g, delta, fam)?,
+        };
+    }
+    Ok(OwnBonds {
+        families: fams.into_iter().map(FamilyBuilder::finish).collect(),
+        micromodulus,
+        horizon,
+    })
+}
+
+/// A fiber's bonds: node a to nodes a ± 1..m, into `fam`; returns their
 /// micromodulus (0 without bonds).
 fn fiber_bonds(
     net: &Network,
@@ -729,11 +931,12 @@ fn fiber_bonds(
     b: &crate::network::Body,
     g: &crate::network::Group,
     m: usize,
-    rows: &mut [Vec<BondEntry>],
-) -> f64 {
+    fam: &mut FamilyBuilder,
+) -> Result<f64> {
     if m == 0 || b.len < 2 {
-        return 0.0;
+        return Ok(0.0);
     }
+    let mut row = Vec::with_capacity(2 * m);
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
     let e = mats.youngs(b.start);
@@ -750,7 +953,7 @@ fn fiber_bonds(
             }
             let j = b.start + bb;
             let r0 = (pos[j] - pos[i]).norm();
-            rows[i].push(BondEntry {
+            row.push(BondEntry {
                 partner: j as u32,
                 r0,
                 len: r0,
@@ -758,12 +961,13 @@ fn fiber_bonds(
                 s0: mats.pair_s0(i, j),
             });
         }
+        fam.push_row(i, &mut row)?;
     }
-    c
+    Ok(c)
 }
 
 /// A CNT's or a solid's bonds: every pair within the horizon `delta`, into
-/// `rows`; returns the body's micromodulus (0 without bonds).
+/// `fam`; returns the body's micromodulus (0 without bonds).
 fn horizon_bonds(
     net: &Network,
     mats: &NodeMaterials<'_>,
@@ -771,14 +975,15 @@ fn horizon_bonds(
     b: &crate::network::Body,
     g: &crate::network::Group,
     delta: f64,
-    rows: &mut [Vec<BondEntry>],
-) -> f64 {
+    fam: &mut FamilyBuilder,
+) -> Result<f64> {
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let sub: Vec<Vec3> = pos[b.range()].to_vec();
     let csr = neighbors::within(&sub, delta, |_, _| true);
     if csr.partner.is_empty() {
-        return 0.0;
+        return Ok(0.0);
     }
+    fam.reserve(csr.partner.len());
     let c_body = if b.kind == BodyKind::Cnt {
         let ring = g.nodes_per_ring.unwrap_or(1).max(1);
         let mid = (b.len / ring / 2) * ring; // first node of the middle ring
@@ -796,6 +1001,7 @@ fn horizon_bonds(
         micromodulus_3d(mats.youngs(b.start), delta)
     };
     let lc = g.spacing_nm;
+    let mut row = Vec::new();
     for a in 0..b.len {
         let i = b.start + a;
         for &jj in csr.row(a) {
@@ -811,7 +1017,7 @@ fn horizon_bonds(
             } else {
                 1.0
             };
-            rows[i].push(BondEntry {
+            row.push(BondEntry {
                 partner: j as u32,
                 r0,
                 len: r0,
@@ -819,8 +1025,9 @@ fn horizon_bonds(
                 s0: mats.pair_s0(i, j),
             });
         }
+        fam.push_row(i, &mut row)?;
     }
-    c_body
+    Ok(c_body)
 }
 
 /// The partial-volume factor ν of a solid's bond of length r0, horizon
@@ -930,8 +1137,9 @@ impl Between {
         }
     }
 
-    /// The crossover and the interface bonds, by row (empty rows without a
-    /// search); `body_c` is each body's own micromodulus.
+    /// The crossover and the interface families (empty without a
+    /// search), formed node by node from the search's pairs; `body_c` is
+    /// each body's own micromodulus.
     fn form(
         &self,
         net: &Network,
@@ -939,21 +1147,32 @@ impl Between {
         spec: &BondsSpec,
         body_c: &[f64],
         keep: impl Fn(usize, usize) -> bool + Sync,
-    ) -> [Vec<Vec<BondEntry>>; 2] {
+    ) -> Result<[BondFamily; 2]> {
         let n = net.nodes.len();
-        let mut rows: [Vec<Vec<BondEntry>>; 2] = [vec![Vec::new(); n], vec![Vec::new(); n]];
+        let mut fams = [
+            FamilyBuilder::new(BondKind::Crossover, n)?,
+            FamilyBuilder::new(BondKind::Interface, n)?,
+        ];
         if self.cut > 0.0 {
             let csr = neighbors::within(&self.sub, self.cut, keep);
+            if self.iface_cut == 0.0 {
+                // Fibers only: nearly every pair found is a crossover.
+                fams[0].reserve(csr.partner.len());
+            }
+            let mut rows = [Vec::new(), Vec::new()];
             for (a, &i) in self.idx.iter().enumerate() {
                 for &bj in csr.row(a) {
                     let j = self.idx[bj as usize];
                     if let Some((slot, e)) = self.entry(net, mats, spec, body_c, i, j) {
-                        rows[slot][i].push(e);
+                        rows[slot].push(e);
                     }
+                }
+                for (f, row) in fams.iter_mut().zip(&mut rows) {
+                    f.push_row(i, row)?;
                 }
             }
         }
-        rows
+        Ok(fams.map(FamilyBuilder::finish))
     }
 
     /// The bond i–j of a found pair: a crossover (slot 0) between two
@@ -1004,40 +1223,6 @@ impl Between {
             })
         }
     }
-}
-
-/// The non-empty families: the bodies' own bonds split by body kind (fiber,
-/// CNT, solid), then the crossovers and the interfaces.
-fn families(
-    net: &Network,
-    own: Vec<Vec<BondEntry>>,
-    cross: Vec<Vec<BondEntry>>,
-    iface: Vec<Vec<BondEntry>>,
-) -> Result<Vec<BondFamily>> {
-    let n = net.nodes.len();
-    let mut kind_rows: [Vec<Vec<BondEntry>>; 3] = std::array::from_fn(|_| vec![Vec::new(); n]);
-    for (i, row) in own.into_iter().enumerate() {
-        let slot = match kind_of(net, i) {
-            BodyKind::Fiber => 0,
-            BodyKind::Cnt => 1,
-            BodyKind::Solid => 2,
-        };
-        kind_rows[slot][i] = row;
-    }
-    let [fib, cnt, sol] = kind_rows;
-    let mut families = Vec::new();
-    for (kind, rows) in [
-        (BondKind::Fiber, fib),
-        (BondKind::Cnt, cnt),
-        (BondKind::Solid, sol),
-        (BondKind::Crossover, cross),
-        (BondKind::Interface, iface),
-    ] {
-        if rows.iter().any(|r| !r.is_empty()) {
-            families.push(BondFamily::new(kind, rows)?);
-        }
-    }
-    Ok(families)
 }
 
 #[cfg(test)]

@@ -3,6 +3,8 @@
 
 use super::write_atomic;
 use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::scene::FrameFormat;
 use crate::sim::{Energies, Simulation};
 use crate::units::{to_nano, Quantity};
 use std::fs::{File, OpenOptions};
@@ -230,10 +232,17 @@ pub fn intact_bonds(m: &crate::model::Model) -> Vec<u32> {
         .collect()
 }
 
-/// Writes a VTK frame: current positions, intact bonds as lines, and point
-/// data displacement, velocity, damage, strain-energy density (aJ/nm³ =
-/// GPa), its log10 (floored at 1e-30), fiber (body) and material.
-pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<()> {
+/// Writes a VTK frame in `format`: current positions, intact bonds as
+/// lines, and point data displacement, velocity, damage, strain-energy
+/// density (aJ/nm³ = GPa), its log10 (floored at 1e-30), fiber (body) and
+/// material. ASCII and binary hold the same values (binary: big-endian
+/// f64 and i32 blocks, each followed by a newline, as VTK's own writer).
+pub fn write_frame_vtk(
+    path: &Path,
+    sim: &Simulation,
+    damage: &[f64],
+    format: FrameFormat,
+) -> Result<()> {
     let st = sim.state();
     let m = sim.model();
     let n = st.pos.len();
@@ -245,7 +254,7 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
                 .unwrap_or(0.0)
         })
         .collect();
-    let mut lines: Vec<(u32, u32)> = Vec::new();
+    let mut lines: Vec<(u32, u32)> = Vec::with_capacity(m.bond_count());
     for f in &m.bonds {
         for i in 0..n {
             for b in f.row_range(i) {
@@ -256,16 +265,55 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
             }
         }
     }
-    write_atomic(path, |w| {
+    let fr = FrameData {
+        sim,
+        damage,
+        sed: &sed,
+        lines: &lines,
+    };
+    write_atomic(path, |w| match format {
+        FrameFormat::Ascii => fr.ascii(w),
+        FrameFormat::Binary => fr.binary(w),
+    })
+}
+
+/// What a VTK frame holds, gathered once for either encoding.
+struct FrameData<'a> {
+    sim: &'a Simulation,
+    damage: &'a [f64],
+    /// Strain-energy density per node, aJ/nm³.
+    sed: &'a [f64],
+    /// Intact bonds (i < j).
+    lines: &'a [(u32, u32)],
+}
+
+impl FrameData<'_> {
+    /// The header lines up to the points' section (`encoding`: ASCII or
+    /// BINARY).
+    fn head(&self, w: &mut dyn Write, encoding: &str) -> std::io::Result<()> {
+        let st = self.sim.state();
         writeln!(w, "# vtk DataFile Version 3.0")?;
-        writeln!(w, "perinet frame step {} t = {} ns", st.step, sim.time())?;
-        writeln!(w, "ASCII\nDATASET POLYDATA")?;
-        writeln!(w, "POINTS {n} double")?;
+        writeln!(
+            w,
+            "perinet frame step {} t = {} ns",
+            st.step,
+            self.sim.time()
+        )?;
+        writeln!(w, "{encoding}\nDATASET POLYDATA")?;
+        writeln!(w, "POINTS {} double", st.pos.len())
+    }
+
+    /// Legacy VTK ASCII, shortest round-trip numbers.
+    fn ascii(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        let (st, m) = (self.sim.state(), self.sim.model());
+        let n = st.pos.len();
+        self.head(w, "ASCII")?;
         for p in &st.pos {
             writeln!(w, "{} {} {}", p.x, p.y, p.z)?;
         }
+        let lines = self.lines;
         writeln!(w, "LINES {} {}", lines.len(), lines.len() * 3)?;
-        for (a, b) in &lines {
+        for (a, b) in lines {
             writeln!(w, "2 {a} {b}")?;
         }
         writeln!(w, "POINT_DATA {n}")?;
@@ -278,7 +326,7 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
         for v in &st.vel {
             writeln!(w, "{} {} {}", v.x, v.y, v.z)?;
         }
-        for (name, data) in [("damage", damage), ("strain_energy_density", &sed[..])] {
+        for (name, data) in [("damage", self.damage), ("strain_energy_density", self.sed)] {
             writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
             for v in data {
                 writeln!(w, "{v}")?;
@@ -288,7 +336,7 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
             w,
             "SCALARS log10_strain_energy_density double 1\nLOOKUP_TABLE default"
         )?;
-        for v in &sed {
+        for v in self.sed {
             writeln!(w, "{}", v.max(1e-30).log10())?;
         }
         for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
@@ -298,7 +346,58 @@ pub fn write_frame_vtk(path: &Path, sim: &Simulation, damage: &[f64]) -> Result<
             }
         }
         Ok(())
-    })
+    }
+
+    /// Legacy VTK BINARY: the ASCII file's sections with each block of
+    /// numbers as big-endian f64 (i32 for the lines and the integer
+    /// scalars), a newline after each block.
+    fn binary(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        let (st, m) = (self.sim.state(), self.sim.model());
+        let n = st.pos.len();
+        self.head(w, "BINARY")?;
+        vec3s(w, &mut st.pos.iter().copied())?;
+        writeln!(w, "LINES {} {}", self.lines.len(), self.lines.len() * 3)?;
+        for &(a, b) in self.lines {
+            for v in [2, a as i32, b as i32] {
+                w.write_all(&v.to_be_bytes())?;
+            }
+        }
+        writeln!(w, "\nPOINT_DATA {n}\nVECTORS displacement double")?;
+        vec3s(w, &mut (0..n).map(|i| st.pos[i] - m.nodes.position[i]))?;
+        writeln!(w, "VECTORS velocity double")?;
+        vec3s(w, &mut st.vel.iter().copied())?;
+        let mut log_sed = self.sed.iter().map(|v| v.max(1e-30).log10());
+        let scalars: [(&str, &mut dyn Iterator<Item = f64>); 3] = [
+            ("damage", &mut self.damage.iter().copied()),
+            ("strain_energy_density", &mut self.sed.iter().copied()),
+            ("log10_strain_energy_density", &mut log_sed),
+        ];
+        for (name, data) in scalars {
+            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
+            f64s(w, data)?;
+        }
+        for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
+            writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
+            for &v in data.iter() {
+                w.write_all(&(v as i32).to_be_bytes())?;
+            }
+            w.write_all(b"\n")?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `values` as big-endian f64, then a newline (a VTK binary block).
+fn f64s(w: &mut dyn Write, values: &mut dyn Iterator<Item = f64>) -> std::io::Result<()> {
+    for v in values {
+        w.write_all(&v.to_be_bytes())?;
+    }
+    w.write_all(b"\n")
+}
+
+/// Writes vectors as a VTK binary block of big-endian f64 triples.
+fn vec3s(w: &mut dyn Write, values: &mut dyn Iterator<Item = Vec3>) -> std::io::Result<()> {
+    f64s(w, &mut values.flat_map(|v| [v.x, v.y, v.z]))
 }
 
 #[cfg(test)]

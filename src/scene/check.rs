@@ -553,6 +553,13 @@ fn check_run(r: &RunSpec) -> Result<()> {
     for (k, t) in r.frames_ns.iter().enumerate() {
         nonneg(format!("run.frames_ns[{k}]"), *t)?;
     }
+    if !r.dump && r.dump_every > 0 {
+        return Err(Error::invalid(
+            "run.dump_every",
+            r.dump_every,
+            "asks for dump frames, but run.dump = false writes no dump: set run.dump = true or run.dump_every = 0",
+        ));
+    }
     Ok(())
 }
 

@@ -21,8 +21,8 @@ pub use builder::SceneBuilder;
 pub use region::RegionSpec;
 pub use sections::{
     Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
-    Crossover, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec, LammpsDataSpec,
-    RunSpec, SameBody, VdwPairSpec, VdwSpec,
+    Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,
+    LammpsDataSpec, RunSpec, SameBody, VdwPairSpec, VdwSpec,
 };
 
 use crate::error::{Error, Result};

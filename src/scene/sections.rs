@@ -145,6 +145,17 @@ pub struct RunSpec {
     /// with a LAMMPS dump of the same interval.
     #[serde(default)]
     pub dump_every: u64,
+    /// Whether the run writes `dump.lammpstrj` at all (default true): a
+    /// million-node dump is about 160 MB a frame, so a large scene sets
+    /// `false` (and then `dump_every` must be 0).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub dump: bool,
+    /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
+    /// `binary` (legacy VTK binary, big-endian: a third of the size and
+    /// no number formatting), which `perinet render` and ParaView read
+    /// alike.
+    #[serde(default, skip_serializing_if = "FrameFormat::is_ascii")]
+    pub frame_format: FrameFormat,
     /// Steps between checkpoints (0: only at the end).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
@@ -160,6 +171,29 @@ pub struct RunSpec {
     /// `false`: the bonds' step for the whole run.
     #[serde(default = "yes")]
     pub adaptive_dt: bool,
+}
+
+/// Encoding of a run's VTK frames (`run.frame_format`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameFormat {
+    /// Legacy VTK ASCII (shortest round-trip numbers).
+    #[default]
+    Ascii,
+    /// Legacy VTK BINARY: big-endian f64 and i32 blocks.
+    Binary,
+}
+
+impl FrameFormat {
+    /// Whether it is the default, ASCII (so that a scene without the key
+    /// serializes as before).
+    pub fn is_ascii(&self) -> bool {
+        *self == FrameFormat::Ascii
+    }
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 fn default_safety() -> f64 {
@@ -186,6 +220,8 @@ impl Default for RunSpec {
             energy_every: default_energy_every(),
             frames_ns: Vec::new(),
             dump_every: 0,
+            dump: true,
+            frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
             adaptive_dt: true,

@@ -4,6 +4,7 @@
 
 pub mod chart;
 pub mod font;
+mod frame_binary;
 pub mod render;
 pub mod series;
 

@@ -44,8 +44,14 @@ fn bad(path: &Path, line: usize, reason: impl Into<String>) -> Error {
 impl Frame {
     /// Reads a frame file, with an error naming the file and line on
     /// anything it does not expect.
+    /// ASCII or BINARY (legacy VTK, as `run.frame_format` writes it).
     pub fn read(path: &Path) -> Result<Frame> {
-        let text = crate::input::read_text(path, "frame", crate::input::MAX_LAMMPS_BYTES)?;
+        let bytes = crate::input::read_bytes(path, "frame", crate::input::MAX_LAMMPS_BYTES)?;
+        if super::frame_binary::is_binary(&bytes) {
+            return super::frame_binary::parse(path, &bytes, |t| parse_title(path, 2, t));
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|_| bad(path, 0, "neither UTF-8 text nor a BINARY frame"))?;
         Frame::parse(path, &text)
     }
 
@@ -283,24 +289,29 @@ impl FrameReader<'_> {
         if let Some(name) = self.field.take() {
             self.finish_scalar(&name);
         }
-        let f = self.f;
-        let np = f.pos.len();
-        for (name, len) in [
-            ("damage", f.damage.len()),
-            ("log10_strain_energy_density", f.log_sed.len()),
-            ("fiber", f.body.len()),
-            ("material", f.material.len()),
-        ] {
-            if len != np {
-                return Err(bad(
-                    path,
-                    0,
-                    format!("point data `{name}` missing or of length {len}, not {np}"),
-                ));
-            }
-        }
-        Ok(f)
+        check_fields(path, self.f)
     }
+}
+
+/// The frame if every point-data field is there, one value a node (an
+/// error naming the first that is not).
+pub(super) fn check_fields(path: &Path, f: Frame) -> Result<Frame> {
+    let np = f.pos.len();
+    for (name, len) in [
+        ("damage", f.damage.len()),
+        ("log10_strain_energy_density", f.log_sed.len()),
+        ("fiber", f.body.len()),
+        ("material", f.material.len()),
+    ] {
+        if len != np {
+            return Err(bad(
+                path,
+                0,
+                format!("point data `{name}` missing or of length {len}, not {np}"),
+            ));
+        }
+    }
+    Ok(f)
 }
 
 /// The direction a picture looks from.
