@@ -28,12 +28,39 @@ pub const VERSION: u32 = 3;
 
 /// FNV-1a 64 of `data`: the checksum closing a checkpoint.
 pub fn fnv1a64(data: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a64_more(FNV_OFFSET, data)
+}
+
+/// FNV-1a 64's offset basis (the hash of no bytes).
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a 64 of the bytes hashed to `h` followed by `data`.
+fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
     for &b in data {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
+}
+
+/// A writer that passes bytes on and keeps the FNV-1a 64 of what it
+/// passed, so that a checkpoint is streamed to its file with its checksum
+/// instead of being assembled in memory first (about 290 bytes a node of
+/// the million-node membrane).
+struct Hashing<'a> {
+    w: &'a mut dyn std::io::Write,
+    h: u64,
+}
+
+impl std::io::Write for Hashing<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.w.write(buf)?;
+        self.h = fnv1a64_more(self.h, &buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
 }
 
 /// The header of a checkpoint.
@@ -128,46 +155,59 @@ impl CheckpointMeta {
     }
 }
 
-fn put_vecs(buf: &mut Vec<u8>, v: &[Vec3]) {
+fn put_vecs(buf: &mut dyn std::io::Write, v: &[Vec3]) -> std::io::Result<()> {
     for p in v {
         for c in p.iter() {
-            buf.extend_from_slice(&c.to_le_bytes());
+            buf.write_all(&c.to_le_bytes())?;
         }
     }
+    Ok(())
 }
 
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
+    write_atomic(path, |w| {
+        let mut hw = Hashing {
+            w: &mut *w,
+            h: FNV_OFFSET,
+        };
+        put_body(&mut hw, sim, &header)?;
+        let sum = hw.h;
+        w.write_all(&sum.to_le_bytes())
+    })
+}
+
+/// The checkpoint's bytes before its checksum: magic, version, header,
+/// the state's vectors, the bonds' broken flags and separations, the
+/// stretch limits, the pair lists.
+fn put_body(buf: &mut dyn std::io::Write, sim: &Simulation, header: &[u8]) -> std::io::Result<()> {
     let st = sim.state();
-    let mut buf = Vec::with_capacity(64 + header.len() + st.pos.len() * 72);
-    buf.extend_from_slice(MAGIC);
-    buf.extend_from_slice(&VERSION.to_le_bytes());
-    buf.extend_from_slice(&(header.len() as u64).to_le_bytes());
-    buf.extend_from_slice(&header);
-    put_vecs(&mut buf, &st.pos);
-    put_vecs(&mut buf, &st.vel);
-    put_vecs(&mut buf, &st.force);
-    put_vecs(&mut buf, sim.reactions());
+    buf.write_all(MAGIC)?;
+    buf.write_all(&VERSION.to_le_bytes())?;
+    buf.write_all(&(header.len() as u64).to_le_bytes())?;
+    buf.write_all(header)?;
+    put_vecs(buf, &st.pos)?;
+    put_vecs(buf, &st.vel)?;
+    put_vecs(buf, &st.force)?;
+    put_vecs(buf, sim.reactions())?;
     for f in &sim.model().bonds {
-        buf.extend_from_slice(&f.broken_bytes());
+        buf.write_all(&f.broken_bytes())?;
     }
     for f in &sim.model().bonds {
         for s in f.separation_bits() {
-            buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
+            buf.write_all(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes())?;
         }
     }
     for s in sim.model().stretch_limits.bits() {
-        buf.extend_from_slice(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes());
+        buf.write_all(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes())?;
     }
     for l in sim.pair_lists() {
-        buf.extend_from_slice(&l.builds.to_le_bytes());
-        buf.extend_from_slice(&(l.built_at().len() as u64).to_le_bytes());
-        put_vecs(&mut buf, l.built_at());
+        buf.write_all(&l.builds.to_le_bytes())?;
+        buf.write_all(&(l.built_at().len() as u64).to_le_bytes())?;
+        put_vecs(buf, l.built_at())?;
     }
-    let sum = fnv1a64(&buf);
-    buf.extend_from_slice(&sum.to_le_bytes());
-    write_atomic(path, |w| w.write_all(&buf))
+    Ok(())
 }
 
 struct Reader<'a> {
