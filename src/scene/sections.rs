@@ -151,9 +151,9 @@ pub struct RunSpec {
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub dump: bool,
     /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
-    /// `binary` (legacy VTK binary, big-endian: a third of the size and
-    /// no number formatting), which `perinet render` and ParaView read
-    /// alike.
+    /// `binary` (legacy VTK binary, big-endian: about 60 % of the size
+    /// and no number formatting), which `perinet render` and ParaView
+    /// read alike.
     #[serde(default, skip_serializing_if = "FrameFormat::is_ascii")]
     pub frame_format: FrameFormat,
     /// Steps between checkpoints (0: only at the end).
