@@ -340,9 +340,9 @@ fn partner_outside(i: usize, p: u32, n: usize) -> Error {
 /// formation never holds every row's [`BondEntry`]s (40 bytes an entry)
 /// at once: each row is sorted by partner and appended as partners and
 /// parameter indices (8 bytes an entry), its parameter sets looked up in
-/// an index of the table (4 bytes a slot, [`ParamIndex`]). The result is
+/// an index of the table (4 bytes a slot, `ParamIndex`). The result is
 /// the family [`BondFamily::new`] gives for the same rows.
-pub struct FamilyBuilder {
+struct FamilyBuilder {
     kind: BondKind,
     /// The family's node count (every partner is below it).
     n: usize,
@@ -381,11 +381,6 @@ impl FamilyBuilder {
     pub fn reserve(&mut self, entries: usize) {
         self.partner.reserve_exact(entries);
         self.own.reserve_exact(entries);
-    }
-
-    /// Entries so far.
-    pub fn entries(&self) -> usize {
-        self.partner.len()
     }
 
     /// Appends node i's entries (in any order; sorted here, and `row` left
