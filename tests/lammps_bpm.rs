@@ -145,7 +145,9 @@ fn other_break_rules_are_listed() {
     // The peri/pmb export names the rule the scene has, bpm included.
     sc.run.break_rule = perinet::scene::BreakRule::Bpm;
     let sim = Simulation::from_scene(&sc).unwrap();
-    let e = perinet::lammps::export(&sc, &sim, false).unwrap_err().to_string();
+    let e = perinet::lammps::export(&sc, &sim, false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("run.break_rule = \"bpm\""), "{e}");
 }
 
