@@ -268,6 +268,11 @@ pub fn read_bond_dump(path: &Path, n: usize) -> Result<BTreeMap<u64, Vec<(u32, u
 /// body and material; it must have the data file's node count.
 pub fn read_run(dir: &Path, scene: Option<&Scene>) -> Result<Vec<Frame>> {
     let data = BpmData::read(&dir.join(BPM_DATA))?;
+    frames_of(dir, &data, scene)
+}
+
+/// [`read_run`] with the data file already read.
+fn frames_of(dir: &Path, data: &BpmData, scene: Option<&Scene>) -> Result<Vec<Frame>> {
     let n = data.pos0.len();
     let k = read_bond_k(&dir.join(BPM_COEFFS))?;
     let dt = read_timestep(&dir.join("in.lammps"))?;
@@ -282,8 +287,8 @@ pub fn read_run(dir: &Path, scene: Option<&Scene>) -> Result<Vec<Frame>> {
         ));
     }
     let intact = read_bond_dump(&bond_path, n)?;
-    let (body, material) = labels(&data, scene)?;
-    let table = BondTable::new(&data, &k, &dir.join(BPM_COEFFS))?;
+    let (body, material) = labels(data, scene)?;
+    let table = BondTable::new(data, &k, &dir.join(BPM_COEFFS))?;
     let mut frames = Vec::with_capacity(dumps.len());
     for (f_no, (step, df)) in dumps.iter().enumerate() {
         let pos = positions(&dump_path, df, n)?;
@@ -418,34 +423,35 @@ fn positions(path: &Path, df: &super::dump::DumpFrame, n: usize) -> Result<Vec<[
     Ok(df.rows.iter().map(|r| [r[x], r[y], r[z]]).collect())
 }
 
-/// Body and material per node: the scene's (built afresh) when given,
-/// else the data file's molecules and material 0.
+/// Body and material per node: the scene's (its network generated
+/// afresh; no bonds are needed) when given, else the data file's
+/// molecules and material 0.
 fn labels(data: &BpmData, scene: Option<&Scene>) -> Result<(Vec<i64>, Vec<i64>)> {
     let n = data.pos0.len();
     let Some(sc) = scene else {
         return Ok((data.body.clone(), vec![0; n]));
     };
-    let sim = crate::sim::Simulation::from_scene(sc)?;
-    let m = sim.model();
-    if m.len() != n {
+    let net = crate::network::generate(sc)?;
+    if net.nodes.len() != n {
         return Err(Error::invalid(
             "--scene",
             &sc.name,
             format!(
                 "has {} nodes, the LAMMPS run {n}: not the scene it was exported from",
-                m.len()
+                net.nodes.len()
             ),
         ));
     }
     let to_i64 = |v: &[u32]| v.iter().map(|&x| i64::from(x)).collect();
-    Ok((to_i64(&m.nodes.body), to_i64(&m.nodes.material)))
+    Ok((to_i64(&net.nodes.body), to_i64(&net.nodes.material)))
 }
 
 /// `perinet render` of a LAMMPS run directory: its frames (selected as
 /// for perinet's frames, by number in dump order) as PNGs in `req.out`.
 /// The time-series plots need perinet's `energy.csv` and are not drawn.
 pub fn render_run(dir: &Path, scene: Option<&Scene>, req: &RenderRequest) -> Result<Vec<PathBuf>> {
-    let mut frames = read_run(dir, scene)?;
+    let data = BpmData::read(&dir.join(BPM_DATA))?;
+    let mut frames = frames_of(dir, &data, scene)?;
     let total = frames.len();
     frames = match &req.frames {
         FrameSelection::All => frames,
@@ -461,7 +467,7 @@ pub fn render_run(dir: &Path, scene: Option<&Scene>, req: &RenderRequest) -> Res
             out
         }
     };
-    let name = data_scene_name(&BpmData::read(&dir.join(BPM_DATA))?.title);
+    let name = data_scene_name(&data.title);
     let title = match scene {
         Some(s) if !s.description.is_empty() => format!("{} (LAMMPS)", s.description),
         Some(s) => format!("{} (LAMMPS)", s.name),
