@@ -1,6 +1,6 @@
 //! The physics choices a scene makes and the force terms read: the
-//! bond-breaking rule, the form of the contact force, and which same-body
-//! pairs van der Waals couples. A base module, so that the scene schema
+//! bond-breaking rule, the form of the contact force, which same-body
+//! pairs van der Waals couples, and the precision of the bond arithmetic. A base module, so that the scene schema
 //! (which re-exports them, with their TOML spellings) and the force terms
 //! share one definition without the terms importing the scene.
 
@@ -46,4 +46,30 @@ pub enum SameBody {
     Exclude,
     /// Also within a body, between nodes not joined by a bond.
     IncludeUnbonded,
+}
+
+/// Precision of the bond term's arithmetic (`run.precision`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Double precision throughout (the default; LAMMPS's arithmetic).
+    #[default]
+    F64,
+    /// Reduced precision, opt-in: each bond's vector y_j − y_i is taken in
+    /// f64 from the f64 positions and rounded to f32; its length, stretch
+    /// and force factor are computed in f32 from the bond parameters
+    /// rounded to f32, eight bonds at a time; forces and energies are
+    /// accumulated in f64. A bond's force then carries a relative error
+    /// of about 6e-8/s at stretch s (f32's rounding of its length, over
+    /// the stretch); the cost and the errors measured on the analytic and
+    /// LAMMPS cases are in validation/TRADEOFF.md.
+    F32,
+}
+
+impl Precision {
+    /// Whether it is the default, f64 (so that a scene without the key
+    /// serializes as before).
+    pub fn is_f64(&self) -> bool {
+        *self == Precision::F64
+    }
 }

@@ -428,7 +428,7 @@ impl Simulation {
         bcs.impose_velocities(&mut vel);
         let n = model.len();
         let speed_limit = speed_limit(&model, &bcs, &vel);
-        let terms = terms::build_terms(scene, &mut model);
+        let terms = terms::build_terms(scene, &mut model)?;
         let (stable, stable_node) = checked_stable_dt(scene, &model)?;
         let run = &scene.run;
         let dt = initial_dt(run, stable, stable_node)?;

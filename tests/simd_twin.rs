@@ -1,26 +1,33 @@
-//! The AVX2 bond loop (forces/bond_avx2.rs) and the portable loop
-//! (forces/bond.rs) promise the same bits. Each process picks its loop once
-//! (`PERINET_PORTABLE` set: portable), so the check runs the CLI twice on a
-//! scene whose bonds break (the break path of both loops), with contact and
-//! van der Waals on, and compares the outputs byte for byte.
+//! The AVX2 bond loops (forces/bond_avx2.rs, forces/bond_f32_avx2.rs) and
+//! the portable loops (forces/bond.rs, forces/bond_f32.rs) promise the same
+//! bits. Each process picks its loop once (`PERINET_PORTABLE` set:
+//! portable), so each check runs the CLI twice on a scene whose bonds break
+//! (the break path of both loops) and compares the outputs byte for byte:
+//! Test 1 with contact and van der Waals on (short rows), in f64 and in
+//! f32, and a pulled block (long rows: the f32 loop's eight-wide path) in
+//! f32.
+
+mod common;
 
 use std::path::Path;
 use std::process::Command;
 
-fn run(out: &Path, portable: bool) {
+fn run(scene: &Path, out: &Path, portable: bool, sets: &[&str]) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_perinet"));
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/test1_stretch_vdw.toml");
     cmd.arg("run")
-        .arg(&scene)
+        .arg(scene)
         .arg("--out")
         .arg(out)
-        .args(["--steps", "200", "--quiet", "--threads", "2"])
+        .args(["--quiet", "--threads", "2", "--steps", "200"])
         .args([
             "--set",
             "run.energy_every=10",
             "--set",
             "run.dump_every=100",
         ]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
     if portable {
         cmd.env("PERINET_PORTABLE", "1");
     } else {
@@ -30,25 +37,62 @@ fn run(out: &Path, portable: bool) {
     assert!(st.success(), "run failed: {st}");
 }
 
-#[test]
-fn portable_and_avx2_bond_loops_give_the_same_bits() {
-    let base = std::env::temp_dir().join(format!("perinet_simd_twin_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
+/// Runs `scene` with the AVX2 and the portable loops and compares.
+fn twins(name: &str, scene: &Path, sets: &[&str]) {
+    let base = common::tmp_path(name);
     let (a, b) = (base.join("default"), base.join("portable"));
-    run(&a, false);
-    run(&b, true);
+    run(scene, &a, false, sets);
+    run(scene, &b, true, sets);
     for f in ["energy.csv", "dump.lammpstrj"] {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),
         );
         assert!(!x.is_empty(), "{f} is empty");
-        assert!(x == y, "{f} differs between the AVX2 and the portable loop");
+        assert!(
+            x == y,
+            "{name}: {f} differs between the AVX2 and the portable loop"
+        );
     }
     // Bonds broke, so the break path of both loops ran.
     let summary = std::fs::read_to_string(a.join("summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     let broken = v["broken_bonds"].as_u64();
-    assert!(broken.is_some_and(|n| n > 0), "no bond broke: {summary}");
+    assert!(
+        broken.is_some_and(|n| n > 0),
+        "{name}: no bond broke: {summary}"
+    );
     let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn portable_and_avx2_bond_loops_give_the_same_bits() {
+    let scene = common::manifest("scenes/test1_stretch_vdw.toml");
+    twins("f64", &scene, &[]);
+    twins("f32", &scene, &["run.precision=\"f32\""]);
+}
+
+#[test]
+fn portable_and_avx2_f32_loops_give_the_same_bits_on_long_rows() {
+    use perinet::scene::{BoundarySpec, RegionSpec};
+    // A 10³ block, horizon 3.015 (up to 122 partners a node), s0 = 0.02,
+    // one face held and the other pulled at 40 nm/ns: bonds break.
+    let scene = common::block([10, 10, 10])
+        .with(|s| {
+            s.materials[0].critical_stretch = 0.02;
+            s.bonds.horizon_factor = 3.015;
+        })
+        .boundary(BoundarySpec::fixed(
+            "held",
+            RegionSpec::box_nm([-0.5; 3], [0.5, 9.5, 9.5]),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "pull",
+            RegionSpec::box_nm([8.5, -0.5, -0.5], [9.5, 9.5, 9.5]),
+            [40.0, 0.0, 0.0],
+        ));
+    let dir = common::tmp_dir("block_scene");
+    let path = dir.join("block.toml");
+    std::fs::write(&path, scene.build().unwrap().to_toml().unwrap()).unwrap();
+    twins("block_f32", &path, &["run.precision=\"f32\""]);
 }

@@ -127,6 +127,28 @@ pub fn simd_enabled() -> bool {
     })
 }
 
+/// The contract of the unchecked loads of the AVX2 loops (this one and
+/// [`super::bond_f32`]'s): every family's partners are below its node
+/// count (BondFamily::new refuses others, and its fields are private), so
+/// below pos.len(); pos.len() × 3 fits the gathers' i32 offsets. Asserted
+/// for the portable loops too, so that both refuse the same calls.
+pub(super) fn assert_contract(
+    fams: &[BondFamily],
+    pos: &[Vec3],
+    first: usize,
+    f: &[Vec3],
+    e: &[f64],
+) {
+    assert!(
+        fams.iter().all(|fam| fam.node_count() == pos.len()),
+        "bond families cover {:?} nodes, positions {}",
+        fams.iter().map(|fam| fam.node_count()).collect::<Vec<_>>(),
+        pos.len()
+    );
+    assert!(pos.len() * 3 < i32::MAX as usize);
+    assert!(first + f.len() <= pos.len() && f.len() == e.len());
+}
+
 /// The bond forces of the nodes `first..first + f.len()`: the AVX2 loop
 /// when [`simd_enabled`], else the portable one (the same bits).
 fn chunk(
@@ -138,19 +160,7 @@ fn chunk(
     e: &mut [f64],
     fl: Flags,
 ) {
-    // The contract of the unchecked gathers: every family's partners are
-    // below its node count (BondFamily::new refuses others, and its fields
-    // are private), so below pos.len(); pos.len() × 3 fits the gathers'
-    // i32 offsets. Asserted for the portable loop too, so that both refuse
-    // the same calls.
-    assert!(
-        fams.iter().all(|fam| fam.node_count() == pos.len()),
-        "bond families cover {:?} nodes, positions {}",
-        fams.iter().map(|fam| fam.node_count()).collect::<Vec<_>>(),
-        pos.len()
-    );
-    assert!(pos.len() * 3 < i32::MAX as usize);
-    assert!(first + f.len() <= pos.len() && f.len() == e.len());
+    assert_contract(fams, pos, first, f, e);
     #[cfg(target_arch = "x86_64")]
     {
         if simd_enabled() {

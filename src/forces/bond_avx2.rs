@@ -122,8 +122,7 @@ unsafe fn gather_positions(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
 
 /// The positions (x, y, z) and parameters (r0, 1/L, c·ν·V_j, s0) of the
 /// four entries whose partners are at `partners` and parameter indices at
-/// `params`: loaded and transposed ([`load_positions`], [`load_params`]),
-/// the positions gathered instead when a partner is the last node.
+/// `params` ([`positions_four`], [`load_params`]).
 ///
 /// # Safety
 /// AVX2 present; `partners` and `params` point at four readable i32 each,
@@ -137,6 +136,20 @@ unsafe fn load_four(
     partners: *const i32,
     params: *const i32,
 ) -> ([__m256d; 3], [__m256d; 4]) {
+    // SAFETY: the caller's contract is that of both loads.
+    unsafe { (positions_four(pos, partners), load_params(table, params)) }
+}
+
+/// The positions (x, y, z) of the four partners whose indices are at
+/// `partners`: loaded and transposed ([`load_positions`]), gathered
+/// instead when a partner is the last node.
+///
+/// # Safety
+/// AVX2 present; `partners` points at four readable i32, each below
+/// `pos.len()`, and `pos.len() × 3 < 2³¹`.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn positions_four(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
     // Partners below `below` can be loaded as four doubles (x, y, z and
     // the next node's x): every node but the last.
     let below = pos.len().saturating_sub(1);
@@ -145,12 +158,11 @@ unsafe fn load_four(
     unsafe {
         let js = partners as *const u32;
         let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
-        let p = if js.iter().all(|&j| (j as usize) < below) {
+        if js.iter().all(|&j| (j as usize) < below) {
             load_positions(pos, js)
         } else {
             gather_positions(pos, partners)
-        };
-        (p, load_params(table, params))
+        }
     }
 }
 

@@ -128,6 +128,7 @@ impl Scene {
         self.check_node_count()?;
         check_bonds(&self.bonds)?;
         check_run(&self.run)?;
+        check_precision(&self.run, &self.bonds)?;
         for (i, bc) in self.boundary.iter().enumerate() {
             self.check_boundary(i, bc)?;
         }
@@ -517,6 +518,22 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
             "bonds.critical_stretch_alpha",
             b.critical_stretch_alpha,
             "must be finite",
+        ));
+    }
+    Ok(())
+}
+
+/// `run.precision = "f32"` has one bond loop, the fixed threshold's: the
+/// α rule keeps its f64 loop (src/forces/bond_alpha.rs).
+fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
+    if r.precision == super::Precision::F32 && b.critical_stretch_alpha != 0.0 {
+        return Err(Error::invalid(
+            "run.precision",
+            "\"f32\"",
+            format!(
+                "is not available with bonds.critical_stretch_alpha = {} (LAMMPS's α rule runs in f64 only): use precision \"f64\" or α = 0",
+                b.critical_stretch_alpha
+            ),
         ));
     }
     Ok(())

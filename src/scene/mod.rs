@@ -22,7 +22,7 @@ pub use region::RegionSpec;
 pub use sections::{
     Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
     Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,
-    LammpsDataSpec, RunSpec, SameBody, VdwPairSpec, VdwSpec,
+    LammpsDataSpec, Precision, RunSpec, SameBody, VdwPairSpec, VdwSpec,
 };
 
 use crate::error::{Error, Result};

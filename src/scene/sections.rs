@@ -2,7 +2,7 @@
 //! conditions and the initial velocity field.
 
 use super::RegionSpec;
-pub use crate::choices::{BreakRule, ContactForm, SameBody};
+pub use crate::choices::{BreakRule, ContactForm, Precision, SameBody};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -171,6 +171,13 @@ pub struct RunSpec {
     /// `false`: the bonds' step for the whole run.
     #[serde(default = "yes")]
     pub adaptive_dt: bool,
+    /// Arithmetic of the bond forces: `f64` (the default) or `f32`
+    /// (reduced precision, opt-in: lengths, stretches and force factors
+    /// in single precision, sums in double; see [`Precision::F32`]). Not
+    /// available with `bonds.critical_stretch_alpha`. LAMMPS has no such
+    /// mode: an export writes the f64 model.
+    #[serde(default, skip_serializing_if = "Precision::is_f64")]
+    pub precision: Precision,
 }
 
 /// Encoding of a run's VTK frames (`run.frame_format`).
@@ -225,6 +232,7 @@ impl Default for RunSpec {
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
             adaptive_dt: true,
+            precision: Precision::F64,
         }
     }
 }

@@ -2,12 +2,13 @@
 //! `[contact]` and `[vdw]` tables become the physics layer's parameters
 //! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
 
+use crate::error::Result;
 use crate::forces::{
-    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
-    VdwParams,
+    AlphaBondForce, BondForce, BondForceF32, ContactForce, ContactParams, ForceTerm, VdwForce,
+    VdwPairParams, VdwParams,
 };
 use crate::model::Model;
-use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
+use crate::scene::{ContactForm, ContactSpec, Precision, Scene, VdwPairSpec, VdwSpec};
 
 impl From<&ContactSpec> for ContactParams {
     fn from(spec: &ContactSpec) -> ContactParams {
@@ -55,14 +56,14 @@ impl From<&VdwSpec> for VdwParams {
 /// pair terms come first, as LAMMPS computes pair styles before bonds, and
 /// no history is kept: a broken pair feels the plain potentials from the
 /// next evaluation on.
-pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn ForceTerm>> {
+pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dyn ForceTerm>>> {
     let contact = scene.contact.as_ref().filter(|c| c.enabled);
     let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
     let bpm = scene.run.break_rule == crate::scene::BreakRule::Bpm;
     if (contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some()) && !bpm {
         model.track_separation();
     }
-    let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene, model)];
+    let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene, model)?];
     if let Some(c) = contact {
         terms.push(Box::new(ContactForce::new(c, model)));
     }
@@ -72,18 +73,23 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Vec<Box<dyn Force
     if bpm {
         terms.rotate_left(1);
     }
-    terms
+    Ok(terms)
 }
 
 /// The bond term: [`BondForce`] with the fixed threshold when
 /// `bonds.critical_stretch_alpha` is 0 (its vectorised loop, its bits),
-/// else [`AlphaBondForce`], LAMMPS's α rule, which turns on the model's
-/// per-node stretch limits.
-fn bond_term(scene: &Scene, model: &mut Model) -> Box<dyn ForceTerm> {
+/// or [`BondForceF32`] under `run.precision = "f32"`; else
+/// [`AlphaBondForce`], LAMMPS's α rule, which turns on the model's
+/// per-node stretch limits (f64 only: the scene check refuses f32 with
+/// α).
+fn bond_term(scene: &Scene, model: &mut Model) -> Result<Box<dyn ForceTerm>> {
     let alpha = scene.bonds.critical_stretch_alpha;
     if alpha == 0.0 {
-        return Box::new(BondForce);
+        return Ok(match scene.run.precision {
+            Precision::F64 => Box::new(BondForce),
+            Precision::F32 => Box::new(BondForceF32::new(model)?),
+        });
     }
     model.use_stretch_limits();
-    Box::new(AlphaBondForce::new(alpha))
+    Ok(Box::new(AlphaBondForce::new(alpha)))
 }
