@@ -56,7 +56,7 @@ fn lammps_version(log: &Path) -> String {
 /// `dump ID group custom N file columns...` line asks LAMMPS to write: what
 /// the case compares (a 1-D deck dumps `id x vx fx` only). Empty when the
 /// deck has no such line, which makes the comparison fail.
-fn deck_fields(deck: &str) -> Vec<&'static str> {
+pub fn deck_fields(deck: &str) -> Vec<&'static str> {
     let Some(cols) = deck.lines().find_map(|l| {
         let t: Vec<&str> = l.split_whitespace().collect();
         (t.len() > 5 && t[0] == "dump" && t[3] == "custom").then(|| t[6..].to_vec())
@@ -72,7 +72,7 @@ fn deck_fields(deck: &str) -> Vec<&'static str> {
 
 /// The tolerance of a case: a `# Tolerance: X (why)` line in its scene
 /// file, else [`TOLERANCE`].
-fn case_tolerance(scene_text: &str) -> f64 {
+pub fn case_tolerance(scene_text: &str) -> f64 {
     scene_text
         .lines()
         .filter_map(|l| l.strip_prefix("# Tolerance:"))
@@ -219,7 +219,7 @@ fn lmp_path(lmp: &Path) -> Result<PathBuf> {
 /// The LAMMPS cases under `root`: folders of `lammps_inputs/` with a
 /// `scene.toml` and a committed `validation/reference/<case>/dump.lammpstrj`,
 /// sorted.
-fn case_names(root: &Path) -> Result<Vec<String>> {
+pub fn case_names(root: &Path) -> Result<Vec<String>> {
     let inputs = root.join("lammps_inputs");
     let mut names: Vec<String> = std::fs::read_dir(&inputs)
         .map_err(|e| Error::io(&inputs, e))?
