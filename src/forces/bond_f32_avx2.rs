@@ -36,8 +36,7 @@ struct Eight {
 }
 
 /// The bond vectors of the entries whose partners are at `lo` (four, the
-/// first half) and `hi` (four, the second half; `hi = lo` for a row's
-/// last four, whose second half is then ignored).
+/// first half) and `hi` (four, the second half).
 ///
 /// # Safety
 /// AVX2 present; `lo` and `hi` point at four readable i32 each, each below
@@ -106,8 +105,9 @@ fn widen(v: __m256) -> (__m256d, __m256d) {
 }
 
 /// The bonds of a row added into the lanes: eight entries at a time as
-/// the module doc says; eight of which one breaks, and the row's last
-/// n mod 8, one by one with [`one32`].
+/// the module doc says, then four ([`block4`]) if four are left; eight or
+/// four of which one breaks, and the row's last n mod 4, one by one with
+/// [`one32`].
 ///
 /// # Safety
 /// AVX2 present; every partner index of the family below `pos.len()`,
@@ -138,24 +138,37 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
         // at k are entries of this row, in bounds by the caller's contract.
         let (p, q) = unsafe { (partner_ptr.add(k), param_ptr.add(k)) };
         // SAFETY: as just said, for both halves.
-        if !unsafe { block(ctx, pos, &c, ((p, p.add(4)), (q, q.add(4))), true, &mut acc) } {
+        if !unsafe { block(ctx, pos, &c, ((p, p.add(4)), (q, q.add(4))), &mut acc) } {
             acc = plain(ctx, k..k + 8, pos, acc);
         }
         k += 8;
     }
     if k + 4 <= n {
-        // The row's last four (or more): both halves are these four, and
-        // only the first half is summed.
+        // The row's last four to seven: four on 128-bit lanes.
         // SAFETY: k + 4 <= n: four entries of this row at k.
         let (p, q) = unsafe { (partner_ptr.add(k), param_ptr.add(k)) };
         // SAFETY: as just said.
-        if !unsafe { block(ctx, pos, &c, ((p, p), (q, q)), false, &mut acc) } {
+        if !unsafe { block4(ctx, pos, &c, (p, q), 4, &mut acc) } {
             acc = plain(ctx, k..k + 4, pos, acc);
         }
         k += 4;
     }
     if k < n {
-        acc = plain(ctx, k..n, pos, acc);
+        // The last one to three: four lanes, the missing ones a copy of
+        // the row's last entry whose terms are masked to +0 (adding +0
+        // leaves a lane's bits: a lane starts at +0 and a sum is −0 only
+        // when both terms are).
+        let valid = n - k;
+        let (mut js, mut qs) = ([0i32; 4], [0i32; 4]);
+        for l in 0..4 {
+            let e = k + l.min(valid - 1);
+            // SAFETY: e < n, an entry of this row.
+            unsafe { (js[l], qs[l]) = (*partner_ptr.add(e), *param_ptr.add(e)) };
+        }
+        // SAFETY: js and qs are four entries of this row.
+        if !unsafe { block4(ctx, pos, &c, (js.as_ptr(), qs.as_ptr()), valid, &mut acc) } {
+            acc = plain(ctx, k..n, pos, acc);
+        }
     }
     acc
 }
@@ -168,11 +181,10 @@ struct Consts {
     abs_mask: __m256,
 }
 
-/// The entries at `partners` and `params` (first and second halves of
-/// four, as [`eight`] and [`params_eight`] take them) added into the
-/// lanes, the second half only when `both`. Returns false, adding
-/// nothing, when breaking is allowed and an entry summed would break: the
-/// caller then takes them one by one.
+/// The eight entries at `partners` and `params` (first and second halves
+/// of four, as [`eight`] and [`params_eight`] take them) added into the
+/// lanes. Returns false, adding nothing, when breaking is allowed and one
+/// of them would break: the caller then takes them one by one.
 ///
 /// # Safety
 /// AVX2 present; the pointers as [`eight`] and [`params_eight`] require,
@@ -184,7 +196,6 @@ unsafe fn block(
     pos: &[Vec3],
     c: &Consts,
     (partners, params): ((*const i32, *const i32), (*const i32, *const i32)),
-    both: bool,
     lanes: &mut [__m256d; 4],
 ) -> bool {
     // SAFETY: the caller's contract.
@@ -208,8 +219,7 @@ unsafe fn block(
         s
     };
     let over = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(s_test, s0));
-    let summed = if both { 0xff } else { 0x0f };
-    if ctx.fl.allow_breaking && over & summed != 0 {
+    if ctx.fl.allow_breaking && over != 0 {
         return false;
     }
     let rk = _mm256_mul_ps(coef, s);
@@ -227,8 +237,94 @@ unsafe fn block(
         }
     };
     add(&d.lo, fac_lo, rk_lo, dr_lo);
-    if both {
-        add(&d.hi, fac_hi, rk_hi, dr_hi);
+    add(&d.hi, fac_hi, rk_hi, dr_hi);
+    true
+}
+
+/// [`block`] for four entries, on 128-bit f32 lanes: the bond vectors
+/// of the four partners at `partners` (f64, rounded), the four parameter
+/// rows at `params` transposed 4×4, the same operations per entry; only
+/// the first `valid` (1 to 4) are summed and tested for breaking, the
+/// others' terms masked to +0.
+///
+/// # Safety
+/// AVX2 present; `partners` and `params` point at four readable i32 each,
+/// the partners below `pos.len()` with `pos.len() × 3 < 2³¹`, the
+/// parameter indices below `ctx.table.len()`.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn block4(
+    ctx: &RowCtx<'_>,
+    pos: &[Vec3],
+    c: &Consts,
+    (partners, params): (*const i32, *const i32),
+    valid: usize,
+    lanes: &mut [__m256d; 4],
+) -> bool {
+    // SAFETY: the caller's contract.
+    let a = unsafe { positions_four(pos, partners) };
+    let d = [
+        _mm256_sub_pd(a[0], c.xi[0]),
+        _mm256_sub_pd(a[1], c.xi[1]),
+        _mm256_sub_pd(a[2], c.xi[2]),
+    ];
+    let (dx, dy, dz) = (
+        _mm256_cvtpd_ps(d[0]),
+        _mm256_cvtpd_ps(d[1]),
+        _mm256_cvtpd_ps(d[2]),
+    );
+    let base = ctx.table.as_ptr() as *const f32;
+    // SAFETY: each index q < table.len() (the caller's contract): row q.
+    let row = |l: usize| unsafe { _mm_loadu_ps(base.add(4 * *params.add(l) as usize)) };
+    let (t0, t1) = (
+        _mm_unpacklo_ps(row(0), row(1)),
+        _mm_unpackhi_ps(row(0), row(1)),
+    );
+    let (t2, t3) = (
+        _mm_unpacklo_ps(row(2), row(3)),
+        _mm_unpackhi_ps(row(2), row(3)),
+    );
+    let (r0, inv) = (_mm_movelh_ps(t0, t2), _mm_movehl_ps(t2, t0));
+    let (coef, s0) = (_mm_movelh_ps(t1, t3), _mm_movehl_ps(t3, t1));
+    let r2 = _mm_add_ps(
+        _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+        _mm_mul_ps(dz, dz),
+    );
+    let r = _mm_sqrt_ps(r2);
+    let x = _mm_sub_ps(r, r0);
+    let abs_mask = _mm256_castps256_ps128(c.abs_mask);
+    let near = _mm256_castps256_ps128(c.near);
+    let tiny = _mm_cmplt_ps(_mm_and_ps(x, abs_mask), near);
+    let zero = _mm_setzero_ps();
+    let dr = _mm_blendv_ps(x, zero, tiny);
+    let s = _mm_mul_ps(dr, inv);
+    let s_test = if ctx.fl.bpm {
+        _mm_and_ps(s, abs_mask)
+    } else {
+        s
+    };
+    let summed = (1 << valid) - 1;
+    if ctx.fl.allow_breaking && _mm_movemask_ps(_mm_cmpgt_ps(s_test, s0)) & summed != 0 {
+        return false;
+    }
+    let keep = _mm_castsi128_ps(_mm_cmplt_epi32(
+        _mm_setr_epi32(0, 1, 2, 3),
+        _mm_set1_epi32(valid as i32),
+    ));
+    let rk = _mm_and_ps(_mm_mul_ps(coef, s), keep);
+    let dr = _mm_and_ps(dr, keep);
+    let pos_r = _mm_and_ps(_mm_cmpgt_ps(r, zero), keep);
+    let fac = _mm256_cvtps_pd(_mm_and_ps(_mm_div_ps(rk, r), pos_r));
+    for (lane, dc) in lanes.iter_mut().zip(&d) {
+        *lane = _mm256_add_pd(*lane, _mm256_mul_pd(*dc, fac));
+    }
+    if ctx.fl.want_energy {
+        // ¼ c ν V_j s dr in f64 from the f32 values, as one32 does.
+        let w = _mm256_mul_pd(
+            _mm256_mul_pd(c.quarter, _mm256_cvtps_pd(rk)),
+            _mm256_cvtps_pd(dr),
+        );
+        lanes[3] = _mm256_add_pd(lanes[3], w);
     }
     true
 }
