@@ -115,6 +115,15 @@ impl Error {
         }
     }
 
+    /// [`Error::DataParse`] of the text from `origin` (a file): `line
+    /// {line}: {what}`.
+    pub fn data_line(origin: impl std::fmt::Display, line: usize, what: impl Into<String>) -> Self {
+        Error::DataParse {
+            path: origin.to_string(),
+            message: format!("line {line}: {}", what.into()),
+        }
+    }
+
     /// Shorthand for [`Error::Io`].
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {

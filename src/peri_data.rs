@@ -35,10 +35,7 @@ pub fn read_peri_data(path: &Path) -> Result<Vec<PeriAtom>> {
 }
 
 fn bad(origin: &str, line: usize, what: String) -> Error {
-    Error::DataParse {
-        path: origin.to_string(),
-        message: format!("line {line}: {what}"),
-    }
+    Error::data_line(origin, line, what)
 }
 
 /// The section of a data file a line is in.

@@ -183,6 +183,19 @@ fn a_lammps_run_without_the_bond_dump_or_with_a_bad_one_is_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("line 10") && e.contains("9000"), "{e}");
+    // A frame shorter than its count, named with the count's line.
+    std::fs::write(
+        dir.join("bonds.local"),
+        bad.replace("ENTRIES\n1\n", "ENTRIES\n5\n"),
+    )
+    .unwrap();
+    let e = read_bond_dump(&dir.join("bonds.local"), 8000)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bonds.local") && e.contains("line 4") && e.contains("NUMBER OF ENTRIES = 5"),
+        "{e}"
+    );
 
     // The initial frame with every bond intact: no damage, and a picture.
     let mut all = String::from("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n");

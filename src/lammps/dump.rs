@@ -25,10 +25,7 @@ impl DumpFrame {
 }
 
 fn bad(origin: &str, line: usize, what: impl Into<String>) -> Error {
-    Error::DataParse {
-        path: origin.to_string(),
-        message: format!("line {line}: {}", what.into()),
-    }
+    Error::data_line(origin, line, what)
 }
 
 /// Reads every frame of a dump file, keyed by step.
@@ -42,19 +39,15 @@ pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
 pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> {
     let lines: Vec<&str> = text.lines().collect();
     let mut out = BTreeMap::new();
-    let mut k = 0;
-    while k < lines.len() {
-        if lines[k].trim().is_empty() {
-            k += 1;
-            continue;
-        }
-        let (frame, next) = parse_frame(&lines, k, origin)?;
+    for framed in frames(&lines, origin, ATOMS) {
+        let framed = framed?;
+        let frame = atom_frame(&framed, origin)?;
         // A step written twice (LAMMPS at the end of one `run` and the start
         // of the next) must be the same frame: else which one is compared?
         if out.get(&frame.step).is_some_and(|f| *f != frame) {
             return Err(bad(
                 origin,
-                k + 1,
+                framed.start + 1,
                 format!(
                     "timestep {} appears twice with different values",
                     frame.step
@@ -62,7 +55,6 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
             ));
         }
         out.insert(frame.step, frame);
-        k = next;
     }
     if out.is_empty() {
         return Err(Error::DataParse {
@@ -71,6 +63,72 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
         });
     }
     Ok(out)
+}
+
+/// What a kind of dump calls its rows: the word of its `ITEM: NUMBER OF
+/// ...` and `ITEM: ... columns` lines, and how its errors name the count.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowKind {
+    /// `ATOMS` or `ENTRIES`.
+    item: &'static str,
+    /// `atom count` or `entry count`.
+    count: &'static str,
+}
+
+/// The rows of a `dump custom` (or `dump atom`): one per atom.
+pub(crate) const ATOMS: RowKind = RowKind {
+    item: "ATOMS",
+    count: "atom count",
+};
+
+/// The rows of a `dump local`: one per entry (a bond, a pair).
+pub(crate) const ENTRIES: RowKind = RowKind {
+    item: "ENTRIES",
+    count: "entry count",
+};
+
+/// One frame of a dump as LAMMPS frames it: `ITEM: TIMESTEP`, the step,
+/// `ITEM: NUMBER OF <item>`, the count, `ITEM: BOX BOUNDS` and its three
+/// lines, `ITEM: <item> <columns>`, then the count's rows.
+#[derive(Clone, Debug)]
+pub(crate) struct Framed<'a> {
+    /// Index (from 0) of the frame's `ITEM: TIMESTEP` line.
+    pub start: usize,
+    /// Timestep.
+    pub step: u64,
+    /// The column names of the `ITEM: <item>` line.
+    pub columns: Vec<String>,
+    /// The rows' lines, as in the file.
+    pub rows: &'a [&'a str],
+}
+
+impl Framed<'_> {
+    /// The line number (from 1) of row `r` (from 0).
+    pub fn row_line(&self, r: usize) -> usize {
+        self.start + 10 + r
+    }
+}
+
+/// The frames of a dump's `lines` in file order (blank lines between
+/// frames skipped), each framed or an error naming `origin` and the line;
+/// after an error, no more.
+pub(crate) fn frames<'a>(
+    lines: &'a [&'a str],
+    origin: &'a str,
+    kind: RowKind,
+) -> impl Iterator<Item = Result<Framed<'a>>> + 'a {
+    let mut k = 0;
+    std::iter::from_fn(move || {
+        while lines.get(k)?.trim().is_empty() {
+            k += 1;
+        }
+        let framed = frame_at(lines, k, origin, kind);
+        k = match &framed {
+            Ok(f) => f.start + 9 + f.rows.len(),
+            Err(_) => lines.len(),
+        };
+        Some(framed)
+    })
 }
 
 /// Line `i` (from 0) of the text, or an error: the file ends inside a
@@ -91,13 +149,9 @@ fn integer<T: std::str::FromStr>(lines: &[&str], i: usize, origin: &str, what: &
         .map_err(|_| bad(origin, i + 1, format!("{what} is not an integer")))
 }
 
-/// The header of the frame whose `ITEM: TIMESTEP` is line `k` (from 0):
-/// step, number of atoms, column names and the index of the `id` column.
-fn frame_header(
-    lines: &[&str],
-    k: usize,
-    origin: &str,
-) -> Result<(u64, usize, Vec<String>, usize)> {
+/// The frame whose `ITEM: TIMESTEP` is line `k` (from 0).
+fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> Result<Framed<'a>> {
+    let item = kind.item;
     if lines[k].trim() != "ITEM: TIMESTEP" {
         return Err(bad(
             origin,
@@ -106,51 +160,63 @@ fn frame_header(
         ));
     }
     let step: u64 = integer(lines, k + 1, origin, "timestep")?;
-    if !line(lines, k + 2, origin)?.starts_with("ITEM: NUMBER OF ATOMS") {
-        return Err(bad(origin, k + 3, "expected `ITEM: NUMBER OF ATOMS`"));
+    if !line(lines, k + 2, origin)?.starts_with(&format!("ITEM: NUMBER OF {item}")) {
+        return Err(bad(
+            origin,
+            k + 3,
+            format!("expected `ITEM: NUMBER OF {item}`"),
+        ));
     }
-    let n: usize = integer(lines, k + 3, origin, "atom count")?;
+    let n: usize = integer(lines, k + 3, origin, kind.count)?;
     if !line(lines, k + 4, origin)?.starts_with("ITEM: BOX BOUNDS") {
         return Err(bad(origin, k + 5, "expected `ITEM: BOX BOUNDS`"));
     }
     let columns: Vec<String> = line(lines, k + 8, origin)?
-        .strip_prefix("ITEM: ATOMS")
-        .ok_or_else(|| bad(origin, k + 9, "expected `ITEM: ATOMS ...`"))?
+        .strip_prefix(&format!("ITEM: {item}"))
+        .ok_or_else(|| bad(origin, k + 9, format!("expected `ITEM: {item} ...`")))?
         .split_whitespace()
         .map(String::from)
         .collect();
-    let id_col = columns
-        .iter()
-        .position(|c| c == "id")
-        .ok_or_else(|| bad(origin, k + 9, "no `id` column"))?;
-    Ok((step, n, columns, id_col))
-}
-
-/// The frame whose `ITEM: TIMESTEP` is line `k` (from 0), its rows sorted
-/// by id, and the index of the line after it.
-fn parse_frame(lines: &[&str], k: usize, origin: &str) -> Result<(DumpFrame, usize)> {
-    let (step, n, columns, id_col) = frame_header(lines, k, origin)?;
-    // One line per atom: a count beyond the lines left is refused
-    // before anything is allocated for it.
+    // One line per row: a count beyond the lines left is refused before
+    // anything is allocated for it.
     let left = lines.len().saturating_sub(k + 9);
     if n > left {
         return Err(bad(
             origin,
             k + 4,
-            format!("NUMBER OF ATOMS = {n}, but the file has only {left} lines left in this frame"),
+            format!(
+                "NUMBER OF {item} = {n}, but the file has only {left} lines left in this frame"
+            ),
         ));
     }
-    let mut rows = Vec::with_capacity(n);
-    for ln in k + 9..k + 9 + n {
-        let vals: Vec<f64> = line(lines, ln, origin)?
+    Ok(Framed {
+        start: k,
+        step,
+        columns,
+        rows: &lines[k + 9..k + 9 + n],
+    })
+}
+
+/// The atom frame of a framed `dump custom` frame: its rows as numbers,
+/// one per column, sorted by the `id` column (each id once).
+fn atom_frame(framed: &Framed, origin: &str) -> Result<DumpFrame> {
+    let (step, columns) = (framed.step, framed.columns.clone());
+    let id_col = columns
+        .iter()
+        .position(|c| c == "id")
+        .ok_or_else(|| bad(origin, framed.start + 9, "no `id` column"))?;
+    let mut rows = Vec::with_capacity(framed.rows.len());
+    for (r, l) in framed.rows.iter().enumerate() {
+        let ln = framed.row_line(r);
+        let vals: Vec<f64> = l
             .split_whitespace()
             .map(|v| v.parse::<f64>())
             .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad(origin, ln + 1, "a value is not a number"))?;
+            .map_err(|_| bad(origin, ln, "a value is not a number"))?;
         if vals.len() != columns.len() {
             return Err(bad(
                 origin,
-                ln + 1,
+                ln,
                 format!("{} values for {} columns", vals.len(), columns.len()),
             ));
         }
@@ -160,14 +226,13 @@ fn parse_frame(lines: &[&str], k: usize, origin: &str) -> Result<(DumpFrame, usi
     if let Some(w) = rows.windows(2).find(|w| w[0][id_col] == w[1][id_col]) {
         return Err(bad(
             origin,
-            k + 1,
+            framed.start + 1,
             format!("timestep {step}: atom id {} appears twice", w[0][id_col]),
         ));
     }
-    let frame = DumpFrame {
+    Ok(DumpFrame {
         step,
         columns,
         rows,
-    };
-    Ok((frame, k + 9 + n))
+    })
 }

@@ -12,7 +12,7 @@
 //! `normalize yes`, `smooth no`; r0 the bond's length in the data file),
 //! in zJ/nm³ = 1e-3 GPa.
 
-use super::dump::read_dump;
+use super::dump::{self, read_dump};
 use super::export::bpm::{BOND_DUMP, BPM_COEFFS, BPM_DATA};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -25,10 +25,7 @@ use std::path::{Path, PathBuf};
 const ZJ_PER_NM3_IN_GPA: f64 = 1e-3;
 
 fn bad(path: &Path, line: usize, what: impl Into<String>) -> Error {
-    Error::DataParse {
-        path: path.display().to_string(),
-        message: format!("line {line}: {}", what.into()),
-    }
+    Error::data_line(path.display(), line, what)
 }
 
 /// What the data file of a bpm export holds (0-based nodes).
@@ -216,48 +213,20 @@ fn read_timestep(path: &Path) -> Result<f64> {
 pub fn read_bond_dump(path: &Path, n: usize) -> Result<BTreeMap<u64, Vec<(u32, u32)>>> {
     let text = crate::input::read_text(path, "a bond dump", crate::input::MAX_LAMMPS_BYTES)?;
     let lines: Vec<&str> = text.lines().collect();
+    let origin = path.display().to_string();
     let mut out = BTreeMap::new();
-    let mut k = 0;
-    let at = |i: usize| {
-        lines
-            .get(i)
-            .map(|l| l.trim())
-            .ok_or_else(|| bad(path, i + 1, "file ends inside a frame"))
-    };
-    while k < lines.len() {
-        if lines[k].trim().is_empty() {
-            k += 1;
-            continue;
-        }
-        if at(k)? != "ITEM: TIMESTEP" {
-            return Err(bad(
-                path,
-                k + 1,
-                format!("expected `ITEM: TIMESTEP`, found `{}`", lines[k]),
-            ));
-        }
-        let step: u64 = at(k + 1)?
-            .parse()
-            .map_err(|_| bad(path, k + 2, "timestep is not an integer"))?;
-        let count: usize = at(k + 3)?
-            .parse()
-            .map_err(|_| bad(path, k + 4, "entry count is not an integer"))?;
-        if !at(k + 8)?.starts_with("ITEM: ENTRIES") || k + 9 + count > lines.len() {
-            return Err(bad(path, k + 9, "expected `ITEM: ENTRIES` and its rows"));
-        }
-        let mut pairs = Vec::with_capacity(count);
-        for (r, l) in lines[k + 9..k + 9 + count].iter().enumerate() {
-            let v = numbers(path, k + 10 + r, l, 3)?;
-            let (a, b) = (
-                index(path, k + 10 + r, v[1], n)?,
-                index(path, k + 10 + r, v[2], n)?,
-            );
+    for framed in dump::frames(&lines, &origin, dump::ENTRIES) {
+        let framed = framed?;
+        let mut pairs = Vec::with_capacity(framed.rows.len());
+        for (r, l) in framed.rows.iter().enumerate() {
+            let ln = framed.row_line(r);
+            let v = numbers(path, ln, l, 3)?;
+            let (a, b) = (index(path, ln, v[1], n)?, index(path, ln, v[2], n)?);
             pairs.push((a.min(b) as u32, a.max(b) as u32));
         }
         pairs.sort_unstable();
         pairs.dedup();
-        out.insert(step, pairs);
-        k += 9 + count;
+        out.insert(framed.step, pairs);
     }
     Ok(out)
 }
