@@ -70,8 +70,8 @@
 use super::{
     default_axis, default_beta, default_blocked, default_dist, default_max_attempts, default_mode,
     default_s0, default_seed, default_wall, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
-    CntSpec, ContactSpec, FamilySpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec,
-    RegionSpec, RunSpec, Scene, VdwSpec,
+    CntSpec, ContactSpec, FamilySpec, IndenterShape, IndenterSpec, InitialVelocitySpec,
+    LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, VdwSpec,
 };
 use crate::error::{Error, Result};
 use std::path::PathBuf;
@@ -400,6 +400,34 @@ impl BoundarySpec {
         BoundarySpec {
             body_force: Some(body_force),
             ..BoundarySpec::of_kind(name, BoundaryKind::BodyForce, region)
+        }
+    }
+
+    /// The indenter `indenter` acting on the nodes in `region` (LAMMPS
+    /// `fix indent`).
+    pub fn indenter(name: &str, region: RegionSpec, indenter: IndenterSpec) -> BoundarySpec {
+        BoundarySpec {
+            indenter: Some(indenter),
+            ..BoundarySpec::of_kind(name, BoundaryKind::Indenter, region)
+        }
+    }
+}
+
+impl IndenterSpec {
+    /// A sphere of `radius_nm` about `centre_nm` at rest, of force
+    /// constant `k_nn_per_nm5` (nN/nm⁵), pushing the nodes inside it out
+    /// (the default side); a moving one:
+    /// `IndenterSpec { velocity_nm_per_ns, ..IndenterSpec::sphere(..) }`.
+    pub fn sphere(k_nn_per_nm5: f64, radius_nm: f64, centre_nm: [f64; 3]) -> IndenterSpec {
+        IndenterSpec {
+            shape: IndenterShape::Sphere,
+            k_nn_per_nm5,
+            radius_nm: Some(radius_nm),
+            centre_nm: Some(centre_nm),
+            axis: None,
+            position_nm: None,
+            side: None,
+            velocity_nm_per_ns: [0.0; 3],
         }
     }
 }
