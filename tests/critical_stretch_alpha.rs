@@ -3,42 +3,21 @@
 //! threshold min(s0_i, s0_j). Checked by hand on two nodes, against the
 //! fixed threshold where α cannot matter, and through checkpoints and
 //! energy refreshes.
-use perinet::scene::Scene;
+mod common;
+
+use perinet::scene::{BreakRule, Scene};
 use perinet::sim::Simulation;
 use std::path::Path;
 
 /// Two nodes 1 nm apart pulled apart at 1 nm/ns (LAMMPS rule, s00 = 0.3).
 fn two_nodes(alpha: f64) -> Scene {
-    let text = format!(
-        r#"
-name = "two"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.325359400733194
-density_kg_per_m3 = 1e9
-critical_stretch = 0.3
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0, 0, 0]
-counts = [2, 1, 1]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 1.5
-critical_stretch_alpha = {alpha:?}
-[run]
-steps = 40
-dt_ns = 0.01
-break_rule = "lammps"
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 1.0
-velocity_from = [-0.5, 0, 0]
-velocity_to = [0.5, 0, 0]
-"#
-    );
-    Scene::from_toml_str(&text, "two", &[]).expect("scene")
+    common::pulled_row("two", 2, 1.325359400733194, 1.5, 40)
+        .with(|s| {
+            s.bonds.critical_stretch_alpha = alpha;
+            s.run.break_rule = BreakRule::Lammps;
+        })
+        .build()
+        .expect("scene")
 }
 
 /// Steps two nodes until the bond breaks; (the step it broke in, the

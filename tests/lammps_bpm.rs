@@ -9,7 +9,7 @@ mod common;
 use perinet::lammps::bpm::{atom_types, bond_types, BondType};
 use perinet::lammps::export_bpm;
 use perinet::model::BondKind;
-use perinet::scene::Scene;
+use perinet::scene::{BreakRule, Scene};
 use perinet::sim::Simulation;
 
 /// A block of `n` nodes along x at 1 nm spacing (node volume 1 nm³),
@@ -17,38 +17,15 @@ use perinet::sim::Simulation;
 /// 1 fg/nm³, s0 = 0.3, the bpm rule.
 fn block(n: usize, horizon: f64, partial_volume: bool) -> Scene {
     let e = std::f64::consts::PI * horizon.powi(4) / 12.0;
-    let text = format!(
-        r#"
-name = "bpm_block"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = {e:?}
-density_kg_per_m3 = 1e9
-critical_stretch = 0.3
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0, 0, 0]
-counts = [{n}, 1, 1]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = {horizon:?}
-partial_volume = {partial_volume}
-[run]
-steps = 10
-dt_ns = 0.01
-energy_every = 1
-frames_ns = []
-break_rule = "bpm"
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 1.0
-velocity_from = [-0.5, 0, 0]
-velocity_to = [0.5, 0, 0]
-"#
-    );
-    Scene::from_toml_str(&text, "bpm_block", &[]).expect("scene")
+    common::pulled_row("bpm_block", n, e, horizon, 10)
+        .with(|s| {
+            s.bonds.partial_volume = partial_volume;
+            s.run.energy_every = 1;
+            s.run.frames_ns = Vec::new();
+            s.run.break_rule = BreakRule::Bpm;
+        })
+        .build()
+        .expect("scene")
 }
 
 /// Test 1's membrane with 8 + 8 fibers, the bpm rule and the bonds'

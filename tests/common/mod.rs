@@ -5,8 +5,8 @@
 use perinet::geometry::Vec3;
 use perinet::model::Model;
 use perinet::scene::{
-    BlockSpec, BondsSpec, Crossover, FamilySpec, MaterialSpec, RegionSpec, RunSpec, Scene,
-    SceneBuilder,
+    BlockSpec, BondsSpec, Crossover, FamilySpec, InitialVelocitySpec, MaterialSpec, RegionSpec,
+    RunSpec, Scene, SceneBuilder,
 };
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -196,6 +196,39 @@ pub fn block_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> SceneBu
         .material(unbreakable("m", e_gpa, rho_kg_per_m3))
         .block(BlockSpec::new("b", "m", [0.0; 3], counts, 1.0))
         .run(steps(10))
+}
+
+/// A row of `n` nodes along x at 1 nm spacing from the origin (node
+/// volume 1 nm³) whose first two nodes are pulled apart at 1 nm/ns (the
+/// initial velocity −0.5 nm/ns at x = 0 to 0.5 at x = 1, 0.5 beyond):
+/// modulus `e_gpa`, density 1 fg/nm³, s0 = 0.3, horizon factor
+/// `horizon_factor`, `steps` steps of 0.01 ns.
+pub fn pulled_row(
+    name: &str,
+    n: usize,
+    e_gpa: f64,
+    horizon_factor: f64,
+    steps: u64,
+) -> SceneBuilder {
+    Scene::builder(name)
+        .material(MaterialSpec::new("m", e_gpa, 1e9))
+        .block(BlockSpec::new("b", "m", [0.0; 3], [n, 1, 1], 1.0))
+        .bonds(BondsSpec {
+            horizon_factor,
+            ..BondsSpec::default()
+        })
+        .run(RunSpec {
+            steps: Some(steps),
+            dt_ns: Some(0.01),
+            ..RunSpec::default()
+        })
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            1.0,
+            [-0.5, 0.0, 0.0],
+            [0.5, 0.0, 0.0],
+        ))
 }
 
 /// A valid scene: a 4×3×3 block held at x = 0, pulled at x = 3, with an
