@@ -2,9 +2,14 @@
 //! its force law on single nodes for every shape and side, and the energy
 //! ledger of a block pressed by a moving sphere (the indenter's work is
 //! external work).
+mod common;
+
 use perinet::bc::Indenter;
 use perinet::geometry::Vec3;
-use perinet::scene::{IndenterShape, IndenterSide, Scene};
+use perinet::scene::{
+    BlockSpec, BondsSpec, BoundarySpec, IndenterShape, IndenterSide, IndenterSpec, RegionSpec,
+    RunSpec, Scene,
+};
 use perinet::sim::Simulation;
 
 fn indenter(shape: IndenterShape, side: IndenterSide) -> Indenter {
@@ -70,39 +75,36 @@ fn a_plane_pushes_the_nodes_on_its_side_along_its_axis() {
     assert!(close(f, Vec3::new(0.0, 0.0, -0.5)), "{f:?}");
 }
 
+/// An 8×8×5 block (s0 = inf) held at its floor, pressed from above by a
+/// sphere of R = 2.5 nm moving down at 8 nm/ns, energies every 10 steps.
 fn pressed_block(dt: f64, steps: u64) -> Scene {
-    let text = format!(
-        r#"
-name = "pressed"
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = inf
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0, 0, 0]
-counts = [8, 8, 5]
-spacing_nm = 1.0
-[bonds]
-horizon_factor = 3.015
-[run]
-steps = {steps}
-dt_ns = {dt:e}
-energy_every = 10
-[[boundary]]
-name = "floor"
-kind = "fixed"
-region = {{ shape = "box", min_nm = [-1, -1, -0.5], max_nm = [9, 9, 0.5] }}
-[[boundary]]
-name = "tip"
-kind = "indenter"
-region = {{ shape = "box", min_nm = [-1, -1, -1], max_nm = [9, 9, 6] }}
-indenter = {{ shape = "sphere", k_nn_per_nm5 = 1.0, radius_nm = 2.5, centre_nm = [3.5, 3.5, 6.6], velocity_nm_per_ns = [0, 0, -8] }}
-"#
-    );
-    Scene::from_toml_str(&text, "pressed", &[]).expect("scene")
+    Scene::builder("pressed")
+        .material(common::unbreakable("m", 1.5, 1200.0))
+        .block(BlockSpec::new("b", "m", [0.0; 3], [8, 8, 5], 1.0))
+        .bonds(BondsSpec {
+            horizon_factor: 3.015,
+            ..BondsSpec::default()
+        })
+        .run(RunSpec {
+            steps: Some(steps),
+            dt_ns: Some(dt),
+            energy_every: 10,
+            ..RunSpec::default()
+        })
+        .boundary(BoundarySpec::fixed(
+            "floor",
+            RegionSpec::box_nm([-1.0, -1.0, -0.5], [9.0, 9.0, 0.5]),
+        ))
+        .boundary(BoundarySpec::indenter(
+            "tip",
+            RegionSpec::box_nm([-1.0, -1.0, -1.0], [9.0, 9.0, 6.0]),
+            IndenterSpec {
+                velocity_nm_per_ns: [0.0, 0.0, -8.0],
+                ..IndenterSpec::sphere(1.0, 2.5, [3.5, 3.5, 6.6])
+            },
+        ))
+        .build()
+        .expect("scene")
 }
 
 /// (largest |residual|, largest |external work|) over a run, aJ.
