@@ -81,6 +81,19 @@ fn case_tolerance(scene_text: &str) -> f64 {
         .unwrap_or(TOLERANCE)
 }
 
+/// perinet's run of a case's scene into `out`, quiet. `out` is the case's
+/// own directory under the validation's: a new validation replaces the
+/// last one's run.
+fn run_case(scene: &Scene, out: &Path) -> Result<()> {
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        quiet: true,
+        force: true,
+        ..Default::default()
+    };
+    run::run(scene, &opts).map(|_| ())
+}
+
 /// The rows of the last thermo table of a LAMMPS log (`thermo_style
 /// custom step ...`): step → the other columns, by name.
 pub fn read_thermo(log: &Path) -> Result<std::collections::BTreeMap<u64, Vec<(String, f64)>>> {
@@ -323,17 +336,7 @@ fn lammps_case(
     let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
     let fields = deck_fields(&deck);
     let pout = out.join(name).join("perinet");
-    run::run(
-        &scene,
-        &RunOptions {
-            out: pout.clone(),
-            quiet: true,
-            // The case's own directory under `out`: a new validation
-            // replaces the last one's run.
-            force: true,
-            ..Default::default()
-        },
-    )?;
+    run_case(&scene, &pout)?;
     let (reference, log) = match lmp {
         Some(l) => {
             let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;

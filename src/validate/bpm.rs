@@ -21,12 +21,11 @@
 //! the deck on N ranks (`mpirun` beside `lmp`, or `$PERINET_MPIRUN`) and
 //! compares that run with the one-rank run and with perinet.
 
-use super::{case_tolerance, read_thermo, CaseResult, SeriesAxes};
+use super::{case_tolerance, read_thermo, run_case, CaseResult, SeriesAxes};
 use crate::error::{Error, Result};
 use crate::lammps::bpm::{export_bpm, BPM_MARK};
 use crate::lammps::{compare_fields, read_dump, DumpFrame};
 use crate::output::write_atomic;
-use crate::run::{self, RunOptions};
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -303,15 +302,7 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
     let scene = Scene::from_file(&scene_path, &[])?;
     let tol = case_tolerance(&text);
     let pout = out.join(name).join("perinet");
-    run::run(
-        &scene,
-        &RunOptions {
-            out: pout.clone(),
-            quiet: true,
-            force: true,
-            ..Default::default()
-        },
-    )?;
+    run_case(&scene, &pout)?;
     let bonds = crate::sim::Simulation::from_scene(&scene)?
         .model()
         .bond_count();
