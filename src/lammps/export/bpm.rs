@@ -41,7 +41,7 @@
 
 use super::data::box_lines;
 use super::deck::{constraints, dump_interval, group_ids};
-use super::features::rule_name;
+use super::features::{adaptive_dt, rule_name};
 use super::table::{vdw_table_per, LjPair};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -199,12 +199,7 @@ fn unsupported(scene: &Scene, sim: &Simulation) -> Vec<String> {
     if scene.run.break_rule != BreakRule::Bpm {
         out.push(format!("run.break_rule = \"{}\": bpm/spring breaks a bond when |strain| > ecrit, in compression too, gone in that evaluation, with pair forces from the next (set run.break_rule = \"bpm\")", rule_name(scene.run.break_rule)));
     }
-    if sim.adaptive {
-        out.push(format!(
-            "the adaptive time step (run.adaptive_dt with pair terms): the deck runs the step-0 step {:e} ns fixed (give run.dt_ns)",
-            sim.dt
-        ));
-    }
+    adaptive_dt(sim, &mut out);
     if let Some(c) = scene.contact.as_ref().filter(|c| c.enabled) {
         if c.form == ContactForm::Lammps {
             out.push("contact form \"lammps\" (its distance depends on each pair's reference distance; the bpm export writes the \"fiber\" form)".into());

@@ -44,6 +44,11 @@ fn run_control(scene: &Scene, sim: &Simulation, out: &mut Vec<String>) {
     if scene.run.break_rule != BreakRule::Lammps {
         out.push(format!("run.break_rule = \"{}\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")", rule_name(scene.run.break_rule)));
     }
+    adaptive_dt(sim, out);
+}
+
+/// The adaptive time step, which a deck runs fixed.
+pub(super) fn adaptive_dt(sim: &Simulation, out: &mut Vec<String>) {
     if sim.adaptive {
         out.push(format!(
             "the adaptive time step (run.adaptive_dt with pair terms): the deck runs the step-0 step {:e} ns fixed (give run.dt_ns)",
