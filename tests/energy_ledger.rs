@@ -18,27 +18,16 @@ mod common;
 
 use perinet::run::{run, RunOptions};
 use perinet::scene::{
-    BlockSpec, BondsSpec, BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec,
-    MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
+    BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec, MaterialSpec,
+    RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
 };
 use perinet::sim::{Energies, Simulation};
 
 /// Two nodes 1 nm apart, c = 12E/(πδ⁴) with δ = 1.5 nm, flying apart at
 /// ±1.5 nm/ns; the bond (s0 = 0.3) breaks after about 0.1 ns.
 fn two() -> SceneBuilder {
-    Scene::builder("two")
-        .material(MaterialSpec::new("m", 1.325359400733194, 1e9))
-        .block(BlockSpec::new("b", "m", [0.0; 3], [2, 1, 1], 1.0))
-        .bonds(BondsSpec {
-            horizon_factor: 1.5,
-            ..BondsSpec::default()
-        })
-        .run(RunSpec {
-            steps: Some(400),
-            dt_ns: Some(0.01),
-            energy_every: 1,
-            ..RunSpec::default()
-        })
+    common::pulled_row("two", 2, 1.325359400733194, 1.5, 400)
+        .with(|s| s.run.energy_every = 1)
         .initial_velocity(InitialVelocitySpec::ramp(
             0,
             0.0,
