@@ -30,7 +30,18 @@ fn huge_atom_counts_are_refused_not_allocated() {
     // Beyond u64: not an integer.
     let e = parse_dump(&header("18446744073709551616"), "big.dump").unwrap_err();
     assert!(
-        e.to_string().contains("atom count is not an integer"),
+        e.to_string()
+            .contains("atom count is not an integer: `18446744073709551616`"),
+        "{e}"
+    );
+    // A frame of another kind (a `dump local`'s entries): the line that is
+    // not the header, with what it is.
+    let local = header("1").replace("ATOMS", "ENTRIES");
+    let e = parse_dump(&local, "local.dump").unwrap_err().to_string();
+    assert!(
+        e.contains("local.dump")
+            && e.contains("line 3")
+            && e.contains("expected `ITEM: NUMBER OF ATOMS`, found `ITEM: NUMBER OF ENTRIES`"),
         "{e}"
     );
 }

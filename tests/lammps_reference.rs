@@ -301,7 +301,7 @@ fn compare_command_reports_the_block_wave_differences() {
     assert_eq!(e.status.code(), Some(2));
     let msg = String::from_utf8_lossy(&e.stderr);
     assert!(
-        msg.contains("line 10") && msg.contains("not a number"),
+        msg.contains("line 10") && msg.contains("value `zz` is not a number"),
         "{msg}"
     );
     let _ = std::fs::remove_dir_all(&out);

@@ -143,10 +143,23 @@ fn line<'a>(lines: &[&'a str], i: usize, origin: &str) -> Result<&'a str> {
 /// Line `i` (from 0) as an integer, or an error saying that `what` is not
 /// one.
 fn integer<T: std::str::FromStr>(lines: &[&str], i: usize, origin: &str, what: &str) -> Result<T> {
-    line(lines, i, origin)?
-        .trim()
-        .parse()
-        .map_err(|_| bad(origin, i + 1, format!("{what} is not an integer")))
+    let l = line(lines, i, origin)?.trim();
+    l.parse()
+        .map_err(|_| bad(origin, i + 1, format!("{what} is not an integer: `{l}`")))
+}
+
+/// Line `i` (from 0) if it starts with `item`, or an error naming what
+/// it is instead.
+fn item_line<'a>(lines: &[&'a str], i: usize, origin: &str, item: &str) -> Result<&'a str> {
+    let l = line(lines, i, origin)?;
+    if !l.starts_with(item) {
+        return Err(bad(
+            origin,
+            i + 1,
+            format!("expected `{item}`, found `{l}`"),
+        ));
+    }
+    Ok(l)
 }
 
 /// The frame whose `ITEM: TIMESTEP` is line `k` (from 0).
@@ -160,20 +173,11 @@ fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> 
         ));
     }
     let step: u64 = integer(lines, k + 1, origin, "timestep")?;
-    if !line(lines, k + 2, origin)?.starts_with(&format!("ITEM: NUMBER OF {item}")) {
-        return Err(bad(
-            origin,
-            k + 3,
-            format!("expected `ITEM: NUMBER OF {item}`"),
-        ));
-    }
+    item_line(lines, k + 2, origin, &format!("ITEM: NUMBER OF {item}"))?;
     let n: usize = integer(lines, k + 3, origin, kind.count)?;
-    if !line(lines, k + 4, origin)?.starts_with("ITEM: BOX BOUNDS") {
-        return Err(bad(origin, k + 5, "expected `ITEM: BOX BOUNDS`"));
-    }
-    let columns: Vec<String> = line(lines, k + 8, origin)?
-        .strip_prefix(&format!("ITEM: {item}"))
-        .ok_or_else(|| bad(origin, k + 9, format!("expected `ITEM: {item} ...`")))?
+    item_line(lines, k + 4, origin, "ITEM: BOX BOUNDS")?;
+    let header = format!("ITEM: {item}");
+    let columns: Vec<String> = item_line(lines, k + 8, origin, &header)?[header.len()..]
         .split_whitespace()
         .map(String::from)
         .collect();
@@ -210,9 +214,9 @@ fn atom_frame(framed: &Framed, origin: &str) -> Result<DumpFrame> {
         let ln = framed.row_line(r);
         let vals: Vec<f64> = l
             .split_whitespace()
-            .map(|v| v.parse::<f64>())
+            .map(|v| v.parse::<f64>().map_err(|_| v))
             .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad(origin, ln, "a value is not a number"))?;
+            .map_err(|v| bad(origin, ln, format!("value `{v}` is not a number")))?;
         if vals.len() != columns.len() {
             return Err(bad(
                 origin,
