@@ -1,5 +1,6 @@
 //! Reader of LAMMPS `dump custom` text files (and perinet's
-//! `dump.lammpstrj`, which has the same form).
+//! `dump.lammpstrj`, which has the same form), and the framing of a dump's
+//! frames that `dump local` files share ([`super::frames`]'s bond dumps).
 
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
@@ -41,13 +42,14 @@ pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> 
     let mut out = BTreeMap::new();
     for framed in frames(&lines, origin, ATOMS) {
         let framed = framed?;
-        let frame = atom_frame(&framed, origin)?;
+        let start = framed.start;
+        let frame = atom_frame(framed, origin)?;
         // A step written twice (LAMMPS at the end of one `run` and the start
         // of the next) must be the same frame: else which one is compared?
         if out.get(&frame.step).is_some_and(|f| *f != frame) {
             return Err(bad(
                 origin,
-                framed.start + 1,
+                start + 1,
                 format!(
                     "timestep {} appears twice with different values",
                     frame.step
@@ -203,8 +205,8 @@ fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> 
 
 /// The atom frame of a framed `dump custom` frame: its rows as numbers,
 /// one per column, sorted by the `id` column (each id once).
-fn atom_frame(framed: &Framed, origin: &str) -> Result<DumpFrame> {
-    let (step, columns) = (framed.step, framed.columns.clone());
+fn atom_frame(mut framed: Framed, origin: &str) -> Result<DumpFrame> {
+    let (step, columns) = (framed.step, std::mem::take(&mut framed.columns));
     let id_col = columns
         .iter()
         .position(|c| c == "id")
