@@ -30,6 +30,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     // at most n of them (u32 and AtomicU32 have the layout of i32).
     let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
     let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
+    let loads = row_loads(fam, start, end, pos.len());
     let (xx, xy, xz) = (
         _mm256_set1_pd(xi.x),
         _mm256_set1_pd(xi.y),
@@ -45,8 +46,14 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
         // at k read entries of this row; the partners are below pos.len()
         // (3 × pos.len() < 2³¹) and the parameter indices inside the table
         // — the caller's contract, see `# Safety`.
-        let ([px, py, pz], [r0, inv, coef, s0]) =
-            unsafe { load_four(pos, fam.table(), partner_ptr.add(k), param_ptr.add(k)) };
+        let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
+            load_four(
+                pos,
+                fam.table(),
+                (partner_ptr.add(k), loads),
+                param_ptr.add(k),
+            )
+        };
         let dx = _mm256_sub_pd(px, xx);
         let dy = _mm256_sub_pd(py, xy);
         let dz = _mm256_sub_pd(pz, xz);
@@ -133,23 +140,45 @@ unsafe fn gather_positions(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
 unsafe fn load_four(
     pos: &[Vec3],
     table: &[BondParams],
-    partners: *const i32,
+    (partners, loads): (*const i32, bool),
     params: *const i32,
 ) -> ([__m256d; 3], [__m256d; 4]) {
     // SAFETY: the caller's contract is that of both loads.
-    unsafe { (positions_four(pos, partners), load_params(table, params)) }
+    unsafe {
+        (
+            positions_four(pos, partners, loads),
+            load_params(table, params),
+        )
+    }
+}
+
+/// Whether every partner of the row `start..end` is below `len − 1`, so
+/// that [`load_positions`] may load each as four doubles without a check
+/// per four: the row's last partner is its largest, since every row is
+/// sorted by partner (`FamilyBuilder::push_row`, through which every
+/// family is built, sorts it, and rows never change after).
+#[inline]
+pub(super) fn row_loads(fam: &BondFamily, start: usize, end: usize, len: usize) -> bool {
+    debug_assert!(fam.partners()[start..end].windows(2).all(|w| w[0] <= w[1]));
+    end > start && (fam.partner(end - 1) as usize) + 1 < len
 }
 
 /// The positions (x, y, z) of the four partners whose indices are at
 /// `partners`: loaded and transposed ([`load_positions`]), gathered
-/// instead when a partner is the last node.
+/// instead when a partner is the last node; `loads` (from [`row_loads`]:
+/// no partner of the row is the last node) skips the check.
 ///
 /// # Safety
 /// AVX2 present; `partners` points at four readable i32, each below
-/// `pos.len()`, and `pos.len() × 3 < 2³¹`.
+/// `pos.len()`, and `pos.len() × 3 < 2³¹`; with `loads`, each below
+/// `pos.len() − 1`.
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(super) unsafe fn positions_four(pos: &[Vec3], partners: *const i32) -> [__m256d; 3] {
+pub(super) unsafe fn positions_four(
+    pos: &[Vec3],
+    partners: *const i32,
+    loads: bool,
+) -> [__m256d; 3] {
     // Partners below `below` can be loaded as four doubles (x, y, z and
     // the next node's x): every node but the last.
     let below = pos.len().saturating_sub(1);
@@ -158,7 +187,7 @@ pub(super) unsafe fn positions_four(pos: &[Vec3], partners: *const i32) -> [__m2
     unsafe {
         let js = partners as *const u32;
         let js = [*js, *js.add(1), *js.add(2), *js.add(3)];
-        if js.iter().all(|&j| (j as usize) < below) {
+        if loads || js.iter().all(|&j| (j as usize) < below) {
             load_positions(pos, js)
         } else {
             gather_positions(pos, partners)

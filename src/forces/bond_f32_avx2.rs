@@ -8,7 +8,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond_avx2::positions_four;
+use super::bond_avx2::{positions_four, row_loads};
 use super::bond_f32::{one32, Table32, NEAR_ZERO_F32};
 use super::bond_kernel::{add_lane, finish_node, Flags, Lanes};
 use crate::geometry::Vec3;
@@ -40,12 +40,23 @@ struct Eight {
 ///
 /// # Safety
 /// AVX2 present; `lo` and `hi` point at four readable i32 each, each below
-/// `pos.len()`, and `pos.len() × 3 < 2³¹`.
+/// `pos.len()`, and `pos.len() × 3 < 2³¹`; with `loads`, each below
+/// `pos.len() − 1` ([`positions_four`]).
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn eight(pos: &[Vec3], xi: [__m256d; 3], (lo, hi): (*const i32, *const i32)) -> Eight {
+unsafe fn eight(
+    pos: &[Vec3],
+    xi: [__m256d; 3],
+    (lo, hi): (*const i32, *const i32),
+    loads: bool,
+) -> Eight {
     // SAFETY: the caller's contract, for both halves.
-    let (a, b) = unsafe { (positions_four(pos, lo), positions_four(pos, hi)) };
+    let (a, b) = unsafe {
+        (
+            positions_four(pos, lo, loads),
+            positions_four(pos, hi, loads),
+        )
+    };
     let lo = [
         _mm256_sub_pd(a[0], xi[0]),
         _mm256_sub_pd(a[1], xi[1]),
@@ -123,6 +134,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
     let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
     let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
     let c = Consts {
+        loads: row_loads(fam, start, end, pos.len()),
         xi: [
             _mm256_set1_pd(ctx.xi.x),
             _mm256_set1_pd(ctx.xi.y),
@@ -173,8 +185,11 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
     acc
 }
 
-/// A row's constants: node i's position, NEAR_ZERO, ¼ and the mask of |x|.
+/// A row's constants: node i's position, NEAR_ZERO, ¼, the mask of |x|,
+/// and whether its partners' positions load without a check
+/// ([`row_loads`]).
 struct Consts {
+    loads: bool,
     xi: [__m256d; 3],
     near: __m256,
     quarter: __m256d,
@@ -199,8 +214,12 @@ unsafe fn block(
     lanes: &mut [__m256d; 4],
 ) -> bool {
     // SAFETY: the caller's contract.
-    let (d, [r0, inv, coef, s0]) =
-        unsafe { (eight(pos, c.xi, partners), params_eight(ctx.table, params)) };
+    let (d, [r0, inv, coef, s0]) = unsafe {
+        (
+            eight(pos, c.xi, partners, c.loads),
+            params_eight(ctx.table, params),
+        )
+    };
     let [dx, dy, dz] = d.d32;
     let r2 = _mm256_add_ps(
         _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
@@ -262,7 +281,7 @@ unsafe fn block4(
     lanes: &mut [__m256d; 4],
 ) -> bool {
     // SAFETY: the caller's contract.
-    let a = unsafe { positions_four(pos, partners) };
+    let a = unsafe { positions_four(pos, partners, c.loads) };
     let d = [
         _mm256_sub_pd(a[0], c.xi[0]),
         _mm256_sub_pd(a[1], c.xi[1]),
