@@ -196,10 +196,12 @@ fn paper(root: &Path, work: &Path, file: &str) -> perinet::Result<Paper> {
         sums.push(run_in(&with_precision(&scene, p), &out, 2, None));
         dumps.push(read_dump(&out.join("dump.lammpstrj"))?);
     }
+    // The final frames, keyed alike: with the adaptive step the two runs
+    // end at different step numbers.
     let last = |d: &BTreeMap<u64, DumpFrame>| -> BTreeMap<u64, DumpFrame> {
-        d.iter()
+        d.values()
             .next_back()
-            .map(|(k, v)| (*k, v.clone()))
+            .map(|v| (0, v.clone()))
             .into_iter()
             .collect()
     };
@@ -299,7 +301,7 @@ fn markdown(a: &[Analytic], l: &[Lammps], p: &[Paper], s: &[Speed], total_s: f64
             r.note
         );
     }
-    md.push_str("\n### A paper scene, whole run (2 threads)\n\n| scene | broken f64 | broken f32 | ledger residual ratio f64 | f32 | last frame, f32 vs f64 |\n|---|---|---|---|---|---|\n");
+    md.push_str("\n### A paper scene, whole run (2 threads)\n\nOnce bonds break, which bond breaks first and when depends on round-off (as it does on dt, TRADEOFF above), so the two runs part ways after the first breaks: the final frames differ at order 1 where the fracture paths differ. The ledger residual is the energy check of each run.\n\n| scene | broken f64 | broken f32 | ledger residual ratio f64 | f32 | final frame, f32 vs f64 |\n|---|---|---|---|---|---|\n");
     for r in p {
         let _ = writeln!(
             md,
