@@ -29,8 +29,12 @@ use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
 
-/// Nodes per parallel work item (fixed, so results never depend on threads).
-pub const CHUNK: usize = 1024;
+/// Nodes per parallel work item (fixed, so results never depend on
+/// threads). Every node's sums are its own and the reductions over items
+/// are maxima or sorted, so the size changes no bit (tools/bitcheck.sh);
+/// 256 rather than 1024 gives an 8,000-node membrane 32 items instead of
+/// 8, which two threads share more evenly.
+pub const CHUNK: usize = 256;
 
 /// What the step asks of a force evaluation.
 #[derive(Clone, Copy, Debug)]
