@@ -4,11 +4,12 @@
 
 use crate::bc::{initial_velocity, Boundaries};
 use crate::error::{Error, Result};
-use crate::forces::{EnergySlot, EvalCtx, ForceTerm};
+use crate::forces::{EnergySlot, EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::Model;
 use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{BreakRule, Scene};
+use rayon::prelude::*;
 
 mod terms;
 
@@ -640,9 +641,10 @@ impl Simulation {
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {
         self.pairs.update(&self.terms, &self.state.pos);
-        for f in self.state.force.iter_mut() {
-            *f = Vec3::zeros();
-        }
+        self.state
+            .force
+            .par_chunks_mut(CHUNK)
+            .for_each(|c| c.iter_mut().for_each(|f| *f = Vec3::zeros()));
         let mut carried = 0.0;
         let mut switched = 0.0;
         for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
@@ -782,21 +784,37 @@ impl Simulation {
     pub fn step(&mut self, want_energy: bool) -> Result<Option<Energies>> {
         let dt = self.dt;
         let half = 0.5 * dt;
+        // Velocity Verlet (half kick, drift; forces; half kick), node by
+        // node in parallel chunks: each node's update is its own, so the
+        // bits do not depend on the threads.
         {
             let st = &mut self.state;
-            for i in 0..st.pos.len() {
-                let a = st.force[i] * self.inv_mass_density[i];
-                st.vel[i] += a * half;
-                st.pos[i] += st.vel[i] * dt;
-            }
+            let inv = &self.inv_mass_density;
+            st.pos
+                .par_chunks_mut(CHUNK)
+                .zip(st.vel.par_chunks_mut(CHUNK))
+                .zip(st.force.par_chunks(CHUNK).zip(inv.par_chunks(CHUNK)))
+                .for_each(|((p, v), (f, m))| {
+                    for k in 0..p.len() {
+                        let a = f[k] * m[k];
+                        v[k] += a * half;
+                        p[k] += v[k] * dt;
+                    }
+                });
         }
         self.evaluate_forces(true, want_energy);
         {
             let st = &mut self.state;
-            for i in 0..st.pos.len() {
-                let a = st.force[i] * self.inv_mass_density[i];
-                st.vel[i] += a * half;
-            }
+            let inv = &self.inv_mass_density;
+            st.vel
+                .par_chunks_mut(CHUNK)
+                .zip(st.force.par_chunks(CHUNK).zip(inv.par_chunks(CHUNK)))
+                .for_each(|(v, (f, m))| {
+                    for k in 0..v.len() {
+                        let a = f[k] * m[k];
+                        v[k] += a * half;
+                    }
+                });
         }
         // Prescribed velocities stay exact (their forces are zero anyway).
         self.bcs.impose_velocities(&mut self.state.vel);
