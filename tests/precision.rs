@@ -9,7 +9,7 @@ mod common;
 use common::{block, chain, model, steps, tmp_path, unbreakable};
 use perinet::forces::{BondForce, BondForceF32};
 use perinet::geometry::Vec3;
-use perinet::scene::{BoundarySpec, Precision, RegionSpec, RunSpec, Scene};
+use perinet::scene::{Precision, RunSpec, Scene};
 use perinet::sim::Simulation;
 
 /// Relative difference.
@@ -116,28 +116,16 @@ fn f32_parameters_out_of_range_are_refused() {
     assert!(err.contains("c*nu*V_j"), "{err}");
 }
 
-/// A 10³ block, s0 = 0.02, the x < 0.5 face held and the x > 8.5 face
-/// pulled at 40 nm/ns: bonds break from about step 100 on.
+/// [`common::pulled_block`] for `n` steps in `precision`.
 fn pulled_block(precision: Precision, n: u64) -> Scene {
-    block([10, 10, 10])
+    common::pulled_block()
         .with(|s| {
-            s.materials[0].critical_stretch = 0.02;
-            s.bonds.horizon_factor = 3.015;
             s.run = RunSpec {
                 precision,
                 energy_every: 10,
                 ..steps(n)
             };
         })
-        .boundary(BoundarySpec::fixed(
-            "held",
-            RegionSpec::box_nm([-0.5; 3], [0.5, 9.5, 9.5]),
-        ))
-        .boundary(BoundarySpec::velocity(
-            "pull",
-            RegionSpec::box_nm([8.5, -0.5, -0.5], [9.5, 9.5, 9.5]),
-            [40.0, 0.0, 0.0],
-        ))
         .build()
         .unwrap()
 }

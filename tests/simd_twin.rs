@@ -74,23 +74,8 @@ fn portable_and_avx2_bond_loops_give_the_same_bits() {
 
 #[test]
 fn portable_and_avx2_f32_loops_give_the_same_bits_on_long_rows() {
-    use perinet::scene::{BoundarySpec, RegionSpec};
-    // A 10³ block, horizon 3.015 (up to 122 partners a node), s0 = 0.02,
-    // one face held and the other pulled at 40 nm/ns: bonds break.
-    let scene = common::block([10, 10, 10])
-        .with(|s| {
-            s.materials[0].critical_stretch = 0.02;
-            s.bonds.horizon_factor = 3.015;
-        })
-        .boundary(BoundarySpec::fixed(
-            "held",
-            RegionSpec::box_nm([-0.5; 3], [0.5, 9.5, 9.5]),
-        ))
-        .boundary(BoundarySpec::velocity(
-            "pull",
-            RegionSpec::box_nm([8.5, -0.5, -0.5], [9.5, 9.5, 9.5]),
-            [40.0, 0.0, 0.0],
-        ));
+    // Up to 122 partners a node, bonds breaking (common::pulled_block).
+    let scene = common::pulled_block();
     let dir = common::tmp_dir("block_scene");
     let path = dir.join("block.toml");
     std::fs::write(&path, scene.build().unwrap().to_toml().unwrap()).unwrap();

@@ -23,12 +23,11 @@
 //! compiled a second time for AVX2 and chosen at run time.
 
 use super::bond_kernel::{
-    add_lane, carried_energy, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO,
+    add_lane, evaluate, finish_node, one, over as breaks, Flags, Lanes, NEAR_ZERO,
 };
-use super::{EvalCtx, ForceTerm, CHUNK};
+use super::{EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};
-use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
 /// The PMB bond term over every bond family of the model.
@@ -207,14 +206,8 @@ impl ForceTerm for BondForce {
         let fl = Flags::of(ctx);
         let fams = &model.bonds[..];
         let vol = &model.nodes.volume[..];
-        for f in fams {
-            f.clear_breaks();
-        }
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(node_energy.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(ci, (fch, ech))| chunk(fams, vol, pos, ci * CHUNK, fch, ech, fl));
-        carried_energy(fams)
+        evaluate(fams, force, node_energy, |first, f, e| {
+            chunk(fams, vol, pos, first, f, e, fl)
+        })
     }
 }

@@ -20,12 +20,11 @@
 //! any number of threads.
 
 use super::bond::{assert_contract, simd_enabled};
-use super::bond_kernel::{add_lane, break_at, carried_energy, finish_node, over, Flags, Lanes};
-use super::{EvalCtx, ForceTerm, CHUNK};
+use super::bond_kernel::{add_lane, break_at, evaluate, finish_node, over, Flags, Lanes};
+use super::{EvalCtx, ForceTerm};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, BondParams, Model};
-use rayon::prelude::*;
 use std::sync::atomic::Ordering::Relaxed;
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h), rounded to f32.
@@ -196,14 +195,8 @@ impl ForceTerm for BondForceF32 {
         let fams = &model.bonds[..];
         let tables = &self.tables[..];
         let vol = &model.nodes.volume[..];
-        for f in fams {
-            f.clear_breaks();
-        }
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(node_energy.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(ci, fe)| chunk((fams, tables), vol, pos, ci * CHUNK, fe, fl));
-        carried_energy(fams)
+        evaluate(fams, force, node_energy, |first, f, e| {
+            chunk((fams, tables), vol, pos, first, (f, e), fl)
+        })
     }
 }

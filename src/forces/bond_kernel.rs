@@ -60,6 +60,30 @@ pub(super) fn break_at(
     );
 }
 
+/// One evaluation of a plain bond term: clears the families' break logs,
+/// runs `chunk(first, f, e)` on the fixed chunks of [`super::CHUNK`] nodes
+/// in parallel (`first` the chunk's first node, `f` and `e` its force
+/// densities and energies), and returns the energy the breaks carried off
+/// ([`carried_energy`]).
+pub(super) fn evaluate(
+    fams: &[BondFamily],
+    force: &mut [Vec3],
+    node_energy: &mut [f64],
+    chunk: impl Fn(usize, &mut [Vec3], &mut [f64]) + Sync,
+) -> f64 {
+    use super::CHUNK;
+    use rayon::prelude::*;
+    for f in fams {
+        f.clear_breaks();
+    }
+    force
+        .par_chunks_mut(CHUNK)
+        .zip(node_energy.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ci, (f, e))| chunk(ci * CHUNK, f, e));
+    carried_energy(fams)
+}
+
 /// The energy the bonds that broke in the evaluation carried off, as the
 /// term's jump (negative): both halves of each pair, summed in (family, i,
 /// j) order whatever the threads did.

@@ -190,6 +190,27 @@ pub fn block(counts: [usize; 3]) -> SceneBuilder {
     block_with(counts, E_GPA, RHO_KG_PER_M3)
 }
 
+/// A 10³ [`block`], horizon 3.015 (up to 122 partners a node), s0 = 0.02,
+/// the x < 0.5 face held and the x > 8.5 face pulled at 40 nm/ns: bonds
+/// break from about step 100 on.
+pub fn pulled_block() -> SceneBuilder {
+    use perinet::scene::BoundarySpec;
+    block([10, 10, 10])
+        .with(|s| {
+            s.materials[0].critical_stretch = 0.02;
+            s.bonds.horizon_factor = 3.015;
+        })
+        .boundary(BoundarySpec::fixed(
+            "held",
+            RegionSpec::box_nm([-0.5; 3], [0.5, 9.5, 9.5]),
+        ))
+        .boundary(BoundarySpec::velocity(
+            "pull",
+            RegionSpec::box_nm([8.5, -0.5, -0.5], [9.5, 9.5, 9.5]),
+            [40.0, 0.0, 0.0],
+        ))
+}
+
 /// [`block`] with another modulus (GPa) and density (kg/m³).
 pub fn block_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> SceneBuilder {
     Scene::builder("block")
