@@ -284,7 +284,7 @@ fn plain(
 /// Registers stored into arrays of 4 f64, lane by lane.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn spill<const N: usize>(regs: &[__m256d; N]) -> [[f64; 4]; N] {
+pub(super) fn spill<const N: usize>(regs: &[__m256d; N]) -> [[f64; 4]; N] {
     let mut out = [[0.0; 4]; N];
     for (c, lane) in out.iter_mut().enumerate() {
         // SAFETY: storing a register into a local array of 4 f64.

@@ -8,7 +8,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond_avx2::{positions_four, row_loads};
+use super::bond_avx2::{positions_four, row_loads, spill};
 use super::bond_f32::{one32, Table32, NEAR_ZERO_F32};
 use super::bond_kernel::{add_lane, finish_node, Flags, Lanes};
 use crate::geometry::Vec3;
@@ -359,7 +359,7 @@ fn plain(
     pos: &[Vec3],
     lanes: [__m256d; 4],
 ) -> [__m256d; 4] {
-    let mut l4 = spill(lanes);
+    let mut l4 = spill(&lanes);
     plain_scalar(ctx, ks, pos, &mut l4);
     let mut out = lanes;
     for (c, lane) in l4.iter().enumerate() {
@@ -388,18 +388,6 @@ fn plain_scalar(ctx: &RowCtx<'_>, ks: std::ops::Range<usize>, pos: &[Vec3], l4: 
         );
         add_lane(l4, k % 4, d, fac, w);
     }
-}
-
-/// Registers stored into arrays of 4 f64, lane by lane.
-#[target_feature(enable = "avx2")]
-#[inline]
-fn spill(regs: [__m256d; 4]) -> Lanes {
-    let mut out: Lanes = [[0.0; 4]; 4];
-    for (c, lane) in out.iter_mut().enumerate() {
-        // SAFETY: storing a register into a local array of 4 f64.
-        unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), regs[c]) };
-    }
-    out
 }
 
 /// The bond forces of the nodes `first..first + f.len()`.
@@ -433,6 +421,6 @@ pub(super) unsafe fn chunk(
             // SAFETY: the caller's contract is row's.
             lanes = unsafe { row(&ctx, pos, lanes) };
         }
-        finish_node(&spill(lanes), fi, ei, vol[i], fl.want_energy);
+        finish_node(&spill(&lanes), fi, ei, vol[i], fl.want_energy);
     }
 }
