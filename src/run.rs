@@ -185,6 +185,13 @@ pub struct Summary {
     pub dt_limit: crate::sim::StepLimit,
     /// Stable time step of the bonds, ns.
     pub stable_dt: f64,
+    /// Stable time step with the pair terms' stiffness at step 0, ns
+    /// ([`crate::sim::Simulation::stable_dt_pairs`]); `null` without pair
+    /// terms.
+    pub stable_dt_pairs: Option<f64>,
+    /// Whether a fixed step (not adaptive) exceeded `stable_dt_pairs`:
+    /// such a run is likely to lose energy, and was warned of.
+    pub dt_above_pair_limit: bool,
     /// Simulated time, ns.
     pub time_ns: f64,
     /// Wall time of this invocation, s.
@@ -521,6 +528,9 @@ fn drive(
         stop,
         frames: FramePlan::of(scene, sim, stop),
     };
+    if let Some(limit) = fixed_dt_above_pairs(sim) {
+        warn_pair_limit(sim, limit);
+    }
     let start = Instant::now();
     let first = sim.state().step;
     let mut progress = Progress::new(opts.quiet, stop, sim, start);
@@ -749,6 +759,26 @@ impl Progress {
     }
 }
 
+/// The pairs' stable step (ns) when the run's step is fixed (not
+/// adaptive) and above it at step 0, else `None`.
+fn fixed_dt_above_pairs(sim: &Simulation) -> Option<f64> {
+    let limit = sim.stable_dt_pairs?;
+    (!sim.adaptive && sim.dt0 > limit).then_some(limit)
+}
+
+/// The warning of a fixed step above the pairs' stable step `limit` (ns),
+/// printed before the run, quiet or not: the run is likely to be wrong.
+fn warn_pair_limit(sim: &Simulation, limit: f64) {
+    eprintln!(
+        "warning: the fixed time step {:.4e} ns is {:.2} times the stable step with the pair terms at step 0, {:.4e} ns (the bonds alone allow {:.4e} ns): the run is likely to lose energy; use the adaptive step (run.adaptive_dt = true without run.dt_ns) or run.dt_ns below {:.4e}",
+        sim.dt0,
+        sim.dt0 / limit,
+        limit,
+        sim.stable_dt,
+        limit
+    );
+}
+
 /// The warning of a run whose ledger residual is `ratio` of its largest
 /// kinetic energy, above [`LEDGER_WARN`].
 fn warn_ledger(outs: &Outputs, ratio: f64) {
@@ -799,6 +829,8 @@ fn summarize(
         dt_updates: sim.dt_updates,
         dt_limit: sim.dt_limit,
         stable_dt: sim.stable_dt,
+        stable_dt_pairs: sim.stable_dt_pairs,
+        dt_above_pair_limit: fixed_dt_above_pairs(sim).is_some(),
         time_ns: sim.time(),
         wall_seconds: wall,
         node_steps_per_second: done * sim.model().len() as f64 / wall.max(1e-12),

@@ -152,6 +152,10 @@ pub struct Simulation {
     pub dt: f64,
     /// Stable time step of the model, ns.
     pub stable_dt: f64,
+    /// The stable step with the pair terms' stiffness at step 0 (the
+    /// adaptive step's bound before its safety factor), ns; `None` without
+    /// pair lists. A fixed step above it is warned of by `perinet run`.
+    pub stable_dt_pairs: Option<f64>,
     /// What set the time step at its last update.
     pub dt_limit: StepLimit,
     /// Whether the time step follows the pairs (`run.adaptive_dt`).
@@ -455,6 +459,7 @@ impl Simulation {
             bcs,
             dt,
             stable_dt: stable,
+            stable_dt_pairs: None,
             dt_limit: if run.dt_ns.is_some() {
                 StepLimit::Given
             } else {
@@ -487,6 +492,7 @@ impl Simulation {
         self.evaluate_forces(false, true);
         self.state.power = self.external_power();
         self.ledger0 = self.energies().residual;
+        self.stable_dt_pairs = self.stable_dt_with_pairs();
         if self.adaptive {
             self.builds_seen = self.total_builds();
             self.update_dt();
@@ -598,12 +604,7 @@ impl Simulation {
     /// changes only there (deterministically: the same state gives the same
     /// step on any number of threads and after a resume).
     pub fn update_dt(&mut self) {
-        let mut k = self.bond_k.clone();
-        for t in &self.terms {
-            if let Some(l) = self.pairs.of(t.as_ref()) {
-                t.add_pair_stiffness(&self.model, &self.state.pos, l, &mut k);
-            }
-        }
+        let k = self.pair_stiffness(self.bond_k.clone());
         let mut best = (f64::INFINITY, StepLimit::Bonds);
         for (i, &ki) in k.iter().enumerate() {
             if ki > 0.0 {
@@ -637,6 +638,44 @@ impl Simulation {
             self.dt_updates += 1;
             self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
         }
+    }
+
+    /// Per node, `k` (the bonds' stiffness, nN/nm per nm³) plus that of
+    /// every listed pair that can reach its stiff range before the next
+    /// rebuild ([`ForceTerm::add_pair_stiffness`]).
+    fn pair_stiffness(&self, mut k: Vec<f64>) -> Vec<f64> {
+        for t in &self.terms {
+            if let Some(l) = self.pairs.of(t.as_ref()) {
+                t.add_pair_stiffness(&self.model, &self.state.pos, l, &mut k);
+            }
+        }
+        k
+    }
+
+    /// The stable step with the pair terms at the current state, ns:
+    /// min_i sqrt(2ρ_i / K_i) over the nodes, K_i the bonds' and the
+    /// listed pairs' stiffness (Silling & Askari 2005, eq. 6.4, with the
+    /// pairs added, as [`Simulation::update_dt`] uses it, before its
+    /// safety factor); `None` without pair lists.
+    fn stable_dt_with_pairs(&self) -> Option<f64> {
+        if self
+            .terms
+            .iter()
+            .all(|t| self.pairs.of(t.as_ref()).is_none())
+        {
+            return None;
+        }
+        let bonds = (0..self.model.len())
+            .map(|i| self.model.bond_stiffness(i))
+            .collect();
+        let k = self.pair_stiffness(bonds);
+        let dt = k
+            .iter()
+            .zip(&self.model.nodes.density)
+            .filter(|(&ki, _)| ki > 0.0)
+            .map(|(&ki, &rho)| (2.0 * rho / ki).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        dt.is_finite().then_some(dt)
     }
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {

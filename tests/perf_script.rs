@@ -104,6 +104,16 @@ fn perf_quick_writes_a_report_whose_tables_parse() {
             assert!(worst <= tol && !cell.contains("FAIL"), "{r:?}");
         }
         assert_eq!(r[6], "identical", "perinet's 1- and 2-thread dumps: {r:?}");
+        let ratio: f64 = r[7]
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .expect("a ledger ratio");
+        assert!(
+            ratio <= 0.01 && r[7].contains(", conserved;"),
+            "perinet's energy ledger: {r:?}"
+        );
     }
     assert!(text.contains("```sh\n") && text.contains(" compare "));
     let _ = std::fs::remove_dir_all(&dir);

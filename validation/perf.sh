@@ -60,15 +60,48 @@ else
   BIN=target/release/perinet
 fi
 
+# Energy is a check in every run, so every case runs at a step at which
+# perinet's energy ledger holds (summary.json residual_ratio <= 0.01; the
+# case fails otherwise). The bonds' own steps do not: with them the block
+# ends at 1.2e-2 (a time-step error: 8.0e-4 at half the step, 4.6 times
+# less), Test 1 at 1.4e-2 after 3,346 breaks, Test 1 with van der Waals at
+# 4.9 (unstable) and the bpm Test 1 at 6.8e-2. Each case below says its
+# step; the cost of a step does not depend on it, except through the pair
+# lists' rebuilds and the bonds that break.
+
 # The Test 1 membrane as LAMMPS expresses it (validation/README.md, "The
 # shipped membrane in LAMMPS"): decoupled crossovers, no contact, LAMMPS's
-# break rule, the bonds' fixed time step.
-T1="--set bonds.crossover=decoupled --set contact.enabled=false --set run.break_rule=lammps --set run.energy_every=670 --set run.adaptive_dt=false"
+# break rule, at half the bonds' fixed step (1.119e-3 ns: 2,010 steps
+# reach 2.25 ns, the first bond breaks at step 1,473, 1,395 break, ledger
+# 8.4e-4).
+T1BASE="--set bonds.crossover=decoupled --set contact.enabled=false --set run.break_rule=lammps --set run.energy_every=670 --set run.adaptive_dt=false"
+T1="$T1BASE --set run.dt_ns=1.1192293149400298e-3"
 
-# The 41³ block as the hand-written deck runs it: its pulse (10 nm/ns on
-# the layers x = 0, 1, 2 nm; the scene ramps from 10 at x = 0 to 0 at x = 3)
-# and its time step 5.7839e-4 ns (the scene's own is 5.783907601922705e-4).
-B41="--set run.dt_ns=5.7839e-4 --set initial_velocity.from_nm=2.5 --set initial_velocity.to_nm=2.6"
+# Test 1 with van der Waals at 3e-4 ns. The bonds' step (2.24e-3 ns) is
+# 2.6 times the stable step with the van der Waals pairs at step 0
+# (8.53e-4 ns, summary.json stable_dt_pairs; perinet warns of it), and a
+# run at it breaks 18,028 of 23,520 bonds with a ledger residual of 4.9
+# times the kinetic energy. At 3e-4 ns (half the adaptive step's start,
+# 5.97e-4 ns; the adaptive step falls to 2.1e-4 ns later, on the moving
+# fragments' displacement) the 2,010 steps keep the ledger to 9.2e-4 and
+# break 2,143 bonds, as the adaptive run does over the same 0.6 ns (2,141).
+# The runs agree to 9.2e-8 at step 100 and part (chaos) after: 4.0e-6 at
+# step 300, 1.4e-2 at 600.
+T1V="$T1BASE --set run.dt_ns=3e-4"
+
+# The 41³ block as the hand-written deck runs it, its pulse (10 nm/ns on
+# the layers x = 0, 1, 2 nm; the scene ramps from 10 at x = 0 to 0 at x = 3),
+# at half the deck's step 5.7839e-4 ns (perinet's --set run.dt_ns also
+# sets the deck's `timestep`, make_deck): 2.89195e-4 ns, ledger 2.6e-3 over
+# 400 steps.
+B41="--set run.dt_ns=2.89195e-4 --set initial_velocity.from_nm=2.5 --set initial_velocity.to_nm=2.6"
+
+# The full Test 1 as bpm/spring bonds at half its validation step 1.39e-3
+# ns: 2,010 steps reach 1.40 ns, before fracture (ledger 2.5e-4). At
+# 1.39e-3 ns the run breaks 4,282 bonds and ends at 6.8e-2, and at
+# 6.95e-4 ns over the same 2.79 ns at 4.1e-2 (from step 2,540): not a
+# time-step error, so not a step to measure at.
+BPM="--set run.dt_ns=6.95e-4"
 
 # name | scene | deck (a folder of lammps_inputs, or `export` / `export-bpm`:
 # the scene exported with the sets, peri/pmb or `--bonds bpm`)
@@ -76,9 +109,9 @@ B41="--set run.dt_ns=5.7839e-4 --set initial_velocity.from_nm=2.5 --set initial_
 # (`N`: the last step) | tolerance | what the check steps mean
 cases=(
   "block41|scenes/block41.toml|lammps_inputs/block41_speed|$B41|200|10|N|N|1e-9|the last step"
-  "test1|scenes/test1_stretch.toml|export|$T1|2010|40|670|N|1e-9|step 670, before fracture (the first break is at step 758; after it the runs part in round-off: 4.7e-4 at step 1340 with the same damaged nodes, validation/README.md)"
-  "test1_vdw|scenes/test1_stretch_vdw.toml|export|$T1|2010|10|10|N|1e-6|step 10 (the tabulated van der Waals run is chaotic: 2e-7 at step 10, order one by step 80, validation/README.md; tolerance that of fibers_vdw_table)"
-  "test1_bpm|lammps_inputs/bpm_test1/scene.toml|export-bpm||2010|10|100|N|1e-9|step 100 (the full Test 1 model, crossovers and contact, as explicit bpm/spring bonds: the range the bpm_test1 validation case checks at 1e-9)"
+  "test1|scenes/test1_stretch.toml|export|$T1|2010|40|1340|N|1e-9|step 1340, before fracture (the first break is at step 1473; after it the runs part in round-off, validation/README.md)"
+  "test1_vdw|scenes/test1_stretch_vdw.toml|export|$T1V|2010|10|100|N|1e-6|step 100 (the tabulated van der Waals run is chaotic: 9.2e-8 at step 100, 4.0e-6 at 300, 1.4e-2 at 600; tolerance that of fibers_vdw_table)"
+  "test1_bpm|lammps_inputs/bpm_test1/scene.toml|export-bpm|$BPM|2010|10|100|N|1e-9|step 100 (the full Test 1 model, crossovers and contact, as explicit bpm/spring bonds: the range the bpm_test1 validation case checks at 1e-9)"
 )
 
 rm -rf "$work"
@@ -124,10 +157,17 @@ make_deck() {
     prev=$s
   done
   expr+="(step>=$prev)*1000000000"
-  python3 - "$dir/in.lammps" "$steps" "$expr" <<'EOF'
+  python3 - "$dir/in.lammps" "$steps" "$expr" "$sets" <<'EOF'
 import re, sys
-path, steps, expr = sys.argv[1], sys.argv[2], sys.argv[3]
+path, steps, expr, sets = sys.argv[1:5]
 lines = open(path).read().splitlines()
+# perinet's step (the last `--set run.dt_ns=`) is the deck's `timestep`: a
+# hand-written deck gets it written in, an exported one has it already.
+dts = re.findall(r"run\.dt_ns=(\S+)", sets)
+if dts:
+    steps_at = [i for i, l in enumerate(lines) if re.match(r"timestep\s", l)]
+    assert len(steps_at) == 1, f"{path}: {len(steps_at)} timestep lines"
+    lines[steps_at[0]] = f"timestep {dts[-1]}"
 runs = [i for i, l in enumerate(lines) if re.match(r"run\s+\d+", l) and l.split()[1] != "0"]
 lines[runs[-1]] = f"run {steps}"
 dump = [i for i, l in enumerate(lines) if l.startswith("dump ")]
@@ -198,6 +238,16 @@ for line in "${cases[@]}"; do
     if run "$BIN" compare "$base/per_t1" "$base/lmp_$v/dump.lammpstrj" --tolerance "$tol" \
       --json "$base/compare_$v.json" >"$base/compare_$v.txt"; then :; else verdict=failed; fi
     worst+=("$(tail -1 "$base/compare_$v.txt")")
+  done
+  # Energy is a check in every run: perinet's ledger (summary.json) must
+  # hold on both thread counts, else the case fails, however well the codes
+  # agree (two codes integrating the same unstable step agree too).
+  for t in 1 2; do
+    if ! python3 -c "import json,math,sys;d=json.load(open(sys.argv[1]));r=d['residual_ratio'];sys.exit(0 if d['energy_conserved'] and math.isfinite(r) else 1)" \
+      "$base/per_t$t/summary.json"; then
+      echo "== $name: perinet's energy ledger is not conserved on $t thread(s) ($base/per_t$t/summary.json)" >&2
+      verdict=failed
+    fi
   done
   if run cmp -s "$base/per_t1/dump.lammpstrj" "$base/per_t2/dump.lammpstrj"; then
     same=identical
@@ -287,11 +337,14 @@ w("## Answers")
 w("")
 w("Each LAMMPS dump against perinet's one-thread dump (`perinet compare`: "
   "max over nodes of the difference over max over nodes of the field's vector; "
-  "damaged nodes must match), and perinet's one- and two-thread dumps byte for byte.")
+  "damaged nodes must match), perinet's one- and two-thread dumps byte for byte, "
+  "and perinet's energy ledger (`summary.json` `residual_ratio`: the largest |ledger "
+  "residual| of `energy.csv` over the largest kinetic energy; a case fails above 0.01 "
+  "on either thread count).")
 w("")
 w("| case | compared | tolerance | LAMMPS 1 rank | LAMMPS 2 ranks | LAMMPS 2 OpenMP threads "
-  "| perinet 1 = 2 threads |")
-w("|---|---|---|---|---|---|---|")
+  "| perinet 1 = 2 threads | perinet energy ledger |")
+w("|---|---|---|---|---|---|---|---|")
 for (name, scene, steps, checks, tol, what, verdict, same, l1, l2, lo, base) in rows:
     cells = []
     for v in ("1", "mpi2", "omp2"):
@@ -301,8 +354,12 @@ for (name, scene, steps, checks, tol, what, verdict, same, l1, l2, lo, base) in 
             f"; {e}" for e in c["errors"][:2]) + "".join(
             f"; step {s}: {len(ids)} nodes damaged in one only" for s, ids in c["damage_mismatch"][:2])
         cells.append(f"{c['worst']:.2e} (steps {', '.join(map(str, c['steps']))}){extra}")
+    s1 = json.load(open(os.path.join(base, "per_t1", "summary.json")))
+    ledger = (f"{s1['residual_ratio']:.2e}, "
+              + ("conserved" if s1["energy_conserved"] else "**NOT conserved**")
+              + f"; {s1['broken_bonds']:,} bonds broken")
     w(f"| {name} | {what if not quick else 'the last step'} | {tol} | " + " | ".join(cells)
-      + f" | {same} |")
+      + f" | {same} | {ledger} |")
 w("")
 w("## Commands")
 w("")
