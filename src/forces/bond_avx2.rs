@@ -11,9 +11,10 @@ use std::arch::x86_64::*;
 
 /// The bonds of a row (node i in one family), added into the lanes: four
 /// entries at a time, loaded and transposed ([`load_four`]) and computed
-/// with the operations of the portable loop in its order; four of which
-/// one breaks, and the row's last n mod 4, one by one ([`plain`]). The
-/// energy lane is summed only when energies are wanted.
+/// with the operations of the portable loop in its order ([`four`]); the
+/// row's last n mod 4 as four lanes with the missing ones masked; four of
+/// which one breaks one by one ([`plain`]). The energy lane is summed only
+/// when energies are wanted.
 ///
 /// # Safety
 /// The CPU must support AVX2; every partner index of the family must be
@@ -31,22 +32,23 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
     let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
     let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
     let loads = row_loads(fam, start, end, pos.len());
-    let (xx, xy, xz) = (
-        _mm256_set1_pd(xi.x),
-        _mm256_set1_pd(xi.y),
-        _mm256_set1_pd(xi.z),
-    );
-    let near = _mm256_set1_pd(NEAR_ZERO);
-    let zero = _mm256_setzero_pd();
-    let quarter = _mm256_set1_pd(0.25);
-    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    let c = Consts {
+        xi: [
+            _mm256_set1_pd(xi.x),
+            _mm256_set1_pd(xi.y),
+            _mm256_set1_pd(xi.z),
+        ],
+        near: _mm256_set1_pd(NEAR_ZERO),
+        quarter: _mm256_set1_pd(0.25),
+        abs_mask: _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff)),
+    };
     let mut k = 0;
     while k + 4 <= n {
         // SAFETY: k + 4 <= n, so the four partners and parameter indices
         // at k read entries of this row; the partners are below pos.len()
         // (3 × pos.len() < 2³¹) and the parameter indices inside the table
         // — the caller's contract, see `# Safety`.
-        let ([px, py, pz], [r0, inv, coef, s0]) = unsafe {
+        let loaded = unsafe {
             load_four(
                 pos,
                 fam.table(),
@@ -54,53 +56,104 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
                 param_ptr.add(k),
             )
         };
-        let dx = _mm256_sub_pd(px, xx);
-        let dy = _mm256_sub_pd(py, xy);
-        let dz = _mm256_sub_pd(pz, xz);
-        let r2 = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-            _mm256_mul_pd(dz, dz),
-        );
-        let r = _mm256_sqrt_pd(r2);
-        let x = _mm256_sub_pd(r, r0);
-        let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), near);
-        let dr = _mm256_blendv_pd(x, zero, tiny);
-        let s = _mm256_mul_pd(dr, inv);
-        // The bpm rule tests |s| (bond_kernel::over); the force uses s.
-        let s_test = if ctx.fl.bpm {
-            _mm256_and_pd(s, abs_mask)
-        } else {
-            s
-        };
-        let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0));
-        if ctx.fl.allow_breaking && over != 0 {
+        if let Some(d) = four::<false>(ctx, &c, loaded, 4, lanes) {
             // Rare: these four one by one (same arithmetic, same lanes).
-            let [ax, ay, az] = spill(&[dx, dy, dz]);
-            let d = |k: usize| [ax[k % 4], ay[k % 4], az[k % 4]];
-            plain(ctx, k..k + 4, d, lanes);
-            k += 4;
-            continue;
-        }
-        let rk = _mm256_mul_pd(coef, s);
-        let pos_r = _mm256_cmp_pd::<_CMP_GT_OQ>(r, zero);
-        let fac = _mm256_and_pd(_mm256_div_pd(rk, r), pos_r);
-        lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
-        lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
-        lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
-        if ctx.fl.want_energy {
-            // The energy lane is read only when energies are wanted
-            // (finish_node), so it is summed only then.
-            lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(quarter, rk), dr));
+            let [ax, ay, az] = spill(&d);
+            plain(ctx, k..k + 4, |k| [ax[k % 4], ay[k % 4], az[k % 4]], lanes);
         }
         k += 4;
     }
     if k < n {
-        let d = |k: usize| {
-            let pj = pos[fam.partner(start + k) as usize];
-            [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z]
-        };
-        plain(ctx, k..n, d, lanes);
+        // The last one to three: four lanes, the missing ones a copy of
+        // the row's last entry whose terms are masked to ±0 (adding ±0
+        // leaves a lane's bits: a lane starts at +0 and a sum is −0 only
+        // when both terms are).
+        let valid = n - k;
+        let (mut js, mut qs) = ([0i32; 4], [0i32; 4]);
+        for l in 0..4 {
+            let e = k + l.min(valid - 1);
+            // SAFETY: e < n, an entry of this row.
+            unsafe { (js[l], qs[l]) = (*partner_ptr.add(e), *param_ptr.add(e)) };
+        }
+        // SAFETY: js and qs are four entries of this row, in bounds by the
+        // caller's contract.
+        let loaded = unsafe { load_four(pos, fam.table(), (js.as_ptr(), loads), qs.as_ptr()) };
+        if let Some(d) = four::<true>(ctx, &c, loaded, valid, lanes) {
+            let [ax, ay, az] = spill(&d);
+            plain(ctx, k..n, |e| [ax[e - k], ay[e - k], az[e - k]], lanes);
+        }
     }
+}
+
+/// A row's constants: node i's position, NEAR_ZERO, ¼ and the mask of |x|.
+struct Consts {
+    xi: [__m256d; 3],
+    near: __m256d,
+    quarter: __m256d,
+    abs_mask: __m256d,
+}
+
+/// Four entries of a row, from their partners' positions and parameters
+/// (r0, 1/L, c·ν·V_j, s0) as [`load_four`] gives them: the portable loop's
+/// operations in its order, lane l into accumulator lane l. With `MASKED`
+/// only the first `valid` lanes are summed, the others add ±0. Returns the
+/// four bond vectors, unsummed, when one of the summed entries breaks (for
+/// [`plain`]), else `None`.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn four<const MASKED: bool>(
+    ctx: &RowCtx<'_>,
+    c: &Consts,
+    ([px, py, pz], [r0, inv, coef, s0]): ([__m256d; 3], [__m256d; 4]),
+    valid: usize,
+    lanes: &mut [__m256d; 4],
+) -> Option<[__m256d; 3]> {
+    let zero = _mm256_setzero_pd();
+    let dx = _mm256_sub_pd(px, c.xi[0]);
+    let dy = _mm256_sub_pd(py, c.xi[1]);
+    let dz = _mm256_sub_pd(pz, c.xi[2]);
+    let r2 = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+        _mm256_mul_pd(dz, dz),
+    );
+    let r = _mm256_sqrt_pd(r2);
+    let x = _mm256_sub_pd(r, r0);
+    let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, c.abs_mask), c.near);
+    let dr = _mm256_blendv_pd(x, zero, tiny);
+    let s = _mm256_mul_pd(dr, inv);
+    // The bpm rule tests |s| (bond_kernel::over); the force uses s.
+    let s_test = if ctx.fl.bpm {
+        _mm256_and_pd(s, c.abs_mask)
+    } else {
+        s
+    };
+    let summed = if MASKED { (1 << valid) - 1 } else { 0xf };
+    let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0)) & summed;
+    if ctx.fl.allow_breaking && over != 0 {
+        return Some([dx, dy, dz]);
+    }
+    let mut rk = _mm256_mul_pd(coef, s);
+    let mut pos_r = _mm256_cmp_pd::<_CMP_GT_OQ>(r, zero);
+    let mut dr = dr;
+    if MASKED {
+        let keep = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+            _mm256_set1_epi64x(valid as i64),
+            _mm256_setr_epi64x(0, 1, 2, 3),
+        ));
+        rk = _mm256_and_pd(rk, keep);
+        dr = _mm256_and_pd(dr, keep);
+        pos_r = _mm256_and_pd(pos_r, keep);
+    }
+    let fac = _mm256_and_pd(_mm256_div_pd(rk, r), pos_r);
+    lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
+    lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
+    lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
+    if ctx.fl.want_energy {
+        // The energy lane is read only when energies are wanted
+        // (finish_node), so it is summed only then.
+        lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(c.quarter, rk), dr));
+    }
+    None
 }
 
 /// The positions (x, y, z) of the four partners whose indices are at
