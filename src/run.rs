@@ -528,8 +528,9 @@ fn drive(
         stop,
         frames: FramePlan::of(scene, sim, stop),
     };
-    if let Some(limit) = fixed_dt_above_pairs(sim) {
-        warn_pair_limit(sim, limit);
+    if let (Some(_), Some(w)) = (fixed_dt_above_pairs(sim), pair_limit_warning(sim)) {
+        // Printed quiet or not: the run is likely to be wrong.
+        eprintln!("warning: {w}");
     }
     let start = Instant::now();
     let first = sim.state().step;
@@ -766,17 +767,22 @@ fn fixed_dt_above_pairs(sim: &Simulation) -> Option<f64> {
     (!sim.adaptive && sim.dt0 > limit).then_some(limit)
 }
 
-/// The warning of a fixed step above the pairs' stable step `limit` (ns),
-/// printed before the run, quiet or not: the run is likely to be wrong.
-fn warn_pair_limit(sim: &Simulation, limit: f64) {
-    eprintln!(
-        "warning: the fixed time step {:.4e} ns is {:.2} times the stable step with the pair terms at step 0, {:.4e} ns (the bonds alone allow {:.4e} ns): the run is likely to lose energy; use the adaptive step (run.adaptive_dt = true without run.dt_ns) or run.dt_ns below {:.4e}",
-        sim.dt0,
-        sim.dt0 / limit,
-        limit,
-        sim.stable_dt,
-        limit
-    );
+/// The warning of a step-0 time step above the stable step with the pair
+/// terms (`sim.stable_dt_pairs`), or `None` when it is below (or there are
+/// no pair terms): what `perinet run` (for a fixed step) and `perinet
+/// export-lammps` (whose decks run one fixed step) print.
+pub fn pair_limit_warning(sim: &Simulation) -> Option<String> {
+    let limit = sim.stable_dt_pairs?;
+    (sim.dt0 > limit).then(|| {
+        format!(
+            "the fixed time step {:.4e} ns is {:.2} times the stable step with the pair terms at step 0, {:.4e} ns (the bonds alone allow {:.4e} ns): the run is likely to lose energy; use the adaptive step (run.adaptive_dt = true without run.dt_ns) or run.dt_ns below {:.4e}",
+            sim.dt0,
+            sim.dt0 / limit,
+            limit,
+            sim.stable_dt,
+            limit
+        )
+    })
 }
 
 /// The warning of a run whose ledger residual is `ratio` of its largest

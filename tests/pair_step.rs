@@ -79,3 +79,48 @@ fn a_fixed_step_above_the_pair_bound_is_flagged_and_loses_energy() {
     assert!(!below.dt_above_pair_limit);
     assert!(below.energy_conserved, "ratio {}", below.residual_ratio);
 }
+
+/// `perinet run` and `perinet export-lammps` warn on stderr of a fixed
+/// step above the pair bound (the run even when quiet), and not below it.
+#[test]
+fn run_and_export_warn_of_a_fixed_step_above_the_pair_bound() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = root.join("scenes/test1_stretch_vdw.toml");
+    let sets = [
+        "families.0.count=8",
+        "families.1.count=8",
+        "bonds.crossover=\"decoupled\"",
+        "contact.enabled=false",
+        "run.adaptive_dt=false",
+        "run.break_rule=\"lammps\"",
+    ];
+    let perinet = |cmd: &str, out: &std::path::Path, extra: &[&str]| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_perinet"));
+        c.arg(cmd).arg(&scene).arg("--out").arg(out);
+        if cmd == "run" {
+            c.args(["--steps", "2", "--quiet"]);
+        }
+        for s in sets.iter().chain(extra) {
+            c.arg("--set").arg(s);
+        }
+        let o = c.output().expect("perinet runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let warned = "times the stable step with the pair terms at step 0";
+    let err = perinet("run", &common::tmp_path("warn_run"), &[]);
+    assert!(err.contains(warned), "{err}");
+    let err = perinet("export-lammps", &common::tmp_path("warn_export"), &[]);
+    assert!(
+        err.contains("the deck's timestep") && err.contains(warned),
+        "{err}"
+    );
+    let err = perinet("run", &common::tmp_path("nowarn_run"), &["run.dt_ns=3e-4"]);
+    assert!(!err.contains(warned), "{err}");
+    let err = perinet(
+        "export-lammps",
+        &common::tmp_path("nowarn_export"),
+        &["run.dt_ns=3e-4"],
+    );
+    assert!(!err.contains(warned), "{err}");
+}

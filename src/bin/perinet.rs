@@ -411,6 +411,10 @@ fn export_cmd(
     }
     let sc = load_scene(&scene, None, &set)?;
     let sim = perinet::sim::Simulation::from_scene(&sc)?;
+    // A deck runs one fixed step: warn when it is above the pairs' bound.
+    if let Some(w) = perinet::run::pair_limit_warning(&sim) {
+        eprintln!("warning: the deck's timestep: {w}");
+    }
     if bonds == BondsStyle::Bpm {
         let opt = perinet::lammps::BpmOptions { force, dump_bonds };
         let ex = perinet::lammps::export_bpm_with(&sc, &sim, opt)?;
