@@ -647,6 +647,7 @@ impl Simulation {
             .for_each(|c| c.iter_mut().for_each(|f| *f = Vec3::zeros()));
         let mut carried = 0.0;
         let mut switched = 0.0;
+        let mut on_forces: Vec<(u32, Vec3)> = Vec::new();
         for (t, e) in self.terms.iter_mut().zip(self.node_energy.iter_mut()) {
             let ctx = EvalCtx {
                 allow_breaking,
@@ -658,6 +659,9 @@ impl Simulation {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
             let jump = t.add_forces(&self.model, &self.state.pos, &mut self.state.force, e, &ctx);
+            if allow_breaking {
+                on_forces.extend_from_slice(t.switched_forces());
+            }
             match t.slot() {
                 // The bond term's jumps are bonds breaking.
                 EnergySlot::Strain => carried -= jump,
@@ -692,7 +696,7 @@ impl Simulation {
             *r = sum;
         }
         if allow_breaking {
-            self.book_breaks(carried, switched);
+            self.book_breaks(carried, switched, &on_forces);
         }
     }
 
@@ -713,7 +717,14 @@ impl Simulation {
     /// evaluation in which it breaks and is gone from the next: the same
     /// energy, approximated with this step's velocities and forces, is
     /// booked one evaluation later (first order in Δt per break).
-    fn book_breaks(&mut self, carried: f64, switched: f64) {
+    ///
+    /// A pair potential that switches on (`on_forces`: its pairs' forces,
+    /// nN, [`ForceTerm::switched_forces`]) is the mirror image: it adds
+    /// its energy at the switch and the half kick it now gives,
+    /// ½Δt Σ F_i·v_i + ⅛Δt² Σ V_i (|f_i|² − |f_i − g_i|²)/ρ_i (f_i the
+    /// node's force density with it), the kinetic energy the step gives
+    /// with the pair's force minus the one it gives without.
+    fn book_breaks(&mut self, carried: f64, switched: f64, on_forces: &[(u32, Vec3)]) {
         let dt = self.dt;
         let (mut kick, mut critical) = (0.0, 0.0);
         let mut g: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
@@ -742,8 +753,31 @@ impl Simulation {
                 * ((fi + gi).norm_squared() - fi.norm_squared())
                 * self.inv_mass_density[i];
         }
+        // The switched-on pairs' half kick (doc above), summed per node in
+        // node order.
+        let mut on: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
+        let mut on_kick = 0.0;
+        for &(i, fg) in on_forces {
+            on_kick += 0.5 * dt * fg.dot(&self.state.vel[i as usize]);
+            *on.entry(i).or_insert_with(Vec3::zeros) += fg;
+        }
+        for (&i, fg) in &on {
+            let i = i as usize;
+            if self.bcs.constrained[i] != 0 {
+                continue;
+            }
+            let vol = self.model.nodes.volume[i];
+            let fi = self.state.force[i];
+            let gi = fg / vol;
+            on_kick += 0.125
+                * dt
+                * dt
+                * vol
+                * (fi.norm_squared() - (fi - gi).norm_squared())
+                * self.inv_mass_density[i];
+        }
         let st = &mut self.state;
-        st.switched_energy += switched;
+        st.switched_energy += switched + on_kick;
         st.critical_energy += critical;
         match self.rule {
             BreakRule::Perinet | BreakRule::Bpm => st.broken_energy += carried + kick + shadow,

@@ -13,6 +13,9 @@
 //!   7.5 c V_i V_j (range − r)²/δ, which the test computes and compares).
 //! - A run at 1.3 × the stable step with `force_dt`: the ledger reports the
 //!   violation in `summary.json` (the check can fail).
+//! - Two nodes flying together under the bpm rule with fiber contact: the
+//!   contact that switches on the evaluation after the compressive break
+//!   (no separation history under bpm) is booked as switched on.
 
 mod common;
 
@@ -385,4 +388,76 @@ fn a_failed_ledger_names_the_first_step_over_the_bound() {
     assert_eq!(s["energy_conserved"], true, "{s}");
     assert!(s["energy_violation_step"].is_null(), "{s}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Two nodes 1 nm apart flying together at ±1.5 nm/ns under the bpm rule
+/// (|s| > s0 breaks, in compression too) with the fiber form of contact
+/// (range 1 nm): the bond breaks at r = 1 − s0 = 0.7 nm, and from the next
+/// evaluation on the pair feels the plain contact (no separation history
+/// under bpm), which switches on with 7.5 c V_i V_j (1 − r)²/δ, by hand
+/// 7.5 × 1 × 1 × 1 × (1 − r)²/1.5 aJ ≈ 0.4 aJ at r ≈ 0.7 nm (c = 1, V = 1,
+/// δ = 1.5 nm): the ledger books it as switched on, with the half kick
+/// its force adds to that step, and stays flat.
+#[test]
+fn contact_switching_on_at_a_bpm_break_is_booked() {
+    let sc = two()
+        .with(|s| {
+            s.run.break_rule = BreakRule::Bpm;
+            s.run.adaptive_dt = false;
+            s.run.dt_ns = Some(0.002);
+            s.run.steps = Some(300);
+        })
+        .contact(ContactSpec {
+            form: perinet::scene::ContactForm::Fiber,
+            range_nm: 1.0,
+            ..ContactSpec::default()
+        })
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            1.0,
+            [1.5, 0.0, 0.0],
+            [-1.5, 0.0, 0.0],
+        ))
+        .build()
+        .unwrap();
+    let mut sim = Simulation::from_scene(&sc).unwrap();
+    let rows = run_rows(&mut sim, 300);
+    let contact = |r: &Energies| r.terms.iter().find(|t| t.0 == "contact").unwrap().1;
+    // The first row with contact energy: the evaluation after the break.
+    let k = rows
+        .iter()
+        .position(|r| contact(r) > 0.0)
+        .expect("contact switches on");
+    assert_eq!(
+        rows[k - 1].broken_bonds,
+        1,
+        "the bond broke the step before"
+    );
+    let on = contact(&rows[k]);
+    println!(
+        "contact switched on at step {}: {on:.4e} aJ, booked {:.4e} aJ; residual before {:.3e}, after {:.3e}",
+        rows[k].step, rows[k].switched_energy, rows[k - 1].residual, rows[k].residual
+    );
+    assert!(on > 0.1 && on < 0.5, "about 7.5 (1 − 0.7)²/1.5 aJ: {on}");
+    // Booked: that energy and the new force's half kick in the closing
+    // kick of the step, ½Δt F·v + ⅛Δt² …, a few % of it here.
+    let booked = rows[k].switched_energy - rows[k - 1].switched_energy;
+    assert!(
+        (booked - on).abs() < 0.05 * on,
+        "booked {booked:.4e} aJ vs {on:.4e} aJ"
+    );
+    // Unbooked, the residual jumped by all of it (0.48 aJ); with the
+    // energy alone, by the half kick (9.2e-3 aJ); with both it is flat.
+    let jump = (rows[k].residual - rows[k - 1].residual).abs();
+    assert!(
+        jump < 1e-6 * on,
+        "residual jump {jump:.3e} aJ vs {on:.3e} aJ"
+    );
+    let worst = rows.iter().map(|r| r.residual.abs()).fold(0.0, f64::max);
+    let k_max = rows.iter().map(|r| r.kinetic).fold(0.0, f64::max);
+    assert!(
+        worst < 1e-4 * k_max,
+        "largest |residual| {worst:.3e} aJ vs peak kinetic {k_max:.3e} aJ"
+    );
 }

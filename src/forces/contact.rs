@@ -23,6 +23,10 @@
 //!   energy ledger stays flat through a break. h_ij is raised in every
 //!   evaluation in which the pair is closer than the range, so it ends
 //!   within one step's motion of the range once the pair has left it.
+//!   Under `run.break_rule = "bpm"` (LAMMPS bpm/spring) no history is kept:
+//!   a broken pair feels the plain range from the next evaluation on, and
+//!   the energy that switches on then is the term's jump in the energy
+//!   ledger ([`ForceTerm::add_forces`]).
 //!
 //! Nodes at (nearly) the same position: for r < 1e-9 d_ij the direction is
 //! taken from the reference positions, or, if those coincide too, +x for
@@ -64,6 +68,9 @@ pub struct ContactForce {
     /// The listed pairs that can come within their contact distance
     /// before the next rebuild, with their bonds.
     view: PairView,
+    /// The forces of the pairs switched on in the last evaluation
+    /// ([`ForceTerm::switched_forces`]).
+    switched: Vec<(u32, Vec3)>,
 }
 
 impl ContactForce {
@@ -113,6 +120,7 @@ impl ContactForce {
             delta,
             lc,
             view: PairView::default(),
+            switched: Vec::new(),
         }
     }
 }
@@ -169,6 +177,10 @@ impl ForceTerm for ContactForce {
 
     fn name(&self) -> &'static str {
         "contact"
+    }
+
+    fn switched_forces(&self) -> &[(u32, Vec3)] {
+        &self.switched
     }
 
     fn add_forces(
@@ -235,8 +247,66 @@ impl ForceTerm for ContactForce {
             (acc, w * vol[i])
         });
         self.view = view;
-        // The history-aware distance makes a broken pair's contact energy
-        // zero at the break: nothing switches on.
-        0.0
+        self.switched_on(model, pos)
+    }
+}
+
+impl ContactForce {
+    /// The energy (aJ) this term switched on in this evaluation: for each
+    /// bond in the families' break logs (each pair once), the pair's
+    /// contact energy now, 7.5 c_ij V_i V_j (d_ij − r)²/δ_ij (the sum of
+    /// the two halves [`ForceTerm::add_forces`] books, module doc). With
+    /// the separation history (perinet and LAMMPS rules) the bond term
+    /// logged the break in this evaluation at this distance, so d_ij = r
+    /// and it is zero. Under the bpm rule there is no history and this
+    /// term runs before the bonds ([`crate::sim`]'s term order): the log
+    /// holds the last evaluation's breaks, whose pairs feel the plain
+    /// potential from this evaluation on, and their energy is what
+    /// switched on. The LAMMPS form acts on bonded pairs too: nothing
+    /// switches on.
+    /// Their forces go to [`ForceTerm::switched_forces`].
+    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
+        self.switched.clear();
+        if self.form == ContactForm::Lammps {
+            return 0.0;
+        }
+        let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
+        let mut sum = 0.0;
+        for fam in &model.bonds {
+            for e in fam.take_breaks_copy() {
+                let (i, j) = (e.i as usize, e.j as usize);
+                if i > j {
+                    continue;
+                }
+                // The term reads the pair's first bond entry (PairView::bond).
+                let Some((f, b)) = model.bond_entry(i, j) else {
+                    continue;
+                };
+                let bonds = &model.bonds[f];
+                if !bonds.is_broken(b) {
+                    continue;
+                }
+                let r = (pos[j] - pos[i]).norm();
+                let mut d_ij = self.distance(x0, i, j);
+                if let Some(h) = bonds.separation(b) {
+                    d_ij = d_ij.min(h.max(r));
+                }
+                let cij = 0.5 * (self.c[i] + self.c[j]);
+                let dlt = 0.5 * (self.delta[i] + self.delta[j]);
+                if r >= d_ij || cij == 0.0 || dlt == 0.0 {
+                    continue;
+                }
+                let gap = d_ij - r;
+                sum += 7.5 * cij * vol[i] * vol[j] * gap * gap / dlt;
+                // The force on i, V_i f_i = −15 c V_i V_j (d_ij − r)/δ ê_ij
+                // (module doc), and its opposite on j.
+                let d = pos[j] - pos[i];
+                let fi = separation_direction(i, j, &d, r, d_ij, x0)
+                    * (-15.0 * cij * vol[i] * vol[j] * gap / dlt);
+                self.switched.push((e.i, fi));
+                self.switched.push((e.j, -fi));
+            }
+        }
+        sum
     }
 }

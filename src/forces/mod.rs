@@ -90,6 +90,14 @@ pub trait ForceTerm: Send + Sync {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64;
+    /// The forces (nN) on their nodes of the pairs whose energy the last
+    /// [`ForceTerm::add_forces`] switched on, as (node, force) with both
+    /// nodes of each pair: the simulation books the half kick they add to
+    /// the step's closing kick, as it does for a bond that breaks. Empty
+    /// for terms that switch nothing on.
+    fn switched_forces(&self) -> &[(u32, Vec3)] {
+        &[]
+    }
     /// The neighbour list the term needs (cutoff and skin), if it is a
     /// pair term: the simulation builds and updates it (one list covering
     /// every pair term's request) and passes it in [`EvalCtx::pairs`].

@@ -191,6 +191,9 @@ pub struct VdwForce {
     /// rebuild (of other bodies, unless same-body pairs interact), with
     /// their bonds.
     view: PairView,
+    /// The forces of the pairs switched on in the last evaluation
+    /// ([`ForceTerm::switched_forces`]).
+    switched: Vec<(u32, Vec3)>,
 }
 
 /// U''(r) of the plain LJ 12-6, nN/nm: 4ε(156 σ¹²/r¹⁴ − 42 σ⁶/r⁸)
@@ -314,6 +317,7 @@ impl VdwForce {
             class_coef: Vec::new(),
             sigma_min: f64::INFINITY,
             view: PairView::default(),
+            switched: Vec::new(),
         };
         let (class, classes) = node_classes(model, &v.size);
         v.class = class;
@@ -433,9 +437,16 @@ impl VdwForce {
     /// The energy (aJ) this term switched on in the last evaluation: for
     /// each bond that broke in it (each pair once, in the break log's
     /// order), the pair's potential at the break, U(r_break) — zero for
-    /// pairs this term does not couple or beyond the cutoff.
-    fn switched_on(&self, model: &Model, pos: &[Vec3]) -> f64 {
+    /// pairs this term does not couple or beyond the cutoff. (Under the bpm
+    /// rule the term runs before the bonds and the log holds the last
+    /// evaluation's breaks, whose pairs feel the potential from this one
+    /// on.) The pairs' forces, −F(r) ê_ij on i as
+    /// [`ForceTerm::add_forces`] applies them (zero below the history
+    /// distance), go to [`ForceTerm::switched_forces`].
+    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
+        self.switched.clear();
         let exclude_same = self.same_body == SameBody::Exclude;
+        let x0 = &model.nodes.position;
         let mut sum = 0.0;
         for fam in &model.bonds {
             for e in fam.take_breaks_copy() {
@@ -444,8 +455,27 @@ impl VdwForce {
                     continue;
                 }
                 let (eps, sigma, rc) = self.pair_params(i, j, model);
-                let r = (pos[j] - pos[i]).norm();
-                sum += lj(eps, sigma, rc, self.cap_factor * sigma, self.shift, r).0;
+                let d = pos[j] - pos[i];
+                let r = d.norm();
+                let r_cap = self.cap_factor * sigma;
+                sum += lj(eps, sigma, rc, r_cap, self.shift, r).0;
+                // The force add_forces applies: none below the history
+                // distance h while h < r_cap.
+                let below_h = model.bond_entry(i, j).is_some_and(|(f, b)| {
+                    model.bonds[f]
+                        .separation(b)
+                        .is_some_and(|h| h < r_cap && r < h)
+                });
+                let fr = if below_h {
+                    0.0
+                } else {
+                    lj(eps, sigma, rc, r_cap, self.shift, r).1
+                };
+                if fr != 0.0 {
+                    let fi = separation_direction(i, j, &d, r, sigma, x0) * -fr;
+                    self.switched.push((e.i, fi));
+                    self.switched.push((e.j, -fi));
+                }
             }
         }
         sum
@@ -490,6 +520,10 @@ impl ForceTerm for VdwForce {
 
     fn name(&self) -> &'static str {
         "vdw"
+    }
+
+    fn switched_forces(&self) -> &[(u32, Vec3)] {
+        &self.switched
     }
 
     fn add_forces(
