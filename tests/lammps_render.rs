@@ -1,6 +1,6 @@
 //! `perinet render` of a LAMMPS run (`src/lammps/frames.rs`): Test 1 with
 //! van der Waals exported with `--bonds bpm --dump-bonds`, run by LAMMPS
-//! for 30 steps (31 bonds break), read back as frames. Each frame's intact
+//! for 120 steps (33 bonds break), read back as frames. Each frame's intact
 //! bonds are LAMMPS's own count (thermo `c_nbsum` / 2) and its summed
 //! strain energy is LAMMPS's `ebond` (to 1e-9), so the per-node colours
 //! are LAMMPS's bond energies; then the CLI draws the frames, and refuses
@@ -56,7 +56,7 @@ fn lammps_frames_carry_lammps_bond_counts_and_energies() {
     let frames = read_run(&dir, Some(&sc)).unwrap();
     let thermo = perinet::validate::read_thermo(&dir.join("log.lammps")).unwrap();
     let data = BpmData::read(&dir.join("data.bpm")).unwrap();
-    assert_eq!(frames.len(), 7, "dump every 5 steps, 0..30");
+    assert_eq!(frames.len(), 7, "dump every 20 steps, 0..120");
     let mut checked = 0;
     for f in &frames {
         let Some(row) = thermo.get(&f.step) else {
@@ -93,7 +93,7 @@ fn lammps_frames_carry_lammps_bond_counts_and_energies() {
     let last = frames.last().unwrap();
     assert!(
         last.lines.len() < data.bonds.len(),
-        "bonds broke by step 30"
+        "bonds broke by step 120"
     );
     assert!(last.damage.iter().any(|&d| d > 0.0));
     assert!(last.damage.iter().all(|&d| (0.0..=1.0).contains(&d)));
