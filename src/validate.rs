@@ -10,6 +10,8 @@
 //! is given (and the live dump is also checked against the committed one,
 //! so references cannot go stale), else against the committed dump.
 //! [`update_references`] regenerates the committed decks and references.
+//! Every case's perinet run is also held to its own energy ledger
+//! ([`ledger_case`]): agreeing with LAMMPS does not make a run right.
 //!
 //! Units: LAMMPS dumps and perinet's own dump are both LAMMPS `units nano`
 //! (perinet writes its force densities ×1000, [`crate::units`]), and every
@@ -81,17 +83,38 @@ pub fn case_tolerance(scene_text: &str) -> f64 {
         .unwrap_or(TOLERANCE)
 }
 
-/// perinet's run of a case's scene into `out`, quiet. `out` is the case's
-/// own directory under the validation's: a new validation replaces the
-/// last one's run.
-fn run_case(scene: &Scene, out: &Path) -> Result<()> {
+/// perinet's run of a case's scene into `out`, quiet; its summary.
+/// `out` is the case's own directory under the validation's: a new
+/// validation replaces the last one's run.
+fn run_case(scene: &Scene, out: &Path) -> Result<run::Summary> {
     let opts = RunOptions {
         out: out.to_path_buf(),
         quiet: true,
         force: true,
         ..Default::default()
     };
-    run::run(scene, &opts).map(|_| ())
+    run::run(scene, &opts)
+}
+
+/// The result "`name`: perinet energy ledger" of a case's perinet run:
+/// its `residual_ratio` (the largest |ledger residual| over the largest
+/// kinetic energy, [`run::Summary`]) against [`run::LEDGER_WARN`]. A run
+/// that violates its own ledger is wrong however well it agrees with
+/// LAMMPS (both codes can integrate the same unstable dynamics), so it
+/// fails the case; passed only when the ratio is finite and within the
+/// tolerance (NaN fails).
+pub fn ledger_case(name: &str, s: &run::Summary) -> CaseResult {
+    let r = s.residual_ratio;
+    lammps_result(
+        format!("{name}: perinet energy ledger"),
+        format!(
+            "largest absolute energy ledger residual over the largest kinetic energy of perinet's run (summary.json residual_ratio; {} steps, {} bonds broken)",
+            s.steps, s.broken_bonds
+        ),
+        r,
+        run::LEDGER_WARN,
+        r.is_finite() && r <= run::LEDGER_WARN,
+    )
 }
 
 /// The rows of the last thermo table of a LAMMPS log (`thermo_style
@@ -315,7 +338,8 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
 /// Runs the LAMMPS case `name` (perinet into `out/<name>/perinet`, LAMMPS
 /// live into `out/<name>/lammps` when `lmp` is given) and adds its
 /// results to `cases`: live against committed (live only), the dumps,
-/// the damage per step (when the log has it), the damaged nodes. Returns
+/// the damage per step (when the log has it), the damaged nodes, perinet's
+/// energy ledger ([`ledger_case`]). Returns
 /// the LAMMPS version of the log compared against.
 fn lammps_case(
     root: &Path,
@@ -336,7 +360,7 @@ fn lammps_case(
     let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
     let fields = deck_fields(&deck);
     let pout = out.join(name).join("perinet");
-    run_case(&scene, &pout)?;
+    let summary = run_case(&scene, &pout)?;
     let (reference, log) = match lmp {
         Some(l) => {
             let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
@@ -374,6 +398,7 @@ fn lammps_case(
         0.0,
         dumps_compared(&c) && mismatched == 0,
     ));
+    cases.push(ledger_case(name, &summary));
     Ok(version)
 }
 
@@ -457,7 +482,7 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
         env!("CARGO_PKG_VERSION"),
         r.lammps_version
     ));
-    md.push_str("The metric of the LAMMPS cases: for each field component, the largest difference over nodes divided by the largest norm over nodes of the field's vector (position, velocity, force density) in the LAMMPS dump; the worst over fields and frames is reported.\n\n");
+    md.push_str("The metric of the LAMMPS cases: for each field component, the largest difference over nodes divided by the largest norm over nodes of the field's vector (position, velocity, force density) in the LAMMPS dump; the worst over fields and frames is reported. A case's `perinet energy ledger` row is its perinet run's own energy check: the largest absolute ledger residual (kinetic + potentials + energy carried off by broken bonds − energy switched on − external work, against step 0) over the largest kinetic energy, at most `LEDGER_WARN`.\n\n");
     md.push_str(
         "| case | kind | metric | value | tolerance | passed |\n|---|---|---|---|---|---|\n",
     );

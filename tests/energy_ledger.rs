@@ -12,7 +12,8 @@
 //!   separation history, contact switched on at the break with
 //!   7.5 c V_i V_j (range − r)²/δ, which the test computes and compares).
 //! - A run at 1.3 × the stable step with `force_dt`: the ledger reports the
-//!   violation in `summary.json` (the check can fail).
+//!   violation in `summary.json` (the check can fail), and `perinet
+//!   validate`'s ledger result fails it.
 //! - Two nodes flying together under the bpm rule with fiber contact: the
 //!   contact that switches on the evaluation after the compressive break
 //!   (no separation history under bpm) is booked as switched on.
@@ -272,7 +273,9 @@ fn crossing_break(safety: f64) -> Crossing {
 
 /// The crossing fibers at the adaptive step, and at 3 and 10 × the
 /// bonds' stable step forced: all three complete (nothing blows up), and
-/// only the ledger tells the forced runs from the right one.
+/// only the ledger tells the forced runs from the right one; so does
+/// `perinet validate`'s ledger result (`validate::ledger_case`), which a
+/// NaN ratio fails as well.
 #[test]
 fn the_ledger_reports_a_run_whose_step_is_too_large() {
     let dir = std::env::temp_dir().join(format!("perinet_ledger_{}", std::process::id()));
@@ -299,6 +302,16 @@ fn the_ledger_reports_a_run_whose_step_is_too_large() {
             "dt {factor:?} × stable: residual ratio {:.3e}, energy_conserved {}, broken {}",
             s.residual_ratio, s.energy_conserved, s.broken_bonds
         );
+        // `perinet validate`'s ledger result of the run.
+        let v = perinet::validate::ledger_case("cross", &s);
+        assert_eq!(v.name, "cross: perinet energy ledger");
+        assert_eq!(v.tolerance, perinet::run::LEDGER_WARN);
+        assert_eq!(v.passed, factor.is_none(), "{factor:?}: {v:?}");
+        assert_eq!(v.value, s.residual_ratio);
+        // A ledger that came out NaN fails too.
+        let mut nan = s.clone();
+        nan.residual_ratio = f64::NAN;
+        assert!(!perinet::validate::ledger_case("cross", &nan).passed);
         got.push((s.residual_ratio, s.energy_conserved));
     }
     let _ = std::fs::remove_dir_all(&dir);

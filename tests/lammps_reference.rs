@@ -601,6 +601,8 @@ fn every_committed_case_passes_validation() {
         "import_indent_sphere",
         "import_cylinder_types",
         "import_cylinder_types: damage per step",
+        "fibers_vdw: perinet energy ledger",
+        "import_indent_sphere: perinet energy ledger",
     ] {
         assert!(names.contains(&case), "{case} missing from {names:?}");
     }

@@ -19,7 +19,8 @@
 //! (LAMMPS compute nbond/atom against perinet's `c_nbond` column, exactly);
 //! every thermo step, the intact bonds. A scene line `# MPI: N` also runs
 //! the deck on N ranks (`mpirun` beside `lmp`, or `$PERINET_MPIRUN`) and
-//! compares that run with the one-rank run and with perinet.
+//! compares that run with the one-rank run and with perinet. perinet's run
+//! is also held to its own energy ledger ([`super::ledger_case`]).
 
 use super::{case_tolerance, read_thermo, run_case, CaseResult, SeriesAxes};
 use crate::error::{Error, Result};
@@ -294,7 +295,8 @@ pub fn cases(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Vec<CaseResu
     Ok(results)
 }
 
-/// One bpm case: perinet's run, then LAMMPS (live) or its committed log.
+/// One bpm case: perinet's run, then LAMMPS (live) or its committed log;
+/// last, perinet's energy ledger ([`super::ledger_case`]).
 fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<Vec<CaseResult>> {
     let dir = root.join("lammps_inputs").join(name);
     let scene_path = dir.join("scene.toml");
@@ -302,7 +304,7 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
     let scene = Scene::from_file(&scene_path, &[])?;
     let tol = case_tolerance(&text);
     let pout = out.join(name).join("perinet");
-    run_case(&scene, &pout)?;
+    let summary = run_case(&scene, &pout)?;
     let bonds = crate::sim::Simulation::from_scene(&scene)?
         .model()
         .bond_count();
@@ -349,6 +351,7 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
         differ,
         compared > 0,
     ));
+    res.push(super::ledger_case(name, &summary));
     Ok(res)
 }
 
