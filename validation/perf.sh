@@ -65,7 +65,7 @@ fi
 # case fails otherwise). The bonds' own steps do not: with them the block
 # ends at 1.2e-2 (a time-step error: 8.0e-4 at half the step, 4.6 times
 # less), Test 1 at 1.4e-2 after 3,346 breaks, Test 1 with van der Waals at
-# 4.9 (unstable) and the bpm Test 1 at 6.8e-2. Each case below says its
+# 4.9 (unstable) and the bpm Test 1 at 3.2e-2. Each case below says its
 # step; the cost of a step does not depend on it, except through the pair
 # lists' rebuilds and the bonds that break.
 
@@ -97,10 +97,9 @@ T1V="$T1BASE --set run.dt_ns=3e-4"
 B41="--set run.dt_ns=2.89195e-4 --set initial_velocity.from_nm=2.5 --set initial_velocity.to_nm=2.6"
 
 # The full Test 1 as bpm/spring bonds at half its validation step 1.39e-3
-# ns: 2,010 steps reach 1.40 ns, before fracture (ledger 2.5e-4). At
-# 1.39e-3 ns the run breaks 4,282 bonds and ends at 6.8e-2, and at
-# 6.95e-4 ns over the same 2.79 ns at 4.1e-2 (from step 2,540): not a
-# time-step error, so not a step to measure at.
+# ns: 4,020 steps reach 2.79 ns, through fracture (4,047 bonds break),
+# ledger 1.2e-3. At 1.39e-3 ns the run breaks 4,282 bonds and ends at
+# 3.2e-2 (a time-step error: 25 times less at half the step).
 BPM="--set run.dt_ns=6.95e-4"
 
 # name | scene | deck (a folder of lammps_inputs, or `export` / `export-bpm`:
@@ -111,7 +110,7 @@ cases=(
   "block41|scenes/block41.toml|lammps_inputs/block41_speed|$B41|200|10|N|N|1e-9|the last step"
   "test1|scenes/test1_stretch.toml|export|$T1|2010|40|1340|N|1e-9|step 1340, before fracture (the first break is at step 1473; after it the runs part in round-off, validation/README.md)"
   "test1_vdw|scenes/test1_stretch_vdw.toml|export|$T1V|2010|10|100|N|1e-6|step 100 (the tabulated van der Waals run is chaotic: 9.2e-8 at step 100, 4.0e-6 at 300, 1.4e-2 at 600; tolerance that of fibers_vdw_table)"
-  "test1_bpm|lammps_inputs/bpm_test1/scene.toml|export-bpm|$BPM|2010|10|100|N|1e-9|step 100 (the full Test 1 model, crossovers and contact, as explicit bpm/spring bonds: the range the bpm_test1 validation case checks at 1e-9)"
+  "test1_bpm|lammps_inputs/bpm_test1/scene.toml|export-bpm|$BPM|4020|10|100|N|1e-9|step 100 (the full Test 1 model, crossovers and contact, as explicit bpm/spring bonds: the range the bpm_test1 validation case checks at 1e-9)"
 )
 
 rm -rf "$work"
