@@ -226,9 +226,12 @@ for line in "${cases[@]}"; do
     lammps_variant "$base/deck" "$v"
   done
   for t in 1 2; do
+    # The dump at the check steps alone, as the deck's (a scene's own
+    # dump_every, 10 in bpm_test1, would make perinet write 40 times the
+    # frames LAMMPS writes: half of that run's time).
     # shellcheck disable=SC2086
     run "$BIN" run "$scene" --out "$base/per_t$t" --steps "$steps" --threads "$t" --quiet \
-      $sets --set "run.frames_ns=[$frames]"
+      $sets --set "run.frames_ns=[$frames]" --set run.dump_every=0
   done
   # Agreement: each LAMMPS dump against perinet's, perinet's threads alike.
   verdict=ok
