@@ -764,57 +764,20 @@ impl Simulation {
     /// node's force density with it), the kinetic energy the step gives
     /// with the pair's force minus the one it gives without.
     fn book_breaks(&mut self, carried: f64, switched: f64, on_forces: &[(u32, Vec3)]) {
-        let dt = self.dt;
-        let (mut kick, mut critical) = (0.0, 0.0);
-        let mut g: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
+        let mut critical = 0.0;
+        let mut broke: Vec<(u32, Vec3)> = Vec::new();
         for f in &self.model.bonds {
             for e in f.take_breaks_copy() {
-                let v = self.state.vel[e.i as usize];
-                let fb = Vec3::new(e.force[0], e.force[1], e.force[2]);
-                kick += 0.5 * dt * fb.dot(&v);
                 critical += e.critical;
-                *g.entry(e.i).or_insert_with(Vec3::zeros) += fb;
+                broke.push((e.i, Vec3::new(e.force[0], e.force[1], e.force[2])));
             }
         }
-        let mut shadow = 0.0;
-        for (&i, fb) in &g {
-            let i = i as usize;
-            if self.bcs.constrained[i] != 0 {
-                continue;
-            }
-            let vol = self.model.nodes.volume[i];
-            let fi = self.state.force[i];
-            let gi = fb / vol;
-            shadow += 0.125
-                * dt
-                * dt
-                * vol
-                * ((fi + gi).norm_squared() - fi.norm_squared())
-                * self.inv_mass_density[i];
-        }
-        // The switched-on pairs' half kick (doc above), summed per node in
-        // node order.
-        let mut on: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
-        let mut on_kick = 0.0;
-        for &(i, fg) in on_forces {
-            on_kick += 0.5 * dt * fg.dot(&self.state.vel[i as usize]);
-            *on.entry(i).or_insert_with(Vec3::zeros) += fg;
-        }
-        for (&i, fg) in &on {
-            let i = i as usize;
-            if self.bcs.constrained[i] != 0 {
-                continue;
-            }
-            let vol = self.model.nodes.volume[i];
-            let fi = self.state.force[i];
-            let gi = fg / vol;
-            on_kick += 0.125
-                * dt
-                * dt
-                * vol
-                * (fi.norm_squared() - (fi - gi).norm_squared())
-                * self.inv_mass_density[i];
-        }
+        let (kick, terms) = self.kick_terms(&broke, false);
+        let shadow = terms.iter().fold(0.0, |a, t| a + t);
+        // The switched-on pairs' half kick (doc above): its shadow terms
+        // summed onto its kick.
+        let (on_kick, on_terms) = self.kick_terms(on_forces, true);
+        let on_kick = on_terms.iter().fold(on_kick, |a, t| a + t);
         let st = &mut self.state;
         st.switched_energy += switched + on_kick;
         st.critical_energy += critical;
@@ -825,6 +788,43 @@ impl Simulation {
                 st.pending_broken_energy = carried - kick - shadow;
             }
         }
+    }
+
+    /// The half kick that forces `fs` (node, nN; several per node summed,
+    /// in node order) add to the step's closing kick: ½Δt Σ F·v_i over
+    /// `fs` in their order, and per unconstrained node i the shadow term
+    /// ⅛Δt² V_i (|f_with|² − |f_without|²)/ρ_i, where the step's force
+    /// density f_i holds the forces (`held`: f_with = f_i, f_without =
+    /// f_i − g_i) or lacks them (f_with = f_i + g_i, f_without = f_i),
+    /// g_i = Σ F / V_i ([`Simulation::book_breaks`]).
+    fn kick_terms(&self, fs: &[(u32, Vec3)], held: bool) -> (f64, Vec<f64>) {
+        let dt = self.dt;
+        let mut kick = 0.0;
+        let mut per: std::collections::BTreeMap<u32, Vec3> = std::collections::BTreeMap::new();
+        for &(i, f) in fs {
+            kick += 0.5 * dt * f.dot(&self.state.vel[i as usize]);
+            *per.entry(i).or_insert_with(Vec3::zeros) += f;
+        }
+        let mut terms = Vec::new();
+        for (&i, g) in &per {
+            let i = i as usize;
+            if self.bcs.constrained[i] != 0 {
+                continue;
+            }
+            let vol = self.model.nodes.volume[i];
+            let fi = self.state.force[i];
+            let gi = g / vol;
+            let (with, without) = if held { (fi, fi - gi) } else { (fi + gi, fi) };
+            terms.push(
+                0.125
+                    * dt
+                    * dt
+                    * vol
+                    * (with.norm_squared() - without.norm_squared())
+                    * self.inv_mass_density[i],
+            );
+        }
+        (kick, terms)
     }
 
     /// External power: reactions times prescribed velocities plus body
