@@ -138,6 +138,16 @@ impl ContactForce {
             ContactForm::Fiber => self.range,
         }
     }
+
+    /// The pair's (c_ij, δ_ij): the means of the two nodes' coefficients
+    /// and horizons (module doc).
+    #[inline]
+    fn pair_coefs(&self, i: usize, j: usize) -> (f64, f64) {
+        (
+            0.5 * (self.c[i] + self.c[j]),
+            0.5 * (self.delta[i] + self.delta[j]),
+        )
+    }
 }
 
 impl ForceTerm for ContactForce {
@@ -152,14 +162,13 @@ impl ForceTerm for ContactForce {
         let skin = pairs.skin;
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
-        let (c, delta, this) = (&self.c, &self.delta, self);
+        let this = self;
         add_over_pairs(pairs, pos, k, |i, j| {
             let d_ij = this.distance(x0, i, j);
             if (pos[j] - pos[i]).norm() >= d_ij + skin {
                 return 0.0;
             }
-            let cij = 0.5 * (c[i] + c[j]);
-            let dlt = 0.5 * (delta[i] + delta[j]);
+            let (cij, dlt) = this.pair_coefs(i, j);
             if dlt > 0.0 {
                 15.0 * cij * vol[j] / dlt
             } else {
@@ -199,7 +208,7 @@ impl ForceTerm for ContactForce {
         view.refresh(pairs, model, pos, |i, j, r2, skin| {
             can_reach(r2, this.distance(x0, i, j), skin)
         });
-        let (c, delta, form, view_ref) = (&this.c, &this.delta, this.form, &view);
+        let (form, view_ref) = (this.form, &view);
         gather_nodes(force, node_energy, ctx.want_energy, |i| {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
@@ -232,8 +241,7 @@ impl ForceTerm for ContactForce {
                         }
                     }
                 }
-                let cij = 0.5 * (c[i] + c[j]);
-                let dlt = 0.5 * (delta[i] + delta[j]);
+                let (cij, dlt) = this.pair_coefs(i, j);
                 if cij == 0.0 || dlt == 0.0 {
                     continue;
                 }
@@ -286,13 +294,13 @@ impl ContactForce {
                 if !bonds.is_broken(b) {
                     continue;
                 }
-                let r = (pos[j] - pos[i]).norm();
+                let d = pos[j] - pos[i];
+                let r = d.norm();
                 let mut d_ij = self.distance(x0, i, j);
                 if let Some(h) = bonds.separation(b) {
                     d_ij = d_ij.min(h.max(r));
                 }
-                let cij = 0.5 * (self.c[i] + self.c[j]);
-                let dlt = 0.5 * (self.delta[i] + self.delta[j]);
+                let (cij, dlt) = self.pair_coefs(i, j);
                 if r >= d_ij || cij == 0.0 || dlt == 0.0 {
                     continue;
                 }
@@ -300,7 +308,6 @@ impl ContactForce {
                 sum += 7.5 * cij * vol[i] * vol[j] * gap * gap / dlt;
                 // The force on i, V_i f_i = −15 c V_i V_j (d_ij − r)/δ ê_ij
                 // (module doc), and its opposite on j.
-                let d = pos[j] - pos[i];
                 let fi = separation_direction(i, j, &d, r, d_ij, x0)
                     * (-15.0 * cij * vol[i] * vol[j] * gap / dlt);
                 self.switched.push((e.i, fi));

@@ -454,25 +454,23 @@ impl VdwForce {
                 if i > j || (exclude_same && model.nodes.body[i] == model.nodes.body[j]) {
                     continue;
                 }
-                let (eps, sigma, rc) = self.pair_params(i, j, model);
+                // The pair's LjCoef is lj()'s for its (ε, σ, r_c), cap and
+                // shift: the same bits.
+                let p = self.pair_coef(i, j, model);
                 let d = pos[j] - pos[i];
                 let r = d.norm();
-                let r_cap = self.cap_factor * sigma;
-                sum += lj(eps, sigma, rc, r_cap, self.shift, r).0;
+                let (u, f_lj) = p.eval(r);
+                sum += u;
                 // The force add_forces applies: none below the history
                 // distance h while h < r_cap.
                 let below_h = model.bond_entry(i, j).is_some_and(|(f, b)| {
                     model.bonds[f]
                         .separation(b)
-                        .is_some_and(|h| h < r_cap && r < h)
+                        .is_some_and(|h| h < p.r_cap && r < h)
                 });
-                let fr = if below_h {
-                    0.0
-                } else {
-                    lj(eps, sigma, rc, r_cap, self.shift, r).1
-                };
+                let fr = if below_h { 0.0 } else { f_lj };
                 if fr != 0.0 {
-                    let fi = separation_direction(i, j, &d, r, sigma, x0) * -fr;
+                    let fi = separation_direction(i, j, &d, r, p.sigma, x0) * -fr;
                     self.switched.push((e.i, fi));
                     self.switched.push((e.j, -fi));
                 }
