@@ -8,6 +8,7 @@ use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;
+use std::sync::atomic::Ordering::Relaxed;
 
 /// The bonds of a row (node i in one family), added into the lanes: four
 /// entries at a time, loaded and transposed ([`load_four`]) and computed
@@ -69,12 +70,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
         // leaves a lane's bits: a lane starts at +0 and a sum is −0 only
         // when both terms are).
         let valid = n - k;
-        let (mut js, mut qs) = ([0i32; 4], [0i32; 4]);
-        for l in 0..4 {
-            let e = k + l.min(valid - 1);
-            // SAFETY: e < n, an entry of this row.
-            unsafe { (js[l], qs[l]) = (*partner_ptr.add(e), *param_ptr.add(e)) };
-        }
+        let (js, qs) = tail_four(fam, start + k, valid);
         // SAFETY: js and qs are four entries of this row, in bounds by the
         // caller's contract.
         let loaded = unsafe { load_four(pos, fam.table(), (js.as_ptr(), loads), qs.as_ptr()) };
@@ -83,6 +79,20 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
             plain(ctx, k..n, |e| [ax[e - k], ay[e - k], az[e - k]], lanes);
         }
     }
+}
+
+/// The partners and parameter indices of the `valid` (1 to 3) entries of
+/// a family from `first` on, as four: the missing ones copies of the last
+/// (their terms are masked by the caller). Used by this loop and the f32
+/// one for a row's last entries.
+#[inline]
+pub(super) fn tail_four(fam: &BondFamily, first: usize, valid: usize) -> ([i32; 4], [i32; 4]) {
+    let entry = |l: usize| first + l.min(valid - 1);
+    let params = fam.current_params();
+    (
+        std::array::from_fn(|l| fam.partner(entry(l)) as i32),
+        std::array::from_fn(|l| params[entry(l)].load(Relaxed) as i32),
+    )
 }
 
 /// A row's constants: node i's position, NEAR_ZERO, ¼ and the mask of |x|.

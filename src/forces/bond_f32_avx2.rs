@@ -8,7 +8,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond_avx2::{positions_four, row_loads, spill};
+use super::bond_avx2::{positions_four, row_loads, spill, tail_four};
 use super::bond_f32::{one32, Table32, NEAR_ZERO_F32};
 use super::bond_kernel::{add_lane, finish_node, Flags, Lanes};
 use crate::geometry::Vec3;
@@ -171,12 +171,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
         // leaves a lane's bits: a lane starts at +0 and a sum is −0 only
         // when both terms are).
         let valid = n - k;
-        let (mut js, mut qs) = ([0i32; 4], [0i32; 4]);
-        for l in 0..4 {
-            let e = k + l.min(valid - 1);
-            // SAFETY: e < n, an entry of this row.
-            unsafe { (js[l], qs[l]) = (*partner_ptr.add(e), *param_ptr.add(e)) };
-        }
+        let (js, qs) = tail_four(fam, start + k, valid);
         // SAFETY: js and qs are four entries of this row.
         if !unsafe { block4(ctx, pos, &c, (js.as_ptr(), qs.as_ptr()), valid, &mut acc) } {
             acc = plain(ctx, k..n, pos, acc);
