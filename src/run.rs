@@ -528,7 +528,7 @@ fn drive(
         stop,
         frames: FramePlan::of(scene, sim, stop),
     };
-    if let (Some(_), Some(w)) = (fixed_dt_above_pairs(sim), pair_limit_warning(sim)) {
+    if let Some(w) = pair_limit_warning(sim).filter(|_| fixed_dt_above_pairs(sim)) {
         // Printed quiet or not: the run is likely to be wrong.
         eprintln!("warning: {w}");
     }
@@ -760,20 +760,26 @@ impl Progress {
     }
 }
 
-/// The pairs' stable step (ns) when the run's step is fixed (not
-/// adaptive) and above it at step 0, else `None`.
-fn fixed_dt_above_pairs(sim: &Simulation) -> Option<f64> {
+/// Whether the run's step is fixed (not adaptive) and above the pairs'
+/// stable step at step 0.
+fn fixed_dt_above_pairs(sim: &Simulation) -> bool {
+    !sim.adaptive && pair_limit(sim).is_some()
+}
+
+/// The stable step with the pair terms (`sim.stable_dt_pairs`, ns) when
+/// the step-0 time step is above it, else `None` (also without pair
+/// terms).
+fn pair_limit(sim: &Simulation) -> Option<f64> {
     let limit = sim.stable_dt_pairs?;
-    (!sim.adaptive && sim.dt0 > limit).then_some(limit)
+    (sim.dt0 > limit).then_some(limit)
 }
 
 /// The warning of a step-0 time step above the stable step with the pair
 /// terms (`sim.stable_dt_pairs`), or `None` when it is below (or there are
-/// no pair terms): what `perinet run` (for a fixed step) and `perinet
-/// export-lammps` (whose decks run one fixed step) print.
+/// no pair terms): what `perinet run` (for a fixed step) and
+/// `perinet export-lammps` (whose decks run one fixed step) print.
 pub fn pair_limit_warning(sim: &Simulation) -> Option<String> {
-    let limit = sim.stable_dt_pairs?;
-    (sim.dt0 > limit).then(|| {
+    pair_limit(sim).map(|limit| {
         format!(
             "the fixed time step {:.4e} ns is {:.2} times the stable step with the pair terms at step 0, {:.4e} ns (the bonds alone allow {:.4e} ns): the run is likely to lose energy; use the adaptive step (run.adaptive_dt = true without run.dt_ns) or run.dt_ns below {:.4e}",
             sim.dt0,
@@ -836,7 +842,7 @@ fn summarize(
         dt_limit: sim.dt_limit,
         stable_dt: sim.stable_dt,
         stable_dt_pairs: sim.stable_dt_pairs,
-        dt_above_pair_limit: fixed_dt_above_pairs(sim).is_some(),
+        dt_above_pair_limit: fixed_dt_above_pairs(sim),
         time_ns: sim.time(),
         wall_seconds: wall,
         node_steps_per_second: done * sim.model().len() as f64 / wall.max(1e-12),

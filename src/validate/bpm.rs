@@ -305,9 +305,7 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
     let tol = case_tolerance(&text);
     let pout = out.join(name).join("perinet");
     let summary = run_case(&scene, &pout)?;
-    let bonds = crate::sim::Simulation::from_scene(&scene)?
-        .model()
-        .bond_count();
+    let bonds = summary.bonds;
     let committed = root
         .join("validation/reference")
         .join(name)
