@@ -28,9 +28,13 @@ pub struct CaseResult {
     pub axes: SeriesAxes,
 }
 
-/// The axes of a case's plot: labels with units, and which are in decades.
+/// The axes of a case's plot: labels with units, and which are in decades;
+/// and the legend of its series.
 #[derive(Clone, Debug, Default)]
 pub struct SeriesAxes {
+    /// What the series compares, for the legend (empty: by the case's
+    /// kind, "perinet vs LAMMPS" or "perinet").
+    pub label: String,
     /// Horizontal label.
     pub x: String,
     /// Vertical label.

@@ -528,7 +528,9 @@ fn plot(path: &Path, c: &CaseResult) -> Result<()> {
     use crate::viz::chart::{Chart, Mark, Series};
     let mut ch = Chart::new(&c.name, &c.axes.x, &c.axes.y).with(
         Series::line(
-            if c.kind == "lammps" {
+            if !c.axes.label.is_empty() {
+                &c.axes.label
+            } else if c.kind == "lammps" {
                 "perinet vs LAMMPS"
             } else {
                 "perinet"

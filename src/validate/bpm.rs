@@ -195,7 +195,10 @@ fn comparison_cases(name: &str, what: &str, c: &BpmComparison, tol: f64) -> Vec<
         tolerance: tol,
         passed: c.value() <= tol,
         series: c.worst.iter().map(|&(s, v)| (s as f64, v)).collect(),
-        axes: SeriesAxes::lammps(),
+        axes: SeriesAxes {
+            label: what.to_string(),
+            ..SeriesAxes::lammps()
+        },
     };
     if !c.errors.is_empty() {
         first
