@@ -185,6 +185,8 @@ pub struct VdwForce {
     class_table: Option<ClassTable>,
     /// The [`LjCoef`] of every class pair, in the order of `class_table`.
     class_coef: Vec<LjCoef>,
+    /// Per class, the largest r_c² (nm²) of its class pairs.
+    class_rc2_max: Vec<f64>,
     /// The smallest σ of any class pair, nm.
     sigma_min: f64,
     /// The listed pairs that can come within their cutoff before the next
@@ -315,6 +317,7 @@ impl VdwForce {
             class: Vec::new(),
             class_table: None,
             class_coef: Vec::new(),
+            class_rc2_max: Vec::new(),
             sigma_min: f64::INFINITY,
             view: PairView::default(),
             switched: Vec::new(),
@@ -326,6 +329,12 @@ impl VdwForce {
             v.class_coef = t
                 .iter()
                 .map(|&(eps, sigma, rc)| LjCoef::new(eps, sigma, rc, v.cap_factor * sigma, v.shift))
+                .collect();
+            let nc = classes.len().max(1);
+            v.class_rc2_max = v
+                .class_coef
+                .chunks(nc)
+                .map(|row| row.iter().map(|p| p.rc2).fold(f64::NEG_INFINITY, f64::max))
                 .collect();
         }
         (v.list.cutoff, v.sigma_min) = v.reach(model);
@@ -548,10 +557,21 @@ impl ForceTerm for VdwForce {
             let mut acc = Vec3::zeros();
             let mut w = 0.0;
             let coef_row = this.coef_row(i);
+            // The largest r_c² of node i's class pairs: a pair beyond it is
+            // skipped before its partner's class is read (the most of a
+            // view's pairs are beyond the cutoff, inside the skin).
+            let rc2_max = match coef_row {
+                Some(_) => this.class_rc2_max[this.class[i] as usize],
+                None => f64::INFINITY,
+            };
             let pi = pos[i];
             for e in view_ref.row(i) {
                 let j = e.j as usize;
                 let d = pos[j] - pi;
+                let r2 = d.norm_squared();
+                if r2 >= rc2_max {
+                    continue;
+                }
                 let fallback;
                 let p = match coef_row {
                     Some(row) => &row[this.class[j] as usize],
@@ -560,7 +580,6 @@ impl ForceTerm for VdwForce {
                         &fallback
                     }
                 };
-                let r2 = d.norm_squared();
                 if r2 >= p.rc2 {
                     continue;
                 }
