@@ -430,6 +430,11 @@ pub struct VerletList {
     /// Whether builds may be partial (default true); false re-anchors
     /// every node at every build, as a list without anchors per node.
     pub partial: bool,
+    /// After a partial build: the rows whose partners changed, increasing
+    /// (empty after a full build).
+    changed: Vec<u32>,
+    /// After a partial build: the id of the list it changed (0 otherwise).
+    prev_id: u64,
     /// Identifies this build of the list (unique in the process, new at
     /// every build and restore): a pair term keeps views derived from the
     /// list and refreshes them when the id changes.
@@ -455,6 +460,8 @@ impl VerletList {
             builds: 0,
             partial_builds: 0,
             partial: true,
+            changed: Vec::new(),
+            prev_id: 0,
             id: 0,
         }
     }
@@ -505,6 +512,13 @@ impl VerletList {
         self.id
     }
 
+    /// When the current build was partial: the id of the build it changed
+    /// and the rows whose partners it changed (increasing); every other
+    /// row is that build's.
+    pub fn changed_since(&self) -> Option<(u64, &[u32])> {
+        (self.prev_id != 0).then_some((self.prev_id, self.changed.as_slice()))
+    }
+
     /// Rebuilds the list as it was built at positions `at`, with the build
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
@@ -516,6 +530,8 @@ impl VerletList {
         };
         self.built_at = at;
         self.builds = builds;
+        self.changed.clear();
+        self.prev_id = 0;
         self.id = next_list_id();
     }
 
@@ -553,6 +569,8 @@ impl VerletList {
         self.list = within(pos, self.cutoff + self.skin, |_, _| true);
         self.built_at = pos.to_vec();
         self.builds += 1;
+        self.changed.clear();
+        self.prev_id = 0;
         self.id = next_list_id();
     }
 
@@ -602,7 +620,9 @@ impl VerletList {
         offsets.push(0);
         let mut partner = Vec::with_capacity(old.partner.len() + gained.len());
         let (mut next_mover, mut g) = (0, 0);
+        let mut changed = Vec::new();
         for i in 0..n {
+            let start = partner.len();
             if moved[i] {
                 partner.extend_from_slice(&rows[next_mover]);
                 next_mover += 1;
@@ -628,11 +648,16 @@ impl VerletList {
                 }
                 partner.extend(kept);
             }
+            if partner[start..] != *old.row(i) {
+                changed.push(i as u32);
+            }
             offsets.push(partner.len());
         }
         self.list = Csr { offsets, partner };
         self.builds += 1;
         self.partial_builds += 1;
+        self.changed = changed;
+        self.prev_id = self.id;
         self.id = next_list_id();
     }
 }

@@ -161,7 +161,8 @@ pub struct Simulation {
     /// Whether the time step follows the pairs (`run.adaptive_dt`).
     pub adaptive: bool,
     /// Whether the pair list may be built partially
-    /// ([`VerletList::partial`]): by default when the step is fixed. The
+    /// ([`VerletList::partial`]): `run.partial_lists`, by default when the
+    /// step is fixed. The
     /// forces are the same bits either way; the adaptive step's pair
     /// stiffness reads every listed pair, so it keeps full builds.
     pub partial_lists: bool,
@@ -473,7 +474,7 @@ impl Simulation {
                 StepLimit::Bonds
             },
             adaptive,
-            partial_lists: !adaptive,
+            partial_lists: run.partial_lists.unwrap_or(!adaptive),
             safety: run.safety_factor,
             bond_k,
             length_scale,

@@ -163,9 +163,18 @@ impl ForceTerm for ContactForce {
         let x0 = &model.nodes.position;
         let vol = &model.nodes.volume;
         let this = self;
+        // Every d_ij is at most the term's cutoff: a pair surely beyond
+        // cutoff + skin (a 1e-9 margin over the rounding) is skipped
+        // without its root, with the 0 the test below gives it.
+        let far2 = (this.list.cutoff + skin).powi(2) * (1.0 + 1e-9);
         add_over_pairs(pairs, pos, k, |i, j| {
+            let d = pos[j] - pos[i];
+            let r2 = d.norm_squared();
+            if r2 >= far2 {
+                return 0.0;
+            }
             let d_ij = this.distance(x0, i, j);
-            if (pos[j] - pos[i]).norm() >= d_ij + skin {
+            if r2.sqrt() >= d_ij + skin {
                 return 0.0;
             }
             let (cij, dlt) = this.pair_coefs(i, j);

@@ -504,12 +504,20 @@ impl ForceTerm for VdwForce {
         let exclude_same = self.same_body == SameBody::Exclude;
         let this = self;
         let vol = &model.nodes.volume;
+        // Every r_c is at most the term's cutoff: a pair surely beyond
+        // cutoff + skin (a 1e-9 margin over the rounding) is skipped
+        // before its parameters and root, with the 0 the tests below give.
+        let far2 = (this.list.cutoff + skin).powi(2) * (1.0 + 1e-9);
         add_over_pairs(pairs, pos, k, |i, j| {
             if exclude_same && body[i] == body[j] {
                 return 0.0;
             }
+            let r2 = (pos[j] - pos[i]).norm_squared();
+            if r2 >= far2 {
+                return 0.0;
+            }
             let (eps, sigma, rc) = this.pair_params(i, j, model);
-            let r_near = (pos[j] - pos[i]).norm() - skin;
+            let r_near = r2.sqrt() - skin;
             if r_near >= rc {
                 return 0.0;
             }
