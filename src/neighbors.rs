@@ -396,21 +396,10 @@ impl ListSpec {
     }
 }
 
-/// A Verlet list with a position per node it was built at (the node's
-/// anchor): the pairs whose anchors are within `cutoff + skin`. No pair
-/// within `cutoff` can be missing while every node is within half the skin
-/// of its anchor (|x_i − x_j| ≤ |a_i − a_j| + |x_i − a_i| + |x_j − a_j|).
-/// A node that moves further is re-anchored where it is, and only the
-/// pairs it takes part in are searched again (a partial build); when more
-/// than a quarter of the nodes move, every node is re-anchored and the
-/// whole list is searched. Either way the list is exactly
-/// [`within`]`(anchors, cutoff + skin)`, so a few fast fragments no longer
-/// cost a full search of the network at every rebuild. With
-/// [`VerletList::partial`] false every build is full (the simulation's
-/// choice under an adaptive time step, whose pair stiffness reads every
-/// listed pair: [`crate::sim::Simulation`]). Rows are sorted;
-/// the builds are parallel and give the same list on any number of
-/// threads.
+/// A Verlet list: the pairs within `cutoff + skin` at the last build,
+/// rebuilt when some node has moved more than half the skin since then
+/// (so no pair within `cutoff` can be missing). Rows are sorted; the build
+/// is parallel and gives the same list on any number of threads.
 #[derive(Clone, Debug)]
 pub struct VerletList {
     /// Interaction cutoff, nm.
@@ -419,22 +408,9 @@ pub struct VerletList {
     pub skin: f64,
     /// The pairs (both directions).
     pub list: Csr,
-    /// Each node's anchor (nm): where it was when its pairs were last
-    /// searched.
     built_at: Vec<Vec3>,
-    /// Number of builds so far, full and partial.
+    /// Number of builds so far.
     pub builds: u64,
-    /// How many of them were partial (not persisted: a resumed run counts
-    /// from zero).
-    pub partial_builds: u64,
-    /// Whether builds may be partial (default true); false re-anchors
-    /// every node at every build, as a list without anchors per node.
-    pub partial: bool,
-    /// After a partial build: the rows whose partners changed, increasing
-    /// (empty after a full build).
-    changed: Vec<u32>,
-    /// After a partial build: the id of the list it changed (0 otherwise).
-    prev_id: u64,
     /// Identifies this build of the list (unique in the process, new at
     /// every build and restore): a pair term keeps views derived from the
     /// list and refreshes them when the id changes.
@@ -458,10 +434,6 @@ impl VerletList {
             list: Csr::default(),
             built_at: Vec::new(),
             builds: 0,
-            partial_builds: 0,
-            partial: true,
-            changed: Vec::new(),
-            prev_id: 0,
             id: 0,
         }
     }
@@ -471,7 +443,7 @@ impl VerletList {
         VerletList::new(spec.cutoff, spec.skin)
     }
 
-    /// Whether some node moved more than skin/2 from its anchor.
+    /// Whether some node moved more than skin/2 since the last build.
     pub fn needs_rebuild(&self, pos: &[Vec3]) -> bool {
         if self.built_at.len() != pos.len() {
             return true;
@@ -482,26 +454,7 @@ impl VerletList {
             .any(|(p, q)| (p - q).norm_squared() > lim)
     }
 
-    /// The nodes more than `frac` × skin from their anchors, in
-    /// increasing order (fixed blocks: the same on any number of threads).
-    fn movers(&self, pos: &[Vec3], frac: f64) -> Vec<u32> {
-        const BLOCK: usize = 4096;
-        let lim = (frac * self.skin).powi(2);
-        let (at, n) = (&self.built_at, pos.len());
-        let blocks: Vec<Vec<u32>> = (0..n.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| {
-                (b * BLOCK..((b + 1) * BLOCK).min(n))
-                    .filter(|&i| (pos[i] - at[i]).norm_squared() > lim)
-                    .map(|i| i as u32)
-                    .collect()
-            })
-            .collect();
-        blocks.concat()
-    }
-
-    /// The nodes' anchors, nm (empty before the first build): the
-    /// positions the list is [`within`] of.
+    /// The positions of the last build (empty before the first).
     pub fn built_at(&self) -> &[Vec3] {
         &self.built_at
     }
@@ -510,13 +463,6 @@ impl VerletList {
     /// restore (0 before the first).
     pub fn id(&self) -> u64 {
         self.id
-    }
-
-    /// When the current build was partial: the id of the build it changed
-    /// and the rows whose partners it changed (increasing); every other
-    /// row is that build's.
-    pub fn changed_since(&self) -> Option<(u64, &[u32])> {
-        (self.prev_id != 0).then_some((self.prev_id, self.changed.as_slice()))
     }
 
     /// Rebuilds the list as it was built at positions `at`, with the build
@@ -530,134 +476,16 @@ impl VerletList {
         };
         self.built_at = at;
         self.builds = builds;
-        self.changed.clear();
-        self.prev_id = 0;
         self.id = next_list_id();
     }
 
-    /// Rebuilds if needed: re-anchors the nodes more than skin/2 from
-    /// their anchors and searches their pairs again (every node's, when
-    /// they are more than a quarter of the nodes or the node count
-    /// changed).
+    /// Rebuilds if needed.
     pub fn update(&mut self, pos: &[Vec3]) {
-        if self.built_at.len() != pos.len() {
-            self.build_full(pos);
-            return;
+        if self.needs_rebuild(pos) {
+            self.list = within(pos, self.cutoff + self.skin, |_, _| true);
+            self.built_at = pos.to_vec();
+            self.builds += 1;
+            self.id = next_list_id();
         }
-        if !self.needs_rebuild(pos) {
-            return;
-        }
-        if !self.partial {
-            self.build_full(pos);
-            return;
-        }
-        // Re-anchored: the nodes past a quarter of the skin, not only
-        // those past half of it, so that nodes drifting together are
-        // re-anchored together rather than one build each.
-        let movers = self.movers(pos, 0.25);
-        if movers.len() > pos.len() / 4 {
-            self.build_full(pos);
-        } else {
-            self.build_partial(pos, &movers);
-        }
-    }
-
-    /// Every node anchored at `pos`, the whole list searched.
-    fn build_full(&mut self, pos: &[Vec3]) {
-        // The old list is dropped first: the two are never held at once.
-        self.list = Csr::default();
-        self.list = within(pos, self.cutoff + self.skin, |_, _| true);
-        self.built_at = pos.to_vec();
-        self.builds += 1;
-        self.changed.clear();
-        self.prev_id = 0;
-        self.id = next_list_id();
-    }
-
-    /// `movers` (increasing) re-anchored at `pos`: their rows searched
-    /// anew in a grid of the anchors, and every other row keeps its
-    /// partners that did not move and gains the movers that now list it.
-    /// The result is [`within`] of the new anchors: a pair of two other
-    /// nodes keeps its anchors and so its place, and a pair with a mover
-    /// is listed in both rows exactly when the mover's search finds it
-    /// (|a_i − a_j|² has the same bits both ways).
-    fn build_partial(&mut self, pos: &[Vec3], movers: &[u32]) {
-        let cut = self.cutoff + self.skin;
-        let c2 = cut * cut;
-        let n = pos.len();
-        for &m in movers {
-            self.built_at[m as usize] = pos[m as usize];
-        }
-        let at = &self.built_at;
-        let grid = CellGrid::new(at, cut);
-        let rows: Vec<Vec<u32>> = movers
-            .par_iter()
-            .map(|&m| {
-                let mut r = Vec::new();
-                grid.for_each_within(m as usize, at[m as usize], c2, |j| r.push(j));
-                insertion_sort(&mut r);
-                r
-            })
-            .collect();
-        drop(grid);
-        let mut moved = vec![false; n];
-        for &m in movers {
-            moved[m as usize] = true;
-        }
-        // (row, mover) for every non-mover row that lists a mover.
-        let mut gained: Vec<(u32, u32)> = movers
-            .iter()
-            .zip(&rows)
-            .flat_map(|(&m, r)| {
-                r.iter()
-                    .filter(|&&i| !moved[i as usize])
-                    .map(move |&i| (i, m))
-            })
-            .collect();
-        gained.sort_unstable();
-        let old = std::mem::take(&mut self.list);
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0);
-        let mut partner = Vec::with_capacity(old.partner.len() + gained.len());
-        let (mut next_mover, mut g) = (0, 0);
-        let mut changed = Vec::new();
-        for i in 0..n {
-            let start = partner.len();
-            if moved[i] {
-                partner.extend_from_slice(&rows[next_mover]);
-                next_mover += 1;
-            } else {
-                // Merge the kept partners and the gained movers (both
-                // increasing; disjoint, since the kept are not movers).
-                let mut kept = old
-                    .row(i)
-                    .iter()
-                    .filter(|&&j| !moved[j as usize])
-                    .peekable();
-                while g < gained.len() && gained[g].0 as usize == i {
-                    let m = gained[g].1;
-                    while let Some(&&j) = kept.peek() {
-                        if j > m {
-                            break;
-                        }
-                        partner.push(j);
-                        kept.next();
-                    }
-                    partner.push(m);
-                    g += 1;
-                }
-                partner.extend(kept);
-            }
-            if partner[start..] != *old.row(i) {
-                changed.push(i as u32);
-            }
-            offsets.push(partner.len());
-        }
-        self.list = Csr { offsets, partner };
-        self.builds += 1;
-        self.partial_builds += 1;
-        self.changed = changed;
-        self.prev_id = self.id;
-        self.id = next_list_id();
     }
 }

@@ -221,10 +221,6 @@ pub struct Summary {
     pub energy_violation_step: Option<u64>,
     /// Neighbor-list builds per force term (terms without lists: 0).
     pub neighbor_builds: Vec<(String, u64)>,
-    /// How many of the shared list's builds in this process were partial
-    /// (only the pairs of the nodes that moved searched again; a resumed
-    /// run counts from the resume).
-    pub partial_list_builds: u64,
     /// Rayon threads.
     pub threads: usize,
     /// perinet version.
@@ -864,7 +860,6 @@ fn summarize(
             .zip(sim.list_builds_per_term())
             .map(|(t, b)| (t.name().to_string(), b))
             .collect(),
-        partial_list_builds: sim.partial_list_builds(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
     }

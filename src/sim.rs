@@ -160,12 +160,6 @@ pub struct Simulation {
     pub dt_limit: StepLimit,
     /// Whether the time step follows the pairs (`run.adaptive_dt`).
     pub adaptive: bool,
-    /// Whether the pair list may be built partially
-    /// ([`VerletList::partial`]): `run.partial_lists`, by default when the
-    /// step is fixed. The
-    /// forces are the same bits either way; the adaptive step's pair
-    /// stiffness reads every listed pair, so it keeps full builds.
-    pub partial_lists: bool,
     safety: f64,
     bond_k: Vec<f64>,
     /// The pair terms' neighbour list.
@@ -321,9 +315,8 @@ impl PairLists {
     }
 
     /// Makes the list the one `terms` need (a fresh one if they changed)
-    /// and brings it up to date for `pos`, with partial builds when
-    /// `partial` ([`VerletList::partial`]).
-    fn update(&mut self, terms: &[Box<dyn ForceTerm>], pos: &[Vec3], partial: bool) {
+    /// and brings it up to date for `pos`.
+    fn update(&mut self, terms: &[Box<dyn ForceTerm>], pos: &[Vec3]) {
         let spec = PairLists::spec(terms);
         let have = self.list.as_ref().map(|l| ListSpec {
             cutoff: l.cutoff,
@@ -333,7 +326,6 @@ impl PairLists {
             *self = PairLists::for_terms(terms);
         }
         if let Some(l) = &mut self.list {
-            l.partial = partial;
             l.update(pos);
         }
     }
@@ -474,7 +466,6 @@ impl Simulation {
                 StepLimit::Bonds
             },
             adaptive,
-            partial_lists: run.partial_lists.unwrap_or(!adaptive),
             safety: run.safety_factor,
             bond_k,
             length_scale,
@@ -591,12 +582,6 @@ impl Simulation {
             .collect()
     }
 
-    /// How many builds of the neighbour list were partial
-    /// ([`VerletList::partial_builds`]).
-    pub fn partial_list_builds(&self) -> u64 {
-        self.pairs.list.as_ref().map_or(0, |l| l.partial_builds)
-    }
-
     /// The neighbour lists, in the order the checkpoint stores them.
     pub fn pair_lists(&self) -> &[VerletList] {
         self.pairs.list.as_slice()
@@ -694,14 +679,7 @@ impl Simulation {
     }
 
     fn evaluate_forces(&mut self, allow_breaking: bool, want_energy: bool) {
-        // Partial list builds give the same list pairs within reach, so
-        // the same forces, bit for bit; but the adaptive step's pair
-        // stiffness sums over every listed pair (ForceTerm::
-        // add_pair_stiffness), so a list of other composition would move
-        // it by a few 1e-5: an adaptive run keeps full builds and the bits
-        // of its committed reproductions (validation/paper/runs.json).
-        self.pairs
-            .update(&self.terms, &self.state.pos, self.partial_lists);
+        self.pairs.update(&self.terms, &self.state.pos);
         self.state
             .force
             .par_chunks_mut(CHUNK)

@@ -15,9 +15,7 @@
 //!   not rebuilt and still holds every pair within the cutoff; a
 //!   displacement above skin/2 rebuilds it; over a random walk, a rebuild
 //!   happens exactly when some node has moved more than skin/2 from its
-//!   anchor, re-anchors exactly the nodes more than skin/4 from theirs
-//!   (all of them when that is over a quarter of the nodes), and leaves
-//!   the list equal to `within` of the anchors, partial builds included.
+//!   position at the last build.
 //!
 //! Regressions found by proptest are saved next to this file in
 //! `tests/neighbors_props.proptest-regressions`.
@@ -379,12 +377,7 @@ proptest! {
         prop_assert!(list.needs_rebuild(&pos2));
         list.update(&pos2);
         prop_assert_eq!(list.builds, 2, "a move over skin/2 must rebuild");
-        prop_assert_eq!(list.built_at()[k], pos2[k], "the mover is re-anchored");
-        prop_assert_eq!(&list.list, &within(list.built_at(), cutoff + skin, |_, _| true));
-        let now = brute_force_within(&pos2, cutoff, |_, _| true);
-        for (i, j) in pairs(&now) {
-            prop_assert!(list.list.row(i).binary_search(&(j as u32)).is_ok());
-        }
+        prop_assert_eq!(&list.list, &within(&pos2, cutoff + skin, |_, _| true));
     }
 
     /// A random walk: at every update the list is rebuilt exactly when some
@@ -393,31 +386,23 @@ proptest! {
     #[test]
     fn verlet_random_walk_rebuilds_exactly_when_needed(
         (pos0, cutoff, skin, dirs) in verlet_case(),
-        steps in prop::collection::vec(
-            (0.0f64..0.6, any::<prop::sample::Index>(), any::<bool>()),
-            1..12,
-        ),
+        steps in prop::collection::vec((0.0f64..0.6, any::<prop::sample::Index>()), 1..12),
     ) {
         let mut list = VerletList::new(cutoff, skin);
         list.update(&pos0);
-        // The anchors as the rule says they are: every node's position at
-        // its last re-anchoring.
         let mut built = pos0.clone();
         let mut pos = pos0.clone();
         let mut builds = 1;
-        let mut partial = 0;
-        for (s, (amp, who, few)) in steps.into_iter().enumerate() {
+        for (s, (amp, who)) in steps.into_iter().enumerate() {
             if pos.is_empty() {
                 break;
             }
-            // Move a varying subset: every node whose index is ≡ s mod 3
-            // (mod 11 for a few fast fragments: partial builds), plus one
-            // chosen node, by amp·skin along its direction (rotated per
-            // step).
+            // Move a varying subset: every node whose index is ≡ s mod 3,
+            // plus one chosen node, by amp·skin along its direction
+            // (rotated per step).
             let k = who.index(pos.len());
-            let every = if few { 11 } else { 3 };
             for (i, p) in pos.iter_mut().enumerate() {
-                if i % every == s % every || i == k {
+                if i % 3 == s % 3 || i == k {
                     let u = dirs[(i + s) % dirs.len()];
                     *p += u * (amp * skin.max(1e-6));
                 }
@@ -427,27 +412,9 @@ proptest! {
             list.update(&pos);
             if expect {
                 builds += 1;
-                let quarter = (0.25 * skin).powi(2);
-                let movers: Vec<usize> = (0..pos.len())
-                    .filter(|&i| (pos[i] - built[i]).norm_squared() > quarter)
-                    .collect();
-                if movers.len() > pos.len() / 4 {
-                    built = pos.clone();
-                } else {
-                    partial += 1;
-                    for i in movers {
-                        built[i] = pos[i];
-                    }
-                }
+                built = pos.clone();
             }
             prop_assert_eq!(list.builds, builds, "step {}: rebuild expected: {}", s, expect);
-            prop_assert_eq!(list.partial_builds, partial, "step {}: partial builds", s);
-            prop_assert_eq!(list.built_at(), &built[..], "step {}: anchors", s);
-            prop_assert_eq!(
-                &list.list,
-                &within(&built, cutoff + skin, |_, _| true),
-                "step {}: the list is within() of the anchors", s
-            );
             let now = brute_force_within(&pos, cutoff, |_, _| true);
             for (i, j) in pairs(&now) {
                 prop_assert!(
@@ -509,46 +476,6 @@ fn verlet_list_with_zero_skin_rebuilds_on_any_move_only() {
     l.update(&three);
     assert_eq!(l.builds, 3);
     assert_eq!(l.list.rows(), 3);
-}
-
-#[test]
-fn a_fast_fragment_rebuilds_only_its_own_pairs() {
-    // A 10 × 10 × 3 lattice at 1 nm and one node flying through it: every
-    // rebuild is partial, re-anchors that node alone, and leaves the list
-    // within() of the anchors (the lattice where it started, the flyer
-    // where it is).
-    let mut pos: Vec<Vec3> = (0..300)
-        .map(|k| Vec3::new((k % 10) as f64, ((k / 10) % 10) as f64, (k / 100) as f64))
-        .collect();
-    let start = pos.clone();
-    let mut l = VerletList::new(1.2, 0.4);
-    l.update(&pos);
-    for s in 1..=40 {
-        pos[123] = start[123] + Vec3::new(0.13, 0.07, 0.0) * s as f64;
-        // The lattice breathes by less than a quarter of the skin.
-        for (i, p) in pos.iter_mut().enumerate() {
-            if i != 123 {
-                *p = start[i] * (1.0 + 0.001 * (s % 3) as f64);
-            }
-        }
-        l.update(&pos);
-        assert_eq!(l.list, within(l.built_at(), 1.6, |_, _| true), "step {s}");
-        for (i, j) in pairs(&brute_force_within(&pos, 1.2, |_, _| true)) {
-            assert!(
-                l.list.row(i).binary_search(&(j as u32)).is_ok(),
-                "step {s}: ({i}, {j})"
-            );
-        }
-    }
-    // 0.148 nm a step, re-anchored every time it is past 0.2 nm: every
-    // second step.
-    assert_eq!(l.builds, 21);
-    assert_eq!(l.partial_builds, 20);
-    assert_eq!(
-        l.built_at()[299],
-        start[299],
-        "the lattice keeps its anchors"
-    );
 }
 
 #[test]

@@ -2,8 +2,7 @@
 //! `summary.json` `stable_dt_pairs` and `dt_above_pair_limit`): the bound
 //! the adaptive step starts from, and the warning flag of a fixed step
 //! above it (a run at the bonds' step of Test 1 with van der Waals loses
-//! its energy). Also: partial list builds under a fixed step keep the
-//! bits of full builds.
+//! its energy).
 
 mod common;
 
@@ -124,44 +123,4 @@ fn run_and_export_warn_of_a_fixed_step_above_the_pair_bound() {
         &["run.dt_ns=3e-4"],
     );
     assert!(!err.contains(warned), "{err}");
-}
-
-/// A fixed step with partial list builds (the default there) gives the
-/// bits of full builds: the same positions, velocities and broken bonds
-/// after a run through fracture in which the list was rebuilt partially.
-#[test]
-fn partial_list_builds_give_the_bits_of_full_builds() {
-    let sc = membrane(&["run.adaptive_dt=false", "run.dt_ns=3e-4"]);
-    let run = |partial: bool| {
-        let mut sim = Simulation::from_scene(&sc).unwrap();
-        assert!(
-            sim.partial_lists,
-            "a fixed step builds partially by default"
-        );
-        sim.partial_lists = partial;
-        for _ in 0..1500 {
-            sim.step(false).unwrap();
-        }
-        sim
-    };
-    let (a, b) = (run(true), run(false));
-    assert!(a.partial_list_builds() > 0, "no partial build to compare");
-    assert_eq!(b.partial_list_builds(), 0);
-    assert!(a.model().broken_count() > 0, "the run must reach fracture");
-    assert_eq!(a.model().broken_count(), b.model().broken_count());
-    let bits = |s: &Simulation| -> Vec<u64> {
-        let st = s.state();
-        st.pos
-            .iter()
-            .chain(&st.vel)
-            .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
-            .collect()
-    };
-    assert_eq!(bits(&a), bits(&b));
-    // An adaptive run keeps full builds.
-    assert!(
-        !Simulation::from_scene(&membrane(&[]))
-            .unwrap()
-            .partial_lists
-    );
 }

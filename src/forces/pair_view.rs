@@ -78,20 +78,8 @@ impl PairView {
         // or, after TARGET_EVALS evaluations, when the measured speeds ask
         // for less than half its skin (fewer pairs to scan).
         let shrink = f64::from(self.evals) >= TARGET_EVALS && next < 0.5 * self.skin;
-        let holds = self.id != 0 && moved <= 0.5 * self.skin && !shrink;
-        if holds && self.id == list.id() {
+        if self.id != 0 && self.id == list.id() && moved <= 0.5 * self.skin && !shrink {
             return;
-        }
-        // The list was built partially from the one the view was made
-        // from: only its changed rows are filtered again, at the positions
-        // the view was made at (a view made there from the new list has
-        // these rows; the others are the same list rows, so the same).
-        if let Some((from, changed)) = list.changed_since() {
-            if holds && from == self.id {
-                self.remake_rows(list, model, changed, &keep);
-                self.id = list.id();
-                return;
-            }
         }
         self.skin = next;
         self.evals = 0;
@@ -199,42 +187,6 @@ impl PairView {
         }
         // A list of other positions (never built): no pairs.
         self.offsets.resize(pos.len().max(csr.rows()) + 1, end);
-    }
-
-    /// Makes the rows `changed` (increasing) anew from `list` at the
-    /// positions the view was made at, and keeps every other row.
-    fn remake_rows(
-        &mut self,
-        list: &VerletList,
-        model: &Model,
-        changed: &[u32],
-        keep: &(impl Fn(usize, usize, f64, f64) -> bool + Sync),
-    ) {
-        let csr = &list.list;
-        let fits = model.bonds.iter().map(|f| f.entries()).sum::<usize>() < LOOK_UP as usize;
-        let (at, skin, fam_base) = (&self.at, self.skin, &self.fam_base);
-        let n = self.offsets.len() - 1;
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0);
-        let mut entries = Vec::with_capacity(self.entries.len() + 16 * changed.len());
-        let mut next = changed.iter().peekable();
-        for i in 0..n {
-            if next.peek().is_some_and(|&&c| c as usize == i) {
-                next.next();
-                let kept =
-                    |j: u32| keep(i, j as usize, (at[j as usize] - at[i]).norm_squared(), skin);
-                if i < csr.rows() {
-                    row_pairs(model, i, csr.row(i), fam_base, fits, kept, |j, bond| {
-                        entries.push(Listed { j, bond });
-                    });
-                }
-            } else {
-                entries.extend_from_slice(self.row(i));
-            }
-            offsets.push(entries.len());
-        }
-        self.offsets = offsets;
-        self.entries = entries;
     }
 
     /// The kept pairs of node i.

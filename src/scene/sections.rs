@@ -171,15 +171,6 @@ pub struct RunSpec {
     /// `false`: the bonds' step for the whole run.
     #[serde(default = "yes")]
     pub adaptive_dt: bool,
-    /// Partial builds of the pair list (only the pairs of the nodes that
-    /// moved searched again, [`crate::neighbors::VerletList`]). Unset: on
-    /// with a fixed step, where they give the bits of full builds; off
-    /// with the adaptive step, whose pair stiffness sums over every listed
-    /// pair, so that partial builds move the step (by about 1e-5 of it)
-    /// and with it the trajectory's bits. `true` takes that for the
-    /// speed; `false` keeps full builds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub partial_lists: Option<bool>,
     /// Arithmetic of the bond forces: `f64` (the default) or `f32`
     /// (reduced precision, opt-in: lengths, stretches and force factors
     /// in single precision, sums in double; see [`Precision::F32`]). Not
@@ -241,7 +232,6 @@ impl Default for RunSpec {
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
             adaptive_dt: true,
-            partial_lists: None,
             precision: Precision::F64,
         }
     }
