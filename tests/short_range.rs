@@ -1,7 +1,8 @@
 //! Short-range forces: contact (src/forces/contact.rs, both forms) and van
 //! der Waals (src/forces/vdw.rs), against values derived by hand, and in
 //! runs (fibers fired at each other, coincident fibers, attraction within
-//! the cutoff), plus on/off bit-identity and scene validation.
+//! the cutoff), plus on/off bit-identity and scene validation, and the pair
+//! stiffness the adaptive step reads, against its formulas.
 //!
 //! Conventions (from the sources): force densities f_i (per unit volume);
 //! the force on node i is V_i f_i. Contact: for a pair closer than d_ij,
@@ -1733,4 +1734,81 @@ fn off_tables_are_still_validated_and_valid_tables_accepted() {
     ] {
         Scene::from_toml_str(&base_with(extra), "good", &[]).unwrap_or_else(|e| panic!("{extra}: {e}"));
     }
+}
+
+/// The pair stiffness the adaptive step reads (`add_pair_stiffness`) on the
+/// pair model, against its formulas at distances from below the cap to
+/// beyond cutoff + skin, for three skins: contact 15 c̄ V_j/δ̄ while
+/// r < d + skin; van der Waals U''(max(r − skin, r_cap)) clamped at 0, over
+/// V_i, while r − skin < r_c. Both passes skip a pair surely beyond cutoff
+/// + skin before its root; the skip must give the formula's 0 and nothing
+/// else.
+#[test]
+fn pair_stiffness_follows_its_formula_up_to_cutoff_plus_skin() {
+    use perinet::forces::vdw::lj_curvature;
+    use perinet::forces::ForceTerm;
+    use perinet::neighbors::VerletList;
+    let spec = VdwSpec {
+        hamaker_aj: 0.1,
+        cap_factor: 0.5,
+        ..VdwSpec::default()
+    };
+    let range = 1.0;
+    let model = model_of(pair(10.0).vdw(spec.clone()));
+    let vdw = VdwForce::new(&spec, &model);
+    let contact = ContactForce::new(&contact_spec(ContactForm::Fiber, range, None), &model);
+    let (eps, sigma, rc) = vdw.pair_params(0, 2, &model);
+    let r_cap = 0.5 * sigma;
+    let cutoff = vdw.pair_list().unwrap().cutoff.max(range);
+    let e = Vec3::new(0.48, 0.6, 0.64);
+    let mut nonzero = [0; 2];
+    // Skins from a fraction of σ to beyond the width of U'' > 0 (so that
+    // a skip that forgot the skin would drop pairs the formula counts).
+    for skin in [0.3, 1.0, 3.0] {
+        let top = rc + 2.0 * skin;
+        for step in 0..=400 {
+            let r = 0.2 + (top - 0.2) * f64::from(step) / 400.0;
+            let pos = pair_pos(r, &e);
+            let mut list = VerletList::new(cutoff, skin);
+            list.update(&pos);
+            let mut k = vec![0.0; 4];
+            vdw.add_pair_stiffness(&model, &pos, &list, &mut k);
+            let r_near = (pos[2] - pos[0]).norm() - skin;
+            let u2 = if r_near < rc {
+                lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0)
+            } else {
+                0.0
+            };
+            let ok = |got: f64, want: f64| (got - want).abs() <= 1e-12 * want.abs();
+            assert!(
+                ok(k[0], u2 / V_A),
+                "vdW on A at r = {r}, skin {skin}: {}",
+                k[0]
+            );
+            assert!(
+                ok(k[2], u2 / V_B),
+                "vdW on B at r = {r}, skin {skin}: {}",
+                k[2]
+            );
+            nonzero[0] += usize::from(u2 > 0.0);
+            let mut k = vec![0.0; 4];
+            contact.add_pair_stiffness(&model, &pos, &list, &mut k);
+            let inside = r < range + skin;
+            let (want_a, want_b) = if inside { (K_ON_A, K_ON_B) } else { (0.0, 0.0) };
+            assert!(
+                ok(k[0], want_a),
+                "contact on A at r = {r}, skin {skin}: {}",
+                k[0]
+            );
+            assert!(
+                ok(k[2], want_b),
+                "contact on B at r = {r}, skin {skin}: {}",
+                k[2]
+            );
+            nonzero[1] += usize::from(inside);
+        }
+    }
+    // Both formulas are non-zero over part of the sweep and zero beyond.
+    assert!(nonzero[0] > 50 && nonzero[0] < 1000, "{nonzero:?}");
+    assert!(nonzero[1] > 50 && nonzero[1] < 1000, "{nonzero:?}");
 }
