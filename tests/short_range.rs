@@ -1740,9 +1740,9 @@ fn off_tables_are_still_validated_and_valid_tables_accepted() {
 /// pair model, against its formulas at distances from below the cap to
 /// beyond cutoff + skin, for three skins: contact 15 c̄ V_j/δ̄ while
 /// r < d + skin; van der Waals U''(max(r − skin, r_cap)) clamped at 0, over
-/// V_i, while r − skin < r_c. Both passes skip a pair surely beyond cutoff
-/// + skin before its root; the skip must give the formula's 0 and nothing
-/// else.
+/// V_i, while r − skin < r_c. Both passes skip a pair surely beyond the
+/// cutoff plus the skin before its root; the skip must give the formula's
+/// 0 and nothing else.
 #[test]
 fn pair_stiffness_follows_its_formula_up_to_cutoff_plus_skin() {
     use perinet::forces::vdw::lj_curvature;
