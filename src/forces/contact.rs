@@ -164,13 +164,12 @@ impl ForceTerm for ContactForce {
         let vol = &model.nodes.volume;
         let this = self;
         // Every d_ij is at most the term's cutoff: a pair surely beyond
-        // cutoff + skin (a 1e-9 margin over the rounding) is skipped
-        // without its root, with the 0 the test below gives it.
-        let far2 = (this.list.cutoff + skin).powi(2) * (1.0 + 1e-9);
+        // cutoff + skin is skipped without its root, with the 0 the test
+        // below gives it.
+        let far = this.list.cutoff + skin;
         add_over_pairs(pairs, pos, k, |i, j| {
-            let d = pos[j] - pos[i];
-            let r2 = d.norm_squared();
-            if r2 >= far2 {
+            let r2 = (pos[j] - pos[i]).norm_squared();
+            if surely_beyond(r2, far) {
                 return 0.0;
             }
             let d_ij = this.distance(x0, i, j);

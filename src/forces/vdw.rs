@@ -33,7 +33,7 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
-use super::pair_view::{can_reach, PairView};
+use super::pair_view::{can_reach, surely_beyond, PairView};
 use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
 use crate::choices::SameBody;
 use crate::geometry::Vec3;
@@ -505,15 +505,15 @@ impl ForceTerm for VdwForce {
         let this = self;
         let vol = &model.nodes.volume;
         // Every r_c is at most the term's cutoff: a pair surely beyond
-        // cutoff + skin (a 1e-9 margin over the rounding) is skipped
-        // before its parameters and root, with the 0 the tests below give.
-        let far2 = (this.list.cutoff + skin).powi(2) * (1.0 + 1e-9);
+        // cutoff + skin is skipped before its parameters and root, with
+        // the 0 the tests below give.
+        let far = this.list.cutoff + skin;
         add_over_pairs(pairs, pos, k, |i, j| {
             if exclude_same && body[i] == body[j] {
                 return 0.0;
             }
             let r2 = (pos[j] - pos[i]).norm_squared();
-            if r2 >= far2 {
+            if surely_beyond(r2, far) {
                 return 0.0;
             }
             let (eps, sigma, rc) = this.pair_params(i, j, model);
