@@ -252,9 +252,14 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
                 insertion_sort(&mut partners[start..]);
                 lens.push((partners.len() - start) as u32);
             }
+            // The block at its length: the blocks and the CSR they are
+            // copied into coexist for a moment (memory at a rebuild).
+            partners.shrink_to_fit();
             (lens, partners)
         })
         .collect();
+    // The grid (36 B a point) is not needed for the copy.
+    drop(grid);
     let total: usize = blocks.iter().map(|b| b.1.len()).sum();
     let mut offsets = Vec::with_capacity(n + 1);
     offsets.push(0);
@@ -409,6 +414,13 @@ pub struct VerletList {
     /// The pairs (both directions).
     pub list: Csr,
     built_at: Vec<Vec3>,
+    /// The build before this one ([`VerletList::id`]; 0: none) and the
+    /// largest squared distance (nm²) a node had moved from its positions
+    /// when this build replaced it ([`max_move2`]): a view made at that
+    /// build, which keeps no positions of its own, measures its nodes'
+    /// speed from it.
+    prev_id: u64,
+    prev_move2: f64,
     /// Number of builds so far.
     pub builds: u64,
     /// Identifies this build of the list (unique in the process, new at
@@ -433,6 +445,8 @@ impl VerletList {
             skin,
             list: Csr::default(),
             built_at: Vec::new(),
+            prev_id: 0,
+            prev_move2: f64::INFINITY,
             builds: 0,
             id: 0,
         }
@@ -465,10 +479,29 @@ impl VerletList {
         self.id
     }
 
+    /// For the build `id`, if it is this one or the one before: its
+    /// positions, or (the one before, whose positions are gone) the
+    /// largest squared distance a node had moved from them when this build
+    /// replaced it ([`max_move2`] of the positions of this build against
+    /// them).
+    pub fn positions_of(&self, id: u64) -> Option<BuildPositions<'_>> {
+        if id == 0 {
+            None
+        } else if id == self.id {
+            Some(BuildPositions::Current(&self.built_at))
+        } else if id == self.prev_id {
+            Some(BuildPositions::Replaced(self.prev_move2))
+        } else {
+            None
+        }
+    }
+
     /// Rebuilds the list as it was built at positions `at`, with the build
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
     pub fn restore(&mut self, at: Vec<Vec3>, builds: u64) {
+        self.list = Csr::default();
+        (self.prev_id, self.prev_move2) = (0, f64::INFINITY);
         self.list = if at.is_empty() {
             Csr::default()
         } else {
@@ -482,10 +515,48 @@ impl VerletList {
     /// Rebuilds if needed.
     pub fn update(&mut self, pos: &[Vec3]) {
         if self.needs_rebuild(pos) {
+            // The old list is freed before the new one is built, and the
+            // build positions are overwritten in place (peak memory).
+            self.list = Csr::default();
             self.list = within(pos, self.cutoff + self.skin, |_, _| true);
-            self.built_at = pos.to_vec();
+            self.prev_move2 = if self.built_at.len() == pos.len() {
+                max_move2(pos, &self.built_at)
+            } else {
+                f64::INFINITY
+            };
+            self.prev_id = self.id;
+            self.built_at.clear();
+            self.built_at.extend_from_slice(pos);
             self.builds += 1;
             self.id = next_list_id();
         }
     }
+}
+
+/// The positions a [`VerletList`] build was made at, as
+/// [`VerletList::positions_of`] gives them.
+#[derive(Clone, Copy, Debug)]
+pub enum BuildPositions<'a> {
+    /// The current build's positions (nm).
+    Current(&'a [Vec3]),
+    /// The build before: its positions are gone, and this is the largest
+    /// squared distance (nm²) a node had moved from them at the current
+    /// build.
+    Replaced(f64),
+}
+
+/// The largest squared distance (nm²) between `pos` and `at`, node by
+/// node, in fixed chunks (the same value on any number of threads; a NaN
+/// distance counts as 0, as `f64::max` has it).
+pub fn max_move2(pos: &[Vec3], at: &[Vec3]) -> f64 {
+    use crate::forces::CHUNK;
+    pos.par_chunks(CHUNK)
+        .zip(at.par_chunks(CHUNK))
+        .map(|(p, q)| {
+            p.iter()
+                .zip(q)
+                .map(|(p, q)| (p - q).norm_squared())
+                .fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
 }

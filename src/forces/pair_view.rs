@@ -11,7 +11,7 @@
 use super::CHUNK;
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::VerletList;
+use crate::neighbors::{max_move2, BuildPositions, VerletList};
 use rayon::prelude::*;
 
 /// A listed pair's bond: none.
@@ -50,8 +50,16 @@ pub struct PairView {
     entries: Vec<Listed>,
     /// The first global entry number of each family.
     fam_base: Vec<usize>,
-    /// The positions the view was made at (nm).
+    /// The positions the view was made at (nm); empty when they are the
+    /// positions of the list build it was made from (`shared`), which the
+    /// list keeps (a view made at a list build keeps no copy: 24 B a node).
     at: Vec<Vec3>,
+    /// Whether the view was made at the positions of list build `id`.
+    shared: bool,
+    /// Tests: always keep a copy (the reference the shared positions are
+    /// checked against).
+    #[cfg(test)]
+    own_copy: bool,
     /// The view's skin (nm; 0: not chosen yet).
     skin: f64,
     /// Evaluations since the view was made.
@@ -72,7 +80,7 @@ impl PairView {
         keep: impl Fn(usize, usize, f64, f64) -> bool + Sync,
     ) {
         self.evals = self.evals.saturating_add(1);
-        let moved = self.max_moved(pos);
+        let moved = self.max_moved(list, pos);
         let next = self.next_skin(list.skin, moved);
         // Made anew when it no longer holds every pair that can interact,
         // or, after TARGET_EVALS evaluations, when the measured speeds ask
@@ -83,28 +91,43 @@ impl PairView {
         }
         self.skin = next;
         self.evals = 0;
+        self.shared = same_bits(list.built_at(), pos);
+        #[cfg(test)]
+        {
+            self.shared &= !self.own_copy;
+        }
         self.at.clear();
-        self.at.extend_from_slice(pos);
+        if self.shared {
+            self.at.shrink_to_fit();
+        } else {
+            self.at.extend_from_slice(pos);
+        }
         self.make(list, model, pos, &keep);
         self.id = list.id();
     }
 
     /// The largest distance a node has moved since the view was made (nm;
     /// infinite when there is no view of these positions).
-    fn max_moved(&self, pos: &[Vec3]) -> f64 {
-        if self.at.len() != pos.len() || self.id == 0 {
+    fn max_moved(&self, list: &VerletList, pos: &[Vec3]) -> f64 {
+        if self.id == 0 {
             return f64::INFINITY;
         }
-        let m2 = pos
-            .par_chunks(CHUNK)
-            .zip(self.at.par_chunks(CHUNK))
-            .map(|(p, q)| {
-                p.iter()
-                    .zip(q)
-                    .map(|(p, q)| (p - q).norm_squared())
-                    .fold(0.0, f64::max)
-            })
-            .reduce(|| 0.0, f64::max);
+        let at = if self.shared {
+            match list.positions_of(self.id) {
+                Some(BuildPositions::Current(at)) => at,
+                // The list was rebuilt in this evaluation, at `pos`: its
+                // measure of the move from the view's positions is the one
+                // made here from a copy of them.
+                Some(BuildPositions::Replaced(m2)) => return m2.sqrt(),
+                None => return f64::INFINITY,
+            }
+        } else {
+            &self.at
+        };
+        if at.len() != pos.len() {
+            return f64::INFINITY;
+        }
+        let m2 = max_move2(pos, at);
         // A NaN position makes the view anew.
         if m2.is_nan() {
             f64::INFINITY
@@ -151,6 +174,10 @@ impl PairView {
         let fits = base < LOOK_UP as usize;
         let (fam_base, skin) = (&self.fam_base, self.skin);
         let n = csr.rows().min(pos.len());
+        // The old rows are freed before the new ones are made (peak
+        // memory at a refresh: the blocks and the rows they are copied
+        // into coexist, the old rows need not).
+        self.entries = Vec::new();
         let blocks: Vec<(Vec<usize>, Vec<Listed>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|blk| {
@@ -171,12 +198,13 @@ impl PairView {
                     });
                     lens.push(out.len() - start);
                 }
+                out.shrink_to_fit();
                 (lens, out)
             })
             .collect();
         self.offsets.clear();
         self.offsets.push(0);
-        self.entries.clear();
+        self.entries = Vec::with_capacity(blocks.iter().map(|b| b.1.len()).sum());
         let mut end = 0;
         for (lens, out) in blocks {
             self.offsets.extend(lens.iter().map(|&l| {
@@ -279,6 +307,16 @@ pub fn surely_beyond(r2: f64, d: f64) -> bool {
     r2 >= d * d * (1.0 + 1e-12)
 }
 
+/// Whether two position arrays hold the same bits.
+fn same_bits(a: &[Vec3], b: &[Vec3]) -> bool {
+    a.len() == b.len()
+        && a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)).all(|(p, q)| {
+            p.iter()
+                .zip(q)
+                .all(|(p, q)| (0..3).all(|k| p[k].to_bits() == q[k].to_bits()))
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -301,5 +339,74 @@ mod tests {
         assert!(!surely_beyond(f64::NAN, 1.0) && !surely_beyond(1.0, f64::NAN));
         assert!(can_reach(f64::NAN, 1.0, 0.5) && can_reach(4.0, f64::NAN, 0.5));
         assert!(can_reach(2.24, 1.0, 0.5) && !can_reach(2.26, 1.0, 0.5));
+    }
+
+    /// A view made at a list build keeps no positions: its refreshes, skins
+    /// and rows are those of a view that keeps a copy, through list
+    /// rebuilds and refreshes between them, on a membrane whose nodes move
+    /// at speeds that vary in time.
+    #[test]
+    fn a_view_on_the_lists_positions_refreshes_as_one_with_its_own_copy() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let sets = [
+            "families.0.count=3".to_string(),
+            "families.1.count=3".to_string(),
+        ];
+        let scene =
+            crate::scene::Scene::from_file(&root.join("scenes/test1_stretch_vdw.toml"), &sets)
+                .unwrap();
+        let model = Model::from_scene(&scene).unwrap();
+        let x0 = model.nodes.position.clone();
+        let mut list = VerletList::new(2.0, 1.0);
+        let (mut shared, mut own) = (PairView::default(), PairView::default());
+        own.own_copy = true;
+        let keep = |_: usize, _: usize, r2: f64, s: f64| can_reach(r2, 2.0, s);
+        let (mut shared_makes, mut at_builds, mut builds) = (0, 0, 0);
+        let mut pos = x0.clone();
+        for step in 0..400 {
+            // Slow at first (the views shrink), then a fast spell, then
+            // slow again; each node along its own direction.
+            let speed = if (150..220).contains(&step) {
+                0.15
+            } else {
+                0.002
+            };
+            for (i, p) in pos.iter_mut().enumerate() {
+                let a = i as f64 * 0.7;
+                *p += Vec3::new(a.sin(), a.cos(), 0.3 * (2.0 * a).sin()) * speed;
+            }
+            let before = list.builds;
+            list.update(&pos);
+            builds += list.builds - before;
+            let (id_s, id_o) = (shared.evals, own.evals);
+            shared.refresh(&list, &model, &pos, keep);
+            own.refresh(&list, &model, &pos, keep);
+            assert_eq!(
+                shared.skin.to_bits(),
+                own.skin.to_bits(),
+                "step {step}: skin"
+            );
+            assert_eq!(shared.evals, own.evals, "step {step}: evaluations");
+            if shared.evals == 0 && id_s != 0 {
+                shared_makes += 1;
+                assert!(own.evals == 0 && id_o != 0);
+                at_builds += usize::from(shared.shared);
+            }
+            assert_eq!(shared.offsets, own.offsets, "step {step}: rows");
+            assert!(shared
+                .entries
+                .iter()
+                .map(|e| e.j)
+                .eq(own.entries.iter().map(|e| e.j)));
+            assert!(own.at.len() == pos.len() && !own.shared);
+        }
+        // Both kinds of making happened: at list builds (no copy) and
+        // between them (a copy).
+        assert!(builds >= 3, "{builds} list builds");
+        assert!(at_builds >= 2, "{at_builds} views made at a list build");
+        assert!(
+            shared_makes > at_builds,
+            "{shared_makes} makes, {at_builds} at builds"
+        );
     }
 }
