@@ -61,16 +61,47 @@ pub struct ContactForce {
     form: ContactForm,
     range: f64,
     list: ListSpec,
-    /// Per node: body micromodulus, horizon and lattice constant.
-    c: Vec<f64>,
-    delta: Vec<f64>,
-    lc: Vec<f64>,
+    /// Per node, its class: an index into `classes`.
+    class: Vec<u32>,
+    /// The distinct (body micromodulus, horizon (nm), lattice constant
+    /// (nm)) of the nodes, in order of first appearance (4 bytes a node
+    /// instead of 24).
+    classes: Vec<NodeCoefs>,
     /// The listed pairs that can come within their contact distance
     /// before the next rebuild, with their bonds.
     view: PairView,
     /// The forces of the pairs switched on in the last evaluation
     /// ([`ForceTerm::switched_forces`]).
     switched: Vec<(u32, Vec3)>,
+}
+
+/// A node's contact coefficients.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NodeCoefs {
+    /// Body micromodulus (the node's material's for a solid).
+    c: f64,
+    /// Body horizon, nm.
+    delta: f64,
+    /// Lattice constant, nm.
+    lc: f64,
+}
+
+/// Each node's class (an index into the returned table) and the table of
+/// the distinct coefficients, in order of first appearance (compared by
+/// bits, so a class holds exactly the values it replaces).
+fn node_classes(nodes: impl Iterator<Item = NodeCoefs>) -> (Vec<u32>, Vec<NodeCoefs>) {
+    let mut index = std::collections::HashMap::new();
+    let mut classes = Vec::new();
+    let class = nodes
+        .map(|k| {
+            let key = [k.c.to_bits(), k.delta.to_bits(), k.lc.to_bits()];
+            *index.entry(key).or_insert_with(|| {
+                classes.push(k);
+                (classes.len() - 1) as u32
+            })
+        })
+        .collect();
+    (class, classes)
 }
 
 impl ContactForce {
@@ -105,8 +136,13 @@ impl ContactForce {
                     .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm)
             })
             .collect();
+        let (class, classes) = node_classes((0..n).map(|i| NodeCoefs {
+            c: c[i],
+            delta: delta[i],
+            lc: lc[i],
+        }));
         let cutoff = match params.form {
-            ContactForm::Lammps => 1.35 * lc.iter().copied().fold(0.0, f64::max),
+            ContactForm::Lammps => 1.35 * classes.iter().map(|k| k.lc).fold(0.0, f64::max),
             ContactForm::Fiber => params.range_nm,
         };
         ContactForce {
@@ -116,9 +152,8 @@ impl ContactForce {
                 cutoff,
                 skin: params.skin_nm,
             },
-            c,
-            delta,
-            lc,
+            class,
+            classes,
             view: PairView::default(),
             switched: Vec::new(),
         }
@@ -133,7 +168,8 @@ impl ContactForce {
     fn distance(&self, x0: &[Vec3], i: usize, j: usize) -> f64 {
         match self.form {
             ContactForm::Lammps => {
-                (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (self.lc[i] + self.lc[j]))
+                let (a, b) = self.coefs(i, j);
+                (0.9 * (x0[i] - x0[j]).norm()).min(1.35 * 0.5 * (a.lc + b.lc))
             }
             ContactForm::Fiber => self.range,
         }
@@ -143,9 +179,16 @@ impl ContactForce {
     /// and horizons (module doc).
     #[inline]
     fn pair_coefs(&self, i: usize, j: usize) -> (f64, f64) {
+        let (a, b) = self.coefs(i, j);
+        (0.5 * (a.c + b.c), 0.5 * (a.delta + b.delta))
+    }
+
+    /// The coefficients of nodes i and j.
+    #[inline]
+    fn coefs(&self, i: usize, j: usize) -> (&NodeCoefs, &NodeCoefs) {
         (
-            0.5 * (self.c[i] + self.c[j]),
-            0.5 * (self.delta[i] + self.delta[j]),
+            &self.classes[self.class[i] as usize],
+            &self.classes[self.class[j] as usize],
         )
     }
 }
@@ -188,7 +231,13 @@ impl ForceTerm for ContactForce {
     fn length_scale(&self) -> f64 {
         match self.form {
             ContactForm::Fiber => self.range,
-            ContactForm::Lammps => 1.35 * self.lc.iter().copied().fold(f64::INFINITY, f64::min),
+            ContactForm::Lammps => {
+                1.35 * self
+                    .classes
+                    .iter()
+                    .map(|k| k.lc)
+                    .fold(f64::INFINITY, f64::min)
+            }
         }
     }
 

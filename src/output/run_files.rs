@@ -243,34 +243,16 @@ pub fn write_frame_vtk(
     damage: &[f64],
     format: FrameFormat,
 ) -> Result<()> {
-    let st = sim.state();
-    let m = sim.model();
-    let n = st.pos.len();
-    let strain = sim.strain_term();
-    let sed: Vec<f64> = (0..n)
-        .map(|i| {
-            strain
-                .map(|k| sim.node_energy[k][i] / m.nodes.volume[i])
-                .unwrap_or(0.0)
-        })
-        .collect();
-    let mut lines: Vec<(u32, u32)> = Vec::with_capacity(m.bond_count());
-    for f in &m.bonds {
-        for i in 0..n {
-            for b in f.row_range(i) {
-                let j = f.partner(b);
-                if (i as u32) < j && !f.is_broken(b) {
-                    lines.push((i as u32, j));
-                }
-            }
-        }
-    }
-    let fr = FrameData {
+    // The strain-energy densities and the intact bonds are computed as
+    // they are written, not collected (a frame's peak memory is the
+    // file's buffer, not 16 bytes a node and 8 a bond).
+    let mut fr = FrameData {
         sim,
         damage,
-        sed: &sed,
-        lines: &lines,
+        strain: sim.strain_term(),
+        lines: 0,
     };
+    fr.lines = fr.lines().count();
     write_atomic(path, |w| match format {
         FrameFormat::Ascii => fr.ascii(w),
         FrameFormat::Binary => fr.binary(w),
@@ -281,13 +263,37 @@ pub fn write_frame_vtk(
 struct FrameData<'a> {
     sim: &'a Simulation,
     damage: &'a [f64],
-    /// Strain-energy density per node, aJ/nm³.
-    sed: &'a [f64],
-    /// Intact bonds (i < j).
-    lines: &'a [(u32, u32)],
+    /// The strain term's index (its node energies give the strain-energy
+    /// density), if there is one.
+    strain: Option<usize>,
+    /// The number of intact bonds (i < j).
+    lines: usize,
 }
 
 impl FrameData<'_> {
+    /// Strain-energy density of node i, aJ/nm³ (its strain energy over
+    /// its volume; 0 without a strain term).
+    fn sed(&self, i: usize) -> f64 {
+        let m = self.sim.model();
+        self.strain
+            .map(|k| self.sim.node_energy[k][i] / m.nodes.volume[i])
+            .unwrap_or(0.0)
+    }
+
+    /// The intact bonds (i, j), i < j, family by family and row by row.
+    fn lines(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let m = self.sim.model();
+        let n = self.sim.state().pos.len();
+        m.bonds.iter().flat_map(move |f| {
+            (0..n).flat_map(move |i| {
+                f.row_range(i).filter_map(move |b| {
+                    let j = f.partner(b);
+                    ((i as u32) < j && !f.is_broken(b)).then_some((i as u32, j))
+                })
+            })
+        })
+    }
+
     /// The header lines up to the points' section (`encoding`: ASCII or
     /// BINARY).
     fn head(&self, w: &mut dyn Write, encoding: &str) -> std::io::Result<()> {
@@ -311,9 +317,8 @@ impl FrameData<'_> {
         for p in &st.pos {
             writeln!(w, "{} {} {}", p.x, p.y, p.z)?;
         }
-        let lines = self.lines;
-        writeln!(w, "LINES {} {}", lines.len(), lines.len() * 3)?;
-        for (a, b) in lines {
+        writeln!(w, "LINES {} {}", self.lines, self.lines * 3)?;
+        for (a, b) in self.lines() {
             writeln!(w, "2 {a} {b}")?;
         }
         writeln!(w, "POINT_DATA {n}")?;
@@ -326,18 +331,23 @@ impl FrameData<'_> {
         for v in &st.vel {
             writeln!(w, "{} {} {}", v.x, v.y, v.z)?;
         }
-        for (name, data) in [("damage", self.damage), ("strain_energy_density", self.sed)] {
-            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
-            for v in data {
-                writeln!(w, "{v}")?;
-            }
+        writeln!(w, "SCALARS damage double 1\nLOOKUP_TABLE default")?;
+        for v in self.damage {
+            writeln!(w, "{v}")?;
+        }
+        writeln!(
+            w,
+            "SCALARS strain_energy_density double 1\nLOOKUP_TABLE default"
+        )?;
+        for i in 0..n {
+            writeln!(w, "{}", self.sed(i))?;
         }
         writeln!(
             w,
             "SCALARS log10_strain_energy_density double 1\nLOOKUP_TABLE default"
         )?;
-        for v in self.sed {
-            writeln!(w, "{}", v.max(1e-30).log10())?;
+        for i in 0..n {
+            writeln!(w, "{}", self.sed(i).max(1e-30).log10())?;
         }
         for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
             writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
@@ -356,8 +366,8 @@ impl FrameData<'_> {
         let n = st.pos.len();
         self.head(w, "BINARY")?;
         vec3s(w, &mut st.pos.iter().copied())?;
-        writeln!(w, "LINES {} {}", self.lines.len(), self.lines.len() * 3)?;
-        for &(a, b) in self.lines {
+        writeln!(w, "LINES {} {}", self.lines, self.lines * 3)?;
+        for (a, b) in self.lines() {
             for v in [2, a as i32, b as i32] {
                 w.write_all(&v.to_be_bytes())?;
             }
@@ -366,10 +376,11 @@ impl FrameData<'_> {
         vec3s(w, &mut (0..n).map(|i| st.pos[i] - m.nodes.position[i]))?;
         writeln!(w, "VECTORS velocity double")?;
         vec3s(w, &mut st.vel.iter().copied())?;
-        let mut log_sed = self.sed.iter().map(|v| v.max(1e-30).log10());
+        let mut sed = (0..n).map(|i| self.sed(i));
+        let mut log_sed = (0..n).map(|i| self.sed(i).max(1e-30).log10());
         let scalars: [(&str, &mut dyn Iterator<Item = f64>); 3] = [
             ("damage", &mut self.damage.iter().copied()),
-            ("strain_energy_density", &mut self.sed.iter().copied()),
+            ("strain_energy_density", &mut sed),
             ("log10_strain_energy_density", &mut log_sed),
         ];
         for (name, data) in scalars {
