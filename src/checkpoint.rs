@@ -195,8 +195,10 @@ fn put_body(buf: &mut dyn std::io::Write, sim: &Simulation, header: &[u8]) -> st
         buf.write_all(&f.broken_bytes())?;
     }
     for f in &sim.model().bonds {
-        for s in f.separation_bits() {
-            buf.write_all(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes())?;
+        if let Some(s) = f.separations() {
+            for b in 0..s.entries() {
+                buf.write_all(&s.bits(b).to_le_bytes())?;
+            }
         }
     }
     for s in sim.model().stretch_limits.bits() {
@@ -348,8 +350,10 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
         f.set_broken_bytes(bytes);
     }
     for f in &sim.model().bonds {
-        for s in f.separation_bits() {
-            s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
+        if let Some(s) = f.separations() {
+            for b in 0..s.entries() {
+                s.set_bits(b, r.u64()?);
+            }
         }
     }
     for s in sim.model().stretch_limits.bits() {

@@ -1,12 +1,13 @@
 //! Bond families and their formation from the reference configuration.
 
 use super::calibrate::{micromodulus_3d, micromodulus_chain, micromodulus_tube};
+use super::separation::Separations;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::neighbors;
 use crate::network::{BodyKind, Network};
 use crate::scene::{BondsSpec, Crossover, MaterialSpec};
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Mutex;
 
 /// What a family of bonds joins.
@@ -68,11 +69,12 @@ pub struct BondFamily {
     table: Vec<BondParams>,
     /// Per entry, once the bond is broken: the largest distance (nm, f64
     /// bits) its two nodes have had since it broke, starting with the
-    /// distance at the break. Empty unless a pair term asked for it
+    /// distance at the break (kept for the entries that have one:
+    /// [`Separations`]). None unless a pair term asked for it
     /// ([`BondFamily::track_separation`]); contact and van der Waals use it
     /// so that a pair that was bonded feels no potential that appears at
     /// finite energy when the bond breaks.
-    separation: Vec<AtomicU64>,
+    separation: Option<Separations>,
     /// The bonds that broke in the last bond evaluation, sorted.
     breaks: Mutex<Vec<BreakEvent>>,
 }
@@ -121,11 +123,7 @@ impl Clone for BondFamily {
                 .collect(),
             own: self.own.clone(),
             table: self.table.clone(),
-            separation: self
-                .separation
-                .iter()
-                .map(|p| AtomicU64::new(p.load(Ordering::Relaxed)))
-                .collect(),
+            separation: self.separation.clone(),
             breaks: Mutex::new(self.take_breaks_copy()),
         }
     }
@@ -169,12 +167,12 @@ impl BondFamily {
     pub fn table(&self) -> &[BondParams] {
         &self.table
     }
-    /// The separation history, one f64 bit pattern per entry (empty unless
-    /// tracked), for checkpoints (any value is safe: it is a distance, no
-    /// index).
+    /// The separation history, for checkpoints: one f64 bit pattern per
+    /// entry (0 for none) when tracked (any value is safe: it is a
+    /// distance, no index).
     #[inline]
-    pub fn separation_bits(&self) -> &[AtomicU64] {
-        &self.separation
+    pub fn separations(&self) -> Option<&Separations> {
+        self.separation.as_ref()
     }
     /// The bond's own parameters (also once it is broken).
     #[inline]
@@ -222,8 +220,8 @@ impl BondFamily {
         let p = self.params(b);
         let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_len * vol_i;
         self.mark_broken(b);
-        if let Some(s) = self.separation.get(b) {
-            s.store(r.to_bits(), Ordering::Relaxed);
+        if let Some(s) = &self.separation {
+            s.set_bits(b, r.to_bits());
         }
         let ev = BreakEvent {
             i: i as u32,
@@ -264,25 +262,21 @@ impl BondFamily {
     /// Allocates the separation history (idempotent); entries already
     /// broken start at 0 until a pair term sees them.
     pub fn track_separation(&mut self) {
-        if self.separation.len() != self.param.len() {
-            self.separation = (0..self.param.len()).map(|_| AtomicU64::new(0)).collect();
+        if self.separation.as_ref().map(Separations::entries) != Some(self.param.len()) {
+            self.separation = Some(Separations::new(self.param.len()));
         }
     }
     /// The separation history of entry b (nm), if tracked.
     #[inline]
     pub fn separation(&self, b: usize) -> Option<f64> {
-        self.separation
-            .get(b)
-            .map(|s| f64::from_bits(s.load(Ordering::Relaxed)))
+        self.separation.as_ref().map(|s| s.get(b))
     }
     /// Raises the separation history of entry b to at least `r` (only the
     /// row's owner calls this).
     #[inline]
     pub fn raise_separation(&self, b: usize, r: f64) {
-        if let Some(s) = self.separation.get(b) {
-            if r > f64::from_bits(s.load(Ordering::Relaxed)) {
-                s.store(r.to_bits(), Ordering::Relaxed);
-            }
+        if let Some(s) = &self.separation {
+            s.raise(b, r);
         }
     }
     /// Broken entries.
@@ -443,7 +437,7 @@ impl FamilyBuilder {
             param,
             own: self.own,
             table: self.table,
-            separation: Vec::new(),
+            separation: None,
             breaks: Mutex::new(Vec::new()),
         }
     }

@@ -7,6 +7,7 @@
 
 pub mod bonds;
 pub mod calibrate;
+pub mod separation;
 pub mod stretch;
 
 pub use bonds::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
