@@ -46,8 +46,8 @@ const MIN_SKIN_FRACTION: f64 = 1.0 / 16.0;
 pub struct PairView {
     /// The [`VerletList::id`] the view was made from (0: none).
     id: u64,
-    offsets: Vec<usize>,
-    entries: Vec<Listed>,
+    /// The rows of each [`CHUNK`] nodes, as they were made.
+    blocks: Vec<Block>,
     /// The first global entry number of each family.
     fam_base: Vec<usize>,
     /// The positions the view was made at (nm); empty when they are the
@@ -64,6 +64,14 @@ pub struct PairView {
     skin: f64,
     /// Evaluations since the view was made.
     evals: u32,
+}
+
+/// The rows of [`CHUNK`] consecutive nodes: row k is
+/// `entries[offsets[k]..offsets[k + 1]]`.
+#[derive(Debug, Default)]
+struct Block {
+    offsets: Vec<usize>,
+    entries: Vec<Listed>,
 }
 
 impl PairView {
@@ -174,17 +182,18 @@ impl PairView {
         let fits = base < LOOK_UP as usize;
         let (fam_base, skin) = (&self.fam_base, self.skin);
         let n = csr.rows().min(pos.len());
-        // The old rows are freed before the new ones are made (peak
-        // memory at a refresh: the blocks and the rows they are copied
-        // into coexist, the old rows need not).
-        self.entries = Vec::new();
-        let blocks: Vec<(Vec<usize>, Vec<Listed>)> = (0..n.div_ceil(CHUNK))
+        // The old rows are freed before the new ones are made, and the
+        // rows stay in the blocks they are made in (no copy into one
+        // array: at a refresh only the old rows and the new ones would
+        // coexist, and the old ones are gone).
+        self.blocks = Vec::new();
+        self.blocks = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|blk| {
-                let mut lens = Vec::with_capacity(CHUNK);
-                let mut out = Vec::new();
+                let mut offsets = Vec::with_capacity(CHUNK + 1);
+                offsets.push(0);
+                let mut entries = Vec::new();
                 for i in blk * CHUNK..((blk + 1) * CHUNK).min(n) {
-                    let start = out.len();
                     let kept = |j: u32| {
                         keep(
                             i,
@@ -194,33 +203,35 @@ impl PairView {
                         )
                     };
                     row_pairs(model, i, csr.row(i), fam_base, fits, kept, |j, bond| {
-                        out.push(Listed { j, bond });
+                        entries.push(Listed { j, bond });
                     });
-                    lens.push(out.len() - start);
+                    offsets.push(entries.len());
                 }
-                out.shrink_to_fit();
-                (lens, out)
+                entries.shrink_to_fit();
+                Block { offsets, entries }
             })
             .collect();
-        self.offsets.clear();
-        self.offsets.push(0);
-        self.entries = Vec::with_capacity(blocks.iter().map(|b| b.1.len()).sum());
-        let mut end = 0;
-        for (lens, out) in blocks {
-            self.offsets.extend(lens.iter().map(|&l| {
-                end += l;
-                end
-            }));
-            self.entries.extend_from_slice(&out);
-        }
-        // A list of other positions (never built): no pairs.
-        self.offsets.resize(pos.len().max(csr.rows()) + 1, end);
     }
 
-    /// The kept pairs of node i.
+    /// The kept pairs of node i (none beyond the list's rows).
     #[inline]
     pub fn row(&self, i: usize) -> &[Listed] {
-        &self.entries[self.offsets[i]..self.offsets[i + 1]]
+        match self.blocks.get(i / CHUNK) {
+            Some(b) => {
+                let k = i % CHUNK;
+                match (b.offsets.get(k), b.offsets.get(k + 1)) {
+                    (Some(&s), Some(&e)) => &b.entries[s..e],
+                    _ => &[],
+                }
+            }
+            None => &[],
+        }
+    }
+
+    /// The number of kept pairs.
+    #[cfg(test)]
+    fn len(&self) -> usize {
+        self.blocks.iter().map(|b| b.entries.len()).sum()
     }
 
     /// The (family, entry) of the bond i→j of a pair of row i, if there is
@@ -392,12 +403,14 @@ mod tests {
                 assert!(own.evals == 0 && id_o != 0);
                 at_builds += usize::from(shared.shared);
             }
-            assert_eq!(shared.offsets, own.offsets, "step {step}: rows");
-            assert!(shared
-                .entries
-                .iter()
-                .map(|e| e.j)
-                .eq(own.entries.iter().map(|e| e.j)));
+            assert_eq!(shared.len(), own.len(), "step {step}: pairs");
+            for i in 0..pos.len() + 2 {
+                let (a, b) = (shared.row(i), own.row(i));
+                assert!(
+                    a.iter().map(|e| e.j).eq(b.iter().map(|e| e.j)),
+                    "step {step}, row {i}"
+                );
+            }
             assert!(own.at.len() == pos.len() && !own.shared);
         }
         // Both kinds of making happened: at list builds (no copy) and
