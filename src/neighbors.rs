@@ -230,49 +230,95 @@ impl CellGrid {
 /// For every point, the other points with |p_i − p_j| ≤ cutoff that pass
 /// `keep(i, j)`, sorted by index (parallel over points, deterministic).
 pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + Sync) -> Csr {
-    /// Points per parallel work item (fixed: the result never depends on
-    /// the thread count); one allocation per block, not per point.
-    const BLOCK: usize = 1024;
+    within_blocks(pos, cutoff, keep).to_csr()
+}
+
+/// Points per block of [`within_blocks`] (fixed: the result never depends
+/// on the thread count); one allocation per block, not per point.
+const BLOCK: usize = 1024;
+
+/// [`within`], the rows left in the blocks of [`BLOCK`] points they are
+/// found in (no copy into one array: a Verlet list's rebuild holds the
+/// blocks, not the blocks and their copy).
+pub fn within_blocks(
+    pos: &[Vec3],
+    cutoff: f64,
+    keep: impl Fn(usize, usize) -> bool + Sync,
+) -> BlockCsr {
     let grid = CellGrid::new(pos, cutoff);
     let c2 = cutoff * cutoff;
     let n = pos.len();
-    let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+    let blocks = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let range = b * BLOCK..((b + 1) * BLOCK).min(n);
-            let mut lens = Vec::with_capacity(range.len());
-            let mut partners = Vec::with_capacity(range.len() * 16);
+            let mut offsets = Vec::with_capacity(range.len() + 1);
+            offsets.push(0);
+            let mut partner = Vec::with_capacity(range.len() * 16);
             for i in range {
-                let start = partners.len();
+                let start = partner.len();
                 grid.for_each_within(i, pos[i], c2, |j| {
                     if keep(i, j as usize) {
-                        partners.push(j);
+                        partner.push(j);
                     }
                 });
-                insertion_sort(&mut partners[start..]);
-                lens.push((partners.len() - start) as u32);
+                insertion_sort(&mut partner[start..]);
+                offsets.push(partner.len());
             }
-            // The block at its length: the blocks and the CSR they are
-            // copied into coexist for a moment (memory at a rebuild).
-            partners.shrink_to_fit();
-            (lens, partners)
+            // The block at its length.
+            partner.shrink_to_fit();
+            Csr { offsets, partner }
         })
         .collect();
-    // The grid (36 B a point) is not needed for the copy.
-    drop(grid);
-    let total: usize = blocks.iter().map(|b| b.1.len()).sum();
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0);
-    let mut partner = Vec::with_capacity(total);
-    let mut end = 0;
-    for (lens, parts) in blocks {
-        offsets.extend(lens.iter().map(|&l| {
-            end += l as usize;
-            end
-        }));
-        partner.extend_from_slice(&parts);
+    BlockCsr { rows: n, blocks }
+}
+
+/// Neighbours of every point as CSR rows in blocks of [`BLOCK`]
+/// consecutive points: block b holds the rows of points b·BLOCK on, each
+/// block a [`Csr`] of its own.
+#[derive(Clone, Debug, Default)]
+pub struct BlockCsr {
+    rows: usize,
+    blocks: Vec<Csr>,
+}
+
+impl BlockCsr {
+    /// Partners of point `i`, in increasing order (none beyond the rows).
+    #[inline]
+    pub fn row(&self, i: usize) -> &[u32] {
+        match self.blocks.get(i / BLOCK) {
+            Some(b) if i % BLOCK < b.rows() => b.row(i % BLOCK),
+            _ => &[],
+        }
     }
-    Csr { offsets, partner }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of partners over all rows.
+    pub fn len(&self) -> usize {
+        self.blocks.iter().map(|b| b.partner.len()).sum()
+    }
+
+    /// Whether there are no partners.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The same rows as one [`Csr`].
+    pub fn to_csr(&self) -> Csr {
+        let mut offsets = Vec::with_capacity(self.rows + 1);
+        offsets.push(0);
+        let mut partner = Vec::with_capacity(self.len());
+        for b in &self.blocks {
+            let base = partner.len();
+            offsets.extend(b.offsets[1..].iter().map(|&o| base + o));
+            partner.extend_from_slice(&b.partner);
+        }
+        Csr { offsets, partner }
+    }
 }
 
 /// Sorts a short slice (a row of partners, mostly in order already).
@@ -379,6 +425,35 @@ mod tests {
             );
         }
     }
+
+    /// The rows in blocks are the rows of the one-array search, across
+    /// several blocks and a partial last one; rows beyond the points are
+    /// empty.
+    #[test]
+    fn blocks_hold_the_rows_of_the_one_array_search() {
+        let n = 2 * BLOCK + 300;
+        let mut x = 0.123_f64;
+        let mut next = || {
+            x = (x * 3.987_654_321 + 0.311).fract();
+            x
+        };
+        let pos: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(30.0 * next(), 30.0 * next(), 5.0 * next()))
+            .collect();
+        let keep = |i: usize, j: usize| (i + j) % 7 != 0;
+        let blocks = within_blocks(&pos, 2.0, keep);
+        let brute = brute_force_within(&pos, 2.0, keep);
+        assert_eq!(blocks.rows(), n);
+        assert_eq!(blocks.len(), brute.partner.len());
+        assert!(blocks.len() > 5 * n, "{} pairs", blocks.len());
+        for i in 0..n {
+            assert_eq!(blocks.row(i), brute.row(i), "row {i}");
+        }
+        for i in [n, n + 1, 3 * BLOCK, 10 * BLOCK] {
+            assert!(blocks.row(i).is_empty(), "row {i}");
+        }
+        assert_eq!(blocks.to_csr(), brute);
+    }
 }
 
 /// What a pair term asks of its neighbour list: its interaction cutoff
@@ -412,7 +487,7 @@ pub struct VerletList {
     /// Skin, nm.
     pub skin: f64,
     /// The pairs (both directions).
-    pub list: Csr,
+    pub list: BlockCsr,
     built_at: Vec<Vec3>,
     /// The build before this one ([`VerletList::id`]; 0: none) and the
     /// largest squared distance (nm²) a node had moved from its positions
@@ -443,7 +518,7 @@ impl VerletList {
         VerletList {
             cutoff,
             skin,
-            list: Csr::default(),
+            list: BlockCsr::default(),
             built_at: Vec::new(),
             prev_id: 0,
             prev_move2: f64::INFINITY,
@@ -500,12 +575,12 @@ impl VerletList {
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
     pub fn restore(&mut self, at: Vec<Vec3>, builds: u64) {
-        self.list = Csr::default();
+        self.list = BlockCsr::default();
         (self.prev_id, self.prev_move2) = (0, f64::INFINITY);
         self.list = if at.is_empty() {
-            Csr::default()
+            BlockCsr::default()
         } else {
-            within(&at, self.cutoff + self.skin, |_, _| true)
+            within_blocks(&at, self.cutoff + self.skin, |_, _| true)
         };
         self.built_at = at;
         self.builds = builds;
@@ -517,8 +592,8 @@ impl VerletList {
         if self.needs_rebuild(pos) {
             // The old list is freed before the new one is built, and the
             // build positions are overwritten in place (peak memory).
-            self.list = Csr::default();
-            self.list = within(pos, self.cutoff + self.skin, |_, _| true);
+            self.list = BlockCsr::default();
+            self.list = within_blocks(pos, self.cutoff + self.skin, |_, _| true);
             self.prev_move2 = if self.built_at.len() == pos.len() {
                 max_move2(pos, &self.built_at)
             } else {

@@ -307,7 +307,7 @@ proptest! {
             // and keeps its empty default (no row offsets at all).
             prop_assert_eq!(list.list.rows(), pos.len());
             prop_assert_eq!(
-                pairs(&list.list),
+                pairs(&list.list.to_csr()),
                 pairs(&brute_force_within(&pos, 1.1 * cutoff, |_, _| true)),
                 "Verlet list built in a pool of {} threads", n
             );
@@ -351,7 +351,7 @@ proptest! {
         let mut list = VerletList::new(cutoff, skin);
         list.update(&pos0);
         prop_assert_eq!(list.builds, 1);
-        prop_assert_eq!(&list.list, &brute_force_within(&pos0, cutoff + skin, |_, _| true));
+        prop_assert_eq!(&list.list.to_csr(), &brute_force_within(&pos0, cutoff + skin, |_, _| true));
 
         // |u| ≤ √3 for u in [-1, 1]³, so |u|·frac·skin/(2√3) < skin/2.
         let step = frac * skin / (2.0 * 3f64.sqrt());
@@ -377,7 +377,7 @@ proptest! {
         prop_assert!(list.needs_rebuild(&pos2));
         list.update(&pos2);
         prop_assert_eq!(list.builds, 2, "a move over skin/2 must rebuild");
-        prop_assert_eq!(&list.list, &within(&pos2, cutoff + skin, |_, _| true));
+        prop_assert_eq!(&list.list.to_csr(), &within(&pos2, cutoff + skin, |_, _| true));
     }
 
     /// A random walk: at every update the list is rebuilt exactly when some
