@@ -440,7 +440,7 @@ mod tests {
         let pos: Vec<Vec3> = (0..n)
             .map(|_| Vec3::new(30.0 * next(), 30.0 * next(), 5.0 * next()))
             .collect();
-        let keep = |i: usize, j: usize| (i + j) % 7 != 0;
+        let keep = |i: usize, j: usize| !(i + j).is_multiple_of(7);
         let blocks = within_blocks(&pos, 2.0, keep);
         let brute = brute_force_within(&pos, 2.0, keep);
         assert_eq!(blocks.rows(), n);
