@@ -624,9 +624,8 @@ pub enum BuildPositions<'a> {
 /// node, in fixed chunks (the same value on any number of threads; a NaN
 /// distance counts as 0, as `f64::max` has it).
 pub fn max_move2(pos: &[Vec3], at: &[Vec3]) -> f64 {
-    use crate::forces::CHUNK;
-    pos.par_chunks(CHUNK)
-        .zip(at.par_chunks(CHUNK))
+    pos.par_chunks(BLOCK)
+        .zip(at.par_chunks(BLOCK))
         .map(|(p, q)| {
             p.iter()
                 .zip(q)

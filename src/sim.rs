@@ -12,6 +12,8 @@ use crate::scene::{BreakRule, Scene};
 use rayon::prelude::*;
 
 mod terms;
+#[cfg(test)]
+mod view_positions_tests;
 
 /// The dynamic state.
 #[derive(Clone, Debug, PartialEq)]

@@ -15,7 +15,7 @@ mod bond_f32;
 mod bond_f32_avx2;
 mod bond_kernel;
 mod contact;
-mod pair_view;
+pub(crate) mod pair_view;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};

@@ -230,8 +230,25 @@ impl PairView {
 
     /// The number of kept pairs.
     #[cfg(test)]
-    fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.blocks.iter().map(|b| b.entries.len()).sum()
+    }
+
+    /// Tests: a view that always keeps a copy of its positions (the
+    /// reference a view on the list's positions is checked against).
+    #[cfg(test)]
+    pub(crate) fn owning_copy() -> PairView {
+        PairView {
+            own_copy: true,
+            ..PairView::default()
+        }
+    }
+
+    /// Tests: (skin bits, evaluations since made, made at the list's
+    /// positions, positions kept).
+    #[cfg(test)]
+    pub(crate) fn probe(&self) -> (u64, u32, bool, usize) {
+        (self.skin.to_bits(), self.evals, self.shared, self.at.len())
     }
 
     /// The (family, entry) of the bond i→j of a pair of row i, if there is
@@ -350,76 +367,5 @@ mod tests {
         assert!(!surely_beyond(f64::NAN, 1.0) && !surely_beyond(1.0, f64::NAN));
         assert!(can_reach(f64::NAN, 1.0, 0.5) && can_reach(4.0, f64::NAN, 0.5));
         assert!(can_reach(2.24, 1.0, 0.5) && !can_reach(2.26, 1.0, 0.5));
-    }
-
-    /// A view made at a list build keeps no positions: its refreshes, skins
-    /// and rows are those of a view that keeps a copy, through list
-    /// rebuilds and refreshes between them, on a membrane whose nodes move
-    /// at speeds that vary in time.
-    #[test]
-    fn a_view_on_the_lists_positions_refreshes_as_one_with_its_own_copy() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let sets = [
-            "families.0.count=3".to_string(),
-            "families.1.count=3".to_string(),
-        ];
-        let scene =
-            crate::scene::Scene::from_file(&root.join("scenes/test1_stretch_vdw.toml"), &sets)
-                .unwrap();
-        let model = Model::from_scene(&scene).unwrap();
-        let x0 = model.nodes.position.clone();
-        let mut list = VerletList::new(2.0, 1.0);
-        let (mut shared, mut own) = (PairView::default(), PairView::default());
-        own.own_copy = true;
-        let keep = |_: usize, _: usize, r2: f64, s: f64| can_reach(r2, 2.0, s);
-        let (mut shared_makes, mut at_builds, mut builds) = (0, 0, 0);
-        let mut pos = x0.clone();
-        for step in 0..400 {
-            // Slow at first (the views shrink), then a fast spell, then
-            // slow again; each node along its own direction.
-            let speed = if (150..220).contains(&step) {
-                0.15
-            } else {
-                0.002
-            };
-            for (i, p) in pos.iter_mut().enumerate() {
-                let a = i as f64 * 0.7;
-                *p += Vec3::new(a.sin(), a.cos(), 0.3 * (2.0 * a).sin()) * speed;
-            }
-            let before = list.builds;
-            list.update(&pos);
-            builds += list.builds - before;
-            let (id_s, id_o) = (shared.evals, own.evals);
-            shared.refresh(&list, &model, &pos, keep);
-            own.refresh(&list, &model, &pos, keep);
-            assert_eq!(
-                shared.skin.to_bits(),
-                own.skin.to_bits(),
-                "step {step}: skin"
-            );
-            assert_eq!(shared.evals, own.evals, "step {step}: evaluations");
-            if shared.evals == 0 && id_s != 0 {
-                shared_makes += 1;
-                assert!(own.evals == 0 && id_o != 0);
-                at_builds += usize::from(shared.shared);
-            }
-            assert_eq!(shared.len(), own.len(), "step {step}: pairs");
-            for i in 0..pos.len() + 2 {
-                let (a, b) = (shared.row(i), own.row(i));
-                assert!(
-                    a.iter().map(|e| e.j).eq(b.iter().map(|e| e.j)),
-                    "step {step}, row {i}"
-                );
-            }
-            assert!(own.at.len() == pos.len() && !own.shared);
-        }
-        // Both kinds of making happened: at list builds (no copy) and
-        // between them (a copy).
-        assert!(builds >= 3, "{builds} list builds");
-        assert!(at_builds >= 2, "{at_builds} views made at a list build");
-        assert!(
-            shared_makes > at_builds,
-            "{shared_makes} makes, {at_builds} at builds"
-        );
     }
 }
