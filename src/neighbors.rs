@@ -237,7 +237,7 @@ pub fn within(pos: &[Vec3], cutoff: f64, keep: impl Fn(usize, usize) -> bool + S
 /// on the thread count); one allocation per block, not per point.
 const BLOCK: usize = 1024;
 
-/// [`within`], the rows left in the blocks of [`BLOCK`] points they are
+/// [`within`], the rows left in the blocks of 1,024 points (`BLOCK`) they are
 /// found in (no copy into one array: a Verlet list's rebuild holds the
 /// blocks, not the blocks and their copy).
 pub fn within_blocks(
@@ -273,7 +273,7 @@ pub fn within_blocks(
     BlockCsr { rows: n, blocks }
 }
 
-/// Neighbours of every point as CSR rows in blocks of [`BLOCK`]
+/// Neighbours of every point as CSR rows in blocks of 1,024 (`BLOCK`)
 /// consecutive points: block b holds the rows of points b·BLOCK on, each
 /// block a [`Csr`] of its own.
 #[derive(Clone, Debug, Default)]

@@ -123,11 +123,13 @@ impl PairView {
         let at = if self.shared {
             match list.positions_of(self.id) {
                 Some(BuildPositions::Current(at)) => at,
-                // The list was rebuilt in this evaluation, at `pos`: its
+                // The list was rebuilt at `pos` (in this evaluation): its
                 // measure of the move from the view's positions is the one
                 // made here from a copy of them.
-                Some(BuildPositions::Replaced(m2)) => return m2.sqrt(),
-                None => return f64::INFINITY,
+                Some(BuildPositions::Replaced(m2)) if same_bits(list.built_at(), pos) => {
+                    return m2.sqrt()
+                }
+                _ => return f64::INFINITY,
             }
         } else {
             &self.at
