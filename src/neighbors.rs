@@ -534,13 +534,20 @@ impl VerletList {
 
     /// Whether some node moved more than skin/2 since the last build.
     pub fn needs_rebuild(&self, pos: &[Vec3]) -> bool {
-        if self.built_at.len() != pos.len() {
-            return true;
-        }
-        let lim = 0.25 * self.skin * self.skin;
-        pos.par_iter()
-            .zip(self.built_at.par_iter())
-            .any(|(p, q)| (p - q).norm_squared() > lim)
+        self.rebuild_for(self.moved2(pos))
+    }
+
+    /// The largest squared distance (nm²) a node moved since the last
+    /// build ([`max_move2`]); None when the node count differs from the
+    /// build's.
+    fn moved2(&self, pos: &[Vec3]) -> Option<f64> {
+        (self.built_at.len() == pos.len()).then(|| max_move2(pos, &self.built_at))
+    }
+
+    /// Whether a move of [`VerletList::moved2`] asks for a rebuild: more
+    /// than skin/2, or another node count.
+    fn rebuild_for(&self, moved2: Option<f64>) -> bool {
+        moved2.is_none_or(|m2| m2 > 0.25 * self.skin * self.skin)
     }
 
     /// The positions of the last build (empty before the first).
@@ -575,13 +582,12 @@ impl VerletList {
     /// count `builds` (checkpoints: the resumed run then rebuilds at the
     /// same steps as an uninterrupted one).
     pub fn restore(&mut self, at: Vec<Vec3>, builds: u64) {
+        // The old list is freed before the new one is built.
         self.list = BlockCsr::default();
         (self.prev_id, self.prev_move2) = (0, f64::INFINITY);
-        self.list = if at.is_empty() {
-            BlockCsr::default()
-        } else {
-            within_blocks(&at, self.cutoff + self.skin, |_, _| true)
-        };
+        if !at.is_empty() {
+            self.list = within_blocks(&at, self.cutoff + self.skin, |_, _| true);
+        }
         self.built_at = at;
         self.builds = builds;
         self.id = next_list_id();
@@ -589,16 +595,13 @@ impl VerletList {
 
     /// Rebuilds if needed.
     pub fn update(&mut self, pos: &[Vec3]) {
-        if self.needs_rebuild(pos) {
+        let moved2 = self.moved2(pos);
+        if self.rebuild_for(moved2) {
             // The old list is freed before the new one is built, and the
             // build positions are overwritten in place (peak memory).
             self.list = BlockCsr::default();
             self.list = within_blocks(pos, self.cutoff + self.skin, |_, _| true);
-            self.prev_move2 = if self.built_at.len() == pos.len() {
-                max_move2(pos, &self.built_at)
-            } else {
-                f64::INFINITY
-            };
+            self.prev_move2 = moved2.unwrap_or(f64::INFINITY);
             self.prev_id = self.id;
             self.built_at.clear();
             self.built_at.extend_from_slice(pos);

@@ -114,32 +114,26 @@ impl ContactForce {
         // A solid's c per node from its own material (a data body may mix
         // materials: LAMMPS's contact takes the type pair's c); the same
         // bits as the body's c when the body has one material.
-        let c: Vec<f64> = (0..n)
-            .map(|i| {
-                let b = body(i);
-                if model.bodies[b].kind != crate::network::BodyKind::Solid
-                    || model.body_micromodulus[b] == 0.0
-                {
-                    return model.body_micromodulus[b];
-                }
-                crate::model::calibrate::micromodulus_3d(
-                    model.materials[model.nodes.material[i] as usize].youngs_modulus_gpa,
-                    model.body_horizon[b],
-                )
-            })
-            .collect();
-        let delta: Vec<f64> = (0..n).map(|i| model.body_horizon[body(i)]).collect();
-        let lc: Vec<f64> = (0..n)
-            .map(|i| {
-                params
+        let c = |i: usize| {
+            let b = body(i);
+            if model.bodies[b].kind != crate::network::BodyKind::Solid
+                || model.body_micromodulus[b] == 0.0
+            {
+                return model.body_micromodulus[b];
+            }
+            crate::model::calibrate::micromodulus_3d(
+                model.materials[model.nodes.material[i] as usize].youngs_modulus_gpa,
+                model.body_horizon[b],
+            )
+        };
+        let (class, classes) = node_classes((0..n).map(|i| {
+            NodeCoefs {
+                c: c(i),
+                delta: model.body_horizon[body(i)],
+                lc: params
                     .lattice_constant_nm
-                    .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm)
-            })
-            .collect();
-        let (class, classes) = node_classes((0..n).map(|i| NodeCoefs {
-            c: c[i],
-            delta: delta[i],
-            lc: lc[i],
+                    .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm),
+            }
         }));
         let cutoff = match params.form {
             ContactForm::Lammps => 1.35 * classes.iter().map(|k| k.lc).fold(0.0, f64::max),

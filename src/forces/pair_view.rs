@@ -88,7 +88,11 @@ impl PairView {
         keep: impl Fn(usize, usize, f64, f64) -> bool + Sync,
     ) {
         self.evals = self.evals.saturating_add(1);
-        let moved = self.max_moved(list, pos);
+        // Whether `pos` are the list's build positions: compared once,
+        // when first asked.
+        let at_list = std::cell::OnceCell::new();
+        let is_at_list = || *at_list.get_or_init(|| same_bits(list.built_at(), pos));
+        let moved = self.max_moved(list, pos, &is_at_list);
         let next = self.next_skin(list.skin, moved);
         // Made anew when it no longer holds every pair that can interact,
         // or, after TARGET_EVALS evaluations, when the measured speeds ask
@@ -99,7 +103,7 @@ impl PairView {
         }
         self.skin = next;
         self.evals = 0;
-        self.shared = same_bits(list.built_at(), pos);
+        self.shared = is_at_list();
         #[cfg(test)]
         {
             self.shared &= !self.own_copy;
@@ -115,8 +119,10 @@ impl PairView {
     }
 
     /// The largest distance a node has moved since the view was made (nm;
-    /// infinite when there is no view of these positions).
-    fn max_moved(&self, list: &VerletList, pos: &[Vec3]) -> f64 {
+    /// infinite when there is no view of these positions); `is_at_list`
+    /// tells whether `pos` are the list's build positions. A NaN distance
+    /// counts as 0 ([`max_move2`]).
+    fn max_moved(&self, list: &VerletList, pos: &[Vec3], is_at_list: &dyn Fn() -> bool) -> f64 {
         if self.id == 0 {
             return f64::INFINITY;
         }
@@ -126,9 +132,7 @@ impl PairView {
                 // The list was rebuilt at `pos` (in this evaluation): its
                 // measure of the move from the view's positions is the one
                 // made here from a copy of them.
-                Some(BuildPositions::Replaced(m2)) if same_bits(list.built_at(), pos) => {
-                    return m2.sqrt()
-                }
+                Some(BuildPositions::Replaced(m2)) if is_at_list() => return m2.sqrt(),
                 _ => return f64::INFINITY,
             }
         } else {
@@ -137,13 +141,7 @@ impl PairView {
         if at.len() != pos.len() {
             return f64::INFINITY;
         }
-        let m2 = max_move2(pos, at);
-        // A NaN position makes the view anew.
-        if m2.is_nan() {
-            f64::INFINITY
-        } else {
-            m2.sqrt()
-        }
+        max_move2(pos, at).sqrt()
     }
 
     /// The skin of the next view (nm): the list's at first; then

@@ -81,11 +81,9 @@ impl Separations {
     #[inline]
     pub fn raise(&self, b: usize, r: f64) {
         let mut s = self.shard(b / SHARD);
-        let h = s.entry(b as u32).or_insert(0);
-        if r > f64::from_bits(*h) {
-            *h = r.to_bits();
-        } else if *h == 0 {
-            s.remove(&(b as u32));
+        let h = s.get(&(b as u32)).copied().unwrap_or(0);
+        if r > f64::from_bits(h) {
+            s.insert(b as u32, r.to_bits());
         }
     }
 

@@ -280,6 +280,23 @@ impl FrameData<'_> {
             .unwrap_or(0.0)
     }
 
+    /// The frame's f64 point scalars, by name, in file order: damage, the
+    /// strain-energy density and its log10 (floored at 1e-30).
+    fn scalars(&self) -> [(&'static str, Box<dyn Iterator<Item = f64> + '_>); 3] {
+        let n = self.sim.state().pos.len();
+        [
+            ("damage", Box::new(self.damage.iter().copied())),
+            (
+                "strain_energy_density",
+                Box::new((0..n).map(|i| self.sed(i))),
+            ),
+            (
+                "log10_strain_energy_density",
+                Box::new((0..n).map(|i| self.sed(i).max(1e-30).log10())),
+            ),
+        ]
+    }
+
     /// The intact bonds (i, j), i < j, family by family and row by row.
     fn lines(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         let m = self.sim.model();
@@ -331,23 +348,11 @@ impl FrameData<'_> {
         for v in &st.vel {
             writeln!(w, "{} {} {}", v.x, v.y, v.z)?;
         }
-        writeln!(w, "SCALARS damage double 1\nLOOKUP_TABLE default")?;
-        for v in self.damage {
-            writeln!(w, "{v}")?;
-        }
-        writeln!(
-            w,
-            "SCALARS strain_energy_density double 1\nLOOKUP_TABLE default"
-        )?;
-        for i in 0..n {
-            writeln!(w, "{}", self.sed(i))?;
-        }
-        writeln!(
-            w,
-            "SCALARS log10_strain_energy_density double 1\nLOOKUP_TABLE default"
-        )?;
-        for i in 0..n {
-            writeln!(w, "{}", self.sed(i).max(1e-30).log10())?;
+        for (name, data) in self.scalars() {
+            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
+            for v in data {
+                writeln!(w, "{v}")?;
+            }
         }
         for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
             writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
@@ -376,16 +381,9 @@ impl FrameData<'_> {
         vec3s(w, &mut (0..n).map(|i| st.pos[i] - m.nodes.position[i]))?;
         writeln!(w, "VECTORS velocity double")?;
         vec3s(w, &mut st.vel.iter().copied())?;
-        let mut sed = (0..n).map(|i| self.sed(i));
-        let mut log_sed = (0..n).map(|i| self.sed(i).max(1e-30).log10());
-        let scalars: [(&str, &mut dyn Iterator<Item = f64>); 3] = [
-            ("damage", &mut self.damage.iter().copied()),
-            ("strain_energy_density", &mut sed),
-            ("log10_strain_energy_density", &mut log_sed),
-        ];
-        for (name, data) in scalars {
+        for (name, mut data) in self.scalars() {
             writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
-            f64s(w, data)?;
+            f64s(w, &mut data)?;
         }
         for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
             writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
