@@ -70,6 +70,10 @@ fn portable_and_avx2_bond_loops_give_the_same_bits() {
     let scene = common::manifest("scenes/test1_stretch_vdw.toml");
     twins("f64", &scene, &[]);
     twins("f32", &scene, &["run.precision=\"f32\""]);
+    // The AVX2 loop is compiled once per (break rule bpm, energies,
+    // breaking) combination: the other rules too.
+    twins("f64_bpm", &scene, &["run.break_rule=\"bpm\""]);
+    twins("f64_lammps", &scene, &["run.break_rule=\"lammps\""]);
 }
 
 #[test]
@@ -80,4 +84,5 @@ fn portable_and_avx2_f32_loops_give_the_same_bits_on_long_rows() {
     let path = dir.join("block.toml");
     std::fs::write(&path, scene.build().unwrap().to_toml().unwrap()).unwrap();
     twins("block_f32", &path, &["run.precision=\"f32\""]);
+    twins("block_f64", &path, &[]);
 }

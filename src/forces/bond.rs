@@ -170,7 +170,7 @@ fn chunk(
             // table (BondFamily::new built them so and only ever stores
             // an entry's own index or BROKEN = 0, and the table is
             // private and below 2^29 entries).
-            unsafe { super::bond_avx2::chunk(fams, vol, pos, first, f, e, fl) };
+            unsafe { super::bond_avx2::chunk_for(fl)(fams, vol, pos, first, f, e, fl) };
             return;
         }
     }

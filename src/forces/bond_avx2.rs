@@ -24,15 +24,47 @@ use std::sync::atomic::Ordering::Relaxed;
 /// below its node count and its parameter indices inside its table; the
 /// caller asserts the node count equals `pos.len()`).
 #[target_feature(enable = "avx2")]
-unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
-    let (fam, xi, start) = (ctx.fam, ctx.xi, ctx.start);
+unsafe fn row<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
+    ctx: &RowCtx<'_>,
+    pos: &[Vec3],
+    lanes: &mut [__m256d; 4],
+) {
+    let (fam, start) = (ctx.fam, ctx.start);
     let end = fam.offsets()[ctx.i + 1];
     let n = end - start;
+    // Whether the four-double loads need no check per four (row_loads);
+    // the two cases are two copies of the loop, so that the check is not
+    // a branch per four entries.
+    if row_loads(fam, start, end, pos.len()) {
+        // SAFETY: the caller's contract, and row_loads's answer.
+        unsafe { row_body::<BPM, ENERGY, BREAKING, true>(ctx, pos, n, lanes) }
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { row_body::<BPM, ENERGY, BREAKING, false>(ctx, pos, n, lanes) }
+    }
+}
+
+/// [`row`]'s loop over the row's `n` entries; `LOADS` is
+/// [`row_loads`]'s answer for the row.
+///
+/// # Safety
+/// As for [`row`]; with `LOADS`, every partner of the row below
+/// `pos.len() − 1`.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn row_body<const BPM: bool, const ENERGY: bool, const BREAKING: bool, const LOADS: bool>(
+    ctx: &RowCtx<'_>,
+    pos: &[Vec3],
+    n: usize,
+    lanes: &mut [__m256d; 4],
+) {
+    let (fam, xi, start) = (ctx.fam, ctx.xi, ctx.start);
+    let end = start + n;
     // Checked slices: the row's entries exist; the raw pointers below read
     // at most n of them (u32 and AtomicU32 have the layout of i32).
     let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
     let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
-    let loads = row_loads(fam, start, end, pos.len());
+    let loads = LOADS;
     let c = Consts {
         xi: [
             _mm256_set1_pd(xi.x),
@@ -57,7 +89,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
                 param_ptr.add(k),
             )
         };
-        if let Some(d) = four::<false>(ctx, &c, loaded, 4, lanes) {
+        if let Some(d) = four::<false, BPM, ENERGY, BREAKING>(&c, loaded, 4, lanes) {
             // Rare: these four one by one (same arithmetic, same lanes).
             let [ax, ay, az] = spill(&d);
             plain(ctx, k..k + 4, |k| [ax[k % 4], ay[k % 4], az[k % 4]], lanes);
@@ -74,7 +106,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], lanes: &mut [__m256d; 4]) {
         // SAFETY: js and qs are four entries of this row, in bounds by the
         // caller's contract.
         let loaded = unsafe { load_four(pos, fam.table(), (js.as_ptr(), loads), qs.as_ptr()) };
-        if let Some(d) = four::<true>(ctx, &c, loaded, valid, lanes) {
+        if let Some(d) = four::<true, BPM, ENERGY, BREAKING>(&c, loaded, valid, lanes) {
             let [ax, ay, az] = spill(&d);
             plain(ctx, k..n, |e| [ax[e - k], ay[e - k], az[e - k]], lanes);
         }
@@ -111,8 +143,7 @@ struct Consts {
 /// [`plain`]), else `None`.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn four<const MASKED: bool>(
-    ctx: &RowCtx<'_>,
+fn four<const MASKED: bool, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     c: &Consts,
     ([px, py, pz], [r0, inv, coef, s0]): ([__m256d; 3], [__m256d; 4]),
     valid: usize,
@@ -132,14 +163,10 @@ fn four<const MASKED: bool>(
     let dr = _mm256_blendv_pd(x, zero, tiny);
     let s = _mm256_mul_pd(dr, inv);
     // The bpm rule tests |s| (bond_kernel::over); the force uses s.
-    let s_test = if ctx.fl.bpm {
-        _mm256_and_pd(s, c.abs_mask)
-    } else {
-        s
-    };
+    let s_test = if BPM { _mm256_and_pd(s, c.abs_mask) } else { s };
     let summed = if MASKED { (1 << valid) - 1 } else { 0xf };
     let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(s_test, s0)) & summed;
-    if ctx.fl.allow_breaking && over != 0 {
+    if BREAKING && over != 0 {
         return Some([dx, dy, dz]);
     }
     let mut rk = _mm256_mul_pd(coef, s);
@@ -158,7 +185,7 @@ fn four<const MASKED: bool>(
     lanes[0] = _mm256_add_pd(lanes[0], _mm256_mul_pd(dx, fac));
     lanes[1] = _mm256_add_pd(lanes[1], _mm256_mul_pd(dy, fac));
     lanes[2] = _mm256_add_pd(lanes[2], _mm256_mul_pd(dz, fac));
-    if ctx.fl.want_energy {
+    if ENERGY {
         // The energy lane is read only when energies are wanted
         // (finish_node), so it is summed only then.
         lanes[3] = _mm256_add_pd(lanes[3], _mm256_mul_pd(_mm256_mul_pd(c.quarter, rk), dr));
@@ -356,13 +383,36 @@ pub(super) fn spill<const N: usize>(regs: &[__m256d; N]) -> [[f64; 4]; N] {
     out
 }
 
-/// The bond forces of the nodes `first..first + f.len()`.
+/// A bond loop over the nodes `first..first + f.len()`: [`chunk`] with
+/// its flags fixed.
+pub(super) type ChunkFn =
+    unsafe fn(&[BondFamily], &[f64], &[Vec3], usize, &mut [Vec3], &mut [f64], Flags);
+
+/// The copy of [`chunk`] for the flags `bpm`, `want_energy` and
+/// `allow_breaking` of `fl`: one copy per combination, so that the loop
+/// tests none of them per four entries.
+pub(super) fn chunk_for(fl: Flags) -> ChunkFn {
+    match (fl.bpm, fl.want_energy, fl.allow_breaking) {
+        (false, false, false) => chunk::<false, false, false>,
+        (false, false, true) => chunk::<false, false, true>,
+        (false, true, false) => chunk::<false, true, false>,
+        (false, true, true) => chunk::<false, true, true>,
+        (true, false, false) => chunk::<true, false, false>,
+        (true, false, true) => chunk::<true, false, true>,
+        (true, true, false) => chunk::<true, true, false>,
+        (true, true, true) => chunk::<true, true, true>,
+    }
+}
+
+/// The bond forces of the nodes `first..first + f.len()`, with the flags
+/// `bpm`, `want_energy` and `allow_breaking` of `fl` as the constants
+/// `BPM`, `ENERGY` and `BREAKING` (take it from [`chunk_for`]).
 ///
 /// # Safety
 /// As for [`row`]: AVX2 present; every family's partners below
 /// `pos.len()` (its node count equals `pos.len()`), `pos.len() × 3 < 2³¹`.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn chunk(
+unsafe fn chunk<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     fams: &[BondFamily],
     vol: &[f64],
     pos: &[Vec3],
@@ -371,6 +421,10 @@ pub(super) unsafe fn chunk(
     e: &mut [f64],
     fl: Flags,
 ) {
+    debug_assert_eq!(
+        (fl.bpm, fl.want_energy, fl.allow_breaking),
+        (BPM, ENERGY, BREAKING)
+    );
     for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
         let i = first + k;
         let xi = pos[i];
@@ -386,9 +440,9 @@ pub(super) unsafe fn chunk(
             };
             // SAFETY: the caller's contract (AVX2, the family's indices
             // in bounds for `pos`) is row's.
-            unsafe { row(&ctx, pos, &mut lanes) };
+            unsafe { row::<BPM, ENERGY, BREAKING>(&ctx, pos, &mut lanes) };
         }
         let l4: Lanes = spill(&lanes);
-        finish_node(&l4, fi, ei, vol[i], fl.want_energy);
+        finish_node(&l4, fi, ei, vol[i], ENERGY);
     }
 }
