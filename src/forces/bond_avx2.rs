@@ -4,7 +4,7 @@
 //! same IEEE operations in the same order as the portable loop (no fused
 //! multiply-add), so both give the same bits.
 
-use super::bond_kernel::{add_lane, finish_node, one, Flags, Lanes, NEAR_ZERO};
+use super::bond_kernel::{add_lane, copy_for_flags, finish_node, one, Flags, Lanes, NEAR_ZERO};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;
@@ -392,16 +392,7 @@ pub(super) type ChunkFn =
 /// `allow_breaking` of `fl`: one copy per combination, so that the loop
 /// tests none of them per four entries.
 pub(super) fn chunk_for(fl: Flags) -> ChunkFn {
-    match (fl.bpm, fl.want_energy, fl.allow_breaking) {
-        (false, false, false) => chunk::<false, false, false>,
-        (false, false, true) => chunk::<false, false, true>,
-        (false, true, false) => chunk::<false, true, false>,
-        (false, true, true) => chunk::<false, true, true>,
-        (true, false, false) => chunk::<true, false, false>,
-        (true, false, true) => chunk::<true, false, true>,
-        (true, true, false) => chunk::<true, true, false>,
-        (true, true, true) => chunk::<true, true, true>,
-    }
+    copy_for_flags!(chunk, fl)
 }
 
 /// The bond forces of the nodes `first..first + f.len()`, with the flags

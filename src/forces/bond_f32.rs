@@ -160,7 +160,9 @@ fn chunk(
             // parameter indices are inside each family's table (as for
             // the f64 loop), and each f32 table has its family's length
             // (asserted just above).
-            unsafe { super::bond_f32_avx2::chunk((fams, tables), vol, pos, first, (f, e), fl) };
+            unsafe {
+                super::bond_f32_avx2::chunk_for(fl)((fams, tables), vol, pos, first, (f, e), fl)
+            };
             return;
         }
     }

@@ -10,7 +10,7 @@
 
 use super::bond_avx2::{positions_four, row_loads, spill, tail_four};
 use super::bond_f32::{one32, Table32, NEAR_ZERO_F32};
-use super::bond_kernel::{add_lane, finish_node, Flags, Lanes};
+use super::bond_kernel::{add_lane, copy_for_flags, finish_node, Flags, Lanes};
 use crate::geometry::Vec3;
 use crate::model::BondFamily;
 use std::arch::x86_64::*;
@@ -125,7 +125,11 @@ fn widen(v: __m256) -> (__m256d, __m256d) {
 /// with `pos.len() × 3 < 2³¹`, and every parameter index below
 /// `ctx.table.len()`.
 #[target_feature(enable = "avx2")]
-unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d; 4] {
+unsafe fn row<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
+    ctx: &RowCtx<'_>,
+    pos: &[Vec3],
+    mut acc: [__m256d; 4],
+) -> [__m256d; 4] {
     let (fam, start) = (ctx.fam, ctx.start);
     let end = fam.offsets()[ctx.i + 1];
     let n = end - start;
@@ -150,7 +154,9 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
         // at k are entries of this row, in bounds by the caller's contract.
         let (p, q) = unsafe { (partner_ptr.add(k), param_ptr.add(k)) };
         // SAFETY: as just said, for both halves.
-        if !unsafe { block(ctx, pos, &c, ((p, p.add(4)), (q, q.add(4))), &mut acc) } {
+        if !unsafe {
+            block::<BPM, ENERGY, BREAKING>(ctx, pos, &c, ((p, p.add(4)), (q, q.add(4))), &mut acc)
+        } {
             acc = plain(ctx, k..k + 8, pos, acc);
         }
         k += 8;
@@ -160,7 +166,7 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
         // SAFETY: k + 4 <= n: four entries of this row at k.
         let (p, q) = unsafe { (partner_ptr.add(k), param_ptr.add(k)) };
         // SAFETY: as just said.
-        if !unsafe { block4(ctx, pos, &c, (p, q), 4, &mut acc) } {
+        if !unsafe { block4::<BPM, ENERGY, BREAKING>(ctx, pos, &c, (p, q), 4, &mut acc) } {
             acc = plain(ctx, k..k + 4, pos, acc);
         }
         k += 4;
@@ -173,7 +179,16 @@ unsafe fn row(ctx: &RowCtx<'_>, pos: &[Vec3], mut acc: [__m256d; 4]) -> [__m256d
         let valid = n - k;
         let (js, qs) = tail_four(fam, start + k, valid);
         // SAFETY: js and qs are four entries of this row.
-        if !unsafe { block4(ctx, pos, &c, (js.as_ptr(), qs.as_ptr()), valid, &mut acc) } {
+        if !unsafe {
+            block4::<BPM, ENERGY, BREAKING>(
+                ctx,
+                pos,
+                &c,
+                (js.as_ptr(), qs.as_ptr()),
+                valid,
+                &mut acc,
+            )
+        } {
             acc = plain(ctx, k..n, pos, acc);
         }
     }
@@ -201,7 +216,7 @@ struct Consts {
 /// for `pos` and `ctx.table`.
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn block(
+unsafe fn block<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     ctx: &RowCtx<'_>,
     pos: &[Vec3],
     c: &Consts,
@@ -227,13 +242,9 @@ unsafe fn block(
     let dr = _mm256_blendv_ps(x, zero, tiny);
     let s = _mm256_mul_ps(dr, inv);
     // The bpm rule tests |s| (bond_kernel::over); the force uses s.
-    let s_test = if ctx.fl.bpm {
-        _mm256_and_ps(s, c.abs_mask)
-    } else {
-        s
-    };
+    let s_test = if BPM { _mm256_and_ps(s, c.abs_mask) } else { s };
     let over = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(s_test, s0));
-    if ctx.fl.allow_breaking && over != 0 {
+    if BREAKING && over != 0 {
         return false;
     }
     let rk = _mm256_mul_ps(coef, s);
@@ -244,7 +255,7 @@ unsafe fn block(
         for (lane, dc) in lanes.iter_mut().zip(d) {
             *lane = _mm256_add_pd(*lane, _mm256_mul_pd(*dc, fac));
         }
-        if ctx.fl.want_energy {
+        if ENERGY {
             // ¼ c ν V_j s dr in f64 from the f32 values, as one32 does.
             let w = _mm256_mul_pd(_mm256_mul_pd(c.quarter, rk), dr);
             lanes[3] = _mm256_add_pd(lanes[3], w);
@@ -267,7 +278,7 @@ unsafe fn block(
 /// parameter indices below `ctx.table.len()`.
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn block4(
+unsafe fn block4<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     ctx: &RowCtx<'_>,
     pos: &[Vec3],
     c: &Consts,
@@ -312,13 +323,9 @@ unsafe fn block4(
     let zero = _mm_setzero_ps();
     let dr = _mm_blendv_ps(x, zero, tiny);
     let s = _mm_mul_ps(dr, inv);
-    let s_test = if ctx.fl.bpm {
-        _mm_and_ps(s, abs_mask)
-    } else {
-        s
-    };
+    let s_test = if BPM { _mm_and_ps(s, abs_mask) } else { s };
     let summed = (1 << valid) - 1;
-    if ctx.fl.allow_breaking && _mm_movemask_ps(_mm_cmpgt_ps(s_test, s0)) & summed != 0 {
+    if BREAKING && _mm_movemask_ps(_mm_cmpgt_ps(s_test, s0)) & summed != 0 {
         return false;
     }
     let keep = _mm_castsi128_ps(_mm_cmplt_epi32(
@@ -332,7 +339,7 @@ unsafe fn block4(
     for (lane, dc) in lanes.iter_mut().zip(&d) {
         *lane = _mm256_add_pd(*lane, _mm256_mul_pd(*dc, fac));
     }
-    if ctx.fl.want_energy {
+    if ENERGY {
         // ¼ c ν V_j s dr in f64 from the f32 values, as one32 does.
         let w = _mm256_mul_pd(
             _mm256_mul_pd(c.quarter, _mm256_cvtps_pd(rk)),
@@ -385,14 +392,33 @@ fn plain_scalar(ctx: &RowCtx<'_>, ks: std::ops::Range<usize>, pos: &[Vec3], l4: 
     }
 }
 
-/// The bond forces of the nodes `first..first + f.len()`.
+/// A reduced-precision bond loop over the nodes `first..first + f.len()`:
+/// [`chunk`] with its flags fixed.
+pub(super) type ChunkFn = unsafe fn(
+    (&[BondFamily], &[Table32]),
+    &[f64],
+    &[Vec3],
+    usize,
+    (&mut [Vec3], &mut [f64]),
+    Flags,
+);
+
+/// The copy of [`chunk`] for the flags `bpm`, `want_energy` and
+/// `allow_breaking` of `fl` (as the f64 loop's `chunk_for`).
+pub(super) fn chunk_for(fl: Flags) -> ChunkFn {
+    copy_for_flags!(chunk, fl)
+}
+
+/// The bond forces of the nodes `first..first + f.len()`, with the flags
+/// `bpm`, `want_energy` and `allow_breaking` of `fl` as the constants
+/// `BPM`, `ENERGY` and `BREAKING` (take it from [`chunk_for`]).
 ///
 /// # Safety
 /// As for [`row`], for every family with its table: AVX2 present; every
 /// family's partners below `pos.len()`, `pos.len() × 3 < 2³¹`; each f32
 /// table as long as its family's table.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn chunk(
+unsafe fn chunk<const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     (fams, tables): (&[BondFamily], &[Table32]),
     vol: &[f64],
     pos: &[Vec3],
@@ -400,6 +426,10 @@ pub(super) unsafe fn chunk(
     (f, e): (&mut [Vec3], &mut [f64]),
     fl: Flags,
 ) {
+    debug_assert_eq!(
+        (fl.bpm, fl.want_energy, fl.allow_breaking),
+        (BPM, ENERGY, BREAKING)
+    );
     for (k, (fi, ei)) in f.iter_mut().zip(e.iter_mut()).enumerate() {
         let i = first + k;
         let mut lanes = [_mm256_setzero_pd(); 4];
@@ -414,8 +444,8 @@ pub(super) unsafe fn chunk(
                 vol_i: vol[i],
             };
             // SAFETY: the caller's contract is row's.
-            lanes = unsafe { row(&ctx, pos, lanes) };
+            lanes = unsafe { row::<BPM, ENERGY, BREAKING>(&ctx, pos, lanes) };
         }
-        finish_node(&spill(&lanes), fi, ei, vol[i], fl.want_energy);
+        finish_node(&spill(&lanes), fi, ei, vol[i], ENERGY);
     }
 }

@@ -34,6 +34,25 @@ impl Flags {
     }
 }
 
+/// The copy of a bond loop generic over `<BPM, ENERGY, BREAKING>` for the
+/// flags `bpm`, `want_energy` and `allow_breaking` of a [`Flags`]: one copy
+/// per combination, so that the loop tests none of them per entry.
+macro_rules! copy_for_flags {
+    ($f:ident, $fl:expr) => {
+        match ($fl.bpm, $fl.want_energy, $fl.allow_breaking) {
+            (false, false, false) => $f::<false, false, false>,
+            (false, false, true) => $f::<false, false, true>,
+            (false, true, false) => $f::<false, true, false>,
+            (false, true, true) => $f::<false, true, true>,
+            (true, false, false) => $f::<true, false, false>,
+            (true, false, true) => $f::<true, false, true>,
+            (true, true, false) => $f::<true, true, false>,
+            (true, true, true) => $f::<true, true, true>,
+        }
+    };
+}
+pub(super) use copy_for_flags;
+
 /// Breaks entry b of row i (stretch reached at distance r, rk = c ν V_j s,
 /// fac = rk/r, d the bond vector): logs the energy it carries off, its
 /// half of the pair energy, vol_i · ¼ rk dr, and its force on node i.
