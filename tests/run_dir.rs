@@ -308,3 +308,56 @@ fn a_failed_write_leaves_energy_csv_whole_to_its_last_row() {
         assert_eq!(line.split(',').count(), cols, "row {k} is not whole");
     }
 }
+
+#[test]
+fn frame_format_none_writes_the_frames_dump_alone() {
+    // The same run with ASCII frames and with run.frame_format = "none":
+    // the second writes no frame_NNNN.vtk, and its dump (the frames'
+    // steps and the extra dump steps) and energy rows are byte-identical.
+    let d = common::tmp_dir("run_dir_frame_none");
+    let scene = scene_file(&d, "pulled.toml");
+    let sets = |fmt: &str| {
+        vec![
+            "--steps".to_string(),
+            "40".into(),
+            "--set".into(),
+            format!("run.frame_format=\"{fmt}\""),
+            "--set".into(),
+            "run.dump_every=15".into(),
+            "--set".into(),
+            "run.energy_every=5".into(),
+        ]
+    };
+    let mut outs = Vec::new();
+    for fmt in ["ascii", "none"] {
+        let out = d.join(fmt);
+        let extra = sets(fmt);
+        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+        let o = run(&scene, &out, &extra);
+        assert!(o.status.success(), "{fmt}: {}", stderr(&o));
+        outs.push(out);
+    }
+    let vtk = |dir: &Path| {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".vtk")
+            })
+            .count()
+    };
+    assert!(vtk(&outs[0]) >= 1, "the ASCII run writes its final frame");
+    assert_eq!(vtk(&outs[1]), 0, "frame_format = none writes no VTK file");
+    for f in ["dump.lammpstrj", "energy.csv"] {
+        let a = std::fs::read(outs[0].join(f)).unwrap();
+        let b = std::fs::read(outs[1].join(f)).unwrap();
+        assert!(!a.is_empty(), "{f} is empty");
+        assert!(a == b, "{f} differs between ascii and none");
+    }
+    let dump = std::fs::read_to_string(outs[1].join("dump.lammpstrj")).unwrap();
+    // Steps 15 and 30 (dump_every) and the final frame at 40.
+    assert_eq!(dump.matches("ITEM: TIMESTEP").count(), 3, "dump frames");
+}

@@ -20,7 +20,9 @@
 # without set-up) against perinet's `wall_seconds` of summary.json (the
 # step loop from the first step to the final checkpoint, without reading
 # the scene and building the model), so loop against loop; both include
-# their dump and thermo output. The part of an existing report below the
+# their dump and thermo output. perinet writes what the deck writes, its
+# dump at the check steps, and no VTK frame (run.frame_format = "none";
+# the deck writes none), plus its energy rows and final checkpoint. The part of an existing report below the
 # line `<!-- end of perf.sh output -->` (the hand-written profile) is kept.
 #
 # Agreement: every LAMMPS dump is compared with perinet's one-thread dump
@@ -228,10 +230,12 @@ for line in "${cases[@]}"; do
   for t in 1 2; do
     # The dump at the check steps alone, as the deck's (a scene's own
     # dump_every, 10 in bpm_test1, would make perinet write 40 times the
-    # frames LAMMPS writes: half of that run's time).
+    # frames LAMMPS writes: half of that run's time), and no VTK frame, as
+    # the deck writes none (block41's final ASCII frame with its bonds is
+    # 69 MB: a tenth of its 2-thread run).
     # shellcheck disable=SC2086
     run "$BIN" run "$scene" --out "$base/per_t$t" --steps "$steps" --threads "$t" --quiet \
-      $sets --set "run.frames_ns=[$frames]" --set run.dump_every=0
+      $sets --set "run.frames_ns=[$frames]" --set run.dump_every=0 --set 'run.frame_format="none"'
   done
   # Agreement: each LAMMPS dump against perinet's, perinet's threads alike.
   verdict=ok
@@ -314,7 +318,9 @@ w("")
 w("## Loop times")
 w("")
 w("LAMMPS: `Loop time` of the last `run`. perinet: `wall_seconds` of `summary.json` "
-  "(the step loop, output included, set-up excluded): loop against loop. "
+  "(the step loop, output included, set-up excluded): loop against loop. perinet writes "
+  "what the deck writes, its dump at the check steps, and no VTK frame "
+  "(`run.frame_format = \"none\"`), plus its energy rows and final checkpoint. "
   "Ratio: LAMMPS time / perinet time; on 2 cores against the faster of LAMMPS's "
   "2 MPI ranks and 2 OpenMP threads.")
 w("")

@@ -236,13 +236,19 @@ pub fn intact_bonds(m: &crate::model::Model) -> Vec<u32> {
 /// lines, and point data displacement, velocity, damage, strain-energy
 /// density (aJ/nm³ = GPa), its log10 (floored at 1e-30), fiber (body) and
 /// material. ASCII and binary hold the same values (binary: big-endian
-/// f64 and i32 blocks, each followed by a newline, as VTK's own writer).
+/// f64 and i32 blocks, each followed by a newline, as VTK's own writer);
+/// [`FrameFormat::None`] writes nothing.
 pub fn write_frame_vtk(
     path: &Path,
     sim: &Simulation,
     damage: &[f64],
     format: FrameFormat,
 ) -> Result<()> {
+    let binary = match format {
+        FrameFormat::Ascii => false,
+        FrameFormat::Binary => true,
+        FrameFormat::None => return Ok(()),
+    };
     // The strain-energy densities and the intact bonds are computed as
     // they are written, not collected (a frame's peak memory is the
     // file's buffer, not 16 bytes a node and 8 a bond).
@@ -253,10 +259,7 @@ pub fn write_frame_vtk(
         lines: 0,
     };
     fr.lines = fr.lines().count();
-    write_atomic(path, |w| match format {
-        FrameFormat::Ascii => fr.ascii(w),
-        FrameFormat::Binary => fr.binary(w),
-    })
+    write_atomic(path, |w| if binary { fr.binary(w) } else { fr.ascii(w) })
 }
 
 /// What a VTK frame holds, gathered once for either encoding.

@@ -7,7 +7,7 @@
 
 use super::{
     BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec, DirectionMode,
-    FamilySpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RunSpec, Scene,
+    FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RunSpec, Scene,
     SeedDistribution, VdwPairSpec, VdwSpec,
 };
 use crate::error::{Error, Result};
@@ -569,6 +569,13 @@ fn check_run(r: &RunSpec) -> Result<()> {
     )?;
     for (k, t) in r.frames_ns.iter().enumerate() {
         nonneg(format!("run.frames_ns[{k}]"), *t)?;
+    }
+    if !r.dump && r.frame_format == FrameFormat::None && !r.frames_ns.is_empty() {
+        return Err(Error::invalid(
+            "run.frames_ns",
+            format!("{:?}", r.frames_ns),
+            "asks for frames, but run.frame_format = \"none\" writes no VTK file and run.dump = false no dump: set one of them",
+        ));
     }
     if !r.dump && r.dump_every > 0 {
         return Err(Error::invalid(

@@ -153,7 +153,8 @@ pub struct RunSpec {
     /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
     /// `binary` (legacy VTK binary, big-endian: about 60 % of the size
     /// and no number formatting), which `perinet render` and ParaView
-    /// read alike.
+    /// read alike; `none` writes no VTK file (the frames' steps write
+    /// their dump frame alone).
     #[serde(default, skip_serializing_if = "FrameFormat::is_ascii")]
     pub frame_format: FrameFormat,
     /// Steps between checkpoints (0: only at the end).
@@ -189,6 +190,10 @@ pub enum FrameFormat {
     Ascii,
     /// Legacy VTK BINARY: big-endian f64 and i32 blocks.
     Binary,
+    /// No VTK files: a frame's step writes its `dump.lammpstrj` frame
+    /// alone (when `run.dump`), as a LAMMPS deck's dump does, for side by
+    /// side timings and runs that need only the dump.
+    None,
 }
 
 impl FrameFormat {
