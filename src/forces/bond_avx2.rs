@@ -64,7 +64,6 @@ unsafe fn row_body<const BPM: bool, const ENERGY: bool, const BREAKING: bool, co
     // at most n of them (u32 and AtomicU32 have the layout of i32).
     let partner_ptr = fam.partners()[start..end].as_ptr() as *const i32;
     let param_ptr = fam.current_params()[start..end].as_ptr() as *const i32;
-    let loads = LOADS;
     let c = Consts {
         xi: [
             _mm256_set1_pd(xi.x),
@@ -85,7 +84,7 @@ unsafe fn row_body<const BPM: bool, const ENERGY: bool, const BREAKING: bool, co
             load_four(
                 pos,
                 fam.table(),
-                (partner_ptr.add(k), loads),
+                (partner_ptr.add(k), LOADS),
                 param_ptr.add(k),
             )
         };
@@ -105,7 +104,7 @@ unsafe fn row_body<const BPM: bool, const ENERGY: bool, const BREAKING: bool, co
         let (js, qs) = tail_four(fam, start + k, valid);
         // SAFETY: js and qs are four entries of this row, in bounds by the
         // caller's contract.
-        let loaded = unsafe { load_four(pos, fam.table(), (js.as_ptr(), loads), qs.as_ptr()) };
+        let loaded = unsafe { load_four(pos, fam.table(), (js.as_ptr(), LOADS), qs.as_ptr()) };
         if let Some(d) = four::<true, BPM, ENERGY, BREAKING>(&c, loaded, valid, lanes) {
             let [ax, ay, az] = spill(&d);
             plain(ctx, k..n, |e| [ax[e - k], ay[e - k], az[e - k]], lanes);

@@ -283,8 +283,7 @@ impl ForceTerm for ContactForce {
                         }
                         // History-aware distance: min(range, largest
                         // distance since the break), raised to r first.
-                        fam.raise_separation(b, r);
-                        if let Some(h) = fam.separation(b) {
+                        if let Some(h) = fam.raise_separation(b, r) {
                             d_ij = d_ij.min(h);
                         }
                         if r >= d_ij {

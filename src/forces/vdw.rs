@@ -602,10 +602,12 @@ impl ForceTerm for VdwForce {
                     if !fam.is_broken(b) {
                         continue;
                     }
-                    if r < r_cap {
-                        fam.raise_separation(b, r);
-                    }
-                    if let Some(h) = fam.separation(b) {
+                    let h = if r < r_cap {
+                        fam.raise_separation(b, r)
+                    } else {
+                        fam.separation(b)
+                    };
+                    if let Some(h) = h {
                         if h < r_cap && r < h {
                             r_eff = h;
                         }

@@ -272,12 +272,11 @@ impl BondFamily {
         self.separation.as_ref().map(|s| s.get(b))
     }
     /// Raises the separation history of entry b to at least `r` (only the
-    /// row's owner calls this).
+    /// row's owner calls this), and returns the history it then has (nm;
+    /// what [`BondFamily::separation`] would read), if tracked.
     #[inline]
-    pub fn raise_separation(&self, b: usize, r: f64) {
-        if let Some(s) = &self.separation {
-            s.raise(b, r);
-        }
+    pub fn raise_separation(&self, b: usize, r: f64) -> Option<f64> {
+        self.separation.as_ref().map(|s| s.raise(b, r))
     }
     /// Broken entries.
     pub fn broken_entries(&self) -> usize {

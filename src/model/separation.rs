@@ -77,13 +77,19 @@ impl Separations {
     }
 
     /// Raises the history of entry b to `r` (nm) if `r` is larger (not for
-    /// a NaN).
+    /// a NaN), and returns the history it then has (nm; what [`get`]
+    /// would read, without a second look-up).
+    ///
+    /// [`get`]: Separations::get
     #[inline]
-    pub fn raise(&self, b: usize, r: f64) {
+    pub fn raise(&self, b: usize, r: f64) -> f64 {
         let mut s = self.shard(b / SHARD);
-        let h = s.get(&(b as u32)).copied().unwrap_or(0);
-        if r > f64::from_bits(h) {
+        let h = f64::from_bits(s.get(&(b as u32)).copied().unwrap_or(0));
+        if r > h {
             s.insert(b as u32, r.to_bits());
+            r
+        } else {
+            h
         }
     }
 
@@ -124,10 +130,11 @@ mod tests {
                 sep.set_bits(b, r.to_bits());
                 dense[b] = r.to_bits();
             } else {
-                sep.raise(b, r);
+                let after = sep.raise(b, r);
                 if r > f64::from_bits(dense[b]) {
                     dense[b] = r.to_bits();
                 }
+                assert_eq!(after.to_bits(), dense[b], "step {k}: raise's answer");
             }
             let c = (b + k) % n;
             assert_eq!(sep.bits(c), dense[c], "step {k}, entry {c}");
