@@ -11,6 +11,7 @@ use crate::output::run_files::{
     dump_frame, energy_header, energy_row, write_frame_vtk, AppendFile,
 };
 
+use crate::output::lock::DirLock;
 use crate::output::{create_out_dir, write_atomic};
 use crate::scene::Scene;
 use crate::schedule::{frame_steps, total_steps};
@@ -318,9 +319,11 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     if let Some((col, v)) = e0.non_finite() {
         return Err(initial_state_error(scene, &col, v));
     }
-    prepare_out_dir(opts)?;
-    // Everything that can fail on input has been checked: create the files.
+    // Everything that can fail on input has been checked: take the
+    // directory (one process owns it), then look at and create the files.
     create_out_dir(&opts.out)?;
+    let _lock = DirLock::acquire(&opts.out, "perinet run")?;
+    prepare_out_dir(opts)?;
     let mut stored = scene.clone();
     for d in &mut stored.lammps_data {
         let p = scene.base_dir.join(&d.path);
@@ -393,6 +396,7 @@ fn initial_state_error(scene: &Scene, col: &str, v: f64) -> Error {
 /// edited since the run wrote it, and a checkpoint of another run (their
 /// scene fingerprints differ).
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
+    let _lock = DirLock::acquire(dir, "perinet run --resume")?;
     let scene_path = dir.join("scene.toml");
     let ck_path = dir.join("checkpoint.bin");
     let text = crate::scene::read_scene_text(&scene_path)?;

@@ -1,7 +1,10 @@
-//! Writers of output files. Every file is written to `NAME.tmp` and renamed
-//! into place, so a reader never sees a half-written file and a failed run
-//! leaves the previous version (or nothing) behind.
+//! Writers of output files. Every file is written to a temporary file of a
+//! name no other writer uses (`.NAME.PID-N.tmp`, created new: never an
+//! existing file or a symlink) and renamed into place, so a reader never
+//! sees a half-written file, a failed run leaves the previous version (or
+//! nothing) behind, and nothing is written through a planted symlink.
 
+pub mod lock;
 mod network_files;
 mod preview;
 pub mod run_files;
@@ -15,14 +18,18 @@ use std::io::Write;
 use std::path::Path;
 
 /// Writes `path` atomically: `fill` writes into a buffered temporary file
-/// beside it, which is then renamed to `path`.
+/// beside it ([`tmp_path`], created new), which is then renamed to `path`
+/// (replacing a symlink there, never writing through it).
 pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
     let tmp = tmp_path(path);
     let res = (|| {
-        let f = std::fs::File::create(&tmp)?;
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         let mut w = std::io::BufWriter::new(f);
         fill(&mut w)?;
         let f = w.into_inner().map_err(|e| e.into_error())?;
@@ -36,14 +43,35 @@ pub fn write_atomic(
     Ok(())
 }
 
-/// The temporary name used while `path` is written.
+/// A temporary name for writing `path` that no other writer uses:
+/// `.NAME.PID-N.tmp` beside it, N counting this process's temporaries.
 pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(".tmp");
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut name = std::ffi::OsString::from(".");
+    name.push(path.file_name().unwrap_or_default());
+    name.push(format!(".{}-{n}.tmp", std::process::id()));
     path.with_file_name(name)
+}
+
+/// Whether `name` is a temporary name [`tmp_path`] makes (or its `.png`
+/// form, [`crate::viz::write_png_atomic`]'s).
+pub fn is_temporary(name: &str) -> bool {
+    let rest = name.strip_prefix('.').and_then(|r| {
+        r.strip_suffix(".tmp.png")
+            .or_else(|| r.strip_suffix(".tmp"))
+    });
+    let Some(rest) = rest else {
+        return false;
+    };
+    let Some((_, tag)) = rest.rsplit_once('.') else {
+        return false;
+    };
+    let Some((pid, n)) = tag.split_once('-') else {
+        return false;
+    };
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    digits(pid) && digits(n)
 }
 
 /// Creates the output directory (and its parents).

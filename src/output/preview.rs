@@ -23,7 +23,7 @@ const PALETTE: [RGBColor; 6] = [
 /// The colour of the CNTs.
 const CNT_COLOR: RGBColor = RGBColor(0, 110, 200);
 
-/// Writes the preview to `path` (rendered to `*.tmp.png`, then renamed).
+/// Writes the preview to `path` (rendered to a temporary `*.tmp.png`, then renamed).
 pub fn write_preview_png(path: &Path, net: &Network) -> Result<()> {
     crate::viz::write_png_atomic(path, |tmp| render(tmp, net))
 }

@@ -1,7 +1,7 @@
 //! Line and point charts with a title, labelled axes, tick values and a
 //! legend, drawn with plotters in the bundled font ([`super::font`]). One
 //! [`Chart`] is one panel; [`write_png`] lays panels out in a grid and
-//! writes the PNG atomically (`*.tmp.png`, then renamed).
+//! writes the PNG atomically (a temporary `*.tmp.png`, then renamed).
 //!
 //! Log axes are drawn as log10 of the values on a linear axis, with ticks
 //! labelled `1e{k}`; values ≤ 0 and non-finite values are left out of a
@@ -359,7 +359,7 @@ fn draw_hlines<'a, 'b: 'a>(
 }
 
 /// Writes `charts` as one PNG, `cols` panels a row, each `panel` pixels
-/// (width, height), to `path` (atomically: `*.tmp.png`, then renamed).
+/// (width, height), to `path` (atomically: a temporary `*.tmp.png`, then renamed).
 pub fn write_png(path: &Path, charts: &[Chart], cols: usize, panel: (u32, u32)) -> Result<()> {
     let cols = cols.max(1);
     let rows = charts.len().div_ceil(cols).max(1);
@@ -410,7 +410,11 @@ mod tests {
         write_png(&p, &[c], 1, (400, 300)).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
-        assert!(!dir.join("c.tmp.png").exists());
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("c.png")]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

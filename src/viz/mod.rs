@@ -37,11 +37,18 @@ pub(crate) fn bounds(pts: impl IntoIterator<Item = (f64, f64)>) -> ((f64, f64), 
     ((x0, x1), (y0, y1))
 }
 
-/// Writes a PNG atomically: `draw` renders into `*.tmp.png`, which is
-/// renamed to `path` on success and removed on failure (an
-/// [`Error::Output`] naming `path`).
+/// Writes a PNG atomically: `draw` renders into a temporary file of a name
+/// no other writer uses (`.NAME.PID-N.tmp.png`, created new first, so that
+/// no planted file or symlink is written through), which is renamed to
+/// `path` on success and removed on failure (an [`Error::Output`] naming
+/// `path`).
 pub fn write_png_atomic(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> Result<()> {
-    let tmp = path.with_extension("tmp.png");
+    let tmp = crate::output::tmp_path(path).with_extension("tmp.png");
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+        .map_err(|e| Error::io(&tmp, e))?;
     if let Err(e) = draw(&tmp) {
         let _ = std::fs::remove_file(&tmp);
         return Err(Error::Output(format!("{}: {e}", path.display())));
