@@ -19,14 +19,21 @@
 //! depends on the unit of a field.
 
 pub mod bpm;
+pub mod process;
 
 use crate::error::{Error, Result};
-use crate::lammps::{compare_fields, read_dump, Comparison};
+use crate::lammps::{compare_fields, compare_with, read_dump, CompareOptions, Comparison, Partial};
 use crate::output::write_atomic;
 use crate::run::{self, RunOptions};
 use crate::scene::Scene;
+pub use process::DEFAULT_TIMEOUT_S;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The files a LAMMPS run of a case writes and validate reads: cleared
+/// before it runs, required after.
+const LAMMPS_OUTPUTS: [&str; 2] = ["dump.lammpstrj", "log.lammps"];
 
 /// Tolerance of the LAMMPS comparisons: max-norm relative difference of
 /// positions, velocities and force densities.
@@ -202,10 +209,15 @@ fn damage_per_step(
     Ok(any.then_some((compared, differ, broken)))
 }
 
-/// Runs LAMMPS on a case folder inside `work`; returns the dump path. A
-/// deck that reads `vdw.table` gets it written by the exporter (tables are
-/// large and not committed).
-fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result<PathBuf> {
+/// Runs LAMMPS on a case folder inside `work` (its deck and data file
+/// copied there, see [`run_lammps_in`]); returns the dump path.
+fn run_lammps(
+    lmp: &Path,
+    case_dir: &Path,
+    work: &Path,
+    scene: &Scene,
+    timeout: Duration,
+) -> Result<PathBuf> {
     std::fs::create_dir_all(work).map_err(|e| Error::io(work, e))?;
     for f in ["in.lammps", "data.peri"] {
         let src = case_dir.join(f);
@@ -213,6 +225,16 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
             std::fs::copy(&src, work.join(f)).map_err(|e| Error::io(&src, e))?;
         }
     }
+    run_lammps_in(lmp, work, scene, timeout)
+}
+
+/// Runs LAMMPS (`lmp`, at most `timeout`) on the `in.lammps` in `work`;
+/// returns the dump path. The dump and log an earlier run left are
+/// removed first, and a run that writes either not is an error naming the
+/// file. A deck that reads `vdw.table` gets it written by the exporter
+/// (tables are large and not committed).
+fn run_lammps_in(lmp: &Path, work: &Path, scene: &Scene, timeout: Duration) -> Result<PathBuf> {
+    process::clear_outputs(work, &LAMMPS_OUTPUTS)?;
     let deck = std::fs::read_to_string(work.join("in.lammps"))
         .map_err(|e| Error::io(work.join("in.lammps"), e))?;
     if deck.contains("vdw.table") {
@@ -220,24 +242,22 @@ fn run_lammps(lmp: &Path, case_dir: &Path, work: &Path, scene: &Scene) -> Result
         crate::lammps::export(scene, &sim, false)?.write_table(work)?;
     }
     let lmp = lmp_path(lmp)?;
-    let status = std::process::Command::new(&lmp)
-        .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
-        .current_dir(work)
-        .status()
-        .map_err(|e| Error::External {
-            program: "LAMMPS".into(),
-            message: format!("cannot start `{}`: {e}", lmp.display()),
-        })?;
+    let mut cmd = std::process::Command::new(&lmp);
+    cmd.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
+        .current_dir(work);
+    let status = process::run_with_timeout(&mut cmd, "LAMMPS", &lmp, timeout)?;
     if !status.success() {
         return Err(Error::External {
             program: "LAMMPS".into(),
             message: format!(
-                "failed on {} ({status}); see {}",
-                case_dir.display(),
+                "`{}` failed in {} ({status}); see {}",
+                lmp.display(),
+                work.display(),
                 work.join("log.lammps").display()
             ),
         });
     }
+    process::expect_outputs(work, &LAMMPS_OUTPUTS, "LAMMPS", &lmp)?;
     Ok(work.join("dump.lammpstrj"))
 }
 
@@ -273,59 +293,253 @@ pub fn case_names(root: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
-/// Regenerates what is committed for every LAMMPS case under `root`: the
-/// decks written by the exporter (`in.lammps` whose first line is the
-/// exporter's, and its `data.peri`) are exported again from `scene.toml`,
-/// then LAMMPS (`lmp`) runs each deck in `work/<case>/` and its
-/// `dump.lammpstrj` and `log.lammps` replace
-/// `validation/reference/<case>/`. Hand-written decks are run as they are.
-/// Returns the names of the cases regenerated.
-pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<String>> {
-    let names = case_names(root)?;
+/// A committed file that [`update_references`] replaces: its new version
+/// (in the work directory) and the committed path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Replacement {
+    /// The new version, already checked.
+    pub new: PathBuf,
+    /// The committed file it replaces.
+    pub committed: PathBuf,
+}
+
+/// Regenerates what is committed for every LAMMPS case under `root`, each
+/// external process limited to `timeout`: the decks written by the
+/// exporter (`in.lammps` whose first line is the exporter's, and its
+/// `data.peri`) are exported again from `scene.toml` and the import cases
+/// imported again from their deck, then LAMMPS (`lmp`) runs each deck in
+/// `work/<case>/`, and its `dump.lammpstrj` and `log.lammps` replace
+/// `validation/reference/<case>/` (the bpm cases: [`bpm::stage_references`]).
+/// Hand-written decks are run as they are.
+///
+/// Nothing committed changes until every case has run and its new files
+/// passed [`check_reference`] and [`check_log`]; then every file is copied
+/// to a temporary beside the one it replaces and the temporaries are
+/// renamed into place ([`replace_all`]). Returns the names of the cases
+/// regenerated.
+pub fn update_references(
+    root: &Path,
+    work: &Path,
+    lmp: &Path,
+    timeout: Duration,
+) -> Result<Vec<String>> {
+    let mut names = case_names(root)?;
+    let mut staged = Vec::new();
     for name in &names {
-        let dir = root.join("lammps_inputs").join(name);
-        if crate::lammps::import::is_import_case(&dir) {
-            crate::lammps::import::reimport_case(&dir)?;
-        }
-        let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
-        let deck_path = dir.join("in.lammps");
-        let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
-        if deck.starts_with(crate::lammps::export::EXPORT_MARK) {
-            let sim = crate::sim::Simulation::from_scene(&scene)?;
-            let ex = crate::lammps::export(&scene, &sim, false)?;
-            for (file, text) in [("in.lammps", &ex.deck), ("data.peri", &ex.data)] {
-                write_atomic(&dir.join(file), |w| {
-                    std::io::Write::write_all(w, text.as_bytes())
-                })?;
-            }
-        }
-        let case_work = work.join(name);
-        let dump = run_lammps(lmp, &dir, &case_work, &scene)?;
-        let reference = root.join("validation/reference").join(name);
-        for (from, to) in [
-            (dump, reference.join("dump.lammpstrj")),
-            (case_work.join("log.lammps"), reference.join("log.lammps")),
-        ] {
-            std::fs::copy(&from, &to).map_err(|e| Error::io(&from, e))?;
-        }
+        staged.extend(stage_case(root, work, lmp, name, timeout)?);
     }
-    let mut names = names;
-    names.extend(bpm::update_references(root, work, lmp)?);
+    let (bpm_names, bpm_staged) = bpm::stage_references(root, work, lmp, timeout)?;
+    names.extend(bpm_names);
+    staged.extend(bpm_staged);
+    replace_all(&staged)?;
     Ok(names)
 }
 
-/// Runs every case under `root` (the repository) into `out`.
+/// Runs the LAMMPS case `name` for [`update_references`] in `work/<name>`
+/// (its deck exported or imported afresh there first) and checks what it
+/// wrote; returns the files to replace.
+fn stage_case(
+    root: &Path,
+    work: &Path,
+    lmp: &Path,
+    name: &str,
+    timeout: Duration,
+) -> Result<Vec<Replacement>> {
+    let dir = root.join("lammps_inputs").join(name);
+    let case_work = work.join(name);
+    std::fs::create_dir_all(&case_work).map_err(|e| Error::io(&case_work, e))?;
+    let mut staged = Vec::new();
+    let scene = if crate::lammps::import::is_import_case(&dir) {
+        let import = case_work.join("import");
+        std::fs::create_dir_all(&import).map_err(|e| Error::io(&import, e))?;
+        crate::lammps::import::import_file(&dir.join("in.lammps"), &import.join("scene.toml"), false)?;
+        for f in ["scene.toml", "scene.data"] {
+            if import.join(f).exists() {
+                staged.push(Replacement {
+                    new: import.join(f),
+                    committed: dir.join(f),
+                });
+            }
+        }
+        Scene::from_file(&import.join("scene.toml"), &[])?
+    } else {
+        Scene::from_file(&dir.join("scene.toml"), &[])?
+    };
+    let deck_path = dir.join("in.lammps");
+    let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
+    let sim = crate::sim::Simulation::from_scene(&scene)?;
+    if deck.starts_with(crate::lammps::export::EXPORT_MARK) {
+        let ex = crate::lammps::export(&scene, &sim, false)?;
+        for (file, text) in [("in.lammps", &ex.deck), ("data.peri", &ex.data)] {
+            write_atomic(&case_work.join(file), |w| {
+                std::io::Write::write_all(w, text.as_bytes())
+            })?;
+            staged.push(Replacement {
+                new: case_work.join(file),
+                committed: dir.join(file),
+            });
+        }
+    } else {
+        for f in ["in.lammps", "data.peri"] {
+            let src = dir.join(f);
+            if src.exists() {
+                std::fs::copy(&src, case_work.join(f)).map_err(|e| Error::io(&src, e))?;
+            }
+        }
+    }
+    let dump = run_lammps_in(lmp, &case_work, &scene, timeout)?;
+    check_reference(&dump, &sim, &scene)?;
+    let log = case_work.join("log.lammps");
+    check_log(&log)?;
+    let reference = root.join("validation/reference").join(name);
+    staged.push(Replacement {
+        new: dump,
+        committed: reference.join("dump.lammpstrj"),
+    });
+    staged.push(Replacement {
+        new: log,
+        committed: reference.join("log.lammps"),
+    });
+    Ok(staged)
+}
+
+/// Checks a new reference dump before it replaces the committed one: it
+/// parses, every frame holds the scene's atoms (ids 1 to the node count),
+/// and it has every step perinet's run of the scene dumps (its frames and
+/// every `run.dump_every` steps: validation compares those). An error
+/// names the dump and what is wrong.
+pub fn check_reference(dump: &Path, sim: &crate::sim::Simulation, scene: &Scene) -> Result<()> {
+    let bad = |message: String| Error::DataParse {
+        path: dump.display().to_string(),
+        message: format!("not a reference dump: {message}"),
+    };
+    let frames = read_dump(dump)?;
+    let n = sim.model().len();
+    for (step, f) in &frames {
+        let id = f.column("id").ok_or_else(|| bad(format!("step {step} has no `id` column")))?;
+        let ids_ok = f.rows.len() == n
+            && f.rows.iter().enumerate().all(|(i, r)| r[id] == (i + 1) as f64);
+        if !ids_ok {
+            return Err(bad(format!(
+                "step {step} holds {} atoms, not the scene's {n} nodes with ids 1 to {n}",
+                f.rows.len()
+            )));
+        }
+    }
+    if sim.adaptive {
+        return Err(bad(
+            "the scene's run has an adaptive step: its dump steps cannot be checked".into(),
+        ));
+    }
+    let total = crate::schedule::total_steps(scene, sim.dt, None)?;
+    let mut expected = crate::schedule::frame_steps(scene, sim.dt, total);
+    let every = scene.run.dump_every;
+    if every > 0 {
+        expected.extend((1..=total / every).map(|k| k * every));
+    }
+    let missing: Vec<u64> = expected
+        .into_iter()
+        .filter(|s| !frames.contains_key(s))
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "{} of the steps perinet dumps are missing (first {:?})",
+            missing.len(),
+            &missing[..missing.len().min(5)]
+        )));
+    }
+    Ok(())
+}
+
+/// Checks a new reference log before it replaces the committed one: it
+/// names its LAMMPS version (a `LAMMPS (` line) and holds a thermo table.
+pub fn check_log(log: &Path) -> Result<()> {
+    let bad = |message: &str| Error::DataParse {
+        path: log.display().to_string(),
+        message: format!("not a LAMMPS log: {message}"),
+    };
+    if lammps_version(log) == "unknown" {
+        return Err(bad("no `LAMMPS (version)` line"));
+    }
+    if read_thermo(log)?.is_empty() {
+        return Err(bad("no thermo table (`Step ...` and its rows)"));
+    }
+    Ok(())
+}
+
+/// Replaces every committed file of `all` by its new version, or none:
+/// each new version is first copied to a temporary beside the file it
+/// replaces (created new), and only when every copy is written are they
+/// renamed into place. A failed copy removes the temporaries; the error
+/// names the file.
+pub fn replace_all(all: &[Replacement]) -> Result<()> {
+    let mut tmps: Vec<PathBuf> = Vec::new();
+    let copied = (|| -> Result<()> {
+        for r in all {
+            if let Some(dir) = r.committed.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            }
+            let tmp = crate::output::tmp_path(&r.committed);
+            let mut to = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+                .map_err(|e| Error::io(&tmp, e))?;
+            tmps.push(tmp.clone());
+            let mut from = std::fs::File::open(&r.new).map_err(|e| Error::io(&r.new, e))?;
+            std::io::copy(&mut from, &mut to).map_err(|e| Error::io(&tmp, e))?;
+            to.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = copied {
+        for t in &tmps {
+            let _ = std::fs::remove_file(t);
+        }
+        return Err(e);
+    }
+    for (k, (r, tmp)) in all.iter().zip(&tmps).enumerate() {
+        if let Err(e) = std::fs::rename(tmp, &r.committed) {
+            for t in &tmps[k..] {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(Error::Output(format!(
+                "{}: {e}; {k} of {} files were replaced (git diff shows which)",
+                r.committed.display(),
+                all.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Runs every case under `root` (the repository) into `out`
+/// ([`validate_with`] with the timeout [`DEFAULT_TIMEOUT_S`]).
 pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
+    validate_with(root, out, lmp, Duration::from_secs(DEFAULT_TIMEOUT_S))
+}
+
+/// Runs every case under `root` (the repository) into `out`, LAMMPS live
+/// when `lmp` is given, each external process killed after `timeout`. The
+/// report an earlier validation left in `out` is removed first: a
+/// validation that fails with an error leaves none.
+pub fn validate_with(
+    root: &Path,
+    out: &Path,
+    lmp: Option<&Path>,
+    timeout: Duration,
+) -> Result<Report> {
     let names = case_names(root)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    process::clear_outputs(out, &["report.json", "REPORT.md"])?;
     let mut cases = Vec::new();
     let mut version = String::from("unknown");
     for name in &names {
-        version = lammps_case(root, out, name, lmp, &mut cases)?;
+        version = lammps_case(root, out, name, lmp, timeout, &mut cases)?;
     }
     // The bpm cases (the paper's scenes, and MPI), then the analytical
     // ones (wave speeds, fracture stretch, energy drift).
-    cases.extend(bpm::cases(root, out, lmp)?);
+    cases.extend(bpm::cases(root, out, lmp, timeout)?);
     cases.extend(crate::analytic::cases()?);
     let report = Report {
         cases,
@@ -339,13 +553,16 @@ pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
 /// live into `out/<name>/lammps` when `lmp` is given) and adds its
 /// results to `cases`: live against committed (live only), the dumps,
 /// the damage per step (when the log has it), the damaged nodes, perinet's
-/// energy ledger ([`ledger_case`]). Returns
-/// the LAMMPS version of the log compared against.
+/// energy ledger ([`ledger_case`]). perinet's dump must hold no step
+/// LAMMPS's lacks (LAMMPS may dump more: step 0, a finer interval), the
+/// live dump exactly the committed one's steps. Returns the LAMMPS
+/// version of the log compared against.
 fn lammps_case(
     root: &Path,
     out: &Path,
     name: &str,
     lmp: Option<&Path>,
+    timeout: Duration,
     cases: &mut Vec<CaseResult>,
 ) -> Result<String> {
     let dir = root.join("lammps_inputs").join(name);
@@ -363,7 +580,7 @@ fn lammps_case(
     let summary = run_case(&scene, &pout)?;
     let (reference, log) = match lmp {
         Some(l) => {
-            let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene)?;
+            let live = run_lammps(l, &dir, &out.join(name).join("lammps"), &scene, timeout)?;
             cases.push(live_case(name, &committed, &live, &fields)?);
             (live, out.join(name).join("lammps/log.lammps"))
         }
@@ -429,10 +646,15 @@ fn dumps_compared(c: &Comparison) -> bool {
 
 /// The live LAMMPS dump must reproduce the committed reference (1e-12).
 fn live_case(name: &str, committed: &Path, live: &Path, fields: &[&str]) -> Result<CaseResult> {
-    let drift = compare_fields(
+    let opts = CompareOptions {
+        fields: Some(fields),
+        partial: Partial::Refuse,
+        ..CompareOptions::default()
+    };
+    let drift = compare_with(
         &read_dump(committed)?,
         &read_dump(live)?,
-        Some(fields),
+        &opts,
         ["committed LAMMPS dump", "live LAMMPS dump"],
     );
     let agree = drift.errors.is_empty() && drift.damage_mismatch.is_empty();

@@ -186,3 +186,224 @@ fn empty_or_unreadable_dumps_exit_2_naming_the_file() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("absent.dump"));
 }
+
+/// `perinet compare ARGS...` on files already written; (exit code, stdout
+/// + stderr).
+fn cli_files(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .arg("compare")
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    )
+}
+
+/// Two atoms at `step` with full fields and the `extra` columns' values.
+fn with_damage(step: u64, extra_cols: &str, extra: [&str; 2]) -> String {
+    dump(
+        step,
+        &format!("{FULL} {extra_cols}"),
+        &[
+            &format!("1 0.5 0 0 1 0 0 2 0 0 {}", extra[0]),
+            &format!("1 1.5 0 0 -1 0 0 -2 0 0 {}", extra[1]),
+        ],
+    )
+}
+
+#[test]
+fn damage_is_the_column_of_its_exact_name_not_the_first_starting_with_c_d() {
+    let d = dir("damage_name");
+    // perinet's dump: every atom damaged.
+    let ours = with_damage(10, "c_damage", ["1", "1"]);
+    // A LAMMPS dump whose damage `c_dmg` is 0, after a `c_dummy` of 1 (the
+    // first column starting with `c_d`, which compare took as damage).
+    let theirs = with_damage(10, "c_dummy c_dmg", ["1 0", "1 0"]);
+    let (code, out) = cli(&d, &ours, &theirs, &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("2 nodes damaged in one dump only") && out.contains("`c_dmg`"),
+        "{out}"
+    );
+    // Named: `--damage-column c_dummy` compares c_dummy (1) with perinet's
+    // c_damage (1), which agree.
+    let (code, out) = cli(&d, &ours, &theirs, &["--damage-column", "c_dummy"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("`c_dummy`") && out.contains("PASS"), "{out}");
+    // A name neither dump has is a failure, naming it.
+    let (code, out) = cli(&d, &ours, &theirs, &["--damage-column", "c_nope"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("`c_nope`") && out.contains("FAIL"), "{out}");
+    // Two damage columns of the known names: refused, naming both.
+    let two = with_damage(10, "c_dmg c_d", ["1 1", "1 1"]);
+    let (code, out) = cli(&d, &ours, &two, &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("two damage columns, `c_dmg` and `c_d`") && out.contains("b.dump"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_damage_column_one_dump_lacks_fails_unless_damage_is_excluded() {
+    let d = dir("damage_missing");
+    let damaged = with_damage(10, "c_damage", ["1", "1"]);
+    let (code, out) = cli(&d, &good(), &damaged, &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("has no damage column") && out.contains("has `c_damage`"),
+        "{out}"
+    );
+    let (code, out) = cli(&d, &damaged, &good(), &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("has no damage column"), "{out}");
+    let (code, out) = cli(&d, &good(), &damaged, &["--no-damage"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("damage: not compared (--no-damage)"), "{out}");
+    // Neither dump has damage: compared without, and said so.
+    let (code, out) = cli(&d, &good(), &good(), &[]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("neither dump has a damage column"), "{out}");
+}
+
+#[test]
+fn a_column_named_twice_is_refused_naming_it_and_the_file() {
+    let d = dir("dup_column");
+    let twice = dump(
+        10,
+        "id type x y z vx vy vz fx fy fz x",
+        &["1 0.5 0 0 1 0 0 2 0 0 99", "1 1.5 0 0 -1 0 0 -2 0 0 99"],
+    );
+    for (a, b) in [(good(), twice.clone()), (twice.clone(), good())] {
+        let (code, out) = cli(&d, &a, &b, &[]);
+        assert_eq!(code, Some(2), "{out}");
+        assert!(
+            out.contains("column `x` appears twice") && out.contains(".dump: line 9"),
+            "{out}"
+        );
+    }
+    let e = parse_dump(&twice, "twice.dump").unwrap_err().to_string();
+    assert!(e.contains("twice.dump") && e.contains("(columns 3 and 12)"), "{e}");
+}
+
+/// `n` frames at steps 0, 10, ... of the good dump.
+fn frames(n: u64) -> String {
+    (0..n)
+        .map(|k| good().replacen("\n10\n", &format!("\n{}\n", 10 * k), 1))
+        .collect()
+}
+
+#[test]
+fn steps_of_one_dump_only_are_listed_and_fail_unless_allowed() {
+    let d = dir("partial");
+    let (hundred, one) = (frames(100), frames(1));
+    let (code, out) = cli(&d, &hundred, &one, &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("99 steps only in the perinet dump")
+            && out.contains(": 10, 20, 30, 40, 50, ...")
+            && out.contains("FAIL"),
+        "{out}"
+    );
+    let (code, out) = cli(&d, &one, &hundred, &[]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("99 steps only in the LAMMPS dump"), "{out}");
+    let (code, out) = cli(&d, &hundred, &one, &["--allow-partial"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("note: 99 steps only in the perinet dump")
+            && out.contains("1 steps compared")
+            && out.contains("PASS"),
+        "{out}"
+    );
+    // The library's default (what validate runs, LAMMPS first): the
+    // first dump may hold more steps, the second not.
+    let (h, o) = (
+        parse_dump(&hundred, "h").unwrap(),
+        parse_dump(&one, "o").unwrap(),
+    );
+    assert!(compare(&h, &o).errors.is_empty());
+    let c = compare(&o, &h);
+    assert_eq!(c.only_second.len(), 99);
+    assert!(
+        c.errors.iter().any(|e| e.contains("99 steps only in the second dump")),
+        "{:?}",
+        c.errors
+    );
+}
+
+#[test]
+fn the_json_report_never_replaces_an_input_or_a_foreign_file() {
+    let d = dir("json");
+    let (pa, pb) = (d.join("a.dump"), d.join("b.dump"));
+    std::fs::write(&pa, good()).unwrap();
+    std::fs::write(&pb, good()).unwrap();
+    let os = |p: &Path| p.as_os_str().to_owned();
+    // The input itself, through a symlink, through a hard link.
+    let link = d.join("link.json");
+    std::os::unix::fs::symlink(&pa, &link).unwrap();
+    let hard = d.join("hard.json");
+    std::fs::hard_link(&pb, &hard).unwrap();
+    for (target, input) in [(&pa, "a.dump"), (&pb, "b.dump"), (&link, "a.dump"), (&hard, "b.dump")] {
+        let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(target), "--force".as_ref()]);
+        assert_eq!(code, Some(2), "{out}");
+        assert!(out.contains("`--json`") && out.contains(input), "{out}");
+    }
+    assert_eq!(std::fs::read_to_string(&pa).unwrap(), good());
+    assert_eq!(std::fs::read_to_string(&pb).unwrap(), good());
+    // Another existing file: refused without --force, replaced with it.
+    let notes = d.join("notes.json");
+    std::fs::write(&notes, "my notes").unwrap();
+    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("notes.json") && out.contains("--force"), "{out}");
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes");
+    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes), "--force".as_ref()]);
+    assert_eq!(code, Some(0), "{out}");
+    // A report it wrote is replaced without --force.
+    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
+    assert_eq!(code, Some(0), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&notes).unwrap()).unwrap();
+    assert_eq!(v["steps"], serde_json::json!([10]));
+}
+
+#[test]
+fn a_closed_stdout_does_not_panic() {
+    use std::io::BufRead;
+    let d = dir("pipe");
+    // 400 frames: more output than a pipe holds, so that writes continue
+    // after the reader has gone.
+    let many = frames(400);
+    let (pa, pb) = (d.join("a.dump"), d.join("b.dump"));
+    std::fs::write(&pa, &many).unwrap();
+    std::fs::write(&pb, &many).unwrap();
+    let json = d.join("report.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .arg("compare")
+        .arg(&pa)
+        .arg(&pb)
+        .arg("--json")
+        .arg(&json)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // `| head -1`: one line read, then the pipe closed.
+    let mut first = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("max_abs"), "{first}");
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    // The comparison passes: the exit status and the report say so.
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(json.is_file());
+}

@@ -78,7 +78,9 @@ enum Command {
     },
     /// Run every validation case (lammps_inputs/<case> against the committed
     /// or, with --lmp, live LAMMPS) and write DIR/report.json and DIR/REPORT.md
-    /// with plots. Exits with 1 if a case fails.
+    /// with plots. Exits with 1 if a case fails, 2 on an error (a LAMMPS run
+    /// that fails, times out or writes no dump or log; DIR locked by another
+    /// process), which leaves no report.
     Validate {
         /// Output directory.
         #[arg(long)]
@@ -92,9 +94,16 @@ enum Command {
         /// First regenerate the committed references with LAMMPS (needs
         /// --lmp or $PERINET_LMP): re-export the exporter's decks
         /// (lammps_inputs/<case>/in.lammps, data.peri), run every deck and
-        /// copy its dump and log into validation/reference/<case>/.
+        /// copy its dump and log into validation/reference/<case>/. Nothing
+        /// committed changes unless every case ran and its new dump and log
+        /// were checked (the scene's atoms and dump steps, a LAMMPS log).
         #[arg(long)]
         update_references: bool,
+        /// Seconds each external process (a LAMMPS run, mpirun) may run
+        /// before it is killed, with the processes it started, and
+        /// validation fails naming it.
+        #[arg(long, value_name = "SECONDS", default_value_t = perinet::validate::DEFAULT_TIMEOUT_S)]
+        timeout_s: u64,
     },
     /// Draw a run's frames (frame_NNNN.vtk) as PNGs in the style of the
     /// paper's figures (intact bonds coloured by log10 strain-energy
@@ -104,24 +113,47 @@ enum Command {
     /// Compare a perinet run (its directory or dump) with a LAMMPS dump node
     /// by node: max and RMS differences per field and step, nodes damaged in
     /// one and not the other. Exits with 1 when the comparison fails (beyond
-    /// the tolerance, a NaN or infinite value, a field one dump lacks,
-    /// nothing compared) and 2 when a dump is unreadable or empty.
-    Compare {
-        /// perinet output directory (its dump.lammpstrj) or a dump file.
-        perinet: PathBuf,
-        /// LAMMPS `dump custom` file (id x y z vx vy vz fx fy fz, optionally damage).
-        lammps: PathBuf,
-        /// Largest allowed max-norm relative difference (max_i |a_i − b_i| / max_i |a_i|).
-        #[arg(long, default_value_t = 1e-9)]
-        tolerance: f64,
-        /// Also write the comparison as JSON to this file.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Compare only these fields (comma-separated, of x,y,z,vx,vy,vz,fx,fy,fz);
-        /// default: all of them, each of which both dumps must have.
-        #[arg(long, value_name = "LIST")]
-        fields: Option<String>,
-    },
+    /// the tolerance, a NaN or infinite value, a field or damage column one
+    /// dump lacks, a step one dump lacks, nothing compared) and 2 when a dump
+    /// is unreadable, malformed (a column named twice) or empty, or --json
+    /// would overwrite an input or another file.
+    Compare(CompareArgs),
+}
+
+/// The arguments of `perinet compare`.
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// perinet output directory (its dump.lammpstrj) or a dump file.
+    perinet: PathBuf,
+    /// LAMMPS `dump custom` file (id x y z vx vy vz fx fy fz, optionally damage).
+    lammps: PathBuf,
+    /// Largest allowed max-norm relative difference (max_i |a_i − b_i| / max_i |a_i|).
+    #[arg(long, default_value_t = 1e-9)]
+    tolerance: f64,
+    /// Also write the comparison as JSON to this file: never one of the two
+    /// dumps; an existing file only if it is an earlier comparison report
+    /// (or with --force).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Replace an existing --json file that is not a comparison report.
+    #[arg(long)]
+    force: bool,
+    /// Compare only these fields (comma-separated, of x,y,z,vx,vy,vz,fx,fy,fz);
+    /// default: all of them, each of which both dumps must have.
+    #[arg(long, value_name = "LIST")]
+    fields: Option<String>,
+    /// The damage column, in each dump that has it (default: the one of
+    /// c_damage, c_dmg, c_d, damage a dump has, matched exactly; two of them
+    /// in one dump are refused). A damage column one dump lacks fails.
+    #[arg(long, value_name = "NAME")]
+    damage_column: Option<String>,
+    /// Do not compare damage.
+    #[arg(long, conflicts_with = "damage_column")]
+    no_damage: bool,
+    /// Compare the steps both dumps have, listing the others, instead of
+    /// failing on steps one dump lacks.
+    #[arg(long)]
+    allow_partial: bool,
 }
 
 #[derive(clap::Args)]
@@ -342,25 +374,35 @@ fn load_scene(path: &std::path::Path, seed: Option<u64>, set: &[String]) -> anyh
     Ok(scene)
 }
 
-/// `perinet validate`: the LAMMPS and analytic cases, the report, the exit status.
+/// `perinet validate`: the LAMMPS and analytic cases, the report, the exit
+/// status; `out` locked for the whole command.
 fn validate_cmd(
     out: PathBuf,
     lmp: Option<PathBuf>,
     root: PathBuf,
     update_references: bool,
+    timeout_s: u64,
 ) -> anyhow::Result<()> {
+    if timeout_s == 0 {
+        anyhow::bail!("invalid value for `--timeout-s` = 0: must be at least 1");
+    }
+    let timeout = std::time::Duration::from_secs(timeout_s);
     let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
+    output::create_out_dir(&out)?;
+    let _lock = output::lock::DirLock::acquire(&out, "perinet validate")?;
+    let mut stdout = Stdout::new();
     if update_references {
         let l = lmp.as_deref().ok_or_else(|| {
             anyhow::anyhow!("--update-references needs LAMMPS: --lmp PATH or $PERINET_LMP")
         })?;
-        let cases = perinet::validate::update_references(&root, &out.join("references"), l)?;
-        println!(
+        let cases =
+            perinet::validate::update_references(&root, &out.join("references"), l, timeout)?;
+        stdout.line(format_args!(
             "references regenerated: {} (review with git diff)",
             cases.join(", ")
-        );
+        ))?;
     }
-    let r = perinet::validate::validate(&root, &out, lmp.as_deref())?;
+    let r = perinet::validate::validate_with(&root, &out, lmp.as_deref(), timeout)?;
     let failed: Vec<&str> = r
         .cases
         .iter()
@@ -368,20 +410,20 @@ fn validate_cmd(
         .map(|c| c.name.as_str())
         .collect();
     for c in &r.cases {
-        println!(
+        stdout.line(format_args!(
             "{:<48} {:>11.3e} (tolerance {:.1e}) {}",
             c.name,
             c.value,
             c.tolerance,
             if c.passed { "ok" } else { "FAIL" }
-        );
+        ))?;
     }
-    println!(
+    stdout.line(format_args!(
         "{} cases, {} failed; report in {}",
         r.cases.len(),
         failed.len(),
         out.join("REPORT.md").display()
-    );
+    ))?;
     if !failed.is_empty() {
         std::process::exit(1);
     }
@@ -449,73 +491,179 @@ fn export_cmd(
     Ok(())
 }
 
+/// Lines to stdout that outlive a closed pipe (`perinet compare a b |
+/// head -1`): once stdout is a broken pipe nothing more is printed, and the
+/// command goes on to its files and exit status; any other write error is
+/// an error.
+struct Stdout {
+    /// Stdout was closed by its reader.
+    closed: bool,
+}
+
+impl Stdout {
+    /// A stdout that is open.
+    fn new() -> Stdout {
+        Stdout { closed: false }
+    }
+
+    /// Prints `line` and a newline.
+    fn line(&mut self, line: impl std::fmt::Display) -> anyhow::Result<()> {
+        use std::io::Write;
+        if self.closed {
+            return Ok(());
+        }
+        let mut out = std::io::stdout().lock();
+        match writeln!(out, "{line}").and_then(|()| out.flush()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            r => r.context("writing to stdout"),
+        }
+    }
+}
+
+/// Refuses a `compare --json` path that is one of the dumps (the same
+/// file by path or inode: a symlink or a hard link), or an existing file
+/// that is not a comparison report (a JSON object with the keys of
+/// [`perinet::lammps::Comparison`]) unless `force`.
+fn check_json_out(json: &std::path::Path, inputs: [&std::path::Path; 2], force: bool) -> anyhow::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let meta = match std::fs::metadata(json) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => anyhow::bail!("invalid value for `--json` = {}: {e}", json.display()),
+    };
+    for input in inputs {
+        let same = std::fs::metadata(input).is_ok_and(|m| m.dev() == meta.dev() && m.ino() == meta.ino());
+        if same {
+            anyhow::bail!(
+                "invalid value for `--json` = {}: it is the input dump {} (the report would overwrite it)",
+                json.display(),
+                input.display()
+            );
+        }
+    }
+    if force {
+        return Ok(());
+    }
+    // A report is small: a larger file is not one (and is not read whole).
+    const MAX_REPORT_BYTES: u64 = 256 << 20;
+    let is_report = meta.is_file()
+        && meta.len() <= MAX_REPORT_BYTES
+        && std::fs::read(json)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .and_then(|v| {
+                let o = v.as_object()?;
+                Some(["steps", "fields", "damage_mismatch", "worst", "errors"].iter().all(|k| o.contains_key(*k)))
+            })
+            .unwrap_or(false);
+    if !is_report {
+        anyhow::bail!(
+            "invalid value for `--json` = {}: the file exists and is not a comparison report (pass --force to replace it)",
+            json.display()
+        );
+    }
+    Ok(())
+}
+
 /// `perinet compare`: two dumps node by node, the table, the exit status.
-fn compare_cmd(
-    perinet: PathBuf,
-    lammps: PathBuf,
-    tolerance: f64,
-    json: Option<PathBuf>,
-    fields: Option<String>,
-) -> anyhow::Result<()> {
+fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
+    use perinet::lammps::{one_sided, CompareOptions, Damage, Partial};
+    let tolerance = a.tolerance;
     if tolerance.is_nan() || tolerance < 0.0 {
         anyhow::bail!("invalid value for `--tolerance` = {tolerance}: must be zero or positive");
     }
-    let fields = match &fields {
+    let fields = match &a.fields {
         None => None,
         Some(list) => Some(
             perinet::lammps::parse_fields(list)
                 .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
         ),
     };
-    let ours = if perinet.is_dir() {
-        perinet.join("dump.lammpstrj")
-    } else {
-        perinet
+    let damage = match (&a.damage_column, a.no_damage) {
+        (_, true) => Damage::Skip,
+        (Some(n), _) if n.is_empty() || n.chars().any(char::is_whitespace) => {
+            anyhow::bail!("invalid value for `--damage-column` = {n:?}: a column name is one word")
+        }
+        (Some(n), _) => Damage::Column(n.clone()),
+        (None, _) => Damage::Known,
     };
-    let a = perinet::lammps::read_dump(&ours)?;
-    let b = perinet::lammps::read_dump(&lammps)?;
-    let c = perinet::lammps::compare_fields(
-        &b,
-        &a,
-        fields.as_deref(),
-        [
-            &format!("LAMMPS dump {}", lammps.display()),
-            &format!("perinet dump {}", ours.display()),
-        ],
-    );
-    println!(
+    let ours = if a.perinet.is_dir() {
+        a.perinet.join("dump.lammpstrj")
+    } else {
+        a.perinet.clone()
+    };
+    let lammps = a.lammps;
+    if let Some(j) = &a.json {
+        check_json_out(j, [&ours, &lammps], a.force)?;
+    }
+    let da = perinet::lammps::read_dump(&ours)?;
+    let db = perinet::lammps::read_dump(&lammps)?;
+    let names = [
+        format!("LAMMPS dump {}", lammps.display()),
+        format!("perinet dump {}", ours.display()),
+    ];
+    let opts = CompareOptions {
+        fields: fields.as_deref(),
+        damage: damage.clone(),
+        partial: if a.allow_partial {
+            Partial::Allow
+        } else {
+            Partial::Refuse
+        },
+    };
+    let c = perinet::lammps::compare_with(&db, &da, &opts, [&names[0], &names[1]]);
+    let mut out = Stdout::new();
+    out.line(format_args!(
         "{:>8} {:>6} {:>12} {:>12} {:>12}",
         "step", "field", "max_abs", "rms", "max_rel"
-    );
+    ))?;
     for f in &c.fields {
-        println!(
+        out.line(format_args!(
             "{:>8} {:>6} {:>12.4e} {:>12.4e} {:>12.4e}",
             f.step, f.field, f.max_abs, f.rms, f.max_rel
-        );
+        ))?;
+    }
+    match (&c.damage_columns, &damage) {
+        (Some([x, y]), _) => out.line(format_args!(
+            "damage: `{x}` of the {} against `{y}` of the {}",
+            names[0], names[1]
+        ))?,
+        (None, Damage::Skip) => out.line("damage: not compared (--no-damage)")?,
+        (None, _) => out.line("damage: not compared (neither dump has a damage column)")?,
     }
     for (step, ids) in &c.damage_mismatch {
-        println!(
+        out.line(format_args!(
             "step {step}: {} nodes damaged in one dump only (ids {:?}{})",
             ids.len(),
             &ids[..ids.len().min(10)],
             if ids.len() > 10 { ", ..." } else { "" }
-        );
+        ))?;
+    }
+    if a.allow_partial {
+        for (steps, name) in [(&c.only_first, &names[0]), (&c.only_second, &names[1])] {
+            if !steps.is_empty() {
+                out.line(format_args!("note: {} (not compared: --allow-partial)", one_sided(steps, name)))?;
+            }
+        }
     }
     for e in &c.errors {
-        println!("error: {e}");
+        out.line(format_args!("error: {e}"))?;
     }
-    if let Some(j) = json {
+    if let Some(j) = &a.json {
         let text = serde_json::to_string_pretty(&c)?;
-        output::write_atomic(&j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+        output::write_atomic(j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
     }
     let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
-    println!(
+    out.line(format_args!(
         "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
         c.steps.len(),
         c.worst,
         tolerance,
         if ok { "PASS" } else { "FAIL" }
-    );
+    ))?;
     if !ok {
         std::process::exit(1);
     }
@@ -558,7 +706,8 @@ fn run() -> anyhow::Result<()> {
             lmp,
             root,
             update_references,
-        } => validate_cmd(out, lmp, root, update_references)?,
+            timeout_s,
+        } => validate_cmd(out, lmp, root, update_references, timeout_s)?,
         Command::ExportLammps {
             scene,
             out,
@@ -568,13 +717,7 @@ fn run() -> anyhow::Result<()> {
             dump_bonds,
         } => export_cmd(scene, out, set, force, bonds, dump_bonds)?,
         Command::ImportLammps { deck, out, force } => import_cmd(deck, out, force)?,
-        Command::Compare {
-            perinet,
-            lammps,
-            tolerance,
-            json,
-            fields,
-        } => compare_cmd(perinet, lammps, tolerance, json, fields)?,
+        Command::Compare(a) => compare_cmd(a)?,
         Command::Generate {
             scene,
             out,

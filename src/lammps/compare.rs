@@ -36,8 +36,79 @@ pub struct Comparison {
     pub damage_mismatch: Vec<(u64, Vec<u64>)>,
     /// Largest `max_rel` over all fields and steps.
     pub worst: f64,
-    /// Problems that make the dumps incomparable (atom counts, ids).
+    /// Problems that make the dumps incomparable (atom counts, ids, steps
+    /// one dump lacks, a field or damage column one dump lacks).
     pub errors: Vec<String>,
+    /// Steps only the first dump has (not compared).
+    pub only_first: Vec<u64>,
+    /// Steps only the second dump has (not compared).
+    pub only_second: Vec<u64>,
+    /// The damage columns compared (first dump's, second dump's); `None`
+    /// when damage was not compared.
+    pub damage_columns: Option<[String; 2]>,
+}
+
+/// The damage column names perinet knows, matched exactly: `c_damage`
+/// (perinet's own dump), `c_dmg` (the decks `export-lammps` writes:
+/// `compute dmg all damage/atom`), `c_d` (the hand-written deck of
+/// `lammps_inputs/two_nodes_break`) and `damage`.
+pub const DAMAGE_COLUMNS: [&str; 4] = ["c_damage", "c_dmg", "c_d", "damage"];
+
+/// Which column of each dump holds the damage (a dimensionless fraction of
+/// broken bonds per node, compared as damaged or not).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Damage {
+    /// The one column of [`DAMAGE_COLUMNS`] a dump has: a dump with two of
+    /// them is ambiguous (an error naming both), a dump with none while the
+    /// other has one is an error; when neither has one, damage is not
+    /// compared.
+    #[default]
+    Known,
+    /// This column in each dump that has it (the other dump by the rule of
+    /// [`Damage::Known`]); neither dump having it is an error.
+    Column(String),
+    /// Damage is not compared (dumps without damage, such as the bpm decks',
+    /// which compare intact bonds instead).
+    Skip,
+}
+
+/// What is done with steps that only one dump has.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Partial {
+    /// Every step must be in both dumps: a step of one only is an error.
+    Refuse,
+    /// The first dump is the reference and may hold more steps (LAMMPS
+    /// dumps step 0 and at a divisor of perinet's frame interval): every
+    /// step of the second must be in the first.
+    #[default]
+    FirstMayHaveMore,
+    /// The shared steps are compared; the others are listed in
+    /// [`Comparison::only_first`] and [`Comparison::only_second`] only.
+    Allow,
+}
+
+/// What [`compare_with`] compares.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CompareOptions<'a> {
+    /// The fields compared (names of [`FIELDS`]); `None`: all of them.
+    pub fields: Option<&'a [&'a str]>,
+    /// How the damage columns are found.
+    pub damage: Damage,
+    /// What steps of one dump only do.
+    pub partial: Partial,
+}
+
+/// The steps of one dump only, as "N steps only in the NAME: s1, s2, ..."
+/// (the first five).
+pub fn one_sided(steps: &[u64], name: &str) -> String {
+    let shown: Vec<String> = steps.iter().take(5).map(u64::to_string).collect();
+    format!(
+        "{} step{} only in the {name}: {}{}",
+        steps.len(),
+        if steps.len() == 1 { "" } else { "s" },
+        shown.join(", "),
+        if steps.len() > 5 { ", ..." } else { "" }
+    )
 }
 
 /// Column pairs compared: (name in the first dump, name in the second).
@@ -62,14 +133,28 @@ fn vector_scale(f: &DumpFrame, cols: &[(&str, &str)]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn damage_col(f: &DumpFrame) -> Option<usize> {
-    f.columns
-        .iter()
-        .position(|c| c == "c_damage" || c.starts_with("c_d"))
+/// The damage column of a frame by `rule` (not [`Damage::Skip`]): its
+/// index, none, or an error naming the two candidates.
+fn damage_col(f: &DumpFrame, rule: &Damage) -> std::result::Result<Option<usize>, String> {
+    if let Damage::Column(name) = rule {
+        if let Some(k) = f.column(name) {
+            return Ok(Some(k));
+        }
+    }
+    let found: Vec<usize> = DAMAGE_COLUMNS.iter().filter_map(|n| f.column(n)).collect();
+    match found[..] {
+        [] => Ok(None),
+        [k] => Ok(Some(k)),
+        [k, l, ..] => Err(format!(
+            "has two damage columns, `{}` and `{}` (name the one to compare)",
+            f.columns[k], f.columns[l]
+        )),
+    }
 }
 
-/// Compares the frames the two dumps share, field by field: every field of
-/// [`FIELDS`] must be in both dumps (see [`compare_fields`]).
+/// Compares two dumps field by field (see [`compare_with`] with the
+/// default options): every field of [`FIELDS`] must be in both dumps, and
+/// every step of the second in the first.
 pub fn compare(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>) -> Comparison {
     compare_fields(a, b, None, ["first dump", "second dump"])
 }
@@ -92,18 +177,35 @@ pub fn parse_fields(list: &str) -> Result<Vec<&'static str>, String> {
     Ok(out)
 }
 
-/// Compares the frames the two dumps share, field by field.
-///
-/// `fields` names the fields compared (names of [`FIELDS`]); `None` means
-/// all of [`FIELDS`]. A compared field that either dump lacks, a value of
-/// a compared field (or of the damage) that is NaN or infinite, a step
-/// whose atom counts or ids differ, and comparing nothing (no shared step,
-/// no field, no atom) are each an entry of [`Comparison::errors`], which
-/// name the dump (by `names`), the field, the step and the atom id.
+/// Compares two dumps field by field: [`compare_with`] of `fields`, the
+/// damage by [`Damage::Known`] and steps by [`Partial::FirstMayHaveMore`].
 pub fn compare_fields(
     a: &BTreeMap<u64, DumpFrame>,
     b: &BTreeMap<u64, DumpFrame>,
     fields: Option<&[&str]>,
+    names: [&str; 2],
+) -> Comparison {
+    let opts = CompareOptions {
+        fields,
+        ..CompareOptions::default()
+    };
+    compare_with(a, b, &opts, names)
+}
+
+/// Compares the frames the two dumps share, field by field, and their
+/// damage.
+///
+/// Each of these is an entry of [`Comparison::errors`], which name the dump
+/// (by `names`), the field, the step and the atom id: a compared field
+/// that either dump lacks; a damage column one dump lacks, or two
+/// candidate damage columns ([`Damage`]); a value of a compared field (or
+/// of the damage) that is NaN or infinite; a step whose atom counts or ids
+/// differ; a step of one dump only that `opts.partial` does not allow
+/// ([`Partial`]); comparing nothing (no shared step, no field, no atom).
+pub fn compare_with(
+    a: &BTreeMap<u64, DumpFrame>,
+    b: &BTreeMap<u64, DumpFrame>,
+    opts: &CompareOptions,
     names: [&str; 2],
 ) -> Comparison {
     let mut c = Comparison {
@@ -112,8 +214,11 @@ pub fn compare_fields(
         damage_mismatch: Vec::new(),
         worst: 0.0,
         errors: Vec::new(),
+        only_first: a.keys().filter(|s| !b.contains_key(s)).copied().collect(),
+        only_second: b.keys().filter(|s| !a.contains_key(s)).copied().collect(),
+        damage_columns: None,
     };
-    let wanted: Vec<usize> = match fields {
+    let wanted: Vec<usize> = match opts.fields {
         None => (0..FIELDS.len()).collect(),
         Some(list) => list
             .iter()
@@ -124,11 +229,24 @@ pub fn compare_fields(
         c.errors.push("no field to compare".into());
         return c;
     }
+    let refused = match opts.partial {
+        Partial::Refuse => [true, true],
+        Partial::FirstMayHaveMore => [false, true],
+        Partial::Allow => [false, false],
+    };
+    for (side, steps) in [&c.only_first, &c.only_second].into_iter().enumerate() {
+        if refused[side] && !steps.is_empty() {
+            let e = format!("{} (not compared)", one_sided(steps, names[side]));
+            c.errors.push(e);
+        }
+    }
     // A missing column is reported once per dump and field, at the first
     // step that lacks it.
     let mut missing: Vec<(usize, usize)> = Vec::new();
+    let mut shared = 0;
     for (step, fa) in a {
         let Some(fb) = b.get(step) else { continue };
+        shared += 1;
         if let Err(e) = same_atoms(*step, fa, fb, names) {
             c.errors.push(e);
             continue;
@@ -137,9 +255,11 @@ pub fn compare_fields(
         for &fi in &wanted {
             compare_field(&mut c, *step, [fa, fb], fi, names, &mut missing);
         }
-        compare_damage(&mut c, *step, fa, fb, names);
+        if opts.damage != Damage::Skip {
+            compare_damage(&mut c, *step, [fa, fb], &opts.damage, names);
+        }
     }
-    if c.steps.is_empty() && c.errors.is_empty() {
+    if shared == 0 {
         c.errors.push("the dumps share no timestep".into());
     }
     if c.fields.is_empty() && c.errors.is_empty() {
@@ -260,24 +380,82 @@ fn field_diff(
     }
 }
 
-/// The damage of one step, when both dumps have a damage column and the
-/// first an id: a NaN or infinite damage is an error naming the atom;
-/// the ids damaged in one dump only join `c.damage_mismatch`.
-fn compare_damage(c: &mut Comparison, step: u64, fa: &DumpFrame, fb: &DumpFrame, names: [&str; 2]) {
-    let (Some(da), Some(db), Some(ia)) = (damage_col(fa), damage_col(fb), fa.column("id")) else {
-        return;
+/// An error not yet in `c.errors` joins it (a problem of every frame is
+/// reported once).
+fn push_once(c: &mut Comparison, e: String) {
+    if !c.errors.contains(&e) {
+        c.errors.push(e);
+    }
+}
+
+/// The damage of one step, each dump's column found by `rule`: a column
+/// one dump lacks while the other has one, two candidate columns, or a NaN
+/// or infinite damage is an error (naming the dump, the columns, the atom);
+/// the ids damaged in one dump only join `c.damage_mismatch`. Nothing when
+/// neither dump has a damage column (and `rule` names none).
+fn compare_damage(
+    c: &mut Comparison,
+    step: u64,
+    frames: [&DumpFrame; 2],
+    rule: &Damage,
+    names: [&str; 2],
+) {
+    let [fa, fb] = frames;
+    if let Damage::Column(name) = rule {
+        if fa.column(name).is_none() && fb.column(name).is_none() {
+            push_once(c, format!("neither dump has the damage column `{name}`"));
+            return;
+        }
+    }
+    let mut cols = [None, None];
+    for side in 0..2 {
+        match damage_col(frames[side], rule) {
+            Ok(k) => cols[side] = k,
+            Err(e) => {
+                push_once(c, format!("the {} {e}", names[side]));
+                return;
+            }
+        }
+    }
+    let (da, db) = match cols {
+        [Some(da), Some(db)] => (da, db),
+        [None, None] => return,
+        [Some(k), None] | [None, Some(k)] => {
+            let (has, lacks) = if cols[0].is_some() { (0, 1) } else { (1, 0) };
+            let wanted = match rule {
+                Damage::Column(name) => format!("`{name}` or one of {}", DAMAGE_COLUMNS.join(", ")),
+                _ => format!("one of {}", DAMAGE_COLUMNS.join(", ")),
+            };
+            push_once(
+                c,
+                format!(
+                    "the {} has no damage column ({wanted}) but the {} has `{}`",
+                    names[lacks], names[has], frames[has].columns[k]
+                ),
+            );
+            return;
+        }
     };
+    if c.damage_columns.is_none() {
+        c.damage_columns = Some([fa.columns[da].clone(), fb.columns[db].clone()]);
+    }
+    let mut finite = true;
     for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
         if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
-            let id = [fa, fb][side].column("id").map_or(f64::NAN, |i| r[i]);
+            finite = false;
+            let id = frames[side].column("id").map_or(f64::NAN, |i| r[i]);
             c.errors.push(format!(
                 "step {step}: the damage `{}` of atom id {} is {} in the {}",
-                [fa, fb][side].columns[k],
-                id,
-                r[k],
-                names[side]
+                frames[side].columns[k], id, r[k], names[side]
             ));
         }
+    }
+    let Some(ia) = fa.column("id") else {
+        push_once(c, format!("the {} has no `id` column", names[0]));
+        return;
+    };
+    if !finite {
+        return;
     }
     let ids: Vec<u64> = fa
         .rows

@@ -183,6 +183,22 @@ fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> 
         .split_whitespace()
         .map(String::from)
         .collect();
+    // A column named twice: which one is compared would be the reader's
+    // choice, not the file's.
+    let mut seen = std::collections::HashMap::with_capacity(columns.len());
+    for (i, c) in columns.iter().enumerate() {
+        if let Some(first) = seen.insert(c.as_str(), i) {
+            return Err(bad(
+                origin,
+                k + 9,
+                format!(
+                    "column `{c}` appears twice in `{header}` (columns {} and {})",
+                    first + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
     // One line per row: a count beyond the lines left is refused before
     // anything is allocated for it.
     let left = lines.len().saturating_sub(k + 9);

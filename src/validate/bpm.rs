@@ -22,14 +22,15 @@
 //! compares that run with the one-rank run and with perinet. perinet's run
 //! is also held to its own energy ledger ([`super::ledger_case`]).
 
-use super::{case_tolerance, read_thermo, run_case, CaseResult, SeriesAxes};
+use super::{case_tolerance, process, read_thermo, run_case, CaseResult, Replacement, SeriesAxes};
 use crate::error::{Error, Result};
 use crate::lammps::bpm::{export_bpm, BPM_MARK};
-use crate::lammps::{compare_fields, read_dump, DumpFrame};
+use crate::lammps::{compare_with, read_dump, CompareOptions, Damage, DumpFrame};
 use crate::output::write_atomic;
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// The compared fields.
 const FIELDS: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz"];
@@ -75,9 +76,30 @@ fn mpirun(lmp: &Path) -> PathBuf {
 }
 
 /// Exports the case's large files into `work` beside the committed deck
-/// and runs LAMMPS there (on `ranks` MPI ranks when above 1).
+/// and runs LAMMPS there (on `ranks` MPI ranks when above 1), killed after
+/// [`super::DEFAULT_TIMEOUT_S`] (see [`run_lammps_with`]).
 pub fn run_lammps(lmp: &Path, deck: &str, scene: &Scene, work: &Path, ranks: usize) -> Result<()> {
+    let timeout = Duration::from_secs(super::DEFAULT_TIMEOUT_S);
+    run_lammps_with(lmp, deck, scene, work, ranks, timeout)
+}
+
+/// Exports the case's large files into `work` beside the committed deck
+/// and runs LAMMPS there (on `ranks` MPI ranks when above 1, through
+/// `mpirun`: `$PERINET_MPIRUN`, else the one beside `lmp`, else on PATH),
+/// killed with every process it started after `timeout`. The dump and log
+/// an earlier run left are removed first, and a run that writes either not
+/// is an error naming the file; a program that cannot be started is an
+/// error naming it (`mpirun` or LAMMPS).
+pub fn run_lammps_with(
+    lmp: &Path,
+    deck: &str,
+    scene: &Scene,
+    work: &Path,
+    ranks: usize,
+    timeout: Duration,
+) -> Result<()> {
     std::fs::create_dir_all(work).map_err(|e| Error::io(work, e))?;
+    process::clear_outputs(work, &super::LAMMPS_OUTPUTS)?;
     let sim = crate::sim::Simulation::from_scene(scene)?;
     export_bpm(scene, &sim, false)?.write_data(work)?;
     write_atomic(&work.join("in.lammps"), |w| {
@@ -85,25 +107,38 @@ pub fn run_lammps(lmp: &Path, deck: &str, scene: &Scene, work: &Path, ranks: usi
     })?;
     let lmp = super::lmp_path(lmp)?;
     let args = ["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"];
-    let mut cmd = if ranks > 1 {
-        let mut c = std::process::Command::new(mpirun(&lmp));
+    let (mut cmd, program, exe) = if ranks > 1 {
+        let mpi = mpirun(&lmp);
+        let mut c = std::process::Command::new(&mpi);
         c.arg("-np").arg(ranks.to_string()).arg(&lmp);
-        c
+        (c, "mpirun", mpi)
     } else {
-        std::process::Command::new(&lmp)
+        (std::process::Command::new(&lmp), "LAMMPS", lmp.clone())
     };
-    let status = cmd
-        .args(args)
-        .current_dir(work)
-        .status()
-        .map_err(|e| Error::Output(format!("cannot start LAMMPS `{}`: {e}", lmp.display())))?;
+    cmd.args(args).current_dir(work);
+    let status = process::run_with_timeout(&mut cmd, program, &exe, timeout).map_err(|e| {
+        match e {
+            Error::External { program, message } if ranks > 1 => Error::External {
+                program,
+                message: format!(
+                    "{message} (to run LAMMPS `{}` on {ranks} ranks; mpirun is $PERINET_MPIRUN, else the one beside LAMMPS, else on PATH)",
+                    lmp.display()
+                ),
+            },
+            e => e,
+        }
+    })?;
     if !status.success() {
-        return Err(Error::Output(format!(
-            "LAMMPS ({ranks} ranks) failed in {} ({status}); see its log.lammps",
-            work.display()
-        )));
+        return Err(Error::External {
+            program: program.into(),
+            message: format!(
+                "`{}` ({ranks} ranks) failed in {} ({status}); see its log.lammps",
+                exe.display(),
+                work.display()
+            ),
+        });
     }
-    Ok(())
+    process::expect_outputs(work, &super::LAMMPS_OUTPUTS, program, &exe)
 }
 
 /// A node-by-node comparison of two bpm dumps.
@@ -156,7 +191,13 @@ pub fn compare_dumps(
     b: &BTreeMap<u64, DumpFrame>,
     names: [&str; 2],
 ) -> BpmComparison {
-    let c = compare_fields(a, b, Some(&FIELDS), names);
+    // Intact bonds are compared instead of damage (a bpm dump has none).
+    let opts = CompareOptions {
+        fields: Some(&FIELDS),
+        damage: Damage::Skip,
+        ..CompareOptions::default()
+    };
+    let c = compare_with(a, b, &opts, names);
     let mut worst: Vec<(u64, f64)> = Vec::new();
     for f in &c.fields {
         match worst.last_mut() {
@@ -289,18 +330,29 @@ fn count_case(name: String, metric: String, value: usize, compared: bool) -> Cas
 }
 
 /// Runs every bpm case under `root` into `out` (LAMMPS live when `lmp`
-/// is given).
-pub fn cases(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Vec<CaseResult>> {
+/// is given, each process killed after `timeout`).
+pub fn cases(
+    root: &Path,
+    out: &Path,
+    lmp: Option<&Path>,
+    timeout: Duration,
+) -> Result<Vec<CaseResult>> {
     let mut results = Vec::new();
     for name in case_names(root)? {
-        results.extend(one_case(root, out, lmp, &name)?);
+        results.extend(one_case(root, out, lmp, &name, timeout)?);
     }
     Ok(results)
 }
 
 /// One bpm case: perinet's run, then LAMMPS (live) or its committed log;
 /// last, perinet's energy ledger ([`super::ledger_case`]).
-fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<Vec<CaseResult>> {
+fn one_case(
+    root: &Path,
+    out: &Path,
+    lmp: Option<&Path>,
+    name: &str,
+    timeout: Duration,
+) -> Result<Vec<CaseResult>> {
     let dir = root.join("lammps_inputs").join(name);
     let scene_path = dir.join("scene.toml");
     let text = std::fs::read_to_string(&scene_path).map_err(|e| Error::io(&scene_path, e))?;
@@ -319,7 +371,7 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
             let deck_path = dir.join("in.lammps");
             let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
             let work = out.join(name).join("lammps");
-            run_lammps(l, &deck, &scene, &work, 1)?;
+            run_lammps_with(l, &deck, &scene, &work, 1, timeout)?;
             // A missing or unreadable committed log fails the case.
             let drift = thermo_drift(&committed, &work.join("log.lammps")).unwrap_or(f64::INFINITY);
             res.push(CaseResult {
@@ -337,8 +389,9 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
             let c = compare_dumps(&theirs, &ours, ["LAMMPS dump", "perinet dump"]);
             res.extend(comparison_cases(name, "perinet vs LAMMPS", &c, tol));
             if let Some(n) = case_ranks(&text) {
+                let lammps = Lammps { lmp: l, timeout };
                 res.extend(mpi_cases(
-                    l, &deck, &scene, out, name, n, &theirs, &ours, tol,
+                    lammps, &deck, &scene, out, name, n, &theirs, &ours, tol,
                 )?);
             }
             work.join("log.lammps")
@@ -356,11 +409,20 @@ fn one_case(root: &Path, out: &Path, lmp: Option<&Path>, name: &str) -> Result<V
     Ok(res)
 }
 
+/// The LAMMPS executable and the time limit of each of its runs.
+#[derive(Clone, Copy)]
+struct Lammps<'a> {
+    /// The executable.
+    lmp: &'a Path,
+    /// The time limit of one run.
+    timeout: Duration,
+}
+
 /// The MPI run of a case on `ranks` ranks against the one-rank LAMMPS
 /// dump and against perinet's.
 #[allow(clippy::too_many_arguments)]
 fn mpi_cases(
-    lmp: &Path,
+    lammps: Lammps,
     deck: &str,
     scene: &Scene,
     out: &Path,
@@ -371,7 +433,7 @@ fn mpi_cases(
     tol: f64,
 ) -> Result<Vec<CaseResult>> {
     let work = out.join(name).join(format!("lammps_np{ranks}"));
-    run_lammps(lmp, deck, scene, &work, ranks)?;
+    run_lammps_with(lammps.lmp, deck, scene, &work, ranks, lammps.timeout)?;
     let mpi = read_dump(&work.join("dump.lammpstrj"))?;
     let mut res = Vec::new();
     let what = format!("LAMMPS on {ranks} MPI ranks vs 1 rank");
@@ -391,26 +453,52 @@ fn mpi_cases(
     Ok(res)
 }
 
-/// Regenerates what is committed for every bpm case: its deck, exported
-/// again from `scene.toml`, and LAMMPS's `log.lammps` (run in
-/// `work/<case>/`) as `validation/reference/<case>/log.lammps`. Returns the
-/// cases regenerated.
-pub fn update_references(root: &Path, work: &Path, lmp: &Path) -> Result<Vec<String>> {
+/// Runs every bpm case for [`super::update_references`]: its deck,
+/// exported again from `scene.toml` into `work/<case>/`, run there by
+/// LAMMPS (`lmp`, killed after `timeout`), and the new `log.lammps`
+/// checked ([`super::check_log`], and its thermo table has the columns the
+/// validation compares). Nothing committed is written; returns the cases
+/// and the files to replace (the deck, and
+/// `validation/reference/<case>/log.lammps`).
+pub fn stage_references(
+    root: &Path,
+    work: &Path,
+    lmp: &Path,
+    timeout: Duration,
+) -> Result<(Vec<String>, Vec<Replacement>)> {
     let names = case_names(root)?;
+    let mut staged = Vec::new();
     for name in &names {
         let dir = root.join("lammps_inputs").join(name);
         let scene = Scene::from_file(&dir.join("scene.toml"), &[])?;
         let sim = crate::sim::Simulation::from_scene(&scene)?;
         let deck = export_bpm(&scene, &sim, false)?.deck;
-        write_atomic(&dir.join("in.lammps"), |w| {
-            std::io::Write::write_all(w, deck.as_bytes())
-        })?;
         let case_work = work.join(name);
-        run_lammps(lmp, &deck, &scene, &case_work, 1)?;
-        let reference = root.join("validation/reference").join(name);
-        std::fs::create_dir_all(&reference).map_err(|e| Error::io(&reference, e))?;
-        let from = case_work.join("log.lammps");
-        std::fs::copy(&from, reference.join("log.lammps")).map_err(|e| Error::io(&from, e))?;
+        run_lammps_with(lmp, &deck, &scene, &case_work, 1, timeout)?;
+        let log = case_work.join("log.lammps");
+        super::check_log(&log)?;
+        let thermo = read_thermo(&log)?;
+        let has_all = thermo
+            .values()
+            .next()
+            .is_some_and(|row| THERMO.iter().all(|c| row.iter().any(|x| x.0 == *c)));
+        if !has_all {
+            return Err(Error::DataParse {
+                path: log.display().to_string(),
+                message: format!(
+                    "not a bpm reference log: its thermo table lacks one of {}",
+                    THERMO.join(", ")
+                ),
+            });
+        }
+        staged.push(Replacement {
+            new: case_work.join("in.lammps"),
+            committed: dir.join("in.lammps"),
+        });
+        staged.push(Replacement {
+            new: log,
+            committed: root.join("validation/reference").join(name).join("log.lammps"),
+        });
     }
-    Ok(names)
+    Ok((names, staged))
 }
