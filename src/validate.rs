@@ -352,7 +352,11 @@ fn stage_case(
     let scene = if crate::lammps::import::is_import_case(&dir) {
         let import = case_work.join("import");
         std::fs::create_dir_all(&import).map_err(|e| Error::io(&import, e))?;
-        crate::lammps::import::import_file(&dir.join("in.lammps"), &import.join("scene.toml"), false)?;
+        crate::lammps::import::import_file(
+            &dir.join("in.lammps"),
+            &import.join("scene.toml"),
+            false,
+        )?;
         for f in ["scene.toml", "scene.data"] {
             if import.join(f).exists() {
                 staged.push(Replacement {
@@ -416,9 +420,14 @@ pub fn check_reference(dump: &Path, sim: &crate::sim::Simulation, scene: &Scene)
     let frames = read_dump(dump)?;
     let n = sim.model().len();
     for (step, f) in &frames {
-        let id = f.column("id").ok_or_else(|| bad(format!("step {step} has no `id` column")))?;
+        let id = f
+            .column("id")
+            .ok_or_else(|| bad(format!("step {step} has no `id` column")))?;
         let ids_ok = f.rows.len() == n
-            && f.rows.iter().enumerate().all(|(i, r)| r[id] == (i + 1) as f64);
+            && f.rows
+                .iter()
+                .enumerate()
+                .all(|(i, r)| r[id] == (i + 1) as f64);
         if !ids_ok {
             return Err(bad(format!(
                 "step {step} holds {} atoms, not the scene's {n} nodes with ids 1 to {n}",
@@ -513,6 +522,12 @@ pub fn replace_all(all: &[Replacement]) -> Result<()> {
     Ok(())
 }
 
+/// Removes the `report.json` and `REPORT.md` an earlier validation left
+/// in `out`, so that a validation that fails with an error leaves none.
+pub fn clear_report(out: &Path) -> Result<()> {
+    process::clear_outputs(out, &["report.json", "REPORT.md"])
+}
+
 /// Runs every case under `root` (the repository) into `out`
 /// ([`validate_with`] with the timeout [`DEFAULT_TIMEOUT_S`]).
 pub fn validate(root: &Path, out: &Path, lmp: Option<&Path>) -> Result<Report> {
@@ -531,7 +546,7 @@ pub fn validate_with(
 ) -> Result<Report> {
     let names = case_names(root)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    process::clear_outputs(out, &["report.json", "REPORT.md"])?;
+    clear_report(out)?;
     let mut cases = Vec::new();
     let mut version = String::from("unknown");
     for name in &names {

@@ -289,7 +289,10 @@ fn a_column_named_twice_is_refused_naming_it_and_the_file() {
         );
     }
     let e = parse_dump(&twice, "twice.dump").unwrap_err().to_string();
-    assert!(e.contains("twice.dump") && e.contains("(columns 3 and 12)"), "{e}");
+    assert!(
+        e.contains("twice.dump") && e.contains("(columns 3 and 12)"),
+        "{e}"
+    );
 }
 
 /// `n` frames at steps 0, 10, ... of the good dump.
@@ -332,7 +335,9 @@ fn steps_of_one_dump_only_are_listed_and_fail_unless_allowed() {
     let c = compare(&o, &h);
     assert_eq!(c.only_second.len(), 99);
     assert!(
-        c.errors.iter().any(|e| e.contains("99 steps only in the second dump")),
+        c.errors
+            .iter()
+            .any(|e| e.contains("99 steps only in the second dump")),
         "{:?}",
         c.errors
     );
@@ -350,8 +355,19 @@ fn the_json_report_never_replaces_an_input_or_a_foreign_file() {
     std::os::unix::fs::symlink(&pa, &link).unwrap();
     let hard = d.join("hard.json");
     std::fs::hard_link(&pb, &hard).unwrap();
-    for (target, input) in [(&pa, "a.dump"), (&pb, "b.dump"), (&link, "a.dump"), (&hard, "b.dump")] {
-        let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(target), "--force".as_ref()]);
+    for (target, input) in [
+        (&pa, "a.dump"),
+        (&pb, "b.dump"),
+        (&link, "a.dump"),
+        (&hard, "b.dump"),
+    ] {
+        let (code, out) = cli_files(&[
+            &os(&pa),
+            &os(&pb),
+            "--json".as_ref(),
+            &os(target),
+            "--force".as_ref(),
+        ]);
         assert_eq!(code, Some(2), "{out}");
         assert!(out.contains("`--json`") && out.contains(input), "{out}");
     }
@@ -362,14 +378,24 @@ fn the_json_report_never_replaces_an_input_or_a_foreign_file() {
     std::fs::write(&notes, "my notes").unwrap();
     let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
     assert_eq!(code, Some(2), "{out}");
-    assert!(out.contains("notes.json") && out.contains("--force"), "{out}");
+    assert!(
+        out.contains("notes.json") && out.contains("--force"),
+        "{out}"
+    );
     assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes");
-    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes), "--force".as_ref()]);
+    let (code, out) = cli_files(&[
+        &os(&pa),
+        &os(&pb),
+        "--json".as_ref(),
+        &os(&notes),
+        "--force".as_ref(),
+    ]);
     assert_eq!(code, Some(0), "{out}");
     // A report it wrote is replaced without --force.
     let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
     assert_eq!(code, Some(0), "{out}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&notes).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&notes).unwrap()).unwrap();
     assert_eq!(v["steps"], serde_json::json!([10]));
 }
 

@@ -271,19 +271,22 @@ fn compare_command_reports_the_block_wave_differences() {
         assert_eq!(own, f.max_rel, "step {} field {}", f.step, f.field);
     }
     let exe = env!("CARGO_BIN_EXE_perinet");
+    // LAMMPS also dumped step 0, which the run does not write: compared
+    // with --allow-partial, which lists it.
     let ok = std::process::Command::new(exe)
-        .args(["compare"])
+        .args(["compare", "--allow-partial"])
         .arg(&out)
         .arg(&reference)
         .output()
         .unwrap();
+    let ok_out = String::from_utf8_lossy(&ok.stdout);
+    assert!(ok.status.success(), "{ok_out}");
     assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stdout)
+        ok_out.contains("note: 1 step only in the LAMMPS dump"),
+        "{ok_out}"
     );
     let strict = std::process::Command::new(exe)
-        .args(["compare", "--tolerance", "1e-15"])
+        .args(["compare", "--allow-partial", "--tolerance", "1e-15"])
         .arg(&out)
         .arg(&reference)
         .output()

@@ -97,7 +97,10 @@ fn a_lammps_that_writes_nothing_fails_on_an_earlier_validations_files() {
     );
     assert!(!t.contains("0 failed"), "{t}");
     assert!(!live.join("dump.lammpstrj").exists());
-    assert!(!out.join("REPORT.md").exists(), "the earlier report is left");
+    assert!(
+        !out.join("REPORT.md").exists(),
+        "the earlier report is left"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -129,7 +132,8 @@ fn a_lammps_that_never_ends_is_killed_after_the_timeout() {
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(start.elapsed() < Duration::from_secs(60), "{t}");
     assert!(
-        t.contains("LAMMPS: `") && t.contains("lmp_sleep.sh` did not finish within the timeout of 2 s"),
+        t.contains("LAMMPS: `")
+            && t.contains("lmp_sleep.sh` did not finish within the timeout of 2 s"),
         "{t}"
     );
     let pid = std::fs::read_to_string(&pids).unwrap();
@@ -138,7 +142,10 @@ fn a_lammps_that_never_ends_is_killed_after_the_timeout() {
     while !gone(pid) && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(50));
     }
-    assert!(gone(pid), "the sleep the fake LAMMPS started (pid {pid}) still runs");
+    assert!(
+        gone(pid),
+        "the sleep the fake LAMMPS started (pid {pid}) still runs"
+    );
     // The timeout is validated.
     let o = validate(&root, &out, &sleep, &["--timeout-s", "0"]);
     assert_eq!(o.status.code(), Some(2));
@@ -182,12 +189,18 @@ fn update_references_with_a_junk_lammps_changes_no_committed_file() {
         ),
     );
     let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("report.json"), "{}").unwrap();
     let o = validate(&root, &out, &lmp, &["--update-references"]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(
         t.contains("two_nodes_break/dump.lammpstrj") && t.contains("garbage"),
         "{t}"
+    );
+    assert!(
+        !out.join("report.json").exists(),
+        "the earlier report is left"
     );
     assert!(!t.contains("references regenerated"), "{t}");
     assert!(before == snapshot(&root), "a committed file changed");
@@ -212,7 +225,12 @@ fn update_references_with_a_junk_lammps_changes_no_committed_file() {
 fn the_committed_references_pass_the_checks_of_a_new_one() {
     // The checks `--update-references` makes before replacing a reference
     // accept the committed ones (LAMMPS's own output).
-    for case in ["block_wave", "two_nodes_break", "bar_fracture", "import_alpha"] {
+    for case in [
+        "block_wave",
+        "two_nodes_break",
+        "bar_fracture",
+        "import_alpha",
+    ] {
         let dir = repo().join("lammps_inputs").join(case);
         let out = temp(&format!("check_{case}"));
         let scene = perinet::lammps::import::case_scene(&dir, &out).unwrap();
@@ -235,7 +253,10 @@ fn a_missing_mpirun_is_named() {
     std::fs::create_dir_all(&case).unwrap();
     let scene = std::fs::read_to_string(repo().join("lammps_inputs/two_nodes_break/scene.toml"))
         .unwrap()
-        .replace("break_rule = \"lammps\"", "break_rule = \"bpm\"\nadaptive_dt = false")
+        .replace(
+            "break_rule = \"lammps\"",
+            "break_rule = \"bpm\"\nadaptive_dt = false",
+        )
         .replace("frames_ns = [", "dump_every = 10\nframes_ns = [0.0, ")
         .replace("name = \"two\"", "# MPI: 2\nname = \"bpm_two\"");
     std::fs::write(case.join("scene.toml"), scene).unwrap();

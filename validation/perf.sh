@@ -237,11 +237,16 @@ for line in "${cases[@]}"; do
     run "$BIN" run "$scene" --out "$base/per_t$t" --steps "$steps" --threads "$t" --quiet \
       $sets --set "run.frames_ns=[$frames]" --set run.dump_every=0 --set 'run.frame_format="none"'
   done
-  # Agreement: each LAMMPS dump against perinet's, perinet's threads alike.
+  # Agreement: each LAMMPS dump against perinet's, perinet's threads alike,
+  # at the steps both dump (LAMMPS also dumps step 0); a bpm dump has intact
+  # bonds, not damage.
   verdict=ok
   worst=()
+  nodamage=()
+  [[ $deck == export-bpm ]] && nodamage=(--no-damage)
   for v in 1 mpi2 omp2; do
     if run "$BIN" compare "$base/per_t1" "$base/lmp_$v/dump.lammpstrj" --tolerance "$tol" \
+      --allow-partial "${nodamage[@]}" \
       --json "$base/compare_$v.json" >"$base/compare_$v.txt"; then :; else verdict=failed; fi
     worst+=("$(tail -1 "$base/compare_$v.txt")")
   done

@@ -390,6 +390,7 @@ fn validate_cmd(
     let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
     output::create_out_dir(&out)?;
     let _lock = output::lock::DirLock::acquire(&out, "perinet validate")?;
+    perinet::validate::clear_report(&out)?;
     let mut stdout = Stdout::new();
     if update_references {
         let l = lmp.as_deref().ok_or_else(|| {
@@ -527,7 +528,11 @@ impl Stdout {
 /// file by path or inode: a symlink or a hard link), or an existing file
 /// that is not a comparison report (a JSON object with the keys of
 /// [`perinet::lammps::Comparison`]) unless `force`.
-fn check_json_out(json: &std::path::Path, inputs: [&std::path::Path; 2], force: bool) -> anyhow::Result<()> {
+fn check_json_out(
+    json: &std::path::Path,
+    inputs: [&std::path::Path; 2],
+    force: bool,
+) -> anyhow::Result<()> {
     use std::os::unix::fs::MetadataExt;
     let meta = match std::fs::metadata(json) {
         Ok(m) => m,
@@ -535,7 +540,8 @@ fn check_json_out(json: &std::path::Path, inputs: [&std::path::Path; 2], force: 
         Err(e) => anyhow::bail!("invalid value for `--json` = {}: {e}", json.display()),
     };
     for input in inputs {
-        let same = std::fs::metadata(input).is_ok_and(|m| m.dev() == meta.dev() && m.ino() == meta.ino());
+        let same =
+            std::fs::metadata(input).is_ok_and(|m| m.dev() == meta.dev() && m.ino() == meta.ino());
         if same {
             anyhow::bail!(
                 "invalid value for `--json` = {}: it is the input dump {} (the report would overwrite it)",
@@ -556,7 +562,11 @@ fn check_json_out(json: &std::path::Path, inputs: [&std::path::Path; 2], force: 
             .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
             .and_then(|v| {
                 let o = v.as_object()?;
-                Some(["steps", "fields", "damage_mismatch", "worst", "errors"].iter().all(|k| o.contains_key(*k)))
+                Some(
+                    ["steps", "fields", "damage_mismatch", "worst", "errors"]
+                        .iter()
+                        .all(|k| o.contains_key(*k)),
+                )
             })
             .unwrap_or(false);
     if !is_report {
@@ -645,7 +655,10 @@ fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     if a.allow_partial {
         for (steps, name) in [(&c.only_first, &names[0]), (&c.only_second, &names[1])] {
             if !steps.is_empty() {
-                out.line(format_args!("note: {} (not compared: --allow-partial)", one_sided(steps, name)))?;
+                out.line(format_args!(
+                    "note: {} (not compared: --allow-partial)",
+                    one_sided(steps, name)
+                ))?;
             }
         }
     }

@@ -497,7 +497,10 @@ pub fn stage_references(
         });
         staged.push(Replacement {
             new: log,
-            committed: root.join("validation/reference").join(name).join("log.lammps"),
+            committed: root
+                .join("validation/reference")
+                .join(name)
+                .join("log.lammps"),
         });
     }
     Ok((names, staged))
