@@ -443,8 +443,16 @@ pub fn check_reference(dump: &Path, sim: &crate::sim::Simulation, scene: &Scene)
     let total = crate::schedule::total_steps(scene, sim.dt, None)?;
     let mut expected = crate::schedule::frame_steps(scene, sim.dt, total);
     let every = scene.run.dump_every;
-    if every > 0 {
-        expected.extend((1..=total / every).map(|k| k * every));
+    if let Some(n) = total.checked_div(every) {
+        // More steps than the dump has frames: some are missing (and they
+        // are not listed, which could be more than memory holds).
+        if n > frames.len() as u64 {
+            return Err(bad(format!(
+                "perinet dumps {n} steps (every {every} of {total}), the dump has {} frames",
+                frames.len()
+            )));
+        }
+        expected.extend((1..=n).map(|k| k * every));
     }
     let missing: Vec<u64> = expected
         .into_iter()
