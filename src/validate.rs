@@ -352,6 +352,8 @@ fn stage_case(
     let scene = if crate::lammps::import::is_import_case(&dir) {
         let import = case_work.join("import");
         std::fs::create_dir_all(&import).map_err(|e| Error::io(&import, e))?;
+        // An earlier update's import is this run's to replace.
+        process::clear_outputs(&import, &["scene.toml", "scene.data"])?;
         crate::lammps::import::import_file(
             &dir.join("in.lammps"),
             &import.join("scene.toml"),
