@@ -338,3 +338,41 @@ fn a_second_validate_into_the_same_out_is_refused() {
     assert!(t.contains("perinet validate"), "{t}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn update_references_replaces_them_once_every_new_one_is_checked() {
+    // The control of the junk test: a "LAMMPS" whose output is valid (the
+    // committed dump twice over, its frames alike) replaces the reference.
+    let d = temp("update_ok");
+    let root = root_with(&d, &["two_nodes_break"]);
+    let reference = root.join("validation/reference/two_nodes_break");
+    let orig = d.join("orig");
+    std::fs::create_dir_all(&orig).unwrap();
+    for f in ["dump.lammpstrj", "log.lammps"] {
+        std::fs::copy(reference.join(f), orig.join(f)).unwrap();
+    }
+    let lmp = script(
+        &d,
+        "lmp_twice.sh",
+        &format!(
+            "cat {o}/dump.lammpstrj {o}/dump.lammpstrj > dump.lammpstrj\ncp {o}/log.lammps log.lammps",
+            o = orig.display()
+        ),
+    );
+    let o = validate(&root, &d.join("out"), &lmp, &["--update-references"]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains("references regenerated: two_nodes_break"), "{t}");
+    let dump = std::fs::read(orig.join("dump.lammpstrj")).unwrap();
+    assert_eq!(
+        std::fs::read(reference.join("dump.lammpstrj")).unwrap(),
+        [dump.clone(), dump].concat()
+    );
+    let leftover: Vec<_> = std::fs::read_dir(&reference)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftover.is_empty(), "{leftover:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
