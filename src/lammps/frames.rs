@@ -14,7 +14,7 @@
 
 use super::dump::{self, read_dump};
 use super::export::bpm::{BOND_DUMP, BPM_COEFFS, BPM_DATA};
-use crate::error::{Error, Result};
+use crate::error::{echo, Error, Result};
 use crate::scene::Scene;
 use crate::viz::render::Frame;
 use crate::viz::{style_for, FrameSelection, RenderRequest};
@@ -26,6 +26,39 @@ const ZJ_PER_NM3_IN_GPA: f64 = 1e-3;
 
 fn bad(path: &Path, line: usize, what: impl Into<String>) -> Error {
     Error::data_line(path.display(), line, what)
+}
+
+/// Fewest bytes an atom takes in [`BPM_DATA`]: its `Atoms` row (`1 1 1 0
+/// 0 0` and a newline, 12) and its `Volumes` row (`1 1 1` and a newline,
+/// 6). The header's atom count may not exceed the file's length over it.
+pub const MIN_BYTES_PER_ATOM: usize = 18;
+
+/// Most atoms a data file may declare: the solver's node bound (3 × the
+/// nodes below 2³¹, as [`crate::scene::Scene::validate`] checks a scene).
+pub const MAX_ATOMS: u64 = (i32::MAX / 3) as u64;
+
+/// The atom count of a header line `N atoms` of a data file of
+/// `file_bytes` bytes: at most [`MAX_ATOMS`] and at most `file_bytes /`
+/// [`MIN_BYTES_PER_ATOM`], checked before anything is allocated for them.
+fn atom_count(path: &Path, ln: usize, n: &str, file_bytes: usize) -> Result<usize> {
+    let n: u64 = n.trim().parse().map_err(|_| {
+        bad(
+            path,
+            ln,
+            format!("`{}` is not an atom count", crate::error::echo(n.trim())),
+        )
+    })?;
+    let fit = (file_bytes / MIN_BYTES_PER_ATOM) as u64;
+    if n > fit || n > MAX_ATOMS {
+        return Err(bad(
+            path,
+            ln,
+            format!(
+                "{n} atoms: the file's {file_bytes} bytes hold at most {fit} (an atom's Atoms and Volumes rows take at least {MIN_BYTES_PER_ATOM} bytes), and perinet reads at most {MAX_ATOMS}"
+            ),
+        ));
+    }
+    Ok(n as usize)
 }
 
 /// What the data file of a bpm export holds (0-based nodes).
@@ -50,9 +83,9 @@ fn numbers(path: &Path, ln: usize, l: &str, n: usize) -> Result<Vec<f64>> {
         .take(n)
         .map(|w| w.parse::<f64>().ok().filter(|x| x.is_finite()))
         .collect::<Option<_>>()
-        .ok_or_else(|| bad(path, ln, format!("`{l}`: expected {n} numbers")))?;
+        .ok_or_else(|| bad(path, ln, format!("`{}`: expected {n} numbers", echo(l))))?;
     if v.len() < n {
-        return Err(bad(path, ln, format!("`{l}`: expected {n} numbers")));
+        return Err(bad(path, ln, format!("`{}`: expected {n} numbers", echo(l))));
     }
     Ok(v)
 }
@@ -60,7 +93,11 @@ fn numbers(path: &Path, ln: usize, l: &str, n: usize) -> Result<Vec<f64>> {
 /// An atom id of a row as a 0-based index below `n`.
 fn index(path: &Path, ln: usize, id: f64, n: usize) -> Result<usize> {
     if id.fract() != 0.0 || id < 1.0 || id > n as f64 {
-        return Err(bad(path, ln, format!("atom id {id} is not in 1..{n}")));
+        return Err(bad(
+            path,
+            ln,
+            format!("atom id {} is not in 1..{n}", crate::error::fmt_num(id)),
+        ));
     }
     Ok(id as usize - 1)
 }
@@ -88,10 +125,10 @@ impl BpmData {
             }
             if section.is_empty() {
                 if let Some(n) = l.strip_suffix(" atoms") {
-                    let n: usize = n
-                        .trim()
-                        .parse()
-                        .map_err(|_| bad(path, ln, "bad atom count"))?;
+                    if atoms.is_some() {
+                        return Err(bad(path, ln, "a second `N atoms` line"));
+                    }
+                    let n = atom_count(path, ln, n, text.len())?;
                     d.pos0 = vec![[f64::NAN; 3]; n];
                     d.body = vec![-1; n];
                     d.volume = vec![f64::NAN; n];
@@ -131,7 +168,7 @@ impl BpmData {
                 let v = numbers(path, ln, l, 4)?;
                 let (a, b) = (index(path, ln, v[2], n)?, index(path, ln, v[3], n)?);
                 if a == b || v[1] < 1.0 || v[1].fract() != 0.0 {
-                    return Err(bad(path, ln, format!("`{l}` is not a bond")));
+                    return Err(bad(path, ln, format!("`{}` is not a bond", echo(l))));
                 }
                 self.bonds
                     .push((a.min(b) as u32, a.max(b) as u32, v[1] as u32));
@@ -140,7 +177,11 @@ impl BpmData {
                 let v = numbers(path, ln, l, 3)?;
                 let i = index(path, ln, v[0], n)?;
                 if v[2] <= 0.0 || seen_vol[i] {
-                    return Err(bad(path, ln, format!("volume of atom {}: `{l}`", i + 1)));
+                    return Err(bad(
+                        path,
+                        ln,
+                        format!("volume of atom {}: `{}`", i + 1, echo(l)),
+                    ));
                 }
                 (self.volume[i], seen_vol[i]) = (v[2], true);
             }
@@ -164,9 +205,16 @@ impl BpmData {
 }
 
 /// The k (pN) of each bond type (index type − 1) from [`BPM_COEFFS`]'s
-/// `bond_coeff T k ecrit gamma` lines.
+/// `bond_coeff T k ecrit gamma` lines (a type T above the number of those
+/// lines is refused).
 pub fn read_bond_k(path: &Path) -> Result<Vec<f64>> {
     let text = crate::input::read_text(path, "bond coefficients", crate::input::MAX_LAMMPS_BYTES)?;
+    // Types are 1..T, each on a line: a type beyond the file's count of
+    // `bond_coeff` lines is refused before the table is sized by it.
+    let lines = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("bond_coeff"))
+        .count();
     let mut k = Vec::new();
     for (n, l) in text.lines().enumerate() {
         let w: Vec<&str> = l.split_whitespace().collect();
@@ -185,9 +233,16 @@ pub fn read_bond_k(path: &Path) -> Result<Vec<f64>> {
             return Err(bad(
                 path,
                 n + 1,
-                format!("`{l}`: expected bond_coeff T k ecrit gamma"),
+                format!("`{}`: expected bond_coeff T k ecrit gamma", echo(l)),
             ));
         };
+        if t > lines {
+            return Err(bad(
+                path,
+                n + 1,
+                format!("bond type {t} in a file of {lines} bond_coeff lines: types are 1..{lines}"),
+            ));
+        }
         if k.len() < t {
             k.resize(t, f64::NAN);
         }

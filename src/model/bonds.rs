@@ -924,13 +924,16 @@ fn fiber_bonds(
     if m == 0 || b.len < 2 {
         return Ok(0.0);
     }
+    // The partners that exist: a horizon factor of 1e9 (m = 1e9) or 1e300
+    // (m = usize::MAX) on a fiber of 30 nodes gives each node at most 29.
+    let m = m.min(b.len - 1);
     let mut row = Vec::with_capacity(2 * m);
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
     let e = mats.youngs(b.start);
     // Calibrated on the partners that exist: a horizon beyond
     // the fiber's length adds none.
-    let c = micromodulus_chain(e, area, g.spacing_nm, m.min(b.len - 1));
+    let c = micromodulus_chain(e, area, g.spacing_nm, m);
     for a in 0..b.len {
         let i = b.start + a;
         let lo = a.saturating_sub(m);
@@ -965,6 +968,24 @@ fn horizon_bonds(
     delta: f64,
     fam: &mut FamilyBuilder,
 ) -> Result<f64> {
+    let stiff = |c: f64| -> Result<f64> {
+        if c > 0.0 && c.is_finite() {
+            return Ok(c);
+        }
+        Err(Error::invalid(
+            "bonds.horizon_factor",
+            crate::error::fmt_num(spec.horizon_factor),
+            format!(
+                "the horizon of `{}`, {} nm, gives its bonds a micromodulus of {} GPa/nm² (12E/(πδ⁴) for a solid): not a positive finite stiffness; lower it",
+                g.name,
+                crate::error::fmt_num(delta),
+                crate::error::fmt_num(c)
+            ),
+        ))
+    };
+    if b.kind == BodyKind::Solid {
+        stiff(micromodulus_3d(mats.youngs(b.start), delta))?;
+    }
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let sub: Vec<Vec3> = pos[b.range()].to_vec();
     let csr = neighbors::within(&sub, delta, |_, _| true);
@@ -988,6 +1009,7 @@ fn horizon_bonds(
     } else {
         micromodulus_3d(mats.youngs(b.start), delta)
     };
+    let c_body = stiff(c_body)?;
     let lc = g.spacing_nm;
     let mut row = Vec::new();
     for a in 0..b.len {

@@ -10,13 +10,13 @@ use super::{
     FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RunSpec, Scene,
     SeedDistribution, VdwPairSpec, VdwSpec,
 };
-use crate::error::{Error, Result};
+use crate::error::{fmt_num, Error, Result};
 
 fn positive(field: String, v: f64) -> Result<()> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        Err(Error::invalid(field, v, "must be positive and finite"))
+        Err(Error::invalid(field, fmt_num(v), "must be positive and finite"))
     }
 }
 
@@ -26,7 +26,7 @@ fn nonneg(field: String, v: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            v,
+            fmt_num(v),
             "must be zero or positive and finite",
         ))
     }
@@ -35,7 +35,7 @@ fn nonneg(field: String, v: f64) -> Result<()> {
 /// Zero, positive or +inf; `why` says so.
 fn not_negative(field: String, v: f64, why: &str) -> Result<()> {
     if v.is_nan() || v < 0.0 {
-        Err(Error::invalid(field, v, why))
+        Err(Error::invalid(field, fmt_num(v), why))
     } else {
         Ok(())
     }
@@ -223,8 +223,8 @@ impl Scene {
         if c.ring_spacing_nm > c.length_nm {
             return Err(Error::invalid(
                 f("ring_spacing_nm"),
-                c.ring_spacing_nm,
-                format!("exceeds length_nm = {}", c.length_nm),
+                fmt_num(c.ring_spacing_nm),
+                format!("exceeds length_nm = {}", fmt_num(c.length_nm)),
             ));
         }
         Ok(())
@@ -391,7 +391,7 @@ impl Scene {
             return Err(Error::invalid(
                 "vdw.cap_factor",
                 v.cap_factor,
-                format!("must be below cutoff_factor = {}", v.cutoff_factor),
+                format!("must be below cutoff_factor = {}", fmt_num(v.cutoff_factor)),
             ));
         }
         nonneg("vdw.skin_nm".into(), v.skin_nm)?;
@@ -421,8 +421,8 @@ impl Scene {
             if c <= cap_factor * sigma {
                 return Err(Error::invalid(
                     f("cutoff_nm"),
-                    c,
-                    format!("must exceed cap_factor × sigma_nm = {}", cap_factor * sigma),
+                    fmt_num(c),
+                    format!("must exceed cap_factor × sigma_nm = {}", fmt_num(cap_factor * sigma)),
                 ));
             }
         }
@@ -483,7 +483,7 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
     if b.horizon_factor < 1.0 {
         return Err(Error::invalid(
             "bonds.horizon_factor",
-            b.horizon_factor,
+            fmt_num(b.horizon_factor),
             "must be at least 1: the horizon (horizon_factor × node spacing) must reach the nearest neighbour, or no body forms bonds",
         ));
     }
@@ -516,7 +516,7 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
     if !b.critical_stretch_alpha.is_finite() {
         return Err(Error::invalid(
             "bonds.critical_stretch_alpha",
-            b.critical_stretch_alpha,
+            fmt_num(b.critical_stretch_alpha),
             "must be finite",
         ));
     }
@@ -532,7 +532,7 @@ fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
             "\"f32\"",
             format!(
                 "is not available with bonds.critical_stretch_alpha = {} (LAMMPS's α rule runs in f64 only): use precision \"f64\" or α = 0",
-                b.critical_stretch_alpha
+                fmt_num(b.critical_stretch_alpha)
             ),
         ));
     }
@@ -545,7 +545,8 @@ fn check_run(r: &RunSpec) -> Result<()> {
             "run.steps",
             steps,
             format!(
-                "and run.duration_ns = {d} are both set: give one (or --steps on the command line)"
+                "and run.duration_ns = {} are both set: give one (or --steps on the command line)",
+                fmt_num(d)
             ),
         ));
     }
@@ -558,7 +559,7 @@ fn check_run(r: &RunSpec) -> Result<()> {
     if !(r.safety_factor > 0.0 && r.safety_factor <= 1.0) {
         return Err(Error::invalid(
             "run.safety_factor",
-            r.safety_factor,
+            fmt_num(r.safety_factor),
             "must be in (0, 1]",
         ));
     }
@@ -643,15 +644,15 @@ fn check_initial_velocity(iv: &InitialVelocitySpec) -> Result<()> {
     if !iv.from_nm.is_finite() {
         return Err(Error::invalid(
             "initial_velocity.from_nm",
-            iv.from_nm,
+            fmt_num(iv.from_nm),
             "must be finite",
         ));
     }
     if !iv.to_nm.is_finite() || iv.from_nm == iv.to_nm {
         return Err(Error::invalid(
             "initial_velocity.to_nm",
-            iv.to_nm,
-            format!("must be finite and differ from from_nm = {}", iv.from_nm),
+            fmt_num(iv.to_nm),
+            format!("must be finite and differ from from_nm = {}", fmt_num(iv.from_nm)),
         ));
     }
     finite_vec("initial_velocity.velocity_from".into(), &iv.velocity_from)?;

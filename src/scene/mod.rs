@@ -340,8 +340,34 @@ pub(crate) fn text_error(origin: &str, text: &str, e: toml::de::Error) -> Error 
     }
     Error::SceneParse {
         path: origin.to_string(),
-        message,
+        message: cut_parse_message(&message),
     }
+}
+
+/// A parser's message with the echoed input cut: the lines quoting the
+/// scene (`1 | text`, `  |    ^`) at [`crate::error::MAX_ECHO_CHARS`]
+/// characters, the others (which may hold a value) at
+/// [`crate::error::MAX_MESSAGE_LINE_CHARS`] ([`crate::error::echo_within`]).
+fn cut_parse_message(message: &str) -> String {
+    use crate::error::{echo, echo_within, MAX_MESSAGE_LINE_CHARS};
+    if message.len() <= crate::error::MAX_ECHO_CHARS {
+        return echo(message);
+    }
+    let quotes = |l: &str| {
+        let t = l.trim_start_matches(|c: char| c.is_ascii_digit() || c == ' ');
+        t.starts_with('|')
+    };
+    let lines: Vec<String> = message
+        .split('\n')
+        .map(|l| {
+            if quotes(l) {
+                echo(l)
+            } else {
+                echo_within(l, MAX_MESSAGE_LINE_CHARS)
+            }
+        })
+        .collect();
+    echo_within(&lines.join("\n"), MAX_MESSAGE_LINE_CHARS)
 }
 
 /// The dotted key path (`families[1].count`) of the `key = value` line of
@@ -448,6 +474,49 @@ fn reject_removed_keys(table: &toml::Table) -> Result<()> {
     Ok(())
 }
 
+/// The scene of a table, or the schema error's message with the key path
+/// (`families[1].count`: the table's own errors drop the indices) and the
+/// echoed input cut.
+fn deserialize_table(table: toml::Table) -> std::result::Result<Scene, String> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let path = e.path().to_string();
+        cut_parse_message(&format!(
+            "{}\nin `{path}`",
+            e.into_inner().message().trim_end()
+        ))
+    })
+}
+
+/// The schema error `message` of a scene with `sets` applied over the
+/// file's table `before`, blamed on the first override with which the
+/// table gives that error ([`Error::Override`]), or on the file
+/// (`origin`, [`Error::SceneParse`]) if the file's table gives it alone.
+fn blame_override(
+    mut before: toml::Table,
+    sets: &[String],
+    origin: &str,
+    message: String,
+) -> Error {
+    let same = |t: &toml::Table| {
+        let mut t = t.clone();
+        preset::apply(&mut t).is_ok() && deserialize_table(t).err().as_ref() == Some(&message)
+    };
+    if !same(&before) {
+        for s in sets {
+            if overrides::apply(&mut before, s).is_err() {
+                break;
+            }
+            if same(&before) {
+                return Error::override_of(s, message);
+            }
+        }
+    }
+    Error::SceneParse {
+        path: origin.to_string(),
+        message,
+    }
+}
+
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
         match (base.get_mut(&k), v) {
@@ -485,6 +554,9 @@ impl Scene {
         origin: &str,
         sets: &[String],
     ) -> Result<Scene> {
+        // The table before the overrides, to tell which one a schema error
+        // comes from.
+        let before = (!sets.is_empty()).then(|| table.clone());
         for s in sets {
             overrides::apply(&mut table, s)?;
         }
@@ -500,19 +572,21 @@ impl Scene {
             (false, Some(s)) => s,
             // The path of a schema error with its array indices
             // (`families[1].count`: the table's own errors drop them).
-            _ => serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-                let path = e.path().to_string();
-                Error::SceneParse {
+            _ => deserialize_table(table).map_err(|message| match &before {
+                Some(t) => blame_override(t.clone(), sets, origin, message),
+                None => Error::SceneParse {
                     path: origin.to_string(),
-                    message: format!("{}\nin `{path}`", e.into_inner().message().trim_end()),
-                }
+                    message,
+                },
             })?,
         };
         scene.validate()?;
         Ok(scene)
     }
 
-    /// Reads and validates a scene file, applying `--set` overrides. A
+    /// Reads and validates a scene file, applying `--set` overrides (a
+    /// schema error an override brings in is blamed on it: `override
+    /// `nope=1`: unknown field `nope``). A
     /// top-level `extends = "base.toml"` (relative to the file) reads the
     /// base first and merges this file over it: tables merge key by key,
     /// any other value (arrays included) replaces the base's; a base's

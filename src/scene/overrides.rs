@@ -3,7 +3,10 @@
 //! The path is dotted; array elements are addressed by index
 //! (`families.0.sigma=0.3`). The value is parsed as a TOML value (so
 //! `0.3`, `[1, 0, 0]`, `"text"`, `true` and inline tables work); a bare word
-//! that is not valid TOML is taken as a string. The parent of the last key
+//! that is not valid TOML is taken as a string. A value must be one value
+//! on one line: a line break (after which TOML would read a second key,
+//! `name="a"` then `seed=99`) is refused naming the override, and so is
+//! any text that reads as more than one key. The parent of the last key
 //! must exist, except for the optional tables [`OPTIONAL_TABLES`], which a
 //! path into them creates (empty: the schema fills their defaults); the
 //! last key may be new (an optional field), and a misspelt one is then
@@ -47,17 +50,31 @@ fn apply_value(root: &mut Value, spec: &str) -> Result<()> {
 fn parse_override(spec: &str) -> Result<(String, Value)> {
     let (path, raw) = spec
         .split_once('=')
-        .ok_or_else(|| Error::Override(spec.into(), "expected key.path=value".into()))?;
+        .ok_or_else(|| Error::override_of(spec, "expected key.path=value"))?;
     // `families[1].count` is `families.1.count`.
     let path = dotted(path.trim())
-        .ok_or_else(|| Error::Override(spec.into(), format!("bad key path `{}`", path.trim())))?;
+        .ok_or_else(|| Error::override_of(spec, format!("bad key path `{}`", path.trim())))?;
     if path.is_empty() || path.split('.').any(str::is_empty) {
-        return Err(Error::Override(
-            spec.into(),
+        return Err(Error::override_of(
+            spec,
             format!("bad key path `{path}`"),
         ));
     }
-    let value = parse_value(raw.trim());
+    if raw.contains(['\n', '\r']) {
+        return Err(Error::override_of(
+            spec,
+            "the value holds a line break: an override sets one value of one key (give one --set per key)",
+        ));
+    }
+    let value = parse_value(raw.trim()).ok_or_else(|| {
+        Error::override_of(
+            spec,
+            format!(
+                "`{}` reads as more than one TOML value: an override sets one value of one key (give one --set per key)",
+                crate::error::echo(raw.trim())
+            ),
+        )
+    })?;
     if let Value::String(v) = &value {
         if is_integer_literal(v) {
             return Err(Error::invalid(
@@ -68,9 +85,9 @@ fn parse_override(spec: &str) -> Result<(String, Value)> {
         }
     }
     if path.split('.').next() == Some("extends") {
-        return Err(Error::Override(
-            spec.into(),
-            "`extends` cannot be overridden (the base scene is read before any --set applies): edit the scene file".into(),
+        return Err(Error::override_of(
+            spec,
+            "`extends` cannot be overridden (the base scene is read before any --set applies): edit the scene file",
         ));
     }
     Ok((path, value))
@@ -90,7 +107,7 @@ fn set_path(root: &mut Value, keys: &[&str], value: Value, spec: &str) -> Result
                     return Ok(());
                 }
                 t.get_mut(*key).ok_or_else(|| {
-                    Error::Override(spec.into(), format!("no key `{key}` under `{here}`"))
+                    Error::override_of(spec, format!("no key `{key}` under `{here}`"))
                 })?
             }
             Value::Array(a) => {
@@ -102,8 +119,8 @@ fn set_path(root: &mut Value, keys: &[&str], value: Value, spec: &str) -> Result
                 slot
             }
             _ => {
-                return Err(Error::Override(
-                    spec.into(),
+                return Err(Error::override_of(
+                    spec,
                     format!("`{here}` is a value, not a table or array"),
                 ))
             }
@@ -116,14 +133,14 @@ fn set_path(root: &mut Value, keys: &[&str], value: Value, spec: &str) -> Result
 fn element<'a>(a: &'a mut [Value], key: &str, here: &str, spec: &str) -> Result<&'a mut Value> {
     let len = a.len();
     let i: usize = key.parse().map_err(|_| {
-        Error::Override(
-            spec.into(),
+        Error::override_of(
+            spec,
             format!("`{here}` is an array: `{key}` is not an index"),
         )
     })?;
     a.get_mut(i).ok_or_else(|| {
-        Error::Override(
-            spec.into(),
+        Error::override_of(
+            spec,
             format!("index {i} out of range for `{here}` (length {len})"),
         )
     })
@@ -181,11 +198,15 @@ fn is_integer_literal(s: &str) -> bool {
     digits.len() > 38 || digits.parse::<u128>().is_ok_and(|v| v > limit)
 }
 
-fn parse_value(raw: &str) -> Value {
+/// The TOML value of `raw` (a bare word that is not TOML: the string);
+/// `None` if `raw` reads as more than one key (the value's own and
+/// others after it).
+fn parse_value(raw: &str) -> Option<Value> {
     let doc = format!("v = {raw}");
     match doc.parse::<Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or(Value::String(raw.to_string())),
-        Err(_) => Value::String(raw.to_string()),
+        Ok(mut t) if t.len() == 1 => Some(t.remove("v").unwrap_or(Value::String(raw.to_string()))),
+        Ok(_) => None,
+        Err(_) => Some(Value::String(raw.to_string())),
     }
 }
 
@@ -223,6 +244,18 @@ mod tests {
         }
         // A failed override leaves the table as it was.
         assert_eq!(t, table());
+    }
+
+    #[test]
+    fn refuses_values_that_are_more_than_one() {
+        let mut t = table();
+        for bad in ["name=\"a\"\nseed=99", "name=a\r\nseed=99", "a=[1,\n2]"] {
+            let e = apply(&mut t, bad).unwrap_err().to_string();
+            assert!(e.contains("line break"), "{e}");
+        }
+        assert_eq!(t, table());
+        apply(&mut t, "name=\"a\" # a comment").unwrap();
+        assert_eq!(t["name"].as_str(), Some("a"));
     }
 
     #[test]

@@ -295,7 +295,7 @@ impl IndenterSpec {
         if !(self.k_nn_per_nm5 >= 0.0 && self.k_nn_per_nm5.is_finite()) {
             return Err(Error::invalid(
                 format!("{field}.k_nn_per_nm5"),
-                self.k_nn_per_nm5,
+                crate::error::fmt_num(self.k_nn_per_nm5),
                 "must be zero or positive and finite",
             ));
         }
@@ -353,7 +353,7 @@ impl IndenterSpec {
         if !(r >= 0.0 && r.is_finite()) {
             return Err(Error::invalid(
                 format!("{field}.radius_nm"),
-                r,
+                crate::error::fmt_num(r),
                 "must be zero or positive and finite",
             ));
         }
@@ -390,7 +390,7 @@ impl IndenterSpec {
         if !p.is_finite() {
             return Err(Error::invalid(
                 format!("{field}.position_nm"),
-                p,
+                crate::error::fmt_num(p),
                 "must be finite",
             ));
         }

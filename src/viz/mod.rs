@@ -168,6 +168,10 @@ pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|p| render::Frame::read(p))
         .collect::<Result<_>>()?;
+    if !frames.is_empty() {
+        let nodes = crate::network::generate(&scene)?.nodes.len();
+        render::check_node_counts(&frames, nodes, &run_dir.join("scene.toml"))?;
+    }
     let title = if scene.description.is_empty() {
         scene.name.clone()
     } else {

@@ -106,18 +106,18 @@ fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f64)> {
         ["perinet", "frame", "step", s, "t", "=", t, "ns"] => {
             let step = s
                 .parse()
-                .map_err(|_| bad(path, ln, format!("step `{s}` is not a count")))?;
+                .map_err(|_| bad(path, ln, format!("step `{}` is not a count", crate::error::echo(s))))?;
             let time_ns = t
                 .parse::<f64>()
                 .ok()
                 .filter(|t| t.is_finite())
-                .ok_or_else(|| bad(path, ln, format!("time `{t}` is not a number")))?;
+                .ok_or_else(|| bad(path, ln, format!("time `{}` is not a number", crate::error::echo(t))))?;
             Ok((step, time_ns))
         }
         _ => Err(bad(
             path,
             ln,
-            format!("`{title}` is not a perinet frame title"),
+            format!("`{}` is not a perinet frame title", crate::error::echo(title)),
         )),
     }
 }
@@ -184,7 +184,7 @@ impl FrameReader<'_> {
             let v = w
                 .get(k)
                 .and_then(|s| s.parse::<usize>().ok())
-                .ok_or_else(|| bad(path, ln, format!("`{l}`: no count")))?;
+                .ok_or_else(|| bad(path, ln, format!("`{}`: no count", crate::error::echo(l))))?;
             // A count beyond the file's own length is corrupt.
             if v > text_len {
                 return Err(bad(path, ln, format!("count {v} exceeds the file")));
@@ -225,7 +225,7 @@ impl FrameReader<'_> {
                 self.scal.clear();
             }
             "LOOKUP_TABLE" => {}
-            _ => return Err(bad(path, ln, format!("unexpected `{l}`"))),
+            _ => return Err(bad(path, ln, format!("unexpected `{}`", crate::error::echo(l)))),
         }
         Ok(())
     }
@@ -240,7 +240,7 @@ impl FrameReader<'_> {
             l.split_whitespace()
                 .map(|s| {
                     s.parse::<f64>()
-                        .map_err(|_| bad(path, ln, format!("`{s}` is not a number")))
+                        .map_err(|_| bad(path, ln, format!("`{}` is not a number", crate::error::echo(s))))
                 })
                 .collect()
         };
@@ -273,7 +273,7 @@ impl FrameReader<'_> {
                 }
                 self.scal.push(v[0]);
             }
-            Sec::None => return Err(bad(path, ln, format!("unexpected `{l}`"))),
+            Sec::None => return Err(bad(path, ln, format!("unexpected `{}`", crate::error::echo(l)))),
         }
         self.want -= 1;
         Ok(())
@@ -293,10 +293,19 @@ impl FrameReader<'_> {
     }
 }
 
-/// The frame if every point-data field is there, one value a node (an
-/// error naming the first that is not).
+/// The frame if it has nodes and every point-data field is there, one
+/// value a node (an error naming the first that is not). A frame of no
+/// nodes (its header alone, or `POINTS 0`) is refused: perinet writes
+/// every node of its run.
 pub(super) fn check_fields(path: &Path, f: Frame) -> Result<Frame> {
     let np = f.pos.len();
+    if np == 0 {
+        return Err(bad(
+            path,
+            0,
+            "no nodes (no POINTS section, or POINTS 0): a truncated frame",
+        ));
+    }
     for (name, len) in [
         ("damage", f.damage.len()),
         ("log10_strain_energy_density", f.log_sed.len()),
@@ -312,6 +321,23 @@ pub(super) fn check_fields(path: &Path, f: Frame) -> Result<Frame> {
         }
     }
     Ok(f)
+}
+
+/// Refuses a frame whose node count is not `nodes`, the node count of the
+/// run's scene (`scene` names it), naming the frame and both counts.
+pub fn check_node_counts(frames: &[Frame], nodes: usize, scene: &Path) -> Result<()> {
+    match frames.iter().find(|f| f.pos.len() != nodes) {
+        Some(f) => Err(bad(
+            &f.path,
+            0,
+            format!(
+                "{} nodes, but the run's scene {} has {nodes}: not a frame of this run (or a truncated one)",
+                f.pos.len(),
+                scene.display()
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The direction a picture looks from.
