@@ -170,7 +170,7 @@ pub const MAX_ECHO_CHARS: usize = 200;
 
 /// Most characters of one line of an error message built around echoed
 /// input (a reason, a parser's message) before it is cut ([`echo_within`]).
-pub const MAX_MESSAGE_LINE_CHARS: usize = 1000;
+pub const MAX_MESSAGE_LINE_CHARS: usize = 500;
 
 /// Most lines of echoed text an error message keeps: the first
 /// `MAX_ECHO_LINES - 3` and the last 2, with a line between them saying

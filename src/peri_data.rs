@@ -5,7 +5,7 @@
 //! with `fix property/atom mol` and `read_data ... fix ID NULL Molecules`
 //! (`atom_style peri` has no molecule column). Other sections are skipped.
 
-use crate::error::{Error, Result};
+use crate::error::{echo, fmt_num, Error, Result};
 use crate::geometry::Vec3;
 use std::path::Path;
 
@@ -69,7 +69,7 @@ pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
                 return Err(bad(
                     origin,
                     lineno,
-                    format!("Atoms section style is not peri: `{raw}`"),
+                    format!("Atoms section style is not peri: `{}`", echo(raw)),
                 ));
             }
             "Atoms" => section = Section::Atoms,
@@ -82,7 +82,7 @@ pub fn parse_peri_data(text: &str, origin: &str) -> Result<Vec<PeriAtom>> {
                 Section::Other => {
                     if let Some(n) = line.strip_suffix("atoms") {
                         natoms = Some(n.trim().parse().map_err(|_| {
-                            bad(origin, lineno, format!("bad atom count `{line}`"))
+                            bad(origin, lineno, format!("bad atom count `{}`", echo(line)))
                         })?);
                     }
                 }
@@ -175,14 +175,14 @@ fn atom(cols: &[&str], origin: &str, lineno: usize) -> Result<PeriAtom> {
             bad(
                 origin,
                 lineno,
-                format!("{name} = `{}` is not a number", cols[k]),
+                format!("{name} = `{}` is not a number", echo(cols[k])),
             )
         })?;
         if !v.is_finite() {
             return Err(bad(
                 origin,
                 lineno,
-                format!("{name} = `{}` is not finite", cols[k]),
+                format!("{name} = `{}` is not finite", echo(cols[k])),
             ));
         }
         Ok(v)
@@ -208,7 +208,11 @@ fn atom(cols: &[&str], origin: &str, lineno: usize) -> Result<PeriAtom> {
         return Err(bad(
             origin,
             lineno,
-            format!("volume = {volume} and density = {density} must be positive"),
+            format!(
+                "volume = {} and density = {} must be positive",
+                fmt_num(volume),
+                fmt_num(density)
+            ),
         ));
     }
     Ok(PeriAtom {
@@ -234,7 +238,7 @@ fn integer<T: std::str::FromStr>(
         bad(
             origin,
             lineno,
-            format!("{name} = `{}` is not a positive integer", cols[k]),
+            format!("{name} = `{}` is not a positive integer", echo(cols[k])),
         )
     })
 }

@@ -341,6 +341,9 @@ fn set_into_an_absent_optional_table_creates_it_with_defaults() {
 fn set_with_a_misspelt_last_key_is_rejected_by_the_schema() {
     let e = set_error(&["families.0.sigmaa=0.3"]);
     assert!(e.contains("unknown field `sigmaa`"), "{e}");
+    // Blamed on the override, not on the file.
+    assert!(e.contains("override `families.0.sigmaa=0.3`"), "{e}");
+    assert!(!e.contains("membrane.toml"), "{e}");
 }
 
 #[test]
