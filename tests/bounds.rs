@@ -274,3 +274,33 @@ fn a_frame_without_the_runs_nodes_is_refused() {
     );
     assert!(!d.join("png/frame_0000.png").exists());
 }
+
+/// A 30³ block (27,000 nodes) with a pair term added by `set`.
+fn block_with(d: &Path, set: &str) -> std::process::Output {
+    let scene = common::PULLED_BLOCK.replace("counts = [4, 3, 3]", "counts = [30, 30, 30]");
+    std::fs::write(d.join("block.toml"), scene).unwrap();
+    perinet(
+        &["run", "block.toml", "--out", "out", "--quiet", "--steps", "1", "--set", set],
+        d,
+    )
+}
+
+#[test]
+fn a_pair_list_too_large_to_allocate_is_refused_before_it_is() {
+    let d = common::tmp_dir("pair_lists");
+    for (set, field) in [
+        ("contact.range_nm=1000", "`contact.range_nm` = 1000"),
+        ("contact.skin_nm=1e300", "`contact.range_nm` = 1 (skin_nm = 1e300)"),
+        ("vdw.cutoff_factor=1e6", "`vdw.cutoff_factor (or a pair's cutoff_nm)` = 1000000"),
+    ] {
+        let t = std::time::Instant::now();
+        let o = block_with(&d, set);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{set}: {e}");
+        assert!(e.contains(field) && e.contains("pair list"), "{set}: {e}");
+        assert!(t.elapsed().as_secs() < 60, "{set}: {:?}", t.elapsed());
+    }
+    // A range of the block's spacing runs.
+    let o = block_with(&d, "contact.range_nm=1.0");
+    assert!(o.status.success(), "{}", stderr(&o));
+}

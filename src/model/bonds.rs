@@ -757,6 +757,35 @@ fn count_cross_entries(
     Ok(())
 }
 
+/// Refuses, before a pair term's neighbour list is allocated, a list whose
+/// entries (two per pair of nodes within `reach_nm` of each other at
+/// `pos`) would exceed [`max_bond_entries`]: the cheap bound n(n − 1)
+/// first, then [`neighbors::count_within`] stopping at the limit. The
+/// error names `field` = `value` (the knob that sets the reach: the
+/// contact range, the van der Waals cutoff, a skin) with the estimated
+/// entries.
+pub fn check_pair_count(pos: &[Vec3], reach_nm: f64, field: &str, value: String) -> Result<()> {
+    let (limit, why) = max_bond_entries();
+    let n = pos.len() as u128;
+    if n * n.saturating_sub(1) <= limit as u128 {
+        return Ok(());
+    }
+    match neighbors::count_within(pos, reach_nm, |_, _| true, limit) {
+        Ok(_) => Ok(()),
+        Err((counted, scanned)) => {
+            let est = counted as u128 * n / scanned.max(1) as u128;
+            Err(Error::invalid(
+                field,
+                value,
+                format!(
+                    "a pair list of the nodes within {} nm of each other would need about {est} entries (two per pair; counted on {scanned} of the {n} nodes), above the {limit} entries allowed ({why}): lower it",
+                    crate::error::fmt_num(reach_nm)
+                ),
+            ))
+        }
+    }
+}
+
 /// Partners of an index-distance chain: m = floor(horizon_factor) nodes on
 /// each side (1e-9 tolerance so that m = 3.0 gives 3).
 pub fn chain_reach(horizon_factor: f64) -> usize {

@@ -539,6 +539,9 @@ fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
     Ok(())
 }
 
+/// Most entries of `run.frames_ns`: each is a frame file.
+pub const MAX_FRAMES: usize = 100_000;
+
 fn check_run(r: &RunSpec) -> Result<()> {
     if let (Some(steps), Some(d)) = (r.steps, r.duration_ns) {
         return Err(Error::invalid(
@@ -568,8 +571,23 @@ fn check_run(r: &RunSpec) -> Result<()> {
         r.energy_every,
         "must be at least 1",
     )?;
+    if r.frames_ns.len() > MAX_FRAMES {
+        return Err(Error::invalid(
+            "run.frames_ns",
+            format!("({} times)", r.frames_ns.len()),
+            format!("asks for more than {MAX_FRAMES} frames (a file each)"),
+        ));
+    }
+    let mut seen = std::collections::HashMap::with_capacity(r.frames_ns.len());
     for (k, t) in r.frames_ns.iter().enumerate() {
         nonneg(format!("run.frames_ns[{k}]"), *t)?;
+        if let Some(j) = seen.insert(t.to_bits(), k) {
+            return Err(Error::invalid(
+                format!("run.frames_ns[{k}]"),
+                fmt_num(*t),
+                format!("repeats run.frames_ns[{j}]: each time gives one frame"),
+            ));
+        }
     }
     if !r.dump && r.frame_format == FrameFormat::None && !r.frames_ns.is_empty() {
         return Err(Error::invalid(

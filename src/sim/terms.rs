@@ -2,7 +2,7 @@
 //! `[contact]` and `[vdw]` tables become the physics layer's parameters
 //! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
 
-use crate::error::Result;
+use crate::error::{fmt_num, Result};
 use crate::forces::{
     AlphaBondForce, BondForce, BondForceF32, ContactForce, ContactParams, ForceTerm, VdwForce,
     VdwPairParams, VdwParams,
@@ -65,15 +65,38 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
     }
     let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene, model)?];
     if let Some(c) = contact {
-        terms.push(Box::new(ContactForce::new(c, model)));
+        let t = ContactForce::new(c, model);
+        let (field, reach) = match (c.form, c.lattice_constant_nm) {
+            (ContactForm::Fiber, _) => ("contact.range_nm", fmt_num(c.range_nm)),
+            (ContactForm::Lammps, Some(lc)) => ("contact.lattice_constant_nm", fmt_num(lc)),
+            (ContactForm::Lammps, None) => ("contact.lattice_constant_nm", "(default: the spacing)".into()),
+        };
+        let value = format!("{reach} (skin_nm = {})", fmt_num(c.skin_nm));
+        bounded_list(model, &t, field, value)?;
+        terms.push(Box::new(t));
     }
     if let Some(v) = vdw {
-        terms.push(Box::new(VdwForce::new(v, model)));
+        let t = VdwForce::new(v, model);
+        let value = format!("{} (skin_nm = {})", fmt_num(v.cutoff_factor), fmt_num(v.skin_nm));
+        bounded_list(model, &t, "vdw.cutoff_factor (or a pair's cutoff_nm)", value)?;
+        terms.push(Box::new(t));
     }
     if bpm {
         terms.rotate_left(1);
     }
     Ok(terms)
+}
+
+/// Refuses a pair term whose neighbour list would be too large to
+/// allocate ([`crate::model::bonds::check_pair_count`]), naming `field` =
+/// `value`.
+fn bounded_list(model: &Model, term: &dyn ForceTerm, field: &str, value: String) -> Result<()> {
+    match term.pair_list() {
+        Some(l) => {
+            crate::model::bonds::check_pair_count(&model.nodes.position, l.cutoff + l.skin, field, value)
+        }
+        None => Ok(()),
+    }
 }
 
 /// The bond term: [`BondForce`] with the fixed threshold when
