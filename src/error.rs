@@ -210,7 +210,7 @@ pub fn echo(text: &str) -> String {
 /// text. Text within the bounds and without control characters is
 /// returned as it is.
 pub fn echo_within(text: &str, max: usize) -> String {
-    let plain = |l: &str| l.len() <= max && !l.chars().any(|c| is_escaped(c));
+    let plain = |l: &str| l.len() <= max && !l.chars().any(is_escaped);
     if text.len() <= max && plain(text) {
         return text.to_string();
     }
@@ -307,6 +307,9 @@ mod tests {
         assert_eq!(fmt_num(-1.5e-300), "-1.5e-300");
         assert_eq!(fmt_num(1e300).parse::<f64>(), Ok(1e300));
         let e = Error::invalid("run.safety_factor", 1e300, "must be in (0, 1]").to_string();
-        assert_eq!(e, "invalid value for `run.safety_factor` = 1e300: must be in (0, 1]");
+        assert_eq!(
+            e,
+            "invalid value for `run.safety_factor` = 1e300: must be in (0, 1]"
+        );
     }
 }

@@ -66,7 +66,10 @@ fn an_override_is_blamed_for_its_own_errors() {
     for (set, needle) in [
         ("nope=1", "override `nope=1`: unknown field `nope`"),
         ("run.nope=1", "override `run.nope=1`: unknown field `nope`"),
-        ("run.steps=\"x\"", "override `run.steps=\"x\"`: invalid type"),
+        (
+            "run.steps=\"x\"",
+            "override `run.steps=\"x\"`: invalid type",
+        ),
     ] {
         let o = perinet(&["run", "s.toml", "--out", "out", "--set", set], &d);
         let e = stderr(&o);
@@ -94,7 +97,11 @@ fn an_override_is_blamed_for_its_own_errors() {
 fn an_override_of_more_than_one_value_is_refused() {
     let d = common::tmp_dir("override_lines");
     membrane(&d);
-    for set in ["name=\"a\"\nseed=99", "name=a\r\nseed=99", "seed=1\n[run]\nsteps=3"] {
+    for set in [
+        "name=\"a\"\nseed=99",
+        "name=a\r\nseed=99",
+        "seed=1\n[run]\nsteps=3",
+    ] {
         let o = perinet(&["run", "s.toml", "--out", "out", "--set", set], &d);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{set:?}: {e}");
@@ -108,7 +115,12 @@ fn an_override_of_more_than_one_value_is_refused() {
 fn short_refusal(d: &Path, args: &[&str], needle: &str) {
     let o = perinet(args, d);
     let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", &e[..e.len().min(500)]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{args:?}: {}",
+        &e[..e.len().min(500)]
+    );
     assert!(
         o.stderr.len() < 2048,
         "{args:?}: {} bytes of stderr: {}",
@@ -164,7 +176,11 @@ fn a_data_file_line_is_echoed_cut() {
     let e = perinet::lammps::frames::BpmData::read(&d.join("data.bpm"))
         .unwrap_err()
         .to_string();
-    assert!(e.len() < 2048 && e.contains("line 7"), "{}", &e[..e.len().min(3000)]);
+    assert!(
+        e.len() < 2048 && e.contains("line 7"),
+        "{}",
+        &e[..e.len().min(3000)]
+    );
 }
 
 /// A LAMMPS bpm run directory (data.bpm and dump.lammpstrj, no frames)
@@ -203,7 +219,10 @@ fn a_data_file_declaring_more_atoms_than_it_holds_is_refused() {
     for atoms in ["99999999999999999999999", "1e9", "-1"] {
         let d = bpm_dir("bpm_atoms_word", atoms);
         let e = stderr(&perinet(&["render", "."], &d));
-        assert!(e.contains(&format!("`{atoms}` is not an atom count")), "{e}");
+        assert!(
+            e.contains(&format!("`{atoms}` is not an atom count")),
+            "{e}"
+        );
     }
 }
 
@@ -211,7 +230,11 @@ fn a_data_file_declaring_more_atoms_than_it_holds_is_refused() {
 fn a_bond_type_beyond_the_coefficient_lines_is_refused() {
     let d = common::tmp_dir("bond_types");
     let p = d.join("coeffs");
-    std::fs::write(&p, "bond_coeff 1 1.0 0.1 0\nbond_coeff 1000000000000 1.0 0.1 0\n").unwrap();
+    std::fs::write(
+        &p,
+        "bond_coeff 1 1.0 0.1 0\nbond_coeff 1000000000000 1.0 0.1 0\n",
+    )
+    .unwrap();
     let e = perinet::lammps::frames::read_bond_k(&p)
         .unwrap_err()
         .to_string();
@@ -220,7 +243,10 @@ fn a_bond_type_beyond_the_coefficient_lines_is_refused() {
         "{e}"
     );
     std::fs::write(&p, "bond_coeff 2 1.0 0.1 0\nbond_coeff 1 3.0 0.1 0\n").unwrap();
-    assert_eq!(perinet::lammps::frames::read_bond_k(&p).unwrap(), vec![3.0, 1.0]);
+    assert_eq!(
+        perinet::lammps::frames::read_bond_k(&p).unwrap(),
+        vec![3.0, 1.0]
+    );
 }
 
 #[test]
@@ -254,7 +280,10 @@ fn a_frame_without_the_runs_nodes_is_refused() {
         let o = render();
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{e}");
-        assert!(e.contains("frame_0000.vtk") && e.contains("no nodes"), "{e}");
+        assert!(
+            e.contains("frame_0000.vtk") && e.contains("no nodes"),
+            "{e}"
+        );
     }
     // A whole frame of 3 nodes, not the run's.
     let three = format!(
@@ -269,7 +298,9 @@ fn a_frame_without_the_runs_nodes_is_refused() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
-        e.contains("frame_0000.vtk") && e.contains("3 nodes") && e.contains(&format!("has {nodes}")),
+        e.contains("frame_0000.vtk")
+            && e.contains("3 nodes")
+            && e.contains(&format!("has {nodes}")),
         "{e}"
     );
     assert!(!d.join("png/frame_0000.png").exists());
@@ -280,7 +311,17 @@ fn block_with(d: &Path, set: &str) -> std::process::Output {
     let scene = common::PULLED_BLOCK.replace("counts = [4, 3, 3]", "counts = [30, 30, 30]");
     std::fs::write(d.join("block.toml"), scene).unwrap();
     perinet(
-        &["run", "block.toml", "--out", "out", "--quiet", "--steps", "1", "--set", set],
+        &[
+            "run",
+            "block.toml",
+            "--out",
+            "out",
+            "--quiet",
+            "--steps",
+            "1",
+            "--set",
+            set,
+        ],
         d,
     )
 }
@@ -290,8 +331,14 @@ fn a_pair_list_too_large_to_allocate_is_refused_before_it_is() {
     let d = common::tmp_dir("pair_lists");
     for (set, field) in [
         ("contact.range_nm=1000", "`contact.range_nm` = 1000"),
-        ("contact.skin_nm=1e300", "`contact.range_nm` = 1 (skin_nm = 1e300)"),
-        ("vdw.cutoff_factor=1e6", "`vdw.cutoff_factor (or a pair's cutoff_nm)` = 1000000"),
+        (
+            "contact.skin_nm=1e300",
+            "`contact.range_nm` = 1 (skin_nm = 1e300)",
+        ),
+        (
+            "vdw.cutoff_factor=1e6",
+            "`vdw.cutoff_factor (or a pair's cutoff_nm)` = 1000000",
+        ),
     ] {
         let t = std::time::Instant::now();
         let o = block_with(&d, set);

@@ -85,7 +85,11 @@ fn numbers(path: &Path, ln: usize, l: &str, n: usize) -> Result<Vec<f64>> {
         .collect::<Option<_>>()
         .ok_or_else(|| bad(path, ln, format!("`{}`: expected {n} numbers", echo(l))))?;
     if v.len() < n {
-        return Err(bad(path, ln, format!("`{}`: expected {n} numbers", echo(l))));
+        return Err(bad(
+            path,
+            ln,
+            format!("`{}`: expected {n} numbers", echo(l)),
+        ));
     }
     Ok(v)
 }
@@ -240,7 +244,9 @@ pub fn read_bond_k(path: &Path) -> Result<Vec<f64>> {
             return Err(bad(
                 path,
                 n + 1,
-                format!("bond type {t} in a file of {lines} bond_coeff lines: types are 1..{lines}"),
+                format!(
+                    "bond type {t} in a file of {lines} bond_coeff lines: types are 1..{lines}"
+                ),
             ));
         }
         if k.len() < t {

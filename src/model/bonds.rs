@@ -1005,7 +1005,7 @@ fn horizon_bonds(
             "bonds.horizon_factor",
             crate::error::fmt_num(spec.horizon_factor),
             format!(
-                "the horizon of `{}`, {} nm, gives its bonds a micromodulus of {} GPa/nm² (12E/(πδ⁴) for a solid): not a positive finite stiffness; lower it",
+                "the horizon of `{}`, δ = horizon_factor × spacing = {} nm, gives its bonds a micromodulus of {} GPa/nm² (12E/(πδ⁴) for a solid), not a positive finite stiffness: change the horizon factor or the body's spacing",
                 g.name,
                 crate::error::fmt_num(delta),
                 crate::error::fmt_num(c)

@@ -16,7 +16,11 @@ fn positive(field: String, v: f64) -> Result<()> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        Err(Error::invalid(field, fmt_num(v), "must be positive and finite"))
+        Err(Error::invalid(
+            field,
+            fmt_num(v),
+            "must be positive and finite",
+        ))
     }
 }
 
@@ -422,7 +426,10 @@ impl Scene {
                 return Err(Error::invalid(
                     f("cutoff_nm"),
                     fmt_num(c),
-                    format!("must exceed cap_factor × sigma_nm = {}", fmt_num(cap_factor * sigma)),
+                    format!(
+                        "must exceed cap_factor × sigma_nm = {}",
+                        fmt_num(cap_factor * sigma)
+                    ),
                 ));
             }
         }
@@ -670,7 +677,10 @@ fn check_initial_velocity(iv: &InitialVelocitySpec) -> Result<()> {
         return Err(Error::invalid(
             "initial_velocity.to_nm",
             fmt_num(iv.to_nm),
-            format!("must be finite and differ from from_nm = {}", fmt_num(iv.from_nm)),
+            format!(
+                "must be finite and differ from from_nm = {}",
+                fmt_num(iv.from_nm)
+            ),
         ));
     }
     finite_vec("initial_velocity.velocity_from".into(), &iv.velocity_from)?;

@@ -55,10 +55,7 @@ fn parse_override(spec: &str) -> Result<(String, Value)> {
     let path = dotted(path.trim())
         .ok_or_else(|| Error::override_of(spec, format!("bad key path `{}`", path.trim())))?;
     if path.is_empty() || path.split('.').any(str::is_empty) {
-        return Err(Error::override_of(
-            spec,
-            format!("bad key path `{path}`"),
-        ));
+        return Err(Error::override_of(spec, format!("bad key path `{path}`")));
     }
     if raw.contains(['\n', '\r']) {
         return Err(Error::override_of(

@@ -69,7 +69,10 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
         let (field, reach) = match (c.form, c.lattice_constant_nm) {
             (ContactForm::Fiber, _) => ("contact.range_nm", fmt_num(c.range_nm)),
             (ContactForm::Lammps, Some(lc)) => ("contact.lattice_constant_nm", fmt_num(lc)),
-            (ContactForm::Lammps, None) => ("contact.lattice_constant_nm", "(default: the spacing)".into()),
+            (ContactForm::Lammps, None) => (
+                "contact.lattice_constant_nm",
+                "(default: the spacing)".into(),
+            ),
         };
         let value = format!("{reach} (skin_nm = {})", fmt_num(c.skin_nm));
         bounded_list(model, &t, field, value)?;
@@ -77,8 +80,17 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
     }
     if let Some(v) = vdw {
         let t = VdwForce::new(v, model);
-        let value = format!("{} (skin_nm = {})", fmt_num(v.cutoff_factor), fmt_num(v.skin_nm));
-        bounded_list(model, &t, "vdw.cutoff_factor (or a pair's cutoff_nm)", value)?;
+        let value = format!(
+            "{} (skin_nm = {})",
+            fmt_num(v.cutoff_factor),
+            fmt_num(v.skin_nm)
+        );
+        bounded_list(
+            model,
+            &t,
+            "vdw.cutoff_factor (or a pair's cutoff_nm)",
+            value,
+        )?;
         terms.push(Box::new(t));
     }
     if bpm {
@@ -92,9 +104,12 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
 /// `value`.
 fn bounded_list(model: &Model, term: &dyn ForceTerm, field: &str, value: String) -> Result<()> {
     match term.pair_list() {
-        Some(l) => {
-            crate::model::bonds::check_pair_count(&model.nodes.position, l.cutoff + l.skin, field, value)
-        }
+        Some(l) => crate::model::bonds::check_pair_count(
+            &model.nodes.position,
+            l.cutoff + l.skin,
+            field,
+            value,
+        ),
         None => Ok(()),
     }
 }

@@ -88,7 +88,13 @@ pub(super) fn is_binary(bytes: &[u8]) -> bool {
 fn count(c: &Cursor<'_>, w: &[&str], k: usize, l: &str) -> Result<usize> {
     w.get(k)
         .and_then(|s| s.parse::<usize>().ok())
-        .ok_or_else(|| bad(c.path, c.at, format!("`{}`: no count", crate::error::echo(l))))
+        .ok_or_else(|| {
+            bad(
+                c.path,
+                c.at,
+                format!("`{}`: no count", crate::error::echo(l)),
+            )
+        })
 }
 
 /// Parses a binary frame (`path` is for messages); the title line is
@@ -124,8 +130,15 @@ pub(super) fn parse(
 /// One section of a binary frame, from its header line `l`.
 fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) -> Result<()> {
     let w: Vec<&str> = l.split_whitespace().collect();
-    let points =
-        |c: &Cursor<'_>| n.ok_or_else(|| bad(c.path, c.at, format!("`{}` before POINTS", crate::error::echo(l))));
+    let points = |c: &Cursor<'_>| {
+        n.ok_or_else(|| {
+            bad(
+                c.path,
+                c.at,
+                format!("`{}` before POINTS", crate::error::echo(l)),
+            )
+        })
+    };
     match w[0] {
         "BINARY" | "DATASET" | "LOOKUP_TABLE" => {}
         "POINTS" => {
@@ -163,7 +176,13 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
             c.f64s(k.saturating_mul(3), "VECTORS")?;
         }
         "SCALARS" => scalars(c, f, points(c)?, &w, l)?,
-        _ => return Err(bad(c.path, c.at, format!("unexpected `{}`", crate::error::echo(l)))),
+        _ => {
+            return Err(bad(
+                c.path,
+                c.at,
+                format!("unexpected `{}`", crate::error::echo(l)),
+            ))
+        }
     }
     Ok(())
 }
@@ -172,7 +191,11 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
 fn scalars(c: &mut Cursor<'_>, f: &mut Frame, np: usize, w: &[&str], l: &str) -> Result<()> {
     let lookup = c.line("LOOKUP_TABLE")?;
     if !lookup.starts_with("LOOKUP_TABLE") {
-        return Err(bad(c.path, c.at, format!("`{}` without LOOKUP_TABLE", crate::error::echo(l))));
+        return Err(bad(
+            c.path,
+            c.at,
+            format!("`{}` without LOOKUP_TABLE", crate::error::echo(l)),
+        ));
     }
     let name = w.get(1).copied().unwrap_or("");
     match w.get(2).copied() {
@@ -195,7 +218,13 @@ fn scalars(c: &mut Cursor<'_>, f: &mut Frame, np: usize, w: &[&str], l: &str) ->
                 _ => {}
             }
         }
-        _ => return Err(bad(c.path, c.at, format!("`{}`: expected double or int", crate::error::echo(l)))),
+        _ => {
+            return Err(bad(
+                c.path,
+                c.at,
+                format!("`{}`: expected double or int", crate::error::echo(l)),
+            ))
+        }
     }
     Ok(())
 }

@@ -104,20 +104,33 @@ fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f64)> {
     let w: Vec<&str> = title.split_whitespace().collect();
     match w.as_slice() {
         ["perinet", "frame", "step", s, "t", "=", t, "ns"] => {
-            let step = s
-                .parse()
-                .map_err(|_| bad(path, ln, format!("step `{}` is not a count", crate::error::echo(s))))?;
+            let step = s.parse().map_err(|_| {
+                bad(
+                    path,
+                    ln,
+                    format!("step `{}` is not a count", crate::error::echo(s)),
+                )
+            })?;
             let time_ns = t
                 .parse::<f64>()
                 .ok()
                 .filter(|t| t.is_finite())
-                .ok_or_else(|| bad(path, ln, format!("time `{}` is not a number", crate::error::echo(t))))?;
+                .ok_or_else(|| {
+                    bad(
+                        path,
+                        ln,
+                        format!("time `{}` is not a number", crate::error::echo(t)),
+                    )
+                })?;
             Ok((step, time_ns))
         }
         _ => Err(bad(
             path,
             ln,
-            format!("`{}` is not a perinet frame title", crate::error::echo(title)),
+            format!(
+                "`{}` is not a perinet frame title",
+                crate::error::echo(title)
+            ),
         )),
     }
 }
@@ -225,7 +238,13 @@ impl FrameReader<'_> {
                 self.scal.clear();
             }
             "LOOKUP_TABLE" => {}
-            _ => return Err(bad(path, ln, format!("unexpected `{}`", crate::error::echo(l)))),
+            _ => {
+                return Err(bad(
+                    path,
+                    ln,
+                    format!("unexpected `{}`", crate::error::echo(l)),
+                ))
+            }
         }
         Ok(())
     }
@@ -239,8 +258,13 @@ impl FrameReader<'_> {
         let nums = || -> Result<Vec<f64>> {
             l.split_whitespace()
                 .map(|s| {
-                    s.parse::<f64>()
-                        .map_err(|_| bad(path, ln, format!("`{}` is not a number", crate::error::echo(s))))
+                    s.parse::<f64>().map_err(|_| {
+                        bad(
+                            path,
+                            ln,
+                            format!("`{}` is not a number", crate::error::echo(s)),
+                        )
+                    })
                 })
                 .collect()
         };
@@ -273,7 +297,13 @@ impl FrameReader<'_> {
                 }
                 self.scal.push(v[0]);
             }
-            Sec::None => return Err(bad(path, ln, format!("unexpected `{}`", crate::error::echo(l)))),
+            Sec::None => {
+                return Err(bad(
+                    path,
+                    ln,
+                    format!("unexpected `{}`", crate::error::echo(l)),
+                ))
+            }
         }
         self.want -= 1;
         Ok(())
