@@ -275,7 +275,14 @@ fn a_frame_without_the_runs_nodes_is_refused() {
     assert!(render().status.success());
     // Its 4 header lines alone, and POINTS 0.
     let head: String = text.lines().take(4).map(|l| format!("{l}\n")).collect();
-    for cut in [head.clone(), format!("{head}POINTS 0 double\n")] {
+    let binary = head.replace("ASCII", "BINARY");
+    assert_ne!(binary, head);
+    for cut in [
+        head.clone(),
+        format!("{head}POINTS 0 double\n"),
+        binary.clone(),
+        format!("{binary}POINTS 0 double\n\n"),
+    ] {
         std::fs::write(&frame, &cut).unwrap();
         let o = render();
         let e = stderr(&o);
