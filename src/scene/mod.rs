@@ -474,6 +474,56 @@ fn reject_removed_keys(table: &toml::Table) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a table of the schema given as an array (`run = [0.001]`,
+/// `materials = [["m", 1.5, 1200]]`): serde reads a struct from a
+/// sequence by position, so such a scene would load with its values in
+/// whatever fields come first. Every table of the scene as it serializes
+/// must be a table in `input` where `input` gives it.
+fn named_fields(scene: &Scene, input: &toml::Table) -> Result<()> {
+    let out = toml::Value::try_from(scene)
+        .map_err(|e| Error::Internal(format!("scene `{}` as TOML: {e}", scene.name)))?;
+    match out {
+        toml::Value::Table(o) => tables_of(&o, input, ""),
+        _ => Ok(()),
+    }
+}
+
+/// [`named_fields`] below the table at `path` (`""`: the top level).
+fn tables_of(out: &toml::Table, input: &toml::Table, path: &str) -> Result<()> {
+    for (k, o) in out {
+        if let Some(i) = input.get(k) {
+            let p = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            shape_of(o, i, &p)?;
+        }
+    }
+    Ok(())
+}
+
+/// The value `i` the input gives at `path` has the shape of the schema's
+/// `o` where `o` is a table (recursively, through arrays).
+fn shape_of(o: &toml::Value, i: &toml::Value, path: &str) -> Result<()> {
+    use toml::Value as V;
+    match (o, i) {
+        (V::Table(o), V::Table(i)) => tables_of(o, i, path),
+        (V::Table(_), other) => Err(Error::invalid(
+            path,
+            other.to_string(),
+            "must be a table (`[table]` or `{ key = value, ... }`) naming its fields, not an array or a value",
+        )),
+        (V::Array(o), V::Array(i)) if o.len() == i.len() => {
+            for (k, (o, i)) in o.iter().zip(i).enumerate() {
+                shape_of(o, i, &format!("{path}[{k}]"))?;
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The scene of a table, or the schema error's message with the key path
 /// (`families[1].count`: the table's own errors drop the indices) and the
 /// echoed input cut.
@@ -572,7 +622,7 @@ impl Scene {
             (false, Some(s)) => s,
             // The path of a schema error with its array indices
             // (`families[1].count`: the table's own errors drop them).
-            _ => deserialize_table(table).map_err(|message| match &before {
+            _ => deserialize_table(table.clone()).map_err(|message| match &before {
                 Some(t) => blame_override(t.clone(), sets, origin, message),
                 None => Error::SceneParse {
                     path: origin.to_string(),
@@ -580,6 +630,7 @@ impl Scene {
                 },
             })?,
         };
+        named_fields(&scene, &table)?;
         scene.validate()?;
         Ok(scene)
     }
