@@ -358,3 +358,35 @@ fn a_pair_list_too_large_to_allocate_is_refused_before_it_is() {
     let o = block_with(&d, "contact.range_nm=1.0");
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn nodes_beyond_the_machines_memory_are_refused_before_generation() {
+    let d = common::tmp_dir("node_memory");
+    // 800³ = 5.12e8 nodes: within the 32-bit bound (7.2e8), about 95 GiB
+    // at 200 bytes a node.
+    let mem: u64 = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            let l = t.lines().find_map(|l| l.strip_prefix("MemTotal:"))?;
+            l.trim().strip_suffix("kB")?.trim().parse::<u64>().ok()
+        })
+        .map_or(0, |kb| kb * 1024);
+    if mem == 0 || mem / 2 / 200 >= 512_000_000 {
+        eprintln!("skipped: this machine's memory ({mem} bytes) is unknown or holds the block");
+        return;
+    }
+    let scene = common::PULLED_BLOCK.replace("counts = [4, 3, 3]", "counts = [800, 800, 800]");
+    std::fs::write(d.join("block.toml"), scene).unwrap();
+    let t = std::time::Instant::now();
+    let o = perinet(&["run", "block.toml", "--out", "out", "--quiet"], &d);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("`blocks[0].counts` = [800, 800, 800]")
+            && e.contains("512000000 nodes")
+            && e.contains("GiB"),
+        "{e}"
+    );
+    assert!(t.elapsed().as_secs() < 10, "{:?}", t.elapsed());
+    assert!(!d.join("out").exists());
+}

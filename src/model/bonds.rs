@@ -568,7 +568,7 @@ pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
 pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4 - 2) as u64;
 
 /// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
-fn total_memory() -> Option<u64> {
+pub fn total_memory() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let kb: u64 = text
         .lines()

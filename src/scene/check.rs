@@ -359,6 +359,61 @@ impl Scene {
                 return Err(Error::invalid(field, format!("{:?}", b.counts), too_many));
             }
         }
+        self.check_node_memory()
+    }
+
+    /// The nodes must fit half of the machine's memory at
+    /// [`BYTES_PER_NODE`] each (where the memory is known), checked before
+    /// the network is generated: a 800³ block (5.1e8 nodes, within the
+    /// 32-bit bound) would otherwise be allocated until the process is
+    /// killed. Blames the first body with which the running total goes
+    /// over, naming the nodes and the memory.
+    fn check_node_memory(&self) -> Result<()> {
+        let Some(mem) = crate::model::bonds::total_memory() else {
+            return Ok(());
+        };
+        let most = u128::from(mem / 2 / BYTES_PER_NODE);
+        let bodies = self
+            .families
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                (
+                    format!("families[{i}].count"),
+                    f.count.to_string(),
+                    f.count as u128 * f.nodes_per_fiber as u128,
+                )
+            })
+            .chain(self.cnts.iter().enumerate().map(|(i, c)| {
+                let rings = (c.length_nm / c.ring_spacing_nm).min(1e18) as u128 + 1;
+                (
+                    format!("cnts[{i}].nodes_per_ring"),
+                    c.nodes_per_ring.to_string(),
+                    rings * c.nodes_per_ring as u128,
+                )
+            }))
+            .chain(self.blocks.iter().enumerate().map(|(i, b)| {
+                (
+                    format!("blocks[{i}].counts"),
+                    format!("{:?}", b.counts),
+                    b.counts.iter().map(|&c| c as u128).product::<u128>(),
+                )
+            }));
+        let mut total: u128 = 0;
+        for (field, value, nodes) in bodies {
+            total += nodes;
+            if total > most {
+                return Err(Error::invalid(
+                    field,
+                    value,
+                    format!(
+                        "the scene would have up to {total} nodes, about {:.1} GiB at {BYTES_PER_NODE} bytes a node, above half of this machine's {:.1} GiB of memory ({most} nodes)",
+                        (total * u128::from(BYTES_PER_NODE)) as f64 / (1u64 << 30) as f64,
+                        mem as f64 / (1u64 << 30) as f64
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -545,6 +600,13 @@ fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
     }
     Ok(())
 }
+
+/// Fewest bytes a node takes in a run, its bonds aside (the network's
+/// position, volume, density and three indices, 52, and the solver's
+/// state, forces and per-node tables): the node bound of
+/// [`Scene::validate`] below the 32-bit one is half the machine's memory
+/// at this many bytes a node.
+pub const BYTES_PER_NODE: u64 = 200;
 
 /// Most entries of `run.frames_ns`: each is a frame file.
 pub const MAX_FRAMES: usize = 100_000;
