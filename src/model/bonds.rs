@@ -568,7 +568,7 @@ pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
 pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4 - 2) as u64;
 
 /// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
-fn total_memory() -> Option<u64> {
+pub fn total_memory() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let kb: u64 = text
         .lines()
@@ -757,6 +757,35 @@ fn count_cross_entries(
     Ok(())
 }
 
+/// Refuses, before a pair term's neighbour list is allocated, a list whose
+/// entries (two per pair of nodes within `reach_nm` of each other at
+/// `pos`) would exceed [`max_bond_entries`]: the cheap bound n(n − 1)
+/// first, then [`neighbors::count_within`] stopping at the limit. The
+/// error names `field` = `value` (the knob that sets the reach: the
+/// contact range, the van der Waals cutoff, a skin) with the estimated
+/// entries.
+pub fn check_pair_count(pos: &[Vec3], reach_nm: f64, field: &str, value: String) -> Result<()> {
+    let (limit, why) = max_bond_entries();
+    let n = pos.len() as u128;
+    if n * n.saturating_sub(1) <= limit as u128 {
+        return Ok(());
+    }
+    match neighbors::count_within(pos, reach_nm, |_, _| true, limit) {
+        Ok(_) => Ok(()),
+        Err((counted, scanned)) => {
+            let est = counted as u128 * n / scanned.max(1) as u128;
+            Err(Error::invalid(
+                field,
+                value,
+                format!(
+                    "a pair list of the nodes within {} nm of each other would need about {est} entries (two per pair; counted on {scanned} of the {n} nodes), above the {limit} entries allowed ({why}): lower it",
+                    crate::error::fmt_num(reach_nm)
+                ),
+            ))
+        }
+    }
+}
+
 /// Partners of an index-distance chain: m = floor(horizon_factor) nodes on
 /// each side (1e-9 tolerance so that m = 3.0 gives 3).
 pub fn chain_reach(horizon_factor: f64) -> usize {
@@ -924,13 +953,16 @@ fn fiber_bonds(
     if m == 0 || b.len < 2 {
         return Ok(0.0);
     }
+    // The partners that exist: a horizon factor of 1e9 (m = 1e9) or 1e300
+    // (m = usize::MAX) on a fiber of 30 nodes gives each node at most 29.
+    let m = m.min(b.len - 1);
     let mut row = Vec::with_capacity(2 * m);
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let area = std::f64::consts::PI * g.diameter_nm * g.diameter_nm / 4.0;
     let e = mats.youngs(b.start);
     // Calibrated on the partners that exist: a horizon beyond
     // the fiber's length adds none.
-    let c = micromodulus_chain(e, area, g.spacing_nm, m.min(b.len - 1));
+    let c = micromodulus_chain(e, area, g.spacing_nm, m);
     for a in 0..b.len {
         let i = b.start + a;
         let lo = a.saturating_sub(m);
@@ -965,6 +997,24 @@ fn horizon_bonds(
     delta: f64,
     fam: &mut FamilyBuilder,
 ) -> Result<f64> {
+    let stiff = |c: f64| -> Result<f64> {
+        if c > 0.0 && c.is_finite() {
+            return Ok(c);
+        }
+        Err(Error::invalid(
+            "bonds.horizon_factor",
+            crate::error::fmt_num(spec.horizon_factor),
+            format!(
+                "the horizon of `{}`, δ = horizon_factor × spacing = {} nm, gives its bonds a micromodulus of {} GPa/nm² (12E/(πδ⁴) for a solid), not a positive finite stiffness: change the horizon factor or the body's spacing",
+                g.name,
+                crate::error::fmt_num(delta),
+                crate::error::fmt_num(c)
+            ),
+        ))
+    };
+    if b.kind == BodyKind::Solid {
+        stiff(micromodulus_3d(mats.youngs(b.start), delta))?;
+    }
     let (pos, vol) = (&net.nodes.position, &net.nodes.volume);
     let sub: Vec<Vec3> = pos[b.range()].to_vec();
     let csr = neighbors::within(&sub, delta, |_, _| true);
@@ -988,6 +1038,7 @@ fn horizon_bonds(
     } else {
         micromodulus_3d(mats.youngs(b.start), delta)
     };
+    let c_body = stiff(c_body)?;
     let lc = g.spacing_nm;
     let mut row = Vec::new();
     for a in 0..b.len {

@@ -10,13 +10,17 @@ use super::{
     FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RunSpec, Scene,
     SeedDistribution, VdwPairSpec, VdwSpec,
 };
-use crate::error::{Error, Result};
+use crate::error::{fmt_num, Error, Result};
 
 fn positive(field: String, v: f64) -> Result<()> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        Err(Error::invalid(field, v, "must be positive and finite"))
+        Err(Error::invalid(
+            field,
+            fmt_num(v),
+            "must be positive and finite",
+        ))
     }
 }
 
@@ -26,7 +30,7 @@ fn nonneg(field: String, v: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            v,
+            fmt_num(v),
             "must be zero or positive and finite",
         ))
     }
@@ -35,7 +39,7 @@ fn nonneg(field: String, v: f64) -> Result<()> {
 /// Zero, positive or +inf; `why` says so.
 fn not_negative(field: String, v: f64, why: &str) -> Result<()> {
     if v.is_nan() || v < 0.0 {
-        Err(Error::invalid(field, v, why))
+        Err(Error::invalid(field, fmt_num(v), why))
     } else {
         Ok(())
     }
@@ -223,8 +227,8 @@ impl Scene {
         if c.ring_spacing_nm > c.length_nm {
             return Err(Error::invalid(
                 f("ring_spacing_nm"),
-                c.ring_spacing_nm,
-                format!("exceeds length_nm = {}", c.length_nm),
+                fmt_num(c.ring_spacing_nm),
+                format!("exceeds length_nm = {}", fmt_num(c.length_nm)),
             ));
         }
         Ok(())
@@ -355,6 +359,61 @@ impl Scene {
                 return Err(Error::invalid(field, format!("{:?}", b.counts), too_many));
             }
         }
+        self.check_node_memory()
+    }
+
+    /// The nodes must fit half of the machine's memory at
+    /// [`BYTES_PER_NODE`] each (where the memory is known), checked before
+    /// the network is generated: a 800³ block (5.1e8 nodes, within the
+    /// 32-bit bound) would otherwise be allocated until the process is
+    /// killed. Blames the first body with which the running total goes
+    /// over, naming the nodes and the memory.
+    fn check_node_memory(&self) -> Result<()> {
+        let Some(mem) = crate::model::bonds::total_memory() else {
+            return Ok(());
+        };
+        let most = u128::from(mem / 2 / BYTES_PER_NODE);
+        let bodies = self
+            .families
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                (
+                    format!("families[{i}].count"),
+                    f.count.to_string(),
+                    f.count as u128 * f.nodes_per_fiber as u128,
+                )
+            })
+            .chain(self.cnts.iter().enumerate().map(|(i, c)| {
+                let rings = (c.length_nm / c.ring_spacing_nm).min(1e18) as u128 + 1;
+                (
+                    format!("cnts[{i}].nodes_per_ring"),
+                    c.nodes_per_ring.to_string(),
+                    rings * c.nodes_per_ring as u128,
+                )
+            }))
+            .chain(self.blocks.iter().enumerate().map(|(i, b)| {
+                (
+                    format!("blocks[{i}].counts"),
+                    format!("{:?}", b.counts),
+                    b.counts.iter().map(|&c| c as u128).product::<u128>(),
+                )
+            }));
+        let mut total: u128 = 0;
+        for (field, value, nodes) in bodies {
+            total += nodes;
+            if total > most {
+                return Err(Error::invalid(
+                    field,
+                    value,
+                    format!(
+                        "the scene would have up to {total} nodes, about {:.1} GiB at {BYTES_PER_NODE} bytes a node, above half of this machine's {:.1} GiB of memory ({most} nodes)",
+                        (total * u128::from(BYTES_PER_NODE)) as f64 / (1u64 << 30) as f64,
+                        mem as f64 / (1u64 << 30) as f64
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -391,7 +450,7 @@ impl Scene {
             return Err(Error::invalid(
                 "vdw.cap_factor",
                 v.cap_factor,
-                format!("must be below cutoff_factor = {}", v.cutoff_factor),
+                format!("must be below cutoff_factor = {}", fmt_num(v.cutoff_factor)),
             ));
         }
         nonneg("vdw.skin_nm".into(), v.skin_nm)?;
@@ -421,8 +480,11 @@ impl Scene {
             if c <= cap_factor * sigma {
                 return Err(Error::invalid(
                     f("cutoff_nm"),
-                    c,
-                    format!("must exceed cap_factor × sigma_nm = {}", cap_factor * sigma),
+                    fmt_num(c),
+                    format!(
+                        "must exceed cap_factor × sigma_nm = {}",
+                        fmt_num(cap_factor * sigma)
+                    ),
                 ));
             }
         }
@@ -483,7 +545,7 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
     if b.horizon_factor < 1.0 {
         return Err(Error::invalid(
             "bonds.horizon_factor",
-            b.horizon_factor,
+            fmt_num(b.horizon_factor),
             "must be at least 1: the horizon (horizon_factor × node spacing) must reach the nearest neighbour, or no body forms bonds",
         ));
     }
@@ -516,7 +578,7 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
     if !b.critical_stretch_alpha.is_finite() {
         return Err(Error::invalid(
             "bonds.critical_stretch_alpha",
-            b.critical_stretch_alpha,
+            fmt_num(b.critical_stretch_alpha),
             "must be finite",
         ));
     }
@@ -532,12 +594,22 @@ fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
             "\"f32\"",
             format!(
                 "is not available with bonds.critical_stretch_alpha = {} (LAMMPS's α rule runs in f64 only): use precision \"f64\" or α = 0",
-                b.critical_stretch_alpha
+                fmt_num(b.critical_stretch_alpha)
             ),
         ));
     }
     Ok(())
 }
+
+/// Fewest bytes a node takes in a run, its bonds aside (the network's
+/// position, volume, density and three indices, 52, and the solver's
+/// state, forces and per-node tables): the node bound of
+/// [`Scene::validate`] below the 32-bit one is half the machine's memory
+/// at this many bytes a node.
+pub const BYTES_PER_NODE: u64 = 200;
+
+/// Most entries of `run.frames_ns`: each is a frame file.
+pub const MAX_FRAMES: usize = 100_000;
 
 fn check_run(r: &RunSpec) -> Result<()> {
     if let (Some(steps), Some(d)) = (r.steps, r.duration_ns) {
@@ -545,7 +617,8 @@ fn check_run(r: &RunSpec) -> Result<()> {
             "run.steps",
             steps,
             format!(
-                "and run.duration_ns = {d} are both set: give one (or --steps on the command line)"
+                "and run.duration_ns = {} are both set: give one (or --steps on the command line)",
+                fmt_num(d)
             ),
         ));
     }
@@ -558,7 +631,7 @@ fn check_run(r: &RunSpec) -> Result<()> {
     if !(r.safety_factor > 0.0 && r.safety_factor <= 1.0) {
         return Err(Error::invalid(
             "run.safety_factor",
-            r.safety_factor,
+            fmt_num(r.safety_factor),
             "must be in (0, 1]",
         ));
     }
@@ -567,8 +640,23 @@ fn check_run(r: &RunSpec) -> Result<()> {
         r.energy_every,
         "must be at least 1",
     )?;
+    if r.frames_ns.len() > MAX_FRAMES {
+        return Err(Error::invalid(
+            "run.frames_ns",
+            format!("({} times)", r.frames_ns.len()),
+            format!("asks for more than {MAX_FRAMES} frames (a file each)"),
+        ));
+    }
+    let mut seen = std::collections::HashMap::with_capacity(r.frames_ns.len());
     for (k, t) in r.frames_ns.iter().enumerate() {
         nonneg(format!("run.frames_ns[{k}]"), *t)?;
+        if let Some(j) = seen.insert(t.to_bits(), k) {
+            return Err(Error::invalid(
+                format!("run.frames_ns[{k}]"),
+                fmt_num(*t),
+                format!("repeats run.frames_ns[{j}]: each time gives one frame"),
+            ));
+        }
     }
     if !r.dump && r.frame_format == FrameFormat::None && !r.frames_ns.is_empty() {
         return Err(Error::invalid(
@@ -643,15 +731,18 @@ fn check_initial_velocity(iv: &InitialVelocitySpec) -> Result<()> {
     if !iv.from_nm.is_finite() {
         return Err(Error::invalid(
             "initial_velocity.from_nm",
-            iv.from_nm,
+            fmt_num(iv.from_nm),
             "must be finite",
         ));
     }
     if !iv.to_nm.is_finite() || iv.from_nm == iv.to_nm {
         return Err(Error::invalid(
             "initial_velocity.to_nm",
-            iv.to_nm,
-            format!("must be finite and differ from from_nm = {}", iv.from_nm),
+            fmt_num(iv.to_nm),
+            format!(
+                "must be finite and differ from from_nm = {}",
+                fmt_num(iv.from_nm)
+            ),
         ));
     }
     finite_vec("initial_velocity.velocity_from".into(), &iv.velocity_from)?;
