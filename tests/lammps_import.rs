@@ -4,7 +4,7 @@
 //! importer writes today, every committed deck of lammps_inputs/ that the
 //! import covers agrees with its committed LAMMPS reference once imported,
 //! and the mapping of the parts the three import cases do not use.
-use perinet::lammps::import::{import_file, import_text, IMPORT_MARK};
+use perinet::lammps::import::{import_file, import_text, ImportOptions, IMPORT_MARK};
 use perinet::lammps::{compare_fields, read_dump};
 use perinet::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -21,7 +21,8 @@ fn temp(tag: &str) -> PathBuf {
     d
 }
 
-/// The scene text of a deck's import (unforced), or the list of problems.
+/// The scene text of a deck's import (nothing skipped), or the list of
+/// problems.
 fn import(text: &str) -> Result<String, String> {
     let imp = import_text(
         text,
@@ -31,8 +32,8 @@ fn import(text: &str) -> Result<String, String> {
         false,
     );
     match imp.mapped {
-        Some(m) if imp.unsupported.is_empty() => Ok(m.scene),
-        _ => Err(imp.unsupported.join("\n")),
+        Some(m) if imp.unsupported.is_empty() && imp.refused.is_empty() => Ok(m.scene),
+        _ => Err([imp.refused, imp.unsupported].concat().join("\n")),
     }
 }
 
@@ -89,7 +90,12 @@ fn committed_import_cases_are_current() {
     for case in CASES {
         let dir = root().join("lammps_inputs").join(case);
         let out = temp(case);
-        import_file(&dir.join("in.lammps"), &out.join("scene.toml"), false).expect("imports");
+        import_file(
+            &dir.join("in.lammps"),
+            &out.join("scene.toml"),
+            ImportOptions::default(),
+        )
+        .expect("imports");
         for f in ["scene.toml", "scene.data"] {
             assert_eq!(
                 std::fs::read_to_string(out.join(f)).unwrap(),
@@ -123,7 +129,7 @@ fn committed_decks_agree_with_lammps_once_imported() {
         import_file(
             &root().join("lammps_inputs").join(case).join("in.lammps"),
             &out.join("scene.toml"),
-            false,
+            ImportOptions::default(),
         )
         .unwrap_or_else(|e| panic!("{case}: {e}"));
         let scene = Scene::from_file(&out.join("scene.toml"), &[]).expect("the import loads");
@@ -199,16 +205,17 @@ fn lattice_units_scale_and_odd_groups_become_unions() {
     assert_eq!(scene.boundary.len(), 1);
 }
 
-/// `--force` maps what it can and lists the rest as skipped; the scene
-/// opens with the mark and the deck's opening comment.
+/// `--skip-unsupported` maps what it can and lists the rest as skipped;
+/// the scene opens with the mark and the deck's opening comment.
 #[test]
-fn force_imports_the_rest() {
+fn skip_unsupported_imports_the_rest() {
     let text = format!(
         "# Checks: nothing\n{}",
         deck("fix t all langevin 300 300 1 48279")
     );
     let unforced = import_text(&text, Path::new("."), "t", "scene.data", false);
     assert!(unforced.mapped.is_none() && unforced.unsupported.len() == 1);
+    assert!(unforced.refused.is_empty(), "{:?}", unforced.refused);
     let forced = import_text(&text, Path::new("."), "t", "scene.data", true);
     let m = forced.mapped.expect("mapped");
     assert!(
@@ -254,4 +261,280 @@ fn the_command_exits_nonzero_on_an_unsupported_deck() {
     assert_eq!(scene.name, "good");
     assert!(dir.join("out/good.data").exists());
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `perinet import-lammps ARGS` run in `dir`, killed and failed after
+/// `limit` (a hang is a failure, not a stuck test).
+fn import_cli(dir: &Path, args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .arg("import-lammps")
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("import-lammps {args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const SHORT: std::time::Duration = std::time::Duration::from_secs(20);
+
+/// The deck, and a data file it reads, are never written over: not as
+/// `--out`, not as `--out`'s data file, not through a symlink or a `..`,
+/// not with `--force` (issue 26 H6).
+#[test]
+fn import_never_writes_over_its_deck_or_data_files() {
+    let dir = temp("inputs");
+    let text = deck("");
+    std::fs::write(dir.join("deck.lammps"), &text).unwrap();
+    for force in [&[][..], &["--force"][..]] {
+        for out in ["deck.lammps", "link.toml"] {
+            let _ = std::os::unix::fs::symlink("deck.lammps", dir.join("link.toml"));
+            let o = import_cli(
+                &dir,
+                &[&["deck.lammps", "--out", out][..], force].concat(),
+                SHORT,
+            );
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{out} {force:?}: {e}");
+            assert!(
+                e.contains(out) && e.contains("is the deck") && e.contains("nothing was written"),
+                "{e}"
+            );
+            assert_eq!(
+                std::fs::read_to_string(dir.join("deck.lammps")).unwrap(),
+                text
+            );
+        }
+    }
+    // A deck reading atoms.data: `--out atoms.toml` would write atoms.data.
+    import_cli(&dir, &["deck.lammps", "--out", "made.toml"], SHORT);
+    std::fs::rename(dir.join("made.data"), dir.join("atoms.data")).unwrap();
+    let data = std::fs::read(dir.join("atoms.data")).unwrap();
+    let reader = "units nano\natom_style peri\nread_data atoms.data\npair_style peri/pmb\npair_coeff * * 69.33832823659661 3.015 0.02 0.0\ntimestep 4e-4\nfix nve all nve\nrun 10\n";
+    std::fs::write(dir.join("reader.lammps"), reader).unwrap();
+    for out in ["atoms.toml", "new/../atoms.toml"] {
+        for force in [&[][..], &["--force"][..]] {
+            let o = import_cli(
+                &dir,
+                &[&["reader.lammps", "--out", out][..], force].concat(),
+                SHORT,
+            );
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{out} {force:?}: {e}");
+            assert!(
+                e.contains("atoms.data is a data file the deck reads (read_data)"),
+                "{e}"
+            );
+            assert_eq!(
+                std::fs::read(dir.join("atoms.data")).unwrap(),
+                data,
+                "{out}"
+            );
+            assert!(!dir.join("atoms.toml").exists());
+        }
+    }
+    // Elsewhere it imports.
+    let o = import_cli(&dir, &["reader.lammps", "--out", "other.toml"], SHORT);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// An existing output is replaced only with `--force` and only if it is
+/// an earlier import (scene and data file); a user's file never, and
+/// nothing is written when one output is in the way (issue 26 H6).
+#[test]
+fn import_replaces_only_its_own_outputs_and_only_with_force() {
+    let dir = temp("replace");
+    std::fs::write(dir.join("in.good"), deck("")).unwrap();
+    let first = import_cli(&dir, &["in.good", "--out", "s.toml"], SHORT);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let again = import_cli(&dir, &["in.good", "--out", "s.toml"], SHORT);
+    let e = stderr(&again);
+    assert_eq!(again.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("s.toml holds perinet's earlier output")
+            && e.contains("s.data holds")
+            && e.contains("pass --force"),
+        "{e}"
+    );
+    let forced = import_cli(&dir, &["in.good", "--out", "s.toml", "--force"], SHORT);
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    // A user's file at the scene or at its data file: kept, with or without --force.
+    for (user, other) in [("u.toml", "u.data"), ("v.data", "v.toml")] {
+        std::fs::write(dir.join(user), "my notes\n").unwrap();
+        let out = if user.ends_with("toml") { user } else { other };
+        for force in [&[][..], &["--force"][..]] {
+            let o = import_cli(
+                &dir,
+                &[&["in.good", "--out", out][..], force].concat(),
+                SHORT,
+            );
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{e}");
+            assert!(
+                e.contains(&format!("{user} exists and is not perinet's output"))
+                    && !e.contains("pass --force"),
+                "{e}"
+            );
+            assert_eq!(
+                std::fs::read_to_string(dir.join(user)).unwrap(),
+                "my notes\n"
+            );
+            assert!(!dir.join(other).exists(), "{other} was written");
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `--force` only replaces outputs: an unsupported deck needs
+/// `--skip-unsupported`, which the refusal names.
+#[test]
+fn force_does_not_skip_unsupported_commands() {
+    let dir = temp("split");
+    std::fs::write(
+        dir.join("in.bad"),
+        deck("fix t all langevin 300 300 1 48279"),
+    )
+    .unwrap();
+    let o = import_cli(&dir, &["in.bad", "--out", "bad.toml", "--force"], SHORT);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("line 13: `fix t all langevin") && e.contains("pass --skip-unsupported"),
+        "{e}"
+    );
+    assert!(!dir.join("bad.toml").exists());
+    let o = import_cli(
+        &dir,
+        &["in.bad", "--out", "bad.toml", "--skip-unsupported"],
+        SHORT,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("skipped: line 13"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A deck no skipping imports (units metal, a negative time step) names
+/// the problem without suggesting a flag that would not help, and is not
+/// blamed on an output (issue 26 L2, M12).
+#[test]
+fn hard_refusals_suggest_no_flag() {
+    let dir = temp("hard");
+    let metal = deck("").replace("units nano", "units metal");
+    let negative = deck("").replace("timestep 4e-4", "timestep -1");
+    for (name, text, want) in [
+        (
+            "in.metal",
+            metal,
+            "units metal: perinet imports units nano only",
+        ),
+        (
+            "in.dt",
+            negative,
+            "line 11: `timestep -1`: the time step -1 ns must be positive",
+        ),
+    ] {
+        std::fs::write(dir.join(name), text).unwrap();
+        for extra in [&[][..], &["--skip-unsupported"][..], &["--force"][..]] {
+            let o = import_cli(
+                &dir,
+                &[&[name, "--out", "x.toml"][..], extra].concat(),
+                SHORT,
+            );
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{e}");
+            assert!(e.contains(want) && e.contains(name), "{e}");
+            assert!(
+                !e.contains("--force")
+                    && !e.contains("--skip-unsupported")
+                    && !e.contains("output:"),
+                "{e}"
+            );
+            assert!(!dir.join("x.toml").exists() && !dir.join("x.data").exists());
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Lattices, boxes and type counts that would take hours are refused at
+/// once, naming the command, its line and the estimate (issue 26 H8a).
+#[test]
+fn huge_counts_are_refused_at_once() {
+    let dir = temp("huge");
+    let cases = [
+        (
+            deck("").replace("lattice sc 1.0", "lattice sc 0.01").replace("create_atoms 1 region cube", "create_atoms 1 box"),
+            "line 7: `create_atoms 1 box`: about 1.741e9 lattice points",
+        ),
+        (
+            deck("").replace("lattice sc 1.0", "lattice sc 1e-6"),
+            "line 7: `create_atoms 1 region cube`: about 2.7",
+        ),
+        (
+            deck("").replace("-4 8 -4 8 -4 8", "-2e7 2e7 -2e7 2e7 -2e7 2e7").replace("create_atoms 1 region cube", "create_atoms 1 box"),
+            "line 7: `create_atoms 1 box`: about 6.400e22 lattice points",
+        ),
+        (
+            deck("").replace("create_box 2 box", "create_box 1000000000 box"),
+            "line 5: `create_box 1000000000 box`: 1000000000 atom types: the import takes 1 to 1000",
+        ),
+    ];
+    for (k, (text, want)) in cases.iter().enumerate() {
+        let name = format!("in.huge{k}");
+        std::fs::write(dir.join(&name), text).unwrap();
+        let start = std::time::Instant::now();
+        let o = import_cli(
+            &dir,
+            &[&name, "--out", "h.toml"],
+            std::time::Duration::from_secs(10),
+        );
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(e.contains(want), "{want:?} not in {e}");
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(5),
+            "{name}: {:?}",
+            start.elapsed()
+        );
+        assert!(!dir.join("h.toml").exists());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Many atoms visited by many commands: refused once the work passes the
+/// limit, not run for hours (beyond issue 26).
+#[test]
+fn many_commands_over_many_atoms_are_bounded() {
+    let sets = "set group all density 1.2e-3\n".repeat(2500);
+    let text = deck(&sets)
+        .replace("-4 8 -4 8 -4 8", "-1 100 -1 100 -1 100")
+        .replace(
+            "region cube block 0 3 0 3 0 3",
+            "region cube block 0 99 0 99 0 99",
+        );
+    let start = std::time::Instant::now();
+    let e = import(&text).unwrap_err();
+    assert!(
+        e.contains("atom visits") && e.contains("above the import's limit of 2147483648"),
+        "{e}"
+    );
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
 }

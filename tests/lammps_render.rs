@@ -31,7 +31,7 @@ fn lammps_run(lmp: &Path, name: &str) -> (PathBuf, Scene) {
     let sc = Scene::from_file(&scene_path, &[]).unwrap();
     let sim = Simulation::from_scene(&sc).unwrap();
     let opt = BpmOptions {
-        force: false,
+        skip_unsupported: false,
         dump_bonds: true,
     };
     let ex = export_bpm_with(&sc, &sim, opt).unwrap();

@@ -36,7 +36,9 @@ enum Command {
     /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
     Run(RunArgs),
     /// Write a LAMMPS data file and input deck (units nano, peri/pmb) that
-    /// run the scene's physics: DIR/data.peri and DIR/in.lammps.
+    /// run the scene's physics: DIR/data.peri and DIR/in.lammps. An
+    /// existing file of those it writes is replaced only with --force and
+    /// only if an earlier export wrote it; nothing is written otherwise.
     ExportLammps {
         /// Scene file (TOML).
         scene: PathBuf,
@@ -48,6 +50,10 @@ enum Command {
         set: Vec<String>,
         /// Export even if the scene uses features LAMMPS cannot express
         /// (they are listed as warnings).
+        #[arg(long)]
+        skip_unsupported: bool,
+        /// Replace the files of an earlier export in DIR (never a file
+        /// perinet did not write, nor one the scene reads).
         #[arg(long)]
         force: bool,
         /// How bonds are written: `peri` (atom_style peri, pair_style
@@ -65,7 +71,10 @@ enum Command {
     /// README's "Importing LAMMPS decks" lists) as a scene: writes OUT and
     /// its data file (OUT with extension .data). Commands outside the
     /// subset are listed by line, and the import fails (exit 1) unless
-    /// --force.
+    /// --skip-unsupported; invalid values and counts above the import's
+    /// limits fail it always. Nothing is written over the deck or a file
+    /// it reads, nor over an existing file unless --force and an earlier
+    /// import wrote it.
     ImportLammps {
         /// The LAMMPS input deck.
         deck: PathBuf,
@@ -73,6 +82,10 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Import what can be imported, listing the rest as skipped.
+        #[arg(long)]
+        skip_unsupported: bool,
+        /// Replace the scene and data file of an earlier import at OUT
+        /// (never a file perinet did not write).
         #[arg(long)]
         force: bool,
     },
@@ -402,7 +415,7 @@ fn export_cmd(
     scene: PathBuf,
     out: PathBuf,
     set: Vec<String>,
-    force: bool,
+    (skip_unsupported, force): (bool, bool),
     bonds: BondsStyle,
     dump_bonds: bool,
 ) -> anyhow::Result<()> {
@@ -415,10 +428,34 @@ fn export_cmd(
     if let Some(w) = perinet::run::pair_limit_warning(&sim) {
         eprintln!("warning: the deck's timestep: {w}");
     }
+    // What the export writes must not replace the scene, its data files or
+    // a user's file; the directory is locked while it is checked and written.
+    let mut inputs = vec![perinet::lammps::replace::Input {
+        path: scene.clone(),
+        what: "the scene".into(),
+    }];
+    inputs.extend(
+        sc.lammps_data
+            .iter()
+            .map(|d| perinet::lammps::replace::Input {
+                path: sc.base_dir.join(&d.path),
+                what: "a [[lammps_data]] file of the scene".into(),
+            }),
+    );
+    let prepare =
+        |files: Vec<perinet::lammps::replace::Output>| -> anyhow::Result<output::lock::DirLock> {
+            output::create_out_dir(&out)?;
+            let lock = output::lock::DirLock::acquire(&out, "perinet export-lammps")?;
+            perinet::lammps::replace::check(&files, &inputs, force, "--out")?;
+            Ok(lock)
+        };
     if bonds == BondsStyle::Bpm {
-        let opt = perinet::lammps::BpmOptions { force, dump_bonds };
+        let opt = perinet::lammps::BpmOptions {
+            skip_unsupported,
+            dump_bonds,
+        };
         let ex = perinet::lammps::export_bpm_with(&sc, &sim, opt)?;
-        output::create_out_dir(&out)?;
+        let _lock = prepare(ex.outputs(&out))?;
         ex.write(&out)?;
         for w in &ex.warnings {
             eprintln!("warning: not expressed in LAMMPS: {w}");
@@ -434,8 +471,8 @@ fn export_cmd(
         );
         return Ok(());
     }
-    let ex = perinet::lammps::export(&sc, &sim, force)?;
-    output::create_out_dir(&out)?;
+    let ex = perinet::lammps::export(&sc, &sim, skip_unsupported)?;
+    let _lock = prepare(ex.outputs(&out))?;
     ex.write(&out)?;
     for w in &ex.warnings {
         eprintln!("warning: not expressed in LAMMPS: {w}");
@@ -563,11 +600,31 @@ fn run() -> anyhow::Result<()> {
             scene,
             out,
             set,
+            skip_unsupported,
             force,
             bonds,
             dump_bonds,
-        } => export_cmd(scene, out, set, force, bonds, dump_bonds)?,
-        Command::ImportLammps { deck, out, force } => import_cmd(deck, out, force)?,
+        } => export_cmd(
+            scene,
+            out,
+            set,
+            (skip_unsupported, force),
+            bonds,
+            dump_bonds,
+        )?,
+        Command::ImportLammps {
+            deck,
+            out,
+            skip_unsupported,
+            force,
+        } => import_cmd(
+            deck,
+            out,
+            perinet::lammps::import::ImportOptions {
+                skip_unsupported,
+                force,
+            },
+        )?,
         Command::Compare {
             perinet,
             lammps,
@@ -585,8 +642,14 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
-fn import_cmd(deck: PathBuf, out: PathBuf, force: bool) -> anyhow::Result<()> {
-    match perinet::lammps::import::import_file(&deck, &out, force) {
+/// `perinet import-lammps`: the scene and data file of a deck; exit 1 when
+/// it is refused (nothing is then written).
+fn import_cmd(
+    deck: PathBuf,
+    out: PathBuf,
+    opts: perinet::lammps::import::ImportOptions,
+) -> anyhow::Result<()> {
+    match perinet::lammps::import::import_file(&deck, &out, opts) {
         Ok(notes) => {
             for n in notes {
                 eprintln!("note: {n}");

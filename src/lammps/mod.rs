@@ -1,12 +1,14 @@
 //! LAMMPS interoperability: reading `atom_style peri` data files and
 //! `dump custom` files, comparing dumps node by node, exporting scenes as
-//! decks and importing peri/pmb decks as scenes.
+//! decks and importing peri/pmb decks as scenes, never over their inputs
+//! or a user's file ([`replace`]).
 
 pub mod compare;
 pub mod dump;
 pub mod export;
 pub mod frames;
 pub mod import;
+pub mod replace;
 
 pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{compare, compare_fields, parse_fields, Comparison};

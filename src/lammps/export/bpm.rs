@@ -44,6 +44,7 @@ use super::deck::{constraints, dump_interval, group_ids};
 use super::features::{adaptive_dt, rule_name};
 use super::table::{vdw_table_per, LjPair};
 use crate::error::{Error, Result};
+use crate::lammps::replace::Output;
 use crate::model::Model;
 use crate::output::write_atomic;
 use crate::scene::{BreakRule, ContactForm, SameBody, Scene};
@@ -94,7 +95,7 @@ pub struct BpmExport {
     pub bonds: Vec<(u32, u32, usize)>,
     /// The atom type of every node (1-based).
     pub atom_types: Vec<usize>,
-    /// Features not expressed (empty unless forced).
+    /// Features not expressed (empty unless skipped).
     pub warnings: Vec<String>,
 }
 
@@ -123,7 +124,35 @@ impl BpmExport {
     pub fn write_table(&self, dir: &Path) -> Result<()> {
         super::write_table_file(dir, self.table.as_deref())
     }
+
+    /// The files [`BpmExport::write`] writes into `dir`, with the marks of
+    /// an earlier export's (for [`crate::lammps::replace::check`]).
+    pub fn outputs(&self, dir: &Path) -> Vec<Output> {
+        let mut v = vec![
+            Output {
+                path: dir.join(BPM_DATA),
+                marks: vec![BPM_DATA_MARK],
+            },
+            Output {
+                path: dir.join(BPM_COEFFS),
+                marks: vec![BPM_COEFFS_MARK],
+            },
+            Output {
+                path: dir.join("in.lammps"),
+                marks: vec![BPM_MARK, super::EXPORT_MARK],
+            },
+        ];
+        v.extend(super::table_output(dir, self.table.is_some()));
+        v
+    }
 }
+
+/// The start of the first line of [`BPM_DATA`].
+pub const BPM_DATA_MARK: &str =
+    "LAMMPS data file (atom_style bond, bond_style bpm/spring) written by perinet";
+
+/// The first line of [`BPM_COEFFS`].
+pub const BPM_COEFFS_MARK: &str = "# bond_style bpm/spring coefficients:";
 
 /// Every bond once (i < j) with its bpm/spring type: k = V_i coef r0/L
 /// and ecrit = s0 L/r0 (exactly V_i coef and s0 when L = r0, so that the
@@ -253,20 +282,22 @@ pub const BOND_DUMP: &str = "bonds.local";
 /// The choices of a bpm export.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BpmOptions {
-    /// Export even what the deck cannot express (listed as warnings).
-    pub force: bool,
+    /// Export even what the deck cannot express (listed as warnings;
+    /// `--skip-unsupported`).
+    pub skip_unsupported: bool,
     /// Also dump the intact bonds ([`BOND_DUMP`]) with every atom frame.
     pub dump_bonds: bool,
 }
 
-/// Exports `sim` (built from `scene`) as a bpm deck. With `force = false`
-/// any feature the deck cannot express is an error listing all of them.
-pub fn export_bpm(scene: &Scene, sim: &Simulation, force: bool) -> Result<BpmExport> {
+/// Exports `sim` (built from `scene`) as a bpm deck. With
+/// `skip_unsupported = false` any feature the deck cannot express is an
+/// error listing all of them.
+pub fn export_bpm(scene: &Scene, sim: &Simulation, skip_unsupported: bool) -> Result<BpmExport> {
     export_bpm_with(
         scene,
         sim,
         BpmOptions {
-            force,
+            skip_unsupported,
             ..BpmOptions::default()
         },
     )
@@ -275,9 +306,9 @@ pub fn export_bpm(scene: &Scene, sim: &Simulation, force: bool) -> Result<BpmExp
 /// [`export_bpm`] with every option.
 pub fn export_bpm_with(scene: &Scene, sim: &Simulation, opt: BpmOptions) -> Result<BpmExport> {
     let unsupported = unsupported(scene, sim);
-    if !unsupported.is_empty() && !opt.force {
+    if !unsupported.is_empty() && !opt.skip_unsupported {
         return Err(Error::Unsupported(format!(
-            "the scene uses features the LAMMPS bpm deck cannot express:\n  - {}\n(pass --force to export anyway)",
+            "the scene uses features the LAMMPS bpm deck cannot express:\n  - {}\n(pass --skip-unsupported to export anyway, without them)",
             unsupported.join("\n  - ")
         )));
     }
@@ -303,7 +334,7 @@ pub fn export_bpm_with(scene: &Scene, sim: &Simulation, opt: BpmOptions) -> Resu
 /// γ = 0. Not in the data file: bpm/spring must be defined before a data
 /// file's `Bond Coeffs` and cannot be before the box exists.
 fn coeff_file(types: &[BondType]) -> String {
-    let mut d = String::from("# bond_style bpm/spring coefficients: type k (pN) ecrit gamma\n");
+    let mut d = format!("{BPM_COEFFS_MARK} type k (pN) ecrit gamma\n");
     for (t, b) in types.iter().enumerate() {
         let _ = writeln!(
             d,
@@ -335,7 +366,7 @@ fn data_file(
     let mut d = String::with_capacity(n * 160 + bonds.len() * 32);
     let _ = writeln!(
         d,
-        "LAMMPS data file (atom_style bond, bond_style bpm/spring) written by perinet {} for scene {}\n",
+        "{BPM_DATA_MARK} {} for scene {}\n",
         env!("CARGO_PKG_VERSION"),
         scene.name
     );

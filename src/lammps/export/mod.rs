@@ -1,8 +1,10 @@
 //! `perinet export-lammps`: a LAMMPS data file (`atom_style peri`, molecule
 //! ids per body) and an input deck (`units nano`) that run the physics of a
 //! scene, for the features LAMMPS's PERI package can express. Anything it
-//! cannot express is listed in an error, unless the caller forces the
-//! export (the list then comes back as warnings).
+//! cannot express is listed in an error, unless the caller skips them
+//! (the list then comes back as warnings). [`Export::outputs`] names the
+//! files it writes, for the CLI's check that none is an input or a user's
+//! file ([`crate::lammps::replace`]).
 //!
 //! Units: the files are true LAMMPS `units nano` (nm, ns, ag = 1e-21 kg):
 //! every number that carries mass — densities, the micromodulus c, ε/V,
@@ -48,6 +50,7 @@ mod peri;
 mod table;
 
 use crate::error::{Error, Result};
+use crate::lammps::replace::Output;
 use crate::model::Model;
 use crate::network::BodyKind;
 use crate::output::write_atomic;
@@ -67,7 +70,7 @@ pub struct Export {
     /// The tabulated van der Waals potential (`vdw.table`), when the scene's
     /// Lennard-Jones core is capped (see [`table_grid`]).
     pub table: Option<String>,
-    /// Features not expressed (empty unless forced).
+    /// Features not expressed (empty unless skipped).
     pub warnings: Vec<String>,
 }
 
@@ -88,6 +91,39 @@ impl Export {
     pub fn write_table(&self, dir: &Path) -> Result<()> {
         write_table_file(dir, self.table.as_deref())
     }
+
+    /// The files [`Export::write`] writes into `dir`, with the marks of an
+    /// earlier export's (for [`crate::lammps::replace::check`]).
+    pub fn outputs(&self, dir: &Path) -> Vec<Output> {
+        let mut v = vec![
+            Output {
+                path: dir.join("data.peri"),
+                marks: vec![DATA_MARK],
+            },
+            Output {
+                path: dir.join("in.lammps"),
+                marks: vec![EXPORT_MARK, bpm::BPM_MARK],
+            },
+        ];
+        v.extend(table_output(dir, self.table.is_some()));
+        v
+    }
+}
+
+/// The start of the first line of the data files the exporter writes
+/// (`data.peri`, and `data.bpm`'s `LAMMPS data file (atom_style bond, ...)
+/// written by perinet` is matched by [`bpm::BPM_DATA_MARK`]).
+pub const DATA_MARK: &str = "LAMMPS data file written by perinet";
+
+/// The start of the first line of `vdw.table`.
+pub const TABLE_MARK: &str = "# perinet ";
+
+/// `vdw.table` as an output, when the export has one.
+fn table_output(dir: &Path, has: bool) -> Option<Output> {
+    has.then(|| Output {
+        path: dir.join("vdw.table"),
+        marks: vec![TABLE_MARK],
+    })
 }
 
 /// The start of the first line of every exported deck (how `perinet
@@ -98,14 +134,14 @@ pub const EXPORT_MARK: &str = "# perinet export of scene";
 /// The comment line of every exported deck that states its units.
 pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag/nm^3, c pN/nm^6, force density pN/nm^3, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs)";
 
-/// Exports `sim` (built from `scene`) for LAMMPS. With `force = false` any
-/// feature LAMMPS cannot express is an [`Error::Unsupported`] listing all
-/// of them.
-pub fn export(scene: &Scene, sim: &Simulation, force: bool) -> Result<Export> {
+/// Exports `sim` (built from `scene`) for LAMMPS. With `skip_unsupported
+/// = false` any feature LAMMPS cannot express is an [`Error::Unsupported`]
+/// listing all of them; with it they come back as warnings.
+pub fn export(scene: &Scene, sim: &Simulation, skip_unsupported: bool) -> Result<Export> {
     let (params, unsupported) = features::unsupported_features(scene, sim);
-    if !unsupported.is_empty() && !force {
+    if !unsupported.is_empty() && !skip_unsupported {
         return Err(Error::Unsupported(format!(
-            "the scene uses features LAMMPS cannot express:\n  - {}\n(pass --force to export anyway)",
+            "the scene uses features LAMMPS cannot express:\n  - {}\n(pass --skip-unsupported to export anyway, without them)",
             unsupported.join("\n  - ")
         )));
     }

@@ -222,12 +222,74 @@ pub struct Deck {
     pub bonds_within_molecules: Option<bool>,
     /// Commands outside the subset: "line N: `text`: why".
     pub unsupported: Vec<String>,
+    /// Commands refused whatever is skipped (invalid values, counts above
+    /// the limits): "line N: `text`: why".
+    pub invalid: Vec<String>,
     /// Commands read but ignored, with why.
     pub notes: Vec<String>,
+    /// Files the deck reads (`read_data`), as resolved against its
+    /// directory.
+    pub inputs: Vec<PathBuf>,
+    /// The largest atom id so far (a new atom gets the next).
+    pub max_id: u64,
+    /// Work done so far, atom visits ([`MAX_WORK`]).
+    pub work: u64,
 }
 
-/// The result of one command: Ok, or why it is outside the subset.
-type Step = std::result::Result<(), String>;
+/// Most atoms an import creates: the rows a data file of
+/// [`crate::input::MAX_LAMMPS_BYTES`] (the largest `[[lammps_data]]` file a
+/// run reads) holds at the shortest row the import writes (24 bytes,
+/// `1 1 1.0 1.0 0.0 0.0 0.0` and its newline). The scene's own node limit
+/// (i32::MAX / 3, 715,827,882 nodes) is above it.
+pub const MAX_ATOMS: u64 = crate::input::MAX_LAMMPS_BYTES / 24;
+
+/// Most atom types a box may have (`create_box N`, a data file's `N atom
+/// types`): the pair coefficients are kept per type pair, N² of them, and
+/// each type is a material of the scene.
+pub const MAX_ATOM_TYPES: usize = 1000;
+
+/// Most work a deck may ask for in all, in atom visits (an atom looked at
+/// by a command, a lattice point tried, a type pair set): a deck of many
+/// commands over many atoms is refused, naming the command that goes over,
+/// instead of running for hours.
+pub const MAX_WORK: u64 = 1 << 31;
+
+/// Why a command is not imported.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Refusal {
+    /// Outside the imported subset: `--skip-unsupported` skips it.
+    Outside(String),
+    /// A value LAMMPS or perinet's run refuses, or a count above the
+    /// import's limits ([`MAX_ATOMS`], [`MAX_ATOM_TYPES`], [`MAX_WORK`]):
+    /// never skipped.
+    Invalid(String),
+}
+
+impl From<String> for Refusal {
+    fn from(s: String) -> Refusal {
+        Refusal::Outside(s)
+    }
+}
+
+impl From<&str> for Refusal {
+    fn from(s: &str) -> Refusal {
+        Refusal::Outside(s.to_string())
+    }
+}
+
+/// The result of one command: Ok, or why it is not imported.
+type Step = std::result::Result<(), Refusal>;
+
+/// A number word that must be valid (finite): an [`Refusal::Invalid`]
+/// otherwise.
+fn value(w: &[String], k: usize, what: &str) -> std::result::Result<f64, Refusal> {
+    num(w, k, what).map_err(Refusal::Invalid)
+}
+
+/// [`Refusal::Invalid`] of a message.
+fn invalid<T>(why: String) -> std::result::Result<T, Refusal> {
+    Err(Refusal::Invalid(why))
+}
 
 /// Runs the deck's commands; `dir` is the deck's directory.
 pub fn run_deck(commands: &[Command], dir: &Path) -> Deck {
@@ -251,15 +313,20 @@ pub fn run_deck(commands: &[Command], dir: &Path) -> Deck {
                 }
             })
             .collect();
-        let r = words.and_then(|w| {
+        let r = words.map_err(Refusal::from).and_then(|w| {
             if d.run.is_some() {
                 return d.after_run(&w);
             }
             d.command(&w, c.line)
         });
-        if let Err(why) = r {
-            d.unsupported
-                .push(format!("line {}: `{}`: {why}", c.line, c.text));
+        match r {
+            Ok(()) => {}
+            Err(Refusal::Outside(why)) => d
+                .unsupported
+                .push(format!("line {}: `{}`: {why}", c.line, c.text)),
+            Err(Refusal::Invalid(why)) => d
+                .invalid
+                .push(format!("line {}: `{}`: {why}", c.line, c.text)),
         }
     }
     d
@@ -345,7 +412,10 @@ impl Deck {
             "fix" => self.fix(w, line),
             "variable" => self.variable(w),
             "timestep" => {
-                let dt = num(w, 1, "the time step")?;
+                let dt = value(w, 1, "the time step")?;
+                if dt <= 0.0 {
+                    return invalid(format!("the time step {dt} ns must be positive"));
+                }
                 self.dt = Some(dt);
                 Ok(())
             }
@@ -392,7 +462,8 @@ impl Deck {
             if !matches!(b.as_str(), "f" | "s" | "m") && !b.chars().all(|c| "fsm".contains(c)) {
                 return Err(format!(
                     "boundary `{b}`: perinet has no periodic boundaries (f, s and m are imported)"
-                ));
+                )
+                .into());
             }
         }
         Ok(())
@@ -402,14 +473,14 @@ impl Deck {
         if w.len() != 3 {
             return Err("only `lattice none|sc SPACING` without keywords is imported".into());
         }
-        let a = num(w, 2, "the lattice spacing")?;
+        let a = value(w, 2, "the lattice spacing")?;
         if a <= 0.0 {
-            return Err(format!("the lattice spacing {a} must be positive"));
+            return invalid(format!("the lattice spacing {a} nm must be positive"));
         }
         match w[1].as_str() {
             "none" => self.lattice_sc = false,
             "sc" => self.lattice_sc = true,
-            s => return Err(format!("lattice {s}: only none and sc are imported")),
+            s => return Err(format!("lattice {s}: only none and sc are imported").into()),
         }
         self.lattice = a;
         Ok(())
@@ -444,13 +515,13 @@ impl Deck {
             "cylinder" => 6,
             "sphere" => 4,
             s => {
-                return Err(format!(
-                    "region style `{s}`: block, cylinder and sphere are imported"
-                ))
+                return Err(
+                    format!("region style `{s}`: block, cylinder and sphere are imported").into(),
+                )
             }
         };
         if w.len() < 3 + nargs {
-            return Err(format!("region {style} needs {nargs} values"));
+            return Err(format!("region {style} needs {nargs} values").into());
         }
         let scale = units_scale(self, &w[3 + nargs..], &["side"])?;
         if w[3 + nargs..]
@@ -466,6 +537,13 @@ impl Deck {
                 for k in 0..3 {
                     lo[k] = self.bound(w, 3 + 2 * k, k, false, scale)?;
                     hi[k] = self.bound(w, 4 + 2 * k, k, true, scale)?;
+                    if !(lo[k] <= hi[k]) {
+                        let ax = ["x", "y", "z"][k];
+                        return invalid(format!(
+                            "{ax}lo = {} nm is above {ax}hi = {} nm (LAMMPS refuses it too)",
+                            lo[k], hi[k]
+                        ));
+                    }
                 }
                 Region::Block { lo, hi }
             }
@@ -488,6 +566,22 @@ impl Deck {
                 radius: num(w, 6, "the radius")? * scale,
             },
         };
+        match &r {
+            Region::Cylinder(c) if !(c.radius > 0.0 && c.lo <= c.hi && c.radius.is_finite()) => {
+                return invalid(format!(
+                    "radius {} nm must be positive and finite and lo = {} nm at most hi = {} nm (LAMMPS refuses it too)",
+                    c.radius, c.lo, c.hi
+                ))
+            }
+            Region::Sphere { radius, centre }
+                if !(*radius >= 0.0 && radius.is_finite() && centre.iter().all(|x| x.is_finite())) =>
+            {
+                return invalid(format!(
+                    "radius {radius} nm must be zero or positive and finite, the centre finite (LAMMPS refuses it too)"
+                ))
+            }
+            _ => {}
+        }
         self.regions.insert(id, r);
         Ok(())
     }
@@ -496,7 +590,13 @@ impl Deck {
         if w.len() != 3 {
             return Err("only `create_box N REGION` is imported".into());
         }
-        let n = int(w, 1, "the number of atom types")? as usize;
+        let n = int(w, 1, "the number of atom types").map_err(Refusal::Invalid)?;
+        if n == 0 || n > MAX_ATOM_TYPES as u64 {
+            return invalid(format!(
+                "{n} atom types: the import takes 1 to {MAX_ATOM_TYPES}"
+            ));
+        }
+        let n = n as usize;
         match self.regions.get(&w[2]) {
             Some(Region::Block { lo, hi }) if lo.iter().chain(hi).all(|v| v.is_finite()) => {
                 self.sim_box = Some((*lo, *hi));
@@ -504,7 +604,7 @@ impl Deck {
                 Ok(())
             }
             Some(_) => Err("the box region must be a finite block".into()),
-            None => Err(format!("no region `{}`", w[2])),
+            None => Err(format!("no region `{}`", w[2]).into()),
         }
     }
 
@@ -515,8 +615,13 @@ impl Deck {
             .is_some_and(|(lo, hi)| (0..3).all(|k| x[k] >= lo[k] && x[k] < hi[k]))
     }
 
-    fn add_atom(&mut self, atom_type: usize, pos: [f64; 3]) {
-        let id = self.atoms.iter().map(|a| a.id).max().unwrap_or(0) + 1;
+    /// Adds an atom with the next id, or refuses above [`MAX_ATOMS`].
+    fn add_atom(&mut self, atom_type: usize, pos: [f64; 3]) -> Step {
+        if self.atoms.len() as u64 >= MAX_ATOMS {
+            return invalid(format!("more than {MAX_ATOMS} atoms, the import's limit"));
+        }
+        self.max_id += 1;
+        let id = self.max_id;
         self.atoms.push(Atom {
             id,
             atom_type,
@@ -526,15 +631,30 @@ impl Deck {
             vel: [0.0; 3],
             molecule: None,
         });
+        Ok(())
+    }
+
+    /// Counts `n` atom visits against [`MAX_WORK`], refusing above it.
+    fn spend(&mut self, n: u64) -> Step {
+        let total = self.work.saturating_add(n);
+        if total > MAX_WORK {
+            return invalid(format!(
+                "{n} atom visits, {total} with the deck's earlier commands: above the import's limit of {MAX_WORK}"
+            ));
+        }
+        self.work = total;
+        Ok(())
+    }
+
+    /// [`Self::spend`] of one visit per atom.
+    fn visit_all(&mut self) -> Step {
+        self.spend(self.atoms.len() as u64)
     }
 
     fn create_atoms(&mut self, w: &[String]) -> Step {
         let t = int(w, 1, "the atom type")? as usize;
         if t == 0 || t > self.ntypes {
-            return Err(format!(
-                "atom type {t} is not one of the box's 1..{}",
-                self.ntypes
-            ));
+            return Err(format!("atom type {t} is not one of the box's 1..{}", self.ntypes).into());
         }
         match w.get(2).map(String::as_str) {
             Some("single") => {
@@ -545,10 +665,9 @@ impl Deck {
                     num(w, 5, "z")? * scale,
                 ];
                 if !self.in_box(x) {
-                    return Err(format!("{x:?} is outside the box"));
+                    return Err(format!("{x:?} is outside the box").into());
                 }
-                self.add_atom(t, x);
-                Ok(())
+                self.add_atom(t, x)
             }
             Some(style @ ("box" | "region")) => {
                 let (region, rest) = if style == "region" {
@@ -571,8 +690,7 @@ impl Deck {
                             .into(),
                     );
                 }
-                self.fill_lattice(t, region.as_ref());
-                Ok(())
+                self.fill_lattice(t, region.as_ref())
             }
             _ => Err("create_atoms single, box and region are imported".into()),
         }
@@ -580,9 +698,12 @@ impl Deck {
 
     /// The sc lattice points (i, j, k)·a inside the box and the region,
     /// k slowest and i fastest, as create_atoms.cpp loops.
-    fn fill_lattice(&mut self, t: usize, region: Option<&Region>) {
+    /// The lattice points tried are counted first (the box ∩ region's
+    /// bounding box, three more per axis), and refused above
+    /// [`MAX_ATOMS`], naming the count.
+    fn fill_lattice(&mut self, t: usize, region: Option<&Region>) -> Step {
         let Some((blo, bhi)) = self.sim_box else {
-            return;
+            return invalid("create_atoms before the box exists (create_box or read_data)".into());
         };
         let a = self.lattice;
         let (mut lo, mut hi) = (blo, bhi);
@@ -593,17 +714,27 @@ impl Deck {
                 hi[k] = hi[k].min(rh[k]);
             }
         }
+        let span = |k: usize| ((hi[k] / a).ceil() - (lo[k] / a).floor() + 3.0).max(0.0);
+        let points = span(0) * span(1) * span(2);
+        if !(points <= MAX_ATOMS as f64) {
+            return invalid(format!(
+                "about {points:.3e} lattice points to try (spacing {a} nm over [{}, {}] x [{}, {}] x [{}, {}] nm): above the import's limit of {MAX_ATOMS} atoms",
+                lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+            ));
+        }
+        self.spend(points as u64)?;
         let range = |k: usize| ((lo[k] / a).floor() as i64 - 1)..=((hi[k] / a).ceil() as i64 + 1);
         for k in range(2) {
             for j in range(1) {
                 for i in range(0) {
                     let x = [i as f64 * a, j as f64 * a, k as f64 * a];
                     if self.in_box(x) && region.is_none_or(|r| r.inside(x)) {
-                        self.add_atom(t, x);
+                        self.add_atom(t, x)?;
                     }
                 }
             }
         }
+        Ok(())
     }
 
     fn read_data(&mut self, w: &[String]) -> Step {
@@ -619,7 +750,7 @@ impl Deck {
                     .iter()
                     .any(|x| &x.id == id && x.kind == FixKind::MoleculeIds);
                 if !known {
-                    return Err(format!("fix `{id}` is not a `property/atom mol` fix"));
+                    return Err(format!("fix `{id}` is not a `property/atom mol` fix").into());
                 }
                 true
             }
@@ -630,6 +761,7 @@ impl Deck {
             }
         };
         let path = self.dir.join(file);
+        self.inputs.push(path.clone());
         let text =
             crate::input::read_text(&path, "a LAMMPS data file", crate::input::MAX_LAMMPS_BYTES)
                 .map_err(|e| e.to_string())?;
@@ -639,8 +771,24 @@ impl Deck {
         if atoms.iter().any(|a| a.molecule.is_some()) && !molecules {
             return Err("the data file has a Molecules section but read_data does not read it (fix ID NULL Molecules)".into());
         }
+        if header.0 == 0 || header.0 > MAX_ATOM_TYPES {
+            return invalid(format!(
+                "{}: {} atom types: the import takes 1 to {MAX_ATOM_TYPES}",
+                path.display(),
+                header.0
+            ));
+        }
+        if atoms.len() as u64 > MAX_ATOMS {
+            return invalid(format!(
+                "{}: {} atoms: above the import's limit of {MAX_ATOMS}",
+                path.display(),
+                atoms.len()
+            ));
+        }
+        self.spend(atoms.len() as u64)?;
         self.ntypes = header.0;
         self.sim_box = Some((header.1, header.2));
+        self.max_id = atoms.iter().map(|a| a.id).max().unwrap_or(0);
         let vel = velocities(&text)?;
         for a in atoms {
             self.atoms.push(Atom {
@@ -664,14 +812,21 @@ impl Deck {
             return Err("peri/pmb takes `pair_coeff I J c delta s00 alpha`".into());
         }
         let pc = PairCoeff {
-            c: num(w, 3, "c")?,
-            delta: num(w, 4, "delta")?,
-            s00: num(w, 5, "s00")?,
-            alpha: num(w, 6, "alpha")?,
+            c: value(w, 3, "c")?,
+            delta: value(w, 4, "delta")?,
+            s00: value(w, 5, "s00")?,
+            alpha: value(w, 6, "alpha")?,
             line,
         };
+        if !(pc.c > 0.0 && pc.delta > 0.0 && pc.s00 >= 0.0) {
+            return invalid(format!(
+                "c = {} pN/nm^6 and delta = {} nm must be positive, s00 = {} zero or positive",
+                pc.c, pc.delta, pc.s00
+            ));
+        }
         let (ilo, ihi) = type_range(&w[1], self.ntypes)?;
         let (jlo, jhi) = type_range(&w[2], self.ntypes)?;
+        self.spend(((ihi - ilo + 1) * (jhi - jlo + 1)) as u64)?;
         let mut count = 0;
         for i in ilo..=ihi {
             for j in jlo.max(i)..=jhi {
@@ -693,10 +848,7 @@ impl Deck {
                 let (lo, hi) = type_range(id, self.ntypes)?;
                 Ok(self.indices(|a| (lo..=hi).contains(&a.atom_type)))
             }
-            "atom" => {
-                let (lo, hi) = id_range(id)?;
-                Ok(self.indices(|a| (lo..=hi).contains(&a.id)))
-            }
+            "atom" => self.of_ids(&[id.to_string()]),
             "region" => {
                 let r = self.regions.get(id).ok_or(format!("no region `{id}`"))?;
                 Ok(self.indices(|a| r.inside(a.pos)))
@@ -705,6 +857,45 @@ impl Deck {
                 "set style `{s}`: atom, type, group and region are imported"
             )),
         }
+    }
+
+    /// The atoms of any of the types or type ranges `values`, in one pass.
+    fn of_types(&self, values: &[String]) -> std::result::Result<Vec<usize>, String> {
+        let mut wanted = vec![false; self.ntypes + 1];
+        let mut marks = vec![0i64; self.ntypes + 2];
+        for v in values {
+            let (lo, hi) = type_range(v, self.ntypes)?;
+            marks[lo] += 1;
+            marks[hi + 1] -= 1;
+        }
+        let mut run = 0;
+        for (t, w) in wanted.iter_mut().enumerate() {
+            run += marks[t];
+            *w = run > 0;
+        }
+        Ok(self.indices(|a| wanted.get(a.atom_type).copied().unwrap_or(false)))
+    }
+
+    /// The atoms whose id is any of the ids or ranges `values`: the ranges
+    /// merged, each found by bisection (atoms are in ascending id order:
+    /// a data file's are sorted, created atoms take the next id).
+    fn of_ids(&self, values: &[String]) -> std::result::Result<Vec<usize>, String> {
+        let mut ranges: Vec<(u64, u64)> = values
+            .iter()
+            .map(|v| id_range(v))
+            .collect::<std::result::Result<_, _>>()?;
+        ranges.sort_unstable();
+        let mut out = Vec::new();
+        let mut from = 0;
+        for (lo, hi) in ranges {
+            let a = from.max(self.atoms.partition_point(|x| x.id < lo));
+            let b = self.atoms.partition_point(|x| x.id <= hi);
+            if b > a {
+                out.extend(a..b);
+                from = b;
+            }
+        }
+        Ok(out)
     }
 
     fn indices(&self, keep: impl Fn(&Atom) -> bool) -> Vec<usize> {
@@ -728,17 +919,23 @@ impl Deck {
         if w.len() < 5 || !(w.len() - 3).is_multiple_of(2) {
             return Err("expected `set STYLE ID keyword value ...`".into());
         }
+        self.visit_all()?;
         let sel = self.select(&w[1], &w[2])?;
         for kv in w[3..].chunks(2) {
-            let v = num(kv, 1, &kv[0])?;
+            let v = value(kv, 1, &kv[0])?;
+            if matches!(kv[0].as_str(), "volume" | "density") && v <= 0.0 {
+                let unit = if kv[0] == "volume" { "nm^3" } else { "ag/nm^3" };
+                return invalid(format!("{} {v} {unit} must be positive", kv[0]));
+            }
+            self.spend(sel.len() as u64)?;
             for &i in &sel {
                 match kv[0].as_str() {
                     "volume" => self.atoms[i].volume = v,
                     "density" => self.atoms[i].density = v,
                     k => {
-                        return Err(format!(
-                            "set keyword `{k}`: volume and density are imported"
-                        ))
+                        return Err(
+                            format!("set keyword `{k}`: volume and density are imported").into(),
+                        )
                     }
                 }
             }
@@ -749,17 +946,17 @@ impl Deck {
     fn group(&mut self, w: &[String]) -> Step {
         let name = w.get(1).ok_or("the group name is missing")?.clone();
         let style = w.get(2).map(String::as_str).unwrap_or("");
+        self.visit_all()?;
         let mut sel: Vec<usize> = match style {
             "region" if w.len() == 4 => self.select("region", &w[3])?,
             "type" | "id" if w.len() > 3 => {
-                let mut all = Vec::new();
-                for v in &w[3..] {
-                    all.extend(self.select(
-                        if style == "type" { "type" } else { "atom" },
-                        &v.replace(':', "*"),
-                    )?);
+                self.spend(w.len() as u64)?;
+                let values: Vec<String> = w[3..].iter().map(|v| v.replace(':', "*")).collect();
+                if style == "type" {
+                    self.of_types(&values)?
+                } else {
+                    self.of_ids(&values)?
                 }
-                all
             }
             _ => {
                 return Err(
@@ -777,6 +974,7 @@ impl Deck {
     }
 
     fn velocity(&mut self, w: &[String]) -> Step {
+        self.visit_all()?;
         let sel = self.group_atoms(w.get(1).ok_or("the group is missing")?)?;
         match w.get(2).map(String::as_str) {
             Some("set") => {
@@ -817,7 +1015,7 @@ impl Deck {
             "vx" => 0,
             "vy" => 1,
             "vz" => 2,
-            s => return Err(format!("`{s}` is not vx, vy or vz")),
+            s => return Err(format!("`{s}` is not vx, vy or vz").into()),
         };
         let (vlo, vhi) = (num(w, 4, "vlo")? * scale, num(w, 5, "vhi")? * scale);
         let dim = axis_of(&w[6])?;
@@ -835,6 +1033,7 @@ impl Deck {
         if w.len() < 4 {
             return Err("expected `fix ID GROUP style ...`".into());
         }
+        self.visit_all()?;
         self.group_atoms(&w[2])?;
         let kind = match w[3].as_str() {
             "nve" if w.len() == 4 && w[2] == "all" => FixKind::Nve,
@@ -850,7 +1049,7 @@ impl Deck {
             "property/atom" if w[2] == "all" && w.get(4).map(String::as_str) == Some("mol") => {
                 FixKind::MoleculeIds
             }
-            s => return Err(format!("fix style `{s}` is not imported (nve, setforce 0 0 0, indent, property/atom mol are)")),
+            s => return Err(format!("fix style `{s}` is not imported (nve, setforce 0 0 0, indent, property/atom mol are)").into()),
         };
         self.fixes.push(Fix {
             line,
@@ -947,7 +1146,7 @@ impl Deck {
                 }
                 ("exclude", _, _) => return Err("neigh_modify exclude: none, molecule/inter all and molecule/intra all are imported".into()),
                 ("every" | "delay" | "check" | "one" | "page" | "binsize", Some(_), _) => k += 2,
-                (o, _, _) => return Err(format!("neigh_modify `{o}` is not imported")),
+                (o, _, _) => return Err(format!("neigh_modify `{o}` is not imported").into()),
             }
         }
         Ok(())
@@ -957,7 +1156,13 @@ impl Deck {
         if w.len() != 2 {
             return Err("run keywords are not imported".into());
         }
-        let n = int(w, 1, "the number of steps")?;
+        let n = int(w, 1, "the number of steps").map_err(Refusal::Invalid)?;
+        if n > i64::MAX as u64 {
+            return invalid(format!(
+                "{n} steps: LAMMPS runs at most {} (a 64-bit signed step)",
+                i64::MAX
+            ));
+        }
         if self.bonds_within_molecules.is_none() {
             self.bonds_within_molecules = Some(self.exclude_inter);
         }

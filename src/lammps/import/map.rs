@@ -100,6 +100,9 @@ pub fn map(deck: &Deck, name: &str, data_file: &str) -> (Option<Mapped>, Vec<Str
 /// The first line of an imported scene.
 pub const IMPORT_MARK: &str = "# perinet import-lammps of";
 
+/// The start of the first line of an imported scene's data file.
+pub const DATA_MARK: &str = "LAMMPS data file written by perinet import-lammps";
+
 struct Mapper<'a> {
     deck: &'a Deck,
     problems: Vec<String>,
@@ -196,19 +199,25 @@ impl Mapper<'_> {
 
     /// `[[materials]]`, one per atom type.
     fn materials(&mut self, pairs: &Pairs) -> Why {
-        for t in 1..=self.deck.ntypes {
-            let rho: Vec<f64> = self
-                .deck
-                .atoms
-                .iter()
-                .filter(|a| a.atom_type == t)
-                .map(|a| a.density)
-                .collect();
-            if rho.iter().any(|r| *r != rho[0]) {
-                return Err(format!(
-                    "atoms of type {t} have different densities: perinet's materials have one"
-                ));
+        // Each type's density, in one pass over the atoms.
+        let mut density: Vec<Option<f64>> = vec![None; self.deck.ntypes + 1];
+        for a in &self.deck.atoms {
+            let t = a.atom_type;
+            match density.get(t).copied().flatten() {
+                Some(r) if r != a.density => {
+                    return Err(format!(
+                        "atoms of type {t} have different densities: perinet's materials have one"
+                    ))
+                }
+                _ => {
+                    if let Some(d) = density.get_mut(t) {
+                        *d = Some(a.density);
+                    }
+                }
             }
+        }
+        for t in 1..=self.deck.ntypes {
+            let rho = density[t].unwrap_or(1.0);
             let Some(pc) = self
                 .deck
                 .coeffs
@@ -223,11 +232,11 @@ impl Mapper<'_> {
             };
             let c = from_nano(Quantity::Micromodulus, pc.c);
             let e = c * std::f64::consts::PI * pc.delta.powi(4) / 12.0;
-            let kg = from_nano(Quantity::Density, rho[0]) * crate::units::KG_PER_M3_PER_FG_PER_NM3;
+            let kg = from_nano(Quantity::Density, rho) * crate::units::KG_PER_M3_PER_FG_PER_NM3;
             let _ = writeln!(
                 self.toml,
                 "\n# type {t}: pair_coeff {t} {t} (line {}): c = {:?} pN/nm^6, s00 = {:?}; density {:?} ag/nm^3\n[[materials]]\nname = \"type{t}\"\nyoungs_modulus_gpa = {e:?}\ndensity_kg_per_m3 = {kg:?}\ncritical_stretch = {:?}",
-                pc.line, pc.c, pc.s00, rho[0], pc.s00
+                pc.line, pc.c, pc.s00, rho, pc.s00
             );
         }
         Ok(())
@@ -310,7 +319,9 @@ impl Mapper<'_> {
     /// Held groups (setforce 0 0 0) and indenters.
     fn boundaries(&mut self, dt: f64) -> Why {
         let d = self.deck;
-        for (k, f) in d.fixes.iter().enumerate() {
+        // The atoms a setforce before the current fix holds.
+        let mut held = vec![false; d.atoms.len()];
+        for f in &d.fixes {
             let atoms = d.group_atoms(&f.group)?;
             if atoms.is_empty() {
                 return Err(format!(
@@ -328,6 +339,9 @@ impl Mapper<'_> {
                         ));
                     }
                     let kind = if v == [0.0; 3] { "fixed" } else { "velocity" };
+                    for &i in &atoms {
+                        held[i] = true;
+                    }
                     let region = exact_region(d, &atoms)?;
                     let _ = writeln!(self.toml, "\n# fix {} {} setforce 0 0 0 (line {})\n[[boundary]]\nname = {:?}\nkind = \"{kind}\"\nregion = {region}", f.id, f.group, f.line, f.id);
                     if kind == "velocity" {
@@ -335,12 +349,7 @@ impl Mapper<'_> {
                     }
                 }
                 FixKind::Indent(ind) => {
-                    let held_before = d.fixes[..k].iter().any(|g| {
-                        g.kind == FixKind::SetForce
-                            && d.group_atoms(&g.group)
-                                .is_ok_and(|h| h.iter().any(|i| atoms.contains(i)))
-                    });
-                    if held_before {
+                    if atoms.iter().any(|&i| held[i]) {
                         return Err(format!("fix {} (line {}): a setforce before it holds some of its atoms (LAMMPS then adds the indenter's force after zeroing; perinet zeroes last)", f.id, f.line));
                     }
                     let table = indenter_table(ind, dt, &d.equal_vars)
@@ -630,7 +639,7 @@ fn data_text(d: &Deck, name: &str) -> String {
     atoms.sort_by_key(|a| a.id);
     let (lo, hi) = d.sim_box.unwrap_or(([-1.0; 3], [1.0; 3]));
     let mut t = format!(
-        "LAMMPS data file written by perinet import-lammps for {name}\n\n{} atoms\n{} atom types\n\n",
+        "{DATA_MARK} for {name}\n\n{} atoms\n{} atom types\n\n",
         atoms.len(),
         d.ntypes
     );
@@ -639,6 +648,11 @@ fn data_text(d: &Deck, name: &str) -> String {
     }
     t.push_str("\nAtoms # peri\n\n");
     for a in &atoms {
+        // A file a run would refuse is not finished (the import refuses
+        // it by its length).
+        if t.len() as u64 > crate::input::MAX_LAMMPS_BYTES {
+            return t;
+        }
         let _ = writeln!(
             t,
             "{} {} {:?} {:?} {:?} {:?} {:?}",
