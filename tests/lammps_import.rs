@@ -481,6 +481,10 @@ fn huge_counts_are_refused_at_once() {
             "line 7: `create_atoms 1 box`: about 1.741e9 lattice points",
         ),
         (
+            deck("").replace("lattice sc 1.0", "lattice sc 0.01"),
+            "lattice points to try (spacing 0.01 nm over [0, 3] x [0, 3] x [0, 3] nm)",
+        ),
+        (
             deck("").replace("lattice sc 1.0", "lattice sc 1e-6"),
             "line 7: `create_atoms 1 region cube`: about 2.7",
         ),
@@ -529,7 +533,7 @@ fn many_commands_over_many_atoms_are_bounded() {
     let start = std::time::Instant::now();
     let e = import(&text).unwrap_err();
     assert!(
-        e.contains("atom visits") && e.contains("above the import's limit of 2147483648"),
+        e.contains("atom visits") && e.contains("above the import's limit of 268435456"),
         "{e}"
     );
     assert!(

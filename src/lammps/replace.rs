@@ -141,7 +141,7 @@ mod tests {
             path: d.join("deck"),
             what: "the deck".into(),
         };
-        assert!(check(&[out("new")], &[input.clone()], false, "--out").is_ok());
+        assert!(check(&[out("new")], std::slice::from_ref(&input), false, "--out").is_ok());
         let e = check(&[out("own")], &[], false, "--out")
             .unwrap_err()
             .to_string();
@@ -151,7 +151,7 @@ mod tests {
         );
         assert!(check(&[out("own")], &[], true, "--out").is_ok());
         for name in ["user", "link", "deck"] {
-            let e = check(&[out(name)], &[input.clone()], true, "--out")
+            let e = check(&[out(name)], std::slice::from_ref(&input), true, "--out")
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(name) && e.contains("even with --force"), "{e}");

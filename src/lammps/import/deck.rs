@@ -236,12 +236,12 @@ pub struct Deck {
     pub work: u64,
 }
 
-/// Most atoms an import creates: the rows a data file of
-/// [`crate::input::MAX_LAMMPS_BYTES`] (the largest `[[lammps_data]]` file a
-/// run reads) holds at the shortest row the import writes (24 bytes,
-/// `1 1 1.0 1.0 0.0 0.0 0.0` and its newline). The scene's own node limit
-/// (i32::MAX / 3, 715,827,882 nodes) is above it.
-pub const MAX_ATOMS: u64 = crate::input::MAX_LAMMPS_BYTES / 24;
+/// Most atoms an import creates, 2^24 = 16,777,216: far below the scene's
+/// node limit (i32::MAX / 3), it is a body of about 9 GB in a run (about
+/// 550 B per node, `scenes/membrane_1m.toml`) and a data file of about 1 GB,
+/// within the 2 GiB a run reads ([`crate::input::MAX_LAMMPS_BYTES`]). A
+/// lattice fill is counted against it before any atom is made.
+pub const MAX_ATOMS: u64 = 1 << 24;
 
 /// Most atom types a box may have (`create_box N`, a data file's `N atom
 /// types`): the pair coefficients are kept per type pair, N² of them, and
@@ -249,10 +249,10 @@ pub const MAX_ATOMS: u64 = crate::input::MAX_LAMMPS_BYTES / 24;
 pub const MAX_ATOM_TYPES: usize = 1000;
 
 /// Most work a deck may ask for in all, in atom visits (an atom looked at
-/// by a command, a lattice point tried, a type pair set): a deck of many
-/// commands over many atoms is refused, naming the command that goes over,
-/// instead of running for hours.
-pub const MAX_WORK: u64 = 1 << 31;
+/// by a command, a lattice point tried, a type pair set): 16 per atom of
+/// [`MAX_ATOMS`], 2^28. A deck of many commands over many atoms is refused,
+/// naming the command that goes over, instead of running for hours.
+pub const MAX_WORK: u64 = 16 * MAX_ATOMS;
 
 /// Why a command is not imported.
 #[derive(Clone, Debug, PartialEq)]
@@ -284,6 +284,24 @@ type Step = std::result::Result<(), Refusal>;
 /// otherwise.
 fn value(w: &[String], k: usize, what: &str) -> std::result::Result<f64, Refusal> {
     num(w, k, what).map_err(Refusal::Invalid)
+}
+
+/// A number for a message: as written for 1e-4 ≤ |x| < 1e15 (and 0),
+/// else in e-notation (never hundreds of digits).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// `[xlo, xhi] x [ylo, yhi] x [zlo, zhi] nm` for a message.
+fn extent(lo: [f64; 3], hi: [f64; 3]) -> String {
+    let r: Vec<String> = (0..3)
+        .map(|k| format!("[{}, {}]", show(lo[k]), show(hi[k])))
+        .collect();
+    format!("{} nm", r.join(" x "))
 }
 
 /// [`Refusal::Invalid`] of a message.
@@ -414,7 +432,7 @@ impl Deck {
             "timestep" => {
                 let dt = value(w, 1, "the time step")?;
                 if dt <= 0.0 {
-                    return invalid(format!("the time step {dt} ns must be positive"));
+                    return invalid(format!("the time step {} ns must be positive", show(dt)));
                 }
                 self.dt = Some(dt);
                 Ok(())
@@ -475,7 +493,10 @@ impl Deck {
         }
         let a = value(w, 2, "the lattice spacing")?;
         if a <= 0.0 {
-            return invalid(format!("the lattice spacing {a} nm must be positive"));
+            return invalid(format!(
+                "the lattice spacing {} nm must be positive",
+                show(a)
+            ));
         }
         match w[1].as_str() {
             "none" => self.lattice_sc = false,
@@ -537,11 +558,12 @@ impl Deck {
                 for k in 0..3 {
                     lo[k] = self.bound(w, 3 + 2 * k, k, false, scale)?;
                     hi[k] = self.bound(w, 4 + 2 * k, k, true, scale)?;
-                    if !(lo[k] <= hi[k]) {
+                    if lo[k] > hi[k] {
                         let ax = ["x", "y", "z"][k];
                         return invalid(format!(
                             "{ax}lo = {} nm is above {ax}hi = {} nm (LAMMPS refuses it too)",
-                            lo[k], hi[k]
+                            show(lo[k]),
+                            show(hi[k])
                         ));
                     }
                 }
@@ -570,14 +592,17 @@ impl Deck {
             Region::Cylinder(c) if !(c.radius > 0.0 && c.lo <= c.hi && c.radius.is_finite()) => {
                 return invalid(format!(
                     "radius {} nm must be positive and finite and lo = {} nm at most hi = {} nm (LAMMPS refuses it too)",
-                    c.radius, c.lo, c.hi
+                    show(c.radius),
+                    show(c.lo),
+                    show(c.hi)
                 ))
             }
             Region::Sphere { radius, centre }
                 if !(*radius >= 0.0 && radius.is_finite() && centre.iter().all(|x| x.is_finite())) =>
             {
                 return invalid(format!(
-                    "radius {radius} nm must be zero or positive and finite, the centre finite (LAMMPS refuses it too)"
+                    "radius {} nm must be zero or positive and finite, the centre finite (LAMMPS refuses it too)",
+                    show(*radius)
                 ))
             }
             _ => {}
@@ -714,13 +739,34 @@ impl Deck {
                 hi[k] = hi[k].min(rh[k]);
             }
         }
-        let span = |k: usize| ((hi[k] / a).ceil() - (lo[k] / a).floor() + 3.0).max(0.0);
+        // NaN (an infinite index range) is refused with the rest.
+        let span = |k: usize| {
+            let s = (hi[k] / a).ceil() - (lo[k] / a).floor() + 3.0;
+            if s < 0.0 {
+                0.0
+            } else {
+                s
+            }
+        };
         let points = span(0) * span(1) * span(2);
-        if !(points <= MAX_ATOMS as f64) {
+        // Lattice indices are i64 and positions i·a exact: within ±2^53.
+        let indexable = (0..3).all(|k| (lo[k] / a).abs() < 9.0e15 && (hi[k] / a).abs() < 9.0e15);
+        if !indexable && points > 0.0 {
             return invalid(format!(
-                "about {points:.3e} lattice points to try (spacing {a} nm over [{}, {}] x [{}, {}] x [{}, {}] nm): above the import's limit of {MAX_ATOMS} atoms",
-                lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+                "lattice indices beyond 9e15 (spacing {} nm over {})",
+                show(a),
+                extent(lo, hi)
             ));
+        }
+        if points.is_nan() || points > MAX_ATOMS as f64 {
+            return invalid(format!(
+                "about {points:.3e} lattice points to try (spacing {} nm over {}): above the import's limit of {MAX_ATOMS} atoms",
+                show(a),
+                extent(lo, hi)
+            ));
+        }
+        if points == 0.0 {
+            return Ok(());
         }
         self.spend(points as u64)?;
         let range = |k: usize| ((lo[k] / a).floor() as i64 - 1)..=((hi[k] / a).ceil() as i64 + 1);
@@ -821,7 +867,9 @@ impl Deck {
         if !(pc.c > 0.0 && pc.delta > 0.0 && pc.s00 >= 0.0) {
             return invalid(format!(
                 "c = {} pN/nm^6 and delta = {} nm must be positive, s00 = {} zero or positive",
-                pc.c, pc.delta, pc.s00
+                show(pc.c),
+                show(pc.delta),
+                show(pc.s00)
             ));
         }
         let (ilo, ihi) = type_range(&w[1], self.ntypes)?;
@@ -925,7 +973,7 @@ impl Deck {
             let v = value(kv, 1, &kv[0])?;
             if matches!(kv[0].as_str(), "volume" | "density") && v <= 0.0 {
                 let unit = if kv[0] == "volume" { "nm^3" } else { "ag/nm^3" };
-                return invalid(format!("{} {v} {unit} must be positive", kv[0]));
+                return invalid(format!("{} {} {unit} must be positive", kv[0], show(v)));
             }
             self.spend(sel.len() as u64)?;
             for &i in &sel {

@@ -5,7 +5,27 @@
 //! evaluates a formula at a few steps to read off an indenter centre that
 //! moves linearly in time ([`linear_in_time`]).
 
+use std::cell::Cell;
 use std::collections::BTreeMap;
+
+/// Most numbers, names and parentheses one evaluation reads, counting
+/// those of the variables it refers to (a formula that names another
+/// many times, which names a third many times, grows as a power).
+pub const MAX_EVAL_STEPS: u64 = 1_000_000;
+
+/// Deepest nesting of parentheses and unary minus signs read.
+pub const MAX_NESTING: usize = 200;
+
+/// Characters of a formula quoted in a message.
+const QUOTED: usize = 100;
+
+/// `s`, cut to [`QUOTED`] characters (with `...` when cut).
+fn quoted(s: &str) -> String {
+    match s.char_indices().nth(QUOTED) {
+        Some((at, _)) => format!("{}...", &s[..at]),
+        None => s.to_string(),
+    }
+}
 
 /// What a formula is evaluated at: the step and the time step.
 #[derive(Clone, Copy, Debug)]
@@ -23,19 +43,23 @@ pub fn eval(
     at: At,
     vars: &BTreeMap<String, String>,
 ) -> std::result::Result<f64, String> {
+    let steps = Cell::new(0);
     let mut p = Parser {
         s: formula.as_bytes(),
         i: 0,
         at,
         vars,
         depth: 0,
+        nesting: 0,
+        steps: &steps,
     };
     let v = p.sum()?;
     p.skip_ws();
     if p.i != p.s.len() {
         return Err(format!(
-            "`{formula}`: cannot read it from `{}`",
-            &formula[p.i..]
+            "`{}`: cannot read it from `{}`",
+            quoted(formula),
+            quoted(&String::from_utf8_lossy(&p.s[p.i..]))
         ));
     }
     Ok(v)
@@ -53,7 +77,8 @@ pub fn linear_in_time(
     let scale = a.abs().max(b.abs()).max(c.abs()).max(1e-300);
     if ((c - b) - (b - a)).abs() > 1e-12 * scale {
         return Err(format!(
-            "`{formula}` is not linear in time ({a}, {b}, {c} at steps 0, 1000, 2000)"
+            "`{}` is not linear in time ({a}, {b}, {c} at steps 0, 1000, 2000)",
+            quoted(formula)
         ));
     }
     Ok((a, (c - a) / (2000.0 * dt)))
@@ -64,7 +89,13 @@ struct Parser<'a> {
     i: usize,
     at: At,
     vars: &'a BTreeMap<String, String>,
+    /// Variables deep.
     depth: usize,
+    /// Parentheses and unary minus signs deep.
+    nesting: usize,
+    /// Numbers, names and parentheses read so far, by this evaluation
+    /// and the variables' it called.
+    steps: &'a Cell<u64>,
 }
 
 impl Parser<'_> {
@@ -112,32 +143,54 @@ impl Parser<'_> {
         Ok(v)
     }
 
+    /// Enters one more level of nesting, refusing past [`MAX_NESTING`].
+    fn nest(&mut self) -> std::result::Result<(), String> {
+        self.nesting += 1;
+        if self.nesting > MAX_NESTING {
+            return Err(format!(
+                "parentheses or minus signs nested more than {MAX_NESTING} deep"
+            ));
+        }
+        Ok(())
+    }
+
     /// unary := '-' unary | atom
     fn unary(&mut self) -> std::result::Result<f64, String> {
         if self.peek() == Some(b'-') {
             self.i += 1;
-            return Ok(-self.unary()?);
+            self.nest()?;
+            let v = -self.unary()?;
+            self.nesting -= 1;
+            return Ok(v);
         }
         self.atom()
     }
 
     /// atom := number | '(' sum ')' | keyword | v_name
     fn atom(&mut self) -> std::result::Result<f64, String> {
+        self.steps.set(self.steps.get() + 1);
+        if self.steps.get() > MAX_EVAL_STEPS {
+            return Err(format!(
+                "the formula takes more than {MAX_EVAL_STEPS} numbers and names to evaluate (with the variables it names)"
+            ));
+        }
         match self.peek() {
             Some(b'(') => {
                 self.i += 1;
+                self.nest()?;
                 let v = self.sum()?;
                 if self.peek() != Some(b')') {
                     return Err("a `(` without its `)`".into());
                 }
                 self.i += 1;
+                self.nesting -= 1;
                 Ok(v)
             }
             Some(c) if c.is_ascii_digit() || c == b'.' => self.number(),
             Some(c) if c.is_ascii_alphabetic() => self.name(),
             _ => Err(format!(
                 "expected a number, a name or `(` at `{}`",
-                String::from_utf8_lossy(&self.s[self.i..])
+                quoted(&String::from_utf8_lossy(&self.s[self.i..]))
             )),
         }
     }
@@ -156,7 +209,8 @@ impl Parser<'_> {
             }
         }
         let t = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
-        t.parse().map_err(|_| format!("`{t}` is not a number"))
+        t.parse()
+            .map_err(|_| format!("`{}` is not a number", quoted(t)))
     }
 
     fn name(&mut self) -> std::result::Result<f64, String> {
@@ -187,6 +241,8 @@ impl Parser<'_> {
                         at: self.at,
                         vars: self.vars,
                         depth: self.depth + 1,
+                        nesting: 0,
+                        steps: self.steps,
                     };
                     p.sum()
                 }
@@ -219,5 +275,30 @@ mod tests {
             .unwrap_err()
             .contains("not linear"));
         assert!(eval("sqrt(2)", at, &vars).is_err());
+    }
+
+    #[test]
+    fn deep_and_explosive_formulas_are_refused_quickly() {
+        let at = At { step: 0.0, dt: 1.0 };
+        let none = BTreeMap::new();
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(eval(&deep, at, &none)
+            .unwrap_err()
+            .contains("nested more than 200"));
+        let minus = format!("{}1", "-".repeat(100_000));
+        assert!(eval(&minus, at, &none)
+            .unwrap_err()
+            .contains("nested more than 200"));
+        // Each variable names the next 100 times: 100^16 evaluations.
+        let terms = |v: &str| vec![format!("v_{v}"); 100].join("+");
+        let mut vars = BTreeMap::new();
+        for k in 0..16 {
+            vars.insert(format!("x{k}"), terms(&format!("x{}", k + 1)));
+        }
+        vars.insert("x16".to_string(), "1".to_string());
+        let e = eval("v_x0", at, &vars).unwrap_err();
+        assert!(e.contains("more than 1000000"), "{e}");
+        let long = format!("1+{}", "2 ".repeat(10_000));
+        assert!(eval(&long, at, &none).unwrap_err().len() < 400);
     }
 }

@@ -216,8 +216,8 @@ impl Mapper<'_> {
                 }
             }
         }
-        for t in 1..=self.deck.ntypes {
-            let rho = density[t].unwrap_or(1.0);
+        for (t, rho) in density.iter().enumerate().skip(1) {
+            let rho = rho.unwrap_or(1.0);
             let Some(pc) = self
                 .deck
                 .coeffs
