@@ -39,34 +39,7 @@ enum Command {
     /// run the scene's physics: DIR/data.peri and DIR/in.lammps. An
     /// existing file of those it writes is replaced only with --force and
     /// only if an earlier export wrote it; nothing is written otherwise.
-    ExportLammps {
-        /// Scene file (TOML).
-        scene: PathBuf,
-        /// Output directory.
-        #[arg(long)]
-        out: PathBuf,
-        /// Override a scene value by dotted path (repeatable).
-        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
-        set: Vec<String>,
-        /// Export even if the scene uses features LAMMPS cannot express
-        /// (they are listed as warnings).
-        #[arg(long)]
-        skip_unsupported: bool,
-        /// Replace the files of an earlier export in DIR (never a file
-        /// perinet did not write, nor one the scene reads).
-        #[arg(long)]
-        force: bool,
-        /// How bonds are written: `peri` (atom_style peri, pair_style
-        /// peri/pmb: LAMMPS forms the bonds) or `bpm` (atom_style bond,
-        /// every perinet bond an explicit bpm/spring bond; runs on MPI).
-        #[arg(long, value_enum, default_value = "peri")]
-        bonds: BondsStyle,
-        /// With `--bonds bpm`: the deck also dumps the intact bonds
-        /// (bonds.local) with every atom frame, so that `perinet render`
-        /// can draw the LAMMPS run.
-        #[arg(long)]
-        dump_bonds: bool,
-    },
+    ExportLammps(ExportArgs),
     /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
     /// README's "Importing LAMMPS decks" lists) as a scene: writes OUT and
     /// its data file (OUT with extension .data). Commands outside the
@@ -75,20 +48,7 @@ enum Command {
     /// limits fail it always. Nothing is written over the deck or a file
     /// it reads, nor over an existing file unless --force and an earlier
     /// import wrote it.
-    ImportLammps {
-        /// The LAMMPS input deck.
-        deck: PathBuf,
-        /// The scene file to write (TOML).
-        #[arg(long)]
-        out: PathBuf,
-        /// Import what can be imported, listing the rest as skipped.
-        #[arg(long)]
-        skip_unsupported: bool,
-        /// Replace the scene and data file of an earlier import at OUT
-        /// (never a file perinet did not write).
-        #[arg(long)]
-        force: bool,
-    },
+    ImportLammps(ImportArgs),
     /// Run every validation case (lammps_inputs/<case> against the committed
     /// or, with --lmp, live LAMMPS) and write DIR/report.json and DIR/REPORT.md
     /// with plots. Exits with 1 if a case fails.
@@ -410,15 +370,48 @@ enum BondsStyle {
     Bpm,
 }
 
-/// `perinet export-lammps`: the deck, data file and table of a scene.
-fn export_cmd(
+/// The arguments of `perinet export-lammps`.
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// Scene file (TOML).
     scene: PathBuf,
+    /// Output directory.
+    #[arg(long)]
     out: PathBuf,
+    /// Override a scene value by dotted path (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     set: Vec<String>,
-    (skip_unsupported, force): (bool, bool),
+    /// Export even if the scene uses features LAMMPS cannot express
+    /// (they are listed as warnings).
+    #[arg(long)]
+    skip_unsupported: bool,
+    /// Replace the files of an earlier export in DIR (never a file
+    /// perinet did not write, nor one the scene reads).
+    #[arg(long)]
+    force: bool,
+    /// How bonds are written: `peri` (atom_style peri, pair_style
+    /// peri/pmb: LAMMPS forms the bonds) or `bpm` (atom_style bond,
+    /// every perinet bond an explicit bpm/spring bond; runs on MPI).
+    #[arg(long, value_enum, default_value = "peri")]
     bonds: BondsStyle,
+    /// With `--bonds bpm`: the deck also dumps the intact bonds
+    /// (bonds.local) with every atom frame, so that `perinet render`
+    /// can draw the LAMMPS run.
+    #[arg(long)]
     dump_bonds: bool,
-) -> anyhow::Result<()> {
+}
+
+/// `perinet export-lammps`: the deck, data file and table of a scene.
+fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
+    let ExportArgs {
+        scene,
+        out,
+        set,
+        skip_unsupported,
+        force,
+        bonds,
+        dump_bonds,
+    } = a;
     if dump_bonds && bonds != BondsStyle::Bpm {
         anyhow::bail!("invalid value for `--dump-bonds`: needs `--bonds bpm` (peri/pmb keeps no bond list to dump)");
     }
@@ -596,35 +589,8 @@ fn run() -> anyhow::Result<()> {
             root,
             update_references,
         } => validate_cmd(out, lmp, root, update_references)?,
-        Command::ExportLammps {
-            scene,
-            out,
-            set,
-            skip_unsupported,
-            force,
-            bonds,
-            dump_bonds,
-        } => export_cmd(
-            scene,
-            out,
-            set,
-            (skip_unsupported, force),
-            bonds,
-            dump_bonds,
-        )?,
-        Command::ImportLammps {
-            deck,
-            out,
-            skip_unsupported,
-            force,
-        } => import_cmd(
-            deck,
-            out,
-            perinet::lammps::import::ImportOptions {
-                skip_unsupported,
-                force,
-            },
-        )?,
+        Command::ExportLammps(a) => export_cmd(a)?,
+        Command::ImportLammps(a) => import_cmd(a)?,
         Command::Compare {
             perinet,
             lammps,
@@ -642,13 +608,31 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The arguments of `perinet import-lammps`.
+#[derive(clap::Args)]
+struct ImportArgs {
+    /// The LAMMPS input deck.
+    deck: PathBuf,
+    /// The scene file to write (TOML).
+    #[arg(long)]
+    out: PathBuf,
+    /// Import what can be imported, listing the rest as skipped.
+    #[arg(long)]
+    skip_unsupported: bool,
+    /// Replace the scene and data file of an earlier import at OUT
+    /// (never a file perinet did not write).
+    #[arg(long)]
+    force: bool,
+}
+
 /// `perinet import-lammps`: the scene and data file of a deck; exit 1 when
 /// it is refused (nothing is then written).
-fn import_cmd(
-    deck: PathBuf,
-    out: PathBuf,
-    opts: perinet::lammps::import::ImportOptions,
-) -> anyhow::Result<()> {
+fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
+    let (deck, out) = (a.deck, a.out);
+    let opts = perinet::lammps::import::ImportOptions {
+        skip_unsupported: a.skip_unsupported,
+        force: a.force,
+    };
     match perinet::lammps::import::import_file(&deck, &out, opts) {
         Ok(notes) => {
             for n in notes {
