@@ -439,7 +439,7 @@ fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
         |files: Vec<perinet::lammps::replace::Output>| -> anyhow::Result<output::lock::DirLock> {
             output::create_out_dir(&out)?;
             let lock = output::lock::DirLock::acquire(&out, "perinet export-lammps")?;
-            perinet::lammps::replace::check(&files, &inputs, force, "--out")?;
+            perinet::lammps::replace::check(&files, &inputs, force, ("--out", &out))?;
             Ok(lock)
         };
     if bonds == BondsStyle::Bpm {

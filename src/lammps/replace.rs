@@ -59,9 +59,14 @@ fn has_mark(path: &Path, marks: &[&str]) -> bool {
 
 /// Checks that `outputs` may be written: none is one of `inputs`, and
 /// each existing one is perinet's own and `force` is given. `flag` names
-/// the option the outputs come from (`--out`). The error lists every
-/// file in the way.
-pub fn check(outputs: &[Output], inputs: &[Input], force: bool, flag: &str) -> Result<()> {
+/// the option the outputs come from (`--out`) and `given` its value. The
+/// error lists every file in the way.
+pub fn check(
+    outputs: &[Output],
+    inputs: &[Input],
+    force: bool,
+    (flag, given): (&str, &Path),
+) -> Result<()> {
     let mut hard = Vec::new();
     let mut soft = Vec::new();
     for o in outputs {
@@ -99,9 +104,6 @@ pub fn check(outputs: &[Output], inputs: &[Input], force: bool, flag: &str) -> R
     if hard.is_empty() && soft.is_empty() {
         return Ok(());
     }
-    let value = outputs
-        .first()
-        .map_or(String::new(), |o| o.path.display().to_string());
     let tail = if hard.is_empty() {
         "\n(pass --force to replace perinet's own earlier outputs)"
     } else {
@@ -110,7 +112,7 @@ pub fn check(outputs: &[Output], inputs: &[Input], force: bool, flag: &str) -> R
     hard.append(&mut soft);
     Err(Error::invalid(
         flag,
-        value,
+        given.display(),
         format!("nothing was written:\n  - {}{tail}", hard.join("\n  - ")),
     ))
 }
@@ -141,19 +143,30 @@ mod tests {
             path: d.join("deck"),
             what: "the deck".into(),
         };
-        assert!(check(&[out("new")], std::slice::from_ref(&input), false, "--out").is_ok());
-        let e = check(&[out("own")], &[], false, "--out")
+        assert!(check(
+            &[out("new")],
+            std::slice::from_ref(&input),
+            false,
+            ("--out", &d)
+        )
+        .is_ok());
+        let e = check(&[out("own")], &[], false, ("--out", &d))
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("own holds perinet's") && e.contains("pass --force"),
             "{e}"
         );
-        assert!(check(&[out("own")], &[], true, "--out").is_ok());
+        assert!(check(&[out("own")], &[], true, ("--out", &d)).is_ok());
         for name in ["user", "link", "deck"] {
-            let e = check(&[out(name)], std::slice::from_ref(&input), true, "--out")
-                .unwrap_err()
-                .to_string();
+            let e = check(
+                &[out(name)],
+                std::slice::from_ref(&input),
+                true,
+                ("--out", &d),
+            )
+            .unwrap_err()
+            .to_string();
             assert!(e.contains(name) && e.contains("even with --force"), "{e}");
             assert!(!e.contains("pass --force"), "{e}");
         }

@@ -162,6 +162,20 @@ impl Mapper<'_> {
         if d.run.is_none() {
             return Err("no `run N` with N > 0".into());
         }
+        // perinet's run refuses a step-0 state whose energy overflows.
+        let ke: f64 = d
+            .atoms
+            .iter()
+            .map(|a| {
+                let v2 = a.vel.iter().map(|v| v * v).sum::<f64>();
+                0.5 * from_nano(Quantity::Density, a.density) * a.volume * v2
+            })
+            .sum();
+        if !ke.is_finite() {
+            return Err(format!(
+                "the atoms' kinetic energy at step 0 is {ke}: a velocity or density is too large for it to be a finite number (perinet's run refuses it)"
+            ));
+        }
         Ok(())
     }
 

@@ -212,7 +212,7 @@ pub fn import_file(deck: &Path, out: &Path, opts: ImportOptions) -> Result<Vec<S
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    replace::check(&outputs, &inputs, opts.force, "--out")?;
+    replace::check(&outputs, &inputs, opts.force, ("--out", out))?;
     let file = deck
         .file_name()
         .map_or(String::new(), |f| f.to_string_lossy().into_owned());
