@@ -106,8 +106,8 @@ fn a_users_bpm_data_file_is_kept() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
-/// The scene and its `[[lammps_data]]` file are never written over, even
-/// with `--force`.
+/// The scene, its `extends` bases and its `[[lammps_data]]` files are
+/// never written over, even with `--force`.
 #[test]
 fn the_scene_and_its_data_file_are_never_written_over() {
     let out = temp("inputs");
@@ -142,6 +142,26 @@ fn the_scene_and_its_data_file_are_never_written_over() {
     assert!(e.contains("in.lammps is the scene"), "{e}");
     assert_eq!(
         std::fs::read(sub.join("in.lammps")).unwrap(),
+        std::fs::read(scene()).unwrap()
+    );
+    // An `extends` base named in.lammps.
+    let base = out.join("base");
+    std::fs::create_dir(&base).unwrap();
+    std::fs::copy(scene(), base.join("in.lammps")).unwrap();
+    std::fs::write(
+        base.join("s.toml"),
+        "extends = \"in.lammps\"\nname = \"s\"\n",
+    )
+    .unwrap();
+    let o = export(&base.join("s.toml"), &base, &["--force"]);
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(
+        e.contains("in.lammps is an `extends` base of the scene"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read(base.join("in.lammps")).unwrap(),
         std::fs::read(scene()).unwrap()
     );
     std::fs::remove_dir_all(&out).unwrap();

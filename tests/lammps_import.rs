@@ -542,3 +542,74 @@ fn many_commands_over_many_atoms_are_bounded() {
         start.elapsed()
     );
 }
+
+/// Hostile numbers in every numeric word of a deck (one or two at a time,
+/// drawn by a fixed xorshift): the import never panics, and each deck is
+/// imported or refused within seconds.
+#[test]
+fn hostile_numbers_never_panic_or_hang() {
+    let base = deck("velocity all ramp vx -2 2 z 0 3 units box\nfix a all indent 500.0 sphere 1.5 1.5 5 1.0 units box\nthermo 5\ndump d all custom 5 dump.x id x");
+    // Words and the whitespace between them, in order.
+    let mut words: Vec<String> = Vec::new();
+    for c in base.chars() {
+        let space = c.is_whitespace();
+        match words.last_mut() {
+            Some(w) if w.chars().all(char::is_whitespace) == space => w.push(c),
+            _ => words.push(c.to_string()),
+        }
+    }
+    let numeric: Vec<usize> = (0..words.len())
+        .filter(|&k| words[k].parse::<f64>().is_ok())
+        .collect();
+    assert!(numeric.len() > 30, "{}", numeric.len());
+    let hostile = [
+        "0",
+        "-1",
+        "nan",
+        "inf",
+        "-inf",
+        "1e300",
+        "-1e300",
+        "1e-300",
+        "5e-324",
+        "18446744073709551616",
+        "9223372036854775808",
+        "1000000000",
+        "*",
+        "1e9",
+        "0.01",
+    ];
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let start = std::time::Instant::now();
+    let (mut imported, mut refused) = (0, 0);
+    for _ in 0..400 {
+        let mut w = words.clone();
+        for _ in 0..(1 + next() % 2) {
+            let k = numeric[(next() % numeric.len() as u64) as usize];
+            w[k] = hostile[(next() % hostile.len() as u64) as usize].to_string();
+        }
+        let text = w.concat();
+        let t = std::time::Instant::now();
+        match import(&text) {
+            Ok(_) => imported += 1,
+            Err(_) => refused += 1,
+        }
+        assert!(
+            t.elapsed() < std::time::Duration::from_secs(10),
+            "took {:?}:\n{text}",
+            t.elapsed()
+        );
+    }
+    assert!(start.elapsed() < std::time::Duration::from_secs(120));
+    // Neither side is empty: the mutations reach both outcomes.
+    assert!(
+        imported > 20 && refused > 100,
+        "{imported} imported, {refused} refused"
+    );
+}

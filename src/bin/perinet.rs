@@ -401,6 +401,28 @@ struct ExportArgs {
     dump_bonds: bool,
 }
 
+/// The `extends` bases of the scene file `scene`, each resolved against
+/// the directory of the file naming it (as the scene loader does; the
+/// scene has loaded, so the chain is finite and readable).
+fn extends_chain(scene: &std::path::Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut at = scene.to_path_buf();
+    for _ in 0..16 {
+        let Ok(text) = perinet::scene::read_scene_text(&at) else {
+            break;
+        };
+        let Some(base) = toml::from_str::<toml::Table>(&text)
+            .ok()
+            .and_then(|t| t.get("extends").and_then(|v| v.as_str()).map(PathBuf::from))
+        else {
+            break;
+        };
+        at = at.parent().unwrap_or(std::path::Path::new("")).join(base);
+        out.push(at.clone());
+    }
+    out
+}
+
 /// `perinet export-lammps`: the deck, data file and table of a scene.
 fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     let ExportArgs {
@@ -427,6 +449,14 @@ fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
         path: scene.clone(),
         what: "the scene".into(),
     }];
+    inputs.extend(
+        extends_chain(&scene)
+            .into_iter()
+            .map(|path| perinet::lammps::replace::Input {
+                path,
+                what: "an `extends` base of the scene".into(),
+            }),
+    );
     inputs.extend(
         sc.lammps_data
             .iter()
