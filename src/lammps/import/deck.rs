@@ -2,7 +2,10 @@
 //! would (regions, lattice, atoms with their types, volumes, densities,
 //! velocities and molecules, groups, pair coefficients, fixes, the run),
 //! for the common peri/pmb subset. A command outside the subset is listed
-//! ([`Deck::unsupported`]) with its line and text; a command that changes
+//! ([`Deck::unsupported`]) with its line and text, and so is a command
+//! with a value LAMMPS or perinet's run refuses or a count above the
+//! import's limits ([`Deck::invalid`]: [`MAX_ATOMS`], [`MAX_ATOM_TYPES`],
+//! [`MAX_WORK`], each counted before the work); a command that changes
 //! nothing perinet models (thermo output, computes, neighbour settings) is
 //! noted ([`Deck::notes`]). Mapping the result to a scene is
 //! [`super::map`]'s job.
