@@ -357,7 +357,7 @@ fn stage_case(
         crate::lammps::import::import_file(
             &dir.join("in.lammps"),
             &import.join("scene.toml"),
-            false,
+            crate::lammps::import::ImportOptions::default(),
         )?;
         for f in ["scene.toml", "scene.data"] {
             if import.join(f).exists() {

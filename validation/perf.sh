@@ -145,8 +145,9 @@ make_deck() {
   if [[ $deck == export || $deck == export-bpm ]]; then
     local style=peri
     [[ $deck == export-bpm ]] && style=bpm
+    # --force: a re-run replaces its own earlier export of this case
     # shellcheck disable=SC2086
-    run "$BIN" export-lammps "$scene" --out "$dir" --bonds "$style" $sets >/dev/null
+    run "$BIN" export-lammps "$scene" --out "$dir" --bonds "$style" --force $sets >/dev/null
   else
     cp "$deck"/* "$dir"/
   fi
