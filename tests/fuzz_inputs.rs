@@ -1,7 +1,8 @@
 //! Input fuzzing: mutated copies of real input files are fed to every
 //! reader of outside input, the scene parser (with `--set` overrides, and
 //! the model built from small accepted scenes), the LAMMPS data reader, the
-//! dump reader (and `compare`) and the checkpoint reader. Mutations:
+//! dump reader (and `compare`), the checkpoint reader and the LAMMPS deck
+//! importer (`import-lammps`, with and without skipping). Mutations:
 //! truncation, byte flips, inserted and deleted bytes, numbers replaced by
 //! huge, negative, tiny, `nan` and `inf` values or swapped, lines
 //! duplicated, deleted or swapped.
@@ -10,14 +11,17 @@
 //! message; a mutated checkpoint is refused unless it is byte-identical to
 //! the original (with its checksum made right again, it must still not
 //! panic); an accepted scene serializes to a scene.toml that is accepted
-//! again as the same scene (what `--resume` reads).
+//! again as the same scene (what `--resume` reads); a mutated deck is
+//! imported or refused within [`DECK_SECONDS`] (its counts are bounded
+//! before any work is done), and a scene it imports is one the scene
+//! parser accepts.
 //!
 //! Cases per target: `PERINET_FUZZ_CASES` (default [`DEFAULT_CASES`], which
 //! keeps the whole file near a minute in `cargo test --release` on two
 //! cores); `PERINET_FUZZ_CASES=100000 cargo test --release --test
 //! fuzz_inputs` runs longer. What it found is in `tests/fuzz_regressions/`
 //! (one file per case, by reader: `scene/`, `set/`, `data/`, `dump/`,
-//! `checkpoint/`), run by [`fuzz_regressions_stay_fixed`], and in
+//! `checkpoint/`, `deck/`), run by [`fuzz_regressions_stay_fixed`], and in
 //! `tests/fuzz_inputs.proptest-regressions`.
 
 use perinet::checkpoint;
@@ -30,6 +34,10 @@ use std::sync::OnceLock;
 
 mod common;
 use common::manifest;
+
+/// Longest an import of one mutated deck may take, s: every count a deck
+/// implies is estimated and refused above its limit before any work.
+const DECK_SECONDS: f64 = 5.0;
 
 /// Cases per target unless `PERINET_FUZZ_CASES` says otherwise.
 const DEFAULT_CASES: u32 = 30_000;
@@ -295,6 +303,22 @@ fn data_seeds() -> &'static [Seed] {
     })
 }
 
+/// Every deck of the repository: the validation cases' and the golden bad
+/// decks.
+fn deck_seeds() -> &'static [Seed] {
+    static S: OnceLock<Vec<Seed>> = OnceLock::new();
+    S.get_or_init(|| {
+        let mut p = Vec::new();
+        for case in files(&manifest("lammps_inputs"), "") {
+            p.extend(files(&case, ".lammps"));
+        }
+        p.extend(files(&manifest("tests/decks/bad"), ".lammps"));
+        p.extend(files(&manifest("tests/fuzz_regressions/deck"), ".lammps"));
+        assert!(p.len() > 20, "deck seeds: {p:?}");
+        seeds(p)
+    })
+}
+
 /// A small real run of the solver tests' pulled block: its checkpoint, and
 /// its dump as a seed of the dump reader.
 struct Run {
@@ -450,7 +474,10 @@ fn check_scene(text: &str, seed: &Path, sets: &[String]) -> Result<(), TestCaseE
     }
     let small = rough_nodes(&scene) <= 3000.0
         && scene.families.iter().all(|f| f.max_attempts <= 10_000)
-        && scene.bonds.horizon_factor <= 20.0;
+        // A fiber's partners are its own nodes whatever the horizon (the
+        // bound that failed at 1e9 and 1e300): only solids need a small one.
+        && (scene.bonds.horizon_factor <= 20.0
+            || (scene.blocks.is_empty() && scene.cnts.is_empty() && scene.lammps_data.is_empty()));
     if small {
         match no_panic("Simulation::from_scene", || Simulation::from_scene(&scene))? {
             // A few steps on whatever values were accepted.
@@ -517,6 +544,37 @@ fn check_checkpoint(bytes: &[u8], resummed: bool) -> Result<(), TestCaseError> {
             Ok(()) => {}
             Err(e) => has_message(&e)?,
         }
+    }
+    Ok(())
+}
+
+/// A deck imports or is refused, without a panic and within
+/// [`DECK_SECONDS`]; a refusal says why, and a scene it maps is accepted by
+/// the scene parser (the importer maps only what a run accepts).
+fn check_deck(text: &str, seed: &Path, skip: bool) -> Result<(), TestCaseError> {
+    let dir = seed.parent().unwrap();
+    let start = std::time::Instant::now();
+    let imp = no_panic("import_text", || {
+        perinet::lammps::import::import_text(text, dir, "fuzz", "fuzz.data", skip)
+    })?;
+    let took = start.elapsed().as_secs_f64();
+    prop_assert!(took < DECK_SECONDS, "an import took {took:.1} s");
+    match &imp.mapped {
+        Some(m) => {
+            let parsed = no_panic("Scene::from_toml_str", || {
+                Scene::from_toml_str(&m.scene, "fuzz.toml", &[])
+            })?;
+            prop_assert!(
+                parsed.is_ok(),
+                "an imported scene is refused: {:?}\n{}",
+                parsed.err().map(|e| e.to_string()),
+                m.scene
+            );
+        }
+        None => prop_assert!(
+            imp.refused.iter().chain(&imp.unsupported).any(|m| !m.trim().is_empty()),
+            "a deck was neither imported nor refused with a reason"
+        ),
     }
     Ok(())
 }
@@ -628,6 +686,17 @@ proptest! {
     }
 
     #[test]
+    fn mutated_decks_import_or_are_refused_in_bounded_time(
+        seed in any::<prop::sample::Index>(),
+        e in edits(),
+        skip in any::<bool>(),
+    ) {
+        let s = &deck_seeds()[seed.index(deck_seeds().len())];
+        let text = String::from_utf8_lossy(&mutate(&s.bytes, &e)).into_owned();
+        check_deck(&text, &s.path, skip)?;
+    }
+
+    #[test]
     fn mutated_checkpoints_are_refused_or_identical(e in edits(), resummed in any::<bool>()) {
         check_checkpoint(&mutate(&small_run().checkpoint, &e), resummed)?;
     }
@@ -667,6 +736,13 @@ fn fuzz_regressions_stay_fixed() {
         let b = std::fs::read(&p).unwrap();
         for resummed in [false, true] {
             check_checkpoint(&b, resummed).unwrap_or_else(|e| panic!("{p:?}: {e}"));
+        }
+        seen += 1;
+    }
+    for p in files(&root.join("deck"), ".lammps") {
+        let t = std::fs::read_to_string(&p).unwrap();
+        for skip in [false, true] {
+            check_deck(&t, &p, skip).unwrap_or_else(|e| panic!("{p:?}: {e}"));
         }
         seen += 1;
     }
