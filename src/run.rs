@@ -39,6 +39,11 @@ pub struct RunOptions {
     /// The user's scene file: a run refuses `out` equal to its directory,
     /// so that the file is never overwritten.
     pub scene_file: Option<PathBuf>,
+    /// Run through the ledger's blow-up detector
+    /// ([`crate::sim::Energies::blow_up`]) to the end, warning (unless
+    /// quiet) instead of stopping as unstable (`--accept-untrusted`). A
+    /// non-finite value or a runaway node still stops the run.
+    pub accept_untrusted: bool,
 }
 
 /// The files a run writes into its directory (besides `frame_NNNN.vtk`):
@@ -151,9 +156,18 @@ fn is_run_scene(path: &Path) -> bool {
 pub struct Summary {
     /// Scene name.
     pub scene: String,
-    /// `completed`, `stopped` (by `stop_after`) or `unstable`.
+    /// `completed`, `stopped` (by `stop_after`), `unstable` (stopped by an
+    /// instability: a non-finite value, a runaway node or the ledger's
+    /// blow-up detector, [`crate::sim::Energies::blow_up`]) or
+    /// `energy_not_conserved` (ran to its end, and the energy ledger
+    /// failed: `energy_conserved` is false). `perinet run` exits 0 only for
+    /// `completed` (3 for `unstable`, 1 for `energy_not_conserved`).
     pub status: String,
-    /// Error message of an unstable run.
+    /// Why the run is not to be trusted, `None` (`null`) when it is: the
+    /// error of an unstable run; the ledger's verdict of a run whose
+    /// ledger failed (with the blow-up the detector saw, when
+    /// [`RunOptions::accept_untrusted`] ran through it). The one line
+    /// `perinet run` prints.
     pub error: Option<String>,
     /// Nodes.
     pub nodes: usize,
@@ -212,11 +226,13 @@ pub struct Summary {
     /// `max_abs_residual / max_kinetic`: the energy ledger's verdict on
     /// the run (see [`LEDGER_WARN`]).
     pub residual_ratio: f64,
-    /// Whether `residual_ratio` stayed within [`LEDGER_WARN`].
+    /// Whether `residual_ratio` stayed within [`LEDGER_WARN`] and the run
+    /// did not go unstable (an unstable run is never energy-conserving,
+    /// even when only the row of step 0, residual 0, was written).
     pub energy_conserved: bool,
     /// Step of the first `energy.csv` row whose |residual| exceeded
     /// [`LEDGER_WARN`] × the largest kinetic energy up to that row, or
-    /// `None` (`null`) when `energy_conserved` (an early excursion while
+    /// `None` (`null`) when `residual_ratio` is within it (an early excursion while
     /// the kinetic energy is still small does not mark a run the ledger
     /// passes). Named by the run's warning.
     pub energy_violation_step: Option<u64>,
@@ -526,11 +542,12 @@ fn drive(
     stop: Stop,
     opts: &RunOptions,
 ) -> Result<Summary> {
-    let steps = Steps {
+    let mut steps = Steps {
         scene,
         opts,
         stop,
         frames: FramePlan::of(scene, sim, stop),
+        blow_up: None,
     };
     if let Some(w) = pair_limit_warning(sim).filter(|_| fixed_dt_above_pairs(sim)) {
         // Printed quiet or not: the run is likely to be wrong.
@@ -544,14 +561,24 @@ fn drive(
     }
     let ending = steps.run(sim, outs, &mut progress)?;
     progress.finish();
+    if matches!(ending, Ending::Completed) && first == 0 && sim.state().step == 0 {
+        // A run of zero steps ends where it starts: its end frame is the
+        // state of step 0, written once (a fixed step's plan wrote it).
+        if outs.frames_written == 0 {
+            write_frame(sim, outs, &opts.out)?;
+        }
+    }
     if !matches!(ending, Ending::Unstable(_)) {
         write_checkpoint(&opts.out, sim, outs, stop)?;
     }
     let wall = start.elapsed().as_secs_f64();
     let done = (sim.state().step - first) as f64;
-    let summary = summarize(scene, sim, outs, &ending, wall, done);
-    if !summary.energy_conserved && !opts.quiet {
-        warn_ledger(outs, summary.residual_ratio);
+    let blow_up = steps.blow_up.take();
+    let summary = summarize(scene, sim, outs, &ending, blow_up.as_deref(), wall, done);
+    // An unstable run's error is the caller's to report.
+    let unstable = matches!(ending, Ending::Unstable(_));
+    if let (false, false, Some(why)) = (unstable, opts.quiet, &summary.error) {
+        eprintln!("warning: {why}");
     }
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
     write_atomic(&opts.out.join("summary.json"), |w| writeln!(w, "{json}"))?;
@@ -629,10 +656,12 @@ enum Ending {
 }
 
 impl Ending {
-    /// The summary's `status`.
-    fn status(&self) -> &'static str {
+    /// The summary's `status` of a run that ended so, its ledger
+    /// `conserved` or not.
+    fn status(&self, conserved: bool) -> &'static str {
         match self {
-            Ending::Completed => "completed",
+            Ending::Completed if conserved => "completed",
+            Ending::Completed => "energy_not_conserved",
             Ending::Stopped => "stopped",
             Ending::Unstable(_) => "unstable",
         }
@@ -646,6 +675,9 @@ struct Steps<'a> {
     opts: &'a RunOptions,
     stop: Stop,
     frames: FramePlan,
+    /// The first blow-up the ledger's detector saw, at its step, when
+    /// [`RunOptions::accept_untrusted`] runs through it.
+    blow_up: Option<String>,
 }
 
 impl Steps<'_> {
@@ -653,7 +685,7 @@ impl Steps<'_> {
     /// invocation, or an instability), each with its outputs, a checkpoint
     /// every `run.checkpoint_every` steps and the progress.
     fn run(
-        &self,
+        &mut self,
         sim: &mut Simulation,
         outs: &mut Outputs,
         progress: &mut Progress,
@@ -682,9 +714,12 @@ impl Steps<'_> {
     /// One step and what it writes (its `energy.csv` row every
     /// `run.energy_every` steps and at the last, a frame, or a dump frame
     /// every `run.dump_every` steps); returns the error that makes the run
-    /// unstable: the step's own, or a row with a value that is not finite
-    /// (not written, naming the column).
-    fn advance(&self, sim: &mut Simulation, outs: &mut Outputs) -> Result<Option<Error>> {
+    /// unstable: the step's own, a row with a value that is not finite
+    /// (not written, naming the column), or energies that show a blow-up
+    /// ([`crate::sim::Energies::blow_up`]: checked at every step that
+    /// computes them, after its outputs are written, so that the row shows
+    /// it), unless [`RunOptions::accept_untrusted`].
+    fn advance(&mut self, sim: &mut Simulation, outs: &mut Outputs) -> Result<Option<Error>> {
         let every = self.scene.run.energy_every;
         let dump_every = self.scene.run.dump_every;
         let next = sim.state().step + 1;
@@ -710,6 +745,18 @@ impl Steps<'_> {
             write_frame(sim, outs, &self.opts.out)?;
         } else if is_dump {
             append_dump(sim, outs, &sim.model().damage())?;
+        }
+        if let Some(why) = e.blow_up(outs.max_kinetic) {
+            let err = sim.unstable(why);
+            if !self.opts.accept_untrusted {
+                return Ok(Some(err));
+            }
+            if self.blow_up.is_none() {
+                if !self.opts.quiet {
+                    eprintln!("warning: {err} (going on: --accept-untrusted)");
+                }
+                self.blow_up = Some(err.to_string());
+            }
         }
         Ok(None)
     }
@@ -795,41 +842,49 @@ pub fn pair_limit_warning(sim: &Simulation) -> Option<String> {
     })
 }
 
-/// The warning of a run whose ledger residual is `ratio` of its largest
-/// kinetic energy, above [`LEDGER_WARN`].
-fn warn_ledger(outs: &Outputs, ratio: f64) {
+/// The verdict of a run whose ledger residual is `ratio` of its largest
+/// kinetic energy, above [`LEDGER_WARN`] (one line: the summary's `error`,
+/// and the run's warning).
+fn warn_ledger(outs: &Outputs, ratio: f64) -> String {
     let at = outs
         .violation_step
         .map_or(String::new(), |s| format!(", first exceeded at step {s}"));
-    eprintln!(
-        "warning: the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps{at}: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
+    format!(
+        "the energy ledger drifted by {:.3e} aJ, {:.2} % of the largest kinetic energy ({:.3e} aJ), above the {} % a trustworthy run keeps{at}: reduce run.safety_factor or run.dt_ns (energy.csv, column residual)",
         outs.max_abs_residual,
         100.0 * ratio,
         outs.max_kinetic,
         100.0 * LEDGER_WARN
-    );
+    )
 }
 
 /// The summary of a run that ended as `ending` after `done` steps of this
-/// invocation in `wall` seconds.
+/// invocation in `wall` seconds, `blow_up` the blow-up it ran through
+/// ([`RunOptions::accept_untrusted`]).
 fn summarize(
     scene: &Scene,
     sim: &Simulation,
     outs: &Outputs,
     ending: &Ending,
+    blow_up: Option<&str>,
     wall: f64,
     done: f64,
 ) -> Summary {
     let ratio = outs.max_abs_residual / outs.max_kinetic.max(f64::MIN_POSITIVE);
-    let conserved = ratio <= LEDGER_WARN;
+    let ledger_ok = ratio <= LEDGER_WARN;
+    let conserved = ledger_ok && !matches!(ending, Ending::Unstable(_));
     let peak = peak_resident_bytes();
     let per = |count: usize| peak.map(|b| b as f64 / count.max(1) as f64);
     Summary {
         scene: scene.name.clone(),
-        status: ending.status().into(),
+        status: ending.status(conserved).into(),
         error: match ending {
             Ending::Unstable(e) => Some(e.to_string()),
-            _ => None,
+            _ if conserved => None,
+            _ => Some(match blow_up {
+                Some(b) => format!("{}; the run went on through: {b}", warn_ledger(outs, ratio)),
+                None => warn_ledger(outs, ratio),
+            }),
         },
         nodes: sim.model().len(),
         bonds: sim.model().bond_count(),
@@ -857,7 +912,7 @@ fn summarize(
         max_kinetic: outs.max_kinetic,
         residual_ratio: ratio,
         energy_conserved: conserved,
-        energy_violation_step: outs.violation_step.filter(|_| !conserved),
+        energy_violation_step: outs.violation_step.filter(|_| !ledger_ok),
         neighbor_builds: sim
             .terms
             .iter()

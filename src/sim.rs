@@ -135,7 +135,77 @@ impl Energies {
         }
         cols.into_iter().find(|(_, v)| !v.is_finite())
     }
+
+    /// The most kinetic energy the row can hold if its ledger holds, aJ:
+    /// |H(0)| + |external_work| + |switched_energy| + Σ |pair term
+    /// energies|. With H = total − external_work + broken_energy −
+    /// switched_energy = H(0) (a residual of zero), kinetic = H(0) +
+    /// external_work + switched_energy − strain − Σ pair terms −
+    /// broken_energy, and strain ≥ 0, broken_energy ≥ 0. H(0) = H −
+    /// residual is read off the row itself (it needs no state, and is the
+    /// same after a resume).
+    pub fn energy_budget(&self) -> f64 {
+        let h0 = self.total - self.external_work + self.broken_energy
+            - self.switched_energy
+            - self.residual;
+        let pairs: f64 = self.terms.iter().map(|t| t.1.abs()).sum();
+        h0.abs() + self.external_work.abs() + self.switched_energy.abs() + pairs
+    }
+
+    /// Why the row shows a run that blew up, or `None`: its kinetic energy
+    /// is above [`BLOW_UP_KINETIC`] × [`Energies::energy_budget`] (energy
+    /// from nowhere), or its |residual| is above [`BLOW_UP_RESIDUAL`] × the
+    /// largest energy in play (the budget, `max_kinetic` — the largest
+    /// kinetic energy of the run's rows so far, aJ —, this row's kinetic
+    /// and strain energies). `perinet run` stops such a run as unstable
+    /// (see [`BLOW_UP_RESIDUAL`] for the bounds' justification).
+    pub fn blow_up(&self, max_kinetic: f64) -> Option<String> {
+        let budget = self.energy_budget();
+        if self.kinetic > BLOW_UP_KINETIC * budget {
+            return Some(format!(
+                "the kinetic energy {:.3e} aJ is {:.3e} times the {:.3e} aJ a run whose energy ledger holds can have (initial energy, external work, pair terms; above {BLOW_UP_KINETIC:e} times is energy from nowhere); ledger residual {:.3e} aJ",
+                self.kinetic,
+                self.kinetic / budget,
+                budget,
+                self.residual
+            ));
+        }
+        let scale = budget
+            .max(max_kinetic)
+            .max(self.kinetic)
+            .max(self.strain);
+        if self.residual.abs() > BLOW_UP_RESIDUAL * scale {
+            return Some(format!(
+                "the energy ledger residual {:.3e} aJ is {:.3e} times the largest energy in play, {:.3e} aJ (kinetic energy so far, strain, pair terms, external and initial energy; the bound is {BLOW_UP_RESIDUAL} times)",
+                self.residual,
+                self.residual.abs() / scale,
+                scale
+            ));
+        }
+        None
+    }
 }
+
+/// The ledger's blow-up bound on the residual: a row whose |residual| is
+/// above this many times the largest energy in play stops the run as
+/// unstable ([`Energies::blow_up`]). A run the ledger trusts keeps
+/// |residual| within [`crate::run::LEDGER_WARN`] (1 %) of its largest
+/// kinetic energy; this bound is 1000 times that. Measured with the
+/// probe of issue 26: its 6³ block at 3 and 4.2 × the stable step
+/// (forced) reaches 41 and 48 in the first rows (every bond but a few
+/// broken, the kinetic energy 10⁹ times the initial one), its fiber scene
+/// at 0.1 and 1 ns 1.3e6 and 1.3e10; the shipped scenes (400 steps, a row
+/// every 10), the tests' scenes and the block at 0.9–2 × the stable step
+/// stay below 0.2.
+pub const BLOW_UP_RESIDUAL: f64 = 10.0;
+
+/// The ledger's blow-up bound on the kinetic energy: a row whose kinetic
+/// energy is above this many times [`Energies::energy_budget`] (the most
+/// a run whose ledger holds can have, ratio ≤ 1) stops the run as
+/// unstable: kinetic energy grown by orders of magnitude with no external
+/// work or potential energy to account for it. The probe's block at 4.2 ×
+/// the stable step reaches 1e9; the shipped scenes stay below 1.
+pub const BLOW_UP_KINETIC: f64 = 1e3;
 
 /// A running simulation.
 pub struct Simulation {

@@ -244,11 +244,82 @@ fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `--threads` may be at most this many times the machine's cores
-/// (`std::thread::available_parallelism`).
+/// `--threads` (and `RAYON_NUM_THREADS`) may be at most this many times
+/// the machine's cores (`std::thread::available_parallelism`).
 const MAX_THREADS_PER_CORE: usize = 4;
 
+/// Exit status of a `perinet run` that ran to its end and whose energy
+/// ledger failed (`summary.json` status `energy_not_conserved`): its
+/// numbers are not to be trusted (0 with `--accept-untrusted`).
+const EXIT_UNTRUSTED: i32 = 1;
+/// Exit status of an error on input or output (the default of every
+/// command).
+const EXIT_ERROR: i32 = 2;
+/// Exit status of a `perinet run` that went unstable (`summary.json`
+/// status `unstable`): a non-finite value, a runaway node, or the energy
+/// ledger's blow-up detector.
+const EXIT_UNSTABLE: i32 = 3;
+
+/// The most threads this machine allows ([`MAX_THREADS_PER_CORE`] × its
+/// cores), and its cores.
+fn thread_bound() -> (usize, usize) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (MAX_THREADS_PER_CORE * cores, cores)
+}
+
+/// Refuses a thread count from the environment (`RAYON_NUM_THREADS`, and
+/// the `RAYON_RS_NUM_CPUS` rayon also reads) above [`thread_bound`], or
+/// that is not a number, before any thread is spawned: every command
+/// that uses rayon obeys the bound of `--threads`. Empty and 0 (rayon's
+/// default: all cores) pass.
+fn check_thread_env() -> anyhow::Result<()> {
+    for var in ["RAYON_NUM_THREADS", "RAYON_RS_NUM_CPUS"] {
+        let Some(raw) = std::env::var_os(var) else {
+            continue;
+        };
+        let text = raw.to_string_lossy();
+        if text.is_empty() {
+            continue;
+        }
+        let shown: String = text.chars().take(40).collect();
+        let Ok(n) = text.parse::<usize>() else {
+            anyhow::bail!(
+                "invalid value for the environment variable `{var}` = {shown:?}: not a number of threads (unset it, or give --threads N)"
+            );
+        };
+        let (most, cores) = thread_bound();
+        if n > most {
+            anyhow::bail!(
+                "invalid value for the environment variable `{var}` = {n}: at most {most} ({MAX_THREADS_PER_CORE} × the {cores} cores of this machine); unset it or lower it"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A run that ran and is not to be trusted (its ledger failed): exits
+/// with [`EXIT_UNTRUSTED`].
+#[derive(Debug)]
+struct Untrusted(String);
+
+impl std::fmt::Display for Untrusted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Untrusted {}
+
+/// The identity of a file (its modification time and length), `None`
+/// when it does not exist: tells a checkpoint a run wrote from one that
+/// was there before it.
+fn file_id(path: &std::path::Path) -> Option<(std::time::SystemTime, u64)> {
+    let m = std::fs::symlink_metadata(path).ok()?;
+    Some((m.modified().ok()?, m.len()))
+}
+
 #[derive(clap::Args)]
+#[command(after_help = "Exit status: 0 the run completed and its energy ledger holds (or --steps 0); 1 it ran to its end and the energy ledger failed (summary.json status energy_not_conserved; 0 with --accept-untrusted); 2 an error on input or output (nothing run, or the outputs up to the last row are valid); 3 the run went unstable (a non-finite value, a runaway node, or the ledger's blow-up detector; status unstable). The reason is printed on stderr, also with --quiet.")]
 struct RunArgs {
     /// Scene file (TOML); omit with --resume.
     scene: Option<PathBuf>,
@@ -283,15 +354,24 @@ struct RunArgs {
     /// `perinet render DIR`).
     #[arg(long)]
     render: bool,
+    /// Exit 0 for a run whose energy ledger failed, and run through the
+    /// ledger's blow-up detector to the end (a warning is still printed,
+    /// and summary.json says energy_not_conserved); a non-finite value or
+    /// a runaway node still stops the run (exit 3).
+    #[arg(long)]
+    accept_untrusted: bool,
 }
 
+/// `perinet run`: a run or a resume, its summary line, the render, and the
+/// verdict: an [`Untrusted`] error for a run whose ledger failed (unless
+/// `--accept-untrusted`), the library's [`perinet::Error::Unstable`] for an
+/// unstable one (see [`exit_code`]).
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     if let Some(t) = a.threads {
         if t == 0 {
             anyhow::bail!("invalid value for `--threads` = 0: must be at least 1");
         }
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let most = MAX_THREADS_PER_CORE * cores;
+        let (most, cores) = thread_bound();
         if t > most {
             anyhow::bail!(
                 "invalid value for `--threads` = {t}: at most {most} ({MAX_THREADS_PER_CORE} × the {cores} cores of this machine)"
@@ -308,6 +388,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             out: dir.clone(),
             steps: a.steps,
             quiet: a.quiet,
+            accept_untrusted: a.accept_untrusted,
             ..Default::default()
         };
         run::resume(&dir, &opts).with_context(|| format!("resuming {}", dir.display()))?
@@ -325,15 +406,33 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             quiet: a.quiet,
             force: a.force,
             scene_file: Some(scene_path.clone()),
+            accept_untrusted: a.accept_untrusted,
             ..Default::default()
         };
+        // The outputs are spoken of only when this run wrote them: a
+        // checkpoint to resume from that was not there before it (an error
+        // before anything is written, or a refusal, leaves none).
+        let checkpoint = out.join("checkpoint.bin");
+        let before = file_id(&checkpoint);
         match run::run(&sc, &opts) {
             Ok(s) => s,
-            // Refused before anything is written: no outputs to speak of.
-            Err(e @ perinet::Error::Invalid { .. }) => {
-                return Err(anyhow::Error::from(e).context(format!("running {}", scene_path.display())))
+            Err(e) => {
+                let wrote = file_id(&checkpoint).is_some_and(|id| Some(id) != before);
+                let about = match (&e, wrote) {
+                    (perinet::Error::Unstable { .. }, _) => format!(
+                        " (outputs in {} hold the run up to its last row; summary.json status unstable)",
+                        out.display()
+                    ),
+                    (_, true) => format!(
+                        " (outputs in {} are valid up to the last row; resume from the last checkpoint: perinet run --resume {})",
+                        out.display(),
+                        out.display()
+                    ),
+                    (_, false) => String::new(),
+                };
+                return Err(anyhow::Error::from(e)
+                    .context(format!("running {}{about}", scene_path.display())));
             }
-            Err(e) => return Err(anyhow::Error::from(e).context(format!("running {} (outputs in {} are valid up to the last row; resume from the last checkpoint)", scene_path.display(), out.display()))),
         }
     };
     println!(
@@ -360,6 +459,23 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             no_plots: false,
             size: "1000x760".into(),
         })?;
+    }
+    if !summary.energy_conserved {
+        let why = summary
+            .error
+            .as_deref()
+            .unwrap_or("the energy ledger failed");
+        if !a.accept_untrusted {
+            return Err(Untrusted(format!(
+                "untrusted run (summary.json status {}): {why} (exit {EXIT_UNTRUSTED}; --accept-untrusted exits 0)",
+                summary.status
+            ))
+            .into());
+        }
+        eprintln!(
+            "warning: untrusted run (summary.json status {}), exit 0 by --accept-untrusted: {why}",
+            summary.status
+        );
     }
     Ok(())
 }
@@ -709,8 +825,11 @@ fn generate_cmd(
     Ok(())
 }
 
+/// Parses the command line, checks the environment's thread count, and
+/// runs the command.
 fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    check_thread_env()?;
     match cli.command {
         Command::Run(a) => run_cmd(a)?,
         Command::Render(a) => render_cmd(a)?,
@@ -757,9 +876,21 @@ fn import_cmd(deck: PathBuf, out: PathBuf, force: bool) -> anyhow::Result<()> {
     }
 }
 
+/// The exit status of a command's error: [`EXIT_UNTRUSTED`],
+/// [`EXIT_UNSTABLE`], else [`EXIT_ERROR`].
+fn exit_code(e: &anyhow::Error) -> i32 {
+    if e.downcast_ref::<Untrusted>().is_some() {
+        EXIT_UNTRUSTED
+    } else if let Some(perinet::Error::Unstable { .. }) = e.downcast_ref::<perinet::Error>() {
+        EXIT_UNSTABLE
+    } else {
+        EXIT_ERROR
+    }
+}
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("error: {e:#}");
-        std::process::exit(2);
+        std::process::exit(exit_code(&e));
     }
 }
