@@ -716,9 +716,9 @@ impl Steps<'_> {
     /// every `run.dump_every` steps); returns the error that makes the run
     /// unstable: the step's own, a row with a value that is not finite
     /// (not written, naming the column), or energies that show a blow-up
-    /// ([`crate::sim::Energies::blow_up`]: checked at every step that
-    /// computes them, after its outputs are written, so that the row shows
-    /// it), unless [`RunOptions::accept_untrusted`].
+    /// ([`crate::sim::Energies::blow_up`], checked at every step that
+    /// computes them; the step's outputs are not written), unless
+    /// [`RunOptions::accept_untrusted`].
     fn advance(&mut self, sim: &mut Simulation, outs: &mut Outputs) -> Result<Option<Error>> {
         let every = self.scene.run.energy_every;
         let dump_every = self.scene.run.dump_every;
@@ -738,16 +738,8 @@ impl Steps<'_> {
                 e.step
             ))));
         }
-        if is_row {
-            outs.energy_row(&e)?;
-        }
-        if is_frame {
-            write_frame(sim, outs, &self.opts.out)?;
-        } else if is_dump {
-            append_dump(sim, outs, &sim.model().damage())?;
-        }
         if let Some(why) = e.blow_up(outs.max_kinetic) {
-            let err = sim.unstable(why);
+            let err = sim.unstable(format!("{why} (the step's outputs are not written)"));
             if !self.opts.accept_untrusted {
                 return Ok(Some(err));
             }
@@ -757,6 +749,14 @@ impl Steps<'_> {
                 }
                 self.blow_up = Some(err.to_string());
             }
+        }
+        if is_row {
+            outs.energy_row(&e)?;
+        }
+        if is_frame {
+            write_frame(sim, outs, &self.opts.out)?;
+        } else if is_dump {
+            append_dump(sim, outs, &sim.model().damage())?;
         }
         Ok(None)
     }

@@ -176,7 +176,7 @@ impl Energies {
             .max(self.strain);
         if self.residual.abs() > BLOW_UP_RESIDUAL * scale {
             return Some(format!(
-                "the energy ledger residual {:.3e} aJ is {:.3e} times the largest energy in play, {:.3e} aJ (kinetic energy so far, strain, pair terms, external and initial energy; the bound is {BLOW_UP_RESIDUAL} times)",
+                "the energy ledger residual {:.3e} aJ is {:.3e} times the largest energy in play, {:.3e} aJ (kinetic energy so far, strain, pair terms, external and initial energy; the bound is {BLOW_UP_RESIDUAL:e} times)",
                 self.residual,
                 self.residual.abs() / scale,
                 scale
@@ -190,22 +190,27 @@ impl Energies {
 /// above this many times the largest energy in play stops the run as
 /// unstable ([`Energies::blow_up`]). A run the ledger trusts keeps
 /// |residual| within [`crate::run::LEDGER_WARN`] (1 %) of its largest
-/// kinetic energy; this bound is 1000 times that. Measured with the
-/// probe of issue 26: its 6³ block at 3 and 4.2 × the stable step
-/// (forced) reaches 41 and 48 in the first rows (every bond but a few
-/// broken, the kinetic energy 10⁹ times the initial one), its fiber scene
-/// at 0.1 and 1 ns 1.3e6 and 1.3e10; the shipped scenes (400 steps, a row
-/// every 10), the tests' scenes and the block at 0.9–2 × the stable step
-/// stay below 0.2.
-pub const BLOW_UP_RESIDUAL: f64 = 10.0;
+/// kinetic energy, 10⁶ times below this bound. Measured (residual over
+/// the energy in play, the largest of a run's rows): the shipped scenes
+/// (400 steps, a row every 10) at most 0.011; the 6³ block of issue 26's
+/// probe 0.02 at its own step and 0.19 at 2 × its stable step (forced);
+/// the probe's fiber scene at 0.1 and 1 ns (40 and 400 × its stable step)
+/// 1.3e6 and 1.3e10, caught. The crossing fibers of
+/// tests/energy_ledger.rs, forced to 2–10 × their stable step so that
+/// only the ledger fails them, reach 5.5–2.4e3 and run to their end.
+pub const BLOW_UP_RESIDUAL: f64 = 1e4;
 
 /// The ledger's blow-up bound on the kinetic energy: a row whose kinetic
 /// energy is above this many times [`Energies::energy_budget`] (the most
-/// a run whose ledger holds can have, ratio ≤ 1) stops the run as
+/// a run whose ledger holds can have: ratio ≤ 1) stops the run as
 /// unstable: kinetic energy grown by orders of magnitude with no external
-/// work or potential energy to account for it. The probe's block at 4.2 ×
-/// the stable step reaches 1e9; the shipped scenes stay below 1.
-pub const BLOW_UP_KINETIC: f64 = 1e3;
+/// work or potential energy to account for it. Measured: the shipped
+/// scenes and the probe's block at 0.9–2 × its stable step at most 1; the
+/// probe's block at 3 and 4.2 × its stable step (forced: every bond but a
+/// few broken in the first 10 steps) 6.6e8 and 1.1e9, caught at its
+/// first row; the crossing fibers of tests/energy_ledger.rs at 2–10 ×
+/// their stable step 190–3.2e3, run to their end (their ledger fails).
+pub const BLOW_UP_KINETIC: f64 = 1e4;
 
 /// A running simulation.
 pub struct Simulation {
@@ -1155,6 +1160,53 @@ mod tests {
             damaged_nodes: 0,
             reactions: vec![Vec3::zeros()],
         }
+    }
+
+    /// The ledger's blow-up detector: a row whose ledger holds passes; one
+    /// with kinetic energy from nowhere (above 1e4 × the budget) or a
+    /// residual above 1e4 × the energy in play is caught, and just below
+    /// either bound is not; a row of zeros passes.
+    #[test]
+    fn blow_up_follows_its_two_bounds() {
+        let e = row();
+        // H(0) = 3.5 (the row's H, residual 0) plus the contact's 0.5.
+        assert_eq!(e.energy_budget(), 4.0);
+        assert_eq!(e.blow_up(1.0), None);
+        // Kinetic energy 1e4 from nowhere: H(0) stays 3.5, the residual
+        // is the gain.
+        let gained = |k: f64| {
+            let mut e = row();
+            e.kinetic = k;
+            e.total = k + 2.5;
+            e.residual = k - 1.0;
+            e
+        };
+        assert_eq!(gained(3000.0).energy_budget(), 4.0);
+        let why = gained(4.1e4).blow_up(4.1e4).expect("caught");
+        assert!(why.contains("times the 4.000e0 aJ"), "{why}");
+        // 39999 aJ is below 1e4 × 4 aJ; its residual, 39998 aJ, is below
+        // 1e4 × the 39999 aJ in play.
+        assert_eq!(gained(39999.0).blow_up(39999.0), None);
+        // A residual from energy carried off by broken bonds that no
+        // term held: 1e4 × the largest energy in play (4 aJ) is the bound.
+        let broken = |b: f64| {
+            let mut e = row();
+            e.broken_energy = b;
+            e.residual = b;
+            e
+        };
+        assert_eq!(broken(39999.0).blow_up(1.0), None);
+        let why = broken(40001.0).blow_up(1.0).expect("caught");
+        assert!(why.contains("residual 4.000e4 aJ"), "{why}");
+        // The largest kinetic energy so far is energy in play.
+        assert_eq!(broken(40001.0).blow_up(5.0), None);
+        let mut zero = row();
+        zero.kinetic = 0.0;
+        zero.strain = 0.0;
+        zero.terms[0].1 = 0.0;
+        zero.total = 0.0;
+        assert_eq!(zero.energy_budget(), 0.0);
+        assert_eq!(zero.blow_up(0.0), None);
     }
 
     /// The guard that keeps non-finite values out of energy.csv names the
