@@ -170,10 +170,7 @@ impl Energies {
                 self.residual
             ));
         }
-        let scale = budget
-            .max(max_kinetic)
-            .max(self.kinetic)
-            .max(self.strain);
+        let scale = budget.max(max_kinetic).max(self.kinetic).max(self.strain);
         if self.residual.abs() > BLOW_UP_RESIDUAL * scale {
             return Some(format!(
                 "the energy ledger residual {:.3e} aJ is {:.3e} times the largest energy in play, {:.3e} aJ (kinetic energy so far, strain, pair terms, external and initial energy; the bound is {BLOW_UP_RESIDUAL:e} times)",

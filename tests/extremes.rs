@@ -607,7 +607,11 @@ fn coincident_nodes_separate_under_contact_without_nan() {
         let (res, rows, header, _) = run_checked(&sc, &format!("coincident_{crossover}"));
         let s = res.unwrap();
         // It runs to its end; its ledger may fail (a status of its own).
-        assert!(matches!(s.status.as_str(), "completed" | "energy_not_conserved"), "{}", s.status);
+        assert!(
+            matches!(s.status.as_str(), "completed" | "energy_not_conserved"),
+            "{}",
+            s.status
+        );
         let col = header.iter().position(|h| h == "total").unwrap();
         let (e0, e1) = (rows[0][col], rows.last().unwrap()[col]);
         let emax = rows.iter().map(|r| r[col]).fold(f64::MIN, f64::max);
@@ -723,7 +727,10 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
     let (res, rows, header, _) = run_checked(&sc, "fast_grip");
     // It runs to its end; its ledger may fail (a status of its own).
     let status = res.unwrap().status;
-    assert!(matches!(status.as_str(), "completed" | "energy_not_conserved"), "{status}");
+    assert!(
+        matches!(status.as_str(), "completed" | "energy_not_conserved"),
+        "{status}"
+    );
     let col = header.iter().position(|h| h == "broken_bonds").unwrap();
     assert_eq!(rows.last().unwrap()[col], crossing as f64);
 }

@@ -128,14 +128,23 @@ fn a_blown_up_block_stops_as_unstable_and_exits_3_under_quiet() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: ") && err.contains("unstable at step 10"), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("unstable at step 10"),
+        "{err}"
+    );
     assert!(err.contains("times the"), "names the rule: {err}");
-    assert!(!err.contains("resume"), "resuming repeats the blow-up: {err}");
+    assert!(
+        !err.contains("resume"),
+        "resuming repeats the blow-up: {err}"
+    );
     let s = summary(&d.join("us"));
     assert_eq!(s["status"], "unstable", "{s}");
     assert_eq!(s["energy_conserved"], false, "{s}");
     assert_eq!(s["steps"], 10, "stopped early: {s}");
-    assert!(s["error"].as_str().unwrap().contains("unstable at step 10"), "{s}");
+    assert!(
+        s["error"].as_str().unwrap().contains("unstable at step 10"),
+        "{s}"
+    );
     // The rows before the blow-up are written (the header and step 0),
     // not the row that shows it.
     let csv = std::fs::read_to_string(d.join("us/energy.csv")).unwrap();
@@ -253,11 +262,17 @@ fn a_failed_ledger_exits_1_with_its_reason_under_quiet() {
     assert_eq!(s["energy_conserved"], false, "{s}");
     assert_eq!(s["steps"], 300, "ran to its end: {s}");
     let why = s["error"].as_str().expect("a reason");
-    assert!(err.contains(why), "stderr says what summary.json says: {err} / {why}");
+    assert!(
+        err.contains(why),
+        "stderr says what summary.json says: {err} / {why}"
+    );
     let o = run("g", &["--accept-untrusted"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert!(err.starts_with("warning: untrusted run") && err.contains(why), "{err}");
+    assert!(
+        err.starts_with("warning: untrusted run") && err.contains(why),
+        "{err}"
+    );
     // The outputs do not depend on the flag.
     for f in ["energy.csv", "dump.lammpstrj", "summary.json"] {
         let a = std::fs::read(d.join("f").join(f)).unwrap();
@@ -303,7 +318,15 @@ fn an_unstable_run_of_one_row_is_not_energy_conserving() {
         let o = perinet(
             &d,
             &[
-                "run", "tiny.toml", "--out", &out, "--quiet", "--set", set[0], "--set", set[1],
+                "run",
+                "tiny.toml",
+                "--out",
+                &out,
+                "--quiet",
+                "--set",
+                set[0],
+                "--set",
+                set[1],
             ],
         );
         let err = stderr(&o);
@@ -325,11 +348,20 @@ fn zero_steps_write_the_end_frame() {
     let d = scenes("zero_steps");
     for scene in ["tiny.toml", "blk.toml"] {
         let out = format!("z_{scene}");
-        let o = perinet(&d, &["run", scene, "--out", &out, "--steps", "0", "--quiet"]);
+        let o = perinet(
+            &d,
+            &["run", scene, "--out", &out, "--steps", "0", "--quiet"],
+        );
         assert_eq!(o.status.code(), Some(0), "{scene}: {}", stderr(&o));
         let dir = d.join(&out);
-        assert!(dir.join("frame_0000.vtk").is_file(), "{scene}: no end frame");
-        assert!(!dir.join("frame_0001.vtk").exists(), "{scene}: one frame only");
+        assert!(
+            dir.join("frame_0000.vtk").is_file(),
+            "{scene}: no end frame"
+        );
+        assert!(
+            !dir.join("frame_0001.vtk").exists(),
+            "{scene}: one frame only"
+        );
         let dump = std::fs::read_to_string(dir.join("dump.lammpstrj")).unwrap();
         assert_eq!(dump.matches("ITEM: TIMESTEP\n0\n").count(), 1, "{scene}");
         let s = summary(&dir);
@@ -425,7 +457,18 @@ fn rayon_num_threads_obeys_the_bound_of_threads() {
         }
     }
     let at = most.to_string();
-    let o = with(&at, &["run", "tiny.toml", "--out", "r", "--quiet", "--steps", "400"]);
+    let o = with(
+        &at,
+        &[
+            "run",
+            "tiny.toml",
+            "--out",
+            "r",
+            "--quiet",
+            "--steps",
+            "400",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(summary(&d.join("r"))["threads"], most);
     let _ = std::fs::remove_dir_all(&d);

@@ -319,7 +319,9 @@ fn file_id(path: &std::path::Path) -> Option<(std::time::SystemTime, u64)> {
 }
 
 #[derive(clap::Args)]
-#[command(after_help = "Exit status: 0 the run completed and its energy ledger holds (or --steps 0); 1 it ran to its end and the energy ledger failed (summary.json status energy_not_conserved; 0 with --accept-untrusted); 2 an error on input or output (nothing run, or the outputs up to the last row are valid); 3 the run went unstable (a non-finite value, a runaway node, or the ledger's blow-up detector; status unstable). The reason is printed on stderr, also with --quiet.")]
+#[command(
+    after_help = "Exit status: 0 the run completed and its energy ledger holds (or --steps 0); 1 it ran to its end and the energy ledger failed (summary.json status energy_not_conserved; 0 with --accept-untrusted); 2 an error on input or output (nothing run, or the outputs up to the last row are valid); 3 the run went unstable (a non-finite value, a runaway node, or the ledger's blow-up detector; status unstable). The reason is printed on stderr, also with --quiet."
+)]
 struct RunArgs {
     /// Scene file (TOML); omit with --resume.
     scene: Option<PathBuf>,
