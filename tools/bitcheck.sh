@@ -37,7 +37,9 @@ scenes=(
   "test3_pullout 900 0.02"
   "test3_pullout_vdw 450 0.008"
 )
-common=(--quiet --set run.energy_every=10 --set run.dump_every=50)
+# --accept-untrusted: the bits are compared, not the ledger's verdict
+# (block41's 300 steps with a row every 10 reach a residual of 1.08 %).
+common=(--quiet --accept-untrusted --set run.energy_every=10 --set run.dump_every=50)
 for line in "${scenes[@]}"; do
   read -r s n f <<<"$line"
   "$bin" run "scenes/$s.toml" --out "$out/$s" --steps "$n" "${common[@]}" \
@@ -49,7 +51,7 @@ for s in test1_stretch_vdw test2_shear_vdw; do
     --set "run.frames_ns=[0.06]" --threads 1
   "$bin" run "scenes/$s.toml" --out "$out/${s}_resumed" --steps 150 "${common[@]}" \
     --set "run.frames_ns=[0.06]" --set run.checkpoint_every=100 --threads 2
-  "$bin" run --resume "$out/${s}_resumed" --steps 300 --quiet --threads 2
+  "$bin" run --resume "$out/${s}_resumed" --steps 300 --quiet --accept-untrusted --threads 2
 done
 
 # Neighbor builds of each run (summary.json's other fields hold wall times).
