@@ -297,18 +297,39 @@ fn check_thread_env() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A run that ran and is not to be trusted (its ledger failed): exits
-/// with [`EXIT_UNTRUSTED`].
+/// A `perinet run` that ran and is not to be trusted: its exit status
+/// ([`EXIT_UNTRUSTED`]: its ledger failed; [`EXIT_UNSTABLE`]) and its
+/// one-line reason.
 #[derive(Debug)]
-struct Untrusted(String);
+struct Verdict {
+    /// The exit status.
+    code: i32,
+    /// Why, one line.
+    reason: String,
+}
 
-impl std::fmt::Display for Untrusted {
+impl std::fmt::Display for Verdict {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.reason)
     }
 }
 
-impl std::error::Error for Untrusted {}
+impl std::error::Error for Verdict {}
+
+/// `perinet run`'s error `e` as a [`Verdict`] of [`EXIT_UNSTABLE`] when
+/// the run went unstable ([`perinet::Error::Unstable`]); any other error
+/// as it is. Only `run` exits 3: an unstable run inside `validate` is
+/// one of its errors (exit 2).
+fn unstable_verdict(e: anyhow::Error) -> anyhow::Error {
+    match e.downcast_ref::<perinet::Error>() {
+        Some(perinet::Error::Unstable { .. }) => Verdict {
+            code: EXIT_UNSTABLE,
+            reason: format!("{e:#}"),
+        }
+        .into(),
+        _ => e,
+    }
+}
 
 /// The identity of a file (its modification time and length), `None`
 /// when it does not exist: tells a checkpoint a run wrote from one that
@@ -365,9 +386,10 @@ struct RunArgs {
 }
 
 /// `perinet run`: a run or a resume, its summary line, the render, and the
-/// verdict: an [`Untrusted`] error for a run whose ledger failed (unless
-/// `--accept-untrusted`), the library's [`perinet::Error::Unstable`] for an
-/// unstable one (see [`exit_code`]).
+/// verdict: a [`Verdict`] of [`EXIT_UNTRUSTED`] for a run whose ledger
+/// failed (unless `--accept-untrusted`), the library's
+/// [`perinet::Error::Unstable`] for an unstable one (made a [`Verdict`] by
+/// [`unstable_verdict`]).
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     if let Some(t) = a.threads {
         if t == 0 {
@@ -468,10 +490,13 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             .as_deref()
             .unwrap_or("the energy ledger failed");
         if !a.accept_untrusted {
-            return Err(Untrusted(format!(
-                "untrusted run (summary.json status {}): {why} (exit {EXIT_UNTRUSTED}; --accept-untrusted exits 0)",
-                summary.status
-            ))
+            return Err(Verdict {
+                code: EXIT_UNTRUSTED,
+                reason: format!(
+                    "untrusted run (summary.json status {}): {why} (exit {EXIT_UNTRUSTED}; --accept-untrusted exits 0)",
+                    summary.status
+                ),
+            }
             .into());
         }
         eprintln!(
@@ -833,7 +858,7 @@ fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     check_thread_env()?;
     match cli.command {
-        Command::Run(a) => run_cmd(a)?,
+        Command::Run(a) => run_cmd(a).map_err(unstable_verdict)?,
         Command::Render(a) => render_cmd(a)?,
         Command::Validate {
             out,
@@ -878,16 +903,10 @@ fn import_cmd(deck: PathBuf, out: PathBuf, force: bool) -> anyhow::Result<()> {
     }
 }
 
-/// The exit status of a command's error: [`EXIT_UNTRUSTED`],
-/// [`EXIT_UNSTABLE`], else [`EXIT_ERROR`].
+/// The exit status of a command's error: a [`Verdict`]'s code, else
+/// [`EXIT_ERROR`].
 fn exit_code(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<Untrusted>().is_some() {
-        EXIT_UNTRUSTED
-    } else if let Some(perinet::Error::Unstable { .. }) = e.downcast_ref::<perinet::Error>() {
-        EXIT_UNSTABLE
-    } else {
-        EXIT_ERROR
-    }
+    e.downcast_ref::<Verdict>().map_or(EXIT_ERROR, |v| v.code)
 }
 
 fn main() {
