@@ -491,3 +491,42 @@ fn run_help_documents_the_exit_statuses() {
         assert!(out.contains(s), "{s:?} missing: {out}");
     }
 }
+
+/// An unstable run that wrote a checkpoint before it blew up: `--resume`
+/// goes unstable again at the same step (exit 3 too), and neither
+/// invocation leaves a checkpoint past the blow-up.
+#[test]
+fn a_resumed_unstable_run_exits_3_again() {
+    let d = scenes("resume_unstable");
+    let o = perinet(
+        &d,
+        &[
+            "run",
+            "tiny.toml",
+            "--out",
+            "t",
+            "--quiet",
+            "--set",
+            "run.dt_ns=1.0",
+            "--set",
+            "run.force_dt=true",
+            "--set",
+            "run.checkpoint_every=10",
+        ],
+    );
+    let first = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{first}");
+    let step = summary(&d.join("t"))["steps"].as_u64().unwrap();
+    assert!(step > 10, "a checkpoint before the blow-up: {first}");
+    let o = perinet(&d, &["run", "--resume", "t", "--quiet"]);
+    let again = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{again}");
+    assert!(
+        again.contains(&format!("unstable at step {step}")),
+        "{again}"
+    );
+    let s = summary(&d.join("t"));
+    assert_eq!(s["status"], "unstable", "{s}");
+    assert_eq!(s["steps"], step, "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
