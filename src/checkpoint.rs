@@ -14,6 +14,16 @@
 //! checksum before it reads anything else, and every length against the
 //! bytes left before it uses it, so that a damaged file is refused with a
 //! message, never read half or in a panic.
+//!
+//! The checksum catches damage, not forgery. What `--resume` trusts is
+//! checked against the files themselves: the header records the FNV-1a 64
+//! of every byte of `energy.csv` and `dump.lammpstrj` up to its recorded
+//! length and of every input file the run read ([`InputDigest`], the
+//! `[[lammps_data]]` files; the stored `scene.toml` is self-contained,
+//! its `extends` bases flattened into it), and each is re-hashed before a
+//! resume. A checkpoint written by another perinet version
+//! (`perinet_version`) is refused, naming both versions: the state and
+//! the outputs it continues may differ between versions.
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -23,8 +33,9 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
-/// Format version (3: the trailing checksum).
-pub const VERSION: u32 = 3;
+/// Format version (3: the trailing checksum; 4: the hashes of the
+/// appended outputs and of the input files in the header).
+pub const VERSION: u32 = 4;
 
 /// FNV-1a 64 of `data`: the checksum closing a checkpoint.
 pub fn fnv1a64(data: &[u8]) -> u64 {
@@ -32,10 +43,11 @@ pub fn fnv1a64(data: &[u8]) -> u64 {
 }
 
 /// FNV-1a 64's offset basis (the hash of no bytes).
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
-/// FNV-1a 64 of the bytes hashed to `h` followed by `data`.
-fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
+/// FNV-1a 64 of the bytes hashed to `h` followed by `data` (a running
+/// hash: hashing `a` then `b` gives the hash of `a` and `b` together).
+pub fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
     for &b in data {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
@@ -109,6 +121,14 @@ pub struct CheckpointMeta {
     pub energy_csv_len: u64,
     /// Bytes of `dump.lammpstrj` at this step.
     pub dump_len: u64,
+    /// FNV-1a 64 of the first `energy_csv_len` bytes of `energy.csv`.
+    pub energy_csv_fnv: u64,
+    /// FNV-1a 64 of the first `dump_len` bytes of `dump.lammpstrj`
+    /// ([`FNV_OFFSET`] without a dump).
+    pub dump_fnv: u64,
+    /// The input files the run read besides its `scene.toml`, in the
+    /// scene's order: its `[[lammps_data]]` files.
+    pub inputs: Vec<InputDigest>,
     /// Frames written so far.
     pub frames_written: usize,
     /// FNV-1a 64 ([`fnv1a64`]) of the run's `scene.toml` text (the scene as
@@ -148,10 +168,106 @@ impl CheckpointMeta {
             constraints: sim.bcs.constraints.len(),
             energy_csv_len: 0,
             dump_len: 0,
+            energy_csv_fnv: FNV_OFFSET,
+            dump_fnv: FNV_OFFSET,
+            inputs: Vec::new(),
             frames_written: 0,
             scene_fingerprint: 0,
             perinet_version: env!("CARGO_PKG_VERSION").into(),
         }
+    }
+}
+
+impl CheckpointMeta {
+    /// Checks the header's counts against each other (the checksum does
+    /// not catch a forged header): the step within the run's
+    /// `total_steps`, at most one frame per step up to it. The files'
+    /// checks follow on resume ([`crate::run::resume`]).
+    pub fn check_bounds(&self, path: &Path) -> Result<()> {
+        let bad = |m: String| Error::Checkpoint {
+            path: path.into(),
+            message: format!("{m}: the header is not one a run writes; refusing to resume"),
+        };
+        if self.step > self.total_steps {
+            return Err(bad(format!(
+                "step {} is past the run's total_steps {}",
+                self.step, self.total_steps
+            )));
+        }
+        if self.frames_written as u64 > self.step.saturating_add(1) {
+            return Err(bad(format!(
+                "frames_written {} is more than one frame per step up to step {}",
+                self.frames_written, self.step
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The content of an input file a run read, as its checkpoint records it:
+/// `--resume` refuses a file whose bytes changed since.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
+pub struct InputDigest {
+    /// The file, as the stored `scene.toml` names it (absolute).
+    pub path: String,
+    /// Its length, bytes.
+    pub bytes: u64,
+    /// FNV-1a 64 of its bytes.
+    pub fnv: u64,
+}
+
+impl InputDigest {
+    /// The digest of the file `path` (named `name` in the record), read
+    /// in blocks.
+    pub fn of(path: &Path, name: &str) -> Result<InputDigest> {
+        let (bytes, fnv) = hash_file(path)?;
+        Ok(InputDigest {
+            path: name.to_string(),
+            bytes,
+            fnv,
+        })
+    }
+
+    /// Checks that `path` (the file this digest names, as the scene
+    /// resolves it; `what` is its field) still holds the bytes the run read;
+    /// refuses, naming the file, the field and both lengths, if not.
+    pub fn verify(&self, path: &Path, what: &str) -> Result<()> {
+        let (bytes, fnv) = hash_file(path)?;
+        if (bytes, fnv) != (self.bytes, self.fnv) {
+            return Err(Error::Checkpoint {
+                path: path.into(),
+                message: format!(
+                    "the input file of `{what}` changed since the run read it ({bytes} bytes, FNV-1a 64 {fnv:016x}; the checkpoint recorded {} bytes, {:016x}): resuming would continue a run of another model; restore the file, or start the run again with --force",
+                    self.bytes, self.fnv
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// `s` cut to 80 characters (a forged header's version string is echoed
+/// no longer).
+fn clip(s: &str) -> String {
+    match s.char_indices().nth(80) {
+        Some((at, _)) => format!("{}…", &s[..at]),
+        None => s.to_string(),
+    }
+}
+
+/// Length (bytes) and FNV-1a 64 of a file's content, read in blocks.
+fn hash_file(path: &Path) -> Result<(u64, u64)> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut buf = vec![0u8; 1 << 16];
+    let (mut len, mut h) = (0u64, FNV_OFFSET);
+    loop {
+        let n = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            return Ok((len, h));
+        }
+        len += n as u64;
+        h = fnv1a64_more(h, &buf[..n]);
     }
 }
 
@@ -299,8 +415,23 @@ fn open<'a>(data: &'a [u8], path: &'a Path) -> Result<(CheckpointMeta, Reader<'a
     // The checksum is not part of the fields.
     r.data = body;
     let hl = r.len("header")?;
+    let header = r.take(hl)?;
+    // The version first: another version's header may not parse as this
+    // one's.
+    let value: serde_json::Value =
+        serde_json::from_slice(header).map_err(|e| bad(format!("header: {e}")))?;
+    let ours = env!("CARGO_PKG_VERSION");
+    let theirs = value.get("perinet_version").and_then(|v| v.as_str());
+    if theirs != Some(ours) {
+        let theirs = theirs.map_or("a perinet that records no version".to_string(), |v| {
+            format!("perinet {}", clip(v))
+        });
+        return Err(bad(format!(
+            "written by {theirs}, this is perinet {ours}: a run resumes only under the version that wrote its checkpoint (the state and the outputs it continues may differ between versions); resume it with that version, or start the run again with --force"
+        )));
+    }
     let meta: CheckpointMeta =
-        serde_json::from_slice(r.take(hl)?).map_err(|e| bad(format!("header: {e}")))?;
+        serde_json::from_value(value).map_err(|e| bad(format!("header: {e}")))?;
     Ok((meta, r))
 }
 

@@ -8,7 +8,7 @@
 use crate::checkpoint::{self, CheckpointMeta};
 use crate::error::{Error, Result};
 use crate::output::run_files::{
-    dump_frame, energy_header, energy_row, write_frame_vtk, AppendFile,
+    dump_frame, energy_header, energy_row, write_frame_vtk, AppendFile, Prefix, RecordLayout,
 };
 
 use crate::output::lock::DirLock;
@@ -249,6 +249,8 @@ struct Outputs {
     violation_step: Option<u64>,
     /// FNV-1a 64 of the run's `scene.toml` text.
     fingerprint: u64,
+    /// The input files the run read (its `[[lammps_data]]`), by content.
+    inputs: Vec<checkpoint::InputDigest>,
 }
 
 impl Outputs {
@@ -319,16 +321,14 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     if let Some((col, v)) = e0.non_finite() {
         return Err(initial_state_error(scene, &col, v));
     }
+    let (data, inputs) = input_files(scene)?;
     // Everything that can fail on input has been checked: take the
     // directory (one process owns it), then look at and create the files.
     create_out_dir(&opts.out)?;
     let _lock = DirLock::acquire(&opts.out, "perinet run")?;
     prepare_out_dir(opts)?;
     let mut stored = scene.clone();
-    for d in &mut stored.lammps_data {
-        let p = scene.base_dir.join(&d.path);
-        d.path = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
-    }
+    stored.lammps_data = data;
     if stop.duration_ns.is_none() {
         // The steps replace the duration (a scene may not give both).
         stored.run.steps = Some(stop.steps);
@@ -352,10 +352,40 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
         max_kinetic: 0.0,
         violation_step: None,
         fingerprint,
+        inputs,
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
     outs.energy_row(&e0)?;
     drive(scene, &mut sim, &mut outs, stop, opts)
+}
+
+/// The `[[lammps_data]]` of the scene as its stored `scene.toml` names
+/// them (each path absolute, canonical), and the digests of their
+/// content, which the checkpoints record. A path that is not valid UTF-8
+/// is refused: TOML text cannot hold it, and the run could not be resumed.
+fn input_files(
+    scene: &Scene,
+) -> Result<(
+    Vec<crate::scene::LammpsDataSpec>,
+    Vec<checkpoint::InputDigest>,
+)> {
+    let mut data = scene.lammps_data.clone();
+    let mut inputs = Vec::new();
+    for (k, d) in data.iter_mut().enumerate() {
+        let field = format!("lammps_data[{k}].path");
+        let p = scene.base_dir.join(&d.path);
+        let canon = std::fs::canonicalize(&p).map_err(|e| Error::io(&p, e))?;
+        let Some(name) = canon.to_str() else {
+            return Err(Error::invalid(
+                field,
+                canon.display(),
+                "is not valid UTF-8 (shown here with U+FFFD for its bytes): a run's scene.toml, TOML text, cannot record it, so the run could not be resumed; move the data file to a path of UTF-8 names",
+            ));
+        };
+        d.path = name.to_string();
+        inputs.push(checkpoint::InputDigest::of(&canon, name)?);
+    }
+    Ok((data, inputs))
 }
 
 /// The refusal of an initial state whose energy (column `col` of
@@ -392,16 +422,56 @@ fn initial_state_error(scene: &Scene, col: &str, v: f64) -> Error {
 }
 
 /// Resumes the run in `dir` from its last checkpoint; the result is bit
-/// for bit the one an uninterrupted run gives. Refuses a `dir/scene.toml`
-/// edited since the run wrote it, and a checkpoint of another run (their
-/// scene fingerprints differ).
+/// for bit the one an uninterrupted run gives. Trusts only what it can
+/// verify, and modifies nothing before every check has passed: it refuses
+/// a `dir/scene.toml` edited since the run wrote it or a checkpoint of
+/// another run (their scene fingerprints differ), an input file
+/// (`[[lammps_data]]`) whose content changed, an `energy.csv` or dump
+/// whose bytes up to the checkpoint's length are not the ones the run
+/// wrote (or that is a symlink, not a regular file, or a hard link), a
+/// checkpoint header that does not fit the files and the scene (a row,
+/// frame or step count off), and a checkpoint of another perinet version.
+/// A directory without a checkpoint is told so.
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
-    let _lock = DirLock::acquire(dir, "perinet run --resume")?;
     let scene_path = dir.join("scene.toml");
     let ck_path = dir.join("checkpoint.bin");
+    let present = |p: &Path| std::fs::symlink_metadata(p).is_ok();
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(Error::invalid(
+                "--resume",
+                dir.display(),
+                "is not a directory: give the --out directory of a run",
+            ))
+        }
+        Err(e) => return Err(Error::io(dir, e)),
+    }
+    // Nothing of a run there: refused before a lock file is made in it.
+    if !present(&scene_path) && !present(&ck_path) {
+        return Err(Error::invalid(
+            "--resume",
+            dir.display(),
+            "is not a run directory: it holds no scene.toml and no checkpoint.bin (give the --out directory of a run)",
+        ));
+    }
+    let _lock = DirLock::acquire(dir, "perinet run --resume")?;
+    if !present(&ck_path) {
+        return Err(no_checkpoint(dir, &scene_path));
+    }
+    for p in [&scene_path, &ck_path] {
+        let m = std::fs::symlink_metadata(p).map_err(|e| Error::io(p, e))?;
+        if !m.is_file() {
+            return Err(Error::Checkpoint {
+                path: p.clone(),
+                message: "is a symlink or not a regular file: a resume reads only the regular files its run wrote".into(),
+            });
+        }
+    }
     let text = crate::scene::read_scene_text(&scene_path)?;
     let fingerprint = checkpoint::fnv1a64(text.as_bytes());
-    let recorded = checkpoint::read_meta(&ck_path)?.scene_fingerprint;
+    let meta = checkpoint::read_meta(&ck_path)?;
+    let recorded = meta.scene_fingerprint;
     if recorded != fingerprint {
         return Err(Error::Checkpoint {
             path: ck_path,
@@ -412,9 +482,76 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         });
     }
     let scene = Scene::from_file(&scene_path, &[])?;
+    meta.check_bounds(&ck_path)?;
+    check_inputs(&scene, &meta, &ck_path)?;
     let mut sim = Simulation::from_scene(&scene)?;
-    let meta = checkpoint::read(&ck_path, &mut sim)?;
-    let stop = match opts.steps {
+    let read = checkpoint::read(&ck_path, &mut sim)?;
+    if read != meta {
+        return Err(Error::Checkpoint {
+            path: ck_path,
+            message: "changed while it was read (another writer?): refusing to resume".into(),
+        });
+    }
+    let header = energy_header(&sim);
+    let energy = AppendFile::open_verified(
+        &dir.join("energy.csv"),
+        meta.energy_csv_len,
+        meta.energy_csv_fnv,
+        RecordLayout::EnergyCsv {
+            header: header.trim_end_matches('\n'),
+        },
+    )?;
+    let atoms = sim.model().len() as u64;
+    let dump = scene
+        .run
+        .dump
+        .then(|| {
+            AppendFile::open_verified(
+                &dir.join("dump.lammpstrj"),
+                meta.dump_len,
+                meta.dump_fnv,
+                RecordLayout::Dump { atoms },
+            )
+        })
+        .transpose()?;
+    check_records(
+        dir,
+        &scene,
+        &meta,
+        &energy.prefix,
+        dump.as_ref().map(|d| &d.prefix),
+        &ck_path,
+    )?;
+    // Every check has passed: from here on the directory is changed.
+    let mut outs = Outputs {
+        energy: energy.cut()?,
+        dump: dump.map(|d| d.cut()).transpose()?,
+        frame_format: scene.run.frame_format,
+        frames_written: meta.frames_written,
+        max_abs_residual: meta.max_abs_residual,
+        max_kinetic: meta.max_kinetic,
+        violation_step: violation_in_csv(&dir.join("energy.csv"))?,
+        fingerprint,
+        inputs: meta.inputs.clone(),
+    };
+    clear_after_checkpoint(dir, meta.frames_written)?;
+    let opts = RunOptions {
+        out: dir.to_path_buf(),
+        ..opts.clone()
+    };
+    drive(
+        &scene,
+        &mut sim,
+        &mut outs,
+        stop_of(&meta, opts.steps),
+        &opts,
+    )
+}
+
+/// Where a resumed run stops: `--steps`, else where the checkpoint's run
+/// was to stop.
+fn stop_of(meta: &CheckpointMeta, steps: Option<u64>) -> Stop {
+    match steps {
         Some(s) => Stop {
             steps: s,
             duration_ns: None,
@@ -423,27 +560,119 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
             steps: meta.total_steps,
             duration_ns: meta.duration_ns,
         },
+    }
+}
+
+/// The refusal of `--resume dir` where no checkpoint was written yet,
+/// naming the step of the first one (from `scene`, the run's scene.toml).
+fn no_checkpoint(dir: &Path, scene: &Path) -> Error {
+    let first = match Scene::from_file(scene, &[]).map(|s| s.run.checkpoint_every) {
+        Ok(0) => " (its first checkpoint is at its end: run.checkpoint_every = 0)".to_string(),
+        Ok(n) => format!(" (its first checkpoint is at step {n}, run.checkpoint_every)"),
+        Err(_) => String::new(),
     };
-    let mut outs = Outputs {
-        energy: AppendFile::reopen_at(&dir.join("energy.csv"), meta.energy_csv_len)?,
-        dump: scene
-            .run
-            .dump
-            .then(|| AppendFile::reopen_at(&dir.join("dump.lammpstrj"), meta.dump_len))
-            .transpose()?,
-        frame_format: scene.run.frame_format,
-        frames_written: meta.frames_written,
-        max_abs_residual: meta.max_abs_residual,
-        max_kinetic: meta.max_kinetic,
-        violation_step: violation_in_csv(&dir.join("energy.csv"))?,
-        fingerprint,
+    Error::invalid(
+        "--resume",
+        dir.display(),
+        format!(
+            "has no checkpoint.bin yet: the run was stopped before its first checkpoint{first}, or the directory is not a run directory; there is nothing to resume from: start it again with `perinet run SCENE --out {} --force`",
+            dir.display()
+        ),
+    )
+}
+
+/// Checks that the input files the checkpoint recorded are the ones the
+/// scene reads, with the content the run read; refuses, naming the file
+/// that changed.
+fn check_inputs(scene: &Scene, meta: &CheckpointMeta, ck: &Path) -> Result<()> {
+    let named: Vec<&str> = scene.lammps_data.iter().map(|d| d.path.as_str()).collect();
+    let recorded: Vec<&str> = meta.inputs.iter().map(|d| d.path.as_str()).collect();
+    if named != recorded {
+        return Err(Error::Checkpoint {
+            path: ck.into(),
+            message: format!(
+                "records the input files {recorded:?}, the scene reads {named:?}: it belongs to another run"
+            ),
+        });
+    }
+    for (k, (d, digest)) in scene.lammps_data.iter().zip(&meta.inputs).enumerate() {
+        digest.verify(
+            &scene.base_dir.join(&d.path),
+            &format!("lammps_data[{k}].path"),
+        )?;
+    }
+    Ok(())
+}
+
+/// Checks the checkpoint's header against what `energy.csv` and the dump
+/// hold up to its lengths (`energy` and `dump`, verified) and against the
+/// frame files in `dir`: the last row is the one of the checkpoint's step
+/// (rows come every `run.energy_every` steps), the dump's last frame the
+/// one due at it (every `run.dump_every` steps), and each of the
+/// `frames_written` frames is there.
+fn check_records(
+    dir: &Path,
+    scene: &Scene,
+    meta: &CheckpointMeta,
+    energy: &Prefix,
+    dump: Option<&Prefix>,
+    ck: &Path,
+) -> Result<()> {
+    let bad = |m: String| Error::Checkpoint {
+        path: ck.into(),
+        message: format!("{m}: the header does not fit the run's files; refusing to resume"),
     };
-    clear_after_checkpoint(dir, meta.frames_written)?;
-    let opts = RunOptions {
-        out: dir.to_path_buf(),
-        ..opts.clone()
-    };
-    drive(&scene, &mut sim, &mut outs, stop, &opts)
+    let step = meta.step;
+    let every = scene.run.energy_every;
+    let last = energy.last_step.unwrap_or(0);
+    if last > step || (every > 0 && step - last >= every) {
+        return Err(bad(format!(
+            "energy.csv's first {} bytes (energy_csv_len) end with the row of step {last}, and the checkpoint is of step {step} (rows every {every} steps)",
+            meta.energy_csv_len
+        )));
+    }
+    match dump {
+        Some(d) => {
+            let every = scene.run.dump_every;
+            let late = match d.last_step {
+                Some(l) => l > step || (every > 0 && step - l >= every),
+                None => every > 0 && step >= every,
+            };
+            if late {
+                return Err(bad(format!(
+                    "dump.lammpstrj's first {} bytes (dump_len) end with the frame of step {}, and the checkpoint is of step {step} (dump frames every {every} steps)",
+                    meta.dump_len,
+                    d.last_step.map_or("(none)".into(), |l| l.to_string())
+                )));
+            }
+            if meta.frames_written as u64 > d.records {
+                return Err(bad(format!(
+                    "frames_written is {}, and dump.lammpstrj's first {} bytes hold {} frames (each frame writes one)",
+                    meta.frames_written, meta.dump_len, d.records
+                )));
+            }
+        }
+        None if meta.dump_len != 0 => {
+            return Err(bad(format!(
+                "dump_len is {}, and the scene writes no dump (run.dump = false)",
+                meta.dump_len
+            )))
+        }
+        None => {}
+    }
+    if scene.run.frame_format != crate::scene::FrameFormat::None {
+        for k in 0..meta.frames_written {
+            let name = format!("frame_{k:04}.vtk");
+            let p = dir.join(&name);
+            if !std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+                return Err(bad(format!(
+                    "frames_written is {}, and {name} is missing (or not a regular file)",
+                    meta.frames_written
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Before a resumed run goes on, removes what belongs to a later state than
@@ -508,6 +737,12 @@ fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) ->
         max_kinetic: outs.max_kinetic,
         energy_csv_len: outs.energy.len(),
         dump_len: outs.dump.as_ref().map_or(0, AppendFile::len),
+        energy_csv_fnv: outs.energy.hash(),
+        dump_fnv: outs
+            .dump
+            .as_ref()
+            .map_or(checkpoint::FNV_OFFSET, AppendFile::hash),
+        inputs: outs.inputs.clone(),
         frames_written: outs.frames_written,
         scene_fingerprint: outs.fingerprint,
         ..CheckpointMeta::of(sim)

@@ -20,7 +20,7 @@ pub const LOCK_FILE: &str = ".perinet.lock";
 
 /// `O_NOFOLLOW` (Linux, every architecture perinet builds on): opening a
 /// symlink fails with `ELOOP` instead of following it.
-const O_NOFOLLOW: i32 = 0o400000;
+pub(crate) const O_NOFOLLOW: i32 = 0o400000;
 
 /// An exclusive lock on a directory, held until dropped (or the process
 /// ends).
@@ -54,13 +54,11 @@ impl DirLock {
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = (&file).take(512).read_to_string(&mut holder);
-                let holder = holder.trim();
+                let holder = holder_note(&file);
                 let holder = if holder.is_empty() {
-                    "another process"
+                    "another process (which has not recorded its pid)"
                 } else {
-                    holder
+                    holder.as_str()
                 };
                 return Err(Error::Output(format!(
                     "{} is in use by {holder} (lock {}): two processes writing one directory would mix their files; wait for it to end or give another directory",
@@ -100,6 +98,25 @@ impl DirLock {
             }
         }
         Ok(())
+    }
+}
+
+/// The note of the process holding the lock `file` (`pid N (command)`):
+/// the holder writes it just after taking the lock, so a note still empty
+/// is read again for up to half a second.
+fn holder_note(file: &File) -> String {
+    let start = std::time::Instant::now();
+    loop {
+        let mut note = String::new();
+        let mut f = file;
+        let read = f
+            .seek(SeekFrom::Start(0))
+            .and_then(|_| f.take(512).read_to_string(&mut note));
+        let note = note.trim().to_string();
+        if !note.is_empty() || read.is_err() || start.elapsed().as_millis() >= 500 {
+            return note;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
     }
 }
 

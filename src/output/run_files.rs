@@ -1,7 +1,9 @@
 //! Files of a run: `energy.csv` rows, VTK frames, the LAMMPS-style dump
 //! (LAMMPS `units nano`: its force densities are perinet's times 1000).
 
+use super::lock::O_NOFOLLOW;
 use super::write_atomic;
+use crate::checkpoint::{fnv1a64_more, FNV_OFFSET};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::scene::FrameFormat;
@@ -9,6 +11,7 @@ use crate::sim::{Energies, Simulation};
 use crate::units::{to_nano, Quantity};
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 
 /// Column names of `energy.csv` for a simulation.
@@ -80,46 +83,358 @@ impl RecordSink for File {
 /// `write_all` followed by a flush, and a record that fails part-way (a
 /// full disk: `ENOSPC`) is cut off again before the error is returned, so
 /// the file is complete to its last record at any moment but a kill inside
-/// a write. Resuming truncates it to the length a checkpoint recorded.
+/// a write. It keeps the FNV-1a 64 of every byte written to it from its
+/// start ([`AppendFile::hash`]), which a checkpoint records beside the
+/// length. Resuming checks the file's first bytes against both
+/// ([`AppendFile::open_verified`]) and truncates it to that length. It is
+/// never opened through a symlink, and only as a regular file.
 pub struct AppendFile<W: RecordSink = File> {
     path: PathBuf,
     file: W,
     len: u64,
+    hash: u64,
+}
+
+/// What a run file holds, for the checks of its first bytes on resume.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RecordLayout<'a> {
+    /// `energy.csv`: the header line `header` ([`energy_header`]), then
+    /// one row per line, each starting with its step: row 0 first, steps
+    /// increasing.
+    EnergyCsv {
+        /// The header line the scene's simulation gives, without newline.
+        header: &'a str,
+    },
+    /// `dump.lammpstrj`: whole frames as [`dump_frame`] writes them, of
+    /// `atoms` atoms each, steps increasing.
+    Dump {
+        /// Atoms of every frame (the scene's nodes).
+        atoms: u64,
+    },
+}
+
+/// What the verified first bytes of a run file hold.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Prefix {
+    /// Records: the rows of `energy.csv` (row 0 included), the frames of
+    /// the dump.
+    pub records: u64,
+    /// Step of the last record (`None`: no record).
+    pub last_step: Option<u64>,
+}
+
+/// A run file opened for a resume whose first bytes were checked against
+/// the checkpoint, not yet cut back to them: [`Verified::cut`] does, once
+/// every other check of the resume has passed, so that a refused resume
+/// modifies no file.
+pub struct Verified {
+    file: AppendFile,
+    /// What the checked bytes hold.
+    pub prefix: Prefix,
+}
+
+impl Verified {
+    /// Truncates the file to the checked length (dropping what a killed
+    /// run wrote after its checkpoint); appends go on from there.
+    pub fn cut(mut self) -> Result<AppendFile> {
+        let len = self.file.len;
+        self.file
+            .file
+            .truncate_to(len)
+            .map_err(|e| Error::io(&self.file.path, e))?;
+        Ok(self.file)
+    }
+}
+
+/// A resume's refusal of the run file `path`.
+fn refuse(path: &Path, message: String) -> Error {
+    Error::Checkpoint {
+        path: path.into(),
+        message,
+    }
+}
+
+/// Refuses `path` unless it is a regular file of one link (not a symlink,
+/// a directory, a device or a FIFO, and no other name of the file
+/// elsewhere that writing it would change); returns its metadata.
+fn regular_file(path: &Path) -> Result<std::fs::Metadata> {
+    let m = std::fs::symlink_metadata(path).map_err(|e| Error::io(path, e))?;
+    let what = if m.file_type().is_symlink() {
+        Some("a symlink".to_string())
+    } else if !m.is_file() {
+        Some("not a regular file".to_string())
+    } else if m.nlink() != 1 {
+        Some(format!("a file of {} hard links", m.nlink()))
+    } else {
+        None
+    };
+    match what {
+        Some(what) => Err(refuse(
+            path,
+            format!(
+                "is {what}: a run writes its outputs only as regular files of its own directory, never through another name; refusing to write it (move it away and start the run again with --force)"
+            ),
+        )),
+        None => Ok(m),
+    }
 }
 
 impl AppendFile<File> {
-    /// Creates (truncating) the file.
+    /// Creates the file, which must not exist (a fresh run removed any
+    /// earlier one): never a file or symlink planted there.
     pub fn create(path: &Path) -> Result<AppendFile> {
-        let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        Ok(AppendFile::with_sink(path, file, 0))
-    }
-    /// Opens the file and truncates it to `len` bytes.
-    pub fn reopen_at(path: &Path, len: u64) -> Result<AppendFile> {
-        let mut file = OpenOptions::new()
+        let file = OpenOptions::new()
             .write(true)
+            .create_new(true)
+            .custom_flags(O_NOFOLLOW)
             .open(path)
             .map_err(|e| Error::io(path, e))?;
-        let have = file.metadata().map_err(|e| Error::io(path, e))?.len();
-        if have < len {
-            return Err(Error::Checkpoint {
-                path: path.into(),
-                message: format!(
-                    "is {have} bytes, shorter than the {len} bytes the checkpoint recorded"
-                ),
-            });
+        Ok(AppendFile::with_sink(path, file, 0, FNV_OFFSET))
+    }
+
+    /// Opens the file for a resume and checks its first `len` bytes: a
+    /// regular file ([`regular_file`]) at least `len` bytes long, whose
+    /// first `len` bytes hash to `hash` (FNV-1a 64) and are whole records
+    /// of `layout`. Refuses, naming the file and the length, if not. The
+    /// file is not modified ([`Verified::cut`] truncates it).
+    pub fn open_verified(
+        path: &Path,
+        len: u64,
+        hash: u64,
+        layout: RecordLayout,
+    ) -> Result<Verified> {
+        let before = regular_file(path)?;
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .custom_flags(O_NOFOLLOW)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        let m = file.metadata().map_err(|e| Error::io(path, e))?;
+        if !m.is_file() || (m.dev(), m.ino()) != (before.dev(), before.ino()) || m.nlink() != 1 {
+            return Err(refuse(
+                path,
+                "was replaced while it was opened: refusing to write it".into(),
+            ));
         }
-        file.truncate_to(len).map_err(|e| Error::io(path, e))?;
-        Ok(AppendFile::with_sink(path, file, len))
+        let have = m.len();
+        if have < len {
+            return Err(refuse(
+                path,
+                format!("is {have} bytes, shorter than the {len} bytes the checkpoint recorded"),
+            ));
+        }
+        let (got, prefix) = read_prefix(&file, path, len, layout)?;
+        if got != hash {
+            return Err(refuse(
+                path,
+                format!(
+                    "its first {len} bytes (the length the checkpoint recorded) are not the bytes the run wrote (FNV-1a 64 {got:016x}, the checkpoint recorded {hash:016x}): the file was edited, or replaced by another run's; refusing to resume"
+                ),
+            ));
+        }
+        let prefix = prefix.map_err(|m| {
+            refuse(
+                path,
+                format!("its first {len} bytes (the length the checkpoint recorded) {m}: refusing to resume"),
+            )
+        })?;
+        Ok(Verified {
+            file: AppendFile::with_sink(path, file, len, hash),
+            prefix,
+        })
+    }
+}
+
+/// Reads the first `len` bytes of `file` line by line: their FNV-1a 64,
+/// and what they hold as records of `layout` (or why they are not whole
+/// records of it).
+fn read_prefix(
+    file: &File,
+    path: &Path,
+    len: u64,
+    layout: RecordLayout,
+) -> Result<(u64, std::result::Result<Prefix, String>)> {
+    use std::io::{BufRead, Read};
+    let mut r = std::io::BufReader::with_capacity(1 << 16, file.take(len));
+    let mut h = FNV_OFFSET;
+    let mut line = Vec::new();
+    let mut lines = Records::new(layout);
+    let mut read = 0u64;
+    loop {
+        line.clear();
+        let n = r
+            .read_until(b'\n', &mut line)
+            .map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        read += n as u64;
+        h = fnv1a64_more(h, &line);
+        if lines.error.is_none() {
+            match line.strip_suffix(b"\n") {
+                Some(l) => lines.line(l),
+                None => {
+                    lines.error = Some(format!(
+                        "end inside a line (at byte {}), not after a whole {}",
+                        read - n as u64,
+                        lines.record()
+                    ))
+                }
+            }
+        }
+    }
+    if read != len {
+        return Err(refuse(
+            path,
+            format!("ended after {read} of the {len} bytes the checkpoint recorded"),
+        ));
+    }
+    Ok((h, lines.finish()))
+}
+
+/// The reader of [`read_prefix`]'s lines: a state machine over the
+/// records of a layout.
+struct Records<'a> {
+    layout: RecordLayout<'a>,
+    /// Lines read.
+    lines: u64,
+    /// Line of the current dump frame (0: none begun), and its atoms.
+    in_frame: u64,
+    prefix: Prefix,
+    error: Option<String>,
+}
+
+impl<'a> Records<'a> {
+    fn new(layout: RecordLayout<'a>) -> Records<'a> {
+        Records {
+            layout,
+            lines: 0,
+            in_frame: 0,
+            prefix: Prefix::default(),
+            error: None,
+        }
+    }
+
+    /// What a record is called.
+    fn record(&self) -> &'static str {
+        match self.layout {
+            RecordLayout::EnergyCsv { .. } => "row",
+            RecordLayout::Dump { .. } => "frame",
+        }
+    }
+
+    /// A record of step `text` (its first field): counted, or the error of
+    /// a step that is not a number or not after the last.
+    fn step(&mut self, text: &[u8]) {
+        let step = std::str::from_utf8(text)
+            .ok()
+            .and_then(|t| t.trim().parse::<u64>().ok());
+        let rec = self.record();
+        match (step, self.prefix.last_step) {
+            (None, _) => {
+                self.error = Some(format!(
+                    "hold a {rec} (line {}) whose step is not a number",
+                    self.lines
+                ))
+            }
+            (Some(s), Some(last)) if s <= last => {
+                self.error = Some(format!(
+                    "hold a {rec} of step {s} (line {}) after one of step {last}",
+                    self.lines
+                ))
+            }
+            (Some(s), None) if rec == "row" && s != 0 => {
+                self.error = Some(format!("begin with a row of step {s}, not of step 0"))
+            }
+            (Some(s), _) => {
+                self.prefix.records += 1;
+                self.prefix.last_step = Some(s);
+            }
+        }
+    }
+
+    /// The next line (without its newline).
+    fn line(&mut self, l: &[u8]) {
+        self.lines += 1;
+        let at = self.lines;
+        match self.layout {
+            RecordLayout::EnergyCsv { header } => {
+                if at == 1 {
+                    if l != header.as_bytes() {
+                        self.error = Some(
+                            "do not begin with the header line of this scene's energy.csv".into(),
+                        );
+                    }
+                } else {
+                    let first = l.split(|&b| b == b',').next().unwrap_or_default();
+                    self.step(first);
+                }
+            }
+            RecordLayout::Dump { atoms } => {
+                self.in_frame += 1;
+                let k = self.in_frame;
+                let want: Option<&[u8]> = match k {
+                    1 => Some(b"ITEM: TIMESTEP"),
+                    3 => Some(b"ITEM: NUMBER OF ATOMS"),
+                    5 => Some(b"ITEM: BOX BOUNDS"),
+                    9 => Some(b"ITEM: ATOMS"),
+                    _ => None,
+                };
+                if let Some(w) = want.filter(|w| !l.starts_with(w)) {
+                    self.error = Some(format!(
+                        "hold line {at}, line {k} of a frame, that is not `{}`",
+                        String::from_utf8_lossy(w)
+                    ));
+                } else if k == 2 {
+                    self.step(l);
+                } else if k == 4 && l != atoms.to_string().as_bytes() {
+                    self.error = Some(format!(
+                        "hold a frame of `{}` atoms (line {at}); the scene has {atoms}",
+                        String::from_utf8_lossy(&l[..l.len().min(40)])
+                    ));
+                } else if k == 9 + atoms {
+                    self.in_frame = 0;
+                }
+            }
+        }
+    }
+
+    /// The records read, or why the lines are not whole records.
+    fn finish(mut self) -> std::result::Result<Prefix, String> {
+        if self.error.is_none() {
+            match self.layout {
+                RecordLayout::EnergyCsv { .. } if self.prefix.records == 0 => {
+                    self.error = Some(
+                        "do not hold the header line and the row of step 0 (every run's energy.csv does)"
+                            .into(),
+                    )
+                }
+                RecordLayout::Dump { .. } if self.in_frame != 0 => {
+                    self.error = Some(format!(
+                        "end inside a frame (after its line {}), not after a whole frame",
+                        self.in_frame
+                    ))
+                }
+                _ => {}
+            }
+        }
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(self.prefix),
+        }
     }
 }
 
 impl<W: RecordSink> AppendFile<W> {
-    /// Appends to `sink`, which holds `len` bytes (named `path` in errors).
-    pub fn with_sink(path: &Path, sink: W, len: u64) -> AppendFile<W> {
+    /// Appends to `sink`, which holds `len` bytes hashing to `hash`
+    /// (FNV-1a 64; [`FNV_OFFSET`] for none), named `path` in errors.
+    pub fn with_sink(path: &Path, sink: W, len: u64, hash: u64) -> AppendFile<W> {
         AppendFile {
             path: path.into(),
             file: sink,
             len,
+            hash,
         }
     }
     /// Appends one record whole, or returns the error with the sink cut
@@ -139,11 +454,17 @@ impl<W: RecordSink> AppendFile<W> {
             return Err(Error::io(&self.path, e));
         }
         self.len += record.len() as u64;
+        self.hash = fnv1a64_more(self.hash, record);
         Ok(())
     }
     /// Bytes written.
     pub fn len(&self) -> u64 {
         self.len
+    }
+    /// FNV-1a 64 of the bytes written ([`crate::checkpoint::fnv1a64`] of
+    /// the file's first [`AppendFile::len`] bytes).
+    pub fn hash(&self) -> u64 {
+        self.hash
     }
     /// Whether nothing was written.
     pub fn is_empty(&self) -> bool {
@@ -461,7 +782,7 @@ mod tests {
                 data: Vec::new(),
                 room,
             };
-            let mut f = AppendFile::with_sink(Path::new("out/energy.csv"), disk, 0);
+            let mut f = AppendFile::with_sink(Path::new("out/energy.csv"), disk, 0, FNV_OFFSET);
             let mut written = 0;
             let mut failed = None;
             for r in &rows {
@@ -475,6 +796,11 @@ mod tests {
             }
             let whole: String = rows[..written].concat();
             assert_eq!(f.len(), whole.len() as u64, "room {room}");
+            assert_eq!(
+                f.hash(),
+                crate::checkpoint::fnv1a64(whole.as_bytes()),
+                "room {room}"
+            );
             assert_eq!(f.sink().data, whole.as_bytes(), "room {room}");
             if room < all.len() {
                 let e = failed.expect("the disk filled");
