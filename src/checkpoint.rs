@@ -37,23 +37,7 @@ const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
 /// appended outputs and of the input files in the header).
 pub const VERSION: u32 = 4;
 
-/// FNV-1a 64 of `data`: the checksum closing a checkpoint.
-pub fn fnv1a64(data: &[u8]) -> u64 {
-    fnv1a64_more(FNV_OFFSET, data)
-}
-
-/// FNV-1a 64's offset basis (the hash of no bytes).
-pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-
-/// FNV-1a 64 of the bytes hashed to `h` followed by `data` (a running
-/// hash: hashing `a` then `b` gives the hash of `a` and `b` together).
-pub fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
-    for &b in data {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+pub use crate::output::{fnv1a64, fnv1a64_more, FNV_OFFSET};
 
 /// A writer that passes bytes on and keeps the FNV-1a 64 of what it
 /// passed, so that a checkpoint is streamed to its file with its checksum

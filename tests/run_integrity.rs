@@ -583,6 +583,10 @@ fn forge(bytes: &[u8], edits: &[(&str, String)]) -> Vec<u8> {
     out
 }
 
+/// A forged header: what it is, its edits ([`forge`]), and what its
+/// refusal must name.
+type Forgery<'a> = (&'a str, Vec<(&'a str, String)>, &'a [&'a str]);
+
 fn header(bytes: &[u8]) -> serde_json::Value {
     let hl = u64::from_le_bytes(bytes[16..24].try_into().unwrap()) as usize;
     serde_json::from_slice(&bytes[24..24 + hl]).unwrap()
@@ -611,7 +615,7 @@ fn m10_a_forged_checkpoint_header_is_refused() {
         t.rmatch_indices("ITEM: TIMESTEP\n").next().unwrap().0
     };
     let old = "\"0.0.1-old\"".to_string();
-    let cases: Vec<(&str, Vec<(&str, String)>, &[&str])> = vec![
+    let cases: Vec<Forgery> = vec![
         (
             "energy_csv_len 0",
             vec![("energy_csv_len", "0".into()), ("energy_csv_fnv", fnv(b""))],

@@ -74,6 +74,25 @@ pub fn is_temporary(name: &str) -> bool {
     digits(pid) && digits(n)
 }
 
+/// FNV-1a 64 of `data`: the checksum closing a checkpoint, and the hash
+/// of the appended outputs and input files it records.
+pub fn fnv1a64(data: &[u8]) -> u64 {
+    fnv1a64_more(FNV_OFFSET, data)
+}
+
+/// FNV-1a 64's offset basis (the hash of no bytes).
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a 64 of the bytes hashed to `h` followed by `data` (a running
+/// hash: hashing `a` then `b` gives the hash of `a` and `b` together).
+pub fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
+    for &b in data {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
 /// Creates the output directory (and its parents).
 pub fn create_out_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))

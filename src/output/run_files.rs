@@ -3,7 +3,7 @@
 
 use super::lock::O_NOFOLLOW;
 use super::write_atomic;
-use crate::checkpoint::{fnv1a64_more, FNV_OFFSET};
+use super::{fnv1a64_more, FNV_OFFSET};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::scene::FrameFormat;
@@ -461,7 +461,7 @@ impl<W: RecordSink> AppendFile<W> {
     pub fn len(&self) -> u64 {
         self.len
     }
-    /// FNV-1a 64 of the bytes written ([`crate::checkpoint::fnv1a64`] of
+    /// FNV-1a 64 of the bytes written ([`super::fnv1a64`] of
     /// the file's first [`AppendFile::len`] bytes).
     pub fn hash(&self) -> u64 {
         self.hash
@@ -798,7 +798,7 @@ mod tests {
             assert_eq!(f.len(), whole.len() as u64, "room {room}");
             assert_eq!(
                 f.hash(),
-                crate::checkpoint::fnv1a64(whole.as_bytes()),
+                crate::output::fnv1a64(whole.as_bytes()),
                 "room {room}"
             );
             assert_eq!(f.sink().data, whole.as_bytes(), "room {room}");
