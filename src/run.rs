@@ -483,18 +483,6 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
     }
     let scene = Scene::from_file(&scene_path, &[])?;
     meta.check_bounds(&ck_path)?;
-    if let Some(n) = opts.steps.filter(|n| *n < meta.step) {
-        return Err(Error::invalid(
-            "--steps",
-            n,
-            format!(
-                "is before step {} of the checkpoint {}: the run is past it (give --steps {} or more)",
-                meta.step,
-                ck_path.display(),
-                meta.step
-            ),
-        ));
-    }
     check_inputs(&scene, &meta, &ck_path)?;
     let mut sim = Simulation::from_scene(&scene)?;
     let read = checkpoint::read(&ck_path, &mut sim)?;
@@ -534,6 +522,18 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         dump.as_ref().map(|d| &d.prefix),
         &ck_path,
     )?;
+    if let Some(n) = opts.steps.filter(|n| *n < meta.step) {
+        return Err(Error::invalid(
+            "--steps",
+            n,
+            format!(
+                "is before step {} of the checkpoint {}: the run is past it (give --steps {} or more)",
+                meta.step,
+                ck_path.display(),
+                meta.step
+            ),
+        ));
+    }
     // Every check has passed: from here on the directory is changed.
     let mut outs = Outputs {
         energy: energy.cut()?,

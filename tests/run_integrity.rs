@@ -763,3 +763,18 @@ fn l7_resume_without_a_checkpoint_says_so() {
     let e = refused(&resume(&scene, &[]), "a file");
     assert!(e.contains("is not a directory"), "{e}");
 }
+
+/// `--resume --steps N` with N before the checkpoint's step is refused
+/// (it would write a checkpoint past its own total_steps, which the next
+/// resume refuses as forged), and modifies nothing.
+#[test]
+fn resume_to_a_step_before_the_checkpoint_is_refused() {
+    let (d, scene) = tiny("steps_before");
+    let a = run_200(&d, &scene, "a", &[]);
+    let before = snapshot(&a);
+    let e = refused(&resume(&a, &["--steps", "100"]), "--steps 100");
+    assert!(e.contains("--steps") && e.contains("step 200"), "{e}");
+    assert!(snapshot(&a) == before);
+    ok(&resume(&a, &["--steps", "200"]), "--steps 200");
+    ok(&resume(&a, &["--steps", "400"]), "--steps 400");
+}
