@@ -242,7 +242,20 @@ fn clip(s: &str) -> String {
 /// Length (bytes) and FNV-1a 64 of a file's content, read in blocks.
 fn hash_file(path: &Path) -> Result<(u64, u64)> {
     use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    use std::os::unix::fs::OpenOptionsExt;
+    // O_NONBLOCK: a FIFO put in the file's place is refused below, not
+    // waited on.
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(0o4000)
+        .open(path)
+        .map_err(|e| Error::io(path, e))?;
+    if !f.metadata().map_err(|e| Error::io(path, e))?.is_file() {
+        return Err(Error::Checkpoint {
+            path: path.into(),
+            message: "is not a regular file: an input file of a run must be one".into(),
+        });
+    }
     let mut buf = vec![0u8; 1 << 16];
     let (mut len, mut h) = (0u64, FNV_OFFSET);
     loop {

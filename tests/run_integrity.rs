@@ -298,6 +298,32 @@ fn h2_an_edited_lammps_data_file_is_refused() {
         &a,
         &before,
     );
+    // A FIFO in its place is refused at once, not waited on.
+    std::fs::remove_file(&data).unwrap();
+    if Command::new("mkfifo")
+        .arg(&data)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_perinet"))
+            .args(["run", "--quiet", "--steps", "40", "--resume"])
+            .arg(&a)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let done = wait_until(Duration::from_secs(20), || {
+            child.try_wait().unwrap().is_some()
+        });
+        if !done {
+            child.kill().unwrap();
+        }
+        let o = child.wait_with_output().unwrap();
+        assert!(done, "a resume with a FIFO as its data file hangs");
+        let e = refused(&o, "fifo");
+        assert!(e.contains("two.data") && e.contains("not a regular file"), "{e}");
+        std::fs::remove_file(&data).unwrap();
+    }
     // Restored, it resumes.
     std::fs::write(&data, &text).unwrap();
     ok(&resume(&a, &["--steps", "40"]), "restored");
