@@ -321,7 +321,10 @@ fn h2_an_edited_lammps_data_file_is_refused() {
         let o = child.wait_with_output().unwrap();
         assert!(done, "a resume with a FIFO as its data file hangs");
         let e = refused(&o, "fifo");
-        assert!(e.contains("two.data") && e.contains("not a regular file"), "{e}");
+        assert!(
+            e.contains("two.data") && e.contains("not a regular file"),
+            "{e}"
+        );
         std::fs::remove_file(&data).unwrap();
     }
     // Restored, it resumes.
