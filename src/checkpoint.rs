@@ -218,7 +218,7 @@ impl InputDigest {
     pub fn verify(&self, path: &Path, what: &str) -> Result<()> {
         let (bytes, fnv) = hash_file(path)?;
         if (bytes, fnv) != (self.bytes, self.fnv) {
-            return Err(Error::Checkpoint {
+            return Err(Error::Read {
                 path: path.into(),
                 message: format!(
                     "the input file of `{what}` changed since the run read it ({bytes} bytes, FNV-1a 64 {fnv:016x}; the checkpoint recorded {} bytes, {:016x}): resuming would continue a run of another model; restore the file, or start the run again with --force",
@@ -251,7 +251,7 @@ fn hash_file(path: &Path) -> Result<(u64, u64)> {
         .open(path)
         .map_err(|e| Error::io(path, e))?;
     if !f.metadata().map_err(|e| Error::io(path, e))?.is_file() {
-        return Err(Error::Checkpoint {
+        return Err(Error::Read {
             path: path.into(),
             message: "is not a regular file: an input file of a run must be one".into(),
         });

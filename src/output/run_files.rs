@@ -146,9 +146,9 @@ impl Verified {
     }
 }
 
-/// A resume's refusal of the run file `path`.
+/// A resume's refusal of the run file `path` (`PATH: message`).
 fn refuse(path: &Path, message: String) -> Error {
-    Error::Checkpoint {
+    Error::Read {
         path: path.into(),
         message,
     }
