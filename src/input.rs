@@ -74,3 +74,17 @@ pub fn read_text(path: &Path, what: &str, max: u64) -> Result<String> {
         )
     })
 }
+
+/// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
+pub fn total_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("MemTotal:"))?
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    kb.checked_mul(1024)
+}

@@ -567,19 +567,7 @@ pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
 /// bond's, and the model's check wants the table below i32::MAX / 4).
 pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4 - 2) as u64;
 
-/// Physical memory, bytes (`MemTotal` of /proc/meminfo), where known.
-pub fn total_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let kb: u64 = text
-        .lines()
-        .find_map(|l| l.strip_prefix("MemTotal:"))?
-        .trim()
-        .strip_suffix("kB")?
-        .trim()
-        .parse()
-        .ok()?;
-    kb.checked_mul(1024)
-}
+pub use crate::input::total_memory;
 
 /// The bond entries (two per bond) bond formation may allocate here: the
 /// smaller of [`MAX_BOND_ENTRIES`] and half the machine's memory at

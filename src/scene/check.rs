@@ -369,7 +369,7 @@ impl Scene {
     /// killed. Blames the first body with which the running total goes
     /// over, naming the nodes and the memory.
     fn check_node_memory(&self) -> Result<()> {
-        let Some(mem) = crate::model::bonds::total_memory() else {
+        let Some(mem) = crate::input::total_memory() else {
             return Ok(());
         };
         let most = u128::from(mem / 2 / BYTES_PER_NODE);
