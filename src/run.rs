@@ -538,6 +538,8 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         dump.as_ref().map(|d| &d.prefix),
         &ck_path,
     )?;
+    let ledger = ledger_of_csv(&dir.join("energy.csv"), meta.energy_csv_len)?;
+    check_ledger(&meta, &ledger, &ck_path)?;
     if let Some(n) = opts.steps.filter(|n| *n < meta.step) {
         return Err(Error::invalid(
             "--steps",
@@ -558,7 +560,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
         max_kinetic: meta.max_kinetic,
-        violation_step: violation_in_csv(&dir.join("energy.csv"))?,
+        violation_step: ledger.violation_step,
         fingerprint,
         inputs: meta.inputs.clone(),
     };
@@ -723,19 +725,40 @@ fn clear_after_checkpoint(dir: &Path, frames_written: usize) -> Result<()> {
     Ok(())
 }
 
-/// The step of the first row of an `energy.csv` (as truncated to the
-/// checkpoint) whose |residual| exceeds [`LEDGER_WARN`] × the largest
-/// kinetic energy up to it: what [`Outputs`] tracked before a resume.
-fn violation_in_csv(path: &Path) -> Result<Option<u64>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+/// The ledger's running extremes over the rows of an `energy.csv`: what
+/// [`Outputs`] tracked while it wrote them.
+#[derive(Debug, PartialEq)]
+struct CsvLedger {
+    max_abs_residual: f64,
+    max_kinetic: f64,
+    /// The step of the first row whose |residual| exceeds [`LEDGER_WARN`]
+    /// × the largest kinetic energy up to it.
+    violation_step: Option<u64>,
+}
+
+/// The ledger of the first `len` bytes of `energy.csv` (the rows a
+/// checkpoint vouches for; their hash is checked before). Rows hold
+/// shortest round-trip floats, so the extremes are the writer's bit for
+/// bit.
+fn ledger_of_csv(path: &Path, len: u64) -> Result<CsvLedger> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let upto = usize::try_from(len).unwrap_or(usize::MAX).min(bytes.len());
+    let text = String::from_utf8_lossy(&bytes[..upto]);
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name);
     let (Some(ks), Some(kk), Some(kr)) = (col("step"), col("kinetic"), col("residual")) else {
-        return Ok(None);
+        return Err(Error::Read {
+            path: path.to_path_buf(),
+            message: "no step, kinetic and residual columns in its header".into(),
+        });
     };
-    let mut max_kinetic = 0.0f64;
-    for line in lines {
+    let mut l = CsvLedger {
+        max_abs_residual: 0.0,
+        max_kinetic: 0.0,
+        violation_step: None,
+    };
+    for (k, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
         let (Some(step), Some(kin), Some(res)) = (
@@ -743,14 +766,43 @@ fn violation_in_csv(path: &Path) -> Result<Option<u64>> {
             num(kk),
             num(kr),
         ) else {
-            continue;
+            return Err(Error::Read {
+                path: path.to_path_buf(),
+                message: format!("row {} has no step, kinetic or residual value", k + 1),
+            });
         };
-        max_kinetic = max_kinetic.max(kin);
-        if res.abs() > LEDGER_WARN * max_kinetic {
-            return Ok(Some(step));
+        // The same updates as `Outputs::energy_row`.
+        l.max_abs_residual = l.max_abs_residual.max(res.abs());
+        l.max_kinetic = l.max_kinetic.max(kin);
+        if l.violation_step.is_none() && res.abs() > LEDGER_WARN * l.max_kinetic {
+            l.violation_step = Some(step);
         }
     }
-    Ok(None)
+    Ok(l)
+}
+
+/// The checkpoint's ledger extremes must be those of the rows it vouches
+/// for: a header edited with its checksum recomputed could otherwise turn
+/// a failed ledger into a passed one.
+fn check_ledger(meta: &CheckpointMeta, rows: &CsvLedger, ck_path: &Path) -> Result<()> {
+    for (field, header, csv) in [
+        (
+            "max_abs_residual",
+            meta.max_abs_residual,
+            rows.max_abs_residual,
+        ),
+        ("max_kinetic", meta.max_kinetic, rows.max_kinetic),
+    ] {
+        if header.to_bits() != csv.to_bits() {
+            return Err(Error::Checkpoint {
+                path: ck_path.to_path_buf(),
+                message: format!(
+                    "its {field} ({header:e} aJ) is not that of the energy.csv rows it was written with ({csv:e} aJ): the header was edited"
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn write_checkpoint(dir: &Path, sim: &Simulation, outs: &Outputs, stop: Stop) -> Result<()> {

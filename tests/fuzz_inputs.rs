@@ -1,8 +1,9 @@
 //! Input fuzzing: mutated copies of real input files are fed to every
 //! reader of outside input, the scene parser (with `--set` overrides, and
 //! the model built from small accepted scenes), the LAMMPS data reader, the
-//! dump reader (and `compare`), the checkpoint reader and the LAMMPS deck
-//! importer (`import-lammps`, with and without skipping). Mutations:
+//! dump reader (and `compare`), the checkpoint reader, `--resume` (its
+//! `energy.csv` and dump) and the LAMMPS deck importer (`import-lammps`,
+//! with and without skipping). Mutations:
 //! truncation, byte flips, inserted and deleted bytes, numbers replaced by
 //! huge, negative, tiny, `nan` and `inf` values or swapped, lines
 //! duplicated, deleted or swapped.
@@ -10,7 +11,8 @@
 //! Property: no reader panics; each returns a value or an error with a
 //! message; a mutated checkpoint is refused unless it is byte-identical to
 //! the original (with its checksum made right again, it must still not
-//! panic); an accepted scene serializes to a scene.toml that is accepted
+//! panic); a resume over a mutated `energy.csv` or dump is refused unless
+//! the bytes the checkpoint vouches for are unchanged; an accepted scene serializes to a scene.toml that is accepted
 //! again as the same scene (what `--resume` reads); a mutated deck is
 //! imported or refused within [`DECK_SECONDS`] (its counts are bounded
 //! before any work is done), and a scene it imports is one the scene
@@ -572,9 +574,50 @@ fn check_deck(text: &str, seed: &Path, skip: bool) -> Result<(), TestCaseError> 
             );
         }
         None => prop_assert!(
-            imp.refused.iter().chain(&imp.unsupported).any(|m| !m.trim().is_empty()),
+            imp.refused
+                .iter()
+                .chain(&imp.unsupported)
+                .any(|m| !m.trim().is_empty()),
             "a deck was neither imported nor refused with a reason"
         ),
+    }
+    Ok(())
+}
+
+/// A resume of the small run with its `file` (`energy.csv` or
+/// `dump.lammpstrj`) replaced by `bytes`: accepted exactly when the bytes
+/// the checkpoint vouches for (its recorded length) are the original's,
+/// refused with a message otherwise, and never a panic.
+fn check_resume(file: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
+    let run = small_run();
+    let from = run.dump.parent().unwrap();
+    let d = tmp().join(format!("resume_{file}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), d.join(e.file_name())).unwrap();
+    }
+    std::fs::write(d.join(file), bytes).unwrap();
+    let meta = checkpoint::read_meta(&from.join("checkpoint.bin")).unwrap();
+    let len = if file == "energy.csv" {
+        meta.energy_csv_len
+    } else {
+        meta.dump_len
+    } as usize;
+    let original = std::fs::read(from.join(file)).unwrap();
+    let intact = bytes.len() >= len && bytes[..len] == original[..len];
+    let opts = perinet::run::RunOptions {
+        out: d.clone(),
+        quiet: true,
+        ..Default::default()
+    };
+    match no_panic("run::resume", || perinet::run::resume(&d, &opts))? {
+        Ok(_) => prop_assert!(intact, "a resume over a changed {file} was accepted"),
+        Err(e) => {
+            prop_assert!(!intact, "a resume over an intact {file} was refused: {e}");
+            has_message(&e)?;
+        }
     }
     Ok(())
 }
@@ -686,6 +729,16 @@ proptest! {
     }
 
     #[test]
+    fn mutated_checkpoints_are_refused_or_identical(e in edits(), resummed in any::<bool>()) {
+        check_checkpoint(&mutate(&small_run().checkpoint, &e), resummed)?;
+    }
+}
+
+// Whole imports and resumes cost milliseconds a case: fewer cases.
+proptest! {
+    #![proptest_config(config(0.05))]
+
+    #[test]
     fn mutated_decks_import_or_are_refused_in_bounded_time(
         seed in any::<prop::sample::Index>(),
         e in edits(),
@@ -695,10 +748,19 @@ proptest! {
         let text = String::from_utf8_lossy(&mutate(&s.bytes, &e)).into_owned();
         check_deck(&text, &s.path, skip)?;
     }
+}
+
+proptest! {
+    #![proptest_config(config(0.02))]
 
     #[test]
-    fn mutated_checkpoints_are_refused_or_identical(e in edits(), resummed in any::<bool>()) {
-        check_checkpoint(&mutate(&small_run().checkpoint, &e), resummed)?;
+    fn resumes_over_mutated_outputs_are_refused_unless_intact(
+        dump in any::<bool>(),
+        e in edits(),
+    ) {
+        let file = if dump { "dump.lammpstrj" } else { "energy.csv" };
+        let original = std::fs::read(small_run().dump.parent().unwrap().join(file)).unwrap();
+        check_resume(file, &mutate(&original, &e))?;
     }
 }
 

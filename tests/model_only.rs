@@ -258,6 +258,7 @@ fn outputs_not_asked_for_are_not_written() {
     let s = r.unwrap();
     assert_eq!(s.steps, 30);
     let want: BTreeSet<String> = [
+        ".perinet.lock",
         "scene.toml",
         "energy.csv",
         "dump.lammpstrj",

@@ -61,10 +61,14 @@ velocity_nm_per_ns = [50.0, 0.0, 0.0]
 region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [41.0, 21.0, 6.0] }
 "#;
 
+/// `perinet ARGS --quiet --accept-untrusted`: these tests are about what
+/// a resume trusts, not the ledger (tiny's 200 steps hold its residual at
+/// 1.44 % of the largest kinetic energy so far, which exits 1).
 fn perinet(args: &[OsString]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_perinet"))
         .args(args)
         .arg("--quiet")
+        .arg("--accept-untrusted")
         .output()
         .unwrap()
 }
@@ -485,6 +489,7 @@ fn spawn_run(scene: &Path, out: &Path, extra: &[&str]) -> Child {
         .arg("--out")
         .arg(out)
         .arg("--quiet")
+        .arg("--accept-untrusted")
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -709,6 +714,16 @@ fn m10_a_forged_checkpoint_header_is_refused() {
             "frames_written past the frames there",
             vec![("frames_written", "3".into())],
             &["frames_written is 3", "frame_0001.vtk is missing"],
+        ),
+        (
+            "max_abs_residual 0 (a failed ledger passed)",
+            vec![("max_abs_residual", "0.0".into())],
+            &["max_abs_residual", "energy.csv rows"],
+        ),
+        (
+            "max_kinetic 1e300",
+            vec![("max_kinetic", "1e300".into())],
+            &["max_kinetic", "energy.csv rows"],
         ),
         (
             "perinet_version old",

@@ -404,9 +404,19 @@ fn errors_before_any_output_do_not_speak_of_resuming() {
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{out}: {err}");
         assert!(err.starts_with("error: "), "{out}: {err}");
-        for bad in ["valid up to", "resume", "error: output:"] {
+        for bad in ["valid up to", "resume", "error: output:", "File exists"] {
             assert!(!err.contains(bad), "{out}: says {bad:?}: {err}");
         }
+    }
+    for (out, what) in [
+        ("afile", "is not a directory"),
+        ("dangling", "is a dangling symlink"),
+    ] {
+        let err = stderr(&perinet(&d, &["run", "tiny.toml", "--out", out, "--quiet"]));
+        assert!(
+            err.contains("`--out`") && err.contains(what),
+            "{out}: {err}"
+        );
     }
     assert!(!d.join("fresh").join("checkpoint.bin").exists());
     let _ = std::fs::remove_dir_all(&d);

@@ -432,14 +432,21 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
             }
         }
     };
+    // Four decimals, in exponent form where that would print a hundred
+    // digits (a forced dt of 1e115 ns).
+    let t = summary.time_ns;
+    let time = if t.abs() < 1e6 {
+        format!("{t:.4}")
+    } else {
+        format!("{t:.4e}")
+    };
     println!(
-        "{}: {} nodes, {} bonds, {} steps of {:.4e} ns ({:.4} ns) in {:.2} s; {:.3e} bond updates/s; {} bonds broken",
+        "{}: {} nodes, {} bonds, {} steps of {:.4e} ns ({time} ns) in {:.2} s; {:.3e} bond updates/s; {} bonds broken",
         summary.scene,
         summary.nodes,
         summary.bonds,
         summary.steps,
         summary.dt,
-        summary.time_ns,
         summary.wall_seconds,
         summary.bond_updates_per_second,
         summary.broken_bonds

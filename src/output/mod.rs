@@ -94,7 +94,29 @@ pub fn fnv1a64_more(mut h: u64, data: &[u8]) -> u64 {
 }
 
 /// Creates the output directory (and its parents).
+/// A path that exists and is not a directory (a regular file, a dangling
+/// symlink) is refused naming what it is.
 pub fn create_out_dir(dir: &Path) -> Result<()> {
+    if let Ok(m) = std::fs::symlink_metadata(dir) {
+        let what = if m.file_type().is_symlink() {
+            match std::fs::metadata(dir) {
+                Ok(t) if t.is_dir() => None,
+                Ok(_) => Some("a symlink to something that is not a directory"),
+                Err(_) => Some("a dangling symlink"),
+            }
+        } else if !m.is_dir() {
+            Some("not a directory")
+        } else {
+            None
+        };
+        if let Some(what) = what {
+            return Err(Error::invalid(
+                "--out",
+                dir.display(),
+                format!("is {what}: give a directory (it is created if missing)"),
+            ));
+        }
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
 }
 
