@@ -81,6 +81,17 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A directory is owned by another process (its lock,
+    /// [`crate::output::lock::DirLock`]).
+    #[error("{path} is in use by {holder} (lock {lock}): two processes writing one directory would mix their files; wait for it to end or give another directory")]
+    Busy {
+        /// The directory.
+        path: PathBuf,
+        /// Who holds it, as its lock file says ("pid N (perinet run)").
+        holder: String,
+        /// The lock file.
+        lock: PathBuf,
+    },
     /// Output could not be produced.
     #[error("output: {0}")]
     Output(String),

@@ -60,11 +60,11 @@ impl DirLock {
                 } else {
                     holder.as_str()
                 };
-                return Err(Error::Output(format!(
-                    "{} is in use by {holder} (lock {}): two processes writing one directory would mix their files; wait for it to end or give another directory",
-                    dir.display(),
-                    path.display()
-                )));
+                return Err(Error::Busy {
+                    path: dir.to_path_buf(),
+                    holder: holder.to_string(),
+                    lock: path,
+                });
             }
             Err(TryLockError::Error(e)) => return Err(Error::io(&path, e)),
         }
