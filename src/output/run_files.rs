@@ -193,7 +193,7 @@ impl AppendFile<File> {
     }
 
     /// Opens the file for a resume and checks its first `len` bytes: a
-    /// regular file ([`regular_file`]) at least `len` bytes long, whose
+    /// regular file (`regular_file`) at least `len` bytes long, whose
     /// first `len` bytes hash to `hash` (FNV-1a 64) and are whole records
     /// of `layout`. Refuses, naming the file and the length, if not. The
     /// file is not modified ([`Verified::cut`] truncates it).
