@@ -44,7 +44,17 @@ impl DirLock {
             .truncate(false)
             .custom_flags(O_NOFOLLOW)
             .open(&path)
-            .map_err(|e| Error::io(&path, e))?;
+            .map_err(|e| {
+                // ELOOP: O_NOFOLLOW met a symlink.
+                if e.raw_os_error() == Some(40) {
+                    Error::Read {
+                        path: path.clone(),
+                        message: "is a symlink: perinet's lock file is never followed to another file (remove it)".into(),
+                    }
+                } else {
+                    Error::io(&path, e)
+                }
+            })?;
         if !file.metadata().map_err(|e| Error::io(&path, e))?.is_file() {
             return Err(Error::Output(format!(
                 "{}: the lock file is not a regular file",
@@ -163,7 +173,8 @@ mod tests {
         let sub = d.join("run");
         std::fs::create_dir(&sub).unwrap();
         std::os::unix::fs::symlink(&victim, sub.join(LOCK_FILE)).unwrap();
-        assert!(DirLock::acquire(&sub, "run").is_err());
+        let e = DirLock::acquire(&sub, "run").unwrap_err().to_string();
+        assert!(e.contains("is a symlink"), "{e}");
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
         std::fs::remove_dir_all(&d).unwrap();
     }
