@@ -300,3 +300,28 @@ fn seed_above_i64_max_is_accepted_by_the_cli() {
     generate_ok(&scene("membrane.toml"), &out, &args);
     check_outputs(&out);
 }
+
+/// A reader that closes stdout before the summary line is printed
+/// (`perinet generate … | true`) ends the printing, not the command: exit
+/// 0, every output written, no panic ("failed printing to stdout").
+#[test]
+fn a_closed_stdout_ends_printing_not_the_command() {
+    let t = TempDir::new("closed_stdout");
+    let out = t.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_perinet"))
+        .arg("generate")
+        .arg(scene("membrane.toml"))
+        .arg("--out")
+        .arg(&out)
+        .args(MEMBRANE_SMALL)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    check_outputs(&out);
+}

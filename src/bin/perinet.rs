@@ -5,6 +5,14 @@ use clap::{Parser, Subcommand};
 use perinet::{network, output, run, scene::Scene};
 use std::path::PathBuf;
 
+/// `println!` that outlives a closed stdout ([`Stdout::line`]): `perinet
+/// run … | head -c 10` ends printing, not the command.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        Stdout::new().line(format!($($t)*))?
+    };
+}
+
 #[derive(Parser)]
 #[command(
     name = "perinet",
@@ -212,7 +220,7 @@ fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
     }
     .with_context(|| format!("rendering {}", a.run_dir.display()))?;
     for f in &files {
-        println!("{}", f.display());
+        outln!("{}", f.display());
     }
     Ok(())
 }
@@ -440,7 +448,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     } else {
         format!("{t:.4e}")
     };
-    println!(
+    outln!(
         "{}: {} nodes, {} bonds, {} steps of {:.4e} ns ({time} ns) in {:.2} s; {:.3e} bond updates/s; {} bonds broken",
         summary.scene,
         summary.nodes,
@@ -676,7 +684,7 @@ fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
         for w in &ex.warnings {
             eprintln!("warning: not expressed in LAMMPS: {w}");
         }
-        println!(
+        outln!(
             "{}: {} nodes, {} bonds of {} types -> {}/in.lammps, {}",
             sc.name,
             sim.model().len(),
@@ -693,7 +701,7 @@ fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     for w in &ex.warnings {
         eprintln!("warning: not expressed in LAMMPS: {w}");
     }
-    println!(
+    outln!(
         "{}: {} nodes -> {}/in.lammps, data.peri",
         sc.name,
         sim.model().len(),
@@ -904,7 +912,7 @@ fn generate_cmd(
     let net = network::generate(&sc).with_context(|| format!("generating {}", scene.display()))?;
     output::write_network(&out, &net)?;
     let s = &net.stats;
-    println!(
+    outln!(
         "{}: {} nodes, {} fibers ({} cut short), {} CNTs -> {}",
         sc.name,
         s.nodes,
@@ -914,7 +922,7 @@ fn generate_cmd(
         out.display()
     );
     if let Some(v) = s.volume_fraction {
-        println!("fiber volume fraction {:.3}", v);
+        outln!("fiber volume fraction {:.3}", v);
     }
     Ok(())
 }
@@ -977,7 +985,7 @@ fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
             for n in notes {
                 eprintln!("note: {n}");
             }
-            println!("{}", out.display());
+            outln!("{}", out.display());
             Ok(())
         }
         Err(e) => {
