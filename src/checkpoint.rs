@@ -231,7 +231,7 @@ impl InputDigest {
 }
 
 /// `s` cut to 80 characters (a forged header's version string is echoed
-/// no longer).
+/// at most that long).
 fn clip(s: &str) -> String {
     match s.char_indices().nth(80) {
         Some((at, _)) => format!("{}…", &s[..at]),

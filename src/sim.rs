@@ -825,8 +825,7 @@ impl Simulation {
     /// nodes only: a constrained node's share is in the external work).
     /// This is the kinetic energy the step gives with the bond minus the
     /// one it gives without, so the ledger is flat through a break
-    /// (derivation in the PR note; checked on two nodes in
-    /// tests/energy_ledger.rs). Under the LAMMPS rule the bond acts in the
+    /// (checked on two nodes in tests/energy_ledger.rs). Under the LAMMPS rule the bond acts in the
     /// evaluation in which it breaks and is gone from the next: the same
     /// energy, approximated with this step's velocities and forces, is
     /// booked one evaluation later (first order in Δt per break).

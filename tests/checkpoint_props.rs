@@ -123,8 +123,8 @@ fn the_checkpoint_reads_back() {
 
 #[test]
 fn a_length_of_all_ones_is_refused() {
-    // 8 bytes of 0xff at offset 16 (the header length) used to panic
-    // "slice index starts at 24 but ends at 23".
+    // 8 bytes of 0xff at offset 16 (the header length) must be refused, not
+    // panic with "slice index starts at 24 but ends at 23".
     let mut b = fixture().bytes.clone();
     b[16..24].fill(0xff);
     let p = dir().join("ones.bin");

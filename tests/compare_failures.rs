@@ -71,7 +71,8 @@ fn identical_full_dumps_pass() {
 fn nan_and_inf_fail_naming_field_step_and_atom() {
     let d = dir("nan");
     let nan = dump(10, FULL, &["nan nan nan nan nan nan nan nan nan nan"; 2]);
-    // The dump of all NaN against itself used to pass (f64::max drops NaN).
+    // The dump of all NaN against itself must fail: a max that drops NaN
+    // (f64::max) would pass it.
     let (code, out) = cli(&d, &nan, &nan, &[]);
     assert_eq!(code, Some(1), "{out}");
     assert!(

@@ -1,6 +1,6 @@
 //! The dump reader refuses an atom count the file cannot hold before it
-//! allocates for it (a count of 1e12 or 2^64 − 1 used to abort with
-//! "capacity overflow" or an allocation failure).
+//! allocates for it (a count of 1e12 or 2^64 − 1 would otherwise abort
+//! with "capacity overflow" or an allocation failure).
 
 use perinet::lammps::dump::parse_dump;
 use std::process::Command;
@@ -81,8 +81,8 @@ fn frame(step: u64, rows: &[&str]) -> String {
 
 #[test]
 fn duplicate_ids_and_conflicting_steps_are_refused() {
-    // Two rows of atom 1 (used to read; a dump with the same rows compared
-    // equal).
+    // Two rows of atom 1 are refused (read, a dump with the same rows would
+    // compare equal).
     let e = parse_dump(&frame(5, &["1 0.5", "1 0.7"]), "dup.dump").unwrap_err();
     assert!(
         e.to_string()
