@@ -27,6 +27,7 @@ pub mod case;
 pub mod checkpoint;
 pub mod choices;
 pub mod error;
+pub mod files;
 pub mod forces;
 pub mod geometry;
 pub mod input;

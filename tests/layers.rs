@@ -17,6 +17,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "units",
             "geometry",
             "input",
+            "files",
             "neighbors",
             "peri_data",
             "choices",

@@ -44,35 +44,12 @@ pub fn write_atomic(
 }
 
 /// A temporary name for writing `path` that no other writer uses:
-/// `.NAME.PID-N.tmp` beside it, N counting this process's temporaries.
+/// `.NAME.PID-N.tmp` beside it ([`crate::files::temporary_beside`]).
 pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let mut name = std::ffi::OsString::from(".");
-    name.push(path.file_name().unwrap_or_default());
-    name.push(format!(".{}-{n}.tmp", std::process::id()));
-    path.with_file_name(name)
+    crate::files::temporary_beside(path, "tmp")
 }
 
-/// Whether `name` is a temporary name [`tmp_path`] makes (or its `.png`
-/// form, [`crate::viz::write_png_atomic`]'s).
-pub fn is_temporary(name: &str) -> bool {
-    let rest = name.strip_prefix('.').and_then(|r| {
-        r.strip_suffix(".tmp.png")
-            .or_else(|| r.strip_suffix(".tmp"))
-    });
-    let Some(rest) = rest else {
-        return false;
-    };
-    let Some((_, tag)) = rest.rsplit_once('.') else {
-        return false;
-    };
-    let Some((pid, n)) = tag.split_once('-') else {
-        return false;
-    };
-    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    digits(pid) && digits(n)
-}
+pub use crate::files::is_temporary;
 
 /// FNV-1a 64 of `data`: the checksum closing a checkpoint, and the hash
 /// of the appended outputs and input files it records.

@@ -43,7 +43,7 @@ pub(crate) fn bounds(pts: impl IntoIterator<Item = (f64, f64)>) -> ((f64, f64), 
 /// `path` on success and removed on failure (an [`Error::Output`] naming
 /// `path`).
 pub fn write_png_atomic(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> Result<()> {
-    let tmp = png_tmp_path(path);
+    let tmp = crate::files::temporary_beside(path, "tmp.png");
     std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
@@ -54,19 +54,6 @@ pub fn write_png_atomic(path: &Path, draw: impl FnOnce(&Path) -> DrawResult) -> 
         return Err(Error::Output(format!("{}: {e}", path.display())));
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-}
-
-/// A temporary name for writing the PNG `path` that no other writer uses:
-/// `.NAME.PID-N.tmp.png` beside it, N counting this process's PNG
-/// temporaries (the form `output::is_temporary` knows; `viz` does not
-/// import `output`, which imports it).
-fn png_tmp_path(path: &Path) -> std::path::PathBuf {
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let mut name = std::ffi::OsString::from(".");
-    name.push(path.file_name().unwrap_or_default());
-    name.push(format!(".{}-{n}.tmp.png", std::process::id()));
-    path.with_file_name(name)
 }
 
 /// Which frames of a run to draw.
