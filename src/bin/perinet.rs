@@ -49,7 +49,7 @@ enum Command {
     /// only if an earlier export wrote it; nothing is written otherwise.
     ExportLammps(ExportArgs),
     /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
-    /// README's "Importing LAMMPS decks" lists) as a scene: writes OUT and
+    /// docs/cli.md's import-lammps section lists) as a scene: writes OUT and
     /// its data file (OUT with extension .data). Commands outside the
     /// subset are listed by line, and the import fails (exit 1) unless
     /// --skip-unsupported; invalid values and counts above the import's

@@ -8,7 +8,7 @@
 //! and the value of anything out of range. [`Scene::builder`] builds the
 //! same scene in code ([`builder`]), with the same defaults and checks.
 //! The shipped scenes under
-//! `scenes/` are the reference for the format; `README.md` documents it.
+//! `scenes/` are the reference for the format; `docs/scenes.md` documents it.
 
 pub mod builder;
 mod check;
