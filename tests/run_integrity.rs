@@ -13,54 +13,6 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-/// The probe's `tiny.toml` (215 nodes, 8 fibers, contact, a fixed and a
-/// velocity boundary): rows every 20 steps, dump frames every 50,
-/// checkpoints every 100.
-const TINY: &str = r#"name = "tiny"
-seed = 1
-domain = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [40.0, 20.0, 5.0] }
-
-[[materials]]
-name = "polymer"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 0.3
-
-[[families]]
-name = "x"
-material = "polymer"
-count = 8
-nodes_per_fiber = 30
-spacing_nm = 1.5
-diameter_nm = 0.5
-sigma = 0.15
-beta = 0.01
-direction_mode = "fixed"
-direction = [1.0, 0.0, 0.0]
-seed_region = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [2.0, 20.0, 5.0] }
-seed_distribution = "uniform"
-
-[contact]
-range_nm = 1.0
-
-[run]
-steps = 400
-energy_every = 20
-checkpoint_every = 100
-dump_every = 50
-
-[[boundary]]
-name = "left"
-kind = "fixed"
-region = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [4.0, 21.0, 6.0] }
-
-[[boundary]]
-name = "right"
-kind = "velocity"
-velocity_nm_per_ns = [50.0, 0.0, 0.0]
-region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [41.0, 21.0, 6.0] }
-"#;
-
 /// `perinet ARGS --quiet --accept-untrusted`: these tests are about what
 /// a resume trusts, not the ledger (tiny's 200 steps hold its residual at
 /// 1.44 % of the largest kinetic energy so far, which exits 1).
@@ -155,7 +107,7 @@ fn copy_dir(from: &Path, to: &Path) {
 fn tiny(tag: &str) -> (PathBuf, PathBuf) {
     let d = common::tmp_dir(tag);
     let scene = d.join("tiny.toml");
-    std::fs::write(&scene, TINY).unwrap();
+    std::fs::write(&scene, common::TINY).unwrap();
     (d, scene)
 }
 
@@ -342,7 +294,7 @@ fn h2_an_edited_lammps_data_file_is_refused() {
 #[test]
 fn h2_the_stored_scene_does_not_depend_on_its_extends_base() {
     let (d, _) = tiny("extends");
-    std::fs::write(d.join("base.toml"), TINY).unwrap();
+    std::fs::write(d.join("base.toml"), common::TINY).unwrap();
     let child = d.join("child.toml");
     std::fs::write(&child, "extends = \"base.toml\"\nseed = 3\n").unwrap();
     let a = d.join("a");

@@ -40,53 +40,11 @@ velocity_from = [-1.0, 0.0, 0.0]
 velocity_to = [1.0, 0.0, 0.0]
 "#;
 
-/// The probe's fiber scene: 215 nodes on 8 fibers, contact, a fixed and
-/// a velocity boundary; its ledger holds over its 400 steps (residual
-/// ratio 0.4 %).
-const TINY: &str = r#"name = "tiny"
-seed = 1
-domain = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [40.0, 20.0, 5.0] }
-[[materials]]
-name = "polymer"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 0.3
-[[families]]
-name = "x"
-material = "polymer"
-count = 8
-nodes_per_fiber = 30
-spacing_nm = 1.5
-diameter_nm = 0.5
-sigma = 0.15
-beta = 0.01
-direction_mode = "fixed"
-direction = [1.0, 0.0, 0.0]
-seed_region = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [2.0, 20.0, 5.0] }
-seed_distribution = "uniform"
-[contact]
-range_nm = 1.0
-[run]
-steps = 400
-energy_every = 20
-checkpoint_every = 100
-dump_every = 50
-[[boundary]]
-name = "left"
-kind = "fixed"
-region = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [4.0, 21.0, 6.0] }
-[[boundary]]
-name = "right"
-kind = "velocity"
-velocity_nm_per_ns = [50.0, 0.0, 0.0]
-region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [41.0, 21.0, 6.0] }
-"#;
-
 /// A fresh directory holding `blk.toml` and `tiny.toml`.
 fn scenes(name: &str) -> PathBuf {
     let d = common::tmp_dir(name);
     std::fs::write(d.join("blk.toml"), BLOCK).unwrap();
-    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
+    std::fs::write(d.join("tiny.toml"), common::TINY).unwrap();
     d
 }
 

@@ -315,3 +315,52 @@ pub fn lmp() -> Option<PathBuf> {
     }
     found
 }
+
+/// The hostile probe's `tiny.toml` (215 nodes on 8 fibers, contact, a
+/// fixed and a velocity boundary): 400 steps, rows every 20, dump frames
+/// every 50, checkpoints every 100; its ledger holds over the 400 steps
+/// (residual ratio 0.4 %), not over its first 200 (1.44 %).
+pub const TINY: &str = r#"name = "tiny"
+seed = 1
+domain = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [40.0, 20.0, 5.0] }
+
+[[materials]]
+name = "polymer"
+youngs_modulus_gpa = 1.5
+density_kg_per_m3 = 1200
+critical_stretch = 0.3
+
+[[families]]
+name = "x"
+material = "polymer"
+count = 8
+nodes_per_fiber = 30
+spacing_nm = 1.5
+diameter_nm = 0.5
+sigma = 0.15
+beta = 0.01
+direction_mode = "fixed"
+direction = [1.0, 0.0, 0.0]
+seed_region = { shape = "box", min_nm = [0.0, 0.0, 0.0], max_nm = [2.0, 20.0, 5.0] }
+seed_distribution = "uniform"
+
+[contact]
+range_nm = 1.0
+
+[run]
+steps = 400
+energy_every = 20
+checkpoint_every = 100
+dump_every = 50
+
+[[boundary]]
+name = "left"
+kind = "fixed"
+region = { shape = "box", min_nm = [-1.0, -1.0, -1.0], max_nm = [4.0, 21.0, 6.0] }
+
+[[boundary]]
+name = "right"
+kind = "velocity"
+velocity_nm_per_ns = [50.0, 0.0, 0.0]
+region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [41.0, 21.0, 6.0] }
+"#;
