@@ -48,8 +48,7 @@ fn bench(c: &mut Criterion) {
         let make = || {
             let mut s = Simulation::from_scene(&scene).expect("builds");
             if bare {
-                s.terms = vec![Box::new(BondForce)];
-                s.node_energy = vec![vec![0.0; s.model().len()]];
+                s.set_terms(vec![Box::new(BondForce)]);
             }
             s
         };

@@ -35,7 +35,7 @@ fn main() -> perinet::Result<()> {
         "{} nodes, {} bonds, dt = {:.3e} ns",
         sim.model().len(),
         sim.model().bond_count(),
-        sim.dt
+        sim.dt()
     );
     for _ in 0..500 {
         sim.step(false)?;

@@ -149,7 +149,7 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
     let t0 = Instant::now();
     let mut sim = Simulation::from_scene(&scene)?;
     let find = |name: &str| {
-        sim.bcs
+        sim.bcs()
             .constraints
             .iter()
             .position(|c| c.name == name)
@@ -163,7 +163,7 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
         .iter()
         .flat_map(|f| [f.x, f.y, f.z])
         .collect();
-    let dt = sim.dt;
+    let dt = sim.dt();
     let samples = (duration_ns / SAMPLE_NS).round() as usize;
     let mut v: [Vec<f64>; 3] = Default::default();
     let mut times = Vec::with_capacity(samples);

@@ -26,10 +26,10 @@
 //! the outputs it continues may differ between versions.
 
 use crate::error::{Error, Result};
-use crate::geometry::Vec3;
 use crate::output::write_atomic;
-use crate::sim::Simulation;
+use crate::sim::{Persist, Reader, Simulation};
 use serde::{Deserialize, Serialize};
+use std::io::Write;
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"PERINETCKPT\0";
@@ -134,11 +134,11 @@ impl CheckpointMeta {
             step: st.step,
             total_steps: 0,
             duration_ns: None,
-            dt: sim.dt0,
-            dt_now: sim.dt,
+            dt: sim.dt0(),
+            dt_now: sim.dt(),
             time_anchor: sim.time_anchor(),
-            dt_updates: sim.dt_updates,
-            dt_range: sim.dt_range,
+            dt_updates: sim.dt_updates(),
+            dt_range: sim.dt_range(),
             external_work: st.external_work,
             power: st.power,
             broken_energy: st.broken_energy,
@@ -149,7 +149,7 @@ impl CheckpointMeta {
             max_kinetic: 0.0,
             nodes: sim.model().len(),
             family_entries: sim.model().bonds.iter().map(|f| f.entries()).collect(),
-            constraints: sim.bcs.constraints.len(),
+            constraints: sim.bcs().constraints.len(),
             energy_csv_len: 0,
             dump_len: 0,
             energy_csv_fnv: FNV_OFFSET,
@@ -268,15 +268,6 @@ fn hash_file(path: &Path) -> Result<(u64, u64)> {
     }
 }
 
-fn put_vecs(buf: &mut dyn std::io::Write, v: &[Vec3]) -> std::io::Result<()> {
-    for p in v {
-        for c in p.iter() {
-            buf.write_all(&c.to_le_bytes())?;
-        }
-    }
-    Ok(())
-}
-
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()> {
     let header = serde_json::to_vec(meta).map_err(|e| Error::Output(e.to_string()))?;
@@ -285,97 +276,14 @@ pub fn write(path: &Path, sim: &Simulation, meta: &CheckpointMeta) -> Result<()>
             w: &mut *w,
             h: FNV_OFFSET,
         };
-        put_body(&mut hw, sim, &header)?;
+        hw.write_all(MAGIC)?;
+        hw.write_all(&VERSION.to_le_bytes())?;
+        hw.write_all(&(header.len() as u64).to_le_bytes())?;
+        hw.write_all(&header)?;
+        sim.save(&mut hw)?;
         let sum = hw.h;
         w.write_all(&sum.to_le_bytes())
     })
-}
-
-/// The checkpoint's bytes before its checksum: magic, version, header,
-/// the state's vectors, the bonds' broken flags and separations, the
-/// stretch limits, the pair lists.
-fn put_body(buf: &mut dyn std::io::Write, sim: &Simulation, header: &[u8]) -> std::io::Result<()> {
-    let st = sim.state();
-    buf.write_all(MAGIC)?;
-    buf.write_all(&VERSION.to_le_bytes())?;
-    buf.write_all(&(header.len() as u64).to_le_bytes())?;
-    buf.write_all(header)?;
-    put_vecs(buf, &st.pos)?;
-    put_vecs(buf, &st.vel)?;
-    put_vecs(buf, &st.force)?;
-    put_vecs(buf, sim.reactions())?;
-    for f in &sim.model().bonds {
-        buf.write_all(&f.broken_bytes())?;
-    }
-    for f in &sim.model().bonds {
-        if let Some(s) = f.separations() {
-            for b in 0..s.entries() {
-                buf.write_all(&s.bits(b).to_le_bytes())?;
-            }
-        }
-    }
-    for s in sim.model().stretch_limits.bits() {
-        buf.write_all(&s.load(std::sync::atomic::Ordering::Relaxed).to_le_bytes())?;
-    }
-    for l in sim.pair_lists() {
-        buf.write_all(&l.builds.to_le_bytes())?;
-        buf.write_all(&(l.built_at().len() as u64).to_le_bytes())?;
-        put_vecs(buf, l.built_at())?;
-    }
-    Ok(())
-}
-
-struct Reader<'a> {
-    data: &'a [u8],
-    at: usize,
-    path: &'a Path,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
-        let left = self.data.len() - self.at;
-        if n > left {
-            return Err(Error::Checkpoint {
-                path: self.path.into(),
-                message: format!(
-                    "truncated: a field of {n} bytes at offset {}, {left} bytes left",
-                    self.at
-                ),
-            });
-        }
-        let s = &self.data[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
-    }
-    fn u64(&mut self) -> Result<u64> {
-        Ok(u64::from_le_bytes(
-            self.take(8)?.try_into().expect("8 bytes"),
-        ))
-    }
-    /// A length read from the file, as usize.
-    fn len(&mut self, what: &str) -> Result<usize> {
-        let at = self.at;
-        let v = self.u64()?;
-        usize::try_from(v).map_err(|_| Error::Checkpoint {
-            path: self.path.into(),
-            message: format!("{what} at offset {at}: length {v} does not fit in memory"),
-        })
-    }
-    fn vecs(&mut self, n: usize) -> Result<Vec<Vec3>> {
-        let bytes = n.checked_mul(24).ok_or_else(|| Error::Checkpoint {
-            path: self.path.into(),
-            message: format!("{n} vectors do not fit in memory"),
-        })?;
-        let raw = self.take(bytes)?;
-        Ok(raw
-            .chunks_exact(24)
-            .map(|c| {
-                let f =
-                    |k: usize| f64::from_le_bytes(c[k * 8..k * 8 + 8].try_into().expect("8 bytes"));
-                Vec3::new(f(0), f(1), f(2))
-            })
-            .collect())
-    }
 }
 
 /// Checks magic, version and checksum of a checkpoint's bytes and reads its
@@ -385,11 +293,11 @@ fn open<'a>(data: &'a [u8], path: &'a Path) -> Result<(CheckpointMeta, Reader<'a
         path: path.into(),
         message: m,
     };
-    let mut r = Reader { data, at: 0, path };
+    let mut r = Reader::new(data, path);
     if r.take(12)? != MAGIC {
         return Err(bad("not a perinet checkpoint (bad magic)".into()));
     }
-    let ver = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes"));
+    let ver = r.u32()?;
     if ver != VERSION {
         return Err(bad(format!(
             "format version {ver}, this perinet reads {VERSION}"
@@ -402,15 +310,16 @@ fn open<'a>(data: &'a [u8], path: &'a Path) -> Result<(CheckpointMeta, Reader<'a
         )));
     }
     let (body, sum) = data.split_at(data.len() - 8);
-    let stored = u64::from_le_bytes(sum.try_into().expect("8 bytes"));
-    if fnv1a64(body) != stored {
+    let mut stored = [0u8; 8];
+    stored.copy_from_slice(sum);
+    if fnv1a64(body) != u64::from_le_bytes(stored) {
         return Err(bad(
             "checksum mismatch: the file is damaged or truncated (refusing to resume from it)"
                 .into(),
         ));
     }
     // The checksum is not part of the fields.
-    r.data = body;
+    r.end_at(body.len());
     let hl = r.len("header")?;
     let header = r.take(hl)?;
     // The version first: another version's header may not parse as this
@@ -443,83 +352,54 @@ pub fn read_meta(path: &Path) -> Result<CheckpointMeta> {
 /// returns its header.
 pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
     let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let bad = |m: String| Error::Checkpoint {
-        path: path.into(),
-        message: m,
-    };
     let (meta, mut r) = open(&data, path)?;
-    let n = sim.model().len();
-    let fam: Vec<usize> = sim.model().bonds.iter().map(|f| f.entries()).collect();
-    if meta.nodes != n
-        || meta.family_entries != fam
-        || meta.constraints != sim.bcs.constraints.len()
-    {
-        return Err(bad(format!(
-            "does not fit the scene: {} nodes, bonds {:?}, {} constraints in the checkpoint; the scene gives {n}, {fam:?}, {}",
-            meta.nodes,
-            meta.family_entries,
-            meta.constraints,
-            sim.bcs.constraints.len()
-        )));
+    check_fit(&meta, sim, &r)?;
+    sim.load(&mut r)?;
+    if r.left() != 0 {
+        return Err(r.bad(format!("{} trailing bytes", r.left())));
     }
-    if meta.dt.to_bits() != sim.dt.to_bits() {
-        return Err(bad(format!(
-            "dt {} differs from the scene's {}",
-            meta.dt, sim.dt
-        )));
-    }
-    sim.state_mut().pos = r.vecs(n)?;
-    sim.state_mut().vel = r.vecs(n)?;
-    sim.state_mut().force = r.vecs(n)?;
-    let reactions = r.vecs(meta.constraints)?;
-    sim.set_reactions(reactions);
-    for f in &sim.model().bonds {
-        let bytes = r.take(f.entries())?;
-        f.set_broken_bytes(bytes);
-    }
-    for f in &sim.model().bonds {
-        if let Some(s) = f.separations() {
-            for b in 0..s.entries() {
-                s.set_bits(b, r.u64()?);
-            }
-        }
-    }
-    for s in sim.model().stretch_limits.bits() {
-        s.store(r.u64()?, std::sync::atomic::Ordering::Relaxed);
-    }
-    // The lists as they were last built, so that the resumed run rebuilds
-    // them (and changes an adaptive step) at the same steps.
-    let mut restored = Vec::new();
-    for _ in sim.pair_lists() {
-        let builds = r.u64()?;
-        let len = r.len("neighbour list")?;
-        if len != 0 && len != n {
-            return Err(bad(format!(
-                "a neighbour list was built for {len} nodes, the scene has {n}"
-            )));
-        }
-        let at = r.vecs(len)?;
-        restored.push((at, builds));
-    }
-    sim.restore_pair_lists(restored);
-    if r.at != r.data.len() {
-        return Err(bad(format!("{} trailing bytes", r.data.len() - r.at)));
-    }
-    sim.state_mut().step = meta.step;
     if !(meta.dt_now > 0.0 && meta.dt_now.is_finite()) {
-        return Err(bad(format!(
+        return Err(r.bad(format!(
             "time step {} is not positive and finite",
             meta.dt_now
         )));
     }
-    sim.set_time_step(meta.dt_now, meta.time_anchor.0, meta.time_anchor.1);
-    sim.dt_updates = meta.dt_updates;
-    sim.dt_range = meta.dt_range;
-    sim.state_mut().external_work = meta.external_work;
-    sim.state_mut().power = meta.power;
-    sim.state_mut().broken_energy = meta.broken_energy;
-    sim.state_mut().pending_broken_energy = meta.pending_broken_energy;
-    sim.state_mut().switched_energy = meta.switched_energy;
-    sim.state_mut().critical_energy = meta.critical_energy;
+    sim.set_time_step(
+        meta.dt_now,
+        meta.time_anchor,
+        meta.dt_updates,
+        meta.dt_range,
+    );
+    let st = sim.state_mut();
+    st.step = meta.step;
+    st.external_work = meta.external_work;
+    st.power = meta.power;
+    st.broken_energy = meta.broken_energy;
+    st.pending_broken_energy = meta.pending_broken_energy;
+    st.switched_energy = meta.switched_energy;
+    st.critical_energy = meta.critical_energy;
     Ok(meta)
+}
+
+/// Checks that the checkpoint's header fits `sim` (its node, bond entry
+/// and constraint counts, its time step at step 0) before its state is
+/// read into it.
+fn check_fit(meta: &CheckpointMeta, sim: &Simulation, r: &Reader<'_>) -> Result<()> {
+    let n = sim.model().len();
+    let fam: Vec<usize> = sim.model().bonds.iter().map(|f| f.entries()).collect();
+    let k = sim.bcs().constraints.len();
+    if meta.nodes != n || meta.family_entries != fam || meta.constraints != k {
+        return Err(r.bad(format!(
+            "does not fit the scene: {} nodes, bonds {:?}, {} constraints in the checkpoint; the scene gives {n}, {fam:?}, {k}",
+            meta.nodes, meta.family_entries, meta.constraints
+        )));
+    }
+    if meta.dt.to_bits() != sim.dt().to_bits() {
+        return Err(r.bad(format!(
+            "dt {} differs from the scene's {}",
+            meta.dt,
+            sim.dt()
+        )));
+    }
+    Ok(())
 }

@@ -296,7 +296,7 @@ impl Stop {
     /// an adaptive step, `run.duration_ns` as time; otherwise
     /// round(duration / dt) steps.
     pub fn of(scene: &Scene, sim: &Simulation, over: Option<u64>) -> Result<Stop> {
-        if sim.adaptive && over.or(scene.run.steps).is_none() {
+        if sim.adaptive() && over.or(scene.run.steps).is_none() {
             if let Some(d) = scene.run.duration_ns {
                 return Ok(Stop {
                     steps: u64::MAX,
@@ -305,7 +305,7 @@ impl Stop {
             }
         }
         Ok(Stop {
-            steps: total_steps(scene, sim.dt, over)?,
+            steps: total_steps(scene, sim.dt(), over)?,
             duration_ns: None,
         })
     }
@@ -316,14 +316,14 @@ impl Stop {
         next >= self.steps
             || self
                 .duration_ns
-                .is_some_and(|d| sim.time() + 1.5 * sim.dt >= d)
+                .is_some_and(|d| sim.time() + 1.5 * sim.dt() >= d)
     }
     /// Whether the run has reached its end.
     fn reached(&self, sim: &Simulation) -> bool {
         sim.state().step >= self.steps
             || self
                 .duration_ns
-                .is_some_and(|d| sim.time() + 0.5 * sim.dt >= d)
+                .is_some_and(|d| sim.time() + 0.5 * sim.dt() >= d)
     }
 }
 
@@ -903,11 +903,11 @@ struct FramePlan {
 
 impl FramePlan {
     fn of(scene: &Scene, sim: &Simulation, stop: Stop) -> FramePlan {
-        let by_time = sim.adaptive;
+        let by_time = sim.adaptive();
         let steps = if by_time {
             Vec::new()
         } else {
-            frame_steps(scene, sim.dt, stop.steps)
+            frame_steps(scene, sim.dt(), stop.steps)
         };
         let mut times: Vec<f64> = scene
             .run
@@ -925,7 +925,7 @@ impl FramePlan {
     }
     /// Whether a frame is due at step 0.
     fn at_zero(&self, sim: &Simulation) -> bool {
-        self.steps.first() == Some(&0) || self.times.first().is_some_and(|t| *t <= 0.5 * sim.dt)
+        self.steps.first() == Some(&0) || self.times.first().is_some_and(|t| *t <= 0.5 * sim.dt())
     }
     /// Whether step `next` (the `last` of the run or not) writes a frame,
     /// `written` frames having been written.
@@ -938,7 +938,7 @@ impl FramePlan {
             let due = self
                 .times
                 .get(written)
-                .is_some_and(|t| sim.time() + 1.5 * sim.dt >= *t);
+                .is_some_and(|t| sim.time() + 1.5 * sim.dt() >= *t);
             due || last
         }
     }
@@ -1097,7 +1097,7 @@ impl Progress {
                 "step {} t = {:.4} ns dt = {:.3e} ns broken bonds {} elapsed {:.1} s",
                 sim.state().step,
                 sim.time(),
-                sim.dt,
+                sim.dt(),
                 sim.model().broken_count(),
                 self.start.elapsed().as_secs_f64()
             );
@@ -1113,29 +1113,29 @@ impl Progress {
 /// Whether the run's step is fixed (not adaptive) and above the pairs'
 /// stable step at step 0.
 fn fixed_dt_above_pairs(sim: &Simulation) -> bool {
-    !sim.adaptive && pair_limit(sim).is_some()
+    !sim.adaptive() && pair_limit(sim).is_some()
 }
 
-/// The stable step with the pair terms (`sim.stable_dt_pairs`, ns) when
+/// The stable step with the pair terms (`sim.stable_dt_pairs()`, ns) when
 /// the step-0 time step is above it, else `None` (also without pair
 /// terms).
 fn pair_limit(sim: &Simulation) -> Option<f64> {
-    let limit = sim.stable_dt_pairs?;
-    (sim.dt0 > limit).then_some(limit)
+    let limit = sim.stable_dt_pairs()?;
+    (sim.dt0() > limit).then_some(limit)
 }
 
 /// The warning of a step-0 time step above the stable step with the pair
-/// terms (`sim.stable_dt_pairs`), or `None` when it is below (or there are
+/// terms (`sim.stable_dt_pairs()`), or `None` when it is below (or there are
 /// no pair terms): what `perinet run` (for a fixed step) and
 /// `perinet export-lammps` (whose decks run one fixed step) print.
 pub fn pair_limit_warning(sim: &Simulation) -> Option<String> {
     pair_limit(sim).map(|limit| {
         format!(
             "the fixed time step {:.4e} ns is {:.2} times the stable step with the pair terms at step 0, {:.4e} ns (the bonds alone allow {:.4e} ns): the run is likely to lose energy; use the adaptive step (run.adaptive_dt = true without run.dt_ns) or run.dt_ns below {:.4e}",
-            sim.dt0,
-            sim.dt0 / limit,
+            sim.dt0(),
+            sim.dt0() / limit,
             limit,
-            sim.stable_dt,
+            sim.stable_dt(),
             limit
         )
     })
@@ -1192,14 +1192,14 @@ fn summarize(
         peak_rss_bytes_per_node: per(sim.model().len()),
         peak_rss_bytes_per_bond_entry: per(sim.model().bond_entries()),
         steps: sim.state().step,
-        dt: sim.dt0,
-        adaptive_dt: sim.adaptive,
-        dt_min: sim.dt_range.0,
-        dt_max: sim.dt_range.1,
-        dt_updates: sim.dt_updates,
-        dt_limit: sim.dt_limit,
-        stable_dt: sim.stable_dt,
-        stable_dt_pairs: sim.stable_dt_pairs,
+        dt: sim.dt0(),
+        adaptive_dt: sim.adaptive(),
+        dt_min: sim.dt_range().0,
+        dt_max: sim.dt_range().1,
+        dt_updates: sim.dt_updates(),
+        dt_limit: sim.dt_limit(),
+        stable_dt: sim.stable_dt(),
+        stable_dt_pairs: sim.stable_dt_pairs(),
         dt_above_pair_limit: fixed_dt_above_pairs(sim),
         time_ns: sim.time(),
         wall_seconds: wall,
@@ -1213,7 +1213,7 @@ fn summarize(
         energy_conserved: conserved,
         energy_violation_step: outs.violation_step.filter(|_| !ledger_ok),
         neighbor_builds: sim
-            .terms
+            .terms()
             .iter()
             .zip(sim.list_builds_per_term())
             .map(|(t, b)| (t.name().to_string(), b))

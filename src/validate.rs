@@ -437,13 +437,13 @@ pub fn check_reference(dump: &Path, sim: &crate::sim::Simulation, scene: &Scene)
             )));
         }
     }
-    if sim.adaptive {
+    if sim.adaptive() {
         return Err(bad(
             "the scene's run has an adaptive step: its dump steps cannot be checked".into(),
         ));
     }
-    let total = crate::schedule::total_steps(scene, sim.dt, None)?;
-    let mut expected = crate::schedule::frame_steps(scene, sim.dt, total);
+    let total = crate::schedule::total_steps(scene, sim.dt(), None)?;
+    let mut expected = crate::schedule::frame_steps(scene, sim.dt(), total);
     let every = scene.run.dump_every;
     if let Some(n) = total.checked_div(every) {
         // More steps than the dump has frames: some are missing (and they

@@ -39,7 +39,7 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
         .flat_map(|a| a.iter().flat_map(|p| p.iter().map(|c| c.to_bits())))
         .collect();
     v.push(sim.state().step);
-    v.push(sim.dt.to_bits());
+    v.push(sim.dt().to_bits());
     v.extend(
         sim.model()
             .bonds

@@ -223,7 +223,7 @@ fn crossing_break(safety: f64) -> Crossing {
         .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert!(
-        sim.adaptive,
+        sim.adaptive(),
         "contact and vdW on, no dt_ns: the step follows the pairs"
     );
     let m = sim.model();
@@ -279,7 +279,7 @@ fn crossing_break(safety: f64) -> Crossing {
 #[test]
 fn the_ledger_reports_a_run_whose_step_is_too_large() {
     let dir = std::env::temp_dir().join(format!("perinet_ledger_{}", std::process::id()));
-    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt;
+    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt();
     let mut got = Vec::new();
     for factor in [None, Some(3.0), Some(10.0)] {
         let mut scene = cross();
@@ -336,7 +336,7 @@ fn a_failed_ledger_names_the_first_step_over_the_bound() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("cross.toml"), cross().to_toml().unwrap()).unwrap();
-    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt;
+    let stable = Simulation::from_scene(&cross()).unwrap().stable_dt();
     let summary = |out: &str| -> serde_json::Value {
         let t = std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap();
         serde_json::from_str(&t).unwrap()

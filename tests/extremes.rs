@@ -183,14 +183,14 @@ fn energy_and_shadow(sim: &Simulation, e: &perinet::sim::Energies) -> (f64, f64)
         .map(|i| m.nodes.volume[i] * sim.state().force[i].norm_squared() / m.nodes.density[i])
         .sum();
     let total = e.total - e.external_work;
-    (total, total - sim.dt * sim.dt / 8.0 * corr)
+    (total, total - sim.dt() * sim.dt() / 8.0 * corr)
 }
 
 /// Steps `sim` `steps` times, taking energies every `every` steps; checks
 /// the derived bounds: H̃ constant to `shadow_tol` (relative) and
 /// E(t)/E(0) in [1 − a, 1/(1 − a)]. Returns the largest |E/E(0) − 1|.
 fn check_verlet_bounds(sim: &mut Simulation, steps: u64, every: u64, shadow_tol: f64) -> f64 {
-    let a = (omega_max(sim.model()) * sim.dt / 2.0).powi(2);
+    let a = (omega_max(sim.model()) * sim.dt() / 2.0).powi(2);
     assert!(a < 1.0, "ω_max Δt < 2 for a stable run (a = {a})");
     let e0 = sim.refresh_energies();
     let (t0, h0) = energy_and_shadow(sim, &e0);
@@ -243,7 +243,7 @@ fn dt_just_below_the_stable_limit_runs_100k_steps_with_bounded_energy() {
         let dt = ratio * stable;
         let sc = built(forced_chain(n, dt));
         let mut sim = Simulation::from_scene(&sc).unwrap();
-        assert_eq!(sim.dt, dt);
+        assert_eq!(sim.dt(), dt);
         let t = Instant::now();
         let worst = check_verlet_bounds(&mut sim, steps, 1000, 1e-9);
         eprintln!(
@@ -386,7 +386,7 @@ fn cnt_27x_stiffer_than_the_polymer_sets_the_stable_dt() {
         [0.5, 0.2, 1.0],
     )));
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.dt, 0.7 * dt_joined);
+    assert_eq!(sim.dt(), 0.7 * dt_joined);
     let worst = check_verlet_bounds(&mut sim, 20_000, 500, 1e-3);
     eprintln!("CNT + chain, 20,000 steps at 0.7 × stable: max |E/E0 − 1| = {worst:.4e}");
 }
@@ -503,8 +503,8 @@ fn two_node_fiber_oscillates_at_the_derived_frequency() {
             scene = scene.with(|s| s.run.dt_ns = Some(ratio * stable));
         }
         let mut sim = Simulation::from_scene(&built(scene)).unwrap();
-        assert!((sim.dt / stable - ratio).abs() < 1e-12);
-        let dt = sim.dt;
+        assert!((sim.dt() / stable - ratio).abs() < 1e-12);
+        let dt = sim.dt();
         let v_rel = (sim.state().vel[1] - sim.state().vel[0]).x;
         assert!(v_rel > 0.4);
         let omega_num = 2.0 / dt * (omega * dt / 2.0).asin();
@@ -658,7 +658,7 @@ fn duplicate_atoms_in_lammps_data_are_an_error() {
             assert!(reason.contains("atoms 2 and 3"), "{reason}");
         }
         Err(e) => panic!("wrong error: {e}"),
-        Ok(s) => panic!("accepted, with stable dt {:e}", s.stable_dt),
+        Ok(s) => panic!("accepted, with stable dt {:e}", s.stable_dt()),
     }
 }
 
@@ -689,16 +689,16 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
             )),
     );
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    let grip: Vec<usize> = sim.bcs.constraints[1]
+    let grip: Vec<usize> = sim.bcs().constraints[1]
         .nodes
         .iter()
         .map(|&i| i as usize)
         .collect();
     assert_eq!(grip, vec![18, 19]);
     assert!(
-        v * sim.dt > 3.0,
+        v * sim.dt() > 3.0,
         "the grip moves {} nm per step",
-        v * sim.dt
+        v * sim.dt()
     );
     for _ in 0..200 {
         sim.step(false).unwrap();
@@ -890,5 +890,5 @@ fn horizon_beyond_the_fiber_changes_neither_bonds_nor_dt() {
         Simulation::from_scene(&a).unwrap(),
         Simulation::from_scene(&b).unwrap(),
     );
-    assert_eq!(sa.dt, sb.dt, "run dt at 19 and 20");
+    assert_eq!(sa.dt(), sb.dt(), "run dt at 19 and 20");
 }

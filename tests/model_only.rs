@@ -36,7 +36,7 @@ fn membrane(sets: &[&str]) -> Scene {
 }
 
 fn term_names(sim: &Simulation) -> Vec<&'static str> {
-    sim.terms.iter().map(|t| t.name()).collect()
+    sim.terms().iter().map(|t| t.name()).collect()
 }
 
 /// Contact and van der Waals absent, present but disabled, or on: only the
@@ -61,7 +61,11 @@ fn force_terms_that_are_off_are_not_built() {
         all.push(MEMBRANE_MOTION);
         let mut sim = Simulation::from_scene(&membrane(&all)).unwrap();
         assert_eq!(term_names(&sim), want, "{sets:?}");
-        assert_eq!(sim.node_energy.len(), want.len(), "{sets:?}: energy slots");
+        assert_eq!(
+            sim.node_energy().len(),
+            want.len(),
+            "{sets:?}: energy slots"
+        );
         let header = energy_header(&sim);
         for t in ["contact", "vdw"] {
             assert_eq!(
@@ -152,8 +156,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     assert_eq!(ea, eb);
 
     let mut c = Simulation::from_scene(&shipped).unwrap();
-    c.terms = vec![Box::new(BondForce)];
-    c.node_energy = vec![vec![0.0; c.model().len()]];
+    c.set_terms(vec![Box::new(BondForce)]);
     let ec = run_steps(&mut c, steps);
     assert_same_bits(&a, &c, "bare BondForce");
     assert_eq!(ea, ec);
@@ -169,8 +172,7 @@ fn membrane_with_only_bonds_matches_a_bare_bond_term_bit_for_bit() {
     let mut d = Simulation::from_scene(&on).unwrap();
     let mut kept = Simulation::from_scene(&on).unwrap();
     assert_eq!(term_names(&d), ["strain", "contact", "vdw"]);
-    d.terms = vec![Box::new(BondForce)];
-    d.node_energy = vec![vec![0.0; d.model().len()]];
+    d.set_terms(vec![Box::new(BondForce)]);
     d.recompute_forces();
     let ed = run_steps(&mut d, steps);
     assert_same_bits(&a, &d, "contact+vdW scene reduced to a bare BondForce");
@@ -277,7 +279,7 @@ fn outputs_not_asked_for_are_not_written() {
     assert_eq!(meta.step, 30, "checkpoint_every = 0: the end only");
     assert_eq!(meta.frames_written, 1);
 
-    let dt = Simulation::from_scene(&sc).unwrap().dt;
+    let dt = Simulation::from_scene(&sc).unwrap().dt();
     let t10 = 10.0 * dt;
     let (r, out) = run_into(&chain(|r| r.frames_ns = vec![t10]), "one_frame");
     r.unwrap();
@@ -365,8 +367,7 @@ fn a_term_named_strain_is_not_the_strain_energy() {
     let mut a = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
     let mut b = Simulation::from_scene(&membrane(&[MEMBRANE_MOTION])).unwrap();
     let n = b.model().len();
-    b.terms.push(Box::new(NamedStrain));
-    b.node_energy.push(vec![0.0; n]);
+    b.push_term(Box::new(NamedStrain));
     assert_eq!(b.strain_term(), Some(0));
     assert_eq!(
         b.pair_terms().map(|t| t.name()).collect::<Vec<_>>(),

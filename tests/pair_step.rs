@@ -28,18 +28,20 @@ fn membrane(extra: &[&str]) -> Scene {
 fn the_adaptive_step_starts_at_the_safety_factor_times_the_pair_bound() {
     let sc = membrane(&[]);
     let sim = Simulation::from_scene(&sc).unwrap();
-    let bound = sim.stable_dt_pairs.expect("van der Waals has a pair list");
-    assert!(sim.adaptive);
+    let bound = sim
+        .stable_dt_pairs()
+        .expect("van der Waals has a pair list");
+    assert!(sim.adaptive());
     // The pairs, not the bonds, bound this membrane's step.
     assert!(
-        bound < 0.5 * sim.stable_dt,
+        bound < 0.5 * sim.stable_dt(),
         "{bound} against {}",
-        sim.stable_dt
+        sim.stable_dt()
     );
-    if sim.dt_limit == StepLimit::Pairs {
-        assert_eq!(sim.dt, sc.run.safety_factor * bound);
+    if sim.dt_limit() == StepLimit::Pairs {
+        assert_eq!(sim.dt(), sc.run.safety_factor * bound);
     } else {
-        assert!(sim.dt <= sc.run.safety_factor * bound);
+        assert!(sim.dt() <= sc.run.safety_factor * bound);
     }
 }
 
@@ -47,7 +49,7 @@ fn the_adaptive_step_starts_at_the_safety_factor_times_the_pair_bound() {
 fn no_pair_terms_no_pair_bound() {
     let sc = membrane(&["vdw.enabled=false"]);
     let sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.stable_dt_pairs, None);
+    assert_eq!(sim.stable_dt_pairs(), None);
 }
 
 /// A fixed step at the bonds' bound is flagged in the summary, and its
@@ -57,8 +59,8 @@ fn no_pair_terms_no_pair_bound() {
 fn a_fixed_step_above_the_pair_bound_is_flagged_and_loses_energy() {
     let sc = membrane(&["run.adaptive_dt=false", "run.duration_ns=0.4"]);
     let sim = Simulation::from_scene(&sc).unwrap();
-    let bound = sim.stable_dt_pairs.unwrap();
-    assert!(sim.dt > 1.5 * bound, "dt {} bound {bound}", sim.dt);
+    let bound = sim.stable_dt_pairs().unwrap();
+    assert!(sim.dt() > 1.5 * bound, "dt {} bound {bound}", sim.dt());
     let opts = |name: &str| RunOptions {
         out: common::tmp_path(name),
         quiet: true,

@@ -1403,7 +1403,7 @@ fn place_b_at(sim: &mut Simulation, gap: f64) {
 
 /// Pair-list builds of the vdW term so far.
 fn vdw_list_builds(sim: &Simulation) -> u64 {
-    sim.list_builds_per_term()[sim.terms.iter().position(|t| t.name() == "vdw").unwrap()]
+    sim.list_builds_per_term()[sim.terms().iter().position(|t| t.name() == "vdw").unwrap()]
 }
 
 /// The vdW pair of [`vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond`]
@@ -1477,9 +1477,9 @@ fn vdw_attracts_within_the_cutoff_and_is_exactly_zero_beyond() {
         assert!(s < prev, "separation shrinks: {s} after {prev}");
         prev = s;
     }
-    let t5 = 5.0 * sim.dt;
+    let t5 = 5.0 * sim.dt();
     let hand = 1.93e-3 / (RHO * V_A) * t5 * t5;
-    println!("vdW: separation {s0:.6} → {prev:.6} nm in 5 steps of {:.3e} ns (hand estimate of the shrink {hand:.4} nm)", sim.dt);
+    println!("vdW: separation {s0:.6} → {prev:.6} nm in 5 steps of {:.3e} ns (hand estimate of the shrink {hand:.4} nm)", sim.dt());
     assert!(
         s0 - prev > 0.5 * hand && s0 - prev < 2.0 * hand,
         "shrink {} vs hand {hand}",
@@ -1540,7 +1540,7 @@ fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
         b_none, b_on,
         "with contact on the run differs (the fibers touch)"
     );
-    let names = |s: &Simulation| s.terms.iter().map(|t| t.name()).collect::<Vec<_>>();
+    let names = |s: &Simulation| s.terms().iter().map(|t| t.name()).collect::<Vec<_>>();
     assert_eq!(names(&s_none), vec!["strain"]);
     assert_eq!(
         names(&s_off),
@@ -1605,8 +1605,8 @@ fn shipped_scenes_with_a_term_off_match_the_scene_without_it() {
         b_base, b_vdw_off,
         "test1_stretch_vdw with vdw off vs test1_stretch"
     );
-    assert!(s_vdw_off.terms.iter().all(|t| t.name() != "vdw"));
-    assert!(s_base.terms.iter().any(|t| t.name() == "contact"));
+    assert!(s_vdw_off.terms().iter().all(|t| t.name() != "vdw"));
+    assert!(s_base.terms().iter().any(|t| t.name() == "contact"));
 
     let contact_off = Scene::from_file(
         &dir.join("test1_stretch.toml"),
@@ -1621,7 +1621,7 @@ fn shipped_scenes_with_a_term_off_match_the_scene_without_it() {
         b_off, b_none,
         "test1_stretch with contact off vs without [contact]"
     );
-    assert!(s_off.terms.iter().all(|t| t.name() != "contact"));
+    assert!(s_off.terms().iter().all(|t| t.name() != "contact"));
 }
 
 // ------------------------------------------------------------ validation

@@ -50,7 +50,7 @@ fn run_in_pool(threads: usize, steps: u64) -> Final {
         // so that eight threads all have work.
         let sc = stretch_scene(40, &[]);
         let mut sim = Simulation::from_scene(&sc).unwrap();
-        assert!(sim.terms.iter().any(|t| t.name() == "contact"));
+        assert!(sim.terms().iter().any(|t| t.name() == "contact"));
         let mut energies = Vec::new();
         for n in 1..=steps {
             if let Some(e) = sim.step(n.is_multiple_of(50)).unwrap() {
@@ -192,7 +192,7 @@ fn resume_cli(dir: &Path) -> std::process::Output {
 fn stop_and_resume(tag: &str, extra: &[&str]) {
     let total = 400u64;
     let probe = Simulation::from_scene(&stretch_scene(20, extra)).unwrap();
-    let dt = probe.dt;
+    let dt = probe.dt();
     // Frames at steps 60, 170 and 260 (and the final one at 400).
     let frames = format!(
         "run.frames_ns=[{:e}, {:e}, {:e}]",
@@ -348,7 +348,7 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     let bad: f64 = 9.414069767288701e-4;
     let sc = stretch_scene(20, &["run.dt_ns=9.414069767288701e-4"]);
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.dt.to_bits(), bad.to_bits());
+    assert_eq!(sim.dt().to_bits(), bad.to_bits());
     for _ in 0..20 {
         sim.step(false).unwrap();
     }
@@ -358,13 +358,13 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
     let path = dir.join("checkpoint.bin");
     let meta = CheckpointMeta {
         total_steps: 100,
-        dt: sim.dt,
+        dt: sim.dt(),
         ..CheckpointMeta::of(&sim)
     };
     perinet::checkpoint::write(&path, &sim, &meta).unwrap();
     let mut back = Simulation::from_scene(&sc).unwrap();
     let got = perinet::checkpoint::read(&path, &mut back).expect("checkpoint reads back");
-    assert_eq!(got.dt.to_bits(), sim.dt.to_bits(), "dt");
+    assert_eq!(got.dt.to_bits(), sim.dt().to_bits(), "dt");
     assert_eq!(back.state().step, sim.state().step);
     assert!(
         bits3(&back.state().pos) == bits3(&sim.state().pos),

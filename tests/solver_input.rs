@@ -50,9 +50,9 @@ fn the_base_scene_is_valid_and_runs() {
     let sc = Scene::from_toml_str(BASE, "input.toml", &[]).unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert_eq!(sim.model().len(), 36);
-    assert_eq!(sim.bcs.constraints.len(), 2);
-    assert_eq!(sim.bcs.constraints[0].nodes.len(), 9);
-    assert_eq!(sim.bcs.constraints[1].nodes.len(), 9);
+    assert_eq!(sim.bcs().constraints.len(), 2);
+    assert_eq!(sim.bcs().constraints[0].nodes.len(), 9);
+    assert_eq!(sim.bcs().constraints[1].nodes.len(), 9);
     for _ in 0..5 {
         sim.step(true).unwrap();
     }
@@ -170,7 +170,7 @@ fn overlapping_constraints_are_named() {
         .replace("min_nm = [2.5, -0.5, -0.5]", "min_nm = [-0.5, -0.5, -0.5]");
     let sc = Scene::from_toml_str(&text, "input.toml", &[]).unwrap();
     let sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.bcs.body_forces[0].nodes.len(), 36);
+    assert_eq!(sim.bcs().body_forces[0].nodes.len(), 36);
 }
 
 #[test]

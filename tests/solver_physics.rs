@@ -224,7 +224,7 @@ fn momentum_is_conserved_without_boundaries() {
     )
     .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert!(sim.bcs.constraints.is_empty());
+    assert!(sim.bcs().constraints.is_empty());
     let n = sim.model().len();
     assert!(n > 400);
     assert!(sim
@@ -362,7 +362,7 @@ fn energy_drift(dt: f64, dt0: f64, steps0: u64, stable: f64) -> (f64, f64, f64, 
         .build()
         .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
-    assert_eq!(sim.dt, dt);
+    assert_eq!(sim.dt(), dt);
     let e0 = sim.refresh_energies();
     assert_eq!(e0.strain, 0.0, "starts at the reference configuration");
     let q2 = (dt / stable).powi(2);
@@ -592,7 +592,7 @@ fn two_node_pull(rule: BreakRule) -> Vec<(u64, usize, Vec3, f64, f64)> {
         .unwrap();
     let mut sim = Simulation::from_scene(&sc).unwrap();
     assert_eq!(sim.model().bond_count(), 1);
-    assert!(sim.dt < sim.stable_dt);
+    assert!(sim.dt() < sim.stable_dt());
     let mut rows = Vec::new();
     for step in 1..=120u64 {
         if step == 61 {
@@ -601,7 +601,8 @@ fn two_node_pull(rule: BreakRule) -> Vec<(u64, usize, Vec3, f64, f64)> {
             // stretch is below s0 from step 70 on.
             // (The drift of a step uses the velocity set at the end of the
             // previous one, so the node's velocity is reversed too.)
-            sim.bcs.constraints[1].velocity = Vec3::new(-10.0, 0.0, 0.0);
+            sim.set_constraint_velocity(1, Vec3::new(-10.0, 0.0, 0.0))
+                .unwrap();
             sim.velocities_mut()[1] = Vec3::new(-10.0, 0.0, 0.0);
         }
         let e = sim.step(true).unwrap().unwrap();
@@ -696,8 +697,8 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     assert!(rel(dt, (2.0 * RHO / sum).sqrt()) < 1e-12);
     // Default: 0.7 of it.
     let sim = Simulation::from_scene(&sc).unwrap();
-    assert!(rel(sim.dt, 0.7 * hand) < 1e-12);
-    assert!(rel(sim.stable_dt, hand) < 1e-12);
+    assert!(rel(sim.dt(), 0.7 * hand) < 1e-12);
+    assert!(rel(sim.stable_dt(), hand) < 1e-12);
     // Above it: refused, naming the field and the stable value.
     let over = 1.01 * hand;
     let sc = chain_scene(chain(10).with(|s| s.run.dt_ns = Some(over)));
@@ -716,7 +717,7 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
         s.run.force_dt = true;
     }));
     let sim = Simulation::from_scene(&sc).unwrap();
-    assert!(rel(sim.dt, 1.01 * hand) < 1e-12);
+    assert!(rel(sim.dt(), 1.01 * hand) < 1e-12);
 }
 
 #[test]

@@ -193,7 +193,7 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
     let setup = fiber_setup(k, grips)?;
     let mut sim = Simulation::from_scene(&setup.scene)?;
     let right_idx: Vec<usize> = sim
-        .bcs
+        .bcs()
         .constraints
         .iter()
         .enumerate()
@@ -202,7 +202,7 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
         .collect();
     let area = std::f64::consts::PI / 4.0; // diameter 1 nm
     let t_star = S0 / setup.rate;
-    let limit = (3.0 * t_star / sim.dt).ceil() as u64 + 2;
+    let limit = (3.0 * t_star / sim.dt()).ceil() as u64 + 2;
     let r = step_to_fracture(&mut sim, &right_idx, area, setup.rate, limit)?;
     let t_first = r.t_first.unwrap_or(f64::INFINITY);
     let err = (t_first - t_star)
@@ -211,7 +211,7 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
         / t_star;
     Ok(FiberStretch {
         t_star,
-        dt: sim.dt,
+        dt: sim.dt(),
         t_first,
         t_last: r.t_last,
         first_count: r.first_count,
@@ -291,7 +291,7 @@ pub fn crossing_stretch(
     }
     let t_star_fiber = S0 / rate;
     let mut cross = crossover_bonds(&sim, rate);
-    let limit = (1.5 * t_star_fiber / sim.dt).ceil() as u64;
+    let limit = (1.5 * t_star_fiber / sim.dt()).ceil() as u64;
     let mut t_first_fiber = f64::INFINITY;
     let mut series = Vec::new();
     while sim.state().step < limit {
@@ -318,7 +318,7 @@ pub fn crossing_stretch(
         }
     }
     Ok(CrossStretch {
-        dt: sim.dt,
+        dt: sim.dt(),
         t_star_fiber,
         crossover: cross.iter().map(|c| (c.2, c.3, c.4)).collect(),
         t_first_fiber,
@@ -446,7 +446,7 @@ pub fn bar_stretch(k: &Knobs) -> Result<BarStretch> {
     let grips = ((m - 1) as f64 * dx, (BAR_NX - m) as f64 * dx);
     let all = bar_bonds(&sim, grips, clear);
     let axial_clear = all.iter().filter(|e| e.axial_clear).count();
-    let limit = (3.0 * t_star / sim.dt).ceil() as u64;
+    let limit = (3.0 * t_star / sim.dt()).ceil() as u64;
     let mut t_first = f64::INFINITY;
     let mut first_x = (f64::NAN, f64::NAN);
     let mut t_axial = (f64::INFINITY, 0);
@@ -479,7 +479,7 @@ pub fn bar_stretch(k: &Knobs) -> Result<BarStretch> {
     }
     Ok(BarStretch {
         t_star,
-        dt: sim.dt,
+        dt: sim.dt(),
         t_first,
         first_x,
         clear_nm: clear,

@@ -230,7 +230,7 @@ fn pulse_run(
     }
     sim.recompute_forces();
     after_step(sim);
-    let expected_steps = (7.0 * width / (speed_guess * sim.dt)).ceil() as u64;
+    let expected_steps = (7.0 * width / (speed_guess * sim.dt())).ceil() as u64;
     let every = (expected_steps / 400).max(1);
     let limit = 4 * expected_steps + 100;
     let (mut ts, mut xs, mut series) = (Vec::new(), Vec::new(), Vec::new());
@@ -247,7 +247,7 @@ fn pulse_run(
             continue;
         }
         let m = &sim.model().nodes;
-        let strain = &sim.node_energy[sim.strain_term().expect("a bond term")];
+        let strain = &sim.node_energy()[sim.strain_term().expect("a bond term")];
         let (mut ew, mut e) = (0.0, 0.0);
         for &i in col {
             if x_ref[i] <= x0 {
@@ -287,7 +287,7 @@ pub fn pulse_1d(k: &Knobs, width_nm: f64, k0: f64) -> Result<PulseRun> {
     let (speed, series) = pulse_run(&mut sim, &col, 6.0 * width_nm, width_nm, k0, &|_| {}, guess)?;
     Ok(PulseRun {
         speed,
-        dt: sim.dt,
+        dt: sim.dt(),
         series,
         cost: cost(&sim, t0, 0.0),
     })
@@ -411,7 +411,7 @@ pub fn wave_3d(k: &Knobs) -> Result<Wave3d> {
     let (speed, series) = pulse_run(&mut sim, &centre, 6.0 * w, w, 0.0, &slave, lattice)?;
     let err = (speed - continuum).abs() / continuum;
     let om = |kk: f64| lattice_omega(kk, E_GPA, RHO, dx, k.horizon_factor);
-    let spectral = spectral_velocity(&om, 0.0, w, sim.dt, dx);
+    let spectral = spectral_velocity(&om, 0.0, w, sim.dt(), dx);
     Ok(Wave3d {
         measured: speed,
         continuum,
@@ -419,7 +419,7 @@ pub fn wave_3d(k: &Knobs) -> Result<Wave3d> {
         spectral,
         run: PulseRun {
             speed,
-            dt: sim.dt,
+            dt: sim.dt(),
             series,
             cost: cost(&sim, t0, err),
         },

@@ -23,7 +23,7 @@ pub fn energy_header(sim: &Simulation) -> String {
     }
     h.push_str(",total,external_work,broken_energy,critical_energy,switched_energy,residual,dt");
     h.push_str(",broken_bonds,damage_max,damage_mean,damaged_nodes");
-    for c in &sim.bcs.constraints {
+    for c in &sim.bcs().constraints {
         for ax in ["x", "y", "z"] {
             h.push_str(&format!(",{}_f{ax}", c.name));
         }
@@ -511,7 +511,7 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     }
     // With the bpm rule (validation against LAMMPS bpm/spring) a last
     // column holds each node's intact bonds, as LAMMPS compute nbond/atom.
-    let nbond = (sim.rule == crate::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
+    let nbond = (sim.rule() == crate::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
     s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage");
     s.push_str(if nbond.is_some() { " c_nbond\n" } else { "\n" });
     for (i, dmg) in damage.iter().enumerate().take(n) {
@@ -600,7 +600,7 @@ impl FrameData<'_> {
     fn sed(&self, i: usize) -> f64 {
         let m = self.sim.model();
         self.strain
-            .map(|k| self.sim.node_energy[k][i] / m.nodes.volume[i])
+            .map(|k| self.sim.node_energy()[k][i] / m.nodes.volume[i])
             .unwrap_or(0.0)
     }
 

@@ -590,7 +590,7 @@ fn deck(
         "neighbor {SKIN_NM:e} bin\nneigh_modify every 1 delay 0 check yes"
     );
     constraints(&mut d, sim);
-    for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
+    for (k, bf) in sim.bcs().body_forces.iter().enumerate() {
         // A force density times each atom's volume: the force.
         group_ids(&mut d, &format!("bf{k}"), &bf.nodes);
         let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
@@ -612,15 +612,15 @@ fn output_section(d: &mut String, scene: &Scene, sim: &Simulation, dump_bonds: b
     for ax in ["x", "y", "z"] {
         let _ = writeln!(d, "variable fd{ax} atom f{ax}/d_vol");
     }
-    let _ = writeln!(d, "timestep {:e}", sim.dt);
+    let _ = writeln!(d, "timestep {:e}", sim.dt());
     let _ = writeln!(d, "fix nve all nve");
     let _ = writeln!(
         d,
         "thermo {}\nthermo_style custom step temp ke pe ebond c_nbsum\nthermo_modify norm no format float %.17g",
         scene.run.energy_every
     );
-    let steps = crate::schedule::total_steps(scene, sim.dt, None).unwrap_or(0);
-    let dump_every = dump_interval(scene, sim.dt, steps);
+    let steps = crate::schedule::total_steps(scene, sim.dt(), None).unwrap_or(0);
+    let dump_every = dump_interval(scene, sim.dt(), steps);
     let _ = writeln!(
         d,
         "dump out all custom {dump_every} dump.lammpstrj id type x y z vx vy vz v_fdx v_fdy v_fdz c_nbond"

@@ -37,7 +37,7 @@ pub(super) fn group_ids(d: &mut String, name: &str, nodes: &[u32]) {
 /// 0`) and body forces (`fix addforce`, a force density in `units nano`).
 pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
     constraints(d, sim);
-    for (k, bf) in sim.bcs.body_forces.iter().enumerate() {
+    for (k, bf) in sim.bcs().body_forces.iter().enumerate() {
         group_ids(d, &format!("bf{k}"), &bf.nodes);
         let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
         let _ = writeln!(
@@ -52,7 +52,7 @@ pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
 /// velocity set and its forces zeroed (`fix holdK bcK setforce 0 0 0`),
 /// as perinet zeroes a constrained node's force after the terms.
 pub(super) fn constraints(d: &mut String, sim: &Simulation) {
-    for (k, c) in sim.bcs.constraints.iter().enumerate() {
+    for (k, c) in sim.bcs().constraints.iter().enumerate() {
         group_ids(d, &format!("bc{k}"), &c.nodes);
         let v = c.velocity;
         let _ = writeln!(
@@ -68,7 +68,7 @@ pub(super) fn constraints(d: &mut String, sim: &Simulation) {
 /// `run.energy_every` steps: step, temp, pe, ke and the style's
 /// `columns`, at full precision.
 pub(super) fn integration(d: &mut String, scene: &Scene, sim: &Simulation, columns: &str) {
-    let _ = writeln!(d, "timestep {:e}", sim.dt);
+    let _ = writeln!(d, "timestep {:e}", sim.dt());
     let _ = writeln!(d, "fix nve all nve");
     let _ = writeln!(
         d,
@@ -96,7 +96,7 @@ pub(super) fn dump_interval(scene: &Scene, dt: f64, steps: u64) -> u64 {
 /// position, velocity, force density and the style's `columns`, sorted by
 /// id, at full precision.
 pub(super) fn dump(d: &mut String, scene: &Scene, sim: &Simulation, steps: u64, columns: &str) {
-    let every = dump_interval(scene, sim.dt, steps);
+    let every = dump_interval(scene, sim.dt(), steps);
     let _ = writeln!(
         d,
         "dump out all custom {every} dump.lammpstrj id type x y z vx vy vz fx fy fz {columns}"

@@ -49,10 +49,10 @@ fn run_control(scene: &Scene, sim: &Simulation, out: &mut Vec<String>) {
 
 /// The adaptive time step, which a deck runs fixed.
 pub(super) fn adaptive_dt(sim: &Simulation, out: &mut Vec<String>) {
-    if sim.adaptive {
+    if sim.adaptive() {
         out.push(format!(
             "the adaptive time step (run.adaptive_dt with pair terms): the deck runs the step-0 step {:e} ns fixed (give run.dt_ns)",
-            sim.dt
+            sim.dt()
         ));
     }
 }

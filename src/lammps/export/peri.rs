@@ -53,7 +53,7 @@ pub(super) fn deck_text(
     let _ = writeln!(d, "variable hit atom c_dmg>0");
     let _ = writeln!(d, "compute dcount all reduce sum v_hit");
     deck::integration(&mut d, scene, sim, "c_dsum c_dcount");
-    let steps = crate::schedule::total_steps(scene, sim.dt, None).unwrap_or(0);
+    let steps = crate::schedule::total_steps(scene, sim.dt(), None).unwrap_or(0);
     deck::dump(&mut d, scene, sim, steps, "c_dmg");
     if fibers {
         let _ = writeln!(d, "neigh_modify exclude molecule/inter all");

@@ -1,0 +1,48 @@
+//! Velocity Verlet (as LAMMPS fix nve, with a = f/ρ): the half kick and
+//! drift that open a step and the half kick that closes it, node by node
+//! in parallel chunks: each node's update is its own, so the bits do not
+//! depend on the threads.
+
+use super::state::State;
+use crate::forces::CHUNK;
+use rayon::prelude::*;
+
+/// The step's opening half: v += ½Δt a; x += Δt v, a = f/ρ with
+/// `inv_mass_density` holding 1/ρ per node.
+pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) {
+    let half = 0.5 * dt;
+    st.pos
+        .par_chunks_mut(CHUNK)
+        .zip(st.vel.par_chunks_mut(CHUNK))
+        .zip(
+            st.force
+                .par_chunks(CHUNK)
+                .zip(inv_mass_density.par_chunks(CHUNK)),
+        )
+        .for_each(|((p, v), (f, m))| {
+            for k in 0..p.len() {
+                let a = f[k] * m[k];
+                v[k] += a * half;
+                p[k] += v[k] * dt;
+            }
+        });
+}
+
+/// The step's closing half kick, v += ½Δt a, with the forces at the
+/// drifted positions.
+pub(super) fn kick(st: &mut State, inv_mass_density: &[f64], dt: f64) {
+    let half = 0.5 * dt;
+    st.vel
+        .par_chunks_mut(CHUNK)
+        .zip(
+            st.force
+                .par_chunks(CHUNK)
+                .zip(inv_mass_density.par_chunks(CHUNK)),
+        )
+        .for_each(|(v, (f, m))| {
+            for k in 0..v.len() {
+                let a = f[k] * m[k];
+                v[k] += a * half;
+            }
+        });
+}

@@ -1,0 +1,238 @@
+//! The run's state written out and read back: each piece that changes
+//! during a run implements [`Persist`], and [`Simulation`]'s impl lists
+//! the pieces in their order in the file, so that a new stateful piece is
+//! one impl and one line there. The checkpoint ([`crate::checkpoint`])
+//! wraps these bytes in its magic, version, header and checksum.
+//!
+//! Every value is little endian: a vector as three f64, an f64 history as
+//! its u64 bits, a broken flag as one byte.
+
+use super::pairs::PairLists;
+use super::state::State;
+use super::Simulation;
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::model::Model;
+use std::io::Write;
+use std::path::Path;
+
+/// A piece of a run's state that writes itself out and reads itself back.
+pub trait Persist {
+    /// Writes the piece's bytes.
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()>;
+    /// Reads the piece back, sized as `self` is (the same scene's
+    /// simulation), refusing bytes that do not fit.
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()>;
+}
+
+/// Reads a checkpoint's fields from its bytes, checking every length
+/// against the bytes left before it uses it, so that a damaged file is
+/// refused with a message, never read half or in a panic.
+pub struct Reader<'a> {
+    data: &'a [u8],
+    at: usize,
+    path: &'a Path,
+}
+
+impl<'a> Reader<'a> {
+    /// A reader at the start of `data`, the bytes of the file `path`.
+    pub fn new(data: &'a [u8], path: &'a Path) -> Reader<'a> {
+        Reader { data, at: 0, path }
+    }
+
+    /// An [`Error::Checkpoint`] of the file with `message`.
+    pub fn bad(&self, message: String) -> Error {
+        Error::Checkpoint {
+            path: self.path.into(),
+            message,
+        }
+    }
+
+    /// Ends the fields at byte `end` (the bytes after it, a checksum, are
+    /// not read as fields).
+    pub fn end_at(&mut self, end: usize) {
+        self.data = &self.data[..end.min(self.data.len())];
+    }
+
+    /// Bytes left to read.
+    pub fn left(&self) -> usize {
+        self.data.len() - self.at
+    }
+
+    /// The next `n` bytes.
+    pub fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        let left = self.left();
+        if n > left {
+            return Err(self.bad(format!(
+                "truncated: a field of {n} bytes at offset {}, {left} bytes left",
+                self.at
+            )));
+        }
+        let s = &self.data[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+
+    /// The next u32.
+    pub fn u32(&mut self) -> Result<u32> {
+        let b = self.take(4)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    /// The next u64.
+    pub fn u64(&mut self) -> Result<u64> {
+        let b = self.take(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+
+    /// A length read from the file, as usize (`what` names it).
+    pub fn len(&mut self, what: &str) -> Result<usize> {
+        let at = self.at;
+        let v = self.u64()?;
+        usize::try_from(v).map_err(|_| {
+            self.bad(format!(
+                "{what} at offset {at}: length {v} does not fit in memory"
+            ))
+        })
+    }
+
+    /// The next `n` vectors.
+    pub fn vecs(&mut self, n: usize) -> Result<Vec<Vec3>> {
+        let bytes = n
+            .checked_mul(24)
+            .ok_or_else(|| self.bad(format!("{n} vectors do not fit in memory")))?;
+        let raw = self.take(bytes)?;
+        let f = |c: &[u8]| {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            f64::from_le_bytes(a)
+        };
+        Ok(raw
+            .chunks_exact(24)
+            .map(|c| Vec3::new(f(&c[..8]), f(&c[8..16]), f(&c[16..])))
+            .collect())
+    }
+}
+
+/// Writes vectors as three f64 each.
+pub fn put_vecs(w: &mut dyn Write, v: &[Vec3]) -> std::io::Result<()> {
+    for p in v {
+        for c in p.iter() {
+            w.write_all(&c.to_le_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// Positions, velocities and forces, one vector a node each.
+impl Persist for State {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        put_vecs(w, &self.pos)?;
+        put_vecs(w, &self.vel)?;
+        put_vecs(w, &self.force)
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        let n = self.pos.len();
+        self.pos = r.vecs(n)?;
+        self.vel = r.vecs(n)?;
+        self.force = r.vecs(n)?;
+        Ok(())
+    }
+}
+
+/// Vectors, as many as `self` holds (the reactions, one per constraint).
+impl Persist for Vec<Vec3> {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        put_vecs(w, self)
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        *self = r.vecs(self.len())?;
+        Ok(())
+    }
+}
+
+/// What the model keeps of the run: per family a byte per entry (broken
+/// or not), then per family that tracks it the separation history (an
+/// f64 per entry), then the α rule's stretch limit per node (none when
+/// the rule is off).
+impl Persist for Model {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        for f in &self.bonds {
+            w.write_all(&f.broken_bytes())?;
+        }
+        for s in self.bonds.iter().filter_map(|f| f.separations()) {
+            for b in 0..s.entries() {
+                w.write_all(&s.bits(b).to_le_bytes())?;
+            }
+        }
+        for v in self.stretch_limits.values() {
+            w.write_all(&v.to_bits().to_le_bytes())?;
+        }
+        Ok(())
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        for f in &self.bonds {
+            f.set_broken_bytes(r.take(f.entries())?);
+        }
+        for s in self.bonds.iter().filter_map(|f| f.separations()) {
+            for b in 0..s.entries() {
+                s.set_bits(b, r.u64()?);
+            }
+        }
+        let mut limits = Vec::with_capacity(self.stretch_limits.len());
+        for _ in 0..self.stretch_limits.len() {
+            limits.push(f64::from_bits(r.u64()?));
+        }
+        self.stretch_limits.store(&limits);
+        Ok(())
+    }
+}
+
+/// Per list its build count, the number of positions it was built at
+/// (0 before its first build) and those positions, so that a resumed run
+/// rebuilds the lists (and changes an adaptive step) at the same steps.
+impl Persist for PairLists {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        for l in self.lists() {
+            w.write_all(&l.builds.to_le_bytes())?;
+            w.write_all(&(l.built_at().len() as u64).to_le_bytes())?;
+            put_vecs(w, l.built_at())?;
+        }
+        Ok(())
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        let n = self.nodes();
+        let mut restored = Vec::new();
+        for _ in self.lists() {
+            let builds = r.u64()?;
+            let len = r.len("neighbour list")?;
+            if len != 0 && len != n {
+                return Err(r.bad(format!(
+                    "a neighbour list was built for {len} nodes, the scene has {n}"
+                )));
+            }
+            restored.push((r.vecs(len)?, builds));
+        }
+        self.restore(restored);
+        Ok(())
+    }
+}
+
+/// The run's state in file order: the nodes' vectors, the reactions, the
+/// model's bond state, the pair lists.
+impl Persist for Simulation {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        self.run.state.save(w)?;
+        self.run.reactions.save(w)?;
+        self.model.save(w)?;
+        self.run.pairs.save(w)
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.run.state.load(r)?;
+        self.run.reactions.load(r)?;
+        self.model.load(r)?;
+        self.run.pairs.load(r)
+    }
+}
