@@ -77,7 +77,7 @@ impl Simulation {
         let n = model.len();
         let speed_limit = diagnostics::speed_limit(&model, &bcs, &vel);
         let terms = terms::build_terms(scene, &mut model)?;
-        let (stable, stable_node) = diagnostics::checked_stable_dt(scene, &model)?;
+        let (stable, stable_node) = diagnostics::checked_stable_dt(&model)?;
         let run = &scene.run;
         let dt = timestep::initial_dt(run, stable, stable_node)?;
         let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
@@ -208,6 +208,13 @@ impl Simulation {
     pub fn push_term(&mut self, term: Box<dyn ForceTerm>) {
         self.run.node_energy.push(vec![0.0; self.model.len()]);
         self.terms.push(term);
+    }
+
+    /// The α rule's per-node critical stretch of the last evaluation
+    /// ([`crate::model::StretchLimits`]); empty without the rule.
+    pub fn stretch_limits(&self) -> &[f64] {
+        self.strain_term()
+            .map_or(&[], |k| self.terms[k].node_state())
     }
 
     /// Per-node energy of the last energy evaluation (aJ), per term, in

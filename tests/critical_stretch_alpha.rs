@@ -71,8 +71,8 @@ fn a_negligible_alpha_gives_the_fixed_thresholds_bits() {
         Simulation::from_scene(&a).unwrap(),
         Simulation::from_scene(&b).unwrap(),
     );
-    assert!(sb.model().stretch_limits.len() == sb.model().len());
-    assert!(sa.model().stretch_limits.is_empty());
+    assert!(sb.stretch_limits().len() == sb.model().len());
+    assert!(sa.stretch_limits().is_empty());
     for step in 0..400 {
         sa.step(step % 50 == 0).unwrap();
         sb.step(step % 50 == 0).unwrap();
@@ -98,10 +98,7 @@ fn an_energy_refresh_does_not_move_the_limits() {
         b.step(false).unwrap();
         b.refresh_energies();
         assert_eq!(a.state(), b.state());
-        assert_eq!(
-            a.model().stretch_limits.values(),
-            b.model().stretch_limits.values()
-        );
+        assert_eq!(a.stretch_limits(), b.stretch_limits());
     }
     assert!(a.model().broken_count() > 0);
 }
@@ -123,10 +120,7 @@ fn a_checkpoint_keeps_the_limits() {
     let mut b = Simulation::from_scene(&s).unwrap();
     perinet::checkpoint::read(&file, &mut b).unwrap();
     let _ = std::fs::remove_file(&file);
-    assert_eq!(
-        a.model().stretch_limits.values(),
-        b.model().stretch_limits.values()
-    );
+    assert_eq!(a.stretch_limits(), b.stretch_limits());
     for _ in 0..150 {
         a.step(false).unwrap();
         b.step(false).unwrap();

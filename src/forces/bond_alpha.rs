@@ -8,7 +8,8 @@
 //!   updates) of s00 − α s, with s00 the bond's own critical stretch and s
 //!   its stretch in this evaluation; DBL_MAX for a node without intact
 //!   bonds, and for every node before the first evaluation
-//!   ([`crate::model::StretchLimits`]), so nothing breaks in the set-up one.
+//!   ([`crate::model::StretchLimits`], kept by the term), so nothing
+//!   breaks in the set-up one.
 //!
 //! Forces, energies and the breaking rules (perinet's and LAMMPS's order)
 //! are those of [`super::BondForce`], in the same four lanes, so that with
@@ -32,13 +33,18 @@ use std::sync::atomic::Ordering::Relaxed;
 #[derive(Debug)]
 pub struct AlphaBondForce {
     alpha: f64,
+    /// s0_i of the last evaluation (unset before the first).
+    limits: StretchLimits,
 }
 
 impl AlphaBondForce {
-    /// The term for α (the model must keep stretch limits:
-    /// [`Model::use_stretch_limits`]).
+    /// The term for α, every node's limit [`StretchLimits::UNSET`] until
+    /// its first evaluation.
     pub fn new(alpha: f64) -> AlphaBondForce {
-        AlphaBondForce { alpha }
+        AlphaBondForce {
+            alpha,
+            limits: StretchLimits::default(),
+        }
     }
 }
 
@@ -107,12 +113,10 @@ impl ForceTerm for AlphaBondForce {
         ctx: &EvalCtx,
     ) -> f64 {
         let fl = Flags::of(ctx);
-        let limits = &model.stretch_limits;
-        assert_eq!(
-            limits.len(),
-            pos.len(),
-            "the α rule keeps one stretch limit per node (Model::use_stretch_limits)"
-        );
+        if self.limits.len() != pos.len() {
+            self.limits = StretchLimits::unset(pos.len());
+        }
+        let limits = &self.limits;
         let fams = &model.bonds[..];
         let vol = &model.nodes.volume[..];
         let alpha = self.alpha;
@@ -147,7 +151,15 @@ impl ForceTerm for AlphaBondForce {
                 }
             });
         // pair_peri_pmb: "store new s0" once every bond has been tested.
-        limits.store(&s_new);
+        self.limits = StretchLimits::from_values(s_new);
         carried_energy(fams)
+    }
+
+    fn node_state(&self) -> &[f64] {
+        self.limits.values()
+    }
+
+    fn set_node_state(&mut self, values: Vec<f64>) {
+        self.limits = StretchLimits::from_values(values);
     }
 }

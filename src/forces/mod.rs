@@ -119,6 +119,15 @@ pub trait ForceTerm: Send + Sync {
         _k: &mut [f64],
     ) {
     }
+    /// Per-node values the term carries from one evaluation to the next
+    /// (the α rule's stretch limits), empty for a term that carries none:
+    /// the simulation's state, which a checkpoint saves.
+    fn node_state(&self) -> &[f64] {
+        &[]
+    }
+    /// Restores [`ForceTerm::node_state`] (checkpoints, and the energy
+    /// look that must leave the last step's values).
+    fn set_node_state(&mut self, _values: Vec<f64>) {}
     /// The shortest length over which this term's force changes (nm): the
     /// contact distance, the Lennard-Jones σ; infinite for bonds.
     fn length_scale(&self) -> f64 {

@@ -5,16 +5,18 @@
 //! ([`bonds::form_bonds`]), and stored twice (i→j in row i and j→i in row
 //! j), so that each node gathers its own force without scatter or atomics.
 
+mod bond_count;
 pub mod bonds;
 pub mod calibrate;
+pub mod family;
 pub mod separation;
 pub mod stretch;
 
-pub use bonds::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
+pub use family::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 pub use stretch::StretchLimits;
 
 use crate::error::{Error, Result};
-use crate::network::{self, Body, Group, Network, Nodes};
+use crate::network::{self, Body, BodyKind, Group, Network, Nodes};
 use crate::scene::{BondsSpec, MaterialSpec, Scene};
 
 /// A model: nodes, bodies, materials and bonds.
@@ -34,9 +36,43 @@ pub struct Model {
     pub body_micromodulus: Vec<f64>,
     /// Horizon of each body, nm.
     pub body_horizon: Vec<f64>,
-    /// Per-node critical stretch of LAMMPS's α rule (empty unless
-    /// [`Model::use_stretch_limits`] turned it on).
-    pub stretch_limits: StretchLimits,
+    /// Where each group comes from in the scene, by group index.
+    pub group_origins: Vec<GroupOrigin>,
+    /// `bonds.horizon_factor`: each body's horizon over its spacing.
+    pub horizon_factor: f64,
+}
+
+/// The scene table a group comes from, and its index in that table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GroupOrigin {
+    /// The table: `families`, `cnts`, `blocks` or `lammps_data`.
+    pub table: &'static str,
+    /// The group's index in the table.
+    pub index: usize,
+}
+
+/// The origin of every group of a network, its groups being the scene's
+/// families, CNTs, blocks and `[[lammps_data]]` bodies in that order:
+/// fibers are families, CNTs are CNTs, and solids are blocks up to
+/// `blocks` of them, `[[lammps_data]]` bodies after.
+fn group_origins(groups: &[Group], blocks: usize) -> Vec<GroupOrigin> {
+    let mut seen = [0usize; 4];
+    groups
+        .iter()
+        .map(|g| {
+            let t = match g.kind {
+                BodyKind::Fiber => 0,
+                BodyKind::Cnt => 1,
+                BodyKind::Solid if seen[2] < blocks => 2,
+                BodyKind::Solid => 3,
+            };
+            seen[t] += 1;
+            GroupOrigin {
+                table: ["families", "cnts", "blocks", "lammps_data"][t],
+                index: seen[t] - 1,
+            }
+        })
+        .collect()
 }
 
 /// Checks that every family covers the model's `n` nodes. What the
@@ -67,10 +103,13 @@ impl Model {
     /// Generates the scene's network and forms its bonds.
     pub fn from_scene(scene: &Scene) -> Result<Model> {
         let net = network::generate(scene)?;
-        Model::from_network(net, scene.materials.clone(), &scene.bonds)
+        let mut model = Model::from_network(net, scene.materials.clone(), &scene.bonds)?;
+        model.group_origins = group_origins(&model.groups, scene.blocks.len());
+        Ok(model)
     }
 
-    /// Forms the bonds of a network.
+    /// Forms the bonds of a network (its solids taken as blocks in
+    /// [`Model::group_origins`]).
     pub fn from_network(
         net: Network,
         materials: Vec<MaterialSpec>,
@@ -90,6 +129,7 @@ impl Model {
         }
         let formed = bonds::form_bonds(&net, &materials, spec)?;
         check_bonds(&formed.families, net.nodes.len())?;
+        let group_origins = group_origins(&net.groups, usize::MAX);
         Ok(Model {
             nodes: net.nodes,
             bodies: net.bodies,
@@ -98,7 +138,8 @@ impl Model {
             bonds: formed.families,
             body_micromodulus: formed.body_micromodulus,
             body_horizon: formed.body_horizon,
-            stretch_limits: StretchLimits::default(),
+            group_origins,
+            horizon_factor: spec.horizon_factor,
         })
     }
 
@@ -215,14 +256,6 @@ impl Model {
                 .ok()
                 .map(|k| (fi, r.start + k))
         })
-    }
-
-    /// Keeps a per-node critical stretch for LAMMPS's α rule, every node
-    /// starting at [`StretchLimits::UNSET`] (idempotent).
-    pub fn use_stretch_limits(&mut self) {
-        if self.stretch_limits.len() != self.len() {
-            self.stretch_limits = StretchLimits::unset(self.len());
-        }
     }
 
     /// Keeps, per bond entry, the largest distance since the bond broke

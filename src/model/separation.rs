@@ -1,5 +1,5 @@
 //! The separation history of broken bond entries
-//! ([`super::bonds::BondFamily::separation`]), kept only for the entries
+//! ([`super::family::BondFamily::separation`]), kept only for the entries
 //! that have one: an entry's history starts when its bond breaks, so an
 //! unbroken network holds none, and a fractured one holds its broken
 //! entries' (about 24 bytes each), not 8 bytes for every entry.

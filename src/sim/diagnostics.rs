@@ -8,65 +8,60 @@ use crate::bc::Boundaries;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::scene::Scene;
 
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;
+
+/// The inputs of node `node`'s body that its bonds' stiffness is made of,
+/// as (field, value, ordinary value), and the body's kind and name: its
+/// group's sizes, its material's modulus and density, the horizon factor.
+fn stiffness_inputs(model: &Model, node: usize) -> (Vec<(String, f64, f64)>, &str, &str) {
+    let g = model.nodes.group[node] as usize;
+    let grp = &model.groups[g];
+    let (t, k) = model
+        .group_origins
+        .get(g)
+        .map_or(("groups", g), |o| (o.table, o.index));
+    let mut cands: Vec<(String, f64, f64)> = Vec::new();
+    let mut put = |field: &str, v: f64| cands.push((format!("{t}[{k}].{field}"), v, 1.0));
+    let body = match t {
+        "families" => {
+            put("spacing_nm", grp.spacing_nm);
+            put("diameter_nm", grp.diameter_nm);
+            "family"
+        }
+        "cnts" => {
+            put("ring_spacing_nm", grp.spacing_nm);
+            put("diameter_nm", grp.diameter_nm);
+            put("wall_thickness_nm", grp.thickness_nm);
+            "CNT"
+        }
+        "blocks" => {
+            put("spacing_nm", grp.spacing_nm);
+            "block"
+        }
+        _ => {
+            put("spacing_nm", grp.spacing_nm);
+            "lammps_data"
+        }
+    };
+    let m = model.nodes.material[node] as usize;
+    if let Some(mat) = model.materials.get(m) {
+        let f = |name: &str| format!("materials[{m}].{name}");
+        cands.push((f("youngs_modulus_gpa"), mat.youngs_modulus_gpa, 1.0));
+        cands.push((f("density_kg_per_m3"), mat.density_kg_per_m3, 1000.0));
+    }
+    cands.push(("bonds.horizon_factor".into(), model.horizon_factor, 3.0));
+    (cands, body, grp.name.as_str())
+}
 
 /// The error for a node whose bonds have no usable stiffness (not finite,
 /// or a stable time step of 0): it names the input of the node's body
 /// farthest from an ordinary value (log scale, against 1 nm, 1 GPa,
 /// 1000 kg/m³ and a horizon factor of 3), which is the one that overflowed,
 /// and lists the others.
-fn stiffness_error(scene: &Scene, model: &Model, node: usize, what: &str) -> Error {
-    let g = model.nodes.group[node] as usize;
-    let (nf, nc, nb) = (scene.families.len(), scene.cnts.len(), scene.blocks.len());
-    let m = model.nodes.material[node] as usize;
-    let mut cands: Vec<(String, f64, f64)> = Vec::new();
-    let (body, name) = if g < nf {
-        let f = &scene.families[g];
-        cands.push((format!("families[{g}].spacing_nm"), f.spacing_nm, 1.0));
-        cands.push((format!("families[{g}].diameter_nm"), f.diameter_nm, 1.0));
-        ("family", f.name.as_str())
-    } else if g < nf + nc {
-        let k = g - nf;
-        let c = &scene.cnts[k];
-        cands.push((format!("cnts[{k}].ring_spacing_nm"), c.ring_spacing_nm, 1.0));
-        cands.push((format!("cnts[{k}].diameter_nm"), c.diameter_nm, 1.0));
-        cands.push((
-            format!("cnts[{k}].wall_thickness_nm"),
-            c.wall_thickness_nm,
-            1.0,
-        ));
-        ("CNT", c.name.as_str())
-    } else if g < nf + nc + nb {
-        let k = g - nf - nc;
-        let b = &scene.blocks[k];
-        cands.push((format!("blocks[{k}].spacing_nm"), b.spacing_nm, 1.0));
-        ("block", b.name.as_str())
-    } else {
-        let k = g - nf - nc - nb;
-        let d = &scene.lammps_data[k];
-        cands.push((format!("lammps_data[{k}].spacing_nm"), d.spacing_nm, 1.0));
-        ("lammps_data", d.name.as_str())
-    };
-    if let Some(mat) = scene.materials.get(m) {
-        cands.push((
-            format!("materials[{m}].youngs_modulus_gpa"),
-            mat.youngs_modulus_gpa,
-            1.0,
-        ));
-        cands.push((
-            format!("materials[{m}].density_kg_per_m3"),
-            mat.density_kg_per_m3,
-            1000.0,
-        ));
-    }
-    cands.push((
-        "bonds.horizon_factor".into(),
-        scene.bonds.horizon_factor,
-        3.0,
-    ));
+fn stiffness_error(model: &Model, node: usize, what: &str) -> Error {
+    let (cands, body, name) = stiffness_inputs(model, node);
     let far = |v: f64, r: f64| (v.abs() / r).log10().abs();
     let (field, value, _) = cands
         .iter()
@@ -91,14 +86,13 @@ fn stiffness_error(scene: &Scene, model: &Model, node: usize, what: &str) -> Err
 /// The model's stable time step and the node that sets it. A bond whose
 /// stiffness overflows (or is 0 × ∞), or that gives a stable step of 0, is
 /// refused naming the input that caused it, not run.dt_ns.
-pub(super) fn checked_stable_dt(scene: &Scene, model: &Model) -> Result<(f64, Option<usize>)> {
+pub(super) fn checked_stable_dt(model: &Model) -> Result<(f64, Option<usize>)> {
     if let Some(i) = (0..model.len()).find(|&i| !model.bond_stiffness(i).is_finite()) {
-        return Err(stiffness_error(scene, model, i, "is not finite"));
+        return Err(stiffness_error(model, i, "is not finite"));
     }
     let (stable, stable_node) = model.stable_dt();
     if let (Some(i), false) = (stable_node, stable > 0.0) {
         return Err(stiffness_error(
-            scene,
             model,
             i,
             "gives a stable time step of 0 ns",

@@ -333,11 +333,13 @@ impl Simulation {
         let force = self.run.state.force.clone();
         let reactions = self.run.reactions.clone();
         // The α rule's limits are those of the last step, not this look.
-        let limits = self.model.stretch_limits.values();
+        let kept: Vec<Vec<f64>> = self.terms.iter().map(|t| t.node_state().to_vec()).collect();
         self.evaluate_forces(false, true);
         self.run.state.force = force;
         self.run.reactions = reactions;
-        self.model.stretch_limits.store(&limits);
+        for (t, v) in self.terms.iter_mut().zip(kept) {
+            t.set_node_state(v);
+        }
         self.energies()
     }
 

@@ -11,6 +11,7 @@ use super::pairs::PairLists;
 use super::state::State;
 use super::Simulation;
 use crate::error::{Error, Result};
+use crate::forces::ForceTerm;
 use crate::geometry::Vec3;
 use crate::model::Model;
 use std::io::Write;
@@ -155,8 +156,7 @@ impl Persist for Vec<Vec3> {
 
 /// What the model keeps of the run: per family a byte per entry (broken
 /// or not), then per family that tracks it the separation history (an
-/// f64 per entry), then the α rule's stretch limit per node (none when
-/// the rule is off).
+/// f64 per entry).
 impl Persist for Model {
     fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
         for f in &self.bonds {
@@ -166,9 +166,6 @@ impl Persist for Model {
             for b in 0..s.entries() {
                 w.write_all(&s.bits(b).to_le_bytes())?;
             }
-        }
-        for v in self.stretch_limits.values() {
-            w.write_all(&v.to_bits().to_le_bytes())?;
         }
         Ok(())
     }
@@ -181,11 +178,6 @@ impl Persist for Model {
                 s.set_bits(b, r.u64()?);
             }
         }
-        let mut limits = Vec::with_capacity(self.stretch_limits.len());
-        for _ in 0..self.stretch_limits.len() {
-            limits.push(f64::from_bits(r.u64()?));
-        }
-        self.stretch_limits.store(&limits);
         Ok(())
     }
 }
@@ -220,19 +212,44 @@ impl Persist for PairLists {
     }
 }
 
+/// The force terms' per-node states ([`ForceTerm::node_state`], the α
+/// rule's stretch limits), term after term, an f64 per value.
+impl Persist for Vec<Box<dyn ForceTerm>> {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        for t in self {
+            for v in t.node_state() {
+                w.write_all(&v.to_bits().to_le_bytes())?;
+            }
+        }
+        Ok(())
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        for t in self.iter_mut() {
+            let mut values = Vec::with_capacity(t.node_state().len());
+            for _ in 0..t.node_state().len() {
+                values.push(f64::from_bits(r.u64()?));
+            }
+            t.set_node_state(values);
+        }
+        Ok(())
+    }
+}
+
 /// The run's state in file order: the nodes' vectors, the reactions, the
-/// model's bond state, the pair lists.
+/// model's bond state, the terms' states, the pair lists.
 impl Persist for Simulation {
     fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
         self.run.state.save(w)?;
         self.run.reactions.save(w)?;
         self.model.save(w)?;
+        self.terms.save(w)?;
         self.run.pairs.save(w)
     }
     fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
         self.run.state.load(r)?;
         self.run.reactions.load(r)?;
         self.model.load(r)?;
+        self.terms.load(r)?;
         self.run.pairs.load(r)
     }
 }

@@ -117,9 +117,8 @@ fn bounded_list(model: &Model, term: &dyn ForceTerm, field: &str, value: String)
 /// The bond term: [`BondForce`] with the fixed threshold when
 /// `bonds.critical_stretch_alpha` is 0 (its vectorised loop, its bits),
 /// or [`BondForceF32`] under `run.precision = "f32"`; else
-/// [`AlphaBondForce`], LAMMPS's α rule, which turns on the model's
-/// per-node stretch limits (f64 only: the scene check refuses f32 with
-/// α).
+/// [`AlphaBondForce`], LAMMPS's α rule, which keeps per-node stretch
+/// limits (f64 only: the scene check refuses f32 with α).
 fn bond_term(scene: &Scene, model: &mut Model) -> Result<Box<dyn ForceTerm>> {
     let alpha = scene.bonds.critical_stretch_alpha;
     if alpha == 0.0 {
@@ -128,6 +127,5 @@ fn bond_term(scene: &Scene, model: &mut Model) -> Result<Box<dyn ForceTerm>> {
             Precision::F32 => Box::new(BondForceF32::new(model)?),
         });
     }
-    model.use_stretch_limits();
     Ok(Box::new(AlphaBondForce::new(alpha)))
 }
