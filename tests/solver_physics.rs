@@ -720,6 +720,30 @@ fn stable_dt_matches_hand_value_and_gates_dt() {
     assert!(rel(sim.dt(), 1.01 * hand) < 1e-12);
 }
 
+/// The time step's setter refuses a step past the stable one, or one
+/// that is not positive and finite, and leaves the step as it was; a step
+/// it accepts goes on from the current time.
+#[test]
+fn set_dt_refuses_a_step_past_the_stable_one() {
+    let mut sim = Simulation::from_scene(&chain_scene(chain(10))).unwrap();
+    let (dt, stable) = (sim.dt(), sim.stable_dt());
+    for bad in [1.01 * stable, 0.0, -dt, f64::NAN, f64::INFINITY] {
+        let err = sim.set_dt(bad).err().expect("refused").to_string();
+        assert!(err.contains("stable time step"), "{err}");
+        assert_eq!(sim.dt().to_bits(), dt.to_bits());
+    }
+    for _ in 0..3 {
+        sim.step(false).unwrap();
+    }
+    let t = sim.time();
+    sim.set_dt(stable).unwrap();
+    assert_eq!(sim.dt(), stable);
+    assert_eq!(sim.time(), t);
+    sim.step(false).unwrap();
+    assert_eq!(sim.time(), t + stable);
+    assert_eq!(sim.dt_range(), (dt, stable));
+}
+
 #[test]
 fn instability_stops_with_an_error_and_clean_files() {
     // dt = 3 × stable: the chain's highest mode (ω_max = sqrt(8/11)·ω_G,

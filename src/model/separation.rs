@@ -4,8 +4,8 @@
 //! unbroken network holds none, and a fractured one holds its broken
 //! entries' (about 24 bytes each), not 8 bytes for every entry.
 //!
-//! An entry without a history reads as 0.0, as the dense array it
-//! replaces did. Entries are kept in shards of consecutive entry numbers,
+//! An entry without a history reads as 0.0, as in a dense array of every
+//! entry's history. Entries are kept in shards of consecutive entry numbers,
 //! each behind its own lock: a row's entries are consecutive and only the
 //! row's owner reads or writes them in a parallel pass, so two threads
 //! meet on a shard only at the edges of their node chunks.
@@ -109,7 +109,7 @@ mod tests {
     use super::*;
 
     /// The sparse histories read and change as the dense array of f64 bits
-    /// they replace, over a random sequence of sets and raises (NaN, ±0
+    /// of every entry, over a random sequence of sets and raises (NaN, ±0
     /// and equal values included), across shard edges.
     #[test]
     fn reads_and_raises_as_the_dense_array() {
