@@ -1,6 +1,6 @@
 //! The step pipeline, top to bottom: half kick and drift (velocity Verlet,
-//! [`integrator`]), force terms, body forces, reactions and constraints
-//! ([`evaluate`]), half kick, external work and the energy ledger
+//! `integrator`), force terms, body forces, reactions and constraints
+//! (`evaluate`), half kick, external work and the energy ledger
 //! ([`ledger`]), the time step ([`timestep`]), the stability checks
 //! ([`diagnostics`]). See [`Simulation::step`]. What changes during a run
 //! is held apart from what does not ([`state`]), and writes itself out and

@@ -42,7 +42,7 @@ pub struct Formed {
 ///   m nodes apart, closer than the crossover distance d; c and s0 are the
 ///   smaller of the two bodies' times the crossover factors, and the
 ///   stretch is (r − r0)/max(r0, d) (a perinet choice; see
-///   [`BondParams::inv_len`]).
+///   [`crate::model::BondParams::inv_len`]).
 /// - Interfaces: fiber–CNT and CNT–CNT pairs closer than the interface
 ///   distance; c and s0 likewise with the interface factors.
 ///

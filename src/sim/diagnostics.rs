@@ -1,5 +1,5 @@
 //! The stability checks: the model's stable step refused when a bond's
-//! stiffness is not usable ([`checked_stable_dt`], naming the input that
+//! stiffness is not usable (`checked_stable_dt`, naming the input that
 //! caused it), and the scan of a running simulation for non-finite or
 //! runaway motion ([`Simulation::check_stability`]).
 

@@ -1,5 +1,5 @@
 //! What a run changes. [`State`] holds the nodes' motion, the step and the
-//! energy ledger's counters; [`RunState`] holds it beside the clock, the
+//! energy ledger's counters; `RunState` holds it beside the clock, the
 //! reactions, the indenters' last forces, the pair lists and the per-node
 //! energies of the last evaluation. The bond families' broken flags and
 //! separation histories and the α rule's stretch limits are kept by the

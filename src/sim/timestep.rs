@@ -1,7 +1,7 @@
-//! The time step: the step at step 0 ([`initial_dt`]), the adaptive rule
-//! that follows the pairs ([`TimeStep`], which owns the safety factor, and
+//! The time step: the step at step 0 (`initial_dt`), the adaptive rule
+//! that follows the pairs (`TimeStep`, which owns the safety factor, and
 //! [`Simulation::update_dt`]), and the clock that turns steps into time
-//! ([`Clock`]).
+//! (`Clock`).
 
 use super::Simulation;
 use crate::error::{Error, Result};
