@@ -12,6 +12,7 @@ use crate::scene::{BreakRule, Scene};
 use rayon::prelude::*;
 
 mod terms;
+pub use terms::{pair_params, PairParams};
 #[cfg(test)]
 mod view_positions_tests;
 

@@ -15,14 +15,17 @@ mod bond_f32;
 mod bond_f32_avx2;
 mod bond_kernel;
 mod contact;
+mod lj;
+pub mod pair_term;
 pub(crate) mod pair_view;
 pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
 pub use bond_alpha::AlphaBondForce;
 pub use bond_f32::BondForceF32;
-pub use contact::{ContactForce, ContactParams};
-pub use vdw::{VdwForce, VdwPairParams, VdwParams};
+pub use contact::{Contact, ContactForce, ContactParams};
+pub use pair_term::{PairPotential, PairTerm};
+pub use vdw::{Vdw, VdwForce, VdwPairParams, VdwParams};
 
 use crate::choices::BreakRule;
 use crate::geometry::Vec3;

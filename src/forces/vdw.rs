@@ -1,12 +1,10 @@
-//! Van der Waals forces: Lennard-Jones 12-6 between nodes of different
-//! bodies (fibers, CNTs), on a Verlet list. Unlike bonds they are never
-//! broken: they act whenever two nodes are within the cutoff.
+//! Van der Waals forces: Lennard-Jones 12-6 ([`super::lj`]) between nodes
+//! of different bodies (fibers, CNTs), a [`PairPotential`] of
+//! [`PairTerm`]. Unlike bonds they are never broken: they act whenever two
+//! nodes are within the cutoff.
 //!
-//! Pair energy U(r) = 4ε[(σ/r)¹² − (σ/r)⁶] (aJ), optionally shifted by
-//! −U(r_c); force F(r) = −dU/dr = (24ε/r)[2(σ/r)¹² − (σ/r)⁶] along the line
-//! (positive: repulsive). Below r_cap = cap_factor·σ the force is held at
-//! F(r_cap) and the energy continues linearly (C¹), so overlapping nodes
-//! get a bounded push. The default cap_factor is 2^(1/6): the force is zero
+//! Below r_cap = cap_factor·σ the force is held at F(r_cap) and the energy
+//! continues linearly, so overlapping nodes get a bounded push. The default cap_factor is 2^(1/6): the force is zero
 //! below the minimum, so van der Waals only attracts and the contact term
 //! alone handles the repulsive range (generated fibers cross within
 //! hundredths of a nm, where an uncapped or 0.9σ-capped core exceeds a
@@ -33,22 +31,21 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
-use super::pair_view::{can_reach, surely_beyond, PairView};
-use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use super::lj::LjCoef;
+use super::pair_term::{Bonded, History, PairPotential, PairTerm, Switched};
 use crate::choices::SameBody;
-use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::{ListSpec, VerletList};
+use crate::neighbors::ListSpec;
 use crate::network::BodyKind;
 
+pub use super::lj::{lj, lj_curvature};
 pub use crate::units::TWO_POW_SIXTH;
 
 /// Hamaker constant of graphitic CNTs, aJ (about 4.7e-19 J).
 pub const HAMAKER_CNT_AJ: f64 = 0.47;
 
 /// The van der Waals term's parameters, in the crate's units (the scene's
-/// `[vdw]` table converts into them: `From<&VdwSpec>` in [`crate::sim`],
-/// where the terms are built).
+/// `[vdw]` table converts into them in [`crate::sim::pair_params`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct VdwParams {
     /// Hamaker constant of the material pairs without a CNT and without
@@ -98,78 +95,13 @@ pub struct LjPair {
     pub cutoff: Option<f64>,
 }
 
-/// Energy and force (−dU/dr, positive repulsive) of the capped, optionally
-/// shifted LJ 12-6 at distance r.
-#[inline]
-pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f64, f64) {
-    LjCoef::new(eps, sigma, rc, r_cap, shift).eval(r)
-}
-
-/// Energy and force of the plain LJ 12-6 at r: 4ε[(σ/r)¹² − (σ/r)⁶] and
-/// (24ε/r)[2(σ/r)¹² − (σ/r)⁶].
-#[inline]
-fn lj_raw(eps: f64, sigma: f64, r: f64) -> (f64, f64) {
-    let sr6 = (sigma / r).powi(6);
-    let sr12 = sr6 * sr6;
-    (
-        4.0 * eps * (sr12 - sr6),
-        24.0 * eps / r * (2.0 * sr12 - sr6),
-    )
-}
-
-/// The capped, optionally shifted LJ 12-6 of one pair with the constants
-/// of [`lj`] evaluated once: the shift U(r_c), the cap's U(r_cap) and
-/// F(r_cap) (aJ, nN) and r_c² (nm²). [`LjCoef::eval`] gives the bits of
-/// [`lj`].
-#[derive(Clone, Copy, Debug)]
-struct LjCoef {
-    eps: f64,
-    sigma: f64,
-    rc: f64,
-    rc2: f64,
-    r_cap: f64,
-    u_shift: f64,
-    u_cap: f64,
-    f_cap: f64,
-}
-
-impl LjCoef {
-    /// The constants for ε (aJ), σ, r_c and r_cap (nm) and the shift.
-    fn new(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool) -> LjCoef {
-        let (u_cap, f_cap) = lj_raw(eps, sigma, r_cap);
-        LjCoef {
-            eps,
-            sigma,
-            rc,
-            rc2: rc * rc,
-            r_cap,
-            u_shift: if shift { lj_raw(eps, sigma, rc).0 } else { 0.0 },
-            u_cap,
-            f_cap,
-        }
-    }
-
-    /// Energy and force at r: zero from r_c on, the force held at
-    /// F(r_cap) below r_cap with the energy linear (C¹).
-    #[inline]
-    fn eval(&self, r: f64) -> (f64, f64) {
-        if r >= self.rc {
-            return (0.0, 0.0);
-        }
-        if r < self.r_cap {
-            return (
-                self.u_cap + self.f_cap * (self.r_cap - r) - self.u_shift,
-                self.f_cap,
-            );
-        }
-        let (u, f) = lj_raw(self.eps, self.sigma, r);
-        (u - self.u_shift, f)
-    }
-}
-
 /// The van der Waals term.
+pub type VdwForce = PairTerm<Vdw>;
+
+/// The Lennard-Jones potential of a model's nodes: (ε, σ, r_c) per node
+/// pair from the material pairs and the node sizes and volumes.
 #[derive(Debug)]
-pub struct VdwForce {
+pub struct Vdw {
     list: ListSpec,
     shift: bool,
     cap_factor: f64,
@@ -189,20 +121,6 @@ pub struct VdwForce {
     class_rc2_max: Vec<f64>,
     /// The smallest σ of any class pair, nm.
     sigma_min: f64,
-    /// The listed pairs that can come within their cutoff before the next
-    /// rebuild (of other bodies, unless same-body pairs interact), with
-    /// their bonds.
-    view: PairView,
-    /// The forces of the pairs switched on in the last evaluation
-    /// ([`ForceTerm::switched_forces`]).
-    switched: Vec<(u32, Vec3)>,
-}
-
-/// U''(r) of the plain LJ 12-6, nN/nm: 4ε(156 σ¹²/r¹⁴ − 42 σ⁶/r⁸)
-/// (second derivative of 4ε[(σ/r)¹² − (σ/r)⁶]).
-pub fn lj_curvature(eps: f64, sigma: f64, r: f64) -> f64 {
-    let sr6 = (sigma / r).powi(6);
-    4.0 * eps * (156.0 * sr6 * sr6 - 42.0 * sr6) / (r * r)
 }
 
 /// (number of classes, (ε, σ, r_c) per class pair in row-major order).
@@ -295,14 +213,14 @@ fn node_classes(model: &Model, size: &[f64]) -> (Vec<u32>, Vec<(usize, f64, f64)
     (class, classes)
 }
 
-impl VdwForce {
+impl PairTerm<Vdw> {
     /// The term for a model: per material pair parameters from `params`
     /// ([`VdwParams`] or anything that converts into them: the scene's
     /// `&VdwSpec`), defaults for the rest (Hamaker: the given one, CNT–CNT
     /// 0.47 aJ, CNT–other the geometric mean).
     pub fn new(params: impl Into<VdwParams>, model: &Model) -> VdwForce {
         let params: VdwParams = params.into();
-        let mut v = VdwForce {
+        let mut v = Vdw {
             list: ListSpec {
                 cutoff: 0.0,
                 skin: params.skin_nm,
@@ -319,8 +237,6 @@ impl VdwForce {
             class_coef: Vec::new(),
             class_rc2_max: Vec::new(),
             sigma_min: f64::INFINITY,
-            view: PairView::default(),
-            switched: Vec::new(),
         };
         let (class, classes) = node_classes(model, &v.size);
         v.class = class;
@@ -338,9 +254,16 @@ impl VdwForce {
                 .collect();
         }
         (v.list.cutoff, v.sigma_min) = v.reach(model);
-        v
+        PairTerm::of(v)
     }
 
+    /// (ε, σ, r_c) of the pair of nodes i and j.
+    pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
+        self.potential().pair_params(i, j, model)
+    }
+}
+
+impl Vdw {
     /// The (ε, σ, r_c) table of every pair of node classes, when there
     /// are at most [`MAX_CLASSES`] classes.
     fn class_pair_table(&self, classes: &[(usize, f64, f64)]) -> Option<ClassTable> {
@@ -381,7 +304,7 @@ impl VdwForce {
     }
 
     /// (ε, σ, r_c) of a node pair: materials, sizes (nm) and volumes (nm³).
-    pub fn params(
+    fn params(
         &self,
         ma: usize,
         mb: usize,
@@ -400,11 +323,9 @@ impl VdwForce {
         let rc = p.cutoff.unwrap_or(self.cutoff_factor * sigma);
         (eps, sigma, rc)
     }
-}
 
-impl VdwForce {
     /// (ε, σ, r_c) of the pair of nodes i and j: from the class-pair table
-    /// when there is one (the same bits as [`VdwForce::params`]).
+    /// when there is one (the same bits as [`Vdw::params`]).
     #[inline]
     pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
         if let Some((nc, t)) = &self.class_table {
@@ -420,9 +341,7 @@ impl VdwForce {
             v[j],
         )
     }
-}
 
-impl VdwForce {
     /// The [`LjCoef`] of the pair of nodes i and j (from the class-pair
     /// table when there is one).
     #[inline]
@@ -433,198 +352,109 @@ impl VdwForce {
         let (eps, sigma, rc) = self.pair_params(i, j, model);
         LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
     }
-
-    /// The [`LjCoef`] of node i's class with every class, by the other
-    /// node's class (None without a class-pair table).
-    #[inline]
-    fn coef_row(&self, i: usize) -> Option<&[LjCoef]> {
-        let (nc, _) = self.class_table.as_ref()?;
-        let c = self.class[i] as usize * nc;
-        self.class_coef.get(c..c + nc)
-    }
-
-    /// The energy (aJ) this term switched on in the last evaluation: for
-    /// each bond that broke in it (each pair once, in the break log's
-    /// order), the pair's potential at the break, U(r_break) — zero for
-    /// pairs this term does not couple or beyond the cutoff. (Under the bpm
-    /// rule the term runs before the bonds and the log holds the last
-    /// evaluation's breaks, whose pairs feel the potential from this one
-    /// on.) The pairs' forces, −F(r) ê_ij on i as
-    /// [`ForceTerm::add_forces`] applies them (zero below the history
-    /// distance), go to [`ForceTerm::switched_forces`].
-    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
-        self.switched.clear();
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let x0 = &model.nodes.position;
-        let mut sum = 0.0;
-        for fam in &model.bonds {
-            for e in fam.take_breaks_copy() {
-                let (i, j) = (e.i as usize, e.j as usize);
-                if i > j || (exclude_same && model.nodes.body[i] == model.nodes.body[j]) {
-                    continue;
-                }
-                // The pair's LjCoef is lj()'s for its (ε, σ, r_c), cap and
-                // shift: the same bits.
-                let p = self.pair_coef(i, j, model);
-                let d = pos[j] - pos[i];
-                let r = d.norm();
-                let (u, f_lj) = p.eval(r);
-                sum += u;
-                // The force add_forces applies: none below the history
-                // distance h while h < r_cap.
-                let below_h = model.bond_entry(i, j).is_some_and(|(f, b)| {
-                    model.bonds[f]
-                        .separation(b)
-                        .is_some_and(|h| h < p.r_cap && r < h)
-                });
-                let fr = if below_h { 0.0 } else { f_lj };
-                if fr != 0.0 {
-                    let fi = separation_direction(i, j, &d, r, p.sigma, x0) * -fr;
-                    self.switched.push((e.i, fi));
-                    self.switched.push((e.j, -fi));
-                }
-            }
-        }
-        sum
-    }
 }
 
-impl ForceTerm for VdwForce {
-    fn pair_list(&self) -> Option<ListSpec> {
-        Some(self.list)
-    }
-
-    /// For every listed pair that can come within the cutoff before the
-    /// next rebuild, the largest curvature it can reach, U''(max(r − skin,
-    /// r_cap)) clamped at 0 (U'' falls with r up to the inflection point
-    /// and is zero below the cap), over V_i.
-    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
-        let skin = pairs.skin;
-        let body = &model.nodes.body;
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let this = self;
-        let vol = &model.nodes.volume;
-        // Every r_c is at most the term's cutoff: a pair surely beyond
-        // cutoff + skin is skipped before its parameters and root, with
-        // the 0 the tests below give.
-        let far = this.list.cutoff + skin;
-        add_over_pairs(pairs, pos, k, |i, j| {
-            if exclude_same && body[i] == body[j] {
-                return 0.0;
-            }
-            let r2 = (pos[j] - pos[i]).norm_squared();
-            if surely_beyond(r2, far) {
-                return 0.0;
-            }
-            let (eps, sigma, rc) = this.pair_params(i, j, model);
-            let r_near = r2.sqrt() - skin;
-            if r_near >= rc {
-                return 0.0;
-            }
-            let r_cap = this.cap_factor * sigma;
-            if r_cap >= rc {
-                return 0.0;
-            }
-            lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0) / vol[i]
-        });
-    }
-
-    fn length_scale(&self) -> f64 {
-        self.sigma_min
-    }
+impl PairPotential for Vdw {
+    type Pair = LjCoef;
 
     fn name(&self) -> &'static str {
         "vdw"
     }
 
-    fn switched_forces(&self) -> &[(u32, Vec3)] {
-        &self.switched
+    fn bonded(&self) -> Bonded {
+        Bonded::Exclude
     }
 
-    fn add_forces(
-        &mut self,
-        model: &Model,
-        pos: &[Vec3],
-        force: &mut [Vec3],
-        node_energy: &mut [f64],
-        ctx: &EvalCtx,
-    ) -> f64 {
+    fn list(&self) -> ListSpec {
+        self.list
+    }
+
+    /// The smallest σ.
+    fn length_scale(&self) -> f64 {
+        self.sigma_min
+    }
+
+    /// Nodes of one body interact only under `same_body = "include_unbonded"`.
+    #[inline]
+    fn couples(&self, model: &Model, i: usize, j: usize) -> bool {
         let body = &model.nodes.body;
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let pairs = ctx.pairs.expect("the van der Waals term's pair list");
-        let mut view = std::mem::take(&mut self.view);
-        let this = &*self;
-        view.refresh(pairs, model, pos, |i, j, r2, skin| {
-            !(exclude_same && body[i] == body[j])
-                && can_reach(r2, this.pair_coef(i, j, model).rc, skin)
-        });
-        let x0 = &model.nodes.position;
-        let vol = &model.nodes.volume;
-        let view_ref = &view;
-        gather_nodes(force, node_energy, ctx.want_energy, |i| {
-            let mut acc = Vec3::zeros();
-            let mut w = 0.0;
-            let coef_row = this.coef_row(i);
-            // The largest r_c² of node i's class pairs: a pair beyond it is
-            // skipped before its partner's class is read (the most of a
-            // view's pairs are beyond the cutoff, inside the skin).
-            let rc2_max = match coef_row {
-                Some(_) => this.class_rc2_max[this.class[i] as usize],
-                None => f64::INFINITY,
-            };
-            let pi = pos[i];
-            for e in view_ref.row(i) {
-                let j = e.j as usize;
-                let d = pos[j] - pi;
-                let r2 = d.norm_squared();
-                if r2 >= rc2_max {
-                    continue;
-                }
-                let fallback;
-                let p = match coef_row {
-                    Some(row) => &row[this.class[j] as usize],
-                    None => {
-                        fallback = this.pair_coef(i, j, model);
-                        &fallback
-                    }
-                };
-                if r2 >= p.rc2 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let r_cap = p.r_cap;
-                let mut r_eff = r;
-                // A pair joined by an intact bond (a crossover or
-                // interface bond) interacts through the bond only; one
-                // whose bond broke feels U(max(r, h)) while h < r_cap.
-                if let Some((f, b)) = view_ref.bond(model, i, e) {
-                    let fam = &model.bonds[f];
-                    if !fam.is_broken(b) {
-                        continue;
-                    }
-                    let h = if r < r_cap {
-                        fam.raise_separation(b, r)
-                    } else {
-                        fam.separation(b)
-                    };
-                    if let Some(h) = h {
-                        if h < r_cap && r < h {
-                            r_eff = h;
-                        }
-                    }
-                }
-                let (u, fr) = p.eval(r_eff);
-                // Below the history distance the energy is flat: no force.
-                let fr = if r_eff > r { 0.0 } else { fr };
-                // F_i = −F(r) ê_ij; force density F_i / V_i.
-                acc -= separation_direction(i, j, &d, r, p.sigma, x0) * (fr / vol[i]);
-                if ctx.want_energy {
-                    w += 0.5 * u;
-                }
-            }
-            (acc, w)
-        });
-        self.view = view;
-        self.switched_on(model, pos)
+        !(self.same_body == SameBody::Exclude && body[i] == body[j])
+    }
+
+    #[inline]
+    fn pair(&self, model: &Model, i: usize, j: usize) -> LjCoef {
+        self.pair_coef(i, j, model)
+    }
+
+    fn cutoff(&self, p: &LjCoef) -> f64 {
+        p.rc
+    }
+
+    /// The largest r_c² of node i's class pairs: a pair beyond it is
+    /// skipped before its partner's class is read (most of a view's pairs
+    /// are beyond the cutoff, inside the skin).
+    #[inline]
+    fn row_cutoff2(&self, i: usize) -> f64 {
+        match self.class_table {
+            Some(_) => self.class_rc2_max[self.class[i] as usize],
+            None => f64::INFINITY,
+        }
+    }
+
+    #[inline]
+    fn acts(&self, p: &LjCoef, r2: f64) -> Option<f64> {
+        // A NaN distance acts (and makes the force NaN).
+        if r2 >= p.rc2 {
+            None
+        } else {
+            Some(r2.sqrt())
+        }
+    }
+
+    /// U(max(r, h)) while h < r_cap, h raised to r when r < r_cap.
+    #[inline]
+    fn history(&self, p: &mut LjCoef, r: f64, h: &History) -> Option<f64> {
+        let h = if r < p.r_cap { h.raise(r) } else { h.get() };
+        match h {
+            Some(h) if h < p.r_cap && r < h => Some(h),
+            _ => Some(r),
+        }
+    }
+
+    /// F(r)/V_i (LAMMPS lj/cut under peri adds F as a force density) and
+    /// half of U(r_eff); below the history distance the energy is flat: no
+    /// force.
+    #[inline]
+    fn density(&self, p: &LjCoef, r: f64, r_eff: f64, vi: f64, _: f64) -> Option<(f64, f64)> {
+        let (u, fr) = p.eval(r_eff);
+        let fr = if r_eff > r { 0.0 } else { fr };
+        Some((fr / vi, 0.5 * u))
+    }
+
+    fn node_energy(&self, w: f64, _: f64) -> f64 {
+        w
+    }
+
+    fn scale(&self, p: &LjCoef) -> f64 {
+        p.sigma
+    }
+
+    /// U(r) at the break, and F(r) unless the history holds the pair
+    /// below h < r_cap.
+    fn switched(&self, p: &mut LjCoef, r: f64, h: Option<f64>, _: f64, _: f64) -> Option<Switched> {
+        let (u, f_lj) = p.eval(r);
+        let below_h = h.is_some_and(|h| h < p.r_cap && r < h);
+        let fr = if below_h { 0.0 } else { f_lj };
+        Some((u, (fr != 0.0).then_some(fr)))
+    }
+
+    /// U''(max(r − skin, r_cap)) clamped at 0, over V_i: U'' falls with r
+    /// up to the inflection point and is zero below the cap.
+    fn stiffness(&self, p: &LjCoef, r: f64, skin: f64, vi: f64, _: f64) -> f64 {
+        let r_near = r - skin;
+        if r_near >= p.rc || p.r_cap >= p.rc {
+            return 0.0;
+        }
+        lj_curvature(p.eps, p.sigma, r_near.max(p.r_cap)).max(0.0) / vi
     }
 }

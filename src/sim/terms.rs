@@ -47,6 +47,34 @@ impl From<&VdwSpec> for VdwParams {
     }
 }
 
+/// The pair terms' parameters of a scene, for the terms the scene turns
+/// on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairParams {
+    /// Contact, when on.
+    pub contact: Option<ContactParams>,
+    /// Van der Waals, when on.
+    pub vdw: Option<VdwParams>,
+}
+
+/// The one place where the scene's `[contact]` and `[vdw]` tables become
+/// force parameters: the terms a run builds and the LAMMPS exports both
+/// take them from here.
+pub fn pair_params(scene: &Scene) -> PairParams {
+    PairParams {
+        contact: scene
+            .contact
+            .as_ref()
+            .filter(|c| c.enabled)
+            .map(ContactParams::from),
+        vdw: scene
+            .vdw
+            .as_ref()
+            .filter(|v| v.enabled)
+            .map(VdwParams::from),
+    }
+}
+
 /// The terms of `scene` on `model`, in evaluation order: bonds, then
 /// contact and van der Waals when the scene turns them on. Only these are
 /// built: a term that is off costs nothing (no list, no pass over the
@@ -57,15 +85,18 @@ impl From<&VdwSpec> for VdwParams {
 /// no history is kept: a broken pair feels the plain potentials from the
 /// next evaluation on.
 pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dyn ForceTerm>>> {
-    let contact = scene.contact.as_ref().filter(|c| c.enabled);
-    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
+    let PairParams { contact, vdw } = pair_params(scene);
     let bpm = scene.run.break_rule == crate::scene::BreakRule::Bpm;
-    if (contact.is_some_and(|c| c.form == ContactForm::Fiber) || vdw.is_some()) && !bpm {
+    if (contact
+        .as_ref()
+        .is_some_and(|c| c.form == ContactForm::Fiber)
+        || vdw.is_some())
+        && !bpm
+    {
         model.track_separation();
     }
     let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene, model)?];
     if let Some(c) = contact {
-        let t = ContactForce::new(c, model);
         let (field, reach) = match (c.form, c.lattice_constant_nm) {
             (ContactForm::Fiber, _) => ("contact.range_nm", fmt_num(c.range_nm)),
             (ContactForm::Lammps, Some(lc)) => ("contact.lattice_constant_nm", fmt_num(lc)),
@@ -75,16 +106,17 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
             ),
         };
         let value = format!("{reach} (skin_nm = {})", fmt_num(c.skin_nm));
+        let t = ContactForce::new(c, model);
         bounded_list(model, &t, field, value)?;
         terms.push(Box::new(t));
     }
     if let Some(v) = vdw {
-        let t = VdwForce::new(v, model);
         let value = format!(
             "{} (skin_nm = {})",
             fmt_num(v.cutoff_factor),
             fmt_num(v.skin_nm)
         );
+        let t = VdwForce::new(v, model);
         bounded_list(
             model,
             &t,

@@ -44,6 +44,7 @@ use super::deck::{constraints, dump_interval, group_ids};
 use super::features::{adaptive_dt, rule_name};
 use super::table::{vdw_table_per, LjPair};
 use crate::error::{Error, Result};
+use crate::forces::{VdwForce, VdwParams};
 use crate::lammps::replace::Output;
 use crate::model::Model;
 use crate::output::write_atomic;
@@ -229,12 +230,13 @@ fn unsupported(scene: &Scene, sim: &Simulation) -> Vec<String> {
         out.push(format!("run.break_rule = \"{}\": bpm/spring breaks a bond when |strain| > ecrit, in compression too, gone in that evaluation, with pair forces from the next (set run.break_rule = \"bpm\")", rule_name(scene.run.break_rule)));
     }
     adaptive_dt(sim, &mut out);
-    if let Some(c) = scene.contact.as_ref().filter(|c| c.enabled) {
+    let pp = crate::sim::pair_params(scene);
+    if let Some(c) = &pp.contact {
         if c.form == ContactForm::Lammps {
             out.push("contact form \"lammps\" (its distance depends on each pair's reference distance; the bpm export writes the \"fiber\" form)".into());
         }
     }
-    if let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) {
+    if let Some(v) = &pp.vdw {
         if v.same_body == SameBody::Exclude {
             let n = same_body_unbonded_within(sim.model(), vdw_cutoff(sim.model(), v));
             if n > 0 {
@@ -246,8 +248,8 @@ fn unsupported(scene: &Scene, sim: &Simulation) -> Vec<String> {
 }
 
 /// The largest van der Waals cutoff of any node pair, nm.
-fn vdw_cutoff(m: &Model, v: &crate::scene::VdwSpec) -> f64 {
-    let term = crate::forces::VdwForce::new(v, m);
+fn vdw_cutoff(m: &Model, v: &VdwParams) -> f64 {
+    let term = VdwForce::new(v.clone(), m);
     let (_, first) = atom_types(m);
     let mut rc: f64 = 0.0;
     for &a in &first {
@@ -451,12 +453,12 @@ fn contact_coeffs(
 /// table`: (points, the table file, `pair_coeff` arguments, the largest
 /// cutoff).
 fn lj_coeffs(
-    v: &crate::scene::VdwSpec,
+    v: &VdwParams,
     m: &Model,
     first: &[usize],
     type_pairs: &[(usize, usize)],
 ) -> (usize, String, Vec<(usize, usize, String)>, f64) {
-    let term = crate::forces::VdwForce::new(v, m);
+    let term = VdwForce::new(v.clone(), m);
     let lj: Vec<LjPair> = type_pairs
         .iter()
         .map(|&(a, b)| {
@@ -493,7 +495,8 @@ fn pair_section(scene: &Scene, m: &Model, first: &[usize]) -> Pairs {
         .flat_map(|a| (a..=nt).map(move |b| (a, b)))
         .collect();
     let mut cutoff: f64 = 0.0;
-    let contact = match scene.contact.as_ref().filter(|c| c.enabled) {
+    let pp = crate::sim::pair_params(scene);
+    let contact = match &pp.contact {
         Some(c) => {
             cutoff = c.range_nm;
             contact_coeffs(c.range_nm, m, first, &type_pairs)
@@ -501,7 +504,7 @@ fn pair_section(scene: &Scene, m: &Model, first: &[usize]) -> Pairs {
         None => Vec::new(),
     };
     let (mut table, mut lj, mut points) = (None, Vec::new(), 0);
-    if let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) {
+    if let Some(v) = &pp.vdw {
         let (n, file, coeffs, cut) = lj_coeffs(v, m, first, &type_pairs);
         (points, table, lj) = (n, Some(file), coeffs);
         cutoff = cutoff.max(cut);

@@ -155,7 +155,8 @@ fn fiber_bonds_by_distance(scene: &Scene, m: &Model, out: &mut Vec<String>) {
 /// contact force to it, so both are on (the groups' one spacing) or both
 /// off (1e-12).
 fn lattice_constant(scene: &Scene, m: &Model, out: &mut Vec<String>) -> f64 {
-    let contact = scene.contact.as_ref().filter(|c| c.enabled);
+    let contact = crate::sim::pair_params(scene).contact;
+    let contact = contact.as_ref();
     match (scene.bonds.partial_volume, contact.map(|c| c.form)) {
         (true, Some(ContactForm::Lammps)) => {
             let sp: Vec<f64> = m
@@ -196,7 +197,7 @@ fn lattice_constant(scene: &Scene, m: &Model, out: &mut Vec<String>) -> f64 {
 /// Van der Waals as LAMMPS's `lj/cut` or table can take it: one node
 /// volume (ε/V), pairs of other bodies only, no bonded-pair exclusion.
 fn vdw_features(scene: &Scene, m: &Model, out: &mut Vec<String>) {
-    let Some(v) = scene.vdw.as_ref().filter(|v| v.enabled) else {
+    let Some(v) = crate::sim::pair_params(scene).vdw else {
         return;
     };
     let v0 = m.nodes.volume[0];

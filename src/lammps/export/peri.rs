@@ -6,8 +6,9 @@ use super::deck;
 use super::features::PeriParams;
 use super::has_fibers;
 use super::table::{vdw_table, LjPair, LJ_CUT_MAX_CAP};
+use crate::forces::{VdwForce, VdwParams};
 use crate::model::Model;
-use crate::scene::{Scene, VdwSpec};
+use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::units::{to_nano, Quantity};
 use std::fmt::Write as _;
@@ -41,9 +42,9 @@ pub(super) fn deck_text(
     } else {
         let _ = writeln!(d, "read_data data.peri");
     }
-    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
-    let pairs = type_pairs(m, params, vdw);
-    let table = pair_styles(&mut d, &pairs, vdw, m.nodes.volume[0]);
+    let vdw = crate::sim::pair_params(scene).vdw;
+    let pairs = type_pairs(m, params, vdw.as_ref());
+    let table = pair_styles(&mut d, &pairs, vdw.as_ref(), m.nodes.volume[0]);
     let _ = writeln!(d, "neighbor 0.3 bin");
     deck::boundary_conditions(&mut d, sim);
     // Damage summed and damaged nodes counted in every thermo row, so that
@@ -67,10 +68,10 @@ pub(super) fn deck_text(
 
 /// Per material pair present: the peri/pmb coefficients and, with van
 /// der Waals, the pair's (ε, σ, rc).
-fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwSpec>) -> Vec<TypePair> {
+fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwParams>) -> Vec<TypePair> {
     let nmat = m.materials.len();
     let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
-    let lj_term = vdw.map(|v| crate::forces::VdwForce::new(v, m));
+    let lj_term = vdw.map(|v| VdwForce::new(v.clone(), m));
     let mut pairs = Vec::new();
     for a in 0..nmat {
         for b in a..nmat {
@@ -103,7 +104,7 @@ fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwSpec>) -> Vec<Type
 fn pair_styles(
     d: &mut String,
     pairs: &[TypePair],
-    vdw: Option<&VdwSpec>,
+    vdw: Option<&VdwParams>,
     vol: f64,
 ) -> Option<String> {
     match vdw {

@@ -1,7 +1,7 @@
 //! The capped Lennard-Jones core as LAMMPS `pair_style table` (`vdw.table`),
 //! written from perinet's own [`crate::forces::vdw::lj`].
 
-use crate::scene::VdwSpec;
+use crate::forces::VdwParams;
 use crate::units::{to_nano, Quantity};
 use std::fmt::Write as _;
 
@@ -86,7 +86,7 @@ pub fn table_grid(caps: &[(f64, f64)]) -> (usize, Vec<f64>) {
 /// each, energies and forces from perinet's own lj() divided by the node
 /// volume `vol` like ε; and its number of points (the deck's `table
 /// linear N`).
-pub(super) fn vdw_table(v: &VdwSpec, lj: &[LjPair], vol: f64) -> (usize, String) {
+pub(super) fn vdw_table(v: &VdwParams, lj: &[LjPair], vol: f64) -> (usize, String) {
     vdw_table_per(
         v,
         lj,
@@ -98,7 +98,7 @@ pub(super) fn vdw_table(v: &VdwSpec, lj: &[LjPair], vol: f64) -> (usize, String)
 /// [`vdw_table`] with the divisor `per` (1 for the bpm export, whose
 /// forces are forces) and the header's note on it. Energies and energy
 /// densities, forces and force densities are all ×1000 in `units nano`.
-pub(super) fn vdw_table_per(v: &VdwSpec, lj: &[LjPair], vol: f64, note: &str) -> (usize, String) {
+pub(super) fn vdw_table_per(v: &VdwParams, lj: &[LjPair], vol: f64, note: &str) -> (usize, String) {
     let caps: Vec<(f64, f64)> = lj.iter().map(|p| (v.cap_factor * p.sigma, p.rc)).collect();
     let (points, inner) = table_grid(&caps);
     let mut file = format!(
