@@ -112,7 +112,6 @@ fn sim_of(scene: SceneBuilder) -> Simulation {
 
 fn contact_spec(form: ContactForm, range: f64, lc: Option<f64>) -> ContactSpec {
     ContactSpec {
-        enabled: true,
         form,
         range_nm: range,
         lattice_constant_nm: lc,
@@ -1522,15 +1521,18 @@ fn run_steps(scene: &Scene, n: usize) -> (Simulation, Vec<[u64; 6]>) {
     (sim, bits)
 }
 
+/// The scene of `scene` with the TOML `table` appended, read as a file.
+fn with_table(scene: SceneBuilder, table: &str) -> Scene {
+    let text = format!("{}\n{table}\n", build(scene).to_toml().unwrap());
+    Scene::from_toml_str(&text, "test", &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
 #[test]
 fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
     // Contact: the bounce (the fibers do touch within 400 steps at
     // dt = 2e-5: contact at ~2.7 ps = 135 steps).
     let none = build(bounce(400.0, 2e-5));
-    let off = build(bounce(400.0, 2e-5).contact(ContactSpec {
-        enabled: false,
-        ..ContactSpec::default()
-    }));
+    let off = with_table(bounce(400.0, 2e-5), "[contact]\nenabled = false");
     let on = build(bounce(400.0, 2e-5).contact(contact_on()));
     let (s_none, b_none) = run_steps(&none, 400);
     let (s_off, b_off) = run_steps(&off, 400);
@@ -1556,11 +1558,8 @@ fn a_term_turned_off_is_bit_identical_to_a_scene_without_it() {
 
     // Van der Waals.
     let none = build(vdw_pair());
-    let off = build(vdw_pair().vdw(VdwSpec {
-        enabled: false,
-        hamaker_aj: 0.065,
-        ..VdwSpec::default()
-    }));
+    let off = with_table(vdw_pair(), "[vdw]\nenabled = false\nhamaker_aj = 0.065");
+    assert_eq!(off.vdw, None, "`enabled = false` reads as no table");
     let on = build(vdw_pair().vdw(vdw_on()));
     let (s_none, b_none) = run_steps(&none, 50);
     let (s_off, b_off) = run_steps(&off, 50);
@@ -1598,7 +1597,7 @@ fn shipped_scenes_with_a_term_off_match_the_scene_without_it() {
         &with("vdw.enabled=false"),
     )
     .unwrap();
-    assert!(vdw_off.vdw.as_ref().is_some_and(|v| !v.enabled));
+    assert!(vdw_off.vdw.is_none(), "`enabled = false` reads as no table");
     let (s_base, b_base) = run_steps(&base, 30);
     let (s_vdw_off, b_vdw_off) = run_steps(&vdw_off, 30);
     assert_eq!(
@@ -1721,10 +1720,20 @@ fn unknown_contact_form_and_misspelt_keys_are_parse_errors_naming_them() {
 }
 
 #[test]
-fn off_tables_are_still_validated_and_valid_tables_accepted() {
-    // `enabled = false` keeps the table; its values are still checked.
-    let msg = rejected("[contact]\nenabled = false\nrange_nm = -1.0\n");
-    assert!(msg.contains("`contact.range_nm` = -1"), "{msg}");
+fn off_tables_are_still_parsed_and_valid_tables_accepted() {
+    // `enabled = false` reads as no table: its keys must still parse (a
+    // misspelt one is an error), its values take no part in the run.
+    let msg = rejected("[contact]\nenabled = false\nrange = 1.0\n");
+    assert!(msg.contains("range"), "{msg}");
+    let msg = rejected("[vdw]\nenabled = 0\n");
+    assert!(msg.contains("enabled"), "{msg}");
+    let off = Scene::from_toml_str(
+        &base_with("[contact]\nenabled = false\nrange_nm = -1.0\n"),
+        "off",
+        &[],
+    )
+    .unwrap();
+    assert_eq!(off.contact, None);
     // Valid settings are accepted.
     for extra in [
         "[contact]\n",

@@ -23,7 +23,7 @@
 //!   broken pair feels the plain range from the next evaluation on, and
 //!   the energy that switches on then is the term's jump.
 
-use super::pair_term::{Bonded, History, PairPotential, PairTerm, Switched};
+use super::pair_term::{classes_of, Bonded, History, PairPotential, PairTerm, Switched};
 use super::pair_view::surely_beyond;
 use crate::choices::ContactForm;
 use crate::model::Model;
@@ -89,24 +89,6 @@ impl ContactPair {
     }
 }
 
-/// Each node's class (an index into the returned table) and the table of
-/// the distinct coefficients, in order of first appearance (compared by
-/// bits, so a class holds exactly its nodes' values).
-fn node_classes(nodes: impl Iterator<Item = NodeCoefs>) -> (Vec<u32>, Vec<NodeCoefs>) {
-    let mut index = std::collections::HashMap::new();
-    let mut classes = Vec::new();
-    let class = nodes
-        .map(|k| {
-            let key = [k.c.to_bits(), k.delta.to_bits(), k.lc.to_bits()];
-            *index.entry(key).or_insert_with(|| {
-                classes.push(k);
-                (classes.len() - 1) as u32
-            })
-        })
-        .collect();
-    (class, classes)
-}
-
 /// Node i's micromodulus: its body's, or for a bonded solid the one of
 /// its own material (a data body may mix materials: LAMMPS's contact
 /// takes the type pair's c); the same bits as the body's c when the body
@@ -128,15 +110,16 @@ impl PairTerm<Contact> {
     /// converts into them (the scene's `&ContactSpec`).
     pub fn new(params: impl Into<ContactParams>, model: &Model) -> ContactForce {
         let params: ContactParams = params.into();
-        let (class, classes) = node_classes((0..model.len()).map(|i| {
-            NodeCoefs {
-                c: node_c(model, i),
-                delta: model.body_horizon[model.nodes.body[i] as usize],
-                lc: params
-                    .lattice_constant_nm
-                    .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm),
-            }
-        }));
+        let nodes = (0..model.len()).map(|i| NodeCoefs {
+            c: node_c(model, i),
+            delta: model.body_horizon[model.nodes.body[i] as usize],
+            lc: params
+                .lattice_constant_nm
+                .unwrap_or(model.groups[model.nodes.group[i] as usize].spacing_nm),
+        });
+        let (class, classes) = classes_of(nodes, |k| {
+            [k.c.to_bits(), k.delta.to_bits(), k.lc.to_bits()]
+        });
         let cutoff = match params.form {
             ContactForm::Lammps => 1.35 * classes.iter().map(|k| k.lc).fold(0.0, f64::max),
             ContactForm::Fiber => params.range_nm,

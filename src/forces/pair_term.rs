@@ -1,5 +1,5 @@
 //! One pair term for every pair potential: [`PairTerm`] owns the term's
-//! view of the shared Verlet list ([`PairView`]), decides which pairs
+//! view of the shared Verlet list (`PairView`), decides which pairs
 //! count (pairs the potential couples; pairs joined by an intact bond
 //! interact through the bond only, unless the potential acts on bonded
 //! pairs too), keeps the separation history of broken pairs and books
@@ -28,9 +28,8 @@ pub enum Bonded {
     Exclude,
 }
 
-/// A force and energy of one pair, for [`PairTerm::switched_on`]: the
-/// pair's energy (aJ) and, if the pair feels a force, its magnitude (nN,
-/// positive repulsive).
+/// What a pair whose bond broke switches on: its energy (aJ) and, if it
+/// feels a force, the force's magnitude (nN, positive repulsive).
 pub type Switched = (f64, Option<f64>);
 
 /// What a pair feels. Distances are nm, energies aJ, forces nN, volumes
@@ -133,6 +132,26 @@ fn broken_pairs(model: &Model) -> Vec<(u32, u32)> {
         }
     }
     out
+}
+
+/// Each item's class (an index into the returned table) and the table of
+/// the distinct items in order of first appearance, told apart by `key`
+/// (the bits of their values, so a class holds exactly its items' values).
+pub(crate) fn classes_of<T: Copy, K: Eq + std::hash::Hash>(
+    items: impl Iterator<Item = T>,
+    key: impl Fn(&T) -> K,
+) -> (Vec<u32>, Vec<T>) {
+    let mut index = std::collections::HashMap::new();
+    let mut table = Vec::new();
+    let class = items
+        .map(|t| {
+            *index.entry(key(&t)).or_insert_with(|| {
+                table.push(t);
+                (table.len() - 1) as u32
+            })
+        })
+        .collect();
+    (class, table)
 }
 
 /// A pair term: a potential on the pairs of a Verlet list.

@@ -1,11 +1,12 @@
-//! Van der Waals forces: Lennard-Jones 12-6 ([`super::lj`]) between nodes
+//! Van der Waals forces: Lennard-Jones 12-6 ([`lj`]) between nodes
 //! of different bodies (fibers, CNTs), a [`PairPotential`] of
 //! [`PairTerm`]. Unlike bonds they are never broken: they act whenever two
 //! nodes are within the cutoff.
 //!
-//! Below r_cap = cap_factor·σ the force is held at F(r_cap) and the energy
-//! continues linearly, so overlapping nodes get a bounded push. The default cap_factor is 2^(1/6): the force is zero
-//! below the minimum, so van der Waals only attracts and the contact term
+//! Below r_cap = cap_factor·σ the force is held at F(r_cap) and the
+//! energy continues linearly, so overlapping nodes get a bounded push. The
+//! default cap_factor is 2^(1/6): the force is zero below the minimum, so
+//! van der Waals only attracts and the contact term
 //! alone handles the repulsive range (generated fibers cross within
 //! hundredths of a nm, where an uncapped or 0.9σ-capped core exceeds a
 //! fiber's breaking force by an order of magnitude). Pairs joined by an
@@ -32,7 +33,7 @@
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
 use super::lj::LjCoef;
-use super::pair_term::{Bonded, History, PairPotential, PairTerm, Switched};
+use super::pair_term::{classes_of, Bonded, History, PairPotential, PairTerm, Switched};
 use crate::choices::SameBody;
 use crate::model::Model;
 use crate::neighbors::ListSpec;
@@ -110,21 +111,19 @@ pub struct Vdw {
     nmat: usize,
     pairs: Vec<LjPair>,
     size: Vec<f64>,
-    /// Per node: its class (material, size, volume), and (ε, σ, r_c) of
-    /// every class pair, when there are few classes (fiber networks have
-    /// one per family); otherwise the parameters are computed per pair.
+    /// Per node, its class (material, size, volume).
     class: Vec<u32>,
-    class_table: Option<ClassTable>,
-    /// The [`LjCoef`] of every class pair, in the order of `class_table`.
+    /// The number of classes when there are at most [`MAX_CLASSES`]
+    /// (fiber networks have one per family): then `class_coef` holds the
+    /// [`LjCoef`] of every class pair (row-major); otherwise each pair's
+    /// is computed when needed.
+    nc: Option<usize>,
     class_coef: Vec<LjCoef>,
     /// Per class, the largest r_c² (nm²) of its class pairs.
     class_rc2_max: Vec<f64>,
     /// The smallest σ of any class pair, nm.
     sigma_min: f64,
 }
-
-/// (number of classes, (ε, σ, r_c) per class pair in row-major order).
-type ClassTable = (usize, Vec<(f64, f64, f64)>);
 
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
@@ -187,32 +186,6 @@ fn node_sizes(model: &Model) -> Vec<f64> {
         .collect()
 }
 
-/// Node classes by (material, size, volume), numbered in node order: the
-/// class of each node, and each class's (material, size, volume).
-fn node_classes(model: &Model, size: &[f64]) -> (Vec<u32>, Vec<(usize, f64, f64)>) {
-    let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
-        std::collections::HashMap::new();
-    let mut classes: Vec<(usize, f64, f64)> = Vec::new();
-    let class = (0..model.len())
-        .map(|i| {
-            let key = (
-                model.nodes.material[i],
-                size[i].to_bits(),
-                model.nodes.volume[i].to_bits(),
-            );
-            *seen.entry(key).or_insert_with(|| {
-                classes.push((
-                    model.nodes.material[i] as usize,
-                    size[i],
-                    model.nodes.volume[i],
-                ));
-                (classes.len() - 1) as u32
-            })
-        })
-        .collect();
-    (class, classes)
-}
-
 impl PairTerm<Vdw> {
     /// The term for a model: per material pair parameters from `params`
     /// ([`VdwParams`] or anything that converts into them: the scene's
@@ -220,6 +193,12 @@ impl PairTerm<Vdw> {
     /// 0.47 aJ, CNT–other the geometric mean).
     pub fn new(params: impl Into<VdwParams>, model: &Model) -> VdwForce {
         let params: VdwParams = params.into();
+        let size = node_sizes(model);
+        let (m, vol) = (&model.nodes.material, &model.nodes.volume);
+        let (class, classes) = classes_of(
+            (0..model.len()).map(|i| (m[i] as usize, size[i], vol[i])),
+            |&(m, s, v)| (m, s.to_bits(), v.to_bits()),
+        );
         let mut v = Vdw {
             list: ListSpec {
                 cutoff: 0.0,
@@ -231,27 +210,24 @@ impl PairTerm<Vdw> {
             same_body: params.same_body,
             nmat: model.materials.len(),
             pairs: material_pairs(&params, model),
-            size: node_sizes(model),
-            class: Vec::new(),
-            class_table: None,
+            size,
+            class,
+            nc: None,
             class_coef: Vec::new(),
             class_rc2_max: Vec::new(),
             sigma_min: f64::INFINITY,
         };
-        let (class, classes) = node_classes(model, &v.size);
-        v.class = class;
-        v.class_table = v.class_pair_table(&classes);
-        if let Some((_, t)) = &v.class_table {
-            v.class_coef = t
+        if classes.len() <= MAX_CLASSES {
+            let coef: Vec<LjCoef> = classes
                 .iter()
-                .map(|&(eps, sigma, rc)| LjCoef::new(eps, sigma, rc, v.cap_factor * sigma, v.shift))
+                .flat_map(|a| classes.iter().map(move |b| (a, b)))
+                .map(|(a, b)| v.coef(v.params(a.0, b.0, a.1, b.1, a.2, b.2)))
                 .collect();
-            let nc = classes.len().max(1);
-            v.class_rc2_max = v
-                .class_coef
-                .chunks(nc)
+            v.class_rc2_max = coef
+                .chunks(classes.len().max(1))
                 .map(|row| row.iter().map(|p| p.rc2).fold(f64::NEG_INFINITY, f64::max))
                 .collect();
+            (v.class_coef, v.nc) = (coef, Some(classes.len()));
         }
         (v.list.cutoff, v.sigma_min) = v.reach(model);
         PairTerm::of(v)
@@ -264,20 +240,9 @@ impl PairTerm<Vdw> {
 }
 
 impl Vdw {
-    /// The (ε, σ, r_c) table of every pair of node classes, when there
-    /// are at most [`MAX_CLASSES`] classes.
-    fn class_pair_table(&self, classes: &[(usize, f64, f64)]) -> Option<ClassTable> {
-        if classes.len() > MAX_CLASSES {
-            return None;
-        }
-        let nc = classes.len();
-        let mut t = Vec::with_capacity(nc * nc);
-        for a in classes {
-            for b in classes {
-                t.push(self.params(a.0, b.0, a.1, b.1, a.2, b.2));
-            }
-        }
-        Some((nc, t))
+    /// The capped, shifted LJ of (ε, σ, r_c).
+    fn coef(&self, (eps, sigma, rc): (f64, f64, f64)) -> LjCoef {
+        LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
     }
 
     /// (the list cutoff, the smallest σ): the largest pair cutoff and the
@@ -325,11 +290,12 @@ impl Vdw {
     }
 
     /// (ε, σ, r_c) of the pair of nodes i and j: from the class-pair table
-    /// when there is one (the same bits as [`Vdw::params`]).
+    /// when there is one (the same bits as computing it per pair).
     #[inline]
     pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
-        if let Some((nc, t)) = &self.class_table {
-            return t[self.class[i] as usize * nc + self.class[j] as usize];
+        if let Some(nc) = self.nc {
+            let p = &self.class_coef[self.class[i] as usize * nc + self.class[j] as usize];
+            return (p.eps, p.sigma, p.rc);
         }
         let (m, v) = (&model.nodes.material, &model.nodes.volume);
         self.params(
@@ -346,11 +312,10 @@ impl Vdw {
     /// table when there is one).
     #[inline]
     fn pair_coef(&self, i: usize, j: usize, model: &Model) -> LjCoef {
-        if let Some((nc, _)) = &self.class_table {
+        if let Some(nc) = self.nc {
             return self.class_coef[self.class[i] as usize * nc + self.class[j] as usize];
         }
-        let (eps, sigma, rc) = self.pair_params(i, j, model);
-        LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
+        self.coef(self.pair_params(i, j, model))
     }
 }
 
@@ -395,7 +360,7 @@ impl PairPotential for Vdw {
     /// are beyond the cutoff, inside the skin).
     #[inline]
     fn row_cutoff2(&self, i: usize) -> f64 {
-        match self.class_table {
+        match self.nc {
             Some(_) => self.class_rc2_max[self.class[i] as usize],
             None => f64::INFINITY,
         }
@@ -456,5 +421,56 @@ impl PairPotential for Vdw {
             return 0.0;
         }
         lj_curvature(p.eps, p.sigma, r_near.max(p.r_cap)).max(0.0) / vi
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A potential with no nodes (its methods on hand-made pairs).
+    fn bare() -> Vdw {
+        Vdw {
+            list: ListSpec {
+                cutoff: 2.5,
+                skin: 0.3,
+            },
+            shift: false,
+            cap_factor: 0.5,
+            cutoff_factor: 2.5,
+            same_body: SameBody::Exclude,
+            nmat: 0,
+            pairs: Vec::new(),
+            size: Vec::new(),
+            class: Vec::new(),
+            nc: None,
+            class_coef: Vec::new(),
+            class_rc2_max: Vec::new(),
+            sigma_min: 1.0,
+        }
+    }
+
+    /// ε = 0.5 aJ, σ = 1 nm, V_i = 0.25 nm³ at r = σ: U = 0, F = 24ε/σ =
+    /// 12 nN, density F/V_i = 48 nN/nm³; held below a history h = 1.2 nm,
+    /// the energy is U(h) and there is no force.
+    #[test]
+    fn two_nodes_by_hand() {
+        let v = bare();
+        let p = LjCoef::new(0.5, 1.0, 2.5, 0.5, false);
+        let (f, w) = v.density(&p, 1.0, 1.0, 0.25, 0.25).unwrap();
+        assert!((f - 48.0).abs() < 1e-12 && w.abs() < 1e-15, "{f} {w}");
+        let (u, f) = v.switched(&mut p.clone(), 1.0, None, 0.25, 0.25).unwrap();
+        assert!(u.abs() < 1e-15 && (f.unwrap() - 12.0).abs() < 1e-12);
+        let (f, w) = v.density(&p, 1.0, 1.2, 0.25, 0.25).unwrap();
+        assert_eq!(f, 0.0);
+        assert_eq!(2.0 * w, p.eval(1.2).0);
+        // Finite differences of the node's energy against its force.
+        for k in 0..50 {
+            let r = 0.6 + 1.8 * f64::from(k) / 50.0;
+            let e = |r: f64| 2.0 * v.density(&p, r, r, 0.25, 0.25).unwrap().1;
+            let fd = -(e(r + 1e-6) - e(r - 1e-6)) / 2e-6;
+            let f = 0.25 * v.density(&p, r, r, 0.25, 0.25).unwrap().0;
+            assert!((fd - f).abs() <= 1e-6 * (1.0 + f.abs()), "{r}: {fd} vs {f}");
+        }
     }
 }

@@ -72,10 +72,10 @@ pub struct Scene {
     #[serde(default)]
     pub boundary: Vec<BoundarySpec>,
     /// Short-range contact forces (absent: off).
-    #[serde(default)]
+    #[serde(default, with = "sections::switch")]
     pub contact: Option<ContactSpec>,
     /// Van der Waals forces (absent: off).
-    #[serde(default)]
+    #[serde(default, with = "sections::switch")]
     pub vdw: Option<VdwSpec>,
     /// Initial velocity field.
     #[serde(default)]

@@ -557,13 +557,11 @@ pub struct LammpsDataSpec {
     pub spacing_nm: f64,
 }
 
-/// Short-range repulsive contact (the `[contact]` table; present = on).
+/// Short-range repulsive contact (the `[contact]` table; present = on,
+/// and `enabled = false` in it reads as no table).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
-    /// Turns the term off while keeping the table (same bits as no table).
-    #[serde(default = "yes")]
-    pub enabled: bool,
     /// Form.
     #[serde(default = "default_form")]
     pub form: ContactForm,
@@ -583,7 +581,6 @@ pub struct ContactSpec {
 impl Default for ContactSpec {
     fn default() -> Self {
         ContactSpec {
-            enabled: yes(),
             form: default_form(),
             range_nm: default_range(),
             lattice_constant_nm: None,
@@ -631,13 +628,11 @@ pub struct VdwPairSpec {
 }
 
 /// Van der Waals forces, Lennard-Jones 12-6 between nodes of different
-/// bodies (the `[vdw]` table; present = on).
+/// bodies (the `[vdw]` table; present = on, and `enabled = false` in it
+/// reads as no table).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct VdwSpec {
-    /// Turns the term off while keeping the table.
-    #[serde(default = "yes")]
-    pub enabled: bool,
     /// Hamaker constant of pairs not listed in `pairs`, aJ = 1e-18 J
     /// (polymers: 0.065 aJ = 6.5e-20 J).
     #[serde(default = "default_hamaker")]
@@ -688,7 +683,6 @@ fn default_same_body() -> SameBody {
 impl Default for VdwSpec {
     fn default() -> Self {
         VdwSpec {
-            enabled: yes(),
             hamaker_aj: default_hamaker(),
             cutoff_factor: default_cutoff_factor(),
             shift: yes(),
@@ -696,6 +690,66 @@ impl Default for VdwSpec {
             same_body: default_same_body(),
             skin_nm: default_skin(),
             pairs: Vec::new(),
+        }
+    }
+}
+
+/// The scene's switchable tables (`[contact]`, `[vdw]`): a table present
+/// is on, absent off. A table may say `enabled = false`, which reads as no
+/// table (its other keys are still read and must be valid), and
+/// `enabled = true`, which changes nothing; a table is written with
+/// `enabled = true` as its first key. For
+/// `#[serde(with = "switch")]` on an `Option` field.
+pub mod switch {
+    use serde::de::{DeserializeOwned, Error as _, Unexpected};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Reads an optional table, `None` when absent or `enabled = false`.
+    pub fn deserialize<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: DeserializeOwned,
+    {
+        let Some(mut table) = Option::<toml::Table>::deserialize(d)? else {
+            return Ok(None);
+        };
+        let on = match table.remove("enabled") {
+            None => true,
+            Some(toml::Value::Boolean(b)) => b,
+            Some(other) => {
+                let what = other.type_str();
+                return Err(D::Error::invalid_type(
+                    Unexpected::Other(what),
+                    &"a boolean `enabled`",
+                ));
+            }
+        };
+        let spec = toml::Value::Table(table)
+            .try_into::<T>()
+            .map_err(D::Error::custom)?;
+        Ok(on.then_some(spec))
+    }
+
+    /// A table as read by [`deserialize`]: `enabled = true` first.
+    #[derive(Serialize)]
+    struct On<'a, T> {
+        enabled: bool,
+        #[serde(flatten)]
+        spec: &'a T,
+    }
+
+    /// Writes an optional table (nothing when `None`).
+    pub fn serialize<S, T>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error>
+    where
+        S: Serializer,
+        T: Serialize,
+    {
+        match v {
+            Some(spec) => s.serialize_some(&On {
+                enabled: true,
+                spec,
+            }),
+            None => s.serialize_none(),
         }
     }
 }

@@ -62,16 +62,8 @@ pub struct PairParams {
 /// take them from here.
 pub fn pair_params(scene: &Scene) -> PairParams {
     PairParams {
-        contact: scene
-            .contact
-            .as_ref()
-            .filter(|c| c.enabled)
-            .map(ContactParams::from),
-        vdw: scene
-            .vdw
-            .as_ref()
-            .filter(|v| v.enabled)
-            .map(VdwParams::from),
+        contact: scene.contact.as_ref().map(ContactParams::from),
+        vdw: scene.vdw.as_ref().map(VdwParams::from),
     }
 }
 

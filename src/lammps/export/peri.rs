@@ -115,32 +115,7 @@ fn pair_styles(
             }
             None
         }
-        Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => {
-            let lj: Vec<LjPair> = pairs
-                .iter()
-                .filter_map(|p| {
-                    p.lj.map(|(eps, sigma, rc)| LjPair {
-                        a: p.a,
-                        b: p.b,
-                        eps,
-                        sigma,
-                        rc,
-                    })
-                })
-                .collect();
-            let (points, file) = vdw_table(v, &lj, vol);
-            let _ = writeln!(
-                d,
-                "pair_style hybrid/overlay peri/pmb table linear {points}"
-            );
-            for TypePair { a, b, peri, lj } in pairs {
-                let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
-                if let Some((_, _, rc)) = lj {
-                    let _ = writeln!(d, "pair_coeff {a} {b} table vdw.table VDW_{a}_{b} {rc:e}");
-                }
-            }
-            Some(file)
-        }
+        Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => Some(table_styles(d, pairs, v, vol)),
         Some(v) => {
             let lj_cut = pairs
                 .iter()
@@ -163,4 +138,33 @@ fn pair_styles(
             None
         }
     }
+}
+
+/// [`pair_styles`] with a capped van der Waals core: peri/pmb overlaid
+/// with `table`; returns the table file.
+fn table_styles(d: &mut String, pairs: &[TypePair], v: &VdwParams, vol: f64) -> String {
+    let lj: Vec<LjPair> = pairs
+        .iter()
+        .filter_map(|p| {
+            p.lj.map(|(eps, sigma, rc)| LjPair {
+                a: p.a,
+                b: p.b,
+                eps,
+                sigma,
+                rc,
+            })
+        })
+        .collect();
+    let (points, file) = vdw_table(v, &lj, vol);
+    let _ = writeln!(
+        d,
+        "pair_style hybrid/overlay peri/pmb table linear {points}"
+    );
+    for TypePair { a, b, peri, lj } in pairs {
+        let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
+        if let Some((_, _, rc)) = lj {
+            let _ = writeln!(d, "pair_coeff {a} {b} table vdw.table VDW_{a}_{b} {rc:e}");
+        }
+    }
+    file
 }
