@@ -22,6 +22,7 @@ pub mod persist;
 pub mod state;
 mod terms;
 pub mod timestep;
+pub use terms::{pair_params, PairParams};
 #[cfg(test)]
 mod view_positions_tests;
 

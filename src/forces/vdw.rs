@@ -1,13 +1,12 @@
-//! Van der Waals forces: Lennard-Jones 12-6 between nodes of different
-//! bodies (fibers, CNTs), on a Verlet list. Unlike bonds they are never
-//! broken: they act whenever two nodes are within the cutoff.
+//! Van der Waals forces: Lennard-Jones 12-6 ([`lj`]) between nodes
+//! of different bodies (fibers, CNTs), a [`PairPotential`] of
+//! [`PairTerm`]. Unlike bonds they are never broken: they act whenever two
+//! nodes are within the cutoff.
 //!
-//! Pair energy U(r) = 4ε[(σ/r)¹² − (σ/r)⁶] (aJ), optionally shifted by
-//! −U(r_c); force F(r) = −dU/dr = (24ε/r)[2(σ/r)¹² − (σ/r)⁶] along the line
-//! (positive: repulsive). Below r_cap = cap_factor·σ the force is held at
-//! F(r_cap) and the energy continues linearly (C¹), so overlapping nodes
-//! get a bounded push. The default cap_factor is 2^(1/6): the force is zero
-//! below the minimum, so van der Waals only attracts and the contact term
+//! Below r_cap = cap_factor·σ the force is held at F(r_cap) and the
+//! energy continues linearly, so overlapping nodes get a bounded push. The
+//! default cap_factor is 2^(1/6): the force is zero below the minimum, so
+//! van der Waals only attracts and the contact term
 //! alone handles the repulsive range (generated fibers cross within
 //! hundredths of a nm, where an uncapped or 0.9σ-capped core exceeds a
 //! fiber's breaking force by an order of magnitude). Pairs joined by an
@@ -33,22 +32,21 @@
 //! For 1 nm fibers at 2 nm spacing (V = 1.571 nm³): σ = 0.891 nm,
 //! ε = 0.0081 aJ ≈ 2 kT at 300 K, cutoff 2.5σ = 2.23 nm.
 
-use super::pair_view::{can_reach, surely_beyond, PairView};
-use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use super::lj::LjCoef;
+use super::pair_term::{classes_of, Bonded, History, PairPotential, PairTerm, Switched};
 use crate::choices::SameBody;
-use crate::geometry::Vec3;
 use crate::model::Model;
-use crate::neighbors::{ListSpec, VerletList};
+use crate::neighbors::ListSpec;
 use crate::network::BodyKind;
 
+pub use super::lj::{lj, lj_curvature};
 pub use crate::units::TWO_POW_SIXTH;
 
 /// Hamaker constant of graphitic CNTs, aJ (about 4.7e-19 J).
 pub const HAMAKER_CNT_AJ: f64 = 0.47;
 
 /// The van der Waals term's parameters, in the crate's units (the scene's
-/// `[vdw]` table converts into them: `From<&VdwSpec>` in [`crate::sim`],
-/// where the terms are built).
+/// `[vdw]` table converts into them in [`crate::sim::pair_params`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct VdwParams {
     /// Hamaker constant of the material pairs without a CNT and without
@@ -98,78 +96,13 @@ pub struct LjPair {
     pub cutoff: Option<f64>,
 }
 
-/// Energy and force (−dU/dr, positive repulsive) of the capped, optionally
-/// shifted LJ 12-6 at distance r.
-#[inline]
-pub fn lj(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool, r: f64) -> (f64, f64) {
-    LjCoef::new(eps, sigma, rc, r_cap, shift).eval(r)
-}
-
-/// Energy and force of the plain LJ 12-6 at r: 4ε[(σ/r)¹² − (σ/r)⁶] and
-/// (24ε/r)[2(σ/r)¹² − (σ/r)⁶].
-#[inline]
-fn lj_raw(eps: f64, sigma: f64, r: f64) -> (f64, f64) {
-    let sr6 = (sigma / r).powi(6);
-    let sr12 = sr6 * sr6;
-    (
-        4.0 * eps * (sr12 - sr6),
-        24.0 * eps / r * (2.0 * sr12 - sr6),
-    )
-}
-
-/// The capped, optionally shifted LJ 12-6 of one pair with the constants
-/// of [`lj`] evaluated once: the shift U(r_c), the cap's U(r_cap) and
-/// F(r_cap) (aJ, nN) and r_c² (nm²). [`LjCoef::eval`] gives the bits of
-/// [`lj`].
-#[derive(Clone, Copy, Debug)]
-struct LjCoef {
-    eps: f64,
-    sigma: f64,
-    rc: f64,
-    rc2: f64,
-    r_cap: f64,
-    u_shift: f64,
-    u_cap: f64,
-    f_cap: f64,
-}
-
-impl LjCoef {
-    /// The constants for ε (aJ), σ, r_c and r_cap (nm) and the shift.
-    fn new(eps: f64, sigma: f64, rc: f64, r_cap: f64, shift: bool) -> LjCoef {
-        let (u_cap, f_cap) = lj_raw(eps, sigma, r_cap);
-        LjCoef {
-            eps,
-            sigma,
-            rc,
-            rc2: rc * rc,
-            r_cap,
-            u_shift: if shift { lj_raw(eps, sigma, rc).0 } else { 0.0 },
-            u_cap,
-            f_cap,
-        }
-    }
-
-    /// Energy and force at r: zero from r_c on, the force held at
-    /// F(r_cap) below r_cap with the energy linear (C¹).
-    #[inline]
-    fn eval(&self, r: f64) -> (f64, f64) {
-        if r >= self.rc {
-            return (0.0, 0.0);
-        }
-        if r < self.r_cap {
-            return (
-                self.u_cap + self.f_cap * (self.r_cap - r) - self.u_shift,
-                self.f_cap,
-            );
-        }
-        let (u, f) = lj_raw(self.eps, self.sigma, r);
-        (u - self.u_shift, f)
-    }
-}
-
 /// The van der Waals term.
+pub type VdwForce = PairTerm<Vdw>;
+
+/// The Lennard-Jones potential of a model's nodes: (ε, σ, r_c) per node
+/// pair from the material pairs and the node sizes and volumes.
 #[derive(Debug)]
-pub struct VdwForce {
+pub struct Vdw {
     list: ListSpec,
     shift: bool,
     cap_factor: f64,
@@ -178,35 +111,19 @@ pub struct VdwForce {
     nmat: usize,
     pairs: Vec<LjPair>,
     size: Vec<f64>,
-    /// Per node: its class (material, size, volume), and (ε, σ, r_c) of
-    /// every class pair, when there are few classes (fiber networks have
-    /// one per family); otherwise the parameters are computed per pair.
+    /// Per node, its class (material, size, volume).
     class: Vec<u32>,
-    class_table: Option<ClassTable>,
-    /// The [`LjCoef`] of every class pair, in the order of `class_table`.
+    /// The number of classes when there are at most [`MAX_CLASSES`]
+    /// (fiber networks have one per family): then `class_coef` holds the
+    /// [`LjCoef`] of every class pair (row-major); otherwise each pair's
+    /// is computed when needed.
+    nc: Option<usize>,
     class_coef: Vec<LjCoef>,
     /// Per class, the largest r_c² (nm²) of its class pairs.
     class_rc2_max: Vec<f64>,
     /// The smallest σ of any class pair, nm.
     sigma_min: f64,
-    /// The listed pairs that can come within their cutoff before the next
-    /// rebuild (of other bodies, unless same-body pairs interact), with
-    /// their bonds.
-    view: PairView,
-    /// The forces of the pairs switched on in the last evaluation
-    /// ([`ForceTerm::switched_forces`]).
-    switched: Vec<(u32, Vec3)>,
 }
-
-/// U''(r) of the plain LJ 12-6, nN/nm: 4ε(156 σ¹²/r¹⁴ − 42 σ⁶/r⁸)
-/// (second derivative of 4ε[(σ/r)¹² − (σ/r)⁶]).
-pub fn lj_curvature(eps: f64, sigma: f64, r: f64) -> f64 {
-    let sr6 = (sigma / r).powi(6);
-    4.0 * eps * (156.0 * sr6 * sr6 - 42.0 * sr6) / (r * r)
-}
-
-/// (number of classes, (ε, σ, r_c) per class pair in row-major order).
-type ClassTable = (usize, Vec<(f64, f64, f64)>);
 
 /// Largest number of node classes for which the pair table is built.
 const MAX_CLASSES: usize = 64;
@@ -269,40 +186,20 @@ fn node_sizes(model: &Model) -> Vec<f64> {
         .collect()
 }
 
-/// Node classes by (material, size, volume), numbered in node order: the
-/// class of each node, and each class's (material, size, volume).
-fn node_classes(model: &Model, size: &[f64]) -> (Vec<u32>, Vec<(usize, f64, f64)>) {
-    let mut seen: std::collections::HashMap<(u32, u64, u64), u32> =
-        std::collections::HashMap::new();
-    let mut classes: Vec<(usize, f64, f64)> = Vec::new();
-    let class = (0..model.len())
-        .map(|i| {
-            let key = (
-                model.nodes.material[i],
-                size[i].to_bits(),
-                model.nodes.volume[i].to_bits(),
-            );
-            *seen.entry(key).or_insert_with(|| {
-                classes.push((
-                    model.nodes.material[i] as usize,
-                    size[i],
-                    model.nodes.volume[i],
-                ));
-                (classes.len() - 1) as u32
-            })
-        })
-        .collect();
-    (class, classes)
-}
-
-impl VdwForce {
+impl PairTerm<Vdw> {
     /// The term for a model: per material pair parameters from `params`
     /// ([`VdwParams`] or anything that converts into them: the scene's
     /// `&VdwSpec`), defaults for the rest (Hamaker: the given one, CNT–CNT
     /// 0.47 aJ, CNT–other the geometric mean).
     pub fn new(params: impl Into<VdwParams>, model: &Model) -> VdwForce {
         let params: VdwParams = params.into();
-        let mut v = VdwForce {
+        let size = node_sizes(model);
+        let (m, vol) = (&model.nodes.material, &model.nodes.volume);
+        let (class, classes) = classes_of(
+            (0..model.len()).map(|i| (m[i] as usize, size[i], vol[i])),
+            |&(m, s, v)| (m, s.to_bits(), v.to_bits()),
+        );
+        let mut v = Vdw {
             list: ListSpec {
                 cutoff: 0.0,
                 skin: params.skin_nm,
@@ -313,48 +210,39 @@ impl VdwForce {
             same_body: params.same_body,
             nmat: model.materials.len(),
             pairs: material_pairs(&params, model),
-            size: node_sizes(model),
-            class: Vec::new(),
-            class_table: None,
+            size,
+            class,
+            nc: None,
             class_coef: Vec::new(),
             class_rc2_max: Vec::new(),
             sigma_min: f64::INFINITY,
-            view: PairView::default(),
-            switched: Vec::new(),
         };
-        let (class, classes) = node_classes(model, &v.size);
-        v.class = class;
-        v.class_table = v.class_pair_table(&classes);
-        if let Some((_, t)) = &v.class_table {
-            v.class_coef = t
+        if classes.len() <= MAX_CLASSES {
+            let coef: Vec<LjCoef> = classes
                 .iter()
-                .map(|&(eps, sigma, rc)| LjCoef::new(eps, sigma, rc, v.cap_factor * sigma, v.shift))
+                .flat_map(|a| classes.iter().map(move |b| (a, b)))
+                .map(|(a, b)| v.coef(v.params(a.0, b.0, a.1, b.1, a.2, b.2)))
                 .collect();
-            let nc = classes.len().max(1);
-            v.class_rc2_max = v
-                .class_coef
-                .chunks(nc)
+            v.class_rc2_max = coef
+                .chunks(classes.len().max(1))
                 .map(|row| row.iter().map(|p| p.rc2).fold(f64::NEG_INFINITY, f64::max))
                 .collect();
+            (v.class_coef, v.nc) = (coef, Some(classes.len()));
         }
         (v.list.cutoff, v.sigma_min) = v.reach(model);
-        v
+        PairTerm::of(v)
     }
 
-    /// The (ε, σ, r_c) table of every pair of node classes, when there
-    /// are at most [`MAX_CLASSES`] classes.
-    fn class_pair_table(&self, classes: &[(usize, f64, f64)]) -> Option<ClassTable> {
-        if classes.len() > MAX_CLASSES {
-            return None;
-        }
-        let nc = classes.len();
-        let mut t = Vec::with_capacity(nc * nc);
-        for a in classes {
-            for b in classes {
-                t.push(self.params(a.0, b.0, a.1, b.1, a.2, b.2));
-            }
-        }
-        Some((nc, t))
+    /// (ε, σ, r_c) of the pair of nodes i and j.
+    pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
+        self.potential().pair_params(i, j, model)
+    }
+}
+
+impl Vdw {
+    /// The capped, shifted LJ of (ε, σ, r_c).
+    fn coef(&self, (eps, sigma, rc): (f64, f64, f64)) -> LjCoef {
+        LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
     }
 
     /// (the list cutoff, the smallest σ): the largest pair cutoff and the
@@ -381,7 +269,7 @@ impl VdwForce {
     }
 
     /// (ε, σ, r_c) of a node pair: materials, sizes (nm) and volumes (nm³).
-    pub fn params(
+    fn params(
         &self,
         ma: usize,
         mb: usize,
@@ -400,15 +288,14 @@ impl VdwForce {
         let rc = p.cutoff.unwrap_or(self.cutoff_factor * sigma);
         (eps, sigma, rc)
     }
-}
 
-impl VdwForce {
     /// (ε, σ, r_c) of the pair of nodes i and j: from the class-pair table
-    /// when there is one (the same bits as [`VdwForce::params`]).
+    /// when there is one (the same bits as computing it per pair).
     #[inline]
     pub fn pair_params(&self, i: usize, j: usize, model: &Model) -> (f64, f64, f64) {
-        if let Some((nc, t)) = &self.class_table {
-            return t[self.class[i] as usize * nc + self.class[j] as usize];
+        if let Some(nc) = self.nc {
+            let p = &self.class_coef[self.class[i] as usize * nc + self.class[j] as usize];
+            return (p.eps, p.sigma, p.rc);
         }
         let (m, v) = (&model.nodes.material, &model.nodes.volume);
         self.params(
@@ -420,211 +307,170 @@ impl VdwForce {
             v[j],
         )
     }
-}
 
-impl VdwForce {
     /// The [`LjCoef`] of the pair of nodes i and j (from the class-pair
     /// table when there is one).
     #[inline]
     fn pair_coef(&self, i: usize, j: usize, model: &Model) -> LjCoef {
-        if let Some((nc, _)) = &self.class_table {
+        if let Some(nc) = self.nc {
             return self.class_coef[self.class[i] as usize * nc + self.class[j] as usize];
         }
-        let (eps, sigma, rc) = self.pair_params(i, j, model);
-        LjCoef::new(eps, sigma, rc, self.cap_factor * sigma, self.shift)
-    }
-
-    /// The [`LjCoef`] of node i's class with every class, by the other
-    /// node's class (None without a class-pair table).
-    #[inline]
-    fn coef_row(&self, i: usize) -> Option<&[LjCoef]> {
-        let (nc, _) = self.class_table.as_ref()?;
-        let c = self.class[i] as usize * nc;
-        self.class_coef.get(c..c + nc)
-    }
-
-    /// The energy (aJ) this term switched on in the last evaluation: for
-    /// each bond that broke in it (each pair once, in the break log's
-    /// order), the pair's potential at the break, U(r_break) — zero for
-    /// pairs this term does not couple or beyond the cutoff. (Under the bpm
-    /// rule the term runs before the bonds and the log holds the last
-    /// evaluation's breaks, whose pairs feel the potential from this one
-    /// on.) The pairs' forces, −F(r) ê_ij on i as
-    /// [`ForceTerm::add_forces`] applies them (zero below the history
-    /// distance), go to [`ForceTerm::switched_forces`].
-    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
-        self.switched.clear();
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let x0 = &model.nodes.position;
-        let mut sum = 0.0;
-        for fam in &model.bonds {
-            for e in fam.take_breaks_copy() {
-                let (i, j) = (e.i as usize, e.j as usize);
-                if i > j || (exclude_same && model.nodes.body[i] == model.nodes.body[j]) {
-                    continue;
-                }
-                // The pair's LjCoef is lj()'s for its (ε, σ, r_c), cap and
-                // shift: the same bits.
-                let p = self.pair_coef(i, j, model);
-                let d = pos[j] - pos[i];
-                let r = d.norm();
-                let (u, f_lj) = p.eval(r);
-                sum += u;
-                // The force add_forces applies: none below the history
-                // distance h while h < r_cap.
-                let below_h = model.bond_entry(i, j).is_some_and(|(f, b)| {
-                    model.bonds[f]
-                        .separation(b)
-                        .is_some_and(|h| h < p.r_cap && r < h)
-                });
-                let fr = if below_h { 0.0 } else { f_lj };
-                if fr != 0.0 {
-                    let fi = separation_direction(i, j, &d, r, p.sigma, x0) * -fr;
-                    self.switched.push((e.i, fi));
-                    self.switched.push((e.j, -fi));
-                }
-            }
-        }
-        sum
+        self.coef(self.pair_params(i, j, model))
     }
 }
 
-impl ForceTerm for VdwForce {
-    fn pair_list(&self) -> Option<ListSpec> {
-        Some(self.list)
-    }
-
-    /// For every listed pair that can come within the cutoff before the
-    /// next rebuild, the largest curvature it can reach, U''(max(r − skin,
-    /// r_cap)) clamped at 0 (U'' falls with r up to the inflection point
-    /// and is zero below the cap), over V_i.
-    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
-        let skin = pairs.skin;
-        let body = &model.nodes.body;
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let this = self;
-        let vol = &model.nodes.volume;
-        // Every r_c is at most the term's cutoff: a pair surely beyond
-        // cutoff + skin is skipped before its parameters and root, with
-        // the 0 the tests below give.
-        let far = this.list.cutoff + skin;
-        add_over_pairs(pairs, pos, k, |i, j| {
-            if exclude_same && body[i] == body[j] {
-                return 0.0;
-            }
-            let r2 = (pos[j] - pos[i]).norm_squared();
-            if surely_beyond(r2, far) {
-                return 0.0;
-            }
-            let (eps, sigma, rc) = this.pair_params(i, j, model);
-            let r_near = r2.sqrt() - skin;
-            if r_near >= rc {
-                return 0.0;
-            }
-            let r_cap = this.cap_factor * sigma;
-            if r_cap >= rc {
-                return 0.0;
-            }
-            lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0) / vol[i]
-        });
-    }
-
-    fn length_scale(&self) -> f64 {
-        self.sigma_min
-    }
+impl PairPotential for Vdw {
+    type Pair = LjCoef;
 
     fn name(&self) -> &'static str {
         "vdw"
     }
 
-    fn switched_forces(&self) -> &[(u32, Vec3)] {
-        &self.switched
+    fn bonded(&self) -> Bonded {
+        Bonded::Exclude
     }
 
-    fn add_forces(
-        &mut self,
-        model: &Model,
-        pos: &[Vec3],
-        force: &mut [Vec3],
-        node_energy: &mut [f64],
-        ctx: &EvalCtx,
-    ) -> f64 {
+    fn list(&self) -> ListSpec {
+        self.list
+    }
+
+    /// The smallest σ.
+    fn length_scale(&self) -> f64 {
+        self.sigma_min
+    }
+
+    /// Nodes of one body interact only under `same_body = "include_unbonded"`.
+    #[inline]
+    fn couples(&self, model: &Model, i: usize, j: usize) -> bool {
         let body = &model.nodes.body;
-        let exclude_same = self.same_body == SameBody::Exclude;
-        let pairs = ctx.pairs.expect("the van der Waals term's pair list");
-        let mut view = std::mem::take(&mut self.view);
-        let this = &*self;
-        view.refresh(pairs, model, pos, |i, j, r2, skin| {
-            !(exclude_same && body[i] == body[j])
-                && can_reach(r2, this.pair_coef(i, j, model).rc, skin)
-        });
-        let x0 = &model.nodes.position;
-        let vol = &model.nodes.volume;
-        let view_ref = &view;
-        gather_nodes(force, node_energy, ctx.want_energy, |i| {
-            let mut acc = Vec3::zeros();
-            let mut w = 0.0;
-            let coef_row = this.coef_row(i);
-            // The largest r_c² of node i's class pairs: a pair beyond it is
-            // skipped before its partner's class is read (the most of a
-            // view's pairs are beyond the cutoff, inside the skin).
-            let rc2_max = match coef_row {
-                Some(_) => this.class_rc2_max[this.class[i] as usize],
-                None => f64::INFINITY,
-            };
-            let pi = pos[i];
-            for e in view_ref.row(i) {
-                let j = e.j as usize;
-                let d = pos[j] - pi;
-                let r2 = d.norm_squared();
-                if r2 >= rc2_max {
-                    continue;
-                }
-                let fallback;
-                let p = match coef_row {
-                    Some(row) => &row[this.class[j] as usize],
-                    None => {
-                        fallback = this.pair_coef(i, j, model);
-                        &fallback
-                    }
-                };
-                if r2 >= p.rc2 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let r_cap = p.r_cap;
-                let mut r_eff = r;
-                // A pair joined by an intact bond (a crossover or
-                // interface bond) interacts through the bond only; one
-                // whose bond broke feels U(max(r, h)) while h < r_cap.
-                if let Some((f, b)) = view_ref.bond(model, i, e) {
-                    let fam = &model.bonds[f];
-                    if !fam.is_broken(b) {
-                        continue;
-                    }
-                    let h = if r < r_cap {
-                        fam.raise_separation(b, r)
-                    } else {
-                        fam.separation(b)
-                    };
-                    if let Some(h) = h {
-                        if h < r_cap && r < h {
-                            r_eff = h;
-                        }
-                    }
-                }
-                let (u, fr) = p.eval(r_eff);
-                // Below the history distance the energy is flat: no force.
-                let fr = if r_eff > r { 0.0 } else { fr };
-                // F_i = −F(r) ê_ij; force density F_i / V_i.
-                acc -= separation_direction(i, j, &d, r, p.sigma, x0) * (fr / vol[i]);
-                if ctx.want_energy {
-                    w += 0.5 * u;
-                }
-            }
-            (acc, w)
-        });
-        self.view = view;
-        self.switched_on(model, pos)
+        !(self.same_body == SameBody::Exclude && body[i] == body[j])
+    }
+
+    #[inline]
+    fn pair(&self, model: &Model, i: usize, j: usize) -> LjCoef {
+        self.pair_coef(i, j, model)
+    }
+
+    fn cutoff(&self, p: &LjCoef) -> f64 {
+        p.rc
+    }
+
+    /// The largest r_c² of node i's class pairs: a pair beyond it is
+    /// skipped before its partner's class is read (most of a view's pairs
+    /// are beyond the cutoff, inside the skin).
+    #[inline]
+    fn row_cutoff2(&self, i: usize) -> f64 {
+        match self.nc {
+            Some(_) => self.class_rc2_max[self.class[i] as usize],
+            None => f64::INFINITY,
+        }
+    }
+
+    #[inline]
+    fn acts(&self, p: &LjCoef, r2: f64) -> Option<f64> {
+        // A NaN distance acts (and makes the force NaN).
+        if r2 >= p.rc2 {
+            None
+        } else {
+            Some(r2.sqrt())
+        }
+    }
+
+    /// U(max(r, h)) while h < r_cap, h raised to r when r < r_cap.
+    #[inline]
+    fn history(&self, p: &mut LjCoef, r: f64, h: &History) -> Option<f64> {
+        let h = if r < p.r_cap { h.raise(r) } else { h.get() };
+        match h {
+            Some(h) if h < p.r_cap && r < h => Some(h),
+            _ => Some(r),
+        }
+    }
+
+    /// F(r)/V_i (LAMMPS lj/cut under peri adds F as a force density) and
+    /// half of U(r_eff); below the history distance the energy is flat: no
+    /// force.
+    #[inline]
+    fn density(&self, p: &LjCoef, r: f64, r_eff: f64, vi: f64, _: f64) -> Option<(f64, f64)> {
+        let (u, fr) = p.eval(r_eff);
+        let fr = if r_eff > r { 0.0 } else { fr };
+        Some((fr / vi, 0.5 * u))
+    }
+
+    fn node_energy(&self, w: f64, _: f64) -> f64 {
+        w
+    }
+
+    fn scale(&self, p: &LjCoef) -> f64 {
+        p.sigma
+    }
+
+    /// U(r) at the break, and F(r) unless the history holds the pair
+    /// below h < r_cap.
+    fn switched(&self, p: &mut LjCoef, r: f64, h: Option<f64>, _: f64, _: f64) -> Option<Switched> {
+        let (u, f_lj) = p.eval(r);
+        let below_h = h.is_some_and(|h| h < p.r_cap && r < h);
+        let fr = if below_h { 0.0 } else { f_lj };
+        Some((u, (fr != 0.0).then_some(fr)))
+    }
+
+    /// U''(max(r − skin, r_cap)) clamped at 0, over V_i: U'' falls with r
+    /// up to the inflection point and is zero below the cap.
+    fn stiffness(&self, p: &LjCoef, r: f64, skin: f64, vi: f64, _: f64) -> f64 {
+        let r_near = r - skin;
+        if r_near >= p.rc || p.r_cap >= p.rc {
+            return 0.0;
+        }
+        lj_curvature(p.eps, p.sigma, r_near.max(p.r_cap)).max(0.0) / vi
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A potential with no nodes (its methods on hand-made pairs).
+    fn bare() -> Vdw {
+        Vdw {
+            list: ListSpec {
+                cutoff: 2.5,
+                skin: 0.3,
+            },
+            shift: false,
+            cap_factor: 0.5,
+            cutoff_factor: 2.5,
+            same_body: SameBody::Exclude,
+            nmat: 0,
+            pairs: Vec::new(),
+            size: Vec::new(),
+            class: Vec::new(),
+            nc: None,
+            class_coef: Vec::new(),
+            class_rc2_max: Vec::new(),
+            sigma_min: 1.0,
+        }
+    }
+
+    /// ε = 0.5 aJ, σ = 1 nm, V_i = 0.25 nm³ at r = σ: U = 0, F = 24ε/σ =
+    /// 12 nN, density F/V_i = 48 nN/nm³; held below a history h = 1.2 nm,
+    /// the energy is U(h) and there is no force.
+    #[test]
+    fn two_nodes_by_hand() {
+        let v = bare();
+        let p = LjCoef::new(0.5, 1.0, 2.5, 0.5, false);
+        let (f, w) = v.density(&p, 1.0, 1.0, 0.25, 0.25).unwrap();
+        assert!((f - 48.0).abs() < 1e-12 && w.abs() < 1e-15, "{f} {w}");
+        let (u, f) = v.switched(&mut p.clone(), 1.0, None, 0.25, 0.25).unwrap();
+        assert!(u.abs() < 1e-15 && (f.unwrap() - 12.0).abs() < 1e-12);
+        let (f, w) = v.density(&p, 1.0, 1.2, 0.25, 0.25).unwrap();
+        assert_eq!(f, 0.0);
+        assert_eq!(2.0 * w, p.eval(1.2).0);
+        // Finite differences of the node's energy against its force.
+        for k in 0..50 {
+            let r = 0.6 + 1.8 * f64::from(k) / 50.0;
+            let e = |r: f64| 2.0 * v.density(&p, r, r, 0.25, 0.25).unwrap().1;
+            let fd = -(e(r + 1e-6) - e(r - 1e-6)) / 2e-6;
+            let f = 0.25 * v.density(&p, r, r, 0.25, 0.25).unwrap().0;
+            assert!((fd - f).abs() <= 1e-6 * (1.0 + f.abs()), "{r}: {fd} vs {f}");
+        }
     }
 }

@@ -6,8 +6,9 @@ use super::deck;
 use super::features::PeriParams;
 use super::has_fibers;
 use super::table::{vdw_table, LjPair, LJ_CUT_MAX_CAP};
+use crate::forces::{VdwForce, VdwParams};
 use crate::model::Model;
-use crate::scene::{Scene, VdwSpec};
+use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::units::{to_nano, Quantity};
 use std::fmt::Write as _;
@@ -41,9 +42,9 @@ pub(super) fn deck_text(
     } else {
         let _ = writeln!(d, "read_data data.peri");
     }
-    let vdw = scene.vdw.as_ref().filter(|v| v.enabled);
-    let pairs = type_pairs(m, params, vdw);
-    let table = pair_styles(&mut d, &pairs, vdw, m.nodes.volume[0]);
+    let vdw = crate::sim::pair_params(scene).vdw;
+    let pairs = type_pairs(m, params, vdw.as_ref());
+    let table = pair_styles(&mut d, &pairs, vdw.as_ref(), m.nodes.volume[0]);
     let _ = writeln!(d, "neighbor 0.3 bin");
     deck::boundary_conditions(&mut d, sim);
     // Damage summed and damaged nodes counted in every thermo row, so that
@@ -67,10 +68,10 @@ pub(super) fn deck_text(
 
 /// Per material pair present: the peri/pmb coefficients and, with van
 /// der Waals, the pair's (ε, σ, rc).
-fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwSpec>) -> Vec<TypePair> {
+fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwParams>) -> Vec<TypePair> {
     let nmat = m.materials.len();
     let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
-    let lj_term = vdw.map(|v| crate::forces::VdwForce::new(v, m));
+    let lj_term = vdw.map(|v| VdwForce::new(v.clone(), m));
     let mut pairs = Vec::new();
     for a in 0..nmat {
         for b in a..nmat {
@@ -103,7 +104,7 @@ fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwSpec>) -> Vec<Type
 fn pair_styles(
     d: &mut String,
     pairs: &[TypePair],
-    vdw: Option<&VdwSpec>,
+    vdw: Option<&VdwParams>,
     vol: f64,
 ) -> Option<String> {
     match vdw {
@@ -114,32 +115,7 @@ fn pair_styles(
             }
             None
         }
-        Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => {
-            let lj: Vec<LjPair> = pairs
-                .iter()
-                .filter_map(|p| {
-                    p.lj.map(|(eps, sigma, rc)| LjPair {
-                        a: p.a,
-                        b: p.b,
-                        eps,
-                        sigma,
-                        rc,
-                    })
-                })
-                .collect();
-            let (points, file) = vdw_table(v, &lj, vol);
-            let _ = writeln!(
-                d,
-                "pair_style hybrid/overlay peri/pmb table linear {points}"
-            );
-            for TypePair { a, b, peri, lj } in pairs {
-                let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
-                if let Some((_, _, rc)) = lj {
-                    let _ = writeln!(d, "pair_coeff {a} {b} table vdw.table VDW_{a}_{b} {rc:e}");
-                }
-            }
-            Some(file)
-        }
+        Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => Some(table_styles(d, pairs, v, vol)),
         Some(v) => {
             let lj_cut = pairs
                 .iter()
@@ -162,4 +138,33 @@ fn pair_styles(
             None
         }
     }
+}
+
+/// [`pair_styles`] with a capped van der Waals core: peri/pmb overlaid
+/// with `table`; returns the table file.
+fn table_styles(d: &mut String, pairs: &[TypePair], v: &VdwParams, vol: f64) -> String {
+    let lj: Vec<LjPair> = pairs
+        .iter()
+        .filter_map(|p| {
+            p.lj.map(|(eps, sigma, rc)| LjPair {
+                a: p.a,
+                b: p.b,
+                eps,
+                sigma,
+                rc,
+            })
+        })
+        .collect();
+    let (points, file) = vdw_table(v, &lj, vol);
+    let _ = writeln!(
+        d,
+        "pair_style hybrid/overlay peri/pmb table linear {points}"
+    );
+    for TypePair { a, b, peri, lj } in pairs {
+        let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
+        if let Some((_, _, rc)) = lj {
+            let _ = writeln!(d, "pair_coeff {a} {b} table vdw.table VDW_{a}_{b} {rc:e}");
+        }
+    }
+    file
 }
