@@ -1,6 +1,7 @@
 //! The physics choices a scene makes and the force terms read: the
 //! bond-breaking rule, the form of the contact force, which same-body
-//! pairs van der Waals couples, and the precision of the bond arithmetic. A base module, so that the scene schema
+//! pairs van der Waals couples, and the precision of the bond arithmetic.
+//! A base module, so that the scene schema
 //! (which re-exports them, with their TOML spellings) and the force terms
 //! share one definition without the terms importing the scene.
 
@@ -52,17 +53,13 @@ pub enum SameBody {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
-    /// Double precision throughout (the default; LAMMPS's arithmetic).
+    /// Double precision throughout (the default and the only one
+    /// perinet computes in; LAMMPS's arithmetic).
     #[default]
     F64,
-    /// Reduced precision, opt-in: each bond's vector y_j − y_i is taken in
-    /// f64 from the f64 positions and rounded to f32; its length, stretch
-    /// and force factor are computed in f32 from the bond parameters
-    /// rounded to f32, eight bonds at a time; forces and energies are
-    /// accumulated in f64. A bond's force then carries a relative error
-    /// of about 6e-8/s at stretch s (f32's rounding of its length, over
-    /// the stretch); the cost and the errors measured on the analytic and
-    /// LAMMPS cases are in validation/TRADEOFF.md.
+    /// Single precision: parsed so that the scene check refuses it by
+    /// name (perinet has no f32 bond loop: one measured 0.95–1.13× the
+    /// f64 loop's speed, too little for its errors).
     F32,
 }
 

@@ -127,8 +127,6 @@ pub struct Knobs {
     pub spacing_nm: f64,
     /// `run.safety_factor` on the stable time step.
     pub safety_factor: f64,
-    /// `run.precision` of the bond arithmetic.
-    pub precision: crate::scene::Precision,
 }
 
 impl Default for Knobs {
@@ -137,7 +135,6 @@ impl Default for Knobs {
             horizon_factor: 3.0,
             spacing_nm: 1.0,
             safety_factor: 0.7,
-            precision: crate::scene::Precision::F64,
         }
     }
 }
@@ -166,12 +163,11 @@ fn material(s0: f64) -> MaterialSpec {
     }
 }
 
-/// Run control at the knobs' safety factor and precision, break rule
+/// Run control at the knobs' safety factor, break rule
 /// perinet, every other key at its default.
 fn run_at(k: &Knobs) -> RunSpec {
     RunSpec {
         safety_factor: k.safety_factor,
-        precision: k.precision,
         break_rule: BreakRule::Perinet,
         ..RunSpec::default()
     }

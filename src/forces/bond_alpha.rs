@@ -10,23 +10,18 @@
 //!   bonds, and for every node before the first evaluation
 //!   ([`crate::model::StretchLimits`]), so nothing breaks in the set-up one.
 //!
-//! Forces, energies and the breaking rules (perinet's and LAMMPS's order)
-//! are those of [`super::BondForce`], in the same four lanes, so that with
-//! α = 0 on a single-material model this term gives its bits. α = 0 itself
-//! never comes here: the simulation's terms take the vectorised [`super::BondForce`],
-//! whose fixed threshold s00 is what the rule gives then. The loop is the
-//! plain one, entry by entry (no AVX2 twin), so it is the same code on every
-//! CPU. A break's `critical` energy (the energy at the critical stretch) is
-//! logged with the bond's s00, not the moving limit.
+//! Forces, energies and the breaking orders are those of
+//! [`super::BondForce`]: the same loop (`bond_kernel.rs`) with this
+//! [`Rule`]. α = 0 itself never comes here: the simulation's terms take
+//! [`super::BondForce`], whose fixed threshold s00 is what the rule gives
+//! then. A break's `critical` energy (the energy at the critical stretch)
+//! is logged with the bond's s00, not the moving limit.
 
-use super::bond_kernel::{
-    add_lane, break_at, carried_energy, finish_node, over, Flags, Lanes, NEAR_ZERO,
-};
-use super::{EvalCtx, ForceTerm, CHUNK};
+use super::bond::evaluate;
+use super::bond_kernel::{Lanes, Rule};
+use super::{EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
-use crate::model::{BondFamily, Model, StretchLimits, BROKEN};
-use rayon::prelude::*;
-use std::sync::atomic::Ordering::Relaxed;
+use crate::model::{Model, StretchLimits, BROKEN};
 
 /// The PMB bond term with LAMMPS's α rule (module docs).
 #[derive(Debug)]
@@ -42,50 +37,49 @@ impl AlphaBondForce {
     }
 }
 
-/// Node i's bonds in one family, added into `lanes` (bond k of the row in
-/// lane k mod 4, as the plain loop); raises `s_new` to s00 − α s over the
-/// intact ones.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn row(
-    fam: &BondFamily,
-    i: usize,
-    pos: &[Vec3],
-    fl: Flags,
-    vol_i: f64,
-    (limits, alpha): (&StretchLimits, f64),
-    lanes: &mut Lanes,
-    s_new: &mut Option<f64>,
-) {
-    let xi = pos[i];
-    for (k, b) in fam.row_range(i).enumerate() {
-        let j = fam.partner(b) as usize;
-        let pj = pos[j];
-        let d = [pj.x - xi.x, pj.y - xi.y, pj.z - xi.z];
-        let cur = fam.current_params()[b].load(Relaxed);
-        let p = fam.table()[cur as usize];
-        // Silling 2000 / pair_peri_pmb: s = dr/|ξ| (dr below NEAR_ZERO is 0).
-        let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let x = r - p.r0;
-        let dr = if x.abs() < NEAR_ZERO { 0.0 } else { x };
-        let s = dr * p.inv_len;
-        let rk = p.coef * s;
-        let mut fac = if r > 0.0 { rk / r } else { 0.0 };
-        let mut w = 0.25 * rk * dr;
-        if cur != BROKEN {
-            // pair_peri_pmb: s0_new[i] = MAX(s0_new[i], s00 − α·stretch).
-            let cand = p.s0 - alpha * s;
-            *s_new = Some(s_new.map_or(cand, |v| v.max(cand)));
-            // pair_peri_pmb: break if stretch > MIN(s0[i], s0[j]) (|s| with
-            // the bpm rule, as the plain loop).
-            if fl.allow_breaking && over(s, limits.get(i).min(limits.get(j)), fl.bpm) {
-                break_at(fam, (i, b), r, rk, dr, fac, d, vol_i);
-                if !fl.lammps {
-                    (fac, w) = (0.0, 0.0);
-                }
+/// The α rule over the limits of the previous evaluation.
+struct Alpha<'a> {
+    limits: &'a StretchLimits,
+    alpha: f64,
+}
+
+impl Rule for Alpha<'_> {
+    /// The node's new limit so far: max of s00 − α s over its intact bonds.
+    type Node = Option<f64>;
+
+    #[inline(always)]
+    fn limits<V: Lanes>(&self, i: usize, js: [u32; 4], cur: [u32; 4], _: V) -> V {
+        // pair_peri_pmb: break if stretch > MIN(s0[i], s0[j]); a broken
+        // bond is not tested.
+        let s0_i = self.limits.get(i);
+        V::from_array(std::array::from_fn(|l| {
+            if cur[l] == BROKEN {
+                f64::INFINITY
+            } else {
+                s0_i.min(self.limits.get(js[l] as usize))
+            }
+        }))
+    }
+
+    #[inline(always)]
+    fn observe<V: Lanes>(&self, cur: [u32; 4], s0: V, s: V, valid: usize, node: &mut Option<f64>) {
+        let (s0, s) = (s0.to_array(), s.to_array());
+        for l in 0..valid {
+            if cur[l] != BROKEN {
+                // pair_peri_pmb: s0_new[i] = MAX(s0_new[i], s00 − α·stretch).
+                let cand = s0[l] - self.alpha * s[l];
+                *node = Some(node.map_or(cand, |v| v.max(cand)));
             }
         }
-        add_lane(lanes, k % 4, d, fac, w);
+    }
+
+    fn finish(&self, nodes: &[Option<f64>]) {
+        // pair_peri_pmb: "store new s0" once every bond has been tested.
+        let s_new: Vec<f64> = nodes
+            .iter()
+            .map(|b| b.unwrap_or(StretchLimits::UNSET))
+            .collect();
+        self.limits.store(&s_new);
     }
 }
 
@@ -106,48 +100,16 @@ impl ForceTerm for AlphaBondForce {
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        let fl = Flags::of(ctx);
         let limits = &model.stretch_limits;
         assert_eq!(
             limits.len(),
             pos.len(),
             "the α rule keeps one stretch limit per node (Model::use_stretch_limits)"
         );
-        let fams = &model.bonds[..];
-        let vol = &model.nodes.volume[..];
-        let alpha = self.alpha;
-        for f in fams {
-            f.clear_breaks();
-        }
-        let mut s_new = vec![StretchLimits::UNSET; pos.len()];
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(node_energy.par_chunks_mut(CHUNK))
-            .zip(s_new.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(ci, ((fch, ech), sch))| {
-                for (k, ((fi, ei), si)) in fch.iter_mut().zip(ech).zip(sch).enumerate() {
-                    let i = ci * CHUNK + k;
-                    let mut lanes: Lanes = [[0.0; 4]; 4];
-                    let mut best = None;
-                    for fam in fams {
-                        row(
-                            fam,
-                            i,
-                            pos,
-                            fl,
-                            vol[i],
-                            (limits, alpha),
-                            &mut lanes,
-                            &mut best,
-                        );
-                    }
-                    finish_node(&lanes, fi, ei, vol[i], fl.want_energy);
-                    *si = best.unwrap_or(StretchLimits::UNSET);
-                }
-            });
-        // pair_peri_pmb: "store new s0" once every bond has been tested.
-        limits.store(&s_new);
-        carried_energy(fams)
+        let rule = Alpha {
+            limits,
+            alpha: self.alpha,
+        };
+        evaluate(model, pos, (force, node_energy), ctx, &rule)
     }
 }

@@ -10,9 +10,6 @@ mod bond;
 mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
-mod bond_f32;
-#[cfg(target_arch = "x86_64")]
-mod bond_f32_avx2;
 mod bond_kernel;
 mod contact;
 pub(crate) mod pair_view;
@@ -20,7 +17,6 @@ pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
 pub use bond_alpha::AlphaBondForce;
-pub use bond_f32::BondForceF32;
 pub use contact::{ContactForce, ContactParams};
 pub use vdw::{VdwForce, VdwPairParams, VdwParams};
 

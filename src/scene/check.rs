@@ -132,7 +132,7 @@ impl Scene {
         self.check_node_count()?;
         check_bonds(&self.bonds)?;
         check_run(&self.run)?;
-        check_precision(&self.run, &self.bonds)?;
+        check_precision(&self.run)?;
         for (i, bc) in self.boundary.iter().enumerate() {
             self.check_boundary(i, bc)?;
         }
@@ -585,17 +585,14 @@ fn check_bonds(b: &BondsSpec) -> Result<()> {
     Ok(())
 }
 
-/// `run.precision = "f32"` has one bond loop, the fixed threshold's: the
-/// α rule keeps its f64 loop (src/forces/bond_alpha.rs).
-fn check_precision(r: &RunSpec, b: &BondsSpec) -> Result<()> {
-    if r.precision == super::Precision::F32 && b.critical_stretch_alpha != 0.0 {
+/// `run.precision = "f32"` is refused: perinet computes bonds in f64
+/// only.
+fn check_precision(r: &RunSpec) -> Result<()> {
+    if r.precision == super::Precision::F32 {
         return Err(Error::invalid(
             "run.precision",
             "\"f32\"",
-            format!(
-                "is not available with bonds.critical_stretch_alpha = {} (LAMMPS's α rule runs in f64 only): use precision \"f64\" or α = 0",
-                fmt_num(b.critical_stretch_alpha)
-            ),
+            "is not available: f32 was removed from perinet because it did not pay (its bond loop measured 0.95–1.13× the speed of f64's); remove the field or set \"f64\"",
         ));
     }
     Ok(())

@@ -172,11 +172,8 @@ pub struct RunSpec {
     /// `false`: the bonds' step for the whole run.
     #[serde(default = "yes")]
     pub adaptive_dt: bool,
-    /// Arithmetic of the bond forces: `f64` (the default) or `f32`
-    /// (reduced precision, opt-in: lengths, stretches and force factors
-    /// in single precision, sums in double; see [`Precision::F32`]). Not
-    /// available with `bonds.critical_stretch_alpha`. LAMMPS has no such
-    /// mode: an export writes the f64 model.
+    /// Arithmetic of the bond forces: `f64`, the default and the only
+    /// one accepted (`f32` is refused by name: [`Precision::F32`]).
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
 }

@@ -4,11 +4,11 @@
 
 use crate::error::{fmt_num, Result};
 use crate::forces::{
-    AlphaBondForce, BondForce, BondForceF32, ContactForce, ContactParams, ForceTerm, VdwForce,
+    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce,
     VdwPairParams, VdwParams,
 };
 use crate::model::Model;
-use crate::scene::{ContactForm, ContactSpec, Precision, Scene, VdwPairSpec, VdwSpec};
+use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
 
 impl From<&ContactSpec> for ContactParams {
     fn from(spec: &ContactSpec) -> ContactParams {
@@ -115,18 +115,12 @@ fn bounded_list(model: &Model, term: &dyn ForceTerm, field: &str, value: String)
 }
 
 /// The bond term: [`BondForce`] with the fixed threshold when
-/// `bonds.critical_stretch_alpha` is 0 (its vectorised loop, its bits),
-/// or [`BondForceF32`] under `run.precision = "f32"`; else
-/// [`AlphaBondForce`], LAMMPS's α rule, which turns on the model's
-/// per-node stretch limits (f64 only: the scene check refuses f32 with
-/// α).
+/// `bonds.critical_stretch_alpha` is 0; else [`AlphaBondForce`], LAMMPS's
+/// α rule, which turns on the model's per-node stretch limits.
 fn bond_term(scene: &Scene, model: &mut Model) -> Result<Box<dyn ForceTerm>> {
     let alpha = scene.bonds.critical_stretch_alpha;
     if alpha == 0.0 {
-        return Ok(match scene.run.precision {
-            Precision::F64 => Box::new(BondForce),
-            Precision::F32 => Box::new(BondForceF32::new(model)?),
-        });
+        return Ok(Box::new(BondForce));
     }
     model.use_stretch_limits();
     Ok(Box::new(AlphaBondForce::new(alpha)))
