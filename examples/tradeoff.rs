@@ -971,19 +971,8 @@ const KNOBS_DOC: &str = "## The knobs\n\n\
 - `vdw.cutoff_factor` (default 2.5): the Lennard-Jones cutoff over σ; the pairs and cost grow with its cube, the truncated tail falls with it.\n\
 - `bonds.horizon_factor` m (default 3): fibers bond to m = floor(m) neighbours on each side, the micromodulus recalibrated so E is kept (c = 2E/(AΔx²m(m+1))). Cost ∝ m; it changes dispersion and breaking, i.e. the model.\n\
 - node spacing (`families[].spacing_nm`, `blocks[].spacing_nm`): the discretisation; on a random fiber network it also changes the random walk of the fibers, so it is swept only on the analytic cases, where an exact answer exists.\n\
-- `run.precision` (default `f64`): `f32` computes the bonds' lengths, stretches and force factors in single precision; it is measured by `cargo run --release --example precision` in its own section at the end of this file (kept when this sweep rewrites the file).\n\
+- `run.precision`: `f64` only (the default); `\"f32\"` is refused by name. A single-precision bond loop (lengths, stretches and force factors in f32, eight bonds at a time, sums in f64) measured 0.95–1.13× the f64 loop's speed (block41 and test1_stretch_vdw, 1 and 2 threads, 17 Dec) while its forces differed from LAMMPS's by 2e-6 to 1 of the largest force, against at most 6e-11 in f64 (2e-8 with a tabulated potential): too little speed for the error, so perinet has none.\n\
 - Not swept: `run.energy_every`, `frames_ns`, `checkpoint_every` (file output, excluded from the timings).\n";
-
-/// `md` followed by the section another example keeps in the file at
-/// `path` (the precision example's, between its markers), if it has one.
-fn with_kept(path: &Path, md: String) -> String {
-    let old = std::fs::read_to_string(path).unwrap_or_default();
-    let (begin, end) = ("<!-- precision:begin -->", "<!-- precision:end -->");
-    match (old.find(begin), old.find(end)) {
-        (Some(b), Some(e)) if b < e => format!("{}\n\n{}\n", md.trim_end(), &old[b..e + end.len()]),
-        _ => md,
-    }
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -1000,10 +989,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let total_s = doc["total_s"].as_f64().unwrap_or(f64::NAN);
         let axes = plot(&out.join("tradeoff.png"), &pts)?;
         let md = markdown(&pts, &axes, threads, total_s);
-        std::fs::write(
-            out.join("TRADEOFF.md"),
-            with_kept(&out.join("TRADEOFF.md"), md),
-        )?;
+        std::fs::write(out.join("TRADEOFF.md"), md)?;
         eprintln!("redrew validation/TRADEOFF.md and tradeoff.png from tradeoff.json");
         return Ok(());
     }
@@ -1017,10 +1003,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let axes = plot(&out.join("tradeoff.png"), &pts)?;
     let total_s = t0.elapsed().as_secs_f64();
     let md = markdown(&pts, &axes, threads, total_s);
-    std::fs::write(
-        out.join("TRADEOFF.md"),
-        with_kept(&out.join("TRADEOFF.md"), md),
-    )?;
+    std::fs::write(out.join("TRADEOFF.md"), md)?;
     #[derive(Serialize)]
     struct Doc<'a> {
         command: &'a str,

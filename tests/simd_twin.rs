@@ -1,11 +1,10 @@
-//! The AVX2 bond loops (forces/bond_avx2.rs, forces/bond_f32_avx2.rs) and
-//! the portable loops (forces/bond.rs, forces/bond_f32.rs) promise the same
-//! bits. Each process picks its loop once (`PERINET_PORTABLE` set:
-//! portable), so each check runs the CLI twice on a scene whose bonds break
-//! (the break path of both loops) and compares the outputs byte for byte:
-//! Test 1 with contact and van der Waals on (short rows), in f64 and in
-//! f32, and a pulled block (long rows: the f32 loop's eight-wide path) in
-//! f32.
+//! The bond loop on AVX2 lanes and on portable lanes (forces/bond_avx2.rs,
+//! forces/bond_kernel.rs) promise the same bits. Each process picks its
+//! backend once (`PERINET_PORTABLE` set: portable), so each check runs the
+//! CLI twice on a scene whose bonds break (the break path of both) and
+//! compares the outputs byte for byte: Test 1 with contact and van der
+//! Waals on (short rows) under every break rule and under LAMMPS's α rule,
+//! and a pulled block (long rows) under the fixed threshold and the α rule.
 
 mod common;
 
@@ -69,20 +68,26 @@ fn twins(name: &str, scene: &Path, sets: &[&str]) {
 fn portable_and_avx2_bond_loops_give_the_same_bits() {
     let scene = common::manifest("scenes/test1_stretch_vdw.toml");
     twins("f64", &scene, &[]);
-    twins("f32", &scene, &["run.precision=\"f32\""]);
-    // The AVX2 loop is compiled once per (break rule bpm, energies,
-    // breaking) combination: the other rules too.
+    // The loop is compiled once per (break rule bpm, energies, breaking)
+    // combination and rule: the other rules too.
     twins("f64_bpm", &scene, &["run.break_rule=\"bpm\""]);
     twins("f64_lammps", &scene, &["run.break_rule=\"lammps\""]);
+    twins("alpha", &scene, &ALPHA);
 }
 
+/// LAMMPS's α rule, in LAMMPS's breaking order.
+const ALPHA: [&str; 2] = [
+    "bonds.critical_stretch_alpha=5",
+    "run.break_rule=\"lammps\"",
+];
+
 #[test]
-fn portable_and_avx2_f32_loops_give_the_same_bits_on_long_rows() {
+fn portable_and_avx2_bond_loops_give_the_same_bits_on_long_rows() {
     // Up to 122 partners a node, bonds breaking (common::pulled_block).
     let scene = common::pulled_block();
     let dir = common::tmp_dir("block_scene");
     let path = dir.join("block.toml");
     std::fs::write(&path, scene.build().unwrap().to_toml().unwrap()).unwrap();
-    twins("block_f32", &path, &["run.precision=\"f32\""]);
     twins("block_f64", &path, &[]);
+    twins("block_alpha", &path, &ALPHA);
 }

@@ -268,13 +268,6 @@ fn stop_and_resume_is_bit_identical_to_an_uninterrupted_run() {
     stop_and_resume("resume", &[]);
 }
 
-/// The same with the reduced-precision bond term: the checkpoint's scene
-/// carries `run.precision`, and the resumed run rebuilds its f32 table.
-#[test]
-fn stop_and_resume_is_bit_identical_in_f32() {
-    stop_and_resume("resume_f32", &["run.precision=\"f32\""]);
-}
-
 /// The adaptive time step with van der Waals on, a run bounded by time
 /// (frames by time): the step changes at list rebuilds, and the files are
 /// the same bits on 1 and 2 threads and after a stop (at a step that is not

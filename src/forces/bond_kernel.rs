@@ -286,7 +286,11 @@ pub(super) struct Stretch<V> {
 /// `inv` (Silling 2000; pair_peri_pmb).
 #[inline(always)]
 pub(super) fn stretch<V: Num>(d: [V; 3], r0: V, inv: V) -> Stretch<V> {
-    let r = d[0].mul(d[0]).add(d[1].mul(d[1])).add(d[2].mul(d[2])).sqrt();
+    let r = d[0]
+        .mul(d[0])
+        .add(d[1].mul(d[1]))
+        .add(d[2].mul(d[2]))
+        .sqrt();
     let dr = r.sub(r0).dead_zone(NEAR_ZERO);
     Stretch {
         r,
@@ -450,7 +454,13 @@ fn one(row: &Row<'_>, b: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64)
 /// into lane l (k0 is a multiple of four); `d` their bond vectors and
 /// `limit` their critical stretches as lanes.
 #[inline(always)]
-fn plain<V: Lanes>(row: &Row<'_>, k0: usize, cur: [u32; 4], (d, limit): ([V; 3], V), acc: &mut Acc<V>) {
+fn plain<V: Lanes>(
+    row: &Row<'_>,
+    k0: usize,
+    cur: [u32; 4],
+    (d, limit): ([V; 3], V),
+    acc: &mut Acc<V>,
+) {
     let [dx, dy, dz] = d.map(V::to_array);
     let limit = limit.to_array();
     let mut l4 = acc.map(V::to_array);
@@ -471,7 +481,15 @@ fn plain<V: Lanes>(row: &Row<'_>, k0: usize, cur: [u32; 4], (d, limit): ([V; 3],
 /// [`Backend::load`]'s, for the row's partners and parameter indices.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn four<B: Backend, R: Rule, const MASKED: bool, const BPM: bool, const ENERGY: bool, const BREAKING: bool, const LOADS: bool>(
+unsafe fn four<
+    B: Backend,
+    R: Rule,
+    const MASKED: bool,
+    const BPM: bool,
+    const ENERGY: bool,
+    const BREAKING: bool,
+    const LOADS: bool,
+>(
     row: &Row<'_>,
     (rule, node): (&R, &mut R::Node),
     (pos, partners, state): (&[Vec3], &[u32], RowState<'_>),
@@ -484,7 +502,8 @@ unsafe fn four<B: Backend, R: Rule, const MASKED: bool, const BPM: bool, const E
     let js: [u32; 4] = std::array::from_fn(|l| partners[entry(l)]);
     let cur: [u32; 4] = std::array::from_fn(|l| state.current(entry(l)));
     // SAFETY: the caller's contract for the row's entries.
-    let ([px, py, pz], [r0, inv, coef, s0]) = unsafe { B::load::<LOADS>(pos, row.fam.table(), js, cur) };
+    let ([px, py, pz], [r0, inv, coef, s0]) =
+        unsafe { B::load::<LOADS>(pos, row.fam.table(), js, cur) };
     let d = [px.sub(xi[0]), py.sub(xi[1]), pz.sub(xi[2])];
     let st = stretch(d, r0, inv);
     let limit = rule.limits(row.i, js, cur, s0);
@@ -515,7 +534,13 @@ unsafe fn four<B: Backend, R: Rule, const MASKED: bool, const BPM: bool, const E
 /// `pos.len()` with `pos.len() × 3 < 2³¹` (a [`BondFamily`] of
 /// `pos.len()` nodes) and its parameter indices inside the table.
 #[inline(always)]
-pub(super) unsafe fn row<B: Backend, R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
+pub(super) unsafe fn row<
+    B: Backend,
+    R: Rule,
+    const BPM: bool,
+    const ENERGY: bool,
+    const BREAKING: bool,
+>(
     row: &Row<'_>,
     rule: (&R, &mut R::Node),
     pos: &[Vec3],
@@ -539,7 +564,14 @@ pub(super) unsafe fn row<B: Backend, R: Rule, const BPM: bool, const ENERGY: boo
 /// As for [`row`]; with `LOADS`, every partner of the row below
 /// `pos.len() − 1`.
 #[inline(always)]
-unsafe fn row_body<B: Backend, R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool, const LOADS: bool>(
+unsafe fn row_body<
+    B: Backend,
+    R: Rule,
+    const BPM: bool,
+    const ENERGY: bool,
+    const BREAKING: bool,
+    const LOADS: bool,
+>(
     row: &Row<'_>,
     (rule, node): (&R, &mut R::Node),
     pos: &[Vec3],
@@ -553,12 +585,32 @@ unsafe fn row_body<B: Backend, R: Rule, const BPM: bool, const ENERGY: bool, con
     let mut k = 0;
     while k + 4 <= n {
         // SAFETY: entries k..k + 4 of the row, the caller's contract.
-        unsafe { four::<B, R, false, BPM, ENERGY, BREAKING, LOADS>(row, (rule, node), src, &xi, k, 4, acc) };
+        unsafe {
+            four::<B, R, false, BPM, ENERGY, BREAKING, LOADS>(
+                row,
+                (rule, node),
+                src,
+                &xi,
+                k,
+                4,
+                acc,
+            )
+        };
         k += 4;
     }
     if k < n {
         // SAFETY: entries k..n of the row, the caller's contract.
-        unsafe { four::<B, R, true, BPM, ENERGY, BREAKING, LOADS>(row, (rule, node), src, &xi, k, n - k, acc) };
+        unsafe {
+            four::<B, R, true, BPM, ENERGY, BREAKING, LOADS>(
+                row,
+                (rule, node),
+                src,
+                &xi,
+                k,
+                n - k,
+                acc,
+            )
+        };
     }
 }
 
@@ -571,7 +623,13 @@ unsafe fn row_body<B: Backend, R: Rule, const BPM: bool, const ENERGY: bool, con
 /// `pos.len() × 3 < 2³¹` ([`super::bond::assert_contract`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn nodes<B: Backend, R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
+pub(super) unsafe fn nodes<
+    B: Backend,
+    R: Rule,
+    const BPM: bool,
+    const ENERGY: bool,
+    const BREAKING: bool,
+>(
     (fams, vol, pos): (&[BondFamily], &[f64], &[Vec3]),
     rule: &R,
     fl: Flags,
@@ -580,13 +638,26 @@ pub(super) unsafe fn nodes<B: Backend, R: Rule, const BPM: bool, const ENERGY: b
     e: &mut [f64],
     nodes: &mut [R::Node],
 ) {
-    for (k, ((fi, ei), node)) in f.iter_mut().zip(e.iter_mut()).zip(nodes.iter_mut()).enumerate() {
+    for (k, ((fi, ei), node)) in f
+        .iter_mut()
+        .zip(e.iter_mut())
+        .zip(nodes.iter_mut())
+        .enumerate()
+    {
         let i = first + k;
         let mut acc = [B::V::splat(0.0); 4];
         for fam in fams {
             let start = fam.offsets()[i];
             let n = fam.offsets()[i + 1] - start;
-            let r = Row { fam, i, start, n, xi: pos[i], fl, vol_i: vol[i] };
+            let r = Row {
+                fam,
+                i,
+                start,
+                n,
+                xi: pos[i],
+                fl,
+                vol_i: vol[i],
+            };
             // SAFETY: the caller's contract.
             unsafe { row::<B, R, BPM, ENERGY, BREAKING>(&r, (rule, node), pos, &mut acc) };
         }

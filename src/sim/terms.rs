@@ -4,8 +4,8 @@
 
 use crate::error::{fmt_num, Result};
 use crate::forces::{
-    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce,
-    VdwPairParams, VdwParams,
+    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
+    VdwParams,
 };
 use crate::model::Model;
 use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
