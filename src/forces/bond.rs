@@ -24,9 +24,8 @@
 //! [`BreakRule::Lammps`]: crate::choices::BreakRule::Lammps
 //! [`BreakRule::Bpm`]: crate::choices::BreakRule::Bpm
 
-use super::bond_kernel::{
-    carried_energy, clear_breaks, copy_for_flags, nodes, Fixed, Flags, Portable, Rule,
-};
+use super::bond_kernel::{carried_energy, clear_breaks, copy_for_flags, nodes, Fixed, Flags, Rule};
+use super::bond_lanes::Portable;
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, Model};

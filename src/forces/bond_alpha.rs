@@ -18,7 +18,8 @@
 //! is logged with the bond's s00, not the moving limit.
 
 use super::bond::evaluate;
-use super::bond_kernel::{Lanes, Rule};
+use super::bond_kernel::Rule;
+use super::bond_lanes::Lanes;
 use super::{EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
 use crate::model::{Model, StretchLimits, BROKEN};

@@ -1,4 +1,4 @@
-//! The AVX2 backend of the bond loop (`bond_kernel.rs`): four lanes in one
+//! The AVX2 backend of the bond loop (`bond_kernel.rs`, `bond_lanes.rs`): four lanes in one
 //! `__m256d`, partner positions and bond parameters loaded as rows of four
 //! doubles and transposed (no gathers, which are slow on AMD Zen), each
 //! lane operation the IEEE operation of the portable backend (no fused
@@ -10,7 +10,8 @@
 //! run only there.
 
 use super::bond::ChunkFn;
-use super::bond_kernel::{copy_for_flags, nodes, Backend, Flags, Lanes, Num, Rule};
+use super::bond_kernel::{copy_for_flags, nodes, Flags, Rule};
+use super::bond_lanes::{Backend, Lanes, Num};
 use crate::geometry::Vec3;
 use crate::model::{BondFamily, BondParams};
 use std::arch::x86_64::*;

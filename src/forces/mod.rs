@@ -11,6 +11,7 @@ mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
 mod bond_kernel;
+mod bond_lanes;
 mod contact;
 pub(crate) mod pair_view;
 pub mod vdw;
