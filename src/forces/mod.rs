@@ -10,10 +10,8 @@ mod bond;
 mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
 mod bond_avx2;
-mod bond_f32;
-#[cfg(target_arch = "x86_64")]
-mod bond_f32_avx2;
 mod bond_kernel;
+mod bond_lanes;
 mod contact;
 mod lj;
 pub mod pair_term;
@@ -22,7 +20,6 @@ pub mod vdw;
 
 pub use bond::{simd_enabled, BondForce};
 pub use bond_alpha::AlphaBondForce;
-pub use bond_f32::BondForceF32;
 pub use contact::{Contact, ContactForce, ContactParams};
 pub use pair_term::{PairPotential, PairTerm};
 pub use vdw::{Vdw, VdwForce, VdwPairParams, VdwParams};
