@@ -728,7 +728,7 @@ fn set_dt_refuses_a_step_past_the_stable_one() {
     let mut sim = Simulation::from_scene(&chain_scene(chain(10))).unwrap();
     let (dt, stable) = (sim.dt(), sim.stable_dt());
     for bad in [1.01 * stable, 0.0, -dt, f64::NAN, f64::INFINITY] {
-        let err = sim.set_dt(bad).err().expect("refused").to_string();
+        let err = sim.set_dt(bad).expect_err("refused").to_string();
         assert!(err.contains("stable time step"), "{err}");
         assert_eq!(sim.dt().to_bits(), dt.to_bits());
     }
