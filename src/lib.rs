@@ -29,6 +29,7 @@ pub mod choices;
 pub mod error;
 pub mod files;
 pub mod forces;
+pub mod formats;
 pub mod geometry;
 pub mod input;
 pub mod lammps;

@@ -23,6 +23,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "choices",
         ],
     ),
+    ("formats", &["formats"]),
     ("input", &["scene"]),
     ("setup", &["network", "model"]),
     ("physics", &["forces", "bc"]),

@@ -5,6 +5,7 @@ use super::lock::O_NOFOLLOW;
 use super::write_atomic;
 use super::{fnv1a64_more, FNV_OFFSET};
 use crate::error::{Error, Result};
+use crate::formats::vtk::{self, FrameSource};
 use crate::geometry::Vec3;
 use crate::scene::FrameFormat;
 use crate::sim::{Energies, Simulation};
@@ -553,11 +554,7 @@ pub fn intact_bonds(m: &crate::model::Model) -> Vec<u32> {
         .collect()
 }
 
-/// Writes a VTK frame in `format`: current positions, intact bonds as
-/// lines, and point data displacement, velocity, damage, strain-energy
-/// density (aJ/nm³ = GPa), its log10 (floored at 1e-30), fiber (body) and
-/// material. ASCII and binary hold the same values (binary: big-endian
-/// f64 and i32 blocks, each followed by a newline, as VTK's own writer);
+/// Writes a VTK frame of `sim` in `format` ([`crate::formats::vtk`]);
 /// [`FrameFormat::None`] writes nothing.
 pub fn write_frame_vtk(
     path: &Path,
@@ -570,167 +567,74 @@ pub fn write_frame_vtk(
         FrameFormat::Binary => true,
         FrameFormat::None => return Ok(()),
     };
-    // The strain-energy densities and the intact bonds are computed as
-    // they are written, not collected (a frame's peak memory is the
-    // file's buffer, not 16 bytes a node and 8 a bond).
-    let mut fr = FrameData {
+    let fr = SimFrame {
         sim,
         damage,
         strain: sim.strain_term(),
-        lines: 0,
     };
-    fr.lines = fr.lines().count();
-    write_atomic(path, |w| if binary { fr.binary(w) } else { fr.ascii(w) })
+    write_atomic(path, |w| {
+        if binary {
+            vtk::write_binary(w, &fr)
+        } else {
+            vtk::write_ascii(w, &fr)
+        }
+    })
 }
 
-/// What a VTK frame holds, gathered once for either encoding.
-struct FrameData<'a> {
+/// A simulation's current state as the VTK writers read a frame.
+struct SimFrame<'a> {
     sim: &'a Simulation,
     damage: &'a [f64],
     /// The strain term's index (its node energies give the strain-energy
     /// density), if there is one.
     strain: Option<usize>,
-    /// The number of intact bonds (i < j).
-    lines: usize,
 }
 
-impl FrameData<'_> {
-    /// Strain-energy density of node i, aJ/nm³ (its strain energy over
-    /// its volume; 0 without a strain term).
-    fn sed(&self, i: usize) -> f64 {
+impl FrameSource for SimFrame<'_> {
+    fn step(&self) -> u64 {
+        self.sim.state().step
+    }
+    fn time_ns(&self) -> f64 {
+        self.sim.time()
+    }
+    fn positions(&self) -> &[Vec3] {
+        &self.sim.state().pos
+    }
+    fn displacement(&self, i: usize) -> Vec3 {
+        self.sim.state().pos[i] - self.sim.model().nodes.position[i]
+    }
+    fn velocities(&self) -> &[Vec3] {
+        &self.sim.state().vel
+    }
+    fn damage(&self) -> &[f64] {
+        self.damage
+    }
+    /// Its strain energy over its volume; 0 without a strain term.
+    fn strain_energy_density(&self, i: usize) -> f64 {
         let m = self.sim.model();
         self.strain
             .map(|k| self.sim.node_energy[k][i] / m.nodes.volume[i])
             .unwrap_or(0.0)
     }
-
-    /// The frame's f64 point scalars, by name, in file order: damage, the
-    /// strain-energy density and its log10 (floored at 1e-30).
-    fn scalars(&self) -> [(&'static str, Box<dyn Iterator<Item = f64> + '_>); 3] {
-        let n = self.sim.state().pos.len();
-        [
-            ("damage", Box::new(self.damage.iter().copied())),
-            (
-                "strain_energy_density",
-                Box::new((0..n).map(|i| self.sed(i))),
-            ),
-            (
-                "log10_strain_energy_density",
-                Box::new((0..n).map(|i| self.sed(i).max(1e-30).log10())),
-            ),
-        ]
-    }
-
-    /// The intact bonds (i, j), i < j, family by family and row by row.
-    fn lines(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+    /// Family by family and row by row.
+    fn lines(&self) -> Box<dyn Iterator<Item = (u32, u32)> + '_> {
         let m = self.sim.model();
         let n = self.sim.state().pos.len();
-        m.bonds.iter().flat_map(move |f| {
+        Box::new(m.bonds.iter().flat_map(move |f| {
             (0..n).flat_map(move |i| {
                 f.row_range(i).filter_map(move |b| {
                     let j = f.partner(b);
                     ((i as u32) < j && !f.is_broken(b)).then_some((i as u32, j))
                 })
             })
-        })
+        }))
     }
-
-    /// The header lines up to the points' section (`encoding`: ASCII or
-    /// BINARY).
-    fn head(&self, w: &mut dyn Write, encoding: &str) -> std::io::Result<()> {
-        let st = self.sim.state();
-        writeln!(w, "# vtk DataFile Version 3.0")?;
-        writeln!(
-            w,
-            "perinet frame step {} t = {} ns",
-            st.step,
-            self.sim.time()
-        )?;
-        writeln!(w, "{encoding}\nDATASET POLYDATA")?;
-        writeln!(w, "POINTS {} double", st.pos.len())
+    fn bodies(&self) -> &[u32] {
+        &self.sim.model().nodes.body
     }
-
-    /// Legacy VTK ASCII, shortest round-trip numbers.
-    fn ascii(&self, w: &mut dyn Write) -> std::io::Result<()> {
-        let (st, m) = (self.sim.state(), self.sim.model());
-        let n = st.pos.len();
-        self.head(w, "ASCII")?;
-        for p in &st.pos {
-            writeln!(w, "{} {} {}", p.x, p.y, p.z)?;
-        }
-        writeln!(w, "LINES {} {}", self.lines, self.lines * 3)?;
-        for (a, b) in self.lines() {
-            writeln!(w, "2 {a} {b}")?;
-        }
-        writeln!(w, "POINT_DATA {n}")?;
-        writeln!(w, "VECTORS displacement double")?;
-        for i in 0..n {
-            let u = st.pos[i] - m.nodes.position[i];
-            writeln!(w, "{} {} {}", u.x, u.y, u.z)?;
-        }
-        writeln!(w, "VECTORS velocity double")?;
-        for v in &st.vel {
-            writeln!(w, "{} {} {}", v.x, v.y, v.z)?;
-        }
-        for (name, data) in self.scalars() {
-            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
-            for v in data {
-                writeln!(w, "{v}")?;
-            }
-        }
-        for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
-            writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
-            for v in data.iter() {
-                writeln!(w, "{v}")?;
-            }
-        }
-        Ok(())
+    fn materials(&self) -> &[u32] {
+        &self.sim.model().nodes.material
     }
-
-    /// Legacy VTK BINARY: the ASCII file's sections with each block of
-    /// numbers as big-endian f64 (i32 for the lines and the integer
-    /// scalars), a newline after each block.
-    fn binary(&self, w: &mut dyn Write) -> std::io::Result<()> {
-        let (st, m) = (self.sim.state(), self.sim.model());
-        let n = st.pos.len();
-        self.head(w, "BINARY")?;
-        vec3s(w, &mut st.pos.iter().copied())?;
-        writeln!(w, "LINES {} {}", self.lines, self.lines * 3)?;
-        for (a, b) in self.lines() {
-            for v in [2, a as i32, b as i32] {
-                w.write_all(&v.to_be_bytes())?;
-            }
-        }
-        writeln!(w, "\nPOINT_DATA {n}\nVECTORS displacement double")?;
-        vec3s(w, &mut (0..n).map(|i| st.pos[i] - m.nodes.position[i]))?;
-        writeln!(w, "VECTORS velocity double")?;
-        vec3s(w, &mut st.vel.iter().copied())?;
-        for (name, mut data) in self.scalars() {
-            writeln!(w, "SCALARS {name} double 1\nLOOKUP_TABLE default")?;
-            f64s(w, &mut data)?;
-        }
-        for (name, data) in [("fiber", &m.nodes.body), ("material", &m.nodes.material)] {
-            writeln!(w, "SCALARS {name} int 1\nLOOKUP_TABLE default")?;
-            for &v in data.iter() {
-                w.write_all(&(v as i32).to_be_bytes())?;
-            }
-            w.write_all(b"\n")?;
-        }
-        Ok(())
-    }
-}
-
-/// Writes `values` as big-endian f64, then a newline (a VTK binary block).
-fn f64s(w: &mut dyn Write, values: &mut dyn Iterator<Item = f64>) -> std::io::Result<()> {
-    for v in values {
-        w.write_all(&v.to_be_bytes())?;
-    }
-    w.write_all(b"\n")
-}
-
-/// Writes vectors as a VTK binary block of big-endian f64 triples.
-fn vec3s(w: &mut dyn Write, values: &mut dyn Iterator<Item = Vec3>) -> std::io::Result<()> {
-    f64s(w, &mut values.flat_map(|v| [v.x, v.y, v.z]))
 }
 
 #[cfg(test)]

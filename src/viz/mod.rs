@@ -4,9 +4,9 @@
 
 pub mod chart;
 pub mod font;
-mod frame_binary;
 pub mod render;
 pub mod series;
+pub mod style;
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;

@@ -1,10 +1,10 @@
 //! The reader of a frame in legacy VTK BINARY (`run.frame_format =
-//! "binary"`, [`crate::output::run_files::write_frame_vtk`]): the ASCII
+//! "binary"`, [`super::write_binary`]): the ASCII
 //! frame's header lines, with each block of numbers as big-endian f64 (i32
 //! for the lines and integer scalars) followed by a newline. Every count
 //! is checked against the bytes left before anything is allocated.
 
-use super::render::Frame;
+use super::frame::{check_fields, parse_title, Frame};
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -97,18 +97,13 @@ fn count(c: &Cursor<'_>, w: &[&str], k: usize, l: &str) -> Result<usize> {
         })
 }
 
-/// Parses a binary frame (`path` is for messages); the title line is
-/// parsed by `title`.
-pub(super) fn parse(
-    path: &Path,
-    bytes: &[u8],
-    title: impl Fn(&str) -> Result<(u64, f64)>,
-) -> Result<Frame> {
+/// Parses a binary frame (`path` is for messages).
+pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<Frame> {
     let mut c = Cursor { path, bytes, at: 0 };
     if !c.line("the header")?.starts_with("# vtk DataFile") {
         return Err(bad(path, 0, "not a VTK file"));
     }
-    let (step, time_ns) = title(c.line("the title")?)?;
+    let (step, time_ns) = parse_title(path, 2, c.line("the title")?)?;
     let mut f = Frame {
         path: path.to_path_buf(),
         step,
@@ -124,7 +119,7 @@ pub(super) fn parse(
         };
         section(&mut c, &mut f, &mut n, l)?;
     }
-    super::render::check_fields(path, f)
+    check_fields(path, f)
 }
 
 /// One section of a binary frame, from its header line `l`.
