@@ -8,11 +8,12 @@
 //! committed numbers.
 
 use crate::error::{Error, Result};
+use crate::formats::summary::SummaryJson;
 use crate::scene::{BoundarySpec, Scene};
 use crate::viz::render::{frame_files, Frame};
 use crate::viz::series::{moving_average, EnergyTable};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Quantities at one of the paper's times, from the frame nearest it and
 /// the `energy.csv` row nearest it.
@@ -139,34 +140,10 @@ fn thin(v: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     out
 }
 
-/// A run's `summary.json`, read as JSON (the numbers the measures take).
-struct SummaryJson {
-    value: serde_json::Value,
-    path: PathBuf,
-}
-
-impl SummaryJson {
-    fn read(run_dir: &Path) -> Result<SummaryJson> {
-        let path = run_dir.join("summary.json");
-        let text = crate::input::read_text(&path, "summary", crate::input::MAX_SCENE_BYTES)?;
-        let value = serde_json::from_str(&text)
-            .map_err(|e| Error::invalid(path.display().to_string(), "summary", e.to_string()))?;
-        Ok(SummaryJson { value, path })
-    }
-    /// The number `key`.
-    fn num(&self, key: &str) -> Result<f64> {
-        self.value.get(key).and_then(|x| x.as_f64()).ok_or_else(|| {
-            Error::invalid(
-                format!("{}: {key}", self.path.display()),
-                "missing",
-                "not a number",
-            )
-        })
-    }
-    /// The time step `key` (`dt_min` or `dt_max`), else the step-0 `dt`.
-    fn dt(&self, key: &str) -> Result<f64> {
-        self.num(key).or_else(|_| self.num("dt"))
-    }
+/// The time step `key` (`dt_min` or `dt_max`) of a summary, else its
+/// step-0 `dt`.
+fn summary_dt(s: &SummaryJson, key: &str) -> Result<f64> {
+    s.num(key).or_else(|_| s.num("dt"))
 }
 
 /// The `energy.csv` columns the measures read (zeros where a column is
@@ -202,7 +179,7 @@ impl EnergyColumns {
 
 /// Measures the run in `run_dir` of `scene` at the paper's `times` (ns).
 pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures> {
-    let s = SummaryJson::read(run_dir)?;
+    let s = SummaryJson::read(&run_dir.join("summary.json"))?;
     let bonds = s.num("bonds")? as usize;
     let broken = s.num("broken_bonds")? as usize;
     let e = EnergyTable::read(&run_dir.join("energy.csv"))?;
@@ -223,7 +200,7 @@ pub fn measure(run_dir: &Path, scene: &Scene, times: &[f64]) -> Result<Measures>
         broken_bonds: broken,
         broken_fraction: broken as f64 / bonds.max(1) as f64,
         steps: s.num("steps")? as u64,
-        dt_ns: (s.dt("dt_min")?, s.dt("dt_max")?),
+        dt_ns: (summary_dt(&s, "dt_min")?, summary_dt(&s, "dt_max")?),
         wall_s: s.num("wall_seconds")?,
         residual_ratio: s.num("residual_ratio")?,
         energy_conserved: s
@@ -267,7 +244,7 @@ fn at_time(
                 "a frame at each paper time is needed",
             )
         })?;
-    let dt = s.dt("dt_max")?;
+    let dt = summary_dt(s, "dt_max")?;
     if (f.time_ns - t).abs() > dt.max(1e-12) * 1.01 {
         return Err(Error::invalid(
             format!("{}: frames", run_dir.display()),

@@ -741,43 +741,19 @@ struct CsvLedger {
 /// shortest round-trip floats, so the extremes are the writer's bit for
 /// bit.
 fn ledger_of_csv(path: &Path, len: u64) -> Result<CsvLedger> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let upto = usize::try_from(len).unwrap_or(usize::MAX).min(bytes.len());
-    let text = String::from_utf8_lossy(&bytes[..upto]);
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let (Some(ks), Some(kk), Some(kr)) = (col("step"), col("kinetic"), col("residual")) else {
-        return Err(Error::Read {
-            path: path.to_path_buf(),
-            message: "no step, kinetic and residual columns in its header".into(),
-        });
-    };
     let mut l = CsvLedger {
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
         violation_step: None,
     };
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
-        let (Some(step), Some(kin), Some(res)) = (
-            f.get(ks).and_then(|v| v.parse::<u64>().ok()),
-            num(kk),
-            num(kr),
-        ) else {
-            return Err(Error::Read {
-                path: path.to_path_buf(),
-                message: format!("row {} has no step, kinetic or residual value", k + 1),
-            });
-        };
+    crate::formats::energy_csv::ledger_rows(path, len, |step, kin, res| {
         // The same updates as `Outputs::energy_row`.
         l.max_abs_residual = l.max_abs_residual.max(res.abs());
         l.max_kinetic = l.max_kinetic.max(kin);
         if l.violation_step.is_none() && res.abs() > LEDGER_WARN * l.max_kinetic {
             l.violation_step = Some(step);
         }
-    }
+    })?;
     Ok(l)
 }
 
@@ -879,8 +855,10 @@ fn drive(
     if let (false, false, Some(why)) = (unstable, opts.quiet, &summary.error) {
         eprintln!("warning: {why}");
     }
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Output(e.to_string()))?;
-    write_atomic(&opts.out.join("summary.json"), |w| writeln!(w, "{json}"))?;
+    let json = crate::formats::summary::to_text(&summary)?;
+    write_atomic(&opts.out.join("summary.json"), |w| {
+        w.write_all(json.as_bytes())
+    })?;
     match ending {
         Ending::Unstable(e) => Err(e),
         _ => Ok(summary),

@@ -2,7 +2,7 @@
 //! allocates for it (a count of 1e12 or 2^64 − 1 would otherwise abort
 //! with "capacity overflow" or an allocation failure).
 
-use perinet::lammps::dump::parse_dump;
+use perinet::formats::dump::parse_dump;
 use std::process::Command;
 
 fn header(n: &str) -> String {

@@ -1,9 +1,14 @@
 //! The file formats perinet writes and reads back, one module a format,
 //! each holding its writer and its reader: VTK frames ([`vtk`]), the
 //! LAMMPS-style dump ([`dump`]), `energy.csv` ([`energy_csv`]) and
-//! `summary.json` ([`summary`]). A format here knows bytes and numbers,
+//! `summary.json` ([`summary`]), and the check of the records of the two
+//! appended files on resume ([`records`]). A format here knows bytes and numbers,
 //! not simulations: its writer takes plain slices (or a source trait),
 //! and the files' paths, atomic writes and appends belong to
 //! [`crate::output`].
 
+pub mod dump;
+pub mod energy_csv;
+pub mod records;
+pub mod summary;
 pub mod vtk;

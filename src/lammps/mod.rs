@@ -4,18 +4,18 @@
 //! or a user's file ([`replace`]).
 
 pub mod compare;
-pub mod dump;
 pub mod export;
 pub mod frames;
 pub mod import;
 pub mod replace;
 
+pub use crate::formats::dump;
+pub use crate::formats::dump::{parse_dump, read_dump, DumpFrame};
 pub use crate::peri_data::{parse_peri_data, read_peri_data, PeriAtom};
 pub use compare::{
     compare, compare_fields, compare_with, one_sided, parse_fields, CompareOptions, Comparison,
     Damage, Partial,
 };
-pub use dump::{parse_dump, read_dump, DumpFrame};
 pub use export::bpm;
 pub use export::bpm::{export_bpm, export_bpm_with, BpmExport, BpmOptions};
 pub use export::{export, Export};

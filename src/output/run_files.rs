@@ -1,63 +1,56 @@
-//! Files of a run: `energy.csv` rows, VTK frames, the LAMMPS-style dump
-//! (LAMMPS `units nano`: its force densities are perinet's times 1000).
+//! Files of a run: `energy.csv` rows, VTK frames and the LAMMPS-style
+//! dump of a simulation (encoded by [`crate::formats`]), and the
+//! append-only files that hold the rows and dump frames, checked on
+//! resume.
 
 use super::lock::O_NOFOLLOW;
 use super::write_atomic;
 use super::{fnv1a64_more, FNV_OFFSET};
 use crate::error::{Error, Result};
+use crate::formats::dump::{self, DumpAtoms};
+use crate::formats::energy_csv::{self, EnergyRow};
+use crate::formats::records::Records;
+pub use crate::formats::records::{Prefix, RecordLayout};
 use crate::formats::vtk::{self, FrameSource};
 use crate::geometry::Vec3;
 use crate::scene::FrameFormat;
 use crate::sim::{Energies, Simulation};
-use crate::units::{to_nano, Quantity};
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 
-/// Column names of `energy.csv` for a simulation.
+/// The header line of `energy.csv` for a simulation
+/// ([`crate::formats::energy_csv::header`]): its pair terms and
+/// boundaries.
 pub fn energy_header(sim: &Simulation) -> String {
-    let mut h = String::from("step,time,kinetic,strain");
-    for t in sim.pair_terms() {
-        h.push(',');
-        h.push_str(t.name());
-    }
-    h.push_str(",total,external_work,broken_energy,critical_energy,switched_energy,residual,dt");
-    h.push_str(",broken_bonds,damage_max,damage_mean,damaged_nodes");
-    for c in &sim.bcs.constraints {
-        for ax in ["x", "y", "z"] {
-            h.push_str(&format!(",{}_f{ax}", c.name));
-        }
-    }
-    h.push('\n');
-    h
+    energy_csv::header(
+        sim.pair_terms().map(|t| t.name()),
+        sim.bcs.constraints.iter().map(|c| c.name.as_str()),
+    )
 }
 
-/// One row of `energy.csv` (shortest round-trip floats).
+/// One row of `energy.csv` ([`crate::formats::energy_csv::row`]).
 pub fn energy_row(e: &Energies) -> String {
-    let mut r = format!("{},{},{},{}", e.step, e.time, e.kinetic, e.strain);
-    for (_, v) in &e.terms {
-        r.push_str(&format!(",{v}"));
-    }
-    r.push_str(&format!(
-        ",{},{},{},{},{},{},{}",
-        e.total,
-        e.external_work,
-        e.broken_energy,
-        e.critical_energy,
-        e.switched_energy,
-        e.residual,
-        e.dt
-    ));
-    r.push_str(&format!(
-        ",{},{},{},{}",
-        e.broken_bonds, e.damage_max, e.damage_mean, e.damaged_nodes
-    ));
-    for f in &e.reactions {
-        r.push_str(&format!(",{},{},{}", f.x, f.y, f.z));
-    }
-    r.push('\n');
-    r
+    energy_csv::row(&EnergyRow {
+        step: e.step,
+        time: e.time,
+        kinetic: e.kinetic,
+        strain: e.strain,
+        terms: &e.terms,
+        total: e.total,
+        external_work: e.external_work,
+        broken_energy: e.broken_energy,
+        critical_energy: e.critical_energy,
+        switched_energy: e.switched_energy,
+        residual: e.residual,
+        dt: e.dt,
+        broken_bonds: e.broken_bonds,
+        damage_max: e.damage_max,
+        damage_mean: e.damage_mean,
+        damaged_nodes: e.damaged_nodes,
+        reactions: &e.reactions,
+    })
 }
 
 /// What an [`AppendFile`] writes to: a file, or in tests a writer that
@@ -94,34 +87,6 @@ pub struct AppendFile<W: RecordSink = File> {
     file: W,
     len: u64,
     hash: u64,
-}
-
-/// What a run file holds, for the checks of its first bytes on resume.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RecordLayout<'a> {
-    /// `energy.csv`: the header line `header` ([`energy_header`]), then
-    /// one row per line, each starting with its step: row 0 first, steps
-    /// increasing.
-    EnergyCsv {
-        /// The header line the scene's simulation gives, without newline.
-        header: &'a str,
-    },
-    /// `dump.lammpstrj`: whole frames as [`dump_frame`] writes them, of
-    /// `atoms` atoms each, steps increasing.
-    Dump {
-        /// Atoms of every frame (the scene's nodes).
-        atoms: u64,
-    },
-}
-
-/// What the verified first bytes of a run file hold.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Prefix {
-    /// Records: the rows of `energy.csv` (row 0 included), the frames of
-    /// the dump.
-    pub records: u64,
-    /// Step of the last record (`None`: no record).
-    pub last_step: Option<u64>,
 }
 
 /// A run file opened for a resume whose first bytes were checked against
@@ -272,18 +237,7 @@ fn read_prefix(
         }
         read += n as u64;
         h = fnv1a64_more(h, &line);
-        if lines.error.is_none() {
-            match line.strip_suffix(b"\n") {
-                Some(l) => lines.line(l),
-                None => {
-                    lines.error = Some(format!(
-                        "end inside a line (at byte {}), not after a whole {}",
-                        read - n as u64,
-                        lines.record()
-                    ))
-                }
-            }
-        }
+        lines.bytes(&line, read - n as u64);
     }
     if read != len {
         return Err(refuse(
@@ -292,139 +246,6 @@ fn read_prefix(
         ));
     }
     Ok((h, lines.finish()))
-}
-
-/// The reader of [`read_prefix`]'s lines: a state machine over the
-/// records of a layout.
-struct Records<'a> {
-    layout: RecordLayout<'a>,
-    /// Lines read.
-    lines: u64,
-    /// Line of the current dump frame (0: none begun), and its atoms.
-    in_frame: u64,
-    prefix: Prefix,
-    error: Option<String>,
-}
-
-impl<'a> Records<'a> {
-    fn new(layout: RecordLayout<'a>) -> Records<'a> {
-        Records {
-            layout,
-            lines: 0,
-            in_frame: 0,
-            prefix: Prefix::default(),
-            error: None,
-        }
-    }
-
-    /// What a record is called.
-    fn record(&self) -> &'static str {
-        match self.layout {
-            RecordLayout::EnergyCsv { .. } => "row",
-            RecordLayout::Dump { .. } => "frame",
-        }
-    }
-
-    /// A record of step `text` (its first field): counted, or the error of
-    /// a step that is not a number or not after the last.
-    fn step(&mut self, text: &[u8]) {
-        let step = std::str::from_utf8(text)
-            .ok()
-            .and_then(|t| t.trim().parse::<u64>().ok());
-        let rec = self.record();
-        match (step, self.prefix.last_step) {
-            (None, _) => {
-                self.error = Some(format!(
-                    "hold a {rec} (line {}) whose step is not a number",
-                    self.lines
-                ))
-            }
-            (Some(s), Some(last)) if s <= last => {
-                self.error = Some(format!(
-                    "hold a {rec} of step {s} (line {}) after one of step {last}",
-                    self.lines
-                ))
-            }
-            (Some(s), None) if rec == "row" && s != 0 => {
-                self.error = Some(format!("begin with a row of step {s}, not of step 0"))
-            }
-            (Some(s), _) => {
-                self.prefix.records += 1;
-                self.prefix.last_step = Some(s);
-            }
-        }
-    }
-
-    /// The next line (without its newline).
-    fn line(&mut self, l: &[u8]) {
-        self.lines += 1;
-        let at = self.lines;
-        match self.layout {
-            RecordLayout::EnergyCsv { header } => {
-                if at == 1 {
-                    if l != header.as_bytes() {
-                        self.error = Some(
-                            "do not begin with the header line of this scene's energy.csv".into(),
-                        );
-                    }
-                } else {
-                    let first = l.split(|&b| b == b',').next().unwrap_or_default();
-                    self.step(first);
-                }
-            }
-            RecordLayout::Dump { atoms } => {
-                self.in_frame += 1;
-                let k = self.in_frame;
-                let want: Option<&[u8]> = match k {
-                    1 => Some(b"ITEM: TIMESTEP"),
-                    3 => Some(b"ITEM: NUMBER OF ATOMS"),
-                    5 => Some(b"ITEM: BOX BOUNDS"),
-                    9 => Some(b"ITEM: ATOMS"),
-                    _ => None,
-                };
-                if let Some(w) = want.filter(|w| !l.starts_with(w)) {
-                    self.error = Some(format!(
-                        "hold line {at}, line {k} of a frame, that is not `{}`",
-                        String::from_utf8_lossy(w)
-                    ));
-                } else if k == 2 {
-                    self.step(l);
-                } else if k == 4 && l != atoms.to_string().as_bytes() {
-                    self.error = Some(format!(
-                        "hold a frame of `{}` atoms (line {at}); the scene has {atoms}",
-                        String::from_utf8_lossy(&l[..l.len().min(40)])
-                    ));
-                } else if k == 9 + atoms {
-                    self.in_frame = 0;
-                }
-            }
-        }
-    }
-
-    /// The records read, or why the lines are not whole records.
-    fn finish(mut self) -> std::result::Result<Prefix, String> {
-        if self.error.is_none() {
-            match self.layout {
-                RecordLayout::EnergyCsv { .. } if self.prefix.records == 0 => {
-                    self.error = Some(
-                        "do not hold the header line and the row of step 0 (every run's energy.csv does)"
-                            .into(),
-                    )
-                }
-                RecordLayout::Dump { .. } if self.in_frame != 0 => {
-                    self.error = Some(format!(
-                        "end inside a frame (after its line {}), not after a whole frame",
-                        self.in_frame
-                    ))
-                }
-                _ => {}
-            }
-        }
-        match self.error {
-            Some(e) => Err(e),
-            None => Ok(self.prefix),
-        }
-    }
 }
 
 impl<W: RecordSink> AppendFile<W> {
@@ -481,64 +302,22 @@ impl<W: RecordSink> AppendFile<W> {
     }
 }
 
-/// One frame of a LAMMPS `dump custom` text file with columns
-/// `id type x y z vx vy vz fx fy fz c_damage` (type = material + 1; f is the
-/// force density, as LAMMPS's peri dumps it). Values are LAMMPS `units
-/// nano`, so that the dump compares directly with LAMMPS's: x in nm, v in
-/// nm/ns (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³
-/// times 1000, [`crate::units::to_nano`]).
+/// One frame of `dump.lammpstrj` ([`crate::formats::dump::write_frame`]):
+/// the state's atoms, with a last column of each node's intact bonds with
+/// the bpm rule (validation against LAMMPS bpm/spring, as LAMMPS compute
+/// nbond/atom).
 pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     let st = sim.state();
-    let n = st.pos.len();
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &st.pos {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    if n == 0 {
-        lo = [0.0; 3];
-        hi = [0.0; 3];
-    }
-    let mut s = String::with_capacity(64 + n * 160);
-    s.push_str(&format!(
-        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
-        st.step
-    ));
-    for k in 0..3 {
-        s.push_str(&format!("{} {}\n", lo[k], hi[k]));
-    }
-    // With the bpm rule (validation against LAMMPS bpm/spring) a last
-    // column holds each node's intact bonds, as LAMMPS compute nbond/atom.
     let nbond = (sim.rule == crate::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
-    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage");
-    s.push_str(if nbond.is_some() { " c_nbond\n" } else { "\n" });
-    for (i, dmg) in damage.iter().enumerate().take(n) {
-        let (p, v) = (st.pos[i], st.vel[i]);
-        let f = st.force[i].map(|x| to_nano(Quantity::ForceDensity, x));
-        s.push_str(&format!(
-            "{} {} {} {} {} {} {} {} {} {} {} {}\n",
-            i + 1,
-            sim.model().nodes.material[i] + 1,
-            p.x,
-            p.y,
-            p.z,
-            v.x,
-            v.y,
-            v.z,
-            f.x,
-            f.y,
-            f.z,
-            dmg
-        ));
-        if let Some(nb) = &nbond {
-            s.pop();
-            s.push_str(&format!(" {}\n", nb[i]));
-        }
-    }
-    s
+    dump::write_frame(&DumpAtoms {
+        step: st.step,
+        pos: &st.pos,
+        vel: &st.vel,
+        force: &st.force,
+        material: &sim.model().nodes.material,
+        damage,
+        nbond: nbond.as_deref(),
+    })
 }
 
 /// Intact bonds of every node, over all families (LAMMPS compute

@@ -4,94 +4,56 @@
 //! displacement.
 
 use super::chart::{write_png, Chart, Series};
-use crate::error::{Error, Result};
+use crate::error::Result;
+pub use crate::formats::energy_csv::EnergyTable;
 use std::path::{Path, PathBuf};
 
-/// The columns of an `energy.csv`, by name.
-#[derive(Clone, Debug, Default)]
-pub struct EnergyTable {
-    /// Column names in file order.
-    pub names: Vec<String>,
-    /// Rows of values (one per energy row of the run).
-    pub rows: Vec<Vec<f64>>,
+/// The energies' chart and the ledger's.
+fn energy_charts(t: &EnergyTable, title: &str) -> [Chart; 2] {
+    let e = time_chart(
+        t,
+        format!("{title}: energies"),
+        "energy (aJ)",
+        &[
+            ("kinetic", "kinetic"),
+            ("strain", "strain"),
+            ("contact", "contact"),
+            ("vdw", "van der Waals"),
+            ("external_work", "external work"),
+            ("broken_energy", "carried off by broken bonds"),
+            ("total", "total (kinetic + potentials)"),
+        ],
+    );
+    let l = time_chart(
+        t,
+        format!("{title}: energy ledger"),
+        "energy (aJ)",
+        &[
+            ("residual", "residual H − H(0)"),
+            ("switched_energy", "pair terms switched on at breaks"),
+        ],
+    );
+    [e, l]
 }
 
-impl EnergyTable {
-    /// Reads `energy.csv`: every value must be a finite number.
-    pub fn read(path: &Path) -> Result<EnergyTable> {
-        let text = crate::input::read_text(path, "energy table", crate::input::MAX_LAMMPS_BYTES)?;
-        EnergyTable::parse(path, &text)
-    }
-
-    /// Parses the text of an `energy.csv` (`path` is for messages).
-    pub fn parse(path: &Path, text: &str) -> Result<EnergyTable> {
-        let mut lines = text.lines();
-        let head = lines
-            .next()
-            .ok_or_else(|| Error::invalid(path.display().to_string(), "", "empty energy table"))?;
-        let names: Vec<String> = head.split(',').map(|s| s.trim().to_string()).collect();
-        if !names.iter().any(|n| n == "time") {
-            return Err(Error::invalid(
-                format!("{}: line 1", path.display()),
-                head,
-                "no `time` column",
-            ));
-        }
-        let mut rows = Vec::new();
-        for (k, l) in lines.enumerate() {
-            if l.trim().is_empty() {
-                continue;
-            }
-            let row: Vec<f64> = l
-                .split(',')
-                .map(|s| s.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
-                .collect::<Option<Vec<f64>>>()
-                .ok_or_else(|| {
-                    Error::invalid(
-                        format!("{}: line {}", path.display(), k + 2),
-                        l,
-                        "a value is not a finite number",
-                    )
-                })?;
-            if row.len() != names.len() {
-                return Err(Error::invalid(
-                    format!("{}: line {}", path.display(), k + 2),
-                    row.len(),
-                    format!("{} columns, the header has {}", row.len(), names.len()),
-                ));
-            }
-            rows.push(row);
-        }
-        if rows.is_empty() {
-            return Err(Error::invalid(path.display().to_string(), "", "no rows"));
-        }
-        Ok(EnergyTable { names, rows })
-    }
-
-    /// The column called `name`, if there is one.
-    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let k = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|r| r[k]).collect())
-    }
-
-    /// (time, column) points of `name`.
-    pub fn against_time(&self, name: &str) -> Option<Vec<(f64, f64)>> {
-        let t = self.column("time")?;
-        Some(t.into_iter().zip(self.column(name)?).collect())
-    }
-
-    /// The boundaries with force columns (`<name>_fx`, `_fy`, `_fz`).
-    pub fn boundaries(&self) -> Vec<String> {
-        self.names
-            .iter()
-            .filter_map(|n| n.strip_suffix("_fx"))
-            .filter(|b| {
-                self.names.iter().any(|n| *n == format!("{b}_fy"))
-                    && self.names.iter().any(|n| *n == format!("{b}_fz"))
-            })
-            .map(str::to_string)
-            .collect()
-    }
+/// The broken bonds' chart and the damage's.
+fn damage_charts(t: &EnergyTable, title: &str) -> [Chart; 2] {
+    let b = time_chart(
+        t,
+        format!("{title}: broken bonds"),
+        "bonds broken",
+        &[("broken_bonds", "broken bonds")],
+    );
+    let d = time_chart(
+        t,
+        format!("{title}: damage"),
+        "damage (broken fraction)",
+        &[
+            ("damage_mean", "mean over nodes"),
+            ("damage_max", "largest"),
+        ],
+    );
+    [b, d]
 }
 
 /// Writes `energies.png`, `damage.png` and (when the run has boundary
@@ -106,51 +68,11 @@ pub fn plot_run(
 ) -> Result<Vec<PathBuf>> {
     let t = EnergyTable::read(&run_dir.join("energy.csv"))?;
     let mut written = Vec::new();
-    // Energies, and the ledger.
-    let e = time_chart(
-        &t,
-        format!("{title}: energies"),
-        "energy (aJ)",
-        &[
-            ("kinetic", "kinetic"),
-            ("strain", "strain"),
-            ("contact", "contact"),
-            ("vdw", "van der Waals"),
-            ("external_work", "external work"),
-            ("broken_energy", "carried off by broken bonds"),
-            ("total", "total (kinetic + potentials)"),
-        ],
-    );
-    let l = time_chart(
-        &t,
-        format!("{title}: energy ledger"),
-        "energy (aJ)",
-        &[
-            ("residual", "residual H − H(0)"),
-            ("switched_energy", "pair terms switched on at breaks"),
-        ],
-    );
     let p = out.join("energies.png");
-    write_png(&p, &[e, l], 1, (1000, 440))?;
+    write_png(&p, &energy_charts(&t, title), 1, (1000, 440))?;
     written.push(p);
-    // Broken bonds and damage.
-    let b = time_chart(
-        &t,
-        format!("{title}: broken bonds"),
-        "bonds broken",
-        &[("broken_bonds", "broken bonds")],
-    );
-    let d = time_chart(
-        &t,
-        format!("{title}: damage"),
-        "damage (broken fraction)",
-        &[
-            ("damage_mean", "mean over nodes"),
-            ("damage_max", "largest"),
-        ],
-    );
     let p = out.join("damage.png");
-    write_png(&p, &[b, d], 1, (1000, 400))?;
+    write_png(&p, &damage_charts(&t, title), 1, (1000, 400))?;
     written.push(p);
     // Boundary forces.
     let bounds = t.boundaries();
@@ -249,26 +171,6 @@ pub fn moving_average(p: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn parses_and_refuses() {
-        let ok = "step,time,kinetic,grip_fx,grip_fy,grip_fz\n0,0,0,0,0,0\n1,0.1,2,1,0,3\n";
-        let t = EnergyTable::parse(Path::new("e.csv"), ok).unwrap();
-        assert_eq!(t.column("kinetic").unwrap(), vec![0.0, 2.0]);
-        assert_eq!(t.boundaries(), vec!["grip".to_string()]);
-        for bad in [
-            "",
-            "step,kinetic\n0,1\n",
-            "step,time\n0,nan\n",
-            "step,time\n0\n",
-            "step,time\n",
-        ] {
-            assert!(
-                EnergyTable::parse(Path::new("e.csv"), bad).is_err(),
-                "{bad:?}"
-            );
-        }
-    }
 
     #[test]
     fn moving_average_is_centred() {

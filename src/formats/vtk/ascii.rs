@@ -49,6 +49,8 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Frame> {
     r.finish()
 }
 
+/// The section of a frame file being read: points, lines, or a named
+/// scalar.
 #[derive(PartialEq)]
 enum Sec {
     None,
@@ -94,6 +96,19 @@ impl FrameReader<'_> {
         }
     }
 
+    /// The count `word` of header line `l` (number `ln`): a number no
+    /// larger than the text's length (a larger one is corrupt).
+    fn count(&self, ln: usize, l: &str, word: Option<&str>) -> Result<usize> {
+        let path = self.path;
+        let v = word
+            .and_then(|s| s.parse::<usize>().ok())
+            .ok_or_else(|| bad(path, ln, format!("`{}`: no count", crate::error::echo(l))))?;
+        if v > self.text_len {
+            return Err(bad(path, ln, format!("count {v} exceeds the file")));
+        }
+        Ok(v)
+    }
+
     /// A line where no section wants rows: ends a scalar being read and
     /// starts the section the line names.
     fn header(&mut self, ln: usize, l: &str) -> Result<()> {
@@ -103,19 +118,9 @@ impl FrameReader<'_> {
             }
         }
         self.sec = Sec::None;
-        let (path, text_len) = (self.path, self.text_len);
+        let path = self.path;
         let w: Vec<&str> = l.split_whitespace().collect();
-        let count = |k: usize| -> Result<usize> {
-            let v = w
-                .get(k)
-                .and_then(|s| s.parse::<usize>().ok())
-                .ok_or_else(|| bad(path, ln, format!("`{}`: no count", crate::error::echo(l))))?;
-            // A count beyond the file's own length is corrupt.
-            if v > text_len {
-                return Err(bad(path, ln, format!("count {v} exceeds the file")));
-            }
-            Ok(v)
-        };
+        let count = |k: usize| self.count(ln, l, w.get(k).copied());
         match w[0] {
             "ASCII" | "DATASET" => {}
             "POINTS" => {

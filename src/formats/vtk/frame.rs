@@ -68,9 +68,6 @@ pub(super) fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f
     }
 }
 
-/// The section of a frame file being read: points, lines, or a named
-/// scalar.
-
 /// The frame if it has nodes and every point-data field is there, one
 /// value a node (an error naming the first that is not). A frame of no
 /// nodes (its header alone, or `POINTS 0`) is refused: perinet writes

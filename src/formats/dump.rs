@@ -1,8 +1,12 @@
-//! Reader of LAMMPS `dump custom` text files (and perinet's
-//! `dump.lammpstrj`, which has the same form), and the framing of a dump's
-//! frames that `dump local` files share ([`super::frames`]'s bond dumps).
+//! LAMMPS `dump custom` text files: the writer of perinet's
+//! `dump.lammpstrj` ([`write_frame`]), the reader of it and of LAMMPS's
+//! own ([`read_dump`]), and the framing of a dump's frames that `dump
+//! local` files share ([`frames`], read by `crate::lammps::frames` for
+//! bond dumps).
 
 use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::units::{to_nano, Quantity};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -257,4 +261,92 @@ fn atom_frame(mut framed: Framed, origin: &str) -> Result<DumpFrame> {
         columns,
         rows,
     })
+}
+
+/// The atoms of one frame as [`write_frame`] writes them: perinet's
+/// values and units (nm, nm/ns, nN/nm³); the writer converts the force
+/// densities to LAMMPS `units nano`.
+#[derive(Clone, Copy, Debug)]
+pub struct DumpAtoms<'a> {
+    /// Timestep.
+    pub step: u64,
+    /// Positions, nm: one an atom.
+    pub pos: &'a [Vec3],
+    /// Velocities, nm/ns.
+    pub vel: &'a [Vec3],
+    /// Force densities, nN/nm³ (perinet's units).
+    pub force: &'a [Vec3],
+    /// Material index per atom (its type is the index + 1).
+    pub material: &'a [u32],
+    /// Damage per atom: a row is written for each atom that has one.
+    pub damage: &'a [f64],
+    /// Intact bonds per atom, when the frame has a `c_nbond` column (the
+    /// bpm rule: LAMMPS compute nbond/atom).
+    pub nbond: Option<&'a [u32]>,
+}
+
+/// The box of a frame: the bounds of `pos` in x, y and z (zero when there
+/// are no atoms).
+fn bounds(pos: &[Vec3]) -> ([f64; 3], [f64; 3]) {
+    if pos.is_empty() {
+        return ([0.0; 3], [0.0; 3]);
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in pos {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// One frame of a LAMMPS `dump custom` text file with columns `id type x
+/// y z vx vy vz fx fy fz c_damage` (and `c_nbond` when `a.nbond` is
+/// given), shortest round-trip numbers. Values are LAMMPS `units nano`, so
+/// that the dump compares directly with LAMMPS's: x in nm, v in nm/ns
+/// (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³ times
+/// 1000, [`crate::units::to_nano`]).
+pub fn write_frame(a: &DumpAtoms) -> String {
+    let n = a.pos.len();
+    let (lo, hi) = bounds(a.pos);
+    let mut s = String::with_capacity(64 + n * 160);
+    s.push_str(&format!(
+        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
+        a.step
+    ));
+    for k in 0..3 {
+        s.push_str(&format!("{} {}\n", lo[k], hi[k]));
+    }
+    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage");
+    s.push_str(if a.nbond.is_some() {
+        " c_nbond\n"
+    } else {
+        "\n"
+    });
+    for (i, dmg) in a.damage.iter().enumerate().take(n) {
+        let (p, v) = (a.pos[i], a.vel[i]);
+        let f = a.force[i].map(|x| to_nano(Quantity::ForceDensity, x));
+        s.push_str(&format!(
+            "{} {} {} {} {} {} {} {} {} {} {} {}\n",
+            i + 1,
+            a.material[i] + 1,
+            p.x,
+            p.y,
+            p.z,
+            v.x,
+            v.y,
+            v.z,
+            f.x,
+            f.y,
+            f.z,
+            dmg
+        ));
+        if let Some(nb) = a.nbond {
+            s.pop();
+            s.push_str(&format!(" {}\n", nb[i]));
+        }
+    }
+    s
 }
