@@ -128,14 +128,12 @@ pub fn style_for(scene: Option<&Scene>, req: &RenderRequest, title: String) -> r
     }
 }
 
-/// Renders a run directory: its frames (`frame_NNNN.png`) and, with
-/// `plots`, `energies.png`, `damage.png` and `forces.png`. The scene is
-/// the run's own `scene.toml`. Returns the files written.
-pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
-    let scene = Scene::from_file(&run_dir.join("scene.toml"), &[])?;
+/// The frame files of `run_dir` that `frames` selects, in order; a
+/// numbered frame the run does not have is refused.
+fn chosen_frames(run_dir: &Path, frames: &FrameSelection) -> Result<Vec<PathBuf>> {
     let files = render::frame_files(run_dir)?;
-    let chosen: Vec<PathBuf> = match &req.frames {
-        FrameSelection::All => files.clone(),
+    Ok(match frames {
+        FrameSelection::All => files,
         FrameSelection::Last => files.last().cloned().into_iter().collect(),
         FrameSelection::Numbers(v) => {
             let mut out = Vec::new();
@@ -156,7 +154,15 @@ pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
             }
             out
         }
-    };
+    })
+}
+
+/// Renders a run directory: its frames (`frame_NNNN.png`) and, with
+/// `plots`, `energies.png`, `damage.png` and `forces.png`. The scene is
+/// the run's own `scene.toml`. Returns the files written.
+pub fn render_run(run_dir: &Path, req: &RenderRequest) -> Result<Vec<PathBuf>> {
+    let scene = Scene::from_file(&run_dir.join("scene.toml"), &[])?;
+    let chosen = chosen_frames(run_dir, &req.frames)?;
     if chosen.is_empty() && !req.plots {
         return Err(Error::invalid(
             "RUN_DIR",
