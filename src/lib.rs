@@ -37,7 +37,6 @@ pub mod model;
 pub mod neighbors;
 pub mod network;
 pub mod output;
-pub mod peri_data;
 pub mod reproduce;
 pub mod run;
 pub mod scene;

@@ -6,6 +6,7 @@
 
 use perinet::formats::dump::{parse_dump, write_frame, DumpAtoms};
 use perinet::formats::energy_csv::{self, EnergyRow, EnergyTable};
+use perinet::formats::lammps_data::{parse_peri_data, write_peri_data, PeriAtom, PeriData};
 use perinet::formats::summary::{self, SummaryJson};
 use perinet::formats::vtk::{write_ascii, write_binary, Frame, FrameSource};
 use perinet::geometry::Vec3;
@@ -305,4 +306,50 @@ fn summary_json_reads_back_bit_for_bit_and_refuses_non_finite() {
     let e = j.num("nothing").unwrap_err().to_string();
     assert!(e.contains("summary.json") && e.contains("nothing"), "{e}");
     assert!(SummaryJson::parse(Path::new("s.json"), "").is_err());
+}
+
+fn peri_atoms(n: usize, molecules: bool) -> Vec<PeriAtom> {
+    (0..n)
+        .map(|i| PeriAtom {
+            id: i as u64 + 1,
+            atom_type: i % 2 + 1,
+            volume: v(i).abs() + 1e-3,
+            density: 1.0 / 3.0 + i as f64,
+            position: vec3(i),
+            molecule: molecules.then_some(i as u64 / 2 + 1),
+        })
+        .collect()
+}
+
+fn peri_text(atoms: &[PeriAtom], velocities: &[Vec3]) -> String {
+    write_peri_data(&PeriData {
+        title: "LAMMPS data file of a round trip",
+        atom_types: 2,
+        lo: [-1.0, -2.0, -3.0],
+        hi: [1.0, 2.0, 1.0 / 3.0],
+        atoms,
+        velocities,
+    })
+}
+
+#[test]
+fn peri_data_reads_back_bit_for_bit() {
+    for (n, molecules) in [(1, false), (1, true), (7, false), (7, true)] {
+        let atoms = peri_atoms(n, molecules);
+        let vel: Vec<Vec3> = (0..n).map(|i| vec3(i + 2)).collect();
+        let text = peri_text(&atoms, &vel);
+        assert_eq!(text.contains("\nMolecules\n"), molecules);
+        let back = parse_peri_data(&text, "data.peri").unwrap();
+        assert_eq!(format!("{back:?}"), format!("{atoms:?}"), "{n} atoms");
+    }
+}
+
+#[test]
+fn peri_data_of_no_atoms_reads_empty_and_non_finite_is_refused() {
+    let empty = parse_peri_data(&peri_text(&[], &[]), "data.peri").unwrap();
+    assert!(empty.is_empty());
+    let mut atoms = peri_atoms(2, false);
+    atoms[1].volume = f64::NAN;
+    let e = parse_peri_data(&peri_text(&atoms, &[]), "data.peri").unwrap_err();
+    assert!(e.to_string().contains("volume"), "{e}");
 }

@@ -19,7 +19,6 @@ const LAYERS: &[(&str, &[&str])] = &[
             "input",
             "files",
             "neighbors",
-            "peri_data",
             "choices",
         ],
     ),

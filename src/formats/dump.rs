@@ -1,7 +1,7 @@
 //! LAMMPS `dump custom` text files: the writer of perinet's
 //! `dump.lammpstrj` ([`write_frame`]), the reader of it and of LAMMPS's
 //! own ([`read_dump`]), and the framing of a dump's frames that `dump
-//! local` files share ([`frames`], read by `crate::lammps::frames` for
+//! local` files share (`frames`, read by `crate::lammps::frames` for
 //! bond dumps).
 
 use crate::error::{Error, Result};

@@ -393,7 +393,7 @@ fn place_blocks(scene: &Scene, parts: &mut Parts) {
 /// id order (as `perinet export-lammps` writes them); refused otherwise,
 /// naming the file, the molecule and two of its atoms apart.
 fn molecule_runs(
-    atoms: &[crate::peri_data::PeriAtom],
+    atoms: &[crate::formats::lammps_data::PeriAtom],
     di: usize,
     path: &std::path::Path,
 ) -> Result<Vec<(usize, usize)>> {
@@ -429,7 +429,7 @@ fn molecule_runs(
 fn place_lammps_data(scene: &Scene, parts: &mut Parts) -> Result<()> {
     for (di, d) in scene.lammps_data.iter().enumerate() {
         let path = scene.base_dir.join(&d.path);
-        let atoms = crate::peri_data::read_peri_data(&path)?;
+        let atoms = crate::formats::lammps_data::read_peri_data(&path)?;
         if atoms.is_empty() {
             return Err(Error::invalid(
                 format!("lammps_data[{di}].path"),
@@ -541,7 +541,7 @@ pub fn generate(scene: &Scene) -> Result<Network> {
 /// 0/0 stretch. Rejected, naming the file and the two atom ids.
 fn check_distinct_atoms(
     pos: &[Vec3],
-    atoms: &[crate::peri_data::PeriAtom],
+    atoms: &[crate::formats::lammps_data::PeriAtom],
     di: usize,
     path: &std::path::Path,
 ) -> Result<()> {

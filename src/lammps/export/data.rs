@@ -1,59 +1,47 @@
-//! The data file of an export (`data.peri`).
+//! The data file of an export (`data.peri`), written by
+//! [`crate::formats::lammps_data`].
 
 use super::has_fibers;
+use crate::formats::lammps_data::{self, PeriAtom, PeriData};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::units::{to_nano, Quantity};
-use std::fmt::Write as _;
 
 /// The data file (`data.peri`): box, `Atoms # peri` (id, type, volume,
 /// density in `units nano`, position), `Velocities` and, with fibers,
 /// `Molecules` (one molecule per body, for the fibers' bond exclusions).
 pub(super) fn data_file(scene: &Scene, sim: &Simulation) -> String {
     let m = sim.model();
-    let nmat = m.materials.len();
-    let n = m.len();
-    let mut data = String::new();
-    let _ = writeln!(
-        data,
-        "LAMMPS data file written by perinet {} for scene {}\n",
-        env!("CARGO_PKG_VERSION"),
-        scene.name
-    );
-    let _ = writeln!(data, "{n} atoms\n{nmat} atom types\n");
-    data.push_str(&box_lines(m));
-    let _ = writeln!(data, "\nAtoms # peri\n");
-    for i in 0..n {
-        let p = m.nodes.position[i];
-        let _ = writeln!(
-            data,
-            "{} {} {:e} {:e} {:e} {:e} {:e}",
-            i + 1,
-            m.nodes.material[i] + 1,
-            m.nodes.volume[i],
-            to_nano(Quantity::Density, m.nodes.density[i]),
-            p.x,
-            p.y,
-            p.z
-        );
-    }
-    let _ = writeln!(data, "\nVelocities\n");
-    for (i, v) in sim.state().vel.iter().enumerate() {
-        let _ = writeln!(data, "{} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z);
-    }
-    if has_fibers(m) {
-        let _ = writeln!(data, "\nMolecules\n");
-        for i in 0..n {
-            let _ = writeln!(data, "{} {}", i + 1, m.nodes.body[i] + 1);
-        }
-    }
-    data
+    let fibers = has_fibers(m);
+    let atoms: Vec<PeriAtom> = (0..m.len())
+        .map(|i| PeriAtom {
+            id: i as u64 + 1,
+            atom_type: m.nodes.material[i] as usize + 1,
+            volume: m.nodes.volume[i],
+            density: to_nano(Quantity::Density, m.nodes.density[i]),
+            position: m.nodes.position[i],
+            molecule: fibers.then(|| u64::from(m.nodes.body[i]) + 1),
+        })
+        .collect();
+    let (lo, hi) = padded_box(m);
+    lammps_data::write_peri_data(&PeriData {
+        title: &format!(
+            "LAMMPS data file written by perinet {} for scene {}",
+            env!("CARGO_PKG_VERSION"),
+            scene.name
+        ),
+        atom_types: m.materials.len(),
+        lo,
+        hi,
+        atoms: &atoms,
+        velocities: &sim.state().vel,
+    })
 }
 
-/// The data file's box lines: the nodes' bounding box padded by four
-/// times the largest horizon (at least 4 nm), the minimum of the deck's
+/// The data file's box: the nodes' bounding box padded by four times the
+/// largest horizon (at least 4 nm), the minimum of the deck's
 /// shrink-wrapped boundaries.
-pub(super) fn box_lines(m: &crate::model::Model) -> String {
+fn padded_box(m: &crate::model::Model) -> ([f64; 3], [f64; 3]) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in &m.nodes.position {
@@ -63,9 +51,11 @@ pub(super) fn box_lines(m: &crate::model::Model) -> String {
         }
     }
     let pad = m.body_horizon.iter().copied().fold(1.0, f64::max) * 4.0;
-    let mut data = String::new();
-    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
-        let _ = writeln!(data, "{} {} {ax}lo {ax}hi", lo[k] - pad, hi[k] + pad);
-    }
-    data
+    (lo.map(|x| x - pad), hi.map(|x| x + pad))
+}
+
+/// The data file's box lines ([`padded_box`]).
+pub(super) fn box_lines(m: &crate::model::Model) -> String {
+    let (lo, hi) = padded_box(m);
+    lammps_data::box_lines(lo, hi)
 }

@@ -814,8 +814,9 @@ impl Deck {
         let text =
             crate::input::read_text(&path, "a LAMMPS data file", crate::input::MAX_LAMMPS_BYTES)
                 .map_err(|e| e.to_string())?;
-        let atoms = crate::peri_data::parse_peri_data(&text, &path.display().to_string())
-            .map_err(|e| e.to_string())?;
+        let atoms =
+            crate::formats::lammps_data::parse_peri_data(&text, &path.display().to_string())
+                .map_err(|e| e.to_string())?;
         let header = data_header(&text)?;
         if atoms.iter().any(|a| a.molecule.is_some()) && !molecules {
             return Err("the data file has a Molecules section but read_data does not read it (fix ID NULL Molecules)".into());

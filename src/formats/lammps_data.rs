@@ -1,12 +1,16 @@
-//! Reader of LAMMPS data files with an `Atoms # peri` section
-//! (columns `id type volume density x y z`, optional image flags), in
-//! LAMMPS `units nano`: volumes in nm³, densities in ag/nm³; and of a
-//! `Molecules` section (`id molecule`), the molecule ids that LAMMPS reads
-//! with `fix property/atom mol` and `read_data ... fix ID NULL Molecules`
-//! (`atom_style peri` has no molecule column). Other sections are skipped.
+//! LAMMPS data files with an `Atoms # peri` section (columns `id type
+//! volume density x y z`, optional image flags), in LAMMPS `units nano`:
+//! volumes in nm³, densities in ag/nm³; and a `Molecules` section (`id
+//! molecule`), the molecule ids that LAMMPS reads with `fix property/atom
+//! mol` and `read_data ... fix ID NULL Molecules` (`atom_style peri` has
+//! no molecule column). The writer ([`write_peri_data`]) writes the
+//! header, the box, `Atoms # peri`, `Velocities` and `Molecules`; the
+//! reader ([`parse_peri_data`]) skips sections other than `Atoms` and
+//! `Molecules`.
 
 use crate::error::{echo, fmt_num, Error, Result};
 use crate::geometry::Vec3;
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// One atom of a peri data file.
@@ -266,6 +270,63 @@ fn checked_atoms(
         return Err(bad(origin, 1, "duplicate atom ids".into()));
     }
     Ok(atoms)
+}
+
+/// A peri data file as [`write_peri_data`] writes it.
+#[derive(Clone, Copy, Debug)]
+pub struct PeriData<'a> {
+    /// The first line (a comment to LAMMPS).
+    pub title: &'a str,
+    /// Atom types.
+    pub atom_types: usize,
+    /// The box's lower and upper bounds in x, y and z, nm.
+    pub lo: [f64; 3],
+    /// Upper bounds, nm.
+    pub hi: [f64; 3],
+    /// The atoms, in the order written; a `Molecules` section is written
+    /// when they have molecule ids.
+    pub atoms: &'a [PeriAtom],
+    /// A `Velocities` row per atom, nm/ns.
+    pub velocities: &'a [Vec3],
+}
+
+/// The box lines of a data file (`lo hi xlo xhi` and so on).
+pub fn box_lines(lo: [f64; 3], hi: [f64; 3]) -> String {
+    let mut data = String::new();
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(data, "{} {} {ax}lo {ax}hi", lo[k], hi[k]);
+    }
+    data
+}
+
+/// The text of a peri data file: floats in shortest round-trip
+/// exponent form, so that [`parse_peri_data`] reads them bit for bit.
+pub fn write_peri_data(d: &PeriData) -> String {
+    let mut data = String::new();
+    let n = d.atoms.len();
+    let _ = writeln!(data, "{}\n", d.title);
+    let _ = writeln!(data, "{n} atoms\n{} atom types\n", d.atom_types);
+    data.push_str(&box_lines(d.lo, d.hi));
+    let _ = writeln!(data, "\nAtoms # peri\n");
+    for a in d.atoms {
+        let p = a.position;
+        let _ = writeln!(
+            data,
+            "{} {} {:e} {:e} {:e} {:e} {:e}",
+            a.id, a.atom_type, a.volume, a.density, p.x, p.y, p.z
+        );
+    }
+    let _ = writeln!(data, "\nVelocities\n");
+    for (a, v) in d.atoms.iter().zip(d.velocities) {
+        let _ = writeln!(data, "{} {:e} {:e} {:e}", a.id, v.x, v.y, v.z);
+    }
+    if d.atoms.iter().any(|a| a.molecule.is_some()) {
+        let _ = writeln!(data, "\nMolecules\n");
+        for a in d.atoms {
+            let _ = writeln!(data, "{} {}", a.id, a.molecule.unwrap_or(0));
+        }
+    }
+    data
 }
 
 #[cfg(test)]
