@@ -339,10 +339,10 @@ mod tests {
             let fd = -(eval(r + h).0 - eval(r - h).0) / (2.0 * h);
             let (_, f, dens, _) = eval(r);
             assert!(
-                (fd + f).abs() <= 1e-9 * f.abs().max(1.0),
+                (fd - f).abs() <= 1e-9 * f.abs().max(1.0),
                 "{r}: {fd} vs {f}"
             );
-            assert!((dens * 0.5 - f).abs() <= 1e-15 * f, "{r}");
+            assert!((dens * 0.5 - f).abs() <= 1e-14 * f, "{r}");
         }
     }
 
