@@ -91,12 +91,12 @@ if [[ $mode == check ]]; then
     case $f in
     */scene.toml)
       # An imported case's scene names its data file by the output path.
-      cmp -s <(sed "s#$base/#DIR/#g" "$f") <(sed "s#${out}/#DIR/#g" "$g") || { echo "DIFFER: validate/$rel"; status=1; }
+      cmp -s <(sed 's#"/[^"]*/validate/#"DIR/validate/#g' "$f") <(sed 's#"/[^"]*/validate/#"DIR/validate/#g' "$g") || { echo "DIFFER: validate/$rel"; status=1; }
       continue ;;
     */checkpoint.bin)
       # The checkpoint holds the scene text, and so that path: compared
       # where the scene names no output path.
-      grep -q "$base/" "${f%/*}/scene.toml" && continue ;;
+      grep -q '/validate/' "${f%/*}/scene.toml" && continue ;;
     esac
     cmp -s "$f" "$g" || { echo "DIFFER: validate/$rel"; status=1; }
   done < <(find "$base/validate" -path '*/perinet/*' -type f ! -name summary.json ! -name .perinet.lock -o -path '*/import/*' -type f)
