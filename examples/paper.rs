@@ -683,12 +683,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let dir = run_dir(scene, seed, &v.name());
                     let opts = perinet::run::RunOptions {
                         out: dir.clone(),
-                        quiet: true,
                         force: true,
                         ..Default::default()
                     };
                     let t0 = Instant::now();
-                    perinet::run::run(&sc, &opts)?;
+                    perinet::run::run_scene(&sc, &opts)?;
                     let m = measure(&dir, &sc, t.times)?;
                     eprintln!(
                         "{k}: {} of {} bonds broken, residual/KE {:.2e}, {:.1} s",

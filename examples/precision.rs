@@ -10,7 +10,7 @@
 use perinet::analytic::{self, Knobs, Measurement};
 use perinet::lammps::compare::compare_fields;
 use perinet::lammps::dump::{read_dump, DumpFrame};
-use perinet::run::{run, RunOptions};
+use perinet::run::{run_scene, RunOptions};
 use perinet::scene::{Precision, Scene};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -78,11 +78,10 @@ fn run_in(scene: &Scene, out: &Path, threads: usize, steps: Option<u64>) -> serd
         .build()
         .expect("a thread pool");
     pool.install(|| {
-        run(
+        run_scene(
             scene,
             &RunOptions {
                 out: out.to_path_buf(),
-                quiet: true,
                 force: true,
                 steps,
                 ..Default::default()

@@ -21,8 +21,10 @@
 //! export and the dump: see [`units`].
 #![warn(missing_docs)]
 
+#[cfg(feature = "verify")]
 pub mod analytic;
 pub mod bc;
+#[cfg(feature = "verify")]
 pub mod case;
 pub mod checkpoint;
 pub mod choices;
@@ -37,13 +39,16 @@ pub mod neighbors;
 pub mod network;
 pub mod output;
 pub mod peri_data;
+#[cfg(feature = "verify")]
 pub mod reproduce;
 pub mod run;
 pub mod scene;
 pub mod schedule;
 pub mod sim;
 pub mod units;
+#[cfg(feature = "verify")]
 pub mod validate;
+#[cfg(feature = "plot")]
 pub mod viz;
 
 pub use error::{Error, Result};

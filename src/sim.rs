@@ -11,7 +11,9 @@ use crate::neighbors::{ListSpec, VerletList};
 use crate::scene::{BreakRule, Scene};
 use rayon::prelude::*;
 
+mod drive;
 mod terms;
+pub use drive::{EnergyKind, EveryEnergies, Finish, StepObserver, Stop};
 #[cfg(test)]
 mod view_positions_tests;
 

@@ -96,11 +96,10 @@ pub fn case_tolerance(scene_text: &str) -> f64 {
 fn run_case(scene: &Scene, out: &Path) -> Result<run::Summary> {
     let opts = RunOptions {
         out: out.to_path_buf(),
-        quiet: true,
         force: true,
         ..Default::default()
     };
-    run::run(scene, &opts)
+    run::run_scene(scene, &opts)
 }
 
 /// The result "`name`: perinet energy ledger" of a case's perinet run:

@@ -66,11 +66,10 @@ fn fixture() -> &'static Fixture {
         std::fs::write(&path, common::PULLED_BLOCK).unwrap();
         let scene = Scene::from_file(&path, &common::sets(&SETS)).unwrap();
         let out = d.join("run");
-        let s = run::run(
+        let s = run::run_scene(
             &scene,
             &RunOptions {
                 out: out.clone(),
-                quiet: true,
                 ..Default::default()
             },
         )

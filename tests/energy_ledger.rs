@@ -20,7 +20,7 @@
 
 mod common;
 
-use perinet::run::{run, RunOptions};
+use perinet::run::{run_scene, RunOptions};
 use perinet::scene::{
     BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec, MaterialSpec,
     RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
@@ -289,11 +289,10 @@ fn the_ledger_reports_a_run_whose_step_is_too_large() {
             scene.run.force_dt = true;
         }
         let out = dir.join(format!("{factor:?}"));
-        let s = run(
+        let s = run_scene(
             &SceneBuilder::from(scene).build().unwrap(),
             &RunOptions {
                 out,
-                quiet: true,
                 ..Default::default()
             },
         )

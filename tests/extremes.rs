@@ -90,11 +90,10 @@ fn run_checked(
     PathBuf,
 ) {
     let out = common::tmp_path(name);
-    let res = run::run(
+    let res = run::run_scene(
         scene,
         &RunOptions {
             out: out.clone(),
-            quiet: true,
             ..Default::default()
         },
     );

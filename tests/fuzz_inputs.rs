@@ -340,11 +340,10 @@ fn small_run() -> &'static Run {
             &common::sets(&["run.steps=20", "run.frames_ns=[0.0, 0.005]"]),
         )
         .unwrap();
-        perinet::run::run(
+        perinet::run::run_scene(
             &scene,
             &perinet::run::RunOptions {
                 out: d.clone(),
-                quiet: true,
                 ..Default::default()
             },
         )
@@ -609,7 +608,6 @@ fn check_resume(file: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
     let intact = bytes.len() >= len && bytes[..len] == original[..len];
     let opts = perinet::run::RunOptions {
         out: d.clone(),
-        quiet: true,
         ..Default::default()
     };
     match no_panic("run::resume", || perinet::run::resume(&d, &opts))? {

@@ -224,11 +224,10 @@ fn live(
     }
     let opts = perinet::run::RunOptions {
         out: dir.join("p"),
-        quiet: true,
         force: true,
         ..Default::default()
     };
-    perinet::run::run(sc, &opts).unwrap();
+    perinet::run::run_scene(sc, &opts).unwrap();
     let theirs = perinet::lammps::read_dump(&dir.join("lmp/dump.lammpstrj")).unwrap();
     let ours = perinet::lammps::read_dump(&dir.join("p/dump.lammpstrj")).unwrap();
     compare_dumps(&theirs, &ours, ["LAMMPS", "perinet"])

@@ -135,10 +135,9 @@ fn committed_decks_agree_with_lammps_once_imported() {
         let scene = Scene::from_file(&out.join("scene.toml"), &[]).expect("the import loads");
         let opts = perinet::run::RunOptions {
             out: out.join("run"),
-            quiet: true,
             ..Default::default()
         };
-        perinet::run::run(&scene, &opts).expect("runs");
+        perinet::run::run_scene(&scene, &opts).expect("runs");
         let theirs = read_dump(
             &root()
                 .join("validation/reference")

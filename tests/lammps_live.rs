@@ -99,11 +99,10 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
     );
     let thermo = perinet::validate::read_thermo(&dir.join("log.lammps")).unwrap();
     let out = dir.join("perinet");
-    perinet::run::run(
+    perinet::run::run_scene(
         &scene,
         &perinet::run::RunOptions {
             out: out.clone(),
-            quiet: true,
             ..Default::default()
         },
     )

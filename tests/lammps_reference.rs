@@ -54,10 +54,9 @@ fn run_in_temp(scene: &Scene) -> (PathBuf, run::Summary) {
     ));
     let opts = run::RunOptions {
         out: out.clone(),
-        quiet: true,
         ..Default::default()
     };
-    let summary = run::run(scene, &opts).expect("runs");
+    let summary = run::run_scene(scene, &opts).expect("runs");
     (out, summary)
 }
 

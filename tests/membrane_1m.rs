@@ -5,7 +5,7 @@
 //! reads back as the ASCII frame of the same run does, value for value,
 //! and its summary reports the peak memory.
 
-use perinet::run::{run, RunOptions, Summary};
+use perinet::run::{run_scene, RunOptions, Summary};
 use perinet::scene::{FrameFormat, Scene};
 use perinet::viz::render::Frame;
 use std::path::{Path, PathBuf};
@@ -24,10 +24,9 @@ fn run_small(tag: &str, sets: &[&str]) -> (PathBuf, Summary) {
     let opts = RunOptions {
         out: out.clone(),
         steps: Some(3),
-        quiet: true,
         ..RunOptions::default()
     };
-    let summary = run(&scene(&all), &opts).expect("the small copy runs");
+    let summary = run_scene(&scene(&all), &opts).expect("the small copy runs");
     (out, summary)
 }
 

@@ -209,11 +209,10 @@ fn chain(edit: impl FnOnce(&mut RunSpec)) -> Scene {
 
 fn run_into(scene: &Scene, name: &str) -> (perinet::Result<run::Summary>, PathBuf) {
     let out = common::tmp_path(name);
-    let r = run::run(
+    let r = run::run_scene(
         scene,
         &RunOptions {
             out: out.clone(),
-            quiet: true,
             ..Default::default()
         },
     );

@@ -6,7 +6,7 @@
 
 mod common;
 
-use perinet::run::{run, RunOptions};
+use perinet::run::{run_scene, RunOptions};
 use perinet::scene::Scene;
 use perinet::sim::{Simulation, StepLimit};
 
@@ -61,10 +61,9 @@ fn a_fixed_step_above_the_pair_bound_is_flagged_and_loses_energy() {
     assert!(sim.dt > 1.5 * bound, "dt {} bound {bound}", sim.dt);
     let opts = |name: &str| RunOptions {
         out: common::tmp_path(name),
-        quiet: true,
         ..RunOptions::default()
     };
-    let above = run(&sc, &opts("above")).unwrap();
+    let above = run_scene(&sc, &opts("above")).unwrap();
     assert!(above.dt_above_pair_limit);
     assert_eq!(above.stable_dt_pairs, Some(bound));
     assert!(!above.energy_conserved, "ratio {}", above.residual_ratio);
@@ -75,7 +74,7 @@ fn a_fixed_step_above_the_pair_bound_is_flagged_and_loses_energy() {
         "run.duration_ns=0.4",
         &format!("run.dt_ns={dt}"),
     ]);
-    let below = run(&below_sc, &opts("below")).unwrap();
+    let below = run_scene(&below_sc, &opts("below")).unwrap();
     assert!(!below.dt_above_pair_limit);
     assert!(below.energy_conserved, "ratio {}", below.residual_ratio);
 }

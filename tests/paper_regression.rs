@@ -80,11 +80,10 @@ fn rerun(entry: &serde_json::Value, dir: &Path) -> (Measures, Measures) {
     sc.seed = base.seed + entry["seed"].as_u64().unwrap();
     let opts = perinet::run::RunOptions {
         out: dir.to_path_buf(),
-        quiet: true,
         force: true,
         ..Default::default()
     };
-    perinet::run::run(&sc, &opts).unwrap();
+    perinet::run::run_scene(&sc, &opts).unwrap();
     let times: Vec<f64> = committed.at.iter().map(|a| a.time_ns).collect();
     let today = measure(dir, &sc, &times).unwrap();
     (committed, today)

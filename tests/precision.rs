@@ -139,11 +139,10 @@ fn run(scene: &Scene, name: &str, threads: usize) -> (std::path::PathBuf, serde_
         .build()
         .unwrap();
     pool.install(|| {
-        perinet::run::run(
+        perinet::run::run_scene(
             scene,
             &perinet::run::RunOptions {
                 out: out.clone(),
-                quiet: true,
                 ..Default::default()
             },
         )

@@ -206,14 +206,13 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
     let opts = |dir: &Path, stop: Option<u64>| RunOptions {
         out: dir.to_path_buf(),
         steps: Some(total),
-        quiet: true,
         stop_after: stop,
         ..Default::default()
     };
 
     // A: uninterrupted.
     let a = common::tmp_path(&format!("{tag}_a"));
-    let sa = run::run(&sc, &opts(&a, None)).unwrap();
+    let sa = run::run_scene(&sc, &opts(&a, None)).unwrap();
     assert_eq!(sa.status, "completed");
     assert_eq!(sa.steps, total);
     assert!(sa.broken_bonds > 0);
@@ -223,7 +222,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
 
     // B: stopped after 130 steps (not a multiple of 50), then resumed.
     let b = common::tmp_path(&format!("{tag}_b"));
-    let sb = run::run(&sc, &opts(&b, Some(130))).unwrap();
+    let sb = run::run_scene(&sc, &opts(&b, Some(130))).unwrap();
     assert_eq!(sb.status, "stopped");
     assert_eq!(sb.steps, 130);
     assert_eq!(
@@ -243,7 +242,7 @@ fn stop_and_resume(tag: &str, extra: &[&str]) {
     // and 150 leaves it, with files longer than the checkpoint records.
     // Resuming must truncate them and redo the steps.
     let c = common::tmp_path(&format!("{tag}_c"));
-    run::run(&sc, &opts(&c, Some(100))).unwrap();
+    run::run_scene(&sc, &opts(&c, Some(100))).unwrap();
     let saved = std::fs::read(c.join("checkpoint.bin")).unwrap();
     assert_eq!(
         checkpoint_meta(&c.join("checkpoint.bin")).unwrap().step,
@@ -295,7 +294,6 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
     let opts = |dir: &Path, stop: Option<u64>| RunOptions {
         out: dir.to_path_buf(),
         steps: None,
-        quiet: true,
         stop_after: stop,
         ..Default::default()
     };
@@ -304,7 +302,7 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| run::run(&sc, &opts(dir, None)).unwrap())
+            .install(|| run::run_scene(&sc, &opts(dir, None)).unwrap())
     };
     let a = common::tmp_path("adaptive_a");
     let sa = in_pool(2, &a);
@@ -328,7 +326,7 @@ fn adaptive_step_is_bit_identical_across_threads_and_resume() {
     in_pool(1, &one);
     assert_same_files(&a, &one, "adaptive step, 1 vs 2 threads");
     let b = common::tmp_path("adaptive_b");
-    let stopped = run::run(&sc, &opts(&b, Some(97))).unwrap();
+    let stopped = run::run_scene(&sc, &opts(&b, Some(97))).unwrap();
     assert_eq!(stopped.status, "stopped");
     let rb = run::resume(&b, &opts(&b, None)).unwrap();
     assert_eq!(rb.status, "completed");

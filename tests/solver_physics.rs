@@ -748,10 +748,9 @@ fn instability_stops_with_an_error_and_clean_files() {
         let dir = tmp_path(&format!("unstable_{every}"));
         let opts = RunOptions {
             out: dir.clone(),
-            quiet: true,
             ..Default::default()
         };
-        let err = run::run(&sc, &opts).expect_err("must go unstable");
+        let err = run::run_scene(&sc, &opts).expect_err("must go unstable");
         let msg = err.to_string();
         eprintln!("{msg}");
         let fail_step = match err {

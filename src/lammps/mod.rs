@@ -6,6 +6,7 @@
 pub mod compare;
 pub mod dump;
 pub mod export;
+#[cfg(feature = "plot")]
 pub mod frames;
 pub mod import;
 pub mod replace;

@@ -6,10 +6,12 @@
 
 pub mod lock;
 mod network_files;
+#[cfg(feature = "plot")]
 mod preview;
 pub mod run_files;
 
 pub use network_files::{write_fibers_vtk, write_nodes_csv, write_stats_json};
+#[cfg(feature = "plot")]
 pub use preview::write_preview_png;
 
 use crate::error::{Error, Result};
@@ -98,12 +100,14 @@ pub fn create_out_dir(dir: &Path) -> Result<()> {
 }
 
 /// Writes everything `perinet generate` produces into `dir`: `nodes.csv`,
-/// `fibers.vtk`, `stats.json`, `preview.png`.
+/// `fibers.vtk`, `stats.json`, `preview.png` (the picture with the `plot`
+/// feature only).
 pub fn write_network(dir: &Path, net: &Network) -> Result<()> {
     create_out_dir(dir)?;
     write_nodes_csv(&dir.join("nodes.csv"), net)?;
     write_fibers_vtk(&dir.join("fibers.vtk"), net)?;
     write_stats_json(&dir.join("stats.json"), net)?;
+    #[cfg(feature = "plot")]
     write_preview_png(&dir.join("preview.png"), net)?;
     Ok(())
 }

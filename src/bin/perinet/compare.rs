@@ -1,0 +1,200 @@
+//! `perinet compare`: two dumps node by node.
+
+use crate::stdout::Stdout;
+use perinet::output;
+use std::path::PathBuf;
+
+/// The arguments of `perinet compare`.
+#[derive(clap::Args)]
+pub(crate) struct CompareArgs {
+    /// perinet output directory (its dump.lammpstrj) or a dump file.
+    perinet: PathBuf,
+    /// LAMMPS `dump custom` file (id x y z vx vy vz fx fy fz, optionally damage).
+    lammps: PathBuf,
+    /// Largest allowed max-norm relative difference (max_i |a_i − b_i| / max_i |a_i|).
+    #[arg(long, default_value_t = 1e-9)]
+    tolerance: f64,
+    /// Also write the comparison as JSON to this file: never one of the two
+    /// dumps; an existing file only if it is an earlier comparison report
+    /// (or with --force).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Replace an existing --json file that is not a comparison report.
+    #[arg(long)]
+    force: bool,
+    /// Compare only these fields (comma-separated, of x,y,z,vx,vy,vz,fx,fy,fz);
+    /// default: all of them, each of which both dumps must have.
+    #[arg(long, value_name = "LIST")]
+    fields: Option<String>,
+    /// The damage column, in each dump that has it (default: the one of
+    /// c_damage, c_dmg, c_d, damage a dump has, matched exactly; two of them
+    /// in one dump are refused). A damage column one dump lacks fails.
+    #[arg(long, value_name = "NAME")]
+    damage_column: Option<String>,
+    /// Do not compare damage.
+    #[arg(long, conflicts_with = "damage_column")]
+    no_damage: bool,
+    /// Compare the steps both dumps have, listing the others, instead of
+    /// failing on steps one dump lacks.
+    #[arg(long)]
+    allow_partial: bool,
+}
+
+/// Refuses a `compare --json` path that is one of the dumps (the same
+/// file by path or inode: a symlink or a hard link), or an existing file
+/// that is not a comparison report (a JSON object with the keys of
+/// [`perinet::lammps::Comparison`]) unless `force`.
+fn check_json_out(
+    json: &std::path::Path,
+    inputs: [&std::path::Path; 2],
+    force: bool,
+) -> anyhow::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let meta = match std::fs::metadata(json) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => anyhow::bail!("invalid value for `--json` = {}: {e}", json.display()),
+    };
+    for input in inputs {
+        let same =
+            std::fs::metadata(input).is_ok_and(|m| m.dev() == meta.dev() && m.ino() == meta.ino());
+        if same {
+            anyhow::bail!(
+                "invalid value for `--json` = {}: it is the input dump {} (the report would overwrite it)",
+                json.display(),
+                input.display()
+            );
+        }
+    }
+    if force {
+        return Ok(());
+    }
+    // A report is small: a larger file is not one (and is not read whole).
+    const MAX_REPORT_BYTES: u64 = 256 << 20;
+    let is_report = meta.is_file()
+        && meta.len() <= MAX_REPORT_BYTES
+        && std::fs::read(json)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .and_then(|v| {
+                let o = v.as_object()?;
+                Some(
+                    ["steps", "fields", "damage_mismatch", "worst", "errors"]
+                        .iter()
+                        .all(|k| o.contains_key(*k)),
+                )
+            })
+            .unwrap_or(false);
+    if !is_report {
+        anyhow::bail!(
+            "invalid value for `--json` = {}: the file exists and is not a comparison report (pass --force to replace it)",
+            json.display()
+        );
+    }
+    Ok(())
+}
+
+/// `perinet compare`: two dumps node by node, the table, the exit status.
+pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
+    use perinet::lammps::{one_sided, CompareOptions, Damage, Partial};
+    let tolerance = a.tolerance;
+    if tolerance.is_nan() || tolerance < 0.0 {
+        anyhow::bail!("invalid value for `--tolerance` = {tolerance}: must be zero or positive");
+    }
+    let fields = match &a.fields {
+        None => None,
+        Some(list) => Some(
+            perinet::lammps::parse_fields(list)
+                .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
+        ),
+    };
+    let damage = match (&a.damage_column, a.no_damage) {
+        (_, true) => Damage::Skip,
+        (Some(n), _) if n.is_empty() || n.chars().any(char::is_whitespace) => {
+            anyhow::bail!("invalid value for `--damage-column` = {n:?}: a column name is one word")
+        }
+        (Some(n), _) => Damage::Column(n.clone()),
+        (None, _) => Damage::Known,
+    };
+    let ours = if a.perinet.is_dir() {
+        a.perinet.join("dump.lammpstrj")
+    } else {
+        a.perinet.clone()
+    };
+    let lammps = a.lammps;
+    if let Some(j) = &a.json {
+        check_json_out(j, [&ours, &lammps], a.force)?;
+    }
+    let da = perinet::lammps::read_dump(&ours)?;
+    let db = perinet::lammps::read_dump(&lammps)?;
+    let names = [
+        format!("LAMMPS dump {}", lammps.display()),
+        format!("perinet dump {}", ours.display()),
+    ];
+    let opts = CompareOptions {
+        fields: fields.as_deref(),
+        damage: damage.clone(),
+        partial: if a.allow_partial {
+            Partial::Allow
+        } else {
+            Partial::Refuse
+        },
+    };
+    let c = perinet::lammps::compare_with(&db, &da, &opts, [&names[0], &names[1]]);
+    let mut out = Stdout::new();
+    out.line(format_args!(
+        "{:>8} {:>6} {:>12} {:>12} {:>12}",
+        "step", "field", "max_abs", "rms", "max_rel"
+    ))?;
+    for f in &c.fields {
+        out.line(format_args!(
+            "{:>8} {:>6} {:>12.4e} {:>12.4e} {:>12.4e}",
+            f.step, f.field, f.max_abs, f.rms, f.max_rel
+        ))?;
+    }
+    match (&c.damage_columns, &damage) {
+        (Some([x, y]), _) => out.line(format_args!(
+            "damage: `{x}` of the {} against `{y}` of the {}",
+            names[0], names[1]
+        ))?,
+        (None, Damage::Skip) => out.line("damage: not compared (--no-damage)")?,
+        (None, _) => out.line("damage: not compared (neither dump has a damage column)")?,
+    }
+    for (step, ids) in &c.damage_mismatch {
+        out.line(format_args!(
+            "step {step}: {} nodes damaged in one dump only (ids {:?}{})",
+            ids.len(),
+            &ids[..ids.len().min(10)],
+            if ids.len() > 10 { ", ..." } else { "" }
+        ))?;
+    }
+    if a.allow_partial {
+        for (steps, name) in [(&c.only_first, &names[0]), (&c.only_second, &names[1])] {
+            if !steps.is_empty() {
+                out.line(format_args!(
+                    "note: {} (not compared: --allow-partial)",
+                    one_sided(steps, name)
+                ))?;
+            }
+        }
+    }
+    for e in &c.errors {
+        out.line(format_args!("error: {e}"))?;
+    }
+    if let Some(j) = &a.json {
+        let text = serde_json::to_string_pretty(&c)?;
+        output::write_atomic(j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+    }
+    let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
+    out.line(format_args!(
+        "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
+        c.steps.len(),
+        c.worst,
+        tolerance,
+        if ok { "PASS" } else { "FAIL" }
+    ))?;
+    if !ok {
+        std::process::exit(1);
+    }
+    Ok(())
+}

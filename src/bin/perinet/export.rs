@@ -1,0 +1,193 @@
+//! `perinet export-lammps` and `perinet import-lammps`.
+
+use crate::load_scene;
+use perinet::output;
+use std::path::PathBuf;
+
+/// The bond styles of `export-lammps --bonds`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BondsStyle {
+    /// atom_style peri, pair_style peri/pmb.
+    Peri,
+    /// atom_style bond, bond_style bpm/spring.
+    Bpm,
+}
+
+/// The arguments of `perinet export-lammps`.
+#[derive(clap::Args)]
+pub(crate) struct ExportArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override a scene value by dotted path (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    set: Vec<String>,
+    /// Export even if the scene uses features LAMMPS cannot express
+    /// (they are listed as warnings).
+    #[arg(long)]
+    skip_unsupported: bool,
+    /// Replace the files of an earlier export in DIR (never a file
+    /// perinet did not write, nor one the scene reads).
+    #[arg(long)]
+    force: bool,
+    /// How bonds are written: `peri` (atom_style peri, pair_style
+    /// peri/pmb: LAMMPS forms the bonds) or `bpm` (atom_style bond,
+    /// every perinet bond an explicit bpm/spring bond; runs on MPI).
+    #[arg(long, value_enum, default_value = "peri")]
+    bonds: BondsStyle,
+    /// With `--bonds bpm`: the deck also dumps the intact bonds
+    /// (bonds.local) with every atom frame, so that `perinet render`
+    /// can draw the LAMMPS run.
+    #[arg(long)]
+    dump_bonds: bool,
+}
+
+/// The `extends` bases of the scene file `scene`, each resolved against
+/// the directory of the file naming it (as the scene loader does; the
+/// scene has loaded, so the chain is finite and readable).
+fn extends_chain(scene: &std::path::Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut at = scene.to_path_buf();
+    for _ in 0..16 {
+        let Ok(text) = perinet::scene::read_scene_text(&at) else {
+            break;
+        };
+        let Some(base) = toml::from_str::<toml::Table>(&text)
+            .ok()
+            .and_then(|t| t.get("extends").and_then(|v| v.as_str()).map(PathBuf::from))
+        else {
+            break;
+        };
+        at = at.parent().unwrap_or(std::path::Path::new("")).join(base);
+        out.push(at.clone());
+    }
+    out
+}
+
+/// `perinet export-lammps`: the deck, data file and table of a scene.
+pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
+    let ExportArgs {
+        scene,
+        out,
+        set,
+        skip_unsupported,
+        force,
+        bonds,
+        dump_bonds,
+    } = a;
+    if dump_bonds && bonds != BondsStyle::Bpm {
+        anyhow::bail!("invalid value for `--dump-bonds`: needs `--bonds bpm` (peri/pmb keeps no bond list to dump)");
+    }
+    let sc = load_scene(&scene, None, &set)?;
+    let sim = perinet::sim::Simulation::from_scene(&sc)?;
+    // A deck runs one fixed step: warn when it is above the pairs' bound.
+    if let Some(w) = perinet::run::pair_limit_warning(&sim) {
+        eprintln!("warning: the deck's timestep: {w}");
+    }
+    // What the export writes must not replace the scene, its data files or
+    // a user's file; the directory is locked while it is checked and written.
+    let mut inputs = vec![perinet::lammps::replace::Input {
+        path: scene.clone(),
+        what: "the scene".into(),
+    }];
+    inputs.extend(
+        extends_chain(&scene)
+            .into_iter()
+            .map(|path| perinet::lammps::replace::Input {
+                path,
+                what: "an `extends` base of the scene".into(),
+            }),
+    );
+    inputs.extend(
+        sc.lammps_data
+            .iter()
+            .map(|d| perinet::lammps::replace::Input {
+                path: sc.base_dir.join(&d.path),
+                what: "a [[lammps_data]] file of the scene".into(),
+            }),
+    );
+    let prepare =
+        |files: Vec<perinet::lammps::replace::Output>| -> anyhow::Result<output::lock::DirLock> {
+            output::create_out_dir(&out)?;
+            let lock = output::lock::DirLock::acquire(&out, "perinet export-lammps")?;
+            perinet::lammps::replace::check(&files, &inputs, force, ("--out", &out))?;
+            Ok(lock)
+        };
+    if bonds == BondsStyle::Bpm {
+        let opt = perinet::lammps::BpmOptions {
+            skip_unsupported,
+            dump_bonds,
+        };
+        let ex = perinet::lammps::export_bpm_with(&sc, &sim, opt)?;
+        let _lock = prepare(ex.outputs(&out))?;
+        ex.write(&out)?;
+        for w in &ex.warnings {
+            eprintln!("warning: not expressed in LAMMPS: {w}");
+        }
+        outln!(
+            "{}: {} nodes, {} bonds of {} types -> {}/in.lammps, {}",
+            sc.name,
+            sim.model().len(),
+            ex.bonds.len(),
+            ex.bond_types.len(),
+            out.display(),
+            perinet::lammps::bpm::BPM_DATA
+        );
+        return Ok(());
+    }
+    let ex = perinet::lammps::export(&sc, &sim, skip_unsupported)?;
+    let _lock = prepare(ex.outputs(&out))?;
+    ex.write(&out)?;
+    for w in &ex.warnings {
+        eprintln!("warning: not expressed in LAMMPS: {w}");
+    }
+    outln!(
+        "{}: {} nodes -> {}/in.lammps, data.peri",
+        sc.name,
+        sim.model().len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The arguments of `perinet import-lammps`.
+#[derive(clap::Args)]
+pub(crate) struct ImportArgs {
+    /// The LAMMPS input deck.
+    deck: PathBuf,
+    /// The scene file to write (TOML).
+    #[arg(long)]
+    out: PathBuf,
+    /// Import what can be imported, listing the rest as skipped.
+    #[arg(long)]
+    skip_unsupported: bool,
+    /// Replace the scene and data file of an earlier import at OUT
+    /// (never a file perinet did not write).
+    #[arg(long)]
+    force: bool,
+}
+
+/// `perinet import-lammps`: the scene and data file of a deck; exit 1 when
+/// it is refused (nothing is then written).
+pub(crate) fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
+    let (deck, out) = (a.deck, a.out);
+    let opts = perinet::lammps::import::ImportOptions {
+        skip_unsupported: a.skip_unsupported,
+        force: a.force,
+    };
+    match perinet::lammps::import::import_file(&deck, &out, opts) {
+        Ok(notes) => {
+            for n in notes {
+                eprintln!("note: {n}");
+            }
+            outln!("{}", out.display());
+            Ok(())
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
+}
