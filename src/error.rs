@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 /// The error type of perinet's library.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// Reading or writing a file failed.
     #[error("{path}: {error}")]

@@ -13,7 +13,7 @@ fn small_run(d: &Path) {
     let base =
         Scene::from_file(&common::manifest("tests/scenes/good/box_fixed.toml"), &[]).unwrap();
     let scene = SceneBuilder::from(base)
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(300),
             energy_every: 20,
             frames_ns: vec![0.0, 0.05],

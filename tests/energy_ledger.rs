@@ -115,15 +115,13 @@ fn two_nodes_carry_off_exactly_the_kinetic_energy_they_lose() {
 fn cross() -> Scene {
     let union = |a: RegionSpec, b: RegionSpec| RegionSpec::Union { of: vec![a, b] };
     let fiber = |name: &str, direction: [f64; 3], min: [f64; 3], max: [f64; 3]| {
-        FamilySpec::straight(
-            name,
-            "p",
-            11,
-            2.0,
-            1.0,
-            direction,
-            RegionSpec::box_nm(min, max),
-        )
+        FamilySpec::straight(name)
+            .material("p")
+            .nodes_per_fiber(11)
+            .spacing_nm(2.0)
+            .diameter_nm(1.0)
+            .direction(direction)
+            .seed_region(RegionSpec::box_nm(min, max))
     };
     Scene::builder("cross")
         .domain(RegionSpec::box_nm(
@@ -145,7 +143,7 @@ fn cross() -> Scene {
         ))
         .contact(ContactSpec::default())
         .vdw(VdwSpec::default())
-        .run(RunSpec {
+        .with_run(RunSpec {
             duration_ns: Some(0.4),
             energy_every: 1,
             ..RunSpec::default()

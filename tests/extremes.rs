@@ -330,22 +330,22 @@ fn cnt_27x_stiffer_than_the_polymer_sets_the_stable_dt() {
             .domain(RegionSpec::box_nm([-20.0, -20.0, -1.0], [20.0, 20.0, 20.0]))
             .material(common::unbreakable("polymer", 1.5, 1200.0))
             .material(common::unbreakable("cnt", 40.5, 1300.0))
-            .family(FamilySpec::straight(
-                "chain",
-                "polymer",
-                8,
-                1.0,
-                1.0,
-                [0.0, 0.0, 1.0],
-                seed,
-            ))
+            .family(
+                FamilySpec::straight("chain")
+                    .material("polymer")
+                    .nodes_per_fiber(8)
+                    .spacing_nm(1.0)
+                    .diameter_nm(1.0)
+                    .direction([0.0, 0.0, 1.0])
+                    .seed_region(seed),
+            )
             .cnt(CntSpec::new("tube", "cnt", [0.0; 3], 6.0, 2.0, 1.0, 8))
             .bonds(BondsSpec {
                 horizon_factor: 3.0,
                 interface_distance_nm: 1.5,
                 ..BondsSpec::default()
             })
-            .run(common::steps(10))
+            .with_run(common::steps(10))
     };
     let dt_of = |scene: SceneBuilder| {
         let m = common::model(scene);
@@ -400,9 +400,15 @@ fn wavy(sigma: f64) -> Scene {
         .family(FamilySpec {
             count: 5,
             sigma,
-            ..FamilySpec::straight("f", "m", 40, 1.0, 0.5, [1.0, 0.0, 0.0], seed)
+            ..FamilySpec::straight("f")
+                .material("m")
+                .nodes_per_fiber(40)
+                .spacing_nm(1.0)
+                .diameter_nm(0.5)
+                .direction([1.0, 0.0, 0.0])
+                .seed_region(seed)
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(300),
             energy_every: 50,
             ..RunSpec::default()
@@ -553,15 +559,13 @@ fn coincident_nodes_separate_under_contact_without_nan() {
         seed_distribution: SeedDistribution::Normal,
         seed_mean_nm: Some([0.0; 3]),
         seed_std_nm: Some([0.0; 3]),
-        ..FamilySpec::straight(
-            name,
-            "m",
-            10,
-            1.0,
-            1.0,
-            dir,
-            RegionSpec::box_nm([-0.5; 3], [0.5; 3]),
-        )
+        ..FamilySpec::straight(name)
+            .material("m")
+            .nodes_per_fiber(10)
+            .spacing_nm(1.0)
+            .diameter_nm(1.0)
+            .direction(dir)
+            .seed_region(RegionSpec::box_nm([-0.5; 3], [0.5; 3]))
     };
     for (kind, crossover) in [
         (Crossover::Decoupled, "decoupled"),
@@ -577,7 +581,7 @@ fn coincident_nodes_separate_under_contact_without_nan() {
                 ..BondsSpec::default()
             })
             .contact(ContactSpec::default())
-            .run(RunSpec {
+            .with_run(RunSpec {
                 steps: Some(2000),
                 energy_every: 100,
                 ..RunSpec::default()
@@ -638,7 +642,7 @@ fn duplicate_atoms_in_lammps_data_are_an_error() {
     std::fs::write(dir.join("dup.data"), data).unwrap();
     let sc = Scene::builder("dup")
         .material(MaterialSpec::new("m", 1.5, 1200.0))
-        .run(RunSpec {
+        .with_run(RunSpec {
             duration_ns: Some(0.01),
             ..RunSpec::default()
         })

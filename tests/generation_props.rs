@@ -80,15 +80,13 @@ fn box_scene(
         direction_mode: f.mode,
         when_blocked: f.blocked,
         direction: f.direction,
-        ..FamilySpec::straight(
-            "f",
-            "m",
-            f.nodes,
-            f.spacing,
-            f.diameter,
-            [0.0; 3],
-            seed_region,
-        )
+        ..FamilySpec::straight("f")
+            .material("m")
+            .nodes_per_fiber(f.nodes)
+            .spacing_nm(f.spacing)
+            .diameter_nm(f.diameter)
+            .direction([0.0; 3])
+            .seed_region(seed_region)
     };
     Scene::builder("props")
         .seed(seed)

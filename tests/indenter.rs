@@ -85,7 +85,7 @@ fn pressed_block(dt: f64, steps: u64) -> Scene {
             horizon_factor: 3.015,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(steps),
             dt_ns: Some(dt),
             energy_every: 10,

@@ -32,7 +32,7 @@ fn scene() -> Scene {
             horizon_factor: 3.015,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(200),
             dt_ns: Some(2.0e-4),
             energy_every: 10,

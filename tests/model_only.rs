@@ -195,7 +195,7 @@ fn chain(edit: impl FnOnce(&mut RunSpec)) -> Scene {
     };
     edit(&mut run);
     common::chain(5)
-        .run(run)
+        .with_run(run)
         .initial_velocity(InitialVelocitySpec::ramp(
             0,
             0.0,

@@ -63,15 +63,13 @@ fn composite() -> SceneBuilder {
         direction_mode: DirectionMode::Previous,
         direction: None,
         when_blocked: WhenBlocked::RandomDirection,
-        ..FamilySpec::straight(
-            "chains",
-            "polymer",
-            175,
-            1.0,
-            1.0,
-            [0.0; 3],
-            minus_holes(cylinder([0.0; 3], 20.0, 20.0)),
-        )
+        ..FamilySpec::straight("chains")
+            .material("polymer")
+            .nodes_per_fiber(175)
+            .spacing_nm(1.0)
+            .diameter_nm(1.0)
+            .direction([0.0; 3])
+            .seed_region(minus_holes(cylinder([0.0; 3], 20.0, 20.0)))
     };
     Scene::builder("composite")
         .description("150 polymer chains around two CNTs (paper figure 2)")
@@ -105,15 +103,13 @@ fn the_membrane_built_in_code_is_the_shipped_file() {
     let family = |name: &str, direction: [f64; 3], seed_max: [f64; 3]| FamilySpec {
         count: 40,
         sigma: 0.15,
-        ..FamilySpec::straight(
-            name,
-            "polymer",
-            100,
-            2.0,
-            1.0,
-            direction,
-            RegionSpec::box_nm([-100.0, -100.0, -2.5], seed_max),
-        )
+        ..FamilySpec::straight(name)
+            .material("polymer")
+            .nodes_per_fiber(100)
+            .spacing_nm(2.0)
+            .diameter_nm(1.0)
+            .direction(direction)
+            .seed_region(RegionSpec::box_nm([-100.0, -100.0, -2.5], seed_max))
     };
     let built = Scene::builder("membrane")
         .description("Two orthogonal fiber families, sigma = 0.15 (paper figure 3a)")
@@ -149,7 +145,7 @@ fn the_composite_and_its_pullout_tests_built_in_code_are_the_shipped_files() {
             ..BondsSpec::default()
         })
         .contact(ContactSpec::default())
-        .run(RunSpec {
+        .with_run(RunSpec {
             duration_ns: Some(0.67),
             energy_every: 50,
             frames_ns: vec![0.35],
@@ -191,7 +187,7 @@ fn pulled_block() -> SceneBuilder {
             horizon_factor: 2.0,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(5),
             energy_every: 1,
             ..RunSpec::default()
@@ -289,15 +285,7 @@ fn constructors_and_defaults_are_the_scene_formats() {
         section("name = \"m\"\nyoungs_modulus_gpa = 2.0\ndensity_kg_per_m3 = 1000.0")
     );
     assert_eq!(
-        FamilySpec::straight(
-            "f",
-            "m",
-            7,
-            0.5,
-            1.5,
-            [0.0, 1.0, 0.0],
-            RegionSpec::box_nm([0.0; 3], [1.0; 3]),
-        ),
+        FamilySpec::straight("f").material("m").nodes_per_fiber(7).spacing_nm(0.5).diameter_nm(1.5).direction([0.0, 1.0, 0.0]).seed_region(RegionSpec::box_nm([0.0; 3], [1.0; 3])),
         section(
             "name = \"f\"\nmaterial = \"m\"\ncount = 1\nnodes_per_fiber = 7\nspacing_nm = 0.5\ndiameter_nm = 1.5\nsigma = 0.0\ndirection = [0.0, 1.0, 0.0]\nseed_region = { shape = \"box\", min_nm = [0, 0, 0], max_nm = [1, 1, 1] }"
         )
@@ -349,7 +337,7 @@ fn a_bad_value_is_the_same_error_naming_the_field() {
             "bonds.horizon_factor",
         ),
         (
-            base().run(RunSpec {
+            base().with_run(RunSpec {
                 steps: Some(10),
                 duration_ns: Some(1.0),
                 ..RunSpec::default()

@@ -80,9 +80,15 @@ fn scene_seeded(fibers: &[Fib], seed_box: [f64; 3]) -> SceneBuilder {
         .material(common::unbreakable("m", E, RHO_KG_PER_M3));
     for f in fibers {
         let seed = common::seed_box(f.at, seed_box);
-        s = s.family(FamilySpec::straight(
-            f.name, "m", f.nodes, f.spacing, f.diameter, f.dir, seed,
-        ));
+        s = s.family(
+            FamilySpec::straight(f.name)
+                .material("m")
+                .nodes_per_fiber(f.nodes)
+                .spacing_nm(f.spacing)
+                .diameter_nm(f.diameter)
+                .direction(f.dir)
+                .seed_region(seed),
+        );
     }
     s.bonds(BondsSpec {
         horizon_factor: 3.0,
@@ -977,7 +983,7 @@ fn bounce(v: f64, dt: f64) -> SceneBuilder {
         fib("lo", [0.0, -1.5, 0.0], 12, 1.0, 1.0),
         fib("hi", [0.5, 1.5, 0.0], 12, 1.0, 1.0),
     ])
-    .run(dt_run(dt))
+    .with_run(dt_run(dt))
     .initial_velocity(InitialVelocitySpec::ramp(
         1,
         -0.5,
@@ -1161,7 +1167,7 @@ fn coincident(seed_box: [f64; 3]) -> SceneBuilder {
         ],
         seed_box,
     )
-    .run(dt_run(1e-5))
+    .with_run(dt_run(1e-5))
     .contact(contact_on())
 }
 

@@ -37,15 +37,13 @@ pub enum EnergyScene {
 fn scene(which: EnergyScene, dt: f64) -> Result<Scene> {
     let fiber = |name: &str, n: usize, sigma: f64, at: [f64; 3]| FamilySpec {
         sigma,
-        ..FamilySpec::straight(
-            name,
-            "m",
-            n,
-            1.0,
-            1.0,
-            [1.0, 0.0, 0.0],
-            RegionSpec::box_nm(at, at.map(|x| x + 1e-6)),
-        )
+        ..FamilySpec::straight(name)
+            .material("m")
+            .nodes_per_fiber(n)
+            .spacing_nm(1.0)
+            .diameter_nm(1.0)
+            .direction([1.0, 0.0, 0.0])
+            .seed_region(RegionSpec::box_nm(at, at.map(|x| x + 1e-6)))
     };
     let scene = Scene::builder("analytic_energy")
         .seed(7)
@@ -56,7 +54,7 @@ fn scene(which: EnergyScene, dt: f64) -> Result<Scene> {
             crossover: Crossover::Decoupled,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             dt_ns: Some(dt),
             ..RunSpec::default()
         });

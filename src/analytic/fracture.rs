@@ -91,7 +91,7 @@ fn fiber_setup(k: &Knobs, grips: Grips) -> Result<FiberSetup> {
     let rate = v / (xb - xa);
     let mid = 0.5 * (xa + xb);
     let mut scene = chain(n, dx, k.horizon_factor, S0)
-        .run(run_at(k))
+        .with_run(run_at(k))
         .initial_velocity(InitialVelocitySpec::ramp(
             0,
             xa,
@@ -346,7 +346,15 @@ fn crossing_scene(k: &Knobs, stretch_factor: f64, stiffness_factor: f64) -> Resu
         ("b", [0.0, 1.0, 0.0], Vec3::new(0.0, -0.5 * l, hz)),
     ] {
         let seed = RegionSpec::box_nm(at.into(), (at.add_scalar(1e-9)).into());
-        scene = scene.family(FamilySpec::straight(name, "m", n, dx, 1.0, dir, seed));
+        scene = scene.family(
+            FamilySpec::straight(name)
+                .material("m")
+                .nodes_per_fiber(n)
+                .spacing_nm(dx)
+                .diameter_nm(1.0)
+                .direction(dir)
+                .seed_region(seed),
+        );
     }
     scene = scene
         .bonds(BondsSpec {
@@ -357,7 +365,7 @@ fn crossing_scene(k: &Knobs, stretch_factor: f64, stiffness_factor: f64) -> Resu
             crossover_stiffness_factor: stiffness_factor,
             ..BondsSpec::default()
         })
-        .run(run_at(k));
+        .with_run(run_at(k));
     // Grips: the m end nodes of each end of each fiber, at v = ε̇X.
     for f in 0..2 {
         for i in (0..m).chain(n - m..n) {
@@ -508,7 +516,7 @@ fn bar_scene(k: &Knobs, m: usize) -> Result<(Scene, f64)> {
             horizon_factor: k.horizon_factor,
             ..BondsSpec::default()
         })
-        .run(run_at(k))
+        .with_run(run_at(k))
         .initial_velocity(InitialVelocitySpec::ramp(
             0,
             0.0,

@@ -178,15 +178,15 @@ pub(super) fn chain(n: usize, spacing_nm: f64, m: f64, s0: f64) -> SceneBuilder 
     Scene::builder("analytic_chain")
         .domain(RegionSpec::box_nm([-1.0; 3], [len + 1.0, 1.0, 1.0]))
         .material(material(s0))
-        .family(FamilySpec::straight(
-            "f",
-            "m",
-            n,
-            spacing_nm,
-            1.0,
-            [1.0, 0.0, 0.0],
-            RegionSpec::box_nm([0.0; 3], [1.0e-9; 3]),
-        ))
+        .family(
+            FamilySpec::straight("f")
+                .material("m")
+                .nodes_per_fiber(n)
+                .spacing_nm(spacing_nm)
+                .diameter_nm(1.0)
+                .direction([1.0, 0.0, 0.0])
+                .seed_region(RegionSpec::box_nm([0.0; 3], [1.0e-9; 3])),
+        )
         .bonds(BondsSpec {
             horizon_factor: m,
             crossover: Crossover::Decoupled,
@@ -279,7 +279,7 @@ pub fn pulse_1d(k: &Knobs, width_nm: f64, k0: f64) -> Result<PulseRun> {
     let t0 = Instant::now();
     let n = (16.0 * width_nm / k.spacing_nm).round() as usize + 1;
     let scene = chain(n, k.spacing_nm, k.horizon_factor, f64::INFINITY)
-        .run(run_at(k))
+        .with_run(run_at(k))
         .build()?;
     let mut sim = Simulation::from_scene(&scene)?;
     let col: Vec<usize> = (0..sim.model().len()).collect();
@@ -392,7 +392,7 @@ pub fn wave_3d(k: &Knobs) -> Result<Wave3d> {
             horizon_factor: k.horizon_factor,
             ..BondsSpec::default()
         })
-        .run(run_at(k))
+        .with_run(run_at(k))
         .build()?;
     let mut sim = Simulation::from_scene(&scene)?;
     let (centre, ghosts) = ghost_columns(&sim.model().nodes.position, dx, m, nx)?;

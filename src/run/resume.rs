@@ -7,7 +7,7 @@ use super::{Reporter, RunOptions, Stop, Summary, LEDGER_WARN};
 use crate::checkpoint::{self, CheckpointMeta};
 use crate::error::{Error, Result};
 use crate::output::lock::DirLock;
-use crate::output::run_files::{energy_header, AppendFile, Prefix, RecordLayout};
+use crate::output::run_files::{energy_header, AppendFile, Prefix, RecordLayout, Verified};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use std::path::Path;
@@ -32,85 +32,9 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<Summary> {
 pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -> Result<Summary> {
     let scene_path = dir.join("scene.toml");
     let ck_path = dir.join("checkpoint.bin");
-    let present = |p: &Path| std::fs::symlink_metadata(p).is_ok();
-    match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() => {}
-        Ok(_) => {
-            return Err(Error::invalid(
-                "--resume",
-                dir.display(),
-                "is not a directory: give the --out directory of a run",
-            ))
-        }
-        Err(e) => return Err(Error::io(dir, e)),
-    }
-    // Nothing of a run there: refused before a lock file is made in it.
-    if !present(&scene_path) && !present(&ck_path) {
-        return Err(Error::invalid(
-            "--resume",
-            dir.display(),
-            "is not a run directory: it holds no scene.toml and no checkpoint.bin (give the --out directory of a run)",
-        ));
-    }
-    let _lock = DirLock::acquire(dir, "perinet run --resume")?;
-    if !present(&ck_path) {
-        return Err(no_checkpoint(dir, &scene_path));
-    }
-    for p in [&scene_path, &ck_path] {
-        let m = std::fs::symlink_metadata(p).map_err(|e| Error::io(p, e))?;
-        if !m.is_file() {
-            return Err(Error::Checkpoint {
-                path: p.clone(),
-                message: "is a symlink or not a regular file: a resume reads only the regular files its run wrote".into(),
-            });
-        }
-    }
-    let text = crate::scene::read_scene_text(&scene_path)?;
-    let fingerprint = checkpoint::fnv1a64(text.as_bytes());
-    let meta = checkpoint::read_meta(&ck_path)?;
-    let recorded = meta.scene_fingerprint;
-    if recorded != fingerprint {
-        return Err(Error::Checkpoint {
-            path: ck_path,
-            message: format!(
-                "the scene changed: {} (fingerprint {fingerprint:016x}) is not the scene this checkpoint was written for ({recorded:016x}); it was edited since the run, or the checkpoint comes from another run",
-                scene_path.display()
-            ),
-        });
-    }
-    let scene = Scene::from_file(&scene_path, &[])?;
-    meta.check_bounds(&ck_path)?;
-    check_inputs(&scene, &meta, &ck_path)?;
-    let mut sim = Simulation::from_scene(&scene)?;
-    let read = checkpoint::read(&ck_path, &mut sim)?;
-    if read != meta {
-        return Err(Error::Checkpoint {
-            path: ck_path,
-            message: "changed while it was read (another writer?): refusing to resume".into(),
-        });
-    }
-    let header = energy_header(&sim);
-    let energy = AppendFile::open_verified(
-        &dir.join("energy.csv"),
-        meta.energy_csv_len,
-        meta.energy_csv_fnv,
-        RecordLayout::EnergyCsv {
-            header: header.trim_end_matches('\n'),
-        },
-    )?;
-    let atoms = sim.model().len() as u64;
-    let dump = scene
-        .run
-        .dump
-        .then(|| {
-            AppendFile::open_verified(
-                &dir.join("dump.lammpstrj"),
-                meta.dump_len,
-                meta.dump_fnv,
-                RecordLayout::Dump { atoms },
-            )
-        })
-        .transpose()?;
+    let _lock = lock_run_dir(dir, &scene_path, &ck_path)?;
+    let (scene, mut sim, meta, fingerprint) = load_checked(&scene_path, &ck_path)?;
+    let (energy, dump) = open_records(dir, &scene, &sim, &meta)?;
     check_records(
         dir,
         &scene,
@@ -150,14 +74,116 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
         out: dir.to_path_buf(),
         ..opts.clone()
     };
-    drive(
-        &scene,
-        &mut sim,
-        &mut outs,
-        stop_of(&meta, opts.steps),
-        &opts,
-        reporter,
-    )
+    let stop = stop_of(&meta, opts.steps);
+    drive(&scene, &mut sim, &mut outs, stop, &opts, reporter)
+}
+
+/// Locks the run directory `dir` of a resume: a directory holding a run's
+/// `scene.toml` or `checkpoint.bin` (refused before a lock file is made in
+/// it otherwise), with a checkpoint, both regular files.
+fn lock_run_dir(dir: &Path, scene_path: &Path, ck_path: &Path) -> Result<DirLock> {
+    let present = |p: &Path| std::fs::symlink_metadata(p).is_ok();
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(Error::invalid(
+                "--resume",
+                dir.display(),
+                "is not a directory: give the --out directory of a run",
+            ))
+        }
+        Err(e) => return Err(Error::io(dir, e)),
+    }
+    // Nothing of a run there: refused before a lock file is made in it.
+    if !present(scene_path) && !present(ck_path) {
+        return Err(Error::invalid(
+            "--resume",
+            dir.display(),
+            "is not a run directory: it holds no scene.toml and no checkpoint.bin (give the --out directory of a run)",
+        ));
+    }
+    let lock = DirLock::acquire(dir, "perinet run --resume")?;
+    if !present(ck_path) {
+        return Err(no_checkpoint(dir, scene_path));
+    }
+    for p in [scene_path, ck_path] {
+        let m = std::fs::symlink_metadata(p).map_err(|e| Error::io(p, e))?;
+        if !m.is_file() {
+            return Err(Error::Checkpoint {
+                path: p.to_path_buf(),
+                message: "is a symlink or not a regular file: a resume reads only the regular files its run wrote".into(),
+            });
+        }
+    }
+    Ok(lock)
+}
+
+/// The run's scene, its simulation at the checkpoint, the checkpoint's
+/// header and the scene's fingerprint, after the checks that the
+/// checkpoint belongs to this scene and its inputs and did not change
+/// while it was read.
+fn load_checked(
+    scene_path: &Path,
+    ck_path: &Path,
+) -> Result<(Scene, Simulation, CheckpointMeta, u64)> {
+    let text = crate::scene::read_scene_text(scene_path)?;
+    let fingerprint = checkpoint::fnv1a64(text.as_bytes());
+    let meta = checkpoint::read_meta(ck_path)?;
+    let recorded = meta.scene_fingerprint;
+    if recorded != fingerprint {
+        return Err(Error::Checkpoint {
+            path: ck_path.to_path_buf(),
+            message: format!(
+                "the scene changed: {} (fingerprint {fingerprint:016x}) is not the scene this checkpoint was written for ({recorded:016x}); it was edited since the run, or the checkpoint comes from another run",
+                scene_path.display()
+            ),
+        });
+    }
+    let scene = Scene::from_file(scene_path, &[])?;
+    meta.check_bounds(ck_path)?;
+    check_inputs(&scene, &meta, ck_path)?;
+    let mut sim = Simulation::from_scene(&scene)?;
+    let read = checkpoint::read(ck_path, &mut sim)?;
+    if read != meta {
+        return Err(Error::Checkpoint {
+            path: ck_path.to_path_buf(),
+            message: "changed while it was read (another writer?): refusing to resume".into(),
+        });
+    }
+    Ok((scene, sim, meta, fingerprint))
+}
+
+/// `energy.csv` and the dump (when the scene writes one), verified up to
+/// the checkpoint's lengths and hashes, not modified.
+fn open_records(
+    dir: &Path,
+    scene: &Scene,
+    sim: &Simulation,
+    meta: &CheckpointMeta,
+) -> Result<(Verified, Option<Verified>)> {
+    let header = energy_header(sim);
+    let energy = AppendFile::open_verified(
+        &dir.join("energy.csv"),
+        meta.energy_csv_len,
+        meta.energy_csv_fnv,
+        RecordLayout::EnergyCsv {
+            header: header.trim_end_matches('\n'),
+        },
+    )?;
+    let atoms = sim.model().len() as u64;
+    let dump = scene
+        .run
+        .dump
+        .then(|| {
+            AppendFile::open_verified(
+                &dir.join("dump.lammpstrj"),
+                meta.dump_len,
+                meta.dump_fnv,
+                RecordLayout::Dump { atoms },
+            )
+        })
+        .transpose()?;
+    Ok((energy, dump))
 }
 
 /// Where a resumed run stops: `--steps`, else where the checkpoint's run
@@ -240,34 +266,8 @@ fn check_records(
             meta.energy_csv_len
         )));
     }
-    match dump {
-        Some(d) => {
-            let every = scene.run.dump_every;
-            let late = match d.last_step {
-                Some(l) => l > step || (every > 0 && step - l >= every),
-                None => every > 0 && step >= every,
-            };
-            if late {
-                return Err(bad(format!(
-                    "dump.lammpstrj's first {} bytes (dump_len) end with the frame of step {}, and the checkpoint is of step {step} (dump frames every {every} steps)",
-                    meta.dump_len,
-                    d.last_step.map_or("(none)".into(), |l| l.to_string())
-                )));
-            }
-            if meta.frames_written as u64 > d.records {
-                return Err(bad(format!(
-                    "frames_written is {}, and dump.lammpstrj's first {} bytes hold {} frames (each frame writes one)",
-                    meta.frames_written, meta.dump_len, d.records
-                )));
-            }
-        }
-        None if meta.dump_len != 0 => {
-            return Err(bad(format!(
-                "dump_len is {}, and the scene writes no dump (run.dump = false)",
-                meta.dump_len
-            )))
-        }
-        None => {}
+    if let Some(m) = dump_misfit(scene, meta, dump) {
+        return Err(bad(m));
     }
     if scene.run.frame_format != crate::scene::FrameFormat::None {
         for k in 0..meta.frames_written {
@@ -282,6 +282,44 @@ fn check_records(
         }
     }
     Ok(())
+}
+
+/// What in the checkpoint's header does not fit the dump's first
+/// `dump_len` bytes (`dump`, verified; `None` without a dump): its last
+/// frame must be the one due at the checkpoint's step (every
+/// `run.dump_every` steps), and it holds a frame for each VTK frame.
+fn dump_misfit(scene: &Scene, meta: &CheckpointMeta, dump: Option<&Prefix>) -> Option<String> {
+    let step = meta.step;
+    match dump {
+        Some(d) => {
+            let every = scene.run.dump_every;
+            let late = match d.last_step {
+                Some(l) => l > step || (every > 0 && step - l >= every),
+                None => every > 0 && step >= every,
+            };
+            if late {
+                return Some(format!(
+                    "dump.lammpstrj's first {} bytes (dump_len) end with the frame of step {}, and the checkpoint is of step {step} (dump frames every {every} steps)",
+                    meta.dump_len,
+                    d.last_step.map_or("(none)".into(), |l| l.to_string())
+                ));
+            }
+            if meta.frames_written as u64 > d.records {
+                return Some(format!(
+                    "frames_written is {}, and dump.lammpstrj's first {} bytes hold {} frames (each frame writes one)",
+                    meta.frames_written, meta.dump_len, d.records
+                ));
+            }
+        }
+        None if meta.dump_len != 0 => {
+            return Some(format!(
+                "dump_len is {}, and the scene writes no dump (run.dump = false)",
+                meta.dump_len
+            ))
+        }
+        None => {}
+    }
+    None
 }
 
 /// The ledger's running extremes over the rows of an `energy.csv`: what

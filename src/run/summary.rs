@@ -172,14 +172,7 @@ pub(super) fn summarize(
     Summary {
         scene: scene.name.clone(),
         status: ending.status(conserved).into(),
-        error: match ending {
-            Ending::Unstable(e) => Some(e.to_string()),
-            _ if conserved => None,
-            _ => Some(match blow_up {
-                Some(b) => format!("{}; the run went on through: {b}", warn_ledger(outs, ratio)),
-                None => warn_ledger(outs, ratio),
-            }),
-        },
+        error: summary_error(ending, conserved, blow_up, outs, ratio),
         nodes: sim.model().len(),
         bonds: sim.model().bond_count(),
         bytes_per_bond_entry: sim.model().bytes_per_bond_entry(),
@@ -215,6 +208,26 @@ pub(super) fn summarize(
             .collect(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
+    }
+}
+
+/// The summary's `error` of a run that ended as `ending`, its ledger
+/// `conserved` or not at the residual ratio `ratio`, through the blow-up
+/// `blow_up` or not.
+fn summary_error(
+    ending: &Ending,
+    conserved: bool,
+    blow_up: Option<&str>,
+    outs: &Outputs,
+    ratio: f64,
+) -> Option<String> {
+    match ending {
+        Ending::Unstable(e) => Some(e.to_string()),
+        _ if conserved => None,
+        _ => Some(match blow_up {
+            Some(b) => format!("{}; the run went on through: {b}", warn_ledger(outs, ratio)),
+            None => warn_ledger(outs, ratio),
+        }),
     }
 }
 

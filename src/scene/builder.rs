@@ -17,17 +17,17 @@
 //! let scene = Scene::builder("chain")
 //!     .domain(RegionSpec::box_nm([-1.0, -1.0, -1.0], [25.0, 1.0, 1.0]))
 //!     .material(MaterialSpec::new("pa", 2.0, 1000.0))
-//!     .family(FamilySpec::straight(
-//!         "f",
-//!         "pa",
-//!         20,
-//!         1.0,
-//!         1.0,
-//!         [1.0, 0.0, 0.0],
-//!         RegionSpec::box_nm([0.0; 3], [1e-6; 3]),
-//!     ))
+//!     .family(
+//!         FamilySpec::straight("f")
+//!             .material("pa")
+//!             .nodes_per_fiber(20)
+//!             .spacing_nm(1.0)
+//!             .diameter_nm(1.0)
+//!             .direction([1.0, 0.0, 0.0])
+//!             .seed_region(RegionSpec::box_nm([0.0; 3], [1e-6; 3])),
+//!     )
 //!     .bonds(BondsSpec { crossover: Crossover::Decoupled, ..BondsSpec::default() })
-//!     .run(RunSpec { steps: Some(10), ..RunSpec::default() })
+//!     .with_run(RunSpec { steps: Some(10), ..RunSpec::default() })
 //!     .build()
 //!     .unwrap();
 //! let text = r#"
@@ -190,7 +190,7 @@ impl SceneBuilder {
     }
 
     /// Run control (`[run]`).
-    pub fn run(mut self, run: RunSpec) -> Self {
+    pub fn with_run(mut self, run: RunSpec) -> Self {
         self.scene.run = run;
         self
     }
@@ -282,40 +282,80 @@ impl MaterialSpec {
 }
 
 impl FamilySpec {
-    /// One straight fiber (count 1, σ = 0) of `nodes_per_fiber` nodes at
-    /// `spacing_nm` along `direction`, of diameter `diameter_nm`, seeded
-    /// in `seed_region`; every other key at the scene format's default
-    /// (fixed direction mode, β = 0.01, 1000 attempts, stop when blocked,
-    /// uniform seeds, the scene's domain). More fibers, waviness and the
-    /// rest: `FamilySpec { count: 10, sigma: 0.3, ..FamilySpec::straight(..) }`.
-    pub fn straight(
-        name: &str,
-        material: &str,
-        nodes_per_fiber: usize,
-        spacing_nm: f64,
-        diameter_nm: f64,
-        direction: [f64; 3],
-        seed_region: RegionSpec,
-    ) -> FamilySpec {
+    /// One straight fiber (count 1, σ = 0) named `name`, its other values
+    /// given by name: [`FamilySpec::material`], [`FamilySpec::nodes_per_fiber`],
+    /// [`FamilySpec::spacing_nm`], [`FamilySpec::diameter_nm`],
+    /// [`FamilySpec::direction`] and [`FamilySpec::seed_region`]. One left
+    /// out stays empty or zero (no material, no nodes, spacing and
+    /// diameter 0, no direction, the point at the origin as the seed
+    /// region), which [`SceneBuilder::build`] refuses where the scene
+    /// format does, naming the field. Every other key is at the scene
+    /// format's default (fixed direction mode, β = 0.01, 1000 attempts,
+    /// stop when blocked, uniform seeds, the scene's domain). More fibers,
+    /// waviness and the rest: `FamilySpec { count: 10, sigma: 0.3,
+    /// ..FamilySpec::straight("f") }`.
+    pub fn straight(name: &str) -> FamilySpec {
         FamilySpec {
             name: name.into(),
-            material: material.into(),
+            material: String::new(),
             count: 1,
-            nodes_per_fiber,
-            spacing_nm,
-            diameter_nm,
+            nodes_per_fiber: 0,
+            spacing_nm: 0.0,
+            diameter_nm: 0.0,
             sigma: 0.0,
             beta: default_beta(),
             max_attempts: default_max_attempts(),
             when_blocked: default_blocked(),
             direction_mode: default_mode(),
-            direction: Some(direction),
-            seed_region,
+            direction: None,
+            seed_region: RegionSpec::around([0.0; 3], 0.0),
             seed_distribution: default_dist(),
             seed_mean_nm: None,
             seed_std_nm: None,
             domain: None,
         }
+    }
+
+    /// The material's name (`material`).
+    pub fn material(mut self, material: &str) -> Self {
+        self.material = material.into();
+        self
+    }
+
+    /// Fibers of the family (`count`).
+    pub fn count(mut self, count: usize) -> Self {
+        self.count = count;
+        self
+    }
+
+    /// Nodes of each fiber (`nodes_per_fiber`).
+    pub fn nodes_per_fiber(mut self, nodes: usize) -> Self {
+        self.nodes_per_fiber = nodes;
+        self
+    }
+
+    /// Distance between a fiber's nodes, nm (`spacing_nm`).
+    pub fn spacing_nm(mut self, spacing_nm: f64) -> Self {
+        self.spacing_nm = spacing_nm;
+        self
+    }
+
+    /// Fiber diameter, nm (`diameter_nm`).
+    pub fn diameter_nm(mut self, diameter_nm: f64) -> Self {
+        self.diameter_nm = diameter_nm;
+        self
+    }
+
+    /// The fibers' direction (`direction`).
+    pub fn direction(mut self, direction: [f64; 3]) -> Self {
+        self.direction = Some(direction);
+        self
+    }
+
+    /// Where fibers start (`seed_region`).
+    pub fn seed_region(mut self, region: RegionSpec) -> Self {
+        self.seed_region = region;
+        self
     }
 }
 

@@ -150,21 +150,21 @@ pub fn chain_with(n: usize, e_gpa: f64, rho_kg_per_m3: f64, horizon_factor: f64)
     Scene::builder("chain")
         .domain(RegionSpec::box_nm([-1.0; 3], [len, 1.0, 1.0]))
         .material(unbreakable("m", e_gpa, rho_kg_per_m3))
-        .family(FamilySpec::straight(
-            "f",
-            "m",
-            n,
-            1.0,
-            1.0,
-            [1.0, 0.0, 0.0],
-            RegionSpec::box_nm([0.0; 3], [1.0e-6; 3]),
-        ))
+        .family(
+            FamilySpec::straight("f")
+                .material("m")
+                .nodes_per_fiber(n)
+                .spacing_nm(1.0)
+                .diameter_nm(1.0)
+                .direction([1.0, 0.0, 0.0])
+                .seed_region(RegionSpec::box_nm([0.0; 3], [1.0e-6; 3])),
+        )
         .bonds(BondsSpec {
             horizon_factor,
             crossover: Crossover::Decoupled,
             ..BondsSpec::default()
         })
-        .run(steps(10))
+        .with_run(steps(10))
 }
 
 /// The model of a built scene (panics if the scene or the model is
@@ -216,7 +216,7 @@ pub fn block_with(counts: [usize; 3], e_gpa: f64, rho_kg_per_m3: f64) -> SceneBu
     Scene::builder("block")
         .material(unbreakable("m", e_gpa, rho_kg_per_m3))
         .block(BlockSpec::new("b", "m", [0.0; 3], counts, 1.0))
-        .run(steps(10))
+        .with_run(steps(10))
 }
 
 /// A row of `n` nodes along x at 1 nm spacing from the origin (node
@@ -238,7 +238,7 @@ pub fn pulled_row(
             horizon_factor,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(steps),
             dt_ns: Some(0.01),
             ..RunSpec::default()

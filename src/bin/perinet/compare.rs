@@ -1,6 +1,7 @@
 //! `perinet compare`: two dumps node by node.
 
 use crate::stdout::Stdout;
+use perinet::lammps::{one_sided, CompareOptions, Comparison, Damage, Partial};
 use perinet::output;
 use std::path::PathBuf;
 
@@ -96,7 +97,6 @@ fn check_json_out(
 
 /// `perinet compare`: two dumps node by node, the table, the exit status.
 pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
-    use perinet::lammps::{one_sided, CompareOptions, Damage, Partial};
     let tolerance = a.tolerance;
     if tolerance.is_nan() || tolerance < 0.0 {
         anyhow::bail!("invalid value for `--tolerance` = {tolerance}: must be zero or positive");
@@ -108,25 +108,18 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
         ),
     };
-    let damage = match (&a.damage_column, a.no_damage) {
-        (_, true) => Damage::Skip,
-        (Some(n), _) if n.is_empty() || n.chars().any(char::is_whitespace) => {
-            anyhow::bail!("invalid value for `--damage-column` = {n:?}: a column name is one word")
-        }
-        (Some(n), _) => Damage::Column(n.clone()),
-        (None, _) => Damage::Known,
-    };
+    let damage = damage_of(&a)?;
     let ours = if a.perinet.is_dir() {
         a.perinet.join("dump.lammpstrj")
     } else {
         a.perinet.clone()
     };
-    let lammps = a.lammps;
+    let lammps = &a.lammps;
     if let Some(j) = &a.json {
-        check_json_out(j, [&ours, &lammps], a.force)?;
+        check_json_out(j, [&ours, lammps], a.force)?;
     }
     let da = perinet::lammps::read_dump(&ours)?;
-    let db = perinet::lammps::read_dump(&lammps)?;
+    let db = perinet::lammps::read_dump(lammps)?;
     let names = [
         format!("LAMMPS dump {}", lammps.display()),
         format!("perinet dump {}", ours.display()),
@@ -142,6 +135,48 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     };
     let c = perinet::lammps::compare_with(&db, &da, &opts, [&names[0], &names[1]]);
     let mut out = Stdout::new();
+    print_table(&mut out, &c, &names, &damage, a.allow_partial)?;
+    if let Some(j) = &a.json {
+        let text = serde_json::to_string_pretty(&c)?;
+        output::write_atomic(j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+    }
+    let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
+    out.line(format_args!(
+        "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
+        c.steps.len(),
+        c.worst,
+        tolerance,
+        if ok { "PASS" } else { "FAIL" }
+    ))?;
+    if !ok {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+/// How damage is compared: `--no-damage`, `--damage-column NAME` (one
+/// word), or the known column names.
+fn damage_of(a: &CompareArgs) -> anyhow::Result<Damage> {
+    Ok(match (&a.damage_column, a.no_damage) {
+        (_, true) => Damage::Skip,
+        (Some(n), _) if n.is_empty() || n.chars().any(char::is_whitespace) => {
+            anyhow::bail!("invalid value for `--damage-column` = {n:?}: a column name is one word")
+        }
+        (Some(n), _) => Damage::Column(n.clone()),
+        (None, _) => Damage::Known,
+    })
+}
+
+/// The comparison's table on stdout: a line per step and field, the
+/// damage columns compared, the damage mismatches, the steps one dump
+/// lacks (with `--allow-partial`) and the errors.
+fn print_table(
+    out: &mut Stdout,
+    c: &Comparison,
+    names: &[String; 2],
+    damage: &Damage,
+    allow_partial: bool,
+) -> anyhow::Result<()> {
     out.line(format_args!(
         "{:>8} {:>6} {:>12} {:>12} {:>12}",
         "step", "field", "max_abs", "rms", "max_rel"
@@ -152,7 +187,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
             f.step, f.field, f.max_abs, f.rms, f.max_rel
         ))?;
     }
-    match (&c.damage_columns, &damage) {
+    match (&c.damage_columns, damage) {
         (Some([x, y]), _) => out.line(format_args!(
             "damage: `{x}` of the {} against `{y}` of the {}",
             names[0], names[1]
@@ -168,7 +203,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
             if ids.len() > 10 { ", ..." } else { "" }
         ))?;
     }
-    if a.allow_partial {
+    if allow_partial {
         for (steps, name) in [(&c.only_first, &names[0]), (&c.only_second, &names[1])] {
             if !steps.is_empty() {
                 out.line(format_args!(
@@ -180,21 +215,6 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     }
     for e in &c.errors {
         out.line(format_args!("error: {e}"))?;
-    }
-    if let Some(j) = &a.json {
-        let text = serde_json::to_string_pretty(&c)?;
-        output::write_atomic(j, |w| std::io::Write::write_all(w, text.as_bytes()))?;
-    }
-    let ok = c.errors.is_empty() && c.damage_mismatch.is_empty() && c.worst <= tolerance;
-    out.line(format_args!(
-        "{} steps compared; largest max-norm relative difference {:.3e} (tolerance {:.1e}): {}",
-        c.steps.len(),
-        c.worst,
-        tolerance,
-        if ok { "PASS" } else { "FAIL" }
-    ))?;
-    if !ok {
-        std::process::exit(1);
     }
     Ok(())
 }

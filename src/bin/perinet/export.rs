@@ -1,8 +1,10 @@
 //! `perinet export-lammps` and `perinet import-lammps`.
 
 use crate::load_scene;
+use perinet::lammps::replace::{Input, Output};
 use perinet::output;
-use std::path::PathBuf;
+use perinet::scene::Scene;
+use std::path::{Path, PathBuf};
 
 /// The bond styles of `export-lammps --bonds`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -86,35 +88,8 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     if let Some(w) = perinet::run::pair_limit_warning(&sim) {
         eprintln!("warning: the deck's timestep: {w}");
     }
-    // What the export writes must not replace the scene, its data files or
-    // a user's file; the directory is locked while it is checked and written.
-    let mut inputs = vec![perinet::lammps::replace::Input {
-        path: scene.clone(),
-        what: "the scene".into(),
-    }];
-    inputs.extend(
-        extends_chain(&scene)
-            .into_iter()
-            .map(|path| perinet::lammps::replace::Input {
-                path,
-                what: "an `extends` base of the scene".into(),
-            }),
-    );
-    inputs.extend(
-        sc.lammps_data
-            .iter()
-            .map(|d| perinet::lammps::replace::Input {
-                path: sc.base_dir.join(&d.path),
-                what: "a [[lammps_data]] file of the scene".into(),
-            }),
-    );
-    let prepare =
-        |files: Vec<perinet::lammps::replace::Output>| -> anyhow::Result<output::lock::DirLock> {
-            output::create_out_dir(&out)?;
-            let lock = output::lock::DirLock::acquire(&out, "perinet export-lammps")?;
-            perinet::lammps::replace::check(&files, &inputs, force, ("--out", &out))?;
-            Ok(lock)
-        };
+    let inputs = export_inputs(&scene, &sc);
+    let prepare = |files: Vec<Output>| prepare_out(&out, &files, &inputs, force);
     if bonds == BondsStyle::Bpm {
         let opt = perinet::lammps::BpmOptions {
             skip_unsupported,
@@ -150,6 +125,40 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// What an export must not write over: the scene file, its `extends`
+/// bases and its `[[lammps_data]]` files.
+fn export_inputs(scene: &Path, sc: &Scene) -> Vec<Input> {
+    let mut inputs = vec![Input {
+        path: scene.to_path_buf(),
+        what: "the scene".into(),
+    }];
+    inputs.extend(extends_chain(scene).into_iter().map(|path| Input {
+        path,
+        what: "an `extends` base of the scene".into(),
+    }));
+    inputs.extend(sc.lammps_data.iter().map(|d| Input {
+        path: sc.base_dir.join(&d.path),
+        what: "a [[lammps_data]] file of the scene".into(),
+    }));
+    inputs
+}
+
+/// Creates and locks `out` and checks that the export's `files` replace
+/// neither an input nor a user's file: what the export writes must not
+/// replace the scene, its data files or a user's file, and the directory
+/// stays locked while it is checked and written.
+fn prepare_out(
+    out: &Path,
+    files: &[Output],
+    inputs: &[Input],
+    force: bool,
+) -> anyhow::Result<output::lock::DirLock> {
+    output::create_out_dir(out)?;
+    let lock = output::lock::DirLock::acquire(out, "perinet export-lammps")?;
+    perinet::lammps::replace::check(files, inputs, force, ("--out", out))?;
+    Ok(lock)
 }
 
 /// The arguments of `perinet import-lammps`.
