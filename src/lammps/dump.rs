@@ -83,7 +83,9 @@ pub(crate) const ATOMS: RowKind = RowKind {
     count: "atom count",
 };
 
-/// The rows of a `dump local`: one per entry (a bond, a pair).
+/// The rows of a `dump local`: one per entry (a bond, a pair); read by
+/// the renders of LAMMPS runs (`plot`).
+#[cfg_attr(not(feature = "plot"), allow(dead_code))]
 pub(crate) const ENTRIES: RowKind = RowKind {
     item: "ENTRIES",
     count: "entry count",
