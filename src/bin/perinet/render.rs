@@ -94,20 +94,21 @@ pub(crate) fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `perinet render`'s arguments alone, to parse a command line of them.
+#[derive(clap::Parser)]
+struct RenderLine {
+    #[command(flatten)]
+    args: RenderArgs,
+}
+
 impl RenderArgs {
     /// The render of `perinet run --render`: `perinet render DIR` with
-    /// its defaults.
-    pub(crate) fn of_run(run_dir: PathBuf) -> RenderArgs {
-        RenderArgs {
-            run_dir,
-            scene: None,
-            out: None,
-            frames: "all".into(),
-            view: None,
-            color: "log-strain-energy".into(),
-            cut: None,
-            no_plots: false,
-            size: "1000x760".into(),
-        }
+    /// its defaults, as clap gives them to the command line `render DIR`.
+    pub(crate) fn of_run(run_dir: PathBuf) -> anyhow::Result<RenderArgs> {
+        use clap::Parser;
+        use std::ffi::OsString;
+        // `--` first: a directory whose name starts with `-` is the directory.
+        let line: [OsString; 3] = ["render".into(), "--".into(), run_dir.into_os_string()];
+        Ok(RenderLine::try_parse_from(line)?.args)
     }
 }

@@ -136,7 +136,7 @@ pub(crate) fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     };
     summary_line(&summary)?;
     if let (true, Some(dir)) = (render, dir_out) {
-        render_cmd(RenderArgs::of_run(dir))?;
+        render_cmd(RenderArgs::of_run(dir)?)?;
     }
     verdict(&summary, accept_untrusted)
 }
