@@ -19,6 +19,11 @@
 //! Units: nm, ns, fg (1e-18 kg), so forces in nN, energies in aJ and
 //! moduli in GPa; LAMMPS `units nano` (mass in ag = 1e-21 kg) only at the
 //! export and the dump: see [`units`].
+//!
+//! Features (all default): `plot` (pictures: `viz`), `verify` (`analytic`,
+//! `case`, `validate`, `reproduce`) and `cli` (the `perinet` binary). A
+//! program that only simulates depends with `default-features = false`
+//! (docs/library.md).
 #![warn(missing_docs)]
 
 #[cfg(feature = "verify")]
