@@ -19,10 +19,17 @@
 //! Units: nm, ns, fg (1e-18 kg), so forces in nN, energies in aJ and
 //! moduli in GPa; LAMMPS `units nano` (mass in ag = 1e-21 kg) only at the
 //! export and the dump: see [`units`].
+//!
+//! Features (all default): `plot` (pictures: `viz`), `verify` (`analytic`,
+//! `case`, `validate`, `reproduce`) and `cli` (the `perinet` binary). A
+//! program that only simulates depends with `default-features = false`
+//! (docs/library.md).
 #![warn(missing_docs)]
 
+#[cfg(feature = "verify")]
 pub mod analytic;
 pub mod bc;
+#[cfg(feature = "verify")]
 pub mod case;
 pub mod checkpoint;
 pub mod choices;
@@ -37,13 +44,16 @@ pub mod model;
 pub mod neighbors;
 pub mod network;
 pub mod output;
+#[cfg(feature = "verify")]
 pub mod reproduce;
 pub mod run;
 pub mod scene;
 pub mod schedule;
 pub mod sim;
 pub mod units;
+#[cfg(feature = "verify")]
 pub mod validate;
+#[cfg(feature = "plot")]
 pub mod viz;
 
 pub use error::{Error, Result};

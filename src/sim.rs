@@ -14,6 +14,7 @@ use crate::model::Model;
 use crate::scene::{BreakRule, Scene};
 
 pub mod diagnostics;
+mod drive;
 mod evaluate;
 mod integrator;
 pub mod ledger;
@@ -22,6 +23,7 @@ pub mod persist;
 pub mod state;
 mod terms;
 pub mod timestep;
+pub use drive::{EnergyKind, EveryEnergies, Finish, StepObserver, Stop};
 pub use terms::{pair_params, PairParams};
 #[cfg(test)]
 mod view_positions_tests;

@@ -20,7 +20,7 @@
 
 mod common;
 
-use perinet::run::{run, RunOptions};
+use perinet::run::{run_scene, RunOptions};
 use perinet::scene::{
     BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec, MaterialSpec,
     RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
@@ -115,15 +115,13 @@ fn two_nodes_carry_off_exactly_the_kinetic_energy_they_lose() {
 fn cross() -> Scene {
     let union = |a: RegionSpec, b: RegionSpec| RegionSpec::Union { of: vec![a, b] };
     let fiber = |name: &str, direction: [f64; 3], min: [f64; 3], max: [f64; 3]| {
-        FamilySpec::straight(
-            name,
-            "p",
-            11,
-            2.0,
-            1.0,
-            direction,
-            RegionSpec::box_nm(min, max),
-        )
+        FamilySpec::straight(name)
+            .material("p")
+            .nodes_per_fiber(11)
+            .spacing_nm(2.0)
+            .diameter_nm(1.0)
+            .direction(direction)
+            .seed_region(RegionSpec::box_nm(min, max))
     };
     Scene::builder("cross")
         .domain(RegionSpec::box_nm(
@@ -145,7 +143,7 @@ fn cross() -> Scene {
         ))
         .contact(ContactSpec::default())
         .vdw(VdwSpec::default())
-        .run(RunSpec {
+        .with_run(RunSpec {
             duration_ns: Some(0.4),
             energy_every: 1,
             ..RunSpec::default()
@@ -289,11 +287,10 @@ fn the_ledger_reports_a_run_whose_step_is_too_large() {
             scene.run.force_dt = true;
         }
         let out = dir.join(format!("{factor:?}"));
-        let s = run(
+        let s = run_scene(
             &SceneBuilder::from(scene).build().unwrap(),
             &RunOptions {
                 out,
-                quiet: true,
                 ..Default::default()
             },
         )

@@ -32,7 +32,7 @@ fn scene() -> Scene {
             horizon_factor: 3.015,
             ..BondsSpec::default()
         })
-        .run(RunSpec {
+        .with_run(RunSpec {
             steps: Some(200),
             dt_ns: Some(2.0e-4),
             energy_every: 10,
@@ -99,11 +99,10 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
     );
     let thermo = perinet::validate::read_thermo(&dir.join("log.lammps")).unwrap();
     let out = dir.join("perinet");
-    perinet::run::run(
+    perinet::run::run_scene(
         &scene,
         &perinet::run::RunOptions {
             out: out.clone(),
-            quiet: true,
             ..Default::default()
         },
     )

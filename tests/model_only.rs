@@ -197,7 +197,7 @@ fn chain(edit: impl FnOnce(&mut RunSpec)) -> Scene {
     };
     edit(&mut run);
     common::chain(5)
-        .run(run)
+        .with_run(run)
         .initial_velocity(InitialVelocitySpec::ramp(
             0,
             0.0,
@@ -211,11 +211,10 @@ fn chain(edit: impl FnOnce(&mut RunSpec)) -> Scene {
 
 fn run_into(scene: &Scene, name: &str) -> (perinet::Result<run::Summary>, PathBuf) {
     let out = common::tmp_path(name);
-    let r = run::run(
+    let r = run::run_scene(
         scene,
         &RunOptions {
             out: out.clone(),
-            quiet: true,
             ..Default::default()
         },
     );

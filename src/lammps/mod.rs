@@ -5,6 +5,7 @@
 
 pub mod compare;
 pub mod export;
+#[cfg(feature = "plot")]
 pub mod frames;
 pub mod import;
 pub mod replace;

@@ -148,9 +148,16 @@ impl Simulation {
     /// Sets the time step (ns) from the current step on, the time axis
     /// continuing from the current time. Refuses a step that is not
     /// positive and finite, or that exceeds the model's stable step
-    /// ([`Simulation::stable_dt`]); an adaptive step changes it again at
-    /// the next rebuild of the pair lists.
+    /// ([`Simulation::stable_dt`]), and any step of an adaptive run (its
+    /// step follows the pairs).
     pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if self.steps.adaptive {
+            return Err(Error::invalid(
+                "dt",
+                dt,
+                "the run's time step is adaptive (run.adaptive_dt): it follows the pairs",
+            ));
+        }
         let stable = self.steps.stable_dt;
         if !(dt > 0.0 && dt.is_finite()) || dt > stable {
             return Err(Error::invalid(
