@@ -1,10 +1,31 @@
 //! Boundary conditions on regions of nodes: fixed, prescribed velocity,
 //! body force, indenter; the initial velocity field; reaction forces.
 
-use crate::error::{Error, Result};
 use crate::geometry::Vec3;
-use crate::model::Model;
-use crate::scene::{BoundaryKind, IndenterShape, IndenterSide, InitialVelocitySpec, Scene};
+
+/// The shape of an indenter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IndenterShape {
+    /// A sphere of `radius` about `centre`.
+    Sphere,
+    /// An infinite cylinder of `radius` along `axis` through `centre`.
+    Cylinder,
+    /// The plane `axis` = `centre[axis]`.
+    Plane,
+}
+
+/// Where an indenter pushes nodes (LAMMPS `fix indent ... side`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IndenterSide {
+    /// Sphere or cylinder: nodes inside are pushed out.
+    Out,
+    /// Sphere or cylinder: nodes outside are pushed in.
+    In,
+    /// Plane: the indenter fills the side below the plane.
+    Lo,
+    /// Plane: the indenter fills the side above the plane.
+    Hi,
+}
 
 /// A group of nodes whose velocity is prescribed (fixed: zero).
 #[derive(Clone, Debug)]
@@ -29,7 +50,7 @@ pub struct BodyForce {
 }
 
 /// An indenter on a group of nodes (LAMMPS `fix indent`,
-/// src/fix_indent.cpp; the scene's [`crate::scene::IndenterSpec`]).
+/// src/fix_indent.cpp).
 #[derive(Clone, Debug)]
 pub struct Indenter {
     /// Name.
@@ -145,87 +166,6 @@ pub struct Boundaries {
 }
 
 impl Boundaries {
-    /// Selects the nodes of each boundary condition of the scene (by
-    /// reference position and optional group filter). A condition that
-    /// selects no node, or a node claimed by two velocity constraints, is an
-    /// error naming the condition.
-    pub fn from_scene(scene: &Scene, model: &Model) -> Result<Boundaries> {
-        let n = model.len();
-        let mut b = Boundaries {
-            constrained: vec![0; n],
-            ..Default::default()
-        };
-        for (k, spec) in scene.boundary.iter().enumerate() {
-            let field = format!("boundary[{k}]");
-            let region = spec.region.build(&format!("{field}.region"))?;
-            let groups: Vec<u32> = spec
-                .groups
-                .iter()
-                .filter_map(|g| {
-                    model
-                        .groups
-                        .iter()
-                        .position(|x| &x.name == g)
-                        .map(|p| p as u32)
-                })
-                .collect();
-            let nodes: Vec<u32> = (0..n)
-                .filter(|&i| region.contains(&model.nodes.position[i]))
-                .filter(|&i| groups.is_empty() || groups.contains(&model.nodes.group[i]))
-                .map(|i| i as u32)
-                .collect();
-            if nodes.is_empty() {
-                return Err(Error::invalid(
-                    format!("{field}.region"),
-                    format!("{:?}", spec.region),
-                    format!("boundary `{}` selects no node", spec.name),
-                ));
-            }
-            match spec.kind {
-                BoundaryKind::Fixed | BoundaryKind::Velocity => {
-                    let idx = b.constraints.len() as u32 + 1;
-                    for &i in &nodes {
-                        let prev = b.constrained[i as usize];
-                        if prev != 0 {
-                            return Err(Error::invalid(
-                                format!("{field}.region"),
-                                format!("{:?}", spec.region),
-                                format!(
-                                    "boundary `{}` overlaps `{}` (node {})",
-                                    spec.name,
-                                    b.constraints[prev as usize - 1].name,
-                                    i + 1
-                                ),
-                            ));
-                        }
-                        b.constrained[i as usize] = idx;
-                    }
-                    let v = spec
-                        .velocity_nm_per_ns
-                        .map(|v| Vec3::new(v[0], v[1], v[2]))
-                        .unwrap_or_else(Vec3::zeros);
-                    b.constraints.push(Constraint {
-                        name: spec.name.clone(),
-                        velocity: v,
-                        nodes,
-                    });
-                }
-                BoundaryKind::Indenter => {
-                    b.indenters.push(indenter(spec, nodes));
-                }
-                BoundaryKind::BodyForce => {
-                    let f = spec.body_force.unwrap_or([0.0; 3]);
-                    b.body_forces.push(BodyForce {
-                        name: spec.name.clone(),
-                        density: Vec3::new(f[0], f[1], f[2]),
-                        nodes,
-                    });
-                }
-            }
-        }
-        Ok(b)
-    }
-
     /// Largest prescribed speed (constraints and indenters), nm/ns.
     pub fn max_speed(&self) -> f64 {
         self.constraints
@@ -245,37 +185,29 @@ impl Boundaries {
     }
 }
 
-/// The indenter of a validated `indenter` boundary on `nodes`.
-fn indenter(spec: &crate::scene::BoundarySpec, nodes: Vec<u32>) -> Indenter {
-    let d = spec
-        .indenter
-        .as_ref()
-        .expect("validated: kind indenter has one");
-    let axis = d.axis.map_or(0, |a| a.index());
-    let mut centre = Vec3::from(d.centre_nm.unwrap_or_default());
-    if let Some(p) = d.position_nm {
-        centre[axis] = p;
-    }
-    Indenter {
-        name: spec.name.clone(),
-        shape: d.shape,
-        k: d.k_nn_per_nm5,
-        radius: d.radius_nm.unwrap_or(0.0),
-        centre,
-        velocity: Vec3::from(d.velocity_nm_per_ns),
-        axis,
-        side: d.side.unwrap_or(IndenterSide::Out),
-        nodes,
-    }
+/// A velocity field linear along one axis between two coordinates and
+/// constant beyond them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityRamp {
+    /// Axis: 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// Coordinate where the velocity is `velocity_from`, nm.
+    pub from_nm: f64,
+    /// Coordinate where the velocity is `velocity_to`, nm.
+    pub to_nm: f64,
+    /// Velocity at `from_nm`, nm/ns.
+    pub velocity_from: Vec3,
+    /// Velocity at `to_nm`, nm/ns.
+    pub velocity_to: Vec3,
 }
 
-/// The initial velocity field: linear along an axis between two values,
-/// constant beyond the two coordinates (none: zero everywhere).
-pub fn initial_velocity(spec: Option<&InitialVelocitySpec>, x0: &[Vec3]) -> Vec<Vec3> {
-    let Some(s) = spec else {
+/// The initial velocity field of the nodes at `x0`: the ramp's, or zero
+/// everywhere without one.
+pub fn initial_velocity(ramp: Option<&VelocityRamp>, x0: &[Vec3]) -> Vec<Vec3> {
+    let Some(s) = ramp else {
         return vec![Vec3::zeros(); x0.len()];
     };
-    let (va, vb) = (Vec3::from(s.velocity_from), Vec3::from(s.velocity_to));
+    let (va, vb) = (s.velocity_from, s.velocity_to);
     x0.iter()
         .map(|p| {
             let t = ((p[s.axis] - s.from_nm) / (s.to_nm - s.from_nm)).clamp(0.0, 1.0);

@@ -26,6 +26,7 @@ pub mod bc;
 pub mod case;
 pub mod checkpoint;
 pub mod choices;
+pub mod conditions;
 pub mod error;
 pub mod files;
 pub mod forces;

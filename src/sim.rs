@@ -3,6 +3,7 @@
 //! instability check. See [`Simulation::step`].
 
 use crate::bc::{initial_velocity, Boundaries};
+use crate::conditions;
 use crate::error::{Error, Result};
 use crate::forces::{EnergySlot, EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
@@ -481,7 +482,7 @@ fn speed_limit(model: &Model, bcs: &Boundaries, vel: &[Vec3]) -> f64 {
     let wave = model
         .materials
         .iter()
-        .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3()).sqrt())
+        .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3).sqrt())
         .fold(0.0, f64::max);
     let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
     100.0 * (wave + bcs.max_speed() + v0max)
@@ -502,8 +503,12 @@ impl Simulation {
     /// stable one unless `force_dt` is set. Evaluates the initial forces
     /// (no bond breaks in that evaluation).
     pub fn new(scene: &Scene, mut model: Model) -> Result<Simulation> {
-        let bcs = Boundaries::from_scene(scene, &model)?;
-        let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
+        let bcs = conditions::boundaries(scene, &model)?;
+        let ramp = scene
+            .initial_velocity
+            .as_ref()
+            .map(conditions::velocity_ramp);
+        let mut vel = initial_velocity(ramp.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);
         let n = model.len();
         let speed_limit = speed_limit(&model, &bcs, &vel);

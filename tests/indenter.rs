@@ -4,11 +4,10 @@
 //! external work).
 mod common;
 
-use perinet::bc::Indenter;
+use perinet::bc::{Indenter, IndenterShape, IndenterSide};
 use perinet::geometry::Vec3;
 use perinet::scene::{
-    BlockSpec, BondsSpec, BoundarySpec, IndenterShape, IndenterSide, IndenterSpec, RegionSpec,
-    RunSpec, Scene,
+    BlockSpec, BondsSpec, BoundarySpec, IndenterSpec, RegionSpec, RunSpec, Scene,
 };
 use perinet::sim::Simulation;
 

@@ -26,6 +26,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("input", &["scene"]),
     ("setup", &["network", "model"]),
     ("physics", &["forces", "bc"]),
+    ("run setup", &["conditions"]),
     ("sim", &["sim", "schedule"]),
     ("io", &["output", "checkpoint", "run", "viz", "reproduce"]),
     ("lammps", &["lammps"]),
@@ -165,9 +166,10 @@ fn the_scan_sees_imports_and_skips_comments() {
 
 /// Pairs the layers allow but the design forbids: the force terms take
 /// their own parameter structs (`forces::ContactParams`, `VdwParams`, built
-/// in `sim/terms.rs`), never a scene type, so that a term can be built in
-/// code without a scene.
-const FORBIDDEN: &[(&str, &str)] = &[("forces", "scene")];
+/// in `sim/terms.rs`), and the boundary conditions their own types (built
+/// in `conditions`), never a scene type, so that they can be built in code
+/// without a scene.
+const FORBIDDEN: &[(&str, &str)] = &[("forces", "scene"), ("bc", "scene")];
 
 #[test]
 fn the_force_terms_import_no_scene_type() {

@@ -27,7 +27,7 @@ pub struct Model {
     /// Groups (families, CNTs, blocks).
     pub groups: Vec<Group>,
     /// Materials, indexed by `nodes.material`.
-    pub materials: Vec<MaterialSpec>,
+    pub materials: Vec<Material>,
     /// Bond families.
     pub bonds: Vec<BondFamily>,
     /// Micromodulus of each body's own bonds, GPa/nm² (0 if it has none).
@@ -37,6 +37,30 @@ pub struct Model {
     /// Per-node critical stretch of LAMMPS's α rule (empty unless
     /// [`Model::use_stretch_limits`] turned it on).
     pub stretch_limits: StretchLimits,
+}
+
+/// A material as the force terms read it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name (vdW pairs name their materials).
+    pub name: String,
+    /// Young's modulus E, GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Mass density ρ, fg/nm³.
+    pub density_fg_per_nm3: f64,
+    /// Critical bond stretch s0 (infinite: unbreakable).
+    pub critical_stretch: f64,
+}
+
+impl From<&MaterialSpec> for Material {
+    fn from(m: &MaterialSpec) -> Material {
+        Material {
+            name: m.name.clone(),
+            youngs_modulus_gpa: m.youngs_modulus_gpa,
+            density_fg_per_nm3: m.density_fg_per_nm3(),
+            critical_stretch: m.critical_stretch,
+        }
+    }
 }
 
 /// Checks that every family covers the model's `n` nodes. What the
@@ -94,7 +118,7 @@ impl Model {
             nodes: net.nodes,
             bodies: net.bodies,
             groups: net.groups,
-            materials,
+            materials: materials.iter().map(Material::from).collect(),
             bonds: formed.families,
             body_micromodulus: formed.body_micromodulus,
             body_horizon: formed.body_horizon,
