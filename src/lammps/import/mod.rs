@@ -174,45 +174,8 @@ pub fn import_file(deck: &Path, out: &Path, opts: ImportOptions) -> Result<Vec<S
         .unwrap_or_else(|| "scene.data".into());
     let name = scene_name(deck);
     let mut imp = import_text(&text, dir, &name, &data_name, opts.skip_unsupported);
-    if !imp.refused.is_empty() {
-        let mut all = imp.refused;
-        all.append(&mut imp.unsupported);
-        return Err(Error::DataParse {
-            path: deck.display().to_string(),
-            message: format!("not imported:\n  - {}", all.join("\n  - ")),
-        });
-    }
-    let Some(mapped) = imp.mapped.take() else {
-        return Err(Error::Unsupported(format!(
-            "{}: outside what perinet imports:\n  - {}\n(pass --skip-unsupported to import the rest, skipping these)",
-            deck.display(),
-            imp.unsupported.join("\n  - ")
-        )));
-    };
-    let mut inputs = vec![replace::Input {
-        path: deck.to_path_buf(),
-        what: "the deck".into(),
-    }];
-    inputs.extend(imp.inputs.iter().map(|p| replace::Input {
-        path: p.clone(),
-        what: "a data file the deck reads (read_data)".into(),
-    }));
-    let outputs = [
-        replace::Output {
-            path: out.to_path_buf(),
-            marks: vec![IMPORT_MARK],
-        },
-        replace::Output {
-            path: data_path.clone(),
-            marks: vec![DATA_MARK],
-        },
-    ];
-    // The directory first, so that the check sees through a `..` after a
-    // directory that did not exist yet (`new/../deck.data`).
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    replace::check(&outputs, &inputs, opts.force, ("--out", out))?;
+    let mapped = imported(deck, &mut imp)?;
+    check_outputs(deck, out, &data_path, &imp.inputs, opts.force)?;
     let file = deck
         .file_name()
         .map_or(String::new(), |f| f.to_string_lossy().into_owned());
@@ -225,6 +188,64 @@ pub fn import_file(deck: &Path, out: &Path, opts: ImportOptions) -> Result<Vec<S
     let mut notes = mapped.notes;
     notes.extend(imp.unsupported.into_iter().map(|u| format!("skipped: {u}")));
     Ok(notes)
+}
+
+/// The mapped scene of an import, or the error listing what the deck has
+/// that no import takes ([`Error::DataParse`]) or what is outside the
+/// subset ([`Error::Unsupported`]).
+fn imported(deck: &Path, imp: &mut Import) -> Result<Mapped> {
+    if !imp.refused.is_empty() {
+        let mut all = std::mem::take(&mut imp.refused);
+        all.append(&mut imp.unsupported);
+        return Err(Error::DataParse {
+            path: deck.display().to_string(),
+            message: format!("not imported:\n  - {}", all.join("\n  - ")),
+        });
+    }
+    imp.mapped.take().ok_or_else(|| {
+        Error::Unsupported(format!(
+            "{}: outside what perinet imports:\n  - {}\n(pass --skip-unsupported to import the rest, skipping these)",
+            deck.display(),
+            imp.unsupported.join("\n  - ")
+        ))
+    })
+}
+
+/// Refuses, naming the file, outputs (the scene `out`, its data file
+/// `data_path`) that are the deck or a file it reads (`inputs`), or that
+/// exist and may not be replaced ([`replace::check`]); creates `out`'s
+/// directory first.
+fn check_outputs(
+    deck: &Path,
+    out: &Path,
+    data_path: &Path,
+    read: &[PathBuf],
+    force: bool,
+) -> Result<()> {
+    let mut inputs = vec![replace::Input {
+        path: deck.to_path_buf(),
+        what: "the deck".into(),
+    }];
+    inputs.extend(read.iter().map(|p| replace::Input {
+        path: p.clone(),
+        what: "a data file the deck reads (read_data)".into(),
+    }));
+    let outputs = [
+        replace::Output {
+            path: out.to_path_buf(),
+            marks: vec![IMPORT_MARK],
+        },
+        replace::Output {
+            path: data_path.to_path_buf(),
+            marks: vec![DATA_MARK],
+        },
+    ];
+    // The directory first, so that the check sees through a `..` after a
+    // directory that did not exist yet (`new/../deck.data`).
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    replace::check(&outputs, &inputs, force, ("--out", out))
 }
 
 /// The scene name of a deck: `in.NAME` gives NAME, `NAME.in` or
