@@ -218,28 +218,12 @@ pub fn compare_with(
         only_second: b.keys().filter(|s| !a.contains_key(s)).copied().collect(),
         damage_columns: None,
     };
-    let wanted: Vec<usize> = match opts.fields {
-        None => (0..FIELDS.len()).collect(),
-        Some(list) => list
-            .iter()
-            .filter_map(|n| FIELDS.iter().position(|(f, _)| f == n))
-            .collect(),
-    };
+    let wanted = wanted_fields(opts.fields);
     if wanted.is_empty() {
         c.errors.push("no field to compare".into());
         return c;
     }
-    let refused = match opts.partial {
-        Partial::Refuse => [true, true],
-        Partial::FirstMayHaveMore => [false, true],
-        Partial::Allow => [false, false],
-    };
-    for (side, steps) in [&c.only_first, &c.only_second].into_iter().enumerate() {
-        if refused[side] && !steps.is_empty() {
-            let e = format!("{} (not compared)", one_sided(steps, names[side]));
-            c.errors.push(e);
-        }
-    }
+    refuse_one_sided(&mut c, opts.partial, names);
     // A missing column is reported once per dump and field, at the first
     // step that lacks it.
     let mut missing: Vec<(usize, usize)> = Vec::new();
@@ -266,6 +250,33 @@ pub fn compare_with(
         c.errors.push("no field was compared".into());
     }
     c
+}
+
+/// Indices into [`FIELDS`] of the fields to compare: all, or those named
+/// (unknown names left out).
+fn wanted_fields(fields: Option<&[&str]>) -> Vec<usize> {
+    match fields {
+        None => (0..FIELDS.len()).collect(),
+        Some(list) => list
+            .iter()
+            .filter_map(|n| FIELDS.iter().position(|(f, _)| f == n))
+            .collect(),
+    }
+}
+
+/// An error for the steps of one dump only that `partial` does not allow.
+fn refuse_one_sided(c: &mut Comparison, partial: Partial, names: [&str; 2]) {
+    let refused = match partial {
+        Partial::Refuse => [true, true],
+        Partial::FirstMayHaveMore => [false, true],
+        Partial::Allow => [false, false],
+    };
+    for (side, steps) in [&c.only_first, &c.only_second].into_iter().enumerate() {
+        if refused[side] && !steps.is_empty() {
+            let e = format!("{} (not compared)", one_sided(steps, names[side]));
+            c.errors.push(e);
+        }
+    }
 }
 
 /// Whether the frames of one step hold the same atoms: as many, at least
@@ -324,23 +335,8 @@ fn compare_field(
     let (Some(ka), Some(kb)) = (ka, kb) else {
         return;
     };
-    // Atoms are named by each dump's own id column (the ids agree row by
-    // row, but the columns may stand in another order).
-    let mut finite = true;
-    for (side, (rows, k)) in [(&fa.rows, ka), (&fb.rows, kb)].into_iter().enumerate() {
-        if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
-            finite = false;
-            let id_col = [fa, fb][side].column("id");
-            c.errors.push(format!(
-                "step {step}: field `{}` of atom id {} is {} in the {}",
-                FIELDS[fi].0,
-                id_col.map_or(f64::NAN, |i| r[i]),
-                r[k],
-                names[side]
-            ));
-        }
-    }
-    if !finite {
+    let what = |_: usize| format!("field `{}`", FIELDS[fi].0);
+    if !all_finite(c, step, frames, [ka, kb], names, what) {
         return;
     }
     let d = field_diff(step, fa, fb, (ka, kb), fi);
@@ -388,23 +384,49 @@ fn push_once(c: &mut Comparison, e: String) {
     }
 }
 
-/// The damage of one step, each dump's column found by `rule`: a column
-/// one dump lacks while the other has one, two candidate columns, or a NaN
-/// or infinite damage is an error (naming the dump, the columns, the atom);
-/// the ids damaged in one dump only join `c.damage_mismatch`. Nothing when
-/// neither dump has a damage column (and `rule` names none).
-fn compare_damage(
+/// Errors, in `c`, for the first NaN or infinite value of column
+/// `cols[side]` in each frame, naming it by `what(side)` and the atom by
+/// its dump's own id column (the ids agree row by row, but the columns may
+/// stand in another order); whether every value is finite.
+fn all_finite(
     c: &mut Comparison,
     step: u64,
     frames: [&DumpFrame; 2],
+    cols: [usize; 2],
+    names: [&str; 2],
+    what: impl Fn(usize) -> String,
+) -> bool {
+    let mut finite = true;
+    for side in 0..2 {
+        let k = cols[side];
+        if let Some(r) = frames[side].rows.iter().find(|r| !r[k].is_finite()) {
+            finite = false;
+            let id = frames[side].column("id").map_or(f64::NAN, |i| r[i]);
+            c.errors.push(format!(
+                "step {step}: {} of atom id {} is {} in the {}",
+                what(side),
+                id,
+                r[k],
+                names[side]
+            ));
+        }
+    }
+    finite
+}
+
+/// The damage columns of both frames, found by `rule`; `None` when neither
+/// has one, or, with an error in `c`, when `rule` names a column neither
+/// has, a frame has two candidates, or only one frame has a column.
+fn damage_pair(
+    c: &mut Comparison,
+    frames: [&DumpFrame; 2],
     rule: &Damage,
     names: [&str; 2],
-) {
-    let [fa, fb] = frames;
+) -> Option<(usize, usize)> {
     if let Damage::Column(name) = rule {
-        if fa.column(name).is_none() && fb.column(name).is_none() {
+        if frames.iter().all(|f| f.column(name).is_none()) {
             push_once(c, format!("neither dump has the damage column `{name}`"));
-            return;
+            return None;
         }
     }
     let mut cols = [None, None];
@@ -413,13 +435,13 @@ fn compare_damage(
             Ok(k) => cols[side] = k,
             Err(e) => {
                 push_once(c, format!("the {} {e}", names[side]));
-                return;
+                return None;
             }
         }
     }
-    let (da, db) = match cols {
-        [Some(da), Some(db)] => (da, db),
-        [None, None] => return,
+    match cols {
+        [Some(da), Some(db)] => Some((da, db)),
+        [None, None] => None,
         [Some(k), None] | [None, Some(k)] => {
             let (has, lacks) = if cols[0].is_some() { (0, 1) } else { (1, 0) };
             let wanted = match rule {
@@ -433,23 +455,32 @@ fn compare_damage(
                     names[lacks], names[has], frames[has].columns[k]
                 ),
             );
-            return;
+            None
         }
+    }
+}
+
+/// The damage of one step, each dump's column found by `rule`: a column
+/// one dump lacks while the other has one, two candidate columns, or a NaN
+/// or infinite damage is an error (naming the dump, the columns, the atom);
+/// the ids damaged in one dump only join `c.damage_mismatch`. Nothing when
+/// neither dump has a damage column (and `rule` names none).
+fn compare_damage(
+    c: &mut Comparison,
+    step: u64,
+    frames: [&DumpFrame; 2],
+    rule: &Damage,
+    names: [&str; 2],
+) {
+    let [fa, fb] = frames;
+    let Some((da, db)) = damage_pair(c, frames, rule, names) else {
+        return;
     };
     if c.damage_columns.is_none() {
         c.damage_columns = Some([fa.columns[da].clone(), fb.columns[db].clone()]);
     }
-    let mut finite = true;
-    for (side, (rows, k)) in [(&fa.rows, da), (&fb.rows, db)].into_iter().enumerate() {
-        if let Some(r) = rows.iter().find(|r| !r[k].is_finite()) {
-            finite = false;
-            let id = frames[side].column("id").map_or(f64::NAN, |i| r[i]);
-            c.errors.push(format!(
-                "step {step}: the damage `{}` of atom id {} is {} in the {}",
-                frames[side].columns[k], id, r[k], names[side]
-            ));
-        }
-    }
+    let what = |side: usize| format!("the damage `{}`", frames[side].columns[[da, db][side]]);
+    let finite = all_finite(c, step, frames, [da, db], names, what);
     let Some(ia) = fa.column("id") else {
         push_once(c, format!("the {} has no `id` column", names[0]));
         return;
