@@ -83,41 +83,9 @@ pub fn grow_fiber(
             DirectionMode::Previous => prev_dir,
         };
         let here = *points.last().expect("a seed is there");
-        let mut s = p.sigma;
-        let mut placed = None;
-        let mut attempts = 0;
-        while attempts < p.max_attempts {
-            attempts += 1;
-            // Eq. (1): d_new = d/|d| + σ r
-            let u = d + standard_normal3(rng) * s;
-            let n = u.norm();
-            if n < 1e-12 {
-                continue;
-            }
-            // Step 3: rescale to the spacing δ; step 4: next point.
-            let dir = u / n;
-            let q = here + dir * p.spacing;
-            if domain.contains(&q) {
-                placed = Some((q, dir));
-                break;
-            }
-            rejected += 1;
-            if s == 0.0 {
-                break; // deterministic draw failed: no later draw differs
-            }
-            // Step 5: σ ← σ − β
-            s = (s - p.beta).max(0.0);
-        }
+        let mut placed = perturbed_step(p, d, here, domain, rng, &mut rejected);
         if placed.is_none() && p.when_blocked == WhenBlocked::RandomDirection {
-            for _ in 0..p.max_attempts {
-                let dir = random_unit_vector(rng);
-                let q = here + dir * p.spacing;
-                if domain.contains(&q) {
-                    placed = Some((q, dir));
-                    break;
-                }
-                rejected += 1;
-            }
+            placed = random_step(p, here, domain, rng, &mut rejected);
         }
         match placed {
             Some((q, dir)) => {
@@ -135,4 +103,63 @@ pub fn grow_fiber(
         cut_short,
         rejected_draws: rejected,
     }
+}
+
+/// The next point from `here` along `d` perturbed by Eq. (1), retried
+/// with σ lowered by β after each draw outside the domain, for at most
+/// `max_attempts` draws: (point, unit direction), or none. Each draw
+/// outside counts in `rejected`.
+fn perturbed_step(
+    p: &FiberParams,
+    d: Vec3,
+    here: Vec3,
+    domain: &dyn Region,
+    rng: &mut ChaCha8Rng,
+    rejected: &mut usize,
+) -> Option<(Vec3, Vec3)> {
+    let mut s = p.sigma;
+    let mut attempts = 0;
+    while attempts < p.max_attempts {
+        attempts += 1;
+        // Eq. (1): d_new = d/|d| + σ r
+        let u = d + standard_normal3(rng) * s;
+        let n = u.norm();
+        if n < 1e-12 {
+            continue;
+        }
+        // Step 3: rescale to the spacing δ; step 4: next point.
+        let dir = u / n;
+        let q = here + dir * p.spacing;
+        if domain.contains(&q) {
+            return Some((q, dir));
+        }
+        *rejected += 1;
+        if s == 0.0 {
+            return None; // deterministic draw failed: no later draw differs
+        }
+        // Step 5: σ ← σ − β
+        s = (s - p.beta).max(0.0);
+    }
+    None
+}
+
+/// The next point from `here` in a uniformly random direction, for at
+/// most `max_attempts` draws: (point, unit direction), or none. Each draw
+/// outside the domain counts in `rejected`.
+fn random_step(
+    p: &FiberParams,
+    here: Vec3,
+    domain: &dyn Region,
+    rng: &mut ChaCha8Rng,
+    rejected: &mut usize,
+) -> Option<(Vec3, Vec3)> {
+    for _ in 0..p.max_attempts {
+        let dir = random_unit_vector(rng);
+        let q = here + dir * p.spacing;
+        if domain.contains(&q) {
+            return Some((q, dir));
+        }
+        *rejected += 1;
+    }
+    None
 }

@@ -81,26 +81,7 @@ impl Stats {
                 fiber_volume += vol;
                 for b in &members {
                     let p = &nodes.position[b.range()];
-                    let segs: Vec<_> = p.windows(2).map(|w| w[1] - w[0]).collect();
-                    for s in &segs {
-                        let l = s.norm();
-                        seg_min = seg_min.min(l);
-                        seg_max = seg_max.max(l);
-                    }
-                    match (g.direction_mode, g.direction) {
-                        (Some(DirectionMode::Fixed), Some(d)) => {
-                            for s in &segs {
-                                cos_sum += s.dot(&d) / s.norm();
-                                cos_n += 1;
-                            }
-                        }
-                        _ => {
-                            for w in segs.windows(2) {
-                                cos_sum += w[0].dot(&w[1]) / (w[0].norm() * w[1].norm());
-                                cos_n += 1;
-                            }
-                        }
-                    }
+                    fiber_segments(p, g, (&mut seg_min, &mut seg_max), &mut cos_sum, &mut cos_n);
                 }
             }
             let dv = domain_volumes.get(gi).copied();
@@ -126,6 +107,38 @@ impl Stats {
             fiber_volume_nm3: fiber_volume,
             volume_fraction: scene_domain_volume.map(|v| fiber_volume / v),
             families: fam,
+        }
+    }
+}
+
+/// Folds one fiber's segments (between its points `p`) into the shortest
+/// and longest segment `seg` and the cosine sum and count: against the
+/// family's fixed direction, else between consecutive segments.
+fn fiber_segments(
+    p: &[crate::geometry::Vec3],
+    g: &Group,
+    seg: (&mut f64, &mut f64),
+    cos_sum: &mut f64,
+    cos_n: &mut usize,
+) {
+    let segs: Vec<_> = p.windows(2).map(|w| w[1] - w[0]).collect();
+    for s in &segs {
+        let l = s.norm();
+        *seg.0 = seg.0.min(l);
+        *seg.1 = seg.1.max(l);
+    }
+    match (g.direction_mode, g.direction) {
+        (Some(DirectionMode::Fixed), Some(d)) => {
+            for s in &segs {
+                *cos_sum += s.dot(&d) / s.norm();
+                *cos_n += 1;
+            }
+        }
+        _ => {
+            for w in segs.windows(2) {
+                *cos_sum += w[0].dot(&w[1]) / (w[0].norm() * w[1].norm());
+                *cos_n += 1;
+            }
         }
     }
 }
