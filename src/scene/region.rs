@@ -64,58 +64,65 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<Vec3> {
     }
 }
 
+/// The box of `min_nm`..`max_nm`, finite and not empty; `field` is its
+/// path in the scene.
+fn box_region(field: &str, min_nm: &[f64; 3], max_nm: &[f64; 3]) -> Result<Box<dyn Region>> {
+    let min = finite3(&format!("{field}.min_nm"), min_nm)?;
+    let max = finite3(&format!("{field}.max_nm"), max_nm)?;
+    for i in 0..3 {
+        if min[i] >= max[i] {
+            return Err(Error::invalid(
+                format!("{field}.max_nm"),
+                format!("{max_nm:?}"),
+                format!("must exceed min_nm = {min_nm:?} on every axis (the box is empty)"),
+            ));
+        }
+    }
+    Ok(Box::new(BoxRegion::new(min, max)))
+}
+
+/// The cylinder on `base_nm` along `axis` (finite, not zero) of positive
+/// finite radius and height; `field` is its path in the scene.
+fn cylinder(
+    field: &str,
+    base_nm: &[f64; 3],
+    axis: &[f64; 3],
+    radius_nm: f64,
+    height_nm: f64,
+) -> Result<Box<dyn Region>> {
+    let base = finite3(&format!("{field}.base_nm"), base_nm)?;
+    let a = finite3(&format!("{field}.axis"), axis)?;
+    if a.norm() < 1e-12 {
+        return Err(Error::invalid(
+            format!("{field}.axis"),
+            format!("{axis:?}"),
+            "must not be zero",
+        ));
+    }
+    for (name, v) in [("radius_nm", radius_nm), ("height_nm", height_nm)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(Error::invalid(
+                format!("{field}.{name}"),
+                v,
+                "must be positive and finite",
+            ));
+        }
+    }
+    Ok(Box::new(Cylinder::new(base, a, radius_nm, height_nm)))
+}
+
 impl RegionSpec {
     /// Builds the region, checking its parameters; `field` is its dotted
     /// path in the scene, used in errors.
     pub fn build(&self, field: &str) -> Result<Box<dyn Region>> {
         Ok(match self {
-            RegionSpec::Box { min_nm, max_nm } => {
-                let min = finite3(&format!("{field}.min_nm"), min_nm)?;
-                let max = finite3(&format!("{field}.max_nm"), max_nm)?;
-                for i in 0..3 {
-                    if min[i] >= max[i] {
-                        return Err(Error::invalid(
-                            format!("{field}.max_nm"),
-                            format!("{max_nm:?}"),
-                            format!(
-                                "must exceed min_nm = {min_nm:?} on every axis (the box is empty)"
-                            ),
-                        ));
-                    }
-                }
-                Box::new(BoxRegion::new(min, max))
-            }
+            RegionSpec::Box { min_nm, max_nm } => box_region(field, min_nm, max_nm)?,
             RegionSpec::Cylinder {
                 base_nm,
                 axis,
                 radius_nm,
                 height_nm,
-            } => {
-                let base = finite3(&format!("{field}.base_nm"), base_nm)?;
-                let a = finite3(&format!("{field}.axis"), axis)?;
-                if a.norm() < 1e-12 {
-                    return Err(Error::invalid(
-                        format!("{field}.axis"),
-                        format!("{axis:?}"),
-                        "must not be zero",
-                    ));
-                }
-                if !(*radius_nm > 0.0 && radius_nm.is_finite()) {
-                    return Err(Error::invalid(
-                        format!("{field}.radius_nm"),
-                        radius_nm,
-                        "must be positive and finite",
-                    ));
-                }
-                if !(*height_nm > 0.0 && height_nm.is_finite()) {
-                    return Err(Error::invalid(
-                        format!("{field}.height_nm"),
-                        height_nm,
-                        "must be positive and finite",
-                    ));
-                }
-                Box::new(Cylinder::new(base, a, *radius_nm, *height_nm))
-            }
+            } => cylinder(field, base_nm, axis, *radius_nm, *height_nm)?,
             RegionSpec::Difference { base, minus } => {
                 let b = base.build(&format!("{field}.base"))?;
                 let holes = minus
