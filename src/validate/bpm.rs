@@ -372,18 +372,11 @@ fn one_case(
             let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
             let work = out.join(name).join("lammps");
             run_lammps_with(l, &deck, &scene, &work, 1, timeout)?;
-            // A missing or unreadable committed log fails the case.
-            let drift = thermo_drift(&committed, &work.join("log.lammps")).unwrap_or(f64::INFINITY);
-            res.push(CaseResult {
-                name: format!("{name}: live LAMMPS vs committed reference"),
-                kind: "lammps".into(),
-                metric: "largest relative difference of ke, pe, ebond and the intact bonds, live vs committed LAMMPS thermo".into(),
-                value: drift,
-                tolerance: 1e-12,
-                passed: drift <= 1e-12,
-                series: Vec::new(),
-                axes: SeriesAxes::default(),
-            });
+            res.push(live_vs_committed(
+                name,
+                &committed,
+                &work.join("log.lammps"),
+            ));
             let theirs = read_dump(&work.join("dump.lammpstrj"))?;
             let ours = read_dump(&pout.join("dump.lammpstrj"))?;
             let c = compare_dumps(&theirs, &ours, ["LAMMPS dump", "perinet dump"]);
@@ -407,6 +400,23 @@ fn one_case(
     ));
     res.push(super::ledger_case(name, &summary));
     Ok(res)
+}
+
+/// The live LAMMPS thermo (`live` log) against the committed one: their
+/// largest relative difference of ke, pe, ebond and the intact bonds
+/// within 1e-12. A missing or unreadable committed log fails the case.
+fn live_vs_committed(name: &str, committed: &Path, live: &Path) -> CaseResult {
+    let drift = thermo_drift(committed, live).unwrap_or(f64::INFINITY);
+    CaseResult {
+        name: format!("{name}: live LAMMPS vs committed reference"),
+        kind: "lammps".into(),
+        metric: "largest relative difference of ke, pe, ebond and the intact bonds, live vs committed LAMMPS thermo".into(),
+        value: drift,
+        tolerance: 1e-12,
+        passed: drift <= 1e-12,
+        series: Vec::new(),
+        axes: SeriesAxes::default(),
+    }
 }
 
 /// The LAMMPS executable and the time limit of each of its runs.
