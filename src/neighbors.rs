@@ -2,6 +2,9 @@
 //! cell grid (cells at least one cutoff wide). Output is a CSR list per
 //! point, sorted by partner index, identical on any number of threads.
 //! [`brute_force_within`] is the O(N²) oracle for tests.
+//!
+//! The file is one algorithm (about 390 lines) followed by its unit tests,
+//! which reach its private cell-grid helpers: it stays whole.
 
 use crate::geometry::Vec3;
 use rayon::prelude::*;
