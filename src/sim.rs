@@ -7,6 +7,7 @@
 //! reads itself back ([`persist`]).
 
 use crate::bc::{initial_velocity, Boundaries};
+use crate::conditions;
 use crate::error::{Error, Result};
 use crate::forces::ForceTerm;
 use crate::geometry::Vec3;
@@ -74,8 +75,12 @@ impl Simulation {
     /// stable one unless `force_dt` is set. Evaluates the initial forces
     /// (no bond breaks in that evaluation).
     pub fn new(scene: &Scene, mut model: Model) -> Result<Simulation> {
-        let bcs = Boundaries::from_scene(scene, &model)?;
-        let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
+        let bcs = conditions::boundaries(scene, &model)?;
+        let ramp = scene
+            .initial_velocity
+            .as_ref()
+            .map(conditions::velocity_ramp);
+        let mut vel = initial_velocity(ramp.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);
         let n = model.len();
         let speed_limit = diagnostics::speed_limit(&model, &bcs, &vel);

@@ -108,7 +108,7 @@ pub(super) fn speed_limit(model: &Model, bcs: &Boundaries, vel: &[Vec3]) -> f64 
     let wave = model
         .materials
         .iter()
-        .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3()).sqrt())
+        .map(|m| (m.youngs_modulus_gpa / m.density_fg_per_nm3).sqrt())
         .fold(0.0, f64::max);
     let v0max = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
     100.0 * (wave + bcs.max_speed() + v0max)
