@@ -1,6 +1,6 @@
 //! Nodes generated per second for the shipped membrane and composite scenes.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use perinet::{network, scene::Scene};
+use perinet::{input::scene::Scene, model::network};
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {

@@ -12,7 +12,7 @@
 //! The simulation is rebuilt (untimed) every 500 steps so the membrane
 //! stays in its early phase.
 use criterion::{criterion_group, criterion_main, Criterion};
-use perinet::{forces::BondForce, scene::Scene, sim::Simulation};
+use perinet::{input::scene::Scene, physics::forces::BondForce, sim::Simulation};
 use std::path::Path;
 use std::time::Duration;
 

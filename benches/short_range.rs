@@ -4,7 +4,7 @@
 //! membrane stays in its early phase). A term that is off is not built, so
 //! "bonds only" is also the cost of the vdW scene with both terms off.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use perinet::{neighbors, scene::Scene, sim::Simulation};
+use perinet::{base::neighbors, input::scene::Scene, sim::Simulation};
 use std::path::Path;
 use std::time::{Duration, Instant};
 

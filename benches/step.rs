@@ -6,7 +6,7 @@
 //! the figure is that of the scene's early, representative phase rather
 //! than of fragments flying apart long after its end.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use perinet::{scene::Scene, sim::Simulation};
+use perinet::{input::scene::Scene, sim::Simulation};
 use std::path::Path;
 use std::time::Duration;
 

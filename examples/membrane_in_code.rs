@@ -5,7 +5,7 @@
 //! the reactions by boundary name.
 //!
 //! `cargo run --release --example membrane_in_code`
-use perinet::scene::{BoundarySpec, FamilySpec, MaterialSpec, RegionSpec, Scene};
+use perinet::input::scene::{BoundarySpec, FamilySpec, MaterialSpec, RegionSpec, Scene};
 use perinet::sim::{EnergyKind, EveryEnergies, Simulation, Stop};
 
 /// The membrane's half width, nm.

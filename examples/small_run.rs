@@ -3,7 +3,7 @@
 //! steps, and the fields read back.
 //!
 //! `cargo run --release --example small_run`
-use perinet::scene::{BoundarySpec, FamilySpec, MaterialSpec, RegionSpec, Scene};
+use perinet::input::scene::{BoundarySpec, FamilySpec, MaterialSpec, RegionSpec, Scene};
 use perinet::sim::Simulation;
 
 fn main() -> perinet::Result<()> {

@@ -19,12 +19,12 @@
 //! - `test1_m`: `bonds.horizon_factor` on Test 1, a change of the model, so
 //!   its "error" is the difference from the default m = 3 model's
 //!   reference;
-//! - the analytic cases of `perinet::analytic` (wave speed in 1-D and 3-D,
+//! - the analytic cases of `perinet::verify::analytic` (wave speed in 1-D and 3-D,
 //!   homogeneous fracture), over horizon factor, spacing and safety factor.
 
-use perinet::analytic::{self, Knobs, Measurement};
-use perinet::scene::{preset, Scene};
+use perinet::input::scene::{preset, Scene};
 use perinet::sim::Simulation;
+use perinet::verify::analytic::{self, Knobs, Measurement};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -712,9 +712,9 @@ type Axes = (String, (i32, i32), (i32, i32));
 
 /// The log-log plot, one panel per case in a 2-column grid: error against
 /// wall time, settings, Pareto front and presets, each panel titled and
-/// its axes labelled (`perinet::viz::chart`).
+/// its axes labelled (`perinet::io::viz::chart`).
 fn plot(path: &Path, pts: &[Point]) -> Result<Vec<Axes>, Box<dyn std::error::Error>> {
-    use perinet::viz::chart::{write_png, Chart, Mark, Series};
+    use perinet::io::viz::chart::{write_png, Chart, Mark, Series};
     use plotters::style::RGBColor;
     let cases: Vec<&str> = CASES
         .iter()
@@ -803,9 +803,9 @@ fn case_doc(case: &str) -> String {
         "test1_m" => format!(
             "`bonds.horizon_factor` m on Test 1 (safety 0.7), {TEST1_NS} ns, metric as for `test1` (error = strain in the elastic window), against the default m = 3 model's reference. A change of the model (m neighbours per side, the micromodulus recalibrated so that E is kept: c = 2E/(AΔx²m(m+1)), src/model/calibrate.rs), so the \"error\" measures how much the result depends on m, not accuracy: the network has no finer model to converge to at a fixed node spacing. Not on any front, not in the presets. NaN onset: fewer than {ONSET_BONDS} bonds broke in {TEST1_NS} ns."
         ),
-        "wave_1d" => "`perinet::analytic::measure_wave_1d`: the centroid speed of a long Gaussian pulse in a straight fiber against sqrt(E/ρ), |v − c|/c (the other engineer's module; see its docs).".into(),
-        "wave_3d" => "`perinet::analytic::measure_wave_3d`: the longitudinal plane-wave speed in a laterally periodic PMB lattice against sqrt(1.2E/ρ) (ν = 1/4), relative.".into(),
-        "fracture" => "`perinet::analytic::measure_fracture`: a straight fiber in homogeneous stretch; max(|t_first − t*|, |t_last − t*|)/t* with t* = s0 L/v_rel (at most dt/t* by construction, so it measures the time step).".into(),
+        "wave_1d" => "`perinet::verify::analytic::measure_wave_1d`: the centroid speed of a long Gaussian pulse in a straight fiber against sqrt(E/ρ), |v − c|/c (the other engineer's module; see its docs).".into(),
+        "wave_3d" => "`perinet::verify::analytic::measure_wave_3d`: the longitudinal plane-wave speed in a laterally periodic PMB lattice against sqrt(1.2E/ρ) (ν = 1/4), relative.".into(),
+        "fracture" => "`perinet::verify::analytic::measure_fracture`: a straight fiber in homogeneous stretch; max(|t_first − t*|, |t_last − t*|)/t* with t* = s0 L/v_rel (at most dt/t* by construction, so it measures the time step).".into(),
         _ => String::new(),
     }
 }
@@ -821,7 +821,7 @@ fn markdown(pts: &[Point], axes: &[Axes], threads: usize, total_s: f64) -> Strin
     md.push_str(&timing_noise(pts));
     md.push_str(KNOBS_DOC);
     md.push_str("\n## Presets\n\n");
-    md.push_str("A scene selects one with a top-level `preset = \"fast\" | \"balanced\" | \"accurate\"` (or `--set preset=fast`). The preset is the lowest layer: it fills only the knobs that the scene, its `extends` bases and `--set` leave out, and it never turns a term on (`contact.*` and `vdw.*` are filled only when the scene has that table). Without `preset` nothing is added. Values (`src/scene/preset.rs`):\n\n");
+    md.push_str("A scene selects one with a top-level `preset = \"fast\" | \"balanced\" | \"accurate\"` (or `--set preset=fast`). The preset is the lowest layer: it fills only the knobs that the scene, its `extends` bases and `--set` leave out, and it never turns a term on (`contact.*` and `vdw.*` are filled only when the scene has that table). Without `preset` nothing is added. Values (`src/input/scene/preset.rs`):\n\n");
     md.push_str("| preset | run.safety_factor | contact.skin_nm = vdw.skin_nm | vdw.cutoff_factor |\n|---|---|---|---|\n");
     for p in &preset::PRESETS {
         md.push_str(&format!(

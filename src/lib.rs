@@ -9,7 +9,7 @@
 //! ([`geometry`]), and [`output`] writes it.
 //!
 //! ```
-//! use perinet::{scene::Scene, network};
+//! use perinet::{input::scene::Scene, model::network};
 //! let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/membrane.toml")).unwrap();
 //! let scene = Scene::from_toml_str(&text, "membrane.toml", &["families.0.count=3".into(), "families.1.count=3".into()]).unwrap();
 //! let net = network::generate(&scene).unwrap();
@@ -26,35 +26,14 @@
 //! (docs/library.md).
 #![warn(missing_docs)]
 
-#[cfg(feature = "verify")]
-pub mod analytic;
-pub mod bc;
-#[cfg(feature = "verify")]
-pub mod case;
-pub mod checkpoint;
-pub mod choices;
-pub mod conditions;
-pub mod error;
-pub mod files;
-pub mod forces;
+pub mod base;
 pub mod formats;
-pub mod geometry;
 pub mod input;
-pub mod lammps;
+pub mod interop;
+pub mod io;
 pub mod model;
-pub mod neighbors;
-pub mod network;
-pub mod output;
-#[cfg(feature = "verify")]
-pub mod reproduce;
-pub mod run;
-pub mod scene;
-pub mod schedule;
+pub mod physics;
 pub mod sim;
-pub mod units;
-#[cfg(feature = "verify")]
-pub mod validate;
-#[cfg(feature = "plot")]
-pub mod viz;
+pub mod verify;
 
-pub use error::{Error, Result};
+pub use base::error::{Error, Result};

@@ -1,13 +1,13 @@
-//! The analytic verification cases of `perinet::analytic` (derivations in
+//! The analytic verification cases of `perinet::verify::analytic` (derivations in
 //! its module doc), each asserted on the same functions that
 //! `perinet validate` reports, plus hand-derived checks of the dispersion
 //! relations against direct force evaluations.
 
-use perinet::analytic::fracture::{self, Grips};
-use perinet::analytic::wave::{self, chain_omega, lattice_modulus, lattice_omega};
-use perinet::analytic::{energy, Knobs, E_GPA, RHO, RHO_KG_PER_M3};
-use perinet::geometry::Vec3;
+use perinet::base::geometry::Vec3;
 use perinet::model::Model;
+use perinet::verify::analytic::fracture::{self, Grips};
+use perinet::verify::analytic::wave::{self, chain_omega, lattice_modulus, lattice_omega};
+use perinet::verify::analytic::{energy, Knobs, E_GPA, RHO, RHO_KG_PER_M3};
 
 mod common;
 use common::bond_forces as forces;
@@ -102,7 +102,7 @@ fn wave_1d_long_wave_speed_within_half_percent() {
             horizon_factor: m,
             ..Knobs::default()
         };
-        let r = perinet::analytic::measure_wave_1d(&k).unwrap();
+        let r = perinet::verify::analytic::measure_wave_1d(&k).unwrap();
         eprintln!(
             "1-D long wave, m = {m}: error {:.3e} ({} steps)",
             r.error, r.steps
@@ -127,7 +127,7 @@ fn wave_1d_group_velocity_within_one_percent_and_verlet_matters() {
             &[0.3, 0.6]
         };
         for &kdx in kdxs {
-            let d = perinet::analytic::measure_wave_1d_dispersion(&k, kdx).unwrap();
+            let d = perinet::verify::analytic::measure_wave_1d_dispersion(&k, kdx).unwrap();
             let space_err = (d.measured - d.group_space).abs() / d.group_space;
             eprintln!(
                 "m = {m}, kΔx = {kdx}: measured {:.3}, Verlet dω/dk {:.3} (error {:.2e}), space-only {:.3} (error {:.2e}), spectral {:.3}",
@@ -283,7 +283,7 @@ fn energy_drift_is_second_order_in_dt() {
 #[test]
 fn every_report_case_passes() {
     let t = std::time::Instant::now();
-    let cases = perinet::analytic::cases().unwrap();
+    let cases = perinet::verify::analytic::cases().unwrap();
     eprintln!("cases() took {:?}", t.elapsed());
     assert!(cases.len() >= 12);
     for c in &cases {

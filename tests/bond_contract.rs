@@ -7,10 +7,10 @@
 
 mod common;
 
-use perinet::forces::{BondForce, EvalCtx, ForceTerm};
-use perinet::geometry::Vec3;
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::BreakRule;
 use perinet::model::{BondEntry, BondFamily, BondKind, Model};
-use perinet::scene::BreakRule;
+use perinet::physics::forces::{BondForce, EvalCtx, ForceTerm};
 
 fn entry(partner: u32) -> BondEntry {
     BondEntry {

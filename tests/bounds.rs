@@ -173,7 +173,7 @@ fn a_data_file_line_is_echoed_cut() {
         "9".repeat(10 << 20)
     );
     std::fs::write(d.join("data.bpm"), &atoms).unwrap();
-    let e = perinet::lammps::frames::BpmData::read(&d.join("data.bpm"))
+    let e = perinet::interop::lammps::frames::BpmData::read(&d.join("data.bpm"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -235,7 +235,7 @@ fn a_bond_type_beyond_the_coefficient_lines_is_refused() {
         "bond_coeff 1 1.0 0.1 0\nbond_coeff 1000000000000 1.0 0.1 0\n",
     )
     .unwrap();
-    let e = perinet::lammps::frames::read_bond_k(&p)
+    let e = perinet::interop::lammps::frames::read_bond_k(&p)
         .unwrap_err()
         .to_string();
     assert!(
@@ -244,7 +244,7 @@ fn a_bond_type_beyond_the_coefficient_lines_is_refused() {
     );
     std::fs::write(&p, "bond_coeff 2 1.0 0.1 0\nbond_coeff 1 3.0 0.1 0\n").unwrap();
     assert_eq!(
-        perinet::lammps::frames::read_bond_k(&p).unwrap(),
+        perinet::interop::lammps::frames::read_bond_k(&p).unwrap(),
         vec![3.0, 1.0]
     );
 }

@@ -3,9 +3,9 @@
 //! small real run either read back identically or (always, with the
 //! checksum, for a changed byte) are errors.
 
-use perinet::checkpoint::{self, CheckpointMeta};
-use perinet::run::{self, RunOptions};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::io::checkpoint::{self, CheckpointMeta};
+use perinet::io::run::{self, RunOptions};
 use perinet::sim::Simulation;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};

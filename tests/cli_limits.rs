@@ -69,17 +69,23 @@ fn scenes_must_be_bounded_regular_files() {
         &d,
         &["adir", "a directory"],
     );
-    sparse(&d.join("huge.toml"), perinet::input::MAX_SCENE_BYTES + 1);
+    sparse(
+        &d.join("huge.toml"),
+        perinet::base::bounded::MAX_SCENE_BYTES + 1,
+    );
     refused(
         &["run", "huge.toml", "--out", "out"],
         &d,
         &[
             "huge.toml",
-            &format!("at most {}", perinet::input::MAX_SCENE_BYTES),
+            &format!("at most {}", perinet::base::bounded::MAX_SCENE_BYTES),
         ],
     );
     // A file of exactly the bound is read (and then is not valid TOML).
-    sparse(&d.join("edge.toml"), perinet::input::MAX_SCENE_BYTES);
+    sparse(
+        &d.join("edge.toml"),
+        perinet::base::bounded::MAX_SCENE_BYTES,
+    );
     let o = perinet(&["run", "edge.toml", "--out", "out"], &d);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("edge.toml") && !e.contains("at most"), "{e}");
@@ -112,13 +118,13 @@ fn scenes_must_be_bounded_regular_files() {
 #[test]
 fn lammps_files_must_be_bounded_regular_files() {
     let d = common::tmp_dir("lammps");
-    let e = perinet::lammps::read_peri_data(std::path::Path::new("/dev/zero"))
+    let e = perinet::interop::lammps::read_peri_data(std::path::Path::new("/dev/zero"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("/dev/zero") && e.contains("regular file"), "{e}");
     let huge = d.join("huge.peri");
-    sparse(&huge, perinet::input::MAX_LAMMPS_BYTES + 1);
-    let e = perinet::lammps::read_peri_data(&huge)
+    sparse(&huge, perinet::base::bounded::MAX_LAMMPS_BYTES + 1);
+    let e = perinet::interop::lammps::read_peri_data(&huge)
         .unwrap_err()
         .to_string();
     assert!(e.contains("huge.peri") && e.contains("at most"), "{e}");

@@ -2,7 +2,7 @@
 //! the time-series plots, and clear refusals of bad flags and run
 //! directories.
 
-use perinet::scene::{BoundarySpec, RegionSpec, RunSpec, Scene, SceneBuilder};
+use perinet::input::scene::{BoundarySpec, RegionSpec, RunSpec, Scene, SceneBuilder};
 use std::path::Path;
 
 mod common;

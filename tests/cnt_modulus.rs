@@ -4,7 +4,7 @@
 //!
 //! The tube is the composite's (scenes/composite.toml, Test 3): diameter
 //! D = 6 nm, 19 nodes per ring, rings 1 nm apart, wall t = 0.34 nm (the
-//! node volumes π D t Δ/n, src/network/cnt.rs), m = 3 (δ = 3 nm), E = 40.5
+//! node volumes π D t Δ/n, src/model/network/cnt.rs), m = 3 (δ = 3 nm), E = 40.5
 //! GPa; 20 nm (Test 3's length) and 60 nm long. Its micromodulus is
 //! [`micromodulus_tube`]'s: calibrated under uniaxial axial stress with the
 //! radius free to contract.
@@ -69,10 +69,10 @@
 //!
 //! `cargo test --release --test cnt_modulus -- --nocapture` prints them.
 
-use perinet::geometry::Vec3;
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{CntSpec, Scene};
 use perinet::model::calibrate::{micromodulus_tube, tube_sums};
 use perinet::model::Model;
-use perinet::scene::{CntSpec, Scene};
 use std::f64::consts::PI;
 
 mod common;
@@ -268,7 +268,7 @@ fn lone_tube_interior_has_the_papers_modulus_and_the_lattice_sums_hoop_and_shear
 
 /// Linearised nodal bond forces, nN: K·u = −Σ_j V_i c V_j (n·(u_j − u_i))/L n
 /// over node i's entries (n = ξ/|ξ|; the first-order PMB stretch
-/// s = n·(u_j − u_i)/L, src/forces/bond.rs), from the model's own table.
+/// s = n·(u_j − u_i)/L, src/physics/forces/bond.rs), from the model's own table.
 fn k_apply(model: &Model, u: &[Vec3], out: &mut [Vec3]) {
     let x = &model.nodes.position;
     for (i, o) in out.iter_mut().enumerate() {

@@ -2,8 +2,8 @@
 //! infinite value, a field one dump lacks, nothing compared; an empty or
 //! unreadable dump is an input error (exit 2) naming the file.
 
-use perinet::lammps::dump::parse_dump;
-use perinet::lammps::{compare, compare_fields};
+use perinet::interop::lammps::dump::parse_dump;
+use perinet::interop::lammps::{compare, compare_fields};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -5,7 +5,7 @@
 //! energy refreshes.
 mod common;
 
-use perinet::scene::{BreakRule, Scene};
+use perinet::input::scene::{BreakRule, Scene};
 use perinet::sim::Simulation;
 use std::path::Path;
 
@@ -115,10 +115,10 @@ fn a_checkpoint_keeps_the_limits() {
         a.step(false).unwrap();
     }
     let file = std::env::temp_dir().join(format!("perinet_alpha_{}.ckpt", std::process::id()));
-    let meta = perinet::checkpoint::CheckpointMeta::of(&a);
-    perinet::checkpoint::write(&file, &a, &meta).unwrap();
+    let meta = perinet::io::checkpoint::CheckpointMeta::of(&a);
+    perinet::io::checkpoint::write(&file, &a, &meta).unwrap();
     let mut b = Simulation::from_scene(&s).unwrap();
-    perinet::checkpoint::read(&file, &mut b).unwrap();
+    perinet::io::checkpoint::read(&file, &mut b).unwrap();
     let _ = std::fs::remove_file(&file);
     assert_eq!(a.stretch_limits(), b.stretch_limits());
     for _ in 0..150 {

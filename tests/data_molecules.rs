@@ -3,7 +3,7 @@
 //! Molecules` reads it): each molecule is a body, so bonds form within a
 //! molecule only, as LAMMPS's `neigh_modify exclude molecule/inter all`
 //! before a first `run 0` makes them.
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
 use perinet::sim::Simulation;
 use std::path::PathBuf;
 
@@ -115,12 +115,12 @@ fn molecules_must_list_every_atom_once() {
         "{e}"
     );
     let twice = text.replace("\n17 1\n", "\n17 1\n17 2\n");
-    let e = perinet::lammps::parse_peri_data(&twice, "t")
+    let e = perinet::interop::lammps::parse_peri_data(&twice, "t")
         .unwrap_err()
         .to_string();
     assert!(e.contains("atom 17 is listed twice in Molecules"), "{e}");
     let stray = format!("{text}55 1\n");
-    let e = perinet::lammps::parse_peri_data(&stray, "t")
+    let e = perinet::interop::lammps::parse_peri_data(&stray, "t")
         .unwrap_err()
         .to_string();
     assert!(

@@ -114,7 +114,7 @@ fn a_non_finite_field_names_the_atom_by_its_own_dumps_id_column() {
         parse_dump(&a, "a.dump").unwrap(),
         parse_dump(b, "b.dump").unwrap(),
     );
-    let c = perinet::lammps::compare::compare(&a, &b);
+    let c = perinet::interop::lammps::compare::compare(&a, &b);
     let msg = c.errors.join("\n");
     assert!(msg.contains("of atom id 2 is NaN"), "{msg}");
 }

@@ -20,11 +20,11 @@
 
 mod common;
 
-use perinet::run::{run_scene, RunOptions};
-use perinet::scene::{
+use perinet::input::scene::{
     BoundarySpec, BreakRule, ContactSpec, FamilySpec, InitialVelocitySpec, MaterialSpec,
     RegionSpec, RunSpec, Scene, SceneBuilder, VdwSpec,
 };
+use perinet::io::run::{run_scene, RunOptions};
 use perinet::sim::{Energies, Simulation};
 
 /// Two nodes 1 nm apart, c = 12E/(πδ⁴) with δ = 1.5 nm, flying apart at
@@ -300,20 +300,20 @@ fn the_ledger_reports_a_run_whose_step_is_too_large() {
             s.residual_ratio, s.energy_conserved, s.broken_bonds
         );
         // `perinet validate`'s ledger result of the run.
-        let v = perinet::validate::ledger_case("cross", &s);
+        let v = perinet::verify::validate::ledger_case("cross", &s);
         assert_eq!(v.name, "cross: perinet energy ledger");
-        assert_eq!(v.tolerance, perinet::run::LEDGER_WARN);
+        assert_eq!(v.tolerance, perinet::io::run::LEDGER_WARN);
         assert_eq!(v.passed, factor.is_none(), "{factor:?}: {v:?}");
         assert_eq!(v.value, s.residual_ratio);
         // A ledger that came out NaN fails too.
         let mut nan = s.clone();
         nan.residual_ratio = f64::NAN;
-        assert!(!perinet::validate::ledger_case("cross", &nan).passed);
+        assert!(!perinet::verify::validate::ledger_case("cross", &nan).passed);
         got.push((s.residual_ratio, s.energy_conserved));
     }
     let _ = std::fs::remove_dir_all(&dir);
     assert!(
-        got[0].1 && got[0].0 < perinet::run::LEDGER_WARN,
+        got[0].1 && got[0].0 < perinet::io::run::LEDGER_WARN,
         "adaptive: {got:?}"
     );
     assert!(!got[1].1 && !got[2].1, "forced steps are flagged: {got:?}");
@@ -349,7 +349,7 @@ fn a_failed_ledger_names_the_first_step_over_the_bound() {
             let f: Vec<&str> = l.split(',').collect();
             max_k = max_k.max(f[kk].parse().unwrap());
             let r: f64 = f[kr].parse().unwrap();
-            if r.abs() > perinet::run::LEDGER_WARN * max_k {
+            if r.abs() > perinet::io::run::LEDGER_WARN * max_k {
                 return Some(f[ks].parse().unwrap());
             }
         }
@@ -418,7 +418,7 @@ fn contact_switching_on_at_a_bpm_break_is_booked() {
             s.run.steps = Some(300);
         })
         .contact(ContactSpec {
-            form: perinet::scene::ContactForm::Fiber,
+            form: perinet::input::scene::ContactForm::Fiber,
             range_nm: 1.0,
             ..ContactSpec::default()
         })

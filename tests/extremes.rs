@@ -19,13 +19,13 @@
 //! ω_max Δt < 2.
 
 use nalgebra::DMatrix;
-use perinet::geometry::Vec3;
-use perinet::model::Model;
-use perinet::run::{self, RunOptions, Summary};
-use perinet::scene::{
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{
     BondsSpec, BoundarySpec, CntSpec, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec,
     LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder, SeedDistribution,
 };
+use perinet::io::run::{self, RunOptions, Summary};
+use perinet::model::Model;
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::path::PathBuf;
@@ -131,7 +131,7 @@ fn run_checked(
 /// Largest angular frequency (rad/ns) of the model linearised about its
 /// reference configuration: K has 3×3 blocks k_ij e_ij e_ijᵀ with
 /// k_ij = V_i · (c ν V_j) / L_ij (force per displacement, nN/nm, from
-/// src/forces/bond.rs f_ij = c ν V_j s e_ij with s = (r − r0)/L), and the
+/// src/physics/forces/bond.rs f_ij = c ν V_j s e_ij with s = (r − r0)/L), and the
 /// frequencies are the square roots of the eigenvalues of
 /// M^(−1/2) K M^(−1/2), M = diag(ρ_i V_i).
 fn omega_max(model: &Model) -> f64 {
@@ -361,7 +361,7 @@ fn cnt_27x_stiffer_than_the_polymer_sets_the_stable_dt() {
     let body = &m.bodies[m.nodes.body[node] as usize];
     assert_eq!(
         body.kind,
-        perinet::network::BodyKind::Cnt,
+        perinet::model::network::BodyKind::Cnt,
         "a CNT node sets it"
     );
     assert!(
@@ -433,7 +433,7 @@ fn sigma_zero_and_large_sigma_generate_valid_fibers_that_run() {
     for sigma in [0.0, 2.0, 5.0] {
         let sc = wavy(sigma);
         let t = Instant::now();
-        let net = perinet::network::generate(&sc).unwrap();
+        let net = perinet::model::network::generate(&sc).unwrap();
         let gen_s = t.elapsed().as_secs_f64();
         assert_eq!(net.bodies.len(), 5);
         let pos = &net.nodes.position;

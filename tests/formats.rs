@@ -4,13 +4,13 @@
 //! floats; with the edge cases of no rows, one node, and values a reader
 //! refuses.
 
+use perinet::base::geometry::Vec3;
+use perinet::base::units::{to_nano, Quantity};
 use perinet::formats::dump::{parse_dump, write_frame, DumpAtoms};
 use perinet::formats::energy_csv::{self, EnergyRow, EnergyTable};
 use perinet::formats::lammps_data::{parse_peri_data, write_peri_data, PeriAtom, PeriData};
 use perinet::formats::summary::{self, SummaryJson};
 use perinet::formats::vtk::{write_ascii, write_binary, Frame, FrameSource};
-use perinet::geometry::Vec3;
-use perinet::units::{to_nano, Quantity};
 use std::path::Path;
 
 /// Awkward doubles: thirds, tiny and huge magnitudes, negative zero, a

@@ -26,9 +26,9 @@
 //! `checkpoint/`, `deck/`), run by [`fuzz_regressions_stay_fixed`], and in
 //! `tests/fuzz_inputs.proptest-regressions`.
 
-use perinet::checkpoint;
-use perinet::lammps::{compare, parse_dump, parse_peri_data};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::interop::lammps::{compare, parse_dump, parse_peri_data};
+use perinet::io::checkpoint;
 use perinet::sim::Simulation;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -340,9 +340,9 @@ fn small_run() -> &'static Run {
             &common::sets(&["run.steps=20", "run.frames_ns=[0.0, 0.005]"]),
         )
         .unwrap();
-        perinet::run::run_scene(
+        perinet::io::run::run_scene(
             &scene,
-            &perinet::run::RunOptions {
+            &perinet::io::run::RunOptions {
                 out: d.clone(),
                 ..Default::default()
             },
@@ -556,7 +556,7 @@ fn check_deck(text: &str, seed: &Path, skip: bool) -> Result<(), TestCaseError> 
     let dir = seed.parent().unwrap();
     let start = std::time::Instant::now();
     let imp = no_panic("import_text", || {
-        perinet::lammps::import::import_text(text, dir, "fuzz", "fuzz.data", skip)
+        perinet::interop::lammps::import::import_text(text, dir, "fuzz", "fuzz.data", skip)
     })?;
     let took = start.elapsed().as_secs_f64();
     prop_assert!(took < DECK_SECONDS, "an import took {took:.1} s");
@@ -606,11 +606,11 @@ fn check_resume(file: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
     } as usize;
     let original = std::fs::read(from.join(file)).unwrap();
     let intact = bytes.len() >= len && bytes[..len] == original[..len];
-    let opts = perinet::run::RunOptions {
+    let opts = perinet::io::run::RunOptions {
         out: d.clone(),
         ..Default::default()
     };
-    match no_panic("run::resume", || perinet::run::resume(&d, &opts))? {
+    match no_panic("run::resume", || perinet::io::run::resume(&d, &opts))? {
         Ok(_) => prop_assert!(intact, "a resume over a changed {file} was accepted"),
         Err(e) => {
             prop_assert!(!intact, "a resume over an intact {file} was refused: {e}");

@@ -1,5 +1,5 @@
 //! Property tests of fiber generation (the 5-step algorithm documented at
-//! the top of `src/network/fiber.rs`, `network::generate` and the seed
+//! the top of `src/model/network/fiber.rs`, `network::generate` and the seed
 //! distributions).
 //!
 //! Statistical checks use a tolerance of 5 standard errors (a false alarm
@@ -14,12 +14,12 @@
 //! `tests/` or above it, so it falls back to `WithSource`, i.e. the test
 //! file's path with that extension; checked by running a failing test).
 
-use perinet::geometry::{BoxRegion, Cylinder, Difference, Region, Vec3};
-use perinet::network::{self, fiber_rng, grow_fiber, BodyKind, FiberParams, Network};
-use perinet::scene::{
+use perinet::base::geometry::{BoxRegion, Cylinder, Difference, Region, Vec3};
+use perinet::input::scene::{
     DirectionMode, FamilySpec, MaterialSpec, RegionSpec, Scene, SceneBuilder, SeedDistribution,
     WhenBlocked,
 };
+use perinet::model::network::{self, fiber_rng, grow_fiber, BodyKind, FiberParams, Network};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -245,10 +245,10 @@ fn exact_mean_cosine(s: f64) -> f64 {
 /// `network::expected_mean_cosine(sigma)`, reached through the only public
 /// path there is: `Stats::families[_].expected_mean_cosine_unbounded`.
 ///
-/// NOTE (API bug, see the report): `perinet::network::expected_mean_cosine`
+/// NOTE (API bug, see the report): `perinet::model::network::expected_mean_cosine`
 /// does not exist for users of the crate. It is `pub fn` in
-/// `src/network/stats.rs`, but `mod stats` is private and
-/// `src/network/mod.rs` line 14 re-exports only `FamilyStats` and `Stats`.
+/// `src/model/network/stats.rs`, but `mod stats` is private and
+/// `src/model/network/mod.rs` line 14 re-exports only `FamilyStats` and `Stats`.
 fn library_expected_mean_cosine(sigma: f64) -> f64 {
     let sets = [
         "families.0.count=1".to_string(),

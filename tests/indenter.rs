@@ -4,11 +4,11 @@
 //! external work).
 mod common;
 
-use perinet::bc::{Indenter, IndenterShape, IndenterSide};
-use perinet::geometry::Vec3;
-use perinet::scene::{
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{
     BlockSpec, BondsSpec, BoundarySpec, IndenterSpec, RegionSpec, RunSpec, Scene,
 };
+use perinet::physics::bc::{Indenter, IndenterShape, IndenterSide};
 use perinet::sim::Simulation;
 
 fn indenter(shape: IndenterShape, side: IndenterSide) -> Indenter {

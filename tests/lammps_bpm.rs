@@ -6,10 +6,10 @@
 
 mod common;
 
-use perinet::lammps::bpm::{atom_types, bond_types, BondType};
-use perinet::lammps::export_bpm;
+use perinet::input::scene::{BreakRule, Scene};
+use perinet::interop::lammps::bpm::{atom_types, bond_types, BondType};
+use perinet::interop::lammps::export_bpm;
 use perinet::model::BondKind;
-use perinet::scene::{BreakRule, Scene};
 use perinet::sim::Simulation;
 
 /// A block of `n` nodes along x at 1 nm spacing (node volume 1 nm³),
@@ -113,16 +113,16 @@ fn three_nodes_partial_volume_gives_two_types() {
 #[test]
 fn other_break_rules_are_listed() {
     let mut sc = block(2, 1.5, true);
-    sc.run.break_rule = perinet::scene::BreakRule::Perinet;
+    sc.run.break_rule = perinet::input::scene::BreakRule::Perinet;
     let sim = Simulation::from_scene(&sc).unwrap();
     let e = export_bpm(&sc, &sim, false).unwrap_err().to_string();
     assert!(e.contains("run.break_rule = \"perinet\""), "{e}");
     let ex = export_bpm(&sc, &sim, true).unwrap();
     assert_eq!(ex.warnings.len(), 1);
     // The peri/pmb export names the rule the scene has, bpm included.
-    sc.run.break_rule = perinet::scene::BreakRule::Bpm;
+    sc.run.break_rule = perinet::input::scene::BreakRule::Bpm;
     let sim = Simulation::from_scene(&sc).unwrap();
-    let e = perinet::lammps::export(&sc, &sim, false)
+    let e = perinet::interop::lammps::export(&sc, &sim, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("run.break_rule = \"bpm\""), "{e}");
@@ -184,7 +184,7 @@ fn membrane_crossovers_follow_the_short_crossover_rule() {
 #[test]
 fn committed_bpm_decks_are_current() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let names = perinet::validate::bpm::case_names(root).unwrap();
+    let names = perinet::verify::validate::bpm::case_names(root).unwrap();
     assert!(names.len() >= 4, "{names:?}");
     for name in names {
         let dir = root.join("lammps_inputs").join(&name);
@@ -206,12 +206,14 @@ fn live(
     sc: &Scene,
     dir: &std::path::Path,
     edit: impl Fn(&str) -> String,
-) -> perinet::validate::bpm::BpmComparison {
-    use perinet::validate::bpm::{compare_dumps, run_lammps};
+) -> perinet::verify::validate::bpm::BpmComparison {
+    use perinet::verify::validate::bpm::{compare_dumps, run_lammps};
     let sim = Simulation::from_scene(sc).unwrap();
     let ex = export_bpm(sc, &sim, false).unwrap();
     run_lammps(lmp, &ex.deck, sc, &dir.join("lmp"), 1).unwrap();
-    let coeffs = dir.join("lmp").join(perinet::lammps::bpm::BPM_COEFFS);
+    let coeffs = dir
+        .join("lmp")
+        .join(perinet::interop::lammps::bpm::BPM_COEFFS);
     let text = std::fs::read_to_string(&coeffs).unwrap();
     if edit(&text) != text {
         std::fs::write(&coeffs, edit(&text)).unwrap();
@@ -222,14 +224,14 @@ fn live(
             .unwrap();
         assert!(status.success());
     }
-    let opts = perinet::run::RunOptions {
+    let opts = perinet::io::run::RunOptions {
         out: dir.join("p"),
         force: true,
         ..Default::default()
     };
-    perinet::run::run_scene(sc, &opts).unwrap();
-    let theirs = perinet::lammps::read_dump(&dir.join("lmp/dump.lammpstrj")).unwrap();
-    let ours = perinet::lammps::read_dump(&dir.join("p/dump.lammpstrj")).unwrap();
+    perinet::io::run::run_scene(sc, &opts).unwrap();
+    let theirs = perinet::interop::lammps::read_dump(&dir.join("lmp/dump.lammpstrj")).unwrap();
+    let ours = perinet::interop::lammps::read_dump(&dir.join("p/dump.lammpstrj")).unwrap();
     compare_dumps(&theirs, &ours, ["LAMMPS", "perinet"])
 }
 

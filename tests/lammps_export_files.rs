@@ -171,7 +171,7 @@ fn the_scene_and_its_data_file_are_never_written_over() {
 #[test]
 fn export_takes_the_directory_lock() {
     let out = temp("lock");
-    let lock = perinet::output::lock::DirLock::acquire(&out, "a test").unwrap();
+    let lock = perinet::io::output::lock::DirLock::acquire(&out, "a test").unwrap();
     let o = export(&scene(), &out, &[]);
     let e = stderr(&o);
     assert!(!o.status.success());

@@ -1,12 +1,12 @@
-//! `perinet import-lammps` (src/lammps/import/): golden bad decks
+//! `perinet import-lammps` (src/interop/lammps/import/): golden bad decks
 //! (tests/decks/bad/NAME.lammps must be refused with every line of
 //! NAME.expected in the message), the committed import cases are what the
 //! importer writes today, every committed deck of lammps_inputs/ that the
 //! import covers agrees with its committed LAMMPS reference once imported,
 //! and the mapping of the parts the three import cases do not use.
-use perinet::lammps::import::{import_file, import_text, ImportOptions, IMPORT_MARK};
-use perinet::lammps::{compare_fields, read_dump};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::interop::lammps::import::{import_file, import_text, ImportOptions, IMPORT_MARK};
+use perinet::interop::lammps::{compare_fields, read_dump};
 use std::path::{Path, PathBuf};
 
 fn root() -> &'static Path {
@@ -133,11 +133,11 @@ fn committed_decks_agree_with_lammps_once_imported() {
         )
         .unwrap_or_else(|e| panic!("{case}: {e}"));
         let scene = Scene::from_file(&out.join("scene.toml"), &[]).expect("the import loads");
-        let opts = perinet::run::RunOptions {
+        let opts = perinet::io::run::RunOptions {
             out: out.join("run"),
             ..Default::default()
         };
-        perinet::run::run_scene(&scene, &opts).expect("runs");
+        perinet::io::run::run_scene(&scene, &opts).expect("runs");
         let theirs = read_dump(
             &root()
                 .join("validation/reference")
@@ -155,7 +155,7 @@ fn committed_decks_agree_with_lammps_once_imported() {
             c.steps.len()
         );
         assert!(
-            c.worst <= perinet::validate::TOLERANCE,
+            c.worst <= perinet::verify::validate::TOLERANCE,
             "{case}: {:e}",
             c.worst
         );

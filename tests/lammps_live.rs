@@ -7,14 +7,14 @@
 //! test says so and passes, except under CI (`CI=true`), where a missing
 //! LAMMPS fails it.
 
-use perinet::scene::{
+use perinet::input::scene::{
     BlockSpec, BondsSpec, BoundarySpec, BreakRule, InitialVelocitySpec, MaterialSpec, RegionSpec,
     RunSpec, Scene,
 };
 mod common;
 
 use common::lmp;
-use perinet::units::{from_nano, lammps_temperature_k, to_nano, Quantity};
+use perinet::base::units::{from_nano, lammps_temperature_k, to_nano, Quantity};
 
 /// A free 5×4×3 PMB block at 1 nm spacing (node volume 1 nm³), 1200 kg/m³,
 /// with a velocity field that varies along x (so it vibrates and its
@@ -70,7 +70,7 @@ const K_B_J_PER_K: f64 = 1.3806504e-23;
 /// 1 nm³ of the node's material, so with perinet's KE = Σ ½ ρ_i V_i v_i²
 /// (aJ) and one node volume V: T = 2 (KE/V) / (dof k_B), here in SI (KE
 /// in J by the prefix alone, k_B in J/K), independent of
-/// `perinet::units`. An export whose densities are not true ag/nm³ (the
+/// `perinet::base::units`. An export whose densities are not true ag/nm³ (the
 /// old fg numbers) misses by 1000; `units::lammps_temperature_k` of the
 /// energy `to_nano` gives is checked to be the same T.
 #[test]
@@ -84,7 +84,7 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
     let n = sim.model().len();
     let vol = sim.model().nodes.volume[0];
     assert!(sim.model().nodes.volume.iter().all(|&v| v == vol) && vol == 1.0);
-    let ex = perinet::lammps::export(&scene, &sim, false).expect("expressible");
+    let ex = perinet::interop::lammps::export(&scene, &sim, false).expect("expressible");
     std::fs::write(dir.join("in.lammps"), &ex.deck).unwrap();
     std::fs::write(dir.join("data.peri"), &ex.data).unwrap();
     let status = std::process::Command::new(&lmp)
@@ -97,11 +97,11 @@ fn lammps_temperature_of_the_export_is_perinets_kinetic_energy() {
         "LAMMPS failed: {}",
         dir.join("log.lammps").display()
     );
-    let thermo = perinet::validate::read_thermo(&dir.join("log.lammps")).unwrap();
+    let thermo = perinet::verify::validate::read_thermo(&dir.join("log.lammps")).unwrap();
     let out = dir.join("perinet");
-    perinet::run::run_scene(
+    perinet::io::run::run_scene(
         &scene,
-        &perinet::run::RunOptions {
+        &perinet::io::run::RunOptions {
             out: out.clone(),
             ..Default::default()
         },

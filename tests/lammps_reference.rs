@@ -1,10 +1,10 @@
 //! perinet against committed LAMMPS outputs (validation/reference/), so
 //! that the comparison runs without LAMMPS installed. Each case's deck and
 //! scene are in lammps_inputs/<case>/.
-use perinet::run;
-use perinet::scene::{
+use perinet::input::scene::{
     BlockSpec, BondsSpec, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, Scene,
 };
+use perinet::io::run;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -65,9 +65,9 @@ fn run_in_temp(scene: &Scene) -> (PathBuf, run::Summary) {
 fn export_is_current(
     dir: &Path,
     scene: &Scene,
-) -> (perinet::sim::Simulation, perinet::lammps::Export) {
+) -> (perinet::sim::Simulation, perinet::interop::lammps::Export) {
     let sim = perinet::sim::Simulation::from_scene(scene).expect("builds");
-    let ex = perinet::lammps::export(scene, &sim, false).expect("expressible");
+    let ex = perinet::interop::lammps::export(scene, &sim, false).expect("expressible");
     assert_eq!(
         ex.deck,
         std::fs::read_to_string(dir.join("in.lammps")).unwrap(),
@@ -255,9 +255,9 @@ fn compare_command_reports_the_block_wave_differences() {
     let (out, _) = run_in_temp(&scene);
     let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("validation/reference/block_wave/dump.lammpstrj");
-    let lib = perinet::lammps::compare(
-        &perinet::lammps::read_dump(&reference).unwrap(),
-        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+    let lib = perinet::interop::lammps::compare(
+        &perinet::interop::lammps::read_dump(&reference).unwrap(),
+        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
     assert_eq!(lib.steps, vec![100, 200, 300, 400, 500]);
     assert!(lib.errors.is_empty() && lib.damage_mismatch.is_empty());
@@ -324,13 +324,13 @@ fn fibers_with_van_der_waals_match_lammps_and_the_export_is_current() {
     );
     assert!(ex.deck.contains("lj/cut") && ex.deck.contains("exclude molecule/intra"));
     let (out, _) = run_in_temp(&scene);
-    let c = perinet::lammps::compare(
-        &perinet::lammps::read_dump(
+    let c = perinet::interop::lammps::compare(
+        &perinet::interop::lammps::read_dump(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("validation/reference/fibers_vdw/dump.lammpstrj"),
         )
         .unwrap(),
-        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
     assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
@@ -359,10 +359,10 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         .contains("pair_style hybrid/overlay peri/pmb table linear "));
     let table = ex.table.expect("a table");
     let v = scene.vdw.as_ref().unwrap();
-    let term = perinet::forces::VdwForce::new(v, sim.model());
+    let term = perinet::physics::forces::VdwForce::new(v, sim.model());
     let (eps, sigma, rc) = term.pair_params(0, 20, sim.model());
     let r_cap = v.cap_factor * sigma;
-    let (points, inner) = perinet::lammps::export::table_grid(&[(r_cap, rc)]);
+    let (points, inner) = perinet::interop::lammps::export::table_grid(&[(r_cap, rc)]);
     let (inner, cut2) = (inner[0], rc * rc);
     assert!(ex.deck.contains(&format!("table linear {points}")));
     let delta = (cut2 - inner) / (points - 1) as f64;
@@ -376,7 +376,7 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
     let vol = sim.model().nodes.volume[0];
     // The table is units nano: energy and force densities in zJ/nm³ and
     // pN/nm³, perinet's aJ/nm³ and nN/nm³ times 1000.
-    use perinet::units::{to_nano, Quantity};
+    use perinet::base::units::{to_nano, Quantity};
     let energy = |x: f64| to_nano(Quantity::EnergyDensity, x);
     let force = |x: f64| to_nano(Quantity::ForceDensity, x);
     let rows: Vec<Vec<f64>> = table
@@ -386,7 +386,7 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         .collect();
     assert_eq!(rows.len(), points);
     for row in rows.iter().step_by(997) {
-        let (u, f) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, row[1]);
+        let (u, f) = perinet::physics::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, row[1]);
         assert!(
             (row[2] - energy(u / vol)).abs() <= 1e-12 * energy(eps / vol),
             "{row:?}"
@@ -397,16 +397,17 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
         );
     }
     let last = rows.last().unwrap();
-    let (_, f_in) = perinet::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, rc * (1.0 - 1e-12));
+    let (_, f_in) =
+        perinet::physics::forces::vdw::lj(eps, sigma, rc, r_cap, v.shift, rc * (1.0 - 1e-12));
     assert!(f_in != 0.0 && (last[3] - force(f_in / vol)).abs() <= 1e-9 * force(f_in.abs() / vol));
     let (out, _) = run_in_temp(&scene);
-    let c = perinet::lammps::compare(
-        &perinet::lammps::read_dump(
+    let c = perinet::interop::lammps::compare(
+        &perinet::interop::lammps::read_dump(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("validation/reference/fibers_vdw_table/dump.lammpstrj"),
         )
         .unwrap(),
-        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
     assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
@@ -427,13 +428,13 @@ fn export_refuses_what_lammps_cannot_express() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/test1_stretch.toml");
     let scene = Scene::from_file(&p, &[]).expect("scene");
     let sim = perinet::sim::Simulation::from_scene(&scene).expect("builds");
-    let e = perinet::lammps::export(&scene, &sim, false)
+    let e = perinet::interop::lammps::export(&scene, &sim, false)
         .unwrap_err()
         .to_string();
     for what in ["break_rule", "crossover", "contact form \"fiber\""] {
         assert!(e.contains(what), "{what} missing from: {e}");
     }
-    let forced = perinet::lammps::export(&scene, &sim, true).expect("forced");
+    let forced = perinet::interop::lammps::export(&scene, &sim, true).expect("forced");
     assert!(forced.warnings.len() >= 3 && forced.deck.contains("read_data data.peri"));
     // Grip velocities are in box units: LAMMPS's default (lattice units)
     // would scale them by the 1e-12 lattice constant the export uses to
@@ -496,13 +497,13 @@ fn impact_of_two_blocks_matches_lammps() {
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).expect("scene");
     export_is_current(&dir, &scene);
     let (out, _) = run_in_temp(&scene);
-    let c = perinet::lammps::compare(
-        &perinet::lammps::read_dump(
+    let c = perinet::interop::lammps::compare(
+        &perinet::interop::lammps::read_dump(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("validation/reference/impact/dump.lammpstrj"),
         )
         .unwrap(),
-        &perinet::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
     assert_eq!(c.steps.len(), 8);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
@@ -526,7 +527,7 @@ fn impact_of_two_blocks_matches_lammps() {
 /// Thermo rows (step, pe, ke) of a LAMMPS log, from the last run (read by
 /// the same parser as `perinet validate`).
 fn thermo(path: &Path) -> BTreeMap<u64, (f64, f64)> {
-    perinet::validate::read_thermo(path)
+    perinet::verify::validate::read_thermo(path)
         .unwrap()
         .into_iter()
         .map(|(step, cols)| {
@@ -561,7 +562,9 @@ fn chain_energies_match_lammps_at_every_step() {
         let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
         let (step, kinetic, strain) = (f[0] as u64, f[2], f[3]);
         let (pe, ke) = lmp[&step];
-        let aj = |x: f64| perinet::units::from_nano(perinet::units::Quantity::EnergyDensity, x);
+        let aj = |x: f64| {
+            perinet::base::units::from_nano(perinet::base::units::Quantity::EnergyDensity, x)
+        };
         let (pe, ke) = (aj(pe), aj(ke));
         scale = scale.max(kinetic + strain);
         worst = worst
@@ -586,7 +589,7 @@ fn every_committed_case_passes_validation() {
     // and the report files written.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("perinet_validate_{}", std::process::id()));
-    let r = perinet::validate::validate(root, &out, None).expect("validates");
+    let r = perinet::verify::validate::validate(root, &out, None).expect("validates");
     let names: Vec<&str> = r.cases.iter().map(|c| c.name.as_str()).collect();
     for case in [
         "two_nodes_break",

@@ -1,4 +1,4 @@
-//! `perinet render` of a LAMMPS run (`src/lammps/frames.rs`): Test 1 with
+//! `perinet render` of a LAMMPS run (`src/interop/lammps/frames.rs`): Test 1 with
 //! van der Waals exported with `--bonds bpm --dump-bonds`, run by LAMMPS
 //! for 120 steps (33 bonds break), read back as frames. Each frame's intact
 //! bonds are LAMMPS's own count (thermo `c_nbsum` / 2) and its summed
@@ -9,9 +9,9 @@
 mod common;
 
 use common::lmp;
-use perinet::lammps::frames::{read_bond_dump, read_run, BpmData};
-use perinet::lammps::{export_bpm_with, BpmOptions};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::interop::lammps::frames::{read_bond_dump, read_run, BpmData};
+use perinet::interop::lammps::{export_bpm_with, BpmOptions};
 use perinet::sim::Simulation;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -54,7 +54,7 @@ fn lammps_frames_carry_lammps_bond_counts_and_energies() {
     let Some(lmp) = lmp() else { return };
     let (dir, sc) = lammps_run(&lmp, "render_bpm_vdw");
     let frames = read_run(&dir, Some(&sc)).unwrap();
-    let thermo = perinet::validate::read_thermo(&dir.join("log.lammps")).unwrap();
+    let thermo = perinet::verify::validate::read_thermo(&dir.join("log.lammps")).unwrap();
     let data = BpmData::read(&dir.join("data.bpm")).unwrap();
     assert_eq!(frames.len(), 7, "dump every 20 steps, 0..120");
     let mut checked = 0;
@@ -139,7 +139,7 @@ fn a_lammps_run_without_the_bond_dump_or_with_a_bad_one_is_refused() {
     std::fs::create_dir_all(&dir).unwrap();
     let sc = Scene::from_file(&root().join("lammps_inputs/bpm_test1/scene.toml"), &[]).unwrap();
     let sim = Simulation::from_scene(&sc).unwrap();
-    perinet::lammps::export_bpm(&sc, &sim, false)
+    perinet::interop::lammps::export_bpm(&sc, &sim, false)
         .unwrap()
         .write(&dir)
         .unwrap();

@@ -5,9 +5,9 @@
 //! reads back as the ASCII frame of the same run does, value for value,
 //! and its summary reports the peak memory.
 
-use perinet::run::{run_scene, RunOptions, Summary};
-use perinet::scene::{FrameFormat, Scene};
-use perinet::viz::render::Frame;
+use perinet::input::scene::{FrameFormat, Scene};
+use perinet::io::run::{run_scene, RunOptions, Summary};
+use perinet::io::viz::render::Frame;
 use std::path::{Path, PathBuf};
 
 fn scene(sets: &[&str]) -> Scene {

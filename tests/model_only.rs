@@ -4,7 +4,7 @@
 //! gives the same bits as a simulation holding nothing but a bare
 //! `BondForce`.
 //!
-//! What `run::run` really writes (src/run.rs): `scene.toml`, `energy.csv`
+//! What `run::run` really writes (src/io/run.rs): `scene.toml`, `energy.csv`
 //! (a row at step 0, at every multiple of `run.energy_every` and at the last
 //! step), one VTK frame and one dump frame at each of `run.frames_ns` and
 //! always one for the final state (so `frames_ns = []` still gives one
@@ -12,11 +12,11 @@
 //! (with `checkpoint_every = 0` only at the end, and not at all if the run
 //! fails), and `summary.json`.
 
-use perinet::checkpoint;
-use perinet::forces::BondForce;
-use perinet::output::run_files::energy_header;
-use perinet::run::{self, RunOptions};
-use perinet::scene::{InitialVelocitySpec, RunSpec, Scene};
+use perinet::input::scene::{InitialVelocitySpec, RunSpec, Scene};
+use perinet::io::checkpoint;
+use perinet::io::output::run_files::energy_header;
+use perinet::io::run::{self, RunOptions};
+use perinet::physics::forces::BondForce;
 use perinet::sim::{Energies, Simulation};
 use perinet::Error;
 use std::collections::BTreeSet;
@@ -90,7 +90,7 @@ fn force_terms_that_are_off_are_not_built() {
 }
 
 fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
-    let bits = |v: &[perinet::geometry::Vec3]| -> Vec<u64> {
+    let bits = |v: &[perinet::base::geometry::Vec3]| -> Vec<u64> {
         v.iter()
             .flat_map(|p| p.iter().map(|c| c.to_bits()))
             .collect()
@@ -339,17 +339,17 @@ fn no_checkpoint_is_written_mid_run_when_checkpoint_every_is_zero() {
 /// bond term's name.
 struct NamedStrain;
 
-impl perinet::forces::ForceTerm for NamedStrain {
+impl perinet::physics::forces::ForceTerm for NamedStrain {
     fn name(&self) -> &'static str {
         "strain"
     }
     fn add_forces(
         &mut self,
         _model: &perinet::model::Model,
-        _pos: &[perinet::geometry::Vec3],
-        _force: &mut [perinet::geometry::Vec3],
+        _pos: &[perinet::base::geometry::Vec3],
+        _force: &mut [perinet::base::geometry::Vec3],
         node_energy: &mut [f64],
-        ctx: &perinet::forces::EvalCtx,
+        ctx: &perinet::physics::forces::EvalCtx,
     ) -> f64 {
         if ctx.want_energy {
             node_energy.iter_mut().for_each(|e| *e += 1.0);

@@ -1,4 +1,4 @@
-//! Property tests of the neighbor search (`src/neighbors.rs`).
+//! Property tests of the neighbor search (`src/base/neighbors.rs`).
 //!
 //! - [`neighbors::within`] (cell grid, parallel) returns exactly the CSR of
 //!   [`neighbors::brute_force_within`] (the O(N²) oracle): same rows, same
@@ -20,10 +20,10 @@
 //! Regressions found by proptest are saved next to this file in
 //! `tests/neighbors_props.proptest-regressions`.
 
-use perinet::geometry::Vec3;
+use perinet::base::geometry::Vec3;
+use perinet::base::neighbors::{self, brute_force_within, within, Csr, VerletList};
+use perinet::input::scene::{BlockSpec, MaterialSpec, Scene};
 use perinet::model::Model;
-use perinet::neighbors::{self, brute_force_within, within, Csr, VerletList};
-use perinet::scene::{BlockSpec, MaterialSpec, Scene};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 

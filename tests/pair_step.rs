@@ -6,8 +6,8 @@
 
 mod common;
 
-use perinet::run::{run_scene, RunOptions};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::io::run::{run_scene, RunOptions};
 use perinet::sim::{Simulation, StepLimit};
 
 /// Test 1 with van der Waals, 8 + 8 fibers, as LAMMPS expresses it

@@ -6,8 +6,8 @@
 //! relative 1e-9 (the runs are deterministic, so a difference is a changed
 //! model: regenerate the reproduction and say why in the commit).
 
-use perinet::reproduce::{measure, Measures};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::verify::reproduce::{measure, Measures};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -78,12 +78,12 @@ fn rerun(entry: &serde_json::Value, dir: &Path) -> (Measures, Measures) {
     let base = Scene::from_file(&path, &[]).unwrap();
     let mut sc = Scene::from_file(&path, &sets).unwrap();
     sc.seed = base.seed + entry["seed"].as_u64().unwrap();
-    let opts = perinet::run::RunOptions {
+    let opts = perinet::io::run::RunOptions {
         out: dir.to_path_buf(),
         force: true,
         ..Default::default()
     };
-    perinet::run::run_scene(&sc, &opts).unwrap();
+    perinet::io::run::run_scene(&sc, &opts).unwrap();
     let times: Vec<f64> = committed.at.iter().map(|a| a.time_ns).collect();
     let today = measure(dir, &sc, &times).unwrap();
     (committed, today)

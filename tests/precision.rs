@@ -4,7 +4,7 @@
 
 mod common;
 
-use perinet::scene::{Precision, Scene};
+use perinet::input::scene::{Precision, Scene};
 
 /// What the refusal of f32 says: the field, the value and why.
 fn assert_f32_refusal(err: &str) {

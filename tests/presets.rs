@@ -1,11 +1,11 @@
 //! Named presets (`preset = "fast" | "balanced" | "accurate"`, see
-//! `src/scene/preset.rs`): the preset's values fill the knobs a scene
+//! `src/input/scene/preset.rs`): the preset's values fill the knobs a scene
 //! leaves out; explicit keys, `extends` bases and `--set` overrides win; an
 //! unknown name is an error naming the field, the value and the valid
 //! names; a scene without a preset is today's defaults bit for bit.
 
-use perinet::scene::preset::{self, PRESETS};
-use perinet::scene::{RunSpec, Scene};
+use perinet::input::scene::preset::{self, PRESETS};
+use perinet::input::scene::{RunSpec, Scene};
 use perinet::sim::Simulation;
 
 mod common;

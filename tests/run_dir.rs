@@ -187,14 +187,14 @@ fn shipped_scenes_serialize_to_a_fixed_point() {
     }
     let mut n = 0;
     for p in files {
-        let mut s = perinet::scene::Scene::from_file(&p, &[]).unwrap();
+        let mut s = perinet::input::scene::Scene::from_file(&p, &[]).unwrap();
         // As a run stores it: data files by absolute path.
         for d in &mut s.lammps_data {
             let abs = s.base_dir.join(&d.path);
             d.path = std::fs::canonicalize(&abs).unwrap().display().to_string();
         }
         let text = toml::to_string(&s).unwrap();
-        let back = perinet::scene::Scene::from_toml_str(&text, "scene.toml", &[])
+        let back = perinet::input::scene::Scene::from_toml_str(&text, "scene.toml", &[])
             .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         assert_eq!(toml::to_string(&back).unwrap(), text, "{}", p.display());
         n += 1;

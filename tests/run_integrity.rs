@@ -550,7 +550,7 @@ fn h5_two_processes_never_share_a_run_directory() {
 
 /// The checkpoint `bytes` with its JSON header's `"key":value` pairs
 /// replaced by `edits` and the checksum made right: a forgery the checksum
-/// cannot catch (src/checkpoint.rs: magic, u32 version, u64 header length,
+/// cannot catch (src/io/checkpoint.rs: magic, u32 version, u64 header length,
 /// header, ..., u64 FNV-1a 64).
 fn forge(bytes: &[u8], edits: &[(&str, String)]) -> Vec<u8> {
     let hl = u64::from_le_bytes(bytes[16..24].try_into().unwrap()) as usize;
@@ -587,7 +587,7 @@ fn m10_a_forged_checkpoint_header_is_refused() {
     assert_eq!(h["step"], 200);
     let csv = std::fs::read(a.join("energy.csv")).unwrap();
     let dump = std::fs::read(a.join("dump.lammpstrj")).unwrap();
-    let fnv = |b: &[u8]| perinet::checkpoint::fnv1a64(b).to_string();
+    let fnv = |b: &[u8]| perinet::io::checkpoint::fnv1a64(b).to_string();
     let csv_len = csv.len();
     // The row before the last, and a cut inside the last row.
     let prev_row = csv[..csv_len - 1]

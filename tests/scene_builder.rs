@@ -1,10 +1,10 @@
-//! Scenes built in code (`Scene::builder`, src/scene/builder.rs) are the
+//! Scenes built in code (`Scene::builder`, src/input/scene/builder.rs) are the
 //! scenes their TOML text parses to: the shipped scenes rebuilt in code
 //! equal the parsed files, every constructor and `Default` of a section is
 //! the scene format's default, and a bad value is refused by `build` with
 //! the error the same value in a file gives.
 
-use perinet::scene::{
+use perinet::input::scene::{
     BlockSpec, BondsSpec, BoundarySpec, CntSpec, ContactSpec, Crossover, DirectionMode, FamilySpec,
     InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, SceneBuilder,
     VdwSpec, WhenBlocked,

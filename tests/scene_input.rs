@@ -10,8 +10,8 @@
 //! Adding a case is adding two files; the tests iterate over the
 //! directories. `--set` overrides are tested at the end.
 
-use perinet::network::{self, BodyKind, Network};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::model::network::{self, BodyKind, Network};
 use std::path::{Path, PathBuf};
 
 fn scenes_dir(sub: &str) -> PathBuf {
@@ -378,7 +378,7 @@ fn set_overrides_values() {
     assert_eq!(s.name, "renamed");
     assert_eq!(s.seed, 42);
     match &s.domain {
-        Some(perinet::scene::RegionSpec::Box { max_nm, .. }) => assert_eq!(max_nm[2], 4.0),
+        Some(perinet::input::scene::RegionSpec::Box { max_nm, .. }) => assert_eq!(max_nm[2], 4.0),
         other => panic!("domain {other:?}"),
     }
     // Untouched values stay.

@@ -1,5 +1,5 @@
-//! Short-range forces: contact (src/forces/contact.rs, both forms) and van
-//! der Waals (src/forces/vdw.rs), against values derived by hand, and in
+//! Short-range forces: contact (src/physics/forces/contact.rs, both forms) and van
+//! der Waals (src/physics/forces/vdw.rs), against values derived by hand, and in
 //! runs (fibers fired at each other, coincident fibers, attraction within
 //! the cutoff), plus on/off bit-identity and scene validation, and the pair
 //! stiffness the adaptive step reads, against its formulas.
@@ -26,14 +26,14 @@
 //!   7.5 c̄ V_A V_B/δ̄ = 7.5·17·(π/4)(2π)/(4π·4.5) = 85π/24 (energy / gap²).
 //! Check: V_A·85/3 = 85π/12 = V_B·85/24: equal and opposite forces.
 
-use perinet::forces::vdw::{lj, TWO_POW_SIXTH};
-use perinet::forces::{ContactForce, VdwForce};
-use perinet::geometry::Vec3;
-use perinet::model::Model;
-use perinet::scene::{
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{
     BondsSpec, ContactForm, ContactSpec, Crossover, FamilySpec, InitialVelocitySpec, RegionSpec,
     RunSpec, SameBody, Scene, SceneBuilder, VdwPairSpec, VdwSpec,
 };
+use perinet::model::Model;
+use perinet::physics::forces::vdw::{lj, TWO_POW_SIXTH};
+use perinet::physics::forces::{ContactForce, VdwForce};
 use perinet::sim::Simulation;
 use perinet::Error;
 use rand::{RngExt, SeedableRng};
@@ -46,7 +46,7 @@ use common::{assert_vec_close, assert_vec_close_abs, eval_term as eval};
 
 const E: f64 = 2.0;
 const RHO_KG_PER_M3: f64 = 1000.0;
-const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
+const RHO: f64 = perinet::base::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 // ---------------------------------------------------------------- helpers
 
@@ -1760,9 +1760,9 @@ fn off_tables_are_still_parsed_and_valid_tables_accepted() {
 /// 0 and nothing else.
 #[test]
 fn pair_stiffness_follows_its_formula_up_to_cutoff_plus_skin() {
-    use perinet::forces::vdw::lj_curvature;
-    use perinet::forces::ForceTerm;
-    use perinet::neighbors::VerletList;
+    use perinet::base::neighbors::VerletList;
+    use perinet::physics::forces::vdw::lj_curvature;
+    use perinet::physics::forces::ForceTerm;
     let spec = VdwSpec {
         hamaker_aj: 0.1,
         cap_factor: 0.5,

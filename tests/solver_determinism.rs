@@ -2,9 +2,9 @@
 //! resume, and across a real kill of the `perinet` process and
 //! `perinet run --resume`.
 
-use perinet::checkpoint::{self, CheckpointMeta};
-use perinet::run::{self, RunOptions};
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::io::checkpoint::{self, CheckpointMeta};
+use perinet::io::run::{self, RunOptions};
 use perinet::sim::Simulation;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -33,7 +33,7 @@ struct Final {
     broken_count: usize,
 }
 
-fn bits3(v: &[perinet::geometry::Vec3]) -> Vec<u64> {
+fn bits3(v: &[perinet::base::geometry::Vec3]) -> Vec<u64> {
     v.iter()
         .flat_map(|p| p.iter().map(|c| c.to_bits()))
         .collect()
@@ -352,9 +352,9 @@ fn checkpoint_header_keeps_floats_bit_for_bit() {
         dt: sim.dt(),
         ..CheckpointMeta::of(&sim)
     };
-    perinet::checkpoint::write(&path, &sim, &meta).unwrap();
+    perinet::io::checkpoint::write(&path, &sim, &meta).unwrap();
     let mut back = Simulation::from_scene(&sc).unwrap();
-    let got = perinet::checkpoint::read(&path, &mut back).expect("checkpoint reads back");
+    let got = perinet::io::checkpoint::read(&path, &mut back).expect("checkpoint reads back");
     assert_eq!(got.dt.to_bits(), sim.dt().to_bits(), "dt");
     assert_eq!(back.state().step, sim.state().step);
     assert!(

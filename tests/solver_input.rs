@@ -2,7 +2,7 @@
 //! [initial_velocity], [[blocks]]) are refused with errors that name the
 //! field and the value; the CLI refuses them before it creates anything.
 
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! Physics of the PMB solver against values derived by hand.
 //!
-//! Conventions (src/forces/bond.rs, src/model/calibrate.rs): the force
+//! Conventions (src/physics/forces/bond.rs, src/model/calibrate.rs): the force
 //! density on node i from partner j is f_ij = c·s·V_j·e_ij with
 //! s = (|y_j − y_i| − |ξ|)/|ξ| and e_ij = (y_j − y_i)/|y_j − y_i|; node i
 //! carries the energy V_i·Σ_j ¼·c·V_j·s²·|ξ|. A straight chain of spacing
@@ -11,13 +11,13 @@
 //! and m = 3. Then c = 2·2/((π/4)·1·12) = 4/(3π) GPa/nm² and c·V = 1/3
 //! GPa/nm exactly, which keeps the hand values short.
 
-use perinet::geometry::Vec3;
-use perinet::model::calibrate::{micromodulus_1d, micromodulus_3d};
-use perinet::model::{BondKind, Model};
-use perinet::run::{self, RunOptions};
-use perinet::scene::{
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{
     BoundarySpec, BreakRule, InitialVelocitySpec, RegionSpec, Scene, SceneBuilder,
 };
+use perinet::io::run::{self, RunOptions};
+use perinet::model::calibrate::{micromodulus_1d, micromodulus_3d};
+use perinet::model::{BondKind, Model};
 use perinet::sim::Simulation;
 use perinet::Error;
 use std::f64::consts::PI;

@@ -233,12 +233,12 @@ fn the_committed_references_pass_the_checks_of_a_new_one() {
     ] {
         let dir = repo().join("lammps_inputs").join(case);
         let out = temp(&format!("check_{case}"));
-        let scene = perinet::lammps::import::case_scene(&dir, &out).unwrap();
+        let scene = perinet::interop::lammps::import::case_scene(&dir, &out).unwrap();
         let sim = perinet::sim::Simulation::from_scene(&scene).unwrap();
         let reference = repo().join("validation/reference").join(case);
-        perinet::validate::check_reference(&reference.join("dump.lammpstrj"), &sim, &scene)
+        perinet::verify::validate::check_reference(&reference.join("dump.lammpstrj"), &sim, &scene)
             .unwrap_or_else(|e| panic!("{case}: {e}"));
-        perinet::validate::check_log(&reference.join("log.lammps"))
+        perinet::verify::validate::check_log(&reference.join("log.lammps"))
             .unwrap_or_else(|e| panic!("{case}: {e}"));
         let _ = std::fs::remove_dir_all(&out);
     }

@@ -1,12 +1,12 @@
 //! LAMMPS `dump custom` text files: the writer of perinet's
 //! `dump.lammpstrj` ([`write_frame`]), the reader of it and of LAMMPS's
 //! own ([`read_dump`]), and the framing of a dump's frames that `dump
-//! local` files share (`frames`, read by `crate::lammps::frames` for
+//! local` files share (`frames`, read by `crate::interop::lammps::frames` for
 //! bond dumps).
 
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
-use crate::units::{to_nano, Quantity};
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
+use crate::base::units::{to_nano, Quantity};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -35,7 +35,8 @@ fn bad(origin: &str, line: usize, what: impl Into<String>) -> Error {
 
 /// Reads every frame of a dump file, keyed by step.
 pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
-    let text = crate::input::read_text(path, "a dump", crate::input::MAX_LAMMPS_BYTES)?;
+    let text =
+        crate::base::bounded::read_text(path, "a dump", crate::base::bounded::MAX_LAMMPS_BYTES)?;
     parse_dump(&text, &path.display().to_string())
 }
 
@@ -309,7 +310,7 @@ fn bounds(pos: &[Vec3]) -> ([f64; 3], [f64; 3]) {
 /// given), shortest round-trip numbers. Values are LAMMPS `units nano`, so
 /// that the dump compares directly with LAMMPS's: x in nm, v in nm/ns
 /// (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³ times
-/// 1000, [`crate::units::to_nano`]).
+/// 1000, [`crate::base::units::to_nano`]).
 pub fn write_frame(a: &DumpAtoms) -> String {
     let n = a.pos.len();
     let (lo, hi) = bounds(a.pos);

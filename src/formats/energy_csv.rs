@@ -4,8 +4,8 @@
 //! for bit). Read as a table by name ([`EnergyTable`]) or, for the
 //! ledger's extremes on resume, row by row ([`ledger_rows`]).
 
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
 use std::path::Path;
 
 /// The header line of `energy.csv` (with its newline): `step,time,kinetic,
@@ -110,7 +110,11 @@ pub struct EnergyTable {
 impl EnergyTable {
     /// Reads `energy.csv`: every value must be a finite number.
     pub fn read(path: &Path) -> Result<EnergyTable> {
-        let text = crate::input::read_text(path, "energy table", crate::input::MAX_LAMMPS_BYTES)?;
+        let text = crate::base::bounded::read_text(
+            path,
+            "energy table",
+            crate::base::bounded::MAX_LAMMPS_BYTES,
+        )?;
         EnergyTable::parse(path, &text)
     }
 

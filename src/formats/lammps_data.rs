@@ -8,8 +8,8 @@
 //! reader ([`parse_peri_data`]) skips sections other than `Atoms` and
 //! `Molecules`.
 
-use crate::error::{echo, fmt_num, Error, Result};
-use crate::geometry::Vec3;
+use crate::base::error::{echo, fmt_num, Error, Result};
+use crate::base::geometry::Vec3;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -23,7 +23,7 @@ pub struct PeriAtom {
     /// Volume, nm³.
     pub volume: f64,
     /// Density as the file gives it: LAMMPS `units nano`, ag/nm³ (1000
-    /// times perinet's fg/nm³; see [`crate::units`]).
+    /// times perinet's fg/nm³; see [`crate::base::units`]).
     pub density: f64,
     /// Position, nm.
     pub position: Vec3,
@@ -34,7 +34,11 @@ pub struct PeriAtom {
 /// Reads the `Atoms` section of a LAMMPS peri data file; atoms are returned
 /// sorted by id. Errors name the file, the line and the field.
 pub fn read_peri_data(path: &Path) -> Result<Vec<PeriAtom>> {
-    let text = crate::input::read_text(path, "a LAMMPS data file", crate::input::MAX_LAMMPS_BYTES)?;
+    let text = crate::base::bounded::read_text(
+        path,
+        "a LAMMPS data file",
+        crate::base::bounded::MAX_LAMMPS_BYTES,
+    )?;
     parse_peri_data(&text, &path.display().to_string())
 }
 

@@ -6,7 +6,7 @@
 //! appended files on resume ([`records`]). A format here knows bytes and numbers,
 //! not simulations: its writer takes plain slices (or a source trait),
 //! and the files' paths, atomic writes and appends belong to
-//! [`crate::output`].
+//! [`crate::io::output`].
 
 pub mod dump;
 pub mod energy_csv;

@@ -3,9 +3,9 @@
 //! ([`SummaryJson`]). Floats are written in shortest round-trip form and
 //! read exactly (serde_json's `float_roundtrip`), so a reader gets the
 //! writer's values bit for bit. What the object holds is the run's
-//! (`crate::run::Summary`).
+//! (`crate::io::run::Summary`).
 
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -27,7 +27,11 @@ pub struct SummaryJson {
 impl SummaryJson {
     /// Reads the file at `path`.
     pub fn read(path: &Path) -> Result<SummaryJson> {
-        let text = crate::input::read_text(path, "summary", crate::input::MAX_SCENE_BYTES)?;
+        let text = crate::base::bounded::read_text(
+            path,
+            "summary",
+            crate::base::bounded::MAX_SCENE_BYTES,
+        )?;
         SummaryJson::parse(path, &text)
     }
 

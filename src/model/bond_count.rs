@@ -3,11 +3,11 @@
 //! bound on a pair term's neighbour list, each refusing with the field
 //! that sets it.
 
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
-use crate::neighbors;
-use crate::network::{BodyKind, Network};
-use crate::scene::BondsSpec;
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
+use crate::base::neighbors;
+use crate::input::scene::BondsSpec;
+use crate::model::network::{BodyKind, Network};
 
 /// Bytes a bond entry takes while the bonds are formed (an estimate of the
 /// peak: the row entry, 40, the neighbour search's partner, 4, the
@@ -21,7 +21,7 @@ pub const BUILD_BYTES_PER_ENTRY: u64 = 100;
 /// bond's, and the model's check wants the table below i32::MAX / 4).
 pub const MAX_BOND_ENTRIES: u64 = (i32::MAX / 4 - 2) as u64;
 
-pub use crate::input::total_memory;
+pub use crate::base::bounded::total_memory;
 
 /// The bond entries (two per bond) bond formation may allocate here: the
 /// smaller of [`MAX_BOND_ENTRIES`] and half the machine's memory at
@@ -89,7 +89,7 @@ pub(super) fn check_bond_count(
 /// closed form) and for the crossover search.
 fn entry_bound(net: &Network, m: usize, cross: Option<&CrossSearch<'_>>) -> u128 {
     let pairs = |n: usize| (n as u128) * (n as u128).saturating_sub(1);
-    let own = |b: &crate::network::Body| match b.kind {
+    let own = |b: &crate::model::network::Body| match b.kind {
         BodyKind::Fiber => chain_entries(b.len, m),
         _ => pairs(b.len),
     };
@@ -221,7 +221,7 @@ pub fn check_pair_count(pos: &[Vec3], reach_nm: f64, field: &str, value: String)
                 value,
                 format!(
                     "a pair list of the nodes within {} nm of each other would need about {est} entries (two per pair; counted on {scanned} of the {n} nodes), above the {limit} entries allowed ({why}): lower it",
-                    crate::error::fmt_num(reach_nm)
+                    crate::base::error::fmt_num(reach_nm)
                 ),
             ))
         }

@@ -9,11 +9,11 @@ pub use super::bond_count::{
 };
 use super::calibrate::{micromodulus_3d, micromodulus_chain, micromodulus_tube};
 use super::family::{BondEntry, BondFamily, BondKind, FamilyBuilder};
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
-use crate::neighbors;
-use crate::network::{BodyKind, Network};
-use crate::scene::{BondsSpec, Crossover, MaterialSpec};
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
+use crate::base::neighbors;
+use crate::input::scene::{BondsSpec, Crossover, MaterialSpec};
+use crate::model::network::{BodyKind, Network};
 
 /// The result of bond formation.
 pub struct Formed {
@@ -48,7 +48,7 @@ pub struct Formed {
 ///
 /// A horizon below the spacing gives no bonds of that kind (a defined
 /// result, not an error; a scene's `bonds.horizon_factor` below 1 is
-/// rejected by [`crate::scene::Scene::validate`]). Bonds beyond
+/// rejected by [`crate::input::scene::Scene::validate`]). Bonds beyond
 /// [`max_bond_entries`] are refused before they are allocated, naming the
 /// horizon factor or the crossover or interface distance (an error).
 pub fn form_bonds(net: &Network, materials: &[MaterialSpec], spec: &BondsSpec) -> Result<Formed> {
@@ -178,8 +178,8 @@ fn own_bonds(
 fn fiber_bonds(
     net: &Network,
     mats: &NodeMaterials<'_>,
-    b: &crate::network::Body,
-    g: &crate::network::Group,
+    b: &crate::model::network::Body,
+    g: &crate::model::network::Group,
     m: usize,
     fam: &mut FamilyBuilder,
 ) -> Result<f64> {
@@ -225,7 +225,7 @@ fn fiber_bonds(
 fn usable_micromodulus(
     c: f64,
     spec: &BondsSpec,
-    g: &crate::network::Group,
+    g: &crate::model::network::Group,
     delta: f64,
 ) -> Result<f64> {
     if c > 0.0 && c.is_finite() {
@@ -233,12 +233,12 @@ fn usable_micromodulus(
     }
     Err(Error::invalid(
         "bonds.horizon_factor",
-        crate::error::fmt_num(spec.horizon_factor),
+        crate::base::error::fmt_num(spec.horizon_factor),
         format!(
             "the horizon of `{}`, δ = horizon_factor × spacing = {} nm, gives its bonds a micromodulus of {} GPa/nm² (12E/(πδ⁴) for a solid), not a positive finite stiffness: change the horizon factor or the body's spacing",
             g.name,
-            crate::error::fmt_num(delta),
-            crate::error::fmt_num(c)
+            crate::base::error::fmt_num(delta),
+            crate::base::error::fmt_num(c)
         ),
     ))
 }
@@ -249,8 +249,8 @@ fn usable_micromodulus(
 /// pairs within the horizon, `vol` every node's volume.
 fn tube_micromodulus(
     e: f64,
-    b: &crate::network::Body,
-    g: &crate::network::Group,
+    b: &crate::model::network::Body,
+    g: &crate::model::network::Group,
     (sub, csr): (&[Vec3], &neighbors::Csr),
     vol: &[f64],
 ) -> f64 {
@@ -270,8 +270,8 @@ fn horizon_bonds(
     net: &Network,
     mats: &NodeMaterials<'_>,
     spec: &BondsSpec,
-    b: &crate::network::Body,
-    g: &crate::network::Group,
+    b: &crate::model::network::Body,
+    g: &crate::model::network::Group,
     delta: f64,
     fam: &mut FamilyBuilder,
 ) -> Result<f64> {

@@ -4,7 +4,7 @@
 //! fg/(nm⁴·ns²) = GPa/nm², so that the pair force density c·s·V_j is in
 //! fg/(nm²·ns²) = nN/nm³ (force per volume).
 
-use crate::geometry::Vec3;
+use crate::base::geometry::Vec3;
 
 /// 3-D PMB micromodulus c = 18k/(πδ⁴) with k = 2E/3 (bond-based PD fixes
 /// ν = 1/4), i.e. c = 12E/(πδ⁴) (Silling & Askari 2005, eq. 19).

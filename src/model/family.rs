@@ -3,7 +3,7 @@
 //! one a row at a time.
 
 use super::separation::Separations;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Mutex;
 

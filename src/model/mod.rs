@@ -9,15 +9,16 @@ mod bond_count;
 pub mod bonds;
 pub mod calibrate;
 pub mod family;
+pub mod network;
 pub mod separation;
 pub mod stretch;
 
 pub use family::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 pub use stretch::StretchLimits;
 
-use crate::error::{Error, Result};
-use crate::network::{self, Body, BodyKind, Group, Network, Nodes};
-use crate::scene::{BondsSpec, MaterialSpec, Scene};
+use crate::base::error::{Error, Result};
+use crate::input::scene::{BondsSpec, MaterialSpec, Scene};
+use crate::model::network::{Body, BodyKind, Group, Network, Nodes};
 
 /// A model: nodes, bodies, materials and bonds.
 #[derive(Debug)]

@@ -1,7 +1,7 @@
 //! The per-node critical stretch of LAMMPS's α rule (pair_style peri/pmb,
 //! pair_peri_pmb.cpp): s0_i of the previous force evaluation, which the
 //! next one compares bonds against (threshold min(s0_i, s0_j)). Kept by
-//! the α rule's term ([`crate::forces::AlphaBondForce`]) when
+//! the α rule's term ([`crate::physics::forces::AlphaBondForce`]) when
 //! `bonds.critical_stretch_alpha` ≠ 0.
 
 /// s0_i per node, empty before the α rule's first evaluation. LAMMPS

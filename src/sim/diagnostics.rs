@@ -4,10 +4,10 @@
 //! runaway motion ([`Simulation::check_stability`]).
 
 use super::Simulation;
-use crate::bc::Boundaries;
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
 use crate::model::Model;
+use crate::physics::bc::Boundaries;
 
 /// Steps between two scans for non-finite or runaway velocities.
 pub const CHECK_EVERY: u64 = 10;

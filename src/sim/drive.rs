@@ -2,13 +2,13 @@
 //! there ([`Simulation::run_until`]) with a per-step [`StepObserver`], and
 //! the user-facing reads and checked setters: energies by [`EnergyKind`],
 //! reactions by boundary name, the time step. `perinet run`
-//! ([`crate::run`]) steps through the same loop.
+//! ([`crate::io::run`]) steps through the same loop.
 
 use super::{Energies, Simulation};
-use crate::error::{Error, Result};
-use crate::geometry::Vec3;
-use crate::scene::Scene;
-use crate::schedule::total_steps;
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
+use crate::input::scene::Scene;
+use crate::sim::schedule::total_steps;
 use std::ops::ControlFlow;
 
 /// Where a run stops: after a number of steps, or (an adaptive time step

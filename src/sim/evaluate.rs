@@ -4,8 +4,8 @@
 //! switched on.
 
 use super::Simulation;
-use crate::forces::{EnergySlot, EvalCtx, CHUNK};
-use crate::geometry::Vec3;
+use crate::base::geometry::Vec3;
+use crate::physics::forces::{EnergySlot, EvalCtx, CHUNK};
 use rayon::prelude::*;
 
 /// What the force terms' jumps in one evaluation add up to.

@@ -4,7 +4,7 @@
 //! depend on the threads.
 
 use super::state::State;
-use crate::forces::CHUNK;
+use crate::physics::forces::CHUNK;
 use rayon::prelude::*;
 
 /// The step's opening half: v += ½Δt a; x += Δt v, a = f/ρ with

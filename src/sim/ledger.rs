@@ -5,9 +5,9 @@
 //! to integration error.
 
 use super::Simulation;
-use crate::forces::{EnergySlot, ForceTerm};
-use crate::geometry::Vec3;
-use crate::scene::BreakRule;
+use crate::base::geometry::Vec3;
+use crate::input::scene::BreakRule;
+use crate::physics::forces::{EnergySlot, ForceTerm};
 
 /// Energies and counters at one step (a row of `energy.csv`).
 #[derive(Clone, Debug, PartialEq)]
@@ -130,7 +130,7 @@ impl Energies {
 /// The ledger's blow-up bound on the residual: a row whose |residual| is
 /// above this many times the largest energy in play stops the run as
 /// unstable ([`Energies::blow_up`]). A run the ledger trusts keeps
-/// |residual| within [`crate::run::LEDGER_WARN`] (1 %) of its largest
+/// |residual| within [`crate::io::run::LEDGER_WARN`] (1 %) of its largest
 /// kinetic energy, 10⁶ times below this bound. Measured (residual over
 /// the energy in play, the largest of a run's rows): the shipped scenes
 /// (400 steps, a row every 10) at most 0.011; the 6³ block of issue 26's

@@ -2,9 +2,9 @@
 //! simulation tells of it.
 
 use super::Simulation;
-use crate::forces::ForceTerm;
-use crate::geometry::Vec3;
-use crate::neighbors::{ListSpec, VerletList};
+use crate::base::geometry::Vec3;
+use crate::base::neighbors::{ListSpec, VerletList};
+use crate::physics::forces::ForceTerm;
 
 /// The neighbour list of a simulation's pair terms: one list, covering
 /// the largest cutoff and skin any pair term asks for

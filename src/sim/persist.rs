@@ -1,7 +1,7 @@
 //! The run's state written out and read back: each piece that changes
 //! during a run implements [`Persist`], and [`Simulation`]'s impl lists
 //! the pieces in their order in the file, so that a new stateful piece is
-//! one impl and one line there. The checkpoint ([`crate::checkpoint`])
+//! one impl and one line there. The checkpoint ([`crate::io::checkpoint`])
 //! wraps these bytes in its magic, version, header and checksum.
 //!
 //! Every value is little endian: a vector as three f64, an f64 history as
@@ -10,10 +10,10 @@
 use super::pairs::PairLists;
 use super::state::State;
 use super::Simulation;
-use crate::error::{Error, Result};
-use crate::forces::ForceTerm;
-use crate::geometry::Vec3;
+use crate::base::error::{Error, Result};
+use crate::base::geometry::Vec3;
 use crate::model::Model;
+use crate::physics::forces::ForceTerm;
 use std::io::Write;
 use std::path::Path;
 

@@ -7,7 +7,7 @@
 
 use super::pairs::PairLists;
 use super::timestep::Clock;
-use crate::geometry::Vec3;
+use crate::base::geometry::Vec3;
 
 /// The dynamic state.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,13 +2,13 @@
 //! `[contact]` and `[vdw]` tables become the physics layer's parameters
 //! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
 
-use crate::error::{fmt_num, Result};
-use crate::forces::{
+use crate::base::error::{fmt_num, Result};
+use crate::input::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
+use crate::model::Model;
+use crate::physics::forces::{
     AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
     VdwParams,
 };
-use crate::model::Model;
-use crate::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
 
 impl From<&ContactSpec> for ContactParams {
     fn from(spec: &ContactSpec) -> ContactParams {
@@ -78,7 +78,7 @@ pub fn pair_params(scene: &Scene) -> PairParams {
 /// next evaluation on.
 pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dyn ForceTerm>>> {
     let PairParams { contact, vdw } = pair_params(scene);
-    let bpm = scene.run.break_rule == crate::scene::BreakRule::Bpm;
+    let bpm = scene.run.break_rule == crate::input::scene::BreakRule::Bpm;
     if (contact
         .as_ref()
         .is_some_and(|c| c.form == ContactForm::Fiber)

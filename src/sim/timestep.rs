@@ -4,7 +4,7 @@
 //! (`Clock`).
 
 use super::Simulation;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 
 /// The adaptive time step lets the fastest node cover at most
 /// `safety_factor × MOVE_FRACTION` of the shortest pair length scale
@@ -93,7 +93,7 @@ impl Clock {
 /// unless `run.force_dt`), else the safety factor times the stable step
 /// (refused when the model has no bonds); positive and finite.
 pub(super) fn initial_dt(
-    run: &crate::scene::RunSpec,
+    run: &crate::input::scene::RunSpec,
     stable: f64,
     stable_node: Option<usize>,
 ) -> Result<f64> {
@@ -323,7 +323,7 @@ impl Simulation {
 
     /// Per node, `k` (the bonds' stiffness, nN/nm per nm³) plus that of
     /// every listed pair that can reach its stiff range before the next
-    /// rebuild ([`crate::forces::ForceTerm::add_pair_stiffness`]).
+    /// rebuild ([`crate::physics::forces::ForceTerm::add_pair_stiffness`]).
     fn pair_stiffness(&self, mut k: Vec<f64>) -> Vec<f64> {
         for t in &self.terms {
             if let Some(l) = self.run.pairs.of(t.as_ref()) {

@@ -1,11 +1,11 @@
 //! The pair views' positions (`forces::pair_view`), tested here because
 //! the model is built from a scene, a layer above the force terms.
 
-use crate::forces::pair_view::{can_reach, PairView};
-use crate::geometry::Vec3;
+use crate::base::geometry::Vec3;
+use crate::base::neighbors::VerletList;
+use crate::input::scene::Scene;
 use crate::model::Model;
-use crate::neighbors::VerletList;
-use crate::scene::Scene;
+use crate::physics::forces::pair_view::{can_reach, PairView};
 
 /// A view made at a list build keeps no positions: its refreshes, skins
 /// and rows are those of a view that keeps a copy, through list

@@ -2,12 +2,12 @@
 //! file that needs them declares `mod common;`).
 #![allow(dead_code)]
 
-use perinet::geometry::Vec3;
-use perinet::model::Model;
-use perinet::scene::{
+use perinet::base::geometry::Vec3;
+use perinet::input::scene::{
     BlockSpec, BondsSpec, Crossover, FamilySpec, InitialVelocitySpec, MaterialSpec, RegionSpec,
     RunSpec, Scene, SceneBuilder,
 };
+use perinet::model::Model;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -16,12 +16,12 @@ pub const E_GPA: f64 = 2.0;
 /// Density of the test chains, kg/m³, as the scenes give it.
 pub const RHO_KG_PER_M3: f64 = 1000.0;
 /// Density of the test chains, fg/nm³ (1e-6).
-pub const RHO: f64 = perinet::units::density_from_kg_per_m3(RHO_KG_PER_M3);
+pub const RHO: f64 = perinet::base::units::density_from_kg_per_m3(RHO_KG_PER_M3);
 
 /// Evaluates one force term at `pos` without breaking bonds: (force
 /// densities nN/nm³, node energies aJ).
 pub fn eval_term(
-    term: &mut dyn perinet::forces::ForceTerm,
+    term: &mut dyn perinet::physics::forces::ForceTerm,
     model: &Model,
     pos: &[Vec3],
 ) -> (Vec<Vec3>, Vec<f64>) {
@@ -30,13 +30,13 @@ pub fn eval_term(
     // A pair term gets a list built for it at `pos`, as the simulation
     // would pass it.
     let pairs = term.pair_list().map(|spec| {
-        let mut l = perinet::neighbors::VerletList::of(spec);
+        let mut l = perinet::base::neighbors::VerletList::of(spec);
         l.update(pos);
         l
     });
-    let ctx = perinet::forces::EvalCtx {
+    let ctx = perinet::physics::forces::EvalCtx {
         allow_breaking: false,
-        rule: perinet::scene::BreakRule::Perinet,
+        rule: perinet::input::scene::BreakRule::Perinet,
         want_energy: true,
         pairs: pairs.as_ref(),
     };
@@ -47,7 +47,7 @@ pub fn eval_term(
 /// The bond term at `pos`, no bond breaking: (force densities nN/nm³,
 /// node energies aJ).
 pub fn bond_eval(model: &Model, pos: &[Vec3]) -> (Vec<Vec3>, Vec<f64>) {
-    eval_term(&mut perinet::forces::BondForce, model, pos)
+    eval_term(&mut perinet::physics::forces::BondForce, model, pos)
 }
 
 /// The bond term's force densities at `pos` (nN/nm³), no bond breaking.
@@ -102,10 +102,10 @@ pub fn perinet(args: &[&str], dir: &Path) -> Output {
 }
 
 /// Makes the checksum of checkpoint bytes right again after an edit: the
-/// last 8 bytes are the FNV-1a 64 of all before them (src/checkpoint.rs).
+/// last 8 bytes are the FNV-1a 64 of all before them (src/io/checkpoint.rs).
 pub fn resum_checkpoint(bytes: &mut [u8]) {
     let n = bytes.len() - 8;
-    let sum = perinet::checkpoint::fnv1a64(&bytes[..n]);
+    let sum = perinet::io::checkpoint::fnv1a64(&bytes[..n]);
     bytes[n..].copy_from_slice(&sum.to_le_bytes());
 }
 
@@ -194,7 +194,7 @@ pub fn block(counts: [usize; 3]) -> SceneBuilder {
 /// the x < 0.5 face held and the x > 8.5 face pulled at 40 nm/ns: bonds
 /// break from about step 100 on.
 pub fn pulled_block() -> SceneBuilder {
-    use perinet::scene::BoundarySpec;
+    use perinet::input::scene::BoundarySpec;
     block([10, 10, 10])
         .with(|s| {
             s.materials[0].critical_stretch = 0.02;

@@ -1,8 +1,8 @@
 //! `perinet compare`: two dumps node by node.
 
 use crate::stdout::Stdout;
-use perinet::lammps::{one_sided, CompareOptions, Comparison, Damage, Partial};
-use perinet::output;
+use perinet::interop::lammps::{one_sided, CompareOptions, Comparison, Damage, Partial};
+use perinet::io::output;
 use std::path::PathBuf;
 
 /// The arguments of `perinet compare`.
@@ -44,7 +44,7 @@ pub(crate) struct CompareArgs {
 /// Refuses a `compare --json` path that is one of the dumps (the same
 /// file by path or inode: a symlink or a hard link), or an existing file
 /// that is not a comparison report (a JSON object with the keys of
-/// [`perinet::lammps::Comparison`]) unless `force`.
+/// [`perinet::interop::lammps::Comparison`]) unless `force`.
 fn check_json_out(
     json: &std::path::Path,
     inputs: [&std::path::Path; 2],
@@ -104,7 +104,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     let fields = match &a.fields {
         None => None,
         Some(list) => Some(
-            perinet::lammps::parse_fields(list)
+            perinet::interop::lammps::parse_fields(list)
                 .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
         ),
     };
@@ -118,8 +118,8 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     if let Some(j) = &a.json {
         check_json_out(j, [&ours, lammps], a.force)?;
     }
-    let da = perinet::lammps::read_dump(&ours)?;
-    let db = perinet::lammps::read_dump(lammps)?;
+    let da = perinet::interop::lammps::read_dump(&ours)?;
+    let db = perinet::interop::lammps::read_dump(lammps)?;
     let names = [
         format!("LAMMPS dump {}", lammps.display()),
         format!("perinet dump {}", ours.display()),
@@ -133,7 +133,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
             Partial::Refuse
         },
     };
-    let c = perinet::lammps::compare_with(&db, &da, &opts, [&names[0], &names[1]]);
+    let c = perinet::interop::lammps::compare_with(&db, &da, &opts, [&names[0], &names[1]]);
     let mut out = Stdout::new();
     print_table(&mut out, &c, &names, &damage, a.allow_partial)?;
     if let Some(j) = &a.json {

@@ -1,9 +1,9 @@
 //! `perinet export-lammps` and `perinet import-lammps`.
 
 use crate::load_scene;
-use perinet::lammps::replace::{Input, Output};
-use perinet::output;
-use perinet::scene::Scene;
+use perinet::input::scene::Scene;
+use perinet::interop::lammps::replace::{Input, Output};
+use perinet::io::output;
 use std::path::{Path, PathBuf};
 
 /// The bond styles of `export-lammps --bonds`.
@@ -53,7 +53,7 @@ fn extends_chain(scene: &std::path::Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut at = scene.to_path_buf();
     for _ in 0..16 {
-        let Ok(text) = perinet::scene::read_scene_text(&at) else {
+        let Ok(text) = perinet::input::scene::read_scene_text(&at) else {
             break;
         };
         let Some(base) = toml::from_str::<toml::Table>(&text)
@@ -85,17 +85,17 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     let sc = load_scene(&scene, None, &set)?;
     let sim = perinet::sim::Simulation::from_scene(&sc)?;
     // A deck runs one fixed step: warn when it is above the pairs' bound.
-    if let Some(w) = perinet::run::pair_limit_warning(&sim) {
+    if let Some(w) = perinet::io::run::pair_limit_warning(&sim) {
         eprintln!("warning: the deck's timestep: {w}");
     }
     let inputs = export_inputs(&scene, &sc);
     let prepare = |files: Vec<Output>| prepare_out(&out, &files, &inputs, force);
     if bonds == BondsStyle::Bpm {
-        let opt = perinet::lammps::BpmOptions {
+        let opt = perinet::interop::lammps::BpmOptions {
             skip_unsupported,
             dump_bonds,
         };
-        let ex = perinet::lammps::export_bpm_with(&sc, &sim, opt)?;
+        let ex = perinet::interop::lammps::export_bpm_with(&sc, &sim, opt)?;
         let _lock = prepare(ex.outputs(&out))?;
         ex.write(&out)?;
         for w in &ex.warnings {
@@ -108,11 +108,11 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
             ex.bonds.len(),
             ex.bond_types.len(),
             out.display(),
-            perinet::lammps::bpm::BPM_DATA
+            perinet::interop::lammps::bpm::BPM_DATA
         );
         return Ok(());
     }
-    let ex = perinet::lammps::export(&sc, &sim, skip_unsupported)?;
+    let ex = perinet::interop::lammps::export(&sc, &sim, skip_unsupported)?;
     let _lock = prepare(ex.outputs(&out))?;
     ex.write(&out)?;
     for w in &ex.warnings {
@@ -157,7 +157,7 @@ fn prepare_out(
 ) -> anyhow::Result<output::lock::DirLock> {
     output::create_out_dir(out)?;
     let lock = output::lock::DirLock::acquire(out, "perinet export-lammps")?;
-    perinet::lammps::replace::check(files, inputs, force, ("--out", out))?;
+    perinet::interop::lammps::replace::check(files, inputs, force, ("--out", out))?;
     Ok(lock)
 }
 
@@ -182,11 +182,11 @@ pub(crate) struct ImportArgs {
 /// it is refused (nothing is then written).
 pub(crate) fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
     let (deck, out) = (a.deck, a.out);
-    let opts = perinet::lammps::import::ImportOptions {
+    let opts = perinet::interop::lammps::import::ImportOptions {
         skip_unsupported: a.skip_unsupported,
         force: a.force,
     };
-    match perinet::lammps::import::import_file(&deck, &out, opts) {
+    match perinet::interop::lammps::import::import_file(&deck, &out, opts) {
         Ok(notes) => {
             for n in notes {
                 eprintln!("note: {n}");

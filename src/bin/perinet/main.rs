@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use perinet::{network, output, scene::Scene};
+use perinet::{input::scene::Scene, io::output, model::network};
 use std::path::PathBuf;
 
 /// `println!` that outlives a closed stdout ([`Stdout::line`]): `perinet
@@ -96,7 +96,7 @@ enum Command {
         /// Seconds each external process (a LAMMPS run, mpirun) may run
         /// before it is killed, with the processes it started, and
         /// validation fails naming it.
-        #[arg(long, value_name = "SECONDS", default_value_t = perinet::validate::DEFAULT_TIMEOUT_S)]
+        #[arg(long, value_name = "SECONDS", default_value_t = perinet::verify::validate::DEFAULT_TIMEOUT_S)]
         timeout_s: u64,
     },
     /// Draw a run's frames (frame_NNNN.vtk) as PNGs in the style of the
@@ -176,20 +176,24 @@ fn validate_cmd(
     let lmp = lmp.or_else(|| std::env::var_os("PERINET_LMP").map(PathBuf::from));
     output::create_out_dir(&out)?;
     let _lock = output::lock::DirLock::acquire(&out, "perinet validate")?;
-    perinet::validate::clear_report(&out)?;
+    perinet::verify::validate::clear_report(&out)?;
     let mut stdout = Stdout::new();
     if update_references {
         let l = lmp.as_deref().ok_or_else(|| {
             anyhow::anyhow!("--update-references needs LAMMPS: --lmp PATH or $PERINET_LMP")
         })?;
-        let cases =
-            perinet::validate::update_references(&root, &out.join("references"), l, timeout)?;
+        let cases = perinet::verify::validate::update_references(
+            &root,
+            &out.join("references"),
+            l,
+            timeout,
+        )?;
         stdout.line(format_args!(
             "references regenerated: {} (review with git diff)",
             cases.join(", ")
         ))?;
     }
-    let r = perinet::validate::validate_with(&root, &out, lmp.as_deref(), timeout)?;
+    let r = perinet::verify::validate::validate_with(&root, &out, lmp.as_deref(), timeout)?;
     let failed: Vec<&str> = r
         .cases
         .iter()

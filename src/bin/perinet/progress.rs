@@ -1,8 +1,8 @@
 //! What `perinet run` shows on stderr while a run goes: a progress bar on
 //! a terminal, else (unless `--quiet`) a line every 5 s, and the run's
-//! warnings ([`perinet::run::Reporter`]).
+//! warnings ([`perinet::io::run::Reporter`]).
 
-use perinet::run::{Reporter, Stop, Warning};
+use perinet::io::run::{Reporter, Stop, Warning};
 use perinet::sim::Simulation;
 use std::io::IsTerminal;
 use std::time::Instant;

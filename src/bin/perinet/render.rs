@@ -40,7 +40,7 @@ pub(crate) struct RenderArgs {
 }
 
 /// The library's request of the arguments, drawing into `out`.
-fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::viz::RenderRequest> {
+fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::io::viz::RenderRequest> {
     let size = a
         .size
         .split_once('x')
@@ -58,7 +58,7 @@ fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::viz::
         Some("none") => Some(false),
         Some(o) => anyhow::bail!("invalid value for `--cut` = {o}: expected half or none"),
     };
-    Ok(perinet::viz::RenderRequest {
+    Ok(perinet::io::viz::RenderRequest {
         out,
         frames: a.frames.parse()?,
         view: a.view.as_deref().map(str::parse).transpose()?,
@@ -72,20 +72,20 @@ fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::viz::
 pub(crate) fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("render"));
     let req = render_request(&a, out)?;
-    let files = if perinet::lammps::frames::is_lammps_run(&a.run_dir) {
+    let files = if perinet::interop::lammps::frames::is_lammps_run(&a.run_dir) {
         let path = a.scene.clone().or_else(|| {
             let p = a.run_dir.join("scene.toml");
             p.is_file().then_some(p)
         });
         let scene = path.map(|p| load_scene(&p, None, &[])).transpose()?;
-        perinet::lammps::frames::render_run(&a.run_dir, scene.as_ref(), &req)
+        perinet::interop::lammps::frames::render_run(&a.run_dir, scene.as_ref(), &req)
     } else if a.scene.is_some() {
         anyhow::bail!(
             "invalid value for `--scene`: {} is not a LAMMPS run (data.bpm and dump.lammpstrj, no frame_*.vtk); a perinet run uses its own scene.toml",
             a.run_dir.display()
         )
     } else {
-        perinet::viz::render_run(&a.run_dir, &req)
+        perinet::io::viz::render_run(&a.run_dir, &req)
     }
     .with_context(|| format!("rendering {}", a.run_dir.display()))?;
     for f in &files {

@@ -5,7 +5,7 @@ use crate::progress::CliReporter;
 use crate::render::{render_cmd, RenderArgs};
 use crate::{load_scene, Verdict, EXIT_UNSTABLE, EXIT_UNTRUSTED};
 use anyhow::Context;
-use perinet::run::{self, Summary};
+use perinet::io::run::{self, Summary};
 use std::path::{Path, PathBuf};
 
 /// `--threads` (and `RAYON_NUM_THREADS`) may be at most this many times

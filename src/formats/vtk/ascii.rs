@@ -3,7 +3,7 @@
 //! against the text's length before anything is reserved for it.
 
 use super::frame::{bad, check_fields, parse_title, Frame};
-use crate::error::Result;
+use crate::base::error::Result;
 use std::path::Path;
 
 /// Parses the text of an ASCII frame (`path` is for messages).
@@ -100,9 +100,13 @@ impl FrameReader<'_> {
     /// larger than the text's length (a larger one is corrupt).
     fn count(&self, ln: usize, l: &str, word: Option<&str>) -> Result<usize> {
         let path = self.path;
-        let v = word
-            .and_then(|s| s.parse::<usize>().ok())
-            .ok_or_else(|| bad(path, ln, format!("`{}`: no count", crate::error::echo(l))))?;
+        let v = word.and_then(|s| s.parse::<usize>().ok()).ok_or_else(|| {
+            bad(
+                path,
+                ln,
+                format!("`{}`: no count", crate::base::error::echo(l)),
+            )
+        })?;
         if v > self.text_len {
             return Err(bad(path, ln, format!("count {v} exceeds the file")));
         }
@@ -159,7 +163,7 @@ impl FrameReader<'_> {
                 return Err(bad(
                     path,
                     ln,
-                    format!("unexpected `{}`", crate::error::echo(l)),
+                    format!("unexpected `{}`", crate::base::error::echo(l)),
                 ))
             }
         }
@@ -179,7 +183,7 @@ impl FrameReader<'_> {
                         bad(
                             path,
                             ln,
-                            format!("`{}` is not a number", crate::error::echo(s)),
+                            format!("`{}` is not a number", crate::base::error::echo(s)),
                         )
                     })
                 })
@@ -218,7 +222,7 @@ impl FrameReader<'_> {
                 return Err(bad(
                     path,
                     ln,
-                    format!("unexpected `{}`", crate::error::echo(l)),
+                    format!("unexpected `{}`", crate::base::error::echo(l)),
                 ))
             }
         }

@@ -5,7 +5,7 @@
 //! is checked against the bytes left before anything is allocated.
 
 use super::frame::{check_fields, parse_title, Frame};
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use std::path::Path;
 
 fn bad(path: &Path, at: usize, reason: impl Into<String>) -> Error {
@@ -92,7 +92,7 @@ fn count(c: &Cursor<'_>, w: &[&str], k: usize, l: &str) -> Result<usize> {
             bad(
                 c.path,
                 c.at,
-                format!("`{}`: no count", crate::error::echo(l)),
+                format!("`{}`: no count", crate::base::error::echo(l)),
             )
         })
 }
@@ -130,7 +130,7 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
             bad(
                 c.path,
                 c.at,
-                format!("`{}` before POINTS", crate::error::echo(l)),
+                format!("`{}` before POINTS", crate::base::error::echo(l)),
             )
         })
     };
@@ -175,7 +175,7 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
             return Err(bad(
                 c.path,
                 c.at,
-                format!("unexpected `{}`", crate::error::echo(l)),
+                format!("unexpected `{}`", crate::base::error::echo(l)),
             ))
         }
     }
@@ -189,7 +189,7 @@ fn scalars(c: &mut Cursor<'_>, f: &mut Frame, np: usize, w: &[&str], l: &str) ->
         return Err(bad(
             c.path,
             c.at,
-            format!("`{}` without LOOKUP_TABLE", crate::error::echo(l)),
+            format!("`{}` without LOOKUP_TABLE", crate::base::error::echo(l)),
         ));
     }
     let name = w.get(1).copied().unwrap_or("");
@@ -217,7 +217,7 @@ fn scalars(c: &mut Cursor<'_>, f: &mut Frame, np: usize, w: &[&str], l: &str) ->
             return Err(bad(
                 c.path,
                 c.at,
-                format!("`{}`: expected double or int", crate::error::echo(l)),
+                format!("`{}`: expected double or int", crate::base::error::echo(l)),
             ))
         }
     }

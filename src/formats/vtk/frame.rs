@@ -1,7 +1,7 @@
 //! A frame as perinet's legacy VTK files hold it ([`Frame`]), what both
 //! readers check of it, and its title line.
 
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// One frame as [`super::write_ascii`] and [`super::write_binary`] write it.
@@ -41,7 +41,7 @@ pub(super) fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f
                 bad(
                     path,
                     ln,
-                    format!("step `{}` is not a count", crate::error::echo(s)),
+                    format!("step `{}` is not a count", crate::base::error::echo(s)),
                 )
             })?;
             let time_ns = t
@@ -52,7 +52,7 @@ pub(super) fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f
                     bad(
                         path,
                         ln,
-                        format!("time `{}` is not a number", crate::error::echo(t)),
+                        format!("time `{}` is not a number", crate::base::error::echo(t)),
                     )
                 })?;
             Ok((step, time_ns))
@@ -62,7 +62,7 @@ pub(super) fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f
             ln,
             format!(
                 "`{}` is not a perinet frame title",
-                crate::error::echo(title)
+                crate::base::error::echo(title)
             ),
         )),
     }

@@ -13,7 +13,7 @@ mod write;
 pub use frame::{check_node_counts, Frame};
 pub use write::{write_ascii, write_binary, FrameSource};
 
-use crate::error::Result;
+use crate::base::error::Result;
 use std::path::Path;
 
 impl Frame {
@@ -21,7 +21,11 @@ impl Frame {
     /// with an error naming the file and line (or byte) on anything it
     /// does not expect.
     pub fn read(path: &Path) -> Result<Frame> {
-        let bytes = crate::input::read_bytes(path, "frame", crate::input::MAX_LAMMPS_BYTES)?;
+        let bytes = crate::base::bounded::read_bytes(
+            path,
+            "frame",
+            crate::base::bounded::MAX_LAMMPS_BYTES,
+        )?;
         Frame::from_bytes(path, bytes)
     }
 

@@ -5,7 +5,7 @@
 //! same values (binary: big-endian f64 and i32 blocks, each followed by a
 //! newline, as VTK's own writer).
 
-use crate::geometry::Vec3;
+use crate::base::geometry::Vec3;
 use std::io::Write;
 
 /// What a frame holds, as the writers read it: one value a node of each

@@ -1,0 +1,3 @@
+//! The input layer: the scene schema (TOML), its checks, overrides, presets and builder.
+
+pub mod scene;

@@ -1,0 +1,3 @@
+//! The interop layer: LAMMPS decks in and out, dumps, comparison.
+
+pub mod lammps;

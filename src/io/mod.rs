@@ -1,0 +1,7 @@
+//! The run layer: a scene run to a directory of files (run, outputs, checkpoint, rendering).
+
+pub mod checkpoint;
+pub mod output;
+pub mod run;
+#[cfg(feature = "plot")]
+pub mod viz;

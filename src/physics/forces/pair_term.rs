@@ -1,0 +1,325 @@
+//! One pair term for every pair potential: [`PairTerm`] owns the term's
+//! view of the shared Verlet list (`PairView`), decides which pairs
+//! count (pairs the potential couples; pairs joined by an intact bond
+//! interact through the bond only, unless the potential acts on bonded
+//! pairs too), keeps the separation history of broken pairs and books
+//! the energy that switches on when a bond breaks. A [`PairPotential`]
+//! says only what a pair feels: its constants, its force and energy, its
+//! stiffness bound, its length scale and its cutoff.
+//!
+//! Force densities and energy shares are gathered node by node in fixed
+//! chunks ([`gather_nodes`]): the same bits on any number of threads.
+
+use super::pair_view::{can_reach, surely_beyond, PairView};
+use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use crate::base::geometry::Vec3;
+use crate::base::neighbors::{ListSpec, VerletList};
+use crate::model::{BondFamily, Model};
+
+/// How a potential treats a pair joined by a bond.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bonded {
+    /// Bonded pairs interact like any other (LAMMPS pair_peri_pmb's
+    /// contact): no history, nothing switches on.
+    Interact,
+    /// A pair joined by an intact bond interacts through the bond only; a
+    /// pair whose bond broke interacts through the potential, with its
+    /// separation history ([`PairPotential::history`]).
+    Exclude,
+}
+
+/// What a pair whose bond broke switches on: its energy (aJ) and, if it
+/// feels a force, the force's magnitude (nN, positive repulsive).
+pub type Switched = (f64, Option<f64>);
+
+/// What a pair feels. Distances are nm, energies aJ, forces nN, volumes
+/// nm³; `Pair` holds a pair's constants.
+pub trait PairPotential: Send + Sync {
+    /// The constants of one node pair.
+    type Pair: Copy;
+    /// Short name (energy column).
+    fn name(&self) -> &'static str;
+    /// How pairs joined by a bond count.
+    fn bonded(&self) -> Bonded;
+    /// The neighbour list the potential needs: the largest cutoff of any
+    /// pair, and the skin.
+    fn list(&self) -> ListSpec;
+    /// The shortest length over which the force changes.
+    fn length_scale(&self) -> f64;
+    /// Whether nodes i and j interact at all (default: every pair).
+    fn couples(&self, _model: &Model, _i: usize, _j: usize) -> bool {
+        true
+    }
+    /// The constants of the pair of nodes i and j.
+    fn pair(&self, model: &Model, i: usize, j: usize) -> Self::Pair;
+    /// The distance from which the pair has no force and no energy.
+    fn cutoff(&self, p: &Self::Pair) -> f64;
+    /// A bound on the squared cutoff of every pair of node i: pairs at
+    /// least this far apart are skipped before their constants are read
+    /// (default: none).
+    fn row_cutoff2(&self, _i: usize) -> f64 {
+        f64::INFINITY
+    }
+    /// The distance r of a pair at squared distance `r2`, if the pair acts
+    /// there.
+    fn acts(&self, p: &Self::Pair, r2: f64) -> Option<f64>;
+    /// For a pair whose bond broke, at distance r: reads or raises its
+    /// separation history `h` and returns the distance its energy is taken
+    /// at, or None when it does not act; may change the pair's constants.
+    fn history(&self, p: &mut Self::Pair, r: f64, h: &History) -> Option<f64>;
+    /// The force density on node i along ê_ji (positive: repulsive) and
+    /// node i's share of the pair's energy before [`Self::node_energy`],
+    /// at distance r with the energy taken at `r_eff`; None: nothing.
+    fn density(&self, p: &Self::Pair, r: f64, r_eff: f64, vi: f64, vj: f64) -> Option<(f64, f64)>;
+    /// Node i's energy from the sum `w` of its shares.
+    fn node_energy(&self, w: f64, vi: f64) -> f64;
+    /// The length below which two nodes count as coincident
+    /// ([`separation_direction`]).
+    fn scale(&self, p: &Self::Pair) -> f64;
+    /// A pair whose bond broke in the last bond evaluation, at distance r
+    /// with history `h`: the energy and force it has now.
+    fn switched(
+        &self,
+        p: &mut Self::Pair,
+        r: f64,
+        h: Option<f64>,
+        vi: f64,
+        vj: f64,
+    ) -> Option<Switched>;
+    /// The largest force density on i per nm of relative displacement the
+    /// pair can reach while its distance changes by less than `skin`.
+    fn stiffness(&self, p: &Self::Pair, r: f64, skin: f64, vi: f64, vj: f64) -> f64;
+}
+
+/// The separation history of a broken pair: the largest distance the
+/// pair has had since its bond broke (None when not tracked). The one
+/// place the pair term reads and writes the run's bond state.
+pub struct History<'a> {
+    fam: &'a BondFamily,
+    b: usize,
+}
+
+impl History<'_> {
+    /// The history, nm.
+    #[inline]
+    pub fn get(&self) -> Option<f64> {
+        self.fam.separation(self.b)
+    }
+    /// Raises the history to at least `r` (nm) and returns it.
+    #[inline]
+    pub fn raise(&self, r: f64) -> Option<f64> {
+        self.fam.raise_separation(self.b, r)
+    }
+}
+
+/// The history of bond entry `b` of family `f`, or None when the bond is
+/// intact.
+#[inline]
+fn broken(model: &Model, (f, b): (usize, usize)) -> Option<History<'_>> {
+    let fam = &model.bonds[f];
+    fam.is_broken(b).then_some(History { fam, b })
+}
+
+/// The pairs (i < j) whose bonds broke in the last bond evaluation, in
+/// the families' order and each family's log order.
+fn broken_pairs(model: &Model) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for fam in &model.bonds {
+        for e in fam.take_breaks_copy() {
+            if e.i <= e.j {
+                out.push((e.i, e.j));
+            }
+        }
+    }
+    out
+}
+
+/// Each item's class (an index into the returned table) and the table of
+/// the distinct items in order of first appearance, told apart by `key`
+/// (the bits of their values, so a class holds exactly its items' values).
+pub(crate) fn classes_of<T: Copy, K: Eq + std::hash::Hash>(
+    items: impl Iterator<Item = T>,
+    key: impl Fn(&T) -> K,
+) -> (Vec<u32>, Vec<T>) {
+    let mut index = std::collections::HashMap::new();
+    let mut table = Vec::new();
+    let class = items
+        .map(|t| {
+            *index.entry(key(&t)).or_insert_with(|| {
+                table.push(t);
+                (table.len() - 1) as u32
+            })
+        })
+        .collect();
+    (class, table)
+}
+
+/// A pair term: a potential on the pairs of a Verlet list.
+#[derive(Debug)]
+pub struct PairTerm<P> {
+    pot: P,
+    /// The listed pairs that can come within their cutoff before the next
+    /// rebuild, with their bonds.
+    view: PairView,
+    /// The forces of the pairs switched on in the last evaluation
+    /// ([`ForceTerm::switched_forces`]).
+    switched: Vec<(u32, Vec3)>,
+}
+
+impl<P: PairPotential> PairTerm<P> {
+    /// The term of a potential.
+    pub fn of(pot: P) -> PairTerm<P> {
+        PairTerm {
+            pot,
+            view: PairView::default(),
+            switched: Vec::new(),
+        }
+    }
+
+    /// The potential.
+    pub fn potential(&self) -> &P {
+        &self.pot
+    }
+
+    /// The energy (aJ) this term switched on in this evaluation: for each
+    /// pair in the break log whose (first) bond is broken and which the
+    /// potential couples, its energy now ([`PairPotential::switched`]).
+    /// With the separation history the bond term logged the break in this
+    /// evaluation at this distance. Under the bpm rule no history is kept
+    /// and the pair terms run before the bonds ([`crate::sim`]'s term
+    /// order): the log holds the last evaluation's breaks, whose pairs
+    /// feel the plain potential from this evaluation on. Their forces,
+    /// on i and the opposite on j, go to [`ForceTerm::switched_forces`].
+    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
+        self.switched.clear();
+        if self.pot.bonded() == Bonded::Interact {
+            return 0.0;
+        }
+        let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
+        let mut sum = 0.0;
+        for (a, b) in broken_pairs(model) {
+            let (i, j) = (a as usize, b as usize);
+            if !self.pot.couples(model, i, j) {
+                continue;
+            }
+            let Some(h) = model.bond_entry(i, j).and_then(|e| broken(model, e)) else {
+                continue;
+            };
+            let d = pos[j] - pos[i];
+            let r = d.norm();
+            let mut p = self.pot.pair(model, i, j);
+            let Some((u, f)) = self.pot.switched(&mut p, r, h.get(), vol[i], vol[j]) else {
+                continue;
+            };
+            sum += u;
+            if let Some(f) = f {
+                let fi = separation_direction(i, j, &d, r, self.pot.scale(&p), x0) * -f;
+                self.switched.push((a, fi));
+                self.switched.push((b, -fi));
+            }
+        }
+        sum
+    }
+
+    /// Node i's force density and energy over the pairs of its view row.
+    #[inline]
+    fn node(&self, model: &Model, pos: &[Vec3], i: usize) -> (Vec3, f64) {
+        let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
+        let pot = &self.pot;
+        let exclude = pot.bonded() == Bonded::Exclude;
+        let row_cut2 = pot.row_cutoff2(i);
+        let mut acc = Vec3::zeros();
+        let mut w = 0.0;
+        for e in self.view.row(i) {
+            let j = e.j as usize;
+            let d = pos[j] - pos[i];
+            let r2 = d.norm_squared();
+            if r2 >= row_cut2 {
+                continue;
+            }
+            let mut p = pot.pair(model, i, j);
+            let Some(r) = pot.acts(&p, r2) else {
+                continue;
+            };
+            let mut r_eff = r;
+            if let Some(bond) = exclude.then(|| self.view.bond(model, i, e)).flatten() {
+                let Some(h) = broken(model, bond) else {
+                    continue;
+                };
+                match pot.history(&mut p, r, &h) {
+                    Some(x) => r_eff = x,
+                    None => continue,
+                }
+            }
+            let Some((mag, share)) = pot.density(&p, r, r_eff, vol[i], vol[j]) else {
+                continue;
+            };
+            acc -= separation_direction(i, j, &d, r, pot.scale(&p), x0) * mag;
+            w += share;
+        }
+        (acc, pot.node_energy(w, vol[i]))
+    }
+}
+
+impl<P: PairPotential> ForceTerm for PairTerm<P> {
+    fn name(&self) -> &'static str {
+        self.pot.name()
+    }
+
+    fn pair_list(&self) -> Option<ListSpec> {
+        Some(self.pot.list())
+    }
+
+    /// [`PairPotential::stiffness`] of every listed pair the potential
+    /// couples that can come within its cutoff before the next rebuild.
+    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
+        let (skin, pot, vol) = (pairs.skin, &self.pot, &model.nodes.volume);
+        // Every cutoff is at most the list's: a pair surely beyond it and
+        // the skin is skipped before its constants and root.
+        let far = pot.list().cutoff + skin;
+        add_over_pairs(pairs, pos, k, |i, j| {
+            if !pot.couples(model, i, j) {
+                return 0.0;
+            }
+            let r2 = (pos[j] - pos[i]).norm_squared();
+            if surely_beyond(r2, far) {
+                return 0.0;
+            }
+            let p = pot.pair(model, i, j);
+            pot.stiffness(&p, r2.sqrt(), skin, vol[i], vol[j])
+        });
+    }
+
+    fn length_scale(&self) -> f64 {
+        self.pot.length_scale()
+    }
+
+    fn switched_forces(&self) -> &[(u32, Vec3)] {
+        &self.switched
+    }
+
+    fn add_forces(
+        &mut self,
+        model: &Model,
+        pos: &[Vec3],
+        force: &mut [Vec3],
+        node_energy: &mut [f64],
+        ctx: &EvalCtx,
+    ) -> f64 {
+        let Some(pairs) = ctx.pairs else {
+            self.switched.clear();
+            return 0.0;
+        };
+        let mut view = std::mem::take(&mut self.view);
+        let pot = &self.pot;
+        view.refresh(pairs, model, pos, |i, j, r2, skin| {
+            pot.couples(model, i, j) && can_reach(r2, pot.cutoff(&pot.pair(model, i, j)), skin)
+        });
+        self.view = view;
+        let this = &*self;
+        gather_nodes(force, node_energy, ctx.want_energy, |i| {
+            this.node(model, pos, i)
+        });
+        self.switched_on(model, pos)
+    }
+}
