@@ -4,6 +4,11 @@
 //! short-crossover rule), CNT and interface bonds and per-material critical
 //! stretch run in LAMMPS, on any number of MPI ranks.
 //!
+//! Over 600 lines because it is one exporter whose parts (bond and atom
+//! types, data file, pair coefficients, deck) each write one section of
+//! the same two files from the same type tables, and are read together
+//! against the mapping below.
+//!
 //! Mapping (checked against LAMMPS 22 Jul 2025 by the `bpm_*` cases of
 //! `perinet validate`):
 //! - bonds: bpm/spring with γ = 0 and `smooth no` gives the force
