@@ -71,13 +71,13 @@ impl Simulation {
     /// conditions and initial velocities. Refuses a `dt_ns` above the
     /// stable one unless `force_dt` is set. Evaluates the initial forces
     /// (no bond breaks in that evaluation).
-    pub fn new(scene: &Scene, mut model: Model) -> Result<Simulation> {
+    pub fn new(scene: &Scene, model: Model) -> Result<Simulation> {
         let bcs = Boundaries::from_scene(scene, &model)?;
         let mut vel = initial_velocity(scene.initial_velocity.as_ref(), &model.nodes.position);
         bcs.impose_velocities(&mut vel);
         let n = model.len();
         let speed_limit = diagnostics::speed_limit(&model, &bcs, &vel);
-        let terms = terms::build_terms(scene, &mut model)?;
+        let (terms, track) = terms::build_terms(scene, &model)?;
         let (stable, stable_node) = diagnostics::checked_stable_dt(&model)?;
         let run = &scene.run;
         let dt = timestep::initial_dt(run, stable, stable_node)?;
@@ -109,6 +109,7 @@ impl Simulation {
             pairs: PairLists::for_terms(&terms, n),
             node_energy: vec![vec![0.0; n]; terms.len()],
             ledger0: 0.0,
+            bonds: crate::forces::bond_states(&model, track),
         };
         let mut sim = Simulation {
             inv_mass_density: model.nodes.density.iter().map(|r| 1.0 / r).collect(),

@@ -57,7 +57,8 @@ fn eval_with(model: &Model, pos: &[Vec3]) {
         want_energy: true,
         pairs: None,
     };
-    BondForce.add_forces(model, pos, &mut f, &mut e, &ctx);
+    let mut states = perinet::forces::bond_states(model, false);
+    BondForce.add_forces((model, &mut states), pos, &mut f, &mut e, &ctx);
 }
 
 #[test]

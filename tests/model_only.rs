@@ -346,7 +346,7 @@ impl perinet::forces::ForceTerm for NamedStrain {
     }
     fn add_forces(
         &mut self,
-        _model: &perinet::model::Model,
+        _bonds: (&perinet::model::Model, &mut perinet::model::BondStates),
         _pos: &[perinet::geometry::Vec3],
         _force: &mut [perinet::geometry::Vec3],
         node_energy: &mut [f64],

@@ -24,11 +24,11 @@
 //! [`BreakRule::Lammps`]: crate::choices::BreakRule::Lammps
 //! [`BreakRule::Bpm`]: crate::choices::BreakRule::Bpm
 
-use super::bond_kernel::{carried_energy, clear_breaks, copy_for_flags, nodes, Fixed, Flags, Rule};
+use super::bond_kernel::{carried_energy, copy_for_flags, nodes, Fixed, Flags, Rule};
 use super::bond_lanes::Portable;
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
-use crate::model::{BondFamily, Model};
+use crate::model::{BondFamily, BondStates, ChunkState, Model};
 
 /// The PMB bond term over every bond family of the model, with the fixed
 /// threshold s0.
@@ -78,6 +78,7 @@ pub(super) type ChunkFn<R> = unsafe fn(
     &mut [Vec3],
     &mut [f64],
     &mut [<R as Rule>::Node],
+    &mut ChunkState,
 );
 
 /// The portable backend's loop ([`ChunkFn`]).
@@ -90,9 +91,10 @@ fn portable<R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     f: &mut [Vec3],
     e: &mut [f64],
     nd: &mut [R::Node],
+    st: &mut ChunkState,
 ) {
     // SAFETY: the portable backend's loads are checked indexing.
-    unsafe { nodes::<Portable, R, BPM, ENERGY, BREAKING>(model, rule, fl, first, f, e, nd) }
+    unsafe { nodes::<Portable, R, BPM, ENERGY, BREAKING>(model, rule, fl, first, (f, e, nd), st) }
 }
 
 /// The loop for `fl`: the AVX2 backend's when [`simd_enabled`], else the
@@ -107,12 +109,13 @@ fn chunk_fn<R: Rule>(fl: Flags) -> ChunkFn<R> {
     copy_for_flags!(portable, R, fl)
 }
 
-/// One evaluation of the bonds of `model` under `rule`: clears the
-/// families' break logs, runs the loop on the fixed chunks of [`CHUNK`]
-/// nodes in parallel, hands the rule its per-node values and returns the
-/// energy the breaks carried off ([`carried_energy`]).
+/// One evaluation of the bonds of `model` under `rule`: runs the loop on
+/// the fixed chunks of [`CHUNK`] nodes in parallel, each chunk with its
+/// own part of `states` (its break logs emptied first), hands the rule
+/// its per-node values and returns the energy the breaks carried off
+/// ([`carried_energy`]).
 pub(super) fn evaluate<R: Rule>(
-    model: &Model,
+    (model, states): (&Model, &mut BondStates),
     pos: &[Vec3],
     (force, node_energy): (&mut [Vec3], &mut [f64]),
     ctx: &EvalCtx,
@@ -122,7 +125,7 @@ pub(super) fn evaluate<R: Rule>(
     let fl = Flags::of(ctx);
     let fams = &model.bonds[..];
     let vol = &model.nodes.volume[..];
-    clear_breaks(fams);
+    let fit = (states.rows_per_chunk(), states.chunks_len(), force.len());
     let run = chunk_fn::<R>(fl);
     let mut per_node = vec![R::Node::default(); force.len()];
     let shared: &R = rule;
@@ -130,10 +133,13 @@ pub(super) fn evaluate<R: Rule>(
         .par_chunks_mut(CHUNK)
         .zip(node_energy.par_chunks_mut(CHUNK))
         .zip(per_node.par_chunks_mut(CHUNK))
+        .zip(states.chunks_mut().par_iter_mut())
         .enumerate()
-        .for_each(|(ci, ((f, e), nd))| {
+        .for_each(|(ci, (((f, e), nd), st))| {
             let first = ci * CHUNK;
             assert_contract(fams, pos, first, f, e);
+            assert_states(fit);
+            st.clear_breaks();
             // SAFETY: the AVX2 loop runs only when the CPU has AVX2
             // (simd_enabled checked it); partner indices are below
             // pos.len() (asserted just above from the families' node
@@ -141,10 +147,19 @@ pub(super) fn evaluate<R: Rule>(
             // are inside each family's table (BondFamily::new built them
             // so and only ever stores an entry's own index or BROKEN = 0,
             // and the table is private and below 2^29 entries).
-            unsafe { run((fams, vol, pos), shared, fl, first, f, e, nd) }
+            unsafe { run((fams, vol, pos), shared, fl, first, f, e, nd, st) }
         });
     rule.finish(&per_node);
-    carried_energy(fams)
+    carried_energy(states)
+}
+
+/// The bond states (`rows` rows per chunk, `count` chunks) fit the
+/// loop's chunks: one chunk of [`CHUNK`] rows per chunk of the `n` nodes.
+fn assert_states((rows, count, n): (usize, usize, usize)) {
+    assert!(
+        rows == CHUNK && count == n.div_ceil(CHUNK),
+        "bond states in {count} chunks of {rows} rows, {n} nodes in chunks of {CHUNK}"
+    );
 }
 
 impl ForceTerm for BondForce {
@@ -158,12 +173,12 @@ impl ForceTerm for BondForce {
 
     fn add_forces(
         &mut self,
-        model: &Model,
+        (model, states): (&Model, &mut BondStates),
         pos: &[Vec3],
         force: &mut [Vec3],
         node_energy: &mut [f64],
         ctx: &EvalCtx,
     ) -> f64 {
-        evaluate(model, pos, (force, node_energy), ctx, &mut Fixed)
+        evaluate((model, states), pos, (force, node_energy), ctx, &mut Fixed)
     }
 }

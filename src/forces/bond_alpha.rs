@@ -23,7 +23,7 @@ use super::bond_kernel::Rule;
 use super::bond_lanes::Lanes;
 use super::{EvalCtx, ForceTerm};
 use crate::geometry::Vec3;
-use crate::model::{Model, StretchLimits, BROKEN};
+use crate::model::{BondStates, Model, StretchLimits, BROKEN};
 
 /// The PMB bond term with LAMMPS's α rule (module docs).
 #[derive(Debug)]
@@ -101,7 +101,7 @@ impl ForceTerm for AlphaBondForce {
 
     fn add_forces(
         &mut self,
-        model: &Model,
+        (model, states): (&Model, &mut BondStates),
         pos: &[Vec3],
         force: &mut [Vec3],
         node_energy: &mut [f64],
@@ -114,7 +114,7 @@ impl ForceTerm for AlphaBondForce {
             limits: std::mem::take(&mut self.limits),
             alpha: self.alpha,
         };
-        let carried = evaluate(model, pos, (force, node_energy), ctx, &mut rule);
+        let carried = evaluate((model, states), pos, (force, node_energy), ctx, &mut rule);
         self.limits = rule.limits;
         carried
     }

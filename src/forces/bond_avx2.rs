@@ -13,7 +13,7 @@ use super::bond::ChunkFn;
 use super::bond_kernel::{copy_for_flags, nodes, Flags, Rule};
 use super::bond_lanes::{Backend, Lanes, Num};
 use crate::geometry::Vec3;
-use crate::model::{BondFamily, BondParams};
+use crate::model::{BondFamily, BondParams, ChunkState};
 use std::arch::x86_64::*;
 
 /// Four f64 lanes in an AVX register.
@@ -221,7 +221,8 @@ pub(super) fn chunk_for<R: Rule>(fl: Flags) -> ChunkFn<R> {
     copy_for_flags!(chunk, R, fl)
 }
 
-/// The bond loop on AVX2 lanes over the nodes `first..first + f.len()`.
+/// The bond loop on AVX2 lanes over the nodes `first..first + f.len()`,
+/// logging their breaks in their chunk's state `st`.
 ///
 /// # Safety
 /// AVX2 present; every family's node count `pos.len()` (so its partners
@@ -237,11 +238,12 @@ unsafe fn chunk<R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bo
     f: &mut [Vec3],
     e: &mut [f64],
     nd: &mut [R::Node],
+    st: &mut ChunkState,
 ) {
     debug_assert_eq!(
         (fl.bpm, fl.want_energy, fl.allow_breaking),
         (BPM, ENERGY, BREAKING)
     );
     // SAFETY: the caller's contract is the loop's.
-    unsafe { nodes::<Avx2, R, BPM, ENERGY, BREAKING>(model, rule, fl, first, f, e, nd) }
+    unsafe { nodes::<Avx2, R, BPM, ENERGY, BREAKING>(model, rule, fl, first, (f, e, nd), st) }
 }

@@ -16,7 +16,7 @@
 
 use super::bond_lanes::{Backend, Lanes, Num};
 use crate::geometry::Vec3;
-use crate::model::BondFamily;
+use crate::model::{BondFamily, BondStates, ChunkFamily, ChunkState};
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h).
@@ -68,7 +68,9 @@ macro_rules! copy_for_flags {
 pub(super) use copy_for_flags;
 
 // The seam to the bonds' changing state: the loop reads an entry's
-// current parameter index and breaks an entry only through these.
+// current parameter index and breaks an entry only through these; a
+// chunk logs its breaks and starts their separation histories in its own
+// [`ChunkState`].
 
 /// The current parameter indices of a row's entries ([`crate::model::BROKEN`]
 /// once broken), as the loop reads them. Each is inside its family's
@@ -94,12 +96,13 @@ impl RowState<'_> {
 }
 
 /// Breaks entry b of row i (stretch reached at distance r, rk = c ν V_j s,
-/// fac = rk/r, d the bond vector): logs the energy it carries off, its
-/// half of the pair energy, vol_i · ¼ rk dr, and its force on node i.
+/// fac = rk/r, d the bond vector): logs in the row's chunk `out` the
+/// energy it carries off, its half of the pair energy, vol_i · ¼ rk dr,
+/// and its force on node i, and starts its separation history at r.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn break_at(
-    fam: &BondFamily,
+    (fam, out): (&BondFamily, &mut ChunkFamily),
     (i, b): (usize, usize),
     r: f64,
     rk: f64,
@@ -109,7 +112,7 @@ pub(super) fn break_at(
     vol_i: f64,
 ) {
     let fv = fac * vol_i;
-    fam.break_entry(
+    let ev = fam.break_entry(
         i,
         b,
         r,
@@ -117,23 +120,23 @@ pub(super) fn break_at(
         [d[0] * fv, d[1] * fv, d[2] * fv],
         vol_i,
     );
-}
-
-/// Empties the families' break logs (the start of an evaluation).
-pub(super) fn clear_breaks(fams: &[BondFamily]) {
-    for f in fams {
-        f.clear_breaks();
-    }
+    out.set_separation_bits(b, r.to_bits());
+    out.log_break(ev);
 }
 
 /// The energy the bonds that broke in the evaluation carried off, as the
 /// term's jump (negative): both halves of each pair, summed in (family, i,
-/// j) order whatever the threads did.
-pub(super) fn carried_energy(fams: &[BondFamily]) -> f64 {
+/// j) order whatever the threads did. Each family's log is its chunks'
+/// logs in chunk order, each chunk's in row order and each row's in
+/// entry order, rows sorted by partner: so sorted by (i, j).
+pub(super) fn carried_energy(states: &BondStates) -> f64 {
     let mut carried = 0.0;
-    for f in fams {
-        f.sort_breaks();
-        carried += f.take_breaks_copy().iter().map(|e| e.energy).sum::<f64>();
+    for f in 0..states.families() {
+        debug_assert!(states
+            .breaks(f)
+            .zip(states.breaks(f).skip(1))
+            .all(|(a, b)| (a.i, a.j) <= (b.i, b.j)));
+        carried += states.breaks(f).map(|e| e.energy).sum::<f64>();
     }
     -carried
 }
@@ -222,9 +225,11 @@ impl Rule for Fixed {
 }
 
 /// The row being summed: node i (at `xi`, of volume `vol_i`) in one
-/// family, its entries `start..start + n`.
+/// family, its entries `start..start + n`, its chunk's state of the
+/// family `out`.
 pub(super) struct Row<'a> {
     pub(super) fam: &'a BondFamily,
+    pub(super) out: &'a mut ChunkFamily,
     pub(super) i: usize,
     pub(super) start: usize,
     pub(super) n: usize,
@@ -250,13 +255,14 @@ fn add_lane(lanes: &mut [[f64; 4]; 4], l: usize, d: [f64; 3], fac: f64, w: f64) 
 /// carries off). A broken entry has the [`crate::model::BROKEN`]
 /// parameters: zero force, zero energy, never breaks again.
 #[inline(always)]
-fn one(row: &Row<'_>, b: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64) {
+fn one(row: &mut Row<'_>, b: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64) {
     let (fam, fl) = (row.fam, row.fl);
     let p = fam.table()[cur as usize];
     let st = stretch(d, p.r0, p.inv_len);
     let (rk, fac, w) = force(&st, p.coef);
     if fl.allow_breaking && tested(st.s, fl.bpm) > limit {
-        break_at(fam, (row.i, b), st.r, rk, st.dr, fac, d, row.vol_i);
+        let at = (row.i, b);
+        break_at((fam, &mut *row.out), at, st.r, rk, st.dr, fac, d, row.vol_i);
         if !fl.lammps {
             return (0.0, 0.0);
         }
@@ -269,7 +275,7 @@ fn one(row: &Row<'_>, b: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64)
 /// `limit` their critical stretches as lanes.
 #[inline(always)]
 fn plain<V: Lanes>(
-    row: &Row<'_>,
+    row: &mut Row<'_>,
     k0: usize,
     cur: [u32; 4],
     (d, limit): ([V; 3], V),
@@ -280,7 +286,8 @@ fn plain<V: Lanes>(
     let mut l4 = acc.map(V::to_array);
     for l in 0..(row.n - k0).min(4) {
         let dl = [dx[l], dy[l], dz[l]];
-        let (fac, w) = one(row, row.start + k0 + l, cur[l], dl, limit[l]);
+        let b = row.start + k0 + l;
+        let (fac, w) = one(row, b, cur[l], dl, limit[l]);
         add_lane(&mut l4, l, dl, fac, w);
     }
     *acc = l4.map(V::from_array);
@@ -304,7 +311,7 @@ unsafe fn four<
     const BREAKING: bool,
     const LOADS: bool,
 >(
-    row: &Row<'_>,
+    row: &mut Row<'_>,
     (rule, node): (&R, &mut R::Node),
     (pos, partners, state): (&[Vec3], &[u32], RowState<'_>),
     xi: &[B::V; 3],
@@ -355,12 +362,13 @@ pub(super) unsafe fn row<
     const ENERGY: bool,
     const BREAKING: bool,
 >(
-    row: &Row<'_>,
+    row: &mut Row<'_>,
     rule: (&R, &mut R::Node),
     pos: &[Vec3],
     acc: &mut Acc<B::V>,
 ) {
-    let partners = &row.fam.partners()[row.start..row.start + row.n];
+    let fam = row.fam;
+    let partners = &fam.partners()[row.start..row.start + row.n];
     // Two copies of the loop, so that the loads' check is not a branch
     // per four entries.
     if B::row_loads(partners, pos.len()) {
@@ -386,14 +394,14 @@ unsafe fn row_body<
     const BREAKING: bool,
     const LOADS: bool,
 >(
-    row: &Row<'_>,
+    row: &mut Row<'_>,
     (rule, node): (&R, &mut R::Node),
     pos: &[Vec3],
     acc: &mut Acc<B::V>,
 ) {
-    let n = row.n;
-    let partners = &row.fam.partners()[row.start..row.start + n];
-    let state = RowState::of(row.fam, row.start, row.start + n);
+    let (n, fam) = (row.n, row.fam);
+    let partners = &fam.partners()[row.start..row.start + n];
+    let state = RowState::of(fam, row.start, row.start + n);
     let src = (pos, partners, state);
     let xi = [row.xi.x, row.xi.y, row.xi.z].map(B::V::splat);
     let mut k = 0;
@@ -430,7 +438,7 @@ unsafe fn row_body<
 
 /// The forces of the nodes `first..first + f.len()` (and their rule's
 /// values `nodes`) with the backend `B`, the rule `R` and the flags as
-/// constants.
+/// constants, logging their breaks in `st`, their chunk's state.
 ///
 /// # Safety
 /// As for [`row`], for every family: its node count `pos.len()`, and
@@ -448,9 +456,8 @@ pub(super) unsafe fn nodes<
     rule: &R,
     fl: Flags,
     first: usize,
-    f: &mut [Vec3],
-    e: &mut [f64],
-    nodes: &mut [R::Node],
+    (f, e, nodes): (&mut [Vec3], &mut [f64], &mut [R::Node]),
+    st: &mut ChunkState,
 ) {
     for (k, ((fi, ei), node)) in f
         .iter_mut()
@@ -460,11 +467,12 @@ pub(super) unsafe fn nodes<
     {
         let i = first + k;
         let mut acc = [B::V::splat(0.0); 4];
-        for fam in fams {
+        for (fam, out) in fams.iter().zip(st.families().iter_mut()) {
             let start = fam.offsets()[i];
             let n = fam.offsets()[i + 1] - start;
-            let r = Row {
+            let mut r = Row {
                 fam,
+                out,
                 i,
                 start,
                 n,
@@ -473,7 +481,7 @@ pub(super) unsafe fn nodes<
                 vol_i: vol[i],
             };
             // SAFETY: the caller's contract.
-            unsafe { row::<B, R, BPM, ENERGY, BREAKING>(&r, (rule, node), pos, &mut acc) };
+            unsafe { row::<B, R, BPM, ENERGY, BREAKING>(&mut r, (rule, node), pos, &mut acc) };
         }
         let [x, y, z, w] = acc.map(<B::V as Lanes>::to_array);
         let sum = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);

@@ -207,7 +207,7 @@ impl PairPotential for Contact {
 
     /// d_ij = min(d_ij, h), h raised to r first.
     #[inline]
-    fn history(&self, p: &mut ContactPair, r: f64, h: &History) -> Option<f64> {
+    fn history(&self, p: &mut ContactPair, r: f64, h: &mut History) -> Option<f64> {
         if let Some(h) = h.raise(r) {
             p.d = p.d.min(h);
         }

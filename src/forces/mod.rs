@@ -26,7 +26,7 @@ pub use vdw::{Vdw, VdwForce, VdwPairParams, VdwParams};
 
 use crate::choices::BreakRule;
 use crate::geometry::Vec3;
-use crate::model::Model;
+use crate::model::{BondStates, Model};
 use crate::neighbors::{ListSpec, VerletList};
 
 /// Nodes per parallel work item (fixed, so results never depend on
@@ -72,8 +72,10 @@ pub trait ForceTerm: Send + Sync {
     fn slot(&self) -> EnergySlot {
         EnergySlot::Pair
     }
-    /// Adds this term's force densities into `force` for positions `pos`.
-    /// When `ctx.want_energy`, adds each node's share of the term's energy
+    /// Adds this term's force densities into `force` for positions `pos`,
+    /// on the model with the run's bond states (`bonds`: the break logs,
+    /// which the bond term writes, and the separation histories, which
+    /// pair terms read and raise). When `ctx.want_energy`, adds each node's share of the term's energy
     /// (aJ, already multiplied by the node volume) into `node_energy`.
     ///
     /// Returns the jump of the term's energy in this evaluation that no
@@ -84,7 +86,7 @@ pub trait ForceTerm: Send + Sync {
     /// Σ jumps is then conserved up to integration error.
     fn add_forces(
         &mut self,
-        model: &Model,
+        bonds: (&Model, &mut BondStates),
         pos: &[Vec3],
         force: &mut [Vec3],
         node_energy: &mut [f64],
@@ -133,6 +135,13 @@ pub trait ForceTerm: Send + Sync {
     fn length_scale(&self) -> f64 {
         f64::INFINITY
     }
+}
+
+/// The bond states of a run on `model` in the force loops' chunks
+/// ([`CHUNK`] rows), with separation histories when `track` (pair terms
+/// that act on broken pairs read them).
+pub fn bond_states(model: &Model, track: bool) -> BondStates {
+    BondStates::new(&model.bonds, model.len(), CHUNK, |_| track)
 }
 
 /// Runs `per_node(i)` for every node in fixed chunks in parallel, adding

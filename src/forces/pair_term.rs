@@ -8,12 +8,14 @@
 //! stiffness bound, its length scale and its cutoff.
 //!
 //! Force densities and energy shares are gathered node by node in fixed
-//! chunks ([`gather_nodes`]): the same bits on any number of threads.
+//! chunks of [`CHUNK`] nodes (as [`super::gather_nodes`]), each chunk
+//! raising the separation histories of its own rows only: the same bits
+//! on any number of threads.
 
 use super::pair_view::{can_reach, surely_beyond, PairView};
-use super::{add_over_pairs, gather_nodes, separation_direction, EvalCtx, ForceTerm};
+use super::{add_over_pairs, separation_direction, EvalCtx, ForceTerm, CHUNK};
 use crate::geometry::Vec3;
-use crate::model::{BondFamily, Model};
+use crate::model::{BondStates, ChunkFamily, ChunkState, Model};
 use crate::neighbors::{ListSpec, VerletList};
 
 /// How a potential treats a pair joined by a bond.
@@ -66,7 +68,7 @@ pub trait PairPotential: Send + Sync {
     /// For a pair whose bond broke, at distance r: reads or raises its
     /// separation history `h` and returns the distance its energy is taken
     /// at, or None when it does not act; may change the pair's constants.
-    fn history(&self, p: &mut Self::Pair, r: f64, h: &History) -> Option<f64>;
+    fn history(&self, p: &mut Self::Pair, r: f64, h: &mut History) -> Option<f64>;
     /// The force density on node i along ê_ji (positive: repulsive) and
     /// node i's share of the pair's energy before [`Self::node_energy`],
     /// at distance r with the energy taken at `r_eff`; None: nothing.
@@ -93,9 +95,10 @@ pub trait PairPotential: Send + Sync {
 
 /// The separation history of a broken pair: the largest distance the
 /// pair has had since its bond broke (None when not tracked). The one
-/// place the pair term reads and writes the run's bond state.
+/// place the pair term reads and writes the run's bond state: the entry
+/// of the pair's row, in the row's chunk's state.
 pub struct History<'a> {
-    fam: &'a BondFamily,
+    sep: &'a mut ChunkFamily,
     b: usize,
 }
 
@@ -103,35 +106,72 @@ impl History<'_> {
     /// The history, nm.
     #[inline]
     pub fn get(&self) -> Option<f64> {
-        self.fam.separation(self.b)
+        self.sep.separation(self.b)
     }
     /// Raises the history to at least `r` (nm) and returns it.
     #[inline]
-    pub fn raise(&self, r: f64) -> Option<f64> {
-        self.fam.raise_separation(self.b, r)
+    pub fn raise(&mut self, r: f64) -> Option<f64> {
+        self.sep.raise_separation(self.b, r)
     }
 }
 
-/// The history of bond entry `b` of family `f`, or None when the bond is
-/// intact.
+/// The history of bond entry `b` of family `f` (of a row of the chunk
+/// `st`), or None when the bond is intact.
 #[inline]
-fn broken(model: &Model, (f, b): (usize, usize)) -> Option<History<'_>> {
-    let fam = &model.bonds[f];
-    fam.is_broken(b).then_some(History { fam, b })
+fn broken<'a>(
+    model: &Model,
+    st: &'a mut ChunkState,
+    (f, b): (usize, usize),
+) -> Option<History<'a>> {
+    model.bonds[f].is_broken(b).then(|| History {
+        sep: st.family(f),
+        b,
+    })
 }
 
 /// The pairs (i < j) whose bonds broke in the last bond evaluation, in
 /// the families' order and each family's log order.
-fn broken_pairs(model: &Model) -> Vec<(u32, u32)> {
-    let mut out = Vec::new();
-    for fam in &model.bonds {
-        for e in fam.take_breaks_copy() {
-            if e.i <= e.j {
-                out.push((e.i, e.j));
+fn broken_pairs(states: &BondStates) -> Vec<(u32, u32)> {
+    states
+        .all_breaks()
+        .filter(|e| e.i <= e.j)
+        .map(|e| (e.i, e.j))
+        .collect()
+}
+
+/// Runs `per_node(i, st)`, which returns node i's force density and
+/// energy share given its chunk's bond state `st`, for every node in
+/// fixed chunks of [`CHUNK`] nodes in parallel, each chunk with its own
+/// state, adding them into `force` and (when `want_energy`)
+/// `node_energy`: the same result on any number of threads.
+fn gather_with_states(
+    (force, node_energy): (&mut [Vec3], &mut [f64]),
+    want_energy: bool,
+    states: &mut BondStates,
+    per_node: impl Fn(usize, &mut ChunkState) -> (Vec3, f64) + Sync,
+) {
+    use rayon::prelude::*;
+    assert!(
+        states.rows_per_chunk() == CHUNK && states.chunks_len() == force.len().div_ceil(CHUNK),
+        "bond states in {} chunks of {} rows, {} nodes",
+        states.chunks_len(),
+        states.rows_per_chunk(),
+        force.len()
+    );
+    force
+        .par_chunks_mut(CHUNK)
+        .zip(node_energy.par_chunks_mut(CHUNK))
+        .zip(states.chunks_mut().par_iter_mut())
+        .enumerate()
+        .for_each(|(ci, ((fch, ech), st))| {
+            for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
+                let (df, de) = per_node(ci * CHUNK + k, st);
+                *f += df;
+                if want_energy {
+                    *e += de;
+                }
             }
-        }
-    }
-    out
+        });
 }
 
 /// Each item's class (an index into the returned table) and the table of
@@ -190,25 +230,29 @@ impl<P: PairPotential> PairTerm<P> {
     /// order): the log holds the last evaluation's breaks, whose pairs
     /// feel the plain potential from this evaluation on. Their forces,
     /// on i and the opposite on j, go to [`ForceTerm::switched_forces`].
-    fn switched_on(&mut self, model: &Model, pos: &[Vec3]) -> f64 {
+    fn switched_on(&mut self, (model, states): (&Model, &BondStates), pos: &[Vec3]) -> f64 {
         self.switched.clear();
         if self.pot.bonded() == Bonded::Interact {
             return 0.0;
         }
         let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
         let mut sum = 0.0;
-        for (a, b) in broken_pairs(model) {
+        for (a, b) in broken_pairs(states) {
             let (i, j) = (a as usize, b as usize);
             if !self.pot.couples(model, i, j) {
                 continue;
             }
-            let Some(h) = model.bond_entry(i, j).and_then(|e| broken(model, e)) else {
+            let Some((f, e)) = model
+                .bond_entry(i, j)
+                .filter(|&(f, e)| model.bonds[f].is_broken(e))
+            else {
                 continue;
             };
+            let h = states.separation(f, i, e);
             let d = pos[j] - pos[i];
             let r = d.norm();
             let mut p = self.pot.pair(model, i, j);
-            let Some((u, f)) = self.pot.switched(&mut p, r, h.get(), vol[i], vol[j]) else {
+            let Some((u, f)) = self.pot.switched(&mut p, r, h, vol[i], vol[j]) else {
                 continue;
             };
             sum += u;
@@ -221,9 +265,10 @@ impl<P: PairPotential> PairTerm<P> {
         sum
     }
 
-    /// Node i's force density and energy over the pairs of its view row.
+    /// Node i's force density and energy over the pairs of its view row,
+    /// `st` the bond state of i's chunk.
     #[inline]
-    fn node(&self, model: &Model, pos: &[Vec3], i: usize) -> (Vec3, f64) {
+    fn node(&self, model: &Model, st: &mut ChunkState, pos: &[Vec3], i: usize) -> (Vec3, f64) {
         let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
         let pot = &self.pot;
         let exclude = pot.bonded() == Bonded::Exclude;
@@ -243,10 +288,10 @@ impl<P: PairPotential> PairTerm<P> {
             };
             let mut r_eff = r;
             if let Some(bond) = exclude.then(|| self.view.bond(model, i, e)).flatten() {
-                let Some(h) = broken(model, bond) else {
+                let Some(mut h) = broken(model, st, bond) else {
                     continue;
                 };
-                match pot.history(&mut p, r, &h) {
+                match pot.history(&mut p, r, &mut h) {
                     Some(x) => r_eff = x,
                     None => continue,
                 }
@@ -300,7 +345,7 @@ impl<P: PairPotential> ForceTerm for PairTerm<P> {
 
     fn add_forces(
         &mut self,
-        model: &Model,
+        (model, states): (&Model, &mut BondStates),
         pos: &[Vec3],
         force: &mut [Vec3],
         node_energy: &mut [f64],
@@ -317,9 +362,9 @@ impl<P: PairPotential> ForceTerm for PairTerm<P> {
         });
         self.view = view;
         let this = &*self;
-        gather_nodes(force, node_energy, ctx.want_energy, |i| {
-            this.node(model, pos, i)
+        gather_with_states((force, node_energy), ctx.want_energy, states, |i, st| {
+            this.node(model, st, pos, i)
         });
-        self.switched_on(model, pos)
+        self.switched_on((model, states), pos)
     }
 }

@@ -378,7 +378,7 @@ impl PairPotential for Vdw {
 
     /// U(max(r, h)) while h < r_cap, h raised to r when r < r_cap.
     #[inline]
-    fn history(&self, p: &mut LjCoef, r: f64, h: &History) -> Option<f64> {
+    fn history(&self, p: &mut LjCoef, r: f64, h: &mut History) -> Option<f64> {
         let h = if r < p.r_cap { h.raise(r) } else { h.get() };
         match h {
             Some(h) if h < p.r_cap && r < h => Some(h),

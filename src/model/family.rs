@@ -2,10 +2,8 @@
 //! table and broken flags ([`BondFamily`]), and the builder that makes
 //! one a row at a time.
 
-use super::separation::Separations;
 use crate::error::{Error, Result};
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::sync::Mutex;
 
 /// What a family of bonds joins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -64,16 +62,6 @@ pub struct BondFamily {
     own: Vec<u32>,
     /// Distinct parameter sets; `table[BROKEN]` is the broken bond's.
     table: Vec<BondParams>,
-    /// Per entry, once the bond is broken: the largest distance (nm, f64
-    /// bits) its two nodes have had since it broke, starting with the
-    /// distance at the break (kept for the entries that have one:
-    /// [`Separations`]). None unless a pair term asked for it
-    /// ([`BondFamily::track_separation`]); contact and van der Waals use it
-    /// so that a pair that was bonded feels no potential that appears at
-    /// finite energy when the bond breaks.
-    separation: Option<Separations>,
-    /// The bonds that broke in the last bond evaluation, sorted.
-    breaks: Mutex<Vec<BreakEvent>>,
 }
 
 /// A bond entry that broke: its row's node, its partner, the distance at
@@ -120,8 +108,6 @@ impl Clone for BondFamily {
                 .collect(),
             own: self.own.clone(),
             table: self.table.clone(),
-            separation: self.separation.clone(),
-            breaks: Mutex::new(self.take_breaks_copy()),
         }
     }
 }
@@ -164,13 +150,6 @@ impl BondFamily {
     pub fn table(&self) -> &[BondParams] {
         &self.table
     }
-    /// The separation history, for checkpoints: one f64 bit pattern per
-    /// entry (0 for none) when tracked (any value is safe: it is a
-    /// distance, no index).
-    #[inline]
-    pub fn separations(&self) -> Option<&Separations> {
-        self.separation.as_ref()
-    }
     /// The bond's own parameters (also once it is broken).
     #[inline]
     pub fn params(&self, b: usize) -> &BondParams {
@@ -202,8 +181,8 @@ impl BondFamily {
         self.param[b].store(BROKEN, Ordering::Relaxed)
     }
     /// Breaks entry b of row i at distance `r` (nm), carrying off `energy`
-    /// (aJ, the entry's half): marks it broken, starts its separation
-    /// history at `r` and logs the event (only the row's owner calls this).
+    /// (aJ, the entry's half) with `force` on node i (nN): marks it broken
+    /// and returns the event to log (only the row's owner calls this).
     #[cold]
     pub fn break_entry(
         &self,
@@ -213,67 +192,18 @@ impl BondFamily {
         energy: f64,
         force: [f64; 3],
         vol_i: f64,
-    ) {
+    ) -> BreakEvent {
         let p = self.params(b);
         let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_len * vol_i;
         self.mark_broken(b);
-        if let Some(s) = &self.separation {
-            s.set_bits(b, r.to_bits());
-        }
-        let ev = BreakEvent {
+        BreakEvent {
             i: i as u32,
             j: self.partner[b],
             r,
             energy,
             force,
             critical,
-        };
-        self.breaks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(ev);
-    }
-    /// Empties the break log (the start of a bond evaluation).
-    pub fn clear_breaks(&self) {
-        self.breaks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clear();
-    }
-    /// Sorts the break log by (i, j), so that whatever order the threads
-    /// logged in, what is read from it is the same (the end of a bond
-    /// evaluation).
-    pub fn sort_breaks(&self) {
-        self.breaks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .sort_by_key(|e| (e.i, e.j));
-    }
-    /// A copy of the break log of the last evaluation (sorted).
-    pub fn take_breaks_copy(&self) -> Vec<BreakEvent> {
-        self.breaks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clone()
-    }
-    /// Allocates the separation history (idempotent); entries already
-    /// broken start at 0 until a pair term sees them.
-    pub fn track_separation(&mut self) {
-        if self.separation.as_ref().map(Separations::entries) != Some(self.param.len()) {
-            self.separation = Some(Separations::new(self.param.len()));
         }
-    }
-    /// The separation history of entry b (nm), if tracked.
-    #[inline]
-    pub fn separation(&self, b: usize) -> Option<f64> {
-        self.separation.as_ref().map(|s| s.get(b))
-    }
-    /// Raises the separation history of entry b to at least `r` (only the
-    /// row's owner calls this), and returns the history it then has (nm;
-    /// what [`BondFamily::separation`] would read), if tracked.
-    #[inline]
-    pub fn raise_separation(&self, b: usize, r: f64) -> Option<f64> {
-        self.separation.as_ref().map(|s| s.raise(b, r))
     }
     /// Broken entries.
     pub fn broken_entries(&self) -> usize {
@@ -433,8 +363,6 @@ impl FamilyBuilder {
             param,
             own: self.own,
             table: self.table,
-            separation: None,
-            breaks: Mutex::new(Vec::new()),
         }
     }
 }

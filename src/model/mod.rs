@@ -6,12 +6,13 @@
 //! j), so that each node gathers its own force without scatter or atomics.
 
 mod bond_count;
+pub mod bond_state;
 pub mod bonds;
 pub mod calibrate;
 pub mod family;
-pub mod separation;
 pub mod stretch;
 
+pub use bond_state::{BondStates, ChunkFamily, ChunkState};
 pub use family::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 pub use stretch::StretchLimits;
 
@@ -256,14 +257,5 @@ impl Model {
                 .ok()
                 .map(|k| (fi, r.start + k))
         })
-    }
-
-    /// Keeps, per bond entry, the largest distance since the bond broke
-    /// ([`BondFamily::separation`]), for pair terms that act on broken
-    /// pairs (fiber contact, van der Waals).
-    pub fn track_separation(&mut self) {
-        for f in &mut self.bonds {
-            f.track_separation();
-        }
     }
 }

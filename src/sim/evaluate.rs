@@ -55,7 +55,8 @@ impl Simulation {
                 e.iter_mut().for_each(|x| *x = 0.0);
             }
             let st = &mut run.state;
-            let jump = t.add_forces(&self.model, &st.pos, &mut st.force, e, &ctx);
+            let on = (&self.model, &mut run.bonds);
+            let jump = t.add_forces(on, &st.pos, &mut st.force, e, &ctx);
             if allow_breaking {
                 jumps.on_forces.extend_from_slice(t.switched_forces());
             }

@@ -180,11 +180,9 @@ impl Simulation {
     pub(super) fn book_breaks(&mut self, carried: f64, switched: f64, on_forces: &[(u32, Vec3)]) {
         let mut critical = 0.0;
         let mut broke: Vec<(u32, Vec3)> = Vec::new();
-        for f in &self.model.bonds {
-            for e in f.take_breaks_copy() {
-                critical += e.critical;
-                broke.push((e.i, Vec3::new(e.force[0], e.force[1], e.force[2])));
-            }
+        for e in self.run.bonds.all_breaks() {
+            critical += e.critical;
+            broke.push((e.i, Vec3::new(e.force[0], e.force[1], e.force[2])));
         }
         let (kick, terms) = self.kick_terms(&broke, false);
         let shadow = terms.iter().fold(0.0, |a, t| a + t);

@@ -13,7 +13,7 @@ use super::Simulation;
 use crate::error::{Error, Result};
 use crate::forces::ForceTerm;
 use crate::geometry::Vec3;
-use crate::model::Model;
+use crate::model::{BondStates, Model};
 use std::io::Write;
 use std::path::Path;
 
@@ -155,17 +155,11 @@ impl Persist for Vec<Vec3> {
 }
 
 /// What the model keeps of the run: per family a byte per entry (broken
-/// or not), then per family that tracks it the separation history (an
-/// f64 per entry).
+/// or not).
 impl Persist for Model {
     fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
         for f in &self.bonds {
             w.write_all(&f.broken_bytes())?;
-        }
-        for s in self.bonds.iter().filter_map(|f| f.separations()) {
-            for b in 0..s.entries() {
-                w.write_all(&s.bits(b).to_le_bytes())?;
-            }
         }
         Ok(())
     }
@@ -173,9 +167,25 @@ impl Persist for Model {
         for f in &self.bonds {
             f.set_broken_bytes(r.take(f.entries())?);
         }
-        for s in self.bonds.iter().filter_map(|f| f.separations()) {
-            for b in 0..s.entries() {
-                s.set_bits(b, r.u64()?);
+        Ok(())
+    }
+}
+
+/// The bonds' separation histories: per family that keeps them, an f64
+/// per entry (0 for none), in entry order.
+impl Persist for BondStates {
+    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        for f in (0..self.families()).filter(|&f| self.tracks_separation(f)) {
+            for v in self.separation_bits_of(f) {
+                w.write_all(&v.to_le_bytes())?;
+            }
+        }
+        Ok(())
+    }
+    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        for f in 0..self.families() {
+            if self.tracks_separation(f) {
+                self.set_separation_bits_of(f, || r.u64())?;
             }
         }
         Ok(())
@@ -236,12 +246,14 @@ impl Persist for Vec<Box<dyn ForceTerm>> {
 }
 
 /// The run's state in file order: the nodes' vectors, the reactions, the
-/// model's bond state, the terms' states, the pair lists.
+/// model's broken flags, the bonds' separation histories, the terms'
+/// states, the pair lists.
 impl Persist for Simulation {
     fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
         self.run.state.save(w)?;
         self.run.reactions.save(w)?;
         self.model.save(w)?;
+        self.run.bonds.save(w)?;
         self.terms.save(w)?;
         self.run.pairs.save(w)
     }
@@ -249,6 +261,7 @@ impl Persist for Simulation {
         self.run.state.load(r)?;
         self.run.reactions.load(r)?;
         self.model.load(r)?;
+        self.run.bonds.load(r)?;
         self.terms.load(r)?;
         self.run.pairs.load(r)
     }

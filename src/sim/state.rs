@@ -1,13 +1,15 @@
 //! What a run changes. [`State`] holds the nodes' motion, the step and the
 //! energy ledger's counters; `RunState` holds it beside the clock, the
 //! reactions, the indenters' last forces, the pair lists and the per-node
-//! energies of the last evaluation. The bond families' broken flags and
-//! separation histories and the α rule's stretch limits are kept by the
-//! model ([`crate::model::BondFamily`], [`crate::model::StretchLimits`]).
+//! energies of the last evaluation and the bonds' break logs and
+//! separation histories ([`BondStates`]). The bond families' broken
+//! flags are kept by the model ([`crate::model::BondFamily`]), the α
+//! rule's stretch limits by its term ([`crate::model::StretchLimits`]).
 
 use super::pairs::PairLists;
 use super::timestep::Clock;
 use crate::geometry::Vec3;
+use crate::model::BondStates;
 
 /// The dynamic state.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,4 +80,6 @@ pub(super) struct RunState {
     pub(super) node_energy: Vec<Vec<f64>>,
     /// The ledger H at step 0, aJ.
     pub(super) ledger0: f64,
+    /// The bonds' break logs and separation histories.
+    pub(super) bonds: BondStates,
 }

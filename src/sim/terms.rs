@@ -70,23 +70,21 @@ pub fn pair_params(scene: &Scene) -> PairParams {
 /// The terms of `scene` on `model`, in evaluation order: bonds, then
 /// contact and van der Waals when the scene turns them on. Only these are
 /// built: a term that is off costs nothing (no list, no pass over the
-/// nodes). Turns on the model's broken-pair separation history when a
-/// term reads it (the fiber form of contact, van der Waals). Under
+/// nodes). Also says whether the run keeps the broken pairs' separation
+/// history, which a term reads (the fiber form of contact, van der
+/// Waals). Under
 /// `run.break_rule = "bpm"` (validation against LAMMPS bpm/spring) the
 /// pair terms come first, as LAMMPS computes pair styles before bonds, and
 /// no history is kept: a broken pair feels the plain potentials from the
 /// next evaluation on.
-pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dyn ForceTerm>>> {
+pub(super) fn build_terms(scene: &Scene, model: &Model) -> Result<(Vec<Box<dyn ForceTerm>>, bool)> {
     let PairParams { contact, vdw } = pair_params(scene);
     let bpm = scene.run.break_rule == crate::scene::BreakRule::Bpm;
-    if (contact
+    let track = (contact
         .as_ref()
         .is_some_and(|c| c.form == ContactForm::Fiber)
         || vdw.is_some())
-        && !bpm
-    {
-        model.track_separation();
-    }
+        && !bpm;
     let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene)?];
     if let Some(c) = contact {
         let (field, reach) = match (c.form, c.lattice_constant_nm) {
@@ -120,7 +118,7 @@ pub(super) fn build_terms(scene: &Scene, model: &mut Model) -> Result<Vec<Box<dy
     if bpm {
         terms.rotate_left(1);
     }
-    Ok(terms)
+    Ok((terms, track))
 }
 
 /// Refuses a pair term whose neighbour list would be too large to

@@ -40,7 +40,8 @@ pub fn eval_term(
         want_energy: true,
         pairs: pairs.as_ref(),
     };
-    term.add_forces(model, pos, &mut f, &mut e, &ctx);
+    let mut states = perinet::forces::bond_states(model, false);
+    term.add_forces((model, &mut states), pos, &mut f, &mut e, &ctx);
     (f, e)
 }
 

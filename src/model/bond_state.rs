@@ -1,0 +1,311 @@
+//! What a run changes in the bonds besides their broken flags: each
+//! family's break log of the last bond evaluation and the separation
+//! history of its broken entries ([`BondStates`]), owned by the run, cut
+//! into chunks of consecutive rows so that a parallel pass hands each
+//! chunk `&mut` its own rows' state ([`ChunkState`]).
+//!
+//! A separation history is kept only for the entries that have one: an
+//! entry's history starts when its bond breaks, so an unbroken network
+//! holds none, and a fractured one holds its broken entries' (about 24
+//! bytes each), not 8 bytes for every entry. An entry without a history
+//! reads as 0.0, as in a dense array of every entry's history.
+
+use super::family::{BondFamily, BreakEvent};
+use std::collections::HashMap;
+
+/// One family's state within one chunk of rows.
+#[derive(Clone, Debug, Default)]
+pub struct ChunkFamily {
+    /// The breaks the chunk's rows logged in the last bond evaluation, in
+    /// row order and, within a row, entry order.
+    breaks: Vec<BreakEvent>,
+    /// The separation histories of the chunk's entries (entry number to
+    /// f64 bits, nm), None when the family keeps none.
+    separation: Option<HashMap<u32, u64>>,
+}
+
+impl ChunkFamily {
+    /// Logs a break.
+    #[inline]
+    pub fn log_break(&mut self, ev: BreakEvent) {
+        self.breaks.push(ev);
+    }
+    /// Whether the separation history is kept.
+    #[inline]
+    pub fn tracks_separation(&self) -> bool {
+        self.separation.is_some()
+    }
+    /// The history of entry b (a row of this chunk) as f64 bits (0: none);
+    /// None when not kept.
+    #[inline]
+    pub fn separation_bits(&self, b: usize) -> Option<u64> {
+        let s = self.separation.as_ref()?;
+        Some(s.get(&(b as u32)).copied().unwrap_or(0))
+    }
+    /// The history of entry b (nm; 0.0: none), if kept.
+    #[inline]
+    pub fn separation(&self, b: usize) -> Option<f64> {
+        self.separation_bits(b).map(f64::from_bits)
+    }
+    /// Sets the history of entry b to the f64 bits `v` (0 removes it), if
+    /// kept.
+    pub fn set_separation_bits(&mut self, b: usize, v: u64) {
+        if let Some(s) = &mut self.separation {
+            if v == 0 {
+                s.remove(&(b as u32));
+            } else {
+                s.insert(b as u32, v);
+            }
+        }
+    }
+    /// Raises the history of entry b to `r` (nm) if `r` is larger (not
+    /// for a NaN) and returns the history it then has (nm; what
+    /// [`ChunkFamily::separation`] would read), if kept.
+    #[inline]
+    pub fn raise_separation(&mut self, b: usize, r: f64) -> Option<f64> {
+        let s = self.separation.as_mut()?;
+        let h = f64::from_bits(s.get(&(b as u32)).copied().unwrap_or(0));
+        if r > h {
+            s.insert(b as u32, r.to_bits());
+            Some(r)
+        } else {
+            Some(h)
+        }
+    }
+}
+
+/// The state of one chunk of rows: per family, its [`ChunkFamily`].
+#[derive(Clone, Debug, Default)]
+pub struct ChunkState {
+    fams: Vec<ChunkFamily>,
+}
+
+impl ChunkState {
+    /// Family f's state in this chunk.
+    #[inline]
+    pub fn family(&mut self, f: usize) -> &mut ChunkFamily {
+        &mut self.fams[f]
+    }
+    /// Family f's state in this chunk, to read.
+    #[inline]
+    pub fn family_ref(&self, f: usize) -> &ChunkFamily {
+        &self.fams[f]
+    }
+    /// Every family's state in this chunk, in the model's family order.
+    #[inline]
+    pub fn families(&mut self) -> &mut [ChunkFamily] {
+        &mut self.fams
+    }
+    /// Empties the chunk's break logs (the start of a bond evaluation).
+    pub fn clear_breaks(&mut self) {
+        self.fams.iter_mut().for_each(|f| f.breaks.clear());
+    }
+}
+
+/// The bonds' break logs and separation histories of a run, in chunks of
+/// `rows` consecutive rows (the force loops' parallel items).
+#[derive(Clone, Debug)]
+pub struct BondStates {
+    /// Rows per chunk.
+    rows: usize,
+    /// Per family, the first entry of each chunk and the family's entry
+    /// count after them (length chunks + 1).
+    starts: Vec<Vec<usize>>,
+    chunks: Vec<ChunkState>,
+}
+
+impl BondStates {
+    /// No break logged and no history, for the families `fams` of a
+    /// model of `nodes` nodes in chunks of `rows` rows (at least 1); the
+    /// families named by `track` keep separation histories.
+    pub fn new(
+        fams: &[BondFamily],
+        nodes: usize,
+        rows: usize,
+        track: impl Fn(usize) -> bool,
+    ) -> BondStates {
+        let rows = rows.max(1);
+        let count = nodes.div_ceil(rows);
+        let starts = fams
+            .iter()
+            .map(|f| {
+                let o = f.offsets();
+                (0..=count)
+                    .map(|c| o[(c * rows).min(o.len() - 1)])
+                    .collect()
+            })
+            .collect();
+        let chunk = ChunkState {
+            fams: (0..fams.len())
+                .map(|f| ChunkFamily {
+                    breaks: Vec::new(),
+                    separation: track(f).then(HashMap::new),
+                })
+                .collect(),
+        };
+        BondStates {
+            rows,
+            starts,
+            chunks: vec![chunk; count],
+        }
+    }
+    /// Rows per chunk.
+    pub fn rows_per_chunk(&self) -> usize {
+        self.rows
+    }
+    /// The number of chunks.
+    pub fn chunks_len(&self) -> usize {
+        self.chunks.len()
+    }
+    /// The chunks, in row order, each `&mut` its own rows' state.
+    pub fn chunks_mut(&mut self) -> &mut [ChunkState] {
+        &mut self.chunks
+    }
+    /// The chunk that holds row i.
+    #[inline]
+    pub fn chunk_of(&self, i: usize) -> &ChunkState {
+        &self.chunks[i / self.rows]
+    }
+    /// The chunk that holds row i, to change.
+    #[inline]
+    pub fn chunk_of_mut(&mut self, i: usize) -> &mut ChunkState {
+        &mut self.chunks[i / self.rows]
+    }
+    /// The separation history of family f's entry b of row i (nm; 0.0:
+    /// none), if kept.
+    #[inline]
+    pub fn separation(&self, f: usize, i: usize, b: usize) -> Option<f64> {
+        self.chunk_of(i).fams[f].separation(b)
+    }
+    /// Family f's break log of the last bond evaluation: the chunks' logs
+    /// in chunk order, so in (i, j) order.
+    pub fn breaks(&self, f: usize) -> impl Iterator<Item = &BreakEvent> + '_ {
+        self.chunks
+            .iter()
+            .flat_map(move |c| c.fams[f].breaks.iter())
+    }
+    /// Every family's break log, family after family.
+    pub fn all_breaks(&self) -> impl Iterator<Item = &BreakEvent> + '_ {
+        (0..self.starts.len()).flat_map(move |f| self.breaks(f))
+    }
+    /// Whether family f keeps separation histories.
+    pub fn tracks_separation(&self, f: usize) -> bool {
+        self.chunks
+            .first()
+            .is_some_and(|c| c.fams[f].tracks_separation())
+    }
+    /// Family f's histories of every entry in entry order, as f64 bits (0
+    /// for none), chunk by chunk.
+    pub fn separation_bits_of(&self, f: usize) -> impl Iterator<Item = u64> + '_ {
+        let s = &self.starts[f];
+        self.chunks.iter().enumerate().flat_map(move |(c, ch)| {
+            (s[c]..s[c + 1]).map(move |b| ch.fams[f].separation_bits(b).unwrap_or(0))
+        })
+    }
+    /// Sets family f's histories of every entry in entry order from the
+    /// f64 bits `next` gives (0: none), if kept.
+    pub fn set_separation_bits_of(
+        &mut self,
+        f: usize,
+        mut next: impl FnMut() -> crate::error::Result<u64>,
+    ) -> crate::error::Result<()> {
+        let s = &self.starts[f];
+        for (c, ch) in self.chunks.iter_mut().enumerate() {
+            for b in s[c]..s[c + 1] {
+                ch.fams[f].set_separation_bits(b, next()?);
+            }
+        }
+        Ok(())
+    }
+    /// The number of families.
+    pub fn families(&self) -> usize {
+        self.starts.len()
+    }
+    /// Family f's entry count.
+    pub fn entries(&self, f: usize) -> usize {
+        self.starts[f].last().copied().unwrap_or(0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{BondEntry, BondKind};
+
+    /// A chain of `n` nodes, each joined to its neighbours.
+    fn chain(n: usize) -> BondFamily {
+        let e = |j: usize| BondEntry {
+            partner: j as u32,
+            r0: 1.0,
+            len: 1.0,
+            coef: 1.0,
+            s0: 0.1,
+        };
+        let rows = (0..n)
+            .map(|i| {
+                let mut r = Vec::new();
+                if i > 0 {
+                    r.push(e(i - 1));
+                }
+                if i + 1 < n {
+                    r.push(e(i + 1));
+                }
+                r
+            })
+            .collect();
+        BondFamily::new(BondKind::Fiber, rows).unwrap()
+    }
+
+    /// The chunks' histories read and change as the dense array of f64
+    /// bits of every entry, over sets and raises (NaN, ±0 and equal values
+    /// included) across chunk edges, and read back in entry order.
+    #[test]
+    fn reads_and_raises_as_the_dense_array() {
+        let fam = chain(23);
+        let mut st = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| true);
+        let n = fam.entries();
+        let mut dense = vec![0u64; n];
+        let values = [0.0, -0.0, f64::NAN, 1.5, 2.0, 0.25, 1e-300];
+        let mut x = 0.377_f64;
+        for k in 0..5_000usize {
+            x = (x * 3.987_654_321 + 0.311).fract();
+            let i = ((x * 23.0) as usize).min(22);
+            let b = fam.row_range(i).start;
+            let r = if k % 3 == 0 {
+                values[k % values.len()]
+            } else {
+                x * 4.0
+            };
+            let ch = st.chunk_of_mut(i).family(0);
+            if k % 5 == 0 {
+                ch.set_separation_bits(b, r.to_bits());
+                dense[b] = r.to_bits();
+            } else {
+                let after = ch.raise_separation(b, r).unwrap();
+                if r > f64::from_bits(dense[b]) {
+                    dense[b] = r.to_bits();
+                }
+                assert_eq!(after.to_bits(), dense[b], "step {k}: raise's answer");
+            }
+            let h = st.separation(0, i, b).unwrap();
+            assert_eq!(h.to_bits(), dense[b], "step {k}, entry {b}");
+        }
+        assert_eq!(st.separation_bits_of(0).collect::<Vec<_>>(), dense);
+        let mut back = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| true);
+        let mut it = dense.iter().copied();
+        back.set_separation_bits_of(0, || Ok(it.next().unwrap()))
+            .unwrap();
+        assert_eq!(back.separation_bits_of(0).collect::<Vec<_>>(), dense);
+    }
+
+    /// A family that keeps no history reads None and writes nothing.
+    #[test]
+    fn untracked_reads_none() {
+        let fam = chain(5);
+        let mut st = BondStates::new(std::slice::from_ref(&fam), 5, 2, |_| false);
+        assert!(!st.tracks_separation(0));
+        assert_eq!(st.chunk_of_mut(3).family(0).raise_separation(5, 1.0), None);
+        assert_eq!(st.separation(0, 3, 5), None);
+        assert_eq!(st.chunks_len(), 3);
+    }
+}
