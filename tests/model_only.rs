@@ -345,7 +345,7 @@ impl perinet::physics::forces::ForceTerm for NamedStrain {
     }
     fn add_forces(
         &mut self,
-        _model: &perinet::model::Model,
+        _bonds: (&perinet::model::Model, &mut perinet::model::BondStates),
         _pos: &[perinet::base::geometry::Vec3],
         _force: &mut [perinet::base::geometry::Vec3],
         node_energy: &mut [f64],
