@@ -1,6 +1,7 @@
 //! Reading a scene's text: `extends` chains, data paths anchored to the
-//! scene, the parse and schema errors located at their line and key, keys
-//! no longer read, and the deserialisation of the table.
+//! scene, the parse and schema errors located at their line and key, the
+//! refused keys that name their replacement, and the deserialisation of
+//! the table.
 
 use super::{overrides, preset, Scene};
 use crate::base::error::{Error, Result};
@@ -176,19 +177,19 @@ pub(super) fn locate_unknown_key(e: Error, text: &str) -> Error {
     Error::SceneParse { path, message }
 }
 
-/// Keys removed from the scene format: (array of tables, old key, new
-/// key, the new key's unit, new value per old value).
+/// Keys the scene format refuses, each naming the key to use: (array of
+/// tables, refused key, key to use, its unit, its value per refused value).
 pub(super) const REMOVED_KEYS: &[(&str, &str, &str, &str, f64)] = &[(
     "materials",
     "density_ag_per_nm3",
     "density_kg_per_m3",
     "kg/m³",
-    // The old key's "ag/nm³" held fg/nm³ numbers: 1 fg/nm³ = 1e9 kg/m³.
+    // A `density_ag_per_nm3` value is a number of fg/nm³: 1 fg/nm³ = 1e9 kg/m³.
     crate::base::units::KG_PER_M3_PER_FG_PER_NM3,
 )];
 
-/// A removed key is an error naming its field path, its value and the key
-/// that replaces it (with the value converted), before the schema would
+/// A refused key is an error naming its field path, its value and the key
+/// to use (with the value converted), before the schema would
 /// call it only an unknown field.
 pub(super) fn reject_removed_keys(table: &toml::Table) -> Result<()> {
     for &(array, old, new, unit, factor) in REMOVED_KEYS {
