@@ -64,7 +64,10 @@ use std::path::Path;
 pub const BPM_MARK: &str = "# perinet bpm export of scene";
 
 /// The comment line of every bpm deck that states its units.
-pub const BPM_UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); mass ag, force and bond k pN, contact k pN/nm, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/base/units.rs); the dump's fx fy fz are force densities f/V in pN/nm^3, as perinet's dump";
+// The text is part of every committed deck (lammps_inputs/, whose
+// references LAMMPS ran): the path it names is where `units` was when
+// the references were made; it is `src/base/units.rs`.
+pub const BPM_UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); mass ag, force and bond k pN, contact k pN/nm, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs); the dump's fx fy fz are force densities f/V in pN/nm^3, as perinet's dump";
 
 /// The data file the deck reads.
 pub const BPM_DATA: &str = "data.bpm";
