@@ -133,8 +133,8 @@ impl Energies {
 /// |residual| within [`crate::io::run::LEDGER_WARN`] (1 %) of its largest
 /// kinetic energy, 10⁶ times below this bound. Measured (residual over
 /// the energy in play, the largest of a run's rows): the shipped scenes
-/// (400 steps, a row every 10) at most 0.011; the 6³ block of issue 26's
-/// probe 0.02 at its own step and 0.19 at 2 × its stable step (forced);
+/// (400 steps, a row every 10) at most 0.011; the hostile probe's 6³ block
+/// 0.02 at its own step and 0.19 at 2 × its stable step (forced);
 /// the probe's fiber scene at 0.1 and 1 ns (40 and 400 × its stable step)
 /// 1.3e6 and 1.3e10, caught. The crossing fibers of
 /// tests/energy_ledger.rs, forced to 2–10 × their stable step so that

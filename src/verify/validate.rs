@@ -280,17 +280,23 @@ fn lmp_path(lmp: &Path) -> Result<PathBuf> {
 /// `scene.toml` and a committed `validation/reference/<case>/dump.lammpstrj`,
 /// sorted.
 pub fn case_names(root: &Path) -> Result<Vec<String>> {
+    case_dirs(root, |dir| {
+        let name = dir.file_name().unwrap_or_default();
+        root.join("validation/reference")
+            .join(name)
+            .join("dump.lammpstrj")
+            .exists()
+    })
+}
+
+/// The folders of `root/lammps_inputs` with a `scene.toml` for which
+/// `keep(folder)` holds, by name, sorted.
+pub(crate) fn case_dirs(root: &Path, keep: impl Fn(&Path) -> bool) -> Result<Vec<String>> {
     let inputs = root.join("lammps_inputs");
     let mut names: Vec<String> = std::fs::read_dir(&inputs)
         .map_err(|e| Error::io(&inputs, e))?
         .filter_map(|e| e.ok())
-        .filter(|e| e.path().join("scene.toml").exists())
-        .filter(|e| {
-            root.join("validation/reference")
-                .join(e.file_name())
-                .join("dump.lammpstrj")
-                .exists()
-        })
+        .filter(|e| e.path().join("scene.toml").exists() && keep(&e.path()))
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();

@@ -41,19 +41,9 @@ const THERMO: [&str; 4] = ["KinEng", "PotEng", "E_bond", "c_nbsum"];
 /// The bpm case folders under `root/lammps_inputs` (a `scene.toml` and an
 /// `in.lammps` written by the bpm exporter), sorted.
 pub fn case_names(root: &Path) -> Result<Vec<String>> {
-    let inputs = root.join("lammps_inputs");
-    let mut names: Vec<String> = std::fs::read_dir(&inputs)
-        .map_err(|e| Error::io(&inputs, e))?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().join("scene.toml").exists())
-        .filter(|e| {
-            std::fs::read_to_string(e.path().join("in.lammps"))
-                .is_ok_and(|d| d.starts_with(BPM_MARK))
-        })
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    Ok(names)
+    super::case_dirs(root, |dir| {
+        std::fs::read_to_string(dir.join("in.lammps")).is_ok_and(|d| d.starts_with(BPM_MARK))
+    })
 }
 
 /// The MPI ranks a case asks for (`# MPI: N` in its scene), if any.

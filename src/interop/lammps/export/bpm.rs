@@ -64,9 +64,9 @@ use std::path::Path;
 pub const BPM_MARK: &str = "# perinet bpm export of scene";
 
 /// The comment line of every bpm deck that states its units.
-// The text is part of every committed deck (lammps_inputs/, whose
-// references LAMMPS ran): the path it names is where `units` was when
-// the references were made; it is `src/base/units.rs`.
+// The text is part of every committed deck (lammps_inputs/) and of the
+// LAMMPS references run from them, so it is kept byte for byte; the unit
+// conversions are in `src/base/units.rs`.
 pub const BPM_UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); mass ag, force and bond k pN, contact k pN/nm, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs); the dump's fx fy fz are force densities f/V in pN/nm^3, as perinet's dump";
 
 /// The data file the deck reads.

@@ -132,9 +132,9 @@ fn table_output(dir: &Path, has: bool) -> Option<Output> {
 pub const EXPORT_MARK: &str = "# perinet export of scene";
 
 /// The comment line of every exported deck that states its units.
-// The text is part of every committed deck (lammps_inputs/, whose
-// references LAMMPS ran): the path it names is where `units` was when
-// the references were made; it is `src/base/units.rs`.
+// The text is part of every committed deck (lammps_inputs/) and of the
+// LAMMPS references run from them, so it is kept byte for byte; the unit
+// conversions are in `src/base/units.rs`.
 pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag/nm^3, c pN/nm^6, force density pN/nm^3, energy zJ, temp K (perinet's fg-based numbers x1000 where mass enters; src/units.rs)";
 
 /// Exports `sim` (built from `scene`) for LAMMPS. With `skip_unsupported

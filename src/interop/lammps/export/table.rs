@@ -101,9 +101,9 @@ pub(super) fn vdw_table(v: &VdwParams, lj: &[LjPair], vol: f64) -> (usize, Strin
 pub(super) fn vdw_table_per(v: &VdwParams, lj: &[LjPair], vol: f64, note: &str) -> (usize, String) {
     let caps: Vec<(f64, f64)> = lj.iter().map(|p| (v.cap_factor * p.sigma, p.rc)).collect();
     let (points, inner) = table_grid(&caps);
-    // The header is part of the committed tables (lammps_inputs/): it names
-    // the law's home when their references were made; the law is
-    // `physics::forces::lj::lj` (src/physics/forces/lj.rs).
+    // The header is part of the committed tables (lammps_inputs/) and of
+    // the LAMMPS references run from them, so it is kept byte for byte;
+    // the law is `physics::forces::lj::lj` (src/physics/forces/lj.rs).
     let mut file = format!(
         "# perinet {}: capped Lennard-Jones 12-6 (src/forces/vdw.rs lj()), cap {} sigma, {note}\n",
         env!("CARGO_PKG_VERSION"),
