@@ -178,7 +178,7 @@ fn run_series(path: &str, sets: &[String], duration_ns: f64) -> perinet::Result<
         let e = sim.step(t_next >= tk - dt)?;
         if onset_ns.is_none() {
             let c0 = Instant::now();
-            if sim.model().broken_count() >= ONSET_BONDS {
+            if sim.broken_count() >= ONSET_BONDS {
                 onset_ns = Some(sim.time());
             }
             excluded += c0.elapsed();

@@ -41,10 +41,8 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
     v.push(sim.state().step);
     v.push(sim.dt().to_bits());
     v.extend(
-        sim.model()
-            .bonds
-            .iter()
-            .flat_map(|f| f.broken_bytes())
+        (0..sim.bonds().families())
+            .flat_map(|f| sim.bonds().broken_bytes(f))
             .map(u64::from),
     );
     v

@@ -29,7 +29,7 @@ fn break_step(alpha: f64) -> (u64, Vec<f64>) {
         sim.step(false).expect("step");
         let p = &sim.state().pos;
         s.push((p[1] - p[0]).norm() - 1.0);
-        if sim.model().broken_count() == 1 {
+        if sim.broken_count() == 1 {
             return (sim.state().step, s);
         }
     }
@@ -77,9 +77,9 @@ fn a_negligible_alpha_gives_the_fixed_thresholds_bits() {
         sa.step(step % 50 == 0).unwrap();
         sb.step(step % 50 == 0).unwrap();
         assert_eq!(sa.state(), sb.state(), "step {step}");
-        assert_eq!(sa.model().broken_count(), sb.model().broken_count());
+        assert_eq!(sa.broken_count(), sb.broken_count());
     }
-    assert!(sa.model().broken_count() > 0, "the case breaks bonds");
+    assert!(sa.broken_count() > 0, "the case breaks bonds");
 }
 
 /// Refreshing the energies between steps leaves the limits of the last
@@ -100,7 +100,7 @@ fn an_energy_refresh_does_not_move_the_limits() {
         assert_eq!(a.state(), b.state());
         assert_eq!(a.stretch_limits(), b.stretch_limits());
     }
-    assert!(a.model().broken_count() > 0);
+    assert!(a.broken_count() > 0);
 }
 
 /// A checkpoint carries the limits: a run resumed from one continues with
@@ -126,5 +126,5 @@ fn a_checkpoint_keeps_the_limits() {
         b.step(false).unwrap();
     }
     assert_eq!(a.state(), b.state());
-    assert_eq!(a.model().broken_count(), b.model().broken_count());
+    assert_eq!(a.broken_count(), b.broken_count());
 }

@@ -80,7 +80,7 @@ fn molecules_are_bodies_bonded_within_themselves() {
     assert_eq!(a.model().bond_count(), b.model().bond_count());
     assert!(one.model().bond_count() > a.model().bond_count());
     // Node 3 (x = 2) and node 28 (x = 3) are 1 nm apart, in two molecules.
-    assert!(!a.model().intact_bond(2, 27) && one.model().intact_bond(2, 27));
+    assert!(!a.intact_bond(2, 27) && one.intact_bond(2, 27));
     for _ in 0..5 {
         a.step(false).unwrap();
         b.step(false).unwrap();

@@ -595,7 +595,7 @@ fn coincident_nodes_separate_under_contact_without_nan() {
             sim.model().nodes.position[b],
             "the seeds coincide exactly"
         );
-        assert_eq!(sim.model().intact_bond(a, b), crossover == "bonded");
+        assert_eq!(sim.intact_bond(a, b), crossover == "bonded");
         for _ in 0..2000 {
             sim.step(false).unwrap();
         }
@@ -713,13 +713,13 @@ fn grip_faster_than_the_wave_speed_breaks_the_bonds_at_the_grip() {
         for j in i + 1..n {
             if let Some((f, b)) = m.bond_entry(i, j) {
                 let across = grip.contains(&j) && !grip.contains(&i);
-                assert_eq!(m.bonds[f].is_broken(b), across, "bond {i}-{j}");
+                assert_eq!(sim.bonds().is_broken(f, b), across, "bond {i}-{j}");
                 crossing += across as usize;
             }
         }
     }
     assert!(crossing > 0);
-    assert_eq!(m.broken_count(), crossing);
+    assert_eq!(sim.broken_count(), crossing);
     for i in 0..18 {
         assert_eq!(
             sim.state().vel[i],
@@ -756,8 +756,8 @@ fn critical_stretch_near_zero_breaks_everything_at_once() {
     assert_eq!(bonds, 9 + 8 + 7);
     let v0 = sim.state().vel.clone();
     sim.step(false).unwrap();
-    assert_eq!(sim.model().broken_count(), bonds, "all break in step 1");
-    assert!(sim.model().damage().iter().all(|&d| d == 1.0));
+    assert_eq!(sim.broken_count(), bonds, "all break in step 1");
+    assert!(sim.damage().iter().all(|&d| d == 1.0));
     for _ in 1..100 {
         sim.step(false).unwrap();
     }
@@ -807,7 +807,7 @@ fn critical_stretch_inf_never_breaks_under_a_large_stretch() {
         sim.step(false).unwrap();
     }
     assert_finite_state(&sim, "s0 = inf");
-    assert_eq!(sim.model().broken_count(), 0);
+    assert_eq!(sim.broken_count(), 0);
     let stretch = (sim.state().pos[9] - sim.state().pos[0]).norm() / 9.0 - 1.0;
     assert!(stretch > 0.9, "overall stretch {stretch}");
     let (res, _, _, _) = run_checked(&sc, "s0_inf");

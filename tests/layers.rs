@@ -323,3 +323,87 @@ fn no_public_field_of_model_or_physics_holds_a_scene_type() {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+/// Types that change behind a shared reference: atomics, locks, cells.
+/// The model holds none, so that what a run changes (broken bonds, their
+/// histories) lives in the run's state and is written through `&mut`.
+const INTERIOR_MUTABLE: &[&str] = &[
+    "Mutex",
+    "RwLock",
+    "RefCell",
+    "Cell",
+    "UnsafeCell",
+    "OnceCell",
+    "OnceLock",
+    "LazyLock",
+];
+
+/// Where the code of the `.rs` files under `dir` names an interior-mutable
+/// type (an `Atomic…` type or one of [`INTERIOR_MUTABLE`]; comments left
+/// out), as `file:line: word`.
+fn interior_mutability(dir: &Path) -> Vec<String> {
+    let mut files = Vec::new();
+    rust_files(dir, &mut files);
+    files.sort();
+    let mut found = Vec::new();
+    for f in files {
+        let code = code_of(&std::fs::read_to_string(&f).unwrap());
+        for (n, line) in code.lines().enumerate() {
+            for w in line.split(|c: char| !(c.is_alphanumeric() || c == '_')) {
+                if w.starts_with("Atomic") || INTERIOR_MUTABLE.contains(&w) {
+                    let rel = f.strip_prefix(dir).unwrap_or(&f);
+                    found.push(format!("{}:{}: {w}", rel.display(), n + 1));
+                }
+            }
+        }
+    }
+    found
+}
+
+/// Copies the `.rs` files under `from` to `to` (same relative paths).
+fn copy_tree(from: &Path, to: &Path) {
+    let mut files = Vec::new();
+    rust_files(from, &mut files);
+    for f in files {
+        let dst = to.join(f.strip_prefix(from).unwrap());
+        std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+        std::fs::copy(&f, dst).unwrap();
+    }
+}
+
+/// The model holds no atomic, lock or cell: the run's changing state
+/// (which bonds are broken, break logs, separation histories) is the
+/// run's (`model::BondStates`, owned by `sim`), written through `&mut`.
+/// The scan is shown to fail on a temporary copy of `src/model` with an
+/// atomic planted in a family (and to skip one in a comment).
+#[test]
+fn the_model_holds_no_atomics_locks_or_cells() {
+    let model = src().join("model");
+    let found = interior_mutability(&model);
+    assert!(found.is_empty(), "src/model:\n{}", found.join("\n"));
+
+    let copy = Path::new(env!("CARGO_TARGET_TMPDIR")).join("layers_model_copy");
+    let _ = std::fs::remove_dir_all(&copy);
+    copy_tree(&model, &copy);
+    let fam = copy.join("family.rs");
+    let text = std::fs::read_to_string(&fam).unwrap();
+    assert!(interior_mutability(&copy).is_empty(), "the copy is clean");
+    let commented = format!("{text}\n// param: Vec<AtomicU32> (a comment)\n");
+    std::fs::write(&fam, commented).unwrap();
+    assert!(interior_mutability(&copy).is_empty(), "comments are skipped");
+    let planted = text.replacen(
+        "pub struct BondFamily {",
+        "pub struct BondFamily {\n    param: Vec<std::sync::atomic::AtomicU32>,",
+        1,
+    );
+    assert_ne!(planted, text, "the family's struct is found to plant in");
+    std::fs::write(&fam, planted).unwrap();
+    let found = interior_mutability(&copy);
+    assert!(
+        found.len() == 1 && found[0].starts_with("family.rs:") && found[0].ends_with(": AtomicU32"),
+        "the planted atomic: {found:?}"
+    );
+    std::fs::write(copy.join("cache.rs"), "struct C(std::cell::RefCell<u8>);\n").unwrap();
+    assert_eq!(interior_mutability(&copy).len(), 2, "a planted RefCell too");
+    std::fs::remove_dir_all(&copy).unwrap();
+}

@@ -115,8 +115,10 @@ fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
         a.state().external_work.to_bits(),
         b.state().external_work.to_bits()
     );
-    for (fa, fb) in a.model().bonds.iter().zip(&b.model().bonds) {
-        assert_eq!(fa.broken_bytes(), fb.broken_bytes(), "{what}: broken flags");
+    assert_eq!(a.bonds().families(), b.bonds().families());
+    for f in 0..a.bonds().families() {
+        let (fa, fb) = (a.bonds().broken_bytes(f), b.bonds().broken_bytes(f));
+        assert_eq!(fa, fb, "{what}: broken flags");
     }
 }
 

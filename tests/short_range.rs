@@ -42,7 +42,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{assert_vec_close, assert_vec_close_abs, eval_term as eval};
+use common::{assert_vec_close, assert_vec_close_abs, eval_term as eval, eval_term_in as eval_in};
 
 const E: f64 = 2.0;
 const RHO_KG_PER_M3: f64 = 1000.0;
@@ -846,7 +846,8 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
         2,
         "one crossover bond, two entries"
     );
-    assert!(model.intact_bond(a2, b2));
+    let mut states = perinet::physics::forces::bond_states(&model, false);
+    assert!(model.intact_bond(&states, a2, b2));
     let pos = model.nodes.position.clone();
     let mut contact = ContactForce::new(&contact_spec(ContactForm::Fiber, 1.0, None), &model);
     let mut vdw = VdwForce::new(&spec, &model);
@@ -858,9 +859,9 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
     let (fv_on, _) = eval(&mut vdw, &model, &pos);
     // Break the crossover bond (both entries, as the bond term does).
     let fam = &model.bonds[cross[0]];
-    (0..fam.entries()).for_each(|e| fam.mark_broken(e));
-    assert!(!model.intact_bond(a2, b2));
-    let (fc_off, _) = eval(&mut contact, &model, &pos);
+    (0..fam.entries()).for_each(|e| states.mark_broken(cross[0], e));
+    assert!(!model.intact_bond(&states, a2, b2));
+    let (fc_off, _) = eval_in(&mut contact, &model, &mut states, &pos);
     let e = (pos[b2] - pos[a2]).normalize();
     let r = (pos[b2] - pos[a2]).norm();
     assert_vec_close(
@@ -876,7 +877,7 @@ fn intact_bonds_exclude_contact_and_vdw_broken_bonds_restore_them() {
         1e-12,
         "contact on b2",
     );
-    let (fv_off, _) = eval(&mut vdw, &model, &pos);
+    let (fv_off, _) = eval_in(&mut vdw, &model, &mut states, &pos);
     let (_, fr) = lj_hand(0.05, 0.8, r);
     assert!(fr > 0.0, "repulsive at 0.5 nm");
     assert_vec_close(

@@ -1,8 +1,18 @@
-//! What a run changes in the bonds besides their broken flags: each
-//! family's break log of the last bond evaluation and the separation
-//! history of its broken entries ([`BondStates`]), owned by the run, cut
-//! into chunks of consecutive rows so that a parallel pass hands each
-//! chunk `&mut` its own rows' state ([`ChunkState`]).
+//! What a run changes in the bonds ([`BondStates`], owned by the run):
+//! each entry's current parameter index (its own, or [`BROKEN`] once
+//! broken), each family's break log of the last bond evaluation and the
+//! separation history of its broken entries. They are cut into chunks of
+//! consecutive rows so that a parallel pass hands each chunk `&mut` its
+//! own rows' state ([`ChunkMut`]): its [`ChunkState`] and, per family,
+//! its slice of the current indices ([`ChunkParams`], split off with
+//! `split_at_mut` at the chunk's first entry), with no atomics.
+//!
+//! Every current index of family f stays below the length of the table
+//! it was made for ([`BondStates::index_bound`]): the indices start as the
+//! family's own, and are only ever set to [`BROKEN`] (0) or, restored
+//! from a checkpoint, to the family's own again; the fields are private.
+//! The vectorised bond loop, which loads parameters by index unchecked,
+//! asserts that bound against its family's table once per evaluation.
 //!
 //! A separation history is kept only for the entries that have one: an
 //! entry's history starts when its bond breaks, so an unbroken network
@@ -10,7 +20,8 @@
 //! bytes each), not 8 bytes for every entry. An entry without a history
 //! reads as 0.0, as in a dense array of every entry's history.
 
-use super::family::{BondFamily, BreakEvent};
+use super::family::{BondFamily, BreakEvent, BROKEN};
+use crate::base::error::{Error, Result};
 use std::collections::HashMap;
 
 /// One family's state within one chunk of rows.
@@ -102,8 +113,9 @@ impl ChunkState {
     }
 }
 
-/// The bonds' break logs and separation histories of a run, in chunks of
-/// `rows` consecutive rows (the force loops' parallel items).
+/// The bonds' current parameter indices, break logs and separation
+/// histories of a run, in chunks of `rows` consecutive rows (the force
+/// loops' parallel items).
 #[derive(Clone, Debug)]
 pub struct BondStates {
     /// Rows per chunk.
@@ -112,12 +124,18 @@ pub struct BondStates {
     /// count after them (length chunks + 1).
     starts: Vec<Vec<usize>>,
     chunks: Vec<ChunkState>,
+    /// Per family, the current parameter index of every entry, in entry
+    /// order: the entry's own, or [`BROKEN`] once broken.
+    current: Vec<Vec<u32>>,
+    /// Per family, the length of the table the indices were made for:
+    /// every index of `current[f]` is below it.
+    bound: Vec<usize>,
 }
 
 impl BondStates {
-    /// No break logged and no history, for the families `fams` of a
-    /// model of `nodes` nodes in chunks of `rows` rows (at least 1); the
-    /// families named by `track` keep separation histories.
+    /// No bond broken, no break logged and no history, for the families
+    /// `fams` of a model of `nodes` nodes in chunks of `rows` rows (at
+    /// least 1); the families named by `track` keep separation histories.
     pub fn new(
         fams: &[BondFamily],
         nodes: usize,
@@ -147,6 +165,8 @@ impl BondStates {
             rows,
             starts,
             chunks: vec![chunk; count],
+            current: fams.iter().map(|f| f.own_params().to_vec()).collect(),
+            bound: fams.iter().map(|f| f.table().len()).collect(),
         }
     }
     /// Rows per chunk.
@@ -157,9 +177,30 @@ impl BondStates {
     pub fn chunks_len(&self) -> usize {
         self.chunks.len()
     }
-    /// The chunks, in row order, each `&mut` its own rows' state.
-    pub fn chunks_mut(&mut self) -> &mut [ChunkState] {
-        &mut self.chunks
+    /// The chunks, in row order, each `&mut` its own rows' state: its
+    /// [`ChunkState`] and, per family, its entries' current parameter
+    /// indices, split off at the chunk's first entry.
+    pub fn chunks_mut(&mut self) -> Vec<ChunkMut<'_>> {
+        let count = self.chunks.len();
+        let mut params: Vec<Vec<ChunkParams<'_>>> = (0..count)
+            .map(|_| Vec::with_capacity(self.current.len()))
+            .collect();
+        for (cur, s) in self.current.iter_mut().zip(&self.starts) {
+            let mut rest = cur.as_mut_slice();
+            for (c, p) in params.iter_mut().enumerate() {
+                let (own, tail) = std::mem::take(&mut rest).split_at_mut(s[c + 1] - s[c]);
+                p.push(ChunkParams {
+                    first: s[c],
+                    cur: own,
+                });
+                rest = tail;
+            }
+        }
+        self.chunks
+            .iter_mut()
+            .zip(params)
+            .map(|(state, params)| ChunkMut { state, params })
+            .collect()
     }
     /// The chunk that holds row i.
     #[inline]
@@ -224,6 +265,141 @@ impl BondStates {
     /// Family f's entry count.
     pub fn entries(&self, f: usize) -> usize {
         self.starts[f].last().copied().unwrap_or(0)
+    }
+    /// Family f's current parameter index of every entry, in entry order
+    /// (the entry's own, or [`BROKEN`] once broken).
+    #[inline]
+    pub fn current(&self, f: usize) -> &[u32] {
+        &self.current[f]
+    }
+    /// A bound of family f's current indices: each is below it (the
+    /// length of the family's table they were made for).
+    #[inline]
+    pub fn index_bound(&self, f: usize) -> usize {
+        self.bound[f]
+    }
+    /// Whether family f's entry b is broken.
+    #[inline]
+    pub fn is_broken(&self, f: usize, b: usize) -> bool {
+        self.current[f][b] == BROKEN
+    }
+    /// Marks family f's entry b broken (a bond is two entries, one in
+    /// each of its rows; the bond loop breaks both in one evaluation).
+    pub fn mark_broken(&mut self, f: usize, b: usize) {
+        self.current[f][b] = BROKEN;
+    }
+    /// Family f's broken entries.
+    pub fn broken_entries(&self, f: usize) -> usize {
+        self.current[f].iter().filter(|&&p| p == BROKEN).count()
+    }
+    /// Broken bonds over every family (each counted once, not per entry).
+    pub fn broken_count(&self) -> usize {
+        (0..self.families())
+            .map(|f| self.broken_entries(f))
+            .sum::<usize>()
+            / 2
+    }
+    /// Family f's broken flags, a byte per entry in entry order (1:
+    /// broken), as checkpoints hold them.
+    pub fn broken_bytes(&self, f: usize) -> Vec<u8> {
+        self.current[f].iter().map(|&p| u8::from(p == BROKEN)).collect()
+    }
+    /// Sets family f's broken flags from `bytes` (a byte per entry, non-zero:
+    /// broken), the others to their own parameters in `fam`, the family f
+    /// of the model the states were made for. Refuses a family or a byte
+    /// count that does not fit.
+    pub fn set_broken_bytes(&mut self, f: usize, fam: &BondFamily, bytes: &[u8]) -> Result<()> {
+        let n = self.entries(f);
+        if fam.entries() != n || bytes.len() != n {
+            return Err(Error::Internal(format!(
+                "broken flags of bond family {f}: {} bytes for a family of {} entries, states of {n}",
+                bytes.len(),
+                fam.entries()
+            )));
+        }
+        let own = fam.own_params();
+        for ((p, &v), &o) in self.current[f].iter_mut().zip(bytes).zip(own) {
+            *p = if v != 0 { BROKEN } else { o };
+        }
+        self.bound[f] = fam.table().len();
+        Ok(())
+    }
+}
+
+/// One chunk of rows, `&mut` its own state: its [`ChunkState`] (through
+/// `Deref`) and, per family, its entries' current parameter indices.
+#[derive(Debug)]
+pub struct ChunkMut<'a> {
+    state: &'a mut ChunkState,
+    params: Vec<ChunkParams<'a>>,
+}
+
+impl<'a> ChunkMut<'a> {
+    /// Whether family f's entry b (of a row of this chunk) is broken.
+    #[inline]
+    pub fn is_broken(&self, f: usize, b: usize) -> bool {
+        self.params[f].is_broken(b)
+    }
+    /// Per family, the chunk's [`ChunkFamily`] and its current indices.
+    #[inline]
+    pub fn split(&mut self) -> (&mut [ChunkFamily], &mut [ChunkParams<'a>]) {
+        (&mut self.state.fams, &mut self.params)
+    }
+}
+
+impl std::ops::Deref for ChunkMut<'_> {
+    type Target = ChunkState;
+    fn deref(&self) -> &ChunkState {
+        self.state
+    }
+}
+
+impl std::ops::DerefMut for ChunkMut<'_> {
+    fn deref_mut(&mut self) -> &mut ChunkState {
+        self.state
+    }
+}
+
+/// One family's current parameter indices of one chunk's entries
+/// (`first..first + len`), each an entry's own index or [`BROKEN`].
+#[derive(Debug)]
+pub struct ChunkParams<'a> {
+    first: usize,
+    cur: &'a mut [u32],
+}
+
+impl ChunkParams<'_> {
+    /// Whether entry b (of a row of this chunk) is broken.
+    #[inline]
+    pub fn is_broken(&self, b: usize) -> bool {
+        self.cur[b - self.first] == BROKEN
+    }
+    /// The entries `start..end` (a row of this chunk).
+    #[inline(always)]
+    pub fn row(&mut self, start: usize, end: usize) -> RowParams<'_> {
+        RowParams {
+            cur: &mut self.cur[start - self.first..end - self.first],
+        }
+    }
+}
+
+/// One row's current parameter indices, as the bond loop reads and
+/// breaks them: its entry k is the row's k-th.
+#[derive(Debug)]
+pub struct RowParams<'a> {
+    cur: &'a mut [u32],
+}
+
+impl RowParams<'_> {
+    /// The current parameter index of the row's entry k.
+    #[inline(always)]
+    pub fn current(&self, k: usize) -> u32 {
+        self.cur[k]
+    }
+    /// Marks the row's entry k broken.
+    #[inline(always)]
+    pub fn mark_broken(&mut self, k: usize) {
+        self.cur[k] = BROKEN;
     }
 }
 

@@ -1,9 +1,9 @@
-//! Bond families: the CSR arrays of a family's entries, their parameter
-//! table and broken flags ([`BondFamily`]), and the builder that makes
-//! one a row at a time.
+//! Bond families: the CSR arrays of a family's entries and their
+//! parameter table ([`BondFamily`]), fixed once built, and the builder
+//! that makes one a row at a time. Which entries are broken is the run's
+//! ([`super::BondStates`]).
 
 use crate::base::error::{Error, Result};
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// What a family of bonds joins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -42,11 +42,12 @@ pub struct BondParams {
 
 /// One family of bonds as CSR: the entries of node i are
 /// `offsets[i]..offsets[i + 1]`, sorted by partner. Per entry: the partner
-/// (u32) and the index of its current parameters in `table` (u32) — the
-/// 8 bytes the force loop streams — plus the bond's own parameter index.
-/// A broken bond's current index is [`BROKEN`], a parameter set that exerts
-/// no force and never breaks, so the force loop needs no broken flag.
-#[derive(Debug)]
+/// (u32) and the index of the bond's own parameters in `table` (u32). The
+/// run keeps each entry's current index ([`super::BondStates`]): its own,
+/// or [`BROKEN`] once broken, a parameter set that exerts no force and
+/// never breaks, so the force loop needs no broken flag; partner and
+/// current index are the 8 bytes the force loop streams.
+#[derive(Clone, Debug)]
 pub struct BondFamily {
     /// Kind of the family.
     pub kind: BondKind,
@@ -55,9 +56,6 @@ pub struct BondFamily {
     /// Partner node of each entry, each below n (checked by
     /// [`BondFamily::new`]; the vectorised loop gathers with them).
     partner: Vec<u32>,
-    /// Current parameter index of each entry ([`BROKEN`] once broken);
-    /// written only by the row's owner, only ever `own[b]` or [`BROKEN`].
-    param: Vec<AtomicU32>,
     /// The entry's own parameter index (never changes), inside `table`.
     own: Vec<u32>,
     /// Distinct parameter sets; `table[BROKEN]` is the broken bond's.
@@ -95,23 +93,6 @@ const BROKEN_PARAMS: BondParams = BondParams {
     s0: f64::INFINITY,
 };
 
-impl Clone for BondFamily {
-    fn clone(&self) -> Self {
-        BondFamily {
-            kind: self.kind,
-            offsets: self.offsets.clone(),
-            partner: self.partner.clone(),
-            param: self
-                .param
-                .iter()
-                .map(|p| AtomicU32::new(p.load(Ordering::Relaxed)))
-                .collect(),
-            own: self.own.clone(),
-            table: self.table.clone(),
-        }
-    }
-}
-
 impl BondFamily {
     /// Number of nodes the family's rows cover (every partner is below it).
     #[inline]
@@ -138,12 +119,11 @@ impl BondFamily {
     pub fn partner(&self, b: usize) -> u32 {
         self.partner[b]
     }
-    /// Current parameter index of every entry ([`BROKEN`] once broken),
-    /// read by the force loop (crate-internal: a store of another index
-    /// would break the family's invariant).
+    /// The own parameter index of every entry, each inside
+    /// [`BondFamily::table`] (the run's current indices start as these).
     #[inline]
-    pub(crate) fn current_params(&self) -> &[AtomicU32] {
-        &self.param
+    pub fn own_params(&self) -> &[u32] {
+        &self.own
     }
     /// The distinct parameter sets; index [`BROKEN`] is the broken bond's.
     #[inline]
@@ -170,24 +150,15 @@ impl BondFamily {
     pub fn row_range(&self, i: usize) -> std::ops::Range<usize> {
         self.offsets[i]..self.offsets[i + 1]
     }
-    /// Whether entry b is broken.
-    #[inline]
-    pub fn is_broken(&self, b: usize) -> bool {
-        self.param[b].load(Ordering::Relaxed) == BROKEN
-    }
-    /// Marks entry b broken (only the owner of its row may call this).
-    #[inline]
-    pub fn mark_broken(&self, b: usize) {
-        self.param[b].store(BROKEN, Ordering::Relaxed)
-    }
-    /// Breaks entry b of row i at distance `r` (nm), carrying off `energy`
-    /// (aJ, the entry's half) with `force` on node i (nN): marks it broken
-    /// and returns the event to log (only the row's owner calls this).
+    /// The event of entry b of row i breaking at distance `r` (nm),
+    /// carrying off `energy` (aJ, the entry's half) with `force` on node i
+    /// (nN), node i of volume `vol_i` (nm³): its critical energy is
+    /// V_i · ¼ c ν V_j s0² L (the PMB micropotential, Silling 2000, at
+    /// s = s0, halved per entry).
     #[cold]
-    pub fn break_entry(
+    pub fn break_event(
         &self,
-        i: usize,
-        b: usize,
+        (i, b): (usize, usize),
         r: f64,
         energy: f64,
         force: [f64; 3],
@@ -195,7 +166,6 @@ impl BondFamily {
     ) -> BreakEvent {
         let p = self.params(b);
         let critical = 0.25 * p.coef * p.s0 * p.s0 / p.inv_len * vol_i;
-        self.mark_broken(b);
         BreakEvent {
             i: i as u32,
             j: self.partner[b],
@@ -203,23 +173,6 @@ impl BondFamily {
             energy,
             force,
             critical,
-        }
-    }
-    /// Broken entries.
-    pub fn broken_entries(&self) -> usize {
-        (0..self.param.len()).filter(|&b| self.is_broken(b)).count()
-    }
-    /// The broken flags as bytes (checkpoints).
-    pub fn broken_bytes(&self) -> Vec<u8> {
-        (0..self.param.len())
-            .map(|b| self.is_broken(b) as u8)
-            .collect()
-    }
-    /// Restores broken flags from bytes.
-    pub fn set_broken_bytes(&self, bytes: &[u8]) {
-        for (b, &v) in bytes.iter().enumerate().take(self.param.len()) {
-            let p = if v != 0 { BROKEN } else { self.own[b] };
-            self.param[b].store(p, Ordering::Relaxed);
         }
     }
     /// A family from its rows: `rows[i]` holds node i's entries (in any
@@ -354,13 +307,11 @@ impl FamilyBuilder {
         self.offsets.resize(self.n + 1, end);
         self.partner.shrink_to_fit();
         self.table.shrink_to_fit();
-        let param = self.own.iter().map(|&p| AtomicU32::new(p)).collect();
         self.own.shrink_to_fit();
         BondFamily {
             kind: self.kind,
             offsets: self.offsets,
             partner: self.partner,
-            param,
             own: self.own,
             table: self.table,
         }

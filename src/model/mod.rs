@@ -4,6 +4,8 @@
 //! Bonds are formed once, from the reference configuration
 //! ([`bonds::form_bonds`]), and stored twice (i→j in row i and j→i in row
 //! j), so that each node gathers its own force without scatter or atomics.
+//! The model does not change during a run: which bonds are broken, their
+//! break logs and separation histories are the run's ([`BondStates`]).
 
 mod bond_count;
 pub mod bond_state;
@@ -13,7 +15,7 @@ pub mod family;
 pub mod network;
 pub mod stretch;
 
-pub use bond_state::{BondStates, ChunkFamily, ChunkState};
+pub use bond_state::{BondStates, ChunkFamily, ChunkMut, ChunkParams, ChunkState, RowParams};
 pub use family::{BondEntry, BondFamily, BondKind, BondParams, BreakEvent, BROKEN};
 pub use stretch::StretchLimits;
 
@@ -193,8 +195,8 @@ impl Model {
         self.bonds.iter().map(|f| f.entries()).sum()
     }
 
-    /// Memory per bond entry, bytes: partner u32, current and own
-    /// parameter index u32, plus the parameter tables and row offsets
+    /// Memory per bond entry, bytes: partner u32, own parameter index u32
+    /// and the run's current one ([`BondStates`]) u32, plus the parameter tables and row offsets
     /// spread over the entries.
     pub fn bytes_per_bond_entry(&self) -> f64 {
         let entries = self.bond_entries().max(1) as f64;
@@ -204,11 +206,6 @@ impl Model {
             .map(|f| f.offsets().len() * 8 + std::mem::size_of_val(f.table()))
             .sum();
         (4 + 4 + 4) as f64 + extra as f64 / entries
-    }
-
-    /// Number of broken bonds (counted once).
-    pub fn broken_count(&self) -> usize {
-        self.bonds.iter().map(|f| f.broken_entries()).sum::<usize>() / 2
     }
 
     /// Stable time step of Silling & Askari (2005, eq. 6.4):
@@ -244,18 +241,19 @@ impl Model {
         sum
     }
 
-    /// Damage of every node: φ_i = 1 − Σ_intact V_j / Σ_all V_j over its
-    /// bonds (LAMMPS compute damage/atom; no partial-volume factor); 0 for
-    /// a node without bonds.
-    pub fn damage(&self) -> Vec<f64> {
+    /// Damage of every node, its bonds broken as in `bonds` (the run's
+    /// states of this model's families): φ_i = 1 − Σ_intact V_j / Σ_all
+    /// V_j over its bonds (LAMMPS compute damage/atom; no partial-volume
+    /// factor); 0 for a node without bonds.
+    pub fn damage(&self, bonds: &BondStates) -> Vec<f64> {
         (0..self.len())
             .map(|i| {
                 let (mut all, mut intact) = (0.0, 0.0);
-                for f in &self.bonds {
+                for (fi, f) in self.bonds.iter().enumerate() {
                     for b in f.row_range(i) {
                         let v = self.nodes.volume[f.partner(b) as usize];
                         all += v;
-                        if !f.is_broken(b) {
+                        if !bonds.is_broken(fi, b) {
                             intact += v;
                         }
                     }
@@ -269,11 +267,12 @@ impl Model {
             .collect()
     }
 
-    /// Whether nodes i and j are joined by an intact bond (binary search in
-    /// each family's sorted row of i).
-    pub fn intact_bond(&self, i: usize, j: usize) -> bool {
+    /// Whether nodes i and j are joined by a bond intact in `bonds` (the
+    /// run's states of this model's families; binary search in each
+    /// family's sorted row of i).
+    pub fn intact_bond(&self, bonds: &BondStates, i: usize, j: usize) -> bool {
         self.bond_entry(i, j)
-            .is_some_and(|(f, b)| !self.bonds[f].is_broken(b))
+            .is_some_and(|(f, b)| !bonds.is_broken(f, b))
     }
 
     /// The (family, entry) of the bond i→j, if there is one (broken or not).

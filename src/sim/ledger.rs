@@ -295,7 +295,7 @@ impl Simulation {
             .map(|t| (t.1, t.2))
             .collect();
         let other: f64 = terms.iter().map(|t| t.1).sum();
-        let damage = m.damage();
+        let damage = self.damage();
         let dmax = damage.iter().copied().fold(0.0, f64::max);
         let dmean = if damage.is_empty() {
             0.0
@@ -317,7 +317,7 @@ impl Simulation {
             residual: ledger - self.run.ledger0,
             terms,
             external_work: st.external_work,
-            broken_bonds: m.broken_count(),
+            broken_bonds: self.broken_count(),
             damage_max: dmax,
             damage_mean: dmean,
             damaged_nodes: damage.iter().filter(|d| **d > 0.0).count(),

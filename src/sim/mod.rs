@@ -9,7 +9,7 @@
 use crate::base::error::{Error, Result};
 use crate::base::geometry::Vec3;
 use crate::input::scene::{BreakRule, Scene};
-use crate::model::Model;
+use crate::model::{BondStates, Model};
 use crate::physics::bc::{initial_velocity, Boundaries};
 use crate::physics::forces::ForceTerm;
 
@@ -44,7 +44,7 @@ use timestep::{Clock, TimeStep};
 /// terms and the time-step rule, fixed once it is set up, beside the run's
 /// state, which every step changes.
 pub struct Simulation {
-    /// The model (bonds carry their broken flags); read through
+    /// The model, fixed during the run; read through
     /// [`Simulation::model`].
     model: Model,
     /// Boundary conditions.
@@ -162,9 +162,38 @@ impl Simulation {
         Ok(want_energy.then(|| self.energies()))
     }
 
-    /// The model (bonds carry their broken flags).
+    /// The model (fixed during the run; which bonds are broken is
+    /// [`Simulation::bonds`]').
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The bonds' run state: which entries are broken, the last bond
+    /// evaluation's break logs, the separation histories.
+    pub fn bonds(&self) -> &BondStates {
+        &self.run.bonds
+    }
+
+    /// The bonds' run state, to change by hand (tests: breaking a bond
+    /// without a run); the next evaluation reads it.
+    pub fn bonds_mut(&mut self) -> &mut BondStates {
+        &mut self.run.bonds
+    }
+
+    /// Number of broken bonds (each counted once).
+    pub fn broken_count(&self) -> usize {
+        self.run.bonds.broken_count()
+    }
+
+    /// Whether nodes i and j are joined by an intact bond
+    /// ([`Model::intact_bond`] of the run's bonds).
+    pub fn intact_bond(&self, i: usize, j: usize) -> bool {
+        self.model.intact_bond(&self.run.bonds, i, j)
+    }
+
+    /// Damage of every node ([`Model::damage`] of the run's bonds).
+    pub fn damage(&self) -> Vec<f64> {
+        self.model.damage(&self.run.bonds)
     }
 
     /// The dynamic state.

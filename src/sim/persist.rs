@@ -12,7 +12,7 @@ use super::state::State;
 use super::Simulation;
 use crate::base::error::{Error, Result};
 use crate::base::geometry::Vec3;
-use crate::model::{BondStates, Model};
+use crate::model::{BondFamily, BondStates};
 use crate::physics::forces::ForceTerm;
 use std::io::Write;
 use std::path::Path;
@@ -154,21 +154,22 @@ impl Persist for Vec<Vec3> {
     }
 }
 
-/// What the model keeps of the run: per family a byte per entry (broken
-/// or not).
-impl Persist for Model {
-    fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
-        for f in &self.bonds {
-            w.write_all(&f.broken_bytes())?;
-        }
-        Ok(())
+/// The bonds' broken flags: per family a byte per entry (1: broken), in
+/// entry order.
+fn save_broken(states: &BondStates, w: &mut dyn Write) -> std::io::Result<()> {
+    for f in 0..states.families() {
+        w.write_all(&states.broken_bytes(f))?;
     }
-    fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
-        for f in &self.bonds {
-            f.set_broken_bytes(r.take(f.entries())?);
-        }
-        Ok(())
+    Ok(())
+}
+
+/// Reads back [`save_broken`]'s bytes into `states`, the unbroken entries
+/// given their own parameters in `fams` (the model's families).
+fn load_broken(states: &mut BondStates, fams: &[BondFamily], r: &mut Reader<'_>) -> Result<()> {
+    for (f, fam) in fams.iter().enumerate() {
+        states.set_broken_bytes(f, fam, r.take(fam.entries())?)?;
     }
+    Ok(())
 }
 
 /// The bonds' separation histories: per family that keeps them, an f64
@@ -246,13 +247,13 @@ impl Persist for Vec<Box<dyn ForceTerm>> {
 }
 
 /// The run's state in file order: the nodes' vectors, the reactions, the
-/// model's broken flags, the bonds' separation histories, the terms'
-/// states, the pair lists.
+/// bonds' broken flags, their separation histories, the terms' states,
+/// the pair lists.
 impl Persist for Simulation {
     fn save(&self, w: &mut dyn Write) -> std::io::Result<()> {
         self.run.state.save(w)?;
         self.run.reactions.save(w)?;
-        self.model.save(w)?;
+        save_broken(&self.run.bonds, w)?;
         self.run.bonds.save(w)?;
         self.terms.save(w)?;
         self.run.pairs.save(w)
@@ -260,7 +261,7 @@ impl Persist for Simulation {
     fn load(&mut self, r: &mut Reader<'_>) -> Result<()> {
         self.run.state.load(r)?;
         self.run.reactions.load(r)?;
-        self.model.load(r)?;
+        load_broken(&mut self.run.bonds, &self.model.bonds, r)?;
         self.run.bonds.load(r)?;
         self.terms.load(r)?;
         self.run.pairs.load(r)

@@ -1,10 +1,10 @@
 //! What a run changes. [`State`] holds the nodes' motion, the step and the
 //! energy ledger's counters; `RunState` holds it beside the clock, the
 //! reactions, the indenters' last forces, the pair lists and the per-node
-//! energies of the last evaluation and the bonds' break logs and
-//! separation histories ([`BondStates`]). The bond families' broken
-//! flags are kept by the model ([`crate::model::BondFamily`]), the α
-//! rule's stretch limits by its term ([`crate::model::StretchLimits`]).
+//! energies of the last evaluation and the bonds' current parameter
+//! indices (broken or not), break logs and separation histories
+//! ([`BondStates`]). The α rule's stretch limits are kept by its term
+//! ([`crate::model::StretchLimits`]); the model does not change.
 
 use super::pairs::PairLists;
 use super::timestep::Clock;
@@ -80,6 +80,7 @@ pub(super) struct RunState {
     pub(super) node_energy: Vec<Vec<f64>>,
     /// The ledger H at step 0, aJ.
     pub(super) ledger0: f64,
-    /// The bonds' break logs and separation histories.
+    /// The bonds' current parameter indices, break logs and separation
+    /// histories.
     pub(super) bonds: BondStates,
 }

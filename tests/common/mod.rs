@@ -25,6 +25,17 @@ pub fn eval_term(
     model: &Model,
     pos: &[Vec3],
 ) -> (Vec<Vec3>, Vec<f64>) {
+    let mut states = perinet::physics::forces::bond_states(model, false);
+    eval_term_in(term, model, &mut states, pos)
+}
+
+/// [`eval_term`] with the bonds broken as in `states` (the model's).
+pub fn eval_term_in(
+    term: &mut dyn perinet::physics::forces::ForceTerm,
+    model: &Model,
+    states: &mut perinet::model::BondStates,
+    pos: &[Vec3],
+) -> (Vec<Vec3>, Vec<f64>) {
     let mut f = vec![Vec3::zeros(); pos.len()];
     let mut e = vec![0.0; pos.len()];
     // A pair term gets a list built for it at `pos`, as the simulation
@@ -40,8 +51,7 @@ pub fn eval_term(
         want_energy: true,
         pairs: pairs.as_ref(),
     };
-    let mut states = perinet::physics::forces::bond_states(model, false);
-    term.add_forces((model, &mut states), pos, &mut f, &mut e, &ctx);
+    term.add_forces((model, states), pos, &mut f, &mut e, &ctx);
     (f, e)
 }
 

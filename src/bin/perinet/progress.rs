@@ -44,7 +44,7 @@ impl Reporter for CliReporter {
                 b.set_message(format!(
                     "t = {:.4} ns, broken {}",
                     sim.time(),
-                    sim.model().broken_count()
+                    sim.broken_count()
                 ));
             }
         } else if !self.quiet && self.last_line.elapsed().as_secs_f64() > 5.0 {
@@ -54,7 +54,7 @@ impl Reporter for CliReporter {
                 sim.state().step,
                 sim.time(),
                 sim.dt(),
-                sim.model().broken_count(),
+                sim.broken_count(),
                 self.start.elapsed().as_secs_f64()
             );
         }

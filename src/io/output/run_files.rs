@@ -309,7 +309,7 @@ impl<W: RecordSink> AppendFile<W> {
 pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     let st = sim.state();
     let nbond =
-        (sim.rule() == crate::input::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
+        (sim.rule() == crate::input::scene::BreakRule::Bpm).then(|| intact_bonds(sim));
     dump::write_frame(&DumpAtoms {
         step: st.step,
         pos: &st.pos,
@@ -323,12 +323,14 @@ pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
 
 /// Intact bonds of every node, over all families (LAMMPS compute
 /// nbond/atom of the bpm export: each bond counted at both its nodes).
-pub fn intact_bonds(m: &crate::model::Model) -> Vec<u32> {
+pub fn intact_bonds(sim: &Simulation) -> Vec<u32> {
+    let (m, st) = (sim.model(), sim.bonds());
     (0..m.len())
         .map(|i| {
             m.bonds
                 .iter()
-                .map(|f| f.row_range(i).filter(|&b| !f.is_broken(b)).count() as u32)
+                .enumerate()
+                .map(|(fi, f)| f.row_range(i).filter(|&b| !st.is_broken(fi, b)).count() as u32)
                 .sum()
         })
         .collect()
@@ -398,13 +400,13 @@ impl FrameSource for SimFrame<'_> {
     }
     /// Family by family and row by row.
     fn lines(&self) -> Box<dyn Iterator<Item = (u32, u32)> + '_> {
-        let m = self.sim.model();
+        let (m, st) = (self.sim.model(), self.sim.bonds());
         let n = self.sim.state().pos.len();
-        Box::new(m.bonds.iter().flat_map(move |f| {
+        Box::new(m.bonds.iter().enumerate().flat_map(move |(fi, f)| {
             (0..n).flat_map(move |i| {
                 f.row_range(i).filter_map(move |b| {
                     let j = f.partner(b);
-                    ((i as u32) < j && !f.is_broken(b)).then_some((i as u32, j))
+                    ((i as u32) < j && !st.is_broken(fi, b)).then_some((i as u32, j))
                 })
             })
         }))

@@ -285,7 +285,7 @@ impl Steps<'_> {
             if self.due.frame {
                 write_frame(sim, self.outs, &self.opts.out)?;
             } else if self.due.dump {
-                append_dump(sim, self.outs, &sim.model().damage())?;
+                append_dump(sim, self.outs, &sim.damage())?;
             }
         }
         let ck_every = self.scene.run.checkpoint_every;
@@ -350,7 +350,7 @@ impl StepObserver for Steps<'_> {
 }
 
 fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
-    let damage = sim.model().damage();
+    let damage = sim.damage();
     write_frame_vtk(
         &dir.join(format!("frame_{:04}.vtk", outs.frames_written)),
         sim,

@@ -193,7 +193,7 @@ pub(super) fn summarize(
         wall_seconds: wall,
         node_steps_per_second: done * sim.model().len() as f64 / wall.max(1e-12),
         bond_updates_per_second: done * sim.model().bond_entries() as f64 / wall.max(1e-12),
-        broken_bonds: sim.model().broken_count(),
+        broken_bonds: sim.broken_count(),
         broken_energy: sim.state().broken_energy,
         max_abs_residual: outs.max_abs_residual,
         max_kinetic: outs.max_kinetic,

@@ -28,7 +28,7 @@ use super::bond_kernel::{carried_energy, copy_for_flags, nodes, Fixed, Flags, Ru
 use super::bond_lanes::Portable;
 use super::{EvalCtx, ForceTerm, CHUNK};
 use crate::base::geometry::Vec3;
-use crate::model::{BondFamily, BondStates, ChunkState, Model};
+use crate::model::{BondFamily, BondStates, ChunkMut, Model};
 
 /// The PMB bond term over every bond family of the model, with the fixed
 /// threshold s0.
@@ -68,6 +68,28 @@ fn assert_contract(fams: &[BondFamily], pos: &[Vec3], first: usize, f: &[Vec3], 
     assert!(first + f.len() <= pos.len() && f.len() == e.len());
 }
 
+/// The contract of the AVX2 backend's unchecked parameter loads: the
+/// states hold one index vector per family, of the family's entry count,
+/// each index below [`BondStates::index_bound`] (the states never store
+/// another: module docs of [`crate::model::bond_state`]), which is at
+/// most the family's table length. Asserted once per evaluation, for
+/// both backends.
+fn assert_indices(fams: &[BondFamily], states: &BondStates) {
+    assert_eq!(fams.len(), states.families(), "bond families and states");
+    for (f, fam) in fams.iter().enumerate() {
+        assert!(
+            states.entries(f) == fam.entries()
+                && states.current(f).len() == fam.entries()
+                && states.index_bound(f) <= fam.table().len(),
+            "bond family {f}: states of {} entries and indices below {}, the family has {} entries and {} parameter sets",
+            states.entries(f),
+            states.index_bound(f),
+            fam.entries(),
+            fam.table().len()
+        );
+    }
+}
+
 /// The loop over the nodes `first..first + f.len()` for one rule, one
 /// backend and one combination of flags.
 pub(super) type ChunkFn<R> = unsafe fn(
@@ -78,7 +100,7 @@ pub(super) type ChunkFn<R> = unsafe fn(
     &mut [Vec3],
     &mut [f64],
     &mut [<R as Rule>::Node],
-    &mut ChunkState,
+    &mut ChunkMut<'_>,
 );
 
 /// The portable backend's loop ([`ChunkFn`]).
@@ -91,7 +113,7 @@ fn portable<R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
     f: &mut [Vec3],
     e: &mut [f64],
     nd: &mut [R::Node],
-    st: &mut ChunkState,
+    st: &mut ChunkMut<'_>,
 ) {
     // SAFETY: the portable backend's loads are checked indexing.
     unsafe { nodes::<Portable, R, BPM, ENERGY, BREAKING>(model, rule, fl, first, (f, e, nd), st) }
@@ -126,6 +148,7 @@ pub(super) fn evaluate<R: Rule>(
     let fams = &model.bonds[..];
     let vol = &model.nodes.volume[..];
     let fit = (states.rows_per_chunk(), states.chunks_len(), force.len());
+    assert_indices(fams, states);
     let run = chunk_fn::<R>(fl);
     let mut per_node = vec![R::Node::default(); force.len()];
     let shared: &R = rule;
@@ -133,9 +156,9 @@ pub(super) fn evaluate<R: Rule>(
         .par_chunks_mut(CHUNK)
         .zip(node_energy.par_chunks_mut(CHUNK))
         .zip(per_node.par_chunks_mut(CHUNK))
-        .zip(states.chunks_mut().par_iter_mut())
+        .zip(states.chunks_mut().into_par_iter())
         .enumerate()
-        .for_each(|(ci, (((f, e), nd), st))| {
+        .for_each(|(ci, (((f, e), nd), mut st))| {
             let first = ci * CHUNK;
             assert_contract(fams, pos, first, f, e);
             assert_states(fit);
@@ -144,10 +167,14 @@ pub(super) fn evaluate<R: Rule>(
             // (simd_enabled checked it); partner indices are below
             // pos.len() (asserted just above from the families' node
             // counts, with BondFamily::new's guarantee); parameter indices
-            // are inside each family's table (BondFamily::new built them
-            // so and only ever stores an entry's own index or BROKEN = 0,
-            // and the table is private and below 2^29 entries).
-            unsafe { run((fams, vol, pos), shared, fl, first, f, e, nd, st) }
+            // are inside each family's table: the states' indices of family
+            // f are below their index_bound(f) (BondStates starts them as
+            // the family's own indices, each inside its table, and only
+            // ever stores BROKEN = 0 or the own ones again; its fields are
+            // private), asserted once per evaluation before this loop
+            // (assert_indices) to be at most the table's length, which
+            // is below 2^29 entries (FamilyBuilder refuses more).
+            unsafe { run((fams, vol, pos), shared, fl, first, f, e, nd, &mut st) }
         });
     rule.finish(&per_node);
     carried_energy(states)

@@ -13,7 +13,7 @@ use super::bond::ChunkFn;
 use super::bond_kernel::{copy_for_flags, nodes, Flags, Rule};
 use super::bond_lanes::{Backend, Lanes, Num};
 use crate::base::geometry::Vec3;
-use crate::model::{BondFamily, BondParams, ChunkState};
+use crate::model::{BondFamily, BondParams, ChunkMut};
 use std::arch::x86_64::*;
 
 /// Four f64 lanes in an AVX register.
@@ -226,8 +226,8 @@ pub(super) fn chunk_for<R: Rule>(fl: Flags) -> ChunkFn<R> {
 ///
 /// # Safety
 /// AVX2 present; every family's node count `pos.len()` (so its partners
-/// below it, and its parameter indices inside its table), and
-/// `pos.len() × 3 < 2³¹`.
+/// below it), every current parameter index of `st` inside its family's
+/// table, and `pos.len() × 3 < 2³¹`.
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn chunk<R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bool>(
@@ -238,7 +238,7 @@ unsafe fn chunk<R: Rule, const BPM: bool, const ENERGY: bool, const BREAKING: bo
     f: &mut [Vec3],
     e: &mut [f64],
     nd: &mut [R::Node],
-    st: &mut ChunkState,
+    st: &mut ChunkMut<'_>,
 ) {
     debug_assert_eq!(
         (fl.bpm, fl.want_energy, fl.allow_breaking),

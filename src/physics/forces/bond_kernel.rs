@@ -16,8 +16,7 @@
 
 use super::bond_lanes::{Backend, Lanes, Num};
 use crate::base::geometry::Vec3;
-use crate::model::{BondFamily, BondStates, ChunkFamily, ChunkState};
-use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use crate::model::{BondFamily, BondStates, ChunkFamily, ChunkMut, RowParams};
 
 /// LAMMPS's NEAR_ZERO (pair_peri.h).
 pub(super) const NEAR_ZERO: f64 = 2.2204e-16;
@@ -68,60 +67,39 @@ macro_rules! copy_for_flags {
 pub(super) use copy_for_flags;
 
 // The seam to the bonds' changing state: the loop reads an entry's
-// current parameter index and breaks an entry only through these; a
-// chunk logs its breaks and starts their separation histories in its own
-// [`ChunkState`].
+// current parameter index and breaks an entry only through its row's
+// [`RowParams`] (a slice of its chunk's, `&mut` the chunk's own); a chunk
+// logs its breaks and starts their separation histories in its own
+// [`ChunkFamily`].
 
-/// The current parameter indices of a row's entries ([`crate::model::BROKEN`]
-/// once broken), as the loop reads them. Each is inside its family's
-/// table: a family stores only an entry's own index or BROKEN.
-#[derive(Clone, Copy)]
-pub(super) struct RowState<'a> {
-    params: &'a [AtomicU32],
-}
-
-impl RowState<'_> {
-    /// The row `start..end` of `fam`.
-    #[inline(always)]
-    pub(super) fn of(fam: &BondFamily, start: usize, end: usize) -> RowState<'_> {
-        RowState {
-            params: &fam.current_params()[start..end],
-        }
-    }
-    /// The current parameter index of the row's entry k.
-    #[inline(always)]
-    pub(super) fn current(&self, k: usize) -> u32 {
-        self.params[k].load(Relaxed)
-    }
-}
-
-/// Breaks entry b of row i (stretch reached at distance r, rk = c ν V_j s,
-/// fac = rk/r, d the bond vector): logs in the row's chunk `out` the
-/// energy it carries off, its half of the pair energy, vol_i · ¼ rk dr,
-/// and its force on node i, and starts its separation history at r.
+/// Breaks the row's entry k (stretch reached at distance r, rk = c ν V_j
+/// s, fac = rk/r, d the bond vector): marks it broken and logs in the
+/// row's chunk the energy it carries off, its half of the pair energy,
+/// vol_i · ¼ rk dr, and its force on node i, and starts its separation
+/// history at r.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn break_at(
-    (fam, out): (&BondFamily, &mut ChunkFamily),
-    (i, b): (usize, usize),
+    row: &mut Row<'_>,
+    k: usize,
     r: f64,
     rk: f64,
     dr: f64,
     fac: f64,
     d: [f64; 3],
-    vol_i: f64,
 ) {
+    let (b, vol_i) = (row.start + k, row.vol_i);
     let fv = fac * vol_i;
-    let ev = fam.break_entry(
-        i,
-        b,
+    let ev = row.fam.break_event(
+        (row.i, b),
         r,
         0.25 * rk * dr * vol_i,
         [d[0] * fv, d[1] * fv, d[2] * fv],
         vol_i,
     );
-    out.set_separation_bits(b, r.to_bits());
-    out.log_break(ev);
+    row.cur.mark_broken(k);
+    row.out.set_separation_bits(b, r.to_bits());
+    row.out.log_break(ev);
 }
 
 /// The energy the bonds that broke in the evaluation carried off, as the
@@ -225,11 +203,12 @@ impl Rule for Fixed {
 }
 
 /// The row being summed: node i (at `xi`, of volume `vol_i`) in one
-/// family, its entries `start..start + n`, its chunk's state of the
-/// family `out`.
+/// family, its entries `start..start + n` and their current parameter
+/// indices `cur`, its chunk's state of the family `out`.
 pub(super) struct Row<'a> {
     pub(super) fam: &'a BondFamily,
     pub(super) out: &'a mut ChunkFamily,
+    pub(super) cur: RowParams<'a>,
     pub(super) i: usize,
     pub(super) start: usize,
     pub(super) n: usize,
@@ -250,19 +229,18 @@ fn add_lane(lanes: &mut [[f64; 4]; 4], l: usize, d: [f64; 3], fac: f64, w: f64) 
     lanes[3][l] += w;
 }
 
-/// One entry b of the row, scalar: its force factor and energy, after
+/// The row's entry k, scalar: its force factor and energy, after
 /// breaking it if its stretch passes `limit` (logging the energy it
 /// carries off). A broken entry has the [`crate::model::BROKEN`]
 /// parameters: zero force, zero energy, never breaks again.
 #[inline(always)]
-fn one(row: &mut Row<'_>, b: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64) {
-    let (fam, fl) = (row.fam, row.fl);
-    let p = fam.table()[cur as usize];
+fn one(row: &mut Row<'_>, k: usize, cur: u32, d: [f64; 3], limit: f64) -> (f64, f64) {
+    let fl = row.fl;
+    let p = row.fam.table()[cur as usize];
     let st = stretch(d, p.r0, p.inv_len);
     let (rk, fac, w) = force(&st, p.coef);
     if fl.allow_breaking && tested(st.s, fl.bpm) > limit {
-        let at = (row.i, b);
-        break_at((fam, &mut *row.out), at, st.r, rk, st.dr, fac, d, row.vol_i);
+        break_at(row, k, st.r, rk, st.dr, fac, d);
         if !fl.lammps {
             return (0.0, 0.0);
         }
@@ -286,8 +264,7 @@ fn plain<V: Lanes>(
     let mut l4 = acc.map(V::to_array);
     for l in 0..(row.n - k0).min(4) {
         let dl = [dx[l], dy[l], dz[l]];
-        let b = row.start + k0 + l;
-        let (fac, w) = one(row, b, cur[l], dl, limit[l]);
+        let (fac, w) = one(row, k0 + l, cur[l], dl, limit[l]);
         add_lane(&mut l4, l, dl, fac, w);
     }
     *acc = l4.map(V::from_array);
@@ -313,7 +290,7 @@ unsafe fn four<
 >(
     row: &mut Row<'_>,
     (rule, node): (&R, &mut R::Node),
-    (pos, partners, state): (&[Vec3], &[u32], RowState<'_>),
+    (pos, partners): (&[Vec3], &[u32]),
     xi: &[B::V; 3],
     k0: usize,
     valid: usize,
@@ -321,7 +298,7 @@ unsafe fn four<
 ) {
     let entry = |l: usize| k0 + if MASKED { l.min(valid - 1) } else { l };
     let js: [u32; 4] = std::array::from_fn(|l| partners[entry(l)]);
-    let cur: [u32; 4] = std::array::from_fn(|l| state.current(entry(l)));
+    let cur: [u32; 4] = std::array::from_fn(|l| row.cur.current(entry(l)));
     // SAFETY: the caller's contract for the row's entries.
     let ([px, py, pz], [r0, inv, coef, s0]) =
         unsafe { B::load::<LOADS>(pos, row.fam.table(), js, cur) };
@@ -401,8 +378,7 @@ unsafe fn row_body<
 ) {
     let (n, fam) = (row.n, row.fam);
     let partners = &fam.partners()[row.start..row.start + n];
-    let state = RowState::of(fam, row.start, row.start + n);
-    let src = (pos, partners, state);
+    let src = (pos, partners);
     let xi = [row.xi.x, row.xi.y, row.xi.z].map(B::V::splat);
     let mut k = 0;
     while k + 4 <= n {
@@ -438,7 +414,8 @@ unsafe fn row_body<
 
 /// The forces of the nodes `first..first + f.len()` (and their rule's
 /// values `nodes`) with the backend `B`, the rule `R` and the flags as
-/// constants, logging their breaks in `st`, their chunk's state.
+/// constants, breaking entries and logging their breaks in `st`, their
+/// chunk's state.
 ///
 /// # Safety
 /// As for [`row`], for every family: its node count `pos.len()`, and
@@ -457,8 +434,9 @@ pub(super) unsafe fn nodes<
     fl: Flags,
     first: usize,
     (f, e, nodes): (&mut [Vec3], &mut [f64], &mut [R::Node]),
-    st: &mut ChunkState,
+    st: &mut ChunkMut<'_>,
 ) {
+    let (outs, params) = st.split();
     for (k, ((fi, ei), node)) in f
         .iter_mut()
         .zip(e.iter_mut())
@@ -467,12 +445,13 @@ pub(super) unsafe fn nodes<
     {
         let i = first + k;
         let mut acc = [B::V::splat(0.0); 4];
-        for (fam, out) in fams.iter().zip(st.families().iter_mut()) {
+        for ((fam, out), cp) in fams.iter().zip(outs.iter_mut()).zip(params.iter_mut()) {
             let start = fam.offsets()[i];
             let n = fam.offsets()[i + 1] - start;
             let mut r = Row {
                 fam,
                 out,
+                cur: cp.row(start, start + n),
                 i,
                 start,
                 n,

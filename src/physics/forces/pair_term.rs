@@ -16,7 +16,7 @@ use super::pair_view::{can_reach, surely_beyond, PairView};
 use super::{add_over_pairs, separation_direction, EvalCtx, ForceTerm, CHUNK};
 use crate::base::geometry::Vec3;
 use crate::base::neighbors::{ListSpec, VerletList};
-use crate::model::{BondStates, ChunkFamily, ChunkState, Model};
+use crate::model::{BondStates, ChunkFamily, ChunkMut, Model};
 
 /// How a potential treats a pair joined by a bond.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,11 +119,10 @@ impl History<'_> {
 /// `st`), or None when the bond is intact.
 #[inline]
 fn broken<'a>(
-    model: &Model,
-    st: &'a mut ChunkState,
+    st: &'a mut ChunkMut<'_>,
     (f, b): (usize, usize),
 ) -> Option<History<'a>> {
-    model.bonds[f].is_broken(b).then(|| History {
+    st.is_broken(f, b).then(|| History {
         sep: st.family(f),
         b,
     })
@@ -148,7 +147,7 @@ fn gather_with_states(
     (force, node_energy): (&mut [Vec3], &mut [f64]),
     want_energy: bool,
     states: &mut BondStates,
-    per_node: impl Fn(usize, &mut ChunkState) -> (Vec3, f64) + Sync,
+    per_node: impl Fn(usize, &mut ChunkMut<'_>) -> (Vec3, f64) + Sync,
 ) {
     use rayon::prelude::*;
     assert!(
@@ -161,11 +160,11 @@ fn gather_with_states(
     force
         .par_chunks_mut(CHUNK)
         .zip(node_energy.par_chunks_mut(CHUNK))
-        .zip(states.chunks_mut().par_iter_mut())
+        .zip(states.chunks_mut().into_par_iter())
         .enumerate()
-        .for_each(|(ci, ((fch, ech), st))| {
+        .for_each(|(ci, ((fch, ech), mut st))| {
             for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
-                let (df, de) = per_node(ci * CHUNK + k, st);
+                let (df, de) = per_node(ci * CHUNK + k, &mut st);
                 *f += df;
                 if want_energy {
                     *e += de;
@@ -244,7 +243,7 @@ impl<P: PairPotential> PairTerm<P> {
             }
             let Some((f, e)) = model
                 .bond_entry(i, j)
-                .filter(|&(f, e)| model.bonds[f].is_broken(e))
+                .filter(|&(f, e)| states.is_broken(f, e))
             else {
                 continue;
             };
@@ -268,7 +267,7 @@ impl<P: PairPotential> PairTerm<P> {
     /// Node i's force density and energy over the pairs of its view row,
     /// `st` the bond state of i's chunk.
     #[inline]
-    fn node(&self, model: &Model, st: &mut ChunkState, pos: &[Vec3], i: usize) -> (Vec3, f64) {
+    fn node(&self, model: &Model, st: &mut ChunkMut<'_>, pos: &[Vec3], i: usize) -> (Vec3, f64) {
         let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
         let pot = &self.pot;
         let exclude = pot.bonded() == Bonded::Exclude;
@@ -288,7 +287,7 @@ impl<P: PairPotential> PairTerm<P> {
             };
             let mut r_eff = r;
             if let Some(bond) = exclude.then(|| self.view.bond(model, i, e)).flatten() {
-                let Some(mut h) = broken(model, st, bond) else {
+                let Some(mut h) = broken(st, bond) else {
                     continue;
                 };
                 match pot.history(&mut p, r, &mut h) {

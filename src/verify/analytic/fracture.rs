@@ -167,7 +167,7 @@ fn step_to_fracture(
         let before_stress = right.iter().map(|&c| sim.reactions()[c].x).sum::<f64>() / area;
         let before_t = sim.time();
         sim.step(false)?;
-        let broken = sim.model().broken_count();
+        let broken = sim.broken_count();
         r.series.push((sim.state().step, broken as f64));
         if broken > 0 && r.t_first.is_none() {
             r.t_first = Some(sim.time());
@@ -228,10 +228,10 @@ pub fn fiber_stretch(k: &Knobs, grips: Grips) -> Result<FiberStretch> {
 fn broken_range(sim: &Simulation) -> (f64, f64) {
     let x = &sim.model().nodes.position;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for fam in &sim.model().bonds {
+    for (f, fam) in sim.model().bonds.iter().enumerate() {
         for i in 0..sim.model().len() {
             for b in fam.row_range(i) {
-                if fam.is_broken(b) {
+                if sim.bonds().is_broken(f, b) {
                     let j = fam.partner(b) as usize;
                     lo = lo.min(x[i].x.min(x[j].x));
                     hi = hi.max(x[i].x.max(x[j].x));
@@ -299,7 +299,7 @@ pub fn crossing_stretch(
         let t = sim.time();
         let mut nb = 0;
         for c in cross.iter_mut() {
-            if sim.model().bonds[c.0].is_broken(c.1) {
+            if sim.bonds().is_broken(c.0, c.1) {
                 nb += 1;
                 if c.4.is_infinite() {
                     c.4 = t;
@@ -311,8 +311,8 @@ pub fn crossing_stretch(
             .model()
             .bonds
             .iter()
-            .filter(|f| f.kind == BondKind::Fiber)
-            .any(|f| f.broken_entries() > 0);
+            .enumerate()
+            .any(|(f, fam)| fam.kind == BondKind::Fiber && sim.bonds().broken_entries(f) > 0);
         if fiber_broken && t_first_fiber.is_infinite() {
             t_first_fiber = t;
         }
@@ -463,7 +463,7 @@ pub fn bar_stretch(k: &Knobs) -> Result<BarStretch> {
         sim.step(false)?;
         let broken: Vec<_> = all
             .iter()
-            .filter(|e| sim.model().bonds[e.family].is_broken(e.entry))
+            .filter(|e| sim.bonds().is_broken(e.family, e.entry))
             .collect();
         if broken.is_empty() {
             continue;
