@@ -88,8 +88,8 @@ fn bad_flags_and_directories_are_refused() {
     let d = common::tmp_dir("bad");
     small_run(&d);
     for (args, needle) in [
-        (vec!["--view", "front"], "`--view` = front"),
-        (vec!["--color", "heat"], "`--color` = heat"),
+        (vec!["--view", "front"], "invalid value 'front' for '--view"),
+        (vec!["--color", "heat"], "invalid value 'heat' for '--color"),
         (vec!["--size", "10x10"], "`--size` = 10x10"),
         (vec!["--size", "big"], "`--size` = big"),
         (vec!["--cut", "third"], "`--cut` = third"),

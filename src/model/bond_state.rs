@@ -474,6 +474,45 @@ mod tests {
         assert_eq!(back.separation_bits_of(0).collect::<Vec<_>>(), dense);
     }
 
+    /// Each chunk's slice of the current indices holds exactly its rows'
+    /// entries: a break through a chunk's row reads back at the entry's
+    /// place in the family (and only there), from the chunk and from the
+    /// states, and the broken flags round-trip through their bytes.
+    #[test]
+    fn chunks_break_their_own_entries() {
+        let fam = chain(23);
+        let mut st = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
+        assert_eq!(st.current(0), fam.own_params());
+        assert_eq!(st.index_bound(0), fam.table().len());
+        let picks = [0usize, 3, 4, 11, 22];
+        {
+            let mut chunks = st.chunks_mut();
+            assert_eq!(chunks.len(), 6);
+            for &i in &picks {
+                let r = fam.row_range(i);
+                let c = &mut chunks[i / 4];
+                assert!(!c.is_broken(0, r.end - 1));
+                let (_, params) = c.split();
+                let mut row = params[0].row(r.start, r.end);
+                assert_eq!(row.current(r.len() - 1), fam.own_params()[r.end - 1]);
+                row.mark_broken(r.len() - 1);
+                assert!(c.is_broken(0, r.end - 1));
+            }
+        }
+        let want: Vec<usize> = picks.iter().map(|&i| fam.row_range(i).end - 1).collect();
+        let got: Vec<usize> = (0..fam.entries()).filter(|&b| st.is_broken(0, b)).collect();
+        assert_eq!(got, want);
+        assert_eq!(st.broken_entries(0), picks.len());
+        let bytes = st.broken_bytes(0);
+        let mut back = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
+        back.set_broken_bytes(0, &fam, &bytes).unwrap();
+        assert_eq!(back.current(0), st.current(0));
+        back.set_broken_bytes(0, &fam, &vec![0; fam.entries()]).unwrap();
+        assert_eq!(back.current(0), fam.own_params(), "unbroken again: own indices");
+        let err = back.set_broken_bytes(0, &fam, &bytes[1..]).unwrap_err();
+        assert!(err.to_string().contains("bond family 0"), "{err}");
+    }
+
     /// A family that keeps no history reads None and writes nothing.
     #[test]
     fn untracked_reads_none() {

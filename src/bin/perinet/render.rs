@@ -2,6 +2,7 @@
 
 use crate::load_scene;
 use anyhow::Context;
+use perinet::io::viz::style::{ColorBy, View};
 use std::path::PathBuf;
 
 /// The arguments of `perinet render`.
@@ -21,12 +22,12 @@ pub(crate) struct RenderArgs {
     /// Frames: all, last, or frame numbers such as 0,2.
     #[arg(long, default_value = "all")]
     frames: String,
-    /// View: top, side or iso (default: side for scenes with CNTs, else top).
-    #[arg(long)]
-    view: Option<String>,
-    /// Colour: log-strain-energy, damage or body.
-    #[arg(long, default_value = "log-strain-energy")]
-    color: String,
+    /// View (default: side for scenes with CNTs, else top).
+    #[arg(long, value_enum)]
+    view: Option<View>,
+    /// Colour.
+    #[arg(long, value_enum, default_value_t = ColorBy::LogStrainEnergy)]
+    color: ColorBy,
     /// Half-system cut: half or none (default: half for scenes with CNTs,
     /// which stay whole).
     #[arg(long)]
@@ -61,8 +62,8 @@ fn render_request(a: &RenderArgs, out: PathBuf) -> anyhow::Result<perinet::io::v
     Ok(perinet::io::viz::RenderRequest {
         out,
         frames: a.frames.parse()?,
-        view: a.view.as_deref().map(str::parse).transpose()?,
-        color: a.color.parse()?,
+        view: a.view,
+        color: a.color,
         cut,
         plots: !a.no_plots,
         size,

@@ -1,12 +1,13 @@
 //! How a frame picture is drawn ([`Style`]): the view, the colouring and
 //! its range, the half cut and the drawn extent.
 
-use crate::base::error::{Error, Result};
 use crate::formats::vtk::Frame;
 use plotters::prelude::RGBColor;
 
-/// The direction a picture looks from.
+/// The direction a picture looks from (`perinet render --view`: top,
+/// side or iso).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum View {
     /// Looking down −z: (x, y).
     Top,
@@ -15,18 +16,6 @@ pub enum View {
     /// Oblique: rotated 35° about z, tilted 60° from the z axis (as the
     /// network preview).
     Iso,
-}
-
-impl std::str::FromStr for View {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<View> {
-        match s {
-            "top" => Ok(View::Top),
-            "side" => Ok(View::Side),
-            "iso" => Ok(View::Iso),
-            _ => Err(Error::invalid("--view", s, "expected top, side or iso")),
-        }
-    }
 }
 
 impl View {
@@ -60,8 +49,10 @@ impl View {
     }
 }
 
-/// What colours the lines.
+/// What colours the lines (`perinet render --color`: log-strain-energy,
+/// damage or body).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ColorBy {
     /// log10 of the strain-energy density (GPa), the paper's colouring.
     LogStrainEnergy,
@@ -69,22 +60,6 @@ pub enum ColorBy {
     Damage,
     /// Body (fiber or CNT), a cycle of colours.
     Body,
-}
-
-impl std::str::FromStr for ColorBy {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<ColorBy> {
-        match s {
-            "log-strain-energy" => Ok(ColorBy::LogStrainEnergy),
-            "damage" => Ok(ColorBy::Damage),
-            "body" => Ok(ColorBy::Body),
-            _ => Err(Error::invalid(
-                "--color",
-                s,
-                "expected log-strain-energy, damage or body",
-            )),
-        }
-    }
 }
 
 /// How to draw.
