@@ -238,7 +238,10 @@ fn crossing_break(safety: f64) -> Crossing {
         .iter()
         .position(|r| !m.intact_bond(sim.bonds(), i, j) && r.broken_bonds > 0)
         .expect("a bond breaks");
-    assert!(!m.intact_bond(sim.bonds(), i, j), "the crossover bond breaks");
+    assert!(
+        !m.intact_bond(sim.bonds(), i, j),
+        "the crossover bond breaks"
+    );
     let term = |r: &Energies, name: &str| r.terms.iter().find(|t| t.0 == name).unwrap().1;
     // Nothing switches on: the contact energy stays zero from the break on
     // (the pair only separates).

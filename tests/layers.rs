@@ -390,7 +390,10 @@ fn the_model_holds_no_atomics_locks_or_cells() {
     assert!(interior_mutability(&copy).is_empty(), "the copy is clean");
     let commented = format!("{text}\n// param: Vec<AtomicU32> (a comment)\n");
     std::fs::write(&fam, commented).unwrap();
-    assert!(interior_mutability(&copy).is_empty(), "comments are skipped");
+    assert!(
+        interior_mutability(&copy).is_empty(),
+        "comments are skipped"
+    );
     let planted = text.replacen(
         "pub struct BondFamily {",
         "pub struct BondFamily {\n    param: Vec<std::sync::atomic::AtomicU32>,",

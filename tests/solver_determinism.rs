@@ -78,7 +78,9 @@ fn run_in_pool(threads: usize, steps: u64) -> Final {
             pos: bits3(&sim.state().pos),
             vel: bits3(&sim.state().vel),
             force: bits3(&sim.state().force),
-            broken: (0..sim.bonds().families()).map(|f| sim.bonds().broken_bytes(f)).collect(),
+            broken: (0..sim.bonds().families())
+                .map(|f| sim.bonds().broken_bytes(f))
+                .collect(),
             energies,
             broken_count: sim.broken_count(),
         }

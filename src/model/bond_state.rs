@@ -302,7 +302,10 @@ impl BondStates {
     /// Family f's broken flags, a byte per entry in entry order (1:
     /// broken), as checkpoints hold them.
     pub fn broken_bytes(&self, f: usize) -> Vec<u8> {
-        self.current[f].iter().map(|&p| u8::from(p == BROKEN)).collect()
+        self.current[f]
+            .iter()
+            .map(|&p| u8::from(p == BROKEN))
+            .collect()
     }
     /// Sets family f's broken flags from `bytes` (a byte per entry, non-zero:
     /// broken), the others to their own parameters in `fam`, the family f
@@ -507,8 +510,13 @@ mod tests {
         let mut back = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
         back.set_broken_bytes(0, &fam, &bytes).unwrap();
         assert_eq!(back.current(0), st.current(0));
-        back.set_broken_bytes(0, &fam, &vec![0; fam.entries()]).unwrap();
-        assert_eq!(back.current(0), fam.own_params(), "unbroken again: own indices");
+        back.set_broken_bytes(0, &fam, &vec![0; fam.entries()])
+            .unwrap();
+        assert_eq!(
+            back.current(0),
+            fam.own_params(),
+            "unbroken again: own indices"
+        );
         let err = back.set_broken_bytes(0, &fam, &bytes[1..]).unwrap_err();
         assert!(err.to_string().contains("bond family 0"), "{err}");
     }

@@ -308,8 +308,7 @@ impl<W: RecordSink> AppendFile<W> {
 /// nbond/atom).
 pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
     let st = sim.state();
-    let nbond =
-        (sim.rule() == crate::input::scene::BreakRule::Bpm).then(|| intact_bonds(sim));
+    let nbond = (sim.rule() == crate::input::scene::BreakRule::Bpm).then(|| intact_bonds(sim));
     dump::write_frame(&DumpAtoms {
         step: st.step,
         pos: &st.pos,

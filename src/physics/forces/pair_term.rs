@@ -118,10 +118,7 @@ impl History<'_> {
 /// The history of bond entry `b` of family `f` (of a row of the chunk
 /// `st`), or None when the bond is intact.
 #[inline]
-fn broken<'a>(
-    st: &'a mut ChunkMut<'_>,
-    (f, b): (usize, usize),
-) -> Option<History<'a>> {
+fn broken<'a>(st: &'a mut ChunkMut<'_>, (f, b): (usize, usize)) -> Option<History<'a>> {
     st.is_broken(f, b).then(|| History {
         sep: st.family(f),
         b,
