@@ -78,7 +78,6 @@ pub(super) use copy_for_flags;
 /// vol_i · ¼ rk dr, and its force on node i, and starts its separation
 /// history at r.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn break_at(
     row: &mut Row<'_>,
     k: usize,
@@ -419,7 +418,9 @@ unsafe fn row_body<
 ///
 /// # Safety
 /// As for [`row`], for every family: its node count `pos.len()`, and
-/// `pos.len() × 3 < 2³¹` ([`super::bond::assert_contract`]).
+/// `pos.len() × 3 < 2³¹` ([`super::bond::assert_contract`]); every
+/// current parameter index of `st` inside its family's table
+/// (`assert_indices` in `bond.rs`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn nodes<
