@@ -14,9 +14,10 @@ pub enum RecordLayout<'a> {
         /// The header line the scene's simulation gives, without newline.
         header: &'a str,
     },
-    /// `dump.lammpstrj`: whole frames as [`super::dump::write_frame`]
-    /// writes them, of
-    /// `atoms` atoms each, steps increasing.
+    /// The dump (`run.dump_file`): whole frames as
+    /// [`super::dump::write_frame`] writes them, of `atoms` atoms each,
+    /// steps increasing; each frame may start with `ITEM: TIME` and its
+    /// value, the first also with `ITEM: UNITS` and its value.
     Dump {
         /// Atoms of every frame (the scene's nodes).
         atoms: u64,
@@ -41,6 +42,13 @@ pub struct Records<'a> {
     lines: u64,
     /// Line of the current dump frame (0: none begun), and its atoms.
     in_frame: u64,
+    /// Lines of the current dump frame's leading items (`ITEM: UNITS`,
+    /// `ITEM: TIME` and their values) seen.
+    lead: u64,
+    /// Which leading items the current frame had: units, time.
+    leading: [bool; 2],
+    /// Whether the next line is a leading item's value.
+    value_next: bool,
     prefix: Prefix,
     error: Option<String>,
 }
@@ -52,6 +60,9 @@ impl<'a> Records<'a> {
             layout,
             lines: 0,
             in_frame: 0,
+            lead: 0,
+            leading: [false; 2],
+            value_next: false,
             prefix: Prefix::default(),
             error: None,
         }
@@ -132,7 +143,15 @@ impl<'a> Records<'a> {
             }
             RecordLayout::Dump { atoms } => {
                 self.in_frame += 1;
-                let k = self.in_frame;
+                if self.in_frame == self.lead + 1 && self.leading_item(l) {
+                    self.lead += 2;
+                    self.value_next = true;
+                    return;
+                }
+                if std::mem::take(&mut self.value_next) {
+                    return;
+                }
+                let k = self.in_frame - self.lead;
                 let want: Option<&[u8]> = match k {
                     1 => Some(b"ITEM: TIMESTEP"),
                     3 => Some(b"ITEM: NUMBER OF ATOMS"),
@@ -154,9 +173,23 @@ impl<'a> Records<'a> {
                     ));
                 } else if k == 9 + atoms {
                     self.in_frame = 0;
+                    self.lead = 0;
+                    self.leading = [false; 2];
                 }
             }
         }
+    }
+
+    /// Whether `l`, at the start of a dump frame, is a leading item it may
+    /// have (each once; `ITEM: UNITS` in the first frame only); marks it
+    /// seen.
+    fn leading_item(&mut self, l: &[u8]) -> bool {
+        let k = match l {
+            b"ITEM: UNITS" if self.prefix.records == 0 => 0,
+            b"ITEM: TIME" => 1,
+            _ => return false,
+        };
+        !std::mem::replace(&mut self.leading[k], true)
     }
 
     /// The records read, or why the lines are not whole records.

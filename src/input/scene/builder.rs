@@ -71,7 +71,7 @@ use super::{
     default_axis, default_beta, default_blocked, default_dist, default_max_attempts, default_mode,
     default_s0, default_seed, default_wall, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
     CntSpec, ContactSpec, FamilySpec, IndenterShape, IndenterSpec, InitialVelocitySpec,
-    LammpsDataSpec, MaterialSpec, RegionSpec, RunSpec, Scene, VdwSpec,
+    LammpsDataSpec, LammpsSpec, MaterialSpec, RegionSpec, RunSpec, Scene, VdwSpec,
 };
 use crate::base::error::{Error, Result};
 use std::path::PathBuf;
@@ -106,6 +106,7 @@ impl Scene {
                 contact: None,
                 vdw: None,
                 initial_velocity: None,
+                lammps: LammpsSpec::default(),
                 preset: None,
                 extends: None,
                 base_dir: PathBuf::new(),

@@ -12,6 +12,7 @@
 
 pub mod builder;
 mod check;
+mod output;
 pub mod overrides;
 pub mod preset;
 mod read;
@@ -19,6 +20,7 @@ mod region;
 mod sections;
 
 pub use builder::SceneBuilder;
+pub use output::{LammpsSpec, DEFAULT_DUMP_FILE, OTHER_RUN_FILES};
 use read::*;
 pub use read::{read_scene_text, INTEGER_RANGE};
 pub use region::RegionSpec;
@@ -83,6 +85,10 @@ pub struct Scene {
     /// Initial velocity field.
     #[serde(default)]
     pub initial_velocity: Option<InitialVelocitySpec>,
+    /// The LAMMPS side: the unit system of the scene's deck (absent:
+    /// nano).
+    #[serde(default, skip_serializing_if = "LammpsSpec::is_default")]
+    pub lammps: LammpsSpec,
     /// Named speed–accuracy preset (`fast`, `balanced`, `accurate`): the
     /// lowest layer, filling only the knobs the scene leaves out (see
     /// [`preset`]; applied when the scene is read).

@@ -155,6 +155,32 @@ pub struct RunSpec {
     /// `false` (and then `dump_every` must be 0).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub dump: bool,
+    /// The dump's file name in the run directory (default
+    /// `dump.lammpstrj`): a plain name, not another run file's.
+    #[serde(
+        default = "default_dump_file",
+        skip_serializing_if = "is_default_dump_file"
+    )]
+    pub dump_file: String,
+    /// The dump's columns, in order (LAMMPS `dump custom` keywords): of
+    /// `id type mol x y z vx vy vz fx fy fz`, the damage column
+    /// (`damage_column`) and `c_nbond` (the bpm rule). Default: `id type
+    /// x y z vx vy vz fx fy fz` and the damage column (and `c_nbond` with
+    /// the bpm rule). `mol` is the node's fiber (body) index + 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dump_columns: Option<Vec<String>>,
+    /// The name of the dump's damage column, `c_<id>` as the deck's
+    /// `compute <id> all damage/atom` (default `c_damage`).
+    #[serde(
+        default = "default_damage_column",
+        skip_serializing_if = "is_default_damage_column"
+    )]
+    pub damage_column: String,
+    /// Whether the dump's first frame starts with `ITEM: UNITS` and the
+    /// `[lammps] units` name, as LAMMPS `dump_modify units yes` writes
+    /// (default false).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub dump_units_header: bool,
     /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
     /// `binary` (legacy VTK binary, big-endian: about 60 % of the size
     /// and no number formatting), which `perinet render` and ParaView
@@ -210,6 +236,26 @@ fn is_true(b: &bool) -> bool {
     *b
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn default_dump_file() -> String {
+    super::output::DEFAULT_DUMP_FILE.to_string()
+}
+
+fn is_default_dump_file(f: &str) -> bool {
+    f == super::output::DEFAULT_DUMP_FILE
+}
+
+fn default_damage_column() -> String {
+    crate::formats::dump::DEFAULT_DAMAGE_COLUMN.to_string()
+}
+
+fn is_default_damage_column(c: &str) -> bool {
+    c == crate::formats::dump::DEFAULT_DAMAGE_COLUMN
+}
+
 fn default_safety() -> f64 {
     0.7
 }
@@ -235,6 +281,10 @@ impl Default for RunSpec {
             frames_ns: Vec::new(),
             dump_every: 0,
             dump: true,
+            dump_file: default_dump_file(),
+            dump_columns: None,
+            damage_column: default_damage_column(),
+            dump_units_header: false,
             frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),

@@ -8,12 +8,12 @@ use super::write_atomic;
 use super::{fnv1a64_more, FNV_OFFSET};
 use crate::base::error::{Error, Result};
 use crate::base::geometry::Vec3;
-use crate::formats::dump::{self, DumpAtoms};
+use crate::formats::dump::{self, DumpAtoms, DumpLayout};
 use crate::formats::energy_csv::{self, EnergyRow};
 use crate::formats::records::Records;
 pub use crate::formats::records::{Prefix, RecordLayout};
 use crate::formats::vtk::{self, FrameSource};
-use crate::input::scene::FrameFormat;
+use crate::input::scene::{FrameFormat, Scene};
 use crate::sim::{Energies, Simulation};
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
@@ -279,6 +279,37 @@ impl<W: RecordSink> AppendFile<W> {
         self.hash = fnv1a64_more(self.hash, record);
         Ok(())
     }
+    /// Appends one record written in pieces by `write` (streamed: no
+    /// buffer holds it whole), or returns the error with the sink cut back
+    /// to its last whole record, as [`AppendFile::append`].
+    pub fn append_with(
+        &mut self,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        let mut w = Hashing {
+            sink: &mut self.file,
+            len: 0,
+            hash: self.hash,
+        };
+        let done = write(&mut w).and_then(|_| w.flush());
+        let (len, hash) = (w.len, w.hash);
+        if let Err(e) = done {
+            let e = match self.file.truncate_to(self.len) {
+                Ok(()) => e,
+                Err(cut) => std::io::Error::new(
+                    e.kind(),
+                    format!(
+                        "{e}; cutting the partial record off (back to {} bytes) failed too: {cut}",
+                        self.len
+                    ),
+                ),
+            };
+            return Err(Error::io(&self.path, e));
+        }
+        self.len += len;
+        self.hash = hash;
+        Ok(())
+    }
     /// Bytes written.
     pub fn len(&self) -> u64 {
         self.len
@@ -302,23 +333,74 @@ impl<W: RecordSink> AppendFile<W> {
     }
 }
 
-/// One frame of `dump.lammpstrj` ([`crate::formats::dump::write_frame`]):
-/// the state's atoms, with a last column of each node's intact bonds with
-/// the bpm rule (validation against LAMMPS bpm/spring, as LAMMPS compute
-/// nbond/atom).
-pub fn dump_frame(sim: &Simulation, damage: &[f64]) -> String {
+/// A writer to a sink that counts and hashes (FNV-1a 64) what it
+/// writes.
+struct Hashing<'a, W: Write> {
+    sink: &'a mut W,
+    len: u64,
+    hash: u64,
+}
+
+impl<W: Write> Write for Hashing<'_, W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.sink.write(buf)?;
+        self.len += n as u64;
+        self.hash = fnv1a64_more(self.hash, &buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.sink.flush()
+    }
+}
+
+/// The layout of the scene's dump: `run.dump_columns` (or the default,
+/// [`crate::input::scene::RunSpec::dump_column_names`]) in the scene's
+/// `[lammps] units`, with `ITEM: UNITS` when `run.dump_units_header`.
+pub fn dump_layout(scene: &Scene) -> Result<DumpLayout> {
+    let r = &scene.run;
+    let names = r.dump_column_names();
+    DumpLayout::new(
+        &names,
+        &r.damage_column,
+        scene.lammps.units,
+        r.dump_units_header,
+    )
+    .map_err(|(k, why)| {
+        let field = k.map_or("run.dump_columns".to_string(), |k| {
+            format!("run.dump_columns[{k}]")
+        });
+        Error::invalid(field, format!("{names:?}"), why)
+    })
+}
+
+/// Appends one frame of the dump ([`crate::formats::dump::write_frame`],
+/// streamed) to `file`: the state's atoms in `layout`, with each node's
+/// intact bonds when the layout has `c_nbond` (the bpm rule; validation
+/// against LAMMPS bpm/spring, as LAMMPS compute nbond/atom). The first
+/// frame of the file carries `ITEM: UNITS` when the layout asks.
+pub fn append_dump_frame(
+    file: &mut AppendFile,
+    layout: &DumpLayout,
+    sim: &Simulation,
+    damage: &[f64],
+) -> Result<()> {
     let st = sim.state();
-    let nbond =
-        (sim.rule() == crate::input::scene::BreakRule::Bpm).then(|| intact_bonds(sim.model()));
-    dump::write_frame(&DumpAtoms {
+    let nbond = layout
+        .has(dump::Column::Nbond)
+        .then(|| intact_bonds(sim.model()));
+    let atoms = DumpAtoms {
         step: st.step,
+        time_ns: sim.time(),
         pos: &st.pos,
         vel: &st.vel,
         force: &st.force,
         material: &sim.model().nodes.material,
+        body: &sim.model().nodes.body,
         damage,
         nbond: nbond.as_deref(),
-    })
+    };
+    let first = file.is_empty();
+    file.append_with(|w| dump::write_frame(w, &atoms, layout, first))
 }
 
 /// Intact bonds of every node, over all families (LAMMPS compute

@@ -13,8 +13,9 @@ fn is_frame_file(name: &str) -> bool {
         .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
-/// The run outputs present in `dir` (names, sorted).
-fn run_outputs(dir: &Path) -> Result<Vec<String>> {
+/// The run outputs present in `dir` (names, sorted): [`RUN_FILES`], the
+/// frames and the scene's dump file `dump`.
+fn run_outputs(dir: &Path, dump: &str) -> Result<Vec<String>> {
     let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
@@ -24,7 +25,7 @@ fn run_outputs(dir: &Path) -> Result<Vec<String>> {
     for e in entries {
         let e = e.map_err(|e| Error::io(dir, e))?;
         let name = e.file_name().to_string_lossy().into_owned();
-        if RUN_FILES.contains(&name.as_str()) || is_frame_file(&name) {
+        if RUN_FILES.contains(&name.as_str()) || is_frame_file(&name) || name == dump {
             out.push(name);
         }
     }
@@ -33,9 +34,9 @@ fn run_outputs(dir: &Path) -> Result<Vec<String>> {
 }
 
 /// Checks `opts.out` for a fresh run before anything is written: not the
-/// directory of the user's scene file, and no earlier run's outputs unless
-/// `force` (which removes them, and only them).
-pub(super) fn prepare_out_dir(opts: &RunOptions) -> Result<()> {
+/// directory of the user's scene file, and no earlier run's outputs (its
+/// dump named `dump`) unless `force` (which removes them, and only them).
+pub(super) fn prepare_out_dir(opts: &RunOptions, dump: &str) -> Result<()> {
     let out = &opts.out;
     if let Some(file) = &opts.scene_file {
         let dir = file.parent().filter(|p| !p.as_os_str().is_empty());
@@ -53,7 +54,7 @@ pub(super) fn prepare_out_dir(opts: &RunOptions) -> Result<()> {
             }
         }
     }
-    let found = run_outputs(out)?;
+    let found = run_outputs(out, dump)?;
     if found.is_empty() {
         return Ok(());
     }
@@ -106,7 +107,8 @@ fn is_run_scene(path: &Path) -> bool {
 /// frames numbered from `frames_written` on (of a killed invocation past
 /// the checkpoint), as `energy.csv` and the dump are truncated to it.
 pub(super) fn clear_after_checkpoint(dir: &Path, frames_written: usize) -> Result<()> {
-    for name in run_outputs(dir)? {
+    // The dump is truncated, not removed: its name does not matter here.
+    for name in run_outputs(dir, "")? {
         let stale = name == "summary.json"
             || (is_frame_file(&name)
                 && name[6..name.len() - 4]

@@ -21,7 +21,7 @@ use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
 use crate::io::checkpoint;
 use crate::io::output::lock::DirLock;
-use crate::io::output::run_files::{energy_header, AppendFile};
+use crate::io::output::run_files::{dump_layout, energy_header, AppendFile};
 use crate::io::output::{create_out_dir, write_atomic};
 use crate::sim::Simulation;
 use std::path::PathBuf;
@@ -121,7 +121,7 @@ pub fn run_scene_with(
     // directory (one process owns it), then look at and create the files.
     create_out_dir(&opts.out)?;
     let _lock = DirLock::acquire(&opts.out, "perinet run")?;
-    dir::prepare_out_dir(opts)?;
+    dir::prepare_out_dir(opts, &scene.run.dump_file)?;
     let mut stored = scene.clone();
     stored.lammps_data = data;
     if stop.duration_ns.is_none() {
@@ -139,8 +139,9 @@ pub fn run_scene_with(
         dump: scene
             .run
             .dump
-            .then(|| AppendFile::create(&opts.out.join("dump.lammpstrj")))
+            .then(|| AppendFile::create(&opts.out.join(&scene.run.dump_file)))
             .transpose()?,
+        dump_layout: dump_layout(scene)?,
         frame_format: scene.run.frame_format,
         frames_written: 0,
         max_abs_residual: 0.0,

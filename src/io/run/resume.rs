@@ -61,6 +61,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
     let mut outs = Outputs {
         energy: energy.cut()?,
         dump: dump.map(|d| d.cut()).transpose()?,
+        dump_layout: crate::io::output::run_files::dump_layout(&scene)?,
         frame_format: scene.run.frame_format,
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
@@ -176,7 +177,7 @@ fn open_records(
         .dump
         .then(|| {
             AppendFile::open_verified(
-                &dir.join("dump.lammpstrj"),
+                &dir.join(&scene.run.dump_file),
                 meta.dump_len,
                 meta.dump_fnv,
                 RecordLayout::Dump { atoms },
@@ -299,15 +300,16 @@ fn dump_misfit(scene: &Scene, meta: &CheckpointMeta, dump: Option<&Prefix>) -> O
             };
             if late {
                 return Some(format!(
-                    "dump.lammpstrj's first {} bytes (dump_len) end with the frame of step {}, and the checkpoint is of step {step} (dump frames every {every} steps)",
+                    "{}'s first {} bytes (dump_len) end with the frame of step {}, and the checkpoint is of step {step} (dump frames every {every} steps)",
+                    scene.run.dump_file,
                     meta.dump_len,
                     d.last_step.map_or("(none)".into(), |l| l.to_string())
                 ));
             }
             if meta.frames_written as u64 > d.records {
                 return Some(format!(
-                    "frames_written is {}, and dump.lammpstrj's first {} bytes hold {} frames (each frame writes one)",
-                    meta.frames_written, meta.dump_len, d.records
+                    "frames_written is {}, and {}'s first {} bytes hold {} frames (each frame writes one)",
+                    meta.frames_written, scene.run.dump_file, meta.dump_len, d.records
                 ));
             }
         }

@@ -6,7 +6,7 @@ use super::{pair_limit_warning, Reporter, RunOptions, Stop, Summary, Warning, LE
 use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
 use crate::io::checkpoint::{self, CheckpointMeta};
-use crate::io::output::run_files::{dump_frame, energy_row, write_frame_vtk, AppendFile};
+use crate::io::output::run_files::{append_dump_frame, energy_row, write_frame_vtk, AppendFile};
 use crate::io::output::write_atomic;
 use crate::sim::schedule::frame_steps;
 use crate::sim::{Energies, Finish, Simulation, StepObserver};
@@ -17,8 +17,10 @@ use std::time::Instant;
 /// A run's output files and the ledger's extremes over its rows.
 pub(super) struct Outputs {
     pub(super) energy: AppendFile,
-    /// `dump.lammpstrj`, unless the scene sets `run.dump = false`.
+    /// The dump (`run.dump_file`), unless the scene sets `run.dump = false`.
     pub(super) dump: Option<AppendFile>,
+    /// The dump's columns and units.
+    pub(super) dump_layout: crate::formats::dump::DumpLayout,
     /// Encoding of the VTK frames (`run.frame_format`).
     pub(super) frame_format: crate::input::scene::FrameFormat,
     pub(super) frames_written: usize,
@@ -362,11 +364,10 @@ fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Appends the current state to `dump.lammpstrj` (when the run writes
-/// one).
+/// Appends the current state to the dump (when the run writes one).
 fn append_dump(sim: &Simulation, outs: &mut Outputs, damage: &[f64]) -> Result<()> {
     match &mut outs.dump {
-        Some(d) => d.append(dump_frame(sim, damage).as_bytes()),
+        Some(d) => append_dump_frame(d, &outs.dump_layout, sim, damage),
         None => Ok(()),
     }
 }

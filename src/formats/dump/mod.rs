@@ -1,21 +1,35 @@
-//! LAMMPS `dump custom` text files: the writer of perinet's
-//! `dump.lammpstrj` ([`write_frame`]), the reader of it and of LAMMPS's
-//! own ([`read_dump`]), and the framing of a dump's frames that `dump
-//! local` files share (`frames`, read by `crate::interop::lammps::frames` for
+//! LAMMPS `dump custom` text files: the writer of perinet's dump
+//! ([`write_frame`], in `write`), the reader of it and of LAMMPS's own
+//! ([`read_dump`]), and the framing of a dump's frames that `dump local`
+//! files share (`frames`, read by `crate::interop::lammps::frames` for
 //! bond dumps).
 
 use crate::base::error::{Error, Result};
-use crate::base::geometry::Vec3;
-use crate::base::units::{to_nano, Quantity};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// One frame: the step, the column names, and one row of values per atom,
-/// sorted by the `id` column.
+mod number;
+mod write;
+pub use number::{write_g16, write_shortest};
+pub use write::{
+    write_frame, Column, DumpAtoms, DumpLayout, CHUNK_ROWS, DEFAULT_COLUMNS, DEFAULT_DAMAGE_COLUMN,
+    NBOND_COLUMN,
+};
+
+/// One frame: the step, its time and units when the file gives them, the
+/// column names, and one row of values per atom, sorted by the `id`
+/// column.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DumpFrame {
     /// Timestep.
     pub step: u64,
+    /// The frame's `ITEM: TIME` (LAMMPS `dump_modify time yes`), in the
+    /// dump's time unit; `None` when the frame has none.
+    pub time: Option<f64>,
+    /// The dump's `ITEM: UNITS` (LAMMPS `dump_modify units yes`, written
+    /// in its first frame only and given here to every frame after it);
+    /// `None` when the file has none.
+    pub units: Option<String>,
     /// Column names (`id type x y z ...`).
     pub columns: Vec<String>,
     /// Rows sorted by id.
@@ -45,9 +59,28 @@ pub fn read_dump(path: &Path) -> Result<BTreeMap<u64, DumpFrame>> {
 pub fn parse_dump(text: &str, origin: &str) -> Result<BTreeMap<u64, DumpFrame>> {
     let lines: Vec<&str> = text.lines().collect();
     let mut out = BTreeMap::new();
+    let mut units: Option<String> = None;
     for framed in frames(&lines, origin, ATOMS) {
-        let framed = framed?;
+        let mut framed = framed?;
         let start = framed.start;
+        match (&units, &framed.units) {
+            (Some(u), Some(v)) if u != v => {
+                return Err(bad(
+                    origin,
+                    start + 2,
+                    format!("ITEM: UNITS `{v}` after `{u}` in an earlier frame: one dump, one unit system"),
+                ))
+            }
+            (None, Some(v)) if !out.is_empty() => {
+                return Err(bad(
+                    origin,
+                    start + 2,
+                    format!("ITEM: UNITS `{v}` after frames without units: LAMMPS writes it in the first frame only"),
+                ))
+            }
+            (_, Some(v)) => units = Some(v.clone()),
+            (_, None) => framed.units = units.clone(),
+        }
         let frame = atom_frame(framed, origin)?;
         // A step written twice (LAMMPS at the end of one `run` and the start
         // of the next) must be the same frame: else which one is compared?
@@ -96,15 +129,24 @@ pub(crate) const ENTRIES: RowKind = RowKind {
     count: "entry count",
 };
 
-/// One frame of a dump as LAMMPS frames it: `ITEM: TIMESTEP`, the step,
-/// `ITEM: NUMBER OF <item>`, the count, `ITEM: BOX BOUNDS` and its three
-/// lines, `ITEM: <item> <columns>`, then the count's rows.
+/// One frame of a dump as LAMMPS frames it: `ITEM: UNITS` and the
+/// system's name (optional, LAMMPS `dump_modify units yes`), `ITEM: TIME`
+/// and the time (optional, `dump_modify time yes`), `ITEM: TIMESTEP`, the
+/// step, `ITEM: NUMBER OF <item>`, the count, `ITEM: BOX BOUNDS` and its
+/// three lines, `ITEM: <item> <columns>`, then the count's rows (LAMMPS
+/// src/dump_custom.cpp, header_item).
 #[derive(Clone, Debug)]
 pub(crate) struct Framed<'a> {
-    /// Index (from 0) of the frame's `ITEM: TIMESTEP` line.
+    /// Index (from 0) of the frame's first line.
     pub start: usize,
+    /// Index (from 0) of the frame's first row.
+    pub rows_at: usize,
     /// Timestep.
     pub step: u64,
+    /// The value of `ITEM: TIME`, if the frame has it.
+    pub time: Option<f64>,
+    /// The value of `ITEM: UNITS`, if the frame has it.
+    pub units: Option<String>,
     /// The column names of the `ITEM: <item>` line.
     pub columns: Vec<String>,
     /// The rows' lines, as in the file.
@@ -114,7 +156,7 @@ pub(crate) struct Framed<'a> {
 impl Framed<'_> {
     /// The line number (from 1) of row `r` (from 0).
     pub fn row_line(&self, r: usize) -> usize {
-        self.start + 10 + r
+        self.rows_at + 1 + r
     }
 }
 
@@ -133,7 +175,7 @@ pub(crate) fn frames<'a>(
         }
         let framed = frame_at(lines, k, origin, kind);
         k = match &framed {
-            Ok(f) => f.start + 9 + f.rows.len(),
+            Ok(f) => f.rows_at + f.rows.len(),
             Err(_) => lines.len(),
         };
         Some(framed)
@@ -171,14 +213,56 @@ fn item_line<'a>(lines: &[&'a str], i: usize, origin: &str, item: &str) -> Resul
     Ok(l)
 }
 
-/// The frame whose `ITEM: TIMESTEP` is line `k` (from 0).
-fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> Result<Framed<'a>> {
+/// The `ITEM: UNITS` and `ITEM: TIME` items that start the frame at line
+/// `k` (from 0), in either order, each at most once: the units, the time
+/// and the line of `ITEM: TIMESTEP`.
+fn leading_items(
+    lines: &[&str],
+    mut k: usize,
+    origin: &str,
+) -> Result<(Option<String>, Option<f64>, usize)> {
+    let (mut units, mut time) = (None, None);
+    loop {
+        match lines.get(k).map(|l| l.trim()) {
+            Some("ITEM: UNITS") if units.is_none() => {
+                let u = line(lines, k + 1, origin)?.trim();
+                if u.is_empty() || u.contains(char::is_whitespace) {
+                    return Err(bad(origin, k + 2, format!("units is not one word: `{u}`")));
+                }
+                units = Some(u.to_string());
+            }
+            Some("ITEM: TIME") if time.is_none() => {
+                let t = line(lines, k + 1, origin)?.trim();
+                let v: f64 = t
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| {
+                        bad(origin, k + 2, format!("time is not a finite number: `{t}`"))
+                    })?;
+                time = Some(v);
+            }
+            _ => return Ok((units, time, k)),
+        }
+        k += 2;
+    }
+}
+
+/// The frame whose first line is line `k0` (from 0).
+fn frame_at<'a>(
+    lines: &'a [&'a str],
+    k0: usize,
+    origin: &str,
+    kind: RowKind,
+) -> Result<Framed<'a>> {
     let item = kind.item;
-    if lines[k].trim() != "ITEM: TIMESTEP" {
+    let (units, time, k) = leading_items(lines, k0, origin)?;
+    if lines.get(k).map(|l| l.trim()) != Some("ITEM: TIMESTEP") {
+        let found = lines.get(k).copied().unwrap_or("the end of the file");
         return Err(bad(
             origin,
             k + 1,
-            format!("expected `ITEM: TIMESTEP`, found `{}`", lines[k]),
+            format!("expected `ITEM: TIMESTEP`, found `{found}`"),
         ));
     }
     let step: u64 = integer(lines, k + 1, origin, "timestep")?;
@@ -219,8 +303,11 @@ fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> 
         ));
     }
     Ok(Framed {
-        start: k,
+        start: k0,
+        rows_at: k + 9,
         step,
+        time,
+        units,
         columns,
         rows: &lines[k + 9..k + 9 + n],
     })
@@ -230,10 +317,11 @@ fn frame_at<'a>(lines: &'a [&'a str], k: usize, origin: &str, kind: RowKind) -> 
 /// one per column, sorted by the `id` column (each id once).
 fn atom_frame(mut framed: Framed, origin: &str) -> Result<DumpFrame> {
     let (step, columns) = (framed.step, std::mem::take(&mut framed.columns));
+    let (time, units) = (framed.time, framed.units.take());
     let id_col = columns
         .iter()
         .position(|c| c == "id")
-        .ok_or_else(|| bad(origin, framed.start + 9, "no `id` column"))?;
+        .ok_or_else(|| bad(origin, framed.rows_at, "no `id` column"))?;
     let mut rows = Vec::with_capacity(framed.rows.len());
     for (r, l) in framed.rows.iter().enumerate() {
         let ln = framed.row_line(r);
@@ -261,95 +349,9 @@ fn atom_frame(mut framed: Framed, origin: &str) -> Result<DumpFrame> {
     }
     Ok(DumpFrame {
         step,
+        time,
+        units,
         columns,
         rows,
     })
-}
-
-/// The atoms of one frame as [`write_frame`] writes them: perinet's
-/// values and units (nm, nm/ns, nN/nm³); the writer converts the force
-/// densities to LAMMPS `units nano`.
-#[derive(Clone, Copy, Debug)]
-pub struct DumpAtoms<'a> {
-    /// Timestep.
-    pub step: u64,
-    /// Positions, nm: one an atom.
-    pub pos: &'a [Vec3],
-    /// Velocities, nm/ns.
-    pub vel: &'a [Vec3],
-    /// Force densities, nN/nm³ (perinet's units).
-    pub force: &'a [Vec3],
-    /// Material index per atom (its type is the index + 1).
-    pub material: &'a [u32],
-    /// Damage per atom: a row is written for each atom that has one.
-    pub damage: &'a [f64],
-    /// Intact bonds per atom, when the frame has a `c_nbond` column (the
-    /// bpm rule: LAMMPS compute nbond/atom).
-    pub nbond: Option<&'a [u32]>,
-}
-
-/// The box of a frame: the bounds of `pos` in x, y and z (zero when there
-/// are no atoms).
-fn bounds(pos: &[Vec3]) -> ([f64; 3], [f64; 3]) {
-    if pos.is_empty() {
-        return ([0.0; 3], [0.0; 3]);
-    }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in pos {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    (lo, hi)
-}
-
-/// One frame of a LAMMPS `dump custom` text file with columns `id type x
-/// y z vx vy vz fx fy fz c_damage` (and `c_nbond` when `a.nbond` is
-/// given), shortest round-trip numbers. Values are LAMMPS `units nano`, so
-/// that the dump compares directly with LAMMPS's: x in nm, v in nm/ns
-/// (both as perinet has them) and f in pN/nm³ (perinet's nN/nm³ times
-/// 1000, [`crate::base::units::to_nano`]).
-pub fn write_frame(a: &DumpAtoms) -> String {
-    let n = a.pos.len();
-    let (lo, hi) = bounds(a.pos);
-    let mut s = String::with_capacity(64 + n * 160);
-    s.push_str(&format!(
-        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
-        a.step
-    ));
-    for k in 0..3 {
-        s.push_str(&format!("{} {}\n", lo[k], hi[k]));
-    }
-    s.push_str("ITEM: ATOMS id type x y z vx vy vz fx fy fz c_damage");
-    s.push_str(if a.nbond.is_some() {
-        " c_nbond\n"
-    } else {
-        "\n"
-    });
-    for (i, dmg) in a.damage.iter().enumerate().take(n) {
-        let (p, v) = (a.pos[i], a.vel[i]);
-        let f = a.force[i].map(|x| to_nano(Quantity::ForceDensity, x));
-        s.push_str(&format!(
-            "{} {} {} {} {} {} {} {} {} {} {} {}\n",
-            i + 1,
-            a.material[i] + 1,
-            p.x,
-            p.y,
-            p.z,
-            v.x,
-            v.y,
-            v.z,
-            f.x,
-            f.y,
-            f.z,
-            dmg
-        ));
-        if let Some(nb) = a.nbond {
-            s.pop();
-            s.push_str(&format!(" {}\n", nb[i]));
-        }
-    }
-    s
 }
