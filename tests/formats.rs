@@ -5,8 +5,8 @@
 //! refuses.
 
 use perinet::base::geometry::Vec3;
-use perinet::base::units::{to_nano, Quantity};
-use perinet::formats::dump::{parse_dump, write_frame, DumpAtoms};
+use perinet::base::units::{to_nano, LammpsUnits, Quantity};
+use perinet::formats::dump::{parse_dump, write_frame, DumpAtoms, DumpLayout};
 use perinet::formats::energy_csv::{self, EnergyRow, EnergyTable};
 use perinet::formats::lammps_data::{parse_peri_data, write_peri_data, PeriAtom, PeriData};
 use perinet::formats::summary::{self, SummaryJson};
@@ -156,10 +156,12 @@ fn vtk_frames_of_no_nodes_or_non_finite_values_are_refused() {
 fn atoms<'a>(p: &'a Plain, force: &'a [Vec3], nbond: Option<&'a [u32]>) -> DumpAtoms<'a> {
     DumpAtoms {
         step: 7,
+        time_ns: 0.1 + 0.2,
         pos: &p.pos,
         vel: &p.vel,
         force,
         material: &p.material,
+        body: &p.material,
         damage: &p.damage,
         nbond,
     }
@@ -172,9 +174,16 @@ fn dump_frames_read_back_bit_for_bit() {
         let force: Vec<Vec3> = (0..n).map(|i| vec3(i + 1)).collect();
         let nbond: Vec<u32> = (0..n as u32).map(|i| 2 * i).collect();
         for nb in [None, Some(&nbond[..])] {
-            let text = write_frame(&atoms(&p, &force, nb));
+            let names = DumpLayout::default_columns("c_damage", nb.is_some());
+            let layout = DumpLayout::new(&names, "c_damage", LammpsUnits::Nano, true).unwrap();
+            let mut text = Vec::new();
+            write_frame(&mut text, &atoms(&p, &force, nb), &layout, true).unwrap();
+            let text = String::from_utf8(text).unwrap();
             let frames = parse_dump(&text, "dump").unwrap();
             let f = &frames[&7];
+            // The time as LAMMPS writes it (%.16g) and the units item.
+            assert_eq!(f.time, Some(0.3));
+            assert_eq!(f.units.as_deref(), Some("nano"));
             let mut cols = "id type x y z vx vy vz fx fy fz c_damage".to_string();
             if nb.is_some() {
                 cols.push_str(" c_nbond");

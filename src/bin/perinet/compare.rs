@@ -3,12 +3,14 @@
 use crate::stdout::Stdout;
 use perinet::interop::lammps::{one_sided, CompareOptions, Comparison, Damage, Partial};
 use perinet::io::output;
-use std::path::PathBuf;
+use perinet::input::scene::{Scene, DEFAULT_DUMP_FILE};
+use std::path::{Path, PathBuf};
 
 /// The arguments of `perinet compare`.
 #[derive(clap::Args)]
 pub(crate) struct CompareArgs {
-    /// perinet output directory (its dump.lammpstrj) or a dump file.
+    /// perinet run directory (its dump, `run.dump_file` of its scene.toml)
+    /// or a dump file (a run's when its directory's scene.toml names it).
     perinet: PathBuf,
     /// LAMMPS `dump custom` file (id x y z vx vy vz fx fy fz, optionally damage).
     lammps: PathBuf,
@@ -27,9 +29,11 @@ pub(crate) struct CompareArgs {
     /// default: all of them, each of which both dumps must have.
     #[arg(long, value_name = "LIST")]
     fields: Option<String>,
-    /// The damage column, in each dump that has it (default: the one of
-    /// c_damage, c_dmg, c_d, damage a dump has, matched exactly; two of them
-    /// in one dump are refused). A damage column one dump lacks fails.
+    /// The damage column, in each dump that has it (default: the run's
+    /// `run.damage_column` when the perinet dump is a run's, else the one of
+    /// c_damage, c_dmg, c_d, damage a dump has; names are matched whole,
+    /// never by a prefix; two of them in one dump are refused). A damage
+    /// column one dump lacks fails.
     #[arg(long, value_name = "NAME")]
     damage_column: Option<String>,
     /// Do not compare damage.
@@ -108,12 +112,8 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("invalid value for `--fields` = {list:?}: {e}"))?,
         ),
     };
-    let damage = damage_of(&a)?;
-    let ours = if a.perinet.is_dir() {
-        a.perinet.join("dump.lammpstrj")
-    } else {
-        a.perinet.clone()
-    };
+    let (ours, scene) = run_dump(&a.perinet)?;
+    let damage = damage_of(&a, scene.as_ref())?;
     let lammps = &a.lammps;
     if let Some(j) = &a.json {
         check_json_out(j, [&ours, lammps], a.force)?;
@@ -127,6 +127,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     let opts = CompareOptions {
         fields: fields.as_deref(),
         damage: damage.clone(),
+        units: [None, scene.as_ref().map(|s| s.lammps.units.name())],
         partial: if a.allow_partial {
             Partial::Allow
         } else {
@@ -154,16 +155,44 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// How damage is compared: `--no-damage`, `--damage-column NAME` (one
-/// word), or the known column names.
-fn damage_of(a: &CompareArgs) -> anyhow::Result<Damage> {
+/// The perinet dump of `path` and the scene of its run: a run directory's
+/// `run.dump_file` (`dump.lammpstrj` in a directory without scene.toml),
+/// or a file with the scene of its directory when that scene names it as
+/// its dump.
+fn run_dump(path: &Path) -> anyhow::Result<(PathBuf, Option<Scene>)> {
+    let read = |p: &Path| Scene::from_file(p, &[]);
+    if path.is_dir() {
+        let sp = path.join("scene.toml");
+        if !sp.is_file() {
+            return Ok((path.join(DEFAULT_DUMP_FILE), None));
+        }
+        let scene = read(&sp)?;
+        return Ok((path.join(&scene.run.dump_file), Some(scene)));
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    let sp = dir.unwrap_or(Path::new(".")).join("scene.toml");
+    let name = path.file_name().and_then(|n| n.to_str());
+    let scene = sp
+        .is_file()
+        .then(|| read(&sp).ok())
+        .flatten()
+        .filter(|s| Some(s.run.dump_file.as_str()) == name);
+    Ok((path.to_path_buf(), scene))
+}
+
+/// How the damage is compared: `--no-damage`, `--damage-column NAME` (one
+/// word), the run scene's `run.damage_column`, or the known column names.
+fn damage_of(a: &CompareArgs, scene: Option<&Scene>) -> anyhow::Result<Damage> {
     Ok(match (&a.damage_column, a.no_damage) {
         (_, true) => Damage::Skip,
         (Some(n), _) if n.is_empty() || n.chars().any(char::is_whitespace) => {
             anyhow::bail!("invalid value for `--damage-column` = {n:?}: a column name is one word")
         }
         (Some(n), _) => Damage::Column(n.clone()),
-        (None, _) => Damage::Known,
+        (None, _) => match scene {
+            Some(s) => Damage::Column(s.run.damage_column.clone()),
+            None => Damage::Known,
+        },
     })
 }
 

@@ -96,7 +96,19 @@ pub struct CompareOptions<'a> {
     pub damage: Damage,
     /// What steps of one dump only do.
     pub partial: Partial,
+    /// The LAMMPS unit system each dump is known to be in besides its own
+    /// `ITEM: UNITS` (a perinet run's `[lammps] units`); `None`: only the
+    /// file's item says.
+    pub units: [Option<&'a str>; 2],
 }
+
+/// The relative tolerance of two frames' times: a shared step whose
+/// `ITEM: TIME` values differ by more than this times the larger is a
+/// failure. Both are written with 16 significant digits (LAMMPS `%.16g`),
+/// and perinet's time is a sum of its steps while LAMMPS's is the step
+/// count times dt (src/update.cpp, Update::update_time), so they agree to
+/// round-off.
+pub const TIME_REL_TOL: f64 = 1e-9;
 
 /// The steps of one dump only, as "N steps only in the NAME: s1, s2, ..."
 /// (the first five).
@@ -224,6 +236,10 @@ pub fn compare_with(
         return c;
     }
     refuse_one_sided(&mut c, opts.partial, names);
+    if let Some(e) = units_mismatch(a, b, opts.units, names) {
+        c.errors.push(e);
+        return c;
+    }
     // A missing column is reported once per dump and field, at the first
     // step that lacks it.
     let mut missing: Vec<(usize, usize)> = Vec::new();
@@ -236,6 +252,9 @@ pub fn compare_with(
             continue;
         }
         c.steps.push(*step);
+        if let Some(e) = time_mismatch(*step, fa, fb, names) {
+            c.errors.push(e);
+        }
         for &fi in &wanted {
             compare_field(&mut c, *step, [fa, fb], fi, names, &mut missing);
         }
@@ -250,6 +269,51 @@ pub fn compare_with(
         c.errors.push("no field was compared".into());
     }
     c
+}
+
+/// The unit system of each dump (its `ITEM: UNITS`, or `known` of it),
+/// and the error of a dump whose item and known system differ, or of two
+/// dumps in different systems (naming both).
+fn units_mismatch(
+    a: &BTreeMap<u64, DumpFrame>,
+    b: &BTreeMap<u64, DumpFrame>,
+    known: [Option<&str>; 2],
+    names: [&str; 2],
+) -> Option<String> {
+    let mut units: [Option<&str>; 2] = [None, None];
+    for (side, frames) in [a, b].into_iter().enumerate() {
+        let item = frames.values().find_map(|f| f.units.as_deref());
+        units[side] = match (item, known[side]) {
+            (Some(i), Some(k)) if i != k => {
+                return Some(format!(
+                    "the {} says ITEM: UNITS {i}, and its run's scene says [lammps] units = \"{k}\"",
+                    names[side]
+                ))
+            }
+            (i, k) => i.or(k),
+        };
+    }
+    match units {
+        [Some(x), Some(y)] if x != y => Some(format!(
+            "the {} is in units {x} and the {} in units {y}: compare dumps of one unit system (set [lammps] units of the perinet scene to the deck's)",
+            names[0], names[1]
+        )),
+        _ => None,
+    }
+}
+
+/// The error of a step whose two frames give times that differ beyond
+/// [`TIME_REL_TOL`] (naming the step and both times); none when either
+/// frame has no time.
+fn time_mismatch(step: u64, fa: &DumpFrame, fb: &DumpFrame, names: [&str; 2]) -> Option<String> {
+    let (ta, tb) = (fa.time?, fb.time?);
+    let scale = ta.abs().max(tb.abs());
+    ((ta - tb).abs() > TIME_REL_TOL * scale).then(|| {
+        format!(
+            "step {step}: time {ta:e} in the {} against {tb:e} in the {} (relative tolerance {TIME_REL_TOL:e})",
+            names[0], names[1]
+        )
+    })
 }
 
 /// Indices into [`FIELDS`] of the fields to compare: all, or those named

@@ -13,7 +13,7 @@ pub mod replace;
 pub use crate::formats::dump;
 pub use crate::formats::dump::{parse_dump, read_dump, DumpFrame};
 pub use crate::formats::lammps_data::{parse_peri_data, read_peri_data, PeriAtom};
-pub use compare::{
+pub use compare::{TIME_REL_TOL, 
     compare, compare_fields, compare_with, one_sided, parse_fields, CompareOptions, Comparison,
     Damage, Partial,
 };
