@@ -434,3 +434,89 @@ fn a_closed_stdout_does_not_panic() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(json.is_file());
 }
+
+/// `dump` with `ITEM: UNITS` (when given) and `ITEM: TIME` before the
+/// frame, as LAMMPS `dump_modify units yes time yes` writes them.
+fn timed(units: Option<&str>, time: &str, step: u64, rows: &[&str]) -> String {
+    let mut s = String::new();
+    if let Some(u) = units {
+        s.push_str(&format!("ITEM: UNITS\n{u}\n"));
+    }
+    s.push_str(&format!("ITEM: TIME\n{time}\n"));
+    s + &dump(step, &format!("{FULL} c_1"), rows)
+}
+
+const ROWS: [&str; 2] = ["1 0.5 0 0 1 0 0 2 0 0 0", "1 1.5 0 0 -1 0 0 -2 0 0 0.5"];
+
+/// A step whose two frames give different times fails, naming the step,
+/// both times and the tolerance; times equal to round-off pass.
+#[test]
+fn a_time_mismatch_fails_naming_the_step_and_both_times() {
+    let d = dir("time");
+    let a = timed(None, "4e-12", 10, &ROWS);
+    let same = timed(None, "4.000000000000001e-12", 10, &ROWS);
+    let (code, out) = cli(&d, &a, &same, &["--damage-column", "c_1"]);
+    assert_eq!(code, Some(0), "{out}");
+    let late = timed(None, "4.1e-12", 10, &ROWS);
+    let (code, out) = cli(&d, &a, &late, &["--damage-column", "c_1"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("step 10: time 4.1e-12") && out.contains("against 4e-12"),
+        "{out}"
+    );
+    assert!(out.contains("relative tolerance 1e-9"), "{out}");
+}
+
+/// Two dumps whose `ITEM: UNITS` differ are refused, naming both systems
+/// (and nothing is compared).
+#[test]
+fn dumps_in_different_units_are_refused() {
+    let d = dir("units");
+    let si = timed(Some("si"), "4e-12", 10, &ROWS);
+    let nano = timed(Some("nano"), "4e-12", 10, &ROWS);
+    let (code, out) = cli(&d, &si, &nano, &["--damage-column", "c_1"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("is in units nano") && out.contains("in units si"),
+        "{out}"
+    );
+    assert!(out.contains("0 steps compared"), "{out}");
+    // The same system compares.
+    let (code, out) = cli(&d, &si, &si, &["--damage-column", "c_1"]);
+    assert_eq!(code, Some(0), "{out}");
+}
+
+/// The reader takes `ITEM: UNITS` of the first frame for every frame and
+/// refuses a later frame that names another system, by line.
+#[test]
+fn the_units_item_is_read_once_and_held_to() {
+    let two = timed(Some("si"), "0", 0, &ROWS) + &timed(None, "4e-12", 10, &ROWS);
+    let f = parse_dump(&two, "two.dump").unwrap();
+    assert_eq!(f[&10].units.as_deref(), Some("si"));
+    assert_eq!(f[&10].time, Some(4e-12));
+    assert_eq!(f[&0].time, Some(0.0));
+    let bad = timed(Some("si"), "0", 0, &ROWS) + &timed(Some("nano"), "4e-12", 10, &ROWS);
+    let e = parse_dump(&bad, "bad.dump").unwrap_err().to_string();
+    assert!(
+        e.contains("bad.dump") && e.contains("line 17") && e.contains("`nano` after `si`"),
+        "{e}"
+    );
+    let nan = timed(None, "nan", 0, &ROWS);
+    let e = parse_dump(&nan, "nan.dump").unwrap_err().to_string();
+    assert!(e.contains("line 2") && e.contains("`nan`"), "{e}");
+}
+
+/// The damage column is taken by its whole name: `--damage-column c_1`
+/// does not take `c_10`, and a dump without it fails naming it.
+#[test]
+fn the_damage_column_is_never_matched_by_a_prefix() {
+    let d = dir("prefix");
+    let a = timed(None, "0", 0, &ROWS);
+    let b = a.replace("c_1\n", "c_10\n");
+    let (code, out) = cli(&d, &a, &b, &["--damage-column", "c_1"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("has no damage column") && out.contains("`c_1`"),
+        "{out}"
+    );
+}

@@ -1,9 +1,9 @@
 //! `perinet compare`: two dumps node by node.
 
 use crate::stdout::Stdout;
+use perinet::input::scene::{Scene, DEFAULT_DUMP_FILE};
 use perinet::interop::lammps::{one_sided, CompareOptions, Comparison, Damage, Partial};
 use perinet::io::output;
-use perinet::input::scene::{Scene, DEFAULT_DUMP_FILE};
 use std::path::{Path, PathBuf};
 
 /// The arguments of `perinet compare`.

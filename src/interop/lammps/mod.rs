@@ -13,9 +13,9 @@ pub mod replace;
 pub use crate::formats::dump;
 pub use crate::formats::dump::{parse_dump, read_dump, DumpFrame};
 pub use crate::formats::lammps_data::{parse_peri_data, read_peri_data, PeriAtom};
-pub use compare::{TIME_REL_TOL, 
+pub use compare::{
     compare, compare_fields, compare_with, one_sided, parse_fields, CompareOptions, Comparison,
-    Damage, Partial,
+    Damage, Partial, TIME_REL_TOL,
 };
 pub use export::bpm;
 pub use export::bpm::{export_bpm, export_bpm_with, BpmExport, BpmOptions};

@@ -315,6 +315,12 @@ pub fn export_bpm(scene: &Scene, sim: &Simulation, skip_unsupported: bool) -> Re
 
 /// [`export_bpm`] with every option.
 pub fn export_bpm_with(scene: &Scene, sim: &Simulation, opt: BpmOptions) -> Result<BpmExport> {
+    if scene.lammps.units != crate::base::units::LammpsUnits::Nano {
+        return Err(Error::Unsupported(format!(
+            "the bpm deck is written in LAMMPS units nano only, and the scene has [lammps] units = \"{}\" (export the peri/pmb deck, or set units = \"nano\")",
+            scene.lammps.units
+        )));
+    }
     let unsupported = unsupported(scene, sim);
     if !unsupported.is_empty() && !opt.skip_unsupported {
         return Err(Error::Unsupported(format!(
@@ -600,7 +606,7 @@ fn deck(
         d,
         "neighbor {SKIN_NM:e} bin\nneigh_modify every 1 delay 0 check yes"
     );
-    constraints(&mut d, sim);
+    constraints(&mut d, sim, crate::base::units::LammpsUnits::Nano);
     for (k, bf) in sim.bcs().body_forces.iter().enumerate() {
         // A force density times each atom's volume: the force.
         group_ids(&mut d, &format!("bf{k}"), &bf.nodes);

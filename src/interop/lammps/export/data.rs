@@ -2,28 +2,44 @@
 //! [`crate::formats::lammps_data`].
 
 use super::has_fibers;
-use crate::base::units::{to_nano, Quantity};
+use crate::base::geometry::Vec3;
+use crate::base::units::{LammpsUnits, Quantity};
 use crate::formats::lammps_data::{self, PeriAtom, PeriData};
 use crate::input::scene::Scene;
 use crate::sim::Simulation;
 
+/// A volume, nm³, in units `u` (length³; one in nano, exactly).
+fn volume(u: LammpsUnits, v: f64) -> f64 {
+    v * u.per_perinet(Quantity::Length).powi(3)
+}
+
 /// The data file (`data.peri`): box, `Atoms # peri` (id, type, volume,
-/// density in `units nano`, position), `Velocities` and, with fibers,
-/// `Molecules` (one molecule per body, for the fibers' bond exclusions).
+/// density, position), `Velocities` and, with fibers, `Molecules` (one
+/// molecule per body, for the fibers' bond exclusions); every value in the
+/// scene's `[lammps] units`.
 pub(super) fn data_file(scene: &Scene, sim: &Simulation) -> String {
     let m = sim.model();
+    let u = scene.lammps.units;
+    let len = |x: f64| u.to_deck(Quantity::Length, x);
     let fibers = has_fibers(m);
     let atoms: Vec<PeriAtom> = (0..m.len())
         .map(|i| PeriAtom {
             id: i as u64 + 1,
             atom_type: m.nodes.material[i] as usize + 1,
-            volume: m.nodes.volume[i],
-            density: to_nano(Quantity::Density, m.nodes.density[i]),
-            position: m.nodes.position[i],
+            volume: volume(u, m.nodes.volume[i]),
+            density: u.to_deck(Quantity::Density, m.nodes.density[i]),
+            position: m.nodes.position[i].map(len),
             molecule: fibers.then(|| u64::from(m.nodes.body[i]) + 1),
         })
         .collect();
+    let velocities: Vec<Vec3> = sim
+        .state()
+        .vel
+        .iter()
+        .map(|v| v.map(|x| u.to_deck(Quantity::Velocity, x)))
+        .collect();
     let (lo, hi) = padded_box(m);
+    let (lo, hi) = (lo.map(len), hi.map(len));
     lammps_data::write_peri_data(&PeriData {
         title: &format!(
             "LAMMPS data file written by perinet {} for scene {}",
@@ -34,7 +50,7 @@ pub(super) fn data_file(scene: &Scene, sim: &Simulation) -> String {
         lo,
         hi,
         atoms: &atoms,
-        velocities: &sim.state().vel,
+        velocities: &velocities,
     })
 }
 

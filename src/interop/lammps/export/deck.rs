@@ -4,24 +4,32 @@
 //! around its own sections.
 
 use super::{EXPORT_MARK, UNITS_COMMENT};
-use crate::base::units::{to_nano, Quantity};
+use crate::base::units::{LammpsUnits, Quantity};
 use crate::input::scene::Scene;
 use crate::sim::Simulation;
 use std::fmt::Write as _;
 
 /// The first lines: the export mark with the scene's name and node count,
-/// the units comment, units, dimension, shrink-wrapped boundaries, the
-/// atom style.
+/// the units comment, units (the scene's `[lammps] units`), dimension,
+/// shrink-wrapped boundaries, the atom style.
 pub(super) fn preamble(d: &mut String, scene: &Scene, nodes: usize, atom_style: &str) {
+    let u = scene.lammps.units;
     let _ = writeln!(
         d,
         "{EXPORT_MARK} `{}` ({} nodes); run: lmp -in in.lammps",
         scene.name, nodes
     );
-    let _ = writeln!(d, "{UNITS_COMMENT}");
+    if u == LammpsUnits::Nano {
+        let _ = writeln!(d, "{UNITS_COMMENT}");
+    } else {
+        let _ = writeln!(
+            d,
+            "# units {u}: every value is perinet's (nm, ns, fg) in LAMMPS units {u} (src/base/units.rs, LammpsUnits); force density is LAMMPS's force per volume"
+        );
+    }
     let _ = writeln!(
         d,
-        "units nano\ndimension 3\nboundary m m m\natom_style {atom_style}\natom_modify map array"
+        "units {u}\ndimension 3\nboundary m m m\natom_style {atom_style}\natom_modify map array"
     );
 }
 
@@ -34,12 +42,12 @@ pub(super) fn group_ids(d: &mut String, name: &str, nodes: &[u32]) {
 }
 
 /// Fixed and velocity boundaries (`velocity set` and `fix setforce 0 0
-/// 0`) and body forces (`fix addforce`, a force density in `units nano`).
-pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
-    constraints(d, sim);
+/// 0`) and body forces (`fix addforce`, a force density), in units `u`.
+pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation, u: LammpsUnits) {
+    constraints(d, sim, u);
     for (k, bf) in sim.bcs().body_forces.iter().enumerate() {
         group_ids(d, &format!("bf{k}"), &bf.nodes);
-        let b = bf.density.map(|x| to_nano(Quantity::ForceDensity, x));
+        let b = bf.density.map(|x| u.to_deck(Quantity::ForceDensity, x));
         let _ = writeln!(
             d,
             "fix push{k} bf{k} addforce {:e} {:e} {:e}",
@@ -50,11 +58,12 @@ pub(super) fn boundary_conditions(d: &mut String, sim: &Simulation) {
 
 /// Fixed and velocity boundaries: per constraint a group `bcK`, its
 /// velocity set and its forces zeroed (`fix holdK bcK setforce 0 0 0`),
-/// as perinet zeroes a constrained node's force after the terms.
-pub(super) fn constraints(d: &mut String, sim: &Simulation) {
+/// as perinet zeroes a constrained node's force after the terms; in units
+/// `u`.
+pub(super) fn constraints(d: &mut String, sim: &Simulation, u: LammpsUnits) {
     for (k, c) in sim.bcs().constraints.iter().enumerate() {
         group_ids(d, &format!("bc{k}"), &c.nodes);
-        let v = c.velocity;
+        let v = c.velocity.map(|x| u.to_deck(Quantity::Velocity, x));
         let _ = writeln!(
             d,
             "velocity bc{k} set {:e} {:e} {:e} units box",
@@ -66,9 +75,10 @@ pub(super) fn constraints(d: &mut String, sim: &Simulation) {
 
 /// The time step, velocity Verlet (`fix nve`) and a thermo row every
 /// `run.energy_every` steps: step, temp, pe, ke and the style's
-/// `columns`, at full precision.
+/// `columns`, at full precision; the time step in the scene's units.
 pub(super) fn integration(d: &mut String, scene: &Scene, sim: &Simulation, columns: &str) {
-    let _ = writeln!(d, "timestep {:e}", sim.dt());
+    let dt = scene.lammps.units.to_deck(Quantity::Time, sim.dt());
+    let _ = writeln!(d, "timestep {dt:e}");
     let _ = writeln!(d, "fix nve all nve");
     let _ = writeln!(
         d,

@@ -1,12 +1,15 @@
 //! `perinet export-lammps`: a LAMMPS data file (`atom_style peri`, molecule
-//! ids per body) and an input deck (`units nano`) that run the physics of a
-//! scene, for the features LAMMPS's PERI package can express. Anything it
+//! ids per body) and an input deck (in the scene's `[lammps] units`,
+//! default nano) that run the physics of a scene, for the features
+//! LAMMPS's PERI package can express. Anything it
 //! cannot express is listed in an error, unless the caller skips them
 //! (the list then comes back as warnings). [`Export::outputs`] names the
 //! files it writes, for the CLI's check that none is an input or a user's
 //! file ([`crate::interop::lammps::replace`]).
 //!
-//! Units: the files are true LAMMPS `units nano` (nm, ns, ag = 1e-21 kg):
+//! Units: every value is converted by [`crate::base::units::LammpsUnits::to_deck`]
+//! into the scene's `[lammps] units` (the bpm deck and the van der Waals
+//! table: nano only). In the default, LAMMPS `units nano` (nm, ns, ag = 1e-21 kg):
 //! every number that carries mass — densities, the micromodulus c, ε/V,
 //! the table's energy and force densities, `fix addforce` force densities
 //! — is perinet's times 1000 ([`crate::base::units::to_nano`]); lengths, times
@@ -141,7 +144,16 @@ pub const UNITS_COMMENT: &str = "# units nano: nm, ns, ag (1e-21 kg); density ag
 /// = false` any feature LAMMPS cannot express is an [`Error::Unsupported`]
 /// listing all of them; with it they come back as warnings.
 pub fn export(scene: &Scene, sim: &Simulation, skip_unsupported: bool) -> Result<Export> {
-    let (params, unsupported) = features::unsupported_features(scene, sim);
+    let (params, mut unsupported) = features::unsupported_features(scene, sim);
+    let u = scene.lammps.units;
+    let capped = crate::sim::pair_params(scene)
+        .vdw
+        .is_some_and(|v| v.cap_factor > LJ_CUT_MAX_CAP);
+    if capped && u != crate::base::units::LammpsUnits::Nano {
+        unsupported.push(format!(
+            "van der Waals with a capped core is exported as a `pair_style table` in units nano only, and the scene has [lammps] units = \"{u}\""
+        ));
+    }
     if !unsupported.is_empty() && !skip_unsupported {
         return Err(Error::Unsupported(format!(
             "the scene uses features LAMMPS cannot express:\n  - {}\n(pass --skip-unsupported to export anyway, without them)",

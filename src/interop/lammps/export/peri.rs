@@ -6,7 +6,7 @@ use super::deck;
 use super::features::PeriParams;
 use super::has_fibers;
 use super::table::{vdw_table, LjPair, LJ_CUT_MAX_CAP};
-use crate::base::units::{to_nano, Quantity};
+use crate::base::units::{LammpsUnits, Quantity};
 use crate::input::scene::Scene;
 use crate::model::Model;
 use crate::physics::forces::{VdwForce, VdwParams};
@@ -34,8 +34,13 @@ pub(super) fn deck_text(
     let m = sim.model();
     let fibers = has_fibers(m);
     let mut d = String::new();
+    let u = scene.lammps.units;
     deck::preamble(&mut d, scene, m.len(), "peri");
-    let _ = writeln!(d, "lattice none {:e}", params.lattice);
+    let _ = writeln!(
+        d,
+        "lattice none {:e}",
+        u.to_deck(Quantity::Length, params.lattice)
+    );
     if fibers {
         let _ = writeln!(d, "fix mol all property/atom mol ghost yes");
         let _ = writeln!(d, "read_data data.peri fix mol NULL Molecules");
@@ -43,10 +48,15 @@ pub(super) fn deck_text(
         let _ = writeln!(d, "read_data data.peri");
     }
     let vdw = crate::sim::pair_params(scene).vdw;
-    let pairs = type_pairs(m, params, vdw.as_ref());
-    let table = pair_styles(&mut d, &pairs, vdw.as_ref(), m.nodes.volume[0]);
-    let _ = writeln!(d, "neighbor 0.3 bin");
-    deck::boundary_conditions(&mut d, sim);
+    let pairs = type_pairs(m, params, vdw.as_ref(), u);
+    let table = pair_styles(&mut d, &pairs, vdw.as_ref(), m.nodes.volume[0], u);
+    if u == LammpsUnits::Nano {
+        let _ = writeln!(d, "neighbor 0.3 bin");
+    } else {
+        // The skin of 0.3 nm in the deck's length unit.
+        let _ = writeln!(d, "neighbor {:e} bin", u.to_deck(Quantity::Length, 0.3));
+    }
+    deck::boundary_conditions(&mut d, sim, u);
     // Damage summed and damaged nodes counted in every thermo row, so that
     // breaking can be compared step by step without a dump per step.
     let _ = writeln!(d, "compute dmg all damage/atom");
@@ -66,9 +76,14 @@ pub(super) fn deck_text(
     (d, table)
 }
 
-/// Per material pair present: the peri/pmb coefficients and, with van
-/// der Waals, the pair's (ε, σ, rc).
-fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwParams>) -> Vec<TypePair> {
+/// Per material pair present: the peri/pmb coefficients (in units `u`)
+/// and, with van der Waals, the pair's (ε, σ, rc) in perinet's units.
+fn type_pairs(
+    m: &Model,
+    params: &PeriParams,
+    vdw: Option<&VdwParams>,
+    u: LammpsUnits,
+) -> Vec<TypePair> {
     let nmat = m.materials.len();
     let cut_max = m.body_horizon.iter().copied().fold(0.0, f64::max);
     let lj_term = vdw.map(|v| VdwForce::new(v.clone(), m));
@@ -79,7 +94,8 @@ fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwParams>) -> Vec<Ty
                 .or(params.coeffs[b])
                 .unwrap_or((0.0, cut_max));
             // c carries mass (force density per volume²); δ, s0 and α do not.
-            let c = to_nano(Quantity::Micromodulus, c);
+            let c = u.to_deck(Quantity::Micromodulus, c);
+            let dl = u.to_deck(Quantity::Length, dl);
             let peri = format!("{c:e} {dl:e} {:e} 0.0", params.critical_stretch[0]);
             let ia = m.nodes.material.iter().position(|x| *x as usize == a);
             let ib = m.nodes.material.iter().position(|x| *x as usize == b);
@@ -100,12 +116,14 @@ fn type_pairs(m: &Model, params: &PeriParams, vdw: Option<&VdwParams>) -> Vec<Ty
 
 /// `pair_style` and `pair_coeff` lines: peri/pmb alone, or overlaid with
 /// van der Waals as a table (a capped core, returned as the table file)
-/// or as `lj/cut` (ε divided by the node volume `vol`).
+/// or as `lj/cut` (ε divided by the node volume `vol`), in units `u` (the
+/// table in nano only: [`super::export`] refuses it in another system).
 fn pair_styles(
     d: &mut String,
     pairs: &[TypePair],
     vdw: Option<&VdwParams>,
     vol: f64,
+    u: LammpsUnits,
 ) -> Option<String> {
     match vdw {
         None => {
@@ -117,18 +135,22 @@ fn pair_styles(
         }
         Some(v) if v.cap_factor > LJ_CUT_MAX_CAP => Some(table_styles(d, pairs, v, vol)),
         Some(v) => {
+            let len = |x: f64| u.to_deck(Quantity::Length, x);
             let lj_cut = pairs
                 .iter()
                 .filter_map(|p| p.lj.map(|x| x.2))
                 .fold(0.0, f64::max);
+            let lj_cut = len(lj_cut);
             let _ = writeln!(d, "pair_style hybrid/overlay peri/pmb lj/cut {lj_cut:e}");
             for TypePair { a, b, peri, lj } in pairs {
                 let _ = writeln!(d, "pair_coeff {a} {b} peri/pmb {peri}");
                 if let Some((eps, sigma, rc)) = lj {
                     let _ = writeln!(
                         d,
-                        "pair_coeff {a} {b} lj/cut {:e} {sigma:e} {rc:e}",
-                        to_nano(Quantity::EnergyDensity, eps / vol)
+                        "pair_coeff {a} {b} lj/cut {:e} {:e} {:e}",
+                        u.to_deck(Quantity::EnergyDensity, eps / vol),
+                        len(*sigma),
+                        len(*rc)
                     );
                 }
             }
