@@ -1,15 +1,17 @@
 //! The time and memory of one dump frame of N nodes (validation/PERF.md,
 //! "Dump frame"): `cargo run --release --example dump_frame -- MODE N
 //! FILE`, MODE `stream` (perinet's writer, [`write_frame`]: chunks of rows
-//! formatted in parallel into reused buffers, streamed to FILE) or
+//! formatted in parallel into reused buffers, streamed to FILE, flushed
+//! to disk unless it is `/dev/null`) or
 //! `string` (the same bytes built as one String of the whole frame and an
 //! allocation per row, as the writer was before it streamed; its box
 //! lines are fixed, the rest the same bytes). The nodes
 //! hold full-precision doubles of a membrane's magnitudes (positions up
 //! to 2000 nm, velocities of a few nm/ns, force densities of 1e-4
 //! nN/nm³), from a fixed sequence; the threads are rayon's
-//! (`RAYON_NUM_THREADS`). Prints the seconds of the write (the file
-//! flushed) and the bytes; `/usr/bin/time -v` gives the peak memory.
+//! (`RAYON_NUM_THREADS`). Prints the wall and CPU seconds of the write
+//! (the file flushed) and the bytes; `/usr/bin/time -v` gives the peak
+//! memory. On a loaded machine the CPU seconds are the figure to trust.
 //! `dump_frame check N` compares the dump's number formatting with Rust's
 //! `{}` on 2N random values.
 
@@ -80,6 +82,20 @@ fn check(n: usize) {
     println!("check: {} values, {bad} differ from {{}}", 2 * n);
 }
 
+/// The process's user + system CPU time so far, s (/proc/self/stat
+/// fields 14 and 15, in clock ticks of 1/100 s).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<f64> = after
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let usage = "usage: dump_frame stream|string N FILE, or dump_frame check N";
@@ -119,18 +135,24 @@ fn main() {
     let names = DumpLayout::default_columns("c_damage", false);
     let layout = DumpLayout::new(&names, "c_damage", LammpsUnits::Nano, false).expect("layout");
     let mut file = std::fs::File::create(&path).expect("the file");
+    let cpu0 = cpu_seconds();
     let t = Instant::now();
     match mode.as_str() {
         "stream" => write_frame(&mut file, &a, &layout, true).expect("written"),
         "string" => file.write_all(as_string(&a).as_bytes()).expect("written"),
         _ => panic!("{usage}"),
     }
-    file.sync_data().expect("flushed");
+    if path != "/dev/null" {
+        file.sync_data().expect("flushed");
+    }
     let secs = t.elapsed().as_secs_f64();
-    let bytes = std::fs::metadata(&path).expect("the file").len();
+    let cpu = cpu_seconds() - cpu0;
+    let bytes = match mode.as_str() {
+        _ if path != "/dev/null" => std::fs::metadata(&path).expect("the file").len(),
+        _ => 0,
+    };
     println!(
-        "{mode}: {n} nodes, {bytes} bytes in {secs:.3} s ({:.0} MB/s) on {} threads",
-        bytes as f64 / secs / 1e6,
+        "{mode}: {n} nodes, {bytes} bytes in {secs:.3} s wall, {cpu:.2} s CPU, on {} threads",
         rayon::current_num_threads()
     );
 }

@@ -7,13 +7,14 @@ use std::io::Write;
 /// Appends `x` as Rust's `{}` of f64 writes it: the shortest decimal that
 /// reads back to `x`, never in exponent notation (`0.00012`, `1`,
 /// `100000000000000000000`, `-0`, `NaN`, `inf`). The digits are Ryu's
-/// (the `ryu` crate: the shortest, closest to `x`, as Rust's own), placed
-/// as `core::fmt`'s `digits_to_dec_str` places them, except a 17-digit
-/// result with an even last digit (a possible tie, which Ryu breaks to
-/// even and `{}` may not), which `{}` writes; tests compare the two byte
-/// for byte.
+/// (the `ryu` crate: the shortest, closest to `x`, as Rust's own); its
+/// `d.ddde±X` form is written out as `core::fmt`'s `digits_to_dec_str`
+/// places digits, its `ddd.0` without `.0`, its other forms as they are.
+/// A value that may lie exactly halfway between two shortest decimals
+/// (Ryu breaks the tie to even, `{}` may not: [`maybe_tie`]) is written
+/// by `{}` itself. Tests compare the two byte for byte.
 pub fn write_shortest(buf: &mut Vec<u8>, x: f64) {
-    if !x.is_finite() {
+    if !x.is_finite() || maybe_tie(x) {
         let _ = write!(buf, "{x}");
         return;
     }
@@ -23,55 +24,61 @@ pub fn write_shortest(buf: &mut Vec<u8>, x: f64) {
     }
     let mut r = ryu::Buffer::new();
     let s = r.format_finite(x).as_bytes();
-    let (neg, s) = match s.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, s),
+    let n = s.len();
+    // Ryu's exponent is at most three digits and a sign: its `e` is in
+    // the last five bytes, if anywhere.
+    match s[n.saturating_sub(5)..].iter().position(|&b| b == b'e') {
+        Some(k) => expand(buf, s, n.saturating_sub(5) + k),
+        None if s.ends_with(b".0") => buf.extend_from_slice(&s[..n - 2]),
+        None => buf.extend_from_slice(s),
+    }
+}
+
+/// Whether `x` = odd · 2^two could be exactly halfway between two
+/// decimals of the shortest length, which needs its exact decimal to have
+/// at most 18 significant digits: odd · 5^(−two) < 10^18 for two < 0, or
+/// an integer beyond 2^53 (below, integers are written exactly).
+fn maybe_tie(x: f64) -> bool {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, q) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), biased - 1075)
     };
-    // The significant digits (at most 17) and the position of the decimal
-    // point among them: x = 0.d1d2... × 10^exp.
+    if m == 0 {
+        return false;
+    }
+    let t = m.trailing_zeros() as i32;
+    let (odd, two) = (u128::from(m >> t), q + t);
+    if two >= 0 {
+        return x.abs() >= 9_007_199_254_740_992.0;
+    }
+    // 5^26 > 10^18: beyond it no odd part is small enough.
+    let k = -two;
+    k <= 26 && 5u128.pow(k as u32) * odd < 1_000_000_000_000_000_000
+}
+
+/// Appends Ryu's `d.ddde±X` (or `de±X`, a sign first if negative; `e` at
+/// byte `e`) as `{}` writes it: digits d at the decimal point 1 + X.
+fn expand(buf: &mut Vec<u8>, s: &[u8], e: usize) {
+    let (neg, mant) = match s[..e].split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, &s[..e]),
+    };
     let mut digits = [0u8; 24];
     let mut nd = 0;
-    let mut exp: i32;
-    let mut push = |d: u8, nd: &mut usize| {
-        if *nd > 0 || d != b'0' {
-            digits[*nd] = d;
-            *nd += 1;
-            true
-        } else {
-            false
-        }
-    };
-    if let Some(e) = s.iter().position(|&b| b == b'e') {
-        // `d.ddde±X` or `de±X`: the point follows the first digit.
-        for &b in s[..e].iter().filter(|&&b| b != b'.') {
-            push(b, &mut nd);
-        }
-        let x_exp: i32 = std::str::from_utf8(&s[e + 1..])
-            .ok()
-            .and_then(|t| t.parse().ok())
-            .unwrap_or(0);
-        exp = x_exp + 1;
-    } else {
-        // `ddd.ddd` or `0.000ddd`: the point after the integer digits,
-        // less one for each leading zero dropped after it.
-        let dot = s.iter().position(|&b| b == b'.').unwrap_or(s.len());
-        exp = dot as i32;
-        for &b in s.iter().filter(|&&b| b != b'.') {
-            if !push(b, &mut nd) {
-                exp -= 1;
-            }
-        }
+    for &b in mant.iter().filter(|&&b| b != b'.') {
+        digits[nd] = b;
+        nd += 1;
     }
-    while nd > 1 && digits[nd - 1] == b'0' {
-        nd -= 1;
-    }
+    let x_exp: i32 = std::str::from_utf8(&s[e + 1..])
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    let exp = x_exp + 1;
     let d = &digits[..nd];
-    // A value exactly halfway between two decimals of nd digits: Ryu takes
-    // the even last digit, `{}` may take the other; `{}` writes it.
-    if is_tie(x, d, exp) {
-        let _ = write!(buf, "{x}");
-        return;
-    }
     if neg {
         buf.push(b'-');
     }
@@ -86,43 +93,6 @@ pub fn write_shortest(buf: &mut Vec<u8>, x: f64) {
     } else {
         buf.extend_from_slice(d);
         buf.extend(std::iter::repeat_n(b'0', exp as usize - nd));
-    }
-}
-
-/// Whether |x| is exactly the midpoint (10 D + 5) × 10^(exp − nd − 1)
-/// next to the decimal 0.D × 10^exp of `digits` D (nd of them): x = m ·
-/// 2^q with m = m' · 2^t, m' odd, is that odd-times-power-of-two number
-/// when the powers of two and the odd parts agree. An odd part too large
-/// for 128 bits counts as a tie (then `{}` writes the value anyway).
-fn is_tie(x: f64, digits: &[u8], exp: i32) -> bool {
-    let bits = x.to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    let frac = bits & ((1u64 << 52) - 1);
-    let (m, q) = if biased == 0 {
-        (frac, -1074)
-    } else {
-        (frac | (1u64 << 52), biased - 1075)
-    };
-    let t = m.trailing_zeros() as i32;
-    let odd = u128::from(m >> t);
-    let two = q + t;
-    let d = digits
-        .iter()
-        .fold(0u128, |a, &c| a * 10 + u128::from(c - b'0'));
-    let n = d * 10 + 5;
-    let e = exp - digits.len() as i32 - 1;
-    // x = odd · 2^two; the midpoint is n · 10^e = n · 5^e · 2^e.
-    let pow5 = |k: i32| 5u128.checked_pow(k as u32);
-    if e >= 0 {
-        match pow5(e).and_then(|p| n.checked_mul(p)) {
-            Some(rhs) => two == e && odd == rhs,
-            None => true,
-        }
-    } else {
-        match pow5(-e).and_then(|p| odd.checked_mul(p)) {
-            Some(lhs) => two - e == 0 && lhs == n,
-            None => true,
-        }
     }
 }
 

@@ -250,10 +250,11 @@ fn check_lengths(a: &DumpAtoms, layout: &DumpLayout) -> io::Result<()> {
 /// shortest round-trip number (Rust's `{}` of f64).
 ///
 /// The rows are formatted in chunks of [`CHUNK_ROWS`], a batch of chunks
-/// in parallel, each into a buffer that is reused, and written in order:
-/// the bytes do not depend on the number of threads, and no buffer holds
-/// the whole frame.
-pub fn write_frame<W: Write + ?Sized>(
+/// in parallel, each into a buffer that is reused, and written in order,
+/// the writing of one batch beside the formatting of the next (two sets
+/// of buffers): the bytes do not depend on the number of threads, and no
+/// buffer holds the whole frame.
+pub fn write_frame<W: Write + Send + ?Sized>(
     w: &mut W,
     a: &DumpAtoms,
     layout: &DumpLayout,
@@ -264,25 +265,45 @@ pub fn write_frame<W: Write + ?Sized>(
     write_header(&mut head, a, layout, first)?;
     w.write_all(&head)?;
     let n = a.pos.len();
-    let mut bufs: Vec<Vec<u8>> = (0..BATCH_CHUNKS)
-        .map(|_| Vec::with_capacity(CHUNK_ROWS * 200))
-        .collect();
+    let batch = BATCH_CHUNKS * CHUNK_ROWS;
+    let new_set = || -> Vec<Vec<u8>> {
+        (0..BATCH_CHUNKS)
+            .map(|_| Vec::with_capacity(CHUNK_ROWS * 200))
+            .collect()
+    };
+    let (mut ready, mut next) = (new_set(), new_set());
+    format_batch(&mut ready, a, layout, 0);
     let mut start = 0;
     while start < n {
-        bufs.par_iter_mut().enumerate().for_each(|(k, buf)| {
-            buf.clear();
-            let lo = (start + k * CHUNK_ROWS).min(n);
-            let hi = (lo + CHUNK_ROWS).min(n);
-            for i in lo..hi {
-                write_row(buf, a, layout, i);
-            }
-        });
-        for buf in &bufs {
-            w.write_all(buf)?;
-        }
-        start += BATCH_CHUNKS * CHUNK_ROWS;
+        let (ready_ref, out) = (&ready, &mut *w);
+        let (done, ()) = rayon::join(
+            || ready_ref.iter().try_for_each(|b| out.write_all(b)),
+            || {
+                if start + batch < n {
+                    format_batch(&mut next, a, layout, start + batch)
+                }
+            },
+        );
+        done?;
+        std::mem::swap(&mut ready, &mut next);
+        start += batch;
     }
     Ok(())
+}
+
+/// Formats the rows of the batch from row `start` into `bufs`, one chunk
+/// of [`CHUNK_ROWS`] a buffer (cleared first; empty past the last row), in
+/// parallel.
+fn format_batch(bufs: &mut [Vec<u8>], a: &DumpAtoms, layout: &DumpLayout, start: usize) {
+    let n = a.pos.len();
+    bufs.par_iter_mut().enumerate().for_each(|(k, buf)| {
+        buf.clear();
+        let lo = (start + k * CHUNK_ROWS).min(n);
+        let hi = (lo + CHUNK_ROWS).min(n);
+        for i in lo..hi {
+            write_row(buf, a, layout, i);
+        }
+    });
 }
 
 /// The lines of a frame before its rows (see [`write_frame`]).

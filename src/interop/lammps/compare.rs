@@ -284,10 +284,12 @@ fn units_mismatch(
     for (side, frames) in [a, b].into_iter().enumerate() {
         let item = frames.values().find_map(|f| f.units.as_deref());
         units[side] = match (item, known[side]) {
-            (Some(i), Some(k)) if i != k => return Some(format!(
+            (Some(i), Some(k)) if i != k => {
+                return Some(format!(
                 "the {} says ITEM: UNITS {i}, and its run's scene says [lammps] units = \"{k}\"",
                 names[side]
-            )),
+            ))
+            }
             (i, k) => i.or(k),
         };
     }

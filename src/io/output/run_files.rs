@@ -248,7 +248,7 @@ fn read_prefix(
     Ok((h, lines.finish()))
 }
 
-impl<W: RecordSink> AppendFile<W> {
+impl<W: RecordSink + Send> AppendFile<W> {
     /// Appends to `sink`, which holds `len` bytes hashing to `hash`
     /// (FNV-1a 64; [`FNV_OFFSET`] for none), named `path` in errors.
     pub fn with_sink(path: &Path, sink: W, len: u64, hash: u64) -> AppendFile<W> {
@@ -284,7 +284,7 @@ impl<W: RecordSink> AppendFile<W> {
     /// to its last whole record, as [`AppendFile::append`].
     pub fn append_with(
         &mut self,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+        write: impl FnOnce(&mut (dyn Write + Send)) -> std::io::Result<()>,
     ) -> Result<()> {
         let mut w = Hashing {
             sink: &mut self.file,
