@@ -427,19 +427,19 @@ fn force_does_not_skip_unsupported_commands() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A deck no skipping imports (units metal, a negative time step) names
+/// A deck no skipping imports (units lj, a negative time step) names
 /// the problem without suggesting a flag that would not help, and is not
 /// blamed on an output (issue 26 L2, M12).
 #[test]
 fn hard_refusals_suggest_no_flag() {
     let dir = temp("hard");
-    let metal = deck("").replace("units nano", "units metal");
+    let lj = deck("").replace("units nano", "units lj");
     let negative = deck("").replace("timestep 4e-4", "timestep -1");
     for (name, text, want) in [
         (
-            "in.metal",
-            metal,
-            "units metal: perinet imports units nano only",
+            "in.lj",
+            lj,
+            "units lj: reduced units have no length, time or mass scale",
         ),
         (
             "in.dt",

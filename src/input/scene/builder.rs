@@ -108,6 +108,7 @@ impl Scene {
                 initial_velocity: None,
                 preset: None,
                 extends: None,
+                lammps: None,
                 base_dir: PathBuf::new(),
             },
         }

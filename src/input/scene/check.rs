@@ -148,7 +148,11 @@ impl Scene {
         if let Some(iv) = &self.initial_velocity {
             check_initial_velocity(iv)?;
         }
-        Ok(())
+        if let Some(l) = &self.lammps {
+            crate::base::units::LammpsUnits::parse(&l.units)
+                .map_err(|why| Error::invalid("lammps.units", format!("{:?}", l.units), why))?;
+        }
+        check_dump_file(&self.run)
     }
 
     fn check_material(&self, i: usize, m: &MaterialSpec) -> Result<()> {
@@ -505,5 +509,20 @@ impl Scene {
     fn known_materials(&self) -> String {
         let names: Vec<&str> = self.materials.iter().map(|m| m.name.as_str()).collect();
         format!("no material of that name (materials: {names:?})")
+    }
+}
+
+/// `run.dump_file`, when given, is a plain file name (no directory, not
+/// `.` or `..`).
+fn check_dump_file(r: &RunSpec) -> Result<()> {
+    match &r.dump_file {
+        Some(f) if f.is_empty() || f == "." || f == ".." || f.contains(['/', '\\']) => {
+            Err(Error::invalid(
+                "run.dump_file",
+                format!("{f:?}"),
+                "must be a plain file name (no directory)",
+            ))
+        }
+        _ => Ok(()),
     }
 }

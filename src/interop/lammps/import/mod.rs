@@ -27,6 +27,7 @@
 
 pub mod deck;
 pub mod expr;
+pub mod include;
 pub mod map;
 pub mod parse;
 
@@ -80,21 +81,26 @@ pub fn import_text(
     data_file: &str,
     skip_unsupported: bool,
 ) -> Import {
-    let commands = match parse::commands(text) {
+    let mut included = Vec::new();
+    let commands = match parse::commands(text)
+        .map_err(|(line, why)| format!("line {line}: {why}"))
+        .and_then(|c| include::expand(c, dir, 0, &mut included))
+    {
         Ok(c) => c,
-        Err((line, why)) => {
+        Err(why) => {
             return Import {
                 mapped: None,
                 unsupported: Vec::new(),
-                refused: vec![format!("line {line}: {why}")],
-                inputs: Vec::new(),
+                refused: vec![why],
+                inputs: included,
             }
         }
     };
     let mut deck = deck::run_deck(&commands, dir);
     let unsupported = std::mem::take(&mut deck.unsupported);
     let mut refused = std::mem::take(&mut deck.invalid);
-    let inputs = std::mem::take(&mut deck.inputs);
+    let mut inputs = std::mem::take(&mut deck.inputs);
+    inputs.extend(included);
     if !refused.is_empty() {
         return Import {
             mapped: None,

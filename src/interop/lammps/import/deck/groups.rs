@@ -88,7 +88,11 @@ impl Deck {
         for kv in w[3..].chunks(2) {
             let v = value(kv, 1, &kv[0])?;
             if matches!(kv[0].as_str(), "volume" | "density") && v <= 0.0 {
-                let unit = if kv[0] == "volume" { "nm^3" } else { "ag/nm^3" };
+                let unit = if kv[0] == "volume" {
+                    format!("{}^3", self.unit_name(0))
+                } else {
+                    self.unit_name(2).to_string()
+                };
                 return invalid(format!("{} {} {unit} must be positive", kv[0], show(v)));
             }
             self.spend(sel.len() as u64)?;
@@ -142,21 +146,17 @@ impl Deck {
         let sel = self.group_atoms(w.get(1).ok_or("the group is missing")?)?;
         match w.get(2).map(String::as_str) {
             Some("set") => {
-                let scale = units_scale(self, w.get(6..).unwrap_or(&[]), &["sum"])?;
-                if w.get(6..)
-                    .unwrap_or(&[])
-                    .windows(2)
-                    .any(|p| p[0] == "sum" && p[1] == "yes")
-                {
-                    return Err("`sum yes` is not imported".into());
-                }
+                let kw = w.get(6..).unwrap_or(&[]);
+                let scale = units_scale(self, kw, &["sum"])?;
+                let sum = sum_yes(kw)?;
                 for k in 0..3 {
                     if w.get(3 + k).map(String::as_str) == Some("NULL") {
                         continue;
                     }
                     let v = num(w, 3 + k, "a velocity")? * scale;
                     for &i in &sel {
-                        self.atoms[i].vel[k] = v;
+                        let old = if sum { self.atoms[i].vel[k] } else { 0.0 };
+                        self.atoms[i].vel[k] = old + v;
                     }
                 }
                 Ok(())
@@ -169,12 +169,14 @@ impl Deck {
     }
 
     /// `velocity G ramp vdim vlo vhi dim clo chi`: v = vlo + f (vhi − vlo),
-    /// f = (x − clo)/(chi − clo) clamped to [0, 1] (velocity.cpp ramp).
+    /// f = (x − clo)/(chi − clo) clamped to [0, 1], added to the old
+    /// velocity with `sum yes` (LAMMPS src/velocity.cpp, ramp).
     pub(super) fn ramp(&mut self, w: &[String], sel: &[usize]) -> Step {
         if w.len() < 9 {
             return Err("expected `velocity G ramp vdim vlo vhi dim clo chi`".into());
         }
         let scale = units_scale(self, &w[9..], &["sum"])?;
+        let sum = sum_yes(&w[9..])?;
         let vdim = match w[3].as_str() {
             "vx" => 0,
             "vy" => 1,
@@ -186,12 +188,27 @@ impl Deck {
         let (clo, chi) = (num(w, 7, "clo")? * scale, num(w, 8, "chi")? * scale);
         for &i in sel {
             let f = ((self.atoms[i].pos[dim] - clo) / (chi - clo)).clamp(0.0, 1.0);
-            self.atoms[i].vel[vdim] = vlo + f * (vhi - vlo);
+            let old = if sum { self.atoms[i].vel[vdim] } else { 0.0 };
+            self.atoms[i].vel[vdim] = old + (vlo + f * (vhi - vlo));
         }
         self.notes
             .push(format!("velocity ramp on {} atoms", sel.len()));
         Ok(())
     }
+}
+
+/// Whether `velocity`'s keywords say `sum yes` (LAMMPS's default is `no`:
+/// the new velocity replaces the old).
+fn sum_yes(kw: &[String]) -> std::result::Result<bool, String> {
+    let mut sum = false;
+    for p in kw.chunks(2).filter(|p| p[0] == "sum") {
+        sum = match p.get(1).map(String::as_str) {
+            Some("yes") => true,
+            Some("no") => false,
+            v => return Err(format!("`sum {}`: yes or no", v.unwrap_or(""))),
+        };
+    }
+    Ok(sum)
 }
 
 /// `N`, `N*M`, `*`, `N*`, `*M` over 1..=n (LAMMPS's bounds()).

@@ -12,12 +12,15 @@
 
 mod atoms;
 mod groups;
+mod output;
 mod regions;
 mod settings;
 
+pub use output::{DumpSpec, DUMP_COLUMNS};
 pub use regions::{other_axes, CylinderRegion, Region};
 
 use super::parse::{substitute, Command};
+use crate::base::units::LammpsUnits;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -103,8 +106,11 @@ pub struct Fix {
 pub struct Deck {
     /// Directory of the deck (read_data files are relative to it).
     pub dir: PathBuf,
-    /// `units`.
+    /// `units`, as written.
     pub units: Option<String>,
+    /// The unit system `units` names: every number of the deck is in it
+    /// (the map converts them into perinet's units).
+    pub unit_system: Option<LammpsUnits>,
     /// Whether `atom_style peri` was given.
     pub atom_style_peri: bool,
     /// The lattice spacing (xlattice; LAMMPS's default lattice is `none 1`).
@@ -135,6 +141,10 @@ pub struct Deck {
     pub thermo: Option<u64>,
     /// The first dump's N.
     pub dump_every: Option<u64>,
+    /// The first `dump ... custom` (file, columns).
+    pub dump: Option<DumpSpec>,
+    /// Ids of the `compute ID all damage/atom` of the deck.
+    pub damage_computes: Vec<String>,
     /// Equal-style variables: name → formula.
     pub equal_vars: BTreeMap<String, String>,
     /// Index and string variables: name → value (substitution).
@@ -322,7 +332,12 @@ impl Deck {
     fn command(&mut self, w: &[String], line: usize) -> Step {
         match w[0].as_str() {
             "units" => {
-                self.units = Some(w.get(1).cloned().unwrap_or_default());
+                let name = w.get(1).ok_or("the unit system is missing")?;
+                let u = LammpsUnits::parse(name).map_err(Refusal::Invalid)?;
+                if w.len() != 2 {
+                    return Err("`units STYLE` takes one word".into());
+                }
+                (self.units, self.unit_system) = (Some(name.clone()), Some(u));
                 Ok(())
             }
             "dimension" => match w.get(1).map(String::as_str) {
@@ -347,6 +362,10 @@ impl Deck {
                     self.pair_pmb = true;
                     Ok(())
                 }
+                (Some(s @ ("peri/lps" | "peri/ves" | "peri/eps")), _) => Err(format!(
+                    "pair_style {s}: perinet is bond-based (PMB); {s} is state-based (LAMMPS src/PERI)"
+                )
+                .into()),
                 _ => Err("only pair_style peri/pmb is imported".into()),
             },
             "pair_coeff" => self.pair_coeff(w, line),
@@ -358,7 +377,11 @@ impl Deck {
             "timestep" => {
                 let dt = value(w, 1, "the time step")?;
                 if dt <= 0.0 {
-                    return invalid(format!("the time step {} ns must be positive", show(dt)));
+                    return invalid(format!(
+                        "the time step {} {} must be positive",
+                        show(dt),
+                        self.unit_name(1)
+                    ));
                 }
                 self.dt = Some(dt);
                 Ok(())
@@ -367,23 +390,30 @@ impl Deck {
                 self.thermo = Some(int(w, 1, "the thermo interval")?);
                 Ok(())
             }
-            "dump" => self.dump(w),
+            "dump" => self.dump(w, line),
+            "dump_modify" => self.dump_modify(w),
+            "compute" => self.compute(w),
             "neigh_modify" => self.neigh_modify(w),
             "run" => self.run_cmd(w, line),
             _ => self.harmless(w),
         }
     }
 
+    /// The name of the deck's unit `k` for a message (0 length, 1 time,
+    /// 2 density, 3 micromodulus; `nano`'s before a `units`).
+    pub(super) fn unit_name(&self, k: usize) -> &'static str {
+        let u = self.unit_system.unwrap_or(LammpsUnits::Nano);
+        super::map::units::unit_names(u)[k]
+    }
+
     /// Commands that change nothing perinet models: noted.
     fn harmless(&mut self, w: &[String]) -> Step {
         let why = match w[0].as_str() {
-            "atom_modify" | "comm_modify" | "neighbor" | "newton" | "processors" => {
+            "atom_modify" | "comm_modify" | "newton" | "processors" => {
                 "a LAMMPS setting of no effect on the physics perinet runs"
             }
-            "compute" => "a compute (perinet's outputs give damage and energies)",
-            "thermo_style" | "thermo_modify" | "dump_modify" | "echo" | "log" | "print" => {
-                "output formatting"
-            }
+            "neighbor" => "perinet's neighbour lists are exact (no skin)",
+            "thermo_style" | "thermo_modify" | "echo" | "log" | "print" => "output formatting",
             _ => return Err("not in the imported subset of LAMMPS commands".into()),
         };
         self.notes.push(format!("`{}` ignored: {why}", w.join(" ")));

@@ -25,9 +25,11 @@ impl Deck {
         };
         if !(pc.c > 0.0 && pc.delta > 0.0 && pc.s00 >= 0.0) {
             return invalid(format!(
-                "c = {} pN/nm^6 and delta = {} nm must be positive, s00 = {} zero or positive",
+                "c = {} {} and delta = {} {} must be positive, s00 = {} zero or positive",
                 show(pc.c),
+                self.unit_name(3),
                 show(pc.delta),
+                self.unit_name(0),
                 show(pc.s00)
             ));
         }
@@ -131,19 +133,6 @@ impl Deck {
                 Err("variable styles equal, index, string (and atom, ignored) are imported".into())
             }
         }
-    }
-
-    pub(super) fn dump(&mut self, w: &[String]) -> Step {
-        let n = int(w, 4, "the dump interval")?;
-        if self.dump_every.is_none() {
-            self.dump_every = Some(n);
-        } else {
-            self.notes.push(format!(
-                "dump `{}`: only the first dump sets perinet's dump_every",
-                w[1]
-            ));
-        }
-        Ok(())
     }
 
     pub(super) fn neigh_modify(&mut self, w: &[String]) -> Step {

@@ -4,7 +4,7 @@
 //! `[initial_velocity]`.
 
 use super::{arr, Mapper, Why};
-use crate::base::units::{from_nano, Quantity};
+use crate::base::units::{LammpsUnits, Quantity};
 use crate::interop::lammps::import::deck::{self, other_axes, Atom, Deck, FixKind, IndentFix};
 use crate::interop::lammps::import::expr;
 use std::collections::BTreeSet;
@@ -12,8 +12,9 @@ use std::fmt::Write as _;
 
 impl Mapper<'_> {
     /// Held groups (setforce 0 0 0) and indenters.
-    pub(super) fn boundaries(&mut self, dt: f64) -> Why {
+    pub(super) fn boundaries(&mut self) -> Why {
         let d = self.deck;
+        let (dt, u) = (self.deck_dt, self.units);
         // The atoms a setforce before the current fix holds.
         let mut held = vec![false; d.atoms.len()];
         for f in &d.fixes {
@@ -47,7 +48,7 @@ impl Mapper<'_> {
                     if atoms.iter().any(|&i| held[i]) {
                         return Err(format!("fix {} (line {}): a setforce before it holds some of its atoms (LAMMPS then adds the indenter's force after zeroing; perinet zeroes last)", f.id, f.line));
                     }
-                    let table = indenter_table(ind, dt, &d.equal_vars)
+                    let table = indenter_table(ind, (dt, u), &d.equal_vars)
                         .map_err(|e| format!("fix {} (line {}): {e}", f.id, f.line))?;
                     let region = exact_region(d, &atoms)?;
                     let _ = writeln!(self.toml, "\n# fix {} {} indent (line {})\n[[boundary]]\nname = {:?}\nkind = \"indenter\"\nregion = {region}\nindenter = {table}", f.id, f.group, f.line, f.id);
@@ -89,8 +90,8 @@ impl Mapper<'_> {
     }
 }
 
-/// A coordinate of an indenter: a number (× scale) or `v_name` linear in
-/// time; (value at t = 0, velocity).
+/// A coordinate of an indenter in the deck's units: a number (× scale)
+/// or `v_name` linear in time; (value at t = 0, velocity).
 fn coordinate(
     s: &str,
     scale: f64,
@@ -109,14 +110,26 @@ fn coordinate(
     Ok((x * scale, 0.0))
 }
 
-/// The `indenter = { ... }` table of a fix indent.
+/// The `indenter = { ... }` table of a fix indent, in perinet's units:
+/// the deck's numbers (time step `dt` and variables in its system `u`)
+/// converted with [`LammpsUnits::from_deck`]. K (force density per
+/// length², LAMMPS src/fix_indent.cpp: F = K (r − R)²) is a force density
+/// times (deck lengths per nm)².
 fn indenter_table(
     ind: &IndentFix,
-    dt: f64,
+    (dt, u): (f64, LammpsUnits),
     vars: &std::collections::BTreeMap<String, String>,
 ) -> std::result::Result<String, String> {
-    let k = from_nano(Quantity::ForceDensity, ind.k);
-    let c = |s: &str| coordinate(s, ind.scale, dt, vars);
+    let per_nm = u.per_perinet(Quantity::Length);
+    let k = u.from_deck(Quantity::ForceDensity, ind.k * per_nm * per_nm);
+    let c = |s: &str| {
+        coordinate(s, ind.scale, dt, vars).map(|(x, v)| {
+            (
+                u.from_deck(Quantity::Length, x),
+                u.from_deck(Quantity::Velocity, v),
+            )
+        })
+    };
     let radius = |s: &str| -> std::result::Result<f64, String> {
         match c(s)? {
             (r, 0.0) => Ok(r),

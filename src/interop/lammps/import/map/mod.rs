@@ -25,9 +25,10 @@
 //!   LAMMPS break rule.
 
 mod boundaries;
+pub mod units;
 
 use super::deck::{Atom, Deck, FixKind, PairCoeff};
-use crate::base::units::{from_nano, Quantity};
+use crate::base::units::{from_nano, LammpsUnits, Quantity};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -54,8 +55,16 @@ type Why = std::result::Result<(), String>;
 /// The scene of `deck` (named `name`, reading the data file `data_file`),
 /// or everything that stands in its way.
 pub fn map(deck: &Deck, name: &str, data_file: &str) -> (Option<Mapped>, Vec<String>) {
+    let Some(u) = deck.unit_system else {
+        let mut problems = deck.unsupported.clone();
+        problems.push("no `units` command: LAMMPS's default is lj, reduced units perinet cannot map (write `units si|cgs|micro|nano|metal|real`)".into());
+        return (None, problems);
+    };
+    let nano_deck = units::in_nano(deck, u);
     let mut m = Mapper {
-        deck,
+        deck: &nano_deck,
+        units: u,
+        deck_dt: deck.dt.unwrap_or(units::default_dt(u)),
         problems: deck.unsupported.clone(),
         notes: deck.notes.clone(),
         toml: String::new(),
@@ -71,19 +80,22 @@ pub fn map(deck: &Deck, name: &str, data_file: &str) -> (Option<Mapped>, Vec<Str
             return (None, m.problems);
         }
     };
-    let dt = deck.dt.unwrap_or_else(|| {
+    let dt = nano_deck.dt.unwrap_or(NANO_DEFAULT_DT);
+    if deck.dt.is_none() {
         m.notes.push(format!(
-            "no timestep: LAMMPS's default for units nano, {NANO_DEFAULT_DT} ns"
+            "no timestep: LAMMPS's default for units {u}, {} {}",
+            units::default_dt(u),
+            units::unit_names(u)[1]
         ));
-        NANO_DEFAULT_DT
-    });
+    }
     let _ = writeln!(m.toml, "{IMPORT_MARK}\nname = {name:?}");
     let result = m
         .materials(&pairs)
         .and_then(|_| m.body_and_bonds(&pairs, data_file))
         .and_then(|_| m.run_table(dt))
-        .and_then(|_| m.boundaries(dt))
-        .and_then(|_| m.initial_velocity());
+        .and_then(|_| m.boundaries())
+        .and_then(|_| m.initial_velocity())
+        .and_then(|_| m.lammps_table());
     if let Err(e) = result {
         m.problems.push(e);
     }
@@ -92,7 +104,7 @@ pub fn map(deck: &Deck, name: &str, data_file: &str) -> (Option<Mapped>, Vec<Str
     }
     let mapped = Mapped {
         scene: m.toml,
-        data: data_text(deck, name),
+        data: data_text(&nano_deck, name),
         notes: m.notes,
     };
     (Some(mapped), Vec::new())
@@ -105,7 +117,12 @@ pub const IMPORT_MARK: &str = "# perinet import-lammps of";
 pub const DATA_MARK: &str = "LAMMPS data file written by perinet import-lammps";
 
 struct Mapper<'a> {
+    /// The deck in `units nano` numbers ([`units::in_nano`]).
     deck: &'a Deck,
+    /// The deck's own unit system.
+    units: LammpsUnits,
+    /// The deck's time step in its own unit (its variables are of it).
+    deck_dt: f64,
     problems: Vec<String>,
     notes: Vec<String>,
     toml: String,
@@ -125,24 +142,10 @@ struct Pairs {
 }
 
 impl Mapper<'_> {
-    /// What every import needs: units nano, atom_style peri, peri/pmb,
-    /// atoms with ids 1..N, fix nve, a run.
+    /// What every import needs: atom_style peri, peri/pmb, atoms with
+    /// ids 1..N, fix nve, a run.
     fn preconditions(&self) -> Why {
         let d = self.deck;
-        match d.units.as_deref() {
-            Some("nano") => {}
-            None => {
-                return Err(
-                    "no `units` command: LAMMPS's default is lj; perinet imports units nano only"
-                        .into(),
-                )
-            }
-            Some(u) => {
-                return Err(format!(
-                    "units {u}: perinet imports units nano only (nm, ns, ag); convert the deck"
-                ))
-            }
-        }
         if !d.atom_style_peri {
             return Err("no `atom_style peri`".into());
         }
@@ -329,9 +332,85 @@ impl Mapper<'_> {
         if let Some(n) = d.dump_every.filter(|&n| n > 0) {
             let _ = writeln!(self.toml, "dump_every = {n}");
         }
+        self.dump_fields()
+    }
+
+    /// The deck's dump as `run.dump_file`, `run.dump_columns` and
+    /// `run.damage_column`, when it is not the dump perinet writes
+    /// without them ([`PERINET_DUMP_FILE`], [`PERINET_DUMP_COLUMNS`] with
+    /// the damage column under any compute id). A `c_ID` column must be a
+    /// `compute ID all damage/atom`.
+    fn dump_fields(&mut self) -> Why {
+        let Some(dump) = &self.deck.dump else {
+            return Ok(());
+        };
+        let mut damage = None;
+        for c in dump.columns.iter().filter(|c| c.starts_with("c_")) {
+            if !self.deck.damage_computes.iter().any(|id| c[2..] == **id) {
+                return Err(format!(
+                    "dump {} (line {}): column `{c}` is not a `compute {} all damage/atom`",
+                    dump.id,
+                    dump.line,
+                    &c[2..]
+                ));
+            }
+            if damage.replace(c.clone()).is_some() {
+                return Err(format!(
+                    "dump {} (line {}): two damage columns",
+                    dump.id, dump.line
+                ));
+            }
+        }
+        let plain: Vec<&str> = dump
+            .columns
+            .iter()
+            .map(|c| {
+                if Some(c) == damage.as_ref() {
+                    "c_damage"
+                } else {
+                    c.as_str()
+                }
+            })
+            .collect();
+        if dump.file == PERINET_DUMP_FILE && plain == PERINET_DUMP_COLUMNS {
+            return Ok(());
+        }
+        let cols: Vec<String> = dump.columns.iter().map(|c| format!("{c:?}")).collect();
+        let _ = writeln!(
+            self.toml,
+            "dump_file = {:?}\ndump_columns = [{}]",
+            dump.file,
+            cols.join(", ")
+        );
+        if let Some(c) = damage {
+            let _ = writeln!(self.toml, "damage_column = {c:?}");
+        }
+        Ok(())
+    }
+
+    /// `[lammps]`: the deck's unit system, when it is not `nano` (a scene
+    /// without the table is `nano`, the system of perinet's exports).
+    fn lammps_table(&mut self) -> Why {
+        if self.units != LammpsUnits::Nano {
+            let _ = writeln!(
+                self.toml,
+                "\n# the deck's units: {}\n[lammps]\nunits = {:?}",
+                units::unit_names(self.units).join(", "),
+                self.units.name()
+            );
+        }
         Ok(())
     }
 }
+
+/// The file of perinet's dump when the scene names none.
+pub const PERINET_DUMP_FILE: &str = "dump.lammpstrj";
+
+/// The columns of perinet's dump when the scene names none
+/// (src/formats/dump.rs).
+pub const PERINET_DUMP_COLUMNS: [&str; 12] = [
+    "id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz", "c_damage",
+];
 
 fn same(p: PairCoeff, first: PairCoeff, f: impl Fn(&PairCoeff) -> f64, what: &str) -> Why {
     if f(&p) != f(&first) {
