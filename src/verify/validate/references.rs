@@ -66,7 +66,8 @@ fn stage_case(
     let case_work = work.join(name);
     std::fs::create_dir_all(&case_work).map_err(|e| Error::io(&case_work, e))?;
     let mut staged = Vec::new();
-    let scene = case_scene(&dir, &case_work, &mut staged)?;
+    let mut scene = case_scene(&dir, &case_work, &mut staged)?;
+    super::deck::CaseSettings::of(&dir)?.apply(&mut scene);
     let sim = crate::sim::Simulation::from_scene(&scene)?;
     stage_deck(&dir, &case_work, &scene, &sim, &mut staged)?;
     let dump = run_lammps_in(lmp, &case_work, &scene, timeout)?;

@@ -1,0 +1,194 @@
+//! What a LAMMPS case's deck asks of the comparison when the deck is
+//! LAMMPS's own (as it ships, with no dump, in any unit system): the
+//! case's `validate.toml` settings, the dump the harness adds to LAMMPS's
+//! copy of the deck, the deck's damage column, and its dump in `units
+//! nano` numbers (the numbers of perinet's dump).
+
+use crate::base::error::{Error, Result};
+use crate::base::units::{to_nano, LammpsUnits, Quantity};
+use crate::formats::dump::DumpFrame;
+use crate::input::scene::Scene;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The file of a case's settings, beside its `in.lammps`.
+pub const SETTINGS_FILE: &str = "validate.toml";
+
+/// The name of the dump the harness adds to LAMMPS's copy of a deck
+/// that has none.
+pub const ADDED_DUMP_ID: &str = "perinet_validate";
+
+/// A case's `validate.toml` (every key optional; no file: all absent).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSettings {
+    /// Steps between the frames compared, for a deck without a dump: the
+    /// harness adds `dump ... custom N dump.lammpstrj ...` before `run` in
+    /// LAMMPS's copy, and perinet's run dumps every N steps.
+    pub dump_every: Option<u64>,
+    /// Last step at which positions, velocities, force densities and
+    /// damage per node are compared (the runs part after it: measured).
+    pub compare_until: Option<u64>,
+    /// Tolerance of the max-norm relative difference up to
+    /// `compare_until` (default: the scene's `# Tolerance:` or 1e-9).
+    pub tolerance: Option<f64>,
+    /// Largest |mean damage of LAMMPS − of perinet| at the last frame.
+    pub mean_damage_tolerance: Option<f64>,
+}
+
+impl CaseSettings {
+    /// The settings of the case in `dir` (its `validate.toml`, if any);
+    /// a file that does not parse is an error naming it.
+    pub fn of(dir: &Path) -> Result<CaseSettings> {
+        let path = dir.join(SETTINGS_FILE);
+        if !path.exists() {
+            return Ok(CaseSettings::default());
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        toml::from_str(&text).map_err(|e| Error::DataParse {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The scene perinet runs for the case: `dump_every`, when given,
+    /// sets `run.dump_every`.
+    pub fn apply(&self, scene: &mut Scene) {
+        if let Some(n) = self.dump_every {
+            scene.run.dump_every = n;
+        }
+    }
+}
+
+/// The words of the deck's commands (comments and blank lines dropped;
+/// `&` continuations are not joined, the lines looked for have none).
+fn commands(deck: &str) -> impl Iterator<Item = Vec<&str>> {
+    deck.lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .filter(|w| !w.is_empty())
+}
+
+/// `c_ID` of the deck's first `compute ID all damage/atom`.
+pub fn damage_column(deck: &str) -> Option<String> {
+    commands(deck).find_map(|w| {
+        (w.len() == 4 && w[0] == "compute" && w[3] == "damage/atom").then(|| format!("c_{}", w[1]))
+    })
+}
+
+/// LAMMPS's copy of a deck without a `dump ... custom` command: the deck
+/// with `dump perinet_validate all custom EVERY dump.lammpstrj id type x
+/// y z vx vy vz fx fy fz [c_ID]` (its damage compute's column) and its
+/// `dump_modify ... format float %.17g sort id` inserted before the first
+/// `run`. `None` when the deck has a custom dump (it runs as it is); an
+/// error when it has no `run`.
+pub fn with_dump(deck: &str, every: u64) -> std::result::Result<Option<String>, String> {
+    if commands(deck).any(|w| w.len() > 3 && w[0] == "dump" && w[3] == "custom") {
+        return Ok(None);
+    }
+    let damage = damage_column(deck).map_or(String::new(), |c| format!(" {c}"));
+    let mut out = String::new();
+    let mut added = false;
+    for line in deck.lines() {
+        let first = line
+            .split('#')
+            .next()
+            .unwrap_or("")
+            .split_whitespace()
+            .next();
+        if !added && first == Some("run") {
+            out.push_str(&format!(
+                "dump {ADDED_DUMP_ID} all custom {every} dump.lammpstrj id type x y z vx vy vz fx fy fz{damage}\ndump_modify {ADDED_DUMP_ID} format float %.17g sort id\n"
+            ));
+            added = true;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    if !added {
+        return Err("the deck has no `run` to add the validation dump before".into());
+    }
+    Ok(Some(out))
+}
+
+/// The unit system of an imported scene (`[lammps] units`; `nano`
+/// without it).
+pub fn scene_units(scene: &Scene) -> Result<LammpsUnits> {
+    match &scene.lammps {
+        None => Ok(LammpsUnits::Nano),
+        Some(l) => LammpsUnits::parse(&l.units)
+            .map_err(|why| Error::invalid("lammps.units", &l.units, why)),
+    }
+}
+
+/// A dump's frames in `units nano` numbers from the system `u`: x, y, z
+/// lengths, vx, vy, vz velocities, fx, fy, fz force densities (peri's f),
+/// converted by [`LammpsUnits::from_deck`] and [`to_nano`]; other columns
+/// as they are (ids, types, damage).
+pub fn frames_in_nano(
+    mut frames: BTreeMap<u64, DumpFrame>,
+    u: LammpsUnits,
+) -> BTreeMap<u64, DumpFrame> {
+    if u == LammpsUnits::Nano {
+        return frames;
+    }
+    let quantity = |c: &str| match c {
+        "x" | "y" | "z" | "xu" | "yu" | "zu" => Some(Quantity::Length),
+        "vx" | "vy" | "vz" => Some(Quantity::Velocity),
+        "fx" | "fy" | "fz" => Some(Quantity::ForceDensity),
+        _ => None,
+    };
+    for f in frames.values_mut() {
+        let qs: Vec<Option<Quantity>> = f.columns.iter().map(|c| quantity(c)).collect();
+        for row in &mut f.rows {
+            for (v, q) in row.iter_mut().zip(&qs) {
+                if let Some(q) = q {
+                    *v = to_nano(*q, u.from_deck(*q, *v));
+                }
+            }
+        }
+    }
+    frames
+}
+
+/// The mean of a frame's damage column `col` (`None` without the column
+/// or atoms).
+pub fn mean_damage(f: &DumpFrame, col: &str) -> Option<f64> {
+    let k = f.column(col)?;
+    (!f.rows.is_empty()).then(|| f.rows.iter().map(|r| r[k]).sum::<f64>() / f.rows.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dump_is_added_before_run_only_when_the_deck_has_none() {
+        let deck = "units si\ncompute 1 all damage/atom\n#dump 1 all custom 100 d id\nrun 10\n";
+        let with = with_dump(deck, 50).unwrap().unwrap();
+        assert!(with.contains(
+            "dump perinet_validate all custom 50 dump.lammpstrj id type x y z vx vy vz fx fy fz c_1\ndump_modify perinet_validate format float %.17g sort id\nrun 10\n"
+        ));
+        assert!(with.starts_with(deck.split("run").next().unwrap()));
+        let dumped = "dump a all custom 5 d.x id x\nrun 10\n";
+        assert_eq!(with_dump(dumped, 50).unwrap(), None);
+        assert!(with_dump("units si\n", 5).is_err());
+        assert_eq!(damage_column(deck).as_deref(), Some("c_1"));
+    }
+
+    #[test]
+    fn si_frames_become_nano_numbers() {
+        let f = DumpFrame {
+            step: 0,
+            columns: ["id", "x", "vx", "fx", "c_1"].map(String::from).to_vec(),
+            rows: vec![vec![1.0, 2e-9, 3.0, 1e21, 0.5]],
+        };
+        let out = frames_in_nano(BTreeMap::from([(0, f)]), LammpsUnits::Si);
+        let r = &out[&0].rows[0];
+        // 1 N/m³ = 1e-27 N/nm³ = 1e-18 nN/nm³ = 1e-15 pN/nm³.
+        assert_eq!(r[0], 1.0);
+        assert!((r[1] - 2.0).abs() < 1e-15 && r[2] == 3.0 && r[4] == 0.5);
+        assert!((r[3] - 1e6).abs() < 1e-9, "{}", r[3]);
+    }
+}
