@@ -612,3 +612,79 @@ fn hostile_numbers_never_panic_or_hang() {
         "{imported} imported, {refused} refused"
     );
 }
+
+/// LAMMPS's `examples/peri/in.peri.pmb`, unedited (`lammps_inputs/peri_pmb`,
+/// units si, a cylinder box, a moving sphere indenter): its import is
+/// current, and its perinet run agrees with the committed LAMMPS dump as
+/// the case's `validate.toml` states: x and v within 1e-9 to step 500,
+/// the same damaged nodes at every frame, the mean damage at step 1000
+/// within 1e-3.
+#[test]
+fn lammps_peri_pmb_example_agrees_with_lammps() {
+    use perinet::interop::lammps::compare::{compare_with, CompareOptions, Damage};
+    use perinet::verify::validate::deck::{frames_in_nano, mean_damage, CaseSettings};
+    let dir = root().join("lammps_inputs/peri_pmb");
+    let out = temp("peri_pmb");
+    import_file(
+        &dir.join("in.lammps"),
+        &out.join("scene.toml"),
+        ImportOptions::default(),
+    )
+    .expect("in.peri.pmb imports unedited");
+    for f in ["scene.toml", "scene.data"] {
+        assert_eq!(
+            std::fs::read_to_string(out.join(f)).unwrap(),
+            std::fs::read_to_string(dir.join(f)).unwrap(),
+            "peri_pmb/{f} is stale: run the import again"
+        );
+    }
+    let settings = CaseSettings::of(&dir).unwrap();
+    let mut scene = Scene::from_file(&out.join("scene.toml"), &[]).unwrap();
+    assert_eq!(scene.lammps.as_ref().unwrap().units, "si");
+    settings.apply(&mut scene);
+    let opts = perinet::io::run::RunOptions {
+        out: out.join("run"),
+        ..Default::default()
+    };
+    perinet::io::run::run_scene(&scene, &opts).expect("runs");
+    let reference = root().join("validation/reference/peri_pmb/dump.lammpstrj");
+    let theirs = frames_in_nano(
+        read_dump(&reference).unwrap(),
+        perinet::base::units::LammpsUnits::Si,
+    );
+    let ours = read_dump(&out.join("run/dump.lammpstrj")).unwrap();
+    let until = settings.compare_until.unwrap();
+    let upto = |d: &std::collections::BTreeMap<u64, perinet::formats::dump::DumpFrame>| {
+        d.range(..=until)
+            .map(|(k, v)| (*k, v.clone()))
+            .collect::<std::collections::BTreeMap<_, _>>()
+    };
+    let damage = CompareOptions {
+        fields: Some(&["x", "y", "z", "vx", "vy", "vz"]),
+        damage: Damage::Column("c_1".into()),
+        ..Default::default()
+    };
+    let early = compare_with(&upto(&theirs), &upto(&ours), &damage, ["LAMMPS", "perinet"]);
+    assert!(
+        early.errors.is_empty() && early.steps.len() == 2,
+        "{:?}",
+        early.errors
+    );
+    assert!(
+        early.worst <= 1e-9,
+        "x, v to step {until}: {:e}",
+        early.worst
+    );
+    let all = compare_with(&theirs, &ours, &damage, ["LAMMPS", "perinet"]);
+    assert_eq!(all.steps.len(), 4);
+    assert!(all.damage_mismatch.iter().all(|(_, ids)| ids.is_empty()));
+    let (a, b) = (
+        mean_damage(&theirs[&1000], "c_1").unwrap(),
+        mean_damage(&ours[&1000], "c_damage").unwrap(),
+    );
+    assert!(
+        a > 0.3 && (a - b).abs() <= settings.mean_damage_tolerance.unwrap(),
+        "{a} {b}"
+    );
+    let _ = std::fs::remove_dir_all(out);
+}

@@ -79,7 +79,8 @@ pub fn damage_column(deck: &str) -> Option<String> {
 
 /// LAMMPS's copy of a deck without a `dump ... custom` command: the deck
 /// with `dump perinet_validate all custom EVERY dump.lammpstrj id type x
-/// y z vx vy vz fx fy fz [c_ID]` (its damage compute's column) and its
+/// y z vx vy vz [c_ID]` (positions, velocities and its damage compute's
+/// column: what such a case compares) and its
 /// `dump_modify ... format float %.17g sort id` inserted before the first
 /// `run`. `None` when the deck has a custom dump (it runs as it is); an
 /// error when it has no `run`.
@@ -99,7 +100,7 @@ pub fn with_dump(deck: &str, every: u64) -> std::result::Result<Option<String>, 
             .next();
         if !added && first == Some("run") {
             out.push_str(&format!(
-                "dump {ADDED_DUMP_ID} all custom {every} dump.lammpstrj id type x y z vx vy vz fx fy fz{damage}\ndump_modify {ADDED_DUMP_ID} format float %.17g sort id\n"
+                "dump {ADDED_DUMP_ID} all custom {every} dump.lammpstrj id type x y z vx vy vz{damage}\ndump_modify {ADDED_DUMP_ID} format float %.17g sort id\n"
             ));
             added = true;
         }
@@ -168,7 +169,7 @@ mod tests {
         let deck = "units si\ncompute 1 all damage/atom\n#dump 1 all custom 100 d id\nrun 10\n";
         let with = with_dump(deck, 50).unwrap().unwrap();
         assert!(with.contains(
-            "dump perinet_validate all custom 50 dump.lammpstrj id type x y z vx vy vz fx fy fz c_1\ndump_modify perinet_validate format float %.17g sort id\nrun 10\n"
+            "dump perinet_validate all custom 50 dump.lammpstrj id type x y z vx vy vz c_1\ndump_modify perinet_validate format float %.17g sort id\nrun 10\n"
         ));
         assert!(with.starts_with(deck.split("run").next().unwrap()));
         let dumped = "dump a all custom 5 d.x id x\nrun 10\n";
