@@ -41,7 +41,9 @@ struct Deck {
 
 impl Deck {
     fn text(&self) -> String {
-        let [nx, ny, nz] = self.counts.map(|n| n as f64 * self.spacing - 0.5 * self.spacing);
+        let [nx, ny, nz] = self
+            .counts
+            .map(|n| n as f64 * self.spacing - 0.5 * self.spacing);
         let a = self.spacing;
         let held = if self.held {
             format!(

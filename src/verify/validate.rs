@@ -13,8 +13,10 @@
 //! Every case's perinet run is also held to its own energy ledger
 //! ([`ledger_case`]): agreeing with LAMMPS does not make a run right.
 //!
-//! Units: LAMMPS dumps and perinet's own dump are both LAMMPS `units nano`
-//! (perinet writes its force densities ×1000, [`crate::base::units`]), and every
+//! Units: perinet's own dump is LAMMPS `units nano` numbers (perinet
+//! writes its force densities ×1000, [`crate::base::units`]); a LAMMPS
+//! dump of a deck in another system (`[lammps] units`) is converted to
+//! them first ([`deck::frames_in_nano`]), and every
 //! comparison here is relative or of dimensionless damage, so no tolerance
 //! depends on the unit of a field.
 
@@ -27,7 +29,6 @@ pub use references::{check_log, check_reference, replace_all, update_references,
 
 use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
-use crate::interop::lammps::compare::Damage;
 use crate::interop::lammps::{compare_with, read_dump, CompareOptions, Comparison, Partial};
 use crate::io::output::write_atomic;
 use crate::io::run::{self, RunOptions};
@@ -239,22 +240,7 @@ fn run_lammps(
 /// (tables are large and not committed).
 fn run_lammps_in(lmp: &Path, work: &Path, scene: &Scene, timeout: Duration) -> Result<PathBuf> {
     process::clear_outputs(work, &LAMMPS_OUTPUTS)?;
-    let mut deck = std::fs::read_to_string(work.join("in.lammps"))
-        .map_err(|e| Error::io(work.join("in.lammps"), e))?;
-    // A deck as LAMMPS ships it has no dump: LAMMPS's copy gets one.
-    if scene.run.dump_every > 0 {
-        let added =
-            deck::with_dump(&deck, scene.run.dump_every).map_err(|why| Error::DataParse {
-                path: work.join("in.lammps").display().to_string(),
-                message: why,
-            })?;
-        if let Some(copy) = added {
-            write_atomic(&work.join("in.lammps"), |w| {
-                std::io::Write::write_all(w, copy.as_bytes())
-            })?;
-            deck = copy;
-        }
-    }
+    let deck = deck::lammps_copy(&work.join("in.lammps"), scene.run.dump_every)?;
     if deck.contains("vdw.table") {
         let sim = crate::sim::Simulation::from_scene(scene)?;
         crate::interop::lammps::export(scene, &sim, false)?.write_table(work)?;
@@ -384,20 +370,10 @@ fn lammps_case(
         crate::interop::lammps::import::case_scene(&dir, &out.join(name).join("import"))?;
     settings.apply(&mut scene);
     let units = deck::scene_units(&scene)?;
-    let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
-        .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
-    let tolerance = settings
-        .tolerance
-        .unwrap_or_else(|| case_tolerance(&scene_text));
+    let tolerance = settings.tolerance_of(&dir)?;
     let deck_path = dir.join("in.lammps");
     let deck_text = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
-    let lammps_deck = match scene.run.dump_every {
-        0 => None,
-        n => deck::with_dump(&deck_text, n).map_err(|why| Error::DataParse {
-            path: deck_path.display().to_string(),
-            message: why,
-        })?,
-    };
+    let lammps_deck = deck::added_dump(&deck_path, &deck_text, scene.run.dump_every)?;
     let fields = deck_fields(lammps_deck.as_deref().unwrap_or(&deck_text));
     let pout = out.join(name).join("perinet");
     let summary = run_case(&scene, &pout)?;
@@ -411,31 +387,17 @@ fn lammps_case(
     };
     let version = lammps_version(&log);
     let theirs = deck::frames_in_nano(read_dump(&reference)?, units);
-    let ours_path = pout.join(
-        scene
-            .run
-            .dump_file
-            .as_deref()
-            .unwrap_or(crate::interop::lammps::import::map::PERINET_DUMP_FILE),
-    );
-    let ours = perinet_frames(&ours_path, units)?;
-    let damage = deck::damage_column(&deck_text)
-        .filter(|c| !crate::interop::lammps::compare::DAMAGE_COLUMNS.contains(&c.as_str()));
-    let until = settings.compare_until.unwrap_or(u64::MAX);
-    let opts = CompareOptions {
-        fields: Some(&fields),
-        damage: damage.clone().map_or(Damage::Known, Damage::Column),
-        ..CompareOptions::default()
-    };
-    let c = compare_with(
-        &up_to(&theirs, until),
-        &up_to(&ours, until),
-        &opts,
-        ["LAMMPS dump", "perinet dump"],
+    let ours = deck::perinet_frames(&deck::perinet_dump(&scene, &pout), units)?;
+    let damage = deck::unknown_damage_column(&deck_text);
+    let c = deck::compare_until(
+        [&theirs, &ours],
+        &fields,
+        damage.clone(),
+        settings.compare_until,
     );
     cases.push(dump_case(name, &c, tolerance));
     if let Some(tol) = settings.mean_damage_tolerance {
-        cases.push(mean_damage_case(
+        cases.push(deck::mean_damage_case(
             name,
             [&theirs, &ours],
             damage.as_deref(),
@@ -446,73 +408,6 @@ fn lammps_case(
     damage_cases(name, &log, &pout, nodes, &c, cases)?;
     cases.push(ledger_case(name, &summary));
     Ok(version)
-}
-
-/// The frames of `dump` at steps up to `until`.
-fn up_to(
-    dump: &std::collections::BTreeMap<u64, crate::formats::dump::DumpFrame>,
-    until: u64,
-) -> std::collections::BTreeMap<u64, crate::formats::dump::DumpFrame> {
-    dump.range(..=until).map(|(k, v)| (*k, v.clone())).collect()
-}
-
-/// perinet's dump in `units nano` numbers: as written, unless it says it
-/// is in the deck's units (an `ITEM: UNITS` header, LAMMPS's `dump_modify
-/// units yes`), then converted from `units`.
-fn perinet_frames(
-    path: &Path,
-    units: crate::base::units::LammpsUnits,
-) -> Result<std::collections::BTreeMap<u64, crate::formats::dump::DumpFrame>> {
-    let frames = read_dump(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    Ok(if text.contains("ITEM: UNITS") {
-        deck::frames_in_nano(frames, units)
-    } else {
-        frames
-    })
-}
-
-/// "`name`: mean damage at the end": |mean damage of LAMMPS's last frame
-/// − perinet's| (frames `[lammps, perinet]`, the same last step) against
-/// `tol`; the damage column `col` (LAMMPS's; perinet's is `c_damage`),
-/// else [`crate::interop::lammps::compare::DAMAGE_COLUMNS`]'s.
-fn mean_damage_case(
-    name: &str,
-    [lammps, perinet]: [&std::collections::BTreeMap<u64, crate::formats::dump::DumpFrame>; 2],
-    col: Option<&str>,
-    tol: f64,
-) -> CaseResult {
-    let known = |f: &crate::formats::dump::DumpFrame, first: Option<&str>| {
-        first
-            .into_iter()
-            .chain(crate::interop::lammps::compare::DAMAGE_COLUMNS)
-            .find_map(|c| deck::mean_damage(f, c))
-    };
-    let last = |d: &std::collections::BTreeMap<u64, crate::formats::dump::DumpFrame>| {
-        d.last_key_value().map(|(s, f)| (*s, f.clone()))
-    };
-    let (means, step) = match (last(lammps), last(perinet)) {
-        (Some((sa, fa)), Some((sb, fb))) if sa == sb => {
-            ((known(&fa, col), known(&fb, None)), Some(sa))
-        }
-        _ => ((None, None), None),
-    };
-    let (value, ok) = match means {
-        (Some(a), Some(b)) => ((a - b).abs(), (a - b).abs() <= tol),
-        _ => (f64::INFINITY, false),
-    };
-    lammps_result(
-        format!("{name}: mean damage at the end"),
-        format!(
-            "|mean damage of LAMMPS − of perinet| at the last frame (step {}: LAMMPS {:?}, perinet {:?})",
-            step.map_or("none shared".into(), |s| s.to_string()),
-            means.0,
-            means.1
-        ),
-        value,
-        tol,
-        ok,
-    )
 }
 
 /// The damage results of a LAMMPS case: per step (when the LAMMPS `log`

@@ -8,6 +8,7 @@ use crate::base::error::{Error, Result};
 use crate::base::units::{to_nano, LammpsUnits, Quantity};
 use crate::formats::dump::DumpFrame;
 use crate::input::scene::Scene;
+use crate::verify::case::CaseResult;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -52,6 +53,17 @@ impl CaseSettings {
         })
     }
 
+    /// The tolerance of the case in `dir`: `tolerance`, else its
+    /// `scene.toml`'s `# Tolerance:` line ([`super::case_tolerance`]).
+    pub fn tolerance_of(&self, dir: &Path) -> Result<f64> {
+        if let Some(t) = self.tolerance {
+            return Ok(t);
+        }
+        let path = dir.join("scene.toml");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        Ok(super::case_tolerance(&text))
+    }
+
     /// The scene perinet runs for the case: `dump_every`, when given,
     /// sets `run.dump_every`.
     pub fn apply(&self, scene: &mut Scene) {
@@ -75,6 +87,26 @@ pub fn damage_column(deck: &str) -> Option<String> {
     commands(deck).find_map(|w| {
         (w.len() == 4 && w[0] == "compute" && w[3] == "damage/atom").then(|| format!("c_{}", w[1]))
     })
+}
+
+/// The deck's damage column when perinet's comparison does not know it
+/// by name (`c_1`; not one of
+/// [`crate::interop::lammps::compare::DAMAGE_COLUMNS`]).
+pub fn unknown_damage_column(deck: &str) -> Option<String> {
+    damage_column(deck)
+        .filter(|c| !crate::interop::lammps::compare::DAMAGE_COLUMNS.contains(&c.as_str()))
+}
+
+/// The dump perinet's run of `scene` writes in `out`: `run.dump_file`,
+/// else `dump.lammpstrj`.
+pub fn perinet_dump(scene: &Scene, out: &Path) -> std::path::PathBuf {
+    out.join(
+        scene
+            .run
+            .dump_file
+            .as_deref()
+            .unwrap_or(crate::interop::lammps::import::map::PERINET_DUMP_FILE),
+    )
 }
 
 /// LAMMPS's copy of a deck without a `dump ... custom` command: the deck
@@ -111,6 +143,59 @@ pub fn with_dump(deck: &str, every: u64) -> std::result::Result<Option<String>, 
         return Err("the deck has no `run` to add the validation dump before".into());
     }
     Ok(Some(out))
+}
+
+/// The deck at `path` (text `deck`) with the dump [`with_dump`] adds
+/// every `every` steps (`every` > 0), if it adds one.
+pub fn added_dump(path: &Path, deck: &str, every: u64) -> Result<Option<String>> {
+    if every == 0 {
+        return Ok(None);
+    }
+    with_dump(deck, every).map_err(|why| Error::DataParse {
+        path: path.display().to_string(),
+        message: why,
+    })
+}
+
+/// LAMMPS's copy of the deck at `path`, made in place: with the dump
+/// [`with_dump`] adds every `every` steps when the deck has none (a deck
+/// as LAMMPS ships it). Returns the text LAMMPS runs.
+pub fn lammps_copy(path: &Path, every: u64) -> Result<String> {
+    let deck = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    match added_dump(path, &deck, every)? {
+        Some(copy) => {
+            crate::io::output::write_atomic(path, |w| {
+                std::io::Write::write_all(w, copy.as_bytes())
+            })?;
+            Ok(copy)
+        }
+        None => Ok(deck),
+    }
+}
+
+/// LAMMPS's frames against perinet's (`[lammps, perinet]`) in `fields`,
+/// at the steps up to `until` (all without it); the damage of LAMMPS's
+/// column `damage` (a `c_ID` perinet's comparison does not know by name)
+/// or of the known columns.
+pub fn compare_until(
+    [lammps, perinet]: [&BTreeMap<u64, DumpFrame>; 2],
+    fields: &[&str],
+    damage: Option<String>,
+    until: Option<u64>,
+) -> crate::interop::lammps::Comparison {
+    use crate::interop::lammps::compare::{compare_with, CompareOptions, Damage};
+    let until = until.unwrap_or(u64::MAX);
+    let opts = CompareOptions {
+        fields: Some(fields),
+        damage: damage.map_or(Damage::Known, Damage::Column),
+        ..CompareOptions::default()
+    };
+    compare_with(
+        &up_to(lammps, until),
+        &up_to(perinet, until),
+        &opts,
+        ["LAMMPS dump", "perinet dump"],
+    )
 }
 
 /// The unit system of an imported scene (`[lammps] units`; `nano`
@@ -158,6 +243,65 @@ pub fn frames_in_nano(
 pub fn mean_damage(f: &DumpFrame, col: &str) -> Option<f64> {
     let k = f.column(col)?;
     (!f.rows.is_empty()).then(|| f.rows.iter().map(|r| r[k]).sum::<f64>() / f.rows.len() as f64)
+}
+
+/// The frames of `dump` at steps up to `until`.
+pub fn up_to(dump: &BTreeMap<u64, DumpFrame>, until: u64) -> BTreeMap<u64, DumpFrame> {
+    dump.range(..=until).map(|(k, v)| (*k, v.clone())).collect()
+}
+
+/// perinet's dump in `units nano` numbers: as written, unless it says it
+/// is in the deck's units (an `ITEM: UNITS` header, LAMMPS's `dump_modify
+/// units yes`), then converted from `units`.
+pub fn perinet_frames(path: &Path, units: LammpsUnits) -> Result<BTreeMap<u64, DumpFrame>> {
+    let frames = crate::interop::lammps::read_dump(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    Ok(if text.contains("ITEM: UNITS") {
+        frames_in_nano(frames, units)
+    } else {
+        frames
+    })
+}
+
+/// "`name`: mean damage at the end": |mean damage of LAMMPS's last frame
+/// − perinet's| (frames `[lammps, perinet]`, the same last step) against
+/// `tol`; the damage column `col` (LAMMPS's; perinet's is `c_damage`),
+/// else [`crate::interop::lammps::compare::DAMAGE_COLUMNS`]'s.
+pub fn mean_damage_case(
+    name: &str,
+    [lammps, perinet]: [&BTreeMap<u64, DumpFrame>; 2],
+    col: Option<&str>,
+    tol: f64,
+) -> CaseResult {
+    let known = |f: &DumpFrame, first: Option<&str>| {
+        first
+            .into_iter()
+            .chain(crate::interop::lammps::compare::DAMAGE_COLUMNS)
+            .find_map(|c| mean_damage(f, c))
+    };
+    let last = |d: &BTreeMap<u64, DumpFrame>| d.last_key_value().map(|(s, f)| (*s, f.clone()));
+    let (means, step) = match (last(lammps), last(perinet)) {
+        (Some((sa, fa)), Some((sb, fb))) if sa == sb => {
+            ((known(&fa, col), known(&fb, None)), Some(sa))
+        }
+        _ => ((None, None), None),
+    };
+    let (value, ok) = match means {
+        (Some(a), Some(b)) => ((a - b).abs(), (a - b).abs() <= tol),
+        _ => (f64::INFINITY, false),
+    };
+    super::lammps_result(
+        format!("{name}: mean damage at the end"),
+        format!(
+            "|mean damage of LAMMPS − of perinet| at the last frame (step {}: LAMMPS {:?}, perinet {:?})",
+            step.map_or("none shared".into(), |s| s.to_string()),
+            means.0,
+            means.1
+        ),
+        value,
+        tol,
+        ok,
+    )
 }
 
 #[cfg(test)]

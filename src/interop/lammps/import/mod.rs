@@ -1,5 +1,5 @@
 //! `perinet import-lammps`: a LAMMPS peridynamics deck (the common
-//! `pair_style peri/pmb` subset, `units nano`) as a perinet scene and the
+//! `pair_style peri/pmb` subset, in any unit system but lj) as a perinet scene and the
 //! data file it reads. Reading is kept apart from mapping: [`parse`] splits
 //! the text into commands, [`deck`] runs them as LAMMPS would set things up
 //! (lattice, regions, atoms, groups, `set`, velocities, pair coefficients,
@@ -12,18 +12,20 @@
 //! are refused whatever is skipped, naming the command and its line, and
 //! so is a scene perinet's run would refuse.
 //!
-//! Imported: `units nano` (others refused: perinet's units are nm, ns and
-//! fg; convert the deck), `dimension 3`, `boundary` f/s/m, `atom_style
-//! peri`, `lattice none|sc`, `region` block/cylinder/sphere (units lattice
-//! or box, INF, EDGE), `create_box`, `create_atoms` single/box/region,
-//! `read_data` (with `fix ID NULL Molecules`), `pair_style peri/pmb`,
-//! `pair_coeff`, `set` volume/density, `group` region/type/id,
-//! `velocity` set/ramp, `fix` nve/setforce 0 0 0/indent/property/atom mol,
-//! `variable` equal/index/string, `timestep`, `thermo`, `dump` (its
-//! interval), `neigh_modify exclude` (molecules), `run` (a `run 0` first
-//! and one run). Ignored with a note: `atom_modify`, `comm_modify`,
-//! `neighbor`, `newton`, `processors`, `compute`, atom-style variables,
-//! `thermo_style`, `thermo_modify`, `dump_modify`, `echo`, `log`, `print`.
+//! Imported (docs/lammps.md, "The supported subset"): `units` si, cgs,
+//! micro, nano, metal, real (lj refused; the deck runs in its units and
+//! [`map`] converts every value once), `dimension 3`, `boundary`,
+//! `atom_style peri`, `lattice`, `region`, `create_box`, `create_atoms`,
+//! `read_data` (with `fix ID NULL Molecules`), `pair_style peri/pmb`
+//! (peri/lps, peri/ves, peri/eps refused by name), `pair_coeff`, `set`
+//! volume/density, `group` region/type/id, `velocity` set/ramp (`sum`,
+//! `units`), `fix` nve/setforce 0 0 0/indent/property/atom mol, `compute
+//! ID all damage/atom`, `variable` equal/index/string, `timestep`,
+//! `thermo`, `dump custom` (interval, file, columns) and `dump_modify`,
+//! `neigh_modify`, `include` ([`mod@include`]), `run` (a `run 0` first and one
+//! run). Noted and ignored: `atom_modify`, `comm_modify`, `neighbor`,
+//! `newton`, `processors`, other computes, atom-style variables,
+//! `thermo_style`, `thermo_modify`, `echo`, `log`, `print`.
 
 pub mod deck;
 pub mod expr;

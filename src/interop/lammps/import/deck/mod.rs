@@ -24,7 +24,8 @@ use crate::base::units::LammpsUnits;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One atom as the deck leaves it before the run.
+/// One atom as the deck leaves it before the run, in the deck's units
+/// (named here for `units nano`; [`super::map`] converts).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Atom {
     /// Atom id.

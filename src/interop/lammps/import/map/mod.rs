@@ -1,4 +1,6 @@
-//! A [`Deck`] as a perinet scene and its data file.
+//! A [`Deck`] as a perinet scene and its data file. The deck's numbers
+//! are first made `units nano` numbers ([`units::in_nano`]; a nano deck
+//! as it is), so that what follows reads nano.
 //!
 //! - Atoms: all of them in one `[[lammps_data]]` body (one per molecule
 //!   with molecule ids), written to the data file the scene reads, in id
@@ -20,9 +22,10 @@
 //!   both on a region that selects exactly the group's atoms.
 //! - Velocities of the other atoms: perinet's `[initial_velocity]`, a ramp
 //!   along one axis, when it gives every atom's velocity (to 1e-14).
-//! - `timestep` (default 0.00045 ns, LAMMPS's for units nano), `run`,
+//! - `timestep` (default LAMMPS's of the deck's system), `run`,
 //!   `thermo` (energy rows), the first dump's interval (dump frames), the
-//!   LAMMPS break rule.
+//!   LAMMPS break rule; the deck's dump file and columns when they are
+//!   not perinet's, and `[lammps] units` when they are not nano.
 
 mod boundaries;
 pub mod units;
