@@ -688,3 +688,51 @@ fn lammps_peri_pmb_example_agrees_with_lammps() {
     );
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// The deck's dump (file, columns, a damage compute under any id),
+/// `include`, `velocity ... sum yes` and an si deck's `[lammps]` table
+/// reach the scene; a damage column without its compute, an unknown
+/// `dump_modify` keyword and a non-custom dump are refused by name.
+#[test]
+fn dumps_includes_sums_and_units_reach_the_scene() {
+    let dir = temp("dumps");
+    std::fs::write(dir.join("part.lmp"), "thermo 5 # from the include\n").unwrap();
+    let body = "compute 7 all damage/atom\ninclude part.lmp\nvelocity all set 1.5 0 0 units box\nvelocity all set 1.5 0 NULL sum yes units box\ndump d all custom 5 out.peri id type x y z c_7\ndump_modify d sort id time yes units yes format float %20.15g";
+    std::fs::write(dir.join("in.lammps"), deck(body)).unwrap();
+    import_file(
+        &dir.join("in.lammps"),
+        &dir.join("scene.toml"),
+        ImportOptions::default(),
+    )
+    .unwrap();
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).unwrap();
+    assert_eq!(scene.run.dump_file.as_deref(), Some("out.peri"));
+    assert_eq!(
+        scene.run.dump_columns.as_deref().unwrap(),
+        ["id", "type", "x", "y", "z", "c_7"]
+    );
+    assert_eq!(scene.run.damage_column.as_deref(), Some("c_7"));
+    assert_eq!((scene.run.energy_every, scene.run.dump_every), (5, 5));
+    let v = scene.initial_velocity.as_ref().expect("a uniform velocity");
+    assert_eq!(format!("{v:?}").matches("3.0").count(), 2, "{v:?}");
+    assert!(scene.lammps.is_none(), "nano has no [lammps] table");
+    for (edit, want) in [
+        (
+            "dump d all custom 5 out.peri id c_9",
+            "column `c_9` is not a `compute 9 all damage/atom`",
+        ),
+        (
+            "dump d all custom 5 out.peri id\ndump_modify d pad 4",
+            "dump_modify `pad 4`",
+        ),
+        ("dump d all image 5 i.*.jpg type type", "dump style `image`"),
+        ("dump d all custom 5 out.*.peri id", "a plain file name"),
+    ] {
+        let e = import(&deck(edit)).unwrap_err();
+        assert!(e.contains(want), "{edit}: {e}");
+    }
+    let si = deck("").replace("units nano", "units si");
+    let scene = import(&si).unwrap();
+    assert!(scene.contains("[lammps]\nunits = \"si\""), "{scene}");
+    let _ = std::fs::remove_dir_all(dir);
+}
