@@ -427,19 +427,19 @@ fn force_does_not_skip_unsupported_commands() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A deck no skipping imports (units metal, a negative time step) names
+/// A deck no skipping imports (units lj, a negative time step) names
 /// the problem without suggesting a flag that would not help, and is not
 /// blamed on an output (issue 26 L2, M12).
 #[test]
 fn hard_refusals_suggest_no_flag() {
     let dir = temp("hard");
-    let metal = deck("").replace("units nano", "units metal");
+    let lj = deck("").replace("units nano", "units lj");
     let negative = deck("").replace("timestep 4e-4", "timestep -1");
     for (name, text, want) in [
         (
-            "in.metal",
-            metal,
-            "units metal: perinet imports units nano only",
+            "in.lj",
+            lj,
+            "units lj: reduced units have no length, time or mass scale",
         ),
         (
             "in.dt",
@@ -611,4 +611,128 @@ fn hostile_numbers_never_panic_or_hang() {
         imported > 20 && refused > 100,
         "{imported} imported, {refused} refused"
     );
+}
+
+/// LAMMPS's `examples/peri/in.peri.pmb`, unedited (`lammps_inputs/peri_pmb`,
+/// units si, a cylinder box, a moving sphere indenter): its import is
+/// current, and its perinet run agrees with the committed LAMMPS dump as
+/// the case's `validate.toml` states: x and v within 1e-9 to step 500,
+/// the same damaged nodes at every frame, the mean damage at step 1000
+/// within 1e-3.
+#[test]
+fn lammps_peri_pmb_example_agrees_with_lammps() {
+    use perinet::interop::lammps::compare::{compare_with, CompareOptions, Damage};
+    use perinet::verify::validate::deck::{frames_in_nano, mean_damage, CaseSettings};
+    let dir = root().join("lammps_inputs/peri_pmb");
+    let out = temp("peri_pmb");
+    import_file(
+        &dir.join("in.lammps"),
+        &out.join("scene.toml"),
+        ImportOptions::default(),
+    )
+    .expect("in.peri.pmb imports unedited");
+    for f in ["scene.toml", "scene.data"] {
+        assert_eq!(
+            std::fs::read_to_string(out.join(f)).unwrap(),
+            std::fs::read_to_string(dir.join(f)).unwrap(),
+            "peri_pmb/{f} is stale: run the import again"
+        );
+    }
+    let settings = CaseSettings::of(&dir).unwrap();
+    let mut scene = Scene::from_file(&out.join("scene.toml"), &[]).unwrap();
+    assert_eq!(scene.lammps.as_ref().unwrap().units, "si");
+    settings.apply(&mut scene);
+    let opts = perinet::io::run::RunOptions {
+        out: out.join("run"),
+        ..Default::default()
+    };
+    perinet::io::run::run_scene(&scene, &opts).expect("runs");
+    let reference = root().join("validation/reference/peri_pmb/dump.lammpstrj");
+    let theirs = frames_in_nano(
+        read_dump(&reference).unwrap(),
+        perinet::base::units::LammpsUnits::Si,
+    );
+    let ours = read_dump(&out.join("run/dump.lammpstrj")).unwrap();
+    let until = settings.compare_until.unwrap();
+    let upto = |d: &std::collections::BTreeMap<u64, perinet::formats::dump::DumpFrame>| {
+        d.range(..=until)
+            .map(|(k, v)| (*k, v.clone()))
+            .collect::<std::collections::BTreeMap<_, _>>()
+    };
+    let damage = CompareOptions {
+        fields: Some(&["x", "y", "z", "vx", "vy", "vz"]),
+        damage: Damage::Column("c_1".into()),
+        ..Default::default()
+    };
+    let early = compare_with(&upto(&theirs), &upto(&ours), &damage, ["LAMMPS", "perinet"]);
+    assert!(
+        early.errors.is_empty() && early.steps.len() == 2,
+        "{:?}",
+        early.errors
+    );
+    assert!(
+        early.worst <= 1e-9,
+        "x, v to step {until}: {:e}",
+        early.worst
+    );
+    let all = compare_with(&theirs, &ours, &damage, ["LAMMPS", "perinet"]);
+    assert_eq!(all.steps.len(), 4);
+    assert!(all.damage_mismatch.iter().all(|(_, ids)| ids.is_empty()));
+    let (a, b) = (
+        mean_damage(&theirs[&1000], "c_1").unwrap(),
+        mean_damage(&ours[&1000], "c_damage").unwrap(),
+    );
+    assert!(
+        a > 0.3 && (a - b).abs() <= settings.mean_damage_tolerance.unwrap(),
+        "{a} {b}"
+    );
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// The deck's dump (file, columns, a damage compute under any id),
+/// `include`, `velocity ... sum yes` and an si deck's `[lammps]` table
+/// reach the scene; a damage column without its compute, an unknown
+/// `dump_modify` keyword and a non-custom dump are refused by name.
+#[test]
+fn dumps_includes_sums_and_units_reach_the_scene() {
+    let dir = temp("dumps");
+    std::fs::write(dir.join("part.lmp"), "thermo 5 # from the include\n").unwrap();
+    let body = "compute 7 all damage/atom\ninclude part.lmp\nvelocity all set 1.5 0 0 units box\nvelocity all set 1.5 0 NULL sum yes units box\ndump d all custom 5 out.peri id type x y z c_7\ndump_modify d sort id time yes units yes format float %20.15g";
+    std::fs::write(dir.join("in.lammps"), deck(body)).unwrap();
+    import_file(
+        &dir.join("in.lammps"),
+        &dir.join("scene.toml"),
+        ImportOptions::default(),
+    )
+    .unwrap();
+    let scene = Scene::from_file(&dir.join("scene.toml"), &[]).unwrap();
+    assert_eq!(scene.run.dump_file.as_deref(), Some("out.peri"));
+    assert_eq!(
+        scene.run.dump_columns.as_deref().unwrap(),
+        ["id", "type", "x", "y", "z", "c_7"]
+    );
+    assert_eq!(scene.run.damage_column.as_deref(), Some("c_7"));
+    assert_eq!((scene.run.energy_every, scene.run.dump_every), (5, 5));
+    let v = scene.initial_velocity.as_ref().expect("a uniform velocity");
+    assert_eq!(format!("{v:?}").matches("3.0").count(), 2, "{v:?}");
+    assert!(scene.lammps.is_none(), "nano has no [lammps] table");
+    for (edit, want) in [
+        (
+            "dump d all custom 5 out.peri id c_9",
+            "column `c_9` is not a `compute 9 all damage/atom`",
+        ),
+        (
+            "dump d all custom 5 out.peri id\ndump_modify d pad 4",
+            "dump_modify `pad 4`",
+        ),
+        ("dump d all image 5 i.*.jpg type type", "dump style `image`"),
+        ("dump d all custom 5 out.*.peri id", "a plain file name"),
+    ] {
+        let e = import(&deck(edit)).unwrap_err();
+        assert!(e.contains(want), "{edit}: {e}");
+    }
+    let si = deck("").replace("units nano", "units si");
+    let scene = import(&si).unwrap();
+    assert!(scene.contains("[lammps]\nunits = \"si\""), "{scene}");
+    let _ = std::fs::remove_dir_all(dir);
 }

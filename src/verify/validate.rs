@@ -13,12 +13,15 @@
 //! Every case's perinet run is also held to its own energy ledger
 //! ([`ledger_case`]): agreeing with LAMMPS does not make a run right.
 //!
-//! Units: LAMMPS dumps and perinet's own dump are both LAMMPS `units nano`
-//! (perinet writes its force densities ×1000, [`crate::base::units`]), and every
+//! Units: perinet's own dump is LAMMPS `units nano` numbers (perinet
+//! writes its force densities ×1000, [`crate::base::units`]); a LAMMPS
+//! dump of a deck in another system (`[lammps] units`) is converted to
+//! them first ([`deck::frames_in_nano`]), and every
 //! comparison here is relative or of dimensionless damage, so no tolerance
 //! depends on the unit of a field.
 
 pub mod bpm;
+pub mod deck;
 pub mod process;
 mod references;
 
@@ -26,9 +29,7 @@ pub use references::{check_log, check_reference, replace_all, update_references,
 
 use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
-use crate::interop::lammps::{
-    compare_fields, compare_with, read_dump, CompareOptions, Comparison, Partial,
-};
+use crate::interop::lammps::{compare_with, read_dump, CompareOptions, Comparison, Partial};
 use crate::io::output::write_atomic;
 use crate::io::run::{self, RunOptions};
 pub use process::DEFAULT_TIMEOUT_S;
@@ -239,8 +240,7 @@ fn run_lammps(
 /// (tables are large and not committed).
 fn run_lammps_in(lmp: &Path, work: &Path, scene: &Scene, timeout: Duration) -> Result<PathBuf> {
     process::clear_outputs(work, &LAMMPS_OUTPUTS)?;
-    let deck = std::fs::read_to_string(work.join("in.lammps"))
-        .map_err(|e| Error::io(work.join("in.lammps"), e))?;
+    let deck = deck::lammps_copy(&work.join("in.lammps"), scene.run.dump_every)?;
     if deck.contains("vdw.table") {
         let sim = crate::sim::Simulation::from_scene(scene)?;
         crate::interop::lammps::export(scene, &sim, false)?.write_table(work)?;
@@ -365,13 +365,16 @@ fn lammps_case(
     let committed_dir = root.join("validation/reference").join(name);
     let committed = committed_dir.join("dump.lammpstrj");
     // An imported case runs the import of its deck made now.
-    let scene = crate::interop::lammps::import::case_scene(&dir, &out.join(name).join("import"))?;
-    let scene_text = std::fs::read_to_string(dir.join("scene.toml"))
-        .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
-    let tolerance = case_tolerance(&scene_text);
+    let settings = deck::CaseSettings::of(&dir)?;
+    let mut scene =
+        crate::interop::lammps::import::case_scene(&dir, &out.join(name).join("import"))?;
+    settings.apply(&mut scene);
+    let units = deck::scene_units(&scene)?;
+    let tolerance = settings.tolerance_of(&dir)?;
     let deck_path = dir.join("in.lammps");
-    let deck = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
-    let fields = deck_fields(&deck);
+    let deck_text = std::fs::read_to_string(&deck_path).map_err(|e| Error::io(&deck_path, e))?;
+    let lammps_deck = deck::added_dump(&deck_path, &deck_text, scene.run.dump_every)?;
+    let fields = deck_fields(lammps_deck.as_deref().unwrap_or(&deck_text));
     let pout = out.join(name).join("perinet");
     let summary = run_case(&scene, &pout)?;
     let (reference, log) = match lmp {
@@ -383,14 +386,24 @@ fn lammps_case(
         None => (committed, committed_dir.join("log.lammps")),
     };
     let version = lammps_version(&log);
-    let theirs = read_dump(&reference)?;
-    let c = compare_fields(
-        &theirs,
-        &read_dump(&pout.join("dump.lammpstrj"))?,
-        Some(&fields),
-        ["LAMMPS dump", "perinet dump"],
+    let theirs = deck::frames_in_nano(read_dump(&reference)?, units);
+    let ours = deck::perinet_frames(&deck::perinet_dump(&scene, &pout), units)?;
+    let damage = deck::unknown_damage_column(&deck_text);
+    let c = deck::compare_until(
+        [&theirs, &ours],
+        &fields,
+        damage.clone(),
+        settings.compare_until,
     );
     cases.push(dump_case(name, &c, tolerance));
+    if let Some(tol) = settings.mean_damage_tolerance {
+        cases.push(deck::mean_damage_case(
+            name,
+            [&theirs, &ours],
+            damage.as_deref(),
+            tol,
+        ));
+    }
     let nodes = theirs.values().next().map(|f| f.rows.len()).unwrap_or(0);
     damage_cases(name, &log, &pout, nodes, &c, cases)?;
     cases.push(ledger_case(name, &summary));

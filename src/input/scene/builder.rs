@@ -109,6 +109,7 @@ impl Scene {
                 lammps: LammpsSpec::default(),
                 preset: None,
                 extends: None,
+                lammps: None,
                 base_dir: PathBuf::new(),
             },
         }
