@@ -640,7 +640,7 @@ fn lammps_peri_pmb_example_agrees_with_lammps() {
     }
     let settings = CaseSettings::of(&dir).unwrap();
     let mut scene = Scene::from_file(&out.join("scene.toml"), &[]).unwrap();
-    assert_eq!(scene.lammps.as_ref().unwrap().units, "si");
+    assert_eq!(scene.lammps.units, perinet::base::units::LammpsUnits::Si);
     settings.apply(&mut scene);
     let opts = perinet::io::run::RunOptions {
         out: out.join("run"),
@@ -706,16 +706,17 @@ fn dumps_includes_sums_and_units_reach_the_scene() {
     )
     .unwrap();
     let scene = Scene::from_file(&dir.join("scene.toml"), &[]).unwrap();
-    assert_eq!(scene.run.dump_file.as_deref(), Some("out.peri"));
+    assert_eq!(scene.run.dump_file, "out.peri");
+    assert!(scene.run.dump_units_header, "dump_modify units yes");
     assert_eq!(
         scene.run.dump_columns.as_deref().unwrap(),
         ["id", "type", "x", "y", "z", "c_7"]
     );
-    assert_eq!(scene.run.damage_column.as_deref(), Some("c_7"));
+    assert_eq!(scene.run.damage_column, "c_7");
     assert_eq!((scene.run.energy_every, scene.run.dump_every), (5, 5));
     let v = scene.initial_velocity.as_ref().expect("a uniform velocity");
     assert_eq!(format!("{v:?}").matches("3.0").count(), 2, "{v:?}");
-    assert!(scene.lammps.is_none(), "nano has no [lammps] table");
+    assert!(scene.lammps.is_default(), "nano has no [lammps] table");
     for (edit, want) in [
         (
             "dump d all custom 5 out.peri id c_9",

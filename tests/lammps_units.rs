@@ -161,8 +161,7 @@ fn imported(u: LammpsUnits, tag: &str) -> Scene {
     let out = dir.join("scene.toml");
     import_file(&deck, &out, ImportOptions::default()).unwrap();
     let scene = Scene::from_file(&out, &[]).unwrap();
-    let want = (u != LammpsUnits::Nano).then(|| u.name().to_string());
-    assert_eq!(scene.lammps.as_ref().map(|l| l.units.clone()), want);
+    assert_eq!(scene.lammps.units, u);
     scene
 }
 

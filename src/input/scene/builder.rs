@@ -109,7 +109,6 @@ impl Scene {
                 lammps: LammpsSpec::default(),
                 preset: None,
                 extends: None,
-                lammps: None,
                 base_dir: PathBuf::new(),
             },
         }

@@ -149,11 +149,7 @@ impl Scene {
         if let Some(iv) = &self.initial_velocity {
             check_initial_velocity(iv)?;
         }
-        if let Some(l) = &self.lammps {
-            crate::base::units::LammpsUnits::parse(&l.units)
-                .map_err(|why| Error::invalid("lammps.units", format!("{:?}", l.units), why))?;
-        }
-        check_dump_file(&self.run)
+        Ok(())
     }
 
     fn check_material(&self, i: usize, m: &MaterialSpec) -> Result<()> {
@@ -513,17 +509,3 @@ impl Scene {
     }
 }
 
-/// `run.dump_file`, when given, is a plain file name (no directory, not
-/// `.` or `..`).
-fn check_dump_file(r: &RunSpec) -> Result<()> {
-    match &r.dump_file {
-        Some(f) if f.is_empty() || f == "." || f == ".." || f.contains(['/', '\\']) => {
-            Err(Error::invalid(
-                "run.dump_file",
-                format!("{f:?}"),
-                "must be a plain file name (no directory)",
-            ))
-        }
-        _ => Ok(()),
-    }
-}

@@ -97,23 +97,9 @@ pub struct Scene {
     /// A base scene file this one extends (resolved when the file is read).
     #[serde(default, skip_serializing)]
     pub extends: Option<String>,
-    /// The LAMMPS deck this scene was imported from (`[lammps]`; absent
-    /// for a scene written by hand).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lammps: Option<LammpsSection>,
     /// Directory of the scene file (relative paths resolve against it).
     #[serde(skip)]
     pub base_dir: std::path::PathBuf,
-}
-
-/// `[lammps]`: what a scene imported from a LAMMPS deck keeps of the
-/// deck for writing back to the user in its terms.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct LammpsSection {
-    /// The deck's `units` (si, cgs, micro, nano, metal, real:
-    /// [`crate::base::units::LammpsUnits::parse`]).
-    pub units: String,
 }
 
 fn default_seed() -> u64 {

@@ -207,17 +207,6 @@ pub struct RunSpec {
     /// one accepted (`f32` is refused by name: [`Precision::F32`]).
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
-    /// File name of the imported deck's dump (`dump ID G custom N FILE
-    /// ...`), a plain name (absent: `dump.lammpstrj`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dump_file: Option<String>,
-    /// The imported deck's dump columns, in its order (absent: perinet's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dump_columns: Option<Vec<String>>,
-    /// The dump column of the deck's `compute ID all damage/atom`
-    /// (`c_ID`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub damage_column: Option<String>,
 }
 
 /// Encoding of a run's VTK frames (`run.frame_format`).
@@ -299,9 +288,6 @@ impl Default for RunSpec {
             frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),
-            dump_file: None,
-            dump_columns: None,
-            damage_column: None,
             adaptive_dt: true,
             precision: Precision::F64,
         }

@@ -97,16 +97,9 @@ pub fn unknown_damage_column(deck: &str) -> Option<String> {
         .filter(|c| !crate::interop::lammps::compare::DAMAGE_COLUMNS.contains(&c.as_str()))
 }
 
-/// The dump perinet's run of `scene` writes in `out`: `run.dump_file`,
-/// else `dump.lammpstrj`.
+/// The dump perinet's run of `scene` writes in `out` (`run.dump_file`).
 pub fn perinet_dump(scene: &Scene, out: &Path) -> std::path::PathBuf {
-    out.join(
-        scene
-            .run
-            .dump_file
-            .as_deref()
-            .unwrap_or(crate::interop::lammps::import::map::PERINET_DUMP_FILE),
-    )
+    out.join(&scene.run.dump_file)
 }
 
 /// LAMMPS's copy of a deck without a `dump ... custom` command: the deck
@@ -201,17 +194,13 @@ pub fn compare_until(
 /// The unit system of an imported scene (`[lammps] units`; `nano`
 /// without it).
 pub fn scene_units(scene: &Scene) -> Result<LammpsUnits> {
-    match &scene.lammps {
-        None => Ok(LammpsUnits::Nano),
-        Some(l) => LammpsUnits::parse(&l.units)
-            .map_err(|why| Error::invalid("lammps.units", &l.units, why)),
-    }
+    Ok(scene.lammps.units)
 }
 
 /// A dump's frames in `units nano` numbers from the system `u`: x, y, z
 /// lengths, vx, vy, vz velocities, fx, fy, fz force densities (peri's f),
 /// converted by [`LammpsUnits::from_deck`] and [`to_nano`]; other columns
-/// as they are (ids, types, damage).
+/// as they are (ids, types, damage); the frame time (`ITEM: TIME`) in ns.
 pub fn frames_in_nano(
     mut frames: BTreeMap<u64, DumpFrame>,
     u: LammpsUnits,
@@ -226,6 +215,9 @@ pub fn frames_in_nano(
         _ => None,
     };
     for f in frames.values_mut() {
+        f.time = f
+            .time
+            .map(|t| to_nano(Quantity::Time, u.from_deck(Quantity::Time, t)));
         let qs: Vec<Option<Quantity>> = f.columns.iter().map(|c| quantity(c)).collect();
         for row in &mut f.rows {
             for (v, q) in row.iter_mut().zip(&qs) {
@@ -250,17 +242,10 @@ pub fn up_to(dump: &BTreeMap<u64, DumpFrame>, until: u64) -> BTreeMap<u64, DumpF
     dump.range(..=until).map(|(k, v)| (*k, v.clone())).collect()
 }
 
-/// perinet's dump in `units nano` numbers: as written, unless it says it
-/// is in the deck's units (an `ITEM: UNITS` header, LAMMPS's `dump_modify
-/// units yes`), then converted from `units`.
+/// perinet's dump in `units nano` numbers: perinet writes the dump of a
+/// scene in its `[lammps] units`, converted from `units` as LAMMPS's.
 pub fn perinet_frames(path: &Path, units: LammpsUnits) -> Result<BTreeMap<u64, DumpFrame>> {
-    let frames = crate::interop::lammps::read_dump(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    Ok(if text.contains("ITEM: UNITS") {
-        frames_in_nano(frames, units)
-    } else {
-        frames
-    })
+    Ok(frames_in_nano(crate::interop::lammps::read_dump(path)?, units))
 }
 
 /// "`name`: mean damage at the end": |mean damage of LAMMPS's last frame
@@ -326,6 +311,8 @@ mod tests {
     fn si_frames_become_nano_numbers() {
         let f = DumpFrame {
             step: 0,
+            time: Some(2e-9),
+            units: Some("si".into()),
             columns: ["id", "x", "vx", "fx", "c_1"].map(String::from).to_vec(),
             rows: vec![vec![1.0, 2e-9, 3.0, 1e21, 0.5]],
         };
@@ -335,5 +322,6 @@ mod tests {
         assert_eq!(r[0], 1.0);
         assert!((r[1] - 2.0).abs() < 1e-15 && r[2] == 3.0 && r[4] == 0.5);
         assert!((r[3] - 1e6).abs() < 1e-9, "{}", r[3]);
+        assert!((out[&0].time.unwrap() - 2.0).abs() < 1e-15);
     }
 }

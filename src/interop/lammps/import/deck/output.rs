@@ -17,6 +17,9 @@ pub struct DumpSpec {
     pub columns: Vec<String>,
     /// Line of the dump.
     pub line: usize,
+    /// `dump_modify ID units yes`: the first frame names the unit system
+    /// (`run.dump_units_header`).
+    pub units_header: bool,
 }
 
 /// Per-atom columns of `dump custom` that perinet writes (LAMMPS
@@ -98,6 +101,7 @@ impl Deck {
             file,
             columns,
             line,
+            units_header: false,
         });
         Ok(())
     }
@@ -119,7 +123,13 @@ impl Deck {
                 ("sort", Some("id")) => 2,
                 ("format", Some("float" | "int" | "line")) if arg(2).is_some() => 3,
                 ("format", Some("none")) => 2,
-                ("time" | "units", Some("yes" | "no")) => 2,
+                ("units", Some(yn @ ("yes" | "no"))) => {
+                    if let Some(d) = self.dump.as_mut() {
+                        d.units_header = yn == "yes";
+                    }
+                    2
+                }
+                ("time", Some("yes" | "no")) => 2,
                 (kw, v) => {
                     return Err(format!(
                         "dump_modify `{kw} {}`: sort id, format, time yes|no and units yes|no are imported",

@@ -375,6 +375,9 @@ impl Mapper<'_> {
                 }
             })
             .collect();
+        if dump.units_header {
+            let _ = writeln!(self.toml, "dump_units_header = true");
+        }
         if dump.file == PERINET_DUMP_FILE && plain == PERINET_DUMP_COLUMNS {
             return Ok(());
         }
