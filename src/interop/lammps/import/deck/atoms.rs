@@ -1,10 +1,11 @@
-//! Atoms: `create_atoms` (single, and the sc lattice filling the box or a
-//! region) and `read_data` (a peri data file, its header and velocities),
-//! both counted against the import's limits.
+//! Atoms: `create_atoms` (single, and a lattice filling the box or a
+//! region, id for id in LAMMPS's order) and `read_data` (a peri data
+//! file, its header and velocities), both counted against the import's
+//! limits.
 
 use super::{
-    axis_of, extent, int, invalid, num, show, units_scale, Atom, Deck, FixKind, Refusal, Region,
-    Step, MAX_ATOMS, MAX_ATOM_TYPES, MAX_WORK,
+    axis_of, extent, int, invalid, num, show, Atom, Deck, FixKind, Refusal, Region, Step,
+    MAX_ATOMS, MAX_ATOM_TYPES, MAX_WORK,
 };
 use std::collections::BTreeMap;
 
@@ -52,106 +53,142 @@ impl Deck {
         self.spend(self.atoms.len() as u64)
     }
 
+    /// `create_atoms TYPE box|region ID|single x y z [basis M T] [units
+    /// box|lattice]` (LAMMPS src/create_atoms.cpp); the other styles and
+    /// keywords are refused by name.
     pub(super) fn create_atoms(&mut self, w: &[String]) -> Step {
-        let t = int(w, 1, "the atom type")? as usize;
-        if t == 0 || t > self.ntypes {
-            return Err(format!("atom type {t} is not one of the box's 1..{}", self.ntypes).into());
-        }
-        match w.get(2).map(String::as_str) {
-            Some("single") => {
-                let scale = units_scale(self, w.get(6..).unwrap_or(&[]), &[])?;
-                let x = [
-                    num(w, 3, "x")? * scale,
-                    num(w, 4, "y")? * scale,
-                    num(w, 5, "z")? * scale,
-                ];
-                if !self.in_box(x) {
-                    return Err(format!("{x:?} is outside the box").into());
-                }
-                self.add_atom(t, x)
+        let t = self.atom_type(w, 1)?;
+        let (region, rest) = match w.get(2).map(String::as_str) {
+            Some("single") => (None, 6),
+            Some("box") => (None, 3),
+            Some("region") => {
+                let id = w.get(3).ok_or("the region id is missing")?;
+                let r = self.regions.get(id).ok_or_else(|| Refusal::Invalid(format!("no region `{id}`")))?;
+                (Some(r.clone()), 4)
             }
-            Some(style @ ("box" | "region")) => {
-                let (region, rest) = if style == "region" {
-                    let id = w.get(3).ok_or("the region id is missing")?;
-                    let r = self
-                        .regions
-                        .get(id)
-                        .ok_or(format!("no region `{id}`"))?
-                        .clone();
-                    (Some(r), 4)
-                } else {
-                    (None, 3)
-                };
-                if w.len() > rest {
-                    return Err("create_atoms keywords are not imported".into());
-                }
-                if !self.lattice_sc {
-                    return Err(
-                        "create_atoms box/region needs `lattice sc` (the only lattice imported)"
-                            .into(),
-                    );
-                }
-                self.fill_lattice(t, region.as_ref())
+            Some(s @ ("random" | "mesh")) => {
+                return Err(format!("create_atoms {s}: box, region and single are imported").into())
             }
-            _ => Err("create_atoms single, box and region are imported".into()),
+            s => return invalid(format!("create_atoms style `{}`", s.unwrap_or(""))),
+        };
+        if w.len() < rest {
+            return invalid("create_atoms single needs x y z".into());
         }
+        let mut types = vec![t; self.lattice_spec.basis.len()];
+        let mut lattice_units = true;
+        let mut k = rest;
+        while k < w.len() {
+            match (w[k].as_str(), w.get(k + 1).map(String::as_str)) {
+                ("units", Some("box")) => lattice_units = false,
+                ("units", Some("lattice")) => lattice_units = true,
+                ("basis", Some(m)) => {
+                    let m: usize = m.parse().map_err(|_| Refusal::Invalid(format!("basis atom `{m}`")))?;
+                    if m == 0 || m > types.len() {
+                        return invalid(format!("basis atom {m} is not one of the lattice's 1..{}", types.len()));
+                    }
+                    types[m - 1] = self.atom_type(w, k + 2)?;
+                    k += 1;
+                }
+                (key, _) => {
+                    return Err(format!("create_atoms keyword `{key}` is not imported (units and basis are)").into())
+                }
+            }
+            k += 2;
+        }
+        if w[2] == "single" {
+            let s = if lattice_units { self.lattice_spec.spacing } else { [1.0; 3] };
+            let x = [num(w, 3, "x")? * s[0], num(w, 4, "y")? * s[1], num(w, 5, "z")? * s[2]];
+            if !self.in_box(x) {
+                return invalid(format!("{x:?} is outside the box"));
+            }
+            return self.add_atom(t, x);
+        }
+        if types.is_empty() {
+            return invalid("create_atoms box/region with lattice none (LAMMPS refuses it too: no basis atoms)".into());
+        }
+        self.fill_lattice(&types, region.as_ref())
     }
 
-    /// The sc lattice points (i, j, k)·a inside the box and the region,
-    /// k slowest and i fastest, as create_atoms.cpp loops.
-    /// The lattice points tried are counted first (the box ∩ region's
-    /// bounding box, three more per axis), and refused above
+    /// Word `k` as an atom type of the box.
+    fn atom_type(&self, w: &[String], k: usize) -> std::result::Result<usize, Refusal> {
+        let t = int(w, k, "the atom type").map_err(Refusal::Invalid)? as usize;
+        if t == 0 || t > self.ntypes {
+            return invalid(format!("atom type {t} is not one of the box's 1..{}", self.ntypes));
+        }
+        Ok(t)
+    }
+
+    /// The lattice index bounds create_atoms loops over (src/create_atoms.cpp
+    /// add_lattice): the box narrowed to the region's extent, its 8
+    /// corners in lattice coordinates, truncated, one cell more each side
+    /// (two below a negative minimum).
+    fn loop_bounds(&self, blo: [f64; 3], bhi: [f64; 3], region: Option<&Region>) -> ([f64; 3], [f64; 3]) {
+        let (mut lo, mut hi) = (blo, bhi);
+        if let Some((rl, rh)) = region.and_then(Region::extent) {
+            for k in 0..3 {
+                if rl[k] > lo[k] {
+                    lo[k] = rl[k].min(hi[k]);
+                }
+                if rh[k] < hi[k] {
+                    hi[k] = rh[k].max(lo[k]);
+                }
+            }
+        }
+        let (mut min, mut max) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for c in 0..8 {
+            let p = [
+                if c & 1 == 0 { lo[0] } else { hi[0] },
+                if c & 2 == 0 { lo[1] } else { hi[1] },
+                if c & 4 == 0 { lo[2] } else { hi[2] },
+            ];
+            let q = self.lattice_spec.box2lattice(p);
+            for k in 0..3 {
+                min[k] = min[k].min(q[k]);
+                max[k] = max[k].max(q[k]);
+            }
+        }
+        let mut ilo = [0.0; 3];
+        let mut ihi = [0.0; 3];
+        for k in 0..3 {
+            ilo[k] = min[k].trunc() - 1.0 - if min[k] < 0.0 { 1.0 } else { 0.0 };
+            ihi[k] = max[k].trunc() + 1.0;
+        }
+        (ilo, ihi)
+    }
+
+    /// The lattice points inside the box (lo ≤ x < hi, src/create_atoms.cpp)
+    /// and the region, in LAMMPS's order: k, then j, then i, then the
+    /// basis atoms, each of its type in `types`. The points to try
+    /// (index ranges × basis atoms) are counted first and refused above
     /// [`MAX_ATOMS`], naming the count.
-    pub(super) fn fill_lattice(&mut self, t: usize, region: Option<&Region>) -> Step {
+    pub(super) fn fill_lattice(&mut self, types: &[usize], region: Option<&Region>) -> Step {
         let Some((blo, bhi)) = self.sim_box else {
             return invalid("create_atoms before the box exists (create_box or read_data)".into());
         };
-        let a = self.lattice;
-        let (mut lo, mut hi) = (blo, bhi);
-        if let Some(r) = region {
-            let (rl, rh) = r.bounds();
-            for k in 0..3 {
-                lo[k] = lo[k].max(rl[k]);
-                hi[k] = hi[k].min(rh[k]);
-            }
-        }
-        // NaN (an infinite index range) is refused with the rest.
-        let span = |k: usize| {
-            let s = (hi[k] / a).ceil() - (lo[k] / a).floor() + 3.0;
-            if s < 0.0 {
-                0.0
-            } else {
-                s
-            }
-        };
-        let points = span(0) * span(1) * span(2);
-        // Lattice indices are i64 and positions i·a exact: within ±2^53.
-        let indexable = (0..3).all(|k| (lo[k] / a).abs() < 9.0e15 && (hi[k] / a).abs() < 9.0e15);
-        if !indexable && points > 0.0 {
+        let (ilo, ihi) = self.loop_bounds(blo, bhi, region);
+        let span = |k: usize| (ihi[k] - ilo[k] + 1.0).max(0.0);
+        let points = span(0) * span(1) * span(2) * types.len() as f64;
+        // Lattice indices are i64 and i + basis exact: within ±2^53.
+        let indexable = (0..3).all(|k| ilo[k].abs() < 9.0e15 && ihi[k].abs() < 9.0e15);
+        if !indexable || points.is_nan() || points > MAX_ATOMS as f64 {
             return invalid(format!(
-                "lattice indices beyond 9e15 (spacing {} nm over {})",
-                show(a),
-                extent(lo, hi)
+                "about {points:.3e} lattice points to try (spacings {} over {}): above the import's limit of {MAX_ATOMS} atoms",
+                self.lattice_spec.spacing.map(show).join(" "),
+                extent(blo, bhi)
             ));
-        }
-        if points.is_nan() || points > MAX_ATOMS as f64 {
-            return invalid(format!(
-                "about {points:.3e} lattice points to try (spacing {} nm over {}): above the import's limit of {MAX_ATOMS} atoms",
-                show(a),
-                extent(lo, hi)
-            ));
-        }
-        if points == 0.0 {
-            return Ok(());
         }
         self.spend(points as u64)?;
-        let range = |k: usize| ((lo[k] / a).floor() as i64 - 1)..=((hi[k] / a).ceil() as i64 + 1);
+        let basis = self.lattice_spec.basis.clone();
+        let range = |k: usize| (ilo[k] as i64)..=(ihi[k] as i64);
         for k in range(2) {
             for j in range(1) {
                 for i in range(0) {
-                    let x = [i as f64 * a, j as f64 * a, k as f64 * a];
-                    if self.in_box(x) && region.is_none_or(|r| r.inside(x)) {
-                        self.add_atom(t, x)?;
+                    for (m, b) in basis.iter().enumerate() {
+                        let p = [i as f64 + b[0], j as f64 + b[1], k as f64 + b[2]];
+                        let x = self.lattice_spec.lattice2box(p);
+                        if region.is_none_or(|r| r.inside(x)) && self.in_box(x) {
+                            self.add_atom(types[m], x)?;
+                        }
                     }
                 }
             }

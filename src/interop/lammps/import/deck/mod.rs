@@ -12,10 +12,12 @@
 
 mod atoms;
 mod groups;
+mod lattice;
 mod regions;
 mod settings;
 
-pub use regions::{other_axes, CylinderRegion, Region};
+pub use lattice::Lattice;
+pub use regions::{other_axes, CylinderRegion, Region, Shape};
 
 use super::parse::{substitute, Command};
 use std::collections::BTreeMap;
@@ -109,8 +111,11 @@ pub struct Deck {
     pub atom_style_peri: bool,
     /// The lattice spacing (xlattice; LAMMPS's default lattice is `none 1`).
     pub lattice: f64,
-    /// Whether the lattice is `sc` (create_atoms box/region needs one).
-    pub lattice_sc: bool,
+    /// The lattice (style, basis, orientation, spacings) create_atoms fills.
+    pub lattice_spec: Lattice,
+    /// `boundary`: which faces (lo, hi per axis) are `s`, widened at
+    /// create_box as LAMMPS does.
+    pub shrink: [[bool; 2]; 3],
     /// Regions by id.
     pub regions: BTreeMap<String, Region>,
     /// The simulation box (create_box or read_data).
@@ -303,7 +308,8 @@ pub fn axis_of(s: &str) -> std::result::Result<usize, String> {
 
 /// `units box|lattice` among trailing keyword pairs: the scale factor
 /// (the lattice spacing by default, as LAMMPS); any other keyword is
-/// refused.
+/// refused, and so is `units lattice` of a lattice whose x, y and z
+/// spacings differ (one factor cannot stand for three).
 fn units_scale(d: &Deck, kw: &[String], allowed: &[&str]) -> std::result::Result<f64, String> {
     let mut scale = d.lattice;
     for pair in kw.chunks(2) {
@@ -313,6 +319,10 @@ fn units_scale(d: &Deck, kw: &[String], allowed: &[&str]) -> std::result::Result
             (k, Some(_)) if allowed.contains(&k) => {}
             (k, v) => return Err(format!("keyword `{k} {}` is not imported", v.unwrap_or(""))),
         }
+    }
+    if scale != 1.0 && !d.lattice_spec.isotropic() {
+        let s = d.lattice_spec.spacing.map(show).join(" ");
+        return Err(format!("units lattice with unequal lattice spacings ({s}): give units box"));
     }
     Ok(scale)
 }
@@ -396,40 +406,5 @@ impl Deck {
             "print" | "echo" | "log" => Ok(()),
             _ => Err("after the run (perinet imports one run)".into()),
         }
-    }
-
-    fn boundary(&mut self, w: &[String]) -> Step {
-        if w.len() != 4 {
-            return Err("expected three boundary styles".into());
-        }
-        for b in &w[1..] {
-            if !matches!(b.as_str(), "f" | "s" | "m") && !b.chars().all(|c| "fsm".contains(c)) {
-                return Err(format!(
-                    "boundary `{b}`: perinet has no periodic boundaries (f, s and m are imported)"
-                )
-                .into());
-            }
-        }
-        Ok(())
-    }
-
-    fn lattice_cmd(&mut self, w: &[String]) -> Step {
-        if w.len() != 3 {
-            return Err("only `lattice none|sc SPACING` without keywords is imported".into());
-        }
-        let a = value(w, 2, "the lattice spacing")?;
-        if a <= 0.0 {
-            return invalid(format!(
-                "the lattice spacing {} nm must be positive",
-                show(a)
-            ));
-        }
-        match w[1].as_str() {
-            "none" => self.lattice_sc = false,
-            "sc" => self.lattice_sc = true,
-            s => return Err(format!("lattice {s}: only none and sc are imported").into()),
-        }
-        self.lattice = a;
-        Ok(())
     }
 }
