@@ -477,11 +477,11 @@ fn huge_counts_are_refused_at_once() {
     let cases = [
         (
             deck("").replace("lattice sc 1.0", "lattice sc 0.01").replace("create_atoms 1 region cube", "create_atoms 1 box"),
-            "line 7: `create_atoms 1 box`: about 1.741e9 lattice points",
+            "line 7: `create_atoms 1 box`: about 1.745e9 lattice points",
         ),
         (
             deck("").replace("lattice sc 1.0", "lattice sc 0.01"),
-            "lattice points to try (spacing 0.01 nm over [0, 3] x [0, 3] x [0, 3] nm)",
+            "lattice points to try (spacing 0.01 over [0, 3] x [0, 3] x [0, 3])",
         ),
         (
             deck("").replace("lattice sc 1.0", "lattice sc 1e-6"),

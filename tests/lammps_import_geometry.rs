@@ -160,6 +160,29 @@ fn imported_geometry_equals_lammps_atom_for_atom() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+#[test]
+fn the_comparison_fails_on_a_moved_retyped_or_missing_atom() {
+    let deck = root().join("lammps_inputs/import_lattice_fcc");
+    let d = imported(&std::fs::read_to_string(deck.join("in.lammps")).unwrap(), &deck);
+    let rows: Vec<Row> = d.atoms.iter().map(|a| (a.id, a.atom_type, a.pos)).collect();
+    assert!(rows.len() > 100);
+    assert_eq!(mismatch(&d, &rows), None);
+    let mut moved = rows.clone();
+    moved[7].2[1] += 1e-9;
+    assert!(mismatch(&d, &moved).is_some());
+    let mut nan = rows.clone();
+    nan[3].2[0] = f64::NAN;
+    assert!(mismatch(&d, &nan).is_some());
+    let mut swapped = rows.clone();
+    let (a, b) = (swapped[0].2, swapped[1].2);
+    (swapped[0].2, swapped[1].2) = (b, a);
+    assert!(mismatch(&d, &swapped).is_some());
+    let mut retyped = rows.clone();
+    retyped[5].1 = 2;
+    assert!(mismatch(&d, &retyped).is_some());
+    assert!(mismatch(&d, &rows[1..]).is_some());
+}
+
 /// A deck of regions over a box 0..10 (units box), for the checks below.
 fn with_regions(lines: &str) -> Deck {
     let text = format!(

@@ -122,7 +122,8 @@ impl Deck {
     /// add_lattice): the box narrowed to the region's extent, its 8
     /// corners in lattice coordinates, truncated, one cell more each side
     /// (two below a negative minimum).
-    fn loop_bounds(&self, blo: [f64; 3], bhi: [f64; 3], region: Option<&Region>) -> ([f64; 3], [f64; 3]) {
+    /// Returns the index bounds and the narrowed box.
+    fn loop_bounds(&self, blo: [f64; 3], bhi: [f64; 3], region: Option<&Region>) -> [[f64; 3]; 4] {
         let (mut lo, mut hi) = (blo, bhi);
         if let Some((rl, rh)) = region.and_then(Region::extent) {
             for k in 0..3 {
@@ -153,7 +154,7 @@ impl Deck {
             ilo[k] = min[k].trunc() - 1.0 - if min[k] < 0.0 { 1.0 } else { 0.0 };
             ihi[k] = max[k].trunc() + 1.0;
         }
-        (ilo, ihi)
+        [ilo, ihi, lo, hi]
     }
 
     /// The lattice points inside the box (lo ≤ x < hi, src/create_atoms.cpp)
@@ -165,16 +166,21 @@ impl Deck {
         let Some((blo, bhi)) = self.sim_box else {
             return invalid("create_atoms before the box exists (create_box or read_data)".into());
         };
-        let (ilo, ihi) = self.loop_bounds(blo, bhi, region);
+        let [ilo, ihi, lo, hi] = self.loop_bounds(blo, bhi, region);
         let span = |k: usize| (ihi[k] - ilo[k] + 1.0).max(0.0);
         let points = span(0) * span(1) * span(2) * types.len() as f64;
         // Lattice indices are i64 and i + basis exact: within ±2^53.
         let indexable = (0..3).all(|k| ilo[k].abs() < 9.0e15 && ihi[k].abs() < 9.0e15);
         if !indexable || points.is_nan() || points > MAX_ATOMS as f64 {
+            let l = &self.lattice_spec;
+            let spacing = if l.isotropic() {
+                format!("spacing {}", show(l.spacing[0]))
+            } else {
+                format!("spacings {}", l.spacing.map(show).join(" "))
+            };
             return invalid(format!(
-                "about {points:.3e} lattice points to try (spacings {} over {}): above the import's limit of {MAX_ATOMS} atoms",
-                self.lattice_spec.spacing.map(show).join(" "),
-                extent(blo, bhi)
+                "about {points:.3e} lattice points to try ({spacing} over {}): above the import's limit of {MAX_ATOMS} atoms",
+                extent(lo, hi)
             ));
         }
         self.spend(points as u64)?;

@@ -320,9 +320,6 @@ impl Deck {
             self.lattice = scale;
             return Ok(());
         }
-        if self.units.as_deref() == Some("lj") {
-            return Err("a lattice scale in units lj is a reduced density (units lj is not imported)".into());
-        }
         let diag = [
             [lengths[0], 0.0, 0.0],
             [0.0, lengths[1], 0.0],
@@ -334,6 +331,11 @@ impl Deck {
         check_cell(&kw, &basis)?;
         self.lattice_spec = build(style, scale, basis, &kw)?;
         self.lattice = self.lattice_spec.spacing[0];
+        // The lattice is kept (as a length) so that the commands after it
+        // give no follow-on errors; the deck is refused here and by units.
+        if self.units.as_deref() == Some("lj") {
+            return Err("a lattice scale in units lj is a reduced density, not a length (units lj is not imported)".into());
+        }
         Ok(())
     }
 
@@ -363,7 +365,7 @@ impl Deck {
                     'f' | 's' | 'm' => {}
                     'p' => {
                         return Err(format!(
-                            "boundary `{b}`: perinet has no periodic bonds (f, s and m are imported)"
+                            "boundary `{b}`: perinet has no periodic boundaries (no periodic bonds; f, s and m are imported)"
                         )
                         .into())
                     }

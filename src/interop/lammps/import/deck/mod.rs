@@ -227,12 +227,12 @@ pub fn show(x: f64) -> String {
     }
 }
 
-/// `[xlo, xhi] x [ylo, yhi] x [zlo, zhi] nm` for a message.
+/// `[xlo, xhi] x [ylo, yhi] x [zlo, zhi]` (deck length units) for a message.
 fn extent(lo: [f64; 3], hi: [f64; 3]) -> String {
     let r: Vec<String> = (0..3)
         .map(|k| format!("[{}, {}]", show(lo[k]), show(hi[k])))
         .collect();
-    format!("{} nm", r.join(" x "))
+    r.join(" x ")
 }
 
 /// [`Refusal::Invalid`] of a message.

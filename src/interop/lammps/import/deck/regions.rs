@@ -303,7 +303,10 @@ impl Deck {
                 let c = [num_at(w, 3, s[0])?, num_at(w, 4, s[1])?, num_at(w, 5, s[2])?];
                 let radius = num_at(w, 6, s[0])?;
                 if radius < 0.0 {
-                    return invalid(format!("sphere radius {} is negative (LAMMPS refuses it too)", show(radius)));
+                    return invalid(format!(
+                        "radius {} must be zero or positive (LAMMPS refuses it too)",
+                        show(radius)
+                    ));
                 }
                 Shape::Sphere { centre: c, radius }
             }
