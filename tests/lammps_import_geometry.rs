@@ -75,7 +75,11 @@ fn data_atoms(text: &str) -> Vec<Row> {
         if inside {
             let w: Vec<&str> = t.split_whitespace().collect();
             let f = |k: usize| w[k].parse::<f64>().unwrap();
-            rows.push((w[0].parse().unwrap(), w[1].parse().unwrap(), [f(4), f(5), f(6)]));
+            rows.push((
+                w[0].parse().unwrap(),
+                w[1].parse().unwrap(),
+                [f(4), f(5), f(6)],
+            ));
         }
     }
     rows.sort_by_key(|r| r.0);
@@ -110,8 +114,9 @@ fn mismatch(d: &Deck, want: &[Row]) -> Option<String> {
     let mut ours: Vec<_> = d.atoms.iter().collect();
     ours.sort_by_key(|a| a.id);
     for (a, (id, t, x)) in ours.iter().zip(want) {
-        let far = (0..3).any(|k| !((a.pos[k] - x[k]).abs() <= tol));
-        if a.id != *id || a.atom_type != *t || far {
+        // NaN is far: only a difference within tol is near.
+        let near = (0..3).all(|k| (a.pos[k] - x[k]).abs() <= tol);
+        if a.id != *id || a.atom_type != *t || !near {
             return Some(format!(
                 "id {} type {} at {:?}; LAMMPS id {id} type {t} at {x:?}",
                 a.id, a.atom_type, a.pos
@@ -140,7 +145,10 @@ fn every_region_and_lattice_style_has_a_deck() {
         "lattice_bcc",
         "lattice_fcc",
     ] {
-        assert!(names.contains(&format!("import_{style}")), "{style}: {names:?}");
+        assert!(
+            names.contains(&format!("import_{style}")),
+            "{style}: {names:?}"
+        );
     }
 }
 
@@ -152,7 +160,12 @@ fn imported_geometry_equals_lammps_atom_for_atom() {
         let text = std::fs::read_to_string(deck.join("in.lammps")).unwrap();
         let d = imported(&text, &deck);
         let want = lammps_atoms(&lmp, &deck);
-        assert!(want.len() >= 100, "{}: {} atoms", deck.display(), want.len());
+        assert!(
+            want.len() >= 100,
+            "{}: {} atoms",
+            deck.display(),
+            want.len()
+        );
         if let Some(m) = mismatch(&d, &want) {
             failures.push(format!("{}: {m}", deck.display()));
         }
@@ -163,7 +176,10 @@ fn imported_geometry_equals_lammps_atom_for_atom() {
 #[test]
 fn the_comparison_fails_on_a_moved_retyped_or_missing_atom() {
     let deck = root().join("lammps_inputs/import_lattice_fcc");
-    let d = imported(&std::fs::read_to_string(deck.join("in.lammps")).unwrap(), &deck);
+    let d = imported(
+        &std::fs::read_to_string(deck.join("in.lammps")).unwrap(),
+        &deck,
+    );
     let rows: Vec<Row> = d.atoms.iter().map(|a| (a.id, a.atom_type, a.pos)).collect();
     assert!(rows.len() > 100);
     assert_eq!(mismatch(&d, &rows), None);
@@ -236,31 +252,57 @@ fn boxes_are_the_extent_lammps_gives_and_unbounded_ones_are_refused() {
         let d = run_deck(&commands(&text).unwrap(), Path::new("."));
         (d.sim_box, d.invalid, d.unsupported)
     };
-    let (b, _, _) = box_of("boundary s f m\nregion c cylinder z 1 2 3 0 4 units box\ncreate_box 1 c\n");
+    let (b, _, _) =
+        box_of("boundary s f m\nregion c cylinder z 1 2 3 0 4 units box\ncreate_box 1 c\n");
     // s widens by 1e-4 of the length (x only), m and f do not.
     let small = 1e-4 * 6.0;
-    assert_eq!(b, Some(([-2.0 - small, -1.0, 0.0], [4.0 + small, 5.0, 4.0])));
+    assert_eq!(
+        b,
+        Some(([-2.0 - small, -1.0, 0.0], [4.0 + small, 5.0, 4.0]))
+    );
     for (lines, why) in [
-        ("region b block 0 1 0 1 0 1 side out\ncreate_box 1 b\n", "no bounding box"),
-        ("region q plane 0 0 0 1 0 0\ncreate_box 1 q\n", "no bounding box"),
+        (
+            "region b block 0 1 0 1 0 1 side out\ncreate_box 1 b\n",
+            "no bounding box",
+        ),
+        (
+            "region q plane 0 0 0 1 0 0\ncreate_box 1 q\n",
+            "no bounding box",
+        ),
         ("region b block INF 1 0 1 0 1\n", "INF before the box"),
     ] {
         let (b, invalid, _) = box_of(lines);
         assert_eq!(b, None, "{lines}");
-        assert!(invalid.iter().any(|m| m.contains(why)), "{lines}: {invalid:?}");
+        assert!(
+            invalid.iter().any(|m| m.contains(why)),
+            "{lines}: {invalid:?}"
+        );
     }
     let (b, _, outside) = box_of("region p prism 0 1 0 1 0 1 0.5 0 0\ncreate_box 1 p\n");
     assert_eq!(b, None);
-    assert!(outside.iter().any(|m| m.contains("triclinic")), "{outside:?}");
+    assert!(
+        outside.iter().any(|m| m.contains("triclinic")),
+        "{outside:?}"
+    );
     let (_, _, outside) = box_of("boundary p f f\n");
-    assert!(outside.iter().any(|m| m.contains("periodic")), "{outside:?}");
+    assert!(
+        outside.iter().any(|m| m.contains("periodic")),
+        "{outside:?}"
+    );
     let (_, _, outside) = box_of("region b block 0 1 0 1 0 1 move v_x NULL NULL\n");
     assert!(outside.iter().any(|m| m.contains("`move`")), "{outside:?}");
 }
 
 /// A random block or sphere inside 0..10, as a region line.
 fn shape() -> impl Strategy<Value = String> {
-    let block = (0.0..8.0f64, 0.5..5.0f64, 0.0..8.0f64, 0.5..5.0f64, 0.0..8.0f64, 0.5..5.0f64)
+    let block = (
+        0.0..8.0f64,
+        0.5..5.0f64,
+        0.0..8.0f64,
+        0.5..5.0f64,
+        0.0..8.0f64,
+        0.5..5.0f64,
+    )
         .prop_map(|(x, a, y, b, z, c)| format!("block {x} {} {y} {} {z} {}", x + a, y + b, z + c));
     let sphere = (1.0..9.0f64, 1.0..9.0f64, 1.0..9.0f64, 0.5..4.0f64)
         .prop_map(|(x, y, z, r)| format!("sphere {x} {y} {z} {r}"));

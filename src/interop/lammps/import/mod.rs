@@ -14,8 +14,8 @@
 //!
 //! Imported: `units nano` (others refused: perinet's units are nm, ns and
 //! fg; convert the deck), `dimension 3`, `boundary` f/s/m, `atom_style
-//! peri`, `lattice none|sc`, `region` block/cylinder/sphere (units lattice
-//! or box, INF, EDGE), `create_box`, `create_atoms` single/box/region,
+//! peri`, the geometry as LAMMPS builds it (`lattice`, `region`,
+//! `create_box`, `create_atoms`: docs/lammps.md, "Geometry"),
 //! `read_data` (with `fix ID NULL Molecules`), `pair_style peri/pmb`,
 //! `pair_coeff`, `set` volume/density, `group` region/type/id,
 //! `velocity` set/ramp, `fix` nve/setforce 0 0 0/indent/property/atom mol,

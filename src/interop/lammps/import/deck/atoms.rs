@@ -57,13 +57,19 @@ impl Deck {
     /// box|lattice]` (LAMMPS src/create_atoms.cpp); the other styles and
     /// keywords are refused by name.
     pub(super) fn create_atoms(&mut self, w: &[String]) -> Step {
+        if self.sim_box.is_none() {
+            return Err("create_atoms before the box exists (create_box or read_data)".into());
+        }
         let t = self.atom_type(w, 1)?;
         let (region, rest) = match w.get(2).map(String::as_str) {
             Some("single") => (None, 6),
             Some("box") => (None, 3),
             Some("region") => {
                 let id = w.get(3).ok_or("the region id is missing")?;
-                let r = self.regions.get(id).ok_or_else(|| Refusal::Invalid(format!("no region `{id}`")))?;
+                let r = self
+                    .regions
+                    .get(id)
+                    .ok_or_else(|| Refusal::Invalid(format!("no region `{id}`")))?;
                 (Some(r.clone()), 4)
             }
             Some(s @ ("random" | "mesh")) => {
@@ -74,6 +80,41 @@ impl Deck {
         if w.len() < rest {
             return invalid("create_atoms single needs x y z".into());
         }
+        let (types, lattice_units) = self.create_keywords(w, rest, t)?;
+        if w[2] == "single" {
+            let s = if lattice_units {
+                self.lattice_spec.spacing
+            } else {
+                [1.0; 3]
+            };
+            let x = [
+                num(w, 3, "x")? * s[0],
+                num(w, 4, "y")? * s[1],
+                num(w, 5, "z")? * s[2],
+            ];
+            if !self.in_box(x) {
+                return invalid(format!("{x:?} is outside the box"));
+            }
+            return self.add_atom(t, x);
+        }
+        if types.is_empty() {
+            return invalid(
+                "create_atoms box/region with lattice none (LAMMPS refuses it too: no basis atoms)"
+                    .into(),
+            );
+        }
+        self.fill_lattice(&types, region.as_ref())
+    }
+
+    /// The keywords of create_atoms from word `rest`: the type of each
+    /// basis atom (`basis M T`, else `t`) and whether numbers are in
+    /// lattice units (`units lattice`, the default).
+    fn create_keywords(
+        &self,
+        w: &[String],
+        rest: usize,
+        t: usize,
+    ) -> std::result::Result<(Vec<usize>, bool), Refusal> {
         let mut types = vec![t; self.lattice_spec.basis.len()];
         let mut lattice_units = true;
         let mut k = rest;
@@ -82,38 +123,38 @@ impl Deck {
                 ("units", Some("box")) => lattice_units = false,
                 ("units", Some("lattice")) => lattice_units = true,
                 ("basis", Some(m)) => {
-                    let m: usize = m.parse().map_err(|_| Refusal::Invalid(format!("basis atom `{m}`")))?;
+                    let m: usize = m
+                        .parse()
+                        .map_err(|_| Refusal::Invalid(format!("basis atom `{m}`")))?;
                     if m == 0 || m > types.len() {
-                        return invalid(format!("basis atom {m} is not one of the lattice's 1..{}", types.len()));
+                        return invalid(format!(
+                            "basis atom {m} is not one of the lattice's 1..{}",
+                            types.len()
+                        ));
                     }
                     types[m - 1] = self.atom_type(w, k + 2)?;
                     k += 1;
                 }
                 (key, _) => {
-                    return Err(format!("create_atoms keyword `{key}` is not imported (units and basis are)").into())
+                    return Err(format!(
+                        "create_atoms keyword `{key}` is not imported (units and basis are)"
+                    )
+                    .into())
                 }
             }
             k += 2;
         }
-        if w[2] == "single" {
-            let s = if lattice_units { self.lattice_spec.spacing } else { [1.0; 3] };
-            let x = [num(w, 3, "x")? * s[0], num(w, 4, "y")? * s[1], num(w, 5, "z")? * s[2]];
-            if !self.in_box(x) {
-                return invalid(format!("{x:?} is outside the box"));
-            }
-            return self.add_atom(t, x);
-        }
-        if types.is_empty() {
-            return invalid("create_atoms box/region with lattice none (LAMMPS refuses it too: no basis atoms)".into());
-        }
-        self.fill_lattice(&types, region.as_ref())
+        Ok((types, lattice_units))
     }
 
     /// Word `k` as an atom type of the box.
     fn atom_type(&self, w: &[String], k: usize) -> std::result::Result<usize, Refusal> {
         let t = int(w, k, "the atom type").map_err(Refusal::Invalid)? as usize;
         if t == 0 || t > self.ntypes {
-            return invalid(format!("atom type {t} is not one of the box's 1..{}", self.ntypes));
+            return invalid(format!(
+                "atom type {t} is not one of the box's 1..{}",
+                self.ntypes
+            ));
         }
         Ok(t)
     }

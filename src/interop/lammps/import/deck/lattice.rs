@@ -169,10 +169,12 @@ fn triple(w: &[String], k: usize, what: &str) -> std::result::Result<[f64; 3], R
 fn int_triple(w: &[String], k: usize) -> std::result::Result<[i64; 3], Refusal> {
     let mut v = [0; 3];
     for (i, x) in v.iter_mut().enumerate() {
-        let s = w.get(k + i).ok_or("orient needs a direction and three integers")?;
-        *x = s.parse().map_err(|_| {
-            Refusal::Invalid(format!("orient component `{s}` is not an integer"))
-        })?;
+        let s = w
+            .get(k + i)
+            .ok_or("orient needs a direction and three integers")?;
+        *x = s
+            .parse()
+            .map_err(|_| Refusal::Invalid(format!("orient component `{s}` is not an integer")))?;
     }
     Ok(v)
 }
@@ -236,7 +238,9 @@ fn keywords(w: &[String], custom: bool, a: [[f64; 3]; 3]) -> Result<Keywords, Re
 fn rotation(o: &[[i64; 3]; 3]) -> Result<[[f64; 3]; 3], Refusal> {
     let dot = |a: &[i64; 3], b: &[i64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     if dot(&o[0], &o[1]) != 0 || dot(&o[1], &o[2]) != 0 || dot(&o[0], &o[2]) != 0 {
-        return invalid("the lattice orient vectors are not orthogonal (LAMMPS refuses it too)".into());
+        return invalid(
+            "the lattice orient vectors are not orthogonal (LAMMPS refuses it too)".into(),
+        );
     }
     let x = [
         o[0][1] * o[1][2] - o[0][2] * o[1][1],
@@ -244,7 +248,9 @@ fn rotation(o: &[[i64; 3]; 3]) -> Result<[[f64; 3]; 3], Refusal> {
         o[0][0] * o[1][1] - o[0][1] * o[1][0],
     ];
     if dot(&x, &o[2]) <= 0 {
-        return invalid("the lattice orient vectors are not right-handed (LAMMPS refuses it too)".into());
+        return invalid(
+            "the lattice orient vectors are not right-handed (LAMMPS refuses it too)".into(),
+        );
     }
     let mut r = [[0.0; 3]; 3];
     for (row, v) in r.iter_mut().zip(o) {
@@ -262,7 +268,9 @@ fn rotation(o: &[[i64; 3]; 3]) -> Result<[[f64; 3]; 3], Refusal> {
 fn check_cell(kw: &Keywords, basis: &[[f64; 3]]) -> Step {
     let unit = |v: &[f64; 3]| v.iter().all(|x| (0.0..1.0).contains(x));
     if !unit(&kw.origin) {
-        return invalid("lattice origin fractions must be in [0, 1) (LAMMPS refuses it too)".into());
+        return invalid(
+            "lattice origin fractions must be in [0, 1) (LAMMPS refuses it too)".into(),
+        );
     }
     if !kw.basis.iter().all(unit) {
         return invalid("lattice basis fractions must be in [0, 1) (LAMMPS refuses it too)".into());
@@ -281,7 +289,9 @@ fn check_cell(kw: &Keywords, basis: &[[f64; 3]]) -> Step {
     for (p, q) in [(0, 1), (1, 2), (0, 2)] {
         let c = cross(&a[p], &a[q]);
         if c[0] * c[0] + c[1] * c[1] + c[2] * c[2] == 0.0 {
-            return invalid("the lattice primitive vectors are collinear (LAMMPS refuses it too)".into());
+            return invalid(
+                "the lattice primitive vectors are collinear (LAMMPS refuses it too)".into(),
+            );
         }
     }
     if let Some(s) = kw.spacing {
@@ -310,11 +320,16 @@ impl Deck {
         };
         let scale = value(w, 2, "the lattice scale")?;
         if scale <= 0.0 {
-            return invalid(format!("the lattice scale {} must be positive", show(scale)));
+            return invalid(format!(
+                "the lattice scale {} must be positive",
+                show(scale)
+            ));
         }
         if style == "none" {
             if w.len() != 3 {
-                return invalid("lattice none takes only its scale (LAMMPS refuses keywords)".into());
+                return invalid(
+                    "lattice none takes only its scale (LAMMPS refuses keywords)".into(),
+                );
             }
             self.lattice_spec = Lattice::none(scale);
             self.lattice = scale;

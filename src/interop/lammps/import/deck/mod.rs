@@ -322,7 +322,9 @@ fn units_scale(d: &Deck, kw: &[String], allowed: &[&str]) -> std::result::Result
     }
     if scale != 1.0 && !d.lattice_spec.isotropic() {
         let s = d.lattice_spec.spacing.map(show).join(" ");
-        return Err(format!("units lattice with unequal lattice spacings ({s}): give units box"));
+        return Err(format!(
+            "units lattice with unequal lattice spacings ({s}): give units box"
+        ));
     }
     Ok(scale)
 }

@@ -247,14 +247,26 @@ fn options(d: &Deck, kw: &[String]) -> Result<(bool, [f64; 3]), Refusal> {
         }
         k += 2;
     }
-    let scale = if lattice { d.lattice_spec.spacing } else { [1.0; 3] };
+    let scale = if lattice {
+        d.lattice_spec.spacing
+    } else {
+        [1.0; 3]
+    };
     Ok((interior, scale))
 }
 
 impl Deck {
     /// A region bound: a number (scaled), INF (±`big`), or EDGE (the
     /// box's); INF and EDGE need the box, as LAMMPS.
-    fn bound(&self, w: &[String], k: usize, axis: usize, hi: bool, scale: f64, big: f64) -> Result<f64, Refusal> {
+    fn bound(
+        &self,
+        w: &[String],
+        k: usize,
+        axis: usize,
+        hi: bool,
+        scale: f64,
+        big: f64,
+    ) -> Result<f64, Refusal> {
         match w.get(k).map(String::as_str) {
             Some(s @ ("INF" | "EDGE")) => {
                 let Some((lo, up)) = self.sim_box else {
@@ -275,7 +287,9 @@ impl Deck {
     pub(super) fn region(&mut self, w: &[String]) -> Step {
         let id = w.get(1).ok_or("the region id is missing")?.clone();
         if self.regions.contains_key(&id) {
-            return invalid(format!("region `{id}` exists already (LAMMPS refuses it too)"));
+            return invalid(format!(
+                "region `{id}` exists already (LAMMPS refuses it too)"
+            ));
         }
         let style = w.get(2).map(String::as_str).unwrap_or("");
         let nargs = match style {
@@ -300,7 +314,11 @@ impl Deck {
             "block" => self.block(w, s)?,
             "cylinder" | "cone" => self.round(w, s, style == "cone")?,
             "sphere" => {
-                let c = [num_at(w, 3, s[0])?, num_at(w, 4, s[1])?, num_at(w, 5, s[2])?];
+                let c = [
+                    num_at(w, 3, s[0])?,
+                    num_at(w, 4, s[1])?,
+                    num_at(w, 5, s[2])?,
+                ];
                 let radius = num_at(w, 6, s[0])?;
                 if radius < 0.0 {
                     return invalid(format!(
@@ -351,10 +369,19 @@ impl Deck {
         let lo = self.bound(w, e, axis, false, s[axis], BIG)?;
         let hi = self.bound(w, e + 1, axis, true, s[axis], BIG)?;
         let radius = r0.max(r1);
-        let c = CylinderRegion { axis, centre, radius, lo, hi };
+        let c = CylinderRegion {
+            axis,
+            centre,
+            radius,
+            lo,
+            hi,
+        };
         if !cone {
             if radius <= 0.0 {
-                return invalid(format!("cylinder radius {} must be positive (LAMMPS refuses it too)", show(radius)));
+                return invalid(format!(
+                    "cylinder radius {} must be positive (LAMMPS refuses it too)",
+                    show(radius)
+                ));
             }
             return Ok(Shape::Cylinder(c));
         }
@@ -367,7 +394,10 @@ impl Deck {
                 show(hi)
             ));
         }
-        Ok(Shape::Cone { axis: c, radii: [r0, r1] })
+        Ok(Shape::Cone {
+            axis: c,
+            radii: [r0, r1],
+        })
     }
 
     /// `prism xlo xhi ylo yhi zlo zhi xy xz yz` (src/region_prism.cpp):
@@ -386,11 +416,17 @@ impl Deck {
                 ));
             }
         }
-        let tilt = [num_at(w, 9, s[0])?, num_at(w, 10, s[0])?, num_at(w, 11, s[1])?];
+        let tilt = [
+            num_at(w, 9, s[0])?,
+            num_at(w, 10, s[0])?,
+            num_at(w, 11, s[1])?,
+        ];
         let infinite = |k: usize| lo[k] == -BIG_PRISM && hi[k] == BIG_PRISM;
         for (t, (p, q)) in tilt.iter().zip([(0, 1), (0, 2), (1, 2)]) {
             if *t != 0.0 && (infinite(p) || infinite(q)) {
-                return invalid("a prism tilt along an infinite extent (LAMMPS refuses it too)".into());
+                return invalid(
+                    "a prism tilt along an infinite extent (LAMMPS refuses it too)".into(),
+                );
             }
         }
         Ok(Shape::Prism { lo, hi, tilt })
@@ -401,7 +437,9 @@ impl Deck {
     fn combination(&self, w: &[String], union: bool) -> Result<Shape, Refusal> {
         let n = int(w, 3, "the number of regions")? as usize;
         if n < 2 {
-            return invalid(format!("{n} regions: a union or intersection takes at least 2 (LAMMPS refuses it too)"));
+            return invalid(format!(
+                "{n} regions: a union or intersection takes at least 2 (LAMMPS refuses it too)"
+            ));
         }
         let mut rs = Vec::with_capacity(n);
         for id in &w[4..4 + n] {
@@ -411,7 +449,11 @@ impl Deck {
                 .ok_or_else(|| Refusal::Invalid(format!("no region `{id}`")))?;
             rs.push(r.clone());
         }
-        Ok(if union { Shape::Union(rs) } else { Shape::Intersect(rs) })
+        Ok(if union {
+            Shape::Union(rs)
+        } else {
+            Shape::Intersect(rs)
+        })
     }
 
     /// `create_box N REGION`: the box is the region's extent (LAMMPS
@@ -428,14 +470,18 @@ impl Deck {
         }
         let n = int(w, 1, "the number of atom types").map_err(Refusal::Invalid)?;
         if n == 0 || n > MAX_ATOM_TYPES as u64 {
-            return invalid(format!("{n} atom types: the import takes 1 to {MAX_ATOM_TYPES}"));
+            return invalid(format!(
+                "{n} atom types: the import takes 1 to {MAX_ATOM_TYPES}"
+            ));
         }
         let r = self
             .regions
             .get(&w[2])
             .ok_or_else(|| Refusal::Invalid(format!("no region `{}`", w[2])))?;
         if matches!(r.shape, Shape::Prism { .. }) {
-            return Err("create_box on a prism makes a triclinic box, which perinet has not".into());
+            return Err(
+                "create_box on a prism makes a triclinic box, which perinet has not".into(),
+            );
         }
         let Some((mut lo, mut hi)) = r.extent() else {
             return invalid(format!(
@@ -444,9 +490,10 @@ impl Deck {
             ));
         };
         for k in 0..3 {
-            if !(lo[k] < hi[k]) {
+            let finite = lo[k].is_finite() && hi[k].is_finite();
+            if !finite || lo[k] >= hi[k] {
                 return invalid(format!(
-                    "the box of region `{}` is empty along {} ([{}, {}])",
+                    "the box of region `{}` is empty or not finite along {} ([{}, {}])",
                     w[2],
                     ["x", "y", "z"][k],
                     show(lo[k]),
@@ -475,8 +522,16 @@ fn num_at(w: &[String], k: usize, scale: f64) -> Result<f64, Refusal> {
 /// `plane px py pz nx ny nz` (src/region_plane.cpp): point and normal
 /// scaled per axis, the normal then normalised; a zero normal is refused.
 fn plane(w: &[String], s: [f64; 3]) -> Result<Shape, Refusal> {
-    let point = [num_at(w, 3, s[0])?, num_at(w, 4, s[1])?, num_at(w, 5, s[2])?];
-    let n = [num_at(w, 6, s[0])?, num_at(w, 7, s[1])?, num_at(w, 8, s[2])?];
+    let point = [
+        num_at(w, 3, s[0])?,
+        num_at(w, 4, s[1])?,
+        num_at(w, 5, s[2])?,
+    ];
+    let n = [
+        num_at(w, 6, s[0])?,
+        num_at(w, 7, s[1])?,
+        num_at(w, 8, s[2])?,
+    ];
     let rsq = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
     if rsq == 0.0 {
         return invalid("a plane of zero normal (LAMMPS refuses it too)".into());
