@@ -293,6 +293,37 @@ fn boxes_are_the_extent_lammps_gives_and_unbounded_ones_are_refused() {
     assert!(outside.iter().any(|m| m.contains("`move`")), "{outside:?}");
 }
 
+#[test]
+fn hostile_lattice_and_region_words_are_refused_not_panics() {
+    for lines in [
+        "lattice sc 1 orient x 2147483647 2147483647 0 orient y 2147483647 -2147483646 0 orient z 0 0 1\n",
+        "lattice sc 1 orient x 99999999999 0 0\n",
+        "lattice sc 1 orient x 1 1 0\n",
+        "lattice bcc 1 a1 1 0 0\n",
+        "lattice custom 1 a1 1 0 0 a2 2 0 0\n",
+        "lattice fcc 1 origin 0.5 1.0 0\n",
+        "lattice sc -1\n",
+        "region u union 18446744073709551615 a b\n",
+        "region u union 1 a\n",
+        "region c cone z 0 0 0 0 0 1\n",
+        "region p prism 0 1 0 0 0 1 0 0 0\n",
+        "region q plane 0 0 0 0 0 0\n",
+    ] {
+        let text = format!("units nano\natom_style peri\n{lines}");
+        let d = run_deck(&commands(&text).unwrap(), Path::new("."));
+        assert_eq!(d.invalid.len() + d.unsupported.len(), 1, "{lines}: {:?} {:?}", d.invalid, d.unsupported);
+    }
+    // A huge but orthogonal, right-handed orientation is LAMMPS's too.
+    let text = "units nano\natom_style peri\nlattice sc 1 orient x 2147483647 0 0 orient y 0 2147483647 0 orient z 0 0 2147483647\n";
+    let d = run_deck(&commands(text).unwrap(), Path::new("."));
+    assert!(
+        d.invalid.is_empty() && d.unsupported.is_empty(),
+        "{:?}",
+        d.invalid
+    );
+    assert_eq!(d.lattice_spec.spacing, [1.0; 3]);
+}
+
 /// A random block or sphere inside 0..10, as a region line.
 fn shape() -> impl Strategy<Value = String> {
     let block = (

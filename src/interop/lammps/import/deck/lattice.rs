@@ -172,9 +172,11 @@ fn int_triple(w: &[String], k: usize) -> std::result::Result<[i64; 3], Refusal> 
         let s = w
             .get(k + i)
             .ok_or("orient needs a direction and three integers")?;
-        *x = s
-            .parse()
-            .map_err(|_| Refusal::Invalid(format!("orient component `{s}` is not an integer")))?;
+        // LAMMPS reads an int (32 bits); products then fit in i64.
+        let c: i32 = s.parse().map_err(|_| {
+            Refusal::Invalid(format!("orient component `{s}` is not a 32-bit integer"))
+        })?;
+        *x = i64::from(c);
     }
     Ok(v)
 }
@@ -236,7 +238,9 @@ fn keywords(w: &[String], custom: bool, a: [[f64; 3]; 3]) -> Result<Keywords, Re
 /// The normalised orient vectors as rows, after LAMMPS's checks
 /// (orthogonal, right-handed, none of zero length).
 fn rotation(o: &[[i64; 3]; 3]) -> Result<[[f64; 3]; 3], Refusal> {
-    let dot = |a: &[i64; 3], b: &[i64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    // In i128: 32-bit components, their triple product needs 96 bits.
+    let o = o.map(|v| v.map(i128::from));
+    let dot = |a: &[i128; 3], b: &[i128; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     if dot(&o[0], &o[1]) != 0 || dot(&o[1], &o[2]) != 0 || dot(&o[0], &o[2]) != 0 {
         return invalid(
             "the lattice orient vectors are not orthogonal (LAMMPS refuses it too)".into(),
@@ -253,7 +257,7 @@ fn rotation(o: &[[i64; 3]; 3]) -> Result<[[f64; 3]; 3], Refusal> {
         );
     }
     let mut r = [[0.0; 3]; 3];
-    for (row, v) in r.iter_mut().zip(o) {
+    for (row, v) in r.iter_mut().zip(&o) {
         let len = (dot(v, v) as f64).sqrt();
         for k in 0..3 {
             row[k] = v[k] as f64 / len;

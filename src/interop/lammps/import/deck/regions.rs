@@ -298,7 +298,9 @@ impl Deck {
             "cone" => 7,
             "prism" => 9,
             "plane" => 6,
-            "union" | "intersect" => 1 + int(w, 3, "the number of regions")? as usize,
+            "union" | "intersect" => {
+                (int(w, 3, "the number of regions")? as usize).saturating_add(1)
+            }
             s => {
                 return Err(format!(
                     "region style `{s}`: block, cylinder, sphere, cone, prism, plane, union and intersect are imported"
@@ -306,7 +308,7 @@ impl Deck {
                 .into())
             }
         };
-        if w.len() < 3 + nargs {
+        if w.len() < nargs.saturating_add(3) {
             return invalid(format!("region {style} needs {nargs} values"));
         }
         let (interior, s) = options(self, &w[3 + nargs..])?;
