@@ -14,8 +14,9 @@
 //!
 //! Imported (docs/lammps.md, "The supported subset"): `units` si, cgs,
 //! micro, nano, metal, real (lj refused; the deck runs in its units and
-//! [`map`] converts every value once), `dimension 3`, `boundary`,
-//! `atom_style peri`, `lattice`, `region`, `create_box`, `create_atoms`,
+//! [`map`] converts every value once), `dimension 3`, `boundary` f/s/m,
+//! `atom_style peri`, the geometry as LAMMPS builds it (`lattice`,
+//! `region`, `create_box`, `create_atoms`: docs/lammps.md, "Geometry"),
 //! `read_data` (with `fix ID NULL Molecules`), `pair_style peri/pmb`
 //! (peri/lps, peri/ves, peri/eps refused by name), `pair_coeff`, `set`
 //! volume/density, `group` region/type/id, `velocity` set/ramp (`sum`,

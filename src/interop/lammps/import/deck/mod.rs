@@ -12,12 +12,14 @@
 
 mod atoms;
 mod groups;
+mod lattice;
 mod output;
 mod regions;
 mod settings;
 
+pub use lattice::Lattice;
 pub use output::{DumpSpec, DUMP_COLUMNS};
-pub use regions::{other_axes, CylinderRegion, Region};
+pub use regions::{other_axes, CylinderRegion, Region, Shape};
 
 use super::parse::{substitute, Command};
 use crate::base::units::LammpsUnits;
@@ -116,8 +118,11 @@ pub struct Deck {
     pub atom_style_peri: bool,
     /// The lattice spacing (xlattice; LAMMPS's default lattice is `none 1`).
     pub lattice: f64,
-    /// Whether the lattice is `sc` (create_atoms box/region needs one).
-    pub lattice_sc: bool,
+    /// The lattice (style, basis, orientation, spacings) create_atoms fills.
+    pub lattice_spec: Lattice,
+    /// `boundary`: which faces (lo, hi per axis) are `s`, widened at
+    /// create_box as LAMMPS does.
+    pub shrink: [[bool; 2]; 3],
     /// Regions by id.
     pub regions: BTreeMap<String, Region>,
     /// The simulation box (create_box or read_data).
@@ -233,12 +238,12 @@ pub fn show(x: f64) -> String {
     }
 }
 
-/// `[xlo, xhi] x [ylo, yhi] x [zlo, zhi] nm` for a message.
+/// `[xlo, xhi] x [ylo, yhi] x [zlo, zhi]` (deck length units) for a message.
 fn extent(lo: [f64; 3], hi: [f64; 3]) -> String {
     let r: Vec<String> = (0..3)
         .map(|k| format!("[{}, {}]", show(lo[k]), show(hi[k])))
         .collect();
-    format!("{} nm", r.join(" x "))
+    r.join(" x ")
 }
 
 /// [`Refusal::Invalid`] of a message.
@@ -314,7 +319,8 @@ pub fn axis_of(s: &str) -> std::result::Result<usize, String> {
 
 /// `units box|lattice` among trailing keyword pairs: the scale factor
 /// (the lattice spacing by default, as LAMMPS); any other keyword is
-/// refused.
+/// refused, and so is `units lattice` of a lattice whose x, y and z
+/// spacings differ (one factor cannot stand for three).
 fn units_scale(d: &Deck, kw: &[String], allowed: &[&str]) -> std::result::Result<f64, String> {
     let mut scale = d.lattice;
     for pair in kw.chunks(2) {
@@ -324,6 +330,12 @@ fn units_scale(d: &Deck, kw: &[String], allowed: &[&str]) -> std::result::Result
             (k, Some(_)) if allowed.contains(&k) => {}
             (k, v) => return Err(format!("keyword `{k} {}` is not imported", v.unwrap_or(""))),
         }
+    }
+    if scale != 1.0 && !d.lattice_spec.isotropic() {
+        let s = d.lattice_spec.spacing.map(show).join(" ");
+        return Err(format!(
+            "units lattice with unequal lattice spacings ({s}): give units box"
+        ));
     }
     Ok(scale)
 }
@@ -427,40 +439,5 @@ impl Deck {
             "print" | "echo" | "log" => Ok(()),
             _ => Err("after the run (perinet imports one run)".into()),
         }
-    }
-
-    fn boundary(&mut self, w: &[String]) -> Step {
-        if w.len() != 4 {
-            return Err("expected three boundary styles".into());
-        }
-        for b in &w[1..] {
-            if !matches!(b.as_str(), "f" | "s" | "m") && !b.chars().all(|c| "fsm".contains(c)) {
-                return Err(format!(
-                    "boundary `{b}`: perinet has no periodic boundaries (f, s and m are imported)"
-                )
-                .into());
-            }
-        }
-        Ok(())
-    }
-
-    fn lattice_cmd(&mut self, w: &[String]) -> Step {
-        if w.len() != 3 {
-            return Err("only `lattice none|sc SPACING` without keywords is imported".into());
-        }
-        let a = value(w, 2, "the lattice spacing")?;
-        if a <= 0.0 {
-            return invalid(format!(
-                "the lattice spacing {} nm must be positive",
-                show(a)
-            ));
-        }
-        match w[1].as_str() {
-            "none" => self.lattice_sc = false,
-            "sc" => self.lattice_sc = true,
-            s => return Err(format!("lattice {s}: only none and sc are imported").into()),
-        }
-        self.lattice = a;
-        Ok(())
     }
 }
