@@ -374,29 +374,41 @@ fn the_json_report_never_replaces_an_input_or_a_foreign_file() {
     }
     assert_eq!(std::fs::read_to_string(&pa).unwrap(), good());
     assert_eq!(std::fs::read_to_string(&pb).unwrap(), good());
-    // Another existing file: refused without --force, replaced with it.
+    // Another existing file: refused, with --force too (--force replaces
+    // only perinet's own earlier output).
     let notes = d.join("notes.json");
     std::fs::write(&notes, "my notes").unwrap();
-    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
+    for force in [false, true] {
+        let mut args = vec![os(&pa), os(&pb), "--json".into(), os(&notes)];
+        if force {
+            args.push("--force".into());
+        }
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        let (code, out) = cli_files(&args);
+        assert_eq!(code, Some(2), "{out}");
+        assert!(
+            out.contains("notes.json") && out.contains("not a comparison report"),
+            "{out}"
+        );
+        assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes");
+    }
+    // A report it wrote: refused without --force, replaced with it.
+    let report = d.join("report.json");
+    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&report)]);
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&report)]);
     assert_eq!(code, Some(2), "{out}");
-    assert!(
-        out.contains("notes.json") && out.contains("--force"),
-        "{out}"
-    );
-    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes");
+    assert!(out.contains("--force"), "{out}");
     let (code, out) = cli_files(&[
         &os(&pa),
         &os(&pb),
         "--json".as_ref(),
-        &os(&notes),
+        &os(&report),
         "--force".as_ref(),
     ]);
     assert_eq!(code, Some(0), "{out}");
-    // A report it wrote is replaced without --force.
-    let (code, out) = cli_files(&[&os(&pa), &os(&pb), "--json".as_ref(), &os(&notes)]);
-    assert_eq!(code, Some(0), "{out}");
     let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&notes).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(v["steps"], serde_json::json!([10]));
 }
 

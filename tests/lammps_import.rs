@@ -243,7 +243,7 @@ fn the_command_exits_nonzero_on_an_unsupported_deck() {
         .current_dir(&dir)
         .output()
         .unwrap();
-    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(bad.status.code(), Some(2), "a refused deck is bad input");
     assert!(String::from_utf8_lossy(&bad.stderr).contains("line 13: `kspace_style ewald 1e-4`"));
     assert!(!dir.join("bad.toml").exists());
     let good = std::process::Command::new(bin)
@@ -308,7 +308,7 @@ fn import_never_writes_over_its_deck_or_data_files() {
                 SHORT,
             );
             let e = stderr(&o);
-            assert_eq!(o.status.code(), Some(1), "{out} {force:?}: {e}");
+            assert_eq!(o.status.code(), Some(2), "{out} {force:?}: {e}");
             assert!(
                 e.contains(out) && e.contains("is the deck") && e.contains("nothing was written"),
                 "{e}"
@@ -333,7 +333,7 @@ fn import_never_writes_over_its_deck_or_data_files() {
                 SHORT,
             );
             let e = stderr(&o);
-            assert_eq!(o.status.code(), Some(1), "{out} {force:?}: {e}");
+            assert_eq!(o.status.code(), Some(2), "{out} {force:?}: {e}");
             assert!(
                 e.contains("atoms.data is a data file the deck reads (read_data)"),
                 "{e}"
@@ -363,7 +363,7 @@ fn import_replaces_only_its_own_outputs_and_only_with_force() {
     assert!(first.status.success(), "{}", stderr(&first));
     let again = import_cli(&dir, &["in.good", "--out", "s.toml"], SHORT);
     let e = stderr(&again);
-    assert_eq!(again.status.code(), Some(1), "{e}");
+    assert_eq!(again.status.code(), Some(2), "{e}");
     assert!(
         e.contains("s.toml holds perinet's earlier output")
             && e.contains("s.data holds")
@@ -383,7 +383,7 @@ fn import_replaces_only_its_own_outputs_and_only_with_force() {
                 SHORT,
             );
             let e = stderr(&o);
-            assert_eq!(o.status.code(), Some(1), "{e}");
+            assert_eq!(o.status.code(), Some(2), "{e}");
             assert!(
                 e.contains(&format!("{user} exists and is not perinet's output"))
                     && !e.contains("pass --force"),
@@ -411,7 +411,7 @@ fn force_does_not_skip_unsupported_commands() {
     .unwrap();
     let o = import_cli(&dir, &["in.bad", "--out", "bad.toml", "--force"], SHORT);
     let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
         e.contains("line 13: `fix t all langevin") && e.contains("pass --skip-unsupported"),
         "{e}"
@@ -455,7 +455,7 @@ fn hard_refusals_suggest_no_flag() {
                 SHORT,
             );
             let e = stderr(&o);
-            assert_eq!(o.status.code(), Some(1), "{e}");
+            assert_eq!(o.status.code(), Some(2), "{e}");
             assert!(e.contains(want) && e.contains(name), "{e}");
             assert!(
                 !e.contains("--force")
@@ -506,7 +506,7 @@ fn huge_counts_are_refused_at_once() {
             std::time::Duration::from_secs(10),
         );
         let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert_eq!(o.status.code(), Some(2), "{e}");
         assert!(e.contains(want), "{want:?} not in {e}");
         assert!(
             start.elapsed() < std::time::Duration::from_secs(5),

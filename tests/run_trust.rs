@@ -184,11 +184,12 @@ fn the_fiber_scene_at_one_nanosecond_exits_3() {
 
 /// H7: the block at 1.6 × its stable step (forced) runs to its end
 /// without blowing up, and its ledger fails (residual 11 % of the largest
-/// kinetic energy): exit 1, one line on stderr under --quiet naming the
+/// kinetic energy): exit 3 (an untrustworthy run), one line on stderr
+/// under --quiet naming the
 /// status and the ledger, summary.json `energy_not_conserved` with the
 /// same reason; `--accept-untrusted` exits 0 and still warns.
 #[test]
-fn a_failed_ledger_exits_1_with_its_reason_under_quiet() {
+fn a_failed_ledger_exits_3_with_its_reason_under_quiet() {
     let d = scenes("failed_ledger");
     let run = |out: &str, extra: &[&str]| {
         let mut v = vec![
@@ -207,7 +208,7 @@ fn a_failed_ledger_exits_1_with_its_reason_under_quiet() {
     };
     let o = run("f", &[]);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(3), "{err}");
     assert_eq!(err.lines().count(), 1, "one line: {err}");
     assert!(
         err.starts_with("error: untrusted run (summary.json status energy_not_conserved)")

@@ -16,11 +16,12 @@ pub(crate) struct CompareArgs {
     #[arg(long, default_value_t = 1e-9)]
     tolerance: f64,
     /// Also write the comparison as JSON to this file: never one of the two
-    /// dumps; an existing file only if it is an earlier comparison report
-    /// (or with --force).
+    /// dumps, nor an existing file that is not a comparison report; an
+    /// earlier comparison report only with --force.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Replace an existing --json file that is not a comparison report.
+    /// Replace perinet's own earlier output: an earlier comparison report
+    /// at --json (never another file).
     #[arg(long)]
     force: bool,
     /// Compare only these fields (comma-separated, of x,y,z,vx,vy,vz,fx,fy,fz);
@@ -42,9 +43,10 @@ pub(crate) struct CompareArgs {
 }
 
 /// Refuses a `compare --json` path that is one of the dumps (the same
-/// file by path or inode: a symlink or a hard link), or an existing file
+/// file by path or inode: a symlink or a hard link), an existing file
 /// that is not a comparison report (a JSON object with the keys of
-/// [`perinet::interop::lammps::Comparison`]) unless `force`.
+/// [`perinet::interop::lammps::Comparison`]), and an earlier report
+/// unless `force`.
 fn check_json_out(
     json: &std::path::Path,
     inputs: [&std::path::Path; 2],
@@ -67,9 +69,6 @@ fn check_json_out(
             );
         }
     }
-    if force {
-        return Ok(());
-    }
     // A report is small: a larger file is not one (and is not read whole).
     const MAX_REPORT_BYTES: u64 = 256 << 20;
     let is_report = meta.is_file()
@@ -88,7 +87,13 @@ fn check_json_out(
             .unwrap_or(false);
     if !is_report {
         anyhow::bail!(
-            "invalid value for `--json` = {}: the file exists and is not a comparison report (pass --force to replace it)",
+            "invalid value for `--json` = {}: the file exists and is not a comparison report: not replacing it (give another file)",
+            json.display()
+        );
+    }
+    if !force {
+        anyhow::bail!(
+            "invalid value for `--json` = {}: an earlier comparison report is there: --force replaces it",
             json.display()
         );
     }
@@ -149,7 +154,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
         if ok { "PASS" } else { "FAIL" }
     ))?;
     if !ok {
-        std::process::exit(1);
+        std::process::exit(crate::EXIT_CHECK_FAILED);
     }
     Ok(())
 }

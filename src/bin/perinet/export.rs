@@ -1,6 +1,6 @@
 //! `perinet export-lammps` and `perinet import-lammps`.
 
-use crate::load_scene;
+use crate::{load_scene, SceneOverrides};
 use perinet::input::scene::Scene;
 use perinet::interop::lammps::replace::{Input, Output};
 use perinet::io::output;
@@ -23,15 +23,27 @@ pub(crate) struct ExportArgs {
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
-    /// Override a scene value by dotted path (repeatable).
-    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
-    set: Vec<String>,
+    #[command(flatten)]
+    scene_flags: SceneOverrides,
+    /// Steps of the deck's `run` (replaces the scene's run.steps and
+    /// run.duration_ns).
+    #[arg(long, conflicts_with = "duration")]
+    steps: Option<u64>,
+    /// Simulated time of the deck's `run`, ns: round(NS / dt) steps
+    /// (replaces the scene's run.duration_ns and run.steps).
+    #[arg(long, value_name = "NS")]
+    duration: Option<f64>,
+    /// Worker threads of the network's generation (default: all cores; at
+    /// most 4 × the cores). The files do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
     /// Export even if the scene uses features LAMMPS cannot express
     /// (they are listed as warnings).
     #[arg(long)]
     skip_unsupported: bool,
-    /// Replace the files of an earlier export in DIR (never a file
-    /// perinet did not write, nor one the scene reads).
+    /// Replace perinet's own earlier outputs: the files of an earlier
+    /// export in DIR (never a file perinet did not write, nor one the
+    /// scene reads).
     #[arg(long)]
     force: bool,
     /// How bonds are written: `peri` (atom_style peri, pair_style
@@ -73,7 +85,10 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     let ExportArgs {
         scene,
         out,
-        set,
+        scene_flags,
+        steps,
+        duration,
+        threads,
         skip_unsupported,
         force,
         bonds,
@@ -82,7 +97,15 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
     if dump_bonds && bonds != BondsStyle::Bpm {
         anyhow::bail!("invalid value for `--dump-bonds`: needs `--bonds bpm` (peri/pmb keeps no bond list to dump)");
     }
-    let sc = load_scene(&scene, None, &set)?;
+    if let Some(t) = threads {
+        crate::set_threads(t)?;
+    }
+    let overrides = SceneOverrides {
+        steps,
+        duration_ns: duration,
+        ..scene_flags
+    };
+    let sc = load_scene(&scene, &overrides)?;
     let sim = perinet::sim::Simulation::from_scene(&sc)?;
     // A deck runs one fixed step: warn when it is above the pairs' bound.
     if let Some(w) = perinet::io::run::pair_limit_warning(&sim) {
@@ -172,14 +195,14 @@ pub(crate) struct ImportArgs {
     /// Import what can be imported, listing the rest as skipped.
     #[arg(long)]
     skip_unsupported: bool,
-    /// Replace the scene and data file of an earlier import at OUT
-    /// (never a file perinet did not write).
+    /// Replace perinet's own earlier outputs: the scene and data file of
+    /// an earlier import at OUT (never a file perinet did not write).
     #[arg(long)]
     force: bool,
 }
 
-/// `perinet import-lammps`: the scene and data file of a deck; exit 1 when
-/// it is refused (nothing is then written).
+/// `perinet import-lammps`: the scene and data file of a deck; exit 2
+/// (bad input) when it is refused (nothing is then written).
 pub(crate) fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
     let (deck, out) = (a.deck, a.out);
     let opts = perinet::interop::lammps::import::ImportOptions {
@@ -196,7 +219,7 @@ pub(crate) fn import_cmd(a: ImportArgs) -> anyhow::Result<()> {
         }
         Err(e) => {
             eprintln!("error: {e}");
-            std::process::exit(1);
+            std::process::exit(crate::EXIT_ERROR);
         }
     }
 }

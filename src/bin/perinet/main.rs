@@ -1,7 +1,7 @@
 //! The `perinet` command line.
 
 use anyhow::Context;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use perinet::{input::scene::Scene, io::output, model::network};
 use std::path::PathBuf;
 
@@ -14,6 +14,7 @@ macro_rules! outln {
 }
 
 mod compare;
+mod deck_run;
 mod export;
 mod progress;
 mod render;
@@ -23,14 +24,29 @@ mod stdout;
 use compare::{compare_cmd, CompareArgs};
 use export::{export_cmd, import_cmd, ExportArgs, ImportArgs};
 use render::{render_cmd, RenderArgs};
+pub(crate) use run_cmd::set_threads;
 use run_cmd::{check_thread_env, run_cmd, unstable_verdict, RunArgs};
 use stdout::Stdout;
+
+/// What `perinet --version` (and every subcommand's `--version`)
+/// prints after the name: the crate version, the git commit it was built
+/// from (build.rs; "unknown" outside a checkout) and its features.
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("PERINET_GIT_COMMIT"),
+    "; features: ",
+    env!("PERINET_FEATURES"),
+    ")"
+);
 
 #[derive(Parser)]
 #[command(
     name = "perinet",
-    version,
-    about = "Peridynamic 3-D nanofiber networks and CNT composites"
+    version = VERSION,
+    propagate_version = true,
+    about = "Peridynamic 3-D nanofiber networks and CNT composites",
+    after_help = "Exit status: 0 ok; 1 a check failed (compare, validate); 2 bad input or an input/output error; 3 an untrustworthy run (energy ledger failed, or unstable); 130 interrupted by SIGINT, 143 by SIGTERM (a checkpoint was written: perinet run --resume DIR). docs/cli.md has the table."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -47,12 +63,12 @@ enum Command {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
-        /// Seed (overrides the scene's `seed`).
+        #[command(flatten)]
+        scene_flags: SceneOverrides,
+        /// Worker threads (default: all cores; at most 4 × the cores).
+        /// Results do not depend on it.
         #[arg(long)]
-        seed: Option<u64>,
-        /// Override a scene value by dotted path, e.g. families.0.sigma=0.3 (repeatable).
-        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
-        set: Vec<String>,
+        threads: Option<usize>,
     },
     /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
     Run(RunArgs),
@@ -64,7 +80,7 @@ enum Command {
     /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
     /// docs/cli.md's import-lammps section lists) as a scene: writes OUT and
     /// its data file (OUT with extension .data). Commands outside the
-    /// subset are listed by line, and the import fails (exit 1) unless
+    /// subset are listed by line, and the import fails (exit 2) unless
     /// --skip-unsupported; invalid values and counts above the import's
     /// limits fail it always. Nothing is written over the deck or a file
     /// it reads, nor over an existing file unless --force and an earlier
@@ -98,6 +114,10 @@ enum Command {
         /// validation fails naming it.
         #[arg(long, value_name = "SECONDS", default_value_t = perinet::verify::validate::DEFAULT_TIMEOUT_S)]
         timeout_s: u64,
+        /// Worker threads of perinet's runs (default: all cores; at most
+        /// 4 × the cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Draw a run's frames (frame_NNNN.vtk) as PNGs in the style of the
     /// paper's figures (intact bonds coloured by log10 strain-energy
@@ -112,19 +132,83 @@ enum Command {
     /// is unreadable, malformed (a column named twice) or empty, or --json
     /// would overwrite an input or another file.
     Compare(CompareArgs),
+    /// Print a shell completion script on stdout: `perinet completions
+    /// bash > ~/.local/share/bash-completion/completions/perinet`, `zsh`
+    /// (a `_perinet` file on $fpath), `fish`
+    /// (~/.config/fish/completions/perinet.fish).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
-/// Exit status of a `perinet run` that ran to its end and whose energy
-/// ledger failed (`summary.json` status `energy_not_conserved`): its
-/// numbers are not to be trusted (0 with `--accept-untrusted`).
-pub(crate) const EXIT_UNTRUSTED: i32 = 1;
-/// Exit status of an error on input or output (the default of every
-/// command).
-const EXIT_ERROR: i32 = 2;
-/// Exit status of a `perinet run` that went unstable (`summary.json`
-/// status `unstable`): a non-finite value, a runaway node, or the energy
-/// ledger's blow-up detector.
-pub(crate) const EXIT_UNSTABLE: i32 = 3;
+/// `--set` and `--seed`: the same on every command that reads a scene
+/// (generate, run, export-lammps).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub(crate) struct SceneOverrides {
+    /// Override a scene value by dotted path, e.g. families.0.sigma=0.3
+    /// (repeatable).
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub(crate) set: Vec<String>,
+    /// Seed (overrides the scene's `seed`).
+    #[arg(long)]
+    pub(crate) seed: Option<u64>,
+    /// The run's length in simulated time, ns (replaces the scene's
+    /// `run.duration_ns` and `run.steps`); not a flag of every command.
+    #[arg(skip)]
+    pub(crate) duration_ns: Option<f64>,
+    /// The run's steps (replaces the scene's `run.steps` and
+    /// `run.duration_ns`); not a flag of every command.
+    #[arg(skip)]
+    pub(crate) steps: Option<u64>,
+}
+
+impl SceneOverrides {
+    /// Applies the seed, duration and steps to `scene` (after `--set`,
+    /// which parsing applies), and checks the scene again.
+    pub(crate) fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
+        // Applied after parsing (not as a --set): any u64 is a valid seed,
+        // and schema errors keep their line and column.
+        if let Some(s) = self.seed {
+            scene.seed = s;
+        }
+        if let Some(d) = self.duration_ns {
+            if !d.is_finite() || d < 0.0 {
+                anyhow::bail!(
+                    "invalid value for `--duration` = {d}: must be a finite time in ns, zero or above"
+                );
+            }
+            scene.run.duration_ns = Some(d);
+            scene.run.steps = None;
+        }
+        if let Some(n) = self.steps {
+            scene.run.steps = Some(n);
+            scene.run.duration_ns = None;
+        }
+        scene.validate()?;
+        Ok(())
+    }
+}
+
+/// Exit status of a check that ran and failed: `compare` beyond its
+/// tolerance, a `validate` case.
+pub(crate) const EXIT_CHECK_FAILED: i32 = 1;
+/// Exit status of bad input (a scene, deck, dump or flag refused) or an
+/// error on input or output (the default of every command).
+pub(crate) const EXIT_ERROR: i32 = 2;
+/// Exit status of a `perinet run` whose result is not to be trusted: it
+/// ran to its end and its energy ledger failed (`summary.json` status
+/// `energy_not_conserved`; 0 with `--accept-untrusted`), or it went
+/// unstable (status `unstable`: a non-finite value, a runaway node, or the
+/// energy ledger's blow-up detector).
+pub(crate) const EXIT_UNTRUSTED: i32 = 3;
+/// Exit status of a `perinet run` that went unstable ([`EXIT_UNTRUSTED`]).
+pub(crate) const EXIT_UNSTABLE: i32 = EXIT_UNTRUSTED;
+/// Exit status of a run interrupted by SIGINT (128 + 2, as a shell
+/// reports it), after its checkpoint.
+pub(crate) const EXIT_SIGINT: i32 = 130;
+/// Exit status of a run interrupted by SIGTERM (128 + 15).
+pub(crate) const EXIT_SIGTERM: i32 = 143;
 
 /// A `perinet run` that ran and is not to be trusted: its exit status
 /// ([`EXIT_UNTRUSTED`]: its ledger failed; [`EXIT_UNSTABLE`]) and its
@@ -145,18 +229,10 @@ impl std::fmt::Display for Verdict {
 
 impl std::error::Error for Verdict {}
 
-/// The scene file `path` with the overrides `set` and the seed `seed`.
-pub(crate) fn load_scene(
-    path: &std::path::Path,
-    seed: Option<u64>,
-    set: &[String],
-) -> anyhow::Result<Scene> {
-    let mut scene = Scene::from_file(path, set)?;
-    // Applied after parsing (not as a --set): any u64 is a valid seed, and
-    // schema errors keep their line and column.
-    if let Some(s) = seed {
-        scene.seed = s;
-    }
+/// The scene file `path` with the overrides `o`.
+pub(crate) fn load_scene(path: &std::path::Path, o: &SceneOverrides) -> anyhow::Result<Scene> {
+    let mut scene = Scene::from_file(path, &o.set)?;
+    o.apply(&mut scene)?;
     Ok(scene)
 }
 
@@ -216,19 +292,14 @@ fn validate_cmd(
         out.join("REPORT.md").display()
     ))?;
     if !failed.is_empty() {
-        std::process::exit(1);
+        std::process::exit(EXIT_CHECK_FAILED);
     }
     Ok(())
 }
 
 /// `perinet generate`: the network files of a scene.
-fn generate_cmd(
-    scene: PathBuf,
-    out: PathBuf,
-    seed: Option<u64>,
-    set: Vec<String>,
-) -> anyhow::Result<()> {
-    let sc = load_scene(&scene, seed, &set)?;
+fn generate_cmd(scene: PathBuf, out: PathBuf, o: SceneOverrides) -> anyhow::Result<()> {
+    let sc = load_scene(&scene, &o)?;
     let net = network::generate(&sc).with_context(|| format!("generating {}", scene.display()))?;
     output::write_network(&out, &net)?;
     let s = &net.stats;
@@ -261,16 +332,32 @@ fn run() -> anyhow::Result<()> {
             root,
             update_references,
             timeout_s,
-        } => validate_cmd(out, lmp, root, update_references, timeout_s)?,
+            threads,
+        } => {
+            if let Some(t) = threads {
+                set_threads(t)?;
+            }
+            validate_cmd(out, lmp, root, update_references, timeout_s)?
+        }
         Command::ExportLammps(a) => export_cmd(a)?,
         Command::ImportLammps(a) => import_cmd(a)?,
         Command::Compare(a) => compare_cmd(a)?,
         Command::Generate {
             scene,
             out,
-            seed,
-            set,
-        } => generate_cmd(scene, out, seed, set)?,
+            scene_flags,
+            threads,
+        } => {
+            if let Some(t) = threads {
+                set_threads(t)?;
+            }
+            generate_cmd(scene, out, scene_flags)?
+        }
+        Command::Completions { shell } => {
+            let mut buf = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "perinet", &mut buf);
+            Stdout::new().line(String::from_utf8_lossy(&buf).trim_end())?;
+        }
     }
     Ok(())
 }
@@ -283,7 +370,13 @@ fn exit_code(e: &anyhow::Error) -> i32 {
 
 fn main() {
     if let Err(e) = run() {
-        eprintln!("error: {e:#}");
-        std::process::exit(exit_code(&e));
+        let code = exit_code(&e);
+        if matches!(code, EXIT_SIGINT | EXIT_SIGTERM) {
+            // Not an error: the run stopped where it was asked to.
+            eprintln!("{e:#}");
+        } else {
+            eprintln!("error: {e:#}");
+        }
+        std::process::exit(code);
     }
 }

@@ -77,7 +77,7 @@ pub(crate) fn render_cmd(a: RenderArgs) -> anyhow::Result<()> {
             let p = a.run_dir.join("scene.toml");
             p.is_file().then_some(p)
         });
-        let scene = path.map(|p| load_scene(&p, None, &[])).transpose()?;
+        let scene = path.map(|p| load_scene(&p, &Default::default())).transpose()?;
         perinet::interop::lammps::frames::render_run(&a.run_dir, scene.as_ref(), &req)
     } else if a.scene.is_some() {
         anyhow::bail!(

@@ -49,6 +49,13 @@ pub struct RunOptions {
     /// (`--accept-untrusted`). A
     /// non-finite value or a runaway node still stops the run.
     pub accept_untrusted: bool,
+    /// A request to stop, set from outside the run (by `perinet run`'s
+    /// SIGINT and SIGTERM handlers): when it holds a value other than 0
+    /// before a step, the run stops there as it would at its end (its
+    /// checkpoint, the files' ends, `summary.json` with status
+    /// `interrupted`); the caller, who set it, knows why. `--resume` goes
+    /// on from there, bit for bit.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
 
 /// The files a run writes into its directory (besides `frame_NNNN.vtk`):
@@ -87,6 +94,10 @@ pub trait Reporter {
     fn start(&mut self, _stop: Stop, _sim: &Simulation) {}
     /// After each step.
     fn step(&mut self, _stop: Stop, _sim: &Simulation) {}
+    /// Each row written to `energy.csv` (the row of step 0 of a fresh
+    /// run before [`Reporter::start`]), as LAMMPS's thermo prints its
+    /// rows.
+    fn row(&mut self, _energies: &crate::sim::Energies) {}
     /// After the last step of this invocation (also when it went
     /// unstable), before the summary.
     fn finish(&mut self) {}
@@ -151,6 +162,7 @@ pub fn run_scene_with(
     };
     outs.energy.append(energy_header(&sim).as_bytes())?;
     outs.energy_row(&e0)?;
+    reporter.row(&e0);
     drive(scene, &mut sim, &mut outs, stop, opts, reporter)
 }
 

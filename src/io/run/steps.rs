@@ -89,7 +89,9 @@ pub(super) fn drive(
     let start = Instant::now();
     let first = sim.state().step;
     reporter.start(stop, sim);
-    if first == 0 && frames.at_zero(sim) {
+    // A resume from a checkpoint of step 0 (a run interrupted before its
+    // first step) has written the frame of step 0 already.
+    if first == 0 && outs.frames_written == 0 && frames.at_zero(sim) {
         write_frame(sim, outs, &opts.out)?;
     }
     let mut steps = Steps {
@@ -104,6 +106,7 @@ pub(super) fn drive(
         blow_up: None,
         unstable: None,
         failed: None,
+        interrupted: false,
     };
     let ending = steps.run(sim)?;
     let blow_up = steps.blow_up.take();
@@ -198,6 +201,8 @@ pub(super) enum Ending {
     Completed,
     /// After [`RunOptions::stop_after`] steps of this invocation.
     Stopped,
+    /// Before a step, by [`RunOptions::interrupt`].
+    Interrupted,
     /// Unstable, with the failure.
     Unstable(Error),
 }
@@ -210,6 +215,7 @@ impl Ending {
             Ending::Completed if conserved => "completed",
             Ending::Completed => "energy_not_conserved",
             Ending::Stopped => "stopped",
+            Ending::Interrupted => "interrupted",
             Ending::Unstable(_) => "unstable",
         }
     }
@@ -247,6 +253,8 @@ struct Steps<'a> {
     unstable: Option<Error>,
     /// The error writing an output, which ended the run.
     failed: Option<Error>,
+    /// [`RunOptions::interrupt`] was seen set before a step.
+    interrupted: bool,
 }
 
 impl Steps<'_> {
@@ -261,6 +269,7 @@ impl Steps<'_> {
             Ok(Finish::Observer) => match (self.failed.take(), self.unstable.take()) {
                 (Some(e), _) => Err(e),
                 (None, Some(e)) => Ok(Ending::Unstable(e)),
+                (None, None) if self.interrupted => Ok(Ending::Interrupted),
                 (None, None) => Ok(Ending::Stopped),
             },
         }
@@ -281,6 +290,7 @@ impl Steps<'_> {
             }
             if self.due.row {
                 self.outs.energy_row(e)?;
+                self.reporter.row(e);
             }
             if self.due.frame {
                 write_frame(sim, self.outs, &self.opts.out)?;
@@ -322,6 +332,11 @@ impl Steps<'_> {
 impl StepObserver for Steps<'_> {
     fn before_step(&mut self, sim: &Simulation) -> ControlFlow<()> {
         let done = sim.state().step - self.first;
+        let asked = self.opts.interrupt.as_ref();
+        if asked.is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst) != 0) {
+            self.interrupted = true;
+            return ControlFlow::Break(());
+        }
         if self.opts.stop_after.is_some_and(|k| done >= k) {
             ControlFlow::Break(())
         } else {

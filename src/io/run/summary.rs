@@ -10,12 +10,15 @@ use serde::Serialize;
 pub struct Summary {
     /// Scene name.
     pub scene: String,
-    /// `completed`, `stopped` (by `stop_after`), `unstable` (stopped by an
+    /// `completed`, `stopped` (by `stop_after`), `interrupted` (by
+    /// [`super::RunOptions::interrupt`]: SIGINT or SIGTERM; resumable
+    /// from its checkpoint), `unstable` (stopped by an
     /// instability: a non-finite value, a runaway node or the ledger's
     /// blow-up detector, [`crate::sim::Energies::blow_up`]) or
     /// `energy_not_conserved` (ran to its end, and the energy ledger
     /// failed: `energy_conserved` is false). `perinet run` exits 0 only for
-    /// `completed` (3 for `unstable`, 1 for `energy_not_conserved`).
+    /// `completed` (3 for `unstable` and `energy_not_conserved`, 130 or
+    /// 143 for `interrupted`).
     pub status: String,
     /// Why the run is not to be trusted, `None` (`null`) when it is: the
     /// error of an unstable run; the ledger's verdict of a run whose

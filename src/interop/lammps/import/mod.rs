@@ -197,7 +197,7 @@ pub fn import_file(deck: &Path, out: &Path, opts: ImportOptions) -> Result<Vec<S
 /// The mapped scene of an import, or the error listing what the deck has
 /// that no import takes ([`Error::DataParse`]) or what is outside the
 /// subset ([`Error::Unsupported`]).
-fn imported(deck: &Path, imp: &mut Import) -> Result<Mapped> {
+pub fn imported(deck: &Path, imp: &mut Import) -> Result<Mapped> {
     if !imp.refused.is_empty() {
         let mut all = std::mem::take(&mut imp.refused);
         all.append(&mut imp.unsupported);
