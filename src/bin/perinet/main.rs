@@ -16,6 +16,7 @@ macro_rules! outln {
 mod compare;
 mod deck_run;
 mod export;
+mod log;
 mod progress;
 mod render;
 mod run_cmd;

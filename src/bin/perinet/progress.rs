@@ -4,18 +4,11 @@
 //! to a `--log` file; and the run's warnings
 //! ([`perinet::io::run::Reporter`]).
 
+use crate::log::RunLog;
 use perinet::io::run::{Reporter, Stop, Warning};
 use perinet::sim::{Energies, Simulation};
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
 use std::time::Instant;
-
-/// The first bytes of a `--log` file: `--force` replaces only a file that
-/// opens with them (perinet's own earlier log).
-pub(crate) const LOG_MARK: &str = "# perinet run log";
-
-/// The column line of a `--log` file (units in the names: ns, aJ).
-const LOG_COLUMNS: &str = "step time_ns dt_ns kinetic_aJ potential_aJ residual_aJ broken_bonds";
 
 /// One row as the bar and the log show it: step, time (ns), dt (ns),
 /// kinetic, potential (strain and pair terms: `total − kinetic`) and
@@ -84,17 +77,13 @@ pub struct CliReporter {
     last_line: Instant,
     /// The last row written.
     last: Option<Row>,
-    /// The `--log` file and its path.
-    log: Option<(std::fs::File, PathBuf)>,
-    /// The first error writing the log (the run goes on; the command then
-    /// fails with it).
-    log_error: Option<String>,
+    /// The `--log` file.
+    log: Option<RunLog>,
 }
 
 impl CliReporter {
-    /// A reporter, quiet (`--quiet`) or not, writing rows to `log` (a
-    /// file [`create_log`] opened).
-    pub fn new(quiet: bool, log: Option<(std::fs::File, PathBuf)>) -> CliReporter {
+    /// A reporter, quiet (`--quiet`) or not, writing rows to `log`.
+    pub fn new(quiet: bool, log: Option<RunLog>) -> CliReporter {
         CliReporter {
             quiet,
             bar: None,
@@ -102,23 +91,17 @@ impl CliReporter {
             last_line: Instant::now(),
             last: None,
             log,
-            log_error: None,
         }
     }
 
     /// The error writing the log, if one happened.
     pub fn log_error(&self) -> Option<&str> {
-        self.log_error.as_deref()
+        self.log.as_ref().and_then(RunLog::error)
     }
 
     fn write_log(&mut self, text: &str) {
-        if self.log_error.is_some() {
-            return;
-        }
-        if let Some((f, path)) = &mut self.log {
-            if let Err(e) = f.write_all(text.as_bytes()).and_then(|()| f.flush()) {
-                self.log_error = Some(format!("writing the log {}: {e}", path.display()));
-            }
+        if let Some(l) = &mut self.log {
+            l.write(text);
         }
     }
 }
@@ -192,81 +175,6 @@ impl Reporter for CliReporter {
             None => eprintln!("{text}"),
         }
         self.write_log(&format!("# {text}\n"));
-    }
-}
-
-/// Creates the `--log` file `path` for a run writing into `out` and
-/// reading `inputs`, with its two header lines: refused when it would be
-/// one of the run's outputs (a file of [`perinet::io::run::RUN_FILES`], a
-/// frame, the lock) or one of its inputs, or when it exists and is not an
-/// earlier log of perinet's ([`LOG_MARK`]) replaced by `force`. Created
-/// with `create_new`: no other writer's file is truncated.
-pub(crate) fn create_log(
-    path: &Path,
-    out: &Path,
-    inputs: &[&Path],
-    force: bool,
-    title: &str,
-) -> anyhow::Result<(std::fs::File, PathBuf)> {
-    let bad =
-        |why: String| anyhow::anyhow!("invalid value for `--log` = {}: {why}", path.display());
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-    let Some(name) = name else {
-        return Err(bad("names no file".into()));
-    };
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let parent = parent.unwrap_or(Path::new("."));
-    let same_dir = match (std::fs::canonicalize(parent), std::fs::canonicalize(out)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    let run_file = perinet::io::run::RUN_FILES.contains(&name.as_str())
-        || name == ".perinet.lock"
-        || (name.starts_with("frame_") && name.contains(".vt"));
-    if same_dir && run_file {
-        return Err(bad(format!(
-            "is {name}, an output of the run in {}: give another file",
-            out.display()
-        )));
-    }
-    if let Ok(target) = std::fs::canonicalize(path) {
-        for i in inputs {
-            if std::fs::canonicalize(i).is_ok_and(|c| c == target) {
-                return Err(bad(format!("is an input of the run ({})", i.display())));
-            }
-        }
-    }
-    replace_earlier_log(path, force).map_err(bad)?;
-    let mut f = std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(path)
-        .map_err(|e| bad(e.to_string()))?;
-    let head = format!("{LOG_MARK}: {title}\n{LOG_COLUMNS}\n");
-    f.write_all(head.as_bytes())
-        .map_err(|e| bad(e.to_string()))?;
-    Ok((f, path.to_path_buf()))
-}
-
-/// Removes an existing `--log` file `path` that is perinet's own earlier
-/// log when `force`; refuses any other existing file.
-fn replace_earlier_log(path: &Path, force: bool) -> Result<(), String> {
-    let Ok(meta) = std::fs::symlink_metadata(path) else {
-        return Ok(());
-    };
-    let ours = meta.is_file() && {
-        let mut head = vec![0u8; LOG_MARK.len()];
-        std::fs::File::open(path)
-            .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
-            .is_ok()
-            && head == LOG_MARK.as_bytes()
-    };
-    match (ours, force) {
-        (true, true) => std::fs::remove_file(path).map_err(|e| e.to_string()),
-        (true, false) => Err("exists (an earlier log): --force replaces it".into()),
-        (false, _) => Err(
-            "exists and is not a log perinet wrote: not replacing it (give another file)".into(),
-        ),
     }
 }
 

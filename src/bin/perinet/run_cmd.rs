@@ -2,7 +2,8 @@
 //! summary line and its verdict.
 
 use crate::deck_run::{import_deck, is_deck};
-use crate::progress::{create_log, CliReporter};
+use crate::log::RunLog;
+use crate::progress::CliReporter;
 use crate::render::{render_cmd, RenderArgs};
 use crate::{load_scene, SceneOverrides, Verdict, EXIT_SIGINT, EXIT_SIGTERM};
 use crate::{EXIT_UNSTABLE, EXIT_UNTRUSTED};
@@ -192,7 +193,8 @@ fn interrupted(summary: &Summary, sig: usize, dir: Option<PathBuf>) -> anyhow::E
         code,
         reason: format!(
             "interrupted by {name} at step {} (t = {} ns): the step finished, {dir}/checkpoint.bin was written and energy.csv and the dump end at whole rows and frames (summary.json status interrupted); continue with: perinet run --resume {dir}",
-            summary.steps, summary.time_ns
+            summary.steps,
+            time_text(summary.time_ns)
         ),
     }
     .into()
@@ -216,16 +218,17 @@ pub(crate) fn set_threads(t: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `--log` file of a run into `out` reading `inputs`, if asked for.
+/// The `--log` file of a run into `out` reading `inputs`, if asked for,
+/// checked ([`RunLog::check`]).
 fn open_log(
     a: &RunArgs,
     out: &Path,
     inputs: &[&Path],
     title: &str,
-) -> anyhow::Result<Option<(std::fs::File, PathBuf)>> {
+) -> anyhow::Result<Option<RunLog>> {
     a.log
         .as_deref()
-        .map(|l| create_log(l, out, inputs, a.force, title))
+        .map(|l| RunLog::check(l, out, inputs, a.force, title))
         .transpose()
 }
 

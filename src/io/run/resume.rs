@@ -92,6 +92,13 @@ fn lock_run_dir(dir: &Path, scene_path: &Path, ck_path: &Path) -> Result<DirLock
                 "is not a directory: give the --out directory of a run",
             ))
         }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(Error::invalid(
+                "--resume",
+                dir.display(),
+                "does not exist: give the --out directory of a run",
+            ))
+        }
         Err(e) => return Err(Error::io(dir, e)),
     }
     // Nothing of a run there: refused before a lock file is made in it.
