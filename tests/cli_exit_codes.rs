@@ -27,15 +27,13 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn exit_0_a_run_that_completed_and_whose_ledger_holds() {
     let d = scratch("ok");
-    let o = perinet(
-        &d,
-        &["run", "tiny.toml", "--out", "o", "--steps", "40", "--quiet"],
-    );
+    // The whole run (400 steps): its ledger holds.
+    let o = perinet(&d, &["run", "tiny.toml", "--out", "o", "--quiet"]);
     let (out, err) = (text(&o.stdout), text(&o.stderr));
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert_eq!(err, "", "nothing on stderr under --quiet");
     assert!(
-        out.starts_with("tiny: ") && out.contains(" 40 steps"),
+        out.starts_with("tiny: ") && out.contains(" 400 steps, mean dt"),
         "{out}"
     );
     let _ = std::fs::remove_dir_all(&d);
@@ -56,6 +54,7 @@ fn exit_1_a_comparison_beyond_its_tolerance() {
                 "--steps",
                 "100",
                 "--quiet",
+                "--accept-untrusted",
                 "--set",
                 &set,
             ],
@@ -94,7 +93,7 @@ fn exit_2_bad_input_names_the_field_and_writes_nothing() {
     );
     assert!(!d.join("o").exists(), "nothing written");
     // A flag's value.
-    let o = perinet(&d, &["run", "tiny.toml", "--out", "o", "--duration", "-1"]);
+    let o = perinet(&d, &["run", "tiny.toml", "--out", "o", "--duration=-1"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("`--duration` = -1"), "{err}");

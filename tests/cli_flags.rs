@@ -100,6 +100,7 @@ fn the_log_holds_the_energy_rows_and_is_never_an_output_or_a_foreign_file() {
             "--steps",
             "100",
             "--quiet",
+            "--accept-untrusted",
             "--log",
             "run.log",
         ],
@@ -155,6 +156,7 @@ fn the_log_holds_the_energy_rows_and_is_never_an_output_or_a_foreign_file() {
         "--steps",
         "20",
         "--quiet",
+        "--accept-untrusted",
         "--log",
         "run.log",
     ];
@@ -216,6 +218,7 @@ fn the_summary_line_gives_steps_mean_dt_and_simulated_time() {
             "--steps",
             "300",
             "--quiet",
+            "--accept-untrusted",
         ],
     );
     let out = text(&o.stdout);
@@ -238,6 +241,7 @@ fn the_summary_line_gives_steps_mean_dt_and_simulated_time() {
             "--steps",
             "300",
             "--quiet",
+            "--accept-untrusted",
             "--set",
             "run.dt_ns=1e-4",
         ],
@@ -254,7 +258,7 @@ fn the_summary_line_gives_steps_mean_dt_and_simulated_time() {
 #[test]
 fn export_lammps_takes_steps_and_duration() {
     let d = scratch("export_len");
-    let fixed = ["--set", "run.dt_ns=1e-4"];
+    let fixed = ["--set", "run.dt_ns=1e-4", "--skip-unsupported"];
     let o = perinet(
         &d,
         &[

@@ -1,5 +1,5 @@
 //! An untrustworthy run does not exit 0 (issue 26: H7, M6, L8, L1, H8c).
-//! `perinet run` exits 0 for a run whose energy ledger holds, 1 for one
+//! `perinet run` exits 0 for a run whose energy ledger holds, 3 for one
 //! that ran to its end with a failed ledger (`summary.json` status
 //! `energy_not_conserved`; 0 with `--accept-untrusted`), 2 for an error on
 //! input or output, 3 for an unstable run (status `unstable`), and says
@@ -453,8 +453,9 @@ fn run_help_documents_the_exit_statuses() {
     let out = String::from_utf8_lossy(&o.stdout);
     for s in [
         "Exit status: 0",
-        "1 it ran to its end and the energy ledger failed",
-        "3 the run went unstable",
+        "3 an untrustworthy run: it ran to its end and the energy ledger failed",
+        "or it went unstable",
+        "130 interrupted by SIGINT",
         "--accept-untrusted",
     ] {
         assert!(out.contains(s), "{s:?} missing: {out}");

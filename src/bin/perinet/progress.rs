@@ -153,14 +153,20 @@ impl Reporter for CliReporter {
         }
     }
 
-    /// Warnings about the result (a fixed step above the pairs' bound, a
-    /// blow-up run through) are shown under `--quiet` too: `--quiet` hides
-    /// progress only. An untrusted run's reason goes to the log only: the
-    /// verdict (`run_cmd`) prints it once, as the error or, with
-    /// `--accept-untrusted`, as a warning.
+    /// A warning about the result is printed under `--quiet` too:
+    /// `--quiet` hides progress only. A fixed step above the pairs' bound
+    /// is printed at once; the blow-up a run goes through
+    /// (`--accept-untrusted`) at once unless `--quiet`, and the untrusted
+    /// run's reason not here: the verdict (`run_cmd`) prints both once at
+    /// the end, as the error or, with `--accept-untrusted`, as a warning
+    /// (the summary's `error` names the blow-up). Each goes to the log.
     fn warning(&mut self, warning: &Warning) {
         let text = match warning {
             Warning::FixedStepAbovePairs(w) => format!("warning: {w}"),
+            Warning::BlowUpAccepted(e) if self.quiet => {
+                self.write_log(&format!("# warning: {e} (going on: --accept-untrusted)\n"));
+                return;
+            }
             Warning::BlowUpAccepted(e) => {
                 format!("warning: {e} (going on: --accept-untrusted)")
             }

@@ -258,6 +258,36 @@ fn log_result(r: anyhow::Result<Summary>, reporter: &CliReporter) -> anyhow::Res
     Ok(s)
 }
 
+/// The scene of a fresh run of `scene_path` (a scene file or a deck,
+/// imported into `out`) with the flags' overrides, and its checked
+/// `--log`: the log is checked before a deck's data file is written.
+fn fresh_scene(
+    a: &RunArgs,
+    scene_path: &Path,
+    out: &Path,
+) -> anyhow::Result<(perinet::input::scene::Scene, Option<RunLog>)> {
+    let overrides = SceneOverrides {
+        duration_ns: a.duration,
+        ..a.scene_flags.clone()
+    };
+    let title = format!("{} -> {}", scene_path.display(), out.display());
+    if is_deck(scene_path) {
+        let log = open_log(a, out, &[scene_path], &title)?;
+        let sc = import_deck(scene_path, out, a.skip_unsupported, a.force, &overrides)?;
+        return Ok((sc, log));
+    }
+    let sc = load_scene(scene_path, &overrides)?;
+    let data: Vec<PathBuf> = sc
+        .lammps_data
+        .iter()
+        .map(|d| sc.base_dir.join(&d.path))
+        .collect();
+    let mut inputs: Vec<&Path> = data.iter().map(PathBuf::as_path).collect();
+    inputs.push(scene_path);
+    let log = open_log(a, out, &inputs, &title)?;
+    Ok((sc, log))
+}
+
 /// A run of the scene file or deck into `--out`; its error says what the
 /// outputs hold when this run wrote them.
 fn fresh_run(a: RunArgs, flag: Arc<AtomicUsize>) -> anyhow::Result<Summary> {
@@ -269,15 +299,7 @@ fn fresh_run(a: RunArgs, flag: Arc<AtomicUsize>) -> anyhow::Result<Summary> {
         .out
         .clone()
         .ok_or_else(|| anyhow::anyhow!("--out DIR is needed"))?;
-    let overrides = SceneOverrides {
-        duration_ns: a.duration,
-        ..a.scene_flags.clone()
-    };
-    let sc = if is_deck(&scene_path) {
-        import_deck(&scene_path, &out, a.skip_unsupported, a.force, &overrides)?
-    } else {
-        load_scene(&scene_path, &overrides)?
-    };
+    let (sc, log) = fresh_scene(&a, &scene_path, &out)?;
     let opts = run::RunOptions {
         out: out.clone(),
         steps: a.steps,
@@ -287,19 +309,6 @@ fn fresh_run(a: RunArgs, flag: Arc<AtomicUsize>) -> anyhow::Result<Summary> {
         interrupt: Some(flag),
         ..Default::default()
     };
-    let data: Vec<PathBuf> = sc
-        .lammps_data
-        .iter()
-        .map(|d| sc.base_dir.join(&d.path))
-        .collect();
-    let mut inputs: Vec<&Path> = data.iter().map(PathBuf::as_path).collect();
-    inputs.push(&scene_path);
-    let log = open_log(
-        &a,
-        &out,
-        &inputs,
-        &format!("{} -> {}", scene_path.display(), out.display()),
-    )?;
     // The outputs are spoken of only when this run wrote them: a
     // checkpoint to resume from that was not there before it (an error
     // before anything is written, or a refusal, leaves none).
