@@ -83,8 +83,14 @@ impl FrameSource for Plain {
     fn strain_energy_density(&self, i: usize) -> f64 {
         self.sed[i]
     }
-    fn lines(&self) -> Box<dyn Iterator<Item = (u32, u32)> + '_> {
-        Box::new(self.lines.iter().copied())
+    /// Blocks of three lines (the last one shorter).
+    fn line_blocks(&self) -> usize {
+        self.lines.len().div_ceil(3)
+    }
+    fn lines_in(&self, k: usize, out: &mut dyn FnMut(u32, u32)) {
+        for &(i, j) in self.lines.iter().skip(3 * k).take(3) {
+            out(i, j);
+        }
     }
     fn bodies(&self) -> &[u32] {
         &self.body

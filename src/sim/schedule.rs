@@ -22,8 +22,8 @@ pub fn total_steps(scene: &Scene, dt: f64, over: Option<u64>) -> Result<u64> {
     }
 }
 
-/// The steps at which frames are written: each of `run.frames_ns` rounded
-/// to a step, and the last step.
+/// The steps at which frames are written: step 0 (t = 0, as LAMMPS dumps
+/// step 0), each of `run.frames_ns` rounded to a step, and the last step.
 pub fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
     let mut v: Vec<u64> = scene
         .run
@@ -31,6 +31,7 @@ pub fn frame_steps(scene: &Scene, dt: f64, total: u64) -> Vec<u64> {
         .iter()
         .map(|t| ((t / dt).round() as u64).min(total))
         .collect();
+    v.push(0);
     v.push(total);
     v.sort_unstable();
     v.dedup();

@@ -2,7 +2,7 @@
 //! "ascii"`, [`super::write_ascii`]): line by line, every count checked
 //! against the text's length before anything is reserved for it.
 
-use super::frame::{bad, check_fields, parse_title, Frame};
+use super::frame::{bad, check_fields, check_time, parse_title, Frame};
 use crate::base::error::Result;
 use std::path::Path;
 
@@ -34,6 +34,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Frame> {
         want: 0,
         scal: Vec::new(),
         sec: Sec::None,
+        fields_left: 0,
     };
     for (ln, l) in lines {
         let l = l.trim();
@@ -58,6 +59,10 @@ enum Sec {
     Lines,
     Vectors,
     Scalars,
+    /// The header line of a field-data array.
+    FieldArray,
+    /// The values of a field-data array.
+    FieldValues,
 }
 
 /// [`parse`] between lines: the frame so far, the section being
@@ -79,6 +84,8 @@ struct FrameReader<'a> {
     scal: Vec<f64>,
     /// The section being read.
     sec: Sec,
+    /// Field-data arrays still to come after the current one.
+    fields_left: usize,
 }
 
 impl FrameReader<'_> {
@@ -159,6 +166,14 @@ impl FrameReader<'_> {
                 self.scal.clear();
             }
             "LOOKUP_TABLE" => {}
+            "FIELD" => {
+                self.fields_left = count(2)?;
+                if self.fields_left > 0 {
+                    self.fields_left -= 1;
+                    self.sec = Sec::FieldArray;
+                    self.want = 1;
+                }
+            }
             _ => {
                 return Err(bad(
                     path,
@@ -170,10 +185,59 @@ impl FrameReader<'_> {
         Ok(())
     }
 
+    /// A line of field data (`FIELD FieldData N`, VTK's legacy format):
+    /// an array's header `NAME components tuples type`, or some of its
+    /// values. A `TIME` array must hold the title's time.
+    fn field_row(&mut self, ln: usize, l: &str) -> Result<()> {
+        let path = self.path;
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if self.sec == Sec::FieldArray {
+            let comps = self.count(ln, l, w.get(1).copied())?;
+            let tuples = self.count(ln, l, w.get(2).copied())?;
+            self.field = w.first().map(|s| s.to_string());
+            self.want = comps.saturating_mul(tuples);
+            if self.want > self.text_len {
+                return Err(bad(path, ln, "field data count exceeds the file"));
+            }
+            self.sec = Sec::FieldValues;
+            self.scal.clear();
+        } else {
+            for s in &w {
+                let v = s.parse::<f64>().map_err(|_| {
+                    bad(
+                        path,
+                        ln,
+                        format!("`{}` is not a number", crate::base::error::echo(s)),
+                    )
+                })?;
+                self.scal.push(v);
+            }
+            self.want = self
+                .want
+                .checked_sub(w.len())
+                .ok_or_else(|| bad(path, ln, "more field data values than its header counts"))?;
+        }
+        if self.want == 0 {
+            check_time(path, ln, self.field.as_deref(), &self.scal, self.f.time_ns)?;
+            self.field = None;
+            self.scal.clear();
+            self.sec = Sec::None;
+            if self.fields_left > 0 {
+                self.fields_left -= 1;
+                self.sec = Sec::FieldArray;
+                self.want = 1;
+            }
+        }
+        Ok(())
+    }
+
     /// A row of the current section (vectors are checked, not kept).
     fn row(&mut self, ln: usize, l: &str) -> Result<()> {
         if self.sec == Sec::Scalars && l.starts_with("LOOKUP_TABLE") {
             return Ok(());
+        }
+        if matches!(self.sec, Sec::FieldArray | Sec::FieldValues) {
+            return self.field_row(ln, l);
         }
         let path = self.path;
         let nums = || -> Result<Vec<f64>> {
@@ -218,7 +282,7 @@ impl FrameReader<'_> {
                 }
                 self.scal.push(v[0]);
             }
-            Sec::None => {
+            Sec::None | Sec::FieldArray | Sec::FieldValues => {
                 return Err(bad(
                     path,
                     ln,

@@ -4,7 +4,7 @@
 //! for the lines and integer scalars) followed by a newline. Every count
 //! is checked against the bytes left before anything is allocated.
 
-use super::frame::{check_fields, parse_title, Frame};
+use super::frame::{check_fields, check_time, parse_title, Frame};
 use crate::base::error::{Error, Result};
 use std::path::Path;
 
@@ -171,6 +171,11 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
             c.f64s(k.saturating_mul(3), "VECTORS")?;
         }
         "SCALARS" => scalars(c, f, points(c)?, &w, l)?,
+        "FIELD" => {
+            for _ in 0..count(c, &w, 2, l)? {
+                field_array(c, f)?;
+            }
+        }
         _ => {
             return Err(bad(
                 c.path,
@@ -180,6 +185,34 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
         }
     }
     Ok(())
+}
+
+/// One array of a FIELD block (`NAME components tuples type`, then its
+/// values; VTK's legacy format): a `TIME` array must hold the title's
+/// time, others are read past.
+fn field_array(c: &mut Cursor<'_>, f: &Frame) -> Result<()> {
+    let l = c.line("a field data array")?;
+    let w: Vec<&str> = l.split_whitespace().collect();
+    let values = count(c, &w, 1, l)?.saturating_mul(count(c, &w, 2, l)?);
+    let v = match w.get(3).copied() {
+        Some("double") => c.f64s(values, "field data")?,
+        Some("int") => c
+            .i32s(values, "field data")?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        _ => {
+            return Err(bad(
+                c.path,
+                c.at,
+                format!(
+                    "field data `{}`: expected double or int",
+                    crate::base::error::echo(l)
+                ),
+            ))
+        }
+    };
+    check_time(c.path, 0, w.first().copied(), &v, f.time_ns)
 }
 
 /// A SCALARS section of `np` values (its LOOKUP_TABLE line first).

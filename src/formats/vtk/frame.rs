@@ -68,6 +68,25 @@ pub(super) fn parse_title(path: &Path, ln: usize, title: &str) -> Result<(u64, f
     }
 }
 
+/// Refuses a field-data array `TIME` (`name`, of `values`) that does not
+/// hold the title's time `title_ns` alone; other arrays pass.
+pub(super) fn check_time(
+    path: &Path,
+    ln: usize,
+    name: Option<&str>,
+    values: &[f64],
+    title_ns: f64,
+) -> Result<()> {
+    if name == Some("TIME") && (values.len() != 1 || values[0] != title_ns) {
+        return Err(bad(
+            path,
+            ln,
+            format!("field data TIME {values:?} is not the title's time {title_ns} ns"),
+        ));
+    }
+    Ok(())
+}
+
 /// The frame if it has nodes and every point-data field is there, one
 /// value a node (an error naming the first that is not). A frame of no
 /// nodes (its header alone, or `POINTS 0`) is refused: perinet writes

@@ -1,17 +1,27 @@
-//! perinet's frames in legacy VTK polydata (`frame_NNNN.vtk`), ASCII or
-//! BINARY (`run.frame_format`): the writers ([`write_ascii`],
-//! [`write_binary`], from a [`FrameSource`]) and the reader
-//! ([`Frame::read`]) of points, intact bonds as lines, and point data
-//! `damage`, `log10_strain_energy_density`, `fiber` and `material` (the
-//! vectors and `strain_energy_density` are checked, not kept).
+//! perinet's frames (`run.frame_format`): legacy VTK polydata
+//! (`frame_NNNN.vtk`), ASCII or BINARY ([`write_ascii`], [`write_binary`]),
+//! and VTK XML PolyData (`.vtp`) or UnstructuredGrid (`.vtu`)
+//! ([`write_xml`]), each from a [`FrameSource`] and streamed in blocks
+//! formatted in parallel (the same bytes on any thread count); every frame
+//! holds its time as field data `TIME` (ns). A run's frames are listed
+//! with their steps and times in a ParaView series file ([`write_series`]).
+//! The reader ([`Frame::read`]) of the legacy frames (with or without
+//! `TIME`) keeps points, intact bonds as lines, and point data `damage`,
+//! `log10_strain_energy_density`, `fiber` and `material` (the vectors and
+//! `strain_energy_density` are checked, not kept).
 
 mod ascii;
 mod binary;
 mod frame;
+mod series;
+mod stream;
 mod write;
+mod xml;
 
 pub use frame::{check_node_counts, Frame};
+pub use series::{read_title, write_series, SeriesEntry};
 pub use write::{write_ascii, write_binary, FrameSource};
+pub use xml::{write_xml, XmlKind};
 
 use crate::base::error::Result;
 use std::path::Path;

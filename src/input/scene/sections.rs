@@ -155,11 +155,13 @@ pub struct RunSpec {
     /// `false` (and then `dump_every` must be 0).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub dump: bool,
-    /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
-    /// `binary` (legacy VTK binary, big-endian: about 60 % of the size
-    /// and no number formatting), which `perinet render` and ParaView
-    /// read alike; `none` writes no VTK file (the frames' steps write
-    /// their dump frame alone).
+    /// Format of the frame files: `ascii` (the default) or `binary`
+    /// (legacy VTK `frame_NNNN.vtk`; binary is big-endian, about 60 % of
+    /// the size and no number formatting), which `perinet render` and
+    /// ParaView read alike; `vtp` (VTK XML PolyData, `frame_NNNN.vtp`) or
+    /// `vtu` (VTK XML UnstructuredGrid, `frame_NNNN.vtu`, which meshio
+    /// reads), raw binary appended; `none` writes no VTK file (the
+    /// frames' steps write their dump frame alone).
     #[serde(default, skip_serializing_if = "FrameFormat::is_ascii")]
     pub frame_format: FrameFormat,
     /// Steps between checkpoints (0: only at the end).
@@ -192,6 +194,11 @@ pub enum FrameFormat {
     Ascii,
     /// Legacy VTK BINARY: big-endian f64 and i32 blocks.
     Binary,
+    /// VTK XML PolyData (`.vtp`): bonds as `Lines`, arrays appended raw.
+    Vtp,
+    /// VTK XML UnstructuredGrid (`.vtu`): bonds as line cells, arrays
+    /// appended raw.
+    Vtu,
     /// No VTK files: a frame's step writes its `dump.lammpstrj` frame
     /// alone (when `run.dump`), as a LAMMPS deck's dump does, for side by
     /// side timings and runs that need only the dump.
@@ -203,6 +210,17 @@ impl FrameFormat {
     /// serializes as before).
     pub fn is_ascii(&self) -> bool {
         *self == FrameFormat::Ascii
+    }
+
+    /// The extension of its frame files (`frame_NNNN.EXT`, and the series
+    /// `frames.EXT.series`), `None` for no VTK files.
+    pub fn extension(&self) -> Option<&'static str> {
+        match self {
+            FrameFormat::Ascii | FrameFormat::Binary => Some("vtk"),
+            FrameFormat::Vtp => Some("vtp"),
+            FrameFormat::Vtu => Some("vtu"),
+            FrameFormat::None => None,
+        }
     }
 }
 

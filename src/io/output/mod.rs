@@ -9,6 +9,7 @@ mod network_files;
 #[cfg(feature = "plot")]
 mod preview;
 pub mod run_files;
+pub mod series;
 
 pub use network_files::{write_fibers_vtk, write_nodes_csv, write_stats_json};
 #[cfg(feature = "plot")]

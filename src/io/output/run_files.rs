@@ -12,7 +12,7 @@ use crate::formats::dump::{self, DumpAtoms};
 use crate::formats::energy_csv::{self, EnergyRow};
 use crate::formats::records::Records;
 pub use crate::formats::records::{Prefix, RecordLayout};
-use crate::formats::vtk::{self, FrameSource};
+use crate::formats::vtk::{self, FrameSource, XmlKind};
 use crate::input::scene::FrameFormat;
 use crate::sim::{Energies, Simulation};
 use std::fs::{File, OpenOptions};
@@ -342,24 +342,24 @@ pub fn write_frame_vtk(
     damage: &[f64],
     format: FrameFormat,
 ) -> Result<()> {
-    let binary = match format {
-        FrameFormat::Ascii => false,
-        FrameFormat::Binary => true,
-        FrameFormat::None => return Ok(()),
-    };
     let fr = SimFrame {
         sim,
         damage,
         strain: sim.strain_term(),
     };
-    write_atomic(path, |w| {
-        if binary {
-            vtk::write_binary(w, &fr)
-        } else {
-            vtk::write_ascii(w, &fr)
+    match format {
+        FrameFormat::Ascii => write_atomic(path, |w| vtk::write_ascii(w, &fr)),
+        FrameFormat::Binary => write_atomic(path, |w| vtk::write_binary(w, &fr)),
+        FrameFormat::Vtp => write_atomic(path, |w| vtk::write_xml(w, &fr, XmlKind::PolyData)),
+        FrameFormat::Vtu => {
+            write_atomic(path, |w| vtk::write_xml(w, &fr, XmlKind::UnstructuredGrid))
         }
-    })
+        FrameFormat::None => Ok(()),
+    }
 }
+
+/// Nodes whose bonds make one block of a frame's lines.
+const LINE_NODES: usize = 4096;
 
 /// A simulation's current state as the VTK writers read a frame.
 struct SimFrame<'a> {
@@ -396,18 +396,26 @@ impl FrameSource for SimFrame<'_> {
             .map(|k| self.sim.node_energy()[k][i] / m.nodes.volume[i])
             .unwrap_or(0.0)
     }
-    /// Family by family and row by row.
-    fn lines(&self) -> Box<dyn Iterator<Item = (u32, u32)> + '_> {
-        let m = self.sim.model();
+    /// Each family's rows in blocks of [`LINE_NODES`] nodes, family by
+    /// family.
+    fn line_blocks(&self) -> usize {
         let n = self.sim.state().pos.len();
-        Box::new(m.bonds.iter().flat_map(move |f| {
-            (0..n).flat_map(move |i| {
-                f.row_range(i).filter_map(move |b| {
-                    let j = f.partner(b);
-                    ((i as u32) < j && !f.is_broken(b)).then_some((i as u32, j))
-                })
-            })
-        }))
+        self.sim.model().bonds.len() * n.div_ceil(LINE_NODES)
+    }
+    /// Row by row, each row's bonds to a higher node in row order.
+    fn lines_in(&self, k: usize, out: &mut dyn FnMut(u32, u32)) {
+        let n = self.sim.state().pos.len();
+        let per = n.div_ceil(LINE_NODES);
+        let f = &self.sim.model().bonds[k / per];
+        let start = (k % per) * LINE_NODES;
+        for i in start..(start + LINE_NODES).min(n) {
+            for b in f.row_range(i) {
+                let j = f.partner(b);
+                if (i as u32) < j && !f.is_broken(b) {
+                    out(i as u32, j);
+                }
+            }
+        }
     }
     fn bodies(&self) -> &[u32] {
         &self.sim.model().nodes.body

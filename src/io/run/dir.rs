@@ -6,11 +6,27 @@ use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
 use std::path::Path;
 
-/// Whether `name` is one of the frames a run writes (`frame_NNNN.vtk`).
+/// Whether `name` is one of the frames a run writes (`frame_NNNN.vtk`,
+/// `.vtp` or `.vtu`).
 fn is_frame_file(name: &str) -> bool {
     name.strip_prefix("frame_")
-        .and_then(|r| r.strip_suffix(".vtk"))
+        .and_then(|r| {
+            [".vtk", ".vtp", ".vtu"]
+                .iter()
+                .find_map(|e| r.strip_suffix(e))
+        })
         .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Whether `name` is a run's frame series (`frames.vtk.series`, `.vtp`,
+/// `.vtu`).
+fn is_series_file(name: &str) -> bool {
+    [
+        "frames.vtk.series",
+        "frames.vtp.series",
+        "frames.vtu.series",
+    ]
+    .contains(&name)
 }
 
 /// The run outputs present in `dir` (names, sorted).
@@ -24,7 +40,7 @@ fn run_outputs(dir: &Path) -> Result<Vec<String>> {
     for e in entries {
         let e = e.map_err(|e| Error::io(dir, e))?;
         let name = e.file_name().to_string_lossy().into_owned();
-        if RUN_FILES.contains(&name.as_str()) || is_frame_file(&name) {
+        if RUN_FILES.contains(&name.as_str()) || is_frame_file(&name) || is_series_file(&name) {
             out.push(name);
         }
     }

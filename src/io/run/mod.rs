@@ -141,7 +141,7 @@ pub fn run_scene_with(
             .dump
             .then(|| AppendFile::create(&opts.out.join("dump.lammpstrj")))
             .transpose()?,
-        frame_format: scene.run.frame_format,
+        series: crate::io::output::series::FrameSeries::new(scene.run.frame_format),
         frames_written: 0,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,

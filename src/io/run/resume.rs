@@ -57,11 +57,16 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
             ),
         ));
     }
+    let series = crate::io::output::series::FrameSeries::resume(
+        dir,
+        scene.run.frame_format,
+        meta.frames_written,
+    )?;
     // Every check has passed: from here on the directory is changed.
     let mut outs = Outputs {
         energy: energy.cut()?,
         dump: dump.map(|d| d.cut()).transpose()?,
-        frame_format: scene.run.frame_format,
+        series,
         frames_written: meta.frames_written,
         max_abs_residual: meta.max_abs_residual,
         max_kinetic: meta.max_kinetic,
@@ -70,6 +75,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
         inputs: meta.inputs.clone(),
     };
     clear_after_checkpoint(dir, meta.frames_written)?;
+    outs.series.rewrite(dir)?;
     let opts = RunOptions {
         out: dir.to_path_buf(),
         ..opts.clone()
@@ -269,9 +275,9 @@ fn check_records(
     if let Some(m) = dump_misfit(scene, meta, dump) {
         return Err(bad(m));
     }
-    if scene.run.frame_format != crate::input::scene::FrameFormat::None {
+    if let Some(ext) = scene.run.frame_format.extension() {
         for k in 0..meta.frames_written {
-            let name = format!("frame_{k:04}.vtk");
+            let name = format!("frame_{k:04}.{ext}");
             let p = dir.join(&name);
             if !std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
                 return Err(bad(format!(

@@ -6,7 +6,7 @@ use super::{pair_limit_warning, Reporter, RunOptions, Stop, Summary, Warning, LE
 use crate::base::error::{Error, Result};
 use crate::input::scene::Scene;
 use crate::io::checkpoint::{self, CheckpointMeta};
-use crate::io::output::run_files::{dump_frame, energy_row, write_frame_vtk, AppendFile};
+use crate::io::output::run_files::{dump_frame, energy_row, AppendFile};
 use crate::io::output::write_atomic;
 use crate::sim::schedule::frame_steps;
 use crate::sim::{Energies, Finish, Simulation, StepObserver};
@@ -19,8 +19,8 @@ pub(super) struct Outputs {
     pub(super) energy: AppendFile,
     /// `dump.lammpstrj`, unless the scene sets `run.dump = false`.
     pub(super) dump: Option<AppendFile>,
-    /// Encoding of the VTK frames (`run.frame_format`).
-    pub(super) frame_format: crate::input::scene::FrameFormat,
+    /// The VTK frames written (`run.frame_format`) and their series file.
+    pub(super) series: crate::io::output::series::FrameSeries,
     pub(super) frames_written: usize,
     pub(super) max_abs_residual: f64,
     pub(super) max_kinetic: f64,
@@ -89,7 +89,7 @@ pub(super) fn drive(
     let start = Instant::now();
     let first = sim.state().step;
     reporter.start(stop, sim);
-    if first == 0 && frames.at_zero(sim) {
+    if first == 0 && frames.at_zero() {
         write_frame(sim, outs, &opts.out)?;
     }
     let mut steps = Steps {
@@ -135,9 +135,10 @@ pub(super) fn drive(
     }
 }
 
-/// When a run writes its frames. For a fixed time step at steps (each of
-/// `run.frames_ns` rounded to a step, and the last step); with an adaptive
-/// step by time: at the first step within half a step of each frame time,
+/// When a run writes its frames: at step 0 (t = 0), then for a fixed time
+/// step at steps (each of `run.frames_ns` rounded to a step, and the last
+/// step); with an adaptive step by time: at the first step within half a
+/// step of each frame time after 0,
 /// and at the end (a step count from the step-0 dt would not be the
 /// frame's time, nor the same after a resume).
 struct FramePlan {
@@ -157,23 +158,28 @@ impl FramePlan {
         } else {
             frame_steps(scene, sim.dt(), stop.steps)
         };
+        // The frame at t = 0 first; a frame time of 0 or less is that one.
         let mut times: Vec<f64> = scene
             .run
             .frames_ns
             .iter()
             .copied()
-            .filter(|t| by_time && stop.duration_ns.is_none_or(|d| *t < d))
+            .filter(|t| by_time && *t > 0.0 && stop.duration_ns.is_none_or(|d| *t < d))
             .collect();
         times.sort_by(f64::total_cmp);
+        if by_time {
+            times.insert(0, 0.0);
+        }
         FramePlan {
             by_time,
             steps,
             times,
         }
     }
-    /// Whether a frame is due at step 0.
-    fn at_zero(&self, sim: &Simulation) -> bool {
-        self.steps.first() == Some(&0) || self.times.first().is_some_and(|t| *t <= 0.5 * sim.dt())
+    /// Whether a frame is due at step 0: always (t = 0, as LAMMPS dumps
+    /// step 0; [`frame_steps`] and the plan's times start there).
+    fn at_zero(&self) -> bool {
+        self.steps.first() == Some(&0) || self.times.first() == Some(&0.0)
     }
     /// Whether step `next` (the `last` of the run or not) writes a frame,
     /// `written` frames having been written.
@@ -351,12 +357,8 @@ impl StepObserver for Steps<'_> {
 
 fn write_frame(sim: &Simulation, outs: &mut Outputs, dir: &Path) -> Result<()> {
     let damage = sim.model().damage();
-    write_frame_vtk(
-        &dir.join(format!("frame_{:04}.vtk", outs.frames_written)),
-        sim,
-        &damage,
-        outs.frame_format,
-    )?;
+    outs.series
+        .write_frame(dir, outs.frames_written, sim, &damage)?;
     append_dump(sim, outs, &damage)?;
     outs.frames_written += 1;
     Ok(())
