@@ -248,10 +248,11 @@ fn dump_steps(dir: &Path) -> Vec<u64> {
 }
 
 /// With `frames_ns = []`, `energy_every = 7` and `checkpoint_every = 0`
-/// over 30 steps the run directory holds exactly the six files of a run,
-/// energy rows at steps 0, 7, 14, 21, 28 and 30 only, one frame (the final
-/// state, which run.rs always writes) and a checkpoint of step 30 only.
-/// Asking for a frame at step 10 adds exactly that frame.
+/// over 30 steps the run directory holds exactly the files of a run,
+/// energy rows at steps 0, 7, 14, 21, 28 and 30 only, two frames (t = 0
+/// and the final state, which a run always writes) with their series, and
+/// a checkpoint of step 30 only. Asking for a frame at step 10 adds
+/// exactly that frame.
 #[test]
 fn outputs_not_asked_for_are_not_written() {
     let sc = chain(|_| {});
@@ -264,6 +265,8 @@ fn outputs_not_asked_for_are_not_written() {
         "energy.csv",
         "dump.lammpstrj",
         "frame_0000.vtk",
+        "frame_0001.vtk",
+        "frames.vtk.series",
         "checkpoint.bin",
         "summary.json",
     ]
@@ -272,22 +275,25 @@ fn outputs_not_asked_for_are_not_written() {
     .collect();
     assert_eq!(files(&out), want);
     assert_eq!(energy_steps(&out), vec![0, 7, 14, 21, 28, 30]);
-    assert_eq!(dump_steps(&out), vec![30], "only the final frame");
+    assert_eq!(dump_steps(&out), vec![0, 30], "t = 0 and the final frame");
     let mut sim = Simulation::from_scene(&sc).unwrap();
     let meta = checkpoint::read(&out.join("checkpoint.bin"), &mut sim).unwrap();
     assert_eq!(meta.step, 30, "checkpoint_every = 0: the end only");
-    assert_eq!(meta.frames_written, 1);
+    assert_eq!(meta.frames_written, 2);
 
     let dt = Simulation::from_scene(&sc).unwrap().dt();
     let t10 = 10.0 * dt;
     let (r, out) = run_into(&chain(|r| r.frames_ns = vec![t10]), "one_frame");
     r.unwrap();
-    assert_eq!(dump_steps(&out), vec![10, 30]);
+    assert_eq!(dump_steps(&out), vec![0, 10, 30]);
     let frames: Vec<String> = files(&out)
         .into_iter()
         .filter(|f| f.starts_with("frame_"))
         .collect();
-    assert_eq!(frames, ["frame_0000.vtk", "frame_0001.vtk"]);
+    assert_eq!(
+        frames,
+        ["frame_0000.vtk", "frame_0001.vtk", "frame_0002.vtk"]
+    );
     assert_eq!(
         energy_steps(&out),
         vec![0, 7, 14, 21, 28, 30],

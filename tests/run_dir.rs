@@ -358,6 +358,12 @@ fn frame_format_none_writes_the_frames_dump_alone() {
         assert!(a == b, "{f} differs between ascii and none");
     }
     let dump = std::fs::read_to_string(outs[1].join("dump.lammpstrj")).unwrap();
-    // Steps 15 and 30 (dump_every) and the final frame at 40.
-    assert_eq!(dump.matches("ITEM: TIMESTEP").count(), 3, "dump frames");
+    // The frame at step 0, steps 15 and 30 (dump_every) and the final
+    // frame at 40.
+    let steps: Vec<&str> = dump
+        .split("ITEM: TIMESTEP\n")
+        .skip(1)
+        .filter_map(|f| f.lines().next())
+        .collect();
+    assert_eq!(steps, ["0", "15", "30", "40"], "dump frames");
 }

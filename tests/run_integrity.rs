@@ -665,7 +665,7 @@ fn m10_a_forged_checkpoint_header_is_refused() {
         (
             "frames_written past the frames there",
             vec![("frames_written", "3".into())],
-            &["frames_written is 3", "frame_0001.vtk is missing"],
+            &["frames_written is 3", "frame_0002.vtk is missing"],
         ),
         (
             "max_abs_residual 0 (a failed ledger passed)",
