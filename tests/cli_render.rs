@@ -109,6 +109,18 @@ fn bad_flags_and_directories_are_refused() {
     let o = perinet(&["render", "empty"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("scene.toml"));
+    // A run of XML frames alone is refused, naming the format.
+    let x = d.join("xml");
+    std::fs::create_dir_all(&x).unwrap();
+    std::fs::copy(d.join("out/scene.toml"), x.join("scene.toml")).unwrap();
+    std::fs::write(x.join("frame_0000.vtp"), "<VTKFile/>").unwrap();
+    let o = perinet(&["render", "xml", "--no-plots"], &d);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("frame_0000.vtp") && e.contains("frame_format = \"vtp\""),
+        "{e}"
+    );
     // A corrupt frame names the file and the line.
     let f = d.join("out/frame_0001.vtk");
     let t = std::fs::read_to_string(&f).unwrap();

@@ -323,6 +323,33 @@ mod tests {
         assert_eq!(f.log_sed, vec![-3.0, -2.0, -30.0]);
     }
 
+    /// A frame with the time as field data (as the writers write it) and
+    /// one of two arrays, the other not TIME, reads as the frame without.
+    #[test]
+    fn parses_field_data_and_checks_its_time() {
+        let with = |field: &str| TINY.replacen("POINTS", &format!("{field}POINTS"), 1);
+        for field in [
+            "FIELD FieldData 1\nTIME 1 1 double\n0.25\n",
+            "FIELD FieldData 2\nCYCLE 1 1 int\n5\nTIME 1 1 double\n0.25\n",
+        ] {
+            let f = parse(Path::new("t.vtk"), &with(field)).unwrap();
+            assert_eq!((f.step, f.time_ns, f.pos.len()), (5, 0.25, 3), "{field}");
+            assert_eq!(f.damage, vec![0.0, 0.5, 1.0]);
+        }
+        let e = parse(
+            Path::new("t.vtk"),
+            &with("FIELD FieldData 1\nTIME 1 1 double\n0.5\n"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("TIME") && e.contains("0.25"), "{e}");
+        let e = parse(
+            Path::new("t.vtk"),
+            &with("FIELD FieldData 1\nTIME 1 2 double\n0.25\n"),
+        );
+        assert!(e.is_err());
+    }
+
     #[test]
     fn refuses_broken_frames() {
         for (from, to, needle) in [

@@ -4,7 +4,7 @@
 //! bar, a length scale and a time stamp. Broken bonds are not drawn, so
 //! cracks and fragments show as gaps.
 //!
-//! The input is the run's own `frame_NNNN.vtk` files, read by
+//! The input is the run's own legacy `frame_NNNN.vtk` files, read by
 //! [`crate::formats::vtk`]: points, intact bonds as lines, and point data
 //! `damage`, `log10_strain_energy_density`, `fiber` and `material`.
 
@@ -314,16 +314,32 @@ pub fn draw_frame(
     })
 }
 
-/// The frames of a run directory (`frame_NNNN.vtk`), in order.
+/// The frames of a run directory (`frame_NNNN.vtk`, legacy VTK with or
+/// without field data `TIME`), in order. A directory of XML frames alone
+/// (`run.frame_format = "vtp"` or `"vtu"`) is refused, naming the format:
+/// pictures are drawn from legacy frames.
 pub fn frame_files(run_dir: &Path) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(run_dir).map_err(|e| Error::io(run_dir, e))?;
     let mut v: Vec<PathBuf> = Vec::new();
+    let mut xml = None;
     for e in rd {
         let e = e.map_err(|e| Error::io(run_dir, e))?;
         let name = e.file_name().to_string_lossy().to_string();
         if name.starts_with("frame_") && name.ends_with(".vtk") {
             v.push(e.path());
+        } else if name.starts_with("frame_") && (name.ends_with(".vtp") || name.ends_with(".vtu")) {
+            xml = Some(name);
         }
+    }
+    if let (true, Some(name)) = (v.is_empty(), xml) {
+        return Err(Error::invalid(
+            "RUN_DIR",
+            run_dir.display(),
+            format!(
+                "holds VTK XML frames ({name}, run.frame_format = \"{}\"), and `render` draws legacy VTK frames: run the scene again with run.frame_format = \"binary\" (ParaView, PyVista and meshio read the XML frames)",
+                &name[name.len() - 3..]
+            ),
+        ));
     }
     v.sort();
     Ok(v)
