@@ -153,7 +153,7 @@ pub fn run_scene_with(
             .then(|| AppendFile::create(&opts.out.join(&scene.run.dump_file)))
             .transpose()?,
         dump_layout: dump_layout(scene)?,
-        frame_format: scene.run.frame_format,
+        series: crate::io::output::series::FrameSeries::new(scene.run.frame_format),
         frames_written: 0,
         max_abs_residual: 0.0,
         max_kinetic: 0.0,
