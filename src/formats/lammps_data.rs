@@ -6,10 +6,13 @@
 //! no molecule column). The writer ([`write_peri_data`]) writes the
 //! header, the box, `Atoms # peri`, `Velocities` and `Molecules`; the
 //! reader ([`parse_peri_data`]) skips sections other than `Atoms` and
-//! `Molecules`.
+//! `Molecules`. A network with its bonds is written as an `atom_style
+//! bond` file ([`write_bond_data`], read back by [`parse_bond_data`]):
+//! `network.data` of a run, which OVITO shows as bonded chains.
 
 use crate::base::error::{echo, fmt_num, Error, Result};
 use crate::base::geometry::Vec3;
+use crate::base::units::{LammpsUnits, Quantity};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -331,6 +334,220 @@ pub fn write_peri_data(d: &PeriData) -> String {
         }
     }
     data
+}
+
+/// A network as a LAMMPS data file of `atom_style bond` (atom columns
+/// `atom-ID molecule-ID atom-type x y z`) with a `Bonds` section: what
+/// OVITO loads as bonded chains and LAMMPS `read_data` reads
+/// ([`write_bond_data`]).
+#[derive(Clone, Copy, Debug)]
+pub struct BondData<'a> {
+    /// The first line (a comment to LAMMPS and OVITO).
+    pub title: &'a str,
+    /// Comment lines of the header (each written after `# `).
+    pub comments: &'a [String],
+    /// The LAMMPS system the positions are written in.
+    pub units: LammpsUnits,
+    /// Positions in perinet's units (nm), one a node.
+    pub positions: &'a [Vec3],
+    /// Molecule of each node, from 0 (written + 1).
+    pub molecule: &'a [u32],
+    /// Type of each node, from 0 (written + 1).
+    pub atom_type: &'a [u32],
+    /// Atom types declared (at least the largest type written).
+    pub atom_types: usize,
+    /// Bond types declared (at least the largest bond type written).
+    pub bond_types: usize,
+    /// Padding of the box around the nodes' bounds, nm (LAMMPS
+    /// `read_data` drops an atom on the box's upper face).
+    pub pad_nm: f64,
+}
+
+/// Writes `d` as a bond data file: header (title, comments, counts, box),
+/// `Atoms # bond` and `Bonds` (`bond-ID bond-type atom1 atom2`). `bonds`
+/// yields `nbonds` triples (node, node, bond type): nodes indexed from 0
+/// (written + 1), types from 1. Floats in shortest round-trip exponent
+/// form; an iterator that yields another count than `nbonds` is an error
+/// (the header would lie).
+pub fn write_bond_data(
+    w: &mut dyn std::io::Write,
+    d: &BondData,
+    nbonds: usize,
+    bonds: impl Iterator<Item = (u32, u32, u32)>,
+) -> std::io::Result<()> {
+    let n = d.positions.len();
+    if d.molecule.len() != n || d.atom_type.len() != n {
+        return Err(std::io::Error::other(
+            "bond data: molecule and type must have one entry a node",
+        ));
+    }
+    let len = |x: f64| d.units.to_deck(Quantity::Length, x);
+    writeln!(w, "{}\n", d.title)?;
+    for c in d.comments {
+        writeln!(w, "# {c}")?;
+    }
+    writeln!(w, "\n{n} atoms\n{nbonds} bonds")?;
+    writeln!(
+        w,
+        "{} atom types\n{} bond types\n",
+        d.atom_types, d.bond_types
+    )?;
+    let (mut lo, mut hi) = ([0.0f64; 3], [0.0f64; 3]);
+    if n > 0 {
+        (lo, hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    }
+    for p in d.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let lo = lo.map(|x| len(x - d.pad_nm));
+    let hi = hi.map(|x| len(x + d.pad_nm));
+    write!(w, "{}", box_lines(lo, hi))?;
+    writeln!(w, "\nAtoms # bond\n")?;
+    for i in 0..n {
+        let p = d.positions[i];
+        let (m, t) = (u64::from(d.molecule[i]) + 1, u64::from(d.atom_type[i]) + 1);
+        writeln!(
+            w,
+            "{} {m} {t} {:e} {:e} {:e}",
+            i + 1,
+            len(p.x),
+            len(p.y),
+            len(p.z)
+        )?;
+    }
+    writeln!(w, "\nBonds\n")?;
+    let mut k = 0usize;
+    for (i, j, t) in bonds {
+        k += 1;
+        writeln!(w, "{k} {t} {} {}", u64::from(i) + 1, u64::from(j) + 1)?;
+    }
+    if k != nbonds {
+        return Err(std::io::Error::other(format!(
+            "bond data: the header says {nbonds} bonds, {k} were given"
+        )));
+    }
+    Ok(())
+}
+
+/// A bond data file read back ([`parse_bond_data`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BondDataFile {
+    /// Atoms (id, molecule, type, position as written), sorted by id.
+    pub atoms: Vec<(u64, u64, u64, Vec3)>,
+    /// Bonds (id, type, atom1, atom2), in file order.
+    pub bonds: Vec<(u64, u64, u64, u64)>,
+}
+
+/// Parses a bond data file as [`write_bond_data`] writes it: the header's
+/// `N atoms` and `N bonds` must match the sections, every bond must join
+/// two listed atoms. Errors name `origin`, the line and the field.
+pub fn parse_bond_data(text: &str, origin: &str) -> Result<BondDataFile> {
+    let mut out = BondDataFile::default();
+    let (mut natoms, mut nbonds) = (None, None);
+    let mut section = "";
+    for (ln, raw) in text.lines().enumerate().skip(1) {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let lineno = ln + 1;
+        let cols: Vec<&str> = line.split_whitespace().collect();
+        if cols.is_empty() {
+            continue;
+        }
+        if other_header(&cols) {
+            section = if matches!(cols[0], "Atoms" | "Bonds") {
+                cols[0]
+            } else {
+                "skip"
+            };
+            continue;
+        }
+        let ints = |want: usize| -> Result<Vec<u64>> {
+            if cols.len() < want {
+                return Err(bad(
+                    origin,
+                    lineno,
+                    format!("expected {want} columns, got {}", cols.len()),
+                ));
+            }
+            (0..want)
+                .map(|k| integer(&cols, k, "integer column", origin, lineno))
+                .collect()
+        };
+        match section {
+            "" => match cols.as_slice() {
+                [_, "atoms"] => natoms = Some(integer(&cols, 0, "atoms", origin, lineno)?),
+                [_, "bonds"] => nbonds = Some(integer(&cols, 0, "bonds", origin, lineno)?),
+                _ => {}
+            },
+            "Atoms" => {
+                let v = ints(3)?;
+                if cols.len() != 6 {
+                    return Err(bad(
+                        origin,
+                        lineno,
+                        format!(
+                            "expected 6 columns `atom-ID molecule-ID atom-type x y z`, got {}",
+                            cols.len()
+                        ),
+                    ));
+                }
+                let f = |k: usize| -> Result<f64> {
+                    cols[k]
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            bad(
+                                origin,
+                                lineno,
+                                format!("coordinate `{}` is not a finite number", echo(cols[k])),
+                            )
+                        })
+                };
+                out.atoms
+                    .push((v[0], v[1], v[2], Vec3::new(f(3)?, f(4)?, f(5)?)));
+            }
+            "Bonds" => {
+                let v = ints(4)?;
+                out.bonds.push((v[0], v[1], v[2], v[3]));
+            }
+            _ => {}
+        }
+    }
+    check_bond_data(&mut out, natoms, nbonds, origin)?;
+    Ok(out)
+}
+
+/// The counts and references of a parsed bond data file.
+fn check_bond_data(
+    d: &mut BondDataFile,
+    natoms: Option<usize>,
+    nbonds: Option<usize>,
+    origin: &str,
+) -> Result<()> {
+    let (na, nb) = (d.atoms.len(), d.bonds.len());
+    if natoms != Some(na) || nbonds.unwrap_or(0) != nb {
+        return Err(bad(
+            origin,
+            1,
+            format!("the header says {natoms:?} atoms and {nbonds:?} bonds, the sections have {na} and {nb}"),
+        ));
+    }
+    d.atoms.sort_by_key(|a| a.0);
+    if d.atoms.windows(2).any(|w| w[0].0 == w[1].0) {
+        return Err(bad(origin, 1, "duplicate atom ids".into()));
+    }
+    let known = |id: u64| d.atoms.binary_search_by_key(&id, |a| a.0).is_ok();
+    if let Some(b) = d.bonds.iter().find(|b| !known(b.2) || !known(b.3)) {
+        return Err(bad(
+            origin,
+            1,
+            format!("bond {} joins an atom not in Atoms", b.0),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -13,4 +13,5 @@ pub mod energy_csv;
 pub mod lammps_data;
 pub mod records;
 pub mod summary;
+pub mod units_table;
 pub mod vtk;

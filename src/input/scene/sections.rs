@@ -155,6 +155,11 @@ pub struct RunSpec {
     /// `false` (and then `dump_every` must be 0).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub dump: bool,
+    /// Whether the run writes `network.data`, its initial network with
+    /// its bonds as a LAMMPS data file (default true): about 180 B a node
+    /// (bonds included), so a million-node scene may set `false`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub network_data: bool,
     /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
     /// `binary` (legacy VTK binary, big-endian: about 60 % of the size
     /// and no number formatting), which `perinet render` and ParaView
@@ -235,6 +240,7 @@ impl Default for RunSpec {
             frames_ns: Vec::new(),
             dump_every: 0,
             dump: true,
+            network_data: true,
             frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),

@@ -9,8 +9,12 @@ mod network_files;
 #[cfg(feature = "plot")]
 mod preview;
 pub mod run_files;
+pub mod run_units;
 
-pub use network_files::{write_fibers_vtk, write_nodes_csv, write_stats_json};
+pub use network_files::{
+    bond_type, write_fibers_vtk, write_network_data, write_nodes_csv, write_stats_json,
+    BOND_TYPE_NAMES,
+};
 #[cfg(feature = "plot")]
 pub use preview::write_preview_png;
 
@@ -100,13 +104,14 @@ pub fn create_out_dir(dir: &Path) -> Result<()> {
 }
 
 /// Writes everything `perinet generate` produces into `dir`: `nodes.csv`,
-/// `fibers.vtk`, `stats.json`, `preview.png` (the picture with the `plot`
-/// feature only).
+/// `fibers.vtk`, `stats.json`, `units.json` (of `nodes.csv`), `preview.png`
+/// (the picture with the `plot` feature only).
 pub fn write_network(dir: &Path, net: &Network) -> Result<()> {
     create_out_dir(dir)?;
     write_nodes_csv(&dir.join("nodes.csv"), net)?;
     write_fibers_vtk(&dir.join("fibers.vtk"), net)?;
     write_stats_json(&dir.join("stats.json"), net)?;
+    run_units::write_network_units_json(dir)?;
     #[cfg(feature = "plot")]
     write_preview_png(&dir.join("preview.png"), net)?;
     Ok(())

@@ -1,8 +1,13 @@
-//! `nodes.csv`, `fibers.vtk` (legacy VTK polydata) and `stats.json`.
+//! `nodes.csv`, `fibers.vtk` (legacy VTK polydata), `stats.json` and
+//! `network.data` (the network with its bonds, for OVITO and LAMMPS).
 
 use super::write_atomic;
 use crate::base::error::Result;
+use crate::base::units::LammpsUnits;
+use crate::formats::lammps_data::{write_bond_data, BondData};
+use crate::model::family::BondKind;
 use crate::model::network::{Body, BodyKind, Network};
+use crate::model::Model;
 use std::path::Path;
 
 /// Writes `nodes.csv`: `id,fiber,family,material,x,y,z,volume` (id from 1;
@@ -125,4 +130,82 @@ pub fn write_stats_json(path: &Path, net: &Network) -> Result<()> {
         serde_json::to_writer_pretty(&mut *w, &net.stats)?;
         writeln!(w)
     })
+}
+
+/// The bond type of a family of `kind` in `network.data` (from 1, the
+/// same for every scene): 1 fiber, 2 cnt, 3 solid, 4 crossover, 5
+/// interface.
+pub fn bond_type(kind: BondKind) -> u32 {
+    match kind {
+        BondKind::Fiber => 1,
+        BondKind::Cnt => 2,
+        BondKind::Solid => 3,
+        BondKind::Crossover => 4,
+        BondKind::Interface => 5,
+    }
+}
+
+/// The names of the bond types, in type order ([`bond_type`]).
+pub const BOND_TYPE_NAMES: [&str; 5] = ["fiber", "cnt", "solid", "crossover", "interface"];
+
+/// Every bond of `m` once (node, node, bond type): node indices from 0,
+/// the lower first, family by family and row by row; broken bonds too, as
+/// the initial network has them (so the file is the same whatever state
+/// the model's bonds are in).
+fn all_bonds(m: &Model) -> impl Iterator<Item = (u32, u32, u32)> + '_ {
+    let n = m.len();
+    m.bonds.iter().flat_map(move |f| {
+        let t = bond_type(f.kind);
+        (0..n).flat_map(move |i| {
+            f.row_range(i).filter_map(move |b| {
+                let j = f.partner(b);
+                ((i as u32) < j).then_some((i as u32, j, t))
+            })
+        })
+    })
+}
+
+/// Writes `network.data`: the initial network of `m` as a LAMMPS data file
+/// of `atom_style bond` in the LAMMPS system `units`
+/// ([`crate::formats::lammps_data::write_bond_data`]): node id as atom id,
+/// body (fiber) + 1 as molecule id, material + 1 as atom type, a bond
+/// type per bond family ([`bond_type`]). OVITO loads it, then the run's
+/// `dump.lammpstrj` as its trajectory, and shows the fibers as bonded
+/// chains. Written atomically.
+pub fn write_network_data(path: &Path, m: &Model, scene: &str, units: LammpsUnits) -> Result<()> {
+    let types: Vec<String> = m
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(k, mat)| format!("{} {}", k + 1, mat.name))
+        .collect();
+    let bond_names: Vec<String> = BOND_TYPE_NAMES
+        .iter()
+        .enumerate()
+        .map(|(k, b)| format!("{} {b}", k + 1))
+        .collect();
+    let comments = [
+        format!("LAMMPS units {units}; read with atom_style bond (OVITO: load this file, then dump.lammpstrj as its trajectory)"),
+        "atom-ID = node id (nodes.csv id, dump id); molecule-ID = fiber + 1 (nodes.csv fiber from 0); atom-type = material + 1 (dump type)".into(),
+        format!("atom types: {}", types.join(", ")),
+        format!("bond types (bond family): {}", bond_names.join(", ")),
+        "positions are the initial (reference) ones; no Masses section (per-node masses are density x volume)".into(),
+    ];
+    let title = format!(
+        "LAMMPS data file written by perinet {}: network of scene {scene}",
+        env!("CARGO_PKG_VERSION")
+    );
+    let nbonds = all_bonds(m).count();
+    let d = BondData {
+        title: &title,
+        comments: &comments,
+        units,
+        positions: &m.nodes.position,
+        molecule: &m.nodes.body,
+        atom_type: &m.nodes.material,
+        atom_types: m.materials.len().max(1),
+        bond_types: BOND_TYPE_NAMES.len(),
+        pad_nm: 1.0,
+    };
+    write_atomic(path, |w| write_bond_data(w, &d, nbonds, all_bonds(m)))
 }

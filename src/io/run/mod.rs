@@ -3,7 +3,9 @@
 //!
 //! `DIR/` receives `scene.toml` (the scene as run, overrides applied),
 //! `energy.csv`, `frame_NNNN.vtk` and `dump.lammpstrj` at the scene's frame
-//! times and at the end, `checkpoint.bin`, and `summary.json`.
+//! times and at the end, `checkpoint.bin`, `summary.json`, `network.data`
+//! (the initial network with its bonds) and `units.json` (every column's
+//! unit and index base).
 //!
 //! The driver prints nothing: progress and warnings go to a [`Reporter`],
 //! which `perinet run` shows on stderr.
@@ -54,12 +56,14 @@ pub struct RunOptions {
 /// The files a run writes into its directory (besides `frame_NNNN.vtk`):
 /// a fresh run refuses a directory holding any of them (or a frame) unless
 /// [`RunOptions::force`], which removes these and the frames only.
-pub const RUN_FILES: [&str; 5] = [
+pub const RUN_FILES: [&str; 7] = [
     "scene.toml",
     "energy.csv",
     "dump.lammpstrj",
     "checkpoint.bin",
     "summary.json",
+    "network.data",
+    "units.json",
 ];
 
 /// A warning of a run, for its [`Reporter`].
@@ -134,6 +138,7 @@ pub fn run_scene_with(
     write_atomic(&opts.out.join("scene.toml"), |w| {
         w.write_all(text.as_bytes())
     })?;
+    crate::io::output::run_units::write_run_descriptions(&opts.out, scene, &sim, false)?;
     let mut outs = Outputs {
         energy: AppendFile::create(&opts.out.join("energy.csv"))?,
         dump: scene

@@ -70,6 +70,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
         inputs: meta.inputs.clone(),
     };
     clear_after_checkpoint(dir, meta.frames_written)?;
+    crate::io::output::run_units::write_run_descriptions(dir, &scene, &sim, true)?;
     let opts = RunOptions {
         out: dir.to_path_buf(),
         ..opts.clone()
