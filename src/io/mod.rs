@@ -3,5 +3,6 @@
 pub mod checkpoint;
 pub mod output;
 pub mod run;
+pub mod run_dir;
 #[cfg(feature = "plot")]
 pub mod viz;
