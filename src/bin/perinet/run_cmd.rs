@@ -104,7 +104,7 @@ pub(crate) struct RunArgs {
     resume: Option<PathBuf>,
     /// Run into a directory holding another run's outputs, removing those
     /// files first (scene.toml, energy.csv, dump.lammpstrj, checkpoint.bin,
-    /// summary.json, frame_NNNN.vtk; no other file).
+    /// summary.json, network.data, units.json, frame_NNNN.vtk; no other file).
     #[arg(long)]
     force: bool,
     /// After the run, render its frames and plots into DIR/render (as
