@@ -392,16 +392,7 @@ pub fn write_bond_data(
         "{} atom types\n{} bond types\n",
         d.atom_types, d.bond_types
     )?;
-    let (mut lo, mut hi) = ([0.0f64; 3], [0.0f64; 3]);
-    if n > 0 {
-        (lo, hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    }
-    for p in d.positions {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
+    let (lo, hi) = bounds(d.positions);
     let lo = lo.map(|x| len(x - d.pad_nm));
     let hi = hi.map(|x| len(x + d.pad_nm));
     write!(w, "{}", box_lines(lo, hi))?;
@@ -432,6 +423,21 @@ pub fn write_bond_data(
     Ok(())
 }
 
+/// The bounds of `pos` in x, y and z, nm (zero for no nodes).
+fn bounds(pos: &[Vec3]) -> ([f64; 3], [f64; 3]) {
+    if pos.is_empty() {
+        return ([0.0; 3], [0.0; 3]);
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in pos {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
 /// A bond data file read back ([`parse_bond_data`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BondDataFile {
@@ -456,61 +462,18 @@ pub fn parse_bond_data(text: &str, origin: &str) -> Result<BondDataFile> {
             continue;
         }
         if other_header(&cols) {
-            section = if matches!(cols[0], "Atoms" | "Bonds") {
-                cols[0]
-            } else {
-                "skip"
+            section = match cols[0] {
+                "Atoms" | "Bonds" => cols[0],
+                _ => "skip",
             };
             continue;
         }
-        let ints = |want: usize| -> Result<Vec<u64>> {
-            if cols.len() < want {
-                return Err(bad(
-                    origin,
-                    lineno,
-                    format!("expected {want} columns, got {}", cols.len()),
-                ));
-            }
-            (0..want)
-                .map(|k| integer(&cols, k, "integer column", origin, lineno))
-                .collect()
-        };
-        match section {
-            "" => match cols.as_slice() {
-                [_, "atoms"] => natoms = Some(integer(&cols, 0, "atoms", origin, lineno)?),
-                [_, "bonds"] => nbonds = Some(integer(&cols, 0, "bonds", origin, lineno)?),
-                _ => {}
-            },
-            "Atoms" => {
-                let v = ints(3)?;
-                if cols.len() != 6 {
-                    return Err(bad(
-                        origin,
-                        lineno,
-                        format!(
-                            "expected 6 columns `atom-ID molecule-ID atom-type x y z`, got {}",
-                            cols.len()
-                        ),
-                    ));
-                }
-                let f = |k: usize| -> Result<f64> {
-                    cols[k]
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| {
-                            bad(
-                                origin,
-                                lineno,
-                                format!("coordinate `{}` is not a finite number", echo(cols[k])),
-                            )
-                        })
-                };
-                out.atoms
-                    .push((v[0], v[1], v[2], Vec3::new(f(3)?, f(4)?, f(5)?)));
-            }
-            "Bonds" => {
-                let v = ints(4)?;
+        match (section, cols.as_slice()) {
+            ("", [_, "atoms"]) => natoms = Some(integer(&cols, 0, "atoms", origin, lineno)?),
+            ("", [_, "bonds"]) => nbonds = Some(integer(&cols, 0, "bonds", origin, lineno)?),
+            ("Atoms", _) => out.atoms.push(bond_atom(&cols, origin, lineno)?),
+            ("Bonds", _) => {
+                let v = integers(&cols, 4, "`bond-ID bond-type atom1 atom2`", origin, lineno)?;
                 out.bonds.push((v[0], v[1], v[2], v[3]));
             }
             _ => {}
@@ -518,6 +481,54 @@ pub fn parse_bond_data(text: &str, origin: &str) -> Result<BondDataFile> {
     }
     check_bond_data(&mut out, natoms, nbonds, origin)?;
     Ok(out)
+}
+
+/// The first `want` columns as integers, refusing a line of another
+/// number of columns (`layout` names them).
+fn integers(
+    cols: &[&str],
+    want: usize,
+    layout: &str,
+    origin: &str,
+    lineno: usize,
+) -> Result<Vec<u64>> {
+    if cols.len() != want {
+        return Err(bad(
+            origin,
+            lineno,
+            format!("expected {want} columns {layout}, got {}", cols.len()),
+        ));
+    }
+    (0..want)
+        .map(|k| integer(cols, k, "an id or type", origin, lineno))
+        .collect()
+}
+
+/// One line of an `Atoms # bond` section: (id, molecule, type, position).
+fn bond_atom(cols: &[&str], origin: &str, lineno: usize) -> Result<(u64, u64, u64, Vec3)> {
+    let layout = "`atom-ID molecule-ID atom-type x y z`";
+    if cols.len() != 6 {
+        return Err(bad(
+            origin,
+            lineno,
+            format!("expected 6 columns {layout}, got {}", cols.len()),
+        ));
+    }
+    let v = integers(&cols[..3], 3, layout, origin, lineno)?;
+    let f = |k: usize| -> Result<f64> {
+        cols[k]
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| {
+                bad(
+                    origin,
+                    lineno,
+                    format!("coordinate `{}` is not a finite number", echo(cols[k])),
+                )
+            })
+    };
+    Ok((v[0], v[1], v[2], Vec3::new(f(3)?, f(4)?, f(5)?)))
 }
 
 /// The counts and references of a parsed bond data file.
@@ -532,7 +543,11 @@ fn check_bond_data(
         return Err(bad(
             origin,
             1,
-            format!("the header says {natoms:?} atoms and {nbonds:?} bonds, the sections have {na} and {nb}"),
+            format!(
+                "the header says {} atoms and {} bonds, the Atoms and Bonds sections have {na} and {nb}",
+                natoms.map_or("no".into(), |n| n.to_string()),
+                nbonds.unwrap_or(0)
+            ),
         ));
     }
     d.atoms.sort_by_key(|a| a.0);

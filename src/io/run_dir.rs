@@ -379,37 +379,65 @@ fn frame_title(path: &Path) -> Result<(u64, f64)> {
     }
 }
 
+/// A dump read line by line, counting lines for messages.
+struct Lines<'a> {
+    r: std::io::BufReader<std::fs::File>,
+    line: String,
+    ln: usize,
+    path: &'a Path,
+}
+
+impl Lines<'_> {
+    /// The next line (trimmed), or `None` at the end.
+    fn next(&mut self) -> Result<Option<&str>> {
+        self.line.clear();
+        self.ln += 1;
+        let n = self
+            .r
+            .read_line(&mut self.line)
+            .map_err(|e| Error::io(self.path, e))?;
+        Ok((n > 0).then(|| self.line.trim()))
+    }
+    /// An error at the current line.
+    fn bad(&self, what: String) -> Error {
+        Error::data_line(&self.path.display().to_string(), self.ln, what)
+    }
+    /// The value line after `item`, parsed, or an error naming `what`.
+    fn value<T: std::str::FromStr>(&mut self, item: &str, what: &str) -> Result<T> {
+        let Some(v) = self.next()? else {
+            return Err(self.bad(format!("the dump ends after `{item}`: no {what}")));
+        };
+        let v = v.to_string();
+        v.parse()
+            .map_err(|_| self.bad(format!("{what} `{}` is not valid", echo(&v))))
+    }
+}
+
 /// The frames of a dump: each `ITEM: TIMESTEP`, `ITEM: TIME` (in the
 /// LAMMPS system `units`, converted to ns) and `ITEM: NUMBER OF ATOMS`,
-/// skipping the atoms' rows.
+/// skipping the atoms' rows. `ITEM: TIME` is written before `ITEM:
+/// TIMESTEP` by LAMMPS (`dump_modify time yes`, src/dump_custom.cpp
+/// header_item); one after it, inside the frame's header, is the frame's
+/// too.
 fn scan_dump(path: &Path, units: LammpsUnits) -> Result<Vec<DumpInfo>> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut r = std::io::BufReader::with_capacity(1 << 16, f);
-    let (mut line, mut ln) = (String::new(), 0usize);
-    let mut next = |line: &mut String, ln: &mut usize| -> Result<bool> {
-        line.clear();
-        *ln += 1;
-        Ok(r.read_line(line).map_err(|e| Error::io(path, e))? > 0)
+    let r = std::io::BufReader::with_capacity(1 << 16, f);
+    let mut l = Lines {
+        r,
+        line: String::new(),
+        ln: 0,
+        path,
     };
-    let bad = |ln: usize, what: String| Error::data_line(&path.display().to_string(), ln, what);
     let mut out: Vec<DumpInfo> = Vec::new();
-    // ITEM: TIME is written before ITEM: TIMESTEP by LAMMPS (dump_modify
-    // time yes, src/dump_custom.cpp header_item); one after it, inside the
-    // frame's header, is the frame's too.
     let (mut time, mut in_header): (Option<f64>, bool) = (None, false);
-    while next(&mut line, &mut ln)? {
-        let item = line.trim_end().to_string();
-        let mut value = |what: &str, line: &mut String, ln: &mut usize| -> Result<String> {
-            if !next(line, ln)? {
-                return Err(bad(*ln, format!("the dump ends after `{item}`: no {what}")));
-            }
-            Ok(line.trim().to_string())
-        };
+    while let Some(item) = l.next()? {
+        let item = item.to_string();
         match item.as_str() {
             "ITEM: TIME" => {
-                let v = value("time", &mut line, &mut ln)?;
-                let t = v.parse::<f64>().ok().filter(|t| t.is_finite());
-                let t = t.ok_or_else(|| bad(ln, format!("time `{}` is not a number", echo(&v))))?;
+                let t: f64 = l.value(&item, "time")?;
+                if !t.is_finite() {
+                    return Err(l.bad(format!("time {t} is not finite")));
+                }
                 let t = units.from_deck(Quantity::Time, t);
                 match out.last_mut() {
                     Some(f) if in_header && f.time_ns.is_none() => f.time_ns = Some(t),
@@ -417,10 +445,7 @@ fn scan_dump(path: &Path, units: LammpsUnits) -> Result<Vec<DumpInfo>> {
                 }
             }
             "ITEM: TIMESTEP" => {
-                let v = value("step", &mut line, &mut ln)?;
-                let step = v
-                    .parse()
-                    .map_err(|_| bad(ln, format!("step `{}` is not a count", echo(&v))))?;
+                let step = l.value(&item, "step")?;
                 out.push(DumpInfo {
                     step,
                     time_ns: time.take(),
@@ -429,24 +454,18 @@ fn scan_dump(path: &Path, units: LammpsUnits) -> Result<Vec<DumpInfo>> {
                 in_header = true;
             }
             "ITEM: NUMBER OF ATOMS" => {
-                let v = value("atom count", &mut line, &mut ln)?;
-                let n: usize = v
-                    .parse()
-                    .map_err(|_| bad(ln, format!("atom count `{}` is not a count", echo(&v))))?;
+                let n = l.value(&item, "atom count")?;
                 let last = out
                     .last_mut()
-                    .ok_or_else(|| bad(ln, "atoms before a TIMESTEP".into()))?;
+                    .ok_or_else(|| l.bad("atoms before a TIMESTEP".into()))?;
                 last.atoms = n;
             }
             s if s.starts_with("ITEM: ATOMS") => {
                 in_header = false;
                 let n = out.last().map_or(0, |f| f.atoms);
                 for _ in 0..n {
-                    if !next(&mut line, &mut ln)? {
-                        return Err(bad(
-                            ln,
-                            format!("the dump ends inside a frame of {n} atoms"),
-                        ));
+                    if l.next()?.is_none() {
+                        return Err(l.bad(format!("the dump ends inside a frame of {n} atoms")));
                     }
                 }
             }
@@ -454,7 +473,7 @@ fn scan_dump(path: &Path, units: LammpsUnits) -> Result<Vec<DumpInfo>> {
         }
     }
     if out.is_empty() {
-        return Err(bad(1, "no frame (no `ITEM: TIMESTEP`)".into()));
+        return Err(l.bad("no frame (no `ITEM: TIMESTEP`)".into()));
     }
     Ok(out)
 }
