@@ -68,7 +68,10 @@ fn reads_a_real_run() {
     let last = frames.last().unwrap();
     assert_eq!(last.step as f64, s.num("steps").unwrap());
     assert_eq!(last.time_ns, s.num("time_ns").unwrap());
-    assert!(frames[0].time_ns >= 0.004 && frames[1].time_ns >= 0.009);
+    // Frames are written at the step nearest the time asked for.
+    let dt = s.num("dt_max").unwrap();
+    assert!((frames[0].time_ns - 0.004).abs() <= dt, "{frames:?}");
+    assert!((frames[1].time_ns - 0.009).abs() <= dt, "{frames:?}");
     // Each frame's time is the energy row's at its step, where one is.
     let rows: Vec<(u64, f64)> = e
         .column("step")

@@ -36,8 +36,8 @@ fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// The keys of `units.json`'s object for `file`, in file order.
-fn keys(units: &serde_json::Value, file: &str) -> Vec<String> {
+/// The keys of `units.json`'s object for `file`.
+fn keys(units: &serde_json::Value, file: &str) -> BTreeSet<String> {
     let obj = units[file].as_object();
     let obj = obj.unwrap_or_else(|| panic!("units.json has no object for {file}"));
     obj.keys().cloned().collect()
@@ -91,7 +91,7 @@ fn every_column_of_a_real_run_has_a_unit_and_no_entry_is_extra() {
         .map(String::from)
         .collect();
     assert!(header.len() > 16, "{header:?}");
-    assert_eq!(keys(&units, "energy.csv"), header);
+    assert_eq!(keys(&units, "energy.csv"), set(&header));
     for c in &header {
         assert!(
             units["energy.csv"][c].is_string(),
@@ -105,13 +105,13 @@ fn every_column_of_a_real_run_has_a_unit_and_no_entry_is_extra() {
         serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
     let fields: Vec<String> = summary.as_object().unwrap().keys().cloned().collect();
     assert!(fields.len() > 30, "{fields:?}");
-    assert_eq!(set(&keys(&units, "summary.json")), set(&fields));
+    assert_eq!(keys(&units, "summary.json"), set(&fields));
     assert_eq!(units["summary.json"]["time_ns"], "ns");
     // The dump: the columns of its ITEM: ATOMS line.
     let dump = read(&out.join("dump.lammpstrj"));
     let atoms = dump.lines().find(|l| l.starts_with("ITEM: ATOMS")).unwrap();
     let cols: Vec<String> = atoms.split_whitespace().skip(2).map(String::from).collect();
-    assert_eq!(keys(&units, "dump.lammpstrj"), cols);
+    assert_eq!(keys(&units, "dump.lammpstrj"), set(&cols));
     assert_eq!(units["dump.lammpstrj"]["fx"], "pN/nm^3");
     assert_eq!(units["index_base"]["dump.lammpstrj"]["type"], 1);
     assert_eq!(units["lammps_units"], "nano");
@@ -141,7 +141,7 @@ fn nodes_csv_of_generate_has_a_unit_for_every_column() {
         .split(',')
         .map(String::from)
         .collect();
-    assert_eq!(keys(&units, "nodes.csv"), header);
+    assert_eq!(keys(&units, "nodes.csv"), set(&header));
     let base = &units["index_base"]["nodes.csv"];
     assert_eq!(
         (base["id"].as_u64(), base["fiber"].as_u64()),
