@@ -147,9 +147,8 @@ fn prefers_a_series_file_and_the_dump_time() {
     // A dump with ITEM: TIME (LAMMPS's layout: before ITEM: TIMESTEP).
     let text = std::fs::read_to_string(dir.join("dump.lammpstrj")).unwrap();
     let mut timed = String::new();
-    let mut lines = text.lines().peekable();
     let mut k = 0;
-    while let Some(l) = lines.next() {
+    for l in text.lines() {
         if l == "ITEM: TIMESTEP" {
             timed.push_str(&format!("ITEM: TIME\n{}\n", 0.5 + k as f64));
             k += 1;

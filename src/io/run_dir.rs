@@ -400,7 +400,7 @@ impl Lines<'_> {
     }
     /// An error at the current line.
     fn bad(&self, what: String) -> Error {
-        Error::data_line(&self.path.display().to_string(), self.ln, what)
+        Error::data_line(self.path.display().to_string(), self.ln, what)
     }
     /// The value line after `item`, parsed, or an error naming `what`.
     fn value<T: std::str::FromStr>(&mut self, item: &str, what: &str) -> Result<T> {
