@@ -156,8 +156,9 @@ pub struct RunSpec {
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub dump: bool,
     /// Whether the run writes `network.data`, its initial network with
-    /// its bonds as a LAMMPS data file (default true): about 180 B a node
-    /// (bonds included), so a million-node scene may set `false`.
+    /// its bonds as a LAMMPS data file (default true): about 150 B a node,
+    /// bonds included (148 MB for `scenes/membrane_1m.toml`), so a
+    /// million-node scene may set `false`.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub network_data: bool,
     /// Encoding of the `frame_NNNN.vtk` files: `ascii` (the default) or
