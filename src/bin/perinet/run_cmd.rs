@@ -117,7 +117,8 @@ pub(crate) struct RunArgs {
     resume: Option<PathBuf>,
     /// Replace perinet's own earlier outputs: a run's files in DIR
     /// (scene.toml, energy.csv, dump.lammpstrj, checkpoint.bin,
-    /// summary.json, frame_NNNN.vtk; for a deck, its scene.data) and an
+    /// summary.json, network.data, units.json, frame_NNNN.vtk and
+    /// frames.vtk.series; for a deck, its scene.data) and an
     /// earlier --log; never a file perinet did not write.
     #[arg(long)]
     force: bool,

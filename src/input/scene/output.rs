@@ -51,13 +51,16 @@ pub const DEFAULT_DUMP_FILE: &str = "dump.lammpstrj";
 /// The names of a run directory's other files, which `run.dump_file` may
 /// not take (besides `frame_NNNN.*` and names starting with a dot: the
 /// frames, the lock and the temporaries).
-pub const OTHER_RUN_FILES: [&str; 8] = [
+pub const OTHER_RUN_FILES: [&str; 11] = [
     "scene.toml",
     "energy.csv",
     "checkpoint.bin",
     "summary.json",
     "units.json",
+    "network.data",
     "frames.vtk.series",
+    "frames.vtp.series",
+    "frames.vtu.series",
     "nodes.csv",
     "stats.json",
 ];

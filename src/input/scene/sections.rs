@@ -181,6 +181,12 @@ pub struct RunSpec {
     /// (default false).
     #[serde(default, skip_serializing_if = "is_false")]
     pub dump_units_header: bool,
+    /// Whether the run writes `network.data`, its initial network with
+    /// its bonds as a LAMMPS data file (default true): about 150 B a node,
+    /// bonds included (148 MB for `scenes/membrane_1m.toml`), so a
+    /// million-node scene may set `false`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub network_data: bool,
     /// Format of the frame files: `ascii` (the default) or `binary`
     /// (legacy VTK `frame_NNNN.vtk`; binary is big-endian, about 60 % of
     /// the size and no number formatting), which `perinet render` and
@@ -303,6 +309,7 @@ impl Default for RunSpec {
             dump_columns: None,
             damage_column: default_damage_column(),
             dump_units_header: false,
+            network_data: true,
             frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),
             break_rule: default_rule(),

@@ -77,6 +77,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, reporter: &mut dyn Reporter) -
     };
     clear_after_checkpoint(dir, meta.frames_written)?;
     outs.series.rewrite(dir)?;
+    crate::io::output::run_units::write_run_descriptions(dir, &scene, &sim, true)?;
     let opts = RunOptions {
         out: dir.to_path_buf(),
         ..opts.clone()
