@@ -263,3 +263,27 @@ fn no_preset_is_todays_defaults_bit_for_bit() {
     let f = scene(&text("preset = \"fast\"", "", ""), &[]);
     assert_ne!(run_bits(&f), bits);
 }
+
+/// Each knob's TOML path is the field `Knob::read` names: a value set at
+/// the path (by `--set`) reads back from that field and from no other
+/// knob's, and the preset's entries give every knob its own value.
+#[test]
+fn each_knob_path_names_its_field() {
+    use preset::Knob;
+    for (i, k) in Knob::ALL.into_iter().enumerate() {
+        let (section, key) = k.path();
+        // Valid and unlike any default or preset value.
+        let v = [0.375, 0.5, 0.625, 2.75][i];
+        let s = scene(&text("", "", ""), &[&format!("{section}.{key}={v}")]);
+        assert_eq!(k.read(&s), Some(v), "{k:?} at {section}.{key}");
+        let base = scene(&text("", "", ""), &[]);
+        for other in Knob::ALL.into_iter().filter(|o| *o != k) {
+            assert_eq!(other.read(&s), other.read(&base), "{other:?} moved by {k:?}");
+        }
+    }
+    for p in &PRESETS {
+        for (k, v) in p.entries() {
+            assert_eq!(k.of(p), v, "{}", p.name);
+        }
+    }
+}

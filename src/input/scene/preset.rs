@@ -76,16 +76,66 @@ pub fn find(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
 }
 
+/// A knob a preset fills: one field of the scene, named by its TOML path.
+/// The path is written once, here; [`Knob::read`] names the same field
+/// as Rust, and a test of every knob sets the path and reads the field, so
+/// the two cannot part.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Knob {
+    /// `run.safety_factor`.
+    SafetyFactor,
+    /// `contact.skin_nm`.
+    ContactSkin,
+    /// `vdw.skin_nm`.
+    VdwSkin,
+    /// `vdw.cutoff_factor`.
+    VdwCutoffFactor,
+}
+
+impl Knob {
+    /// Every knob, in the order a preset fills them.
+    pub const ALL: [Knob; 4] = [
+        Knob::SafetyFactor,
+        Knob::ContactSkin,
+        Knob::VdwSkin,
+        Knob::VdwCutoffFactor,
+    ];
+
+    /// The knob's (table, key) in the scene's TOML.
+    pub fn path(self) -> (&'static str, &'static str) {
+        match self {
+            Knob::SafetyFactor => ("run", "safety_factor"),
+            Knob::ContactSkin => ("contact", "skin_nm"),
+            Knob::VdwSkin => ("vdw", "skin_nm"),
+            Knob::VdwCutoffFactor => ("vdw", "cutoff_factor"),
+        }
+    }
+
+    /// The value preset `p` gives the knob.
+    pub fn of(self, p: &Preset) -> f64 {
+        match self {
+            Knob::SafetyFactor => p.safety_factor,
+            Knob::ContactSkin | Knob::VdwSkin => p.skin_nm,
+            Knob::VdwCutoffFactor => p.vdw_cutoff_factor,
+        }
+    }
+
+    /// The scene's value of the knob's field (`None` when its table is
+    /// absent: the term is off).
+    pub fn read(self, scene: &super::Scene) -> Option<f64> {
+        match self {
+            Knob::SafetyFactor => Some(scene.run.safety_factor),
+            Knob::ContactSkin => scene.contact.as_ref().map(|c| c.skin_nm),
+            Knob::VdwSkin => scene.vdw.as_ref().map(|v| v.skin_nm),
+            Knob::VdwCutoffFactor => scene.vdw.as_ref().map(|v| v.cutoff_factor),
+        }
+    }
+}
+
 impl Preset {
-    /// The (key path, value) pairs this preset supplies, as `--set` would
-    /// write them.
-    pub fn entries(&self) -> [(&'static str, &'static str, f64); 4] {
-        [
-            ("run", "safety_factor", self.safety_factor),
-            ("contact", "skin_nm", self.skin_nm),
-            ("vdw", "skin_nm", self.skin_nm),
-            ("vdw", "cutoff_factor", self.vdw_cutoff_factor),
-        ]
+    /// The knobs this preset supplies, with their values.
+    pub fn entries(&self) -> [(Knob, f64); 4] {
+        Knob::ALL.map(|k| (k, k.of(self)))
     }
 }
 
@@ -108,7 +158,8 @@ pub fn apply(table: &mut Table) -> Result<bool> {
             format!("unknown preset; valid names: {}", names()),
         )
     })?;
-    for (section, key, value) in preset.entries() {
+    for (knob, value) in preset.entries() {
+        let (section, key) = knob.path();
         // `run` is always there (its defaults): create it if absent. A
         // pair-term table is filled only if the scene has it.
         if section == "run" && !table.contains_key("run") {
