@@ -333,15 +333,13 @@ fn a_lammps_deck_runs_directly_resumes_and_compares_with_lammps() {
     let reference = reference.to_str().unwrap();
     let o = perinet(&d, &["compare", "o/dump.lammpstrj", reference]);
     let out = text(&o.stdout);
-    let dump = std::fs::read_to_string(d.join("o/dump.lammpstrj")).unwrap();
-    if dump.starts_with("ITEM: TIMESTEP\n0\n") {
-        // Every step of LAMMPS's dump, 0 to 4000 every 800.
-        assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
-        assert!(
-            out.contains("6 steps compared") && out.contains("PASS"),
-            "{out}"
-        );
-    } else {
+    // Every step of LAMMPS's dump, 0 to 4000 every 800 (a run dumps
+    // step 0, as LAMMPS does).
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(
+        out.contains("6 steps compared") && out.contains("PASS"),
+        "{out}"
+    ); else {
         // A run that writes no frame at step 0 lacks that one step only;
         // the other five agree.
         assert_eq!(o.status.code(), Some(1), "{out}");

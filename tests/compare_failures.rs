@@ -532,3 +532,32 @@ fn the_damage_column_is_never_matched_by_a_prefix() {
         "{out}"
     );
 }
+
+/// `--until STEP` compares the frames up to STEP in both dumps: a later
+/// frame that differs (the runs part) no longer fails, an earlier one
+/// still does, and a STEP before every frame compares nothing and fails.
+#[test]
+fn until_compares_the_frames_up_to_its_step() {
+    let d = dir("until");
+    let a = frames(3); // steps 0, 10, 20
+    let b = format!(
+        "{}{}",
+        frames(2),
+        good()
+            .replacen("\n10\n", "\n20\n", 1)
+            .replace("0.5 0 0", "0.75 0 0")
+    );
+    let (code, out) = cli(&d, &a, &b, &[]);
+    assert_eq!(code, Some(1), "the frames part at step 20: {out}");
+    let (code, out) = cli(&d, &a, &b, &["--until", "10"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("2 steps compared") && out.contains("PASS"), "{out}");
+    let (code, out) = cli(&d, &a, &b, &["--until", "20"]);
+    assert_eq!(code, Some(1), "{out}");
+    let early = b.replacen("0.5 0 0", "0.25 0 0", 1);
+    let (code, out) = cli(&d, &a, &early, &["--until", "10"]);
+    assert_eq!(code, Some(1), "step 0 differs: {out}");
+    let none = a.replace("\n0\nITEM: NUMBER", "\n5\nITEM: NUMBER");
+    let (code, out) = cli(&d, &none, &none, &["--until", "3"]);
+    assert_eq!(code, Some(1), "nothing compared: {out}");
+}

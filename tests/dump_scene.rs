@@ -15,12 +15,12 @@ fn parse(text: &str) -> Result<Scene, String> {
     Scene::from_toml_str(text, "s.toml", &[]).map_err(|e| e.to_string())
 }
 
-/// tiny's scene with `extra` lines added to its `[run]` table and `top`
-/// before its first table.
+/// tiny's scene with `extra` lines added to its `[run]` table and the
+/// table `top` after its last.
 fn tiny_with(top: &str, run: &str) -> String {
     let t = common::TINY.replacen("[run]\n", &format!("[run]\n{run}\n"), 1);
     assert_ne!(t, common::TINY, "tiny has a [run] table");
-    format!("{top}\n{t}")
+    format!("{t}\n{top}\n")
 }
 
 #[test]
@@ -129,7 +129,7 @@ fn defaults_leave_the_stored_scene_as_it_was() {
     let plain = parse(common::TINY).unwrap();
     let text = plain.to_toml().unwrap();
     for key in [
-        "lammps",
+        "[lammps]",
         "dump_file",
         "dump_columns",
         "damage_column",
@@ -254,4 +254,58 @@ fn an_si_dump_of_its_own_name_resumes_byte_for_byte() {
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("dump.peri"));
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `run.dump_time = false` writes the frames without `ITEM: TIME` (for
+/// readers that cannot skip it) and resumes byte for byte; by default
+/// every frame has it.
+#[test]
+fn dump_time_false_leaves_the_time_item_out() {
+    let d: PathBuf = common::tmp_dir("dump_scene_notime");
+    let scene = d.join("notime.toml");
+    std::fs::write(&scene, tiny_with("", "dump_time = false")).unwrap();
+    let with = d.join("with.toml");
+    std::fs::write(&with, tiny_with("", "")).unwrap();
+    let (one, split, timed) = (d.join("one"), d.join("split"), d.join("timed"));
+    ok(&run(&scene, &one, "200", "2"), "one");
+    ok(&run(&with, &timed, "200", "2"), "timed");
+    ok(&run(&scene, &split, "100", "2"), "split");
+    let a: Vec<OsString> = vec![
+        "run".into(),
+        "--resume".into(),
+        split.clone().into(),
+        "--steps".into(),
+        "200".into(),
+    ];
+    ok(&perinet(&a, "2"), "resume");
+    let text = std::fs::read_to_string(one.join("dump.lammpstrj")).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(split.join("dump.lammpstrj")).unwrap(),
+        text,
+        "resume changed the dump"
+    );
+    let frames = perinet::formats::dump::parse_dump(&text, "dump").unwrap();
+    assert!(frames.len() >= 2, "{} frames", frames.len());
+    assert!(!text.contains("ITEM: TIME"));
+    assert!(frames.values().all(|f| f.time.is_none()));
+    let timed = std::fs::read_to_string(timed.join("dump.lammpstrj")).unwrap();
+    assert_eq!(
+        timed.matches("ITEM: TIME\n").count(),
+        timed.matches("ITEM: TIMESTEP\n").count()
+    );
+    // The rest of each frame is the same bytes.
+    let strip = |t: &str| -> String {
+        let mut out = String::new();
+        let mut lines = t.lines();
+        while let Some(l) = lines.next() {
+            if l == "ITEM: TIME" {
+                lines.next();
+            } else {
+                out.push_str(l);
+                out.push('\n');
+            }
+        }
+        out
+    };
+    assert_eq!(strip(&timed), text);
 }

@@ -208,7 +208,7 @@ fn a_run_interrupted_by_sigint_at_random_steps_then_resumed_is_byte_identical() 
         assert!(a == b, "{f} differs from the uninterrupted run's ({why})");
     }
     let names = frames(&one);
-    assert_eq!(names.len(), 5, "four frames and the end: {names:?}");
+    assert_eq!(names.len(), 6, "t = 0, four frames and the end: {names:?}");
     assert_eq!(frames(&cut), names, "{why}");
     for f in &names {
         let (a, b) = (

@@ -652,7 +652,12 @@ fn lammps_peri_pmb_example_agrees_with_lammps() {
         read_dump(&reference).unwrap(),
         perinet::base::units::LammpsUnits::Si,
     );
-    let ours = read_dump(&out.join("run/dump.lammpstrj")).unwrap();
+    // perinet's dump is in the deck's units (si), as LAMMPS's.
+    let ours = perinet::verify::validate::deck::perinet_frames(
+        &out.join("run/dump.lammpstrj"),
+        perinet::base::units::LammpsUnits::Si,
+    )
+    .unwrap();
     let until = settings.compare_until.unwrap();
     let upto = |d: &std::collections::BTreeMap<u64, perinet::formats::dump::DumpFrame>| {
         d.range(..=until)
@@ -666,7 +671,7 @@ fn lammps_peri_pmb_example_agrees_with_lammps() {
     };
     let early = compare_with(&upto(&theirs), &upto(&ours), &damage, ["LAMMPS", "perinet"]);
     assert!(
-        early.errors.is_empty() && early.steps.len() == 2,
+        early.errors.is_empty() && early.steps == [0, 250, 500],
         "{:?}",
         early.errors
     );
@@ -676,7 +681,7 @@ fn lammps_peri_pmb_example_agrees_with_lammps() {
         early.worst
     );
     let all = compare_with(&theirs, &ours, &damage, ["LAMMPS", "perinet"]);
-    assert_eq!(all.steps.len(), 4);
+    assert_eq!(all.steps, [0, 250, 500, 750, 1000]);
     assert!(all.damage_mismatch.iter().all(|(_, ids)| ids.is_empty()));
     let (a, b) = (
         mean_damage(&theirs[&1000], "c_1").unwrap(),

@@ -259,7 +259,7 @@ fn compare_command_reports_the_block_wave_differences() {
         &perinet::interop::lammps::read_dump(&reference).unwrap(),
         &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
-    assert_eq!(lib.steps, vec![100, 200, 300, 400, 500]);
+    assert_eq!(lib.steps, vec![0, 100, 200, 300, 400, 500]);
     assert!(lib.errors.is_empty() && lib.damage_mismatch.is_empty());
     let (theirs, ours) = (
         read_dump(&reference),
@@ -330,7 +330,9 @@ fn fibers_with_van_der_waals_match_lammps_and_the_export_is_current() {
                 .join("validation/reference/fibers_vdw/dump.lammpstrj"),
         )
         .unwrap(),
-        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        &without_setup_frame(
+            perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        ),
     );
     assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
@@ -407,7 +409,9 @@ fn capped_van_der_waals_exports_as_a_table_that_matches_lammps() {
                 .join("validation/reference/fibers_vdw_table/dump.lammpstrj"),
         )
         .unwrap(),
-        &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        &without_setup_frame(
+            perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
+        ),
     );
     assert_eq!(c.steps, vec![100, 200, 300, 400, 500]);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
@@ -483,7 +487,7 @@ fn bar_fracture_breaks_the_same_bonds_as_lammps() {
         }
         compared += 1;
     }
-    assert_eq!(compared, 12);
+    assert_eq!(compared, 13);
     assert!(damaged_frames >= 3, "fracture is seen in several frames");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -505,7 +509,7 @@ fn impact_of_two_blocks_matches_lammps() {
         .unwrap(),
         &perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap(),
     );
-    assert_eq!(c.steps.len(), 8);
+    assert_eq!(c.steps.len(), 9);
     assert!(c.errors.is_empty() && c.damage_mismatch.is_empty());
     // Measured 8.8e-13.
     assert!(
@@ -627,4 +631,16 @@ fn every_committed_case_passes_validation() {
         assert!(out.join(f).exists(), "{f}");
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// perinet's dump without its frame of step 0. The exporter's van der
+/// Waals decks form their bonds in a `run 0` under `neigh_modify exclude
+/// molecule/inter all`: LAMMPS writes its step-0 frame there, with the
+/// pair forces between fibers left out, and the run's own state at step 0
+/// (which perinet's frame holds) is never dumped by LAMMPS.
+fn without_setup_frame(
+    mut d: std::collections::BTreeMap<u64, perinet::formats::dump::DumpFrame>,
+) -> std::collections::BTreeMap<u64, perinet::formats::dump::DumpFrame> {
+    assert!(d.remove(&0).is_some(), "perinet dumps step 0");
+    d
 }

@@ -279,7 +279,9 @@ fn unit_cases_agree_with_their_lammps_references() {
             u.name()
         ));
         let theirs = frames_in_nano(perinet::interop::lammps::read_dump(&reference).unwrap(), u);
-        let ours = perinet::interop::lammps::read_dump(&out.join("dump.lammpstrj")).unwrap();
+        // perinet's dump is in the deck's units, as LAMMPS's.
+        let ours =
+            perinet::verify::validate::deck::perinet_frames(&out.join("dump.lammpstrj"), u).unwrap();
         let c = compare_with(
             &theirs,
             &ours,
@@ -296,7 +298,7 @@ fn unit_cases_agree_with_their_lammps_references() {
             c.steps.len()
         );
         assert!(
-            c.errors.is_empty() && c.steps.len() == 8,
+            c.errors.is_empty() && c.steps.len() == 9,
             "{u}: {:?}",
             c.errors
         );

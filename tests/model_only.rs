@@ -271,6 +271,8 @@ fn outputs_not_asked_for_are_not_written() {
         "frames.vtk.series",
         "checkpoint.bin",
         "summary.json",
+        "network.data",
+        "units.json",
     ]
     .iter()
     .map(|s| s.to_string())

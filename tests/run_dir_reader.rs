@@ -58,9 +58,9 @@ fn reads_a_real_run() {
     ] {
         assert_eq!(e.unit(n), Some(u), "{n}");
     }
-    // VTK frames: the two asked for and the end, times from their titles.
+    // VTK frames: t = 0, the two asked for and the end.
     let frames = run.frames().unwrap();
-    assert_eq!(frames.len(), 3, "{frames:?}");
+    assert_eq!(frames.len(), 4, "{frames:?}");
     assert!(frames
         .windows(2)
         .all(|w| w[0].step < w[1].step && w[0].time_ns < w[1].time_ns));
@@ -70,8 +70,9 @@ fn reads_a_real_run() {
     assert_eq!(last.time_ns, s.num("time_ns").unwrap());
     // Frames are written at the step nearest the time asked for.
     let dt = s.num("dt_max").unwrap();
-    assert!((frames[0].time_ns - 0.004).abs() <= dt, "{frames:?}");
-    assert!((frames[1].time_ns - 0.009).abs() <= dt, "{frames:?}");
+    assert_eq!((frames[0].step, frames[0].time_ns), (0, 0.0));
+    assert!((frames[1].time_ns - 0.004).abs() <= dt, "{frames:?}");
+    assert!((frames[2].time_ns - 0.009).abs() <= dt, "{frames:?}");
     // Each frame's time is the energy row's at its step, where one is.
     let rows: Vec<(u64, f64)> = e
         .column("step")
@@ -199,6 +200,8 @@ fn refusals_name_what_is_wrong() {
         .file
         .clone();
     std::fs::write(&f, "# vtk DataFile Version 3.0\nsomething else\nASCII\n").unwrap();
+    // Without the series, the frames' times come from their titles.
+    std::fs::remove_file(dir.join("frames.vtk.series")).unwrap();
     let e = RunDir::open(&dir)
         .unwrap()
         .frames()

@@ -596,9 +596,10 @@ fn m10_a_forged_checkpoint_header_is_refused() {
         .unwrap()
         + 1;
     let mid_row = csv_len - 5;
+    // A frame starts with its time (ITEM: TIME, then ITEM: TIMESTEP).
     let prev_frame = {
         let t = String::from_utf8_lossy(&dump);
-        t.rmatch_indices("ITEM: TIMESTEP\n").next().unwrap().0
+        t.rmatch_indices("ITEM: TIME\n").next().unwrap().0
     };
     let old = "\"0.0.1-old\"".to_string();
     let cases: Vec<Forgery> = vec![

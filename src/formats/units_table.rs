@@ -376,6 +376,24 @@ pub fn dump_columns(u: LammpsUnits, extra: DumpExtras) -> Vec<Column> {
     rows.iter().map(col).collect()
 }
 
+/// The columns of a dump of `layout` (a scene's `run.dump_columns` and
+/// `run.damage_column`), in its order and under its names, in its LAMMPS
+/// units: each described as in [`dump_columns`].
+pub fn dump_layout_columns(layout: &crate::formats::dump::DumpLayout) -> Vec<Column> {
+    use crate::formats::dump::Column as D;
+    let all = dump_columns(layout.units, DumpExtras { mol: true, nbond: true });
+    layout
+        .names()
+        .zip(layout.columns())
+        .filter_map(|(name, c)| {
+            let key = if *c == D::Damage { "c_damage" } else { name };
+            let mut col = all.iter().find(|a| a.name == key)?.clone();
+            col.name = name.to_string();
+            Some(col)
+        })
+        .collect()
+}
+
 /// The columns of `network.data`'s `Atoms # bond` and `Bonds` sections
 /// in the LAMMPS system `u` ([`crate::formats::lammps_data::write_bond_data`]).
 pub fn network_data_columns(u: LammpsUnits) -> Vec<Column> {
@@ -538,6 +556,31 @@ mod tests {
                 assert_ne!(c.unit, Some("?"), "{u} {}", c.name);
             }
         }
+    }
+
+    /// A scene's own dump layout is described column for column, in its
+    /// order and names and in its units; every column perinet writes has
+    /// a description.
+    #[test]
+    fn a_layout_is_described_in_its_units_and_names() {
+        use crate::formats::dump::DumpLayout;
+        let names: Vec<String> = [
+            "id", "mol", "type", "z", "y", "x", "fz", "fy", "fx", "vz", "vy", "vx", "c_1",
+            "c_nbond",
+        ]
+        .map(String::from)
+        .to_vec();
+        let layout = DumpLayout::new(&names, "c_1", LammpsUnits::Si, false).unwrap();
+        let cols = dump_layout_columns(&layout);
+        let got: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(got, names);
+        let unit = |n: &str| cols.iter().find(|c| c.name == n).unwrap().unit;
+        assert_eq!(unit("x"), Some("m"));
+        assert_eq!(unit("vy"), Some("m/s"));
+        assert_eq!(unit("fz"), Some("N/m^3"));
+        assert_eq!(unit("c_1"), Some("1"));
+        let base = |n: &str| cols.iter().find(|c| c.name == n).unwrap().base;
+        assert_eq!((base("id"), base("mol"), base("c_1")), (Some(1), Some(1), None));
     }
 
     #[test]

@@ -259,14 +259,16 @@ impl RunDir {
         Ok(out)
     }
 
-    /// The frames of `dump.lammpstrj` in file order, with their steps,
-    /// times ([`DumpInfo::time_ns`]) and atom counts; the atoms' rows are
+    /// The frames of the run's dump (the scene's `run.dump_file`,
+    /// `dump.lammpstrj` by default) in file order, with their steps, times
+    /// ([`DumpInfo::time_ns`]) and atom counts; the atoms' rows are
     /// skipped, not parsed.
     pub fn dump_frames(&self) -> Result<Vec<DumpInfo>> {
-        let path = self.path.join("dump.lammpstrj");
+        let scene = self.scene()?;
+        let path = self.path.join(&scene.run.dump_file);
         let units = match self.path.join("units.json").is_file() {
             true => self.units()?.lammps_units,
-            false => LammpsUnits::Nano,
+            false => scene.lammps.units,
         };
         let mut frames = scan_dump(&path, units)?;
         if frames.iter().any(|f| f.time_ns.is_none()) {

@@ -386,8 +386,13 @@ fn lammps_case(
         None => (committed, committed_dir.join("log.lammps")),
     };
     let version = lammps_version(&log);
-    let theirs = deck::frames_in_nano(read_dump(&reference)?, units);
-    let ours = deck::perinet_frames(&deck::perinet_dump(&scene, &pout), units)?;
+    let mut theirs = deck::frames_in_nano(read_dump(&reference)?, units);
+    let mut ours = deck::perinet_frames(&deck::perinet_dump(&scene, &pout), units)?;
+    if deck::setup_frame(&deck_text) {
+        // LAMMPS's step 0 is its set-up run's, not the run's state.
+        theirs.remove(&0);
+        ours.remove(&0);
+    }
     let damage = deck::unknown_damage_column(&deck_text);
     let c = deck::compare_until(
         [&theirs, &ours],

@@ -19,7 +19,8 @@ MDAnalysis.
   largest error of step · dt is reported, not checked. A dump holding
   `ITEM: TIME` (LAMMPS `dump_modify time yes`) is one MDAnalysis 2.11
   cannot read (its reader takes the line after a frame's first for the
-  step): that is reported as a failure.
+  step): that is reported as a failure; a scene with `run.dump_time =
+  false` writes its dump without the item, for MDAnalysis.
 
 Exits 1 on the first failed check (naming it), 0 when all passed.
 """
@@ -110,7 +111,7 @@ def check_mdanalysis(run, summary, energy):
             warnings.simplefilter("ignore")
             u = mda.Universe(dump, format="LAMMPSDUMP", dt=summary["dt"])
     except Exception as exc:  # MDAnalysis raises several types
-        why = " (the dump has ITEM: TIME, which MDAnalysis's DumpReader does not read)" if has_time else ""
+        why = " (the dump has ITEM: TIME, which MDAnalysis's DumpReader does not read: run the scene with --set run.dump_time=false)" if has_time else ""
         fail(f"MDAnalysis {mda.__version__} cannot read dump.lammpstrj{why}: {type(exc).__name__}: {exc}")
     got = [(int(ts.data["step"]), float(ts.time)) for ts in u.trajectory]
     if [s for s, _ in got] != steps or u.atoms.n_atoms != summary["nodes"]:

@@ -44,6 +44,12 @@ pub(crate) struct CompareArgs {
     /// failing on steps one dump lacks.
     #[arg(long)]
     allow_partial: bool,
+    /// Compare only the frames of steps up to STEP (in both dumps): the
+    /// range in which the two runs are not yet chaotic (a case's
+    /// `compare_until`). A STEP below every shared step compares nothing,
+    /// which fails.
+    #[arg(long, value_name = "STEP")]
+    until: Option<u64>,
 }
 
 /// Refuses a `compare --json` path that is one of the dumps (the same
@@ -123,8 +129,12 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     if let Some(j) = &a.json {
         check_json_out(j, [&ours, lammps], a.force)?;
     }
-    let da = perinet::interop::lammps::read_dump(&ours)?;
-    let db = perinet::interop::lammps::read_dump(lammps)?;
+    let mut da = perinet::interop::lammps::read_dump(&ours)?;
+    let mut db = perinet::interop::lammps::read_dump(lammps)?;
+    if let Some(until) = a.until {
+        da.retain(|&step, _| step <= until);
+        db.retain(|&step, _| step <= until);
+    }
     let names = [
         format!("LAMMPS dump {}", lammps.display()),
         format!("perinet dump {}", ours.display()),

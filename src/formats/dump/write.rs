@@ -97,6 +97,9 @@ pub struct DumpLayout {
     pub units: LammpsUnits,
     /// Whether the first frame carries `ITEM: UNITS`.
     pub units_header: bool,
+    /// Whether every frame carries `ITEM: TIME` (true unless set false
+    /// after [`DumpLayout::new`]).
+    pub time_item: bool,
 }
 
 impl DumpLayout {
@@ -139,6 +142,7 @@ impl DumpLayout {
             columns,
             units,
             units_header,
+            time_item: true,
         })
     }
 
@@ -151,6 +155,11 @@ impl DumpLayout {
             v.push(NBOND_COLUMN.to_string());
         }
         v
+    }
+
+    /// The columns' names, in order (the `ITEM: ATOMS` line's words).
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.names.split(' ')
     }
 
     /// The columns, in order.
@@ -241,7 +250,8 @@ fn check_lengths(a: &DumpAtoms, layout: &DumpLayout) -> io::Result<()> {
 /// Writes one frame of a LAMMPS `dump custom` text file to `w`: `ITEM:
 /// UNITS` and the system's name first when `first` and
 /// `layout.units_header` (LAMMPS writes it in a dump's first frame only),
-/// `ITEM: TIME` and the time in the layout's time unit as LAMMPS `fmt`
+/// `ITEM: TIME` (when `layout.time_item`) and the time in the layout's
+/// time unit as LAMMPS `fmt`
 /// `{:.16}` writes it (`%.16g`; LAMMPS src/dump_custom.cpp, header_item,
 /// with `dump_modify time yes`), then `ITEM: TIMESTEP`, the atom count,
 /// the box (the bounds of the positions, shortest round-trip numbers),
@@ -317,12 +327,15 @@ fn write_header(
     if first && layout.units_header {
         writeln!(s, "ITEM: UNITS\n{}", u.name())?;
     }
-    s.extend_from_slice(b"ITEM: TIME\n");
-    write_g16(s, u.to_deck(Quantity::Time, a.time_ns));
+    if layout.time_item {
+        s.extend_from_slice(b"ITEM: TIME\n");
+        write_g16(s, u.to_deck(Quantity::Time, a.time_ns));
+        s.push(b'\n');
+    }
     let n = a.pos.len();
     write!(
         s,
-        "\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
+        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n",
         a.step
     )?;
     let (lo, hi) = bounds(a.pos);

@@ -181,6 +181,14 @@ pub struct RunSpec {
     /// (default false).
     #[serde(default, skip_serializing_if = "is_false")]
     pub dump_units_header: bool,
+    /// Whether every dump frame starts with `ITEM: TIME` and its time, as
+    /// LAMMPS `dump_modify time yes` writes (default true: under the
+    /// adaptive step a frame's step is not its time). `false` writes the
+    /// frames without it, for readers that cannot skip the item
+    /// (MDAnalysis 2.11's LAMMPSDUMP reader refuses it, LAMMPS's own
+    /// `time yes` dumps included).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub dump_time: bool,
     /// Whether the run writes `network.data`, its initial network with
     /// its bonds as a LAMMPS data file (default true): about 150 B a node,
     /// bonds included (148 MB for `scenes/membrane_1m.toml`), so a
@@ -309,6 +317,7 @@ impl Default for RunSpec {
             dump_columns: None,
             damage_column: default_damage_column(),
             dump_units_header: false,
+            dump_time: true,
             network_data: true,
             frame_format: FrameFormat::Ascii,
             checkpoint_every: default_checkpoint_every(),

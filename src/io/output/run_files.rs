@@ -355,7 +355,8 @@ impl<W: Write> Write for Hashing<'_, W> {
 
 /// The layout of the scene's dump: `run.dump_columns` (or the default,
 /// [`crate::input::scene::RunSpec::dump_column_names`]) in the scene's
-/// `[lammps] units`, with `ITEM: UNITS` when `run.dump_units_header`.
+/// `[lammps] units`, with `ITEM: UNITS` when `run.dump_units_header` and
+/// `ITEM: TIME` unless `run.dump_time = false`.
 pub fn dump_layout(scene: &Scene) -> Result<DumpLayout> {
     let r = &scene.run;
     let names = r.dump_column_names();
@@ -370,6 +371,10 @@ pub fn dump_layout(scene: &Scene) -> Result<DumpLayout> {
             format!("run.dump_columns[{k}]")
         });
         Error::invalid(field, format!("{names:?}"), why)
+    })
+    .map(|mut layout| {
+        layout.time_item = r.dump_time;
+        layout
     })
 }
 

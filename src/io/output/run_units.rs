@@ -5,22 +5,22 @@
 use super::write_atomic;
 use crate::base::error::Result;
 use crate::base::units::LammpsUnits;
-use crate::formats::units_table::{self, Column, DumpExtras};
-use crate::input::scene::BreakRule;
+use crate::formats::dump::DumpLayout;
+use crate::formats::units_table::{self, Column};
 use crate::sim::Simulation;
 use std::path::Path;
 
 /// The files of a run directory that `units.json` describes, with their
 /// columns: `energy.csv` (the simulation's pair terms and boundaries),
-/// `summary.json`, `dump.lammpstrj` when `dump` (with `c_nbond` under
-/// the bpm rule) and `network.data` when `network_data`, the LAMMPS
-/// files in `units`.
-pub fn run_files_columns(
+/// `summary.json`, the dump when `dump` gives its file name and layout
+/// (its columns, in its units) and `network.data` when `network_data`,
+/// in `units`.
+pub fn run_files_columns<'a>(
     sim: &Simulation,
     units: LammpsUnits,
-    dump: bool,
+    dump: Option<(&'a str, &DumpLayout)>,
     network_data: bool,
-) -> Vec<(&'static str, Vec<Column>)> {
+) -> Vec<(&'a str, Vec<Column>)> {
     let energy = units_table::energy_columns(
         sim.pair_terms().map(|t| t.name()),
         sim.bcs().constraints.iter().map(|c| c.name.as_str()),
@@ -29,12 +29,8 @@ pub fn run_files_columns(
         ("energy.csv", energy),
         ("summary.json", units_table::summary_fields()),
     ];
-    if dump {
-        let extra = DumpExtras {
-            mol: false,
-            nbond: sim.rule() == BreakRule::Bpm,
-        };
-        files.push(("dump.lammpstrj", units_table::dump_columns(units, extra)));
+    if let Some((file, layout)) = dump {
+        files.push((file, units_table::dump_layout_columns(layout)));
     }
     if network_data {
         files.push(("network.data", units_table::network_data_columns(units)));
@@ -47,7 +43,7 @@ pub fn write_run_units_json(
     dir: &Path,
     sim: &Simulation,
     units: LammpsUnits,
-    dump: bool,
+    dump: Option<(&str, &DumpLayout)>,
     network_data: bool,
 ) -> Result<()> {
     let files = run_files_columns(sim, units, dump, network_data);
@@ -74,14 +70,19 @@ pub fn write_run_descriptions(
     sim: &Simulation,
     missing_only: bool,
 ) -> Result<()> {
-    // The LAMMPS system of the dump and network.data: nano.
-    let units = LammpsUnits::Nano;
+    // The LAMMPS system of the dump and network.data: the scene's.
+    let units = scene.lammps.units;
     let absent = |name: &str| !missing_only || std::fs::symlink_metadata(dir.join(name)).is_err();
     if scene.run.network_data && absent("network.data") {
         super::write_network_data(&dir.join("network.data"), sim.model(), &scene.name, units)?;
     }
     if absent("units.json") {
-        write_run_units_json(dir, sim, units, scene.run.dump, scene.run.network_data)?;
+        let layout = super::run_files::dump_layout(scene)?;
+        let dump = scene
+            .run
+            .dump
+            .then_some((scene.run.dump_file.as_str(), &layout));
+        write_run_units_json(dir, sim, units, dump, scene.run.network_data)?;
     }
     Ok(())
 }

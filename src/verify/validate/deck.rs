@@ -237,6 +237,26 @@ pub fn mean_damage(f: &DumpFrame, col: &str) -> Option<f64> {
     (!f.rows.is_empty()).then(|| f.rows.iter().map(|r| r[k]).sum::<f64>() / f.rows.len() as f64)
 }
 
+/// Whether a deck's step-0 dump frame is not its run's state: the
+/// exporter's decks of separate bodies form their bonds in a first `run
+/// 0` under `neigh_modify exclude molecule/inter all`, so LAMMPS writes
+/// the frame of step 0 there, without the pair forces between bodies, and
+/// never dumps step 0 of the run that follows (LAMMPS writes a step once).
+pub fn setup_frame(deck: &str) -> bool {
+    let mut excluded = false;
+    let mut runs = deck
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").split_whitespace().collect::<Vec<_>>())
+        .filter(|w| !w.is_empty())
+        .skip_while(|w| {
+            excluded |= w[..] == ["neigh_modify", "exclude", "molecule/inter", "all"];
+            w[0] != "run"
+        })
+        .filter(|w| w[0] == "run");
+    let first = runs.next();
+    excluded && first.is_some_and(|w| w.get(1) == Some(&"0")) && runs.next().is_some()
+}
+
 /// The frames of `dump` at steps up to `until`.
 pub fn up_to(dump: &BTreeMap<u64, DumpFrame>, until: u64) -> BTreeMap<u64, DumpFrame> {
     dump.range(..=until).map(|(k, v)| (*k, v.clone())).collect()
@@ -305,6 +325,17 @@ mod tests {
         assert_eq!(with_dump(dumped, 50).unwrap(), None);
         assert!(with_dump("units si\n", 5).is_err());
         assert_eq!(damage_column(deck).as_deref(), Some("c_1"));
+    }
+
+    #[test]
+    fn a_setup_run_under_an_inter_molecule_exclusion_is_seen() {
+        let two = "read_data d\nneigh_modify exclude molecule/inter all\nrun 0\nneigh_modify exclude none\nrun 500\n";
+        assert!(setup_frame(two));
+        assert!(!setup_frame(&two.replace("run 0\n", "")));
+        assert!(!setup_frame(&two.replace("run 500\n", "")));
+        assert!(!setup_frame(&two.replace("molecule/inter", "molecule/intra")));
+        assert!(!setup_frame(&two.replace("neigh_modify exclude molecule/inter all\n", "# neigh_modify exclude molecule/inter all\n")));
+        assert!(!setup_frame("run 0\nneigh_modify exclude molecule/inter all\nrun 5\n"));
     }
 
     #[test]
