@@ -339,25 +339,7 @@ fn a_lammps_deck_runs_directly_resumes_and_compares_with_lammps() {
     assert!(
         out.contains("6 steps compared") && out.contains("PASS"),
         "{out}"
-    ); else {
-        // A run that writes no frame at step 0 lacks that one step only;
-        // the other five agree.
-        assert_eq!(o.status.code(), Some(1), "{out}");
-        assert!(
-            out.contains("1 step only in the LAMMPS dump") && out.contains(": 0 (not compared)"),
-            "{out}"
-        );
-        let o = perinet(
-            &d,
-            &["compare", "o/dump.lammpstrj", reference, "--allow-partial"],
-        );
-        let out = text(&o.stdout);
-        assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
-        assert!(
-            out.contains("5 steps compared") && out.contains("PASS"),
-            "{out}"
-        );
-    }
+    );
     // An edited data file is refused by the resume (the checkpoint
     // covers it).
     let data = d.join("o/scene.data");

@@ -120,8 +120,10 @@ fn bad_dump_fields_are_refused_naming_the_field_and_value() {
         );
     }
     // The lj refusal names its line.
-    let e = parse(&tiny_with("[lammps]\nunits = \"lj\"", "")).unwrap_err();
-    assert!(e.contains("line 2"), "{e}");
+    let text = tiny_with("[lammps]\nunits = \"lj\"", "");
+    let line = 1 + text.lines().position(|l| l == "units = \"lj\"").unwrap();
+    let e = parse(&text).unwrap_err();
+    assert!(e.contains(&format!("line {line}")), "{e}");
 }
 
 #[test]
@@ -286,7 +288,7 @@ fn dump_time_false_leaves_the_time_item_out() {
     );
     let frames = perinet::formats::dump::parse_dump(&text, "dump").unwrap();
     assert!(frames.len() >= 2, "{} frames", frames.len());
-    assert!(!text.contains("ITEM: TIME"));
+    assert!(!text.contains("ITEM: TIME\n"));
     assert!(frames.values().all(|f| f.time.is_none()));
     let timed = std::fs::read_to_string(timed.join("dump.lammpstrj")).unwrap();
     assert_eq!(

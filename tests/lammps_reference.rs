@@ -270,10 +270,9 @@ fn compare_command_reports_the_block_wave_differences() {
         assert_eq!(own, f.max_rel, "step {} field {}", f.step, f.field);
     }
     let exe = env!("CARGO_BIN_EXE_perinet");
-    // LAMMPS also dumped step 0, which the run does not write: compared
-    // with --allow-partial, which lists it.
+    // Both dumps hold every step, 0 among them.
     let ok = std::process::Command::new(exe)
-        .args(["compare", "--allow-partial"])
+        .args(["compare"])
         .arg(&out)
         .arg(&reference)
         .output()
@@ -281,7 +280,7 @@ fn compare_command_reports_the_block_wave_differences() {
     let ok_out = String::from_utf8_lossy(&ok.stdout);
     assert!(ok.status.success(), "{ok_out}");
     assert!(
-        ok_out.contains("note: 1 step only in the LAMMPS dump"),
+        ok_out.contains("6 steps compared") && !ok_out.contains("only in"),
         "{ok_out}"
     );
     let strict = std::process::Command::new(exe)

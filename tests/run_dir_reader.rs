@@ -98,7 +98,10 @@ fn reads_a_real_run() {
     for d in &dump {
         let known = at(d.step).or(frames.iter().find(|f| f.step == d.step).map(|f| f.time_ns));
         if let Some(t) = known {
-            assert_eq!(d.time_ns, Some(t), "dump step {}", d.step);
+            // The dump writes its time with 16 significant digits
+            // (LAMMPS's %.16g), energy.csv the shortest round trip.
+            let dt = d.time_ns.expect("a time") - t;
+            assert!(dt.abs() <= 1e-15 * t.abs(), "dump step {}: {dt:e}", d.step);
             compared += 1;
         }
     }

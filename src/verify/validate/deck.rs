@@ -243,18 +243,19 @@ pub fn mean_damage(f: &DumpFrame, col: &str) -> Option<f64> {
 /// the frame of step 0 there, without the pair forces between bodies, and
 /// never dumps step 0 of the run that follows (LAMMPS writes a step once).
 pub fn setup_frame(deck: &str) -> bool {
-    let mut excluded = false;
-    let mut runs = deck
+    let commands: Vec<Vec<&str>> = deck
         .lines()
-        .map(|l| l.split('#').next().unwrap_or("").split_whitespace().collect::<Vec<_>>())
-        .filter(|w| !w.is_empty())
-        .skip_while(|w| {
-            excluded |= w[..] == ["neigh_modify", "exclude", "molecule/inter", "all"];
-            w[0] != "run"
-        })
-        .filter(|w| w[0] == "run");
-    let first = runs.next();
-    excluded && first.is_some_and(|w| w.get(1) == Some(&"0")) && runs.next().is_some()
+        .map(|l| l.split('#').next().unwrap_or("").split_whitespace().collect())
+        .filter(|w: &Vec<&str>| !w.is_empty())
+        .collect();
+    let Some(first_run) = commands.iter().position(|w| w[0] == "run") else {
+        return false;
+    };
+    let excluded = commands[..first_run]
+        .iter()
+        .any(|w| w[..] == ["neigh_modify", "exclude", "molecule/inter", "all"]);
+    let later_run = commands[first_run + 1..].iter().any(|w| w[0] == "run");
+    excluded && commands[first_run].get(1) == Some(&"0") && later_run
 }
 
 /// The frames of `dump` at steps up to `until`.
