@@ -551,7 +551,10 @@ fn until_compares_the_frames_up_to_its_step() {
     assert_eq!(code, Some(1), "the frames part at step 20: {out}");
     let (code, out) = cli(&d, &a, &b, &["--until", "10"]);
     assert_eq!(code, Some(0), "{out}");
-    assert!(out.contains("2 steps compared") && out.contains("PASS"), "{out}");
+    assert!(
+        out.contains("2 steps compared") && out.contains("PASS"),
+        "{out}"
+    );
     let (code, out) = cli(&d, &a, &b, &["--until", "20"]);
     assert_eq!(code, Some(1), "{out}");
     let early = b.replacen("0.5 0 0", "0.25 0 0", 1);

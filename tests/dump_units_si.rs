@@ -71,8 +71,8 @@ velocity_to = [0, 0, 0]
 fn si_deck() -> String {
     let e = 1.5e9; // Pa
     let delta: f64 = 3.015e-9; // m
-    // c = 18 K / (π δ⁴) with K = E / (3 (1 − 2ν)), ν = 1/4 (bond-based
-    // PMB): 12 E / (π δ⁴), N/m⁶ (lammps_inputs/block_wave's deck, in nano).
+                               // c = 18 K / (π δ⁴) with K = E / (3 (1 − 2ν)), ν = 1/4 (bond-based
+                               // PMB): 12 E / (π δ⁴), N/m⁶ (lammps_inputs/block_wave's deck, in nano).
     let c = 12.0 * e / (std::f64::consts::PI * delta.powi(4));
     format!(
         "units si

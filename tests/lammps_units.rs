@@ -280,8 +280,8 @@ fn unit_cases_agree_with_their_lammps_references() {
         ));
         let theirs = frames_in_nano(perinet::interop::lammps::read_dump(&reference).unwrap(), u);
         // perinet's dump is in the deck's units, as LAMMPS's.
-        let ours =
-            perinet::verify::validate::deck::perinet_frames(&out.join("dump.lammpstrj"), u).unwrap();
+        let ours = perinet::verify::validate::deck::perinet_frames(&out.join("dump.lammpstrj"), u)
+            .unwrap();
         let c = compare_with(
             &theirs,
             &ours,

@@ -278,7 +278,11 @@ fn each_knob_path_names_its_field() {
         assert_eq!(k.read(&s), Some(v), "{k:?} at {section}.{key}");
         let base = scene(&text("", "", ""), &[]);
         for other in Knob::ALL.into_iter().filter(|o| *o != k) {
-            assert_eq!(other.read(&s), other.read(&base), "{other:?} moved by {k:?}");
+            assert_eq!(
+                other.read(&s),
+                other.read(&base),
+                "{other:?} moved by {k:?}"
+            );
         }
     }
     for p in &PRESETS {

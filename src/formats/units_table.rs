@@ -381,7 +381,13 @@ pub fn dump_columns(u: LammpsUnits, extra: DumpExtras) -> Vec<Column> {
 /// units: each described as in [`dump_columns`].
 pub fn dump_layout_columns(layout: &crate::formats::dump::DumpLayout) -> Vec<Column> {
     use crate::formats::dump::Column as D;
-    let all = dump_columns(layout.units, DumpExtras { mol: true, nbond: true });
+    let all = dump_columns(
+        layout.units,
+        DumpExtras {
+            mol: true,
+            nbond: true,
+        },
+    );
     layout
         .names()
         .zip(layout.columns())
@@ -580,7 +586,10 @@ mod tests {
         assert_eq!(unit("fz"), Some("N/m^3"));
         assert_eq!(unit("c_1"), Some("1"));
         let base = |n: &str| cols.iter().find(|c| c.name == n).unwrap().base;
-        assert_eq!((base("id"), base("mol"), base("c_1")), (Some(1), Some(1), None));
+        assert_eq!(
+            (base("id"), base("mol"), base("c_1")),
+            (Some(1), Some(1), None)
+        );
     }
 
     #[test]

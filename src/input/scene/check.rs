@@ -508,4 +508,3 @@ impl Scene {
         format!("no material of that name (materials: {names:?})")
     }
 }
-

@@ -390,9 +390,7 @@ pub fn append_dump_frame(
     damage: &[f64],
 ) -> Result<()> {
     let st = sim.state();
-    let nbond = layout
-        .has(dump::Column::Nbond)
-        .then(|| intact_bonds(sim));
+    let nbond = layout.has(dump::Column::Nbond).then(|| intact_bonds(sim));
     let atoms = DumpAtoms {
         step: st.step,
         time_ns: sim.time(),

@@ -245,7 +245,13 @@ pub fn mean_damage(f: &DumpFrame, col: &str) -> Option<f64> {
 pub fn setup_frame(deck: &str) -> bool {
     let commands: Vec<Vec<&str>> = deck
         .lines()
-        .map(|l| l.split('#').next().unwrap_or("").split_whitespace().collect())
+        .map(|l| {
+            l.split('#')
+                .next()
+                .unwrap_or("")
+                .split_whitespace()
+                .collect()
+        })
         .filter(|w: &Vec<&str>| !w.is_empty())
         .collect();
     let Some(first_run) = commands.iter().position(|w| w[0] == "run") else {
@@ -266,7 +272,10 @@ pub fn up_to(dump: &BTreeMap<u64, DumpFrame>, until: u64) -> BTreeMap<u64, DumpF
 /// perinet's dump in `units nano` numbers: perinet writes the dump of a
 /// scene in its `[lammps] units`, converted from `units` as LAMMPS's.
 pub fn perinet_frames(path: &Path, units: LammpsUnits) -> Result<BTreeMap<u64, DumpFrame>> {
-    Ok(frames_in_nano(crate::interop::lammps::read_dump(path)?, units))
+    Ok(frames_in_nano(
+        crate::interop::lammps::read_dump(path)?,
+        units,
+    ))
 }
 
 /// "`name`: mean damage at the end": |mean damage of LAMMPS's last frame
@@ -334,9 +343,16 @@ mod tests {
         assert!(setup_frame(two));
         assert!(!setup_frame(&two.replace("run 0\n", "")));
         assert!(!setup_frame(&two.replace("run 500\n", "")));
-        assert!(!setup_frame(&two.replace("molecule/inter", "molecule/intra")));
-        assert!(!setup_frame(&two.replace("neigh_modify exclude molecule/inter all\n", "# neigh_modify exclude molecule/inter all\n")));
-        assert!(!setup_frame("run 0\nneigh_modify exclude molecule/inter all\nrun 5\n"));
+        assert!(!setup_frame(
+            &two.replace("molecule/inter", "molecule/intra")
+        ));
+        assert!(!setup_frame(&two.replace(
+            "neigh_modify exclude molecule/inter all\n",
+            "# neigh_modify exclude molecule/inter all\n"
+        )));
+        assert!(!setup_frame(
+            "run 0\nneigh_modify exclude molecule/inter all\nrun 5\n"
+        ));
     }
 
     #[test]
