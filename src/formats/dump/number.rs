@@ -11,7 +11,7 @@ use std::io::Write;
 /// `d.ddde±X` form is written out as `core::fmt`'s `digits_to_dec_str`
 /// places digits, its `ddd.0` without `.0`, its other forms as they are.
 /// A value that may lie exactly halfway between two shortest decimals
-/// (Ryu breaks the tie to even, `{}` may not: [`maybe_tie`]) is written
+/// (Ryu breaks the tie to even, `{}` may not: `maybe_tie`) is written
 /// by `{}` itself. Tests compare the two byte for byte.
 pub fn write_shortest(buf: &mut Vec<u8>, x: f64) {
     if !x.is_finite() || maybe_tie(x) {
@@ -213,7 +213,7 @@ mod tests {
             9007199254740993.0,
             f64::from_bits(0xc310_565a_94b4_e5f5),
             f64::from_bits(0xc300_4d9e_6f8a_30c2),
-            1149636667324797.25,
+            1149636667324797.0 + 0.25, // exact: doubles here are 0.25 apart
             0.5 + 2f64.powi(-40),
         ] {
             check(x);
