@@ -107,6 +107,12 @@ pub(crate) fn import_deck(
             data_path.display()
         );
     }
+    std::fs::create_dir_all(out).map_err(|e| {
+        anyhow::anyhow!(
+            "invalid value for `--out` = {}: cannot create the directory: {e}",
+            out.display()
+        )
+    })?;
     write_data(&data_path, &mapped.data, force)?;
     Ok(sc)
 }
