@@ -412,7 +412,7 @@ mod tests {
         assert!((t - 300.0).abs() < 1e-12);
     }
     #[test]
-    fn lammps_systems_map_one_physical_value_alike() {
+    fn lammps_nano_is_to_nano_bit_for_bit() {
         use Quantity::*;
         // nano is to_nano / from_nano bit for bit.
         for q in [
@@ -433,6 +433,11 @@ mod tests {
                 assert_eq!(LammpsUnits::Nano.from_deck(q, x), from_nano(q, x), "{q:?}");
             }
         }
+    }
+
+    #[test]
+    fn lammps_si_values_in_perinet_units() {
+        use Quantity::*;
         // A density of 2200 kg/m³ in si is 2.2e-6 fg/nm³.
         let rho = LammpsUnits::Si.from_deck(Density, 2200.0);
         assert!((rho - 2.2e-6).abs() < 1e-21, "{rho}");
@@ -440,6 +445,11 @@ mod tests {
         assert_eq!(LammpsUnits::Si.from_deck(Velocity, -100.0), -100.0);
         assert!((LammpsUnits::Si.from_deck(Length, 0.0005) - 5e5).abs() < 1e-9);
         assert!((LammpsUnits::Si.from_deck(Time, 1e-7) - 100.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lammps_systems_round_trip_one_value() {
+        use Quantity::*;
         // Round trips, and the same value through every system.
         for u in LammpsUnits::ALL {
             for q in [
@@ -460,6 +470,13 @@ mod tests {
                     "{u} {q:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn newtons_law_holds_in_every_lammps_system() {
+        use Quantity::*;
+        for u in LammpsUnits::ALL {
             // Newton's law holds in every system: a force density over a
             // density is an acceleration (length / time²), with LAMMPS's
             // ftm2v = 1 / mvv2e in metal and real.
@@ -475,8 +492,12 @@ mod tests {
                 "{u}: {a_deck} vs {a_want}"
             );
         }
+    }
+
+    #[test]
+    fn lammps_metal_mass_and_unit_names() {
         // metal's mass unit is 1 g/mol to LAMMPS's digits: 1 fg is N_A·1e-15 g/mol.
-        let m = LammpsUnits::Metal.per_perinet(Mass);
+        let m = LammpsUnits::Metal.per_perinet(Quantity::Mass);
         assert!((m / 6.02214076e8 - 1.0).abs() < 1e-6, "{m}");
         assert!(LammpsUnits::parse("lj")
             .unwrap_err()
