@@ -67,6 +67,14 @@ fn arrays(kind: XmlKind, n: usize, lines: usize) -> Vec<Array> {
     v
 }
 
+/// The root element's tag of `kind` and the element of its lines.
+fn tags(kind: XmlKind) -> (&'static str, &'static str) {
+    match kind {
+        XmlKind::PolyData => ("PolyData", "Lines"),
+        XmlKind::UnstructuredGrid => ("UnstructuredGrid", "Cells"),
+    }
+}
+
 /// The XML up to the appended data's `_`: the arrays' elements with
 /// their offsets, and the time as inline ASCII field data.
 fn header(
@@ -74,6 +82,21 @@ fn header(
     f: &dyn FrameSource,
     kind: XmlKind,
     arrays: &[Array],
+    lines: usize,
+) -> std::io::Result<()> {
+    let (tag, cells) = tags(kind);
+    opening(w, f, kind, lines)?;
+    elements(w, cells, arrays)?;
+    writeln!(w, "      </{cells}>\n    </Piece>\n  </{tag}>")?;
+    write!(w, "  <AppendedData encoding=\"raw\">\n   _")
+}
+
+/// The XML declaration, the root element, the time as field data and the
+/// opening `<Piece>` of a frame of `lines` lines.
+fn opening(
+    w: &mut dyn Write,
+    f: &dyn FrameSource,
+    kind: XmlKind,
     lines: usize,
 ) -> std::io::Result<()> {
     let n = f.positions().len();
@@ -104,11 +127,12 @@ fn header(
         "      <DataArray type=\"Float64\" Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray>",
         f.time_ns()
     )?;
-    writeln!(w, "    </FieldData>\n    <Piece {piece}>")?;
-    let cells = match kind {
-        XmlKind::PolyData => "Lines",
-        XmlKind::UnstructuredGrid => "Cells",
-    };
+    writeln!(w, "    </FieldData>\n    <Piece {piece}>")
+}
+
+/// The `<PointData>`, `<Points>` and lines' (`cells`) elements, each
+/// array's `DataArray` with its offset in the appended data.
+fn elements(w: &mut dyn Write, cells: &str, arrays: &[Array]) -> std::io::Result<()> {
     let mut offset = 0;
     let mut element = |w: &mut dyn Write, a: &Array| {
         let comps = match a.components {
@@ -137,8 +161,22 @@ fn header(
     for a in &arrays[points + 1..] {
         element(w, a)?;
     }
-    writeln!(w, "      </{cells}>\n    </Piece>\n  </{tag}>")?;
-    write!(w, "  <AppendedData encoding=\"raw\">\n   _")
+    Ok(())
+}
+
+/// Appends `v`'s components as little-endian f64s to `b`.
+fn le3(b: &mut Vec<u8>, v: Vec3) {
+    for x in [v.x, v.y, v.z] {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+/// Writes the UInt64 byte count of the next array of `a`, if any.
+fn size(w: &mut dyn Write, a: &mut std::slice::Iter<'_, Array>) -> std::io::Result<()> {
+    match a.next() {
+        Some(a) => w.write_all(&(a.bytes as u64).to_le_bytes()),
+        None => Ok(()),
+    }
 }
 
 /// Writes `f` as VTK XML of `kind`, arrays appended raw.
@@ -152,18 +190,22 @@ pub fn write_xml(w: &mut dyn Write, f: &dyn FrameSource, kind: XmlKind) -> std::
     let arrays = arrays(kind, n, lines);
     header(w, f, kind, &arrays, lines)?;
     let mut s = Stream::new();
-    let le3 = |b: &mut Vec<u8>, v: Vec3| {
-        for x in [v.x, v.y, v.z] {
-            b.extend_from_slice(&x.to_le_bytes());
-        }
-    };
     let mut a = arrays.iter();
-    let mut size = |w: &mut dyn Write| match a.next() {
-        Some(a) => w.write_all(&(a.bytes as u64).to_le_bytes()),
-        None => Ok(()),
-    };
+    point_data(w, &mut s, f, &mut a)?;
+    line_data(w, &mut s, f, kind, &counts, &mut a)?;
+    writeln!(w, "\n  </AppendedData>\n</VTKFile>")
+}
+
+/// The appended point data and points of `f`, each after its size.
+fn point_data(
+    w: &mut dyn Write,
+    s: &mut Stream,
+    f: &dyn FrameSource,
+    a: &mut std::slice::Iter<'_, Array>,
+) -> std::io::Result<()> {
+    let n = f.positions().len();
     for (_, values) in POINT_DATA {
-        size(w)?;
+        size(w, a)?;
         match values {
             Values::Vector(g) => s.nodes(w, n, |r, b| r.for_each(|i| le3(b, g(f, i))))?,
             Values::Double(g) => s.nodes(w, n, |r, b| {
@@ -174,9 +216,21 @@ pub fn write_xml(w: &mut dyn Write, f: &dyn FrameSource, kind: XmlKind) -> std::
             })?,
         }
     }
-    size(w)?;
-    s.nodes(w, n, |r, b| r.for_each(|i| le3(b, f.positions()[i])))?;
-    size(w)?;
+    size(w, a)?;
+    s.nodes(w, n, |r, b| r.for_each(|i| le3(b, f.positions()[i])))
+}
+
+/// The appended connectivity, offsets and (UnstructuredGrid) types of
+/// the lines of `f`, `counts[k]` in block `k`, each after its size.
+fn line_data(
+    w: &mut dyn Write,
+    s: &mut Stream,
+    f: &dyn FrameSource,
+    kind: XmlKind,
+    counts: &[usize],
+    a: &mut std::slice::Iter<'_, Array>,
+) -> std::io::Result<()> {
+    size(w, a)?;
     s.blocks(w, counts.len(), |k, b| {
         f.lines_in(k, &mut |i, j| {
             b.extend_from_slice(&(i as i32).to_le_bytes());
@@ -192,15 +246,15 @@ pub fn write_xml(w: &mut dyn Write, f: &dyn FrameSource, kind: XmlKind) -> std::
             Some(s)
         })
         .collect();
-    size(w)?;
+    size(w, a)?;
     s.blocks(w, counts.len(), |k, b| {
         for l in starts[k]..starts[k] + counts[k] {
             b.extend_from_slice(&(2 * (l as i32 + 1)).to_le_bytes());
         }
     })?;
     if kind == XmlKind::UnstructuredGrid {
-        size(w)?;
+        size(w, a)?;
         s.blocks(w, counts.len(), |k, b| b.resize(counts[k], VTK_LINE))?;
     }
-    writeln!(w, "\n  </AppendedData>\n</VTKFile>")
+    Ok(())
 }
