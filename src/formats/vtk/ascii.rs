@@ -134,37 +134,8 @@ impl FrameReader<'_> {
         let count = |k: usize| self.count(ln, l, w.get(k).copied());
         match w[0] {
             "ASCII" | "DATASET" => {}
-            "POINTS" => {
-                let c = count(1)?;
-                self.n = Some(c);
-                self.want = c;
-                self.sec = Sec::Points;
-                self.f.pos.reserve(c);
-            }
-            "LINES" => {
-                self.want = count(1)?;
-                self.sec = Sec::Lines;
-                self.f.lines.reserve(self.want);
-            }
-            "POINT_DATA" => {
-                if Some(count(1)?) != self.n {
-                    return Err(bad(path, ln, "POINT_DATA count differs from POINTS"));
-                }
-            }
-            "VECTORS" => {
-                self.want = self
-                    .n
-                    .ok_or_else(|| bad(path, ln, "VECTORS before POINTS"))?;
-                self.sec = Sec::Vectors;
-            }
-            "SCALARS" => {
-                self.want = self
-                    .n
-                    .ok_or_else(|| bad(path, ln, "SCALARS before POINTS"))?;
-                self.field = w.get(1).map(|s| s.to_string());
-                self.sec = Sec::Scalars;
-                self.scal.clear();
-            }
+            "POINTS" | "LINES" => self.geometry_header(ln, l, &w)?,
+            "POINT_DATA" | "VECTORS" | "SCALARS" => self.point_data_header(ln, l, &w)?,
             "LOOKUP_TABLE" => {}
             "FIELD" => {
                 self.fields_left = count(2)?;
@@ -180,6 +151,51 @@ impl FrameReader<'_> {
                     ln,
                     format!("unexpected `{}`", crate::base::error::echo(l)),
                 ))
+            }
+        }
+        Ok(())
+    }
+
+    /// A `POINTS` or `LINES` header line `l` (words `w`): the section
+    /// and its count of rows.
+    fn geometry_header(&mut self, ln: usize, l: &str, w: &[&str]) -> Result<()> {
+        let c = self.count(ln, l, w.get(1).copied())?;
+        if w[0] == "POINTS" {
+            self.n = Some(c);
+            self.want = c;
+            self.sec = Sec::Points;
+            self.f.pos.reserve(c);
+        } else {
+            self.want = c;
+            self.sec = Sec::Lines;
+            self.f.lines.reserve(self.want);
+        }
+        Ok(())
+    }
+
+    /// A `POINT_DATA`, `VECTORS` or `SCALARS` header line `l` (words
+    /// `w`): point data, one row a node.
+    fn point_data_header(&mut self, ln: usize, l: &str, w: &[&str]) -> Result<()> {
+        let path = self.path;
+        match w[0] {
+            "POINT_DATA" => {
+                if Some(self.count(ln, l, w.get(1).copied())?) != self.n {
+                    return Err(bad(path, ln, "POINT_DATA count differs from POINTS"));
+                }
+            }
+            "VECTORS" => {
+                self.want = self
+                    .n
+                    .ok_or_else(|| bad(path, ln, "VECTORS before POINTS"))?;
+                self.sec = Sec::Vectors;
+            }
+            _ => {
+                self.want = self
+                    .n
+                    .ok_or_else(|| bad(path, ln, "SCALARS before POINTS"))?;
+                self.field = w.get(1).map(|s| s.to_string());
+                self.sec = Sec::Scalars;
+                self.scal.clear();
             }
         }
         Ok(())
@@ -240,19 +256,7 @@ impl FrameReader<'_> {
             return self.field_row(ln, l);
         }
         let path = self.path;
-        let nums = || -> Result<Vec<f64>> {
-            l.split_whitespace()
-                .map(|s| {
-                    s.parse::<f64>().map_err(|_| {
-                        bad(
-                            path,
-                            ln,
-                            format!("`{}` is not a number", crate::base::error::echo(s)),
-                        )
-                    })
-                })
-                .collect()
-        };
+        let nums = || numbers(path, ln, l);
         match self.sec {
             Sec::Points | Sec::Vectors => {
                 let v = nums()?;
@@ -306,6 +310,21 @@ impl FrameReader<'_> {
         }
         check_fields(path, self.f)
     }
+}
+
+/// The numbers of row `l` (number `ln` of `path`).
+fn numbers(path: &Path, ln: usize, l: &str) -> Result<Vec<f64>> {
+    l.split_whitespace()
+        .map(|s| {
+            s.parse::<f64>().map_err(|_| {
+                bad(
+                    path,
+                    ln,
+                    format!("`{}` is not a number", crate::base::error::echo(s)),
+                )
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

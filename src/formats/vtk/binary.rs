@@ -138,28 +138,13 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
         "BINARY" | "DATASET" | "LOOKUP_TABLE" => {}
         "POINTS" => {
             let k = count(c, &w, 1, l)?;
-            let v = c.f64s(k.saturating_mul(3), "POINTS")?;
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(bad(c.path, c.at, "POINTS: a coordinate is not finite"));
-            }
-            f.pos = v.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+            f.pos = points_section(c, k)?;
             *n = Some(k);
         }
         "LINES" => {
             let k = count(c, &w, 1, l)?;
             let np = points(c)? as i64;
-            let v = c.i32s(k.saturating_mul(3), "LINES")?;
-            for t in v.chunks_exact(3) {
-                let ok = |x: i32| (0..np).contains(&(x as i64));
-                if t[0] != 2 || !ok(t[1]) || !ok(t[2]) {
-                    return Err(bad(
-                        c.path,
-                        c.at,
-                        "LINES: expected `2 i j` with node indices in range",
-                    ));
-                }
-                f.lines.push((t[1] as u32, t[2] as u32));
-            }
+            lines_section(c, f, k, np)?;
         }
         "POINT_DATA" => {
             if Some(count(c, &w, 1, l)?) != *n {
@@ -183,6 +168,33 @@ fn section(c: &mut Cursor<'_>, f: &mut Frame, n: &mut Option<usize>, l: &str) ->
                 format!("unexpected `{}`", crate::base::error::echo(l)),
             ))
         }
+    }
+    Ok(())
+}
+
+/// The `k` points of a POINTS section, every coordinate finite.
+fn points_section(c: &mut Cursor<'_>, k: usize) -> Result<Vec<[f64; 3]>> {
+    let v = c.f64s(k.saturating_mul(3), "POINTS")?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(bad(c.path, c.at, "POINTS: a coordinate is not finite"));
+    }
+    Ok(v.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
+}
+
+/// The `k` lines of a LINES section into `f`, each `2 i j` with `i` and
+/// `j` below `np`.
+fn lines_section(c: &mut Cursor<'_>, f: &mut Frame, k: usize, np: i64) -> Result<()> {
+    let v = c.i32s(k.saturating_mul(3), "LINES")?;
+    for t in v.chunks_exact(3) {
+        let ok = |x: i32| (0..np).contains(&(x as i64));
+        if t[0] != 2 || !ok(t[1]) || !ok(t[2]) {
+            return Err(bad(
+                c.path,
+                c.at,
+                "LINES: expected `2 i j` with node indices in range",
+            ));
+        }
+        f.lines.push((t[1] as u32, t[2] as u32));
     }
     Ok(())
 }
