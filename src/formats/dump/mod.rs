@@ -248,6 +248,32 @@ fn leading_items(
     }
 }
 
+/// The column names of the `header` line (`ITEM: ATOMS ...`, line
+/// `k + 8` of the frame whose `ITEM: TIMESTEP` is line `k`), each once.
+fn columns(lines: &[&str], k: usize, origin: &str, header: &str) -> Result<Vec<String>> {
+    let columns: Vec<String> = item_line(lines, k + 8, origin, header)?[header.len()..]
+        .split_whitespace()
+        .map(String::from)
+        .collect();
+    // A column named twice: which one is compared would be the reader's
+    // choice, not the file's.
+    let mut seen = std::collections::HashMap::with_capacity(columns.len());
+    for (i, c) in columns.iter().enumerate() {
+        if let Some(first) = seen.insert(c.as_str(), i) {
+            return Err(bad(
+                origin,
+                k + 9,
+                format!(
+                    "column `{c}` appears twice in `{header}` (columns {} and {})",
+                    first + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
+    Ok(columns)
+}
+
 /// The frame whose first line is line `k0` (from 0).
 fn frame_at<'a>(
     lines: &'a [&'a str],
@@ -270,26 +296,7 @@ fn frame_at<'a>(
     let n: usize = integer(lines, k + 3, origin, kind.count)?;
     item_line(lines, k + 4, origin, "ITEM: BOX BOUNDS")?;
     let header = format!("ITEM: {item}");
-    let columns: Vec<String> = item_line(lines, k + 8, origin, &header)?[header.len()..]
-        .split_whitespace()
-        .map(String::from)
-        .collect();
-    // A column named twice: which one is compared would be the reader's
-    // choice, not the file's.
-    let mut seen = std::collections::HashMap::with_capacity(columns.len());
-    for (i, c) in columns.iter().enumerate() {
-        if let Some(first) = seen.insert(c.as_str(), i) {
-            return Err(bad(
-                origin,
-                k + 9,
-                format!(
-                    "column `{c}` appears twice in `{header}` (columns {} and {})",
-                    first + 1,
-                    i + 1
-                ),
-            ));
-        }
-    }
+    let columns = columns(lines, k, origin, &header)?;
     // One line per row: a count beyond the lines left is refused before
     // anything is allocated for it.
     let left = lines.len().saturating_sub(k + 9);
