@@ -344,61 +344,26 @@ impl Deck {
     /// One command before the run.
     fn command(&mut self, w: &[String], line: usize) -> Step {
         match w[0].as_str() {
-            "units" => {
-                let name = w.get(1).ok_or("the unit system is missing")?;
-                let u = LammpsUnits::parse(name).map_err(Refusal::Invalid)?;
-                if w.len() != 2 {
-                    return Err("`units STYLE` takes one word".into());
-                }
-                (self.units, self.unit_system) = (Some(name.clone()), Some(u));
-                Ok(())
-            }
+            "units" => self.units_cmd(w),
             "dimension" => match w.get(1).map(String::as_str) {
                 Some("3") => Ok(()),
                 _ => Err("perinet is 3-D".into()),
             },
             "boundary" => self.boundary(w),
-            "atom_style" => match w.get(1).map(String::as_str) {
-                Some("peri") if w.len() == 2 => {
-                    self.atom_style_peri = true;
-                    Ok(())
-                }
-                _ => Err("only atom_style peri is imported".into()),
-            },
+            "atom_style" => self.atom_style(w),
             "lattice" => self.lattice_cmd(w),
             "region" => self.region(w),
             "create_box" => self.create_box(w),
             "create_atoms" => self.create_atoms(w),
             "read_data" => self.read_data(w),
-            "pair_style" => match (w.get(1).map(String::as_str), w.len()) {
-                (Some("peri/pmb"), 2) => {
-                    self.pair_pmb = true;
-                    Ok(())
-                }
-                (Some(s @ ("peri/lps" | "peri/ves" | "peri/eps")), _) => Err(format!(
-                    "pair_style {s}: perinet is bond-based (PMB); {s} is state-based (LAMMPS src/PERI)"
-                )
-                .into()),
-                _ => Err("only pair_style peri/pmb is imported".into()),
-            },
+            "pair_style" => self.pair_style(w),
             "pair_coeff" => self.pair_coeff(w, line),
             "set" => self.set(w),
             "group" => self.group(w),
             "velocity" => self.velocity(w),
             "fix" => self.fix(w, line),
             "variable" => self.variable(w),
-            "timestep" => {
-                let dt = value(w, 1, "the time step")?;
-                if dt <= 0.0 {
-                    return invalid(format!(
-                        "the time step {} {} must be positive",
-                        show(dt),
-                        self.unit_name(1)
-                    ));
-                }
-                self.dt = Some(dt);
-                Ok(())
-            }
+            "timestep" => self.timestep(w),
             "thermo" => {
                 self.thermo = Some(int(w, 1, "the thermo interval")?);
                 Ok(())
@@ -410,6 +375,57 @@ impl Deck {
             "run" => self.run_cmd(w, line),
             _ => self.harmless(w),
         }
+    }
+
+    /// `units STYLE`: the deck's unit system.
+    fn units_cmd(&mut self, w: &[String]) -> Step {
+        let name = w.get(1).ok_or("the unit system is missing")?;
+        let u = LammpsUnits::parse(name).map_err(Refusal::Invalid)?;
+        if w.len() != 2 {
+            return Err("`units STYLE` takes one word".into());
+        }
+        (self.units, self.unit_system) = (Some(name.clone()), Some(u));
+        Ok(())
+    }
+
+    /// `atom_style peri`, the only style imported.
+    fn atom_style(&mut self, w: &[String]) -> Step {
+        match w.get(1).map(String::as_str) {
+            Some("peri") if w.len() == 2 => {
+                self.atom_style_peri = true;
+                Ok(())
+            }
+            _ => Err("only atom_style peri is imported".into()),
+        }
+    }
+
+    /// `pair_style peri/pmb`; the state-based styles are refused by name.
+    fn pair_style(&mut self, w: &[String]) -> Step {
+        match (w.get(1).map(String::as_str), w.len()) {
+            (Some("peri/pmb"), 2) => {
+                self.pair_pmb = true;
+                Ok(())
+            }
+            (Some(s @ ("peri/lps" | "peri/ves" | "peri/eps")), _) => Err(format!(
+                "pair_style {s}: perinet is bond-based (PMB); {s} is state-based (LAMMPS src/PERI)"
+            )
+            .into()),
+            _ => Err("only pair_style peri/pmb is imported".into()),
+        }
+    }
+
+    /// `timestep DT`, positive, in the deck's time unit.
+    fn timestep(&mut self, w: &[String]) -> Step {
+        let dt = value(w, 1, "the time step")?;
+        if dt <= 0.0 {
+            return invalid(format!(
+                "the time step {} {} must be positive",
+                show(dt),
+                self.unit_name(1)
+            ));
+        }
+        self.dt = Some(dt);
+        Ok(())
     }
 
     /// The name of the deck's unit `k` for a message (0 length, 1 time,
