@@ -112,32 +112,73 @@ pub(crate) fn export_cmd(a: ExportArgs) -> anyhow::Result<()> {
         eprintln!("warning: the deck's timestep: {w}");
     }
     let inputs = export_inputs(&scene, &sc);
-    let prepare = |files: Vec<Output>| prepare_out(&out, &files, &inputs, force);
+    let to = ExportTo {
+        out: &out,
+        inputs: &inputs,
+        force,
+    };
     if bonds == BondsStyle::Bpm {
         let opt = perinet::interop::lammps::BpmOptions {
             skip_unsupported,
             dump_bonds,
         };
-        let ex = perinet::interop::lammps::export_bpm_with(&sc, &sim, opt)?;
-        let _lock = prepare(ex.outputs(&out))?;
-        ex.write(&out)?;
-        for w in &ex.warnings {
-            eprintln!("warning: not expressed in LAMMPS: {w}");
-        }
-        outln!(
-            "{}: {} nodes, {} bonds of {} types -> {}/in.lammps, {}",
-            sc.name,
-            sim.model().len(),
-            ex.bonds.len(),
-            ex.bond_types.len(),
-            out.display(),
-            perinet::interop::lammps::bpm::BPM_DATA
-        );
-        return Ok(());
+        return export_bpm(&to, &sc, &sim, opt);
     }
-    let ex = perinet::interop::lammps::export(&sc, &sim, skip_unsupported)?;
-    let _lock = prepare(ex.outputs(&out))?;
-    ex.write(&out)?;
+    export_peri(&to, &sc, &sim, skip_unsupported)
+}
+
+/// Where an export writes: its directory, the inputs it must not write
+/// over, and `--force`.
+struct ExportTo<'a> {
+    out: &'a Path,
+    inputs: &'a [Input],
+    force: bool,
+}
+
+impl ExportTo<'_> {
+    /// The output directory made ready for `files`, locked.
+    fn prepare(&self, files: Vec<Output>) -> anyhow::Result<output::lock::DirLock> {
+        prepare_out(self.out, &files, self.inputs, self.force)
+    }
+}
+
+/// `export-lammps --bonds bpm`: the bpm/spring deck and data file.
+fn export_bpm(
+    to: &ExportTo<'_>,
+    sc: &Scene,
+    sim: &perinet::sim::Simulation,
+    opt: perinet::interop::lammps::BpmOptions,
+) -> anyhow::Result<()> {
+    let out = to.out;
+    let ex = perinet::interop::lammps::export_bpm_with(sc, sim, opt)?;
+    let _lock = to.prepare(ex.outputs(out))?;
+    ex.write(out)?;
+    for w in &ex.warnings {
+        eprintln!("warning: not expressed in LAMMPS: {w}");
+    }
+    outln!(
+        "{}: {} nodes, {} bonds of {} types -> {}/in.lammps, {}",
+        sc.name,
+        sim.model().len(),
+        ex.bonds.len(),
+        ex.bond_types.len(),
+        out.display(),
+        perinet::interop::lammps::bpm::BPM_DATA
+    );
+    Ok(())
+}
+
+/// `export-lammps --bonds peri`: the peri/pmb deck and data file.
+fn export_peri(
+    to: &ExportTo<'_>,
+    sc: &Scene,
+    sim: &perinet::sim::Simulation,
+    skip_unsupported: bool,
+) -> anyhow::Result<()> {
+    let out = to.out;
+    let ex = perinet::interop::lammps::export(sc, sim, skip_unsupported)?;
+    let _lock = to.prepare(ex.outputs(out))?;
+    ex.write(out)?;
     for w in &ex.warnings {
         eprintln!("warning: not expressed in LAMMPS: {w}");
     }
