@@ -130,54 +130,79 @@ fn indenter_table(
             )
         })
     };
-    let radius = |s: &str| -> std::result::Result<f64, String> {
-        match c(s)? {
-            (r, 0.0) => Ok(r),
-            _ => Err("a radius that changes in time is not imported".into()),
-        }
-    };
     let side = if ind.inside { "in" } else { "out" };
     let a = &ind.args;
-    Ok(match ind.style.as_str() {
-        "sphere" => {
-            let (x, y, z) = (c(&a[0])?, c(&a[1])?, c(&a[2])?);
-            format!(
-                "{{ shape = \"sphere\", k_nn_per_nm5 = {k:?}, radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
-                radius(&a[3])?,
-                arr(&[x.0, y.0, z.0]),
-                arr(&[x.1, y.1, z.1])
-            )
-        }
-        "cylinder" => {
-            let axis = deck::axis_of(&a[0])?;
-            let (p, q) = other_axes(axis);
-            let (c1, c2) = (c(&a[1])?, c(&a[2])?);
-            let (mut at, mut v) = ([0.0; 3], [0.0; 3]);
-            (at[p], at[q], v[p], v[q]) = (c1.0, c2.0, c1.1, c2.1);
-            format!(
-                "{{ shape = \"cylinder\", k_nn_per_nm5 = {k:?}, axis = \"{}\", radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
-                a[0],
-                radius(&a[3])?,
-                arr(&at),
-                arr(&v)
-            )
-        }
-        _ => {
-            let axis = deck::axis_of(&a[0])?;
-            let (pos, vel) = c(&a[1])?;
-            let mut v = [0.0; 3];
-            v[axis] = vel;
-            if a[2] != "lo" && a[2] != "hi" {
-                return Err(format!("plane side `{}` is not lo or hi", a[2]));
-            }
-            format!(
-                "{{ shape = \"plane\", k_nn_per_nm5 = {k:?}, axis = \"{}\", position_nm = {pos:?}, velocity_nm_per_ns = {}, side = \"{}\" }}",
-                a[0],
-                arr(&v),
-                a[2]
-            )
-        }
-    })
+    match ind.style.as_str() {
+        "sphere" => sphere_table(k, side, a, &c),
+        "cylinder" => cylinder_table(k, side, a, &c),
+        _ => plane_table(k, a, &c),
+    }
+}
+
+/// An indenter's coordinate of the deck as perinet's position (nm) and
+/// velocity (nm/ns).
+type Coordinate<'a> = dyn Fn(&str) -> std::result::Result<(f64, f64), String> + 'a;
+
+/// An indenter's radius `s`: a coordinate that does not change in time.
+fn radius(c: &Coordinate<'_>, s: &str) -> std::result::Result<f64, String> {
+    match c(s)? {
+        (r, 0.0) => Ok(r),
+        _ => Err("a radius that changes in time is not imported".into()),
+    }
+}
+
+/// A sphere indenter's table: `x y z R` in `a`.
+fn sphere_table(
+    k: f64,
+    side: &str,
+    a: &[String],
+    c: &Coordinate<'_>,
+) -> std::result::Result<String, String> {
+    let (x, y, z) = (c(&a[0])?, c(&a[1])?, c(&a[2])?);
+    Ok(format!(
+        "{{ shape = \"sphere\", k_nn_per_nm5 = {k:?}, radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
+        radius(c, &a[3])?,
+        arr(&[x.0, y.0, z.0]),
+        arr(&[x.1, y.1, z.1])
+    ))
+}
+
+/// A cylinder indenter's table: `dim c1 c2 R` in `a`.
+fn cylinder_table(
+    k: f64,
+    side: &str,
+    a: &[String],
+    c: &Coordinate<'_>,
+) -> std::result::Result<String, String> {
+    let axis = deck::axis_of(&a[0])?;
+    let (p, q) = other_axes(axis);
+    let (c1, c2) = (c(&a[1])?, c(&a[2])?);
+    let (mut at, mut v) = ([0.0; 3], [0.0; 3]);
+    (at[p], at[q], v[p], v[q]) = (c1.0, c2.0, c1.1, c2.1);
+    Ok(format!(
+        "{{ shape = \"cylinder\", k_nn_per_nm5 = {k:?}, axis = \"{}\", radius_nm = {:?}, centre_nm = {}, velocity_nm_per_ns = {}, side = \"{side}\" }}",
+        a[0],
+        radius(c, &a[3])?,
+        arr(&at),
+        arr(&v)
+    ))
+}
+
+/// A plane indenter's table: `dim plane lo|hi` in `a`.
+fn plane_table(k: f64, a: &[String], c: &Coordinate<'_>) -> std::result::Result<String, String> {
+    let axis = deck::axis_of(&a[0])?;
+    let (pos, vel) = c(&a[1])?;
+    let mut v = [0.0; 3];
+    v[axis] = vel;
+    if a[2] != "lo" && a[2] != "hi" {
+        return Err(format!("plane side `{}` is not lo or hi", a[2]));
+    }
+    Ok(format!(
+        "{{ shape = \"plane\", k_nn_per_nm5 = {k:?}, axis = \"{}\", position_nm = {pos:?}, velocity_nm_per_ns = {}, side = \"{}\" }}",
+        a[0],
+        arr(&v),
+        a[2]
+    ))
 }
 
 /// A region (TOML inline table) whose reference positions are exactly the
