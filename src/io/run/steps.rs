@@ -113,16 +113,7 @@ pub(super) fn drive(
     let ending = steps.run(sim)?;
     let blow_up = steps.blow_up.take();
     reporter.finish();
-    if matches!(ending, Ending::Completed) && first == 0 && sim.state().step == 0 {
-        // A run of zero steps ends where it starts: its end frame is the
-        // state of step 0, written once (a fixed step's plan wrote it).
-        if outs.frames_written == 0 {
-            write_frame(sim, outs, &opts.out)?;
-        }
-    }
-    if !matches!(ending, Ending::Unstable(_)) {
-        write_checkpoint(&opts.out, sim, outs, stop)?;
-    }
+    end_files(sim, outs, &opts.out, stop, &ending, first)?;
     let wall = start.elapsed().as_secs_f64();
     let done = (sim.state().step - first) as f64;
     let summary = summarize(scene, sim, outs, &ending, blow_up.as_deref(), wall, done);
@@ -130,14 +121,40 @@ pub(super) fn drive(
     if let (false, Some(why)) = (matches!(ending, Ending::Unstable(_)), &summary.error) {
         reporter.warning(&Warning::Untrusted(why.clone()));
     }
-    let json = crate::formats::summary::to_text(&summary)?;
-    write_atomic(&opts.out.join("summary.json"), |w| {
-        w.write_all(json.as_bytes())
-    })?;
+    write_summary(&opts.out, &summary)?;
     match ending {
         Ending::Unstable(e) => Err(e),
         _ => Ok(summary),
     }
+}
+
+/// The files of a run's end in `out`: the end frame of a run of zero
+/// steps, and the last checkpoint unless the run is unstable.
+fn end_files(
+    sim: &Simulation,
+    outs: &mut Outputs,
+    out: &Path,
+    stop: Stop,
+    ending: &Ending,
+    first: u64,
+) -> Result<()> {
+    if matches!(ending, Ending::Completed) && first == 0 && sim.state().step == 0 {
+        // A run of zero steps ends where it starts: its end frame is the
+        // state of step 0, written once (a fixed step's plan wrote it).
+        if outs.frames_written == 0 {
+            write_frame(sim, outs, out)?;
+        }
+    }
+    if !matches!(ending, Ending::Unstable(_)) {
+        write_checkpoint(out, sim, outs, stop)?;
+    }
+    Ok(())
+}
+
+/// Writes `summary.json` into `out`.
+fn write_summary(out: &Path, summary: &Summary) -> Result<()> {
+    let json = crate::formats::summary::to_text(summary)?;
+    write_atomic(&out.join("summary.json"), |w| w.write_all(json.as_bytes()))
 }
 
 /// When a run writes its frames: at step 0 (t = 0), then for a fixed time
