@@ -11,7 +11,7 @@ use std::io::Write;
 /// `d.ddde±X` form is written out as `core::fmt`'s `digits_to_dec_str`
 /// places digits, its `ddd.0` without `.0`, its other forms as they are.
 /// A value that may lie exactly halfway between two shortest decimals
-/// (Ryu breaks the tie to even, `{}` may not: [`maybe_tie`]) is written
+/// (Ryu breaks the tie to even, `{}` may not: `maybe_tie`) is written
 /// by `{}` itself. Tests compare the two byte for byte.
 pub fn write_shortest(buf: &mut Vec<u8>, x: f64) {
     if !x.is_finite() || maybe_tie(x) {
@@ -179,6 +179,9 @@ mod tests {
     /// of ten and their neighbours, and a million random bit patterns
     /// (every exponent) and values of a run's magnitudes.
     #[test]
+    // 1149636667324797.25 is an f64 exactly (spacing 0.25 at 2^50): the
+    // digits are the value's, not excess precision.
+    #[allow(clippy::excessive_precision)]
     fn shortest_is_display() {
         let mut b = Vec::new();
         let mut check = |x: f64| {

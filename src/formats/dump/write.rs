@@ -235,7 +235,7 @@ fn check_lengths(a: &DumpAtoms, layout: &DumpLayout) -> io::Result<()> {
         need(Column::Type) && a.material.len() != n,
         need(Column::Mol) && a.body.len() != n,
         need(Column::Damage) && a.damage.len() != n,
-        need(Column::Nbond) && a.nbond.map_or(true, |b| b.len() != n),
+        need(Column::Nbond) && a.nbond.is_none_or(|b| b.len() != n),
     ];
     if let Some(k) = bad.iter().position(|&b| b) {
         let what = ["velocity", "force", "material", "body", "damage", "nbond"][k];
