@@ -179,9 +179,6 @@ mod tests {
     /// of ten and their neighbours, and a million random bit patterns
     /// (every exponent) and values of a run's magnitudes.
     #[test]
-    // 1149636667324797.25 is an f64 exactly (spacing 0.25 at 2^50): the
-    // digits are the value's, not excess precision.
-    #[allow(clippy::excessive_precision)]
     fn shortest_is_display() {
         let mut b = Vec::new();
         let mut check = |x: f64| {
