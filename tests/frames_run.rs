@@ -188,3 +188,67 @@ fn third_party_readers_read_every_format() {
         "{out}"
     );
 }
+
+/// The readers' Python, `None` (with a note) outside CI when there is
+/// none; under CI a missing reader fails.
+fn readers_or_skip() -> Option<PathBuf> {
+    match readers_python() {
+        Ok(p) => Some(p),
+        Err(why) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("under CI the readers must be installed: {why}")
+        }
+        Err(why) => {
+            eprintln!("skipped: {why}");
+            None
+        }
+    }
+}
+
+/// Runs `script` (under validation/readers/) on `dir`; its stdout, and a
+/// failure with both streams when it exits non-zero.
+fn check_script(py: &Path, script: &str, dir: &Path) -> String {
+    let o = std::process::Command::new(py)
+        .arg(common::manifest(&format!("validation/readers/{script}")))
+        .arg(dir)
+        .output()
+        .expect("the readers' Python runs");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{script} failed:\n{out}\n{err}");
+    out
+}
+
+/// OVITO reads `network.data` with its bonds and the dump as its
+/// trajectory with each frame's time (`check_ovito.py`); pandas reads
+/// `energy.csv` and `summary.json` against `units.json`, and MDAnalysis
+/// the dump of a run with `run.dump_time = false` (`check_tables.py`:
+/// MDAnalysis 2.11 refuses `ITEM: TIME`, which the default dump has, and
+/// that refusal is checked too).
+#[test]
+fn ovito_pandas_and_mdanalysis_read_a_run() {
+    let Some(py) = readers_or_skip() else { return };
+    let d = common::tmp_dir("readers_tables");
+    let (timed, plain) = (d.join("timed"), d.join("plain"));
+    run_scene(&scene(FrameFormat::Binary), &opts(&timed)).unwrap();
+    let mut s = scene(FrameFormat::Binary);
+    s.run.dump_time = false;
+    run_scene(&s, &opts(&plain)).unwrap();
+    let out = check_script(&py, "check_ovito.py", &timed);
+    assert_eq!(out.matches(": ok: ").count(), 3, "{out}");
+    assert!(out.contains("ok: time: every frame's Time is its ITEM: TIME"), "{out}");
+    let out = check_script(&py, "check_tables.py", &plain);
+    assert_eq!(out.matches(": ok: ").count(), 3, "{out}");
+    assert!(out.contains("(MDAnalysis"), "{out}");
+    let o = std::process::Command::new(&py)
+        .arg(common::manifest("validation/readers/check_tables.py"))
+        .arg(&timed)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        !o.status.success() && out.contains("run.dump_time=false"),
+        "MDAnalysis 2.11 reads ITEM: TIME now: drop the switch's note\n{out}"
+    );
+}
