@@ -259,21 +259,27 @@ impl<W: RecordSink + Send> AppendFile<W> {
             hash,
         }
     }
+    /// The error `e` of a failed append, after cutting the sink back to
+    /// its last whole record (and saying so if that fails too).
+    fn cut_back(&mut self, e: std::io::Error) -> Error {
+        let e = match self.file.truncate_to(self.len) {
+            Ok(()) => e,
+            Err(cut) => std::io::Error::new(
+                e.kind(),
+                format!(
+                    "{e}; cutting the partial record off (back to {} bytes) failed too: {cut}",
+                    self.len
+                ),
+            ),
+        };
+        Error::io(&self.path, e)
+    }
+
     /// Appends one record whole, or returns the error with the sink cut
     /// back to its last whole record.
     pub fn append(&mut self, record: &[u8]) -> Result<()> {
         if let Err(e) = self.file.write_all(record).and_then(|_| self.file.flush()) {
-            let e = match self.file.truncate_to(self.len) {
-                Ok(()) => e,
-                Err(cut) => std::io::Error::new(
-                    e.kind(),
-                    format!(
-                        "{e}; cutting the partial record off (back to {} bytes) failed too: {cut}",
-                        self.len
-                    ),
-                ),
-            };
-            return Err(Error::io(&self.path, e));
+            return Err(self.cut_back(e));
         }
         self.len += record.len() as u64;
         self.hash = fnv1a64_more(self.hash, record);
@@ -294,17 +300,7 @@ impl<W: RecordSink + Send> AppendFile<W> {
         let done = write(&mut w).and_then(|_| w.flush());
         let (len, hash) = (w.len, w.hash);
         if let Err(e) = done {
-            let e = match self.file.truncate_to(self.len) {
-                Ok(()) => e,
-                Err(cut) => std::io::Error::new(
-                    e.kind(),
-                    format!(
-                        "{e}; cutting the partial record off (back to {} bytes) failed too: {cut}",
-                        self.len
-                    ),
-                ),
-            };
-            return Err(Error::io(&self.path, e));
+            return Err(self.cut_back(e));
         }
         self.len += len;
         self.hash = hash;
