@@ -308,15 +308,20 @@ pub fn mean_damage_case(
     super::lammps_result(
         format!("{name}: mean damage at the end"),
         format!(
-            "|mean damage of LAMMPS − of perinet| at the last frame (step {}: LAMMPS {:?}, perinet {:?})",
+            "|mean damage of LAMMPS − of perinet| at the last frame (step {}: LAMMPS {}, perinet {})",
             step.map_or("none shared".into(), |s| s.to_string()),
-            means.0,
-            means.1
+            shown(means.0),
+            shown(means.1)
         ),
         value,
         tol,
         ok,
     )
+}
+
+/// A mean damage for a report: its value, or that the frame has none.
+fn shown(m: Option<f64>) -> String {
+    m.map_or("no damage column".into(), |v| format!("{v:.6}"))
 }
 
 #[cfg(test)]
