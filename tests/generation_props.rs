@@ -79,7 +79,7 @@ fn box_scene(
         max_attempts: f.max_attempts,
         direction_mode: f.mode,
         when_blocked: f.blocked,
-        direction: f.direction,
+        direction: f.direction.map(Into::into),
         ..FamilySpec::straight("f")
             .material("m")
             .nodes_per_fiber(f.nodes)
@@ -478,7 +478,7 @@ proptest! {
             fam.beta = beta;
             fam.direction_mode = if fixed { DirectionMode::Fixed } else { DirectionMode::Previous };
             fam.when_blocked = blocked;
-            fam.direction = Some(dir);
+            fam.direction = Some(dir.into());
         });
         let net = gen(&build(chains));
         for (bi, p) in fiber_points(&net) {

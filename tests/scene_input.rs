@@ -373,7 +373,7 @@ fn set_overrides_values() {
     .collect();
     let s = Scene::from_file(&membrane(), &sets).expect("valid overrides");
     assert_eq!(s.families[0].sigma, 0.3);
-    assert_eq!(s.families[1].direction, Some([0.0, 1.0, 1.0]));
+    assert_eq!(s.families[1].direction, Some([0.0, 1.0, 1.0].into()));
     assert_eq!(s.families[1].count, 3);
     assert_eq!(s.name, "renamed");
     assert_eq!(s.seed, 42);

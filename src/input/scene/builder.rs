@@ -70,8 +70,9 @@
 use super::{
     default_axis, default_beta, default_blocked, default_dist, default_max_attempts, default_mode,
     default_s0, default_seed, default_wall, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
-    CntSpec, ContactSpec, FamilySpec, IndenterShape, IndenterSpec, InitialVelocitySpec,
-    LammpsDataSpec, LammpsSpec, MaterialSpec, RegionSpec, RunSpec, Scene, VdwSpec,
+    CntSpec, ContactSpec, FamilyDirection, FamilySpec, IndenterShape, IndenterSpec,
+    InitialVelocitySpec, LammpsDataSpec, LammpsSpec, MaterialSpec, RegionSpec, RunSpec, Scene,
+    VdwSpec,
 };
 use crate::base::error::{Error, Result};
 use std::path::PathBuf;
@@ -309,6 +310,7 @@ impl FamilySpec {
             when_blocked: default_blocked(),
             direction_mode: default_mode(),
             direction: None,
+            plane_normal: None,
             seed_region: RegionSpec::around([0.0; 3], 0.0),
             seed_distribution: default_dist(),
             seed_mean_nm: None,
@@ -349,7 +351,24 @@ impl FamilySpec {
 
     /// The fibers' direction (`direction`).
     pub fn direction(mut self, direction: [f64; 3]) -> Self {
-        self.direction = Some(direction);
+        self.direction = Some(FamilyDirection::Vector(direction));
+        self
+    }
+
+    /// Each fiber's mean direction drawn uniformly in angle in the plane
+    /// normal to `normal` (`direction = "isotropic_in_plane"`,
+    /// `plane_normal`).
+    pub fn isotropic_in_plane(mut self, normal: [f64; 3]) -> Self {
+        self.direction = Some(FamilyDirection::IsotropicInPlane);
+        self.plane_normal = Some(normal);
+        self
+    }
+
+    /// Each fiber's mean direction drawn uniformly on the sphere
+    /// (`direction = "isotropic"`).
+    pub fn isotropic(mut self) -> Self {
+        self.direction = Some(FamilyDirection::Isotropic);
+        self.plane_normal = None;
         self
     }
 

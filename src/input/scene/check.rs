@@ -7,8 +7,8 @@
 
 use super::{
     BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec, DirectionMode,
-    FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec, RunSpec, Scene,
-    SeedDistribution, VdwPairSpec, VdwSpec,
+    FamilyDirection, FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec,
+    RunSpec, Scene, SeedDistribution, VdwPairSpec, VdwSpec,
 };
 use crate::base::error::{fmt_num, Error, Result};
 
@@ -79,6 +79,33 @@ fn nonzero_dir(field: String, v: &[f64; 3]) -> Result<()> {
             format!("{v:?}"),
             "must be a finite, non-zero vector",
         ))
+    }
+}
+
+/// A family's `direction` and `plane_normal`: a finite non-zero vector or
+/// a drawn option (needed in `fixed` mode); a finite non-zero
+/// `plane_normal`, given only with `"isotropic_in_plane"`.
+fn check_direction(i: usize, fam: &FamilySpec) -> Result<()> {
+    let f = |k: &str| format!("families[{i}].{k}");
+    match (fam.direction_mode, &fam.direction) {
+        (DirectionMode::Fixed, None) => {
+            return Err(Error::invalid(
+                f("direction"),
+                "(missing)",
+                "direction_mode = \"fixed\" needs a direction vector, \"isotropic_in_plane\" or \"isotropic\"",
+            ));
+        }
+        (_, Some(FamilyDirection::Vector(d))) => nonzero_dir(f("direction"), d)?,
+        _ => {}
+    }
+    match (&fam.direction, &fam.plane_normal) {
+        (Some(FamilyDirection::IsotropicInPlane), Some(n)) => nonzero_dir(f("plane_normal"), n),
+        (_, Some(n)) => Err(Error::invalid(
+            f("plane_normal"),
+            format!("{n:?}"),
+            "is used only with direction = \"isotropic_in_plane\" (remove it, or set that direction)",
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -188,17 +215,7 @@ impl Scene {
         nonneg(f("sigma"), fam.sigma)?;
         nonneg(f("beta"), fam.beta)?;
         nonzero(f("max_attempts"), fam.max_attempts, "must be at least 1")?;
-        match (fam.direction_mode, &fam.direction) {
-            (DirectionMode::Fixed, None) => {
-                return Err(Error::invalid(
-                    f("direction"),
-                    "(missing)",
-                    "direction_mode = \"fixed\" needs a direction vector",
-                ));
-            }
-            (_, Some(d)) => nonzero_dir(f("direction"), d)?,
-            _ => {}
-        }
+        check_direction(i, fam)?;
         check_seeds(i, fam)?;
         if fam.domain.is_none() && self.domain.is_none() {
             return Err(Error::invalid(

@@ -12,6 +12,7 @@
 
 pub mod builder;
 mod check;
+mod direction;
 mod output;
 pub mod overrides;
 pub mod preset;
@@ -20,6 +21,7 @@ mod region;
 mod sections;
 
 pub use builder::SceneBuilder;
+pub use direction::{FamilyDirection, DIRECTION_OPTIONS};
 pub use output::{LammpsSpec, DEFAULT_DUMP_FILE, OTHER_RUN_FILES};
 use read::*;
 pub use read::{read_scene_text, INTEGER_RANGE};
@@ -203,9 +205,14 @@ pub struct FamilySpec {
     #[serde(default = "default_mode")]
     pub direction_mode: DirectionMode,
     /// Preferred direction d (required for `fixed`; optional first segment
-    /// for `previous`). Need not be normalised.
+    /// for `previous`): a vector (need not be normalised), or
+    /// `"isotropic_in_plane"` / `"isotropic"` for a d drawn per fiber.
     #[serde(default)]
-    pub direction: Option<[f64; 3]>,
+    pub direction: Option<FamilyDirection>,
+    /// Normal of the plane of `direction = "isotropic_in_plane"` (default
+    /// z: fibers in the x–y plane); only with that option.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane_normal: Option<[f64; 3]>,
     /// Region the seed nodes are drawn in.
     pub seed_region: RegionSpec,
     /// Distribution of the seed nodes.

@@ -1,10 +1,13 @@
 //! Fiber families: their regions, the seed points and the parallel growth
 //! of their fibers, one random stream per fiber.
 
-use super::{grow_fiber, material_of, BodyKind, FiberGrowth, FiberParams, Group, NodeProps, Parts};
+use super::{
+    grow_fiber, material_of, BodyKind, FiberGrowth, FiberParams, Group, MeanDirection, NodeProps,
+    Parts,
+};
 use crate::base::error::{Error, Result};
 use crate::base::geometry::{Region, Vec3};
-use crate::input::scene::{FamilySpec, Scene, SeedDistribution};
+use crate::input::scene::{FamilyDirection, FamilySpec, Scene, SeedDistribution};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -79,10 +82,12 @@ pub(super) fn place_families(scene: &Scene, parts: &mut Parts) -> Result<Vec<f64
     for (fi, fam) in scene.families.iter().enumerate() {
         let regions = family_regions(scene, fi, fam)?;
         let (material, rho) = material_of(scene, &fam.material);
-        let direction = fam
-            .direction
-            .map(|d| Vec3::new(d[0], d[1], d[2]).normalize());
-        let grown = grow_family(scene, fi, fam, &regions, direction);
+        let mean = mean_direction(fam);
+        let direction = match mean {
+            MeanDirection::Family(d) => d,
+            _ => None, // each fiber has its own
+        };
+        let grown = grow_family(scene, fi, fam, &regions, mean);
         let area = std::f64::consts::PI * fam.diameter_nm * fam.diameter_nm / 4.0;
         // Node volume: cross-section times the node's share of fiber length,
         // A·δ (each node stands for one segment length).
@@ -121,7 +126,7 @@ fn grow_family(
     fi: usize,
     fam: &FamilySpec,
     regions: &FamilyRegions,
-    direction: Option<Vec3>,
+    mean: MeanDirection,
 ) -> Vec<Result<FiberGrowth>> {
     let params = FiberParams {
         nodes: fam.nodes_per_fiber,
@@ -131,7 +136,7 @@ fn grow_family(
         max_attempts: fam.max_attempts,
         mode: fam.direction_mode,
         when_blocked: fam.when_blocked,
-        direction,
+        direction: None, // per fiber, below
     };
     let seed_mean = fam
         .seed_mean_nm
@@ -153,9 +158,26 @@ fn grow_family(
                         crate::base::geometry::MAX_SAMPLE_TRIES
                     ))
                 })?;
+            // The fiber's own d after its seed (a family's vector: no draw).
+            let params = FiberParams { direction: mean.draw(&mut rng), ..params.clone() };
             Ok(grow_fiber(&params, seed_point, regions.domain.as_ref(), &mut rng))
         })
         .collect()
+}
+
+/// How the fibers of `fam` get their preferred direction: the family's
+/// unit vector, or drawn per fiber in the plane normal to `plane_normal`
+/// (default z) or on the sphere.
+fn mean_direction(fam: &FamilySpec) -> MeanDirection {
+    let v = |d: [f64; 3]| Vec3::new(d[0], d[1], d[2]);
+    match fam.direction {
+        Some(FamilyDirection::Vector(d)) => MeanDirection::Family(Some(v(d).normalize())),
+        None => MeanDirection::Family(None),
+        Some(FamilyDirection::IsotropicInPlane) => {
+            MeanDirection::in_plane(fam.plane_normal.map(v).unwrap_or_else(Vec3::z))
+        }
+        Some(FamilyDirection::Isotropic) => MeanDirection::Sphere,
+    }
 }
 
 /// A seed point of the family's distribution inside its domain, within

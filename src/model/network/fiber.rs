@@ -24,10 +24,77 @@
 //!   direction and is redrawn without reducing σ'.
 //! - In `previous` mode d is the last segment's direction; the first
 //!   segment uses the family's `direction` or a uniformly random one.
+//! - A family without a preferred direction (`direction =
+//!   "isotropic_in_plane"` or `"isotropic"`, [`MeanDirection`]) draws each
+//!   fiber's d once, from the fiber's own stream after its seed point,
+//!   then grows the fiber around it as above; a family with a vector
+//!   draws nothing more, so its streams and nodes are unchanged.
 
 use crate::base::geometry::{random_unit_vector, standard_normal3, Region, Vec3};
 use crate::input::scene::{DirectionMode, WhenBlocked};
+use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
+
+/// How each fiber of a family gets its preferred (mean) direction d.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MeanDirection {
+    /// The family's d for every fiber (none: `previous` mode with a random
+    /// first segment); nothing is drawn.
+    Family(Option<Vec3>),
+    /// d = cos θ e1 + sin θ e2 with θ uniform in [0, 2π): uniform in angle
+    /// in the plane spanned by the orthonormal e1, e2.
+    InPlane {
+        /// Where θ = 0.
+        e1: Vec3,
+        /// Where θ = π/2 (n × e1 for the plane's unit normal n).
+        e2: Vec3,
+    },
+    /// d uniform on the unit sphere.
+    Sphere,
+}
+
+impl MeanDirection {
+    /// Uniform in the plane normal to `normal` (need not be unit). e1 is
+    /// the coordinate axis least aligned with n (the first of equals),
+    /// projected into the plane and normalised; e2 = n × e1. For n = z:
+    /// e1 = x, e2 = y, θ the angle from x in the x–y plane.
+    pub fn in_plane(normal: Vec3) -> MeanDirection {
+        let n = normal.normalize();
+        let k = (0..3)
+            .min_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
+            .expect("three axes");
+        let mut a = Vec3::zeros();
+        a[k] = 1.0;
+        let e1 = (a - n * a.dot(&n)).normalize();
+        MeanDirection::InPlane {
+            e1,
+            e2: n.cross(&e1),
+        }
+    }
+
+    /// One fiber's d, drawn from its own stream `rng` (two uniform draws),
+    /// or the family's without touching the stream.
+    pub fn draw(&self, rng: &mut ChaCha8Rng) -> Option<Vec3> {
+        use std::f64::consts::TAU;
+        match *self {
+            MeanDirection::Family(d) => d,
+            MeanDirection::InPlane { e1, e2 } => {
+                let theta = TAU * rng.random::<f64>();
+                Some(e1 * theta.cos() + e2 * theta.sin())
+            }
+            // Archimedes' hat-box theorem: z uniform in [-1, 1] and φ uniform
+            // in [0, 2π) give a uniform point on S² (the area between two
+            // heights is proportional to their distance; e.g. Marsaglia,
+            // Ann. Math. Stat. 43 (1972) 645, and Knuth TAOCP vol. 2 §3.4.1).
+            MeanDirection::Sphere => {
+                let z = 2.0 * rng.random::<f64>() - 1.0;
+                let phi = TAU * rng.random::<f64>();
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                Some(Vec3::new(r * phi.cos(), r * phi.sin(), z))
+            }
+        }
+    }
+}
 
 /// Parameters of the walk.
 #[derive(Clone, Debug)]

@@ -13,7 +13,7 @@ mod stats;
 
 pub use cnt::cnt_nodes;
 pub use families::fiber_rng;
-pub use fiber::{grow_fiber, FiberGrowth, FiberParams};
+pub use fiber::{grow_fiber, FiberGrowth, FiberParams, MeanDirection};
 pub use stats::{expected_mean_cosine, FamilyStats, Stats};
 
 use crate::base::error::Result;
