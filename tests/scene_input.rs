@@ -154,6 +154,8 @@ const REQUIRED_BAD: &[&str] = &[
     "unknown_material",
     "fixed_without_direction",
     "zero_direction",
+    "unknown_direction_option",
+    "plane_normal_without_in_plane",
     "normal_without_std",
     "cnt_nodes_per_ring_2",
     "duplicate_family_name",
@@ -507,4 +509,44 @@ fn integers_beyond_64_bits_are_out_of_range_naming_the_field() {
     // A word of digits that is no TOML integer stays a string.
     let s = Scene::from_file(&membrane(), &["name=007".to_string()]).expect("a name");
     assert_eq!(s.name, "007");
+}
+
+/// A drawn direction reads from the file and from `--set`, and `scene.toml`
+/// (`Scene::to_toml`) writes it back as the string, `plane_normal` only
+/// where given; a vector is written back as the same array.
+#[test]
+fn drawn_directions_read_and_round_trip() {
+    use perinet::input::scene::FamilyDirection;
+    let path = scenes_dir("good").join("isotropic_directions.toml");
+    let s = Scene::from_file(&path, &[]).expect("a good scene");
+    assert_eq!(
+        s.families[0].direction,
+        Some(FamilyDirection::IsotropicInPlane)
+    );
+    assert_eq!(s.families[0].plane_normal, Some([0.0, 1.0, 1.0]));
+    assert_eq!(s.families[1].direction, Some(FamilyDirection::Isotropic));
+    let text = s.to_toml().expect("as TOML");
+    assert!(
+        text.contains("direction = \"isotropic_in_plane\""),
+        "{text}"
+    );
+    assert!(text.contains("direction = \"isotropic\""), "{text}");
+    assert_eq!(text.matches("plane_normal").count(), 1, "{text}");
+    let back = Scene::from_toml_str(&text, "scene.toml", &[]).expect("reads back");
+    assert_eq!(back.families, s.families);
+    let sets = ["families[1].direction=\"isotropic\"".to_string()];
+    let m = Scene::from_file(&membrane(), &sets).expect("valid override");
+    assert_eq!(m.families[0].direction, Some([1.0, 0.0, 0.0].into()));
+    assert_eq!(m.families[1].direction, Some(FamilyDirection::Isotropic));
+    let text = m.to_toml().expect("as TOML");
+    assert!(
+        text.contains("direction = [1.0, 0.0, 0.0]") && !text.contains("plane_normal"),
+        "{text}"
+    );
+    let e = set_error(&["families[0].direction=\"sideways\""]);
+    assert!(
+        e.contains("direction = \"sideways\" is not a direction"),
+        "{e}"
+    );
+    assert!(e.contains("in `families[0].direction`"), "{e}");
 }

@@ -17,8 +17,10 @@ pub struct FamilyStats {
     pub nodes: usize,
     /// Fibers that stopped early at the domain's edge.
     pub cut_short: usize,
-    /// Fixed mode: mean cosine between segments and the preferred
-    /// direction. Previous mode: mean cosine between consecutive segments.
+    /// Fixed mode with the family's vector: mean cosine between segments
+    /// and the preferred direction. Previous mode, or a direction drawn
+    /// per fiber (`"isotropic_in_plane"`, `"isotropic"`): mean cosine
+    /// between consecutive segments.
     pub mean_cosine: Option<f64>,
     /// The value Eq. (1) gives far from any boundary
     /// ([`expected_mean_cosine`]); the measured one differs where the
