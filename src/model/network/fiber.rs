@@ -82,10 +82,10 @@ impl MeanDirection {
                 let theta = TAU * rng.random::<f64>();
                 Some(e1 * theta.cos() + e2 * theta.sin())
             }
-            // Archimedes' hat-box theorem: z uniform in [-1, 1] and φ uniform
-            // in [0, 2π) give a uniform point on S² (the area between two
-            // heights is proportional to their distance; e.g. Marsaglia,
-            // Ann. Math. Stat. 43 (1972) 645, and Knuth TAOCP vol. 2 §3.4.1).
+            // Archimedes' hat-box theorem: the unit sphere's zone between
+            // heights z and z + h has area 2πh, so z uniform in [-1, 1] and
+            // φ uniform in [0, 2π) give a uniform point on S² (Weisstein,
+            // "Sphere Point Picking", MathWorld).
             MeanDirection::Sphere => {
                 let z = 2.0 * rng.random::<f64>() - 1.0;
                 let phi = TAU * rng.random::<f64>();
