@@ -237,7 +237,10 @@ fn ovito_pandas_and_mdanalysis_read_a_run() {
     run_scene(&s, &opts(&plain)).unwrap();
     let out = check_script(&py, "check_ovito.py", &timed);
     assert_eq!(out.matches(": ok: ").count(), 3, "{out}");
-    assert!(out.contains("ok: time: every frame's Time is its ITEM: TIME"), "{out}");
+    assert!(
+        out.contains("ok: time: every frame's Time is its ITEM: TIME"),
+        "{out}"
+    );
     let out = check_script(&py, "check_tables.py", &plain);
     assert_eq!(out.matches(": ok: ").count(), 3, "{out}");
     assert!(out.contains("(MDAnalysis"), "{out}");

@@ -100,6 +100,19 @@ pub enum Error {
     /// export); the message lists them.
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// A quasi-static relaxation did not reach its tolerance within its
+    /// iterations (`run.solver = "relaxation"`).
+    #[error("load step {load_step}: the relaxation did not converge in {iterations} iterations: residual {residual:e} > run.tolerance {tolerance:e} (raise run.max_iterations or run.load_steps)")]
+    NotConverged {
+        /// The load step (1-based).
+        load_step: u64,
+        /// Iterations of the relaxation that failed.
+        iterations: u64,
+        /// Out-of-balance over external force norm at its end.
+        residual: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
+    },
     /// An external program (LAMMPS) could not be started or failed.
     #[error("{program}: {message}")]
     External {

@@ -39,6 +39,42 @@ impl Simulation {
         }
     }
 
+    /// The relaxation solver's evaluation ([`super::relax`]): the terms
+    /// (breaking bonds when `allow_breaking`), body forces and
+    /// constraints, as [`Simulation::evaluate_forces`] but with no
+    /// ledger booking (no indenters: the solver refuses them). Returns
+    /// the external force norm, sqrt(Σ |V_i f_i|²) over the constrained
+    /// nodes' forces before they are zeroed and the body forces' nodes
+    /// (nN), and the energy the bonds that broke carried off (aJ).
+    pub(super) fn evaluate_static(
+        &mut self,
+        allow_breaking: bool,
+        want_energy: bool,
+    ) -> (f64, f64) {
+        self.run.pairs.update(&self.terms, &self.run.state.pos);
+        self.run
+            .state
+            .force
+            .iter_mut()
+            .for_each(|f| *f = Vec3::zeros());
+        let jumps = self.run_terms(allow_breaking, want_energy);
+        self.add_body_forces();
+        let vol = &self.model.nodes.volume;
+        let mut ext = 0.0;
+        for c in &self.bcs.constraints {
+            for &i in &c.nodes {
+                ext += (self.run.state.force[i as usize] * vol[i as usize]).norm_squared();
+            }
+        }
+        for bf in &self.bcs.body_forces {
+            for &i in &bf.nodes {
+                ext += (bf.density * vol[i as usize]).norm_squared();
+            }
+        }
+        self.hold_constraints();
+        (ext.sqrt(), jumps.carried)
+    }
+
     /// Runs the force terms in order, adding their force densities (and
     /// energies) into the state; returns their jumps.
     fn run_terms(&mut self, allow_breaking: bool, want_energy: bool) -> Jumps {

@@ -20,6 +20,7 @@ mod integrator;
 pub mod ledger;
 mod pairs;
 pub mod persist;
+pub mod relax;
 pub mod state;
 mod terms;
 pub mod timestep;

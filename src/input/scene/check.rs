@@ -135,6 +135,7 @@ impl Scene {
         self.check_node_count()?;
         check_bonds(&self.bonds)?;
         check_run(&self.run)?;
+        super::sections::solver::check_solver(&self.run)?;
         super::output::check_dump(&self.run)?;
         check_precision(&self.run)?;
         for (i, bc) in self.boundary.iter().enumerate() {

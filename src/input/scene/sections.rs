@@ -223,6 +223,22 @@ pub struct RunSpec {
     /// one accepted (`f32` is refused by name: [`Precision::F32`]).
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
+    /// `explicit` (default) or `relaxation` (quasi-static, [`solver`]).
+    #[serde(default, skip_serializing_if = "Solver::is_explicit")]
+    pub solver: Solver,
+    /// Relaxation: number of load steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_steps: Option<u64>,
+    /// Relaxation: time per load step, ns (velocity boundaries move by
+    /// velocity × it per load step); default `duration_ns / load_steps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_step_ns: Option<f64>,
+    /// Relaxation: out-of-balance over external force norm to converge to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// Relaxation: iterations allowed per relaxation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_iterations: Option<u64>,
 }
 
 /// Encoding of a run's VTK frames (`run.frame_format`).
@@ -324,6 +340,11 @@ impl Default for RunSpec {
             break_rule: default_rule(),
             adaptive_dt: true,
             precision: Precision::F64,
+            solver: Solver::Explicit,
+            load_steps: None,
+            load_step_ns: None,
+            tolerance: None,
+            max_iterations: None,
         }
     }
 }
@@ -780,4 +801,6 @@ impl Default for VdwSpec {
     }
 }
 
+pub mod solver;
 pub mod switch;
+pub use solver::Solver;

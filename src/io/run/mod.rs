@@ -11,6 +11,7 @@
 //! which `perinet run` shows on stderr.
 
 mod dir;
+pub mod relax;
 mod resume;
 mod steps;
 mod summary;
@@ -123,6 +124,9 @@ pub fn run_scene_with(
     opts: &RunOptions,
     reporter: &mut dyn Reporter,
 ) -> Result<Summary> {
+    if scene.run.solver == crate::input::scene::Solver::Relaxation {
+        return relax::run_relaxation(scene, opts);
+    }
     let mut sim = Simulation::from_scene(scene)?;
     let stop = Stop::of(scene, &sim, opts.steps)?;
     // The set-up evaluation computed the energies of step 0: a state whose
