@@ -182,10 +182,12 @@ fn gauss(a: &mut [Vec<f64>]) -> Vec<f64> {
             .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
             .unwrap();
         a.swap(c, p);
-        for r in c + 1..n {
-            let q = a[r][c] / a[c][c];
-            for k in c..=n {
-                a[r][k] -= q * a[c][k];
+        let (top, rest) = a.split_at_mut(c + 1);
+        let pivot = &top[c];
+        for row in rest {
+            let q = row[c] / pivot[c];
+            for (x, p) in row[c..].iter_mut().zip(&pivot[c..]) {
+                *x -= q * p;
             }
         }
     }
@@ -454,4 +456,139 @@ fn relaxation_equals_a_slow_explicit_run() {
     let err = (got - want).abs() / want;
     eprintln!("explicit {got} nN vs relaxation {want} nN: {err:e}");
     assert!(err <= 0.02, "explicit {got} vs relaxation {want} ({err})");
+}
+
+#[test]
+fn a_relaxation_run_writes_its_load_steps() {
+    let scene = pulled_chain(8, 2.0)
+        .with_run(relaxation(3, 0.01, 1e-9))
+        .build()
+        .unwrap();
+    let out = common::tmp_dir("relaxation_run");
+    let opts = perinet::io::run::RunOptions {
+        out: out.clone(),
+        force: true,
+        ..Default::default()
+    };
+    let summary = perinet::io::run::run_scene(&scene, &opts).expect("run");
+    assert_eq!(summary.steps, 3);
+    let text = std::fs::read_to_string(out.join("load_steps.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("step,held_ux,held_uy,held_uz,held_fx,held_fy,held_fz,pull_ux"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[0].ends_with(",residual,iterations,broken_bonds,strain,external_work,broken_energy")
+    );
+    assert_eq!(lines.len(), 5, "header, step 0 and three load steps");
+    let last: Vec<f64> = lines[4].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(last[0], 3.0);
+    assert!((last[7] - 0.03).abs() < 1e-15, "pull_ux {}", last[7]);
+    assert!(out.join("frame_0003.vtk").exists());
+    assert!(out.join("summary.json").exists());
+    // A second run into the directory is refused without --force.
+    let again = perinet::io::run::RunOptions {
+        force: false,
+        ..opts
+    };
+    assert!(perinet::io::run::run_scene(&scene, &again).is_err());
+}
+
+#[test]
+fn a_relaxation_that_does_not_converge_names_its_load_step() {
+    let mut run = relaxation(2, 0.01, 1e-9);
+    run.max_iterations = Some(3);
+    let scene = pulled_chain(30, 3.0).with_run(run).build().unwrap();
+    let out = common::tmp_dir("relaxation_stuck");
+    let opts = perinet::io::run::RunOptions {
+        out: out.clone(),
+        force: true,
+        ..Default::default()
+    };
+    let e = perinet::io::run::run_scene(&scene, &opts).expect_err("must not converge");
+    let msg = e.to_string();
+    assert!(
+        matches!(
+            e,
+            perinet::Error::NotConverged {
+                load_step: 1,
+                iterations: 3,
+                ..
+            }
+        ),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("load step 1") && msg.contains("residual"),
+        "{msg}"
+    );
+    let text = std::fs::read_to_string(out.join("load_steps.csv")).unwrap();
+    assert_eq!(text.lines().count(), 2, "header and step 0");
+}
+
+#[test]
+fn bad_relaxation_settings_name_their_field() {
+    let cases: Vec<(&str, Box<dyn Fn(&mut RunSpec)>)> = vec![
+        ("run.load_steps", Box::new(|r| r.load_steps = Some(0))),
+        ("run.load_steps", Box::new(|r| r.load_steps = None)),
+        (
+            "run.load_step_ns",
+            Box::new(|r| r.load_step_ns = Some(-1.0)),
+        ),
+        ("run.tolerance", Box::new(|r| r.tolerance = Some(2.0))),
+        ("run.tolerance", Box::new(|r| r.tolerance = Some(0.0))),
+        (
+            "run.max_iterations",
+            Box::new(|r| r.max_iterations = Some(0)),
+        ),
+        ("run.steps", Box::new(|r| r.steps = Some(10))),
+        ("run.dt_ns", Box::new(|r| r.dt_ns = Some(1e-4))),
+        (
+            "run.load_steps",
+            Box::new(|r| {
+                r.solver = Solver::Explicit;
+                r.steps = Some(10);
+            }),
+        ),
+    ];
+    for (field, edit) in cases {
+        let mut run = relaxation(2, 0.01, 1e-9);
+        edit(&mut run);
+        let e = pulled_chain(5, 1.0)
+            .with_run(run)
+            .build()
+            .expect_err(field)
+            .to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    let e = pulled_chain(5, 1.0)
+        .with_run(relaxation(2, 0.01, 1e-9))
+        .contact(perinet::input::scene::ContactSpec::default())
+        .build()
+        .map(|s| perinet::sim::relax::check_supported(&s))
+        .unwrap()
+        .expect_err("contact refused")
+        .to_string();
+    assert!(e.contains("contact"), "{e}");
+}
+
+#[test]
+fn a_scene_file_reads_the_relaxation_keys() {
+    let text = common::PULLED_BLOCK
+        .replace("steps = 5\n", "solver = \"relaxation\"\nload_steps = 4\nload_step_ns = 0.5\ntolerance = 1e-8\n")
+        .replace("[initial_velocity]\naxis = 0\nfrom_nm = 0.0\nto_nm = 3.0\nvelocity_from = [0.0, 0.0, 0.0]\nvelocity_to = [1.0, 0.0, 0.0]\n", "");
+    let scene = Scene::from_toml_str(&text, "relaxation.toml", &[]).expect("scene");
+    let s = relaxation_settings(&scene.run).unwrap();
+    assert_eq!((s.load_steps, s.load_step_ns, s.tolerance), (4, 0.5, 1e-8));
+    assert_eq!(
+        s.max_iterations,
+        perinet::input::scene::DEFAULT_MAX_ITERATIONS
+    );
+    let back = toml::to_string(&scene).unwrap();
+    assert!(
+        back.contains("solver = \"relaxation\"") && back.contains("load_steps = 4"),
+        "{back}"
+    );
 }

@@ -24,7 +24,9 @@ pub use output::{LammpsSpec, DEFAULT_DUMP_FILE, OTHER_RUN_FILES};
 use read::*;
 pub use read::{read_scene_text, INTEGER_RANGE};
 pub use region::RegionSpec;
-pub use sections::solver::{relaxation_settings, Relaxation};
+pub use sections::solver::{
+    relaxation_settings, Relaxation, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
+};
 pub use sections::{
     Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
     Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,

@@ -48,10 +48,9 @@ impl Relaxer {
             }
             let c = self.damping(sim);
             let f = &sim.run.state.force;
-            for i in 0..self.vel.len() {
+            for (i, (v, fi)) in self.vel.iter_mut().zip(f).enumerate() {
                 if free(sim, i) {
-                    self.vel[i] =
-                        (self.vel[i] * (2.0 - c) + f[i] * (2.0 / self.lambda[i])) / (2.0 + c);
+                    *v = (*v * (2.0 - c) + fi * (2.0 / self.lambda[i])) / (2.0 + c);
                 }
             }
         }
