@@ -592,3 +592,34 @@ fn a_scene_file_reads_the_relaxation_keys() {
         "{back}"
     );
 }
+
+#[test]
+fn a_chain_breaks_between_relaxations_and_unloads() {
+    // m = 2, s0 = 0.01, pulled by 0.02 nm per load step over 9 nm: the
+    // bonds reach s0 at the fifth step; the chain breaks there, relaxes
+    // again and carries no load after.
+    let scene = pulled_chain(10, 2.0)
+        .with(|s| s.materials[0].critical_stretch = 0.01)
+        .with_run(relaxation(8, 0.02, 1e-9))
+        .build()
+        .unwrap();
+    let (_, rows) = relax(&scene);
+    let peak = rows.iter().map(|r| r.reactions[1].x).fold(0.0, f64::max);
+    let first = rows
+        .iter()
+        .position(|r| r.broken_bonds > 0)
+        .expect("a bond breaks");
+    eprintln!("first break at load step {first}, peak reaction {peak} nN");
+    for r in &rows[..first] {
+        // Linear before the break: the reaction grows with the step.
+        let k = rows[1].reactions[1].x;
+        assert!((r.reactions[1].x - k * r.step as f64).abs() <= 1e-8 * peak);
+    }
+    let last = rows.last().unwrap();
+    assert!(
+        last.reactions[1].x.abs() <= 1e-6 * peak,
+        "after the break: {:?}",
+        last.reactions[1]
+    );
+    assert!(last.broken_energy > 0.0 && last.strain <= 1e-6 * last.broken_energy);
+}

@@ -41,6 +41,10 @@ pub struct Relaxer {
     last_reactions: Vec<Vec3>,
     /// Load steps done.
     step: u64,
+    /// The largest external force norm of an equilibrium so far, nN: the
+    /// residual's scale does not fall below it (a body that breaks free
+    /// of its load relaxes to the load it carried, not to zero).
+    peak_ext: f64,
 }
 
 /// One relaxation's outcome.
@@ -161,6 +165,7 @@ impl Relaxer {
             last_pos: sim.run.state.pos.clone(),
             last_reactions: sim.run.reactions.clone(),
             step: 0,
+            peak_ext: 0.0,
         })
     }
 
@@ -188,7 +193,7 @@ impl Relaxer {
             step: self.step,
             displacements: self.displacements(sim, self.step),
             reactions: sim.run.reactions.clone(),
-            residual: residual(sim, ext),
+            residual: residual(sim, ext.max(self.peak_ext)),
             iterations,
             broken_bonds: sim.broken_count(),
             strain: e.strain,
@@ -207,7 +212,9 @@ impl Relaxer {
 
 /// Out-of-balance force norm over external force norm: sqrt(Σ |V_i f_i|²)
 /// over the free nodes (the constrained ones' forces are zeroed) over
-/// `ext` ([`Simulation::evaluate_static`]); 0/0 is 0, x/0 is ∞.
+/// `ext`, the larger of the current external force norm
+/// ([`Simulation::evaluate_static`]) and the largest of an equilibrium so
+/// far; 0/0 is 0, x/0 is ∞.
 fn residual(sim: &Simulation, ext: f64) -> f64 {
     let vol = &sim.model.nodes.volume;
     let free: f64 = sim

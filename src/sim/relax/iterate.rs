@@ -16,8 +16,9 @@ impl Relaxer {
     pub fn relax(&mut self, sim: &mut Simulation) -> Relaxed {
         let tol = self.settings.tolerance;
         let (ext, _) = sim.evaluate_static(false, false);
-        let mut res = residual(sim, ext);
+        let mut res = residual(sim, ext.max(self.peak_ext));
         if res <= tol {
+            self.peak_ext = self.peak_ext.max(ext);
             return Relaxed {
                 iterations: 0,
                 residual: res,
@@ -38,8 +39,9 @@ impl Relaxer {
                 *p += v;
             }
             let (ext, _) = sim.evaluate_static(false, false);
-            res = residual(sim, ext);
+            res = residual(sim, ext.max(self.peak_ext));
             if res <= tol {
+                self.peak_ext = self.peak_ext.max(ext);
                 return Relaxed {
                     iterations: n,
                     residual: res,
