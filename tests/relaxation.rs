@@ -595,9 +595,10 @@ fn a_scene_file_reads_the_relaxation_keys() {
 
 #[test]
 fn a_chain_breaks_between_relaxations_and_unloads() {
-    // m = 2, s0 = 0.01, pulled by 0.02 nm per load step over 9 nm: the
-    // bonds reach s0 at the fifth step; the chain breaks there, relaxes
-    // again and carries no load after.
+    // m = 2, s0 = 0.01, pulled by 0.02 nm per load step over 9 nm (mean
+    // strain 0.0022 per step; the end nodes, with fewer partners, stretch
+    // their bonds most: the first break comes at load step 3); the chain
+    // breaks, relaxes again and carries no load after.
     let scene = pulled_chain(10, 2.0)
         .with(|s| s.materials[0].critical_stretch = 0.01)
         .with_run(relaxation(8, 0.02, 1e-9))
