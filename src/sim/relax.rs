@@ -106,8 +106,8 @@ pub fn check_supported(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-/// The stable fictitious density of every node (Kilic & Madenci 2010,
-/// eq. 21: λ_ii ≥ ¼ Δt² Σ_j |K_ij|, Δt = 1), from the PMB bond's tangent
+/// The stable fictitious density of every node (Kilic & Madenci 2010:
+/// λ_ii ≥ ¼ Δt² Σ_j |K_ij|, Δt = 1), from the PMB bond's tangent
 /// stiffness K_ij = −k e eᵀ, k = c ν V_j / L (the bond's coef × 1/L): row
 /// a of node i sums 2 Σ_j k |e_a| ‖e‖₁ (its diagonal block and its
 /// partners'), the largest row taken for all three, times

@@ -1,6 +1,6 @@
-//! The ADR iterations (Kilic & Madenci 2010, eqs. 17–19 and 26–27) and
-//! the load step built on them: move the boundaries, relax, break, relax
-//! again, book the boundaries' work.
+//! The ADR iterations (Kilic & Madenci 2010: their central-difference
+//! update and adaptive damping) and the load step built on them: move
+//! the boundaries, relax, break, relax again, book the boundaries' work.
 
 use super::{residual, LoadStep, Relaxed, Relaxer};
 use crate::base::error::{Error, Result};
@@ -10,8 +10,8 @@ use crate::sim::Simulation;
 impl Relaxer {
     /// Relaxes the free nodes from the current positions to the tolerance
     /// with no bond breaking, at most `max_iterations` iterations. Start
-    /// (Kilic & Madenci eq. 19, Δt = 1): u̇^{1/2} = F⁰/(2λ); then per
-    /// iteration u^{n+1} = u^n + u̇^{n+1/2} and (eq. 17)
+    /// (Kilic & Madenci's start, Δt = 1): u̇^{1/2} = F⁰/(2λ); then per
+    /// iteration u^{n+1} = u^n + u̇^{n+1/2} and (their update)
     /// u̇^{n+1/2} = ((2 − cⁿ) u̇^{n−1/2} + 2 Fⁿ/λ) / (2 + cⁿ).
     pub fn relax(&mut self, sim: &mut Simulation) -> Relaxed {
         let tol = self.settings.tolerance;
@@ -63,7 +63,7 @@ impl Relaxer {
         }
     }
 
-    /// The adaptive damping (Kilic & Madenci eqs. 26–27):
+    /// The adaptive damping (Kilic & Madenci 2010):
     /// cⁿ = 2 sqrt((Uⁿᵀ ¹Kⁿ Uⁿ)/(Uⁿᵀ Uⁿ)), the local diagonal stiffness
     /// ¹K_ii = −(F_iⁿ − F_iⁿ⁻¹)/(λ_ii Δt u̇_iⁿ⁻¹ᐟ²) (dofs that did not
     /// move are left out), U the displacement from the reference; 0 when
