@@ -223,7 +223,8 @@ pub struct RunSpec {
     /// one accepted (`f32` is refused by name: [`Precision::F32`]).
     #[serde(default, skip_serializing_if = "Precision::is_f64")]
     pub precision: Precision,
-    /// `explicit` (default) or `relaxation` (quasi-static, [`solver`]).
+    /// `explicit` (default) or `relaxation` (quasi-static,
+    /// [`crate::sim::relax`]).
     #[serde(default, skip_serializing_if = "Solver::is_explicit")]
     pub solver: Solver,
     /// Relaxation: number of load steps.
