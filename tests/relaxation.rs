@@ -528,9 +528,12 @@ fn a_relaxation_that_does_not_converge_names_its_load_step() {
     assert_eq!(text.lines().count(), 2, "header and step 0");
 }
 
+/// A change to a scene's run control.
+type Edit = Box<dyn Fn(&mut RunSpec)>;
+
 #[test]
 fn bad_relaxation_settings_name_their_field() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut RunSpec)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         ("run.load_steps", Box::new(|r| r.load_steps = Some(0))),
         ("run.load_steps", Box::new(|r| r.load_steps = None)),
         (
