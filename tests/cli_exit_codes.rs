@@ -108,38 +108,10 @@ fn exit_2_bad_input_names_the_field_and_writes_nothing() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// The 6³ PMB block of tests/run_trust.rs (stable step 7.79e-4 ns, an
-/// initial velocity ramp ±1 nm/ns along x).
-const BLOCK: &str = r#"name = "blk"
-seed = 1
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 10.0
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [6, 6, 6]
-spacing_nm = 1.0
-[run]
-steps = 300
-energy_every = 10
-checkpoint_every = 100
-dump_every = 100
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 5.0
-velocity_from = [-1.0, 0.0, 0.0]
-velocity_to = [1.0, 0.0, 0.0]
-"#;
-
 #[test]
 fn exit_3_an_untrustworthy_run_its_ledger_failed_or_unstable() {
     let d = scratch("untrusted");
-    std::fs::write(d.join("blk.toml"), BLOCK).unwrap();
+    std::fs::write(d.join("blk.toml"), common::PROBE_BLOCK).unwrap();
     let forced = |dt: &str, out: &str| {
         let set = format!("run.dt_ns={dt}");
         perinet(

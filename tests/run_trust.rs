@@ -12,38 +12,10 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The probe's 6³ PMB block (216 nodes, 6872 bonds, s0 = 10, an initial
-/// velocity ramp ±1 nm/ns along x); its stable step is 7.79e-4 ns.
-const BLOCK: &str = r#"name = "blk"
-seed = 1
-[[materials]]
-name = "m"
-youngs_modulus_gpa = 1.5
-density_kg_per_m3 = 1200
-critical_stretch = 10.0
-[[blocks]]
-name = "b"
-material = "m"
-origin_nm = [0.0, 0.0, 0.0]
-counts = [6, 6, 6]
-spacing_nm = 1.0
-[run]
-steps = 300
-energy_every = 10
-checkpoint_every = 100
-dump_every = 100
-[initial_velocity]
-axis = 0
-from_nm = 0.0
-to_nm = 5.0
-velocity_from = [-1.0, 0.0, 0.0]
-velocity_to = [1.0, 0.0, 0.0]
-"#;
-
 /// A fresh directory holding `blk.toml` and `tiny.toml`.
 fn scenes(name: &str) -> PathBuf {
     let d = common::tmp_dir(name);
-    std::fs::write(d.join("blk.toml"), BLOCK).unwrap();
+    std::fs::write(d.join("blk.toml"), common::PROBE_BLOCK).unwrap();
     std::fs::write(d.join("tiny.toml"), common::TINY).unwrap();
     d
 }

@@ -375,3 +375,32 @@ kind = "velocity"
 velocity_nm_per_ns = [50.0, 0.0, 0.0]
 region = { shape = "box", min_nm = [30.0, -1.0, -1.0], max_nm = [41.0, 21.0, 6.0] }
 "#;
+
+/// The probe's 6³ PMB block (216 nodes, 6872 bonds, s0 = 10, an initial
+/// velocity ramp ±1 nm/ns along x); its stable step is 7.79e-4 ns
+/// (tests/run_trust.rs, tests/cli_exit_codes.rs).
+pub const PROBE_BLOCK: &str = r#"name = "blk"
+seed = 1
+[[materials]]
+name = "m"
+youngs_modulus_gpa = 1.5
+density_kg_per_m3 = 1200
+critical_stretch = 10.0
+[[blocks]]
+name = "b"
+material = "m"
+origin_nm = [0.0, 0.0, 0.0]
+counts = [6, 6, 6]
+spacing_nm = 1.0
+[run]
+steps = 300
+energy_every = 10
+checkpoint_every = 100
+dump_every = 100
+[initial_velocity]
+axis = 0
+from_nm = 0.0
+to_nm = 5.0
+velocity_from = [-1.0, 0.0, 0.0]
+velocity_to = [1.0, 0.0, 0.0]
+"#;
