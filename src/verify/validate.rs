@@ -372,7 +372,7 @@ fn lammps_case(
     let mut scene =
         crate::interop::lammps::import::case_scene(&dir, &out.join(name).join("import"))?;
     settings.apply(&mut scene);
-    let units = deck::scene_units(&scene)?;
+    let units = scene.lammps.units;
     let tolerance = settings.tolerance_of(&dir)?;
     let (deck_text, fields) = read_deck(&dir, &scene)?;
     let pout = out.join(name).join("perinet");

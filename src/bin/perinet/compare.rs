@@ -129,12 +129,8 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
     if let Some(j) = &a.json {
         check_json_out(j, [&ours, lammps], a.force)?;
     }
-    let mut da = perinet::interop::lammps::read_dump(&ours)?;
-    let mut db = perinet::interop::lammps::read_dump(lammps)?;
-    if let Some(until) = a.until {
-        da.retain(|&step, _| step <= until);
-        db.retain(|&step, _| step <= until);
-    }
+    let da = perinet::interop::lammps::read_dump(&ours)?;
+    let db = perinet::interop::lammps::read_dump(lammps)?;
     let names = [
         format!("LAMMPS dump {}", lammps.display()),
         format!("perinet dump {}", ours.display()),
@@ -143,6 +139,7 @@ pub(crate) fn compare_cmd(a: CompareArgs) -> anyhow::Result<()> {
         fields: fields.as_deref(),
         damage: damage.clone(),
         units: [None, scene.as_ref().map(|s| s.lammps.units.name())],
+        until: a.until,
         partial: if a.allow_partial {
             Partial::Allow
         } else {

@@ -100,6 +100,9 @@ pub struct CompareOptions<'a> {
     /// `ITEM: UNITS` (a perinet run's `[lammps] units`); `None`: only the
     /// file's item says.
     pub units: [Option<&'a str>; 2],
+    /// Only the frames of steps up to this one, in both dumps (the range
+    /// in which two runs of a fracture are not yet chaotic); `None`: all.
+    pub until: Option<u64>,
 }
 
 /// The relative tolerance of two frames' times: a shared step whose
@@ -220,14 +223,23 @@ pub fn compare_with(
     opts: &CompareOptions,
     names: [&str; 2],
 ) -> Comparison {
+    let until = opts.until.unwrap_or(u64::MAX);
     let mut c = Comparison {
         steps: Vec::new(),
         fields: Vec::new(),
         damage_mismatch: Vec::new(),
         worst: 0.0,
         errors: Vec::new(),
-        only_first: a.keys().filter(|s| !b.contains_key(s)).copied().collect(),
-        only_second: b.keys().filter(|s| !a.contains_key(s)).copied().collect(),
+        only_first: a
+            .range(..=until)
+            .map(|(s, _)| *s)
+            .filter(|s| !b.contains_key(s))
+            .collect(),
+        only_second: b
+            .range(..=until)
+            .map(|(s, _)| *s)
+            .filter(|s| !a.contains_key(s))
+            .collect(),
         damage_columns: None,
     };
     let wanted = wanted_fields(opts.fields);
@@ -244,7 +256,7 @@ pub fn compare_with(
     // step that lacks it.
     let mut missing: Vec<(usize, usize)> = Vec::new();
     let mut shared = 0;
-    for (step, fa) in a {
+    for (step, fa) in a.range(..=until) {
         let Some(fb) = b.get(step) else { continue };
         shared += 1;
         if let Err(e) = same_atoms(*step, fa, fb, names) {

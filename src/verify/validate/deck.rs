@@ -177,24 +177,13 @@ pub fn compare_until(
     until: Option<u64>,
 ) -> crate::interop::lammps::Comparison {
     use crate::interop::lammps::compare::{compare_with, CompareOptions, Damage};
-    let until = until.unwrap_or(u64::MAX);
     let opts = CompareOptions {
         fields: Some(fields),
         damage: damage.map_or(Damage::Known, Damage::Column),
+        until,
         ..CompareOptions::default()
     };
-    compare_with(
-        &up_to(lammps, until),
-        &up_to(perinet, until),
-        &opts,
-        ["LAMMPS dump", "perinet dump"],
-    )
-}
-
-/// The unit system of an imported scene (`[lammps] units`; `nano`
-/// without it).
-pub fn scene_units(scene: &Scene) -> Result<LammpsUnits> {
-    Ok(scene.lammps.units)
+    compare_with(lammps, perinet, &opts, ["LAMMPS dump", "perinet dump"])
 }
 
 /// A dump's frames in `units nano` numbers from the system `u`: x, y, z
@@ -262,11 +251,6 @@ pub fn setup_frame(deck: &str) -> bool {
         .any(|w| w[..] == ["neigh_modify", "exclude", "molecule/inter", "all"]);
     let later_run = commands[first_run + 1..].iter().any(|w| w[0] == "run");
     excluded && commands[first_run].get(1) == Some(&"0") && later_run
-}
-
-/// The frames of `dump` at steps up to `until`.
-pub fn up_to(dump: &BTreeMap<u64, DumpFrame>, until: u64) -> BTreeMap<u64, DumpFrame> {
-    dump.range(..=until).map(|(k, v)| (*k, v.clone())).collect()
 }
 
 /// perinet's dump in `units nano` numbers: perinet writes the dump of a
