@@ -46,6 +46,12 @@ pub struct LjCoef {
     pub rc2: f64,
     /// r_cap, nm.
     pub r_cap: f64,
+    /// r_cap², nm².
+    r_cap2: f64,
+    /// σ², nm².
+    sigma2: f64,
+    /// 24ε/σ², aJ/nm² (F/r = (24ε/σ²) s (2s⁶ − s³), s = σ²/r²).
+    c24: f64,
     u_shift: f64,
     u_cap: f64,
     f_cap: f64,
@@ -61,6 +67,9 @@ impl LjCoef {
             rc,
             rc2: rc * rc,
             r_cap,
+            r_cap2: r_cap * r_cap,
+            sigma2: sigma * sigma,
+            c24: 24.0 * eps / (sigma * sigma),
             u_shift: if shift { lj_raw(eps, sigma, rc).0 } else { 0.0 },
             u_cap,
             f_cap,
@@ -82,6 +91,26 @@ impl LjCoef {
         }
         let (u, f) = lj_raw(self.eps, self.sigma, r);
         (u - self.u_shift, f)
+    }
+
+    /// The plain range from the squared distance alone, with no root:
+    /// `Some((U, F/r))` (aJ, nN/nm) for r_cap² ≤ r² < r_c², from
+    /// s = σ²/r²: U = 4ε(s⁶ − s³) − U(r_c) and F/r = (24ε/σ²) s (2s⁶ − s³)
+    /// (the LJ 12-6 of [`lj_raw`] with (σ/r)⁶ = s³; one division).
+    /// None outside that range (beyond the cutoff, under the cap, or a
+    /// NaN distance): the caller takes [`LjCoef::eval`] at r.
+    #[inline]
+    pub fn eval_r2(&self, r2: f64) -> Option<(f64, f64)> {
+        if !(r2 >= self.r_cap2 && r2 < self.rc2) {
+            return None;
+        }
+        let s = self.sigma2 / r2;
+        let s3 = s * s * s;
+        let s6 = s3 * s3;
+        Some((
+            4.0 * self.eps * (s6 - s3) - self.u_shift,
+            self.c24 * s * (2.0 * s6 - s3),
+        ))
     }
 }
 
@@ -110,6 +139,41 @@ mod tests {
                         "{r}: {fd} vs {f}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The root-free plain range gives U and F/r of [`LjCoef::eval`] to
+    /// round-off (1e-14 of the value plus the well's scale) over the whole
+    /// range r_cap ≤ r < r_c, shifted or not, and declines outside it.
+    #[test]
+    fn plain_range_from_r2_matches_eval() {
+        let (eps, sigma) = (0.0081, 0.891);
+        for shift in [false, true] {
+            for cap in [0.9, crate::base::units::TWO_POW_SIXTH] {
+                let p = LjCoef::new(eps, sigma, 2.5 * sigma, cap * sigma, shift);
+                let mut inside = 0;
+                for k in 0..=400 {
+                    let r = 0.5 * sigma + 2.2 * sigma * f64::from(k) / 400.0;
+                    let Some((u2, fr2)) = p.eval_r2(r * r) else {
+                        assert!(
+                            r < p.r_cap * (1.0 + 1e-15) || r >= p.rc * (1.0 - 1e-15),
+                            "{r}"
+                        );
+                        continue;
+                    };
+                    inside += 1;
+                    let (u, f) = p.eval(r);
+                    assert!(
+                        (u2 - u).abs() <= 1e-14 * (u.abs() + eps),
+                        "U at {r}: {u2} vs {u}"
+                    );
+                    let tol = 1e-14 * (f.abs() + eps / sigma);
+                    assert!((fr2 * r - f).abs() <= tol, "F at {r}: {} vs {f}", fr2 * r);
+                }
+                assert!(inside > 100, "{inside} points in the plain range");
+                assert_eq!(p.eval_r2(f64::NAN), None);
+                assert_eq!(p.eval_r2(p.rc2), None);
             }
         }
     }

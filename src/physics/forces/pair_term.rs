@@ -65,6 +65,16 @@ pub trait PairPotential: Send + Sync {
     /// The distance r of a pair at squared distance `r2`, if the pair acts
     /// there.
     fn acts(&self, p: &Self::Pair, r2: f64) -> Option<f64>;
+    /// The root-free path of a pair joined by no bond, at squared
+    /// distance `r2`: `Some((g, share))` where the force density on node
+    /// i is −g (x_j − x_i) / V_i (g in nN/nm, positive repulsive; the
+    /// term divides by V_i once per node) and `share` is i's share of the
+    /// energy before [`Self::node_energy`]; None: take the general path
+    /// ([`Self::acts`], [`Self::density`]). Default: always None.
+    #[inline]
+    fn plain(&self, _p: &Self::Pair, _r2: f64) -> Option<(f64, f64)> {
+        None
+    }
     /// For a pair whose bond broke, at distance r: reads or raises its
     /// separation history `h` and returns the distance its energy is taken
     /// at, or None when it does not act; may change the pair's constants.
@@ -270,6 +280,8 @@ impl<P: PairPotential> PairTerm<P> {
         let exclude = pot.bonded() == Bonded::Exclude;
         let row_cut2 = pot.row_cutoff2(i);
         let mut acc = Vec3::zeros();
+        // The root-free pairs' Σ g (x_j − x_i), nN ([`PairPotential::plain`]).
+        let mut plain = Vec3::zeros();
         let mut w = 0.0;
         for e in self.view.row(i) {
             let j = e.j as usize;
@@ -279,11 +291,19 @@ impl<P: PairPotential> PairTerm<P> {
                 continue;
             }
             let mut p = pot.pair(model, i, j);
+            let bond = exclude.then(|| self.view.bond(model, i, e)).flatten();
+            if bond.is_none() {
+                if let Some((g, share)) = pot.plain(&p, r2) {
+                    plain -= d * g;
+                    w += share;
+                    continue;
+                }
+            }
             let Some(r) = pot.acts(&p, r2) else {
                 continue;
             };
             let mut r_eff = r;
-            if let Some(bond) = exclude.then(|| self.view.bond(model, i, e)).flatten() {
+            if let Some(bond) = bond {
                 let Some(mut h) = broken(st, bond) else {
                     continue;
                 };
@@ -297,6 +317,9 @@ impl<P: PairPotential> PairTerm<P> {
             };
             acc -= separation_direction(i, j, &d, r, pot.scale(&p), x0) * mag;
             w += share;
+        }
+        if plain != Vec3::zeros() {
+            acc += plain / vol[i];
         }
         (acc, pot.node_energy(w, vol[i]))
     }
