@@ -13,11 +13,19 @@
 //! - `--only SCENE[,SCENE]`: run only these scenes (file stems);
 //! - `--budget-minutes M`: start no new run after M minutes;
 //! - `--cache FILE`: record runs in FILE (default validation/paper/runs.json);
-//!   every `validation/paper/runs*.json` is read.
+//!   every `validation/paper/runs*.json` is read;
+//! - `--check`: run the committed entries of the chosen scenes again (every
+//!   seed, into target/paper_check/; nothing committed is written) and
+//!   compare each quantity's seed-ensemble mean with the committed one
+//!   (`perinet::verify::ensemble`: within 2 combined standard errors, or
+//!   bit-identical); prints the table, writes target/paper_check/CHECK.md
+//!   and exits non-zero if a quantity fails. With `--only SCENES` and
+//!   `--variants base,dt/2,...` (default `base`).
 
 use perinet::input::scene::Scene;
 use perinet::io::viz::chart::{write_png, Chart, Series, PALETTE};
 use perinet::io::viz::render::{self, ColorBy, Frame, Style, View};
+use perinet::verify::ensemble::{self, Quantity};
 use perinet::verify::reproduce::{measure, Measures};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -235,52 +243,10 @@ fn fmt(x: f64) -> String {
     }
 }
 
-/// The quantities of the tables: (label, value of a run).
-type Quantity = (String, Box<dyn Fn(&Measures) -> f64>);
-
+/// The quantities of the tables ([`ensemble::quantities`]) and the wall
+/// time.
 fn quantities(t: &Test) -> Vec<Quantity> {
-    let mut q: Vec<Quantity> = vec![(
-        "broken-bond fraction (end)".into(),
-        Box::new(|m: &Measures| m.broken_fraction),
-    )];
-    for (k, &time) in t.times.iter().enumerate() {
-        q.push((
-            format!("mean damage at {time} ns"),
-            Box::new(move |m: &Measures| m.at[k].damage_mean),
-        ));
-        q.push((
-            format!("largest intact cluster at {time} ns (fraction of nodes)"),
-            Box::new(move |m: &Measures| m.at[k].largest_cluster_fraction),
-        ));
-        q.push((
-            format!("fragments of ≥ 10 nodes at {time} ns"),
-            Box::new(move |m: &Measures| m.at[k].fragments as f64),
-        ));
-        q.push((
-            format!("strain energy at {time} ns (aJ)"),
-            Box::new(move |m: &Measures| m.at[k].strain_aj),
-        ));
-        q.push((
-            format!("van der Waals energy at {time} ns (aJ)"),
-            Box::new(move |m: &Measures| m.at[k].vdw_aj),
-        ));
-        q.push((
-            format!("kinetic energy at {time} ns (aJ)"),
-            Box::new(move |m: &Measures| m.at[k].kinetic_aj),
-        ));
-    }
-    q.push((
-        "peak force along the pulled boundary's velocity (nN)".into(),
-        Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_nn)),
-    ));
-    q.push((
-        "peak of the filtered force (nN)".into(),
-        Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_filtered_nn)),
-    ));
-    q.push((
-        "ledger residual / peak kinetic energy".into(),
-        Box::new(|m: &Measures| m.residual_ratio),
-    ));
+    let mut q = ensemble::quantities(t.times);
     q.push(("wall time (s)".into(), Box::new(|m: &Measures| m.wall_s)));
     q
 }
@@ -602,6 +568,125 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
     Ok(md)
 }
 
+/// `--check`: the committed entries of the chosen scenes and variants run
+/// again with their own overrides and seeds into target/paper_check/, and
+/// each quantity's ensemble compared with the committed one
+/// ([`ensemble::compare`]). Returns whether every quantity passed.
+fn check(
+    committed: &Cache,
+    only: Option<&[String]>,
+    variants: &[String],
+) -> Result<bool, Box<dyn std::error::Error>> {
+    let dir = root().join("target/paper_check");
+    std::fs::create_dir_all(&dir)?;
+    let mut md = format!(
+        "# Paper check (`cargo run --release --example paper -- --check`), perinet {}\n\n\
+         Each quantity's mean over the committed seeds (validation/paper/runs.json) against \
+         its mean over the same seeds run again: pass within {} combined standard errors, or \
+         bit-identical.\n\n",
+        env!("PERINET_GIT_COMMIT"),
+        ensemble::Z_LIMIT
+    );
+    let (mut ok, mut compared) = (true, 0usize);
+    for t in &TESTS {
+        for scene in t.scenes {
+            if only.is_some_and(|o| !o.iter().any(|s| s == scene)) {
+                continue;
+            }
+            for v in variants {
+                let old: Vec<&Entry> = entries(committed, scene, v);
+                if old.is_empty() {
+                    continue;
+                }
+                let mut new = Vec::new();
+                for e in &old {
+                    new.push(rerun(t, e, &dir)?);
+                }
+                let a: Vec<(u64, &Measures)> = old.iter().map(|e| (e.seed, &e.measures)).collect();
+                let b: Vec<(u64, &Measures)> =
+                    old.iter().zip(&new).map(|(e, m)| (e.seed, m)).collect();
+                let rows = ensemble::compare(&ensemble::quantities(t.times), &a, &b);
+                md.push_str(&check_table(scene, v, old.len(), &rows));
+                compared += rows.len();
+                ok &= rows.iter().all(|r| r.failure.is_none());
+            }
+        }
+    }
+    if compared == 0 {
+        md.push_str("**FAIL**: no committed entry matched the scenes and variants asked for.\n");
+        ok = false;
+    } else {
+        md.push_str(&format!(
+            "**{}**: {compared} quantities compared.\n",
+            if ok { "PASS" } else { "FAIL" }
+        ));
+    }
+    print!("{md}");
+    perinet::io::output::write_atomic(&dir.join("CHECK.md"), |w| {
+        std::io::Write::write_all(w, md.as_bytes())
+    })?;
+    Ok(ok)
+}
+
+/// One committed entry run again (its scene with its own overrides and
+/// seed) into `dir` and measured.
+fn rerun(t: &Test, e: &Entry, dir: &Path) -> Result<Measures, Box<dyn std::error::Error>> {
+    let path = root().join("scenes").join(format!("{}.toml", e.scene));
+    let base = Scene::from_file(&path, &[])?;
+    let mut sc = Scene::from_file(&path, &e.sets)?;
+    sc.seed = base.seed + e.seed;
+    let out = dir.join(format!(
+        "{}_{}_{}",
+        e.scene,
+        e.seed,
+        e.variant.replace('/', "_").replace('=', "")
+    ));
+    let opts = perinet::io::run::RunOptions {
+        out: out.clone(),
+        force: true,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    perinet::io::run::run_scene(&sc, &opts)?;
+    let m = measure(&out, &sc, t.times)?;
+    eprintln!(
+        "checked {}|{}|{}: {:.1} s",
+        e.scene,
+        e.seed,
+        e.variant,
+        t0.elapsed().as_secs_f64()
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    Ok(m)
+}
+
+/// The markdown table of one scene's check.
+fn check_table(scene: &str, variant: &str, n: usize, rows: &[ensemble::Row]) -> String {
+    let mut md = format!(
+        "## `{scene}`, {variant}, {n} seeds\n\n| quantity | committed mean ± SE | today mean ± SE | z | verdict |\n|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        md.push_str(&format!(
+            "| {} | {} ± {} | {} ± {} | {} | {} |\n",
+            r.quantity,
+            fmt(r.committed.0),
+            fmt(r.committed.1),
+            fmt(r.today.0),
+            fmt(r.today.1),
+            if r.z.is_finite() {
+                format!("{:.2}", r.z)
+            } else {
+                "–".into()
+            },
+            r.failure
+                .as_deref()
+                .map_or("pass".to_string(), |w| format!("**FAIL**: {w}"))
+        ));
+    }
+    md.push('\n');
+    md
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let from_json = args.iter().any(|a| a == "--from-json");
@@ -637,6 +722,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 cache.entry(k).or_insert(v);
             }
         }
+    }
+    if args.iter().any(|a| a == "--check") {
+        let variants: Vec<String> = args
+            .iter()
+            .position(|a| a == "--variants")
+            .and_then(|k| args.get(k + 1))
+            .map_or_else(
+                || vec!["base".into()],
+                |s| s.split(',').map(str::to_string).collect(),
+            );
+        let committed = load_cache(&out.join("runs.json"));
+        if !check(&committed, only.as_deref(), &variants)? {
+            std::process::exit(1);
+        }
+        return Ok(());
     }
     let start = Instant::now();
     // `--remeasure`: measure again every entry whose run directory is kept

@@ -7,6 +7,7 @@
 //! model: regenerate the reproduction and say why in the commit).
 
 use perinet::input::scene::Scene;
+use perinet::verify::ensemble;
 use perinet::verify::reproduce::{measure, Measures};
 use std::path::{Path, PathBuf};
 
@@ -107,4 +108,36 @@ fn committed_reproduction_is_reproduced() {
         checked += 1;
     }
     assert_eq!(checked, 2);
+}
+
+/// Issue 30's rule 4 on CI's subset: every committed base seed of Test 2
+/// without van der Waals (5 runs, about 40 s) run again, and each
+/// quantity of validation/PAPER.md's tables within 2 combined standard
+/// errors of the committed ensemble or bit-identical
+/// (`perinet::verify::ensemble`; `cargo run --release --example paper --
+/// --check` runs it on every scene).
+#[test]
+fn test2_ensemble_passes_the_paper_check() {
+    let text = std::fs::read_to_string(root().join("validation/paper/runs.json"))
+        .expect("validation/paper/runs.json is committed");
+    let runs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    let chosen: Vec<&serde_json::Value> = runs
+        .iter()
+        .filter(|e| e["scene"] == "test2_shear" && e["variant"] == "base")
+        .collect();
+    assert!(chosen.len() >= 2, "{} committed seeds", chosen.len());
+    let mut pairs = Vec::new();
+    for e in &chosen {
+        let seed = e["seed"].as_u64().unwrap();
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("check_test2_{seed}"));
+        let (committed, today) = rerun(e, &dir);
+        let _ = std::fs::remove_dir_all(&dir);
+        pairs.push((seed, committed, today));
+    }
+    let a: Vec<(u64, &Measures)> = pairs.iter().map(|p| (p.0, &p.1)).collect();
+    let b: Vec<(u64, &Measures)> = pairs.iter().map(|p| (p.0, &p.2)).collect();
+    let rows = ensemble::compare(&ensemble::quantities(&[2.35, 3.1]), &a, &b);
+    assert_eq!(rows.len(), 16, "{rows:?}");
+    let failed: Vec<_> = rows.iter().filter(|r| r.failure.is_some()).collect();
+    assert!(failed.is_empty(), "{failed:#?}");
 }

@@ -5,6 +5,8 @@ pub mod analytic;
 #[cfg(feature = "verify")]
 pub mod case;
 #[cfg(feature = "verify")]
+pub mod ensemble;
+#[cfg(feature = "verify")]
 pub mod reproduce;
 #[cfg(feature = "verify")]
 pub mod validate;

@@ -53,7 +53,7 @@ pub struct PeakForce {
 }
 
 /// Everything measured of one run.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Measures {
     /// Nodes.
     pub nodes: usize,
