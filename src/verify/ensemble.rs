@@ -163,8 +163,9 @@ fn row(label: &str, a: &[f64], b: &[f64]) -> Row {
     } else {
         // Standard error of the difference of two independent means.
         let se = (ca.1 * ca.1 + cb.1 * cb.1).sqrt();
-        r.z = (ca.0 - cb.0).abs() / se;
-        if !(r.z <= Z_LIMIT) {
+        let diff = (ca.0 - cb.0).abs();
+        r.z = if diff == 0.0 { 0.0 } else { diff / se };
+        if r.z.is_nan() || r.z > Z_LIMIT {
             r.failure = Some(format!(
                 "the means differ by {:.2} combined standard errors (limit {Z_LIMIT})",
                 r.z
