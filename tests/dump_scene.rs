@@ -152,6 +152,27 @@ fn defaults_leave_the_stored_scene_as_it_was() {
     assert_eq!(si.lammps.units, perinet::base::units::LammpsUnits::Si);
 }
 
+/// A scene that names its system, nano too, is a deck's: it keeps the
+/// table through its stored text and has deck units (the run's rows and
+/// log are in them); a scene without `units` has none.
+#[test]
+fn a_named_nano_is_kept_and_is_a_decks() {
+    use perinet::base::units::LammpsUnits::Nano;
+    let plain = parse(common::TINY).unwrap();
+    assert_eq!(plain.lammps.deck_units(), None);
+    let empty = parse(&tiny_with("[lammps]", "")).unwrap();
+    assert_eq!(empty.lammps.deck_units(), None, "a table without units");
+    assert!(!empty.to_toml().unwrap().contains("[lammps]"));
+    let nano = parse(&tiny_with("[lammps]\nunits = \"nano\"", "")).unwrap();
+    assert_eq!(nano.lammps.deck_units(), Some(Nano));
+    let text = nano.to_toml().unwrap();
+    assert!(text.contains("[lammps]\nunits = \"nano\""), "{text}");
+    assert_eq!(parse(&text).unwrap(), nano);
+    assert_ne!(nano, plain, "a named nano is not perinet's own scene");
+    let e = parse(&tiny_with("[lammps]\nunit = \"si\"", "")).unwrap_err();
+    assert!(e.contains("unit"), "an unknown key is refused: {e}");
+}
+
 fn perinet(args: &[OsString], threads: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_perinet"))
         .args(args)

@@ -721,7 +721,13 @@ fn dumps_includes_sums_and_units_reach_the_scene() {
     assert_eq!((scene.run.energy_every, scene.run.dump_every), (5, 5));
     let v = scene.initial_velocity.as_ref().expect("a uniform velocity");
     assert_eq!(format!("{v:?}").matches("3.0").count(), 2, "{v:?}");
-    assert!(scene.lammps.is_default(), "nano has no [lammps] table");
+    // A nano deck's scene names its system: its rows are in the deck's units.
+    assert_eq!(
+        scene.lammps.deck_units(),
+        Some(perinet::base::units::LammpsUnits::Nano),
+        "a nano deck's scene has [lammps] units = \"nano\""
+    );
+    assert!(!scene.lammps.is_default());
     for (edit, want) in [
         (
             "dump d all custom 5 out.peri id c_9",

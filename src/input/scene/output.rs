@@ -10,38 +10,81 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// The LAMMPS side of a scene (the `[lammps]` table).
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "LammpsTable", into = "LammpsTable")]
 pub struct LammpsSpec {
     /// The LAMMPS unit system of the scene's deck (`units` command): one
     /// of si, cgs, micro, nano, metal, real (`lj` is refused with its
     /// reason); default nano. The run's dump is written in it, `perinet
     /// compare` expects it, and `perinet export-lammps` writes the deck
     /// and data file in it.
-    #[serde(default, with = "units_name")]
     pub units: LammpsUnits,
+    /// Whether the scene names its system (`[lammps] units`, which the
+    /// scene of every imported deck does, nano included): `perinet run`'s
+    /// progress rows and `--log` are then in it ([`LammpsSpec::deck_units`]).
+    pub units_named: bool,
 }
 
 impl LammpsSpec {
-    /// Whether it is the default (nano), so that a scene without the
-    /// table serializes without it.
+    /// Whether it is the default (nano, not named), so that a scene
+    /// without the table serializes without it.
     pub fn is_default(&self) -> bool {
-        *self == LammpsSpec::default()
+        self.deck_units().is_none()
+    }
+
+    /// The deck's unit system when the scene has one: named in the table
+    /// ([`LammpsSpec::units_named`]) or other than nano; `None` for a
+    /// scene of perinet's own (nm, ns, aJ).
+    pub fn deck_units(&self) -> Option<LammpsUnits> {
+        (self.units_named || self.units != LammpsUnits::Nano).then_some(self.units)
     }
 }
 
-/// A [`LammpsUnits`] as its `units` command name in TOML.
+/// The `[lammps]` table as written: `units` or nothing.
+#[derive(Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct LammpsTable {
+    #[serde(default, with = "units_name", skip_serializing_if = "Option::is_none")]
+    units: Option<LammpsUnits>,
+}
+
+impl From<LammpsTable> for LammpsSpec {
+    fn from(t: LammpsTable) -> LammpsSpec {
+        LammpsSpec {
+            units: t.units.unwrap_or_default(),
+            units_named: t.units.is_some(),
+        }
+    }
+}
+
+impl From<LammpsSpec> for LammpsTable {
+    fn from(s: LammpsSpec) -> LammpsTable {
+        LammpsTable {
+            units: s.deck_units(),
+        }
+    }
+}
+
+/// A named [`LammpsUnits`] as its `units` command name in TOML.
 mod units_name {
     use super::*;
 
-    pub fn serialize<S: Serializer>(u: &LammpsUnits, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(u.name())
+    pub fn serialize<S: Serializer>(
+        u: &Option<LammpsUnits>,
+        s: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        match u {
+            Some(u) => s.serialize_str(u.name()),
+            None => s.serialize_none(),
+        }
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(
         d: D,
-    ) -> std::result::Result<LammpsUnits, D::Error> {
+    ) -> std::result::Result<Option<LammpsUnits>, D::Error> {
         let name = String::deserialize(d)?;
-        LammpsUnits::parse(&name).map_err(serde::de::Error::custom)
+        LammpsUnits::parse(&name)
+            .map(Some)
+            .map_err(serde::de::Error::custom)
     }
 }
 

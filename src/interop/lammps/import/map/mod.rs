@@ -25,7 +25,8 @@
 //! - `timestep` (default LAMMPS's of the deck's system), `run`,
 //!   `thermo` (energy rows), the first dump's interval (dump frames), the
 //!   LAMMPS break rule; the deck's dump file and columns when they are
-//!   not perinet's, and `[lammps] units` when they are not nano.
+//!   not perinet's, and `[lammps] units` (nano too: the scene is a
+//!   deck's, and `perinet run` shows its rows in the deck's units).
 
 mod boundaries;
 pub mod units;
@@ -394,17 +395,16 @@ impl Mapper<'_> {
         Ok(())
     }
 
-    /// `[lammps]`: the deck's unit system, when it is not `nano` (a scene
-    /// without the table is `nano`, the system of perinet's exports).
+    /// `[lammps]`: the deck's unit system, nano too (a scene that names
+    /// it is a deck's: `perinet run` shows its rows in it; a scene without
+    /// the table is perinet's own, in nano for LAMMPS's files).
     fn lammps_table(&mut self) -> Why {
-        if self.units != LammpsUnits::Nano {
-            let _ = writeln!(
-                self.toml,
-                "\n# the deck's units: {}\n[lammps]\nunits = {:?}",
-                units::unit_names(self.units).join(", "),
-                self.units.name()
-            );
-        }
+        let _ = writeln!(
+            self.toml,
+            "\n# the deck's units: {}\n[lammps]\nunits = {:?}",
+            units::unit_names(self.units).join(", "),
+            self.units.name()
+        );
         Ok(())
     }
 }
