@@ -432,6 +432,44 @@ mod tests {
         }
     }
 
+    /// Every system names its time and energy units (the rows of
+    /// `perinet run` in a deck's units), and each name is the unit the
+    /// conversion uses: perinet's ns and aJ in that unit, from the name's
+    /// SI value, are `per_perinet` (to 1e-6: LAMMPS's eV and kcal/mol
+    /// constants against CODATA 2018's).
+    #[test]
+    fn every_lammps_system_names_its_time_and_energy_units() {
+        use crate::base::units::Quantity::{Energy, Time};
+        let seconds = |n: &str| match n {
+            "s" => 1.0,
+            "us" => 1e-6,
+            "ns" => 1e-9,
+            "ps" => 1e-12,
+            "fs" => 1e-15,
+            _ => panic!("time unit {n}"),
+        };
+        // The eV is e·1 V; the kcal/mol is 4184 J over Avogadro's number.
+        let joules = |n: &str| match n {
+            "J" => 1.0,
+            "erg" => 1e-7,
+            "fJ" => 1e-15,
+            "zJ" => 1e-21,
+            "eV" => 1.602176634e-19,
+            "kcal/mol" => 4184.0 / 6.02214076e23,
+            _ => panic!("energy unit {n}"),
+        };
+        for u in LammpsUnits::ALL {
+            let t = lammps_unit_name(u, Time).expect("a time unit");
+            let e = lammps_unit_name(u, Energy).expect("an energy unit");
+            let t_ratio = 1e-9 / seconds(t) / u.per_perinet(Time);
+            let e_ratio = 1e-18 / joules(e) / u.per_perinet(Energy);
+            assert!((t_ratio - 1.0).abs() < 1e-12, "{u} {t}: {t_ratio}");
+            assert!((e_ratio - 1.0).abs() < 1e-6, "{u} {e}: {e_ratio}");
+        }
+        // LAMMPS nano's energy (ag·nm²/ns²) is a zJ, 1000 per perinet aJ.
+        assert_eq!(LammpsUnits::Nano.per_perinet(Energy), 1000.0);
+    }
+
     /// A scene's own dump layout is described column for column, in its
     /// order and names and in its units; every column perinet writes has
     /// a description.

@@ -6,7 +6,9 @@ use crate::base::units::{LammpsUnits, Quantity};
 
 /// The name of `q`'s unit in the LAMMPS system `u` (LAMMPS manual,
 /// `units`; a force density is a force over a volume, peri's `f`).
-/// Only the quantities perinet writes in LAMMPS files have one.
+/// Only the quantities perinet writes back in a deck's units have one:
+/// length, time, velocity and force density (the LAMMPS files), energy
+/// (`perinet run`'s rows and `--log`).
 pub fn lammps_unit_name(u: LammpsUnits, q: Quantity) -> Option<&'static str> {
     use LammpsUnits::*;
     use Quantity::*;
@@ -15,28 +17,36 @@ pub fn lammps_unit_name(u: LammpsUnits, q: Quantity) -> Option<&'static str> {
         (Si, Time) => "s",
         (Si, Velocity) => "m/s",
         (Si, ForceDensity) => "N/m^3",
+        (Si, Energy) => "J",
         (Cgs, Length) => "cm",
         (Cgs, Time) => "s",
         (Cgs, Velocity) => "cm/s",
         (Cgs, ForceDensity) => "dyn/cm^3",
-        // micro: picogram-micrometer/microsecond^2 = 1e-9 N.
+        (Cgs, Energy) => "erg",
+        // micro: picogram-micrometer/microsecond^2 = 1e-9 N; energy
+        // picogram-micrometer^2/microsecond^2 = 1e-15 J.
         (Micro, Length) => "um",
         (Micro, Time) => "us",
         (Micro, Velocity) => "um/us",
         (Micro, ForceDensity) => "nN/um^3",
-        // nano: attogram-nanometer/nanosecond^2 = 1e-12 N.
+        (Micro, Energy) => "fJ",
+        // nano: attogram-nanometer/nanosecond^2 = 1e-12 N; energy
+        // attogram-nanometer^2/nanosecond^2 = 1e-21 J (not perinet's aJ).
         (Nano, Length) => "nm",
         (Nano, Time) => "ns",
         (Nano, Velocity) => "nm/ns",
         (Nano, ForceDensity) => "pN/nm^3",
+        (Nano, Energy) => "zJ",
         (Metal, Length) => "angstrom",
         (Metal, Time) => "ps",
         (Metal, Velocity) => "angstrom/ps",
         (Metal, ForceDensity) => "eV/angstrom^4",
+        (Metal, Energy) => "eV",
         (Real, Length) => "angstrom",
         (Real, Time) => "fs",
         (Real, Velocity) => "angstrom/fs",
         (Real, ForceDensity) => "kcal/mol/angstrom^4",
+        (Real, Energy) => "kcal/mol",
         _ => return None,
     })
 }
