@@ -1,5 +1,6 @@
 //! `perinet run --log FILE`: the run's energy rows in a text file, as
-//! LAMMPS's log holds its thermo rows.
+//! LAMMPS's log holds its thermo rows, in perinet's units or a deck's
+//! ([`crate::progress::RowUnits`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -8,16 +9,15 @@ use std::path::{Path, PathBuf};
 /// opens with them (perinet's own earlier log).
 pub(crate) const LOG_MARK: &str = "# perinet run log";
 
-/// The column line of a `--log` file (units in the names: ns, aJ).
-pub(crate) const LOG_COLUMNS: &str =
-    "step time_ns dt_ns kinetic_aJ potential_aJ residual_aJ broken_bonds";
-
 /// A `--log` file, checked before the run and created at its first row
 /// (after the run's own checks passed: a refused run leaves no log).
 pub(crate) struct RunLog {
     path: PathBuf,
     /// The title of its first line.
     title: String,
+    /// Its column line, the units in the names
+    /// ([`crate::progress::RowUnits::log_columns`]).
+    columns: String,
     /// An earlier log of perinet's is there, to be replaced (`--force`).
     replace: bool,
     file: Option<std::fs::File>,
@@ -71,10 +71,16 @@ impl RunLog {
         Ok(RunLog {
             path: path.to_path_buf(),
             title: title.to_string(),
+            columns: crate::progress::RowUnits::default().log_columns(),
             replace,
             file: None,
             error: None,
         })
+    }
+
+    /// Sets the column line (before the first row).
+    pub(crate) fn set_columns(&mut self, columns: String) {
+        self.columns = columns;
     }
 
     /// The error creating or writing the log, if one happened.
@@ -103,7 +109,7 @@ impl RunLog {
                 .write(true)
                 .create_new(true)
                 .open(&self.path)?;
-            f.write_all(format!("{LOG_MARK}: {}\n{LOG_COLUMNS}\n", self.title).as_bytes())?;
+            f.write_all(format!("{LOG_MARK}: {}\n{}\n", self.title, self.columns).as_bytes())?;
             self.file = Some(f);
         }
         let f = self.file.as_mut().expect("opened above");

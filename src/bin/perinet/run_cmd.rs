@@ -3,7 +3,7 @@
 
 use crate::deck_run::{import_deck, is_deck};
 use crate::log::RunLog;
-use crate::progress::CliReporter;
+use crate::progress::{CliReporter, RowUnits};
 use crate::render::{render_cmd, RenderArgs};
 use crate::{load_scene, SceneOverrides, Verdict, EXIT_SIGINT, EXIT_SIGTERM};
 use crate::{EXIT_UNSTABLE, EXIT_UNTRUSTED};
@@ -107,7 +107,9 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     quiet: bool,
     /// Also write the energy rows (step, time, dt, kinetic, potential and
-    /// residual energies, broken bonds) to FILE as the run goes; FILE is
+    /// residual energies, broken bonds) to FILE as the run goes, in ns and
+    /// aJ, or in the deck's units for a deck (a scene with [lammps]
+    /// units); FILE is
     /// created new (an earlier log only with --force), never one of the
     /// run's outputs or inputs.
     #[arg(long, value_name = "FILE")]
@@ -244,7 +246,12 @@ fn resume_dir(dir: &Path, a: &RunArgs, flag: Arc<AtomicUsize>) -> anyhow::Result
     };
     let scene = dir.join("scene.toml");
     let log = open_log(a, dir, &[&scene], &format!("resume of {}", dir.display()))?;
-    let mut reporter = CliReporter::new(a.quiet, log);
+    // The rows in the units of the fresh run (a scene that does not read
+    // is refused by the resume itself, naming why).
+    let units = perinet::input::scene::Scene::from_file(&scene, &[])
+        .ok()
+        .and_then(|s| s.lammps.deck_units());
+    let mut reporter = CliReporter::new(a.quiet, log, RowUnits(units));
     let r = run::resume_with(dir, &opts, &mut reporter)
         .with_context(|| format!("resuming {}", dir.display()));
     log_result(r, &reporter)
@@ -315,7 +322,7 @@ fn fresh_run(a: RunArgs, flag: Arc<AtomicUsize>) -> anyhow::Result<Summary> {
     // before anything is written, or a refusal, leaves none).
     let checkpoint = out.join("checkpoint.bin");
     let before = file_id(&checkpoint);
-    let mut reporter = CliReporter::new(a.quiet, log);
+    let mut reporter = CliReporter::new(a.quiet, log, RowUnits(sc.lammps.deck_units()));
     let r = run::run_scene_with(&sc, &opts, &mut reporter).map_err(|e| {
         let wrote = file_id(&checkpoint).is_some_and(|id| Some(id) != before);
         let about = match (&e, wrote) {
