@@ -147,6 +147,26 @@ fn the_log_holds_the_energy_rows_and_is_never_an_output_or_a_foreign_file() {
             "{r:?}"
         );
     }
+    // Byte for byte, in ns and aJ (a scene without `[lammps] units`; a
+    // deck's are tests/thermo_units.rs's): each row is its energy.csv
+    // row's numbers in `{:e}`, shortest round trip, potential = total −
+    // kinetic.
+    let want: Vec<String> = recs
+        .iter()
+        .map(|c| {
+            let n = |k: &str| c[col(k)].parse::<f64>().unwrap();
+            let (step, broken) = (&c[col("step")], &c[col("broken_bonds")]);
+            let (t, dt, ke, res) = (n("time"), n("dt"), n("kinetic"), n("residual"));
+            let pe = n("total") - ke;
+            format!("{step} {t:e} {dt:e} {ke:e} {pe:e} {res:e} {broken}")
+        })
+        .collect();
+    let got: Vec<&str> = log
+        .lines()
+        .skip(2)
+        .filter(|l| !l.starts_with('#'))
+        .collect();
+    assert_eq!(got, want);
     // An earlier log: refused, replaced with --force.
     let again = [
         "run",

@@ -1,8 +1,8 @@
 //! `perinet run`'s thermo-like output in a deck's units (issue 28): the
 //! `--log` file (whose rows are the progress rows') of a LAMMPS deck is in
-//! the deck's system, named in its column line; a scene of perinet's own
-//! logs ns and aJ as before, byte for byte; `energy.csv` stays in
-//! perinet's units for every run. The decks are `lammps_inputs/units_si`
+//! the deck's system, named in its column line; `energy.csv` stays in
+//! perinet's units for every run. A scene of perinet's own logs ns and aJ
+//! as before, byte for byte (tests/cli_flags.rs, the log's test). The decks are `lammps_inputs/units_si`
 //! and `units_nano`: one physical deck in two systems (tests/lammps_units.rs).
 
 mod common;
@@ -14,8 +14,6 @@ const SI_COLUMNS: &str = "step time_s dt_s kinetic_J potential_J residual_J brok
 /// The column line of a nano deck's log: LAMMPS nano energy is
 /// ag·nm²/ns² = 1e-21 J, a zJ (perinet's aJ is 1e-18 J).
 const NANO_COLUMNS: &str = "step time_ns dt_ns kinetic_zJ potential_zJ residual_zJ broken_bonds";
-/// The column line of a scene of perinet's own.
-const PERINET_COLUMNS: &str = "step time_ns dt_ns kinetic_aJ potential_aJ residual_aJ broken_bonds";
 
 /// A `--log` file: its title line, column line and rows (`#` lines left
 /// out).
@@ -203,61 +201,6 @@ fn a_nano_deck_logs_zeptojoules_not_attojoules() {
         );
         assert!(kin[i] > 0.0 && !close(r[3], kin[i], 1e-3), "not aJ: {r:?}");
     }
-}
-
-/// A scene of perinet's own (no `[lammps] units`) logs as before: the
-/// column line in ns and aJ and every row as the energy.csv row's
-/// numbers in `{:e}` (shortest round trip), potential = total −
-/// kinetic, byte for byte.
-#[test]
-fn perinet_scenes_log_ns_and_aj_byte_for_byte() {
-    let d = common::tmp_dir("perinet");
-    std::fs::write(d.join("tiny.toml"), common::TINY).unwrap();
-    ok(
-        &d,
-        &[
-            "run",
-            "tiny.toml",
-            "--out",
-            "o",
-            "--steps",
-            "100",
-            "--quiet",
-            "--accept-untrusted",
-            "--log",
-            "run.log",
-        ],
-    );
-    let csv = energy_csv(&d.join("o"));
-    let c = |n: &str| csv_col(&csv, n);
-    let (step, time, dt, kin, tot, res, broken) = (
-        c("step"),
-        c("time"),
-        c("dt"),
-        c("kinetic"),
-        c("total"),
-        c("residual"),
-        c("broken_bonds"),
-    );
-    let mut want = format!("# perinet run log: tiny.toml -> o\n{PERINET_COLUMNS}\n");
-    for i in 0..step.len() {
-        want.push_str(&format!(
-            "{} {:e} {:e} {:e} {:e} {:e} {}\n",
-            step[i] as u64,
-            time[i],
-            dt[i],
-            kin[i],
-            tot[i] - kin[i],
-            res[i],
-            broken[i] as u64
-        ));
-    }
-    assert!(step.len() >= 6, "{} rows", step.len());
-    let got = std::fs::read_to_string(d.join("run.log")).unwrap();
-    let rows = |t: &str| t.lines().filter(|l| !l.starts_with('#')).count();
-    assert_eq!(rows(&got), rows(&want), "{got}");
-    // Warnings (`#` lines) may follow the rows: the rows' bytes come first.
-    assert!(got.starts_with(&want), "got:\n{got}\nwant:\n{want}");
 }
 
 /// A deck's log is the same bytes on 1 and 2 threads, and a resumed
