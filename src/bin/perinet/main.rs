@@ -73,12 +73,13 @@ enum Command {
     },
     /// Run a scene: energy.csv, frames (VTK and LAMMPS dump), checkpoints, summary.json.
     Run(RunArgs),
-    /// Write a LAMMPS data file and input deck (units nano, peri/pmb) that
-    /// run the scene's physics: DIR/data.peri and DIR/in.lammps. An
+    /// Write a LAMMPS data file and input deck (peri/pmb or bpm, in the
+    /// scene's `[lammps] units`, default nano) that run the scene's physics: DIR/data.peri and DIR/in.lammps. An
     /// existing file of those it writes is replaced only with --force and
     /// only if an earlier export wrote it; nothing is written otherwise.
     ExportLammps(ExportArgs),
-    /// Import a LAMMPS peridynamics deck (peri/pmb, units nano; the subset
+    /// Import a LAMMPS peridynamics deck (peri/pmb; units si, cgs, micro,
+    /// nano, metal or real; the subset
     /// docs/cli.md's import-lammps section lists) as a scene: writes OUT and
     /// its data file (OUT with extension .data). Commands outside the
     /// subset are listed by line, and the import fails (exit 2) unless
