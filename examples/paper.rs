@@ -247,7 +247,11 @@ fn fmt(x: f64) -> String {
 /// time.
 fn quantities(t: &Test) -> Vec<Quantity> {
     let mut q = ensemble::quantities(t.times);
-    q.push(("wall time (s)".into(), Box::new(|m: &Measures| m.wall_s)));
+    q.push((
+        "wall time (s)".into(),
+        Box::new(|m: &Measures| m.wall_s),
+        ensemble::Sense::Either,
+    ));
     q
 }
 
@@ -457,7 +461,7 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
     md.push_str(
         "| quantity | without vdW | with vdW | effect ± SE | effect/SE |\n|---|---|---|---|---|\n",
     );
-    for (label, f) in &q {
+    for (label, f, _) in &q {
         let va: Vec<f64> = a.iter().map(|e| f(&e.measures)).collect();
         let vb: Vec<f64> = b.iter().map(|e| f(&e.measures)).collect();
         if va.is_empty() && vb.is_empty() {
@@ -510,7 +514,7 @@ fn section(t: &Test, c: &Cache, out: &Path) -> Result<String, Box<dyn std::error
             "---|".repeat(variants.len())
         ));
         let base = entries(c, scene, "base");
-        for (label, f) in &q {
+        for (label, f, _) in &q {
             let mut row = format!("| {label} |");
             let all_base: Vec<f64> = base.iter().map(|e| f(&e.measures)).collect();
             if all_base.iter().all(|x| *x == 0.0) {

@@ -4,18 +4,30 @@
 //! A quantity passes when the two ensemble means lie within
 //! [`Z_LIMIT`] combined standard errors, |m₁ − m₂| ≤ 2 √(s₁²/n₁ + s₂²/n₂)
 //! (the standard error of a difference of independent means), or when the
-//! two ensembles hold the same values bit for bit. It fails closed: a
+//! two ensembles hold the same values bit for bit. The energy ledger's
+//! residual is a tolerance, not an answer: it passes when it does not
+//! grow by more than that ([`Sense::NotAbove`]). It fails closed: a
 //! quantity that cannot be compared (fewer than two seeds on a side whose
 //! values differ, a value that is not finite, ensembles of different
 //! seeds, no quantity at all) is a failure, named with its reason.
 
-use super::reproduce::Measures;
+use super::reproduce::{AtTime, Measures};
 
 /// Combined standard errors within which two ensemble means agree.
 pub const Z_LIMIT: f64 = 2.0;
 
-/// One quantity of a run: its label (with its unit) and its value.
-pub type Quantity = (String, Box<dyn Fn(&Measures) -> f64>);
+/// How a quantity's two means are compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sense {
+    /// An answer of the model: it must not move either way.
+    Either,
+    /// An error measure: it must not grow (a fall is an improvement).
+    NotAbove,
+}
+
+/// One quantity of a run: its label (with its unit), its value and how
+/// it is compared.
+pub type Quantity = (String, Box<dyn Fn(&Measures) -> f64>, Sense);
 
 /// The quantities of `validation/PAPER.md`'s tables for a test whose
 /// paper times are `times` (ns), in the tables' order, less the wall time
@@ -24,46 +36,49 @@ pub fn quantities(times: &[f64]) -> Vec<Quantity> {
     let mut q: Vec<Quantity> = vec![(
         "broken-bond fraction (end)".into(),
         Box::new(|m: &Measures| m.broken_fraction),
+        Sense::Either,
     )];
     for (k, &time) in times.iter().enumerate() {
         let at = move |m: &Measures| m.at.get(k).cloned();
-        let nan = f64::NAN;
-        q.push((
-            format!("mean damage at {time} ns"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.damage_mean)),
-        ));
-        q.push((
-            format!("largest intact cluster at {time} ns (fraction of nodes)"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.largest_cluster_fraction)),
-        ));
-        q.push((
-            format!("fragments of ≥ 10 nodes at {time} ns"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.fragments as f64)),
-        ));
-        q.push((
-            format!("strain energy at {time} ns (aJ)"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.strain_aj)),
-        ));
-        q.push((
-            format!("van der Waals energy at {time} ns (aJ)"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.vdw_aj)),
-        ));
-        q.push((
-            format!("kinetic energy at {time} ns (aJ)"),
-            Box::new(move |m| at(m).map_or(nan, |a| a.kinetic_aj)),
-        ));
+        let per_time: [(String, fn(&AtTime) -> f64); 6] = [
+            (format!("mean damage at {time} ns"), |a| a.damage_mean),
+            (
+                format!("largest intact cluster at {time} ns (fraction of nodes)"),
+                |a| a.largest_cluster_fraction,
+            ),
+            (format!("fragments of ≥ 10 nodes at {time} ns"), |a| {
+                a.fragments as f64
+            }),
+            (format!("strain energy at {time} ns (aJ)"), |a| a.strain_aj),
+            (format!("van der Waals energy at {time} ns (aJ)"), |a| {
+                a.vdw_aj
+            }),
+            (format!("kinetic energy at {time} ns (aJ)"), |a| {
+                a.kinetic_aj
+            }),
+        ];
+        for (label, f) in per_time {
+            q.push((
+                label,
+                Box::new(move |m| at(m).map_or(f64::NAN, |a| f(&a))),
+                Sense::Either,
+            ));
+        }
     }
     q.push((
         "peak force along the pulled boundary's velocity (nN)".into(),
         Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_nn)),
+        Sense::Either,
     ));
     q.push((
         "peak of the filtered force (nN)".into(),
         Box::new(|m: &Measures| m.peaks.first().map_or(f64::NAN, |p| p.peak_filtered_nn)),
+        Sense::Either,
     ));
     q.push((
         "ledger residual / peak kinetic energy".into(),
         Box::new(|m: &Measures| m.residual_ratio),
+        Sense::NotAbove,
     ));
     q
 }
@@ -89,8 +104,8 @@ pub struct Row {
     pub committed: (f64, f64),
     /// Measured again: mean and standard error.
     pub today: (f64, f64),
-    /// |Δmean| over the combined standard error (0 when identical; NaN
-    /// when it cannot be formed).
+    /// (today's mean − the committed mean) over the combined standard
+    /// error (0 when identical; NaN when it cannot be formed).
     pub z: f64,
     /// None: passes; Some(why): fails.
     pub failure: Option<String>,
@@ -131,16 +146,16 @@ pub fn compare(
     }
     quantities
         .iter()
-        .map(|(label, f)| {
+        .map(|(label, f, sense)| {
             let a: Vec<f64> = committed.iter().map(|(_, m)| f(m)).collect();
             let b: Vec<f64> = today.iter().map(|(_, m)| f(m)).collect();
-            row(label, &a, &b)
+            row(label, *sense, &a, &b)
         })
         .collect()
 }
 
 /// The verdict on one quantity's values `a` (committed) and `b`.
-fn row(label: &str, a: &[f64], b: &[f64]) -> Row {
+fn row(label: &str, sense: Sense, a: &[f64], b: &[f64]) -> Row {
     let (ca, cb) = (mean_se(a), mean_se(b));
     let mut r = Row {
         quantity: label.to_string(),
@@ -163,12 +178,18 @@ fn row(label: &str, a: &[f64], b: &[f64]) -> Row {
     } else {
         // Standard error of the difference of two independent means.
         let se = (ca.1 * ca.1 + cb.1 * cb.1).sqrt();
-        let diff = (ca.0 - cb.0).abs();
+        // z signed as today − committed.
+        let diff = cb.0 - ca.0;
         r.z = if diff == 0.0 { 0.0 } else { diff / se };
-        if r.z.is_nan() || r.z > Z_LIMIT {
+        let over = match sense {
+            Sense::Either => r.z.abs() > Z_LIMIT,
+            Sense::NotAbove => r.z > Z_LIMIT,
+        };
+        if r.z.is_nan() || over {
             r.failure = Some(format!(
-                "the means differ by {:.2} combined standard errors (limit {Z_LIMIT})",
-                r.z
+                "today's mean is {:+.2} combined standard errors from the committed one (limit {}{Z_LIMIT})",
+                r.z,
+                if sense == Sense::NotAbove { "+" } else { "±" }
             ));
         }
     }
@@ -190,6 +211,7 @@ mod tests {
         vec![(
             "broken fraction".into(),
             Box::new(|m: &Measures| m.broken_fraction),
+            Sense::Either,
         )]
     }
 
@@ -221,6 +243,12 @@ mod tests {
         let b1: Vec<f64> = a.iter().map(|x| x + 1.0 * se).collect();
         assert!(cmp(&a, &b3).failure.is_some());
         assert_eq!(cmp(&a, &b1).failure, None);
+        let down: Vec<f64> = a.iter().map(|x| x - 3.0 * se).collect();
+        assert!(cmp(&a, &down).failure.is_some());
+        // An error measure may fall, not grow.
+        assert_eq!(row("r", Sense::NotAbove, &a, &down).failure, None);
+        assert!(row("r", Sense::NotAbove, &a, &b3).failure.is_some());
+        assert!((row("r", Sense::NotAbove, &a, &down).z + 3.0).abs() < 1e-12);
     }
 
     /// Fails closed: NaN, a single differing seed, zero spread with a
