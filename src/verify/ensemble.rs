@@ -29,6 +29,9 @@ pub enum Sense {
 /// it is compared.
 pub type Quantity = (String, Box<dyn Fn(&Measures) -> f64>, Sense);
 
+/// A quantity at one paper time: its label and its field.
+type AtField = (String, fn(&AtTime) -> f64);
+
 /// The quantities of `validation/PAPER.md`'s tables for a test whose
 /// paper times are `times` (ns), in the tables' order, less the wall time
 /// (a property of the machine, not of the model).
@@ -40,7 +43,7 @@ pub fn quantities(times: &[f64]) -> Vec<Quantity> {
     )];
     for (k, &time) in times.iter().enumerate() {
         let at = move |m: &Measures| m.at.get(k).cloned();
-        let per_time: [(String, fn(&AtTime) -> f64); 6] = [
+        let per_time: [AtField; 6] = [
             (format!("mean damage at {time} ns"), |a| a.damage_mean),
             (
                 format!("largest intact cluster at {time} ns (fraction of nodes)"),
