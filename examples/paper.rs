@@ -14,6 +14,10 @@
 //! - `--budget-minutes M`: start no new run after M minutes;
 //! - `--cache FILE`: record runs in FILE (default validation/paper/runs.json);
 //!   every `validation/paper/runs*.json` is read;
+//! - `--refresh`: run the plan's entries of the chosen scenes again even
+//!   when `runs.json` has them, replacing them (after a change that moves
+//!   the numbers: `--refresh --only test1_stretch_vdw`, then commit
+//!   runs.json and PAPER.md saying which change moved them);
 //! - `--check`: run the committed entries of the chosen scenes again (every
 //!   seed, into target/paper_check/; nothing committed is written) and
 //!   compare each quantity's seed-ensemble mean with the committed one
@@ -742,6 +746,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         return Ok(());
     }
+    // `--refresh`: run the plan's entries (of `--only`'s scenes) again even
+    // when they are recorded, replacing them: the one command that
+    // refreshes the committed numbers after a change that moves them.
+    let refresh = args.iter().any(|a| a == "--refresh");
     let start = Instant::now();
     // `--remeasure`: measure again every entry whose run directory is kept
     // (the first seed's base runs), e.g. after `measure` learnt more.
@@ -776,7 +784,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 for seed in 0..n {
                     let k = key(scene, seed, &v.name());
-                    if cache.contains_key(&k) {
+                    if cache.contains_key(&k) && !refresh {
                         continue;
                     }
                     if start.elapsed().as_secs_f64() > budget_s {
