@@ -488,6 +488,16 @@ fn a_relaxation_run_writes_its_load_steps() {
     assert!((last[7] - 0.03).abs() < 1e-15, "pull_ux {}", last[7]);
     assert!(out.join("frame_0003.vtk").exists());
     assert!(out.join("summary.json").exists());
+    // The summary counts the iterations of every load step's relaxations.
+    let col = lines[0].split(',').position(|c| c == "iterations").unwrap();
+    let total: f64 = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(col).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!(total > 0.0);
+    assert_eq!(summary.relaxation_iterations, Some(total as u64));
+    let json = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(json.contains("\"relaxation_iterations\""), "{json}");
     // A second run into the directory is refused without --force.
     let again = perinet::io::run::RunOptions {
         force: false,

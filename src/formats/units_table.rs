@@ -139,7 +139,7 @@ pub fn energy_columns<'a>(
 }
 
 /// The fields of `summary.json`, in its order (`crate::io::run::Summary`).
-const SUMMARY: [Row; 33] = [
+const SUMMARY: [Row; 34] = [
     ("scene", None, None, "scene name"),
     (
         "status",
@@ -263,6 +263,12 @@ const SUMMARY: [Row; 33] = [
     ),
     ("threads", ONE, None, "worker threads"),
     ("perinet_version", None, None, "perinet version"),
+    (
+        "relaxation_iterations",
+        ONE,
+        None,
+        "relaxation iterations of a quasi-static run (null for an explicit run)",
+    ),
 ];
 
 /// The fields of `summary.json`, in its order.

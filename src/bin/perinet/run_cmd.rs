@@ -356,9 +356,16 @@ fn time_text(t: f64) -> String {
 /// The steps, time step and simulated time of a run as the summary line
 /// says them: "N steps of DT ns, T ns simulated" for a fixed step (N × DT
 /// = T), "N steps, mean dt DT ns (from A to B ns), T ns simulated" for an
-/// adaptive one, the mean being T / N.
+/// adaptive one, the mean being T / N; "N load steps, I relaxation
+/// iterations, T ns of loading" for a quasi-static run.
 fn steps_text(s: &Summary) -> String {
     let time = time_text(s.time_ns);
+    if let Some(it) = s.relaxation_iterations {
+        return format!(
+            "{} load steps, {it} relaxation iterations, {time} ns of loading",
+            s.steps
+        );
+    }
     if !s.adaptive_dt || s.steps == 0 {
         return format!("{} steps of {:.4e} ns, {time} ns simulated", s.steps, s.dt);
     }

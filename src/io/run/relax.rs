@@ -151,5 +151,6 @@ fn relaxation_summary(scene: &Scene, sim: &Simulation, wall: f64, iterations: u6
         neighbor_builds: Vec::new(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
+        relaxation_iterations: Some(iterations),
     }
 }

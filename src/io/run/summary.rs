@@ -99,6 +99,9 @@ pub struct Summary {
     pub threads: usize,
     /// perinet version.
     pub perinet_version: String,
+    /// A quasi-static run's relaxation iterations over all its load steps
+    /// (`steps` then counts load steps); `null` for an explicit run.
+    pub relaxation_iterations: Option<u64>,
 }
 
 /// Largest ledger residual, relative to the largest kinetic energy, of a
@@ -211,6 +214,7 @@ pub(super) fn summarize(
             .collect(),
         threads: rayon::current_num_threads(),
         perinet_version: env!("CARGO_PKG_VERSION").into(),
+        relaxation_iterations: None,
     }
 }
 
