@@ -21,6 +21,7 @@ mod progress;
 mod render;
 mod run_cmd;
 mod stdout;
+mod study_cmd;
 
 use compare::{compare_cmd, CompareArgs};
 use export::{export_cmd, import_cmd, ExportArgs, ImportArgs};
@@ -28,6 +29,7 @@ use render::{render_cmd, RenderArgs};
 pub(crate) use run_cmd::set_threads;
 use run_cmd::{check_thread_env, run_cmd, unstable_verdict, RunArgs};
 use stdout::Stdout;
+use study_cmd::{study_cmd, StudyArgs};
 
 /// What `perinet --version` (and every subcommand's `--version`)
 /// prints after the name: the crate version, the git commit it was built
@@ -120,6 +122,13 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run a study: one scene over a grid of --set overrides and seeds,
+    /// each run into DIR/runs/ (a finished run of the same scene is
+    /// reused), measured (initial stiffness, peak stress, strain at peak,
+    /// work to failure, broken fraction) and fitted to power laws against
+    /// one parameter: DIR/study.csv, summary.csv, fits.json, fits.csv,
+    /// plots/*.png.
+    Study(StudyArgs),
     /// Draw a run's frames (frame_NNNN.vtk) as PNGs in the style of the
     /// paper's figures (intact bonds coloured by log10 strain-energy
     /// density, colour bar, length scale, time stamp), and its time series
@@ -327,6 +336,7 @@ fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => run_cmd(a).map_err(unstable_verdict)?,
         Command::Render(a) => render_cmd(a)?,
+        Command::Study(a) => study_cmd(a)?,
         Command::Validate {
             out,
             lmp,

@@ -141,14 +141,7 @@ pub fn run_scene_with(
     create_out_dir(&opts.out)?;
     let _lock = DirLock::acquire(&opts.out, "perinet run")?;
     dir::prepare_out_dir(opts, &scene.run.dump_file)?;
-    let mut stored = scene.clone();
-    stored.lammps_data = data;
-    if stop.duration_ns.is_none() {
-        // The steps replace the duration (a scene may not give both).
-        stored.run.steps = Some(stop.steps);
-        stored.run.duration_ns = None;
-    }
-    let text = toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))?;
+    let text = stored_scene_text(scene, stop, data)?;
     let fingerprint = checkpoint::fnv1a64(text.as_bytes());
     write_atomic(&opts.out.join("scene.toml"), |w| {
         w.write_all(text.as_bytes())
@@ -174,6 +167,41 @@ pub fn run_scene_with(
     outs.energy_row(&e0)?;
     reporter.row(&e0);
     drive(scene, &mut sim, &mut outs, stop, opts, reporter)
+}
+
+/// The text of the `scene.toml` an explicit run of `scene` to `stop`
+/// writes: the scene with its data files `data` (as [`input_files`] gives
+/// them) and, for a stop by steps, those steps in place of the duration.
+fn stored_scene_text(
+    scene: &Scene,
+    stop: Stop,
+    data: Vec<crate::input::scene::LammpsDataSpec>,
+) -> Result<String> {
+    let mut stored = scene.clone();
+    stored.lammps_data = data;
+    if stop.duration_ns.is_none() {
+        // The steps replace the duration (a scene may not give both).
+        stored.run.steps = Some(stop.steps);
+        stored.run.duration_ns = None;
+    }
+    toml::to_string(&stored).map_err(|e| Error::Output(format!("scene.toml: {e}")))
+}
+
+/// The text of the `scene.toml` a fresh run of `scene` (no `--steps`)
+/// writes into its directory, for telling whether a finished run is of
+/// this scene (`perinet study` reuses it then): the scene itself for the
+/// relaxation solver; for the explicit one, as [`run_scene_with`] stores
+/// it (its data files' paths made absolute, the steps in place of a
+/// duration for a fixed time step), which builds the simulation to know
+/// its time step.
+pub fn recorded_scene_text(scene: &Scene) -> Result<String> {
+    if scene.run.solver == crate::input::scene::Solver::Relaxation {
+        return toml::to_string(scene).map_err(|e| Error::Output(format!("scene.toml: {e}")));
+    }
+    let sim = Simulation::from_scene(scene)?;
+    let stop = Stop::of(scene, &sim, None)?;
+    let (data, _) = input_files(scene)?;
+    stored_scene_text(scene, stop, data)
 }
 
 /// The `[[lammps_data]]` of the scene as its stored `scene.toml` names
