@@ -15,6 +15,8 @@ struct StudyFile {
     seeds: toml::Value,
     fit_against: String,
     #[serde(default)]
+    fit_label: Option<String>,
+    #[serde(default)]
     fit_over: FitOver,
     #[serde(default)]
     axes: Vec<AxisFile>,
@@ -135,6 +137,9 @@ pub struct Study {
     pub axes: Vec<GridAxis>,
     /// The index in [`Study::axes`] of the axis the fits are against.
     pub fit_axis: usize,
+    /// The plots' label of the fit parameter, with its unit (default:
+    /// the key).
+    pub fit_label: String,
     /// What the fits are over.
     pub fit_over: FitOver,
     /// How the quantities are measured.
@@ -181,6 +186,7 @@ impl Study {
             seeds: seeds_of(&f.seeds)?,
             axes,
             fit_axis,
+            fit_label: f.fit_label.unwrap_or(f.fit_against),
             fit_over: f.fit_over,
             measure: f.measure,
         })
