@@ -555,3 +555,44 @@ fn a_failed_run_stops_the_study_and_leaves_no_tables() {
         assert!(!dir.join(f).exists(), "{f} left behind");
     }
 }
+
+/// An explicit study (energy.csv, displacement = velocity × time): the
+/// recorded scene of a finished explicit run (its steps in place of the
+/// duration) is recognised, so that a second study reuses every run.
+#[test]
+fn an_explicit_study_measures_energy_csv_and_reuses_its_runs() {
+    let dir = tmp_dir("tiny_explicit");
+    let scene = std::fs::read_to_string(repo().join("studies/tiny_network.toml")).unwrap();
+    let run_at = scene.find("[run]").unwrap();
+    let end = scene[run_at..].find("[[boundary]]").unwrap() + run_at;
+    let explicit = format!(
+        "{}[run]\nduration_ns = 0.02\nenergy_every = 1\n\n{}",
+        &scene[..run_at],
+        &scene[end..]
+    );
+    std::fs::write(dir.join("explicit.toml"), explicit).unwrap();
+    let text = std::fs::read_to_string(repo().join("studies/tiny.toml"))
+        .unwrap()
+        .replace("tiny_network.toml", "explicit.toml")
+        .replace("stiffness_points = 2 ", "stiffness_points = 3 ");
+    let study = Study::parse(&dir.join("study.toml"), &text).unwrap();
+    let opts = StudyOptions {
+        out: dir.join("out"),
+        force: false,
+    };
+    let rows = run_study(&study, &opts, &mut |_| {}).unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let q = r.quantities;
+        assert!(
+            q.peak > 0.0 && q.strain_at_peak > 0.0 && q.strain_at_peak <= 0.4 / 30.0 + 1e-12,
+            "{r:?}"
+        );
+    }
+    let mut reused = 0;
+    run_study(&study, &opts, &mut |e| {
+        reused += usize::from(matches!(e, RunEvent::Reused { .. }))
+    })
+    .unwrap();
+    assert_eq!(reused, 4);
+}
