@@ -248,7 +248,7 @@ fn a_linear_bar_gives_its_hand_quantities() {
     let q = measure(&c, &cut.measure, "bar").unwrap();
     assert!(close(q.work_to_failure_aj, 0.2 + 0.0525), "{q:?}");
     // Without an area: forces, nN per unit strain.
-    let f = parse(&format!("seeds = 1\nfit_against = \"families.0.count\"\n[[axes]]\nkey = \"families.0.count\"\nvalues = [4]\n[measure]\nboundary = \"pull\"\naxis = \"x\"\ngauge_length_nm = 10.0\n")).unwrap();
+    let f = parse("seeds = 1\nfit_against = \"families.0.count\"\n[[axes]]\nkey = \"families.0.count\"\nvalues = [4]\n[measure]\nboundary = \"pull\"\naxis = \"x\"\ngauge_length_nm = 10.0\n").unwrap();
     let q = measure(&c, &f.measure, "bar").unwrap();
     assert!(
         close(q.initial_stiffness, 1.0) && close(q.peak, 0.2),

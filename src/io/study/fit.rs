@@ -43,7 +43,7 @@ pub fn power_fit(points: &[(f64, f64)]) -> Result<PowerFit, String> {
     let nf = n as f64;
     let (mx, my) = (lx.iter().sum::<f64>() / nf, ly.iter().sum::<f64>() / nf);
     let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
-    if n < 2 || !(sxx > 0.0) {
+    if n < 2 || sxx <= 0.0 {
         return Err(format!("{n} points with fewer than two distinct x"));
     }
     let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();

@@ -76,46 +76,8 @@ pub fn quantity_names(m: &MeasureSpec) -> [&'static str; 5] {
 /// cannot give them (too few rows, a value not finite, a boundary that
 /// does not move, no bonds), naming `origin`.
 pub fn measure(c: &Curve, m: &MeasureSpec, origin: &str) -> Result<Quantities> {
+    let s = check_curve(c, m, origin)?;
     let n = c.displacement_nm.len();
-    let need = m.stiffness_points + 1;
-    if n < need || c.reaction_nn.len() != n {
-        return Err(Error::invalid(
-            origin,
-            format!("{n} rows"),
-            format!("the measured quantities need at least {need} rows (row 0 and measure.stiffness_points = {} after it)", m.stiffness_points),
-        ));
-    }
-    let all = c.displacement_nm.iter().chain(&c.reaction_nn);
-    if let Some(v) = all
-        .chain([&c.broken_bonds, &c.initial_bonds])
-        .find(|v| !v.is_finite())
-    {
-        return Err(Error::invalid(
-            origin,
-            v,
-            "a displacement, reaction or bond count is not a finite number",
-        ));
-    }
-    if !(c.initial_bonds > 0.0) {
-        return Err(Error::invalid(
-            origin,
-            c.initial_bonds,
-            "the initial network has no bonds",
-        ));
-    }
-    // Tension is the direction the boundary moves in at the end.
-    let s = c.displacement_nm[n - 1].signum();
-    if c.displacement_nm[n - 1] == 0.0 {
-        return Err(Error::invalid(
-            origin,
-            0,
-            format!(
-                "the boundary `{}` has not moved along {} at the last row",
-                m.boundary,
-                m.axis.letter()
-            ),
-        ));
-    }
     let area = m.area_nm2.unwrap_or(1.0);
     let strain: Vec<f64> = c
         .displacement_nm
@@ -153,6 +115,52 @@ pub fn measure(c: &Curve, m: &MeasureSpec, origin: &str) -> Result<Quantities> {
         work_to_failure_aj: work,
         broken_fraction: c.broken_bonds / c.initial_bonds,
     })
+}
+
+/// Checks that `c` can be measured (rows enough, every value finite,
+/// bonds, a boundary that moved) and returns s, the sign of the last
+/// displacement: tension is the direction the boundary moves in.
+fn check_curve(c: &Curve, m: &MeasureSpec, origin: &str) -> Result<f64> {
+    let n = c.displacement_nm.len();
+    let need = m.stiffness_points + 1;
+    if n < need || c.reaction_nn.len() != n {
+        return Err(Error::invalid(
+            origin,
+            format!("{n} rows"),
+            format!("the measured quantities need at least {need} rows (row 0 and measure.stiffness_points = {} after it)", m.stiffness_points),
+        ));
+    }
+    let all = c.displacement_nm.iter().chain(&c.reaction_nn);
+    if let Some(v) = all
+        .chain([&c.broken_bonds, &c.initial_bonds])
+        .find(|v| !v.is_finite())
+    {
+        return Err(Error::invalid(
+            origin,
+            v,
+            "a displacement, reaction or bond count is not a finite number",
+        ));
+    }
+    if c.initial_bonds <= 0.0 {
+        return Err(Error::invalid(
+            origin,
+            c.initial_bonds,
+            "the initial network has no bonds",
+        ));
+    }
+    let last = c.displacement_nm[n - 1];
+    if last == 0.0 {
+        return Err(Error::invalid(
+            origin,
+            0,
+            format!(
+                "the boundary `{}` has not moved along {} at the last row",
+                m.boundary,
+                m.axis.letter()
+            ),
+        ));
+    }
+    Ok(last.signum())
 }
 
 /// The least-squares slope of y on x (with an intercept):

@@ -78,8 +78,8 @@ pub struct RunRow {
     pub quantities: Quantities,
 }
 
-/// One (setting, seed) to run: its scene and the `scene.toml` text a run
-/// of it records.
+/// One (setting, seed) to run: its run directory (relative to the
+/// study's) and its checked scene.
 struct Planned {
     setting: usize,
     seed: u64,

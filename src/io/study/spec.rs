@@ -153,7 +153,7 @@ fn bad(field: impl Into<String>, value: impl std::fmt::Display, why: &str) -> Er
 
 impl Study {
     /// Reads and checks the study file at `path` (the scene it names is
-    /// not read: [`Study::scenes`] does).
+    /// not read: [`Study::scene_of`] does).
     pub fn read(path: &Path) -> Result<Study> {
         let text = crate::input::scene::read_scene_text(path)?;
         Study::parse(path, &text)
