@@ -229,6 +229,26 @@ impl Table {
     }
 }
 
+/// The curve of a run's table text (read from `path`): the displacement
+/// from `displacement` (given the table), the reaction column
+/// `BOUNDARY_f{axis}`, the last `broken_bonds`.
+fn curve_of(
+    path: &Path,
+    text: &str,
+    m: &MeasureSpec,
+    initial_bonds: f64,
+    displacement: impl FnOnce(&Table) -> Result<Vec<f64>>,
+) -> Result<Curve> {
+    let t = Table::parse(path, text)?;
+    let broken = t.column(path, "broken_bonds")?;
+    Ok(Curve {
+        displacement_nm: displacement(&t)?,
+        reaction_nn: t.column(path, &format!("{}_f{}", m.boundary, m.axis.letter()))?,
+        broken_bonds: broken[broken.len() - 1],
+        initial_bonds,
+    })
+}
+
 /// The curve of a quasi-static run's `load_steps.csv` text (read from
 /// `path`): the columns `BOUNDARY_u{axis}`, `BOUNDARY_f{axis}` and the
 /// last `broken_bonds`; `initial_bonds` from its summary.
@@ -238,15 +258,8 @@ pub fn curve_of_load_steps(
     m: &MeasureSpec,
     initial_bonds: f64,
 ) -> Result<Curve> {
-    let t = Table::parse(path, text)?;
-    let a = m.axis.letter();
-    let broken = t.column(path, "broken_bonds")?;
-    Ok(Curve {
-        displacement_nm: t.column(path, &format!("{}_u{a}", m.boundary))?,
-        reaction_nn: t.column(path, &format!("{}_f{a}", m.boundary))?,
-        broken_bonds: broken[broken.len() - 1],
-        initial_bonds,
-    })
+    let u = format!("{}_u{}", m.boundary, m.axis.letter());
+    curve_of(path, text, m, initial_bonds, |t| t.column(path, &u))
 }
 
 /// The curve of an explicit run's `energy.csv` text (read from `path`):
@@ -259,17 +272,8 @@ pub fn curve_of_energy(
     velocity_nm_per_ns: f64,
     initial_bonds: f64,
 ) -> Result<Curve> {
-    let t = Table::parse(path, text)?;
-    let a = m.axis.letter();
-    let broken = t.column(path, "broken_bonds")?;
-    Ok(Curve {
-        displacement_nm: t
-            .column(path, "time")?
-            .iter()
-            .map(|t| velocity_nm_per_ns * t)
-            .collect(),
-        reaction_nn: t.column(path, &format!("{}_f{a}", m.boundary))?,
-        broken_bonds: broken[broken.len() - 1],
-        initial_bonds,
+    curve_of(path, text, m, initial_bonds, |t| {
+        let time = t.column(path, "time")?;
+        Ok(time.iter().map(|t| velocity_nm_per_ns * t).collect())
     })
 }
