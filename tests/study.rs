@@ -114,6 +114,14 @@ fn settings_the_scene_refuses_are_named() {
         let named = format!("setting 0 (families.0.count=4, {key}={value})");
         assert!(e.contains(&named) && e.contains("= seed 1"), "{e}");
     }
+    let e = parse("seeds = 1\nfit_against = \"families.0.count\"\n[[axes]]\nkey = \"families.0.count\"\nvalues = [4]\n[measure]\nboundary = \"pull\"\nreaction_boundary = \"gone\"\naxis = \"x\"\ngauge_length_nm = 1.0\n")
+        .and_then(|s| s.scene_of(&s.settings()[0], 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`measure.reaction_boundary` = \"gone\": is not a fixed or velocity boundary"),
+        "{e}"
+    );
     for (b, want) in [
         ("gone", "the scene has no boundary of that name"),
         ("held", "is not a velocity boundary moving along x"),
@@ -268,6 +276,13 @@ fn a_linear_bar_gives_its_hand_quantities() {
     let e = "step,time,pull_fx,pull_fy,pull_fz,broken_bonds\n0,0,0,0,0,0\n1,1,0.05,0,0,0\n2,2,0.1,0,0,0\n3,3,0.15,0,0,1\n";
     let c = curve_of_energy(Path::new("energy.csv"), e, &s.measure, 0.5, 8.0).unwrap();
     let q = measure(&c, &s.measure, "explicit").unwrap();
+    // The reaction of the opposite grip, which holds the body against the
+    // motion (held_fx = −pull_fx), gives the same quantities.
+    let held = "step,time,pull_fx,pull_fy,pull_fz,held_fx,held_fy,held_fz,broken_bonds\n0,0,9,9,9,0,0,0,0\n1,1,9,9,9,-0.05,0,0,0\n2,2,9,9,9,-0.1,0,0,0\n3,3,9,9,9,-0.15,0,0,1\n";
+    let mut by_held = s.measure.clone();
+    by_held.reaction_boundary = Some("held".into());
+    let c2 = curve_of_energy(Path::new("energy.csv"), held, &by_held, 0.5, 8.0).unwrap();
+    assert_eq!(measure(&c2, &by_held, "held").unwrap(), q);
     assert!(
         close(q.initial_stiffness, 2.0) && close(q.strain_at_peak, 0.15),
         "{q:?}"

@@ -12,7 +12,9 @@ use std::path::Path;
 pub struct Curve {
     /// The boundary's displacement along the axis per row, nm.
     pub displacement_nm: Vec<f64>,
-    /// The boundary's reaction along the axis per row, nN.
+    /// The reaction along the axis per row, nN: of the moving boundary
+    /// (the force it exerts on the body), or the opposite of the
+    /// reaction boundary's (`measure.reaction_boundary`).
     pub reaction_nn: Vec<f64>,
     /// Broken bonds at the last row.
     pub broken_bonds: f64,
@@ -231,7 +233,8 @@ impl Table {
 
 /// The curve of a run's table text (read from `path`): the displacement
 /// from `displacement` (given the table), the reaction column
-/// `BOUNDARY_f{axis}`, the last `broken_bonds`.
+/// `BOUNDARY_f{axis}` (of `measure.reaction_boundary`, its sign turned,
+/// when that is another boundary), the last `broken_bonds`.
 fn curve_of(
     path: &Path,
     text: &str,
@@ -241,9 +244,14 @@ fn curve_of(
 ) -> Result<Curve> {
     let t = Table::parse(path, text)?;
     let broken = t.column(path, "broken_bonds")?;
+    let (name, sign) = match &m.reaction_boundary {
+        Some(r) if *r != m.boundary => (r, -1.0),
+        _ => (&m.boundary, 1.0),
+    };
+    let reaction = t.column(path, &format!("{name}_f{}", m.axis.letter()))?;
     Ok(Curve {
         displacement_nm: displacement(&t)?,
-        reaction_nn: t.column(path, &format!("{}_f{}", m.boundary, m.axis.letter()))?,
+        reaction_nn: reaction.iter().map(|f| sign * f).collect(),
         broken_bonds: broken[broken.len() - 1],
         initial_bonds,
     })

@@ -71,8 +71,15 @@ impl Axis {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MeasureSpec {
-    /// The velocity boundary whose displacement and reaction are read.
+    /// The velocity boundary whose displacement is read (and its
+    /// reaction, unless `reaction_boundary`).
     pub boundary: String,
+    /// The fixed or velocity boundary whose reaction is read (default:
+    /// `boundary`). Another one than `boundary` (the opposite grip) holds
+    /// the body against the motion, so its reaction is taken with the
+    /// opposite sign.
+    #[serde(default)]
+    pub reaction_boundary: Option<String>,
     /// The load axis.
     pub axis: Axis,
     /// Cross-section area, nm²: stress = force / area (GPa); without it
@@ -239,7 +246,8 @@ impl Study {
     }
 
     /// Checks that `scene` has the measured boundary as a velocity
-    /// boundary that moves along the load axis.
+    /// boundary that moves along the load axis, and the reaction
+    /// boundary as a fixed or velocity one.
     fn check_scene(&self, scene: &Scene) -> Result<()> {
         let m = &self.measure;
         let b = scene
@@ -254,6 +262,16 @@ impl Study {
                     &format!("the scene has no boundary of that name (it has {names:?})"),
                 )
             })?;
+        if let Some(r) = &m.reaction_boundary {
+            let kind = scene.boundary.iter().find(|b| &b.name == r).map(|b| b.kind);
+            if !matches!(kind, Some(BoundaryKind::Fixed | BoundaryKind::Velocity)) {
+                return Err(bad(
+                    "measure.reaction_boundary",
+                    format!("{r:?}"),
+                    "is not a fixed or velocity boundary of the scene (only those record a reaction)",
+                ));
+            }
+        }
         let v = b.velocity_nm_per_ns.unwrap_or([0.0; 3])[m.axis.index()];
         if b.kind != BoundaryKind::Velocity || v == 0.0 {
             return Err(bad(
