@@ -56,7 +56,7 @@ fn chart_of(
     let x_of = |s: usize| number(&settings[s].values[study.fit_axis]).unwrap_or(f64::NAN);
     let mut chart = Chart::new(
         format!("{} against {key}", label(name)),
-        format!("{key} (scene units)"),
+        study.fit_label.clone(),
         label(name),
     )
     .log_x()

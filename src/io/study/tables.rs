@@ -151,8 +151,8 @@ pub struct FitRecord {
     pub quantity: String,
     /// The fit parameter (the `fit_against` key).
     pub against: String,
-    /// The group: `key=value` of every other axis, joined by `; `
-    /// (`all` when the grid has one axis).
+    /// The group: `key=value` of every other axis of more than one
+    /// value, joined by `; ` (`all` when there is none).
     pub group: String,
     /// `means` or `runs`.
     pub over: String,
@@ -165,7 +165,9 @@ pub struct FitRecord {
 }
 
 /// The groups of settings for the fits: (label, setting indices), in the
-/// order of their first setting.
+/// order of their first setting. A group shares the values of every axis
+/// but the fit's; an axis of one value (an override of every run) does
+/// not label it.
 pub(super) fn groups(study: &Study) -> Vec<(String, Vec<usize>)> {
     let mut out: Vec<(String, Vec<usize>)> = Vec::new();
     for s in study.settings() {
@@ -174,7 +176,7 @@ pub(super) fn groups(study: &Study) -> Vec<(String, Vec<usize>)> {
             .iter()
             .zip(&s.values)
             .enumerate()
-            .filter(|(k, _)| *k != study.fit_axis)
+            .filter(|(k, (a, _))| *k != study.fit_axis && a.values.len() > 1)
             .map(|(_, (a, v))| format!("{}={}", a.key, cell(v)))
             .collect();
         let label = if label.is_empty() {
