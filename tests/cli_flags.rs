@@ -51,6 +51,7 @@ fn every_subcommand_prints_the_version_commit_and_features() {
         "import-lammps",
         "validate",
         "render",
+        "study",
         "compare",
         "completions",
     ];

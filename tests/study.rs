@@ -71,6 +71,14 @@ fn bad_study_files_are_refused_naming_the_field_and_value() {
     let cases: Vec<(String, &str)> = vec![
         (format!("seeds = 2\n{fit}colour = 1\n{axis}{MEASURE}"), "unknown field `colour`"),
         (format!("seeds = 0\n{fit}{axis}{MEASURE}"), "invalid value for `seeds` = 0: must be a count N of at least 1"),
+        (
+            format!("seeds = 1000000000000\n{fit}{axis}{MEASURE}"),
+            "invalid value for `seeds` = 1000000000000: must be a count N of at least 1 and at most 100000",
+        ),
+        (
+            format!("seeds = 1000\n{fit}{axis}[[axes]]\nkey = \"families.0.sigma\"\nvalues = [{}]\n{MEASURE}", vec!["0.1"; 101].join(", ")),
+            "invalid value for `axes` = [2, 101] values × 1000 seeds: a study runs at most 100000 runs",
+        ),
         (format!("seeds = []\n{fit}{axis}{MEASURE}"), "invalid value for `seeds` = []: must be a count"),
         (format!("seeds = [1, 1]\n{fit}{axis}{MEASURE}"), "invalid value for `seeds[1]` = 1: must be a count"),
         (format!("seeds = 2\n{fit}[[axes]]\nkey = \"families.0.count\"\nvalues = []\n{MEASURE}"), "invalid value for `axes[0].values` = []: an axis needs at least one value"),

@@ -99,6 +99,9 @@ pub struct MeasureSpec {
     pub failure_fraction: f64,
 }
 
+/// The most runs (settings × seeds) a study may ask for.
+pub const MAX_RUNS: usize = 100_000;
+
 fn default_stiffness_points() -> usize {
     3
 }
@@ -187,10 +190,23 @@ impl Study {
             })?;
         check_fit_values(&axes[fit_axis], fit_axis)?;
         check_measure(&f.measure)?;
+        let seeds = seeds_of(&f.seeds)?;
+        let runs = axes
+            .iter()
+            .try_fold(seeds.len(), |n, a| n.checked_mul(a.values.len()))
+            .filter(|&n| n <= MAX_RUNS);
+        if runs.is_none() {
+            let sizes: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
+            return Err(bad(
+                "axes",
+                format!("{sizes:?} values × {} seeds", seeds.len()),
+                &format!("a study runs at most {MAX_RUNS} runs (settings × seeds)"),
+            ));
+        }
         Ok(Study {
             path: path.to_path_buf(),
             scene: dir.join(&f.scene),
-            seeds: seeds_of(&f.seeds)?,
+            seeds,
             axes,
             fit_axis,
             fit_label: f.fit_label.unwrap_or(f.fit_against),
@@ -364,9 +380,11 @@ pub fn number(v: &toml::Value) -> Option<f64> {
 /// `seeds`: a count N ≥ 1 (seeds 1..=N) or a non-empty list of distinct
 /// seeds ≥ 0.
 fn seeds_of(v: &toml::Value) -> Result<Vec<u64>> {
-    let why = "must be a count N of at least 1 (seeds 1..=N) or a non-empty list of distinct seeds, integers of 0 or more";
+    let why = "must be a count N of at least 1 and at most 100000 (seeds 1..=N) or a non-empty list of distinct seeds, integers of 0 or more";
     match v {
-        toml::Value::Integer(n) if *n >= 1 => Ok((1..=*n as u64).collect()),
+        toml::Value::Integer(n) if *n >= 1 && *n as u64 <= MAX_RUNS as u64 => {
+            Ok((1..=*n as u64).collect())
+        }
         toml::Value::Array(a) if !a.is_empty() => {
             let mut out = Vec::new();
             for (i, s) in a.iter().enumerate() {
