@@ -619,3 +619,28 @@ fn an_explicit_study_measures_energy_csv_and_reuses_its_runs() {
     .unwrap();
     assert_eq!(reused, 4);
 }
+
+/// A directory that holds a `study.csv` but no study's `runs/` is the
+/// user's: the study refuses it and leaves the file as it was.
+#[test]
+fn a_foreign_study_csv_is_not_removed() {
+    let dir = tmp_dir("tiny_foreign");
+    std::fs::write(dir.join("study.csv"), "mine\n").unwrap();
+    let study = Study::read(&repo().join("studies/tiny.toml")).unwrap();
+    let opts = StudyOptions {
+        out: dir.clone(),
+        force: true,
+    };
+    let e = run_study(&study, &opts, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds a study.csv but no runs/ of a study"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("study.csv")).unwrap(),
+        "mine\n"
+    );
+    assert!(!dir.join("runs").exists());
+}

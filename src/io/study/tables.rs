@@ -27,13 +27,29 @@ fn num(x: f64) -> String {
 }
 
 /// Removes the study files an earlier study left in `out` (and its
-/// plots), so that a study that fails leaves none.
+/// plots), so that a study that fails leaves none. Only a directory with
+/// a study's `runs/` is a study's: a file of those names in another is
+/// the user's, and is refused, not removed.
 pub(super) fn remove_outputs(out: &Path, m: &MeasureSpec) -> Result<()> {
     let plots: Vec<String> = quantity_names(m)
         .iter()
         .map(|q| format!("plots/{q}.png"))
         .collect();
-    for name in STUDY_FILES.iter().map(|s| s.to_string()).chain(plots) {
+    let names: Vec<String> = STUDY_FILES
+        .iter()
+        .map(|s| s.to_string())
+        .chain(plots)
+        .collect();
+    if !out.join("runs").is_dir() {
+        if let Some(n) = names.iter().find(|n| out.join(n).exists()) {
+            return Err(Error::invalid(
+                "--out",
+                out.display(),
+                format!("holds a {n} but no runs/ of a study: not a study's directory, and the file is not removed; give another --out"),
+            ));
+        }
+    }
+    for name in names {
         let p = out.join(name);
         match std::fs::remove_file(&p) {
             Ok(()) => {}
