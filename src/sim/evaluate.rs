@@ -45,12 +45,14 @@ impl Simulation {
     /// ledger booking (no indenters: the solver refuses them). Returns
     /// the external force norm, sqrt(Σ |V_i f_i|²) over the constrained
     /// nodes' forces before they are zeroed and the body forces' nodes
-    /// (nN), and the energy the bonds that broke carried off (aJ).
+    /// (nN), the energy the bonds that broke carried off and the terms'
+    /// switched energy (aJ: fiber bending's triples that switched off
+    /// give it negative; no half kick, this is no dynamic step).
     pub(super) fn evaluate_static(
         &mut self,
         allow_breaking: bool,
         want_energy: bool,
-    ) -> (f64, f64) {
+    ) -> (f64, f64, f64) {
         self.run.pairs.update(&self.terms, &self.run.state.pos);
         self.run
             .state
@@ -72,7 +74,7 @@ impl Simulation {
             }
         }
         self.hold_constraints();
-        (ext.sqrt(), jumps.carried)
+        (ext.sqrt(), jumps.carried, jumps.switched)
     }
 
     /// Runs the force terms in order, adding their force densities (and

@@ -88,14 +88,16 @@ impl Simulation {
         let speed_limit = diagnostics::speed_limit(&model, &bcs, &vel);
         let (terms, track) = terms::build_terms(scene, &model)?;
         let (stable, stable_node) = diagnostics::checked_stable_dt(&model)?;
+        let (stable, stable_node) = timestep::with_node_stiffness(&model, &terms, stable, stable_node);
         let run = &scene.run;
         let dt = timestep::initial_dt(run, stable, stable_node)?;
-        let adaptive = run.adaptive_dt && run.dt_ns.is_none() && terms.len() > 1;
+        let pair_terms = terms.iter().any(|t| t.pair_list().is_some());
+        let adaptive = run.adaptive_dt && run.dt_ns.is_none() && pair_terms;
         let steps = TimeStep {
             adaptive,
             safety: run.safety_factor,
             bond_k: if adaptive {
-                (0..n).map(|i| model.bond_stiffness(i)).collect()
+                timestep::node_stiffness(&model, &terms)
             } else {
                 Vec::new()
             },

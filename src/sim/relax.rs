@@ -111,8 +111,12 @@ pub fn check_supported(scene: &Scene) -> Result<()> {
 /// stiffness K_ij = −k e eᵀ, k = c ν V_j / L (the bond's coef × 1/L): row
 /// a of node i sums 2 Σ_j k |e_a| ‖e‖₁ (its diagonal block and its
 /// partners'), the largest row taken for all three, times
-/// [`DENSITY_SAFETY`]. A node without bonds gets ∞ (it never moves).
-pub fn fictitious_density(model: &Model) -> Vec<f64> {
+/// [`DENSITY_SAFETY`]. `extra[i]` (empty: none) is a term's fixed
+/// stiffness in the Silling & Askari units
+/// ([`crate::physics::forces::ForceTerm::add_node_stiffness`], half its
+/// block row bound): 2 `extra[i]` is added to the row. A node without
+/// bonds gets ∞ (it never moves).
+pub fn fictitious_density(model: &Model, extra: &[f64]) -> Vec<f64> {
     let x = &model.nodes.position;
     (0..model.len())
         .map(|i| {
@@ -131,7 +135,10 @@ pub fn fictitious_density(model: &Model) -> Vec<f64> {
                     }
                 }
             }
-            let m = row.iter().copied().fold(0.0, f64::max);
+            let mut m = row.iter().copied().fold(0.0, f64::max);
+            if let Some(e) = extra.get(i) {
+                m += 2.0 * e;
+            }
             if m > 0.0 {
                 0.25 * DENSITY_SAFETY * m
             } else {
@@ -139,6 +146,20 @@ pub fn fictitious_density(model: &Model) -> Vec<f64> {
             }
         })
         .collect()
+}
+
+/// The terms' fixed stiffness per node
+/// ([`crate::physics::forces::ForceTerm::add_node_stiffness`]), empty
+/// when no term has any (fiber bending is off).
+fn term_stiffness(sim: &Simulation) -> Vec<f64> {
+    let mut k = vec![0.0; sim.model.len()];
+    for t in &sim.terms {
+        t.add_node_stiffness(&sim.model, &mut k);
+    }
+    if k.iter().all(|&v| v == 0.0) {
+        k.clear();
+    }
+    k
 }
 
 impl Relaxer {
@@ -158,7 +179,7 @@ impl Relaxer {
         sim.run.ledger0 = sim.energies().residual;
         Ok(Relaxer {
             settings,
-            lambda: fictitious_density(&sim.model),
+            lambda: fictitious_density(&sim.model, &term_stiffness(sim)),
             vel: vec![Vec3::zeros(); n],
             prev: vec![Vec3::zeros(); n],
             x0: sim.model.nodes.position.clone(),
@@ -187,7 +208,7 @@ impl Relaxer {
     /// The record of the current state as load step `self.step`, with
     /// `iterations`: evaluates the forces and energies (no breaking).
     pub fn record(&self, sim: &mut Simulation, iterations: u64) -> LoadStep {
-        let (ext, _) = sim.evaluate_static(false, true);
+        let (ext, _, _) = sim.evaluate_static(false, true);
         let e = sim.energies();
         LoadStep {
             step: self.step,

@@ -3,10 +3,10 @@
 //! ([`ContactParams`], [`VdwParams`]): the terms never see a scene type.
 
 use crate::base::error::{fmt_num, Result};
-use crate::input::scene::{ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
+use crate::input::scene::{BendingSpec, ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
 use crate::model::Model;
 use crate::physics::forces::{
-    AlphaBondForce, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
+    AlphaBondForce, BendingForce, BendingParams, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
     VdwParams,
 };
 
@@ -17,6 +17,14 @@ impl From<&ContactSpec> for ContactParams {
             range_nm: spec.range_nm,
             lattice_constant_nm: spec.lattice_constant_nm,
             skin_nm: spec.skin_nm,
+        }
+    }
+}
+
+impl From<&BendingSpec> for BendingParams {
+    fn from(spec: &BendingSpec) -> BendingParams {
+        BendingParams {
+            modulus_gpa: spec.modulus_gpa,
         }
     }
 }
@@ -68,7 +76,7 @@ pub fn pair_params(scene: &Scene) -> PairParams {
 }
 
 /// The terms of `scene` on `model`, in evaluation order: bonds, then
-/// contact and van der Waals when the scene turns them on. Only these are
+/// fiber bending, contact and van der Waals when the scene turns them on. Only these are
 /// built: a term that is off costs nothing (no list, no pass over the
 /// nodes). Also says whether the run keeps the broken pairs' separation
 /// history, which a term reads (the fiber form of contact, van der
@@ -86,6 +94,10 @@ pub(super) fn build_terms(scene: &Scene, model: &Model) -> Result<(Vec<Box<dyn F
         || vdw.is_some())
         && !bpm;
     let mut terms: Vec<Box<dyn ForceTerm>> = vec![bond_term(scene)?];
+    if let Some(b) = &scene.bending {
+        // After the bonds, whose break log it reads.
+        terms.push(Box::new(BendingForce::new(&b.into(), model)));
+    }
     if let Some(c) = contact {
         let (field, reach) = match (c.form, c.lattice_constant_nm) {
             (ContactForm::Fiber, _) => ("contact.range_nm", fmt_num(c.range_nm)),

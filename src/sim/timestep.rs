@@ -5,6 +5,8 @@
 
 use super::Simulation;
 use crate::base::error::{Error, Result};
+use crate::model::Model;
+use crate::physics::forces::ForceTerm;
 
 /// The adaptive time step lets the fastest node cover at most
 /// `safety_factor × MOVE_FRACTION` of the shortest pair length scale
@@ -43,6 +45,44 @@ pub(super) struct TimeStep {
     /// The stable step with the pair terms' stiffness at step 0, ns;
     /// `None` without pair lists.
     pub(super) stable_dt_pairs: Option<f64>,
+}
+
+/// Per node, the bonds' stiffness Σ_j c ν V_j/L ([`Model::bond_stiffness`])
+/// plus the terms' fixed stiffness
+/// ([`ForceTerm::add_node_stiffness`]: fiber bending's).
+pub(super) fn node_stiffness(model: &Model, terms: &[Box<dyn ForceTerm>]) -> Vec<f64> {
+    let mut k: Vec<f64> = (0..model.len()).map(|i| model.bond_stiffness(i)).collect();
+    for t in terms {
+        t.add_node_stiffness(model, &mut k);
+    }
+    k
+}
+
+/// The stable step with the terms' fixed stiffness added to the bonds'
+/// (Silling & Askari 2005, eq. 6.4: min_i sqrt(2ρ_i / K_i)) and the node
+/// that sets it; `stable` and `node` (the bonds' alone) unchanged when
+/// no term adds any.
+pub(super) fn with_node_stiffness(
+    model: &Model,
+    terms: &[Box<dyn ForceTerm>],
+    stable: f64,
+    node: Option<usize>,
+) -> (f64, Option<usize>) {
+    let bonds: Vec<f64> = (0..model.len()).map(|i| model.bond_stiffness(i)).collect();
+    let k = node_stiffness(model, terms);
+    if k == bonds {
+        return (stable, node);
+    }
+    let mut best = (f64::INFINITY, None);
+    for (i, &ki) in k.iter().enumerate() {
+        if ki > 0.0 {
+            let dt = (2.0 * model.nodes.density[i] / ki).sqrt();
+            if dt < best.0 {
+                best = (dt, Some(i));
+            }
+        }
+    }
+    best
 }
 
 /// The time step in force and its history: time = t_anchor + (step −
@@ -346,10 +386,7 @@ impl Simulation {
         {
             return None;
         }
-        let bonds = (0..self.model.len())
-            .map(|i| self.model.bond_stiffness(i))
-            .collect();
-        let k = self.pair_stiffness(bonds);
+        let k = self.pair_stiffness(node_stiffness(&self.model, &self.terms));
         let dt = k
             .iter()
             .zip(&self.model.nodes.density)

@@ -69,7 +69,7 @@
 
 use super::{
     default_axis, default_beta, default_blocked, default_dist, default_max_attempts, default_mode,
-    default_s0, default_seed, default_wall, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
+    default_s0, default_seed, default_wall, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
     CntSpec, ContactSpec, FamilyDirection, FamilySpec, IndenterShape, IndenterSpec,
     InitialVelocitySpec, LammpsDataSpec, LammpsSpec, MaterialSpec, RegionSpec, RunSpec, Scene,
     VdwSpec,
@@ -106,6 +106,7 @@ impl Scene {
                 boundary: Vec::new(),
                 contact: None,
                 vdw: None,
+                bending: None,
                 initial_velocity: None,
                 lammps: LammpsSpec::default(),
                 preset: None,
@@ -206,6 +207,12 @@ impl SceneBuilder {
     /// Turns contact on with these parameters (`[contact]`).
     pub fn contact(mut self, contact: ContactSpec) -> Self {
         self.scene.contact = Some(contact);
+        self
+    }
+
+    /// Turns fiber bending on with these parameters (`[bending]`).
+    pub fn bending(mut self, bending: BendingSpec) -> Self {
+        self.scene.bending = Some(bending);
         self
     }
 

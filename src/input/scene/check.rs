@@ -6,7 +6,7 @@
 //! ([`Scene::body_names`]).
 
 use super::{
-    BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec, DirectionMode,
+    BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec, DirectionMode,
     FamilyDirection, FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec,
     RunSpec, Scene, SeedDistribution, VdwPairSpec, VdwSpec,
 };
@@ -176,6 +176,35 @@ impl Scene {
         }
         if let Some(iv) = &self.initial_velocity {
             check_initial_velocity(iv)?;
+        }
+        if let Some(b) = &self.bending {
+            self.check_bending(b)?;
+        }
+        Ok(())
+    }
+
+    /// `[bending]`: a positive finite `modulus_gpa` if given, fibers to
+    /// bend, and the default break rule (a triple switches off with the
+    /// bond that breaks in the same evaluation, which the `lammps` and
+    /// `bpm` rules do not give).
+    fn check_bending(&self, b: &BendingSpec) -> Result<()> {
+        if let Some(e) = b.modulus_gpa {
+            positive("bending.modulus_gpa".into(), e)?;
+        }
+        if self.families.is_empty() {
+            return Err(Error::invalid(
+                "bending.enabled",
+                "true",
+                "the scene has no fiber families to bend (CNTs and solids get no bending term)",
+            ));
+        }
+        let rule = self.run.break_rule;
+        if rule != super::BreakRule::Perinet {
+            return Err(Error::invalid(
+                "run.break_rule",
+                format!("{rule:?}").to_lowercase(),
+                "[bending] needs the default break rule \"perinet\" (a bond exerts no force in the evaluation it breaks in, nor the triples across it)",
+            ));
         }
         Ok(())
     }

@@ -30,7 +30,7 @@ pub use sections::solver::{
     relaxation_settings, Relaxation, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 pub use sections::{
-    Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
+    Axis, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
     Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,
     LammpsDataSpec, Precision, RunSpec, SameBody, Solver, VdwPairSpec, VdwSpec,
 };
@@ -87,6 +87,13 @@ pub struct Scene {
     /// Van der Waals forces (absent: off).
     #[serde(default, with = "sections::switch")]
     pub vdw: Option<VdwSpec>,
+    /// Fiber bending (absent: off).
+    #[serde(
+        default,
+        with = "sections::switch",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub bending: Option<BendingSpec>,
     /// Initial velocity field.
     #[serde(default)]
     pub initial_velocity: Option<InitialVelocitySpec>,

@@ -665,6 +665,19 @@ pub struct LammpsDataSpec {
     pub spacing_nm: f64,
 }
 
+/// Fiber bending (the `[bending]` table; present = on, and
+/// `enabled = false` in it reads as no table): an angle term
+/// K (θ − θ0)² over every three consecutive nodes of a fiber, with
+/// K = E I/(2ℓ), I = π d⁴/64 (docs/physics.md "Fiber bending").
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BendingSpec {
+    /// Young's modulus E of the bending stiffness E I, GPa (absent: each
+    /// fiber's material modulus).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modulus_gpa: Option<f64>,
+}
+
 /// Short-range repulsive contact (the `[contact]` table; present = on,
 /// and `enabled = false` in it reads as no table).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

@@ -6,6 +6,7 @@
 //! runs in parallel without locks and gives the same bits on any number of
 //! threads.
 
+mod bending;
 mod bond;
 mod bond_alpha;
 #[cfg(target_arch = "x86_64")]
@@ -18,6 +19,7 @@ pub mod pair_term;
 pub(crate) mod pair_view;
 pub mod vdw;
 
+pub use bending::{BendingForce, BendingParams};
 pub use bond::{simd_enabled, BondForce};
 pub use bond_alpha::AlphaBondForce;
 pub use contact::{Contact, ContactForce, ContactParams};
@@ -130,6 +132,12 @@ pub trait ForceTerm: Send + Sync {
     /// Restores [`ForceTerm::node_state`] (checkpoints, and the energy
     /// look that must leave the last step's values).
     fn set_node_state(&mut self, _values: Vec<f64>) {}
+    /// Adds into `k[i]`, for every node, a stiffness the term has at the
+    /// reference positions and keeps (not from pairs), in the units of
+    /// the bonds' Silling & Askari sum Σ_j c ν V_j/L (force density on i
+    /// per nm): the stable time step and the relaxation's fictitious
+    /// density add it to the bonds'. Terms without one add nothing.
+    fn add_node_stiffness(&self, _model: &Model, _k: &mut [f64]) {}
     /// The shortest length over which this term's force changes (nm): the
     /// contact distance, the Lennard-Jones σ; infinite for bonds.
     fn length_scale(&self) -> f64 {

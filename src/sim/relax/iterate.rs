@@ -15,7 +15,7 @@ impl Relaxer {
     /// u̇^{n+1/2} = ((2 − cⁿ) u̇^{n−1/2} + 2 Fⁿ/λ) / (2 + cⁿ).
     pub fn relax(&mut self, sim: &mut Simulation) -> Relaxed {
         let tol = self.settings.tolerance;
-        let (ext, _) = sim.evaluate_static(false, false);
+        let (ext, _, _) = sim.evaluate_static(false, false);
         let mut res = residual(sim, ext.max(self.peak_ext));
         if res <= tol {
             self.peak_ext = self.peak_ext.max(ext);
@@ -38,7 +38,7 @@ impl Relaxer {
             for (p, v) in sim.run.state.pos.iter_mut().zip(&self.vel) {
                 *p += v;
             }
-            let (ext, _) = sim.evaluate_static(false, false);
+            let (ext, _, _) = sim.evaluate_static(false, false);
             res = residual(sim, ext.max(self.peak_ext));
             if res <= tol {
                 self.peak_ext = self.peak_ext.max(ext);
@@ -136,10 +136,12 @@ impl Relaxer {
     /// strain energy there) and the critical energy; whether any broke.
     fn break_bonds(&mut self, sim: &mut Simulation) -> bool {
         let before = sim.broken_count();
-        let (_, carried) = sim.evaluate_static(true, false);
+        let (_, carried, switched) = sim.evaluate_static(true, false);
         let critical: f64 = sim.run.bonds.all_breaks().map(|e| e.critical).sum();
         let st = &mut sim.run.state;
         st.broken_energy += carried;
+        // Fiber bending's triples across the broken bonds switch off.
+        st.switched_energy += switched;
         st.critical_energy += critical;
         sim.broken_count() > before
     }
