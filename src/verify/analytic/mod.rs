@@ -99,6 +99,7 @@
 //! could lower the order, and the measured slope says whether they do at
 //! the step sizes used.
 
+pub mod bending;
 pub mod energy;
 pub mod fracture;
 pub mod wave;
