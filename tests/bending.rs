@@ -74,15 +74,148 @@ fn the_force_is_minus_the_gradient_of_the_energy() {
     }
 }
 
+/// K = E I/(2ℓ) of a fiber of diameter 1 nm, spacing 1 nm, [`E_GPA`].
+fn k_of_chain() -> f64 {
+    E_GPA * std::f64::consts::PI / 64.0 / 2.0
+}
+
 #[test]
-#[ignore]
-fn debug_wavy() {
-    use perinet::verify::analytic::bending::{measure_cantilever, Cantilever};
-    for (n, sine, bending) in [(50, Some((2.0, 20.0)), true), (50, Some((2.0,20.0)), false)] {
-        for it in [200_000u64, 2_000_000] {
-            let c = Cantilever { nodes: n, sine_nm: sine, bending, max_iterations: it, ..Cantilever::straight(n) };
-            let d = measure_cantilever(&c).unwrap();
-            eprintln!("n {n} sine {sine:?} bending {bending} it {it}: {:?} conv {} res {:e} ratio {:e}", d.tip_nm, d.converged, d.residual, d.ei_measured / c.ei_beam());
+fn three_nodes_by_hand() {
+    // A straight 3-node fiber (θ0 = π), its middle node moved by y: the
+    // turn φ = 2 atan(y/ℓ), E = K φ², and the middle node's force
+    // −dE/dy = −4Kφ/(ℓ(1 + y²/ℓ²)) along y; each end's force is
+    // perpendicular to its segment, of size 2Kφ/|segment|.
+    let (_, model) = model_of(chain_with(3, E_GPA, 1000.0, 1.0).bending(BendingSpec::default()));
+    let k = k_of_chain();
+    let t = BendingForce::new(&BendingParams { modulus_gpa: None }, &model);
+    assert_eq!(t.len(), 1);
+    assert!((t.stiffness_at(1).unwrap() - k).abs() <= 1e-15 * k);
+    for y in [1e-7, 1e-3, 0.1, 0.5] {
+        let mut pos = model.nodes.position.clone();
+        pos[1].y += y;
+        let (e, f) = energy_and_forces(&model, &pos);
+        let phi = 2.0 * (y / 1.0f64).atan();
+        let close = |got: f64, want: f64, what: &str| {
+            assert!((got - want).abs() <= 1e-12 * want.abs(), "y = {y}: {what} {got:e} vs {want:e}")
+        };
+        close(e, k * phi * phi, "energy");
+        close(f[1].y, -4.0 * k * phi / (1.0 + y * y), "middle force");
+        assert!(f[1].x.abs() <= 1e-12 * f[1].y.abs() && f[1].z == 0.0, "{:?}", f[1]);
+        for end in [0, 2] {
+            let seg = pos[end] - pos[1];
+            close(f[end].norm(), 2.0 * k * phi / seg.norm(), "end force");
+            assert!(f[end].dot(&seg).abs() <= 1e-12 * f[end].norm() * seg.norm());
+        }
+        let sum = f[0] + f[1] + f[2];
+        assert!(sum.norm() <= 1e-12 * f[1].norm(), "{sum:?}");
+    }
+}
+
+#[test]
+fn a_bent_triple_matches_lammps_angle_harmonic() {
+    // A 3-node wavy fiber (θ0 ≠ π) moved off its reference: the forces of
+    // LAMMPS's angle_harmonic.cpp (acos, c and s = sqrt(1 − c²)), written
+    // out here, to 1e-12.
+    for seed in 1..=5 {
+        let (_, model) = model_of(wavy(3, 0.4, seed));
+        let x0 = &model.nodes.position;
+        let u0 = x0[0] - x0[1];
+        let v0 = x0[2] - x0[1];
+        let theta0 = (u0.dot(&v0) / (u0.norm() * v0.norm())).acos();
+        assert!((std::f64::consts::PI - theta0) > 0.05, "seed {seed}: θ0 = {theta0}");
+        let mut pos = x0.clone();
+        pos[0] += Vec3::new(0.05, -0.1, 0.07);
+        pos[2] += Vec3::new(-0.02, 0.08, 0.11);
+        let (e, f) = energy_and_forces(&model, &pos);
+        let (d1, d2) = (pos[0] - pos[1], pos[2] - pos[1]);
+        let (r1, r2) = (d1.norm(), d2.norm());
+        let c = d1.dot(&d2) / (r1 * r2);
+        let s = 1.0 / (1.0 - c * c).sqrt();
+        let k = E_GPA * std::f64::consts::PI / 64.0 / (0.5 * (u0.norm() + v0.norm()) * 2.0);
+        let dtheta = c.acos() - theta0;
+        let a = -2.0 * k * dtheta * s;
+        let (a11, a12, a22) = (a * c / (r1 * r1), -a / (r1 * r2), a * c / (r2 * r2));
+        let f1 = d1 * a11 + d2 * a12;
+        let f3 = d2 * a22 + d1 * a12;
+        let want = [f1, -f1 - f3, f3];
+        assert!((e - k * dtheta * dtheta).abs() <= 1e-12 * e, "seed {seed}: energy {e}");
+        for n in 0..3 {
+            common::assert_vec_close(&f[n], &want[n], 1e-10, &format!("seed {seed} node {n}"));
         }
     }
+}
+
+#[test]
+fn a_straight_cantilever_converges_to_euler_bernoulli() {
+    use perinet::verify::analytic::bending::{
+        discrete_tip_deflection, measure_cantilever, Cantilever,
+    };
+    // Fixed L = 47.5 nm from the clamp (the middle of held nodes 1 and 2)
+    // to the tip: n = N − 3 free triples of ℓ = L/(n + ½).
+    let mut last = f64::INFINITY;
+    for n in [6usize, 9, 15] {
+        let c = Cantilever {
+            spacing_nm: 47.5 / (n as f64 - 2.5),
+            ..Cantilever::straight(n)
+        };
+        let d = measure_cantilever(&c).unwrap();
+        assert!(d.converged, "N = {n}: residual {:e}", d.residual);
+        assert!((d.length_nm - 47.5).abs() < 1e-9, "L = {}", d.length_nm);
+        let exact = discrete_tip_deflection(&c);
+        let beam = c.load_nn * 47.5f64.powi(3) / (3.0 * c.ei_beam());
+        let err = d.tip_nm.y / beam - 1.0;
+        eprintln!(
+            "N = {n}: δ = {:e} nm, discrete {exact:e}, beam {beam:e} ({err:+e}), {} iterations",
+            d.tip_nm.y, d.iterations
+        );
+        // The discrete chain's exact answer, up to the relaxation's
+        // tolerance and the nonlinearity of δ/L ≈ 8e-4.
+        assert!((d.tip_nm.y / exact - 1.0).abs() < 5e-5, "N = {n}: {} vs {exact}", d.tip_nm.y);
+        // Second order: the error falls by more than 3 as n doubles (first
+        // order would give 2).
+        assert!(err < 0.0 && err.abs() * 3.0 < last, "N = {n}: error {err} after {last}");
+        last = err.abs();
+    }
+    assert!(last < 2e-3, "N = 15: {last}");
+}
+
+#[test]
+fn a_straight_fiber_without_the_term_has_no_bending_stiffness() {
+    use perinet::verify::analytic::bending::{measure_cantilever, Cantilever};
+    // The same 50-node cantilever, bonds only: the load swings the
+    // collinear chain about its clamp; within 200,000 iterations the tip
+    // has moved over 100 times the beam's deflection and has not
+    // converged.
+    let c = Cantilever {
+        bending: false,
+        max_iterations: 200_000,
+        ..Cantilever::straight(50)
+    };
+    let d = measure_cantilever(&c).unwrap();
+    let with = measure_cantilever(&Cantilever::straight(50)).unwrap();
+    eprintln!("bonds only: {d:?}\nwith bending: {with:?}");
+    assert!(!d.converged);
+    assert!(d.ei_measured / c.ei_beam() < 0.01, "{d:?}");
+    assert!(with.converged && (with.ei_measured / c.ei_beam() - 1.0).abs() < 2e-4, "{with:?}");
+}
+
+#[test]
+fn a_planar_wave_is_stiff_in_its_plane_with_bonds_alone_and_more_with_the_term() {
+    use perinet::verify::analytic::bending::{measure_cantilever, Cantilever};
+    let sine = Cantilever {
+        sine_nm: Some((2.0, 20.0)),
+        ..Cantilever::straight(50)
+    };
+    let with = measure_cantilever(&sine).unwrap();
+    let without = measure_cantilever(&Cantilever {
+        bending: false,
+        tolerance: 1e-5,
+        ..sine
+    })
+    .unwrap();
+    let (rw, ro) = (with.ei_measured / sine.ei_beam(), without.ei_measured / sine.ei_beam());
+    eprintln!("sine: EI/EI_beam {rw} with the term, {ro} without ({} iterations)", without.iterations);
+    assert!(with.converged && without.converged);
+    assert!((0.8..1.0).contains(&rw), "with: {rw}");
+    assert!(ro > 1e-3 && ro < 0.02, "without: {ro}");
 }

@@ -39,41 +39,42 @@ struct Triple {
     nodes: [u32; 3],
     /// K, aJ per rad².
     k: f64,
-    /// Reference angle θ0 at the middle node, rad.
-    theta0: f64,
+    /// Reference turn φ0 = π − θ0 at the middle node, rad (0: straight).
+    phi0: f64,
     /// The bonds (family, entry) of its two segments, if bonded.
     bonds: [Option<(usize, usize)>; 2],
 }
 
-/// The angle θ between the segments u and v from a triple's middle node:
-/// θ = atan2(|u × v|, u · v), accurate near 0 and π (acos is not), with
-/// n = u × v.
+/// The turn φ = π − θ of a triple, θ the angle between the segments u
+/// and v from its middle node: φ = atan2(|u × v|, −u · v), accurate near
+/// straight (acos is not, and θ − π loses the digits of a small turn),
+/// with n = u × v.
 #[inline]
-fn angle(u: &Vec3, v: &Vec3) -> (f64, Vec3) {
+fn turn(u: &Vec3, v: &Vec3) -> (f64, Vec3) {
     let n = u.cross(v);
-    (n.norm().atan2(u.dot(v)), n)
+    (n.norm().atan2(-u.dot(v)), n)
 }
 
-/// The energy K (θ − θ0)² (aJ) and the forces −∂E/∂x on the triple's three
-/// nodes (nN) at positions `x`. With u = x0 − x1, v = x2 − x1,
-/// n = u × v and q = (θ − θ0)/sin θ (LAMMPS angle_harmonic.cpp's
-/// a = −2K q):
+/// The energy K (θ − θ0)² = K (φ − φ0)² (aJ) and the forces −∂E/∂x on
+/// the triple's three nodes (nN) at positions `x`. With u = x0 − x1,
+/// v = x2 − x1, n = u × v and q = (θ − θ0)/sin θ = (φ0 − φ)/sin φ
+/// (LAMMPS angle_harmonic.cpp's a = −2K q):
 /// F0 = 2K q (n × u)/(|u|³|v|) = 2K q (v̂ − cos θ û)/|u|,
 /// F2 = 2K q (v × n)/(|u||v|³), F1 = −F0 − F2. The cross products keep
 /// the perpendicular parts accurate for nearly straight triples; at an
-/// exactly straight one (n = 0) q is its limit −1 when θ0 = π and the
+/// exactly straight one (n = 0) q is its limit −1 when φ0 = 0 and the
 /// force is zero whatever q.
 #[inline]
-fn triple_forces(k: f64, theta0: f64, x: [Vec3; 3]) -> (f64, [Vec3; 3]) {
+fn triple_forces(k: f64, phi0: f64, x: [Vec3; 3]) -> (f64, [Vec3; 3]) {
     let u = x[0] - x[1];
     let v = x[2] - x[1];
-    let (theta, n) = angle(&u, &v);
-    let dtheta = theta - theta0;
+    let (phi, n) = turn(&u, &v);
+    let dtheta = phi0 - phi;
     let (r1, r2) = (u.norm(), v.norm());
     let s = n.norm() / (r1 * r2);
     let q = if s > 0.0 {
         dtheta / s
-    } else if theta0 == std::f64::consts::PI {
+    } else if phi0 == 0.0 {
         -1.0
     } else {
         0.0
@@ -119,7 +120,7 @@ impl BendingForce {
                 triples.push(Triple {
                     nodes: [a as u32, b as u32, c as u32],
                     k: e * inertia / (2.0 * ell),
-                    theta0: angle(&u, &v).0,
+                    phi0: turn(&u, &v).0,
                     bonds: [model.bond_entry(a, b), model.bond_entry(b, c)],
                 });
             }
@@ -150,7 +151,7 @@ impl BendingForce {
     /// Energy and forces of triple `t` at `pos`.
     fn eval(&self, t: &Triple, pos: &[Vec3]) -> (f64, [Vec3; 3]) {
         let [a, b, c] = t.nodes.map(|n| pos[n as usize]);
-        triple_forces(t.k, t.theta0, [a, b, c])
+        triple_forces(t.k, t.phi0, [a, b, c])
     }
 
     /// Node i's force density (nN/nm³) and energy (aJ: the triple centred
@@ -288,7 +289,7 @@ mod tests {
             Vec3::zeros(),
             Vec3::new(1.0, 0.0, 0.0),
         ];
-        let (e, f) = triple_forces(2.0, std::f64::consts::PI, x);
+        let (e, f) = triple_forces(2.0, 0.0, x);
         assert_eq!(e, 0.0);
         assert!(f.iter().all(|v| v.norm() == 0.0), "{f:?}");
     }
@@ -300,7 +301,7 @@ mod tests {
             Vec3::new(0.0, 0.05, -0.02),
             Vec3::new(0.9, 0.3, 0.2),
         ];
-        let (_, f) = triple_forces(1.3, 2.5, x);
+        let (_, f) = triple_forces(1.3, 0.6, x);
         let sum = f[0] + f[1] + f[2];
         let torque = x[0].cross(&f[0]) + x[1].cross(&f[1]) + x[2].cross(&f[2]);
         assert!(sum.norm() < 1e-15 && torque.norm() < 1e-14, "{sum:?} {torque:?}");
