@@ -219,3 +219,139 @@ fn a_planar_wave_is_stiff_in_its_plane_with_bonds_alone_and_more_with_the_term()
     assert!((0.8..1.0).contains(&rw), "with: {rw}");
     assert!(ro > 1e-3 && ro < 0.02, "without: {ro}");
 }
+
+/// A wavy fiber of 40 nodes (σ = 0.3) with the bending term, free,
+/// stretched by an initial velocity ramp (−`v` at x = 0 to +`v` at
+/// x = 30 nm) with s0 = `s0`: the fiber straightens against the term and,
+/// for a small s0, bonds break along it, and with them the triples across
+/// them.
+fn stretched_wavy(steps: u64, v: f64, s0: f64) -> Scene {
+    use perinet::input::scene::{InitialVelocitySpec, RunSpec};
+    wavy(40, 0.3, 7)
+        .with(|s| s.materials[0].critical_stretch = s0)
+        .initial_velocity(InitialVelocitySpec::ramp(0, 0.0, 30.0, [-v, 0.0, 0.0], [v, 0.0, 0.0]))
+        .with_run(RunSpec {
+            steps: Some(steps),
+            ..RunSpec::default()
+        })
+        .build()
+        .unwrap()
+}
+
+/// Runs `scene` for its steps with energies every 10: the last row, the
+/// largest |residual|, the largest bending energy and the largest total.
+fn ledger_run(scene: &Scene) -> (perinet::Energies, f64, f64, f64) {
+    let mut sim = perinet::sim::Simulation::from_scene(scene).unwrap();
+    assert!(sim.terms().iter().any(|t| t.name() == "bending"));
+    let (mut worst, mut peak_bend, mut peak_total) = (0.0f64, 0.0f64, 0.0f64);
+    let mut last = None;
+    for n in 1..=scene.run.steps.unwrap() {
+        if let Some(e) = sim.step(n % 10 == 0).unwrap() {
+            let bend = e.terms.iter().find(|t| t.0 == "bending").unwrap().1;
+            worst = worst.max(e.residual.abs());
+            peak_bend = peak_bend.max(bend);
+            peak_total = peak_total.max(e.total);
+            last = Some(e);
+        }
+    }
+    let e = last.unwrap();
+    eprintln!(
+        "broken {}, switched {:e} aJ, peak bending {peak_bend:e} aJ, peak total {peak_total:e} aJ, largest |residual| {worst:e} aJ",
+        e.broken_bonds, e.switched_energy
+    );
+    (e, worst, peak_bend, peak_total)
+}
+
+/// [`stretched_wavy`] at the safety factor `safety` over the same time
+/// (2000 steps at 0.7).
+fn at_safety(mut scene: Scene, safety: f64) -> Scene {
+    scene.run.safety_factor = safety;
+    scene.run.steps = Some((scene.run.steps.unwrap() as f64 * 0.7 / safety).round() as u64);
+    scene
+}
+
+#[test]
+fn the_ledger_closes_with_bending() {
+    // Unbreakable: the bending energy is in the total (left out, the
+    // residual would be the bending energy itself), and the residual is
+    // velocity Verlet's, of second order in the step.
+    let scene = stretched_wavy(2000, 20.0, f64::INFINITY);
+    let (e, worst, bend, total) = ledger_run(&scene);
+    let (_, half, _, _) = ledger_run(&at_safety(scene, 0.35));
+    assert_eq!(e.broken_bonds, 0);
+    assert!(bend > 0.1 * total, "bending {bend} of total {total}");
+    assert!(worst <= 0.1 * bend, "residual {worst} vs bending {bend}");
+    assert!(half <= 0.3 * worst, "residual {half} at half the step vs {worst}");
+}
+
+#[test]
+fn the_ledger_closes_as_triples_switch_off() {
+    let (e, worst, bend, total) = ledger_run(&at_safety(stretched_wavy(2000, 20.0, 0.005), 0.35));
+    assert!(e.broken_bonds > 3 && bend > 0.0, "{e:?}");
+    // Triples switched off, and their energy is booked: unbooked, the
+    // ledger would be off by |switched|.
+    assert!(e.switched_energy < 0.0, "{}", e.switched_energy);
+    assert!(worst * 20.0 < e.switched_energy.abs(), "residual {worst} vs switched {}", e.switched_energy);
+    assert!(worst <= 1e-3 * total, "residual {worst} vs total {total}");
+}
+
+#[test]
+fn bending_runs_give_the_same_bits_on_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let scene = stretched_wavy(600, 20.0, 0.005);
+            let mut sim = perinet::sim::Simulation::from_scene(&scene).unwrap();
+            let mut bits = Vec::new();
+            for n in 1..=600u64 {
+                if let Some(e) = sim.step(n % 50 == 0).unwrap() {
+                    bits.extend([e.total, e.residual, e.switched_energy].map(f64::to_bits));
+                    bits.extend(e.terms.iter().map(|t| t.1.to_bits()));
+                }
+            }
+            bits.extend(sim.state().pos.iter().flat_map(|p| p.iter().map(|c| c.to_bits())));
+            (bits, sim.broken_count())
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one.1 > 0, "no bond broke");
+    assert!(one == two, "1 and 2 threads differ");
+}
+
+#[test]
+fn the_scene_reads_and_checks_the_bending_table() {
+    let read = |extra: &str| Scene::from_toml_str(&format!("{}{extra}", common::TINY), "b.toml", &[]);
+    let on = read("\n[bending]\n").expect("[bending]");
+    assert_eq!(on.bending, Some(BendingSpec { modulus_gpa: None }));
+    let e = read("\n[bending]\nmodulus_gpa = 3.5\n").unwrap();
+    assert_eq!(e.bending.unwrap().modulus_gpa, Some(3.5));
+    assert_eq!(read("\n[bending]\nenabled = false\n").unwrap().bending, None);
+    // Off, the scene (and its scene.toml) carries no bending key.
+    let off = read("").unwrap();
+    assert_eq!(off.bending, None);
+    assert!(!off.to_toml().unwrap().contains("bending"));
+    assert!(on.to_toml().unwrap().contains("[bending]\nenabled = true"));
+    let bad = |extra: &str, field: &str, value: &str| {
+        let msg = read(extra).expect_err(extra).to_string();
+        assert!(msg.contains(field) && msg.contains(value), "{extra}: {msg}");
+    };
+    bad("\n[bending]\nmodulus_gpa = -1.0\n", "bending.modulus_gpa", "-1");
+    bad("\n[bending]\nmodulus_gpa = 0.0\n", "bending.modulus_gpa", "0");
+    bad("\n[bending]\nmodulus_gpa = nan\n", "bending.modulus_gpa", "NaN");
+    bad("\n[bending]\nstiffness = 1.0\n", "stiffness", "");
+    bad("\n[bending]\nenabled = 1\n", "enabled", "");
+    let rule = common::TINY.replace("[run]\n", "[run]\nbreak_rule = \"lammps\"\n");
+    let msg = Scene::from_toml_str(&format!("{rule}\n[bending]\n"), "b.toml", &[])
+        .expect_err("lammps rule")
+        .to_string();
+    assert!(msg.contains("run.break_rule") && msg.contains("lammps"), "{msg}");
+    let msg = Scene::from_toml_str(&format!("{}\n[bending]\n", common::PULLED_BLOCK), "b.toml", &[])
+        .expect_err("no fibers")
+        .to_string();
+    assert!(msg.contains("bending.enabled"), "{msg}");
+    // `--set` turns a scene's table off.
+    let text = format!("{}\n[bending]\n", common::TINY);
+    let set = Scene::from_toml_str(&text, "b.toml", &common::sets(&["bending.enabled=false"]))
+        .unwrap();
+    assert!(set.bending.is_none());
+}
