@@ -27,7 +27,11 @@ fn row(what: &str, c: &Cantilever) -> perinet::Result<()> {
 
 fn main() -> perinet::Result<()> {
     let base = Cantilever::straight(50);
-    println!("P = {:e} nN, d = 1 nm, E = 2 GPa, EI_beam = {:.6e} nN nm^2, m = 3", base.load_nn, base.ei_beam());
+    println!(
+        "P = {:e} nN, d = 1 nm, E = 2 GPa, EI_beam = {:.6e} nN nm^2, m = 3",
+        base.load_nn,
+        base.ei_beam()
+    );
     row(
         "straight, no bending term",
         &Cantilever {

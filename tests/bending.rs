@@ -36,7 +36,10 @@ fn energy_and_forces(model: &Model, pos: &[Vec3]) -> (f64, Vec<Vec3>) {
     let mut t = BendingForce::new(&BendingParams { modulus_gpa: None }, model);
     let (f, e) = eval_term(&mut t, model, pos);
     let v = &model.nodes.volume;
-    (e.iter().sum(), f.iter().zip(v).map(|(f, v)| f * *v).collect())
+    (
+        e.iter().sum(),
+        f.iter().zip(v).map(|(f, v)| f * *v).collect(),
+    )
 }
 
 #[test]
@@ -69,7 +72,9 @@ fn the_force_is_minus_the_gradient_of_the_energy() {
                 worst = worst.max((fd - f[i][a]).abs() / scale);
             }
         }
-        eprintln!("seed {seed}: energy {e0:e} aJ, largest force {scale:e} nN, worst FD error {worst:e}");
+        eprintln!(
+            "seed {seed}: energy {e0:e} aJ, largest force {scale:e} nN, worst FD error {worst:e}"
+        );
         assert!(worst < 1e-7, "force vs -dE/dx: {worst:e}");
     }
 }
@@ -96,11 +101,18 @@ fn three_nodes_by_hand() {
         let (e, f) = energy_and_forces(&model, &pos);
         let phi = 2.0 * (y / 1.0f64).atan();
         let close = |got: f64, want: f64, what: &str| {
-            assert!((got - want).abs() <= 1e-12 * want.abs(), "y = {y}: {what} {got:e} vs {want:e}")
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs(),
+                "y = {y}: {what} {got:e} vs {want:e}"
+            )
         };
         close(e, k * phi * phi, "energy");
         close(f[1].y, -4.0 * k * phi / (1.0 + y * y), "middle force");
-        assert!(f[1].x.abs() <= 1e-12 * f[1].y.abs() && f[1].z == 0.0, "{:?}", f[1]);
+        assert!(
+            f[1].x.abs() <= 1e-12 * f[1].y.abs() && f[1].z == 0.0,
+            "{:?}",
+            f[1]
+        );
         for end in [0, 2] {
             let seg = pos[end] - pos[1];
             close(f[end].norm(), 2.0 * k * phi / seg.norm(), "end force");
@@ -122,7 +134,10 @@ fn a_bent_triple_matches_lammps_angle_harmonic() {
         let u0 = x0[0] - x0[1];
         let v0 = x0[2] - x0[1];
         let theta0 = (u0.dot(&v0) / (u0.norm() * v0.norm())).acos();
-        assert!((std::f64::consts::PI - theta0) > 0.05, "seed {seed}: θ0 = {theta0}");
+        assert!(
+            (std::f64::consts::PI - theta0) > 0.05,
+            "seed {seed}: θ0 = {theta0}"
+        );
         let mut pos = x0.clone();
         pos[0] += Vec3::new(0.05, -0.1, 0.07);
         pos[2] += Vec3::new(-0.02, 0.08, 0.11);
@@ -138,7 +153,10 @@ fn a_bent_triple_matches_lammps_angle_harmonic() {
         let f1 = d1 * a11 + d2 * a12;
         let f3 = d2 * a22 + d1 * a12;
         let want = [f1, -f1 - f3, f3];
-        assert!((e - k * dtheta * dtheta).abs() <= 1e-12 * e, "seed {seed}: energy {e}");
+        assert!(
+            (e - k * dtheta * dtheta).abs() <= 1e-12 * e,
+            "seed {seed}: energy {e}"
+        );
         for n in 0..3 {
             common::assert_vec_close(&f[n], &want[n], 1e-10, &format!("seed {seed} node {n}"));
         }
@@ -170,10 +188,17 @@ fn a_straight_cantilever_converges_to_euler_bernoulli() {
         );
         // The discrete chain's exact answer, up to the relaxation's
         // tolerance and the nonlinearity of δ/L ≈ 8e-4.
-        assert!((d.tip_nm.y / exact - 1.0).abs() < 5e-5, "N = {n}: {} vs {exact}", d.tip_nm.y);
+        assert!(
+            (d.tip_nm.y / exact - 1.0).abs() < 5e-5,
+            "N = {n}: {} vs {exact}",
+            d.tip_nm.y
+        );
         // Second order: the error falls by more than 3 as n doubles (first
         // order would give 2).
-        assert!(err < 0.0 && err.abs() * 3.0 < last, "N = {n}: error {err} after {last}");
+        assert!(
+            err < 0.0 && err.abs() * 3.0 < last,
+            "N = {n}: error {err} after {last}"
+        );
         last = err.abs();
     }
     assert!(last < 2e-3, "N = 15: {last}");
@@ -196,7 +221,10 @@ fn a_straight_fiber_without_the_term_has_no_bending_stiffness() {
     eprintln!("bonds only: {d:?}\nwith bending: {with:?}");
     assert!(!d.converged);
     assert!(d.ei_measured / c.ei_beam() < 0.01, "{d:?}");
-    assert!(with.converged && (with.ei_measured / c.ei_beam() - 1.0).abs() < 2e-4, "{with:?}");
+    assert!(
+        with.converged && (with.ei_measured / c.ei_beam() - 1.0).abs() < 2e-4,
+        "{with:?}"
+    );
 }
 
 #[test]
@@ -213,8 +241,14 @@ fn a_planar_wave_is_stiff_in_its_plane_with_bonds_alone_and_more_with_the_term()
         ..sine
     })
     .unwrap();
-    let (rw, ro) = (with.ei_measured / sine.ei_beam(), without.ei_measured / sine.ei_beam());
-    eprintln!("sine: EI/EI_beam {rw} with the term, {ro} without ({} iterations)", without.iterations);
+    let (rw, ro) = (
+        with.ei_measured / sine.ei_beam(),
+        without.ei_measured / sine.ei_beam(),
+    );
+    eprintln!(
+        "sine: EI/EI_beam {rw} with the term, {ro} without ({} iterations)",
+        without.iterations
+    );
     assert!(with.converged && without.converged);
     assert!((0.8..1.0).contains(&rw), "with: {rw}");
     assert!(ro > 1e-3 && ro < 0.02, "without: {ro}");
@@ -229,7 +263,13 @@ fn stretched_wavy(steps: u64, v: f64, s0: f64) -> Scene {
     use perinet::input::scene::{InitialVelocitySpec, RunSpec};
     wavy(40, 0.3, 7)
         .with(|s| s.materials[0].critical_stretch = s0)
-        .initial_velocity(InitialVelocitySpec::ramp(0, 0.0, 30.0, [-v, 0.0, 0.0], [v, 0.0, 0.0]))
+        .initial_velocity(InitialVelocitySpec::ramp(
+            0,
+            0.0,
+            30.0,
+            [-v, 0.0, 0.0],
+            [v, 0.0, 0.0],
+        ))
         .with_run(RunSpec {
             steps: Some(steps),
             ..RunSpec::default()
@@ -281,7 +321,10 @@ fn the_ledger_closes_with_bending() {
     assert_eq!(e.broken_bonds, 0);
     assert!(bend > 0.1 * total, "bending {bend} of total {total}");
     assert!(worst <= 0.1 * bend, "residual {worst} vs bending {bend}");
-    assert!(half <= 0.3 * worst, "residual {half} at half the step vs {worst}");
+    assert!(
+        half <= 0.3 * worst,
+        "residual {half} at half the step vs {worst}"
+    );
 }
 
 #[test]
@@ -291,14 +334,21 @@ fn the_ledger_closes_as_triples_switch_off() {
     // Triples switched off, and their energy is booked: unbooked, the
     // ledger would be off by |switched|.
     assert!(e.switched_energy < 0.0, "{}", e.switched_energy);
-    assert!(worst * 20.0 < e.switched_energy.abs(), "residual {worst} vs switched {}", e.switched_energy);
+    assert!(
+        worst * 20.0 < e.switched_energy.abs(),
+        "residual {worst} vs switched {}",
+        e.switched_energy
+    );
     assert!(worst <= 1e-3 * total, "residual {worst} vs total {total}");
 }
 
 #[test]
 fn bending_runs_give_the_same_bits_on_one_and_two_threads() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let scene = stretched_wavy(600, 20.0, 0.005);
             let mut sim = perinet::sim::Simulation::from_scene(&scene).unwrap();
@@ -309,7 +359,12 @@ fn bending_runs_give_the_same_bits_on_one_and_two_threads() {
                     bits.extend(e.terms.iter().map(|t| t.1.to_bits()));
                 }
             }
-            bits.extend(sim.state().pos.iter().flat_map(|p| p.iter().map(|c| c.to_bits())));
+            bits.extend(
+                sim.state()
+                    .pos
+                    .iter()
+                    .flat_map(|p| p.iter().map(|c| c.to_bits())),
+            );
             (bits, sim.broken_count())
         })
     };
@@ -320,12 +375,16 @@ fn bending_runs_give_the_same_bits_on_one_and_two_threads() {
 
 #[test]
 fn the_scene_reads_and_checks_the_bending_table() {
-    let read = |extra: &str| Scene::from_toml_str(&format!("{}{extra}", common::TINY), "b.toml", &[]);
+    let read =
+        |extra: &str| Scene::from_toml_str(&format!("{}{extra}", common::TINY), "b.toml", &[]);
     let on = read("\n[bending]\n").expect("[bending]");
     assert_eq!(on.bending, Some(BendingSpec { modulus_gpa: None }));
     let e = read("\n[bending]\nmodulus_gpa = 3.5\n").unwrap();
     assert_eq!(e.bending.unwrap().modulus_gpa, Some(3.5));
-    assert_eq!(read("\n[bending]\nenabled = false\n").unwrap().bending, None);
+    assert_eq!(
+        read("\n[bending]\nenabled = false\n").unwrap().bending,
+        None
+    );
     // Off, the scene (and its scene.toml) carries no bending key.
     let off = read("").unwrap();
     assert_eq!(off.bending, None);
@@ -335,23 +394,42 @@ fn the_scene_reads_and_checks_the_bending_table() {
         let msg = read(extra).expect_err(extra).to_string();
         assert!(msg.contains(field) && msg.contains(value), "{extra}: {msg}");
     };
-    bad("\n[bending]\nmodulus_gpa = -1.0\n", "bending.modulus_gpa", "-1");
-    bad("\n[bending]\nmodulus_gpa = 0.0\n", "bending.modulus_gpa", "0");
-    bad("\n[bending]\nmodulus_gpa = nan\n", "bending.modulus_gpa", "NaN");
+    bad(
+        "\n[bending]\nmodulus_gpa = -1.0\n",
+        "bending.modulus_gpa",
+        "-1",
+    );
+    bad(
+        "\n[bending]\nmodulus_gpa = 0.0\n",
+        "bending.modulus_gpa",
+        "0",
+    );
+    bad(
+        "\n[bending]\nmodulus_gpa = nan\n",
+        "bending.modulus_gpa",
+        "NaN",
+    );
     bad("\n[bending]\nstiffness = 1.0\n", "stiffness", "");
     bad("\n[bending]\nenabled = 1\n", "enabled", "");
     let rule = common::TINY.replace("[run]\n", "[run]\nbreak_rule = \"lammps\"\n");
     let msg = Scene::from_toml_str(&format!("{rule}\n[bending]\n"), "b.toml", &[])
         .expect_err("lammps rule")
         .to_string();
-    assert!(msg.contains("run.break_rule") && msg.contains("lammps"), "{msg}");
-    let msg = Scene::from_toml_str(&format!("{}\n[bending]\n", common::PULLED_BLOCK), "b.toml", &[])
-        .expect_err("no fibers")
-        .to_string();
+    assert!(
+        msg.contains("run.break_rule") && msg.contains("lammps"),
+        "{msg}"
+    );
+    let msg = Scene::from_toml_str(
+        &format!("{}\n[bending]\n", common::PULLED_BLOCK),
+        "b.toml",
+        &[],
+    )
+    .expect_err("no fibers")
+    .to_string();
     assert!(msg.contains("bending.enabled"), "{msg}");
     // `--set` turns a scene's table off.
     let text = format!("{}\n[bending]\n", common::TINY);
-    let set = Scene::from_toml_str(&text, "b.toml", &common::sets(&["bending.enabled=false"]))
-        .unwrap();
+    let set =
+        Scene::from_toml_str(&text, "b.toml", &common::sets(&["bending.enabled=false"])).unwrap();
     assert!(set.bending.is_none());
 }

@@ -48,7 +48,10 @@ fn base() -> perinet::input::scene::SceneBuilder {
 /// velocity ramp along y from 0 at the fiber's smallest x to
 /// [`RAMP_NM_PER_NS`] at its largest.
 fn scene() -> (Scene, Model) {
-    let x = Model::from_scene(&base().build().unwrap()).unwrap().nodes.position;
+    let x = Model::from_scene(&base().build().unwrap())
+        .unwrap()
+        .nodes
+        .position;
     let around = |p: Vec3| RegionSpec::around([p.x, p.y, p.z], 0.25);
     let (lo, hi) = x_range(&x);
     let vol = std::f64::consts::PI / 4.0;
@@ -109,14 +112,33 @@ fn data_file(model: &Model, bend: &BendingForce) -> String {
         .map(|b| {
             let (u, v) = (x[b - 1] - x[b], x[b + 1] - x[b]);
             let theta0 = u.cross(&v).norm().atan2(u.dot(&v));
-            (b, bend.stiffness_at(b).unwrap() * 1000.0, theta0.to_degrees())
+            (
+                b,
+                bend.stiffness_at(b).unwrap() * 1000.0,
+                theta0.to_degrees(),
+            )
         })
         .collect();
     let (lo, hi) = x_range(x);
     let mut s = String::from("perinet bending_fiber (tests/lammps_bending.rs)\n\n");
-    let _ = writeln!(s, "{n} atoms\n{} bonds\n{} angles\n", bonds.len(), triples.len());
-    let _ = writeln!(s, "1 atom types\n{} bond types\n{} angle types\n", bonds.len(), triples.len());
-    let _ = writeln!(s, "{} {} xlo xhi\n-100 100 ylo yhi\n-100 100 zlo zhi\n", lo - 100.0, hi + 100.0);
+    let _ = writeln!(
+        s,
+        "{n} atoms\n{} bonds\n{} angles\n",
+        bonds.len(),
+        triples.len()
+    );
+    let _ = writeln!(
+        s,
+        "1 atom types\n{} bond types\n{} angle types\n",
+        bonds.len(),
+        triples.len()
+    );
+    let _ = writeln!(
+        s,
+        "{} {} xlo xhi\n-100 100 ylo yhi\n-100 100 zlo zhi\n",
+        lo - 100.0,
+        hi + 100.0
+    );
     let mass = model.nodes.density[0] * model.nodes.volume[0] * 1000.0;
     let _ = writeln!(s, "Masses\n\n1 {mass:.17e}\n\nBond Coeffs\n");
     for (k, b) in bonds.iter().enumerate() {
@@ -194,7 +216,11 @@ fn a_bending_fiber_runs_as_in_lammps() {
         std::fs::write(dir.join(name), text).unwrap();
         let path = committed.join(name);
         let old = std::fs::read_to_string(&path).unwrap_or_default();
-        assert!(old == *text, "{} differs from what the test writes", path.display());
+        assert!(
+            old == *text,
+            "{} differs from what the test writes",
+            path.display()
+        );
     }
     // Every turn stays well away from straight, where LAMMPS clamps
     // sin θ at 0.001 (angle_harmonic.cpp) and perinet does not.
@@ -208,11 +234,25 @@ fn a_bending_fiber_runs_as_in_lammps() {
     }
     let min_sin = ours
         .iter()
-        .flat_map(|(_, p)| (1..NODES - 1).map(move |b| (p[b - 1] - p[b]).normalize().cross(&(p[b + 1] - p[b]).normalize()).norm()))
+        .flat_map(|(_, p)| {
+            (1..NODES - 1).map(move |b| {
+                (p[b - 1] - p[b])
+                    .normalize()
+                    .cross(&(p[b + 1] - p[b]).normalize())
+                    .norm()
+            })
+        })
         .fold(f64::INFINITY, f64::min);
     assert!(min_sin > 0.01, "a triple came within {min_sin} of straight");
     let x0 = &model.nodes.position;
-    let moved = ours.last().unwrap().1.iter().zip(x0).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+    let moved = ours
+        .last()
+        .unwrap()
+        .1
+        .iter()
+        .zip(x0)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
     assert!(moved > 0.01, "the fiber moved only {moved} nm");
     let Some(lmp) = common::lmp() else { return };
     let out = std::process::Command::new(lmp)
@@ -220,19 +260,36 @@ fn a_bending_fiber_runs_as_in_lammps() {
         .args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "LAMMPS failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "LAMMPS failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let theirs = read_dump(&std::fs::read_to_string(dir.join("dump.bend")).unwrap());
     assert_eq!(theirs.len(), ours.len(), "frames");
     let mut worst = 0.0f64;
     for ((s1, p1), (s2, p2)) in ours.iter().zip(&theirs) {
         assert_eq!(s1, s2);
-        let du = p1.iter().zip(x0).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
-        let diff = p1.iter().zip(p2).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        let du = p1
+            .iter()
+            .zip(x0)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        let diff = p1
+            .iter()
+            .zip(p2)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
         if *s1 > 0 {
             worst = worst.max(diff / du);
         }
         eprintln!("step {s1}: largest displacement {du:e} nm, largest difference {diff:e} nm");
     }
-    eprintln!("largest difference over the largest displacement: {worst:e} (min sin θ {min_sin:.3})");
-    assert!(worst <= 1e-9, "perinet and LAMMPS differ by {worst:e} of the displacement");
+    eprintln!(
+        "largest difference over the largest displacement: {worst:e} (min sin θ {min_sin:.3})"
+    );
+    assert!(
+        worst <= 1e-9,
+        "perinet and LAMMPS differ by {worst:e} of the displacement"
+    );
 }

@@ -88,7 +88,8 @@ impl Simulation {
         let speed_limit = diagnostics::speed_limit(&model, &bcs, &vel);
         let (terms, track) = terms::build_terms(scene, &model)?;
         let (stable, stable_node) = diagnostics::checked_stable_dt(&model)?;
-        let (stable, stable_node) = timestep::with_node_stiffness(&model, &terms, stable, stable_node);
+        let (stable, stable_node) =
+            timestep::with_node_stiffness(&model, &terms, stable, stable_node);
         let run = &scene.run;
         let dt = timestep::initial_dt(run, stable, stable_node)?;
         let pair_terms = terms.iter().any(|t| t.pair_list().is_some());

@@ -6,8 +6,8 @@ use crate::base::error::{fmt_num, Result};
 use crate::input::scene::{BendingSpec, ContactForm, ContactSpec, Scene, VdwPairSpec, VdwSpec};
 use crate::model::Model;
 use crate::physics::forces::{
-    AlphaBondForce, BendingForce, BendingParams, BondForce, ContactForce, ContactParams, ForceTerm, VdwForce, VdwPairParams,
-    VdwParams,
+    AlphaBondForce, BendingForce, BendingParams, BondForce, ContactForce, ContactParams, ForceTerm,
+    VdwForce, VdwPairParams, VdwParams,
 };
 
 impl From<&ContactSpec> for ContactParams {

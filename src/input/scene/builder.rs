@@ -69,8 +69,8 @@
 
 use super::{
     default_axis, default_beta, default_blocked, default_dist, default_max_attempts, default_mode,
-    default_s0, default_seed, default_wall, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec,
-    CntSpec, ContactSpec, FamilyDirection, FamilySpec, IndenterShape, IndenterSpec,
+    default_s0, default_seed, default_wall, BendingSpec, BlockSpec, BondsSpec, BoundaryKind,
+    BoundarySpec, CntSpec, ContactSpec, FamilyDirection, FamilySpec, IndenterShape, IndenterSpec,
     InitialVelocitySpec, LammpsDataSpec, LammpsSpec, MaterialSpec, RegionSpec, RunSpec, Scene,
     VdwSpec,
 };

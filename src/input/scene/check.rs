@@ -6,9 +6,9 @@
 //! ([`Scene::body_names`]).
 
 use super::{
-    BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec, DirectionMode,
-    FamilyDirection, FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec, MaterialSpec,
-    RunSpec, Scene, SeedDistribution, VdwPairSpec, VdwSpec,
+    BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, CntSpec, ContactSpec,
+    DirectionMode, FamilyDirection, FamilySpec, FrameFormat, InitialVelocitySpec, LammpsDataSpec,
+    MaterialSpec, RunSpec, Scene, SeedDistribution, VdwPairSpec, VdwSpec,
 };
 use crate::base::error::{fmt_num, Error, Result};
 

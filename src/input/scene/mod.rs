@@ -30,9 +30,10 @@ pub use sections::solver::{
     relaxation_settings, Relaxation, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 pub use sections::{
-    Axis, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
-    Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,
-    LammpsDataSpec, Precision, RunSpec, SameBody, Solver, VdwPairSpec, VdwSpec,
+    Axis, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm,
+    ContactSpec, Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec,
+    InitialVelocitySpec, LammpsDataSpec, Precision, RunSpec, SameBody, Solver, VdwPairSpec,
+    VdwSpec,
 };
 
 use crate::base::error::{Error, Result};

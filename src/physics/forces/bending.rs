@@ -208,9 +208,10 @@ impl BendingForce {
             let [a, b, c] = t.nodes;
             let in_log = |p: (u32, u32)| now.binary_search(&p).is_ok();
             let broke_now = in_log((a, b)) || in_log((b, c));
-            let before = t.bonds.iter().zip([(a, b), (b, c)]).any(|(bond, p)| {
-                bond.is_some_and(|(f, e)| states.is_broken(f, e)) && !in_log(p)
-            });
+            let before =
+                t.bonds.iter().zip([(a, b), (b, c)]).any(|(bond, p)| {
+                    bond.is_some_and(|(f, e)| states.is_broken(f, e)) && !in_log(p)
+                });
             if !broke_now || before {
                 continue;
             }
@@ -304,7 +305,10 @@ mod tests {
         let (_, f) = triple_forces(1.3, 0.6, x);
         let sum = f[0] + f[1] + f[2];
         let torque = x[0].cross(&f[0]) + x[1].cross(&f[1]) + x[2].cross(&f[2]);
-        assert!(sum.norm() < 1e-15 && torque.norm() < 1e-14, "{sum:?} {torque:?}");
+        assert!(
+            sum.norm() < 1e-15 && torque.norm() < 1e-14,
+            "{sum:?} {torque:?}"
+        );
         assert!(f[0].norm() > 0.1, "{f:?}");
     }
 }

@@ -20,8 +20,8 @@
 use crate::base::error::{Error, Result};
 use crate::base::geometry::Vec3;
 use crate::input::scene::{
-    relaxation_settings, BendingSpec, BondsSpec, BoundarySpec, Crossover, FamilySpec,
-    MaterialSpec, RegionSpec, RunSpec, Scene, Solver,
+    relaxation_settings, BendingSpec, BondsSpec, BoundarySpec, Crossover, FamilySpec, MaterialSpec,
+    RegionSpec, RunSpec, Scene, Solver,
 };
 use crate::model::Model;
 use crate::sim::relax::Relaxer;
@@ -158,7 +158,8 @@ impl Cantilever {
             ));
         }
         let h = 0.25 * self.spacing_nm;
-        let around = |p: Vec3| RegionSpec::box_nm((p.add_scalar(-h)).into(), (p.add_scalar(h)).into());
+        let around =
+            |p: Vec3| RegionSpec::box_nm((p.add_scalar(-h)).into(), (p.add_scalar(h)).into());
         let tip = self.nodes - 1;
         let density = self.load_nn / model.nodes.volume[tip];
         let scene = self
@@ -166,7 +167,11 @@ impl Cantilever {
             .boundary(BoundarySpec::fixed("clamp0", around(x[0])))
             .boundary(BoundarySpec::fixed("clamp1", around(x[1])))
             .boundary(BoundarySpec::fixed("clamp2", around(x[2])))
-            .boundary(BoundarySpec::body_force("tip", around(x[tip]), [0.0, density, 0.0]))
+            .boundary(BoundarySpec::body_force(
+                "tip",
+                around(x[tip]),
+                [0.0, density, 0.0],
+            ))
             .build()?;
         Ok((scene, model))
     }
