@@ -433,3 +433,27 @@ fn the_scene_reads_and_checks_the_bending_table() {
         Scene::from_toml_str(&text, "b.toml", &common::sets(&["bending.enabled=false"])).unwrap();
     assert!(set.bending.is_none());
 }
+
+#[test]
+fn the_network_relaxation_scenes_read() {
+    // validation/NETWORKS.md runs these two; they differ in [bending] alone.
+    let read = |f: &str| {
+        Scene::from_file(
+            &common::manifest(&format!("validation/networks/{f}.toml")),
+            &[],
+        )
+        .unwrap_or_else(|e| panic!("{f}: {e}"))
+    };
+    let (off, on) = (read("membrane_relax"), read("membrane_relax_bending"));
+    assert!(off.bending.is_none() && on.bending.is_some());
+    assert_eq!(on.run.solver, perinet::input::scene::Solver::Relaxation);
+    assert_eq!(
+        Scene {
+            bending: None,
+            name: off.name.clone(),
+            ..on.clone()
+        },
+        off
+    );
+    perinet::sim::relax::check_supported(&on).unwrap();
+}

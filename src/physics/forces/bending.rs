@@ -84,7 +84,7 @@ fn triple_forces(k: f64, phi0: f64, x: [Vec3; 3]) -> (f64, [Vec3; 3]) {
     (k * dtheta * dtheta, [f0, -f0 - f2, f2])
 }
 
-/// The bending term ([module docs](self)).
+/// The bending term (the module docs of `src/physics/forces/bending.rs`).
 #[derive(Clone, Debug)]
 pub struct BendingForce {
     /// Per node, the index of the triple centred on it, or [`NONE`].
