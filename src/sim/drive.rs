@@ -192,6 +192,8 @@ pub enum EnergyKind {
     Kinetic,
     /// Bond strain energy.
     Strain,
+    /// Fiber bending energy (`[bending]`), a term of its own.
+    Bending,
     /// Contact (repulsion) energy, a pair term.
     Contact,
     /// Lennard-Jones (van der Waals) energy, a pair term.
@@ -213,9 +215,10 @@ pub enum EnergyKind {
 
 impl EnergyKind {
     /// Every kind, in the order of `energy.csv`'s columns.
-    pub const ALL: [EnergyKind; 10] = [
+    pub const ALL: [EnergyKind; 11] = [
         EnergyKind::Kinetic,
         EnergyKind::Strain,
+        EnergyKind::Bending,
         EnergyKind::Contact,
         EnergyKind::Vdw,
         EnergyKind::Total,
@@ -231,6 +234,7 @@ impl EnergyKind {
         match self {
             EnergyKind::Kinetic => "kinetic",
             EnergyKind::Strain => "strain",
+            EnergyKind::Bending => "bending",
             EnergyKind::Contact => "contact",
             EnergyKind::Vdw => "vdw",
             EnergyKind::Total => "total",
@@ -244,14 +248,16 @@ impl EnergyKind {
 }
 
 impl Energies {
-    /// The energy of `kind`, aJ; `None` for a pair term the simulation
-    /// does not have.
+    /// The energy of `kind`, aJ; `None` for a term (bending, contact, van
+    /// der Waals) the simulation does not have.
     pub fn of(&self, kind: EnergyKind) -> Option<f64> {
         let term = |name: &str| self.terms.iter().find(|t| t.0 == name).map(|t| t.1);
         Some(match kind {
             EnergyKind::Kinetic => self.kinetic,
             EnergyKind::Strain => self.strain,
-            EnergyKind::Contact | EnergyKind::Vdw => return term(kind.name()),
+            EnergyKind::Bending | EnergyKind::Contact | EnergyKind::Vdw => {
+                return term(kind.name())
+            }
             EnergyKind::Total => self.total,
             EnergyKind::ExternalWork => self.external_work,
             EnergyKind::Broken => self.broken_energy,
@@ -261,8 +267,8 @@ impl Energies {
         })
     }
 
-    /// The energies this step holds, by kind (pair terms the simulation
-    /// lacks left out), in [`EnergyKind::ALL`]'s order.
+    /// The energies this step holds, by kind (terms the simulation lacks
+    /// left out), in [`EnergyKind::ALL`]'s order.
     pub fn by_kind(&self) -> impl Iterator<Item = (EnergyKind, f64)> + '_ {
         EnergyKind::ALL
             .into_iter()
@@ -278,7 +284,7 @@ mod tests {
     fn energy_kinds_are_named_as_the_csv_columns() {
         let names: Vec<&str> = EnergyKind::ALL.iter().map(|k| k.name()).collect();
         assert_eq!(names[0], "kinetic");
-        assert_eq!(names.len(), 10);
+        assert_eq!(names.len(), 11);
         let mut sorted = names.clone();
         sorted.sort_unstable();
         sorted.dedup();

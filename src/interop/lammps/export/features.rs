@@ -39,10 +39,13 @@ pub(super) fn unsupported_features(scene: &Scene, sim: &Simulation) -> (PeriPara
     (params, out)
 }
 
-/// The break rule and the adaptive time step.
+/// The break rule, fiber bending and the adaptive time step.
 fn run_control(scene: &Scene, sim: &Simulation, out: &mut Vec<String>) {
     if scene.run.break_rule != BreakRule::Lammps {
         out.push(format!("run.break_rule = \"{}\": LAMMPS keeps a breaking bond acting in its step (set break_rule = \"lammps\")", rule_name(scene.run.break_rule)));
+    }
+    if scene.bending.is_some() {
+        out.push("[bending]: the deck has no angle term (LAMMPS angle_style harmonic needs atom_style molecular and bonds, not peri; tests/lammps_bending.rs maps one fiber by hand)".into());
     }
     adaptive_dt(sim, out);
 }
