@@ -30,9 +30,10 @@ pub use sections::solver::{
     relaxation_settings, Relaxation, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 pub use sections::{
-    Axis, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm, ContactSpec,
-    Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec, InitialVelocitySpec,
-    LammpsDataSpec, Precision, RunSpec, SameBody, Solver, VdwPairSpec, VdwSpec,
+    Axis, BendingSpec, BlockSpec, BondsSpec, BoundaryKind, BoundarySpec, BreakRule, ContactForm,
+    ContactSpec, Crossover, FrameFormat, IndenterShape, IndenterSide, IndenterSpec,
+    InitialVelocitySpec, LammpsDataSpec, Precision, RunSpec, SameBody, Solver, VdwPairSpec,
+    VdwSpec,
 };
 
 use crate::base::error::{Error, Result};
@@ -87,6 +88,13 @@ pub struct Scene {
     /// Van der Waals forces (absent: off).
     #[serde(default, with = "sections::switch")]
     pub vdw: Option<VdwSpec>,
+    /// Fiber bending (absent: off).
+    #[serde(
+        default,
+        with = "sections::switch",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub bending: Option<BendingSpec>,
     /// Initial velocity field.
     #[serde(default)]
     pub initial_velocity: Option<InitialVelocitySpec>,
