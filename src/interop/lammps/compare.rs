@@ -207,6 +207,29 @@ pub fn compare_fields(
     compare_with(a, b, &opts, names)
 }
 
+impl Comparison {
+    /// An empty comparison of the steps up to `until`, with the steps of
+    /// one dump only.
+    fn of_steps(a: &BTreeMap<u64, DumpFrame>, b: &BTreeMap<u64, DumpFrame>, until: u64) -> Self {
+        let only = |x: &BTreeMap<u64, DumpFrame>, y: &BTreeMap<u64, DumpFrame>| {
+            x.range(..=until)
+                .map(|(s, _)| *s)
+                .filter(|s| !y.contains_key(s))
+                .collect()
+        };
+        Comparison {
+            steps: Vec::new(),
+            fields: Vec::new(),
+            damage_mismatch: Vec::new(),
+            worst: 0.0,
+            errors: Vec::new(),
+            only_first: only(a, b),
+            only_second: only(b, a),
+            damage_columns: None,
+        }
+    }
+}
+
 /// Compares the frames the two dumps share, field by field, and their
 /// damage.
 ///
@@ -224,24 +247,7 @@ pub fn compare_with(
     names: [&str; 2],
 ) -> Comparison {
     let until = opts.until.unwrap_or(u64::MAX);
-    let mut c = Comparison {
-        steps: Vec::new(),
-        fields: Vec::new(),
-        damage_mismatch: Vec::new(),
-        worst: 0.0,
-        errors: Vec::new(),
-        only_first: a
-            .range(..=until)
-            .map(|(s, _)| *s)
-            .filter(|s| !b.contains_key(s))
-            .collect(),
-        only_second: b
-            .range(..=until)
-            .map(|(s, _)| *s)
-            .filter(|s| !a.contains_key(s))
-            .collect(),
-        damage_columns: None,
-    };
+    let mut c = Comparison::of_steps(a, b, until);
     let wanted = wanted_fields(opts.fields);
     if wanted.is_empty() {
         c.errors.push("no field to compare".into());
