@@ -649,23 +649,27 @@ fn rerun(t: &Test, e: &Entry, dir: &Path) -> Result<Measures, Box<dyn std::error
         e.seed,
         e.variant.replace('/', "_").replace('=', "")
     ));
+    let (m, wall) = run_and_measure(&sc, &out, t.times)?;
+    eprintln!("checked {}|{}|{}: {wall:.1} s", e.scene, e.seed, e.variant);
+    let _ = std::fs::remove_dir_all(&out);
+    Ok(m)
+}
+
+/// Runs `sc` into `dir` (replacing an earlier run there) and measures it
+/// at the paper's `times`; returns the measures and the seconds it took.
+fn run_and_measure(
+    sc: &Scene,
+    dir: &Path,
+    times: &[f64],
+) -> Result<(Measures, f64), Box<dyn std::error::Error>> {
     let opts = perinet::io::run::RunOptions {
-        out: out.clone(),
+        out: dir.to_path_buf(),
         force: true,
         ..Default::default()
     };
     let t0 = Instant::now();
-    perinet::io::run::run_scene(&sc, &opts)?;
-    let m = measure(&out, &sc, t.times)?;
-    eprintln!(
-        "checked {}|{}|{}: {:.1} s",
-        e.scene,
-        e.seed,
-        e.variant,
-        t0.elapsed().as_secs_f64()
-    );
-    let _ = std::fs::remove_dir_all(&out);
-    Ok(m)
+    perinet::io::run::run_scene(sc, &opts)?;
+    Ok((measure(dir, sc, times)?, t0.elapsed().as_secs_f64()))
 }
 
 /// The markdown table of one scene's check.
@@ -793,20 +797,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                     let (sc, sets) = scene_for(t, scene, seed, v)?;
                     let dir = run_dir(scene, seed, &v.name());
-                    let opts = perinet::io::run::RunOptions {
-                        out: dir.clone(),
-                        force: true,
-                        ..Default::default()
-                    };
-                    let t0 = Instant::now();
-                    perinet::io::run::run_scene(&sc, &opts)?;
-                    let m = measure(&dir, &sc, t.times)?;
+                    let (m, wall) = run_and_measure(&sc, &dir, t.times)?;
                     eprintln!(
-                        "{k}: {} of {} bonds broken, residual/KE {:.2e}, {:.1} s",
-                        m.broken_bonds,
-                        m.bonds,
-                        m.residual_ratio,
-                        t0.elapsed().as_secs_f64()
+                        "{k}: {} of {} bonds broken, residual/KE {:.2e}, {wall:.1} s",
+                        m.broken_bonds, m.bonds, m.residual_ratio
                     );
                     cache.insert(
                         k,
