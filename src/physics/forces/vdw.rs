@@ -377,7 +377,7 @@ impl PairPotential for Vdw {
     }
 
     /// The plain range r_cap ≤ r < r_c from r² with no root
-    /// ([`LjCoef::eval_r2`]): g = F/r and half of U.
+    /// (`LjCoef::eval_r2`): g = F/r and half of U.
     #[inline]
     fn plain(&self, p: &LjCoef, r2: f64) -> Option<(f64, f64)> {
         p.eval_r2(r2).map(|(u, f_over_r)| (f_over_r, 0.5 * u))
