@@ -171,11 +171,18 @@ fn save_cache(p: &Path, c: &Cache) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-fn run_dir(scene: &str, seed: u64, variant: &str) -> PathBuf {
-    root().join("target/paper").join(format!(
+/// The directory name of a run: scene, seed and variant.
+fn run_name(scene: &str, seed: u64, variant: &str) -> String {
+    format!(
         "{scene}_{seed}_{}",
         variant.replace('/', "_").replace('=', "")
-    ))
+    )
+}
+
+fn run_dir(scene: &str, seed: u64, variant: &str) -> PathBuf {
+    root()
+        .join("target/paper")
+        .join(run_name(scene, seed, variant))
 }
 
 /// Loads a scene of a test with its variant's overrides and the extra
@@ -220,14 +227,9 @@ fn scene_for(
     Ok((sc, sets))
 }
 
+/// Mean and sample standard deviation ([`ensemble::mean_var`]).
 fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
-    } else {
-        f64::NAN
-    };
+    let (m, var) = ensemble::mean_var(v);
     (m, var.sqrt())
 }
 
@@ -643,12 +645,7 @@ fn rerun(t: &Test, e: &Entry, dir: &Path) -> Result<Measures, Box<dyn std::error
     let base = Scene::from_file(&path, &[])?;
     let mut sc = Scene::from_file(&path, &e.sets)?;
     sc.seed = base.seed + e.seed;
-    let out = dir.join(format!(
-        "{}_{}_{}",
-        e.scene,
-        e.seed,
-        e.variant.replace('/', "_").replace('=', "")
-    ));
+    let out = dir.join(run_name(&e.scene, e.seed, &e.variant));
     let (m, wall) = run_and_measure(&sc, &out, t.times)?;
     eprintln!("checked {}|{}|{}: {wall:.1} s", e.scene, e.seed, e.variant);
     let _ = std::fs::remove_dir_all(&out);

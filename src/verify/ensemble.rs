@@ -1,5 +1,5 @@
 //! The paper's answers, statistically: a seed ensemble measured again
-//! against the committed one, quantity by quantity (issue 30's rule 4).
+//! against the committed one, quantity by quantity.
 //!
 //! A quantity passes when the two ensemble means lie within
 //! [`Z_LIMIT`] combined standard errors, |m₁ − m₂| ≤ 2 √(s₁²/n₁ + s₂²/n₂)
@@ -86,16 +86,24 @@ pub fn quantities(times: &[f64]) -> Vec<Quantity> {
     q
 }
 
-/// Mean and standard error of the mean (sample standard deviation over
-/// √n; NaN for fewer than two values).
-pub fn mean_se(v: &[f64]) -> (f64, f64) {
+/// Mean and sample variance (over n − 1; NaN for fewer than two values).
+pub fn mean_var(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     if v.len() < 2 {
         return (m, f64::NAN);
     }
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
+    (
+        m,
+        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0),
+    )
+}
+
+/// Mean and standard error of the mean (sample standard deviation over
+/// √n; NaN for fewer than two values).
+pub fn mean_se(v: &[f64]) -> (f64, f64) {
+    let (m, var) = mean_var(v);
+    (m, (var / v.len() as f64).sqrt())
 }
 
 /// The verdict on one quantity.
