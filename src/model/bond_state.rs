@@ -1,18 +1,27 @@
 //! What a run changes in the bonds ([`BondStates`], owned by the run):
-//! each entry's current parameter index (its own, or [`BROKEN`] once
-//! broken), each family's break log of the last bond evaluation and the
-//! separation history of its broken entries. They are cut into chunks of
-//! consecutive rows so that a parallel pass hands each chunk `&mut` its
-//! own rows' state ([`ChunkMut`]): its [`ChunkState`] and, per family,
-//! its slice of the current indices ([`ChunkParams`], split off with
-//! `split_at_mut` at the chunk's first entry), with no atomics.
+//! which entries are broken (a bit per entry), each family's break log of
+//! the last bond evaluation and the separation history of its broken
+//! entries. An entry's current parameter index is its own (the family's,
+//! [`BondFamily::own_params`]) while its bit is clear and [`BROKEN`] once
+//! it is set, so a bond entry holds one parameter index, not two. The
+//! logs and histories are cut into chunks of consecutive rows so that a
+//! parallel pass hands each chunk `&mut` its own rows' state
+//! ([`ChunkMut`]): its [`ChunkState`] and, per family, its view of the
+//! broken bits ([`ChunkParams`]).
 //!
-//! Every current index of family f stays below the length of the table
-//! it was made for ([`BondStates::index_bound`]): the indices start as the
-//! family's own, and are only ever set to [`BROKEN`] (0) or, restored
-//! from a checkpoint, to the family's own again; the fields are private.
-//! The vectorised bond loop, which loads parameters by index unchecked,
-//! asserts that bound against its family's table once per evaluation.
+//! The bits of a family are one array of 64-bit words shared by the
+//! chunks: a chunk's first and last words may hold a neighbour's entries
+//! too, so a break sets its bit with an atomic `fetch_or` (rare) and the
+//! loop reads words with relaxed loads (plain loads on x86). A chunk sets
+//! and reads only the bits of its own rows' entries ([`ChunkParams::row`]
+//! refuses others), so what it reads does not depend on the other
+//! threads: the bits of a run are the same on any number of threads.
+//!
+//! Every current index of a family is inside its parameter table: its
+//! own indices are ([`BondFamily`] is built only by its builder, which
+//! indexes its own table), and so is [`BROKEN`] (0). The vectorised bond
+//! loop, which loads parameters by index unchecked, asserts once per
+//! evaluation that the states have the family's entry count.
 //!
 //! A separation history is kept only for the entries that have one: an
 //! entry's history starts when its bond breaks, so an unbroken network
@@ -23,6 +32,7 @@
 use super::family::{BondFamily, BreakEvent, BROKEN};
 use crate::base::error::{Error, Result};
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 /// One family's state within one chunk of rows.
 #[derive(Clone, Debug, Default)]
@@ -113,10 +123,9 @@ impl ChunkState {
     }
 }
 
-/// The bonds' current parameter indices, break logs and separation
-/// histories of a run, in chunks of `rows` consecutive rows (the force
-/// loops' parallel items).
-#[derive(Clone, Debug)]
+/// The bonds' broken bits, break logs and separation histories of a run,
+/// in chunks of `rows` consecutive rows (the force loops' parallel items).
+#[derive(Debug)]
 pub struct BondStates {
     /// Rows per chunk.
     rows: usize,
@@ -124,12 +133,41 @@ pub struct BondStates {
     /// count after them (length chunks + 1).
     starts: Vec<Vec<usize>>,
     chunks: Vec<ChunkState>,
-    /// Per family, the current parameter index of every entry, in entry
-    /// order: the entry's own, or [`BROKEN`] once broken.
-    current: Vec<Vec<u32>>,
-    /// Per family, the length of the table the indices were made for:
-    /// every index of `current[f]` is below it.
-    bound: Vec<usize>,
+    /// Per family, the broken bit of every entry: entry b is bit b % 64 of
+    /// word b / 64 (set: broken).
+    broken: Vec<Vec<AtomicU64>>,
+}
+
+impl Clone for BondStates {
+    fn clone(&self) -> BondStates {
+        BondStates {
+            rows: self.rows,
+            starts: self.starts.clone(),
+            chunks: self.chunks.clone(),
+            broken: self
+                .broken
+                .iter()
+                .map(|w| w.iter().map(|x| AtomicU64::new(x.load(Relaxed))).collect())
+                .collect(),
+        }
+    }
+}
+
+/// Whether bit b of `words` is set.
+#[inline(always)]
+fn bit(words: &[AtomicU64], b: usize) -> bool {
+    (words[b / 64].load(Relaxed) >> (b % 64)) & 1 != 0
+}
+
+/// Sets bit b of `words`.
+#[inline]
+fn set_bit(words: &[AtomicU64], b: usize) {
+    words[b / 64].fetch_or(1 << (b % 64), Relaxed);
+}
+
+/// `n` clear bits.
+fn clear_bits(n: usize) -> Vec<AtomicU64> {
+    (0..n.div_ceil(64)).map(|_| AtomicU64::new(0)).collect()
 }
 
 impl BondStates {
@@ -165,8 +203,7 @@ impl BondStates {
             rows,
             starts,
             chunks: vec![chunk; count],
-            current: fams.iter().map(|f| f.own_params().to_vec()).collect(),
-            bound: fams.iter().map(|f| f.table().len()).collect(),
+            broken: fams.iter().map(|f| clear_bits(f.entries())).collect(),
         }
     }
     /// Rows per chunk.
@@ -178,28 +215,25 @@ impl BondStates {
         self.chunks.len()
     }
     /// The chunks, in row order, each `&mut` its own rows' state: its
-    /// [`ChunkState`] and, per family, its entries' current parameter
-    /// indices, split off at the chunk's first entry.
+    /// [`ChunkState`] and, per family, its view of its entries' broken
+    /// bits.
     pub fn chunks_mut(&mut self) -> Vec<ChunkMut<'_>> {
-        let count = self.chunks.len();
-        let mut params: Vec<Vec<ChunkParams<'_>>> = (0..count)
-            .map(|_| Vec::with_capacity(self.current.len()))
-            .collect();
-        for (cur, s) in self.current.iter_mut().zip(&self.starts) {
-            let mut rest = cur.as_mut_slice();
-            for (c, p) in params.iter_mut().enumerate() {
-                let (own, tail) = std::mem::take(&mut rest).split_at_mut(s[c + 1] - s[c]);
-                p.push(ChunkParams {
-                    first: s[c],
-                    cur: own,
-                });
-                rest = tail;
-            }
-        }
+        let (starts, broken) = (&self.starts, &self.broken);
         self.chunks
             .iter_mut()
-            .zip(params)
-            .map(|(state, params)| ChunkMut { state, params })
+            .enumerate()
+            .map(|(c, state)| ChunkMut {
+                state,
+                params: starts
+                    .iter()
+                    .zip(broken)
+                    .map(|(s, bits)| ChunkParams {
+                        first: s[c],
+                        end: s[c + 1],
+                        bits,
+                    })
+                    .collect(),
+            })
             .collect()
     }
     /// The chunk that holds row i.
@@ -266,31 +300,38 @@ impl BondStates {
     pub fn entries(&self, f: usize) -> usize {
         self.starts[f].last().copied().unwrap_or(0)
     }
-    /// Family f's current parameter index of every entry, in entry order
-    /// (the entry's own, or [`BROKEN`] once broken).
+    /// Family f's current parameter index of entry b of `fam` (family f
+    /// of the model the states were made for): its own, or [`BROKEN`]
+    /// once broken.
     #[inline]
-    pub fn current(&self, f: usize) -> &[u32] {
-        &self.current[f]
+    pub fn current(&self, f: usize, fam: &BondFamily, b: usize) -> u32 {
+        if self.is_broken(f, b) {
+            BROKEN
+        } else {
+            fam.own_params()[b]
+        }
     }
-    /// A bound of family f's current indices: each is below it (the
-    /// length of the family's table they were made for).
-    #[inline]
-    pub fn index_bound(&self, f: usize) -> usize {
-        self.bound[f]
+    /// The number of family f's broken bits (its entries, rounded up to
+    /// whole 64-bit words).
+    pub fn bits(&self, f: usize) -> usize {
+        self.broken[f].len() * 64
     }
     /// Whether family f's entry b is broken.
     #[inline]
     pub fn is_broken(&self, f: usize, b: usize) -> bool {
-        self.current[f][b] == BROKEN
+        bit(&self.broken[f], b)
     }
     /// Marks family f's entry b broken (a bond is two entries, one in
     /// each of its rows; the bond loop breaks both in one evaluation).
     pub fn mark_broken(&mut self, f: usize, b: usize) {
-        self.current[f][b] = BROKEN;
+        set_bit(&self.broken[f], b);
     }
     /// Family f's broken entries.
     pub fn broken_entries(&self, f: usize) -> usize {
-        self.current[f].iter().filter(|&&p| p == BROKEN).count()
+        self.broken[f]
+            .iter()
+            .map(|w| w.load(Relaxed).count_ones() as usize)
+            .sum()
     }
     /// Broken bonds over every family (each counted once, not per entry).
     pub fn broken_count(&self) -> usize {
@@ -302,15 +343,13 @@ impl BondStates {
     /// Family f's broken flags, a byte per entry in entry order (1:
     /// broken), as checkpoints hold them.
     pub fn broken_bytes(&self, f: usize) -> Vec<u8> {
-        self.current[f]
-            .iter()
-            .map(|&p| u8::from(p == BROKEN))
+        (0..self.entries(f))
+            .map(|b| u8::from(self.is_broken(f, b)))
             .collect()
     }
     /// Sets family f's broken flags from `bytes` (a byte per entry, non-zero:
-    /// broken), the others to their own parameters in `fam`, the family f
-    /// of the model the states were made for. Refuses a family or a byte
-    /// count that does not fit.
+    /// broken), `fam` the family f of the model the states were made for.
+    /// Refuses a family or a byte count that does not fit.
     pub fn set_broken_bytes(&mut self, f: usize, fam: &BondFamily, bytes: &[u8]) -> Result<()> {
         let n = self.entries(f);
         if fam.entries() != n || bytes.len() != n {
@@ -320,17 +359,23 @@ impl BondStates {
                 fam.entries()
             )));
         }
-        let own = fam.own_params();
-        for ((p, &v), &o) in self.current[f].iter_mut().zip(bytes).zip(own) {
-            *p = if v != 0 { BROKEN } else { o };
-        }
-        self.bound[f] = fam.table().len();
+        let words = bytes
+            .chunks(64)
+            .map(|c| {
+                let w = c
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |w, (k, &v)| w | (u64::from(v != 0) << k));
+                AtomicU64::new(w)
+            })
+            .collect();
+        self.broken[f] = words;
         Ok(())
     }
 }
 
 /// One chunk of rows, `&mut` its own state: its [`ChunkState`] (through
-/// `Deref`) and, per family, its entries' current parameter indices.
+/// `Deref`) and, per family, its view of its entries' broken bits.
 #[derive(Debug)]
 pub struct ChunkMut<'a> {
     state: &'a mut ChunkState,
@@ -343,7 +388,8 @@ impl<'a> ChunkMut<'a> {
     pub fn is_broken(&self, f: usize, b: usize) -> bool {
         self.params[f].is_broken(b)
     }
-    /// Per family, the chunk's [`ChunkFamily`] and its current indices.
+    /// Per family, the chunk's [`ChunkFamily`] and its view of the
+    /// broken bits.
     #[inline]
     pub fn split(&mut self) -> (&mut [ChunkFamily], &mut [ChunkParams<'a>]) {
         (&mut self.state.fams, &mut self.params)
@@ -363,46 +409,64 @@ impl std::ops::DerefMut for ChunkMut<'_> {
     }
 }
 
-/// One family's current parameter indices of one chunk's entries
-/// (`first..first + len`), each an entry's own index or [`BROKEN`].
+/// One family's broken bits as one chunk sees them: it reads and sets
+/// only those of its entries `first..end`.
 #[derive(Debug)]
 pub struct ChunkParams<'a> {
     first: usize,
-    cur: &'a mut [u32],
+    end: usize,
+    bits: &'a [AtomicU64],
 }
 
 impl ChunkParams<'_> {
-    /// Whether entry b (of a row of this chunk) is broken.
+    /// Whether entry b (of a row of this chunk) is broken; panics for an
+    /// entry of another chunk.
     #[inline]
     pub fn is_broken(&self, b: usize) -> bool {
-        self.cur[b - self.first] == BROKEN
+        assert!((self.first..self.end).contains(&b), "entry {b} of another chunk");
+        bit(self.bits, b)
     }
-    /// The entries `start..end` (a row of this chunk).
+    /// The entries `start..end` of `fam` (a row of this chunk, `fam` the
+    /// family of these bits); panics for entries outside the chunk.
     #[inline(always)]
-    pub fn row(&mut self, start: usize, end: usize) -> RowParams<'_> {
+    pub fn row<'r>(&'r mut self, fam: &'r BondFamily, start: usize, end: usize) -> RowParams<'r> {
+        assert!(
+            self.first <= start && start <= end && end <= self.end,
+            "entries {start}..{end} outside the chunk's {}..{}",
+            self.first,
+            self.end
+        );
         RowParams {
-            cur: &mut self.cur[start - self.first..end - self.first],
+            own: &fam.own_params()[start..end],
+            bits: self.bits,
+            start,
         }
     }
 }
 
 /// One row's current parameter indices, as the bond loop reads and
-/// breaks them: its entry k is the row's k-th.
+/// breaks them: its entry k is the row's k-th, entry `start + k` of the
+/// family.
 #[derive(Debug)]
 pub struct RowParams<'a> {
-    cur: &'a mut [u32],
+    own: &'a [u32],
+    bits: &'a [AtomicU64],
+    start: usize,
 }
 
 impl RowParams<'_> {
-    /// The current parameter index of the row's entry k.
+    /// The current parameter index of the row's entry k: its own, or
+    /// [`BROKEN`] (0) when its bit is set (a mask, no branch).
     #[inline(always)]
     pub fn current(&self, k: usize) -> u32 {
-        self.cur[k]
+        let broken = u32::from(bit(self.bits, self.start + k));
+        self.own[k] & broken.wrapping_sub(1)
     }
     /// Marks the row's entry k broken.
     #[inline(always)]
     pub fn mark_broken(&mut self, k: usize) {
-        self.cur[k] = BROKEN;
+        assert!(k < self.own.len(), "entry {k} of a row of {}", self.own.len());
+        set_bit(self.bits, self.start + k);
     }
 }
 
@@ -485,8 +549,8 @@ mod tests {
     fn chunks_break_their_own_entries() {
         let fam = chain(23);
         let mut st = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
-        assert_eq!(st.current(0), fam.own_params());
-        assert_eq!(st.index_bound(0), fam.table().len());
+        let own_all = (0..fam.entries()).all(|b| st.current(0, &fam, b) == fam.own_params()[b]);
+        assert!(own_all, "unbroken: own indices");
         let picks = [0usize, 3, 4, 11, 22];
         {
             let mut chunks = st.chunks_mut();
@@ -496,7 +560,7 @@ mod tests {
                 let c = &mut chunks[i / 4];
                 assert!(!c.is_broken(0, r.end - 1));
                 let (_, params) = c.split();
-                let mut row = params[0].row(r.start, r.end);
+                let mut row = params[0].row(&fam, r.start, r.end);
                 assert_eq!(row.current(r.len() - 1), fam.own_params()[r.end - 1]);
                 row.mark_broken(r.len() - 1);
                 assert!(c.is_broken(0, r.end - 1));
@@ -505,18 +569,21 @@ mod tests {
         let want: Vec<usize> = picks.iter().map(|&i| fam.row_range(i).end - 1).collect();
         let got: Vec<usize> = (0..fam.entries()).filter(|&b| st.is_broken(0, b)).collect();
         assert_eq!(got, want);
+        let cur: Vec<u32> = (0..fam.entries()).map(|b| st.current(0, &fam, b)).collect();
+        let want_cur: Vec<u32> = (0..fam.entries())
+            .map(|b| if want.contains(&b) { BROKEN } else { fam.own_params()[b] })
+            .collect();
+        assert_eq!(cur, want_cur, "broken entries read BROKEN, the others their own");
         assert_eq!(st.broken_entries(0), picks.len());
         let bytes = st.broken_bytes(0);
         let mut back = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
         back.set_broken_bytes(0, &fam, &bytes).unwrap();
-        assert_eq!(back.current(0), st.current(0));
+        assert_eq!(back.broken_bytes(0), bytes);
+        let back_cur: Vec<u32> = (0..fam.entries()).map(|b| back.current(0, &fam, b)).collect();
+        assert_eq!(back_cur, cur);
         back.set_broken_bytes(0, &fam, &vec![0; fam.entries()])
             .unwrap();
-        assert_eq!(
-            back.current(0),
-            fam.own_params(),
-            "unbroken again: own indices"
-        );
+        assert_eq!(back.broken_entries(0), 0, "unbroken again");
         let err = back.set_broken_bytes(0, &fam, &bytes[1..]).unwrap_err();
         assert!(err.to_string().contains("bond family 0"), "{err}");
     }

@@ -43,10 +43,11 @@ pub struct BondParams {
 /// One family of bonds as CSR: the entries of node i are
 /// `offsets[i]..offsets[i + 1]`, sorted by partner. Per entry: the partner
 /// (u32) and the index of the bond's own parameters in `table` (u32). The
-/// run keeps each entry's current index ([`super::BondStates`]): its own,
-/// or [`BROKEN`] once broken, a parameter set that exerts no force and
-/// never breaks, so the force loop needs no broken flag; partner and
-/// current index are the 8 bytes the force loop streams.
+/// run keeps a broken bit per entry ([`super::BondStates`]): an entry's
+/// current index is its own, or [`BROKEN`] once broken, a parameter set
+/// that exerts no force and never breaks, so the force loop needs no
+/// broken branch; partner and own index are the 8 bytes the force loop
+/// streams, with a bit per entry.
 #[derive(Clone, Debug)]
 pub struct BondFamily {
     /// Kind of the family.
@@ -120,7 +121,7 @@ impl BondFamily {
         self.partner[b]
     }
     /// The own parameter index of every entry, each inside
-    /// [`BondFamily::table`] (the run's current indices start as these).
+    /// [`BondFamily::table`] (an entry's current index while unbroken).
     #[inline]
     pub fn own_params(&self) -> &[u32] {
         &self.own

@@ -196,8 +196,8 @@ impl Model {
     }
 
     /// Memory per bond entry, bytes: partner u32, own parameter index u32
-    /// and the run's current one ([`BondStates`]) u32, plus the parameter tables and row offsets
-    /// spread over the entries.
+    /// and the run's broken bit ([`BondStates`]), plus the parameter
+    /// tables and row offsets spread over the entries.
     pub fn bytes_per_bond_entry(&self) -> f64 {
         let entries = self.bond_entries().max(1) as f64;
         let extra: usize = self
@@ -205,7 +205,7 @@ impl Model {
             .iter()
             .map(|f| f.offsets().len() * 8 + std::mem::size_of_val(f.table()))
             .sum();
-        (4 + 4 + 4) as f64 + extra as f64 / entries
+        (4 + 4) as f64 + 1.0 / 8.0 + extra as f64 / entries
     }
 
     /// Stable time step of Silling & Askari (2005, eq. 6.4):

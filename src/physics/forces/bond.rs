@@ -69,23 +69,20 @@ fn assert_contract(fams: &[BondFamily], pos: &[Vec3], first: usize, f: &[Vec3], 
 }
 
 /// The contract of the AVX2 backend's unchecked parameter loads: the
-/// states hold one index vector per family, of the family's entry count,
-/// each index below [`BondStates::index_bound`] (the states never store
-/// another: module docs of [`crate::model::bond_state`]), which is at
-/// most the family's table length. Asserted once per evaluation, for
-/// both backends.
+/// states hold the broken bits of each family's entries, as many as the
+/// family has, so that every current index is the family's own or
+/// [`crate::model::BROKEN`], each inside its table (module docs of
+/// [`crate::model::bond_state`]). Asserted once per evaluation, for both
+/// backends.
 fn assert_indices(fams: &[BondFamily], states: &BondStates) {
     assert_eq!(fams.len(), states.families(), "bond families and states");
     for (f, fam) in fams.iter().enumerate() {
         assert!(
-            states.entries(f) == fam.entries()
-                && states.current(f).len() == fam.entries()
-                && states.index_bound(f) <= fam.table().len(),
-            "bond family {f}: states of {} entries and indices below {}, the family has {} entries and {} parameter sets",
+            states.entries(f) == fam.entries() && states.bits(f) >= fam.entries(),
+            "bond family {f}: states of {} entries and {} broken bits, the family has {} entries",
             states.entries(f),
-            states.index_bound(f),
-            fam.entries(),
-            fam.table().len()
+            states.bits(f),
+            fam.entries()
         );
     }
 }
@@ -167,13 +164,14 @@ pub(super) fn evaluate<R: Rule>(
             // (simd_enabled checked it); partner indices are below
             // pos.len() (asserted just above from the families' node
             // counts, with BondFamily::new's guarantee); parameter indices
-            // are inside each family's table: the states' indices of family
-            // f are below their index_bound(f) (BondStates starts them as
-            // the family's own indices, each inside its table, and only
-            // ever stores BROKEN = 0 or the own ones again; its fields are
-            // private), asserted once per evaluation before this loop
-            // (assert_indices) to be at most the table's length, which
-            // is below 2^29 entries (FamilyBuilder refuses more).
+            // are inside each family's table: an entry's current index
+            // is the family's own index of it (each inside the family's
+            // table, which its builder made; the fields are private) or
+            // BROKEN = 0, read through the row of this family
+            // (ChunkParams::row), the states' bits of the family's entry
+            // count (assert_indices, once per evaluation before this
+            // loop); the table is below 2^29 entries (FamilyBuilder
+            // refuses more).
             unsafe { run((fams, vol, pos), shared, fl, first, f, e, nd, &mut st) }
         });
     rule.finish(&per_node);

@@ -68,7 +68,8 @@ pub(super) use copy_for_flags;
 
 // The seam to the bonds' changing state: the loop reads an entry's
 // current parameter index and breaks an entry only through its row's
-// [`RowParams`] (a slice of its chunk's, `&mut` the chunk's own); a chunk
+// [`RowParams`] (its row's own indices and broken bits, inside its
+// chunk's entries only); a chunk
 // logs its breaks and starts their separation histories in its own
 // [`ChunkFamily`].
 
@@ -452,7 +453,7 @@ pub(super) unsafe fn nodes<
             let mut r = Row {
                 fam,
                 out,
-                cur: cp.row(start, start + n),
+                cur: cp.row(fam, start, start + n),
                 i,
                 start,
                 n,
