@@ -62,7 +62,7 @@ fn force_terms_that_are_off_are_not_built() {
         let mut sim = Simulation::from_scene(&membrane(&all)).unwrap();
         assert_eq!(term_names(&sim), want, "{sets:?}");
         assert_eq!(
-            sim.node_energy().len(),
+            sim.term_energies().len(),
             want.len(),
             "{sets:?}: energy slots"
         );

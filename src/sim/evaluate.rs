@@ -81,8 +81,15 @@ impl Simulation {
     /// energies) into the state; returns their jumps.
     fn run_terms(&mut self, allow_breaking: bool, want_energy: bool) -> Jumps {
         let mut jumps = Jumps::default();
+        let strain = self.strain_term();
         let run = &mut self.run;
-        for (t, e) in self.terms.iter_mut().zip(run.node_energy.iter_mut()) {
+        let en = &mut run.energy;
+        for (k, t) in self.terms.iter_mut().enumerate() {
+            let e = if strain == Some(k) {
+                &mut en.strain
+            } else {
+                &mut en.scratch
+            };
             let ctx = EvalCtx {
                 allow_breaking,
                 rule: self.rule,
@@ -95,6 +102,9 @@ impl Simulation {
             let st = &mut run.state;
             let on = (&self.model, &mut run.bonds);
             let jump = t.add_forces(on, &st.pos, &mut st.force, e, &ctx);
+            if want_energy {
+                en.totals[k] = e.iter().sum();
+            }
             if allow_breaking {
                 jumps.on_forces.extend_from_slice(t.switched_forces());
             }

@@ -4,6 +4,7 @@
 //! in, so that H = total − external work + broken − switched stays flat up
 //! to integration error.
 
+use super::state;
 use super::Simulation;
 use crate::base::geometry::Vec3;
 use crate::input::scene::BreakRule;
@@ -285,8 +286,8 @@ impl Simulation {
         let sums: Vec<(EnergySlot, &'static str, f64)> = self
             .terms
             .iter()
-            .zip(&self.run.node_energy)
-            .map(|(t, e)| (t.slot(), t.name(), e.iter().sum()))
+            .zip(&self.run.energy.totals)
+            .map(|(t, &e)| (t.slot(), t.name(), e))
             .collect();
         let strain = self.strain_term().map(|k| sums[k].2).unwrap_or(0.0);
         let terms: Vec<(&'static str, f64)> = sums
@@ -355,9 +356,7 @@ impl Simulation {
     /// The index (in [`Simulation::terms`] and [`Simulation::node_energy`])
     /// of the term whose energy is the strain energy, if there is one.
     pub fn strain_term(&self) -> Option<usize> {
-        self.terms
-            .iter()
-            .position(|t| t.slot() == EnergySlot::Strain)
+        state::strain_index(&self.terms)
     }
 
     /// The pair terms, in term order (their energies are the columns after

@@ -119,7 +119,7 @@ impl Simulation {
             reactions: vec![Vec3::zeros(); bcs.constraints.len()],
             indenter_forces: vec![Vec::new(); bcs.indenters.len()],
             pairs: PairLists::for_terms(&terms, n),
-            node_energy: vec![vec![0.0; n]; terms.len()],
+            energy: state::NodeEnergies::for_terms(&terms, n),
             ledger0: 0.0,
             bonds: crate::physics::forces::bond_states(&model, track),
         };
@@ -238,19 +238,19 @@ impl Simulation {
         &self.terms
     }
 
-    /// Replaces the force terms (each with its per-node energies, zero
-    /// until the next evaluation with energies); the pair list follows
-    /// them at the next evaluation.
+    /// Replaces the force terms (their energies zero until the next
+    /// evaluation with energies); the pair list follows them at the next
+    /// evaluation.
     pub fn set_terms(&mut self, terms: Vec<Box<dyn ForceTerm>>) {
-        let n = self.model.len();
-        self.run.node_energy = vec![vec![0.0; n]; terms.len()];
+        self.run.energy = state::NodeEnergies::for_terms(&terms, self.model.len());
         self.terms = terms;
     }
 
-    /// Appends a force term, evaluated after the others.
+    /// Appends a force term, evaluated after the others (every term's
+    /// energies zero until the next evaluation with energies).
     pub fn push_term(&mut self, term: Box<dyn ForceTerm>) {
-        self.run.node_energy.push(vec![0.0; self.model.len()]);
         self.terms.push(term);
+        self.run.energy = state::NodeEnergies::for_terms(&self.terms, self.model.len());
     }
 
     /// The α rule's per-node critical stretch of the last evaluation
@@ -260,10 +260,17 @@ impl Simulation {
             .map_or(&[], |k| self.terms[k].node_state())
     }
 
-    /// Per-node energy of the last energy evaluation (aJ), per term, in
-    /// term order.
-    pub fn node_energy(&self) -> &[Vec<f64>] {
-        &self.run.node_energy
+    /// The strain term's energy of every node in the last evaluation
+    /// with energies on, aJ (zeros without a strain term,
+    /// [`Simulation::strain_term`]).
+    pub fn strain_node_energy(&self) -> &[f64] {
+        &self.run.energy.strain
+    }
+
+    /// Each term's energy in the last evaluation with energies on, the
+    /// sum over its nodes in node order, aJ, in term order.
+    pub fn term_energies(&self) -> &[f64] {
+        &self.run.energy.totals
     }
 
     /// The bond-breaking rule.

@@ -1,8 +1,8 @@
 //! What a run changes. [`State`] holds the nodes' motion, the step and the
 //! energy ledger's counters; `RunState` holds it beside the clock, the
-//! reactions, the indenters' last forces, the pair lists and the per-node
-//! energies of the last evaluation and the bonds' current parameter
-//! indices (broken or not), break logs and separation histories
+//! reactions, the indenters' last forces, the pair lists, the energies of
+//! the last evaluation (the strain term's per node, every term's total)
+//! and the bonds' broken bits, break logs and separation histories
 //! ([`BondStates`]). The α rule's stretch limits are kept by its term
 //! ([`crate::model::StretchLimits`]); the model does not change.
 
@@ -10,6 +10,7 @@ use super::pairs::PairLists;
 use super::timestep::Clock;
 use crate::base::geometry::Vec3;
 use crate::model::BondStates;
+use crate::physics::forces::{EnergySlot, ForceTerm};
 
 /// The dynamic state.
 #[derive(Clone, Debug, PartialEq)]
@@ -76,11 +77,43 @@ pub(super) struct RunState {
     pub(super) indenter_forces: Vec<Vec<Vec3>>,
     /// The pair terms' neighbour list.
     pub(super) pairs: PairLists,
-    /// Per-node energy of the last energy evaluation (aJ), per term.
-    pub(super) node_energy: Vec<Vec<f64>>,
+    /// The energies of the last evaluation with energies on.
+    pub(super) energy: NodeEnergies,
     /// The ledger H at step 0, aJ.
     pub(super) ledger0: f64,
-    /// The bonds' current parameter indices, break logs and separation
-    /// histories.
+    /// The bonds' broken bits, break logs and separation histories.
     pub(super) bonds: BondStates,
+}
+
+/// The energies of the last evaluation with energies on: the strain
+/// term's per node (frames write its density), every term's total, and
+/// one per-node array the other terms share, each summed into its total
+/// as soon as it is evaluated.
+#[derive(Clone, Debug)]
+pub(super) struct NodeEnergies {
+    /// The strain term's energy of every node, aJ (zeros without one).
+    pub(super) strain: Vec<f64>,
+    /// The per-node energy (aJ) of the term evaluated last other than
+    /// the strain term; empty when there is none.
+    pub(super) scratch: Vec<f64>,
+    /// Each term's energy, Σ over its nodes, aJ, in term order.
+    pub(super) totals: Vec<f64>,
+}
+
+impl NodeEnergies {
+    /// Zero energies of `terms` on `n` nodes.
+    pub(super) fn for_terms(terms: &[Box<dyn ForceTerm>], n: usize) -> NodeEnergies {
+        let others = terms.len() > usize::from(strain_index(terms).is_some());
+        NodeEnergies {
+            strain: vec![0.0; n],
+            scratch: if others { vec![0.0; n] } else { Vec::new() },
+            totals: vec![0.0; terms.len()],
+        }
+    }
+}
+
+/// The index of the strain term among `terms`: the first of the strain
+/// slot.
+pub(super) fn strain_index(terms: &[Box<dyn ForceTerm>]) -> Option<usize> {
+    terms.iter().position(|t| t.slot() == EnergySlot::Strain)
 }

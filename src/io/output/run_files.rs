@@ -476,7 +476,7 @@ impl FrameSource for SimFrame<'_> {
     fn strain_energy_density(&self, i: usize) -> f64 {
         let m = self.sim.model();
         self.strain
-            .map(|k| self.sim.node_energy()[k][i] / m.nodes.volume[i])
+            .map(|_| self.sim.strain_node_energy()[i] / m.nodes.volume[i])
             .unwrap_or(0.0)
     }
     /// Each family's rows in blocks of [`LINE_NODES`] nodes, family by

@@ -249,7 +249,8 @@ fn pulse_run(
             continue;
         }
         let m = &sim.model().nodes;
-        let strain = &sim.node_energy()[sim.strain_term().expect("a bond term")];
+        sim.strain_term().expect("a bond term");
+        let strain = sim.strain_node_energy();
         let (mut ew, mut e) = (0.0, 0.0);
         for &i in col {
             if x_ref[i] <= x0 {
