@@ -187,7 +187,7 @@ impl BondStates {
             .map(|f| {
                 let o = f.offsets();
                 (0..=count)
-                    .map(|c| o[(c * rows).min(o.len() - 1)])
+                    .map(|c| o[(c * rows).min(o.len() - 1)] as usize)
                     .collect()
             })
             .collect();

@@ -52,8 +52,10 @@ pub struct BondParams {
 pub struct BondFamily {
     /// Kind of the family.
     pub kind: BondKind,
-    /// Row starts, length n + 1.
-    offsets: Vec<usize>,
+    /// Row starts, length n + 1 (u32: a family's entries are below
+    /// 2²⁹, [`crate::model::MAX_BOND_ENTRIES`]; [`FamilyBuilder`]
+    /// refuses more than u32 counts).
+    offsets: Vec<u32>,
     /// Partner node of each entry, each below n (checked by
     /// [`BondFamily::new`]; the vectorised loop gathers with them).
     partner: Vec<u32>,
@@ -107,7 +109,7 @@ impl BondFamily {
     }
     /// Row starts, length [`BondFamily::node_count`] + 1.
     #[inline]
-    pub fn offsets(&self) -> &[usize] {
+    pub fn offsets(&self) -> &[u32] {
         &self.offsets
     }
     /// Partner node of every entry, row by row.
@@ -149,7 +151,7 @@ impl BondFamily {
     /// Entries of node i.
     #[inline]
     pub fn row_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.offsets[i]..self.offsets[i + 1]
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
     }
     /// The event of entry b of row i breaking at distance `r` (nm),
     /// carrying off `energy` (aJ, the entry's half) with `force` on node i
@@ -220,7 +222,7 @@ pub(super) struct FamilyBuilder {
     kind: BondKind,
     /// The family's node count (every partner is below it).
     n: usize,
-    offsets: Vec<usize>,
+    offsets: Vec<u32>,
     partner: Vec<u32>,
     own: Vec<u32>,
     table: Vec<BondParams>,
@@ -284,7 +286,7 @@ impl FamilyBuilder {
             self.partner.push(e.partner);
             self.own.push(idx);
         }
-        self.offsets.push(self.partner.len());
+        self.offsets.push(entry_count(self.partner.len())?);
         Ok(())
     }
 
@@ -297,14 +299,15 @@ impl FamilyBuilder {
                 have - 1
             )));
         }
-        let end = self.partner.len();
+        let end = entry_count(self.partner.len())?;
         self.offsets.resize(i + 1, end);
         Ok(())
     }
 
     /// The family, its remaining rows empty, its storage cut to its length.
     pub fn finish(mut self) -> BondFamily {
-        let end = self.partner.len();
+        // Below u32::MAX: push_row refused a row that would end beyond.
+        let end = self.offsets.last().copied().unwrap_or(0);
         self.offsets.resize(self.n + 1, end);
         self.partner.shrink_to_fit();
         self.table.shrink_to_fit();
@@ -317,6 +320,18 @@ impl FamilyBuilder {
             table: self.table,
         }
     }
+}
+
+/// A family's entry count as a row start (u32), or the refusal of more
+/// entries than a family's row starts hold.
+fn entry_count(entries: usize) -> Result<u32> {
+    u32::try_from(entries).map_err(|_| {
+        Error::invalid(
+            "bonds",
+            entries,
+            "more bond entries in one family than its 32-bit row starts hold (2^32)",
+        )
+    })
 }
 
 /// An open-addressing index of a parameter table: slots hold table indices

@@ -203,7 +203,7 @@ impl Model {
         let extra: usize = self
             .bonds
             .iter()
-            .map(|f| f.offsets().len() * 8 + std::mem::size_of_val(f.table()))
+            .map(|f| std::mem::size_of_val(f.offsets()) + std::mem::size_of_val(f.table()))
             .sum();
         (4 + 4) as f64 + 1.0 / 8.0 + extra as f64 / entries
     }

@@ -448,8 +448,8 @@ pub(super) unsafe fn nodes<
         let i = first + k;
         let mut acc = [B::V::splat(0.0); 4];
         for ((fam, out), cp) in fams.iter().zip(outs.iter_mut()).zip(params.iter_mut()) {
-            let start = fam.offsets()[i];
-            let n = fam.offsets()[i + 1] - start;
+            let start = fam.offsets()[i] as usize;
+            let n = fam.offsets()[i + 1] as usize - start;
             let mut r = Row {
                 fam,
                 out,
