@@ -423,7 +423,10 @@ impl ChunkParams<'_> {
     /// entry of another chunk.
     #[inline]
     pub fn is_broken(&self, b: usize) -> bool {
-        assert!((self.first..self.end).contains(&b), "entry {b} of another chunk");
+        assert!(
+            (self.first..self.end).contains(&b),
+            "entry {b} of another chunk"
+        );
         bit(self.bits, b)
     }
     /// The entries `start..end` of `fam` (a row of this chunk, `fam` the
@@ -465,7 +468,11 @@ impl RowParams<'_> {
     /// Marks the row's entry k broken.
     #[inline(always)]
     pub fn mark_broken(&mut self, k: usize) {
-        assert!(k < self.own.len(), "entry {k} of a row of {}", self.own.len());
+        assert!(
+            k < self.own.len(),
+            "entry {k} of a row of {}",
+            self.own.len()
+        );
         set_bit(self.bits, self.start + k);
     }
 }
@@ -571,15 +578,26 @@ mod tests {
         assert_eq!(got, want);
         let cur: Vec<u32> = (0..fam.entries()).map(|b| st.current(0, &fam, b)).collect();
         let want_cur: Vec<u32> = (0..fam.entries())
-            .map(|b| if want.contains(&b) { BROKEN } else { fam.own_params()[b] })
+            .map(|b| {
+                if want.contains(&b) {
+                    BROKEN
+                } else {
+                    fam.own_params()[b]
+                }
+            })
             .collect();
-        assert_eq!(cur, want_cur, "broken entries read BROKEN, the others their own");
+        assert_eq!(
+            cur, want_cur,
+            "broken entries read BROKEN, the others their own"
+        );
         assert_eq!(st.broken_entries(0), picks.len());
         let bytes = st.broken_bytes(0);
         let mut back = BondStates::new(std::slice::from_ref(&fam), 23, 4, |_| false);
         back.set_broken_bytes(0, &fam, &bytes).unwrap();
         assert_eq!(back.broken_bytes(0), bytes);
-        let back_cur: Vec<u32> = (0..fam.entries()).map(|b| back.current(0, &fam, b)).collect();
+        let back_cur: Vec<u32> = (0..fam.entries())
+            .map(|b| back.current(0, &fam, b))
+            .collect();
         assert_eq!(back_cur, cur);
         back.set_broken_bytes(0, &fam, &vec![0; fam.entries()])
             .unwrap();
