@@ -353,8 +353,10 @@ impl Simulation {
         self.energies()
     }
 
-    /// The index (in [`Simulation::terms`] and [`Simulation::node_energy`])
-    /// of the term whose energy is the strain energy, if there is one.
+    /// The index (in [`Simulation::terms`] and
+    /// [`Simulation::term_energies`]) of the term whose energy is the
+    /// strain energy, if there is one (its per-node energies are
+    /// [`Simulation::strain_node_energy`]).
     pub fn strain_term(&self) -> Option<usize> {
         state::strain_index(&self.terms)
     }
