@@ -68,7 +68,8 @@ pub(super) use copy_for_flags;
 
 // The seam to the bonds' changing state: the loop reads an entry's
 // current parameter index and breaks an entry only through its row's
-// [`RowParams`] (a slice of its chunk's, `&mut` the chunk's own); a chunk
+// [`RowParams`] (its row's own indices and broken bits, inside its
+// chunk's entries only); a chunk
 // logs its breaks and starts their separation histories in its own
 // [`ChunkFamily`].
 
@@ -447,12 +448,12 @@ pub(super) unsafe fn nodes<
         let i = first + k;
         let mut acc = [B::V::splat(0.0); 4];
         for ((fam, out), cp) in fams.iter().zip(outs.iter_mut()).zip(params.iter_mut()) {
-            let start = fam.offsets()[i];
-            let n = fam.offsets()[i + 1] - start;
+            let start = fam.offsets()[i] as usize;
+            let n = fam.offsets()[i + 1] as usize - start;
             let mut r = Row {
                 fam,
                 out,
-                cur: cp.row(start, start + n),
+                cur: cp.row(fam, start, start + n),
                 i,
                 start,
                 n,
