@@ -219,23 +219,19 @@ impl PairPotential for Contact {
         }
     }
 
-    /// 15 c_ij V_j (d_ij − r)/δ_ij and half of 7.5 c_ij V_j (d_ij − r)²/δ_ij
-    /// (Silling & Askari 2005, module doc), V_i applied in
-    /// [`Self::node_energy`].
+    /// The force 15 c_ij V_i V_j (d_ij − r)/δ_ij and half of the energy
+    /// 7.5 c_ij V_i V_j (d_ij − r)²/δ_ij (Silling & Askari 2005, module
+    /// doc).
     #[inline]
-    fn density(&self, p: &ContactPair, r: f64, _: f64, _: f64, vj: f64) -> Option<(f64, f64)> {
+    fn force(&self, p: &ContactPair, r: f64, _: f64, vi: f64, vj: f64) -> Option<(f64, f64)> {
         if p.inert() {
             return None;
         }
-        let gap = p.d - r;
+        let (gap, vv) = (p.d - r, vi * vj);
         Some((
-            15.0 * p.c * vj * gap / p.delta,
-            0.5 * 7.5 * p.c * vj * gap * gap / p.delta,
+            15.0 * p.c * vv * gap / p.delta,
+            0.5 * 7.5 * p.c * vv * gap * gap / p.delta,
         ))
-    }
-
-    fn node_energy(&self, w: f64, vi: f64) -> f64 {
-        w * vi
     }
 
     fn scale(&self, p: &ContactPair) -> f64 {
@@ -302,20 +298,20 @@ mod tests {
         delta: 3.0,
     };
 
-    /// The pair energy 7.5 c V_i V_j (d − r)²/δ and force, and node i's
-    /// density and energy share.
+    /// The pair energy 7.5 c V_i V_j (d − r)²/δ and force, and the
+    /// general path's force and node i's energy share.
     fn eval(r: f64) -> (f64, f64, f64, f64) {
         let pot = fiber();
         let (u, f) = pot
             .switched(&mut PAIR.clone(), r, None, 0.5, 0.5)
             .unwrap_or((0.0, None));
-        let (fd, w) = pot.density(&PAIR, r, r, 0.5, 0.5).unwrap_or((0.0, 0.0));
-        (u, f.unwrap_or(0.0), fd, pot.node_energy(w, 0.5))
+        let (fd, w) = pot.force(&PAIR, r, r, 0.5, 0.5).unwrap_or((0.0, 0.0));
+        (u, f.unwrap_or(0.0), fd, w)
     }
 
     /// c = 2, δ = 3 nm, d = 1 nm, V = 0.5 nm³, r = 0.4 nm: gap 0.6 nm,
-    /// E = 7.5·2·0.25·0.36/3 = 0.45 aJ, F = 15·2·0.25·0.6/3 = 1.5 nN; node
-    /// i: F/V_i = 3 nN/nm³ and half of E.
+    /// E = 7.5·2·0.25·0.36/3 = 0.45 aJ, F = 15·2·0.25·0.6/3 = 1.5 nN,
+    /// the same from both paths; node i: half of E.
     #[test]
     fn two_nodes_by_hand() {
         let (u, f, fd, w) = eval(0.4);
@@ -324,14 +320,14 @@ mod tests {
             "{u} {f}"
         );
         assert!(
-            (fd - 3.0).abs() < 1e-15 && (w - 0.225).abs() < 1e-15,
+            (fd - 1.5).abs() < 1e-15 && (w - 0.225).abs() < 1e-15,
             "{fd} {w}"
         );
         assert_eq!(eval(1.0), (0.0, 0.0, 0.0, 0.0));
     }
 
     /// −dE/dr by central differences matches F to 1e-9 relative across
-    /// the range, and the density is F/V_i.
+    /// the range, and the general path's force is F.
     #[test]
     fn force_is_minus_the_energy_derivative() {
         for k in 1..100 {
@@ -343,7 +339,7 @@ mod tests {
                 (fd - f).abs() <= 1e-9 * f.abs().max(1.0),
                 "{r}: {fd} vs {f}"
             );
-            assert!((dens * 0.5 - f).abs() <= 1e-14 * f, "{r}");
+            assert!((dens - f).abs() <= 1e-14 * f, "{r}");
         }
     }
 

@@ -7,12 +7,18 @@
 //! says only what a pair feels: its constants, its force and energy, its
 //! stiffness bound, its length scale and its cutoff.
 //!
-//! Force densities and energy shares are gathered node by node in fixed
-//! chunks of [`CHUNK`] nodes (as [`super::gather_nodes`]), each chunk
-//! raising the separation histories of its own rows only: the same bits
-//! on any number of threads.
+//! Each pair is evaluated once, from the row of its lower node in the
+//! term's half view, in two passes: pass 1 runs over fixed chunks of
+//! [`CHUNK`] rows in parallel, each chunk raising the separation
+//! histories of its own rows only (the entry i→j, i < j, is the pair's
+//! history), summing the forces on its rows and handing the opposite
+//! forces and energy shares to the second nodes' buckets in row order;
+//! pass 2 runs over fixed buckets of whole chunks in parallel, adding
+//! what each bucket's nodes were handed, chunk by chunk in order, then
+//! dividing each node's force by its volume. The order of every sum is
+//! fixed by the node numbering: the same bits on any number of threads.
 
-use super::pair_view::{can_reach, surely_beyond, PairView};
+use super::pair_view::{can_reach, surely_beyond, Listed, PairView};
 use super::{add_over_pairs, separation_direction, EvalCtx, ForceTerm, CHUNK};
 use crate::base::geometry::Vec3;
 use crate::base::neighbors::{ListSpec, VerletList};
@@ -66,11 +72,11 @@ pub trait PairPotential: Send + Sync {
     /// there.
     fn acts(&self, p: &Self::Pair, r2: f64) -> Option<f64>;
     /// The root-free path of a pair joined by no bond, at squared
-    /// distance `r2`: `Some((g, share))` where the force density on node
-    /// i is −g (x_j − x_i) / V_i (g in nN/nm, positive repulsive; the
-    /// term divides by V_i once per node) and `share` is i's share of the
-    /// energy before [`Self::node_energy`]; None: take the general path
-    /// ([`Self::acts`], [`Self::density`]). Default: always None.
+    /// distance `r2`: `Some((g, share))` where the force on node i is
+    /// −g (x_j − x_i) (g in nN/nm, positive repulsive; the term divides
+    /// by V_i once per node) and `share` is each node's share of the
+    /// pair's energy (aJ); None: take the general path ([`Self::acts`],
+    /// [`Self::force`]). Default: always None.
     #[inline]
     fn plain(&self, _p: &Self::Pair, _r2: f64) -> Option<(f64, f64)> {
         None
@@ -79,12 +85,10 @@ pub trait PairPotential: Send + Sync {
     /// separation history `h` and returns the distance its energy is taken
     /// at, or None when it does not act; may change the pair's constants.
     fn history(&self, p: &mut Self::Pair, r: f64, h: &mut History) -> Option<f64>;
-    /// The force density on node i along ê_ji (positive: repulsive) and
-    /// node i's share of the pair's energy before [`Self::node_energy`],
-    /// at distance r with the energy taken at `r_eff`; None: nothing.
-    fn density(&self, p: &Self::Pair, r: f64, r_eff: f64, vi: f64, vj: f64) -> Option<(f64, f64)>;
-    /// Node i's energy from the sum `w` of its shares.
-    fn node_energy(&self, w: f64, vi: f64) -> f64;
+    /// The force (nN) on node i along ê_ji (positive: repulsive; on j the
+    /// opposite) and each node's share of the pair's energy (aJ), at
+    /// distance r with the energy taken at `r_eff`; None: nothing.
+    fn force(&self, p: &Self::Pair, r: f64, r_eff: f64, vi: f64, vj: f64) -> Option<(f64, f64)>;
     /// The length below which two nodes count as coincident
     /// ([`separation_direction`]).
     fn scale(&self, p: &Self::Pair) -> f64;
@@ -145,36 +149,38 @@ fn broken_pairs(states: &BondStates) -> Vec<(u32, u32)> {
         .collect()
 }
 
-/// Runs `per_node(i, st)`, which returns node i's force density and
-/// energy share given its chunk's bond state `st`, for every node in
-/// fixed chunks of [`CHUNK`] nodes in parallel, each chunk with its own
-/// state, adding them into `force` and (when `want_energy`)
-/// `node_energy`: the same result on any number of threads.
-fn gather_with_states(
+/// Pass 2 of [`PairTerm::gather`]: per bucket of `per_bucket` nodes in
+/// parallel, adds to each node's sums in `acc` what the chunks of rows
+/// `given` handed it, chunk by chunk in order, then adds the sums into
+/// `force` as densities (force / V_i) and, when `want_energy`, into
+/// `node_energy`.
+fn hand_over(
+    (acc, given, per_bucket): (&mut [(Vec3, f64)], &[Buckets], usize),
+    model: &Model,
     (force, node_energy): (&mut [Vec3], &mut [f64]),
     want_energy: bool,
-    states: &mut BondStates,
-    per_node: impl Fn(usize, &mut ChunkMut<'_>) -> (Vec3, f64) + Sync,
 ) {
     use rayon::prelude::*;
-    assert!(
-        states.rows_per_chunk() == CHUNK && states.chunks_len() == force.len().div_ceil(CHUNK),
-        "bond states in {} chunks of {} rows, {} nodes",
-        states.chunks_len(),
-        states.rows_per_chunk(),
-        force.len()
-    );
-    force
-        .par_chunks_mut(CHUNK)
-        .zip(node_energy.par_chunks_mut(CHUNK))
-        .zip(states.chunks_mut().into_par_iter())
+    let vol = &model.nodes.volume;
+    acc.par_chunks_mut(per_bucket)
+        .zip(force.par_chunks_mut(per_bucket))
+        .zip(node_energy.par_chunks_mut(per_bucket))
         .enumerate()
-        .for_each(|(ci, ((fch, ech), mut st))| {
-            for (k, (f, e)) in fch.iter_mut().zip(ech.iter_mut()).enumerate() {
-                let (df, de) = per_node(ci * CHUNK + k, &mut st);
-                *f += df;
+        .for_each(|(b, ((ach, fch), ech))| {
+            let base = b * per_bucket;
+            // Only rows below the bucket's end hand it anything (j > i).
+            let sources = (base + per_bucket).div_ceil(CHUNK).min(given.len());
+            for x in given[..sources].iter().flat_map(|g| &g[b]) {
+                let a = &mut ach[x.j as usize - base];
+                a.0 += x.f;
+                a.1 += x.share;
+            }
+            for (k, ((a, f), e)) in ach.iter().zip(fch).zip(ech).enumerate() {
+                if a.0 != Vec3::zeros() {
+                    *f += a.0 / vol[base + k];
+                }
                 if want_energy {
-                    *e += de;
+                    *e += a.1;
                 }
             }
         });
@@ -210,7 +216,29 @@ pub struct PairTerm<P> {
     /// The forces of the pairs switched on in the last evaluation
     /// ([`ForceTerm::switched_forces`]).
     switched: Vec<(u32, Vec3)>,
+    /// Scratch of [`Self::gather`]: per chunk of rows, per bucket of
+    /// nodes, what the chunk's pairs give their second nodes.
+    given: Vec<Buckets>,
+    /// Scratch of [`Self::gather`]: per node, its force (nN) and energy
+    /// share sums (aJ).
+    acc: Vec<(Vec3, f64)>,
 }
+
+/// What pass 1 gives the second node j of an acting pair (i, j), i < j:
+/// the force on j (nN) and j's share of the pair's energy (aJ).
+#[derive(Clone, Copy, Debug)]
+struct Given {
+    j: u32,
+    f: Vec3,
+    share: f64,
+}
+
+/// What one chunk of rows hands on in pass 1: per bucket of nodes, in
+/// row order.
+type Buckets = Vec<Vec<Given>>;
+
+/// The most buckets of nodes pass 2 gathers in (each of whole chunks).
+const MAX_BUCKETS: usize = 64;
 
 impl<P: PairPotential> PairTerm<P> {
     /// The term of a potential.
@@ -219,6 +247,8 @@ impl<P: PairPotential> PairTerm<P> {
             pot,
             view: PairView::default(),
             switched: Vec::new(),
+            given: Vec::new(),
+            acc: Vec::new(),
         }
     }
 
@@ -271,57 +301,125 @@ impl<P: PairPotential> PairTerm<P> {
         sum
     }
 
-    /// Node i's force density and energy over the pairs of its view row,
-    /// `st` the bond state of i's chunk.
+    /// The force on node i (nN) of the pair of view entry `e` of row i
+    /// and each node's share of the pair's energy (aJ), `st` the bond
+    /// state of i's chunk (which holds the authoritative separation
+    /// history, that of the entry i→j with i < j); None: the pair does
+    /// not act. The force on j is the opposite.
     #[inline]
-    fn node(&self, model: &Model, st: &mut ChunkMut<'_>, pos: &[Vec3], i: usize) -> (Vec3, f64) {
+    fn pair_force(
+        &self,
+        (model, st): (&Model, &mut ChunkMut<'_>),
+        pos: &[Vec3],
+        (i, e, row_cut2): (usize, &Listed, f64),
+    ) -> Option<(Vec3, f64)> {
         let (x0, vol) = (&model.nodes.position, &model.nodes.volume);
         let pot = &self.pot;
-        let exclude = pot.bonded() == Bonded::Exclude;
-        let row_cut2 = pot.row_cutoff2(i);
-        let mut acc = Vec3::zeros();
-        // The root-free pairs' Σ g (x_j − x_i), nN ([`PairPotential::plain`]).
-        let mut plain = Vec3::zeros();
-        let mut w = 0.0;
+        let j = e.j as usize;
+        let d = pos[j] - pos[i];
+        let r2 = d.norm_squared();
+        if r2 >= row_cut2 {
+            return None;
+        }
+        let mut p = pot.pair(model, i, j);
+        let bond = (pot.bonded() == Bonded::Exclude)
+            .then(|| self.view.bond(model, i, e))
+            .flatten();
+        if bond.is_none() {
+            if let Some((g, share)) = pot.plain(&p, r2) {
+                return Some((d * -g, share));
+            }
+        }
+        let r = pot.acts(&p, r2)?;
+        let mut r_eff = r;
+        if let Some(bond) = bond {
+            let mut h = broken(st, bond)?;
+            r_eff = pot.history(&mut p, r, &mut h)?;
+        }
+        let (mag, share) = pot.force(&p, r, r_eff, vol[i], vol[j])?;
+        Some((
+            separation_direction(i, j, &d, r, pot.scale(&p), x0) * -mag,
+            share,
+        ))
+    }
+
+    /// Pass 1 for node i: the sum over its half row (pairs j > i) of the
+    /// forces on i (nN) and of i's energy shares (aJ); the opposite force
+    /// and the share of each acting pair go to j's bucket of `given`
+    /// (buckets of `per_bucket` nodes), in row order.
+    fn half_row(
+        &self,
+        (model, st): (&Model, &mut ChunkMut<'_>),
+        pos: &[Vec3],
+        i: usize,
+        (given, per_bucket): (&mut [Vec<Given>], usize),
+    ) -> (Vec3, f64) {
+        let row_cut2 = self.pot.row_cutoff2(i);
+        let (mut f, mut w) = (Vec3::zeros(), 0.0);
         for e in self.view.row(i) {
-            let j = e.j as usize;
-            let d = pos[j] - pos[i];
-            let r2 = d.norm_squared();
-            if r2 >= row_cut2 {
-                continue;
+            if let Some((fi, share)) = self.pair_force((model, st), pos, (i, e, row_cut2)) {
+                f += fi;
+                w += share;
+                given[e.j as usize / per_bucket].push(Given {
+                    j: e.j,
+                    f: -fi,
+                    share,
+                });
             }
-            let mut p = pot.pair(model, i, j);
-            let bond = exclude.then(|| self.view.bond(model, i, e)).flatten();
-            if bond.is_none() {
-                if let Some((g, share)) = pot.plain(&p, r2) {
-                    plain -= d * g;
-                    w += share;
-                    continue;
-                }
-            }
-            let Some(r) = pot.acts(&p, r2) else {
-                continue;
-            };
-            let mut r_eff = r;
-            if let Some(bond) = bond {
-                let Some(mut h) = broken(st, bond) else {
-                    continue;
-                };
-                match pot.history(&mut p, r, &mut h) {
-                    Some(x) => r_eff = x,
-                    None => continue,
-                }
-            }
-            let Some((mag, share)) = pot.density(&p, r, r_eff, vol[i], vol[j]) else {
-                continue;
-            };
-            acc -= separation_direction(i, j, &d, r, pot.scale(&p), x0) * mag;
-            w += share;
         }
-        if plain != Vec3::zeros() {
-            acc += plain / vol[i];
-        }
-        (acc, pot.node_energy(w, vol[i]))
+        (f, w)
+    }
+
+    /// Every pair of the half view once, both nodes' forces and energy
+    /// shares accumulated in a fixed order (module doc), added into
+    /// `force` as densities (force / V_i) and, when `want_energy`, into
+    /// `node_energy`: the same bits on any number of threads.
+    fn gather(
+        &mut self,
+        (model, states): (&Model, &mut BondStates),
+        pos: &[Vec3],
+        (force, node_energy): (&mut [Vec3], &mut [f64]),
+        want_energy: bool,
+    ) {
+        use rayon::prelude::*;
+        let n = force.len();
+        assert!(
+            states.rows_per_chunk() == CHUNK && states.chunks_len() == n.div_ceil(CHUNK),
+            "bond states in {} chunks of {} rows, {} nodes",
+            states.chunks_len(),
+            states.rows_per_chunk(),
+            n
+        );
+        let chunks = n.div_ceil(CHUNK);
+        let per_bucket = CHUNK * chunks.div_ceil(MAX_BUCKETS).max(1);
+        let buckets = n.div_ceil(per_bucket);
+        let (mut given, mut acc) = (
+            std::mem::take(&mut self.given),
+            std::mem::take(&mut self.acc),
+        );
+        given.resize_with(chunks, Vec::new);
+        acc.clear();
+        acc.resize(n, (Vec3::zeros(), 0.0));
+        let this = &*self;
+        // Pass 1: the half rows, in fixed chunks of rows.
+        acc.par_chunks_mut(CHUNK)
+            .zip(given.par_iter_mut())
+            .zip(states.chunks_mut().into_par_iter())
+            .enumerate()
+            .for_each(|(ci, ((ach, g), mut st))| {
+                g.resize_with(buckets, Vec::new);
+                g.iter_mut().for_each(Vec::clear);
+                for (k, a) in ach.iter_mut().enumerate() {
+                    *a = this.half_row((model, &mut st), pos, ci * CHUNK + k, (g, per_bucket));
+                }
+            });
+        hand_over(
+            (&mut acc, &given, per_bucket),
+            model,
+            (force, node_energy),
+            want_energy,
+        );
+        (self.given, self.acc) = (given, acc);
     }
 }
 
@@ -376,14 +474,14 @@ impl<P: PairPotential> ForceTerm for PairTerm<P> {
         };
         let mut view = std::mem::take(&mut self.view);
         let pot = &self.pot;
+        // The half view: each pair once, in the row of its lower node.
         view.refresh(pairs, model, pos, |i, j, r2, skin| {
-            pot.couples(model, i, j) && can_reach(r2, pot.cutoff(&pot.pair(model, i, j)), skin)
+            j > i
+                && pot.couples(model, i, j)
+                && can_reach(r2, pot.cutoff(&pot.pair(model, i, j)), skin)
         });
         self.view = view;
-        let this = &*self;
-        gather_with_states((force, node_energy), ctx.want_energy, states, |i, st| {
-            this.node(model, st, pos, i)
-        });
+        self.gather((model, states), pos, (force, node_energy), ctx.want_energy);
         self.switched_on((model, states), pos)
     }
 }

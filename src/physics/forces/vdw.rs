@@ -393,18 +393,14 @@ impl PairPotential for Vdw {
         }
     }
 
-    /// F(r)/V_i (LAMMPS lj/cut under peri adds F as a force density) and
-    /// half of U(r_eff); below the history distance the energy is flat: no
-    /// force.
+    /// F(r) (LAMMPS lj/cut under peri adds F as a force density: the
+    /// term divides by V_i) and half of U(r_eff); below the history
+    /// distance the energy is flat: no force.
     #[inline]
-    fn density(&self, p: &LjCoef, r: f64, r_eff: f64, vi: f64, _: f64) -> Option<(f64, f64)> {
+    fn force(&self, p: &LjCoef, r: f64, r_eff: f64, _: f64, _: f64) -> Option<(f64, f64)> {
         let (u, fr) = p.eval(r_eff);
         let fr = if r_eff > r { 0.0 } else { fr };
-        Some((fr / vi, 0.5 * u))
-    }
-
-    fn node_energy(&self, w: f64, _: f64) -> f64 {
-        w
+        Some((fr, 0.5 * u))
     }
 
     fn scale(&self, p: &LjCoef) -> f64 {
@@ -457,26 +453,26 @@ mod tests {
         }
     }
 
-    /// ε = 0.5 aJ, σ = 1 nm, V_i = 0.25 nm³ at r = σ: U = 0, F = 24ε/σ =
-    /// 12 nN, density F/V_i = 48 nN/nm³; held below a history h = 1.2 nm,
-    /// the energy is U(h) and there is no force.
+    /// ε = 0.5 aJ, σ = 1 nm at r = σ: U = 0, F = 24ε/σ = 12 nN; held
+    /// below a history h = 1.2 nm, the energy is U(h) and there is no
+    /// force.
     #[test]
     fn two_nodes_by_hand() {
         let v = bare();
         let p = LjCoef::new(0.5, 1.0, 2.5, 0.5, false);
-        let (f, w) = v.density(&p, 1.0, 1.0, 0.25, 0.25).unwrap();
-        assert!((f - 48.0).abs() < 1e-12 && w.abs() < 1e-15, "{f} {w}");
+        let (f, w) = v.force(&p, 1.0, 1.0, 0.25, 0.25).unwrap();
+        assert!((f - 12.0).abs() < 1e-12 && w.abs() < 1e-15, "{f} {w}");
         let (u, f) = v.switched(&mut p.clone(), 1.0, None, 0.25, 0.25).unwrap();
         assert!(u.abs() < 1e-15 && (f.unwrap() - 12.0).abs() < 1e-12);
-        let (f, w) = v.density(&p, 1.0, 1.2, 0.25, 0.25).unwrap();
+        let (f, w) = v.force(&p, 1.0, 1.2, 0.25, 0.25).unwrap();
         assert_eq!(f, 0.0);
         assert_eq!(2.0 * w, p.eval(1.2).0);
         // Finite differences of the node's energy against its force.
         for k in 0..50 {
             let r = 0.6 + 1.8 * f64::from(k) / 50.0;
-            let e = |r: f64| 2.0 * v.density(&p, r, r, 0.25, 0.25).unwrap().1;
+            let e = |r: f64| 2.0 * v.force(&p, r, r, 0.25, 0.25).unwrap().1;
             let fd = -(e(r + 1e-6) - e(r - 1e-6)) / 2e-6;
-            let f = 0.25 * v.density(&p, r, r, 0.25, 0.25).unwrap().0;
+            let f = v.force(&p, r, r, 0.25, 0.25).unwrap().0;
             assert!((fd - f).abs() <= 1e-6 * (1.0 + f.abs()), "{r}: {fd} vs {f}");
         }
     }
