@@ -38,12 +38,16 @@ fn stderr(o: &Output) -> String {
 }
 
 /// The tiny scene for [`STEPS`] steps with frames at a fifth, two fifths
-/// … of the run (times from the step-0 time step `dt` ns), rows every
-/// [`EVERY`] steps, checkpoints every 5000 steps.
-fn scene(d: &Path, dt: f64) -> PathBuf {
-    let frames: Vec<String> = (1..5)
-        .map(|k| format!("{:e}", dt * (k * STEPS / 5) as f64))
-        .collect();
+/// … of `end` ns (none without it), rows every [`EVERY`] steps,
+/// checkpoints every 5000 steps.
+fn scene(d: &Path, end: Option<f64>) -> PathBuf {
+    let frames: Vec<String> = end
+        .map(|t| {
+            (1..5)
+                .map(|k| format!("{:e}", t * k as f64 / 5.0))
+                .collect()
+        })
+        .unwrap_or_default();
     let text = common::TINY
         .replace("steps = 400", &format!("steps = {STEPS}"))
         .replace("checkpoint_every = 100", "checkpoint_every = 5000")
@@ -59,24 +63,22 @@ fn scene(d: &Path, dt: f64) -> PathBuf {
     p
 }
 
-/// The step-0 time step of the tiny scene, ns (a run of zero steps).
-fn step0_dt(d: &Path) -> f64 {
-    let p = d.join("tiny.toml");
-    std::fs::write(&p, common::TINY).unwrap();
-    let out = d.join("dt");
+/// The simulated time of the tiny scene's [`STEPS`] steps, ns (its
+/// adaptive step changes during the run).
+fn end_time(d: &Path) -> f64 {
+    let p = scene(d, None);
+    let out = d.join("end");
     let o = perinet(&[
         "run",
         p.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "--steps",
-        "0",
         "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    s["dt"].as_f64().unwrap()
+    s["time_ns"].as_f64().unwrap()
 }
 
 /// Rows in `energy.csv` of `dir` so far (header excluded).
@@ -165,7 +167,7 @@ fn assert_interrupted(o: &Output, dir: &Path, what: &str) -> u64 {
 #[test]
 fn a_run_interrupted_by_sigint_at_random_steps_then_resumed_is_byte_identical() {
     let d = common::tmp_dir("sigint");
-    let scene = scene(&d, step0_dt(&d));
+    let scene = scene(&d, Some(end_time(&d)));
     let sc = scene.to_str().unwrap();
     let one = d.join("one");
     let o = perinet(&[

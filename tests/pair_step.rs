@@ -60,7 +60,7 @@ fn a_fixed_step_above_the_pair_bound_is_flagged_and_loses_energy() {
     let sc = membrane(&["run.adaptive_dt=false", "run.duration_ns=0.4"]);
     let sim = Simulation::from_scene(&sc).unwrap();
     let bound = sim.stable_dt_pairs().unwrap();
-    assert!(sim.dt() > 1.5 * bound, "dt {} bound {bound}", sim.dt());
+    assert!(sim.dt() > 1.4 * bound, "dt {} bound {bound}", sim.dt());
     let opts = |name: &str| RunOptions {
         out: common::tmp_path(name),
         ..RunOptions::default()

@@ -1787,9 +1787,11 @@ fn pair_stiffness_follows_its_formula_up_to_cutoff_plus_skin() {
             let pos = pair_pos(r, &e);
             let mut list = VerletList::new(cutoff, skin);
             list.update(&pos);
+            // The margin the pairs are counted within: less than the skin.
+            let margin = 0.5 * skin;
             let mut k = vec![0.0; 4];
-            vdw.add_pair_stiffness(&model, &pos, &list, &mut k);
-            let r_near = (pos[2] - pos[0]).norm() - skin;
+            vdw.add_pair_stiffness(&model, &pos, (&list, margin), &mut k);
+            let r_near = (pos[2] - pos[0]).norm() - margin;
             let u2 = if r_near < rc {
                 lj_curvature(eps, sigma, r_near.max(r_cap)).max(0.0)
             } else {
@@ -1808,8 +1810,8 @@ fn pair_stiffness_follows_its_formula_up_to_cutoff_plus_skin() {
             );
             nonzero[0] += usize::from(u2 > 0.0);
             let mut k = vec![0.0; 4];
-            contact.add_pair_stiffness(&model, &pos, &list, &mut k);
-            let inside = r < range + skin;
+            contact.add_pair_stiffness(&model, &pos, (&list, margin), &mut k);
+            let inside = r < range + margin;
             let (want_a, want_b) = if inside { (K_ON_A, K_ON_B) } else { (0.0, 0.0) };
             assert!(
                 ok(k[0], want_a),

@@ -76,6 +76,11 @@ pub struct CheckpointMeta {
     pub dt_updates: u64,
     /// Smallest and largest time step so far, ns.
     pub dt_range: (f64, f64),
+    /// The fastest node's drift summed since the adaptive step's last
+    /// update, and the margin of that update, nm ([`Simulation::dt_travel`];
+    /// (0, 0) in a checkpoint without them: the next step updates).
+    #[serde(default)]
+    pub dt_travel_nm: (f64, f64),
     /// Simulated time to run to, ns, when the run is bounded by time (an
     /// adaptive step), not by `total_steps`.
     pub duration_ns: Option<f64>,
@@ -139,6 +144,7 @@ impl CheckpointMeta {
             time_anchor: sim.time_anchor(),
             dt_updates: sim.dt_updates(),
             dt_range: sim.dt_range(),
+            dt_travel_nm: sim.dt_travel(),
             external_work: st.external_work,
             power: st.power,
             broken_energy: st.broken_energy,
@@ -364,11 +370,17 @@ pub fn read(path: &Path, sim: &mut Simulation) -> Result<CheckpointMeta> {
             meta.dt_now
         )));
     }
+    let (travel, margin) = meta.dt_travel_nm;
+    if ![travel, margin].iter().all(|v| *v >= 0.0 && v.is_finite()) {
+        return Err(r.bad(format!(
+            "dt_travel_nm ({travel}, {margin}) is not finite and at least 0"
+        )));
+    }
     sim.set_time_step(
         meta.dt_now,
         meta.time_anchor,
-        meta.dt_updates,
-        meta.dt_range,
+        (meta.dt_updates, meta.dt_range),
+        meta.dt_travel_nm,
     );
     let st = sim.state_mut();
     st.step = meta.step;

@@ -8,8 +8,10 @@ use crate::physics::forces::CHUNK;
 use rayon::prelude::*;
 
 /// The step's opening half: v += ½Δt a; x += Δt v, a = f/ρ with
-/// `inv_mass_density` holding 1/ρ per node.
-pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) {
+/// `inv_mass_density` holding 1/ρ per node. Returns the largest |v|² of
+/// the drift (nm²/ns²): the fastest node moved √ of it × Δt (the maximum
+/// of the chunks' maxima, whose bits do not depend on the threads).
+pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) -> f64 {
     let half = 0.5 * dt;
     st.pos
         .par_chunks_mut(CHUNK)
@@ -19,13 +21,17 @@ pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) 
                 .par_chunks(CHUNK)
                 .zip(inv_mass_density.par_chunks(CHUNK)),
         )
-        .for_each(|((p, v), (f, m))| {
+        .map(|((p, v), (f, m))| {
+            let mut v2max = 0.0f64;
             for k in 0..p.len() {
                 let a = f[k] * m[k];
                 v[k] += a * half;
                 p[k] += v[k] * dt;
+                v2max = v2max.max(v[k].norm_squared());
             }
-        });
+            v2max
+        })
+        .reduce(|| 0.0, f64::max)
 }
 
 /// The step's closing half kick, v += ½Δt a, with the forces at the

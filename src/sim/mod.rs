@@ -152,14 +152,14 @@ impl Simulation {
     /// Returns the energies when `want_energy`.
     pub fn step(&mut self, want_energy: bool) -> Result<Option<Energies>> {
         let dt = self.dt();
-        integrator::kick_and_drift(&mut self.run.state, &self.inv_mass_density, dt);
+        let v2max = integrator::kick_and_drift(&mut self.run.state, &self.inv_mass_density, dt);
         self.evaluate_forces(true, want_energy);
         integrator::kick(&mut self.run.state, &self.inv_mass_density, dt);
         // Prescribed velocities stay exact (their forces are zero anyway).
         self.bcs.impose_velocities(&mut self.run.state.vel);
         self.book_external_work(dt);
         self.run.state.step += 1;
-        self.follow_pairs();
+        self.follow_pairs(dt * v2max.sqrt());
         if want_energy || self.run.state.step.is_multiple_of(CHECK_EVERY) {
             self.check_stability()?;
         }

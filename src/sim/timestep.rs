@@ -1,6 +1,6 @@
 //! The time step: the step at step 0 (`initial_dt`), the adaptive rule
 //! that follows the pairs (`TimeStep`, which owns the safety factor, and
-//! [`Simulation::update_dt`]), and the clock that turns steps into time
+//! `Simulation::update_dt`), and the clock that turns steps into time
 //! (`Clock`).
 
 use super::Simulation;
@@ -14,6 +14,22 @@ use crate::physics::forces::ForceTerm;
 /// 0.7, and half that when the safety factor halves, so that halving the
 /// safety factor halves every limit of the step.
 pub const MOVE_FRACTION: f64 = 1.0 / 7.0;
+
+/// The adaptive step counts the stiffness of every listed pair that can
+/// reach its stiff range while its distance changes by the margin, and is
+/// updated whenever the nodes may have used half the margin since its
+/// last update (each node of a pair covers half), as well as at every
+/// rebuild of the list. The margin is this fraction of the list's skin,
+/// widened (up to the skin) so that the fastest node takes at least
+/// [`UPDATE_STEPS`] steps to use it. A margin thinner than the skin counts
+/// fewer pairs as stiff, for a longer step, at the price of updates
+/// between rebuilds.
+pub const STIFFNESS_MARGIN: f64 = 0.25;
+
+/// The fewest steps between two updates of the adaptive step that the
+/// margin allows at the last step's drift ([`STIFFNESS_MARGIN`]): each
+/// update costs about one pass over the pair list.
+pub const UPDATE_STEPS: f64 = 8.0;
 
 /// What set the time step at its last update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -106,6 +122,12 @@ pub(super) struct Clock {
     pub(super) dt_limit: StepLimit,
     /// Pair-list builds the step last followed.
     pub(super) builds_seen: u64,
+    /// The sum over the steps since the last update of the step of the
+    /// fastest node's drift, nm: no node has moved further since.
+    pub(super) travel: f64,
+    /// The margin the step in force counted the pairs' stiffness within,
+    /// nm ([`STIFFNESS_MARGIN`]; 0 before the first update).
+    pub(super) margin: f64,
 }
 
 impl Clock {
@@ -120,6 +142,8 @@ impl Clock {
             dt_updates: 0,
             dt_limit: limit,
             builds_seen: 0,
+            travel: 0.0,
+            margin: 0.0,
         }
     }
 
@@ -254,16 +278,20 @@ impl Simulation {
     }
 
     /// Restores the time step, its anchor and its history (checkpoints):
-    /// the step `dt`, its anchor (time, step), its updates so far and its
-    /// smallest and largest value.
+    /// the step `dt`, its anchor (time, step), its updates so far, its
+    /// smallest and largest value, and the drift since its last update
+    /// and the margin it counted the pairs within (nm,
+    /// [`Simulation::dt_travel`]).
     pub(crate) fn set_time_step(
         &mut self,
         dt: f64,
         (t_anchor, step_anchor): (f64, u64),
-        updates: u64,
-        range: (f64, f64),
+        (updates, range): (u64, (f64, f64)),
+        (travel, margin): (f64, f64),
     ) {
         let c = &mut self.run.clock;
+        c.travel = travel;
+        c.margin = margin;
         c.dt = dt;
         c.t_anchor = t_anchor;
         c.step_anchor = step_anchor;
@@ -272,14 +300,39 @@ impl Simulation {
         c.builds_seen = self.run.pairs.builds();
     }
 
-    /// With an adaptive step, updates it if the pair lists were rebuilt
-    /// since it last looked (the step changes only there).
-    pub(super) fn follow_pairs(&mut self) {
+    /// The drift of the fastest node summed over the steps since the
+    /// adaptive step's last update, and the margin that update counted the
+    /// pairs' stiffness within, nm ((0, 0) for a fixed step).
+    pub fn dt_travel(&self) -> (f64, f64) {
+        (self.run.clock.travel, self.run.clock.margin)
+    }
+
+    /// The distance (nm) by which a listed pair's separation may change
+    /// before the adaptive step is next updated, after a step whose
+    /// fastest node drifted `drift` nm: [`STIFFNESS_MARGIN`] × the pair
+    /// list's skin, or 2 × [`UPDATE_STEPS`] × `drift` if more, at most the
+    /// skin (infinite without a list).
+    fn stiffness_margin(&self, drift: f64) -> f64 {
+        self.run.pairs.lists().first().map_or(f64::INFINITY, |l| {
+            (STIFFNESS_MARGIN * l.skin)
+                .max(2.0 * UPDATE_STEPS * drift)
+                .min(l.skin)
+        })
+    }
+
+    /// With an adaptive step, after a step whose fastest node drifted
+    /// `drift` nm: updates the step if the pair lists were rebuilt since
+    /// it last looked, or if the next step could take a node beyond half
+    /// the margin ([`STIFFNESS_MARGIN`]) from where it was at the last
+    /// update (the drift so far plus this step's, taken as the next one's).
+    pub(super) fn follow_pairs(&mut self, drift: f64) {
         if self.steps.adaptive {
             let builds = self.run.pairs.builds();
-            if builds != self.run.clock.builds_seen {
+            self.run.clock.travel += drift;
+            let c = &self.run.clock;
+            if builds != c.builds_seen || c.travel + drift >= 0.5 * c.margin {
                 self.run.clock.builds_seen = builds;
-                self.update_dt();
+                self.update_dt(drift);
             }
         }
     }
@@ -291,7 +344,7 @@ impl Simulation {
         self.steps.stable_dt_pairs = self.stable_dt_with_pairs();
         if self.steps.adaptive {
             self.run.clock.builds_seen = self.run.pairs.builds();
-            self.update_dt();
+            self.update_dt(0.0);
             let c = &mut self.run.clock;
             c.dt_range = (c.dt, c.dt);
             c.dt_updates = 0;
@@ -301,15 +354,21 @@ impl Simulation {
 
     /// The adaptive time step at the current state: safety × min_i
     /// sqrt(2ρ_i / K_i) with K_i the bonds' stiffness plus that of every
-    /// listed pair that can reach its stiff range before the next rebuild
-    /// (Silling & Askari 2005, eq. 6.4, with the pairs added), and at most
-    /// [`MOVE_FRACTION`] × the shortest pair length scale / the largest
-    /// node speed. Called at every rebuild of the pair lists, so the step
-    /// changes only there (deterministically: the same state gives the same
-    /// step on any number of threads and after a resume).
-    pub fn update_dt(&mut self) {
+    /// listed pair that can reach its stiff range within the margin
+    /// ([`STIFFNESS_MARGIN`]; Silling & Askari 2005, eq. 6.4, with the
+    /// pairs added), and at most [`MOVE_FRACTION`] × the shortest pair
+    /// length scale / the largest node speed. Called at every rebuild of
+    /// the pair lists and whenever the nodes may have used half the margin
+    /// (deterministically: the same state gives the same step on any
+    /// number of threads and after a resume); restarts the drift count.
+    /// `drift`: the last step's drift of the fastest node, nm (the margin
+    /// follows it, [`Simulation::stiffness_margin`]).
+    fn update_dt(&mut self, drift: f64) {
+        let margin = self.stiffness_margin(drift);
+        self.run.clock.travel = 0.0;
+        self.run.clock.margin = margin;
         let safety = self.steps.safety;
-        let k = self.pair_stiffness(self.steps.bond_k.clone());
+        let k = self.pair_stiffness(self.steps.bond_k.clone(), margin);
         let mut best = (f64::INFINITY, StepLimit::Bonds);
         for (i, &ki) in k.iter().enumerate() {
             if ki > 0.0 {
@@ -362,12 +421,12 @@ impl Simulation {
     }
 
     /// Per node, `k` (the bonds' stiffness, nN/nm per nm³) plus that of
-    /// every listed pair that can reach its stiff range before the next
-    /// rebuild ([`crate::physics::forces::ForceTerm::add_pair_stiffness`]).
-    fn pair_stiffness(&self, mut k: Vec<f64>) -> Vec<f64> {
+    /// every listed pair that can reach its stiff range within the margin
+    /// ([`crate::physics::forces::ForceTerm::add_pair_stiffness`]).
+    fn pair_stiffness(&self, mut k: Vec<f64>, margin: f64) -> Vec<f64> {
         for t in &self.terms {
             if let Some(l) = self.run.pairs.of(t.as_ref()) {
-                t.add_pair_stiffness(&self.model, &self.run.state.pos, l, &mut k);
+                t.add_pair_stiffness(&self.model, &self.run.state.pos, (l, margin), &mut k);
             }
         }
         k
@@ -376,7 +435,7 @@ impl Simulation {
     /// The stable step with the pair terms at the current state, ns:
     /// min_i sqrt(2ρ_i / K_i) over the nodes, K_i the bonds' and the
     /// listed pairs' stiffness (Silling & Askari 2005, eq. 6.4, with the
-    /// pairs added, as [`Simulation::update_dt`] uses it, before its
+    /// pairs added, as `Simulation::update_dt` uses it, before its
     /// safety factor); `None` without pair lists.
     fn stable_dt_with_pairs(&self) -> Option<f64> {
         if self
@@ -386,7 +445,10 @@ impl Simulation {
         {
             return None;
         }
-        let k = self.pair_stiffness(node_stiffness(&self.model, &self.terms));
+        let k = self.pair_stiffness(
+            node_stiffness(&self.model, &self.terms),
+            self.stiffness_margin(0.0),
+        );
         let dt = k
             .iter()
             .zip(&self.model.nodes.density)

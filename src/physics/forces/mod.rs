@@ -109,17 +109,18 @@ pub trait ForceTerm: Send + Sync {
         None
     }
     /// Adds into `k[i]`, for every node, the stiffness its pairs in
-    /// `pairs` (the term's current neighbour list) can reach before the
-    /// list is next rebuilt (each node moves less than half the skin until
-    /// then, so a pair's distance changes by less than the skin): the force
-    /// density on i per nm of relative displacement, in the units of
-    /// c·V/L. Terms without pairs add nothing. The adaptive time step uses
-    /// it.
+    /// `pairs` (the term's current neighbour list) can reach while their
+    /// distance changes by less than `margin` (nm; at most the list's
+    /// skin, the most a pair's distance changes before the list is
+    /// rebuilt): the force density on i per nm of relative displacement,
+    /// in the units of c·V/L. Terms without pairs add nothing. The
+    /// adaptive time step uses it, updated before any pair can have used
+    /// its margin.
     fn add_pair_stiffness(
         &self,
         _model: &Model,
         _pos: &[Vec3],
-        _pairs: &VerletList,
+        _pairs: (&VerletList, f64),
         _k: &mut [f64],
     ) {
     }

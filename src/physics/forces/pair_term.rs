@@ -336,10 +336,16 @@ impl<P: PairPotential> ForceTerm for PairTerm<P> {
 
     /// [`PairPotential::stiffness`] of every listed pair the potential
     /// couples that can come within its cutoff before the next rebuild.
-    fn add_pair_stiffness(&self, model: &Model, pos: &[Vec3], pairs: &VerletList, k: &mut [f64]) {
-        let (skin, pot, vol) = (pairs.skin, &self.pot, &model.nodes.volume);
+    fn add_pair_stiffness(
+        &self,
+        model: &Model,
+        pos: &[Vec3],
+        (pairs, margin): (&VerletList, f64),
+        k: &mut [f64],
+    ) {
+        let (skin, pot, vol) = (margin.min(pairs.skin), &self.pot, &model.nodes.volume);
         // Every cutoff is at most the list's: a pair surely beyond it and
-        // the skin is skipped before its constants and root.
+        // the margin is skipped before its constants and root.
         let far = pot.list().cutoff + skin;
         add_over_pairs(pairs, pos, k, |i, j| {
             if !pot.couples(model, i, j) {
