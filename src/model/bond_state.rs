@@ -1,21 +1,15 @@
 //! What a run changes in the bonds ([`BondStates`], owned by the run):
-//! which entries are broken (a bit per entry), each family's break log of
-//! the last bond evaluation and the separation history of its broken
-//! entries. An entry's current parameter index is its own (the family's,
-//! [`BondFamily::own_params`]) while its bit is clear and [`BROKEN`] once
-//! it is set, so a bond entry holds one parameter index, not two. The
-//! logs and histories are cut into chunks of consecutive rows so that a
-//! parallel pass hands each chunk `&mut` its own rows' state
-//! ([`ChunkMut`]): its [`ChunkState`] and, per family, its view of the
-//! broken bits ([`ChunkParams`]).
-//!
-//! The bits of a family are one array of 64-bit words shared by the
-//! chunks: a chunk's first and last words may hold a neighbour's entries
-//! too, so a break sets its bit with an atomic `fetch_or` (rare) and the
-//! loop reads words with relaxed loads (plain loads on x86). A chunk sets
-//! and reads only the bits of its own rows' entries ([`ChunkParams::row`]
-//! refuses others), so what it reads does not depend on the other
-//! threads: the bits of a run are the same on any number of threads.
+//! which entries are broken (a flag byte per entry), each family's break
+//! log of the last bond evaluation and the separation history of its
+//! broken entries. An entry's current parameter index is its own (the
+//! family's, [`BondFamily::own_params`]) while its flag is clear and
+//! [`BROKEN`] once it is set, so a bond entry holds one parameter index,
+//! not two. The flags, logs and histories are cut into chunks of
+//! consecutive rows so that a parallel pass hands each chunk `&mut` its
+//! own rows' state ([`ChunkMut`]): its [`ChunkState`] and, per family, its
+//! own entries' broken flags ([`ChunkParams`]). A chunk reads and sets
+//! only its own flags, so the flags of a run are the same on any number of
+//! threads, and nothing in the model is shared mutably.
 //!
 //! Every current index of a family is inside its parameter table: its
 //! own indices are ([`BondFamily`] is built only by its builder, which
@@ -32,7 +26,6 @@
 use super::family::{BondFamily, BreakEvent, BROKEN};
 use crate::base::error::{Error, Result};
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 /// One family's state within one chunk of rows.
 #[derive(Clone, Debug, Default)]
@@ -123,9 +116,9 @@ impl ChunkState {
     }
 }
 
-/// The bonds' broken bits, break logs and separation histories of a run,
+/// The bonds' broken flags, break logs and separation histories of a run,
 /// in chunks of `rows` consecutive rows (the force loops' parallel items).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct BondStates {
     /// Rows per chunk.
     rows: usize,
@@ -133,41 +126,10 @@ pub struct BondStates {
     /// count after them (length chunks + 1).
     starts: Vec<Vec<usize>>,
     chunks: Vec<ChunkState>,
-    /// Per family, the broken bit of every entry: entry b is bit b % 64 of
-    /// word b / 64 (set: broken).
-    broken: Vec<Vec<AtomicU64>>,
-}
-
-impl Clone for BondStates {
-    fn clone(&self) -> BondStates {
-        BondStates {
-            rows: self.rows,
-            starts: self.starts.clone(),
-            chunks: self.chunks.clone(),
-            broken: self
-                .broken
-                .iter()
-                .map(|w| w.iter().map(|x| AtomicU64::new(x.load(Relaxed))).collect())
-                .collect(),
-        }
-    }
-}
-
-/// Whether bit b of `words` is set.
-#[inline(always)]
-fn bit(words: &[AtomicU64], b: usize) -> bool {
-    (words[b / 64].load(Relaxed) >> (b % 64)) & 1 != 0
-}
-
-/// Sets bit b of `words`.
-#[inline]
-fn set_bit(words: &[AtomicU64], b: usize) {
-    words[b / 64].fetch_or(1 << (b % 64), Relaxed);
-}
-
-/// `n` clear bits.
-fn clear_bits(n: usize) -> Vec<AtomicU64> {
-    (0..n.div_ceil(64)).map(|_| AtomicU64::new(0)).collect()
+    /// Per family, the broken flag of every entry, a byte each (1:
+    /// broken): a chunk's entries are its own bytes, so each chunk writes
+    /// its flags through `&mut` ([`BondStates::chunks_mut`]).
+    broken: Vec<Vec<u8>>,
 }
 
 impl BondStates {
@@ -203,7 +165,7 @@ impl BondStates {
             rows,
             starts,
             chunks: vec![chunk; count],
-            broken: fams.iter().map(|f| clear_bits(f.entries())).collect(),
+            broken: fams.iter().map(|f| vec![0; f.entries()]).collect(),
         }
     }
     /// Rows per chunk.
@@ -215,24 +177,33 @@ impl BondStates {
         self.chunks.len()
     }
     /// The chunks, in row order, each `&mut` its own rows' state: its
-    /// [`ChunkState`] and, per family, its view of its entries' broken
-    /// bits.
+    /// [`ChunkState`] and, per family, its entries' broken flags.
     pub fn chunks_mut(&mut self) -> Vec<ChunkMut<'_>> {
-        let (starts, broken) = (&self.starts, &self.broken);
+        let starts = &self.starts;
+        // Per family, its flags cut at the chunks' first entries: each
+        // chunk's own bytes.
+        let mut cut: Vec<std::vec::IntoIter<ChunkParams<'_>>> = starts
+            .iter()
+            .zip(self.broken.iter_mut())
+            .map(|(s, flags)| {
+                let mut rest = flags.as_mut_slice();
+                let mut parts = Vec::with_capacity(s.len().saturating_sub(1));
+                for w in s.windows(2) {
+                    let (head, tail) = std::mem::take(&mut rest).split_at_mut(w[1] - w[0]);
+                    parts.push(ChunkParams {
+                        first: w[0],
+                        flags: head,
+                    });
+                    rest = tail;
+                }
+                parts.into_iter()
+            })
+            .collect();
         self.chunks
             .iter_mut()
-            .enumerate()
-            .map(|(c, state)| ChunkMut {
+            .map(|state| ChunkMut {
                 state,
-                params: starts
-                    .iter()
-                    .zip(broken)
-                    .map(|(s, bits)| ChunkParams {
-                        first: s[c],
-                        end: s[c + 1],
-                        bits,
-                    })
-                    .collect(),
+                params: cut.iter_mut().filter_map(Iterator::next).collect(),
             })
             .collect()
     }
@@ -311,27 +282,23 @@ impl BondStates {
             fam.own_params()[b]
         }
     }
-    /// The number of family f's broken bits (its entries, rounded up to
-    /// whole 64-bit words).
-    pub fn bits(&self, f: usize) -> usize {
-        self.broken[f].len() * 64
+    /// The number of family f's broken flags (its entries).
+    pub fn flags(&self, f: usize) -> usize {
+        self.broken[f].len()
     }
     /// Whether family f's entry b is broken.
     #[inline]
     pub fn is_broken(&self, f: usize, b: usize) -> bool {
-        bit(&self.broken[f], b)
+        self.broken[f][b] != 0
     }
     /// Marks family f's entry b broken (a bond is two entries, one in
     /// each of its rows; the bond loop breaks both in one evaluation).
     pub fn mark_broken(&mut self, f: usize, b: usize) {
-        set_bit(&self.broken[f], b);
+        self.broken[f][b] = 1;
     }
     /// Family f's broken entries.
     pub fn broken_entries(&self, f: usize) -> usize {
-        self.broken[f]
-            .iter()
-            .map(|w| w.load(Relaxed).count_ones() as usize)
-            .sum()
+        self.broken[f].iter().map(|&v| usize::from(v)).sum()
     }
     /// Broken bonds over every family (each counted once, not per entry).
     pub fn broken_count(&self) -> usize {
@@ -359,23 +326,13 @@ impl BondStates {
                 fam.entries()
             )));
         }
-        let words = bytes
-            .chunks(64)
-            .map(|c| {
-                let w = c
-                    .iter()
-                    .enumerate()
-                    .fold(0u64, |w, (k, &v)| w | (u64::from(v != 0) << k));
-                AtomicU64::new(w)
-            })
-            .collect();
-        self.broken[f] = words;
+        self.broken[f] = bytes.iter().map(|&v| u8::from(v != 0)).collect();
         Ok(())
     }
 }
 
 /// One chunk of rows, `&mut` its own state: its [`ChunkState`] (through
-/// `Deref`) and, per family, its view of its entries' broken bits.
+/// `Deref`) and, per family, its view of its entries' broken flags.
 #[derive(Debug)]
 pub struct ChunkMut<'a> {
     state: &'a mut ChunkState,
@@ -389,7 +346,7 @@ impl<'a> ChunkMut<'a> {
         self.params[f].is_broken(b)
     }
     /// Per family, the chunk's [`ChunkFamily`] and its view of the
-    /// broken bits.
+    /// broken flags.
     #[inline]
     pub fn split(&mut self) -> (&mut [ChunkFamily], &mut [ChunkParams<'a>]) {
         (&mut self.state.fams, &mut self.params)
@@ -409,13 +366,12 @@ impl std::ops::DerefMut for ChunkMut<'_> {
     }
 }
 
-/// One family's broken bits as one chunk sees them: it reads and sets
-/// only those of its entries `first..end`.
+/// One family's broken flags as one chunk sees them: those of its
+/// entries `first..first + flags.len()`, its own.
 #[derive(Debug)]
 pub struct ChunkParams<'a> {
     first: usize,
-    end: usize,
-    bits: &'a [AtomicU64],
+    flags: &'a mut [u8],
 }
 
 impl ChunkParams<'_> {
@@ -423,26 +379,25 @@ impl ChunkParams<'_> {
     /// entry of another chunk.
     #[inline]
     pub fn is_broken(&self, b: usize) -> bool {
-        assert!(
-            (self.first..self.end).contains(&b),
-            "entry {b} of another chunk"
-        );
-        bit(self.bits, b)
+        let k = b.checked_sub(self.first);
+        match k.and_then(|k| self.flags.get(k)) {
+            Some(&v) => v != 0,
+            None => panic!("entry {b} of another chunk"),
+        }
     }
     /// The entries `start..end` of `fam` (a row of this chunk, `fam` the
-    /// family of these bits); panics for entries outside the chunk.
+    /// family of these flags); panics for entries outside the chunk.
     #[inline(always)]
     pub fn row<'r>(&'r mut self, fam: &'r BondFamily, start: usize, end: usize) -> RowParams<'r> {
+        let last = self.first + self.flags.len();
         assert!(
-            self.first <= start && start <= end && end <= self.end,
-            "entries {start}..{end} outside the chunk's {}..{}",
+            self.first <= start && start <= end && end <= last,
+            "entries {start}..{end} outside the chunk's {}..{last}",
             self.first,
-            self.end
         );
         RowParams {
             own: &fam.own_params()[start..end],
-            bits: self.bits,
-            start,
+            flags: &mut self.flags[start - self.first..end - self.first],
         }
     }
 }
@@ -453,27 +408,21 @@ impl ChunkParams<'_> {
 #[derive(Debug)]
 pub struct RowParams<'a> {
     own: &'a [u32],
-    bits: &'a [AtomicU64],
-    start: usize,
+    flags: &'a mut [u8],
 }
 
 impl RowParams<'_> {
     /// The current parameter index of the row's entry k: its own, or
-    /// [`BROKEN`] (0) when its bit is set (a mask, no branch).
+    /// [`BROKEN`] (0) when its flag is set (a mask, no branch).
     #[inline(always)]
     pub fn current(&self, k: usize) -> u32 {
-        let broken = u32::from(bit(self.bits, self.start + k));
+        let broken = u32::from(self.flags[k]);
         self.own[k] & broken.wrapping_sub(1)
     }
     /// Marks the row's entry k broken.
     #[inline(always)]
     pub fn mark_broken(&mut self, k: usize) {
-        assert!(
-            k < self.own.len(),
-            "entry {k} of a row of {}",
-            self.own.len()
-        );
-        set_bit(self.bits, self.start + k);
+        self.flags[k] = 1;
     }
 }
 

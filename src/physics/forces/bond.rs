@@ -78,10 +78,10 @@ fn assert_indices(fams: &[BondFamily], states: &BondStates) {
     assert_eq!(fams.len(), states.families(), "bond families and states");
     for (f, fam) in fams.iter().enumerate() {
         assert!(
-            states.entries(f) == fam.entries() && states.bits(f) >= fam.entries(),
+            states.entries(f) == fam.entries() && states.flags(f) == fam.entries(),
             "bond family {f}: states of {} entries and {} broken bits, the family has {} entries",
             states.entries(f),
-            states.bits(f),
+            states.flags(f),
             fam.entries()
         );
     }
