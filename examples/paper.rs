@@ -24,7 +24,11 @@
 //!   (`perinet::verify::ensemble`: within 2 combined standard errors, or
 //!   bit-identical); prints the table, writes target/paper_check/CHECK.md
 //!   and exits non-zero if a quantity fails. With `--only SCENES` and
-//!   `--variants base,dt/2,...` (default `base`).
+//!   `--variants base,dt/2,...` (default `base`). With `--against FILE`
+//!   (an earlier sweep's runs.json), nothing runs: the committed entries
+//!   are compared with FILE's of the same scene, seed and variant, and
+//!   the table goes to validation/paper/CHECK.md (after `--refresh`: the
+//!   new sweep against the one it replaced).
 
 use perinet::input::scene::Scene;
 use perinet::io::viz::chart::{write_png, Chart, Series, PALETTE};
@@ -586,17 +590,29 @@ fn check(
     committed: &Cache,
     only: Option<&[String]>,
     variants: &[String],
+    against: Option<&Cache>,
 ) -> Result<bool, Box<dyn std::error::Error>> {
     let dir = root().join("target/paper_check");
     std::fs::create_dir_all(&dir)?;
-    let mut md = format!(
-        "# Paper check (`cargo run --release --example paper -- --check`), perinet {}\n\n\
-         Each quantity's mean over the committed seeds (validation/paper/runs.json) against \
-         its mean over the same seeds run again: pass within {} combined standard errors, or \
-         bit-identical.\n\n",
-        env!("PERINET_GIT_COMMIT"),
-        ensemble::Z_LIMIT
-    );
+    let mut md = match against {
+        None => format!(
+            "# Paper check (`cargo run --release --example paper -- --check`), perinet {}\n\n\
+             Each quantity's mean over the committed seeds (validation/paper/runs.json) against \
+             its mean over the same seeds run again: pass within {} combined standard errors, or \
+             bit-identical.\n\n",
+            env!("PERINET_GIT_COMMIT"),
+            ensemble::Z_LIMIT
+        ),
+        Some(_) => format!(
+            "# Paper check of a new sweep (`cargo run --release --example paper -- --check \
+             --against OLD.json`), perinet {}\n\n\
+             Each quantity's mean over the earlier sweep's seeds (\"committed\") against its mean \
+             over the same seeds in validation/paper/runs.json (\"today\"): pass within {} \
+             combined standard errors, or bit-identical.\n\n",
+            env!("PERINET_GIT_COMMIT"),
+            ensemble::Z_LIMIT
+        ),
+    };
     let (mut ok, mut compared) = (true, 0usize);
     for t in &TESTS {
         for scene in t.scenes {
@@ -604,13 +620,26 @@ fn check(
                 continue;
             }
             for v in variants {
-                let old: Vec<&Entry> = entries(committed, scene, v);
+                let (old, new) = match against {
+                    None => {
+                        let old: Vec<&Entry> = entries(committed, scene, v);
+                        let new = old
+                            .iter()
+                            .map(|e| rerun(t, e, &dir))
+                            .collect::<Result<Vec<_>, _>>()?;
+                        (old, new)
+                    }
+                    // The earlier sweep's entries that the new one has.
+                    Some(prev) => entries(prev, scene, v)
+                        .into_iter()
+                        .filter_map(|e| {
+                            let k = key(&e.scene, e.seed, &e.variant);
+                            committed.get(&k).map(|n| (e, n.measures.clone()))
+                        })
+                        .unzip(),
+                };
                 if old.is_empty() {
                     continue;
-                }
-                let mut new = Vec::new();
-                for e in &old {
-                    new.push(rerun(t, e, &dir)?);
                 }
                 let a: Vec<(u64, &Measures)> = old.iter().map(|e| (e.seed, &e.measures)).collect();
                 let b: Vec<(u64, &Measures)> =
@@ -632,7 +661,11 @@ fn check(
         ));
     }
     print!("{md}");
-    perinet::io::output::write_atomic(&dir.join("CHECK.md"), |w| {
+    let to = match against {
+        None => dir.join("CHECK.md"),
+        Some(_) => root().join("validation/paper/CHECK.md"),
+    };
+    perinet::io::output::write_atomic(&to, |w| {
         std::io::Write::write_all(w, md.as_bytes())
     })?;
     Ok(ok)
@@ -742,7 +775,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 |s| s.split(',').map(str::to_string).collect(),
             );
         let committed = load_cache(&out.join("runs.json"));
-        if !check(&committed, only.as_deref(), &variants)? {
+        let against = match args.iter().position(|a| a == "--against") {
+            Some(k) => {
+                let p = args.get(k + 1).ok_or("--against needs a runs.json file")?;
+                let c = load_cache(Path::new(p));
+                if c.is_empty() {
+                    return Err(format!("--against {p}: no entries read").into());
+                }
+                Some(c)
+            }
+            None => None,
+        };
+        if !check(&committed, only.as_deref(), &variants, against.as_ref())? {
             std::process::exit(1);
         }
         return Ok(());
