@@ -665,9 +665,7 @@ fn check(
         None => dir.join("CHECK.md"),
         Some(_) => root().join("validation/paper/CHECK.md"),
     };
-    perinet::io::output::write_atomic(&to, |w| {
-        std::io::Write::write_all(w, md.as_bytes())
-    })?;
+    perinet::io::output::write_atomic(&to, |w| std::io::Write::write_all(w, md.as_bytes()))?;
     Ok(ok)
 }
 
