@@ -8,10 +8,16 @@ use crate::physics::forces::CHUNK;
 use rayon::prelude::*;
 
 /// The step's opening half: v += ½Δt a; x += Δt v, a = f/ρ with
-/// `inv_mass_density` holding 1/ρ per node. Returns the largest |v|² of
-/// the drift (nm²/ns²): the fastest node moved √ of it × Δt (the maximum
-/// of the chunks' maxima, whose bits do not depend on the threads).
-pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) -> f64 {
+/// `inv_mass_density` holding 1/ρ per node. With `FASTEST` (an adaptive
+/// step, which follows the drift), returns the largest |v|² of the drift
+/// (nm²/ns²): the fastest node moved √ of it × Δt (the maximum of the
+/// chunks' maxima, whose bits do not depend on the threads); else 0, and
+/// the loop takes no norms.
+pub(super) fn kick_and_drift<const FASTEST: bool>(
+    st: &mut State,
+    inv_mass_density: &[f64],
+    dt: f64,
+) -> f64 {
     let half = 0.5 * dt;
     st.pos
         .par_chunks_mut(CHUNK)
@@ -27,7 +33,9 @@ pub(super) fn kick_and_drift(st: &mut State, inv_mass_density: &[f64], dt: f64) 
                 let a = f[k] * m[k];
                 v[k] += a * half;
                 p[k] += v[k] * dt;
-                v2max = v2max.max(v[k].norm_squared());
+                if FASTEST {
+                    v2max = v2max.max(v[k].norm_squared());
+                }
             }
             v2max
         })

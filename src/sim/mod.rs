@@ -152,7 +152,12 @@ impl Simulation {
     /// Returns the energies when `want_energy`.
     pub fn step(&mut self, want_energy: bool) -> Result<Option<Energies>> {
         let dt = self.dt();
-        let v2max = integrator::kick_and_drift(&mut self.run.state, &self.inv_mass_density, dt);
+        let (st, inv) = (&mut self.run.state, &self.inv_mass_density);
+        let v2max = if self.steps.adaptive {
+            integrator::kick_and_drift::<true>(st, inv, dt)
+        } else {
+            integrator::kick_and_drift::<false>(st, inv, dt)
+        };
         self.evaluate_forces(true, want_energy);
         integrator::kick(&mut self.run.state, &self.inv_mass_density, dt);
         // Prescribed velocities stay exact (their forces are zero anyway).
